@@ -1,0 +1,35 @@
+//! # sensorless
+//!
+//! Tells whether, and how, a part can be put into one known pose **without sensors**: only by
+//! pushing it with a flat jaw, squeezing it between parallel jaws and tipping it over an edge.
+//!
+//! Data flows one way, and a lower module never imports a higher one:
+//!
+//! ```text
+//! mesh → mass, hull → pose → planar, tip → transfer, plan → margin → batch, sweep → report
+//! ```
+//!
+//! | module | concept |
+//! |---|---|
+//! | [`tolerance`] | the one struct of numerical tolerances |
+//! | [`mesh`] | reading STL/OBJ/OFF/PLY, welding, validating closed solids |
+//! | [`shapes`] | the bundled parts with known answers, and their generator |
+//! | [`mass`] | volume, centre of mass, inertia |
+//! | [`hull`] | the convex hull as a polyhedron of merged planar faces |
+//! | [`pose`] | stable resting faces, table frames, quasi-static rolling, pose probabilities |
+//! | [`planar`] | push and squeeze functions of a resting face, the paper's φ angles and Lemma |
+//! | [`part`] | one part taken from a file through every stage |
+//!
+//! Reference: *A New Practical Strategy to Localize a 3D Object without Sensors* (the "paper"; a copy
+//! lives in `../shared/reference/`).
+
+pub mod hull;
+pub mod mass;
+pub mod mesh;
+pub mod part;
+pub mod planar;
+pub mod pose;
+pub mod shapes;
+pub mod tolerance;
+
+pub use tolerance::Tolerances;
