@@ -1,1 +1,647 @@
-//! (being written)
+//! The convex hull of a part as a polyhedron of **merged planar polygon faces**.
+//!
+//! A part resting on a table touches it with its convex hull, so every mechanical question in this
+//! crate (stable faces, push functions, tipping) is asked of the hull. The triangles come from
+//! parry3d-f64's `try_convex_hull` (the f64 build: the f32 build merges facets whose normals differ by
+//! up to ~1.5°, which collapses a 256-segment cylinder into four faces). Coplanar hull triangles are
+//! then merged into polygon faces under explicit tolerances
+//! ([`Tolerances::coplanar_distance`], [`Tolerances::coplanar_angle`]):
+//!
+//! 1. triangles are taken as seeds in decreasing order of area;
+//! 2. a seed grows over neighbouring triangles whose vertices all lie within
+//!    `coplanar_distance × diagonal` of the **seed's** plane and whose normal is within
+//!    `coplanar_angle` of the seed's normal (measuring against the seed, not the growing average,
+//!    keeps a finely tessellated curved surface from chaining into one face);
+//! 3. the face normal is the area-weighted mean of its triangles' normals, its plane passes through
+//!    the area centroid;
+//! 4. the boundary loop is walked counter-clockwise seen from outside, and boundary vertices that are
+//!    collinear with their neighbours (within [`Tolerances::collinear_distance`]) and border the same
+//!    neighbouring face on both sides are dropped.
+//!
+//! Each [`Face`] knows the face across each of its edges, so the polyhedron is a complete
+//! face-adjacency structure. A flat or degenerate point set is a [`HullError`], never a silent
+//! zero-volume hull.
+
+use std::collections::HashMap;
+
+use nalgebra::{Point3, Vector3};
+use serde::Serialize;
+use thiserror::Error;
+
+use crate::tolerance::Tolerances;
+
+/// Index of a face of a [`Polyhedron`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(transparent)]
+pub struct FaceId(pub usize);
+
+/// One planar face of the hull.
+#[derive(Debug, Clone)]
+pub struct Face {
+    /// This face's index in [`Polyhedron::faces`].
+    pub id: FaceId,
+    /// Outward unit normal.
+    pub normal: Vector3<f64>,
+    /// Plane offset: the face lies in `normal · p = offset`.
+    pub offset: f64,
+    /// Vertex loop (indices into [`Polyhedron::vertices`]), counter-clockwise seen from outside.
+    pub vertices: Vec<usize>,
+    /// `neighbours[k]` is the face across the edge `vertices[k] → vertices[k + 1]`.
+    pub neighbours: Vec<FaceId>,
+    /// Area of the face polygon.
+    pub area: f64,
+}
+
+/// A convex polyhedron with merged planar faces.
+#[derive(Debug, Clone)]
+pub struct Polyhedron {
+    /// Hull vertices (only those used by some face).
+    pub vertices: Vec<Point3<f64>>,
+    /// Faces, ordered by decreasing area of their seed triangle.
+    pub faces: Vec<Face>,
+    /// Diagonal of the input points' bounding box: the length scale of the tolerances.
+    pub diagonal: f64,
+    /// Number of triangles parry returned before merging.
+    pub n_triangles: usize,
+    /// Volume enclosed by the hull.
+    pub volume: f64,
+}
+
+/// Why a hull could not be built.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum HullError {
+    /// Fewer than 4 input points, or some coordinate is NaN or infinite. Check the mesh.
+    #[error("convex hull needs at least 4 finite points, got {points} ({non_finite} non-finite)")]
+    TooFewPoints {
+        /// Number of points given.
+        points: usize,
+        /// How many of them had a NaN or infinite coordinate.
+        non_finite: usize,
+    },
+    /// The points are (nearly) coplanar: the hull has no volume to rest on.
+    #[error(
+        "flat hull: thickness {thickness:.3e} is below {limit:.3e} (coplanar_distance × diagonal {diagonal:.3e})"
+    )]
+    Flat {
+        /// Estimated thickness 2·volume/area of the hull.
+        thickness: f64,
+        /// Threshold it was compared with.
+        limit: f64,
+        /// Bounding-box diagonal of the points.
+        diagonal: f64,
+    },
+    /// parry's hull algorithm failed on this input (degenerate or numerically hard point set).
+    #[error("convex hull failed: {0}")]
+    Parry(String),
+    /// The merged faces do not form a closed polyhedron: the merging tolerances are too loose for
+    /// this part (a face grew into a non-disc region).
+    #[error("face merging produced an invalid face around hull vertex {vertex}: {detail}; tighten coplanar tolerances")]
+    BadMerge {
+        /// A hull vertex where the problem shows.
+        vertex: usize,
+        /// What went wrong.
+        detail: String,
+    },
+}
+
+impl HullError {
+    /// Stable snake_case name of the error, for JSON documents.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            HullError::TooFewPoints { .. } => "too_few_points",
+            HullError::Flat { .. } => "flat_hull",
+            HullError::Parry(_) => "hull_failed",
+            HullError::BadMerge { .. } => "hull_merge",
+        }
+    }
+}
+
+impl Polyhedron {
+    /// The face with this id.
+    pub fn face(&self, id: FaceId) -> &Face {
+        &self.faces[id.0]
+    }
+
+    /// Height of `point` above the plane of `face` measured inward (positive inside the hull).
+    pub fn depth_below(&self, face: FaceId, point: &Point3<f64>) -> f64 {
+        let f = self.face(face);
+        f.offset - f.normal.dot(&point.coords)
+    }
+
+    /// Support value of the hull in direction `d` about `origin`: `max_v (v − origin)·d`.
+    pub fn support(&self, origin: &Point3<f64>, d: &Vector3<f64>) -> f64 {
+        self.vertices
+            .iter()
+            .map(|v| (v - origin).dot(d))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Whether `point` lies inside the hull or within `slack` of it.
+    pub fn contains(&self, point: &Point3<f64>, slack: f64) -> bool {
+        self.faces
+            .iter()
+            .all(|f| f.normal.dot(&point.coords) <= f.offset + slack)
+    }
+
+    /// For each hull vertex, the faces that contain it, in counter-clockwise order seen from
+    /// outside the vertex (the order of the vertex's region on the Gauss sphere).
+    pub fn vertex_faces(&self) -> Vec<Vec<FaceId>> {
+        // Around vertex v, face f contains the edge (prev → v) and (v → next); the face across
+        // (v → next) is the next face clockwise... walking "across the incoming edge" instead gives
+        // the counter-clockwise order seen from outside.
+        let mut incoming: HashMap<(usize, usize), FaceId> = HashMap::new();
+        for f in &self.faces {
+            let m = f.vertices.len();
+            for k in 0..m {
+                incoming.insert((f.vertices[k], f.id.0), f.neighbours[(k + m - 1) % m]);
+            }
+        }
+        let mut first: Vec<Option<FaceId>> = vec![None; self.vertices.len()];
+        for f in &self.faces {
+            for &v in &f.vertices {
+                first[v].get_or_insert(f.id);
+            }
+        }
+        first
+            .iter()
+            .enumerate()
+            .map(|(v, start)| {
+                let Some(start) = *start else {
+                    return Vec::new();
+                };
+                let mut ring = vec![start];
+                let mut cur = start;
+                while let Some(&next) = incoming.get(&(v, cur.0)) {
+                    if next == start || ring.len() > self.faces.len() {
+                        break;
+                    }
+                    ring.push(next);
+                    cur = next;
+                }
+                ring
+            })
+            .collect()
+    }
+}
+
+/// Computes the convex hull of `points` and merges coplanar triangles into polygon faces.
+///
+/// # Arguments
+/// * `points` — any point cloud (typically a mesh's vertices); duplicates are harmless.
+/// * `tol` — merging tolerances, relative to the points' bounding-box diagonal.
+///
+/// # Returns
+/// The polyhedron, or a [`HullError`] for fewer than four finite points, a flat point set, or a
+/// failure inside parry.
+///
+/// # Complexity
+/// O(n log n) for the hull (parry) plus O(t log t) for merging its t triangles.
+///
+/// # Example
+/// ```
+/// use nalgebra::Point3;
+/// use sensorless::{hull::convex_hull, Tolerances};
+/// let mut pts = Vec::new();
+/// for x in [0.0, 1.0] { for y in [0.0, 1.0] { for z in [0.0, 1.0] { pts.push(Point3::new(x, y, z)); } } }
+/// let cube = convex_hull(&pts, &Tolerances::default()).unwrap();
+/// assert_eq!(cube.faces.len(), 6);
+/// assert!(cube.faces.iter().all(|f| f.vertices.len() == 4));
+/// ```
+pub fn convex_hull(points: &[Point3<f64>], tol: &Tolerances) -> Result<Polyhedron, HullError> {
+    let non_finite = points
+        .iter()
+        .filter(|p| !p.coords.iter().all(|c| c.is_finite()))
+        .count();
+    if points.len() < 4 || non_finite > 0 {
+        return Err(HullError::TooFewPoints {
+            points: points.len(),
+            non_finite,
+        });
+    }
+    let diagonal = bounding_diagonal(points);
+    let input: Vec<parry3d_f64::math::Vector> = points
+        .iter()
+        .map(|p| parry3d_f64::math::Vector::new(p.x, p.y, p.z))
+        .collect();
+    // parry can panic deep inside on pathological input; a panic here must become an error.
+    let hull = std::panic::catch_unwind(|| parry3d_f64::transformation::try_convex_hull(&input))
+        .map_err(|_| HullError::Parry("panic inside parry's convex hull".into()))?
+        .map_err(|e| HullError::Parry(e.to_string()))?;
+    let (hv, ht) = hull;
+    let verts: Vec<Point3<f64>> = hv.iter().map(|v| Point3::new(v.x, v.y, v.z)).collect();
+    let tris: Vec<[usize; 3]> = ht
+        .iter()
+        .map(|t| [t[0] as usize, t[1] as usize, t[2] as usize])
+        .collect();
+    if tris.len() < 4 {
+        return Err(HullError::Flat {
+            thickness: 0.0,
+            limit: tol.coplanar_distance * diagonal,
+            diagonal,
+        });
+    }
+    let (volume, area) = volume_and_area(&verts, &tris);
+    let thickness = 2.0 * volume / area.max(f64::MIN_POSITIVE);
+    let limit = tol.coplanar_distance * diagonal;
+    if !(thickness > limit) {
+        return Err(HullError::Flat {
+            thickness,
+            limit,
+            diagonal,
+        });
+    }
+    merge_faces(&verts, &tris, diagonal, volume, tol)
+}
+
+fn bounding_diagonal(points: &[Point3<f64>]) -> f64 {
+    let mut lo = points[0].coords;
+    let mut hi = points[0].coords;
+    for p in points {
+        lo = lo.inf(&p.coords);
+        hi = hi.sup(&p.coords);
+    }
+    (hi - lo).norm()
+}
+
+fn volume_and_area(verts: &[Point3<f64>], tris: &[[usize; 3]]) -> (f64, f64) {
+    let o = verts[0];
+    let mut vol = 0.0;
+    let mut area = 0.0;
+    for t in tris {
+        let (a, b, c) = (verts[t[0]] - o, verts[t[1]] - o, verts[t[2]] - o);
+        vol += a.dot(&b.cross(&c)) / 6.0;
+        area += (b - a).cross(&(c - a)).norm() / 2.0;
+    }
+    (vol, area)
+}
+
+/// Region-grows coplanar triangles into faces and walks each face's boundary.
+fn merge_faces(
+    verts: &[Point3<f64>],
+    tris: &[[usize; 3]],
+    diagonal: f64,
+    volume: f64,
+    tol: &Tolerances,
+) -> Result<Polyhedron, HullError> {
+    let n = tris.len();
+    // Directed edge → triangle that owns it.
+    let mut owner: HashMap<(usize, usize), usize> = HashMap::with_capacity(3 * n);
+    for (i, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            if owner.insert((t[k], t[(k + 1) % 3]), i).is_some() {
+                return Err(HullError::Parry(format!(
+                    "hull triangles are not a manifold: edge ({}, {}) used twice",
+                    t[k],
+                    t[(k + 1) % 3]
+                )));
+            }
+        }
+    }
+    let twin = |a: usize, b: usize| -> Result<usize, HullError> {
+        owner
+            .get(&(b, a))
+            .copied()
+            .ok_or_else(|| HullError::Parry(format!("hull is not closed at edge ({a}, {b})")))
+    };
+    let cross: Vec<Vector3<f64>> = tris
+        .iter()
+        .map(|t| (verts[t[1]] - verts[t[0]]).cross(&(verts[t[2]] - verts[t[0]])))
+        .collect();
+    let areas: Vec<f64> = cross.iter().map(|c| c.norm() / 2.0).collect();
+    let dist_tol = tol.coplanar_distance * diagonal;
+    // A sliver's normal is noise; it joins a face on the distance test alone.
+    let sliver = |i: usize| areas[i] <= (dist_tol * diagonal).max(f64::MIN_POSITIVE);
+    let cos_tol = tol.coplanar_angle.cos();
+
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| areas[b].total_cmp(&areas[a]).then(a.cmp(&b)));
+    let mut region = vec![usize::MAX; n];
+    let mut regions: Vec<Vec<usize>> = Vec::new();
+    for &seed in &order {
+        if region[seed] != usize::MAX {
+            continue;
+        }
+        let r = regions.len();
+        let n0 = cross[seed] / cross[seed].norm().max(f64::MIN_POSITIVE);
+        let d0 = n0.dot(&verts[tris[seed][0]].coords);
+        let mut members = vec![seed];
+        region[seed] = r;
+        let mut stack = vec![seed];
+        while let Some(t) = stack.pop() {
+            for k in 0..3 {
+                let u = twin(tris[t][k], tris[t][(k + 1) % 3])?;
+                if region[u] != usize::MAX {
+                    continue;
+                }
+                let near = tris[u]
+                    .iter()
+                    .all(|&v| (n0.dot(&verts[v].coords) - d0).abs() <= dist_tol);
+                let aligned = sliver(u) || cross[u].dot(&n0) >= cos_tol * 2.0 * areas[u];
+                if near && aligned && !sliver(seed) {
+                    region[u] = r;
+                    members.push(u);
+                    stack.push(u);
+                }
+            }
+        }
+        regions.push(members);
+    }
+
+    // Face planes and boundary loops.
+    let mut faces = Vec::with_capacity(regions.len());
+    for (r, members) in regions.iter().enumerate() {
+        let mut nsum = Vector3::zeros();
+        let mut csum = Vector3::zeros();
+        let mut asum = 0.0;
+        for &t in members {
+            nsum += cross[t];
+            let c =
+                (verts[tris[t][0]].coords + verts[tris[t][1]].coords + verts[tris[t][2]].coords)
+                    / 3.0;
+            csum += c * areas[t];
+            asum += areas[t];
+        }
+        let normal = nsum.normalize();
+        let centroid = csum / asum.max(f64::MIN_POSITIVE);
+        // Boundary: directed edges whose twin lies in another region.
+        let mut next: HashMap<usize, (usize, usize)> = HashMap::new();
+        for &t in members {
+            for k in 0..3 {
+                let (a, b) = (tris[t][k], tris[t][(k + 1) % 3]);
+                let u = twin(a, b)?;
+                if region[u] != r {
+                    if next.insert(a, (b, region[u])).is_some() {
+                        return Err(HullError::BadMerge {
+                            vertex: a,
+                            detail: "face boundary passes twice through this vertex".into(),
+                        });
+                    }
+                }
+            }
+        }
+        let Some(&start) = next.keys().min() else {
+            return Err(HullError::BadMerge {
+                vertex: tris[members[0]][0],
+                detail: "face has no boundary".into(),
+            });
+        };
+        let mut loop_v = Vec::with_capacity(next.len());
+        let mut loop_r = Vec::with_capacity(next.len());
+        let mut cur = start;
+        loop {
+            let (b, other) = next[&cur];
+            loop_v.push(cur);
+            loop_r.push(other);
+            cur = b;
+            if cur == start {
+                break;
+            }
+            if loop_v.len() > next.len() {
+                return Err(HullError::BadMerge {
+                    vertex: cur,
+                    detail: "face boundary does not close".into(),
+                });
+            }
+        }
+        if loop_v.len() != next.len() {
+            return Err(HullError::BadMerge {
+                vertex: start,
+                detail: format!(
+                    "face boundary has {} edges in more than one loop",
+                    next.len()
+                ),
+            });
+        }
+        drop_collinear(
+            &mut loop_v,
+            &mut loop_r,
+            verts,
+            tol.collinear_distance * diagonal,
+        );
+        faces.push((normal, normal.dot(&centroid), loop_v, loop_r, asum));
+    }
+
+    // Keep only vertices that some face uses; renumber them in first-use order.
+    let mut remap = vec![usize::MAX; verts.len()];
+    let mut kept = Vec::new();
+    for f in &faces {
+        for &v in &f.2 {
+            if remap[v] == usize::MAX {
+                remap[v] = kept.len();
+                kept.push(verts[v]);
+            }
+        }
+    }
+    let faces = faces
+        .into_iter()
+        .enumerate()
+        .map(|(i, (normal, offset, lv, lr, area))| Face {
+            id: FaceId(i),
+            normal,
+            offset,
+            vertices: lv.iter().map(|&v| remap[v]).collect(),
+            neighbours: lr.into_iter().map(FaceId).collect(),
+            area,
+        })
+        .collect();
+    Ok(Polyhedron {
+        vertices: kept,
+        faces,
+        diagonal,
+        n_triangles: n,
+        volume,
+    })
+}
+
+/// Drops loop vertices lying on the segment between their neighbours when both incident boundary
+/// edges border the same face (a vertex where three faces meet is a real corner and stays).
+fn drop_collinear(
+    loop_v: &mut Vec<usize>,
+    loop_r: &mut Vec<usize>,
+    verts: &[Point3<f64>],
+    limit: f64,
+) {
+    let mut changed = true;
+    while changed && loop_v.len() > 3 {
+        changed = false;
+        let m = loop_v.len();
+        for k in 0..m {
+            let prev = (k + m - 1) % m;
+            let (a, b, c) = (
+                verts[loop_v[prev]],
+                verts[loop_v[k]],
+                verts[loop_v[(k + 1) % m]],
+            );
+            let ac = c - a;
+            let len = ac.norm();
+            if len == 0.0 {
+                continue;
+            }
+            let off = (b - a).cross(&ac).norm() / len;
+            if off <= limit && loop_r[prev] == loop_r[k] {
+                // Edge prev→k and k→k+1 merge into prev→k+1, bordering the same face.
+                loop_v.remove(k);
+                loop_r.remove(k);
+                changed = true;
+                break;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn box_points(a: f64, b: f64, c: f64) -> Vec<Point3<f64>> {
+        let mut p = Vec::new();
+        for x in [0.0, a] {
+            for y in [0.0, b] {
+                for z in [0.0, c] {
+                    p.push(Point3::new(x, y, z));
+                }
+            }
+        }
+        p
+    }
+
+    fn check_topology(h: &Polyhedron) {
+        // Every directed edge has its reverse in the neighbour face, pointing back.
+        let mut edges = HashMap::new();
+        for f in &h.faces {
+            let m = f.vertices.len();
+            for k in 0..m {
+                edges.insert(
+                    (f.vertices[k], f.vertices[(k + 1) % m]),
+                    (f.id, f.neighbours[k]),
+                );
+            }
+        }
+        for (&(a, b), &(fid, nb)) in &edges {
+            let &(back, nb2) = edges.get(&(b, a)).expect("twin edge");
+            assert_eq!(back, nb);
+            assert_eq!(nb2, fid);
+        }
+        // Euler: V − E + F = 2.
+        assert_eq!(
+            h.vertices.len() as i64 - (edges.len() / 2) as i64 + h.faces.len() as i64,
+            2
+        );
+    }
+
+    #[test]
+    fn box_has_six_rectangles() {
+        let h = convex_hull(&box_points(1.0, 2.0, 3.0), &Tolerances::default()).unwrap();
+        assert_eq!(h.faces.len(), 6);
+        check_topology(&h);
+        let mut areas: Vec<f64> = h.faces.iter().map(|f| f.area).collect();
+        areas.sort_by(f64::total_cmp);
+        for (got, want) in areas.iter().zip([2.0, 2.0, 3.0, 3.0, 6.0, 6.0]) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+        assert!((h.volume - 6.0).abs() < 1e-12);
+        for f in &h.faces {
+            // Counter-clockwise seen from outside: the loop's area vector points along the normal.
+            let mut s = Vector3::zeros();
+            for k in 0..f.vertices.len() {
+                let p = h.vertices[f.vertices[k]].coords;
+                let q = h.vertices[f.vertices[(k + 1) % f.vertices.len()]].coords;
+                s += p.cross(&q);
+            }
+            assert!(s.dot(&f.normal) > 0.0);
+            assert!((s.norm() / 2.0 - f.area).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn subdivided_cube_face_points_are_merged_and_collinear_points_dropped() {
+        let mut p = box_points(2.0, 2.0, 2.0);
+        // Points in the middle of faces and edges.
+        p.push(Point3::new(1.0, 1.0, 0.0));
+        p.push(Point3::new(1.0, 0.0, 0.0));
+        p.push(Point3::new(2.0, 1.0, 2.0));
+        let h = convex_hull(&p, &Tolerances::default()).unwrap();
+        assert_eq!(h.faces.len(), 6);
+        assert!(h.faces.iter().all(|f| f.vertices.len() == 4));
+        check_topology(&h);
+    }
+
+    #[test]
+    fn cylinder_keeps_its_256_sides() {
+        let mut p = Vec::new();
+        for k in 0..256 {
+            let t = k as f64 * std::f64::consts::TAU / 256.0;
+            p.push(Point3::new(t.cos(), t.sin(), 0.0));
+            p.push(Point3::new(t.cos(), t.sin(), 0.5));
+        }
+        let h = convex_hull(&p, &Tolerances::default()).unwrap();
+        assert_eq!(h.faces.len(), 258);
+        check_topology(&h);
+        let caps = h.faces.iter().filter(|f| f.vertices.len() == 256).count();
+        assert_eq!(caps, 2);
+    }
+
+    #[test]
+    fn flat_points_are_an_error() {
+        let p: Vec<_> = (0..10)
+            .map(|i| Point3::new(i as f64, (i * i) as f64 % 7.0, 0.0))
+            .collect();
+        let e = convex_hull(&p, &Tolerances::default()).unwrap_err();
+        assert!(
+            matches!(e, HullError::Flat { .. } | HullError::Parry(_)),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn nan_and_too_few_points_are_errors() {
+        let e = convex_hull(&[Point3::origin(); 3], &Tolerances::default()).unwrap_err();
+        assert_eq!(e.kind(), "too_few_points");
+        let mut p = box_points(1.0, 1.0, 1.0);
+        p[3].x = f64::NAN;
+        let e = convex_hull(&p, &Tolerances::default()).unwrap_err();
+        assert!(matches!(e, HullError::TooFewPoints { non_finite: 1, .. }));
+    }
+
+    #[test]
+    fn vertex_rings_have_three_faces_on_a_box() {
+        let h = convex_hull(&box_points(1.0, 2.0, 3.0), &Tolerances::default()).unwrap();
+        let rings = h.vertex_faces();
+        assert!(rings.iter().all(|r| r.len() == 3));
+        // Counter-clockwise seen from outside: (n0 × n1) · n2 > 0 for consecutive normals.
+        for r in rings {
+            let (a, b, c) = (
+                h.face(r[0]).normal,
+                h.face(r[1]).normal,
+                h.face(r[2]).normal,
+            );
+            assert!(a.cross(&b).dot(&c) > 0.0);
+        }
+    }
+
+    #[test]
+    fn warped_face_splits_under_strict_tolerance_and_merges_under_loose() {
+        // The lattice hexahedron of ../shared/reference/hexahedron.md: face S4 is warped by 0.055.
+        let p = [
+            (0.0, 0.0, 0.0),
+            (10.0, 0.0, 0.0),
+            (9.0, 4.0, 0.0),
+            (2.0, 5.0, 0.0),
+            (3.0, 1.0, 4.0),
+            (8.0, 1.0, 4.0),
+            (7.375, 3.5, 4.0),
+            (4.161, 3.9025, 4.0),
+        ]
+        .map(|(x, y, z)| Point3::new(x, y, z));
+        let strict = convex_hull(&p, &Tolerances::default()).unwrap();
+        assert_eq!(strict.faces.len(), 7);
+        let loose = Tolerances {
+            coplanar_distance: 0.01,
+            coplanar_angle: 0.03,
+            ..Tolerances::default()
+        };
+        let merged = convex_hull(&p, &loose).unwrap();
+        assert_eq!(merged.faces.len(), 6);
+        check_topology(&merged);
+    }
+}

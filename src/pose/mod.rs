@@ -1,1 +1,289 @@
-//! (being written)
+//! Stable resting poses of a part on a horizontal table.
+//!
+//! A part at rest on a table rests on a face of its convex hull. Hull face F is a **stable resting
+//! face** iff the centre of mass projects strictly inside F (Goldberg et al. 1999, the paper's §I,
+//! ref. [13]). Where the projection lies within [`Tolerances::marginal`] × diagonal of an edge the
+//! face is **marginal**: reported as such, never silently counted as stable or unstable.
+//!
+//! # The table frame of a face
+//! With the part resting on face F (outward normal n), the table frame has
+//! * z up, that is z = −n, and the face on z = 0;
+//! * origin at O, the projection of the centre of mass onto the table;
+//! * x along the projection onto the table of the **first part axis among (x, y, z) with
+//!   |axis · n| < 0.9** (so the projection has length > 0.43 and the choice never flips with
+//!   rounding); y = z × x.
+//!
+//! Seen from above the face polygon is listed counter-clockwise, starting at the vertex of smallest
+//! polar angle about O in [0, 2π). Edge k joins polygon vertices k and k + 1.
+//!
+//! Submodules: [`rolling`] (quasi-static rolling, the steepest descent of the centre of mass used by
+//! both estimators and by tipping), [`solid_angle`] and [`gauss_map`] (pose probabilities).
+
+use nalgebra::{Matrix3, Point2, Point3, Rotation3, Vector2, Vector3};
+use serde::Serialize;
+
+use crate::hull::{FaceId, Polyhedron};
+use crate::tolerance::Tolerances;
+
+pub mod rolling;
+
+/// How the centre of mass projects onto a face.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stability {
+    /// Strictly inside, farther than the marginal band from every edge.
+    Stable,
+    /// Within the marginal band of an edge: the decision is left to the user.
+    Marginal,
+    /// Outside: the part rolls off this face.
+    Unstable,
+}
+
+/// A hull face seen in its table frame (see the module doc).
+#[derive(Debug, Clone, Serialize)]
+pub struct RestingFace {
+    /// The hull face the part rests on.
+    pub face: FaceId,
+    /// Outward normal of the face in the part frame.
+    pub normal: Vector3<f64>,
+    /// Rotation taking part-frame vectors to table-frame vectors.
+    pub rotation: Rotation3<f64>,
+    /// Height of the centre of mass above the table.
+    pub com_height: f64,
+    /// Face polygon in the table frame (z = 0 dropped), counter-clockwise seen from above, origin at
+    /// the projected centre of mass.
+    pub polygon: Vec<Point2<f64>>,
+    /// `hull_vertices[k]` is the hull vertex at `polygon[k]`.
+    pub hull_vertices: Vec<usize>,
+    /// `neighbours[k]` is the hull face across edge k (`polygon[k] → polygon[k + 1]`).
+    pub neighbours: Vec<FaceId>,
+    /// Signed distance from the projected centre of mass to each edge's line, positive inside.
+    pub edge_distances: Vec<f64>,
+    /// Whether the centre of mass projects inside.
+    pub stability: Stability,
+}
+
+impl RestingFace {
+    /// Number of edges (= vertices) of the polygon.
+    pub fn len(&self) -> usize {
+        self.polygon.len()
+    }
+
+    /// Always false: a face has at least three edges.
+    pub fn is_empty(&self) -> bool {
+        self.polygon.is_empty()
+    }
+
+    /// Stability margin: distance from the projected centre of mass to the nearest edge line
+    /// (negative when it projects outside).
+    pub fn stability_margin(&self) -> f64 {
+        self.edge_distances
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Transitional (tipping) angle about edge k: atan(d/h), the tilt at which the centre of mass
+    /// passes over the edge (the paper's §II.B).
+    pub fn tip_angle(&self, edge: usize) -> f64 {
+        self.edge_distances[edge].atan2(self.com_height)
+    }
+
+    /// Smallest tipping angle over the edges.
+    pub fn min_tip_angle(&self) -> f64 {
+        (0..self.len())
+            .map(|k| self.tip_angle(k))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Unit direction of edge k in the table frame.
+    pub fn edge_direction(&self, edge: usize) -> Vector2<f64> {
+        let a = self.polygon[edge];
+        let b = self.polygon[(edge + 1) % self.len()];
+        (b - a).normalize()
+    }
+
+    /// Maps a part-frame point into the table frame (z is the height above the table).
+    pub fn to_table(&self, com: &Point3<f64>, p: &Point3<f64>) -> Point3<f64> {
+        let q = self.rotation * (p - com);
+        Point3::new(q.x, q.y, q.z + self.com_height)
+    }
+}
+
+/// The table-frame x axis for a face with outward normal `n` (see the module doc).
+pub fn table_x_axis(n: &Vector3<f64>) -> Vector3<f64> {
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let up = -n;
+    let e = axes
+        .into_iter()
+        .find(|e| e.dot(n).abs() < 0.9)
+        .expect("|n·e| ≥ 0.9 holds for at most one axis of a unit vector");
+    (e - up * e.dot(&up)).normalize()
+}
+
+/// Expresses hull face `face` in its table frame and classifies it.
+pub fn resting_face(
+    hull: &Polyhedron,
+    com: &Point3<f64>,
+    face: FaceId,
+    tol: &Tolerances,
+) -> RestingFace {
+    let f = hull.face(face);
+    let n = f.normal;
+    let z = -n;
+    let x = table_x_axis(&n);
+    let y = z.cross(&x);
+    let rotation = Rotation3::from_matrix_unchecked(Matrix3::from_rows(&[
+        x.transpose(),
+        y.transpose(),
+        z.transpose(),
+    ]));
+    let com_height = f.offset - n.dot(&com.coords);
+    // Outside-counter-clockwise is clockwise seen from above: reverse the loop.
+    let m = f.vertices.len();
+    let mut pts: Vec<(Point2<f64>, usize, FaceId)> = (0..m)
+        .map(|i| {
+            let k = m - 1 - i;
+            let v = f.vertices[k];
+            let q = rotation * (hull.vertices[v] - com);
+            // Reversed edge k → k+1 in the table is face edge (k−1 → k) reversed.
+            (Point2::new(q.x, q.y), v, f.neighbours[(k + m - 1) % m])
+        })
+        .collect();
+    let start = (0..m)
+        .min_by(|&a, &b| {
+            polar(&pts[a].0)
+                .total_cmp(&polar(&pts[b].0))
+                .then(a.cmp(&b))
+        })
+        .unwrap_or(0);
+    pts.rotate_left(start);
+    let polygon: Vec<Point2<f64>> = pts.iter().map(|p| p.0).collect();
+    let edge_distances: Vec<f64> = (0..m)
+        .map(|k| {
+            let a = polygon[k];
+            let b = polygon[(k + 1) % m];
+            let e = b - a;
+            // Inward normal of a counter-clockwise polygon is the edge rotated left.
+            (Vector2::new(-e.y, e.x) / e.norm()).dot(&(Point2::origin() - a))
+        })
+        .collect();
+    let band = tol.marginal * hull.diagonal;
+    let min_d = edge_distances.iter().copied().fold(f64::INFINITY, f64::min);
+    let stability = if min_d > band {
+        Stability::Stable
+    } else if min_d >= -band {
+        Stability::Marginal
+    } else {
+        Stability::Unstable
+    };
+    RestingFace {
+        face,
+        normal: n,
+        rotation,
+        com_height,
+        hull_vertices: pts.iter().map(|p| p.1).collect(),
+        neighbours: pts.iter().map(|p| p.2).collect(),
+        polygon,
+        edge_distances,
+        stability,
+    }
+}
+
+fn polar(p: &Point2<f64>) -> f64 {
+    let a = p.y.atan2(p.x);
+    if a < 0.0 {
+        a + std::f64::consts::TAU
+    } else {
+        a
+    }
+}
+
+/// Every hull face in its table frame, indexed by face id.
+pub fn resting_faces(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) -> Vec<RestingFace> {
+    hull.faces
+        .iter()
+        .map(|f| resting_face(hull, com, f.id, tol))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hull::convex_hull;
+
+    fn box_hull(a: f64, b: f64, c: f64) -> Polyhedron {
+        let mut p = Vec::new();
+        for x in [0.0, a] {
+            for y in [0.0, b] {
+                for z in [0.0, c] {
+                    p.push(Point3::new(x, y, z));
+                }
+            }
+        }
+        convex_hull(&p, &Tolerances::default()).unwrap()
+    }
+
+    #[test]
+    fn box_faces_are_stable_with_hand_derived_frames() {
+        let (a, b, c) = (1.0, 2.0, 3.0);
+        let h = box_hull(a, b, c);
+        let com = Point3::new(a / 2.0, b / 2.0, c / 2.0);
+        let faces = resting_faces(&h, &com, &Tolerances::default());
+        for rf in &faces {
+            assert_eq!(rf.stability, Stability::Stable);
+            // The face lies on z = 0 and the COM above it at the half-extent along the normal.
+            let ext = Vector3::new(a, b, c).dot(&rf.normal.abs()) / 2.0;
+            assert!((rf.com_height - ext).abs() < 1e-12);
+            for &v in &rf.hull_vertices {
+                assert!(rf.to_table(&com, &h.vertices[v]).z.abs() < 1e-12);
+            }
+            // Counter-clockwise seen from above: positive signed area.
+            let m = rf.len();
+            let area: f64 = (0..m)
+                .map(|k| {
+                    let (p, q) = (rf.polygon[k], rf.polygon[(k + 1) % m]);
+                    p.x * q.y - p.y * q.x
+                })
+                .sum::<f64>()
+                / 2.0;
+            assert!((area - h.face(rf.face).area).abs() < 1e-12);
+            // Margin = half the smaller in-plane extent; tip angle atan(margin / height).
+            let mut inplane: Vec<f64> = [a, b, c]
+                .iter()
+                .zip(rf.normal.iter())
+                .filter(|(_, n)| n.abs() < 0.5)
+                .map(|(e, _)| e / 2.0)
+                .collect();
+            inplane.sort_by(f64::total_cmp);
+            assert!((rf.stability_margin() - inplane[0]).abs() < 1e-12);
+            assert!((rf.min_tip_angle() - (inplane[0] / ext).atan()).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn com_outside_and_on_edge_are_classified() {
+        let h = box_hull(1.0, 1.0, 1.0);
+        let tol = Tolerances::default();
+        // COM exactly above the edge x = 1 of the bottom face: marginal there.
+        let com = Point3::new(1.0, 0.5, 0.5);
+        let bottom = h.faces.iter().find(|f| f.normal.z < -0.5).unwrap().id;
+        assert_eq!(
+            resting_face(&h, &com, bottom, &tol).stability,
+            Stability::Marginal
+        );
+        let com = Point3::new(1.2, 0.5, 0.5);
+        assert_eq!(
+            resting_face(&h, &com, bottom, &tol).stability,
+            Stability::Unstable
+        );
+    }
+
+    #[test]
+    fn x_axis_choice_is_the_documented_one() {
+        // Bottom face of a box: normal −z, x axis = part x.
+        assert!((table_x_axis(&-Vector3::z()) - Vector3::x()).norm() < 1e-15);
+        // Face with normal +x: part x is excluded (|x·n| = 1), so part y projected.
+        assert!((table_x_axis(&Vector3::x()) - Vector3::y()).norm() < 1e-15);
+    }
+}

@@ -1,0 +1,511 @@
+//! Quasi-static rolling: where a part released in some orientation comes to rest.
+//!
+//! Let d be the part-frame unit vector pointing straight down. The height of the centre of mass c
+//! above the table is the hull's support function about c, h(d) = max_v (v − c)·d. Quasi-static
+//! rolling (no inertia, no bouncing, no sliding on the table) is the **steepest descent of h on the
+//! sphere of down directions** (Baktash et al., "Putting rigid bodies to rest", SIGGRAPH 2025). The
+//! sphere is partitioned by the Gauss map of the hull: one spherical polygon per hull vertex (where
+//! that vertex touches the table), one great-circle arc per hull edge, one point per face normal.
+//! On that partition the descent is piecewise exact and is traced here in closed form:
+//!
+//! * **on a face normal** n_F (the part rests on face F): if the centre of mass projects strictly
+//!   inside F the part is at rest. Otherwise the steepest descent moves towards the point q of F
+//!   nearest to the projected centre of mass: if q lies inside an edge the part **rolls about that
+//!   edge** onto the face across it; if q is a vertex the part **pivots on that vertex**. (This is
+//!   the rule of the quasi-static estimator of Goldberg, Mirtich et al. 1999: an unstable face hands
+//!   its probability to the face it rolls to.)
+//! * **pivoting on vertex v** (d inside v's region): h = (v − c)·d, and d follows the great circle
+//!   away from (v − c) until it reaches the arc of an incident edge (v, w). There the part either
+//!   **crosses** into w's region (pivoting on w) — exactly when (w − v)·(w − c) < 0, i.e. the centre
+//!   of mass projects onto the edge's line beyond w — or **rolls about the edge** (v, w), sliding
+//!   along its arc downhill to one of the two faces sharing the edge.
+//! * **rolling about edge (v, w)** ends on the face normal the descent direction points to.
+//!
+//! h strictly decreases along the trace, so it cannot revisit a state; a trace longer than the
+//! number of hull features is reported as a [`Rest::Cycle`] (only numerical trouble can cause one).
+//! Equilibria that are not minima — the centre of mass exactly above a vertex, above an edge, or on
+//! the boundary of a face (within the tolerances) — stop the trace as [`Rest::Marginal`]: which way
+//! the part falls is then decided by noise, and we say so instead of guessing.
+
+use nalgebra::{Point2, Point3, Vector3};
+use serde::Serialize;
+
+use super::{resting_faces, RestingFace, Stability};
+use crate::hull::{FaceId, Polyhedron};
+use crate::tolerance::Tolerances;
+
+/// Where a trace of quasi-static rolling stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Rest {
+    /// At rest on a stable face.
+    Face {
+        /// The face.
+        face: FaceId,
+    },
+    /// At an equilibrium that is not a minimum, or on a marginal face: the outcome is undecided.
+    Marginal {
+        /// What the part balances on.
+        on: Balance,
+    },
+    /// The trace did not terminate (numerical trouble).
+    Cycle,
+}
+
+/// An equilibrium the part can balance on without being at rest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(tag = "feature", rename_all = "snake_case")]
+pub enum Balance {
+    /// A face whose projected centre of mass lies on its boundary (within tolerance).
+    Face {
+        /// The face.
+        face: FaceId,
+    },
+    /// An edge with the centre of mass vertically above it.
+    Edge {
+        /// One end (hull vertex index).
+        a: usize,
+        /// The other end.
+        b: usize,
+    },
+    /// A vertex with the centre of mass vertically above it.
+    Vertex {
+        /// Hull vertex index.
+        vertex: usize,
+    },
+}
+
+/// One leg of a rolling trace: the part turned about a fixed horizontal axis so that its down
+/// direction moved along a great circle from the previous waypoint to `down`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Waypoint {
+    /// Part-frame down direction at the end of the leg.
+    pub down: Vector3<f64>,
+    /// Face the part rests on at this waypoint, if it is a face normal.
+    pub face: Option<FaceId>,
+}
+
+/// A complete trace of quasi-static rolling.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Descent {
+    /// Where it ended.
+    pub rest: Rest,
+    /// Down directions visited, starting with the initial one; consecutive waypoints are joined by
+    /// great-circle legs.
+    pub waypoints: Vec<Waypoint>,
+}
+
+/// Where a trace starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    /// Released resting on a hull face.
+    Face(FaceId),
+    /// Released with this part-frame down direction (need not be unit).
+    Direction(Vector3<f64>),
+}
+
+/// The hull, centre of mass and the per-face and per-vertex data the tracer needs, computed once.
+#[derive(Debug, Clone)]
+pub struct Landscape<'a> {
+    /// The hull.
+    pub hull: &'a Polyhedron,
+    /// The centre of mass.
+    pub com: Point3<f64>,
+    /// Every face in its table frame, indexed by face id.
+    pub faces: Vec<RestingFace>,
+    /// For each hull vertex: (other vertex, face left of v→w, face right of v→w) per incident edge.
+    pub vertex_edges: Vec<Vec<(usize, FaceId, FaceId)>>,
+    tol: Tolerances,
+}
+
+impl<'a> Landscape<'a> {
+    /// Prepares the tracer for `hull` with centre of mass `com`.
+    pub fn new(hull: &'a Polyhedron, com: Point3<f64>, tol: &Tolerances) -> Self {
+        let faces = resting_faces(hull, &com, tol);
+        let mut vertex_edges = vec![Vec::new(); hull.vertices.len()];
+        for f in &hull.faces {
+            let m = f.vertices.len();
+            for k in 0..m {
+                let (a, b) = (f.vertices[k], f.vertices[(k + 1) % m]);
+                // Face f is left of a→b seen from outside; the neighbour is right of it.
+                vertex_edges[a].push((b, f.id, f.neighbours[k]));
+            }
+        }
+        Landscape {
+            hull,
+            com,
+            faces,
+            vertex_edges,
+            tol: *tol,
+        }
+    }
+
+    /// The tolerances the landscape was built with.
+    pub fn tolerances(&self) -> &Tolerances {
+        &self.tol
+    }
+
+    /// Height of the centre of mass for down direction `d` (unit).
+    pub fn height(&self, d: &Vector3<f64>) -> f64 {
+        self.hull.support(&self.com, d)
+    }
+
+    /// Traces quasi-static rolling from `start` until the part rests.
+    pub fn descend(&self, start: Start) -> Descent {
+        let mut waypoints = Vec::new();
+        let mut state = match start {
+            Start::Face(f) => {
+                waypoints.push(Waypoint {
+                    down: self.hull.face(f).normal,
+                    face: Some(f),
+                });
+                State::Face(f)
+            }
+            Start::Direction(d) => {
+                let d = d.normalize();
+                waypoints.push(Waypoint {
+                    down: d,
+                    face: None,
+                });
+                State::Vertex {
+                    v: self.support_vertex(&d),
+                    d,
+                }
+            }
+        };
+        let limit = 4 * (self.hull.vertices.len() + self.hull.faces.len()) + 8;
+        for _ in 0..limit {
+            match self.step(state) {
+                Next::Done(rest) => return Descent { rest, waypoints },
+                Next::Move(next, waypoint) => {
+                    if let Some(w) = waypoint {
+                        waypoints.push(w);
+                    }
+                    state = next;
+                }
+            }
+        }
+        Descent {
+            rest: Rest::Cycle,
+            waypoints,
+        }
+    }
+
+    /// Hull vertex of largest support in direction `d` (lowest index among exact ties).
+    pub fn support_vertex(&self, d: &Vector3<f64>) -> usize {
+        let mut best = 0;
+        let mut best_h = f64::NEG_INFINITY;
+        for (i, v) in self.hull.vertices.iter().enumerate() {
+            let h = (v - self.com).dot(d);
+            if h > best_h {
+                best_h = h;
+                best = i;
+            }
+        }
+        best
+    }
+
+    fn length_tol(&self) -> f64 {
+        self.tol.marginal * self.hull.diagonal
+    }
+
+    fn step(&self, state: State) -> Next {
+        match state {
+            State::Face(f) => self.from_face(f),
+            State::Vertex { v, d } => self.from_vertex(v, d),
+            State::Arc {
+                v,
+                w,
+                left,
+                right,
+                d,
+            } => self.along_arc(v, w, left, right, d),
+        }
+    }
+
+    fn from_face(&self, f: FaceId) -> Next {
+        let rf = &self.faces[f.0];
+        match rf.stability {
+            Stability::Stable => return Next::Done(Rest::Face { face: f }),
+            Stability::Marginal => {
+                return Next::Done(Rest::Marginal {
+                    on: Balance::Face { face: f },
+                })
+            }
+            Stability::Unstable => {}
+        }
+        // Nearest point of the polygon to the projected centre of mass (the table-frame origin).
+        let m = rf.len();
+        let mut best = (f64::INFINITY, 0usize, 0.0f64);
+        for k in 0..m {
+            let a = rf.polygon[k];
+            let b = rf.polygon[(k + 1) % m];
+            let (dist, t) = point_segment(&Point2::origin(), &a, &b);
+            if dist < best.0 {
+                best = (dist, k, t);
+            }
+        }
+        let (_, k, t) = best;
+        let a = rf.polygon[k];
+        let b = rf.polygon[(k + 1) % m];
+        let along = t * (b - a).norm();
+        let len = (b - a).norm();
+        let lt = self.length_tol();
+        let d = self.hull.face(f).normal;
+        if along > lt && along < len - lt {
+            let to = rf.neighbours[k];
+            Next::Move(
+                State::Face(to),
+                Some(Waypoint {
+                    down: self.hull.face(to).normal,
+                    face: Some(to),
+                }),
+            )
+        } else {
+            let v = if along <= lt {
+                rf.hull_vertices[k]
+            } else {
+                rf.hull_vertices[(k + 1) % m]
+            };
+            Next::Move(State::Vertex { v, d }, None)
+        }
+    }
+
+    fn from_vertex(&self, v: usize, d: Vector3<f64>) -> Next {
+        let u = self.hull.vertices[v] - self.com;
+        let tangent = -(u - d * u.dot(&d));
+        if tangent.norm() <= self.length_tol() {
+            return Next::Done(Rest::Marginal {
+                on: Balance::Vertex { vertex: v },
+            });
+        }
+        let delta = tangent.normalize();
+        // Exit through the first incident edge plane (v − w)·d(t) = 0 crossed while decreasing.
+        let mut exit: Option<(f64, usize, FaceId, FaceId)> = None;
+        for &(w, left, right) in &self.vertex_edges[v] {
+            let g = self.hull.vertices[v] - self.hull.vertices[w];
+            let (a, b) = (g.dot(&d), g.dot(&delta));
+            let phi = b.atan2(a);
+            let mut t = phi + std::f64::consts::FRAC_PI_2;
+            while t <= 0.0 {
+                t += std::f64::consts::TAU;
+            }
+            while t > std::f64::consts::TAU {
+                t -= std::f64::consts::TAU;
+            }
+            // Starting on this edge's arc and moving into v's region is not an exit.
+            if t < self.tol.angle && b >= 0.0 {
+                t += std::f64::consts::PI;
+            }
+            if exit.is_none_or(|e| t < e.0) {
+                exit = Some((t, w, left, right));
+            }
+        }
+        let Some((t, w, left, right)) = exit else {
+            return Next::Done(Rest::Cycle);
+        };
+        let d1 = (d * t.cos() + delta * t.sin()).normalize();
+        let wp = Some(Waypoint {
+            down: d1,
+            face: None,
+        });
+        let pv = self.hull.vertices[v];
+        let pw = self.hull.vertices[w];
+        if (pw - pv).dot(&(pw - self.com)) < -self.length_tol() * (pw - pv).norm() {
+            Next::Move(State::Vertex { v: w, d: d1 }, wp)
+        } else {
+            Next::Move(
+                State::Arc {
+                    v,
+                    w,
+                    left,
+                    right,
+                    d: d1,
+                },
+                wp,
+            )
+        }
+    }
+
+    fn along_arc(&self, v: usize, w: usize, left: FaceId, right: FaceId, d: Vector3<f64>) -> Next {
+        let pv = self.hull.vertices[v];
+        let e = (self.hull.vertices[w] - pv).normalize();
+        let u = pv - self.com;
+        let t_arc = e.cross(&d);
+        let slope = u.dot(&t_arc);
+        // The centre of mass above the edge line: the top of the arc, not a resting place.
+        if slope.abs() <= self.length_tol() {
+            return Next::Done(Rest::Marginal {
+                on: Balance::Edge { a: v, b: w },
+            });
+        }
+        let delta = -t_arc * slope.signum();
+        let (nl, nr) = (self.hull.face(left).normal, self.hull.face(right).normal);
+        let to = if nl.dot(&delta) > nr.dot(&delta) {
+            left
+        } else {
+            right
+        };
+        Next::Move(
+            State::Face(to),
+            Some(Waypoint {
+                down: self.hull.face(to).normal,
+                face: Some(to),
+            }),
+        )
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+enum State {
+    Face(FaceId),
+    Vertex {
+        v: usize,
+        d: Vector3<f64>,
+    },
+    Arc {
+        v: usize,
+        w: usize,
+        left: FaceId,
+        right: FaceId,
+        d: Vector3<f64>,
+    },
+}
+
+enum Next {
+    Done(Rest),
+    Move(State, Option<Waypoint>),
+}
+
+/// Distance from `p` to segment `ab`, and the parameter t ∈ [0, 1] of the nearest point.
+fn point_segment(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> (f64, f64) {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((a + ab * t - p).norm(), t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hull::convex_hull;
+
+    fn hull_of(points: &[(f64, f64, f64)]) -> Polyhedron {
+        let p: Vec<_> = points
+            .iter()
+            .map(|&(x, y, z)| Point3::new(x, y, z))
+            .collect();
+        convex_hull(&p, &Tolerances::default()).unwrap()
+    }
+
+    fn face_with_normal(h: &Polyhedron, n: Vector3<f64>) -> FaceId {
+        h.faces
+            .iter()
+            .max_by(|a, b| a.normal.dot(&n).total_cmp(&b.normal.dot(&n)))
+            .unwrap()
+            .id
+    }
+
+    #[test]
+    fn stable_face_rests_immediately() {
+        let h = hull_of(&[
+            (0.0, 0.0, 0.0),
+            (1.0, 0.0, 0.0),
+            (0.0, 1.0, 0.0),
+            (1.0, 1.0, 0.0),
+            (0.0, 0.0, 1.0),
+            (1.0, 0.0, 1.0),
+            (0.0, 1.0, 1.0),
+            (1.0, 1.0, 1.0),
+        ]);
+        let land = Landscape::new(&h, Point3::new(0.5, 0.5, 0.5), &Tolerances::default());
+        for f in &h.faces {
+            assert_eq!(
+                land.descend(Start::Face(f.id)).rest,
+                Rest::Face { face: f.id }
+            );
+        }
+    }
+
+    #[test]
+    fn steep_wedge_has_four_stable_faces() {
+        // Base 1 (x) by 1 (y), height 4 (z); centroid (1/3, 1/2, 4/3). Base: x = 1/3 ∈ (0, 1).
+        // Back (x = 0): (y, z) = (1/2, 4/3) inside [0,1]×[0,4]. Ends: (x, z) = (1/3, 4/3) with
+        // x + z/4 = 2/3 < 1. Slope 4x + z = 4: the foot of the centroid is at x = 1/3 + 16/51 ∈ (0, 1).
+        let h = hull_of(&[
+            (0.0, 0.0, 0.0),
+            (1.0, 0.0, 0.0),
+            (0.0, 0.0, 4.0),
+            (0.0, 1.0, 0.0),
+            (1.0, 1.0, 0.0),
+            (0.0, 1.0, 4.0),
+        ]);
+        let land = Landscape::new(
+            &h,
+            Point3::new(1.0 / 3.0, 0.5, 4.0 / 3.0),
+            &Tolerances::default(),
+        );
+        assert_eq!(h.faces.len(), 5);
+        assert!(land.faces.iter().all(|f| f.stability == Stability::Stable));
+    }
+
+    #[test]
+    fn obtuse_prism_side_rolls_about_its_edge_onto_the_base() {
+        // Cross-section (0,0), (4,0), (5,1) in (x, z), extruded over y ∈ [0, 1]; centroid
+        // (3, 1/2, 1/3). On the short side (4,0)→(5,1) the centroid's foot has parameter
+        // ((3−4)·1 + (1/3)·1)/2 = −1/3 < 0: beyond the prism edge at (4, ·, 0), whose nearest
+        // point is inside that edge (y = 1/2), so the part rolls about it onto the base z = 0.
+        let h = hull_of(&[
+            (0.0, 0.0, 0.0),
+            (4.0, 0.0, 0.0),
+            (5.0, 0.0, 1.0),
+            (0.0, 1.0, 0.0),
+            (4.0, 1.0, 0.0),
+            (5.0, 1.0, 1.0),
+        ]);
+        let land = Landscape::new(&h, Point3::new(3.0, 0.5, 1.0 / 3.0), &Tolerances::default());
+        let side = face_with_normal(&h, Vector3::new(1.0, 0.0, -1.0).normalize());
+        let base = face_with_normal(&h, -Vector3::z());
+        assert_eq!(land.faces[side.0].stability, Stability::Unstable);
+        let trace = land.descend(Start::Face(side));
+        assert_eq!(trace.rest, Rest::Face { face: base });
+        assert_eq!(trace.waypoints.len(), 2);
+    }
+
+    #[test]
+    fn every_direction_comes_to_rest_on_a_stable_face_of_a_tetrahedron() {
+        let h = hull_of(&[
+            (0.0, 0.0, 0.0),
+            (1.0, 0.0, 0.0),
+            (0.2, 1.3, 0.0),
+            (0.3, 0.4, 2.0),
+        ]);
+        let com = Point3::new(1.5 / 4.0, 1.7 / 4.0, 0.5);
+        let land = Landscape::new(&h, com, &Tolerances::default());
+        let mut heights_drop = true;
+        for i in 0..200 {
+            let t = i as f64 * 0.7;
+            let d = Vector3::new(
+                t.cos() * (i as f64 * 0.31).sin(),
+                t.sin(),
+                (i as f64 * 0.13).cos(),
+            );
+            let trace = land.descend(Start::Direction(d));
+            match trace.rest {
+                Rest::Face { face } => assert_eq!(land.faces[face.0].stability, Stability::Stable),
+                other => panic!("direction {d:?} ended {other:?}"),
+            }
+            let hs: Vec<f64> = trace
+                .waypoints
+                .iter()
+                .map(|w| land.height(&w.down))
+                .collect();
+            heights_drop &= hs.windows(2).all(|w| w[1] <= w[0] + 1e-12);
+        }
+        assert!(heights_drop, "the centre of mass never rises along a trace");
+    }
+}
