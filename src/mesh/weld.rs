@@ -1,0 +1,249 @@
+//! Vertex welding: merging vertices closer than a distance, in O(n) expected time.
+//!
+//! Mesh files repeat a vertex once per triangle (STL always; OBJ/PLY at texture seams), and
+//! single-precision exporters can leave the copies a few ulps apart. Welding turns a triangle soup
+//! into an indexed mesh whose edges can be matched.
+//!
+//! Method: a uniform hash grid (Teschner et al., *Optimized Spatial Hashing for Collision Detection
+//! of Deformable Objects*, VMV 2003). Cells are [`CELL_FACTOR`] times the weld distance `d`, so a
+//! vertex usually only probes its own cell; it probes a neighbour cell only when it lies within `d`
+//! of that side. Vertices are taken in file order and each joins the **lowest-numbered**
+//! representative within `d` (first occurrence wins), else becomes a representative itself: the
+//! result does not depend on hash order. Welding is not transitive: a chain of points each within
+//! `d` of the next joins the first representative only while within `d` of it.
+
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+use nalgebra::Point3;
+
+/// Grid cell edge as a multiple of the weld distance. Larger cells mean fewer neighbour probes
+/// (expected probes `(1 + 2/CELL_FACTOR)³ ≈ 1.1`) but more candidates per cell; at the default
+/// weld distance (1e-7 × diagonal) a cell is still 6.4e-6 × diagonal, far below any real mesh's
+/// vertex spacing.
+pub const CELL_FACTOR: f64 = 64.0;
+
+/// Largest cell coordinate used; beyond it (a weld distance that is denormal relative to the
+/// part) welding falls back to merging bit-identical coordinates only.
+const MAX_CELL: f64 = (1u64 << 52) as f64;
+
+/// The outcome of welding.
+pub(crate) struct Welded {
+    /// Representative positions, in order of first occurrence.
+    pub vertices: Vec<Point3<f64>>,
+    /// For each representative, its vertex number in the input.
+    pub origin: Vec<u32>,
+    /// For each input vertex, its representative (`u32::MAX` for vertices not in `used`).
+    pub remap: Vec<u32>,
+}
+
+/// FxHash (rustc's hasher): a multiply-rotate hash, fast on small integer keys. Grid keys are not
+/// attacker-chosen in a way that matters here (worst case is slow welding, not a wrong answer).
+#[derive(Default)]
+struct FxHasher(u64);
+
+impl Hasher for FxHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut buf = [0u8; 8];
+            buf[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(buf));
+        }
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_i64(&mut self, i: i64) {
+        self.write_u64(i as u64);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+
+/// Welds the vertices marked in `used`.
+///
+/// Arguments: `points` (finite), `used[i]` whether vertex `i` is referenced, `distance` the weld
+/// distance (absolute). Returns representatives and maps. Complexity: O(n) expected.
+pub(crate) fn weld(points: &[Point3<f64>], used: &[bool], distance: f64) -> Welded {
+    let mut min = [f64::INFINITY; 3];
+    let mut max = [f64::NEG_INFINITY; 3];
+    for (p, _) in points.iter().zip(used).filter(|(_, &u)| u) {
+        for k in 0..3 {
+            min[k] = min[k].min(p[k]);
+            max[k] = max[k].max(p[k]);
+        }
+    }
+    let cell = distance * CELL_FACTOR;
+    let extent = (0..3).map(|k| max[k] - min[k]).fold(0.0, f64::max);
+    let grid = distance > 0.0 && cell.is_finite() && extent / cell < MAX_CELL;
+
+    let mut out = Welded {
+        vertices: Vec::with_capacity(points.len() / 2),
+        origin: Vec::with_capacity(points.len() / 2),
+        remap: vec![u32::MAX; points.len()],
+    };
+    if !grid {
+        weld_exact(points, used, &mut out);
+        return out;
+    }
+
+    // Cell -> first representative in it; `next` chains further representatives of the same cell
+    // in increasing order.
+    let mut heads: FxMap<[i64; 3], u32> = FxMap::default();
+    heads.reserve(points.len() / 2);
+    let mut next: Vec<u32> = Vec::with_capacity(points.len() / 2);
+    let d2 = distance * distance;
+    for (i, p) in points.iter().enumerate() {
+        if !used[i] {
+            continue;
+        }
+        let rel = [
+            (p.x - min[0]) / cell,
+            (p.y - min[1]) / cell,
+            (p.z - min[2]) / cell,
+        ];
+        let key = [rel[0] as i64, rel[1] as i64, rel[2] as i64];
+        // Neighbour offsets worth probing per axis: -1 if within `distance` of the low side,
+        // +1 if within it of the high side.
+        let mut lo = [0i64; 3];
+        let mut hi = [0i64; 3];
+        for k in 0..3 {
+            let frac = (rel[k] - key[k] as f64) * CELL_FACTOR;
+            if frac <= 1.0 {
+                lo[k] = -1;
+            }
+            if frac >= CELL_FACTOR - 1.0 {
+                hi[k] = 1;
+            }
+        }
+        let mut best = u32::MAX;
+        for dx in lo[0]..=hi[0] {
+            for dy in lo[1]..=hi[1] {
+                for dz in lo[2]..=hi[2] {
+                    let k = [key[0] + dx, key[1] + dy, key[2] + dz];
+                    let mut r = heads.get(&k).copied().unwrap_or(u32::MAX);
+                    // Chains are increasing, so the first hit in a chain is its lowest.
+                    while r != u32::MAX && r < best {
+                        if (out.vertices[r as usize] - p).norm_squared() <= d2 {
+                            best = r;
+                            break;
+                        }
+                        r = next[r as usize];
+                    }
+                }
+            }
+        }
+        if best == u32::MAX {
+            let id = out.vertices.len() as u32;
+            out.vertices.push(*p);
+            out.origin.push(i as u32);
+            next.push(u32::MAX);
+            match heads.entry(key) {
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(id);
+                }
+                std::collections::hash_map::Entry::Occupied(e) => {
+                    // Append at the chain's end to keep it increasing.
+                    let mut r = *e.get();
+                    while next[r as usize] != u32::MAX {
+                        r = next[r as usize];
+                    }
+                    next[r as usize] = id;
+                }
+            }
+            best = id;
+        }
+        out.remap[i] = best;
+    }
+    out
+}
+
+/// Merges bit-identical coordinates only (weld distance 0, or too small to grid).
+fn weld_exact(points: &[Point3<f64>], used: &[bool], out: &mut Welded) {
+    // `+ 0.0` turns -0.0 into +0.0 so the two zeros weld.
+    let bits = |p: &Point3<f64>| {
+        [
+            (p.x + 0.0).to_bits(),
+            (p.y + 0.0).to_bits(),
+            (p.z + 0.0).to_bits(),
+        ]
+    };
+    let mut map: FxMap<[u64; 3], u32> = FxMap::default();
+    for (i, p) in points.iter().enumerate() {
+        if !used[i] {
+            continue;
+        }
+        let next_id = out.vertices.len() as u32;
+        let id = *map.entry(bits(p)).or_insert(next_id);
+        if id == next_id {
+            out.vertices.push(*p);
+            out.origin.push(i as u32);
+        }
+        out.remap[i] = id;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64, z: f64) -> Point3<f64> {
+        Point3::new(x, y, z)
+    }
+
+    #[test]
+    fn first_occurrence_wins_and_order_is_kept() {
+        let pts = [
+            p(0., 0., 0.),
+            p(1., 0., 0.),
+            p(1e-9, 0., 0.),
+            p(1., 1e-9, 0.),
+            p(5., 5., 5.),
+        ];
+        let w = weld(&pts, &[true; 5], 1e-8);
+        assert_eq!(w.remap, vec![0, 1, 0, 1, 2]);
+        assert_eq!(w.origin, vec![0, 1, 4]);
+        assert_eq!(w.vertices[0], pts[0]);
+    }
+
+    #[test]
+    fn welds_across_cell_boundaries() {
+        // Two points straddling a grid cell boundary, 0.5·d apart.
+        let d = 1e-3;
+        let cell = d * CELL_FACTOR;
+        let pts = [
+            p(0., 0., 0.),
+            p(10., 10., 10.),
+            p(cell - 0.25 * d, 1., 1.),
+            p(cell + 0.25 * d, 1., 1.),
+        ];
+        let w = weld(&pts, &[true; 4], d);
+        assert_eq!(w.remap[3], w.remap[2]);
+        assert_eq!(w.vertices.len(), 3);
+    }
+
+    #[test]
+    fn points_just_beyond_distance_stay_apart() {
+        let pts = [p(0., 0., 0.), p(1.5e-3, 0., 0.), p(3., 3., 3.)];
+        let w = weld(&pts, &[true; 3], 1e-3);
+        assert_eq!(w.vertices.len(), 3);
+    }
+
+    #[test]
+    fn unused_vertices_are_skipped() {
+        let pts = [p(0., 0., 0.), p(9., 9., 9.), p(1., 0., 0.)];
+        let w = weld(&pts, &[true, false, true], 1e-9);
+        assert_eq!(w.remap, vec![0, u32::MAX, 1]);
+        assert_eq!(w.origin, vec![0, 2]);
+    }
+
+    #[test]
+    fn zero_distance_merges_identical_only() {
+        let pts = [p(0., -0.0, 0.), p(0., 0., 0.), p(0., 0., 1e-300)];
+        let w = weld(&pts, &[true; 3], 0.0);
+        assert_eq!(w.remap, vec![0, 0, 1]);
+    }
+}
