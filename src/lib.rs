@@ -18,17 +18,21 @@
 //! | [`hull`] | the convex hull as a polyhedron of merged planar faces |
 //! | [`pose`] | stable resting faces, table frames, quasi-static rolling, pose probabilities |
 //! | [`planar`] | push and squeeze functions of a resting face, the paper's φ angles and Lemma |
-//! | [`part`] | one part taken from a file through every stage |
+//! | [`part`] | one part taken from a file through the geometric stages |
+//! | [`analysis`] | the `analyze` document (JSON schema v1) |
+//! | [`report`] | human-readable views of the documents |
 //!
 //! Reference: *A New Practical Strategy to Localize a 3D Object without Sensors* (the "paper"; a copy
 //! lives in `../shared/reference/`).
 
+pub mod analysis;
 pub mod hull;
 pub mod mass;
 pub mod mesh;
 pub mod part;
 pub mod planar;
 pub mod pose;
+pub mod report;
 pub mod shapes;
 pub mod tolerance;
 

@@ -1,1 +1,150 @@
-//! (being written)
+//! One part taken from a mesh file through the geometric stages every analysis needs:
+//! mesh → mass properties → convex hull → rolling landscape.
+//!
+//! [`PartOptions`] gathers what a user can choose about a part (units, an overriding centre of mass,
+//! tolerances); [`Part::load`] runs the stages and reports the first failure as a [`PartError`] that
+//! names the file. Everything downstream (stable poses, push functions, plans) is computed from a
+//! [`Part`] and never reads the file again.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Point3;
+use thiserror::Error;
+
+use crate::hull::{convex_hull, HullError, Polyhedron};
+use crate::mass::{mass_properties, MassError, MassProperties};
+use crate::mesh::{read_mesh, Mesh, MeshError, UnitsChoice};
+use crate::pose::rolling::Landscape;
+use crate::tolerance::Tolerances;
+
+/// What a user can choose about a part.
+#[derive(Debug, Clone, Default)]
+pub struct PartOptions {
+    /// How units are chosen (`--units`).
+    pub units: UnitsChoice,
+    /// Centre of mass given by the user (`--com`), in the file's coordinates.
+    pub com: Option<Point3<f64>>,
+    /// Numerical tolerances.
+    pub tolerances: Tolerances,
+}
+
+/// Why a part could not be analysed. Every variant names the file.
+#[derive(Debug, Error)]
+pub enum PartError {
+    /// The mesh could not be read or is not a valid closed solid.
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// The mass properties are not defined (zero volume, bad `--com`).
+    #[error("{path}: {source}")]
+    Mass {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: MassError,
+    },
+    /// The convex hull could not be built.
+    #[error("{path}: {source}")]
+    Hull {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: HullError,
+    },
+    /// The given centre of mass lies outside the part's convex hull: no face can support it.
+    #[error("{path}: centre of mass ({x}, {y}, {z}) lies outside the convex hull")]
+    ComOutsideHull {
+        /// The file.
+        path: PathBuf,
+        /// x
+        x: f64,
+        /// y
+        y: f64,
+        /// z
+        z: f64,
+    },
+    /// Invalid tolerances.
+    #[error("invalid tolerances: {0}")]
+    Tolerances(String),
+}
+
+impl PartError {
+    /// Stable snake_case name of the error, for JSON documents and batch rows.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            PartError::Mesh(e) => e.kind(),
+            PartError::Mass { .. } => "mass",
+            PartError::Hull { source, .. } => source.kind(),
+            PartError::ComOutsideHull { .. } => "com_outside_hull",
+            PartError::Tolerances(_) => "tolerances",
+        }
+    }
+}
+
+/// A part ready for analysis.
+#[derive(Debug, Clone)]
+pub struct Part {
+    /// The validated mesh.
+    pub mesh: Mesh,
+    /// Mass properties, with the user's centre of mass if one was given.
+    pub mass: MassProperties,
+    /// The convex hull with merged faces.
+    pub hull: Polyhedron,
+    /// The tolerances everything was computed with.
+    pub tolerances: Tolerances,
+}
+
+impl Part {
+    /// Reads `path` and runs mass properties and the hull.
+    pub fn load(path: &Path, options: &PartOptions) -> Result<Part, PartError> {
+        options
+            .tolerances
+            .validate()
+            .map_err(PartError::Tolerances)?;
+        let mesh = read_mesh(path, options.units, &options.tolerances)?;
+        Part::from_mesh(mesh, options)
+    }
+
+    /// Runs mass properties and the hull on an already validated mesh.
+    pub fn from_mesh(mesh: Mesh, options: &PartOptions) -> Result<Part, PartError> {
+        let path = mesh.path.clone();
+        let mut mass =
+            mass_properties(&mesh.vertices, &mesh.triangles).map_err(|source| PartError::Mass {
+                path: path.clone(),
+                source,
+            })?;
+        if let Some(com) = options.com {
+            mass = mass
+                .with_center_of_mass(com)
+                .map_err(|source| PartError::Mass {
+                    path: path.clone(),
+                    source,
+                })?;
+        }
+        let hull =
+            convex_hull(&mesh.vertices, &options.tolerances).map_err(|source| PartError::Hull {
+                path: path.clone(),
+                source,
+            })?;
+        let c = mass.center_of_mass;
+        // Strictly inside: a centre of mass on the hull surface has zero height on some face.
+        if !hull.contains(&c, -options.tolerances.marginal * hull.diagonal) {
+            return Err(PartError::ComOutsideHull {
+                path,
+                x: c.x,
+                y: c.y,
+                z: c.z,
+            });
+        }
+        Ok(Part {
+            mesh,
+            mass,
+            hull,
+            tolerances: options.tolerances,
+        })
+    }
+
+    /// The rolling landscape (table frames of every face, quasi-static rolling) of this part.
+    pub fn landscape(&self) -> Landscape<'_> {
+        Landscape::new(&self.hull, self.mass.center_of_mass, &self.tolerances)
+    }
+}
