@@ -18,6 +18,7 @@
 //! | [`hull`] | the convex hull as a polyhedron of merged planar faces |
 //! | [`pose`] | stable resting faces, table frames, quasi-static rolling, pose probabilities |
 //! | [`planar`] | push and squeeze functions of a resting face, the paper's φ angles and Lemma |
+//! | [`tip`] | transitional angles, tilt limits, where a tipped part lands (Eq. 2) |
 //! | [`part`] | one part taken from a file through the geometric stages |
 //! | [`analysis`] | the `analyze` document (JSON schema v1) |
 //! | [`report`] | human-readable views of the documents |
@@ -34,6 +35,7 @@ pub mod planar;
 pub mod pose;
 pub mod report;
 pub mod shapes;
+pub mod tip;
 pub mod tolerance;
 
 pub use tolerance::Tolerances;
