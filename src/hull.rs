@@ -317,27 +317,30 @@ fn merge_faces(
     order.sort_by(|&a, &b| areas[b].total_cmp(&areas[a]).then(a.cmp(&b)));
     let mut region = vec![usize::MAX; n];
     let mut regions: Vec<Vec<usize>> = Vec::new();
-    for &seed in &order {
+    let mut planes: Vec<(Vector3<f64>, f64)> = Vec::new();
+    let near_plane = |t: usize, (n0, d0): (Vector3<f64>, f64)| {
+        tris[t]
+            .iter()
+            .all(|&v| (n0.dot(&verts[v].coords) - d0).abs() <= dist_tol)
+    };
+    // Pass 1: grow faces over well-shaped triangles only.
+    for &seed in order.iter().filter(|&&t| !sliver(t)) {
         if region[seed] != usize::MAX {
             continue;
         }
         let r = regions.len();
-        let n0 = cross[seed] / cross[seed].norm().max(f64::MIN_POSITIVE);
-        let d0 = n0.dot(&verts[tris[seed][0]].coords);
+        let n0 = cross[seed] / cross[seed].norm();
+        let plane = (n0, n0.dot(&verts[tris[seed][0]].coords));
         let mut members = vec![seed];
         region[seed] = r;
         let mut stack = vec![seed];
         while let Some(t) = stack.pop() {
             for k in 0..3 {
                 let u = twin(tris[t][k], tris[t][(k + 1) % 3])?;
-                if region[u] != usize::MAX {
+                if region[u] != usize::MAX || sliver(u) {
                     continue;
                 }
-                let near = tris[u]
-                    .iter()
-                    .all(|&v| (n0.dot(&verts[v].coords) - d0).abs() <= dist_tol);
-                let aligned = sliver(u) || cross[u].dot(&n0) >= cos_tol * 2.0 * areas[u];
-                if near && aligned && !sliver(seed) {
+                if near_plane(u, plane) && cross[u].dot(&n0) >= cos_tol * 2.0 * areas[u] {
                     region[u] = r;
                     members.push(u);
                     stack.push(u);
@@ -345,6 +348,41 @@ fn merge_faces(
             }
         }
         regions.push(members);
+        planes.push(plane);
+    }
+    // Pass 2: a sliver's normal is noise, so it joins the face across its longest edge when it lies
+    // in that face's plane (repeated, for slivers next to slivers); a sliver that fits no face
+    // becomes a face of its own, which is never a resting face.
+    let longest_twin = |t: usize| -> Result<usize, HullError> {
+        let k = (0..3)
+            .max_by(|&a, &b| {
+                let la = (verts[tris[t][(a + 1) % 3]] - verts[tris[t][a]]).norm_squared();
+                let lb = (verts[tris[t][(b + 1) % 3]] - verts[tris[t][b]]).norm_squared();
+                la.total_cmp(&lb)
+            })
+            .unwrap_or(0);
+        twin(tris[t][k], tris[t][(k + 1) % 3])
+    };
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for t in (0..n).filter(|&t| sliver(t)) {
+            if region[t] != usize::MAX {
+                continue;
+            }
+            let u = longest_twin(t)?;
+            if region[u] != usize::MAX && near_plane(t, planes[region[u]]) {
+                region[t] = region[u];
+                regions[region[u]].push(t);
+                changed = true;
+            }
+        }
+    }
+    for t in 0..n {
+        if region[t] == usize::MAX {
+            region[t] = regions.len();
+            regions.push(vec![t]);
+        }
     }
 
     // Face planes and boundary loops.
