@@ -1,1 +1,83 @@
-//! (being written)
+//! Planar mechanics of one resting face: push and squeeze functions, the paper's φ angles, its
+//! Relative-Orientation Transference Mapping f_r (Eq. 1), its Lemma and Orientation-fixed
+//! Strategy (§II.A), and Goldberg's 2D planners (Goldberg 1993, *Orienting polygonal parts
+//! without sensors*, Algorithmica 10(3)).
+//!
+//! Everything here works on a convex polygon given in a face's **table frame**
+//! ([`crate::pose::RestingFace`]): seen from above, counter-clockwise, with the projected centre of
+//! mass O at the origin. The core functions take `&[Point2<f64>]`, so they serve any convex
+//! polygon as well (Goldberg's 2D planner).
+//!
+//! # Angle conventions (radians, counter-clockwise positive seen from above)
+//! * The **jaw angle** ψ is the direction in which the flat jaw *moves* (pushes), measured in the
+//!   table frame of the part, i.e. relative to the part. The jaw is the line orthogonal to
+//!   (cos ψ, sin ψ) and touches the part at its extreme point in direction −(cos ψ, sin ψ).
+//! * Edge k (`polygon[k] → polygon[k+1]`) has outward normal angle ν_k. It **ends flush** with a
+//!   jaw pushing at ψ iff its outward normal is −(cos ψ, sin ψ), that is ψ = ν_k + π; we call
+//!   ψ_k = ν_k + π the *flush jaw angle* of edge k.
+//! * A **relative rotation** α (the paper's P(D(α₀), α)) turns the jaw by α counter-clockwise
+//!   about the vertical, relative to its current normal, before the next push. With edge j flush,
+//!   the next push happens at jaw angle ψ_j + α: this is f_r (Eq. 1), [`relative_transfer`].
+//! * Squeezes are described by the jaw normal θ modulo π ([`squeeze`]).
+//!
+//! # Model assumptions
+//! * Quasi-static: inertia is negligible; the part moves only while the jaw pushes it.
+//! * The jaw pushes far enough for an edge to end flush with it (the paper's definition of P).
+//! * The part stays on its face: pushing never tips it (tipping belongs to `tip`).
+//! * Mason's rule: under a normal push by a straight fence the part rotates in the sense that
+//!   decreases the distance from O to the jaw, whatever the friction coefficients; it stops at a
+//!   local minimum of the radius (support) function. So the outcome is purely geometric.
+//!
+//! # Ties are data
+//! Decisions against [`crate::Tolerances::angle`]: a jaw angle within it of a breakpoint, an edge
+//! whose perpendicular foot from O lies within it of a vertex (a *marginal* edge: zero-width
+//! basin, the basin boundary on the edge normal), two φ minima within it of each other — are all
+//! reported as ties or in `degenerate`, never decided by rounding.
+//!
+//! Files: [`push`] (radius function, push function, f_r), [`squeeze`] (diameter function,
+//! squeeze function), [`phi`] (φ_cij, φ_aij, face views), [`lemma`] (Lemma, Orientation-fixed
+//! Strategy, simulation, tables), [`goldberg`] (step functions, symmetry, shortest plans).
+
+mod error;
+pub mod goldberg;
+pub mod lemma;
+pub mod phi;
+pub mod push;
+pub mod squeeze;
+
+pub use error::PlanarError;
+pub use phi::{phi_angles, FaceView, Handedness, MinPhi, PhiAngles};
+pub use push::{push_function, relative_transfer, Breakpoint, EdgeKind, PushFunction, PushOutcome};
+
+use std::f64::consts::{PI, TAU};
+
+/// `x` reduced to [0, 2π).
+pub(crate) fn wrap_tau(x: f64) -> f64 {
+    let r = x.rem_euclid(TAU);
+    // rem_euclid can return TAU itself for tiny negative inputs.
+    if r >= TAU {
+        0.0
+    } else {
+        r
+    }
+}
+
+/// `x` reduced to (−π, π].
+pub(crate) fn wrap_pi(x: f64) -> f64 {
+    let r = wrap_tau(x);
+    if r > PI {
+        r - TAU
+    } else {
+        r
+    }
+}
+
+/// `x` reduced to [0, period).
+pub(crate) fn wrap_period(x: f64, period: f64) -> f64 {
+    let r = x.rem_euclid(period);
+    if r >= period {
+        0.0
+    } else {
+        r
+    }
+}
