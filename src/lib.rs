@@ -19,6 +19,7 @@
 //! | [`pose`] | stable resting faces, table frames, quasi-static rolling, pose probabilities |
 //! | [`planar`] | push and squeeze functions of a resting face, the paper's φ angles and Lemma |
 //! | [`tip`] | transitional angles, tilt limits, where a tipped part lands (Eq. 2) |
+//! | [`transfer`] | the transference graph G_S(α_T), the Theorem, the paper's strategy |
 //! | [`part`] | one part taken from a file through the geometric stages |
 //! | [`analysis`] | the `analyze` document (JSON schema v1) |
 //! | [`report`] | human-readable views of the documents |
@@ -36,6 +37,7 @@ pub mod pose;
 pub mod report;
 pub mod shapes;
 pub mod tip;
+pub mod transfer;
 pub mod tolerance;
 
 pub use tolerance::Tolerances;

@@ -1,0 +1,642 @@
+//! The Stable-state Transference Graph G_S(α_T), the paper's Theorem and its localization strategy
+//! (§II.B and §III).
+//!
+//! After the Orientation-fixed Strategy every stable face k has a known edge j_k flush with the jaw
+//! (its Orientation-fixed Edge) and the jaw normal is D(α_f). The push P(D(α_f), α_T) then takes each
+//! face to edge j_Tk = f_r(j_k, α_T) (Eq. 1, [`crate::planar::relative_transfer`]), and tipping about
+//! that edge past its transitional angle lands the part on a stable face l ([`crate::tip`], Eq. 2).
+//! The arcs k → l, weighted with θ_k, form G_S(α_T): a **functional graph** (one out-arc per node),
+//! stored as a petgraph `DiGraph`. Its cycles are found by an iterative walk (petgraph's
+//! `tarjan_scc` recurses and overflows the stack on large graphs), self-loops included.
+//!
+//! An arc whose tip is impossible (θ at or above the tilt limit, see [`crate::tip::TipEdge`]) is a
+//! self-loop that no tilt can leave: it is marked `reachable: false` and its θ does not enter the
+//! maxima below.
+//!
+//! **Exact α_T sweep.** j_Tk only changes where α_T crosses one of face k's push breakpoints
+//! shifted by its Orientation-fixed Edge ([`crate::planar::PushFunction::critical_alphas`]). The
+//! union of these critical values cuts [0, 2π) into finitely many open intervals on each of which
+//! G_S is constant; one graph per interval is built at the interval's centre, and the interval is
+//! α_T's tolerance. Intervals are reported as `[lo, hi]` with `lo ∈ [0, 2π)` and `hi > lo`; the last
+//! one wraps past 2π, and their widths add up to exactly 2π. (The paper searched α_T discretely.)
+//!
+//! **Theorem.** The part can be driven from any state to one state if (i) the Lemma holds, (ii) for
+//! some α_T, G_S(α_T) has exactly one loop G_s, and (iii) the largest θ on G_s is unique. The
+//! strategy tilts by max Θ + ε for the first n − 1 tilts (every reachable arc fires, so every state
+//! enters G_s) and by max Θ_s − ε for the following m − 1 (every loop arc fires except the largest,
+//! so the part walks round the loop and stops at the source of the largest arc); each tilt is
+//! preceded by the Orientation-fixed Strategy and P(D(α_f), α_T). The final face is the source of
+//! the loop's largest arc.
+
+use petgraph::graph::{DiGraph, NodeIndex};
+use serde::Serialize;
+
+use crate::hull::FaceId;
+use crate::planar::{relative_transfer, PushFunction, PushOutcome};
+use crate::pose::rolling::{Landscape, Rest};
+use crate::tip::{tilt, tip_edge, TiltOutcome};
+
+/// One arc k → l of G_S.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TransferArc {
+    /// Source face k.
+    pub from: FaceId,
+    /// Destination stable face l.
+    pub to: FaceId,
+    /// Edge j_Tk of face k flush with the jaw when tipping (the pivot).
+    pub pivot_edge: usize,
+    /// Transitional angle θ_kl.
+    pub theta: f64,
+    /// Whether the tip is physically possible (θ below the tilt limit).
+    pub reachable: bool,
+}
+
+/// G_S(α_T) for one α_T interval.
+#[derive(Debug, Clone, Serialize)]
+pub struct TransferGraph {
+    /// α_T used (the centre of `interval`).
+    pub alpha_t: f64,
+    /// The interval of α_T on which this graph holds.
+    pub interval: [f64; 2],
+    /// Arcs, one per stable face, in the order of `faces` given to [`transfer_graph`].
+    pub arcs: Vec<TransferArc>,
+    /// Cycles (loops) of the graph, each listed from its smallest face id, in arc order.
+    pub loops: Vec<Vec<FaceId>>,
+    /// Why the graph is not defined on this interval (a push tie or a marginal landing), if so.
+    pub undefined: Option<String>,
+    #[serde(skip)]
+    graph: DiGraph<FaceId, f64>,
+}
+
+impl TransferGraph {
+    /// The petgraph view: nodes are faces, edge weights θ.
+    pub fn graph(&self) -> &DiGraph<FaceId, f64> {
+        &self.graph
+    }
+
+    /// Arc leaving `face`.
+    pub fn arc_from(&self, face: FaceId) -> Option<&TransferArc> {
+        self.arcs.iter().find(|a| a.from == face)
+    }
+}
+
+/// One stable face as the transference stage sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct FaceAfterStrategy<'a> {
+    /// The face.
+    pub face: FaceId,
+    /// Its push function.
+    pub push: &'a PushFunction,
+    /// Its Orientation-fixed Edge j_k.
+    pub fixed_edge: usize,
+}
+
+/// Builds G_S(α_T) (the interval is recorded as given).
+pub fn transfer_graph(
+    land: &Landscape,
+    faces: &[FaceAfterStrategy],
+    alpha_t: f64,
+    interval: [f64; 2],
+) -> TransferGraph {
+    let mut arcs = Vec::with_capacity(faces.len());
+    let mut undefined = None;
+    for f in faces {
+        let pivot = match relative_transfer(f.push, f.fixed_edge, alpha_t) {
+            PushOutcome::Edge(e) => e,
+            PushOutcome::Tie(c) => {
+                undefined.get_or_insert(format!(
+                    "face {}: the push P(D(α_f), {alpha_t:.6}) is a tie between edges {c:?}",
+                    f.face.0
+                ));
+                continue;
+            }
+        };
+        let t = tip_edge(land, f.face, pivot);
+        let to = if !t.reachable {
+            Some(f.face)
+        } else {
+            match t.destination.rest {
+                Rest::Face { face } => Some(face),
+                other => {
+                    undefined.get_or_insert(format!(
+                        "face {}: tipping over edge {pivot} ends {other:?}",
+                        f.face.0
+                    ));
+                    None
+                }
+            }
+        };
+        if let Some(to) = to {
+            arcs.push(TransferArc {
+                from: f.face,
+                to,
+                pivot_edge: pivot,
+                theta: t.theta,
+                reachable: t.reachable,
+            });
+        }
+    }
+    let mut graph = DiGraph::new();
+    let nodes: Vec<NodeIndex> = faces.iter().map(|f| graph.add_node(f.face)).collect();
+    let index_of = |face: FaceId| faces.iter().position(|f| f.face == face);
+    for a in &arcs {
+        if let (Some(i), Some(j)) = (index_of(a.from), index_of(a.to)) {
+            graph.add_edge(nodes[i], nodes[j], a.theta);
+        }
+    }
+    let loops = if undefined.is_none() {
+        functional_cycles(&graph)
+    } else {
+        Vec::new()
+    };
+    TransferGraph {
+        alpha_t,
+        interval,
+        arcs,
+        loops,
+        undefined,
+        graph,
+    }
+}
+
+/// Cycles of a graph in which every node has at most one out-arc, found iteratively in O(V).
+/// Each cycle is listed from its smallest node weight, following the arcs.
+pub fn functional_cycles(graph: &DiGraph<FaceId, f64>) -> Vec<Vec<FaceId>> {
+    let n = graph.node_count();
+    let next: Vec<Option<usize>> = (0..n)
+        .map(|i| graph.neighbors(NodeIndex::new(i)).next().map(|j| j.index()))
+        .collect();
+    // 0 = unvisited, 1 = on the current walk, 2 = finished.
+    let mut mark = vec![0u8; n];
+    let mut cycles = Vec::new();
+    for s in 0..n {
+        let mut walk = Vec::new();
+        let mut cur = Some(s);
+        while let Some(c) = cur {
+            if mark[c] != 0 {
+                if mark[c] == 1 {
+                    let pos = walk.iter().position(|&w| w == c).unwrap_or(0);
+                    let mut cyc: Vec<FaceId> = walk[pos..]
+                        .iter()
+                        .map(|&w| graph[NodeIndex::new(w)])
+                        .collect();
+                    let start = (0..cyc.len()).min_by_key(|&i| cyc[i]).unwrap_or(0);
+                    cyc.rotate_left(start);
+                    cycles.push(cyc);
+                }
+                break;
+            }
+            mark[c] = 1;
+            walk.push(c);
+            cur = next[c];
+        }
+        for w in walk {
+            mark[w] = 2;
+        }
+    }
+    cycles.sort();
+    cycles
+}
+
+/// Critical α_T values in [0, 2π), sorted, merged within `tol`.
+pub fn critical_alpha_t(faces: &[FaceAfterStrategy], tol: f64) -> Vec<f64> {
+    let mut c: Vec<f64> = faces
+        .iter()
+        .flat_map(|f| f.push.critical_alphas(f.fixed_edge))
+        .map(|a| a.rem_euclid(std::f64::consts::TAU))
+        .collect();
+    c.sort_by(f64::total_cmp);
+    c.dedup_by(|a, b| (*a - *b).abs() <= tol);
+    if c.len() > 1 && c[0] + std::f64::consts::TAU - c[c.len() - 1] <= tol {
+        c.pop();
+    }
+    c
+}
+
+/// The α_T intervals of the exact sweep, with one graph each.
+pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<TransferGraph> {
+    let tol = land.tolerances().angle;
+    let c = critical_alpha_t(faces, tol);
+    let tau = std::f64::consts::TAU;
+    let intervals: Vec<[f64; 2]> = if c.is_empty() {
+        vec![[0.0, tau]]
+    } else {
+        (0..c.len())
+            .map(|i| {
+                let hi = if i + 1 < c.len() {
+                    c[i + 1]
+                } else {
+                    c[0] + tau
+                };
+                [c[i], hi]
+            })
+            .collect()
+    };
+    intervals
+        .into_iter()
+        .map(|iv| {
+            let centre = ((iv[0] + iv[1]) / 2.0).rem_euclid(tau);
+            transfer_graph(land, faces, centre, iv)
+        })
+        .collect()
+}
+
+/// Which condition of the Theorem fails, and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "condition", rename_all = "snake_case")]
+pub enum TheoremFailure {
+    /// Neither condition of the Lemma holds.
+    Lemma {
+        /// Explanation.
+        reason: String,
+    },
+    /// No α_T interval gives a graph with exactly one loop.
+    OneLoop {
+        /// Explanation (loop counts seen).
+        reason: String,
+    },
+    /// Every one-loop graph has a tie for the largest θ on its loop.
+    UniqueMaximum {
+        /// Explanation.
+        reason: String,
+    },
+}
+
+/// The paper's localization strategy as a concrete plan.
+#[derive(Debug, Clone, Serialize)]
+pub struct PaperPlan {
+    /// Number of tilts n + m − 2.
+    pub tilts: usize,
+    /// Number of pushes (each tilt preceded by the Orientation-fixed Strategy and P(D(α_f), α_T)).
+    pub pushes: usize,
+    /// Tilt of the first n − 1 tilts, max Θ + ε.
+    pub theta_first: f64,
+    /// Valid interval of ε for `theta_first`.
+    pub epsilon_first: [f64; 2],
+    /// Tilt of the last m − 1 tilts, max Θ_s − ε (None when m = 1).
+    pub theta_loop: Option<f64>,
+    /// Valid interval of ε for `theta_loop`.
+    pub epsilon_loop: Option<[f64; 2]>,
+    /// Simulated from every stable face and every starting edge (and dense continuous turns), the
+    /// plan ends on `final_face` every time.
+    pub verified: bool,
+    /// First failing start, when not verified.
+    pub counterexample: Option<String>,
+}
+
+/// The Theorem check and, when it holds, the paper's plan.
+#[derive(Debug, Clone, Serialize)]
+pub struct TheoremReport {
+    /// All three conditions hold.
+    pub holds: bool,
+    /// The first condition that fails.
+    pub failed_condition: Option<TheoremFailure>,
+    /// Every α_T interval whose graph has one loop with a unique maximum.
+    pub alpha_t_intervals: Vec<[f64; 2]>,
+    /// Chosen α_T: the centre of the widest satisfying interval.
+    pub alpha_t: Option<f64>,
+    /// The chosen graph's loop.
+    pub r#loop: Option<Vec<FaceId>>,
+    /// Θ: θ of every reachable arc of the chosen graph.
+    pub theta_all: Vec<f64>,
+    /// Θ_s: θ of the loop's reachable arcs.
+    pub theta_loop: Vec<f64>,
+    /// Where the strategy leaves the part.
+    pub final_face: Option<FaceId>,
+    /// The paper's plan.
+    pub paper_plan: Option<PaperPlan>,
+    /// Number of α_T intervals of the sweep.
+    pub sweep_intervals: usize,
+}
+
+/// Largest value, and whether it is unique within `tol`.
+fn unique_max(values: &[f64], tol: f64) -> Option<(f64, bool, Option<f64>)> {
+    let mut v = values.to_vec();
+    v.sort_by(|a, b| b.total_cmp(a));
+    let top = *v.first()?;
+    let second = v.get(1).copied();
+    Some((top, second.is_none_or(|s| top - s > tol), second))
+}
+
+/// Final face and Θ / Θ_s of a one-loop graph with a unique maximum, or why it fails.
+fn loop_outcome(g: &TransferGraph, tol: f64) -> Result<(FaceId, Vec<f64>, Vec<f64>), String> {
+    if g.undefined.is_some() || g.loops.len() != 1 {
+        return Err(format!("{} loops", g.loops.len()));
+    }
+    let lp = &g.loops[0];
+    let theta_all: Vec<f64> = g
+        .arcs
+        .iter()
+        .filter(|a| a.reachable)
+        .map(|a| a.theta)
+        .collect();
+    let loop_arcs: Vec<&TransferArc> = lp.iter().filter_map(|f| g.arc_from(*f)).collect();
+    // An unreachable arc in the loop is a face no tilt leaves: the loop is that single face.
+    if let Some(a) = loop_arcs.iter().find(|a| !a.reachable) {
+        return Ok((a.from, theta_all, Vec::new()));
+    }
+    let theta_loop: Vec<f64> = loop_arcs.iter().map(|a| a.theta).collect();
+    match unique_max(&theta_loop, tol) {
+        Some((top, true, _)) => {
+            let src = loop_arcs
+                .iter()
+                .find(|a| a.theta == top)
+                .map(|a| a.from)
+                .ok_or("loop without arcs")?;
+            Ok((src, theta_all, theta_loop))
+        }
+        Some((top, false, _)) => Err(format!("largest θ {top:.6} on the loop is tied")),
+        None => Err("loop without arcs".into()),
+    }
+}
+
+/// Checks the Theorem over the exact α_T sweep and builds the paper's plan.
+///
+/// `lemma_holds` / `lemma_reason` come from the Lemma; `ofs_pushes` are the Orientation-fixed
+/// Strategy's relative jaw rotations (its first push, P(D(α_0), 0), included as 0).
+pub fn theorem(
+    land: &Landscape,
+    faces: &[FaceAfterStrategy],
+    lemma_holds: bool,
+    lemma_reason: &str,
+    ofs_pushes: &[f64],
+    max_tilt: f64,
+) -> TheoremReport {
+    let tol = land.tolerances().angle;
+    let graphs = sweep(land, faces);
+    let mut ok: Vec<(&TransferGraph, FaceId, Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut loop_counts = std::collections::BTreeSet::new();
+    let mut tied = 0usize;
+    for g in &graphs {
+        match loop_outcome(g, tol) {
+            Ok((f, all, lp)) => ok.push((g, f, all, lp)),
+            Err(_) => {
+                if g.undefined.is_none() {
+                    loop_counts.insert(g.loops.len());
+                    if g.loops.len() == 1 {
+                        tied += 1;
+                    }
+                }
+            }
+        }
+    }
+    let alpha_t_intervals: Vec<[f64; 2]> = ok.iter().map(|o| o.0.interval).collect();
+    let best = ok.iter().max_by(|a, b| {
+        let wa = a.0.interval[1] - a.0.interval[0];
+        let wb = b.0.interval[1] - b.0.interval[0];
+        wa.total_cmp(&wb)
+    });
+    let failed_condition = if !lemma_holds {
+        Some(TheoremFailure::Lemma {
+            reason: lemma_reason.to_string(),
+        })
+    } else if best.is_none() {
+        if tied > 0 && loop_counts.contains(&1) {
+            Some(TheoremFailure::UniqueMaximum {
+                reason: format!(
+                    "{tied} α_T interval(s) give one loop, but its largest θ is tied in each"
+                ),
+            })
+        } else {
+            Some(TheoremFailure::OneLoop {
+                reason: format!(
+                    "loop counts over the {} α_T intervals: {:?}",
+                    graphs.len(),
+                    loop_counts
+                ),
+            })
+        }
+    } else {
+        None
+    };
+    let mut report = TheoremReport {
+        holds: failed_condition.is_none(),
+        failed_condition,
+        alpha_t_intervals,
+        alpha_t: None,
+        r#loop: None,
+        theta_all: Vec::new(),
+        theta_loop: Vec::new(),
+        final_face: None,
+        paper_plan: None,
+        sweep_intervals: graphs.len(),
+    };
+    if let Some((g, final_face, all, lp)) = best {
+        report.alpha_t = Some(g.alpha_t);
+        report.r#loop = Some(g.loops[0].clone());
+        report.theta_all = all.clone();
+        report.theta_loop = lp.clone();
+        report.final_face = Some(*final_face);
+        if lemma_holds {
+            report.paper_plan = Some(paper_plan(
+                land,
+                faces,
+                g,
+                *final_face,
+                all,
+                lp,
+                ofs_pushes,
+                max_tilt,
+            ));
+        }
+    }
+    report
+}
+
+#[allow(clippy::too_many_arguments)]
+fn paper_plan(
+    land: &Landscape,
+    faces: &[FaceAfterStrategy],
+    g: &TransferGraph,
+    final_face: FaceId,
+    theta_all: &[f64],
+    theta_loop: &[f64],
+    ofs_pushes: &[f64],
+    max_tilt: f64,
+) -> PaperPlan {
+    let n = faces.len();
+    let m = g.loops[0].len();
+    let max_all = theta_all.iter().copied().fold(0.0, f64::max);
+    let epsilon_first = [0.0, max_tilt - max_all];
+    let theta_first = max_all + (epsilon_first[0] + epsilon_first[1]) / 2.0;
+    let (theta_loop_tilt, epsilon_loop) = match unique_max(theta_loop, land.tolerances().angle) {
+        Some((top, _, Some(second))) => {
+            let iv = [0.0, top - second];
+            (Some(top - (iv[0] + iv[1]) / 2.0), Some(iv))
+        }
+        // A loop of one arc: any tilt below its θ keeps the part; half of it is the centre.
+        Some((top, _, None)) => (Some(top / 2.0), Some([0.0, top])),
+        None => (None, None),
+    };
+    let tilts = if theta_loop.is_empty() {
+        n.saturating_sub(1)
+    } else {
+        n + m - 2
+    };
+    let tilt_angles: Vec<f64> = (0..tilts)
+        .map(|k| {
+            if k < n.saturating_sub(1) {
+                theta_first
+            } else {
+                theta_loop_tilt.unwrap_or(0.0)
+            }
+        })
+        .collect();
+    let pushes = tilts * (ofs_pushes.len() + 1);
+    let (verified, counterexample) =
+        verify_paper_plan(land, faces, ofs_pushes, g.alpha_t, &tilt_angles, final_face);
+    PaperPlan {
+        tilts,
+        pushes,
+        theta_first,
+        epsilon_first,
+        theta_loop: theta_loop_tilt,
+        epsilon_loop,
+        verified: verified && epsilon_first[1] > 0.0,
+        counterexample,
+    }
+}
+
+/// Replays the paper's plan from every stable face and from 3600 evenly spaced continuous jaw
+/// angles per face, through the push functions and the tip model.
+pub fn verify_paper_plan(
+    land: &Landscape,
+    faces: &[FaceAfterStrategy],
+    ofs_pushes: &[f64],
+    alpha_t: f64,
+    tilts: &[f64],
+    final_face: FaceId,
+) -> (bool, Option<String>) {
+    const TURNS: usize = 3600;
+    let push_of = |face: FaceId| faces.iter().find(|f| f.face == face).map(|f| f.push);
+    for start in faces {
+        for s in 0..TURNS {
+            let psi0 = s as f64 * std::f64::consts::TAU / TURNS as f64;
+            let mut face = start.face;
+            // The jaw angle in the current face's table frame, before the first push of a round.
+            let mut jaw = psi0;
+            let mut ok = true;
+            for (round, &theta) in tilts.iter().enumerate() {
+                let Some(pf) = push_of(face) else {
+                    return (
+                        false,
+                        Some(format!(
+                            "landed on face {} which has no push function",
+                            face.0
+                        )),
+                    );
+                };
+                let mut edge = match pf.outcome(jaw) {
+                    PushOutcome::Edge(e) => e,
+                    // A start on a breakpoint: the outcome is noise, skip this start.
+                    PushOutcome::Tie(c) if round == 0 => {
+                        let _ = c;
+                        ok = false;
+                        break;
+                    }
+                    PushOutcome::Tie(c) => {
+                        return (
+                            false,
+                            Some(format!(
+                                "face {}: push at jaw angle {jaw:.6} ties {c:?}",
+                                face.0
+                            )),
+                        );
+                    }
+                };
+                for &a in ofs_pushes.iter().skip(1).chain(std::iter::once(&alpha_t)) {
+                    match relative_transfer(pf, edge, a) {
+                        PushOutcome::Edge(e) => edge = e,
+                        PushOutcome::Tie(c) => {
+                            return (
+                                false,
+                                Some(format!(
+                                    "face {}: push α = {a:.6} from edge {edge} ties {c:?}",
+                                    face.0
+                                )),
+                            );
+                        }
+                    }
+                }
+                match tilt(land, face, edge, theta) {
+                    TiltOutcome::Stays => jaw = pf.flush_jaw_angle(edge),
+                    TiltOutcome::Tie => {
+                        return (
+                            false,
+                            Some(format!(
+                                "face {}: tilt {theta:.6} about edge {edge} is a tie",
+                                face.0
+                            )),
+                        );
+                    }
+                    TiltOutcome::Tips(l) => match (l.face, l.turn) {
+                        (Some(f), Some(turn)) => {
+                            face = f;
+                            jaw = turn + std::f64::consts::PI;
+                        }
+                        _ => {
+                            return (
+                                false,
+                                Some(format!(
+                                    "face {}: tip over edge {edge} ends undecided",
+                                    face.0
+                                )),
+                            );
+                        }
+                    },
+                }
+            }
+            if ok && face != final_face {
+                return (
+                    false,
+                    Some(format!(
+                        "start on face {} at jaw angle {psi0:.6} ends on face {} instead of {}",
+                        start.face.0, face.0, final_face.0
+                    )),
+                );
+            }
+        }
+    }
+    (true, None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn functional_cycles_finds_self_loops_and_long_cycles() {
+        let mut g = DiGraph::new();
+        let n: Vec<_> = (0..6).map(|i| g.add_node(FaceId(i))).collect();
+        // 0→1→2→0, 3→3, 4→3, 5→0.
+        for (a, b) in [(0, 1), (1, 2), (2, 0), (3, 3), (4, 3), (5, 0)] {
+            g.add_edge(n[a], n[b], 0.0);
+        }
+        let c = functional_cycles(&g);
+        assert_eq!(
+            c,
+            vec![vec![FaceId(0), FaceId(1), FaceId(2)], vec![FaceId(3)]]
+        );
+    }
+
+    #[test]
+    fn functional_cycles_handles_a_long_chain_without_recursion() {
+        let mut g = DiGraph::new();
+        let n: Vec<_> = (0..200_000).map(|i| g.add_node(FaceId(i))).collect();
+        for i in 0..n.len() - 1 {
+            g.add_edge(n[i], n[i + 1], 0.0);
+        }
+        g.add_edge(n[n.len() - 1], n[n.len() - 2], 0.0);
+        let c = functional_cycles(&g);
+        assert_eq!(c, vec![vec![FaceId(199_998), FaceId(199_999)]]);
+    }
+
+    #[test]
+    fn unique_max_reports_ties() {
+        assert_eq!(
+            unique_max(&[0.3, 0.9, 0.5], 1e-7),
+            Some((0.9, true, Some(0.5)))
+        );
+        assert_eq!(unique_max(&[0.9, 0.9], 1e-7).map(|x| x.1), Some(false));
+    }
+}
