@@ -332,25 +332,34 @@ impl Ctx<'_> {
 }
 
 /// Lines of a text file with 1-based numbers, without `\r\n`/`\n` and a leading UTF-8 BOM.
-/// Lines are borrowed: no allocation per line.
+/// The file is checked as UTF-8 once, up front (a non-UTF-8 file yields one error item, naming
+/// the line); lines are borrowed, with no allocation or validation per line.
 pub(crate) fn lines<'a>(
     ctx: &'a Ctx<'a>,
     data: &'a [u8],
 ) -> impl Iterator<Item = (usize, Result<&'a str, MeshError>)> + 'a {
     let data = data.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(data);
-    let data = data.strip_suffix(b"\n").unwrap_or(data);
-    data.split(|&b| b == b'\n').enumerate().map(move |(i, l)| {
-        let l = l.strip_suffix(b"\r").unwrap_or(l);
-        (
-            i + 1,
-            std::str::from_utf8(l).map_err(|e| {
-                ctx.parse(
-                    Location::Line(i + 1),
-                    format!("not UTF-8 text (byte {} of the line)", e.valid_up_to()),
-                )
-            }),
-        )
-    })
+    let (text, bad) = match std::str::from_utf8(data) {
+        Ok(t) => (t, None),
+        Err(e) => {
+            let good = &data[..e.valid_up_to()];
+            let line = 1 + good.iter().filter(|&&b| b == b'\n').count();
+            let column = good.len() - good.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+            let err = ctx.parse(
+                Location::Line(line),
+                format!("not UTF-8 text (byte {} of the line)", column + 1),
+            );
+            // Lines before the bad one are still read, so that earlier errors come first.
+            let t = std::str::from_utf8(&good[..good.len() - column]).expect("valid prefix");
+            (t, Some((line, err)))
+        }
+    };
+    let text = text.strip_suffix('\n').unwrap_or(text);
+    let good = text
+        .split('\n')
+        .enumerate()
+        .map(|(i, l)| (i + 1, Ok(l.strip_suffix('\r').unwrap_or(l))));
+    good.chain(bad.map(|(line, err)| (line, Err(err))))
 }
 
 /// Appends the fan triangulation `(p0, p_i, p_i+1)` of a convex polygon.

@@ -26,9 +26,12 @@ pub(crate) fn read(ctx: &Ctx, data: &[u8]) -> Result<Raw, MeshError> {
 
     for (line_no, line) in lines(ctx, data) {
         let line = line?;
-        let line = line.find('#').map_or(line, |p| &line[..p]);
+        // A `#` starts a comment; not searched for per line (it costs a scan of every line):
+        // statements stop at a token starting with `#`.
         let mut tok = line.split_ascii_whitespace();
-        let Some(word) = tok.next() else { continue };
+        let Some(word) = tok.next().filter(|w| !w.starts_with('#')) else {
+            continue;
+        };
         let at = Location::Line(line_no);
         match word {
             "v" => {
@@ -46,7 +49,7 @@ pub(crate) fn read(ctx: &Ctx, data: &[u8]) -> Result<Raw, MeshError> {
             "f" | "fo" => {
                 polygon.clear();
                 let n = vertices.len();
-                for t in tok {
+                for t in tok.take_while(|t| !t.starts_with('#')) {
                     let v = t.split('/').next().unwrap_or(t);
                     let i: i64 = v
                         .parse()

@@ -276,31 +276,23 @@ fn parse_header(ctx: &Ctx, data: &[u8]) -> Result<Header, MeshError> {
 
 /// Whitespace-separated tokens of the ASCII body, with their line numbers.
 struct Tokens<'a> {
-    lines: std::iter::Enumerate<std::slice::Split<'a, u8, fn(&u8) -> bool>>,
+    lines: std::iter::Enumerate<std::str::Split<'a, char>>,
     current: std::str::SplitAsciiWhitespace<'a>,
     line: usize,
     first_line: usize,
 }
 
 impl<'a> Tokens<'a> {
-    fn next(&mut self, ctx: &Ctx) -> Result<Option<&'a str>, MeshError> {
+    fn next(&mut self) -> Option<&'a str> {
         loop {
             if let Some(t) = self.current.next() {
-                return Ok(Some(t));
+                return Some(t);
             }
-            let Some((i, l)) = self.lines.next() else {
-                return Ok(None);
-            };
+            let (i, l) = self.lines.next()?;
             self.line = self.first_line + i;
-            let s = std::str::from_utf8(l)
-                .map_err(|_| ctx.parse(Location::Line(self.line), "not UTF-8 text"))?;
-            self.current = s.split_ascii_whitespace();
+            self.current = l.split_ascii_whitespace();
         }
     }
-}
-
-fn is_newline(b: &u8) -> bool {
-    *b == b'\n'
 }
 
 fn read_ascii(
@@ -312,8 +304,19 @@ fn read_ascii(
     summary: &str,
     out: &mut Raw,
 ) -> Result<(), MeshError> {
-    let split: std::slice::Split<'_, u8, fn(&u8) -> bool> =
-        data[header.body..].split(is_newline as fn(&u8) -> bool);
+    // The body is checked as UTF-8 once; a bad byte is reported with its line.
+    let body = &data[header.body..];
+    let text = std::str::from_utf8(body).map_err(|e| {
+        let line = header.lines
+            + 1
+            + body[..e.valid_up_to()]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count();
+        ctx.parse(Location::Line(line), "not UTF-8 text")
+    })?;
+    // A final newline ends the last line; it does not start another one.
+    let split = text.strip_suffix('\n').unwrap_or(text).split('\n');
     let mut tokens = Tokens {
         lines: split.enumerate(),
         current: "".split_ascii_whitespace(),
@@ -326,7 +329,7 @@ fn read_ascii(
             let mut c = [0.0f64; 3];
             for (p, role) in e.props.iter().zip(roles) {
                 let mut next = |what: &str| -> Result<(&str, Location), MeshError> {
-                    match tokens.next(ctx)? {
+                    match tokens.next() {
                         Some(t) => Ok((t, Location::Line(tokens.line))),
                         None => Err(ctx.truncated(
                             "ASCII PLY",

@@ -428,13 +428,13 @@ fn orient_shells(
     let mut label = vec![u32::MAX; tris.len()];
     let mut shell_of = vec![0u32; tris.len()];
     let mut count = 0u32;
-    for t in 0..tris.len() {
+    for (t, shell) in shell_of.iter_mut().enumerate() {
         let r = find(&mut parent, t as u32) as usize;
         if label[r] == u32::MAX {
             label[r] = count;
             count += 1;
         }
-        shell_of[t] = label[r];
+        *shell = label[r];
     }
     let shells = count as usize;
 

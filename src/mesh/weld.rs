@@ -12,6 +12,7 @@
 //! result does not depend on hash order. Welding is not transitive: a chain of points each within
 //! `d` of the next joins the first representative only while within `d` of it.
 
+use std::collections::hash_map::Entry;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
@@ -57,11 +58,30 @@ impl Hasher for FxHasher {
         self.write_u64(i as u64);
     }
     fn finish(&self) -> u64 {
-        self.0
+        // hashbrown indexes buckets by the low bits, which a multiply leaves poorly mixed; the
+        // murmur3 finaliser spreads every input bit (as rustc-hash 2 does with a rotation).
+        let mut h = self.0;
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^= h >> 33;
+        h
     }
 }
 
 type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+
+/// A grid cell or coordinate triple, hashed as three words (the derived array hash would go
+/// through the byte-slice path, several times slower).
+#[derive(Clone, Copy, PartialEq, Eq)]
+struct Key([u64; 3]);
+
+impl std::hash::Hash for Key {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        state.write_u64(self.0[0]);
+        state.write_u64(self.0[1]);
+        state.write_u64(self.0[2]);
+    }
+}
 
 /// Welds the vertices marked in `used`.
 ///
@@ -92,20 +112,22 @@ pub(crate) fn weld(points: &[Point3<f64>], used: &[bool], distance: f64) -> Weld
 
     // Cell -> first representative in it; `next` chains further representatives of the same cell
     // in increasing order.
-    let mut heads: FxMap<[i64; 3], u32> = FxMap::default();
+    let mut heads: FxMap<Key, u32> = FxMap::default();
     heads.reserve(points.len() / 2);
     let mut next: Vec<u32> = Vec::with_capacity(points.len() / 2);
     let d2 = distance * distance;
+    let inv = 1.0 / cell;
     for (i, p) in points.iter().enumerate() {
         if !used[i] {
             continue;
         }
         let rel = [
-            (p.x - min[0]) / cell,
-            (p.y - min[1]) / cell,
-            (p.z - min[2]) / cell,
+            (p.x - min[0]) * inv,
+            (p.y - min[1]) * inv,
+            (p.z - min[2]) * inv,
         ];
         let key = [rel[0] as i64, rel[1] as i64, rel[2] as i64];
+        let own = Key(key.map(|k| k as u64));
         // Neighbour offsets worth probing per axis: -1 if within `distance` of the low side,
         // +1 if within it of the high side.
         let mut lo = [0i64; 3];
@@ -119,46 +141,80 @@ pub(crate) fn weld(points: &[Point3<f64>], used: &[bool], distance: f64) -> Weld
                 hi[k] = 1;
             }
         }
-        let mut best = u32::MAX;
-        for dx in lo[0]..=hi[0] {
-            for dy in lo[1]..=hi[1] {
-                for dz in lo[2]..=hi[2] {
-                    let k = [key[0] + dx, key[1] + dy, key[2] + dz];
-                    let mut r = heads.get(&k).copied().unwrap_or(u32::MAX);
-                    // Chains are increasing, so the first hit in a chain is its lowest.
-                    while r != u32::MAX && r < best {
-                        if (out.vertices[r as usize] - p).norm_squared() <= d2 {
-                            best = r;
-                            break;
+        let first_within = |mut r: u32, below: u32, out: &Welded| {
+            // Chains are increasing, so the first hit in a chain is its lowest.
+            while r != u32::MAX && r < below {
+                if (out.vertices[r as usize] - p).norm_squared() <= d2 {
+                    return r;
+                }
+                r = next[r as usize];
+            }
+            u32::MAX
+        };
+        let best = if lo == [0; 3] && hi == [0; 3] {
+            // Fast path (all but ~9% of vertices): only the own cell, one hash operation.
+            match heads.entry(own) {
+                Entry::Occupied(e) => {
+                    let head = *e.get();
+                    match first_within(head, u32::MAX, &out) {
+                        u32::MAX => {
+                            let id = push_rep(&mut out, &mut next, p, i);
+                            append(&mut next, head, id);
+                            id
                         }
-                        r = next[r as usize];
+                        r => r,
+                    }
+                }
+                Entry::Vacant(e) => *e.insert(push_rep(&mut out, &mut next, p, i)),
+            }
+        } else {
+            let mut best = u32::MAX;
+            for dx in lo[0]..=hi[0] {
+                for dy in lo[1]..=hi[1] {
+                    for dz in lo[2]..=hi[2] {
+                        let k = Key([
+                            (key[0] + dx) as u64,
+                            (key[1] + dy) as u64,
+                            (key[2] + dz) as u64,
+                        ]);
+                        if let Some(&head) = heads.get(&k) {
+                            best = best.min(first_within(head, best, &out));
+                        }
                     }
                 }
             }
-        }
-        if best == u32::MAX {
-            let id = out.vertices.len() as u32;
-            out.vertices.push(*p);
-            out.origin.push(i as u32);
-            next.push(u32::MAX);
-            match heads.entry(key) {
-                std::collections::hash_map::Entry::Vacant(e) => {
-                    e.insert(id);
-                }
-                std::collections::hash_map::Entry::Occupied(e) => {
-                    // Append at the chain's end to keep it increasing.
-                    let mut r = *e.get();
-                    while next[r as usize] != u32::MAX {
-                        r = next[r as usize];
+            if best == u32::MAX {
+                best = push_rep(&mut out, &mut next, p, i);
+                match heads.entry(own) {
+                    Entry::Vacant(e) => {
+                        e.insert(best);
                     }
-                    next[r as usize] = id;
+                    Entry::Occupied(e) => append(&mut next, *e.get(), best),
                 }
             }
-            best = id;
-        }
+            best
+        };
         out.remap[i] = best;
     }
     out
+}
+
+/// Makes `p` (input vertex `i`) a representative; returns its number.
+fn push_rep(out: &mut Welded, next: &mut Vec<u32>, p: &Point3<f64>, i: usize) -> u32 {
+    let id = out.vertices.len() as u32;
+    out.vertices.push(*p);
+    out.origin.push(i as u32);
+    next.push(u32::MAX);
+    id
+}
+
+/// Appends `id` at the end of the chain starting at `head`, keeping chains increasing.
+fn append(next: &mut [u32], head: u32, id: u32) {
+    let mut r = head;
+    while next[r as usize] != u32::MAX {
+        r = next[r as usize];
+    }
+    next[r as usize] = id;
 }
 
 /// Merges bit-identical coordinates only (weld distance 0, or too small to grid).
