@@ -15,6 +15,7 @@ use crate::hull::FaceId;
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
 use crate::pose::Stability;
+use crate::tip::tip_edges;
 
 /// Version of the JSON schema of [`Analysis`] and [`ErrorDocument`].
 pub const SCHEMA_VERSION: u32 = 1;
@@ -32,8 +33,47 @@ pub struct Analysis {
     pub hull: HullInfo,
     /// Stable (and marginal) resting faces, by decreasing solid-angle probability.
     pub stable_poses: Vec<PoseInfo>,
+    /// Tipping data for every edge of every stable face.
+    pub tipping: Vec<TippingInfo>,
     /// Non-fatal findings.
     pub warnings: Vec<String>,
+}
+
+/// Tipping about each edge of one stable face.
+#[derive(Debug, Clone, Serialize)]
+pub struct TippingInfo {
+    /// The resting face.
+    pub face: FaceId,
+    /// Per edge of its table-frame polygon.
+    pub edges: Vec<TipEdgeInfo>,
+}
+
+/// Tipping about one edge (see [`crate::tip`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct TipEdgeInfo {
+    /// Edge index in the face's table-frame polygon.
+    pub edge: usize,
+    /// Transitional angle atan(d/h).
+    pub theta: f64,
+    /// Largest physically possible tilt about the edge.
+    pub limit: f64,
+    /// θ < limit: tipping over this edge is possible.
+    pub reachable: bool,
+    /// Where the part rests after tipping past θ.
+    pub destination: Destination,
+}
+
+/// A landing place.
+#[derive(Debug, Clone, Serialize)]
+pub struct Destination {
+    /// Stable face (null when the landing is undecided).
+    pub face: Option<FaceId>,
+    /// Edge of that face along the jaw line afterwards (null if none is).
+    pub edge: Option<usize>,
+    /// Polar angle of the jaw line's edge normal in the face's table frame.
+    pub turn: Option<f64>,
+    /// The part rolled on after landing on the face across the pivot.
+    pub rolled_on: bool,
 }
 
 /// The input file and mesh.
@@ -179,6 +219,29 @@ pub fn analyze(part: &Part) -> Analysis {
         ));
     }
     stable_poses.sort_by_key(|p| p.face);
+    let tipping = land
+        .faces
+        .iter()
+        .filter(|rf| rf.stability == Stability::Stable)
+        .map(|rf| TippingInfo {
+            face: rf.face,
+            edges: tip_edges(&land, rf.face)
+                .into_iter()
+                .map(|t| TipEdgeInfo {
+                    edge: t.edge,
+                    theta: t.theta,
+                    limit: t.limit,
+                    reachable: t.reachable,
+                    destination: Destination {
+                        face: t.destination.face,
+                        edge: t.destination.edge,
+                        turn: t.destination.turn,
+                        rolled_on: t.destination.rolled_on,
+                    },
+                })
+                .collect(),
+        })
+        .collect();
     Analysis {
         schema_version: SCHEMA_VERSION,
         part: PartInfo {
@@ -207,6 +270,7 @@ pub fn analyze(part: &Part) -> Analysis {
             volume: part.hull.volume,
         },
         stable_poses,
+        tipping,
         warnings,
     }
 }
