@@ -59,7 +59,7 @@ use crate::tolerance::Tolerances;
 
 /// Length unit of a part's coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum Units {
     /// Metres.
     M,
