@@ -22,12 +22,14 @@
 //! | [`transfer`] | the transference graph G_S(α_T), the Theorem, the paper's strategy |
 //! | [`part`] | one part taken from a file through the geometric stages |
 //! | [`analysis`] | the `analyze` document (JSON schema v1) |
+//! | [`batch`] | batch classification of part libraries: parallel runs, JSONL/CSV rows, summary |
 //! | [`report`] | human-readable views of the documents |
 //!
 //! Reference: *A New Practical Strategy to Localize a 3D Object without Sensors* (the "paper"; a copy
 //! lives in `../shared/reference/`).
 
 pub mod analysis;
+pub mod batch;
 pub mod hull;
 pub mod mass;
 pub mod mesh;

@@ -1,11 +1,14 @@
 //! Raw command-line arguments (clap) and their validation into library options.
 
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
+use std::time::Duration;
 
 use anyhow::{bail, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use nalgebra::Point3;
 
+use sensorless::batch::{BatchOptions, Shard};
 use sensorless::mesh::{Units, UnitsChoice};
 use sensorless::part::PartOptions;
 use sensorless::Tolerances;
@@ -24,6 +27,10 @@ pub enum Command {
     Analyze(AnalyzeArgs),
     /// Write the bundled shapes with known answers into DIR/bundled (bit-for-bit reproducible).
     Generate(GenerateArgs),
+    /// Analyse every mesh under some folders in parallel: one JSONL row per part, a summary.
+    Batch(BatchArgs),
+    /// Join batch outputs (e.g. of shards) into one file sorted by path, and print the summary.
+    Merge(MergeArgs),
 }
 
 #[derive(Debug, Args)]
@@ -41,6 +48,84 @@ pub struct GenerateArgs {
     pub dir: PathBuf,
 }
 
+#[derive(Debug, Args)]
+pub struct BatchArgs {
+    /// Folders searched recursively for .stl/.obj/.off/.ply (any case); files are taken as given.
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Results, one JSON row per part in path order.
+    #[arg(short, long, value_name = "FILE", default_value = "results.jsonl")]
+    pub output: PathBuf,
+    /// Also write one CSV line per part.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Worker threads (default: available cores).
+    #[arg(short, long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Keep every N-th part starting at K (0-based: K = 0 … N-1) of the sorted list.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Continue an interrupted run: keep the rows in the output, analyse only the missing parts.
+    #[arg(long, conflicts_with = "overwrite")]
+    pub resume: bool,
+    /// Replace an existing output (by default a non-empty output is refused).
+    #[arg(long)]
+    pub overwrite: bool,
+    /// Wall-clock limit per part, seconds; an overrun is a `timeout` row.
+    #[arg(long, value_name = "S")]
+    pub timeout_per_part: Option<f64>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub part: PartOptionArgs,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The merged results file (written after every input is read, so it may be one of them).
+    #[arg(value_name = "OUT")]
+    pub output: PathBuf,
+    /// Results files to join.
+    #[arg(required = true, value_name = "IN")]
+    pub inputs: Vec<PathBuf>,
+    /// Also write one CSV line per part.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl BatchArgs {
+    /// Validates the raw arguments into batch options (resumed rows are added by the caller).
+    pub fn options(&self) -> Result<BatchOptions> {
+        if self.part.com.is_some() {
+            bail!("--com gives one part's centre of mass; it cannot apply to a whole batch");
+        }
+        let mut options = BatchOptions::new().part(self.part.options()?);
+        if let Some(n) = self.jobs {
+            let Some(n) = NonZeroUsize::new(n) else {
+                bail!("--jobs must be at least 1");
+            };
+            options = options.jobs(n);
+        }
+        if let Some(spec) = &self.shard {
+            options = options.shard(spec.parse::<Shard>()?);
+        }
+        if let Some(s) = self.timeout_per_part {
+            let Ok(limit) = Duration::try_from_secs_f64(s) else {
+                bail!("--timeout-per-part takes a positive number of seconds, got {s}");
+            };
+            if limit.is_zero() {
+                bail!("--timeout-per-part takes a positive number of seconds, got {s}");
+            }
+            options = options.timeout_per_part(limit);
+        }
+        Ok(options)
+    }
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum UnitsArg {
     M,
@@ -49,11 +134,25 @@ pub enum UnitsArg {
     Auto,
 }
 
-/// Options shared by every command that reads a part.
+/// One part and its options.
 #[derive(Debug, Args)]
 pub struct PartArgs {
     /// Mesh file: STL, OBJ, OFF or PLY.
     pub path: PathBuf,
+    #[command(flatten)]
+    pub options: PartOptionArgs,
+}
+
+impl PartArgs {
+    /// Validates the raw arguments into library options.
+    pub fn options(&self) -> Result<PartOptions> {
+        self.options.options()
+    }
+}
+
+/// Options shared by every command that reads parts.
+#[derive(Debug, Args)]
+pub struct PartOptionArgs {
     /// Units of the file's coordinates (default: as in the file, reported as such).
     #[arg(long, value_enum)]
     pub units: Option<UnitsArg>,
@@ -71,7 +170,7 @@ pub struct PartArgs {
     pub marginal: Option<f64>,
 }
 
-impl PartArgs {
+impl PartOptionArgs {
     /// Validates the raw arguments into library options.
     pub fn options(&self) -> Result<PartOptions> {
         let units = match self.units {

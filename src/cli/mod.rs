@@ -3,19 +3,21 @@
 //! command writes JSON (`--json`, schema in `docs/schema.md`) or a human view of the same data.
 //!
 //! Exit codes: 0 success, 1 a part was rejected (message on stderr; with `--json` an error document
-//! on stdout), 2 usage error.
+//! on stdout), 2 usage error. `batch` and `merge` exit 0 when the run completes, whatever their
+//! rows say (rejected parts are rows), and 2 on a run-level failure.
 
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::Parser;
 
 use sensorless::analysis::{analyze_file, ErrorDocument};
+use sensorless::batch::{run_batch, BatchSummary, CsvWriter, JsonlWriter, MergedRows, OpenMode};
 
 mod args;
 
-use args::{Cli, Command};
+use args::{BatchArgs, Cli, Command, MergeArgs};
 
 /// Parses arguments, runs the command, maps the outcome to an exit code.
 pub fn run() -> ExitCode {
@@ -65,5 +67,67 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             println!("wrote {} files into {}", written.len(), dir.display());
             Ok(ExitCode::SUCCESS)
         }
+        Command::Batch(b) => batch(&b),
+        Command::Merge(m) => merge(&m),
     }
+}
+
+fn batch(b: &BatchArgs) -> Result<ExitCode> {
+    let options = b.options()?;
+    let mode = if b.resume {
+        OpenMode::Resume
+    } else if b.overwrite {
+        OpenMode::Overwrite
+    } else {
+        OpenMode::New
+    };
+    let (jsonl, previous) = JsonlWriter::open(&b.output, mode)?;
+    if previous.partial_bytes > 0 {
+        eprintln!(
+            "warning: {}: dropped a partial last line ({} bytes) left by an interrupted run",
+            b.output.display(),
+            previous.partial_bytes
+        );
+    }
+    // The CSV is rewritten whole: the rows kept from the earlier run first, as in the JSONL.
+    let mut csv = b.csv.as_deref().map(CsvWriter::create).transpose()?;
+    for row in &previous.rows {
+        sensorless::batch::RowSink::write_row(&mut csv, row)?;
+    }
+    let options = options
+        .progress(std::io::stderr().is_terminal())
+        .already_done(previous.rows);
+    let summary = run_batch(&b.dirs, &options, &mut (jsonl, csv))?;
+    print_summary(&summary, b.json)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn merge(m: &MergeArgs) -> Result<ExitCode> {
+    let merged = MergedRows::read(&m.inputs)?;
+    for (path, bytes) in &merged.partial {
+        eprintln!(
+            "warning: {}: dropped a partial last line ({bytes} bytes)",
+            path.display()
+        );
+    }
+    for path in &merged.duplicates {
+        eprintln!("warning: {path}: present more than once; kept the first row");
+    }
+    let (jsonl, _) = JsonlWriter::open(&m.output, OpenMode::Overwrite)?;
+    let csv = m.csv.as_deref().map(CsvWriter::create).transpose()?;
+    merged.write(&mut (jsonl, csv))?;
+    print_summary(&merged.summary(), m.json)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_summary(summary: &BatchSummary, json: bool) -> Result<()> {
+    let out = std::io::stdout();
+    let mut out = out.lock();
+    if json {
+        serde_json::to_writer_pretty(&mut out, summary)?;
+        writeln!(out)?;
+    } else {
+        write!(out, "{summary}")?;
+    }
+    Ok(())
 }

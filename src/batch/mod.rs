@@ -1,0 +1,420 @@
+//! Batch classification of part libraries: every mesh under some folders, analysed in parallel, one
+//! result row per part, and a summary of the whole library.
+//!
+//! # Concept
+//!
+//! [`run_batch`] finds the parts ([`discover`]), optionally keeps one shard of them ([`Shard`]),
+//! skips those an earlier run already finished ([`BatchOptions::already_done`]), analyses the rest
+//! on a dedicated rayon pool and hands each result as a [`Row`] to a [`RowSink`] (usually a
+//! [`JsonlWriter`], optionally with a [`CsvWriter`] beside it). It returns a [`BatchSummary`] of
+//! every row, old and new.
+//!
+//! **Nothing is lost.** A part that cannot be read or is not a valid solid is an `error` row, a
+//! panic inside one part is caught and becomes a `panic` row, and a part that exceeds
+//! [`BatchOptions::timeout_per_part`] becomes a `timeout` row. Only run-level failures (an
+//! unreadable input folder, an unwritable output, a bad shard specification) are a
+//! [`BatchError`]. Rows are flushed as soon as they are in order, so a killed run keeps every part
+//! finished before the kill, and [`JsonlWriter::open`] with [`OpenMode::Resume`] continues it.
+//!
+//! # Determinism
+//!
+//! Discovery sorts the parts by their path string, shards are taken from that sorted list, and rows
+//! are handed to the sink **in input order** whatever the number of threads: workers claim parts in
+//! order and a reorder buffer releases a row once every earlier row is out. Each part is analysed
+//! by one thread with no shared state, so the rows of a run with `--jobs 1` and with `--jobs 8` are
+//! identical except for the `seconds` timing field. A run resumed after an interruption, and the
+//! [`merge`] of all shards of a run, both equal the uninterrupted unsharded run (again up to
+//! `seconds`), because all three list the same rows sorted by path.
+//!
+//! # Time limits
+//!
+//! The analysis has no cancellation points yet, so a time limit is enforced from outside: the part
+//! runs on its own thread and the pool worker waits for it with a timeout. On a timeout the row is
+//! written at once and the thread is **abandoned**: it keeps running detached until its analysis
+//! ends (its result is then dropped), so for a while more than `jobs` threads may be busy. Without a
+//! time limit parts run directly on the pool's threads.
+//!
+//! # File formats
+//!
+//! **JSONL results** (`-o results.jsonl`): one JSON object per line, in input order, each line
+//! written whole and flushed:
+//!
+//! ```text
+//! {"path":"parts/a.stl","status":"ok","seconds":0.012,"analysis":{…the analyze document…}}
+//! {"path":"parts/b.stl","status":"error","seconds":0.001,"error":{"kind":"truncated","message":"…"}}
+//! {"path":"parts/c.stl","status":"timeout","seconds":5.0,"error":{"kind":"timeout","message":"…"}}
+//! {"path":"parts/d.stl","status":"panic","seconds":0.003,"error":{"kind":"panic","message":"…"}}
+//! ```
+//!
+//! `analysis` is the `analyze --json` document (schema in `docs/schema.md`; object keys sorted);
+//! `error.kind` is [`crate::part::PartError::kind`] for rejected parts. A last line without its
+//! newline is the trace of a killed run: readers drop it (and resume truncates it away).
+//!
+//! **CSV** (`--csv parts.csv`): a header and one line per part, in the same order, with the columns
+//! of [`CSV_COLUMNS`]. Values absent from a row's analysis are empty cells; fields are quoted as
+//! RFC 4180 says when they contain a comma, quote or line break.
+//!
+//! **Summary**: [`BatchSummary`], printed by its `Display` or serialised as JSON.
+
+mod csv;
+mod discover;
+mod merge;
+mod row;
+mod runner;
+mod summary;
+
+use std::num::NonZeroUsize;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use thiserror::Error;
+
+use crate::analysis::analyze_file;
+use crate::part::PartOptions;
+
+pub use csv::{CsvWriter, CSV_COLUMNS};
+pub use discover::{discover, is_mesh_path, MESH_EXTENSIONS};
+pub use merge::MergedRows;
+pub use row::{fields, read_rows, JsonlWriter, OpenMode, Row, RowError, RowSink, RowsRead, Status};
+pub use summary::{BatchSummary, Count, PlanCounts, Quantiles, StatusCounts, Timing, Verdicts};
+
+/// A function that analyses one part into its JSON document. [`default_analyzer`] is
+/// [`analyze_file`]; tests and other tools pass their own (e.g. to inject a panic).
+pub type Analyzer =
+    Arc<dyn Fn(&Path, &PartOptions) -> Result<serde_json::Value, RowError> + Send + Sync>;
+
+/// The analyzer of `sensorless analyze`: [`analyze_file`], serialised to JSON.
+pub fn default_analyzer() -> Analyzer {
+    Arc::new(|path, options| {
+        let analysis = analyze_file(path, options).map_err(|e| RowError {
+            kind: e.kind().to_string(),
+            message: e.to_string(),
+        })?;
+        serde_json::to_value(&analysis).map_err(|e| RowError {
+            kind: "serialize".to_string(),
+            message: format!("{}: analysis could not be serialised: {e}", path.display()),
+        })
+    })
+}
+
+/// A run-level failure. Per-part failures are never errors: they are rows.
+#[derive(Debug, Error)]
+pub enum BatchError {
+    /// An input folder or file given to the run does not exist or a folder cannot be listed.
+    /// Fix: check the path and its permissions.
+    #[error("cannot read input {path}: {source}")]
+    Input {
+        /// The folder or file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// `--shard` is not `K/N` with `0 ≤ K < N`.
+    #[error("bad shard {spec:?}: {reason} (expected K/N with 0 <= K < N, K 0-based)")]
+    BadShard {
+        /// What was given.
+        spec: String,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// The output exists and is not empty, and neither resuming nor overwriting was asked for.
+    /// Fix: pass `--resume` to continue that run or `--overwrite` to replace it.
+    #[error("{path} already exists and is not empty (resume or overwrite it)")]
+    OutputExists {
+        /// The output file.
+        path: PathBuf,
+    },
+    /// An output file cannot be created, opened or truncated.
+    #[error("cannot open output {path}: {source}")]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Writing a row failed (disk full, closed pipe, …). Rows before it are in the file.
+    #[error("cannot write to {path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// An existing results file (to resume or merge) cannot be read.
+    #[error("cannot read results {path}: {source}")]
+    ReadResults {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A complete line of a results file is not a row: the file was edited or is not a results
+    /// file. (A partial *last* line is not an error: it is dropped.)
+    #[error("{path}: line {line} is not a result row: {source}")]
+    CorruptResults {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// The parse error.
+        source: serde_json::Error,
+    },
+    /// Invalid options (zero time limit, invalid tolerances).
+    #[error("invalid batch options: {0}")]
+    Options(String),
+    /// The worker pool could not be started.
+    #[error("cannot start the worker pool: {0}")]
+    ThreadPool(#[from] rayon::ThreadPoolBuildError),
+}
+
+/// One shard of a sorted part list: the parts at positions `index`, `index + count`,
+/// `index + 2·count`, … (0-based), for job arrays. Shards `0/N` … `(N-1)/N` partition the list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    index: usize,
+    count: usize,
+}
+
+impl Shard {
+    /// Shard `index` of `count` (0-based: `index < count`).
+    pub fn new(index: usize, count: usize) -> Result<Shard, BatchError> {
+        let spec = format!("{index}/{count}");
+        if count == 0 {
+            return Err(BatchError::BadShard {
+                spec,
+                reason: "N must be at least 1",
+            });
+        }
+        if index >= count {
+            return Err(BatchError::BadShard {
+                spec,
+                reason: "K must be less than N",
+            });
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// The 0-based shard index `K`.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// The number of shards `N`.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Keeps the items of this shard, in order.
+    pub fn select<T>(&self, items: Vec<T>) -> Vec<T> {
+        items
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % self.count == self.index)
+            .map(|(_, t)| t)
+            .collect()
+    }
+}
+
+impl FromStr for Shard {
+    type Err = BatchError;
+
+    /// Parses `K/N`, e.g. `0/4` … `3/4`.
+    fn from_str(s: &str) -> Result<Shard, BatchError> {
+        let bad = |reason| BatchError::BadShard {
+            spec: s.to_string(),
+            reason,
+        };
+        let (k, n) = s.split_once('/').ok_or_else(|| bad("no '/'"))?;
+        let k = k.trim().parse().map_err(|_| bad("K is not a number"))?;
+        let n = n.trim().parse().map_err(|_| bad("N is not a number"))?;
+        Shard::new(k, n).map_err(|_| {
+            bad(if n == 0 {
+                "N must be at least 1"
+            } else {
+                "K must be less than N"
+            })
+        })
+    }
+}
+
+/// How a batch runs. Built with [`BatchOptions::new`] and the setters; each default is stated
+/// beside its field.
+#[derive(Debug, Clone, Default)]
+pub struct BatchOptions {
+    /// Options applied to every part (default: [`PartOptions::default`]).
+    pub part: PartOptions,
+    /// Worker threads (default `None`: [`std::thread::available_parallelism`]).
+    pub jobs: Option<NonZeroUsize>,
+    /// Keep only one shard of the sorted parts (default `None`: all parts).
+    pub shard: Option<Shard>,
+    /// Wall-clock limit per part (default `None`: no limit). See the module doc on abandoned
+    /// threads.
+    pub timeout_per_part: Option<Duration>,
+    /// Draw a progress bar on stderr (default `false`; the CLI turns it on when stderr is a
+    /// terminal).
+    pub progress: bool,
+    /// Rows already in the output (from [`JsonlWriter::open`] with [`OpenMode::Resume`]): their
+    /// parts are skipped and the rows count in the summary (default: none).
+    pub already_done: Vec<Row>,
+}
+
+impl BatchOptions {
+    /// The defaults.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Sets the part options.
+    pub fn part(mut self, part: PartOptions) -> Self {
+        self.part = part;
+        self
+    }
+    /// Sets the number of worker threads.
+    pub fn jobs(mut self, jobs: NonZeroUsize) -> Self {
+        self.jobs = Some(jobs);
+        self
+    }
+    /// Keeps one shard.
+    pub fn shard(mut self, shard: Shard) -> Self {
+        self.shard = Some(shard);
+        self
+    }
+    /// Sets the per-part time limit.
+    pub fn timeout_per_part(mut self, limit: Duration) -> Self {
+        self.timeout_per_part = Some(limit);
+        self
+    }
+    /// Turns the progress bar on or off.
+    pub fn progress(mut self, on: bool) -> Self {
+        self.progress = on;
+        self
+    }
+    /// Sets the rows already done.
+    pub fn already_done(mut self, rows: Vec<Row>) -> Self {
+        self.already_done = rows;
+        self
+    }
+
+    /// Checks the options once, before any part runs.
+    pub fn validate(&self) -> Result<(), BatchError> {
+        if self.timeout_per_part.is_some_and(|t| t.is_zero()) {
+            return Err(BatchError::Options(
+                "the time limit per part must be positive".to_string(),
+            ));
+        }
+        self.part.tolerances.validate().map_err(BatchError::Options)
+    }
+
+    /// The number of worker threads this run uses.
+    pub fn effective_jobs(&self) -> usize {
+        self.jobs
+            .or_else(|| std::thread::available_parallelism().ok())
+            .map_or(1, NonZeroUsize::get)
+    }
+}
+
+/// Runs a batch with [`default_analyzer`]: discovers the parts under `inputs`, analyses those not
+/// already done and writes their rows to `sink` in input order.
+///
+/// Arguments: folders (searched recursively) or files (taken as given); options; the sink.
+/// Returns the summary of every row (already done and new), or the first run-level failure —
+/// rows written before it stay in the sink.
+///
+/// Complexity: one analysis per part, `jobs` at a time; memory holds the rows waiting in the
+/// reorder buffer (at most the parts finished out of order) and the summary's numbers.
+///
+/// # Example
+///
+/// ```
+/// use sensorless::batch::{run_batch, BatchOptions, Row, Status};
+/// use std::num::NonZeroUsize;
+///
+/// let dir = std::env::temp_dir().join(format!("sensorless-batch-doc-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// std::fs::write(
+///     dir.join("tetra.off"),
+///     "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n",
+/// )
+/// .unwrap();
+/// std::fs::write(dir.join("broken.stl"), "solid x\nfacet").unwrap();
+///
+/// let mut rows: Vec<Row> = Vec::new();
+/// let options = BatchOptions::new().jobs(NonZeroUsize::new(2).unwrap());
+/// let summary = run_batch(&[dir.clone()], &options, &mut rows).unwrap();
+/// assert_eq!(summary.parts, 2);
+/// // Sorted by path: broken.stl first.
+/// assert_eq!(rows[0].status, Status::Error);
+/// assert_eq!(rows[1].status, Status::Ok);
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// ```
+pub fn run_batch(
+    inputs: &[PathBuf],
+    options: &BatchOptions,
+    sink: &mut dyn RowSink,
+) -> Result<BatchSummary, BatchError> {
+    run_batch_with(inputs, options, sink, default_analyzer())
+}
+
+/// [`run_batch`] with another analyzer.
+pub fn run_batch_with(
+    inputs: &[PathBuf],
+    options: &BatchOptions,
+    sink: &mut dyn RowSink,
+    analyzer: Analyzer,
+) -> Result<BatchSummary, BatchError> {
+    options.validate()?;
+    let started = Instant::now();
+    let mut parts = discover(inputs)?;
+    if let Some(shard) = options.shard {
+        parts = shard.select(parts);
+    }
+    let done: std::collections::HashSet<&str> = options
+        .already_done
+        .iter()
+        .map(|r| r.path.as_str())
+        .collect();
+    let todo: Vec<PathBuf> = parts
+        .into_iter()
+        .filter(|p| !done.contains(row::path_key(p).as_str()))
+        .collect();
+
+    let mut summary = summary::Accumulator::default();
+    for r in &options.already_done {
+        summary.add(r);
+    }
+    let skipped = options.already_done.len();
+
+    let bar = progress_bar(options.progress, todo.len());
+    let jobs = options.effective_jobs();
+    runner::run_in_order(
+        &todo,
+        &options.part,
+        &analyzer,
+        jobs,
+        options.timeout_per_part,
+        |row| {
+            sink.write_row(&row)?;
+            summary.add(&row);
+            bar.inc(1);
+            Ok(())
+        },
+    )?;
+    bar.finish_and_clear();
+    Ok(summary.finish(skipped, Some((todo.len(), started.elapsed().as_secs_f64()))))
+}
+
+fn progress_bar(on: bool, len: usize) -> ProgressBar {
+    if !on {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr());
+    // The template is a constant: a bad one is a programming error caught by any run with a bar.
+    if let Ok(style) =
+        ProgressStyle::with_template("{bar:40} {pos}/{len} parts  {elapsed_precise}  eta {eta}")
+    {
+        bar.set_style(style);
+    }
+    bar
+}

@@ -1,0 +1,284 @@
+//! One result row per part, the JSONL results file, and the sinks rows are written to.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use super::BatchError;
+
+/// JSON pointers into the analysis document of the fields a batch reports. A field missing from a
+/// row's analysis (or `null`) is absent, so the batch keeps working as the document grows.
+pub mod fields {
+    /// The stable resting faces (an array).
+    pub const STABLE_POSES: &str = "/stable_poses";
+    /// Whether the whole Lemma holds (if the document says so directly).
+    pub const LEMMA_HOLDS: &str = "/lemma/holds";
+    /// The Lemma's condition a) (unique minimum φ_c on every face).
+    pub const LEMMA_A: &str = "/lemma/condition_a";
+    /// The Lemma's condition b) (unique minimum φ_a on every face).
+    pub const LEMMA_B: &str = "/lemma/condition_b";
+    /// Whether the Theorem holds.
+    pub const THEOREM_HOLDS: &str = "/theorem/holds";
+    /// The plan's status.
+    pub const PLAN_STATUS: &str = "/plan/status";
+    /// The plan's goal pose.
+    pub const PLAN_GOAL: &str = "/plan/goal";
+    /// The shortest plan's length.
+    pub const PLAN_LENGTH: &str = "/plan/length";
+    /// The length of the paper's strategy.
+    pub const PLAN_PAPER_LENGTH: &str = "/plan/paper_length";
+    /// The plan's robustness margin in angle, degrees.
+    pub const MARGIN_ANGLE_DEG: &str = "/plan/margin/angle_deg";
+    /// The plan's robustness margin in centre-of-mass displacement.
+    pub const MARGIN_COM: &str = "/plan/margin/com";
+}
+
+/// What happened to a part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Analysed; the row has `analysis`.
+    Ok,
+    /// Rejected (unreadable, not a valid solid, …); the row has `error`.
+    Error,
+    /// Did not finish within the time limit; the row has `error` of kind `timeout`.
+    Timeout,
+    /// The analysis panicked; the row has `error` of kind `panic` with the panic message.
+    Panic,
+}
+
+impl Status {
+    /// The snake_case name used in rows.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Error => "error",
+            Status::Timeout => "timeout",
+            Status::Panic => "panic",
+        }
+    }
+}
+
+/// Why a part has no analysis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RowError {
+    /// Stable snake_case kind: a [`crate::part::PartError::kind`], or `timeout`, `panic`,
+    /// `not_a_regular_file`.
+    pub kind: String,
+    /// Human-readable message naming the file.
+    pub message: String,
+}
+
+/// The result of one part: one line of the JSONL results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// The part's path as discovered (`Path::display`).
+    pub path: String,
+    /// What happened.
+    pub status: Status,
+    /// Wall-clock seconds spent on the part (the only field that differs between runs).
+    pub seconds: f64,
+    /// The analysis document, when `status` is `ok`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub analysis: Option<Value>,
+    /// The failure, otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<RowError>,
+}
+
+impl Row {
+    /// The analysis field at a JSON `pointer` (see [`fields`]); `None` when there is no analysis,
+    /// no such field, or it is `null`.
+    pub fn field(&self, pointer: &str) -> Option<&Value> {
+        self.analysis
+            .as_ref()?
+            .pointer(pointer)
+            .filter(|v| !v.is_null())
+    }
+
+    /// The row as one JSON line, with its newline.
+    pub fn to_line(&self) -> Vec<u8> {
+        // A row holds only strings, numbers and JSON values, so serialisation cannot fail; the
+        // fallback keeps the line a valid row anyway.
+        let mut line = serde_json::to_vec(self).unwrap_or_else(|e| {
+            format!(
+                "{{\"path\":{},\"status\":\"error\",\"seconds\":0,\"error\":{{\"kind\":\"serialize\",\"message\":{}}}}}",
+                Value::String(self.path.clone()),
+                Value::String(e.to_string())
+            )
+            .into_bytes()
+        });
+        line.push(b'\n');
+        line
+    }
+}
+
+/// The key a part is known by in rows (and matched by on resume and merge).
+pub(crate) fn path_key(path: &Path) -> String {
+    path.display().to_string()
+}
+
+/// Where a run's rows go, in input order.
+pub trait RowSink {
+    /// Takes the next row. An error stops the run.
+    fn write_row(&mut self, row: &Row) -> Result<(), BatchError>;
+}
+
+impl RowSink for Vec<Row> {
+    fn write_row(&mut self, row: &Row) -> Result<(), BatchError> {
+        self.push(row.clone());
+        Ok(())
+    }
+}
+
+/// Writes to both.
+impl<A: RowSink, B: RowSink> RowSink for (A, B) {
+    fn write_row(&mut self, row: &Row) -> Result<(), BatchError> {
+        self.0.write_row(row)?;
+        self.1.write_row(row)
+    }
+}
+
+/// Writes when present.
+impl<S: RowSink> RowSink for Option<S> {
+    fn write_row(&mut self, row: &Row) -> Result<(), BatchError> {
+        match self {
+            Some(s) => s.write_row(row),
+            None => Ok(()),
+        }
+    }
+}
+
+impl<S: RowSink + ?Sized> RowSink for &mut S {
+    fn write_row(&mut self, row: &Row) -> Result<(), BatchError> {
+        (**self).write_row(row)
+    }
+}
+
+/// How [`JsonlWriter::open`] treats an existing file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OpenMode {
+    /// Create the file; refuse ([`BatchError::OutputExists`]) if it exists and is not empty.
+    New,
+    /// Create or truncate the file.
+    Overwrite,
+    /// Keep the complete rows of an existing file, drop a partial last line, append after them.
+    Resume,
+}
+
+/// The rows of a results file.
+#[derive(Debug, Clone, Default)]
+pub struct RowsRead {
+    /// Every complete row, in file order.
+    pub rows: Vec<Row>,
+    /// Bytes of a partial last line (no newline) that were dropped; 0 if none.
+    pub partial_bytes: usize,
+    /// Length of the file up to the end of its last complete line.
+    pub complete_len: u64,
+}
+
+/// Reads a results file: every complete line must be a [`Row`] (blank lines are skipped); a
+/// partial last line — what a killed writer leaves — is dropped and reported in
+/// [`RowsRead::partial_bytes`].
+pub fn read_rows(path: &Path) -> Result<RowsRead, BatchError> {
+    let mut data = Vec::new();
+    File::open(path)
+        .and_then(|mut f| f.read_to_end(&mut data))
+        .map_err(|source| BatchError::ReadResults {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    let complete_len = data.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let mut rows = Vec::new();
+    for (i, line) in data[..complete_len].split(|&b| b == b'\n').enumerate() {
+        if line.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        let row = serde_json::from_slice(line).map_err(|source| BatchError::CorruptResults {
+            path: path.to_path_buf(),
+            line: i + 1,
+            source,
+        })?;
+        rows.push(row);
+    }
+    Ok(RowsRead {
+        rows,
+        partial_bytes: data.len() - complete_len,
+        complete_len: complete_len as u64,
+    })
+}
+
+/// The JSONL results file. Each row is written as one line and flushed, so the file always ends
+/// with a complete row except while a write is in progress.
+#[derive(Debug)]
+pub struct JsonlWriter {
+    path: PathBuf,
+    out: BufWriter<File>,
+}
+
+impl JsonlWriter {
+    /// Opens `path` for writing rows.
+    ///
+    /// Returns the writer and, for [`OpenMode::Resume`], what the file already held (the rows to
+    /// pass as [`super::BatchOptions::already_done`]); a partial last line is truncated away so
+    /// the next row starts on its own line. For the other modes the [`RowsRead`] is empty.
+    pub fn open(path: &Path, mode: OpenMode) -> Result<(JsonlWriter, RowsRead), BatchError> {
+        let output_err = |source| BatchError::Output {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut previous = RowsRead::default();
+        let file = match mode {
+            OpenMode::New => {
+                if std::fs::metadata(path).is_ok_and(|m| m.len() > 0) {
+                    return Err(BatchError::OutputExists {
+                        path: path.to_path_buf(),
+                    });
+                }
+                File::create(path).map_err(output_err)?
+            }
+            OpenMode::Overwrite => File::create(path).map_err(output_err)?,
+            OpenMode::Resume => {
+                if path.exists() {
+                    previous = read_rows(path)?;
+                }
+                let file = OpenOptions::new()
+                    .create(true)
+                    .append(true)
+                    .open(path)
+                    .map_err(output_err)?;
+                if previous.partial_bytes > 0 {
+                    file.set_len(previous.complete_len).map_err(output_err)?;
+                }
+                file
+            }
+        };
+        Ok((
+            JsonlWriter {
+                path: path.to_path_buf(),
+                out: BufWriter::new(file),
+            },
+            previous,
+        ))
+    }
+
+    /// The file written to.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl RowSink for JsonlWriter {
+    fn write_row(&mut self, row: &Row) -> Result<(), BatchError> {
+        self.out
+            .write_all(&row.to_line())
+            .and_then(|()| self.out.flush())
+            .map_err(|source| BatchError::Write {
+                path: self.path.clone(),
+                source,
+            })
+    }
+}

@@ -1,0 +1,208 @@
+//! Running parts: one part guarded against panics and overruns, and many on a pool with their rows
+//! released in input order.
+
+use std::collections::BTreeMap;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
+use std::thread;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+use super::row::{path_key, Row, RowError, Status};
+use super::{Analyzer, BatchError};
+use crate::part::PartOptions;
+
+/// What one part's analysis came to, before timing is attached.
+enum Outcome {
+    Ok(Value),
+    Error(RowError),
+    Timeout(Duration),
+    Panic(String),
+}
+
+/// Runs the analyzer, turning a panic into [`Outcome::Panic`].
+fn guarded(analyzer: &Analyzer, path: &Path, options: &PartOptions) -> Outcome {
+    // The analyzer holds no state across calls that a panic could leave half-updated, so
+    // asserting unwind safety is sound.
+    match catch_unwind(AssertUnwindSafe(|| analyzer(path, options))) {
+        Ok(Ok(v)) => Outcome::Ok(v),
+        Ok(Err(e)) => Outcome::Error(e),
+        Err(payload) => Outcome::Panic(panic_message(payload.as_ref())),
+    }
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "panic with a non-string payload".to_string()
+    }
+}
+
+/// Refuses entries that are neither files nor folders (FIFOs, sockets, devices): reading a FIFO
+/// would block the worker forever. Folders and broken links are left to the reader, whose I/O
+/// error names them.
+fn special_file(path: &Path) -> Option<RowError> {
+    let ft = std::fs::metadata(path).ok()?.file_type();
+    (!ft.is_file() && !ft.is_dir()).then(|| RowError {
+        kind: "not_a_regular_file".to_string(),
+        message: format!("{}: not a regular file", path.display()),
+    })
+}
+
+/// Analyses one part into its row. Never fails: every failure is a row.
+pub(super) fn run_part(
+    path: &Path,
+    options: &PartOptions,
+    analyzer: &Analyzer,
+    timeout: Option<Duration>,
+) -> Row {
+    let start = Instant::now();
+    let outcome = if let Some(e) = special_file(path) {
+        Outcome::Error(e)
+    } else {
+        match timeout {
+            None => guarded(analyzer, path, options),
+            Some(limit) => with_time_limit(path, options, analyzer, limit),
+        }
+    };
+    let seconds = start.elapsed().as_secs_f64();
+    let path = path_key(path);
+    let (status, analysis, error) = match outcome {
+        Outcome::Ok(v) => (Status::Ok, Some(v), None),
+        Outcome::Error(e) => (Status::Error, None, Some(e)),
+        Outcome::Timeout(limit) => (
+            Status::Timeout,
+            None,
+            Some(RowError {
+                kind: "timeout".to_string(),
+                message: format!(
+                    "{path}: analysis did not finish within {} s; its thread was abandoned",
+                    limit.as_secs_f64()
+                ),
+            }),
+        ),
+        Outcome::Panic(message) => (
+            Status::Panic,
+            None,
+            Some(RowError {
+                kind: "panic".to_string(),
+                message: format!("{path}: analysis panicked: {message}"),
+            }),
+        ),
+    };
+    Row {
+        path,
+        status,
+        seconds,
+        analysis,
+        error,
+    }
+}
+
+/// Runs the part on its own thread and waits at most `limit`. On a timeout the thread is left
+/// running detached (the analysis cannot be cancelled); its late result goes into a channel
+/// nobody reads and is dropped.
+fn with_time_limit(
+    path: &Path,
+    options: &PartOptions,
+    analyzer: &Analyzer,
+    limit: Duration,
+) -> Outcome {
+    let (tx, rx) = mpsc::sync_channel(1);
+    let (analyzer, owned_path, options) = (analyzer.clone(), path.to_path_buf(), options.clone());
+    let spawned = thread::Builder::new()
+        .name("sensorless-part".to_string())
+        .spawn(move || {
+            // The receiver is gone after a timeout: the result is no longer wanted.
+            let _ = tx.send(guarded(&analyzer, &owned_path, &options));
+        });
+    if let Err(e) = spawned {
+        return Outcome::Error(RowError {
+            kind: "thread_spawn".to_string(),
+            message: format!(
+                "{}: cannot start a thread for the part: {e}",
+                path.display()
+            ),
+        });
+    }
+    match rx.recv_timeout(limit) {
+        Ok(outcome) => outcome,
+        Err(mpsc::RecvTimeoutError::Timeout) => Outcome::Timeout(limit),
+        // `guarded` catches panics, so the sender is dropped without sending only if the thread
+        // died some other way.
+        Err(mpsc::RecvTimeoutError::Disconnected) => {
+            Outcome::Panic("the part's thread ended without a result".to_string())
+        }
+    }
+}
+
+/// Analyses `parts` on a pool of `jobs` threads and calls `emit` with their rows **in input
+/// order**, each as soon as it and every earlier row are done.
+///
+/// Workers claim parts in input order from a shared counter, so rows finish roughly in order and
+/// the reorder buffer stays small. If `emit` fails, workers stop claiming parts, the rows in
+/// flight are discarded, and the error is returned.
+pub(super) fn run_in_order(
+    parts: &[PathBuf],
+    options: &PartOptions,
+    analyzer: &Analyzer,
+    jobs: usize,
+    timeout: Option<Duration>,
+    mut emit: impl FnMut(Row) -> Result<(), BatchError>,
+) -> Result<(), BatchError> {
+    if parts.is_empty() {
+        return Ok(());
+    }
+    let workers = jobs.clamp(1, parts.len());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(workers)
+        .thread_name(|i| format!("sensorless-batch-{i}"))
+        .build()?;
+    let next = AtomicUsize::new(0);
+    let stop = AtomicBool::new(false);
+    let (tx, rx) = mpsc::channel::<(usize, Row)>();
+    let mut result = Ok(());
+    // `in_place_scope` runs this closure on the calling thread, which becomes the reorder buffer
+    // and writer, while the spawned workers run on the pool.
+    pool.in_place_scope(|scope| {
+        for _ in 0..workers {
+            let tx = tx.clone();
+            let (next, stop) = (&next, &stop);
+            scope.spawn(move |_| {
+                while !stop.load(Ordering::Relaxed) {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(path) = parts.get(i) else { break };
+                    let row = run_part(path, options, analyzer, timeout);
+                    if tx.send((i, row)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        let mut pending = BTreeMap::new();
+        let mut wanted = 0;
+        // Ends when every worker has dropped its sender.
+        for (i, row) in rx {
+            if result.is_err() {
+                continue;
+            }
+            pending.insert(i, row);
+            while let Some(row) = pending.remove(&wanted) {
+                wanted += 1;
+                if let Err(e) = emit(row) {
+                    stop.store(true, Ordering::Relaxed);
+                    result = Err(e);
+                    break;
+                }
+            }
+        }
+    });
+    result
+}

@@ -1,0 +1,468 @@
+//! The summary of a library: counts, fractions and distributions over the rows of a run.
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use serde::Serialize;
+use serde_json::Value;
+
+use super::row::{fields, Row, Status};
+
+/// A count and its fraction of a stated denominator (`None` when the denominator is 0).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Count {
+    /// How many.
+    pub count: usize,
+    /// `count / denominator`.
+    pub fraction: Option<f64>,
+}
+
+impl Count {
+    fn of(count: usize, denominator: usize) -> Count {
+        Count {
+            count,
+            fraction: (denominator > 0).then(|| count as f64 / denominator as f64),
+        }
+    }
+}
+
+/// Rows by status; fractions of all parts.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StatusCounts {
+    /// Analysed.
+    pub ok: Count,
+    /// Rejected.
+    pub error: Count,
+    /// Over the time limit.
+    pub timeout: Count,
+    /// Panicked.
+    pub panic: Count,
+}
+
+/// A yes/no property of analysed parts; fractions of the `ok` parts. `unknown` counts parts whose
+/// analysis does not carry the property (yet).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdicts {
+    /// The property holds.
+    pub holds: Count,
+    /// It does not.
+    pub fails: Count,
+    /// Not in the analysis.
+    pub unknown: Count,
+}
+
+/// Plan outcomes of analysed parts, from `/plan/status`; fractions of the `ok` parts.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanCounts {
+    /// Status `orientable`: a plan brings every start to one pose.
+    pub orientable: Count,
+    /// Status `up_to_symmetry`: orientable only up to the part's symmetry.
+    pub up_to_symmetry: Count,
+    /// Status `not_orientable`: no plan exists.
+    pub not_orientable: Count,
+    /// Status `budget_exhausted`: the search stopped before deciding.
+    pub budget_exhausted: Count,
+    /// No plan in the analysis.
+    pub unknown: Count,
+    /// Every status string seen, with its count (also any not named above).
+    pub by_status: BTreeMap<String, usize>,
+}
+
+/// Quantiles of a sample (linear interpolation between order statistics, "type 7").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Quantiles {
+    /// Sample size.
+    pub n: usize,
+    /// Smallest.
+    pub min: f64,
+    /// 10 %.
+    pub p10: f64,
+    /// 25 %.
+    pub p25: f64,
+    /// 50 %.
+    pub median: f64,
+    /// 75 %.
+    pub p75: f64,
+    /// 90 %.
+    pub p90: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl Quantiles {
+    /// The quantiles of `values` (non-finite values are left out); `None` for an empty sample.
+    pub fn of(values: &[f64]) -> Option<Quantiles> {
+        let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let q = |p: f64| {
+            let h = p * (v.len() - 1) as f64;
+            let lo = h.floor() as usize;
+            let hi = (lo + 1).min(v.len() - 1);
+            v[lo] + (h - lo as f64) * (v[hi] - v[lo])
+        };
+        Some(Quantiles {
+            n: v.len(),
+            min: v[0],
+            p10: q(0.10),
+            p25: q(0.25),
+            median: q(0.5),
+            p75: q(0.75),
+            p90: q(0.90),
+            max: v[v.len() - 1],
+        })
+    }
+}
+
+/// Time spent.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Timing {
+    /// Sum of the rows' `seconds` (every row, also those already done).
+    pub total_seconds: f64,
+    /// Median of the rows' `seconds`.
+    pub median_seconds: Option<f64>,
+    /// Wall-clock seconds of this run (`None` for a merge).
+    pub wall_seconds: Option<f64>,
+    /// Parts analysed by this run per wall-clock second; for a merge, parts per second of
+    /// summed part time (a one-thread rate).
+    pub parts_per_second: Option<f64>,
+}
+
+/// The summary of a batch: every row of the output, also those kept from an earlier run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BatchSummary {
+    /// Rows.
+    pub parts: usize,
+    /// Parts analysed by this run.
+    pub ran: usize,
+    /// Rows kept from an earlier run (resume).
+    pub skipped: usize,
+    /// Rows by status.
+    pub status: StatusCounts,
+    /// Rejected parts by error kind; fractions of all parts.
+    pub rejected: BTreeMap<String, Count>,
+    /// The paper's Lemma: `/lemma/holds`, or else condition a) or b)
+    /// (`/lemma/condition_a`, `/lemma/condition_b`).
+    pub lemma: Verdicts,
+    /// The paper's Theorem (`/theorem/holds`).
+    pub theorem: Verdicts,
+    /// Plan outcomes.
+    pub plan: PlanCounts,
+    /// Plan length → parts (`/plan/length`).
+    pub plan_length: BTreeMap<u64, usize>,
+    /// Robustness margin in angle, degrees (`/plan/margin/angle_deg`).
+    pub margin_angle_deg: Option<Quantiles>,
+    /// Robustness margin in centre-of-mass displacement (`/plan/margin/com`).
+    pub margin_com: Option<Quantiles>,
+    /// Number of stable poses → parts (`/stable_poses`).
+    pub stable_poses: BTreeMap<usize, usize>,
+    /// Time.
+    pub timing: Timing,
+}
+
+impl BatchSummary {
+    /// The summary of `rows` not produced by a run (e.g. a merge): no wall time.
+    pub fn of_rows<'a>(rows: impl IntoIterator<Item = &'a Row>) -> BatchSummary {
+        let mut acc = Accumulator::default();
+        for r in rows {
+            acc.add(r);
+        }
+        let n = acc.parts;
+        acc.finish(n, None)
+    }
+}
+
+/// Three-valued tally.
+#[derive(Debug, Default)]
+struct Tally {
+    holds: usize,
+    fails: usize,
+    unknown: usize,
+}
+
+impl Tally {
+    fn add(&mut self, v: Option<bool>) {
+        match v {
+            Some(true) => self.holds += 1,
+            Some(false) => self.fails += 1,
+            None => self.unknown += 1,
+        }
+    }
+    fn verdicts(&self, of: usize) -> Verdicts {
+        Verdicts {
+            holds: Count::of(self.holds, of),
+            fails: Count::of(self.fails, of),
+            unknown: Count::of(self.unknown, of),
+        }
+    }
+}
+
+/// Collects the numbers of a summary row by row, without keeping the analyses.
+#[derive(Debug, Default)]
+pub(super) struct Accumulator {
+    parts: usize,
+    by_status: BTreeMap<Status, usize>,
+    rejected: BTreeMap<String, usize>,
+    lemma: Tally,
+    theorem: Tally,
+    plan_status: BTreeMap<String, usize>,
+    plan_unknown: usize,
+    plan_length: BTreeMap<u64, usize>,
+    margin_angle: Vec<f64>,
+    margin_com: Vec<f64>,
+    stable_poses: BTreeMap<usize, usize>,
+    seconds: Vec<f64>,
+}
+
+impl Accumulator {
+    pub(super) fn add(&mut self, row: &Row) {
+        self.parts += 1;
+        *self.by_status.entry(row.status).or_default() += 1;
+        self.seconds.push(row.seconds);
+        if row.status == Status::Error {
+            let kind = row.error.as_ref().map_or("unknown", |e| e.kind.as_str());
+            *self.rejected.entry(kind.to_string()).or_default() += 1;
+        }
+        if row.status != Status::Ok {
+            return;
+        }
+        let flag = |p| row.field(p).and_then(Value::as_bool);
+        let lemma = flag(fields::LEMMA_HOLDS).or_else(|| {
+            match (flag(fields::LEMMA_A), flag(fields::LEMMA_B)) {
+                (Some(true), _) | (_, Some(true)) => Some(true),
+                (Some(false), Some(false)) => Some(false),
+                _ => None,
+            }
+        });
+        self.lemma.add(lemma);
+        self.theorem.add(flag(fields::THEOREM_HOLDS));
+        match row.field(fields::PLAN_STATUS).and_then(Value::as_str) {
+            Some(s) => *self.plan_status.entry(s.to_string()).or_default() += 1,
+            None => self.plan_unknown += 1,
+        }
+        if let Some(n) = row.field(fields::PLAN_LENGTH).and_then(Value::as_u64) {
+            *self.plan_length.entry(n).or_default() += 1;
+        }
+        if let Some(x) = row.field(fields::MARGIN_ANGLE_DEG).and_then(Value::as_f64) {
+            self.margin_angle.push(x);
+        }
+        if let Some(x) = row.field(fields::MARGIN_COM).and_then(Value::as_f64) {
+            self.margin_com.push(x);
+        }
+        if let Some(poses) = row.field(fields::STABLE_POSES).and_then(Value::as_array) {
+            *self.stable_poses.entry(poses.len()).or_default() += 1;
+        }
+    }
+
+    /// The summary; `run` is (parts analysed, wall seconds) for a run, `None` for a merge.
+    pub(super) fn finish(self, skipped: usize, run: Option<(usize, f64)>) -> BatchSummary {
+        let n = self.parts;
+        let status = |s| self.by_status.get(&s).copied().unwrap_or(0);
+        let ok = status(Status::Ok);
+        let plan = |s: &str| Count::of(self.plan_status.get(s).copied().unwrap_or(0), ok);
+        let total_seconds: f64 = self.seconds.iter().sum();
+        let (ran, wall_seconds, parts_per_second) = match run {
+            Some((ran, wall)) => (ran, Some(wall), (wall > 0.0).then(|| ran as f64 / wall)),
+            None => (
+                0,
+                None,
+                (total_seconds > 0.0).then(|| n as f64 / total_seconds),
+            ),
+        };
+        BatchSummary {
+            parts: n,
+            ran,
+            skipped: if run.is_some() { skipped } else { 0 },
+            status: StatusCounts {
+                ok: Count::of(ok, n),
+                error: Count::of(status(Status::Error), n),
+                timeout: Count::of(status(Status::Timeout), n),
+                panic: Count::of(status(Status::Panic), n),
+            },
+            rejected: self
+                .rejected
+                .iter()
+                .map(|(k, &c)| (k.clone(), Count::of(c, n)))
+                .collect(),
+            lemma: self.lemma.verdicts(ok),
+            theorem: self.theorem.verdicts(ok),
+            plan: PlanCounts {
+                orientable: plan("orientable"),
+                up_to_symmetry: plan("up_to_symmetry"),
+                not_orientable: plan("not_orientable"),
+                budget_exhausted: plan("budget_exhausted"),
+                unknown: Count::of(self.plan_unknown, ok),
+                by_status: self.plan_status.clone(),
+            },
+            plan_length: self.plan_length,
+            margin_angle_deg: Quantiles::of(&self.margin_angle),
+            margin_com: Quantiles::of(&self.margin_com),
+            stable_poses: self.stable_poses,
+            timing: Timing {
+                total_seconds,
+                median_seconds: Quantiles::of(&self.seconds).map(|q| q.median),
+                wall_seconds,
+                parts_per_second,
+            },
+        }
+    }
+}
+
+impl fmt::Display for Count {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.fraction {
+            Some(x) => write!(f, "{} ({:.1} %)", self.count, 100.0 * x),
+            None => write!(f, "{}", self.count),
+        }
+    }
+}
+
+fn histogram<K: fmt::Display>(h: &BTreeMap<K, usize>) -> String {
+    if h.is_empty() {
+        return "none".to_string();
+    }
+    h.iter()
+        .map(|(k, c)| format!("{k}: {c}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn quantiles(q: &Option<Quantiles>) -> String {
+    match q {
+        None => "none".to_string(),
+        Some(q) => format!(
+            "n {}, min {:.4}, p10 {:.4}, p25 {:.4}, median {:.4}, p75 {:.4}, p90 {:.4}, max {:.4}",
+            q.n, q.min, q.p10, q.p25, q.median, q.p75, q.p90, q.max
+        ),
+    }
+}
+
+impl fmt::Display for BatchSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "parts: {} ({} analysed now, {} kept from an earlier run)",
+            self.parts, self.ran, self.skipped
+        )?;
+        let s = &self.status;
+        writeln!(
+            f,
+            "  ok {}, error {}, timeout {}, panic {}",
+            s.ok, s.error, s.timeout, s.panic
+        )?;
+        if !self.rejected.is_empty() {
+            writeln!(f, "rejected by kind:")?;
+            for (kind, c) in &self.rejected {
+                writeln!(f, "  {kind}: {c}")?;
+            }
+        }
+        writeln!(f, "of the analysed parts:")?;
+        for (name, v) in [("Lemma", &self.lemma), ("Theorem", &self.theorem)] {
+            writeln!(
+                f,
+                "  {name} holds {}, fails {}, unknown {}",
+                v.holds, v.fails, v.unknown
+            )?;
+        }
+        let p = &self.plan;
+        writeln!(
+            f,
+            "  orientable {}, only up to symmetry {}, not orientable {}, budget exhausted {}, no plan {}",
+            p.orientable, p.up_to_symmetry, p.not_orientable, p.budget_exhausted, p.unknown
+        )?;
+        writeln!(f, "plan length: {}", histogram(&self.plan_length))?;
+        writeln!(
+            f,
+            "angle margin (deg): {}",
+            quantiles(&self.margin_angle_deg)
+        )?;
+        writeln!(f, "COM margin: {}", quantiles(&self.margin_com))?;
+        writeln!(f, "stable poses: {}", histogram(&self.stable_poses))?;
+        let t = &self.timing;
+        write!(f, "time: {:.3} s in parts", t.total_seconds)?;
+        if let Some(m) = t.median_seconds {
+            write!(f, ", median {:.4} s per part", m)?;
+        }
+        if let Some(w) = t.wall_seconds {
+            write!(f, ", wall {w:.3} s")?;
+        }
+        if let Some(r) = t.parts_per_second {
+            write!(f, ", {r:.1} parts/s")?;
+        }
+        writeln!(f)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::batch::RowError;
+    use serde_json::json;
+
+    fn ok(path: &str, analysis: Value, seconds: f64) -> Row {
+        Row {
+            path: path.to_string(),
+            status: Status::Ok,
+            seconds,
+            analysis: Some(analysis),
+            error: None,
+        }
+    }
+
+    #[test]
+    fn quantiles_interpolate_between_order_statistics() {
+        // 1..=5: type-7 p25 = 1 + 0.25·4 = 2, p10 = 1 + 0.1·4 = 1.4.
+        let q = Quantiles::of(&[5.0, 1.0, 3.0, 2.0, 4.0]).unwrap();
+        assert_eq!(
+            (q.min, q.p25, q.median, q.p75, q.max),
+            (1.0, 2.0, 3.0, 4.0, 5.0)
+        );
+        assert!((q.p10 - 1.4).abs() < 1e-12);
+        assert!((q.p90 - 4.6).abs() < 1e-12);
+        assert_eq!(Quantiles::of(&[f64::NAN]), None);
+    }
+
+    #[test]
+    fn missing_fields_count_as_unknown_not_false() {
+        let rows = [
+            ok("a", json!({"stable_poses": [1, 2, 3]}), 1.0),
+            ok(
+                "b",
+                json!({"stable_poses": [1], "lemma": {"condition_a": false, "condition_b": true},
+                       "theorem": {"holds": false},
+                       "plan": {"status": "orientable", "length": 2,
+                                "margin": {"angle_deg": 4.0, "com": null}}}),
+                3.0,
+            ),
+            Row {
+                path: "c".to_string(),
+                status: Status::Error,
+                seconds: 2.0,
+                analysis: None,
+                error: Some(RowError {
+                    kind: "truncated".to_string(),
+                    message: "c: truncated".to_string(),
+                }),
+            },
+        ];
+        let s = BatchSummary::of_rows(&rows);
+        assert_eq!(s.parts, 3);
+        assert_eq!(s.status.ok, Count::of(2, 3));
+        assert_eq!(s.rejected["truncated"], Count::of(1, 3));
+        assert_eq!(s.lemma.holds.count, 1);
+        assert_eq!(s.lemma.unknown.count, 1);
+        assert_eq!(s.theorem.fails.count, 1);
+        assert_eq!(s.theorem.unknown.count, 1);
+        assert_eq!(s.plan.orientable, Count::of(1, 2));
+        assert_eq!(s.plan.unknown.count, 1);
+        assert_eq!(s.plan_length, BTreeMap::from([(2, 1)]));
+        assert_eq!(s.margin_angle_deg.map(|q| q.n), Some(1));
+        assert_eq!(s.margin_com, None);
+        assert_eq!(s.stable_poses, BTreeMap::from([(1, 1), (3, 1)]));
+        assert_eq!(s.timing.total_seconds, 6.0);
+        assert_eq!(s.timing.median_seconds, Some(2.0));
+        assert_eq!(s.timing.parts_per_second, Some(0.5));
+    }
+}

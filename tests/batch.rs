@@ -1,0 +1,554 @@
+//! Batch classification: determinism across thread counts, resume after a kill, shards and merge,
+//! and that every failing part becomes its own row while the others succeed.
+//!
+//! Fixtures are written into temporary folders: boxes and a tetrahedron (exact closed solids), a
+//! fine UV sphere (a mesh slow enough to overrun a 1 ms limit), and broken entries.
+
+use std::fs;
+use std::num::NonZeroUsize;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::Arc;
+use std::time::Duration;
+
+use nalgebra::Point3;
+use serde_json::Value;
+
+use sensorless::batch::{
+    default_analyzer, run_batch, run_batch_with, Analyzer, BatchError, BatchOptions, JsonlWriter,
+    OpenMode, Row, Shard, Status,
+};
+use sensorless::mesh::write_obj;
+
+const BIN: &str = env!("CARGO_BIN_EXE_sensorless");
+
+fn write_mesh(path: &Path, vertices: &[Point3<f64>], triangles: &[[u32; 3]]) {
+    let mut w = std::io::BufWriter::new(fs::File::create(path).unwrap());
+    write_obj(vertices, triangles, "batch test fixture", &mut w).unwrap();
+}
+
+/// An `a × b × c` box with a corner at the origin, triangles counter-clockwise from outside.
+fn write_box(path: &Path, a: f64, b: f64, c: f64) {
+    // Vertex i has x = a·bit0, y = b·bit1, z = c·bit2.
+    let v: Vec<Point3<f64>> = (0..8)
+        .map(|i| {
+            Point3::new(
+                a * f64::from(i & 1),
+                b * f64::from((i >> 1) & 1),
+                c * f64::from((i >> 2) & 1),
+            )
+        })
+        .collect();
+    let t = [
+        [0, 2, 3],
+        [0, 3, 1], // z = 0
+        [4, 5, 7],
+        [4, 7, 6], // z = c
+        [0, 1, 5],
+        [0, 5, 4], // y = 0
+        [2, 6, 7],
+        [2, 7, 3], // y = b
+        [0, 4, 6],
+        [0, 6, 2], // x = 0
+        [1, 3, 7],
+        [1, 7, 5], // x = a
+    ];
+    write_mesh(path, &v, &t);
+}
+
+fn write_tetrahedron(path: &Path, s: f64) {
+    let v = [
+        Point3::new(0.0, 0.0, 0.0),
+        Point3::new(s, 0.0, 0.0),
+        Point3::new(0.0, s, 0.0),
+        Point3::new(0.0, 0.0, s),
+    ];
+    write_mesh(path, &v, &[[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]);
+}
+
+/// A UV sphere of `rings × segments` quads (triangulated), outward.
+fn write_sphere(path: &Path, rings: u32, segments: u32) {
+    let mut v = vec![Point3::new(0.0, 0.0, 10.0)];
+    for i in 1..rings {
+        let theta = std::f64::consts::PI * f64::from(i) / f64::from(rings);
+        for j in 0..segments {
+            let phi = std::f64::consts::TAU * f64::from(j) / f64::from(segments);
+            v.push(Point3::new(
+                10.0 * theta.sin() * phi.cos(),
+                10.0 * theta.sin() * phi.sin(),
+                10.0 * theta.cos(),
+            ));
+        }
+    }
+    let south = v.len() as u32;
+    v.push(Point3::new(0.0, 0.0, -10.0));
+    let ring = |i: u32, j: u32| 1 + (i - 1) * segments + j % segments;
+    let mut t = Vec::new();
+    for j in 0..segments {
+        t.push([0, ring(1, j), ring(1, j + 1)]);
+        t.push([ring(rings - 1, j), south, ring(rings - 1, j + 1)]);
+    }
+    for i in 1..rings - 1 {
+        for j in 0..segments {
+            let (a, b, c, d) = (
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j),
+                ring(i + 1, j + 1),
+            );
+            t.push([a, c, d]);
+            t.push([a, d, b]);
+        }
+    }
+    write_mesh(path, &v, &t);
+}
+
+/// A binary STL whose header promises 12 triangles but that holds 2.
+fn write_truncated_stl(path: &Path) {
+    let mut data = vec![b' '; 80];
+    data.extend_from_slice(&12u32.to_le_bytes());
+    data.extend(std::iter::repeat_n(0u8, 2 * 50));
+    fs::write(path, data).unwrap();
+}
+
+/// Seven valid parts in nested folders, with mixed-case extensions.
+fn library(root: &Path) -> PathBuf {
+    let lib = root.join("lib");
+    fs::create_dir_all(lib.join("sub/deeper")).unwrap();
+    write_box(&lib.join("cube.obj"), 10.0, 10.0, 10.0);
+    write_box(&lib.join("box_123.OBJ"), 10.0, 20.0, 30.0);
+    write_box(&lib.join("sub/plate.obj"), 40.0, 30.0, 2.0);
+    write_box(&lib.join("sub/bar.Obj"), 5.0, 6.0, 50.0);
+    write_tetrahedron(&lib.join("sub/deeper/tetra.obj"), 10.0);
+    write_tetrahedron(&lib.join("sub/deeper/tetra_big.obj"), 25.0);
+    write_sphere(&lib.join("ball.obj"), 12, 16);
+    // Not a mesh by name: ignored.
+    fs::write(lib.join("notes.txt"), "not a part").unwrap();
+    lib
+}
+
+fn run(args: &[&str]) -> Output {
+    let out = Command::new(BIN).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "sensorless {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The lines of a JSONL file with each row's `seconds` removed: the rest must be byte-identical
+/// between runs.
+fn without_timing(path: &Path) -> Vec<String> {
+    fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|line| {
+            let mut v: Value = serde_json::from_str(line).unwrap();
+            let seconds = v.as_object_mut().unwrap().remove("seconds");
+            assert!(seconds.is_some_and(|x| x.is_f64()), "no seconds in {line}");
+            serde_json::to_string(&v).unwrap()
+        })
+        .collect()
+}
+
+/// The CSV lines without the last (`seconds`) column.
+fn csv_without_timing(path: &Path) -> Vec<String> {
+    fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .collect()
+}
+
+fn rows(path: &Path) -> Vec<Row> {
+    sensorless::batch::read_rows(path).unwrap().rows
+}
+
+#[test]
+fn one_and_two_threads_give_identical_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library(tmp.path());
+    let (j1, j2) = (tmp.path().join("j1.jsonl"), tmp.path().join("j2.jsonl"));
+    let (c1, c2) = (tmp.path().join("j1.csv"), tmp.path().join("j2.csv"));
+    run(&[
+        "batch",
+        s(&lib),
+        "-o",
+        s(&j1),
+        "--csv",
+        s(&c1),
+        "--jobs",
+        "1",
+    ]);
+    run(&[
+        "batch",
+        s(&lib),
+        "-o",
+        s(&j2),
+        "--csv",
+        s(&c2),
+        "--jobs",
+        "2",
+    ]);
+
+    let one = without_timing(&j1);
+    assert_eq!(one.len(), 7, "every mesh-named file, and only those");
+    assert_eq!(one, without_timing(&j2));
+    assert_eq!(csv_without_timing(&c1), csv_without_timing(&c2));
+    assert_eq!(fs::read_to_string(&c1).unwrap().lines().count(), 8);
+
+    let rows = rows(&j1);
+    let paths: Vec<&str> = rows.iter().map(|r| r.path.as_str()).collect();
+    let mut sorted = paths.clone();
+    sorted.sort();
+    assert_eq!(paths, sorted, "rows are in path order");
+    for r in &rows {
+        assert_eq!(r.status, Status::Ok, "{}: {:?}", r.path, r.error);
+        let a = r.analysis.as_ref().unwrap();
+        // The row carries the analyze document of its own file.
+        assert_eq!(
+            a.pointer("/part/path").and_then(Value::as_str),
+            Some(r.path.as_str())
+        );
+    }
+    // A box rests stably on all six faces.
+    let cube = rows.iter().find(|r| r.path.ends_with("cube.obj")).unwrap();
+    assert_eq!(
+        cube.field("/stable_poses")
+            .unwrap()
+            .as_array()
+            .unwrap()
+            .len(),
+        6
+    );
+}
+
+#[test]
+fn resume_after_a_killed_run_loses_and_duplicates_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library(tmp.path());
+    let full = tmp.path().join("full.jsonl");
+    run(&["batch", s(&lib), "-o", s(&full), "--jobs", "2"]);
+    let text = fs::read_to_string(&full).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+
+    // A run killed while writing its fourth row: three whole lines and half of the fourth.
+    let killed = tmp.path().join("killed.jsonl");
+    let fourth = lines[3];
+    let kept = format!(
+        "{}\n{}\n{}\n{}",
+        lines[0],
+        lines[1],
+        lines[2],
+        &fourth[..fourth.len() / 2]
+    );
+    fs::write(&killed, &kept).unwrap();
+    let csv = tmp.path().join("killed.csv");
+    let out = run(&[
+        "batch",
+        s(&lib),
+        "-o",
+        s(&killed),
+        "--csv",
+        s(&csv),
+        "--resume",
+        "--json",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("partial last line"), "{stderr}");
+    assert_eq!(without_timing(&killed), without_timing(&full));
+    // The kept rows are untouched, timing included.
+    assert!(fs::read_to_string(&killed)
+        .unwrap()
+        .starts_with(&format!("{}\n{}\n{}\n", lines[0], lines[1], lines[2])));
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["parts"], 7);
+    assert_eq!(summary["skipped"], 3);
+    assert_eq!(summary["ran"], 4);
+    // The CSV lists the kept rows too.
+    assert_eq!(fs::read_to_string(&csv).unwrap().lines().count(), 1 + 7);
+
+    // Resuming a finished run analyses nothing and changes nothing.
+    let before = fs::read(&killed).unwrap();
+    let out = run(&["batch", s(&lib), "-o", s(&killed), "--resume", "--json"]);
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (summary["ran"].as_u64(), summary["parts"].as_u64()),
+        (Some(0), Some(7))
+    );
+    assert_eq!(fs::read(&killed).unwrap(), before);
+}
+
+#[test]
+fn merged_shards_equal_an_unsharded_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library(tmp.path());
+    let full = tmp.path().join("full.jsonl");
+    run(&["batch", s(&lib), "-o", s(&full), "--jobs", "1"]);
+    let shards: Vec<PathBuf> = (0..3)
+        .map(|k| {
+            let out = tmp.path().join(format!("shard{k}.jsonl"));
+            let spec = format!("{k}/3");
+            run(&[
+                "batch",
+                s(&lib),
+                "-o",
+                s(&out),
+                "--shard",
+                &spec,
+                "--jobs",
+                "2",
+            ]);
+            out
+        })
+        .collect();
+    // Every third part, 0-based: 7 parts split 3 + 2 + 2.
+    let sizes: Vec<usize> = shards.iter().map(|p| rows(p).len()).collect();
+    assert_eq!(sizes, [3, 2, 2]);
+    let all = rows(&full);
+    assert_eq!(rows(&shards[1])[0].path, all[1].path);
+
+    let merged = tmp.path().join("merged.jsonl");
+    // In reverse order, to show that merging sorts.
+    let out = run(&[
+        "merge",
+        s(&merged),
+        s(&shards[2]),
+        s(&shards[1]),
+        s(&shards[0]),
+    ]);
+    assert_eq!(without_timing(&merged), without_timing(&full));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("parts: 7"));
+
+    // A shard given twice: its rows are kept once, with a warning.
+    let again = tmp.path().join("again.jsonl");
+    let out = run(&[
+        "merge",
+        s(&again),
+        s(&shards[0]),
+        s(&shards[1]),
+        s(&shards[2]),
+        s(&shards[0]),
+    ]);
+    assert_eq!(without_timing(&again), without_timing(&full));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        stderr.matches("present more than once").count(),
+        3,
+        "{stderr}"
+    );
+}
+
+#[test]
+fn bad_parts_become_rows_and_the_rest_succeed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library(tmp.path());
+    fs::create_dir(lib.join("x.stl")).unwrap();
+    std::os::unix::fs::symlink(lib.join("missing_target.obj"), lib.join("gone.obj")).unwrap();
+    write_truncated_stl(&lib.join("sub/cut.stl"));
+    fs::write(
+        lib.join("sub/flat.off"),
+        "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+    )
+    .unwrap();
+
+    let out_path = tmp.path().join("out.jsonl");
+    let csv = tmp.path().join("out.csv");
+    let out = run(&[
+        "batch",
+        s(&lib),
+        "-o",
+        s(&out_path),
+        "--csv",
+        s(&csv),
+        "--json",
+    ]);
+    let rows = rows(&out_path);
+    assert_eq!(rows.len(), 7 + 4);
+    let row = |suffix: &str| rows.iter().find(|r| r.path.ends_with(suffix)).unwrap();
+    for bad in ["x.stl", "gone.obj"] {
+        let r = row(bad);
+        assert_eq!(r.status, Status::Error);
+        assert_eq!(r.error.as_ref().unwrap().kind, "io", "{bad}: {:?}", r.error);
+    }
+    assert_eq!(row("cut.stl").error.as_ref().unwrap().kind, "truncated");
+    assert_eq!(row("flat.off").status, Status::Error);
+    let ok = rows.iter().filter(|r| r.status == Status::Ok).count();
+    assert_eq!(ok, 7);
+
+    let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["status"]["ok"]["count"], 7);
+    assert_eq!(summary["status"]["error"]["count"], 4);
+    assert_eq!(summary["rejected"]["io"]["count"], 2);
+    assert_eq!(summary["rejected"]["truncated"]["count"], 1);
+    let fraction = summary["status"]["error"]["fraction"].as_f64().unwrap();
+    assert!((fraction - 4.0 / 11.0).abs() < 1e-12);
+    // Boxes 4 (six poses each), tetrahedra 2 (four each), the ball 1.
+    assert_eq!(summary["stable_poses"]["6"], 4);
+    assert_eq!(summary["stable_poses"]["4"], 2);
+    let csv = fs::read_to_string(&csv).unwrap();
+    assert!(
+        csv.lines().any(|l| l.contains("cut.stl,error,truncated,")),
+        "{csv}"
+    );
+}
+
+#[test]
+fn a_part_over_its_time_limit_is_a_timeout_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("big");
+    fs::create_dir(&dir).unwrap();
+    // 80 000 triangles: reading and welding alone take far more than 1 ms.
+    write_sphere(&dir.join("ball.obj"), 200, 200);
+    let out_path = tmp.path().join("out.jsonl");
+    run(&[
+        "batch",
+        s(&dir),
+        "-o",
+        s(&out_path),
+        "--timeout-per-part",
+        "0.001",
+    ]);
+    let rows = rows(&out_path);
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0].status, Status::Timeout);
+    assert_eq!(rows[0].error.as_ref().unwrap().kind, "timeout");
+    assert!(rows[0].analysis.is_none());
+}
+
+/// The default analyzer, except that parts named `slow*` sleep and `boom*` panic.
+fn sabotaged() -> Analyzer {
+    let inner = default_analyzer();
+    Arc::new(move |path, options| {
+        let name = path.file_name().unwrap().to_str().unwrap();
+        if name.starts_with("slow") {
+            std::thread::sleep(Duration::from_secs(5));
+        }
+        if name.starts_with("boom") {
+            panic!("injected failure in {name}");
+        }
+        inner(path, options)
+    })
+}
+
+#[test]
+fn a_panic_and_a_timeout_are_rows_among_successes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library(tmp.path());
+    write_box(&lib.join("boom.obj"), 1.0, 2.0, 3.0);
+    write_box(&lib.join("sub/slow.obj"), 1.0, 2.0, 3.0);
+    let options = BatchOptions::new()
+        .jobs(NonZeroUsize::new(2).unwrap())
+        .timeout_per_part(Duration::from_millis(500));
+    let mut rows: Vec<Row> = Vec::new();
+    let summary = run_batch_with(&[lib.clone()], &options, &mut rows, sabotaged()).unwrap();
+
+    assert_eq!(rows.len(), 9);
+    let row = |suffix: &str| rows.iter().find(|r| r.path.ends_with(suffix)).unwrap();
+    let boom = row("boom.obj");
+    assert_eq!(boom.status, Status::Panic);
+    assert!(boom
+        .error
+        .as_ref()
+        .unwrap()
+        .message
+        .contains("injected failure in boom.obj"));
+    let slow = row("slow.obj");
+    assert_eq!(slow.status, Status::Timeout);
+    assert!(
+        slow.seconds >= 0.5 && slow.seconds < 5.0,
+        "{}",
+        slow.seconds
+    );
+    assert_eq!(summary.status.ok.count, 7);
+    assert_eq!(summary.status.panic.count, 1);
+    assert_eq!(summary.status.timeout.count, 1);
+
+    // The same without a time limit: the panic is caught on the pool thread itself.
+    let mut rows: Vec<Row> = Vec::new();
+    fs::remove_file(lib.join("sub/slow.obj")).unwrap();
+    let options = BatchOptions::new().jobs(NonZeroUsize::new(1).unwrap());
+    run_batch_with(&[lib], &options, &mut rows, sabotaged()).unwrap();
+    assert_eq!(rows.iter().filter(|r| r.status == Status::Panic).count(), 1);
+    assert_eq!(rows.iter().filter(|r| r.status == Status::Ok).count(), 7);
+}
+
+#[test]
+fn the_library_api_and_the_binary_agree() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library(tmp.path());
+    let cli = tmp.path().join("cli.jsonl");
+    run(&["batch", s(&lib), "-o", s(&cli)]);
+    let api = tmp.path().join("api.jsonl");
+    let (mut writer, previous) = JsonlWriter::open(&api, OpenMode::New).unwrap();
+    assert!(previous.rows.is_empty());
+    let summary = run_batch(&[lib], &BatchOptions::new(), &mut writer).unwrap();
+    drop(writer);
+    assert_eq!(summary.parts, 7);
+    assert_eq!(summary.ran, 7);
+    assert_eq!(without_timing(&api), without_timing(&cli));
+}
+
+#[test]
+fn run_level_failures_are_errors_not_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library(tmp.path());
+    assert!(matches!(
+        "3/3".parse::<Shard>(),
+        Err(BatchError::BadShard { .. })
+    ));
+    assert!(matches!(
+        "1/0".parse::<Shard>(),
+        Err(BatchError::BadShard { .. })
+    ));
+    assert!(matches!(
+        "x".parse::<Shard>(),
+        Err(BatchError::BadShard { .. })
+    ));
+    assert_eq!("2/3".parse::<Shard>().unwrap(), Shard::new(2, 3).unwrap());
+
+    // An output that exists is refused unless resumed or overwritten.
+    let out = tmp.path().join("out.jsonl");
+    fs::write(&out, "precious\n").unwrap();
+    let refused = Command::new(BIN)
+        .args(["batch", s(&lib), "-o", s(&out)])
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    assert_eq!(fs::read_to_string(&out).unwrap(), "precious\n");
+    // Resuming a file that is not a results file is refused too, naming the line.
+    let corrupt = Command::new(BIN)
+        .args(["batch", s(&lib), "-o", s(&out), "--resume"])
+        .output()
+        .unwrap();
+    assert_eq!(corrupt.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&corrupt.stderr).contains("line 1"));
+    run(&["batch", s(&lib), "-o", s(&out), "--overwrite"]);
+    assert_eq!(rows(&out).len(), 7);
+
+    // An output in a missing folder.
+    let mut sink: Vec<Row> = Vec::new();
+    let missing = tmp.path().join("no/such/dir/out.jsonl");
+    assert!(matches!(
+        JsonlWriter::open(&missing, OpenMode::New),
+        Err(BatchError::Output { .. })
+    ));
+    // A missing input folder.
+    let e = run_batch(&[tmp.path().join("nope")], &BatchOptions::new(), &mut sink).unwrap_err();
+    assert!(matches!(e, BatchError::Input { .. }), "{e}");
+    for bad in [
+        &["--shard", "5/2"][..],
+        &["--jobs", "0"],
+        &["--timeout-per-part", "0"],
+    ] {
+        let mut args = vec!["batch", s(&lib), "-o", s(&out), "--overwrite"];
+        args.extend_from_slice(bad);
+        let r = Command::new(BIN).args(&args).output().unwrap();
+        assert_eq!(r.status.code(), Some(2), "{bad:?}");
+    }
+}
