@@ -322,29 +322,36 @@ fn hull2(mut points: Vec<Vector2<f64>>) -> Vec<Vector2<f64>> {
     lower
 }
 
-/// Stable resting faces from parry's convex hull: hull triangles grouped by normal into faces
-/// (a convex polyhedron has one face per outward normal); the centre of mass projects strictly
-/// inside a face iff it is strictly inside the 2D hull of the hull vertices on that plane.
-/// Panics on a marginal face (none of the test shapes has one).
-fn stable_faces_from_hull(shape: &Shape, com: Vector3<f64>) -> usize {
+/// Stable resting faces, brute force: every plane through three vertices with all vertices on
+/// one side is a supporting plane of the hull, and a convex polyhedron has one face per outward
+/// normal. The centre of mass projects strictly inside a face iff it is strictly inside the 2D
+/// hull of the vertices on that plane. O(n⁴), independent of any hull code (parry's quickhull
+/// returns a broken hull for the stepped block, whose step corners are collinear on a hull face).
+/// `None` when a face is marginal (the centre within 1e-7 of the size from its boundary).
+fn stable_faces_from_hull(shape: &Shape, com: Vector3<f64>) -> Option<usize> {
     let diag = diagonal(shape);
-    let points: Vec<Vector> = shape
-        .vertices
-        .iter()
-        .map(|p| Vector::new(p.x, p.y, p.z))
-        .collect();
-    let (hv, ht) = parry3d_f64::transformation::try_convex_hull(&points).expect("hull");
-    let hv: Vec<Vector3<f64>> = hv.iter().map(|p| Vector3::new(p.x, p.y, p.z)).collect();
+    let hv: Vec<Vector3<f64>> = shape.vertices.iter().map(|p| p.coords).collect();
     let mut normals: Vec<Vector3<f64>> = Vec::new();
-    for t in &ht {
-        let [a, b, c] = t.map(|i| hv[i as usize]);
-        let n = (b - a).cross(&(c - a));
-        if n.norm() < 1e-9 * diag * diag {
-            continue;
-        }
-        let n = n.normalize();
-        if !normals.iter().any(|m| (m - n).norm() < 1e-9) {
-            normals.push(n);
+    for (i, a) in hv.iter().enumerate() {
+        for (j, b) in hv.iter().enumerate().skip(i + 1) {
+            for c in hv.iter().skip(j + 1) {
+                let n = (b - a).cross(&(c - a));
+                if n.norm() < 1e-9 * diag * diag {
+                    continue;
+                }
+                let n = n.normalize();
+                let side: Vec<f64> = hv.iter().map(|p| (p - a).dot(&n)).collect();
+                let n = if side.iter().all(|&d| d <= 1e-9 * diag) {
+                    n
+                } else if side.iter().all(|&d| d >= -1e-9 * diag) {
+                    -n
+                } else {
+                    continue;
+                };
+                if !normals.iter().any(|m| (m - n).norm() < 1e-9) {
+                    normals.push(n);
+                }
+            }
         }
     }
     let mut stable = 0;
@@ -375,17 +382,15 @@ fn stable_faces_from_hull(shape: &Shape, com: Vector3<f64>) -> usize {
                 cross2(b - a, g - a) / (b - a).norm()
             })
             .fold(f64::INFINITY, f64::min);
-        assert!(
-            min_distance.abs() > 1e-7 * diag,
-            "{}: marginal face, distance {min_distance}",
-            shape.name
-        );
+        if min_distance.abs() <= 1e-7 * diag {
+            return None;
+        }
         // The polygon is counter-clockwise in (u, v); inside is to the left of every edge.
         if min_distance > 0.0 {
             stable += 1;
         }
     }
-    stable
+    Some(stable)
 }
 
 #[test]
@@ -396,7 +401,7 @@ fn derived_stable_face_counts_match_an_independent_hull_analysis() {
             let (_, com) = divergence(&shape);
             assert_eq!(
                 stable_faces_from_hull(&shape, com),
-                known,
+                Some(known),
                 "{}: {}",
                 shape.name,
                 shape.known.note
@@ -670,5 +675,94 @@ fn committed_files_pass_the_mesh_reader_unchanged() {
             "{}: {:?}",
             shape.name, mesh.warnings
         );
+    }
+}
+
+mod properties {
+    //! The closed forms over their whole parameter ranges, against the same independent
+    //! computations; marginal cases (a tie in the hull analysis) are skipped.
+
+    use super::*;
+    use proptest::prelude::*;
+
+    fn check(shape: &Shape) -> Result<(), TestCaseError> {
+        let (volume, com) = divergence(shape);
+        let diag = diagonal(shape);
+        prop_assert!(
+            (volume - shape.known.volume).abs() < 1e-11 * volume,
+            "{}",
+            shape.known.note
+        );
+        let off = (com - Vector3::from(shape.known.center_of_mass)).norm();
+        prop_assert!(off < 1e-11 * diag, "{}", shape.known.note);
+        if let (Some(hull), Some(known)) =
+            (stable_faces_from_hull(shape, com), shape.known.stable_faces)
+        {
+            prop_assert_eq!(hull, known, "{}", shape.known.note);
+        }
+        if let Some(order) = shape.known.rotation_group_order {
+            prop_assert_eq!(rotation_group_order(shape, com), order);
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        #[test]
+        fn frusta(n in 3usize..9, rb in 1.0f64..50.0, rt in 1.0f64..50.0, h in 0.5f64..50.0) {
+            prop_assume!((rb - rt).abs() > 1e-3);
+            check(&shapes::frustum(n, rb, rt, h).unwrap())?;
+        }
+
+        #[test]
+        fn square_frusta(b in 1.0f64..50.0, t in 1.0f64..50.0, h in 0.5f64..50.0) {
+            prop_assume!((b - t).abs() > 1e-3);
+            check(&shapes::square_frustum(b, t, h).unwrap())?;
+        }
+
+        #[test]
+        fn pyramids_wedges_prisms(a in 1.0f64..50.0, b in 1.0f64..50.0, c in 1.0f64..50.0, n in 3usize..10) {
+            check(&shapes::square_pyramid(a, b).unwrap())?;
+            check(&shapes::wedge(a, b, c).unwrap())?;
+            check(&shapes::prism(n, a, b).unwrap())?;
+            check(&shapes::box_(a, b, c).unwrap())?;
+        }
+
+        #[test]
+        fn l_brackets(a in 2.0f64..60.0, b in 2.0f64..60.0, f in 0.05f64..0.95, d in 1.0f64..40.0) {
+            check(&shapes::l_bracket(a, b, f * a.min(b), d).unwrap())?;
+        }
+
+        #[test]
+        fn t_profiles(w in 2.0f64..60.0, fs in 0.05f64..0.95, h in 2.0f64..60.0, ft in 0.05f64..0.95, d in 1.0f64..40.0) {
+            check(&shapes::t_profile(w, ft * h, fs * w, h, d).unwrap())?;
+        }
+
+        #[test]
+        fn stepped_blocks(n in 2usize..8, tr in 1.0f64..30.0, ri in 1.0f64..30.0, d in 1.0f64..40.0) {
+            check(&shapes::stepped_block(n, tr, ri, d).unwrap())?;
+        }
+
+        #[test]
+        fn random_convex_meshes_are_closed_convex_and_carry_their_own_mass(seed in any::<u64>(), n in 4usize..60) {
+            let shape = shapes::random_convex(seed, n).unwrap();
+            let (volume, com) = divergence(&shape);
+            prop_assert!((volume - shape.known.volume).abs() < 1e-11 * volume);
+            prop_assert!((com - Vector3::from(shape.known.center_of_mass)).norm() < 1e-11 * diagonal(&shape));
+            let mut directed = HashSet::new();
+            for t in &shape.triangles {
+                for e in 0..3 {
+                    prop_assert!(directed.insert((t[e], t[(e + 1) % 3])));
+                }
+            }
+            prop_assert!(directed.iter().all(|&(a, b)| directed.contains(&(b, a))));
+            let c = |p: &Point3<f64>| Coord3D { x: p.x, y: p.y, z: p.z };
+            for t in &shape.triangles {
+                let [a, b, cc] = t.map(|i| &shape.vertices[i as usize]);
+                // Grid points in general position: the hull must be exactly convex.
+                prop_assert!(shape.vertices.iter().all(|p| orient3d(c(a), c(b), c(cc), c(p)) >= 0.0));
+            }
+        }
     }
 }

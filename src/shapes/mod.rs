@@ -5,7 +5,7 @@
 //! stable resting faces and the order of the rotation group where they are known ([`Known`]).
 //! They are the fixtures against which the analysis is checked.
 //!
-//! - Convex solids ([`solids`](self)): [`cube`], [`box_`], [`regular_tetrahedron`], [`prism`],
+//! - Convex solids: [`cube`], [`box_`], [`regular_tetrahedron`], [`prism`],
 //!   [`wedge`], [`square_pyramid`], [`frustum`], [`square_frustum`].
 //! - Non-convex extrusions of orthogonal polygons: [`l_bracket`], [`t_profile`],
 //!   [`stepped_block`].
