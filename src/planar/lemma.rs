@@ -1,1 +1,734 @@
-//! wip
+//! The paper's Lemma and Orientation-fixed Strategy (§II.A), and their verification by
+//! simulation through the push function.
+//!
+//! # The Lemma, as stated
+//! (a) for every face i, min_j φ_cij is unique, and for every vertex j
+//!     min_j φ_cij > φ_cij + φ_aij + φ_ci(j−1) − π (the *no-skip* inequality: the push of the
+//!     strategy moves edge j to edge j−1 and not farther, case c of Eq. 1);
+//! (b) the same with φ_a: min_j φ_aij unique and min_j φ_aij > φ_aij + φ_cij + φ_ai(j+1) − π.
+//! Both are evaluated with `Tolerances::angle`: a minimum within it of another, or an inequality
+//! holding by less than it, fails (ties are data, never decided by rounding). Condition (b) is
+//! condition (a) read in the mirrored view ([`super::phi`]).
+//!
+//! # The Orientation-fixed Strategy (the Lemma's proof)
+//! Faces sorted by min_j φ_cij ascending give S_b(1..n); ϕ_i = π/2 − min_j φ_cij; m_i the vertex
+//! count. After the initial push P(0), for i = 1..n the jaw turns by α_i = −ϕ_i + ε and pushes,
+//! m_i times (TABLE III: m_i "denotes the replications"; m_i − 1 already suffice). On its own face
+//! S_b(i) that push keeps the minimum's edge E_b(ij*) = v_{j*}v_{j*+1} flush and moves every other
+//! edge j to j−1, so after m_i pushes every start ends on E_b(ij*); on an earlier face k < i the
+//! push keeps its fixed edge flush because |α_i| < ϕ_k. The faces later in the order are moved
+//! arbitrarily but deterministically, which the proof does not need to control.
+//!
+//! **ε interval.** The proof needs, for each group i (in the view of each face, α_view = s·α):
+//! * own face, fixed edge stays: 0 < ε < ϕ_i + π/2 − φ_a(j*+1);
+//! * own face, other edges move by exactly one: ε < φ_cj − min φ_c and
+//!   ε > ϕ_i − (3π/2 − φ_cj − φ_aj − φ_c(j−1));
+//! * each earlier face k stays on its fixed edge: s·(−ϕ_i + ε) ∈ (−(π/2 − φ_ck(j*)), π/2 −
+//!   φ_ak(j*+1)).
+//!
+//! The strategy uses one ε, the centre of the intersection of these intervals (the paper's
+//! "ε"), reported with the interval.
+//!
+//! **Physical sense.** Each group's push is turned in the sense of the view of its own face
+//! (α_table = sign(view) · α_view). For a consistent handedness (the physical [`lemma`]) that is one
+//! sense for all; for the paper's per-face listing ([`paper_handedness`]) it is the most charitable
+//! reading of the paper, which does not say.
+//!
+//! # Verification
+//! Independently of the inequalities, [`lemma_with`] applies the pushes through every face's
+//! table-frame push function, from every stable edge and from `samples` evenly spaced continuous
+//! jaw angles; ties branch into every candidate. A face is oriented when every start ends on one
+//! edge. "Lemma conditions hold" and "strategy verified" are reported separately; where they
+//! disagree, `disagreement` names the face and the push step.
+
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::collections::BTreeSet;
+use std::f64::consts::{FRAC_PI_2, TAU};
+use std::fmt::Write as _;
+
+use super::error::PlanarError;
+use super::phi::{no_skip_rhs, FaceView, Handedness, MinPhi, PhiAngles};
+use super::push::{push_function, relative_transfer, Breakpoint, PushFunction};
+use super::squeeze::{squeeze_function, SqueezeFunction};
+use super::wrap_tau;
+use crate::pose::{RestingFace, Stability};
+use crate::tolerance::Tolerances;
+
+/// Default number of evenly spaced continuous starting jaw angles per face in the verification.
+pub const DEFAULT_SAMPLES: usize = 3600;
+
+/// The planar mechanics of one resting face in its table frame (the `push` / `squeeze` JSON
+/// objects of a stable pose). Build with [`PoseMechanics::new`].
+#[derive(Debug, Clone, Serialize)]
+pub struct PoseMechanics {
+    /// Hull face id.
+    pub face: usize,
+    /// Push function summary and φ angles.
+    pub push: PushReport,
+    /// Squeeze function summary.
+    pub squeeze: SqueezeReport,
+}
+
+/// JSON summary of a push function with the paper's φ angles (table sense).
+#[derive(Debug, Clone, Serialize)]
+pub struct PushReport {
+    /// Stable edges (counter-clockwise).
+    pub stable_edges: Vec<usize>,
+    /// Breakpoints (jaw angles, vertex, neighbouring stable edges).
+    pub breakpoints: Vec<Breakpoint>,
+    /// Per stable edge: [lo, hi] of jaw angles.
+    pub basins: Vec<[f64; 2]>,
+    /// φ_c per vertex.
+    pub phi_c: Vec<f64>,
+    /// φ_a per vertex.
+    pub phi_a: Vec<f64>,
+    /// min_j φ_c.
+    pub min_phi_c: MinPhi,
+    /// min_j φ_a.
+    pub min_phi_a: MinPhi,
+    /// Degenerate cases.
+    pub degenerate: Vec<String>,
+}
+
+/// JSON summary of a squeeze function.
+#[derive(Debug, Clone, Serialize)]
+pub struct SqueezeReport {
+    /// Stable jaw orientations θ in [0, π) (local minima of the diameter function).
+    pub stable_orientations: Vec<f64>,
+    /// Breakpoints θ in [0, π) (local maxima).
+    pub breakpoints: Vec<f64>,
+    /// Per stable orientation: [lo, hi] basin.
+    pub basins: Vec<[f64; 2]>,
+    /// Width (diameter) at each stable orientation.
+    pub widths: Vec<f64>,
+    /// Degenerate cases.
+    pub degenerate: Vec<String>,
+}
+
+impl PoseMechanics {
+    /// Push and squeeze functions and φ angles of a resting face.
+    pub fn new(face: &RestingFace, tol: &Tolerances) -> Result<Self, PlanarError> {
+        let pf = push_function(&face.polygon, tol)?;
+        let sq = squeeze_function(&face.polygon, tol)?;
+        let phi = super::phi::phi_angles(&face.polygon);
+        Ok(Self::from_parts(face.face.0, &pf, &sq, &phi, tol))
+    }
+
+    fn from_parts(
+        face: usize,
+        pf: &PushFunction,
+        sq: &SqueezeFunction,
+        phi: &PhiAngles,
+        tol: &Tolerances,
+    ) -> Self {
+        PoseMechanics {
+            face,
+            push: PushReport {
+                stable_edges: pf.stable_edges.clone(),
+                breakpoints: pf.breakpoints.clone(),
+                basins: pf.basins.clone(),
+                phi_c: phi.phi_c.clone(),
+                phi_a: phi.phi_a.clone(),
+                min_phi_c: phi.min_phi_c(tol),
+                min_phi_a: phi.min_phi_a(tol),
+                degenerate: pf.degenerate.clone(),
+            },
+            squeeze: SqueezeReport {
+                stable_orientations: sq.stable.iter().map(|s| s.angle).collect(),
+                breakpoints: sq.breakpoints.clone(),
+                basins: sq.basins.clone(),
+                widths: sq.stable.iter().map(|s| s.width).collect(),
+                degenerate: sq.degenerate.clone(),
+            },
+        }
+    }
+}
+
+/// One failed Lemma condition, with the numbers.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FailedCondition {
+    /// "a" or "b".
+    pub condition: &'static str,
+    /// Hull face id.
+    pub face: usize,
+    /// Table-frame vertex index (None for a face-level failure).
+    pub vertex: Option<usize>,
+    /// "min_not_unique" or "no_skip".
+    pub kind: &'static str,
+    /// Left-hand side (the minimum).
+    pub lhs: f64,
+    /// Right-hand side (the tied value, or φ_c + φ_a + φ_c(j−1) − π).
+    pub rhs: f64,
+}
+
+/// Orientation-fixed Edge of one face.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FixedEdge {
+    /// Hull face id.
+    pub face: usize,
+    /// Table-frame edge index (polygon[edge] → polygon[edge + 1]).
+    pub edge: usize,
+    /// Hull vertex ids of the edge's end points.
+    pub vertices: [usize; 2],
+    /// Edges the simulation ended on (one element when verified).
+    pub simulated: Vec<usize>,
+}
+
+/// The Orientation-fixed Strategy and its verification.
+#[derive(Debug, Clone, Serialize)]
+pub struct StrategyReport {
+    /// Condition the strategy was built from ("a", or "b" when only (b) holds).
+    pub built_from: &'static str,
+    /// Relative jaw rotations α in the table sense (counter-clockwise positive seen from above),
+    /// one per push; `pushes[0] = 0` is the initial push P(D(α₀), 0).
+    pub pushes: Vec<f64>,
+    /// Valid ε interval [lo, hi] (empty when lo ≥ hi).
+    pub epsilon_interval: [f64; 2],
+    /// The ε used (centre of the interval; see `lemma` module doc when it is empty).
+    pub epsilon: Option<f64>,
+    /// D(α_f): the final jaw direction relative to the initial one, in [0, 2π).
+    pub final_jaw_direction: f64,
+    /// Every face ends on one edge from every start (simulation).
+    pub verified: bool,
+    /// Every face ends on the Orientation-fixed Edge the Lemma predicts (simulation).
+    pub matches_prediction: bool,
+    /// Where the Lemma and the simulation disagree: face and step.
+    pub disagreement: Option<String>,
+    /// Continuous starting angles per face used in the simulation.
+    pub samples: usize,
+}
+
+/// Per-face numbers in the view the strategy uses.
+#[derive(Debug, Clone, Serialize)]
+pub struct FaceAnalysis {
+    /// Hull face id.
+    pub face: usize,
+    /// The sense in which the face was read.
+    pub handedness: Handedness,
+    /// Hull vertex ids in view order (V_i1, V_i2, …).
+    pub vertices: Vec<usize>,
+    /// φ_c in view order.
+    pub phi_c: Vec<f64>,
+    /// φ_a in view order.
+    pub phi_a: Vec<f64>,
+    /// min_j φ_c (index in view order).
+    pub min_phi_c: MinPhi,
+    /// min_j φ_a (index in view order).
+    pub min_phi_a: MinPhi,
+}
+
+/// The `lemma` JSON object.
+#[derive(Debug, Clone, Serialize)]
+pub struct LemmaReport {
+    /// Condition (a) holds.
+    pub condition_a: bool,
+    /// Condition (b) holds.
+    pub condition_b: bool,
+    /// Every failure of (a) and (b).
+    pub failed: Vec<FailedCondition>,
+    /// Hull face ids in S_b order (ascending min φ of the condition used).
+    pub order: Vec<usize>,
+    /// ϕ_i = π/2 − min_j φ per face, in `order`.
+    pub phi: Vec<f64>,
+    /// m_i per face, in `order`.
+    pub m: Vec<usize>,
+    /// Faces of `order` whose minima are within the angle tolerance of the next face's.
+    pub order_ties: Vec<[usize; 2]>,
+    /// Orientation-fixed Edge per face, in `order`.
+    pub orientation_fixed_edges: Vec<FixedEdge>,
+    /// The strategy.
+    pub strategy: StrategyReport,
+    /// Faces given that were not stable (not analysed).
+    pub skipped: Vec<usize>,
+    /// Per-face φ numbers (in `order`), in the views of condition (a).
+    pub faces: Vec<FaceAnalysis>,
+}
+
+/// The paper's per-face sense (see [`super::phi`]): `Table` for a face whose outward normal
+/// points against `up` (S1 of the hexahedron with up = +z), `Mirrored` for one pointing along
+/// it; `None` when the normal is within `Tolerances::angle` of horizontal (undecided).
+pub fn paper_handedness(
+    faces: &[&RestingFace],
+    up: &Vector3<f64>,
+    tol: &Tolerances,
+) -> Vec<Option<Handedness>> {
+    let up = up.normalize();
+    faces
+        .iter()
+        .map(|f| {
+            let s = f.normal.normalize().dot(&up);
+            if s.abs() <= tol.angle.sin() {
+                None
+            } else if s < 0.0 {
+                Some(Handedness::Table)
+            } else {
+                Some(Handedness::Mirrored)
+            }
+        })
+        .collect()
+}
+
+/// The Lemma and the Orientation-fixed Strategy in the physical sense (every face read
+/// counter-clockwise seen from above), verified with [`DEFAULT_SAMPLES`] starts per face.
+/// Faces that are not [`Stability::Stable`] are skipped and listed.
+pub fn lemma(faces: &[&RestingFace], tol: &Tolerances) -> Result<LemmaReport, PlanarError> {
+    let h = vec![Handedness::Table; faces.len()];
+    lemma_with(faces, &h, DEFAULT_SAMPLES, tol)
+}
+
+struct Face<'a> {
+    rf: &'a RestingFace,
+    table: PushFunction,
+    view: FaceView,
+}
+
+struct Built {
+    order: Vec<usize>,
+    mins: Vec<MinPhi>,
+    phi: Vec<f64>,
+    interval: [f64; 2],
+    epsilon: Option<f64>,
+    pushes: Vec<f64>,
+    groups: Vec<(usize, usize)>,
+    fixed_view_edge: Vec<usize>,
+}
+
+fn check_condition(
+    name: &'static str,
+    faces: &[Face<'_>],
+    tol: &Tolerances,
+    failed: &mut Vec<FailedCondition>,
+) -> bool {
+    let mut ok = true;
+    for f in faces {
+        let phi = &f.view.phi;
+        let min = phi.min_phi_c(tol);
+        if !min.unique {
+            ok = false;
+            for &t in min.ties.iter().filter(|&&t| t != min.index) {
+                failed.push(FailedCondition {
+                    condition: name,
+                    face: f.rf.face.0,
+                    vertex: Some(f.view.table_vertex(t)),
+                    kind: "min_not_unique",
+                    lhs: min.value,
+                    rhs: phi.phi_c[t],
+                });
+            }
+        }
+        for j in 0..f.view.len() {
+            let rhs = no_skip_rhs(phi, j);
+            if min.value - rhs <= tol.angle {
+                ok = false;
+                failed.push(FailedCondition {
+                    condition: name,
+                    face: f.rf.face.0,
+                    vertex: Some(f.view.table_vertex(j)),
+                    kind: "no_skip",
+                    lhs: min.value,
+                    rhs,
+                });
+            }
+        }
+    }
+    ok
+}
+
+fn build(faces: &[Face<'_>], tol: &Tolerances) -> Built {
+    let n = faces.len();
+    let mins: Vec<MinPhi> = faces.iter().map(|f| f.view.phi.min_phi_c(tol)).collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| mins[a].value.total_cmp(&mins[b].value).then(a.cmp(&b)));
+    let phi: Vec<f64> = order.iter().map(|&i| FRAC_PI_2 - mins[i].value).collect();
+    let fixed_view_edge: Vec<usize> = mins.iter().map(|m| m.index).collect();
+    // Stay interval (view α) of every face's fixed edge, from the φ angles (the paper's bounds).
+    let stay: Vec<[f64; 2]> = (0..n)
+        .map(|i| {
+            let p = &faces[i].view.phi;
+            let j = mins[i].index;
+            let m = p.phi_c.len();
+            [-(FRAC_PI_2 - p.phi_c[j]), FRAC_PI_2 - p.phi_a[(j + 1) % m]]
+        })
+        .collect();
+    let mut lo = 0.0_f64;
+    let mut hi = f64::INFINITY;
+    for (g, &i) in order.iter().enumerate() {
+        let p = &faces[i].view.phi;
+        let m = p.phi_c.len();
+        let vphi = phi[g];
+        hi = hi.min(stay[i][1] + vphi);
+        for j in (0..m).filter(|&j| j != mins[i].index) {
+            hi = hi.min(p.phi_c[j] - mins[i].value);
+            let lower_edge = 3.0 * FRAC_PI_2 - p.phi_c[j] - p.phi_a[j] - p.phi_c[(j + m - 1) % m];
+            lo = lo.max(vphi - lower_edge);
+        }
+        let sg = faces[i].view.handedness.alpha_sign();
+        for &k in &order[..g] {
+            let s = sg * faces[k].view.handedness.alpha_sign();
+            if s > 0.0 {
+                lo = lo.max(stay[k][0] + vphi);
+                hi = hi.min(stay[k][1] + vphi);
+            } else {
+                lo = lo.max(vphi - stay[k][1]);
+                hi = hi.min(vphi - stay[k][0]);
+            }
+        }
+    }
+    let interval = [lo, hi];
+    let epsilon = if hi - lo > 2.0 * tol.angle {
+        Some(0.5 * (lo + hi))
+    } else {
+        // The proof's interval is empty: fall back to half the smallest positive gap between a
+        // face's two smallest φ_c, so that the simulation can still test the strategy.
+        let gap = faces
+            .iter()
+            .map(|f| MinPhi::gap(&f.view.phi.phi_c))
+            .filter(|&g| g > 2.0 * tol.angle)
+            .fold(f64::INFINITY, f64::min);
+        gap.is_finite().then_some(0.5 * gap)
+    };
+    let mut pushes = vec![0.0];
+    let mut groups = Vec::with_capacity(n);
+    if let Some(eps) = epsilon {
+        for (g, &i) in order.iter().enumerate() {
+            let start = pushes.len();
+            let a = faces[i].view.handedness.alpha_sign() * (-phi[g] + eps);
+            for _ in 0..faces[i].view.len() {
+                pushes.push(a);
+            }
+            groups.push((start, pushes.len() - 1));
+        }
+    }
+    Built {
+        order,
+        mins,
+        phi,
+        interval,
+        epsilon,
+        pushes,
+        groups,
+        fixed_view_edge,
+    }
+}
+
+/// Simulates `pushes` on one face from every stable edge and `samples` continuous jaw angles.
+/// Returns the set of possible edges after each push (index s = after pushes[s]).
+fn simulate(pf: &PushFunction, pushes: &[f64], samples: usize) -> Vec<BTreeSet<usize>> {
+    let mut starts: Vec<BTreeSet<usize>> = pf
+        .stable_edges
+        .iter()
+        .map(|&e| BTreeSet::from([e]))
+        .collect();
+    let mut trace = vec![BTreeSet::new(); pushes.len()];
+    for i in 0..samples {
+        let psi = TAU * i as f64 / samples as f64;
+        starts.push(pf.outcome(psi).candidates().into_iter().collect());
+    }
+    for (si, start) in starts.into_iter().enumerate() {
+        let mut cur = start;
+        // Continuous starts already include the initial push.
+        let first = if si < pf.stable_edges.len() { 0 } else { 1 };
+        if first == 1 {
+            trace[0].extend(cur.iter().copied());
+        }
+        for (s, &a) in pushes.iter().enumerate().skip(first) {
+            let next: BTreeSet<usize> = cur
+                .iter()
+                .flat_map(|&e| relative_transfer(pf, e, a).candidates())
+                .collect();
+            cur = next;
+            trace[s].extend(cur.iter().copied());
+        }
+    }
+    trace
+}
+
+/// The Lemma and Orientation-fixed Strategy with each face read in the given sense, verified by
+/// simulation from every stable edge and `samples` continuous starts per face.
+///
+/// Arguments: the resting faces (non-stable ones are skipped), one [`Handedness`] per face (use
+/// [`paper_handedness`] to reproduce the paper's tables), `samples` ≥ 1.
+///
+/// Returns: a [`LemmaReport`]; the strategy is built from condition (a), or from (b) when only
+/// (b) holds.
+///
+/// Complexity: O(Σ m_i · (Σ m_i + samples) · log m) for the verification.
+pub fn lemma_with(
+    faces: &[&RestingFace],
+    handedness: &[Handedness],
+    samples: usize,
+    tol: &Tolerances,
+) -> Result<LemmaReport, PlanarError> {
+    if handedness.len() != faces.len() {
+        return Err(PlanarError::LengthMismatch {
+            what: "handedness",
+            expected: faces.len(),
+            got: handedness.len(),
+        });
+    }
+    let mut skipped = Vec::new();
+    let mut va = Vec::new();
+    let mut vb = Vec::new();
+    for (rf, &h) in faces.iter().zip(handedness) {
+        if rf.stability != Stability::Stable {
+            skipped.push(rf.face.0);
+            continue;
+        }
+        let table = push_function(&rf.polygon, tol)?;
+        va.push(Face {
+            rf,
+            table: table.clone(),
+            view: FaceView::new(&rf.polygon, h, tol)?,
+        });
+        vb.push(Face {
+            rf,
+            table,
+            view: FaceView::new(&rf.polygon, h.flipped(), tol)?,
+        });
+    }
+    let mut failed = Vec::new();
+    let condition_a = check_condition("a", &va, tol, &mut failed);
+    let condition_b = check_condition("b", &vb, tol, &mut failed);
+    let (built_from, used) = if !condition_a && condition_b {
+        ("b", &vb)
+    } else {
+        ("a", &va)
+    };
+    let b = build(used, tol);
+    let samples = samples.max(1);
+    // Verification, face by face.
+    let mut verified = true;
+    let mut matches = true;
+    let mut notes: Vec<String> = Vec::new();
+    let mut fixed = Vec::new();
+    for (g, &i) in b.order.iter().enumerate() {
+        let f = &used[i];
+        let predicted = f.view.table_edge(b.fixed_view_edge[i]);
+        let m = f.rf.len();
+        let trace = if b.epsilon.is_some() {
+            simulate(&f.table, &b.pushes, samples)
+        } else {
+            Vec::new()
+        };
+        let last = trace.last().cloned().unwrap_or_default();
+        let one = last.len() == 1;
+        verified &= one;
+        let on_pred = one && last.contains(&predicted);
+        matches &= on_pred;
+        if b.epsilon.is_some() {
+            // The proof's mechanism: on the fixed edge after the face's own group, and kept.
+            let (start, end) = b.groups[g];
+            let want = BTreeSet::from([predicted]);
+            if trace[end] != want {
+                notes.push(format!(
+                    "face {} (S_b({})): after its own pushes {}..={} (α = {:.4}) it is on edges {:?}, \
+                     not its Orientation-fixed Edge {}",
+                    f.rf.face.0,
+                    g + 1,
+                    start,
+                    end,
+                    b.pushes[end],
+                    last_of(&trace[end]),
+                    predicted
+                ));
+            } else if let Some(s) = (end + 1..trace.len()).find(|&s| trace[s] != want) {
+                let owner = b
+                    .groups
+                    .iter()
+                    .position(|&(a, z)| a <= s && s <= z)
+                    .unwrap_or(0);
+                notes.push(format!(
+                    "face {} (S_b({})): push {} (α = {:.4}, group of S_b({})) moves it off its fixed \
+                     edge {} to {:?}{}",
+                    f.rf.face.0,
+                    g + 1,
+                    s,
+                    b.pushes[s],
+                    owner + 1,
+                    predicted,
+                    last_of(&trace[s]),
+                    if on_pred {
+                        "; a later push brings it back"
+                    } else {
+                        ""
+                    }
+                ));
+            }
+        }
+        let a = f.rf.hull_vertices[predicted];
+        let c = f.rf.hull_vertices[(predicted + 1) % m];
+        fixed.push(FixedEdge {
+            face: f.rf.face.0,
+            edge: predicted,
+            vertices: [a, c],
+            simulated: last.into_iter().collect(),
+        });
+    }
+    if b.epsilon.is_none() {
+        verified = false;
+        matches = false;
+        notes.push("no ε: no face has two distinct smallest φ_c".to_string());
+    }
+    let conditions = if built_from == "a" {
+        condition_a
+    } else {
+        condition_b
+    };
+    if b.epsilon.is_some() && b.interval[1] - b.interval[0] <= 2.0 * tol.angle {
+        notes.insert(
+            0,
+            format!(
+                "the proof's ε interval [{:.4}, {:.4}] is empty; ε = {:.4} (half the smallest φ_c gap)",
+                b.interval[0],
+                b.interval[1],
+                b.epsilon.unwrap_or(f64::NAN)
+            ),
+        );
+    }
+    if !conditions && verified {
+        notes.insert(
+            0,
+            format!(
+                "condition ({built_from}) fails but the simulation orients every face{}",
+                if matches {
+                    " onto the predicted edges"
+                } else {
+                    ""
+                }
+            ),
+        );
+    }
+    if conditions && !verified {
+        notes.insert(
+            0,
+            format!("condition ({built_from}) holds but the simulation does not orient every face"),
+        );
+    }
+    let disagreement = (!notes.is_empty()).then(|| notes.join("; "));
+    let order_ties = b
+        .order
+        .windows(2)
+        .filter(|w| (b.mins[w[1]].value - b.mins[w[0]].value) <= tol.angle)
+        .map(|w| [used[w[0]].rf.face.0, used[w[1]].rf.face.0])
+        .collect();
+    let final_jaw_direction = wrap_tau(b.pushes.iter().sum());
+    let faces_out = b
+        .order
+        .iter()
+        .map(|&i| {
+            let f = &va[i];
+            FaceAnalysis {
+                face: f.rf.face.0,
+                handedness: f.view.handedness,
+                vertices: (0..f.view.len())
+                    .map(|j| f.rf.hull_vertices[f.view.table_vertex(j)])
+                    .collect(),
+                phi_c: f.view.phi.phi_c.clone(),
+                phi_a: f.view.phi.phi_a.clone(),
+                min_phi_c: f.view.phi.min_phi_c(tol),
+                min_phi_a: f.view.phi.min_phi_a(tol),
+            }
+        })
+        .collect();
+    Ok(LemmaReport {
+        condition_a,
+        condition_b,
+        failed,
+        order: b.order.iter().map(|&i| used[i].rf.face.0).collect(),
+        phi: b.phi.clone(),
+        m: b.order.iter().map(|&i| used[i].rf.len()).collect(),
+        order_ties,
+        orientation_fixed_edges: fixed,
+        strategy: StrategyReport {
+            built_from,
+            pushes: b.pushes.clone(),
+            epsilon_interval: b.interval,
+            epsilon: b.epsilon,
+            final_jaw_direction,
+            verified,
+            matches_prediction: matches,
+            disagreement,
+            samples,
+        },
+        skipped,
+        faces: faces_out,
+    })
+}
+
+fn last_of(s: &BTreeSet<usize>) -> Vec<usize> {
+    s.iter().copied().collect()
+}
+
+/// Renders TABLE II (φ_c per vertex, the minimum starred) and TABLE III (S_b order, ϕ_i, m_i,
+/// Orientation-fixed Edge) as plain text, like the paper's. `face_label` names a hull face id,
+/// `vertex_label` a hull vertex id.
+pub fn render_tables(
+    report: &LemmaReport,
+    face_label: &dyn Fn(usize) -> String,
+    vertex_label: &dyn Fn(usize) -> String,
+) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "TABLE II  phi_c per vertex (* = min; radians)");
+    let _ = writeln!(out, "{:<8} {:<8} {:>8}", "surface", "vertex", "phi_c");
+    for f in &report.faces {
+        for (j, v) in f.phi_c.iter().enumerate() {
+            let star = if f.min_phi_c.ties.contains(&j) {
+                "*"
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                out,
+                "{:<8} {:<8} {:>8.4}{}",
+                if j == 0 {
+                    face_label(f.face)
+                } else {
+                    String::new()
+                },
+                vertex_label(f.vertices[j]),
+                v,
+                star
+            );
+        }
+    }
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "TABLE III  sorted surfaces (condition {}), phi_i = pi/2 - min phi, m_i, Orientation-fixed Edge",
+        report.strategy.built_from
+    );
+    let _ = writeln!(
+        out,
+        "{:<8} {:>8} {:<8} {:>8} {:>4}  {}",
+        "surface", "min_phi", "S_b(i)", "phi_i", "m_i", "edge"
+    );
+    for (g, fe) in report.orientation_fixed_edges.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "{:<8} {:>8.4} {:<8} {:>8.4} {:>4}  {}{}",
+            face_label(fe.face),
+            FRAC_PI_2 - report.phi[g],
+            format!("S_b({})", g + 1),
+            report.phi[g],
+            report.m[g],
+            vertex_label(fe.vertices[0]),
+            vertex_label(fe.vertices[1])
+        );
+    }
+    let s = &report.strategy;
+    let _ = writeln!(
+        out,
+        "conditions: (a) {}  (b) {}; strategy verified by simulation: {}; epsilon {} in [{:.4}, {:.4}]",
+        report.condition_a,
+        report.condition_b,
+        s.verified,
+        s.epsilon.map_or("none".to_string(), |e| format!("{e:.4}")),
+        s.epsilon_interval[0],
+        s.epsilon_interval[1]
+    );
+    if let Some(d) = &s.disagreement {
+        let _ = writeln!(out, "disagreement: {d}");
+    }
+    out
+}

@@ -46,8 +46,13 @@ pub mod push;
 pub mod squeeze;
 
 pub use error::PlanarError;
+pub use lemma::{
+    lemma, lemma_with, paper_handedness, render_tables, FaceAnalysis, FailedCondition, FixedEdge,
+    LemmaReport, PoseMechanics, PushReport, SqueezeReport, StrategyReport, DEFAULT_SAMPLES,
+};
 pub use phi::{phi_angles, FaceView, Handedness, MinPhi, PhiAngles};
 pub use push::{push_function, relative_transfer, Breakpoint, EdgeKind, PushFunction, PushOutcome};
+pub use squeeze::{squeeze_function, SqueezeFunction, SqueezeOutcome, SqueezeStable};
 
 use std::f64::consts::{PI, TAU};
 

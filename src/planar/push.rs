@@ -25,7 +25,7 @@
 
 use nalgebra::Point2;
 use serde::Serialize;
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::{PI, TAU};
 
 use super::error::PlanarError;
 use super::{wrap_pi, wrap_tau};
@@ -420,11 +420,6 @@ fn angular_distance(a: f64, b: f64) -> f64 {
 /// Complexity: O(log n). A pure function of its arguments.
 pub fn relative_transfer(pf: &PushFunction, edge: usize, alpha: f64) -> PushOutcome {
     pf.outcome(pf.flush_jaw_angle(edge) + alpha)
-}
-
-/// π/2 − x: the paper's offsets from φ angles (used by tests and `lemma`).
-pub(crate) fn complement(x: f64) -> f64 {
-    FRAC_PI_2 - x
 }
 
 #[cfg(test)]

@@ -1,1 +1,289 @@
-//! wip
+//! The parallel-jaw squeeze function (Goldberg 1993 §3).
+//!
+//! Two parallel jaws with normal direction θ (table frame, defined modulo π) close on the part.
+//! Quasi-statically the part rotates so that the **diameter function** d(θ) = h(θ) + h(θ + π)
+//! (the width between the jaws; h the radius function of [`super::push`]) decreases, and stops at
+//! a local minimum of d: the squeeze function maps θ to that minimum. d has period π and does not
+//! depend on O.
+//!
+//! On each interval between consecutive edge normals (taken modulo π) the two jaw contacts are a
+//! fixed pair of vertices (v, w) and d(θ) = (v − w)·(cos θ, sin θ): a single cosine, maximal at the
+//! direction of the chord v − w. At each edge normal d′ jumps upwards by the edge length, so the
+//! local minima are edge-normal events (an edge flush with a jaw) where d′ changes sign from − to
+//! +, and the local maxima (breakpoints) are chord directions strictly inside an interval. A sign
+//! within `Tolerances::angle` (angle between the chord and the jaw normal) is degenerate and
+//! reported.
+//!
+//! Complexity: O(n log n) construction (sorting the events), O(log n) per query.
+
+use nalgebra::{Point2, Vector2};
+use serde::Serialize;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use super::error::PlanarError;
+use super::push::validate_polygon;
+use super::{wrap_period, wrap_tau};
+use crate::tolerance::Tolerances;
+
+/// A stable squeeze orientation (local minimum of the diameter function).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SqueezeStable {
+    /// Jaw normal θ in [0, π).
+    pub angle: f64,
+    /// Distance between the jaws there.
+    pub width: f64,
+    /// Edges flush with a jaw (one, or two for parallel edges).
+    pub edges: Vec<usize>,
+}
+
+/// Outcome of one squeeze.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SqueezeOutcome {
+    /// Index into [`SqueezeFunction::stable`].
+    Stable(usize),
+    /// Within the tolerance of a breakpoint: either neighbour.
+    Tie(Vec<usize>),
+}
+
+/// The squeeze function of a convex polygon. Build with [`squeeze_function`].
+#[derive(Debug, Clone, Serialize)]
+pub struct SqueezeFunction {
+    /// Stable orientations, increasing in [0, π).
+    pub stable: Vec<SqueezeStable>,
+    /// `breakpoints[i]` (in [0, π)) lies between `stable[i]` and `stable[i + 1]` (cyclically).
+    pub breakpoints: Vec<f64>,
+    /// Per stable orientation, its basin [lo, hi] (lo in [0, π), hi > lo).
+    pub basins: Vec<[f64; 2]>,
+    /// Degenerate cases found.
+    pub degenerate: Vec<String>,
+    #[serde(skip)]
+    cuts: Vec<f64>,
+    #[serde(skip)]
+    tie: f64,
+}
+
+fn dir(a: f64) -> Vector2<f64> {
+    Vector2::new(a.cos(), a.sin())
+}
+
+/// Builds the squeeze function (the origin is irrelevant but must lie inside, as for pushes).
+///
+/// # Example
+/// ```
+/// use nalgebra::Point2;
+/// use sensorless::planar::squeeze_function;
+/// use sensorless::Tolerances;
+/// // A 2 × 1 rectangle: stable at θ = 0 (width 2) and θ = π/2 (width 1).
+/// let r = [(-1.0, -0.5), (1.0, -0.5), (1.0, 0.5), (-1.0, 0.5)].map(|(x, y)| Point2::new(x, y));
+/// let sq = squeeze_function(&r, &Tolerances::default()).unwrap();
+/// assert_eq!(sq.stable.len(), 2);
+/// assert!((sq.stable[1].width - 1.0).abs() < 1e-12);
+/// ```
+pub fn squeeze_function(
+    polygon: &[Point2<f64>],
+    tol: &Tolerances,
+) -> Result<SqueezeFunction, PlanarError> {
+    validate_polygon(polygon)?;
+    let n = polygon.len();
+    let tie = tol.angle;
+    let normals: Vec<f64> = (0..n)
+        .map(|k| {
+            let e = polygon[(k + 1) % n] - polygon[k];
+            wrap_tau((-e.x).atan2(e.y))
+        })
+        .collect();
+    // Support vertex in direction θ: vertex k has cone [ν_{k−1}, ν_k]. Unwrap normals from ν_0.
+    let base = normals[0];
+    let unwrapped: Vec<f64> = normals.iter().map(|&a| base + wrap_tau(a - base)).collect();
+    let support = |theta: f64| -> usize {
+        let x = base + wrap_tau(theta - base);
+        // First k with ν_k ≥ x: vertex k's cone ends at ν_k.
+        let k = unwrapped.partition_point(|&a| a < x);
+        k % n
+    };
+    // Events modulo π, merged within the tolerance.
+    let mut events: Vec<(f64, usize)> = normals
+        .iter()
+        .enumerate()
+        .map(|(k, &a)| (wrap_period(a, PI), k))
+        .collect();
+    events.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut merged: Vec<(f64, Vec<usize>)> = Vec::new();
+    for (a, k) in events {
+        match merged.last_mut() {
+            Some(last) if a - last.0 <= tie => last.1.push(k),
+            _ => merged.push((a, vec![k])),
+        }
+    }
+    if merged.len() > 1 && merged[0].0 + PI - merged[merged.len() - 1].0 <= tie {
+        let last = merged.pop().unwrap_or_default();
+        merged[0].1.extend(last.1);
+    }
+    let q = merged.len();
+    // Chord of the piece after event i.
+    let chord = |i: usize| -> Vector2<f64> {
+        let a = merged[i].0;
+        let b = if i + 1 < q {
+            merged[i + 1].0
+        } else {
+            merged[0].0 + PI
+        };
+        let mid = 0.5 * (a + b);
+        polygon[support(mid)] - polygon[support(mid + PI)]
+    };
+    let chords: Vec<Vector2<f64>> = (0..q).map(chord).collect();
+    let mut degenerate = Vec::new();
+    let mut minima: Vec<SqueezeStable> = Vec::new();
+    let mut maxima: Vec<f64> = Vec::new();
+    // Signed angle from the jaw normal θ to the chord, in (−π/2, π/2): d′ has its sign.
+    let lean = |c: &Vector2<f64>, theta: f64| -> f64 {
+        let u = dir(theta);
+        let s = u.x * c.y - u.y * c.x;
+        s.atan2(u.dot(c).abs())
+    };
+    for i in 0..q {
+        let theta = merged[i].0;
+        let left = lean(&chords[(i + q - 1) % q], theta);
+        let right = lean(&chords[i], theta);
+        if left < -tie && right > tie {
+            let c = chords[i];
+            minima.push(SqueezeStable {
+                angle: theta,
+                width: c.dot(&dir(theta)).abs(),
+                edges: merged[i].1.clone(),
+            });
+        } else if (left.abs() <= tie && right > -tie) || (right.abs() <= tie && left < tie) {
+            degenerate.push(format!(
+                "squeeze: at θ = {theta:.6} the diameter function is flat to first order within the \
+                 tolerance (edges {:?})",
+                merged[i].1
+            ));
+        }
+        // A maximum inside the piece after event i: the chord direction (mod π) lies in it.
+        let a = theta;
+        let b = if i + 1 < q {
+            merged[i + 1].0
+        } else {
+            merged[0].0 + PI
+        };
+        let c = chords[i];
+        let beta = a + wrap_period(c.y.atan2(c.x) - a, PI);
+        if beta - a > tie && b - beta > tie {
+            maxima.push(wrap_period(beta, PI));
+        }
+    }
+    if minima.is_empty() {
+        return Err(PlanarError::NoStableEdge);
+    }
+    maxima.sort_by(f64::total_cmp);
+    // Breakpoint i is the first maximum after stable i.
+    let m = minima.len();
+    let mut breakpoints = Vec::with_capacity(m);
+    for i in 0..m {
+        let a = minima[i].angle;
+        let next = maxima
+            .iter()
+            .copied()
+            .min_by(|x, y| wrap_period(x - a, PI).total_cmp(&wrap_period(y - a, PI)))
+            .unwrap_or(wrap_period(a + FRAC_PI_2, PI));
+        breakpoints.push(next);
+    }
+    if maxima.len() != m {
+        degenerate.push(format!(
+            "squeeze: {} minima but {} maxima (a flat stretch within the tolerance)",
+            m,
+            maxima.len()
+        ));
+    }
+    let basins: Vec<[f64; 2]> = (0..m)
+        .map(|i| {
+            let lo = breakpoints[(i + m - 1) % m];
+            let w = if m == 1 {
+                PI
+            } else {
+                wrap_period(breakpoints[i] - lo, PI)
+            };
+            [lo, lo + w]
+        })
+        .collect();
+    let mut cuts = Vec::with_capacity(m);
+    let b0 = breakpoints[0];
+    for &b in &breakpoints {
+        let mut c = b0 + wrap_period(b - b0, PI);
+        if let Some(&last) = cuts.last() {
+            if c <= last {
+                c += PI;
+            }
+        }
+        cuts.push(c);
+    }
+    Ok(SqueezeFunction {
+        stable: minima,
+        breakpoints,
+        basins,
+        degenerate,
+        cuts,
+        tie,
+    })
+}
+
+impl SqueezeFunction {
+    /// The stable orientation reached by squeezing with jaw normal θ (any real, taken mod π).
+    pub fn outcome(&self, theta: f64) -> SqueezeOutcome {
+        let m = self.cuts.len();
+        let last = self.cuts[m - 1];
+        let x = last - PI + wrap_period(theta - (last - PI), PI);
+        let idx = self.cuts.partition_point(|&c| c <= x).min(m - 1);
+        let below = if idx == 0 {
+            x - (last - PI)
+        } else {
+            x - self.cuts[idx - 1]
+        };
+        let above = self.cuts[idx] - x;
+        // Basin i lies between cuts[i−1] and cuts[i]; stable i+1 follows breakpoint i.
+        let stable = idx;
+        if m > 1 && below.min(above) <= self.tie {
+            let other = if below <= above {
+                (stable + m - 1) % m
+            } else {
+                (stable + 1) % m
+            };
+            let mut v = vec![stable, other];
+            v.sort_unstable();
+            SqueezeOutcome::Tie(v)
+        } else {
+            SqueezeOutcome::Stable(stable)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rectangle_squeeze_by_hand() {
+        // 2a × 2b, a > b: widths 2a at θ = 0 and 2b at θ = π/2; maxima at the diagonals
+        // θ = atan(b/a) and π − atan(b/a) (the diagonal chord).
+        let (a, b) = (2.0, 1.0);
+        let r: Vec<Point2<f64>> = [(-a, -b), (a, -b), (a, b), (-a, b)]
+            .iter()
+            .map(|&(x, y)| Point2::new(x, y))
+            .collect();
+        let sq = squeeze_function(&r, &Tolerances::default()).unwrap();
+        assert_eq!(sq.stable.len(), 2);
+        assert!(sq.stable[0].angle.abs() < 1e-12);
+        assert!((sq.stable[0].width - 2.0 * a).abs() < 1e-12);
+        assert!((sq.stable[1].angle - FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(sq.stable[0].edges.len(), 2);
+        let d = (b / a).atan();
+        let mut bp = sq.breakpoints.clone();
+        bp.sort_by(f64::total_cmp);
+        assert!((bp[0] - d).abs() < 1e-12 && (bp[1] - (PI - d)).abs() < 1e-12);
+        // Squeezing at θ slightly below the diagonal ends at θ = 0; above, at π/2.
+        assert_eq!(sq.outcome(d - 1e-3), SqueezeOutcome::Stable(0));
+        assert_eq!(sq.outcome(d + 1e-3), SqueezeOutcome::Stable(1));
+        assert_eq!(sq.outcome(PI + 0.01), SqueezeOutcome::Stable(0));
+    }
+}

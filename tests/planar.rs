@@ -1,0 +1,471 @@
+//! Integration tests of `sensorless::planar`: closed forms, the paper's §III on its hexahedron,
+//! f_r against the paper's five cases, the Lemma against simulation, Goldberg's planners against
+//! brute force.
+
+use nalgebra::{Point2, Point3, Vector3};
+use proptest::prelude::*;
+use sensorless::hull::convex_hull;
+use sensorless::planar::*;
+use sensorless::pose::{resting_faces, RestingFace, Stability};
+use sensorless::Tolerances;
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+fn pts(v: &[(f64, f64)]) -> Vec<Point2<f64>> {
+    v.iter().map(|&(x, y)| Point2::new(x, y)).collect()
+}
+
+fn regular(n: usize, r: f64, phase: f64) -> Vec<Point2<f64>> {
+    (0..n)
+        .map(|k| {
+            let a = phase + TAU * k as f64 / n as f64;
+            Point2::new(r * a.cos(), r * a.sin())
+        })
+        .collect()
+}
+
+fn close(a: f64, b: f64, eps: f64) -> bool {
+    (a - b).abs() <= eps
+}
+
+fn ang_close(a: f64, b: f64, eps: f64) -> bool {
+    let d = (a - b).rem_euclid(TAU);
+    d.min(TAU - d) <= eps
+}
+
+// ---------------------------------------------------------------- closed forms
+
+#[test]
+fn regular_polygon_push_function_by_hand() {
+    // Regular n-gon about its centre: every edge stable, basins of width 2π/n centred on the
+    // flush jaw angle, breakpoints at the vertex directions + π; φ_c = φ_a = π/2 − π/n.
+    let tol = Tolerances::default();
+    for n in 3..=9 {
+        let p = regular(n, 1.0, 0.3);
+        let pf = push_function(&p, &tol).unwrap();
+        assert_eq!(pf.stable_edges, (0..n).collect::<Vec<_>>());
+        for k in 0..n {
+            let b = pf.basin_of(k).unwrap();
+            assert!(close(b[1] - b[0], TAU / n as f64, 1e-12));
+            let flush = pf.flush_jaw_angle(k);
+            // Edge k's outward normal is the direction of its midpoint: phase + (k + ½)·2π/n.
+            assert!(ang_close(
+                flush,
+                0.3 + TAU * (k as f64 + 0.5) / n as f64 + PI,
+                1e-12
+            ));
+            assert!(ang_close(0.5 * (b[0] + b[1]), flush, 1e-12));
+        }
+        let phi = phi_angles(&p);
+        for j in 0..n {
+            assert!(close(phi.phi_c[j], FRAC_PI_2 - PI / n as f64, 1e-12));
+            assert!(close(phi.phi_a[j], FRAC_PI_2 - PI / n as f64, 1e-12));
+        }
+        assert!(!phi.min_phi_c(&tol).unique);
+    }
+}
+
+#[test]
+fn scalene_triangle_at_centroid_by_hand() {
+    // Right triangle (0,0), (4,0), (0,3) about its centroid (4/3, 1). Every edge's foot of the
+    // perpendicular from the centroid lies inside (acute angles at both ends of each side seen from
+    // the centroid), so 3 stable edges; the breakpoints are the vertex directions (+π).
+    let c = (4.0 / 3.0, 1.0);
+    let p = pts(&[(0.0 - c.0, 0.0 - c.1), (4.0 - c.0, -c.1), (-c.0, 3.0 - c.1)]);
+    let tol = Tolerances::default();
+    let pf = push_function(&p, &tol).unwrap();
+    assert_eq!(pf.stable_edges, vec![0, 1, 2]);
+    // The breakpoint between edges 0 (bottom) and 1 (hypotenuse) is vertex 1 = (4, 0).
+    let bp = pf.breakpoints.iter().find(|b| b.before == 0).unwrap();
+    assert_eq!(bp.vertex, 1);
+    assert!(ang_close(
+        bp.jaw_angle,
+        (-1.0f64).atan2(4.0 - c.0) + PI,
+        1e-12
+    ));
+    // φ_c at vertex 0 (the right angle): angle between (c) and the x axis = atan(1/(4/3)).
+    let phi = phi_angles(&p);
+    assert!(close(phi.phi_c[0], (1.0f64 / (4.0 / 3.0)).atan(), 1e-12));
+    assert!(close(phi.phi_a[0], ((4.0 / 3.0) / 1.0f64).atan(), 1e-12));
+    // Edge 0 stays for α ∈ (−(π/2 − φ_c0), π/2 − φ_a1).
+    let s = pf.stay_interval(0).unwrap();
+    assert!(close(s[0], -(FRAC_PI_2 - phi.phi_c[0]), 1e-12));
+    assert!(close(s[1], FRAC_PI_2 - phi.phi_a[1], 1e-12));
+}
+
+#[test]
+fn isosceles_triangle_with_off_centre_com_has_an_unstable_edge() {
+    // Flat isosceles triangle (−5, 0), (5, 0), (0, 1) with O at (3, 0.2): the foot of the
+    // perpendicular from O on the left side (0,1)→(−5,0) lies beyond (0, 1): t < 0, unstable.
+    // t = (O − a)·d/|d|² with a = (0,1), d = (−5,−1): ((3)(−5) + (−0.8)(−1))/26 < 0. The right
+    // side: a = (5,0), d = (−5,1), t = (10 + 0.2)/26 ∈ (0,1), stable; the base: foot x = 3, stable.
+    let o = (3.0, 0.2);
+    let p = pts(&[(-5.0 - o.0, -o.1), (5.0 - o.0, -o.1), (-o.0, 1.0 - o.1)]);
+    let pf = push_function(&p, &Tolerances::default()).unwrap();
+    assert_eq!(pf.kinds[2], EdgeKind::Unstable);
+    assert_eq!(pf.stable_edges, vec![0, 1]);
+    // From the unstable edge the part rolls to the stable edge that O's descent reaches.
+    // With the foot before the edge's start vertex the radius function increases through ν_2, so
+    // the contact normal descends clockwise: onto edge 1, the clockwise neighbour.
+    assert_eq!(relative_transfer(&pf, 2, 0.0), PushOutcome::Edge(1));
+}
+
+// ---------------------------------------------------------------- f_r vs the paper's cases
+
+/// The paper's five cases of Eq. (1) for edge j with α: Some(Δ) with the predicted index shift
+/// (0, +1, −1), Some(±2) for "|l| > 1" (any farther jump in that sense), None on a boundary.
+fn paper_case(phi: &PhiAngles, j: usize, alpha: f64) -> Option<i64> {
+    let m = phi.phi_c.len();
+    let c = |k: usize| phi.phi_c[k % m];
+    let a = |k: usize| phi.phi_a[k % m];
+    let up1 = FRAC_PI_2 - a(j + 1);
+    let up2 = 1.5 * PI - a(j + 1) - c(j + 1) - a(j + 2);
+    let dn1 = -(FRAC_PI_2 - c(j));
+    let dn2 = -(1.5 * PI - c(j) - a(j) - c(j + m - 1));
+    if dn1 < alpha && alpha < up1 {
+        Some(0)
+    } else if up1 < alpha && alpha < up2 {
+        Some(1)
+    } else if dn2 < alpha && alpha < dn1 {
+        Some(-1)
+    } else if alpha > up2 {
+        Some(2)
+    } else if alpha < dn2 {
+        Some(-2)
+    } else {
+        None
+    }
+}
+
+fn random_convex(seed: &[f64], n: usize) -> Vec<Point2<f64>> {
+    // Regular-ish: n sorted angles with jitter and radii in [0.6, 1.4], hull taken implicitly by
+    // rejecting non-convex results in the caller.
+    let mut angles: Vec<f64> = (0..n)
+        .map(|k| TAU * (k as f64 + 0.8 * (seed[k] - 0.5)) / n as f64)
+        .collect();
+    angles.sort_by(f64::total_cmp);
+    angles
+        .iter()
+        .enumerate()
+        .map(|(k, &a)| {
+            let r = 0.6 + 0.8 * seed[n + k];
+            Point2::new(r * a.cos(), r * a.sin())
+        })
+        .collect()
+}
+
+fn arb_polygon() -> impl Strategy<Value = Vec<Point2<f64>>> {
+    (3usize..9).prop_flat_map(|n| {
+        prop::collection::vec(0.0f64..1.0, 2 * n + 2).prop_filter_map("convex", move |s| {
+            let mut p = random_convex(&s, n);
+            // Shift O off the centre.
+            let (dx, dy) = (0.3 * (s[2 * n] - 0.5), 0.3 * (s[2 * n + 1] - 0.5));
+            for q in &mut p {
+                q.x -= dx;
+                q.y -= dy;
+            }
+            push_function(&p, &Tolerances::default())
+                .ok()
+                .filter(|pf| pf.kinds.iter().all(|k| *k != EdgeKind::Marginal))
+                .map(|_| p)
+        })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn f_r_agrees_with_the_papers_five_cases(p in arb_polygon(), t in 0.0f64..1.0) {
+        let tol = Tolerances::default();
+        let pf = push_function(&p, &tol).unwrap();
+        let phi = phi_angles(&p);
+        let m = p.len();
+        let alpha = -PI + TAU * t;
+        for j in 0..m {
+            // The paper's cases assume edges j−2..j+2 are stable (the bounds of cases d and e are
+            // the breakpoints at v_{j+2} and v_{j−1}, which exist only then).
+            let all = [j + 2 * m - 2, j + m - 1, j, j + 1, j + 2].iter().all(|&k| pf.kinds[k % m] == EdgeKind::Stable);
+            if !all { continue; }
+            let Some(case) = paper_case(&phi, j, alpha) else { continue };
+            let PushOutcome::Edge(e) = relative_transfer(&pf, j, alpha) else { continue };
+            let shift = ((e + m - j) % m) as i64;
+            match case {
+                0 => prop_assert_eq!(e, j),
+                1 => prop_assert_eq!(e, (j + 1) % m),
+                -1 => prop_assert_eq!(e, (j + m - 1) % m),
+                // "l+ > 1" / "l− < −1": the edge is neither j, j ± 1.
+                _ => prop_assert!(shift != 0 && shift != 1 && shift != (m as i64 - 1) || m <= 3,
+                    "case {} gave edge {} from {}", case, e, j),
+            }
+        }
+    }
+
+    #[test]
+    fn push_outcome_is_a_local_minimum_of_the_radius_function(p in arb_polygon(), t in 0.0f64..1.0) {
+        // Independent check: descend the radius function numerically from the contact normal.
+        let tol = Tolerances::default();
+        let pf = push_function(&p, &tol).unwrap();
+        let psi = TAU * t;
+        let h = |th: f64| p.iter().map(|q| q.x * th.cos() + q.y * th.sin()).fold(f64::MIN, f64::max);
+        let mut th = psi + PI;
+        let step = 1e-4;
+        let mut guard = 0;
+        loop {
+            let (l, c, r) = (h(th - step), h(th), h(th + step));
+            if l < c && l <= r { th -= step } else if r < c { th += step } else { break }
+            guard += 1;
+            prop_assert!(guard < 200_000);
+        }
+        if let PushOutcome::Edge(e) = pf.outcome(psi) {
+            // Stop within a step of the flush contact normal of edge e (unless started within a
+            // step of a breakpoint, where the discrete descent may go either way).
+            let near_bp = pf.breakpoints.iter().any(|b| ang_close(b.jaw_angle, psi, 2.0 * step));
+            if !near_bp {
+                prop_assert!(ang_close(th, pf.normals[e], 2.0 * step), "edge {} normal {} vs {}", e, pf.normals[e], th);
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------- the paper's hexahedron
+
+const LABELS: [&str; 8] = ["v1", "v2", "v3", "v4", "v5", "v6", "v7", "v8"];
+const FACES: [(&str, [f64; 3]); 6] = [
+    ("S1", [0.0, 0.0, -1.0]),
+    ("S2", [0.0, -0.972088, 0.234618]),
+    ("S3", [0.884302, 0.224939, 0.409161]),
+    ("S4", [0.139874, 0.971088, 0.19345]),
+    ("S5", [-0.803988, 0.319302, 0.501646]),
+    ("S6", [0.020658, 0.001435, 0.999786]),
+];
+
+fn hexahedron_points() -> Vec<Point3<f64>> {
+    let local = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/paper/hexahedron.obj");
+    let path = if std::path::Path::new(local).exists() {
+        local.to_string()
+    } else {
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../shared/reference/hexahedron.obj"
+        )
+        .to_string()
+    };
+    let text = std::fs::read_to_string(&path).expect("hexahedron.obj");
+    text.lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            Point3::new(c[0], c[1], c[2])
+        })
+        .collect()
+}
+
+struct Hexa {
+    faces: Vec<RestingFace>,
+    /// label of hull vertex id
+    vlabel: Vec<String>,
+    /// S-name of hull face id
+    flabel: Vec<String>,
+}
+
+fn hexahedron(com: Point3<f64>) -> Hexa {
+    let tol = Tolerances::default();
+    let p = hexahedron_points();
+    assert_eq!(p.len(), 8);
+    let hull = convex_hull(&p, &tol).unwrap();
+    assert_eq!(hull.faces.len(), 6);
+    let vlabel = hull
+        .vertices
+        .iter()
+        .map(|v| {
+            let i = p.iter().position(|q| (q - v).norm() < 1e-9).unwrap();
+            LABELS[i].to_string()
+        })
+        .collect();
+    let flabel = hull
+        .faces
+        .iter()
+        .map(|f| {
+            FACES
+                .iter()
+                .find(|(_, n)| f.normal.dot(&Vector3::from(*n)) > 0.9999)
+                .unwrap()
+                .0
+                .to_string()
+        })
+        .collect();
+    let faces = resting_faces(&hull, &com, &tol);
+    assert!(faces.iter().all(|f| f.stability == Stability::Stable));
+    Hexa {
+        faces,
+        vlabel,
+        flabel,
+    }
+}
+
+fn paper_report(h: &Hexa) -> LemmaReport {
+    let tol = Tolerances::default();
+    let refs: Vec<&RestingFace> = h.faces.iter().collect();
+    let hand: Vec<Handedness> = paper_handedness(&refs, &Vector3::z(), &tol)
+        .into_iter()
+        .map(|x| x.unwrap())
+        .collect();
+    for (f, hd) in h.faces.iter().zip(&hand) {
+        let want = if h.flabel[f.face.0] == "S1" {
+            Handedness::Table
+        } else {
+            Handedness::Mirrored
+        };
+        assert_eq!(*hd, want, "{}", h.flabel[f.face.0]);
+    }
+    lemma_with(&refs, &hand, DEFAULT_SAMPLES, &tol).unwrap()
+}
+
+fn edge_label(h: &Hexa, fe: &FixedEdge) -> String {
+    let mut v = [
+        h.vlabel[fe.vertices[0]].clone(),
+        h.vlabel[fe.vertices[1]].clone(),
+    ];
+    v.sort();
+    v.concat()
+}
+
+fn tables(h: &Hexa, r: &LemmaReport) -> String {
+    render_tables(r, &|f| h.flabel[f].clone(), &|v| h.vlabel[v].clone())
+}
+
+/// TABLE II, listed per face in TABLE I vertex order.
+const TABLE_II: [(&str, [&str; 4], [f64; 4]); 6] = [
+    ("S1", ["v1", "v2", "v3", "v4"], [0.40, 0.86, 0.59, 1.29]),
+    ("S2", ["v1", "v2", "v6", "v5"], [0.43, 0.62, 0.57, 1.61]),
+    ("S3", ["v2", "v3", "v7", "v6"], [0.79, 0.21, 0.96, 1.41]),
+    ("S4", ["v3", "v4", "v8", "v7"], [0.63, 0.50, 0.84, 1.16]),
+    ("S5", ["v4", "v1", "v5", "v8"], [1.26, 0.41, 0.36, 0.95]),
+    ("S6", ["v5", "v6", "v7", "v8"], [0.49, 0.86, 0.68, 1.06]),
+];
+
+#[test]
+fn hexahedron_reproduces_table_ii_and_iii_with_vertex_average_com() {
+    let h = hexahedron(Point3::new(5.395418, 2.286480, 2.004902));
+    let r = paper_report(&h);
+    eprintln!("{}", tables(&h, &r));
+    eprintln!("{}", serde_json::to_string(&r.strategy).unwrap());
+    // TABLE II: every φ_c within 0.035 of the table, matching vertices by label.
+    for (s, order, vals) in TABLE_II {
+        let f = r.faces.iter().find(|f| h.flabel[f.face] == s).unwrap();
+        for (j, want) in order.iter().zip(vals) {
+            let k = f.vertices.iter().position(|&v| h.vlabel[v] == *j).unwrap();
+            // The view lists the vertices in TABLE I order (up to rotation).
+            let next = f.vertices[(k + 1) % 4];
+            let jn = order.iter().position(|x| x == j).unwrap();
+            assert_eq!(h.vlabel[next], order[(jn + 1) % 4], "{s}: view order");
+            assert!(
+                close(f.phi_c[k], want, 0.035),
+                "{s} {j}: {} vs {want}",
+                f.phi_c[k]
+            );
+        }
+        assert!(f.min_phi_c.unique);
+    }
+    // TABLE III: order, ϕ, m, fixed edges.
+    let order: Vec<&str> = r.order.iter().map(|&f| h.flabel[f].as_str()).collect();
+    assert_eq!(order, ["S3", "S5", "S1", "S2", "S6", "S4"]);
+    let phi_want = [1.36, 1.21, 1.17, 1.14, 1.08, 1.07];
+    for (g, want) in phi_want.iter().enumerate() {
+        assert!(close(r.phi[g], *want, 0.02), "ϕ_{} = {}", g + 1, r.phi[g]);
+    }
+    assert!(r.m.iter().all(|&m| m == 4));
+    let fixed: Vec<(String, String)> = r
+        .orientation_fixed_edges
+        .iter()
+        .map(|fe| (h.flabel[fe.face].clone(), edge_label(&h, fe)))
+        .collect();
+    let want = [
+        ("S3", "v3v7"),
+        ("S5", "v5v8"),
+        ("S1", "v1v2"),
+        ("S2", "v1v2"),
+        ("S6", "v5v6"),
+        ("S4", "v4v8"),
+    ];
+    for ((a, b), (c, d)) in fixed.iter().zip(want) {
+        assert_eq!((a.as_str(), b.as_str()), (c, d));
+    }
+    assert!(r.condition_a, "{:?}", r.failed);
+    // Simulation (each group's push turned in the sense of its own face's listing): every face
+    // ends on its TABLE III edge, although the proof's ε interval is empty: S1's group (listed
+    // counter-clockwise from above, α < 0 in the table) pushes with |α| = ϕ(S1) − ε = 1.149, more
+    // than S3's fixed edge tolerates in that sense (π/2 − 0.6453 = 0.925 from the independent
+    // φ of v7), so push 9 moves S3 off v3v7 and a later group brings it back.
+    assert!(r.strategy.verified && r.strategy.matches_prediction);
+    let [lo, hi] = r.strategy.epsilon_interval;
+    assert!(lo >= hi);
+    let s3 = r.order[0];
+    let d = r.strategy.disagreement.as_deref().unwrap();
+    assert!(d.contains(&format!("face {s3} (S_b(1)): push 9")), "{d}");
+}
+
+#[test]
+fn hexahedron_with_uniform_density_centroid() {
+    let h = hexahedron(Point3::new(5.202278, 2.174022, 1.617908));
+    let r = paper_report(&h);
+    eprintln!("{}", tables(&h, &r));
+    let order: Vec<&str> = r.order.iter().map(|&f| h.flabel[f].as_str()).collect();
+    assert_eq!(order, ["S3", "S2", "S1", "S5", "S6", "S4"]);
+    let want = [
+        ("S3", "v3v7"),
+        ("S2", "v1v2"),
+        ("S1", "v1v2"),
+        ("S5", "v1v5"),
+        ("S6", "v5v6"),
+        ("S4", "v3v4"),
+    ];
+    for (fe, (s, e)) in r.orientation_fixed_edges.iter().zip(want) {
+        assert_eq!(h.flabel[fe.face], s);
+        assert_eq!(edge_label(&h, fe), e, "{s}");
+    }
+}
+
+#[test]
+fn hexahedron_physical_lemma_uses_one_sense_for_every_face() {
+    // Read every face counter-clockwise seen from above (the physical sense). Then φ_c of S2..S6
+    // are the paper's reversed-order angles; computed independently (plain Python over the JSON
+    // coordinates) the minima are S1 0.4008, S2 0.4952, S3 0.4524, S4 0.5668, S5 0.2649,
+    // S6 0.4875, so the order is S5, S1, S3, S6, S2, S4: not the paper's.
+    let h = hexahedron(Point3::new(5.395418, 2.286480, 2.004902));
+    let refs: Vec<&RestingFace> = h.faces.iter().collect();
+    let r = lemma(&refs, &Tolerances::default()).unwrap();
+    eprintln!("{}", tables(&h, &r));
+    let order: Vec<&str> = r.order.iter().map(|&f| h.flabel[f].as_str()).collect();
+    assert_eq!(order, ["S5", "S1", "S3", "S6", "S2", "S4"]);
+    let mins = [0.2649, 0.4008, 0.4524, 0.4875, 0.4952, 0.5668];
+    for (g, m) in mins.iter().enumerate() {
+        assert!(close(FRAC_PI_2 - r.phi[g], *m, 1e-3));
+    }
+    assert!(r.condition_a);
+    // Regression (Lemma vs simulation): read counter-clockwise from above, S2's edge v1→v5 is
+    // unstable — φ_a(v5) = 1.5790 > π/2 (the paper's TABLE II shows it as φ_c24 = 1.61 of the
+    // reversed order) — so case c of f_r does not apply on S2: its last push α = −ϕ + ε cannot
+    // move v5v6 to the unstable v1v5, the part rolls back, and S2 ends on v5v6 instead of the
+    // predicted v1v2. The strategy still orients every face: conditions hold, verified, but the
+    // Orientation-fixed Edge of S2 is not the Lemma's.
+    assert!(r.strategy.verified);
+    assert!(!r.strategy.matches_prediction);
+    let s2 = r
+        .orientation_fixed_edges
+        .iter()
+        .find(|fe| h.flabel[fe.face] == "S2")
+        .unwrap();
+    assert_eq!(edge_label(&h, s2), "v1v2");
+    assert_eq!(s2.simulated.len(), 1);
+    let f2 = h.faces.iter().find(|f| f.face.0 == s2.face).unwrap();
+    let e = s2.simulated[0];
+    let mut got = [
+        h.vlabel[f2.hull_vertices[e]].clone(),
+        h.vlabel[f2.hull_vertices[(e + 1) % 4]].clone(),
+    ];
+    got.sort();
+    assert_eq!(got.concat(), "v5v6");
+    let d = r.strategy.disagreement.as_deref().unwrap();
+    assert!(d.contains(&format!("face {} ", s2.face)), "{d}");
+}
