@@ -1,0 +1,281 @@
+//! First-order (analytic) dependence of the plan's critical quantities on a shift Δc of the centre
+//! of mass, in the part frame.
+//!
+//! With the part resting on face F (table rotation R, [`crate::pose::RestingFace`]), a shift Δc
+//! moves the centre of mass by u = R·Δc in the table frame: its projection O moves by (u_x, u_y)
+//! and its height by u_z = −n_F·Δc. The table frame's axes depend on n_F only, and the polygon is
+//! listed relative to O, so a vertex p (relative to O) moves by −(u_x, u_y). Hence
+//!
+//! * polar angle of vertex p about O (a push breakpoint is β_v + π): dβ = (x dy − y dx)/r² with
+//!   (dx, dy) = −(u_x, u_y), so ∇_u β = (y, −x)/r²;
+//! * signed distance of O to edge k, d_k = n_in·(O − a): ∇_u d_k = n_in (unit, in-plane);
+//! * height h: ∇_u h = (0, 0, 1);
+//! * transitional angle θ = atan(d/h): ∇θ = (h∇d − d∇h)/(d² + h²);
+//! * the flush jaw angle of an edge (its outward normal + π) does not depend on O;
+//! * the paper's φ_c(j) = π/2 − (ν_j − β_j) and φ_a(j+1) = π/2 − (β_{j+1} − ν_j):
+//!   ∇φ_c(j) = ∇β_j, ∇φ_a(j+1) = −∇β_{j+1}.
+//!
+//! Gradients are returned in the part frame, ∇_c = Rᵀ ∇_u. [`Linear`] is a value with its
+//! gradient; `tests` check every gradient against central finite differences of the real
+//! functions (rebuilding the resting face with a moved centre of mass).
+
+use nalgebra::{Point3, Vector2, Vector3};
+
+use crate::planar::{wrap_pi, wrap_tau, PushFunction};
+use crate::pose::RestingFace;
+
+/// A quantity with its gradient with respect to the centre of mass (part frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Linear {
+    /// Value at the nominal centre of mass.
+    pub value: f64,
+    /// ∂value/∂c, part frame.
+    pub grad: Vector3<f64>,
+}
+
+impl Linear {
+    /// A quantity that does not depend on the centre of mass.
+    pub fn constant(value: f64) -> Self {
+        Linear {
+            value,
+            grad: Vector3::zeros(),
+        }
+    }
+
+    /// `self − other`.
+    pub fn minus(&self, other: &Linear) -> Linear {
+        Linear {
+            value: self.value - other.value,
+            grad: self.grad - other.grad,
+        }
+    }
+
+    /// `−self`.
+    pub fn neg(&self) -> Linear {
+        Linear {
+            value: -self.value,
+            grad: -self.grad,
+        }
+    }
+
+    /// The linearised value after the shift `dc`.
+    pub fn at(&self, dc: &Vector3<f64>) -> f64 {
+        self.value + self.grad.dot(dc)
+    }
+}
+
+/// Table-frame gradient (u) to part-frame gradient (c).
+fn to_part(rf: &RestingFace, g_table: Vector3<f64>) -> Vector3<f64> {
+    rf.rotation.inverse() * g_table
+}
+
+/// Polar angle β ∈ [0, 2π) of polygon vertex `vertex` about O, with its gradient.
+pub fn vertex_angle(rf: &RestingFace, vertex: usize) -> Linear {
+    let p = rf.polygon[vertex];
+    let r2 = p.coords.norm_squared();
+    Linear {
+        value: wrap_tau(p.y.atan2(p.x)),
+        grad: to_part(rf, Vector3::new(p.y / r2, -p.x / r2, 0.0)),
+    }
+}
+
+/// Signed distance from O to edge `edge`'s line (positive inside), with its gradient.
+pub fn edge_distance(rf: &RestingFace, edge: usize) -> Linear {
+    let e = rf.edge_direction(edge);
+    let inward = Vector2::new(-e.y, e.x);
+    Linear {
+        value: rf.edge_distances[edge],
+        grad: to_part(rf, Vector3::new(inward.x, inward.y, 0.0)),
+    }
+}
+
+/// Height of the centre of mass above the table, with its gradient (−n_F).
+pub fn com_height(rf: &RestingFace) -> Linear {
+    Linear {
+        value: rf.com_height,
+        grad: -rf.normal,
+    }
+}
+
+/// Transitional angle θ = atan(d/h) about edge `edge` ([`crate::tip`]), with its gradient.
+pub fn tip_angle(rf: &RestingFace, edge: usize) -> Linear {
+    let d = edge_distance(rf, edge);
+    let h = com_height(rf);
+    let r2 = d.value * d.value + h.value * h.value;
+    Linear {
+        value: d.value.atan2(h.value),
+        grad: (d.grad * h.value - h.grad * d.value) / r2,
+    }
+}
+
+/// δ⁻_k = ν_k − β_k (`PushFunction::lead`, = π/2 − φ_c(k)), with its gradient.
+pub fn lead(rf: &RestingFace, pf: &PushFunction, edge: usize) -> Linear {
+    let b = vertex_angle(rf, edge);
+    Linear {
+        value: wrap_pi(pf.normals[edge] - b.value),
+        grad: -b.grad,
+    }
+}
+
+/// δ⁺_k = β_{k+1} − ν_k (`PushFunction::trail`, = π/2 − φ_a(k+1)), with its gradient.
+pub fn trail(rf: &RestingFace, pf: &PushFunction, edge: usize) -> Linear {
+    let b = vertex_angle(rf, (edge + 1) % rf.len());
+    Linear {
+        value: wrap_pi(b.value - pf.normals[edge]),
+        grad: b.grad,
+    }
+}
+
+/// The paper's φ_c(j) (angle at v_j between v_j→O and v_j→v_{j+1}), with its gradient.
+pub fn phi_c(rf: &RestingFace, pf: &PushFunction, vertex: usize) -> Linear {
+    let l = lead(rf, pf, vertex);
+    Linear {
+        value: std::f64::consts::FRAC_PI_2 - l.value,
+        grad: -l.grad,
+    }
+}
+
+/// The paper's φ_a(j) (angle at v_j between v_j→O and v_j→v_{j−1}), with its gradient.
+pub fn phi_a(rf: &RestingFace, pf: &PushFunction, vertex: usize) -> Linear {
+    let n = rf.len();
+    let t = trail(rf, pf, (vertex + n - 1) % n);
+    Linear {
+        value: std::f64::consts::FRAC_PI_2 - t.value,
+        grad: -t.grad,
+    }
+}
+
+/// The centre of mass after a shift, as a point.
+pub fn shifted(com: &Point3<f64>, dc: &Vector3<f64>) -> Point3<f64> {
+    com + dc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hull::{convex_hull, FaceId, Polyhedron};
+    use crate::planar::push_function;
+    use crate::pose::{resting_face, Stability};
+    use crate::shapes::random_convex;
+    use crate::Tolerances;
+
+    fn hull_of(seed: u64) -> (Polyhedron, Point3<f64>) {
+        let s = random_convex(seed, 14).unwrap();
+        let tol = Tolerances::default();
+        let h = convex_hull(&s.vertices, &tol).unwrap();
+        let c = s.known.center_of_mass;
+        (h, Point3::new(c[0], c[1], c[2]))
+    }
+
+    /// Central difference of `f(resting face at com + s·e_k)` over k; the faces are rebuilt with
+    /// `resting_face`, so this checks the analytic gradient against the real geometry.
+    fn fd(
+        h: &Polyhedron,
+        com: &Point3<f64>,
+        face: FaceId,
+        f: impl Fn(&RestingFace) -> f64,
+    ) -> Vector3<f64> {
+        let tol = Tolerances::default();
+        let step = 1e-6 * h.diagonal;
+        Vector3::from_fn(|k, _| {
+            let mut e = Vector3::zeros();
+            e[k] = step;
+            let p = f(&resting_face(h, &(com + e), face, &tol));
+            let m = f(&resting_face(h, &(com - e), face, &tol));
+            wrap_pi(p - m) / (2.0 * step)
+        })
+    }
+
+    #[test]
+    fn gradients_match_finite_differences_on_random_polyhedra() {
+        let tol = Tolerances::default();
+        let mut checked = 0;
+        for seed in 0..6 {
+            let (h, com) = hull_of(seed);
+            for f in &h.faces {
+                let rf = resting_face(&h, &com, f.id, &tol);
+                if rf.stability != Stability::Stable {
+                    continue;
+                }
+                let pf = push_function(&rf.polygon, &tol).unwrap();
+                for k in 0..rf.len() {
+                    // The polygon's start vertex may change with the COM: address by hull vertex.
+                    let hv = rf.hull_vertices[k];
+                    let idx =
+                        |r: &RestingFace| r.hull_vertices.iter().position(|&v| v == hv).unwrap();
+                    let pairs: [(Linear, Vector3<f64>, &str); 6] = [
+                        (
+                            vertex_angle(&rf, k),
+                            fd(&h, &com, f.id, |r| vertex_angle(r, idx(r)).value),
+                            "β",
+                        ),
+                        (
+                            edge_distance(&rf, k),
+                            fd(&h, &com, f.id, |r| r.edge_distances[idx(r)]),
+                            "d",
+                        ),
+                        (com_height(&rf), fd(&h, &com, f.id, |r| r.com_height), "h"),
+                        (
+                            tip_angle(&rf, k),
+                            fd(&h, &com, f.id, |r| r.tip_angle(idx(r))),
+                            "θ",
+                        ),
+                        (
+                            phi_c(&rf, &pf, k),
+                            fd(&h, &com, f.id, |r| {
+                                crate::planar::phi_angles(&r.polygon).phi_c[idx(r)]
+                            }),
+                            "φ_c",
+                        ),
+                        (
+                            phi_a(&rf, &pf, k),
+                            fd(&h, &com, f.id, |r| {
+                                crate::planar::phi_angles(&r.polygon).phi_a[idx(r)]
+                            }),
+                            "φ_a",
+                        ),
+                    ];
+                    for (lin, num, what) in pairs {
+                        let scale = lin.grad.norm().max(1.0 / h.diagonal);
+                        assert!(
+                            (lin.grad - num).norm() <= 1e-5 * scale,
+                            "seed {seed} face {} vertex {k} {what}: analytic {:?} vs numeric {:?}",
+                            f.id.0,
+                            lin.grad,
+                            num
+                        );
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 100, "only {checked} gradients checked");
+    }
+
+    #[test]
+    fn square_corner_angle_gradient_is_hand_derived() {
+        // Unit cube resting on its bottom face: a corner at (½, ½) relative to O has β = π/4 and
+        // moving O by (1, 0) turns it by −y/r² … i.e. ∂β/∂u_x = y/r² = 1 (r² = ½).
+        let mut p = Vec::new();
+        for x in [0.0, 1.0] {
+            for y in [0.0, 1.0] {
+                for z in [0.0, 1.0] {
+                    p.push(Point3::new(x, y, z));
+                }
+            }
+        }
+        let tol = Tolerances::default();
+        let h = convex_hull(&p, &tol).unwrap();
+        let bottom = h.faces.iter().find(|f| f.normal.z < -0.5).unwrap().id;
+        let rf = resting_face(&h, &Point3::new(0.5, 0.5, 0.5), bottom, &tol);
+        for k in 0..4 {
+            let b = vertex_angle(&rf, k);
+            let g = rf.rotation * b.grad;
+            let q = rf.polygon[k];
+            assert!((g.x - q.y / 0.5).abs() < 1e-12 && (g.y + q.x / 0.5).abs() < 1e-12);
+            assert!(g.z.abs() < 1e-12);
+            // θ about any edge: d = h = ½, so |∇θ| = 1/√(d² + h²) = √2.
+            assert!((tip_angle(&rf, k).grad.norm() - 2f64.sqrt()).abs() < 1e-12);
+        }
+    }
+}

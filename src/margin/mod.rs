@@ -1,0 +1,853 @@
+//! Robustness margins: how large the execution and model errors may be before a sensorless plan
+//! stops working, computed as linear/conic programs on a linearisation of the plan's mechanics.
+//!
+//! # Error model
+//! * **Jaw rotations.** Every commanded jaw rotation (the initial push's included) is off by
+//!   e_k, |e_k| ≤ ε_α. The part aligns with the *actual* jaw, so the relative rotation the part
+//!   sees at push i is α_i + e_i − e_p, p the previous push: consecutive errors couple, and each
+//!   push condition carries ‖b‖₁ = 2.
+//! * **Tilts.** Every tilt is off by η_k, |η_k| ≤ ε_θ. A tilt does not move the jaw.
+//! * **Centre of mass.** The centre of mass is anywhere in a ball of radius ρ about its nominal
+//!   position (density variation, manufacturing tolerance): one shift Δc for the whole plan.
+//! * Vertex displacements of toleranced parts (Akella & Mason, *Orienting toleranced polygonal
+//!   parts*, IJRR 19(12), 2000) are **not** modelled here: the hull is taken as exact.
+//!
+//! # Conditions
+//! A plan's outcome is unchanged while, for every state of every belief along the plan (concrete
+//! states, no symmetry quotient, from every stable edge of every stable face after the initial
+//! push):
+//! * at a push, the relative jaw angle stays strictly inside the basin it is in — between the two
+//!   breakpoints β_v + π that bound it ([`crate::planar::push`]); a breakpoint moves with the
+//!   centre of mass (the polar angle of a vertex about O), a flush jaw angle does not;
+//! * at a tilt, the tilt stays on the same side of the state's transitional angle
+//!   θ = atan(d/h) ([`crate::tip`]), a reachable tip stays below its limit, and the commanded tilt
+//!   within the device's `max_tilt`;
+//! * the structure the plan relies on stays: every stable face stays stable (d_k > 0), every
+//!   unstable face stays unstable, and on every stable face each edge keeps its push-stability
+//!   (the signs of δ⁻_k, δ⁺_k), so the initial belief, the breakpoint vertices and the tip
+//!   landings are those of the nominal part.
+//!
+//! Each condition is linearised in the errors ([`linearise`]: analytic gradients in Δc) and
+//! written as a robust linear/second-order-cone constraint ([`lp`]). We solve, with Clarabel:
+//! (a) the largest uniform scale t such that all errors within t·(w_α, w_θ, w_ρ) keep the plan
+//! valid, angles fixed; (b) the same with the nominal angles free — the **re-centred** plan.
+//! The criteria of the paper's Lemma and Theorem get their centre-of-mass margins from the same
+//! gradients ([`criteria`]).
+//!
+//! # Checking the linearisation
+//! [`monte_carlo`] replays the plan through the real push and tip functions (a new
+//! [`Landscape`] and [`PlanModel`] per draw, and the planner's [`verify_plan`]) with errors drawn
+//! on the boundary of 0.99 × and 1.2 × the margin.
+//!
+//! Limitations: a tip that rolls on after landing is checked for its final face's stability and
+//! its turn's dependence on the centre of mass (exact zero when the rolling only passes through
+//! faces, central differences otherwise), but not for a change of the rolling path itself; the
+//! Monte Carlo check covers it.
+//!
+//! Files: `linearise.rs` (gradients), `lp.rs` (Clarabel layer), `criteria.rs` (Lemma/Theorem
+//! margins), `monte_carlo.rs`, `error.rs`.
+
+use std::collections::{BTreeSet, HashMap};
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+use nalgebra::{Rotation3, Vector3};
+use serde::Serialize;
+
+pub mod criteria;
+mod error;
+pub mod linearise;
+pub mod lp;
+pub mod monte_carlo;
+
+pub use criteria::{lemma_margins, theorem_margin, FaceLemmaMargin, TheoremMargin};
+pub use error::MarginError;
+pub use linearise::Linear;
+pub use lp::{BallForm, MarginStatus, RobustRow, SolverOptions, Weights};
+pub use monte_carlo::MonteCarlo;
+
+use crate::hull::{FaceId, Polyhedron};
+use crate::plan::{
+    symmetry_group, Action, ActionSet, Costs, PlanModel, StateId, StateKind, Step, StepKind,
+    Symmetry, SymmetryGroup,
+};
+use crate::planar::{wrap_pi, wrap_tau};
+use crate::pose::rolling::{Landscape, Start};
+use crate::pose::Stability;
+use crate::tip::{land_after_tip, tip_edge};
+
+/// Margin settings. Build with [`MarginOptions::default`] and the builder methods; checked once by
+/// [`MarginOptions::validate`] (called by [`plan_margin`]).
+///
+/// | field | default | range / meaning |
+/// |---|---|---|
+/// | `weight_alpha` | 1° | ≥ 0 rad: unit weight w_α of jaw-rotation errors |
+/// | `weight_theta` | 1° | ≥ 0 rad: unit weight w_θ of tilt errors |
+/// | `weight_com` | 0.01 | ≥ 0, × hull diagonal: unit weight w_ρ of the centre-of-mass ball |
+/// | `max_tilt` | π/2 | (0, π]: the device's largest tilt (as in `PlanOptions`) |
+/// | `ball` | second-order cone | how the ball enters the problem ([`BallForm`]) |
+/// | `solver` | see [`SolverOptions`] | Clarabel settings |
+/// | `draws` | 10 000 | Monte Carlo draws per factor (0: no check) |
+/// | `seed` | 2000 | ChaCha8 seed of the draws |
+/// | `inside`, `outside` | 0.99, 1.2 | factors of the margin for the two checks |
+/// | `finite_difference_step` | 1e-6 | × diagonal, for turns after a rolling tip through a vertex |
+/// | `dump_dir` | none | where problems that do not end `Solved` are written (Clarabel JSON) |
+/// | `units` | `"model units"` | the part's length unit, copied to `com_units` |
+///
+/// At least one weight must be positive; at least one of the weighted kinds must occur in the
+/// plan for the margin to be finite (otherwise the status is `unlimited`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarginOptions {
+    /// w_α, radians.
+    pub weight_alpha: f64,
+    /// w_θ, radians.
+    pub weight_theta: f64,
+    /// w_ρ relative to the hull diagonal.
+    pub weight_com: f64,
+    /// Device tilt limit, radians.
+    pub max_tilt: f64,
+    /// Form of the ball constraint.
+    pub ball: BallForm,
+    /// Solver settings.
+    pub solver: SolverOptions,
+    /// Monte Carlo draws per factor.
+    pub draws: usize,
+    /// Seed of the draws.
+    pub seed: u64,
+    /// Factor of the inside check.
+    pub inside: f64,
+    /// Factor of the outside check.
+    pub outside: f64,
+    /// Finite-difference step relative to the diagonal.
+    pub finite_difference_step: f64,
+    /// Directory for dumps of failing problems.
+    pub dump_dir: Option<PathBuf>,
+    /// Length unit label.
+    pub units: String,
+}
+
+impl Default for MarginOptions {
+    fn default() -> Self {
+        MarginOptions {
+            weight_alpha: 1f64.to_radians(),
+            weight_theta: 1f64.to_radians(),
+            weight_com: 0.01,
+            max_tilt: PI / 2.0,
+            ball: BallForm::SecondOrderCone,
+            solver: SolverOptions::default(),
+            draws: 10_000,
+            seed: 2000,
+            inside: 0.99,
+            outside: 1.2,
+            finite_difference_step: 1e-6,
+            dump_dir: None,
+            units: "model units".into(),
+        }
+    }
+}
+
+impl MarginOptions {
+    /// Sets the unit weights: w_α and w_θ in radians, w_ρ relative to the hull diagonal.
+    pub fn weights(mut self, alpha: f64, theta: f64, com: f64) -> Self {
+        self.weight_alpha = alpha;
+        self.weight_theta = theta;
+        self.weight_com = com;
+        self
+    }
+
+    /// Sets the device's largest tilt (radians).
+    pub fn max_tilt(mut self, radians: f64) -> Self {
+        self.max_tilt = radians;
+        self
+    }
+
+    /// Sets the form of the ball constraint.
+    pub fn ball(mut self, form: BallForm) -> Self {
+        self.ball = form;
+        self
+    }
+
+    /// Sets the solver settings.
+    pub fn solver(mut self, s: SolverOptions) -> Self {
+        self.solver = s;
+        self
+    }
+
+    /// Sets the number of Monte Carlo draws per factor (0 disables the check).
+    pub fn draws(mut self, n: usize) -> Self {
+        self.draws = n;
+        self
+    }
+
+    /// Sets the seed of the draws.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Sets the directory where failing problems are written.
+    pub fn dump_dir(mut self, dir: impl Into<PathBuf>) -> Self {
+        self.dump_dir = Some(dir.into());
+        self
+    }
+
+    /// Sets the length unit label.
+    pub fn units(mut self, units: impl Into<String>) -> Self {
+        self.units = units.into();
+        self
+    }
+
+    /// Checks every field against its documented range.
+    pub fn validate(&self) -> Result<(), MarginError> {
+        let bad = |option: &'static str, detail: String| {
+            Err(MarginError::InvalidOption { option, detail })
+        };
+        for (name, v) in [
+            ("weight_alpha", self.weight_alpha),
+            ("weight_theta", self.weight_theta),
+            ("weight_com", self.weight_com),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return bad(name, format!("must be finite and ≥ 0, got {v}"));
+            }
+        }
+        if self.weight_alpha + self.weight_theta + self.weight_com == 0.0 {
+            return bad("weight_*", "at least one weight must be positive".into());
+        }
+        if !(self.max_tilt > 0.0 && self.max_tilt <= PI) {
+            return bad(
+                "max_tilt",
+                format!("must be in (0, π], got {}", self.max_tilt),
+            );
+        }
+        if !(self.inside > 0.0 && self.inside < 1.0) {
+            return bad("inside", format!("must be in (0, 1), got {}", self.inside));
+        }
+        if !(self.outside > 1.0 && self.outside.is_finite()) {
+            return bad("outside", format!("must be > 1, got {}", self.outside));
+        }
+        if !(self.finite_difference_step > 0.0 && self.finite_difference_step < 1e-2) {
+            return bad(
+                "finite_difference_step",
+                format!("must be in (0, 0.01), got {}", self.finite_difference_step),
+            );
+        }
+        let s = &self.solver;
+        if s.max_iter == 0 || !(s.max_scale > 0.0 && s.max_scale.is_finite()) {
+            return bad(
+                "solver",
+                "max_iter must be ≥ 1 and max_scale finite and > 0".into(),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// One margin: the scale and what it means per error kind.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarginValues {
+    /// ε_α = t·w_α in degrees (None without a solution).
+    pub angle_deg: Option<f64>,
+    /// ε_θ = t·w_θ in degrees.
+    pub tilt_deg: Option<f64>,
+    /// ρ = t·w_ρ in the part's units.
+    pub com: Option<f64>,
+    /// The part's length unit.
+    pub com_units: String,
+    /// The scale t.
+    pub scale: Option<f64>,
+    /// How the solve ended.
+    pub status: MarginStatus,
+    /// The condition that limits the margin.
+    pub binding: Option<String>,
+}
+
+/// The re-centred plan: the same steps with the angles that maximise the margin.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Recentred {
+    /// The margin of the re-centred plan.
+    #[serde(flatten)]
+    pub margin: MarginValues,
+    /// The re-centred angles (radians), one per plan step, the initial push's included.
+    pub steps: Vec<f64>,
+}
+
+/// Robustness margins of one plan (the `margin` object of `plan --json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Margin {
+    /// The margin of the plan as given.
+    #[serde(flatten)]
+    pub margin: MarginValues,
+    /// The re-centred plan.
+    pub recentred: Recentred,
+    /// The check against the non-linearised model (None when disabled or without margin).
+    pub monte_carlo: Option<MonteCarlo>,
+    /// Whether the nominal plan puts the part into one pose (up to symmetry).
+    pub orients: bool,
+    /// Why the plan has no margin, when it fails nominally.
+    pub reason: Option<String>,
+    /// Linearised conditions before pruning.
+    pub conditions: usize,
+    /// Conditions the solver saw after exact pruning (fixed-angle problem).
+    pub solver_rows: usize,
+}
+
+/// The trivial symmetry group of `hull` (the identity alone): concrete states, no quotient.
+pub fn identity_group(hull: &Polyhedron) -> SymmetryGroup {
+    SymmetryGroup {
+        elements: vec![Symmetry {
+            rotation: Rotation3::identity(),
+            vertex_map: (0..hull.vertices.len()).collect(),
+            face_map: (0..hull.faces.len()).map(FaceId).collect(),
+        }],
+    }
+}
+
+/// The planner's action for a step (its interval kept).
+pub fn step_action(step: &Step) -> Action {
+    match step.action {
+        StepKind::Push => Action::Push {
+            alpha: step.angle,
+            interval: step.interval,
+        },
+        StepKind::Tilt => Action::Tilt {
+            theta: step.angle,
+            interval: step.interval,
+        },
+    }
+}
+
+/// The concrete replay of a plan at the nominal part: every state each step sees, and the end.
+pub struct Trace<'l, 'h> {
+    /// The model (identity symmetry: concrete states).
+    pub model: PlanModel<'l, 'h>,
+    /// (step index, state before the step), each once, step ≥ 1.
+    pub visits: BTreeSet<(usize, StateId)>,
+    /// States the plan ends in.
+    pub ends: BTreeSet<StateId>,
+    /// Rolled states, with the tip (face, edge) that produced them.
+    pub rolled_from: HashMap<StateId, (FaceId, usize)>,
+    /// A nominal failure (a tie), if any.
+    pub failure: Option<String>,
+}
+
+/// Replays `steps` from every initial state of `land` through the planner's model.
+pub fn trace<'l, 'h>(
+    land: &'l Landscape<'h>,
+    steps: &[Step],
+    max_tilt: f64,
+) -> Result<Trace<'l, 'h>, MarginError> {
+    let model = PlanModel::new(
+        land,
+        &identity_group(land.hull),
+        ActionSet::default(),
+        Costs::default(),
+        max_tilt,
+    )?;
+    let actions: Vec<Action> = steps.iter().map(step_action).collect();
+    let mut visits = BTreeSet::new();
+    let mut ends = BTreeSet::new();
+    let mut rolled_from = HashMap::new();
+    let mut failure = None;
+    let starts: Vec<StateId> = model.initial_states().collect();
+    'start: for s0 in starts {
+        let mut s = s0;
+        for (i, a) in actions.iter().enumerate().skip(1) {
+            visits.insert((i, s));
+            match model.step(a, s) {
+                Some(n) => {
+                    if let (Action::Tilt { .. }, StateKind::Rolled { .. }) =
+                        (a, model.state(n).kind)
+                    {
+                        let st = model.state(s);
+                        if let Some(e) = st.edge() {
+                            rolled_from.entry(n).or_insert((st.face, e));
+                        }
+                    }
+                    s = n;
+                }
+                None => {
+                    failure.get_or_insert(format!(
+                        "step {i} is undecided (a tie) from face {} ({:?})",
+                        model.state(s).face.0,
+                        model.state(s).kind
+                    ));
+                    continue 'start;
+                }
+            }
+        }
+        ends.insert(s);
+    }
+    Ok(Trace {
+        model,
+        visits,
+        ends,
+        rolled_from,
+        failure,
+    })
+}
+
+/// Index of the polygon vertex of `rf` that is hull vertex `hv`.
+fn vertex_index(rf: &crate::pose::RestingFace, hv: usize) -> Option<usize> {
+    rf.hull_vertices.iter().position(|&v| v == hv)
+}
+
+/// The jaw angle of a state as a linear function of the centre of mass.
+fn jaw_linear(
+    land: &Landscape,
+    t: &Trace,
+    s: StateId,
+    fd_step: f64,
+    cache: &mut HashMap<StateId, Vector3<f64>>,
+) -> Linear {
+    let st = t.model.state(s);
+    let StateKind::Rolled { .. } = st.kind else {
+        // A flush jaw angle is the edge's normal + π: independent of the centre of mass.
+        return Linear::constant(st.jaw);
+    };
+    if let Some(g) = cache.get(&s) {
+        return Linear {
+            value: st.jaw,
+            grad: *g,
+        };
+    }
+    let grad = match t.rolled_from.get(&s) {
+        Some(&(face, edge)) => rolled_turn_gradient(land, face, edge, fd_step),
+        None => Vector3::zeros(),
+    };
+    cache.insert(s, grad);
+    Linear {
+        value: st.jaw,
+        grad,
+    }
+}
+
+/// ∂turn/∂c after tipping over `edge` of `face` and rolling on. Rolling that only passes
+/// through face normals composes rotations about hull edges, which do not depend on the centre
+/// of mass: exactly zero. Otherwise (a pivot on a vertex), central differences.
+fn rolled_turn_gradient(land: &Landscape, face: FaceId, edge: usize, fd_step: f64) -> Vector3<f64> {
+    let over = land.faces[face.0].neighbours[edge];
+    let trace = land.descend(Start::Face(over));
+    if trace.waypoints.iter().all(|w| w.face.is_some()) {
+        return Vector3::zeros();
+    }
+    let hv = land.faces[face.0].hull_vertices[edge];
+    let h = fd_step * land.hull.diagonal;
+    let turn_at = |dc: Vector3<f64>| -> Option<f64> {
+        let l = Landscape::new(land.hull, land.com + dc, land.tolerances());
+        let k = vertex_index(&l.faces[face.0], hv)?;
+        land_after_tip(&l, face, k).turn
+    };
+    Vector3::from_fn(|k, _| {
+        let mut e = Vector3::zeros();
+        e[k] = h;
+        match (turn_at(e), turn_at(-e)) {
+            (Some(p), Some(m)) => wrap_pi(p - m) / (2.0 * h),
+            _ => 0.0,
+        }
+    })
+}
+
+/// Every linearised condition of the plan (see the module doc), deviations indexed by step − 1.
+pub fn conditions(
+    land: &Landscape,
+    t: &Trace,
+    steps: &[Step],
+    options: &MarginOptions,
+) -> Vec<RobustRow> {
+    let mut rows = Vec::new();
+    let mut cache = HashMap::new();
+    let fd_step = options.finite_difference_step;
+    for &(i, s) in &t.visits {
+        let step = &steps[i];
+        let st = t.model.state(s);
+        let rf = &land.faces[st.face.0];
+        let var = i - 1;
+        match step.action {
+            StepKind::Push => {
+                let slot = t.model.slot_of[st.face.0].expect("states rest on stable faces");
+                let pf = &t.model.faces[slot].push;
+                let Some(next) = t.model.step(&step_action(step), s) else {
+                    continue;
+                };
+                let Some(e) = t.model.state(next).edge() else {
+                    continue;
+                };
+                let Some(idx) = pf.stable_edges.iter().position(|&x| x == e) else {
+                    continue;
+                };
+                let m = pf.stable_edges.len();
+                let lo_v = pf.breakpoints[(idx + m - 1) % m].vertex;
+                let hi_v = pf.breakpoints[idx].vertex;
+                let basin = pf.basins[idx];
+                let width = basin[1] - basin[0];
+                let jaw = jaw_linear(land, t, s, fd_step, &mut cache);
+                let s_lo = wrap_tau(jaw.value + step.angle - basin[0]);
+                let b_lo = linearise::vertex_angle(rf, lo_v);
+                let b_hi = linearise::vertex_angle(rf, hi_v);
+                // α_i + e_i − e_p: one error of this push, one of the previous push.
+                let coupling = 2.0;
+                let what = |side: &str, v: usize| {
+                    format!(
+                        "step {i} (push): face {} to edge {e}, {side} breakpoint at hull vertex {}",
+                        st.face.0, rf.hull_vertices[v]
+                    )
+                };
+                rows.push(RobustRow {
+                    angle: Some((var, 1.0)),
+                    constant: s_lo,
+                    push_l1: coupling,
+                    tilt_l1: 0.0,
+                    com: jaw.grad - b_lo.grad,
+                    label: what("lower", lo_v),
+                });
+                rows.push(RobustRow {
+                    angle: Some((var, -1.0)),
+                    constant: width - s_lo,
+                    push_l1: coupling,
+                    tilt_l1: 0.0,
+                    com: b_hi.grad - jaw.grad,
+                    label: what("upper", hi_v),
+                });
+            }
+            StepKind::Tilt => {
+                let Some(edge) = st.edge() else { continue };
+                let te = tip_edge(land, st.face, edge);
+                let th = linearise::tip_angle(rf, edge);
+                let what = |s: &str| format!("step {i} (tilt): face {} edge {edge} {s}", st.face.0);
+                let stays = RobustRow {
+                    angle: Some((var, -1.0)),
+                    constant: th.value - step.angle,
+                    push_l1: 0.0,
+                    tilt_l1: 1.0,
+                    com: th.grad,
+                    label: what("stays below its transitional angle"),
+                };
+                if te.reachable && step.angle > th.value {
+                    rows.push(RobustRow {
+                        angle: Some((var, 1.0)),
+                        constant: step.angle - th.value,
+                        push_l1: 0.0,
+                        tilt_l1: 1.0,
+                        com: -th.grad,
+                        label: what("tips past its transitional angle"),
+                    });
+                    rows.push(RobustRow {
+                        angle: None,
+                        constant: te.limit - th.value,
+                        push_l1: 0.0,
+                        tilt_l1: 0.0,
+                        com: -th.grad,
+                        label: what("stays reachable (θ below the tilt limit)"),
+                    });
+                } else if te.reachable {
+                    rows.push(stays);
+                } else {
+                    // Unreachable: it stays either way; keep the likelier of the two reasons.
+                    let unreachable = RobustRow {
+                        angle: None,
+                        constant: th.value - te.limit,
+                        push_l1: 0.0,
+                        tilt_l1: 0.0,
+                        com: th.grad,
+                        label: what("stays unreachable (θ above the tilt limit)"),
+                    };
+                    let w = weights(land, options);
+                    let ratio =
+                        |r: &RobustRow| r.constant / r.worst_case(&w).max(f64::MIN_POSITIVE);
+                    rows.push(if ratio(&unreachable) >= ratio(&stays) {
+                        unreachable
+                    } else {
+                        stays
+                    });
+                }
+            }
+        }
+    }
+    // The device's tilt range, on the commanded tilt (no error terms).
+    for (i, step) in steps.iter().enumerate().skip(1) {
+        if step.action == StepKind::Tilt {
+            rows.push(RobustRow {
+                angle: Some((i - 1, -1.0)),
+                constant: options.max_tilt - step.angle,
+                push_l1: 0.0,
+                tilt_l1: 0.0,
+                com: Vector3::zeros(),
+                label: format!("step {i} (tilt): within the device's max_tilt"),
+            });
+            rows.push(RobustRow {
+                angle: Some((i - 1, 1.0)),
+                constant: step.angle,
+                push_l1: 0.0,
+                tilt_l1: 0.0,
+                com: Vector3::zeros(),
+                label: format!("step {i} (tilt): positive"),
+            });
+        }
+    }
+    structural_rows(land, t, &mut rows);
+    rows
+}
+
+fn structural_rows(land: &Landscape, t: &Trace, rows: &mut Vec<RobustRow>) {
+    let plain = |constant: f64, com: Vector3<f64>, label: String| RobustRow {
+        angle: None,
+        constant,
+        push_l1: 0.0,
+        tilt_l1: 0.0,
+        com,
+        label,
+    };
+    for rf in &land.faces {
+        let f = rf.face.0;
+        let dist: Vec<Linear> = (0..rf.len())
+            .map(|k| linearise::edge_distance(rf, k))
+            .collect();
+        let nearest = (0..rf.len())
+            .min_by(|&a, &b| dist[a].value.total_cmp(&dist[b].value))
+            .expect("a face has edges");
+        match rf.stability {
+            Stability::Stable => {
+                for (k, d) in dist.iter().enumerate() {
+                    rows.push(plain(
+                        d.value,
+                        d.grad,
+                        format!("face {f} stays stable (edge {k})"),
+                    ));
+                }
+            }
+            Stability::Unstable => {
+                let d = dist[nearest].neg();
+                rows.push(plain(
+                    d.value,
+                    d.grad,
+                    format!("face {f} stays unstable (edge {nearest})"),
+                ));
+            }
+            Stability::Marginal => {
+                // A tie is data: the margin is the distance to deciding it either way.
+                let d = &dist[nearest];
+                let (v, g) = if d.value >= 0.0 {
+                    (d.value, d.grad)
+                } else {
+                    (-d.value, -d.grad)
+                };
+                rows.push(plain(
+                    v,
+                    g,
+                    format!("face {f} is marginal (edge {nearest})"),
+                ));
+            }
+        }
+        let Some(slot) = t.model.slot_of[f] else {
+            continue;
+        };
+        let pf = &t.model.faces[slot].push;
+        for k in 0..pf.len() {
+            let lead = linearise::lead(rf, pf, k);
+            let trail = linearise::trail(rf, pf, k);
+            let label = |s: &str| format!("face {f} edge {k}: {s}");
+            if lead.value > 0.0 && trail.value > 0.0 {
+                rows.push(plain(
+                    lead.value,
+                    lead.grad,
+                    label("stays push-stable (δ⁻)"),
+                ));
+                rows.push(plain(
+                    trail.value,
+                    trail.grad,
+                    label("stays push-stable (δ⁺)"),
+                ));
+            } else {
+                let neg = if lead.value <= trail.value {
+                    lead
+                } else {
+                    trail
+                };
+                rows.push(plain(-neg.value, -neg.grad, label("stays push-unstable")));
+            }
+        }
+    }
+}
+
+fn weights(land: &Landscape, options: &MarginOptions) -> Weights {
+    Weights {
+        alpha: options.weight_alpha,
+        theta: options.weight_theta,
+        com: options.weight_com * land.hull.diagonal,
+    }
+}
+
+fn values(sol: &lp::LpSolution, w: &Weights, units: &str) -> MarginValues {
+    let t = if sol.status.has_solution() {
+        sol.scale
+    } else {
+        None
+    };
+    MarginValues {
+        angle_deg: t.map(|t| (t * w.alpha).to_degrees()),
+        tilt_deg: t.map(|t| (t * w.theta).to_degrees()),
+        com: t.map(|t| t * w.com),
+        com_units: units.to_string(),
+        scale: t,
+        status: sol.status.clone(),
+        binding: sol.binding.clone(),
+    }
+}
+
+fn no_margin(units: &str, reason: String, steps: &[Step]) -> Margin {
+    let v = MarginValues {
+        angle_deg: None,
+        tilt_deg: None,
+        com: None,
+        com_units: units.to_string(),
+        scale: None,
+        status: MarginStatus::NoMargin,
+        binding: None,
+    };
+    Margin {
+        margin: v.clone(),
+        recentred: Recentred {
+            margin: v,
+            steps: steps.iter().map(|s| s.angle).collect(),
+        },
+        monte_carlo: None,
+        orients: false,
+        reason: Some(reason),
+        conditions: 0,
+        solver_rows: 0,
+    }
+}
+
+/// Robustness margins of a plan: the largest uniform scale of jaw, tilt and centre-of-mass
+/// errors under which the plan still works, for the plan as given and re-centred, checked by
+/// Monte Carlo against the real mechanics.
+///
+/// Arguments: the part's landscape, the plan's steps ([`crate::plan::PlanResult::steps`],
+/// initial push first), the options.
+///
+/// Returns: a [`Margin`]. A plan that does not orient the part nominally (a tie, or several
+/// final poses not related by a symmetry) has status `no_margin` with the reason.
+///
+/// Errors: invalid options or steps, a part the planner cannot model, a dump that cannot be
+/// written ([`MarginError`]).
+///
+/// Complexity: one replay per initial state, O(1) rows per visited state, two conic solves of a
+/// few rows per step (after pruning), and 2 × `draws` Monte Carlo replays, each building a
+/// landscape and a plan model.
+///
+/// # Example
+/// ```
+/// use nalgebra::Point3;
+/// use sensorless::hull::convex_hull;
+/// use sensorless::margin::{plan_margin, MarginOptions, MarginStatus};
+/// use sensorless::plan::{Step, StepKind};
+/// use sensorless::pose::rolling::Landscape;
+/// use sensorless::Tolerances;
+/// let mut p = Vec::new();
+/// for x in [0.0, 1.0] { for y in [0.0, 1.0] { for z in [0.0, 1.0] { p.push(Point3::new(x, y, z)); } } }
+/// let tol = Tolerances::default();
+/// let hull = convex_hull(&p, &tol).unwrap();
+/// let land = Landscape::new(&hull, Point3::new(0.5, 0.5, 0.5), &tol);
+/// // A cube is oriented (up to its rotations) by the initial push; only the centre of mass
+/// // matters: it may move by half a side before a face stops being stable.
+/// let steps = [Step { action: StepKind::Push, angle: 0.0, interval: [-3.14, 3.14] }];
+/// let m = plan_margin(&land, &steps, &MarginOptions::default().weights(0.0, 0.0, 1.0).draws(0)).unwrap();
+/// assert_eq!(m.margin.status, MarginStatus::Solved);
+/// assert!((m.margin.com.unwrap() - 0.5).abs() < 1e-6);
+/// ```
+pub fn plan_margin(
+    land: &Landscape,
+    steps: &[Step],
+    options: &MarginOptions,
+) -> Result<Margin, MarginError> {
+    options.validate()?;
+    if steps.first().is_none_or(|s| s.action != StepKind::Push) {
+        return Err(MarginError::InvalidPlan {
+            detail: "a plan opens with its initial push".into(),
+        });
+    }
+    let tr = trace(land, steps, options.max_tilt)?;
+    if let Some(why) = &tr.failure {
+        return Ok(no_margin(&options.units, why.clone(), steps));
+    }
+    let group = symmetry_group(land.hull, &land.com, land.tolerances());
+    let first = *tr.ends.iter().next().expect("at least one initial state");
+    let orients = tr.model.state(first).edge().is_some()
+        && tr
+            .ends
+            .iter()
+            .all(|&s| tr.model.equivalent(&group, first, s));
+    if !orients {
+        return Ok(no_margin(
+            &options.units,
+            format!(
+                "the nominal plan ends in {} poses not related by a symmetry",
+                tr.ends.len()
+            ),
+            steps,
+        ));
+    }
+    let rows = conditions(land, &tr, steps, options);
+    let w = weights(land, options);
+    let n = steps.len() - 1;
+    let dump = |stem: &'static str| options.dump_dir.as_deref().map(|d| (d, stem));
+    let fixed = lp::solve(
+        n,
+        &rows,
+        &w,
+        lp::AngleMode::Fixed,
+        options.ball,
+        &options.solver,
+        dump("margin-fixed"),
+    )?;
+    let free = lp::solve(
+        n,
+        &rows,
+        &w,
+        lp::AngleMode::Free,
+        options.ball,
+        &options.solver,
+        dump("margin-recentred"),
+    )?;
+    let recentred_steps: Vec<f64> = steps
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let d = if i == 0 { 0.0 } else { free.deltas[i - 1] };
+            match s.action {
+                StepKind::Push if i > 0 => wrap_pi(s.angle + d),
+                _ => s.angle + d,
+            }
+        })
+        .collect();
+    let margin = values(&fixed, &w, &options.units);
+    let monte_carlo = match (fixed.status.clone(), fixed.scale) {
+        (MarginStatus::Solved | MarginStatus::AlmostSolved, Some(t))
+            if options.draws > 0 && t > 0.0 =>
+        {
+            let st = tr.model.state(first);
+            let edge = st.edge().expect("orients: the end has an edge flush");
+            let goal = (st.face, land.faces[st.face.0].hull_vertices[edge]);
+            let eps = monte_carlo::ErrorSize {
+                alpha: t * w.alpha,
+                theta: t * w.theta,
+                com: t * w.com,
+            };
+            Some(monte_carlo::check(land, steps, goal, &group, &eps, options))
+        }
+        _ => None,
+    };
+    Ok(Margin {
+        margin,
+        recentred: Recentred {
+            margin: values(&free, &w, &options.units),
+            steps: recentred_steps,
+        },
+        monte_carlo,
+        orients,
+        reason: None,
+        conditions: rows.len(),
+        solver_rows: fixed.rows,
+    })
+}

@@ -1,0 +1,200 @@
+//! Monte Carlo check of a linearised margin against the real, non-linear mechanics.
+//!
+//! Each draw perturbs every jaw rotation by e_k, every tilt by η_k and the centre of mass by Δc,
+//! then replays the plan through the planner's own verification ([`crate::plan::verify_plan`]):
+//! a new [`Landscape`] at the perturbed centre of mass (so new table frames, push functions,
+//! transitional angles and tip landings), a new [`PlanModel`], and every step with its perturbed
+//! parameter (a push sees α_i + e_i − e_p, p the previous push). A draw **succeeds** when every
+//! initial state of the perturbed part ends on the plan's final pose (up to the nominal part's
+//! symmetry).
+//!
+//! **Sampling on the boundary.** The draws lie on the boundary of the scaled error set: every
+//! e_k = ±f·ε_α and η_k = ±f·ε_θ with independent fair signs, and Δc uniform on the sphere of
+//! radius f·ρ. A linear condition's worst case is attained there, so interior draws would test
+//! the linearisation less (and almost never fail at 1.2 ×).
+//!
+//! Draws come from one `ChaCha8Rng` seeded with `MarginOptions::seed`, generated serially, and are
+//! evaluated in parallel with rayon with results kept in draw order: the rates are identical for
+//! any thread count.
+
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::{identity_group, MarginOptions};
+use crate::hull::FaceId;
+use crate::plan::{
+    verify_plan, Action, ActionSet, Costs, PlanModel, Step, StepKind, SymmetryGroup,
+};
+use crate::pose::rolling::Landscape;
+
+/// The margin being checked, per error kind (radians, radians, part units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ErrorSize {
+    /// ε_α.
+    pub alpha: f64,
+    /// ε_θ.
+    pub theta: f64,
+    /// ρ.
+    pub com: f64,
+}
+
+/// Result of the check (the `monte_carlo` object).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MonteCarlo {
+    /// Share of draws at `inside_factor` × the margin that succeed (should be 1).
+    pub inside_success_rate: f64,
+    /// Share of draws at `outside_factor` × the margin that fail (should be > 0).
+    pub outside_failure_rate: f64,
+    /// Draws per factor.
+    pub draws: usize,
+    /// The inside factor (0.99 by default).
+    pub inside_factor: f64,
+    /// The outside factor (1.2 by default).
+    pub outside_factor: f64,
+}
+
+/// One set of errors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Draw {
+    /// e_k per step (0 for tilts), the initial push's included.
+    pub jaw: Vec<f64>,
+    /// η_k per step (0 for pushes).
+    pub tilt: Vec<f64>,
+    /// Δc, part frame.
+    pub com: Vector3<f64>,
+}
+
+/// `n` boundary draws of the error set `factor × eps` (see the module doc).
+pub fn draws(
+    steps: &[Step],
+    eps: &ErrorSize,
+    factor: f64,
+    n: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<Draw> {
+    let sign = |rng: &mut ChaCha8Rng| if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    (0..n)
+        .map(|_| {
+            let mut jaw = vec![0.0; steps.len()];
+            let mut tilt = vec![0.0; steps.len()];
+            for (i, s) in steps.iter().enumerate() {
+                match s.action {
+                    StepKind::Push => jaw[i] = sign(rng) * factor * eps.alpha,
+                    StepKind::Tilt => tilt[i] = sign(rng) * factor * eps.theta,
+                }
+            }
+            let dir = loop {
+                let v = Vector3::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal));
+                // A zero vector has probability zero; redraw rather than divide by it.
+                if let Some(u) = v.try_normalize(0.0) {
+                    break u;
+                }
+            };
+            Draw {
+                jaw,
+                tilt,
+                com: dir * factor * eps.com,
+            }
+        })
+        .collect()
+}
+
+/// The plan's actions as executed under `draw`: each a degenerate interval, so the replay
+/// applies exactly the perturbed parameter.
+pub fn perturbed_actions(steps: &[Step], draw: &Draw) -> Vec<Action> {
+    let mut last_push = 0;
+    let mut out = Vec::with_capacity(steps.len().saturating_sub(1));
+    for (i, s) in steps.iter().enumerate() {
+        if i == 0 {
+            continue;
+        }
+        out.push(match s.action {
+            StepKind::Push => {
+                let a = s.angle + draw.jaw[i] - draw.jaw[last_push];
+                last_push = i;
+                Action::Push {
+                    alpha: a,
+                    interval: [a, a],
+                }
+            }
+            StepKind::Tilt => {
+                let a = s.angle + draw.tilt[i];
+                Action::Tilt {
+                    theta: a,
+                    interval: [a, a],
+                }
+            }
+        });
+    }
+    out
+}
+
+/// Whether the plan still reaches `goal` (face, hull vertex starting the flush edge) under `draw`.
+pub fn succeeds(
+    land: &Landscape,
+    steps: &[Step],
+    goal: (FaceId, usize),
+    group: &SymmetryGroup,
+    draw: &Draw,
+    max_tilt: f64,
+) -> bool {
+    let perturbed = Landscape::new(land.hull, land.com + draw.com, land.tolerances());
+    let Ok(model) = PlanModel::new(
+        &perturbed,
+        &identity_group(land.hull),
+        ActionSet::default(),
+        Costs::default(),
+        max_tilt,
+    ) else {
+        return false;
+    };
+    let Some(edge) = perturbed.faces[goal.0 .0]
+        .hull_vertices
+        .iter()
+        .position(|&v| v == goal.1)
+    else {
+        return false;
+    };
+    // One dense sample: after the first push every dense start is a discrete state, which the
+    // verification replays anyway.
+    verify_plan(
+        &model,
+        group,
+        &perturbed_actions(steps, draw),
+        (goal.0, edge),
+        1,
+    )
+    .ok
+}
+
+/// Runs both checks of the module doc with `options.draws` draws each.
+pub fn check(
+    land: &Landscape,
+    steps: &[Step],
+    goal: (FaceId, usize),
+    group: &SymmetryGroup,
+    eps: &ErrorSize,
+    options: &MarginOptions,
+) -> MonteCarlo {
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+    let inside = draws(steps, eps, options.inside, options.draws, &mut rng);
+    let outside = draws(steps, eps, options.outside, options.draws, &mut rng);
+    let rate = |ds: &[Draw]| -> f64 {
+        let ok: Vec<bool> = ds
+            .par_iter()
+            .map(|d| succeeds(land, steps, goal, group, d, options.max_tilt))
+            .collect();
+        ok.iter().filter(|&&b| b).count() as f64 / ds.len().max(1) as f64
+    };
+    MonteCarlo {
+        inside_success_rate: rate(&inside),
+        outside_failure_rate: 1.0 - rate(&outside),
+        draws: options.draws,
+        inside_factor: options.inside,
+        outside_factor: options.outside,
+    }
+}
