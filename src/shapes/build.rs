@@ -144,7 +144,7 @@ pub(crate) fn unit_circle(k: usize, n: usize) -> (f64, f64) {
     let half_sqrt3 = 3f64.sqrt() / 2.0;
     let half_sqrt2 = std::f64::consts::FRAC_1_SQRT_2;
     let k = k % n;
-    if (12 * k).is_multiple_of(n) {
+    if (12 * k) % n == 0 {
         // The first quadrant in steps of 30°, extended by quarter turns.
         let m = 12 * k / n;
         let (c, s) = match m % 3 {
@@ -154,7 +154,7 @@ pub(crate) fn unit_circle(k: usize, n: usize) -> (f64, f64) {
         };
         return quarter_turns(c, s, m / 3);
     }
-    if (8 * k).is_multiple_of(n) {
+    if (8 * k) % n == 0 {
         // Only odd multiples of 45° reach here (even ones are multiples of 90°, caught above).
         let m = 8 * k / n;
         return quarter_turns(half_sqrt2, half_sqrt2, m / 2);

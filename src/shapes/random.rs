@@ -10,9 +10,9 @@ use super::{computed_mass_properties, Known, MassSource, Parameters, Shape, Shap
 /// Largest semi-axis of the ellipsoid the random points are drawn in (file units, read as mm).
 pub const RANDOM_SIZE: f64 = 20.0;
 
-/// Coordinates of random points are multiples of this (2⁻²⁰): at most 21 significant bits for
-/// values below 20, so their shortest decimal text is exact and short, and parsing it back gives
-/// the same `f64`.
+/// Coordinates of random points are multiples of this (2⁻²⁰): at most 25 significant bits for
+/// values below 32, so their decimal text is exact (a binary fraction with at most 20 digits after
+/// the point), and parsing it back gives the same `f64`.
 pub const RANDOM_GRID: f64 = 1.0 / (1u64 << 20) as f64;
 
 /// The convex hull of `n_points` points drawn with `ChaCha8Rng::seed_from_u64(seed)` uniformly in
