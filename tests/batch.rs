@@ -446,7 +446,8 @@ fn a_panic_and_a_timeout_are_rows_among_successes() {
         .jobs(NonZeroUsize::new(2).unwrap())
         .timeout_per_part(Duration::from_millis(500));
     let mut rows: Vec<Row> = Vec::new();
-    let summary = run_batch_with(&[lib.clone()], &options, &mut rows, sabotaged()).unwrap();
+    let summary =
+        run_batch_with(std::slice::from_ref(&lib), &options, &mut rows, sabotaged()).unwrap();
 
     assert_eq!(rows.len(), 9);
     let row = |suffix: &str| rows.iter().find(|r| r.path.ends_with(suffix)).unwrap();

@@ -10,11 +10,16 @@
 //! every row, old and new.
 //!
 //! **Nothing is lost.** A part that cannot be read or is not a valid solid is an `error` row, a
-//! panic inside one part is caught and becomes a `panic` row, and a part that exceeds
+//! panic inside one part is caught and becomes a `panic` row (the default panic hook still prints
+//! the message on stderr: the process-wide hook is the application's, not this library's), and a
+//! part that exceeds
 //! [`BatchOptions::timeout_per_part`] becomes a `timeout` row. Only run-level failures (an
 //! unreadable input folder, an unwritable output, a bad shard specification) are a
 //! [`BatchError`]. Rows are flushed as soon as they are in order, so a killed run keeps every part
 //! finished before the kill, and [`JsonlWriter::open`] with [`OpenMode::Resume`] continues it.
+//! What cannot be turned into a row is a failure that kills the process itself — a stack overflow
+//! (parts run with a 64 MiB stack to make it unlikely) or running out of memory; the rows before it
+//! are kept, and a resumed run will meet the same part again.
 //!
 //! # Determinism
 //!

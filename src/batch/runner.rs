@@ -15,6 +15,11 @@ use super::row::{path_key, Row, RowError, Status};
 use super::{Analyzer, BatchError};
 use crate::part::PartOptions;
 
+/// Stack of the threads that analyse parts. A stack overflow aborts the whole process (it cannot
+/// be caught like a panic), so parts get far more than the 2 MiB default; the memory is only
+/// reserved, not used, until a deep recursion needs it.
+const PART_STACK_BYTES: usize = 64 << 20;
+
 /// What one part's analysis came to, before timing is attached.
 enum Outcome {
     Ok(Value),
@@ -118,6 +123,7 @@ fn with_time_limit(
     let (analyzer, owned_path, options) = (analyzer.clone(), path.to_path_buf(), options.clone());
     let spawned = thread::Builder::new()
         .name("sensorless-part".to_string())
+        .stack_size(PART_STACK_BYTES)
         .spawn(move || {
             // The receiver is gone after a timeout: the result is no longer wanted.
             let _ = tx.send(guarded(&analyzer, &owned_path, &options));
@@ -163,6 +169,7 @@ pub(super) fn run_in_order(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(workers)
         .thread_name(|i| format!("sensorless-batch-{i}"))
+        .stack_size(PART_STACK_BYTES)
         .build()?;
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);

@@ -341,11 +341,15 @@ fn quantiles(q: &Option<Quantiles>) -> String {
 
 impl fmt::Display for BatchSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(
-            f,
-            "parts: {} ({} analysed now, {} kept from an earlier run)",
-            self.parts, self.ran, self.skipped
-        )?;
+        write!(f, "parts: {}", self.parts)?;
+        if self.timing.wall_seconds.is_some() {
+            write!(
+                f,
+                " ({} analysed now, {} kept from an earlier run)",
+                self.ran, self.skipped
+            )?;
+        }
+        writeln!(f)?;
         let s = &self.status;
         writeln!(
             f,
