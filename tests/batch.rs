@@ -356,6 +356,8 @@ fn bad_parts_become_rows_and_the_rest_succeed() {
         "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
     )
     .unwrap();
+    // A good part whose name needs quoting in the CSV.
+    write_box(&lib.join("odd, \"name\".obj"), 3.0, 4.0, 5.0);
 
     let out_path = tmp.path().join("out.jsonl");
     let csv = tmp.path().join("out.csv");
@@ -369,7 +371,7 @@ fn bad_parts_become_rows_and_the_rest_succeed() {
         "--json",
     ]);
     let rows = rows(&out_path);
-    assert_eq!(rows.len(), 7 + 4);
+    assert_eq!(rows.len(), 8 + 4);
     let row = |suffix: &str| rows.iter().find(|r| r.path.ends_with(suffix)).unwrap();
     for bad in ["x.stl", "gone.obj"] {
         let r = row(bad);
@@ -379,23 +381,25 @@ fn bad_parts_become_rows_and_the_rest_succeed() {
     assert_eq!(row("cut.stl").error.as_ref().unwrap().kind, "truncated");
     assert_eq!(row("flat.off").status, Status::Error);
     let ok = rows.iter().filter(|r| r.status == Status::Ok).count();
-    assert_eq!(ok, 7);
+    assert_eq!(ok, 8);
 
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(summary["status"]["ok"]["count"], 7);
+    assert_eq!(summary["status"]["ok"]["count"], 8);
     assert_eq!(summary["status"]["error"]["count"], 4);
     assert_eq!(summary["rejected"]["io"]["count"], 2);
     assert_eq!(summary["rejected"]["truncated"]["count"], 1);
     let fraction = summary["status"]["error"]["fraction"].as_f64().unwrap();
-    assert!((fraction - 4.0 / 11.0).abs() < 1e-12);
-    // Boxes 4 (six poses each), tetrahedra 2 (four each), the ball 1.
-    assert_eq!(summary["stable_poses"]["6"], 4);
+    assert!((fraction - 4.0 / 12.0).abs() < 1e-12);
+    // Boxes 5 (six poses each), tetrahedra 2 (four each), the ball 1.
+    assert_eq!(summary["stable_poses"]["6"], 5);
     assert_eq!(summary["stable_poses"]["4"], 2);
     let csv = fs::read_to_string(&csv).unwrap();
     assert!(
         csv.lines().any(|l| l.contains("cut.stl,error,truncated,")),
         "{csv}"
     );
+    let odd = format!("\"{}\",ok,,6,", lib.join("odd, \"\"name\"\".obj").display());
+    assert!(csv.lines().any(|l| l.starts_with(&odd)), "{odd} in {csv}");
 }
 
 #[test]
@@ -427,7 +431,7 @@ fn sabotaged() -> Analyzer {
     Arc::new(move |path, options| {
         let name = path.file_name().unwrap().to_str().unwrap();
         if name.starts_with("slow") {
-            std::thread::sleep(Duration::from_secs(5));
+            std::thread::sleep(Duration::from_secs(60));
         }
         if name.starts_with("boom") {
             panic!("injected failure in {name}");
@@ -444,7 +448,9 @@ fn a_panic_and_a_timeout_are_rows_among_successes() {
     write_box(&lib.join("sub/slow.obj"), 1.0, 2.0, 3.0);
     let options = BatchOptions::new()
         .jobs(NonZeroUsize::new(2).unwrap())
-        .timeout_per_part(Duration::from_millis(500));
+        // Generous: the limit also covers the panic hook, which with RUST_BACKTRACE=1 symbolises a
+        // backtrace and can take most of a second on a loaded machine.
+        .timeout_per_part(Duration::from_secs(3));
     let mut rows: Vec<Row> = Vec::new();
     let summary =
         run_batch_with(std::slice::from_ref(&lib), &options, &mut rows, sabotaged()).unwrap();
@@ -462,7 +468,7 @@ fn a_panic_and_a_timeout_are_rows_among_successes() {
     let slow = row("slow.obj");
     assert_eq!(slow.status, Status::Timeout);
     assert!(
-        slow.seconds >= 0.5 && slow.seconds < 5.0,
+        slow.seconds >= 3.0 && slow.seconds < 60.0,
         "{}",
         slow.seconds
     );

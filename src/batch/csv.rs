@@ -127,7 +127,7 @@ mod tests {
             status: Status::Ok,
             seconds: 0.5,
             analysis: Some(
-                json!({"stable_poses": [{}, {}], "plan": {"status": "orientable",
+                json!({"stable_poses": [{}, {}], "plan": {"status": "found",
                 "goal": {"face": 3}, "length": 4}}),
             ),
             error: None,
@@ -140,7 +140,7 @@ mod tests {
         assert_eq!(by_name("path"), "p.stl");
         assert_eq!(by_name("stable_poses"), "2");
         assert_eq!(by_name("lemma_a"), "");
-        assert_eq!(by_name("plan_status"), "orientable");
+        assert_eq!(by_name("plan_status"), "found");
         assert_eq!(by_name("goal"), "{\"face\":3}");
         assert_eq!(by_name("plan_length"), "4");
         assert_eq!(by_name("com_margin"), "");

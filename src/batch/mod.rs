@@ -37,7 +37,9 @@
 //! runs on its own thread and the pool worker waits for it with a timeout. On a timeout the row is
 //! written at once and the thread is **abandoned**: it keeps running detached until its analysis
 //! ends (its result is then dropped), so for a while more than `jobs` threads may be busy. Without a
-//! time limit parts run directly on the pool's threads.
+//! time limit parts run directly on the pool's threads. The limit covers everything the part's
+//! thread does, the panic hook included: with `RUST_BACKTRACE=1` a panicking part spends time
+//! printing its backtrace, and a limit shorter than that turns its `panic` row into `timeout`.
 //!
 //! # File formats
 //!

@@ -51,14 +51,17 @@ pub struct Verdicts {
     pub unknown: Count,
 }
 
-/// Plan outcomes of analysed parts, from `/plan/status`; fractions of the `ok` parts.
+/// Plan outcomes of analysed parts, from `/plan/status` and `/plan/goal` (the values of the plan
+/// module's `PlanStatus` and `Goal`); fractions of the `ok` parts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlanCounts {
-    /// Status `orientable`: a plan brings every start to one pose.
+    /// Status `found` with goal `unique` (or no goal given): a plan brings every start to one
+    /// pose.
     pub orientable: Count,
-    /// Status `up_to_symmetry`: orientable only up to the part's symmetry.
+    /// Status `found` with goal `unique_up_to_symmetry`: one pose only up to the part's
+    /// rotational symmetry.
     pub up_to_symmetry: Count,
-    /// Status `not_orientable`: no plan exists.
+    /// Status `not_orientable`: no plan exists in the model.
     pub not_orientable: Count,
     /// Status `budget_exhausted`: the search stopped before deciding.
     pub budget_exhausted: Count,
@@ -208,6 +211,8 @@ pub(super) struct Accumulator {
     lemma: Tally,
     theorem: Tally,
     plan_status: BTreeMap<String, usize>,
+    found_unique: usize,
+    found_up_to_symmetry: usize,
     plan_unknown: usize,
     plan_length: BTreeMap<u64, usize>,
     margin_angle: Vec<f64>,
@@ -239,7 +244,17 @@ impl Accumulator {
         self.lemma.add(lemma);
         self.theorem.add(flag(fields::THEOREM_HOLDS));
         match row.field(fields::PLAN_STATUS).and_then(Value::as_str) {
-            Some(s) => *self.plan_status.entry(s.to_string()).or_default() += 1,
+            Some(status) => {
+                *self.plan_status.entry(status.to_string()).or_default() += 1;
+                if status == "found" {
+                    let goal = row.field(fields::PLAN_GOAL).and_then(Value::as_str);
+                    if goal == Some("unique_up_to_symmetry") {
+                        self.found_up_to_symmetry += 1;
+                    } else {
+                        self.found_unique += 1;
+                    }
+                }
+            }
             None => self.plan_unknown += 1,
         }
         if let Some(n) = row.field(fields::PLAN_LENGTH).and_then(Value::as_u64) {
@@ -289,8 +304,8 @@ impl Accumulator {
             lemma: self.lemma.verdicts(ok),
             theorem: self.theorem.verdicts(ok),
             plan: PlanCounts {
-                orientable: plan("orientable"),
-                up_to_symmetry: plan("up_to_symmetry"),
+                orientable: Count::of(self.found_unique, ok),
+                up_to_symmetry: Count::of(self.found_up_to_symmetry, ok),
                 not_orientable: plan("not_orientable"),
                 budget_exhausted: plan("budget_exhausted"),
                 unknown: Count::of(self.plan_unknown, ok),
@@ -436,7 +451,7 @@ mod tests {
                 "b",
                 json!({"stable_poses": [1], "lemma": {"condition_a": false, "condition_b": true},
                        "theorem": {"holds": false},
-                       "plan": {"status": "orientable", "length": 2,
+                       "plan": {"status": "found", "goal": "unique_up_to_symmetry", "length": 2,
                                 "margin": {"angle_deg": 4.0, "com": null}}}),
                 3.0,
             ),
@@ -459,7 +474,9 @@ mod tests {
         assert_eq!(s.lemma.unknown.count, 1);
         assert_eq!(s.theorem.fails.count, 1);
         assert_eq!(s.theorem.unknown.count, 1);
-        assert_eq!(s.plan.orientable, Count::of(1, 2));
+        assert_eq!(s.plan.up_to_symmetry, Count::of(1, 2));
+        assert_eq!(s.plan.orientable, Count::of(0, 2));
+        assert_eq!(s.plan.by_status["found"], 1);
         assert_eq!(s.plan.unknown.count, 1);
         assert_eq!(s.plan_length, BTreeMap::from([(2, 1)]));
         assert_eq!(s.margin_angle_deg.map(|q| q.n), Some(1));
