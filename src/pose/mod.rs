@@ -25,7 +25,152 @@ use serde::Serialize;
 use crate::hull::{FaceId, Polyhedron};
 use crate::tolerance::Tolerances;
 
+pub mod gauss_map;
+pub mod perturbed;
 pub mod rolling;
+pub mod solid_angle;
+
+use rolling::{Landscape, Rest, Start};
+
+/// Probability of coming to rest on each hull face, from one estimator ([`solid_angle`],
+/// [`gauss_map`], or their [`perturbed`] averages).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PoseProbabilities {
+    /// Indexed by face id; zero for every face that is not stable.
+    pub per_face: Vec<f64>,
+    /// Share whose quasi-static rolling ends [`Rest::Marginal`] or [`Rest::Cycle`]: reported, never
+    /// assigned to a face. `per_face` plus `undecided` sums to 1.
+    pub undecided: f64,
+    /// Faces whose share went into `undecided`: the released face (solid angle) or the face the
+    /// rolling reached before it stalled (Gauss map), in increasing id order.
+    pub undecided_faces: Vec<FaceId>,
+    /// Where the undecided share balances, with its probability, in order of first appearance.
+    pub undecided_outcomes: Vec<UndecidedShare>,
+}
+
+/// One undecided outcome of quasi-static rolling and the probability that ends there.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct UndecidedShare {
+    /// The marginal equilibrium (or cycle) the rolling stopped at.
+    pub rest: Rest,
+    /// Its probability.
+    pub probability: f64,
+}
+
+/// Why pose probabilities could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ProbabilityError {
+    /// The centre of mass is not strictly inside the hull (a user-given COM off the part, or a
+    /// perturbation pushed it out): support heights would not be positive. Check `--com`.
+    #[error("centre of mass is {depth:.3e} inside face {face:?}, not deeper than the marginal band {band:.3e}")]
+    ComNotInside {
+        /// The face whose plane the centre of mass is on or beyond.
+        face: FaceId,
+        /// Depth of the centre of mass below that face's plane (negative: outside).
+        depth: f64,
+        /// The marginal band, `Tolerances::marginal × diagonal`.
+        band: f64,
+    },
+    /// The estimator's pieces do not cover the sphere of directions: an inconsistent hull (its
+    /// vertex regions do not tile the Gauss sphere). Rebuild the hull with tighter merging tolerances.
+    #[error("estimator covers {covered:.12} of the sphere of directions, not 1")]
+    Uncovered {
+        /// Fraction of 4π covered.
+        covered: f64,
+    },
+    /// `sigma` is negative or not finite, or no samples were asked for.
+    #[error("perturbation needs sigma >= 0 and finite and samples >= 1, got sigma {sigma}, samples {samples}")]
+    InvalidPerturbation {
+        /// The σ given (relative to the hull diagonal).
+        sigma: f64,
+        /// The sample count given.
+        samples: usize,
+    },
+    /// Too many perturbed centres of mass fell outside the hull: σ is too large for this part.
+    #[error(
+        "only {accepted} of {draws} perturbed centres of mass fell inside the hull; reduce sigma"
+    )]
+    PerturbationOutside {
+        /// Samples inside the hull.
+        accepted: usize,
+        /// Draws made.
+        draws: usize,
+    },
+}
+
+impl PoseProbabilities {
+    /// Sum of all face probabilities and the undecided share (1 up to rounding).
+    pub fn total(&self) -> f64 {
+        self.per_face.iter().sum::<f64>() + self.undecided
+    }
+
+    /// Routes shares to where quasi-static rolling takes them. `arrivals[f]` is the share that
+    /// arrives on face f (its own solid angle, or the directions whose descent reaches its normal);
+    /// it goes to the face where `descend(Start::Face(f))` rests, or into `undecided`. `stalled`
+    /// are shares whose descent stopped before reaching any face.
+    fn route(land: &Landscape, arrivals: &[f64], stalled: &[(Rest, f64)]) -> Self {
+        let mut out = PoseProbabilities {
+            per_face: vec![0.0; land.hull.faces.len()],
+            undecided: 0.0,
+            undecided_faces: Vec::new(),
+            undecided_outcomes: Vec::new(),
+        };
+        for (f, &share) in arrivals.iter().enumerate() {
+            if share == 0.0 {
+                continue;
+            }
+            match land.descend(Start::Face(FaceId(f))).rest {
+                Rest::Face { face } => out.per_face[face.0] += share,
+                rest => {
+                    out.undecided_faces.push(FaceId(f));
+                    out.add_undecided(rest, share);
+                }
+            }
+        }
+        for &(rest, share) in stalled {
+            out.add_undecided(rest, share);
+        }
+        out
+    }
+
+    fn add_undecided(&mut self, rest: Rest, share: f64) {
+        self.undecided += share;
+        match self.undecided_outcomes.iter_mut().find(|u| u.rest == rest) {
+            Some(u) => u.probability += share,
+            None => self.undecided_outcomes.push(UndecidedShare {
+                rest,
+                probability: share,
+            }),
+        }
+    }
+}
+
+/// The estimators need support heights h(d) > 0 everywhere: the centre of mass strictly inside.
+fn com_strictly_inside(land: &Landscape) -> Result<(), ProbabilityError> {
+    let band = land.tolerances().marginal * land.hull.diagonal;
+    for f in &land.hull.faces {
+        let depth = land.hull.depth_below(f.id, &land.com);
+        if !(depth > band) {
+            return Err(ProbabilityError::ComNotInside {
+                face: f.id,
+                depth,
+                band,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Fails when the shares do not add up to the whole sphere: a defect larger than an angle tie
+/// ([`Tolerances::angle`]) cannot be rounding, and is reported rather than normalised away.
+fn check_covered(p: &PoseProbabilities, tol: &Tolerances) -> Result<(), ProbabilityError> {
+    let covered = p.total();
+    if (covered - 1.0).abs() <= tol.angle {
+        Ok(())
+    } else {
+        Err(ProbabilityError::Uncovered { covered })
+    }
+}
 
 /// How the centre of mass projects onto a face.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -1,0 +1,378 @@
+//! The Gauss-map quasi-static estimator of pose probabilities, computed exactly.
+//!
+//! Baktash, Sharp, Zhou, Jacobson and Crane, "Putting rigid bodies to rest", ACM Trans. Graphics
+//! 44(4) (SIGGRAPH 2025). Let d be the part-frame down direction. Quasi-static rolling is the
+//! steepest descent of the centre-of-mass height h(d) = max_v (v − c)·d on the unit sphere
+//! ([`super::rolling`]); the sphere is partitioned into the **basins** of the stable faces, and a
+//! stable face's probability is the area of its basin over 4π (every initial orientation equally
+//! likely). Unlike the solid-angle estimator ([`super::solid_angle`]) this follows the descent from
+//! every direction, not only from face normals. The rolling rule is the tracer's,
+//! `Landscape::descend`: on an unstable face the part rolls about the edge nearest to the projected
+//! centre of mass (or pivots on the nearest vertex when that point is a vertex); pivoting on a
+//! vertex it follows the great circle away from that vertex until it meets an edge's arc, where it
+//! crosses to the next vertex or rolls about the edge to one of its faces. Rolling that stops at a
+//! marginal equilibrium or cycles is reported in [`PoseProbabilities::undecided`], never looped.
+//!
+//! # Method (no sampling)
+//! The sphere is the union of the Gauss regions R_v of the hull vertices v: the convex spherical
+//! polygon whose corners are the normals of the faces around v, in the order of
+//! [`Polyhedron::vertex_faces`](crate::hull::Polyhedron::vertex_faces). Inside R_v, h(d) = u·d with
+//! u = v − c, so every descent path is an arc of a great circle leaving û = u/|u| — in the gnomonic
+//! projection about û (which contains R_v, since h > 0 puts R_v in the open hemisphere around û) a
+//! straight ray from the origin. Parametrise the rays by their angle θ about û. All points of one
+//! ray share its exit point on the boundary of R_v, hence one destination: the destination inside
+//! R_v is a function D_v(θ) on the rays, and it can change only
+//!
+//! * at a corner of R_v (a face normal),
+//! * on the arc of an edge (v, w) where rolling about the edge switches side: the top of the arc,
+//!   the point of its great circle nearest û (the centre of mass vertically above the edge line),
+//! * on an arc the descent crosses into R_w, at the pull-back of a change of D_w: the ray of R_w at
+//!   the change meets the shared arc at a point, which lies on one ray of R_v.
+//!
+//! A crossing from v to w requires |w − c| < |v − c|, so processing vertices by increasing distance
+//! from c has every D_w ready when a crossing into R_w needs it. All candidate angles are closed-form
+//! great-circle intersections (no bisection); between two consecutive candidates the destination is
+//! **decided by the tracer itself** — `descend(Start::Direction(q))` from a point q in the middle of
+//! the piece, strictly inside R_v — and equal neighbouring pieces merge. The area of the piece of
+//! R_v between rays θ₀ and θ₁ is exact: the sector of the fan from û over the exit sub-arc minus
+//! that over the entry sub-arc (empty when û ∈ R_v, a vertex equilibrium whose fan covers the whole
+//! region), each a spherical triangle (û, p, q) whose solid angle is Van Oosterom and Strackee's
+//! formula ([`triangle_solid_angle`]) — the spherical excess of Girard's theorem.
+//!
+//! # Precision and assumptions
+//! Basin boundaries are exact up to floating-point rounding (about 1e-15 rad per intersection,
+//! growing linearly along a chain of crossings); the only approximation is that a piece narrower
+//! than the tracer's tie bands (`Tolerances::angle`, `Tolerances::marginal`) takes the label the
+//! tracer gives its midpoint. The pieces of all regions tile the sphere, so their areas sum to 4π up
+//! to rounding; a larger defect (more than `Tolerances::angle`, relative) is returned as
+//! [`ProbabilityError::Uncovered`], never normalised away. The vertex regions are built from the
+//! merged face normals, so they tile the sphere exactly even when merged faces are slightly warped.
+//!
+//! # Complexity
+//! O(V log V) to order the vertices plus, per region, one trace per piece: O((E + B)·T) in all, with
+//! E hull edges, B basin-boundary crossings of region boundaries and T the cost of one trace
+//! (O(V) for its support-vertex search plus its length).
+
+use nalgebra::Vector3;
+
+use super::rolling::{Descent, Landscape, Rest, Start};
+use super::solid_angle::triangle_solid_angle;
+use super::{check_covered, com_strictly_inside, PoseProbabilities, ProbabilityError};
+use crate::hull::FaceId;
+
+/// Where one piece of directions goes: the first face normal its descent reaches (if any) and where
+/// it finally rests.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Label {
+    arrival: Option<FaceId>,
+    rest: Rest,
+}
+
+impl Label {
+    fn of(trace: &Descent) -> Self {
+        Label {
+            arrival: trace.waypoints.iter().find_map(|w| w.face),
+            rest: trace.rest,
+        }
+    }
+}
+
+/// Tangent frame at û: angles about û are measured from `x` towards `y = û × x`.
+struct Frame {
+    u: Vector3<f64>,
+    x: Vector3<f64>,
+    y: Vector3<f64>,
+}
+
+impl Frame {
+    fn new(u: Vector3<f64>, towards: Vector3<f64>) -> Self {
+        let x = (towards - u * u.dot(&towards))
+            .try_normalize(0.0)
+            .unwrap_or_else(|| any_perpendicular(&u));
+        Frame {
+            u,
+            x,
+            y: u.cross(&x),
+        }
+    }
+
+    fn angle(&self, p: &Vector3<f64>) -> f64 {
+        p.dot(&self.y).atan2(p.dot(&self.x))
+    }
+
+    /// The point where the ray at angle `theta` (the half great circle leaving û) meets the great
+    /// circle with normal `m`.
+    fn on_circle(&self, m: &Vector3<f64>, theta: f64) -> Vector3<f64> {
+        let ray = self.u.cross(&(self.x * theta.cos() + self.y * theta.sin()));
+        let p = m.cross(&ray);
+        if p.dot(&self.u) < 0.0 {
+            -p.normalize()
+        } else {
+            p.normalize()
+        }
+    }
+}
+
+fn any_perpendicular(u: &Vector3<f64>) -> Vector3<f64> {
+    let a = u.iamin();
+    let mut e = Vector3::zeros();
+    e[a] = 1.0;
+    u.cross(&e).normalize()
+}
+
+/// The Gauss region of one hull vertex, oriented counter-clockwise about û.
+struct Region {
+    frame: Frame,
+    /// Face normals at the corners; edge k joins corners k and k + 1 (cyclically).
+    corners: Vec<Vector3<f64>>,
+    /// The faces at the corners.
+    ring: Vec<FaceId>,
+    /// Corner angles about û; `angles[m]` closes the loop. Unwrapped (increasing over 2π) when
+    /// û ∈ R_v, else in (−π, π) without wrap-around (the region lies within a half-turn about û).
+    angles: Vec<f64>,
+    /// Edge k is an exit edge (angle increases along it), else an entry edge or degenerate.
+    exit: Vec<bool>,
+    /// û lies inside the region: the vertex is an equilibrium and every edge is an exit.
+    equilibrium: bool,
+    /// Angles where the destination changes along the exit chain (filled when processed).
+    breaks: Vec<f64>,
+}
+
+impl Region {
+    fn new(u: Vector3<f64>, ring: &[FaceId], land: &Landscape) -> Option<Self> {
+        let m = ring.len();
+        if m < 3 {
+            return None;
+        }
+        let mut ring = ring.to_vec();
+        let normals = |ring: &[FaceId]| -> Vec<Vector3<f64>> {
+            ring.iter().map(|&f| land.hull.face(f).normal).collect()
+        };
+        let mut corners = normals(&ring);
+        let signed: f64 = (0..m)
+            .map(|k| triangle_solid_angle(&u, &corners[k], &corners[(k + 1) % m]))
+            .sum();
+        if signed < 0.0 {
+            ring.reverse();
+            corners = normals(&ring);
+        }
+        let exit: Vec<bool> = (0..m)
+            .map(|k| u.dot(&corners[k].cross(&corners[(k + 1) % m])) > 0.0)
+            .collect();
+        let equilibrium = exit.iter().all(|&e| e);
+        let centroid: Vector3<f64> = corners.iter().sum();
+        let frame = if equilibrium {
+            Frame::new(u, any_perpendicular(&u))
+        } else {
+            Frame::new(u, centroid)
+        };
+        let mut angles: Vec<f64> = corners.iter().map(|c| frame.angle(c)).collect();
+        if equilibrium {
+            for k in 1..m {
+                angles[k] =
+                    angles[k - 1] + (angles[k] - angles[k - 1]).rem_euclid(std::f64::consts::TAU);
+            }
+            angles.push(angles[0] + std::f64::consts::TAU);
+        } else {
+            angles.push(angles[0]);
+        }
+        Some(Region {
+            frame,
+            corners,
+            ring,
+            angles,
+            exit,
+            equilibrium,
+            breaks: Vec::new(),
+        })
+    }
+
+    fn edge_normal(&self, k: usize) -> Vector3<f64> {
+        let m = self.corners.len();
+        self.corners[k].cross(&self.corners[(k + 1) % m])
+    }
+
+    /// Point of edge k on the ray at `theta`; the corners themselves at the edge's end angles.
+    fn edge_point(&self, k: usize, theta: f64) -> Vector3<f64> {
+        let m = self.corners.len();
+        if theta == self.angles[k] {
+            self.corners[k]
+        } else if theta == self.angles[k + 1] {
+            self.corners[(k + 1) % m]
+        } else {
+            self.frame.on_circle(&self.edge_normal(k), theta)
+        }
+    }
+
+    /// Angular span (low, high) of edge k.
+    fn span(&self, k: usize) -> (f64, f64) {
+        let (a, b) = (self.angles[k], self.angles[k + 1]);
+        (a.min(b), a.max(b))
+    }
+
+    /// `theta` expressed in the same turn as edge k's angles (only matters when unwrapped).
+    fn unwrap_near(&self, k: usize, theta: f64) -> f64 {
+        if self.equilibrium {
+            self.angles[k] + (theta - self.angles[k]).rem_euclid(std::f64::consts::TAU)
+        } else {
+            theta
+        }
+    }
+
+    /// Area of the part of the region between the rays `t0 < t1`, both within exit edge k.
+    fn sector_area(&self, k: usize, t0: f64, t1: f64) -> f64 {
+        let u = &self.frame.u;
+        let mut area = triangle_solid_angle(u, &self.edge_point(k, t0), &self.edge_point(k, t1));
+        for j in (0..self.corners.len()).filter(|&j| !self.exit[j]) {
+            let (lo, hi) = self.span(j);
+            let (a, b) = (t0.max(lo), t1.min(hi));
+            if a < b {
+                area -= triangle_solid_angle(u, &self.edge_point(j, a), &self.edge_point(j, b));
+            }
+        }
+        area
+    }
+
+    /// A point strictly inside the region on the ray at `theta` (within exit edge k): midway
+    /// between where the ray enters (û itself for an equilibrium) and where it exits.
+    fn interior_point(&self, k: usize, theta: f64) -> Vector3<f64> {
+        let out = self.edge_point(k, theta);
+        let entry = if self.equilibrium {
+            Some(self.frame.u)
+        } else {
+            (0..self.corners.len())
+                .filter(|&j| !self.exit[j])
+                .find(|&j| {
+                    let (lo, hi) = self.span(j);
+                    lo <= theta && theta <= hi
+                })
+                .map(|j| self.edge_point(j, theta))
+        };
+        // Entry and exit coincide only on a degenerate ray; the exit itself is then the best guess.
+        entry.map_or(out, |e| (e + out).normalize())
+    }
+}
+
+/// Gauss-map quasi-static pose probabilities (see the module doc).
+///
+/// # Arguments
+/// * `land` — the hull, centre of mass and rolling tracer.
+///
+/// # Returns
+/// Per-face probabilities (basin area / 4π, zero for non-stable faces) and the undecided share;
+/// [`ProbabilityError::ComNotInside`] when the centre of mass is not strictly inside the hull,
+/// [`ProbabilityError::Uncovered`] when the pieces fail to tile the sphere.
+///
+/// # Complexity
+/// O(V log V + (E + B)·T), see the module doc.
+///
+/// # Example
+/// ```
+/// use nalgebra::Point3;
+/// use sensorless::{hull::convex_hull, pose::rolling::Landscape, Tolerances};
+/// use sensorless::pose::gauss_map::gauss_map_probabilities;
+/// let mut pts = Vec::new();
+/// for x in [0.0, 1.0] { for y in [0.0, 1.0] { for z in [0.0, 1.0] { pts.push(Point3::new(x, y, z)); } } }
+/// let tol = Tolerances::default();
+/// let cube = convex_hull(&pts, &tol).unwrap();
+/// let land = Landscape::new(&cube, Point3::new(0.5, 0.5, 0.5), &tol);
+/// let p = gauss_map_probabilities(&land).unwrap();
+/// assert!(p.per_face.iter().all(|&q| (q - 1.0 / 6.0).abs() < 1e-12));
+/// ```
+pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, ProbabilityError> {
+    com_strictly_inside(land)?;
+    let hull = land.hull;
+    let rings = hull.vertex_faces();
+    let offsets: Vec<Vector3<f64>> = hull.vertices.iter().map(|v| v - land.com).collect();
+    let mut regions: Vec<Option<Region>> = rings
+        .iter()
+        .zip(&offsets)
+        .map(|(ring, u)| Region::new(u.normalize(), ring, land))
+        .collect();
+    // Crossing from v into w needs |w − c| < |v − c|: nearest vertices first.
+    let mut order: Vec<usize> = (0..hull.vertices.len()).collect();
+    order.sort_by(|&a, &b| {
+        offsets[a]
+            .norm_squared()
+            .total_cmp(&offsets[b].norm_squared())
+            .then(a.cmp(&b))
+    });
+    let mut done = vec![false; hull.vertices.len()];
+    let mut arrivals = vec![0.0; hull.faces.len()];
+    let mut stalled: Vec<(Rest, f64)> = Vec::new();
+    let four_pi = 4.0 * std::f64::consts::PI;
+    for &v in &order {
+        let Some(region) = regions[v].take() else {
+            done[v] = true;
+            continue;
+        };
+        let mut pieces: Vec<(f64, f64, Label)> = Vec::new();
+        let m = region.corners.len();
+        for k in (0..m).filter(|&k| region.exit[k]) {
+            let (t0, t1) = (region.angles[k], region.angles[k + 1]);
+            if !(t0 < t1) {
+                continue;
+            }
+            let mut cuts = vec![t0, t1];
+            let normal = region.edge_normal(k);
+            // Top of the arc: where rolling about the edge changes side.
+            let top =
+                region.frame.u - normal * (normal.dot(&region.frame.u) / normal.norm_squared());
+            if let Some(top) = top.try_normalize(0.0) {
+                if top.dot(&region.frame.u) > 0.0 {
+                    cuts.push(region.unwrap_near(k, region.frame.angle(&top)));
+                }
+            }
+            // Changes of the destination in the neighbouring region this arc may cross into.
+            let w = neighbour_across(land, v, region.ring[k], region.ring[(k + 1) % m]);
+            if let Some(other) = w.filter(|&w| done[w]).and_then(|w| regions[w].as_ref()) {
+                if !other.equilibrium && !other.breaks.is_empty() {
+                    let (a, b) = (
+                        other.frame.angle(&region.corners[k]),
+                        other.frame.angle(&region.corners[(k + 1) % m]),
+                    );
+                    let (lo, hi) = (a.min(b), a.max(b));
+                    for &beta in other.breaks.iter().filter(|&&b| lo < b && b < hi) {
+                        let p = other.frame.on_circle(&normal, beta);
+                        cuts.push(region.unwrap_near(k, region.frame.angle(&p)));
+                    }
+                }
+            }
+            cuts.retain(|&t| t0 <= t && t <= t1);
+            cuts.sort_by(f64::total_cmp);
+            cuts.dedup();
+            for pair in cuts.windows(2) {
+                let (a, b) = (pair[0], pair[1]);
+                let q = region.interior_point(k, 0.5 * (a + b));
+                let label = Label::of(&land.descend(Start::Direction(q)));
+                let area = region.sector_area(k, a, b) / four_pi;
+                match label.arrival {
+                    Some(f) => arrivals[f.0] += area,
+                    None => match stalled.iter_mut().find(|s| s.0 == label.rest) {
+                        Some(s) => s.1 += area,
+                        None => stalled.push((label.rest, area)),
+                    },
+                }
+                match pieces.last_mut() {
+                    Some(last) if last.2 == label && last.1 == a => last.1 = b,
+                    _ => pieces.push((a, b, label)),
+                }
+            }
+        }
+        let mut region = region;
+        region.breaks = pieces.windows(2).map(|p| p[1].0).collect();
+        regions[v] = Some(region);
+        done[v] = true;
+    }
+    let p = PoseProbabilities::route(land, &arrivals, &stalled);
+    check_covered(&p, land.tolerances())?;
+    Ok(p)
+}
+
+/// The vertex across the hull edge from `v` that separates faces `f` and `g`.
+fn neighbour_across(land: &Landscape, v: usize, f: FaceId, g: FaceId) -> Option<usize> {
+    land.vertex_edges[v]
+        .iter()
+        .find(|&&(_, l, r)| (l == f && r == g) || (l == g && r == f))
+        .map(|&(w, _, _)| w)
+}
