@@ -28,6 +28,8 @@
 //! preceded by the Orientation-fixed Strategy and P(D(α_f), α_T). The final face is the source of
 //! the loop's largest arc.
 
+use std::fmt::Write as _;
+
 use petgraph::graph::{DiGraph, NodeIndex};
 use serde::Serialize;
 
@@ -516,6 +518,7 @@ pub fn verify_paper_plan(
             // The jaw angle in the current face's table frame, before the first push of a round.
             let mut jaw = psi0;
             let mut ok = true;
+            let mut path = format!("face {}", face.0);
             for (round, &theta) in tilts.iter().enumerate() {
                 let Some(pf) = push_of(face) else {
                     return (
@@ -558,8 +561,12 @@ pub fn verify_paper_plan(
                         }
                     }
                 }
+                let _ = write!(path, " [edge {edge}, tilt {theta:.4}]");
                 match tilt(land, face, edge, theta) {
-                    TiltOutcome::Stays => jaw = pf.flush_jaw_angle(edge),
+                    TiltOutcome::Stays => {
+                        jaw = pf.flush_jaw_angle(edge);
+                        path.push_str(" stays");
+                    }
                     TiltOutcome::Tie => {
                         return (
                             false,
@@ -573,6 +580,7 @@ pub fn verify_paper_plan(
                         (Some(f), Some(turn)) => {
                             face = f;
                             jaw = turn + std::f64::consts::PI;
+                            let _ = write!(path, " → face {} (turn {turn:.4})", f.0);
                         }
                         _ => {
                             return (
@@ -590,7 +598,7 @@ pub fn verify_paper_plan(
                 return (
                     false,
                     Some(format!(
-                        "start on face {} at jaw angle {psi0:.6} ends on face {} instead of {}",
+                        "start on face {} at jaw angle {psi0:.6} ends on face {} instead of {}: {path}",
                         start.face.0, face.0, final_face.0
                     )),
                 );

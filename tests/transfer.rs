@@ -1,0 +1,346 @@
+//! Integration tests of tipping and the transference graph: the paper's TABLE IV, loop and final
+//! face on its hexahedron (both centres of mass), symmetric parts for which the Theorem cannot
+//! hold, and properties of the exact α_T sweep on random polyhedra.
+
+use nalgebra::{Point3, Vector3};
+use proptest::prelude::*;
+use sensorless::hull::{convex_hull, FaceId, Polyhedron};
+use sensorless::mass::mass_properties;
+use sensorless::planar::{
+    lemma, lemma_with, paper_handedness, push_function, Handedness, LemmaReport, PushFunction,
+    DEFAULT_SAMPLES,
+};
+use sensorless::pose::rolling::Landscape;
+use sensorless::pose::{RestingFace, Stability};
+use sensorless::transfer::{sweep, theorem, transfer_graph, FaceAfterStrategy, TheoremFailure};
+use sensorless::Tolerances;
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+/// The reconstruction's face normals (../shared/reference/hexahedron.json), to name hull faces.
+const FACES: [(&str, [f64; 3]); 6] = [
+    ("S1", [0.0, 0.0, -1.0]),
+    ("S2", [0.0, -0.972088, 0.234618]),
+    ("S3", [0.884302, 0.224939, 0.409161]),
+    ("S4", [0.139874, 0.971088, 0.19345]),
+    ("S5", [-0.803988, 0.319302, 0.501646]),
+    ("S6", [0.020658, 0.001435, 0.999786]),
+];
+
+fn hexahedron_hull() -> Polyhedron {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/paper/hexahedron.obj");
+    let text = std::fs::read_to_string(path).expect("datasets/paper/hexahedron.obj");
+    let p: Vec<Point3<f64>> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            Point3::new(c[0], c[1], c[2])
+        })
+        .collect();
+    convex_hull(&p, &Tolerances::default()).unwrap()
+}
+
+fn label(hull: &Polyhedron, f: FaceId) -> &'static str {
+    let n = hull.face(f).normal;
+    FACES
+        .iter()
+        .find(|(_, m)| n.dot(&Vector3::from(*m)) > 0.9999)
+        .map(|x| x.0)
+        .unwrap()
+}
+
+struct Setup<'a> {
+    land: Landscape<'a>,
+    pushes: Vec<PushFunction>,
+    report: LemmaReport,
+}
+
+fn setup(hull: &Polyhedron, com: Point3<f64>, paper_sense: bool) -> Setup<'_> {
+    let tol = Tolerances::default();
+    let land = Landscape::new(hull, com, &tol);
+    let refs: Vec<&RestingFace> = land
+        .faces
+        .iter()
+        .filter(|f| f.stability == Stability::Stable)
+        .collect();
+    let report = if paper_sense {
+        let hand: Vec<Handedness> = paper_handedness(&refs, &Vector3::z(), &tol)
+            .into_iter()
+            .map(|h| h.unwrap())
+            .collect();
+        lemma_with(&refs, &hand, DEFAULT_SAMPLES, &tol).unwrap()
+    } else {
+        lemma(&refs, &tol).unwrap()
+    };
+    let pushes = refs
+        .iter()
+        .map(|f| push_function(&f.polygon, &tol).unwrap())
+        .collect();
+    Setup {
+        land,
+        pushes,
+        report,
+    }
+}
+
+fn faces_after<'a>(s: &'a Setup) -> Vec<FaceAfterStrategy<'a>> {
+    let stable: Vec<FaceId> = s
+        .land
+        .faces
+        .iter()
+        .filter(|f| f.stability == Stability::Stable)
+        .map(|f| f.face)
+        .collect();
+    s.report
+        .orientation_fixed_edges
+        .iter()
+        .map(|fe| {
+            let i = stable.iter().position(|f| f.0 == fe.face).unwrap();
+            // Where the simulation found one end edge it is the fixed edge, whatever the Lemma's
+            // prediction says (they differ where the paper's sufficient condition is not tight).
+            let fixed_edge = match fe.simulated.as_slice() {
+                [e] => *e,
+                _ => fe.edge,
+            };
+            FaceAfterStrategy {
+                face: FaceId(fe.face),
+                push: &s.pushes[i],
+                fixed_edge,
+            }
+        })
+        .collect()
+}
+
+/// (from, to, θ) of TABLE IV as arcs between TABLE I surface names.
+fn arcs_at_zero(hull: &Polyhedron, s: &Setup) -> Vec<(&'static str, &'static str, f64)> {
+    let faces = faces_after(s);
+    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0]);
+    assert!(g.undefined.is_none(), "{:?}", g.undefined);
+    let mut arcs: Vec<_> = g
+        .arcs
+        .iter()
+        .map(|a| (label(hull, a.from), label(hull, a.to), a.theta))
+        .collect();
+    arcs.sort_by(|a, b| a.0.cmp(b.0));
+    arcs
+}
+
+#[test]
+fn hexahedron_reproduces_table_iv_loop_and_final_face_with_vertex_average_com() {
+    let hull = hexahedron_hull();
+    let s = setup(&hull, Point3::new(5.395418, 2.286480, 2.004902), true);
+    let arcs = arcs_at_zero(&hull, &s);
+    // TABLE IV to within 0.0165 rad (hexahedron.md says 0.016; its own reconstruction value for
+    // S5→S6, 0.3164 in hexahedron.json, is 0.0164 from the table's 0.30), and the reconstruction's
+    // values (hexahedron.json, reconstruction.vertex_average.tip, 4 decimals) to 1e-3.
+    let reconstruction = [0.8509, 0.9567, 0.2461, 0.8864, 0.3164, 0.5818];
+    let table_iv = [
+        ("S1", "S2", 0.86),
+        ("S2", "S1", 0.96),
+        ("S3", "S4", 0.25),
+        ("S4", "S5", 0.88),
+        ("S5", "S6", 0.30),
+        ("S6", "S2", 0.58),
+    ];
+    for ((got, want), rec) in arcs.iter().zip(table_iv).zip(reconstruction) {
+        assert_eq!((got.0, got.1), (want.0, want.1));
+        assert!((got.2 - want.2).abs() <= 0.0165, "{got:?} vs {want:?}");
+        assert!(
+            (got.2 - rec).abs() <= 1e-3,
+            "{got:?} vs reconstruction {rec}"
+        );
+    }
+    // The six transference sequences end in the loop {S1, S2} = {S_b(3), S_b(4)}, and since
+    // θ(S1→S2) < θ(S2→S1) the part ends on S2 = S_b(4).
+    let faces = faces_after(&s);
+    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0]);
+    assert_eq!(g.loops.len(), 1);
+    let lp: Vec<&str> = g.loops[0].iter().map(|&f| label(&hull, f)).collect();
+    let mut sorted = lp.clone();
+    sorted.sort();
+    assert_eq!(sorted, ["S1", "S2"]);
+    let th = |a: &str| arcs.iter().find(|x| x.0 == a).unwrap().2;
+    assert!(th("S1") < th("S2"));
+}
+
+#[test]
+fn hexahedron_theorem_and_paper_plan_with_vertex_average_com() {
+    let hull = hexahedron_hull();
+    let s = setup(&hull, Point3::new(5.395418, 2.286480, 2.004902), true);
+    let faces = faces_after(&s);
+    let t = theorem(
+        &s.land,
+        &faces,
+        s.report.condition_a || s.report.condition_b,
+        "",
+        &s.report.strategy.pushes,
+        FRAC_PI_2,
+    );
+    assert!(t.holds, "{:?}", t.failed_condition);
+    // α_T = 0 lies in a satisfying interval, as the paper found by its discrete search.
+    assert!(t
+        .alpha_t_intervals
+        .iter()
+        .any(|iv| (iv[0] <= 0.0 && 0.0 < iv[1]) || (iv[0] <= TAU && TAU < iv[1])));
+    let plan = t.paper_plan.as_ref().unwrap();
+    // n + m − 2 = 6 + 2 − 2 tilts.
+    assert_eq!(plan.tilts, 6);
+    assert!(plan.verified, "{:?}", plan.counterexample);
+}
+
+#[test]
+fn hexahedron_with_uniform_density_centroid_ends_on_s1_at_alpha_t_zero() {
+    let hull = hexahedron_hull();
+    let s = setup(&hull, Point3::new(5.202278, 2.174022, 1.617908), true);
+    let arcs = arcs_at_zero(&hull, &s);
+    // hexahedron.json, reconstruction.solid_uniform_density.tip (4 decimals).
+    let want = [
+        ("S1", "S2", 0.931),
+        ("S2", "S1", 0.8766),
+        ("S3", "S4", 0.2397),
+        ("S4", "S1", 0.7989),
+        ("S5", "S2", 0.7082),
+        ("S6", "S2", 0.4664),
+    ];
+    for (got, w) in arcs.iter().zip(want) {
+        assert_eq!((got.0, got.1), (w.0, w.1));
+        assert!((got.2 - w.2).abs() <= 1e-3, "{got:?} vs {w:?}");
+    }
+    // One loop {S1, S2}, θ(S1→S2) > θ(S2→S1): the part stays on S1 = S_b(3).
+    let faces = faces_after(&s);
+    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0]);
+    assert_eq!(g.loops.len(), 1);
+    let top = g.loops[0]
+        .iter()
+        .map(|&f| g.arc_from(f).unwrap())
+        .max_by(|a, b| a.theta.total_cmp(&b.theta))
+        .unwrap();
+    assert_eq!(label(&hull, top.from), "S1");
+}
+
+fn box_hull(a: f64, b: f64, c: f64) -> Polyhedron {
+    let mut p = Vec::new();
+    for x in [0.0, a] {
+        for y in [0.0, b] {
+            for z in [0.0, c] {
+                p.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    convex_hull(&p, &Tolerances::default()).unwrap()
+}
+
+#[test]
+fn symmetric_boxes_fail_the_lemma_and_so_the_theorem() {
+    // A rectangle about its centre has two equal minimal φ_c (opposite corners): the minimum is
+    // never unique, so condition (a) fails, and likewise (b).
+    for (a, b, c) in [(1.0, 1.0, 1.0), (1.0, 2.0, 3.0), (1.0, 1.0, 2.0)] {
+        let hull = box_hull(a, b, c);
+        let s = setup(&hull, Point3::new(a / 2.0, b / 2.0, c / 2.0), false);
+        assert!(!s.report.condition_a && !s.report.condition_b);
+        let faces = faces_after(&s);
+        let t = theorem(
+            &s.land,
+            &faces,
+            false,
+            "minima not unique",
+            &s.report.strategy.pushes,
+            FRAC_PI_2,
+        );
+        assert!(!t.holds);
+        assert!(matches!(
+            t.failed_condition,
+            Some(TheoremFailure::Lemma { .. })
+        ));
+    }
+}
+
+fn random_hull(seed: &[f64]) -> (Polyhedron, Point3<f64>) {
+    let pts: Vec<Point3<f64>> = seed
+        .chunks_exact(3)
+        .map(|c| Point3::new(2.0 * c[0], 1.3 * c[1], 0.8 * c[2]))
+        .collect();
+    let hull = convex_hull(&pts, &Tolerances::default()).unwrap();
+    let tris: Vec<[u32; 3]> = hull
+        .faces
+        .iter()
+        .flat_map(|f| {
+            (1..f.vertices.len() - 1)
+                .map(|k| {
+                    [
+                        f.vertices[0] as u32,
+                        f.vertices[k] as u32,
+                        f.vertices[k + 1] as u32,
+                    ]
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let com = mass_properties(&hull.vertices, &tris)
+        .unwrap()
+        .center_of_mass;
+    (hull, com)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, .. ProptestConfig::default() })]
+
+    /// The sweep's intervals tile [0, 2π) exactly, and whenever the Theorem is reported to hold
+    /// the paper's plan verifies in simulation.
+    #[test]
+    fn sweep_tiles_the_circle_and_theorem_implies_verified_plan(
+        seed in prop::collection::vec(-1.0f64..1.0, 24..60)
+    ) {
+        let (hull, com) = random_hull(&seed);
+        let s = setup(&hull, com, false);
+        let faces = faces_after(&s);
+        let graphs = sweep(&s.land, &faces);
+        let total: f64 = graphs.iter().map(|g| g.interval[1] - g.interval[0]).sum();
+        prop_assert!((total - TAU).abs() < 1e-9, "widths add to {total}");
+        for w in graphs.windows(2) {
+            prop_assert!((w[0].interval[1] - w[1].interval[0]).abs() < 1e-12);
+        }
+        let t = theorem(
+            &s.land,
+            &faces,
+            s.report.condition_a || s.report.condition_b,
+            "",
+            &s.report.strategy.pushes,
+            FRAC_PI_2,
+        );
+        if t.holds && s.report.strategy.verified {
+            let plan = t.paper_plan.unwrap();
+            prop_assert!(plan.verified, "{:?}", plan.counterexample);
+        }
+    }
+}
+/// Non-vacuity of the property above: on seeded random parts the Theorem does hold for some, and
+/// every paper plan built on a verified Orientation-fixed Strategy verifies.
+#[test]
+fn theorem_holds_on_some_random_parts_and_their_plans_verify() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let mut holds = 0;
+    for _ in 0..12 {
+        let seed: Vec<f64> = (0..30).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let (hull, com) = random_hull(&seed);
+        let s = setup(&hull, com, false);
+        let faces = faces_after(&s);
+        let t = theorem(
+            &s.land,
+            &faces,
+            s.report.condition_a || s.report.condition_b,
+            "",
+            &s.report.strategy.pushes,
+            FRAC_PI_2,
+        );
+        if t.holds {
+            holds += 1;
+            let plan = t.paper_plan.as_ref().unwrap();
+            if s.report.strategy.verified {
+                assert!(plan.verified, "{:?}", plan.counterexample);
+            }
+        }
+    }
+    assert!(holds > 0, "the Theorem held on none of 12 random parts");
+}
