@@ -102,6 +102,17 @@ pub enum HullError {
         /// What went wrong.
         detail: String,
     },
+    /// The hull returned by parry is not convex (a face has a neighbour above its plane). This is a
+    /// numerical failure of the hull algorithm on this point set, not a property of the part.
+    #[error("convex hull is not convex: hull vertex {vertex} lies {above:.3e} above face {face}")]
+    NotConvex {
+        /// The face.
+        face: usize,
+        /// The offending vertex.
+        vertex: usize,
+        /// Its height above the face plane.
+        above: f64,
+    },
 }
 
 impl HullError {
@@ -112,6 +123,7 @@ impl HullError {
             HullError::Flat { .. } => "flat_hull",
             HullError::Parry(_) => "hull_failed",
             HullError::BadMerge { .. } => "hull_merge",
+            HullError::NotConvex { .. } => "hull_not_convex",
         }
     }
 }
@@ -470,7 +482,7 @@ fn merge_faces(
             }
         }
     }
-    let faces = faces
+    let faces: Vec<Face> = faces
         .into_iter()
         .enumerate()
         .map(|(i, (normal, offset, lv, lr, area))| Face {
@@ -482,6 +494,7 @@ fn merge_faces(
             area,
         })
         .collect();
+    check_locally_convex(&kept, &faces, dist_tol)?;
     Ok(Polyhedron {
         vertices: kept,
         faces,
@@ -489,6 +502,31 @@ fn merge_faces(
         n_triangles: n,
         volume,
     })
+}
+
+/// Every face's neighbours lie below its plane. A closed surface that is convex across every edge
+/// is convex, so this O(edges) check catches a non-convex hull (parry's quickhull can return one
+/// without an error on inputs with collinear corner points) before anything rests on it.
+fn check_locally_convex(
+    verts: &[Point3<f64>],
+    faces: &[Face],
+    dist_tol: f64,
+) -> Result<(), HullError> {
+    for f in faces {
+        for g in &f.neighbours {
+            for &v in &faces[g.0].vertices {
+                let above = f.normal.dot(&verts[v].coords) - f.offset;
+                if above > dist_tol {
+                    return Err(HullError::NotConvex {
+                        face: f.id.0,
+                        vertex: v,
+                        above,
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Drops loop vertices lying on the segment between their neighbours when both incident boundary
@@ -602,6 +640,37 @@ mod tests {
         assert_eq!(h.faces.len(), 6);
         assert!(h.faces.iter().all(|f| f.vertices.len() == 4));
         check_topology(&h);
+    }
+
+    #[test]
+    fn staircase_with_a_collinear_step_corner_has_seven_faces() {
+        // Profile (0,0) (45,0) (45,10) (30,10) (30,20) (15,20) (15,30) (0,30) in (x, z), extruded
+        // over y ∈ [0, 20]. Its hull in (x, z) is (0,0) (45,0) (45,10) (15,30) (0,30), with the
+        // corner (30,20) exactly on the slanted edge: 5 profile faces + 2 ends.
+        let prof = [
+            (0.0, 0.0),
+            (45.0, 0.0),
+            (45.0, 10.0),
+            (30.0, 10.0),
+            (30.0, 20.0),
+            (15.0, 20.0),
+            (15.0, 30.0),
+            (0.0, 30.0),
+        ];
+        let p: Vec<_> = prof
+            .iter()
+            .flat_map(|&(x, z)| [Point3::new(x, 0.0, z), Point3::new(x, 20.0, z)])
+            .collect();
+        let h = convex_hull(&p, &Tolerances::default()).unwrap();
+        assert_eq!(h.faces.len(), 7);
+        check_topology(&h);
+        let slant = h
+            .faces
+            .iter()
+            .find(|f| (f.normal - Vector3::new(2.0, 0.0, 3.0).normalize()).norm() < 1e-12)
+            .expect("slanted face with normal ∝ (2, 0, 3)");
+        // (30, ·, 20) lies on the slanted edge between the ends: collinear, dropped.
+        assert_eq!(slant.vertices.len(), 4);
     }
 
     #[test]
