@@ -51,7 +51,12 @@ fn every_real_mesh_is_analysed() {
         }
         // The hull contains every mesh vertex.
         let slack = 1e-9 * part.hull.diagonal;
-        if !part.mesh.vertices.iter().all(|v| part.hull.contains(v, slack)) {
+        if !part
+            .mesh
+            .vertices
+            .iter()
+            .all(|v| part.hull.contains(v, slack))
+        {
             failures.push(format!("{}: hull misses a mesh vertex", p.display()));
         }
         let a = analyze(&part);
@@ -59,5 +64,10 @@ fn every_real_mesh_is_analysed() {
             failures.push(format!("{}: no stable pose reported", p.display()));
         }
     }
-    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }
