@@ -126,10 +126,8 @@ mod tests {
             path: "p.stl".to_string(),
             status: Status::Ok,
             seconds: 0.5,
-            analysis: Some(
-                json!({"stable_poses": [{}, {}], "plan": {"status": "found",
-                "goal": {"face": 3}, "length": 4}}),
-            ),
+            analysis: Some(json!({"stable_poses": [{}, {}], "plan": {"status": "found",
+                "goal": {"face": 3}, "length": 4}})),
             error: None,
         };
         let cells = csv_cells(&row);

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc;
+use std::sync::{mpsc, Condvar, Mutex, PoisonError};
 use std::thread;
 use std::time::{Duration, Instant};
 
@@ -19,6 +19,11 @@ use crate::part::PartOptions;
 /// be caught like a panic), so parts get far more than the 2 MiB default; the memory is only
 /// reserved, not used, until a deep recursion needs it.
 const PART_STACK_BYTES: usize = 64 << 20;
+
+/// Rows per worker that may wait in the reorder buffer. A worker does not start part `i` until row
+/// `i − window` is out, so one slow part holds back at most `window` finished rows in memory
+/// instead of the whole rest of the library.
+const REORDER_WINDOW_PER_WORKER: usize = 32;
 
 /// What one part's analysis came to, before timing is attached.
 enum Outcome {
@@ -151,8 +156,9 @@ fn with_time_limit(
 /// Analyses `parts` on a pool of `jobs` threads and calls `emit` with their rows **in input
 /// order**, each as soon as it and every earlier row are done.
 ///
-/// Workers claim parts in input order from a shared counter, so rows finish roughly in order and
-/// the reorder buffer stays small. If `emit` fails, workers stop claiming parts, the rows in
+/// Workers claim parts in input order from a shared counter, so rows finish roughly in order, and
+/// a worker waits before starting a part more than a window ahead of the last row released, so
+/// the reorder buffer stays bounded. If `emit` fails, workers stop claiming parts, the rows in
 /// flight are discarded, and the error is returned.
 pub(super) fn run_in_order(
     parts: &[PathBuf],
@@ -173,6 +179,15 @@ pub(super) fn run_in_order(
         .build()?;
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
+    let window = REORDER_WINDOW_PER_WORKER * workers;
+    // Rows released so far, and the signal that it grew (or that the run stops).
+    let released = (Mutex::new(0usize), Condvar::new());
+    let wake_all = || {
+        let (count, cv) = &released;
+        // Taking the lock orders this wake-up after any worker's check of the condition.
+        drop(count.lock().unwrap_or_else(PoisonError::into_inner));
+        cv.notify_all();
+    };
     let (tx, rx) = mpsc::channel::<(usize, Row)>();
     let mut result = Ok(());
     // `in_place_scope` runs this closure on the calling thread, which becomes the reorder buffer
@@ -180,11 +195,22 @@ pub(super) fn run_in_order(
     pool.in_place_scope(|scope| {
         for _ in 0..workers {
             let tx = tx.clone();
-            let (next, stop) = (&next, &stop);
+            let (next, stop, released) = (&next, &stop, &released);
             scope.spawn(move |_| {
                 while !stop.load(Ordering::Relaxed) {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(path) = parts.get(i) else { break };
+                    // No deadlock: the part of the next row to release has a smaller index than
+                    // every waiting worker's and is never itself made to wait.
+                    let (count, cv) = released;
+                    let mut out = count.lock().unwrap_or_else(PoisonError::into_inner);
+                    while i >= *out + window && !stop.load(Ordering::Relaxed) {
+                        out = cv.wait(out).unwrap_or_else(PoisonError::into_inner);
+                    }
+                    drop(out);
+                    if stop.load(Ordering::Relaxed) {
+                        break;
+                    }
                     let row = run_part(path, options, analyzer, timeout);
                     if tx.send((i, row)).is_err() {
                         break;
@@ -201,6 +227,7 @@ pub(super) fn run_in_order(
                 continue;
             }
             pending.insert(i, row);
+            let before = wanted;
             while let Some(row) = pending.remove(&wanted) {
                 wanted += 1;
                 if let Err(e) = emit(row) {
@@ -209,7 +236,78 @@ pub(super) fn run_in_order(
                     break;
                 }
             }
+            if wanted > before {
+                *released.0.lock().unwrap_or_else(PoisonError::into_inner) = wanted;
+                released.1.notify_all();
+            }
+            if result.is_err() {
+                wake_all();
+            }
         }
     });
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Arc;
+
+    /// Parts named by their index; the analyzer never reads them.
+    fn parts(n: usize) -> Vec<PathBuf> {
+        (0..n)
+            .map(|i| PathBuf::from(format!("/nonexistent/{i}.obj")))
+            .collect()
+    }
+
+    fn index(path: &Path) -> usize {
+        path.file_stem().unwrap().to_str().unwrap().parse().unwrap()
+    }
+
+    #[test]
+    fn a_slow_first_part_holds_back_at_most_a_window_of_rows() {
+        let first_done = Arc::new(AtomicBool::new(false));
+        let furthest_started = Arc::new(AtomicUsize::new(0));
+        let (done, furthest) = (first_done.clone(), furthest_started.clone());
+        let analyzer: Analyzer = Arc::new(move |path, _| {
+            let i = index(path);
+            if i == 0 {
+                std::thread::sleep(Duration::from_millis(300));
+                done.store(true, Ordering::SeqCst);
+            } else if !done.load(Ordering::SeqCst) {
+                furthest.fetch_max(i, Ordering::SeqCst);
+            }
+            Ok(Value::from(i))
+        });
+        let parts = parts(500);
+        let mut seen = Vec::new();
+        run_in_order(&parts, &PartOptions::default(), &analyzer, 2, None, |row| {
+            seen.push(row.analysis.and_then(|v| v.as_u64()).unwrap() as usize);
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(seen, (0..500).collect::<Vec<_>>());
+        let window = REORDER_WINDOW_PER_WORKER * 2;
+        let furthest = furthest_started.load(Ordering::SeqCst);
+        // The other worker ran ahead, but not past the window.
+        assert!(furthest > 0 && furthest < window, "{furthest}");
+    }
+
+    #[test]
+    fn a_failing_sink_stops_the_run() {
+        let analyzer: Analyzer = Arc::new(|path, _| Ok(Value::from(index(path))));
+        let parts = parts(1000);
+        let mut emitted = 0;
+        let e = run_in_order(&parts, &PartOptions::default(), &analyzer, 2, None, |_| {
+            emitted += 1;
+            if emitted == 10 {
+                Err(BatchError::Options("sink full".to_string()))
+            } else {
+                Ok(())
+            }
+        })
+        .unwrap_err();
+        assert!(matches!(e, BatchError::Options(_)));
+        assert_eq!(emitted, 10);
+    }
 }
