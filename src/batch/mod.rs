@@ -28,8 +28,8 @@
 //! order and a reorder buffer releases a row once every earlier row is out. Each part is analysed
 //! by one thread with no shared state, so the rows of a run with `--jobs 1` and with `--jobs 8` are
 //! identical except for the `seconds` timing field. A run resumed after an interruption, and the
-//! [`merge`] of all shards of a run, both equal the uninterrupted unsharded run (again up to
-//! `seconds`), because all three list the same rows sorted by path.
+//! [merge](MergedRows) of all shards of a run, both equal the uninterrupted unsharded run (again
+//! up to `seconds`), because all three list the same rows sorted by path.
 //!
 //! # Time limits
 //!
