@@ -4,6 +4,7 @@
 # Reports the median wall time, parts per second and the 2-vs-1 scaling ratio.
 #
 # Usage: benches/throughput.sh [RUNS]
+#        SENSORLESS_BIN=path/to/sensorless benches/throughput.sh   # time that binary, no build
 #
 # Wall time is measured around the whole process (start-up, discovery, analysis, writing rows), as
 # a user sees it. hyperfine is not assumed; the runs are repeated here and the median taken, which
@@ -18,8 +19,11 @@ if [ -d ../shared/datasets/real ]; then
   inputs+=(../shared/datasets/real)
 fi
 
-cargo build --release --quiet
-bin=target/release/sensorless
+bin="${SENSORLESS_BIN:-}"
+if [ -z "$bin" ]; then
+  cargo build --release --quiet
+  bin=target/release/sensorless
+fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
