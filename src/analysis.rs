@@ -14,11 +14,38 @@ use serde::Serialize;
 use crate::hull::FaceId;
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
-use crate::pose::Stability;
+use crate::planar::{
+    lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
+    SqueezeReport,
+};
+use crate::pose::gauss_map::gauss_map_probabilities;
+use crate::pose::perturbed::{perturbed, Estimator};
+use crate::pose::rolling::Landscape;
+use crate::pose::solid_angle::solid_angle_probabilities;
+use crate::pose::{PoseProbabilities, RestingFace, Stability};
 use crate::tip::tip_edges;
+use crate::transfer::{theorem as transfer_theorem, FaceAfterStrategy, TheoremReport};
 
 /// Version of the JSON schema of [`Analysis`] and [`ErrorDocument`].
 pub const SCHEMA_VERSION: u32 = 1;
+
+/// What `analyze` computes beyond the fixed stages.
+#[derive(Debug, Clone)]
+pub struct AnalyzeOptions {
+    /// Perturbed-COM probabilities: σ relative to the hull diagonal, samples, seed.
+    pub perturb: Option<(f64, usize, u64)>,
+    /// Largest tilt the device can make (radians), for the paper's plan. Default π/2.
+    pub max_tilt: f64,
+}
+
+impl Default for AnalyzeOptions {
+    fn default() -> Self {
+        AnalyzeOptions {
+            perturb: None,
+            max_tilt: std::f64::consts::FRAC_PI_2,
+        }
+    }
+}
 
 /// The whole analysis of one part.
 #[derive(Debug, Clone, Serialize)]
@@ -33,10 +60,38 @@ pub struct Analysis {
     pub hull: HullInfo,
     /// Stable (and marginal) resting faces, by decreasing solid-angle probability.
     pub stable_poses: Vec<PoseInfo>,
+    /// Shares of the probability that no face receives (rolling ends marginal or cycles).
+    pub probabilities: ProbabilitySummary,
     /// Tipping data for every edge of every stable face.
     pub tipping: Vec<TippingInfo>,
+    /// The paper's Lemma and Orientation-fixed Strategy (null when a face's push function failed).
+    pub lemma: Option<LemmaReport>,
+    /// The paper's Theorem over the exact α_T sweep, with its plan.
+    pub theorem: Option<TheoremReport>,
     /// Non-fatal findings.
     pub warnings: Vec<String>,
+}
+
+/// Probability mass not given to any face, per estimator.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProbabilitySummary {
+    /// Solid-angle estimator: undecided share.
+    pub solid_angle_undecided: Option<f64>,
+    /// Gauss-map estimator: undecided share.
+    pub gauss_map_undecided: Option<f64>,
+    /// Faces whose share went undecided (either estimator).
+    pub undecided_faces: Vec<FaceId>,
+    /// Perturbed-COM averages, when asked for.
+    pub perturbed: Option<serde_json::Value>,
+}
+
+/// Per-face probabilities.
+#[derive(Debug, Clone, Serialize)]
+pub struct FaceProbability {
+    /// Solid-angle quasi-static estimator (Goldberg, Mirtich et al. 1999).
+    pub solid_angle: Option<f64>,
+    /// Gauss-map quasi-static estimator (Baktash et al. 2025).
+    pub gauss_map: Option<f64>,
 }
 
 /// Tipping about each edge of one stable face.
@@ -129,7 +184,7 @@ pub struct PoseInfo {
     /// Outward normal, part frame.
     pub normal: [f64; 3],
     /// Probabilities of coming to rest on this face.
-    pub probability: Option<serde_json::Value>,
+    pub probability: FaceProbability,
     /// Height of the centre of mass.
     pub com_height: f64,
     /// Distance from the projected centre of mass to the nearest edge.
@@ -141,6 +196,10 @@ pub struct PoseInfo {
     /// Face polygon in its table frame, counter-clockwise seen from above, origin at the projected
     /// centre of mass.
     pub polygon: Vec<[f64; 2]>,
+    /// Flat-jaw push function and the paper's φ angles (null for a marginal face or on failure).
+    pub push: Option<PushReport>,
+    /// Parallel-jaw squeeze function.
+    pub squeeze: Option<SqueezeReport>,
 }
 
 /// The document written instead of an [`Analysis`] when a part is rejected.
@@ -186,30 +245,148 @@ impl ErrorDocument {
     }
 }
 
-/// Reads and analyses the part at `path`.
+/// Reads and analyses the part at `path` with default [`AnalyzeOptions`].
 pub fn analyze_file(path: &Path, options: &PartOptions) -> Result<Analysis, PartError> {
     let part = Part::load(path, options)?;
     Ok(analyze(&part))
 }
 
-/// Analyses a loaded part.
+/// Analyses a loaded part with default [`AnalyzeOptions`].
 pub fn analyze(part: &Part) -> Analysis {
+    analyze_with(part, &AnalyzeOptions::default())
+}
+
+/// The stable faces' push functions, the Lemma and the faces as the transference stage sees them
+/// (Orientation-fixed Edge = the simulated end edge where the simulation found one).
+pub struct Mechanics {
+    /// Stable faces, by face id.
+    pub stable: Vec<FaceId>,
+    /// Their push functions (same order).
+    pub pushes: Vec<PushFunction>,
+    /// The Lemma report.
+    pub lemma: LemmaReport,
+}
+
+impl Mechanics {
+    /// Push functions and the Lemma for the stable faces of `land`.
+    pub fn new(land: &Landscape) -> Result<Mechanics, PlanarError> {
+        let tol = land.tolerances();
+        let refs: Vec<&RestingFace> = land
+            .faces
+            .iter()
+            .filter(|f| f.stability == Stability::Stable)
+            .collect();
+        let pushes = refs
+            .iter()
+            .map(|f| push_function(&f.polygon, tol))
+            .collect::<Result<Vec<_>, _>>()?;
+        let lemma = lemma(&refs, tol)?;
+        Ok(Mechanics {
+            stable: refs.iter().map(|f| f.face).collect(),
+            pushes,
+            lemma,
+        })
+    }
+
+    /// The faces after the Orientation-fixed Strategy, for [`crate::transfer`].
+    pub fn faces_after(&self) -> Vec<FaceAfterStrategy<'_>> {
+        self.lemma
+            .orientation_fixed_edges
+            .iter()
+            .filter_map(|fe| {
+                let i = self.stable.iter().position(|f| f.0 == fe.face)?;
+                // Where the paper's sufficient condition is not tight the simulation's end edge
+                // differs from the prediction; the simulated one is what the pushes really give.
+                let fixed_edge = match fe.simulated.as_slice() {
+                    [e] => *e,
+                    _ => fe.edge,
+                };
+                Some(FaceAfterStrategy {
+                    face: FaceId(fe.face),
+                    push: &self.pushes[i],
+                    fixed_edge,
+                })
+            })
+            .collect()
+    }
+
+    /// Whether the Lemma's conditions hold, and if not why.
+    pub fn lemma_holds(&self) -> (bool, String) {
+        let l = &self.lemma;
+        let holds = l.condition_a || l.condition_b;
+        let reason = match l.failed.first() {
+            Some(f) => format!(
+                "condition ({}) fails on face {}: {} ({:.6} vs {:.6}){}",
+                f.condition,
+                f.face,
+                f.kind,
+                f.lhs,
+                f.rhs,
+                if l.failed.len() > 1 {
+                    format!(", and {} more", l.failed.len() - 1)
+                } else {
+                    String::new()
+                }
+            ),
+            None => String::new(),
+        };
+        (holds, reason)
+    }
+}
+
+/// Analyses a loaded part.
+pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
     let land = part.landscape();
     let m = &part.mass;
     let mut warnings = part.mesh.warnings.clone();
+    let tol = &part.tolerances;
+    let solid = solid_angle_probabilities(&land);
+    let gauss = gauss_map_probabilities(&land);
+    for (name, r) in [("solid-angle", &solid), ("Gauss-map", &gauss)] {
+        if let Err(e) = r {
+            warnings.push(format!("{name} probabilities not computed: {e}"));
+        }
+    }
+    let prob =
+        |r: &Result<PoseProbabilities, _>, f: FaceId| r.as_ref().ok().map(|p| p.per_face[f.0]);
     let mut stable_poses: Vec<PoseInfo> = land
         .faces
         .iter()
         .filter(|rf| rf.stability != Stability::Unstable)
-        .map(|rf| PoseInfo {
-            face: rf.face,
-            normal: rf.normal.into(),
-            probability: None,
-            com_height: rf.com_height,
-            stability_margin: rf.stability_margin(),
-            min_tip_angle: rf.min_tip_angle(),
-            marginal: rf.stability == Stability::Marginal,
-            polygon: rf.polygon.iter().map(|p| [p.x, p.y]).collect(),
+        .map(|rf| {
+            let mech = if rf.stability == Stability::Stable {
+                match PoseMechanics::new(rf, tol) {
+                    Ok(m) => Some(m),
+                    Err(e) => {
+                        warnings.push(format!(
+                            "face {}: push/squeeze functions not computed: {e}",
+                            rf.face.0
+                        ));
+                        None
+                    }
+                }
+            } else {
+                None
+            };
+            let (push, squeeze) = match mech {
+                Some(m) => (Some(m.push), Some(m.squeeze)),
+                None => (None, None),
+            };
+            PoseInfo {
+                face: rf.face,
+                normal: rf.normal.into(),
+                probability: FaceProbability {
+                    solid_angle: prob(&solid, rf.face),
+                    gauss_map: prob(&gauss, rf.face),
+                },
+                com_height: rf.com_height,
+                stability_margin: rf.stability_margin(),
+                min_tip_angle: rf.min_tip_angle(),
+                marginal: rf.stability == Stability::Marginal,
+                polygon: rf.polygon.iter().map(|p| [p.x, p.y]).collect(),
+                push,
+                squeeze,
+            }
         })
         .collect();
     for p in stable_poses.iter().filter(|p| p.marginal) {
@@ -218,7 +395,62 @@ pub fn analyze(part: &Part) -> Analysis {
             p.face.0, p.stability_margin
         ));
     }
-    stable_poses.sort_by_key(|p| p.face);
+    // By decreasing solid-angle probability; face id breaks exact ties so the order is stable.
+    stable_poses.sort_by(|a, b| {
+        let pa = a.probability.solid_angle.unwrap_or(-1.0);
+        let pb = b.probability.solid_angle.unwrap_or(-1.0);
+        pb.total_cmp(&pa).then(a.face.cmp(&b.face))
+    });
+    let mut undecided_faces: Vec<FaceId> = [&solid, &gauss]
+        .iter()
+        .filter_map(|r| r.as_ref().ok())
+        .flat_map(|p| p.undecided_faces.iter().copied())
+        .collect();
+    undecided_faces.sort();
+    undecided_faces.dedup();
+    let perturbed = options.perturb.map(|(sigma, samples, seed)| {
+        let one = |est| match perturbed(
+            &part.hull,
+            part.mass.center_of_mass,
+            tol,
+            est,
+            sigma,
+            samples,
+            seed,
+        ) {
+            Ok(p) => serde_json::to_value(p).unwrap_or(serde_json::Value::Null),
+            Err(e) => serde_json::json!({ "error": e.to_string() }),
+        };
+        serde_json::json!({
+            "solid_angle": one(Estimator::SolidAngle),
+            "gauss_map": one(Estimator::GaussMap),
+        })
+    });
+    let probabilities = ProbabilitySummary {
+        solid_angle_undecided: solid.as_ref().ok().map(|p| p.undecided),
+        gauss_map_undecided: gauss.as_ref().ok().map(|p| p.undecided),
+        undecided_faces,
+        perturbed,
+    };
+    let (lemma, theorem) = match Mechanics::new(&land) {
+        Ok(m) => {
+            let (holds, reason) = m.lemma_holds();
+            let faces = m.faces_after();
+            let t = transfer_theorem(
+                &land,
+                &faces,
+                holds,
+                &reason,
+                &m.lemma.strategy.pushes,
+                options.max_tilt,
+            );
+            (Some(m.lemma), Some(t))
+        }
+        Err(e) => {
+            warnings.push(format!("Lemma and Theorem not evaluated: {e}"));
+            (None, None)
+        }
+    };
     let tipping = land
         .faces
         .iter()
@@ -270,7 +502,10 @@ pub fn analyze(part: &Part) -> Analysis {
             volume: part.hull.volume,
         },
         stable_poses,
+        probabilities,
         tipping,
+        lemma,
+        theorem,
         warnings,
     }
 }
