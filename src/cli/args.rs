@@ -27,6 +27,10 @@ pub enum Command {
     Analyze(AnalyzeArgs),
     /// Write the bundled shapes with known answers into DIR/bundled (bit-for-bit reproducible).
     Generate(GenerateArgs),
+    /// The Stable-state Transference Graph G_S(α_T) as text, Graphviz DOT or JSON.
+    Graph(GraphArgs),
+    /// Goldberg's shortest push and squeeze plans for one convex polygon (file of `x y` lines).
+    Plan2d(Plan2dArgs),
     /// Analyse every mesh under some folders in parallel: one JSONL row per part, a summary.
     Batch(BatchArgs),
     /// Join batch outputs (e.g. of shards) into one file sorted by path, and print the summary.
@@ -38,6 +42,33 @@ pub struct AnalyzeArgs {
     #[command(flatten)]
     pub part: PartArgs,
     /// Emit one JSON document (schema in docs/schema.md) instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct GraphArgs {
+    #[command(flatten)]
+    pub part: PartArgs,
+    /// α_T in radians (default: the Theorem's choice, else 0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub alpha_t: Option<f64>,
+    /// Graphviz DOT output.
+    #[arg(long)]
+    pub dot: bool,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct Plan2dArgs {
+    /// Polygon file: one vertex `x y` per line (`#` comments).
+    pub polygon: PathBuf,
+    /// Centre of mass X,Y (default: the polygon's area centroid).
+    #[arg(long, allow_hyphen_values = true)]
+    pub center: Option<String>,
+    /// JSON output.
     #[arg(long)]
     pub json: bool,
 }

@@ -16,6 +16,8 @@ use sensorless::analysis::{analyze_file, ErrorDocument};
 use sensorless::batch::{run_batch, BatchSummary, CsvWriter, JsonlWriter, MergedRows, OpenMode};
 
 mod args;
+mod graph;
+mod plan2d;
 
 use args::{BatchArgs, Cli, Command, MergeArgs};
 
@@ -67,6 +69,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             println!("wrote {} files into {}", written.len(), dir.display());
             Ok(ExitCode::SUCCESS)
         }
+        Command::Graph(g) => graph::run(&g),
+        Command::Plan2d(p) => plan2d::run(&p),
         Command::Batch(b) => batch(&b),
         Command::Merge(m) => merge(&m),
     }
