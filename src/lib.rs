@@ -21,6 +21,7 @@
 //! | [`tip`] | transitional angles, tilt limits, where a tipped part lands (Eq. 2) |
 //! | [`transfer`] | the transference graph G_S(α_T), the Theorem, the paper's strategy |
 //! | [`part`] | one part taken from a file through the geometric stages |
+//! | [`plan`] | shortest sensorless plans: belief search, symmetry group, verification |
 //! | [`margin`] | robustness margins of plans and criteria: linearised conic programs (Clarabel), Monte Carlo check |
 //! | [`analysis`] | the `analyze` document (JSON schema v1) |
 //! | [`batch`] | batch classification of part libraries: parallel runs, JSONL/CSV rows, summary |
@@ -36,6 +37,7 @@ pub mod margin;
 pub mod mass;
 pub mod mesh;
 pub mod part;
+pub mod plan;
 pub mod planar;
 pub mod pose;
 pub mod report;

@@ -1,0 +1,529 @@
+//! Shortest sensorless plans: the fewest pushes and tilts that bring a part from *any* resting
+//! pose into one known pose (or one pose up to the part's symmetry), found by search in the space
+//! of beliefs, then verified by replay.
+//!
+//! The paper (*A New Practical Strategy to Localize a 3D Object without Sensors*, §II) builds one
+//! particular plan: the Orientation-fixed Strategy (repeated pushes, §II.A) followed by rotations
+//! about the jaw-aligned edge along a loop of its transference graph G_S (§II.B). Its Theorem
+//! gives sufficient conditions. Here we search instead for a **shortest** plan over the same
+//! actions, in the style of Goldberg 1993 (*Orienting polygonal parts without sensors*: a
+//! breadth-first search over sets of orientations) and Berretty, Overmars and van der Stappen
+//! 2002 (*Orienting polyhedral parts by pushing*), which shows that a polyhedron with n stable
+//! poses can always be oriented by O(n) pushes in their model.
+//!
+//! # Model and conventions
+//! * A **state** is a stable face resting on the table with one of its edges flush with the jaw
+//!   ([`model`]); after a tip that rolls on, a stable face with a known continuous turn. The
+//!   part's initial pose is unknown (face and turn), so the plan opens with a push from any jaw
+//!   angle, after which the **belief** is every (stable face, stable edge of its push function).
+//! * **Push P(α)**: the jaw turns by α about the vertical, **relative to its current normal,
+//!   positive counter-clockwise seen from above**, then pushes until an edge ends flush
+//!   ([`crate::planar`], Mason's rule). α is reported in (−π, π] radians.
+//! * **Tilt T(θ)**: the part is rotated by θ ∈ (0, `max_tilt`] **about the ground edge along the
+//!   jaw, lifting the resting face**, and released ([`crate::tip`], the paper's Eq. 2). Radians.
+//! * Each reported step carries the open **interval** of parameters with the same effect on every
+//!   state (push intervals unwrapped around α, so they may extend past ±π). The parameter is the
+//!   interval's centre and never within [`Tolerances::angle`](crate::Tolerances) of its ends, so no
+//!   step of a plan is a tie. The initial push has α = 0 and interval [−π, π] (any angle).
+//!
+//! # Search
+//! [`search::shortest`] (uniform-cost; breadth-first with unit costs) over canonical beliefs,
+//! with the part's rotational symmetry group ([`symmetry`]) quotiented out: for a symmetric part
+//! the goal is a single state **up to symmetry** ([`Goal::UniqueUpToSymmetry`]), since poses
+//! related by a symmetry can never be told apart. Among plans of least cost the one whose
+//! narrowest interval is widest is returned. An exhausted reachable belief space is a proof, in
+//! this model, that no plan exists ([`PlanStatus::NotOrientable`]); a search stopped by its
+//! budget says [`PlanStatus::BudgetExhausted`], never "impossible".
+//!
+//! **Growth.** The belief space is bounded by 2^N for N states (Σ over stable faces of their
+//! edge counts, plus rolled states), but only beliefs reachable from the initial one are created.
+//! Measured with the defaults on boxes and random convex polyhedra (see `tests/plan.rs` and the
+//! report of the issue): a handful of stable faces expand tens of beliefs, the paper's hexahedron
+//! (6 faces, 24 states) a few hundred; the count grows roughly with the number of distinct beliefs
+//! one action can produce, about (stable faces × edges)² per layer, so the default budget of
+//! 100 000 beliefs leaves ample room for real parts with a few dozen stable faces.
+//!
+//! # Verification
+//! Every found plan is replayed ([`verify`]) from every initial state and from 3600 continuous
+//! initial jaw angles per stable face, through the push functions and [`crate::tip::tilt`]
+//! directly; [`PlanResult::verified`] is that result.
+//!
+//! Files: `model.rs` (states and actions), `search.rs` (generic search), `symmetry.rs`
+//! (rotation group), `verify.rs` (replay), `error.rs`.
+
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+mod error;
+pub mod model;
+pub mod search;
+pub mod symmetry;
+pub mod verify;
+
+pub use error::PlanError;
+pub use model::{Action, PlanModel, State, StateId, StateKind};
+pub use search::{shortest, shortest_guided, BeliefModel, Budget, Choice, PairBounds, SearchStatus};
+pub use symmetry::{symmetry_group, Symmetry, SymmetryGroup};
+pub use verify::{verify_plan, Verification};
+
+use crate::hull::FaceId;
+use crate::pose::rolling::Landscape;
+
+/// Which actions a plan may use after its initial push.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ActionSet {
+    /// Flat-jaw pushes P(α). Default: on.
+    pub push: bool,
+    /// Tilts T(θ) about the jaw-aligned edge. Default: on.
+    pub tilt: bool,
+}
+
+impl Default for ActionSet {
+    fn default() -> Self {
+        ActionSet {
+            push: true,
+            tilt: true,
+        }
+    }
+}
+
+/// Integer cost per action kind (positive). Integers make "equally short" exact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Costs {
+    /// Cost of one push. Default: 1.
+    pub push: u32,
+    /// Cost of one tilt. Default: 1.
+    pub tilt: u32,
+}
+
+impl Default for Costs {
+    fn default() -> Self {
+        Costs { push: 1, tilt: 1 }
+    }
+}
+
+/// Planner settings. Build with [`PlanOptions::default`] and the builder methods; checked once by
+/// [`PlanOptions::validate`] (called by [`shortest_plan`]).
+///
+/// | field | default | range |
+/// |---|---|---|
+/// | `max_tilt` | π/2 (90°) | (0, π]: the device's largest tilt about the jaw edge |
+/// | `actions` | push and tilt | at least one kind |
+/// | `costs` | 1 each | ≥ 1 |
+/// | `budget_beliefs` | 100 000 | ≥ 1 beliefs expanded |
+/// | `budget_seconds` | 10 | > 0 s of wall time for the search |
+/// | `dense_samples` | 3600 | ≥ 1 continuous initial jaw angles per stable face in verification |
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlanOptions {
+    /// Largest tilt the device can apply, radians.
+    pub max_tilt: f64,
+    /// Actions allowed after the initial push.
+    pub actions: ActionSet,
+    /// Cost per action kind.
+    pub costs: Costs,
+    /// Largest number of beliefs the search may expand.
+    pub budget_beliefs: usize,
+    /// Wall-time limit of the search, seconds.
+    pub budget_seconds: f64,
+    /// Continuous initial jaw angles per stable face replayed by the verification.
+    pub dense_samples: usize,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions {
+            max_tilt: std::f64::consts::FRAC_PI_2,
+            actions: ActionSet::default(),
+            costs: Costs::default(),
+            budget_beliefs: 100_000,
+            budget_seconds: 10.0,
+            dense_samples: 3600,
+        }
+    }
+}
+
+impl PlanOptions {
+    /// Sets the largest tilt (radians).
+    pub fn max_tilt(mut self, radians: f64) -> Self {
+        self.max_tilt = radians;
+        self
+    }
+    /// Allows or forbids pushes after the initial one.
+    pub fn push(mut self, on: bool) -> Self {
+        self.actions.push = on;
+        self
+    }
+    /// Allows or forbids tilts.
+    pub fn tilt(mut self, on: bool) -> Self {
+        self.actions.tilt = on;
+        self
+    }
+    /// Sets the cost of each action kind.
+    pub fn costs(mut self, push: u32, tilt: u32) -> Self {
+        self.costs = Costs { push, tilt };
+        self
+    }
+    /// Sets the budget of beliefs expanded.
+    pub fn budget_beliefs(mut self, n: usize) -> Self {
+        self.budget_beliefs = n;
+        self
+    }
+    /// Sets the wall-time budget (seconds).
+    pub fn budget_seconds(mut self, s: f64) -> Self {
+        self.budget_seconds = s;
+        self
+    }
+    /// Sets the dense samples per face of the verification.
+    pub fn dense_samples(mut self, n: usize) -> Self {
+        self.dense_samples = n;
+        self
+    }
+
+    /// Checks every field against its documented range.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let bad = |option, detail: String| Err(PlanError::InvalidOption { option, detail });
+        if !(self.max_tilt > 0.0 && self.max_tilt <= std::f64::consts::PI) {
+            return bad("max_tilt", format!("{} is not in (0, π]", self.max_tilt));
+        }
+        if !self.actions.push && !self.actions.tilt {
+            return bad("actions", "no action kind is enabled".into());
+        }
+        if self.costs.push == 0 || self.costs.tilt == 0 {
+            return bad("costs", format!("{:?}: costs must be ≥ 1", self.costs));
+        }
+        if self.budget_beliefs == 0 {
+            return bad("budget_beliefs", "must be ≥ 1".into());
+        }
+        if !(self.budget_seconds > 0.0 && self.budget_seconds.is_finite()) {
+            return bad(
+                "budget_seconds",
+                format!("{} is not > 0", self.budget_seconds),
+            );
+        }
+        if self.dense_samples == 0 {
+            return bad("dense_samples", "must be ≥ 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// How a plan search ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanStatus {
+    /// A shortest plan was found.
+    Found,
+    /// Every reachable belief was explored: no plan exists in this model.
+    NotOrientable,
+    /// The budget ran out first; nothing is known about existence.
+    BudgetExhausted,
+}
+
+/// What "one known pose" means for this part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Goal {
+    /// A single state (the part has no rotational symmetry).
+    Unique,
+    /// A single state up to the part's rotational symmetry group.
+    UniqueUpToSymmetry,
+}
+
+/// Kind of a plan step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepKind {
+    /// Flat-jaw push after turning the jaw by `angle`.
+    Push,
+    /// Tilt by `angle` about the jaw-aligned edge.
+    Tilt,
+}
+
+/// One step of a plan (angles in radians, see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Step {
+    /// Push or tilt.
+    pub action: StepKind,
+    /// Jaw rotation α (push) or tilt θ (tilt).
+    pub angle: f64,
+    /// Interval [lo, hi] of parameters with the same effect.
+    pub interval: [f64; 2],
+}
+
+impl From<&Action> for Step {
+    fn from(a: &Action) -> Self {
+        Step {
+            action: match a {
+                Action::Push { .. } => StepKind::Push,
+                Action::Tilt { .. } => StepKind::Tilt,
+            },
+            angle: a.angle(),
+            interval: a.interval(),
+        }
+    }
+}
+
+/// The pose a plan ends in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct FinalState {
+    /// Hull face resting on the table.
+    pub face: FaceId,
+    /// Edge of its table-frame polygon flush with the jaw.
+    pub edge: usize,
+}
+
+/// The answer of [`shortest_plan`], serialisable as the JSON of the issue.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanResult {
+    /// How the search ended.
+    pub status: PlanStatus,
+    /// Unique, or unique up to symmetry.
+    pub goal: Goal,
+    /// Order of the part's rotational symmetry group about its centre of mass.
+    pub symmetry_order: usize,
+    /// The plan, initial push first (empty unless found).
+    pub steps: Vec<Step>,
+    /// The pose the plan ends in (one representative when up to symmetry).
+    #[serde(rename = "final")]
+    pub final_state: Option<FinalState>,
+    /// Number of steps, initial push included (None unless found).
+    pub length: Option<usize>,
+    /// Total cost of the steps after the initial push (None unless found).
+    pub cost: Option<u64>,
+    /// Whether the replay of [`verify_plan`] confirmed the plan (false unless found).
+    pub verified: bool,
+    /// Length of the paper's strategy for this part, filled in by the caller.
+    pub paper_length: Option<usize>,
+    /// Why no plan exists (for `not_orientable`) or what the budget stopped (for
+    /// `budget_exhausted`).
+    pub reason: Option<String>,
+    /// Beliefs expanded by the search.
+    pub beliefs_expanded: usize,
+    /// Distinct beliefs reached by the search.
+    pub beliefs_reached: usize,
+    /// Number of stable faces.
+    pub stable_faces: usize,
+    /// States in the belief after the initial push (orbit representatives).
+    pub initial_states: usize,
+    /// Details of the verification (None unless found).
+    pub verification: Option<Verification>,
+}
+
+/// Finds a shortest sensorless plan for the part in `land`, and verifies it.
+///
+/// Arguments: the part's rolling landscape ([`crate::part::Part::landscape`]) and the options.
+///
+/// Returns: a [`PlanResult`] whose `status` says found / not orientable / budget exhausted.
+/// Errors only for invalid options or a part the planner cannot model ([`PlanError`]).
+///
+/// Complexity: see the module doc; one [`crate::tip::tip_edge`] per (stable face, edge), the
+/// symmetry group, the search, and the verification.
+///
+/// # Example
+/// ```
+/// use nalgebra::Point3;
+/// use sensorless::hull::convex_hull;
+/// use sensorless::plan::{shortest_plan, Goal, PlanOptions, PlanStatus};
+/// use sensorless::pose::rolling::Landscape;
+/// use sensorless::Tolerances;
+/// let mut p = Vec::new();
+/// for x in [0.0, 1.0] { for y in [0.0, 1.0] { for z in [0.0, 1.0] { p.push(Point3::new(x, y, z)); } } }
+/// let tol = Tolerances::default();
+/// let hull = convex_hull(&p, &tol).unwrap();
+/// let land = Landscape::new(&hull, Point3::new(0.5, 0.5, 0.5), &tol);
+/// let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
+/// // Every pose of a cube is the same up to its 24 rotations: the initial push is the plan.
+/// assert_eq!(plan.status, PlanStatus::Found);
+/// assert_eq!((plan.goal, plan.symmetry_order, plan.length), (Goal::UniqueUpToSymmetry, 24, Some(1)));
+/// assert!(plan.verified);
+/// ```
+pub fn shortest_plan(land: &Landscape, options: &PlanOptions) -> Result<PlanResult, PlanError> {
+    options.validate()?;
+    let group = symmetry_group(land.hull, &land.com, land.tolerances());
+    let model = PlanModel::new(
+        land,
+        &group,
+        options.actions,
+        options.costs,
+        options.max_tilt,
+    )?;
+    Ok(plan_in(&model, &group, options))
+}
+
+/// [`shortest_plan`] on an already built model and symmetry group (the group must be the one
+/// the model was built with).
+pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) -> PlanResult {
+    let initial = model.initial_belief();
+    let budget = Budget {
+        beliefs: options.budget_beliefs,
+        time: Duration::from_secs_f64(options.budget_seconds),
+    };
+    // The pair bounds cost O(N²) memory for N states; beyond this the search runs unguided.
+    const MAX_PAIR_STATES: usize = 3000;
+    let bounds = PairBounds::new(model, &initial, MAX_PAIR_STATES);
+    let out = match &bounds {
+        Some(b) => shortest_guided(model, &initial, &budget, |belief| b.bound(belief)),
+        None => shortest(model, &initial, &budget),
+    };
+    let goal = if group.order() > 1 {
+        Goal::UniqueUpToSymmetry
+    } else {
+        Goal::Unique
+    };
+    let mut result = PlanResult {
+        status: PlanStatus::BudgetExhausted,
+        goal,
+        symmetry_order: group.order(),
+        steps: Vec::new(),
+        final_state: None,
+        length: None,
+        cost: None,
+        verified: false,
+        paper_length: None,
+        reason: None,
+        beliefs_expanded: out.expanded,
+        beliefs_reached: out.reached,
+        stable_faces: model.faces.len(),
+        initial_states: initial.len(),
+        verification: None,
+    };
+    match out.status {
+        SearchStatus::Found => {
+            let last = model.state(out.goal[0]);
+            let edge = last.edge().expect("a goal state has an edge flush");
+            let actions: Vec<Action> = out.path.iter().map(|c| c.action).collect();
+            let verification = verify_plan(
+                model,
+                group,
+                &actions,
+                (last.face, edge),
+                options.dense_samples,
+            );
+            result.status = PlanStatus::Found;
+            result.steps = std::iter::once(Step {
+                action: StepKind::Push,
+                angle: 0.0,
+                interval: [-std::f64::consts::PI, std::f64::consts::PI],
+            })
+            .chain(actions.iter().map(Step::from))
+            .collect();
+            result.final_state = Some(FinalState {
+                face: last.face,
+                edge,
+            });
+            result.length = Some(result.steps.len());
+            result.cost = Some(out.cost);
+            result.verified = verification.ok;
+            result.verification = Some(verification);
+        }
+        SearchStatus::Exhausted => {
+            result.status = PlanStatus::NotOrientable;
+            result.reason = Some(not_orientable_reason(
+                model,
+                group,
+                &out.smallest,
+                out.reached,
+                bounds.as_ref(),
+                &initial,
+            ));
+        }
+        SearchStatus::BudgetExhausted => {
+            result.reason = Some(format!(
+                "budget exhausted after expanding {} beliefs ({} reached; limits {} beliefs, {} s); \
+                 smallest belief reached has {} states",
+                out.expanded,
+                out.reached,
+                options.budget_beliefs,
+                options.budget_seconds,
+                out.smallest.len()
+            ));
+        }
+    }
+    result
+}
+
+/// Why the reachable belief space holds no goal: its size, a smallest reachable belief, and the
+/// pairs of its states on faces whose polygons are congruent about the centre of mass at equal
+/// heights (which no push can distinguish and whose tip angles coincide).
+fn not_orientable_reason(
+    model: &PlanModel,
+    group: &SymmetryGroup,
+    smallest: &[StateId],
+    reached: usize,
+    bounds: Option<&PairBounds<StateId>>,
+    initial: &[StateId],
+) -> String {
+    let land = model.landscape();
+    let describe = |s: &StateId| {
+        let st = model.state(*s);
+        match st.kind {
+            StateKind::Flush { edge } => format!("face {} edge {edge}", st.face.0),
+            StateKind::Rolled { turn } => format!("face {} turn {turn:.6}", st.face.0),
+        }
+    };
+    if let Some((a, b)) = bounds.and_then(|b| b.dead_pair(initial)) {
+        let mut why = format!(
+            "the initial states {} and {} can never be brought into one state: every belief of at \
+             most two states reachable from the initial pairs was explored (symmetry order {})",
+            describe(&a),
+            describe(&b),
+            group.order()
+        );
+        let (fa, fb) = (model.state(a).face, model.state(b).face);
+        if fa != fb && congruent(land, fa, fb) {
+            why.push_str(&format!(
+                "; faces {} and {} have congruent polygons about the centre of mass at equal \
+                 heights, so pushes cannot tell them apart and their tip angles coincide",
+                fa.0, fb.0
+            ));
+        }
+        return why;
+    }
+    let mut why = format!(
+        "all {reached} reachable beliefs explored (symmetry order {}); a smallest reachable belief has {} states [{}] and no action maps it to fewer",
+        group.order(),
+        smallest.len(),
+        smallest.iter().map(describe).collect::<Vec<_>>().join(", ")
+    );
+    let mut pairs = Vec::new();
+    for (i, a) in smallest.iter().enumerate() {
+        for b in &smallest[i + 1..] {
+            let (fa, fb) = (model.state(*a).face, model.state(*b).face);
+            if fa != fb && congruent(land, fa, fb) {
+                pairs.push(format!("{} and {}", fa.0, fb.0));
+            }
+        }
+    }
+    pairs.sort();
+    pairs.dedup();
+    if !pairs.is_empty() {
+        why.push_str(&format!(
+            "; faces {} have congruent polygons about the centre of mass at equal heights, so \
+             pushes cannot tell them apart and their tip angles coincide",
+            pairs.join("; ")
+        ));
+    }
+    why
+}
+
+/// Whether two resting faces are congruent by a rotation about the vertical through the
+/// projected centre of mass, at equal centre-of-mass heights.
+fn congruent(land: &Landscape, a: FaceId, b: FaceId) -> bool {
+    let eps = land.tolerances().marginal * land.hull.diagonal;
+    let (fa, fb) = (&land.faces[a.0], &land.faces[b.0]);
+    let m = fa.len();
+    if m != fb.len() || (fa.com_height - fb.com_height).abs() > eps {
+        return false;
+    }
+    // A rotation about O preserves each vertex's distance from O and each edge's length.
+    (0..m).any(|shift| {
+        (0..m).all(|k| {
+            let j = (k + shift) % m;
+            let (pa, qa) = (fa.polygon[k], fa.polygon[(k + 1) % m]);
+            let (pb, qb) = (fb.polygon[j], fb.polygon[(j + 1) % m]);
+            (pa.coords.norm() - pb.coords.norm()).abs() <= eps
+                && ((qa - pa).norm() - (qb - pb).norm()).abs() <= eps
+        })
+    })
+}

@@ -1,0 +1,623 @@
+//! Shortest action sequences in the space of beliefs (sets of states), generic over a small
+//! [`BeliefModel`] trait so that the same search serves the part model of [`super::model`] and the
+//! brute-force checks of the tests.
+//!
+//! A **belief** is the set of states the part may be in; an action maps every state of the belief
+//! deterministically, so it maps beliefs to beliefs (Goldberg 1993 §4, Berretty et al. 2002:
+//! sensorless planning is a search in the power set of the states). Beliefs are kept canonical
+//! (sorted, deduplicated state vectors) and memoised in a `HashMap`, so each is expanded once.
+//!
+//! The search is **uniform-cost** (Dijkstra) on labels `(cost, bottleneck)`, ordered by cost
+//! ascending and, at equal cost, by the *bottleneck* — the narrowest parameter interval along the
+//! path — descending. The order is isotone (extending two paths by the same action keeps their
+//! order), so the first goal belief popped is a cheapest plan and, among the cheapest, one whose
+//! smallest interval is widest. With unit costs (the default) the queue pops beliefs in
+//! breadth-first layers, so this *is* the breadth-first search of the issue, with the interval
+//! preference as the order inside a layer. Costs are integers so that "equally short" is exact.
+//!
+//! Complexity: O(E log V) queue operations for V beliefs reached and E candidate actions
+//! generated; every generated action costs one [`BeliefModel::apply`] per state of the belief.
+
+use std::cmp::Ordering;
+use std::collections::hash_map::Entry;
+use std::collections::{BinaryHeap, HashMap};
+use std::fmt::Debug;
+use std::hash::Hash;
+use std::time::{Duration, Instant};
+
+/// A deterministic sensorless model: states, the distinct actions applicable to a belief, their
+/// effect on one state, and the goal test.
+pub trait BeliefModel {
+    /// One state of the part (small, copyable, totally ordered for canonical beliefs).
+    type State: Copy + Ord + Hash + Debug;
+    /// One action with its parameter.
+    type Action: Clone + Debug;
+
+    /// Appends to `out` every distinct action applicable to `belief` (a canonical state vector),
+    /// with its cost and the width of the parameter interval that has the same effect.
+    fn actions(&self, belief: &[Self::State], out: &mut Vec<Choice<Self::Action>>);
+
+    /// The state `state` is in after `action`, or `None` when the outcome is undecided (a tie)
+    /// or the action does not apply to this state; such an action is then not applicable to any
+    /// belief containing the state.
+    fn apply(&self, action: &Self::Action, state: Self::State) -> Option<Self::State>;
+
+    /// Whether `belief` (canonical, non-empty) is a goal.
+    fn is_goal(&self, belief: &[Self::State]) -> bool;
+}
+
+/// One candidate action for a belief.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice<A> {
+    /// The action, its parameter at the centre of its interval.
+    pub action: A,
+    /// Cost of performing it (positive).
+    pub cost: u32,
+    /// Width of the interval of parameters with the same effect on the belief (robustness).
+    pub width: f64,
+}
+
+/// Limits on one search. A search that hits a limit reports
+/// [`SearchStatus::BudgetExhausted`], never "impossible".
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Budget {
+    /// Largest number of beliefs expanded.
+    pub beliefs: usize,
+    /// Wall-clock limit.
+    pub time: Duration,
+}
+
+/// How a search ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SearchStatus {
+    /// A goal belief was reached; the path is a cheapest one.
+    Found,
+    /// Every reachable belief was expanded and none is a goal.
+    Exhausted,
+    /// A limit of the [`Budget`] was hit first.
+    BudgetExhausted,
+}
+
+/// The result of [`shortest`].
+#[derive(Debug, Clone)]
+pub struct SearchOutcome<S, A> {
+    /// How the search ended.
+    pub status: SearchStatus,
+    /// The actions from the initial belief to the goal (empty unless found, or when the initial
+    /// belief is already a goal).
+    pub path: Vec<Choice<A>>,
+    /// Total cost of `path`.
+    pub cost: u64,
+    /// The goal belief reached (empty unless found).
+    pub goal: Vec<S>,
+    /// Number of beliefs expanded (actions generated for them).
+    pub expanded: usize,
+    /// Number of distinct beliefs reached.
+    pub reached: usize,
+    /// A smallest belief reached (the first found of the smallest size).
+    pub smallest: Vec<S>,
+}
+
+struct Node<S, A> {
+    belief: Vec<S>,
+    cost: u64,
+    bound: u64,
+    bottleneck: f64,
+    parent: Option<(usize, Choice<A>)>,
+    closed: bool,
+}
+
+/// Queue entry: smaller cost + bound first, then wider bottleneck, then earlier node
+/// (determinism).
+struct Entry_ {
+    key: u64,
+    bottleneck: f64,
+    node: usize,
+}
+
+impl PartialEq for Entry_ {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Entry_ {}
+impl PartialOrd for Entry_ {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Entry_ {
+    // BinaryHeap is a max-heap: the "greatest" entry is the one to pop first.
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .key
+            .cmp(&self.key)
+            .then(self.bottleneck.total_cmp(&other.bottleneck))
+            .then(other.node.cmp(&self.node))
+    }
+}
+
+/// Canonical form of a belief: sorted, without duplicates.
+pub fn canonical<S: Ord>(mut belief: Vec<S>) -> Vec<S> {
+    belief.sort_unstable();
+    belief.dedup();
+    belief
+}
+
+/// Applies `action` to every state of `belief`; `None` if it is undecided for any state.
+pub fn image<M: BeliefModel>(
+    model: &M,
+    action: &M::Action,
+    belief: &[M::State],
+) -> Option<Vec<M::State>> {
+    let mut out = Vec::with_capacity(belief.len());
+    for &s in belief {
+        out.push(model.apply(action, s)?);
+    }
+    Some(canonical(out))
+}
+
+/// Cheapest action sequence from `initial` to a goal belief, preferring at equal cost the widest
+/// smallest interval (see the module doc).
+///
+/// Arguments: the model, the initial belief (any order, duplicates allowed), the budget.
+///
+/// Returns: the status, the path and search statistics. A goal initial belief gives an empty path.
+///
+/// Complexity: see the module doc.
+///
+/// # Example
+/// ```
+/// use sensorless::plan::search::{shortest, BeliefModel, Budget, Choice, SearchStatus};
+/// // States 0..8 on a line; action "left" moves every state one step towards 0 (0 stays).
+/// struct Line;
+/// impl BeliefModel for Line {
+///     type State = u8;
+///     type Action = ();
+///     fn actions(&self, _: &[u8], out: &mut Vec<Choice<()>>) {
+///         out.push(Choice { action: (), cost: 1, width: 1.0 });
+///     }
+///     fn apply(&self, _: &(), s: u8) -> Option<u8> { Some(s.saturating_sub(1)) }
+///     fn is_goal(&self, b: &[u8]) -> bool { b.len() == 1 }
+/// }
+/// let budget = Budget { beliefs: 100, time: std::time::Duration::from_secs(1) };
+/// let out = shortest(&Line, &[0, 3, 7], &budget);
+/// assert_eq!(out.status, SearchStatus::Found);
+/// assert_eq!(out.path.len(), 7);
+/// ```
+pub fn shortest<M: BeliefModel>(
+    model: &M,
+    initial: &[M::State],
+    budget: &Budget,
+) -> SearchOutcome<M::State, M::Action> {
+    shortest_guided(model, initial, budget, |_| Some(0))
+}
+
+/// [`shortest`] guided by a **consistent lower bound** `bound(belief)` on the cost still needed
+/// (A*; `None` declares the belief a dead end, which is pruned). With a consistent bound the
+/// result is the same as [`shortest`]'s: a cheapest plan, widest smallest interval among those.
+/// [`PairBounds`] provides one for any model.
+pub fn shortest_guided<M: BeliefModel>(
+    model: &M,
+    initial: &[M::State],
+    budget: &Budget,
+    bound: impl Fn(&[M::State]) -> Option<u64>,
+) -> SearchOutcome<M::State, M::Action> {
+    let start = Instant::now();
+    let initial = canonical(initial.to_vec());
+    let mut index: HashMap<Vec<M::State>, usize> = HashMap::new();
+    let mut nodes: Vec<Node<M::State, M::Action>> = Vec::new();
+    let mut heap = BinaryHeap::new();
+    index.insert(initial.clone(), 0);
+    let mut smallest = initial.clone();
+    let h0 = bound(&initial);
+    nodes.push(Node {
+        belief: initial,
+        cost: 0,
+        bound: h0.unwrap_or(0),
+        bottleneck: f64::INFINITY,
+        parent: None,
+        closed: false,
+    });
+    if h0.is_some() {
+        heap.push(Entry_ {
+            key: h0.unwrap_or(0),
+            bottleneck: f64::INFINITY,
+            node: 0,
+        });
+    }
+    let mut expanded = 0usize;
+    let mut choices = Vec::new();
+    let mut status = SearchStatus::Exhausted;
+    let mut goal_node = None;
+    while let Some(Entry_ {
+        key,
+        bottleneck,
+        node,
+    }) = heap.pop()
+    {
+        let cost = nodes[node].cost;
+        // Stale entry: a better label was pushed later, or the node is done.
+        if nodes[node].closed
+            || cost + nodes[node].bound != key
+            || nodes[node].bottleneck != bottleneck
+        {
+            continue;
+        }
+        nodes[node].closed = true;
+        if model.is_goal(&nodes[node].belief) {
+            status = SearchStatus::Found;
+            goal_node = Some(node);
+            break;
+        }
+        if expanded >= budget.beliefs || (expanded % 32 == 0 && start.elapsed() > budget.time) {
+            status = SearchStatus::BudgetExhausted;
+            break;
+        }
+        expanded += 1;
+        choices.clear();
+        model.actions(&nodes[node].belief, &mut choices);
+        for choice in choices.drain(..) {
+            let Some(next) = image(model, &choice.action, &nodes[node].belief) else {
+                continue;
+            };
+            let c = cost + u64::from(choice.cost);
+            let w = bottleneck.min(choice.width);
+            let better = |n: &Node<M::State, M::Action>| {
+                !n.closed && (c < n.cost || (c == n.cost && w > n.bottleneck))
+            };
+            let id = match index.entry(next) {
+                Entry::Occupied(e) => {
+                    let id = *e.get();
+                    if !better(&nodes[id]) {
+                        continue;
+                    }
+                    id
+                }
+                Entry::Vacant(e) => {
+                    let id = nodes.len();
+                    if e.key().len() < smallest.len() {
+                        smallest = e.key().clone();
+                    }
+                    let h = bound(e.key());
+                    nodes.push(Node {
+                        belief: e.key().clone(),
+                        cost: u64::MAX,
+                        bound: h.unwrap_or(0),
+                        bottleneck: f64::NEG_INFINITY,
+                        parent: None,
+                        // A dead end is reached but never expanded.
+                        closed: h.is_none(),
+                    });
+                    e.insert(id);
+                    if h.is_none() {
+                        continue;
+                    }
+                    id
+                }
+            };
+            nodes[id].cost = c;
+            nodes[id].bottleneck = w;
+            nodes[id].parent = Some((node, choice));
+            heap.push(Entry_ {
+                key: c + nodes[id].bound,
+                bottleneck: w,
+                node: id,
+            });
+        }
+    }
+    let mut path = Vec::new();
+    let (mut goal, mut total) = (Vec::new(), 0);
+    if let Some(g) = goal_node {
+        goal = nodes[g].belief.clone();
+        total = nodes[g].cost;
+        let mut at = g;
+        while let Some((p, choice)) = nodes[at].parent.take() {
+            path.push(choice);
+            at = p;
+        }
+        path.reverse();
+    }
+    SearchOutcome {
+        status,
+        path,
+        cost: total,
+        goal,
+        expanded,
+        reached: nodes.len(),
+        smallest,
+    }
+}
+
+/// Lower bounds on the cost of merging two states, for [`shortest_guided`].
+///
+/// Any plan that brings a belief to one goal state brings every pair of its states to it, and an
+/// action applicable to a belief acts on each of its pairs as one of the pair's own candidate
+/// actions (the belief's critical values include the pair's). So the cheapest cost d(p) of taking
+/// the two-state belief p to a goal is a lower bound for every belief containing p, and
+/// h(B) = max over pairs p ⊆ B of d(p) is a **consistent** bound. A pair with no way to a goal
+/// proves every belief containing it a dead end — the usual certificate of `not_orientable`.
+///
+/// d is computed once: the beliefs of at most two states reachable from the pairs of the initial
+/// belief are closed under the model's actions, then a reverse Dijkstra runs from the goal
+/// singletons.
+///
+/// Complexity: O(P · A) applications for P reachable pairs and A candidate actions per pair, plus
+/// O(P log P); with N states P ≤ N(N + 1)/2.
+#[derive(Debug, Clone)]
+pub struct PairBounds<S> {
+    index: HashMap<S, usize>,
+    /// d for the pair (i, j), i ≤ j (i == j: a single state), row-major n × n; `None` where the
+    /// pair is not reachable or cannot reach a goal.
+    dist: Vec<Option<u64>>,
+    reached: Vec<bool>,
+    n: usize,
+}
+
+impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
+    /// Builds the bounds for beliefs reachable from `initial`, or `None` when the reachable pairs
+    /// exceed `max_states` distinct states (the caller then searches unguided).
+    pub fn new<M: BeliefModel<State = S>>(model: &M, initial: &[S], max_states: usize) -> Option<Self> {
+        let initial = canonical(initial.to_vec());
+        let mut index: HashMap<S, usize> = HashMap::new();
+        let mut states: Vec<S> = Vec::new();
+        let mut id = |s: S, states: &mut Vec<S>| -> usize {
+            *index.entry(s).or_insert_with(|| {
+                states.push(s);
+                states.len() - 1
+            })
+        };
+        let key = |a: usize, b: usize| if a <= b { (a, b) } else { (b, a) };
+        let mut nodes: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut pairs: Vec<(usize, usize)> = Vec::new();
+        for (i, &a) in initial.iter().enumerate() {
+            for &b in &initial[i..] {
+                let p = key(id(a, &mut states), id(b, &mut states));
+                nodes.entry(p).or_insert_with(|| {
+                    pairs.push(p);
+                    pairs.len() - 1
+                });
+            }
+        }
+        // Reverse edges: for each node, (predecessor, cost).
+        let mut reverse: Vec<Vec<(usize, u32)>> = Vec::new();
+        let mut choices = Vec::new();
+        let mut at = 0;
+        while at < pairs.len() {
+            if states.len() > max_states {
+                return None;
+            }
+            let (a, b) = pairs[at];
+            let belief: Vec<S> = if a == b {
+                vec![states[a]]
+            } else {
+                canonical(vec![states[a], states[b]])
+            };
+            choices.clear();
+            model.actions(&belief, &mut choices);
+            for c in &choices {
+                let Some(img) = image(model, &c.action, &belief) else {
+                    continue;
+                };
+                let x = id(img[0], &mut states);
+                let y = id(*img.last().expect("an image is not empty"), &mut states);
+                let p = key(x, y);
+                let to = *nodes.entry(p).or_insert_with(|| {
+                    pairs.push(p);
+                    pairs.len() - 1
+                });
+                if reverse.len() <= to {
+                    reverse.resize(to + 1, Vec::new());
+                }
+                reverse[to].push((at, c.cost));
+            }
+            at += 1;
+        }
+        reverse.resize(pairs.len(), Vec::new());
+        let mut d: Vec<Option<u64>> = vec![None; pairs.len()];
+        let mut heap = BinaryHeap::new();
+        for (i, &(a, b)) in pairs.iter().enumerate() {
+            if a == b && model.is_goal(&[states[a]]) {
+                d[i] = Some(0);
+                heap.push(std::cmp::Reverse((0u64, i)));
+            }
+        }
+        while let Some(std::cmp::Reverse((c, i))) = heap.pop() {
+            if d[i] != Some(c) {
+                continue;
+            }
+            for &(p, w) in &reverse[i] {
+                let nc = c + u64::from(w);
+                if d[p].is_none_or(|x| nc < x) {
+                    d[p] = Some(nc);
+                    heap.push(std::cmp::Reverse((nc, p)));
+                }
+            }
+        }
+        let n = states.len();
+        let mut dist = vec![None; n * n];
+        let mut reached = vec![false; n * n];
+        for (i, &(a, b)) in pairs.iter().enumerate() {
+            dist[a * n + b] = d[i];
+            reached[a * n + b] = true;
+        }
+        Some(PairBounds {
+            index,
+            dist,
+            reached,
+            n,
+        })
+    }
+
+    fn lookup(&self, a: &S, b: &S) -> Option<(bool, Option<u64>)> {
+        let (i, j) = (*self.index.get(a)?, *self.index.get(b)?);
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        Some((self.reached[i * self.n + j], self.dist[i * self.n + j]))
+    }
+
+    /// The bound h(B) (see the type doc); `None` when some pair of `belief` can never be merged.
+    pub fn bound(&self, belief: &[S]) -> Option<u64> {
+        let mut h = 0;
+        for (i, a) in belief.iter().enumerate() {
+            for b in &belief[i..] {
+                match self.lookup(a, b) {
+                    // A pair outside the closure cannot occur in a reachable belief; 0 is safe.
+                    None | Some((false, _)) => {}
+                    Some((true, None)) => return None,
+                    Some((true, Some(d))) => h = h.max(d),
+                }
+            }
+        }
+        Some(h)
+    }
+
+    /// A pair of `belief` (or a single state, twice) that can never be brought to a goal.
+    pub fn dead_pair(&self, belief: &[S]) -> Option<(S, S)> {
+        for (i, a) in belief.iter().enumerate() {
+            for b in &belief[i..] {
+                if let Some((true, None)) = self.lookup(a, b) {
+                    return Some((*a, *b));
+                }
+            }
+        }
+        None
+    }
+
+    /// The bound of the two-state belief {a, b} (a single state when equal), if reachable.
+    pub fn pair(&self, a: &S, b: &S) -> Option<u64> {
+        self.lookup(a, b).and_then(|(r, d)| if r { d } else { None })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// States 0..n on a cycle; "rotate by k" for k in 1..n, plus "collapse" which maps the two
+    /// states {0, 1} to 0 and fixes the others. Shortest plan from everything: collapse and
+    /// rotate alternately, n − 1 collapses and n − 2 rotations in between.
+    struct Cycle {
+        n: u8,
+        rotate_cost: u32,
+    }
+
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    enum Act {
+        Rotate(u8),
+        Collapse,
+    }
+
+    impl BeliefModel for Cycle {
+        type State = u8;
+        type Action = Act;
+        fn actions(&self, _: &[u8], out: &mut Vec<Choice<Act>>) {
+            for k in 1..self.n {
+                out.push(Choice {
+                    action: Act::Rotate(k),
+                    cost: self.rotate_cost,
+                    width: f64::from(k),
+                });
+            }
+            out.push(Choice {
+                action: Act::Collapse,
+                cost: 1,
+                width: 10.0,
+            });
+        }
+        fn apply(&self, a: &Act, s: u8) -> Option<u8> {
+            Some(match a {
+                Act::Rotate(k) => (s + k) % self.n,
+                Act::Collapse => {
+                    if s == 1 {
+                        0
+                    } else {
+                        s
+                    }
+                }
+            })
+        }
+        fn is_goal(&self, b: &[u8]) -> bool {
+            b.len() == 1
+        }
+    }
+
+    fn budget() -> Budget {
+        Budget {
+            beliefs: 100_000,
+            time: Duration::from_secs(10),
+        }
+    }
+
+    #[test]
+    fn cycle_collapse_needs_2n_minus_3_actions() {
+        // From the full cycle each collapse removes exactly one state, and two collapses in a row
+        // do nothing new, so n − 1 collapses separated by n − 2 rotations: 2n − 3 actions.
+        for n in 2..7u8 {
+            let m = Cycle { n, rotate_cost: 1 };
+            let all: Vec<u8> = (0..n).collect();
+            let out = shortest(&m, &all, &budget());
+            assert_eq!(out.status, SearchStatus::Found);
+            assert_eq!(out.path.len(), 2 * usize::from(n) - 3, "n = {n}");
+            assert_eq!(out.cost, 2 * u64::from(n) - 3);
+        }
+    }
+
+    #[test]
+    fn the_only_shortest_plan_of_a_three_cycle() {
+        let m = Cycle {
+            n: 3,
+            rotate_cost: 1,
+        };
+        let out = shortest(&m, &[0, 1, 2], &budget());
+        // Plans of length 3: C, R(k), C. After C: {0, 2}. R(1): {1, 0} → C → {0}. R(2): {2, 1}
+        // → C → {2, 0} (not a goal). So R(1) is forced: bottleneck 1.
+        let ks: Vec<Act> = out.path.iter().map(|c| c.action).collect();
+        assert_eq!(ks, vec![Act::Collapse, Act::Rotate(1), Act::Collapse]);
+    }
+
+    #[test]
+    fn costs_change_the_plan_and_budget_is_a_status() {
+        let m = Cycle {
+            n: 4,
+            rotate_cost: 5,
+        };
+        let out = shortest(&m, &[0, 1, 2, 3], &budget());
+        assert_eq!(out.status, SearchStatus::Found);
+        // 3 collapses + 2 rotations, each at cost 5.
+        assert_eq!(out.cost, 3 + 2 * 5);
+        let tight = Budget {
+            beliefs: 1,
+            time: Duration::from_secs(10),
+        };
+        let out = shortest(&m, &[0, 1, 2, 3], &tight);
+        assert_eq!(out.status, SearchStatus::BudgetExhausted);
+        assert!(out.path.is_empty());
+    }
+
+    #[test]
+    fn unreachable_goal_is_exhausted() {
+        // Only rotations: the belief size never shrinks.
+        struct RotOnly;
+        impl BeliefModel for RotOnly {
+            type State = u8;
+            type Action = u8;
+            fn actions(&self, _: &[u8], out: &mut Vec<Choice<u8>>) {
+                out.push(Choice {
+                    action: 1,
+                    cost: 1,
+                    width: 1.0,
+                });
+            }
+            fn apply(&self, a: &u8, s: u8) -> Option<u8> {
+                Some((s + a) % 5)
+            }
+            fn is_goal(&self, b: &[u8]) -> bool {
+                b.len() == 1
+            }
+        }
+        let out = shortest(&RotOnly, &[0, 2], &budget());
+        assert_eq!(out.status, SearchStatus::Exhausted);
+        assert_eq!(out.reached, 5);
+        assert_eq!(out.smallest.len(), 2);
+    }
+}

@@ -1,0 +1,386 @@
+//! Shortest sensorless plans (`sensorless::plan`): symmetric solids with hand-derived answers, the
+//! paper's hexahedron, and property tests on random convex polyhedra against an exhaustive
+//! brute-force search.
+
+use std::f64::consts::{FRAC_PI_4, PI, TAU};
+use std::path::Path;
+
+use nalgebra::Point3;
+use proptest::prelude::*;
+use sensorless::hull::{convex_hull, Polyhedron};
+use sensorless::plan::search::image;
+use sensorless::plan::{
+    plan_in, shortest_plan, symmetry_group, Action, BeliefModel, Goal, PlanModel, PlanOptions,
+    PlanResult, PlanStatus, StateId, StepKind,
+};
+use sensorless::pose::rolling::Landscape;
+use sensorless::Tolerances;
+
+fn hull(points: &[Point3<f64>]) -> Polyhedron {
+    convex_hull(points, &Tolerances::default()).unwrap()
+}
+
+fn plan(points: &[Point3<f64>], com: Point3<f64>, options: &PlanOptions) -> PlanResult {
+    let h = hull(points);
+    let land = Landscape::new(&h, com, &Tolerances::default());
+    shortest_plan(&land, options).unwrap()
+}
+
+fn cuboid(a: f64, b: f64, c: f64) -> (Vec<Point3<f64>>, Point3<f64>) {
+    let mut p = Vec::new();
+    for x in [0.0, a] {
+        for y in [0.0, b] {
+            for z in [0.0, c] {
+                p.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    (p, Point3::new(a / 2.0, b / 2.0, c / 2.0))
+}
+
+fn prism(n: usize, height: f64) -> (Vec<Point3<f64>>, Point3<f64>) {
+    let mut p = Vec::new();
+    for k in 0..n {
+        let t = TAU * k as f64 / n as f64;
+        p.push(Point3::new(t.cos(), t.sin(), 0.0));
+        p.push(Point3::new(t.cos(), t.sin(), height));
+    }
+    (p, Point3::new(0.0, 0.0, height / 2.0))
+}
+
+fn assert_close(a: f64, b: f64, what: &str) {
+    assert!((a - b).abs() < 1e-9, "{what}: {a} vs {b}");
+}
+
+#[test]
+fn cube_is_oriented_by_its_first_push_up_to_its_24_rotations() {
+    // All six faces and all four edges of each are equivalent under the rotation group O:
+    // after the first push the pose is known up to symmetry.
+    let (p, c) = cuboid(1.0, 1.0, 1.0);
+    let r = plan(&p, c, &PlanOptions::default());
+    assert_eq!(r.status, PlanStatus::Found);
+    assert_eq!(r.goal, Goal::UniqueUpToSymmetry);
+    assert_eq!(r.symmetry_order, 24);
+    assert_eq!(r.length, Some(1));
+    assert_eq!(r.initial_states, 1);
+    assert!(r.verified);
+}
+
+#[test]
+fn square_box_needs_a_tilt_and_a_push() {
+    // 1 × 1 × 2 box, rotation group D4 (order 8). Up to symmetry three states after the first
+    // push: an end face E (h = 1, edges at d = 1/2, tip angle atan(1/2) = 26.57°, onto a side
+    // with its short edge flush: SS), a side with its long edge flush SL (h = 1/2, d = 1/2: tips
+    // at 45° onto a side, SL again) and a side with its short edge flush SS (d = 1: tips at
+    // atan 2 = 63.43° onto E). No single push (it keeps faces) or tilt (see the thresholds)
+    // merges the three. A tilt in (26.57°, 45°) or (45°, 63.43°) gives {SS, SL}; then a push by
+    // α ∈ ±(atan(1/2), atan 2) — beyond the short edge's basin half-width atan(1/2), within the
+    // long edge's atan 2 — sends SS onto a long edge and keeps SL (so does α ± π/2, which sends
+    // both to the equivalent opposite edges): length 3. The tilt's interval
+    // (18.43° wide) is the narrowest; the push's is atan 2 − atan(1/2) = 36.87° wide.
+    let (p, c) = cuboid(1.0, 1.0, 2.0);
+    let r = plan(&p, c, &PlanOptions::default());
+    assert_eq!(r.status, PlanStatus::Found);
+    assert_eq!(r.symmetry_order, 8);
+    assert_eq!(r.initial_states, 3);
+    assert_eq!(r.length, Some(3));
+    let kinds: Vec<StepKind> = r.steps.iter().map(|s| s.action).collect();
+    assert_eq!(kinds, vec![StepKind::Push, StepKind::Tilt, StepKind::Push]);
+    let (a, b) = (0.5f64.atan(), 2.0f64.atan());
+    let tilt = r.steps[1].interval;
+    assert!(
+        (tilt[0] - a).abs() < 1e-9 && (tilt[1] - FRAC_PI_4).abs() < 1e-9
+            || (tilt[0] - FRAC_PI_4).abs() < 1e-9 && (tilt[1] - b).abs() < 1e-9,
+        "tilt interval {tilt:?}"
+    );
+    let push = r.steps[2];
+    let folded = push.angle.abs().min(PI - push.angle.abs());
+    assert_close(folded, (a + b) / 2.0, "push angle");
+    assert_close(
+        push.interval[1] - push.interval[0],
+        b - a,
+        "push interval width",
+    );
+    assert!(r.verified);
+}
+
+#[test]
+fn three_sided_box_has_order_four_and_a_verified_plan() {
+    // 1 × 2 × 3: rotation group D2 (order 4). Each face's two edge classes (long, short) on three
+    // face classes: 6 states. A push keeps the face and the single tilt past every threshold
+    // permutes the six classes (each pivot lands as the corresponding edge of the neighbour), and
+    // partial tilts keep states of different faces apart, so at least two actions follow the
+    // first push.
+    let (p, c) = cuboid(1.0, 2.0, 3.0);
+    let r = plan(&p, c, &PlanOptions::default());
+    assert_eq!(r.symmetry_order, 4);
+    assert_eq!(r.goal, Goal::UniqueUpToSymmetry);
+    assert_eq!(r.initial_states, 6);
+    assert_eq!(r.status, PlanStatus::Found);
+    assert!(r.length.unwrap() >= 3);
+    assert!(r.verified);
+}
+
+#[test]
+fn regular_prisms_are_orientable_up_to_their_dihedral_symmetry() {
+    for n in [3usize, 5, 6, 8] {
+        let (p, c) = prism(n, 1.3);
+        let r = plan(&p, c, &PlanOptions::default());
+        assert_eq!(r.symmetry_order, 2 * n, "n = {n}");
+        assert_eq!(r.goal, Goal::UniqueUpToSymmetry);
+        assert_eq!(r.status, PlanStatus::Found, "n = {n}: {:?}", r.reason);
+        assert!(r.verified, "n = {n}: {:?}", r.verification);
+    }
+}
+
+#[test]
+fn regular_tetrahedron_has_order_twelve_and_one_state() {
+    // The rotation group T (12) is transitive on the 12 (face, edge) pairs.
+    let p = [
+        (1.0, 1.0, 1.0),
+        (1.0, -1.0, -1.0),
+        (-1.0, 1.0, -1.0),
+        (-1.0, -1.0, 1.0),
+    ]
+    .map(|(x, y, z)| Point3::new(x, y, z));
+    let r = plan(&p, Point3::origin(), &PlanOptions::default());
+    assert_eq!(r.symmetry_order, 12);
+    assert_eq!(r.initial_states, 1);
+    assert_eq!(r.length, Some(1));
+    assert!(r.verified);
+}
+
+fn hexahedron() -> (Vec<Point3<f64>>, Point3<f64>) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/hexahedron.obj");
+    let text = std::fs::read_to_string(&path).expect("the paper's hexahedron");
+    let p = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("v "))
+        .map(|l| {
+            let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+            Point3::new(c[0], c[1], c[2])
+        })
+        .collect();
+    // The paper's "centre of gravity" is the vertex average (hexahedron.md).
+    (p, Point3::new(5.395418, 2.286480, 2.004902))
+}
+
+#[test]
+fn paper_hexahedron_gets_a_verified_unique_plan() {
+    let (p, c) = hexahedron();
+    let r = plan(&p, c, &PlanOptions::default());
+    assert_eq!(r.stable_faces, 6);
+    assert_eq!(r.symmetry_order, 1);
+    assert_eq!(r.goal, Goal::Unique);
+    assert_eq!(r.status, PlanStatus::Found);
+    assert!(r.verified, "{:?}", r.verification);
+    // The JSON carries the field names.
+    let json = serde_json::to_value(&r).unwrap();
+    for key in [
+        "status",
+        "goal",
+        "symmetry_order",
+        "steps",
+        "final",
+        "length",
+        "verified",
+        "paper_length",
+        "reason",
+        "beliefs_expanded",
+    ] {
+        assert!(json.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(json["status"], "found");
+    assert_eq!(json["goal"], "unique");
+    assert_eq!(json["steps"][0]["action"], "push");
+}
+
+#[test]
+fn pushes_alone_cannot_change_the_face() {
+    // Without tilts a push never changes the resting face, so a part with two or more stable
+    // faces that are not related by a symmetry cannot be oriented: the search must exhaust the
+    // reachable beliefs and say not_orientable with a reason, not budget_exhausted.
+    let (p, c) = hexahedron();
+    let r = plan(&p, c, &PlanOptions::default().tilt(false));
+    assert_eq!(r.status, PlanStatus::NotOrientable);
+    let reason = r.reason.unwrap();
+    assert!(reason.contains("reachable beliefs explored"), "{reason}");
+    // The smallest reachable belief still has one state per stable face.
+    assert!(reason.contains("has 6 states"), "{reason}");
+}
+
+#[test]
+fn a_tiny_budget_is_reported_as_such() {
+    let (p, c) = hexahedron();
+    let r = plan(&p, c, &PlanOptions::default().budget_beliefs(1));
+    assert_eq!(r.status, PlanStatus::BudgetExhausted);
+    assert!(!r.verified);
+    assert!(r.steps.is_empty());
+}
+
+#[test]
+fn non_unit_costs_trade_tilts_for_pushes() {
+    // With tilts ten times dearer the plan may get longer but never uses more tilts.
+    let (p, c) = hexahedron();
+    let unit = plan(&p, c, &PlanOptions::default());
+    let dear = plan(&p, c, &PlanOptions::default().costs(1, 10));
+    let tilts = |r: &PlanResult| {
+        r.steps
+            .iter()
+            .filter(|s| s.action == StepKind::Tilt)
+            .count()
+    };
+    assert_eq!(dear.status, PlanStatus::Found);
+    assert!(dear.verified);
+    assert!(tilts(&dear) <= tilts(&unit));
+    assert!(dear.cost.unwrap() <= unit.cost.unwrap() + 9 * tilts(&unit) as u64);
+}
+
+#[test]
+fn invalid_options_are_errors() {
+    let (p, c) = cuboid(1.0, 1.0, 1.0);
+    let h = hull(&p);
+    let land = Landscape::new(&h, c, &Tolerances::default());
+    for o in [
+        PlanOptions::default().max_tilt(0.0),
+        PlanOptions::default().max_tilt(4.0),
+        PlanOptions::default().push(false).tilt(false),
+        PlanOptions::default().costs(0, 1),
+        PlanOptions::default().budget_seconds(-1.0),
+    ] {
+        assert!(shortest_plan(&land, &o).is_err(), "{o:?}");
+    }
+}
+
+/// Length of a shortest plan by iterative deepening over **all** action sequences the model
+/// offers (no memo, no priority): the number of actions after the initial push, if ≤ `max`.
+fn brute_force<M: BeliefModel>(model: &M, initial: &[M::State], max: usize) -> Option<usize> {
+    fn dfs<M: BeliefModel>(model: &M, belief: &[M::State], depth: usize) -> bool {
+        if model.is_goal(belief) {
+            return true;
+        }
+        if depth == 0 {
+            return false;
+        }
+        let mut choices = Vec::new();
+        model.actions(belief, &mut choices);
+        choices.iter().any(|c| {
+            image(model, &c.action, belief).is_some_and(|next| dfs(model, &next, depth - 1))
+        })
+    }
+    (0..=max).find(|&d| dfs(model, initial, d))
+}
+
+/// Random convex polyhedron: `n` points in a box of random proportions, with the vertex
+/// average as centre of mass (always inside the hull).
+fn random_part(seed: u64, n: usize) -> Option<(Vec<Point3<f64>>, Point3<f64>)> {
+    // A small linear congruential generator: reproducible from the seed alone.
+    let mut s = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    let mut next = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let scale = [1.0 + next(), 1.0 + next(), 1.0 + next()];
+    let p: Vec<Point3<f64>> = (0..n)
+        .map(|_| Point3::new(scale[0] * next(), scale[1] * next(), scale[2] * next()))
+        .collect();
+    let h = convex_hull(&p, &Tolerances::default()).ok()?;
+    let c = h
+        .vertices
+        .iter()
+        .fold(Point3::origin(), |a, v| a + v.coords)
+        / h.vertices.len() as f64;
+    Some((p, c))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_found_plan_verifies(seed in any::<u64>(), n in 5usize..14) {
+        let Some((p, c)) = random_part(seed, n) else { return Ok(()) };
+        let h = hull(&p);
+        let land = Landscape::new(&h, c, &Tolerances::default());
+        let r = shortest_plan(&land, &PlanOptions::default().budget_beliefs(20_000)).unwrap();
+        prop_assert_eq!(r.status == PlanStatus::Found, r.reason.is_none());
+        if r.status == PlanStatus::Found {
+            prop_assert!(r.verified, "{:?}", r.verification);
+            prop_assert_eq!(r.length, Some(r.steps.len()));
+        }
+    }
+
+    #[test]
+    fn search_length_equals_brute_force_on_small_parts(seed in any::<u64>(), n in 4usize..7) {
+        let Some((p, c)) = random_part(seed, n) else { return Ok(()) };
+        let h = hull(&p);
+        let tol = Tolerances::default();
+        let land = Landscape::new(&h, c, &tol);
+        let group = symmetry_group(&h, &c, &tol);
+        let options = PlanOptions::default();
+        let model = PlanModel::new(&land, &group, options.actions, options.costs, options.max_tilt).unwrap();
+        let initial = model.initial_belief();
+        prop_assume!(initial.len() <= 8);
+        let r = plan_in(&model, &group, &options);
+        prop_assume!(r.status == PlanStatus::Found);
+        let found = r.length.unwrap() - 1;
+        prop_assume!(found <= 3);
+        // Nothing shorter exists, and the found length is reachable by brute force.
+        prop_assert_eq!(brute_force(&model, &initial, found), Some(found));
+    }
+
+    #[test]
+    fn critical_intervals_cover_every_push_and_tilt(seed in any::<u64>(), n in 5usize..10) {
+        // Any push or tilt parameter (not a tie) has the effect of one of the model's candidate
+        // actions on the initial belief: the discretisation misses no outcome.
+        let Some((p, c)) = random_part(seed, n) else { return Ok(()) };
+        let h = hull(&p);
+        let tol = Tolerances::default();
+        let land = Landscape::new(&h, c, &tol);
+        let group = symmetry_group(&h, &c, &tol);
+        let o = PlanOptions::default();
+        let model = PlanModel::new(&land, &group, o.actions, o.costs, o.max_tilt).unwrap();
+        let belief = model.initial_belief();
+        let mut choices = Vec::new();
+        model.actions(&belief, &mut choices);
+        let images: Vec<Vec<StateId>> = choices
+            .iter()
+            .filter_map(|c| image(&model, &c.action, &belief))
+            .collect();
+        for i in 0..720 {
+            let alpha = -PI + TAU * (i as f64 + 0.37) / 720.0;
+            let a = Action::Push { alpha, interval: [alpha, alpha] };
+            if let Some(img) = image(&model, &a, &belief) {
+                prop_assert!(images.contains(&img), "push {alpha}");
+            }
+            let theta = o.max_tilt * (i as f64 + 0.37) / 720.0;
+            let a = Action::Tilt { theta, interval: [theta, theta] };
+            if let Some(img) = image(&model, &a, &belief) {
+                prop_assert!(img == belief || images.contains(&img), "tilt {theta}");
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn debug_hexahedron() {
+    let (p, c) = hexahedron();
+    let h = hull(&p);
+    let tol = Tolerances::default();
+    let land = Landscape::new(&h, c, &tol);
+    let group = symmetry_group(&h, &c, &tol);
+    let o = PlanOptions::default().budget_beliefs(2_000_000).budget_seconds(120.0);
+    let model = PlanModel::new(&land, &group, o.actions, o.costs, o.max_tilt).unwrap();
+    let initial = model.initial_belief();
+    let b = sensorless::plan::PairBounds::new(&model, &initial, 3000).unwrap();
+    println!("states {} initial {} h0 {:?}", model.states.len(), initial.len(), b.bound(&initial));
+    for s in &model.states { println!("{s:?} tip {:?}", model.tip_angle(StateId(model.states.iter().position(|x| x == s).unwrap() as u32))); }
+    let t = std::time::Instant::now();
+    let r = plan_in(&model, &group, &o);
+    println!("{:?} {:?} expanded {} reached {} in {:?}", r.status, r.length, r.beliefs_expanded, r.beliefs_reached, t.elapsed());
+    println!("{}", serde_json::to_string_pretty(&r.steps).unwrap());
+}
