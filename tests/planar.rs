@@ -469,3 +469,164 @@ fn hexahedron_physical_lemma_uses_one_sense_for_every_face() {
     let d = r.strategy.disagreement.as_deref().unwrap();
     assert!(d.contains(&format!("face {} ", s2.face)), "{d}");
 }
+
+// ---------------------------------------------------------------- Goldberg's planners
+
+/// Brute-force breadth-first search over action intervals: the states after the first push are
+/// the flush jaw angles of the stable edges; an action α is one representative of each interval
+/// between consecutive critical rotations (breakpoint − state); the search stops when every state
+/// is the same modulo `period`. Returns the number of pushes.
+fn bfs_push_len(pf: &PushFunction, period: f64, max_depth: usize) -> Option<usize> {
+    use std::collections::{BTreeSet, VecDeque};
+    let key = |edges: &BTreeSet<usize>| -> Vec<usize> { edges.iter().copied().collect() };
+    let same_mod = |edges: &BTreeSet<usize>| {
+        let v: Vec<f64> = edges.iter().map(|&e| pf.flush_jaw_angle(e)).collect();
+        v.iter().all(|&a| {
+            let d = (a - v[0]).rem_euclid(period);
+            d.min(period - d) < 1e-6
+        })
+    };
+    let start: BTreeSet<usize> = pf.stable_edges.iter().copied().collect();
+    if same_mod(&start) {
+        return Some(1);
+    }
+    let mut crit: Vec<f64> = Vec::new();
+    for &s in &pf.stable_edges {
+        for b in &pf.breakpoints {
+            crit.push((b.jaw_angle - pf.flush_jaw_angle(s)).rem_euclid(TAU));
+        }
+    }
+    crit.sort_by(f64::total_cmp);
+    crit.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    let actions: Vec<f64> = (0..crit.len())
+        .map(|i| {
+            let a = crit[i];
+            let b = if i + 1 < crit.len() {
+                crit[i + 1]
+            } else {
+                crit[0] + TAU
+            };
+            0.5 * (a + b)
+        })
+        .collect();
+    let mut seen = std::collections::HashSet::new();
+    let mut q = VecDeque::from([(start.clone(), 1usize)]);
+    seen.insert(key(&start));
+    while let Some((set, d)) = q.pop_front() {
+        if d >= max_depth {
+            continue;
+        }
+        for &a in &actions {
+            let next: BTreeSet<usize> = set
+                .iter()
+                .map(|&e| relative_transfer(pf, e, a).edge().expect("midpoint action"))
+                .collect();
+            if same_mod(&next) {
+                return Some(d + 1);
+            }
+            if seen.insert(key(&next)) {
+                q.push_back((next, d + 1));
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn push_plans_for_closed_form_shapes() {
+    let tol = Tolerances::default();
+    // Rectangle 2a × 2b, a ≠ b: half-turn symmetry; the long edges' basins are wider than π/2 and
+    // the two stable values in a half period are π/2 apart, so two pushes (Goldberg's example).
+    let r = pts(&[(-2.0, -1.0), (2.0, -1.0), (2.0, 1.0), (-2.0, 1.0)]);
+    let p = plan_push_2d(&r, &tol).unwrap();
+    assert_eq!((p.status, p.symmetry, p.len()), (PlanStatus::Found, 2, 2));
+    assert!(close(p.period, PI, 1e-12));
+    // The final edge is a long one (flush at ψ = π/2 or 3π/2 → π/2 mod π).
+    assert!(close(p.final_state, FRAC_PI_2, 1e-9));
+    // Square and regular polygons: one push, orientable only up to their n-fold symmetry.
+    for n in 3..=8 {
+        let p = plan_push_2d(&regular(n, 1.0, 0.2), &tol).unwrap();
+        assert_eq!((p.symmetry, p.len()), (n, 1), "n = {n}");
+    }
+    // Isosceles and scalene triangles: no rotational symmetry; compare with brute force.
+    for tri in [
+        pts(&[(-2.0, -1.0), (2.0, -1.0), (0.0, 2.0)]),
+        pts(&[(-1.2, -1.0), (2.8, -1.0), (-1.2, 2.0)]),
+    ] {
+        let pf = push_function(&tri, &tol).unwrap();
+        let p = plan_push_2d(&tri, &tol).unwrap();
+        assert_eq!(p.symmetry, 1);
+        assert_eq!(Some(p.len()), bfs_push_len(&pf, TAU, 8));
+        let sf = StepFunction::from_push(&pf, &tol);
+        assert_eq!(simulate_plan(&sf, &p, 3600).len(), 1);
+    }
+}
+
+#[test]
+fn squeeze_plans_for_closed_form_shapes() {
+    let tol = Tolerances::default();
+    // Rectangle: squeeze function period π, two stable orientations π/2 apart with different
+    // basins (2 atan(b/a) and π − 2 atan(b/a)): no symmetry below π, two squeezes.
+    let r = pts(&[(-2.0, -1.0), (2.0, -1.0), (2.0, 1.0), (-2.0, 1.0)]);
+    let p = plan_squeeze_2d(&r, &tol).unwrap();
+    assert_eq!((p.symmetry, p.len()), (1, 2));
+    // It ends with the jaws on the long edges (jaw normal π/2, width 2b).
+    assert!(close(p.final_state, FRAC_PI_2, 1e-9));
+    // Square: squeeze period π/2 → one squeeze.
+    let s = plan_squeeze_2d(&regular(4, 1.0, 0.0), &tol).unwrap();
+    assert_eq!((s.symmetry, s.len()), (2, 1));
+    // Regular triangle: the diameter function has period π/3.
+    let t = plan_squeeze_2d(&regular(3, 1.0, 0.0), &tol).unwrap();
+    assert_eq!((t.symmetry, t.len()), (3, 1));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn push_planner_matches_brute_force(p in arb_polygon()) {
+        let tol = Tolerances::default();
+        let pf = push_function(&p, &tol).unwrap();
+        let plan = plan_push_2d(&p, &tol).unwrap();
+        prop_assert_eq!(plan.status, PlanStatus::Found);
+        let sf = StepFunction::from_push(&pf, &tol);
+        prop_assert_eq!(simulate_plan(&sf, &plan, 720).len(), 1);
+        let bfs = bfs_push_len(&pf, plan.period, plan.len() + 1);
+        prop_assert_eq!(bfs, Some(plan.len()));
+    }
+
+    #[test]
+    fn strategy_verification_is_consistent_on_random_prisms(p in arb_polygon()) {
+        // A prism over the polygon: both caps share the polygon; the Lemma on the cap faces alone
+        // must never claim "verified" when a start ends on two edges.
+        let tol = Tolerances::default();
+        let pf = push_function(&p, &tol).unwrap();
+        let phi = phi_angles(&p);
+        let m = phi.min_phi_c(&tol);
+        // Single-face Orientation-fixed Strategy by hand: m pushes of −(π/2 − min φ_c) + ε.
+        let gap = {
+            let mut v = phi.phi_c.clone();
+            v.sort_by(f64::total_cmp);
+            v[1] - v[0]
+        };
+        prop_assume!(m.unique && gap > 1e-3);
+        let a = -(FRAC_PI_2 - m.value) + 0.5 * gap.min(1e-2);
+        let mut finals = std::collections::BTreeSet::new();
+        for &e in &pf.stable_edges {
+            let mut cur = e;
+            for _ in 0..p.len() {
+                cur = relative_transfer(&pf, cur, a).edge().unwrap_or(cur);
+            }
+            finals.insert(cur);
+        }
+        // When every edge is stable and no skip happens, the paper's argument applies.
+        let all_stable = pf.stable_edges.len() == p.len();
+        let no_skip = (0..p.len()).all(|j| {
+            let mm = p.len();
+            m.value > phi.phi_c[j] + phi.phi_a[j] + phi.phi_c[(j + mm - 1) % mm] - PI
+        });
+        if all_stable && no_skip {
+            prop_assert_eq!(finals.into_iter().collect::<Vec<_>>(), vec![m.index]);
+        }
+    }
+}

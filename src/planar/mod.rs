@@ -46,6 +46,9 @@ pub mod push;
 pub mod squeeze;
 
 pub use error::PlanarError;
+pub use goldberg::{
+    plan, plan_push_2d, plan_squeeze_2d, simulate_plan, Plan, PlanStatus, StepFunction,
+};
 pub use lemma::{
     lemma, lemma_with, paper_handedness, render_tables, FaceAnalysis, FailedCondition, FixedEdge,
     LemmaReport, PoseMechanics, PushReport, SqueezeReport, StrategyReport, DEFAULT_SAMPLES,

@@ -144,7 +144,13 @@ pub fn squeeze_function(
     };
     for i in 0..q {
         let theta = merged[i].0;
-        let left = lean(&chords[(i + q - 1) % q], theta);
+        // Just below the first event the jaws hold the last piece's pair swapped (θ − π ≡ θ), so
+        // its chord changes sign.
+        let left = if i == 0 {
+            lean(&-chords[q - 1], theta)
+        } else {
+            lean(&chords[i - 1], theta)
+        };
         let right = lean(&chords[i], theta);
         if left < -tie && right > tie {
             let c = chords[i];
