@@ -458,6 +458,9 @@ pub fn conditions(
     let mut rows = Vec::new();
     let mut cache = HashMap::new();
     let fd_step = options.finite_difference_step;
+    // Faces whose stability, and edges whose push-stability, some transition relies on.
+    let mut must_stay_stable: BTreeSet<FaceId> = BTreeSet::new();
+    let mut push_stable: BTreeSet<(FaceId, usize)> = BTreeSet::new();
     for &(i, s) in &t.visits {
         let step = &steps[i];
         let st = t.model.state(s);
@@ -476,6 +479,7 @@ pub fn conditions(
                 let Some(idx) = pf.stable_edges.iter().position(|&x| x == e) else {
                     continue;
                 };
+                push_stable.insert((st.face, e));
                 let m = pf.stable_edges.len();
                 let lo_v = pf.breakpoints[(idx + m - 1) % m].vertex;
                 let hi_v = pf.breakpoints[idx].vertex;
@@ -524,6 +528,13 @@ pub fn conditions(
                     label: what("stays below its transitional angle"),
                 };
                 if te.reachable && step.angle > th.value {
+                    // The part lands on the face across the edge, or rolls on to a stable face.
+                    let landing = if te.destination.rolled_on {
+                        te.destination.face
+                    } else {
+                        Some(te.over)
+                    };
+                    must_stay_stable.extend(landing);
                     rows.push(RobustRow {
                         angle: Some((var, 1.0)),
                         constant: step.angle - th.value,
@@ -564,7 +575,7 @@ pub fn conditions(
             }
         }
     }
-    // The device's tilt range, on the commanded tilt (no error terms).
+    // The device's range: the command within max_tilt (the device refuses larger commands).
     for (i, step) in steps.iter().enumerate().skip(1) {
         if step.action == StepKind::Tilt {
             rows.push(RobustRow {
@@ -575,21 +586,41 @@ pub fn conditions(
                 com: Vector3::zeros(),
                 label: format!("step {i} (tilt): within the device's max_tilt"),
             });
+            // A tilt lifts the face: the executed tilt θ + η must stay positive.
             rows.push(RobustRow {
                 angle: Some((i - 1, 1.0)),
                 constant: step.angle,
                 push_l1: 0.0,
-                tilt_l1: 0.0,
+                tilt_l1: 1.0,
                 com: Vector3::zeros(),
                 label: format!("step {i} (tilt): positive"),
             });
         }
     }
-    structural_rows(land, t, &mut rows);
+    for &e in &t.ends {
+        let st = t.model.state(e);
+        must_stay_stable.insert(st.face);
+        if let Some(k) = st.edge() {
+            push_stable.insert((st.face, k));
+        }
+    }
+    structural_rows(land, t, &must_stay_stable, &push_stable, &mut rows);
     rows
 }
 
-fn structural_rows(land: &Landscape, t: &Trace, rows: &mut Vec<RobustRow>) {
+/// The structure the transitions rely on (module doc): faces in `must_stay_stable` stay stable
+/// (a landing face that became unstable would roll on; the final face must exist); every
+/// unstable face stays unstable and every push-unstable edge of a stable face stays unstable (a
+/// new stable face or edge adds initial states the plan was not made for, or splits a basin);
+/// the edges in `push_stable` (push outcomes, the final edge) stay push-stable. A stable face or
+/// edge no transition relies on may disappear: it only removes initial states.
+fn structural_rows(
+    land: &Landscape,
+    t: &Trace,
+    must_stay_stable: &BTreeSet<FaceId>,
+    push_stable: &BTreeSet<(FaceId, usize)>,
+    rows: &mut Vec<RobustRow>,
+) {
     let plain = |constant: f64, com: Vector3<f64>, label: String| RobustRow {
         angle: None,
         constant,
@@ -607,6 +638,7 @@ fn structural_rows(land: &Landscape, t: &Trace, rows: &mut Vec<RobustRow>) {
             .min_by(|&a, &b| dist[a].value.total_cmp(&dist[b].value))
             .expect("a face has edges");
         match rf.stability {
+            Stability::Stable if !must_stay_stable.contains(&rf.face) => {}
             Stability::Stable => {
                 for (k, d) in dist.iter().enumerate() {
                     rows.push(plain(
@@ -648,6 +680,9 @@ fn structural_rows(land: &Landscape, t: &Trace, rows: &mut Vec<RobustRow>) {
             let trail = linearise::trail(rf, pf, k);
             let label = |s: &str| format!("face {f} edge {k}: {s}");
             if lead.value > 0.0 && trail.value > 0.0 {
+                if !push_stable.contains(&(rf.face, k)) {
+                    continue;
+                }
                 rows.push(plain(
                     lead.value,
                     lead.grad,
@@ -761,24 +796,18 @@ pub fn plan_margin(
     steps: &[Step],
     options: &MarginOptions,
 ) -> Result<Margin, MarginError> {
-    options.validate()?;
-    if steps.first().is_none_or(|s| s.action != StepKind::Push) {
-        return Err(MarginError::InvalidPlan {
-            detail: "a plan opens with its initial push".into(),
-        });
-    }
-    let tr = trace(land, steps, options.max_tilt)?;
-    if let Some(why) = &tr.failure {
-        return Ok(no_margin(&options.units, why.clone(), steps));
+    let (mut m, tr, fixed_scale) = margins(land, steps, options)?;
+    if m.reason.is_some() {
+        return Ok(m);
     }
     let group = symmetry_group(land.hull, &land.com, land.tolerances());
     let first = *tr.ends.iter().next().expect("at least one initial state");
-    let orients = tr.model.state(first).edge().is_some()
+    m.orients = tr.model.state(first).edge().is_some()
         && tr
             .ends
             .iter()
             .all(|&s| tr.model.equivalent(&group, first, s));
-    if !orients {
+    if !m.orients {
         return Ok(no_margin(
             &options.units,
             format!(
@@ -787,6 +816,53 @@ pub fn plan_margin(
             ),
             steps,
         ));
+    }
+    if let (MarginStatus::Solved | MarginStatus::AlmostSolved, Some(t)) =
+        (&m.margin.status, fixed_scale)
+    {
+        if options.draws > 0 && t > 0.0 {
+            let w = weights(land, options);
+            let st = tr.model.state(first);
+            let edge = st.edge().expect("orients: the end has an edge flush");
+            let goal = (st.face, land.faces[st.face.0].hull_vertices[edge]);
+            let eps = monte_carlo::ErrorSize {
+                alpha: t * w.alpha,
+                theta: t * w.theta,
+                com: t * w.com,
+            };
+            m.monte_carlo = Some(monte_carlo::check(land, steps, goal, &group, &eps, options));
+        }
+    }
+    Ok(m)
+}
+
+/// The margins of keeping every state's outcome of every step (module doc), whether or not the
+/// plan orients the part: [`plan_margin`] without its orientation requirement and without the
+/// Monte Carlo check (`orients` is false, `monte_carlo` None). Useful for partial plans.
+///
+/// Errors: as [`plan_margin`].
+pub fn outcome_margin(
+    land: &Landscape,
+    steps: &[Step],
+    options: &MarginOptions,
+) -> Result<Margin, MarginError> {
+    margins(land, steps, options).map(|(m, _, _)| m)
+}
+
+fn margins<'l, 'h>(
+    land: &'l Landscape<'h>,
+    steps: &[Step],
+    options: &MarginOptions,
+) -> Result<(Margin, Trace<'l, 'h>, Option<f64>), MarginError> {
+    options.validate()?;
+    if steps.first().is_none_or(|s| s.action != StepKind::Push) {
+        return Err(MarginError::InvalidPlan {
+            detail: "a plan opens with its initial push".into(),
+        });
+    }
+    let tr = trace(land, steps, options.max_tilt)?;
+    if let Some(why) = &tr.failure {
+        return Ok((no_margin(&options.units, why.clone(), steps), tr, None));
     }
     let rows = conditions(land, &tr, steps, options);
     let w = weights(land, options);
@@ -821,33 +897,17 @@ pub fn plan_margin(
             }
         })
         .collect();
-    let margin = values(&fixed, &w, &options.units);
-    let monte_carlo = match (fixed.status.clone(), fixed.scale) {
-        (MarginStatus::Solved | MarginStatus::AlmostSolved, Some(t))
-            if options.draws > 0 && t > 0.0 =>
-        {
-            let st = tr.model.state(first);
-            let edge = st.edge().expect("orients: the end has an edge flush");
-            let goal = (st.face, land.faces[st.face.0].hull_vertices[edge]);
-            let eps = monte_carlo::ErrorSize {
-                alpha: t * w.alpha,
-                theta: t * w.theta,
-                com: t * w.com,
-            };
-            Some(monte_carlo::check(land, steps, goal, &group, &eps, options))
-        }
-        _ => None,
-    };
-    Ok(Margin {
-        margin,
+    let m = Margin {
+        margin: values(&fixed, &w, &options.units),
         recentred: Recentred {
             margin: values(&free, &w, &options.units),
             steps: recentred_steps,
         },
-        monte_carlo,
-        orients,
+        monte_carlo: None,
+        orients: false,
         reason: None,
         conditions: rows.len(),
         solver_rows: fixed.rows,
-    })
+    };
+    Ok((m, tr, fixed.scale))
 }

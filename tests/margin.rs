@@ -1,0 +1,509 @@
+//! Robustness margins (`sensorless::margin`): closed-form margins of boxes, solver statuses, the
+//! linearised LP against brute force on the non-linear model, and the Monte Carlo check.
+//!
+//! Expected numbers are derived by hand from the geometry (comments give the derivation).
+//! Monte Carlo uses 500 draws per factor here (each draw rebuilds a landscape and a plan model;
+//! see the report for timings); the CLI and the benchmark use the default 10 000.
+
+use std::f64::consts::{PI, TAU};
+
+use nalgebra::{Point3, Vector3};
+use sensorless::hull::{convex_hull, Polyhedron};
+use sensorless::margin::monte_carlo::{succeeds, Draw};
+use sensorless::margin::{
+    outcome_margin, plan_margin, BallForm, Margin, MarginOptions, MarginStatus,
+};
+use sensorless::plan::{
+    shortest_plan, symmetry_group, PlanOptions, PlanResult, PlanStatus, Step, StepKind,
+};
+use sensorless::pose::rolling::Landscape;
+use sensorless::shapes::random_convex;
+use sensorless::Tolerances;
+
+fn cuboid(a: f64, b: f64, c: f64) -> (Polyhedron, Point3<f64>) {
+    let mut p = Vec::new();
+    for x in [0.0, a] {
+        for y in [0.0, b] {
+            for z in [0.0, c] {
+                p.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    (
+        convex_hull(&p, &Tolerances::default()).unwrap(),
+        Point3::new(a / 2.0, b / 2.0, c / 2.0),
+    )
+}
+
+fn random_part(seed: u64) -> (Polyhedron, Point3<f64>) {
+    let s = random_convex(seed, 12).unwrap();
+    let c = s.known.center_of_mass;
+    (
+        convex_hull(&s.vertices, &Tolerances::default()).unwrap(),
+        Point3::new(c[0], c[1], c[2]),
+    )
+}
+
+fn initial() -> Step {
+    Step {
+        action: StepKind::Push,
+        angle: 0.0,
+        interval: [-PI, PI],
+    }
+}
+
+fn step(action: StepKind, angle: f64) -> Step {
+    Step {
+        action,
+        angle,
+        interval: [angle, angle],
+    }
+}
+
+fn close(a: f64, b: f64, tol: f64, what: &str) {
+    assert!((a - b).abs() <= tol, "{what}: {a} vs expected {b}");
+}
+
+/// Box 1 × 2 × 3: the three face shapes (L, W) with L along the flush edge; each face shape
+/// occurs with both of its edges flush.
+const DIMS: [f64; 3] = [1.0, 2.0, 3.0];
+
+fn face_shapes() -> Vec<(f64, f64)> {
+    let mut v = Vec::new();
+    for i in 0..3 {
+        for j in 0..3 {
+            if i != j {
+                // Resting on the face normal to the third axis, edge of length DIMS[i] flush.
+                v.push((DIMS[i], DIMS[j]));
+            }
+        }
+    }
+    v
+}
+
+#[test]
+fn box_push_margin_follows_from_its_half_angles() {
+    // A rectangle L × W about its centre, edge L flush: the breakpoints are the directions of the
+    // two corners of that edge, at ±atan(L/W) from the flush jaw angle. A push turned by α stays
+    // on the edge while |α + e₁ − e₀| < atan(L/W): with |e| ≤ ε the margin is
+    // ε = (atan(L/W) − |α|)/2 (two jaw errors couple), the smallest over the states being the
+    // short edge of the 1 × 3 face: (atan(1/3) − α)/2.
+    let (h, c) = cuboid(DIMS[0], DIMS[1], DIMS[2]);
+    let land = Landscape::new(&h, c, &Tolerances::default());
+    let alpha = 5f64.to_radians();
+    let steps = [initial(), step(StepKind::Push, alpha)];
+    let m = outcome_margin(
+        &land,
+        &steps,
+        &MarginOptions::default().weights(1.0, 0.0, 0.0),
+    )
+    .unwrap();
+    let half = face_shapes()
+        .iter()
+        .map(|&(l, w)| (l / w).atan())
+        .fold(f64::INFINITY, f64::min);
+    close(half, (1.0f64 / 3.0).atan(), 1e-15, "smallest half-angle");
+    assert_eq!(m.margin.status, MarginStatus::Solved);
+    close(
+        m.margin.angle_deg.unwrap(),
+        ((half - alpha) / 2.0).to_degrees(),
+        1e-6,
+        "ε_α",
+    );
+    // Re-centred: α moves to 0 and the margin becomes half the smallest half-angle.
+    close(
+        m.recentred.margin.angle_deg.unwrap(),
+        (half / 2.0).to_degrees(),
+        1e-6,
+        "re-centred ε_α",
+    );
+    close(m.recentred.steps[1], 0.0, 1e-6, "re-centred α");
+
+    // Centre of mass only: the corner at distance r = √(L² + W²)/2 from O turns by at most ρ/r,
+    // so a push state allows ρ = (atan(L/W) − α)·r. The structure allows less only if a face's
+    // stability (ρ < smallest half-side) or an edge's push-stability (ρ < atan(L/W)·r) is closer.
+    let rho = |(l, w): (f64, f64)| {
+        let r = (l * l + w * w).sqrt() / 2.0;
+        ((l / w).atan() - alpha) * r
+    };
+    let structure = face_shapes()
+        .iter()
+        .map(|&(l, w)| (l.min(w) / 2.0).min((l / w).atan() * (l * l + w * w).sqrt() / 2.0))
+        .fold(f64::INFINITY, f64::min);
+    let expected = face_shapes().into_iter().map(rho).fold(structure, f64::min);
+    let m = outcome_margin(
+        &land,
+        &steps,
+        &MarginOptions::default().weights(0.0, 0.0, 0.01),
+    )
+    .unwrap();
+    close(m.margin.com.unwrap(), expected, 1e-6, "ρ");
+    close(
+        expected,
+        ((1.0f64 / 3.0).atan() - alpha) * 10f64.sqrt() / 2.0,
+        1e-12,
+        "binding state",
+    );
+}
+
+#[test]
+fn box_tilt_margin_follows_from_its_transitional_angles() {
+    // Resting on the face normal to axis i (h = D_i/2) with an edge at distance d = D_j/2 from O,
+    // θ = atan(d/h); a 10° tilt stays below every θ (the smallest is atan(0.5/1.5) = atan(1/3)),
+    // so ε_θ = atan(1/3) − 10°. For the centre of mass: ∇d and ∇h are orthonormal, so
+    // |∇θ| = 1/√(d² + h²) and a state allows ρ = (θ − 10°)·√(d² + h²).
+    let (h, c) = cuboid(DIMS[0], DIMS[1], DIMS[2]);
+    let land = Landscape::new(&h, c, &Tolerances::default());
+    let tilt = 10f64.to_radians();
+    let steps = [initial(), step(StepKind::Tilt, tilt)];
+    let m = outcome_margin(
+        &land,
+        &steps,
+        &MarginOptions::default().weights(0.0, 1.0, 0.0),
+    )
+    .unwrap();
+    close(
+        m.margin.tilt_deg.unwrap(),
+        ((1.0f64 / 3.0).atan() - tilt).to_degrees(),
+        1e-6,
+        "ε_θ",
+    );
+    // Re-centred: halfway between 0 (the executed tilt stays positive) and the smallest θ.
+    close(
+        m.recentred.steps[1],
+        (1.0f64 / 3.0).atan() / 2.0,
+        1e-6,
+        "re-centred tilt",
+    );
+
+    let mut expected = f64::INFINITY;
+    for i in 0..3 {
+        for j in (0..3).filter(|&j| j != i) {
+            let (d, hh) = (DIMS[j] / 2.0, DIMS[i] / 2.0);
+            expected = expected.min(((d / hh).atan() - tilt) * (d * d + hh * hh).sqrt());
+        }
+    }
+    for (l, w) in face_shapes() {
+        expected = expected
+            .min(l.min(w) / 2.0)
+            .min((l / w).atan() * (l * l + w * w).sqrt() / 2.0);
+    }
+    let m = outcome_margin(
+        &land,
+        &steps,
+        &MarginOptions::default().weights(0.0, 0.0, 0.01),
+    )
+    .unwrap();
+    close(m.margin.com.unwrap(), expected, 1e-6, "ρ");
+}
+
+#[test]
+fn cube_initial_push_has_half_a_side_and_monte_carlo_agrees() {
+    // Every cube pose is the same up to its rotations: the initial push orients it. The plan
+    // works while every face stays stable (the projected centre of mass inside every face):
+    // ρ = ½ exactly (edge distances are linear in the centre of mass).
+    let (h, c) = cuboid(1.0, 1.0, 1.0);
+    let land = Landscape::new(&h, c, &Tolerances::default());
+    let m = plan_margin(
+        &land,
+        &[initial()],
+        &MarginOptions::default().weights(0.0, 0.0, 1.0).draws(500),
+    )
+    .unwrap();
+    assert!(m.orients);
+    close(m.margin.com.unwrap(), 0.5, 1e-6, "ρ");
+    let mc = m.monte_carlo.expect("a margin is checked");
+    assert_eq!(mc.inside_success_rate, 1.0);
+    // Outside, nothing fails: the goal is a pose *up to the cube's rotations*, so a face that
+    // stops being stable only removes initial states, and every shift leaves one pose up to
+    // symmetry. The conditions are sufficient, not necessary: the margin is the distance to
+    // the first change of any state's outcome, here a face's stability.
+    assert_eq!(mc.outside_failure_rate, 0.0, "{mc:?}");
+}
+
+#[test]
+fn infeasible_plans_have_no_margin() {
+    let (h, c) = cuboid(DIMS[0], DIMS[1], DIMS[2]);
+    let land = Landscape::new(&h, c, &Tolerances::default());
+    // An 80° tilt on a device limited to 60°: the commanded tilt already breaks a condition, and
+    // re-centring cannot help because tipping every state needs more than atan(3) = 71.6°.
+    let steps = [initial(), step(StepKind::Tilt, 80f64.to_radians())];
+    let dir = std::env::temp_dir().join(format!("sensorless-margin-it-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = MarginOptions::default()
+        .max_tilt(60f64.to_radians())
+        .dump_dir(&dir);
+    let m = outcome_margin(&land, &steps, &o).unwrap();
+    assert_eq!(m.margin.status, MarginStatus::NoMargin);
+    assert_eq!(m.recentred.margin.status, MarginStatus::NoMargin);
+    assert!(m.margin.scale.is_none() && m.margin.angle_deg.is_none());
+    let dumps = std::fs::read_dir(&dir).unwrap().count();
+    assert_eq!(dumps, 2, "both failing problems are written");
+    std::fs::remove_dir_all(&dir).unwrap();
+    // A plan that does not orient the box (a lone push leaves six faces): no margin, with why.
+    let m = plan_margin(
+        &land,
+        &[initial(), step(StepKind::Push, 0.1)],
+        &MarginOptions::default(),
+    )
+    .unwrap();
+    assert!(!m.orients);
+    assert_eq!(m.margin.status, MarginStatus::NoMargin);
+    assert!(m.reason.unwrap().contains("poses"));
+    let json = serde_json::to_value(&m.margin).unwrap();
+    assert_eq!(json["status"], "no_margin");
+}
+
+fn found_plans(seeds: std::ops::Range<u64>) -> Vec<(u64, Polyhedron, Point3<f64>, PlanResult)> {
+    let tol = Tolerances::default();
+    seeds
+        .filter_map(|seed| {
+            let (h, c) = random_part(seed);
+            let land = Landscape::new(&h, c, &tol);
+            let plan = shortest_plan(&land, &PlanOptions::default()).ok()?;
+            (plan.status == PlanStatus::Found && plan.steps.len() > 1).then_some((
+                seed,
+                h.clone(),
+                c,
+                plan,
+            ))
+        })
+        .collect()
+}
+
+#[test]
+fn cone_and_linear_ball_forms_agree() {
+    for (seed, h, c, plan) in found_plans(0..6) {
+        let land = Landscape::new(&h, c, &Tolerances::default());
+        let o = MarginOptions::default().draws(0);
+        let a = plan_margin(&land, &plan.steps, &o).unwrap();
+        let b = plan_margin(&land, &plan.steps, &o.clone().ball(BallForm::Linear)).unwrap();
+        for (x, y) in [
+            (&a.margin, &b.margin),
+            (&a.recentred.margin, &b.recentred.margin),
+        ] {
+            assert_eq!(x.status, y.status, "seed {seed}");
+            if let (Some(p), Some(q)) = (x.scale, y.scale) {
+                close(p, q, 1e-6 * p.max(1.0), &format!("seed {seed} scale"));
+            }
+        }
+        // Re-centring never loses margin.
+        if let (Some(f), Some(r)) = (a.margin.scale, a.recentred.margin.scale) {
+            assert!(r >= f - 1e-7, "seed {seed}: re-centred {r} < fixed {f}");
+        }
+    }
+}
+
+/// Largest r ≤ `hi` such that the plan succeeds with the draw `make(r)`, by a scan then bisection.
+fn failure_radius(ok: impl Fn(f64) -> bool, hi: f64) -> f64 {
+    let n = 12;
+    let mut good = 0.0;
+    for k in 1..=n {
+        let r = hi * k as f64 / n as f64;
+        if !ok(r) {
+            let mut bad = r;
+            for _ in 0..24 {
+                let mid = 0.5 * (good + bad);
+                if ok(mid) {
+                    good = mid;
+                } else {
+                    bad = mid;
+                }
+            }
+            return good;
+        }
+        good = r;
+    }
+    hi
+}
+
+fn goal(land: &Landscape, plan: &PlanResult) -> (sensorless::hull::FaceId, usize) {
+    let f = plan.final_state.unwrap();
+    (f.face, land.faces[f.face.0].hull_vertices[f.edge])
+}
+
+#[test]
+fn lp_matches_brute_force_on_random_polyhedra() {
+    let tol = Tolerances::default();
+    let mut compared = 0;
+    for (seed, h, c, plan) in found_plans(0..10) {
+        let land = Landscape::new(&h, c, &tol);
+        let group = symmetry_group(&h, &c, &tol);
+        let g = goal(&land, &plan);
+        let steps = &plan.steps;
+        let n = steps.len();
+        let pushes: Vec<usize> = (0..n)
+            .filter(|&i| steps[i].action == StepKind::Push)
+            .collect();
+        let tilts: Vec<usize> = (0..n)
+            .filter(|&i| steps[i].action == StepKind::Tilt)
+            .collect();
+        // Jaw and tilt errors enter the mechanics exactly linearly (breakpoints and transitional
+        // angles do not depend on them): the LP is exact, and the brute force is the worst over
+        // every sign pattern of ±ε per step.
+        let m = plan_margin(
+            &land,
+            steps,
+            &MarginOptions::default().weights(1.0, 1.0, 0.0).draws(0),
+        )
+        .unwrap();
+        let Some(t) = m
+            .margin
+            .scale
+            .filter(|_| m.margin.status == MarginStatus::Solved)
+        else {
+            continue;
+        };
+        let k = pushes.len() + tilts.len();
+        if k <= 6 && t > 0.0 {
+            let mut worst = f64::INFINITY;
+            for pattern in 0..(1u32 << k) {
+                let sign = |b: usize| if pattern >> b & 1 == 1 { 1.0 } else { -1.0 };
+                let ok = |r: f64| {
+                    let mut d = Draw {
+                        jaw: vec![0.0; n],
+                        tilt: vec![0.0; n],
+                        com: Vector3::zeros(),
+                    };
+                    for (b, &i) in pushes.iter().chain(&tilts).enumerate() {
+                        if steps[i].action == StepKind::Push {
+                            d.jaw[i] = sign(b) * r;
+                        } else {
+                            d.tilt[i] = sign(b) * r;
+                        }
+                    }
+                    succeeds(&land, steps, g, &group, &d, PI / 2.0)
+                };
+                worst = worst.min(failure_radius(ok, 2.0 * t));
+            }
+            // Both in radians per unit weight 1 rad.
+            close(
+                t,
+                worst,
+                1e-6 + 1e-6 * t,
+                &format!("seed {seed}: angle-error margin"),
+            );
+            compared += 1;
+        }
+        // Centre of mass only: the brute force bisects the failure radius along 200 directions
+        // (a Fibonacci sphere; spacing ≈ 0.25 rad, so it over-estimates by ≲ 1 − cos 0.125 ≈ 0.8%).
+        let m = plan_margin(
+            &land,
+            steps,
+            &MarginOptions::default().weights(0.0, 0.0, 0.01).draws(0),
+        )
+        .unwrap();
+        let Some(rho) = m
+            .margin
+            .com
+            .filter(|_| m.margin.status == MarginStatus::Solved)
+        else {
+            continue;
+        };
+        let dirs = 200;
+        let golden = PI * (3.0 - 5f64.sqrt());
+        let mut brute = f64::INFINITY;
+        for i in 0..dirs {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / dirs as f64;
+            let s = (1.0 - z * z).sqrt();
+            let u = Vector3::new(
+                s * (golden * i as f64).cos(),
+                s * (golden * i as f64).sin(),
+                z,
+            );
+            let ok = |r: f64| {
+                let d = Draw {
+                    jaw: vec![0.0; n],
+                    tilt: vec![0.0; n],
+                    com: u * r,
+                };
+                succeeds(&land, steps, g, &group, &d, PI / 2.0)
+            };
+            brute = brute.min(failure_radius(ok, 3.0 * rho.max(1e-3 * h.diagonal)));
+        }
+        // Within linearisation error: the angles are atan-curves of the shift, accurate to O(ρ²).
+        let rel = (rho - brute).abs() / brute;
+        println!(
+            "seed {seed}: LP ρ = {rho:.5}, brute force {brute:.5} (rel {rel:.3}), diagonal {:.1}",
+            h.diagonal
+        );
+        assert!(rel < 0.15, "seed {seed}: LP ρ {rho} vs brute force {brute}");
+        compared += 1;
+    }
+    assert!(compared >= 4, "only {compared} comparisons");
+}
+
+#[test]
+fn monte_carlo_inside_succeeds_and_outside_fails() {
+    let tol = Tolerances::default();
+    let mut outside_failing = 0;
+    let mut checked = 0;
+    for (seed, h, c, plan) in found_plans(0..8) {
+        let land = Landscape::new(&h, c, &tol);
+        let m: Margin =
+            plan_margin(&land, &plan.steps, &MarginOptions::default().draws(500)).unwrap();
+        let Some(mc) = m.monte_carlo.clone() else {
+            continue;
+        };
+        println!(
+            "seed {seed}: {} steps, ε_α {:.3}°, ε_θ {:.3}°, ρ {:.4}, re-centred scale {:?}: inside {:.3}, outside {:.3}",
+            plan.steps.len(),
+            m.margin.angle_deg.unwrap(),
+            m.margin.tilt_deg.unwrap(),
+            m.margin.com.unwrap(),
+            m.recentred.margin.scale,
+            mc.inside_success_rate,
+            mc.outside_failure_rate
+        );
+        assert_eq!(
+            mc.inside_success_rate, 1.0,
+            "seed {seed}: {mc:?} binding {:?}",
+            m.margin.binding
+        );
+        checked += 1;
+        if mc.outside_failure_rate > 0.0 {
+            outside_failing += 1;
+        }
+        // Deterministic: the same seed gives the same rates.
+        let again = plan_margin(&land, &plan.steps, &MarginOptions::default().draws(500)).unwrap();
+        assert_eq!(again.monte_carlo, m.monte_carlo);
+    }
+    assert!(checked >= 3, "only {checked} plans checked");
+    assert!(
+        2 * outside_failing > checked,
+        "{outside_failing} of {checked} fail at 1.2×"
+    );
+}
+
+#[test]
+fn serialised_margin_has_the_documented_fields() {
+    let (h, c) = cuboid(1.0, 1.0, 1.0);
+    let land = Landscape::new(&h, c, &Tolerances::default());
+    let m = plan_margin(
+        &land,
+        &[initial()],
+        &MarginOptions::default().units("mm").draws(10),
+    )
+    .unwrap();
+    let v = serde_json::to_value(&m).unwrap();
+    for k in [
+        "angle_deg",
+        "tilt_deg",
+        "com",
+        "com_units",
+        "scale",
+        "status",
+        "recentred",
+        "monte_carlo",
+    ] {
+        assert!(v.get(k).is_some(), "missing {k}: {v}");
+    }
+    assert_eq!(v["com_units"], "mm");
+    for k in ["angle_deg", "tilt_deg", "com", "scale", "status", "steps"] {
+        assert!(v["recentred"].get(k).is_some(), "recentred misses {k}");
+    }
+    for k in ["inside_success_rate", "outside_failure_rate", "draws"] {
+        assert!(v["monte_carlo"].get(k).is_some(), "monte_carlo misses {k}");
+    }
+    let _ = TAU;
+}
