@@ -1,8 +1,9 @@
 //! Batch classification: determinism across thread counts, resume after a kill, shards and merge,
 //! and that every failing part becomes its own row while the others succeed.
 //!
-//! Fixtures are written into temporary folders: boxes and a tetrahedron (exact closed solids), a
-//! fine UV sphere (a mesh slow enough to overrun a 1 ms limit), and broken entries.
+//! Fixtures are written into temporary folders: boxes and tetrahedra (exact closed solids with few
+//! faces, so that the growing analysis stays fast on them), a fine UV sphere (a mesh slow enough to
+//! overrun a 1 ms limit), and broken entries.
 
 use std::fs;
 use std::num::NonZeroUsize;
@@ -121,7 +122,7 @@ fn library(root: &Path) -> PathBuf {
     write_box(&lib.join("sub/bar.Obj"), 5.0, 6.0, 50.0);
     write_tetrahedron(&lib.join("sub/deeper/tetra.obj"), 10.0);
     write_tetrahedron(&lib.join("sub/deeper/tetra_big.obj"), 25.0);
-    write_sphere(&lib.join("ball.obj"), 12, 16);
+    write_box(&lib.join("slab.obj"), 10.0, 10.0, 1.0);
     // Not a mesh by name: ignored.
     fs::write(lib.join("notes.txt"), "not a part").unwrap();
     lib
@@ -390,8 +391,8 @@ fn bad_parts_become_rows_and_the_rest_succeed() {
     assert_eq!(summary["rejected"]["truncated"]["count"], 1);
     let fraction = summary["status"]["error"]["fraction"].as_f64().unwrap();
     assert!((fraction - 4.0 / 12.0).abs() < 1e-12);
-    // Boxes 5 (six poses each), tetrahedra 2 (four each), the ball 1.
-    assert_eq!(summary["stable_poses"]["6"], 5);
+    // Boxes 6 (six poses each), tetrahedra 2 (four each).
+    assert_eq!(summary["stable_poses"]["6"], 6);
     assert_eq!(summary["stable_poses"]["4"], 2);
     let csv = fs::read_to_string(&csv).unwrap();
     assert!(

@@ -76,9 +76,9 @@ pub struct CsvWriter {
 impl CsvWriter {
     /// Creates (or truncates) `path` and writes the header.
     pub fn create(path: &Path) -> Result<CsvWriter, BatchError> {
-        let file = File::create(path).map_err(|source| BatchError::Output {
+        let file = File::create(path).map_err(|cause| BatchError::Output {
             path: path.to_path_buf(),
-            source,
+            cause,
         })?;
         let mut w = CsvWriter {
             path: path.to_path_buf(),
@@ -92,9 +92,9 @@ impl CsvWriter {
     fn line(&mut self, line: &str) -> Result<(), BatchError> {
         writeln!(self.out, "{line}")
             .and_then(|()| self.out.flush())
-            .map_err(|source| BatchError::Write {
+            .map_err(|cause| BatchError::Write {
                 path: self.path.clone(),
-                source,
+                cause,
             })
     }
 }

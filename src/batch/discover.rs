@@ -33,9 +33,9 @@ pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, BatchError> {
     // Keyed by the row key, so that the order is the order of the `path` fields in the output.
     let mut found = BTreeMap::new();
     for input in inputs {
-        let meta = fs::metadata(input).map_err(|source| BatchError::Input {
+        let meta = fs::metadata(input).map_err(|cause| BatchError::Input {
             path: input.clone(),
-            source,
+            cause,
         })?;
         if meta.is_dir() {
             walk(input, &mut found)?;
@@ -47,9 +47,9 @@ pub fn discover(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, BatchError> {
 }
 
 fn walk(dir: &Path, found: &mut BTreeMap<String, PathBuf>) -> Result<(), BatchError> {
-    let input_err = |source| BatchError::Input {
+    let input_err = |cause| BatchError::Input {
         path: dir.to_path_buf(),
-        source,
+        cause,
     };
     for entry in fs::read_dir(dir).map_err(input_err)? {
         let entry = entry.map_err(input_err)?;

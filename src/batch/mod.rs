@@ -108,16 +108,19 @@ pub fn default_analyzer() -> Analyzer {
 }
 
 /// A run-level failure. Per-part failures are never errors: they are rows.
+///
+/// Every message names the file and includes its cause, so the causes are not also exposed as
+/// `source` (a reporter walking the chain would print them twice).
 #[derive(Debug, Error)]
 pub enum BatchError {
     /// An input folder or file given to the run does not exist or a folder cannot be listed.
     /// Fix: check the path and its permissions.
-    #[error("cannot read input {path}: {source}")]
+    #[error("cannot read input {path}: {cause}")]
     Input {
         /// The folder or file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// `--shard` is not `K/N` with `0 ≤ K < N`.
     #[error("bad shard {spec:?}: {reason} (expected K/N with 0 <= K < N, K 0-based)")]
@@ -135,46 +138,46 @@ pub enum BatchError {
         path: PathBuf,
     },
     /// An output file cannot be created, opened or truncated.
-    #[error("cannot open output {path}: {source}")]
+    #[error("cannot open output {path}: {cause}")]
     Output {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Writing a row failed (disk full, closed pipe, …). Rows before it are in the file.
-    #[error("cannot write to {path}: {source}")]
+    #[error("cannot write to {path}: {cause}")]
     Write {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// An existing results file (to resume or merge) cannot be read.
-    #[error("cannot read results {path}: {source}")]
+    #[error("cannot read results {path}: {cause}")]
     ReadResults {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A complete line of a results file is not a row: the file was edited or is not a results
     /// file. (A partial *last* line is not an error: it is dropped.)
-    #[error("{path}: line {line} is not a result row: {source}")]
+    #[error("{path}: line {line} is not a result row: {cause}")]
     CorruptResults {
         /// The file.
         path: PathBuf,
         /// 1-based line number.
         line: usize,
         /// The parse error.
-        source: serde_json::Error,
+        cause: serde_json::Error,
     },
     /// Invalid options (zero time limit, invalid tolerances).
     #[error("invalid batch options: {0}")]
     Options(String),
     /// The worker pool could not be started.
     #[error("cannot start the worker pool: {0}")]
-    ThreadPool(#[from] rayon::ThreadPoolBuildError),
+    ThreadPool(rayon::ThreadPoolBuildError),
 }
 
 /// One shard of a sorted part list: the parts at positions `index`, `index + count`,

@@ -187,9 +187,9 @@ pub fn read_rows(path: &Path) -> Result<RowsRead, BatchError> {
     let mut data = Vec::new();
     File::open(path)
         .and_then(|mut f| f.read_to_end(&mut data))
-        .map_err(|source| BatchError::ReadResults {
+        .map_err(|cause| BatchError::ReadResults {
             path: path.to_path_buf(),
-            source,
+            cause,
         })?;
     let complete_len = data.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
     let mut rows = Vec::new();
@@ -197,10 +197,10 @@ pub fn read_rows(path: &Path) -> Result<RowsRead, BatchError> {
         if line.iter().all(u8::is_ascii_whitespace) {
             continue;
         }
-        let row = serde_json::from_slice(line).map_err(|source| BatchError::CorruptResults {
+        let row = serde_json::from_slice(line).map_err(|cause| BatchError::CorruptResults {
             path: path.to_path_buf(),
             line: i + 1,
-            source,
+            cause,
         })?;
         rows.push(row);
     }
@@ -226,9 +226,9 @@ impl JsonlWriter {
     /// pass as [`super::BatchOptions::already_done`]); a partial last line is truncated away so
     /// the next row starts on its own line. For the other modes the [`RowsRead`] is empty.
     pub fn open(path: &Path, mode: OpenMode) -> Result<(JsonlWriter, RowsRead), BatchError> {
-        let output_err = |source| BatchError::Output {
+        let output_err = |cause| BatchError::Output {
             path: path.to_path_buf(),
-            source,
+            cause,
         };
         let mut previous = RowsRead::default();
         let file = match mode {
@@ -276,9 +276,9 @@ impl RowSink for JsonlWriter {
         self.out
             .write_all(&row.to_line())
             .and_then(|()| self.out.flush())
-            .map_err(|source| BatchError::Write {
+            .map_err(|cause| BatchError::Write {
                 path: self.path.clone(),
-                source,
+                cause,
             })
     }
 }

@@ -176,7 +176,8 @@ pub(super) fn run_in_order(
         .num_threads(workers)
         .thread_name(|i| format!("sensorless-batch-{i}"))
         .stack_size(PART_STACK_BYTES)
-        .build()?;
+        .build()
+        .map_err(BatchError::ThreadPool)?;
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     let window = REORDER_WINDOW_PER_WORKER * workers;
