@@ -134,7 +134,7 @@ struct Region {
     exit: Vec<bool>,
     /// û lies inside the region: the vertex is an equilibrium and every edge is an exit.
     equilibrium: bool,
-    /// Angles where the destination changes along the exit chain (filled when processed).
+    /// Angles where the final rest changes along the exit chain (filled when processed).
     breaks: Vec<f64>,
 }
 
@@ -306,11 +306,11 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
             done[v] = true;
             continue;
         };
-        let mut pieces: Vec<(f64, f64, Label)> = Vec::new();
+        let mut pieces: Vec<(f64, f64, Rest)> = Vec::new();
         let m = region.corners.len();
         for k in (0..m).filter(|&k| region.exit[k]) {
             let (t0, t1) = (region.angles[k], region.angles[k + 1]);
-            if !(t0 < t1) {
+            if t0.partial_cmp(&t1) != Some(std::cmp::Ordering::Less) {
                 continue;
             }
             let mut cuts = vec![t0, t1];
@@ -353,9 +353,11 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
                         None => stalled.push((label.rest, area)),
                     },
                 }
+                // Only a change of the final rest is a basin boundary that upstream regions need;
+                // changes of the arrival face alone are not propagated.
                 match pieces.last_mut() {
-                    Some(last) if last.2 == label && last.1 == a => last.1 = b,
-                    _ => pieces.push((a, b, label)),
+                    Some(last) if last.2 == label.rest && last.1 == a => last.1 = b,
+                    _ => pieces.push((a, b, label.rest)),
                 }
             }
         }

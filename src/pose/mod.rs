@@ -17,7 +17,8 @@
 //! polar angle about O in [0, 2π). Edge k joins polygon vertices k and k + 1.
 //!
 //! Submodules: [`rolling`] (quasi-static rolling, the steepest descent of the centre of mass used by
-//! both estimators and by tipping), [`solid_angle`] and [`gauss_map`] (pose probabilities).
+//! both estimators and by tipping), [`solid_angle`] and [`gauss_map`] (pose probabilities), and
+//! [`perturbed`] (their averages over an uncertain centre of mass).
 
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, Vector2, Vector3};
 use serde::Serialize;
@@ -150,7 +151,8 @@ fn com_strictly_inside(land: &Landscape) -> Result<(), ProbabilityError> {
     let band = land.tolerances().marginal * land.hull.diagonal;
     for f in &land.hull.faces {
         let depth = land.hull.depth_below(f.id, &land.com);
-        if !(depth > band) {
+        // NaN depths fail too.
+        if depth.partial_cmp(&band) != Some(std::cmp::Ordering::Greater) {
             return Err(ProbabilityError::ComNotInside {
                 face: f.id,
                 depth,
