@@ -74,15 +74,22 @@ pub fn tip_edges(land: &Landscape, face: FaceId) -> Vec<TipEdge> {
         .collect()
 }
 
+/// Transitional angle θ, tilt limit and whether tipping is possible about `edge` of `face`,
+/// without tracing the landing (cheap).
+pub fn transitional(land: &Landscape, face: FaceId, edge: usize) -> (f64, f64, bool) {
+    let rf = &land.faces[face.0];
+    let theta = rf.tip_angle(edge);
+    let nf = land.hull.face(face).normal;
+    let ng = land.hull.face(rf.neighbours[edge]).normal;
+    let limit = nf.dot(&ng).clamp(-1.0, 1.0).acos();
+    (theta, limit, theta < limit - land.tolerances().angle)
+}
+
 /// Tipping data for edge `edge` of resting face `face`.
 pub fn tip_edge(land: &Landscape, face: FaceId, edge: usize) -> TipEdge {
     let rf = &land.faces[face.0];
-    let theta = rf.tip_angle(edge);
     let over = rf.neighbours[edge];
-    let nf = land.hull.face(face).normal;
-    let ng = land.hull.face(over).normal;
-    let limit = nf.dot(&ng).clamp(-1.0, 1.0).acos();
-    let reachable = theta < limit - land.tolerances().angle;
+    let (theta, limit, reachable) = transitional(land, face, edge);
     let destination = if reachable {
         land_after_tip(land, face, edge)
     } else {
@@ -175,14 +182,14 @@ pub enum TiltOutcome {
 
 /// The Stable-state Transference Mapping f (paper Eq. 2) for one tilt.
 pub fn tilt(land: &Landscape, face: FaceId, edge: usize, tilt: f64) -> TiltOutcome {
-    let t = tip_edge(land, face, edge);
+    let (theta, _, reachable) = transitional(land, face, edge);
     let tol = land.tolerances().angle;
-    if !t.reachable || tilt < t.theta - tol {
+    if !reachable || tilt < theta - tol {
         TiltOutcome::Stays
-    } else if tilt <= t.theta + tol {
+    } else if tilt <= theta + tol {
         TiltOutcome::Tie
     } else {
-        TiltOutcome::Tips(t.destination)
+        TiltOutcome::Tips(land_after_tip(land, face, edge))
     }
 }
 

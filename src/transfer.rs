@@ -28,6 +28,7 @@
 //! preceded by the Orientation-fixed Strategy and P(D(α_f), α_T). The final face is the source of
 //! the loop's largest arc.
 
+use std::collections::{BTreeSet, HashMap};
 use std::fmt::Write as _;
 
 use petgraph::graph::{DiGraph, NodeIndex};
@@ -36,7 +37,7 @@ use serde::Serialize;
 use crate::hull::FaceId;
 use crate::planar::{relative_transfer, PushFunction, PushOutcome};
 use crate::pose::rolling::{Landscape, Rest};
-use crate::tip::{tilt, tip_edge, TiltOutcome};
+use crate::tip::{tilt, tip_edge, transitional, TiltOutcome};
 
 /// One arc k → l of G_S.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -501,6 +502,10 @@ fn paper_plan(
 
 /// Replays the paper's plan from every stable face and from 3600 evenly spaced continuous jaw
 /// angles per face, through the push functions and the tip model.
+///
+/// The model is deterministic once the first push has put an edge flush, so each start angle is
+/// mapped through the first push (all 3600 of them, ties reported) and the rest of the plan is
+/// replayed once per distinct first edge; tip landings are computed once per (face, edge).
 pub fn verify_paper_plan(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
@@ -510,102 +515,118 @@ pub fn verify_paper_plan(
     final_face: FaceId,
 ) -> (bool, Option<String>) {
     const TURNS: usize = 3600;
-    let push_of = |face: FaceId| faces.iter().find(|f| f.face == face).map(|f| f.push);
+    let mut landings: HashMap<(FaceId, usize), TiltOutcome> = HashMap::new();
     for start in faces {
+        let mut first_edges = BTreeSet::new();
         for s in 0..TURNS {
             let psi0 = s as f64 * std::f64::consts::TAU / TURNS as f64;
-            let mut face = start.face;
-            // The jaw angle in the current face's table frame, before the first push of a round.
-            let mut jaw = psi0;
-            let mut ok = true;
-            let mut path = format!("face {}", face.0);
-            for (round, &theta) in tilts.iter().enumerate() {
-                let Some(pf) = push_of(face) else {
+            // A start on a breakpoint is decided by noise in any model; it is not a plan failure.
+            if let PushOutcome::Edge(e) = start.push.outcome(psi0) {
+                first_edges.insert(e);
+            }
+        }
+        for &e in &first_edges {
+            match replay(land, faces, ofs_pushes, alpha_t, tilts, start.face, e, &mut landings) {
+                Ok((end, _)) if end == final_face => {}
+                Ok((end, path)) => {
                     return (
                         false,
                         Some(format!(
-                            "landed on face {} which has no push function",
-                            face.0
+                            "start on face {} with edge {e} flush ends on face {} instead of {}: {path}",
+                            start.face.0, end.0, final_face.0
                         )),
-                    );
-                };
-                let mut edge = match pf.outcome(jaw) {
-                    PushOutcome::Edge(e) => e,
-                    // A start on a breakpoint: the outcome is noise, skip this start.
-                    PushOutcome::Tie(c) if round == 0 => {
-                        let _ = c;
-                        ok = false;
-                        break;
-                    }
-                    PushOutcome::Tie(c) => {
-                        return (
-                            false,
-                            Some(format!(
-                                "face {}: push at jaw angle {jaw:.6} ties {c:?}",
-                                face.0
-                            )),
-                        );
-                    }
-                };
-                for &a in ofs_pushes.iter().skip(1).chain(std::iter::once(&alpha_t)) {
-                    match relative_transfer(pf, edge, a) {
-                        PushOutcome::Edge(e) => edge = e,
-                        PushOutcome::Tie(c) => {
-                            return (
-                                false,
-                                Some(format!(
-                                    "face {}: push α = {a:.6} from edge {edge} ties {c:?}",
-                                    face.0
-                                )),
-                            );
-                        }
-                    }
+                    )
                 }
-                let _ = write!(path, " [edge {edge}, tilt {theta:.4}]");
-                match tilt(land, face, edge, theta) {
-                    TiltOutcome::Stays => {
-                        jaw = pf.flush_jaw_angle(edge);
-                        path.push_str(" stays");
-                    }
-                    TiltOutcome::Tie => {
-                        return (
-                            false,
-                            Some(format!(
-                                "face {}: tilt {theta:.6} about edge {edge} is a tie",
-                                face.0
-                            )),
-                        );
-                    }
-                    TiltOutcome::Tips(l) => match (l.face, l.turn) {
-                        (Some(f), Some(turn)) => {
-                            face = f;
-                            jaw = turn + std::f64::consts::PI;
-                            let _ = write!(path, " → face {} (turn {turn:.4})", f.0);
-                        }
-                        _ => {
-                            return (
-                                false,
-                                Some(format!(
-                                    "face {}: tip over edge {edge} ends undecided",
-                                    face.0
-                                )),
-                            );
-                        }
-                    },
-                }
-            }
-            if ok && face != final_face {
-                return (
-                    false,
-                    Some(format!(
-                        "start on face {} at jaw angle {psi0:.6} ends on face {} instead of {}: {path}",
-                        start.face.0, face.0, final_face.0
-                    )),
-                );
+                Err(why) => return (false, Some(why)),
             }
         }
     }
     (true, None)
+}
+
+/// One run of the paper's plan from `face` with `edge` flush after the first push; returns the
+/// final face and the path taken.
+#[allow(clippy::too_many_arguments)]
+fn replay(
+    land: &Landscape,
+    faces: &[FaceAfterStrategy],
+    ofs_pushes: &[f64],
+    alpha_t: f64,
+    tilts: &[f64],
+    mut face: FaceId,
+    first_edge: usize,
+    landings: &mut HashMap<(FaceId, usize), TiltOutcome>,
+) -> Result<(FaceId, String), String> {
+    let push_of = |face: FaceId| faces.iter().find(|f| f.face == face).map(|f| f.push);
+    let mut path = format!("face {}", face.0);
+    let mut jaw = None;
+    for &theta in tilts {
+        let pf = push_of(face)
+            .ok_or_else(|| format!("landed on face {} which has no push function", face.0))?;
+        let mut edge = match jaw {
+            None => first_edge,
+            Some(j) => match pf.outcome(j) {
+                PushOutcome::Edge(e) => e,
+                PushOutcome::Tie(c) => {
+                    return Err(format!(
+                        "face {}: push at jaw angle {j:.6} ties {c:?}: {path}",
+                        face.0
+                    ))
+                }
+            },
+        };
+        for &a in ofs_pushes.iter().skip(1).chain(std::iter::once(&alpha_t)) {
+            match relative_transfer(pf, edge, a) {
+                PushOutcome::Edge(e) => edge = e,
+                PushOutcome::Tie(c) => {
+                    return Err(format!(
+                        "face {}: push α = {a:.6} from edge {edge} ties {c:?}: {path}",
+                        face.0
+                    ))
+                }
+            }
+        }
+        let _ = write!(path, " [edge {edge}, tilt {theta:.4}]");
+        // The landing does not depend on how far past θ the tilt goes; whether it tips does.
+        let (t_theta, _, reachable) = transitional(land, face, edge);
+        let tips = reachable && theta > t_theta + land.tolerances().angle;
+        if reachable && (theta - t_theta).abs() <= land.tolerances().angle {
+            return Err(format!(
+                "face {}: tilt {theta:.6} about edge {edge} is a tie: {path}",
+                face.0
+            ));
+        }
+        if !tips {
+            jaw = Some(pf.flush_jaw_angle(edge));
+            path.push_str(" stays");
+            continue;
+        }
+        let outcome = landings
+            .entry((face, edge))
+            .or_insert_with(|| tilt(land, face, edge, f64::INFINITY));
+        match outcome {
+            TiltOutcome::Tips(l) => match (l.face, l.turn) {
+                (Some(f), Some(turn)) => {
+                    face = f;
+                    jaw = Some(turn + std::f64::consts::PI);
+                    let _ = write!(path, " → face {} (turn {turn:.4})", f.0);
+                }
+                _ => {
+                    return Err(format!(
+                        "face {}: tip over edge {edge} ends undecided: {path}",
+                        face.0
+                    ))
+                }
+            },
+            _ => {
+                return Err(format!(
+                    "face {}: tip over edge {edge} undecided: {path}",
+                    face.0
+                ))
+            }
+        }
+    }
+    Ok((face, path))
 }
 
 #[cfg(test)]
