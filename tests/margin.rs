@@ -70,11 +70,11 @@ const DIMS: [f64; 3] = [1.0, 2.0, 3.0];
 
 fn face_shapes() -> Vec<(f64, f64)> {
     let mut v = Vec::new();
-    for i in 0..3 {
-        for j in 0..3 {
+    for (i, &l) in DIMS.iter().enumerate() {
+        for (j, &w) in DIMS.iter().enumerate() {
             if i != j {
-                // Resting on the face normal to the third axis, edge of length DIMS[i] flush.
-                v.push((DIMS[i], DIMS[j]));
+                // Resting on the face normal to the third axis, edge of length l flush.
+                v.push((l, w));
             }
         }
     }
@@ -177,9 +177,9 @@ fn box_tilt_margin_follows_from_its_transitional_angles() {
     );
 
     let mut expected = f64::INFINITY;
-    for i in 0..3 {
-        for j in (0..3).filter(|&j| j != i) {
-            let (d, hh) = (DIMS[j] / 2.0, DIMS[i] / 2.0);
+    for (i, &vertical) in DIMS.iter().enumerate() {
+        for (_, &across) in DIMS.iter().enumerate().filter(|&(j, _)| j != i) {
+            let (d, hh) = (across / 2.0, vertical / 2.0);
             expected = expected.min(((d / hh).atan() - tilt) * (d * d + hh * hh).sqrt());
         }
     }

@@ -277,4 +277,80 @@ mod tests {
             gap / g.norm()
         );
     }
+
+    #[test]
+    fn theorem_unique_max_margin_matches_finite_differences() {
+        // On random polyhedra, find graphs G_S(α_T) with one loop of ≥ 2 reachable arcs (fixed
+        // edge: each face's first stable edge) and compare the unique-maximum margin with
+        // min_j (θ_top − θ_j) / ‖∇(θ_top − θ_j)‖, gradients by central differences of the real
+        // transitional angles on rebuilt landscapes.
+        use crate::transfer::transfer_graph;
+        let tol = Tolerances::default();
+        let mut checked = 0;
+        for seed in 0..30u64 {
+            let s = crate::shapes::random_convex(seed, 12).unwrap();
+            let h = convex_hull(&s.vertices, &tol).unwrap();
+            let c = s.known.center_of_mass;
+            let com = Point3::new(c[0], c[1], c[2]);
+            let land = Landscape::new(&h, com, &tol);
+            let pushes: Vec<(FaceId, crate::planar::PushFunction)> = land
+                .faces
+                .iter()
+                .filter(|f| f.stability == Stability::Stable)
+                .map(|f| (f.face, push_function(&f.polygon, &tol).unwrap()))
+                .collect();
+            let faces: Vec<FaceAfterStrategy> = pushes
+                .iter()
+                .map(|(f, pf)| FaceAfterStrategy {
+                    face: *f,
+                    push: pf,
+                    fixed_edge: pf.stable_edges[0],
+                })
+                .collect();
+            let g = transfer_graph(&land, &faces, 0.3, [0.3, 0.3]);
+            let Some(tm) = theorem_margin(&land, &faces, &g) else {
+                continue;
+            };
+            let arcs: Vec<_> = g.loops[0]
+                .iter()
+                .filter_map(|f| g.arc_from(*f))
+                .filter(|a| a.reachable)
+                .collect();
+            if arcs.len() < 2 {
+                continue;
+            }
+            let theta = |c: Point3<f64>, a: &crate::transfer::TransferArc| {
+                let rf = crate::pose::resting_face(&h, &c, a.from, &tol);
+                let hv = land.faces[a.from.0].hull_vertices[a.pivot_edge];
+                let k = rf.hull_vertices.iter().position(|&v| v == hv).unwrap();
+                rf.tip_angle(k)
+            };
+            let top = arcs
+                .iter()
+                .max_by(|a, b| a.theta.total_cmp(&b.theta))
+                .unwrap();
+            let step = 1e-6 * h.diagonal;
+            let mut expected = f64::INFINITY;
+            for a in arcs.iter().filter(|a| a.from != top.from) {
+                let gap = |c: Point3<f64>| theta(c, top) - theta(c, a);
+                let grad = nalgebra::Vector3::from_fn(|k, _| {
+                    let mut e = nalgebra::Vector3::zeros();
+                    e[k] = step;
+                    (gap(com + e) - gap(com - e)) / (2.0 * step)
+                });
+                expected = expected.min(gap(com) / grad.norm());
+            }
+            assert!(
+                (tm.unique_max_com - expected).abs() <= 1e-5 * expected.max(1.0),
+                "seed {seed}: {} vs {expected}",
+                tm.unique_max_com
+            );
+            assert!(tm.com <= tm.unique_max_com && tm.com <= tm.alpha_t_com);
+            checked += 1;
+        }
+        assert!(
+            checked >= 2,
+            "only {checked} graphs with a loop of two arcs"
+        );
+    }
 }

@@ -22,10 +22,15 @@
 //! * at a tilt, the tilt stays on the same side of the state's transitional angle
 //!   θ = atan(d/h) ([`crate::tip`]), a reachable tip stays below its limit, and the commanded tilt
 //!   within the device's `max_tilt`;
-//! * the structure the plan relies on stays: every stable face stays stable (d_k > 0), every
-//!   unstable face stays unstable, and on every stable face each edge keeps its push-stability
-//!   (the signs of δ⁻_k, δ⁺_k), so the initial belief, the breakpoint vertices and the tip
-//!   landings are those of the nominal part.
+//! * the structure the transitions rely on stays: faces a tip lands on and the final face stay
+//!   stable (d_k > 0), every unstable face stays unstable, every push-unstable edge of a stable
+//!   face stays push-unstable (the signs of δ⁻_k, δ⁺_k), and the edges pushes end on stay
+//!   push-stable — so the initial belief gains no state, and the breakpoint vertices and tip
+//!   landings are those of the nominal part. (A stable face or edge nothing relies on may
+//!   vanish: that only removes initial states.) The executed tilt stays positive.
+//!
+//! These conditions are sufficient, not necessary: for a goal up to symmetry (a cube) the plan
+//! may survive larger errors than the margin (`tests/margin.rs` shows one).
 //!
 //! Each condition is linearised in the errors ([`linearise`]: analytic gradients in Δc) and
 //! written as a robust linear/second-order-cone constraint ([`lp`]). We solve, with Clarabel:
