@@ -5,6 +5,8 @@
 #
 # Usage: benches/throughput.sh [RUNS]
 #        SENSORLESS_BIN=path/to/sensorless benches/throughput.sh   # time that binary, no build
+#        BATCH_ARGS="--timeout-per-part 10" benches/throughput.sh  # extra arguments for every run
+#        INPUTS="datasets" benches/throughput.sh                    # other folders
 #
 # Wall time is measured around the whole process (start-up, discovery, analysis, writing rows), as
 # a user sees it. hyperfine is not assumed; the runs are repeated here and the median taken, which
@@ -14,10 +16,15 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 runs="${1:-5}"
-inputs=(datasets)
-if [ -d ../shared/datasets/real ]; then
-  inputs+=(../shared/datasets/real)
+if [ -n "${INPUTS:-}" ]; then
+  read -r -a inputs <<<"$INPUTS"
+else
+  inputs=(datasets)
+  if [ -d ../shared/datasets/real ]; then
+    inputs+=(../shared/datasets/real)
+  fi
 fi
+read -r -a extra <<<"${BATCH_ARGS:-}"
 
 bin="${SENSORLESS_BIN:-}"
 if [ -z "$bin" ]; then
@@ -30,16 +37,18 @@ trap 'rm -rf "$work"' EXIT
 now() { date +%s.%N; }
 
 # Untimed warm-up; also gives the number of parts.
-parts="$("$bin" batch "${inputs[@]}" -o "$work/warm.jsonl" --jobs 1 --json \
+parts="$("$bin" batch "${inputs[@]}" "${extra[@]}" -o "$work/warm.jsonl" --jobs 2 --json \
   | sed -n 's/^  "parts": \([0-9]*\),$/\1/p')"
-echo "inputs: ${inputs[*]}  parts: $parts  runs per setting: $runs  cores: $(nproc)"
+echo "inputs: ${inputs[*]}  parts: $parts  runs per setting: $runs  cores: $(nproc)" \
+  "load: $(cut -d' ' -f1-3 /proc/loadavg)  extra: ${extra[*]:-none}"
 
 declare -A median
 for jobs in 1 2; do
   times=()
   for ((r = 1; r <= runs; r++)); do
     start="$(now)"
-    "$bin" batch "${inputs[@]}" -o "$work/out.jsonl" --overwrite --jobs "$jobs" >/dev/null
+    "$bin" batch "${inputs[@]}" "${extra[@]}" -o "$work/out.jsonl" --overwrite --jobs "$jobs" \
+      >/dev/null
     end="$(now)"
     times+=("$(echo "$start $end" | awk '{printf "%.4f", $2 - $1}')")
   done
