@@ -425,10 +425,18 @@ fn simulate(pf: &PushFunction, pushes: &[f64], samples: usize) -> Vec<BTreeSet<u
         let psi = TAU * i as f64 / samples as f64;
         starts.push(pf.outcome(psi).candidates().into_iter().collect());
     }
-    for (si, start) in starts.into_iter().enumerate() {
+    // The pushes are deterministic on edges, so starts with the same candidate set after the
+    // initial push share their whole future: simulate each distinct one once (the 3600 continuous
+    // starts collapse onto a handful of basins) — the union of traces is unchanged.
+    let n_edges = pf.stable_edges.len();
+    let distinct: BTreeSet<(usize, BTreeSet<usize>)> = starts
+        .into_iter()
+        .enumerate()
+        .map(|(si, start)| (usize::from(si >= n_edges), start))
+        .collect();
+    for (first, start) in distinct {
         let mut cur = start;
         // Continuous starts already include the initial push.
-        let first = if si < pf.stable_edges.len() { 0 } else { 1 };
         if first == 1 {
             trace[0].extend(cur.iter().copied());
         }
@@ -700,8 +708,8 @@ pub fn render_tables(
     );
     let _ = writeln!(
         out,
-        "{:<8} {:>8} {:<8} {:>8} {:>4}  {}",
-        "surface", "min_phi", "S_b(i)", "phi_i", "m_i", "edge"
+        "{:<8} {:>8} {:<8} {:>8} {:>4}  edge",
+        "surface", "min_phi", "S_b(i)", "phi_i", "m_i"
     );
     for (g, fe) in report.orientation_fixed_edges.iter().enumerate() {
         let _ = writeln!(
