@@ -37,7 +37,7 @@ use serde::Serialize;
 use crate::hull::FaceId;
 use crate::planar::{relative_transfer, PushFunction, PushOutcome};
 use crate::pose::rolling::{Landscape, Rest};
-use crate::tip::{tilt, tip_edge, transitional, TiltOutcome};
+use crate::tip::{tilt, tip_edge, transitional, TiltOutcome, TipEdge};
 
 /// One arc k → l of G_S.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -101,6 +101,18 @@ pub fn transfer_graph(
     alpha_t: f64,
     interval: [f64; 2],
 ) -> TransferGraph {
+    transfer_graph_cached(land, faces, alpha_t, interval, &mut HashMap::new())
+}
+
+/// [`transfer_graph`] with the tips of (face, edge) pairs kept across calls: a sweep asks for the
+/// same pivots in many intervals, and each landing is a rolling trace.
+fn transfer_graph_cached(
+    land: &Landscape,
+    faces: &[FaceAfterStrategy],
+    alpha_t: f64,
+    interval: [f64; 2],
+    tips: &mut HashMap<(FaceId, usize), TipEdge>,
+) -> TransferGraph {
     let mut arcs = Vec::with_capacity(faces.len());
     let mut undefined = None;
     for f in faces {
@@ -114,7 +126,9 @@ pub fn transfer_graph(
                 continue;
             }
         };
-        let t = tip_edge(land, f.face, pivot);
+        let t = tips
+            .entry((f.face, pivot))
+            .or_insert_with(|| tip_edge(land, f.face, pivot));
         let to = if !t.reachable {
             Some(f.face)
         } else {
@@ -235,11 +249,12 @@ pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<TransferGraph
             })
             .collect()
     };
+    let mut tips = HashMap::new();
     intervals
         .into_iter()
         .map(|iv| {
             let centre = ((iv[0] + iv[1]) / 2.0).rem_euclid(tau);
-            transfer_graph(land, faces, centre, iv)
+            transfer_graph_cached(land, faces, centre, iv, &mut tips)
         })
         .collect()
 }

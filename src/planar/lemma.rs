@@ -167,7 +167,7 @@ pub struct FailedCondition {
 pub struct FixedEdge {
     /// Hull face id.
     pub face: usize,
-    /// Table-frame edge index (polygon[edge] → polygon[edge + 1]).
+    /// Table-frame edge index (`polygon[edge]` → `polygon[edge + 1]`).
     pub edge: usize,
     /// Hull vertex ids of the edge's end points.
     pub vertices: [usize; 2],
@@ -441,11 +441,24 @@ fn simulate(pf: &PushFunction, pushes: &[f64], samples: usize) -> Vec<BTreeSet<u
             trace[0].extend(cur.iter().copied());
         }
         for (s, &a) in pushes.iter().enumerate().skip(first) {
-            let next: BTreeSet<usize> = cur
-                .iter()
-                .flat_map(|&e| relative_transfer(pf, e, a).candidates())
-                .collect();
-            cur = next;
+            // One decided edge is the common case: no set to build.
+            let single = match cur.iter().next() {
+                Some(&e) if cur.len() == 1 => relative_transfer(pf, e, a).edge(),
+                _ => None,
+            };
+            match single {
+                Some(e) => {
+                    if cur.first() != Some(&e) {
+                        cur = BTreeSet::from([e]);
+                    }
+                }
+                None => {
+                    cur = cur
+                        .iter()
+                        .flat_map(|&e| relative_transfer(pf, e, a).candidates())
+                        .collect();
+                }
+            }
             trace[s].extend(cur.iter().copied());
         }
     }
