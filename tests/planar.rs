@@ -193,9 +193,10 @@ proptest! {
                 0 => prop_assert_eq!(e, j),
                 1 => prop_assert_eq!(e, (j + 1) % m),
                 -1 => prop_assert_eq!(e, (j + m - 1) % m),
-                // "l+ > 1" / "l− < −1": the edge is neither j, j ± 1.
-                _ => prop_assert!(shift != 0 && shift != 1 && shift != (m as i64 - 1) || m <= 3,
-                    "case {} gave edge {} from {}", case, e, j),
+                // "l+ > 1": two or more edges counter-clockwise, which on a cycle may be any edge
+                // but j and j+1 (e.g. l = 3 ≡ −1 on a quadrilateral); "l− < −1" likewise.
+                2 => prop_assert!(shift != 0 && shift != 1, "case 2 gave edge {} from {}", e, j),
+                _ => prop_assert!(shift != 0 && shift != m as i64 - 1, "case -2 gave edge {} from {}", e, j),
             }
         }
     }

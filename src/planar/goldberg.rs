@@ -42,11 +42,11 @@ pub struct StepFunction {
     pub symmetry: usize,
     /// Reduced period T = full_period / symmetry.
     pub period: f64,
-    /// Step starts (unwrapped, increasing; lo[i+1] = hi[i]).
+    /// Step starts (unwrapped, increasing; `lo[i+1] = hi[i]`).
     pub lo: Vec<f64>,
     /// Step ends.
     pub hi: Vec<f64>,
-    /// Step values, lo[i] < value[i] < hi[i].
+    /// Step values, `lo[i] < value[i] < hi[i]`.
     pub value: Vec<f64>,
     /// Tie tolerance (radians).
     pub tie: f64,
@@ -217,7 +217,7 @@ pub fn plan(f: &StepFunction) -> Plan {
         for i in 0..r {
             e = e.max(i);
             // Largest e ≤ i + r − 1 with image length < bound.
-            while e + 1 <= i + r - 1 && lift(&f.value, e + 1) - lift(&f.value, i) < bound {
+            while e + 1 < i + r && lift(&f.value, e + 1) - lift(&f.value, i) < bound {
                 e += 1;
             }
             if lift(&f.value, e) - lift(&f.value, i) >= bound {

@@ -35,7 +35,7 @@
 //! reported as ties or in `degenerate`, never decided by rounding.
 //!
 //! Files: [`push`] (radius function, push function, f_r), [`squeeze`] (diameter function,
-//! squeeze function), [`phi`] (φ_cij, φ_aij, face views), [`lemma`] (Lemma, Orientation-fixed
+//! squeeze function), [`phi`] (φ_cij, φ_aij, face views), [`lemma`](mod@lemma) (Lemma, Orientation-fixed
 //! Strategy, simulation, tables), [`goldberg`] (step functions, symmetry, shortest plans).
 
 mod error;

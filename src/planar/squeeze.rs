@@ -186,8 +186,8 @@ pub fn squeeze_function(
     // Breakpoint i is the first maximum after stable i.
     let m = minima.len();
     let mut breakpoints = Vec::with_capacity(m);
-    for i in 0..m {
-        let a = minima[i].angle;
+    for min in &minima {
+        let a = min.angle;
         let next = maxima
             .iter()
             .copied()
