@@ -144,7 +144,11 @@ pub fn land_after_tip(land: &Landscape, face: FaceId, edge: usize) -> Landing {
     let in_target = target.rotation.matrix() * r.transpose() * jaw_dir;
     let dir = Vector2::new(in_target.x, in_target.y).normalize();
     let turn = polar(&dir);
-    let tol = land.tolerances().angle;
+    // The landed polygon comes from a merged face whose normal may deviate from its triangles by
+    // up to `coplanar_angle`, so the carried jaw direction matches an edge normal only to that
+    // accuracy (the paper's hexahedron, coordinates rounded to 1e-6, is off by 1.4e-7 rad).
+    let tols = land.tolerances();
+    let tol = tols.angle.max(tols.coplanar_angle);
     let edge = (0..target.len()).find(|&k| {
         let n = edge_outward_normal(target, k);
         (n.x * dir.y - n.y * dir.x).abs() <= tol.sin().max(tol) && n.dot(&dir) > 0.0

@@ -63,7 +63,9 @@ pub mod verify;
 
 pub use error::PlanError;
 pub use model::{Action, PlanModel, State, StateId, StateKind};
-pub use search::{shortest, shortest_guided, BeliefModel, Budget, Choice, PairBounds, SearchStatus};
+pub use search::{
+    shortest, shortest_guided, BeliefModel, Budget, Choice, PairBounds, SearchStatus,
+};
 pub use symmetry::{symmetry_group, Symmetry, SymmetryGroup};
 pub use verify::{verify_plan, Verification};
 

@@ -257,8 +257,9 @@ pub fn shortest_guided<M: BeliefModel>(
         expanded += 1;
         choices.clear();
         model.actions(&nodes[node].belief, &mut choices);
-        for choice in choices.drain(..) {
-            let Some(next) = image(model, &choice.action, &nodes[node].belief) else {
+        let images = undominated(model, &nodes[node].belief, &mut choices);
+        for (choice, next) in choices.drain(..).zip(images) {
+            let Some(next) = next else {
                 continue;
             };
             let c = cost + u64::from(choice.cost);
@@ -329,6 +330,47 @@ pub fn shortest_guided<M: BeliefModel>(
     }
 }
 
+/// The images of `belief` under `choices`, with `None` for undecided ones and for **dominated**
+/// ones: an image that has another image as a proper subset, reached at no more cost and through
+/// no narrower interval. Every plan from the larger belief also works from the smaller one (its
+/// critical values are a subset, so each interval of the larger lies inside one of the smaller),
+/// at no more cost and no narrower interval, so dropping it loses no better plan.
+fn undominated<M: BeliefModel>(
+    model: &M,
+    belief: &[M::State],
+    choices: &mut [Choice<M::Action>],
+) -> Vec<Option<Vec<M::State>>> {
+    let mut images: Vec<Option<Vec<M::State>>> = choices
+        .iter()
+        .map(|c| image(model, &c.action, belief).filter(|img| img.as_slice() != belief))
+        .collect();
+    let mut order: Vec<usize> = (0..images.len()).filter(|&i| images[i].is_some()).collect();
+    order.sort_by_key(|&i| images[i].as_ref().map_or(0, Vec::len));
+    for (a, &j) in order.iter().enumerate() {
+        let Some(big) = images[j].as_ref() else {
+            continue;
+        };
+        let dominated = order[..a].iter().any(|&i| {
+            images[i].as_ref().is_some_and(|small| {
+                small.len() < big.len()
+                    && choices[i].cost <= choices[j].cost
+                    && choices[i].width >= choices[j].width
+                    && is_subset(small, big)
+            })
+        });
+        if dominated {
+            images[j] = None;
+        }
+    }
+    images
+}
+
+/// Whether sorted `a` is a subset of sorted `b`.
+fn is_subset<S: Ord>(a: &[S], b: &[S]) -> bool {
+    let mut it = b.iter();
+    a.iter().all(|x| it.by_ref().any(|y| y == x))
+}
+
 /// Lower bounds on the cost of merging two states, for [`shortest_guided`].
 ///
 /// Any plan that brings a belief to one goal state brings every pair of its states to it, and an
@@ -357,7 +399,11 @@ pub struct PairBounds<S> {
 impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
     /// Builds the bounds for beliefs reachable from `initial`, or `None` when the reachable pairs
     /// exceed `max_states` distinct states (the caller then searches unguided).
-    pub fn new<M: BeliefModel<State = S>>(model: &M, initial: &[S], max_states: usize) -> Option<Self> {
+    pub fn new<M: BeliefModel<State = S>>(
+        model: &M,
+        initial: &[S],
+        max_states: usize,
+    ) -> Option<Self> {
         let initial = canonical(initial.to_vec());
         let mut index: HashMap<S, usize> = HashMap::new();
         let mut states: Vec<S> = Vec::new();
@@ -457,14 +503,21 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
 
     /// The bound h(B) (see the type doc); `None` when some pair of `belief` can never be merged.
     pub fn bound(&self, belief: &[S]) -> Option<u64> {
+        // A state outside the closure cannot occur in a reachable belief; ignoring it is safe.
+        let idx: Vec<usize> = belief
+            .iter()
+            .filter_map(|s| self.index.get(s).copied())
+            .collect();
         let mut h = 0;
-        for (i, a) in belief.iter().enumerate() {
-            for b in &belief[i..] {
-                match self.lookup(a, b) {
-                    // A pair outside the closure cannot occur in a reachable belief; 0 is safe.
-                    None | Some((false, _)) => {}
-                    Some((true, None)) => return None,
-                    Some((true, Some(d))) => h = h.max(d),
+        for (k, &i) in idx.iter().enumerate() {
+            for &j in &idx[k..] {
+                let at = if i <= j {
+                    i * self.n + j
+                } else {
+                    j * self.n + i
+                };
+                if self.reached[at] {
+                    h = h.max(self.dist[at]?);
                 }
             }
         }
@@ -485,7 +538,8 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
 
     /// The bound of the two-state belief {a, b} (a single state when equal), if reachable.
     pub fn pair(&self, a: &S, b: &S) -> Option<u64> {
-        self.lookup(a, b).and_then(|(r, d)| if r { d } else { None })
+        self.lookup(a, b)
+            .and_then(|(r, d)| if r { d } else { None })
     }
 }
 

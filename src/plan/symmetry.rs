@@ -173,7 +173,8 @@ pub fn symmetry_group(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) ->
                 continue;
             };
             elements.push(Symmetry {
-                rotation: Rotation3::from_matrix(&m),
+                // Both frames are orthonormal, so their product is a rotation matrix already.
+                rotation: Rotation3::from_matrix_unchecked(m),
                 vertex_map,
                 face_map,
             });

@@ -97,9 +97,14 @@ impl Replayer<'_, '_, '_> {
                                 pose.face.0
                             ));
                         };
+                        // With an edge along the jaw the pose is that edge's flush pose.
+                        let jaw = match (landing.edge, self.model.slot_of[face.0]) {
+                            (Some(e), Some(s)) => self.model.faces[s].push.flush_jaw_angle(e),
+                            _ => turn + std::f64::consts::PI,
+                        };
                         Ok(Pose {
                             face,
-                            jaw: turn + std::f64::consts::PI,
+                            jaw,
                             edge: landing.edge,
                         })
                     }
