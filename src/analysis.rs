@@ -12,8 +12,10 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::hull::FaceId;
+use crate::margin::{plan_margin, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
+use crate::plan::{shortest_plan, PlanOptions, PlanResult, PlanStatus};
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
     SqueezeReport,
@@ -36,13 +38,24 @@ pub struct AnalyzeOptions {
     pub perturb: Option<(f64, usize, u64)>,
     /// Largest tilt the device can make (radians), for the paper's plan. Default π/2.
     pub max_tilt: f64,
+    /// Shortest-plan search settings (`max_tilt` is taken from the field above).
+    pub plan: PlanOptions,
+    /// Robustness margins of the shortest plan; None skips them.
+    pub margin: Option<MarginOptions>,
 }
+
+/// Monte Carlo draws per factor in `analyze` and `batch` (the `plan` command uses the margin
+/// module's default of 10 000): each draw rebuilds the part's landscape, so 10 000 draws per part
+/// would dominate a library run.
+pub const ANALYZE_MONTE_CARLO_DRAWS: usize = 200;
 
 impl Default for AnalyzeOptions {
     fn default() -> Self {
         AnalyzeOptions {
             perturb: None,
             max_tilt: std::f64::consts::FRAC_PI_2,
+            plan: PlanOptions::default(),
+            margin: Some(MarginOptions::default().draws(ANALYZE_MONTE_CARLO_DRAWS)),
         }
     }
 }
@@ -68,8 +81,62 @@ pub struct Analysis {
     pub lemma: Option<LemmaReport>,
     /// The paper's Theorem over the exact α_T sweep, with its plan.
     pub theorem: Option<TheoremReport>,
+    /// The shortest sensorless plan (null when the planner could not model the part; see warnings).
+    pub plan: Option<PlanDocument>,
     /// Non-fatal findings.
     pub warnings: Vec<String>,
+}
+
+/// The `plan` object: the shortest plan, the paper's length beside it, and its margins.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanDocument {
+    /// The search result (status, goal, steps, final pose, verification, …).
+    #[serde(flatten)]
+    pub result: PlanResult,
+    /// Shortest length / paper length, where both exist.
+    pub ratio_to_paper: Option<f64>,
+    /// The paper's conditions fail but a plan exists.
+    pub beyond_the_paper: bool,
+    /// Robustness margins of the plan (null when not computed).
+    pub margin: Option<serde_json::Value>,
+}
+
+/// Shortest plan of a part plus margins, with the paper's plan length for comparison.
+pub fn plan_document(
+    land: &Landscape,
+    options: &PlanOptions,
+    margin: Option<&MarginOptions>,
+    theorem: Option<&TheoremReport>,
+    units: &str,
+) -> Result<PlanDocument, String> {
+    let mut result = shortest_plan(land, options).map_err(|e| e.to_string())?;
+    let paper = theorem.and_then(|t| t.paper_plan.as_ref().map(|p| (t.holds, p)));
+    // The paper's plan length counts every push and tilt, the initial push included.
+    result.paper_length = paper.map(|(_, p)| p.pushes + p.tilts);
+    let found = result.status == PlanStatus::Found;
+    let ratio_to_paper = match (result.length, result.paper_length) {
+        (Some(l), Some(p)) if found && p > 0 => Some(l as f64 / p as f64),
+        _ => None,
+    };
+    let beyond_the_paper = found && !theorem.is_some_and(|t| t.holds);
+    let margin = match margin {
+        Some(m) if found => {
+            let mut m = m.clone();
+            m.max_tilt = options.max_tilt;
+            m.units = units.to_string();
+            Some(match plan_margin(land, &result.steps, &m) {
+                Ok(v) => serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
+                Err(e) => serde_json::json!({ "status": "error", "reason": e.to_string() }),
+            })
+        }
+        _ => None,
+    };
+    Ok(PlanDocument {
+        result,
+        ratio_to_paper,
+        beyond_the_paper,
+        margin,
+    })
 }
 
 /// Probability mass not given to any face, per estimator.
@@ -451,6 +518,27 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
             (None, None)
         }
     };
+    let units = match serde_json::to_value(part.mesh.units) {
+        Ok(serde_json::Value::String(u)) => u,
+        _ => String::from("as_in_file"),
+    };
+    let plan_options = PlanOptions {
+        max_tilt: options.max_tilt,
+        ..options.plan
+    };
+    let plan = match plan_document(
+        &land,
+        &plan_options,
+        options.margin.as_ref(),
+        theorem.as_ref(),
+        &units,
+    ) {
+        Ok(p) => Some(p),
+        Err(e) => {
+            warnings.push(format!("shortest plan not computed: {e}"));
+            None
+        }
+    };
     let tipping = land
         .faces
         .iter()
@@ -506,6 +594,7 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
         tipping,
         lemma,
         theorem,
+        plan,
         warnings,
     }
 }

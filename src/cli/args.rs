@@ -29,6 +29,8 @@ pub enum Command {
     Generate(GenerateArgs),
     /// The Stable-state Transference Graph G_S(α_T) as text, Graphviz DOT or JSON.
     Graph(GraphArgs),
+    /// The shortest sensorless plan of one part (pushes and tilts), verified, with margins.
+    Plan(PlanArgs),
     /// Goldberg's shortest push and squeeze plans for one convex polygon (file of `x y` lines).
     Plan2d(Plan2dArgs),
     /// Analyse every mesh under some folders in parallel: one JSONL row per part, a summary.
@@ -59,6 +61,33 @@ pub struct GraphArgs {
     /// JSON output.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    #[command(flatten)]
+    pub part: PartArgs,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
+    /// Largest tilt of the device, degrees.
+    #[arg(long, default_value_t = 90.0)]
+    pub max_tilt: f64,
+    /// Actions allowed after the initial push: push,tilt.
+    #[arg(long, default_value = "push,tilt")]
+    pub actions: String,
+    /// Budget: beliefs the search may expand.
+    #[arg(long)]
+    pub budget: Option<usize>,
+    /// Budget: wall time of the search, seconds.
+    #[arg(long)]
+    pub budget_seconds: Option<f64>,
+    /// Return the re-centred plan (the angles with the best margin).
+    #[arg(long)]
+    pub robust: bool,
+    /// Skip the robustness margins.
+    #[arg(long)]
+    pub no_margin: bool,
 }
 
 #[derive(Debug, Args)]

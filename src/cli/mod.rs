@@ -17,6 +17,7 @@ use sensorless::batch::{run_batch, BatchSummary, CsvWriter, JsonlWriter, MergedR
 
 mod args;
 mod graph;
+mod plan;
 mod plan2d;
 
 use args::{BatchArgs, Cli, Command, MergeArgs};
@@ -70,6 +71,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Graph(g) => graph::run(&g),
+        Command::Plan(p) => plan::run(&p),
         Command::Plan2d(p) => plan2d::run(&p),
         Command::Batch(b) => batch(&b),
         Command::Merge(m) => merge(&m),

@@ -1,0 +1,158 @@
+//! `sensorless plan`: the shortest sensorless plan of one part, its margins, and the paper's plan
+//! length beside it.
+
+use std::fmt::Write as _;
+use std::process::ExitCode;
+
+use anyhow::{bail, Result};
+
+use sensorless::analysis::{plan_document, ErrorDocument, Mechanics, PlanDocument};
+use sensorless::margin::MarginOptions;
+use sensorless::part::Part;
+use sensorless::plan::PlanOptions;
+use sensorless::transfer::theorem;
+
+use super::args::PlanArgs;
+
+pub fn run(a: &PlanArgs) -> Result<ExitCode> {
+    let options = a.part.options()?;
+    let part = match Part::load(&a.part.path, &options) {
+        Ok(p) => p,
+        Err(e) => {
+            if a.json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&ErrorDocument::new(&a.part.path, &e))?
+                );
+            }
+            eprintln!("rejected: {e}");
+            return Ok(ExitCode::from(1));
+        }
+    };
+    let mut plan_options = PlanOptions::default().max_tilt(a.max_tilt.to_radians());
+    if let Some(n) = a.budget {
+        plan_options = plan_options.budget_beliefs(n);
+    }
+    if let Some(s) = a.budget_seconds {
+        plan_options = plan_options.budget_seconds(s);
+    }
+    let kinds: Vec<&str> = a.actions.split(',').map(str::trim).collect();
+    for k in &kinds {
+        match *k {
+            "push" | "tilt" => {}
+            "squeeze" => bail!("--actions squeeze: squeezes are not in the 3D planner yet (Goldberg's 2D squeeze planner is `sensorless plan2d`)"),
+            other => bail!("--actions takes push,tilt; got {other:?}"),
+        }
+    }
+    plan_options = plan_options
+        .push(kinds.contains(&"push"))
+        .tilt(kinds.contains(&"tilt"));
+    let land = part.landscape();
+    let theorem_report = Mechanics::new(&land).ok().map(|m| {
+        let (holds, reason) = m.lemma_holds();
+        theorem(
+            &land,
+            &m.faces_after(),
+            holds,
+            &reason,
+            &m.lemma.strategy.pushes,
+            a.max_tilt.to_radians(),
+        )
+    });
+    let units = match serde_json::to_value(part.mesh.units) {
+        Ok(serde_json::Value::String(u)) => u,
+        _ => String::from("as_in_file"),
+    };
+    let margin = MarginOptions::default();
+    let doc = match plan_document(
+        &land,
+        &plan_options,
+        (!a.no_margin).then_some(&margin),
+        theorem_report.as_ref(),
+        &units,
+    ) {
+        Ok(d) => d,
+        Err(e) => bail!("{}: {e}", a.part.path.display()),
+    };
+    let doc = if a.robust { recentre(doc) } else { doc };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        print!("{}", human(&doc, &units));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--robust`: the plan with the re-centred angles of the margin LP (b), when it has them.
+fn recentre(mut doc: PlanDocument) -> PlanDocument {
+    let angles: Option<Vec<f64>> = doc
+        .margin
+        .as_ref()
+        .and_then(|m| m.pointer("/recentred/steps"))
+        .and_then(|s| serde_json::from_value(s.clone()).ok());
+    if let Some(angles) = angles {
+        if angles.len() == doc.result.steps.len() {
+            for (s, a) in doc.result.steps.iter_mut().zip(angles) {
+                s.angle = a;
+            }
+        }
+    }
+    doc
+}
+
+fn human(doc: &PlanDocument, units: &str) -> String {
+    let r = &doc.result;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "status {:?}, goal {:?}, symmetry order {}, {} stable faces",
+        r.status, r.goal, r.symmetry_order, r.stable_faces
+    );
+    for (i, st) in r.steps.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "  {:>2}. {:<7} {:>9.3}°   (any in [{:.3}°, {:.3}°])",
+            i + 1,
+            format!("{:?}", st.action).to_lowercase(),
+            st.angle.to_degrees(),
+            st.interval[0].to_degrees(),
+            st.interval[1].to_degrees()
+        );
+    }
+    if let Some(f) = &r.final_state {
+        let _ = writeln!(
+            s,
+            "final pose: face {} with edge {} along the jaw",
+            f.face.0, f.edge
+        );
+    }
+    if let Some(l) = r.length {
+        let _ = writeln!(
+            s,
+            "length {l}, verified {}; the paper's plan: {}",
+            r.verified,
+            r.paper_length
+                .map(|p| format!("{p} steps"))
+                .unwrap_or_else(|| "not applicable (its conditions fail)".into())
+        );
+    }
+    if let Some(reason) = &r.reason {
+        let _ = writeln!(s, "reason: {reason}");
+    }
+    if let Some(m) = &doc.margin {
+        let g = |k: &str| m.get(k).and_then(|v| v.as_f64());
+        let _ = writeln!(
+            s,
+            "margin: jaw angle ±{} °, tilt ±{} °, centre of mass {} {units} ({})",
+            g("angle_deg")
+                .map(|x| format!("{x:.3}"))
+                .unwrap_or("-".into()),
+            g("tilt_deg")
+                .map(|x| format!("{x:.3}"))
+                .unwrap_or("-".into()),
+            g("com").map(|x| format!("{x:.4}")).unwrap_or("-".into()),
+            m.get("status").and_then(|v| v.as_str()).unwrap_or("?")
+        );
+    }
+    s
+}
