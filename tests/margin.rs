@@ -8,6 +8,8 @@
 use std::f64::consts::{PI, TAU};
 
 use nalgebra::{Point3, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use sensorless::hull::{convex_hull, Polyhedron};
 use sensorless::margin::monte_carlo::{succeeds, Draw};
 use sensorless::margin::{
@@ -354,11 +356,42 @@ fn lp_matches_brute_force_on_random_polyhedra() {
         else {
             continue;
         };
+        // Each condition involves one tilt error, or the errors of two consecutive pushes with
+        // opposite signs at its worst: the four patterns "push signs alternating (two phases) ×
+        // tilt signs all + / all −" realise every condition's worst case; twelve seeded random
+        // patterns are added. The brute force is the smallest failure radius over them.
         let k = pushes.len() + tilts.len();
-        if k <= 6 && t > 0.0 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut patterns: Vec<Vec<f64>> = Vec::new();
+        for phase in [0, 1] {
+            for tilt_sign in [1.0, -1.0] {
+                patterns.push(
+                    (0..k)
+                        .map(|b| {
+                            if b < pushes.len() {
+                                if (b + phase) % 2 == 0 {
+                                    1.0
+                                } else {
+                                    -1.0
+                                }
+                            } else {
+                                tilt_sign
+                            }
+                        })
+                        .collect(),
+                );
+            }
+        }
+        for _ in 0..12 {
+            patterns.push(
+                (0..k)
+                    .map(|_| if rng.random_bool(0.5) { 1.0 } else { -1.0 })
+                    .collect(),
+            );
+        }
+        if t > 0.0 {
             let mut worst = f64::INFINITY;
-            for pattern in 0..(1u32 << k) {
-                let sign = |b: usize| if pattern >> b & 1 == 1 { 1.0 } else { -1.0 };
+            for signs in &patterns {
                 let ok = |r: f64| {
                     let mut d = Draw {
                         jaw: vec![0.0; n],
@@ -367,16 +400,20 @@ fn lp_matches_brute_force_on_random_polyhedra() {
                     };
                     for (b, &i) in pushes.iter().chain(&tilts).enumerate() {
                         if steps[i].action == StepKind::Push {
-                            d.jaw[i] = sign(b) * r;
+                            d.jaw[i] = signs[b] * r;
                         } else {
-                            d.tilt[i] = sign(b) * r;
+                            d.tilt[i] = signs[b] * r;
                         }
                     }
                     succeeds(&land, steps, g, &group, &d, PI / 2.0)
                 };
                 worst = worst.min(failure_radius(ok, 2.0 * t));
             }
-            // Both in radians per unit weight 1 rad.
+            println!(
+                "seed {seed}: LP angle margin {t:.7} rad, brute force over {} sign patterns {worst:.7}",
+                patterns.len()
+            );
+            // Exact up to the tie band (Tolerances::angle = 1e-7 rad) and the bisection.
             close(
                 t,
                 worst,
@@ -506,4 +543,22 @@ fn serialised_margin_has_the_documented_fields() {
         assert!(v["monte_carlo"].get(k).is_some(), "monte_carlo misses {k}");
     }
     let _ = TAU;
+}
+
+#[test]
+fn full_monte_carlo_on_one_plan() {
+    // The CLI's default: 10 000 draws per factor (timed in the report; a few seconds).
+    let (seed, h, c, plan) = found_plans(7..8).pop().expect("seed 7 has a plan");
+    let land = Landscape::new(&h, c, &Tolerances::default());
+    let start = std::time::Instant::now();
+    let m = plan_margin(&land, &plan.steps, &MarginOptions::default()).unwrap();
+    let mc = m.monte_carlo.expect("checked");
+    println!(
+        "seed {seed}: 2 × {} draws in {:?}: {mc:?}",
+        mc.draws,
+        start.elapsed()
+    );
+    assert_eq!(mc.draws, 10_000);
+    assert_eq!(mc.inside_success_rate, 1.0);
+    assert!(mc.outside_failure_rate > 0.0);
 }

@@ -41,7 +41,7 @@
 //!
 //! # Checking the linearisation
 //! [`monte_carlo`] replays the plan through the real push and tip functions (a new
-//! [`Landscape`] and [`PlanModel`] per draw, and the planner's [`verify_plan`]) with errors drawn
+//! [`Landscape`] and [`PlanModel`] per draw, and the planner's [`crate::plan::verify_plan`]) with errors drawn
 //! on the boundary of 0.99 × and 1.2 × the margin.
 //!
 //! Limitations: a tip that rolls on after landing is checked for its final face's stability and
