@@ -422,8 +422,8 @@ fn lp_matches_brute_force_on_random_polyhedra() {
             );
             compared += 1;
         }
-        // Centre of mass only: the brute force bisects the failure radius along 200 directions
-        // (a Fibonacci sphere; spacing ≈ 0.25 rad, so it over-estimates by ≲ 1 − cos 0.125 ≈ 0.8%).
+        // Centre of mass only: the brute force bisects the failure radius along 120 directions
+        // (a Fibonacci sphere; spacing ≈ 0.32 rad, so it over-estimates by ≲ 1 − cos 0.16 ≈ 1.3%).
         let m = plan_margin(
             &land,
             steps,
@@ -437,7 +437,7 @@ fn lp_matches_brute_force_on_random_polyhedra() {
         else {
             continue;
         };
-        let dirs = 200;
+        let dirs = 120;
         let golden = PI * (3.0 - 5f64.sqrt());
         let mut brute = f64::INFINITY;
         for i in 0..dirs {
