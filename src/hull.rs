@@ -255,7 +255,8 @@ pub fn convex_hull(points: &[Point3<f64>], tol: &Tolerances) -> Result<Polyhedro
     let (volume, area) = volume_and_area(&verts, &tris);
     let thickness = 2.0 * volume / area.max(f64::MIN_POSITIVE);
     let limit = tol.coplanar_distance * diagonal;
-    if !(thickness > limit) {
+    // NaN (a degenerate hull) counts as flat too.
+    if thickness.is_nan() || thickness <= limit {
         return Err(HullError::Flat {
             thickness,
             limit,
@@ -390,9 +391,9 @@ fn merge_faces(
             }
         }
     }
-    for t in 0..n {
-        if region[t] == usize::MAX {
-            region[t] = regions.len();
+    for (t, r) in region.iter_mut().enumerate() {
+        if *r == usize::MAX {
+            *r = regions.len();
             regions.push(vec![t]);
         }
     }
@@ -419,13 +420,11 @@ fn merge_faces(
             for k in 0..3 {
                 let (a, b) = (tris[t][k], tris[t][(k + 1) % 3]);
                 let u = twin(a, b)?;
-                if region[u] != r {
-                    if next.insert(a, (b, region[u])).is_some() {
-                        return Err(HullError::BadMerge {
-                            vertex: a,
-                            detail: "face boundary passes twice through this vertex".into(),
-                        });
-                    }
+                if region[u] != r && next.insert(a, (b, region[u])).is_some() {
+                    return Err(HullError::BadMerge {
+                        vertex: a,
+                        detail: "face boundary passes twice through this vertex".into(),
+                    });
                 }
             }
         }

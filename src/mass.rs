@@ -94,7 +94,8 @@ pub fn mass_properties(
         second += (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose())
             * (v6 / 120.0);
     }
-    if !(volume > 0.0) {
+    // NaN volume (non-finite input) is rejected with the rest.
+    if volume.is_nan() || volume <= 0.0 {
         return Err(MassError::NonPositiveVolume { volume });
     }
     let com_local = first / volume;
@@ -200,8 +201,8 @@ mod tests {
             vol * (a * a + c * c) / 12.0,
             vol * (a * a + b * b) / 12.0,
         ];
-        for i in 0..3 {
-            assert!((m.inertia[(i, i)] - want[i]).abs() < 1e-12);
+        for (i, w) in want.iter().enumerate() {
+            assert!((m.inertia[(i, i)] - w).abs() < 1e-12);
             for j in 0..3 {
                 if i != j {
                     assert!(m.inertia[(i, j)].abs() < 1e-12);
@@ -210,8 +211,8 @@ mod tests {
         }
         let mut sorted = want;
         sorted.sort_by(f64::total_cmp);
-        for i in 0..3 {
-            assert!((m.principal_moments[i] - sorted[i]).abs() < 1e-12);
+        for (i, w) in sorted.iter().enumerate() {
+            assert!((m.principal_moments[i] - w).abs() < 1e-12);
         }
     }
 

@@ -211,8 +211,8 @@ impl<'a> Landscape<'a> {
 
     fn step(&self, state: State) -> Next {
         match state {
-            State::Face(f) => self.from_face(f),
-            State::Vertex { v, d } => self.from_vertex(v, d),
+            State::Face(f) => self.leave_face(f),
+            State::Vertex { v, d } => self.leave_vertex(v, d),
             State::Arc {
                 v,
                 w,
@@ -223,7 +223,7 @@ impl<'a> Landscape<'a> {
         }
     }
 
-    fn from_face(&self, f: FaceId) -> Next {
+    fn leave_face(&self, f: FaceId) -> Next {
         let rf = &self.faces[f.0];
         match rf.stability {
             Stability::Stable => return Next::Done(Rest::Face { face: f }),
@@ -271,7 +271,7 @@ impl<'a> Landscape<'a> {
         }
     }
 
-    fn from_vertex(&self, v: usize, d: Vector3<f64>) -> Next {
+    fn leave_vertex(&self, v: usize, d: Vector3<f64>) -> Next {
         let u = self.hull.vertices[v] - self.com;
         let tangent = -(u - d * u.dot(&d));
         if tangent.norm() <= self.length_tol() {
