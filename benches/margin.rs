@@ -63,11 +63,11 @@ fn bench(c: &mut Criterion) {
             com: options.weight_com * hull.diagonal,
         };
         // Conditions from the replay, then both conic solves: the cost of the margin itself.
+        let tr = trace(&land, &steps, options.max_tilt).unwrap();
         g.bench_with_input(
             BenchmarkId::new("lp_build_and_solve", &name),
             &steps,
             |b, steps| {
-                let tr = trace(&land, steps, options.max_tilt).unwrap();
                 b.iter(|| {
                     let rows = conditions(&land, &tr, steps, &options);
                     for mode in [lp::AngleMode::Fixed, lp::AngleMode::Free] {
@@ -87,6 +87,29 @@ fn bench(c: &mut Criterion) {
                 })
             },
         );
+        // The two parts separately: linearisation, and Clarabel alone.
+        let rows = conditions(&land, &tr, &steps, &options);
+        g.bench_with_input(BenchmarkId::new("conditions", &name), &steps, |b, steps| {
+            b.iter(|| black_box(conditions(&land, &tr, steps, &options)))
+        });
+        g.bench_with_input(BenchmarkId::new("solve_both", &name), &rows, |b, rows| {
+            b.iter(|| {
+                for mode in [lp::AngleMode::Fixed, lp::AngleMode::Free] {
+                    black_box(
+                        lp::solve(
+                            steps.len() - 1,
+                            rows,
+                            &w,
+                            mode,
+                            options.ball,
+                            &options.solver,
+                            None,
+                        )
+                        .unwrap(),
+                    );
+                }
+            })
+        });
         // Everything plan_margin does without Monte Carlo (replay through the planner's model
         // included).
         g.bench_with_input(

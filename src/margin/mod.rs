@@ -465,6 +465,7 @@ pub fn conditions(
     let fd_step = options.finite_difference_step;
     // Faces whose stability, and edges whose push-stability, some transition relies on.
     let mut must_stay_stable: BTreeSet<FaceId> = BTreeSet::new();
+    let mut tips: HashMap<(FaceId, usize), crate::tip::TipEdge> = HashMap::new();
     let mut push_stable: BTreeSet<(FaceId, usize)> = BTreeSet::new();
     for &(i, s) in &t.visits {
         let step = &steps[i];
@@ -521,7 +522,10 @@ pub fn conditions(
             }
             StepKind::Tilt => {
                 let Some(edge) = st.edge() else { continue };
-                let te = tip_edge(land, st.face, edge);
+                // One tip trace per (face, edge), however many steps visit it.
+                let te = tips
+                    .entry((st.face, edge))
+                    .or_insert_with(|| tip_edge(land, st.face, edge));
                 let th = linearise::tip_angle(rf, edge);
                 let what = |s: &str| format!("step {i} (tilt): face {} edge {edge} {s}", st.face.0);
                 let stays = RobustRow {
