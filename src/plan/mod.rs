@@ -35,13 +35,19 @@
 //! this model, that no plan exists ([`PlanStatus::NotOrientable`]); a search stopped by its
 //! budget says [`PlanStatus::BudgetExhausted`], never "impossible".
 //!
+//! The search is A* guided by [`PairBounds`] (the cheapest way to merge each pair of states, a
+//! consistent lower bound; a pair that can never be merged proves `not_orientable` at once), and
+//! drops images that have a cheaper, no narrower subset image among the same belief's successors.
+//!
 //! **Growth.** The belief space is bounded by 2^N for N states (Σ over stable faces of their
-//! edge counts, plus rolled states), but only beliefs reachable from the initial one are created.
-//! Measured with the defaults on boxes and random convex polyhedra (see `tests/plan.rs` and the
-//! report of the issue): a handful of stable faces expand tens of beliefs, the paper's hexahedron
-//! (6 faces, 24 states) a few hundred; the count grows roughly with the number of distinct beliefs
-//! one action can produce, about (stable faces × edges)² per layer, so the default budget of
-//! 100 000 beliefs leaves ample room for real parts with a few dozen stable faces.
+//! edge counts, plus rolled states), and the reachable part grows roughly exponentially in the
+//! number of states after the first push. Measured (opt-level 2, a loaded 2-core machine): a cube
+//! or regular tetrahedron (1 state up to symmetry) expands nothing; the 1 × 1 × 2 box (3 states)
+//! a handful; real parts with 4–6 stable faces and 13, 16, 24 states expanded about 200, 1 000
+//! and 9 400 beliefs (30 ms, 0.1 s, 1 s); the paper's hexahedron (6 faces, 22 states) about
+//! 2·10^5 expanded and 1.3·10^6 reached, ~35 s, beyond the default budget. Parts with dozens of
+//! stable faces are mostly settled by the pair bounds (a dead pair) in milliseconds or run out of
+//! budget.
 //!
 //! # Verification
 //! Every found plan is replayed ([`verify`]) from every initial state and from 3600 continuous
@@ -114,7 +120,7 @@ impl Default for Costs {
 /// | `actions` | push and tilt | at least one kind |
 /// | `costs` | 1 each | ≥ 1 |
 /// | `budget_beliefs` | 100 000 | ≥ 1 beliefs expanded |
-/// | `budget_seconds` | 10 | > 0 s of wall time for the search |
+/// | `budget_seconds` | 10 | > 0 s of wall time for the pair bounds (at most half) and the search |
 /// | `dense_samples` | 3600 | ≥ 1 continuous initial jaw angles per stable face in verification |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlanOptions {
@@ -361,9 +367,15 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
         beliefs: options.budget_beliefs,
         time: Duration::from_secs_f64(options.budget_seconds),
     };
-    // The pair bounds cost O(N²) memory for N states; beyond this the search runs unguided.
+    // The pair bounds cost O(N²) memory for N states; beyond this the search runs unguided. They
+    // may use half the time budget; the search gets the rest.
     const MAX_PAIR_STATES: usize = 3000;
-    let bounds = PairBounds::new(model, &initial, MAX_PAIR_STATES);
+    let started = std::time::Instant::now();
+    let bounds = PairBounds::new(model, &initial, MAX_PAIR_STATES, budget.time / 2);
+    let budget = Budget {
+        time: budget.time.saturating_sub(started.elapsed()),
+        ..budget
+    };
     let out = match &bounds {
         Some(b) => shortest_guided(model, &initial, &budget, |belief| b.bound(belief)),
         None => shortest(model, &initial, &budget),

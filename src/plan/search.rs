@@ -250,7 +250,7 @@ pub fn shortest_guided<M: BeliefModel>(
             goal_node = Some(node);
             break;
         }
-        if expanded >= budget.beliefs || (expanded % 32 == 0 && start.elapsed() > budget.time) {
+        if expanded >= budget.beliefs || start.elapsed() > budget.time {
             status = SearchStatus::BudgetExhausted;
             break;
         }
@@ -344,6 +344,11 @@ fn undominated<M: BeliefModel>(
         .iter()
         .map(|c| image(model, &c.action, belief).filter(|img| img.as_slice() != belief))
         .collect();
+    // The pairwise test is quadratic in the number of candidates: beyond this, keep them all.
+    const MAX_DOMINANCE_CANDIDATES: usize = 512;
+    if images.len() > MAX_DOMINANCE_CANDIDATES {
+        return images;
+    }
     let mut order: Vec<usize> = (0..images.len()).filter(|&i| images[i].is_some()).collect();
     order.sort_by_key(|&i| images[i].as_ref().map_or(0, Vec::len));
     for (a, &j) in order.iter().enumerate() {
@@ -398,12 +403,15 @@ pub struct PairBounds<S> {
 
 impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
     /// Builds the bounds for beliefs reachable from `initial`, or `None` when the reachable pairs
-    /// exceed `max_states` distinct states (the caller then searches unguided).
+    /// exceed `max_states` distinct states or the closure is not done within `time` (the caller
+    /// then searches unguided).
     pub fn new<M: BeliefModel<State = S>>(
         model: &M,
         initial: &[S],
         max_states: usize,
+        time: Duration,
     ) -> Option<Self> {
+        let start = Instant::now();
         let initial = canonical(initial.to_vec());
         let mut index: HashMap<S, usize> = HashMap::new();
         let mut states: Vec<S> = Vec::new();
@@ -430,7 +438,7 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
         let mut choices = Vec::new();
         let mut at = 0;
         while at < pairs.len() {
-            if states.len() > max_states {
+            if states.len() > max_states || start.elapsed() > time {
                 return None;
             }
             let (a, b) = pairs[at];
