@@ -187,11 +187,13 @@ pub fn squeeze_function(
     let m = minima.len();
     let mut breakpoints = Vec::with_capacity(m);
     for min in &minima {
+        // First maximum strictly after the minimum, cyclically (maxima are sorted): O(log n).
         let a = min.angle;
+        let k = maxima.partition_point(|&x| x <= a);
         let next = maxima
-            .iter()
+            .get(k)
+            .or(maxima.first())
             .copied()
-            .min_by(|x, y| wrap_period(x - a, PI).total_cmp(&wrap_period(y - a, PI)))
             .unwrap_or(wrap_period(a + FRAC_PI_2, PI));
         breakpoints.push(next);
     }
