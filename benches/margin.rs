@@ -110,6 +110,29 @@ fn bench(c: &mut Criterion) {
                 }
             })
         });
+        // The same with the ball as its linear bound (a pure LP; the answer is identical).
+        g.bench_with_input(
+            BenchmarkId::new("solve_both_linear_ball", &name),
+            &rows,
+            |b, rows| {
+                b.iter(|| {
+                    for mode in [lp::AngleMode::Fixed, lp::AngleMode::Free] {
+                        black_box(
+                            lp::solve(
+                                steps.len() - 1,
+                                rows,
+                                &w,
+                                mode,
+                                lp::BallForm::Linear,
+                                &options.solver,
+                                None,
+                            )
+                            .unwrap(),
+                        );
+                    }
+                })
+            },
+        );
         // Everything plan_margin does without Monte Carlo (replay through the planner's model
         // included).
         g.bench_with_input(
