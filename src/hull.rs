@@ -12,8 +12,9 @@
 //!    `coplanar_distance × diagonal` of the **seed's** plane and whose normal is within
 //!    `coplanar_angle` of the seed's normal (measuring against the seed, not the growing average,
 //!    keeps a finely tessellated curved surface from chaining into one face);
-//! 3. the face normal is the area-weighted mean of its triangles' normals, its plane passes through
-//!    the area centroid;
+//! 3. the face normal is the area-weighted mean of its triangles' normals; its plane is the hull's
+//!    supporting plane with that normal (through the face's highest vertex), which is where the
+//!    table is when the part rests on the face;
 //! 4. the boundary loop is walked counter-clockwise seen from outside, and boundary vertices that are
 //!    collinear with their neighbours (within [`Tolerances::collinear_distance`]) and border the same
 //!    neighbouring face on both sides are dropped.
@@ -467,7 +468,14 @@ fn merge_faces(
             verts,
             tol.collinear_distance * diagonal,
         );
-        faces.push((normal, normal.dot(&centroid), loop_v, loop_r, asum));
+        // The table is the hull's supporting plane in direction −normal: offset by the highest
+        // vertex of the face, so that no hull vertex lies above any face plane.
+        let support = members
+            .iter()
+            .flat_map(|&t| tris[t])
+            .map(|v| normal.dot(&verts[v].coords))
+            .fold(normal.dot(&centroid), f64::max);
+        faces.push((normal, support, loop_v, loop_r, asum));
     }
 
     // Keep only vertices that some face uses; renumber them in first-use order.

@@ -297,6 +297,8 @@ pub fn resting_face(
             (Point2::new(q.x, q.y), v, f.neighbours[(k + m - 1) % m])
         })
         .collect();
+    convexify(&mut pts, tol.collinear_distance * hull.diagonal);
+    let m = pts.len();
     let start = (0..m)
         .min_by(|&a, &b| {
             polar(&pts[a].0)
@@ -334,6 +336,46 @@ pub fn resting_face(
         polygon,
         edge_distances,
         stability,
+    }
+}
+
+/// Reduces a face's table-frame boundary to its strictly convex support polygon.
+///
+/// The part rests on the convex hull of the face's contact points. A merged hull face is convex
+/// only up to the merging tolerances, so its projected boundary can have vertices a hair inside the
+/// line of their neighbours, or (where near-coplanar triangles were merged around a slightly lower
+/// one) a reflex corner; push functions and stability are defined on the strictly convex polygon.
+/// A vertex is dropped while it is reflex or within `limit` of the segment joining its neighbours;
+/// the merged edge keeps the neighbouring face of the longer of the two edges it replaces (the one
+/// the part tips over when it tips about that side).
+fn convexify(pts: &mut Vec<(Point2<f64>, usize, FaceId)>, limit: f64) {
+    let mut k = 0;
+    let mut since_change = 0;
+    while pts.len() > 3 && since_change < pts.len() {
+        let m = pts.len();
+        let (a, b, c) = (pts[(k + m - 1) % m].0, pts[k % m].0, pts[(k + 1) % m].0);
+        let ac = c - a;
+        let len = ac.norm();
+        // Signed distance of b to the left of a→c: negative for a strictly convex corner.
+        let offset = if len > 0.0 {
+            (ac.x * (b.y - a.y) - ac.y * (b.x - a.x)) / len
+        } else {
+            0.0
+        };
+        if -offset <= limit {
+            let i = k % m;
+            let prev = (i + m - 1) % m;
+            // Edge prev→i and edge i→i+1 become prev→i+1.
+            if (b - a).norm() < (c - b).norm() {
+                pts[prev].2 = pts[i].2;
+            }
+            pts.remove(i);
+            since_change = 0;
+            k = if i == 0 { 0 } else { i - 1 };
+        } else {
+            since_change += 1;
+            k = (k + 1) % pts.len();
+        }
     }
 }
 
