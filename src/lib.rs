@@ -43,7 +43,7 @@ pub mod pose;
 pub mod report;
 pub mod shapes;
 pub mod tip;
-pub mod transfer;
 pub mod tolerance;
+pub mod transfer;
 
 pub use tolerance::Tolerances;
