@@ -572,6 +572,20 @@ fn drop_collinear(
     }
 }
 
+/// The hull of the box [0, a] × [0, b] × [0, c], for tests across the crate.
+#[cfg(test)]
+pub(crate) fn box_hull(a: f64, b: f64, c: f64) -> Polyhedron {
+    let mut p = Vec::new();
+    for x in [0.0, a] {
+        for y in [0.0, b] {
+            for z in [0.0, c] {
+                p.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    convex_hull(&p, &Tolerances::default()).expect("a box has a hull")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -200,21 +200,10 @@ pub fn tilt(land: &Landscape, face: FaceId, edge: usize, tilt: f64) -> TiltOutco
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hull::convex_hull;
+    use crate::hull::{box_hull, convex_hull};
     use crate::Tolerances;
     use nalgebra::Point3;
 
-    fn box_hull(a: f64, b: f64, c: f64) -> crate::hull::Polyhedron {
-        let mut p = Vec::new();
-        for x in [0.0, a] {
-            for y in [0.0, b] {
-                for z in [0.0, c] {
-                    p.push(Point3::new(x, y, z));
-                }
-            }
-        }
-        convex_hull(&p, &Tolerances::default()).unwrap()
-    }
 
     #[test]
     fn box_tips_onto_the_neighbour_with_hand_derived_angles() {

@@ -399,19 +399,8 @@ pub fn resting_faces(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hull::convex_hull;
+    use crate::hull::box_hull;
 
-    fn box_hull(a: f64, b: f64, c: f64) -> Polyhedron {
-        let mut p = Vec::new();
-        for x in [0.0, a] {
-            for y in [0.0, b] {
-                for z in [0.0, c] {
-                    p.push(Point3::new(x, y, z));
-                }
-            }
-        }
-        convex_hull(&p, &Tolerances::default()).unwrap()
-    }
 
     #[test]
     fn box_faces_are_stable_with_hand_derived_frames() {
