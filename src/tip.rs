@@ -204,7 +204,6 @@ mod tests {
     use crate::Tolerances;
     use nalgebra::Point3;
 
-
     #[test]
     fn box_tips_onto_the_neighbour_with_hand_derived_angles() {
         let (a, b, c) = (1.0, 2.0, 3.0);

@@ -401,7 +401,6 @@ mod tests {
     use super::*;
     use crate::hull::box_hull;
 
-
     #[test]
     fn box_faces_are_stable_with_hand_derived_frames() {
         let (a, b, c) = (1.0, 2.0, 3.0);
