@@ -2,7 +2,7 @@
 //!
 //! A part at rest on a table rests on a face of its convex hull. Hull face F is a **stable resting
 //! face** iff the centre of mass projects strictly inside F (Goldberg et al. 1999, the paper's §I,
-//! ref. [13]). Where the projection lies within [`Tolerances::marginal`] × diagonal of an edge the
+//! ref. 13). Where the projection lies within [`Tolerances::marginal`] × diagonal of an edge the
 //! face is **marginal**: reported as such, never silently counted as stable or unstable.
 //!
 //! # The table frame of a face
