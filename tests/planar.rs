@@ -477,6 +477,64 @@ fn hexahedron_physical_lemma_uses_one_sense_for_every_face() {
 /// the flush jaw angles of the stable edges; an action α is one representative of each interval
 /// between consecutive critical rotations (breakpoint − state); the search stops when every state
 /// is the same modulo `period`. Returns the number of pushes.
+/// Brute-force breadth-first search over the distinct actions of any step function (push or
+/// squeeze): states are step values; the actions are the midpoints between the critical relative
+/// angles (every step boundary shifted by every state value); the goal is one value modulo the
+/// symmetry period. Independent of the s-interval planner.
+fn bfs_step_len(f: &StepFunction, max_depth: usize) -> Option<usize> {
+    use std::collections::{HashSet, VecDeque};
+    let p = f.full_period;
+    let canon = |x: f64| ((x.rem_euclid(p)) * 1e6).round() as i64;
+    let key = |v: &[f64]| -> Vec<i64> {
+        let mut k: Vec<i64> = v.iter().map(|&x| canon(x)).collect();
+        k.sort_unstable();
+        k.dedup();
+        k
+    };
+    let same_mod = |v: &[f64]| {
+        v.iter().all(|&a| {
+            let d = (a - v[0]).rem_euclid(f.period);
+            d.min(f.period - d) < 1e-6
+        })
+    };
+    let start: Vec<f64> = f.value.iter().map(|v| v.rem_euclid(p)).collect();
+    if same_mod(&start) {
+        return Some(1);
+    }
+    let mut seen = HashSet::new();
+    seen.insert(key(&start));
+    let mut q = VecDeque::from([(start, 1usize)]);
+    while let Some((set, d)) = q.pop_front() {
+        if d >= max_depth {
+            continue;
+        }
+        let mut crit: Vec<f64> = set
+            .iter()
+            .flat_map(|&x| f.lo.iter().map(move |&b| (b - x).rem_euclid(p)))
+            .collect();
+        crit.sort_by(f64::total_cmp);
+        crit.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        for i in 0..crit.len() {
+            let hi = if i + 1 < crit.len() {
+                crit[i + 1]
+            } else {
+                crit[0] + p
+            };
+            let a = 0.5 * (crit[i] + hi);
+            let next: Vec<f64> = set.iter().flat_map(|&x| f.apply(x + a)).collect();
+            let k = key(&next);
+            let next: Vec<f64> = k.iter().map(|&c| c as f64 / 1e6).collect();
+            if same_mod(&next) {
+                return Some(d + 1);
+            }
+            if seen.insert(k) {
+                q.push_back((next, d + 1));
+            }
+        }
+    }
+    None
+}
+
 fn bfs_push_len(pf: &PushFunction, period: f64, max_depth: usize) -> Option<usize> {
     use std::collections::{BTreeSet, VecDeque};
     let key = |edges: &BTreeSet<usize>| -> Vec<usize> { edges.iter().copied().collect() };
@@ -594,6 +652,19 @@ proptest! {
         prop_assert_eq!(simulate_plan(&sf, &plan, 720).len(), 1);
         let bfs = bfs_push_len(&pf, plan.period, plan.len() + 1);
         prop_assert_eq!(bfs, Some(plan.len()));
+        // The generic step-function search used for squeezes agrees on pushes too.
+        prop_assert_eq!(bfs_step_len(&sf, plan.len() + 1), Some(plan.len()));
+    }
+
+    #[test]
+    fn squeeze_planner_matches_brute_force(p in arb_polygon()) {
+        let tol = Tolerances::default();
+        let sq = squeeze_function(&p, &tol).unwrap();
+        let plan = plan_squeeze_2d(&p, &tol).unwrap();
+        prop_assert_eq!(plan.status, PlanStatus::Found);
+        let sf = StepFunction::from_squeeze(&sq, &tol);
+        prop_assert_eq!(simulate_plan(&sf, &plan, 720).len(), 1);
+        prop_assert_eq!(bfs_step_len(&sf, plan.len() + 1), Some(plan.len()));
     }
 
     #[test]
