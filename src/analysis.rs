@@ -26,6 +26,7 @@ use crate::pose::rolling::Landscape;
 use crate::pose::solid_angle::solid_angle_probabilities;
 use crate::pose::{PoseProbabilities, RestingFace, Stability};
 use crate::tip::tip_edges;
+use crate::tolerance::Tolerances;
 use crate::transfer::{theorem as transfer_theorem, FaceAfterStrategy, TheoremReport};
 
 /// Version of the JSON schema of [`Analysis`] and [`ErrorDocument`].
@@ -337,6 +338,15 @@ pub struct Mechanics {
 impl Mechanics {
     /// Push functions and the Lemma for the stable faces of `land`.
     pub fn new(land: &Landscape) -> Result<Mechanics, PlanarError> {
+        Mechanics::with_lemma(land, lemma)
+    }
+
+    /// Like [`Mechanics::new`], with the Lemma evaluated by `lemma_of` (e.g.
+    /// [`crate::planar::lemma_with`] in the paper's per-face reading).
+    pub fn with_lemma(
+        land: &Landscape,
+        lemma_of: impl FnOnce(&[&RestingFace], &Tolerances) -> Result<LemmaReport, PlanarError>,
+    ) -> Result<Mechanics, PlanarError> {
         let tol = land.tolerances();
         let refs: Vec<&RestingFace> = land
             .faces
@@ -347,7 +357,7 @@ impl Mechanics {
             .iter()
             .map(|f| push_function(&f.polygon, tol))
             .collect::<Result<Vec<_>, _>>()?;
-        let lemma = lemma(&refs, tol)?;
+        let lemma = lemma_of(&refs, tol)?;
         Ok(Mechanics {
             stable: refs.iter().map(|f| f.face).collect(),
             pushes,
@@ -375,6 +385,20 @@ impl Mechanics {
                 })
             })
             .collect()
+    }
+
+    /// The Theorem over the exact α_T sweep on these faces, with the paper's plan for a device
+    /// tilting up to `max_tilt`.
+    pub fn theorem(&self, land: &Landscape, max_tilt: f64) -> TheoremReport {
+        let (holds, reason) = self.lemma_holds();
+        transfer_theorem(
+            land,
+            &self.faces_after(),
+            holds,
+            &reason,
+            &self.lemma.strategy.pushes,
+            max_tilt,
+        )
     }
 
     /// Whether the Lemma's conditions hold, and if not why.
@@ -501,16 +525,7 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
     };
     let (lemma, theorem) = match Mechanics::new(&land) {
         Ok(m) => {
-            let (holds, reason) = m.lemma_holds();
-            let faces = m.faces_after();
-            let t = transfer_theorem(
-                &land,
-                &faces,
-                holds,
-                &reason,
-                &m.lemma.strategy.pushes,
-                options.max_tilt,
-            );
+            let t = m.theorem(&land, options.max_tilt);
             (Some(m.lemma), Some(t))
         }
         Err(e) => {
@@ -518,10 +533,7 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
             (None, None)
         }
     };
-    let units = match serde_json::to_value(part.mesh.units) {
-        Ok(serde_json::Value::String(u)) => u,
-        _ => String::from("as_in_file"),
-    };
+    let units = part.mesh.units.name();
     let plan_options = PlanOptions {
         max_tilt: options.max_tilt,
         ..options.plan
@@ -531,7 +543,7 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
         &plan_options,
         options.margin.as_ref(),
         theorem.as_ref(),
-        &units,
+        units,
     ) {
         Ok(p) => Some(p),
         Err(e) => {

@@ -18,10 +18,7 @@ fn yes_no(b: bool) -> &'static str {
 /// The `analyze` summary: part, mass, hull and the stable-pose table.
 pub fn render_analysis(a: &Analysis) -> String {
     let mut s = String::new();
-    let units = match serde_json::to_value(a.part.units) {
-        Ok(serde_json::Value::String(u)) => u,
-        _ => String::from("?"),
-    };
+    let units = a.part.units.name();
     let _ = writeln!(s, "part      {}", a.part.path);
     let _ = writeln!(
         s,

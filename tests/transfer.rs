@@ -4,15 +4,12 @@
 
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
+use sensorless::analysis::Mechanics;
 use sensorless::hull::{convex_hull, FaceId, Polyhedron};
 use sensorless::mass::mass_properties;
-use sensorless::planar::{
-    lemma, lemma_with, paper_handedness, push_function, Handedness, LemmaReport, PushFunction,
-    DEFAULT_SAMPLES,
-};
+use sensorless::planar::{lemma_with, paper_handedness, Handedness, DEFAULT_SAMPLES};
 use sensorless::pose::rolling::Landscape;
-use sensorless::pose::{RestingFace, Stability};
-use sensorless::transfer::{sweep, theorem, transfer_graph, FaceAfterStrategy, TheoremFailure};
+use sensorless::transfer::{sweep, transfer_graph, FaceAfterStrategy, TheoremFailure};
 use sensorless::Tolerances;
 use std::f64::consts::{FRAC_PI_2, TAU};
 
@@ -51,64 +48,30 @@ fn label(hull: &Polyhedron, f: FaceId) -> &'static str {
 
 struct Setup<'a> {
     land: Landscape<'a>,
-    pushes: Vec<PushFunction>,
-    report: LemmaReport,
+    mech: Mechanics,
 }
 
+/// The stable faces' push functions and the Lemma, read in the paper's per-face sense or in the
+/// physical one.
 fn setup(hull: &Polyhedron, com: Point3<f64>, paper_sense: bool) -> Setup<'_> {
-    let tol = Tolerances::default();
-    let land = Landscape::new(hull, com, &tol);
-    let refs: Vec<&RestingFace> = land
-        .faces
-        .iter()
-        .filter(|f| f.stability == Stability::Stable)
-        .collect();
-    let report = if paper_sense {
-        let hand: Vec<Handedness> = paper_handedness(&refs, &Vector3::z(), &tol)
-            .into_iter()
-            .map(|h| h.unwrap())
-            .collect();
-        lemma_with(&refs, &hand, DEFAULT_SAMPLES, &tol).unwrap()
+    let land = Landscape::new(hull, com, &Tolerances::default());
+    let mech = if paper_sense {
+        Mechanics::with_lemma(&land, |refs, tol| {
+            let hand: Vec<Handedness> = paper_handedness(refs, &Vector3::z(), tol)
+                .into_iter()
+                .map(|h| h.unwrap())
+                .collect();
+            lemma_with(refs, &hand, DEFAULT_SAMPLES, tol)
+        })
     } else {
-        lemma(&refs, &tol).unwrap()
-    };
-    let pushes = refs
-        .iter()
-        .map(|f| push_function(&f.polygon, &tol).unwrap())
-        .collect();
-    Setup {
-        land,
-        pushes,
-        report,
+        Mechanics::new(&land)
     }
+    .unwrap();
+    Setup { land, mech }
 }
 
 fn faces_after<'a>(s: &'a Setup) -> Vec<FaceAfterStrategy<'a>> {
-    let stable: Vec<FaceId> = s
-        .land
-        .faces
-        .iter()
-        .filter(|f| f.stability == Stability::Stable)
-        .map(|f| f.face)
-        .collect();
-    s.report
-        .orientation_fixed_edges
-        .iter()
-        .map(|fe| {
-            let i = stable.iter().position(|f| f.0 == fe.face).unwrap();
-            // Where the simulation found one end edge it is the fixed edge, whatever the Lemma's
-            // prediction says (they differ where the paper's sufficient condition is not tight).
-            let fixed_edge = match fe.simulated.as_slice() {
-                [e] => *e,
-                _ => fe.edge,
-            };
-            FaceAfterStrategy {
-                face: FaceId(fe.face),
-                push: &s.pushes[i],
-                fixed_edge,
-            }
-        })
-        .collect()
+    s.mech.faces_after()
 }
 
 /// (from, to, θ) of TABLE IV as arcs between TABLE I surface names.
@@ -167,15 +130,7 @@ fn hexahedron_reproduces_table_iv_loop_and_final_face_with_vertex_average_com() 
 fn hexahedron_theorem_and_paper_plan_with_vertex_average_com() {
     let hull = hexahedron_hull();
     let s = setup(&hull, Point3::new(5.395418, 2.286480, 2.004902), true);
-    let faces = faces_after(&s);
-    let t = theorem(
-        &s.land,
-        &faces,
-        s.report.condition_a || s.report.condition_b,
-        "",
-        &s.report.strategy.pushes,
-        FRAC_PI_2,
-    );
+    let t = s.mech.theorem(&s.land, FRAC_PI_2);
     assert!(t.holds, "{:?}", t.failed_condition);
     // α_T = 0 lies in a satisfying interval, as the paper found by its discrete search.
     assert!(t
@@ -237,16 +192,8 @@ fn symmetric_boxes_fail_the_lemma_and_so_the_theorem() {
     for (a, b, c) in [(1.0, 1.0, 1.0), (1.0, 2.0, 3.0), (1.0, 1.0, 2.0)] {
         let hull = box_hull(a, b, c);
         let s = setup(&hull, Point3::new(a / 2.0, b / 2.0, c / 2.0), false);
-        assert!(!s.report.condition_a && !s.report.condition_b);
-        let faces = faces_after(&s);
-        let t = theorem(
-            &s.land,
-            &faces,
-            false,
-            "minima not unique",
-            &s.report.strategy.pushes,
-            FRAC_PI_2,
-        );
+        assert!(!s.mech.lemma.condition_a && !s.mech.lemma.condition_b);
+        let t = s.mech.theorem(&s.land, FRAC_PI_2);
         assert!(!t.holds);
         assert!(matches!(
             t.failed_condition,
@@ -300,15 +247,8 @@ proptest! {
         for w in graphs.windows(2) {
             prop_assert!((w[0].interval[1] - w[1].interval[0]).abs() < 1e-12);
         }
-        let t = theorem(
-            &s.land,
-            &faces,
-            s.report.condition_a || s.report.condition_b,
-            "",
-            &s.report.strategy.pushes,
-            FRAC_PI_2,
-        );
-        if t.holds && s.report.strategy.verified {
+        let t = s.mech.theorem(&s.land, FRAC_PI_2);
+        if t.holds && s.mech.lemma.strategy.verified {
             let plan = t.paper_plan.unwrap();
             prop_assert!(plan.verified, "{:?}", plan.counterexample);
         }
@@ -325,19 +265,11 @@ fn theorem_holds_on_some_random_parts_and_their_plans_verify() {
         let seed: Vec<f64> = (0..30).map(|_| rng.random_range(-1.0..1.0)).collect();
         let (hull, com) = random_hull(&seed);
         let s = setup(&hull, com, false);
-        let faces = faces_after(&s);
-        let t = theorem(
-            &s.land,
-            &faces,
-            s.report.condition_a || s.report.condition_b,
-            "",
-            &s.report.strategy.pushes,
-            FRAC_PI_2,
-        );
+        let t = s.mech.theorem(&s.land, FRAC_PI_2);
         if t.holds {
             holds += 1;
             let plan = t.paper_plan.as_ref().unwrap();
-            if s.report.strategy.verified {
+            if s.mech.lemma.strategy.verified {
                 assert!(plan.verified, "{:?}", plan.counterexample);
             }
         }

@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 
 use sensorless::analysis::{ErrorDocument, Mechanics};
 use sensorless::part::Part;
-use sensorless::transfer::{sweep, theorem, TransferGraph};
+use sensorless::transfer::{sweep, TransferGraph};
 
 use super::args::GraphArgs;
 
@@ -39,18 +39,10 @@ pub fn run(g: &GraphArgs) -> Result<ExitCode> {
     // α_T: as asked, else the Theorem's choice, else the interval containing 0.
     let wanted = match g.alpha_t {
         Some(a) => a.rem_euclid(std::f64::consts::TAU),
-        None => {
-            let (holds, reason) = mech.lemma_holds();
-            let t = theorem(
-                &land,
-                &faces,
-                holds,
-                &reason,
-                &mech.lemma.strategy.pushes,
-                std::f64::consts::FRAC_PI_2,
-            );
-            t.alpha_t.unwrap_or(0.0)
-        }
+        None => mech
+            .theorem(&land, std::f64::consts::FRAC_PI_2)
+            .alpha_t
+            .unwrap_or(0.0),
     };
     let tau = std::f64::consts::TAU;
     let Some(graph) = graphs.iter().find(|gr| {

@@ -10,7 +10,6 @@ use sensorless::analysis::{plan_document, ErrorDocument, Mechanics, PlanDocument
 use sensorless::margin::MarginOptions;
 use sensorless::part::Part;
 use sensorless::plan::PlanOptions;
-use sensorless::transfer::theorem;
 
 use super::args::PlanArgs;
 
@@ -48,28 +47,17 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
         .push(kinds.contains(&"push"))
         .tilt(kinds.contains(&"tilt"));
     let land = part.landscape();
-    let theorem_report = Mechanics::new(&land).ok().map(|m| {
-        let (holds, reason) = m.lemma_holds();
-        theorem(
-            &land,
-            &m.faces_after(),
-            holds,
-            &reason,
-            &m.lemma.strategy.pushes,
-            a.max_tilt.to_radians(),
-        )
-    });
-    let units = match serde_json::to_value(part.mesh.units) {
-        Ok(serde_json::Value::String(u)) => u,
-        _ => String::from("as_in_file"),
-    };
+    let theorem_report = Mechanics::new(&land)
+        .ok()
+        .map(|m| m.theorem(&land, a.max_tilt.to_radians()));
+    let units = part.mesh.units.name();
     let margin = MarginOptions::default();
     let doc = match plan_document(
         &land,
         &plan_options,
         (!a.no_margin).then_some(&margin),
         theorem_report.as_ref(),
-        &units,
+        units,
     ) {
         Ok(d) => d,
         Err(e) => bail!("{}: {e}", a.part.path.display()),
@@ -78,7 +66,7 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
-        print!("{}", human(&doc, &units));
+        print!("{}", human(&doc, units));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -71,6 +71,18 @@ pub enum Units {
     AsInFile,
 }
 
+impl Units {
+    /// The name used in JSON and reports: `m`, `mm`, `in`, `as_in_file`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Units::M => "m",
+            Units::Mm => "mm",
+            Units::In => "in",
+            Units::AsInFile => "as_in_file",
+        }
+    }
+}
+
 /// How the user asked for units to be chosen (`--units m|mm|in|auto`, default: as in the file).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum UnitsChoice {
