@@ -25,6 +25,7 @@
 //! | [`margin`] | robustness margins of plans and criteria: linearised conic programs (Clarabel), Monte Carlo check |
 //! | [`analysis`] | the `analyze` document (JSON schema v1) |
 //! | [`batch`] | batch classification of part libraries: parallel runs, JSONL/CSV rows, summary |
+//! | [`sweep`] | feeder-design sweeps: every candidate device on every part, per-design summary |
 //! | [`report`] | human-readable views of the documents |
 //!
 //! Reference: *A New Practical Strategy to Localize a 3D Object without Sensors* (the "paper"; a copy
@@ -42,6 +43,7 @@ pub mod planar;
 pub mod pose;
 pub mod report;
 pub mod shapes;
+pub mod sweep;
 pub mod tip;
 pub mod tolerance;
 pub mod transfer;

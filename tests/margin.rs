@@ -149,6 +149,80 @@ fn box_push_margin_follows_from_its_half_angles() {
 }
 
 #[test]
+fn box_squeeze_margin_follows_from_its_diagonals() {
+    // A rectangle L × W squeezed with the jaws turned by α from edge L flush: the diameter
+    // function's maxima are the diagonal directions, at ±atan(L/W) from the jaw normal, so the
+    // squeeze ends in the same orientation while |α + e₁ − e₀| < atan(L/W): the same closed form
+    // as the push, ε = (atan(1/3) − α)/2. The maxima are chord directions, independent of the
+    // centre of mass, so the centre-of-mass margin is the structure's alone (faces stay stable,
+    // the end edges push-stable), larger than the push plan's.
+    let (h, c) = cuboid(DIMS[0], DIMS[1], DIMS[2]);
+    let land = Landscape::new(&h, c, &Tolerances::default());
+    let alpha = 5f64.to_radians();
+    let steps = [initial(), step(StepKind::Squeeze, alpha)];
+    let m = outcome_margin(
+        &land,
+        &steps,
+        &MarginOptions::default().weights(1.0, 0.0, 0.0),
+    )
+    .unwrap();
+    assert_eq!(m.margin.status, MarginStatus::Solved);
+    close(
+        m.margin.angle_deg.unwrap(),
+        (((1.0f64 / 3.0).atan() - alpha) / 2.0).to_degrees(),
+        1e-6,
+        "ε_α",
+    );
+    let structure = face_shapes()
+        .iter()
+        .map(|&(l, w)| (l.min(w) / 2.0).min((l / w).atan() * (l * l + w * w).sqrt() / 2.0))
+        .fold(f64::INFINITY, f64::min);
+    let com = |steps: &[Step]| {
+        outcome_margin(
+            &land,
+            steps,
+            &MarginOptions::default().weights(0.0, 0.0, 0.01),
+        )
+        .unwrap()
+        .margin
+        .com
+        .unwrap()
+    };
+    close(com(&steps), structure, 1e-6, "ρ of the squeeze");
+    assert!(com(&[initial(), step(StepKind::Push, alpha)]) < structure - 1e-3);
+}
+
+#[test]
+fn squeeze_plans_survive_monte_carlo_inside_their_margin() {
+    // Random parts planned with squeezes allowed: every plan that uses one is checked against
+    // the non-linearised replay, 0.99 × margin must always succeed.
+    let tol = Tolerances::default();
+    let mut checked = 0;
+    for seed in 0..24 {
+        let (h, c) = random_part(seed);
+        let land = Landscape::new(&h, c, &tol);
+        let options = PlanOptions::default().squeeze(true).budget_beliefs(5_000);
+        let Ok(plan) = shortest_plan(&land, &options) else {
+            continue;
+        };
+        if plan.status != PlanStatus::Found
+            || !plan.steps.iter().any(|s| s.action == StepKind::Squeeze)
+        {
+            continue;
+        }
+        assert!(plan.verified, "seed {seed}: {:?}", plan.verification);
+        let m = plan_margin(&land, &plan.steps, &MarginOptions::default().draws(300)).unwrap();
+        let Some(mc) = m.monte_carlo else { continue };
+        assert_eq!(mc.inside_success_rate, 1.0, "seed {seed}: {mc:?}");
+        checked += 1;
+        if checked == 3 {
+            break;
+        }
+    }
+    assert!(checked >= 2, "only {checked} squeeze plans checked");
+}
+
+#[test]
 fn box_tilt_margin_follows_from_its_transitional_angles() {
     // Resting on the face normal to axis i (h = D_i/2) with an edge at distance d = D_j/2 from O,
     // θ = atan(d/h); a 10° tilt stays below every θ (the smallest is atan(0.5/1.5) = atan(1/3)),

@@ -10,8 +10,8 @@ use proptest::prelude::*;
 use sensorless::hull::{convex_hull, Polyhedron};
 use sensorless::plan::search::image;
 use sensorless::plan::{
-    plan_in, shortest_plan, symmetry_group, Action, BeliefModel, Goal, PlanModel, PlanOptions,
-    PlanResult, PlanStatus, StateId, StepKind,
+    plan_in, shortest_plan, symmetry_group, Action, BeliefModel, DeviceLimits, Goal, PlanModel,
+    PlanOptions, PlanResult, PlanStatus, StateId, StepKind,
 };
 use sensorless::pose::rolling::Landscape;
 use sensorless::Tolerances;
@@ -311,17 +311,66 @@ proptest! {
             prop_assert!(r.verified, "{:?}", r.verification);
             prop_assert_eq!(r.length, Some(r.steps.len()));
         }
+        // Squeezes only add actions: never a longer plan, and every plan with them verifies.
+        let rs = shortest_plan(&land, &PlanOptions::default().squeeze(true).budget_beliefs(5_000)).unwrap();
+        if rs.status == PlanStatus::Found {
+            prop_assert!(rs.verified, "{:?}", rs.verification);
+            if r.status == PlanStatus::Found {
+                prop_assert!(rs.cost <= r.cost, "{:?} vs {:?}", rs.cost, r.cost);
+            }
+        }
+        prop_assert!(!(r.status == PlanStatus::Found && rs.status == PlanStatus::NotOrientable));
     }
 
     #[test]
-    fn search_length_equals_brute_force_on_small_parts(seed in any::<u64>(), n in 4usize..7) {
+    fn restricted_devices_command_only_what_they_can(seed in any::<u64>(), n in 5usize..12) {
+        // An indexed fence within ±45° and a tilt table in 5° steps: every commanded angle is a
+        // multiple of its step within range, strictly inside its reported interval, and the
+        // plan verifies. A restriction never shortens a plan.
+        let Some((p, c)) = random_part(seed, n) else { return Ok(()) };
+        let h = hull(&p);
+        let land = Landscape::new(&h, c, &Tolerances::default());
+        let device = DeviceLimits {
+            max_rotation: PI / 4.0,
+            rotation_step: Some(PI / 12.0),
+            tilt_step: Some(PI / 36.0),
+        };
+        let o = PlanOptions::default().squeeze(true).budget_beliefs(5_000);
+        let free = shortest_plan(&land, &o).unwrap();
+        let r = shortest_plan(&land, &o.device(device)).unwrap();
+        if r.status == PlanStatus::Found {
+            prop_assert!(r.verified, "{:?}", r.verification);
+            for s in &r.steps[1..] {
+                let step = match s.action {
+                    StepKind::Tilt => PI / 36.0,
+                    _ => PI / 12.0,
+                };
+                let k = s.angle / step;
+                prop_assert!((k - k.round()).abs() < 1e-9, "{s:?} is not a multiple of {step}");
+                if s.action != StepKind::Tilt {
+                    prop_assert!(s.angle.abs() <= PI / 4.0 + 1e-12, "{s:?} beyond ±45°");
+                }
+                prop_assert!(s.interval[0] < s.angle && s.angle < s.interval[1], "{s:?}");
+            }
+            if free.status == PlanStatus::Found {
+                prop_assert!(free.cost <= r.cost);
+            }
+        }
+    }
+
+    #[test]
+    fn search_length_equals_brute_force_on_small_parts(
+        seed in any::<u64>(),
+        n in 4usize..7,
+        squeeze in any::<bool>(),
+    ) {
         let Some((p, c)) = random_part(seed, n) else { return Ok(()) };
         let h = hull(&p);
         let tol = Tolerances::default();
         let land = Landscape::new(&h, c, &tol);
         let group = symmetry_group(&h, &c, &tol);
-        let options = PlanOptions::default();
-        let model = PlanModel::new(&land, &group, options.actions, options.costs, options.max_tilt).unwrap();
+        let options = PlanOptions::default().squeeze(squeeze);
+        let model = PlanModel::new(&land, &group, &options).unwrap();
         let initial = model.initial_belief();
         prop_assume!(initial.len() <= 8);
         let r = plan_in(&model, &group, &options);
@@ -333,7 +382,7 @@ proptest! {
     }
 
     #[test]
-    fn critical_intervals_cover_every_push_and_tilt(seed in any::<u64>(), n in 5usize..10) {
+    fn critical_intervals_cover_every_push_tilt_and_squeeze(seed in any::<u64>(), n in 5usize..10) {
         // Any push or tilt parameter (not a tie) has the effect of one of the model's candidate
         // actions on the initial belief: the discretisation misses no outcome.
         let Some((p, c)) = random_part(seed, n) else { return Ok(()) };
@@ -341,8 +390,8 @@ proptest! {
         let tol = Tolerances::default();
         let land = Landscape::new(&h, c, &tol);
         let group = symmetry_group(&h, &c, &tol);
-        let o = PlanOptions::default();
-        let model = PlanModel::new(&land, &group, o.actions, o.costs, o.max_tilt).unwrap();
+        let o = PlanOptions::default().squeeze(true);
+        let model = PlanModel::new(&land, &group, &o).unwrap();
         let belief = model.initial_belief();
         let mut choices = Vec::new();
         model.actions(&belief, &mut choices);
@@ -355,6 +404,10 @@ proptest! {
             let a = Action::Push { alpha, interval: [alpha, alpha] };
             if let Some(img) = image(&model, &a, &belief) {
                 prop_assert!(images.contains(&img), "push {alpha}");
+            }
+            let a = Action::Squeeze { alpha, interval: [alpha, alpha] };
+            if let Some(img) = image(&model, &a, &belief) {
+                prop_assert!(images.contains(&img), "squeeze {alpha}");
             }
             let theta = o.max_tilt * (i as f64 + 0.37) / 720.0;
             let a = Action::Tilt { theta, interval: [theta, theta] };
@@ -412,4 +465,69 @@ fn real_parts_sample_plans_verify_and_are_timed() {
         times[times.len() / 2],
         times[times.len() - 1]
     );
+}
+
+/// Diameter of `poly` between jaws whose closing direction is `psi`.
+fn width(poly: &[nalgebra::Point2<f64>], psi: f64) -> f64 {
+    let u = nalgebra::Vector2::new(psi.cos(), psi.sin());
+    let (lo, hi) = poly.iter().fold((f64::MAX, f64::MIN), |(lo, hi), v| {
+        (lo.min(v.coords.dot(&u)), hi.max(v.coords.dot(&u)))
+    });
+    hi - lo
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+
+    #[test]
+    fn squeezes_match_a_descent_of_the_diameter(seed in any::<u64>(), n in 5usize..12) {
+        // Independent of the squeeze function: from ψ + α, walk down the width d(ψ) in small
+        // steps to its local minimum; the model's state after the squeeze must have its jaw
+        // there (mod 2π), and its edge (when it has one) must touch the reference jaw, which
+        // sits behind the part: both ends at the minimum of v·u(ψ').
+        let Some((p, c)) = random_part(seed, n) else { return Ok(()) };
+        let h = hull(&p);
+        let tol = Tolerances::default();
+        let land = Landscape::new(&h, c, &tol);
+        let concrete = sensorless::margin::identity_group(&h);
+        let model = PlanModel::new(&land, &concrete, &PlanOptions::default()).unwrap();
+        let mut checked = 0;
+        for s in model.initial_states() {
+            let st = *model.state(s);
+            let poly = &land.faces[st.face.0].polygon;
+            for i in 0..24 {
+                let alpha = -PI + TAU * (i as f64 + 0.41) / 24.0;
+                let a = Action::Squeeze { alpha, interval: [alpha, alpha] };
+                let Some(next) = model.step(&a, s) else { continue };
+                checked += 1;
+                let mut psi = st.jaw + alpha;
+                let dir = if width(poly, psi + 1e-6) < width(poly, psi - 1e-6) { 1.0 } else { -1.0 };
+                // Coarse, then finer steps, either way after the first (a coarse step may cross
+                // the minimum, a kink, by less than its length).
+                while width(poly, psi + dir * 1e-3) < width(poly, psi) {
+                    psi += dir * 1e-3;
+                }
+                for h_step in [1e-5, 1e-7] {
+                    for d in [1.0, -1.0] {
+                        while width(poly, psi + d * h_step) < width(poly, psi) {
+                            psi += d * h_step;
+                        }
+                    }
+                }
+                let ns = model.state(next);
+                let miss = (ns.jaw - psi).sin().abs().max(((ns.jaw - psi).cos() - 1.0).abs());
+                prop_assert!(miss < 1e-4, "face {} α {alpha}: model jaw {} vs descent {psi}", st.face.0, ns.jaw);
+                if let Some(e) = ns.edge() {
+                    let u = nalgebra::Vector2::new(ns.jaw.cos(), ns.jaw.sin());
+                    let min = poly.iter().map(|v| v.coords.dot(&u)).fold(f64::MAX, f64::min);
+                    let m = poly.len();
+                    for v in [poly[e], poly[(e + 1) % m]] {
+                        prop_assert!((v.coords.dot(&u) - min).abs() < 1e-9 * h.diagonal.max(1.0), "edge {e} not on the reference jaw");
+                    }
+                }
+            }
+        }
+        // Ties are measure zero: almost every squeeze was decided and checked.
+        prop_assert!(checked * 10 >= model.initial_states().count() * 24 * 9, "{checked}");
+    }
 }

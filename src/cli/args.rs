@@ -37,6 +37,8 @@ pub enum Command {
     Batch(BatchArgs),
     /// Join batch outputs (e.g. of shards) into one file sorted by path, and print the summary.
     Merge(MergeArgs),
+    /// Compare feeder designs (jaw, fence limits, tilt limits) over part libraries: a table and a CSV.
+    Sweep(SweepArgs),
 }
 
 #[derive(Debug, Args)]
@@ -73,9 +75,18 @@ pub struct PlanArgs {
     /// Largest tilt of the device, degrees.
     #[arg(long, default_value_t = 90.0)]
     pub max_tilt: f64,
-    /// Actions allowed after the initial push: push,tilt.
+    /// Actions allowed after the initial push, comma-separated from push, tilt, squeeze.
     #[arg(long, default_value = "push,tilt")]
     pub actions: String,
+    /// Largest jaw (or gripper) rotation between two actions, degrees: a fence limited to ±DEG.
+    #[arg(long, value_name = "DEG", default_value_t = 180.0)]
+    pub max_rotation: f64,
+    /// Jaw rotations only in multiples of DEG (an indexed fence).
+    #[arg(long, value_name = "DEG")]
+    pub rotation_step: Option<f64>,
+    /// Tilts only in multiples of DEG (the tilt device's resolution).
+    #[arg(long, value_name = "DEG")]
+    pub tilt_step: Option<f64>,
     /// Budget: beliefs the search may expand.
     #[arg(long)]
     pub budget: Option<usize>,
@@ -137,6 +148,58 @@ pub struct BatchArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub part: PartOptionArgs,
+}
+
+/// `sweep`: designs from a file, or the Cartesian product of the list flags.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Folders searched recursively for meshes; files are taken as given.
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Design file (JSON, see `sensorless::sweep`); replaces the design flags below.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["jaw", "max_rotation", "rotation_step", "max_tilt", "tilt_step", "tilt"])]
+    pub design: Option<PathBuf>,
+    /// Jaws to compare: pusher, gripper.
+    #[arg(long, value_name = "LIST", default_value = "pusher")]
+    pub jaw: String,
+    /// Largest rotations between actions, degrees (180: any).
+    #[arg(long, value_name = "LIST", default_value = "180")]
+    pub max_rotation: String,
+    /// Rotation steps, degrees (`free`: continuous).
+    #[arg(long, value_name = "LIST", default_value = "free")]
+    pub rotation_step: String,
+    /// Tilt limits, degrees.
+    #[arg(long, value_name = "LIST", default_value = "90")]
+    pub max_tilt: String,
+    /// Tilt resolutions, degrees (`free`: continuous).
+    #[arg(long, value_name = "LIST", default_value = "free")]
+    pub tilt_step: String,
+    /// Whether the device tilts: on, off.
+    #[arg(long, value_name = "LIST", default_value = "on")]
+    pub tilt: String,
+    /// One CSV line per part and design.
+    #[arg(long, value_name = "FILE", default_value = "sweep.csv")]
+    pub csv: PathBuf,
+    /// Print the whole report as JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: available cores).
+    #[arg(short, long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Wall-clock limit per part (all designs), seconds.
+    #[arg(long, value_name = "S")]
+    pub timeout_per_part: Option<f64>,
+    /// Beliefs each plan search may expand (default 20000).
+    #[arg(long, value_name = "N")]
+    pub budget: Option<usize>,
+    /// Wall time of each plan search, seconds (default 30, a safety net: the belief budget binds).
+    #[arg(long, value_name = "S")]
+    pub budget_seconds: Option<f64>,
+    /// Skip the robustness margins.
+    #[arg(long)]
+    pub no_margin: bool,
     #[command(flatten)]
     pub part: PartOptionArgs,
 }

@@ -3,7 +3,7 @@
 //! command writes JSON (`--json`, schema in `docs/schema.md`) or a human view of the same data.
 //!
 //! Exit codes: 0 success, 1 a part was rejected (message on stderr; with `--json` an error document
-//! on stdout), 2 usage error. `batch` and `merge` exit 0 when the run completes, whatever their
+//! on stdout), 2 usage error. `batch`, `merge` and `sweep` exit 0 when the run completes, whatever their
 //! rows say (rejected parts are rows), and 2 on a run-level failure.
 
 use std::io::{IsTerminal, Write};
@@ -19,6 +19,7 @@ mod args;
 mod graph;
 mod plan;
 mod plan2d;
+mod sweep;
 
 use args::{BatchArgs, Cli, Command, MergeArgs};
 
@@ -75,6 +76,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Plan2d(p) => plan2d::run(&p),
         Command::Batch(b) => batch(&b),
         Command::Merge(m) => merge(&m),
+        Command::Sweep(s) => sweep::run(&s, std::io::stderr().is_terminal()),
     }
 }
 

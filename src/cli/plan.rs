@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 use sensorless::analysis::{plan_document, ErrorDocument, Mechanics, PlanDocument};
 use sensorless::margin::MarginOptions;
 use sensorless::part::Part;
-use sensorless::plan::PlanOptions;
+use sensorless::plan::{ActionSet, DeviceLimits, PlanOptions};
 
 use super::args::PlanArgs;
 
@@ -28,24 +28,7 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
             return Ok(ExitCode::from(1));
         }
     };
-    let mut plan_options = PlanOptions::default().max_tilt(a.max_tilt.to_radians());
-    if let Some(n) = a.budget {
-        plan_options = plan_options.budget_beliefs(n);
-    }
-    if let Some(s) = a.budget_seconds {
-        plan_options = plan_options.budget_seconds(s);
-    }
-    let kinds: Vec<&str> = a.actions.split(',').map(str::trim).collect();
-    for k in &kinds {
-        match *k {
-            "push" | "tilt" => {}
-            "squeeze" => bail!("--actions squeeze: squeezes are not in the 3D planner yet (Goldberg's 2D squeeze planner is `sensorless plan2d`)"),
-            other => bail!("--actions takes push,tilt; got {other:?}"),
-        }
-    }
-    plan_options = plan_options
-        .push(kinds.contains(&"push"))
-        .tilt(kinds.contains(&"tilt"));
+    let plan_options = plan_options(a)?;
     let land = part.landscape();
     let theorem_report = Mechanics::new(&land)
         .ok()
@@ -69,6 +52,48 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
         print!("{}", human(&doc, units));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The planner options of the command line, checked.
+fn plan_options(a: &PlanArgs) -> Result<PlanOptions> {
+    let mut o = PlanOptions::default().max_tilt(a.max_tilt.to_radians());
+    if let Some(n) = a.budget {
+        o = o.budget_beliefs(n);
+    }
+    if let Some(s) = a.budget_seconds {
+        o = o.budget_seconds(s);
+    }
+    let actions = parse_actions(&a.actions)?;
+    o.actions = actions;
+    o = o.device(DeviceLimits {
+        max_rotation: a.max_rotation.to_radians(),
+        rotation_step: a.rotation_step.map(f64::to_radians),
+        tilt_step: a.tilt_step.map(f64::to_radians),
+    });
+    if let Err(e) = o.validate() {
+        bail!("{e}");
+    }
+    Ok(o)
+}
+
+/// `push,tilt,squeeze` (any subset, any order) as an [`ActionSet`].
+pub fn parse_actions(list: &str) -> Result<ActionSet> {
+    let mut set = ActionSet {
+        push: false,
+        tilt: false,
+        squeeze: false,
+    };
+    for k in list.split(',').map(str::trim).filter(|k| !k.is_empty()) {
+        match k {
+            "push" => set.push = true,
+            "tilt" => set.tilt = true,
+            "squeeze" => set.squeeze = true,
+            other => bail!(
+                "--actions takes a comma-separated subset of push,tilt,squeeze; got {other:?}"
+            ),
+        }
+    }
+    Ok(set)
 }
 
 /// `--robust`: the plan with the re-centred angles of the margin LP (b), when it has them.

@@ -73,10 +73,10 @@ pub use monte_carlo::MonteCarlo;
 
 use crate::hull::{FaceId, Polyhedron};
 use crate::plan::{
-    symmetry_group, Action, ActionSet, Costs, PlanModel, StateId, StateKind, Step, StepKind,
-    Symmetry, SymmetryGroup,
+    symmetry_group, Action, PlanModel, PlanOptions, StateId, StateKind, Step, StepKind, Symmetry,
+    SymmetryGroup,
 };
-use crate::planar::{wrap_pi, wrap_tau};
+use crate::planar::{wrap_period, wrap_pi, wrap_tau};
 use crate::pose::rolling::{Landscape, Start};
 use crate::pose::Stability;
 use crate::tip::{land_after_tip, tip_edge};
@@ -319,6 +319,10 @@ pub fn step_action(step: &Step) -> Action {
             theta: step.angle,
             interval: step.interval,
         },
+        StepKind::Squeeze => Action::Squeeze {
+            alpha: step.angle,
+            interval: step.interval,
+        },
     }
 }
 
@@ -345,9 +349,7 @@ pub fn trace<'l, 'h>(
     let model = PlanModel::new(
         land,
         &identity_group(land.hull),
-        ActionSet::default(),
-        Costs::default(),
-        max_tilt,
+        &PlanOptions::default().max_tilt(max_tilt),
     )?;
     let actions: Vec<Action> = steps.iter().map(step_action).collect();
     let mut visits = BTreeSet::new();
@@ -518,6 +520,43 @@ pub fn conditions(
                     tilt_l1: 0.0,
                     com: b_hi.grad - jaw.grad,
                     label: what("upper", hi_v),
+                });
+            }
+            StepKind::Squeeze => {
+                let slot = t.model.slot_of[st.face.0].expect("states rest on stable faces");
+                let Some(sq) = &t.model.faces[slot].squeeze else {
+                    continue;
+                };
+                let Some((idx, _)) = sq.settle(st.jaw + step.angle) else {
+                    continue;
+                };
+                // The diameter function's maxima are chord directions of the polygon: they do
+                // not move with the centre of mass, only the incoming jaw angle may.
+                let basin = sq.basins[idx];
+                let width = basin[1] - basin[0];
+                let jaw = jaw_linear(land, t, s, fd_step, &mut cache);
+                let s_lo = wrap_period(jaw.value + step.angle - basin[0], PI);
+                let what = |side: &str| {
+                    format!(
+                        "step {i} (squeeze): face {} into orientation {idx}, {side} maximum of the diameter function",
+                        st.face.0
+                    )
+                };
+                rows.push(RobustRow {
+                    angle: Some((var, 1.0)),
+                    constant: s_lo,
+                    push_l1: 2.0,
+                    tilt_l1: 0.0,
+                    com: jaw.grad,
+                    label: what("lower"),
+                });
+                rows.push(RobustRow {
+                    angle: Some((var, -1.0)),
+                    constant: width - s_lo,
+                    push_l1: 2.0,
+                    tilt_l1: 0.0,
+                    com: -jaw.grad,
+                    label: what("upper"),
                 });
             }
             StepKind::Tilt => {
@@ -901,7 +940,7 @@ fn margins<'l, 'h>(
         .map(|(i, s)| {
             let d = if i == 0 { 0.0 } else { free.deltas[i - 1] };
             match s.action {
-                StepKind::Push if i > 0 => wrap_pi(s.angle + d),
+                StepKind::Push | StepKind::Squeeze if i > 0 => wrap_pi(s.angle + d),
                 _ => s.angle + d,
             }
         })

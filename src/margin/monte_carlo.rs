@@ -26,9 +26,7 @@ use serde::Serialize;
 
 use super::{identity_group, MarginOptions};
 use crate::hull::FaceId;
-use crate::plan::{
-    verify_plan, Action, ActionSet, Costs, PlanModel, Step, StepKind, SymmetryGroup,
-};
+use crate::plan::{verify_plan, Action, PlanModel, PlanOptions, Step, StepKind, SymmetryGroup};
 use crate::pose::rolling::Landscape;
 
 /// The margin being checked, per error kind (radians, radians, part units).
@@ -83,7 +81,7 @@ pub fn draws(
             let mut tilt = vec![0.0; steps.len()];
             for (i, s) in steps.iter().enumerate() {
                 match s.action {
-                    StepKind::Push => jaw[i] = sign(rng) * factor * eps.alpha,
+                    StepKind::Push | StepKind::Squeeze => jaw[i] = sign(rng) * factor * eps.alpha,
                     StepKind::Tilt => tilt[i] = sign(rng) * factor * eps.theta,
                 }
             }
@@ -121,6 +119,15 @@ pub fn perturbed_actions(steps: &[Step], draw: &Draw) -> Vec<Action> {
                     interval: [a, a],
                 }
             }
+            StepKind::Squeeze => {
+                // The part aligns with the actual gripper, as with a push.
+                let a = s.angle + draw.jaw[i] - draw.jaw[last_push];
+                last_push = i;
+                Action::Squeeze {
+                    alpha: a,
+                    interval: [a, a],
+                }
+            }
             StepKind::Tilt => {
                 let a = s.angle + draw.tilt[i];
                 Action::Tilt {
@@ -146,9 +153,7 @@ pub fn succeeds(
     let Ok(model) = PlanModel::new(
         &perturbed,
         &identity_group(land.hull),
-        ActionSet::default(),
-        Costs::default(),
-        max_tilt,
+        &PlanOptions::default().max_tilt(max_tilt),
     ) else {
         return false;
     };

@@ -1,4 +1,4 @@
-//! Shortest sensorless plans: the fewest pushes and tilts that bring a part from *any* resting
+//! Shortest sensorless plans: the fewest pushes, tilts (and optionally squeezes) that bring a part from *any* resting
 //! pose into one known pose (or one pose up to the part's symmetry), found by search in the space
 //! of beliefs, then verified by replay.
 //!
@@ -21,6 +21,12 @@
 //!   ([`crate::planar`], Mason's rule). α is reported in (−π, π] radians.
 //! * **Tilt T(θ)**: the part is rotated by θ ∈ (0, `max_tilt`] **about the ground edge along the
 //!   jaw, lifting the resting face**, and released ([`crate::tip`], the paper's Eq. 2). Radians.
+//! * **Squeeze S(α)** (optional, [`ActionSet::squeeze`]): a parallel-jaw gripper whose
+//!   **reference jaw** is turned by α like the flat jaw, then closes (Goldberg 1993 §3). The part
+//!   turns to a minimum of its diameter function; afterwards the reference jaw is the current jaw
+//!   ([`model`] says why this keeps every state of a belief in one frame). Radians.
+//! * A restricted device ([`DeviceLimits`]: fences within ±`max_rotation`, indexed rotations,
+//!   tilt resolution) only removes parameters; the search is otherwise the same.
 //! * Each reported step carries the open **interval** of parameters with the same effect on every
 //!   state (push intervals unwrapped around α, so they may extend past ±π). The parameter is the
 //!   interval's centre and never within [`Tolerances::angle`](crate::Tolerances) of its ends, so no
@@ -85,6 +91,9 @@ pub struct ActionSet {
     pub push: bool,
     /// Tilts T(θ) about the jaw-aligned edge. Default: on.
     pub tilt: bool,
+    /// Parallel-jaw squeezes S(α). Default: off (the paper's device has one flat jaw).
+    #[serde(default)]
+    pub squeeze: bool,
 }
 
 impl Default for ActionSet {
@@ -92,6 +101,7 @@ impl Default for ActionSet {
         ActionSet {
             push: true,
             tilt: true,
+            squeeze: false,
         }
     }
 }
@@ -103,11 +113,50 @@ pub struct Costs {
     pub push: u32,
     /// Cost of one tilt. Default: 1.
     pub tilt: u32,
+    /// Cost of one squeeze. Default: 1.
+    #[serde(default = "one")]
+    pub squeeze: u32,
+}
+
+fn one() -> u32 {
+    1
 }
 
 impl Default for Costs {
     fn default() -> Self {
-        Costs { push: 1, tilt: 1 }
+        Costs {
+            push: 1,
+            tilt: 1,
+            squeeze: 1,
+        }
+    }
+}
+
+/// What the device can command, for feeder designs whose fences or grippers cannot turn freely
+/// or whose tilt table moves in steps. The defaults (any rotation, continuous tilts) are the
+/// paper's idealised device.
+///
+/// A restricted device does not change the mechanics, only which parameters exist: a push or
+/// squeeze rotation α must satisfy |α| ≤ `max_rotation` and, with `rotation_step`, be a multiple of
+/// it; a tilt must be a multiple of `tilt_step` when set. The initial push is from an unknown
+/// pose, so it is never restricted.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DeviceLimits {
+    /// Largest |α| of a jaw rotation between two actions, radians, in (0, π]. Default π (any).
+    pub max_rotation: f64,
+    /// Jaw rotations only in multiples of this, radians (e.g. 15° for an indexed fence).
+    pub rotation_step: Option<f64>,
+    /// Tilts only in multiples of this, radians (the tilt device's resolution).
+    pub tilt_step: Option<f64>,
+}
+
+impl Default for DeviceLimits {
+    fn default() -> Self {
+        DeviceLimits {
+            max_rotation: std::f64::consts::PI,
+            rotation_step: None,
+            tilt_step: None,
+        }
     }
 }
 
@@ -117,8 +166,9 @@ impl Default for Costs {
 /// | field | default | range |
 /// |---|---|---|
 /// | `max_tilt` | π/2 (90°) | (0, π]: the device's largest tilt about the jaw edge |
-/// | `actions` | push and tilt | at least one kind |
+/// | `actions` | push and tilt | at least one kind; squeezes optional |
 /// | `costs` | 1 each | ≥ 1 |
+/// | `device` | any rotation, continuous tilts | [`DeviceLimits`] |
 /// | `budget_beliefs` | 100 000 | ≥ 1 beliefs expanded |
 /// | `budget_seconds` | 10 | > 0 s of wall time for the pair bounds (at most half) and the search |
 /// | `dense_samples` | 3600 | ≥ 1 continuous initial jaw angles per stable face in verification |
@@ -130,6 +180,8 @@ pub struct PlanOptions {
     pub actions: ActionSet,
     /// Cost per action kind.
     pub costs: Costs,
+    /// What the device can command.
+    pub device: DeviceLimits,
     /// Largest number of beliefs the search may expand.
     pub budget_beliefs: usize,
     /// Wall-time limit of the search, seconds.
@@ -144,6 +196,7 @@ impl Default for PlanOptions {
             max_tilt: std::f64::consts::FRAC_PI_2,
             actions: ActionSet::default(),
             costs: Costs::default(),
+            device: DeviceLimits::default(),
             budget_beliefs: 100_000,
             budget_seconds: 10.0,
             dense_samples: 3600,
@@ -167,9 +220,28 @@ impl PlanOptions {
         self.actions.tilt = on;
         self
     }
-    /// Sets the cost of each action kind.
+    /// Allows or forbids squeezes.
+    pub fn squeeze(mut self, on: bool) -> Self {
+        self.actions.squeeze = on;
+        self
+    }
+    /// Sets the cost of pushes and tilts (squeezes keep theirs).
     pub fn costs(mut self, push: u32, tilt: u32) -> Self {
-        self.costs = Costs { push, tilt };
+        self.costs = Costs {
+            push,
+            tilt,
+            ..self.costs
+        };
+        self
+    }
+    /// Sets the cost of squeezes.
+    pub fn squeeze_cost(mut self, cost: u32) -> Self {
+        self.costs.squeeze = cost;
+        self
+    }
+    /// Sets what the device can command.
+    pub fn device(mut self, device: DeviceLimits) -> Self {
+        self.device = device;
         self
     }
     /// Sets the budget of beliefs expanded.
@@ -194,11 +266,28 @@ impl PlanOptions {
         if !(self.max_tilt > 0.0 && self.max_tilt <= std::f64::consts::PI) {
             return bad("max_tilt", format!("{} is not in (0, π]", self.max_tilt));
         }
-        if !self.actions.push && !self.actions.tilt {
+        if !self.actions.push && !self.actions.tilt && !self.actions.squeeze {
             return bad("actions", "no action kind is enabled".into());
         }
-        if self.costs.push == 0 || self.costs.tilt == 0 {
+        if self.costs.push == 0 || self.costs.tilt == 0 || self.costs.squeeze == 0 {
             return bad("costs", format!("{:?}: costs must be ≥ 1", self.costs));
+        }
+        let d = &self.device;
+        if !(d.max_rotation > 0.0 && d.max_rotation <= std::f64::consts::PI) {
+            return bad(
+                "device.max_rotation",
+                format!("{} is not in (0, π]", d.max_rotation),
+            );
+        }
+        for (option, step, range) in [
+            ("device.rotation_step", d.rotation_step, d.max_rotation),
+            ("device.tilt_step", d.tilt_step, self.max_tilt),
+        ] {
+            if let Some(st) = step {
+                if !(st > 0.0 && st <= range) {
+                    return bad(option, format!("{st} is not in (0, {range}]"));
+                }
+            }
         }
         if self.budget_beliefs == 0 {
             return bad("budget_beliefs", "must be ≥ 1".into());
@@ -246,6 +335,8 @@ pub enum StepKind {
     Push,
     /// Tilt by `angle` about the jaw-aligned edge.
     Tilt,
+    /// Parallel-jaw squeeze after turning the gripper by `angle`.
+    Squeeze,
 }
 
 /// One step of a plan (angles in radians, see the module doc).
@@ -265,6 +356,7 @@ impl From<&Action> for Step {
             action: match a {
                 Action::Push { .. } => StepKind::Push,
                 Action::Tilt { .. } => StepKind::Tilt,
+                Action::Squeeze { .. } => StepKind::Squeeze,
             },
             angle: a.angle(),
             interval: a.interval(),
@@ -349,13 +441,7 @@ pub struct PlanResult {
 pub fn shortest_plan(land: &Landscape, options: &PlanOptions) -> Result<PlanResult, PlanError> {
     options.validate()?;
     let group = symmetry_group(land.hull, &land.com, land.tolerances());
-    let model = PlanModel::new(
-        land,
-        &group,
-        options.actions,
-        options.costs,
-        options.max_tilt,
-    )?;
+    let model = PlanModel::new(land, &group, options)?;
     Ok(plan_in(&model, &group, options))
 }
 

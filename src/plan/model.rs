@@ -1,12 +1,13 @@
-//! The finite state model of a part under pushes and tilts, as a [`BeliefModel`].
+//! The finite state model of a part under pushes, tilts and squeezes, as a [`BeliefModel`].
 //!
 //! # States
 //! A [`State`] is the part resting on a **stable face** F with, relative to the jaw, either
 //! * an edge k of F **flush with the jaw** ([`StateKind::Flush`]) — what a push leaves, and what a
 //!   tip leaves when the pivot edge ends up along the jaw line; or
 //! * a known **continuous turn** ([`StateKind::Rolled`]) — what a tip leaves when the part rolled
-//!   on after landing ([`crate::tip::Landing`] with `edge == None`). Only a push may follow such a
-//!   state; it maps the turn to a flush edge through F's push function.
+//!   on after landing ([`crate::tip::Landing`] with `edge == None`), and what a squeeze leaves when
+//!   the edge it aligns lies on the far jaw. A push or squeeze may follow such a state, not a tilt
+//!   (no edge lies along the jaw).
 //!
 //! Every state stores its **jaw angle** ψ in F's table frame, in the convention of
 //! [`crate::planar`]: the direction the flat jaw moves when it pushes, ψ = ν_k + π for edge k
@@ -22,7 +23,17 @@
 //! * **tilt T(θ)**: the part is tilted by θ about the jaw-aligned ground edge k, lifting F, and
 //!   released: below k's transitional angle it falls back (same state), above it tips and lands
 //!   where [`crate::tip::tip_edge`] says (the paper's f, Eq. 2). It changes only at the θ of the
-//!   belief's edges, and is not defined for rolled states.
+//!   belief's edges, and is not defined for rolled states;
+//! * **squeeze S(α)**: a parallel-jaw gripper turned by α (same convention as a push) closes on
+//!   the part; its **reference jaw** is the one on the side the flat jaw was on, moving along ψ + α.
+//!   The part turns to the nearest minimum of F's diameter function in the direction of descent
+//!   (Goldberg 1993 §3; [`crate::planar::SqueezeFunction::settle`]), which leaves an edge flush
+//!   with the reference jaw (a flush state) or with the opposite jaw (a rolled state whose turn is
+//!   that edge's normal): the gripper is a rigid body, so every state of a belief sees the same
+//!   reference jaw and the next rotation α stays well defined. The outcome changes only where
+//!   ψ + α crosses a maximum of the diameter function (period π), and it does not depend on the
+//!   centre of mass. A face whose diameter function is flat to first order somewhere
+//!   ([`crate::planar::SqueezeFunction::degenerate`]) has undecided squeezes.
 //!
 //! # Actions of a belief
 //! The critical parameters of a belief are the union of its states' critical values; between two
@@ -31,6 +42,12 @@
 //! 2 × [`Tolerances::angle`](crate::Tolerances) is dropped, so no parameter is ever within the
 //! angle tolerance of a critical value (a tie). The interval's width is kept as the action's
 //! robustness.
+//!
+//! A restricted device ([`DeviceLimits`]) only narrows the parameters: an interval is first cut to
+//! the rotations the device can make (|α| ≤ `max_rotation`), and with a step size the parameter is
+//! the commandable multiple nearest the centre of what is left, more than the angle tolerance from
+//! both ends; the robustness is then twice its distance to the nearer end. The reported interval
+//! is always the commandable part of the interval of equal effect.
 //!
 //! # Symmetry
 //! With a non-trivial [`SymmetryGroup`], every state is replaced by the smallest-id state of its
@@ -45,9 +62,11 @@ use serde::Serialize;
 use super::error::PlanError;
 use super::search::{BeliefModel, Choice};
 use super::symmetry::SymmetryGroup;
-use super::{ActionSet, Costs};
+use super::{ActionSet, Costs, DeviceLimits, PlanOptions};
 use crate::hull::FaceId;
-use crate::planar::{push_function, wrap_pi, wrap_tau, PushFunction};
+use crate::planar::{
+    push_function, squeeze_function, wrap_pi, wrap_tau, PushFunction, SqueezeFunction,
+};
 use crate::pose::rolling::Landscape;
 use crate::pose::Stability;
 use crate::tip::tip_edge;
@@ -114,13 +133,20 @@ pub enum Action {
         /// The interval [lo, hi] around `theta`.
         interval: [f64; 2],
     },
+    /// Turn the gripper by `alpha` (counter-clockwise seen from above) and squeeze.
+    Squeeze {
+        /// Relative rotation of the gripper's reference jaw, in (−π, π].
+        alpha: f64,
+        /// The interval [lo, hi] around `alpha` (unwrapped: it may extend past ±π).
+        interval: [f64; 2],
+    },
 }
 
 impl Action {
     /// The parameter.
     pub fn angle(&self) -> f64 {
         match *self {
-            Action::Push { alpha, .. } => alpha,
+            Action::Push { alpha, .. } | Action::Squeeze { alpha, .. } => alpha,
             Action::Tilt { theta, .. } => theta,
         }
     }
@@ -128,7 +154,9 @@ impl Action {
     /// The interval of parameters with the same effect.
     pub fn interval(&self) -> [f64; 2] {
         match *self {
-            Action::Push { interval, .. } | Action::Tilt { interval, .. } => interval,
+            Action::Push { interval, .. }
+            | Action::Tilt { interval, .. }
+            | Action::Squeeze { interval, .. } => interval,
         }
     }
 
@@ -141,6 +169,10 @@ impl Action {
             },
             Action::Tilt { interval, .. } => Action::Tilt {
                 theta: interval[0] + t * (interval[1] - interval[0]),
+                interval,
+            },
+            Action::Squeeze { interval, .. } => Action::Squeeze {
+                alpha: wrap_pi(interval[0] + t * (interval[1] - interval[0])),
                 interval,
             },
         }
@@ -167,6 +199,14 @@ pub struct FaceModel {
     pub critical: Vec<f64>,
     /// `flush[k]` is the state with edge k flush.
     pub flush: Vec<StateId>,
+    /// Its squeeze function; `None` when it is degenerate (squeezes on this face are undecided).
+    pub squeeze: Option<SqueezeFunction>,
+    /// Jaw angles in [0, 2π) at which the squeeze outcome changes (each maximum of the diameter
+    /// function and its antipode), sorted.
+    pub squeeze_critical: Vec<f64>,
+    /// `squeezed[i][side]`: the state a squeeze into stable orientation i leaves, with the
+    /// reference jaw at θ*ᵢ (side 0) or θ*ᵢ + π (side 1).
+    pub squeezed: Vec<[StateId; 2]>,
 }
 
 /// The part model: stable faces, states, transitions, and the symmetry quotient.
@@ -184,6 +224,7 @@ pub struct PlanModel<'l, 'h> {
     pub rep: Vec<StateId>,
     actions: ActionSet,
     costs: Costs,
+    device: DeviceLimits,
     max_tilt: f64,
     angle_tol: f64,
 }
@@ -192,19 +233,20 @@ impl<'l, 'h> PlanModel<'l, 'h> {
     /// Builds the model of the part in `land`.
     ///
     /// Arguments: the landscape, the symmetry group of its hull about the centre of mass (the
-    /// identity alone disables the quotient), the enabled actions and their costs, the device's
-    /// largest tilt.
+    /// identity alone disables the quotient), and the planner options (enabled actions, costs,
+    /// the device's largest tilt and its limits; budgets are not used here).
     ///
     /// Errors: [`PlanError::NoStableFace`], [`PlanError::Planar`] when a stable face's polygon is
     /// rejected by [`push_function`].
     ///
-    /// Complexity: one [`tip_edge`] per (stable face, edge) and O(|G| · states) for the quotient.
+    /// Complexity: one [`tip_edge`] per (stable face, edge), one squeeze function per stable face,
+    /// and O(|G| · states) for the quotient. Squeeze outcomes are always modelled (they cost
+    /// O(n log n) per face), so [`Self::step`] replays a squeeze even when the search may not use
+    /// it.
     pub fn new(
         land: &'l Landscape<'h>,
         symmetry: &SymmetryGroup,
-        actions: ActionSet,
-        costs: Costs,
-        max_tilt: f64,
+        options: &PlanOptions,
     ) -> Result<Self, PlanError> {
         let tol = land.tolerances();
         let mut faces = Vec::new();
@@ -240,17 +282,47 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                     StateId((states.len() - 1) as u32)
                 })
                 .collect();
+            // A flat stretch of the diameter function makes the squeeze outcome depend on
+            // friction and noise: such a face's squeezes are undecided rather than guessed.
+            let squeeze = squeeze_function(&rf.polygon, tol)
+                .ok()
+                .filter(|sq| sq.degenerate.is_empty());
+            let mut squeeze_critical: Vec<f64> = squeeze
+                .iter()
+                .flat_map(|sq| sq.breakpoints.iter().flat_map(|&b| [b, b + PI]))
+                .map(wrap_tau)
+                .collect();
+            squeeze_critical.sort_by(f64::total_cmp);
             faces.push(FaceModel {
                 face: rf.face,
                 push,
                 critical,
                 flush,
+                squeeze,
+                squeeze_critical,
+                squeezed: Vec::new(),
             });
         }
         if faces.is_empty() {
             return Err(PlanError::NoStableFace);
         }
         let n_flush = states.len();
+        for (slot, f) in faces.iter_mut().enumerate() {
+            let Some(sq) = &f.squeeze else { continue };
+            let mut squeezed = Vec::with_capacity(sq.stable.len());
+            for (i, st) in sq.stable.iter().enumerate() {
+                let mut sides = [StateId(0); 2];
+                for (side, id) in sides.iter_mut().enumerate() {
+                    let jaw = wrap_tau(st.angle + side as f64 * PI);
+                    *id = match sq.edge_on_jaw(i, jaw, &f.push.normals) {
+                        Some(k) => f.flush[k],
+                        None => rolled_state(&mut states, slot, f.face, jaw - PI, tol.angle),
+                    };
+                }
+                squeezed.push(sides);
+            }
+            f.squeezed = squeezed;
+        }
         let mut tips = vec![None; n_flush];
         for (s, tip) in tips.iter_mut().enumerate() {
             let st = states[s];
@@ -285,9 +357,10 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             states,
             tips,
             rep,
-            actions,
-            costs,
-            max_tilt,
+            actions: options.actions,
+            costs: options.costs,
+            device: options.device,
+            max_tilt: options.max_tilt,
             angle_tol: tol.angle,
         };
         if symmetry.order() > 1 {
@@ -345,6 +418,13 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                     tip.target
                 }
             }
+            Action::Squeeze { alpha, .. } => {
+                let f = &self.faces[st.slot];
+                let sq = f.squeeze.as_ref()?;
+                let (i, jaw) = sq.settle(st.jaw + alpha)?;
+                let side = usize::from((jaw - sq.stable[i].angle).cos() < 0.0);
+                Some(f.squeezed[i][side])
+            }
         }
     }
 
@@ -355,19 +435,31 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             .map(|t| t.theta)
     }
 
-    fn push_choices(&self, belief: &[StateId], out: &mut Vec<Choice<Action>>) {
+    /// The distinct rotations α for `belief`, given each state's critical jaw angles.
+    fn rotation_choices(
+        &self,
+        belief: &[StateId],
+        critical: fn(&FaceModel) -> &[f64],
+        make: fn(f64, [f64; 2]) -> Action,
+        cost: u32,
+        out: &mut Vec<Choice<Action>>,
+    ) {
         let mut cuts: Vec<f64> = Vec::new();
         for &s in belief {
             let st = &self.states[s.0 as usize];
             cuts.extend(
-                self.faces[st.slot]
-                    .critical
+                critical(&self.faces[st.slot])
                     .iter()
                     .map(|&c| wrap_pi(c - st.jaw)),
             );
         }
         cuts.sort_by(f64::total_cmp);
         let n = cuts.len();
+        if n == 0 {
+            // No critical angle: every rotation has the same effect (a face without squeeze
+            // maxima cannot occur, but a full circle would be one action).
+            self.rotation_interval(-PI, PI, make, cost, out);
+        }
         for i in 0..n {
             let lo = cuts[i];
             let hi = if i + 1 < n {
@@ -375,30 +467,88 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             } else {
                 cuts[0] + TAU
             };
-            self.push_interval(lo, hi, out);
-        }
-        if n == 0 {
-            // No breakpoint at all cannot happen for a polygon (it has at least one stable edge
-            // and one breakpoint), but a full circle of identical outcomes would be one action.
-            self.push_interval(-PI, PI, out);
+            self.rotation_interval(lo, hi, make, cost, out);
         }
     }
 
-    fn push_interval(&self, lo: f64, hi: f64, out: &mut Vec<Choice<Action>>) {
-        let width = hi - lo;
-        if width > 2.0 * self.angle_tol {
-            let mid = lo + width / 2.0;
-            let alpha = wrap_pi(mid);
-            let shift = alpha - mid;
+    /// The commandable action of the interval (lo, hi) of equal effect (lo in (−π, π], hi − lo
+    /// ≤ 2π), if any (module doc: restricted devices).
+    fn rotation_interval(
+        &self,
+        lo: f64,
+        hi: f64,
+        make: fn(f64, [f64; 2]) -> Action,
+        cost: u32,
+        out: &mut Vec<Choice<Action>>,
+    ) {
+        let m = self.device.max_rotation;
+        // The commandable rotations are [−m, m] + 2πj; (lo, hi) can only meet j = 0 and j = 1.
+        let pieces: Vec<(f64, f64)> = if m >= PI {
+            vec![(lo, hi)]
+        } else {
+            [0.0, TAU]
+                .iter()
+                .map(|&j| (lo.max(j - m), hi.min(j + m)))
+                .filter(|(a, b)| b > a)
+                .collect()
+        };
+        let best = pieces
+            .into_iter()
+            .filter_map(|(a, b)| self.parameter(a, b, self.device.rotation_step, m, true))
+            .max_by(|x, y| x.2.total_cmp(&y.2));
+        if let Some((x, [a, b], width)) = best {
+            let alpha = wrap_pi(x);
+            let shift = alpha - x;
             out.push(Choice {
-                action: Action::Push {
-                    alpha,
-                    interval: [lo + shift, hi + shift],
-                },
-                cost: self.costs.push,
+                action: make(alpha, [a + shift, b + shift]),
+                cost,
                 width,
             });
         }
+    }
+
+    /// The parameter of the commandable interval (a, b): its centre, or with a step size the
+    /// multiple of the step nearest the centre (for rotations, taken modulo 2π and within
+    /// `limit`), more than the angle tolerance from both ends. Returns (parameter, [a, b],
+    /// robustness width), or `None` when no parameter qualifies.
+    fn parameter(
+        &self,
+        a: f64,
+        b: f64,
+        step: Option<f64>,
+        limit: f64,
+        periodic: bool,
+    ) -> Option<(f64, [f64; 2], f64)> {
+        let tol = self.angle_tol;
+        if b - a <= 2.0 * tol {
+            return None;
+        }
+        let Some(step) = step else {
+            return Some((0.5 * (a + b), [a, b], b - a));
+        };
+        let centre = 0.5 * (a + b);
+        let windows: &[f64] = if periodic { &[0.0, TAU] } else { &[0.0] };
+        let mut best: Option<f64> = None;
+        for &j in windows {
+            let k = ((centre - j) / step).round();
+            for kk in [k - 1.0, k, k + 1.0] {
+                let v = kk * step;
+                let x = v + j;
+                let inside = x > a + tol && x < b - tol;
+                let commandable = if periodic {
+                    v.abs() <= limit + 1e-12
+                } else {
+                    v > 0.0 && v <= limit + 1e-12
+                };
+                if inside
+                    && commandable
+                    && best.is_none_or(|y| (x - centre).abs() < (y - centre).abs())
+                {
+                    best = Some(x);
+                }
+            }
+        }
+        best.map(|x| (x, [a, b], 2.0 * (x - a).min(b - x)))
     }
 
     fn tilt_choices(&self, belief: &[StateId], out: &mut Vec<Choice<Action>>) {
@@ -418,15 +568,13 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         cuts.push(self.max_tilt);
         // Below the smallest transitional angle every state stays: that interval is the identity.
         for w in cuts.windows(2) {
-            let (lo, hi) = (w[0], w[1]);
-            if hi - lo > 2.0 * self.angle_tol {
+            if let Some((theta, interval, width)) =
+                self.parameter(w[0], w[1], self.device.tilt_step, self.max_tilt, false)
+            {
                 out.push(Choice {
-                    action: Action::Tilt {
-                        theta: lo + (hi - lo) / 2.0,
-                        interval: [lo, hi],
-                    },
+                    action: Action::Tilt { theta, interval },
                     cost: self.costs.tilt,
-                    width: hi - lo,
+                    width,
                 });
             }
         }
@@ -439,10 +587,21 @@ impl BeliefModel for PlanModel<'_, '_> {
 
     fn actions(&self, belief: &[StateId], out: &mut Vec<Choice<Action>>) {
         if self.actions.push {
-            self.push_choices(belief, out);
+            let make = |alpha, interval| Action::Push { alpha, interval };
+            self.rotation_choices(belief, push_critical, make, self.costs.push, out);
         }
         if self.actions.tilt {
             self.tilt_choices(belief, out);
+        }
+        if self.actions.squeeze {
+            // A face without a squeeze function makes every squeeze of the belief undecided.
+            if belief
+                .iter()
+                .all(|&s| self.faces[self.states[s.0 as usize].slot].squeeze.is_some())
+            {
+                let make = |alpha, interval| Action::Squeeze { alpha, interval };
+                self.rotation_choices(belief, squeeze_critical, make, self.costs.squeeze, out);
+            }
         }
     }
 
@@ -453,6 +612,14 @@ impl BeliefModel for PlanModel<'_, '_> {
     fn is_goal(&self, belief: &[StateId]) -> bool {
         belief.len() == 1 && self.states[belief[0].0 as usize].edge().is_some()
     }
+}
+
+fn push_critical(f: &FaceModel) -> &[f64] {
+    &f.critical
+}
+
+fn squeeze_critical(f: &FaceModel) -> &[f64] {
+    &f.squeeze_critical
 }
 
 /// The rolled state on face slot `slot` with this turn, created if no existing one is within

@@ -2,8 +2,9 @@
 //!
 //! The replay does not use the model's state table, its precomputed tip data or its symmetry
 //! quotient: it carries a concrete pose (face, jaw angle, edge along the jaw if any) and applies
-//! each step through the primitives — the face's push function ([`crate::planar`]) for a push and
-//! [`crate::tip::tilt`] (the paper's Eq. 2) for a tilt. A plan is **verified** when
+//! each step through the primitives — the face's push function ([`crate::planar`]) for a push,
+//! [`crate::tip::tilt`] (the paper's Eq. 2) for a tilt, and the face's squeeze function
+//! ([`crate::planar::SqueezeFunction::settle`]) for a squeeze. A plan is **verified** when
 //! * from every state the initial push can leave (every stable face with every stable edge of its
 //!   push function flush), and
 //! * from dense continuous initial poses — `samples` evenly spaced jaw angles per stable face,
@@ -109,6 +110,23 @@ impl Replayer<'_, '_, '_> {
                         })
                     }
                 }
+            }
+            Action::Squeeze { alpha, .. } => {
+                let sq = self.model.faces[slot].squeeze.as_ref().ok_or_else(|| {
+                    format!("face {} has a degenerate squeeze function", pose.face.0)
+                })?;
+                let (i, jaw) = sq.settle(pose.jaw + alpha).ok_or_else(|| {
+                    format!(
+                        "squeeze {alpha:.6} from face {} jaw {:.6} is a tie",
+                        pose.face.0, pose.jaw
+                    )
+                })?;
+                let edge = sq.edge_on_jaw(i, jaw, &push.normals);
+                Ok(Pose {
+                    face: pose.face,
+                    jaw: edge.map_or(jaw, |e| push.flush_jaw_angle(e)),
+                    edge,
+                })
             }
         }
     }

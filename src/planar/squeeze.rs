@@ -266,9 +266,47 @@ impl SqueezeFunction {
     }
 }
 
+impl SqueezeFunction {
+    /// Where a squeeze leaves the part, on the full circle: with the reference jaw ("jaw A", the
+    /// one that moves along `jaw`, a table-frame direction as in [`super::push`]) closing along
+    /// jaw angle ψ, the part turns inside its basin until the diameter function is minimal, so
+    /// jaw A ends at ψ' = ψ + δ in the part's frame, δ the signed turn from ψ (mod π) to the
+    /// basin's stable orientation (|δ| < π). Returns (index into [`Self::stable`], ψ' in
+    /// [0, 2π)), or `None` within the tie tolerance of a breakpoint.
+    ///
+    /// ψ' ≡ θ* (mod π) for the stable orientation θ*; whether jaw A or the opposite jaw carries
+    /// the flush edge depends on which of θ*, θ* + π it is ([`Self::edge_on_jaw`]).
+    ///
+    /// Complexity: O(log n).
+    pub fn settle(&self, jaw: f64) -> Option<(usize, f64)> {
+        let SqueezeOutcome::Stable(i) = self.outcome(jaw) else {
+            return None;
+        };
+        let lo = self.basins[i][0];
+        let x = lo + wrap_period(jaw - lo, PI);
+        let target = lo + wrap_period(self.stable[i].angle - lo, PI);
+        Some((i, wrap_tau(jaw + (target - x))))
+    }
+
+    /// The edge flush with jaw A when it ends at jaw angle `jaw` (from [`Self::settle`]) in stable
+    /// orientation `i`, given the polygon's outward edge normals `normals` (as in
+    /// [`super::PushFunction::normals`]): the edge of that orientation whose outward normal points
+    /// back at jaw A (ν = ψ' + π), or `None` when only the opposite jaw carries an edge.
+    pub fn edge_on_jaw(&self, i: usize, jaw: f64, normals: &[f64]) -> Option<usize> {
+        // The orientation's edges have normals ≡ θ* (mod π) up to the merge tolerance, so each
+        // points either at jaw A or at the opposite jaw: the sign of a cosine decides.
+        self.stable[i]
+            .edges
+            .iter()
+            .copied()
+            .find(|&k| (normals[k] - (jaw + PI)).cos() > 0.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::TAU;
 
     #[test]
     fn rectangle_squeeze_by_hand() {
@@ -293,5 +331,63 @@ mod tests {
         assert_eq!(sq.outcome(d - 1e-3), SqueezeOutcome::Stable(0));
         assert_eq!(sq.outcome(d + 1e-3), SqueezeOutcome::Stable(1));
         assert_eq!(sq.outcome(PI + 0.01), SqueezeOutcome::Stable(0));
+    }
+
+    #[test]
+    fn settle_keeps_the_side_of_the_reference_jaw() {
+        // A 4 × 2 rectangle: its parallel edges end flush on both jaws. Squeezing at ψ = 0.3 (basin of θ* = 0) turns jaw A back
+        // to 0; at ψ = π + 0.3 it turns to π. Edges: 0 bottom (ν = 3π/2), 1 right (ν = 0),
+        // 2 top (ν = π/2), 3 left (ν = π).
+        let r: Vec<Point2<f64>> = [(-2.0, -1.0), (2.0, -1.0), (2.0, 1.0), (-2.0, 1.0)]
+            .iter()
+            .map(|&(x, y)| Point2::new(x, y))
+            .collect();
+        let sq = squeeze_function(&r, &Tolerances::default()).unwrap();
+        let normals = [1.5 * PI, 0.0, FRAC_PI_2, PI];
+        let (i, psi) = sq.settle(0.3).unwrap();
+        assert!(psi.abs() < 1e-12 || (psi - TAU).abs() < 1e-12, "{psi}");
+        // Jaw A moving along +x meets the left edge (ν = π) first.
+        assert_eq!(sq.edge_on_jaw(i, psi, &normals), Some(3));
+        let (j, psi) = sq.settle(PI + 0.3).unwrap();
+        assert_eq!(i, j);
+        assert!((psi - PI).abs() < 1e-12);
+        assert_eq!(sq.edge_on_jaw(j, psi, &normals), Some(1));
+        // Just below the diagonal's breakpoint the part turns the other way, to θ* = π/2.
+        let d = (0.5f64).atan();
+        let (k, psi) = sq.settle(d + 1e-3).unwrap();
+        assert!((psi - FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(sq.edge_on_jaw(k, psi, &normals), Some(0));
+        assert_eq!(sq.settle(d), None, "a breakpoint is a tie");
+    }
+
+    #[test]
+    fn settle_on_a_triangle_reports_the_far_jaw() {
+        // An isosceles triangle squeezed onto its base: the base is flush with one jaw and the
+        // apex touches the other, so jaw A carries the base only from one side. (The origin
+        // must lie inside, as for pushes.)
+        let t: Vec<Point2<f64>> = [(-1.0, -0.2), (1.0, -0.2), (0.0, 0.3)]
+            .iter()
+            .map(|&(x, y)| Point2::new(x, y))
+            .collect();
+        let sq = squeeze_function(&t, &Tolerances::default()).unwrap();
+        let base = sq
+            .stable
+            .iter()
+            .position(|s| s.edges == vec![0])
+            .expect("the base is squeeze-stable");
+        let normals: Vec<f64> = (0..3)
+            .map(|k| {
+                let e = t[(k + 1) % 3] - t[k];
+                wrap_tau((-e.x).atan2(e.y))
+            })
+            .collect();
+        // Jaw A moving up (+y, ψ = π/2) meets the base (ν = 3π/2).
+        let (i, psi) = sq.settle(FRAC_PI_2 + 0.01).unwrap();
+        assert_eq!(i, base);
+        assert_eq!(sq.edge_on_jaw(i, psi, &normals), Some(0));
+        // Moving down it meets the apex: the base is on the other jaw.
+        let (i, psi) = sq.settle(1.5 * PI + 0.01).unwrap();
+        assert_eq!(i, base);
+        assert_eq!(sq.edge_on_jaw(i, psi, &normals), None);
     }
 }

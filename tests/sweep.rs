@@ -1,0 +1,153 @@
+//! Feeder-design sweeps (`sensorless::sweep`): cells equal direct plan calls, rejected parts are
+//! rows for every design, output independent of the thread count, CSV shape.
+
+use std::num::NonZeroUsize;
+use std::path::{Path, PathBuf};
+
+use sensorless::batch::BatchOptions;
+use sensorless::part::Part;
+use sensorless::plan::{shortest_plan, Goal, PlanStatus};
+use sensorless::sweep::{run_sweep, Design, DesignFile, Jaw, SweepOptions, SweepReport};
+
+fn bundled(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("datasets/bundled")
+        .join(name)
+}
+
+/// A folder with a cube, the 1 × 2 × 3 box, the L-bracket and a truncated STL.
+fn library() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["cube.obj", "box_1x2x3.obj", "l_bracket.obj"] {
+        std::fs::copy(bundled(name), dir.path().join(name)).unwrap();
+    }
+    // A binary STL that promises 12 triangles and holds a few bytes of one.
+    let mut stl = vec![0u8; 80];
+    stl.extend_from_slice(&12u32.to_le_bytes());
+    stl.extend_from_slice(&[0u8; 10]);
+    std::fs::write(dir.path().join("a_broken.stl"), stl).unwrap();
+    dir
+}
+
+fn designs() -> Vec<Design> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/designs.json");
+    DesignFile::read(&path).unwrap()
+}
+
+/// Sweep options with a small belief budget (deterministic: the wall-time net is far away).
+fn options() -> SweepOptions {
+    let mut o = SweepOptions::default();
+    o.plan = o.plan.budget_beliefs(2_000).budget_seconds(600.0);
+    o
+}
+
+fn sweep(dir: &Path, jobs: usize) -> SweepReport {
+    let mut o = options();
+    o.batch = BatchOptions::new().jobs(NonZeroUsize::new(jobs).unwrap());
+    run_sweep(&[dir.to_path_buf()], &designs(), &o).unwrap()
+}
+
+#[test]
+fn every_part_has_a_row_and_cells_equal_direct_plans() {
+    let dir = library();
+    let r = sweep(dir.path(), 2);
+    let ds = designs();
+    assert_eq!(r.parts.len(), 4);
+    assert_eq!(r.designs.len(), ds.len());
+    // Sorted by path: a_broken.stl first, rejected for every design.
+    assert!(r.parts[0].path.ends_with("a_broken.stl"));
+    assert!(r.parts[0].cells.is_empty());
+    assert_eq!(r.parts[0].error.as_ref().unwrap().kind, "truncated");
+    for d in &r.designs {
+        assert_eq!((d.parts, d.rejected), (4, 1));
+    }
+    // Each cell is what the planner says for that design directly.
+    let o = options();
+    for row in &r.parts[1..] {
+        let part = Part::load(Path::new(&row.path), &Default::default()).unwrap();
+        let land = part.landscape();
+        for (cell, d) in row.cells.iter().zip(&ds) {
+            let direct = shortest_plan(&land, &d.plan_options(&o.plan)).unwrap();
+            assert_eq!(cell.status, Some(direct.status), "{} {}", row.path, d.name);
+            assert_eq!(cell.length, direct.length, "{} {}", row.path, d.name);
+            assert_eq!(cell.goal, Some(direct.goal));
+            if direct.status == PlanStatus::Found {
+                assert!(cell.verified);
+                assert!(cell.angle_margin_deg.is_some_and(|m| m >= 0.0));
+            }
+            let f = cell.alpha_t_fraction.unwrap();
+            assert!((0.0..=1.0).contains(&f), "{f}");
+        }
+    }
+    // The cube is oriented by its first push up to its 24 rotations, whatever the device.
+    let cube = r
+        .parts
+        .iter()
+        .find(|p| p.path.ends_with("cube.obj"))
+        .unwrap();
+    for c in &cube.cells {
+        assert_eq!(
+            (c.status, c.goal, c.length),
+            (
+                Some(PlanStatus::Found),
+                Some(Goal::UniqueUpToSymmetry),
+                Some(1)
+            )
+        );
+    }
+    // Counts add up per design.
+    for d in &r.designs {
+        let analysed = d.parts - d.rejected;
+        assert_eq!(
+            d.unique + d.up_to_symmetry + d.not_orientable + d.budget_exhausted + d.planner_errors,
+            analysed,
+            "{}",
+            d.design.name
+        );
+    }
+}
+
+#[test]
+fn restricted_fences_are_honoured_and_no_tilt_cannot_change_the_face() {
+    let dir = library();
+    let r = sweep(dir.path(), 1);
+    let ds = designs();
+    let no_tilt = ds
+        .iter()
+        .position(|d| !d.tilt)
+        .expect("a design without tilt");
+    let bx = r
+        .parts
+        .iter()
+        .find(|p| p.path.ends_with("box_1x2x3.obj"))
+        .unwrap();
+    // Without tilting, pushes and squeezes never change the resting face: the box's three face
+    // pairs can never be merged.
+    assert_eq!(bx.cells[no_tilt].status, Some(PlanStatus::NotOrientable));
+    assert!(ds.iter().any(|d| d.jaw == Jaw::Gripper));
+}
+
+#[test]
+fn output_is_the_same_for_one_and_two_threads() {
+    let dir = library();
+    let strip = |mut r: SweepReport| {
+        r.seconds = 0.0;
+        for p in &mut r.parts {
+            p.seconds = 0.0;
+        }
+        r
+    };
+    let a = strip(sweep(dir.path(), 1));
+    let b = strip(sweep(dir.path(), 2));
+    assert_eq!(a, b);
+    let mut csv = Vec::new();
+    a.write_csv(&mut csv).unwrap();
+    let text = String::from_utf8(csv).unwrap();
+    assert_eq!(text.lines().count(), 1 + 4 * a.designs.len());
+    assert!(text
+        .lines()
+        .next()
+        .unwrap()
+        .starts_with("path,design,status"));
+    assert!(text.lines().nth(1).unwrap().contains(",truncated,"));
+}
