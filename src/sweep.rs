@@ -117,13 +117,15 @@ pub struct Design {
 impl Design {
     /// The paper's device: a free flat jaw tilting continuously up to 90°.
     pub fn paper() -> Design {
-        Design {
-            name: "pusher".into(),
+        let mut d = Design {
+            name: String::new(),
             jaw: Jaw::Pusher,
             tilt: true,
             max_tilt: PI / 2.0,
             device: DeviceLimits::default(),
-        }
+        };
+        d.name = d.auto_name();
+        d
     }
 
     /// The actions the design offers after the initial push.

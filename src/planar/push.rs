@@ -345,8 +345,19 @@ impl PushFunction {
         let m = self.stable_edges.len();
         let (idx, dist) = self.locate(jaw_angle);
         let edge = self.stable_edges[idx];
+        let near = dist <= self.tie && m > 1;
+        let contested = |x: f64| {
+            self.contested
+                .iter()
+                .any(|&(k, lo, hi)| k != edge && wrap_tau(x - lo) <= hi - lo)
+        };
+        // The common case allocates nothing: the planner calls this for every state of every
+        // candidate action.
+        if !near && !contested(wrap_tau(jaw_angle)) {
+            return PushOutcome::Edge(edge);
+        }
         let mut cands = vec![edge];
-        if dist <= self.tie && m > 1 {
+        if near {
             // Which side is the other breakpoint? Probe both neighbours of this basin.
             let prev = self.stable_edges[(idx + m - 1) % m];
             let next = self.stable_edges[(idx + 1) % m];
