@@ -531,3 +531,42 @@ proptest! {
         prop_assert!(checked * 10 >= model.initial_states().count() * 24 * 9, "{checked}");
     }
 }
+
+/// An independent check of `not_orientable`: wherever the paper's Theorem holds and its plan (a
+/// sequence of pushes and tilts of this very model) replays to one pose, a plan exists, so the
+/// planner must never claim a proof of impossibility there. Over every bundled part.
+#[test]
+fn not_orientable_never_contradicts_a_verified_paper_plan() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled");
+    let mut paths: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "obj"))
+        .collect();
+    paths.sort();
+    let (mut proofs, mut theorems) = (0, 0);
+    for path in &paths {
+        let part = sensorless::part::Part::load(path, &Default::default()).unwrap();
+        let land = part.landscape();
+        let Ok(mechanics) = sensorless::analysis::Mechanics::new(&land) else {
+            continue;
+        };
+        let t = mechanics.theorem(&land, std::f64::consts::FRAC_PI_2);
+        let paper_works = t.holds && t.paper_plan.as_ref().is_some_and(|p| p.verified);
+        theorems += usize::from(paper_works);
+        let r = shortest_plan(&land, &PlanOptions::default().budget_beliefs(2_000)).unwrap();
+        if r.status == PlanStatus::NotOrientable {
+            proofs += 1;
+            assert!(
+                !paper_works,
+                "{}: not_orientable ({:?}) although the paper's plan works",
+                path.display(),
+                r.reason
+            );
+        }
+    }
+    assert!(
+        proofs >= 5 && theorems >= 5,
+        "{proofs} proofs, {theorems} theorems"
+    );
+}
