@@ -150,19 +150,11 @@ fn regular_tetrahedron_has_order_twelve_and_one_state() {
     assert!(r.verified);
 }
 
+mod common;
+
 fn hexahedron() -> (Vec<Point3<f64>>, Point3<f64>) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/hexahedron.obj");
-    let text = std::fs::read_to_string(&path).expect("the paper's hexahedron");
-    let p = text
-        .lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            Point3::new(c[0], c[1], c[2])
-        })
-        .collect();
-    // The paper's "centre of gravity" is the vertex average (hexahedron.md).
-    (p, Point3::new(5.395418, 2.286480, 2.004902))
+    let [x, y, z] = common::VERTEX_AVERAGE;
+    (common::hexahedron_points(), Point3::new(x, y, z))
 }
 
 #[test]

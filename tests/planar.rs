@@ -230,36 +230,8 @@ proptest! {
 
 // ---------------------------------------------------------------- the paper's hexahedron
 
-const LABELS: [&str; 8] = ["v1", "v2", "v3", "v4", "v5", "v6", "v7", "v8"];
-const FACES: [(&str, [f64; 3]); 6] = [
-    ("S1", [0.0, 0.0, -1.0]),
-    ("S2", [0.0, -0.972088, 0.234618]),
-    ("S3", [0.884302, 0.224939, 0.409161]),
-    ("S4", [0.139874, 0.971088, 0.19345]),
-    ("S5", [-0.803988, 0.319302, 0.501646]),
-    ("S6", [0.020658, 0.001435, 0.999786]),
-];
-
-fn hexahedron_points() -> Vec<Point3<f64>> {
-    let local = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/paper/hexahedron.obj");
-    let path = if std::path::Path::new(local).exists() {
-        local.to_string()
-    } else {
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../shared/reference/hexahedron.obj"
-        )
-        .to_string()
-    };
-    let text = std::fs::read_to_string(&path).expect("hexahedron.obj");
-    text.lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            Point3::new(c[0], c[1], c[2])
-        })
-        .collect()
-}
+mod common;
+use common::{hexahedron_points, FACES, VERTEX_LABELS as LABELS};
 
 struct Hexa {
     faces: Vec<RestingFace>,

@@ -5,7 +5,7 @@
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 use sensorless::analysis::Mechanics;
-use sensorless::hull::{convex_hull, FaceId, Polyhedron};
+use sensorless::hull::{convex_hull, Polyhedron};
 use sensorless::mass::mass_properties;
 use sensorless::planar::{lemma_with, paper_handedness, Handedness, DEFAULT_SAMPLES};
 use sensorless::pose::rolling::Landscape;
@@ -13,37 +13,11 @@ use sensorless::transfer::{sweep, transfer_graph, FaceAfterStrategy, TheoremFail
 use sensorless::Tolerances;
 use std::f64::consts::{FRAC_PI_2, TAU};
 
-/// The reconstruction's face normals (../shared/reference/hexahedron.json), to name hull faces.
-const FACES: [(&str, [f64; 3]); 6] = [
-    ("S1", [0.0, 0.0, -1.0]),
-    ("S2", [0.0, -0.972088, 0.234618]),
-    ("S3", [0.884302, 0.224939, 0.409161]),
-    ("S4", [0.139874, 0.971088, 0.19345]),
-    ("S5", [-0.803988, 0.319302, 0.501646]),
-    ("S6", [0.020658, 0.001435, 0.999786]),
-];
+mod common;
+use common::{face_label as label, hexahedron_points};
 
 fn hexahedron_hull() -> Polyhedron {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/paper/hexahedron.obj");
-    let text = std::fs::read_to_string(path).expect("datasets/paper/hexahedron.obj");
-    let p: Vec<Point3<f64>> = text
-        .lines()
-        .filter_map(|l| l.strip_prefix("v "))
-        .map(|l| {
-            let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            Point3::new(c[0], c[1], c[2])
-        })
-        .collect();
-    convex_hull(&p, &Tolerances::default()).unwrap()
-}
-
-fn label(hull: &Polyhedron, f: FaceId) -> &'static str {
-    let n = hull.face(f).normal;
-    FACES
-        .iter()
-        .find(|(_, m)| n.dot(&Vector3::from(*m)) > 0.9999)
-        .map(|x| x.0)
-        .unwrap()
+    convex_hull(&hexahedron_points(), &Tolerances::default()).unwrap()
 }
 
 struct Setup<'a> {
