@@ -149,16 +149,33 @@ pub fn land_after_tip(land: &Landscape, face: FaceId, edge: usize) -> Landing {
     // accuracy (the paper's hexahedron, coordinates rounded to 1e-6, is off by 1.4e-7 rad).
     let tols = land.tolerances();
     let tol = tols.angle.max(tols.coplanar_angle);
-    let edge = (0..target.len()).find(|&k| {
-        let n = edge_outward_normal(target, k);
-        (n.x * dir.y - n.y * dir.x).abs() <= tol.sin().max(tol) && n.dot(&dir) > 0.0
+    // Landed on the face across the pivot without rolling on: the pivot edge itself lies along
+    // the jaw, found by its hull vertices (exact, also when the polygons are toleranced and the
+    // two faces' copies of the edge no longer have parallel normals). Otherwise by direction.
+    let rolled_on = trace.waypoints.len() > 1;
+    let m = rf.len();
+    let pivot = [rf.hull_vertices[edge], rf.hull_vertices[(edge + 1) % m]];
+    let n = target.len();
+    let by_identity = (!rolled_on && rest_face == over)
+        .then(|| {
+            (0..n).find(|&k| {
+                let e = [target.hull_vertices[k], target.hull_vertices[(k + 1) % n]];
+                e == [pivot[1], pivot[0]] || e == pivot
+            })
+        })
+        .flatten();
+    let edge = by_identity.or_else(|| {
+        (0..n).find(|&k| {
+            let nv = edge_outward_normal(target, k);
+            (nv.x * dir.y - nv.y * dir.x).abs() <= tol.sin().max(tol) && nv.dot(&dir) > 0.0
+        })
     });
     Landing {
         rest: trace.rest,
         face: Some(rest_face),
         edge,
         turn: Some(turn),
-        rolled_on: trace.waypoints.len() > 1,
+        rolled_on,
     }
 }
 
