@@ -61,6 +61,7 @@ fn bench(c: &mut Criterion) {
             alpha: options.weight_alpha,
             theta: options.weight_theta,
             com: options.weight_com * hull.diagonal,
+            vertex: options.weight_vertex * hull.diagonal,
         };
         // Conditions from the replay, then both conic solves: the cost of the margin itself.
         let tr = trace(&land, &steps, options.max_tilt).unwrap();

@@ -223,6 +223,76 @@ fn squeeze_plans_survive_monte_carlo_inside_their_margin() {
 }
 
 #[test]
+fn box_vertex_tolerance_follows_from_its_corners() {
+    // Toleranced 1 × 2 × 3 box, every resting-polygon vertex moved by up to δ in its face plane,
+    // after a push turned by α = 5°. With edge L flush on a face L × W the push stays on the edge
+    // while |α| + Δν + Δβ < atan(L/W): the flush edge's normal turns by at most 2δ/L (its two
+    // ends moving across it) and the breakpoint corner, at r = √(L² + W²)/2 from O, by δ/r. So
+    // δ ≤ (atan(L/W) − α)/(2/L + 2/√(L² + W²)); the faces stay stable while δ < W/2 (O's foot is
+    // mid-edge, so an edge's line moves by at most δ). The binding state is the short edge of the
+    // 1 × 3 face.
+    let (h, c) = cuboid(DIMS[0], DIMS[1], DIMS[2]);
+    let land = Landscape::new(&h, c, &Tolerances::default());
+    let alpha = 5f64.to_radians();
+    let steps = [initial(), step(StepKind::Push, alpha)];
+    let m = outcome_margin(
+        &land,
+        &steps,
+        &MarginOptions::default()
+            .weights(0.0, 0.0, 0.0)
+            .vertex_weight(0.01),
+    )
+    .unwrap();
+    let push = face_shapes()
+        .iter()
+        .map(|&(l, w)| ((l / w).atan() - alpha) / (2.0 / l + 2.0 / (l * l + w * w).sqrt()))
+        .fold(f64::INFINITY, f64::min);
+    let stable = face_shapes()
+        .iter()
+        .map(|&(l, w)| l.min(w) / 2.0)
+        .fold(f64::INFINITY, f64::min);
+    let expected = push.min(stable);
+    close(
+        expected,
+        ((1.0f64 / 3.0).atan() - alpha) / (2.0 + 2.0 / 10f64.sqrt()),
+        1e-12,
+        "binding state",
+    );
+    assert_eq!(m.margin.status, MarginStatus::Solved);
+    close(m.margin.vertex.unwrap(), expected, 1e-6, "δ");
+    // Without the toleranced model the field is absent.
+    let plain = outcome_margin(&land, &steps, &MarginOptions::default()).unwrap();
+    assert_eq!(plain.margin.vertex, None);
+}
+
+#[test]
+fn vertex_tolerances_survive_monte_carlo_inside_their_margin() {
+    // Random parts' shortest plans with vertex displacements alone, then with every error kind:
+    // 0.99 × the margin must always succeed in the non-linearised replay (displaced polygons,
+    // new push functions and tip angles).
+    let mut checked = 0;
+    for (seed, h, c, plan) in found_plans(0..8) {
+        let land = Landscape::new(&h, c, &Tolerances::default());
+        for o in [
+            MarginOptions::default()
+                .weights(0.0, 0.0, 0.0)
+                .vertex_weight(0.01),
+            MarginOptions::default().vertex_weight(0.01),
+        ] {
+            let m = plan_margin(&land, &plan.steps, &o.draws(200)).unwrap();
+            let Some(mc) = m.monte_carlo else { continue };
+            assert!(m.margin.vertex.is_some_and(|v| v > 0.0), "seed {seed}");
+            assert_eq!(mc.inside_success_rate, 1.0, "seed {seed}: {mc:?}");
+            checked += 1;
+        }
+        if checked >= 6 {
+            break;
+        }
+    }
+    assert!(checked >= 4, "only {checked} checks");
+}
+
+#[test]
 fn box_tilt_margin_follows_from_its_transitional_angles() {
     // Resting on the face normal to axis i (h = D_i/2) with an edge at distance d = D_j/2 from O,
     // θ = atan(d/h); a 10° tilt stays below every θ (the smallest is atan(0.5/1.5) = atan(1/3)),
@@ -472,6 +542,8 @@ fn lp_matches_brute_force_on_random_polyhedra() {
                         jaw: vec![0.0; n],
                         tilt: vec![0.0; n],
                         com: Vector3::zeros(),
+                        vertex_seed: None,
+                        vertex: 0.0,
                     };
                     for (b, &i) in pushes.iter().chain(&tilts).enumerate() {
                         if steps[i].action == StepKind::Push {
@@ -528,6 +600,8 @@ fn lp_matches_brute_force_on_random_polyhedra() {
                     jaw: vec![0.0; n],
                     tilt: vec![0.0; n],
                     com: u * r,
+                    vertex_seed: None,
+                    vertex: 0.0,
                 };
                 succeeds(&land, steps, g, &group, &d, PI / 2.0)
             };

@@ -99,6 +99,10 @@ pub struct PlanArgs {
     /// Skip the robustness margins.
     #[arg(long)]
     pub no_margin: bool,
+    /// Toleranced part: unit weight of in-plane vertex displacements in the margin, relative to
+    /// the part's diagonal (0: vertices exact).
+    #[arg(long, value_name = "REL", default_value_t = 0.0)]
+    pub vertex_weight: f64,
 }
 
 #[derive(Debug, Args)]

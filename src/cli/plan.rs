@@ -34,7 +34,7 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
         .ok()
         .map(|m| m.theorem(&land, a.max_tilt.to_radians()));
     let units = part.mesh.units.name();
-    let margin = MarginOptions::default();
+    let margin = MarginOptions::default().vertex_weight(a.vertex_weight);
     let doc = match plan_document(
         &land,
         &plan_options,
@@ -166,6 +166,12 @@ fn human(doc: &PlanDocument, units: &str) -> String {
             g("com").map(|x| format!("{x:.4}")).unwrap_or("-".into()),
             m.get("status").and_then(|v| v.as_str()).unwrap_or("?")
         );
+        if let Some(v) = g("vertex") {
+            let _ = writeln!(
+                s,
+                "        every resting-polygon vertex may move {v:.4} {units} in its face plane"
+            );
+        }
     }
     s
 }

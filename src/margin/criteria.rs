@@ -174,10 +174,12 @@ pub fn theorem_margin(
         let lo_gap = Linear {
             value: s_lo,
             grad: -lo.grad,
+            vertex: lo.vertex,
         };
         let hi_gap = Linear {
             value: basin[1] - basin[0] - s_lo,
             grad: hi.grad,
+            vertex: hi.vertex,
         };
         alpha_t_com = alpha_t_com.min(ratio(&lo_gap)).min(ratio(&hi_gap));
     }

@@ -19,18 +19,24 @@
 //! gradient; `tests` check every gradient against central finite differences of the real
 //! functions (rebuilding the resting face with a moved centre of mass).
 
-use nalgebra::{Point3, Vector2, Vector3};
+use nalgebra::{Point2, Point3, Vector2, Vector3};
 
 use crate::planar::{wrap_pi, wrap_tau, PushFunction};
 use crate::pose::RestingFace;
 
-/// A quantity with its gradient with respect to the centre of mass (part frame).
+/// A quantity with its gradient with respect to the centre of mass (part frame), and its
+/// worst-case sensitivity to displacing the face-polygon vertices.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Linear {
     /// Value at the nominal centre of mass.
     pub value: f64,
     /// ∂value/∂c, part frame.
     pub grad: Vector3<f64>,
+    /// Largest first-order change of the value when every vertex of the resting polygons it
+    /// depends on moves in its face plane by at most 1 (length unit), independently: the sum of
+    /// the vertices' gradient norms (Akella & Mason's toleranced polygons). Combinations add
+    /// their sensitivities (the triangle inequality), so this is an upper bound.
+    pub vertex: f64,
 }
 
 impl Linear {
@@ -39,6 +45,7 @@ impl Linear {
         Linear {
             value,
             grad: Vector3::zeros(),
+            vertex: 0.0,
         }
     }
 
@@ -47,6 +54,7 @@ impl Linear {
         Linear {
             value: self.value - other.value,
             grad: self.grad - other.grad,
+            vertex: self.vertex + other.vertex,
         }
     }
 
@@ -55,6 +63,7 @@ impl Linear {
         Linear {
             value: -self.value,
             grad: -self.grad,
+            vertex: self.vertex,
         }
     }
 
@@ -76,6 +85,8 @@ pub fn vertex_angle(rf: &RestingFace, vertex: usize) -> Linear {
     Linear {
         value: wrap_tau(p.y.atan2(p.x)),
         grad: to_part(rf, Vector3::new(p.y / r2, -p.x / r2, 0.0)),
+        // Moving the vertex by 1 turns its polar angle by at most 1/|p|.
+        vertex: 1.0 / r2.sqrt(),
     }
 }
 
@@ -83,9 +94,26 @@ pub fn vertex_angle(rf: &RestingFace, vertex: usize) -> Linear {
 pub fn edge_distance(rf: &RestingFace, edge: usize) -> Linear {
     let e = rf.edge_direction(edge);
     let inward = Vector2::new(-e.y, e.x);
+    let (a, b) = (rf.polygon[edge], rf.polygon[(edge + 1) % rf.len()]);
+    // With O's foot at a + s(b − a), moving a (b) across the line moves the line there by 1 − s
+    // (s); along the line they change nothing.
+    let s = (Point2::origin() - a).dot(&(b - a)) / (b - a).norm_squared();
     Linear {
         value: rf.edge_distances[edge],
         grad: to_part(rf, Vector3::new(inward.x, inward.y, 0.0)),
+        vertex: (1.0 - s).abs() + s.abs(),
+    }
+}
+
+/// Outward normal angle ν_k of edge k, as a function of its vertices: 2/L per unit of vertex
+/// displacement (each end moving across the edge turns it by 1/L). Independent of the centre of
+/// mass.
+pub fn edge_normal(rf: &RestingFace, normal: f64, edge: usize) -> Linear {
+    let length = (rf.polygon[(edge + 1) % rf.len()] - rf.polygon[edge]).norm();
+    Linear {
+        value: normal,
+        grad: Vector3::zeros(),
+        vertex: 2.0 / length,
     }
 }
 
@@ -94,6 +122,8 @@ pub fn com_height(rf: &RestingFace) -> Linear {
     Linear {
         value: rf.com_height,
         grad: -rf.normal,
+        // The face's plane does not move with in-plane vertex displacements.
+        vertex: 0.0,
     }
 }
 
@@ -105,24 +135,29 @@ pub fn tip_angle(rf: &RestingFace, edge: usize) -> Linear {
     Linear {
         value: d.value.atan2(h.value),
         grad: (d.grad * h.value - h.grad * d.value) / r2,
+        vertex: d.vertex * h.value.abs() / r2,
     }
 }
 
 /// δ⁻_k = ν_k − β_k (`PushFunction::lead`, = π/2 − φ_c(k)), with its gradient.
 pub fn lead(rf: &RestingFace, pf: &PushFunction, edge: usize) -> Linear {
     let b = vertex_angle(rf, edge);
+    let nu = edge_normal(rf, pf.normals[edge], edge);
     Linear {
         value: wrap_pi(pf.normals[edge] - b.value),
         grad: -b.grad,
+        vertex: nu.vertex + b.vertex,
     }
 }
 
 /// δ⁺_k = β_{k+1} − ν_k (`PushFunction::trail`, = π/2 − φ_a(k+1)), with its gradient.
 pub fn trail(rf: &RestingFace, pf: &PushFunction, edge: usize) -> Linear {
     let b = vertex_angle(rf, (edge + 1) % rf.len());
+    let nu = edge_normal(rf, pf.normals[edge], edge);
     Linear {
         value: wrap_pi(b.value - pf.normals[edge]),
         grad: b.grad,
+        vertex: nu.vertex + b.vertex,
     }
 }
 
@@ -132,6 +167,7 @@ pub fn phi_c(rf: &RestingFace, pf: &PushFunction, vertex: usize) -> Linear {
     Linear {
         value: std::f64::consts::FRAC_PI_2 - l.value,
         grad: -l.grad,
+        vertex: l.vertex,
     }
 }
 
@@ -142,6 +178,7 @@ pub fn phi_a(rf: &RestingFace, pf: &PushFunction, vertex: usize) -> Linear {
     Linear {
         value: std::f64::consts::FRAC_PI_2 - t.value,
         grad: -t.grad,
+        vertex: t.vertex,
     }
 }
 

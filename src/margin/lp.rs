@@ -9,8 +9,9 @@
 //!   c_j + σ_j δ_{i(j)} + Σ_k b_jk e_k + Σ_k τ_jk η_k + g_j·Δc  > 0
 //! ```
 //!
-//! for jaw errors |e_k| ≤ t·w_α, tilt errors |η_k| ≤ t·w_θ and a centre-of-mass shift
-//! ‖Δc‖ ≤ t·w_ρ, where δ_i is the (optional) deviation of step i's nominal angle. Its robust
+//! for jaw errors |e_k| ≤ t·w_α, tilt errors |η_k| ≤ t·w_θ, a centre-of-mass shift
+//! ‖Δc‖ ≤ t·w_ρ and (optionally) in-plane displacements of the resting polygons' vertices by at
+//! most t·w_δ each, which enter as the linear worst case t·w_δ·v_j; where δ_i is the (optional) deviation of step i's nominal angle. Its robust
 //! counterpart (the worst case over the box and the ball) is
 //!
 //! ```text
@@ -61,6 +62,9 @@ pub struct RobustRow {
     pub tilt_l1: f64,
     /// g_j: gradient with respect to the centre-of-mass shift (part frame).
     pub com: Vector3<f64>,
+    /// v_j: worst-case change per unit displacement of the resting polygons' vertices
+    /// ([`super::Linear::vertex`]).
+    pub vertex: f64,
     /// What the row keeps (for the `binding` report).
     pub label: String,
 }
@@ -74,12 +78,17 @@ pub struct Weights {
     pub theta: f64,
     /// w_ρ, part length units.
     pub com: f64,
+    /// w_δ, part length units (vertex displacement of the resting polygons).
+    pub vertex: f64,
 }
 
 impl RobustRow {
     /// k_j: the coefficient of t in the robust counterpart.
     pub fn worst_case(&self, w: &Weights) -> f64 {
-        self.push_l1 * w.alpha + self.tilt_l1 * w.theta + w.com * self.com.norm()
+        self.push_l1 * w.alpha
+            + self.tilt_l1 * w.theta
+            + self.vertex * w.vertex
+            + w.com * self.com.norm()
     }
 
     /// The robust slack at deviations `delta` and scale `t`.
@@ -338,6 +347,7 @@ pub fn solve(
     for (j, r) in rows.iter().enumerate() {
         let k_box = r.push_l1 * w.alpha
             + r.tilt_l1 * w.theta
+            + r.vertex * w.vertex
             + if s_col[j].is_none() {
                 w.com * r.com.norm()
             } else {
@@ -465,6 +475,7 @@ mod tests {
             push_l1,
             tilt_l1: 0.0,
             com: Vector3::from(com),
+            vertex: 0.0,
             label: format!("{constant}"),
         }
     }
@@ -473,6 +484,7 @@ mod tests {
         alpha: 1.0,
         theta: 1.0,
         com: 1.0,
+        vertex: 0.0,
     };
 
     #[test]
@@ -568,6 +580,7 @@ mod tests {
             alpha: 0.0,
             theta: 1.0,
             com: 1.0,
+            vertex: 0.0,
         };
         let s = solve(
             1,

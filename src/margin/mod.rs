@@ -9,8 +9,15 @@
 //! * **Tilts.** Every tilt is off by η_k, |η_k| ≤ ε_θ. A tilt does not move the jaw.
 //! * **Centre of mass.** The centre of mass is anywhere in a ball of radius ρ about its nominal
 //!   position (density variation, manufacturing tolerance): one shift Δc for the whole plan.
-//! * Vertex displacements of toleranced parts (Akella & Mason, *Orienting toleranced polygonal
-//!   parts*, IJRR 19(12), 2000) are **not** modelled here: the hull is taken as exact.
+//! * **Vertex displacements** (toleranced parts; Akella & Mason, *Orienting toleranced polygonal
+//!   parts*, IJRR 19(12), 2000), optional (`weight_vertex`, default off): every vertex of every
+//!   resting polygon moves in its face plane by at most δ, independently (the polygon model of
+//!   the paper's pushes, per face). This moves push breakpoints (a vertex's polar angle, by
+//!   ≤ δ/|v|), flush jaw angles (an edge's normal, by ≤ 2δ/L), edge distances and so tip angles
+//!   and the faces' stability; it enters each condition as its worst case (a sum of gradient
+//!   norms, [`Linear::vertex`]). The hull used for rolling after a tip, the face planes and the
+//!   centre-of-mass height are not moved: a tip's landing face and a rolled-on turn stay those
+//!   of the nominal hull.
 //!
 //! # Conditions
 //! A plan's outcome is unchanged while, for every state of every belief along the plan (concrete
@@ -89,6 +96,7 @@ use crate::tip::{land_after_tip, tip_edge};
 /// | `weight_alpha` | 1° | ≥ 0 rad: unit weight w_α of jaw-rotation errors |
 /// | `weight_theta` | 1° | ≥ 0 rad: unit weight w_θ of tilt errors |
 /// | `weight_com` | 0.01 | ≥ 0, × hull diagonal: unit weight w_ρ of the centre-of-mass ball |
+/// | `weight_vertex` | 0 (not modelled) | ≥ 0, × hull diagonal: unit weight w_δ of the in-plane displacement of each resting-polygon vertex |
 /// | `max_tilt` | π/2 | (0, π]: the device's largest tilt (as in `PlanOptions`) |
 /// | `ball` | second-order cone | how the ball enters the problem ([`BallForm`]) |
 /// | `solver` | see [`SolverOptions`] | Clarabel settings |
@@ -109,6 +117,8 @@ pub struct MarginOptions {
     pub weight_theta: f64,
     /// w_ρ relative to the hull diagonal.
     pub weight_com: f64,
+    /// w_δ relative to the hull diagonal (0: vertices exact).
+    pub weight_vertex: f64,
     /// Device tilt limit, radians.
     pub max_tilt: f64,
     /// Form of the ball constraint.
@@ -137,6 +147,7 @@ impl Default for MarginOptions {
             weight_alpha: 1f64.to_radians(),
             weight_theta: 1f64.to_radians(),
             weight_com: 0.01,
+            weight_vertex: 0.0,
             max_tilt: PI / 2.0,
             ball: BallForm::SecondOrderCone,
             solver: SolverOptions::default(),
@@ -157,6 +168,13 @@ impl MarginOptions {
         self.weight_alpha = alpha;
         self.weight_theta = theta;
         self.weight_com = com;
+        self
+    }
+
+    /// Sets w_δ, the unit weight of vertex displacements, relative to the hull diagonal (0 turns
+    /// the toleranced-part model off).
+    pub fn vertex_weight(mut self, relative: f64) -> Self {
+        self.weight_vertex = relative;
         self
     }
 
@@ -211,12 +229,13 @@ impl MarginOptions {
             ("weight_alpha", self.weight_alpha),
             ("weight_theta", self.weight_theta),
             ("weight_com", self.weight_com),
+            ("weight_vertex", self.weight_vertex),
         ] {
             if !v.is_finite() || v < 0.0 {
                 return bad(name, format!("must be finite and ≥ 0, got {v}"));
             }
         }
-        if self.weight_alpha + self.weight_theta + self.weight_com == 0.0 {
+        if self.weight_alpha + self.weight_theta + self.weight_com + self.weight_vertex == 0.0 {
             return bad("weight_*", "at least one weight must be positive".into());
         }
         if !(self.max_tilt > 0.0 && self.max_tilt <= PI) {
@@ -257,6 +276,9 @@ pub struct MarginValues {
     pub tilt_deg: Option<f64>,
     /// ρ = t·w_ρ in the part's units.
     pub com: Option<f64>,
+    /// δ = t·w_δ in the part's units: how far each resting-polygon vertex may move in its face
+    /// plane (None when vertex displacements are not modelled or without a solution).
+    pub vertex: Option<f64>,
     /// The part's length unit.
     pub com_units: String,
     /// The scale t.
@@ -409,13 +431,18 @@ fn jaw_linear(
 ) -> Linear {
     let st = t.model.state(s);
     let StateKind::Rolled { .. } = st.kind else {
-        // A flush jaw angle is the edge's normal + π: independent of the centre of mass.
-        return Linear::constant(st.jaw);
+        // A flush jaw angle is the edge's normal + π: independent of the centre of mass, turned
+        // by displacements of the edge's ends.
+        let edge = st.edge().expect("a state that is not rolled is flush");
+        return linearise::edge_normal(&land.faces[st.face.0], st.jaw, edge);
     };
+    // The turn after a tip that rolled on comes from the hull, which in-plane displacements of
+    // the resting polygons do not move: no vertex sensitivity.
     if let Some(g) = cache.get(&s) {
         return Linear {
             value: st.jaw,
             grad: *g,
+            vertex: 0.0,
         };
     }
     let grad = match t.rolled_from.get(&s) {
@@ -426,6 +453,7 @@ fn jaw_linear(
     Linear {
         value: st.jaw,
         grad,
+        vertex: 0.0,
     }
 }
 
@@ -511,6 +539,7 @@ pub fn conditions(
                     push_l1: coupling,
                     tilt_l1: 0.0,
                     com: jaw.grad - b_lo.grad,
+                    vertex: jaw.vertex + b_lo.vertex,
                     label: what("lower", lo_v),
                 });
                 rows.push(RobustRow {
@@ -519,6 +548,7 @@ pub fn conditions(
                     push_l1: coupling,
                     tilt_l1: 0.0,
                     com: b_hi.grad - jaw.grad,
+                    vertex: jaw.vertex + b_hi.vertex,
                     label: what("upper", hi_v),
                 });
             }
@@ -534,6 +564,14 @@ pub fn conditions(
                 // not move with the centre of mass, only the incoming jaw angle may.
                 let basin = sq.basins[idx];
                 let width = basin[1] - basin[0];
+                // A maximum is the direction of a chord v − w, turned by at most 2/|v − w| per
+                // unit of displacement; a chord at a maximum is at least the smallest width long.
+                let min_width = sq
+                    .stable
+                    .iter()
+                    .map(|x| x.width)
+                    .fold(f64::INFINITY, f64::min);
+                let chord = 2.0 / min_width;
                 let jaw = jaw_linear(land, t, s, fd_step, &mut cache);
                 let s_lo = wrap_period(jaw.value + step.angle - basin[0], PI);
                 let what = |side: &str| {
@@ -548,6 +586,7 @@ pub fn conditions(
                     push_l1: 2.0,
                     tilt_l1: 0.0,
                     com: jaw.grad,
+                    vertex: jaw.vertex + chord,
                     label: what("lower"),
                 });
                 rows.push(RobustRow {
@@ -556,6 +595,7 @@ pub fn conditions(
                     push_l1: 2.0,
                     tilt_l1: 0.0,
                     com: -jaw.grad,
+                    vertex: jaw.vertex + chord,
                     label: what("upper"),
                 });
             }
@@ -573,6 +613,7 @@ pub fn conditions(
                     push_l1: 0.0,
                     tilt_l1: 1.0,
                     com: th.grad,
+                    vertex: th.vertex,
                     label: what("stays below its transitional angle"),
                 };
                 if te.reachable && step.angle > th.value {
@@ -589,6 +630,7 @@ pub fn conditions(
                         push_l1: 0.0,
                         tilt_l1: 1.0,
                         com: -th.grad,
+                        vertex: th.vertex,
                         label: what("tips past its transitional angle"),
                     });
                     rows.push(RobustRow {
@@ -597,6 +639,7 @@ pub fn conditions(
                         push_l1: 0.0,
                         tilt_l1: 0.0,
                         com: -th.grad,
+                        vertex: th.vertex,
                         label: what("stays reachable (θ below the tilt limit)"),
                     });
                 } else if te.reachable {
@@ -609,6 +652,7 @@ pub fn conditions(
                         push_l1: 0.0,
                         tilt_l1: 0.0,
                         com: th.grad,
+                        vertex: th.vertex,
                         label: what("stays unreachable (θ above the tilt limit)"),
                     };
                     let w = weights(land, options);
@@ -632,6 +676,7 @@ pub fn conditions(
                 push_l1: 0.0,
                 tilt_l1: 0.0,
                 com: Vector3::zeros(),
+                vertex: 0.0,
                 label: format!("step {i} (tilt): within the device's max_tilt"),
             });
             // A tilt lifts the face: the executed tilt θ + η must stay positive.
@@ -641,6 +686,7 @@ pub fn conditions(
                 push_l1: 0.0,
                 tilt_l1: 1.0,
                 com: Vector3::zeros(),
+                vertex: 0.0,
                 label: format!("step {i} (tilt): positive"),
             });
         }
@@ -669,12 +715,13 @@ fn structural_rows(
     push_stable: &BTreeSet<(FaceId, usize)>,
     rows: &mut Vec<RobustRow>,
 ) {
-    let plain = |constant: f64, com: Vector3<f64>, label: String| RobustRow {
+    let plain = |l: &Linear, label: String| RobustRow {
         angle: None,
-        constant,
+        constant: l.value,
         push_l1: 0.0,
         tilt_l1: 0.0,
-        com,
+        com: l.grad,
+        vertex: l.vertex,
         label,
     };
     for rf in &land.faces {
@@ -689,34 +736,21 @@ fn structural_rows(
             Stability::Stable if !must_stay_stable.contains(&rf.face) => {}
             Stability::Stable => {
                 for (k, d) in dist.iter().enumerate() {
-                    rows.push(plain(
-                        d.value,
-                        d.grad,
-                        format!("face {f} stays stable (edge {k})"),
-                    ));
+                    rows.push(plain(d, format!("face {f} stays stable (edge {k})")));
                 }
             }
             Stability::Unstable => {
                 let d = dist[nearest].neg();
                 rows.push(plain(
-                    d.value,
-                    d.grad,
+                    &d,
                     format!("face {f} stays unstable (edge {nearest})"),
                 ));
             }
             Stability::Marginal => {
                 // A tie is data: the margin is the distance to deciding it either way.
                 let d = &dist[nearest];
-                let (v, g) = if d.value >= 0.0 {
-                    (d.value, d.grad)
-                } else {
-                    (-d.value, -d.grad)
-                };
-                rows.push(plain(
-                    v,
-                    g,
-                    format!("face {f} is marginal (edge {nearest})"),
-                ));
+                let d = if d.value >= 0.0 { *d } else { d.neg() };
+                rows.push(plain(&d, format!("face {f} is marginal (edge {nearest})")));
             }
         }
         let Some(slot) = t.model.slot_of[f] else {
@@ -731,23 +765,15 @@ fn structural_rows(
                 if !push_stable.contains(&(rf.face, k)) {
                     continue;
                 }
-                rows.push(plain(
-                    lead.value,
-                    lead.grad,
-                    label("stays push-stable (δ⁻)"),
-                ));
-                rows.push(plain(
-                    trail.value,
-                    trail.grad,
-                    label("stays push-stable (δ⁺)"),
-                ));
+                rows.push(plain(&lead, label("stays push-stable (δ⁻)")));
+                rows.push(plain(&trail, label("stays push-stable (δ⁺)")));
             } else {
                 let neg = if lead.value <= trail.value {
                     lead
                 } else {
                     trail
                 };
-                rows.push(plain(-neg.value, -neg.grad, label("stays push-unstable")));
+                rows.push(plain(&neg.neg(), label("stays push-unstable")));
             }
         }
     }
@@ -758,6 +784,7 @@ fn weights(land: &Landscape, options: &MarginOptions) -> Weights {
         alpha: options.weight_alpha,
         theta: options.weight_theta,
         com: options.weight_com * land.hull.diagonal,
+        vertex: options.weight_vertex * land.hull.diagonal,
     }
 }
 
@@ -771,6 +798,7 @@ fn values(sol: &lp::LpSolution, w: &Weights, units: &str) -> MarginValues {
         angle_deg: t.map(|t| (t * w.alpha).to_degrees()),
         tilt_deg: t.map(|t| (t * w.theta).to_degrees()),
         com: t.map(|t| t * w.com),
+        vertex: t.filter(|_| w.vertex > 0.0).map(|t| t * w.vertex),
         com_units: units.to_string(),
         scale: t,
         status: sol.status.clone(),
@@ -783,6 +811,7 @@ fn no_margin(units: &str, reason: String, steps: &[Step]) -> Margin {
         angle_deg: None,
         tilt_deg: None,
         com: None,
+        vertex: None,
         com_units: units.to_string(),
         scale: None,
         status: MarginStatus::NoMargin,
@@ -877,6 +906,7 @@ pub fn plan_margin(
                 alpha: t * w.alpha,
                 theta: t * w.theta,
                 com: t * w.com,
+                vertex: t * w.vertex,
             };
             m.monte_carlo = Some(monte_carlo::check(land, steps, goal, &group, &eps, options));
         }

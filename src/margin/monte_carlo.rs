@@ -1,7 +1,8 @@
 //! Monte Carlo check of a linearised margin against the real, non-linear mechanics.
 //!
-//! Each draw perturbs every jaw rotation by e_k, every tilt by η_k and the centre of mass by Δc,
-//! then replays the plan through the planner's own verification ([`crate::plan::verify_plan`]):
+//! Each draw perturbs every jaw rotation by e_k, every tilt by η_k, the centre of mass by Δc and,
+//! when modelled, every resting-polygon vertex by an in-plane displacement of length f·δ
+//! ([`displaced`]), then replays the plan through the planner's own verification ([`crate::plan::verify_plan`]):
 //! a new [`Landscape`] at the perturbed centre of mass (so new table frames, push functions,
 //! transitional angles and tip landings), a new [`PlanModel`], and every step with its perturbed
 //! parameter (a push sees α_i + e_i − e_p, p the previous push). A draw **succeeds** when every
@@ -17,7 +18,7 @@
 //! evaluated in parallel with rayon with results kept in draw order: the rates are identical for
 //! any thread count.
 
-use nalgebra::Vector3;
+use nalgebra::{Vector2, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -38,6 +39,8 @@ pub struct ErrorSize {
     pub theta: f64,
     /// ρ.
     pub com: f64,
+    /// δ (0: vertices exact).
+    pub vertex: f64,
 }
 
 /// Result of the check (the `monte_carlo` object).
@@ -64,6 +67,11 @@ pub struct Draw {
     pub tilt: Vec<f64>,
     /// Δc, part frame.
     pub com: Vector3<f64>,
+    /// Seed of this draw's vertex displacements (None when vertices are exact): each vertex of
+    /// each resting polygon moves by f·δ in a uniform in-plane direction ([`displaced`]).
+    pub vertex_seed: Option<u64>,
+    /// f·δ.
+    pub vertex: f64,
 }
 
 /// `n` boundary draws of the error set `factor × eps` (see the module doc).
@@ -92,10 +100,14 @@ pub fn draws(
                     break u;
                 }
             };
+            // Drawn only when modelled, so the other errors' draws do not change with it.
+            let vertex_seed = (eps.vertex > 0.0).then(|| rng.random::<u64>());
             Draw {
                 jaw,
                 tilt,
                 com: dir * factor * eps.com,
+                vertex_seed,
+                vertex: factor * eps.vertex,
             }
         })
         .collect()
@@ -149,7 +161,11 @@ pub fn succeeds(
     draw: &Draw,
     max_tilt: f64,
 ) -> bool {
-    let perturbed = Landscape::new(land.hull, land.com + draw.com, land.tolerances());
+    let perturbed = displaced(
+        land,
+        Landscape::new(land.hull, land.com + draw.com, land.tolerances()),
+        draw,
+    );
     let Ok(model) = PlanModel::new(
         &perturbed,
         &identity_group(land.hull),
@@ -174,6 +190,42 @@ pub fn succeeds(
         1,
     )
     .ok
+}
+
+/// `perturbed` with every resting polygon's vertices moved as `draw` says (unchanged without
+/// vertex displacements). A displacement belongs to a (face, hull vertex) pair, so it is the
+/// same whatever vertex a polygon starts with.
+pub fn displaced<'h>(
+    land: &Landscape<'h>,
+    mut perturbed: Landscape<'h>,
+    draw: &Draw,
+) -> Landscape<'h> {
+    let Some(seed) = draw.vertex_seed else {
+        return perturbed;
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let band = land.tolerances().marginal * land.hull.diagonal;
+    for (nominal, face) in land.faces.iter().zip(perturbed.faces.iter_mut()) {
+        let moves: Vec<Vector2<f64>> = nominal
+            .hull_vertices
+            .iter()
+            .map(|_| {
+                let a = rng.random::<f64>() * std::f64::consts::TAU;
+                Vector2::new(a.cos(), a.sin()) * draw.vertex
+            })
+            .collect();
+        let polygon = face
+            .polygon
+            .iter()
+            .zip(&face.hull_vertices)
+            .map(|(p, v)| {
+                let k = nominal.hull_vertices.iter().position(|w| w == v);
+                p + k.map_or(Vector2::zeros(), |k| moves[k])
+            })
+            .collect();
+        *face = face.with_polygon(polygon, band);
+    }
+    perturbed
 }
 
 /// Runs both checks of the module doc with `options.draws` draws each.

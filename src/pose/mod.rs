@@ -243,6 +243,20 @@ impl RestingFace {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// The same face with its table-frame polygon replaced by `polygon` (same vertices, each
+    /// moved: a toleranced part), its edge distances and stability recomputed with the marginal
+    /// band `band` (absolute length). The face plane, rotation, centre-of-mass height and
+    /// neighbours are kept.
+    pub fn with_polygon(&self, polygon: Vec<Point2<f64>>, band: f64) -> RestingFace {
+        let edge_distances = edge_distances(&polygon);
+        RestingFace {
+            stability: classify(&edge_distances, band),
+            polygon,
+            edge_distances,
+            ..self.clone()
+        }
+    }
+
     /// Unit direction of edge k in the table frame.
     pub fn edge_direction(&self, edge: usize) -> Vector2<f64> {
         let a = self.polygon[edge];
@@ -308,24 +322,8 @@ pub fn resting_face(
         .unwrap_or(0);
     pts.rotate_left(start);
     let polygon: Vec<Point2<f64>> = pts.iter().map(|p| p.0).collect();
-    let edge_distances: Vec<f64> = (0..m)
-        .map(|k| {
-            let a = polygon[k];
-            let b = polygon[(k + 1) % m];
-            let e = b - a;
-            // Inward normal of a counter-clockwise polygon is the edge rotated left.
-            (Vector2::new(-e.y, e.x) / e.norm()).dot(&(Point2::origin() - a))
-        })
-        .collect();
-    let band = tol.marginal * hull.diagonal;
-    let min_d = edge_distances.iter().copied().fold(f64::INFINITY, f64::min);
-    let stability = if min_d > band {
-        Stability::Stable
-    } else if min_d >= -band {
-        Stability::Marginal
-    } else {
-        Stability::Unstable
-    };
+    let edge_distances = edge_distances(&polygon);
+    let stability = classify(&edge_distances, tol.marginal * hull.diagonal);
     RestingFace {
         face,
         normal: n,
@@ -394,6 +392,32 @@ pub fn resting_faces(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) -> 
         .iter()
         .map(|f| resting_face(hull, com, f.id, tol))
         .collect()
+}
+
+/// Signed distance from the origin (the projected centre of mass) to each edge's line of a
+/// counter-clockwise polygon, positive inside.
+fn edge_distances(polygon: &[Point2<f64>]) -> Vec<f64> {
+    let m = polygon.len();
+    (0..m)
+        .map(|k| {
+            let a = polygon[k];
+            let e = polygon[(k + 1) % m] - a;
+            // Inward normal of a counter-clockwise polygon is the edge rotated left.
+            (Vector2::new(-e.y, e.x) / e.norm()).dot(&(Point2::origin() - a))
+        })
+        .collect()
+}
+
+/// Stable when the centre of mass projects inside by more than `band`, marginal within it.
+fn classify(edge_distances: &[f64], band: f64) -> Stability {
+    let min_d = edge_distances.iter().copied().fold(f64::INFINITY, f64::min);
+    if min_d > band {
+        Stability::Stable
+    } else if min_d >= -band {
+        Stability::Marginal
+    } else {
+        Stability::Unstable
+    }
 }
 
 #[cfg(test)]
