@@ -15,12 +15,12 @@
 //! counterpart (the worst case over the box and the ball) is
 //!
 //! ```text
-//!   c_j + σ_j δ_{i(j)} − t·(‖b_j‖₁ w_α + ‖τ_j‖₁ w_θ) − s_j ≥ 0,   (s_j, t·w_ρ·g_j) ∈ SOC₄
+//!   c_j + σ_j δ_{i(j)} − t·(‖b_j‖₁ w_α + ‖τ_j‖₁ w_θ + v_j w_δ) − s_j ≥ 0,   (s_j, t·w_ρ·g_j) ∈ SOC₄
 //! ```
 //!
 //! the second-order cone stating s_j ≥ t·w_ρ·‖g_j‖₂ (the support function of the ball). With
-//! [`BallForm::Linear`] the same bound is written directly as the linear term t·w_ρ·‖g_j‖₂ (the
-//! two are equal; the test suite checks it). We maximise t ≥ 0 (capped at `max_scale`), with the
+//! [`BallForm::Linear`] (the default) the same bound is written directly as the linear term
+//! t·w_ρ·‖g_j‖₂ (the two are equal; the test suite checks it), and the problem is an LP. We maximise t ≥ 0 (capped at `max_scale`), with the
 //! deviations fixed to 0 (a `ZeroConeT` block: the margin of the plan as given) or free (the
 //! re-centred plan).
 //!
@@ -102,9 +102,11 @@ impl RobustRow {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BallForm {
-    /// One second-order cone per row (default).
+    /// One second-order cone per row: the textbook robust counterpart, kept to cross-check the
+    /// linear form.
     SecondOrderCone,
-    /// The equivalent linear term t·w_ρ·‖g‖.
+    /// The equivalent linear term t·w_ρ·‖g‖ (default): the ball's support function is known in
+    /// closed form, so the problem is an LP and solves about 4× faster (`benches/margin.rs`).
     Linear,
 }
 

@@ -98,7 +98,7 @@ use crate::tip::{land_after_tip, tip_edge};
 /// | `weight_com` | 0.01 | ≥ 0, × hull diagonal: unit weight w_ρ of the centre-of-mass ball |
 /// | `weight_vertex` | 0 (not modelled) | ≥ 0, × hull diagonal: unit weight w_δ of the in-plane displacement of each resting-polygon vertex |
 /// | `max_tilt` | π/2 | (0, π]: the device's largest tilt (as in `PlanOptions`) |
-/// | `ball` | second-order cone | how the ball enters the problem ([`BallForm`]) |
+/// | `ball` | linear | how the ball enters the problem ([`BallForm`]; both forms give the same margin, the linear one ~4× faster) |
 /// | `solver` | see [`SolverOptions`] | Clarabel settings |
 /// | `draws` | 10 000 | Monte Carlo draws per factor (0: no check) |
 /// | `seed` | 2000 | ChaCha8 seed of the draws |
@@ -149,7 +149,7 @@ impl Default for MarginOptions {
             weight_com: 0.01,
             weight_vertex: 0.0,
             max_tilt: PI / 2.0,
-            ball: BallForm::SecondOrderCone,
+            ball: BallForm::Linear,
             solver: SolverOptions::default(),
             draws: 10_000,
             seed: 2000,
