@@ -93,25 +93,30 @@ fn bench(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("conditions", &name), &steps, |b, steps| {
             b.iter(|| black_box(conditions(&land, &tr, steps, &options)))
         });
-        g.bench_with_input(BenchmarkId::new("solve_both", &name), &rows, |b, rows| {
-            b.iter(|| {
-                for mode in [lp::AngleMode::Fixed, lp::AngleMode::Free] {
-                    black_box(
-                        lp::solve(
-                            steps.len() - 1,
-                            rows,
-                            &w,
-                            mode,
-                            options.ball,
-                            &options.solver,
-                            None,
-                        )
-                        .unwrap(),
-                    );
-                }
-            })
-        });
-        // The same with the ball as its linear bound (a pure LP; the answer is identical).
+        // The ball as one second-order cone per row (the cross-check form).
+        g.bench_with_input(
+            BenchmarkId::new("solve_both_cone_ball", &name),
+            &rows,
+            |b, rows| {
+                b.iter(|| {
+                    for mode in [lp::AngleMode::Fixed, lp::AngleMode::Free] {
+                        black_box(
+                            lp::solve(
+                                steps.len() - 1,
+                                rows,
+                                &w,
+                                mode,
+                                lp::BallForm::SecondOrderCone,
+                                &options.solver,
+                                None,
+                            )
+                            .unwrap(),
+                        );
+                    }
+                })
+            },
+        );
+        // The ball as its linear bound (the default: a pure LP, the same answer).
         g.bench_with_input(
             BenchmarkId::new("solve_both_linear_ball", &name),
             &rows,
