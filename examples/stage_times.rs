@@ -1,0 +1,139 @@
+//! Per-stage wall time of the `analyze` document, part by part, for throughput work.
+//!
+//! Runs the stages of [`sensorless::analysis::analyze_with`] one by one with its default options
+//! (200 Monte Carlo draws, default plan budgets) and prints one tab-separated line per part, then
+//! the total, mean and median of each stage and its share of the total.
+//!
+//! Usage: `cargo run --release --example stage_times -- DIR...`. Monte Carlo draws run on rayon's
+//! global pool (`RAYON_NUM_THREADS`, default 1 here so that the stages are timed on one core).
+//!
+//! With `--dump SECONDS` it instead prints each part's whole `analyze` document (one JSON line,
+//! plan search budget SECONDS), to compare the results of two builds.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use sensorless::analysis::{analyze_with, AnalyzeOptions, Mechanics, ANALYZE_MONTE_CARLO_DRAWS};
+use sensorless::batch::discover;
+use sensorless::margin::{plan_margin, MarginOptions};
+use sensorless::part::{Part, PartOptions};
+use sensorless::plan::{shortest_plan, PlanOptions, PlanStatus};
+use sensorless::planar::PoseMechanics;
+use sensorless::pose::gauss_map::gauss_map_probabilities;
+use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::pose::Stability;
+use sensorless::tip::tip_edges;
+
+const STAGES: [&str; 9] = [
+    "load+hull",
+    "landscape",
+    "probabilities",
+    "push+squeeze",
+    "lemma",
+    "theorem",
+    "plan",
+    "margin_lp",
+    "monte_carlo",
+];
+
+fn main() {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build_global();
+    }
+    let dump = args.iter().position(|a| a == "--dump").map(|i| {
+        let s: f64 = args[i + 1].parse().expect("--dump SECONDS");
+        args.drain(i..i + 2);
+        s
+    });
+    let dirs: Vec<PathBuf> = args.iter().map(PathBuf::from).collect();
+    let parts = discover(&dirs).expect("inputs readable");
+    if let Some(seconds) = dump {
+        let options = AnalyzeOptions {
+            plan: PlanOptions::default().budget_seconds(seconds),
+            ..AnalyzeOptions::default()
+        };
+        for path in &parts {
+            if let Ok(part) = Part::load(path, &PartOptions::default()) {
+                let a = analyze_with(&part, &options);
+                println!("{}", serde_json::to_string(&a).expect("serialisable"));
+            }
+        }
+        return;
+    }
+    let mut all: Vec<[f64; 9]> = Vec::new();
+    println!("part\tfaces\t{}\tplan_status", STAGES.join("\t"));
+    for path in &parts {
+        let mut t = [0.0; 9];
+        let mut clock = Instant::now();
+        let mut lap = |t: &mut [f64; 9], i: usize| {
+            t[i] = clock.elapsed().as_secs_f64();
+            clock = Instant::now();
+        };
+        let Ok(part) = Part::load(path, &PartOptions::default()) else {
+            continue;
+        };
+        lap(&mut t, 0);
+        let land = part.landscape();
+        lap(&mut t, 1);
+        let _ = solid_angle_probabilities(&land);
+        let _ = gauss_map_probabilities(&land);
+        lap(&mut t, 2);
+        for rf in land
+            .faces
+            .iter()
+            .filter(|f| f.stability == Stability::Stable)
+        {
+            let _ = PoseMechanics::new(rf, &part.tolerances);
+            let _ = tip_edges(&land, rf.face);
+        }
+        lap(&mut t, 3);
+        let mech = Mechanics::new(&land).ok();
+        lap(&mut t, 4);
+        let _theorem = mech
+            .as_ref()
+            .map(|m| m.theorem(&land, PlanOptions::default().max_tilt));
+        lap(&mut t, 5);
+        let plan = shortest_plan(&land, &PlanOptions::default()).ok();
+        lap(&mut t, 6);
+        let status = plan.as_ref().map(|p| p.status);
+        if let Some(p) = plan.as_ref().filter(|p| p.status == PlanStatus::Found) {
+            let m = MarginOptions::default();
+            let _ = plan_margin(&land, &p.steps, &m.clone().draws(0));
+            lap(&mut t, 7);
+            let _ = plan_margin(&land, &p.steps, &m.draws(ANALYZE_MONTE_CARLO_DRAWS));
+            lap(&mut t, 8);
+            // The second call repeats the LP: Monte Carlo is the difference.
+            t[8] = (t[8] - t[7]).max(0.0);
+        }
+        println!(
+            "{}\t{}\t{}\t{:?}",
+            path.display(),
+            part.hull.faces.len(),
+            t.iter()
+                .map(|x| format!("{x:.4}"))
+                .collect::<Vec<_>>()
+                .join("\t"),
+            status
+        );
+        all.push(t);
+    }
+    let total: f64 = all.iter().flatten().sum();
+    println!("\nstage\ttotal_s\tmean_s\tmedian_s\tmax_s\tshare");
+    for (i, name) in STAGES.iter().enumerate() {
+        let mut v: Vec<f64> = all.iter().map(|t| t[i]).collect();
+        v.sort_by(f64::total_cmp);
+        let sum: f64 = v.iter().sum();
+        let n = v.len().max(1);
+        println!(
+            "{name}\t{sum:.3}\t{:.4}\t{:.4}\t{:.3}\t{:.1} %",
+            sum / n as f64,
+            v.get(n / 2).copied().unwrap_or(0.0),
+            v.last().copied().unwrap_or(0.0),
+            100.0 * sum / total.max(f64::MIN_POSITIVE)
+        );
+    }
+    println!("all\t{total:.3}\tparts {}", all.len());
+}
