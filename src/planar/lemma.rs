@@ -412,55 +412,248 @@ fn build(faces: &[Face<'_>], tol: &Tolerances) -> Built {
     }
 }
 
-/// Simulates `pushes` on one face from every stable edge and `samples` continuous jaw angles.
-/// Returns the set of possible edges after each push (index s = after pushes[s]).
-fn simulate(pf: &PushFunction, pushes: &[f64], samples: usize) -> Vec<BTreeSet<usize>> {
-    let mut starts: Vec<BTreeSet<usize>> = pf
-        .stable_edges
+/// Margin beyond the tie tolerance inside which the simulation's shortcuts call the push function
+/// instead of trusting an interval: far above the rounding of a sum of angles (~1e-15 rad), far
+/// below any tolerance, so the shortcuts change no outcome (see [`simulate`]).
+const SAFE: f64 = 1e-9;
+
+/// The edges possible after each push of a sequence, run-length encoded: run `(last, set)` covers
+/// the pushes after the previous run's `last` up to and including its own `last`.
+#[derive(Debug, Default, PartialEq)]
+struct Trace {
+    runs: Vec<(usize, BTreeSet<usize>)>,
+}
+
+impl Trace {
+    /// Extends the trace so that the pushes up to `last` (inclusive) end on `set`.
+    fn extend_to(&mut self, last: usize, set: &BTreeSet<usize>) {
+        match self.runs.last_mut() {
+            Some((l, s)) if s == set => *l = last,
+            _ => self.runs.push((last, set.clone())),
+        }
+    }
+
+    /// The set after push `s` (empty past the end).
+    fn at(&self, s: usize) -> BTreeSet<usize> {
+        let r = self.runs.partition_point(|&(last, _)| last < s);
+        self.runs
+            .get(r)
+            .map(|(_, set)| set.clone())
+            .unwrap_or_default()
+    }
+
+    /// The set after the last push.
+    fn last(&self) -> BTreeSet<usize> {
+        self.runs.last().map(|(_, s)| s.clone()).unwrap_or_default()
+    }
+
+    /// The first push after `after` whose set is not `want`.
+    fn first_not(&self, after: usize, want: &BTreeSet<usize>) -> Option<usize> {
+        let mut first = 0;
+        for (last, set) in &self.runs {
+            if *last > after && set != want {
+                return Some(first.max(after + 1));
+            }
+            first = last + 1;
+        }
+        None
+    }
+}
+
+/// Minimum and maximum of the push angles over aligned blocks (a segment tree), to find the next
+/// push outside an interval in O(log S) for S pushes. NaN propagates, so a NaN push is never
+/// inside an interval.
+struct PushTree {
+    len: usize,
+    size: usize,
+    min: Vec<f64>,
+    max: Vec<f64>,
+}
+
+impl PushTree {
+    fn new(v: &[f64]) -> Self {
+        let size = v.len().next_power_of_two().max(1);
+        let mut min = vec![f64::INFINITY; 2 * size];
+        let mut max = vec![f64::NEG_INFINITY; 2 * size];
+        min[size..size + v.len()].copy_from_slice(v);
+        max[size..size + v.len()].copy_from_slice(v);
+        let nan_or = |a: f64, b: f64, f: fn(f64, f64) -> f64| {
+            if a.is_nan() || b.is_nan() {
+                f64::NAN
+            } else {
+                f(a, b)
+            }
+        };
+        for i in (1..size).rev() {
+            min[i] = nan_or(min[2 * i], min[2 * i + 1], f64::min);
+            max[i] = nan_or(max[2 * i], max[2 * i + 1], f64::max);
+        }
+        PushTree {
+            len: v.len(),
+            size,
+            min,
+            max,
+        }
+    }
+
+    /// The first index ≥ `from` whose push is not strictly inside (lo, hi).
+    fn first_outside(&self, from: usize, lo: f64, hi: f64) -> Option<usize> {
+        self.descend(1, 0, self.size, from, lo, hi)
+    }
+
+    fn descend(
+        &self,
+        node: usize,
+        l: usize,
+        r: usize,
+        from: usize,
+        lo: f64,
+        hi: f64,
+    ) -> Option<usize> {
+        if r <= from || l >= self.len || (self.min[node] > lo && self.max[node] < hi) {
+            return None;
+        }
+        if r - l == 1 {
+            return Some(l);
+        }
+        let mid = (l + r) / 2;
+        self.descend(2 * node, l, mid, from, lo, hi)
+            .or_else(|| self.descend(2 * node + 1, mid, r, from, lo, hi))
+    }
+}
+
+/// Per polygon edge, the open interval of relative jaw rotations α that certainly keep it flush
+/// (`relative_transfer(pf, edge, α)` is `Edge(edge)`): a stable edge's stay interval shrunk by
+/// the tie tolerance and [`SAFE`]. None everywhere when the push function has contested
+/// (marginal) edges or a basin narrower than that margin, where the basins alone do not decide
+/// the outcome.
+fn certain_stays(pf: &PushFunction, tie: f64) -> Vec<Option<(f64, f64)>> {
+    let mut out = vec![None; pf.len()];
+    let margin = tie + SAFE;
+    let narrow = pf.basins.iter().any(|b| b[1] - b[0] <= 2.0 * margin);
+    if !pf.contested.is_empty() || narrow {
+        return out;
+    }
+    if let [e] = pf.stable_edges[..] {
+        // One basin: every push ends on the one stable edge.
+        out[e] = Some((f64::NEG_INFINITY, f64::INFINITY));
+        return out;
+    }
+    for &e in &pf.stable_edges {
+        if let Some([lo, hi]) = pf.stay_interval(e) {
+            out[e] = Some((lo + margin, hi - margin));
+        }
+    }
+    out
+}
+
+/// The distinct outcomes of pushes at `samples` evenly spaced jaw angles ψ_i = 2πi/samples.
+///
+/// The push function is a step function of ψ whose value changes only at the breakpoints, at
+/// the breakpoints ± the tie tolerance and at the ends of contested intervals (and ψ wraps at
+/// 0), so every sample farther than [`SAFE`] from all of these has the outcome of the first such
+/// sample of its cell: one push-function call per cell, plus one per sample near a change point.
+/// O(samples + k log k) for k breakpoints.
+fn continuous_starts(pf: &PushFunction, samples: usize, tie: f64) -> BTreeSet<BTreeSet<usize>> {
+    let mut change: Vec<f64> = pf
+        .breakpoints
         .iter()
-        .map(|&e| BTreeSet::from([e]))
+        .flat_map(|b| [b.jaw_angle - tie, b.jaw_angle, b.jaw_angle + tie])
+        .chain(pf.contested.iter().flat_map(|&(_, lo, hi)| [lo, hi]))
+        .map(wrap_tau)
+        .chain([0.0, TAU])
         .collect();
-    let mut trace = vec![BTreeSet::new(); pushes.len()];
+    change.sort_by(f64::total_cmp);
+    let mut out = BTreeSet::new();
+    // The samples increase: `cell` (the first change point above ψ) only moves forward.
+    let mut cell = 0;
+    let mut done = None;
     for i in 0..samples {
         let psi = TAU * i as f64 / samples as f64;
-        starts.push(pf.outcome(psi).candidates().into_iter().collect());
-    }
-    // The pushes are deterministic on edges, so starts with the same candidate set after the
-    // initial push share their whole future: simulate each distinct one once (the 3600 continuous
-    // starts collapse onto a handful of basins) — the union of traces is unchanged.
-    let n_edges = pf.stable_edges.len();
-    let distinct: BTreeSet<(usize, BTreeSet<usize>)> = starts
-        .into_iter()
-        .enumerate()
-        .map(|(si, start)| (usize::from(si >= n_edges), start))
-        .collect();
-    for (first, start) in distinct {
-        let mut cur = start;
-        // Continuous starts already include the initial push.
-        if first == 1 {
-            trace[0].extend(cur.iter().copied());
+        while change.get(cell).is_some_and(|&c| c <= psi) {
+            cell += 1;
         }
-        for (s, &a) in pushes.iter().enumerate().skip(first) {
-            // One decided edge is the common case: no set to build.
-            let single = match cur.iter().next() {
-                Some(&e) if cur.len() == 1 => relative_transfer(pf, e, a).edge(),
-                _ => None,
-            };
-            match single {
-                Some(e) => {
-                    if cur.first() != Some(&e) {
-                        cur = BTreeSet::from([e]);
-                    }
-                }
-                None => {
-                    cur = cur
-                        .iter()
-                        .flat_map(|&e| relative_transfer(pf, e, a).candidates())
-                        .collect();
-                }
+        let near = |j: usize| change.get(j).is_some_and(|&c| (psi - c).abs() <= SAFE);
+        let far = !(near(cell) || (cell > 0 && near(cell - 1)));
+        if far {
+            if done == Some(cell) {
+                continue;
             }
-            trace[s].extend(cur.iter().copied());
+            done = Some(cell);
         }
+        out.insert(pf.outcome(psi).candidates().into_iter().collect());
+    }
+    out
+}
+
+/// One push at relative rotation `a` applied to a set of possible edges.
+fn apply(pf: &PushFunction, cur: &BTreeSet<usize>, a: f64) -> BTreeSet<usize> {
+    cur.iter()
+        .flat_map(|&e| relative_transfer(pf, e, a).candidates())
+        .collect()
+}
+
+/// Simulates `pushes` on one face from every stable edge and `samples` continuous jaw angles.
+/// Returns the set of possible edges after each push (index s = after pushes[s]).
+///
+/// The pushes are deterministic on edges, so starts with the same set of possible edges share
+/// their whole future: the simulation carries the distinct current sets in lockstep (the 3600
+/// continuous starts collapse onto a handful of basins, and the starts merge as the pushes orient
+/// the face), and the trace is their union after each push. Two shortcuts skip pushes whose
+/// outcome is known, and so leave the trace exactly as a push-by-push replay makes it:
+/// * when every current set is one edge with a certain stay interval ([`certain_stays`]), the
+///   next push outside all of them is found in the [`PushTree`] and the pushes before it keep
+///   every edge;
+/// * a push that leaves the current sets as they were leaves them so for every following push
+///   of the same angle.
+///
+/// Complexity: O((c + r + k) · log S) push-function calls for S pushes, k stable edges and c
+/// changes of the current sets (r ≤ the number of runs of equal angles where a shortcut does not
+/// apply), plus O(samples · log k) for the continuous starts — instead of O(k · S).
+fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, tie: f64) -> Trace {
+    let mut trace = Trace::default();
+    let Some(&first) = pushes.first() else {
+        return trace;
+    };
+    let stays = certain_stays(pf, tie);
+    // Continuous starts already include the initial push; stable-edge starts make it.
+    let mut live = continuous_starts(pf, samples, tie);
+    for &e in &pf.stable_edges {
+        live.insert(apply(pf, &BTreeSet::from([e]), first));
+    }
+    let union = |live: &BTreeSet<BTreeSet<usize>>| -> BTreeSet<usize> {
+        live.iter().flatten().copied().collect()
+    };
+    let mut now = union(&live);
+    trace.extend_to(0, &now);
+    let mut s = 1;
+    while s < pushes.len() {
+        let jump = live
+            .iter()
+            .try_fold(pushes.len(), |next, cur| match cur.iter().next() {
+                Some(&e) if cur.len() == 1 => stays[e].map(|(lo, hi)| {
+                    next.min(tree.first_outside(s, lo, hi).unwrap_or(pushes.len()))
+                }),
+                _ => None,
+            });
+        if let Some(next) = jump.filter(|&n| n > s) {
+            trace.extend_to(next - 1, &now);
+            s = next;
+            continue;
+        }
+        let after: BTreeSet<BTreeSet<usize>> =
+            live.iter().map(|c| apply(pf, c, pushes[s])).collect();
+        if after == live {
+            let a = pushes[s].to_bits();
+            let run = pushes[s..].iter().take_while(|p| p.to_bits() == a).count();
+            s += run;
+            trace.extend_to(s - 1, &now);
+            continue;
+        }
+        live = after;
+        now = union(&live);
+        trace.extend_to(s, &now);
+        s += 1;
     }
     trace
 }
@@ -474,7 +667,11 @@ fn simulate(pf: &PushFunction, pushes: &[f64], samples: usize) -> Vec<BTreeSet<u
 /// Returns: a [`LemmaReport`]; the strategy is built from condition (a), or from (b) when only
 /// (b) holds.
 ///
-/// Complexity: O(Σ m_i · (Σ m_i + samples) · log m) for the verification.
+/// Complexity of the verification: O(n · (samples + m log m)) for the continuous starts of n
+/// faces of at most m edges, and O(Σ_faces (c + r) · log S) push-function calls for the S = 1 +
+/// Σ m_i pushes, c the changes of a face's possible edges and r the runs of equal angles where
+/// the shortcuts of the simulation do not apply (in the common case both are a handful per face),
+/// instead of the O(n · S) calls of a push-by-push replay.
 pub fn lemma_with(
     faces: &[&RestingFace],
     handedness: &[Handedness],
@@ -518,6 +715,7 @@ pub fn lemma_with(
     };
     let b = build(used, tol);
     let samples = samples.max(1);
+    let tree = PushTree::new(&b.pushes);
     // Verification, face by face.
     let mut verified = true;
     let mut matches = true;
@@ -528,11 +726,11 @@ pub fn lemma_with(
         let predicted = f.view.table_edge(b.fixed_view_edge[i]);
         let m = f.rf.len();
         let trace = if b.epsilon.is_some() {
-            simulate(&f.table, &b.pushes, samples)
+            simulate(&f.table, &b.pushes, &tree, samples, tol.angle)
         } else {
-            Vec::new()
+            Trace::default()
         };
-        let last = trace.last().cloned().unwrap_or_default();
+        let last = trace.last();
         let one = last.len() == 1;
         verified &= one;
         let on_pred = one && last.contains(&predicted);
@@ -541,7 +739,7 @@ pub fn lemma_with(
             // The proof's mechanism: on the fixed edge after the face's own group, and kept.
             let (start, end) = b.groups[g];
             let want = BTreeSet::from([predicted]);
-            if trace[end] != want {
+            if trace.at(end) != want {
                 notes.push(format!(
                     "face {} (S_b({})): after its own pushes {}..={} (α = {:.4}) it is on edges {:?}, \
                      not its Orientation-fixed Edge {}",
@@ -550,10 +748,10 @@ pub fn lemma_with(
                     start,
                     end,
                     b.pushes[end],
-                    last_of(&trace[end]),
+                    last_of(&trace.at(end)),
                     predicted
                 ));
-            } else if let Some(s) = (end + 1..trace.len()).find(|&s| trace[s] != want) {
+            } else if let Some(s) = trace.first_not(end, &want) {
                 let owner = b
                     .groups
                     .iter()
@@ -568,7 +766,7 @@ pub fn lemma_with(
                     b.pushes[s],
                     owner + 1,
                     predicted,
-                    last_of(&trace[s]),
+                    last_of(&trace.at(s)),
                     if on_pred {
                         "; a later push brings it back"
                     } else {
@@ -752,4 +950,148 @@ pub fn render_tables(
         let _ = writeln!(out, "disagreement: {d}");
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Point2;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use std::f64::consts::PI;
+
+    /// The push-by-push replay the simulation replaces: every distinct start through every push.
+    fn replay(pf: &PushFunction, pushes: &[f64], samples: usize) -> Vec<BTreeSet<usize>> {
+        let mut starts: Vec<(usize, BTreeSet<usize>)> = pf
+            .stable_edges
+            .iter()
+            .map(|&e| (0, BTreeSet::from([e])))
+            .collect();
+        for i in 0..samples {
+            let psi = TAU * i as f64 / samples as f64;
+            starts.push((1, pf.outcome(psi).candidates().into_iter().collect()));
+        }
+        let mut trace = vec![BTreeSet::new(); pushes.len()];
+        for (first, mut cur) in starts {
+            if first == 1 {
+                trace[0].extend(cur.iter().copied());
+            }
+            for (s, &a) in pushes.iter().enumerate().skip(first) {
+                cur = apply(pf, &cur, a);
+                trace[s].extend(cur.iter().copied());
+            }
+        }
+        trace
+    }
+
+    /// A convex polygon: `n` points of an ellipse at sorted random angles, about a random origin
+    /// inside.
+    fn polygon(rng: &mut ChaCha8Rng, n: usize) -> Vec<Point2<f64>> {
+        loop {
+            let mut t: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..TAU)).collect();
+            t.sort_by(f64::total_cmp);
+            let gaps_ok = t.windows(2).all(|w| w[1] - w[0] > 1e-3)
+                && (t[0] + TAU - t[n - 1]) > 1e-3
+                && t.windows(2).all(|w| w[1] - w[0] < 3.0)
+                && (t[0] + TAU - t[n - 1]) < 3.0;
+            if !gaps_ok {
+                continue;
+            }
+            let (a, b) = (rng.random_range(0.5..2.0), rng.random_range(0.5..2.0));
+            let o = (rng.random_range(-0.2..0.2), rng.random_range(-0.2..0.2));
+            let p: Vec<Point2<f64>> = t
+                .iter()
+                .map(|&t| Point2::new(a * t.cos() - o.0, b * t.sin() - o.1))
+                .collect();
+            if crate::planar::push::validate_polygon(&p).is_ok() {
+                return p;
+            }
+        }
+    }
+
+    /// Pushes like the strategy's (groups of one angle) with angles at and around the critical
+    /// rotations of the face's edges (within the tie tolerance, within `SAFE`, just beyond both),
+    /// where a shortcut that trusted the wrong interval would show.
+    fn pushes(rng: &mut ChaCha8Rng, pf: &PushFunction, tie: f64) -> Vec<f64> {
+        let critical: Vec<f64> = (0..pf.len()).flat_map(|e| pf.critical_alphas(e)).collect();
+        let mut out = vec![0.0];
+        for _ in 0..rng.random_range(1..30) {
+            let a = if critical.is_empty() || rng.random_bool(0.4) {
+                rng.random_range(-PI..PI)
+            } else {
+                let c = critical[rng.random_range(0..critical.len())];
+                let d = [0.0, tie, tie + SAFE, 2.0 * SAFE, 1e-12, 1e-6, 0.05];
+                c + d[rng.random_range(0..d.len())] * if rng.random_bool(0.5) { 1.0 } else { -1.0 }
+            };
+            for _ in 0..rng.random_range(1..8) {
+                out.push(a);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn simulation_equals_the_push_by_push_replay() {
+        let tol = Tolerances::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for case in 0..400 {
+            let n = rng.random_range(3..12);
+            let p = polygon(&mut rng, n);
+            let Ok(pf) = push_function(&p, &tol) else {
+                continue;
+            };
+            let pushes = pushes(&mut rng, &pf, tol.angle);
+            let tree = PushTree::new(&pushes);
+            for samples in [1, 7, 360] {
+                let fast = simulate(&pf, &pushes, &tree, samples, tol.angle);
+                let slow = replay(&pf, &pushes, samples);
+                for (s, want) in slow.iter().enumerate() {
+                    assert_eq!(
+                        &fast.at(s),
+                        want,
+                        "case {case}, samples {samples}, push {s}"
+                    );
+                }
+                assert_eq!(fast.last(), slow.last().cloned().unwrap_or_default());
+            }
+        }
+    }
+
+    #[test]
+    fn marginal_edges_simulate_like_the_replay() {
+        // Edge 1 of this quadrilateral is marginal (the foot of O on its start vertex, see the
+        // push module's tests): its push function has contested jaw angles and ties.
+        let q =
+            [(-1.0, -1.0), (5.0, -1.0), (5.2, 0.0), (-1.0, 1.0)].map(|(x, y)| Point2::new(x, y));
+        let tol = Tolerances::default();
+        let pf = push_function(&q, &tol).unwrap();
+        assert!(!pf.contested.is_empty());
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..50 {
+            let pushes = pushes(&mut rng, &pf, tol.angle);
+            let tree = PushTree::new(&pushes);
+            let fast = simulate(&pf, &pushes, &tree, 360, tol.angle);
+            let slow = replay(&pf, &pushes, 360);
+            for (s, want) in slow.iter().enumerate() {
+                assert_eq!(&fast.at(s), want, "push {s}");
+            }
+        }
+    }
+
+    #[test]
+    fn push_tree_finds_the_first_push_outside() {
+        let v = [0.0, 0.5, -0.2, 0.1, 0.9, f64::NAN, 0.0];
+        let t = PushTree::new(&v);
+        let naive =
+            |from: usize, lo: f64, hi: f64| (from..v.len()).find(|&i| !(v[i] > lo && v[i] < hi));
+        for from in 0..=v.len() {
+            for (lo, hi) in [(-1.0, 1.0), (-0.1, 0.6), (0.0, 0.2), (-0.3, 0.95)] {
+                assert_eq!(
+                    t.first_outside(from, lo, hi),
+                    naive(from, lo, hi),
+                    "{from} {lo} {hi}"
+                );
+            }
+        }
+    }
 }
