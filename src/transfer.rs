@@ -69,6 +69,9 @@ pub struct TransferGraph {
     pub undefined: Option<String>,
     #[serde(skip)]
     graph: DiGraph<FaceId, f64>,
+    /// Index in `arcs` of the arc leaving each face.
+    #[serde(skip)]
+    arc_of: HashMap<FaceId, usize>,
 }
 
 impl TransferGraph {
@@ -77,9 +80,9 @@ impl TransferGraph {
         &self.graph
     }
 
-    /// Arc leaving `face`.
+    /// Arc leaving `face`. O(1).
     pub fn arc_from(&self, face: FaceId) -> Option<&TransferArc> {
-        self.arcs.iter().find(|a| a.from == face)
+        self.arc_of.get(&face).map(|&i| &self.arcs[i])
     }
 }
 
@@ -153,13 +156,22 @@ fn transfer_graph_cached(
             });
         }
     }
-    let mut graph = DiGraph::new();
+    let mut graph = DiGraph::with_capacity(faces.len(), arcs.len());
     let nodes: Vec<NodeIndex> = faces.iter().map(|f| graph.add_node(f.face)).collect();
-    let index_of = |face: FaceId| faces.iter().position(|f| f.face == face);
+    // Node of each face: the first in `faces` order, as a linear search would find it.
+    let mut node_of: HashMap<FaceId, usize> = HashMap::with_capacity(faces.len());
+    for (i, f) in faces.iter().enumerate() {
+        node_of.entry(f.face).or_insert(i);
+    }
     for a in &arcs {
-        if let (Some(i), Some(j)) = (index_of(a.from), index_of(a.to)) {
+        if let (Some(&i), Some(&j)) = (node_of.get(&a.from), node_of.get(&a.to)) {
             graph.add_edge(nodes[i], nodes[j], a.theta);
         }
+    }
+    // Arc of each face: the first leaving it, as a linear search would find it.
+    let mut arc_of = HashMap::with_capacity(arcs.len());
+    for (i, a) in arcs.iter().enumerate() {
+        arc_of.entry(a.from).or_insert(i);
     }
     let loops = if undefined.is_none() {
         functional_cycles(&graph)
@@ -173,6 +185,7 @@ fn transfer_graph_cached(
         loops,
         undefined,
         graph,
+        arc_of,
     }
 }
 
@@ -231,7 +244,18 @@ pub fn critical_alpha_t(faces: &[FaceAfterStrategy], tol: f64) -> Vec<f64> {
 }
 
 /// The α_T intervals of the exact sweep, with one graph each.
+///
+/// Complexity: O(n · c) for n faces and c critical values (one graph of n arcs per interval),
+/// plus one tip trace per distinct (face, pivot edge).
 pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<TransferGraph> {
+    let mut graphs = Vec::new();
+    sweep_each(land, faces, |g| graphs.push(g));
+    graphs
+}
+
+/// [`sweep`], handing each graph to `visit` in interval order instead of keeping them all (a part
+/// with thousands of stable faces has thousands of intervals of thousands of arcs each).
+fn sweep_each(land: &Landscape, faces: &[FaceAfterStrategy], mut visit: impl FnMut(TransferGraph)) {
     let tol = land.tolerances().angle;
     let c = critical_alpha_t(faces, tol);
     let tau = std::f64::consts::TAU;
@@ -250,13 +274,10 @@ pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<TransferGraph
             .collect()
     };
     let mut tips = HashMap::new();
-    intervals
-        .into_iter()
-        .map(|iv| {
-            let centre = ((iv[0] + iv[1]) / 2.0).rem_euclid(tau);
-            transfer_graph_cached(land, faces, centre, iv, &mut tips)
-        })
-        .collect()
+    for iv in intervals {
+        let centre = ((iv[0] + iv[1]) / 2.0).rem_euclid(tau);
+        visit(transfer_graph_cached(land, faces, centre, iv, &mut tips));
+    }
 }
 
 /// Which condition of the Theorem fails, and why.
@@ -381,12 +402,14 @@ pub fn theorem(
     max_tilt: f64,
 ) -> TheoremReport {
     let tol = land.tolerances().angle;
-    let graphs = sweep(land, faces);
-    let mut ok: Vec<(&TransferGraph, FaceId, Vec<f64>, Vec<f64>)> = Vec::new();
+    // Only the graphs that satisfy (ii) and (iii) are kept; the others are counted.
+    let mut ok: Vec<(TransferGraph, FaceId, Vec<f64>, Vec<f64>)> = Vec::new();
     let mut loop_counts = std::collections::BTreeSet::new();
     let mut tied = 0usize;
-    for g in &graphs {
-        match loop_outcome(g, tol) {
+    let mut n_graphs = 0usize;
+    sweep_each(land, faces, |g| {
+        n_graphs += 1;
+        match loop_outcome(&g, tol) {
             Ok((f, all, lp)) => ok.push((g, f, all, lp)),
             Err(_) => {
                 if g.undefined.is_none() {
@@ -397,7 +420,7 @@ pub fn theorem(
                 }
             }
         }
-    }
+    });
     let alpha_t_intervals: Vec<[f64; 2]> = ok.iter().map(|o| o.0.interval).collect();
     let best = ok.iter().max_by(|a, b| {
         let wa = a.0.interval[1] - a.0.interval[0];
@@ -419,8 +442,7 @@ pub fn theorem(
             Some(TheoremFailure::OneLoop {
                 reason: format!(
                     "loop counts over the {} α_T intervals: {:?}",
-                    graphs.len(),
-                    loop_counts
+                    n_graphs, loop_counts
                 ),
             })
         }
@@ -437,7 +459,7 @@ pub fn theorem(
         theta_loop: Vec::new(),
         final_face: None,
         paper_plan: None,
-        sweep_intervals: graphs.len(),
+        sweep_intervals: n_graphs,
     };
     if let Some((g, final_face, all, lp)) = best {
         report.alpha_t = Some(g.alpha_t);
