@@ -12,6 +12,7 @@
 //! | module | concept |
 //! |---|---|
 //! | [`tolerance`] | the one struct of numerical tolerances |
+//! | [`deadline`] | cooperative deadlines for long computations, and the stages of an analysis |
 //! | [`mesh`] | reading STL/OBJ/OFF/PLY, welding, validating closed solids |
 //! | [`shapes`] | the bundled parts with known answers, and their generator |
 //! | [`mass`] | volume, centre of mass, inertia |
@@ -32,6 +33,7 @@
 
 pub mod analysis;
 pub mod batch;
+pub mod deadline;
 pub mod hull;
 pub mod margin;
 pub mod mass;
