@@ -11,7 +11,7 @@ use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sensorless::hull::{convex_hull, Polyhedron};
-use sensorless::margin::monte_carlo::{succeeds, Draw};
+use sensorless::margin::monte_carlo::{draws, succeeds, succeeds_by_verification, Draw, ErrorSize};
 use sensorless::margin::{
     outcome_margin, plan_margin, BallForm, Margin, MarginOptions, MarginStatus,
 };
@@ -577,4 +577,37 @@ fn full_monte_carlo_on_one_plan() {
     assert_eq!(mc.draws, 10_000);
     assert_eq!(mc.inside_success_rate, 1.0);
     assert!(mc.outside_failure_rate > 0.0);
+}
+
+#[test]
+fn lazy_monte_carlo_replay_equals_the_planner_verification() {
+    // The lazy replay of a draw must give the answer of building the perturbed part's whole plan
+    // model and running the planner's verification, on draws inside and well outside the margin
+    // (so that both answers occur).
+    let tol = Tolerances::default();
+    let (mut agree, mut failing) = (0, 0);
+    for (seed, h, c, plan) in found_plans(0..8) {
+        let land = Landscape::new(&h, c, &tol);
+        let group = symmetry_group(&h, &c, &tol);
+        let g = goal(&land, &plan);
+        let eps = ErrorSize {
+            alpha: 2f64.to_radians(),
+            theta: 2f64.to_radians(),
+            com: 0.02 * h.diagonal,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for factor in [0.25, 1.0, 4.0] {
+            for d in draws(&plan.steps, &eps, factor, 40, &mut rng) {
+                let lazy = succeeds(&land, &plan.steps, g, &group, &d, PI / 2.0);
+                let full = succeeds_by_verification(&land, &plan.steps, g, &group, &d, PI / 2.0);
+                assert_eq!(lazy, full, "seed {seed} factor {factor}: {d:?}");
+                agree += 1;
+                failing += usize::from(!full);
+            }
+        }
+    }
+    assert!(
+        agree >= 300 && failing > 0,
+        "{agree} draws, {failing} failing"
+    );
 }

@@ -36,6 +36,11 @@ pub enum MarginError {
         /// Clarabel's message.
         detail: String,
     },
+    /// The deadline given to [`super::plan_margin_until`] passed before the Monte Carlo check
+    /// ended (the check stops at the first draw that finds it passed). Not a defect: the caller
+    /// asked for a bounded computation.
+    #[error("the deadline passed during the Monte Carlo check")]
+    DeadlinePassed,
     /// A failing problem could not be written to `dump_dir`. Fix: check the directory.
     #[error("cannot write the problem dump {path}: {source}")]
     Dump {

@@ -71,6 +71,7 @@ pub use linearise::Linear;
 pub use lp::{BallForm, MarginStatus, RobustRow, SolverOptions, Weights};
 pub use monte_carlo::MonteCarlo;
 
+use crate::deadline::Deadline;
 use crate::hull::{FaceId, Polyhedron};
 use crate::plan::{
     symmetry_group, Action, ActionSet, Costs, PlanModel, StateId, StateKind, Step, StepKind,
@@ -805,6 +806,18 @@ pub fn plan_margin(
     steps: &[Step],
     options: &MarginOptions,
 ) -> Result<Margin, MarginError> {
+    plan_margin_until(land, steps, options, &Deadline::none())
+}
+
+/// [`plan_margin`] that gives up once `deadline` passes: the Monte Carlo check looks at it before
+/// every draw and, once it has passed, stops with [`MarginError::DeadlinePassed`] (never with
+/// rates from fewer draws than asked for).
+pub fn plan_margin_until(
+    land: &Landscape,
+    steps: &[Step],
+    options: &MarginOptions,
+    deadline: &Deadline,
+) -> Result<Margin, MarginError> {
     let (mut m, tr, fixed_scale) = margins(land, steps, options)?;
     if m.reason.is_some() {
         return Ok(m);
@@ -839,7 +852,9 @@ pub fn plan_margin(
                 theta: t * w.theta,
                 com: t * w.com,
             };
-            m.monte_carlo = Some(monte_carlo::check(land, steps, goal, &group, &eps, options));
+            let mc = monte_carlo::check(land, steps, goal, &group, &eps, options, deadline)
+                .map_err(|_| MarginError::DeadlinePassed)?;
+            m.monte_carlo = Some(mc);
         }
     }
     Ok(m)

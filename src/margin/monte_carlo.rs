@@ -1,10 +1,11 @@
 //! Monte Carlo check of a linearised margin against the real, non-linear mechanics.
 //!
 //! Each draw perturbs every jaw rotation by e_k, every tilt by η_k and the centre of mass by Δc,
-//! then replays the plan through the planner's own verification ([`crate::plan::verify_plan`]):
-//! a new [`Landscape`] at the perturbed centre of mass (so new table frames, push functions,
-//! transitional angles and tip landings), a new [`PlanModel`], and every step with its perturbed
-//! parameter (a push sees α_i + e_i − e_p, p the previous push). A draw **succeeds** when every
+//! then replays the plan as the planner's own verification ([`crate::plan::verify_plan`]) would on
+//! a new [`PlanModel`]: a new [`Landscape`] at the perturbed centre of mass (so new table frames,
+//! push functions, transitional angles and tip landings), and every step with its perturbed
+//! parameter (a push sees α_i + e_i − e_p, p the previous push). The replay is lazy
+//! ([`succeeds`]): it computes only the tips it meets, with the verification's answer. A draw **succeeds** when every
 //! initial state of the perturbed part ends on the plan's final pose (up to the nominal part's
 //! symmetry).
 //!
@@ -15,7 +16,11 @@
 //!
 //! Draws come from one `ChaCha8Rng` seeded with `MarginOptions::seed`, generated serially, and are
 //! evaluated in parallel with rayon with results kept in draw order: the rates are identical for
-//! any thread count.
+//! any thread count. A [`Deadline`] is looked at before every draw; once it has passed the
+//! remaining draws are skipped and the check returns [`Expired`] instead of rates from fewer
+//! draws.
+
+use std::collections::HashMap;
 
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -25,11 +30,15 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::{identity_group, MarginOptions};
+use crate::deadline::{Deadline, Expired};
 use crate::hull::FaceId;
 use crate::plan::{
     verify_plan, Action, ActionSet, Costs, PlanModel, Step, StepKind, SymmetryGroup,
 };
+use crate::planar::{push_function, PushFunction};
 use crate::pose::rolling::Landscape;
+use crate::pose::Stability;
+use crate::tip::{tilt, TiltOutcome};
 
 /// The margin being checked, per error kind (radians, radians, part units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -134,7 +143,116 @@ pub fn perturbed_actions(steps: &[Step], draw: &Draw) -> Vec<Action> {
 }
 
 /// Whether the plan still reaches `goal` (face, hull vertex starting the flush edge) under `draw`.
+///
+/// This is `verify_plan(&PlanModel::new(&perturbed, identity, …)?, group, actions, goal, 1).ok`
+/// ([`succeeds_by_verification`]) computed lazily, with the same answer:
+/// * the model would fail to build exactly when a stable face's push function fails or no face
+///   is stable: then the draw fails;
+/// * the verification replays every (stable face, stable edge) start at three points of every
+///   step's interval, but the perturbed steps have degenerate intervals, so the three replays are
+///   one; its one dense sample per face lands on a stable edge, a start already replayed;
+/// * a replay needs only the push functions and the tilts ([`crate::tip::tilt`]) it meets, so
+///   tips are computed for the (face, edge, θ) a replay reaches instead of for every edge of
+///   every stable face (the model's tip table and rolled states), and the first failing start
+///   decides the draw.
 pub fn succeeds(
+    land: &Landscape,
+    steps: &[Step],
+    goal: (FaceId, usize),
+    group: &SymmetryGroup,
+    draw: &Draw,
+    max_tilt: f64,
+) -> bool {
+    // The model's tilt limit only bounds the search's actions; the replay does not use it.
+    let _ = max_tilt;
+    let perturbed = Landscape::new(land.hull, land.com + draw.com, land.tolerances());
+    let tol = perturbed.tolerances();
+    let mut push: Vec<Option<PushFunction>> = vec![None; perturbed.faces.len()];
+    let mut stable = Vec::new();
+    for rf in perturbed
+        .faces
+        .iter()
+        .filter(|f| f.stability == Stability::Stable)
+    {
+        let Ok(pf) = push_function(&rf.polygon, tol) else {
+            return false;
+        };
+        push[rf.face.0] = Some(pf);
+        stable.push(rf.face);
+    }
+    if stable.is_empty() {
+        return false;
+    }
+    let Some(goal_edge) = perturbed.faces[goal.0 .0]
+        .hull_vertices
+        .iter()
+        .position(|&v| v == goal.1)
+    else {
+        return false;
+    };
+    // Every fraction of a degenerate interval is its one value (`Action::at_fraction`).
+    let actions: Vec<Action> = perturbed_actions(steps, draw)
+        .iter()
+        .map(|a| a.at_fraction(0.5))
+        .collect();
+    let matches_goal = |face: FaceId, edge: Option<usize>| {
+        edge.is_some_and(|e| {
+            group.elements.iter().any(|g| {
+                g.face_map[goal.0 .0] == face
+                    && group.map_edge(g, &perturbed.faces, goal.0, goal_edge) == e
+            })
+        })
+    };
+    let mut tilts: HashMap<(usize, usize, u64), TiltOutcome> = HashMap::new();
+    // One replay step as the verification's replayer takes it; None where it fails.
+    let mut step = |face: FaceId, jaw: f64, edge: Option<usize>, action: &Action| {
+        let pf = push[face.0].as_ref()?;
+        match *action {
+            Action::Push { alpha, .. } => {
+                let e = pf.outcome(jaw + alpha).edge()?;
+                Some((face, pf.flush_jaw_angle(e), Some(e)))
+            }
+            Action::Tilt { theta, .. } => {
+                let edge = edge?;
+                let out = tilts
+                    .entry((face.0, edge, theta.to_bits()))
+                    .or_insert_with(|| tilt(&perturbed, face, edge, theta));
+                match out {
+                    TiltOutcome::Stays => Some((face, jaw, Some(edge))),
+                    TiltOutcome::Tie => None,
+                    TiltOutcome::Tips(landing) => {
+                        let (to, turn) = (landing.face?, landing.turn?);
+                        let jaw = match (landing.edge, push[to.0].as_ref()) {
+                            (Some(e), Some(p)) => p.flush_jaw_angle(e),
+                            _ => turn + std::f64::consts::PI,
+                        };
+                        Some((to, jaw, landing.edge))
+                    }
+                }
+            }
+        }
+    };
+    for &face in &stable {
+        let pf = push[face.0]
+            .as_ref()
+            .expect("stable faces have push functions");
+        for &e in &pf.stable_edges {
+            let mut pose = Some((face, pf.flush_jaw_angle(e), Some(e)));
+            for a in &actions {
+                pose = pose.and_then(|(f, jaw, edge)| step(f, jaw, edge, a));
+            }
+            match pose {
+                Some((f, _, edge)) if matches_goal(f, edge) => {}
+                _ => return false,
+            }
+        }
+    }
+    true
+}
+
+/// [`succeeds`] the direct way: the perturbed part's whole [`PlanModel`] and the planner's
+/// [`verify_plan`]. The reference the lazy replay is tested against.
+pub fn succeeds_by_verification(
     land: &Landscape,
     steps: &[Step],
     goal: (FaceId, usize),
@@ -171,7 +289,8 @@ pub fn succeeds(
     .ok
 }
 
-/// Runs both checks of the module doc with `options.draws` draws each.
+/// Runs both checks of the module doc with `options.draws` draws each, or returns [`Expired`]
+/// when `deadline` passes first (every draw runs otherwise: the rates are never from fewer).
 pub fn check(
     land: &Landscape,
     steps: &[Step],
@@ -179,22 +298,26 @@ pub fn check(
     group: &SymmetryGroup,
     eps: &ErrorSize,
     options: &MarginOptions,
-) -> MonteCarlo {
+    deadline: &Deadline,
+) -> Result<MonteCarlo, Expired> {
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     let inside = draws(steps, eps, options.inside, options.draws, &mut rng);
     let outside = draws(steps, eps, options.outside, options.draws, &mut rng);
-    let rate = |ds: &[Draw]| -> f64 {
+    let rate = |ds: &[Draw]| -> Result<f64, Expired> {
         let ok: Vec<bool> = ds
             .par_iter()
-            .map(|d| succeeds(land, steps, goal, group, d, options.max_tilt))
-            .collect();
-        ok.iter().filter(|&&b| b).count() as f64 / ds.len().max(1) as f64
+            .map(|d| {
+                deadline.check()?;
+                Ok(succeeds(land, steps, goal, group, d, options.max_tilt))
+            })
+            .collect::<Result<_, Expired>>()?;
+        Ok(ok.iter().filter(|&&b| b).count() as f64 / ds.len().max(1) as f64)
     };
-    MonteCarlo {
-        inside_success_rate: rate(&inside),
-        outside_failure_rate: 1.0 - rate(&outside),
+    Ok(MonteCarlo {
+        inside_success_rate: rate(&inside)?,
+        outside_failure_rate: 1.0 - rate(&outside)?,
         draws: options.draws,
         inside_factor: options.inside,
         outside_factor: options.outside,
-    }
+    })
 }
