@@ -11,8 +11,9 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::hull::FaceId;
-use crate::margin::{plan_margin, MarginOptions};
+use crate::margin::{plan_margin_until, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
 use crate::plan::{shortest_plan, PlanOptions, PlanResult, PlanStatus};
@@ -110,7 +111,42 @@ pub fn plan_document(
     theorem: Option<&TheoremReport>,
     units: &str,
 ) -> Result<PlanDocument, String> {
-    let mut result = shortest_plan(land, options).map_err(|e| e.to_string())?;
+    match plan_document_until(land, options, margin, theorem, units, &Deadline::none()) {
+        Ok(doc) => doc,
+        Err(_) => unreachable!("no deadline, no interruption"),
+    }
+}
+
+/// [`plan_document`] within `deadline`: the search gets at most the time left as its
+/// `budget_seconds`, and the Monte Carlo check stops at the deadline. A search that ran out of
+/// such a shortened budget, or a margin stopped by the deadline, is an [`Interrupted`] (the
+/// outer error), never a `budget_exhausted` plan or a margin from fewer draws.
+fn plan_document_until(
+    land: &Landscape,
+    options: &PlanOptions,
+    margin: Option<&MarginOptions>,
+    theorem: Option<&TheoremReport>,
+    units: &str,
+    deadline: &Deadline,
+) -> Result<Result<PlanDocument, String>, Interrupted> {
+    let stop = |stage| Interrupted { stage };
+    deadline.check().map_err(|_| stop(Stage::Plan))?;
+    let capped = deadline.cap_seconds(options.budget_seconds);
+    if capped <= 0.0 {
+        return Err(stop(Stage::Plan));
+    }
+    let shortened = capped < options.budget_seconds;
+    let searched = PlanOptions {
+        budget_seconds: capped,
+        ..*options
+    };
+    let mut result = match shortest_plan(land, &searched) {
+        Ok(r) => r,
+        Err(e) => return Ok(Err(e.to_string())),
+    };
+    if shortened && result.status == PlanStatus::BudgetExhausted {
+        return Err(stop(Stage::Plan));
+    }
     let paper = theorem.and_then(|t| t.paper_plan.as_ref().map(|p| (t.holds, p)));
     // The paper's plan length counts every push and tilt, the initial push included.
     result.paper_length = paper.map(|(_, p)| p.pushes + p.tilts);
@@ -122,22 +158,24 @@ pub fn plan_document(
     let beyond_the_paper = found && !theorem.is_some_and(|t| t.holds);
     let margin = match margin {
         Some(m) if found => {
+            deadline.check().map_err(|_| stop(Stage::Margin))?;
             let mut m = m.clone();
             m.max_tilt = options.max_tilt;
             m.units = units.to_string();
-            Some(match plan_margin(land, &result.steps, &m) {
+            Some(match plan_margin_until(land, &result.steps, &m, deadline) {
                 Ok(v) => serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
+                Err(MarginError::DeadlinePassed) => return Err(stop(Stage::MonteCarlo)),
                 Err(e) => serde_json::json!({ "status": "error", "reason": e.to_string() }),
             })
         }
         _ => None,
     };
-    Ok(PlanDocument {
+    Ok(Ok(PlanDocument {
         result,
         ratio_to_paper,
         beyond_the_paper,
         margin,
-    })
+    }))
 }
 
 /// Probability mass not given to any face, per estimator.
@@ -427,6 +465,23 @@ impl Mechanics {
 
 /// Analyses a loaded part.
 pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
+    match analyze_until(part, options, &Deadline::none()) {
+        Ok(a) => a,
+        Err(_) => unreachable!("no deadline, no interruption"),
+    }
+}
+
+/// [`analyze_with`] within `deadline`: the deadline is checked after every stage, inside the plan
+/// search (as its time budget) and before every Monte Carlo draw ([`crate::deadline`]); once it
+/// has passed the analysis stops and says in which [`Stage`]. Without a deadline, or when it is
+/// not reached, the result is that of [`analyze_with`].
+pub fn analyze_until(
+    part: &Part,
+    options: &AnalyzeOptions,
+    deadline: &Deadline,
+) -> Result<Analysis, Interrupted> {
+    let at = |stage| deadline.check().map_err(|_| Interrupted { stage });
+    at(Stage::Load)?;
     let land = part.landscape();
     let m = &part.mass;
     let mut warnings = part.mesh.warnings.clone();
@@ -438,6 +493,7 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
             warnings.push(format!("{name} probabilities not computed: {e}"));
         }
     }
+    at(Stage::Poses)?;
     let prob =
         |r: &Result<PoseProbabilities, _>, f: FaceId| r.as_ref().ok().map(|p| p.per_face[f.0]);
     let mut stable_poses: Vec<PoseInfo> = land
@@ -517,6 +573,7 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
             "gauss_map": one(Estimator::GaussMap),
         })
     });
+    at(Stage::Mechanics)?;
     let probabilities = ProbabilitySummary {
         solid_angle_undecided: solid.as_ref().ok().map(|p| p.undecided),
         gauss_map_undecided: gauss.as_ref().ok().map(|p| p.undecided),
@@ -525,7 +582,9 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
     };
     let (lemma, theorem) = match Mechanics::new(&land) {
         Ok(m) => {
+            at(Stage::Lemma)?;
             let t = m.theorem(&land, options.max_tilt);
+            at(Stage::Theorem)?;
             (Some(m.lemma), Some(t))
         }
         Err(e) => {
@@ -538,13 +597,14 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
         max_tilt: options.max_tilt,
         ..options.plan
     };
-    let plan = match plan_document(
+    let plan = match plan_document_until(
         &land,
         &plan_options,
         options.margin.as_ref(),
         theorem.as_ref(),
         units,
-    ) {
+        deadline,
+    )? {
         Ok(p) => Some(p),
         Err(e) => {
             warnings.push(format!("shortest plan not computed: {e}"));
@@ -574,7 +634,8 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
                 .collect(),
         })
         .collect();
-    Analysis {
+    at(Stage::Tipping)?;
+    Ok(Analysis {
         schema_version: SCHEMA_VERSION,
         part: PartInfo {
             path: part.mesh.path.display().to_string(),
@@ -608,5 +669,5 @@ pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
         theorem,
         plan,
         warnings,
-    }
+    })
 }

@@ -429,7 +429,7 @@ fn a_part_over_its_time_limit_is_a_timeout_row() {
 /// The default analyzer, except that parts named `slow*` sleep and `boom*` panic.
 fn sabotaged() -> Analyzer {
     let inner = default_analyzer();
-    Arc::new(move |path, options| {
+    Arc::new(move |path, options, deadline| {
         let name = path.file_name().unwrap().to_str().unwrap();
         if name.starts_with("slow") {
             std::thread::sleep(Duration::from_secs(60));
@@ -437,7 +437,7 @@ fn sabotaged() -> Analyzer {
         if name.starts_with("boom") {
             panic!("injected failure in {name}");
         }
-        inner(path, options)
+        inner(path, options, deadline)
     })
 }
 
@@ -559,4 +559,30 @@ fn run_level_failures_are_errors_not_rows() {
         let r = Command::new(BIN).args(&args).output().unwrap();
         assert_eq!(r.status.code(), Some(2), "{bad:?}");
     }
+}
+
+#[test]
+fn a_part_stops_at_its_deadline_and_its_row_names_the_stage() {
+    // The paper's hexahedron: its plan search runs out of the default 10 s budget, so a 1 s limit
+    // stops it inside the plan stage, well before the watchdog's grace runs out.
+    let part = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/paper/hexahedron.obj");
+    let options = BatchOptions::new()
+        .jobs(NonZeroUsize::new(1).unwrap())
+        .timeout_per_part(Duration::from_secs(1));
+    let mut rows: Vec<Row> = Vec::new();
+    run_batch(&[part], &options, &mut rows).unwrap();
+    assert_eq!(rows.len(), 1);
+    let row = &rows[0];
+    assert_eq!(row.status, Status::Timeout);
+    let e = row.error.as_ref().unwrap();
+    assert_eq!(e.kind, "timeout");
+    assert_eq!(
+        e.stage,
+        Some(sensorless::deadline::Stage::Plan),
+        "{}",
+        e.message
+    );
+    assert!(e.message.contains("stage plan"), "{}", e.message);
+    // A stage is named only when the part stopped by itself: the watchdog's rows have none.
+    assert!(row.seconds >= 1.0 && row.seconds < 30.0, "{}", row.seconds);
 }

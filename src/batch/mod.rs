@@ -33,13 +33,32 @@
 //!
 //! # Time limits
 //!
-//! The analysis has no cancellation points yet, so a time limit is enforced from outside: the part
-//! runs on its own thread and the pool worker waits for it with a timeout. On a timeout the row is
-//! written at once and the thread is **abandoned**: it keeps running detached until its analysis
-//! ends (its result is then dropped), so for a while more than `jobs` threads may be busy. Without a
-//! time limit parts run directly on the pool's threads. The limit covers everything the part's
-//! thread does, the panic hook included: with `RUST_BACKTRACE=1` a panicking part spends time
-//! printing its backtrace, and a limit shorter than that turns its `panic` row into `timeout`.
+//! [`BatchOptions::timeout_per_part`] is a **cooperative deadline** ([`crate::deadline`]): the
+//! analyzer receives it, and the default analyzer ([`crate::analysis::analyze_until`]) checks it
+//! after every stage, gives the plan search at most the time left as its budget and looks at it
+//! before every Monte Carlo draw. A part that reaches it stops computing and becomes a `timeout`
+//! row whose `error.stage` names the stage that was running (`"stage": "plan"`, …), so a timed-out
+//! part frees its core at once. A part that does not stop by itself — a stage without checkpoints
+//! (reading, hulling, stable poses) on a huge mesh, or an analyzer that ignores the deadline — is
+//! caught by a watchdog: the part runs on its own thread, the pool worker waits for it until the
+//! limit plus [`DEADLINE_GRACE`], then writes a `timeout` row without a stage and **abandons** the
+//! thread, which keeps running detached until its analysis ends (its result is then dropped), so
+//! for a while more than `jobs` threads may be busy. An analysis that finishes after the limit
+//! but within the grace without meeting a checkpoint past it is an `ok` row. Without a time limit
+//! parts run directly on the pool's threads. The limit covers everything the part's thread does,
+//! the panic hook included: with `RUST_BACKTRACE=1` a panicking part spends time printing its
+//! backtrace, and a limit shorter than that turns its `panic` row into `timeout`.
+//!
+//! # Analysis options
+//!
+//! Every part is analysed with [`BatchOptions::analyze`], by default
+//! [`AnalyzeOptions::default`] — the options of `sensorless analyze`, so a row's `analysis` is the
+//! part's `analyze --json` document: plan search budget 100 000 beliefs and 10 s
+//! ([`crate::plan::PlanOptions`]), margins with [`crate::analysis::ANALYZE_MONTE_CARLO_DRAWS`]
+//! Monte Carlo draws. The plan search dominates a library run (a part whose search exhausts its
+//! budget costs the whole 10 s); `--plan-budget-seconds` / `--plan-budget-beliefs` set a smaller
+//! budget explicitly, which turns some `found` plans into `budget_exhausted` (never into
+//! `not_orientable`: an exhausted budget is never a proof).
 //!
 //! # File formats
 //!
@@ -79,30 +98,49 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use thiserror::Error;
 
-use crate::analysis::analyze_file;
-use crate::part::PartOptions;
+use crate::analysis::{analyze_until, AnalyzeOptions};
+use crate::deadline::Deadline;
+use crate::part::{Part, PartOptions};
 
 pub use csv::{CsvWriter, CSV_COLUMNS};
 pub use discover::{discover, is_mesh_path, MESH_EXTENSIONS};
 pub use merge::MergedRows;
 pub use row::{fields, read_rows, JsonlWriter, OpenMode, Row, RowError, RowSink, RowsRead, Status};
+pub use runner::DEADLINE_GRACE;
 pub use summary::{BatchSummary, Count, PlanCounts, Quantiles, StatusCounts, Timing, Verdicts};
 
-/// A function that analyses one part into its JSON document. [`default_analyzer`] is
-/// [`analyze_file`]; tests and other tools pass their own (e.g. to inject a panic).
-pub type Analyzer =
-    Arc<dyn Fn(&Path, &PartOptions) -> Result<serde_json::Value, RowError> + Send + Sync>;
+/// A function that analyses one part into its JSON document within a deadline. An analyzer that
+/// stops at the deadline returns a [`RowError`] of kind `timeout` (with its `stage`), which
+/// becomes a `timeout` row. [`default_analyzer`] is `sensorless analyze`; tests and other tools
+/// pass their own (e.g. to inject a panic).
+pub type Analyzer = Arc<
+    dyn Fn(&Path, &PartOptions, &Deadline) -> Result<serde_json::Value, RowError> + Send + Sync,
+>;
 
-/// The analyzer of `sensorless analyze`: [`analyze_file`], serialised to JSON.
+/// The analyzer of `sensorless analyze`: [`analyzer`] with [`AnalyzeOptions::default`].
 pub fn default_analyzer() -> Analyzer {
-    Arc::new(|path, options| {
-        let analysis = analyze_file(path, options).map_err(|e| RowError {
-            kind: e.kind().to_string(),
-            message: e.to_string(),
+    analyzer(AnalyzeOptions::default())
+}
+
+/// [`Part::load`] and [`analyze_until`] with `options`, serialised to JSON.
+pub fn analyzer(options: AnalyzeOptions) -> Analyzer {
+    Arc::new(move |path, part_options, deadline| {
+        let part =
+            Part::load(path, part_options).map_err(|e| RowError::new(e.kind(), e.to_string()))?;
+        let analysis = analyze_until(&part, &options, deadline).map_err(|i| RowError {
+            kind: "timeout".to_string(),
+            stage: Some(i.stage),
+            message: format!(
+                "{}: analysis stopped at its time limit during stage {}",
+                path.display(),
+                i.stage
+            ),
         })?;
-        serde_json::to_value(&analysis).map_err(|e| RowError {
-            kind: "serialize".to_string(),
-            message: format!("{}: analysis could not be serialised: {e}", path.display()),
+        serde_json::to_value(&analysis).map_err(|e| {
+            RowError::new(
+                "serialize",
+                format!("{}: analysis could not be serialised: {e}", path.display()),
+            )
         })
     })
 }
@@ -260,9 +298,12 @@ pub struct BatchOptions {
     pub jobs: Option<NonZeroUsize>,
     /// Keep only one shard of the sorted parts (default `None`: all parts).
     pub shard: Option<Shard>,
-    /// Wall-clock limit per part (default `None`: no limit). See the module doc on abandoned
-    /// threads.
+    /// Wall-clock limit per part (default `None`: no limit): a cooperative deadline, see the
+    /// module doc.
     pub timeout_per_part: Option<Duration>,
+    /// How every part is analysed (default: [`AnalyzeOptions::default`], as `sensorless
+    /// analyze`; see the module doc).
+    pub analyze: AnalyzeOptions,
     /// Draw a progress bar on stderr (default `false`; the CLI turns it on when stderr is a
     /// terminal).
     pub progress: bool,
@@ -296,6 +337,11 @@ impl BatchOptions {
         self.timeout_per_part = Some(limit);
         self
     }
+    /// Sets the analysis options.
+    pub fn analyze(mut self, options: AnalyzeOptions) -> Self {
+        self.analyze = options;
+        self
+    }
     /// Turns the progress bar on or off.
     pub fn progress(mut self, on: bool) -> Self {
         self.progress = on;
@@ -314,6 +360,10 @@ impl BatchOptions {
                 "the time limit per part must be positive".to_string(),
             ));
         }
+        self.analyze
+            .plan
+            .validate()
+            .map_err(|e| BatchError::Options(e.to_string()))?;
         self.part.tolerances.validate().map_err(BatchError::Options)
     }
 
@@ -325,8 +375,8 @@ impl BatchOptions {
     }
 }
 
-/// Runs a batch with [`default_analyzer`]: discovers the parts under `inputs`, analyses those not
-/// already done and writes their rows to `sink` in input order.
+/// Runs a batch with [`analyzer`] of [`BatchOptions::analyze`]: discovers the parts under
+/// `inputs`, analyses those not already done and writes their rows to `sink` in input order.
 ///
 /// Arguments: folders (searched recursively) or files (taken as given); options; the sink.
 /// Returns the summary of every row (already done and new), or the first run-level failure —
@@ -365,7 +415,7 @@ pub fn run_batch(
     options: &BatchOptions,
     sink: &mut dyn RowSink,
 ) -> Result<BatchSummary, BatchError> {
-    run_batch_with(inputs, options, sink, default_analyzer())
+    run_batch_with(inputs, options, sink, analyzer(options.analyze.clone()))
 }
 
 /// [`run_batch`] with another analyzer.

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::BatchError;
+use crate::deadline::Stage;
 
 /// JSON pointers into the analysis document of the fields a batch reports. A field missing from a
 /// row's analysis (or `null`) is absent, so the batch keeps working as the document grows.
@@ -68,8 +69,23 @@ pub struct RowError {
     /// Stable snake_case kind: a [`crate::part::PartError::kind`], or `timeout`, `panic`,
     /// `not_a_regular_file`.
     pub kind: String,
+    /// For a `timeout` stopped at a checkpoint: the analysis stage that was running (absent
+    /// otherwise, and for a part abandoned in a stage without checkpoints).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stage: Option<Stage>,
     /// Human-readable message naming the file.
     pub message: String,
+}
+
+impl RowError {
+    /// An error of `kind` with `message`, no stage.
+    pub fn new(kind: impl Into<String>, message: impl Into<String>) -> Self {
+        RowError {
+            kind: kind.into(),
+            stage: None,
+            message: message.into(),
+        }
+    }
 }
 
 /// The result of one part: one line of the JSONL results.

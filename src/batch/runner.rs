@@ -13,6 +13,7 @@ use serde_json::Value;
 
 use super::row::{path_key, Row, RowError, Status};
 use super::{Analyzer, BatchError};
+use crate::deadline::Deadline;
 use crate::part::PartOptions;
 
 /// Stack of the threads that analyse parts. A stack overflow aborts the whole process (it cannot
@@ -25,20 +26,35 @@ const PART_STACK_BYTES: usize = 64 << 20;
 /// instead of the whole rest of the library.
 const REORDER_WINDOW_PER_WORKER: usize = 32;
 
+/// How long past its limit the watchdog waits for a part to stop at a checkpoint before it
+/// abandons the part's thread (see the module doc of [`crate::batch`]). The longest stretches
+/// between checkpoints (one Monte Carlo draw, the plan search's own clock checks) are far shorter
+/// on the parts measured; reading and hulling a huge mesh is not, and is what this catches.
+pub const DEADLINE_GRACE: Duration = Duration::from_secs(1);
+
 /// What one part's analysis came to, before timing is attached.
 enum Outcome {
     Ok(Value),
     Error(RowError),
-    Timeout(Duration),
+    /// Stopped at a checkpoint: the analyzer's `timeout` error, with its stage.
+    Stopped(RowError),
+    /// Abandoned by the watchdog after the limit and the grace.
+    Abandoned(Duration),
     Panic(String),
 }
 
 /// Runs the analyzer, turning a panic into [`Outcome::Panic`].
-fn guarded(analyzer: &Analyzer, path: &Path, options: &PartOptions) -> Outcome {
+fn guarded(
+    analyzer: &Analyzer,
+    path: &Path,
+    options: &PartOptions,
+    deadline: &Deadline,
+) -> Outcome {
     // The analyzer holds no state across calls that a panic could leave half-updated, so
     // asserting unwind safety is sound.
-    match catch_unwind(AssertUnwindSafe(|| analyzer(path, options))) {
+    match catch_unwind(AssertUnwindSafe(|| analyzer(path, options, deadline))) {
         Ok(Ok(v)) => Outcome::Ok(v),
+        Ok(Err(e)) if e.kind == "timeout" => Outcome::Stopped(e),
         Ok(Err(e)) => Outcome::Error(e),
         Err(payload) => Outcome::Panic(panic_message(payload.as_ref())),
     }
@@ -59,9 +75,11 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// error names them.
 fn special_file(path: &Path) -> Option<RowError> {
     let ft = std::fs::metadata(path).ok()?.file_type();
-    (!ft.is_file() && !ft.is_dir()).then(|| RowError {
-        kind: "not_a_regular_file".to_string(),
-        message: format!("{}: not a regular file", path.display()),
+    (!ft.is_file() && !ft.is_dir()).then(|| {
+        RowError::new(
+            "not_a_regular_file",
+            format!("{}: not a regular file", path.display()),
+        )
     })
 }
 
@@ -77,7 +95,7 @@ pub(super) fn run_part(
         Outcome::Error(e)
     } else {
         match timeout {
-            None => guarded(analyzer, path, options),
+            None => guarded(analyzer, path, options, &Deadline::none()),
             Some(limit) => with_time_limit(path, options, analyzer, limit),
         }
     };
@@ -86,24 +104,27 @@ pub(super) fn run_part(
     let (status, analysis, error) = match outcome {
         Outcome::Ok(v) => (Status::Ok, Some(v), None),
         Outcome::Error(e) => (Status::Error, None, Some(e)),
-        Outcome::Timeout(limit) => (
+        Outcome::Stopped(e) => (Status::Timeout, None, Some(e)),
+        Outcome::Abandoned(limit) => (
             Status::Timeout,
             None,
-            Some(RowError {
-                kind: "timeout".to_string(),
-                message: format!(
-                    "{path}: analysis did not finish within {} s; its thread was abandoned",
-                    limit.as_secs_f64()
+            Some(RowError::new(
+                "timeout",
+                format!(
+                    "{path}: analysis did not stop within its {} s limit and {} s grace; its \
+                     thread was abandoned",
+                    limit.as_secs_f64(),
+                    DEADLINE_GRACE.as_secs_f64()
                 ),
-            }),
+            )),
         ),
         Outcome::Panic(message) => (
             Status::Panic,
             None,
-            Some(RowError {
-                kind: "panic".to_string(),
-                message: format!("{path}: analysis panicked: {message}"),
-            }),
+            Some(RowError::new(
+                "panic",
+                format!("{path}: analysis panicked: {message}"),
+            )),
         ),
     };
     Row {
@@ -115,15 +136,17 @@ pub(super) fn run_part(
     }
 }
 
-/// Runs the part on its own thread and waits at most `limit`. On a timeout the thread is left
-/// running detached (the analysis cannot be cancelled); its late result goes into a channel
-/// nobody reads and is dropped.
+/// Runs the part on its own thread with a deadline `limit` from now, and waits for it at most
+/// `limit` + [`DEADLINE_GRACE`]. A part that stops at a checkpoint returns its `timeout` error;
+/// one that does not is left running detached (it cannot be cancelled from outside); its late
+/// result goes into a channel nobody reads and is dropped.
 fn with_time_limit(
     path: &Path,
     options: &PartOptions,
     analyzer: &Analyzer,
     limit: Duration,
 ) -> Outcome {
+    let deadline = Deadline::after(limit);
     let (tx, rx) = mpsc::sync_channel(1);
     let (analyzer, owned_path, options) = (analyzer.clone(), path.to_path_buf(), options.clone());
     let spawned = thread::Builder::new()
@@ -131,20 +154,20 @@ fn with_time_limit(
         .stack_size(PART_STACK_BYTES)
         .spawn(move || {
             // The receiver is gone after a timeout: the result is no longer wanted.
-            let _ = tx.send(guarded(&analyzer, &owned_path, &options));
+            let _ = tx.send(guarded(&analyzer, &owned_path, &options, &deadline));
         });
     if let Err(e) = spawned {
-        return Outcome::Error(RowError {
-            kind: "thread_spawn".to_string(),
-            message: format!(
+        return Outcome::Error(RowError::new(
+            "thread_spawn",
+            format!(
                 "{}: cannot start a thread for the part: {e}",
                 path.display()
             ),
-        });
+        ));
     }
-    match rx.recv_timeout(limit) {
+    match rx.recv_timeout(limit.saturating_add(DEADLINE_GRACE)) {
         Ok(outcome) => outcome,
-        Err(mpsc::RecvTimeoutError::Timeout) => Outcome::Timeout(limit),
+        Err(mpsc::RecvTimeoutError::Timeout) => Outcome::Abandoned(limit),
         // `guarded` catches panics, so the sender is dropped without sending only if the thread
         // died some other way.
         Err(mpsc::RecvTimeoutError::Disconnected) => {
@@ -270,7 +293,7 @@ mod tests {
         let first_done = Arc::new(AtomicBool::new(false));
         let furthest_started = Arc::new(AtomicUsize::new(0));
         let (done, furthest) = (first_done.clone(), furthest_started.clone());
-        let analyzer: Analyzer = Arc::new(move |path, _| {
+        let analyzer: Analyzer = Arc::new(move |path, _, _| {
             let i = index(path);
             if i == 0 {
                 std::thread::sleep(Duration::from_millis(300));
@@ -296,7 +319,7 @@ mod tests {
 
     #[test]
     fn a_failing_sink_stops_the_run() {
-        let analyzer: Analyzer = Arc::new(|path, _| Ok(Value::from(index(path))));
+        let analyzer: Analyzer = Arc::new(|path, _, _| Ok(Value::from(index(path))));
         let parts = parts(1000);
         let mut emitted = 0;
         let e = run_in_order(&parts, &PartOptions::default(), &analyzer, 2, None, |_| {

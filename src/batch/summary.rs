@@ -460,10 +460,7 @@ mod tests {
                 status: Status::Error,
                 seconds: 2.0,
                 analysis: None,
-                error: Some(RowError {
-                    kind: "truncated".to_string(),
-                    message: "c: truncated".to_string(),
-                }),
+                error: Some(RowError::new("truncated", "c: truncated")),
             },
         ];
         let s = BatchSummary::of_rows(&rows);

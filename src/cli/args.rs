@@ -8,6 +8,7 @@ use anyhow::{bail, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use nalgebra::Point3;
 
+use sensorless::analysis::AnalyzeOptions;
 use sensorless::batch::{BatchOptions, Shard};
 use sensorless::mesh::{Units, UnitsChoice};
 use sensorless::part::PartOptions;
@@ -131,9 +132,16 @@ pub struct BatchArgs {
     /// Replace an existing output (by default a non-empty output is refused).
     #[arg(long)]
     pub overwrite: bool,
-    /// Wall-clock limit per part, seconds; an overrun is a `timeout` row.
+    /// Wall-clock limit per part, seconds: the part stops at its next checkpoint and is a
+    /// `timeout` row naming the stage it was in.
     #[arg(long, value_name = "S")]
     pub timeout_per_part: Option<f64>,
+    /// Plan search budget per part, seconds (default 10, as `analyze`).
+    #[arg(long, value_name = "S")]
+    pub plan_budget_seconds: Option<f64>,
+    /// Plan search budget per part, beliefs expanded (default 100 000, as `analyze`).
+    #[arg(long, value_name = "N")]
+    pub plan_budget_beliefs: Option<usize>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -182,7 +190,17 @@ impl BatchArgs {
             }
             options = options.timeout_per_part(limit);
         }
-        Ok(options)
+        let mut analyze = AnalyzeOptions::default();
+        if let Some(s) = self.plan_budget_seconds {
+            analyze.plan.budget_seconds = s;
+        }
+        if let Some(n) = self.plan_budget_beliefs {
+            analyze.plan.budget_beliefs = n;
+        }
+        if let Err(e) = analyze.plan.validate() {
+            bail!("--plan-budget-seconds/--plan-budget-beliefs: {e}");
+        }
+        Ok(options.analyze(analyze))
     }
 }
 
