@@ -1,21 +1,29 @@
 #!/usr/bin/env bash
-# Throughput of `sensorless batch` on the project's meshes: the release binary over `datasets/` and
-# `../shared/datasets/real` (when present), with --jobs 1 and --jobs 2, RUNS runs each (default 5).
-# Reports the median wall time, parts per second and the 2-vs-1 scaling ratio.
+# Throughput of `sensorless batch`: parts per second at 1 and 2 worker threads and the scaling
+# ratio, for each input set separately (by default `datasets/` and `../shared/datasets/real`, when
+# present), as the median of RUNS runs (default 3) with fixed, printed options.
 #
 # Usage: benches/throughput.sh [RUNS]
 #        SENSORLESS_BIN=path/to/sensorless benches/throughput.sh   # time that binary, no build
-#        BATCH_ARGS="--timeout-per-part 10" benches/throughput.sh  # extra arguments for every run
-#        INPUTS="datasets" benches/throughput.sh                    # other folders
+#        BATCH_ARGS="--plan-budget-seconds 1" benches/throughput.sh # other analysis options
+#        INPUTS="datasets" benches/throughput.sh                    # other input sets (one each)
+#        JOBS="1 2" benches/throughput.sh                           # thread counts
+#
+# The options are fixed: BATCH_ARGS defaults to the analyze defaults written out
+# (`--plan-budget-seconds 10 --plan-budget-beliefs 100000`), so a change of default does not
+# silently change what is measured. The plan search's budget is wall time: a part whose search
+# exhausts it costs the whole budget at any thread count, and a loaded machine expands fewer
+# beliefs in it (more budget_exhausted rows). Each run's outcome counts are printed so that runs
+# with different outcomes are seen.
 #
 # Wall time is measured around the whole process (start-up, discovery, analysis, writing rows), as
 # a user sees it. hyperfine is not assumed; the runs are repeated here and the median taken, which
-# is robust to one slow run. The page cache is warmed by one untimed run first, so every timed run
-# reads the meshes from memory.
+# is robust to one slow run. The meshes are read once beforehand so that every run reads them from
+# the page cache.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-runs="${1:-5}"
+runs="${1:-3}"
 if [ -n "${INPUTS:-}" ]; then
   read -r -a inputs <<<"$INPUTS"
 else
@@ -24,37 +32,58 @@ else
     inputs+=(../shared/datasets/real)
   fi
 fi
-read -r -a extra <<<"${BATCH_ARGS:-}"
+read -r -a extra <<<"${BATCH_ARGS:---plan-budget-seconds 10 --plan-budget-beliefs 100000}"
+read -r -a jobs_list <<<"${JOBS:-1 2}"
 
 bin="${SENSORLESS_BIN:-}"
 if [ -z "$bin" ]; then
   cargo build --release --quiet
-  bin=target/release/sensorless
+  bin="${CARGO_TARGET_DIR:-target}/release/sensorless"
 fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
 now() { date +%s.%N; }
+median() {
+  sort -g | awk '{v[NR] = $1} END {if (NR % 2) print v[(NR + 1) / 2]; else printf "%.4f\n", (v[NR / 2] + v[NR / 2 + 1]) / 2}'
+}
+# "ok N timeout N …" and the plan outcomes from a summary printed with --json.
+outcomes() {
+  python3 -c '
+import json, sys
+s = json.load(sys.stdin)
+c = lambda d, k: d.get(k, {}).get("count", "?")
+st, pl = s["status"], s["plan"]
+print(s["parts"], "|", " ".join(f"{k} {c(st, k)}" for k in ("ok", "error", "timeout", "panic")),
+      "| plan:", " ".join(f"{k} {c(pl, k)}" for k in ("orientable", "up_to_symmetry", "not_orientable", "budget_exhausted")))
+' 2>/dev/null || echo "? | (summary not parsed)"
+}
 
-# Untimed warm-up; also gives the number of parts.
-parts="$("$bin" batch "${inputs[@]}" "${extra[@]}" -o "$work/warm.jsonl" --jobs 2 --json \
-  | sed -n 's/^  "parts": \([0-9]*\),$/\1/p')"
-echo "inputs: ${inputs[*]}  parts: $parts  runs per setting: $runs  cores: $(nproc)" \
-  "load: $(cut -d' ' -f1-3 /proc/loadavg)  extra: ${extra[*]:-none}"
-
-declare -A median
-for jobs in 1 2; do
-  times=()
-  for ((r = 1; r <= runs; r++)); do
-    start="$(now)"
-    "$bin" batch "${inputs[@]}" "${extra[@]}" -o "$work/out.jsonl" --overwrite --jobs "$jobs" \
-      >/dev/null
-    end="$(now)"
-    times+=("$(echo "$start $end" | awk '{printf "%.4f", $2 - $1}')")
+echo "binary: $bin  cores: $(nproc)  runs per setting: $runs  options: ${extra[*]}"
+for input in "${inputs[@]}"; do
+  find "$input" -type f -exec cat {} + >/dev/null
+  declare -A med=()
+  parts="?"
+  for jobs in "${jobs_list[@]}"; do
+    times=()
+    for ((r = 1; r <= runs; r++)); do
+      load="$(cut -d' ' -f1 /proc/loadavg)"
+      start="$(now)"
+      "$bin" batch "$input" "${extra[@]}" -o "$work/out.jsonl" --overwrite --jobs "$jobs" --json \
+        >"$work/summary.json"
+      end="$(now)"
+      t="$(echo "$start $end" | awk '{printf "%.3f", $2 - $1}')"
+      times+=("$t")
+      summary="$(outcomes <"$work/summary.json")"
+      parts="${summary%% *}"
+      echo "  $input jobs $jobs run $r: $t s (load before ${load}) parts ${summary}"
+    done
+    med[$jobs]="$(printf '%s\n' "${times[@]}" | median)"
+    echo "$input: jobs $jobs median ${med[$jobs]} s over ${times[*]};" \
+      "$(echo "$parts ${med[$jobs]}" | awk '{printf "%.2f", $1 / $2}') parts/s"
   done
-  median[$jobs]="$(printf '%s\n' "${times[@]}" | sort -g \
-    | awk '{v[NR] = $1} END {if (NR % 2) print v[(NR + 1) / 2]; else printf "%.4f\n", (v[NR / 2] + v[NR / 2 + 1]) / 2}')"
-  echo "jobs $jobs: runs ${times[*]} s; median ${median[$jobs]} s;" \
-    "$(echo "$parts ${median[$jobs]}" | awk '{printf "%.1f", $1 / $2}') parts/s"
+  if [ -n "${med[1]:-}" ] && [ -n "${med[2]:-}" ]; then
+    echo "$input: scaling jobs 2 vs 1: $(echo "${med[1]} ${med[2]}" | awk '{printf "%.2f", $1 / $2}')x"
+  fi
+  unset med
 done
-echo "scaling jobs 2 vs 1: $(echo "${median[1]} ${median[2]}" | awk '{printf "%.2f", $1 / $2}')x"
