@@ -7,7 +7,8 @@
 //! Usage: `cargo run --release --example stage_times -- DIR...`. Monte Carlo draws run on rayon's
 //! global pool (`RAYON_NUM_THREADS`, default 1 here so that the stages are timed on one core).
 //!
-//! With `--dump SECONDS` it instead prints each part's whole `analyze` document (one JSON line,
+//! `--budget SECONDS` sets the plan search's time budget (default 10 s, as `analyze`), to compare
+//! the other stages of two builds quickly. With `--dump SECONDS` it instead prints each part's whole `analyze` document (one JSON line,
 //! plan search budget SECONDS), to compare the results of two builds.
 
 use std::path::PathBuf;
@@ -48,6 +49,15 @@ fn main() {
         args.drain(i..i + 2);
         s
     });
+    let budget = args.iter().position(|a| a == "--budget").map(|i| {
+        let s: f64 = args[i + 1].parse().expect("--budget SECONDS");
+        args.drain(i..i + 2);
+        s
+    });
+    let plan_options = PlanOptions {
+        budget_seconds: budget.unwrap_or(PlanOptions::default().budget_seconds),
+        ..PlanOptions::default()
+    };
     let dirs: Vec<PathBuf> = args.iter().map(PathBuf::from).collect();
     let parts = discover(&dirs).expect("inputs readable");
     if let Some(seconds) = dump {
@@ -96,7 +106,7 @@ fn main() {
             .as_ref()
             .map(|m| m.theorem(&land, PlanOptions::default().max_tilt));
         lap(&mut t, 5);
-        let plan = shortest_plan(&land, &PlanOptions::default()).ok();
+        let plan = shortest_plan(&land, &plan_options).ok();
         lap(&mut t, 6);
         let status = plan.as_ref().map(|p| p.status);
         if let Some(p) = plan.as_ref().filter(|p| p.status == PlanStatus::Found) {
