@@ -47,7 +47,8 @@ use thiserror::Error;
 
 use crate::analysis::Mechanics;
 use crate::batch::{run_batch_with, Analyzer, BatchError, BatchOptions, Quantiles, Row, RowError};
-use crate::margin::{plan_margin, MarginOptions};
+use crate::deadline::{Deadline, Expired};
+use crate::margin::{plan_margin_until, MarginOptions};
 use crate::part::Part;
 use crate::plan::{shortest_plan, ActionSet, DeviceLimits, Goal, PlanOptions, PlanStatus};
 
@@ -328,30 +329,53 @@ pub struct Cell {
 
 /// The analyzer of a sweep: every design on one part, as a JSON array of [`Cell`]s.
 fn sweep_analyzer(designs: Arc<Vec<Design>>, options: SweepOptions) -> Analyzer {
-    Arc::new(move |path, part_options| {
-        let part = Part::load(path, part_options).map_err(|e| RowError {
-            kind: e.kind().to_string(),
-            message: e.to_string(),
+    Arc::new(move |path, part_options, deadline| {
+        let part =
+            Part::load(path, part_options).map_err(|e| RowError::new(e.kind(), e.to_string()))?;
+        let cells = evaluate_until(&part, &designs, &options, deadline).map_err(|Expired| {
+            RowError::new(
+                "timeout",
+                format!(
+                    "{}: sweep stopped at its time limit per part",
+                    path.display()
+                ),
+            )
         })?;
-        let cells = evaluate(&part, &designs, &options);
-        serde_json::to_value(&cells).map_err(|e| RowError {
-            kind: "serialize".to_string(),
-            message: format!(
-                "{}: sweep cells could not be serialised: {e}",
-                path.display()
-            ),
+        serde_json::to_value(&cells).map_err(|e| {
+            RowError::new(
+                "serialize",
+                format!(
+                    "{}: sweep cells could not be serialised: {e}",
+                    path.display()
+                ),
+            )
         })
     })
 }
 
 /// Every design on one loaded part (the paper's Theorem once per distinct tilt limit).
 pub fn evaluate(part: &Part, designs: &[Design], options: &SweepOptions) -> Vec<Cell> {
+    match evaluate_until(part, designs, options, &Deadline::none()) {
+        Ok(cells) => cells,
+        Err(Expired) => unreachable!("no deadline"),
+    }
+}
+
+/// [`evaluate`] that stops once `deadline` passes: it is looked at before every design, caps
+/// every plan search's wall-time budget and bounds the margins' Monte Carlo check.
+pub fn evaluate_until(
+    part: &Part,
+    designs: &[Design],
+    options: &SweepOptions,
+    deadline: &Deadline,
+) -> Result<Vec<Cell>, Expired> {
     let land = part.landscape();
     let mechanics = Mechanics::new(&land);
     let mut theorem_fraction: BTreeMap<u64, Result<f64, String>> = BTreeMap::new();
     designs
         .iter()
         .map(|d| {
+            deadline.check()?;
             let fraction = theorem_fraction
                 .entry(d.max_tilt.to_bits())
                 .or_insert_with(|| match &mechanics {
@@ -377,7 +401,11 @@ pub fn evaluate(part: &Part, designs: &[Design], options: &SweepOptions) -> Vec<
                 alpha_t_fraction: fraction.as_ref().ok().copied(),
                 error: fraction.err(),
             };
-            let plan_options = d.plan_options(&options.plan);
+            let mut plan_options = d.plan_options(&options.plan);
+            plan_options.budget_seconds = deadline.cap_seconds(plan_options.budget_seconds);
+            if plan_options.budget_seconds <= 0.0 {
+                return Err(Expired);
+            }
             match shortest_plan(&land, &plan_options) {
                 Ok(r) => {
                     cell.status = Some(r.status);
@@ -386,7 +414,7 @@ pub fn evaluate(part: &Part, designs: &[Design], options: &SweepOptions) -> Vec<
                     cell.verified = r.verified;
                     if let (PlanStatus::Found, Some(m)) = (r.status, &options.margin) {
                         let m = m.clone().max_tilt(d.max_tilt);
-                        if let Ok(margin) = plan_margin(&land, &r.steps, &m) {
+                        if let Ok(margin) = plan_margin_until(&land, &r.steps, &m, deadline) {
                             cell.angle_margin_deg = margin.margin.angle_deg;
                             cell.com_margin_rel = margin.margin.com.map(|c| c / land.hull.diagonal);
                         }
@@ -394,7 +422,7 @@ pub fn evaluate(part: &Part, designs: &[Design], options: &SweepOptions) -> Vec<
                 }
                 Err(e) => cell.error = Some(format!("planner: {e}")),
             }
-            cell
+            Ok(cell)
         })
         .collect()
 }
@@ -500,10 +528,10 @@ fn part_row(r: Row) -> PartRow {
     let cells = match r.analysis.map(serde_json::from_value::<Vec<Cell>>) {
         Some(Ok(c)) => c,
         Some(Err(e)) => {
-            error.get_or_insert(RowError {
-                kind: "serialize".into(),
-                message: format!("{}: sweep cells unreadable: {e}", r.path),
-            });
+            error.get_or_insert(RowError::new(
+                "serialize",
+                format!("{}: sweep cells unreadable: {e}", r.path),
+            ));
             Vec::new()
         }
         None => Vec::new(),

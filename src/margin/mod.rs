@@ -78,6 +78,7 @@ pub use linearise::Linear;
 pub use lp::{BallForm, MarginStatus, RobustRow, SolverOptions, Weights};
 pub use monte_carlo::MonteCarlo;
 
+use crate::deadline::Deadline;
 use crate::hull::{FaceId, Polyhedron};
 use crate::plan::{
     symmetry_group, Action, PlanModel, PlanOptions, StateId, StateKind, Step, StepKind, Symmetry,
@@ -873,6 +874,18 @@ pub fn plan_margin(
     steps: &[Step],
     options: &MarginOptions,
 ) -> Result<Margin, MarginError> {
+    plan_margin_until(land, steps, options, &Deadline::none())
+}
+
+/// [`plan_margin`] that gives up once `deadline` passes: the Monte Carlo check looks at it before
+/// every draw and, once it has passed, stops with [`MarginError::DeadlinePassed`] (never with
+/// rates from fewer draws than asked for).
+pub fn plan_margin_until(
+    land: &Landscape,
+    steps: &[Step],
+    options: &MarginOptions,
+    deadline: &Deadline,
+) -> Result<Margin, MarginError> {
     let (mut m, tr, fixed_scale) = margins(land, steps, options)?;
     if m.reason.is_some() {
         return Ok(m);
@@ -908,7 +921,9 @@ pub fn plan_margin(
                 com: t * w.com,
                 vertex: t * w.vertex,
             };
-            m.monte_carlo = Some(monte_carlo::check(land, steps, goal, &group, &eps, options));
+            let mc = monte_carlo::check(land, steps, goal, &group, &eps, options, deadline)
+                .map_err(|_| MarginError::DeadlinePassed)?;
+            m.monte_carlo = Some(mc);
         }
     }
     Ok(m)
