@@ -17,7 +17,8 @@
 //!    table is when the part rests on the face;
 //! 4. the boundary loop is walked counter-clockwise seen from outside, and boundary vertices that are
 //!    collinear with their neighbours (within [`Tolerances::collinear_distance`]) and border the same
-//!    neighbouring face on both sides are dropped.
+//!    neighbouring face on both sides are dropped — from both faces at once, and never from a
+//!    triangle, so neighbouring loops keep sharing every edge.
 //!
 //! Each [`Face`] knows the face across each of its edges, so the polyhedron is a complete
 //! face-adjacency structure. A flat or degenerate point set is a [`HullError`], never a silent
@@ -462,12 +463,6 @@ fn merge_faces(
                 ),
             });
         }
-        drop_collinear(
-            &mut loop_v,
-            &mut loop_r,
-            verts,
-            tol.collinear_distance * diagonal,
-        );
         // The table is the hull's supporting plane in direction −normal: offset by the highest
         // vertex of the face, so that no hull vertex lies above any face plane.
         let support = members
@@ -476,6 +471,11 @@ fn merge_faces(
             .map(|v| normal.dot(&verts[v].coords))
             .fold(normal.dot(&centroid), f64::max);
         faces.push((normal, support, loop_v, loop_r, asum));
+    }
+    {
+        let mut loops: Vec<(&mut Vec<usize>, &mut Vec<usize>)> =
+            faces.iter_mut().map(|f| (&mut f.2, &mut f.3)).collect();
+        drop_collinear(&mut loops, verts, tol.collinear_distance * diagonal);
     }
 
     // Keep only vertices that some face uses; renumber them in first-use order.
@@ -536,35 +536,55 @@ fn check_locally_convex(
     Ok(())
 }
 
-/// Drops loop vertices lying on the segment between their neighbours when both incident boundary
-/// edges border the same face (a vertex where three faces meet is a real corner and stays).
+/// Drops boundary vertices lying on the segment between their neighbours when both incident
+/// boundary edges border the same face G (a vertex where three faces meet is a real corner and
+/// stays).
+///
+/// Such a vertex lies on exactly two faces, F and G, and is dropped from **both loops at once**, so
+/// the faces keep sharing their boundary edge for edge: deciding per face would let F and G drop
+/// different vertices of a slightly curved chain (each test runs against the loop's current
+/// neighbours), or let F drop a vertex that G, a triangle, must keep, and the loops would no longer
+/// close into a surface (untwinned edges, Euler characteristic ≠ 2, face solid angles that miss a
+/// sliver of the sphere). A vertex is kept when either face is a triangle.
+///
+/// `loops[f]` is face f's (vertex loop, neighbour-region loop); loop entry k borders the region
+/// across edge k → k + 1.
 fn drop_collinear(
-    loop_v: &mut Vec<usize>,
-    loop_r: &mut Vec<usize>,
+    loops: &mut [(&mut Vec<usize>, &mut Vec<usize>)],
     verts: &[Point3<f64>],
     limit: f64,
 ) {
-    let mut changed = true;
-    while changed && loop_v.len() > 3 {
-        changed = false;
-        let m = loop_v.len();
-        for k in 0..m {
-            let prev = (k + m - 1) % m;
-            let (a, b, c) = (
-                verts[loop_v[prev]],
-                verts[loop_v[k]],
-                verts[loop_v[(k + 1) % m]],
-            );
-            let ac = c - a;
-            let len = ac.norm();
-            if len == 0.0 {
-                continue;
-            }
-            let off = (b - a).cross(&ac).norm() / len;
-            if off <= limit && loop_r[prev] == loop_r[k] {
-                // Edge prev→k and k→k+1 merge into prev→k+1, bordering the same face.
-                loop_v.remove(k);
-                loop_r.remove(k);
+    for f in 0..loops.len() {
+        let mut changed = true;
+        while changed && loops[f].0.len() > 3 {
+            changed = false;
+            let m = loops[f].0.len();
+            for k in 0..m {
+                let prev = (k + m - 1) % m;
+                let g = loops[f].1[k];
+                if loops[f].1[prev] != g || g == f || loops[g].0.len() <= 3 {
+                    continue;
+                }
+                let (lv, _) = &loops[f];
+                let (a, b, c) = (verts[lv[prev]], verts[lv[k]], verts[lv[(k + 1) % m]]);
+                let ac = c - a;
+                let len = ac.norm();
+                if len == 0.0 || (b - a).cross(&ac).norm() / len > limit {
+                    continue;
+                }
+                let Some(j) = loops[g].0.iter().position(|&v| v == lv[k]) else {
+                    continue;
+                };
+                let mg = loops[g].0.len();
+                if loops[g].1[j] != f || loops[g].1[(j + mg - 1) % mg] != f {
+                    continue;
+                }
+                // Edge prev→k and k→k+1 merge into prev→k+1, bordering the same face; in G the
+                // twin edges (k+1→k, k→prev) merge the same way.
+                loops[f].0.remove(k);
+                loops[f].1.remove(k);
+                loops[g].0.remove(j);
+                loops[g].1.remove(j);
                 changed = true;
                 break;
             }
@@ -692,6 +712,52 @@ mod tests {
             .expect("slanted face with normal ∝ (2, 0, 3)");
         // (30, ·, 20) lies on the slanted edge between the ends: collinear, dropped.
         assert_eq!(slant.vertices.len(), 4);
+    }
+
+    #[test]
+    fn faces_sharing_a_slightly_curved_chain_keep_sharing_its_edges() {
+        // A unit cube whose bottom front edge (y = z = 0) bulges outwards along the parabola
+        // s(x) = κ·x(1 − x) in the direction (0, −1, −1)/√2, sampled at x = k/5. Each chain vertex
+        // lies κ/25 ≈ 0.5 × collinear_distance × diagonal off the chord of its two neighbours, but
+        // 2κ/25 off the chord once a neighbour is gone: dropping greedily per face from opposite
+        // ends (the bottom and the front face walk the chain in opposite directions) kept x = 2/5,
+        // 4/5 in one face and x = 1/5, 3/5 in the other, so the loops stopped sharing edges.
+        let tol = Tolerances::default();
+        let diagonal = 3f64.sqrt();
+        let kappa = 25.0 * 0.5 * tol.collinear_distance * diagonal;
+        let mut p = box_points(1.0, 1.0, 1.0);
+        for k in 1..5 {
+            let x = k as f64 / 5.0;
+            let s = kappa * x * (1.0 - x) / 2f64.sqrt();
+            p.push(Point3::new(x, -s, -s));
+        }
+        let h = convex_hull(&p, &tol).unwrap();
+        check_topology(&h);
+    }
+
+    #[test]
+    fn a_vertex_a_triangle_needs_is_kept_by_its_neighbour_too() {
+        // Face 0 is the square 0 1 2 3 with vertex 4 on its edge 3 → 0, both halves bordering
+        // face 1, the degenerate triangle 0 4 3 (a sliver that stayed a face of its own). The
+        // triangle cannot lose vertex 4, so the square must keep it as well.
+        let verts = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(1.0, 1.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(0.0, 0.5, 0.0),
+        ];
+        let (mut sq_v, mut sq_r) = (vec![0, 1, 2, 3, 4], vec![2, 2, 2, 1, 1]);
+        let (mut tri_v, mut tri_r) = (vec![0, 4, 3], vec![0, 0, 2]);
+        let (mut other_v, mut other_r) = (vec![1, 0, 3, 2], vec![0, 1, 0, 1]);
+        let mut loops = vec![
+            (&mut sq_v, &mut sq_r),
+            (&mut tri_v, &mut tri_r),
+            (&mut other_v, &mut other_r),
+        ];
+        drop_collinear(&mut loops, &verts, 1e-9);
+        assert_eq!(sq_v, vec![0, 1, 2, 3, 4]);
+        assert_eq!(tri_v, vec![0, 4, 3]);
     }
 
     #[test]

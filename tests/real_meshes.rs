@@ -1,9 +1,10 @@
 //! Every mesh of `../shared/datasets/real` (393 real parts made outside this project, listed in its
-//! MANIFEST.csv) goes through loading, the hull, stable poses, both probability estimators and the push and
-//! squeeze functions of its stable faces without a panic or an error, and its results obey
-//! the invariants that hold for any part: a stable face exists, the hull holds every vertex, and
-//! both pose estimators' probabilities sum to 1. (Plans and margins of the whole library are the
-//! batch benchmark's job, `benches/throughput.sh`, not a test's.) Skipped, with a notice, where the folder is absent.
+//! MANIFEST.csv) goes through loading, the hull, stable poses, both probability estimators and the
+//! push and squeeze functions of its stable faces without a panic or an error, and its results obey
+//! the invariants that hold for any part: a stable face exists, the hull holds every vertex and its
+//! faces close into a surface, and both pose estimators' probabilities sum to 1. (Plans and margins
+//! of the whole library are the batch benchmark's job, `benches/throughput.sh`, not a test's.)
+//! Skipped, with a notice, where the folder is absent.
 
 use std::path::{Path, PathBuf};
 
@@ -63,6 +64,33 @@ fn every_real_mesh_is_analysed() {
             .all(|v| part.hull.contains(v, slack))
         {
             failures.push(format!("{}: hull misses a mesh vertex", p.display()));
+        }
+        // The faces close into a surface: every loop edge is its neighbour's loop edge reversed,
+        // and V − E + F = 2.
+        let mut edges = std::collections::HashMap::new();
+        for f in &part.hull.faces {
+            let m = f.vertices.len();
+            for k in 0..m {
+                edges.insert((f.vertices[k], f.vertices[(k + 1) % m]), f.neighbours[k]);
+            }
+        }
+        let untwinned = part
+            .hull
+            .faces
+            .iter()
+            .flat_map(|f| {
+                let m = f.vertices.len();
+                (0..m).map(move |k| (f.id, f.vertices[k], f.vertices[(k + 1) % m]))
+            })
+            .filter(|&(id, a, b)| edges.get(&(b, a)) != Some(&id))
+            .count();
+        let euler = part.hull.vertices.len() as i64 - (edges.len() / 2) as i64
+            + part.hull.faces.len() as i64;
+        if untwinned > 0 || euler != 2 {
+            failures.push(format!(
+                "{}: hull faces do not close ({untwinned} untwinned edges, V − E + F = {euler})",
+                p.display()
+            ));
         }
         for f in land
             .faces
