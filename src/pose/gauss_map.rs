@@ -44,7 +44,7 @@
 //! growing linearly along a chain of crossings); the only approximation is that a piece narrower
 //! than the tracer's tie bands (`Tolerances::angle`, `Tolerances::marginal`) takes the label the
 //! tracer gives its midpoint. The pieces of all regions tile the sphere, so their areas sum to 4π up
-//! to rounding; a larger defect (more than `Tolerances::angle`, relative) is returned as
+//! to rounding; a larger defect (more than `Tolerances::coverage`) is returned as
 //! [`ProbabilityError::Uncovered`], never normalised away. The vertex regions are built from the
 //! merged face normals, so they tile the sphere exactly even when merged faces are slightly warped.
 //!

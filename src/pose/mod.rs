@@ -72,12 +72,16 @@ pub enum ProbabilityError {
         /// The marginal band, `Tolerances::marginal × diagonal`.
         band: f64,
     },
-    /// The estimator's pieces do not cover the sphere of directions: an inconsistent hull (its
-    /// vertex regions do not tile the Gauss sphere). Rebuild the hull with tighter merging tolerances.
-    #[error("estimator covers {covered:.12} of the sphere of directions, not 1")]
+    /// The estimator's pieces do not cover the sphere of directions to within
+    /// [`Tolerances::coverage`]: an inconsistent hull (its faces do not close into a surface, so
+    /// neither its face solid angles nor its vertex regions tile the sphere) or a defect of the
+    /// estimator. Rebuild the hull with tighter merging tolerances, and report the part.
+    #[error("estimator covers {covered:.12} of the sphere of directions, not 1 (allowed: ±{allowed:.1e})")]
     Uncovered {
         /// Fraction of 4π covered.
         covered: f64,
+        /// The bound it missed, [`Tolerances::coverage`].
+        allowed: f64,
     },
     /// `sigma` is negative or not finite, or no samples were asked for.
     #[error("perturbation needs sigma >= 0 and finite and samples >= 1, got sigma {sigma}, samples {samples}")]
@@ -163,14 +167,17 @@ fn com_strictly_inside(land: &Landscape) -> Result<(), ProbabilityError> {
     Ok(())
 }
 
-/// Fails when the shares do not add up to the whole sphere: a defect larger than an angle tie
-/// ([`Tolerances::angle`]) cannot be rounding, and is reported rather than normalised away.
+/// Fails when the shares do not add up to the whole sphere: a defect larger than
+/// [`Tolerances::coverage`] cannot be rounding, and is reported rather than normalised away.
 fn check_covered(p: &PoseProbabilities, tol: &Tolerances) -> Result<(), ProbabilityError> {
     let covered = p.total();
-    if (covered - 1.0).abs() <= tol.angle {
+    if (covered - 1.0).abs() <= tol.coverage {
         Ok(())
     } else {
-        Err(ProbabilityError::Uncovered { covered })
+        Err(ProbabilityError::Uncovered {
+            covered,
+            allowed: tol.coverage,
+        })
     }
 }
 
