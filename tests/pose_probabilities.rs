@@ -192,6 +192,181 @@ fn cube_gives_a_sixth_and_regular_tetrahedron_a_quarter() {
     }
 }
 
+/// A polyhedron given by its vertices and its face loops (counter-clockwise seen from outside),
+/// built without the hull's merging: what merging can leave behind within its tolerances (coplanar
+/// faces split apart, a face warped a hair past its neighbour) without relying on parry to
+/// triangulate a particular way. Normals by Newell's formula; the face plane through the face's
+/// highest vertex, as the hull does.
+fn polyhedron(vertices: &[(f64, f64, f64)], loops: &[&[usize]]) -> Polyhedron {
+    use sensorless::hull::Face;
+    let vertices: Vec<Point3<f64>> = vertices
+        .iter()
+        .map(|&(x, y, z)| Point3::new(x, y, z))
+        .collect();
+    let mut owner = std::collections::HashMap::new();
+    for (f, l) in loops.iter().enumerate() {
+        for k in 0..l.len() {
+            owner.insert((l[k], l[(k + 1) % l.len()]), f);
+        }
+    }
+    let mut volume = 0.0;
+    let faces = loops
+        .iter()
+        .enumerate()
+        .map(|(f, l)| {
+            let m = l.len();
+            let newell: Vector3<f64> = (0..m)
+                .map(|k| {
+                    vertices[l[k]]
+                        .coords
+                        .cross(&vertices[l[(k + 1) % m]].coords)
+                })
+                .sum();
+            volume += (1..m - 1)
+                .map(|k| {
+                    let (a, b, c) = (vertices[l[0]], vertices[l[k]], vertices[l[k + 1]]);
+                    a.coords.dot(&b.coords.cross(&c.coords)) / 6.0
+                })
+                .sum::<f64>();
+            let normal = newell.normalize();
+            Face {
+                id: FaceId(f),
+                normal,
+                offset: l
+                    .iter()
+                    .map(|&v| normal.dot(&vertices[v].coords))
+                    .fold(f64::NEG_INFINITY, f64::max),
+                neighbours: (0..m)
+                    .map(|k| FaceId(owner[&(l[(k + 1) % m], l[k])]))
+                    .collect(),
+                vertices: l.to_vec(),
+                area: newell.norm() / 2.0,
+            }
+        })
+        .collect();
+    let (mut lo, mut hi) = (vertices[0].coords, vertices[0].coords);
+    for v in &vertices {
+        lo = lo.inf(&v.coords);
+        hi = hi.sup(&v.coords);
+    }
+    Polyhedron {
+        vertices,
+        faces,
+        diagonal: (hi - lo).norm(),
+        n_triangles: loops.iter().map(|l| l.len() - 2).sum(),
+        volume,
+    }
+}
+
+/// Corners of [0, 1]³ numbered by their coordinate bits: vertex i is (i & 1, i >> 1 & 1, i >> 2).
+const UNIT_CUBE: [(f64, f64, f64); 8] = [
+    (0.0, 0.0, 0.0),
+    (1.0, 0.0, 0.0),
+    (0.0, 1.0, 0.0),
+    (1.0, 1.0, 0.0),
+    (0.0, 0.0, 1.0),
+    (1.0, 0.0, 1.0),
+    (0.0, 1.0, 1.0),
+    (1.0, 1.0, 1.0),
+];
+
+#[test]
+fn coplanar_neighbour_faces_leave_no_gap_in_the_gauss_map() {
+    // The unit cube with its bottom split into two coplanar faces along the segment from corner 0
+    // to vertex 8 = (1, 1/2, 0): the triangle 0 8 1 and the quadrilateral 0 2 3 8, both with normal
+    // −z (what face merging leaves when slivers keep two parts of one plane apart, as on the real
+    // hanoi disk and tray meshes). At corner 0 — an equilibrium, the centre of mass straight above
+    // it — two corners of the Gauss region coincide; the arc between them has no great circle and
+    // was taken for an entry edge, so the region was not seen as an equilibrium and one of its
+    // arcs, running across the ±π cut of the frame, was dropped: 1/24 of the sphere uncovered.
+    // Physically this is the cube: 1/6 per side (the quadrilateral holds the foot of the centre
+    // of mass; the triangle rolls onto it), for both estimators.
+    let mut v = UNIT_CUBE.to_vec();
+    v.push((1.0, 0.5, 0.0));
+    let h = polyhedron(
+        &v,
+        &[
+            &[0, 8, 1],
+            &[0, 2, 3, 8],
+            &[4, 5, 7, 6],
+            &[0, 1, 5, 4],
+            &[2, 6, 7, 3],
+            &[0, 4, 6, 2],
+            &[1, 8, 3, 7, 5],
+        ],
+    );
+    let land = Landscape::new(&h, Point3::new(0.5, 0.5, 0.5), &Tolerances::default());
+    assert_eq!(land.faces[0].stability, Stability::Unstable);
+    for e in ESTIMATORS {
+        let p = e
+            .evaluate(&land)
+            .unwrap_or_else(|err| panic!("{e:?}: {err}"));
+        assert!((p.total() - 1.0).abs() < 1e-12, "{e:?}: {}", p.total());
+        assert_eq!(p.per_face[0], 0.0);
+        for f in 1..7 {
+            assert!((p.per_face[f] - 1.0 / 6.0).abs() < 1e-12, "{e:?}: {p:?}");
+        }
+    }
+}
+
+#[test]
+fn a_vertex_made_reflex_within_tolerance_counts_its_gauss_region_negatively() {
+    // The unit cube with its +x side folded inwards along the vertical line y = 2/5 by a = 1e-6
+    // (6e-7 of the diagonal, inside the merging tolerance): faces S1 = 1 8 9 5 and S2 = 8 3 7 9
+    // meet at a reflex edge 8–9, like a warped merged face next to a small one (the real xarm7
+    // link1 mesh). At vertices 8 and 9 the ring of face normals turns clockwise: the Gauss images
+    // of the neighbouring corners overlap there, and the region of 8 (9) is that overlap with the
+    // opposite orientation. Turned counter-clockwise and counted positively it covered 1 + 1.3e-6
+    // of the sphere; counted negatively (the signed regions of any closed face structure add up
+    // to 4π) the sum is 1. The solid-angle estimator sees the cube to within a: 1/6 per side (S2
+    // holds the foot of the centre of mass; S1 rolls onto it across the fold). The Gauss map must
+    // measure the basins of the tracer, checked against a quadrature of it: the tracer pivots on
+    // the fold vertices although they lie a inside the cube, so its basins are not the cube's.
+    let a = 1e-6;
+    let mut v = UNIT_CUBE.to_vec();
+    v.extend([(1.0 - a, 0.4, 0.0), (1.0 - a, 0.4, 1.0)]);
+    let h = polyhedron(
+        &v,
+        &[
+            &[1, 8, 9, 5],
+            &[8, 3, 7, 9],
+            &[0, 2, 3, 8, 1],
+            &[4, 5, 9, 7, 6],
+            &[0, 1, 5, 4],
+            &[2, 6, 7, 3],
+            &[0, 4, 6, 2],
+        ],
+    );
+    let com = solid_centroid(&h);
+    let land = Landscape::new(&h, com, &Tolerances::default());
+    let rings = h.vertex_faces();
+    let turn = |r: &[FaceId]| {
+        let n: Vec<Vector3<f64>> = r.iter().map(|&f| h.face(f).normal).collect();
+        n[0].cross(&n[1]).dot(&n[2])
+    };
+    assert!(turn(&rings[8]) < 0.0 && turn(&rings[9]) < 0.0);
+    for e in ESTIMATORS {
+        let p = e
+            .evaluate(&land)
+            .unwrap_or_else(|err| panic!("{e:?}: {err}"));
+        assert!((p.total() - 1.0).abs() < 1e-12, "{e:?}: {}", p.total());
+        assert_eq!(p.per_face[0], 0.0);
+    }
+    let s = solid_angle_probabilities(&land).unwrap();
+    for f in 1..7 {
+        assert!((s.per_face[f] - 1.0 / 6.0).abs() < 1e-5, "{s:?}");
+    }
+    let g = gauss_map_probabilities(&land).unwrap();
+    let (q, und) = quadrature(&land, 200_000);
+    assert!((g.undecided - und).abs() < 1e-3);
+    for f in 0..7 {
+        assert!(
+            (g.per_face[f] - q[f]).abs() < 1e-3,
+            "face {f}: {g:?} vs {q:?}"
+        );
+    }
+}
+
 /// The obtuse prism of the rolling tests: cross-section (0,0), (4,0), (5,1) in (x, z), y ∈ [0, 1],
 /// centroid (3, 1/2, 1/3).
 fn obtuse_prism() -> (Polyhedron, Point3<f64>) {

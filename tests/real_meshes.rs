@@ -116,43 +116,10 @@ fn every_real_mesh_is_analysed() {
             }
         }
     }
-    // Open defects of the pose estimators on these parts (see the issue notes): the exact
-    // Gauss-map partition leaves up to 1e-3 of the sphere uncovered (reported as an error, never
-    // normalised away), and one solid-angle total is 4e-9 off. They are listed so that any *other*
-    // failure, or a new kind of failure on these parts, fails this test.
-    const KNOWN: [(&str, &str); 6] = [
-        (
-            "differential__diff_rightshaft.stl",
-            "solid angle probabilities sum to",
-        ),
-        ("hanoi__disk2.obj", "Gauss map: estimator covers"),
-        (
-            "inspire_hands__rh_Link16.stl",
-            "Gauss map: estimator covers",
-        ),
-        (
-            "inspire_hands__rh_Link20.stl",
-            "Gauss map: estimator covers",
-        ),
-        ("xarm7_gripper__link1.stl", "Gauss map: estimator covers"),
-        ("1002_tray_bottom.stl", "Gauss map: estimator covers"),
-    ];
-    let unexpected: Vec<&String> = failures
-        .iter()
-        .filter(|f| {
-            !KNOWN
-                .iter()
-                .any(|(file, what)| f.contains(file) && f.contains(what))
-        })
-        .collect();
     assert!(
-        unexpected.is_empty(),
-        "{} unexpected failures:\n{}",
-        unexpected.len(),
-        unexpected
-            .iter()
-            .map(|s| s.as_str())
-            .collect::<Vec<_>>()
-            .join("\n")
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
     );
 }

@@ -39,14 +39,28 @@
 //! region), each a spherical triangle (û, p, q) whose solid angle is Van Oosterom and Strackee's
 //! formula ([`triangle_solid_angle`]) — the spherical excess of Girard's theorem.
 //!
+//! # Merged faces
+//! Hull faces are planar only up to the merging tolerances, and the regions inherit that:
+//! * two neighbouring faces can share one normal (a plane that slivers kept in two parts): a corner
+//!   repeats and the arc between the copies has no length. Whether û lies in R_v is decided by the
+//!   winding number of the corners around û, to which such an arc (or one through û) adds nothing
+//!   however it rounds;
+//! * a warped face can make a vertex reflex by a hair, so that its ring of normals turns clockwise.
+//!   The Gauss images of the vertices around it then overlap, and R_v, traversed the other way, is
+//!   that overlap: its pieces count **negatively**. Signed, the regions of any closed surface of
+//!   faces add up to 4π (for planar faces the signed area of R_v is the angle defect of v, and this
+//!   is Descartes' theorem), so the sphere is still covered exactly once;
+//! * a vertex on only two faces (inside their common edge, within the collinearity tolerance) has a
+//!   region of no area, a lune, which descents cross: it is processed like any other, so that its
+//!   changes of destination reach the regions upstream.
+//!
 //! # Precision and assumptions
 //! Basin boundaries are exact up to floating-point rounding (about 1e-15 rad per intersection,
 //! growing linearly along a chain of crossings); the only approximation is that a piece narrower
 //! than the tracer's tie bands (`Tolerances::angle`, `Tolerances::marginal`) takes the label the
-//! tracer gives its midpoint. The pieces of all regions tile the sphere, so their areas sum to 4π up
-//! to rounding; a larger defect (more than `Tolerances::coverage`) is returned as
-//! [`ProbabilityError::Uncovered`], never normalised away. The vertex regions are built from the
-//! merged face normals, so they tile the sphere exactly even when merged faces are slightly warped.
+//! tracer gives its midpoint. The signed pieces of all regions tile the sphere, so their areas sum to
+//! 4π up to rounding; a larger defect (more than [`Tolerances::coverage`]) is returned as
+//! [`ProbabilityError::Uncovered`], never normalised away.
 //!
 //! # Complexity
 //! O(V log V) to order the vertices plus, per region, one trace per piece: O((E + B)·T) in all, with
@@ -59,6 +73,8 @@ use super::rolling::{Descent, Landscape, Rest, Start};
 use super::solid_angle::triangle_solid_angle;
 use super::{check_covered, com_strictly_inside, PoseProbabilities, ProbabilityError};
 use crate::hull::FaceId;
+#[cfg(doc)]
+use crate::tolerance::Tolerances;
 
 /// Where one piece of directions goes: the first face normal its descent reaches (if any) and where
 /// it finally rests.
@@ -127,21 +143,33 @@ struct Region {
     corners: Vec<Vector3<f64>>,
     /// The faces at the corners.
     ring: Vec<FaceId>,
-    /// Corner angles about û; `angles[m]` closes the loop. Unwrapped (increasing over 2π) when
+    /// Corner angles about û; `angles[m]` closes the loop. Unwrapped (over one turn) when
     /// û ∈ R_v, else in (−π, π) without wrap-around (the region lies within a half-turn about û).
     angles: Vec<f64>,
-    /// Edge k is an exit edge (angle increases along it), else an entry edge or degenerate.
+    /// Edge k is an exit edge (angle increases along it), else an entry edge, or of no angular
+    /// extent (radial, or between two faces with the same normal).
     exit: Vec<bool>,
-    /// û lies inside the region: the vertex is an equilibrium and every edge is an exit.
+    /// û lies inside the region: the vertex is an equilibrium; the corners wind once around û.
     equilibrium: bool,
+    /// +1, or −1 when the ring of face normals turns clockwise (a vertex the merged faces make
+    /// reflex, see the module doc): the region's pieces count with this sign.
+    sign: f64,
     /// Angles where the final rest changes along the exit chain (filled when processed).
     breaks: Vec<f64>,
 }
 
+/// `x` reduced to [−π, π].
+fn wrap_pi(x: f64) -> f64 {
+    x - std::f64::consts::TAU * (x / std::f64::consts::TAU).round()
+}
+
 impl Region {
+    /// The region of the vertex at û = `u` with the faces `ring` around it. A ring of two faces (a
+    /// vertex inside an edge, a lune of no area) is kept: descents cross it, and the changes of
+    /// destination along it are needed upstream.
     fn new(u: Vector3<f64>, ring: &[FaceId], land: &Landscape) -> Option<Self> {
         let m = ring.len();
-        if m < 3 {
+        if m < 2 {
             return None;
         }
         let mut ring = ring.to_vec();
@@ -152,30 +180,40 @@ impl Region {
         let signed: f64 = (0..m)
             .map(|k| triangle_solid_angle(&u, &corners[k], &corners[(k + 1) % m]))
             .sum();
-        if signed < 0.0 {
+        let sign = if signed < 0.0 {
             ring.reverse();
             corners = normals(&ring);
-        }
-        let exit: Vec<bool> = (0..m)
-            .map(|k| u.dot(&corners[k].cross(&corners[(k + 1) % m])) > 0.0)
-            .collect();
-        let equilibrium = exit.iter().all(|&e| e);
-        let centroid: Vector3<f64> = corners.iter().sum();
-        let frame = if equilibrium {
-            Frame::new(u, any_perpendicular(&u))
+            -1.0
         } else {
-            Frame::new(u, centroid)
+            1.0
         };
-        let mut angles: Vec<f64> = corners.iter().map(|c| frame.angle(c)).collect();
-        if equilibrium {
+        // û is inside iff the corners wind once around it. An arc of no length (two faces with the
+        // same normal) or one through û adds nothing to the winding whatever its rounding, where
+        // requiring every arc to be an exit misjudged such a region and dropped an arc.
+        let around = Frame::new(u, any_perpendicular(&u));
+        let raw: Vec<f64> = corners.iter().map(|c| around.angle(c)).collect();
+        let winding: f64 = (0..m).map(|k| wrap_pi(raw[(k + 1) % m] - raw[k])).sum();
+        let equilibrium = winding > std::f64::consts::PI;
+        let (frame, mut angles) = if equilibrium {
+            let mut angles = raw.clone();
             for k in 1..m {
-                angles[k] =
-                    angles[k - 1] + (angles[k] - angles[k - 1]).rem_euclid(std::f64::consts::TAU);
+                angles[k] = angles[k - 1] + wrap_pi(raw[k] - raw[k - 1]);
             }
-            angles.push(angles[0] + std::f64::consts::TAU);
+            (around, angles)
         } else {
-            angles.push(angles[0]);
-        }
+            let centroid: Vector3<f64> = corners.iter().sum();
+            let frame = Frame::new(u, centroid);
+            let angles = corners.iter().map(|c| frame.angle(c)).collect();
+            (frame, angles)
+        };
+        let close = angles[0]
+            + if equilibrium {
+                std::f64::consts::TAU
+            } else {
+                0.0
+            };
+        angles.push(close);
+        let exit = (0..m).map(|k| angles[k + 1] > angles[k]).collect();
         Some(Region {
             frame,
             corners,
@@ -183,6 +221,7 @@ impl Region {
             angles,
             exit,
             equilibrium,
+            sign,
             breaks: Vec::new(),
         })
     }
@@ -345,7 +384,7 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
                 let (a, b) = (pair[0], pair[1]);
                 let q = region.interior_point(k, 0.5 * (a + b));
                 let label = Label::of(&land.descend(Start::Direction(q)));
-                let area = region.sector_area(k, a, b) / four_pi;
+                let area = region.sign * region.sector_area(k, a, b) / four_pi;
                 match label.arrival {
                     Some(f) => arrivals[f.0] += area,
                     None => match stalled.iter_mut().find(|s| s.0 == label.rest) {
