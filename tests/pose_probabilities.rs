@@ -367,6 +367,119 @@ fn a_vertex_made_reflex_within_tolerance_counts_its_gauss_region_negatively() {
     }
 }
 
+/// Down directions on a Fibonacci lattice of `n` points.
+fn lattice(n: usize) -> impl Iterator<Item = Vector3<f64>> {
+    let golden = PI * (3.0 - 5f64.sqrt());
+    (0..n).map(move |i| {
+        let z = 1.0 - (2 * i + 1) as f64 / n as f64;
+        let r = (1.0 - z * z).sqrt();
+        let phi = golden * i as f64;
+        Vector3::new(r * phi.cos(), r * phi.sin(), z)
+    })
+}
+
+#[test]
+fn a_vertex_inside_an_edge_changes_no_outcome() {
+    // The unit cube with vertex 8 = (1/2, 0, 0) kept inside its edge from 0 to 1, on the bottom
+    // and the front face only (its Gauss region has no area). The centre of mass (0.6, 0.5, 0.5)
+    // projects onto that edge's line beyond 8 seen from 0, so descents pivoting on 0 cross into 8
+    // and must leave it at once, rolling about (8, 1). They left it half a turn later instead
+    // (the leaving time 0 was taken for a full turn), rising to the far side of the sphere. Every
+    // direction must rest where it rests on the plain cube, and the Gauss map must not change.
+    let mut v = UNIT_CUBE.to_vec();
+    v.push((0.5, 0.0, 0.0));
+    let split = polyhedron(
+        &v,
+        &[
+            &[0, 2, 3, 1, 8],
+            &[4, 5, 7, 6],
+            &[0, 8, 1, 5, 4],
+            &[2, 6, 7, 3],
+            &[0, 4, 6, 2],
+            &[1, 3, 7, 5],
+        ],
+    );
+    let plain = hull_of(&UNIT_CUBE.map(|(x, y, z)| Point3::new(x, y, z)));
+    let com = Point3::new(0.6, 0.5, 0.5);
+    let tol = Tolerances::default();
+    let (ls, lp) = (
+        Landscape::new(&split, com, &tol),
+        Landscape::new(&plain, com, &tol),
+    );
+    let same_face = |f: FaceId| face_with_normal(&plain, split.face(f).normal);
+    for d in lattice(4000) {
+        let trace = ls.descend(Start::Direction(d));
+        let h: Vec<f64> = trace.waypoints.iter().map(|w| ls.height(&w.down)).collect();
+        assert!(
+            h.windows(2).all(|w| w[1] <= w[0] + 1e-12),
+            "{d:?} rises: {h:?}"
+        );
+        match (trace.rest, lp.descend(Start::Direction(d)).rest) {
+            (Rest::Face { face }, Rest::Face { face: p }) => {
+                assert_eq!(same_face(face), p, "{d:?}")
+            }
+            other => panic!("{d:?}: {other:?}"),
+        }
+    }
+    let (gs, gp) = (
+        gauss_map_probabilities(&ls).unwrap(),
+        gauss_map_probabilities(&lp).unwrap(),
+    );
+    for f in &split.faces {
+        assert!((gs.per_face[f.id.0] - gp.per_face[same_face(f.id).0]).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn descents_converging_on_a_warped_face_arrive_on_it() {
+    // A 96-gon prism (radius 1, height 0.3) whose top polygon is warped by 1e-9 (within the
+    // merging tolerance: one face, with the mean normal), centre of mass off the axis by 0.07.
+    // Pivoting on top-rim vertices, descents walk along the rim towards the top's normal, ever
+    // closer to it; the tracer took the arcs of the rim edges for the planes ⊥ (v − w), which miss
+    // that normal by the warp, and near it a leg left the vertex's region unseen and swung a
+    // quarter turn away (the centre of mass rising) to balance on a side edge — 44% of the sphere
+    // on the real tiago base ring. Arcs through the merged normals meet at the face's normal, and
+    // a leg ending within an angle tie of it arrives on the face.
+    let n = 96;
+    let mut v = Vec::new();
+    for k in 0..n {
+        let t = std::f64::consts::TAU * k as f64 / n as f64;
+        v.push((t.cos(), t.sin(), 0.0));
+        v.push((t.cos(), t.sin(), 0.3 + 1e-9 * (3.0 * t).sin()));
+    }
+    let bottom: Vec<usize> = (0..n).rev().map(|k| 2 * k).collect();
+    let top: Vec<usize> = (0..n).map(|k| 2 * k + 1).collect();
+    let sides: Vec<[usize; 4]> = (0..n)
+        .map(|k| {
+            let j = (k + 1) % n;
+            [2 * k, 2 * j, 2 * j + 1, 2 * k + 1]
+        })
+        .collect();
+    let mut loops: Vec<&[usize]> = vec![&bottom, &top];
+    loops.extend(sides.iter().map(|s| &s[..]));
+    let h = polyhedron(&v, &loops);
+    let land = Landscape::new(&h, Point3::new(0.07, 0.0, 0.15), &Tolerances::default());
+    for d in lattice(20_000) {
+        let trace = land.descend(Start::Direction(d));
+        let heights: Vec<f64> = trace
+            .waypoints
+            .iter()
+            .map(|w| land.height(&w.down))
+            .collect();
+        assert!(
+            heights.windows(2).all(|w| w[1] <= w[0] + 1e-12),
+            "{d:?} rises: {heights:?}"
+        );
+        assert!(
+            matches!(trace.rest, Rest::Face { .. }),
+            "{d:?}: {:?}",
+            trace.rest
+        );
+    }
+    let g = gauss_map_probabilities(&land).unwrap();
+    assert!(g.undecided < 1e-12, "{}", g.undecided);
+}
+
 /// The obtuse prism of the rolling tests: cross-section (0,0), (4,0), (5,1) in (x, z), y ∈ [0, 1],
 /// centroid (3, 1/2, 1/3).
 fn obtuse_prism() -> (Polyhedron, Point3<f64>) {

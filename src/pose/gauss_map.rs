@@ -32,8 +32,8 @@
 //! A crossing from v to w requires |w − c| < |v − c|, so processing vertices by increasing distance
 //! from c has every D_w ready when a crossing into R_w needs it. All candidate angles are closed-form
 //! great-circle intersections (no bisection); between two consecutive candidates the destination is
-//! **decided by the tracer itself** — `descend(Start::Direction(q))` from a point q in the middle of
-//! the piece, strictly inside R_v — and equal neighbouring pieces merge. The area of the piece of
+//! **decided by the tracer itself** — `descend(Start::Vertex { vertex: v, down: q })` from a point
+//! q in the middle of the piece, strictly inside R_v — and equal neighbouring pieces merge. The area of the piece of
 //! R_v between rays θ₀ and θ₁ is exact: the sector of the fan from û over the exit sub-arc minus
 //! that over the entry sub-arc (empty when û ∈ R_v, a vertex equilibrium whose fan covers the whole
 //! region), each a spherical triangle (û, p, q) whose solid angle is Van Oosterom and Strackee's
@@ -64,8 +64,9 @@
 //!
 //! # Complexity
 //! O(V log V) to order the vertices plus, per region, one trace per piece: O((E + B)·T) in all, with
-//! E hull edges, B basin-boundary crossings of region boundaries and T the cost of one trace
-//! (O(V) for its support-vertex search plus its length).
+//! E hull edges, B basin-boundary crossings of region boundaries and T the cost of one trace (its
+//! length times the degree of the vertices it pivots on: the trace starts at the region's vertex,
+//! with no search for the lowest one).
 
 use nalgebra::Vector3;
 
@@ -141,8 +142,9 @@ struct Region {
     frame: Frame,
     /// Face normals at the corners; edge k joins corners k and k + 1 (cyclically).
     corners: Vec<Vector3<f64>>,
-    /// The faces at the corners.
-    ring: Vec<FaceId>,
+    /// The vertex across edge k: the other end of the hull edge whose arc it is (by position in
+    /// the ring, not by the pair of faces, which a vertex on two faces has twice).
+    across: Vec<Option<usize>>,
     /// Corner angles about û; `angles[m]` closes the loop. Unwrapped (over one turn) when
     /// û ∈ R_v, else in (−π, π) without wrap-around (the region lies within a half-turn about û).
     angles: Vec<f64>,
@@ -167,22 +169,32 @@ impl Region {
     /// The region of the vertex at û = `u` with the faces `ring` around it. A ring of two faces (a
     /// vertex inside an edge, a lune of no area) is kept: descents cross it, and the changes of
     /// destination along it are needed upstream.
-    fn new(u: Vector3<f64>, ring: &[FaceId], land: &Landscape) -> Option<Self> {
+    fn new(v: usize, u: Vector3<f64>, ring: &[FaceId], land: &Landscape) -> Option<Self> {
         let m = ring.len();
         if m < 2 {
             return None;
         }
-        let mut ring = ring.to_vec();
-        let normals = |ring: &[FaceId]| -> Vec<Vector3<f64>> {
-            ring.iter().map(|&f| land.hull.face(f).normal).collect()
-        };
-        let mut corners = normals(&ring);
+        let mut corners: Vec<Vector3<f64>> =
+            ring.iter().map(|&f| land.hull.face(f).normal).collect();
+        // Between ring faces k and k + 1 lies the edge v → w of face k + 1 (`vertex_faces` walks
+        // across each face's incoming edge).
+        let mut across: Vec<Option<usize>> = (0..m)
+            .map(|k| {
+                let (f, g) = (ring[k], ring[(k + 1) % m]);
+                land.vertex_edges[v]
+                    .iter()
+                    .find(|&&(_, l, r)| l == g && r == f)
+                    .map(|&(w, _, _)| w)
+            })
+            .collect();
         let signed: f64 = (0..m)
             .map(|k| triangle_solid_angle(&u, &corners[k], &corners[(k + 1) % m]))
             .sum();
         let sign = if signed < 0.0 {
-            ring.reverse();
-            corners = normals(&ring);
+            // Edge j of the reversed loop is edge m − 2 − j of the original.
+            corners.reverse();
+            across.reverse();
+            across.rotate_left(1);
             -1.0
         } else {
             1.0
@@ -217,7 +229,7 @@ impl Region {
         Some(Region {
             frame,
             corners,
-            ring,
+            across,
             angles,
             exit,
             equilibrium,
@@ -326,7 +338,8 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
     let mut regions: Vec<Option<Region>> = rings
         .iter()
         .zip(&offsets)
-        .map(|(ring, u)| Region::new(u.normalize(), ring, land))
+        .enumerate()
+        .map(|(v, (ring, u))| Region::new(v, u.normalize(), ring, land))
         .collect();
     // Crossing from v into w needs |w − c| < |v − c|: nearest vertices first.
     let mut order: Vec<usize> = (0..hull.vertices.len()).collect();
@@ -363,7 +376,7 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
                 }
             }
             // Changes of the destination in the neighbouring region this arc may cross into.
-            let w = neighbour_across(land, v, region.ring[k], region.ring[(k + 1) % m]);
+            let w = region.across[k];
             if let Some(other) = w.filter(|&w| done[w]).and_then(|w| regions[w].as_ref()) {
                 if !other.equilibrium && !other.breaks.is_empty() {
                     let (a, b) = (
@@ -383,7 +396,7 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
             for pair in cuts.windows(2) {
                 let (a, b) = (pair[0], pair[1]);
                 let q = region.interior_point(k, 0.5 * (a + b));
-                let label = Label::of(&land.descend(Start::Direction(q)));
+                let label = Label::of(&land.descend(Start::Vertex { vertex: v, down: q }));
                 let area = region.sign * region.sector_area(k, a, b) / four_pi;
                 match label.arrival {
                     Some(f) => arrivals[f.0] += area,
@@ -408,12 +421,4 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
     let p = PoseProbabilities::route(land, &arrivals, &stalled);
     check_covered(&p, land.tolerances())?;
     Ok(p)
-}
-
-/// The vertex across the hull edge from `v` that separates faces `f` and `g`.
-fn neighbour_across(land: &Landscape, v: usize, f: FaceId, g: FaceId) -> Option<usize> {
-    land.vertex_edges[v]
-        .iter()
-        .find(|&&(_, l, r)| (l == f && r == g) || (l == g && r == f))
-        .map(|&(w, _, _)| w)
 }

@@ -23,9 +23,24 @@
 //!
 //! h strictly decreases along the trace, so it cannot revisit a state; a trace longer than the
 //! number of hull features is reported as a [`Rest::Cycle`] (only numerical trouble can cause one).
-//! Equilibria that are not minima — the centre of mass exactly above a vertex, above an edge, or on
-//! the boundary of a face (within the tolerances) — stop the trace as [`Rest::Marginal`]: which way
-//! the part falls is then decided by noise, and we say so instead of guessing.
+//! Equilibria that are not minima stop the trace as [`Rest::Marginal`]: the centre of mass on the
+//! boundary of a face or above a vertex (within [`Tolerances::marginal`] × diagonal), or above an
+//! edge at the arrival on its arc — the arrival's angle from the arc's top within
+//! [`Tolerances::angle`]. Which way the part falls is then decided by noise, and we say so instead
+//! of guessing. (The arc-top test is an angle tie because it compares two points of one arc; the
+//! set of directions whose descent reaches an arc's top is a curve, and a band in length there
+//! would make it a strip of positive area.)
+//!
+//! # Merged faces
+//! Hull faces are merged from near-coplanar triangles ([`crate::hull`]), so a face is planar only
+//! to within `Tolerances::coplanar_*`, and the face normals are means. The tracer works with the
+//! merged faces throughout, like the Gauss-map estimator: the arc of edge (v, w) is the great arc
+//! between the normals of its two faces, whose circle has normal n_left × n_right (∝ w − v when
+//! the faces are planar), and all the arcs of a face's edges meet at its normal. (Planes ⊥ (v − w)
+//! miss a warped face's normal by the warp, and descents converging on that normal, pivoting from
+//! rim vertex to rim vertex, then left a region unseen.) An arc shorter than
+//! `Tolerances::coplanar_angle` takes the edge direction instead, since its end normals do not
+//! fix its direction. A leg that ends within an angle tie of a face normal arrives on that face.
 
 use nalgebra::{Point2, Point3, Vector3};
 use serde::Serialize;
@@ -102,6 +117,16 @@ pub enum Start {
     Face(FaceId),
     /// Released with this part-frame down direction (need not be unit).
     Direction(Vector3<f64>),
+    /// Released with down direction `down` (need not be unit) inside the Gauss region of hull
+    /// vertex `vertex` — the spherical polygon of the normals of its faces, where it is the lowest
+    /// point. The caller vouches for that (the Gauss-map estimator knows the region of every
+    /// direction it traces), which saves [`Start::Direction`]'s O(V) search for the lowest vertex.
+    Vertex {
+        /// The hull vertex touching the table.
+        vertex: usize,
+        /// The down direction.
+        down: Vector3<f64>,
+    },
 }
 
 /// The hull, centre of mass and the per-face and per-vertex data the tracer needs, computed once.
@@ -115,6 +140,10 @@ pub struct Landscape<'a> {
     pub faces: Vec<RestingFace>,
     /// For each hull vertex: (other vertex, face left of v→w, face right of v→w) per incident edge.
     pub vertex_edges: Vec<Vec<(usize, FaceId, FaceId)>>,
+    /// Parallel to `vertex_edges`: the unit normal of the great circle of the edge's arc, pointing
+    /// along w − v: the one through the normals of its two faces, or the edge direction for an arc
+    /// shorter than `Tolerances::coplanar_angle`. See "Merged faces" in the module doc.
+    arcs: Vec<Vec<Vector3<f64>>>,
     tol: Tolerances,
 }
 
@@ -123,12 +152,25 @@ impl<'a> Landscape<'a> {
     pub fn new(hull: &'a Polyhedron, com: Point3<f64>, tol: &Tolerances) -> Self {
         let faces = resting_faces(hull, &com, tol);
         let mut vertex_edges = vec![Vec::new(); hull.vertices.len()];
+        let mut arcs = vec![Vec::new(); hull.vertices.len()];
+        let short_arc = tol.coplanar_angle.sin();
         for f in &hull.faces {
             let m = f.vertices.len();
             for k in 0..m {
                 let (a, b) = (f.vertices[k], f.vertices[(k + 1) % m]);
                 // Face f is left of a→b seen from outside; the neighbour is right of it.
-                vertex_edges[a].push((b, f.id, f.neighbours[k]));
+                let g = f.neighbours[k];
+                vertex_edges[a].push((b, f.id, g));
+                let normal = f.normal.cross(&hull.face(g).normal);
+                let along = hull.vertices[b] - hull.vertices[a];
+                // An arc shorter than the merging angle has no direction its end normals can be
+                // trusted for (they are each good to about that angle): the edge gives it.
+                let arc = if normal.norm() > short_arc {
+                    normal.normalize()
+                } else {
+                    along.normalize()
+                };
+                arcs[a].push(if arc.dot(&along) < 0.0 { -arc } else { arc });
             }
         }
         Landscape {
@@ -136,6 +178,7 @@ impl<'a> Landscape<'a> {
             com,
             faces,
             vertex_edges,
+            arcs,
             tol: *tol,
         }
     }
@@ -171,6 +214,14 @@ impl<'a> Landscape<'a> {
                     v: self.support_vertex(&d),
                     d,
                 }
+            }
+            Start::Vertex { vertex, down } => {
+                let d = down.normalize();
+                waypoints.push(Waypoint {
+                    down: d,
+                    face: None,
+                });
+                State::Vertex { v: vertex, d }
             }
         };
         let limit = 4 * (self.hull.vertices.len() + self.hull.faces.len()) + 8;
@@ -219,7 +270,8 @@ impl<'a> Landscape<'a> {
                 left,
                 right,
                 d,
-            } => self.along_arc(v, w, left, right, d),
+                arc,
+            } => self.along_arc(v, w, left, right, d, arc),
         }
     }
 
@@ -280,31 +332,45 @@ impl<'a> Landscape<'a> {
             });
         }
         let delta = tangent.normalize();
-        // Exit through the first incident edge plane (v − w)·d(t) = 0 crossed while decreasing.
-        let mut exit: Option<(f64, usize, FaceId, FaceId)> = None;
-        for &(w, left, right) in &self.vertex_edges[v] {
-            let g = self.hull.vertices[v] - self.hull.vertices[w];
+        // Exit through the first arc crossed while decreasing: the great circle g·d(t) = 0 of an
+        // incident edge, g pointing into v's region (g ∝ v − w for planar faces).
+        let mut exit: Option<(f64, usize, FaceId, FaceId, Vector3<f64>)> = None;
+        for (&(w, left, right), arc) in self.vertex_edges[v].iter().zip(&self.arcs[v]) {
+            let g = -arc;
             let (a, b) = (g.dot(&d), g.dot(&delta));
-            let phi = b.atan2(a);
-            let mut t = phi + std::f64::consts::FRAC_PI_2;
-            while t <= 0.0 {
-                t += std::f64::consts::TAU;
-            }
-            while t > std::f64::consts::TAU {
-                t -= std::f64::consts::TAU;
-            }
-            // Starting on this edge's arc and moving into v's region is not an exit.
-            if t < self.tol.angle && b >= 0.0 {
-                t += std::f64::consts::PI;
-            }
+            // g·d(t) = a cos t + b sin t falls through zero at t = atan2(b, a) + π/2. On the arc
+            // or past it (a ≤ 0, just entered, or by rounding) and moving out (b < 0), the leg
+            // leaves at once: t = 0, never the next zero a turn later. This is every leg through
+            // a vertex on only two faces, whose region has no width.
+            let t = if a <= 0.0 && b < 0.0 {
+                0.0
+            } else {
+                (b.atan2(a) + std::f64::consts::FRAC_PI_2).rem_euclid(std::f64::consts::TAU)
+            };
             if exit.is_none_or(|e| t < e.0) {
-                exit = Some((t, w, left, right));
+                exit = Some((t, w, left, right, *arc));
             }
         }
-        let Some((t, w, left, right)) = exit else {
+        let Some((t, w, left, right, arc)) = exit else {
             return Next::Done(Rest::Cycle);
         };
         let d1 = (d * t.cos() + delta * t.sin()).normalize();
+        // Arriving at an end of the arc is arriving on that face. Within an angle tie of the
+        // corner every arc of the face passes through, the side tests that would pick the next
+        // region are noise; a leg that started there (leaving an unstable face) is not an arrival.
+        let tie = self.tol.angle.sin();
+        for f in [left, right] {
+            let n = self.hull.face(f).normal;
+            if d1.cross(&n).norm() <= tie && d1.dot(&n) > 0.0 && d.cross(&n).norm() > tie {
+                return Next::Move(
+                    State::Face(f),
+                    Some(Waypoint {
+                        down: n,
+                        face: Some(f),
+                    }),
+                );
+            }
+        }
         let wp = Some(Waypoint {
             down: d1,
             face: None,
@@ -321,20 +387,32 @@ impl<'a> Landscape<'a> {
                     left,
                     right,
                     d: d1,
+                    arc,
                 },
                 wp,
             )
         }
     }
 
-    fn along_arc(&self, v: usize, w: usize, left: FaceId, right: FaceId, d: Vector3<f64>) -> Next {
-        let pv = self.hull.vertices[v];
-        let e = (self.hull.vertices[w] - pv).normalize();
-        let u = pv - self.com;
-        let t_arc = e.cross(&d);
+    /// Rolling about edge (v, w): `d` on its arc, the great circle with unit normal `arc`.
+    fn along_arc(
+        &self,
+        v: usize,
+        w: usize,
+        left: FaceId,
+        right: FaceId,
+        d: Vector3<f64>,
+        arc: Vector3<f64>,
+    ) -> Next {
+        let u = self.hull.vertices[v] - self.com;
+        let t_arc = arc.cross(&d);
         let slope = u.dot(&t_arc);
-        // The centre of mass above the edge line: the top of the arc, not a resting place.
-        if slope.abs() <= self.length_tol() {
+        // The centre of mass above the edge line: the top of the arc, not a resting place. The
+        // arrival is a point of the arc, and it is at the top when its angle from the top
+        // (atan2(slope, u·d)) is an angle tie; a band in length there would turn a strip of
+        // width marginal × diagonal / |u| around every arc top into balancing, a positive share
+        // of the sphere for what is a curve of directions.
+        if slope.atan2(u.dot(&d)).abs() <= self.tol.angle {
             return Next::Done(Rest::Marginal {
                 on: Balance::Edge { a: v, b: w },
             });
@@ -369,6 +447,7 @@ enum State {
         left: FaceId,
         right: FaceId,
         d: Vector3<f64>,
+        arc: Vector3<f64>,
     },
 }
 
@@ -507,5 +586,86 @@ mod tests {
             heights_drop &= hs.windows(2).all(|w| w[1] <= w[0] + 1e-12);
         }
         assert!(heights_drop, "the centre of mass never rises along a trace");
+    }
+
+    fn box_and_corner() -> (Polyhedron, usize) {
+        let h = hull_of(&[
+            (-1.0, -0.5, -0.25),
+            (1.0, -0.5, -0.25),
+            (-1.0, 0.5, -0.25),
+            (1.0, 0.5, -0.25),
+            (-1.0, -0.5, 0.25),
+            (1.0, -0.5, 0.25),
+            (-1.0, 0.5, 0.25),
+            (1.0, 0.5, 0.25),
+        ]);
+        let v = h
+            .vertices
+            .iter()
+            .position(|p| (p - Point3::new(-1.0, -0.5, -0.25)).norm() == 0.0)
+            .unwrap();
+        (h, v)
+    }
+
+    #[test]
+    fn an_arrival_near_the_top_of_an_arc_rolls_and_only_a_tie_balances() {
+        // Box [−1, 1] × [−½, ½] × [−¼, ¼], centre of mass at the centre; pivoting on the corner
+        // (−1, −½, −¼) with the down direction on the arc of its edge along x, at angle δ from the
+        // arc's top (the centre of mass above the edge). The part rolls about the edge onto the
+        // side δ points to; only δ within the angle tie balances. A band of marginal × diagonal
+        // in length (2.3e-6 here, 4.1e-6 rad at this arc) made δ = ±1e-6 balance too.
+        let (h, v) = box_and_corner();
+        let tol = Tolerances::default();
+        let land = Landscape::new(&h, Point3::origin(), &tol);
+        let top = (0.25f64).atan2(0.5);
+        let on_arc = |phi: f64| Vector3::new(0.0, -phi.cos(), -phi.sin());
+        let minus_y = face_with_normal(&h, -Vector3::y());
+        let minus_z = face_with_normal(&h, -Vector3::z());
+        let rest = |delta: f64| {
+            land.descend(Start::Vertex {
+                vertex: v,
+                down: on_arc(top + delta),
+            })
+            .rest
+        };
+        assert_eq!(rest(1e-6), Rest::Face { face: minus_z });
+        assert_eq!(rest(-1e-6), Rest::Face { face: minus_y });
+        let edge = Rest::Marginal {
+            on: Balance::Edge {
+                a: v,
+                b: h.vertices
+                    .iter()
+                    .position(|p| (p - Point3::new(1.0, -0.5, -0.25)).norm() == 0.0)
+                    .unwrap(),
+            },
+        };
+        assert_eq!(rest(0.1 * tol.angle), edge);
+        assert_eq!(rest(-0.1 * tol.angle), edge);
+    }
+
+    #[test]
+    fn a_vertex_start_traces_like_a_direction_start_from_the_lowest_vertex() {
+        let h = hull_of(&[
+            (0.0, 0.0, 0.0),
+            (1.0, 0.0, 0.0),
+            (0.2, 1.3, 0.0),
+            (0.3, 0.4, 2.0),
+            (0.9, 0.8, 0.7),
+            (0.1, 0.9, 1.1),
+        ]);
+        let land = Landscape::new(&h, Point3::new(0.4, 0.5, 0.6), &Tolerances::default());
+        for i in 0..500 {
+            let t = i as f64 * 0.7;
+            let d = Vector3::new(
+                t.cos() * (i as f64 * 0.31).sin(),
+                t.sin(),
+                (i as f64 * 0.13).cos(),
+            );
+            let from_vertex = land.descend(Start::Vertex {
+                vertex: land.support_vertex(&d),
+                down: d,
+            });
+            assert_eq!(from_vertex, land.descend(Start::Direction(d)));
+        }
     }
 }
