@@ -190,6 +190,45 @@ fn paper_hexahedron_gets_a_verified_unique_plan() {
     assert_eq!(json["status"], "found");
     assert_eq!(json["goal"], "unique");
     assert_eq!(json["steps"][0]["action"], "push");
+    // Not longer than the paper's strategy, whose Theorem holds with this centre of mass
+    // (tests/transfer.rs): the paper's plan is one plan of the same model, so the shortest one
+    // can only be shorter.
+    let h = hull(&p);
+    let land = Landscape::new(&h, c, &Tolerances::default());
+    let t = sensorless::analysis::Mechanics::new(&land)
+        .unwrap()
+        .theorem(&land, std::f64::consts::FRAC_PI_2);
+    let paper = t.paper_plan.expect("the Theorem gives the paper's plan");
+    assert!(t.holds && paper.verified);
+    let paper_length = paper.pushes + paper.tilts;
+    assert!(
+        r.length.unwrap() <= paper_length,
+        "{:?} vs the paper's {paper_length}",
+        r.length
+    );
+    // The final face is where every replay ends: a stable face of the part, reached from every
+    // one of the 22 initial states and 3600 continuous turns per face.
+    let fin = r.final_state.unwrap();
+    assert!(land.faces[fin.face.0].stability == sensorless::pose::Stability::Stable);
+    let v = r.verification.unwrap();
+    assert_eq!((v.failures, v.dense_starts), (0, 6 * 3600));
+}
+
+#[test]
+fn l_bracket_gets_a_verified_unique_plan() {
+    // The bundled L-bracket has no rotational symmetry about its centre of mass (unequal legs):
+    // the goal is one pose. Its shortest plan was found by the search; the length is pinned as a
+    // regression value (the brute-force property tests check optimality on small parts).
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/l_bracket.obj");
+    let part = sensorless::part::Part::load(&path, &Default::default()).unwrap();
+    let land = part.landscape();
+    let r = shortest_plan(&land, &PlanOptions::default().budget_seconds(60.0)).unwrap();
+    assert_eq!(
+        (r.status, r.goal, r.symmetry_order),
+        (PlanStatus::Found, Goal::Unique, 1)
+    );
+    assert!(r.verified, "{:?}", r.verification);
+    assert_eq!(r.length, Some(8));
 }
 
 #[test]
