@@ -64,13 +64,14 @@
 //!
 //! # Complexity
 //! O(V log V) to order the vertices plus, per region, one trace per piece: O((E + B)·T) in all, with
-//! E hull edges, B basin-boundary crossings of region boundaries and T the cost of one trace (its
-//! length times the degree of the vertices it pivots on: the trace starts at the region's vertex,
-//! with no search for the lowest one).
+//! E hull edges, B basin-boundary crossings of region boundaries and T the cost of one trace. A
+//! trace starts at the region's vertex (no search for the lowest one) and stops at the first face
+//! it reaches, whose final rest is shared by all traces (`Landscape::face_rests`, one first leg per
+//! face): T is the length of that first leg times the degree of the vertices it pivots on.
 
 use nalgebra::Vector3;
 
-use super::rolling::{Descent, Landscape, Rest, Start};
+use super::rolling::{Arrival, Landscape, Rest, Start};
 use super::solid_angle::triangle_solid_angle;
 use super::{check_covered, com_strictly_inside, PoseProbabilities, ProbabilityError};
 use crate::hull::FaceId;
@@ -86,10 +87,18 @@ struct Label {
 }
 
 impl Label {
-    fn of(trace: &Descent) -> Self {
-        Label {
-            arrival: trace.waypoints.iter().find_map(|w| w.face),
-            rest: trace.rest,
+    /// The label of a trace from `start`: traced to its first face, whose rest is in `rests`
+    /// ([`Landscape::face_rests`]), which is where the whole trace would end.
+    fn of(land: &Landscape, start: Start, rests: &[Rest]) -> Self {
+        match land.first_arrival(start) {
+            Arrival::Face(f) => Label {
+                arrival: Some(f),
+                rest: rests[f.0],
+            },
+            Arrival::Stopped(rest) => Label {
+                arrival: None,
+                rest,
+            },
         }
     }
 }
@@ -349,6 +358,7 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
             .total_cmp(&offsets[b].norm_squared())
             .then(a.cmp(&b))
     });
+    let rests = land.face_rests();
     let mut done = vec![false; hull.vertices.len()];
     let mut arrivals = vec![0.0; hull.faces.len()];
     let mut stalled: Vec<(Rest, f64)> = Vec::new();
@@ -396,7 +406,7 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
             for pair in cuts.windows(2) {
                 let (a, b) = (pair[0], pair[1]);
                 let q = region.interior_point(k, 0.5 * (a + b));
-                let label = Label::of(&land.descend(Start::Vertex { vertex: v, down: q }));
+                let label = Label::of(land, Start::Vertex { vertex: v, down: q }, &rests);
                 let area = region.sign * region.sector_area(k, a, b) / four_pi;
                 match label.arrival {
                     Some(f) => arrivals[f.0] += area,
@@ -418,7 +428,7 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
         regions[v] = Some(region);
         done[v] = true;
     }
-    let p = PoseProbabilities::route(land, &arrivals, &stalled);
+    let p = PoseProbabilities::route(&rests, &arrivals, &stalled);
     check_covered(&p, land.tolerances())?;
     Ok(p)
 }

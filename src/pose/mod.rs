@@ -31,7 +31,7 @@ pub mod perturbed;
 pub mod rolling;
 pub mod solid_angle;
 
-use rolling::{Landscape, Rest, Start};
+use rolling::{Landscape, Rest};
 
 /// Probability of coming to rest on each hull face, from one estimator ([`solid_angle`],
 /// [`gauss_map`], or their [`perturbed`] averages).
@@ -111,11 +111,12 @@ impl PoseProbabilities {
 
     /// Routes shares to where quasi-static rolling takes them. `arrivals[f]` is the share that
     /// arrives on face f (its own solid angle, or the directions whose descent reaches its normal);
-    /// it goes to the face where `descend(Start::Face(f))` rests, or into `undecided`. `stalled`
-    /// are shares whose descent stopped before reaching any face.
-    fn route(land: &Landscape, arrivals: &[f64], stalled: &[(Rest, f64)]) -> Self {
+    /// it goes to `rests[f]`, the face where `descend(Start::Face(f))` rests
+    /// ([`Landscape::face_rests`]), or into `undecided`. `stalled` are shares whose descent
+    /// stopped before reaching any face.
+    fn route(rests: &[Rest], arrivals: &[f64], stalled: &[(Rest, f64)]) -> Self {
         let mut out = PoseProbabilities {
-            per_face: vec![0.0; land.hull.faces.len()],
+            per_face: vec![0.0; rests.len()],
             undecided: 0.0,
             undecided_faces: Vec::new(),
             undecided_outcomes: Vec::new(),
@@ -124,7 +125,7 @@ impl PoseProbabilities {
             if share == 0.0 {
                 continue;
             }
-            match land.descend(Start::Face(FaceId(f))).rest {
+            match rests[f] {
                 Rest::Face { face } => out.per_face[face.0] += share,
                 rest => {
                     out.undecided_faces.push(FaceId(f));

@@ -110,6 +110,15 @@ pub struct Descent {
     pub waypoints: Vec<Waypoint>,
 }
 
+/// The first face normal a trace reaches, or where it stopped before reaching one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Arrival {
+    /// The trace reached this face's normal (the part rests on the face, at least for a moment).
+    Face(FaceId),
+    /// The trace stopped first, at this outcome.
+    Stopped(Rest),
+}
+
 /// Where a trace starts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Start {
@@ -195,35 +204,8 @@ impl<'a> Landscape<'a> {
 
     /// Traces quasi-static rolling from `start` until the part rests.
     pub fn descend(&self, start: Start) -> Descent {
-        let mut waypoints = Vec::new();
-        let mut state = match start {
-            Start::Face(f) => {
-                waypoints.push(Waypoint {
-                    down: self.hull.face(f).normal,
-                    face: Some(f),
-                });
-                State::Face(f)
-            }
-            Start::Direction(d) => {
-                let d = d.normalize();
-                waypoints.push(Waypoint {
-                    down: d,
-                    face: None,
-                });
-                State::Vertex {
-                    v: self.support_vertex(&d),
-                    d,
-                }
-            }
-            Start::Vertex { vertex, down } => {
-                let d = down.normalize();
-                waypoints.push(Waypoint {
-                    down: d,
-                    face: None,
-                });
-                State::Vertex { v: vertex, d }
-            }
-        };
+        let mut waypoints = vec![self.start_waypoint(start)];
+        let mut state = self.initial(start);
         let limit = 4 * (self.hull.vertices.len() + self.hull.faces.len()) + 8;
         for _ in 0..limit {
             match self.step(state) {
@@ -240,6 +222,92 @@ impl<'a> Landscape<'a> {
             rest: Rest::Cycle,
             waypoints,
         }
+    }
+
+    fn start_waypoint(&self, start: Start) -> Waypoint {
+        match start {
+            Start::Face(f) => Waypoint {
+                down: self.hull.face(f).normal,
+                face: Some(f),
+            },
+            Start::Direction(d) | Start::Vertex { down: d, .. } => Waypoint {
+                down: d.normalize(),
+                face: None,
+            },
+        }
+    }
+
+    fn initial(&self, start: Start) -> State {
+        match start {
+            Start::Face(f) => State::Face(f),
+            Start::Direction(d) => {
+                let d = d.normalize();
+                State::Vertex {
+                    v: self.support_vertex(&d),
+                    d,
+                }
+            }
+            Start::Vertex { vertex, down } => State::Vertex {
+                v: vertex,
+                d: down.normalize(),
+            },
+        }
+    }
+
+    /// Traces from `start` only until it reaches a face normal: the first face the part comes to
+    /// rest on, however briefly (for [`Start::Face`] of an unstable face, the first one after it),
+    /// or where the trace stopped before reaching one. What follows an arrival on face g is
+    /// `descend(Start::Face(g))`, so with [`Landscape::face_rests`] this gives a trace's final
+    /// rest at the cost of its first leg.
+    pub fn first_arrival(&self, start: Start) -> Arrival {
+        let mut state = self.initial(start);
+        let limit = 4 * (self.hull.vertices.len() + self.hull.faces.len()) + 8;
+        for _ in 0..limit {
+            match self.step(state) {
+                Next::Done(rest) => return Arrival::Stopped(rest),
+                Next::Move(State::Face(g), _) => return Arrival::Face(g),
+                Next::Move(next, _) => state = next,
+            }
+        }
+        Arrival::Stopped(Rest::Cycle)
+    }
+
+    /// Where `descend(Start::Face(f))` rests, for every face f, indexed by face id: each face's
+    /// first arrival is traced once and the chains of arrivals are shared.
+    ///
+    /// # Complexity
+    /// O(F) first legs, instead of F whole traces.
+    pub fn face_rests(&self) -> Vec<Rest> {
+        let n = self.hull.faces.len();
+        let mut rests: Vec<Option<Rest>> = vec![None; n];
+        let mut on_path = vec![false; n];
+        for f in 0..n {
+            let mut path = Vec::new();
+            let mut cur = f;
+            let rest = loop {
+                if let Some(r) = rests[cur] {
+                    break r;
+                }
+                if on_path[cur] {
+                    // The height drops along a trace, so only numerical trouble closes a loop.
+                    break Rest::Cycle;
+                }
+                on_path[cur] = true;
+                path.push(cur);
+                match self.first_arrival(Start::Face(FaceId(cur))) {
+                    Arrival::Stopped(r) => break r,
+                    Arrival::Face(g) => cur = g.0,
+                }
+            };
+            for g in path {
+                on_path[g] = false;
+                rests[g] = Some(rest);
+            }
+        }
+        rests
+            .into_iter()
+            .map(|r| r.unwrap_or(Rest::Cycle))
+            .collect()
     }
 
     /// Hull vertex of largest support in direction `d` (lowest index among exact ties).
@@ -666,6 +734,47 @@ mod tests {
                 down: d,
             });
             assert_eq!(from_vertex, land.descend(Start::Direction(d)));
+        }
+    }
+
+    #[test]
+    fn face_rests_and_first_arrivals_agree_with_whole_traces() {
+        // Twenty points on a squashed, tilted ellipsoid: most hull faces are unstable and roll on.
+        let pts: Vec<(f64, f64, f64)> = (0..20)
+            .map(|i| {
+                let (t, p) = (i as f64 * 2.399, (i as f64 * 0.77).sin() * 1.4);
+                (
+                    2.0 * t.cos() * p.cos(),
+                    t.sin() * p.cos() + 0.3 * p.sin(),
+                    0.6 * p.sin(),
+                )
+            })
+            .collect();
+        let h = hull_of(&pts);
+        let land = Landscape::new(&h, Point3::new(0.1, 0.05, 0.02), &Tolerances::default());
+        let rests = land.face_rests();
+        assert!(land
+            .faces
+            .iter()
+            .any(|f| f.stability == Stability::Unstable));
+        for f in &h.faces {
+            assert_eq!(rests[f.id.0], land.descend(Start::Face(f.id)).rest);
+        }
+        for i in 0..300 {
+            let t = i as f64 * 0.7;
+            let d = Vector3::new(
+                t.cos() * (i as f64 * 0.31).sin(),
+                t.sin(),
+                (i as f64 * 0.13).cos(),
+            );
+            let whole = land.descend(Start::Direction(d));
+            match land.first_arrival(Start::Direction(d)) {
+                Arrival::Face(g) => {
+                    assert_eq!(whole.waypoints.iter().find_map(|w| w.face), Some(g));
+                    assert_eq!(rests[g.0], whole.rest);
+                }
+                Arrival::Stopped(r) => assert_eq!(r, whole.rest),
+            }
         }
     }
 }

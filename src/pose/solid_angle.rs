@@ -30,7 +30,8 @@
 //! centre of mass strictly inside the hull.
 //!
 //! # Complexity
-//! O(Σ face sizes) for the solid angles plus one rolling trace per unstable face.
+//! O(Σ face sizes) for the solid angles plus, per face, the first leg of its rolling (to the next
+//! face it reaches; the chains of faces are shared, `Landscape::face_rests`).
 
 use nalgebra::{Point3, Vector3};
 
@@ -86,7 +87,7 @@ pub fn face_solid_angle(hull: &Polyhedron, point: &Point3<f64>, face: FaceId) ->
 /// [`ProbabilityError::Uncovered`] when the face solid angles do not add up to 4π.
 ///
 /// # Complexity
-/// O(Σ face sizes + u·T), u unstable faces, T the cost of one rolling trace.
+/// O(Σ face sizes + F·L), F faces, L the cost of the first leg of a rolling trace.
 ///
 /// # Example
 /// ```
@@ -110,7 +111,7 @@ pub fn solid_angle_probabilities(land: &Landscape) -> Result<PoseProbabilities, 
         .iter()
         .map(|f| face_solid_angle(land.hull, &land.com, f.id) / four_pi)
         .collect();
-    let p = PoseProbabilities::route(land, &arrivals, &[]);
+    let p = PoseProbabilities::route(&land.face_rests(), &arrivals, &[]);
     check_covered(&p, land.tolerances())?;
     Ok(p)
 }
