@@ -609,7 +609,8 @@ fn apply(pf: &PushFunction, cur: &BTreeSet<usize>, a: f64) -> BTreeSet<usize> {
 ///
 /// Complexity: O((c + r + k) · log S) push-function calls for S pushes, k stable edges and c
 /// changes of the current sets (r ≤ the number of runs of equal angles where a shortcut does not
-/// apply), plus O(samples · log k) for the continuous starts — instead of O(k · S).
+/// apply), plus O(samples + k log k) for the continuous starts — instead of O(k · S). c is up to
+/// S for a face that moves at every push.
 fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, tie: f64) -> Trace {
     let mut trace = Trace::default();
     let Some(&first) = pushes.first() else {
@@ -670,8 +671,10 @@ fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, 
 /// Complexity of the verification: O(n · (samples + m log m)) for the continuous starts of n
 /// faces of at most m edges, and O(Σ_faces (c + r) · log S) push-function calls for the S = 1 +
 /// Σ m_i pushes, c the changes of a face's possible edges and r the runs of equal angles where
-/// the shortcuts of the simulation do not apply (in the common case both are a handful per face),
-/// instead of the O(n · S) calls of a push-by-push replay.
+/// the shortcuts of the simulation do not apply, instead of the O(n · S) calls of a push-by-push
+/// replay. Both are a handful for a face whose edge stays put under most pushes; a face that the
+/// pushes keep moving (on parts with thousands of stable faces, many faces before their own
+/// group) still costs up to one call per push, so the worst case remains O(n · S).
 pub fn lemma_with(
     faces: &[&RestingFace],
     handedness: &[Handedness],
