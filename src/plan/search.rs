@@ -257,7 +257,14 @@ pub fn shortest_guided<M: BeliefModel>(
         expanded += 1;
         choices.clear();
         model.actions(&nodes[node].belief, &mut choices);
-        let images = undominated(model, &nodes[node].belief, &mut choices);
+        // One expansion of a large belief can outlast the whole budget: the clock is also looked
+        // at while its images are computed.
+        let out_of_time = || start.elapsed() > budget.time;
+        let Some(images) = undominated(model, &nodes[node].belief, &mut choices, out_of_time)
+        else {
+            status = SearchStatus::BudgetExhausted;
+            break;
+        };
         for (choice, next) in choices.drain(..).zip(images) {
             let Some(next) = next else {
                 continue;
@@ -330,7 +337,8 @@ pub fn shortest_guided<M: BeliefModel>(
     }
 }
 
-/// The images of `belief` under `choices`, with `None` for undecided ones and for **dominated**
+/// The images of `belief` under `choices` (`None` overall once `out_of_time` says so), with
+/// `None` for undecided ones and for **dominated**
 /// ones: an image that has another image as a proper subset, reached at no more cost and through
 /// no narrower interval. Every plan from the larger belief also works from the smaller one (its
 /// critical values are a subset, so each interval of the larger lies inside one of the smaller),
@@ -339,15 +347,20 @@ fn undominated<M: BeliefModel>(
     model: &M,
     belief: &[M::State],
     choices: &mut [Choice<M::Action>],
-) -> Vec<Option<Vec<M::State>>> {
-    let mut images: Vec<Option<Vec<M::State>>> = choices
-        .iter()
-        .map(|c| image(model, &c.action, belief).filter(|img| img.as_slice() != belief))
-        .collect();
+    out_of_time: impl Fn() -> bool,
+) -> Option<Vec<Option<Vec<M::State>>>> {
+    let mut images: Vec<Option<Vec<M::State>>> = Vec::with_capacity(choices.len());
+    for (i, c) in choices.iter().enumerate() {
+        // Every 64 candidates: cheap next to the images, fine-grained enough for any budget.
+        if i % 64 == 63 && out_of_time() {
+            return None;
+        }
+        images.push(image(model, &c.action, belief).filter(|img| img.as_slice() != belief));
+    }
     // The pairwise test is quadratic in the number of candidates: beyond this, keep them all.
     const MAX_DOMINANCE_CANDIDATES: usize = 512;
     if images.len() > MAX_DOMINANCE_CANDIDATES {
-        return images;
+        return Some(images);
     }
     let mut order: Vec<usize> = (0..images.len()).filter(|&i| images[i].is_some()).collect();
     order.sort_by_key(|&i| images[i].as_ref().map_or(0, Vec::len));
@@ -367,7 +380,7 @@ fn undominated<M: BeliefModel>(
             images[j] = None;
         }
     }
-    images
+    Some(images)
 }
 
 /// Whether sorted `a` is a subset of sorted `b`.
