@@ -93,52 +93,22 @@ fn bench(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("conditions", &name), &steps, |b, steps| {
             b.iter(|| black_box(conditions(&land, &tr, steps, &options)))
         });
-        // The ball as one second-order cone per row (the cross-check form).
-        g.bench_with_input(
-            BenchmarkId::new("solve_both_cone_ball", &name),
-            &rows,
-            |b, rows| {
+        // The ball as one second-order cone per row (the cross-check form), and as its linear
+        // bound (the default: a pure LP, the same answer).
+        for (label, form) in [
+            ("solve_both_cone_ball", lp::BallForm::SecondOrderCone),
+            ("solve_both_linear_ball", lp::BallForm::Linear),
+        ] {
+            g.bench_with_input(BenchmarkId::new(label, &name), &rows, |b, rows| {
                 b.iter(|| {
                     for mode in [lp::AngleMode::Fixed, lp::AngleMode::Free] {
-                        black_box(
-                            lp::solve(
-                                steps.len() - 1,
-                                rows,
-                                &w,
-                                mode,
-                                lp::BallForm::SecondOrderCone,
-                                &options.solver,
-                                None,
-                            )
-                            .unwrap(),
-                        );
+                        let n = steps.len() - 1;
+                        let s = lp::solve(n, rows, &w, mode, form, &options.solver, None);
+                        black_box(s.unwrap());
                     }
                 })
-            },
-        );
-        // The ball as its linear bound (the default: a pure LP, the same answer).
-        g.bench_with_input(
-            BenchmarkId::new("solve_both_linear_ball", &name),
-            &rows,
-            |b, rows| {
-                b.iter(|| {
-                    for mode in [lp::AngleMode::Fixed, lp::AngleMode::Free] {
-                        black_box(
-                            lp::solve(
-                                steps.len() - 1,
-                                rows,
-                                &w,
-                                mode,
-                                lp::BallForm::Linear,
-                                &options.solver,
-                                None,
-                            )
-                            .unwrap(),
-                        );
-                    }
-                })
-            },
-        );
+            });
+        }
         // Everything plan_margin does without Monte Carlo (replay through the planner's model
         // included).
         g.bench_with_input(
