@@ -531,23 +531,25 @@ proptest! {
                 let a = Action::Squeeze { alpha, interval: [alpha, alpha] };
                 let Some(next) = model.step(&a, s) else { continue };
                 checked += 1;
-                let mut psi = st.jaw + alpha;
-                let dir = if width(poly, psi + 1e-6) < width(poly, psi - 1e-6) { 1.0 } else { -1.0 };
-                // Coarse, then finer steps, either way after the first (a coarse step may cross
-                // the minimum, a kink, by less than its length).
-                while width(poly, psi + dir * 1e-3) < width(poly, psi) {
-                    psi += dir * 1e-3;
-                }
-                for h_step in [1e-5, 1e-7] {
-                    for d in [1.0, -1.0] {
-                        while width(poly, psi + d * h_step) < width(poly, psi) {
-                            psi += d * h_step;
-                        }
-                    }
-                }
+                // Independent of the squeeze function: the model's end ψ' must be reached from
+                // ψ + α by going downhill in the width d(ψ) all the way (sampled finely along
+                // the way), and be a local minimum of d. (A walk with finite steps could jump a
+                // basin narrower than its step; this check cannot fail that way.)
+                let start = st.jaw + alpha;
                 let ns = model.state(next);
-                let miss = (ns.jaw - psi).sin().abs().max(((ns.jaw - psi).cos() - 1.0).abs());
-                prop_assert!(miss < 1e-4, "face {} α {alpha}: model jaw {} vs descent {psi}", st.face.0, ns.jaw);
+                let d = |x: f64| width(poly, x);
+                // Downhill from the start, the way the width decreases.
+                let dir = if d(start + 1e-7) < d(start - 1e-7) { 1.0 } else { -1.0 };
+                let end = start + dir * (dir * (ns.jaw - start)).rem_euclid(TAU);
+                let samples = 4000;
+                for k in 0..samples {
+                    let (a, b) = (
+                        start + (end - start) * k as f64 / samples as f64,
+                        start + (end - start) * (k + 1) as f64 / samples as f64,
+                    );
+                    prop_assert!(d(b) <= d(a) + 1e-12, "face {} α {alpha}: width rises on the way from {start} to {end}", st.face.0);
+                }
+                prop_assert!(d(end + 1e-6) >= d(end) - 1e-12 && d(end - 1e-6) >= d(end) - 1e-12, "face {} α {alpha}: {end} is not a local minimum", st.face.0);
                 if let Some(e) = ns.edge() {
                     let u = nalgebra::Vector2::new(ns.jaw.cos(), ns.jaw.sin());
                     let min = poly.iter().map(|v| v.coords.dot(&u)).fold(f64::MAX, f64::min);
