@@ -46,7 +46,9 @@ use serde_json::Value;
 use thiserror::Error;
 
 use crate::analysis::Mechanics;
-use crate::batch::{run_batch_with, Analyzer, BatchError, BatchOptions, Quantiles, Row, RowError};
+use crate::batch::{
+    csv_quote, run_batch_with, Analyzer, BatchError, BatchOptions, Quantiles, Row, RowError,
+};
 use crate::deadline::{Deadline, Expired};
 use crate::margin::{plan_margin_until, MarginOptions};
 use crate::part::Part;
@@ -634,7 +636,7 @@ impl SweepReport {
                     format!("{:.3}", p.seconds),
                     opt(error),
                 ];
-                let line: Vec<String> = fields.iter().map(|f| csv_field(f)).collect();
+                let line: Vec<String> = fields.iter().map(|f| csv_quote(f)).collect();
                 writeln!(out, "{}", line.join(","))?;
             }
         }
@@ -647,15 +649,6 @@ fn json_name<T: Serialize>(v: &T) -> String {
     match serde_json::to_value(v) {
         Ok(Value::String(s)) => s,
         _ => String::new(),
-    }
-}
-
-/// RFC 4180 quoting.
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
     }
 }
 

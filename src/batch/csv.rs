@@ -29,7 +29,7 @@ pub const CSV_COLUMNS: [(&str, Option<&str>); 14] = [
 ];
 
 /// Quotes a field as RFC 4180 requires: when it holds a comma, a quote or a line break.
-fn quote(field: &str) -> String {
+pub(crate) fn quote(field: &str) -> String {
     if field.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", field.replace('"', "\"\""))
     } else {

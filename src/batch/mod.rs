@@ -102,6 +102,7 @@ use crate::analysis::{analyze_until, AnalyzeOptions};
 use crate::deadline::Deadline;
 use crate::part::{Part, PartOptions};
 
+pub(crate) use csv::quote as csv_quote;
 pub use csv::{CsvWriter, CSV_COLUMNS};
 pub use discover::{discover, is_mesh_path, MESH_EXTENSIONS};
 pub use merge::MergedRows;

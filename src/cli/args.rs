@@ -239,22 +239,13 @@ impl BatchArgs {
             bail!("--com gives one part's centre of mass; it cannot apply to a whole batch");
         }
         let mut options = BatchOptions::new().part(self.part.options()?);
-        if let Some(n) = self.jobs {
-            let Some(n) = NonZeroUsize::new(n) else {
-                bail!("--jobs must be at least 1");
-            };
+        if let Some(n) = jobs(self.jobs)? {
             options = options.jobs(n);
         }
         if let Some(spec) = &self.shard {
             options = options.shard(spec.parse::<Shard>()?);
         }
-        if let Some(s) = self.timeout_per_part {
-            let Ok(limit) = Duration::try_from_secs_f64(s) else {
-                bail!("--timeout-per-part takes a positive number of seconds, got {s}");
-            };
-            if limit.is_zero() {
-                bail!("--timeout-per-part takes a positive number of seconds, got {s}");
-            }
+        if let Some(limit) = timeout_per_part(self.timeout_per_part)? {
             options = options.timeout_per_part(limit);
         }
         let mut analyze = AnalyzeOptions::default();
@@ -268,6 +259,28 @@ impl BatchArgs {
             bail!("--plan-budget-seconds/--plan-budget-beliefs: {e}");
         }
         Ok(options.analyze(analyze))
+    }
+}
+
+/// `--jobs N`, checked (at least 1).
+pub fn jobs(n: Option<usize>) -> Result<Option<NonZeroUsize>> {
+    match n {
+        None => Ok(None),
+        Some(n) => match NonZeroUsize::new(n) {
+            Some(n) => Ok(Some(n)),
+            None => bail!("--jobs must be at least 1"),
+        },
+    }
+}
+
+/// `--timeout-per-part S`, checked (a positive, representable number of seconds).
+pub fn timeout_per_part(s: Option<f64>) -> Result<Option<Duration>> {
+    match s {
+        None => Ok(None),
+        Some(s) => match Duration::try_from_secs_f64(s) {
+            Ok(limit) if !limit.is_zero() => Ok(Some(limit)),
+            _ => bail!("--timeout-per-part takes a positive number of seconds, got {s}"),
+        },
     }
 }
 

@@ -1,16 +1,14 @@
 //! `sensorless sweep`: feeder designs compared over part libraries.
 
 use std::io::Write;
-use std::num::NonZeroUsize;
 use std::process::ExitCode;
-use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
 
 use sensorless::batch::BatchOptions;
 use sensorless::sweep::{run_sweep, Design, DesignFile, DesignSpec, Jaw, SweepOptions};
 
-use super::args::SweepArgs;
+use super::args::{jobs, timeout_per_part, SweepArgs};
 
 pub fn run(a: &SweepArgs, progress: bool) -> Result<ExitCode> {
     let designs = match &a.design {
@@ -46,17 +44,11 @@ fn options(a: &SweepArgs, progress: bool) -> Result<SweepOptions> {
     let mut batch = BatchOptions::new()
         .part(a.part.options()?)
         .progress(progress);
-    if let Some(n) = a.jobs {
-        let Some(n) = NonZeroUsize::new(n) else {
-            bail!("--jobs must be at least 1");
-        };
+    if let Some(n) = jobs(a.jobs)? {
         batch = batch.jobs(n);
     }
-    if let Some(s) = a.timeout_per_part {
-        match Duration::try_from_secs_f64(s) {
-            Ok(limit) if !limit.is_zero() => batch = batch.timeout_per_part(limit),
-            _ => bail!("--timeout-per-part takes a positive number of seconds, got {s}"),
-        }
+    if let Some(limit) = timeout_per_part(a.timeout_per_part)? {
+        batch = batch.timeout_per_part(limit);
     }
     o.batch = batch;
     if let Some(n) = a.budget {
