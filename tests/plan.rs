@@ -247,12 +247,25 @@ fn pushes_alone_cannot_change_the_face() {
 }
 
 #[test]
-fn a_tiny_budget_is_reported_as_such() {
+fn a_tiny_budget_falls_back_to_a_verified_pair_merging_plan() {
+    // One belief expanded: no shortest plan is proven, but merging the 22 states pair by pair
+    // gives a plan, verified by replay and never shorter than the shortest (9 steps, found by the
+    // full search in `paper_hexahedron_gets_a_verified_unique_plan`).
     let (p, c) = hexahedron();
     let r = plan(&p, c, &PlanOptions::default().budget_beliefs(1));
+    assert_eq!(r.status, PlanStatus::Found);
+    assert!(r.verified, "{:?}", r.verification);
+    assert!(r.length.unwrap() >= 9, "{:?}", r.length);
+    let lower = r.cost_lower_bound.unwrap();
+    assert!(lower <= 8, "lower bound {lower} above the shortest cost 8");
+    assert_eq!(r.shortest, r.cost == Some(lower));
+    assert!(r.reason.unwrap().contains("pair by pair"));
+    // With no way to build the pair bounds (one state transition of work) nothing is found.
+    let r = plan(&p, c, &PlanOptions::default().budget_work(1));
     assert_eq!(r.status, PlanStatus::BudgetExhausted);
     assert!(!r.verified);
     assert!(r.steps.is_empty());
+    assert!(r.state_transitions <= 1, "{}", r.state_transitions);
 }
 
 #[test]
@@ -337,20 +350,35 @@ proptest! {
         let h = hull(&p);
         let land = Landscape::new(&h, c, &Tolerances::default());
         let r = shortest_plan(&land, &PlanOptions::default().budget_beliefs(5_000)).unwrap();
-        prop_assert_eq!(r.status == PlanStatus::Found, r.reason.is_none());
+        // Every outcome but a plan the search proved shortest says why.
+        prop_assert!(r.status == PlanStatus::Found || r.reason.is_some());
+        prop_assert!(r.reason.is_some() || r.shortest);
         if r.status == PlanStatus::Found {
             prop_assert!(r.verified, "{:?}", r.verification);
             prop_assert_eq!(r.length, Some(r.steps.len()));
+            prop_assert!(r.cost >= r.cost_lower_bound);
         }
         // Squeezes only add actions: never a longer plan, and every plan with them verifies.
         let rs = shortest_plan(&land, &PlanOptions::default().squeeze(true).budget_beliefs(5_000)).unwrap();
         if rs.status == PlanStatus::Found {
             prop_assert!(rs.verified, "{:?}", rs.verification);
-            if r.status == PlanStatus::Found {
+            if r.status == PlanStatus::Found && r.shortest && rs.shortest {
                 prop_assert!(rs.cost <= r.cost, "{:?} vs {:?}", rs.cost, r.cost);
             }
         }
         prop_assert!(!(r.status == PlanStatus::Found && rs.status == PlanStatus::NotOrientable));
+        // The pair-merging fallback (one belief expanded): a verified plan no cheaper than the
+        // shortest, with a lower bound no higher than it, or nothing; never "not orientable" for
+        // a part that has a plan.
+        let m = shortest_plan(&land, &PlanOptions::default().budget_beliefs(1)).unwrap();
+        if r.status == PlanStatus::Found && r.shortest {
+            prop_assert!(m.status != PlanStatus::NotOrientable);
+            prop_assert!(m.cost_lower_bound.unwrap_or(0) <= r.cost.unwrap());
+            if m.status == PlanStatus::Found {
+                prop_assert!(m.verified, "{:?}", m.verification);
+                prop_assert!(m.cost >= r.cost, "merged {:?} below shortest {:?}", m.cost, r.cost);
+            }
+        }
     }
 
     #[test]

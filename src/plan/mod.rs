@@ -76,7 +76,8 @@ pub mod verify;
 pub use error::PlanError;
 pub use model::{Action, PlanModel, State, StateId, StateKind};
 pub use search::{
-    shortest, shortest_guided, BeliefModel, Budget, Choice, PairBounds, SearchStatus,
+    merge_pairs, shortest, shortest_guided, BeliefModel, Budget, Choice, MergePlan, PairBounds,
+    SearchStatus,
 };
 pub use symmetry::{symmetry_group, Symmetry, SymmetryGroup};
 pub use verify::{verify_plan, Verification};
@@ -171,6 +172,7 @@ impl Default for DeviceLimits {
 /// | `device` | any rotation, continuous tilts | [`DeviceLimits`] |
 /// | `budget_beliefs` | 100 000 | ≥ 1 beliefs expanded |
 /// | `budget_seconds` | 10 | > 0 s of wall time for the pair bounds (at most half) and the search |
+/// | `budget_work` | none | ≥ 1 state transitions for the pair bounds (at most half) and the search |
 /// | `dense_samples` | 3600 | ≥ 1 continuous initial jaw angles per stable face in verification |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlanOptions {
@@ -186,6 +188,11 @@ pub struct PlanOptions {
     pub budget_beliefs: usize,
     /// Wall-time limit of the search, seconds.
     pub budget_seconds: f64,
+    /// Largest number of state transitions the pair bounds and the search may compute (None: no
+    /// limit). Unlike the other two limits it does not depend on the machine or its load, so a
+    /// result under it is reproducible; one transition costs roughly 20–60 ns.
+    #[serde(default)]
+    pub budget_work: Option<u64>,
     /// Continuous initial jaw angles per stable face replayed by the verification.
     pub dense_samples: usize,
 }
@@ -199,6 +206,7 @@ impl Default for PlanOptions {
             device: DeviceLimits::default(),
             budget_beliefs: 100_000,
             budget_seconds: 10.0,
+            budget_work: None,
             dense_samples: 3600,
         }
     }
@@ -254,6 +262,11 @@ impl PlanOptions {
         self.budget_seconds = s;
         self
     }
+    /// Sets the work budget (state transitions; see [`PlanOptions::budget_work`]).
+    pub fn budget_work(mut self, n: u64) -> Self {
+        self.budget_work = Some(n);
+        self
+    }
     /// Sets the dense samples per face of the verification.
     pub fn dense_samples(mut self, n: usize) -> Self {
         self.dense_samples = n;
@@ -297,6 +310,9 @@ impl PlanOptions {
                 "budget_seconds",
                 format!("{} is not > 0", self.budget_seconds),
             );
+        }
+        if self.budget_work == Some(0) {
+            return bad("budget_work", "must be ≥ 1".into());
         }
         if self.dense_samples == 0 {
             return bad("dense_samples", "must be ≥ 1".into());
@@ -391,6 +407,13 @@ pub struct PlanResult {
     pub length: Option<usize>,
     /// Total cost of the steps after the initial push (None unless found).
     pub cost: Option<u64>,
+    /// Whether no plan costs less: true for a plan the search found (which is also, among the
+    /// cheapest, one whose narrowest interval is widest), and for a pair-merging plan whose cost
+    /// meets `cost_lower_bound`.
+    pub shortest: bool,
+    /// A lower bound on the cost of every plan (the cost itself when `shortest`); None for
+    /// `not_orientable`.
+    pub cost_lower_bound: Option<u64>,
     /// Whether the replay of [`verify_plan`] confirmed the plan (false unless found).
     pub verified: bool,
     /// Length of the paper's strategy for this part, filled in by the caller.
@@ -402,6 +425,9 @@ pub struct PlanResult {
     pub beliefs_expanded: usize,
     /// Distinct beliefs reached by the search.
     pub beliefs_reached: usize,
+    /// State transitions computed by the pair bounds and the search (the unit of
+    /// [`PlanOptions::budget_work`]).
+    pub state_transitions: u64,
     /// Number of stable faces.
     pub stable_faces: usize,
     /// States in the belief after the initial push (orbit representatives).
@@ -449,22 +475,41 @@ pub fn shortest_plan(land: &Landscape, options: &PlanOptions) -> Result<PlanResu
 /// the model was built with).
 pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) -> PlanResult {
     let initial = model.initial_belief();
+    let work = options.budget_work.unwrap_or(u64::MAX);
     let budget = Budget {
         beliefs: options.budget_beliefs,
         time: Duration::from_secs_f64(options.budget_seconds),
+        work,
     };
     // The pair bounds cost O(N²) memory for N states; beyond this the search runs unguided. They
-    // may use half the time budget; the search gets the rest.
+    // may use half the time and work budgets; the search gets the rest (half the work when they
+    // gave up, so that the split does not depend on where they stopped).
     const MAX_PAIR_STATES: usize = 3000;
     let started = std::time::Instant::now();
-    let bounds = PairBounds::new(model, &initial, MAX_PAIR_STATES, budget.time / 2);
+    let bounds = PairBounds::new(model, &initial, MAX_PAIR_STATES, budget.time / 2, work / 2);
+    let bounds_work = match &bounds {
+        Ok(b) => b.work(),
+        Err(w) => *w,
+    };
+    let bounds = bounds.ok();
+    let search_work = match &bounds {
+        Some(b) => work - b.work(),
+        None => work - work / 2,
+    };
     let budget = Budget {
         time: budget.time.saturating_sub(started.elapsed()),
+        work: search_work,
+        ..budget
+    };
+    // The search leaves a tenth of its time to the pair-merging fallback (milliseconds in
+    // practice) for when it runs out.
+    let search_budget = Budget {
+        time: budget.time.mul_f64(0.9),
         ..budget
     };
     let out = match &bounds {
-        Some(b) => shortest_guided(model, &initial, &budget, |belief| b.bound(belief)),
-        None => shortest(model, &initial, &budget),
+        Some(b) => shortest_guided(model, &initial, &search_budget, |belief| b.bound(belief)),
+        None => shortest(model, &initial, &search_budget),
     };
     let goal = if group.order() > 1 {
         Goal::UniqueUpToSymmetry
@@ -479,43 +524,32 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
         final_state: None,
         length: None,
         cost: None,
+        shortest: false,
+        cost_lower_bound: None,
         verified: false,
         paper_length: None,
         reason: None,
         beliefs_expanded: out.expanded,
         beliefs_reached: out.reached,
+        state_transitions: bounds_work + out.work,
         stable_faces: model.faces.len(),
         initial_states: initial.len(),
         verification: None,
     };
     match out.status {
         SearchStatus::Found => {
-            let last = model.state(out.goal[0]);
-            let edge = last.edge().expect("a goal state has an edge flush");
             let actions: Vec<Action> = out.path.iter().map(|c| c.action).collect();
-            let verification = verify_plan(
+            record_plan(
+                &mut result,
                 model,
                 group,
                 &actions,
-                (last.face, edge),
-                options.dense_samples,
+                out.goal[0],
+                out.cost,
+                options,
             );
-            result.status = PlanStatus::Found;
-            result.steps = std::iter::once(Step {
-                action: StepKind::Push,
-                angle: 0.0,
-                interval: [-std::f64::consts::PI, std::f64::consts::PI],
-            })
-            .chain(actions.iter().map(Step::from))
-            .collect();
-            result.final_state = Some(FinalState {
-                face: last.face,
-                edge,
-            });
-            result.length = Some(result.steps.len());
-            result.cost = Some(out.cost);
-            result.verified = verification.ok;
-            result.verification = Some(verification);
+            result.shortest = true;
+            result.cost_lower_bound = Some(out.cost);
         }
         SearchStatus::Exhausted => {
             result.status = PlanStatus::NotOrientable;
@@ -529,18 +563,115 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
             ));
         }
         SearchStatus::BudgetExhausted => {
-            result.reason = Some(format!(
-                "budget exhausted after expanding {} beliefs ({} reached; limits {} beliefs, {} s); \
-                 smallest belief reached has {} states",
+            let lower = out
+                .lower_bound
+                .max(bounds.as_ref().and_then(|b| b.bound(&initial)).unwrap_or(0));
+            result.cost_lower_bound = Some(lower);
+            let work_limit = options
+                .budget_work
+                .map_or(String::new(), |w| format!(", {w} state transitions"));
+            let stopped = format!(
+                "budget exhausted after expanding {} beliefs ({} reached; limits {} beliefs, {} s{})",
                 out.expanded,
                 out.reached,
                 options.budget_beliefs,
                 options.budget_seconds,
-                out.smallest.len()
-            ));
+                work_limit,
+            );
+            // Polynomial, unlike the search: a plan (and so a proof of orientability) for parts
+            // whose shortest plan is out of the budget's reach.
+            let merged = bounds.as_ref().and_then(|b| {
+                let left = budget.time.saturating_sub(started.elapsed());
+                let merge_start = std::time::Instant::now();
+                merge_pairs(model, &initial, b, MAX_MERGE_STEPS, || {
+                    merge_start.elapsed() > left
+                })
+            });
+            match merged {
+                Some(m) => {
+                    let actions: Vec<Action> = m.path.iter().map(|c| c.action).collect();
+                    let mut merged_result = result.clone();
+                    record_plan(
+                        &mut merged_result,
+                        model,
+                        group,
+                        &actions,
+                        m.goal[0],
+                        m.cost,
+                        options,
+                    );
+                    if merged_result.verified {
+                        result = merged_result;
+                        result.shortest = m.cost <= lower;
+                        result.reason = Some(format!(
+                            "{stopped} before a shortest plan was proven; this plan merges the \
+                             states pair by pair and costs {}, a shortest plan costs at least {lower}",
+                            m.cost
+                        ));
+                    } else {
+                        // Not a plan the replay confirms: reported, never offered as one.
+                        let why = merged_result
+                            .verification
+                            .and_then(|v| v.first_failure)
+                            .unwrap_or_default();
+                        result.reason = Some(format!(
+                            "{stopped}; a shortest plan costs at least {lower}; a plan merging the \
+                             states pair by pair ({} steps) failed its replay: {why}",
+                            actions.len() + 1
+                        ));
+                    }
+                }
+                None => {
+                    result.reason = Some(format!(
+                        "{stopped}; smallest belief reached has {} states; a shortest plan costs \
+                         at least {lower}",
+                        out.smallest.len()
+                    ));
+                }
+            }
         }
     }
     result
+}
+
+/// Longest plan the pair-merging fallback may build.
+const MAX_MERGE_STEPS: usize = 10_000;
+
+/// Fills `result` with a found plan ending in state `last`, and its verification.
+fn record_plan(
+    result: &mut PlanResult,
+    model: &PlanModel,
+    group: &SymmetryGroup,
+    actions: &[Action],
+    last: StateId,
+    cost: u64,
+    options: &PlanOptions,
+) {
+    let last = model.state(last);
+    let edge = last.edge().expect("a goal state has an edge flush");
+    let verification = verify_plan(
+        model,
+        group,
+        actions,
+        (last.face, edge),
+        options.dense_samples,
+    );
+    result.status = PlanStatus::Found;
+    result.steps = std::iter::once(Step {
+        action: StepKind::Push,
+        angle: 0.0,
+        interval: [-std::f64::consts::PI, std::f64::consts::PI],
+    })
+    .chain(actions.iter().map(Step::from))
+    .collect();
+    result.final_state = Some(FinalState {
+        face: last.face,
+        edge,
+    });
+    result.length = Some(result.steps.len());
+    result.cost = Some(cost);
+    result.verified = verification.ok;
+    result.verification = Some(verification);
 }
 
 /// Why the reachable belief space holds no goal: its size, a smallest reachable belief, and the
@@ -555,6 +686,16 @@ fn not_orientable_reason(
     initial: &[StateId],
 ) -> String {
     let land = model.landscape();
+    let caveat = if model.ambiguous_tips > 0 {
+        format!(
+            "; {} states' tips land on faces not symmetric to their symmetric states' landings \
+             (rolling depends on mesh detail below the symmetry tolerance), so their tilts past \
+             the transitional angle were left undecided",
+            model.ambiguous_tips
+        )
+    } else {
+        String::new()
+    };
     let describe = |s: &StateId| {
         let st = model.state(*s);
         match st.kind {
@@ -578,6 +719,7 @@ fn not_orientable_reason(
                 fa.0, fb.0
             ));
         }
+        why.push_str(&caveat);
         return why;
     }
     let mut why = format!(
@@ -604,6 +746,7 @@ fn not_orientable_reason(
             pairs.join("; ")
         ));
     }
+    why.push_str(&caveat);
     why
 }
 

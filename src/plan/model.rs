@@ -54,6 +54,19 @@
 //! orbit. Actions commute with symmetries (the mechanics sees only the hull and the centre of
 //! mass), so beliefs of orbit representatives evolve exactly like the beliefs they stand for, and a
 //! one-element belief is a pose unique up to symmetry.
+//!
+//! "Exactly" holds up to the symmetry's own tolerance: the group is found with vertices matched
+//! within a length tolerance, so on a real mesh the critical values of a state and of its image
+//! under a symmetry differ slightly (1e-7 … 1e-5 rad), more than the angle tolerance. An action
+//! chosen between two critical values of the representatives could then fall on the other side of
+//! a symmetric state's value. So the model measures this **symmetry slack** — the largest
+//! difference between a state's critical values (push and squeeze breakpoints, transitional
+//! angle) and those of its images — and keeps every parameter more than angle tolerance + slack
+//! from the critical values (intervals narrower than twice that are dropped), which makes the
+//! quotient exact for every action it offers. A tip's landing is found by rolling over the hull,
+//! which can depend on detail below the symmetry tolerance (a finely faceted sphere): where two
+//! symmetric states' tips land on faces that are not symmetric, their tilts past the transitional
+//! angle are undecided ([`PlanModel::ambiguous_tips`] counts them), as a marginal landing is.
 
 use std::f64::consts::{PI, TAU};
 
@@ -222,11 +235,30 @@ pub struct PlanModel<'l, 'h> {
     tips: Vec<Option<Tip>>,
     /// `rep[s]` is the representative of s's symmetry orbit (s itself without symmetry).
     pub rep: Vec<StateId>,
+    /// The rolled states of each face slot: symmetry images look a turn up among these only.
+    rolled: Vec<Vec<StateId>>,
     actions: ActionSet,
     costs: Costs,
     device: DeviceLimits,
     max_tilt: f64,
     angle_tol: f64,
+    /// How far a parameter stays from every critical value, per action kind: the angle tolerance
+    /// plus the symmetry slack (module doc).
+    margin: Margins,
+    /// States whose tip lands on a face not symmetric to where a symmetric state's tip lands; their
+    /// tilts past the transitional angle are undecided (module doc).
+    pub ambiguous_tips: usize,
+}
+
+/// A distance in radians per action kind.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Margins {
+    /// Jaw rotations of pushes.
+    pub push: f64,
+    /// Tilts.
+    pub tilt: f64,
+    /// Gripper rotations of squeezes.
+    pub squeeze: f64,
 }
 
 impl<'l, 'h> PlanModel<'l, 'h> {
@@ -350,6 +382,12 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         }
         tips.resize(states.len(), None);
         let rep = (0..states.len() as u32).map(StateId).collect();
+        let mut rolled = vec![Vec::new(); faces.len()];
+        for (i, st) in states.iter().enumerate() {
+            if matches!(st.kind, StateKind::Rolled { .. }) {
+                rolled[st.slot].push(StateId(i as u32));
+            }
+        }
         let mut model = PlanModel {
             land,
             faces,
@@ -357,11 +395,18 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             states,
             tips,
             rep,
+            rolled,
             actions: options.actions,
             costs: options.costs,
             device: options.device,
             max_tilt: options.max_tilt,
             angle_tol: tol.angle,
+            margin: Margins {
+                push: tol.angle,
+                tilt: tol.angle,
+                squeeze: tol.angle,
+            },
+            ambiguous_tips: 0,
         };
         if symmetry.order() > 1 {
             model.set_representatives(symmetry);
@@ -442,6 +487,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         critical: fn(&FaceModel) -> &[f64],
         make: fn(f64, [f64; 2]) -> Action,
         cost: u32,
+        margin: f64,
         out: &mut Vec<Choice<Action>>,
     ) {
         let mut cuts: Vec<f64> = Vec::new();
@@ -458,7 +504,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         if n == 0 {
             // No critical angle: every rotation has the same effect (a face without squeeze
             // maxima cannot occur, but a full circle would be one action).
-            self.rotation_interval(-PI, PI, make, cost, out);
+            self.rotation_interval(-PI, PI, make, cost, margin, out);
         }
         for i in 0..n {
             let lo = cuts[i];
@@ -467,7 +513,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             } else {
                 cuts[0] + TAU
             };
-            self.rotation_interval(lo, hi, make, cost, out);
+            self.rotation_interval(lo, hi, make, cost, margin, out);
         }
     }
 
@@ -479,6 +525,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         hi: f64,
         make: fn(f64, [f64; 2]) -> Action,
         cost: u32,
+        margin: f64,
         out: &mut Vec<Choice<Action>>,
     ) {
         let m = self.device.max_rotation;
@@ -494,7 +541,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         };
         let best = pieces
             .into_iter()
-            .filter_map(|(a, b)| self.parameter(a, b, self.device.rotation_step, m, true))
+            .filter_map(|(a, b)| self.parameter(a, b, self.device.rotation_step, m, true, margin))
             .max_by(|x, y| x.2.total_cmp(&y.2));
         if let Some((x, [a, b], width)) = best {
             let alpha = wrap_pi(x);
@@ -509,7 +556,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
 
     /// The parameter of the commandable interval (a, b): its centre, or with a step size the
     /// multiple of the step nearest the centre (for rotations, taken modulo 2π and within
-    /// `limit`), more than the angle tolerance from both ends. Returns (parameter, [a, b],
+    /// `limit`), more than `tol` (the kind's margin, module doc) from both ends. Returns (parameter, [a, b],
     /// robustness width), or `None` when no parameter qualifies.
     fn parameter(
         &self,
@@ -518,8 +565,8 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         step: Option<f64>,
         limit: f64,
         periodic: bool,
+        tol: f64,
     ) -> Option<(f64, [f64; 2], f64)> {
-        let tol = self.angle_tol;
         if b - a <= 2.0 * tol {
             return None;
         }
@@ -568,9 +615,14 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         cuts.push(self.max_tilt);
         // Below the smallest transitional angle every state stays: that interval is the identity.
         for w in cuts.windows(2) {
-            if let Some((theta, interval, width)) =
-                self.parameter(w[0], w[1], self.device.tilt_step, self.max_tilt, false)
-            {
+            if let Some((theta, interval, width)) = self.parameter(
+                w[0],
+                w[1],
+                self.device.tilt_step,
+                self.max_tilt,
+                false,
+                self.margin.tilt,
+            ) {
                 out.push(Choice {
                     action: Action::Tilt { theta, interval },
                     cost: self.costs.tilt,
@@ -588,7 +640,14 @@ impl BeliefModel for PlanModel<'_, '_> {
     fn actions(&self, belief: &[StateId], out: &mut Vec<Choice<Action>>) {
         if self.actions.push {
             let make = |alpha, interval| Action::Push { alpha, interval };
-            self.rotation_choices(belief, push_critical, make, self.costs.push, out);
+            self.rotation_choices(
+                belief,
+                push_critical,
+                make,
+                self.costs.push,
+                self.margin.push,
+                out,
+            );
         }
         if self.actions.tilt {
             self.tilt_choices(belief, out);
@@ -600,7 +659,14 @@ impl BeliefModel for PlanModel<'_, '_> {
                 .all(|&s| self.faces[self.states[s.0 as usize].slot].squeeze.is_some())
             {
                 let make = |alpha, interval| Action::Squeeze { alpha, interval };
-                self.rotation_choices(belief, squeeze_critical, make, self.costs.squeeze, out);
+                self.rotation_choices(
+                    belief,
+                    squeeze_critical,
+                    make,
+                    self.costs.squeeze,
+                    self.margin.squeeze,
+                    out,
+                );
             }
         }
     }
@@ -611,6 +677,34 @@ impl BeliefModel for PlanModel<'_, '_> {
 
     fn is_goal(&self, belief: &[StateId]) -> bool {
         belief.len() == 1 && self.states[belief[0].0 as usize].edge().is_some()
+    }
+}
+
+/// The Hausdorff distance between two sets of angles on the circle (sorted, in [0, 2π)); π when
+/// exactly one is empty.
+fn circular_hausdorff(a: &[f64], b: &[f64]) -> f64 {
+    let one_way = |a: &[f64], b: &[f64]| -> f64 {
+        a.iter()
+            .map(|&x| {
+                let k = b.partition_point(|&y| y < x);
+                // The nearest value is next to x's position, or across the wrap-around.
+                [
+                    k.checked_sub(1),
+                    Some(k % b.len()),
+                    Some(b.len() - 1),
+                    Some(0),
+                ]
+                .into_iter()
+                .flatten()
+                .map(|j| wrap_pi(b[j] - x).abs())
+                .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    };
+    match (a.is_empty(), b.is_empty()) {
+        (true, true) => 0.0,
+        (true, false) | (false, true) => PI,
+        _ => one_way(a, b).max(one_way(b, a)),
     }
 }
 
@@ -662,13 +756,10 @@ impl PlanModel<'_, '_> {
                 let e = group.map_edge(el, &self.land.faces, st.face, 0);
                 let delta = self.faces[slot].push.normals[e] - self.faces[st.slot].push.normals[0];
                 let t = turn + delta;
-                self.states
-                    .iter()
-                    .position(|x| {
-                        x.slot == slot
-                            && matches!(x.kind, StateKind::Rolled { turn: u } if wrap_pi(u - t).abs() <= self.angle_tol)
-                    })
-                    .map(|i| StateId(i as u32))
+                self.rolled[slot].iter().copied().find(|x| {
+                    matches!(self.states[x.0 as usize].kind,
+                        StateKind::Rolled { turn: u } if wrap_pi(u - t).abs() <= self.angle_tol)
+                })
             }
         }
     }
@@ -678,7 +769,55 @@ impl PlanModel<'_, '_> {
         a == b || (1..group.order()).any(|g| self.image(group, g, a) == Some(b))
     }
 
+    /// The symmetry slack (module doc) of pushes, tilts and squeezes: the largest difference
+    /// between the critical values of a state and of its images under `group`, radians. A face
+    /// without a squeeze function has no squeeze values to compare (its squeezes are undecided).
+    fn symmetry_slack(&self, group: &SymmetryGroup) -> Margins {
+        let relative = |s: StateId, critical: fn(&FaceModel) -> &[f64]| -> Vec<f64> {
+            let st = &self.states[s.0 as usize];
+            let mut v: Vec<f64> = critical(&self.faces[st.slot])
+                .iter()
+                .map(|&c| wrap_tau(c - st.jaw))
+                .collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        let mut slack = Margins::default();
+        for i in 0..self.states.len() {
+            let s = StateId(i as u32);
+            for g in 1..group.order() {
+                let Some(t) = self.image(group, g, s) else {
+                    continue;
+                };
+                let d =
+                    circular_hausdorff(&relative(s, push_critical), &relative(t, push_critical));
+                slack.push = slack.push.max(d);
+                let has_squeeze =
+                    |x: StateId| self.faces[self.states[x.0 as usize].slot].squeeze.is_some();
+                if has_squeeze(s) && has_squeeze(t) {
+                    let d = circular_hausdorff(
+                        &relative(s, squeeze_critical),
+                        &relative(t, squeeze_critical),
+                    );
+                    slack.squeeze = slack.squeeze.max(d);
+                }
+                if let (Some(a), Some(b)) = (self.tips[s.0 as usize], self.tips[t.0 as usize]) {
+                    if a.reachable && b.reachable {
+                        slack.tilt = slack.tilt.max((a.theta - b.theta).abs());
+                    }
+                }
+            }
+        }
+        slack
+    }
+
     fn set_representatives(&mut self, group: &SymmetryGroup) {
+        let slack = self.symmetry_slack(group);
+        self.margin = Margins {
+            push: self.angle_tol + slack.push,
+            tilt: self.angle_tol + slack.tilt,
+            squeeze: self.angle_tol + slack.squeeze,
+        };
         self.rep = (0..self.states.len())
             .map(|i| {
                 let s = StateId(i as u32);
@@ -689,5 +828,40 @@ impl PlanModel<'_, '_> {
                     .expect("the state itself is a candidate")
             })
             .collect();
+        // A tip's landing is found by rolling, which can depend on mesh detail below the symmetry
+        // tolerance: where two symmetric states land on faces that are not symmetric, a tilt past
+        // their transitional angle is undecided (as a marginal landing is), never guessed.
+        let landing = |tip: Option<Tip>| -> Option<Option<StateId>> {
+            tip.map(|t| t.reachable.then_some(t.target).flatten())
+        };
+        let mut ambiguous = vec![false; self.states.len()];
+        for i in 0..self.states.len() {
+            let s = StateId(i as u32);
+            let Some(a) = landing(self.tips[i]) else {
+                continue;
+            };
+            for g in 1..group.order() {
+                let Some(t) = self.image(group, g, s) else {
+                    continue;
+                };
+                let Some(b) = landing(self.tips[t.0 as usize]) else {
+                    continue;
+                };
+                let rep = |x: Option<StateId>| x.map(|x| self.rep[x.0 as usize]);
+                let reach = |x: StateId| self.tips[x.0 as usize].is_some_and(|t| t.reachable);
+                if rep(a) != rep(b) || reach(s) != reach(t) {
+                    ambiguous[i] = true;
+                    ambiguous[t.0 as usize] = true;
+                }
+            }
+        }
+        for (tip, &amb) in self.tips.iter_mut().zip(&ambiguous) {
+            if let (Some(t), true) = (tip.as_mut(), amb) {
+                // Reachable or not, past θ the symmetric states may differ: undecided there.
+                t.reachable = true;
+                t.target = None;
+            }
+        }
+        self.ambiguous_tips = ambiguous.iter().filter(|&&a| a).count();
     }
 }

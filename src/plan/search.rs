@@ -65,6 +65,9 @@ pub struct Budget {
     pub beliefs: usize,
     /// Wall-clock limit.
     pub time: Duration,
+    /// Largest number of state transitions ([`BeliefModel::apply`] calls) computed: the search's
+    /// unit of work, a limit that does not depend on the machine or its load (`u64::MAX`: none).
+    pub work: u64,
 }
 
 /// How a search ended.
@@ -92,10 +95,16 @@ pub struct SearchOutcome<S, A> {
     pub goal: Vec<S>,
     /// Number of beliefs expanded (actions generated for them).
     pub expanded: usize,
+    /// State transitions computed (the unit of [`Budget::work`]).
+    pub work: u64,
     /// Number of distinct beliefs reached.
     pub reached: usize,
     /// A smallest belief reached (the first found of the smallest size).
     pub smallest: Vec<S>,
+    /// A lower bound on the cost of every plan: the cost found, or for a search stopped by its
+    /// budget the cost plus bound of the last belief taken from the queue (beliefs leave the
+    /// queue in nondecreasing order of it, and a goal's is its cost).
+    pub lower_bound: u64,
 }
 
 struct Node<S, A> {
@@ -180,7 +189,7 @@ pub fn image<M: BeliefModel>(
 ///     fn apply(&self, _: &(), s: u8) -> Option<u8> { Some(s.saturating_sub(1)) }
 ///     fn is_goal(&self, b: &[u8]) -> bool { b.len() == 1 }
 /// }
-/// let budget = Budget { beliefs: 100, time: std::time::Duration::from_secs(1) };
+/// let budget = Budget { beliefs: 100, time: std::time::Duration::from_secs(1), work: u64::MAX };
 /// let out = shortest(&Line, &[0, 3, 7], &budget);
 /// assert_eq!(out.status, SearchStatus::Found);
 /// assert_eq!(out.path.len(), 7);
@@ -227,9 +236,11 @@ pub fn shortest_guided<M: BeliefModel>(
         });
     }
     let mut expanded = 0usize;
+    let mut work = 0u64;
     let mut choices = Vec::new();
     let mut status = SearchStatus::Exhausted;
     let mut goal_node = None;
+    let mut lower_bound = 0;
     while let Some(Entry_ {
         key,
         bottleneck,
@@ -245,6 +256,7 @@ pub fn shortest_guided<M: BeliefModel>(
             continue;
         }
         nodes[node].closed = true;
+        lower_bound = key;
         if model.is_goal(&nodes[node].belief) {
             status = SearchStatus::Found;
             goal_node = Some(node);
@@ -254,9 +266,16 @@ pub fn shortest_guided<M: BeliefModel>(
             status = SearchStatus::BudgetExhausted;
             break;
         }
-        expanded += 1;
         choices.clear();
         model.actions(&nodes[node].belief, &mut choices);
+        // An expansion is started only if its whole work fits, so the work limit is exact.
+        let cost_of_expansion = (choices.len() * nodes[node].belief.len()) as u64;
+        if work.saturating_add(cost_of_expansion) > budget.work {
+            status = SearchStatus::BudgetExhausted;
+            break;
+        }
+        work += cost_of_expansion;
+        expanded += 1;
         // One expansion of a large belief can outlast the whole budget: the clock is also looked
         // at while its images are computed.
         let out_of_time = || start.elapsed() > budget.time;
@@ -332,8 +351,10 @@ pub fn shortest_guided<M: BeliefModel>(
         cost: total,
         goal,
         expanded,
+        work,
         reached: nodes.len(),
         smallest,
+        lower_bound,
     }
 }
 
@@ -389,6 +410,119 @@ fn is_subset<S: Ord>(a: &[S], b: &[S]) -> bool {
     a.iter().all(|x| it.by_ref().any(|y| y == x))
 }
 
+/// A plan, not necessarily a cheapest one, built by **merging pairs**: the classical argument
+/// that a deterministic automaton is synchronising iff every pair of its states can be merged
+/// (Černý 1964; Eppstein 1990, *Reset sequences for monotonic automata*, greedy algorithm),
+/// carried to beliefs with the cheapest pair plans of `bounds`.
+///
+/// At each step the pair of the belief with the smallest finite bound d is chosen (the single
+/// state when one is left and it is not yet a goal) and an action of the *belief* is applied that
+/// takes that pair strictly closer to a goal; among those, the one with the smallest image, then
+/// the closest pair, then the smallest bound of the image, then the widest interval. Because the
+/// belief's critical values refine the pair's, such an action exists unless the pair's next
+/// action is not applicable to another state of the belief (a tilt with a rolled state on board,
+/// a tie of another state); then the next pair by d is tried. With the smallest pair always
+/// chosen, (belief size, smallest d) decreases strictly at every step, so the walk ends; when a
+/// fallback pair is used a revisited belief ends it instead.
+///
+/// Returns the actions with their cost and the goal belief, or `None` when no pair of a belief
+/// can make progress, a pair is dead (`bounds` says why), `max_steps` is reached or
+/// `out_of_time` says so.
+///
+/// Complexity: per step one image of the belief per candidate action (like one expansion of
+/// [`shortest_guided`]) plus O(|B|²) bound look-ups; the number of steps is at most the sum of
+/// the pair bounds met, O(N · max d) for N states.
+pub fn merge_pairs<M: BeliefModel>(
+    model: &M,
+    initial: &[M::State],
+    bounds: &PairBounds<M::State>,
+    max_steps: usize,
+    out_of_time: impl Fn() -> bool,
+) -> Option<MergePlan<M::State, M::Action>> {
+    let mut belief = canonical(initial.to_vec());
+    let mut path: Vec<Choice<M::Action>> = Vec::new();
+    let mut cost = 0u64;
+    let mut seen: std::collections::HashSet<Vec<M::State>> = std::collections::HashSet::new();
+    let mut choices = Vec::new();
+    while !model.is_goal(&belief) {
+        if path.len() >= max_steps || out_of_time() || !seen.insert(belief.clone()) {
+            return None;
+        }
+        // The pairs still to merge, closest to a goal first (a lone non-goal state as its own
+        // pair). A pair without a bound is dead or outside the closure: no plan from here.
+        let mut pairs: Vec<(u64, M::State, M::State)> = Vec::new();
+        if belief.len() == 1 {
+            pairs.push((bounds.pair(&belief[0], &belief[0])?, belief[0], belief[0]));
+        }
+        for (i, a) in belief.iter().enumerate() {
+            for b in &belief[i + 1..] {
+                pairs.push((bounds.pair(a, b)?, *a, *b));
+            }
+        }
+        pairs.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        choices.clear();
+        model.actions(&belief, &mut choices);
+        let mut images: Vec<Option<Vec<M::State>>> = choices
+            .iter()
+            .map(|c| image(model, &c.action, &belief))
+            .collect();
+        let mut taken = None;
+        for &(d, a, b) in &pairs {
+            // (image size, the pair's new bound, the image's bound, −width, index): smallest.
+            let mut best: Option<(usize, u64, u64, f64, usize)> = None;
+            for (k, (c, img)) in choices.iter().zip(&images).enumerate() {
+                let Some(img) = img else { continue };
+                let (Some(x), Some(y)) = (model.apply(&c.action, a), model.apply(&c.action, b))
+                else {
+                    continue;
+                };
+                let Some(dn) = bounds.pair(&x, &y) else {
+                    continue;
+                };
+                if dn >= d {
+                    continue;
+                }
+                let Some(h) = bounds.bound(img) else { continue };
+                let key = (img.len(), dn, h, -c.width, k);
+                let better = best.is_none_or(|b| {
+                    (key.0, key.1, key.2)
+                        .cmp(&(b.0, b.1, b.2))
+                        .then(key.3.total_cmp(&b.3))
+                        .then(key.4.cmp(&b.4))
+                        .is_lt()
+                });
+                if better {
+                    best = Some(key);
+                }
+            }
+            if let Some(key) = best {
+                taken = Some(key.4);
+                break;
+            }
+        }
+        let k = taken?;
+        cost += u64::from(choices[k].cost);
+        belief = images[k].take().expect("a taken action has an image");
+        path.push(choices.swap_remove(k));
+    }
+    Some(MergePlan {
+        path,
+        cost,
+        goal: belief,
+    })
+}
+
+/// The result of [`merge_pairs`].
+#[derive(Debug, Clone)]
+pub struct MergePlan<S, A> {
+    /// The actions from the initial belief to the goal.
+    pub path: Vec<Choice<A>>,
+    /// Total cost of `path`.
+    pub cost: u64,
+    /// The goal belief reached.
+    pub goal: Vec<S>,
+}
+
 /// Lower bounds on the cost of merging two states, for [`shortest_guided`].
 ///
 /// Any plan that brings a belief to one goal state brings every pair of its states to it, and an
@@ -412,20 +546,27 @@ pub struct PairBounds<S> {
     dist: Vec<Option<u64>>,
     reached: Vec<bool>,
     n: usize,
+    work: u64,
 }
 
 impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
-    /// Builds the bounds for beliefs reachable from `initial`, or `None` when the reachable pairs
-    /// exceed `max_states` distinct states or the closure is not done within `time` (the caller
-    /// then searches unguided).
+    /// Builds the bounds for beliefs reachable from `initial`, or gives up (`Err` with the state
+    /// transitions computed until then) when the reachable pairs exceed `max_states` distinct
+    /// states or the closure is not done within `time` and `max_work` state transitions (the
+    /// caller then searches unguided).
     pub fn new<M: BeliefModel<State = S>>(
         model: &M,
         initial: &[S],
         max_states: usize,
         time: Duration,
-    ) -> Option<Self> {
+        max_work: u64,
+    ) -> Result<Self, u64> {
         let start = Instant::now();
         let initial = canonical(initial.to_vec());
+        // Checked before the initial pairs are listed: they alone are quadratic.
+        if initial.len() > max_states {
+            return Err(0);
+        }
         let mut index: HashMap<S, usize> = HashMap::new();
         let mut states: Vec<S> = Vec::new();
         let mut id = |s: S, states: &mut Vec<S>| -> usize {
@@ -449,10 +590,11 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
         // Reverse edges: for each node, (predecessor, cost).
         let mut reverse: Vec<Vec<(usize, u32)>> = Vec::new();
         let mut choices = Vec::new();
+        let mut work = 0u64;
         let mut at = 0;
         while at < pairs.len() {
             if states.len() > max_states || start.elapsed() > time {
-                return None;
+                return Err(work);
             }
             let (a, b) = pairs[at];
             let belief: Vec<S> = if a == b {
@@ -462,6 +604,12 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
             };
             choices.clear();
             model.actions(&belief, &mut choices);
+            // Like the search, a pair is expanded only if its whole work fits.
+            let cost = (choices.len() * belief.len()) as u64;
+            if work.saturating_add(cost) > max_work {
+                return Err(work);
+            }
+            work += cost;
             for c in &choices {
                 let Some(img) = image(model, &c.action, &belief) else {
                     continue;
@@ -508,12 +656,18 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
             dist[a * n + b] = d[i];
             reached[a * n + b] = true;
         }
-        Some(PairBounds {
+        Ok(PairBounds {
             index,
             dist,
             reached,
             n,
+            work,
         })
+    }
+
+    /// State transitions computed to build the bounds (the unit of [`Budget::work`]).
+    pub fn work(&self) -> u64 {
+        self.work
     }
 
     fn lookup(&self, a: &S, b: &S) -> Option<(bool, Option<u64>)> {
@@ -620,6 +774,7 @@ mod tests {
         Budget {
             beliefs: 100_000,
             time: Duration::from_secs(10),
+            work: u64::MAX,
         }
     }
 
@@ -663,10 +818,101 @@ mod tests {
         let tight = Budget {
             beliefs: 1,
             time: Duration::from_secs(10),
+            work: u64::MAX,
         };
         let out = shortest(&m, &[0, 1, 2, 3], &tight);
         assert_eq!(out.status, SearchStatus::BudgetExhausted);
         assert!(out.path.is_empty());
+    }
+
+    #[test]
+    fn merging_pairs_reaches_a_goal_at_no_less_than_the_shortest_cost() {
+        for n in 2..8u8 {
+            for rotate_cost in [1, 3] {
+                let m = Cycle { n, rotate_cost };
+                let all: Vec<u8> = (0..n).collect();
+                let bounds = PairBounds::new(&m, &all, 100, Duration::from_secs(10), u64::MAX)
+                    .expect("small closure");
+                let plan = merge_pairs(&m, &all, &bounds, 1000, || false).expect("synchronising");
+                let mut belief = all.clone();
+                for c in &plan.path {
+                    belief = image(&m, &c.action, &belief).expect("decided");
+                }
+                assert_eq!(belief, plan.goal);
+                assert!(m.is_goal(&belief));
+                let cost: u64 = plan.path.iter().map(|c| u64::from(c.cost)).sum();
+                assert_eq!(cost, plan.cost);
+                let best = shortest(&m, &all, &budget());
+                assert!(
+                    plan.cost >= best.cost,
+                    "n {n}: {} < {}",
+                    plan.cost,
+                    best.cost
+                );
+                // Each merge of the cycle needs the pair brought to {0, 1} first, so the greedy
+                // plan cannot beat n − 1 collapses.
+                assert!(plan.path.len() >= usize::from(n) - 1);
+            }
+        }
+    }
+
+    #[test]
+    fn merging_pairs_gives_up_on_a_dead_pair() {
+        // Rotations only: no pair ever merges, so the pair bounds hold no finite value.
+        struct RotOnly;
+        impl BeliefModel for RotOnly {
+            type State = u8;
+            type Action = u8;
+            fn actions(&self, _: &[u8], out: &mut Vec<Choice<u8>>) {
+                out.push(Choice {
+                    action: 1,
+                    cost: 1,
+                    width: 1.0,
+                });
+            }
+            fn apply(&self, a: &u8, s: u8) -> Option<u8> {
+                Some((s + a) % 5)
+            }
+            fn is_goal(&self, b: &[u8]) -> bool {
+                b.len() == 1
+            }
+        }
+        let bounds =
+            PairBounds::new(&RotOnly, &[0, 2], 100, Duration::from_secs(10), u64::MAX).unwrap();
+        assert_eq!(bounds.dead_pair(&[0, 2]), Some((0, 2)));
+        assert!(merge_pairs(&RotOnly, &[0, 2], &bounds, 1000, || false).is_none());
+        // A work limit below the closure's size gives up and says how much it computed: the
+        // closure starts with {0} (1 action × 1 state), and {0, 2} (1 × 2) would pass 2.
+        assert_eq!(
+            PairBounds::new(&RotOnly, &[0, 2], 100, Duration::from_secs(10), 2).err(),
+            Some(1)
+        );
+    }
+
+    #[test]
+    fn a_work_budget_stops_before_an_expansion_that_does_not_fit() {
+        let m = Cycle {
+            n: 5,
+            rotate_cost: 1,
+        };
+        let all: Vec<u8> = (0..5).collect();
+        // The first expansion costs 5 candidate actions × 5 states = 25 transitions.
+        let tight = Budget {
+            work: 24,
+            ..budget()
+        };
+        let out = shortest(&m, &all, &tight);
+        assert_eq!(
+            (out.status, out.expanded, out.work),
+            (SearchStatus::BudgetExhausted, 0, 0)
+        );
+        let enough = Budget {
+            work: 25,
+            ..budget()
+        };
+        let out = shortest(&m, &all, &enough);
+        assert_eq!(out.expanded.min(1), 1);
+        assert!(out.work >= 25);
     }
 
     #[test]

@@ -169,9 +169,12 @@ pub fn verify_plan(
     };
     let mut failures = 0;
     let mut first_failure = None;
-    let mut fail = |why: String, first: &mut Option<String>| {
+    // The message is built only for the first failure: a wrong plan fails millions of samples.
+    let mut fail = |why: &dyn Fn() -> String, first: &mut Option<String>| {
         failures += 1;
-        first.get_or_insert(why);
+        if first.is_none() {
+            *first = Some(why());
+        }
     };
     // Memo: (face, edge after the first push) → whether its replays all reach the goal.
     let mut memo: HashMap<(usize, usize), bool> = HashMap::new();
@@ -208,7 +211,7 @@ pub fn verify_plan(
             let ok = check(&mut r, f.face, e, &mut first_failure);
             memo.insert((f.face.0, e), ok);
             if !ok {
-                fail(String::new(), &mut first_failure);
+                fail(&String::new, &mut first_failure);
             }
         }
     }
@@ -231,7 +234,7 @@ pub fn verify_plan(
             };
             if !ok {
                 fail(
-                    format!("dense start on face {} at jaw angle {psi:.6}", f.face.0),
+                    &|| format!("dense start on face {} at jaw angle {psi:.6}", f.face.0),
                     &mut first_failure,
                 );
             }
