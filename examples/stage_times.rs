@@ -8,7 +8,7 @@
 //! global pool (`RAYON_NUM_THREADS`, default 1 here so that the stages are timed on one core).
 //!
 //! `--budget SECONDS` sets the plan search's time budget (default 10 s, as `analyze`), to compare
-//! the other stages of two builds quickly. With `--dump SECONDS` it instead prints each part's whole `analyze` document (one JSON line,
+//! the other stages of two builds quickly; `--work N` sets its work budget (state transitions). With `--dump SECONDS` it instead prints each part's whole `analyze` document (one JSON line,
 //! plan search budget SECONDS), to compare the results of two builds.
 
 use std::path::PathBuf;
@@ -54,8 +54,14 @@ fn main() {
         args.drain(i..i + 2);
         s
     });
+    let work = args.iter().position(|a| a == "--work").map(|i| {
+        let n: u64 = args[i + 1].parse().expect("--work N");
+        args.drain(i..i + 2);
+        n
+    });
     let plan_options = PlanOptions {
         budget_seconds: budget.unwrap_or(PlanOptions::default().budget_seconds),
+        budget_work: work,
         ..PlanOptions::default()
     };
     let dirs: Vec<PathBuf> = args.iter().map(PathBuf::from).collect();

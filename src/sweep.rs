@@ -280,10 +280,12 @@ impl DesignFile {
     }
 }
 
-/// How a sweep runs. Defaults: plan budget 20 000 beliefs per design and part (a library run, not
-/// a single-part study) with 30 s of wall time as a safety net only — the belief count is what
-/// binds, so results do not depend on the machine's load or the thread count; margins by the
-/// linearised programs only (no Monte Carlo); the batch defaults otherwise.
+/// How a sweep runs. Defaults: plan budget [`crate::batch::BATCH_PLAN_BUDGET_WORK`] state
+/// transitions and 20 000 beliefs per design and part (a library run, not a single-part study)
+/// with 30 s of wall time as a safety net only — the work and belief counts are what bind, so
+/// results do not depend on the machine's load or the thread count (beyond the budget a part gets
+/// the pair-merging plan, `shortest: false`); margins by the linearised programs only (no Monte
+/// Carlo); the batch defaults otherwise.
 #[derive(Debug, Clone)]
 pub struct SweepOptions {
     /// Parts, threads, time limit per part (all designs of a part count against it), progress.
@@ -300,7 +302,8 @@ impl Default for SweepOptions {
             batch: BatchOptions::new(),
             plan: PlanOptions::default()
                 .budget_beliefs(20_000)
-                .budget_seconds(30.0),
+                .budget_seconds(30.0)
+                .budget_work(crate::batch::BATCH_PLAN_BUDGET_WORK),
             margin: Some(MarginOptions::default().draws(0)),
         }
     }
@@ -318,6 +321,10 @@ pub struct Cell {
     pub length: Option<usize>,
     /// Whether the plan verified.
     pub verified: bool,
+    /// Whether the plan is proven shortest (false for a pair-merging plan found after the search
+    /// ran out of budget, see [`crate::plan::PlanResult::shortest`]).
+    #[serde(default)]
+    pub shortest: bool,
     /// Jaw-angle margin, degrees.
     pub angle_margin_deg: Option<f64>,
     /// Centre-of-mass margin relative to the hull diagonal.
@@ -398,6 +405,7 @@ pub fn evaluate_until(
                 goal: None,
                 length: None,
                 verified: false,
+                shortest: false,
                 angle_margin_deg: None,
                 com_margin_rel: None,
                 alpha_t_fraction: fraction.as_ref().ok().copied(),
@@ -414,6 +422,7 @@ pub fn evaluate_until(
                     cell.goal = Some(r.goal);
                     cell.length = r.length;
                     cell.verified = r.verified;
+                    cell.shortest = r.shortest;
                     if let (PlanStatus::Found, Some(m)) = (r.status, &options.margin) {
                         let m = m.clone().max_tilt(d.max_tilt);
                         if let Ok(margin) = plan_margin_until(&land, &r.steps, &m, deadline) {
@@ -584,13 +593,14 @@ fn summarise(design: &Design, i: usize, parts: &[PartRow]) -> DesignSummary {
 }
 
 /// The columns of [`SweepReport::write_csv`]: one line per (part, design).
-pub const SWEEP_CSV_COLUMNS: [&str; 11] = [
+pub const SWEEP_CSV_COLUMNS: [&str; 12] = [
     "path",
     "design",
     "status",
     "goal",
     "length",
     "verified",
+    "shortest",
     "angle_margin_deg",
     "com_margin_rel",
     "alpha_t_fraction",
@@ -624,6 +634,7 @@ impl SweepReport {
                     opt(cell.and_then(|c| c.goal).map(|g| json_name(&g))),
                     opt(cell.and_then(|c| c.length).map(|l| l.to_string())),
                     opt(cell.map(|c| c.verified.to_string())),
+                    opt(cell.map(|c| c.shortest.to_string())),
                     opt(cell
                         .and_then(|c| c.angle_margin_deg)
                         .map(|v| format!("{v:.6}"))),

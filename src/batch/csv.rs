@@ -11,7 +11,7 @@ use super::BatchError;
 
 /// The CSV header, and for each column the JSON pointer into the analysis it is read from (`None`
 /// for the columns of the row itself).
-pub const CSV_COLUMNS: [(&str, Option<&str>); 14] = [
+pub const CSV_COLUMNS: [(&str, Option<&str>); 15] = [
     ("path", None),
     ("status", None),
     ("error_kind", None),
@@ -22,6 +22,7 @@ pub const CSV_COLUMNS: [(&str, Option<&str>); 14] = [
     ("plan_status", Some(fields::PLAN_STATUS)),
     ("goal", Some(fields::PLAN_GOAL)),
     ("plan_length", Some(fields::PLAN_LENGTH)),
+    ("plan_shortest", Some(fields::PLAN_SHORTEST)),
     ("paper_plan_length", Some(fields::PLAN_PAPER_LENGTH)),
     ("angle_margin_deg", Some(fields::MARGIN_ANGLE_DEG)),
     ("com_margin", Some(fields::MARGIN_COM)),

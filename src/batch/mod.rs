@@ -53,12 +53,16 @@
 //!
 //! Every part is analysed with [`BatchOptions::analyze`], by default
 //! [`AnalyzeOptions::default`] — the options of `sensorless analyze`, so a row's `analysis` is the
-//! part's `analyze --json` document: plan search budget 100 000 beliefs and 10 s
-//! ([`crate::plan::PlanOptions`]), margins with [`crate::analysis::ANALYZE_MONTE_CARLO_DRAWS`]
-//! Monte Carlo draws. The plan search dominates a library run (a part whose search exhausts its
-//! budget costs the whole 10 s); `--plan-budget-seconds` / `--plan-budget-beliefs` set a smaller
-//! budget explicitly, which turns some `found` plans into `budget_exhausted` (never into
-//! `not_orientable`: an exhausted budget is never a proof).
+//! part's `analyze --json` document — except for one limit: the plan search may compute at most
+//! [`BATCH_PLAN_BUDGET_WORK`] state transitions (besides 100 000 beliefs and 10 s,
+//! [`crate::plan::PlanOptions`]); margins use [`crate::analysis::ANALYZE_MONTE_CARLO_DRAWS`]
+//! Monte Carlo draws. The exact search dominates a library run and its cost grows exponentially
+//! with the number of states; the work limit is reproducible on any machine and at any load (a
+//! wall-time limit is not), and a part whose shortest plan is beyond it still gets a verified
+//! plan from merging pairs of states (`shortest: false`, with a lower bound on the shortest
+//! cost) when one exists. `--plan-budget-work` / `--plan-budget-beliefs` /
+//! `--plan-budget-seconds` change the limits (an exhausted budget is never a proof of
+//! `not_orientable`).
 //!
 //! # File formats
 //!
@@ -289,9 +293,15 @@ impl FromStr for Shard {
     }
 }
 
+/// The plan search's work budget of a library run (state transitions, see
+/// [`crate::plan::PlanOptions::budget_work`]): about 40 ms of search per part on this kind of
+/// machine, reproducible on any. A part whose shortest plan needs more gets the pair-merging plan,
+/// marked `shortest: false` with a lower bound on the shortest cost.
+pub const BATCH_PLAN_BUDGET_WORK: u64 = 1_000_000;
+
 /// How a batch runs. Built with [`BatchOptions::new`] and the setters; each default is stated
 /// beside its field.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct BatchOptions {
     /// Options applied to every part (default: [`PartOptions::default`]).
     pub part: PartOptions,
@@ -303,7 +313,8 @@ pub struct BatchOptions {
     /// module doc.
     pub timeout_per_part: Option<Duration>,
     /// How every part is analysed (default: [`AnalyzeOptions::default`], as `sensorless
-    /// analyze`; see the module doc).
+    /// analyze`, with the plan search's work budget [`BATCH_PLAN_BUDGET_WORK`]; see the module
+    /// doc).
     pub analyze: AnalyzeOptions,
     /// Draw a progress bar on stderr (default `false`; the CLI turns it on when stderr is a
     /// terminal).
@@ -311,6 +322,22 @@ pub struct BatchOptions {
     /// Rows already in the output (from [`JsonlWriter::open`] with [`OpenMode::Resume`]): their
     /// parts are skipped and the rows count in the summary (default: none).
     pub already_done: Vec<Row>,
+}
+
+impl Default for BatchOptions {
+    fn default() -> Self {
+        let mut analyze = AnalyzeOptions::default();
+        analyze.plan.budget_work = Some(BATCH_PLAN_BUDGET_WORK);
+        BatchOptions {
+            part: PartOptions::default(),
+            jobs: None,
+            shard: None,
+            timeout_per_part: None,
+            analyze,
+            progress: false,
+            already_done: Vec::new(),
+        }
+    }
 }
 
 impl BatchOptions {

@@ -27,8 +27,10 @@ pub mod fields {
     pub const PLAN_STATUS: &str = "/plan/status";
     /// The plan's goal pose.
     pub const PLAN_GOAL: &str = "/plan/goal";
-    /// The shortest plan's length.
+    /// The plan's length.
     pub const PLAN_LENGTH: &str = "/plan/length";
+    /// Whether the plan is proven shortest.
+    pub const PLAN_SHORTEST: &str = "/plan/shortest";
     /// The length of the paper's strategy.
     pub const PLAN_PAPER_LENGTH: &str = "/plan/paper_length";
     /// The plan's robustness margin in angle, degrees.

@@ -63,6 +63,9 @@ pub struct PlanCounts {
     pub up_to_symmetry: Count,
     /// Status `not_orientable`: no plan exists in the model.
     pub not_orientable: Count,
+    /// Of the `found` plans (either goal), those proven shortest (`/plan/shortest`); the others
+    /// merge pairs of states after the search ran out of budget.
+    pub proven_shortest: Count,
     /// Status `budget_exhausted`: the search stopped before deciding.
     pub budget_exhausted: Count,
     /// No plan in the analysis.
@@ -213,6 +216,7 @@ pub(super) struct Accumulator {
     plan_status: BTreeMap<String, usize>,
     found_unique: usize,
     found_up_to_symmetry: usize,
+    found_shortest: usize,
     plan_unknown: usize,
     plan_length: BTreeMap<u64, usize>,
     margin_angle: Vec<f64>,
@@ -252,6 +256,9 @@ impl Accumulator {
                         self.found_up_to_symmetry += 1;
                     } else {
                         self.found_unique += 1;
+                    }
+                    if flag(fields::PLAN_SHORTEST) == Some(true) {
+                        self.found_shortest += 1;
                     }
                 }
             }
@@ -307,6 +314,10 @@ impl Accumulator {
                 orientable: Count::of(self.found_unique, ok),
                 up_to_symmetry: Count::of(self.found_up_to_symmetry, ok),
                 not_orientable: plan("not_orientable"),
+                proven_shortest: Count::of(
+                    self.found_shortest,
+                    self.found_unique + self.found_up_to_symmetry,
+                ),
                 budget_exhausted: plan("budget_exhausted"),
                 unknown: Count::of(self.plan_unknown, ok),
                 by_status: self.plan_status.clone(),
@@ -390,6 +401,11 @@ impl fmt::Display for BatchSummary {
             f,
             "  orientable {}, only up to symmetry {}, not orientable {}, budget exhausted {}, no plan {}",
             p.orientable, p.up_to_symmetry, p.not_orientable, p.budget_exhausted, p.unknown
+        )?;
+        writeln!(
+            f,
+            "  of the found plans, proven shortest {} (the others merge pairs of states)",
+            p.proven_shortest
         )?;
         writeln!(f, "plan length: {}", histogram(&self.plan_length))?;
         writeln!(

@@ -8,7 +8,6 @@ use anyhow::{bail, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use nalgebra::Point3;
 
-use sensorless::analysis::AnalyzeOptions;
 use sensorless::batch::{BatchOptions, Shard};
 use sensorless::mesh::{Units, UnitsChoice};
 use sensorless::part::PartOptions;
@@ -94,6 +93,10 @@ pub struct PlanArgs {
     /// Budget: wall time of the search, seconds.
     #[arg(long)]
     pub budget_seconds: Option<f64>,
+    /// Budget: state transitions the pair bounds and the search may compute (reproducible on
+    /// any machine; default: no limit).
+    #[arg(long, value_name = "N")]
+    pub budget_work: Option<u64>,
     /// Return the re-centred plan (the angles with the best margin).
     #[arg(long)]
     pub robust: bool,
@@ -157,6 +160,10 @@ pub struct BatchArgs {
     /// Plan search budget per part, beliefs expanded (default 100 000, as `analyze`).
     #[arg(long, value_name = "N")]
     pub plan_budget_beliefs: Option<usize>,
+    /// Plan search budget per part, state transitions (reproducible on any machine; default
+    /// 1 000 000).
+    #[arg(long, value_name = "N")]
+    pub plan_budget_work: Option<u64>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -209,6 +216,9 @@ pub struct SweepArgs {
     /// Wall time of each plan search, seconds (default 30, a safety net: the belief budget binds).
     #[arg(long, value_name = "S")]
     pub budget_seconds: Option<f64>,
+    /// State transitions each plan search may compute.
+    #[arg(long, value_name = "N")]
+    pub budget_work: Option<u64>,
     /// Skip the robustness margins.
     #[arg(long)]
     pub no_margin: bool,
@@ -248,15 +258,18 @@ impl BatchArgs {
         if let Some(limit) = timeout_per_part(self.timeout_per_part)? {
             options = options.timeout_per_part(limit);
         }
-        let mut analyze = AnalyzeOptions::default();
+        let mut analyze = BatchOptions::new().analyze;
         if let Some(s) = self.plan_budget_seconds {
             analyze.plan.budget_seconds = s;
         }
         if let Some(n) = self.plan_budget_beliefs {
             analyze.plan.budget_beliefs = n;
         }
+        if let Some(n) = self.plan_budget_work {
+            analyze.plan.budget_work = Some(n);
+        }
         if let Err(e) = analyze.plan.validate() {
-            bail!("--plan-budget-seconds/--plan-budget-beliefs: {e}");
+            bail!("--plan-budget-seconds/--plan-budget-beliefs/--plan-budget-work: {e}");
         }
         Ok(options.analyze(analyze))
     }

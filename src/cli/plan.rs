@@ -63,6 +63,9 @@ fn plan_options(a: &PlanArgs) -> Result<PlanOptions> {
     if let Some(s) = a.budget_seconds {
         o = o.budget_seconds(s);
     }
+    if let Some(n) = a.budget_work {
+        o = o.budget_work(n);
+    }
     let actions = parse_actions(&a.actions)?;
     o.actions = actions;
     o = o.device(DeviceLimits {

@@ -57,6 +57,9 @@ fn options(a: &SweepArgs, progress: bool) -> Result<SweepOptions> {
     if let Some(s) = a.budget_seconds {
         o.plan = o.plan.budget_seconds(s);
     }
+    if let Some(n) = a.budget_work {
+        o.plan = o.plan.budget_work(n);
+    }
     if let Err(e) = o.plan.validate() {
         bail!("{e}");
     }
