@@ -49,3 +49,60 @@ pub fn face_label(hull: &Polyhedron, f: FaceId) -> &'static str {
         .map(|x| x.0)
         .expect("a face of the hexahedron")
 }
+
+/// A pair of adjacent hull faces that lie in one plane within the merge tolerances.
+#[derive(Debug, Clone, Copy)]
+pub struct CoplanarPair {
+    /// The two faces, `a < b`.
+    pub a: FaceId,
+    /// See `a`.
+    pub b: FaceId,
+    /// Angle between their outward normals, radians.
+    pub angle: f64,
+    /// Largest distance of a vertex of either face from the other face's plane, relative to the
+    /// hull's diagonal.
+    pub offset: f64,
+}
+
+/// Pairs of faces sharing an edge whose normals are within `tol.coplanar_angle` of each other
+/// and whose vertices all lie within `tol.coplanar_distance × diagonal` of the other face's plane:
+/// faces the merge tolerances call one face. Computed from the output faces alone (normals,
+/// offsets, loops), independently of how the hull merged them.
+pub fn coplanar_neighbours(hull: &Polyhedron, tol: &sensorless::Tolerances) -> Vec<CoplanarPair> {
+    let off = |f: &sensorless::hull::Face, g: &sensorless::hull::Face| {
+        g.vertices
+            .iter()
+            .map(|&v| (f.normal.dot(&hull.vertices[v].coords) - f.offset).abs())
+            .fold(0.0, f64::max)
+    };
+    let mut pairs = Vec::new();
+    for f in &hull.faces {
+        for &g in &f.neighbours {
+            if g <= f.id {
+                continue;
+            }
+            let g = hull.face(g);
+            // atan2 of |n×m| and n·m is accurate for tiny angles, unlike acos.
+            let angle = f
+                .normal
+                .cross(&g.normal)
+                .norm()
+                .atan2(f.normal.dot(&g.normal));
+            let offset = off(f, g).max(off(g, f)) / hull.diagonal;
+            if angle <= tol.coplanar_angle
+                && offset <= tol.coplanar_distance
+                && !pairs
+                    .iter()
+                    .any(|p: &CoplanarPair| p.a == f.id && p.b == g.id)
+            {
+                pairs.push(CoplanarPair {
+                    a: f.id,
+                    b: g.id,
+                    angle,
+                    offset,
+                });
+            }
+        }
+    }
+    pairs
+}
