@@ -12,10 +12,19 @@
 //!    `coplanar_distance × diagonal` of the **seed's** plane and whose normal is within
 //!    `coplanar_angle` of the seed's normal (measuring against the seed, not the growing average,
 //!    keeps a finely tessellated curved surface from chaining into one face);
-//! 3. the face normal is the area-weighted mean of its triangles' normals; its plane is the hull's
+//! 3. slivers (area below `coplanar_distance × diagonal²`, whose normals are noise) are not grown
+//!    over; each joins the face across its longest edge when it lies in that face's plane, or
+//!    becomes a face of its own;
+//! 4. neighbouring faces whose normals are within `coplanar_angle` and whose vertices all lie
+//!    within `coplanar_distance × diagonal` of each other's plane (the planes of step 5) are merged
+//!    until no two neighbours are: the seed-relative growth stops at a
+//!    sliver that cuts a fan of coplanar triangles in two, at a coplanar sliver left on its own,
+//!    and at a triangle just beyond `coplanar_angle` of the seed, each of which would otherwise
+//!    leave one plane as several faces and one resting pose as several;
+//! 5. the face normal is the area-weighted mean of its triangles' normals; its plane is the hull's
 //!    supporting plane with that normal (through the face's highest vertex), which is where the
 //!    table is when the part rests on the face;
-//! 4. the boundary loop is walked counter-clockwise seen from outside, and boundary vertices that are
+//! 6. the boundary loop is walked counter-clockwise seen from outside, and boundary vertices that are
 //!    collinear with their neighbours (within [`Tolerances::collinear_distance`]) and border the same
 //!    neighbouring face on both sides are dropped — from both faces at once, and never from a
 //!    triangle, so neighbouring loops keep sharing every edge.
@@ -399,6 +408,27 @@ fn merge_faces(
             regions.push(vec![t]);
         }
     }
+    // Pass 3: neighbouring faces that the tolerances call one plane become one face. Passes 1–2
+    // leave such pairs where growth from a seed stopped: at a sliver that cuts a face's fan in
+    // two, at a sliver that fits no face across its longest edge (and stays a face of its own),
+    // or at a triangle a little beyond `coplanar_angle` of the seed whose face's mean normal is
+    // within it of the seed's face.
+    let mut adjacent = Vec::with_capacity(n);
+    for t in tris {
+        adjacent.push([twin(t[0], t[1])?, twin(t[1], t[2])?, twin(t[2], t[0])?]);
+    }
+    merge_coplanar_regions(
+        &mut region,
+        &mut regions,
+        &Triangles {
+            verts,
+            tris,
+            cross: &cross,
+            adjacent: &adjacent,
+        },
+        dist_tol,
+        tol.coplanar_angle,
+    );
 
     // Face planes and boundary loops.
     let mut faces = Vec::with_capacity(regions.len());
@@ -509,6 +539,158 @@ fn merge_faces(
         n_triangles: n,
         volume,
     })
+}
+
+/// The hull's triangles with what [`merge_coplanar_regions`] needs of them.
+struct Triangles<'a> {
+    verts: &'a [Point3<f64>],
+    tris: &'a [[usize; 3]],
+    /// Cross product of each triangle's edges: twice its area along its outward normal.
+    cross: &'a [Vector3<f64>],
+    /// `adjacent[t][k]` is the triangle across edge k → k + 1 of triangle t.
+    adjacent: &'a [[usize; 3]],
+}
+
+/// A region's plane as the face built from it will have it.
+struct RegionPlane {
+    /// Sum of the member triangles' cross products (area-weighted normal, unnormalised).
+    nsum: Vector3<f64>,
+    /// Outward unit normal.
+    normal: Vector3<f64>,
+    /// Support offset: the largest `normal · v` over the region's vertices.
+    offset: f64,
+    /// The region's vertices, sorted, without repeats.
+    vertices: Vec<usize>,
+}
+
+impl RegionPlane {
+    fn new(nsum: Vector3<f64>, mut vertices: Vec<usize>, verts: &[Point3<f64>]) -> Self {
+        vertices.sort_unstable();
+        vertices.dedup();
+        let normal = nsum.normalize();
+        let offset = vertices
+            .iter()
+            .map(|&v| normal.dot(&verts[v].coords))
+            .fold(f64::NEG_INFINITY, f64::max);
+        RegionPlane {
+            nsum,
+            normal,
+            offset,
+            vertices,
+        }
+    }
+
+    fn of(members: &[usize], tri: &Triangles) -> Self {
+        let nsum = members.iter().map(|&t| tri.cross[t]).sum();
+        let vertices = members.iter().flat_map(|&t| tri.tris[t]).collect();
+        RegionPlane::new(nsum, vertices, tri.verts)
+    }
+
+    /// Largest distance of one of `other`'s vertices from this plane.
+    fn distance_of(&self, other: &RegionPlane, verts: &[Point3<f64>]) -> f64 {
+        other
+            .vertices
+            .iter()
+            .map(|&v| (self.normal.dot(&verts[v].coords) - self.offset).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Whether the two regions are one plane within the merge tolerances: normals within
+    /// `angle_tol`, and every vertex of each within `dist_tol` of the other's plane.
+    fn coplanar(
+        &self,
+        other: &RegionPlane,
+        verts: &[Point3<f64>],
+        dist_tol: f64,
+        angle_tol: f64,
+    ) -> bool {
+        // atan2(|n × m|, n · m) keeps its accuracy for tiny angles, where acos(n · m) does not.
+        let angle = self
+            .normal
+            .cross(&other.normal)
+            .norm()
+            .atan2(self.normal.dot(&other.normal));
+        angle <= angle_tol
+            && self.distance_of(other, verts) <= dist_tol
+            && other.distance_of(self, verts) <= dist_tol
+    }
+}
+
+/// Merges neighbouring regions whose planes coincide within the tolerances until no two
+/// neighbours do; the merged region keeps the lower index (the larger seed) and the surviving
+/// regions keep their order.
+///
+/// Each test is against the **merged** planes (area-weighted mean normal, support offset), which
+/// are the planes the faces will have, so no two neighbouring output faces pass it. It cannot
+/// chain along a finely tessellated curved surface: every vertex of a merged region lies within
+/// `dist_tol` of the plane of the last region it absorbed, so a merged face is at most about
+/// `2 × dist_tol` thick.
+///
+/// Complexity: O(t · (m + 1)) for t triangles and m merges, plus the vertex tests of the
+/// candidate pairs whose normals are within `angle_tol`.
+fn merge_coplanar_regions(
+    region: &mut [usize],
+    regions: &mut Vec<Vec<usize>>,
+    tri: &Triangles,
+    dist_tol: f64,
+    angle_tol: f64,
+) {
+    let mut planes: Vec<RegionPlane> = regions.iter().map(|m| RegionPlane::of(m, tri)).collect();
+    let mut merged_any = false;
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for r in 0..regions.len() {
+            if regions[r].is_empty() {
+                continue;
+            }
+            let mut r = r;
+            loop {
+                let mut around: Vec<usize> = regions[r]
+                    .iter()
+                    .flat_map(|&t| tri.adjacent[t])
+                    .map(|u| region[u])
+                    .filter(|&s| s != r)
+                    .collect();
+                around.sort_unstable();
+                around.dedup();
+                let Some(s) = around
+                    .into_iter()
+                    .find(|&s| planes[r].coplanar(&planes[s], tri.verts, dist_tol, angle_tol))
+                else {
+                    break;
+                };
+                let (keep, gone) = (r.min(s), r.max(s));
+                let moved = std::mem::take(&mut regions[gone]);
+                for &t in &moved {
+                    region[t] = keep;
+                }
+                regions[keep].extend(moved);
+                let (a, b) = (&planes[keep], &planes[gone]);
+                let vertices = a.vertices.iter().chain(&b.vertices).copied().collect();
+                planes[keep] = RegionPlane::new(a.nsum + b.nsum, vertices, tri.verts);
+                r = keep;
+                changed = true;
+                merged_any = true;
+            }
+        }
+    }
+    if !merged_any {
+        return;
+    }
+    // Renumber the surviving regions in order.
+    let mut renumber = vec![usize::MAX; regions.len()];
+    let mut kept = 0;
+    for (r, members) in regions.iter().enumerate() {
+        if !members.is_empty() {
+            renumber[r] = kept;
+            kept += 1;
+        }
+    }
+    regions.retain(|m| !m.is_empty());
+    for r in region.iter_mut() {
+        *r = renumber[*r];
+    }
 }
 
 /// Every face's neighbours lie below its plane. A closed surface that is convex across every edge
@@ -758,6 +940,44 @@ mod tests {
         drop_collinear(&mut loops, &verts, 1e-9);
         assert_eq!(sq_v, vec![0, 1, 2, 3, 4]);
         assert_eq!(tri_v, vec![0, 4, 3]);
+    }
+
+    #[test]
+    fn a_sliver_across_a_fan_does_not_split_its_face() {
+        // A square pyramid (apex above the centre) whose base is triangulated as a fan from
+        // (0, 0, 0) over B C E D, with E 1e-6 from C on the edge C D: the middle triangle A C E has
+        // area 5e-7, below the sliver area coplanar_distance × diagonal² = 3e-6, and it separates
+        // the fan's other two triangles. Growing faces over well-shaped triangles only left the
+        // base as two faces with the same plane (the sliver joining one of them); the fan of
+        // trimesh's octagonal_pocket.stl top face in parry's hull is split this way.
+        let verts = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(1.0, 1.0, 0.0),
+            Point3::new(1.0 - 1e-6, 1.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(0.5, 0.5, 1.0),
+        ];
+        let (a, b, c, e, d, apex) = (0, 1, 2, 3, 4, 5);
+        let tris = [
+            [a, c, b],
+            [a, e, c],
+            [a, d, e],
+            [a, b, apex],
+            [b, c, apex],
+            [c, e, apex],
+            [e, d, apex],
+            [d, a, apex],
+        ];
+        let (volume, _) = volume_and_area(&verts, &tris);
+        let h = merge_faces(&verts, &tris, 3f64.sqrt(), volume, &Tolerances::default()).unwrap();
+        check_topology(&h);
+        // Base and four sides. (The side sliver C E apex lies within coplanar_distance of the side
+        // through B and C and joins it, so E stays a corner of the base.)
+        assert_eq!(h.faces.len(), 5);
+        let base: Vec<&Face> = h.faces.iter().filter(|f| f.normal.z < -0.5).collect();
+        assert_eq!(base.len(), 1);
+        assert!((base[0].area - 1.0).abs() < 1e-12);
     }
 
     #[test]
