@@ -4,6 +4,7 @@
 //! the invariants that hold for any part: a stable face exists, the hull holds every vertex and its
 //! faces close into a surface, and both pose estimators' probabilities sum to 1. (Plans and margins
 //! of the whole library are the batch benchmark's job, `benches/throughput.sh`, not a test's.)
+//! No two neighbouring hull faces of these meshes lie in one plane within the merge tolerances.
 //! Skipped, with a notice, where the folder is absent.
 
 use std::path::{Path, PathBuf};
@@ -13,6 +14,8 @@ use sensorless::planar::PoseMechanics;
 use sensorless::pose::gauss_map::gauss_map_probabilities;
 use sensorless::pose::solid_angle::solid_angle_probabilities;
 use sensorless::pose::Stability;
+
+mod common;
 
 fn real_dir() -> Option<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/datasets/real");
@@ -119,6 +122,47 @@ fn every_real_mesh_is_analysed() {
     assert!(
         failures.is_empty(),
         "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+/// Before neighbouring faces were merged on their own planes, 25 of the meshes (221 pairs) had
+/// neighbours that the merge tolerances call one plane: a sliver cutting a fan of coplanar
+/// triangles in two (ravens/hanoi__disk2.obj's bottom was three faces), coplanar slivers left as
+/// faces of their own, and triangles just past `coplanar_angle` of their face's seed.
+#[test]
+fn no_two_neighbouring_hull_faces_are_coplanar() {
+    let Some(dir) = real_dir() else {
+        eprintln!("skipped: ../shared/datasets/real not found");
+        return;
+    };
+    let options = PartOptions::default();
+    let mut failures = Vec::new();
+    for p in manifest_paths(&dir) {
+        let part = match Part::load(&p, &options) {
+            Ok(part) => part,
+            Err(e) => {
+                failures.push(format!("{}: {e}", p.display()));
+                continue;
+            }
+        };
+        let pairs = common::coplanar_neighbours(&part.hull, &options.tolerances);
+        if let Some(q) = pairs.first() {
+            failures.push(format!(
+                "{}: {} coplanar neighbour pairs, e.g. faces {} and {} ({:.2e} rad, {:.2e} × diagonal)",
+                p.display(),
+                pairs.len(),
+                q.a.0,
+                q.b.0,
+                q.angle,
+                q.offset
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} meshes:\n{}",
         failures.len(),
         failures.join("\n")
     );
