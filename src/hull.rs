@@ -327,6 +327,11 @@ fn merge_faces(
             .copied()
             .ok_or_else(|| HullError::Parry(format!("hull is not closed at edge ({a}, {b})")))
     };
+    // `adjacent[t][k]`: the triangle across edge k → k + 1 of triangle t.
+    let mut adjacent = Vec::with_capacity(n);
+    for t in tris {
+        adjacent.push([twin(t[0], t[1])?, twin(t[1], t[2])?, twin(t[2], t[0])?]);
+    }
     let cross: Vec<Vector3<f64>> = tris
         .iter()
         .map(|t| (verts[t[1]] - verts[t[0]]).cross(&(verts[t[2]] - verts[t[0]])))
@@ -360,7 +365,7 @@ fn merge_faces(
         let mut stack = vec![seed];
         while let Some(t) = stack.pop() {
             for k in 0..3 {
-                let u = twin(tris[t][k], tris[t][(k + 1) % 3])?;
+                let u = adjacent[t][k];
                 if region[u] != usize::MAX || sliver(u) {
                     continue;
                 }
@@ -377,7 +382,7 @@ fn merge_faces(
     // Pass 2: a sliver's normal is noise, so it joins the face across its longest edge when it lies
     // in that face's plane (repeated, for slivers next to slivers); a sliver that fits no face
     // becomes a face of its own, which is never a resting face.
-    let longest_twin = |t: usize| -> Result<usize, HullError> {
+    let longest_twin = |t: usize| -> usize {
         let k = (0..3)
             .max_by(|&a, &b| {
                 let la = (verts[tris[t][(a + 1) % 3]] - verts[tris[t][a]]).norm_squared();
@@ -385,7 +390,7 @@ fn merge_faces(
                 la.total_cmp(&lb)
             })
             .unwrap_or(0);
-        twin(tris[t][k], tris[t][(k + 1) % 3])
+        adjacent[t][k]
     };
     let mut changed = true;
     while changed {
@@ -394,7 +399,7 @@ fn merge_faces(
             if region[t] != usize::MAX {
                 continue;
             }
-            let u = longest_twin(t)?;
+            let u = longest_twin(t);
             if region[u] != usize::MAX && near_plane(t, planes[region[u]]) {
                 region[t] = region[u];
                 regions[region[u]].push(t);
@@ -413,10 +418,6 @@ fn merge_faces(
     // two, at a sliver that fits no face across its longest edge (and stays a face of its own),
     // or at a triangle a little beyond `coplanar_angle` of the seed whose face's mean normal is
     // within it of the seed's face.
-    let mut adjacent = Vec::with_capacity(n);
-    for t in tris {
-        adjacent.push([twin(t[0], t[1])?, twin(t[1], t[2])?, twin(t[2], t[0])?]);
-    }
     merge_coplanar_regions(
         &mut region,
         &mut regions,
@@ -451,7 +452,7 @@ fn merge_faces(
         for &t in members {
             for k in 0..3 {
                 let (a, b) = (tris[t][k], tris[t][(k + 1) % 3]);
-                let u = twin(a, b)?;
+                let u = adjacent[t][k];
                 if region[u] != r && next.insert(a, (b, region[u])).is_some() {
                     return Err(HullError::BadMerge {
                         vertex: a,
@@ -553,9 +554,7 @@ struct Triangles<'a> {
 
 /// A region's plane as the face built from it will have it.
 struct RegionPlane {
-    /// Sum of the member triangles' cross products (area-weighted normal, unnormalised).
-    nsum: Vector3<f64>,
-    /// Outward unit normal.
+    /// Outward unit normal: the area-weighted mean of the members' normals.
     normal: Vector3<f64>,
     /// Support offset: the largest `normal · v` over the region's vertices.
     offset: f64,
@@ -564,26 +563,18 @@ struct RegionPlane {
 }
 
 impl RegionPlane {
-    fn new(nsum: Vector3<f64>, mut vertices: Vec<usize>, verts: &[Point3<f64>]) -> Self {
+    fn new(normal: Vector3<f64>, mut vertices: Vec<usize>, verts: &[Point3<f64>]) -> Self {
         vertices.sort_unstable();
         vertices.dedup();
-        let normal = nsum.normalize();
         let offset = vertices
             .iter()
             .map(|&v| normal.dot(&verts[v].coords))
             .fold(f64::NEG_INFINITY, f64::max);
         RegionPlane {
-            nsum,
             normal,
             offset,
             vertices,
         }
-    }
-
-    fn of(members: &[usize], tri: &Triangles) -> Self {
-        let nsum = members.iter().map(|&t| tri.cross[t]).sum();
-        let vertices = members.iter().flat_map(|&t| tri.tris[t]).collect();
-        RegionPlane::new(nsum, vertices, tri.verts)
     }
 
     /// Largest distance of one of `other`'s vertices from this plane.
@@ -594,29 +585,16 @@ impl RegionPlane {
             .map(|&v| (self.normal.dot(&verts[v].coords) - self.offset).abs())
             .fold(0.0, f64::max)
     }
-
-    /// Whether the two regions are one plane within the merge tolerances: normals within
-    /// `angle_tol`, and every vertex of each within `dist_tol` of the other's plane.
-    fn coplanar(
-        &self,
-        other: &RegionPlane,
-        verts: &[Point3<f64>],
-        dist_tol: f64,
-        angle_tol: f64,
-    ) -> bool {
-        // atan2(|n × m|, n · m) keeps its accuracy for tiny angles, where acos(n · m) does not.
-        let angle = self
-            .normal
-            .cross(&other.normal)
-            .norm()
-            .atan2(self.normal.dot(&other.normal));
-        angle <= angle_tol
-            && self.distance_of(other, verts) <= dist_tol
-            && other.distance_of(self, verts) <= dist_tol
-    }
 }
 
-/// Merges neighbouring regions whose planes coincide within the tolerances until no two
+/// Angle between two unit vectors; atan2(|a × b|, a · b) keeps its accuracy for tiny angles, where
+/// acos(a · b) does not.
+fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// Merges neighbouring regions whose planes coincide within the tolerances (normals within
+/// `angle_tol`, every vertex of each within `dist_tol` of the other's plane) until no two
 /// neighbours do; the merged region keeps the lower index (the larger seed) and the surviving
 /// regions keep their order.
 ///
@@ -626,8 +604,9 @@ impl RegionPlane {
 /// `dist_tol` of the plane of the last region it absorbed, so a merged face is at most about
 /// `2 × dist_tol` thick.
 ///
-/// Complexity: O(t · (m + 1)) for t triangles and m merges, plus the vertex tests of the
-/// candidate pairs whose normals are within `angle_tol`.
+/// Complexity: O(t) per sweep over the t triangles' edges (one normal comparison each), one sweep
+/// more than there are sweeps with a merge; the vertex tests run only for neighbours whose
+/// normals agree, and a region's vertex set is built only then.
 fn merge_coplanar_regions(
     region: &mut [usize],
     regions: &mut Vec<Vec<usize>>,
@@ -635,44 +614,62 @@ fn merge_coplanar_regions(
     dist_tol: f64,
     angle_tol: f64,
 ) {
-    let mut planes: Vec<RegionPlane> = regions.iter().map(|m| RegionPlane::of(m, tri)).collect();
+    let mut nsum: Vec<Vector3<f64>> = regions
+        .iter()
+        .map(|m| m.iter().map(|&t| tri.cross[t]).sum())
+        .collect();
+    let mut normal: Vec<Vector3<f64>> = nsum.iter().map(|s| s.normalize()).collect();
+    let mut planes: Vec<Option<RegionPlane>> = (0..regions.len()).map(|_| None).collect();
+    let plane_of = |members: &[usize], normal: Vector3<f64>| {
+        let vertices = members.iter().flat_map(|&t| tri.tris[t]).collect();
+        RegionPlane::new(normal, vertices, tri.verts)
+    };
     let mut merged_any = false;
-    let mut changed = true;
-    while changed {
-        changed = false;
-        for r in 0..regions.len() {
-            if regions[r].is_empty() {
-                continue;
-            }
-            let mut r = r;
-            loop {
-                let mut around: Vec<usize> = regions[r]
-                    .iter()
-                    .flat_map(|&t| tri.adjacent[t])
-                    .map(|u| region[u])
-                    .filter(|&s| s != r)
-                    .collect();
-                around.sort_unstable();
-                around.dedup();
-                let Some(s) = around
-                    .into_iter()
-                    .find(|&s| planes[r].coplanar(&planes[s], tri.verts, dist_tol, angle_tol))
-                else {
-                    break;
-                };
-                let (keep, gone) = (r.min(s), r.max(s));
-                let moved = std::mem::take(&mut regions[gone]);
-                for &t in &moved {
-                    region[t] = keep;
+    loop {
+        let mut merged = false;
+        // Pairs whose vertex test failed in this sweep; a pair that changes afterwards is tested
+        // again in the next sweep, which runs because something merged.
+        let mut apart: Vec<(usize, usize)> = Vec::new();
+        for t in 0..tri.tris.len() {
+            for u in tri.adjacent[t] {
+                let (r, s) = (region[t], region[u]);
+                // Each shared edge is seen from both sides; test it from the lower region.
+                if r >= s || angle_between(&normal[r], &normal[s]) > angle_tol {
+                    continue;
                 }
-                regions[keep].extend(moved);
-                let (a, b) = (&planes[keep], &planes[gone]);
+                if apart.contains(&(r, s)) {
+                    continue;
+                }
+                for q in [r, s] {
+                    if planes[q].is_none() {
+                        planes[q] = Some(plane_of(&regions[q], normal[q]));
+                    }
+                }
+                let (Some(a), Some(b)) = (&planes[r], &planes[s]) else {
+                    unreachable!("both planes were just built");
+                };
+                if a.distance_of(b, tri.verts) > dist_tol || b.distance_of(a, tri.verts) > dist_tol
+                {
+                    apart.push((r, s));
+                    continue;
+                }
+                let moved = std::mem::take(&mut regions[s]);
+                for &m in &moved {
+                    region[m] = r;
+                }
+                regions[r].extend(moved);
+                let absorbed = nsum[s];
+                nsum[r] += absorbed;
+                normal[r] = nsum[r].normalize();
                 let vertices = a.vertices.iter().chain(&b.vertices).copied().collect();
-                planes[keep] = RegionPlane::new(a.nsum + b.nsum, vertices, tri.verts);
-                r = keep;
-                changed = true;
+                planes[r] = Some(RegionPlane::new(normal[r], vertices, tri.verts));
+                planes[s] = None;
+                merged = true;
                 merged_any = true;
             }
+        }
+        if !merged {
+            break;
         }
     }
     if !merged_any {
