@@ -978,6 +978,61 @@ mod tests {
     }
 
     #[test]
+    fn a_sliver_at_a_sharp_corner_joins_the_face_it_is_coplanar_with() {
+        // A prism over the triangle B (0, 0), D (1, −0.2), C (1, 0.2), z ∈ [0, 1], whose top is
+        // triangulated with the small triangle B A1 C1 at the sharp corner B (A1 = 1e-3·D on edge
+        // B D, C1 = 1e-3·C on edge B C; area 2e-7, below the sliver area coplanar_distance ×
+        // diagonal² ≈ 2.2e-6). Its longest edges are the top's boundary edges, across which lie
+        // the vertical sides, so it fit no face there and stayed a face of its own beside the rest
+        // of the top (the tiny coplanar faces of tiago's torso_lift_dual_arm.obj, 140 pairs).
+        let t = 1e-3;
+        let verts = [
+            Point3::new(0.0, 0.0, 1.0),
+            Point3::new(t, -0.2 * t, 1.0),
+            Point3::new(1.0, -0.2, 1.0),
+            Point3::new(1.0, 0.2, 1.0),
+            Point3::new(t, 0.2 * t, 1.0),
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, -0.2, 0.0),
+            Point3::new(1.0, 0.2, 0.0),
+        ];
+        let (b, a1, d, c, c1, b0, d0, c0) = (0, 1, 2, 3, 4, 5, 6, 7);
+        let tris = [
+            // Top, counter-clockwise seen from +z.
+            [b, a1, c1],
+            [a1, d, c],
+            [a1, c, c1],
+            // Bottom.
+            [b0, c0, d0],
+            // Side B D (y < 0), with A1 on its top edge.
+            [b0, a1, b],
+            [b0, d, a1],
+            [b0, d0, d],
+            // Side D C.
+            [d0, c, d],
+            [d0, c0, c],
+            // Side C B, with C1 on its top edge.
+            [c0, c1, c],
+            [c0, b, c1],
+            [c0, b0, b],
+        ];
+        let (volume, _) = volume_and_area(&verts, &tris);
+        assert!(
+            (volume - 0.2).abs() < 1e-12,
+            "outward triangles: volume {volume}"
+        );
+        let diagonal = (1.0f64 + 0.16 + 1.0).sqrt();
+        let h = merge_faces(&verts, &tris, diagonal, volume, &Tolerances::default()).unwrap();
+        check_topology(&h);
+        // A triangular prism: top, bottom, three sides; A1 and C1 lie on top edges and go.
+        assert_eq!(h.faces.len(), 5);
+        let top: Vec<&Face> = h.faces.iter().filter(|f| f.normal.z > 0.5).collect();
+        assert_eq!(top.len(), 1);
+        assert_eq!(top[0].vertices.len(), 3);
+        assert!((top[0].area - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
     fn cylinder_keeps_its_256_sides() {
         let mut p = Vec::new();
         for k in 0..256 {
