@@ -1033,6 +1033,70 @@ mod tests {
     }
 
     #[test]
+    fn a_triangle_just_past_the_seed_angle_joins_a_face_whose_plane_it_is_in() {
+        // A column 3 high over the pentagon p0 (−0.005, 0), q0 (0.01, 0), r0 (0.02, 0),
+        // q1 (0.01, 0.01), p1 (0, 0.01). Its top is three triangles: T1 = p0 q0 p1 flat at z = 3
+        // (the largest, the seed), T2 = q0 q1 p1 with q1 lowered by 6e-7 (8.5e-5 rad from T1: it
+        // joins), T3 = q0 r0 q1 with r0 lowered by 1e-6 as well (1.17e-4 rad from T1, past
+        // coplanar_angle = 1e-4, but 8.4e-5 rad from the mean normal of T1 and T2, and every
+        // vertex of each part within 1.5e-6 of the other's plane, below coplanar_distance ×
+        // diagonal = 3e-6). Growth against the seed left T3 a face of its own beside the top (as
+        // in laikago's lower_leg_3.stl).
+        let (l, w, h) = (0.01, 0.01, 3.0);
+        let verts = [
+            Point3::new(-0.5 * l, 0.0, h),
+            Point3::new(l, 0.0, h),
+            Point3::new(2.0 * l, 0.0, h - 1e-6),
+            Point3::new(l, w, h - 6e-7),
+            Point3::new(0.0, w, h),
+            Point3::new(-0.5 * l, 0.0, 0.0),
+            Point3::new(2.0 * l, 0.0, 0.0),
+            Point3::new(l, w, 0.0),
+            Point3::new(0.0, w, 0.0),
+        ];
+        let (p0, q0, r0, q1, p1, p0b, r0b, q1b, p1b) = (0, 1, 2, 3, 4, 5, 6, 7, 8);
+        let mut tris = vec![
+            // Top: T1, T2, T3.
+            [p0, q0, p1],
+            [q0, q1, p1],
+            [q0, r0, q1],
+            // Bottom.
+            [p0b, r0b, q1b],
+            [p0b, q1b, p1b],
+            // Side y = 0, with q0 on its top edge.
+            [p0b, r0b, r0],
+            [p0b, r0, q0],
+            [p0b, q0, p0],
+            // Side r0 q1.
+            [r0b, q1b, q1],
+            [r0b, q1, r0],
+            // Side y = w.
+            [q1b, p1b, p1],
+            [q1b, p1, q1],
+            // Side p1 p0.
+            [p1b, p0b, p0],
+            [p1b, p0, p1],
+        ];
+        // Outward orientation, from the vertex mean (inside a convex body).
+        let mean = verts.iter().map(|v| v.coords).sum::<Vector3<f64>>() / verts.len() as f64;
+        for t in &mut tris {
+            let (a, b, c) = (verts[t[0]].coords, verts[t[1]].coords, verts[t[2]].coords);
+            if (b - a).cross(&(c - a)).dot(&((a + b + c) / 3.0 - mean)) < 0.0 {
+                t.swap(1, 2);
+            }
+        }
+        let (volume, _) = volume_and_area(&verts, &tris);
+        let diagonal = (0.025f64.powi(2) + w * w + h * h).sqrt();
+        let h = merge_faces(&verts, &tris, diagonal, volume, &Tolerances::default()).unwrap();
+        check_topology(&h);
+        // Top, bottom and four sides.
+        assert_eq!(h.faces.len(), 6);
+        let top: Vec<&Face> = h.faces.iter().filter(|f| f.normal.z > 0.5).collect();
+        assert_eq!(top.len(), 1);
+        assert!((top[0].area - 1.75 * l * w).abs() < 1e-12);
+    }
+
+    #[test]
     fn cylinder_keeps_its_256_sides() {
         let mut p = Vec::new();
         for k in 0..256 {
