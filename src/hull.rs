@@ -364,8 +364,7 @@ fn merge_faces(
         region[seed] = r;
         let mut stack = vec![seed];
         while let Some(t) = stack.pop() {
-            for k in 0..3 {
-                let u = adjacent[t][k];
+            for u in adjacent[t] {
                 if region[u] != usize::MAX || sliver(u) {
                     continue;
                 }
@@ -599,10 +598,10 @@ fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
 /// regions keep their order.
 ///
 /// Each test is against the **merged** planes (area-weighted mean normal, support offset), which
-/// are the planes the faces will have, so no two neighbouring output faces pass it. It cannot
-/// chain along a finely tessellated curved surface: every vertex of a merged region lies within
-/// `dist_tol` of the plane of the last region it absorbed, so a merged face is at most about
-/// `2 × dist_tol` thick.
+/// are the planes the faces will have, so no two neighbouring output faces pass it. It does not
+/// chain along a finely tessellated curved surface: a region absorbs a neighbour only when all of
+/// its own vertices lie within `dist_tol` of the neighbour's plane, and as a merged face grows
+/// along a curved surface its far vertices leave that band and the merging stops.
 ///
 /// Complexity: O(t) per sweep over the t triangles' edges (one normal comparison each), one sweep
 /// more than there are sweeps with a merge; the vertex tests run only for neighbours whose
@@ -984,7 +983,7 @@ mod tests {
         // B D, C1 = 1e-3·C on edge B C; area 2e-7, below the sliver area coplanar_distance ×
         // diagonal² ≈ 2.2e-6). Its longest edges are the top's boundary edges, across which lie
         // the vertical sides, so it fit no face there and stayed a face of its own beside the rest
-        // of the top (the tiny coplanar faces of tiago's torso_lift_dual_arm.obj, 140 pairs).
+        // of the top (like the small coplanar sliver faces of tiago's torso_lift_dual_arm.obj).
         let t = 1e-3;
         let verts = [
             Point3::new(0.0, 0.0, 1.0),
