@@ -12,10 +12,19 @@
 //!    `coplanar_distance × diagonal` of the **seed's** plane and whose normal is within
 //!    `coplanar_angle` of the seed's normal (measuring against the seed, not the growing average,
 //!    keeps a finely tessellated curved surface from chaining into one face);
-//! 3. the face normal is the area-weighted mean of its triangles' normals; its plane is the hull's
+//! 3. slivers (area below `coplanar_distance × diagonal²`, whose normals are noise) are not grown
+//!    over; each joins the face across its longest edge when it lies in that face's plane, or
+//!    becomes a face of its own;
+//! 4. neighbouring faces whose normals are within `coplanar_angle` and whose vertices all lie
+//!    within `coplanar_distance × diagonal` of each other's plane (the planes of step 5) are merged
+//!    until no two neighbours are: the seed-relative growth stops at a
+//!    sliver that cuts a fan of coplanar triangles in two, at a coplanar sliver left on its own,
+//!    and at a triangle just beyond `coplanar_angle` of the seed, each of which would otherwise
+//!    leave one plane as several faces and one resting pose as several;
+//! 5. the face normal is the area-weighted mean of its triangles' normals; its plane is the hull's
 //!    supporting plane with that normal (through the face's highest vertex), which is where the
 //!    table is when the part rests on the face;
-//! 4. the boundary loop is walked counter-clockwise seen from outside, and boundary vertices that are
+//! 6. the boundary loop is walked counter-clockwise seen from outside, and boundary vertices that are
 //!    collinear with their neighbours (within [`Tolerances::collinear_distance`]) and border the same
 //!    neighbouring face on both sides are dropped — from both faces at once, and never from a
 //!    triangle, so neighbouring loops keep sharing every edge.
@@ -318,6 +327,11 @@ fn merge_faces(
             .copied()
             .ok_or_else(|| HullError::Parry(format!("hull is not closed at edge ({a}, {b})")))
     };
+    // `adjacent[t][k]`: the triangle across edge k → k + 1 of triangle t.
+    let mut adjacent = Vec::with_capacity(n);
+    for t in tris {
+        adjacent.push([twin(t[0], t[1])?, twin(t[1], t[2])?, twin(t[2], t[0])?]);
+    }
     let cross: Vec<Vector3<f64>> = tris
         .iter()
         .map(|t| (verts[t[1]] - verts[t[0]]).cross(&(verts[t[2]] - verts[t[0]])))
@@ -350,8 +364,7 @@ fn merge_faces(
         region[seed] = r;
         let mut stack = vec![seed];
         while let Some(t) = stack.pop() {
-            for k in 0..3 {
-                let u = twin(tris[t][k], tris[t][(k + 1) % 3])?;
+            for u in adjacent[t] {
                 if region[u] != usize::MAX || sliver(u) {
                     continue;
                 }
@@ -368,7 +381,7 @@ fn merge_faces(
     // Pass 2: a sliver's normal is noise, so it joins the face across its longest edge when it lies
     // in that face's plane (repeated, for slivers next to slivers); a sliver that fits no face
     // becomes a face of its own, which is never a resting face.
-    let longest_twin = |t: usize| -> Result<usize, HullError> {
+    let longest_twin = |t: usize| -> usize {
         let k = (0..3)
             .max_by(|&a, &b| {
                 let la = (verts[tris[t][(a + 1) % 3]] - verts[tris[t][a]]).norm_squared();
@@ -376,7 +389,7 @@ fn merge_faces(
                 la.total_cmp(&lb)
             })
             .unwrap_or(0);
-        twin(tris[t][k], tris[t][(k + 1) % 3])
+        adjacent[t][k]
     };
     let mut changed = true;
     while changed {
@@ -385,7 +398,7 @@ fn merge_faces(
             if region[t] != usize::MAX {
                 continue;
             }
-            let u = longest_twin(t)?;
+            let u = longest_twin(t);
             if region[u] != usize::MAX && near_plane(t, planes[region[u]]) {
                 region[t] = region[u];
                 regions[region[u]].push(t);
@@ -399,6 +412,23 @@ fn merge_faces(
             regions.push(vec![t]);
         }
     }
+    // Pass 3: neighbouring faces that the tolerances call one plane become one face. Passes 1–2
+    // leave such pairs where growth from a seed stopped: at a sliver that cuts a face's fan in
+    // two, at a sliver that fits no face across its longest edge (and stays a face of its own),
+    // or at a triangle a little beyond `coplanar_angle` of the seed whose face's mean normal is
+    // within it of the seed's face.
+    merge_coplanar_regions(
+        &mut region,
+        &mut regions,
+        &Triangles {
+            verts,
+            tris,
+            cross: &cross,
+            adjacent: &adjacent,
+        },
+        dist_tol,
+        tol.coplanar_angle,
+    );
 
     // Face planes and boundary loops.
     let mut faces = Vec::with_capacity(regions.len());
@@ -421,7 +451,7 @@ fn merge_faces(
         for &t in members {
             for k in 0..3 {
                 let (a, b) = (tris[t][k], tris[t][(k + 1) % 3]);
-                let u = twin(a, b)?;
+                let u = adjacent[t][k];
                 if region[u] != r && next.insert(a, (b, region[u])).is_some() {
                     return Err(HullError::BadMerge {
                         vertex: a,
@@ -509,6 +539,154 @@ fn merge_faces(
         n_triangles: n,
         volume,
     })
+}
+
+/// The hull's triangles with what [`merge_coplanar_regions`] needs of them.
+struct Triangles<'a> {
+    verts: &'a [Point3<f64>],
+    tris: &'a [[usize; 3]],
+    /// Cross product of each triangle's edges: twice its area along its outward normal.
+    cross: &'a [Vector3<f64>],
+    /// `adjacent[t][k]` is the triangle across edge k → k + 1 of triangle t.
+    adjacent: &'a [[usize; 3]],
+}
+
+/// A region's plane as the face built from it will have it.
+struct RegionPlane {
+    /// Outward unit normal: the area-weighted mean of the members' normals.
+    normal: Vector3<f64>,
+    /// Support offset: the largest `normal · v` over the region's vertices.
+    offset: f64,
+    /// The region's vertices, sorted, without repeats.
+    vertices: Vec<usize>,
+}
+
+impl RegionPlane {
+    fn new(normal: Vector3<f64>, mut vertices: Vec<usize>, verts: &[Point3<f64>]) -> Self {
+        vertices.sort_unstable();
+        vertices.dedup();
+        let offset = vertices
+            .iter()
+            .map(|&v| normal.dot(&verts[v].coords))
+            .fold(f64::NEG_INFINITY, f64::max);
+        RegionPlane {
+            normal,
+            offset,
+            vertices,
+        }
+    }
+
+    /// Largest distance of one of `other`'s vertices from this plane.
+    fn distance_of(&self, other: &RegionPlane, verts: &[Point3<f64>]) -> f64 {
+        other
+            .vertices
+            .iter()
+            .map(|&v| (self.normal.dot(&verts[v].coords) - self.offset).abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Angle between two unit vectors; atan2(|a × b|, a · b) keeps its accuracy for tiny angles, where
+/// acos(a · b) does not.
+fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// Merges neighbouring regions whose planes coincide within the tolerances (normals within
+/// `angle_tol`, every vertex of each within `dist_tol` of the other's plane) until no two
+/// neighbours do; the merged region keeps the lower index (the larger seed) and the surviving
+/// regions keep their order.
+///
+/// Each test is against the **merged** planes (area-weighted mean normal, support offset), which
+/// are the planes the faces will have, so no two neighbouring output faces pass it. It does not
+/// chain along a finely tessellated curved surface: a region absorbs a neighbour only when all of
+/// its own vertices lie within `dist_tol` of the neighbour's plane, and as a merged face grows
+/// along a curved surface its far vertices leave that band and the merging stops.
+///
+/// Complexity: O(t) per sweep over the t triangles' edges (one normal comparison each), one sweep
+/// more than there are sweeps with a merge; the vertex tests run only for neighbours whose
+/// normals agree, and a region's vertex set is built only then.
+fn merge_coplanar_regions(
+    region: &mut [usize],
+    regions: &mut Vec<Vec<usize>>,
+    tri: &Triangles,
+    dist_tol: f64,
+    angle_tol: f64,
+) {
+    let mut nsum: Vec<Vector3<f64>> = regions
+        .iter()
+        .map(|m| m.iter().map(|&t| tri.cross[t]).sum())
+        .collect();
+    let mut normal: Vec<Vector3<f64>> = nsum.iter().map(|s| s.normalize()).collect();
+    let mut planes: Vec<Option<RegionPlane>> = (0..regions.len()).map(|_| None).collect();
+    let plane_of = |members: &[usize], normal: Vector3<f64>| {
+        let vertices = members.iter().flat_map(|&t| tri.tris[t]).collect();
+        RegionPlane::new(normal, vertices, tri.verts)
+    };
+    let mut merged_any = false;
+    loop {
+        let mut merged = false;
+        // Pairs whose vertex test failed in this sweep; a pair that changes afterwards is tested
+        // again in the next sweep, which runs because something merged.
+        let mut apart: Vec<(usize, usize)> = Vec::new();
+        for t in 0..tri.tris.len() {
+            for u in tri.adjacent[t] {
+                let (r, s) = (region[t], region[u]);
+                // Each shared edge is seen from both sides; test it from the lower region.
+                if r >= s || angle_between(&normal[r], &normal[s]) > angle_tol {
+                    continue;
+                }
+                if apart.contains(&(r, s)) {
+                    continue;
+                }
+                for q in [r, s] {
+                    if planes[q].is_none() {
+                        planes[q] = Some(plane_of(&regions[q], normal[q]));
+                    }
+                }
+                let (Some(a), Some(b)) = (&planes[r], &planes[s]) else {
+                    unreachable!("both planes were just built");
+                };
+                if a.distance_of(b, tri.verts) > dist_tol || b.distance_of(a, tri.verts) > dist_tol
+                {
+                    apart.push((r, s));
+                    continue;
+                }
+                let moved = std::mem::take(&mut regions[s]);
+                for &m in &moved {
+                    region[m] = r;
+                }
+                regions[r].extend(moved);
+                let absorbed = nsum[s];
+                nsum[r] += absorbed;
+                normal[r] = nsum[r].normalize();
+                let vertices = a.vertices.iter().chain(&b.vertices).copied().collect();
+                planes[r] = Some(RegionPlane::new(normal[r], vertices, tri.verts));
+                planes[s] = None;
+                merged = true;
+                merged_any = true;
+            }
+        }
+        if !merged {
+            break;
+        }
+    }
+    if !merged_any {
+        return;
+    }
+    // Renumber the surviving regions in order.
+    let mut renumber = vec![usize::MAX; regions.len()];
+    let mut kept = 0;
+    for (r, members) in regions.iter().enumerate() {
+        if !members.is_empty() {
+            renumber[r] = kept;
+            kept += 1;
+        }
+    }
+    regions.retain(|m| !m.is_empty());
+    for r in region.iter_mut() {
+        *r = renumber[*r];
+    }
 }
 
 /// Every face's neighbours lie below its plane. A closed surface that is convex across every edge
@@ -758,6 +936,163 @@ mod tests {
         drop_collinear(&mut loops, &verts, 1e-9);
         assert_eq!(sq_v, vec![0, 1, 2, 3, 4]);
         assert_eq!(tri_v, vec![0, 4, 3]);
+    }
+
+    #[test]
+    fn a_sliver_across_a_fan_does_not_split_its_face() {
+        // A square pyramid (apex above the centre) whose base is triangulated as a fan from
+        // (0, 0, 0) over B C E D, with E 1e-6 from C on the edge C D: the middle triangle A C E has
+        // area 5e-7, below the sliver area coplanar_distance × diagonal² = 3e-6, and it separates
+        // the fan's other two triangles. Growing faces over well-shaped triangles only left the
+        // base as two faces with the same plane (the sliver joining one of them); the fan of
+        // trimesh's octagonal_pocket.stl top face in parry's hull is split this way.
+        let verts = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(1.0, 1.0, 0.0),
+            Point3::new(1.0 - 1e-6, 1.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(0.5, 0.5, 1.0),
+        ];
+        let (a, b, c, e, d, apex) = (0, 1, 2, 3, 4, 5);
+        let tris = [
+            [a, c, b],
+            [a, e, c],
+            [a, d, e],
+            [a, b, apex],
+            [b, c, apex],
+            [c, e, apex],
+            [e, d, apex],
+            [d, a, apex],
+        ];
+        let (volume, _) = volume_and_area(&verts, &tris);
+        let h = merge_faces(&verts, &tris, 3f64.sqrt(), volume, &Tolerances::default()).unwrap();
+        check_topology(&h);
+        // Base and four sides. (The side sliver C E apex lies within coplanar_distance of the side
+        // through B and C and joins it, so E stays a corner of the base.)
+        assert_eq!(h.faces.len(), 5);
+        let base: Vec<&Face> = h.faces.iter().filter(|f| f.normal.z < -0.5).collect();
+        assert_eq!(base.len(), 1);
+        assert!((base[0].area - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_sliver_at_a_sharp_corner_joins_the_face_it_is_coplanar_with() {
+        // A prism over the triangle B (0, 0), D (1, −0.2), C (1, 0.2), z ∈ [0, 1], whose top is
+        // triangulated with the small triangle B A1 C1 at the sharp corner B (A1 = 1e-3·D on edge
+        // B D, C1 = 1e-3·C on edge B C; area 2e-7, below the sliver area coplanar_distance ×
+        // diagonal² ≈ 2.2e-6). Its longest edges are the top's boundary edges, across which lie
+        // the vertical sides, so it fit no face there and stayed a face of its own beside the rest
+        // of the top (like the small coplanar sliver faces of tiago's torso_lift_dual_arm.obj).
+        let t = 1e-3;
+        let verts = [
+            Point3::new(0.0, 0.0, 1.0),
+            Point3::new(t, -0.2 * t, 1.0),
+            Point3::new(1.0, -0.2, 1.0),
+            Point3::new(1.0, 0.2, 1.0),
+            Point3::new(t, 0.2 * t, 1.0),
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, -0.2, 0.0),
+            Point3::new(1.0, 0.2, 0.0),
+        ];
+        let (b, a1, d, c, c1, b0, d0, c0) = (0, 1, 2, 3, 4, 5, 6, 7);
+        let tris = [
+            // Top, counter-clockwise seen from +z.
+            [b, a1, c1],
+            [a1, d, c],
+            [a1, c, c1],
+            // Bottom.
+            [b0, c0, d0],
+            // Side B D (y < 0), with A1 on its top edge.
+            [b0, a1, b],
+            [b0, d, a1],
+            [b0, d0, d],
+            // Side D C.
+            [d0, c, d],
+            [d0, c0, c],
+            // Side C B, with C1 on its top edge.
+            [c0, c1, c],
+            [c0, b, c1],
+            [c0, b0, b],
+        ];
+        let (volume, _) = volume_and_area(&verts, &tris);
+        assert!(
+            (volume - 0.2).abs() < 1e-12,
+            "outward triangles: volume {volume}"
+        );
+        let diagonal = (1.0f64 + 0.16 + 1.0).sqrt();
+        let h = merge_faces(&verts, &tris, diagonal, volume, &Tolerances::default()).unwrap();
+        check_topology(&h);
+        // A triangular prism: top, bottom, three sides; A1 and C1 lie on top edges and go.
+        assert_eq!(h.faces.len(), 5);
+        let top: Vec<&Face> = h.faces.iter().filter(|f| f.normal.z > 0.5).collect();
+        assert_eq!(top.len(), 1);
+        assert_eq!(top[0].vertices.len(), 3);
+        assert!((top[0].area - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_triangle_just_past_the_seed_angle_joins_a_face_whose_plane_it_is_in() {
+        // A column 3 high over the pentagon p0 (−0.005, 0), q0 (0.01, 0), r0 (0.02, 0),
+        // q1 (0.01, 0.01), p1 (0, 0.01). Its top is three triangles: T1 = p0 q0 p1 flat at z = 3
+        // (the largest, the seed), T2 = q0 q1 p1 with q1 lowered by 6e-7 (8.5e-5 rad from T1: it
+        // joins), T3 = q0 r0 q1 with r0 lowered by 1e-6 as well (1.17e-4 rad from T1, past
+        // coplanar_angle = 1e-4, but 8.4e-5 rad from the mean normal of T1 and T2, and every
+        // vertex of each part within 1.5e-6 of the other's plane, below coplanar_distance ×
+        // diagonal = 3e-6). Growth against the seed left T3 a face of its own beside the top (as
+        // in laikago's lower_leg_3.stl).
+        let (l, w, h) = (0.01, 0.01, 3.0);
+        let verts = [
+            Point3::new(-0.5 * l, 0.0, h),
+            Point3::new(l, 0.0, h),
+            Point3::new(2.0 * l, 0.0, h - 1e-6),
+            Point3::new(l, w, h - 6e-7),
+            Point3::new(0.0, w, h),
+            Point3::new(-0.5 * l, 0.0, 0.0),
+            Point3::new(2.0 * l, 0.0, 0.0),
+            Point3::new(l, w, 0.0),
+            Point3::new(0.0, w, 0.0),
+        ];
+        let (p0, q0, r0, q1, p1, p0b, r0b, q1b, p1b) = (0, 1, 2, 3, 4, 5, 6, 7, 8);
+        let mut tris = vec![
+            // Top: T1, T2, T3.
+            [p0, q0, p1],
+            [q0, q1, p1],
+            [q0, r0, q1],
+            // Bottom.
+            [p0b, r0b, q1b],
+            [p0b, q1b, p1b],
+            // Side y = 0, with q0 on its top edge.
+            [p0b, r0b, r0],
+            [p0b, r0, q0],
+            [p0b, q0, p0],
+            // Side r0 q1.
+            [r0b, q1b, q1],
+            [r0b, q1, r0],
+            // Side y = w.
+            [q1b, p1b, p1],
+            [q1b, p1, q1],
+            // Side p1 p0.
+            [p1b, p0b, p0],
+            [p1b, p0, p1],
+        ];
+        // Outward orientation, from the vertex mean (inside a convex body).
+        let mean = verts.iter().map(|v| v.coords).sum::<Vector3<f64>>() / verts.len() as f64;
+        for t in &mut tris {
+            let (a, b, c) = (verts[t[0]].coords, verts[t[1]].coords, verts[t[2]].coords);
+            if (b - a).cross(&(c - a)).dot(&((a + b + c) / 3.0 - mean)) < 0.0 {
+                t.swap(1, 2);
+            }
+        }
+        let (volume, _) = volume_and_area(&verts, &tris);
+        let diagonal = (0.025f64.powi(2) + w * w + h * h).sqrt();
+        let h = merge_faces(&verts, &tris, diagonal, volume, &Tolerances::default()).unwrap();
+        check_topology(&h);
+        // Top, bottom and four sides.
+        assert_eq!(h.faces.len(), 6);
+        let top: Vec<&Face> = h.faces.iter().filter(|f| f.normal.z > 0.5).collect();
+        assert_eq!(top.len(), 1);
+        assert!((top[0].area - 1.75 * l * w).abs() < 1e-12);
     }
 
     #[test]
