@@ -45,6 +45,17 @@
 //! consistent lower bound; a pair that can never be merged proves `not_orientable` at once), and
 //! drops images that have a cheaper, no narrower subset image among the same belief's successors.
 //!
+//! **Beyond the budget.** The search is exponential; merging pairs is not. When the budget runs
+//! out, [`merge_pairs`] builds a plan by repeatedly merging the closest pair of the belief along
+//! its cheapest pair plan (Eppstein 1990's greedy synchronisation), which exists whenever no pair
+//! is dead and every pair's next action applies to the whole belief. If its replay verifies it is
+//! reported as `found` with [`PlanResult::shortest`] false (true only if its cost meets the lower
+//! bound) and [`PlanResult::cost_lower_bound`] from the search's frontier and the pair bounds; a
+//! merged plan that fails its replay is never reported as a plan (the status stays
+//! `budget_exhausted` and the reason says why). The budget has three limits: beliefs expanded,
+//! wall time and **work** (state transitions, [`PlanOptions::budget_work`]), the last reproducible
+//! on any machine and at any load.
+//!
 //! **Growth.** The belief space is bounded by 2^N for N states (Σ over stable faces of their
 //! edge counts, plus rolled states), and the reachable part grows roughly exponentially in the
 //! number of states after the first push. Measured (opt-level 2, a loaded 2-core machine): a cube
@@ -325,7 +336,8 @@ impl PlanOptions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PlanStatus {
-    /// A shortest plan was found.
+    /// A verified plan was found: a shortest one, or beyond the budget a pair-merging one
+    /// ([`PlanResult::shortest`] says which).
     Found,
     /// Every reachable belief was explored: no plan exists in this model.
     NotOrientable,
