@@ -9,12 +9,13 @@
 #        INPUTS="datasets" benches/throughput.sh                    # other input sets (one each)
 #        JOBS="1 2" benches/throughput.sh                           # thread counts
 #
-# The options are fixed: BATCH_ARGS defaults to the analyze defaults written out
-# (`--plan-budget-seconds 10 --plan-budget-beliefs 100000`), so a change of default does not
-# silently change what is measured. The plan search's budget is wall time: a part whose search
-# exhausts it costs the whole budget at any thread count, and a loaded machine expands fewer
-# beliefs in it (more budget_exhausted rows). Each run's outcome counts are printed so that runs
-# with different outcomes are seen.
+# The options are fixed: BATCH_ARGS defaults to the batch defaults written out
+# (`--plan-budget-seconds 10 --plan-budget-beliefs 100000 --plan-budget-work 1000000`), so a change
+# of default does not silently change what is measured. The work budget (state transitions) binds
+# first on real parts and does not depend on the machine's load; the wall-time budget is a safety
+# net (a part that reaches it costs the whole budget at any thread count, and a loaded machine
+# gets less done in it). Each run's outcome counts are printed so that runs with different
+# outcomes are seen.
 #
 # Wall time is measured around the whole process (start-up, discovery, analysis, writing rows), as
 # a user sees it. hyperfine is not assumed; the runs are repeated here and the median taken, which
@@ -32,7 +33,7 @@ else
     inputs+=(../shared/datasets/real)
   fi
 fi
-read -r -a extra <<<"${BATCH_ARGS:---plan-budget-seconds 10 --plan-budget-beliefs 100000}"
+read -r -a extra <<<"${BATCH_ARGS:---plan-budget-seconds 10 --plan-budget-beliefs 100000 --plan-budget-work 1000000}"
 read -r -a jobs_list <<<"${JOBS:-1 2}"
 
 bin="${SENSORLESS_BIN:-}"

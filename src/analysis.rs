@@ -120,7 +120,7 @@ pub fn plan_document(
 /// [`plan_document`] within `deadline`: the search gets at most the time left as its
 /// `budget_seconds`, and the Monte Carlo check stops at the deadline. A search that ran out of
 /// such a shortened budget, or a margin stopped by the deadline, is an [`Interrupted`] (the
-/// outer error), never a `budget_exhausted` plan or a margin from fewer draws.
+/// outer error), never a `budget_exhausted` or pair-merging plan or a margin from fewer draws.
 fn plan_document_until(
     land: &Landscape,
     options: &PlanOptions,
@@ -144,7 +144,11 @@ fn plan_document_until(
         Ok(r) => r,
         Err(e) => return Ok(Err(e.to_string())),
     };
-    if shortened && result.status == PlanStatus::BudgetExhausted {
+    // What a budget cut short by the deadline decides depends on the machine's speed: a search
+    // stopped by it (with or without a pair-merging plan) is a timeout, not a result.
+    let stopped_by_budget = result.status == PlanStatus::BudgetExhausted
+        || (result.status == PlanStatus::Found && !result.shortest);
+    if shortened && stopped_by_budget {
         return Err(stop(Stage::Plan));
     }
     let paper = theorem.and_then(|t| t.paper_plan.as_ref().map(|p| (t.holds, p)));

@@ -563,12 +563,14 @@ fn run_level_failures_are_errors_not_rows() {
 
 #[test]
 fn a_part_stops_at_its_deadline_and_its_row_names_the_stage() {
-    // The paper's hexahedron: its plan search runs out of the default 10 s budget, so a 1 s limit
-    // stops it inside the plan stage, well before the watchdog's grace runs out.
+    // The paper's hexahedron: without a work limit its plan search runs out of the 10 s budget
+    // of `analyze`, so a 1 s limit stops it inside the plan stage, well before the watchdog's
+    // grace runs out.
     let part = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/paper/hexahedron.obj");
-    let options = BatchOptions::new()
+    let mut options = BatchOptions::new()
         .jobs(NonZeroUsize::new(1).unwrap())
         .timeout_per_part(Duration::from_secs(1));
+    options.analyze.plan.budget_work = None;
     let mut rows: Vec<Row> = Vec::new();
     run_batch(&[part], &options, &mut rows).unwrap();
     assert_eq!(rows.len(), 1);

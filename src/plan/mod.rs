@@ -182,7 +182,7 @@ impl Default for DeviceLimits {
 /// | `costs` | 1 each | ≥ 1 |
 /// | `device` | any rotation, continuous tilts | [`DeviceLimits`] |
 /// | `budget_beliefs` | 100 000 | ≥ 1 beliefs expanded |
-/// | `budget_seconds` | 10 | > 0 s of wall time for the pair bounds (at most half) and the search |
+/// | `budget_seconds` | 10 | > 0 s of wall time for the pair bounds (at most half) and the search; the pair-merging fallback may take a tenth more |
 /// | `budget_work` | none | ≥ 1 state transitions for the pair bounds (at most half) and the search |
 /// | `dense_samples` | 3600 | ≥ 1 continuous initial jaw angles per stable face in verification |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -513,15 +513,9 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
         work: search_work,
         ..budget
     };
-    // The search leaves a tenth of its time to the pair-merging fallback (milliseconds in
-    // practice) for when it runs out.
-    let search_budget = Budget {
-        time: budget.time.mul_f64(0.9),
-        ..budget
-    };
     let out = match &bounds {
-        Some(b) => shortest_guided(model, &initial, &search_budget, |belief| b.bound(belief)),
-        None => shortest(model, &initial, &search_budget),
+        Some(b) => shortest_guided(model, &initial, &budget, |belief| b.bound(belief)),
+        None => shortest(model, &initial, &budget),
     };
     let goal = if group.order() > 1 {
         Goal::UniqueUpToSymmetry
@@ -592,8 +586,9 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
             );
             // Polynomial, unlike the search: a plan (and so a proof of orientability) for parts
             // whose shortest plan is out of the budget's reach.
+            // It may take a tenth of the time budget beyond it (milliseconds in practice).
             let merged = bounds.as_ref().and_then(|b| {
-                let left = budget.time.saturating_sub(started.elapsed());
+                let left = Duration::from_secs_f64(options.budget_seconds / 10.0);
                 let merge_start = std::time::Instant::now();
                 merge_pairs(model, &initial, b, MAX_MERGE_STEPS, || {
                     merge_start.elapsed() > left
