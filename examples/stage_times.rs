@@ -8,8 +8,12 @@
 //! global pool (`RAYON_NUM_THREADS`, default 1 here so that the stages are timed on one core).
 //!
 //! `--budget SECONDS` sets the plan search's time budget (default 10 s, as `analyze`), to compare
-//! the other stages of two builds quickly; `--work N` sets its work budget (state transitions). With `--dump SECONDS` it instead prints each part's whole `analyze` document (one JSON line,
-//! plan search budget SECONDS), to compare the results of two builds.
+//! the other stages of two builds quickly; `--work N` sets its work budget (state transitions);
+//! `--skip-plan` leaves out the plan, margin and Monte Carlo stages altogether (their columns read
+//! 0). With `--dump SECONDS` it instead prints each part's whole `analyze` document (one JSON line,
+//! plan search budget SECONDS), to compare the results of two builds; `--dump-mechanics` prints
+//! only the `lemma` and `theorem` objects of that document (the stages timed here), which is
+//! quicker.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -49,6 +53,11 @@ fn main() {
         args.drain(i..i + 2);
         s
     });
+    let dump_mechanics = args
+        .iter()
+        .position(|a| a == "--dump-mechanics")
+        .map(|i| args.remove(i))
+        .is_some();
     let budget = args.iter().position(|a| a == "--budget").map(|i| {
         let s: f64 = args[i + 1].parse().expect("--budget SECONDS");
         args.drain(i..i + 2);
@@ -59,6 +68,11 @@ fn main() {
         args.drain(i..i + 2);
         n
     });
+    let skip_plan = args
+        .iter()
+        .position(|a| a == "--skip-plan")
+        .map(|i| args.remove(i))
+        .is_some();
     let plan_options = PlanOptions {
         budget_seconds: budget.unwrap_or(PlanOptions::default().budget_seconds),
         budget_work: work,
@@ -75,6 +89,28 @@ fn main() {
             if let Ok(part) = Part::load(path, &PartOptions::default()) {
                 let a = analyze_with(&part, &options);
                 println!("{}", serde_json::to_string(&a).expect("serialisable"));
+            }
+        }
+        return;
+    }
+    if dump_mechanics {
+        let max_tilt = AnalyzeOptions::default().max_tilt;
+        for path in &parts {
+            if let Ok(part) = Part::load(path, &PartOptions::default()) {
+                let land = part.landscape();
+                let (lemma, theorem) = match Mechanics::new(&land) {
+                    Ok(m) => {
+                        let t = m.theorem(&land, max_tilt);
+                        (Some(m.lemma), Some(t))
+                    }
+                    Err(_) => (None, None),
+                };
+                let doc = serde_json::json!({
+                    "part": path.display().to_string(),
+                    "lemma": lemma,
+                    "theorem": theorem,
+                });
+                println!("{doc}");
             }
         }
         return;
@@ -112,7 +148,9 @@ fn main() {
             .as_ref()
             .map(|m| m.theorem(&land, PlanOptions::default().max_tilt));
         lap(&mut t, 5);
-        let plan = shortest_plan(&land, &plan_options).ok();
+        let plan = (!skip_plan)
+            .then(|| shortest_plan(&land, &plan_options).ok())
+            .flatten();
         lap(&mut t, 6);
         let status = plan.as_ref().map(|p| p.status);
         if let Some(p) = plan.as_ref().filter(|p| p.status == PlanStatus::Found) {

@@ -107,8 +107,50 @@ pub fn transfer_graph(
     transfer_graph_cached(land, faces, alpha_t, interval, &mut HashMap::new())
 }
 
-/// [`transfer_graph`] with the tips of (face, edge) pairs kept across calls: a sweep asks for the
-/// same pivots in many intervals, and each landing is a rolling trace.
+/// What the push P(D(α_f), α_T) and the tip that follows do with one face.
+#[derive(Debug, Clone, PartialEq)]
+enum FaceArc {
+    /// The arc leaving the face.
+    Arc(TransferArc),
+    /// The push is a tie between these edges.
+    Tie(Vec<usize>),
+    /// Tipping over `pivot` does not end at rest on a face.
+    Undecided { pivot: usize, rest: Rest },
+}
+
+/// The [`FaceArc`] of `f` at `alpha_t`, with the tips of (face, edge) pairs kept in `tips`: a
+/// sweep asks for the same pivots in many intervals, and each landing is a rolling trace.
+fn face_arc(
+    land: &Landscape,
+    f: &FaceAfterStrategy,
+    alpha_t: f64,
+    tips: &mut HashMap<(FaceId, usize), TipEdge>,
+) -> FaceArc {
+    let pivot = match relative_transfer(f.push, f.fixed_edge, alpha_t) {
+        PushOutcome::Edge(e) => e,
+        PushOutcome::Tie(c) => return FaceArc::Tie(c),
+    };
+    let t = tips
+        .entry((f.face, pivot))
+        .or_insert_with(|| tip_edge(land, f.face, pivot));
+    let to = if !t.reachable {
+        f.face
+    } else {
+        match t.destination.rest {
+            Rest::Face { face } => face,
+            rest => return FaceArc::Undecided { pivot, rest },
+        }
+    };
+    FaceArc::Arc(TransferArc {
+        from: f.face,
+        to,
+        pivot_edge: pivot,
+        theta: t.theta,
+        reachable: t.reachable,
+    })
+}
+
+/// [`transfer_graph`] with the tips kept across calls (see [`face_arc`]).
 fn transfer_graph_cached(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
@@ -116,53 +158,43 @@ fn transfer_graph_cached(
     interval: [f64; 2],
     tips: &mut HashMap<(FaceId, usize), TipEdge>,
 ) -> TransferGraph {
+    let arcs: Vec<FaceArc> = faces
+        .iter()
+        .map(|f| face_arc(land, f, alpha_t, tips))
+        .collect();
+    assemble(faces, &arcs, alpha_t, interval)
+}
+
+/// G_S from the [`FaceArc`] of every face (same order as `faces`).
+fn assemble(
+    faces: &[FaceAfterStrategy],
+    face_arcs: &[FaceArc],
+    alpha_t: f64,
+    interval: [f64; 2],
+) -> TransferGraph {
     let mut arcs = Vec::with_capacity(faces.len());
     let mut undefined = None;
-    for f in faces {
-        let pivot = match relative_transfer(f.push, f.fixed_edge, alpha_t) {
-            PushOutcome::Edge(e) => e,
-            PushOutcome::Tie(c) => {
-                undefined.get_or_insert(format!(
-                    "face {}: the push P(D(α_f), {alpha_t:.6}) is a tie between edges {c:?}",
-                    f.face.0
-                ));
-                continue;
-            }
-        };
-        let t = tips
-            .entry((f.face, pivot))
-            .or_insert_with(|| tip_edge(land, f.face, pivot));
-        let to = if !t.reachable {
-            Some(f.face)
-        } else {
-            match t.destination.rest {
-                Rest::Face { face } => Some(face),
-                other => {
-                    undefined.get_or_insert(format!(
-                        "face {}: tipping over edge {pivot} ends {other:?}",
+    for (f, fa) in faces.iter().zip(face_arcs) {
+        match fa {
+            FaceArc::Arc(a) => arcs.push(a.clone()),
+            FaceArc::Tie(c) => {
+                undefined.get_or_insert_with(|| {
+                    format!(
+                        "face {}: the push P(D(α_f), {alpha_t:.6}) is a tie between edges {c:?}",
                         f.face.0
-                    ));
-                    None
-                }
+                    )
+                });
             }
-        };
-        if let Some(to) = to {
-            arcs.push(TransferArc {
-                from: f.face,
-                to,
-                pivot_edge: pivot,
-                theta: t.theta,
-                reachable: t.reachable,
-            });
+            FaceArc::Undecided { pivot, rest } => {
+                undefined.get_or_insert_with(|| {
+                    format!("face {}: tipping over edge {pivot} ends {rest:?}", f.face.0)
+                });
+            }
         }
     }
     let mut graph = DiGraph::with_capacity(faces.len(), arcs.len());
     let nodes: Vec<NodeIndex> = faces.iter().map(|f| graph.add_node(f.face)).collect();
-    // Node of each face: the first in `faces` order, as a linear search would find it.
-    let mut node_of: HashMap<FaceId, usize> = HashMap::with_capacity(faces.len());
-    for (i, f) in faces.iter().enumerate() {
-        node_of.entry(f.face).or_insert(i);
-    }
+    let node_of = node_of(faces);
     for a in &arcs {
         if let (Some(&i), Some(&j)) = (node_of.get(&a.from), node_of.get(&a.to)) {
             graph.add_edge(nodes[i], nodes[j], a.theta);
@@ -189,30 +221,36 @@ fn transfer_graph_cached(
     }
 }
 
-/// Cycles of a graph in which every node has at most one out-arc, found iteratively in O(V).
-/// Each cycle is listed from its smallest node weight, following the arcs.
-pub fn functional_cycles(graph: &DiGraph<FaceId, f64>) -> Vec<Vec<FaceId>> {
-    let n = graph.node_count();
-    let next: Vec<Option<usize>> = (0..n)
-        .map(|i| graph.neighbors(NodeIndex::new(i)).next().map(|j| j.index()))
-        .collect();
+/// Node of each face: the first in `faces` order, as a linear search would find it.
+fn node_of(faces: &[FaceAfterStrategy]) -> HashMap<FaceId, usize> {
+    let mut node_of: HashMap<FaceId, usize> = HashMap::with_capacity(faces.len());
+    for (i, f) in faces.iter().enumerate() {
+        node_of.entry(f.face).or_insert(i);
+    }
+    node_of
+}
+
+/// Walks a graph in which every node has at most one out-arc (`next`), and hands each cycle to
+/// `on_cycle` as its nodes in arc order, from where the walk met it. Iterative, O(V); `mark` and
+/// `walk` are scratch buffers kept by callers that walk many graphs.
+fn for_each_cycle(
+    next: &[Option<usize>],
+    mark: &mut Vec<u8>,
+    walk: &mut Vec<usize>,
+    mut on_cycle: impl FnMut(&[usize]),
+) {
+    let n = next.len();
     // 0 = unvisited, 1 = on the current walk, 2 = finished.
-    let mut mark = vec![0u8; n];
-    let mut cycles = Vec::new();
+    mark.clear();
+    mark.resize(n, 0);
     for s in 0..n {
-        let mut walk = Vec::new();
+        walk.clear();
         let mut cur = Some(s);
         while let Some(c) = cur {
             if mark[c] != 0 {
                 if mark[c] == 1 {
                     let pos = walk.iter().position(|&w| w == c).unwrap_or(0);
-                    let mut cyc: Vec<FaceId> = walk[pos..]
-                        .iter()
-                        .map(|&w| graph[NodeIndex::new(w)])
-                        .collect();
-                    let start = (0..cyc.len()).min_by_key(|&i| cyc[i]).unwrap_or(0);
-                    cyc.rotate_left(start);
-                    cycles.push(cyc);
+                    on_cycle(&walk[pos..]);
                 }
                 break;
             }
@@ -220,10 +258,31 @@ pub fn functional_cycles(graph: &DiGraph<FaceId, f64>) -> Vec<Vec<FaceId>> {
             walk.push(c);
             cur = next[c];
         }
-        for w in walk {
+        for &w in walk.iter() {
             mark[w] = 2;
         }
     }
+}
+
+/// A cycle's nodes as face ids, listed from the smallest, following the arcs.
+fn cycle_faces(cycle: &[usize], face: impl Fn(usize) -> FaceId) -> Vec<FaceId> {
+    let mut cyc: Vec<FaceId> = cycle.iter().map(|&w| face(w)).collect();
+    let start = (0..cyc.len()).min_by_key(|&i| cyc[i]).unwrap_or(0);
+    cyc.rotate_left(start);
+    cyc
+}
+
+/// Cycles of a graph in which every node has at most one out-arc, found iteratively in O(V).
+/// Each cycle is listed from its smallest node weight, following the arcs.
+pub fn functional_cycles(graph: &DiGraph<FaceId, f64>) -> Vec<Vec<FaceId>> {
+    let n = graph.node_count();
+    let next: Vec<Option<usize>> = (0..n)
+        .map(|i| graph.neighbors(NodeIndex::new(i)).next().map(|j| j.index()))
+        .collect();
+    let mut cycles = Vec::new();
+    for_each_cycle(&next, &mut Vec::new(), &mut Vec::new(), |c| {
+        cycles.push(cycle_faces(c, |w| graph[NodeIndex::new(w)]));
+    });
     cycles.sort();
     cycles
 }
@@ -243,41 +302,226 @@ pub fn critical_alpha_t(faces: &[FaceAfterStrategy], tol: f64) -> Vec<f64> {
     c
 }
 
+/// The α_T intervals of the exact sweep, in order: `[c_i, c_{i+1}]`, the last one wrapping past
+/// 2π (one interval [0, 2π] without critical values).
+fn sweep_intervals(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<[f64; 2]> {
+    let c = critical_alpha_t(faces, land.tolerances().angle);
+    let tau = std::f64::consts::TAU;
+    if c.is_empty() {
+        return vec![[0.0, tau]];
+    }
+    (0..c.len())
+        .map(|i| {
+            let hi = if i + 1 < c.len() {
+                c[i + 1]
+            } else {
+                c[0] + tau
+            };
+            [c[i], hi]
+        })
+        .collect()
+}
+
+/// The α_T at which the graph of an interval is built: its centre, in [0, 2π).
+fn interval_centre(iv: [f64; 2]) -> f64 {
+    ((iv[0] + iv[1]) / 2.0).rem_euclid(std::f64::consts::TAU)
+}
+
+/// Distance beyond a push function's tie tolerance within which a critical α counts as near an
+/// α_T interval: far above the rounding of ψ_j + α (~1e-15 rad), far below any tolerance, so a
+/// face whose critical values all lie farther from two interval centres and everything between
+/// them certainly has the same outcome at both.
+const CHANGE_MARGIN: f64 = 1e-9;
+
+/// The arc of every face at one α_T of the sweep, in plain arrays (no graph), updated face by
+/// face as the sweep moves from one interval centre to the next.
+struct SweepState<'f, 'a> {
+    faces: &'f [FaceAfterStrategy<'a>],
+    node_of: HashMap<FaceId, usize>,
+    arcs: Vec<FaceArc>,
+    /// Node of the arc's destination (None for no arc, or a destination not among `faces`).
+    next: Vec<Option<usize>>,
+    /// Faces whose arc is a tie or undecided: the graph is undefined while any is.
+    undefined: usize,
+    mark: Vec<u8>,
+    walk: Vec<usize>,
+}
+
+impl<'f, 'a> SweepState<'f, 'a> {
+    fn new(faces: &'f [FaceAfterStrategy<'a>]) -> Self {
+        SweepState {
+            faces,
+            node_of: node_of(faces),
+            arcs: vec![FaceArc::Tie(Vec::new()); faces.len()],
+            next: vec![None; faces.len()],
+            undefined: faces.len(),
+            mark: Vec::new(),
+            walk: Vec::new(),
+        }
+    }
+
+    fn set(&mut self, i: usize, arc: FaceArc) {
+        let was_defined = matches!(self.arcs[i], FaceArc::Arc(_));
+        self.next[i] = match &arc {
+            FaceArc::Arc(a) => self.node_of.get(&a.to).copied(),
+            _ => None,
+        };
+        match (was_defined, matches!(arc, FaceArc::Arc(_))) {
+            (true, false) => self.undefined += 1,
+            (false, true) => self.undefined -= 1,
+            _ => {}
+        }
+        self.arcs[i] = arc;
+    }
+
+    /// The arc leaving `face`: (from, θ, reachable).
+    fn arc_from(&self, face: FaceId) -> Option<(FaceId, f64, bool)> {
+        match self.arcs.get(*self.node_of.get(&face)?)? {
+            FaceArc::Arc(a) => Some((a.from, a.theta, a.reachable)),
+            _ => None,
+        }
+    }
+
+    /// How this graph fares under conditions (ii) and (iii), without building it.
+    fn verdict(&mut self, tol: f64) -> Verdict {
+        if self.undefined > 0 {
+            return Verdict::Undefined;
+        }
+        let mut count = 0;
+        let mut first = Vec::new();
+        let faces = self.faces;
+        for_each_cycle(&self.next, &mut self.mark, &mut self.walk, |c| {
+            count += 1;
+            if count == 1 {
+                first = cycle_faces(c, |w| faces[w].face);
+            }
+        });
+        if count != 1 {
+            return Verdict::Fails { loops: count };
+        }
+        match loop_verdict(&first, |f| self.arc_from(f), tol) {
+            Ok(_) => Verdict::Holds,
+            Err(_) => Verdict::Fails { loops: 1 },
+        }
+    }
+
+    fn graph(&self, alpha_t: f64, interval: [f64; 2]) -> TransferGraph {
+        assemble(self.faces, &self.arcs, alpha_t, interval)
+    }
+}
+
+/// A graph of the sweep under conditions (ii) and (iii) of the Theorem.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Verdict {
+    /// A push tie or a marginal landing.
+    Undefined,
+    /// Defined, but not one loop with a unique largest θ.
+    Fails { loops: usize },
+    /// One loop with a unique largest θ (or a face no tilt leaves).
+    Holds,
+}
+
+/// Runs the exact sweep, handing `visit` the state of each interval in order with its α_T.
+///
+/// Incremental: G_S(α_T) only changes where a face's pivot edge changes, i.e. near that face's
+/// critical α values. All faces are evaluated at the first interval's centre; at each following
+/// centre only the faces with a critical value within their tie tolerance (+ [`CHANGE_MARGIN`])
+/// of the span from the previous centre are evaluated again, the others keep their arc. That
+/// gives exactly the arcs of a graph built afresh at every centre, in O(n + p log p + c log p)
+/// evaluations for n faces, p critical values and c intervals, instead of O(n · c).
+///
+/// Returns false, visiting nothing, when a face id occurs twice in `faces` (a graph whose node
+/// has two out-arcs, which only the full construction reproduces).
+fn sweep_incremental(
+    land: &Landscape,
+    faces: &[FaceAfterStrategy],
+    tips: &mut HashMap<(FaceId, usize), TipEdge>,
+    mut visit: impl FnMut(&mut SweepState, f64, [f64; 2]),
+) -> bool {
+    let mut state = SweepState::new(faces);
+    if state.node_of.len() != faces.len() {
+        return false;
+    }
+    let tau = std::f64::consts::TAU;
+    let intervals = sweep_intervals(land, faces);
+    // Every face's critical values in [0, 2π), sorted, with the margin around each.
+    let mut points: Vec<(f64, usize)> = faces
+        .iter()
+        .enumerate()
+        .flat_map(|(i, f)| {
+            f.push
+                .critical_alphas(f.fixed_edge)
+                .into_iter()
+                .map(move |a| (a.rem_euclid(tau), i))
+        })
+        .collect();
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let margin: Vec<f64> = faces
+        .iter()
+        .map(|f| f.push.tie_tolerance() + CHANGE_MARGIN)
+        .collect();
+    let widest = margin.iter().copied().fold(0.0, f64::max);
+    // Stamp of the last interval a face was evaluated at (dedups a face met twice).
+    let mut stamp = vec![usize::MAX; faces.len()];
+    let mut prev_centre = 0.0;
+    for (k, &iv) in intervals.iter().enumerate() {
+        // Unwrapped centre, increasing with k.
+        let centre = (iv[0] + iv[1]) / 2.0;
+        let alpha_t = interval_centre(iv);
+        if k == 0 {
+            for (i, f) in faces.iter().enumerate() {
+                state.set(i, face_arc(land, f, alpha_t, tips));
+            }
+        } else {
+            let (lo, hi) = (prev_centre - widest, centre + widest);
+            // The span [lo, hi] against the critical values and their copies 2π apart.
+            for shift in [-tau, 0.0, tau, 2.0 * tau] {
+                let from = points.partition_point(|p| p.0 + shift < lo);
+                for &(x, i) in points[from..].iter().take_while(|p| p.0 + shift <= hi) {
+                    let x = x + shift;
+                    let near = x >= prev_centre - margin[i] && x <= centre + margin[i];
+                    if near && stamp[i] != k {
+                        stamp[i] = k;
+                        state.set(i, face_arc(land, &faces[i], alpha_t, tips));
+                    }
+                }
+            }
+        }
+        prev_centre = centre;
+        visit(&mut state, alpha_t, iv);
+    }
+    true
+}
+
 /// The α_T intervals of the exact sweep, with one graph each.
 ///
 /// Complexity: O(n · c) for n faces and c critical values (one graph of n arcs per interval),
-/// plus one tip trace per distinct (face, pivot edge).
+/// plus one tip trace per distinct (face, pivot edge). The arcs are updated incrementally from
+/// one interval to the next (see [`theorem`]); only assembling each graph costs O(n).
 pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<TransferGraph> {
     let mut graphs = Vec::new();
-    sweep_each(land, faces, |g| graphs.push(g));
+    let mut tips = HashMap::new();
+    let incremental = sweep_incremental(land, faces, &mut tips, |s, alpha_t, iv| {
+        graphs.push(s.graph(alpha_t, iv));
+    });
+    if !incremental {
+        graphs = sweep_rebuilding(land, faces, &mut tips);
+    }
     graphs
 }
 
-/// [`sweep`], handing each graph to `visit` in interval order instead of keeping them all (a part
-/// with thousands of stable faces has thousands of intervals of thousands of arcs each).
-fn sweep_each(land: &Landscape, faces: &[FaceAfterStrategy], mut visit: impl FnMut(TransferGraph)) {
-    let tol = land.tolerances().angle;
-    let c = critical_alpha_t(faces, tol);
-    let tau = std::f64::consts::TAU;
-    let intervals: Vec<[f64; 2]> = if c.is_empty() {
-        vec![[0.0, tau]]
-    } else {
-        (0..c.len())
-            .map(|i| {
-                let hi = if i + 1 < c.len() {
-                    c[i + 1]
-                } else {
-                    c[0] + tau
-                };
-                [c[i], hi]
-            })
-            .collect()
-    };
-    let mut tips = HashMap::new();
-    for iv in intervals {
-        let centre = ((iv[0] + iv[1]) / 2.0).rem_euclid(tau);
-        visit(transfer_graph_cached(land, faces, centre, iv, &mut tips));
-    }
+/// [`sweep`] building every graph afresh at its interval's centre: O(n) face evaluations per
+/// interval. The reference for the incremental sweep, and the construction for `faces` with a
+/// repeated face.
+fn sweep_rebuilding(
+    land: &Landscape,
+    faces: &[FaceAfterStrategy],
+    tips: &mut HashMap<(FaceId, usize), TipEdge>,
+) -> Vec<TransferGraph> {
+    sweep_intervals(land, faces)
+        .into_iter()
+        .map(|iv| transfer_graph_cached(land, faces, interval_centre(iv), iv, tips))
+        .collect()
 }
 
 /// Which condition of the Theorem fails, and why.
@@ -362,30 +606,54 @@ fn loop_outcome(g: &TransferGraph, tol: f64) -> Result<(FaceId, Vec<f64>, Vec<f6
     if g.undefined.is_some() || g.loops.len() != 1 {
         return Err(format!("{} loops", g.loops.len()));
     }
-    let lp = &g.loops[0];
+    let arc_from = |f| g.arc_from(f).map(|a| (a.from, a.theta, a.reachable));
+    let (final_face, theta_loop) = loop_verdict(&g.loops[0], arc_from, tol)?;
     let theta_all: Vec<f64> = g
         .arcs
         .iter()
         .filter(|a| a.reachable)
         .map(|a| a.theta)
         .collect();
-    let loop_arcs: Vec<&TransferArc> = lp.iter().filter_map(|f| g.arc_from(*f)).collect();
+    Ok((final_face, theta_all, theta_loop))
+}
+
+/// Final face and Θ_s of the loop `lp` (faces in arc order), whose arcs are given by `arc_from`
+/// as (from, θ, reachable), or why its largest θ is not unique.
+fn loop_verdict(
+    lp: &[FaceId],
+    arc_from: impl Fn(FaceId) -> Option<(FaceId, f64, bool)>,
+    tol: f64,
+) -> Result<(FaceId, Vec<f64>), String> {
+    let loop_arcs: Vec<(FaceId, f64, bool)> = lp.iter().filter_map(|&f| arc_from(f)).collect();
     // An unreachable arc in the loop is a face no tilt leaves: the loop is that single face.
-    if let Some(a) = loop_arcs.iter().find(|a| !a.reachable) {
-        return Ok((a.from, theta_all, Vec::new()));
+    if let Some(a) = loop_arcs.iter().find(|a| !a.2) {
+        return Ok((a.0, Vec::new()));
     }
-    let theta_loop: Vec<f64> = loop_arcs.iter().map(|a| a.theta).collect();
+    let theta_loop: Vec<f64> = loop_arcs.iter().map(|a| a.1).collect();
     match unique_max(&theta_loop, tol) {
         Some((top, true, _)) => {
             let src = loop_arcs
                 .iter()
-                .find(|a| a.theta == top)
-                .map(|a| a.from)
+                .find(|a| a.1 == top)
+                .map(|a| a.0)
                 .ok_or("loop without arcs")?;
-            Ok((src, theta_all, theta_loop))
+            Ok((src, theta_loop))
         }
         Some((top, false, _)) => Err(format!("largest θ {top:.6} on the loop is tied")),
         None => Err("loop without arcs".into()),
+    }
+}
+
+/// [`Verdict`] of a built graph (as [`SweepState::verdict`] gives it without building one).
+fn graph_verdict(g: &TransferGraph, tol: f64) -> Verdict {
+    if g.undefined.is_some() {
+        Verdict::Undefined
+    } else if loop_outcome(g, tol).is_ok() {
+        Verdict::Holds
+    } else {
+        Verdict::Fails {
+            loops: g.loops.len(),
+        }
     }
 }
 
@@ -393,6 +661,12 @@ fn loop_outcome(g: &TransferGraph, tol: f64) -> Result<(FaceId, Vec<f64>, Vec<f6
 ///
 /// `lemma_holds` / `lemma_reason` come from the Lemma; `ofs_pushes` are the Orientation-fixed
 /// Strategy's relative jaw rotations (its first push, P(D(α_0), 0), included as 0).
+///
+/// Complexity: the sweep's arcs are updated incrementally (only the faces with a critical α_T
+/// at an interval's boundary are evaluated again), and conditions (ii) and (iii) are checked on
+/// those arrays by an O(n) walk per interval; a [`TransferGraph`] is built only for the chosen
+/// interval. O(n · c) array steps for n faces and c intervals, plus one tip trace per distinct
+/// (face, pivot edge), plus the plan's verification.
 pub fn theorem(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
@@ -402,30 +676,51 @@ pub fn theorem(
     max_tilt: f64,
 ) -> TheoremReport {
     let tol = land.tolerances().angle;
-    // Only the graphs that satisfy (ii) and (iii) are kept; the others are counted.
-    let mut ok: Vec<(TransferGraph, FaceId, Vec<f64>, Vec<f64>)> = Vec::new();
-    let mut loop_counts = std::collections::BTreeSet::new();
+    // Only the intervals that satisfy (ii) and (iii) are kept; the others are counted.
+    let mut alpha_t_intervals: Vec<[f64; 2]> = Vec::new();
+    let mut best: Option<(f64, [f64; 2])> = None;
+    let mut loop_counts = BTreeSet::new();
     let mut tied = 0usize;
     let mut n_graphs = 0usize;
-    sweep_each(land, faces, |g| {
+    let mut record = |verdict: Verdict, alpha_t: f64, iv: [f64; 2]| {
         n_graphs += 1;
-        match loop_outcome(&g, tol) {
-            Ok((f, all, lp)) => ok.push((g, f, all, lp)),
-            Err(_) => {
-                if g.undefined.is_none() {
-                    loop_counts.insert(g.loops.len());
-                    if g.loops.len() == 1 {
-                        tied += 1;
-                    }
+        match verdict {
+            Verdict::Holds => {
+                alpha_t_intervals.push(iv);
+                // The widest interval; the last of equally wide ones (as `Iterator::max_by`).
+                let wider = best.is_none_or(|(_, b): (f64, [f64; 2])| {
+                    (iv[1] - iv[0]).total_cmp(&(b[1] - b[0])).is_ge()
+                });
+                if wider {
+                    best = Some((alpha_t, iv));
                 }
             }
+            Verdict::Fails { loops } => {
+                loop_counts.insert(loops);
+                if loops == 1 {
+                    tied += 1;
+                }
+            }
+            Verdict::Undefined => {}
         }
+    };
+    let mut tips = HashMap::new();
+    let incremental = sweep_incremental(land, faces, &mut tips, |s, alpha_t, iv| {
+        record(s.verdict(tol), alpha_t, iv);
     });
-    let alpha_t_intervals: Vec<[f64; 2]> = ok.iter().map(|o| o.0.interval).collect();
-    let best = ok.iter().max_by(|a, b| {
-        let wa = a.0.interval[1] - a.0.interval[0];
-        let wb = b.0.interval[1] - b.0.interval[0];
-        wa.total_cmp(&wb)
+    if !incremental {
+        for iv in sweep_intervals(land, faces) {
+            let alpha_t = interval_centre(iv);
+            let g = transfer_graph_cached(land, faces, alpha_t, iv, &mut tips);
+            record(graph_verdict(&g, tol), alpha_t, iv);
+        }
+    }
+    // The chosen interval's graph, built afresh (it equals the sweep's arcs there).
+    let best = best.and_then(|(alpha_t, iv)| {
+        let g = transfer_graph_cached(land, faces, alpha_t, iv, &mut tips);
+        let outcome = loop_outcome(&g, tol);
+        debug_assert!(outcome.is_ok(), "the sweep's verdict holds: {outcome:?}");
+        outcome.ok().map(|(f, all, lp)| (g, f, all, lp))
     });
     let failed_condition = if !lemma_holds {
         Some(TheoremFailure::Lemma {
@@ -464,21 +759,14 @@ pub fn theorem(
     if let Some((g, final_face, all, lp)) = best {
         report.alpha_t = Some(g.alpha_t);
         report.r#loop = Some(g.loops[0].clone());
-        report.theta_all = all.clone();
-        report.theta_loop = lp.clone();
-        report.final_face = Some(*final_face);
+        report.final_face = Some(final_face);
         if lemma_holds {
             report.paper_plan = Some(paper_plan(
-                land,
-                faces,
-                g,
-                *final_face,
-                all,
-                lp,
-                ofs_pushes,
-                max_tilt,
+                land, faces, &g, final_face, &all, &lp, ofs_pushes, max_tilt,
             ));
         }
+        report.theta_all = all;
+        report.theta_loop = lp;
     }
     report
 }
@@ -695,6 +983,145 @@ mod tests {
         g.add_edge(n[n.len() - 1], n[n.len() - 2], 0.0);
         let c = functional_cycles(&g);
         assert_eq!(c, vec![vec![FaceId(199_998), FaceId(199_999)]]);
+    }
+
+    /// The Theorem as it was first written: a full graph per interval, checked with
+    /// [`loop_outcome`], the satisfying graphs kept and the widest chosen.
+    fn theorem_reference(
+        land: &Landscape,
+        faces: &[FaceAfterStrategy],
+        ofs_pushes: &[f64],
+        max_tilt: f64,
+    ) -> TheoremReport {
+        let tol = land.tolerances().angle;
+        let graphs = sweep_rebuilding(land, faces, &mut HashMap::new());
+        let mut ok = Vec::new();
+        let mut loop_counts = BTreeSet::new();
+        let mut tied = 0usize;
+        for g in &graphs {
+            match loop_outcome(g, tol) {
+                Ok((f, all, lp)) => ok.push((g, f, all, lp)),
+                Err(_) if g.undefined.is_none() => {
+                    loop_counts.insert(g.loops.len());
+                    tied += usize::from(g.loops.len() == 1);
+                }
+                Err(_) => {}
+            }
+        }
+        let best = ok.iter().max_by(|a, b| {
+            let wa = a.0.interval[1] - a.0.interval[0];
+            let wb = b.0.interval[1] - b.0.interval[0];
+            wa.total_cmp(&wb)
+        });
+        let failed_condition = match best {
+            Some(_) => None,
+            None if tied > 0 && loop_counts.contains(&1) => Some(TheoremFailure::UniqueMaximum {
+                reason: format!(
+                    "{tied} α_T interval(s) give one loop, but its largest θ is tied in each"
+                ),
+            }),
+            None => Some(TheoremFailure::OneLoop {
+                reason: format!(
+                    "loop counts over the {} α_T intervals: {:?}",
+                    graphs.len(),
+                    loop_counts
+                ),
+            }),
+        };
+        TheoremReport {
+            holds: failed_condition.is_none(),
+            failed_condition,
+            alpha_t_intervals: ok.iter().map(|o| o.0.interval).collect(),
+            alpha_t: best.map(|b| b.0.alpha_t),
+            r#loop: best.map(|b| b.0.loops[0].clone()),
+            theta_all: best.map(|b| b.2.clone()).unwrap_or_default(),
+            theta_loop: best.map(|b| b.3.clone()).unwrap_or_default(),
+            final_face: best.map(|b| b.1),
+            paper_plan: best
+                .map(|b| paper_plan(land, faces, b.0, b.1, &b.2, &b.3, ofs_pushes, max_tilt)),
+            sweep_intervals: graphs.len(),
+        }
+    }
+
+    fn edges(g: &TransferGraph) -> Vec<(usize, usize, f64)> {
+        g.graph()
+            .raw_edges()
+            .iter()
+            .map(|e| (e.source().index(), e.target().index(), e.weight))
+            .collect()
+    }
+
+    /// The incremental sweep and Theorem against the full per-interval construction.
+    fn assert_sweep_matches_rebuilding(land: &Landscape, name: &str) -> usize {
+        let Ok(mech) = crate::analysis::Mechanics::new(land) else {
+            return 0;
+        };
+        let faces = mech.faces_after();
+        let fast = sweep(land, &faces);
+        let slow = sweep_rebuilding(land, &faces, &mut HashMap::new());
+        assert_eq!(fast.len(), slow.len(), "{name}");
+        for (a, b) in fast.iter().zip(&slow) {
+            assert_eq!(
+                serde_json::to_value(a).unwrap(),
+                serde_json::to_value(b).unwrap(),
+                "{name}, α_T {}",
+                b.alpha_t
+            );
+            assert_eq!(edges(a), edges(b), "{name}, α_T {}", b.alpha_t);
+        }
+        let max_tilt = std::f64::consts::FRAC_PI_2;
+        let pushes = &mech.lemma.strategy.pushes;
+        let want = theorem_reference(land, &faces, pushes, max_tilt);
+        // The Lemma's verdict only decides the failure named and whether the plan is built.
+        let got = theorem(land, &faces, true, "", pushes, max_tilt);
+        assert_eq!(
+            serde_json::to_value(&got).unwrap(),
+            serde_json::to_value(&want).unwrap(),
+            "{name}"
+        );
+        slow.len()
+    }
+
+    #[test]
+    fn incremental_sweep_equals_the_full_construction_on_bundled_parts() {
+        use crate::part::{Part, PartOptions};
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets");
+        let mut paths: Vec<_> = ["bundled", "paper"]
+            .iter()
+            .flat_map(|d| std::fs::read_dir(dir.join(d)).unwrap())
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "obj"))
+            .collect();
+        paths.sort();
+        let mut intervals = 0;
+        for path in &paths {
+            let part = Part::load(path, &PartOptions::default()).unwrap();
+            intervals +=
+                assert_sweep_matches_rebuilding(&part.landscape(), &path.display().to_string());
+        }
+        assert!(
+            paths.len() > 10 && intervals > 100,
+            "{} parts, {intervals} intervals",
+            paths.len()
+        );
+    }
+
+    #[test]
+    fn incremental_sweep_equals_the_full_construction_on_random_polyhedra() {
+        use crate::hull::convex_hull;
+        use crate::mass::mass_properties;
+        use crate::shapes::random_convex;
+        use crate::tolerance::Tolerances;
+        let tol = Tolerances::default();
+        for (seed, n) in (0..24).map(|s| (100 + s, 8 + 6 * s as usize)) {
+            let shape = random_convex(seed, n).unwrap();
+            let hull = convex_hull(&shape.vertices, &tol).unwrap();
+            let com = mass_properties(&shape.vertices, &shape.triangles)
+                .unwrap()
+                .center_of_mass;
+            let land = Landscape::new(&hull, com, &tol);
+            assert_sweep_matches_rebuilding(&land, &format!("random_convex({seed}, {n})"));
+        }
     }
 
     #[test]

@@ -313,6 +313,12 @@ impl PushFunction {
         self.polygon.is_empty()
     }
 
+    /// The tie tolerance of [`PushFunction::outcome`] (`Tolerances::angle` when built): within it
+    /// of a breakpoint a push is a tie.
+    pub fn tie_tolerance(&self) -> f64 {
+        self.tie
+    }
+
     /// Jaw angle ψ_k = ν_k + π at which edge k is flush with the jaw, in [0, 2π).
     pub fn flush_jaw_angle(&self, edge: usize) -> f64 {
         wrap_tau(self.normals[edge] + PI)
