@@ -417,44 +417,62 @@ fn build(faces: &[Face<'_>], tol: &Tolerances) -> Built {
 /// below any tolerance, so the shortcuts change no outcome (see [`simulate`]).
 const SAFE: f64 = 1e-9;
 
-/// The edges possible after each push of a sequence, run-length encoded: run `(last, set)` covers
-/// the pushes after the previous run's `last` up to and including its own `last`.
+/// The edges possible after each push of a sequence, run-length encoded: run `(last, lo, hi)`
+/// covers the pushes after the previous run's `last` up to and including its own `last`, and its
+/// set is `edges[lo..hi]` (sorted). One array holds every run's edges, so that a face the pushes
+/// keep moving costs no allocation per push.
 #[derive(Debug, Default, PartialEq)]
 struct Trace {
-    runs: Vec<(usize, BTreeSet<usize>)>,
+    runs: Vec<(usize, usize, usize)>,
+    edges: Vec<usize>,
 }
 
 impl Trace {
-    /// Extends the trace so that the pushes up to `last` (inclusive) end on `set`.
-    fn extend_to(&mut self, last: usize, set: &BTreeSet<usize>) {
-        match self.runs.last_mut() {
-            Some((l, s)) if s == set => *l = last,
-            _ => self.runs.push((last, set.clone())),
+    fn set(&self, run: &(usize, usize, usize)) -> &[usize] {
+        &self.edges[run.1..run.2]
+    }
+
+    /// Extends the trace so that the pushes up to `last` (inclusive) end on `set` (sorted,
+    /// distinct).
+    fn extend_sorted(&mut self, last: usize, set: &[usize]) {
+        if let Some(r) = self.runs.last() {
+            if self.set(r) == set {
+                if let Some(r) = self.runs.last_mut() {
+                    r.0 = last;
+                }
+                return;
+            }
         }
+        let lo = self.edges.len();
+        self.edges.extend_from_slice(set);
+        self.runs.push((last, lo, self.edges.len()));
     }
 
     /// The set after push `s` (empty past the end).
     fn at(&self, s: usize) -> BTreeSet<usize> {
-        let r = self.runs.partition_point(|&(last, _)| last < s);
+        let r = self.runs.partition_point(|&(last, _, _)| last < s);
         self.runs
             .get(r)
-            .map(|(_, set)| set.clone())
+            .map(|r| self.set(r).iter().copied().collect())
             .unwrap_or_default()
     }
 
     /// The set after the last push.
     fn last(&self) -> BTreeSet<usize> {
-        self.runs.last().map(|(_, s)| s.clone()).unwrap_or_default()
+        self.runs
+            .last()
+            .map(|r| self.set(r).iter().copied().collect())
+            .unwrap_or_default()
     }
 
     /// The first push after `after` whose set is not `want`.
     fn first_not(&self, after: usize, want: &BTreeSet<usize>) -> Option<usize> {
         let mut first = 0;
-        for (last, set) in &self.runs {
-            if *last > after && set != want {
+        for r in &self.runs {
+            if r.0 > after && !self.set(r).iter().eq(want.iter()) {
                 return Some(first.max(after + 1));
             }
-            first = last + 1;
+            first = r.0 + 1;
         }
         None
     }
@@ -607,10 +625,17 @@ fn apply(pf: &PushFunction, cur: &BTreeSet<usize>, a: f64) -> BTreeSet<usize> {
 /// * a push that leaves the current sets as they were leaves them so for every following push
 ///   of the same angle.
 ///
+/// On parts with thousands of stable faces most faces are moved by most of the other faces'
+/// groups before their own, so the cost is in the pushes that do change something. While every
+/// current set is one edge (the usual case) the loop runs on the edges alone ([`follow_edges`]);
+/// otherwise each push calls the push function once per distinct current edge, not once per
+/// set member; the trace keeps all its runs' edges in one array.
+///
 /// Complexity: O((c + r + k) · log S) push-function calls for S pushes, k stable edges and c
 /// changes of the current sets (r ≤ the number of runs of equal angles where a shortcut does not
 /// apply), plus O(samples + k log k) for the continuous starts — instead of O(k · S). c is up to
-/// S for a face that moves at every push.
+/// S for a face that moves at every push; such a step allocates nothing while every set is one
+/// edge.
 fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, tie: f64) -> Trace {
     let mut trace = Trace::default();
     let Some(&first) = pushes.first() else {
@@ -618,45 +643,128 @@ fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, 
     };
     let stays = certain_stays(pf, tie);
     // Continuous starts already include the initial push; stable-edge starts make it.
-    let mut live = continuous_starts(pf, samples, tie);
+    let mut starts = continuous_starts(pf, samples, tie);
     for &e in &pf.stable_edges {
-        live.insert(apply(pf, &BTreeSet::from([e]), first));
+        starts.insert(apply(pf, &BTreeSet::from([e]), first));
     }
-    let union = |live: &BTreeSet<BTreeSet<usize>>| -> BTreeSet<usize> {
-        live.iter().flatten().copied().collect()
+    // The current sets as sorted vectors, in the order of the sets of sets they stand for.
+    let mut live: Vec<Vec<usize>> = starts
+        .into_iter()
+        .map(|c| c.into_iter().collect())
+        .collect();
+    let union = |live: &[Vec<usize>]| -> Vec<usize> {
+        let mut u: Vec<usize> = live.iter().flatten().copied().collect();
+        u.sort_unstable();
+        u.dedup();
+        u
     };
     let mut now = union(&live);
-    trace.extend_to(0, &now);
+    trace.extend_sorted(0, &now);
+    // The candidates of each current edge under the push being made.
+    let mut image: Vec<Vec<usize>> = vec![Vec::new(); pf.len()];
     let mut s = 1;
     while s < pushes.len() {
-        let jump = live
-            .iter()
-            .try_fold(pushes.len(), |next, cur| match cur.iter().next() {
-                Some(&e) if cur.len() == 1 => stays[e].map(|(lo, hi)| {
-                    next.min(tree.first_outside(s, lo, hi).unwrap_or(pushes.len()))
-                }),
-                _ => None,
-            });
-        if let Some(next) = jump.filter(|&n| n > s) {
-            trace.extend_to(next - 1, &now);
-            s = next;
-            continue;
+        if live.iter().all(|c| c.len() == 1) {
+            // Every start is on one known edge (`now`): follow the edges without sets, up to
+            // the end or to a push that ties, which the step below then makes. (Only here can
+            // the certain stays skip pushes: they need every set to be one edge.)
+            s = follow_edges(pf, pushes, tree, &stays, &mut now, s, &mut trace);
+            live = now.iter().map(|&e| vec![e]).collect();
+            if s >= pushes.len() {
+                break;
+            }
         }
-        let after: BTreeSet<BTreeSet<usize>> =
-            live.iter().map(|c| apply(pf, c, pushes[s])).collect();
+        // One push-function call per current edge, however many sets hold it.
+        let a = pushes[s];
+        for &e in &now {
+            let img = &mut image[e];
+            img.clear();
+            match relative_transfer(pf, e, a) {
+                super::PushOutcome::Edge(f) => img.push(f),
+                super::PushOutcome::Tie(c) => img.extend(c),
+            }
+        }
+        let mut after: Vec<Vec<usize>> = live
+            .iter()
+            .map(|c| {
+                let mut v: Vec<usize> = c.iter().flat_map(|&e| image[e].iter().copied()).collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            })
+            .collect();
+        after.sort();
+        after.dedup();
         if after == live {
-            let a = pushes[s].to_bits();
-            let run = pushes[s..].iter().take_while(|p| p.to_bits() == a).count();
+            let bits = a.to_bits();
+            let run = pushes[s..]
+                .iter()
+                .take_while(|p| p.to_bits() == bits)
+                .count();
             s += run;
-            trace.extend_to(s - 1, &now);
+            trace.extend_sorted(s - 1, &now);
             continue;
         }
         live = after;
         now = union(&live);
-        trace.extend_to(s, &now);
+        trace.extend_sorted(s, &now);
         s += 1;
     }
     trace
+}
+
+/// The loop of [`simulate`] while every current set is one edge, on the edges themselves
+/// (`cur`, sorted, distinct; the union of the sets): the same steps and the same trace, without
+/// a set per start. When every edge has a certain stay interval and push `s` lies inside all of
+/// them, the next push outside their intersection is the first outside any of them. Returns the
+/// push at which it stops: the end, or a push that moves some edge to a tie.
+fn follow_edges(
+    pf: &PushFunction,
+    pushes: &[f64],
+    tree: &PushTree,
+    stays: &[Option<(f64, f64)>],
+    cur: &mut Vec<usize>,
+    mut s: usize,
+    trace: &mut Trace,
+) -> usize {
+    let mut after = Vec::with_capacity(cur.len());
+    'push: while s < pushes.len() {
+        let a = pushes[s];
+        let within = cur
+            .iter()
+            .try_fold((f64::NEG_INFINITY, f64::INFINITY), |(lo, hi), &e| {
+                stays[e].map(|(l, h)| (lo.max(l), hi.min(h)))
+            });
+        if let Some((lo, hi)) = within.filter(|&(lo, hi)| a > lo && a < hi) {
+            let next = tree.first_outside(s, lo, hi).unwrap_or(pushes.len());
+            trace.extend_sorted(next - 1, cur);
+            s = next;
+            continue;
+        }
+        after.clear();
+        for &e in cur.iter() {
+            match relative_transfer(pf, e, a) {
+                super::PushOutcome::Edge(f) => after.push(f),
+                super::PushOutcome::Tie(_) => break 'push,
+            }
+        }
+        after.sort_unstable();
+        after.dedup();
+        if after == *cur {
+            let bits = a.to_bits();
+            let run = pushes[s..]
+                .iter()
+                .take_while(|p| p.to_bits() == bits)
+                .count();
+            s += run;
+            trace.extend_sorted(s - 1, cur);
+            continue;
+        }
+        std::mem::swap(cur, &mut after);
+        trace.extend_sorted(s, cur);
+        s += 1;
+    }
+    s
 }
 
 /// The Lemma and Orientation-fixed Strategy with each face read in the given sense, verified by
