@@ -28,7 +28,7 @@
 //! preceded by the Orientation-fixed Strategy and P(D(α_f), α_T). The final face is the source of
 //! the loop's largest arc.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeSet, HashMap, HashSet};
 use std::fmt::Write as _;
 
 use petgraph::graph::{DiGraph, NodeIndex};
@@ -343,8 +343,12 @@ struct SweepState<'f, 'a> {
     next: Vec<Option<usize>>,
     /// Faces whose arc is a tie or undecided: the graph is undefined while any is.
     undefined: usize,
-    mark: Vec<u8>,
-    walk: Vec<usize>,
+    /// The verdict of the arcs as they were when it was last asked for, if none changed since.
+    verdict: Option<Verdict>,
+    /// Whether each node lies on a cycle of `next` (kept up to date once `cycles` is).
+    on_cycle: Vec<bool>,
+    /// One node of each cycle; None until the first interval's arcs are all set.
+    cycles: Option<HashSet<usize>>,
 }
 
 impl<'f, 'a> SweepState<'f, 'a> {
@@ -355,23 +359,96 @@ impl<'f, 'a> SweepState<'f, 'a> {
             arcs: vec![FaceArc::Tie(Vec::new()); faces.len()],
             next: vec![None; faces.len()],
             undefined: faces.len(),
-            mark: Vec::new(),
-            walk: Vec::new(),
+            verdict: None,
+            on_cycle: vec![false; faces.len()],
+            cycles: None,
         }
     }
 
     fn set(&mut self, i: usize, arc: FaceArc) {
+        if self.arcs[i] == arc {
+            return;
+        }
+        self.verdict = None;
         let was_defined = matches!(self.arcs[i], FaceArc::Arc(_));
-        self.next[i] = match &arc {
+        let next = match &arc {
             FaceArc::Arc(a) => self.node_of.get(&a.to).copied(),
             _ => None,
         };
+        self.relink(i, next);
         match (was_defined, matches!(arc, FaceArc::Arc(_))) {
             (true, false) => self.undefined += 1,
             (false, true) => self.undefined -= 1,
             _ => {}
         }
         self.arcs[i] = arc;
+    }
+
+    /// Finds the cycles of `next` afresh (after the first interval's arcs are set).
+    fn find_cycles(&mut self) {
+        let mut reps = HashSet::new();
+        self.on_cycle.fill(false);
+        let on_cycle = &mut self.on_cycle;
+        for_each_cycle(&self.next, &mut Vec::new(), &mut Vec::new(), |c| {
+            reps.insert(c[0]);
+            for &v in c {
+                on_cycle[v] = true;
+            }
+        });
+        self.cycles = Some(reps);
+    }
+
+    /// Points node `i` at `to`, keeping the cycles up to date: a cycle through `i` is broken, and
+    /// the new arc closes one exactly when the walk from `to` comes back to `i`. The walk stops at
+    /// the first node of another cycle (or a node without arc), so it costs the length of the
+    /// path from `to` into a cycle, not O(n).
+    fn relink(&mut self, i: usize, to: Option<usize>) {
+        if self.next[i] == to {
+            return;
+        }
+        let Some(reps) = self.cycles.as_mut() else {
+            self.next[i] = to;
+            return;
+        };
+        if self.on_cycle[i] {
+            let mut v = i;
+            loop {
+                self.on_cycle[v] = false;
+                reps.remove(&v);
+                match self.next[v] {
+                    Some(w) if w != i => v = w,
+                    _ => break,
+                }
+            }
+        }
+        self.next[i] = to;
+        let mut v = to;
+        let mut steps = 0;
+        while let Some(u) = v {
+            steps += 1;
+            if steps > self.next.len() {
+                // Only if the marks were wrong: a walk met a cycle none of its nodes knew.
+                debug_assert!(false, "unmarked cycle");
+                self.find_cycles();
+                return;
+            }
+            if u == i {
+                reps.insert(i);
+                let mut w = i;
+                loop {
+                    self.on_cycle[w] = true;
+                    match self.next[w] {
+                        Some(x) if x != i => w = x,
+                        _ => break,
+                    }
+                }
+                break;
+            }
+            if self.on_cycle[u] {
+                break;
+            }
+            v = self.next[u];
+        }
     }
 
     /// The arc leaving `face`: (from, θ, reachable).
@@ -382,24 +459,40 @@ impl<'f, 'a> SweepState<'f, 'a> {
         }
     }
 
-    /// How this graph fares under conditions (ii) and (iii), without building it.
+    /// How this graph fares under conditions (ii) and (iii), without building it: the cycles are
+    /// kept up to date as arcs change, so this costs the length of the one loop when there is one.
     fn verdict(&mut self, tol: f64) -> Verdict {
+        if let Some(v) = self.verdict {
+            return v;
+        }
+        let v = self.evaluate(tol);
+        self.verdict = Some(v);
+        v
+    }
+
+    fn evaluate(&mut self, tol: f64) -> Verdict {
         if self.undefined > 0 {
             return Verdict::Undefined;
         }
-        let mut count = 0;
-        let mut first = Vec::new();
-        let faces = self.faces;
-        for_each_cycle(&self.next, &mut self.mark, &mut self.walk, |c| {
-            count += 1;
-            if count == 1 {
-                first = cycle_faces(c, |w| faces[w].face);
-            }
-        });
-        if count != 1 {
-            return Verdict::Fails { loops: count };
+        if self.cycles.is_none() {
+            self.find_cycles();
         }
-        match loop_verdict(&first, |f| self.arc_from(f), tol) {
+        let reps = self.cycles.as_ref().map_or(0, |r| r.len());
+        let Some(&rep) = self
+            .cycles
+            .as_ref()
+            .and_then(|r| r.iter().next())
+            .filter(|_| reps == 1)
+        else {
+            return Verdict::Fails { loops: reps };
+        };
+        let mut cycle = vec![rep];
+        while let Some(v) = self.next[cycle[cycle.len() - 1]].filter(|&v| v != rep) {
+            cycle.push(v);
+        }
+        let faces = self.faces;
+        let lp = cycle_faces(&cycle, |w| faces[w].face);
+        match loop_verdict(&lp, |f| self.arc_from(f), tol) {
             Ok(_) => Verdict::Holds,
             Err(_) => Verdict::Fails { loops: 1 },
         }

@@ -660,6 +660,9 @@ fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, 
     };
     let mut now = union(&live);
     trace.extend_sorted(0, &now);
+    // ψ_e of every edge, once: a push from edge e is `pf.outcome(flush[e] + α)`, which is
+    // `relative_transfer(pf, e, α)`.
+    let flush: Vec<f64> = (0..pf.len()).map(|e| pf.flush_jaw_angle(e)).collect();
     // The candidates of each current edge under the push being made.
     let mut image: Vec<Vec<usize>> = vec![Vec::new(); pf.len()];
     let mut s = 1;
@@ -668,7 +671,7 @@ fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, 
             // Every start is on one known edge (`now`): follow the edges without sets, up to
             // the end or to a push that ties, which the step below then makes. (Only here can
             // the certain stays skip pushes: they need every set to be one edge.)
-            s = follow_edges(pf, pushes, tree, &stays, &mut now, s, &mut trace);
+            s = follow_edges(pf, &flush, pushes, tree, &stays, &mut now, s, &mut trace);
             live = now.iter().map(|&e| vec![e]).collect();
             if s >= pushes.len() {
                 break;
@@ -679,7 +682,7 @@ fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, 
         for &e in &now {
             let img = &mut image[e];
             img.clear();
-            match relative_transfer(pf, e, a) {
+            match pf.outcome(flush[e] + a) {
                 super::PushOutcome::Edge(f) => img.push(f),
                 super::PushOutcome::Tie(c) => img.extend(c),
             }
@@ -715,11 +718,13 @@ fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, 
 
 /// The loop of [`simulate`] while every current set is one edge, on the edges themselves
 /// (`cur`, sorted, distinct; the union of the sets): the same steps and the same trace, without
-/// a set per start. When every edge has a certain stay interval and push `s` lies inside all of
+/// a set per start (`flush` holds every edge's flush jaw angle). When every edge has a certain stay interval and push `s` lies inside all of
 /// them, the next push outside their intersection is the first outside any of them. Returns the
 /// push at which it stops: the end, or a push that moves some edge to a tie.
+#[allow(clippy::too_many_arguments)]
 fn follow_edges(
     pf: &PushFunction,
+    flush: &[f64],
     pushes: &[f64],
     tree: &PushTree,
     stays: &[Option<(f64, f64)>],
@@ -743,7 +748,7 @@ fn follow_edges(
         }
         after.clear();
         for &e in cur.iter() {
-            match relative_transfer(pf, e, a) {
+            match pf.outcome(flush[e] + a) {
                 super::PushOutcome::Edge(f) => after.push(f),
                 super::PushOutcome::Tie(_) => break 'push,
             }

@@ -61,6 +61,19 @@ use std::f64::consts::{PI, TAU};
 
 /// `x` reduced to [0, 2π).
 pub(crate) fn wrap_tau(x: f64) -> f64 {
+    // The values a push step meets (an angle in [0, 2π) plus one in (−2π, 2π)) are wrapped
+    // without `fmod`, to the same bits: rem_euclid returns x itself on [0, 2π), x − 2π (exact
+    // there, Sterbenz) on [2π, 4π), and fmod(x) + 2π = x + 2π on (−2π, 0).
+    if (0.0..TAU).contains(&x) {
+        return x;
+    }
+    if (TAU..2.0 * TAU).contains(&x) {
+        return x - TAU;
+    }
+    if x > -TAU && x < 0.0 {
+        let r = x + TAU;
+        return if r >= TAU { 0.0 } else { r };
+    }
     let r = x.rem_euclid(TAU);
     // rem_euclid can return TAU itself for tiny negative inputs.
     if r >= TAU {

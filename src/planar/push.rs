@@ -359,7 +359,7 @@ impl PushFunction {
         };
         // The common case allocates nothing: the planner calls this for every state of every
         // candidate action.
-        if !near && !contested(wrap_tau(jaw_angle)) {
+        if !near && (self.contested.is_empty() || !contested(wrap_tau(jaw_angle))) {
             return PushOutcome::Edge(edge);
         }
         let mut cands = vec![edge];
