@@ -102,3 +102,50 @@ pub(crate) fn wrap_period(x: f64, period: f64) -> f64 {
         r
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The definition [`wrap_tau`]'s shortcuts stand for.
+    fn wrap_tau_by_fmod(x: f64) -> f64 {
+        let r = x.rem_euclid(TAU);
+        if r >= TAU {
+            0.0
+        } else {
+            r
+        }
+    }
+
+    #[test]
+    fn wrap_tau_shortcuts_give_the_bits_of_rem_euclid() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let edges = [
+            0.0,
+            -0.0,
+            TAU,
+            -TAU,
+            2.0 * TAU,
+            -2.0 * TAU,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            -1e-300,
+            1e300,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        // Each value and its neighbours two ulps either side (in the bits, so across zero too).
+        let near = edges.iter().flat_map(|&e: &f64| {
+            (-2i64..=2).map(move |d| f64::from_bits(e.to_bits().wrapping_add_signed(d)))
+        });
+        let random = (0..200_000).map(|_| rng.random_range(-15.0..15.0));
+        for x in near.chain(random) {
+            let (a, b) = (wrap_tau(x), wrap_tau_by_fmod(x));
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "x = {x:e}: {a:e} vs {b:e}"
+            );
+        }
+    }
+}
