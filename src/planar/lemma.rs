@@ -699,12 +699,7 @@ fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, 
         after.sort();
         after.dedup();
         if after == live {
-            let bits = a.to_bits();
-            let run = pushes[s..]
-                .iter()
-                .take_while(|p| p.to_bits() == bits)
-                .count();
-            s += run;
+            s = steady_until(pf, &flush, pushes, tree, &now, s);
             trace.extend_sorted(s - 1, &now);
             continue;
         }
@@ -714,6 +709,44 @@ fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, 
         s += 1;
     }
     trace
+}
+
+/// After push `s` has left the current sets as they were: the first later push that may not.
+///
+/// Every push of the same angle leaves them so; and so does every push of an angle at which the
+/// outcome from each current edge (`now`) is certainly the one at push `s`, i.e. inside the
+/// intersection of the edges' [`PushFunction::steady_span`]s around it (the strategy's groups
+/// turn by angles that change little from one group to the next, so on a part with thousands
+/// of faces this skips most groups). The [`PushTree`] finds the first push outside.
+fn steady_until(
+    pf: &PushFunction,
+    flush: &[f64],
+    pushes: &[f64],
+    tree: &PushTree,
+    now: &[usize],
+    s: usize,
+) -> usize {
+    let a = pushes[s];
+    let bits = a.to_bits();
+    let run = s + pushes[s..]
+        .iter()
+        .take_while(|p| p.to_bits() == bits)
+        .count();
+    let span = now
+        .iter()
+        .try_fold((f64::INFINITY, f64::INFINITY), |(b, h), &e| {
+            pf.steady_span(flush[e] + a, SAFE)
+                .map(|(below, above)| (b.min(below), h.min(above)))
+        });
+    match span {
+        Some((below, above)) => {
+            let next = tree
+                .first_outside(s, a - below, a + above)
+                .unwrap_or(pushes.len());
+            next.max(run)
+        }
+        None => run,
+    }
 }
 
 /// The loop of [`simulate`] while every current set is one edge, on the edges themselves
@@ -756,12 +789,7 @@ fn follow_edges(
         after.sort_unstable();
         after.dedup();
         if after == *cur {
-            let bits = a.to_bits();
-            let run = pushes[s..]
-                .iter()
-                .take_while(|p| p.to_bits() == bits)
-                .count();
-            s += run;
+            s = steady_until(pf, flush, pushes, tree, cur, s);
             trace.extend_sorted(s - 1, cur);
             continue;
         }

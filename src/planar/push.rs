@@ -342,6 +342,32 @@ impl PushFunction {
         (idx, below.min(above))
     }
 
+    /// Distances (below, above) from jaw angle ψ within which [`PushFunction::outcome`] certainly
+    /// keeps its value: to the nearer breakpoints, less the tie tolerance and `margin` (which
+    /// must cover the rounding of the angles compared). None when a marginal edge contests some
+    /// jaw angles, or ψ is within that distance of a breakpoint.
+    pub(crate) fn steady_span(&self, jaw_angle: f64, margin: f64) -> Option<(f64, f64)> {
+        if !self.contested.is_empty() {
+            return None;
+        }
+        if self.stable_edges.len() == 1 {
+            return Some((f64::INFINITY, f64::INFINITY));
+        }
+        let m = self.cuts.len();
+        let last = self.cuts[m - 1];
+        // As `locate`: ψ reduced into [last − 2π, last), between cuts[idx − 1] and cuts[idx].
+        let x = last - TAU + wrap_tau(jaw_angle - (last - TAU));
+        let idx = self.cuts.partition_point(|&c| c <= x).min(m - 1);
+        let below = if idx == 0 {
+            x - (last - TAU)
+        } else {
+            x - self.cuts[idx - 1]
+        };
+        let above = self.cuts[idx] - x;
+        let shrink = self.tie + margin;
+        (below > shrink && above > shrink).then(|| (below - shrink, above - shrink))
+    }
+
     /// The edge that ends flush after a push at jaw angle ψ (table frame, any real value).
     /// Within `Tolerances::angle` of a breakpoint, or inside the basin of a marginal edge, the
     /// outcome is a [`PushOutcome::Tie`].
