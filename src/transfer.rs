@@ -934,6 +934,9 @@ pub fn verify_paper_plan(
 ) -> (bool, Option<String>) {
     const TURNS: usize = 3600;
     let mut landings: HashMap<(FaceId, usize), TiltOutcome> = HashMap::new();
+    let mut pushed: HashMap<(FaceId, usize), Pushed> = HashMap::new();
+    let push_of: HashMap<FaceId, &PushFunction> =
+        faces.iter().rev().map(|f| (f.face, f.push)).collect();
     for start in faces {
         let mut first_edges = BTreeSet::new();
         for s in 0..TURNS {
@@ -944,7 +947,12 @@ pub fn verify_paper_plan(
             }
         }
         for &e in &first_edges {
-            match replay(land, faces, ofs_pushes, alpha_t, tilts, start.face, e, &mut landings) {
+            let memo = Memo {
+                push_of: &push_of,
+                landings: &mut landings,
+                pushed: &mut pushed,
+            };
+            match replay(land, ofs_pushes, alpha_t, tilts, start.face, e, memo) {
                 Ok((end, _)) if end == final_face => {}
                 Ok((end, path)) => {
                     return (
@@ -962,26 +970,38 @@ pub fn verify_paper_plan(
     (true, None)
 }
 
+/// Where the pushes of one tilt's preamble (the Orientation-fixed Strategy after its first push,
+/// then P(D(α_f), α_T)) take a face from an edge: the final edge, or the push that ties (α, the
+/// edge it started from, the candidates).
+type Pushed = Result<usize, (f64, usize, Vec<usize>)>;
+
+/// What the replays of one plan share: the push functions by face, and per (face, edge) the tilt's
+/// landing and the preamble's end ([`Pushed`]), each the same in every replay and every tilt.
+struct Memo<'m, 'a> {
+    push_of: &'m HashMap<FaceId, &'a PushFunction>,
+    landings: &'m mut HashMap<(FaceId, usize), TiltOutcome>,
+    pushed: &'m mut HashMap<(FaceId, usize), Pushed>,
+}
+
 /// One run of the paper's plan from `face` with `edge` flush after the first push; returns the
 /// final face and the path taken.
-#[allow(clippy::too_many_arguments)]
 fn replay(
     land: &Landscape,
-    faces: &[FaceAfterStrategy],
     ofs_pushes: &[f64],
     alpha_t: f64,
     tilts: &[f64],
     mut face: FaceId,
     first_edge: usize,
-    landings: &mut HashMap<(FaceId, usize), TiltOutcome>,
+    memo: Memo,
 ) -> Result<(FaceId, String), String> {
-    let push_of = |face: FaceId| faces.iter().find(|f| f.face == face).map(|f| f.push);
     let mut path = format!("face {}", face.0);
     let mut jaw = None;
     for &theta in tilts {
-        let pf = push_of(face)
+        let pf = *memo
+            .push_of
+            .get(&face)
             .ok_or_else(|| format!("landed on face {} which has no push function", face.0))?;
-        let mut edge = match jaw {
+        let start = match jaw {
             None => first_edge,
             Some(j) => match pf.outcome(j) {
                 PushOutcome::Edge(e) => e,
@@ -993,17 +1013,25 @@ fn replay(
                 }
             },
         };
-        for &a in ofs_pushes.iter().skip(1).chain(std::iter::once(&alpha_t)) {
-            match relative_transfer(pf, edge, a) {
-                PushOutcome::Edge(e) => edge = e,
-                PushOutcome::Tie(c) => {
-                    return Err(format!(
-                        "face {}: push α = {a:.6} from edge {edge} ties {c:?}: {path}",
-                        face.0
-                    ))
+        let pushed = memo.pushed.entry((face, start)).or_insert_with(|| {
+            let mut edge = start;
+            for &a in ofs_pushes.iter().skip(1).chain(std::iter::once(&alpha_t)) {
+                match relative_transfer(pf, edge, a) {
+                    PushOutcome::Edge(e) => edge = e,
+                    PushOutcome::Tie(c) => return Err((a, edge, c)),
                 }
             }
-        }
+            Ok(edge)
+        });
+        let edge = match pushed {
+            Ok(e) => *e,
+            Err((a, edge, c)) => {
+                return Err(format!(
+                    "face {}: push α = {a:.6} from edge {edge} ties {c:?}: {path}",
+                    face.0
+                ))
+            }
+        };
         let _ = write!(path, " [edge {edge}, tilt {theta:.4}]");
         // The landing does not depend on how far past θ the tilt goes; whether it tips does.
         let (t_theta, _, reachable) = transitional(land, face, edge);
@@ -1019,7 +1047,8 @@ fn replay(
             path.push_str(" stays");
             continue;
         }
-        let outcome = landings
+        let outcome = memo
+            .landings
             .entry((face, edge))
             .or_insert_with(|| tilt(land, face, edge, f64::INFINITY));
         match outcome {
