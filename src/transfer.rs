@@ -16,9 +16,20 @@
 //! **Exact α_T sweep.** j_Tk only changes where α_T crosses one of face k's push breakpoints
 //! shifted by its Orientation-fixed Edge ([`crate::planar::PushFunction::critical_alphas`]). The
 //! union of these critical values cuts [0, 2π) into finitely many open intervals on each of which
-//! G_S is constant; one graph per interval is built at the interval's centre, and the interval is
-//! α_T's tolerance. Intervals are reported as `[lo, hi]` with `lo ∈ [0, 2π)` and `hi > lo`; the last
+//! G_S is constant; each interval's graph is the one at its centre, and the interval is α_T's
+//! tolerance. Intervals are reported as `[lo, hi]` with `lo ∈ [0, 2π)` and `hi > lo`; the last
 //! one wraps past 2π, and their widths add up to exactly 2π. (The paper searched α_T discretely.)
+//!
+//! **Incremental sweep.** A part with thousands of stable faces has thousands of intervals, and
+//! between two neighbouring centres only the faces with a critical value in between (or within
+//! their tie tolerance of it) can change their pivot edge. So the sweep keeps every face's arc in
+//! plain arrays, evaluates all faces at the first centre and only those faces again at each
+//! next one, and keeps the cycles of the functional graph up to date as arcs change (a changed
+//! arc breaks the cycle through its face, if any, and closes a new one exactly when the walk
+//! from its new target comes back). The Theorem's conditions are checked on these arrays; a
+//! petgraph [`TransferGraph`] is built only for the interval [`theorem`] chooses, and for every
+//! interval when [`sweep`] is asked for all of them. The arcs are exactly those of a graph built
+//! afresh at each centre (the tests compare the two on bundled and random parts).
 //!
 //! **Theorem.** The part can be driven from any state to one state if (i) the Lemma holds, (ii) for
 //! some α_T, G_S(α_T) has exactly one loop G_s, and (iii) the largest θ on G_s is unique. The
@@ -590,7 +601,7 @@ fn sweep_incremental(
 ///
 /// Complexity: O(n · c) for n faces and c critical values (one graph of n arcs per interval),
 /// plus one tip trace per distinct (face, pivot edge). The arcs are updated incrementally from
-/// one interval to the next (see [`theorem`]); only assembling each graph costs O(n).
+/// one interval to the next (see the module doc); only assembling each graph costs O(n).
 pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<TransferGraph> {
     let mut graphs = Vec::new();
     let mut tips = HashMap::new();
@@ -756,10 +767,13 @@ fn graph_verdict(g: &TransferGraph, tol: f64) -> Verdict {
 /// Strategy's relative jaw rotations (its first push, P(D(α_0), 0), included as 0).
 ///
 /// Complexity: the sweep's arcs are updated incrementally (only the faces with a critical α_T
-/// at an interval's boundary are evaluated again), and conditions (ii) and (iii) are checked on
-/// those arrays by an O(n) walk per interval; a [`TransferGraph`] is built only for the chosen
-/// interval. O(n · c) array steps for n faces and c intervals, plus one tip trace per distinct
-/// (face, pivot edge), plus the plan's verification.
+/// at an interval's boundary are evaluated again, see the module doc), and conditions (ii) and
+/// (iii) are checked on those arrays, with the cycles kept up to date; a [`TransferGraph`] is
+/// built only for the chosen interval. O(n + p log p + c log p) face evaluations for n faces, p
+/// critical values and c intervals, plus per changed arc the walk from its target into a cycle
+/// and per interval the length of its loop, plus one tip trace per distinct (face, pivot edge),
+/// plus the plan's verification (O(faces · 3600) first pushes, then per start one lookup per
+/// tilt: each (face, edge)'s preamble and landing are computed once).
 pub fn theorem(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
@@ -923,7 +937,8 @@ fn paper_plan(
 ///
 /// The model is deterministic once the first push has put an edge flush, so each start angle is
 /// mapped through the first push (all 3600 of them, ties reported) and the rest of the plan is
-/// replayed once per distinct first edge; tip landings are computed once per (face, edge).
+/// replayed once per distinct first edge; tip landings, and where a tilt's preamble of pushes
+/// takes a face from an edge, are computed once per (face, edge).
 pub fn verify_paper_plan(
     land: &Landscape,
     faces: &[FaceAfterStrategy],

@@ -40,6 +40,13 @@
 //! jaw angles; ties branch into every candidate. A face is oriented when every start ends on one
 //! edge. "Lemma conditions hold" and "strategy verified" are reported separately; where they
 //! disagree, `disagreement` names the face and the push step.
+//!
+//! The simulation gives exactly the sets a push-by-push replay gives, but skips the pushes whose
+//! outcome it knows: a part with thousands of stable faces has thousands of groups of pushes, and
+//! each face sees them all. Most of them move no current edge of a face, or move its edges onto
+//! the same set of edges as the previous group did (the groups' angles change little from one to
+//! the next), so after one push-function call per current edge such a run of groups is skipped
+//! up to the first push whose angle leaves every current edge's steady span ([`simulate`]).
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -623,17 +630,19 @@ fn apply(pf: &PushFunction, cur: &BTreeSet<usize>, a: f64) -> BTreeSet<usize> {
 ///   next push outside all of them is found in the [`PushTree`] and the pushes before it keep
 ///   every edge;
 /// * a push that leaves the current sets as they were leaves them so for every following push
-///   of the same angle.
+///   of the same angle, and of every angle inside the current edges' steady spans around it
+///   ([`steady_until`]).
 ///
-/// On parts with thousands of stable faces most faces are moved by most of the other faces'
-/// groups before their own, so the cost is in the pushes that do change something. While every
+/// On parts with thousands of stable faces each face meets thousands of groups, and the starts
+/// of a face before its own group are on several edges that the pushes permute (no certain stay
+/// holds for all of them), so the second shortcut carries most of the skipping. While every
 /// current set is one edge (the usual case) the loop runs on the edges alone ([`follow_edges`]);
 /// otherwise each push calls the push function once per distinct current edge, not once per
 /// set member; the trace keeps all its runs' edges in one array.
 ///
 /// Complexity: O((c + r + k) · log S) push-function calls for S pushes, k stable edges and c
-/// changes of the current sets (r ≤ the number of runs of equal angles where a shortcut does not
-/// apply), plus O(samples + k log k) for the continuous starts — instead of O(k · S). c is up to
+/// changes of the current sets (r ≤ the number of runs of pushes, within the current edges'
+/// steady spans, where a shortcut does not apply), plus O(samples + k log k) for the continuous starts — instead of O(k · S). c is up to
 /// S for a face that moves at every push; such a step allocates nothing while every set is one
 /// edge.
 fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, tie: f64) -> Trace {
@@ -813,9 +822,10 @@ fn follow_edges(
 /// faces of at most m edges, and O(Σ_faces (c + r) · log S) push-function calls for the S = 1 +
 /// Σ m_i pushes, c the changes of a face's possible edges and r the runs of equal angles where
 /// the shortcuts of the simulation do not apply, instead of the O(n · S) calls of a push-by-push
-/// replay. Both are a handful for a face whose edge stays put under most pushes; a face that the
-/// pushes keep moving (on parts with thousands of stable faces, many faces before their own
-/// group) still costs up to one call per push, so the worst case remains O(n · S).
+/// replay. Both are a handful for a face whose edges stay put, or keep the same set, under most
+/// pushes (runs of groups whose angles keep every current edge's outcome are skipped whole); a
+/// face that the pushes keep moving to new sets still costs up to one call per push and current
+/// edge, so the worst case remains O(n · S).
 pub fn lemma_with(
     faces: &[&RestingFace],
     handedness: &[Handedness],

@@ -365,7 +365,7 @@ impl PushFunction {
         };
         let above = self.cuts[idx] - x;
         let shrink = self.tie + margin;
-        (below > shrink && above > shrink).then(|| (below - shrink, above - shrink))
+        (below > shrink && above > shrink).then_some((below - shrink, above - shrink))
     }
 
     /// The edge that ends flush after a push at jaw angle ψ (table frame, any real value).
