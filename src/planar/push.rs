@@ -343,29 +343,34 @@ impl PushFunction {
     }
 
     /// Distances (below, above) from jaw angle ψ within which [`PushFunction::outcome`] certainly
-    /// keeps its value: to the nearer breakpoints, less the tie tolerance and `margin` (which
-    /// must cover the rounding of the angles compared). None when a marginal edge contests some
-    /// jaw angles, or ψ is within that distance of a breakpoint.
+    /// keeps its value: to the nearer breakpoints less the tie tolerance and `margin`, and to the
+    /// nearest end of an interval contested by a marginal edge less `margin` (which must cover
+    /// the rounding of the angles compared). None when ψ is within that distance of one.
     pub(crate) fn steady_span(&self, jaw_angle: f64, margin: f64) -> Option<(f64, f64)> {
-        if !self.contested.is_empty() {
-            return None;
-        }
-        if self.stable_edges.len() == 1 {
-            return Some((f64::INFINITY, f64::INFINITY));
-        }
-        let m = self.cuts.len();
-        let last = self.cuts[m - 1];
-        // As `locate`: ψ reduced into [last − 2π, last), between cuts[idx − 1] and cuts[idx].
-        let x = last - TAU + wrap_tau(jaw_angle - (last - TAU));
-        let idx = self.cuts.partition_point(|&c| c <= x).min(m - 1);
-        let below = if idx == 0 {
-            x - (last - TAU)
+        let (mut below, mut above) = if self.stable_edges.len() == 1 {
+            (f64::INFINITY, f64::INFINITY)
         } else {
-            x - self.cuts[idx - 1]
+            let m = self.cuts.len();
+            let last = self.cuts[m - 1];
+            // As `locate`: ψ reduced into [last − 2π, last), between cuts[idx − 1] and cuts[idx].
+            let x = last - TAU + wrap_tau(jaw_angle - (last - TAU));
+            let idx = self.cuts.partition_point(|&c| c <= x).min(m - 1);
+            let below = if idx == 0 {
+                x - (last - TAU)
+            } else {
+                x - self.cuts[idx - 1]
+            };
+            let shrink = self.tie + margin;
+            (below - shrink, self.cuts[idx] - x - shrink)
         };
-        let above = self.cuts[idx] - x;
-        let shrink = self.tie + margin;
-        (below > shrink && above > shrink).then_some((below - shrink, above - shrink))
+        // Membership of a contested interval changes only at its ends (mod 2π).
+        let x = wrap_tau(jaw_angle);
+        for &(_, lo, hi) in &self.contested {
+            let d = angular_distance(x, lo).min(angular_distance(x, hi)) - margin;
+            below = below.min(d);
+            above = above.min(d);
+        }
+        (below > 0.0 && above > 0.0).then_some((below, above))
     }
 
     /// The edge that ends flush after a push at jaw angle ψ (table frame, any real value).
