@@ -1188,10 +1188,11 @@ mod tests {
             .collect()
     }
 
-    /// The incremental sweep and Theorem against the full per-interval construction.
-    fn assert_sweep_matches_rebuilding(land: &Landscape, name: &str) -> usize {
+    /// The incremental sweep and Theorem against the full per-interval construction; returns
+    /// how many intervals were compared, and of them undefined and satisfying (ii) and (iii).
+    fn assert_sweep_matches_rebuilding(land: &Landscape, name: &str) -> [usize; 3] {
         let Ok(mech) = crate::analysis::Mechanics::new(land) else {
-            return 0;
+            return [0; 3];
         };
         let faces = mech.faces_after();
         let fast = sweep(land, &faces);
@@ -1216,7 +1217,9 @@ mod tests {
             serde_json::to_value(&want).unwrap(),
             "{name}"
         );
-        slow.len()
+        let tol = land.tolerances().angle;
+        let count = |v: Verdict| slow.iter().filter(|g| graph_verdict(g, tol) == v).count();
+        [slow.len(), count(Verdict::Undefined), count(Verdict::Holds)]
     }
 
     #[test]
@@ -1230,15 +1233,29 @@ mod tests {
             .filter(|p| p.extension().is_some_and(|x| x == "obj"))
             .collect();
         paths.sort();
-        let mut intervals = 0;
+        // Two real meshes, when the shared folder is there (see tests/real_meshes.rs): symmetric
+        // parts whose pushes tie on some intervals.
+        let real = dir.join("../../shared/datasets/real");
+        let real: Vec<_> = [
+            "trimesh_models/sphere.ply",
+            "pybullet_data/differential__diff_side.stl",
+        ]
+        .iter()
+        .map(|p| real.join(p))
+        .filter(|p| p.exists())
+        .collect();
+        let with_real = real.len() == 2;
+        paths.extend(real);
+        let mut seen = [0; 3];
         for path in &paths {
             let part = Part::load(path, &PartOptions::default()).unwrap();
-            intervals +=
-                assert_sweep_matches_rebuilding(&part.landscape(), &path.display().to_string());
+            let n = assert_sweep_matches_rebuilding(&part.landscape(), &path.display().to_string());
+            seen.iter_mut().zip(n).for_each(|(s, n)| *s += n);
         }
+        // Non-vacuity: intervals of every kind were compared.
         assert!(
-            paths.len() > 10 && intervals > 100,
-            "{} parts, {intervals} intervals",
+            paths.len() > 10 && seen[0] > 100 && (seen[1] > 0 || !with_real) && seen[2] > 0,
+            "{} parts; intervals, undefined, satisfying: {seen:?}",
             paths.len()
         );
     }

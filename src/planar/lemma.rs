@@ -1211,6 +1211,50 @@ mod tests {
         }
     }
 
+    /// Groups like the strategy's on a part with many faces: angles that turn a little from one
+    /// group to the next (so that most groups fall inside the current edges' steady spans, which
+    /// the simulation skips), now and then landing on or beside a critical rotation.
+    #[test]
+    fn simulation_equals_the_replay_on_slowly_turning_groups() {
+        let tol = Tolerances::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(19);
+        let quad =
+            [(-1.0, -1.0), (5.0, -1.0), (5.2, 0.0), (-1.0, 1.0)].map(|(x, y)| Point2::new(x, y));
+        for case in 0..150 {
+            let p = if case % 5 == 0 {
+                quad.to_vec()
+            } else {
+                let n = rng.random_range(3..10);
+                polygon(&mut rng, n)
+            };
+            let Ok(pf) = push_function(&p, &tol) else {
+                continue;
+            };
+            let critical: Vec<f64> = (0..pf.len()).flat_map(|e| pf.critical_alphas(e)).collect();
+            let mut a = rng.random_range(-PI..0.0);
+            let step = [1e-4, 1e-3, 1e-2][rng.random_range(0..3)];
+            let mut pushes = vec![0.0];
+            for _ in 0..rng.random_range(20..200) {
+                a += step * rng.random_range(0.0..2.0);
+                let angle = if rng.random_bool(0.05) && !critical.is_empty() {
+                    let c = critical[rng.random_range(0..critical.len())];
+                    c + [0.0, tol.angle, tol.angle + SAFE, 2.0 * SAFE][rng.random_range(0..4)]
+                } else {
+                    a
+                };
+                for _ in 0..rng.random_range(1..6) {
+                    pushes.push(angle);
+                }
+            }
+            let tree = PushTree::new(&pushes);
+            let fast = simulate(&pf, &pushes, &tree, 360, tol.angle);
+            let slow = replay(&pf, &pushes, 360);
+            for (s, want) in slow.iter().enumerate() {
+                assert_eq!(&fast.at(s), want, "case {case}, push {s}");
+            }
+        }
+    }
+
     #[test]
     fn marginal_edges_simulate_like_the_replay() {
         // Edge 1 of this quadrilateral is marginal (the foot of O on its start vertex, see the
