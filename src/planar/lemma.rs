@@ -46,7 +46,7 @@
 //! each face sees them all. Most of them move no current edge of a face, or move its edges onto
 //! the same set of edges as the previous group did (the groups' angles change little from one to
 //! the next), so after one push-function call per current edge such a run of groups is skipped
-//! up to the first push whose angle leaves every current edge's steady span ([`simulate`]).
+//! up to the first push whose angle leaves every current edge's steady span (`simulate`).
 
 use nalgebra::Vector3;
 use serde::Serialize;
