@@ -16,9 +16,20 @@
 //! **Exact α_T sweep.** j_Tk only changes where α_T crosses one of face k's push breakpoints
 //! shifted by its Orientation-fixed Edge ([`crate::planar::PushFunction::critical_alphas`]). The
 //! union of these critical values cuts [0, 2π) into finitely many open intervals on each of which
-//! G_S is constant; one graph per interval is built at the interval's centre, and the interval is
-//! α_T's tolerance. Intervals are reported as `[lo, hi]` with `lo ∈ [0, 2π)` and `hi > lo`; the last
+//! G_S is constant; each interval's graph is the one at its centre, and the interval is α_T's
+//! tolerance. Intervals are reported as `[lo, hi]` with `lo ∈ [0, 2π)` and `hi > lo`; the last
 //! one wraps past 2π, and their widths add up to exactly 2π. (The paper searched α_T discretely.)
+//!
+//! **Incremental sweep.** A part with thousands of stable faces has thousands of intervals, and
+//! between two neighbouring centres only the faces with a critical value in between (or within
+//! their tie tolerance of it) can change their pivot edge. So the sweep keeps every face's arc in
+//! plain arrays, evaluates all faces at the first centre and only those faces again at each
+//! next one, and keeps the cycles of the functional graph up to date as arcs change (a changed
+//! arc breaks the cycle through its face, if any, and closes a new one exactly when the walk
+//! from its new target comes back). The Theorem's conditions are checked on these arrays; a
+//! petgraph [`TransferGraph`] is built only for the interval [`theorem`] chooses, and for every
+//! interval when [`sweep`] is asked for all of them. The arcs are exactly those of a graph built
+//! afresh at each centre (the tests compare the two on bundled and random parts).
 //!
 //! **Theorem.** The part can be driven from any state to one state if (i) the Lemma holds, (ii) for
 //! some α_T, G_S(α_T) has exactly one loop G_s, and (iii) the largest θ on G_s is unique. The
@@ -28,7 +39,7 @@
 //! preceded by the Orientation-fixed Strategy and P(D(α_f), α_T). The final face is the source of
 //! the loop's largest arc.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeSet, HashMap, HashSet};
 use std::fmt::Write as _;
 
 use petgraph::graph::{DiGraph, NodeIndex};
@@ -107,8 +118,50 @@ pub fn transfer_graph(
     transfer_graph_cached(land, faces, alpha_t, interval, &mut HashMap::new())
 }
 
-/// [`transfer_graph`] with the tips of (face, edge) pairs kept across calls: a sweep asks for the
-/// same pivots in many intervals, and each landing is a rolling trace.
+/// What the push P(D(α_f), α_T) and the tip that follows do with one face.
+#[derive(Debug, Clone, PartialEq)]
+enum FaceArc {
+    /// The arc leaving the face.
+    Arc(TransferArc),
+    /// The push is a tie between these edges.
+    Tie(Vec<usize>),
+    /// Tipping over `pivot` does not end at rest on a face.
+    Undecided { pivot: usize, rest: Rest },
+}
+
+/// The [`FaceArc`] of `f` at `alpha_t`, with the tips of (face, edge) pairs kept in `tips`: a
+/// sweep asks for the same pivots in many intervals, and each landing is a rolling trace.
+fn face_arc(
+    land: &Landscape,
+    f: &FaceAfterStrategy,
+    alpha_t: f64,
+    tips: &mut HashMap<(FaceId, usize), TipEdge>,
+) -> FaceArc {
+    let pivot = match relative_transfer(f.push, f.fixed_edge, alpha_t) {
+        PushOutcome::Edge(e) => e,
+        PushOutcome::Tie(c) => return FaceArc::Tie(c),
+    };
+    let t = tips
+        .entry((f.face, pivot))
+        .or_insert_with(|| tip_edge(land, f.face, pivot));
+    let to = if !t.reachable {
+        f.face
+    } else {
+        match t.destination.rest {
+            Rest::Face { face } => face,
+            rest => return FaceArc::Undecided { pivot, rest },
+        }
+    };
+    FaceArc::Arc(TransferArc {
+        from: f.face,
+        to,
+        pivot_edge: pivot,
+        theta: t.theta,
+        reachable: t.reachable,
+    })
+}
+
+/// [`transfer_graph`] with the tips kept across calls (see [`face_arc`]).
 fn transfer_graph_cached(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
@@ -116,53 +169,43 @@ fn transfer_graph_cached(
     interval: [f64; 2],
     tips: &mut HashMap<(FaceId, usize), TipEdge>,
 ) -> TransferGraph {
+    let arcs: Vec<FaceArc> = faces
+        .iter()
+        .map(|f| face_arc(land, f, alpha_t, tips))
+        .collect();
+    assemble(faces, &arcs, alpha_t, interval)
+}
+
+/// G_S from the [`FaceArc`] of every face (same order as `faces`).
+fn assemble(
+    faces: &[FaceAfterStrategy],
+    face_arcs: &[FaceArc],
+    alpha_t: f64,
+    interval: [f64; 2],
+) -> TransferGraph {
     let mut arcs = Vec::with_capacity(faces.len());
     let mut undefined = None;
-    for f in faces {
-        let pivot = match relative_transfer(f.push, f.fixed_edge, alpha_t) {
-            PushOutcome::Edge(e) => e,
-            PushOutcome::Tie(c) => {
-                undefined.get_or_insert(format!(
-                    "face {}: the push P(D(α_f), {alpha_t:.6}) is a tie between edges {c:?}",
-                    f.face.0
-                ));
-                continue;
-            }
-        };
-        let t = tips
-            .entry((f.face, pivot))
-            .or_insert_with(|| tip_edge(land, f.face, pivot));
-        let to = if !t.reachable {
-            Some(f.face)
-        } else {
-            match t.destination.rest {
-                Rest::Face { face } => Some(face),
-                other => {
-                    undefined.get_or_insert(format!(
-                        "face {}: tipping over edge {pivot} ends {other:?}",
+    for (f, fa) in faces.iter().zip(face_arcs) {
+        match fa {
+            FaceArc::Arc(a) => arcs.push(a.clone()),
+            FaceArc::Tie(c) => {
+                undefined.get_or_insert_with(|| {
+                    format!(
+                        "face {}: the push P(D(α_f), {alpha_t:.6}) is a tie between edges {c:?}",
                         f.face.0
-                    ));
-                    None
-                }
+                    )
+                });
             }
-        };
-        if let Some(to) = to {
-            arcs.push(TransferArc {
-                from: f.face,
-                to,
-                pivot_edge: pivot,
-                theta: t.theta,
-                reachable: t.reachable,
-            });
+            FaceArc::Undecided { pivot, rest } => {
+                undefined.get_or_insert_with(|| {
+                    format!("face {}: tipping over edge {pivot} ends {rest:?}", f.face.0)
+                });
+            }
         }
     }
     let mut graph = DiGraph::with_capacity(faces.len(), arcs.len());
     let nodes: Vec<NodeIndex> = faces.iter().map(|f| graph.add_node(f.face)).collect();
-    // Node of each face: the first in `faces` order, as a linear search would find it.
-    let mut node_of: HashMap<FaceId, usize> = HashMap::with_capacity(faces.len());
-    for (i, f) in faces.iter().enumerate() {
-        node_of.entry(f.face).or_insert(i);
-    }
+    let node_of = node_of(faces);
     for a in &arcs {
         if let (Some(&i), Some(&j)) = (node_of.get(&a.from), node_of.get(&a.to)) {
             graph.add_edge(nodes[i], nodes[j], a.theta);
@@ -189,30 +232,36 @@ fn transfer_graph_cached(
     }
 }
 
-/// Cycles of a graph in which every node has at most one out-arc, found iteratively in O(V).
-/// Each cycle is listed from its smallest node weight, following the arcs.
-pub fn functional_cycles(graph: &DiGraph<FaceId, f64>) -> Vec<Vec<FaceId>> {
-    let n = graph.node_count();
-    let next: Vec<Option<usize>> = (0..n)
-        .map(|i| graph.neighbors(NodeIndex::new(i)).next().map(|j| j.index()))
-        .collect();
+/// Node of each face: the first in `faces` order, as a linear search would find it.
+fn node_of(faces: &[FaceAfterStrategy]) -> HashMap<FaceId, usize> {
+    let mut node_of: HashMap<FaceId, usize> = HashMap::with_capacity(faces.len());
+    for (i, f) in faces.iter().enumerate() {
+        node_of.entry(f.face).or_insert(i);
+    }
+    node_of
+}
+
+/// Walks a graph in which every node has at most one out-arc (`next`), and hands each cycle to
+/// `on_cycle` as its nodes in arc order, from where the walk met it. Iterative, O(V); `mark` and
+/// `walk` are scratch buffers kept by callers that walk many graphs.
+fn for_each_cycle(
+    next: &[Option<usize>],
+    mark: &mut Vec<u8>,
+    walk: &mut Vec<usize>,
+    mut on_cycle: impl FnMut(&[usize]),
+) {
+    let n = next.len();
     // 0 = unvisited, 1 = on the current walk, 2 = finished.
-    let mut mark = vec![0u8; n];
-    let mut cycles = Vec::new();
+    mark.clear();
+    mark.resize(n, 0);
     for s in 0..n {
-        let mut walk = Vec::new();
+        walk.clear();
         let mut cur = Some(s);
         while let Some(c) = cur {
             if mark[c] != 0 {
                 if mark[c] == 1 {
                     let pos = walk.iter().position(|&w| w == c).unwrap_or(0);
-                    let mut cyc: Vec<FaceId> = walk[pos..]
-                        .iter()
-                        .map(|&w| graph[NodeIndex::new(w)])
-                        .collect();
-                    let start = (0..cyc.len()).min_by_key(|&i| cyc[i]).unwrap_or(0);
-                    cyc.rotate_left(start);
-                    cycles.push(cyc);
+                    on_cycle(&walk[pos..]);
                 }
                 break;
             }
@@ -220,10 +269,31 @@ pub fn functional_cycles(graph: &DiGraph<FaceId, f64>) -> Vec<Vec<FaceId>> {
             walk.push(c);
             cur = next[c];
         }
-        for w in walk {
+        for &w in walk.iter() {
             mark[w] = 2;
         }
     }
+}
+
+/// A cycle's nodes as face ids, listed from the smallest, following the arcs.
+fn cycle_faces(cycle: &[usize], face: impl Fn(usize) -> FaceId) -> Vec<FaceId> {
+    let mut cyc: Vec<FaceId> = cycle.iter().map(|&w| face(w)).collect();
+    let start = (0..cyc.len()).min_by_key(|&i| cyc[i]).unwrap_or(0);
+    cyc.rotate_left(start);
+    cyc
+}
+
+/// Cycles of a graph in which every node has at most one out-arc, found iteratively in O(V).
+/// Each cycle is listed from its smallest node weight, following the arcs.
+pub fn functional_cycles(graph: &DiGraph<FaceId, f64>) -> Vec<Vec<FaceId>> {
+    let n = graph.node_count();
+    let next: Vec<Option<usize>> = (0..n)
+        .map(|i| graph.neighbors(NodeIndex::new(i)).next().map(|j| j.index()))
+        .collect();
+    let mut cycles = Vec::new();
+    for_each_cycle(&next, &mut Vec::new(), &mut Vec::new(), |c| {
+        cycles.push(cycle_faces(c, |w| graph[NodeIndex::new(w)]));
+    });
     cycles.sort();
     cycles
 }
@@ -243,41 +313,319 @@ pub fn critical_alpha_t(faces: &[FaceAfterStrategy], tol: f64) -> Vec<f64> {
     c
 }
 
+/// The α_T intervals of the exact sweep, in order: `[c_i, c_{i+1}]`, the last one wrapping past
+/// 2π (one interval [0, 2π] without critical values).
+fn sweep_intervals(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<[f64; 2]> {
+    let c = critical_alpha_t(faces, land.tolerances().angle);
+    let tau = std::f64::consts::TAU;
+    if c.is_empty() {
+        return vec![[0.0, tau]];
+    }
+    (0..c.len())
+        .map(|i| {
+            let hi = if i + 1 < c.len() {
+                c[i + 1]
+            } else {
+                c[0] + tau
+            };
+            [c[i], hi]
+        })
+        .collect()
+}
+
+/// The α_T at which the graph of an interval is built: its centre, in [0, 2π).
+fn interval_centre(iv: [f64; 2]) -> f64 {
+    ((iv[0] + iv[1]) / 2.0).rem_euclid(std::f64::consts::TAU)
+}
+
+/// Distance beyond a push function's tie tolerance within which a critical α counts as near an
+/// α_T interval: far above the rounding of ψ_j + α (~1e-15 rad), far below any tolerance, so a
+/// face whose critical values all lie farther from two interval centres and everything between
+/// them certainly has the same outcome at both.
+const CHANGE_MARGIN: f64 = 1e-9;
+
+/// The arc of every face at one α_T of the sweep, in plain arrays (no graph), updated face by
+/// face as the sweep moves from one interval centre to the next.
+struct SweepState<'f, 'a> {
+    faces: &'f [FaceAfterStrategy<'a>],
+    node_of: HashMap<FaceId, usize>,
+    arcs: Vec<FaceArc>,
+    /// Node of the arc's destination (None for no arc, or a destination not among `faces`).
+    next: Vec<Option<usize>>,
+    /// Faces whose arc is a tie or undecided: the graph is undefined while any is.
+    undefined: usize,
+    /// The verdict of the arcs as they were when it was last asked for, if none changed since.
+    verdict: Option<Verdict>,
+    /// Whether each node lies on a cycle of `next` (kept up to date once `cycles` is).
+    on_cycle: Vec<bool>,
+    /// One node of each cycle; None until the first interval's arcs are all set.
+    cycles: Option<HashSet<usize>>,
+}
+
+impl<'f, 'a> SweepState<'f, 'a> {
+    fn new(faces: &'f [FaceAfterStrategy<'a>]) -> Self {
+        SweepState {
+            faces,
+            node_of: node_of(faces),
+            arcs: vec![FaceArc::Tie(Vec::new()); faces.len()],
+            next: vec![None; faces.len()],
+            undefined: faces.len(),
+            verdict: None,
+            on_cycle: vec![false; faces.len()],
+            cycles: None,
+        }
+    }
+
+    fn set(&mut self, i: usize, arc: FaceArc) {
+        if self.arcs[i] == arc {
+            return;
+        }
+        self.verdict = None;
+        let was_defined = matches!(self.arcs[i], FaceArc::Arc(_));
+        let next = match &arc {
+            FaceArc::Arc(a) => self.node_of.get(&a.to).copied(),
+            _ => None,
+        };
+        self.relink(i, next);
+        match (was_defined, matches!(arc, FaceArc::Arc(_))) {
+            (true, false) => self.undefined += 1,
+            (false, true) => self.undefined -= 1,
+            _ => {}
+        }
+        self.arcs[i] = arc;
+    }
+
+    /// Finds the cycles of `next` afresh (after the first interval's arcs are set).
+    fn find_cycles(&mut self) {
+        let mut reps = HashSet::new();
+        self.on_cycle.fill(false);
+        let on_cycle = &mut self.on_cycle;
+        for_each_cycle(&self.next, &mut Vec::new(), &mut Vec::new(), |c| {
+            reps.insert(c[0]);
+            for &v in c {
+                on_cycle[v] = true;
+            }
+        });
+        self.cycles = Some(reps);
+    }
+
+    /// Points node `i` at `to`, keeping the cycles up to date: a cycle through `i` is broken, and
+    /// the new arc closes one exactly when the walk from `to` comes back to `i`. The walk stops at
+    /// the first node of another cycle (or a node without arc), so it costs the length of the
+    /// path from `to` into a cycle, not O(n).
+    fn relink(&mut self, i: usize, to: Option<usize>) {
+        if self.next[i] == to {
+            return;
+        }
+        let Some(reps) = self.cycles.as_mut() else {
+            self.next[i] = to;
+            return;
+        };
+        if self.on_cycle[i] {
+            let mut v = i;
+            loop {
+                self.on_cycle[v] = false;
+                reps.remove(&v);
+                match self.next[v] {
+                    Some(w) if w != i => v = w,
+                    _ => break,
+                }
+            }
+        }
+        self.next[i] = to;
+        let mut v = to;
+        let mut steps = 0;
+        while let Some(u) = v {
+            steps += 1;
+            if steps > self.next.len() {
+                // Only if the marks were wrong: a walk met a cycle none of its nodes knew.
+                debug_assert!(false, "unmarked cycle");
+                self.find_cycles();
+                return;
+            }
+            if u == i {
+                reps.insert(i);
+                let mut w = i;
+                loop {
+                    self.on_cycle[w] = true;
+                    match self.next[w] {
+                        Some(x) if x != i => w = x,
+                        _ => break,
+                    }
+                }
+                break;
+            }
+            if self.on_cycle[u] {
+                break;
+            }
+            v = self.next[u];
+        }
+    }
+
+    /// The arc leaving `face`: (from, θ, reachable).
+    fn arc_from(&self, face: FaceId) -> Option<(FaceId, f64, bool)> {
+        match self.arcs.get(*self.node_of.get(&face)?)? {
+            FaceArc::Arc(a) => Some((a.from, a.theta, a.reachable)),
+            _ => None,
+        }
+    }
+
+    /// How this graph fares under conditions (ii) and (iii), without building it: the cycles are
+    /// kept up to date as arcs change, so this costs the length of the one loop when there is one.
+    fn verdict(&mut self, tol: f64) -> Verdict {
+        if let Some(v) = self.verdict {
+            return v;
+        }
+        let v = self.evaluate(tol);
+        self.verdict = Some(v);
+        v
+    }
+
+    fn evaluate(&mut self, tol: f64) -> Verdict {
+        if self.undefined > 0 {
+            return Verdict::Undefined;
+        }
+        if self.cycles.is_none() {
+            self.find_cycles();
+        }
+        let reps = self.cycles.as_ref().map_or(0, |r| r.len());
+        let Some(&rep) = self
+            .cycles
+            .as_ref()
+            .and_then(|r| r.iter().next())
+            .filter(|_| reps == 1)
+        else {
+            return Verdict::Fails { loops: reps };
+        };
+        let mut cycle = vec![rep];
+        while let Some(v) = self.next[cycle[cycle.len() - 1]].filter(|&v| v != rep) {
+            cycle.push(v);
+        }
+        let faces = self.faces;
+        let lp = cycle_faces(&cycle, |w| faces[w].face);
+        match loop_verdict(&lp, |f| self.arc_from(f), tol) {
+            Ok(_) => Verdict::Holds,
+            Err(_) => Verdict::Fails { loops: 1 },
+        }
+    }
+
+    fn graph(&self, alpha_t: f64, interval: [f64; 2]) -> TransferGraph {
+        assemble(self.faces, &self.arcs, alpha_t, interval)
+    }
+}
+
+/// A graph of the sweep under conditions (ii) and (iii) of the Theorem.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Verdict {
+    /// A push tie or a marginal landing.
+    Undefined,
+    /// Defined, but not one loop with a unique largest θ.
+    Fails { loops: usize },
+    /// One loop with a unique largest θ (or a face no tilt leaves).
+    Holds,
+}
+
+/// Runs the exact sweep, handing `visit` the state of each interval in order with its α_T.
+///
+/// Incremental: G_S(α_T) only changes where a face's pivot edge changes, i.e. near that face's
+/// critical α values. All faces are evaluated at the first interval's centre; at each following
+/// centre only the faces with a critical value within their tie tolerance (+ [`CHANGE_MARGIN`])
+/// of the span from the previous centre are evaluated again, the others keep their arc. That
+/// gives exactly the arcs of a graph built afresh at every centre, in O(n + p log p + c log p)
+/// evaluations for n faces, p critical values and c intervals, instead of O(n · c).
+///
+/// Returns false, visiting nothing, when a face id occurs twice in `faces` (a graph whose node
+/// has two out-arcs, which only the full construction reproduces).
+fn sweep_incremental(
+    land: &Landscape,
+    faces: &[FaceAfterStrategy],
+    tips: &mut HashMap<(FaceId, usize), TipEdge>,
+    mut visit: impl FnMut(&mut SweepState, f64, [f64; 2]),
+) -> bool {
+    let mut state = SweepState::new(faces);
+    if state.node_of.len() != faces.len() {
+        return false;
+    }
+    let tau = std::f64::consts::TAU;
+    let intervals = sweep_intervals(land, faces);
+    // Every face's critical values in [0, 2π), sorted, with the margin around each.
+    let mut points: Vec<(f64, usize)> = faces
+        .iter()
+        .enumerate()
+        .flat_map(|(i, f)| {
+            f.push
+                .critical_alphas(f.fixed_edge)
+                .into_iter()
+                .map(move |a| (a.rem_euclid(tau), i))
+        })
+        .collect();
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let margin: Vec<f64> = faces
+        .iter()
+        .map(|f| f.push.tie_tolerance() + CHANGE_MARGIN)
+        .collect();
+    let widest = margin.iter().copied().fold(0.0, f64::max);
+    // Stamp of the last interval a face was evaluated at (dedups a face met twice).
+    let mut stamp = vec![usize::MAX; faces.len()];
+    let mut prev_centre = 0.0;
+    for (k, &iv) in intervals.iter().enumerate() {
+        // Unwrapped centre, increasing with k.
+        let centre = (iv[0] + iv[1]) / 2.0;
+        let alpha_t = interval_centre(iv);
+        if k == 0 {
+            for (i, f) in faces.iter().enumerate() {
+                state.set(i, face_arc(land, f, alpha_t, tips));
+            }
+        } else {
+            let (lo, hi) = (prev_centre - widest, centre + widest);
+            // The span [lo, hi] against the critical values and their copies 2π apart.
+            for shift in [-tau, 0.0, tau, 2.0 * tau] {
+                let from = points.partition_point(|p| p.0 + shift < lo);
+                for &(x, i) in points[from..].iter().take_while(|p| p.0 + shift <= hi) {
+                    let x = x + shift;
+                    let near = x >= prev_centre - margin[i] && x <= centre + margin[i];
+                    if near && stamp[i] != k {
+                        stamp[i] = k;
+                        state.set(i, face_arc(land, &faces[i], alpha_t, tips));
+                    }
+                }
+            }
+        }
+        prev_centre = centre;
+        visit(&mut state, alpha_t, iv);
+    }
+    true
+}
+
 /// The α_T intervals of the exact sweep, with one graph each.
 ///
 /// Complexity: O(n · c) for n faces and c critical values (one graph of n arcs per interval),
-/// plus one tip trace per distinct (face, pivot edge).
+/// plus one tip trace per distinct (face, pivot edge). The arcs are updated incrementally from
+/// one interval to the next (see the module doc); only assembling each graph costs O(n).
 pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<TransferGraph> {
     let mut graphs = Vec::new();
-    sweep_each(land, faces, |g| graphs.push(g));
+    let mut tips = HashMap::new();
+    let incremental = sweep_incremental(land, faces, &mut tips, |s, alpha_t, iv| {
+        graphs.push(s.graph(alpha_t, iv));
+    });
+    if !incremental {
+        graphs = sweep_rebuilding(land, faces, &mut tips);
+    }
     graphs
 }
 
-/// [`sweep`], handing each graph to `visit` in interval order instead of keeping them all (a part
-/// with thousands of stable faces has thousands of intervals of thousands of arcs each).
-fn sweep_each(land: &Landscape, faces: &[FaceAfterStrategy], mut visit: impl FnMut(TransferGraph)) {
-    let tol = land.tolerances().angle;
-    let c = critical_alpha_t(faces, tol);
-    let tau = std::f64::consts::TAU;
-    let intervals: Vec<[f64; 2]> = if c.is_empty() {
-        vec![[0.0, tau]]
-    } else {
-        (0..c.len())
-            .map(|i| {
-                let hi = if i + 1 < c.len() {
-                    c[i + 1]
-                } else {
-                    c[0] + tau
-                };
-                [c[i], hi]
-            })
-            .collect()
-    };
-    let mut tips = HashMap::new();
-    for iv in intervals {
-        let centre = ((iv[0] + iv[1]) / 2.0).rem_euclid(tau);
-        visit(transfer_graph_cached(land, faces, centre, iv, &mut tips));
-    }
+/// [`sweep`] building every graph afresh at its interval's centre: O(n) face evaluations per
+/// interval. The reference for the incremental sweep, and the construction for `faces` with a
+/// repeated face.
+fn sweep_rebuilding(
+    land: &Landscape,
+    faces: &[FaceAfterStrategy],
+    tips: &mut HashMap<(FaceId, usize), TipEdge>,
+) -> Vec<TransferGraph> {
+    sweep_intervals(land, faces)
+        .into_iter()
+        .map(|iv| transfer_graph_cached(land, faces, interval_centre(iv), iv, tips))
+        .collect()
 }
 
 /// Which condition of the Theorem fails, and why.
@@ -362,30 +710,54 @@ fn loop_outcome(g: &TransferGraph, tol: f64) -> Result<(FaceId, Vec<f64>, Vec<f6
     if g.undefined.is_some() || g.loops.len() != 1 {
         return Err(format!("{} loops", g.loops.len()));
     }
-    let lp = &g.loops[0];
+    let arc_from = |f| g.arc_from(f).map(|a| (a.from, a.theta, a.reachable));
+    let (final_face, theta_loop) = loop_verdict(&g.loops[0], arc_from, tol)?;
     let theta_all: Vec<f64> = g
         .arcs
         .iter()
         .filter(|a| a.reachable)
         .map(|a| a.theta)
         .collect();
-    let loop_arcs: Vec<&TransferArc> = lp.iter().filter_map(|f| g.arc_from(*f)).collect();
+    Ok((final_face, theta_all, theta_loop))
+}
+
+/// Final face and Θ_s of the loop `lp` (faces in arc order), whose arcs are given by `arc_from`
+/// as (from, θ, reachable), or why its largest θ is not unique.
+fn loop_verdict(
+    lp: &[FaceId],
+    arc_from: impl Fn(FaceId) -> Option<(FaceId, f64, bool)>,
+    tol: f64,
+) -> Result<(FaceId, Vec<f64>), String> {
+    let loop_arcs: Vec<(FaceId, f64, bool)> = lp.iter().filter_map(|&f| arc_from(f)).collect();
     // An unreachable arc in the loop is a face no tilt leaves: the loop is that single face.
-    if let Some(a) = loop_arcs.iter().find(|a| !a.reachable) {
-        return Ok((a.from, theta_all, Vec::new()));
+    if let Some(a) = loop_arcs.iter().find(|a| !a.2) {
+        return Ok((a.0, Vec::new()));
     }
-    let theta_loop: Vec<f64> = loop_arcs.iter().map(|a| a.theta).collect();
+    let theta_loop: Vec<f64> = loop_arcs.iter().map(|a| a.1).collect();
     match unique_max(&theta_loop, tol) {
         Some((top, true, _)) => {
             let src = loop_arcs
                 .iter()
-                .find(|a| a.theta == top)
-                .map(|a| a.from)
+                .find(|a| a.1 == top)
+                .map(|a| a.0)
                 .ok_or("loop without arcs")?;
-            Ok((src, theta_all, theta_loop))
+            Ok((src, theta_loop))
         }
         Some((top, false, _)) => Err(format!("largest θ {top:.6} on the loop is tied")),
         None => Err("loop without arcs".into()),
+    }
+}
+
+/// [`Verdict`] of a built graph (as [`SweepState::verdict`] gives it without building one).
+fn graph_verdict(g: &TransferGraph, tol: f64) -> Verdict {
+    if g.undefined.is_some() {
+        Verdict::Undefined
+    } else if loop_outcome(g, tol).is_ok() {
+        Verdict::Holds
+    } else {
+        Verdict::Fails {
+            loops: g.loops.len(),
+        }
     }
 }
 
@@ -393,6 +765,15 @@ fn loop_outcome(g: &TransferGraph, tol: f64) -> Result<(FaceId, Vec<f64>, Vec<f6
 ///
 /// `lemma_holds` / `lemma_reason` come from the Lemma; `ofs_pushes` are the Orientation-fixed
 /// Strategy's relative jaw rotations (its first push, P(D(α_0), 0), included as 0).
+///
+/// Complexity: the sweep's arcs are updated incrementally (only the faces with a critical α_T
+/// at an interval's boundary are evaluated again, see the module doc), and conditions (ii) and
+/// (iii) are checked on those arrays, with the cycles kept up to date; a [`TransferGraph`] is
+/// built only for the chosen interval. O(n + p log p + c log p) face evaluations for n faces, p
+/// critical values and c intervals, plus per changed arc the walk from its target into a cycle
+/// and per interval the length of its loop, plus one tip trace per distinct (face, pivot edge),
+/// plus the plan's verification (O(faces · 3600) first pushes, then per start one lookup per
+/// tilt: each (face, edge)'s preamble and landing are computed once).
 pub fn theorem(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
@@ -402,30 +783,51 @@ pub fn theorem(
     max_tilt: f64,
 ) -> TheoremReport {
     let tol = land.tolerances().angle;
-    // Only the graphs that satisfy (ii) and (iii) are kept; the others are counted.
-    let mut ok: Vec<(TransferGraph, FaceId, Vec<f64>, Vec<f64>)> = Vec::new();
-    let mut loop_counts = std::collections::BTreeSet::new();
+    // Only the intervals that satisfy (ii) and (iii) are kept; the others are counted.
+    let mut alpha_t_intervals: Vec<[f64; 2]> = Vec::new();
+    let mut best: Option<(f64, [f64; 2])> = None;
+    let mut loop_counts = BTreeSet::new();
     let mut tied = 0usize;
     let mut n_graphs = 0usize;
-    sweep_each(land, faces, |g| {
+    let mut record = |verdict: Verdict, alpha_t: f64, iv: [f64; 2]| {
         n_graphs += 1;
-        match loop_outcome(&g, tol) {
-            Ok((f, all, lp)) => ok.push((g, f, all, lp)),
-            Err(_) => {
-                if g.undefined.is_none() {
-                    loop_counts.insert(g.loops.len());
-                    if g.loops.len() == 1 {
-                        tied += 1;
-                    }
+        match verdict {
+            Verdict::Holds => {
+                alpha_t_intervals.push(iv);
+                // The widest interval; the last of equally wide ones (as `Iterator::max_by`).
+                let wider = best.is_none_or(|(_, b): (f64, [f64; 2])| {
+                    (iv[1] - iv[0]).total_cmp(&(b[1] - b[0])).is_ge()
+                });
+                if wider {
+                    best = Some((alpha_t, iv));
                 }
             }
+            Verdict::Fails { loops } => {
+                loop_counts.insert(loops);
+                if loops == 1 {
+                    tied += 1;
+                }
+            }
+            Verdict::Undefined => {}
         }
+    };
+    let mut tips = HashMap::new();
+    let incremental = sweep_incremental(land, faces, &mut tips, |s, alpha_t, iv| {
+        record(s.verdict(tol), alpha_t, iv);
     });
-    let alpha_t_intervals: Vec<[f64; 2]> = ok.iter().map(|o| o.0.interval).collect();
-    let best = ok.iter().max_by(|a, b| {
-        let wa = a.0.interval[1] - a.0.interval[0];
-        let wb = b.0.interval[1] - b.0.interval[0];
-        wa.total_cmp(&wb)
+    if !incremental {
+        for iv in sweep_intervals(land, faces) {
+            let alpha_t = interval_centre(iv);
+            let g = transfer_graph_cached(land, faces, alpha_t, iv, &mut tips);
+            record(graph_verdict(&g, tol), alpha_t, iv);
+        }
+    }
+    // The chosen interval's graph, built afresh (it equals the sweep's arcs there).
+    let best = best.and_then(|(alpha_t, iv)| {
+        let g = transfer_graph_cached(land, faces, alpha_t, iv, &mut tips);
+        let outcome = loop_outcome(&g, tol);
+        debug_assert!(outcome.is_ok(), "the sweep's verdict holds: {outcome:?}");
+        outcome.ok().map(|(f, all, lp)| (g, f, all, lp))
     });
     let failed_condition = if !lemma_holds {
         Some(TheoremFailure::Lemma {
@@ -464,21 +866,14 @@ pub fn theorem(
     if let Some((g, final_face, all, lp)) = best {
         report.alpha_t = Some(g.alpha_t);
         report.r#loop = Some(g.loops[0].clone());
-        report.theta_all = all.clone();
-        report.theta_loop = lp.clone();
-        report.final_face = Some(*final_face);
+        report.final_face = Some(final_face);
         if lemma_holds {
             report.paper_plan = Some(paper_plan(
-                land,
-                faces,
-                g,
-                *final_face,
-                all,
-                lp,
-                ofs_pushes,
-                max_tilt,
+                land, faces, &g, final_face, &all, &lp, ofs_pushes, max_tilt,
             ));
         }
+        report.theta_all = all;
+        report.theta_loop = lp;
     }
     report
 }
@@ -542,7 +937,8 @@ fn paper_plan(
 ///
 /// The model is deterministic once the first push has put an edge flush, so each start angle is
 /// mapped through the first push (all 3600 of them, ties reported) and the rest of the plan is
-/// replayed once per distinct first edge; tip landings are computed once per (face, edge).
+/// replayed once per distinct first edge; tip landings, and where a tilt's preamble of pushes
+/// takes a face from an edge, are computed once per (face, edge).
 pub fn verify_paper_plan(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
@@ -553,6 +949,9 @@ pub fn verify_paper_plan(
 ) -> (bool, Option<String>) {
     const TURNS: usize = 3600;
     let mut landings: HashMap<(FaceId, usize), TiltOutcome> = HashMap::new();
+    let mut pushed: HashMap<(FaceId, usize), Pushed> = HashMap::new();
+    let push_of: HashMap<FaceId, &PushFunction> =
+        faces.iter().rev().map(|f| (f.face, f.push)).collect();
     for start in faces {
         let mut first_edges = BTreeSet::new();
         for s in 0..TURNS {
@@ -563,7 +962,12 @@ pub fn verify_paper_plan(
             }
         }
         for &e in &first_edges {
-            match replay(land, faces, ofs_pushes, alpha_t, tilts, start.face, e, &mut landings) {
+            let memo = Memo {
+                push_of: &push_of,
+                landings: &mut landings,
+                pushed: &mut pushed,
+            };
+            match replay(land, ofs_pushes, alpha_t, tilts, start.face, e, memo) {
                 Ok((end, _)) if end == final_face => {}
                 Ok((end, path)) => {
                     return (
@@ -581,26 +985,38 @@ pub fn verify_paper_plan(
     (true, None)
 }
 
+/// Where the pushes of one tilt's preamble (the Orientation-fixed Strategy after its first push,
+/// then P(D(α_f), α_T)) take a face from an edge: the final edge, or the push that ties (α, the
+/// edge it started from, the candidates).
+type Pushed = Result<usize, (f64, usize, Vec<usize>)>;
+
+/// What the replays of one plan share: the push functions by face, and per (face, edge) the tilt's
+/// landing and the preamble's end ([`Pushed`]), each the same in every replay and every tilt.
+struct Memo<'m, 'a> {
+    push_of: &'m HashMap<FaceId, &'a PushFunction>,
+    landings: &'m mut HashMap<(FaceId, usize), TiltOutcome>,
+    pushed: &'m mut HashMap<(FaceId, usize), Pushed>,
+}
+
 /// One run of the paper's plan from `face` with `edge` flush after the first push; returns the
 /// final face and the path taken.
-#[allow(clippy::too_many_arguments)]
 fn replay(
     land: &Landscape,
-    faces: &[FaceAfterStrategy],
     ofs_pushes: &[f64],
     alpha_t: f64,
     tilts: &[f64],
     mut face: FaceId,
     first_edge: usize,
-    landings: &mut HashMap<(FaceId, usize), TiltOutcome>,
+    memo: Memo,
 ) -> Result<(FaceId, String), String> {
-    let push_of = |face: FaceId| faces.iter().find(|f| f.face == face).map(|f| f.push);
     let mut path = format!("face {}", face.0);
     let mut jaw = None;
     for &theta in tilts {
-        let pf = push_of(face)
+        let pf = *memo
+            .push_of
+            .get(&face)
             .ok_or_else(|| format!("landed on face {} which has no push function", face.0))?;
-        let mut edge = match jaw {
+        let start = match jaw {
             None => first_edge,
             Some(j) => match pf.outcome(j) {
                 PushOutcome::Edge(e) => e,
@@ -612,17 +1028,25 @@ fn replay(
                 }
             },
         };
-        for &a in ofs_pushes.iter().skip(1).chain(std::iter::once(&alpha_t)) {
-            match relative_transfer(pf, edge, a) {
-                PushOutcome::Edge(e) => edge = e,
-                PushOutcome::Tie(c) => {
-                    return Err(format!(
-                        "face {}: push α = {a:.6} from edge {edge} ties {c:?}: {path}",
-                        face.0
-                    ))
+        let pushed = memo.pushed.entry((face, start)).or_insert_with(|| {
+            let mut edge = start;
+            for &a in ofs_pushes.iter().skip(1).chain(std::iter::once(&alpha_t)) {
+                match relative_transfer(pf, edge, a) {
+                    PushOutcome::Edge(e) => edge = e,
+                    PushOutcome::Tie(c) => return Err((a, edge, c)),
                 }
             }
-        }
+            Ok(edge)
+        });
+        let edge = match pushed {
+            Ok(e) => *e,
+            Err((a, edge, c)) => {
+                return Err(format!(
+                    "face {}: push α = {a:.6} from edge {edge} ties {c:?}: {path}",
+                    face.0
+                ))
+            }
+        };
         let _ = write!(path, " [edge {edge}, tilt {theta:.4}]");
         // The landing does not depend on how far past θ the tilt goes; whether it tips does.
         let (t_theta, _, reachable) = transitional(land, face, edge);
@@ -638,7 +1062,8 @@ fn replay(
             path.push_str(" stays");
             continue;
         }
-        let outcome = landings
+        let outcome = memo
+            .landings
             .entry((face, edge))
             .or_insert_with(|| tilt(land, face, edge, f64::INFINITY));
         match outcome {
@@ -695,6 +1120,162 @@ mod tests {
         g.add_edge(n[n.len() - 1], n[n.len() - 2], 0.0);
         let c = functional_cycles(&g);
         assert_eq!(c, vec![vec![FaceId(199_998), FaceId(199_999)]]);
+    }
+
+    /// The Theorem as it was first written: a full graph per interval, checked with
+    /// [`loop_outcome`], the satisfying graphs kept and the widest chosen.
+    fn theorem_reference(
+        land: &Landscape,
+        faces: &[FaceAfterStrategy],
+        ofs_pushes: &[f64],
+        max_tilt: f64,
+    ) -> TheoremReport {
+        let tol = land.tolerances().angle;
+        let graphs = sweep_rebuilding(land, faces, &mut HashMap::new());
+        let mut ok = Vec::new();
+        let mut loop_counts = BTreeSet::new();
+        let mut tied = 0usize;
+        for g in &graphs {
+            match loop_outcome(g, tol) {
+                Ok((f, all, lp)) => ok.push((g, f, all, lp)),
+                Err(_) if g.undefined.is_none() => {
+                    loop_counts.insert(g.loops.len());
+                    tied += usize::from(g.loops.len() == 1);
+                }
+                Err(_) => {}
+            }
+        }
+        let best = ok.iter().max_by(|a, b| {
+            let wa = a.0.interval[1] - a.0.interval[0];
+            let wb = b.0.interval[1] - b.0.interval[0];
+            wa.total_cmp(&wb)
+        });
+        let failed_condition = match best {
+            Some(_) => None,
+            None if tied > 0 && loop_counts.contains(&1) => Some(TheoremFailure::UniqueMaximum {
+                reason: format!(
+                    "{tied} α_T interval(s) give one loop, but its largest θ is tied in each"
+                ),
+            }),
+            None => Some(TheoremFailure::OneLoop {
+                reason: format!(
+                    "loop counts over the {} α_T intervals: {:?}",
+                    graphs.len(),
+                    loop_counts
+                ),
+            }),
+        };
+        TheoremReport {
+            holds: failed_condition.is_none(),
+            failed_condition,
+            alpha_t_intervals: ok.iter().map(|o| o.0.interval).collect(),
+            alpha_t: best.map(|b| b.0.alpha_t),
+            r#loop: best.map(|b| b.0.loops[0].clone()),
+            theta_all: best.map(|b| b.2.clone()).unwrap_or_default(),
+            theta_loop: best.map(|b| b.3.clone()).unwrap_or_default(),
+            final_face: best.map(|b| b.1),
+            paper_plan: best
+                .map(|b| paper_plan(land, faces, b.0, b.1, &b.2, &b.3, ofs_pushes, max_tilt)),
+            sweep_intervals: graphs.len(),
+        }
+    }
+
+    fn edges(g: &TransferGraph) -> Vec<(usize, usize, f64)> {
+        g.graph()
+            .raw_edges()
+            .iter()
+            .map(|e| (e.source().index(), e.target().index(), e.weight))
+            .collect()
+    }
+
+    /// The incremental sweep and Theorem against the full per-interval construction; returns
+    /// how many intervals were compared, and of them undefined and satisfying (ii) and (iii).
+    fn assert_sweep_matches_rebuilding(land: &Landscape, name: &str) -> [usize; 3] {
+        let Ok(mech) = crate::analysis::Mechanics::new(land) else {
+            return [0; 3];
+        };
+        let faces = mech.faces_after();
+        let fast = sweep(land, &faces);
+        let slow = sweep_rebuilding(land, &faces, &mut HashMap::new());
+        assert_eq!(fast.len(), slow.len(), "{name}");
+        for (a, b) in fast.iter().zip(&slow) {
+            assert_eq!(
+                serde_json::to_value(a).unwrap(),
+                serde_json::to_value(b).unwrap(),
+                "{name}, α_T {}",
+                b.alpha_t
+            );
+            assert_eq!(edges(a), edges(b), "{name}, α_T {}", b.alpha_t);
+        }
+        let max_tilt = std::f64::consts::FRAC_PI_2;
+        let pushes = &mech.lemma.strategy.pushes;
+        let want = theorem_reference(land, &faces, pushes, max_tilt);
+        // The Lemma's verdict only decides the failure named and whether the plan is built.
+        let got = theorem(land, &faces, true, "", pushes, max_tilt);
+        assert_eq!(
+            serde_json::to_value(&got).unwrap(),
+            serde_json::to_value(&want).unwrap(),
+            "{name}"
+        );
+        let tol = land.tolerances().angle;
+        let count = |v: Verdict| slow.iter().filter(|g| graph_verdict(g, tol) == v).count();
+        [slow.len(), count(Verdict::Undefined), count(Verdict::Holds)]
+    }
+
+    #[test]
+    fn incremental_sweep_equals_the_full_construction_on_bundled_parts() {
+        use crate::part::{Part, PartOptions};
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets");
+        let mut paths: Vec<_> = ["bundled", "paper"]
+            .iter()
+            .flat_map(|d| std::fs::read_dir(dir.join(d)).unwrap())
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "obj"))
+            .collect();
+        paths.sort();
+        // Two real meshes, when the shared folder is there (see tests/real_meshes.rs): symmetric
+        // parts whose pushes tie on some intervals.
+        let real = dir.join("../../shared/datasets/real");
+        let real: Vec<_> = [
+            "trimesh_models/sphere.ply",
+            "pybullet_data/differential__diff_side.stl",
+        ]
+        .iter()
+        .map(|p| real.join(p))
+        .filter(|p| p.exists())
+        .collect();
+        let with_real = real.len() == 2;
+        paths.extend(real);
+        let mut seen = [0; 3];
+        for path in &paths {
+            let part = Part::load(path, &PartOptions::default()).unwrap();
+            let n = assert_sweep_matches_rebuilding(&part.landscape(), &path.display().to_string());
+            seen.iter_mut().zip(n).for_each(|(s, n)| *s += n);
+        }
+        // Non-vacuity: intervals of every kind were compared.
+        assert!(
+            paths.len() > 10 && seen[0] > 100 && (seen[1] > 0 || !with_real) && seen[2] > 0,
+            "{} parts; intervals, undefined, satisfying: {seen:?}",
+            paths.len()
+        );
+    }
+
+    #[test]
+    fn incremental_sweep_equals_the_full_construction_on_random_polyhedra() {
+        use crate::hull::convex_hull;
+        use crate::mass::mass_properties;
+        use crate::shapes::random_convex;
+        use crate::tolerance::Tolerances;
+        let tol = Tolerances::default();
+        for (seed, n) in (0..24).map(|s| (100 + s, 8 + 6 * s as usize)) {
+            let shape = random_convex(seed, n).unwrap();
+            let hull = convex_hull(&shape.vertices, &tol).unwrap();
+            let com = mass_properties(&shape.vertices, &shape.triangles)
+                .unwrap()
+                .center_of_mass;
+            let land = Landscape::new(&hull, com, &tol);
+            assert_sweep_matches_rebuilding(&land, &format!("random_convex({seed}, {n})"));
+        }
     }
 
     #[test]

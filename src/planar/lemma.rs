@@ -40,6 +40,13 @@
 //! jaw angles; ties branch into every candidate. A face is oriented when every start ends on one
 //! edge. "Lemma conditions hold" and "strategy verified" are reported separately; where they
 //! disagree, `disagreement` names the face and the push step.
+//!
+//! The simulation gives exactly the sets a push-by-push replay gives, but skips the pushes whose
+//! outcome it knows: a part with thousands of stable faces has thousands of groups of pushes, and
+//! each face sees them all. Most of them move no current edge of a face, or move its edges onto
+//! the same set of edges as the previous group did (the groups' angles change little from one to
+//! the next), so after one push-function call per current edge such a run of groups is skipped
+//! up to the first push whose angle leaves every current edge's steady span (`simulate`).
 
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -417,44 +424,62 @@ fn build(faces: &[Face<'_>], tol: &Tolerances) -> Built {
 /// below any tolerance, so the shortcuts change no outcome (see [`simulate`]).
 const SAFE: f64 = 1e-9;
 
-/// The edges possible after each push of a sequence, run-length encoded: run `(last, set)` covers
-/// the pushes after the previous run's `last` up to and including its own `last`.
+/// The edges possible after each push of a sequence, run-length encoded: run `(last, lo, hi)`
+/// covers the pushes after the previous run's `last` up to and including its own `last`, and its
+/// set is `edges[lo..hi]` (sorted). One array holds every run's edges, so that a face the pushes
+/// keep moving costs no allocation per push.
 #[derive(Debug, Default, PartialEq)]
 struct Trace {
-    runs: Vec<(usize, BTreeSet<usize>)>,
+    runs: Vec<(usize, usize, usize)>,
+    edges: Vec<usize>,
 }
 
 impl Trace {
-    /// Extends the trace so that the pushes up to `last` (inclusive) end on `set`.
-    fn extend_to(&mut self, last: usize, set: &BTreeSet<usize>) {
-        match self.runs.last_mut() {
-            Some((l, s)) if s == set => *l = last,
-            _ => self.runs.push((last, set.clone())),
+    fn set(&self, run: &(usize, usize, usize)) -> &[usize] {
+        &self.edges[run.1..run.2]
+    }
+
+    /// Extends the trace so that the pushes up to `last` (inclusive) end on `set` (sorted,
+    /// distinct).
+    fn extend_sorted(&mut self, last: usize, set: &[usize]) {
+        if let Some(r) = self.runs.last() {
+            if self.set(r) == set {
+                if let Some(r) = self.runs.last_mut() {
+                    r.0 = last;
+                }
+                return;
+            }
         }
+        let lo = self.edges.len();
+        self.edges.extend_from_slice(set);
+        self.runs.push((last, lo, self.edges.len()));
     }
 
     /// The set after push `s` (empty past the end).
     fn at(&self, s: usize) -> BTreeSet<usize> {
-        let r = self.runs.partition_point(|&(last, _)| last < s);
+        let r = self.runs.partition_point(|&(last, _, _)| last < s);
         self.runs
             .get(r)
-            .map(|(_, set)| set.clone())
+            .map(|r| self.set(r).iter().copied().collect())
             .unwrap_or_default()
     }
 
     /// The set after the last push.
     fn last(&self) -> BTreeSet<usize> {
-        self.runs.last().map(|(_, s)| s.clone()).unwrap_or_default()
+        self.runs
+            .last()
+            .map(|r| self.set(r).iter().copied().collect())
+            .unwrap_or_default()
     }
 
     /// The first push after `after` whose set is not `want`.
     fn first_not(&self, after: usize, want: &BTreeSet<usize>) -> Option<usize> {
         let mut first = 0;
-        for (last, set) in &self.runs {
-            if *last > after && set != want {
+        for r in &self.runs {
+            if r.0 > after && !self.set(r).iter().eq(want.iter()) {
                 return Some(first.max(after + 1));
             }
-            first = last + 1;
+            first = r.0 + 1;
         }
         None
     }
@@ -605,12 +630,21 @@ fn apply(pf: &PushFunction, cur: &BTreeSet<usize>, a: f64) -> BTreeSet<usize> {
 ///   next push outside all of them is found in the [`PushTree`] and the pushes before it keep
 ///   every edge;
 /// * a push that leaves the current sets as they were leaves them so for every following push
-///   of the same angle.
+///   of the same angle, and of every angle inside the current edges' steady spans around it
+///   ([`steady_until`]).
+///
+/// On parts with thousands of stable faces each face meets thousands of groups, and the starts
+/// of a face before its own group are on several edges that the pushes permute (no certain stay
+/// holds for all of them), so the second shortcut carries most of the skipping. While every
+/// current set is one edge (the usual case) the loop runs on the edges alone ([`follow_edges`]);
+/// otherwise each push calls the push function once per distinct current edge, not once per
+/// set member; the trace keeps all its runs' edges in one array.
 ///
 /// Complexity: O((c + r + k) · log S) push-function calls for S pushes, k stable edges and c
-/// changes of the current sets (r ≤ the number of runs of equal angles where a shortcut does not
-/// apply), plus O(samples + k log k) for the continuous starts — instead of O(k · S). c is up to
-/// S for a face that moves at every push.
+/// changes of the current sets (r ≤ the number of runs of pushes, within the current edges'
+/// steady spans, where a shortcut does not apply), plus O(samples + k log k) for the continuous starts — instead of O(k · S). c is up to
+/// S for a face that moves at every push; such a step allocates nothing while every set is one
+/// edge.
 fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, tie: f64) -> Trace {
     let mut trace = Trace::default();
     let Some(&first) = pushes.first() else {
@@ -618,45 +652,161 @@ fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, 
     };
     let stays = certain_stays(pf, tie);
     // Continuous starts already include the initial push; stable-edge starts make it.
-    let mut live = continuous_starts(pf, samples, tie);
+    let mut starts = continuous_starts(pf, samples, tie);
     for &e in &pf.stable_edges {
-        live.insert(apply(pf, &BTreeSet::from([e]), first));
+        starts.insert(apply(pf, &BTreeSet::from([e]), first));
     }
-    let union = |live: &BTreeSet<BTreeSet<usize>>| -> BTreeSet<usize> {
-        live.iter().flatten().copied().collect()
+    // The current sets as sorted vectors, in the order of the sets of sets they stand for.
+    let mut live: Vec<Vec<usize>> = starts
+        .into_iter()
+        .map(|c| c.into_iter().collect())
+        .collect();
+    let union = |live: &[Vec<usize>]| -> Vec<usize> {
+        let mut u: Vec<usize> = live.iter().flatten().copied().collect();
+        u.sort_unstable();
+        u.dedup();
+        u
     };
     let mut now = union(&live);
-    trace.extend_to(0, &now);
+    trace.extend_sorted(0, &now);
+    // ψ_e of every edge, once: a push from edge e is `pf.outcome(flush[e] + α)`, which is
+    // `relative_transfer(pf, e, α)`.
+    let flush: Vec<f64> = (0..pf.len()).map(|e| pf.flush_jaw_angle(e)).collect();
+    // The candidates of each current edge under the push being made.
+    let mut image: Vec<Vec<usize>> = vec![Vec::new(); pf.len()];
     let mut s = 1;
     while s < pushes.len() {
-        let jump = live
-            .iter()
-            .try_fold(pushes.len(), |next, cur| match cur.iter().next() {
-                Some(&e) if cur.len() == 1 => stays[e].map(|(lo, hi)| {
-                    next.min(tree.first_outside(s, lo, hi).unwrap_or(pushes.len()))
-                }),
-                _ => None,
-            });
-        if let Some(next) = jump.filter(|&n| n > s) {
-            trace.extend_to(next - 1, &now);
-            s = next;
-            continue;
+        if live.iter().all(|c| c.len() == 1) {
+            // Every start is on one known edge (`now`): follow the edges without sets, up to
+            // the end or to a push that ties, which the step below then makes. (Only here can
+            // the certain stays skip pushes: they need every set to be one edge.)
+            s = follow_edges(pf, &flush, pushes, tree, &stays, &mut now, s, &mut trace);
+            live = now.iter().map(|&e| vec![e]).collect();
+            if s >= pushes.len() {
+                break;
+            }
         }
-        let after: BTreeSet<BTreeSet<usize>> =
-            live.iter().map(|c| apply(pf, c, pushes[s])).collect();
+        // One push-function call per current edge, however many sets hold it.
+        let a = pushes[s];
+        for &e in &now {
+            let img = &mut image[e];
+            img.clear();
+            match pf.outcome(flush[e] + a) {
+                super::PushOutcome::Edge(f) => img.push(f),
+                super::PushOutcome::Tie(c) => img.extend(c),
+            }
+        }
+        let mut after: Vec<Vec<usize>> = live
+            .iter()
+            .map(|c| {
+                let mut v: Vec<usize> = c.iter().flat_map(|&e| image[e].iter().copied()).collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            })
+            .collect();
+        after.sort();
+        after.dedup();
         if after == live {
-            let a = pushes[s].to_bits();
-            let run = pushes[s..].iter().take_while(|p| p.to_bits() == a).count();
-            s += run;
-            trace.extend_to(s - 1, &now);
+            s = steady_until(pf, &flush, pushes, tree, &now, s);
+            trace.extend_sorted(s - 1, &now);
             continue;
         }
         live = after;
         now = union(&live);
-        trace.extend_to(s, &now);
+        trace.extend_sorted(s, &now);
         s += 1;
     }
     trace
+}
+
+/// After push `s` has left the current sets as they were: the first later push that may not.
+///
+/// Every push of the same angle leaves them so; and so does every push of an angle at which the
+/// outcome from each current edge (`now`) is certainly the one at push `s`, i.e. inside the
+/// intersection of the edges' [`PushFunction::steady_span`]s around it (the strategy's groups
+/// turn by angles that change little from one group to the next, so on a part with thousands
+/// of faces this skips most groups). The [`PushTree`] finds the first push outside.
+fn steady_until(
+    pf: &PushFunction,
+    flush: &[f64],
+    pushes: &[f64],
+    tree: &PushTree,
+    now: &[usize],
+    s: usize,
+) -> usize {
+    let a = pushes[s];
+    let bits = a.to_bits();
+    let run = s + pushes[s..]
+        .iter()
+        .take_while(|p| p.to_bits() == bits)
+        .count();
+    let span = now
+        .iter()
+        .try_fold((f64::INFINITY, f64::INFINITY), |(b, h), &e| {
+            pf.steady_span(flush[e] + a, SAFE)
+                .map(|(below, above)| (b.min(below), h.min(above)))
+        });
+    match span {
+        Some((below, above)) => {
+            let next = tree
+                .first_outside(s, a - below, a + above)
+                .unwrap_or(pushes.len());
+            next.max(run)
+        }
+        None => run,
+    }
+}
+
+/// The loop of [`simulate`] while every current set is one edge, on the edges themselves
+/// (`cur`, sorted, distinct; the union of the sets): the same steps and the same trace, without
+/// a set per start (`flush` holds every edge's flush jaw angle). When every edge has a certain stay interval and push `s` lies inside all of
+/// them, the next push outside their intersection is the first outside any of them. Returns the
+/// push at which it stops: the end, or a push that moves some edge to a tie.
+#[allow(clippy::too_many_arguments)]
+fn follow_edges(
+    pf: &PushFunction,
+    flush: &[f64],
+    pushes: &[f64],
+    tree: &PushTree,
+    stays: &[Option<(f64, f64)>],
+    cur: &mut Vec<usize>,
+    mut s: usize,
+    trace: &mut Trace,
+) -> usize {
+    let mut after = Vec::with_capacity(cur.len());
+    'push: while s < pushes.len() {
+        let a = pushes[s];
+        let within = cur
+            .iter()
+            .try_fold((f64::NEG_INFINITY, f64::INFINITY), |(lo, hi), &e| {
+                stays[e].map(|(l, h)| (lo.max(l), hi.min(h)))
+            });
+        if let Some((lo, hi)) = within.filter(|&(lo, hi)| a > lo && a < hi) {
+            let next = tree.first_outside(s, lo, hi).unwrap_or(pushes.len());
+            trace.extend_sorted(next - 1, cur);
+            s = next;
+            continue;
+        }
+        after.clear();
+        for &e in cur.iter() {
+            match pf.outcome(flush[e] + a) {
+                super::PushOutcome::Edge(f) => after.push(f),
+                super::PushOutcome::Tie(_) => break 'push,
+            }
+        }
+        after.sort_unstable();
+        after.dedup();
+        if after == *cur {
+            s = steady_until(pf, flush, pushes, tree, cur, s);
+            trace.extend_sorted(s - 1, cur);
+            continue;
+        }
+        std::mem::swap(cur, &mut after);
+        trace.extend_sorted(s, cur);
+        s += 1;
+    }
+    s
 }
 
 /// The Lemma and Orientation-fixed Strategy with each face read in the given sense, verified by
@@ -672,9 +822,10 @@ fn simulate(pf: &PushFunction, pushes: &[f64], tree: &PushTree, samples: usize, 
 /// faces of at most m edges, and O(Σ_faces (c + r) · log S) push-function calls for the S = 1 +
 /// Σ m_i pushes, c the changes of a face's possible edges and r the runs of equal angles where
 /// the shortcuts of the simulation do not apply, instead of the O(n · S) calls of a push-by-push
-/// replay. Both are a handful for a face whose edge stays put under most pushes; a face that the
-/// pushes keep moving (on parts with thousands of stable faces, many faces before their own
-/// group) still costs up to one call per push, so the worst case remains O(n · S).
+/// replay. Both are a handful for a face whose edges stay put, or keep the same set, under most
+/// pushes (runs of groups whose angles keep every current edge's outcome are skipped whole); a
+/// face that the pushes keep moving to new sets still costs up to one call per push and current
+/// edge, so the worst case remains O(n · S).
 pub fn lemma_with(
     faces: &[&RestingFace],
     handedness: &[Handedness],
@@ -1056,6 +1207,50 @@ mod tests {
                     );
                 }
                 assert_eq!(fast.last(), slow.last().cloned().unwrap_or_default());
+            }
+        }
+    }
+
+    /// Groups like the strategy's on a part with many faces: angles that turn a little from one
+    /// group to the next (so that most groups fall inside the current edges' steady spans, which
+    /// the simulation skips), now and then landing on or beside a critical rotation.
+    #[test]
+    fn simulation_equals_the_replay_on_slowly_turning_groups() {
+        let tol = Tolerances::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(19);
+        let quad =
+            [(-1.0, -1.0), (5.0, -1.0), (5.2, 0.0), (-1.0, 1.0)].map(|(x, y)| Point2::new(x, y));
+        for case in 0..150 {
+            let p = if case % 5 == 0 {
+                quad.to_vec()
+            } else {
+                let n = rng.random_range(3..10);
+                polygon(&mut rng, n)
+            };
+            let Ok(pf) = push_function(&p, &tol) else {
+                continue;
+            };
+            let critical: Vec<f64> = (0..pf.len()).flat_map(|e| pf.critical_alphas(e)).collect();
+            let mut a = rng.random_range(-PI..0.0);
+            let step = [1e-4, 1e-3, 1e-2][rng.random_range(0..3)];
+            let mut pushes = vec![0.0];
+            for _ in 0..rng.random_range(20..200) {
+                a += step * rng.random_range(0.0..2.0);
+                let angle = if rng.random_bool(0.05) && !critical.is_empty() {
+                    let c = critical[rng.random_range(0..critical.len())];
+                    c + [0.0, tol.angle, tol.angle + SAFE, 2.0 * SAFE][rng.random_range(0..4)]
+                } else {
+                    a
+                };
+                for _ in 0..rng.random_range(1..6) {
+                    pushes.push(angle);
+                }
+            }
+            let tree = PushTree::new(&pushes);
+            let fast = simulate(&pf, &pushes, &tree, 360, tol.angle);
+            let slow = replay(&pf, &pushes, 360);
+            for (s, want) in slow.iter().enumerate() {
+                assert_eq!(&fast.at(s), want, "case {case}, push {s}");
             }
         }
     }

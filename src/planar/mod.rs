@@ -61,6 +61,19 @@ use std::f64::consts::{PI, TAU};
 
 /// `x` reduced to [0, 2π).
 pub(crate) fn wrap_tau(x: f64) -> f64 {
+    // The values a push step meets (an angle in [0, 2π) plus one in (−2π, 2π)) are wrapped
+    // without `fmod`, to the same bits: rem_euclid returns x itself on [0, 2π), x − 2π (exact
+    // there, Sterbenz) on [2π, 4π), and fmod(x) + 2π = x + 2π on (−2π, 0).
+    if (0.0..TAU).contains(&x) {
+        return x;
+    }
+    if (TAU..2.0 * TAU).contains(&x) {
+        return x - TAU;
+    }
+    if x > -TAU && x < 0.0 {
+        let r = x + TAU;
+        return if r >= TAU { 0.0 } else { r };
+    }
     let r = x.rem_euclid(TAU);
     // rem_euclid can return TAU itself for tiny negative inputs.
     if r >= TAU {
@@ -87,5 +100,52 @@ pub(crate) fn wrap_period(x: f64, period: f64) -> f64 {
         0.0
     } else {
         r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The definition [`wrap_tau`]'s shortcuts stand for.
+    fn wrap_tau_by_fmod(x: f64) -> f64 {
+        let r = x.rem_euclid(TAU);
+        if r >= TAU {
+            0.0
+        } else {
+            r
+        }
+    }
+
+    #[test]
+    fn wrap_tau_shortcuts_give_the_bits_of_rem_euclid() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let edges = [
+            0.0,
+            -0.0,
+            TAU,
+            -TAU,
+            2.0 * TAU,
+            -2.0 * TAU,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            -1e-300,
+            1e300,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        // Each value and its neighbours two ulps either side (in the bits, so across zero too).
+        let near = edges.iter().flat_map(|&e: &f64| {
+            (-2i64..=2).map(move |d| f64::from_bits(e.to_bits().wrapping_add_signed(d)))
+        });
+        let random = (0..200_000).map(|_| rng.random_range(-15.0..15.0));
+        for x in near.chain(random) {
+            let (a, b) = (wrap_tau(x), wrap_tau_by_fmod(x));
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "x = {x:e}: {a:e} vs {b:e}"
+            );
+        }
     }
 }

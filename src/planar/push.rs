@@ -313,6 +313,12 @@ impl PushFunction {
         self.polygon.is_empty()
     }
 
+    /// The tie tolerance of [`PushFunction::outcome`] (`Tolerances::angle` when built): within it
+    /// of a breakpoint a push is a tie.
+    pub fn tie_tolerance(&self) -> f64 {
+        self.tie
+    }
+
     /// Jaw angle ψ_k = ν_k + π at which edge k is flush with the jaw, in [0, 2π).
     pub fn flush_jaw_angle(&self, edge: usize) -> f64 {
         wrap_tau(self.normals[edge] + PI)
@@ -336,6 +342,37 @@ impl PushFunction {
         (idx, below.min(above))
     }
 
+    /// Distances (below, above) from jaw angle ψ within which [`PushFunction::outcome`] certainly
+    /// keeps its value: to the nearer breakpoints less the tie tolerance and `margin`, and to the
+    /// nearest end of an interval contested by a marginal edge less `margin` (which must cover
+    /// the rounding of the angles compared). None when ψ is within that distance of one.
+    pub(crate) fn steady_span(&self, jaw_angle: f64, margin: f64) -> Option<(f64, f64)> {
+        let (mut below, mut above) = if self.stable_edges.len() == 1 {
+            (f64::INFINITY, f64::INFINITY)
+        } else {
+            let m = self.cuts.len();
+            let last = self.cuts[m - 1];
+            // As `locate`: ψ reduced into [last − 2π, last), between cuts[idx − 1] and cuts[idx].
+            let x = last - TAU + wrap_tau(jaw_angle - (last - TAU));
+            let idx = self.cuts.partition_point(|&c| c <= x).min(m - 1);
+            let below = if idx == 0 {
+                x - (last - TAU)
+            } else {
+                x - self.cuts[idx - 1]
+            };
+            let shrink = self.tie + margin;
+            (below - shrink, self.cuts[idx] - x - shrink)
+        };
+        // Membership of a contested interval changes only at its ends (mod 2π).
+        let x = wrap_tau(jaw_angle);
+        for &(_, lo, hi) in &self.contested {
+            let d = angular_distance(x, lo).min(angular_distance(x, hi)) - margin;
+            below = below.min(d);
+            above = above.min(d);
+        }
+        (below > 0.0 && above > 0.0).then_some((below, above))
+    }
+
     /// The edge that ends flush after a push at jaw angle ψ (table frame, any real value).
     /// Within `Tolerances::angle` of a breakpoint, or inside the basin of a marginal edge, the
     /// outcome is a [`PushOutcome::Tie`].
@@ -353,7 +390,7 @@ impl PushFunction {
         };
         // The common case allocates nothing: the planner calls this for every state of every
         // candidate action.
-        if !near && !contested(wrap_tau(jaw_angle)) {
+        if !near && (self.contested.is_empty() || !contested(wrap_tau(jaw_angle))) {
             return PushOutcome::Edge(edge);
         }
         let mut cands = vec![edge];
