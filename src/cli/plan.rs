@@ -145,7 +145,15 @@ fn human(doc: &PlanDocument, units: &str) -> String {
     if let Some(l) = r.length {
         let _ = writeln!(
             s,
-            "length {l}, verified {}; the paper's plan: {}",
+            "length {l} ({}), verified {}; the paper's plan: {}",
+            match (r.shortest, r.cost_lower_bound) {
+                (true, _) => "shortest".to_string(),
+                (false, Some(lb)) => format!(
+                    "not proven shortest: cost {} after the initial push, a shortest plan costs ≥ {lb}",
+                    r.cost.unwrap_or(0)
+                ),
+                (false, None) => "not proven shortest".to_string(),
+            },
             r.verified,
             r.paper_length
                 .map(|p| format!("{p} steps"))
