@@ -41,6 +41,26 @@ const STAGES: [&str; 9] = [
     "monte_carlo",
 ];
 
+/// Removes `name VALUE` from `args` and parses VALUE (the tool's own flags; no CLI crate for an
+/// example).
+fn take_value<T: std::str::FromStr>(args: &mut Vec<String>, name: &str) -> Option<T> {
+    let i = args.iter().position(|a| a == name)?;
+    let value = args
+        .get(i + 1)
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{name} needs a value"));
+    args.drain(i..i + 2);
+    Some(value)
+}
+
+/// Removes the switch `name` from `args`; whether it was there.
+fn take_switch(args: &mut Vec<String>, name: &str) -> bool {
+    args.iter()
+        .position(|a| a == name)
+        .map(|i| args.remove(i))
+        .is_some()
+}
+
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     if std::env::var_os("RAYON_NUM_THREADS").is_none() {
@@ -48,31 +68,11 @@ fn main() {
             .num_threads(1)
             .build_global();
     }
-    let dump = args.iter().position(|a| a == "--dump").map(|i| {
-        let s: f64 = args[i + 1].parse().expect("--dump SECONDS");
-        args.drain(i..i + 2);
-        s
-    });
-    let dump_mechanics = args
-        .iter()
-        .position(|a| a == "--dump-mechanics")
-        .map(|i| args.remove(i))
-        .is_some();
-    let budget = args.iter().position(|a| a == "--budget").map(|i| {
-        let s: f64 = args[i + 1].parse().expect("--budget SECONDS");
-        args.drain(i..i + 2);
-        s
-    });
-    let work = args.iter().position(|a| a == "--work").map(|i| {
-        let n: u64 = args[i + 1].parse().expect("--work N");
-        args.drain(i..i + 2);
-        n
-    });
-    let skip_plan = args
-        .iter()
-        .position(|a| a == "--skip-plan")
-        .map(|i| args.remove(i))
-        .is_some();
+    let dump: Option<f64> = take_value(&mut args, "--dump");
+    let dump_mechanics = take_switch(&mut args, "--dump-mechanics");
+    let budget: Option<f64> = take_value(&mut args, "--budget");
+    let work: Option<u64> = take_value(&mut args, "--work");
+    let skip_plan = take_switch(&mut args, "--skip-plan");
     let plan_options = PlanOptions {
         budget_seconds: budget.unwrap_or(PlanOptions::default().budget_seconds),
         budget_work: work,

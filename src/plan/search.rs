@@ -770,6 +770,27 @@ mod tests {
         }
     }
 
+    /// States 0..5 on a cycle with one action, "rotate by one": no pair ever merges.
+    struct RotOnly;
+
+    impl BeliefModel for RotOnly {
+        type State = u8;
+        type Action = u8;
+        fn actions(&self, _: &[u8], out: &mut Vec<Choice<u8>>) {
+            out.push(Choice {
+                action: 1,
+                cost: 1,
+                width: 1.0,
+            });
+        }
+        fn apply(&self, a: &u8, s: u8) -> Option<u8> {
+            Some((s + a) % 5)
+        }
+        fn is_goal(&self, b: &[u8]) -> bool {
+            b.len() == 1
+        }
+    }
+
     fn budget() -> Budget {
         Budget {
             beliefs: 100_000,
@@ -859,24 +880,6 @@ mod tests {
     #[test]
     fn merging_pairs_gives_up_on_a_dead_pair() {
         // Rotations only: no pair ever merges, so the pair bounds hold no finite value.
-        struct RotOnly;
-        impl BeliefModel for RotOnly {
-            type State = u8;
-            type Action = u8;
-            fn actions(&self, _: &[u8], out: &mut Vec<Choice<u8>>) {
-                out.push(Choice {
-                    action: 1,
-                    cost: 1,
-                    width: 1.0,
-                });
-            }
-            fn apply(&self, a: &u8, s: u8) -> Option<u8> {
-                Some((s + a) % 5)
-            }
-            fn is_goal(&self, b: &[u8]) -> bool {
-                b.len() == 1
-            }
-        }
         let bounds =
             PairBounds::new(&RotOnly, &[0, 2], 100, Duration::from_secs(10), u64::MAX).unwrap();
         assert_eq!(bounds.dead_pair(&[0, 2]), Some((0, 2)));
@@ -918,24 +921,6 @@ mod tests {
     #[test]
     fn unreachable_goal_is_exhausted() {
         // Only rotations: the belief size never shrinks.
-        struct RotOnly;
-        impl BeliefModel for RotOnly {
-            type State = u8;
-            type Action = u8;
-            fn actions(&self, _: &[u8], out: &mut Vec<Choice<u8>>) {
-                out.push(Choice {
-                    action: 1,
-                    cost: 1,
-                    width: 1.0,
-                });
-            }
-            fn apply(&self, a: &u8, s: u8) -> Option<u8> {
-                Some((s + a) % 5)
-            }
-            fn is_goal(&self, b: &[u8]) -> bool {
-                b.len() == 1
-            }
-        }
         let out = shortest(&RotOnly, &[0, 2], &budget());
         assert_eq!(out.status, SearchStatus::Exhausted);
         assert_eq!(out.reached, 5);
