@@ -212,6 +212,12 @@ fn paper_hexahedron_gets_a_verified_unique_plan() {
     assert!(land.faces[fin.face.0].stability == sensorless::pose::Stability::Stable);
     let v = r.verification.unwrap();
     assert_eq!((v.failures, v.dense_starts), (0, 6 * 3600));
+    // The pair-merging fallback (one belief expanded) against this shortest plan: never cheaper,
+    // and its lower bound never above the shortest cost.
+    let merged = plan(&p, c, &PlanOptions::default().budget_beliefs(1));
+    assert_eq!(merged.status, PlanStatus::Found);
+    assert!(merged.cost >= r.cost, "{:?} < {:?}", merged.cost, r.cost);
+    assert!(merged.cost_lower_bound <= r.cost);
 }
 
 #[test]
@@ -249,15 +255,18 @@ fn pushes_alone_cannot_change_the_face() {
 #[test]
 fn a_tiny_budget_falls_back_to_a_verified_pair_merging_plan() {
     // One belief expanded: no shortest plan is proven, but merging the 22 states pair by pair
-    // gives a plan, verified by replay and never shorter than the shortest (9 steps, found by the
-    // full search in `paper_hexahedron_gets_a_verified_unique_plan`).
+    // gives a plan, verified by replay, whose cost is no less than its lower bound (compared with
+    // the full search's shortest plan in `paper_hexahedron_gets_a_verified_unique_plan`).
     let (p, c) = hexahedron();
     let r = plan(&p, c, &PlanOptions::default().budget_beliefs(1));
     assert_eq!(r.status, PlanStatus::Found);
     assert!(r.verified, "{:?}", r.verification);
-    assert!(r.length.unwrap() >= 9, "{:?}", r.length);
     let lower = r.cost_lower_bound.unwrap();
-    assert!(lower <= 8, "lower bound {lower} above the shortest cost 8");
+    assert!(
+        r.cost.unwrap() >= lower,
+        "{:?} below its bound {lower}",
+        r.cost
+    );
     assert_eq!(r.shortest, r.cost == Some(lower));
     assert!(r.reason.unwrap().contains("pair by pair"));
     // With no way to build the pair bounds (one state transition of work) nothing is found.

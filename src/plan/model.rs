@@ -770,11 +770,12 @@ impl PlanModel<'_, '_> {
     }
 
     /// The symmetry slack (module doc) of pushes, tilts and squeezes: the largest difference
-    /// between the critical values of a state and of its images under `group`, radians. A face
-    /// without a squeeze function has no squeeze values to compare (its squeezes are undecided).
-    fn symmetry_slack(&self, group: &SymmetryGroup) -> Margins {
-        let relative = |s: StateId, critical: fn(&FaceModel) -> &[f64]| -> Vec<f64> {
-            let st = &self.states[s.0 as usize];
+    /// between the critical values of a state and of its images (`images[s]`, one per non-identity
+    /// group element), radians. A face without a squeeze function has no squeeze values to compare
+    /// (its squeezes are undecided).
+    fn symmetry_slack(&self, images: &[Vec<StateId>]) -> Margins {
+        let relative = |s: usize, critical: fn(&FaceModel) -> &[f64]| -> Vec<f64> {
+            let st = &self.states[s];
             let mut v: Vec<f64> = critical(&self.faces[st.slot])
                 .iter()
                 .map(|&c| wrap_tau(c - st.jaw))
@@ -782,26 +783,23 @@ impl PlanModel<'_, '_> {
             v.sort_by(f64::total_cmp);
             v
         };
+        let push: Vec<Vec<f64>> = (0..self.states.len())
+            .map(|s| relative(s, push_critical))
+            .collect();
+        let squeeze: Vec<Option<Vec<f64>>> = (0..self.states.len())
+            .map(|s| {
+                let has = self.faces[self.states[s].slot].squeeze.is_some();
+                has.then(|| relative(s, squeeze_critical))
+            })
+            .collect();
         let mut slack = Margins::default();
-        for i in 0..self.states.len() {
-            let s = StateId(i as u32);
-            for g in 1..group.order() {
-                let Some(t) = self.image(group, g, s) else {
-                    continue;
-                };
-                let d =
-                    circular_hausdorff(&relative(s, push_critical), &relative(t, push_critical));
-                slack.push = slack.push.max(d);
-                let has_squeeze =
-                    |x: StateId| self.faces[self.states[x.0 as usize].slot].squeeze.is_some();
-                if has_squeeze(s) && has_squeeze(t) {
-                    let d = circular_hausdorff(
-                        &relative(s, squeeze_critical),
-                        &relative(t, squeeze_critical),
-                    );
-                    slack.squeeze = slack.squeeze.max(d);
+        for (s, ts) in images.iter().enumerate() {
+            for t in ts.iter().map(|t| t.0 as usize) {
+                slack.push = slack.push.max(circular_hausdorff(&push[s], &push[t]));
+                if let (Some(a), Some(b)) = (&squeeze[s], &squeeze[t]) {
+                    slack.squeeze = slack.squeeze.max(circular_hausdorff(a, b));
                 }
-                if let (Some(a), Some(b)) = (self.tips[s.0 as usize], self.tips[t.0 as usize]) {
+                if let (Some(a), Some(b)) = (self.tips[s], self.tips[t]) {
                     if a.reachable && b.reachable {
                         slack.tilt = slack.tilt.max((a.theta - b.theta).abs());
                     }
@@ -812,21 +810,25 @@ impl PlanModel<'_, '_> {
     }
 
     fn set_representatives(&mut self, group: &SymmetryGroup) {
-        let slack = self.symmetry_slack(group);
+        // Every state's images under the non-identity elements, computed once for the slack, the
+        // representatives and the tip check.
+        let images: Vec<Vec<StateId>> = (0..self.states.len() as u32)
+            .map(|s| {
+                (1..group.order())
+                    .filter_map(|g| self.image(group, g, StateId(s)))
+                    .collect()
+            })
+            .collect();
+        let slack = self.symmetry_slack(&images);
         self.margin = Margins {
             push: self.angle_tol + slack.push,
             tilt: self.angle_tol + slack.tilt,
             squeeze: self.angle_tol + slack.squeeze,
         };
-        self.rep = (0..self.states.len())
-            .map(|i| {
-                let s = StateId(i as u32);
-                (1..group.order())
-                    .filter_map(|g| self.image(group, g, s))
-                    .chain(std::iter::once(s))
-                    .min()
-                    .expect("the state itself is a candidate")
-            })
+        self.rep = images
+            .iter()
+            .enumerate()
+            .map(|(s, ts)| ts.iter().copied().fold(StateId(s as u32), StateId::min))
             .collect();
         // A tip's landing is found by rolling, which can depend on mesh detail below the symmetry
         // tolerance: where two symmetric states land on faces that are not symmetric, a tilt past
@@ -834,24 +836,20 @@ impl PlanModel<'_, '_> {
         let landing = |tip: Option<Tip>| -> Option<Option<StateId>> {
             tip.map(|t| t.reachable.then_some(t.target).flatten())
         };
+        let rep = |x: Option<StateId>| x.map(|x| self.rep[x.0 as usize]);
+        let reach = |x: usize| self.tips[x].is_some_and(|t| t.reachable);
         let mut ambiguous = vec![false; self.states.len()];
-        for i in 0..self.states.len() {
-            let s = StateId(i as u32);
-            let Some(a) = landing(self.tips[i]) else {
+        for (s, ts) in images.iter().enumerate() {
+            let Some(a) = landing(self.tips[s]) else {
                 continue;
             };
-            for g in 1..group.order() {
-                let Some(t) = self.image(group, g, s) else {
+            for t in ts.iter().map(|t| t.0 as usize) {
+                let Some(b) = landing(self.tips[t]) else {
                     continue;
                 };
-                let Some(b) = landing(self.tips[t.0 as usize]) else {
-                    continue;
-                };
-                let rep = |x: Option<StateId>| x.map(|x| self.rep[x.0 as usize]);
-                let reach = |x: StateId| self.tips[x.0 as usize].is_some_and(|t| t.reachable);
                 if rep(a) != rep(b) || reach(s) != reach(t) {
-                    ambiguous[i] = true;
-                    ambiguous[t.0 as usize] = true;
+                    ambiguous[s] = true;
+                    ambiguous[t] = true;
                 }
             }
         }

@@ -914,7 +914,7 @@ mod tests {
             ..budget()
         };
         let out = shortest(&m, &all, &enough);
-        assert_eq!(out.expanded.min(1), 1);
+        assert!(out.expanded >= 1);
         assert!(out.work >= 25);
     }
 

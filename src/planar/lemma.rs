@@ -1138,6 +1138,16 @@ mod tests {
         trace
     }
 
+    /// The simulation of `pushes` (360 dense starts) equals the replay push by push.
+    fn assert_simulation_is_the_replay(pf: &PushFunction, pushes: &[f64], tol: f64, what: &str) {
+        let tree = PushTree::new(pushes);
+        let fast = simulate(pf, pushes, &tree, 360, tol);
+        let slow = replay(pf, pushes, 360);
+        for (s, want) in slow.iter().enumerate() {
+            assert_eq!(&fast.at(s), want, "{what}, push {s}");
+        }
+    }
+
     /// A convex polygon: `n` points of an ellipse at sorted random angles, about a random origin
     /// inside.
     fn polygon(rng: &mut ChaCha8Rng, n: usize) -> Vec<Point2<f64>> {
@@ -1246,12 +1256,7 @@ mod tests {
                     pushes.push(angle);
                 }
             }
-            let tree = PushTree::new(&pushes);
-            let fast = simulate(&pf, &pushes, &tree, 360, tol.angle);
-            let slow = replay(&pf, &pushes, 360);
-            for (s, want) in slow.iter().enumerate() {
-                assert_eq!(&fast.at(s), want, "case {case}, push {s}");
-            }
+            assert_simulation_is_the_replay(&pf, &pushes, tol.angle, &format!("case {case}"));
         }
     }
 
@@ -1267,12 +1272,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         for _ in 0..50 {
             let pushes = pushes(&mut rng, &pf, tol.angle);
-            let tree = PushTree::new(&pushes);
-            let fast = simulate(&pf, &pushes, &tree, 360, tol.angle);
-            let slow = replay(&pf, &pushes, 360);
-            for (s, want) in slow.iter().enumerate() {
-                assert_eq!(&fast.at(s), want, "push {s}");
-            }
+            assert_simulation_is_the_replay(&pf, &pushes, tol.angle, "marginal");
         }
     }
 
