@@ -204,13 +204,27 @@ pub enum TiltOutcome {
 /// The Stable-state Transference Mapping f (paper Eq. 2) for one tilt.
 pub fn tilt(land: &Landscape, face: FaceId, edge: usize, tilt: f64) -> TiltOutcome {
     let (theta, _, reachable) = transitional(land, face, edge);
-    let tol = land.tolerances().angle;
-    if !reachable || tilt < theta - tol {
+    tilt_past(theta, reachable, tilt, land.tolerances().angle, || {
+        land_after_tip(land, face, edge)
+    })
+}
+
+/// [`tilt`] from the edge's transitional angle `theta` and reachability ([`transitional`]), with
+/// the landing computed by `landing` only when the part tips: the landing does not depend on the
+/// tilt, so a caller replaying many tilts about one edge computes it once.
+pub fn tilt_past(
+    theta: f64,
+    reachable: bool,
+    tilt: f64,
+    angle_tol: f64,
+    landing: impl FnOnce() -> Landing,
+) -> TiltOutcome {
+    if !reachable || tilt < theta - angle_tol {
         TiltOutcome::Stays
-    } else if tilt <= theta + tol {
+    } else if tilt <= theta + angle_tol {
         TiltOutcome::Tie
     } else {
-        TiltOutcome::Tips(land_after_tip(land, face, edge))
+        TiltOutcome::Tips(landing())
     }
 }
 

@@ -38,7 +38,7 @@ use crate::plan::{verify_plan, Action, PlanModel, PlanOptions, Step, StepKind, S
 use crate::planar::{push_function, squeeze_function, PushFunction, SqueezeFunction};
 use crate::pose::rolling::Landscape;
 use crate::pose::Stability;
-use crate::tip::{tilt, TiltOutcome};
+use crate::tip::{land_after_tip, tilt_past, transitional, Landing, TiltOutcome};
 
 /// The margin being checked, per error kind (radians, radians, part units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -173,8 +173,10 @@ pub fn perturbed_actions(steps: &[Step], draw: &Draw) -> Vec<Action> {
 ///   one; its one dense sample per face lands on a stable edge, a start already replayed;
 /// * a replay needs only the push functions and the tilts ([`crate::tip::tilt`]) it meets, so
 ///   tips are computed for the (face, edge, θ) a replay reaches instead of for every edge of
-///   every stable face (the model's tip table and rolled states), and the first failing start
-///   decides the draw.
+///   every stable face (the model's tip table and rolled states), and the first failing pose
+///   decides the draw;
+/// * starts that reach the same pose share the rest of their replay (the belief is replayed, not
+///   each start).
 pub fn succeeds(
     land: &Landscape,
     steps: &[Step],
@@ -227,7 +229,21 @@ pub fn succeeds(
             })
         })
     };
-    let mut tilts: HashMap<(usize, usize, u64), TiltOutcome> = HashMap::new();
+    // Per (face, edge), flat: the transitional angle and reachability, and the landing, each
+    // computed when a replay first needs it. Neither depends on the tilt, so the plan's tilts
+    // about one edge share them.
+    let first_edge: Vec<usize> = perturbed
+        .faces
+        .iter()
+        .scan(0, |n, f| {
+            let at = *n;
+            *n += f.len();
+            Some(at)
+        })
+        .collect();
+    let n_edges = perturbed.faces.iter().map(|f| f.len()).sum();
+    let mut transitions: Vec<Option<(f64, bool)>> = vec![None; n_edges];
+    let mut landings: Vec<Option<Landing>> = vec![None; n_edges];
     // Squeeze functions as the planner's model takes them: none for a degenerate one.
     let mut squeezes: HashMap<usize, Option<SqueezeFunction>> = HashMap::new();
     // One replay step as the verification's replayer takes it; None where it fails.
@@ -253,9 +269,16 @@ pub fn succeeds(
             }
             Action::Tilt { theta, .. } => {
                 let edge = edge?;
-                let out = tilts
-                    .entry((face.0, edge, theta.to_bits()))
-                    .or_insert_with(|| tilt(&perturbed, face, edge, theta));
+                let at = first_edge[face.0] + edge;
+                let (critical, reachable) = *transitions[at].get_or_insert_with(|| {
+                    let (critical, _, reachable) = transitional(&perturbed, face, edge);
+                    (critical, reachable)
+                });
+                let out = tilt_past(critical, reachable, theta, tol.angle, || {
+                    landings[at]
+                        .get_or_insert_with(|| land_after_tip(&perturbed, face, edge))
+                        .clone()
+                });
                 match out {
                     TiltOutcome::Stays => Some((face, jaw, Some(edge))),
                     TiltOutcome::Tie => None,
@@ -271,22 +294,48 @@ pub fn succeeds(
             }
         }
     };
-    for &face in &stable {
-        let pf = push[face.0]
-            .as_ref()
-            .expect("stable faces have push functions");
-        for &e in &pf.stable_edges {
-            let mut pose = Some((face, pf.flush_jaw_angle(e), Some(e)));
-            for a in &actions {
-                pose = pose.and_then(|(f, jaw, edge)| step(f, jaw, edge, a));
-            }
-            match pose {
-                Some((f, _, edge)) if matches_goal(f, edge) => {}
-                _ => return false,
+    // Equal poses have equal futures (`step` is a function of the pose; its caches only memoise),
+    // so the replay carries the set of distinct poses, the belief, instead of every start: a
+    // plan collapses it within a few steps, and each later step is replayed once instead of once
+    // per start. The answer is the per-start replay's: a start fails iff its pose fails.
+    let mut belief: Vec<(FaceId, f64, Option<usize>)> = stable
+        .iter()
+        .flat_map(|&face| {
+            let pf = push[face.0]
+                .as_ref()
+                .expect("stable faces have push functions");
+            pf.stable_edges
+                .iter()
+                .map(move |&e| (face, pf.flush_jaw_angle(e), Some(e)))
+        })
+        .collect();
+    // A pose with an edge along the jaw is fixed by (face, edge), its jaw angle being that edge's
+    // flush angle: those are deduplicated by a stamp per (face, edge), the rare others (a squeeze
+    // or landing with no edge along the jaw) by their exact jaw angle.
+    let mut stamp = vec![usize::MAX; n_edges];
+    for (k, a) in actions.iter().enumerate() {
+        let mut next = Vec::with_capacity(belief.len());
+        let mut loose = Vec::new();
+        for &(f, jaw, edge) in &belief {
+            match step(f, jaw, edge, a) {
+                Some(pose @ (to, jaw, Some(e))) => {
+                    debug_assert_eq!(jaw, push[to.0].as_ref().unwrap().flush_jaw_angle(e));
+                    let at = first_edge[to.0] + e;
+                    if stamp[at] != k {
+                        stamp[at] = k;
+                        next.push(pose);
+                    }
+                }
+                Some(pose) => loose.push(pose),
+                None => return false,
             }
         }
+        loose.sort_unstable_by_key(|&(f, jaw, _)| (f.0, jaw.to_bits()));
+        loose.dedup_by_key(|&mut (f, jaw, _)| (f.0, jaw.to_bits()));
+        next.append(&mut loose);
+        belief = next;
     }
-    true
+    belief.iter().all(|&(f, _, edge)| matches_goal(f, edge))
 }
 
 /// [`succeeds`] the direct way: the perturbed part's whole [`PlanModel`] and the planner's
