@@ -792,17 +792,28 @@ impl PlanModel<'_, '_> {
                 has.then(|| relative(s, squeeze_critical))
             })
             .collect();
+        // Every distance here is symmetric, so each unordered pair of a state and an image is
+        // measured once (a group of order k lists it up to 2(k − 1) times).
+        let mut pairs: Vec<(usize, usize)> = images
+            .iter()
+            .enumerate()
+            .flat_map(|(s, ts)| {
+                ts.iter()
+                    .map(move |t| (s.min(t.0 as usize), s.max(t.0 as usize)))
+            })
+            .filter(|(s, t)| s != t)
+            .collect();
+        pairs.sort_unstable();
+        pairs.dedup();
         let mut slack = Margins::default();
-        for (s, ts) in images.iter().enumerate() {
-            for t in ts.iter().map(|t| t.0 as usize) {
-                slack.push = slack.push.max(circular_hausdorff(&push[s], &push[t]));
-                if let (Some(a), Some(b)) = (&squeeze[s], &squeeze[t]) {
-                    slack.squeeze = slack.squeeze.max(circular_hausdorff(a, b));
-                }
-                if let (Some(a), Some(b)) = (self.tips[s], self.tips[t]) {
-                    if a.reachable && b.reachable {
-                        slack.tilt = slack.tilt.max((a.theta - b.theta).abs());
-                    }
+        for &(s, t) in &pairs {
+            slack.push = slack.push.max(circular_hausdorff(&push[s], &push[t]));
+            if let (Some(a), Some(b)) = (&squeeze[s], &squeeze[t]) {
+                slack.squeeze = slack.squeeze.max(circular_hausdorff(a, b));
+            }
+            if let (Some(a), Some(b)) = (self.tips[s], self.tips[t]) {
+                if a.reachable && b.reachable {
+                    slack.tilt = slack.tilt.max((a.theta - b.theta).abs());
                 }
             }
         }

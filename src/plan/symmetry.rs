@@ -74,6 +74,9 @@ impl SymmetryGroup {
     }
 }
 
+/// Vertices tested before a candidate symmetry's full vertex map.
+const SPREAD_PROBES: usize = 8;
+
 /// Computes the rotational symmetry group of `hull` about `com` (see the module doc).
 ///
 /// # Example
@@ -159,6 +162,15 @@ pub fn symmetry_group(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) ->
             let m = ff * fr.transpose();
             let map = |p: &Point3<f64>| com + m * (p - com);
             if (map(&ra) - fa).norm() > eps {
+                continue;
+            }
+            // A wrong candidate still maps the reference face and its surroundings onto hull
+            // vertices; vertices spread over the index range reject it before the full map.
+            let nv = hull.vertices.len();
+            if (0..SPREAD_PROBES)
+                .map(|k| k * nv / SPREAD_PROBES)
+                .any(|i| grid.find(&map(&hull.vertices[i]), eps).is_none())
+            {
                 continue;
             }
             let Some(vertex_map) = hull
