@@ -10,8 +10,8 @@ use proptest::prelude::*;
 use sensorless::hull::{convex_hull, Polyhedron};
 use sensorless::plan::search::image;
 use sensorless::plan::{
-    plan_in, shortest_plan, symmetry_group, Action, BeliefModel, DeviceLimits, Goal, PlanModel,
-    PlanOptions, PlanResult, PlanStatus, StateId, StepKind,
+    merge_lazily, plan_in, shortest_plan, symmetry_group, verify_plan, Action, BeliefModel,
+    DeviceLimits, Goal, PlanModel, PlanOptions, PlanResult, PlanStatus, StateId, StepKind,
 };
 use sensorless::pose::rolling::Landscape;
 use sensorless::Tolerances;
@@ -386,6 +386,24 @@ proptest! {
             if m.status == PlanStatus::Found {
                 prop_assert!(m.verified, "{:?}", m.verification);
                 prop_assert!(m.cost >= r.cost, "merged {:?} below shortest {:?}", m.cost, r.cost);
+            }
+        }
+        // Merging one pair at a time (the fallback without every pair's bound): a plan whose
+        // replay verifies, no cheaper than the shortest; a dead pair only where no plan exists.
+        let group = symmetry_group(&h, &c, &Tolerances::default());
+        let model = PlanModel::new(&land, &group, &PlanOptions::default()).unwrap();
+        let lazy = merge_lazily(&model, &model.initial_belief(), 1000, 10_000, u64::MAX, || false);
+        if lazy.dead_pair.is_some() {
+            prop_assert!(r.status != PlanStatus::Found, "a dead pair on a part with a plan");
+        }
+        if let Some(plan) = lazy.plan {
+            let actions: Vec<Action> = plan.path.iter().map(|c| c.action).collect();
+            let last = model.state(plan.goal[0]);
+            let edge = last.edge().expect("a goal state has an edge flush");
+            let v = verify_plan(&model, &group, &actions, (last.face, edge), 8);
+            prop_assert!(v.ok, "{:?}", v.first_failure);
+            if r.status == PlanStatus::Found && r.shortest {
+                prop_assert!(plan.cost >= r.cost.unwrap());
             }
         }
     }

@@ -52,7 +52,12 @@
 //! reported as `found` with [`PlanResult::shortest`] false (true only if its cost meets the lower
 //! bound) and [`PlanResult::cost_lower_bound`] from the search's frontier and the pair bounds; a
 //! merged plan that fails its replay is never reported as a plan (the status stays
-//! `budget_exhausted` and the reason says why). The budget has three limits: beliefs expanded,
+//! `budget_exhausted` and the reason says why). Where the pair bounds themselves are out of reach
+//! (they are quadratic in the states) or the global merge stalls, [`merge_lazily`] merges one
+//! pair at a time, exploring only that pair's closure until it meets a goal; its plans are longer,
+//! and when the first pair of the initial belief it tries turns out dead (its whole closure
+//! explored, no goal) that pair proves the part `not_orientable`. Its work is limited by the
+//! same work budget again. The budget has three limits: beliefs expanded,
 //! wall time and **work** (state transitions, [`PlanOptions::budget_work`]), the last reproducible
 //! on any machine and at any load.
 //!
@@ -87,8 +92,8 @@ pub mod verify;
 pub use error::PlanError;
 pub use model::{Action, PlanModel, State, StateId, StateKind};
 pub use search::{
-    merge_pairs, shortest, shortest_guided, BeliefModel, Budget, Choice, MergePlan, PairBounds,
-    SearchStatus,
+    merge_lazily, merge_pairs, shortest, shortest_guided, BeliefModel, Budget, Choice, LazyMerge,
+    MergePlan, PairBounds, SearchStatus,
 };
 pub use symmetry::{symmetry_group, Symmetry, SymmetryGroup};
 pub use verify::{verify_plan, Verification};
@@ -587,13 +592,38 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
             // Polynomial, unlike the search: a plan (and so a proof of orientability) for parts
             // whose shortest plan is out of the budget's reach.
             // It may take a tenth of the time budget beyond it (milliseconds in practice).
-            let merged = bounds.as_ref().and_then(|b| {
-                let left = Duration::from_secs_f64(options.budget_seconds / 10.0);
-                let merge_start = std::time::Instant::now();
-                merge_pairs(model, &initial, b, MAX_MERGE_STEPS, || {
-                    merge_start.elapsed() > left
-                })
-            });
+            let left = Duration::from_secs_f64(options.budget_seconds / 10.0);
+            let merge_start = std::time::Instant::now();
+            let out_of_time = || merge_start.elapsed() > left;
+            let mut merged = bounds
+                .as_ref()
+                .and_then(|b| merge_pairs(model, &initial, b, MAX_MERGE_STEPS, out_of_time));
+            if merged.is_none() {
+                // Without every pair's bound (too many states, or the global merge stalled), one
+                // pair at a time; it may also find a pair that proves no plan exists.
+                let lazy = merge_lazily(
+                    model,
+                    &initial,
+                    MAX_LAZY_PAIR_STATES,
+                    MAX_MERGE_STEPS,
+                    work,
+                    out_of_time,
+                );
+                result.state_transitions += lazy.work;
+                if let Some((a, b)) = lazy.dead_pair {
+                    result.status = PlanStatus::NotOrientable;
+                    result.cost_lower_bound = None;
+                    result.reason = Some(dead_pair_reason(
+                        model,
+                        group,
+                        (a, b),
+                        "every belief of at most two states reachable from this pair was \
+                         explored, after the search's budget ran out",
+                    ));
+                    return result;
+                }
+                merged = lazy.plan;
+            }
             match merged {
                 Some(m) => {
                     let actions: Vec<Action> = m.path.iter().map(|c| c.action).collect();
@@ -644,6 +674,10 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
 /// Longest plan the pair-merging fallback may build.
 const MAX_MERGE_STEPS: usize = 10_000;
 
+/// Most distinct states one pair's closure may hold in [`merge_lazily`] (its bounds take
+/// O(N²) memory: 17 MB here).
+const MAX_LAZY_PAIR_STATES: usize = 1000;
+
 /// Fills `result` with a found plan ending in state `last`, and its verification.
 fn record_plan(
     result: &mut PlanResult,
@@ -693,41 +727,14 @@ fn not_orientable_reason(
     initial: &[StateId],
 ) -> String {
     let land = model.landscape();
-    let caveat = if model.ambiguous_tips > 0 {
-        format!(
-            "; {} states' tips land on faces not symmetric to their symmetric states' landings \
-             (rolling depends on mesh detail below the symmetry tolerance), so their tilts past \
-             the transitional angle were left undecided",
-            model.ambiguous_tips
-        )
-    } else {
-        String::new()
-    };
-    let describe = |s: &StateId| {
-        let st = model.state(*s);
-        match st.kind {
-            StateKind::Flush { edge } => format!("face {} edge {edge}", st.face.0),
-            StateKind::Rolled { turn } => format!("face {} turn {turn:.6}", st.face.0),
-        }
-    };
-    if let Some((a, b)) = bounds.and_then(|b| b.dead_pair(initial)) {
-        let mut why = format!(
-            "the initial states {} and {} can never be brought into one state: every belief of at \
-             most two states reachable from the initial pairs was explored (symmetry order {})",
-            describe(&a),
-            describe(&b),
-            group.order()
+    let describe = |s: &StateId| describe_state(model, *s);
+    if let Some(pair) = bounds.and_then(|b| b.dead_pair(initial)) {
+        return dead_pair_reason(
+            model,
+            group,
+            pair,
+            "every belief of at most two states reachable from the initial pairs was explored",
         );
-        let (fa, fb) = (model.state(a).face, model.state(b).face);
-        if fa != fb && congruent(land, fa, fb) {
-            why.push_str(&format!(
-                "; faces {} and {} have congruent polygons about the centre of mass at equal \
-                 heights, so pushes cannot tell them apart and their tip angles coincide",
-                fa.0, fb.0
-            ));
-        }
-        why.push_str(&caveat);
-        return why;
     }
     let mut why = format!(
         "all {reached} reachable beliefs explored (symmetry order {}); a smallest reachable belief has {} states [{}] and no action maps it to fewer",
@@ -753,8 +760,58 @@ fn not_orientable_reason(
             pairs.join("; ")
         ));
     }
-    why.push_str(&caveat);
+    why.push_str(&ambiguous_tips_caveat(model));
     why
+}
+
+/// Why the initial states `a` and `b` prove that no plan exists; `explored` says how that was
+/// established.
+fn dead_pair_reason(
+    model: &PlanModel,
+    group: &SymmetryGroup,
+    (a, b): (StateId, StateId),
+    explored: &str,
+) -> String {
+    let mut why = format!(
+        "the initial states {} and {} can never be brought into one state: {explored} (symmetry \
+         order {})",
+        describe_state(model, a),
+        describe_state(model, b),
+        group.order()
+    );
+    let (fa, fb) = (model.state(a).face, model.state(b).face);
+    if fa != fb && congruent(model.landscape(), fa, fb) {
+        why.push_str(&format!(
+            "; faces {} and {} have congruent polygons about the centre of mass at equal \
+             heights, so pushes cannot tell them apart and their tip angles coincide",
+            fa.0, fb.0
+        ));
+    }
+    why.push_str(&ambiguous_tips_caveat(model));
+    why
+}
+
+/// The caveat of a `not_orientable` verdict on a model with ambiguous tip landings (empty
+/// without).
+fn ambiguous_tips_caveat(model: &PlanModel) -> String {
+    if model.ambiguous_tips == 0 {
+        return String::new();
+    }
+    format!(
+        "; {} states' tips land on faces not symmetric to their symmetric states' landings \
+         (rolling depends on mesh detail below the symmetry tolerance), so their tilts past the \
+         transitional angle were left undecided",
+        model.ambiguous_tips
+    )
+}
+
+/// A state as the reasons name it.
+fn describe_state(model: &PlanModel, s: StateId) -> String {
+    let st = model.state(s);
+    match st.kind {
+        StateKind::Flush { edge } => format!("face {} edge {edge}", st.face.0),
+        StateKind::Rolled { turn } => format!("face {} turn {turn:.6}", st.face.0),
+    }
 }
 
 /// Whether two resting faces are congruent by a rotation about the vertical through the

@@ -462,47 +462,28 @@ pub fn merge_pairs<M: BeliefModel>(
         pairs.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
         choices.clear();
         model.actions(&belief, &mut choices);
-        let mut images: Vec<Option<Vec<M::State>>> = choices
-            .iter()
-            .map(|c| image(model, &c.action, &belief))
-            .collect();
-        let mut taken = None;
-        for &(d, a, b) in &pairs {
-            // (image size, the pair's new bound, the image's bound, −width, index): smallest.
-            let mut best: Option<(usize, u64, u64, f64, usize)> = None;
-            for (k, (c, img)) in choices.iter().zip(&images).enumerate() {
-                let Some(img) = img else { continue };
-                let (Some(x), Some(y)) = (model.apply(&c.action, a), model.apply(&c.action, b))
-                else {
-                    continue;
-                };
-                let Some(dn) = bounds.pair(&x, &y) else {
-                    continue;
-                };
-                if dn >= d {
-                    continue;
-                }
-                let Some(h) = bounds.bound(img) else { continue };
-                let key = (img.len(), dn, h, -c.width, k);
-                let better = best.is_none_or(|b| {
-                    (key.0, key.1, key.2)
-                        .cmp(&(b.0, b.1, b.2))
-                        .then(key.3.total_cmp(&b.3))
-                        .then(key.4.cmp(&b.4))
-                        .is_lt()
-                });
-                if better {
-                    best = Some(key);
-                }
-            }
-            if let Some(key) = best {
-                taken = Some(key.4);
-                break;
-            }
-        }
+        let mut images: Vec<Option<Option<Vec<M::State>>>> = vec![None; choices.len()];
+        let mut work = 0;
+        let taken = pairs.iter().find_map(|&(d, a, b)| {
+            step_toward(
+                model,
+                &belief,
+                &choices,
+                &mut images,
+                (d, a, b),
+                |x, y| bounds.pair(x, y),
+                |img| bounds.bound(img),
+                usize::MAX,
+                &mut work,
+            )
+            .map(|step| step.choice)
+        });
         let k = taken?;
         cost += u64::from(choices[k].cost);
-        belief = images[k].take().expect("a taken action has an image");
+        belief = images[k]
+            .take()
+            .flatten()
+            .expect("a taken action has an image");
         path.push(choices.swap_remove(k));
     }
     Some(MergePlan {
@@ -521,6 +502,233 @@ pub struct MergePlan<S, A> {
     pub cost: u64,
     /// The goal belief reached.
     pub goal: Vec<S>,
+}
+
+/// The belief action (an index into `choices`) that takes the pair (a, b) at bound d strictly
+/// closer to a goal by `pair_bound`, with the pair it takes (a, b) to and that pair's bound;
+/// `None` when no applicable action does. Among those: the smallest image of the belief, then
+/// the closest pair, then the smallest `image_bound`, then the widest interval, then the first.
+///
+/// `images` caches the belief's image per choice (filled only for the choices that move the
+/// pair closer, at most `max_images` of them: the first ones in `choices`' order); `work` counts
+/// the state transitions computed.
+#[allow(clippy::too_many_arguments)] // one decision's inputs; a struct would only rename them
+fn step_toward<M: BeliefModel>(
+    model: &M,
+    belief: &[M::State],
+    choices: &[Choice<M::Action>],
+    images: &mut [Option<Option<Vec<M::State>>>],
+    (d, a, b): (u64, M::State, M::State),
+    pair_bound: impl Fn(&M::State, &M::State) -> Option<u64>,
+    image_bound: impl Fn(&[M::State]) -> Option<u64>,
+    max_images: usize,
+    work: &mut u64,
+) -> Option<PairStep<M::State>> {
+    let mut evaluated = 0;
+    // (image size, the pair's new bound, the image's bound, −width, index): smallest.
+    let mut best: Option<(usize, u64, u64, f64, usize)> = None;
+    let mut to = None;
+    for (k, c) in choices.iter().enumerate() {
+        // The pair first: a belief's candidates far outnumber those that move one pair closer,
+        // and the belief's image is computed only for the latter.
+        *work += 2;
+        let (Some(x), Some(y)) = (model.apply(&c.action, a), model.apply(&c.action, b)) else {
+            continue;
+        };
+        let Some(dn) = pair_bound(&x, &y) else {
+            continue;
+        };
+        if dn >= d {
+            continue;
+        }
+        if images[k].is_none() {
+            if evaluated == max_images {
+                break;
+            }
+            evaluated += 1;
+            *work += belief.len() as u64;
+            images[k] = Some(image(model, &c.action, belief));
+        }
+        let img = images[k].as_ref().expect("just filled");
+        let Some(img) = img else { continue };
+        let Some(h) = image_bound(img) else { continue };
+        let key = (img.len(), dn, h, -c.width, k);
+        let better = best.is_none_or(|b| {
+            (key.0, key.1, key.2)
+                .cmp(&(b.0, b.1, b.2))
+                .then(key.3.total_cmp(&b.3))
+                .then(key.4.cmp(&b.4))
+                .is_lt()
+        });
+        if better {
+            best = Some(key);
+            to = Some((x, y));
+        }
+    }
+    Some(PairStep {
+        choice: best?.4,
+        pair: to?,
+        bound: best?.1,
+    })
+}
+
+/// One step of a pair toward a goal ([`step_toward`]).
+struct PairStep<S> {
+    /// Index of the belief action taken.
+    choice: usize,
+    /// The pair it takes the pair to.
+    pair: (S, S),
+    /// That pair's bound.
+    bound: u64,
+}
+
+/// The result of [`merge_lazily`].
+#[derive(Debug, Clone)]
+pub struct LazyMerge<S, A> {
+    /// The plan, when one was built.
+    pub plan: Option<MergePlan<S, A>>,
+    /// A pair of the *initial* belief (or one state twice) whose complete closure holds no goal:
+    /// a proof that no plan exists.
+    pub dead_pair: Option<(S, S)>,
+    /// State transitions computed (the unit of [`Budget::work`]).
+    pub work: u64,
+}
+
+/// Pairs tried per belief by [`merge_lazily`] before it gives up.
+const LAZY_PAIR_TRIES: usize = 16;
+
+/// Images of the belief [`merge_lazily`] compares per step: a large belief has thousands of
+/// candidates that move one pair closer, and each image costs a transition per state.
+const LAZY_IMAGES_PER_STEP: usize = 16;
+
+/// A plan built by merging pairs **without the bounds of every pair** (Eppstein's greedy
+/// algorithm as he states it): take a pair of the belief, explore the pairs reachable from it
+/// alone until a goal singleton is among them ([`PairBounds::explore`]), then walk the belief
+/// along that pair's plan — at each step a belief action that takes the pair strictly closer
+/// within the explored pairs ([`step_toward`]) — until the pair sits on the goal; repeat. Each
+/// completed walk removes at least one state from the belief.
+///
+/// This is for parts whose states are too many for [`PairBounds::new`] (its closure is quadratic
+/// in the states; one pair's closure stops at its first goal). The plans are longer than
+/// [`merge_pairs`]' (no global choice of the closest pair). A walk may stall where no belief
+/// action refines the pair's next action (a tilt with a rolled state on board); the next pair is
+/// then tried, up to [`LAZY_PAIR_TRIES`] per belief, and a revisited belief ends the attempt.
+///
+/// When the first pair tried for the initial belief has a complete closure without a goal, the
+/// result carries it as `dead_pair`: no plan exists. Gives up (no plan, no proof) after
+/// `max_steps` steps, when `out_of_time` says so or when `max_work` state transitions are spent.
+pub fn merge_lazily<M: BeliefModel>(
+    model: &M,
+    initial: &[M::State],
+    max_states: usize,
+    max_steps: usize,
+    max_work: u64,
+    out_of_time: impl Fn() -> bool,
+) -> LazyMerge<M::State, M::Action> {
+    let mut belief = canonical(initial.to_vec());
+    let mut out = LazyMerge {
+        plan: None,
+        dead_pair: None,
+        work: 0,
+    };
+    let mut path: Vec<Choice<M::Action>> = Vec::new();
+    let mut cost = 0u64;
+    let mut seen: std::collections::HashSet<Vec<M::State>> = std::collections::HashSet::new();
+    let mut choices = Vec::new();
+    let initial_belief = belief.clone();
+    'beliefs: while !model.is_goal(&belief) {
+        if path.len() >= max_steps || out_of_time() || !seen.insert(belief.clone()) {
+            return out;
+        }
+        let pairs: Vec<(M::State, M::State)> = if belief.len() == 1 {
+            vec![(belief[0], belief[0])]
+        } else {
+            belief
+                .iter()
+                .enumerate()
+                .flat_map(|(i, &a)| belief[i + 1..].iter().map(move |&b| (a, b)))
+                .take(LAZY_PAIR_TRIES)
+                .collect()
+        };
+        for (a, b) in pairs {
+            let local = match PairBounds::explore(
+                model,
+                &[(a, b)],
+                max_states,
+                Duration::MAX,
+                max_work - out.work,
+                true,
+            ) {
+                Ok(local) => local,
+                Err(w) => {
+                    out.work += w;
+                    return out;
+                }
+            };
+            out.work += local.work();
+            let Some(mut d) = local.pair(&a, &b) else {
+                if local.complete() && belief == initial_belief {
+                    out.dead_pair = Some((a, b));
+                    return out;
+                }
+                continue;
+            };
+            let (mut x, mut y) = (a, b);
+            let mut moved = false;
+            while d > 0 {
+                if path.len() >= max_steps || out_of_time() {
+                    return out;
+                }
+                choices.clear();
+                model.actions(&belief, &mut choices);
+                let mut images: Vec<Option<Option<Vec<M::State>>>> = vec![None; choices.len()];
+                let mut step_work = 0;
+                let taken = step_toward(
+                    model,
+                    &belief,
+                    &choices,
+                    &mut images,
+                    (d, x, y),
+                    |p, q| local.pair(p, q),
+                    |_| Some(0),
+                    LAZY_IMAGES_PER_STEP,
+                    &mut step_work,
+                );
+                // Counted in full, and over the limit only after the fact: one step's work is
+                // bounded by the belief's candidates, and the limit is a budget, not a wall.
+                out.work += step_work;
+                if out.work > max_work {
+                    return out;
+                }
+                let Some(PairStep {
+                    choice: k,
+                    pair,
+                    bound,
+                }) = taken
+                else {
+                    break;
+                };
+                ((x, y), d) = (pair, bound);
+                cost += u64::from(choices[k].cost);
+                belief = images[k]
+                    .take()
+                    .flatten()
+                    .expect("a taken action has an image");
+                path.push(choices.swap_remove(k));
+                moved = true;
+            }
+            if moved {
+                continue 'beliefs;
+            }
+        }
+        return out;
+    }
+    out.plan = Some(MergePlan {
+        path,
+        cost,
+        goal: belief,
+    });
+    out
 }
 
 /// Lower bounds on the cost of merging two states, for [`shortest_guided`].
@@ -547,6 +755,7 @@ pub struct PairBounds<S> {
     reached: Vec<bool>,
     n: usize,
     work: u64,
+    complete: bool,
 }
 
 impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
@@ -561,12 +770,33 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
         time: Duration,
         max_work: u64,
     ) -> Result<Self, u64> {
-        let start = Instant::now();
         let initial = canonical(initial.to_vec());
         // Checked before the initial pairs are listed: they alone are quadratic.
         if initial.len() > max_states {
             return Err(0);
         }
+        let starts: Vec<(S, S)> = initial
+            .iter()
+            .enumerate()
+            .flat_map(|(i, &a)| initial[i..].iter().map(move |&b| (a, b)))
+            .collect();
+        Self::explore(model, &starts, max_states, time, max_work, false)
+    }
+
+    /// The bounds of the pairs reachable from `starts` (each a pair of states, or one state twice),
+    /// as [`new`](Self::new) computes them; with `stop_at_goal` the closure stops growing as soon
+    /// as it holds a goal singleton, and is then **partial**: its d is the cost of a real plan
+    /// within the pairs explored (an upper bound on the cheapest), and a pair without one is not
+    /// known to be dead ([`complete`](Self::complete) says which).
+    pub fn explore<M: BeliefModel<State = S>>(
+        model: &M,
+        starts: &[(S, S)],
+        max_states: usize,
+        time: Duration,
+        max_work: u64,
+        stop_at_goal: bool,
+    ) -> Result<Self, u64> {
+        let start = Instant::now();
         let mut index: HashMap<S, usize> = HashMap::new();
         let mut states: Vec<S> = Vec::new();
         let mut id = |s: S, states: &mut Vec<S>| -> usize {
@@ -578,21 +808,21 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
         let key = |a: usize, b: usize| if a <= b { (a, b) } else { (b, a) };
         let mut nodes: HashMap<(usize, usize), usize> = HashMap::new();
         let mut pairs: Vec<(usize, usize)> = Vec::new();
-        for (i, &a) in initial.iter().enumerate() {
-            for &b in &initial[i..] {
-                let p = key(id(a, &mut states), id(b, &mut states));
-                nodes.entry(p).or_insert_with(|| {
-                    pairs.push(p);
-                    pairs.len() - 1
-                });
-            }
+        let mut goal_found = false;
+        for &(a, b) in starts {
+            let p = key(id(a, &mut states), id(b, &mut states));
+            nodes.entry(p).or_insert_with(|| {
+                pairs.push(p);
+                pairs.len() - 1
+            });
+            goal_found |= a == b && model.is_goal(&[a]);
         }
         // Reverse edges: for each node, (predecessor, cost).
         let mut reverse: Vec<Vec<(usize, u32)>> = Vec::new();
         let mut choices = Vec::new();
         let mut work = 0u64;
         let mut at = 0;
-        while at < pairs.len() {
+        while at < pairs.len() && !(stop_at_goal && goal_found) {
             if states.len() > max_states || start.elapsed() > time {
                 return Err(work);
             }
@@ -621,6 +851,7 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
                     pairs.push(p);
                     pairs.len() - 1
                 });
+                goal_found |= x == y && model.is_goal(&[states[x]]);
                 if reverse.len() <= to {
                     reverse.resize(to + 1, Vec::new());
                 }
@@ -662,7 +893,14 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
             reached,
             n,
             work,
+            complete: at == pairs.len(),
         })
+    }
+
+    /// Whether the closure is complete (always, unless built by [`explore`](Self::explore) with
+    /// `stop_at_goal`): then a reached pair without a bound can never reach a goal.
+    pub fn complete(&self) -> bool {
+        self.complete
     }
 
     /// State transitions computed to build the bounds (the unit of [`Budget::work`]).
@@ -677,7 +915,10 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
     }
 
     /// The bound h(B) (see the type doc); `None` when some pair of `belief` can never be merged.
+    ///
+    /// Only a complete closure gives lower bounds; a partial one has none to give.
     pub fn bound(&self, belief: &[S]) -> Option<u64> {
+        debug_assert!(self.complete, "a partial closure gives no lower bounds");
         // A state outside the closure cannot occur in a reachable belief; ignoring it is safe.
         let idx: Vec<usize> = belief
             .iter()
@@ -701,6 +942,9 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
 
     /// A pair of `belief` (or a single state, twice) that can never be brought to a goal.
     pub fn dead_pair(&self, belief: &[S]) -> Option<(S, S)> {
+        if !self.complete {
+            return None;
+        }
         for (i, a) in belief.iter().enumerate() {
             for b in &belief[i..] {
                 if let Some((true, None)) = self.lookup(a, b) {
@@ -890,6 +1134,49 @@ mod tests {
             PairBounds::new(&RotOnly, &[0, 2], 100, Duration::from_secs(10), 2).err(),
             Some(1)
         );
+    }
+
+    #[test]
+    fn merging_lazily_reaches_a_goal_at_no_less_than_the_shortest_cost() {
+        for n in 2..8u8 {
+            for rotate_cost in [1, 3] {
+                let m = Cycle { n, rotate_cost };
+                let all: Vec<u8> = (0..n).collect();
+                let out = merge_lazily(&m, &all, 100, 1000, u64::MAX, || false);
+                assert!(out.dead_pair.is_none());
+                let plan = out.plan.expect("synchronising");
+                let mut belief = all.clone();
+                for c in &plan.path {
+                    belief = image(&m, &c.action, &belief).expect("decided");
+                }
+                assert_eq!(belief, plan.goal);
+                assert!(m.is_goal(&belief));
+                let cost: u64 = plan.path.iter().map(|c| u64::from(c.cost)).sum();
+                assert_eq!(cost, plan.cost);
+                let best = shortest(&m, &all, &budget());
+                assert!(
+                    plan.cost >= best.cost,
+                    "n {n}: {} < {}",
+                    plan.cost,
+                    best.cost
+                );
+                assert!(out.work > 0);
+            }
+        }
+    }
+
+    #[test]
+    fn merging_lazily_proves_a_dead_initial_pair_and_keeps_to_its_work_limit() {
+        // Rotations only: the closure of {0, 2} is the five rotations of it, none a singleton.
+        let out = merge_lazily(&RotOnly, &[0, 2], 100, 1000, u64::MAX, || false);
+        assert_eq!(out.dead_pair, Some((0, 2)));
+        assert!(out.plan.is_none());
+        // Five pairs of two states, one action each.
+        assert_eq!(out.work, 10);
+        // Too little work for the closure: neither a plan nor a proof.
+        let out = merge_lazily(&RotOnly, &[0, 2], 100, 1000, 9, || false);
+        assert_eq!((out.plan.is_none(), out.dead_pair), (true, None));
+        assert!(out.work <= 9);
     }
 
     #[test]
