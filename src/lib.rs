@@ -51,3 +51,12 @@ pub mod tolerance;
 pub mod transfer;
 
 pub use tolerance::Tolerances;
+
+/// The hash maps of the hot loops (beliefs and pair closures of the plan search, the symmetry
+/// search's vertex grid, replay caches): foldhash's fast hasher with a fixed seed, several times
+/// faster than the standard SipHash on these small keys and deterministic from run to run. SipHash's
+/// keyed randomness protects against keys chosen by an adversary, which no input here is.
+pub(crate) type FastMap<K, V> = std::collections::HashMap<K, V, foldhash::fast::FixedState>;
+
+/// The set counterpart of [`FastMap`].
+pub(crate) type FastSet<K> = std::collections::HashSet<K, foldhash::fast::FixedState>;

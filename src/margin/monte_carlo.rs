@@ -22,8 +22,6 @@
 //! remaining draws are skipped and the check returns [`Expired`] instead of rates from fewer
 //! draws.
 
-use std::collections::HashMap;
-
 use nalgebra::{Vector2, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -39,6 +37,7 @@ use crate::planar::{push_function, squeeze_function, PushFunction, SqueezeFuncti
 use crate::pose::rolling::Landscape;
 use crate::pose::Stability;
 use crate::tip::{land_after_tip, tilt_past, transitional, Landing, TiltOutcome};
+use crate::FastMap;
 
 /// The margin being checked, per error kind (radians, radians, part units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -245,7 +244,7 @@ pub fn succeeds(
     let mut transitions: Vec<Option<(f64, bool)>> = vec![None; n_edges];
     let mut landings: Vec<Option<Landing>> = vec![None; n_edges];
     // Squeeze functions as the planner's model takes them: none for a degenerate one.
-    let mut squeezes: HashMap<usize, Option<SqueezeFunction>> = HashMap::new();
+    let mut squeezes: FastMap<usize, Option<SqueezeFunction>> = FastMap::default();
     // One replay step as the verification's replayer takes it; None where it fails.
     let mut step = |face: FaceId, jaw: f64, edge: Option<usize>, action: &Action| {
         let pf = push[face.0].as_ref()?;

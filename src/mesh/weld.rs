@@ -13,10 +13,11 @@
 //! `d` of the next joins the first representative only while within `d` of it.
 
 use std::collections::hash_map::Entry;
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::Hasher;
 
 use nalgebra::Point3;
+
+use crate::FastMap;
 
 /// Grid cell edge as a multiple of the weld distance. Larger cells mean fewer neighbour probes
 /// (expected probes `(1 + 2/CELL_FACTOR)³ ≈ 1.1`) but more candidates per cell; at the default
@@ -38,37 +39,7 @@ pub(crate) struct Welded {
     pub remap: Vec<u32>,
 }
 
-/// FxHash (rustc's hasher): a multiply-rotate hash, fast on small integer keys. Grid keys are not
-/// attacker-chosen in a way that matters here (worst case is slow welding, not a wrong answer).
-#[derive(Default)]
-struct FxHasher(u64);
 
-impl Hasher for FxHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut buf = [0u8; 8];
-            buf[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(buf));
-        }
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn write_i64(&mut self, i: i64) {
-        self.write_u64(i as u64);
-    }
-    fn finish(&self) -> u64 {
-        // hashbrown indexes buckets by the low bits, which a multiply leaves poorly mixed; the
-        // murmur3 finaliser spreads every input bit (as rustc-hash 2 does with a rotation).
-        let mut h = self.0;
-        h ^= h >> 33;
-        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
-        h ^= h >> 33;
-        h
-    }
-}
-
-type FxMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
 
 /// A grid cell or coordinate triple, hashed as three words (the derived array hash would go
 /// through the byte-slice path, several times slower).
@@ -112,7 +83,7 @@ pub(crate) fn weld(points: &[Point3<f64>], used: &[bool], distance: f64) -> Weld
 
     // Cell -> first representative in it; `next` chains further representatives of the same cell
     // in increasing order.
-    let mut heads: FxMap<Key, u32> = FxMap::default();
+    let mut heads: FastMap<Key, u32> = FastMap::default();
     heads.reserve(points.len() / 2);
     let mut next: Vec<u32> = Vec::with_capacity(points.len() / 2);
     let d2 = distance * distance;
@@ -227,7 +198,7 @@ fn weld_exact(points: &[Point3<f64>], used: &[bool], out: &mut Welded) {
             (p.z + 0.0).to_bits(),
         ]
     };
-    let mut map: FxMap<[u64; 3], u32> = FxMap::default();
+    let mut map: FastMap<[u64; 3], u32> = FastMap::default();
     for (i, p) in points.iter().enumerate() {
         if !used[i] {
             continue;

@@ -20,10 +20,12 @@
 
 use std::cmp::Ordering;
 use std::collections::hash_map::Entry;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::BinaryHeap;
 use std::fmt::Debug;
 use std::hash::Hash;
 use std::time::{Duration, Instant};
+
+use crate::{FastMap, FastSet};
 
 /// A deterministic sensorless model: states, the distinct actions applicable to a belief, their
 /// effect on one state, and the goal test.
@@ -214,7 +216,7 @@ pub fn shortest_guided<M: BeliefModel>(
 ) -> SearchOutcome<M::State, M::Action> {
     let start = Instant::now();
     let initial = canonical(initial.to_vec());
-    let mut index: HashMap<Vec<M::State>, usize> = HashMap::new();
+    let mut index: FastMap<Vec<M::State>, usize> = FastMap::default();
     let mut nodes: Vec<Node<M::State, M::Action>> = Vec::new();
     let mut heap = BinaryHeap::new();
     index.insert(initial.clone(), 0);
@@ -442,7 +444,7 @@ pub fn merge_pairs<M: BeliefModel>(
     let mut belief = canonical(initial.to_vec());
     let mut path: Vec<Choice<M::Action>> = Vec::new();
     let mut cost = 0u64;
-    let mut seen: std::collections::HashSet<Vec<M::State>> = std::collections::HashSet::new();
+    let mut seen: FastSet<Vec<M::State>> = FastSet::default();
     let mut choices = Vec::new();
     while !model.is_goal(&belief) {
         if path.len() >= max_steps || out_of_time() || !seen.insert(belief.clone()) {
@@ -633,7 +635,7 @@ pub fn merge_lazily<M: BeliefModel>(
     };
     let mut path: Vec<Choice<M::Action>> = Vec::new();
     let mut cost = 0u64;
-    let mut seen: std::collections::HashSet<Vec<M::State>> = std::collections::HashSet::new();
+    let mut seen: FastSet<Vec<M::State>> = FastSet::default();
     let mut choices = Vec::new();
     let initial_belief = belief.clone();
     'beliefs: while !model.is_goal(&belief) {
@@ -748,7 +750,7 @@ pub fn merge_lazily<M: BeliefModel>(
 /// O(P log P); with N states P ≤ N(N + 1)/2.
 #[derive(Debug, Clone)]
 pub struct PairBounds<S> {
-    index: HashMap<S, usize>,
+    index: FastMap<S, usize>,
     /// d for the pair (i, j), i ≤ j (i == j: a single state), row-major n × n; `None` where the
     /// pair is not reachable or cannot reach a goal.
     dist: Vec<Option<u64>>,
@@ -797,7 +799,7 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
         stop_at_goal: bool,
     ) -> Result<Self, u64> {
         let start = Instant::now();
-        let mut index: HashMap<S, usize> = HashMap::new();
+        let mut index: FastMap<S, usize> = FastMap::default();
         let mut states: Vec<S> = Vec::new();
         let mut id = |s: S, states: &mut Vec<S>| -> usize {
             *index.entry(s).or_insert_with(|| {
@@ -806,7 +808,7 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
             })
         };
         let key = |a: usize, b: usize| if a <= b { (a, b) } else { (b, a) };
-        let mut nodes: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut nodes: FastMap<(usize, usize), usize> = FastMap::default();
         let mut pairs: Vec<(usize, usize)> = Vec::new();
         let mut goal_found = false;
         for &(a, b) in starts {

@@ -21,14 +21,13 @@
 //! hull of V vertices; an asymmetric part typically has k = 1 and rejects each wrong candidate at
 //! its first vertex.
 
-use std::collections::HashMap;
-
 use nalgebra::{Matrix3, Point3, Rotation3};
 use serde::Serialize;
 
 use crate::hull::{FaceId, Polyhedron};
 use crate::pose::RestingFace;
 use crate::tolerance::Tolerances;
+use crate::FastMap;
 
 /// One proper rotation about the centre of mass mapping the hull onto itself.
 #[derive(Debug, Clone, Serialize)]
@@ -133,7 +132,7 @@ pub fn symmetry_group(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) ->
         })
         .expect("a hull has faces");
     let grid = VertexGrid::new(&hull.vertices, eps);
-    let mut directed: HashMap<(usize, usize), usize> = HashMap::new();
+    let mut directed: FastMap<(usize, usize), usize> = FastMap::default();
     for f in &hull.faces {
         let m = f.vertices.len();
         for k in 0..m {
@@ -217,7 +216,7 @@ pub fn symmetry_group(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) ->
 fn map_faces(
     hull: &Polyhedron,
     vertex_map: &[usize],
-    directed: &HashMap<(usize, usize), usize>,
+    directed: &FastMap<(usize, usize), usize>,
 ) -> Option<Vec<FaceId>> {
     let mut seen = vec![false; hull.faces.len()];
     let mut out = Vec::with_capacity(hull.faces.len());
@@ -249,7 +248,7 @@ fn map_faces(
 struct VertexGrid<'a> {
     points: &'a [Point3<f64>],
     cell: f64,
-    cells: HashMap<[i64; 3], Vec<usize>>,
+    cells: FastMap<[i64; 3], Vec<usize>>,
 }
 
 impl<'a> VertexGrid<'a> {
@@ -260,7 +259,7 @@ impl<'a> VertexGrid<'a> {
         } else {
             f64::MIN_POSITIVE
         };
-        let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        let mut cells: FastMap<[i64; 3], Vec<usize>> = FastMap::default();
         for (i, p) in points.iter().enumerate() {
             cells.entry(Self::key(p, cell, 0.0)).or_default().push(i);
         }

@@ -19,7 +19,6 @@
 //! edge flush, nothing else is remembered), so the replay from it is memoised by that state:
 //! the result is exactly that of replaying every sample in full.
 
-use std::collections::HashMap;
 use std::f64::consts::TAU;
 
 use serde::Serialize;
@@ -28,6 +27,7 @@ use super::model::{Action, PlanModel};
 use super::symmetry::SymmetryGroup;
 use crate::hull::FaceId;
 use crate::tip::{tilt, TiltOutcome};
+use crate::FastMap;
 
 /// What a verification found.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -56,7 +56,7 @@ struct Pose {
 
 struct Replayer<'m, 'l, 'h> {
     model: &'m PlanModel<'l, 'h>,
-    tilts: HashMap<(usize, usize, u64), TiltOutcome>,
+    tilts: FastMap<(usize, usize, u64), TiltOutcome>,
 }
 
 impl Replayer<'_, '_, '_> {
@@ -156,7 +156,7 @@ pub fn verify_plan(
 ) -> Verification {
     let mut r = Replayer {
         model,
-        tilts: HashMap::new(),
+        tilts: FastMap::default(),
     };
     let land = model.landscape();
     let matches_goal = |p: &Pose| {
@@ -177,7 +177,7 @@ pub fn verify_plan(
         }
     };
     // Memo: (face, edge after the first push) → whether its replays all reach the goal.
-    let mut memo: HashMap<(usize, usize), bool> = HashMap::new();
+    let mut memo: FastMap<(usize, usize), bool> = FastMap::default();
     let mut discrete = 0;
     let check = |r: &mut Replayer, face: FaceId, e: usize, first: &mut Option<String>| -> bool {
         let slot = model.slot_of[face.0].expect("a start is on a stable face");
