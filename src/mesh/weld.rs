@@ -39,8 +39,6 @@ pub(crate) struct Welded {
     pub remap: Vec<u32>,
 }
 
-
-
 /// A grid cell or coordinate triple, hashed as three words (the derived array hash would go
 /// through the byte-slice path, several times slower).
 #[derive(Clone, Copy, PartialEq, Eq)]

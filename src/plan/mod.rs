@@ -57,7 +57,9 @@
 //! pair at a time, exploring only that pair's closure until it meets a goal; its plans are longer,
 //! and when the first pair of the initial belief it tries turns out dead (its whole closure
 //! explored, no goal) that pair proves the part `not_orientable`. Its work is limited by the
-//! same work budget again. The budget has three limits: beliefs expanded,
+//! same work budget again. Either plan is then shortened by [`shortcut`] (one action in place
+//! of several wherever it leads into a subset of a later belief), also within the work budget.
+//! The budget has three limits: beliefs expanded,
 //! wall time and **work** (state transitions, [`PlanOptions::budget_work`]), the last reproducible
 //! on any machine and at any load.
 //!
@@ -92,8 +94,8 @@ pub mod verify;
 pub use error::PlanError;
 pub use model::{Action, PlanModel, State, StateId, StateKind};
 pub use search::{
-    merge_lazily, merge_pairs, shortest, shortest_guided, BeliefModel, Budget, Choice, LazyMerge,
-    MergePlan, PairBounds, SearchStatus,
+    merge_lazily, merge_pairs, shortcut, shortest, shortest_guided, BeliefModel, Budget, Choice,
+    LazyMerge, MergePlan, PairBounds, SearchStatus,
 };
 pub use symmetry::{symmetry_group, Symmetry, SymmetryGroup};
 pub use verify::{verify_plan, Verification};
@@ -625,18 +627,23 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
                 merged = lazy.plan;
             }
             match merged {
-                Some(m) => {
-                    let actions: Vec<Action> = m.path.iter().map(|c| c.action).collect();
-                    let mut merged_result = result.clone();
-                    record_plan(
-                        &mut merged_result,
-                        model,
-                        group,
-                        &actions,
-                        m.goal[0],
-                        m.cost,
-                        options,
-                    );
+                Some(merged) => {
+                    // Shortcuts first; the plan as merged stays the fallback should the shorter
+                    // one fail its replay (it cannot in the model, but the replay is the judge).
+                    let (short, shortcut_work) = shortcut(model, &initial, merged.clone(), work);
+                    result.state_transitions += shortcut_work;
+                    let record = |m: &MergePlan<StateId, Action>| {
+                        let actions: Vec<Action> = m.path.iter().map(|c| c.action).collect();
+                        let mut r = result.clone();
+                        record_plan(&mut r, model, group, &actions, m.goal[0], m.cost, options);
+                        (r, actions)
+                    };
+                    let (mut merged_result, mut actions) = record(&short);
+                    let mut m = short;
+                    if !merged_result.verified && m.path.len() < merged.path.len() {
+                        (merged_result, actions) = record(&merged);
+                        m = merged;
+                    }
                     if merged_result.verified {
                         result = merged_result;
                         result.shortest = m.cost <= lower;

@@ -607,17 +607,17 @@ const LAZY_IMAGES_PER_STEP: usize = 16;
 /// algorithm as he states it): take a pair of the belief, explore the pairs reachable from it
 /// alone until a goal singleton is among them ([`PairBounds::explore`]), then walk the belief
 /// along that pair's plan — at each step a belief action that takes the pair strictly closer
-/// within the explored pairs ([`step_toward`]) — until the pair sits on the goal; repeat. Each
-/// completed walk removes at least one state from the belief.
+/// within the explored pairs, at most 16 of the belief's images compared per step — until the
+/// pair sits on the goal; repeat. Each completed walk removes at least one state from the belief.
 ///
 /// This is for parts whose states are too many for [`PairBounds::new`] (its closure is quadratic
 /// in the states; one pair's closure stops at its first goal). The plans are longer than
 /// [`merge_pairs`]' (no global choice of the closest pair). A walk may stall where no belief
 /// action refines the pair's next action (a tilt with a rolled state on board); the next pair is
-/// then tried, up to [`LAZY_PAIR_TRIES`] per belief, and a revisited belief ends the attempt.
+/// then tried, up to 16 per belief, and a revisited belief ends the attempt.
 ///
-/// When the first pair tried for the initial belief has a complete closure without a goal, the
-/// result carries it as `dead_pair`: no plan exists. Gives up (no plan, no proof) after
+/// When a pair tried for the initial belief has a complete closure without a goal, the result
+/// carries it as `dead_pair`: no plan exists. Gives up (no plan, no proof) after
 /// `max_steps` steps, when `out_of_time` says so or when `max_work` state transitions are spent.
 pub fn merge_lazily<M: BeliefModel>(
     model: &M,
@@ -731,6 +731,92 @@ pub fn merge_lazily<M: BeliefModel>(
         goal: belief,
     });
     out
+}
+
+/// `plan` (from `initial`) with shortcuts: wherever one action takes the belief before step i
+/// into a subset of the belief after a later step j > i + 1, at a lower cost than steps i..=j,
+/// that action replaces them, the largest such j first.
+///
+/// Exact because actions act on each state alone: a subset of a belief stays a subset of its
+/// images under the rest of the plan (each decided on the larger belief, so on the subset too),
+/// and a non-empty subset of a goal singleton is that goal. Meant for the plans of
+/// [`merge_pairs`] and [`merge_lazily`], which merge one pair at a time and so take detours a
+/// belief-wide choice avoids.
+///
+/// Each position costs one expansion of its belief (every candidate action's image), as in the
+/// search; `max_work` state transitions bound the whole (positions past it keep their steps).
+/// Returns the plan and the work spent.
+pub fn shortcut<M: BeliefModel>(
+    model: &M,
+    initial: &[M::State],
+    plan: MergePlan<M::State, M::Action>,
+    max_work: u64,
+) -> (MergePlan<M::State, M::Action>, u64) {
+    let mut path = plan.path;
+    let mut work = 0u64;
+    let mut choices = Vec::new();
+    let mut i = 0;
+    while i + 1 < path.len() {
+        // beliefs[k]: the belief after the first k steps.
+        let mut beliefs = vec![canonical(initial.to_vec())];
+        for c in &path {
+            let next = image(model, &c.action, beliefs.last().expect("not empty"))
+                .expect("the plan's steps are decided on its beliefs");
+            beliefs.push(next);
+        }
+        work += (path.len() * initial.len()) as u64;
+        let from = &beliefs[i];
+        choices.clear();
+        model.actions(from, &mut choices);
+        let expansion = (choices.len() * from.len()) as u64;
+        if work.saturating_add(expansion) > max_work {
+            break;
+        }
+        work += expansion;
+        // Prefix sums of the plan's costs: cost of steps i..j (0-based, inclusive) is
+        // sums[j + 1] − sums[i].
+        let sums: Vec<u64> = std::iter::once(0)
+            .chain(path.iter().scan(0u64, |acc, c| {
+                *acc += u64::from(c.cost);
+                Some(*acc)
+            }))
+            .collect();
+        let mut best: Option<(usize, usize)> = None; // (j, choice)
+        for (k, c) in choices.iter().enumerate() {
+            let Some(img) = image(model, &c.action, from) else {
+                continue;
+            };
+            // Step j (0-based) ends in beliefs[j + 1]; a shortcut replaces at least two steps.
+            let far = (i + 1..path.len())
+                .rev()
+                .take_while(|&j| best.is_none_or(|(b, _)| j > b))
+                .find(|&j| {
+                    u64::from(c.cost) < sums[j + 1] - sums[i]
+                        && img.len() <= beliefs[j + 1].len()
+                        && is_subset(&img, &beliefs[j + 1])
+                });
+            if let Some(j) = far {
+                best = Some((j, k));
+            }
+        }
+        if let Some((j, k)) = best {
+            path.splice(i..=j, std::iter::once(choices.swap_remove(k)));
+        }
+        i += 1;
+    }
+    let mut belief = canonical(initial.to_vec());
+    for c in &path {
+        belief = image(model, &c.action, &belief).expect("decided on its beliefs");
+    }
+    let cost = path.iter().map(|c| u64::from(c.cost)).sum();
+    (
+        MergePlan {
+            path,
+            cost,
+            goal: belief,
+        },
+        work,
+    )
 }
 
 /// Lower bounds on the cost of merging two states, for [`shortest_guided`].
@@ -1179,6 +1265,46 @@ mod tests {
         let out = merge_lazily(&RotOnly, &[0, 2], 100, 1000, 9, || false);
         assert_eq!((out.plan.is_none(), out.dead_pair), (true, None));
         assert!(out.work <= 9);
+    }
+
+    #[test]
+    fn shortcuts_remove_a_detour_and_keep_the_goal() {
+        for n in 3..7u8 {
+            let m = Cycle { n, rotate_cost: 1 };
+            let all: Vec<u8> = (0..n).collect();
+            let best = shortest(&m, &all, &budget());
+            // A full turn first (n rotations by 1): the belief comes back to where it was.
+            let turn = Choice {
+                action: Act::Rotate(1),
+                cost: 1,
+                width: 1.0,
+            };
+            let mut path: Vec<Choice<Act>> = vec![turn.clone(); usize::from(n)];
+            path.extend(best.path.iter().cloned());
+            let cost = path.iter().map(|c| u64::from(c.cost)).sum();
+            let detour = MergePlan {
+                path,
+                cost,
+                goal: best.goal.clone(),
+            };
+            let (short, work) = shortcut(&m, &all, detour, u64::MAX);
+            assert!(work > 0);
+            let mut belief = all.clone();
+            for c in &short.path {
+                belief = image(&m, &c.action, &belief).expect("decided");
+            }
+            assert!(m.is_goal(&belief), "n {n}: ends in {belief:?}");
+            assert_eq!(belief, short.goal);
+            assert!(short.cost < cost, "n {n}: {} not below {cost}", short.cost);
+            assert!(short.cost >= best.cost);
+            // No work allowed: the plan is returned as it was.
+            let detour = MergePlan {
+                path: vec![turn; 2],
+                cost: 2,
+                goal: vec![],
+            };
+            assert_eq!(shortcut(&m, &[0], detour, 0).0.path.len(), 2);
+        }
     }
 
     #[test]
