@@ -4,7 +4,8 @@
 //! the invariants that hold for any part: a stable face exists, the hull holds every vertex and its
 //! faces close into a surface, and both pose estimators' probabilities sum to 1. (Plans and margins
 //! of the whole library are the batch benchmark's job, `benches/throughput.sh`, not a test's.)
-//! No two neighbouring hull faces of these meshes lie in one plane within the merge tolerances.
+//! No two neighbouring hull faces of these meshes lie in one plane within the merge tolerances, and
+//! where Gauss regions degenerate the Gauss-map estimator agrees with a quadrature of the tracer.
 //! Skipped, with a notice, where the folder is absent.
 
 use std::path::{Path, PathBuf};
@@ -166,4 +167,48 @@ fn no_two_neighbouring_hull_faces_are_coplanar() {
         failures.len(),
         failures.join("\n")
     );
+}
+
+/// The exact Gauss-map estimator against an independent quadrature of the tracer (a Fibonacci
+/// lattice of down directions, each traced to rest) on the three meshes where they used to differ
+/// most: 2.3e-3 (aliengo hip: a vertex inside an edge, whose zero-area region hid the changes of
+/// destination beyond it), 1.8e-3 (xarm7 link1: a reflex sliver region) and 6.7e-4 (diff_stand: a
+/// region whose exit edges were numbered from the middle of its chain, which moved a basin
+/// boundary to the wrong corner). The lattice's error at 2·10⁵ samples is about 1e-4 on these
+/// meshes (`examples/gauss_map_check.rs` measures all 393: at most 1.3e-4).
+#[test]
+fn gauss_map_matches_a_quadrature_of_the_tracer_where_regions_degenerate() {
+    use nalgebra::Vector3;
+    use sensorless::pose::rolling::{Landscape, Rest, Start};
+    let Some(dir) = real_dir() else {
+        eprintln!("skipped: ../shared/datasets/real not found");
+        return;
+    };
+    let n = 200_000;
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    for name in [
+        "pybullet_data/aliengo__meshes__hip.obj",
+        "robosuite/grippers__meshes__xarm7_gripper__link1.stl",
+        "pybullet_data/differential__diff_stand.stl",
+    ] {
+        let part = Part::load(&dir.join(name), &PartOptions::default()).unwrap();
+        let land = Landscape::new(&part.hull, part.mass.center_of_mass, &part.tolerances);
+        let exact = gauss_map_probabilities(&land).unwrap().per_face;
+        let mut sampled = vec![0.0; exact.len()];
+        for i in 0..n {
+            let z = 1.0 - (2 * i + 1) as f64 / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let phi = golden * i as f64;
+            let d = Vector3::new(r * phi.cos(), r * phi.sin(), z);
+            if let Rest::Face { face } = land.descend(Start::Direction(d)).rest {
+                sampled[face.0] += 1.0 / n as f64;
+            }
+        }
+        for (f, (a, b)) in exact.iter().zip(&sampled).enumerate() {
+            assert!(
+                (a - b).abs() < 3e-4,
+                "{name}: face {f} has {a:.6} by the Gauss map, {b:.6} by quadrature"
+            );
+        }
+    }
 }
