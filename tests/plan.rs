@@ -392,7 +392,14 @@ proptest! {
         // replay verifies, no cheaper than the shortest; a dead pair only where no plan exists.
         let group = symmetry_group(&h, &c, &Tolerances::default());
         let model = PlanModel::new(&land, &group, &PlanOptions::default()).unwrap();
-        let lazy = merge_lazily(&model, &model.initial_belief(), 1000, 10_000, u64::MAX, || false);
+        let lazy = merge_lazily(
+            &model,
+            &model.initial_belief(),
+            1000,
+            10_000,
+            u64::MAX,
+            std::time::Duration::from_secs(10),
+        );
         if lazy.dead_pair.is_some() {
             prop_assert!(r.status != PlanStatus::Found, "a dead pair on a part with a plan");
         }

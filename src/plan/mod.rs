@@ -55,8 +55,8 @@
 //! `budget_exhausted` and the reason says why). Where the pair bounds themselves are out of reach
 //! (they are quadratic in the states) or the global merge stalls, [`merge_lazily`] merges one
 //! pair at a time, exploring only that pair's closure until it meets a goal; its plans are longer,
-//! and when the first pair of the initial belief it tries turns out dead (its whole closure
-//! explored, no goal) that pair proves the part `not_orientable`. Its work is limited by the
+//! and when a pair of the initial belief it tries turns out dead (its whole closure explored,
+//! no goal) that pair proves the part `not_orientable`. Its work is limited by the
 //! same work budget again. Either plan is then shortened by [`shortcut`] (one action in place
 //! of several wherever it leads into a subset of a later belief), also within the work budget.
 //! The budget has three limits: beliefs expanded,
@@ -609,7 +609,7 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
                     MAX_LAZY_PAIR_STATES,
                     MAX_MERGE_STEPS,
                     work,
-                    out_of_time,
+                    left.saturating_sub(merge_start.elapsed()),
                 );
                 result.state_transitions += lazy.work;
                 if let Some((a, b)) = lazy.dead_pair {

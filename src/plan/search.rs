@@ -625,8 +625,10 @@ pub fn merge_lazily<M: BeliefModel>(
     max_states: usize,
     max_steps: usize,
     max_work: u64,
-    out_of_time: impl Fn() -> bool,
+    time: Duration,
 ) -> LazyMerge<M::State, M::Action> {
+    let start = Instant::now();
+    let out_of_time = || start.elapsed() > time;
     let mut belief = canonical(initial.to_vec());
     let mut out = LazyMerge {
         plan: None,
@@ -657,7 +659,7 @@ pub fn merge_lazily<M: BeliefModel>(
                 model,
                 &[(a, b)],
                 max_states,
-                Duration::MAX,
+                time.saturating_sub(start.elapsed()),
                 max_work - out.work,
                 true,
             ) {
@@ -1230,7 +1232,7 @@ mod tests {
             for rotate_cost in [1, 3] {
                 let m = Cycle { n, rotate_cost };
                 let all: Vec<u8> = (0..n).collect();
-                let out = merge_lazily(&m, &all, 100, 1000, u64::MAX, || false);
+                let out = merge_lazily(&m, &all, 100, 1000, u64::MAX, Duration::from_secs(10));
                 assert!(out.dead_pair.is_none());
                 let plan = out.plan.expect("synchronising");
                 let mut belief = all.clone();
@@ -1256,13 +1258,20 @@ mod tests {
     #[test]
     fn merging_lazily_proves_a_dead_initial_pair_and_keeps_to_its_work_limit() {
         // Rotations only: the closure of {0, 2} is the five rotations of it, none a singleton.
-        let out = merge_lazily(&RotOnly, &[0, 2], 100, 1000, u64::MAX, || false);
+        let out = merge_lazily(
+            &RotOnly,
+            &[0, 2],
+            100,
+            1000,
+            u64::MAX,
+            Duration::from_secs(10),
+        );
         assert_eq!(out.dead_pair, Some((0, 2)));
         assert!(out.plan.is_none());
         // Five pairs of two states, one action each.
         assert_eq!(out.work, 10);
         // Too little work for the closure: neither a plan nor a proof.
-        let out = merge_lazily(&RotOnly, &[0, 2], 100, 1000, 9, || false);
+        let out = merge_lazily(&RotOnly, &[0, 2], 100, 1000, 9, Duration::from_secs(10));
         assert_eq!((out.plan.is_none(), out.dead_pair), (true, None));
         assert!(out.work <= 9);
     }
