@@ -1180,6 +1180,27 @@ mod tests {
         assert!(out.path.is_empty());
     }
 
+    /// `plan`, replayed from `initial`, ends in its goal belief, which is a goal; its cost is its
+    /// steps' and no less than a shortest plan's.
+    fn check_merged(m: &Cycle, initial: &[u8], plan: &MergePlan<u8, Act>) {
+        let mut belief = initial.to_vec();
+        for c in &plan.path {
+            belief = image(m, &c.action, &belief).expect("decided");
+        }
+        assert_eq!(belief, plan.goal);
+        assert!(m.is_goal(&belief));
+        let cost: u64 = plan.path.iter().map(|c| u64::from(c.cost)).sum();
+        assert_eq!(cost, plan.cost);
+        let best = shortest(m, initial, &budget());
+        assert!(
+            plan.cost >= best.cost,
+            "n {}: {} < {}",
+            m.n,
+            plan.cost,
+            best.cost
+        );
+    }
+
     #[test]
     fn merging_pairs_reaches_a_goal_at_no_less_than_the_shortest_cost() {
         for n in 2..8u8 {
@@ -1189,21 +1210,7 @@ mod tests {
                 let bounds = PairBounds::new(&m, &all, 100, Duration::from_secs(10), u64::MAX)
                     .expect("small closure");
                 let plan = merge_pairs(&m, &all, &bounds, 1000, || false).expect("synchronising");
-                let mut belief = all.clone();
-                for c in &plan.path {
-                    belief = image(&m, &c.action, &belief).expect("decided");
-                }
-                assert_eq!(belief, plan.goal);
-                assert!(m.is_goal(&belief));
-                let cost: u64 = plan.path.iter().map(|c| u64::from(c.cost)).sum();
-                assert_eq!(cost, plan.cost);
-                let best = shortest(&m, &all, &budget());
-                assert!(
-                    plan.cost >= best.cost,
-                    "n {n}: {} < {}",
-                    plan.cost,
-                    best.cost
-                );
+                check_merged(&m, &all, &plan);
                 // Each merge of the cycle needs the pair brought to {0, 1} first, so the greedy
                 // plan cannot beat n − 1 collapses.
                 assert!(plan.path.len() >= usize::from(n) - 1);
@@ -1234,22 +1241,7 @@ mod tests {
                 let all: Vec<u8> = (0..n).collect();
                 let out = merge_lazily(&m, &all, 100, 1000, u64::MAX, Duration::from_secs(10));
                 assert!(out.dead_pair.is_none());
-                let plan = out.plan.expect("synchronising");
-                let mut belief = all.clone();
-                for c in &plan.path {
-                    belief = image(&m, &c.action, &belief).expect("decided");
-                }
-                assert_eq!(belief, plan.goal);
-                assert!(m.is_goal(&belief));
-                let cost: u64 = plan.path.iter().map(|c| u64::from(c.cost)).sum();
-                assert_eq!(cost, plan.cost);
-                let best = shortest(&m, &all, &budget());
-                assert!(
-                    plan.cost >= best.cost,
-                    "n {n}: {} < {}",
-                    plan.cost,
-                    best.cost
-                );
+                check_merged(&m, &all, out.plan.as_ref().expect("synchronising"));
                 assert!(out.work > 0);
             }
         }
@@ -1298,14 +1290,8 @@ mod tests {
             };
             let (short, work) = shortcut(&m, &all, detour, u64::MAX);
             assert!(work > 0);
-            let mut belief = all.clone();
-            for c in &short.path {
-                belief = image(&m, &c.action, &belief).expect("decided");
-            }
-            assert!(m.is_goal(&belief), "n {n}: ends in {belief:?}");
-            assert_eq!(belief, short.goal);
+            check_merged(&m, &all, &short);
             assert!(short.cost < cost, "n {n}: {} not below {cost}", short.cost);
-            assert!(short.cost >= best.cost);
             // No work allowed: the plan is returned as it was.
             let detour = MergePlan {
                 path: vec![turn; 2],
