@@ -599,9 +599,13 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
             let left = Duration::from_secs_f64(options.budget_seconds / 10.0);
             let merge_start = std::time::Instant::now();
             let out_of_time = || merge_start.elapsed() > left;
-            let mut merged = bounds
-                .as_ref()
-                .and_then(|b| merge_pairs(model, &initial, b, MAX_MERGE_STEPS, out_of_time));
+            let mut merged = None;
+            if let Some(b) = &bounds {
+                let (plan, merge_work) =
+                    merge_pairs(model, &initial, b, MAX_MERGE_STEPS, out_of_time);
+                result.state_transitions += merge_work;
+                merged = plan;
+            }
             if bounds.is_none() {
                 // Too many states for every pair's bound: the pairs most likely dead, those on
                 // congruent faces, one at a time.

@@ -429,7 +429,7 @@ fn is_subset<S: Ord>(a: &[S], b: &[S]) -> bool {
 ///
 /// Returns the actions with their cost and the goal belief, or `None` when no pair of a belief
 /// can make progress, a pair is dead (`bounds` says why), `max_steps` is reached or
-/// `out_of_time` says so.
+/// `out_of_time` says so; with the state transitions computed either way.
 ///
 /// Complexity: per step one image of the belief per candidate action (like one expansion of
 /// [`shortest_guided`]) plus O(|B|²) bound look-ups; the number of steps is at most the sum of
@@ -440,62 +440,104 @@ pub fn merge_pairs<M: BeliefModel>(
     bounds: &PairBounds<M::State>,
     max_steps: usize,
     out_of_time: impl Fn() -> bool,
-) -> Option<MergePlan<M::State, M::Action>> {
-    let mut belief = canonical(initial.to_vec());
-    let mut path: Vec<Choice<M::Action>> = Vec::new();
-    let mut cost = 0u64;
+) -> MergeOutcome<M::State, M::Action> {
+    let mut walk = Walk::new(initial);
+    let mut work = 0u64;
     let mut seen: FastSet<Vec<M::State>> = FastSet::default();
     let mut choices = Vec::new();
-    while !model.is_goal(&belief) {
-        if path.len() >= max_steps || out_of_time() || !seen.insert(belief.clone()) {
-            return None;
+    while !model.is_goal(&walk.belief) {
+        if walk.path.len() >= max_steps || out_of_time() || !seen.insert(walk.belief.clone()) {
+            return (None, work);
         }
+        let belief = &walk.belief;
         // The pairs still to merge, closest to a goal first (a lone non-goal state as its own
         // pair). A pair without a bound is dead or outside the closure: no plan from here.
         let mut pairs: Vec<(u64, M::State, M::State)> = Vec::new();
+        let bound = |a: &M::State, b: &M::State| bounds.pair(a, b);
         if belief.len() == 1 {
-            pairs.push((bounds.pair(&belief[0], &belief[0])?, belief[0], belief[0]));
+            let Some(d) = bound(&belief[0], &belief[0]) else {
+                return (None, work);
+            };
+            pairs.push((d, belief[0], belief[0]));
         }
         for (i, a) in belief.iter().enumerate() {
             for b in &belief[i + 1..] {
-                pairs.push((bounds.pair(a, b)?, *a, *b));
+                let Some(d) = bound(a, b) else {
+                    return (None, work);
+                };
+                pairs.push((d, *a, *b));
             }
         }
         pairs.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
         choices.clear();
-        model.actions(&belief, &mut choices);
+        model.actions(belief, &mut choices);
         let mut images: Vec<Option<Option<Vec<M::State>>>> = vec![None; choices.len()];
-        let mut work = 0;
         let taken = pairs.iter().find_map(|&(d, a, b)| {
             step_toward(
                 model,
-                &belief,
+                belief,
                 &choices,
                 &mut images,
                 (d, a, b),
-                |x, y| bounds.pair(x, y),
+                bound,
                 |img| bounds.bound(img),
                 usize::MAX,
                 &mut work,
             )
-            .map(|step| step.choice)
         });
-        let k = taken?;
-        cost += u64::from(choices[k].cost);
-        belief = images[k]
+        let Some(step) = taken else {
+            return (None, work);
+        };
+        walk.take(&mut choices, &mut images, step.choice);
+    }
+    (Some(walk.finish()), work)
+}
+
+/// The belief a merge walks, with the actions taken so far and their cost.
+struct Walk<S, A> {
+    belief: Vec<S>,
+    path: Vec<Choice<A>>,
+    cost: u64,
+}
+
+impl<S: Ord + Clone, A> Walk<S, A> {
+    fn new(initial: &[S]) -> Self {
+        Walk {
+            belief: canonical(initial.to_vec()),
+            path: Vec::new(),
+            cost: 0,
+        }
+    }
+
+    /// Takes candidate `k` of `choices`, whose image of the belief is `images[k]`.
+    fn take(
+        &mut self,
+        choices: &mut Vec<Choice<A>>,
+        images: &mut [Option<Option<Vec<S>>>],
+        k: usize,
+    ) {
+        self.cost += u64::from(choices[k].cost);
+        self.belief = images[k]
             .take()
             .flatten()
             .expect("a taken action has an image");
-        path.push(choices.swap_remove(k));
+        self.path.push(choices.swap_remove(k));
     }
-    Some(MergePlan {
-        path,
-        cost,
-        goal: belief,
-    })
+
+    fn finish(self) -> MergePlan<S, A> {
+        MergePlan {
+            path: self.path,
+            cost: self.cost,
+            goal: self.belief,
+        }
+    }
 }
 
-/// The result of [`merge_pairs`].
+/// What [`merge_pairs`] returns: its plan, if it built one, and the state transitions it
+/// computed.
+pub type MergeOutcome<S, A> = (Option<MergePlan<S, A>>, u64);
+
+/// A plan built by merging pairs ([`merge_pairs`], [`merge_lazily`], [`shortcut`]).
 #[derive(Debug, Clone)]
 pub struct MergePlan<S, A> {
     /// The actions from the initial belief to the goal.
@@ -629,21 +671,20 @@ pub fn merge_lazily<M: BeliefModel>(
 ) -> LazyMerge<M::State, M::Action> {
     let start = Instant::now();
     let out_of_time = || start.elapsed() > time;
-    let mut belief = canonical(initial.to_vec());
+    let mut walk = Walk::new(initial);
     let mut out = LazyMerge {
         plan: None,
         dead_pair: None,
         work: 0,
     };
-    let mut path: Vec<Choice<M::Action>> = Vec::new();
-    let mut cost = 0u64;
     let mut seen: FastSet<Vec<M::State>> = FastSet::default();
     let mut choices = Vec::new();
-    let initial_belief = belief.clone();
-    'beliefs: while !model.is_goal(&belief) {
-        if path.len() >= max_steps || out_of_time() || !seen.insert(belief.clone()) {
+    let initial_belief = walk.belief.clone();
+    'beliefs: while !model.is_goal(&walk.belief) {
+        if walk.path.len() >= max_steps || out_of_time() || !seen.insert(walk.belief.clone()) {
             return out;
         }
+        let belief = &walk.belief;
         let pairs: Vec<(M::State, M::State)> = if belief.len() == 1 {
             vec![(belief[0], belief[0])]
         } else {
@@ -671,7 +712,7 @@ pub fn merge_lazily<M: BeliefModel>(
             };
             out.work += local.work();
             let Some(mut d) = local.pair(&a, &b) else {
-                if local.complete() && belief == initial_belief {
+                if local.complete() && walk.belief == initial_belief {
                     out.dead_pair = Some((a, b));
                     return out;
                 }
@@ -680,16 +721,16 @@ pub fn merge_lazily<M: BeliefModel>(
             let (mut x, mut y) = (a, b);
             let mut moved = false;
             while d > 0 {
-                if path.len() >= max_steps || out_of_time() {
+                if walk.path.len() >= max_steps || out_of_time() {
                     return out;
                 }
                 choices.clear();
-                model.actions(&belief, &mut choices);
+                model.actions(&walk.belief, &mut choices);
                 let mut images: Vec<Option<Option<Vec<M::State>>>> = vec![None; choices.len()];
                 let mut step_work = 0;
                 let taken = step_toward(
                     model,
-                    &belief,
+                    &walk.belief,
                     &choices,
                     &mut images,
                     (d, x, y),
@@ -713,12 +754,7 @@ pub fn merge_lazily<M: BeliefModel>(
                     break;
                 };
                 ((x, y), d) = (pair, bound);
-                cost += u64::from(choices[k].cost);
-                belief = images[k]
-                    .take()
-                    .flatten()
-                    .expect("a taken action has an image");
-                path.push(choices.swap_remove(k));
+                walk.take(&mut choices, &mut images, k);
                 moved = true;
             }
             if moved {
@@ -727,11 +763,7 @@ pub fn merge_lazily<M: BeliefModel>(
         }
         return out;
     }
-    out.plan = Some(MergePlan {
-        path,
-        cost,
-        goal: belief,
-    });
+    out.plan = Some(walk.finish());
     out
 }
 
@@ -1209,7 +1241,9 @@ mod tests {
                 let all: Vec<u8> = (0..n).collect();
                 let bounds = PairBounds::new(&m, &all, 100, Duration::from_secs(10), u64::MAX)
                     .expect("small closure");
-                let plan = merge_pairs(&m, &all, &bounds, 1000, || false).expect("synchronising");
+                let (plan, work) = merge_pairs(&m, &all, &bounds, 1000, || false);
+                let plan = plan.expect("synchronising");
+                assert!(work > 0);
                 check_merged(&m, &all, &plan);
                 // Each merge of the cycle needs the pair brought to {0, 1} first, so the greedy
                 // plan cannot beat n − 1 collapses.
@@ -1224,7 +1258,9 @@ mod tests {
         let bounds =
             PairBounds::new(&RotOnly, &[0, 2], 100, Duration::from_secs(10), u64::MAX).unwrap();
         assert_eq!(bounds.dead_pair(&[0, 2]), Some((0, 2)));
-        assert!(merge_pairs(&RotOnly, &[0, 2], &bounds, 1000, || false).is_none());
+        assert!(merge_pairs(&RotOnly, &[0, 2], &bounds, 1000, || false)
+            .0
+            .is_none());
         // A work limit below the closure's size gives up and says how much it computed: the
         // closure starts with {0} (1 action × 1 state), and {0, 2} (1 × 2) would pass 2.
         assert_eq!(
