@@ -787,18 +787,13 @@ pub fn shortcut<M: BeliefModel>(
     max_work: u64,
 ) -> (MergePlan<M::State, M::Action>, u64) {
     let mut path = plan.path;
-    let mut work = 0u64;
+    // beliefs[k]: the belief after the first k steps; sums[k]: the cost of those steps. Both
+    // change only where a shortcut is taken.
+    let (mut beliefs, mut work) = beliefs_along(model, initial, &path);
+    let mut sums = cost_sums(&path);
     let mut choices = Vec::new();
     let mut i = 0;
     while i + 1 < path.len() {
-        // beliefs[k]: the belief after the first k steps.
-        let mut beliefs = vec![canonical(initial.to_vec())];
-        for c in &path {
-            let next = image(model, &c.action, beliefs.last().expect("not empty"))
-                .expect("the plan's steps are decided on its beliefs");
-            beliefs.push(next);
-        }
-        work += (path.len() * initial.len()) as u64;
         let from = &beliefs[i];
         choices.clear();
         model.actions(from, &mut choices);
@@ -807,20 +802,13 @@ pub fn shortcut<M: BeliefModel>(
             break;
         }
         work += expansion;
-        // Prefix sums of the plan's costs: cost of steps i..j (0-based, inclusive) is
-        // sums[j + 1] − sums[i].
-        let sums: Vec<u64> = std::iter::once(0)
-            .chain(path.iter().scan(0u64, |acc, c| {
-                *acc += u64::from(c.cost);
-                Some(*acc)
-            }))
-            .collect();
         let mut best: Option<(usize, usize)> = None; // (j, choice)
         for (k, c) in choices.iter().enumerate() {
             let Some(img) = image(model, &c.action, from) else {
                 continue;
             };
-            // Step j (0-based) ends in beliefs[j + 1]; a shortcut replaces at least two steps.
+            // Step j (0-based) ends in beliefs[j + 1]; a shortcut replaces at least two steps,
+            // steps i..=j costing sums[j + 1] − sums[i].
             let far = (i + 1..path.len())
                 .rev()
                 .take_while(|&j| best.is_none_or(|(b, _)| j > b))
@@ -835,22 +823,45 @@ pub fn shortcut<M: BeliefModel>(
         }
         if let Some((j, k)) = best {
             path.splice(i..=j, std::iter::once(choices.swap_remove(k)));
+            let replayed;
+            (beliefs, replayed) = beliefs_along(model, initial, &path);
+            work += replayed;
+            sums = cost_sums(&path);
         }
         i += 1;
     }
-    let mut belief = canonical(initial.to_vec());
-    for c in &path {
-        belief = image(model, &c.action, &belief).expect("decided on its beliefs");
+    let goal = beliefs.pop().expect("the initial belief at least");
+    let cost = *sums.last().expect("0 at least");
+    (MergePlan { path, cost, goal }, work)
+}
+
+/// The beliefs along `path` from `initial` (the initial one first), and the state transitions
+/// that took.
+fn beliefs_along<M: BeliefModel>(
+    model: &M,
+    initial: &[M::State],
+    path: &[Choice<M::Action>],
+) -> (Vec<Vec<M::State>>, u64) {
+    let mut beliefs = vec![canonical(initial.to_vec())];
+    let mut work = 0u64;
+    for c in path {
+        let last = beliefs.last().expect("not empty");
+        work += last.len() as u64;
+        let next =
+            image(model, &c.action, last).expect("the plan's steps are decided on its beliefs");
+        beliefs.push(next);
     }
-    let cost = path.iter().map(|c| u64::from(c.cost)).sum();
-    (
-        MergePlan {
-            path,
-            cost,
-            goal: belief,
-        },
-        work,
-    )
+    (beliefs, work)
+}
+
+/// Prefix sums of the steps' costs: element k is the cost of the first k steps.
+fn cost_sums<A>(path: &[Choice<A>]) -> Vec<u64> {
+    std::iter::once(0)
+        .chain(path.iter().scan(0u64, |acc, c| {
+            *acc += u64::from(c.cost);
+            Some(*acc)
+        }))
+        .collect()
 }
 
 /// Lower bounds on the cost of merging two states, for [`shortest_guided`].
