@@ -470,7 +470,7 @@ fn rolled_turn_gradient(land: &Landscape, face: FaceId, edge: usize, fd_step: f6
     let hv = land.faces[face.0].hull_vertices[edge];
     let h = fd_step * land.hull.diagonal;
     let turn_at = |dc: Vector3<f64>| -> Option<f64> {
-        let l = Landscape::new(land.hull, land.com + dc, land.tolerances());
+        let l = land.with_com(land.com + dc);
         let k = vertex_index(&l.faces[face.0], hv)?;
         land_after_tip(&l, face, k).turn
     };

@@ -186,11 +186,7 @@ pub fn succeeds(
 ) -> bool {
     // The model's tilt limit only bounds the search's actions; the replay does not use it.
     let _ = max_tilt;
-    let perturbed = displaced(
-        land,
-        Landscape::new(land.hull, land.com + draw.com, land.tolerances()),
-        draw,
-    );
+    let perturbed = displaced(land, land.with_com(land.com + draw.com), draw);
     let tol = perturbed.tolerances();
     let mut push: Vec<Option<PushFunction>> = vec![None; perturbed.faces.len()];
     let mut stable = Vec::new();
@@ -347,11 +343,7 @@ pub fn succeeds_by_verification(
     draw: &Draw,
     max_tilt: f64,
 ) -> bool {
-    let perturbed = displaced(
-        land,
-        Landscape::new(land.hull, land.com + draw.com, land.tolerances()),
-        draw,
-    );
+    let perturbed = displaced(land, land.with_com(land.com + draw.com), draw);
     let Ok(model) = PlanModel::new(
         &perturbed,
         &identity_group(land.hull),

@@ -339,6 +339,8 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             return Err(PlanError::NoStableFace);
         }
         let n_flush = states.len();
+        // The rolled states of each face slot, in creation order.
+        let mut rolled = vec![Vec::new(); faces.len()];
         for (slot, f) in faces.iter_mut().enumerate() {
             let Some(sq) = &f.squeeze else { continue };
             let mut squeezed = Vec::with_capacity(sq.stable.len());
@@ -348,7 +350,14 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                     let jaw = wrap_tau(st.angle + side as f64 * PI);
                     *id = match sq.edge_on_jaw(i, jaw, &f.push.normals) {
                         Some(k) => f.flush[k],
-                        None => rolled_state(&mut states, slot, f.face, jaw - PI, tol.angle),
+                        None => rolled_state(
+                            &mut states,
+                            &mut rolled,
+                            slot,
+                            f.face,
+                            jaw - PI,
+                            tol.angle,
+                        ),
                     };
                 }
                 squeezed.push(sides);
@@ -366,9 +375,14 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 let d = &te.destination;
                 match (d.face.and_then(|f| slot_of[f.0]), d.edge, d.turn) {
                     (Some(g), Some(e), _) => Some(faces[g].flush[e]),
-                    (Some(g), None, Some(turn)) => {
-                        Some(rolled_state(&mut states, g, faces[g].face, turn, tol.angle))
-                    }
+                    (Some(g), None, Some(turn)) => Some(rolled_state(
+                        &mut states,
+                        &mut rolled,
+                        g,
+                        faces[g].face,
+                        turn,
+                        tol.angle,
+                    )),
                     _ => None,
                 }
             } else {
@@ -382,12 +396,6 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         }
         tips.resize(states.len(), None);
         let rep = (0..states.len() as u32).map(StateId).collect();
-        let mut rolled = vec![Vec::new(); faces.len()];
-        for (i, st) in states.iter().enumerate() {
-            if matches!(st.kind, StateKind::Rolled { .. }) {
-                rolled[st.slot].push(StateId(i as u32));
-            }
-        }
         let mut model = PlanModel {
             land,
             faces,
@@ -530,17 +538,15 @@ impl<'l, 'h> PlanModel<'l, 'h> {
     ) {
         let m = self.device.max_rotation;
         // The commandable rotations are [−m, m] + 2πj; (lo, hi) can only meet j = 0 and j = 1.
-        let pieces: Vec<(f64, f64)> = if m >= PI {
-            vec![(lo, hi)]
+        // (An array, not a Vec: this runs for every interval of every expanded belief.)
+        let pieces: [Option<(f64, f64)>; 2] = if m >= PI {
+            [Some((lo, hi)), None]
         } else {
-            [0.0, TAU]
-                .iter()
-                .map(|&j| (lo.max(j - m), hi.min(j + m)))
-                .filter(|(a, b)| b > a)
-                .collect()
+            [0.0, TAU].map(|j| Some((lo.max(j - m), hi.min(j + m))).filter(|(a, b)| b > a))
         };
         let best = pieces
             .into_iter()
+            .flatten()
             .filter_map(|(a, b)| self.parameter(a, b, self.device.rotation_step, m, true, margin))
             .max_by(|x, y| x.2.total_cmp(&y.2));
         if let Some((x, [a, b], width)) = best {
@@ -716,20 +722,23 @@ fn squeeze_critical(f: &FaceModel) -> &[f64] {
     &f.squeeze_critical
 }
 
-/// The rolled state on face slot `slot` with this turn, created if no existing one is within
-/// `tol` of it.
+/// The rolled state on face slot `slot` with this turn (the first made within `tol` of it),
+/// created and listed in `rolled[slot]` if there is none. Only that slot's rolled states are
+/// looked at: a scan of every state made building the model quadratic in its states.
 fn rolled_state(
     states: &mut Vec<State>,
+    rolled: &mut [Vec<StateId>],
     slot: usize,
     face: FaceId,
     turn: f64,
     tol: f64,
 ) -> StateId {
-    if let Some(i) = states.iter().position(|s| {
-        s.slot == slot
-            && matches!(s.kind, StateKind::Rolled { turn: t } if wrap_pi(t - turn).abs() <= tol)
-    }) {
-        return StateId(i as u32);
+    let same = |s: &StateId| {
+        matches!(states[s.0 as usize].kind,
+            StateKind::Rolled { turn: t } if wrap_pi(t - turn).abs() <= tol)
+    };
+    if let Some(&s) = rolled[slot].iter().find(|s| same(s)) {
+        return s;
     }
     let turn = wrap_tau(turn);
     states.push(State {
@@ -738,7 +747,9 @@ fn rolled_state(
         jaw: wrap_tau(turn + PI),
         slot,
     });
-    StateId((states.len() - 1) as u32)
+    let id = StateId((states.len() - 1) as u32);
+    rolled[slot].push(id);
+    id
 }
 
 impl PlanModel<'_, '_> {

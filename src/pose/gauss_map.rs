@@ -200,7 +200,7 @@ impl Region {
         let mut across: Vec<Option<usize>> = (0..m)
             .map(|k| {
                 let (f, g) = (ring[k], ring[(k + 1) % m]);
-                land.vertex_edges[v]
+                land.vertex_edges(v)
                     .iter()
                     .find(|&&(_, l, r)| l == g && r == f)
                     .map(|&(w, _, _)| w)

@@ -320,14 +320,7 @@ pub fn resting_face(
         })
         .collect();
     convexify(&mut pts, tol.collinear_distance * hull.diagonal);
-    let m = pts.len();
-    let start = (0..m)
-        .min_by(|&a, &b| {
-            polar(&pts[a].0)
-                .total_cmp(&polar(&pts[b].0))
-                .then(a.cmp(&b))
-        })
-        .unwrap_or(0);
+    let start = first_by_polar(pts.iter().map(|p| &p.0));
     pts.rotate_left(start);
     let polygon: Vec<Point2<f64>> = pts.iter().map(|p| p.0).collect();
     let edge_distances = edge_distances(&polygon);
@@ -385,6 +378,42 @@ fn convexify(pts: &mut Vec<(Point2<f64>, usize, FaceId)>, limit: f64) {
     }
 }
 
+/// Index of the point with the smallest [`polar`] angle (the first of equal ones; 0 for none).
+///
+/// The same as taking the minimum of every point's angle, with fewer `atan2`s (a third of the time
+/// of a landscape went to them): a point strictly inside quadrant q has an angle in
+/// (q·π/2, (q + 1)·π/2), so when the lowest occupied quadrant's minimum lies clearly below its
+/// upper end, no point of a later quadrant can reach it, nor tie with it. Points on an axis are
+/// always measured.
+fn first_by_polar<'p>(points: impl Iterator<Item = &'p Point2<f64>> + Clone) -> usize {
+    let quadrant = |p: &Point2<f64>| match (p.x > 0.0, p.y > 0.0, p.x < 0.0, p.y < 0.0) {
+        (true, true, _, _) => Some(0),
+        (_, true, true, _) => Some(1),
+        (_, _, true, true) => Some(2),
+        (true, _, _, true) => Some(3),
+        _ => None,
+    };
+    let first = |keep: &dyn Fn(&Point2<f64>) -> bool| {
+        points
+            .clone()
+            .enumerate()
+            .filter(|(_, p)| keep(p))
+            .map(|(i, p)| (polar(p), i))
+            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+    };
+    if let Some(q) = points.clone().filter_map(quadrant).min() {
+        // Far above the rounding of atan2 and of adding 2π, far below a quarter turn.
+        const CLEAR: f64 = 1e-9;
+        let upper = f64::from(q + 1) * std::f64::consts::FRAC_PI_2 - CLEAR;
+        if let Some((angle, i)) = first(&|p| quadrant(p).is_none_or(|r| r == q)) {
+            if angle < upper {
+                return i;
+            }
+        }
+    }
+    first(&|_| true).map_or(0, |(_, i)| i)
+}
+
 fn polar(p: &Point2<f64>) -> f64 {
     let a = p.y.atan2(p.x);
     if a < 0.0 {
@@ -432,6 +461,36 @@ fn classify(edge_distances: &[f64], band: f64) -> Stability {
 mod tests {
     use super::*;
     use crate::hull::box_hull;
+
+    #[test]
+    fn the_first_point_by_polar_angle_is_the_one_a_full_scan_finds() {
+        use rand::{Rng, SeedableRng};
+        let full = |pts: &[Point2<f64>]| {
+            (0..pts.len())
+                .min_by(|&a, &b| polar(&pts[a]).total_cmp(&polar(&pts[b])).then(a.cmp(&b)))
+                .unwrap_or(0)
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        // Points on the axes (signed zeros too), a hair off them, repeated, and at random.
+        let special = [0.0, -0.0, 1e-300, -1e-300, 1e-12, -1e-12, 1.0, -1.0];
+        for case in 0..4000 {
+            let n = 1 + case % 9;
+            let pts: Vec<Point2<f64>> = (0..n)
+                .map(|_| {
+                    let mut c = || {
+                        if rng.random_bool(0.4) {
+                            special[rng.random_range(0..special.len())]
+                        } else {
+                            rng.random_range(-1.0..1.0)
+                        }
+                    };
+                    Point2::new(c(), c())
+                })
+                .collect();
+            assert_eq!(first_by_polar(pts.iter()), full(&pts), "{pts:?}");
+        }
+        assert_eq!(first_by_polar([].iter()), 0);
+    }
 
     #[test]
     fn box_faces_are_stable_with_hand_derived_frames() {

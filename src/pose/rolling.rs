@@ -42,6 +42,8 @@
 //! `Tolerances::coplanar_angle` takes the edge direction instead, since its end normals do not
 //! fix its direction. A leg that ends within an angle tie of a face normal arrives on that face.
 
+use std::sync::Arc;
+
 use nalgebra::{Point2, Point3, Vector3};
 use serde::Serialize;
 
@@ -147,19 +149,26 @@ pub struct Landscape<'a> {
     pub com: Point3<f64>,
     /// Every face in its table frame, indexed by face id.
     pub faces: Vec<RestingFace>,
+    /// The edges and arcs around each vertex: they do not depend on the centre of mass, so the
+    /// landscapes of one hull at other centres of mass ([`Landscape::with_com`], one per Monte
+    /// Carlo draw) share them instead of rebuilding two vectors per vertex.
+    adjacency: Arc<Adjacency>,
+    tol: Tolerances,
+}
+
+/// The per-vertex data of a [`Landscape`] that depends on the hull alone.
+#[derive(Debug)]
+struct Adjacency {
     /// For each hull vertex: (other vertex, face left of v→w, face right of v→w) per incident edge.
-    pub vertex_edges: Vec<Vec<(usize, FaceId, FaceId)>>,
+    vertex_edges: Vec<Vec<(usize, FaceId, FaceId)>>,
     /// Parallel to `vertex_edges`: the unit normal of the great circle of the edge's arc, pointing
     /// along w − v: the one through the normals of its two faces, or the edge direction for an arc
     /// shorter than `Tolerances::coplanar_angle`. See "Merged faces" in the module doc.
     arcs: Vec<Vec<Vector3<f64>>>,
-    tol: Tolerances,
 }
 
-impl<'a> Landscape<'a> {
-    /// Prepares the tracer for `hull` with centre of mass `com`.
-    pub fn new(hull: &'a Polyhedron, com: Point3<f64>, tol: &Tolerances) -> Self {
-        let faces = resting_faces(hull, &com, tol);
+impl Adjacency {
+    fn new(hull: &Polyhedron, tol: &Tolerances) -> Self {
         let mut vertex_edges = vec![Vec::new(); hull.vertices.len()];
         let mut arcs = vec![Vec::new(); hull.vertices.len()];
         let short_arc = tol.coplanar_angle.sin();
@@ -182,14 +191,38 @@ impl<'a> Landscape<'a> {
                 arcs[a].push(if arc.dot(&along) < 0.0 { -arc } else { arc });
             }
         }
+        Adjacency { vertex_edges, arcs }
+    }
+}
+
+impl<'a> Landscape<'a> {
+    /// Prepares the tracer for `hull` with centre of mass `com`.
+    pub fn new(hull: &'a Polyhedron, com: Point3<f64>, tol: &Tolerances) -> Self {
         Landscape {
             hull,
             com,
-            faces,
-            vertex_edges,
-            arcs,
+            faces: resting_faces(hull, &com, tol),
+            adjacency: Arc::new(Adjacency::new(hull, tol)),
             tol: *tol,
         }
+    }
+
+    /// The landscape of the same hull and tolerances with centre of mass `com`: equal to
+    /// `Landscape::new(self.hull, com, self.tolerances())`, sharing the per-vertex data.
+    pub fn with_com(&self, com: Point3<f64>) -> Self {
+        Landscape {
+            hull: self.hull,
+            com,
+            faces: resting_faces(self.hull, &com, &self.tol),
+            adjacency: Arc::clone(&self.adjacency),
+            tol: self.tol,
+        }
+    }
+
+    /// For hull vertex `v`: (other vertex w, face left of v→w, face right of v→w) per incident
+    /// edge.
+    pub fn vertex_edges(&self, v: usize) -> &[(usize, FaceId, FaceId)] {
+        &self.adjacency.vertex_edges[v]
     }
 
     /// The tolerances the landscape was built with.
@@ -403,7 +436,10 @@ impl<'a> Landscape<'a> {
         // Exit through the first arc crossed while decreasing: the great circle g·d(t) = 0 of an
         // incident edge, g pointing into v's region (g ∝ v − w for planar faces).
         let mut exit: Option<(f64, usize, FaceId, FaceId, Vector3<f64>)> = None;
-        for (&(w, left, right), arc) in self.vertex_edges[v].iter().zip(&self.arcs[v]) {
+        for (&(w, left, right), arc) in self.adjacency.vertex_edges[v]
+            .iter()
+            .zip(&self.adjacency.arcs[v])
+        {
             let g = -arc;
             let (a, b) = (g.dot(&d), g.dot(&delta));
             // g·d(t) = a cos t + b sin t falls through zero at t = atan2(b, a) + π/2. On the arc
