@@ -237,6 +237,10 @@ pub struct PlanModel<'l, 'h> {
     pub rep: Vec<StateId>,
     /// The rolled states of each face slot: symmetry images look a turn up among these only.
     rolled: Vec<Vec<StateId>>,
+    /// Each state's critical rotations of pushes and of squeezes (its face's critical jaw angles
+    /// less its own jaw angle), computed once: every expansion of a belief needs them.
+    push_cuts: RelativeCuts,
+    squeeze_cuts: RelativeCuts,
     actions: ActionSet,
     costs: Costs,
     device: DeviceLimits,
@@ -396,6 +400,8 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         }
         tips.resize(states.len(), None);
         let rep = (0..states.len() as u32).map(StateId).collect();
+        let push_cuts = RelativeCuts::new(&states, &faces, push_critical);
+        let squeeze_cuts = RelativeCuts::new(&states, &faces, squeeze_critical);
         let mut model = PlanModel {
             land,
             faces,
@@ -404,6 +410,8 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             tips,
             rep,
             rolled,
+            push_cuts,
+            squeeze_cuts,
             actions: options.actions,
             costs: options.costs,
             device: options.device,
@@ -492,21 +500,18 @@ impl<'l, 'h> PlanModel<'l, 'h> {
     fn rotation_choices(
         &self,
         belief: &[StateId],
-        critical: fn(&FaceModel) -> &[f64],
+        critical: &RelativeCuts,
         make: fn(f64, [f64; 2]) -> Action,
         cost: u32,
         margin: f64,
         out: &mut Vec<Choice<Action>>,
     ) {
-        let mut cuts: Vec<f64> = Vec::new();
+        let mut cuts: Vec<f64> =
+            Vec::with_capacity(belief.iter().map(|&s| critical.of(s).len()).sum());
         for &s in belief {
-            let st = &self.states[s.0 as usize];
-            cuts.extend(
-                critical(&self.faces[st.slot])
-                    .iter()
-                    .map(|&c| wrap_pi(c - st.jaw)),
-            );
+            cuts.extend_from_slice(critical.of(s));
         }
+        // Each state's cuts are sorted: the sort merges runs.
         cuts.sort_by(f64::total_cmp);
         let n = cuts.len();
         if n == 0 {
@@ -648,7 +653,7 @@ impl BeliefModel for PlanModel<'_, '_> {
             let make = |alpha, interval| Action::Push { alpha, interval };
             self.rotation_choices(
                 belief,
-                push_critical,
+                &self.push_cuts,
                 make,
                 self.costs.push,
                 self.margin.push,
@@ -667,7 +672,7 @@ impl BeliefModel for PlanModel<'_, '_> {
                 let make = |alpha, interval| Action::Squeeze { alpha, interval };
                 self.rotation_choices(
                     belief,
-                    squeeze_critical,
+                    &self.squeeze_cuts,
                     make,
                     self.costs.squeeze,
                     self.margin.squeeze,
@@ -711,6 +716,39 @@ fn circular_hausdorff(a: &[f64], b: &[f64]) -> f64 {
         (true, true) => 0.0,
         (true, false) | (false, true) => PI,
         _ => one_way(a, b).max(one_way(b, a)),
+    }
+}
+
+/// Per state, the critical jaw angles of its face relative to its jaw angle, wrapped to
+/// (−π, π] and sorted, stored flat.
+#[derive(Debug, Clone)]
+struct RelativeCuts {
+    values: Vec<f64>,
+    /// State s's cuts are `values[at[s]..at[s + 1]]`.
+    at: Vec<usize>,
+}
+
+impl RelativeCuts {
+    fn new(states: &[State], faces: &[FaceModel], critical: fn(&FaceModel) -> &[f64]) -> Self {
+        let mut values = Vec::new();
+        let mut at = Vec::with_capacity(states.len() + 1);
+        at.push(0);
+        for st in states {
+            let first = values.len();
+            values.extend(
+                critical(&faces[st.slot])
+                    .iter()
+                    .map(|&c| wrap_pi(c - st.jaw)),
+            );
+            values[first..].sort_by(f64::total_cmp);
+            at.push(values.len());
+        }
+        RelativeCuts { values, at }
+    }
+
+    fn of(&self, s: StateId) -> &[f64] {
+        let s = s.0 as usize;
+        &self.values[self.at[s]..self.at[s + 1]]
     }
 }
 

@@ -950,8 +950,8 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
             });
             goal_found |= a == b && model.is_goal(&[a]);
         }
-        // Reverse edges: for each node, (predecessor, cost).
-        let mut reverse: Vec<Vec<(usize, u32)>> = Vec::new();
+        // Edges (successor, predecessor, cost), turned into reverse adjacency lists below.
+        let mut edges: Vec<(usize, usize, u32)> = Vec::new();
         let mut choices = Vec::new();
         let mut work = 0u64;
         let mut at = 0;
@@ -960,13 +960,11 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
                 return Err(work);
             }
             let (a, b) = pairs[at];
-            let belief: Vec<S> = if a == b {
-                vec![states[a]]
-            } else {
-                canonical(vec![states[a], states[b]])
-            };
+            // A stack array: this runs for every pair of the closure.
+            let both = [states[a].min(states[b]), states[a].max(states[b])];
+            let belief: &[S] = if a == b { &both[..1] } else { &both };
             choices.clear();
-            model.actions(&belief, &mut choices);
+            model.actions(belief, &mut choices);
             // Like the search, a pair is expanded only if its whole work fits.
             let cost = (choices.len() * belief.len()) as u64;
             if work.saturating_add(cost) > max_work {
@@ -974,25 +972,40 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
             }
             work += cost;
             for c in &choices {
-                let Some(img) = image(model, &c.action, &belief) else {
+                // The image of the pair, as `image` gives it, without a vector per action.
+                let Some(first) = model.apply(&c.action, belief[0]) else {
                     continue;
                 };
-                let x = id(img[0], &mut states);
-                let y = id(*img.last().expect("an image is not empty"), &mut states);
+                let second = match belief.get(1) {
+                    Some(&s) => match model.apply(&c.action, s) {
+                        Some(t) => t,
+                        None => continue,
+                    },
+                    None => first,
+                };
+                // The smaller state first, as in a canonical image (ids follow first sight).
+                let x = id(first.min(second), &mut states);
+                let y = id(first.max(second), &mut states);
                 let p = key(x, y);
                 let to = *nodes.entry(p).or_insert_with(|| {
                     pairs.push(p);
                     pairs.len() - 1
                 });
                 goal_found |= x == y && model.is_goal(&[states[x]]);
-                if reverse.len() <= to {
-                    reverse.resize(to + 1, Vec::new());
-                }
-                reverse[to].push((at, c.cost));
+                edges.push((to, at, c.cost));
             }
             at += 1;
         }
-        reverse.resize(pairs.len(), Vec::new());
+        // Reverse adjacency (predecessor, cost) per node, in one allocation: nodes by successor.
+        edges.sort_unstable_by_key(|e| e.0);
+        let mut first_edge = vec![0usize; pairs.len() + 1];
+        for e in &edges {
+            first_edge[e.0 + 1] += 1;
+        }
+        for i in 0..pairs.len() {
+            first_edge[i + 1] += first_edge[i];
+        }
+        let reverse = |i: usize| &edges[first_edge[i]..first_edge[i + 1]];
         let mut d: Vec<Option<u64>> = vec![None; pairs.len()];
         let mut heap = BinaryHeap::new();
         for (i, &(a, b)) in pairs.iter().enumerate() {
@@ -1005,7 +1018,7 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
             if d[i] != Some(c) {
                 continue;
             }
-            for &(p, w) in &reverse[i] {
+            for &(_, p, w) in reverse(i) {
                 let nc = c + u64::from(w);
                 if d[p].is_none_or(|x| nc < x) {
                     d[p] = Some(nc);
