@@ -387,6 +387,12 @@ fn undominated<M: BeliefModel>(
     }
     let mut order: Vec<usize> = (0..images.len()).filter(|&i| images[i].is_some()).collect();
     order.sort_by_key(|&i| images[i].as_ref().map_or(0, Vec::len));
+    // A 64-bit summary of each image's states: a subset's summary has no bit its superset lacks,
+    // which rules out most pairs before the element-wise test (the test dominated the search).
+    let summary: Vec<u64> = images
+        .iter()
+        .map(|img| img.as_deref().map_or(0, state_bits))
+        .collect();
     for (a, &j) in order.iter().enumerate() {
         let Some(big) = images[j].as_ref() else {
             continue;
@@ -394,6 +400,7 @@ fn undominated<M: BeliefModel>(
         let dominated = order[..a].iter().any(|&i| {
             images[i].as_ref().is_some_and(|small| {
                 small.len() < big.len()
+                    && summary[i] & !summary[j] == 0
                     && choices[i].cost <= choices[j].cost
                     && choices[i].width >= choices[j].width
                     && is_subset(small, big)
@@ -404,6 +411,15 @@ fn undominated<M: BeliefModel>(
         }
     }
     Some(images)
+}
+
+/// One bit per state (by its hash), or-ed: `state_bits(a) & !state_bits(b) == 0` whenever a ⊆ b.
+fn state_bits<S: Hash>(belief: &[S]) -> u64 {
+    use std::hash::BuildHasher;
+    let hasher = foldhash::fast::FixedState::default();
+    belief
+        .iter()
+        .fold(0, |bits, s| bits | 1 << (hasher.hash_one(s) % 64))
 }
 
 /// Whether sorted `a` is a subset of sorted `b`.
