@@ -8,6 +8,7 @@ use std::path::Path;
 use nalgebra::Point3;
 use proptest::prelude::*;
 use sensorless::hull::{convex_hull, Polyhedron};
+use sensorless::margin::identity_group;
 use sensorless::plan::search::image;
 use sensorless::plan::{
     merge_lazily, plan_in, shortest_plan, symmetry_group, verify_plan, Action, BeliefModel,
@@ -411,6 +412,66 @@ proptest! {
             prop_assert!(v.ok, "{:?}", v.first_failure);
             if r.status == PlanStatus::Found && r.shortest {
                 prop_assert!(plan.cost >= r.cost.unwrap());
+            }
+        }
+    }
+
+    #[test]
+    fn a_model_computes_the_images_of_a_belief_as_one_image_at_a_time(
+        seed in any::<u64>(),
+        n in 5usize..16,
+        shape in 0usize..3,
+        restricted in any::<bool>(),
+        quotient in any::<bool>(),
+    ) {
+        // The plan model takes a belief's push images by a sweep that keeps the outcomes of the
+        // states the rotation has not moved past (`BeliefModel::images`): it must give exactly the
+        // images `image` computes, on every belief met — on random parts and on symmetric ones
+        // (many equal critical rotations), with or without a device's indexed rotations and the
+        // symmetry quotient.
+        let (p, c) = match shape {
+            0 => match random_part(seed, n) {
+                Some(part) => part,
+                None => return Ok(()),
+            },
+            1 => prism(3 + n % 6, 0.5 + (seed % 7) as f64 / 4.0),
+            _ => cuboid(1.0, 1.0 + (seed % 3) as f64 / 2.0, 1.0 + (seed % 5) as f64 / 3.0),
+        };
+        let h = hull(&p);
+        let tol = Tolerances::default();
+        let land = Landscape::new(&h, c, &tol);
+        let group = if quotient {
+            symmetry_group(&h, &c, &tol)
+        } else {
+            identity_group(&h)
+        };
+        let mut options = PlanOptions::default().squeeze(true);
+        if restricted {
+            options = options.device(DeviceLimits {
+                max_rotation: PI / 3.0,
+                rotation_step: Some(PI / 90.0),
+                tilt_step: None,
+            });
+        }
+        let model = PlanModel::new(&land, &group, &options).unwrap();
+        let mut queue = vec![model.initial_belief()];
+        let mut seen = std::collections::HashSet::new();
+        let mut checked = 0;
+        while let Some(belief) = queue.pop() {
+            if checked == 40 || !seen.insert(belief.clone()) {
+                continue;
+            }
+            checked += 1;
+            let mut choices = Vec::new();
+            model.actions(&belief, &mut choices);
+            let mut swept = Vec::new();
+            model.images(&belief, &choices, &mut swept);
+            prop_assert_eq!(swept.len(), choices.len());
+            for (c, img) in choices.iter().zip(&swept) {
+                prop_assert_eq!(img, &image(&model, &c.action, &belief), "{:?}", c.action);
+                if let Some(next) = img {
+                    queue.push(next.clone());
+                }
             }
         }
     }

@@ -73,7 +73,7 @@ use std::f64::consts::{PI, TAU};
 use serde::Serialize;
 
 use super::error::PlanError;
-use super::search::{BeliefModel, Choice};
+use super::search::{image, BeliefModel, Choice};
 use super::symmetry::SymmetryGroup;
 use super::{ActionSet, Costs, DeviceLimits, PlanOptions};
 use crate::hull::FaceId;
@@ -688,6 +688,142 @@ impl BeliefModel for PlanModel<'_, '_> {
 
     fn is_goal(&self, belief: &[StateId]) -> bool {
         belief.len() == 1 && self.states[belief[0].0 as usize].edge().is_some()
+    }
+
+    /// The images of pushes by a sweep (module doc of [`PushSweep`]); other actions one by one.
+    fn images(
+        &self,
+        belief: &[StateId],
+        choices: &[Choice<Action>],
+        out: &mut Vec<Option<Vec<StateId>>>,
+    ) {
+        let mut sweep = PushSweep::new(belief.len());
+        for c in choices {
+            out.push(match c.action {
+                Action::Push { alpha, .. } => sweep.image(self, belief, &c.action, alpha),
+                _ => image(self, &c.action, belief),
+            });
+        }
+    }
+}
+
+/// The images of one belief under its pushes, taken one after another.
+///
+/// A push's outcome for a state changes only where the rotation crosses one of that state's own
+/// critical rotations ([`RelativeCuts`]), and stays constant in between (module doc, "Actions of a
+/// belief"). So the sweep keeps each state's outcome and the belief's image as a multiset, and
+/// asks [`PlanModel::apply`] again only for the states whose interval the rotation has left: the
+/// images of neighbouring pushes differ by one state's outcome, and most of a belief's outcomes
+/// are not recomputed for every push.
+///
+/// A kept outcome is reused only where the rotation lies clearly inside the state's interval
+/// (more than the angle tolerance, by which a push outcome near a breakpoint is a tie, plus
+/// [`SWEEP_GUARD`] for the rounding of the two ways of measuring that distance), and was taken
+/// there; elsewhere the outcome is asked for afresh. Every image is thus the one
+/// [`image`](super::search::image) computes.
+struct PushSweep {
+    /// Per state of the belief: the position of the last rotation among its critical rotations,
+    /// and its outcome there with the interval it holds for (`None`: not to be reused).
+    states: Vec<(usize, Option<usize>, Option<StateId>)>,
+    /// The image as a multiset: outcome → count, sorted by outcome.
+    counts: Vec<(StateId, u32)>,
+    /// How many states' outcomes are undecided.
+    undecided: usize,
+    /// The previous rotation (`None` before the first push).
+    last: Option<f64>,
+}
+
+/// Far above the rounding of the angles compared (a few ulps of 2π), far below any tolerance.
+const SWEEP_GUARD: f64 = 1e-12;
+
+impl PushSweep {
+    fn new(n: usize) -> Self {
+        PushSweep {
+            states: Vec::with_capacity(n),
+            counts: Vec::with_capacity(n),
+            undecided: 0,
+            last: None,
+        }
+    }
+
+    fn add(&mut self, o: Option<StateId>) {
+        let Some(t) = o else {
+            self.undecided += 1;
+            return;
+        };
+        match self.counts.binary_search_by_key(&t, |e| e.0) {
+            Ok(i) => self.counts[i].1 += 1,
+            Err(i) => self.counts.insert(i, (t, 1)),
+        }
+    }
+
+    fn remove(&mut self, o: Option<StateId>) {
+        let Some(t) = o else {
+            self.undecided -= 1;
+            return;
+        };
+        let i = self
+            .counts
+            .binary_search_by_key(&t, |e| e.0)
+            .expect("a kept outcome is counted");
+        self.counts[i].1 -= 1;
+        if self.counts[i].1 == 0 {
+            self.counts.remove(i);
+        }
+    }
+
+    /// The image of `belief` under `action`, a push by `alpha`.
+    fn image(
+        &mut self,
+        model: &PlanModel,
+        belief: &[StateId],
+        action: &Action,
+        alpha: f64,
+    ) -> Option<Vec<StateId>> {
+        let first = self.last.is_none();
+        let forward = self.last.is_some_and(|last| alpha >= last);
+        self.last = Some(alpha);
+        for (j, &s) in belief.iter().enumerate() {
+            let cuts = model.push_cuts.of(s);
+            let k = cuts.len();
+            let mut at = if first { 0 } else { self.states[j].0 };
+            if forward {
+                while at < k && cuts[at] < alpha {
+                    at += 1;
+                }
+            } else {
+                at = cuts.partition_point(|&c| c < alpha);
+            }
+            // The interval (cuts[at − 1], cuts[at]), wrapping around: positions 0 and k are one.
+            let interval = if k == 0 {
+                Some(0)
+            } else {
+                let below = if at > 0 {
+                    cuts[at - 1]
+                } else {
+                    cuts[k - 1] - TAU
+                };
+                let above = if at < k { cuts[at] } else { cuts[0] + TAU };
+                let clear = (alpha - below).min(above - alpha) > model.angle_tol + SWEEP_GUARD;
+                clear.then_some(at % k)
+            };
+            if !first {
+                let (_, kept, outcome) = self.states[j];
+                if interval.is_some() && kept == interval {
+                    self.states[j].0 = at;
+                    continue;
+                }
+                self.remove(outcome);
+            }
+            let outcome = model.apply(action, s);
+            self.add(outcome);
+            if first {
+                self.states.push((at, interval, outcome));
+            } else {
+                self.states[j] = (at, interval, outcome);
+            }
+        }
+        (self.undecided == 0).then(|| self.counts.iter().map(|e| e.0).collect())
     }
 }
 

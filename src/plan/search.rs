@@ -46,6 +46,20 @@ pub trait BeliefModel {
 
     /// Whether `belief` (canonical, non-empty) is a goal.
     fn is_goal(&self, belief: &[Self::State]) -> bool;
+
+    /// Appends to `out` the [`image`] of `belief` under each of `choices`, in order. A model may
+    /// compute them together faster (the images of one belief under neighbouring actions share
+    /// most of their outcomes); the result must be the same.
+    fn images(
+        &self,
+        belief: &[Self::State],
+        choices: &[Choice<Self::Action>],
+        out: &mut Vec<Option<Vec<Self::State>>>,
+    ) where
+        Self: Sized,
+    {
+        out.extend(choices.iter().map(|c| image(self, &c.action, belief)));
+    }
 }
 
 /// One candidate action for a belief.
@@ -373,12 +387,19 @@ fn undominated<M: BeliefModel>(
     out_of_time: impl Fn() -> bool,
 ) -> Option<Vec<Option<Vec<M::State>>>> {
     let mut images: Vec<Option<Vec<M::State>>> = Vec::with_capacity(choices.len());
-    for (i, c) in choices.iter().enumerate() {
-        // Every 64 candidates: cheap next to the images, fine-grained enough for any budget.
-        if i % 64 == 63 && out_of_time() {
+    // The clock is looked at every 64 candidates: cheap next to the images, fine-grained enough
+    // for any budget.
+    for (k, chunk) in choices.chunks(64).enumerate() {
+        if k > 0 && out_of_time() {
             return None;
         }
-        images.push(image(model, &c.action, belief).filter(|img| img.as_slice() != belief));
+        let from = images.len();
+        model.images(belief, chunk, &mut images);
+        for img in &mut images[from..] {
+            if img.as_deref() == Some(belief) {
+                *img = None;
+            }
+        }
     }
     // The pairwise test is quadratic in the number of candidates: beyond this, keep them all.
     const MAX_DOMINANCE_CANDIDATES: usize = 512;
