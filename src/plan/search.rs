@@ -919,13 +919,37 @@ fn cost_sums<A>(path: &[Choice<A>]) -> Vec<u64> {
 #[derive(Debug, Clone)]
 pub struct PairBounds<S> {
     index: FastMap<S, usize>,
-    /// d for the pair (i, j), i ≤ j (i == j: a single state), row-major n × n; `None` where the
-    /// pair is not reachable or cannot reach a goal.
-    dist: Vec<Option<u64>>,
-    reached: Vec<bool>,
-    n: usize,
+    /// d of the reached pairs.
+    table: PairTable,
     work: u64,
     complete: bool,
+}
+
+/// d per reached pair (i, j), i ≤ j (i == j: a single state), by state index: [`UNREACHED`],
+/// [`DEAD`] (reached, no way to a goal) or the cost.
+///
+/// A dense n × n matrix where that is small, else a map of the reached pairs only: a closure of
+/// n = 3000 states would otherwise ask for 9·10⁶ entries, most of them never reached, and zeroing
+/// them took longer than exploring the closure.
+#[derive(Debug, Clone)]
+enum PairTable {
+    Dense { n: usize, d: Vec<u64> },
+    Sparse(FastMap<(u32, u32), u64>),
+}
+
+const UNREACHED: u64 = u64::MAX;
+const DEAD: u64 = u64::MAX - 1;
+/// The largest n with a dense table (2 MiB).
+const MAX_DENSE_STATES: usize = 512;
+
+impl PairTable {
+    fn get(&self, i: usize, j: usize) -> u64 {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        match self {
+            PairTable::Dense { n, d } => d[i * n + j],
+            PairTable::Sparse(m) => m.get(&(i as u32, j as u32)).copied().unwrap_or(UNREACHED),
+        }
+    }
 }
 
 impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
@@ -975,20 +999,29 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
                 states.len() - 1
             })
         };
-        let key = |a: usize, b: usize| if a <= b { (a, b) } else { (b, a) };
-        let mut nodes: FastMap<(usize, usize), usize> = FastMap::default();
-        let mut pairs: Vec<(usize, usize)> = Vec::new();
+        // Pairs and edges are kept in 32 bits: a closure has up to millions of them, and their
+        // memory (grown by doubling) was a good part of its time.
+        let key = |a: usize, b: usize| {
+            let (a, b) = (a as u32, b as u32);
+            if a <= b {
+                (a, b)
+            } else {
+                (b, a)
+            }
+        };
+        let mut nodes: FastMap<(u32, u32), u32> = FastMap::default();
+        let mut pairs: Vec<(u32, u32)> = Vec::new();
         let mut goal_found = false;
         for &(a, b) in starts {
             let p = key(id(a, &mut states), id(b, &mut states));
             nodes.entry(p).or_insert_with(|| {
                 pairs.push(p);
-                pairs.len() - 1
+                (pairs.len() - 1) as u32
             });
             goal_found |= a == b && model.is_goal(&[a]);
         }
         // Edges (successor, predecessor, cost), turned into reverse adjacency lists below.
-        let mut edges: Vec<(usize, usize, u32)> = Vec::new();
+        let mut edges: Vec<(u32, u32, u32)> = Vec::new();
         let mut choices = Vec::new();
         let mut work = 0u64;
         let mut at = 0;
@@ -996,7 +1029,7 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
             if states.len() > max_states || start.elapsed() > time {
                 return Err(work);
             }
-            let (a, b) = pairs[at];
+            let (a, b) = (pairs[at].0 as usize, pairs[at].1 as usize);
             // A stack array: this runs for every pair of the closure.
             let both = [states[a].min(states[b]), states[a].max(states[b])];
             let belief: &[S] = if a == b { &both[..1] } else { &both };
@@ -1026,27 +1059,34 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
                 let p = key(x, y);
                 let to = *nodes.entry(p).or_insert_with(|| {
                     pairs.push(p);
-                    pairs.len() - 1
+                    (pairs.len() - 1) as u32
                 });
                 goal_found |= x == y && model.is_goal(&[states[x]]);
-                edges.push((to, at, c.cost));
+                edges.push((to, at as u32, c.cost));
             }
             at += 1;
         }
-        // Reverse adjacency (predecessor, cost) per node, in one allocation: nodes by successor.
-        edges.sort_unstable_by_key(|e| e.0);
+        // Reverse adjacency (predecessor, cost) per node, in one array ordered by successor
+        // (a counting sort: the order within a node does not matter to the distances).
         let mut first_edge = vec![0usize; pairs.len() + 1];
         for e in &edges {
-            first_edge[e.0 + 1] += 1;
+            first_edge[e.0 as usize + 1] += 1;
         }
         for i in 0..pairs.len() {
             first_edge[i + 1] += first_edge[i];
         }
-        let reverse = |i: usize| &edges[first_edge[i]..first_edge[i + 1]];
+        let mut reverse_edges = vec![(0u32, 0u32); edges.len()];
+        let mut fill = first_edge.clone();
+        for &(to, from, w) in &edges {
+            reverse_edges[fill[to as usize]] = (from, w);
+            fill[to as usize] += 1;
+        }
+        drop(edges);
+        let reverse = |i: usize| &reverse_edges[first_edge[i]..first_edge[i + 1]];
         let mut d: Vec<Option<u64>> = vec![None; pairs.len()];
         let mut heap = BinaryHeap::new();
         for (i, &(a, b)) in pairs.iter().enumerate() {
-            if a == b && model.is_goal(&[states[a]]) {
+            if a == b && model.is_goal(&[states[a as usize]]) {
                 d[i] = Some(0);
                 heap.push(std::cmp::Reverse((0u64, i)));
             }
@@ -1055,7 +1095,8 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
             if d[i] != Some(c) {
                 continue;
             }
-            for &(_, p, w) in reverse(i) {
+            for &(p, w) in reverse(i) {
+                let p = p as usize;
                 let nc = c + u64::from(w);
                 if d[p].is_none_or(|x| nc < x) {
                     d[p] = Some(nc);
@@ -1064,17 +1105,19 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
             }
         }
         let n = states.len();
-        let mut dist = vec![None; n * n];
-        let mut reached = vec![false; n * n];
-        for (i, &(a, b)) in pairs.iter().enumerate() {
-            dist[a * n + b] = d[i];
-            reached[a * n + b] = true;
-        }
+        let code = |d: Option<u64>| d.map_or(DEAD, |c| c.min(DEAD - 1));
+        let table = if n <= MAX_DENSE_STATES {
+            let mut table = vec![UNREACHED; n * n];
+            for (i, &(a, b)) in pairs.iter().enumerate() {
+                table[a as usize * n + b as usize] = code(d[i]);
+            }
+            PairTable::Dense { n, d: table }
+        } else {
+            PairTable::Sparse(pairs.iter().zip(&d).map(|(&p, &d)| (p, code(d))).collect())
+        };
         Ok(PairBounds {
             index,
-            dist,
-            reached,
-            n,
+            table,
             work,
             complete: at == pairs.len(),
         })
@@ -1093,8 +1136,11 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
 
     fn lookup(&self, a: &S, b: &S) -> Option<(bool, Option<u64>)> {
         let (i, j) = (*self.index.get(a)?, *self.index.get(b)?);
-        let (i, j) = if i <= j { (i, j) } else { (j, i) };
-        Some((self.reached[i * self.n + j], self.dist[i * self.n + j]))
+        Some(match self.table.get(i, j) {
+            UNREACHED => (false, None),
+            DEAD => (true, None),
+            d => (true, Some(d)),
+        })
     }
 
     /// The bound h(B) (see the type doc); `None` when some pair of `belief` can never be merged.
@@ -1110,13 +1156,10 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
         let mut h = 0;
         for (k, &i) in idx.iter().enumerate() {
             for &j in &idx[k..] {
-                let at = if i <= j {
-                    i * self.n + j
-                } else {
-                    j * self.n + i
-                };
-                if self.reached[at] {
-                    h = h.max(self.dist[at]?);
+                match self.table.get(i, j) {
+                    UNREACHED => {}
+                    DEAD => return None,
+                    d => h = h.max(d),
                 }
             }
         }
