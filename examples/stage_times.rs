@@ -29,6 +29,11 @@ use sensorless::pose::solid_angle::solid_angle_probabilities;
 use sensorless::pose::Stability;
 use sensorless::tip::tip_edges;
 
+/// The allocator the `sensorless` binary uses (see `src/main.rs`), so that the stages are timed
+/// as the tool runs them.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 const STAGES: [&str; 9] = [
     "load+hull",
     "landscape",

@@ -3,6 +3,13 @@
 
 mod cli;
 
+/// mimalloc instead of the system allocator: the analysis makes many small, short-lived vectors
+/// (a landscape and push functions per Monte Carlo draw, a belief per search image), and glibc's
+/// allocator took about a fifth of a batch run's time in them. The library itself does not choose
+/// an allocator; a program using it may.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> std::process::ExitCode {
     cli::run()
 }
