@@ -921,6 +921,10 @@ pub struct PairBounds<S> {
     index: FastMap<S, usize>,
     /// d of the reached pairs.
     table: PairTable,
+    /// The largest d of a reached pair, and whether some reached pair is dead: with no dead pair,
+    /// a belief's bound is found as soon as one of its pairs has the largest d.
+    largest: u64,
+    any_dead: bool,
     work: u64,
     complete: bool,
 }
@@ -1118,6 +1122,8 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
         Ok(PairBounds {
             index,
             table,
+            largest: d.iter().flatten().copied().max().unwrap_or(0),
+            any_dead: d.iter().any(Option::is_none),
             work,
             complete: at == pairs.len(),
         })
@@ -1159,7 +1165,12 @@ impl<S: Copy + Ord + Hash + Debug> PairBounds<S> {
                 match self.table.get(i, j) {
                     UNREACHED => {}
                     DEAD => return None,
-                    d => h = h.max(d),
+                    d => {
+                        h = h.max(d);
+                        if h >= self.largest && !self.any_dead {
+                            return Some(h);
+                        }
+                    }
                 }
             }
         }
