@@ -477,6 +477,55 @@ proptest! {
     }
 
     #[test]
+    fn a_models_push_table_gives_the_push_functions_outcome(
+        seed in any::<u64>(),
+        n in 5usize..16,
+        shape in 0usize..3,
+    ) {
+        // `apply` answers pushes from a table of each state's outcome per interval between its
+        // critical rotations; it must equal `step` (then the quotient) for every rotation: at
+        // random, just inside and just outside every critical rotation, and at them.
+        let (p, c) = match shape {
+            0 => match random_part(seed, n) {
+                Some(part) => part,
+                None => return Ok(()),
+            },
+            1 => prism(3 + n % 6, 0.5 + (seed % 7) as f64 / 4.0),
+            _ => cuboid(1.0, 1.0 + (seed % 3) as f64 / 2.0, 1.0 + (seed % 5) as f64 / 3.0),
+        };
+        let h = hull(&p);
+        let tol = Tolerances::default();
+        let land = Landscape::new(&h, c, &tol);
+        let group = symmetry_group(&h, &c, &tol);
+        let model = PlanModel::new(&land, &group, &PlanOptions::default()).unwrap();
+        let mut rng = seed;
+        let mut next = || {
+            rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for s in (0..model.states.len() as u32).map(StateId) {
+            let mut choices = Vec::new();
+            model.actions(&[s], &mut choices);
+            let mut alphas: Vec<f64> = (0..8).map(|_| (2.0 * next() - 1.0) * PI).collect();
+            for ch in choices.iter().filter(|ch| matches!(ch.action, Action::Push { .. })) {
+                let [lo, hi] = ch.action.interval();
+                for x in [lo, hi] {
+                    for d in [0.0, 1e-13, 1e-11, 1e-9, 2e-9, 1e-6] {
+                        alphas.extend([x - d, x + d]);
+                    }
+                }
+                alphas.push(ch.action.angle());
+            }
+            for alpha in alphas {
+                let alpha = (alpha + PI).rem_euclid(TAU) - PI;
+                let push = Action::Push { alpha, interval: [alpha, alpha] };
+                let want = model.step(&push, s).map(|t| model.rep[t.0 as usize]);
+                prop_assert_eq!(model.apply(&push, s), want, "state {:?} alpha {}", s, alpha);
+            }
+        }
+    }
+
+    #[test]
     fn restricted_devices_command_only_what_they_can(seed in any::<u64>(), n in 5usize..12) {
         // An indexed fence within ±45° and a tilt table in 5° steps: every commanded angle is a
         // multiple of its step within range, strictly inside its reported interval, and the

@@ -241,6 +241,8 @@ pub struct PlanModel<'l, 'h> {
     /// less its own jaw angle), computed once: every expansion of a belief needs them.
     push_cuts: RelativeCuts,
     squeeze_cuts: RelativeCuts,
+    /// Each state's push outcome per interval of its critical rotations ([`PushTable`]).
+    push_table: PushTable,
     actions: ActionSet,
     costs: Costs,
     device: DeviceLimits,
@@ -412,6 +414,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             rolled,
             push_cuts,
             squeeze_cuts,
+            push_table: PushTable::default(),
             actions: options.actions,
             costs: options.costs,
             device: options.device,
@@ -424,6 +427,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             },
             ambiguous_tips: 0,
         };
+        model.push_table = PushTable::new(&model);
         if symmetry.order() > 1 {
             model.set_representatives(symmetry);
         }
@@ -683,7 +687,14 @@ impl BeliefModel for PlanModel<'_, '_> {
     }
 
     fn apply(&self, action: &Action, s: StateId) -> Option<StateId> {
-        self.step(action, s).map(|t| self.rep[t.0 as usize])
+        let t = match *action {
+            Action::Push { alpha, .. } => match self.push_table.get(self, s, alpha) {
+                Some(t) => t,
+                None => self.step(action, s),
+            },
+            _ => self.step(action, s),
+        };
+        t.map(|t| self.rep[t.0 as usize])
     }
 
     fn is_goal(&self, belief: &[StateId]) -> bool {
@@ -852,6 +863,92 @@ fn circular_hausdorff(a: &[f64], b: &[f64]) -> f64 {
         (true, true) => 0.0,
         (true, false) | (false, true) => PI,
         _ => one_way(a, b).max(one_way(b, a)),
+    }
+}
+
+/// Per state, the outcome of a push ([`PlanModel::step`], before the symmetry quotient) in each
+/// interval between its consecutive critical rotations ([`RelativeCuts`]), computed once at the
+/// interval's middle.
+///
+/// The outcome is constant on an interval away from its ends (module doc, "Actions of a belief"),
+/// so a push whose rotation lies more than the angle tolerance (within which an outcome near a
+/// breakpoint is a tie) plus [`SWEEP_GUARD`] inside its interval has the tabled outcome; the
+/// search asks for millions of them, and the table answers with one binary search instead of the
+/// push function's. A rotation nearer an end, or an interval too narrow to have such a middle, is
+/// left to `step`.
+#[derive(Debug, Clone, Default)]
+struct PushTable {
+    /// State s's outcomes are `entries[at[s]..at[s + 1]]`: entry i for the interval ending at its
+    /// cut i (entry 0 wraps around from the last cut), or one entry for a state without cuts.
+    entries: Vec<u32>,
+    at: Vec<usize>,
+}
+
+/// [`PushTable`] entries that are not a state: an undecided outcome, and "ask `step`".
+const PUSH_UNDECIDED: u32 = u32::MAX;
+const PUSH_ASK: u32 = u32::MAX - 1;
+
+impl PushTable {
+    fn new(model: &PlanModel) -> Self {
+        let clear = model.angle_tol + SWEEP_GUARD;
+        let mut entries = Vec::new();
+        let mut at = Vec::with_capacity(model.states.len() + 1);
+        at.push(0);
+        for s in (0..model.states.len() as u32).map(StateId) {
+            let cuts = model.push_cuts.of(s);
+            let k = cuts.len();
+            for i in 0..k.max(1) {
+                let (lo, hi) = match k {
+                    0 => (-PI, PI),
+                    _ if i == 0 => (cuts[k - 1] - TAU, cuts[0]),
+                    _ => (cuts[i - 1], cuts[i]),
+                };
+                let entry = if hi - lo > 2.0 * clear + 4.0 * SWEEP_GUARD {
+                    let alpha = wrap_pi(0.5 * (lo + hi));
+                    let push = Action::Push {
+                        alpha,
+                        interval: [alpha, alpha],
+                    };
+                    model.step(&push, s).map_or(PUSH_UNDECIDED, |t| t.0)
+                } else {
+                    PUSH_ASK
+                };
+                entries.push(entry);
+            }
+            at.push(entries.len());
+        }
+        PushTable { entries, at }
+    }
+
+    /// The outcome of state s pushed by `alpha` (in (−π, π]) from the table: `Some(None)` when
+    /// undecided, `None` when it is left to `step`.
+    fn get(&self, model: &PlanModel, s: StateId, alpha: f64) -> Option<Option<StateId>> {
+        // The search's rotations are wrapped so; any other is left to `step`.
+        if !(alpha > -PI && alpha <= PI) {
+            return None;
+        }
+        let cuts = model.push_cuts.of(s);
+        let k = cuts.len();
+        let entry = if k == 0 {
+            self.entries[self.at[s.0 as usize]]
+        } else {
+            let i = cuts.partition_point(|&c| c < alpha);
+            let below = if i > 0 {
+                cuts[i - 1]
+            } else {
+                cuts[k - 1] - TAU
+            };
+            let above = if i < k { cuts[i] } else { cuts[0] + TAU };
+            if (alpha - below).min(above - alpha) <= model.angle_tol + SWEEP_GUARD {
+                return None;
+            }
+            self.entries[self.at[s.0 as usize] + i % k]
+        };
+        match entry {
+            PUSH_ASK => None,
+            PUSH_UNDECIDED => Some(None),
+            t => Some(Some(StateId(t))),
+        }
     }
 }
 
