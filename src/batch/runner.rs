@@ -23,8 +23,11 @@ const PART_STACK_BYTES: usize = 64 << 20;
 
 /// Rows per worker that may wait in the reorder buffer. A worker does not start part `i` until row
 /// `i − window` is out, so one slow part holds back at most `window` finished rows in memory
-/// instead of the whole rest of the library.
-const REORDER_WINDOW_PER_WORKER: usize = 32;
+/// instead of the whole rest of the library. It is wide enough that the other workers go on
+/// through a slow part (a 2 s part against parts of 15 ms on average on the real meshes: with 32
+/// per worker they stood idle behind it, and the real set took 0.5–0.8 s longer at 2 threads);
+/// rows average 0.1 MB there.
+const REORDER_WINDOW_PER_WORKER: usize = 256;
 
 /// How long past its limit the watchdog waits for a part to stop at a checkpoint before it
 /// abandons the part's thread (see the module doc of [`crate::batch`]). The longest stretches
