@@ -43,6 +43,13 @@
 //! angle tolerance of a critical value (a tie). The interval's width is kept as the action's
 //! robustness.
 //!
+//! The search asks for millions of these outcomes, so the model computes what it can once: each
+//! state's critical rotations (`RelativeCuts`), its push outcome per interval between them
+//! (`PushTable`, answering [`BeliefModel::apply`] for pushes clear of every critical value), and a
+//! belief's push images one after another (`PushSweep`, [`BeliefModel::images`]), recomputing only
+//! the outcomes of the states whose interval a rotation has left. Each gives exactly what
+//! [`PlanModel::step`] gives (tests/plan.rs checks both).
+//!
 //! A restricted device ([`DeviceLimits`]) only narrows the parameters: an interval is first cut to
 //! the rotations the device can make (|α| ≤ `max_rotation`), and with a step size the parameter is
 //! the commandable multiple nearest the centre of what is left, more than the angle tolerance from
@@ -701,7 +708,7 @@ impl BeliefModel for PlanModel<'_, '_> {
         belief.len() == 1 && self.states[belief[0].0 as usize].edge().is_some()
     }
 
-    /// The images of pushes by a sweep (module doc of [`PushSweep`]); other actions one by one.
+    /// The images of pushes by a sweep (module doc: `PushSweep`); other actions one by one.
     fn images(
         &self,
         belief: &[StateId],
@@ -805,19 +812,7 @@ impl PushSweep {
             } else {
                 at = cuts.partition_point(|&c| c < alpha);
             }
-            // The interval (cuts[at − 1], cuts[at]), wrapping around: positions 0 and k are one.
-            let interval = if k == 0 {
-                Some(0)
-            } else {
-                let below = if at > 0 {
-                    cuts[at - 1]
-                } else {
-                    cuts[k - 1] - TAU
-                };
-                let above = if at < k { cuts[at] } else { cuts[0] + TAU };
-                let clear = (alpha - below).min(above - alpha) > model.angle_tol + SWEEP_GUARD;
-                clear.then_some(at % k)
-            };
+            let interval = clear_interval(cuts, at, alpha, model.angle_tol + SWEEP_GUARD);
             if !first {
                 let (_, kept, outcome) = self.states[j];
                 if interval.is_some() && kept == interval {
@@ -928,28 +923,32 @@ impl PushTable {
             return None;
         }
         let cuts = model.push_cuts.of(s);
-        let k = cuts.len();
-        let entry = if k == 0 {
-            self.entries[self.at[s.0 as usize]]
-        } else {
-            let i = cuts.partition_point(|&c| c < alpha);
-            let below = if i > 0 {
-                cuts[i - 1]
-            } else {
-                cuts[k - 1] - TAU
-            };
-            let above = if i < k { cuts[i] } else { cuts[0] + TAU };
-            if (alpha - below).min(above - alpha) <= model.angle_tol + SWEEP_GUARD {
-                return None;
-            }
-            self.entries[self.at[s.0 as usize] + i % k]
-        };
+        let at = cuts.partition_point(|&c| c < alpha);
+        let interval = clear_interval(cuts, at, alpha, model.angle_tol + SWEEP_GUARD)?;
+        let entry = self.entries[self.at[s.0 as usize] + interval];
         match entry {
             PUSH_ASK => None,
             PUSH_UNDECIDED => Some(None),
             t => Some(Some(StateId(t))),
         }
     }
+}
+
+/// The interval between consecutive `cuts` (sorted, in (−π, π], wrapping around: interval 0 runs
+/// from the last cut to the first) that holds `alpha`, given `at`, the number of cuts below it;
+/// `None` when `alpha` lies within `clear` of an end. Without cuts, the whole circle is interval 0.
+fn clear_interval(cuts: &[f64], at: usize, alpha: f64, clear: f64) -> Option<usize> {
+    let k = cuts.len();
+    if k == 0 {
+        return Some(0);
+    }
+    let below = if at > 0 {
+        cuts[at - 1]
+    } else {
+        cuts[k - 1] - TAU
+    };
+    let above = if at < k { cuts[at] } else { cuts[0] + TAU };
+    ((alpha - below).min(above - alpha) > clear).then_some(at % k)
 }
 
 /// Per state, the critical jaw angles of its face relative to its jaw angle, wrapped to
