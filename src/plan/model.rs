@@ -833,31 +833,41 @@ impl PushSweep {
     }
 }
 
-/// The Hausdorff distance between two sets of angles on the circle (sorted, in [0, 2π)); π when
-/// exactly one is empty.
-fn circular_hausdorff(a: &[f64], b: &[f64]) -> f64 {
-    let one_way = |a: &[f64], b: &[f64]| -> f64 {
-        a.iter()
-            .map(|&x| {
-                let k = b.partition_point(|&y| y < x);
-                // The nearest value is next to x's position, or across the wrap-around.
-                [
-                    k.checked_sub(1),
-                    Some(k % b.len()),
-                    Some(b.len() - 1),
-                    Some(0),
-                ]
-                .into_iter()
-                .flatten()
-                .map(|j| wrap_pi(b[j] - x).abs())
-                .fold(f64::INFINITY, f64::min)
-            })
-            .fold(0.0, f64::max)
+/// The larger of `floor` and the Hausdorff distance between two sets of angles on the circle
+/// (sorted, in [0, 2π)), π when exactly one is empty.
+///
+/// With a floor, a point stops being measured as soon as one of its candidates is within the
+/// running maximum (it cannot raise it): the symmetry slack takes the largest distance over
+/// hundreds of thousands of pairs of states on a part with a large group, most of them far below
+/// the largest. The value is the same as `floor.max(distance)`.
+fn circular_hausdorff_above(a: &[f64], b: &[f64], floor: f64) -> f64 {
+    let one_way = |a: &[f64], b: &[f64], mut high: f64| -> f64 {
+        for &x in a {
+            let k = b.partition_point(|&y| y < x);
+            // The nearest value is next to x's position, or across the wrap-around.
+            let mut nearest = f64::INFINITY;
+            for j in [
+                k.checked_sub(1),
+                Some(k % b.len()),
+                Some(b.len() - 1),
+                Some(0),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                nearest = nearest.min(wrap_pi(b[j] - x).abs());
+                if nearest <= high {
+                    break;
+                }
+            }
+            high = high.max(nearest);
+        }
+        high
     };
     match (a.is_empty(), b.is_empty()) {
-        (true, true) => 0.0,
-        (true, false) | (false, true) => PI,
-        _ => one_way(a, b).max(one_way(b, a)),
+        (true, true) => floor,
+        (true, false) | (false, true) => floor.max(PI),
+        _ => one_way(b, a, one_way(a, b, floor)),
     }
 }
 
@@ -1088,9 +1098,9 @@ impl PlanModel<'_, '_> {
         pairs.dedup();
         let mut slack = Margins::default();
         for &(s, t) in &pairs {
-            slack.push = slack.push.max(circular_hausdorff(&push[s], &push[t]));
+            slack.push = circular_hausdorff_above(&push[s], &push[t], slack.push);
             if let (Some(a), Some(b)) = (&squeeze[s], &squeeze[t]) {
-                slack.squeeze = slack.squeeze.max(circular_hausdorff(a, b));
+                slack.squeeze = circular_hausdorff_above(a, b, slack.squeeze);
             }
             if let (Some(a), Some(b)) = (self.tips[s], self.tips[t]) {
                 if a.reachable && b.reachable {
@@ -1153,5 +1163,59 @@ impl PlanModel<'_, '_> {
             }
         }
         self.ambiguous_tips = ambiguous.iter().filter(|&&a| a).count();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The Hausdorff distance on the circle by its definition: every pair of points.
+    fn hausdorff_by_definition(a: &[f64], b: &[f64]) -> f64 {
+        let one_way = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .map(|&x| {
+                    b.iter()
+                        .map(|&y| wrap_pi(y - x).abs())
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .fold(0.0, f64::max)
+        };
+        match (a.is_empty(), b.is_empty()) {
+            (true, true) => 0.0,
+            (true, false) | (false, true) => PI,
+            _ => one_way(a, b).max(one_way(b, a)),
+        }
+    }
+
+    #[test]
+    fn the_circular_hausdorff_distance_above_a_floor_is_the_larger_of_both() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for case in 0..3000 {
+            let mut set = |n: usize| {
+                let mut v: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..TAU)).collect();
+                v.sort_by(f64::total_cmp);
+                v
+            };
+            let a = set(case % 7);
+            // Near copies of a (the symmetry slack's case) and unrelated sets.
+            let b = if case % 2 == 0 {
+                a.iter()
+                    .map(|&x| wrap_tau(x + 1e-6 * ((case % 5) as f64 - 2.0)))
+                    .collect()
+            } else {
+                set(case % 5)
+            };
+            let mut b = b;
+            b.sort_by(f64::total_cmp);
+            let floor: f64 = [0.0, 1e-7, 0.5, 4.0][case % 4];
+            let want = floor.max(hausdorff_by_definition(&a, &b));
+            assert_eq!(
+                circular_hausdorff_above(&a, &b, floor),
+                want,
+                "{a:?} {b:?} {floor}"
+            );
+        }
     }
 }
