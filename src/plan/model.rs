@@ -553,6 +553,21 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         out: &mut Vec<Choice<Action>>,
     ) {
         let m = self.device.max_rotation;
+        if m >= PI && self.device.rotation_step.is_none() {
+            // Every rotation is commandable: the centre, as `parameter` takes it (the common
+            // case, here without its generality: this runs for every interval of every belief).
+            if hi - lo > 2.0 * margin {
+                let x = 0.5 * (lo + hi);
+                let alpha = wrap_pi(x);
+                let shift = alpha - x;
+                out.push(Choice {
+                    action: make(alpha, [lo + shift, hi + shift]),
+                    cost,
+                    width: hi - lo,
+                });
+            }
+            return;
+        }
         // The commandable rotations are [−m, m] + 2πj; (lo, hi) can only meet j = 0 and j = 1.
         // (An array, not a Vec: this runs for every interval of every expanded belief.)
         let pieces: [Option<(f64, f64)>; 2] = if m >= PI {
