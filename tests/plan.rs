@@ -351,6 +351,20 @@ fn random_part(seed: u64, n: usize) -> Option<(Vec<Point3<f64>>, Point3<f64>)> {
     Some((p, c))
 }
 
+/// A random convex polyhedron (`shape` 0), a regular prism (1) or a box (2), from the seed: parts
+/// with few and with many equal critical angles.
+fn varied_part(seed: u64, n: usize, shape: usize) -> Option<(Vec<Point3<f64>>, Point3<f64>)> {
+    match shape {
+        0 => random_part(seed, n),
+        1 => Some(prism(3 + n % 6, 0.5 + (seed % 7) as f64 / 4.0)),
+        _ => Some(cuboid(
+            1.0,
+            1.0 + (seed % 3) as f64 / 2.0,
+            1.0 + (seed % 5) as f64 / 3.0,
+        )),
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
 
@@ -429,14 +443,7 @@ proptest! {
         // images `image` computes, on every belief met — on random parts and on symmetric ones
         // (many equal critical rotations), with or without a device's indexed rotations and the
         // symmetry quotient.
-        let (p, c) = match shape {
-            0 => match random_part(seed, n) {
-                Some(part) => part,
-                None => return Ok(()),
-            },
-            1 => prism(3 + n % 6, 0.5 + (seed % 7) as f64 / 4.0),
-            _ => cuboid(1.0, 1.0 + (seed % 3) as f64 / 2.0, 1.0 + (seed % 5) as f64 / 3.0),
-        };
+        let Some((p, c)) = varied_part(seed, n, shape) else { return Ok(()) };
         let h = hull(&p);
         let tol = Tolerances::default();
         let land = Landscape::new(&h, c, &tol);
@@ -485,14 +492,7 @@ proptest! {
         // `apply` answers pushes from a table of each state's outcome per interval between its
         // critical rotations; it must equal `step` (then the quotient) for every rotation: at
         // random, just inside and just outside every critical rotation, and at them.
-        let (p, c) = match shape {
-            0 => match random_part(seed, n) {
-                Some(part) => part,
-                None => return Ok(()),
-            },
-            1 => prism(3 + n % 6, 0.5 + (seed % 7) as f64 / 4.0),
-            _ => cuboid(1.0, 1.0 + (seed % 3) as f64 / 2.0, 1.0 + (seed % 5) as f64 / 3.0),
-        };
+        let Some((p, c)) = varied_part(seed, n, shape) else { return Ok(()) };
         let h = hull(&p);
         let tol = Tolerances::default();
         let land = Landscape::new(&h, c, &tol);
