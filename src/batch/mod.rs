@@ -411,7 +411,7 @@ impl BatchOptions {
 /// rows written before it stay in the sink.
 ///
 /// Complexity: one analysis per part, `jobs` at a time; memory holds the rows waiting in the
-/// reorder buffer (at most 32 per worker: a worker does not run ahead further) and the summary's
+/// reorder buffer (at most 256 per worker: a worker does not run ahead further) and the summary's
 /// numbers, not the analyses.
 ///
 /// # Example
