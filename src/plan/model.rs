@@ -849,7 +849,7 @@ impl PushSweep {
 }
 
 /// The larger of `floor` and the Hausdorff distance between two sets of angles on the circle
-/// (sorted, in [0, 2π)), π when exactly one is empty.
+/// (sorted, both within one turn: [0, 2π) or (−π, π]), π when exactly one is empty.
 ///
 /// With a floor, a point stops being measured as soon as one of its candidates is within the
 /// running maximum (it cannot raise it): the symmetry slack takes the largest distance over
@@ -1080,24 +1080,8 @@ impl PlanModel<'_, '_> {
     /// group element), radians. A face without a squeeze function has no squeeze values to compare
     /// (its squeezes are undecided).
     fn symmetry_slack(&self, images: &[Vec<StateId>]) -> Margins {
-        let relative = |s: usize, critical: fn(&FaceModel) -> &[f64]| -> Vec<f64> {
-            let st = &self.states[s];
-            let mut v: Vec<f64> = critical(&self.faces[st.slot])
-                .iter()
-                .map(|&c| wrap_tau(c - st.jaw))
-                .collect();
-            v.sort_by(f64::total_cmp);
-            v
-        };
-        let push: Vec<Vec<f64>> = (0..self.states.len())
-            .map(|s| relative(s, push_critical))
-            .collect();
-        let squeeze: Vec<Option<Vec<f64>>> = (0..self.states.len())
-            .map(|s| {
-                let has = self.faces[self.states[s].slot].squeeze.is_some();
-                has.then(|| relative(s, squeeze_critical))
-            })
-            .collect();
+        let id = |s: usize| StateId(s as u32);
+        let has_squeeze = |s: usize| self.faces[self.states[s].slot].squeeze.is_some();
         // Every distance here is symmetric, so each unordered pair of a state and an image is
         // measured once (a group of order k lists it up to 2(k − 1) times).
         let mut pairs: Vec<(usize, usize)> = images
@@ -1113,9 +1097,11 @@ impl PlanModel<'_, '_> {
         pairs.dedup();
         let mut slack = Margins::default();
         for &(s, t) in &pairs {
-            slack.push = circular_hausdorff_above(&push[s], &push[t], slack.push);
-            if let (Some(a), Some(b)) = (&squeeze[s], &squeeze[t]) {
-                slack.squeeze = circular_hausdorff_above(a, b, slack.squeeze);
+            let (ps, pt) = (self.push_cuts.of(id(s)), self.push_cuts.of(id(t)));
+            slack.push = circular_hausdorff_above(ps, pt, slack.push);
+            if has_squeeze(s) && has_squeeze(t) {
+                let (qs, qt) = (self.squeeze_cuts.of(id(s)), self.squeeze_cuts.of(id(t)));
+                slack.squeeze = circular_hausdorff_above(qs, qt, slack.squeeze);
             }
             if let (Some(a), Some(b)) = (self.tips[s], self.tips[t]) {
                 if a.reachable && b.reachable {
@@ -1222,7 +1208,13 @@ mod tests {
             } else {
                 set(case % 5)
             };
-            let mut b = b;
+            let (mut a, mut b) = (a, b);
+            // Both windows of one turn the model uses: [0, 2π) and (−π, π].
+            if case % 3 == 0 {
+                a = a.into_iter().map(wrap_pi).collect();
+                b = b.into_iter().map(wrap_pi).collect();
+                a.sort_by(f64::total_cmp);
+            }
             b.sort_by(f64::total_cmp);
             let floor: f64 = [0.0, 1e-7, 0.5, 4.0][case % 4];
             let want = floor.max(hausdorff_by_definition(&a, &b));
