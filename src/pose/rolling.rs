@@ -435,26 +435,15 @@ impl<'a> Landscape<'a> {
         let delta = tangent.normalize();
         // Exit through the first arc crossed while decreasing: the great circle g·d(t) = 0 of an
         // incident edge, g pointing into v's region (g ∝ v − w for planar faces).
-        let mut exit: Option<(f64, usize, FaceId, FaceId, Vector3<f64>)> = None;
-        for (&(w, left, right), arc) in self.adjacency.vertex_edges[v]
-            .iter()
-            .zip(&self.adjacency.arcs[v])
-        {
+        let arcs = &self.adjacency.arcs[v];
+        let legs = arcs.iter().map(|arc| {
             let g = -arc;
-            let (a, b) = (g.dot(&d), g.dot(&delta));
-            // g·d(t) = a cos t + b sin t falls through zero at t = atan2(b, a) + π/2. On the arc
-            // or past it (a ≤ 0, just entered, or by rounding) and moving out (b < 0), the leg
-            // leaves at once: t = 0, never the next zero a turn later. This is every leg through
-            // a vertex on only two faces, whose region has no width.
-            let t = if a <= 0.0 && b < 0.0 {
-                0.0
-            } else {
-                (b.atan2(a) + std::f64::consts::FRAC_PI_2).rem_euclid(std::f64::consts::TAU)
-            };
-            if exit.is_none_or(|e| t < e.0) {
-                exit = Some((t, w, left, right, *arc));
-            }
-        }
+            (g.dot(&d), g.dot(&delta))
+        });
+        let exit = first_exit(legs).map(|(i, t)| {
+            let (w, left, right) = self.adjacency.vertex_edges[v][i];
+            (t, w, left, right, arcs[i])
+        });
         let Some((t, w, left, right, arc)) = exit else {
             return Next::Done(Rest::Cycle);
         };
@@ -572,6 +561,77 @@ fn point_segment(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> (f64, f64
     ((a + ab * t - p).norm(), t)
 }
 
+/// The first arc a vertex leg crosses: of legs g·d(t) = a cos t + b sin t given by their (a, b),
+/// the first (in order) with the smallest exit angle t = atan2(b, a) + π/2 in [0, 2π), and that
+/// angle. On the arc or past it (a ≤ 0, just entered, or by rounding) and moving out (b < 0), a
+/// leg leaves at once: t = 0, never the next zero a turn later. This is every leg through a
+/// vertex on only two faces, whose region has no width.
+///
+/// Only the first arc is wanted, so the others need only be known later: the `atan2` is taken
+/// only for arcs whose cheap monotone [`exit_key`] is within [`EXIT_KEY_SLACK`] of the least key,
+/// which picks the arc and angle the `atan2` of every arc picks, bit for bit. A third of the
+/// Gauss map's time went to those `atan2`s. No angle wraps: t < 2π needs a < 0 and b < 0, an
+/// immediate exit, so t ≤ 3π/2 otherwise.
+fn first_exit(legs: impl Iterator<Item = (f64, f64)> + Clone) -> Option<(usize, f64)> {
+    let least = legs.clone().map(exit_key).fold(f64::INFINITY, f64::min);
+    let mut first: Option<(usize, f64)> = None;
+    for (i, leg) in legs.enumerate() {
+        let key = exit_key(leg);
+        // A NaN key compares false both ways, so its arc is never skipped.
+        if key > least + EXIT_KEY_SLACK {
+            continue;
+        }
+        let t = exit_angle(leg);
+        if first.is_none_or(|(_, best)| t < best) {
+            first = Some((i, t));
+        }
+    }
+    first
+}
+
+/// The exit angle t = atan2(b, a) + π/2 in [0, 2π) of a vertex leg, 0 when it leaves at once
+/// (see [`first_exit`]).
+fn exit_angle((a, b): (f64, f64)) -> f64 {
+    if a <= 0.0 && b < 0.0 {
+        0.0
+    } else {
+        (b.atan2(a) + std::f64::consts::FRAC_PI_2).rem_euclid(std::f64::consts::TAU)
+    }
+}
+
+/// How much larger than the least key an arc's [`exit_key`] must be to be certainly not the
+/// first arc crossed. A key grows by at most one per radian of its angle, so a key larger by
+/// this is an angle larger by more than this, far above the rounding of `atan2` (1e-16 rad)
+/// and of the key itself.
+const EXIT_KEY_SLACK: f64 = 1e-9;
+
+/// A cheap key increasing with a vertex leg's exit angle t = atan2(b, a) + π/2 in [0, 2π) (see
+/// [`first_exit`]): 0 for an immediate exit (a ≤ 0 and b < 0, t = 0), else the "diamond angle"
+/// in [0, 3] of the direction (−b, a), whose polar angle is t. The diamond angle is monotone in
+/// the polar angle, with slope between 1/2 and 1 per radian. NaN, which selects the arc for the
+/// exact angle, where a and b are both zero (`atan2`'s answer then depends on their signs).
+fn exit_key((a, b): (f64, f64)) -> f64 {
+    if a <= 0.0 && b < 0.0 {
+        return 0.0;
+    }
+    let (x, y) = (-b, a);
+    let sum = x.abs() + y.abs();
+    if sum == 0.0 {
+        return f64::NAN;
+    }
+    if y >= 0.0 {
+        if x >= 0.0 {
+            y / sum
+        } else {
+            1.0 - x / sum
+        }
+    } else if x < 0.0 {
+        2.0 - y / sum
+    } else {
+        3.0 + x / sum
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -583,6 +643,53 @@ mod tests {
             .map(|&(x, y, z)| Point3::new(x, y, z))
             .collect();
         convex_hull(&p, &Tolerances::default()).unwrap()
+    }
+
+    #[test]
+    fn the_first_exit_is_the_one_the_atan2_of_every_leg_picks() {
+        use rand::{Rng, SeedableRng};
+        let full = |legs: &[(f64, f64)]| {
+            let mut first: Option<(usize, f64)> = None;
+            for (i, &leg) in legs.iter().enumerate() {
+                let t = exit_angle(leg);
+                if first.is_none_or(|(_, best)| t < best) {
+                    first = Some((i, t));
+                }
+            }
+            first
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        // Zeros of both signs, values a hair off zero (exit angles a hair off 0, π/2, … and the
+        // wrap at 2π), repeats and near-repeats, and legs at random.
+        let special = [
+            0.0, -0.0, 1e-300, -1e-300, 1e-17, -1e-17, 1e-10, -1e-10, 1.0, -1.0,
+        ];
+        for case in 0..20_000 {
+            let n = case % 8;
+            let mut legs: Vec<(f64, f64)> = (0..n)
+                .map(|_| {
+                    let mut c = || {
+                        if rng.random_bool(0.4) {
+                            special[rng.random_range(0..special.len())]
+                        } else {
+                            rng.random_range(-1.0..1.0)
+                        }
+                    };
+                    (c(), c())
+                })
+                .collect();
+            if n > 1 && rng.random_bool(0.3) {
+                let (a, b) = legs[0];
+                legs[n - 1] = (a, b * (1.0 + 1e-15));
+            }
+            let got = first_exit(legs.iter().copied());
+            let want = full(&legs);
+            assert_eq!(
+                got.map(|(i, t)| (i, t.to_bits())),
+                want.map(|(i, t)| (i, t.to_bits())),
+                "{legs:?}"
+            );
+        }
     }
 
     fn face_with_normal(h: &Polyhedron, n: Vector3<f64>) -> FaceId {
