@@ -519,11 +519,16 @@ impl<'l, 'h> PlanModel<'l, 'h> {
     ) {
         let mut cuts: Vec<f64> =
             Vec::with_capacity(belief.iter().map(|&s| critical.of(s).len()).sum());
-        for &s in belief {
-            cuts.extend_from_slice(critical.of(s));
+        if let [a, b] = *belief {
+            // A pair (the pair closures ask for millions): one merge of its two sorted runs.
+            merge_sorted(critical.of(a), critical.of(b), &mut cuts);
+        } else {
+            for &s in belief {
+                cuts.extend_from_slice(critical.of(s));
+            }
+            // Each state's cuts are sorted: the sort merges runs.
+            cuts.sort_by(f64::total_cmp);
         }
-        // Each state's cuts are sorted: the sort merges runs.
-        cuts.sort_by(f64::total_cmp);
         let n = cuts.len();
         if n == 0 {
             // No critical angle: every rotation has the same effect (a face without squeeze
@@ -886,6 +891,23 @@ fn circular_hausdorff_above(a: &[f64], b: &[f64], floor: f64) -> f64 {
     }
 }
 
+/// Appends the merge of `a` and `b`, each sorted by `f64::total_cmp`, to `out`: what sorting their
+/// concatenation gives (values equal under `total_cmp` are the same bits).
+fn merge_sorted(a: &[f64], b: &[f64], out: &mut Vec<f64>) {
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if b[j].total_cmp(&a[i]).is_lt() {
+            out.push(b[j]);
+            j += 1;
+        } else {
+            out.push(a[i]);
+            i += 1;
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+}
+
 /// Per state, the outcome of a push ([`PlanModel::step`], before the symmetry quotient) in each
 /// interval between its consecutive critical rotations ([`RelativeCuts`]), computed once at the
 /// interval's middle.
@@ -1223,6 +1245,36 @@ mod tests {
                 want,
                 "{a:?} {b:?} {floor}"
             );
+        }
+    }
+
+    #[test]
+    fn merging_two_sorted_runs_is_sorting_their_concatenation() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        // Repeats, signed zeros and the window's ends as well as values at random.
+        let special = [-PI, -0.0, 0.0, 1e-300, PI, 1.0];
+        for case in 0..3000 {
+            let mut run = |n: usize| {
+                let mut v: Vec<f64> = (0..n)
+                    .map(|_| {
+                        if rng.random_bool(0.3) {
+                            special[rng.random_range(0..special.len())]
+                        } else {
+                            rng.random_range(-PI..PI)
+                        }
+                    })
+                    .collect();
+                v.sort_by(f64::total_cmp);
+                v
+            };
+            let (a, b) = (run(case % 9), run(case % 7));
+            let mut want = [a.clone(), b.clone()].concat();
+            want.sort_by(f64::total_cmp);
+            let mut got = vec![7.0];
+            merge_sorted(&a, &b, &mut got);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got[1..]), bits(&want), "{a:?} {b:?}");
+            assert_eq!(got[0], 7.0);
         }
     }
 }
