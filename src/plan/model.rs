@@ -891,6 +891,11 @@ fn circular_hausdorff_above(a: &[f64], b: &[f64], floor: f64) -> f64 {
     }
 }
 
+/// What the symmetry slack's triangle bound leaves for the rounding of the distances it adds
+/// (each within a few ulps of π, 1e-15 rad): a pair is skipped only when its bound is below the
+/// running maximum by more than this.
+const SLACK_GUARD: f64 = 1e-12;
+
 /// Appends the merge of `a` and `b`, each sorted by `f64::total_cmp`, to `out`: what sorting their
 /// concatenation gives (values equal under `total_cmp` are the same bits).
 fn merge_sorted(a: &[f64], b: &[f64], out: &mut Vec<f64>) {
@@ -1101,9 +1106,50 @@ impl PlanModel<'_, '_> {
     /// between the critical values of a state and of its images (`images[s]`, one per non-identity
     /// group element), radians. A face without a squeeze function has no squeeze values to compare
     /// (its squeezes are undecided).
-    fn symmetry_slack(&self, images: &[Vec<StateId>]) -> Margins {
+    ///
+    /// Both distances between critical values are metrics (the circular Hausdorff distance, and
+    /// the difference of transitional angles), so a pair (s, t) is at most d(s, a) + d(a, t) apart
+    /// for any state a. Each state's distance to its smallest image (`anchor[s]`) is measured
+    /// first; a pair with a common anchor whose two distances to it add up to less than the
+    /// running maximum cannot raise it and is not measured (less [`SLACK_GUARD`] for the rounding of the three
+    /// distances). A group of order k has up to k(k − 1)/2 pairs per orbit and most of them are
+    /// skipped so; the slack is the one every pair gives.
+    fn symmetry_slack(&self, images: &[Vec<StateId>], anchor: &[StateId]) -> Margins {
         let id = |s: usize| StateId(s as u32);
         let has_squeeze = |s: usize| self.faces[self.states[s].slot].squeeze.is_some();
+        let mut slack = Margins::default();
+        // Per state, its push and squeeze distances to its anchor (∞ where not comparable), each
+        // also a pair of the slack: the anchor is one of the state's images or the state itself.
+        let to_anchor: Vec<(f64, f64)> = anchor
+            .iter()
+            .enumerate()
+            .map(|(s, &a)| {
+                let a = a.0 as usize;
+                let push = circular_hausdorff_above(
+                    self.push_cuts.of(id(s)),
+                    self.push_cuts.of(id(a)),
+                    0.0,
+                );
+                slack.push = slack.push.max(push);
+                let squeeze = if has_squeeze(s) && has_squeeze(a) {
+                    let d = circular_hausdorff_above(
+                        self.squeeze_cuts.of(id(s)),
+                        self.squeeze_cuts.of(id(a)),
+                        0.0,
+                    );
+                    slack.squeeze = slack.squeeze.max(d);
+                    d
+                } else {
+                    f64::INFINITY
+                };
+                (push, squeeze)
+            })
+            .collect();
+        // Only through a common anchor: where a state lacks an image under some element, two
+        // states of one orbit can have different smallest images.
+        let bounded = |s: usize, t: usize, k: fn(&(f64, f64)) -> f64, high: f64| {
+            anchor[s] == anchor[t] && k(&to_anchor[s]) + k(&to_anchor[t]) + SLACK_GUARD <= high
+        };
         // Every distance here is symmetric, so each unordered pair of a state and an image is
         // measured once (a group of order k lists it up to 2(k − 1) times).
         let mut pairs: Vec<(usize, usize)> = images
@@ -1117,11 +1163,12 @@ impl PlanModel<'_, '_> {
             .collect();
         pairs.sort_unstable();
         pairs.dedup();
-        let mut slack = Margins::default();
         for &(s, t) in &pairs {
-            let (ps, pt) = (self.push_cuts.of(id(s)), self.push_cuts.of(id(t)));
-            slack.push = circular_hausdorff_above(ps, pt, slack.push);
-            if has_squeeze(s) && has_squeeze(t) {
+            if !bounded(s, t, |d| d.0, slack.push) {
+                let (ps, pt) = (self.push_cuts.of(id(s)), self.push_cuts.of(id(t)));
+                slack.push = circular_hausdorff_above(ps, pt, slack.push);
+            }
+            if has_squeeze(s) && has_squeeze(t) && !bounded(s, t, |d| d.1, slack.squeeze) {
                 let (qs, qt) = (self.squeeze_cuts.of(id(s)), self.squeeze_cuts.of(id(t)));
                 slack.squeeze = circular_hausdorff_above(qs, qt, slack.squeeze);
             }
@@ -1144,17 +1191,17 @@ impl PlanModel<'_, '_> {
                     .collect()
             })
             .collect();
-        let slack = self.symmetry_slack(&images);
-        self.margin = Margins {
-            push: self.angle_tol + slack.push,
-            tilt: self.angle_tol + slack.tilt,
-            squeeze: self.angle_tol + slack.squeeze,
-        };
         self.rep = images
             .iter()
             .enumerate()
             .map(|(s, ts)| ts.iter().copied().fold(StateId(s as u32), StateId::min))
             .collect();
+        let slack = self.symmetry_slack(&images, &self.rep);
+        self.margin = Margins {
+            push: self.angle_tol + slack.push,
+            tilt: self.angle_tol + slack.tilt,
+            squeeze: self.angle_tol + slack.squeeze,
+        };
         // A tip's landing is found by rolling, which can depend on mesh detail below the symmetry
         // tolerance: where two symmetric states land on faces that are not symmetric, a tilt past
         // their transitional angle is undecided (as a marginal landing is), never guessed.
@@ -1275,6 +1322,79 @@ mod tests {
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&got[1..]), bits(&want), "{a:?} {b:?}");
             assert_eq!(got[0], 7.0);
+        }
+    }
+
+    #[test]
+    fn the_symmetry_slack_is_the_largest_distance_over_every_pair_of_symmetric_states() {
+        use crate::hull::convex_hull;
+        use crate::plan::symmetry_group;
+        use crate::Tolerances;
+        use nalgebra::{Point3, Vector3};
+        // Prisms (groups of order 2n) with their vertices moved by up to a third of the
+        // symmetry tolerance, so that symmetric states' critical values differ by varied amounts
+        // and the triangle bound both skips pairs and must not skip the largest.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+        let tol = Tolerances::default();
+        for (n, seed) in [(5, 0.0), (8, 1.0), (12, 2.0), (12, 3.0)] {
+            let shape = crate::shapes::prism(n, 1.0, 0.7 + 0.1 * seed).unwrap();
+            let diagonal = 2.5;
+            let jitter = tol.marginal * diagonal / 3.0;
+            let points: Vec<Point3<f64>> = shape
+                .vertices
+                .iter()
+                .map(|p| p + Vector3::from_fn(|_, _| rng.random_range(-jitter..jitter)))
+                .collect();
+            let hull = convex_hull(&points, &tol).unwrap();
+            let com = Point3::from(
+                points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / points.len() as f64,
+            );
+            let land = Landscape::new(&hull, com, &tol);
+            let group = symmetry_group(&hull, &com, &tol);
+            assert!(
+                group.order() > 2,
+                "prism {n}: group of order {}",
+                group.order()
+            );
+            let model = PlanModel::new(&land, &group, &PlanOptions::default()).unwrap();
+            let mut want = Margins::default();
+            for s in 0..model.states.len() {
+                for g in 1..group.order() {
+                    let Some(t) = model.image(&group, g, StateId(s as u32)) else {
+                        continue;
+                    };
+                    let (s, t) = (StateId(s as u32), t);
+                    want.push = want.push.max(hausdorff_by_definition(
+                        model.push_cuts.of(s),
+                        model.push_cuts.of(t),
+                    ));
+                    let squeeze = |x: StateId| {
+                        model.faces[model.states[x.0 as usize].slot]
+                            .squeeze
+                            .is_some()
+                    };
+                    if squeeze(s) && squeeze(t) {
+                        want.squeeze = want.squeeze.max(hausdorff_by_definition(
+                            model.squeeze_cuts.of(s),
+                            model.squeeze_cuts.of(t),
+                        ));
+                    }
+                    if let (Some(a), Some(b)) = (model.tips[s.0 as usize], model.tips[t.0 as usize])
+                    {
+                        if a.reachable && b.reachable {
+                            want.tilt = want.tilt.max((a.theta - b.theta).abs());
+                        }
+                    }
+                }
+            }
+            assert!(want.push > 0.0, "prism {n}: the jitter leaves a push slack");
+            assert_eq!(model.margin.push, model.angle_tol + want.push, "prism {n}");
+            assert_eq!(
+                model.margin.squeeze,
+                model.angle_tol + want.squeeze,
+                "prism {n}"
+            );
+            assert_eq!(model.margin.tilt, model.angle_tol + want.tilt, "prism {n}");
         }
     }
 }
