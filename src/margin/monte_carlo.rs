@@ -216,13 +216,27 @@ pub fn succeeds(
         .iter()
         .map(|a| a.at_fraction(0.5))
         .collect();
-    let matches_goal = |face: FaceId, edge: Option<usize>| {
-        edge.is_some_and(|e| {
-            group.elements.iter().any(|g| {
-                g.face_map[goal.0 .0] == face
-                    && group.map_edge(g, &perturbed.faces, goal.0, goal_edge) == e
-            })
+    // The goal's images under the nominal part's symmetry, once: every final pose is looked up
+    // among them (a large group made this the replay's largest cost). The edge is mapped by its
+    // first hull vertex, as `SymmetryGroup::map_edge` does; an element whose image face lost that
+    // vertex in the perturbed part (a displaced polygon convexified differently) has no image.
+    let goal_vertex = perturbed.faces[goal.0 .0].hull_vertices[goal_edge];
+    let mut goal_images: Vec<(FaceId, usize)> = group
+        .elements
+        .iter()
+        .filter_map(|g| {
+            let face = g.face_map[goal.0 .0];
+            let v = g.vertex_map[goal_vertex];
+            let edge = perturbed.faces[face.0]
+                .hull_vertices
+                .iter()
+                .position(|&w| w == v)?;
+            Some((face, edge))
         })
+        .collect();
+    goal_images.sort_unstable();
+    let matches_goal = |face: FaceId, edge: Option<usize>| {
+        edge.is_some_and(|e| goal_images.binary_search(&(face, e)).is_ok())
     };
     // Per (face, edge), flat: the transitional angle and reachability, and the landing, each
     // computed when a replay first needs it. Neither depends on the tilt, so the plan's tilts
