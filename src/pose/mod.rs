@@ -383,9 +383,13 @@ fn convexify(pts: &mut Vec<(Point2<f64>, usize, FaceId)>, limit: f64) {
 /// The same as taking the minimum of every point's angle, with fewer `atan2`s (a third of the time
 /// of a landscape went to them): a point strictly inside quadrant q has an angle in
 /// (q·π/2, (q + 1)·π/2), so when the lowest occupied quadrant's minimum lies clearly below its
-/// upper end, no point of a later quadrant can reach it, nor tie with it. Points on an axis are
-/// always measured.
+/// upper end, no point of a later quadrant can reach it, nor tie with it. Within that quadrant
+/// only the points whose [`diamond_angle`] is within `CLEAR` of the least are measured (the key
+/// grows by at most one per radian, so the others lie more than `CLEAR` above the minimum).
+/// Points on an axis are always measured.
 fn first_by_polar<'p>(points: impl Iterator<Item = &'p Point2<f64>> + Clone) -> usize {
+    // Far above the rounding of atan2 and of adding 2π, far below a quarter turn.
+    const CLEAR: f64 = 1e-9;
     let quadrant = |p: &Point2<f64>| match (p.x > 0.0, p.y > 0.0, p.x < 0.0, p.y < 0.0) {
         (true, true, _, _) => Some(0),
         (_, true, true, _) => Some(1),
@@ -402,16 +406,40 @@ fn first_by_polar<'p>(points: impl Iterator<Item = &'p Point2<f64>> + Clone) -> 
             .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
     };
     if let Some(q) = points.clone().filter_map(quadrant).min() {
-        // Far above the rounding of atan2 and of adding 2π, far below a quarter turn.
-        const CLEAR: f64 = 1e-9;
+        let least = points
+            .clone()
+            .filter(|p| quadrant(p) == Some(q))
+            .map(|p| diamond_angle(p.x, p.y))
+            .fold(f64::INFINITY, f64::min);
         let upper = f64::from(q + 1) * std::f64::consts::FRAC_PI_2 - CLEAR;
-        if let Some((angle, i)) = first(&|p| quadrant(p).is_none_or(|r| r == q)) {
+        let candidate = |p: &Point2<f64>| {
+            quadrant(p).is_none_or(|r| r == q && diamond_angle(p.x, p.y) <= least + CLEAR)
+        };
+        if let Some((angle, i)) = first(&candidate) {
             if angle < upper {
                 return i;
             }
         }
     }
     first(&|_| true).map_or(0, |(_, i)| i)
+}
+
+/// The "diamond angle" of a nonzero direction (x, y): a cheap key in [0, 4) increasing with its
+/// polar angle in [0, 2π), q + (its position in quadrant q), with slope between 1/2 and 1 per
+/// radian. Used to rule out candidates for a smallest angle without an `atan2` each.
+pub(crate) fn diamond_angle(x: f64, y: f64) -> f64 {
+    let sum = x.abs() + y.abs();
+    if y >= 0.0 {
+        if x >= 0.0 {
+            y / sum
+        } else {
+            1.0 - x / sum
+        }
+    } else if x < 0.0 {
+        2.0 - y / sum
+    } else {
+        3.0 + x / sum
+    }
 }
 
 fn polar(p: &Point2<f64>) -> f64 {
@@ -475,7 +503,7 @@ mod tests {
         let special = [0.0, -0.0, 1e-300, -1e-300, 1e-12, -1e-12, 1.0, -1.0];
         for case in 0..4000 {
             let n = 1 + case % 9;
-            let pts: Vec<Point2<f64>> = (0..n)
+            let mut pts: Vec<Point2<f64>> = (0..n)
                 .map(|_| {
                     let mut c = || {
                         if rng.random_bool(0.4) {
@@ -487,6 +515,10 @@ mod tests {
                     Point2::new(c(), c())
                 })
                 .collect();
+            // Scaled copies: equal angles whose keys and atan2s round apart.
+            if n > 1 && rng.random_bool(0.3) {
+                pts[n - 1] = pts[0] * rng.random_range(0.3..3.0);
+            }
             assert_eq!(first_by_polar(pts.iter()), full(&pts), "{pts:?}");
         }
         assert_eq!(first_by_polar([].iter()), 0);

@@ -47,7 +47,7 @@ use std::sync::Arc;
 use nalgebra::{Point2, Point3, Vector3};
 use serde::Serialize;
 
-use super::{resting_faces, RestingFace, Stability};
+use super::{diamond_angle, resting_faces, RestingFace, Stability};
 use crate::hull::{FaceId, Polyhedron};
 use crate::tolerance::Tolerances;
 
@@ -606,30 +606,18 @@ fn exit_angle((a, b): (f64, f64)) -> f64 {
 const EXIT_KEY_SLACK: f64 = 1e-9;
 
 /// A cheap key increasing with a vertex leg's exit angle t = atan2(b, a) + π/2 in [0, 2π) (see
-/// [`first_exit`]): 0 for an immediate exit (a ≤ 0 and b < 0, t = 0), else the "diamond angle"
-/// in [0, 3] of the direction (−b, a), whose polar angle is t. The diamond angle is monotone in
-/// the polar angle, with slope between 1/2 and 1 per radian. NaN, which selects the arc for the
-/// exact angle, where a and b are both zero (`atan2`'s answer then depends on their signs).
+/// [`first_exit`]): 0 for an immediate exit (a ≤ 0 and b < 0, t = 0), else the
+/// [`diamond_angle`] of the direction (−b, a), whose polar angle is t. NaN, which selects the arc
+/// for the exact angle, where a and b are both zero (`atan2`'s answer then depends on their
+/// signs).
 fn exit_key((a, b): (f64, f64)) -> f64 {
     if a <= 0.0 && b < 0.0 {
         return 0.0;
     }
-    let (x, y) = (-b, a);
-    let sum = x.abs() + y.abs();
-    if sum == 0.0 {
+    if a == 0.0 && b == 0.0 {
         return f64::NAN;
     }
-    if y >= 0.0 {
-        if x >= 0.0 {
-            y / sum
-        } else {
-            1.0 - x / sum
-        }
-    } else if x < 0.0 {
-        2.0 - y / sum
-    } else {
-        3.0 + x / sum
-    }
+    diamond_angle(-b, a)
 }
 
 #[cfg(test)]
