@@ -526,8 +526,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             for &s in belief {
                 cuts.extend_from_slice(critical.of(s));
             }
-            // Each state's cuts are sorted: the sort merges runs.
-            cuts.sort_by(f64::total_cmp);
+            sort_angles(&mut cuts);
         }
         let n = cuts.len();
         if n == 0 {
@@ -895,6 +894,51 @@ fn circular_hausdorff_above(a: &[f64], b: &[f64], floor: f64) -> f64 {
 /// (each within a few ulps of π, 1e-15 rad): a pair is skipped only when its bound is below the
 /// running maximum by more than this.
 const SLACK_GUARD: f64 = 1e-12;
+
+/// Below this many values [`sort_angles`] sorts by comparison.
+const BUCKET_SORT_MIN: usize = 256;
+
+/// Sorts `values` by `f64::total_cmp`, with the same result (values equal under `total_cmp` are
+/// the same bits).
+///
+/// A large belief's rotations are the cuts of hundreds of states: tens of thousands of angles,
+/// one sorted run per state, sorted again for every step of a walk (a fifth of the time on such
+/// parts went to the comparison sort). Above [`BUCKET_SORT_MIN`] finite values they are
+/// distributed by value into about one bucket per four values, in order (the bucket index is a
+/// non-decreasing function of the value), and each bucket is sorted on its own.
+fn sort_angles(values: &mut Vec<f64>) {
+    let n = values.len();
+    let (lo, hi) = values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    if n < BUCKET_SORT_MIN || !(lo.is_finite() && hi.is_finite()) || lo == hi {
+        values.sort_by(f64::total_cmp);
+        return;
+    }
+    let buckets = n / 4;
+    let scale = buckets as f64 / (hi - lo);
+    let bucket = |x: f64| (((x - lo) * scale) as usize).min(buckets - 1);
+    let mut start = vec![0usize; buckets + 1];
+    for &x in values.iter() {
+        start[bucket(x) + 1] += 1;
+    }
+    for i in 0..buckets {
+        start[i + 1] += start[i];
+    }
+    let mut sorted = vec![0.0; n];
+    let mut fill = start.clone();
+    for &x in values.iter() {
+        let b = bucket(x);
+        sorted[fill[b]] = x;
+        fill[b] += 1;
+    }
+    for w in start.windows(2) {
+        sorted[w[0]..w[1]].sort_unstable_by(f64::total_cmp);
+    }
+    *values = sorted;
+}
 
 /// Appends the merge of `a` and `b`, each sorted by `f64::total_cmp`, to `out`: what sorting their
 /// concatenation gives (values equal under `total_cmp` are the same bits).
@@ -1395,6 +1439,40 @@ mod tests {
                 "prism {n}"
             );
             assert_eq!(model.margin.tilt, model.angle_tol + want.tilt, "prism {n}");
+        }
+    }
+
+    #[test]
+    fn sorting_angles_by_buckets_is_sorting_by_comparison() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+        // Sorted runs as a belief's cuts are, clusters, repeats, signed zeros, the window's ends,
+        // and sizes on both sides of the bucket sort's threshold.
+        let special = [-PI, -0.0, 0.0, 1e-300, -1e-300, PI, 1.0];
+        for case in 0..200 {
+            let runs = 1 + case % 97;
+            let run_len = [1, 3, 20][case % 3];
+            let cluster = rng.random_bool(0.3);
+            let mut v = Vec::new();
+            for _ in 0..runs {
+                let mut run: Vec<f64> = (0..run_len)
+                    .map(|_| {
+                        if rng.random_bool(0.2) {
+                            special[rng.random_range(0..special.len())]
+                        } else if cluster {
+                            rng.random_range(0.5..0.5 + 1e-9)
+                        } else {
+                            rng.random_range(-PI..PI)
+                        }
+                    })
+                    .collect();
+                run.sort_by(f64::total_cmp);
+                v.extend(run);
+            }
+            let mut want = v.clone();
+            want.sort_by(f64::total_cmp);
+            sort_angles(&mut v);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&v), bits(&want), "case {case}");
         }
     }
 }
