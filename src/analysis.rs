@@ -13,10 +13,10 @@ use serde::Serialize;
 
 use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::hull::FaceId;
-use crate::margin::{plan_margin_until, MarginError, MarginOptions};
+use crate::margin::{plan_margin_in, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
-use crate::plan::{shortest_plan, PlanOptions, PlanResult, PlanStatus};
+use crate::plan::{shortest_plan_in, symmetry_group, PlanOptions, PlanResult, PlanStatus};
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
     SqueezeReport,
@@ -140,7 +140,9 @@ fn plan_document_until(
         budget_seconds: capped,
         ..*options
     };
-    let mut result = match shortest_plan(land, &searched) {
+    // One symmetry group for the plan and its margin.
+    let group = symmetry_group(land.hull, &land.com, land.tolerances());
+    let mut result = match shortest_plan_in(land, &group, &searched) {
         Ok(r) => r,
         Err(e) => return Ok(Err(e.to_string())),
     };
@@ -166,11 +168,13 @@ fn plan_document_until(
             let mut m = m.clone();
             m.max_tilt = options.max_tilt;
             m.units = units.to_string();
-            Some(match plan_margin_until(land, &result.steps, &m, deadline) {
-                Ok(v) => serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
-                Err(MarginError::DeadlinePassed) => return Err(stop(Stage::MonteCarlo)),
-                Err(e) => serde_json::json!({ "status": "error", "reason": e.to_string() }),
-            })
+            Some(
+                match plan_margin_in(land, &group, &result.steps, &m, deadline) {
+                    Ok(v) => serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
+                    Err(MarginError::DeadlinePassed) => return Err(stop(Stage::MonteCarlo)),
+                    Err(e) => serde_json::json!({ "status": "error", "reason": e.to_string() }),
+                },
+            )
         }
         _ => None,
     };

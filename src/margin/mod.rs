@@ -886,17 +886,30 @@ pub fn plan_margin_until(
     options: &MarginOptions,
     deadline: &Deadline,
 ) -> Result<Margin, MarginError> {
+    let group = symmetry_group(land.hull, &land.com, land.tolerances());
+    plan_margin_in(land, &group, steps, options, deadline)
+}
+
+/// [`plan_margin_until`] with the part's symmetry group already computed (it must be
+/// [`symmetry_group`] of the landscape's hull and centre of mass), for a caller that has it from
+/// the plan ([`crate::plan::shortest_plan_in`]).
+pub fn plan_margin_in(
+    land: &Landscape,
+    group: &SymmetryGroup,
+    steps: &[Step],
+    options: &MarginOptions,
+    deadline: &Deadline,
+) -> Result<Margin, MarginError> {
     let (mut m, tr, fixed_scale) = margins(land, steps, options)?;
     if m.reason.is_some() {
         return Ok(m);
     }
-    let group = symmetry_group(land.hull, &land.com, land.tolerances());
     let first = *tr.ends.iter().next().expect("at least one initial state");
     m.orients = tr.model.state(first).edge().is_some()
         && tr
             .ends
             .iter()
-            .all(|&s| tr.model.equivalent(&group, first, s));
+            .all(|&s| tr.model.equivalent(group, first, s));
     if !m.orients {
         return Ok(no_margin(
             &options.units,
@@ -921,7 +934,7 @@ pub fn plan_margin_until(
                 com: t * w.com,
                 vertex: t * w.vertex,
             };
-            let mc = monte_carlo::check(land, steps, goal, &group, &eps, options, deadline)
+            let mc = monte_carlo::check(land, steps, goal, group, &eps, options, deadline)
                 .map_err(|_| MarginError::DeadlinePassed)?;
             m.monte_carlo = Some(mc);
         }

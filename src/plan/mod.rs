@@ -488,8 +488,20 @@ pub struct PlanResult {
 pub fn shortest_plan(land: &Landscape, options: &PlanOptions) -> Result<PlanResult, PlanError> {
     options.validate()?;
     let group = symmetry_group(land.hull, &land.com, land.tolerances());
-    let model = PlanModel::new(land, &group, options)?;
-    Ok(plan_in(&model, &group, options))
+    shortest_plan_in(land, &group, options)
+}
+
+/// [`shortest_plan`] with the part's symmetry group already computed (it must be
+/// [`symmetry_group`] of the landscape's hull and centre of mass), for a caller that also needs
+/// the group, as the margin does ([`crate::margin::plan_margin_in`]).
+pub fn shortest_plan_in(
+    land: &Landscape,
+    group: &SymmetryGroup,
+    options: &PlanOptions,
+) -> Result<PlanResult, PlanError> {
+    options.validate()?;
+    let model = PlanModel::new(land, group, options)?;
+    Ok(plan_in(&model, group, options))
 }
 
 /// [`shortest_plan`] on an already built model and symmetry group (the group must be the one
