@@ -73,6 +73,15 @@ impl SymmetryGroup {
     }
 }
 
+/// The identity rotation, every vertex and face onto itself.
+fn identity(hull: &Polyhedron) -> Symmetry {
+    Symmetry {
+        rotation: Rotation3::identity(),
+        vertex_map: (0..hull.vertices.len()).collect(),
+        face_map: (0..hull.faces.len()).map(FaceId).collect(),
+    }
+}
+
 /// Vertices tested before a candidate symmetry's full vertex map.
 const SPREAD_PROBES: usize = 8;
 
@@ -154,6 +163,12 @@ pub fn symmetry_group(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) ->
     let mut elements: Vec<Symmetry> = Vec::new();
     for f in matches(reference) {
         for j in 0..hull.faces[f].vertices.len() {
+            if (f, j) == (reference, 0) {
+                // The identity needs no check: on an asymmetric part (the common case) checking
+                // it against every vertex was most of this function's work.
+                elements.push(identity(hull));
+                continue;
+            }
             let (ff, fa, flen) = frame(f, j);
             if (flen - rlen).abs() > 2.0 * eps {
                 continue;
@@ -192,22 +207,12 @@ pub fn symmetry_group(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) ->
         }
     }
     elements.dedup_by(|a, b| a.vertex_map == b.vertex_map);
-    // Identity first (it is always found: the reference face onto itself, edge 0 onto edge 0).
-    if let Some(i) = elements
+    // Identity first (always there: the reference face onto itself, edge 0 onto edge 0).
+    let i = elements
         .iter()
         .position(|s| s.vertex_map.iter().enumerate().all(|(v, &w)| v == w))
-    {
-        elements.swap(0, i);
-    } else {
-        elements.insert(
-            0,
-            Symmetry {
-                rotation: Rotation3::identity(),
-                vertex_map: (0..hull.vertices.len()).collect(),
-                face_map: (0..nf).map(FaceId).collect(),
-            },
-        );
-    }
+        .expect("the reference face is among its own matches");
+    elements.swap(0, i);
     SymmetryGroup { elements }
 }
 
