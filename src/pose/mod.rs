@@ -297,29 +297,53 @@ pub fn resting_face(
     face: FaceId,
     tol: &Tolerances,
 ) -> RestingFace {
-    let f = hull.face(face);
-    let n = f.normal;
+    resting_face_in(
+        hull,
+        com,
+        face,
+        table_rotation(&hull.face(face).normal),
+        tol,
+        &mut Vec::new(),
+    )
+}
+
+/// The rotation from the part frame to the table frame of a face with outward normal `n`: rows
+/// x = [`table_x_axis`], y = z × x, z = −n.
+fn table_rotation(n: &Vector3<f64>) -> Rotation3<f64> {
     let z = -n;
-    let x = table_x_axis(&n);
+    let x = table_x_axis(n);
     let y = z.cross(&x);
-    let rotation = Rotation3::from_matrix_unchecked(Matrix3::from_rows(&[
+    Rotation3::from_matrix_unchecked(Matrix3::from_rows(&[
         x.transpose(),
         y.transpose(),
         z.transpose(),
-    ]));
+    ]))
+}
+
+/// [`resting_face`] with the face's table rotation given (it depends on the face alone, so a
+/// landscape at another centre of mass takes it from the first) and a buffer for the boundary.
+fn resting_face_in(
+    hull: &Polyhedron,
+    com: &Point3<f64>,
+    face: FaceId,
+    rotation: Rotation3<f64>,
+    tol: &Tolerances,
+    pts: &mut Vec<(Point2<f64>, usize, FaceId)>,
+) -> RestingFace {
+    let f = hull.face(face);
+    let n = f.normal;
     let com_height = f.offset - n.dot(&com.coords);
     // Outside-counter-clockwise is clockwise seen from above: reverse the loop.
     let m = f.vertices.len();
-    let mut pts: Vec<(Point2<f64>, usize, FaceId)> = (0..m)
-        .map(|i| {
-            let k = m - 1 - i;
-            let v = f.vertices[k];
-            let q = rotation * (hull.vertices[v] - com);
-            // Reversed edge k → k+1 in the table is face edge (k−1 → k) reversed.
-            (Point2::new(q.x, q.y), v, f.neighbours[(k + m - 1) % m])
-        })
-        .collect();
-    convexify(&mut pts, tol.collinear_distance * hull.diagonal);
+    pts.clear();
+    pts.extend((0..m).map(|i| {
+        let k = m - 1 - i;
+        let v = f.vertices[k];
+        let q = rotation * (hull.vertices[v] - com);
+        // Reversed edge k → k+1 in the table is face edge (k−1 → k) reversed.
+        (Point2::new(q.x, q.y), v, f.neighbours[(k + m - 1) % m])
+    }));
+    convexify(pts, tol.collinear_distance * hull.diagonal);
     let start = first_by_polar(pts.iter().map(|p| &p.0));
     pts.rotate_left(start);
     let polygon: Vec<Point2<f64>> = pts.iter().map(|p| p.0).collect();
@@ -453,9 +477,26 @@ fn polar(p: &Point2<f64>) -> f64 {
 
 /// Every hull face in its table frame, indexed by face id.
 pub fn resting_faces(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) -> Vec<RestingFace> {
+    let mut pts = Vec::new();
     hull.faces
         .iter()
-        .map(|f| resting_face(hull, com, f.id, tol))
+        .map(|f| resting_face_in(hull, com, f.id, table_rotation(&f.normal), tol, &mut pts))
+        .collect()
+}
+
+/// [`resting_faces`] at centre of mass `com` of the hull whose faces at some centre of mass are
+/// `faces` (in face order): the table rotations, which do not depend on the centre of mass, are
+/// taken from them.
+pub(crate) fn resting_faces_like(
+    hull: &Polyhedron,
+    faces: &[RestingFace],
+    com: &Point3<f64>,
+    tol: &Tolerances,
+) -> Vec<RestingFace> {
+    let mut pts = Vec::new();
+    faces
+        .iter()
+        .map(|rf| resting_face_in(hull, com, rf.face, rf.rotation, tol, &mut pts))
         .collect()
 }
 

@@ -47,7 +47,7 @@ use std::sync::Arc;
 use nalgebra::{Point2, Point3, Vector3};
 use serde::Serialize;
 
-use super::{diamond_angle, resting_faces, RestingFace, Stability};
+use super::{diamond_angle, resting_faces, resting_faces_like, RestingFace, Stability};
 use crate::hull::{FaceId, Polyhedron};
 use crate::tolerance::Tolerances;
 
@@ -213,7 +213,7 @@ impl<'a> Landscape<'a> {
         Landscape {
             hull: self.hull,
             com,
-            faces: resting_faces(self.hull, &com, &self.tol),
+            faces: resting_faces_like(self.hull, &self.faces, &com, &self.tol),
             adjacency: Arc::clone(&self.adjacency),
             tol: self.tol,
         }
