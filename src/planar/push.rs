@@ -326,6 +326,7 @@ impl PushFunction {
 
     /// Index into `stable_edges` of the basin containing jaw angle ψ, with the distance to the
     /// nearer breakpoint (no tie handling).
+    #[inline]
     fn locate(&self, jaw_angle: f64) -> (usize, f64) {
         let m = self.cuts.len();
         let last = self.cuts[m - 1];
@@ -378,19 +379,31 @@ impl PushFunction {
     /// outcome is a [`PushOutcome::Tie`].
     ///
     /// Complexity: O(log n) (+ O(number of marginal edges)).
+    // Inlined: callers ask for millions of outcomes, and the common case is a few comparisons.
+    #[inline]
     pub fn outcome(&self, jaw_angle: f64) -> PushOutcome {
-        let m = self.stable_edges.len();
         let (idx, dist) = self.locate(jaw_angle);
+        let near = dist <= self.tie && self.stable_edges.len() > 1;
+        // The common case allocates nothing: the planner calls this for every state of every
+        // candidate action.
+        if !near && self.contested.is_empty() {
+            return PushOutcome::Edge(self.stable_edges[idx]);
+        }
+        self.outcome_near(jaw_angle, idx, near)
+    }
+
+    /// [`outcome`](Self::outcome) where ψ is near a breakpoint or a marginal edge contests some
+    /// jaw angles: basin `idx` and whether ψ is within the tie tolerance of one of its ends.
+    #[inline(never)]
+    fn outcome_near(&self, jaw_angle: f64, idx: usize, near: bool) -> PushOutcome {
+        let m = self.stable_edges.len();
         let edge = self.stable_edges[idx];
-        let near = dist <= self.tie && m > 1;
         let contested = |x: f64| {
             self.contested
                 .iter()
                 .any(|&(k, lo, hi)| k != edge && wrap_tau(x - lo) <= hi - lo)
         };
-        // The common case allocates nothing: the planner calls this for every state of every
-        // candidate action.
-        if !near && (self.contested.is_empty() || !contested(wrap_tau(jaw_angle))) {
+        if !near && !contested(wrap_tau(jaw_angle)) {
             return PushOutcome::Edge(edge);
         }
         let mut cands = vec![edge];
