@@ -712,6 +712,7 @@ impl BeliefModel for PlanModel<'_, '_> {
         }
     }
 
+    #[inline]
     fn apply(&self, action: &Action, s: StateId) -> Option<StateId> {
         let t = match *action {
             Action::Push { alpha, .. } => match self.push_table.get(self, s, alpha) {

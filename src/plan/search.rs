@@ -947,6 +947,7 @@ const DEAD: u64 = u64::MAX - 1;
 const MAX_DENSE_STATES: usize = 512;
 
 impl PairTable {
+    #[inline]
     fn get(&self, i: usize, j: usize) -> u64 {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
         match self {
