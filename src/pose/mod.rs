@@ -526,6 +526,17 @@ fn classify(edge_distances: &[f64], band: f64) -> Stability {
     }
 }
 
+/// One of `special` (with probability 0.4) or a value uniform in [−1, 1): the coordinates of the
+/// unit tests of the cheap angle keys, which must meet zeros, near-zeros and repeats.
+#[cfg(test)]
+pub(crate) fn special_or_uniform(rng: &mut impl rand::Rng, special: &[f64]) -> f64 {
+    if rng.random_bool(0.4) {
+        special[rng.random_range(0..special.len())]
+    } else {
+        rng.random_range(-1.0..1.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -546,14 +557,10 @@ mod tests {
             let n = 1 + case % 9;
             let mut pts: Vec<Point2<f64>> = (0..n)
                 .map(|_| {
-                    let mut c = || {
-                        if rng.random_bool(0.4) {
-                            special[rng.random_range(0..special.len())]
-                        } else {
-                            rng.random_range(-1.0..1.0)
-                        }
-                    };
-                    Point2::new(c(), c())
+                    Point2::new(
+                        special_or_uniform(&mut rng, &special),
+                        special_or_uniform(&mut rng, &special),
+                    )
                 })
                 .collect();
             // Scaled copies: equal angles whose keys and atan2s round apart.

@@ -635,6 +635,7 @@ mod tests {
 
     #[test]
     fn the_first_exit_is_the_one_the_atan2_of_every_leg_picks() {
+        use crate::pose::special_or_uniform;
         use rand::{Rng, SeedableRng};
         let full = |legs: &[(f64, f64)]| {
             let mut first: Option<(usize, f64)> = None;
@@ -647,8 +648,8 @@ mod tests {
             first
         };
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        // Zeros of both signs, values a hair off zero (exit angles a hair off 0, π/2, … and the
-        // wrap at 2π), repeats and near-repeats, and legs at random.
+        // Zeros of both signs, values a hair off zero (exit angles a hair off 0, π/2, …),
+        // repeats and near-repeats, and legs at random.
         let special = [
             0.0, -0.0, 1e-300, -1e-300, 1e-17, -1e-17, 1e-10, -1e-10, 1.0, -1.0,
         ];
@@ -656,14 +657,10 @@ mod tests {
             let n = case % 8;
             let mut legs: Vec<(f64, f64)> = (0..n)
                 .map(|_| {
-                    let mut c = || {
-                        if rng.random_bool(0.4) {
-                            special[rng.random_range(0..special.len())]
-                        } else {
-                            rng.random_range(-1.0..1.0)
-                        }
-                    };
-                    (c(), c())
+                    (
+                        special_or_uniform(&mut rng, &special),
+                        special_or_uniform(&mut rng, &special),
+                    )
                 })
                 .collect();
             if n > 1 && rng.random_bool(0.3) {
