@@ -1152,13 +1152,14 @@ impl PlanModel<'_, '_> {
     /// group element), radians. A face without a squeeze function has no squeeze values to compare
     /// (its squeezes are undecided).
     ///
-    /// Both distances between critical values are metrics (the circular Hausdorff distance, and
-    /// the difference of transitional angles), so a pair (s, t) is at most d(s, a) + d(a, t) apart
-    /// for any state a. Each state's distance to its smallest image (`anchor[s]`) is measured
-    /// first; a pair with a common anchor whose two distances to it add up to less than the
-    /// running maximum cannot raise it and is not measured (less [`SLACK_GUARD`] for the rounding of the three
-    /// distances). A group of order k has up to k(k − 1)/2 pairs per orbit and most of them are
-    /// skipped so; the slack is the one every pair gives.
+    /// The push and squeeze distances are metrics (circular Hausdorff distances), so a pair
+    /// (s, t) is at most d(s, a) + d(a, t) apart for any state a. Each state's distance to its
+    /// smallest image (`anchor[s]`) is measured first; a pair with a common anchor whose two
+    /// distances to it add up to less than the running maximum (by more than [`SLACK_GUARD`],
+    /// for the rounding of the three distances) cannot raise it and is not measured. A group of
+    /// order k has up to k(k − 1)/2 pairs per orbit and most of them are skipped so; the slack is
+    /// the one every pair gives. The tilt difference is one subtraction and is taken for every
+    /// pair.
     fn symmetry_slack(&self, images: &[Vec<StateId>], anchor: &[StateId]) -> Margins {
         let id = |s: usize| StateId(s as u32);
         let has_squeeze = |s: usize| self.faces[self.states[s].slot].squeeze.is_some();
@@ -1376,7 +1377,7 @@ mod tests {
         use crate::plan::symmetry_group;
         use crate::Tolerances;
         use nalgebra::{Point3, Vector3};
-        // Prisms (groups of order 2n) with their vertices moved by up to a third of the
+        // Prisms (groups of order 2n) with their vertices moved by about a third of the
         // symmetry tolerance, so that symmetric states' critical values differ by varied amounts
         // and the triangle bound both skips pairs and must not skip the largest.
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);

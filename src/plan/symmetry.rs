@@ -13,13 +13,14 @@
 //! for every face f with r's signature and every edge j of f of the same length as r's edge 0 we
 //! build the rotation taking the frame (normal of r, direction of edge 0) to (normal of f,
 //! direction of edge j). The candidate is kept if it maps **every hull vertex onto a hull vertex
-//! within [`Tolerances::marginal`] × diagonal** (looked up in a hash grid). Orientation is
+//! within [`Tolerances::marginal`] × diagonal** (looked up in a hash grid); the identity (r onto
+//! itself, edge 0 onto edge 0) is kept without the check. Orientation is
 //! preserved by construction (both frames are right-handed), so mirror images are never
 //! admitted: they are not rigid motions.
 //!
 //! Complexity: O(F log F) for the signatures plus O(k·m·V) for k candidate faces of m edges on a
-//! hull of V vertices; an asymmetric part typically has k = 1 and rejects each wrong candidate at
-//! its first vertex.
+//! hull of V vertices; an asymmetric part typically has k = 1, needs no vertex map but the
+//! identity's, and rejects each wrong candidate at its first vertex.
 
 use nalgebra::{Matrix3, Point3, Rotation3};
 use serde::Serialize;
