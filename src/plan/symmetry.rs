@@ -19,8 +19,8 @@
 //! admitted: they are not rigid motions.
 //!
 //! Complexity: O(F log F) for the signatures plus O(k·m·V) for k candidate faces of m edges on a
-//! hull of V vertices; an asymmetric part typically has k = 1, needs no vertex map but the
-//! identity's, and rejects each wrong candidate at its first vertex.
+//! hull of V vertices; an asymmetric part typically has k = 1, takes the identity without a
+//! lookup, and rejects each wrong candidate at its first vertex.
 
 use nalgebra::{Matrix3, Point3, Rotation3};
 use serde::Serialize;
