@@ -33,13 +33,12 @@
 //! face-adjacency structure. A flat or degenerate point set is a [`HullError`], never a silent
 //! zero-volume hull.
 
-use std::collections::HashMap;
-
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 use thiserror::Error;
 
 use crate::tolerance::Tolerances;
+use crate::FastMap;
 
 /// Index of a face of a [`Polyhedron`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -172,7 +171,7 @@ impl Polyhedron {
         // Around vertex v, face f contains the edge (prev → v) and (v → next); the face across
         // (v → next) is the next face clockwise... walking "across the incoming edge" instead gives
         // the counter-clockwise order seen from outside.
-        let mut incoming: HashMap<(usize, usize), FaceId> = HashMap::new();
+        let mut incoming: FastMap<(usize, usize), FaceId> = FastMap::default();
         for f in &self.faces {
             let m = f.vertices.len();
             for k in 0..m {
@@ -309,7 +308,8 @@ fn merge_faces(
 ) -> Result<Polyhedron, HullError> {
     let n = tris.len();
     // Directed edge → triangle that owns it.
-    let mut owner: HashMap<(usize, usize), usize> = HashMap::with_capacity(3 * n);
+    let mut owner: FastMap<(usize, usize), usize> =
+        FastMap::with_capacity_and_hasher(3 * n, Default::default());
     for (i, t) in tris.iter().enumerate() {
         for k in 0..3 {
             if owner.insert((t[k], t[(k + 1) % 3]), i).is_some() {
@@ -447,7 +447,7 @@ fn merge_faces(
         let normal = nsum.normalize();
         let centroid = csum / asum.max(f64::MIN_POSITIVE);
         // Boundary: directed edges whose twin lies in another region.
-        let mut next: HashMap<usize, (usize, usize)> = HashMap::new();
+        let mut next: FastMap<usize, (usize, usize)> = FastMap::default();
         for &t in members {
             for k in 0..3 {
                 let (a, b) = (tris[t][k], tris[t][(k + 1) % 3]);
@@ -802,7 +802,7 @@ mod tests {
 
     fn check_topology(h: &Polyhedron) {
         // Every directed edge has its reverse in the neighbour face, pointing back.
-        let mut edges = HashMap::new();
+        let mut edges = std::collections::HashMap::new();
         for f in &h.faces {
             let m = f.vertices.len();
             for k in 0..m {
