@@ -217,21 +217,15 @@ pub fn succeeds(
         .map(|a| a.at_fraction(0.5))
         .collect();
     // The goal's images under the nominal part's symmetry, once: every final pose is looked up
-    // among them (a large group made this the replay's largest cost). The edge is mapped by its
-    // first hull vertex, as `SymmetryGroup::map_edge` does; an element whose image face lost that
-    // vertex in the perturbed part (a displaced polygon convexified differently) has no image.
-    let goal_vertex = perturbed.faces[goal.0 .0].hull_vertices[goal_edge];
+    // among them (a large group made this the replay's largest cost). An element whose image
+    // face lost the goal edge's vertex in the perturbed part (a displaced polygon convexified
+    // differently) has no image.
     let mut goal_images: Vec<(FaceId, usize)> = group
         .elements
         .iter()
         .filter_map(|g| {
-            let face = g.face_map[goal.0 .0];
-            let v = g.vertex_map[goal_vertex];
-            let edge = perturbed.faces[face.0]
-                .hull_vertices
-                .iter()
-                .position(|&w| w == v)?;
-            Some((face, edge))
+            let edge = group.try_map_edge(g, &perturbed.faces, goal.0, goal_edge)?;
+            Some((g.face_map[goal.0 .0], edge))
         })
         .collect();
     goal_images.sort_unstable();

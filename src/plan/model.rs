@@ -1171,6 +1171,10 @@ impl PlanModel<'_, '_> {
             .enumerate()
             .map(|(s, &a)| {
                 let a = a.0 as usize;
+                if a == s {
+                    // Its own anchor (every state of an asymmetric part): no distance to take.
+                    return (0.0, if has_squeeze(s) { 0.0 } else { f64::INFINITY });
+                }
                 let push = circular_hausdorff_above(
                     self.push_cuts.of(id(s)),
                     self.push_cuts.of(id(a)),
@@ -1377,14 +1381,14 @@ mod tests {
         use crate::plan::symmetry_group;
         use crate::Tolerances;
         use nalgebra::{Point3, Vector3};
-        // Prisms (groups of order 2n) with their vertices moved by about a third of the
+        // Prisms (groups of order 2n) with each vertex coordinate moved by up to a third of the
         // symmetry tolerance, so that symmetric states' critical values differ by varied amounts
         // and the triangle bound both skips pairs and must not skip the largest.
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
         let tol = Tolerances::default();
         for (n, seed) in [(5, 0.0), (8, 1.0), (12, 2.0), (12, 3.0)] {
             let shape = crate::shapes::prism(n, 1.0, 0.7 + 0.1 * seed).unwrap();
-            let diagonal = 2.5;
+            let diagonal = convex_hull(&shape.vertices, &tol).unwrap().diagonal;
             let jitter = tol.marginal * diagonal / 3.0;
             let points: Vec<Point3<f64>> = shape
                 .vertices

@@ -63,14 +63,25 @@ impl SymmetryGroup {
         face: FaceId,
         edge: usize,
     ) -> usize {
-        let rf = &faces[face.0];
-        let image = &faces[g.face_map[face.0].0];
-        let v = g.vertex_map[rf.hull_vertices[edge]];
-        image
+        self.try_map_edge(g, faces, face, edge)
+            .expect("a verified symmetry maps a face's vertices onto its image face's vertices")
+    }
+
+    /// [`map_edge`](Self::map_edge) where `faces` need not be the faces the group was verified
+    /// on (a perturbed part's, whose polygons may have lost a vertex): `None` when the image face
+    /// has no vertex the edge's first vertex maps onto.
+    pub fn try_map_edge(
+        &self,
+        g: &Symmetry,
+        faces: &[RestingFace],
+        face: FaceId,
+        edge: usize,
+    ) -> Option<usize> {
+        let v = g.vertex_map[faces[face.0].hull_vertices[edge]];
+        faces[g.face_map[face.0].0]
             .hull_vertices
             .iter()
             .position(|&w| w == v)
-            .expect("a verified symmetry maps a face's vertices onto its image face's vertices")
     }
 }
 
