@@ -64,7 +64,7 @@ fn bench(c: &mut Criterion) {
             vertex: options.weight_vertex * hull.diagonal,
         };
         // Conditions from the replay, then both conic solves: the cost of the margin itself.
-        let tr = trace(&land, &steps, options.max_tilt).unwrap();
+        let tr = trace(&land, &steps, &options.device).unwrap();
         g.bench_with_input(
             BenchmarkId::new("lp_build_and_solve", &name),
             &steps,

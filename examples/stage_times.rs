@@ -99,13 +99,13 @@ fn main() {
         return;
     }
     if dump_mechanics {
-        let max_tilt = AnalyzeOptions::default().max_tilt;
+        let device = AnalyzeOptions::default().plan.device;
         for path in &parts {
             if let Ok(part) = Part::load(path, &PartOptions::default()) {
                 let land = part.landscape();
                 let (lemma, theorem) = match Mechanics::new(&land) {
                     Ok(m) => {
-                        let t = m.theorem(&land, max_tilt);
+                        let t = m.theorem(&land, &device);
                         (Some(m.lemma), Some(t))
                     }
                     Err(_) => (None, None),
@@ -144,14 +144,14 @@ fn main() {
             .filter(|f| f.stability == Stability::Stable)
         {
             let _ = PoseMechanics::new(rf, &part.tolerances);
-            let _ = tip_edges(&land, rf.face);
+            let _ = tip_edges(&land, rf.face, &PlanOptions::default().device);
         }
         lap(&mut t, 3);
         let mech = Mechanics::new(&land).ok();
         lap(&mut t, 4);
         let _theorem = mech
             .as_ref()
-            .map(|m| m.theorem(&land, PlanOptions::default().max_tilt));
+            .map(|m| m.theorem(&land, &PlanOptions::default().device));
         lap(&mut t, 5);
         let plan = (!skip_plan)
             .then(|| shortest_plan(&land, &plan_options).ok())

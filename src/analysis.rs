@@ -12,11 +12,12 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::deadline::{Deadline, Interrupted, Stage};
+use crate::device::Device;
 use crate::hull::FaceId;
 use crate::margin::{plan_margin_in, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
-use crate::plan::{shortest_plan_in, symmetry_group, PlanOptions, PlanResult, PlanStatus};
+use crate::plan::{shortest_plan_in, symmetry_of, PlanOptions, PlanResult, PlanStatus};
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
     SqueezeReport,
@@ -26,7 +27,7 @@ use crate::pose::perturbed::{perturbed, Estimator};
 use crate::pose::rolling::Landscape;
 use crate::pose::solid_angle::solid_angle_probabilities;
 use crate::pose::{PoseProbabilities, RestingFace, Stability};
-use crate::tip::tip_edges;
+use crate::tip::{tilt_function, tip_edges, TiltFunction};
 use crate::tolerance::Tolerances;
 use crate::transfer::{theorem as transfer_theorem, FaceAfterStrategy, TheoremReport};
 
@@ -38,9 +39,8 @@ pub const SCHEMA_VERSION: u32 = 1;
 pub struct AnalyzeOptions {
     /// Perturbed-COM probabilities: σ relative to the hull diagonal, samples, seed.
     pub perturb: Option<(f64, usize, u64)>,
-    /// Largest tilt the device can make (radians), for the paper's plan. Default π/2.
-    pub max_tilt: f64,
-    /// Shortest-plan search settings (`max_tilt` is taken from the field above).
+    /// Shortest-plan search settings, with the device (whose tilt range the paper's plan uses
+    /// too).
     pub plan: PlanOptions,
     /// Robustness margins of the shortest plan; None skips them.
     pub margin: Option<MarginOptions>,
@@ -55,7 +55,6 @@ impl Default for AnalyzeOptions {
     fn default() -> Self {
         AnalyzeOptions {
             perturb: None,
-            max_tilt: std::f64::consts::FRAC_PI_2,
             plan: PlanOptions::default(),
             margin: Some(MarginOptions::default().draws(ANALYZE_MONTE_CARLO_DRAWS)),
         }
@@ -141,7 +140,7 @@ fn plan_document_until(
         ..*options
     };
     // One symmetry group for the plan and its margin.
-    let group = symmetry_group(land.hull, &land.com, land.tolerances());
+    let group = symmetry_of(land);
     let mut result = match shortest_plan_in(land, &group, &searched) {
         Ok(r) => r,
         Err(e) => return Ok(Err(e.to_string())),
@@ -166,7 +165,7 @@ fn plan_document_until(
         Some(m) if found => {
             deadline.check().map_err(|_| stop(Stage::Margin))?;
             let mut m = m.clone();
-            m.max_tilt = options.max_tilt;
+            m.device = options.device;
             m.units = units.to_string();
             Some(
                 match plan_margin_in(land, &group, &result.steps, &m, deadline) {
@@ -228,8 +227,11 @@ pub struct TipEdgeInfo {
     pub limit: f64,
     /// θ < limit: tipping over this edge is possible.
     pub reachable: bool,
-    /// Where the part rests after tipping past θ.
+    /// Where the part rests after tipping past θ within the limit (the paper's Eq. 2).
     pub destination: Destination,
+    /// What a tilt about the edge does for every tilt up to the device's largest, with the
+    /// device's tilt model ([`crate::tip::tilt_function`]).
+    pub tilt: TiltFunction,
 }
 
 /// A landing place.
@@ -237,10 +239,11 @@ pub struct TipEdgeInfo {
 pub struct Destination {
     /// Stable face (null when the landing is undecided).
     pub face: Option<FaceId>,
-    /// Edge of that face along the jaw line afterwards (null if none is).
+    /// Edge of that face flush with the jaw when it next approaches (null if none is).
     pub edge: Option<usize>,
-    /// Polar angle of the jaw line's edge normal in the face's table frame.
-    pub turn: Option<f64>,
+    /// The jaw's push direction afterwards, polar angle in the face's table frame (one jaw for
+    /// every state: the device's convention, [`crate::device::JawAfterTilt`]).
+    pub jaw: Option<f64>,
     /// The part rolled on after landing on the face across the pivot.
     pub rolled_on: bool,
 }
@@ -288,6 +291,8 @@ pub struct HullInfo {
     pub n_triangles: usize,
     /// Hull volume.
     pub volume: f64,
+    /// Diagonal of the part's bounding box, the length relative tolerances scale with.
+    pub diagonal: f64,
 }
 
 /// One resting face.
@@ -303,6 +308,12 @@ pub struct PoseInfo {
     pub com_height: f64,
     /// Distance from the projected centre of mass to the nearest edge.
     pub stability_margin: f64,
+    /// How far the centre of mass must rise to tip the part over the nearest edge line,
+    /// √(d² + h²) − h ([`crate::pose`]).
+    pub barrier: f64,
+    /// The barrier is below twice the part's height tolerance: a part within its tolerances (a
+    /// face domed by the part tolerance) may not rest on this face.
+    pub shallow: bool,
     /// Smallest transitional angle atan(d/h) over the edges.
     pub min_tip_angle: f64,
     /// The centre of mass projects within tolerance of an edge.
@@ -433,9 +444,9 @@ impl Mechanics {
             .collect()
     }
 
-    /// The Theorem over the exact α_T sweep on these faces, with the paper's plan for a device
-    /// tilting up to `max_tilt`.
-    pub fn theorem(&self, land: &Landscape, max_tilt: f64) -> TheoremReport {
+    /// The Theorem over the exact α_T sweep on these faces, with the paper's plan, for `device`
+    /// (its tilt model, jaw convention and largest tilt).
+    pub fn theorem(&self, land: &Landscape, device: &Device) -> TheoremReport {
         let (holds, reason) = self.lemma_holds();
         transfer_theorem(
             land,
@@ -443,7 +454,7 @@ impl Mechanics {
             holds,
             &reason,
             &self.lemma.strategy.pushes,
-            max_tilt,
+            device,
         )
     }
 
@@ -536,6 +547,8 @@ pub fn analyze_until(
                 },
                 com_height: rf.com_height,
                 stability_margin: rf.stability_margin(),
+                barrier: rf.barrier,
+                shallow: rf.barrier <= land.band().shallow,
                 min_tip_angle: rf.min_tip_angle(),
                 marginal: rf.stability == Stability::Marginal,
                 polygon: rf.polygon.iter().map(|p| [p.x, p.y]).collect(),
@@ -564,15 +577,7 @@ pub fn analyze_until(
     undecided_faces.sort();
     undecided_faces.dedup();
     let perturbed = options.perturb.map(|(sigma, samples, seed)| {
-        let one = |est| match perturbed(
-            &part.hull,
-            part.mass.center_of_mass,
-            tol,
-            est,
-            sigma,
-            samples,
-            seed,
-        ) {
+        let one = |est| match perturbed(&land, est, sigma, samples, seed) {
             Ok(p) => serde_json::to_value(p).unwrap_or(serde_json::Value::Null),
             Err(e) => serde_json::json!({ "error": e.to_string() }),
         };
@@ -591,7 +596,7 @@ pub fn analyze_until(
     let (lemma, theorem) = match Mechanics::new(&land) {
         Ok(m) => {
             at(Stage::Lemma)?;
-            let t = m.theorem(&land, options.max_tilt);
+            let t = m.theorem(&land, &options.plan.device);
             at(Stage::Theorem)?;
             (Some(m.lemma), Some(t))
         }
@@ -601,10 +606,7 @@ pub fn analyze_until(
         }
     };
     let units = part.mesh.units.name();
-    let plan_options = PlanOptions {
-        max_tilt: options.max_tilt,
-        ..options.plan
-    };
+    let plan_options = options.plan;
     let plan = match plan_document_until(
         &land,
         &plan_options,
@@ -625,7 +627,7 @@ pub fn analyze_until(
         .filter(|rf| rf.stability == Stability::Stable)
         .map(|rf| TippingInfo {
             face: rf.face,
-            edges: tip_edges(&land, rf.face)
+            edges: tip_edges(&land, rf.face, &options.plan.device)
                 .into_iter()
                 .map(|t| TipEdgeInfo {
                     edge: t.edge,
@@ -635,9 +637,10 @@ pub fn analyze_until(
                     destination: Destination {
                         face: t.destination.face,
                         edge: t.destination.edge,
-                        turn: t.destination.turn,
+                        jaw: t.destination.jaw,
                         rolled_on: t.destination.rolled_on,
                     },
+                    tilt: tilt_function(&land, rf.face, t.edge, &options.plan.device),
                 })
                 .collect(),
         })
@@ -669,6 +672,7 @@ pub fn analyze_until(
             n_faces: part.hull.faces.len(),
             n_triangles: part.hull.n_triangles,
             volume: part.hull.volume,
+            diagonal: part.hull.diagonal,
         },
         stable_poses,
         probabilities,

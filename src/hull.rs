@@ -38,7 +38,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::tolerance::Tolerances;
-use crate::FastMap;
+use crate::{FastMap, FastSet};
 
 /// Index of a face of a [`Polyhedron`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -770,6 +770,261 @@ fn drop_collinear(
     }
 }
 
+/// A face of the part at its tolerance that is several faces of the hull as drawn
+/// ([`mechanics_hull`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MergedFace {
+    /// The face of the mechanics polyhedron.
+    pub face: FaceId,
+    /// The faces of the hull as drawn it is made of (the first is the seed, the largest).
+    pub hull_faces: Vec<FaceId>,
+    /// How far it is from planar: the largest depth of one of its vertices below its plane.
+    pub flatness: f64,
+}
+
+/// The hull of the part at its geometric tolerance: faces of `hull` that are **one face within
+/// `tolerance`** (a length in the part's units) are merged into one face for resting, pushing and
+/// tipping, and the merged faces are listed.
+///
+/// A real part's surface may lie anywhere within the tolerance of the mesh, so hull faces whose
+/// vertices all lie within it of one plane cannot be told apart from one face: a chamfer or
+/// fillet facet narrower than the tolerance, a face split by a vertex moved by less than it, the
+/// ripple of a scan. Faces are taken as seeds in decreasing order of area; a seed grows over
+/// neighbouring faces all of whose vertices lie within `tolerance` below the **seed's** plane
+/// (its supporting plane; measuring against the seed, as the triangle merging of
+/// [`convex_hull`] does, keeps a curved surface from chaining into one face: a merged face spans
+/// at most the part of a curved surface whose sagitta is the tolerance) and that keep it a
+/// topological disc (the neighbour shares one run of edges with it and touches it nowhere else).
+/// The merged face's normal is the area-weighted mean of its members', its plane the supporting
+/// plane with that normal, and its **flatness** the largest depth of its vertices below that
+/// plane. Vertices inside a merged face are no longer vertices of the polyhedron.
+///
+/// With `tolerance` ≤ 0 the polyhedron is `hull` itself and nothing is merged.
+///
+/// # Errors
+/// [`HullError::BadMerge`] when the merged faces do not close into a polyhedron (cannot happen
+/// for merges that keep every face a disc, but is checked), [`HullError::NotConvex`] when a merged
+/// face has a neighbour above its plane by more than the tolerance.
+///
+/// # Complexity
+/// O(Σ over merged faces of (members · their vertices)) for the growth, O(edges) for the loops.
+pub fn mechanics_hull(
+    hull: &Polyhedron,
+    tolerance: f64,
+) -> Result<(Polyhedron, Vec<MergedFace>), HullError> {
+    if tolerance.is_nan() || tolerance <= 0.0 {
+        return Ok((hull.clone(), Vec::new()));
+    }
+    let n = hull.faces.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| {
+        hull.faces[b]
+            .area
+            .total_cmp(&hull.faces[a].area)
+            .then(a.cmp(&b))
+    });
+    let mut region = vec![usize::MAX; n];
+    let mut regions: Vec<Vec<usize>> = Vec::new();
+    for &seed in &order {
+        if region[seed] != usize::MAX {
+            continue;
+        }
+        let r = regions.len();
+        let sf = &hull.faces[seed];
+        let depth_ok = |g: usize| {
+            let f = &hull.faces[g];
+            f.normal.dot(&sf.normal) > 0.0
+                && f.vertices
+                    .iter()
+                    .all(|&v| sf.offset - sf.normal.dot(&hull.vertices[v].coords) <= tolerance)
+        };
+        region[seed] = r;
+        let mut members = vec![seed];
+        let mut in_region: FastSet<usize> = sf.vertices.iter().copied().collect();
+        // Grow until no neighbour can join: a neighbour refused because it would pinch the
+        // region may fit once the faces around it have joined.
+        loop {
+            let mut candidates: Vec<usize> = members
+                .iter()
+                .flat_map(|&m| hull.faces[m].neighbours.iter().map(|g| g.0))
+                .filter(|&g| region[g] == usize::MAX)
+                .collect();
+            candidates.sort_by(|&a, &b| {
+                hull.faces[b]
+                    .area
+                    .total_cmp(&hull.faces[a].area)
+                    .then(a.cmp(&b))
+            });
+            candidates.dedup();
+            let mut grew = false;
+            for g in candidates {
+                if region[g] != usize::MAX || !depth_ok(g) {
+                    continue;
+                }
+                if !joins_as_disc(&hull.faces[g], |f| region[f.0] == r, &in_region) {
+                    continue;
+                }
+                region[g] = r;
+                members.push(g);
+                in_region.extend(hull.faces[g].vertices.iter().copied());
+                grew = true;
+            }
+            if !grew {
+                break;
+            }
+        }
+        regions.push(members);
+    }
+    if regions.len() == n {
+        return Ok((hull.clone(), Vec::new()));
+    }
+    build_merged(hull, &region, &regions, tolerance)
+}
+
+/// Whether face `g`, added to a region (`inside` tells its faces, `vertices` holds its vertices),
+/// keeps it a disc: the edges of `g` bordering the region form one run, and no other vertex of `g`
+/// is a vertex of the region.
+fn joins_as_disc(g: &Face, inside: impl Fn(FaceId) -> bool, vertices: &FastSet<usize>) -> bool {
+    let m = g.vertices.len();
+    let borders: Vec<bool> = g.neighbours.iter().map(|&f| inside(f)).collect();
+    let runs = (0..m)
+        .filter(|&k| borders[k] && !borders[(k + m - 1) % m])
+        .count();
+    if runs != 1 {
+        return false;
+    }
+    // Vertex k is on the run when an edge at it (k−1 → k or k → k+1) borders the region.
+    (0..m).all(|k| borders[k] || borders[(k + m - 1) % m] || !vertices.contains(&g.vertices[k]))
+}
+
+/// The polyhedron of the merged regions of [`mechanics_hull`] (`region[f]` is face f's region,
+/// `regions[r]` its members, seed first).
+fn build_merged(
+    hull: &Polyhedron,
+    region: &[usize],
+    regions: &[Vec<usize>],
+    tolerance: f64,
+) -> Result<(Polyhedron, Vec<MergedFace>), HullError> {
+    let mut faces = Vec::with_capacity(regions.len());
+    let mut merged = Vec::new();
+    for (r, members) in regions.iter().enumerate() {
+        let mut nsum = Vector3::zeros();
+        for &f in members {
+            nsum += hull.faces[f].normal * hull.faces[f].area;
+        }
+        let normal = nsum.normalize();
+        // Boundary: edges of members whose face across lies in another region.
+        let mut next: FastMap<usize, (usize, usize)> = FastMap::default();
+        for &f in members {
+            let face = &hull.faces[f];
+            let m = face.vertices.len();
+            for k in 0..m {
+                let other = region[face.neighbours[k].0];
+                if other == r {
+                    continue;
+                }
+                let (a, b) = (face.vertices[k], face.vertices[(k + 1) % m]);
+                if next.insert(a, (b, other)).is_some() {
+                    return Err(HullError::BadMerge {
+                        vertex: a,
+                        detail: "merged face boundary passes twice through this vertex".into(),
+                    });
+                }
+            }
+        }
+        let Some(&start) = next.keys().min() else {
+            return Err(HullError::BadMerge {
+                vertex: hull.faces[members[0]].vertices[0],
+                detail: "merged face has no boundary".into(),
+            });
+        };
+        let (mut loop_v, mut loop_r) = (Vec::new(), Vec::new());
+        let mut cur = start;
+        loop {
+            let (b, other) = next[&cur];
+            loop_v.push(cur);
+            loop_r.push(other);
+            cur = b;
+            if cur == start {
+                break;
+            }
+            if loop_v.len() > next.len() {
+                return Err(HullError::BadMerge {
+                    vertex: cur,
+                    detail: "merged face boundary does not close".into(),
+                });
+            }
+        }
+        if loop_v.len() != next.len() {
+            return Err(HullError::BadMerge {
+                vertex: start,
+                detail: "merged face boundary is more than one loop".into(),
+            });
+        }
+        let mut all: Vec<usize> = members
+            .iter()
+            .flat_map(|&f| hull.faces[f].vertices.iter().copied())
+            .collect();
+        all.sort_unstable();
+        all.dedup();
+        let heights: Vec<f64> = all
+            .iter()
+            .map(|&v| normal.dot(&hull.vertices[v].coords))
+            .collect();
+        let offset = heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let flatness = heights.iter().map(|h| offset - h).fold(0.0, f64::max);
+        // The face polygon's area, projected onto the face's plane.
+        let mut s = Vector3::zeros();
+        for k in 0..loop_v.len() {
+            let p = hull.vertices[loop_v[k]].coords;
+            let q = hull.vertices[loop_v[(k + 1) % loop_v.len()]].coords;
+            s += p.cross(&q);
+        }
+        let area = s.dot(&normal).abs() / 2.0;
+        if members.len() > 1 {
+            merged.push(MergedFace {
+                face: FaceId(r),
+                hull_faces: members.iter().map(|&f| FaceId(f)).collect(),
+                flatness,
+            });
+        }
+        faces.push((normal, offset, loop_v, loop_r, area));
+    }
+    let mut remap = vec![usize::MAX; hull.vertices.len()];
+    let mut kept = Vec::new();
+    for f in &faces {
+        for &v in &f.2 {
+            if remap[v] == usize::MAX {
+                remap[v] = kept.len();
+                kept.push(hull.vertices[v]);
+            }
+        }
+    }
+    let faces: Vec<Face> = faces
+        .into_iter()
+        .enumerate()
+        .map(|(i, (normal, offset, lv, lr, area))| Face {
+            id: FaceId(i),
+            normal,
+            offset,
+            vertices: lv.iter().map(|&v| remap[v]).collect(),
+            neighbours: lr.into_iter().map(FaceId).collect(),
+            area,
+        })
+        .collect();
+    check_locally_convex(&kept, &faces, tolerance + hull.diagonal * 1e-9)?;
+    Ok((
+        Polyhedron {
+            vertices: kept,
+            faces,
+            diagonal: hull.diagonal,
+            n_triangles: hull.n_triangles,
+            volume: hull.volume,
+        },
+        merged,
+    ))
+}
+
 /// The hull of the box [0, a] × [0, b] × [0, c], for tests across the crate.
 #[cfg(test)]
 pub(crate) fn box_hull(a: f64, b: f64, c: f64) -> Polyhedron {
@@ -782,6 +1037,34 @@ pub(crate) fn box_hull(a: f64, b: f64, c: f64) -> Polyhedron {
         }
     }
     convex_hull(&p, &Tolerances::default()).expect("a box has a hull")
+}
+
+/// The hull of the box [0, a] × [0, b] × [0, c] with every edge chamfered by `w` (each corner cut
+/// back by `w` along the three edges meeting there: 6 faces, 12 chamfers, 8 corner triangles), for
+/// tests across the crate.
+#[cfg(test)]
+pub(crate) fn chamfered_box_hull(a: f64, b: f64, c: f64, w: f64) -> Polyhedron {
+    convex_hull(&chamfered_box_points(a, b, c, w), &Tolerances::default())
+        .expect("a chamfered box has a hull")
+}
+
+/// The 24 vertices of [`chamfered_box_hull`]: at each corner, one point inset by `w` along two of
+/// the three axes for each face meeting there.
+#[cfg(test)]
+pub(crate) fn chamfered_box_points(a: f64, b: f64, c: f64, w: f64) -> Vec<Point3<f64>> {
+    let inset = |v: f64, hi: f64| if v == 0.0 { w } else { hi - w };
+    let mut p = Vec::new();
+    for x in [0.0, a] {
+        for y in [0.0, b] {
+            for z in [0.0, c] {
+                let (xi, yi, zi) = (inset(x, a), inset(y, b), inset(z, c));
+                p.push(Point3::new(xi, yi, z));
+                p.push(Point3::new(x, yi, zi));
+                p.push(Point3::new(xi, y, zi));
+            }
+        }
+    }
+    p
 }
 
 #[cfg(test)]
@@ -1172,5 +1455,90 @@ mod tests {
         let merged = convex_hull(&p, &loose).unwrap();
         assert_eq!(merged.faces.len(), 6);
         check_topology(&merged);
+    }
+
+    #[test]
+    fn a_box_with_a_moved_vertex_is_six_faces_at_the_part_tolerance() {
+        // One corner of a 1 × 2 × 3 box moved by 1e-4, 5e-4 and 9e-4 of the diagonal in an oblique
+        // direction: the hull as drawn splits the three faces at that corner into triangles; at a
+        // part tolerance of 1e-3 of the diagonal they are one face each again.
+        let diagonal = 14f64.sqrt();
+        for rel in [1e-4, 5e-4, 9e-4] {
+            let mut p = box_points(1.0, 2.0, 3.0);
+            let dir = Vector3::new(1.0, 2.0, 3.0).normalize();
+            p[7] += dir * rel * diagonal;
+            let drawn = convex_hull(&p, &Tolerances::default()).unwrap();
+            assert!(
+                drawn.faces.len() > 6,
+                "{rel}: {} faces as drawn",
+                drawn.faces.len()
+            );
+            let (mech, merged) = mechanics_hull(&drawn, 1e-3 * diagonal).unwrap();
+            assert_eq!(mech.faces.len(), 6, "{rel}");
+            check_topology(&mech);
+            assert_eq!(
+                merged.iter().map(|m| m.hull_faces.len()).sum::<usize>() - merged.len(),
+                drawn.faces.len() - 6
+            );
+            for m in &merged {
+                assert!(m.flatness <= 1e-3 * diagonal && m.flatness > 0.0, "{m:?}");
+            }
+            // The area of a merged face is its polygon's: within the displacement of the box's.
+            let mut areas: Vec<f64> = mech.faces.iter().map(|f| f.area).collect();
+            areas.sort_by(f64::total_cmp);
+            for (got, want) in areas.iter().zip([2.0, 2.0, 3.0, 3.0, 6.0, 6.0]) {
+                assert!(
+                    (got - want).abs() < 10.0 * rel * diagonal,
+                    "{got} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_chamfer_wider_than_the_tolerance_stays_a_face_and_nothing_merges_at_zero() {
+        let hull = chamfered_box_hull(1.0, 2.0, 3.0, 0.1);
+        assert_eq!(hull.faces.len(), 26);
+        let (mech, merged) = mechanics_hull(&hull, 1e-3 * hull.diagonal).unwrap();
+        assert_eq!(mech.faces.len(), 26);
+        assert!(merged.is_empty());
+        let (same, none) = mechanics_hull(&hull, 0.0).unwrap();
+        assert_eq!(same.faces.len(), 26);
+        assert!(none.is_empty());
+        // A chamfer narrower than the tolerance merges (into the larger of its two faces).
+        let thin = chamfered_box_hull(1.0, 2.0, 3.0, 1e-3);
+        let (mech, merged) = mechanics_hull(&thin, 1e-3 * thin.diagonal).unwrap();
+        assert_eq!(mech.faces.len(), 6);
+        check_topology(&mech);
+        assert!(!merged.is_empty());
+    }
+
+    #[test]
+    fn a_fine_cylinder_merges_into_faces_flat_within_the_tolerance() {
+        let mut p = Vec::new();
+        for k in 0..256 {
+            let t = k as f64 * std::f64::consts::TAU / 256.0;
+            p.push(Point3::new(t.cos(), t.sin(), 0.0));
+            p.push(Point3::new(t.cos(), t.sin(), 0.5));
+        }
+        let h = convex_hull(&p, &Tolerances::default()).unwrap();
+        let tol = 2e-3 * h.diagonal;
+        let (mech, merged) = mechanics_hull(&h, tol).unwrap();
+        check_topology(&mech);
+        assert!(
+            mech.faces.len() < 100 && mech.faces.len() > 10,
+            "{}",
+            mech.faces.len()
+        );
+        for m in &merged {
+            assert!(m.flatness <= tol, "{m:?}");
+        }
+        // A merged side face spans at most the arc whose sagitta is twice the tolerance (the
+        // seed's plane touches the circle in the middle).
+        let widest = (1.0 - 2.0 * tol).acos() * 2.0 * 2.0;
+        for f in mech.faces.iter().filter(|f| f.normal.z.abs() < 0.5) {
+            let m = f.vertices.len() / 2;
+            assert!((m as f64 - 1.0) * std::f64::consts::TAU / 256.0 <= widest + 1e-9);
+        }
     }
 }

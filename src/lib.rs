@@ -6,20 +6,22 @@
 //! Data flows one way, and a lower module never imports a higher one:
 //!
 //! ```text
-//! mesh → mass, hull → pose → planar, tip → transfer, plan → margin → batch, sweep → report
+//! mesh → mass, hull → pose → planar, tip → replay → transfer, plan → margin → batch, sweep → report
 //! ```
 //!
 //! | module | concept |
 //! |---|---|
 //! | [`tolerance`] | the one struct of numerical tolerances |
 //! | [`deadline`] | cooperative deadlines for long computations, and the stages of an analysis |
+//! | [`device`] | the feeder device: tilt range and model, accuracy, jaw friction, command limits |
 //! | [`mesh`] | reading STL/OBJ/OFF/PLY, welding, validating closed solids |
 //! | [`shapes`] | the bundled parts with known answers, and their generator |
 //! | [`mass`] | volume, centre of mass, inertia |
 //! | [`hull`] | the convex hull as a polyhedron of merged planar faces |
 //! | [`pose`] | stable resting faces, table frames, quasi-static rolling, pose probabilities |
 //! | [`planar`] | push and squeeze functions of a resting face, the paper's φ angles and Lemma |
-//! | [`tip`] | transitional angles, tilt limits, where a tipped part lands (Eq. 2) |
+//! | [`tip`] | transitional angles, the tilt rule (rolling or the paper's pivot, Eq. 2), tilt functions |
+//! | [`replay`] | a concrete pose and one command of the device applied to it: the one replay of the mechanics |
 //! | [`transfer`] | the transference graph G_S(α_T), the Theorem, the paper's strategy |
 //! | [`part`] | one part taken from a file through the geometric stages |
 //! | [`plan`] | shortest sensorless plans: belief search, symmetry group, verification |
@@ -35,6 +37,7 @@
 pub mod analysis;
 pub mod batch;
 pub mod deadline;
+pub mod device;
 pub mod hull;
 pub mod margin;
 pub mod mass;
@@ -43,6 +46,7 @@ pub mod part;
 pub mod plan;
 pub mod planar;
 pub mod pose;
+pub mod replay;
 pub mod report;
 pub mod shapes;
 pub mod sweep;

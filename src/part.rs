@@ -1,21 +1,26 @@
 //! One part taken from a mesh file through the geometric stages every analysis needs:
-//! mesh → mass properties → convex hull → rolling landscape.
+//! mesh → mass properties → convex hull as drawn → hull at the part's tolerance → rolling
+//! landscape.
 //!
 //! [`PartOptions`] gathers what a user can choose about a part (units, an overriding centre of mass,
-//! tolerances); [`Part::load`] runs the stages and reports the first failure as a [`PartError`] that
-//! names the file. Everything downstream (stable poses, push functions, plans) is computed from a
-//! [`Part`] and never reads the file again.
+//! numerical and physical tolerances); [`Part::load`] runs the stages and reports the first failure
+//! as a [`PartError`] that names the file. Everything downstream (stable poses, push functions,
+//! plans) is computed from a [`Part`] and never reads the file again, and from the part **at its
+//! physical tolerances**: [`Part::hull`] has the faces that are one face within the part tolerance
+//! merged ([`crate::hull::mechanics_hull`]), and [`Part::landscape`] classifies resting faces
+//! against the band those tolerances imply ([`crate::pose::StabilityBand::physical`]).
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::Point3;
 use thiserror::Error;
 
-use crate::hull::{convex_hull, HullError, Polyhedron};
+use crate::hull::{convex_hull, mechanics_hull, HullError, MergedFace, Polyhedron};
 use crate::mass::{mass_properties, MassError, MassProperties};
 use crate::mesh::{read_mesh, Mesh, MeshError, UnitsChoice};
 use crate::pose::rolling::Landscape;
-use crate::tolerance::Tolerances;
+use crate::pose::StabilityBand;
+use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};
 
 /// What a user can choose about a part.
 #[derive(Debug, Clone, Default)]
@@ -26,6 +31,8 @@ pub struct PartOptions {
     pub com: Option<Point3<f64>>,
     /// Numerical tolerances.
     pub tolerances: Tolerances,
+    /// Physical tolerances (default: 1e-3 of the diagonal each).
+    pub physical: PhysicalTolerances,
 }
 
 /// Why a part could not be analysed. Every variant names the file.
@@ -87,10 +94,19 @@ pub struct Part {
     pub mesh: Mesh,
     /// Mass properties, with the user's centre of mass if one was given.
     pub mass: MassProperties,
-    /// The convex hull with merged faces.
+    /// The convex hull at the part's tolerance: the hull as drawn with the faces that are one face
+    /// within the part tolerance merged. Every mechanical question is asked of it.
     pub hull: Polyhedron,
-    /// The tolerances everything was computed with.
+    /// The convex hull as drawn (coplanar triangles merged at numerical tolerance).
+    pub drawn: Polyhedron,
+    /// The faces of `hull` made of several faces of `drawn`.
+    pub merged: Vec<MergedFace>,
+    /// The numerical tolerances everything was computed with.
     pub tolerances: Tolerances,
+    /// The physical tolerances, as given.
+    pub physical: PhysicalTolerances,
+    /// The physical tolerances in the part's units.
+    pub tolerance: PartTolerance,
 }
 
 impl Part {
@@ -100,6 +116,7 @@ impl Part {
             .tolerances
             .validate()
             .map_err(PartError::Tolerances)?;
+        options.physical.validate().map_err(PartError::Tolerances)?;
         let mesh = read_mesh(path, options.units, &options.tolerances)?;
         Part::from_mesh(mesh, options)
     }
@@ -120,8 +137,14 @@ impl Part {
                     source,
                 })?;
         }
-        let hull =
+        let drawn =
             convex_hull(&mesh.vertices, &options.tolerances).map_err(|source| PartError::Hull {
+                path: path.clone(),
+                source,
+            })?;
+        let tolerance = options.physical.resolve(drawn.diagonal);
+        let (hull, merged) =
+            mechanics_hull(&drawn, tolerance.surface).map_err(|source| PartError::Hull {
                 path: path.clone(),
                 source,
             })?;
@@ -139,12 +162,27 @@ impl Part {
             mesh,
             mass,
             hull,
+            drawn,
+            merged,
             tolerances: options.tolerances,
+            physical: options.physical,
+            tolerance,
         })
     }
 
-    /// The rolling landscape (table frames of every face, quasi-static rolling) of this part.
+    /// The band a resting face of this part must clear to be stable at its physical tolerances.
+    pub fn stability_band(&self) -> StabilityBand {
+        StabilityBand::physical(&self.hull, &self.tolerances, &self.tolerance)
+    }
+
+    /// The rolling landscape (table frames of every face, quasi-static rolling) of this part at
+    /// its physical tolerances.
     pub fn landscape(&self) -> Landscape<'_> {
-        Landscape::new(&self.hull, self.mass.center_of_mass, &self.tolerances)
+        Landscape::at_tolerance(
+            &self.hull,
+            self.mass.center_of_mass,
+            &self.tolerances,
+            self.tolerance,
+        )
     }
 }

@@ -50,9 +50,10 @@ use crate::batch::{
     csv_quote, run_batch_with, Analyzer, BatchError, BatchOptions, Quantiles, Row, RowError,
 };
 use crate::deadline::{Deadline, Expired};
+use crate::device::{Device, DeviceLimits, JawAfterTilt, TiltModel};
 use crate::margin::{plan_margin_until, MarginOptions};
 use crate::part::Part;
-use crate::plan::{shortest_plan, ActionSet, DeviceLimits, Goal, PlanOptions, PlanStatus};
+use crate::plan::{shortest_plan, ActionSet, Goal, PlanOptions, PlanStatus};
 
 /// Version of the JSON of [`SweepReport`].
 pub const SWEEP_SCHEMA_VERSION: u32 = 1;
@@ -111,10 +112,9 @@ pub struct Design {
     pub jaw: Jaw,
     /// Whether the device can tilt.
     pub tilt: bool,
-    /// Largest tilt, radians.
-    pub max_tilt: f64,
-    /// Rotation range and steps, tilt resolution.
-    pub device: DeviceLimits,
+    /// The device: tilt range and model, accuracy, jaw friction, rotation range and steps, tilt
+    /// resolution.
+    pub device: Device,
 }
 
 impl Design {
@@ -124,8 +124,7 @@ impl Design {
             name: String::new(),
             jaw: Jaw::Pusher,
             tilt: true,
-            max_tilt: PI / 2.0,
-            device: DeviceLimits::default(),
+            device: Device::default(),
         };
         d.name = d.auto_name();
         d
@@ -142,7 +141,7 @@ impl Design {
 
     /// The planner options of this design on top of `base` (budgets, costs).
     pub fn plan_options(&self, base: &PlanOptions) -> PlanOptions {
-        let mut o = base.max_tilt(self.max_tilt).device(self.device);
+        let mut o = base.device(self.device);
         o.actions = self.actions();
         o
     }
@@ -153,15 +152,19 @@ impl Design {
             Jaw::Pusher => "pusher".to_string(),
             Jaw::Gripper => "gripper".to_string(),
         };
-        if self.device.max_rotation < PI {
-            s.push_str(&format!(" ±{}°", deg(self.device.max_rotation)));
+        let limits = &self.device.limits;
+        if limits.max_rotation < PI {
+            s.push_str(&format!(" ±{}°", deg(limits.max_rotation)));
         }
-        if let Some(st) = self.device.rotation_step {
+        if let Some(st) = limits.rotation_step {
             s.push_str(&format!(" /{}°", deg(st)));
         }
         if self.tilt {
-            s.push_str(&format!(" tilt≤{}°", deg(self.max_tilt)));
-            if let Some(st) = self.device.tilt_step {
+            s.push_str(&format!(" tilt≤{}°", deg(self.device.max_tilt)));
+            if self.device.tilt_model != TiltModel::Rolling {
+                s.push_str(&format!(" ({})", self.device.tilt_model.name()));
+            }
+            if let Some(st) = limits.tilt_step {
                 s.push_str(&format!(" /{}°", deg(st)));
             }
         } else {
@@ -213,6 +216,21 @@ pub struct DesignSpec {
     /// Rotation steps, degrees (default continuous).
     #[serde(default)]
     pub rotation_step_deg: Option<f64>,
+    /// `rolling` (default) or `pivot` (the paper's Eq. 2).
+    #[serde(default)]
+    pub tilt_model: Option<TiltModel>,
+    /// `stays` (default) or `far_side`.
+    #[serde(default)]
+    pub jaw_after_tilt: Option<JawAfterTilt>,
+    /// Accuracy of every jaw turn, degrees (default 0.5).
+    #[serde(default)]
+    pub jaw_accuracy_deg: Option<f64>,
+    /// Accuracy of every tilt, degrees (default 0.5).
+    #[serde(default)]
+    pub tilt_accuracy_deg: Option<f64>,
+    /// Friction coefficient between jaw and part (default 0.03).
+    #[serde(default)]
+    pub jaw_friction: Option<f64>,
 }
 
 fn default_jaw() -> Jaw {
@@ -231,15 +249,27 @@ fn default_max_rotation() -> f64 {
 impl DesignSpec {
     /// The design in radians, checked.
     pub fn design(&self) -> Result<Design, SweepError> {
+        let base = Device::default();
         let mut d = Design {
             name: String::new(),
             jaw: self.jaw,
             tilt: self.tilt,
-            max_tilt: self.max_tilt_deg.to_radians(),
-            device: DeviceLimits {
-                max_rotation: self.max_rotation_deg.to_radians(),
-                rotation_step: self.rotation_step_deg.map(f64::to_radians),
-                tilt_step: self.tilt_step_deg.map(f64::to_radians),
+            device: Device {
+                max_tilt: self.max_tilt_deg.to_radians(),
+                tilt_model: self.tilt_model.unwrap_or(base.tilt_model),
+                jaw_after_tilt: self.jaw_after_tilt.unwrap_or(base.jaw_after_tilt),
+                jaw_accuracy: self
+                    .jaw_accuracy_deg
+                    .map_or(base.jaw_accuracy, f64::to_radians),
+                tilt_accuracy: self
+                    .tilt_accuracy_deg
+                    .map_or(base.tilt_accuracy, f64::to_radians),
+                jaw_friction: self.jaw_friction.unwrap_or(base.jaw_friction),
+                limits: DeviceLimits {
+                    max_rotation: self.max_rotation_deg.to_radians(),
+                    rotation_step: self.rotation_step_deg.map(f64::to_radians),
+                    tilt_step: self.tilt_step_deg.map(f64::to_radians),
+                },
             },
         };
         d.name = self.name.clone().unwrap_or_else(|| d.auto_name());
@@ -380,16 +410,21 @@ pub fn evaluate_until(
 ) -> Result<Vec<Cell>, Expired> {
     let land = part.landscape();
     let mechanics = Mechanics::new(&land);
-    let mut theorem_fraction: BTreeMap<u64, Result<f64, String>> = BTreeMap::new();
+    let mut theorem_fraction: BTreeMap<(u64, TiltModel, JawAfterTilt), Result<f64, String>> =
+        BTreeMap::new();
     designs
         .iter()
         .map(|d| {
             deadline.check()?;
             let fraction = theorem_fraction
-                .entry(d.max_tilt.to_bits())
+                .entry((
+                    d.device.max_tilt.to_bits(),
+                    d.device.tilt_model,
+                    d.device.jaw_after_tilt,
+                ))
                 .or_insert_with(|| match &mechanics {
                     Ok(m) => {
-                        let t = m.theorem(&land, d.max_tilt);
+                        let t = m.theorem(&land, &d.device);
                         // A fold from +0.0: an empty f64 sum is −0.0.
                         let covered = t
                             .alpha_t_intervals
@@ -424,7 +459,7 @@ pub fn evaluate_until(
                     cell.verified = r.verified;
                     cell.shortest = r.shortest;
                     if let (PlanStatus::Found, Some(m)) = (r.status, &options.margin) {
-                        let m = m.clone().max_tilt(d.max_tilt);
+                        let m = m.clone().device(d.device);
                         if let Ok(margin) = plan_margin_until(&land, &r.steps, &m, deadline) {
                             cell.angle_margin_deg = margin.margin.angle_deg;
                             cell.com_margin_rel = margin.margin.com.map(|c| c / land.hull.diagonal);

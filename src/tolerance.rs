@@ -1,4 +1,18 @@
-//! Numerical tolerances, in one place.
+//! Tolerances, in one place, of two kinds that are never confused.
+//!
+//! **Numerical tolerances** ([`Tolerances`]) decide floating-point ties: are two points the same,
+//! two angles equal, two triangles of the hull as drawn coplanar. They are far below anything a
+//! real part or device can tell apart.
+//!
+//! **Physical tolerances** ([`PhysicalTolerances`]) say what a real part may differ from its mesh
+//! by: its surface may lie anywhere within [`PhysicalTolerances::part`] of the mesh's, its centre
+//! of mass anywhere within [`PhysicalTolerances::com`] of the computed one. The mechanics are
+//! taken at these tolerances ([`crate::hull::mechanics_hull`] merges faces that are one face
+//! within them, [`crate::pose`] calls a pose stable only when it survives them), and every
+//! document says which were used. The device's own accuracy is a property of the device
+//! ([`crate::device::Device`]).
+//!
+//! # Numerical tolerances
 //!
 //! Every geometric decision that could be swung by floating-point noise (are two points the same,
 //! are two hull triangles coplanar, does the centre of mass project onto an edge, are two angles
@@ -88,9 +102,149 @@ impl Tolerances {
     }
 }
 
+/// A length given relative to the part's size (the diagonal of its bounding box) or in the part's
+/// own units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", content = "value", rename_all = "snake_case")]
+pub enum Length {
+    /// This multiple of the part's bounding-box diagonal.
+    Relative(f64),
+    /// This length in the part's units.
+    Absolute(f64),
+}
+
+impl Length {
+    /// The length in the part's units, for a part of bounding-box diagonal `diagonal`.
+    pub fn resolve(&self, diagonal: f64) -> f64 {
+        match *self {
+            Length::Relative(r) => r * diagonal,
+            Length::Absolute(a) => a,
+        }
+    }
+
+    fn value(&self) -> f64 {
+        match *self {
+            Length::Relative(v) | Length::Absolute(v) => v,
+        }
+    }
+}
+
+/// What a real part may differ from its mesh by (module doc). Defaults: both 1e-3 of the part's
+/// diagonal.
+///
+/// | field | default | meaning |
+/// |---|---|---|
+/// | `part` | 1e-3 × diagonal | the real surface lies within this distance of the mesh's (a manufacturing or scanning tolerance); faces that are one face within it are one face, and a pose that a surface within it could lose is not stable |
+/// | `com` | 1e-3 × diagonal | the real centre of mass lies within this distance of the computed one (density variation; a surface moved by the part tolerance moves a uniform part's centre of mass by about as much) |
+///
+/// Zero for both is the mesh as drawn, at numerical tolerance only.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PhysicalTolerances {
+    /// Geometric tolerance of the part's surface.
+    pub part: Length,
+    /// Uncertainty of the centre of mass (radius of the ball it lies in).
+    pub com: Length,
+}
+
+/// The default part tolerance, relative to the diagonal.
+pub const DEFAULT_PART_TOLERANCE: f64 = 1e-3;
+/// The default centre-of-mass uncertainty, relative to the diagonal.
+pub const DEFAULT_COM_UNCERTAINTY: f64 = 1e-3;
+
+impl Default for PhysicalTolerances {
+    fn default() -> Self {
+        PhysicalTolerances {
+            part: Length::Relative(DEFAULT_PART_TOLERANCE),
+            com: Length::Relative(DEFAULT_COM_UNCERTAINTY),
+        }
+    }
+}
+
+impl PhysicalTolerances {
+    /// The mesh as drawn: no physical tolerance.
+    pub fn exact() -> Self {
+        PhysicalTolerances {
+            part: Length::Relative(0.0),
+            com: Length::Relative(0.0),
+        }
+    }
+
+    /// Checks that both lengths are finite and non-negative, and relative ones below 0.1 (a
+    /// tenth of the part's size is no longer a tolerance).
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, l) in [("part tolerance", self.part), ("com uncertainty", self.com)] {
+            let v = l.value();
+            if !v.is_finite() || v < 0.0 {
+                return Err(format!("{name} must be finite and >= 0, got {v}"));
+            }
+            if matches!(l, Length::Relative(_)) && v > 0.1 {
+                return Err(format!(
+                    "{name} {v} of the diagonal is above 0.1: that is not a tolerance"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Both tolerances in the part's units, for a part of bounding-box diagonal `diagonal`.
+    pub fn resolve(&self, diagonal: f64) -> PartTolerance {
+        PartTolerance {
+            surface: self.part.resolve(diagonal),
+            com: self.com.resolve(diagonal),
+        }
+    }
+}
+
+/// [`PhysicalTolerances`] of one part, in its units.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PartTolerance {
+    /// The surface may lie this far from the mesh's.
+    pub surface: f64,
+    /// The centre of mass may lie this far from the computed one.
+    pub com: f64,
+}
+
+impl PartTolerance {
+    /// The mesh as drawn.
+    pub fn exact() -> Self {
+        PartTolerance::default()
+    }
+
+    /// How far the part's support function (the height of its centre of mass over the table, for
+    /// any down direction) may be from the mesh's: a surface within `surface` of the mesh has a
+    /// support function within `surface` of it, and a centre of mass moved by `com` changes it
+    /// by at most `com`.
+    pub fn height(&self) -> f64 {
+        self.surface + self.com
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn physical_tolerances_resolve_and_validate() {
+        let t = PhysicalTolerances::default().resolve(10.0);
+        assert!((t.surface - 1e-2).abs() < 1e-15 && (t.com - 1e-2).abs() < 1e-15);
+        let abs = PhysicalTolerances {
+            part: Length::Absolute(0.05),
+            ..PhysicalTolerances::default()
+        };
+        assert_eq!(abs.resolve(1000.0).surface, 0.05);
+        assert!(PhysicalTolerances {
+            part: Length::Relative(0.5),
+            ..PhysicalTolerances::default()
+        }
+        .validate()
+        .is_err());
+        assert!(PhysicalTolerances {
+            com: Length::Absolute(f64::NAN),
+            ..PhysicalTolerances::default()
+        }
+        .validate()
+        .is_err());
+    }
 
     #[test]
     fn every_field_is_validated() {

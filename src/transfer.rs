@@ -45,10 +45,12 @@ use std::fmt::Write as _;
 use petgraph::graph::{DiGraph, NodeIndex};
 use serde::Serialize;
 
+use crate::device::Device;
 use crate::hull::FaceId;
 use crate::planar::{relative_transfer, PushFunction, PushOutcome};
 use crate::pose::rolling::{Landscape, Rest};
-use crate::tip::{tilt, tip_edge, transitional, TiltOutcome, TipEdge};
+use crate::replay::{Command, Pose, Replay};
+use crate::tip::{tilt_function, transitional, TiltFunction, TiltPiece};
 
 /// One arc k → l of G_S.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -108,14 +110,38 @@ pub struct FaceAfterStrategy<'a> {
     pub fixed_edge: usize,
 }
 
-/// Builds G_S(α_T) (the interval is recorded as given).
+/// Builds G_S(α_T) for `device` (the interval is recorded as given).
 pub fn transfer_graph(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
     alpha_t: f64,
     interval: [f64; 2],
+    device: &Device,
 ) -> TransferGraph {
-    transfer_graph_cached(land, faces, alpha_t, interval, &mut HashMap::new())
+    transfer_graph_cached(land, faces, alpha_t, interval, &mut Tips::new(device))
+}
+
+/// The tilt functions of (face, edge) pairs met, for one device: a sweep asks for the same pivots
+/// in many intervals, and each tilt function is rolling traces.
+struct Tips<'d> {
+    device: &'d Device,
+    functions: HashMap<(FaceId, usize), TiltFunction>,
+}
+
+impl<'d> Tips<'d> {
+    fn new(device: &'d Device) -> Self {
+        Tips {
+            device,
+            functions: HashMap::new(),
+        }
+    }
+
+    fn of(&mut self, land: &Landscape, face: FaceId, edge: usize) -> &TiltFunction {
+        let device = self.device;
+        self.functions
+            .entry((face, edge))
+            .or_insert_with(|| tilt_function(land, face, edge, device))
+    }
 }
 
 /// What the push P(D(α_f), α_T) and the tip that follows do with one face.
@@ -129,35 +155,32 @@ enum FaceArc {
     Undecided { pivot: usize, rest: Rest },
 }
 
-/// The [`FaceArc`] of `f` at `alpha_t`, with the tips of (face, edge) pairs kept in `tips`: a
-/// sweep asks for the same pivots in many intervals, and each landing is a rolling trace.
-fn face_arc(
-    land: &Landscape,
-    f: &FaceAfterStrategy,
-    alpha_t: f64,
-    tips: &mut HashMap<(FaceId, usize), TipEdge>,
-) -> FaceArc {
+/// The [`FaceArc`] of `f` at `alpha_t`: the push turns the pivot edge to the jaw, and the tilt just
+/// past the first breakpoint of its tilt function (the transitional angle, for the pivot model)
+/// lands the part. A pivot with no breakpoint below the device's largest tilt is a self-loop no
+/// tilt leaves (`reachable: false`, θ its transitional angle).
+fn face_arc(land: &Landscape, f: &FaceAfterStrategy, alpha_t: f64, tips: &mut Tips) -> FaceArc {
     let pivot = match relative_transfer(f.push, f.fixed_edge, alpha_t) {
         PushOutcome::Edge(e) => e,
         PushOutcome::Tie(c) => return FaceArc::Tie(c),
     };
-    let t = tips
-        .entry((f.face, pivot))
-        .or_insert_with(|| tip_edge(land, f.face, pivot));
-    let to = if !t.reachable {
-        f.face
-    } else {
-        match t.destination.rest {
-            Rest::Face { face } => face,
-            rest => return FaceArc::Undecided { pivot, rest },
+    let tf = tips.of(land, f.face, pivot);
+    let (to, theta, reachable) = match (tf.first_break(), tf.pieces.get(1)) {
+        (Some(b), Some(TiltPiece::Lands { face, .. })) => (*face, b.theta, true),
+        (Some(_), _) => {
+            return FaceArc::Undecided {
+                pivot,
+                rest: Rest::Cycle,
+            }
         }
+        (None, _) => (f.face, transitional(land, f.face, pivot).0, false),
     };
     FaceArc::Arc(TransferArc {
         from: f.face,
         to,
         pivot_edge: pivot,
-        theta: t.theta,
-        reachable: t.reachable,
+        theta,
+        reachable,
     })
 }
 
@@ -167,7 +190,7 @@ fn transfer_graph_cached(
     faces: &[FaceAfterStrategy],
     alpha_t: f64,
     interval: [f64; 2],
-    tips: &mut HashMap<(FaceId, usize), TipEdge>,
+    tips: &mut Tips,
 ) -> TransferGraph {
     let arcs: Vec<FaceArc> = faces
         .iter()
@@ -539,7 +562,7 @@ enum Verdict {
 fn sweep_incremental(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
-    tips: &mut HashMap<(FaceId, usize), TipEdge>,
+    tips: &mut Tips,
     mut visit: impl FnMut(&mut SweepState, f64, [f64; 2]),
 ) -> bool {
     let mut state = SweepState::new(faces);
@@ -602,9 +625,9 @@ fn sweep_incremental(
 /// Complexity: O(n · c) for n faces and c critical values (one graph of n arcs per interval),
 /// plus one tip trace per distinct (face, pivot edge). The arcs are updated incrementally from
 /// one interval to the next (see the module doc); only assembling each graph costs O(n).
-pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<TransferGraph> {
+pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy], device: &Device) -> Vec<TransferGraph> {
     let mut graphs = Vec::new();
-    let mut tips = HashMap::new();
+    let mut tips = Tips::new(device);
     let incremental = sweep_incremental(land, faces, &mut tips, |s, alpha_t, iv| {
         graphs.push(s.graph(alpha_t, iv));
     });
@@ -620,7 +643,7 @@ pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy]) -> Vec<TransferGraph
 fn sweep_rebuilding(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
-    tips: &mut HashMap<(FaceId, usize), TipEdge>,
+    tips: &mut Tips,
 ) -> Vec<TransferGraph> {
     sweep_intervals(land, faces)
         .into_iter()
@@ -780,7 +803,7 @@ pub fn theorem(
     lemma_holds: bool,
     lemma_reason: &str,
     ofs_pushes: &[f64],
-    max_tilt: f64,
+    device: &Device,
 ) -> TheoremReport {
     let tol = land.tolerances().angle;
     // Only the intervals that satisfy (ii) and (iii) are kept; the others are counted.
@@ -811,7 +834,7 @@ pub fn theorem(
             Verdict::Undefined => {}
         }
     };
-    let mut tips = HashMap::new();
+    let mut tips = Tips::new(device);
     let incremental = sweep_incremental(land, faces, &mut tips, |s, alpha_t, iv| {
         record(s.verdict(tol), alpha_t, iv);
     });
@@ -869,7 +892,7 @@ pub fn theorem(
         report.final_face = Some(final_face);
         if lemma_holds {
             report.paper_plan = Some(paper_plan(
-                land, faces, &g, final_face, &all, &lp, ofs_pushes, max_tilt,
+                land, faces, &g, final_face, &all, &lp, ofs_pushes, device,
             ));
         }
         report.theta_all = all;
@@ -887,8 +910,9 @@ fn paper_plan(
     theta_all: &[f64],
     theta_loop: &[f64],
     ofs_pushes: &[f64],
-    max_tilt: f64,
+    device: &Device,
 ) -> PaperPlan {
+    let max_tilt = device.max_tilt;
     let n = faces.len();
     let m = g.loops[0].len();
     let max_all = theta_all.iter().copied().fold(0.0, f64::max);
@@ -918,8 +942,15 @@ fn paper_plan(
         })
         .collect();
     let pushes = tilts * (ofs_pushes.len() + 1);
-    let (verified, counterexample) =
-        verify_paper_plan(land, faces, ofs_pushes, g.alpha_t, &tilt_angles, final_face);
+    let (verified, counterexample) = verify_paper_plan(
+        land,
+        faces,
+        ofs_pushes,
+        g.alpha_t,
+        &tilt_angles,
+        final_face,
+        device,
+    );
     PaperPlan {
         tilts,
         pushes,
@@ -933,12 +964,12 @@ fn paper_plan(
 }
 
 /// Replays the paper's plan from every stable face and from 3600 evenly spaced continuous jaw
-/// angles per face, through the push functions and the tip model.
+/// angles per face, through the one replay of the mechanics ([`crate::replay`]) for `device`.
 ///
 /// The model is deterministic once the first push has put an edge flush, so each start angle is
 /// mapped through the first push (all 3600 of them, ties reported) and the rest of the plan is
-/// replayed once per distinct first edge; tip landings, and where a tilt's preamble of pushes
-/// takes a face from an edge, are computed once per (face, edge).
+/// replayed once per distinct first edge; where a tilt's preamble of pushes and the tilt take a
+/// pose with an edge along the jaw is computed once per (face, edge).
 pub fn verify_paper_plan(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
@@ -946,12 +977,12 @@ pub fn verify_paper_plan(
     alpha_t: f64,
     tilts: &[f64],
     final_face: FaceId,
+    device: &Device,
 ) -> (bool, Option<String>) {
     const TURNS: usize = 3600;
-    let mut landings: HashMap<(FaceId, usize), TiltOutcome> = HashMap::new();
-    let mut pushed: HashMap<(FaceId, usize), Pushed> = HashMap::new();
-    let push_of: HashMap<FaceId, &PushFunction> =
-        faces.iter().rev().map(|f| (f.face, f.push)).collect();
+    let mut replay = Replay::new(land, device);
+    // Per (face, edge flush) and tilt index: the pose after the tilt's preamble and the tilt.
+    let mut memo: HashMap<(FaceId, usize, usize), Result<Pose, String>> = HashMap::new();
     for start in faces {
         let mut first_edges = BTreeSet::new();
         for s in 0..TURNS {
@@ -962,19 +993,19 @@ pub fn verify_paper_plan(
             }
         }
         for &e in &first_edges {
-            let memo = Memo {
-                push_of: &push_of,
-                landings: &mut landings,
-                pushed: &mut pushed,
+            let pose = Pose {
+                face: start.face,
+                jaw: start.push.flush_jaw_angle(e),
+                edge: Some(e),
             };
-            match replay(land, ofs_pushes, alpha_t, tilts, start.face, e, memo) {
-                Ok((end, _)) if end == final_face => {}
+            match paper_replay(&mut replay, &mut memo, ofs_pushes, alpha_t, tilts, pose) {
+                Ok((end, _)) if end.face == final_face => {}
                 Ok((end, path)) => {
                     return (
                         false,
                         Some(format!(
                             "start on face {} with edge {e} flush ends on face {} instead of {}: {path}",
-                            start.face.0, end.0, final_face.0
+                            start.face.0, end.face.0, final_face.0
                         )),
                     )
                 }
@@ -985,110 +1016,47 @@ pub fn verify_paper_plan(
     (true, None)
 }
 
-/// Where the pushes of one tilt's preamble (the Orientation-fixed Strategy after its first push,
-/// then P(D(α_f), α_T)) take a face from an edge: the final edge, or the push that ties (α, the
-/// edge it started from, the candidates).
-type Pushed = Result<usize, (f64, usize, Vec<usize>)>;
-
-/// What the replays of one plan share: the push functions by face, and per (face, edge) the tilt's
-/// landing and the preamble's end ([`Pushed`]), each the same in every replay and every tilt.
-struct Memo<'m, 'a> {
-    push_of: &'m HashMap<FaceId, &'a PushFunction>,
-    landings: &'m mut HashMap<(FaceId, usize), TiltOutcome>,
-    pushed: &'m mut HashMap<(FaceId, usize), Pushed>,
-}
-
-/// One run of the paper's plan from `face` with `edge` flush after the first push; returns the
-/// final face and the path taken.
-fn replay(
-    land: &Landscape,
+/// One run of the paper's plan from `pose` (an edge flush after the first push): before every
+/// tilt the Orientation-fixed Strategy (its first push, by 0 from the current jaw, only after the
+/// first tilt: the initial push is the first one's) and P(D(α_f), α_T). Returns the final pose and
+/// the path taken.
+fn paper_replay(
+    replay: &mut Replay,
+    memo: &mut HashMap<(FaceId, usize, usize), Result<Pose, String>>,
     ofs_pushes: &[f64],
     alpha_t: f64,
     tilts: &[f64],
-    mut face: FaceId,
-    first_edge: usize,
-    memo: Memo,
-) -> Result<(FaceId, String), String> {
-    let mut path = format!("face {}", face.0);
-    let mut jaw = None;
-    for &theta in tilts {
-        let pf = *memo
-            .push_of
-            .get(&face)
-            .ok_or_else(|| format!("landed on face {} which has no push function", face.0))?;
-        let start = match jaw {
-            None => first_edge,
-            Some(j) => match pf.outcome(j) {
-                PushOutcome::Edge(e) => e,
-                PushOutcome::Tie(c) => {
-                    return Err(format!(
-                        "face {}: push at jaw angle {j:.6} ties {c:?}: {path}",
-                        face.0
-                    ))
-                }
-            },
+    mut pose: Pose,
+) -> Result<(Pose, String), String> {
+    let mut path = format!("face {}", pose.face.0);
+    for (k, &theta) in tilts.iter().enumerate() {
+        let skip = usize::from(k == 0);
+        let commands: Vec<Command> = ofs_pushes
+            .iter()
+            .skip(skip)
+            .chain(std::iter::once(&alpha_t))
+            .map(|&a| Command::Push(a))
+            .chain(std::iter::once(Command::Tilt(theta)))
+            .collect();
+        let mut run = |p: Pose| replay.run(p, &commands).map_err(|e| format!("{e}: {path}"));
+        let next = match pose.edge {
+            // After the first tilt the preamble's first push starts from the jaw, with or without
+            // an edge along it; memoised where a flush edge fixes the pose.
+            Some(e) => memo
+                .entry((pose.face, e, usize::from(k > 0)))
+                .or_insert_with(|| run(pose))
+                .clone()?,
+            None => run(pose)?,
         };
-        let pushed = memo.pushed.entry((face, start)).or_insert_with(|| {
-            let mut edge = start;
-            for &a in ofs_pushes.iter().skip(1).chain(std::iter::once(&alpha_t)) {
-                match relative_transfer(pf, edge, a) {
-                    PushOutcome::Edge(e) => edge = e,
-                    PushOutcome::Tie(c) => return Err((a, edge, c)),
-                }
-            }
-            Ok(edge)
-        });
-        let edge = match pushed {
-            Ok(e) => *e,
-            Err((a, edge, c)) => {
-                return Err(format!(
-                    "face {}: push α = {a:.6} from edge {edge} ties {c:?}: {path}",
-                    face.0
-                ))
-            }
-        };
-        let _ = write!(path, " [edge {edge}, tilt {theta:.4}]");
-        // The landing does not depend on how far past θ the tilt goes; whether it tips does.
-        let (t_theta, _, reachable) = transitional(land, face, edge);
-        let tips = reachable && theta > t_theta + land.tolerances().angle;
-        if reachable && (theta - t_theta).abs() <= land.tolerances().angle {
-            return Err(format!(
-                "face {}: tilt {theta:.6} about edge {edge} is a tie: {path}",
-                face.0
-            ));
-        }
-        if !tips {
-            jaw = Some(pf.flush_jaw_angle(edge));
-            path.push_str(" stays");
-            continue;
-        }
-        let outcome = memo
-            .landings
-            .entry((face, edge))
-            .or_insert_with(|| tilt(land, face, edge, f64::INFINITY));
-        match outcome {
-            TiltOutcome::Tips(l) => match (l.face, l.turn) {
-                (Some(f), Some(turn)) => {
-                    face = f;
-                    jaw = Some(turn + std::f64::consts::PI);
-                    let _ = write!(path, " → face {} (turn {turn:.4})", f.0);
-                }
-                _ => {
-                    return Err(format!(
-                        "face {}: tip over edge {edge} ends undecided: {path}",
-                        face.0
-                    ))
-                }
-            },
-            _ => {
-                return Err(format!(
-                    "face {}: tip over edge {edge} undecided: {path}",
-                    face.0
-                ))
-            }
-        }
+        let _ = write!(
+            path,
+            " [tilt {:.4}°] → face {}",
+            theta.to_degrees(),
+            next.face.0
+        );
+        pose = next;
     }
-    Ok((face, path))
+    Ok((pose, path))
 }
 
 #[cfg(test)]
@@ -1128,10 +1096,10 @@ mod tests {
         land: &Landscape,
         faces: &[FaceAfterStrategy],
         ofs_pushes: &[f64],
-        max_tilt: f64,
+        device: &Device,
     ) -> TheoremReport {
         let tol = land.tolerances().angle;
-        let graphs = sweep_rebuilding(land, faces, &mut HashMap::new());
+        let graphs = sweep_rebuilding(land, faces, &mut Tips::new(device));
         let mut ok = Vec::new();
         let mut loop_counts = BTreeSet::new();
         let mut tied = 0usize;
@@ -1175,7 +1143,7 @@ mod tests {
             theta_loop: best.map(|b| b.3.clone()).unwrap_or_default(),
             final_face: best.map(|b| b.1),
             paper_plan: best
-                .map(|b| paper_plan(land, faces, b.0, b.1, &b.2, &b.3, ofs_pushes, max_tilt)),
+                .map(|b| paper_plan(land, faces, b.0, b.1, &b.2, &b.3, ofs_pushes, device)),
             sweep_intervals: graphs.len(),
         }
     }
@@ -1195,8 +1163,9 @@ mod tests {
             return [0; 3];
         };
         let faces = mech.faces_after();
-        let fast = sweep(land, &faces);
-        let slow = sweep_rebuilding(land, &faces, &mut HashMap::new());
+        let device = Device::default();
+        let fast = sweep(land, &faces, &device);
+        let slow = sweep_rebuilding(land, &faces, &mut Tips::new(&device));
         assert_eq!(fast.len(), slow.len(), "{name}");
         for (a, b) in fast.iter().zip(&slow) {
             assert_eq!(
@@ -1207,11 +1176,10 @@ mod tests {
             );
             assert_eq!(edges(a), edges(b), "{name}, α_T {}", b.alpha_t);
         }
-        let max_tilt = std::f64::consts::FRAC_PI_2;
         let pushes = &mech.lemma.strategy.pushes;
-        let want = theorem_reference(land, &faces, pushes, max_tilt);
+        let want = theorem_reference(land, &faces, pushes, &device);
         // The Lemma's verdict only decides the failure named and whether the plan is built.
-        let got = theorem(land, &faces, true, "", pushes, max_tilt);
+        let got = theorem(land, &faces, true, "", pushes, &device);
         assert_eq!(
             serde_json::to_value(&got).unwrap(),
             serde_json::to_value(&want).unwrap(),

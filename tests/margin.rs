@@ -10,13 +10,14 @@ use std::f64::consts::{PI, TAU};
 use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use sensorless::device::Device;
 use sensorless::hull::{convex_hull, Polyhedron};
 use sensorless::margin::monte_carlo::{draws, succeeds, succeeds_by_verification, Draw, ErrorSize};
 use sensorless::margin::{
     outcome_margin, plan_margin, BallForm, Margin, MarginOptions, MarginStatus,
 };
 use sensorless::plan::{
-    shortest_plan, symmetry_group, PlanOptions, PlanResult, PlanStatus, Step, StepKind,
+    shortest_plan, symmetry_of, PlanOptions, PlanResult, PlanStatus, Step, StepKind,
 };
 use sensorless::pose::rolling::Landscape;
 use sensorless::shapes::random_convex;
@@ -87,9 +88,9 @@ fn face_shapes() -> Vec<(f64, f64)> {
 fn box_push_margin_follows_from_its_half_angles() {
     // A rectangle L × W about its centre, edge L flush: the breakpoints are the directions of the
     // two corners of that edge, at ±atan(L/W) from the flush jaw angle. A push turned by α stays
-    // on the edge while |α + e₁ − e₀| < atan(L/W): with |e| ≤ ε the margin is
-    // ε = (atan(L/W) − |α|)/2 (two jaw errors couple), the smallest over the states being the
-    // short edge of the 1 × 3 face: (atan(1/3) − α)/2.
+    // on the edge while |α + e| < atan(L/W), e the turn's own error (the part aligned with the jaw
+    // as it really was): with |e| ≤ ε the margin is ε = atan(L/W) − |α|, the smallest over the
+    // states being the short edge of the 1 × 3 face: atan(1/3) − α.
     let (h, c) = cuboid(DIMS[0], DIMS[1], DIMS[2]);
     let land = Landscape::new(&h, c, &Tolerances::default());
     let alpha = 5f64.to_radians();
@@ -108,14 +109,14 @@ fn box_push_margin_follows_from_its_half_angles() {
     assert_eq!(m.margin.status, MarginStatus::Solved);
     close(
         m.margin.angle_deg.unwrap(),
-        ((half - alpha) / 2.0).to_degrees(),
+        (half - alpha).to_degrees(),
         1e-6,
         "ε_α",
     );
-    // Re-centred: α moves to 0 and the margin becomes half the smallest half-angle.
+    // Re-centred: α moves to 0 and the margin becomes the smallest half-angle.
     close(
         m.recentred.margin.angle_deg.unwrap(),
-        (half / 2.0).to_degrees(),
+        half.to_degrees(),
         1e-6,
         "re-centred ε_α",
     );
@@ -152,8 +153,8 @@ fn box_push_margin_follows_from_its_half_angles() {
 fn box_squeeze_margin_follows_from_its_diagonals() {
     // A rectangle L × W squeezed with the jaws turned by α from edge L flush: the diameter
     // function's maxima are the diagonal directions, at ±atan(L/W) from the jaw normal, so the
-    // squeeze ends in the same orientation while |α + e₁ − e₀| < atan(L/W): the same closed form
-    // as the push, ε = (atan(1/3) − α)/2. The maxima are chord directions, independent of the
+    // squeeze ends in the same orientation while |α + e| < atan(L/W): the same closed form as the
+    // push, ε = atan(1/3) − α. The maxima are chord directions, independent of the
     // centre of mass, so the centre-of-mass margin is the structure's alone (faces stay stable,
     // the end edges push-stable), larger than the push plan's.
     let (h, c) = cuboid(DIMS[0], DIMS[1], DIMS[2]);
@@ -169,7 +170,7 @@ fn box_squeeze_margin_follows_from_its_diagonals() {
     assert_eq!(m.margin.status, MarginStatus::Solved);
     close(
         m.margin.angle_deg.unwrap(),
-        (((1.0f64 / 3.0).atan() - alpha) / 2.0).to_degrees(),
+        ((1.0f64 / 3.0).atan() - alpha).to_degrees(),
         1e-6,
         "ε_α",
     );
@@ -475,7 +476,7 @@ fn lp_matches_brute_force_on_random_polyhedra() {
     let (mut tight, mut com_compared) = (0, 0);
     for (seed, h, c, plan) in found_plans(0..10) {
         let land = Landscape::new(&h, c, &tol);
-        let group = symmetry_group(&h, &c, &tol);
+        let group = symmetry_of(&land);
         let g = goal(&land, &plan);
         let steps = &plan.steps;
         let n = steps.len();
@@ -485,9 +486,10 @@ fn lp_matches_brute_force_on_random_polyhedra() {
         let tilts: Vec<usize> = (0..n)
             .filter(|&i| steps[i].action == StepKind::Tilt)
             .collect();
-        // Jaw and tilt errors enter the mechanics exactly linearly (breakpoints and transitional
-        // angles do not depend on them): the LP is exact, and the brute force is the worst over
-        // every sign pattern of ±ε per step.
+        // Jaw and tilt errors enter the mechanics linearly (breakpoints and transitional angles
+        // do not depend on them), but for the jaw a landing released on a vertex leaves, which
+        // turns with the tilt: the LP is exact to first order, and the brute force is the worst
+        // over every sign pattern of ±ε per step.
         let m = plan_margin(
             &land,
             steps,
@@ -501,10 +503,9 @@ fn lp_matches_brute_force_on_random_polyhedra() {
         else {
             continue;
         };
-        // Each condition involves one tilt error, or the errors of two consecutive pushes with
-        // opposite signs at its worst: the four patterns "push signs alternating (two phases) ×
-        // tilt signs all + / all −" realise every condition's worst case; twelve seeded random
-        // patterns are added. The brute force is the smallest failure radius over them.
+        // Each condition involves one push's error and at most one tilt's (the tilt that left
+        // the jaw it pushes from): the four patterns "push signs alternating (two phases) × tilt
+        // signs all + / all −" and twelve seeded random ones realise the worst cases. The brute force is the smallest failure radius over them.
         let k = pushes.len() + tilts.len();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut patterns: Vec<Vec<f64>> = Vec::new();
@@ -552,7 +553,7 @@ fn lp_matches_brute_force_on_random_polyhedra() {
                             d.tilt[i] = signs[b] * r;
                         }
                     }
-                    succeeds(&land, steps, g, &group, &d, PI / 2.0)
+                    succeeds(&land, steps, g, &group, &d, &Device::default())
                 };
                 worst = worst.min(failure_radius(ok, 2.0 * t));
             }
@@ -560,11 +561,13 @@ fn lp_matches_brute_force_on_random_polyhedra() {
                 "seed {seed}: LP angle margin {t:.7} rad, brute force over {} sign patterns {worst:.7}",
                 patterns.len()
             );
-            // Exact up to the tie band (Tolerances::angle = 1e-7 rad) and the bisection.
+            // Exact up to the tie band (Tolerances::angle = 1e-7 rad) and the bisection, but for a
+            // landing released on a vertex, whose jaw turns with the tilt non-linearly (the LP
+            // takes its first-order term): 0.1 % there.
             close(
                 t,
                 worst,
-                1e-6 + 1e-6 * t,
+                1e-6 + 1e-3 * t,
                 &format!("seed {seed}: angle-error margin"),
             );
             compared += 1;
@@ -603,7 +606,7 @@ fn lp_matches_brute_force_on_random_polyhedra() {
                     vertex_seed: None,
                     vertex: 0.0,
                 };
-                succeeds(&land, steps, g, &group, &d, PI / 2.0)
+                succeeds(&land, steps, g, &group, &d, &Device::default())
             };
             brute = brute.min(failure_radius(ok, 3.0 * rho.max(1e-3 * h.diagonal)));
         }
@@ -746,7 +749,7 @@ fn lazy_monte_carlo_replay_equals_the_planner_verification() {
     });
     for (seed, h, c, plan) in found_plans(0..8).into_iter().chain(squeeze_plans.take(3)) {
         let land = Landscape::new(&h, c, &tol);
-        let group = symmetry_group(&h, &c, &tol);
+        let group = symmetry_of(&land);
         let g = goal(&land, &plan);
         let eps = ErrorSize {
             alpha: 2f64.to_radians(),
@@ -757,8 +760,9 @@ fn lazy_monte_carlo_replay_equals_the_planner_verification() {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         for factor in [0.25, 1.0, 4.0] {
             for d in draws(&plan.steps, &eps, factor, 40, &mut rng) {
-                let lazy = succeeds(&land, &plan.steps, g, &group, &d, PI / 2.0);
-                let full = succeeds_by_verification(&land, &plan.steps, g, &group, &d, PI / 2.0);
+                let lazy = succeeds(&land, &plan.steps, g, &group, &d, &Device::default());
+                let full =
+                    succeeds_by_verification(&land, &plan.steps, g, &group, &d, &Device::default());
                 assert_eq!(lazy, full, "seed {seed} factor {factor}: {d:?}");
                 agree += 1;
                 failing += usize::from(!full);

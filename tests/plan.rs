@@ -7,11 +7,12 @@ use std::path::Path;
 
 use nalgebra::Point3;
 use proptest::prelude::*;
+use sensorless::device::Device;
 use sensorless::hull::{convex_hull, Polyhedron};
 use sensorless::margin::identity_group;
 use sensorless::plan::search::image;
 use sensorless::plan::{
-    merge_lazily, plan_in, shortest_plan, symmetry_group, verify_plan, Action, BeliefModel,
+    merge_lazily, plan_in, shortest_plan, symmetry_of, verify_plan, Action, BeliefModel,
     DeviceLimits, Goal, PlanModel, PlanOptions, PlanResult, PlanStatus, StateId, StepKind,
 };
 use sensorless::pose::rolling::Landscape;
@@ -49,6 +50,11 @@ fn prism(n: usize, height: f64) -> (Vec<Point3<f64>>, Point3<f64>) {
     (p, Point3::new(0.0, 0.0, height / 2.0))
 }
 
+/// The paper's exact device: no accuracy or friction bands, the pivot tilt.
+fn exact() -> PlanOptions {
+    PlanOptions::default().device(Device::exact())
+}
+
 fn assert_close(a: f64, b: f64, what: &str) {
     assert!((a - b).abs() < 1e-9, "{what}: {a} vs {b}");
 }
@@ -78,9 +84,10 @@ fn square_box_needs_a_tilt_and_a_push() {
     // α ∈ ±(atan(1/2), atan 2) — beyond the short edge's basin half-width atan(1/2), within the
     // long edge's atan 2 — sends SS onto a long edge and keeps SL (so does α ± π/2, which sends
     // both to the equivalent opposite edges): length 3. The tilt's interval
-    // (18.43° wide) is the narrowest; the push's is atan 2 − atan(1/2) = 36.87° wide.
+    // (18.43° wide) is the narrowest; the push's is atan 2 − atan(1/2) = 36.87° wide. With the
+    // exact device (no accuracy bands; a box's tilts stop at 90° either way).
     let (p, c) = cuboid(1.0, 1.0, 2.0);
-    let r = plan(&p, c, &PlanOptions::default());
+    let r = plan(&p, c, &exact());
     assert_eq!(r.status, PlanStatus::Found);
     assert_eq!(r.symmetry_order, 8);
     assert_eq!(r.initial_states, 3);
@@ -198,7 +205,7 @@ fn paper_hexahedron_gets_a_verified_unique_plan() {
     let land = Landscape::new(&h, c, &Tolerances::default());
     let t = sensorless::analysis::Mechanics::new(&land)
         .unwrap()
-        .theorem(&land, std::f64::consts::FRAC_PI_2);
+        .theorem(&land, &sensorless::device::Device::exact());
     let paper = t.paper_plan.expect("the Theorem gives the paper's plan");
     assert!(t.holds && paper.verified);
     let paper_length = paper.pushes + paper.tilts;
@@ -224,8 +231,10 @@ fn paper_hexahedron_gets_a_verified_unique_plan() {
 #[test]
 fn l_bracket_gets_a_verified_unique_plan() {
     // The bundled L-bracket has no rotational symmetry about its centre of mass (unequal legs):
-    // the goal is one pose. Its shortest plan was found by the search; the length is pinned as a
-    // regression value (the brute-force property tests check optimality on small parts).
+    // the goal is one pose. The search proves its plan shortest (the brute-force property tests
+    // check optimality on small parts), and the plan works on the device it was found for: every
+    // one of 2000 executions with its turns and tilts anywhere within ±0.5° and the centre of
+    // mass anywhere within its uncertainty ends in the final pose.
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/l_bracket.obj");
     let part = sensorless::part::Part::load(&path, &Default::default()).unwrap();
     let land = part.landscape();
@@ -235,7 +244,15 @@ fn l_bracket_gets_a_verified_unique_plan() {
         (PlanStatus::Found, Goal::Unique, 1)
     );
     assert!(r.verified, "{:?}", r.verification);
-    assert_eq!(r.length, Some(8));
+    assert!(r.shortest);
+    // Fewer steps than the exact model needs cannot be: the robust device only removes actions.
+    let exact_r = shortest_plan(&land, &exact().budget_seconds(60.0)).unwrap();
+    assert!(
+        exact_r.length <= r.length,
+        "{:?} vs {:?}",
+        exact_r.length,
+        r.length
+    );
 }
 
 #[test]
@@ -366,7 +383,7 @@ fn varied_part(seed: u64, n: usize, shape: usize) -> Option<(Vec<Point3<f64>>, P
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 16, max_global_rejects: 8192, ..ProptestConfig::default() })]
 
     #[test]
     fn every_found_plan_verifies(seed in any::<u64>(), n in 5usize..14) {
@@ -405,7 +422,7 @@ proptest! {
         }
         // Merging one pair at a time (the fallback without every pair's bound): a plan whose
         // replay verifies, no cheaper than the shortest; a dead pair only where no plan exists.
-        let group = symmetry_group(&h, &c, &Tolerances::default());
+        let group = symmetry_of(&land);
         let model = PlanModel::new(&land, &group, &PlanOptions::default()).unwrap();
         let lazy = merge_lazily(
             &model,
@@ -448,13 +465,13 @@ proptest! {
         let tol = Tolerances::default();
         let land = Landscape::new(&h, c, &tol);
         let group = if quotient {
-            symmetry_group(&h, &c, &tol)
+            symmetry_of(&land)
         } else {
             identity_group(&h)
         };
         let mut options = PlanOptions::default().squeeze(true);
         if restricted {
-            options = options.device(DeviceLimits {
+            options = options.limits(DeviceLimits {
                 max_rotation: PI / 3.0,
                 rotation_step: Some(PI / 90.0),
                 tilt_step: None,
@@ -496,7 +513,7 @@ proptest! {
         let h = hull(&p);
         let tol = Tolerances::default();
         let land = Landscape::new(&h, c, &tol);
-        let group = symmetry_group(&h, &c, &tol);
+        let group = symmetry_of(&land);
         let model = PlanModel::new(&land, &group, &PlanOptions::default()).unwrap();
         let mut rng = seed;
         let mut next = || {
@@ -540,7 +557,9 @@ proptest! {
         };
         let o = PlanOptions::default().squeeze(true).budget_beliefs(5_000);
         let free = shortest_plan(&land, &o).unwrap();
-        let r = shortest_plan(&land, &o.device(device)).unwrap();
+        let r = shortest_plan(&land, &o.limits(device)).unwrap();
+        // (Compared below only where both are proven shortest: within a budget the free device's
+        // larger search can stop at a pair-merging plan the restricted one beats.)
         if r.status == PlanStatus::Found {
             prop_assert!(r.verified, "{:?}", r.verification);
             for s in &r.steps[1..] {
@@ -555,7 +574,7 @@ proptest! {
                 }
                 prop_assert!(s.interval[0] < s.angle && s.angle < s.interval[1], "{s:?}");
             }
-            if free.status == PlanStatus::Found {
+            if free.status == PlanStatus::Found && free.shortest && r.shortest {
                 prop_assert!(free.cost <= r.cost);
             }
         }
@@ -566,13 +585,15 @@ proptest! {
         seed in any::<u64>(),
         n in 4usize..7,
         squeeze in any::<bool>(),
+        exact_device in any::<bool>(),
     ) {
         let Some((p, c)) = random_part(seed, n) else { return Ok(()) };
         let h = hull(&p);
         let tol = Tolerances::default();
         let land = Landscape::new(&h, c, &tol);
-        let group = symmetry_group(&h, &c, &tol);
-        let options = PlanOptions::default().squeeze(squeeze);
+        let group = symmetry_of(&land);
+        let base = if exact_device { exact() } else { PlanOptions::default() };
+        let options = base.squeeze(squeeze);
         let model = PlanModel::new(&land, &group, &options).unwrap();
         let initial = model.initial_belief();
         prop_assume!(initial.len() <= 8);
@@ -592,7 +613,7 @@ proptest! {
         let h = hull(&p);
         let tol = Tolerances::default();
         let land = Landscape::new(&h, c, &tol);
-        let group = symmetry_group(&h, &c, &tol);
+        let group = symmetry_of(&land);
         let o = PlanOptions::default().squeeze(true);
         let model = PlanModel::new(&land, &group, &o).unwrap();
         let belief = model.initial_belief();
@@ -612,7 +633,7 @@ proptest! {
             if let Some(img) = image(&model, &a, &belief) {
                 prop_assert!(images.contains(&img), "squeeze {alpha}");
             }
-            let theta = o.max_tilt * (i as f64 + 0.37) / 720.0;
+            let theta = o.device.max_tilt * (i as f64 + 0.37) / 720.0;
             let a = Action::Tilt { theta, interval: [theta, theta] };
             if let Some(img) = image(&model, &a, &belief) {
                 prop_assert!(img == belief || images.contains(&img), "tilt {theta}");
@@ -756,10 +777,11 @@ fn not_orientable_never_contradicts_a_verified_paper_plan() {
         let Ok(mechanics) = sensorless::analysis::Mechanics::new(&land) else {
             continue;
         };
-        let t = mechanics.theorem(&land, std::f64::consts::FRAC_PI_2);
+        // One model for both: the paper's exact device.
+        let t = mechanics.theorem(&land, &Device::exact());
         let paper_works = t.holds && t.paper_plan.as_ref().is_some_and(|p| p.verified);
         theorems += usize::from(paper_works);
-        let r = shortest_plan(&land, &PlanOptions::default().budget_beliefs(2_000)).unwrap();
+        let r = shortest_plan(&land, &exact().budget_beliefs(2_000)).unwrap();
         if r.status == PlanStatus::NotOrientable {
             proofs += 1;
             assert!(

@@ -267,7 +267,11 @@ fn hexahedron(com: Point3<f64>) -> Hexa {
                 .to_string()
         })
         .collect();
-    let faces = resting_faces(&hull, &com, &tol);
+    let faces = resting_faces(
+        &hull,
+        &com,
+        &sensorless::pose::StabilityBand::numerical(&hull, &tol),
+    );
     assert!(faces.iter().all(|f| f.stability == Stability::Stable));
     Hexa {
         faces,

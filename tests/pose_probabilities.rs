@@ -651,20 +651,20 @@ fn perturbation_is_seeded_and_sigma_zero_is_the_nominal_estimate() {
     let land = Landscape::new(&h, com, &tol);
     for e in ESTIMATORS {
         let nominal = e.evaluate(&land).unwrap();
-        let zero = perturbed(&h, com, &tol, e, 0.0, 3, 1).unwrap();
+        let zero = perturbed(&land, e, 0.0, 3, 1).unwrap();
         for (a, b) in zero.mean.per_face.iter().zip(&nominal.per_face) {
             assert!((a - b).abs() < 1e-15);
         }
-        let p1 = perturbed(&h, com, &tol, e, 0.02, 40, 42).unwrap();
-        let p2 = perturbed(&h, com, &tol, e, 0.02, 40, 42).unwrap();
+        let p1 = perturbed(&land, e, 0.02, 40, 42).unwrap();
+        let p2 = perturbed(&land, e, 0.02, 40, 42).unwrap();
         assert_eq!(p1, p2);
         assert_eq!((p1.sigma, p1.samples, p1.seed), (0.02, 40, 42));
         assert!((p1.mean.total() - 1.0).abs() < 1e-9);
-        let p3 = perturbed(&h, com, &tol, e, 0.02, 40, 43).unwrap();
+        let p3 = perturbed(&land, e, 0.02, 40, 43).unwrap();
         assert_ne!(p1.mean.per_face, p3.mean.per_face);
     }
-    assert!(perturbed(&h, com, &tol, Estimator::GaussMap, -1.0, 3, 1).is_err());
-    assert!(perturbed(&h, com, &tol, Estimator::GaussMap, 0.1, 0, 1).is_err());
+    assert!(perturbed(&land, Estimator::GaussMap, -1.0, 3, 1).is_err());
+    assert!(perturbed(&land, Estimator::GaussMap, 0.1, 0, 1).is_err());
 }
 
 fn sorted(v: &[f64]) -> Vec<f64> {

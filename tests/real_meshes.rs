@@ -1,8 +1,10 @@
 //! Every mesh of `../shared/datasets/real` (393 real parts made outside this project, listed in its
 //! MANIFEST.csv) goes through loading, the hull, stable poses, both probability estimators and the
 //! push and squeeze functions of its stable faces without a panic or an error, and its results obey
-//! the invariants that hold for any part: a stable face exists, the hull holds every vertex and its
-//! faces close into a surface, and both pose estimators' probabilities sum to 1. (Plans and margins
+//! the invariants that hold for any part: the hull as drawn has a stable face (the minimum of the
+//! centre-of-mass height), the part at its tolerance has one or gives every drop to the undecided
+//! share (a ball rolls), both hulls hold every vertex (the one at tolerance to within it) and
+//! their faces close into a surface, and both pose estimators' probabilities sum to 1. (Plans and margins
 //! of the whole library are the batch benchmark's job, `benches/throughput.sh`, not a test's.)
 //! No two neighbouring hull faces of these meshes lie in one plane within the merge tolerances, and
 //! where Gauss regions degenerate the Gauss-map estimator agrees with a quadrature of the tracer.
@@ -13,6 +15,7 @@ use std::path::{Path, PathBuf};
 use sensorless::part::{Part, PartOptions};
 use sensorless::planar::PoseMechanics;
 use sensorless::pose::gauss_map::gauss_map_probabilities;
+use sensorless::pose::rolling::Landscape;
 use sensorless::pose::solid_angle::solid_angle_probabilities;
 use sensorless::pose::Stability;
 
@@ -50,51 +53,67 @@ fn every_real_mesh_is_analysed() {
             }
         };
         let land = part.landscape();
-        // A convex body always has a stable face (the minimum of the centre-of-mass height).
+        // A convex body always has a stable face (the minimum of the centre-of-mass height); at
+        // the part tolerance it may have none, then every drop is undecided.
+        let drawn = Landscape::new(&part.drawn, part.mass.center_of_mass, &part.tolerances);
+        if !drawn.faces.iter().any(|f| f.stability == Stability::Stable) {
+            failures.push(format!("{}: no stable face as drawn", p.display()));
+        }
         let stable = land
             .faces
             .iter()
             .filter(|f| f.stability == Stability::Stable)
             .count();
         if stable == 0 {
-            failures.push(format!("{}: no stable face", p.display()));
-        }
-        // The hull contains every mesh vertex.
-        let slack = 1e-9 * part.hull.diagonal;
-        if !part
-            .mesh
-            .vertices
-            .iter()
-            .all(|v| part.hull.contains(v, slack))
-        {
-            failures.push(format!("{}: hull misses a mesh vertex", p.display()));
-        }
-        // The faces close into a surface: every loop edge is its neighbour's loop edge reversed,
-        // and V − E + F = 2.
-        let mut edges = std::collections::HashMap::new();
-        for f in &part.hull.faces {
-            let m = f.vertices.len();
-            for k in 0..m {
-                edges.insert((f.vertices[k], f.vertices[(k + 1) % m]), f.neighbours[k]);
+            match solid_angle_probabilities(&land) {
+                Ok(pr) if (pr.undecided - 1.0).abs() <= 1e-9 => {}
+                other => failures.push(format!(
+                    "{}: no stable face at its tolerance, but not every drop undecided: {other:?}",
+                    p.display()
+                )),
             }
         }
-        let untwinned = part
-            .hull
-            .faces
-            .iter()
-            .flat_map(|f| {
+        for (hull, slack, which) in [
+            (&part.drawn, 1e-9 * part.drawn.diagonal, "as drawn"),
+            (
+                &part.hull,
+                part.tolerance.surface + 1e-9 * part.drawn.diagonal,
+                "at its tolerance",
+            ),
+        ] {
+            // The hull contains every mesh vertex.
+            if !part.mesh.vertices.iter().all(|v| hull.contains(v, slack)) {
+                failures.push(format!(
+                    "{}: hull {which} misses a mesh vertex",
+                    p.display()
+                ));
+            }
+            // The faces close into a surface: every loop edge is its neighbour's loop edge
+            // reversed, and V − E + F = 2.
+            let mut edges = std::collections::HashMap::new();
+            for f in &hull.faces {
                 let m = f.vertices.len();
-                (0..m).map(move |k| (f.id, f.vertices[k], f.vertices[(k + 1) % m]))
-            })
-            .filter(|&(id, a, b)| edges.get(&(b, a)) != Some(&id))
-            .count();
-        let euler = part.hull.vertices.len() as i64 - (edges.len() / 2) as i64
-            + part.hull.faces.len() as i64;
-        if untwinned > 0 || euler != 2 {
-            failures.push(format!(
-                "{}: hull faces do not close ({untwinned} untwinned edges, V − E + F = {euler})",
-                p.display()
-            ));
+                for k in 0..m {
+                    edges.insert((f.vertices[k], f.vertices[(k + 1) % m]), f.neighbours[k]);
+                }
+            }
+            let untwinned = hull
+                .faces
+                .iter()
+                .flat_map(|f| {
+                    let m = f.vertices.len();
+                    (0..m).map(move |k| (f.id, f.vertices[k], f.vertices[(k + 1) % m]))
+                })
+                .filter(|&(id, a, b)| edges.get(&(b, a)) != Some(&id))
+                .count();
+            let euler =
+                hull.vertices.len() as i64 - (edges.len() / 2) as i64 + hull.faces.len() as i64;
+            if untwinned > 0 || euler != 2 {
+                failures.push(format!(
+                    "{}: hull {which}: faces do not close ({untwinned} untwinned edges, V − E + F = {euler})",
+                    p.display()
+                ));
+            }
         }
         for f in land
             .faces
@@ -192,7 +211,8 @@ fn gauss_map_matches_a_quadrature_of_the_tracer_where_regions_degenerate() {
         "pybullet_data/differential__diff_stand.stl",
     ] {
         let part = Part::load(&dir.join(name), &PartOptions::default()).unwrap();
-        let land = Landscape::new(&part.hull, part.mass.center_of_mass, &part.tolerances);
+        // The estimator's property on a hull of planar faces: the mesh as drawn.
+        let land = Landscape::new(&part.drawn, part.mass.center_of_mass, &part.tolerances);
         let exact = gauss_map_probabilities(&land).unwrap().per_face;
         let mut sampled = vec![0.0; exact.len()];
         for i in 0..n {

@@ -5,13 +5,14 @@
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 use sensorless::analysis::Mechanics;
+use sensorless::device::Device;
 use sensorless::hull::{convex_hull, Polyhedron};
 use sensorless::mass::mass_properties;
 use sensorless::planar::{lemma_with, paper_handedness, Handedness, DEFAULT_SAMPLES};
 use sensorless::pose::rolling::Landscape;
 use sensorless::transfer::{sweep, transfer_graph, FaceAfterStrategy, TheoremFailure};
 use sensorless::Tolerances;
-use std::f64::consts::{FRAC_PI_2, TAU};
+use std::f64::consts::TAU;
 
 mod common;
 use common::{face_label as label, hexahedron_points};
@@ -51,7 +52,7 @@ fn faces_after<'a>(s: &'a Setup) -> Vec<FaceAfterStrategy<'a>> {
 /// (from, to, θ) of TABLE IV as arcs between TABLE I surface names.
 fn arcs_at_zero(hull: &Polyhedron, s: &Setup) -> Vec<(&'static str, &'static str, f64)> {
     let faces = faces_after(s);
-    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0]);
+    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0], &Device::exact());
     assert!(g.undefined.is_none(), "{:?}", g.undefined);
     let mut arcs: Vec<_> = g
         .arcs
@@ -90,7 +91,7 @@ fn hexahedron_reproduces_table_iv_loop_and_final_face_with_vertex_average_com() 
     // The six transference sequences end in the loop {S1, S2} = {S_b(3), S_b(4)}, and since
     // θ(S1→S2) < θ(S2→S1) the part ends on S2 = S_b(4).
     let faces = faces_after(&s);
-    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0]);
+    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0], &Device::exact());
     assert_eq!(g.loops.len(), 1);
     let lp: Vec<&str> = g.loops[0].iter().map(|&f| label(&hull, f)).collect();
     let mut sorted = lp.clone();
@@ -104,7 +105,7 @@ fn hexahedron_reproduces_table_iv_loop_and_final_face_with_vertex_average_com() 
 fn hexahedron_theorem_and_paper_plan_with_vertex_average_com() {
     let hull = hexahedron_hull();
     let s = setup(&hull, Point3::new(5.395418, 2.286480, 2.004902), true);
-    let t = s.mech.theorem(&s.land, FRAC_PI_2);
+    let t = s.mech.theorem(&s.land, &Device::exact());
     assert!(t.holds, "{:?}", t.failed_condition);
     // α_T = 0 lies in a satisfying interval, as the paper found by its discrete search.
     assert!(t
@@ -137,7 +138,7 @@ fn hexahedron_with_uniform_density_centroid_ends_on_s1_at_alpha_t_zero() {
     }
     // One loop {S1, S2}, θ(S1→S2) > θ(S2→S1): the part stays on S1 = S_b(3).
     let faces = faces_after(&s);
-    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0]);
+    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0], &Device::exact());
     assert_eq!(g.loops.len(), 1);
     let top = g.loops[0]
         .iter()
@@ -167,7 +168,7 @@ fn symmetric_boxes_fail_the_lemma_and_so_the_theorem() {
         let hull = box_hull(a, b, c);
         let s = setup(&hull, Point3::new(a / 2.0, b / 2.0, c / 2.0), false);
         assert!(!s.mech.lemma.condition_a && !s.mech.lemma.condition_b);
-        let t = s.mech.theorem(&s.land, FRAC_PI_2);
+        let t = s.mech.theorem(&s.land, &Device::exact());
         assert!(!t.holds);
         assert!(matches!(
             t.failed_condition,
@@ -215,13 +216,13 @@ proptest! {
         let (hull, com) = random_hull(&seed);
         let s = setup(&hull, com, false);
         let faces = faces_after(&s);
-        let graphs = sweep(&s.land, &faces);
+        let graphs = sweep(&s.land, &faces, &Device::exact());
         let total: f64 = graphs.iter().map(|g| g.interval[1] - g.interval[0]).sum();
         prop_assert!((total - TAU).abs() < 1e-9, "widths add to {total}");
         for w in graphs.windows(2) {
             prop_assert!((w[0].interval[1] - w[1].interval[0]).abs() < 1e-12);
         }
-        let t = s.mech.theorem(&s.land, FRAC_PI_2);
+        let t = s.mech.theorem(&s.land, &Device::exact());
         if t.holds && s.mech.lemma.strategy.verified {
             let plan = t.paper_plan.unwrap();
             prop_assert!(plan.verified, "{:?}", plan.counterexample);
@@ -239,7 +240,7 @@ fn theorem_holds_on_some_random_parts_and_their_plans_verify() {
         let seed: Vec<f64> = (0..30).map(|_| rng.random_range(-1.0..1.0)).collect();
         let (hull, com) = random_hull(&seed);
         let s = setup(&hull, com, false);
-        let t = s.mech.theorem(&s.land, FRAC_PI_2);
+        let t = s.mech.theorem(&s.land, &Device::exact());
         if t.holds {
             holds += 1;
             let plan = t.paper_plan.as_ref().unwrap();

@@ -9,8 +9,10 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use nalgebra::Point3;
 
 use sensorless::batch::{BatchOptions, Shard};
+use sensorless::device::{Device, JawAfterTilt, TiltModel};
 use sensorless::mesh::{Units, UnitsChoice};
 use sensorless::part::PartOptions;
+use sensorless::tolerance::{Length, PhysicalTolerances};
 use sensorless::Tolerances;
 
 /// Sensorless orienting of parts: stable poses, push and squeeze functions, tipping, plans.
@@ -45,6 +47,8 @@ pub enum Command {
 pub struct AnalyzeArgs {
     #[command(flatten)]
     pub part: PartArgs,
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// Emit one JSON document (schema in docs/schema.md) instead of the summary.
     #[arg(long)]
     pub json: bool,
@@ -54,6 +58,8 @@ pub struct AnalyzeArgs {
 pub struct GraphArgs {
     #[command(flatten)]
     pub part: PartArgs,
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// α_T in radians (default: the Theorem's choice, else 0).
     #[arg(long, allow_hyphen_values = true)]
     pub alpha_t: Option<f64>,
@@ -69,12 +75,11 @@ pub struct GraphArgs {
 pub struct PlanArgs {
     #[command(flatten)]
     pub part: PartArgs,
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// JSON output.
     #[arg(long)]
     pub json: bool,
-    /// Largest tilt of the device, degrees.
-    #[arg(long, default_value_t = 90.0)]
-    pub max_tilt: f64,
     /// Actions allowed after the initial push, comma-separated from push, tilt, squeeze.
     #[arg(long, default_value = "push,tilt")]
     pub actions: String,
@@ -169,6 +174,8 @@ pub struct BatchArgs {
     pub json: bool,
     #[command(flatten)]
     pub part: PartOptionArgs,
+    #[command(flatten)]
+    pub device: DeviceArgs,
 }
 
 /// `sweep`: designs from a file, or the Cartesian product of the list flags.
@@ -259,6 +266,7 @@ impl BatchArgs {
             options = options.timeout_per_part(limit);
         }
         let mut analyze = BatchOptions::new().analyze;
+        analyze.plan.device = self.device.device()?;
         if let Some(s) = self.plan_budget_seconds {
             analyze.plan.budget_seconds = s;
         }
@@ -294,6 +302,104 @@ pub fn timeout_per_part(s: Option<f64>) -> Result<Option<Duration>> {
             Ok(limit) if !limit.is_zero() => Ok(Some(limit)),
             _ => bail!("--timeout-per-part takes a positive number of seconds, got {s}"),
         },
+    }
+}
+
+/// The device (every command that plans or tilts).
+#[derive(Debug, Args)]
+pub struct DeviceArgs {
+    /// Largest tilt of the device, degrees, in (0, 180].
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 90.0,
+        allow_hyphen_values = true
+    )]
+    pub max_tilt: f64,
+    /// How a tilt moves the part: `rolling` (the device turns the part by the whole tilt, rolling
+    /// it over facets that meet the table) or `pivot` (the paper's Eq. 2: about the jaw edge up to
+    /// where the face across it meets the table).
+    #[arg(long, value_enum, default_value = "rolling")]
+    pub tilt_model: TiltModelArg,
+    /// Where the one jaw is after a tilt: `stays` (same direction) or `far-side` (turned by 180°).
+    #[arg(long, value_enum, default_value = "stays")]
+    pub jaw_after_tilt: JawAfterTiltArg,
+    /// Accuracy of every jaw turn, degrees: plans keep every turn at least this far from every
+    /// critical value.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.5,
+        allow_hyphen_values = true
+    )]
+    pub jaw_accuracy: f64,
+    /// Accuracy of every tilt, degrees.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.5,
+        allow_hyphen_values = true
+    )]
+    pub tilt_accuracy: f64,
+    /// Sets both accuracies, degrees (overrides --jaw-accuracy and --tilt-accuracy).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub accuracy: Option<f64>,
+    /// Friction coefficient between jaw and part: pushes within atan(MU) of a breakpoint are
+    /// taken as undetermined.
+    #[arg(
+        long,
+        value_name = "MU",
+        default_value_t = 0.03,
+        allow_hyphen_values = true
+    )]
+    pub jaw_friction: f64,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum TiltModelArg {
+    Rolling,
+    Pivot,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum JawAfterTiltArg {
+    Stays,
+    FarSide,
+}
+
+impl DeviceArgs {
+    /// The device, checked; errors name the flag and say the range in degrees.
+    pub fn device(&self) -> Result<Device> {
+        let (jaw, tilt) = match self.accuracy {
+            Some(a) => (a, a),
+            None => (self.jaw_accuracy, self.tilt_accuracy),
+        };
+        let d = Device {
+            max_tilt: self.max_tilt.to_radians(),
+            tilt_model: match self.tilt_model {
+                TiltModelArg::Rolling => TiltModel::Rolling,
+                TiltModelArg::Pivot => TiltModel::Pivot,
+            },
+            jaw_after_tilt: match self.jaw_after_tilt {
+                JawAfterTiltArg::Stays => JawAfterTilt::Stays,
+                JawAfterTiltArg::FarSide => JawAfterTilt::FarSide,
+            },
+            jaw_accuracy: jaw.to_radians(),
+            tilt_accuracy: tilt.to_radians(),
+            jaw_friction: self.jaw_friction,
+            ..Device::default()
+        };
+        if let Err((field, detail)) = d.validate() {
+            let flag = match field {
+                "max_tilt" => "--max-tilt",
+                "jaw_accuracy" => "--jaw-accuracy (or --accuracy)",
+                "tilt_accuracy" => "--tilt-accuracy (or --accuracy)",
+                "jaw_friction" => "--jaw-friction",
+                other => other,
+            };
+            bail!("{flag}: {detail}");
+        }
+        Ok(d)
     }
 }
 
@@ -336,9 +442,24 @@ pub struct PartOptionArgs {
     /// Coplanarity angle for merging hull triangles, radians.
     #[arg(long, value_name = "RAD")]
     pub coplanar_angle: Option<f64>,
-    /// Band around an edge in which the projected centre of mass is marginal, relative to the diagonal.
+    /// Band around an edge in which the projected centre of mass is a floating-point tie,
+    /// relative to the diagonal (numerical; the physical band comes from --part-tolerance).
     #[arg(long, value_name = "REL")]
     pub marginal: Option<f64>,
+    /// Geometric tolerance of the part: its real surface lies within REL × its diagonal of the
+    /// mesh (default 1e-3). Faces one face within it are merged; poses it could lose are not stable.
+    #[arg(long, value_name = "REL", conflicts_with = "part_tolerance_length")]
+    pub part_tolerance: Option<f64>,
+    /// The part tolerance as a length in the part's units (needs --units).
+    #[arg(long, value_name = "L")]
+    pub part_tolerance_length: Option<f64>,
+    /// Uncertainty of the centre of mass: it lies within REL × the diagonal of the computed one
+    /// (default 1e-3).
+    #[arg(long, value_name = "REL", conflicts_with = "com_uncertainty_length")]
+    pub com_uncertainty: Option<f64>,
+    /// The centre-of-mass uncertainty as a length in the part's units (needs --units).
+    #[arg(long, value_name = "L")]
+    pub com_uncertainty_length: Option<f64>,
 }
 
 impl PartOptionArgs {
@@ -365,11 +486,42 @@ impl PartOptionArgs {
         if let Err(e) = tolerances.validate() {
             bail!(e);
         }
+        let physical = self.physical(units)?;
         Ok(PartOptions {
             units,
             com,
             tolerances,
+            physical,
         })
+    }
+}
+
+impl PartOptionArgs {
+    /// The physical tolerances: relative by default, absolute lengths only with declared units.
+    fn physical(&self, units: UnitsChoice) -> Result<PhysicalTolerances> {
+        let mut p = PhysicalTolerances::default();
+        let absolute = |flag: &str, v: f64| -> Result<Length> {
+            if matches!(units, UnitsChoice::AsInFile) {
+                bail!("{flag} is a length in the part's units: give --units m|mm|in|auto too");
+            }
+            Ok(Length::Absolute(v))
+        };
+        if let Some(v) = self.part_tolerance {
+            p.part = Length::Relative(v);
+        }
+        if let Some(v) = self.part_tolerance_length {
+            p.part = absolute("--part-tolerance-length", v)?;
+        }
+        if let Some(v) = self.com_uncertainty {
+            p.com = Length::Relative(v);
+        }
+        if let Some(v) = self.com_uncertainty_length {
+            p.com = absolute("--com-uncertainty-length", v)?;
+        }
+        if let Err(e) = p.validate() {
+            bail!(e);
+        }
+        Ok(p)
     }
 }
 

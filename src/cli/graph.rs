@@ -35,14 +35,12 @@ pub fn run(g: &GraphArgs) -> Result<ExitCode> {
         ),
     };
     let faces = mech.faces_after();
-    let graphs = sweep(&land, &faces);
+    let device = g.device.device()?;
+    let graphs = sweep(&land, &faces, &device);
     // α_T: as asked, else the Theorem's choice, else the interval containing 0.
     let wanted = match g.alpha_t {
         Some(a) => a.rem_euclid(std::f64::consts::TAU),
-        None => mech
-            .theorem(&land, std::f64::consts::FRAC_PI_2)
-            .alpha_t
-            .unwrap_or(0.0),
+        None => mech.theorem(&land, &device).alpha_t.unwrap_or(0.0),
     };
     let tau = std::f64::consts::TAU;
     let Some(graph) = graphs.iter().find(|gr| {

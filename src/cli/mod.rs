@@ -12,8 +12,9 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::Parser;
 
-use sensorless::analysis::{analyze_file, ErrorDocument};
+use sensorless::analysis::{analyze_with, AnalyzeOptions, ErrorDocument};
 use sensorless::batch::{run_batch, BatchSummary, CsvWriter, JsonlWriter, MergedRows, OpenMode};
+use sensorless::part::Part;
 
 mod args;
 mod graph;
@@ -39,9 +40,14 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Analyze(a) => {
             let options = a.part.options()?;
+            let mut analyze = AnalyzeOptions::default();
+            analyze.plan.device = a.device.device()?;
+            if let Some(m) = analyze.margin.as_mut() {
+                m.device = analyze.plan.device;
+            }
             let out = std::io::stdout();
             let mut out = out.lock();
-            match analyze_file(&a.part.path, &options) {
+            match Part::load(&a.part.path, &options).map(|p| analyze_with(&p, &analyze)) {
                 Ok(analysis) => {
                     if a.json {
                         serde_json::to_writer_pretty(&mut out, &analysis)?;

@@ -32,9 +32,11 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
     let land = part.landscape();
     let theorem_report = Mechanics::new(&land)
         .ok()
-        .map(|m| m.theorem(&land, a.max_tilt.to_radians()));
+        .map(|m| m.theorem(&land, &plan_options.device));
     let units = part.mesh.units.name();
-    let margin = MarginOptions::default().vertex_weight(a.vertex_weight);
+    let margin = MarginOptions::default()
+        .vertex_weight(a.vertex_weight)
+        .device(plan_options.device);
     let doc = match plan_document(
         &land,
         &plan_options,
@@ -56,7 +58,7 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
 
 /// The planner options of the command line, checked.
 fn plan_options(a: &PlanArgs) -> Result<PlanOptions> {
-    let mut o = PlanOptions::default().max_tilt(a.max_tilt.to_radians());
+    let mut o = PlanOptions::default().device(a.device.device()?);
     if let Some(n) = a.budget {
         o = o.budget_beliefs(n);
     }
@@ -68,7 +70,7 @@ fn plan_options(a: &PlanArgs) -> Result<PlanOptions> {
     }
     let actions = parse_actions(&a.actions)?;
     o.actions = actions;
-    o = o.device(DeviceLimits {
+    o = o.limits(DeviceLimits {
         max_rotation: a.max_rotation.to_radians(),
         rotation_step: a.rotation_step.map(f64::to_radians),
         tilt_step: a.tilt_step.map(f64::to_radians),

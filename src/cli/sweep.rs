@@ -122,6 +122,11 @@ fn designs_from_flags(a: &SweepArgs) -> Result<Vec<Design>> {
                             tilt_step_deg,
                             max_rotation_deg,
                             rotation_step_deg,
+                            tilt_model: None,
+                            jaw_after_tilt: None,
+                            jaw_accuracy_deg: None,
+                            tilt_accuracy_deg: None,
+                            jaw_friction: None,
                         };
                         designs.push(spec.design()?);
                     }

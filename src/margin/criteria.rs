@@ -18,12 +18,13 @@ use serde::Serialize;
 
 use super::linearise::{self, Linear};
 use super::MarginError;
+use crate::device::{Device, TiltModel};
 use crate::hull::FaceId;
 use crate::plan::PlanError;
 use crate::planar::{push_function, wrap_tau};
 use crate::pose::rolling::Landscape;
 use crate::pose::Stability;
-use crate::tip::tip_edge;
+use crate::tip::transitional;
 use crate::transfer::{FaceAfterStrategy, TransferGraph};
 
 /// Margin of one face's unique minimum of φ_c (or φ_a).
@@ -128,6 +129,7 @@ pub fn theorem_margin(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
     graph: &TransferGraph,
+    device: &Device,
 ) -> Option<TheoremMargin> {
     if graph.loops.len() != 1 || graph.undefined.is_some() {
         return None;
@@ -183,12 +185,17 @@ pub fn theorem_margin(
         };
         alpha_t_com = alpha_t_com.min(ratio(&lo_gap)).min(ratio(&hi_gap));
     }
-    // Reachability of every arc.
+    // Reachability of every arc: its transitional angle stays on its side of the limit (with
+    // the rolling tilt, only for arcs that tip within the limit; the others' first breakpoints
+    // lie beyond it and do not depend on this limit).
     let mut reachability_com = f64::INFINITY;
     for a in &graph.arcs {
-        let te = tip_edge(land, a.from, a.pivot_edge);
+        let (_, limit, reachable) = transitional(land, a.from, a.pivot_edge);
+        if device.tilt_model == TiltModel::Rolling && !(a.reachable && reachable) {
+            continue;
+        }
         let th = linearise::tip_angle(&land.faces[a.from.0], a.pivot_edge);
-        let lim = Linear::constant(te.limit);
+        let lim = Linear::constant(limit);
         let gap = if a.reachable {
             lim.minus(&th)
         } else {
@@ -259,7 +266,7 @@ mod tests {
             .unwrap();
         let rival = f.first_rival.unwrap();
         let phi = |c: Point3<f64>, hv: usize| {
-            let rf = crate::pose::resting_face(&h, &c, bottom, &tol);
+            let rf = crate::pose::resting_face(&h, &c, bottom, land.band());
             let j = rf.hull_vertices.iter().position(|&v| v == hv).unwrap();
             crate::planar::phi_angles(&rf.polygon).phi_c[j]
         };
@@ -309,8 +316,9 @@ mod tests {
                     fixed_edge: pf.stable_edges[0],
                 })
                 .collect();
-            let g = transfer_graph(&land, &faces, 0.3, [0.3, 0.3]);
-            let Some(tm) = theorem_margin(&land, &faces, &g) else {
+            let device = Device::default().tilt_model(TiltModel::Pivot);
+            let g = transfer_graph(&land, &faces, 0.3, [0.3, 0.3], &device);
+            let Some(tm) = theorem_margin(&land, &faces, &g, &device) else {
                 continue;
             };
             let arcs: Vec<_> = g.loops[0]
@@ -322,7 +330,7 @@ mod tests {
                 continue;
             }
             let theta = |c: Point3<f64>, a: &crate::transfer::TransferArc| {
-                let rf = crate::pose::resting_face(&h, &c, a.from, &tol);
+                let rf = crate::pose::resting_face(&h, &c, a.from, land.band());
                 let hv = land.faces[a.from.0].hull_vertices[a.pivot_edge];
                 let k = rf.hull_vertices.iter().position(|&v| v == hv).unwrap();
                 rf.tip_angle(k)

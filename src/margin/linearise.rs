@@ -192,7 +192,7 @@ mod tests {
     use super::*;
     use crate::hull::{convex_hull, FaceId, Polyhedron};
     use crate::planar::push_function;
-    use crate::pose::{resting_face, Stability};
+    use crate::pose::{resting_face, Stability, StabilityBand};
     use crate::shapes::random_convex;
     use crate::Tolerances;
 
@@ -212,13 +212,13 @@ mod tests {
         face: FaceId,
         f: impl Fn(&RestingFace) -> f64,
     ) -> Vector3<f64> {
-        let tol = Tolerances::default();
+        let band = StabilityBand::numerical(h, &Tolerances::default());
         let step = 1e-6 * h.diagonal;
         Vector3::from_fn(|k, _| {
             let mut e = Vector3::zeros();
             e[k] = step;
-            let p = f(&resting_face(h, &(com + e), face, &tol));
-            let m = f(&resting_face(h, &(com - e), face, &tol));
+            let p = f(&resting_face(h, &(com + e), face, &band));
+            let m = f(&resting_face(h, &(com - e), face, &band));
             wrap_pi(p - m) / (2.0 * step)
         })
     }
@@ -230,7 +230,7 @@ mod tests {
         for seed in 0..6 {
             let (h, com) = hull_of(seed);
             for f in &h.faces {
-                let rf = resting_face(&h, &com, f.id, &tol);
+                let rf = resting_face(&h, &com, f.id, &StabilityBand::numerical(&h, &tol));
                 if rf.stability != Stability::Stable {
                     continue;
                 }
@@ -304,7 +304,12 @@ mod tests {
         let tol = Tolerances::default();
         let h = convex_hull(&p, &tol).unwrap();
         let bottom = h.faces.iter().find(|f| f.normal.z < -0.5).unwrap().id;
-        let rf = resting_face(&h, &Point3::new(0.5, 0.5, 0.5), bottom, &tol);
+        let rf = resting_face(
+            &h,
+            &Point3::new(0.5, 0.5, 0.5),
+            bottom,
+            &StabilityBand::numerical(&h, &tol),
+        );
         for k in 0..4 {
             let b = vertex_angle(&rf, k);
             let g = rf.rotation * b.grad;

@@ -2,10 +2,10 @@
 //! stops working, computed as linear/conic programs on a linearisation of the plan's mechanics.
 //!
 //! # Error model
-//! * **Jaw rotations.** Every commanded jaw rotation (the initial push's included) is off by
-//!   e_k, |e_k| ≤ ε_α. The part aligns with the *actual* jaw, so the relative rotation the part
-//!   sees at push i is α_i + e_i − e_p, p the previous push: consecutive errors couple, and each
-//!   push condition carries ‖b‖₁ = 2.
+//! * **Jaw rotations.** Every commanded jaw rotation is executed within its own error e_k,
+//!   |e_k| ≤ ε_α (the device's accuracy, [`crate::device`]: a turn, not an absolute direction).
+//!   The part aligned with the jaw as it really was, so the relative rotation the part sees at push
+//!   i is α_i + e_i: each push condition carries ‖b‖₁ = 1.
 //! * **Tilts.** Every tilt is off by η_k, |η_k| ≤ ε_θ. A tilt does not move the jaw.
 //! * **Centre of mass.** The centre of mass is anywhere in a ball of radius ρ about its nominal
 //!   position (density variation, manufacturing tolerance): one shift Δc for the whole plan.
@@ -63,7 +63,7 @@ use std::collections::{BTreeSet, HashMap};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::Vector3;
 use serde::Serialize;
 
 pub mod criteria;
@@ -79,15 +79,15 @@ pub use lp::{BallForm, MarginStatus, RobustRow, SolverOptions, Weights};
 pub use monte_carlo::MonteCarlo;
 
 use crate::deadline::Deadline;
+use crate::device::Device;
 use crate::hull::{FaceId, Polyhedron};
 use crate::plan::{
-    symmetry_group, Action, PlanModel, PlanOptions, StateId, StateKind, Step, StepKind, Symmetry,
-    SymmetryGroup,
+    symmetry_of, Action, PlanModel, PlanOptions, StateId, StateKind, Step, StepKind, SymmetryGroup,
 };
 use crate::planar::{wrap_period, wrap_pi, wrap_tau};
-use crate::pose::rolling::{Landscape, Start};
+use crate::pose::rolling::Landscape;
 use crate::pose::Stability;
-use crate::tip::{land_after_tip, tip_edge};
+use crate::tip::{locate_break, tilt, transitional, BreakKind};
 
 /// Margin settings. Build with [`MarginOptions::default`] and the builder methods; checked once by
 /// [`MarginOptions::validate`] (called by [`plan_margin`]).
@@ -98,7 +98,7 @@ use crate::tip::{land_after_tip, tip_edge};
 /// | `weight_theta` | 1° | ≥ 0 rad: unit weight w_θ of tilt errors |
 /// | `weight_com` | 0.01 | ≥ 0, × hull diagonal: unit weight w_ρ of the centre-of-mass ball |
 /// | `weight_vertex` | 0 (not modelled) | ≥ 0, × hull diagonal: unit weight w_δ of the in-plane displacement of each resting-polygon vertex |
-/// | `max_tilt` | π/2 | (0, π]: the device's largest tilt (as in `PlanOptions`) |
+/// | `device` | [`Device::default`] | the device the plan is for (its tilt model, jaw convention and largest tilt; as in `PlanOptions`) |
 /// | `ball` | linear | how the ball enters the problem ([`BallForm`]; both forms give the same margin, the linear one ~4× faster) |
 /// | `solver` | see [`SolverOptions`] | Clarabel settings |
 /// | `draws` | 10 000 | Monte Carlo draws per factor (0: no check) |
@@ -120,8 +120,8 @@ pub struct MarginOptions {
     pub weight_com: f64,
     /// w_δ relative to the hull diagonal (0: vertices exact).
     pub weight_vertex: f64,
-    /// Device tilt limit, radians.
-    pub max_tilt: f64,
+    /// The device the plan is for.
+    pub device: Device,
     /// Form of the ball constraint.
     pub ball: BallForm,
     /// Solver settings.
@@ -149,7 +149,7 @@ impl Default for MarginOptions {
             weight_theta: 1f64.to_radians(),
             weight_com: 0.01,
             weight_vertex: 0.0,
-            max_tilt: PI / 2.0,
+            device: Device::default(),
             ball: BallForm::Linear,
             solver: SolverOptions::default(),
             draws: 10_000,
@@ -181,7 +181,13 @@ impl MarginOptions {
 
     /// Sets the device's largest tilt (radians).
     pub fn max_tilt(mut self, radians: f64) -> Self {
-        self.max_tilt = radians;
+        self.device.max_tilt = radians;
+        self
+    }
+
+    /// Sets the device.
+    pub fn device(mut self, device: Device) -> Self {
+        self.device = device;
         self
     }
 
@@ -239,11 +245,8 @@ impl MarginOptions {
         if self.weight_alpha + self.weight_theta + self.weight_com + self.weight_vertex == 0.0 {
             return bad("weight_*", "at least one weight must be positive".into());
         }
-        if !(self.max_tilt > 0.0 && self.max_tilt <= PI) {
-            return bad(
-                "max_tilt",
-                format!("must be in (0, π], got {}", self.max_tilt),
-            );
+        if let Err((field, detail)) = self.device.validate() {
+            return bad(field, detail);
         }
         if !(self.inside > 0.0 && self.inside < 1.0) {
             return bad("inside", format!("must be in (0, 1), got {}", self.inside));
@@ -322,13 +325,7 @@ pub struct Margin {
 
 /// The trivial symmetry group of `hull` (the identity alone): concrete states, no quotient.
 pub fn identity_group(hull: &Polyhedron) -> SymmetryGroup {
-    SymmetryGroup {
-        elements: vec![Symmetry {
-            rotation: Rotation3::identity(),
-            vertex_map: (0..hull.vertices.len()).collect(),
-            face_map: (0..hull.faces.len()).map(FaceId).collect(),
-        }],
-    }
+    SymmetryGroup::identity(hull)
 }
 
 /// The planner's action for a step (its interval kept).
@@ -351,28 +348,37 @@ pub fn step_action(step: &Step) -> Action {
 
 /// The concrete replay of a plan at the nominal part: every state each step sees, and the end.
 pub struct Trace<'l, 'h> {
-    /// The model (identity symmetry: concrete states).
+    /// The model (identity symmetry: concrete states; no bands: nominal outcomes).
     pub model: PlanModel<'l, 'h>,
     /// (step index, state before the step), each once, step ≥ 1.
     pub visits: BTreeSet<(usize, StateId)>,
     /// States the plan ends in.
     pub ends: BTreeSet<StateId>,
-    /// Rolled states, with the tip (face, edge) that produced them.
-    pub rolled_from: HashMap<StateId, (FaceId, usize)>,
+    /// Rolled states, with the tilt (face, edge, θ) that produced them.
+    pub rolled_from: HashMap<StateId, (FaceId, usize, f64)>,
     /// A nominal failure (a tie), if any.
     pub failure: Option<String>,
 }
 
-/// Replays `steps` from every initial state of `land` through the planner's model.
+/// Replays `steps` from every initial state of `land` through the planner's nominal model
+/// ([`PlanModel::nominal`]) for `device`.
 pub fn trace<'l, 'h>(
     land: &'l Landscape<'h>,
     steps: &[Step],
-    max_tilt: f64,
+    device: &Device,
 ) -> Result<Trace<'l, 'h>, MarginError> {
-    let model = PlanModel::new(
+    // The commands as given: a tilt beyond the device's range is replayed as commanded (the
+    // range is a condition of its own, `conditions`).
+    let widest = steps
+        .iter()
+        .filter(|s| s.action == StepKind::Tilt)
+        .map(|s| s.angle)
+        .fold(device.max_tilt, f64::max)
+        .min(PI);
+    let model = PlanModel::nominal(
         land,
         &identity_group(land.hull),
-        &PlanOptions::default().max_tilt(max_tilt),
+        &PlanOptions::default().device(device.max_tilt(widest)),
     )?;
     let actions: Vec<Action> = steps.iter().map(step_action).collect();
     let mut visits = BTreeSet::new();
@@ -386,12 +392,12 @@ pub fn trace<'l, 'h>(
             visits.insert((i, s));
             match model.step(a, s) {
                 Some(n) => {
-                    if let (Action::Tilt { .. }, StateKind::Rolled { .. }) =
+                    if let (Action::Tilt { theta, .. }, StateKind::Rolled { .. }) =
                         (a, model.state(n).kind)
                     {
                         let st = model.state(s);
                         if let Some(e) = st.edge() {
-                            rolled_from.entry(n).or_insert((st.face, e));
+                            rolled_from.entry(n).or_insert((st.face, e, *theta));
                         }
                     }
                     s = n;
@@ -422,66 +428,181 @@ fn vertex_index(rf: &crate::pose::RestingFace, hv: usize) -> Option<usize> {
     rf.hull_vertices.iter().position(|&v| v == hv)
 }
 
-/// The jaw angle of a state as a linear function of the centre of mass.
+/// The jaw angle of a state as a linear function of the centre of mass, and how fast it turns
+/// with the tilt that produced it (radians per radian; 0 but for a landing released on a vertex).
 fn jaw_linear(
     land: &Landscape,
     t: &Trace,
     s: StateId,
     fd_step: f64,
-    cache: &mut HashMap<StateId, Vector3<f64>>,
-) -> Linear {
+    cache: &mut HashMap<StateId, (Linear, f64)>,
+) -> (Linear, f64) {
     let st = t.model.state(s);
     let StateKind::Rolled { .. } = st.kind else {
         // A flush jaw angle is the edge's normal + π: independent of the centre of mass, turned
         // by displacements of the edge's ends.
         let edge = st.edge().expect("a state that is not rolled is flush");
-        return linearise::edge_normal(&land.faces[st.face.0], st.jaw, edge);
+        return (
+            linearise::edge_normal(&land.faces[st.face.0], st.jaw, edge),
+            0.0,
+        );
     };
-    // The turn after a tip that rolled on comes from the hull, which in-plane displacements of
-    // the resting polygons do not move: no vertex sensitivity.
-    if let Some(g) = cache.get(&s) {
-        return Linear {
-            value: st.jaw,
-            grad: *g,
-            vertex: 0.0,
-        };
+    if let Some(&j) = cache.get(&s) {
+        return j;
     }
-    let grad = match t.rolled_from.get(&s) {
-        Some(&(face, edge)) => rolled_turn_gradient(land, face, edge, fd_step),
-        None => Vector3::zeros(),
+    // The turn after a tilt that rolled on comes from the hull, which in-plane displacements of
+    // the resting polygons do not move: no vertex sensitivity. Its value is the one the tilt as
+    // commanded gives (a state whose jaw depends on the tilt stands for a range of them).
+    let j = match t.rolled_from.get(&s) {
+        Some(&from) => rolled_jaw(land, from, t.model.device(), fd_step).unwrap_or((
+            Linear {
+                value: st.jaw,
+                grad: Vector3::zeros(),
+                vertex: 0.0,
+            },
+            0.0,
+        )),
+        None => (
+            Linear {
+                value: st.jaw,
+                grad: Vector3::zeros(),
+                vertex: 0.0,
+            },
+            0.0,
+        ),
     };
-    cache.insert(s, grad);
-    Linear {
-        value: st.jaw,
-        grad,
-        vertex: 0.0,
-    }
+    cache.insert(s, j);
+    j
 }
 
-/// ∂turn/∂c after tipping over `edge` of `face` and rolling on. Rolling that only passes
-/// through face normals composes rotations about hull edges, which do not depend on the centre
-/// of mass: exactly zero. Otherwise (a pivot on a vertex), central differences.
-fn rolled_turn_gradient(land: &Landscape, face: FaceId, edge: usize, fd_step: f64) -> Vector3<f64> {
-    let over = land.faces[face.0].neighbours[edge];
-    let trace = land.descend(Start::Face(over));
-    if trace.waypoints.iter().all(|w| w.face.is_some()) {
-        return Vector3::zeros();
-    }
+/// The jaw of the pose a tilt by `theta` about `edge` of `face` lands in: its value, ∂jaw/∂c and
+/// |∂jaw/∂θ|, by central differences of [`tilt`] (a rolling that only pivots on hull edges does
+/// not depend on the centre of mass or the tilt; one that pivots on a vertex does).
+fn rolled_jaw(
+    land: &Landscape,
+    (face, edge, theta): (FaceId, usize, f64),
+    device: &Device,
+    fd_step: f64,
+) -> Option<(Linear, f64)> {
     let hv = land.faces[face.0].hull_vertices[edge];
     let h = fd_step * land.hull.diagonal;
-    let turn_at = |dc: Vector3<f64>| -> Option<f64> {
+    let jaw_at = |dc: Vector3<f64>, theta: f64| -> Option<f64> {
         let l = land.with_com(land.com + dc);
         let k = vertex_index(&l.faces[face.0], hv)?;
-        land_after_tip(&l, face, k).turn
+        tilt(&l, face, k, theta, device).landing()?.jaw
     };
-    Vector3::from_fn(|k, _| {
+    let value = tilt(land, face, edge, theta, device).landing()?.jaw?;
+    let grad = Vector3::from_fn(|k, _| {
         let mut e = Vector3::zeros();
         e[k] = h;
-        match (turn_at(e), turn_at(-e)) {
+        match (jaw_at(e, theta), jaw_at(-e, theta)) {
             (Some(p), Some(m)) => wrap_pi(p - m) / (2.0 * h),
             _ => 0.0,
         }
-    })
+    });
+    let dt = fd_step;
+    let dtheta = match (
+        tilt(land, face, edge, theta + dt, device)
+            .landing()
+            .and_then(|l| l.jaw),
+        tilt(land, face, edge, theta - dt, device)
+            .landing()
+            .and_then(|l| l.jaw),
+    ) {
+        (Some(p), Some(m)) => (wrap_pi(p - m) / (2.0 * dt)).abs(),
+        _ => 0.0,
+    };
+    Some((
+        Linear {
+            value,
+            grad,
+            vertex: 0.0,
+        },
+        dtheta,
+    ))
+}
+
+/// A tilt breakpoint of `kind` about `edge` of `face` as a linear function of the centre of mass:
+/// the transitional angle analytically ([`linearise::tip_angle`]), the limit (a dihedral angle)
+/// as a constant, a breakpoint beyond the limit by central differences of the tilt function.
+fn break_linear(
+    land: &Landscape,
+    face: FaceId,
+    edge: usize,
+    (theta, kind): (f64, BreakKind),
+    device: &Device,
+    fd_step: f64,
+) -> Linear {
+    match kind {
+        BreakKind::Transitional => linearise::tip_angle(&land.faces[face.0], edge),
+        BreakKind::Limit => Linear {
+            value: theta,
+            grad: Vector3::zeros(),
+            vertex: 0.0,
+        },
+        BreakKind::Released { .. } => {
+            // Followed by bisection near where it is, at the centre of mass moved along each
+            // axis and with the jaw edge turned (in-plane vertex displacements turn it by up to
+            // 2/L per unit, and the tilt's axis with it).
+            let hv = land.faces[face.0].hull_vertices[edge];
+            let h = fd_step * land.hull.diagonal;
+            // The finite differences move it by far less than this, and no other breakpoint of
+            // the function lies as near.
+            let window = 1e-4;
+            let near = |l: &Landscape, k: usize| {
+                locate_break(l, face, k, device, theta - window, theta + window)
+            };
+            let at = |dc: Vector3<f64>| -> Option<f64> {
+                let l = land.with_com(land.com + dc);
+                let k = vertex_index(&l.faces[face.0], hv)?;
+                near(&l, k)
+            };
+            let grad = Vector3::from_fn(|k, _| {
+                let mut e = Vector3::zeros();
+                e[k] = h;
+                match (at(e), at(-e)) {
+                    (Some(p), Some(m)) => (p - m) / (2.0 * h),
+                    _ => 0.0,
+                }
+            });
+            let rf = &land.faces[face.0];
+            let turned = |phi: f64| -> Option<f64> {
+                let mut l = land.clone();
+                l.faces[face.0] = turn_edge(rf, edge, phi, land.band());
+                near(&l, edge)
+            };
+            let dphi = fd_step;
+            let vertex = match (turned(dphi), turned(-dphi)) {
+                (Some(p), Some(m)) => ((p - m) / (2.0 * dphi)).abs() * 2.0 / rf.edge_length(edge),
+                _ => 0.0,
+            };
+            Linear {
+                value: theta,
+                grad,
+                vertex,
+            }
+        }
+    }
+}
+
+/// `rf` with edge `edge` turned by `phi` about its midpoint in the face plane (its ends moved
+/// apart along the edge's normal), the rest of the polygon as it is.
+fn turn_edge(
+    rf: &crate::pose::RestingFace,
+    edge: usize,
+    phi: f64,
+    band: &crate::pose::StabilityBand,
+) -> crate::pose::RestingFace {
+    let m = rf.len();
+    let (a, b) = (rf.polygon[edge], rf.polygon[(edge + 1) % m]);
+    let mid = nalgebra::center(&a, &b);
+    let half = (b - a) / 2.0;
+    let (s, c) = phi.sin_cos();
+    let turned = nalgebra::Vector2::new(c * half.x - s * half.y, s * half.x + c * half.y);
+    let mut polygon = rf.polygon.clone();
+    polygon[edge] = mid - turned;
+    polygon[(edge + 1) % m] = mid + turned;
+    rf.with_polygon(polygon, band)
 }
 
 /// Every linearised condition of the plan (see the module doc), deviations indexed by step − 1.
@@ -496,7 +617,7 @@ pub fn conditions(
     let fd_step = options.finite_difference_step;
     // Faces whose stability, and edges whose push-stability, some transition relies on.
     let mut must_stay_stable: BTreeSet<FaceId> = BTreeSet::new();
-    let mut tips: HashMap<(FaceId, usize), crate::tip::TipEdge> = HashMap::new();
+    let mut break_cache: HashMap<(FaceId, usize, u64), Linear> = HashMap::new();
     let mut push_stable: BTreeSet<(FaceId, usize)> = BTreeSet::new();
     for &(i, s) in &t.visits {
         let step = &steps[i];
@@ -522,23 +643,25 @@ pub fn conditions(
                 let hi_v = pf.breakpoints[idx].vertex;
                 let basin = pf.basins[idx];
                 let width = basin[1] - basin[0];
-                let jaw = jaw_linear(land, t, s, fd_step, &mut cache);
+                let (jaw, dtheta) = jaw_linear(land, t, s, fd_step, &mut cache);
                 let s_lo = wrap_tau(jaw.value + step.angle - basin[0]);
                 let b_lo = linearise::vertex_angle(rf, lo_v);
                 let b_hi = linearise::vertex_angle(rf, hi_v);
-                // α_i + e_i − e_p: one error of this push, one of the previous push.
-                let coupling = 2.0;
+                // α_i + e_i: each turn is executed within its own error ([`crate::device`]); the
+                // part aligned with the jaw as it really was, so an earlier error does not add.
+                let coupling = 1.0;
                 let what = |side: &str, v: usize| {
                     format!(
                         "step {i} (push): face {} to edge {e}, {side} breakpoint at hull vertex {}",
                         st.face.0, rf.hull_vertices[v]
                     )
                 };
+                // The tilt that produced a landing turned by its error turns the jaw it left.
                 rows.push(RobustRow {
                     angle: Some((var, 1.0)),
                     constant: s_lo,
                     push_l1: coupling,
-                    tilt_l1: 0.0,
+                    tilt_l1: dtheta,
                     com: jaw.grad - b_lo.grad,
                     vertex: jaw.vertex + b_lo.vertex,
                     label: what("lower", lo_v),
@@ -547,7 +670,7 @@ pub fn conditions(
                     angle: Some((var, -1.0)),
                     constant: width - s_lo,
                     push_l1: coupling,
-                    tilt_l1: 0.0,
+                    tilt_l1: dtheta,
                     com: b_hi.grad - jaw.grad,
                     vertex: jaw.vertex + b_hi.vertex,
                     label: what("upper", hi_v),
@@ -573,7 +696,7 @@ pub fn conditions(
                     .map(|x| x.width)
                     .fold(f64::INFINITY, f64::min);
                 let chord = 2.0 / min_width;
-                let jaw = jaw_linear(land, t, s, fd_step, &mut cache);
+                let (jaw, dtheta) = jaw_linear(land, t, s, fd_step, &mut cache);
                 let s_lo = wrap_period(jaw.value + step.angle - basin[0], PI);
                 let what = |side: &str| {
                     format!(
@@ -584,8 +707,8 @@ pub fn conditions(
                 rows.push(RobustRow {
                     angle: Some((var, 1.0)),
                     constant: s_lo,
-                    push_l1: 2.0,
-                    tilt_l1: 0.0,
+                    push_l1: 1.0,
+                    tilt_l1: dtheta,
                     com: jaw.grad,
                     vertex: jaw.vertex + chord,
                     label: what("lower"),
@@ -593,8 +716,8 @@ pub fn conditions(
                 rows.push(RobustRow {
                     angle: Some((var, -1.0)),
                     constant: width - s_lo,
-                    push_l1: 2.0,
-                    tilt_l1: 0.0,
+                    push_l1: 1.0,
+                    tilt_l1: dtheta,
                     com: -jaw.grad,
                     vertex: jaw.vertex + chord,
                     label: what("upper"),
@@ -602,68 +725,77 @@ pub fn conditions(
             }
             StepKind::Tilt => {
                 let Some(edge) = st.edge() else { continue };
-                // One tip trace per (face, edge), however many steps visit it.
-                let te = tips
-                    .entry((st.face, edge))
-                    .or_insert_with(|| tip_edge(land, st.face, edge));
-                let th = linearise::tip_angle(rf, edge);
+                let breaks = t.model.tilt_breaks(s);
+                let piece = breaks.partition_point(|b| b.0 < step.angle);
                 let what = |s: &str| format!("step {i} (tilt): face {} edge {edge} {s}", st.face.0);
-                let stays = RobustRow {
-                    angle: Some((var, -1.0)),
-                    constant: th.value - step.angle,
-                    push_l1: 0.0,
-                    tilt_l1: 1.0,
-                    com: th.grad,
-                    vertex: th.vertex,
-                    label: what("stays below its transitional angle"),
+                let linear = |b: &(f64, f64, BreakKind), cache: &mut HashMap<_, Linear>| {
+                    *cache
+                        .entry((st.face, edge, b.0.to_bits()))
+                        .or_insert_with(|| {
+                            break_linear(land, st.face, edge, (b.0, b.2), t.model.device(), fd_step)
+                        })
                 };
-                if te.reachable && step.angle > th.value {
-                    // The part lands on the face across the edge, or rolls on to a stable face.
-                    let landing = if te.destination.rolled_on {
-                        te.destination.face
-                    } else {
-                        Some(te.over)
-                    };
-                    must_stay_stable.extend(landing);
+                if piece > 0 {
+                    let b = linear(&breaks[piece - 1], &mut break_cache);
                     rows.push(RobustRow {
                         angle: Some((var, 1.0)),
-                        constant: step.angle - th.value,
+                        constant: step.angle - b.value,
                         push_l1: 0.0,
                         tilt_l1: 1.0,
-                        com: -th.grad,
-                        vertex: th.vertex,
-                        label: what("tips past its transitional angle"),
+                        com: -b.grad,
+                        vertex: b.vertex,
+                        label: what(&format!(
+                            "stays past its breakpoint at {:.3}°",
+                            b.value.to_degrees()
+                        )),
                     });
+                }
+                if let Some(up) = breaks.get(piece) {
+                    let b = linear(up, &mut break_cache);
+                    rows.push(RobustRow {
+                        angle: Some((var, -1.0)),
+                        constant: b.value - step.angle,
+                        push_l1: 0.0,
+                        tilt_l1: 1.0,
+                        com: b.grad,
+                        vertex: b.vertex,
+                        label: what(&format!(
+                            "stays below its breakpoint at {:.3}°",
+                            b.value.to_degrees()
+                        )),
+                    });
+                }
+                let (theta_k, limit, reachable) = transitional(land, st.face, edge);
+                let th = linearise::tip_angle(rf, edge);
+                if reachable && step.angle > theta_k {
+                    // Tipped past the transitional angle within the limit: that stays so.
                     rows.push(RobustRow {
                         angle: None,
-                        constant: te.limit - th.value,
+                        constant: limit - th.value,
                         push_l1: 0.0,
                         tilt_l1: 0.0,
                         com: -th.grad,
                         vertex: th.vertex,
                         label: what("stays reachable (θ below the tilt limit)"),
                     });
-                } else if te.reachable {
-                    rows.push(stays);
-                } else {
-                    // Unreachable: it stays either way; keep the likelier of the two reasons.
-                    let unreachable = RobustRow {
-                        angle: None,
-                        constant: th.value - te.limit,
+                } else if !reachable && step.angle < limit {
+                    // Below the limit, with the transitional angle beyond it: it must not come
+                    // down to the tilt.
+                    rows.push(RobustRow {
+                        angle: Some((var, -1.0)),
+                        constant: th.value - step.angle,
                         push_l1: 0.0,
-                        tilt_l1: 0.0,
+                        tilt_l1: 1.0,
                         com: th.grad,
                         vertex: th.vertex,
-                        label: what("stays unreachable (θ above the tilt limit)"),
-                    };
-                    let w = weights(land, options);
-                    let ratio =
-                        |r: &RobustRow| r.constant / r.worst_case(&w).max(f64::MIN_POSITIVE);
-                    rows.push(if ratio(&unreachable) >= ratio(&stays) {
-                        unreachable
-                    } else {
-                        stays
+                        label: what("stays below its transitional angle"),
                     });
+                }
+                if let Some(next) = t.model.step(&step_action(step), s) {
+                    let g = t.model.state(next).face;
+                    if g != st.face {
+                        must_stay_stable.insert(g);
+                    }
                 }
             }
         }
@@ -673,7 +805,7 @@ pub fn conditions(
         if step.action == StepKind::Tilt {
             rows.push(RobustRow {
                 angle: Some((i - 1, -1.0)),
-                constant: options.max_tilt - step.angle,
+                constant: options.device.max_tilt - step.angle,
                 push_l1: 0.0,
                 tilt_l1: 0.0,
                 com: Vector3::zeros(),
@@ -753,6 +885,10 @@ fn structural_rows(
                 let d = if d.value >= 0.0 { *d } else { d.neg() };
                 rows.push(plain(&d, format!("face {f} is marginal (edge {nearest})")));
             }
+            // Shallow within the part tolerance: no centre-of-mass shift below the tolerance
+            // makes it a pose of the real part, and the drain's basin is the one the tolerance
+            // already merges it into.
+            Stability::Shallow => {}
         }
         let Some(slot) = t.model.slot_of[f] else {
             continue;
@@ -886,7 +1022,7 @@ pub fn plan_margin_until(
     options: &MarginOptions,
     deadline: &Deadline,
 ) -> Result<Margin, MarginError> {
-    let group = symmetry_group(land.hull, &land.com, land.tolerances());
+    let group = symmetry_of(land);
     plan_margin_in(land, &group, steps, options, deadline)
 }
 
@@ -966,7 +1102,7 @@ fn margins<'l, 'h>(
             detail: "a plan opens with its initial push".into(),
         });
     }
-    let tr = trace(land, steps, options.max_tilt)?;
+    let tr = trace(land, steps, &options.device)?;
     if let Some(why) = &tr.failure {
         return Ok((no_margin(&options.units, why.clone(), steps), tr, None));
     }

@@ -99,9 +99,11 @@ pub use search::{
     merge_lazily, merge_pairs, shortcut, shortest, shortest_guided, BeliefModel, Budget, Choice,
     LazyMerge, MergePlan, PairBounds, SearchStatus,
 };
-pub use symmetry::{symmetry_group, Symmetry, SymmetryGroup};
-pub use verify::{verify_plan, Verification};
+pub use symmetry::{symmetry_group, symmetry_of, symmetry_tolerance, Symmetry, SymmetryGroup};
+pub use verify::{verify_plan, verify_plan_to, Verification};
 
+use crate::device::Device;
+pub use crate::device::DeviceLimits;
 use crate::hull::FaceId;
 use crate::pose::rolling::Landscape;
 
@@ -153,57 +155,26 @@ impl Default for Costs {
     }
 }
 
-/// What the device can command, for feeder designs whose fences or grippers cannot turn freely
-/// or whose tilt table moves in steps. The defaults (any rotation, continuous tilts) are the
-/// paper's idealised device.
-///
-/// A restricted device does not change the mechanics, only which parameters exist: a push or
-/// squeeze rotation α must satisfy |α| ≤ `max_rotation` and, with `rotation_step`, be a multiple of
-/// it; a tilt must be a multiple of `tilt_step` when set. The initial push is from an unknown
-/// pose, so it is never restricted.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct DeviceLimits {
-    /// Largest |α| of a jaw rotation between two actions, radians, in (0, π]. Default π (any).
-    pub max_rotation: f64,
-    /// Jaw rotations only in multiples of this, radians (e.g. 15° for an indexed fence).
-    pub rotation_step: Option<f64>,
-    /// Tilts only in multiples of this, radians (the tilt device's resolution).
-    pub tilt_step: Option<f64>,
-}
-
-impl Default for DeviceLimits {
-    fn default() -> Self {
-        DeviceLimits {
-            max_rotation: std::f64::consts::PI,
-            rotation_step: None,
-            tilt_step: None,
-        }
-    }
-}
-
 /// Planner settings. Build with [`PlanOptions::default`] and the builder methods; checked once by
 /// [`PlanOptions::validate`] (called by [`shortest_plan`]).
 ///
 /// | field | default | range |
 /// |---|---|---|
-/// | `max_tilt` | π/2 (90°) | (0, π]: the device's largest tilt about the jaw edge |
+/// | `device` | [`Device::default`] | [`Device::validate`]: tilt range and model, accuracy, jaw friction, command limits |
 /// | `actions` | push and tilt | at least one kind; squeezes optional |
 /// | `costs` | 1 each | ≥ 1 |
-/// | `device` | any rotation, continuous tilts | [`DeviceLimits`] |
 /// | `budget_beliefs` | 100 000 | ≥ 1 beliefs expanded |
 /// | `budget_seconds` | 10 | > 0 s of wall time for the pair bounds (at most half) and the search; the pair-merging fallback may take a tenth more |
 /// | `budget_work` | none | ≥ 1 state transitions for the pair bounds (at most half) and the search |
 /// | `dense_samples` | 3600 | ≥ 1 continuous initial jaw angles per stable face in verification |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlanOptions {
-    /// Largest tilt the device can apply, radians.
-    pub max_tilt: f64,
+    /// The device the plan is for.
+    pub device: Device,
     /// Actions allowed after the initial push.
     pub actions: ActionSet,
     /// Cost per action kind.
     pub costs: Costs,
-    /// What the device can command.
-    pub device: DeviceLimits,
     /// Largest number of beliefs the search may expand.
     pub budget_beliefs: usize,
     /// Wall-time limit of the search, seconds.
@@ -220,10 +191,9 @@ pub struct PlanOptions {
 impl Default for PlanOptions {
     fn default() -> Self {
         PlanOptions {
-            max_tilt: std::f64::consts::FRAC_PI_2,
+            device: Device::default(),
             actions: ActionSet::default(),
             costs: Costs::default(),
-            device: DeviceLimits::default(),
             budget_beliefs: 100_000,
             budget_seconds: 10.0,
             budget_work: None,
@@ -233,9 +203,9 @@ impl Default for PlanOptions {
 }
 
 impl PlanOptions {
-    /// Sets the largest tilt (radians).
+    /// Sets the device's largest tilt (radians).
     pub fn max_tilt(mut self, radians: f64) -> Self {
-        self.max_tilt = radians;
+        self.device.max_tilt = radians;
         self
     }
     /// Allows or forbids pushes after the initial one.
@@ -267,9 +237,14 @@ impl PlanOptions {
         self.costs.squeeze = cost;
         self
     }
-    /// Sets what the device can command.
-    pub fn device(mut self, device: DeviceLimits) -> Self {
+    /// Sets the device.
+    pub fn device(mut self, device: Device) -> Self {
         self.device = device;
+        self
+    }
+    /// Sets what the device can command (its limits only).
+    pub fn limits(mut self, limits: DeviceLimits) -> Self {
+        self.device.limits = limits;
         self
     }
     /// Sets the budget of beliefs expanded.
@@ -296,31 +271,14 @@ impl PlanOptions {
     /// Checks every field against its documented range.
     pub fn validate(&self) -> Result<(), PlanError> {
         let bad = |option, detail: String| Err(PlanError::InvalidOption { option, detail });
-        if !(self.max_tilt > 0.0 && self.max_tilt <= std::f64::consts::PI) {
-            return bad("max_tilt", format!("{} is not in (0, π]", self.max_tilt));
+        if let Err((field, detail)) = self.device.validate() {
+            return bad(field, detail);
         }
         if !self.actions.push && !self.actions.tilt && !self.actions.squeeze {
             return bad("actions", "no action kind is enabled".into());
         }
         if self.costs.push == 0 || self.costs.tilt == 0 || self.costs.squeeze == 0 {
             return bad("costs", format!("{:?}: costs must be ≥ 1", self.costs));
-        }
-        let d = &self.device;
-        if !(d.max_rotation > 0.0 && d.max_rotation <= std::f64::consts::PI) {
-            return bad(
-                "device.max_rotation",
-                format!("{} is not in (0, π]", d.max_rotation),
-            );
-        }
-        for (option, step, range) in [
-            ("device.rotation_step", d.rotation_step, d.max_rotation),
-            ("device.tilt_step", d.tilt_step, self.max_tilt),
-        ] {
-            if let Some(st) = step {
-                if !(st > 0.0 && st <= range) {
-                    return bad(option, format!("{st} is not in (0, {range}]"));
-                }
-            }
         }
         if self.budget_beliefs == 0 {
             return bad("budget_beliefs", "must be ≥ 1".into());
@@ -487,7 +445,7 @@ pub struct PlanResult {
 /// ```
 pub fn shortest_plan(land: &Landscape, options: &PlanOptions) -> Result<PlanResult, PlanError> {
     options.validate()?;
-    let group = symmetry_group(land.hull, &land.com, land.tolerances());
+    let group = symmetry_of(land);
     shortest_plan_in(land, &group, options)
 }
 
@@ -853,7 +811,15 @@ fn describe_state(model: &PlanModel, s: StateId) -> String {
     let st = model.state(s);
     match st.kind {
         StateKind::Flush { edge } => format!("face {} edge {edge}", st.face.0),
-        StateKind::Rolled { turn } => format!("face {} turn {turn:.6}", st.face.0),
+        StateKind::Rolled { turn, spread } if spread > 0.0 => format!(
+            "face {} turn {:.3}° ± {:.3}°",
+            st.face.0,
+            turn.to_degrees(),
+            spread.to_degrees()
+        ),
+        StateKind::Rolled { turn, .. } => {
+            format!("face {} turn {:.3}°", st.face.0, turn.to_degrees())
+        }
     }
 }
 
@@ -960,7 +926,7 @@ mod tests {
         let full = plan_in(&concrete, &identity_group(&h), &options);
         assert_eq!(full.status, PlanStatus::NotOrientable);
         // With its symmetry group the box is orientable (up to symmetry): no pair is dead.
-        let group = symmetry_group(&h, &land.com, land.tolerances());
+        let group = symmetry_of(&land);
         let quotient = PlanModel::new(&land, &group, &options).unwrap();
         let initial = quotient.initial_belief();
         let (pair, _) = hunt_dead_pair(&quotient, &initial, u64::MAX, Duration::from_secs(10));

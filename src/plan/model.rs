@@ -82,14 +82,15 @@ use serde::Serialize;
 use super::error::PlanError;
 use super::search::{image, BeliefModel, Choice};
 use super::symmetry::SymmetryGroup;
-use super::{ActionSet, Costs, DeviceLimits, PlanOptions};
+use super::{ActionSet, Costs, PlanOptions};
+use crate::device::Device;
 use crate::hull::FaceId;
 use crate::planar::{
     push_function, squeeze_function, wrap_pi, wrap_tau, PushFunction, SqueezeFunction,
 };
 use crate::pose::rolling::Landscape;
-use crate::pose::Stability;
-use crate::tip::tip_edge;
+use crate::pose::{RestingFace, Stability};
+use crate::tip::{fell_back, tilt_function, BreakKind, Landing, TiltPiece};
 
 /// Index of a state in [`PlanModel::states`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -105,10 +106,14 @@ pub enum StateKind {
         /// Edge index in the face's table-frame polygon.
         edge: usize,
     },
-    /// The jaw-side direction has polar angle `turn` in the face's table frame, no edge along it.
+    /// The jaw-side direction has polar angle `turn` in the face's table frame, no edge along it;
+    /// where a tilt's landing depends on the tilt continuously, the jaw direction is only known
+    /// to lie within `spread` of it.
     Rolled {
         /// Polar angle in [0, 2π).
         turn: f64,
+        /// Half-width of the jaw directions the state stands for, radians (0: exactly known).
+        spread: f64,
     },
 }
 
@@ -162,6 +167,17 @@ pub enum Action {
     },
 }
 
+impl From<&Action> for crate::replay::Command {
+    fn from(a: &Action) -> Self {
+        use crate::replay::Command;
+        match *a {
+            Action::Push { alpha, .. } => Command::Push(alpha),
+            Action::Tilt { theta, .. } => Command::Tilt(theta),
+            Action::Squeeze { alpha, .. } => Command::Squeeze(alpha),
+        }
+    }
+}
+
 impl Action {
     /// The parameter.
     pub fn angle(&self) -> f64 {
@@ -199,13 +215,36 @@ impl Action {
     }
 }
 
-/// Tipping data of a flush state.
-#[derive(Debug, Clone, Copy)]
-struct Tip {
-    theta: f64,
-    reachable: bool,
-    /// Where it lands; `None` when the landing is undecided (marginal rest).
-    target: Option<StateId>,
+/// The tilt function of a flush state ([`crate::tip::tilt_function`]) on the model's states.
+#[derive(Debug, Clone, PartialEq)]
+struct TiltTable {
+    /// Breakpoints in (0, max_tilt), increasing.
+    breaks: Vec<f64>,
+    /// Half-width of the band around each breakpoint that no tilt may enter: the device's tilt
+    /// accuracy and how far the part's tolerances may move the breakpoint.
+    bands: Vec<f64>,
+    /// Where each breakpoint comes from.
+    kinds: Vec<BreakKind>,
+    /// `targets[i]` between breakpoints i − 1 and i (0 from 0: the state the part falls back
+    /// to); `None` where the outcome is undecided.
+    targets: Vec<Option<StateId>>,
+}
+
+impl TiltTable {
+    /// The target at `theta`, or None within a band (plus the tie tolerance `tie`) of a
+    /// breakpoint or where undecided.
+    fn at(&self, theta: f64, tie: f64) -> Option<StateId> {
+        let i = self.breaks.partition_point(|&b| b < theta);
+        let near = |j: usize| {
+            self.breaks
+                .get(j)
+                .is_some_and(|&b| (b - theta).abs() <= tie + self.bands[j])
+        };
+        if near(i) || (i > 0 && near(i - 1)) {
+            return None;
+        }
+        self.targets[i]
+    }
 }
 
 /// One stable face of the model.
@@ -217,6 +256,9 @@ pub struct FaceModel {
     pub push: PushFunction,
     /// Jaw angles in [0, 2π) at which the push outcome changes, sorted.
     pub critical: Vec<f64>,
+    /// Half-width of the band around each of `critical` that no push may enter: the device's
+    /// jaw accuracy, its friction band and how far the part's tolerances may move the value.
+    pub critical_band: Vec<f64>,
     /// `flush[k]` is the state with edge k flush.
     pub flush: Vec<StateId>,
     /// Its squeeze function; `None` when it is degenerate (squeezes on this face are undecided).
@@ -224,6 +266,8 @@ pub struct FaceModel {
     /// Jaw angles in [0, 2π) at which the squeeze outcome changes (each maximum of the diameter
     /// function and its antipode), sorted.
     pub squeeze_critical: Vec<f64>,
+    /// Half-width of the band around each of `squeeze_critical` (as `critical_band`).
+    pub squeeze_band: Vec<f64>,
     /// `squeezed[i][side]`: the state a squeeze into stable orientation i leaves, with the
     /// reference jaw at θ*ᵢ (side 0) or θ*ᵢ + π (side 1).
     pub squeezed: Vec<[StateId; 2]>,
@@ -239,7 +283,10 @@ pub struct PlanModel<'l, 'h> {
     pub slot_of: Vec<Option<usize>>,
     /// All states.
     pub states: Vec<State>,
-    tips: Vec<Option<Tip>>,
+    /// Per state, how uncertain its jaw angle is beyond the face's critical bands (the spread of
+    /// a rolled state, the turn the part tolerance may give a flush edge), radians.
+    jaw_uncertainty: Vec<f64>,
+    tilts: Vec<Option<TiltTable>>,
     /// `rep[s]` is the representative of s's symmetry orbit (s itself without symmetry).
     pub rep: Vec<StateId>,
     /// The rolled states of each face slot: symmetry images look a turn up among these only.
@@ -252,8 +299,7 @@ pub struct PlanModel<'l, 'h> {
     push_table: PushTable,
     actions: ActionSet,
     costs: Costs,
-    device: DeviceLimits,
-    max_tilt: f64,
+    device: Device,
     angle_tol: f64,
     /// How far a parameter stays from every critical value, per action kind: the angle tolerance
     /// plus the symmetry slack (module doc).
@@ -277,26 +323,63 @@ pub struct Margins {
 impl<'l, 'h> PlanModel<'l, 'h> {
     /// Builds the model of the part in `land`.
     ///
-    /// Arguments: the landscape, the symmetry group of its hull about the centre of mass (the
-    /// identity alone disables the quotient), and the planner options (enabled actions, costs,
-    /// the device's largest tilt and its limits; budgets are not used here).
+    /// Arguments: the landscape (at the part's physical tolerances, which widen the bands around
+    /// critical values), the symmetry group of its hull about the centre of mass (the identity
+    /// alone disables the quotient), and the planner options (enabled actions, costs, the device;
+    /// budgets are not used here).
     ///
     /// Errors: [`PlanError::NoStableFace`], [`PlanError::Planar`] when a stable face's polygon is
     /// rejected by [`push_function`].
     ///
-    /// Complexity: one [`tip_edge`] per (stable face, edge), one squeeze function per stable face,
-    /// and O(|G| · states) for the quotient. Squeeze outcomes are always modelled (they cost
-    /// O(n log n) per face), so [`Self::step`] replays a squeeze even when the search may not use
-    /// it.
+    /// Complexity: one [`tilt_function`] per (stable face, edge), one squeeze function per stable
+    /// face, and O(|G| · states) for the quotient. Squeeze outcomes are always modelled (they
+    /// cost O(n log n) per face), so [`Self::step`] replays a squeeze even when the search may not
+    /// use it.
     pub fn new(
         land: &'l Landscape<'h>,
         symmetry: &SymmetryGroup,
         options: &PlanOptions,
     ) -> Result<Self, PlanError> {
+        PlanModel::build(land, symmetry, options, true)
+    }
+
+    /// The model of [`PlanModel::new`] without bands: the nominal mechanics of the mesh and
+    /// device as given, every outcome decided up to the numerical tie tolerance. What the margins
+    /// linearise and replay ([`crate::margin`]), which measure how large the errors may be.
+    pub fn nominal(
+        land: &'l Landscape<'h>,
+        symmetry: &SymmetryGroup,
+        options: &PlanOptions,
+    ) -> Result<Self, PlanError> {
+        PlanModel::build(land, symmetry, options, false)
+    }
+
+    fn build(
+        land: &'l Landscape<'h>,
+        symmetry: &SymmetryGroup,
+        options: &PlanOptions,
+        bands: bool,
+    ) -> Result<Self, PlanError> {
         let tol = land.tolerances();
+        let device = options.device;
+        let (part, banded) = if bands {
+            (*land.part_tolerance(), device)
+        } else {
+            (
+                crate::tolerance::PartTolerance::exact(),
+                Device {
+                    jaw_accuracy: 0.0,
+                    tilt_accuracy: 0.0,
+                    jaw_friction: 0.0,
+                    ..device
+                },
+            )
+        };
+        let delta = part.height();
         let mut faces = Vec::new();
         let mut slot_of = vec![None; land.faces.len()];
         let mut states = Vec::new();
+        let mut jaw_uncertainty = Vec::new();
         for rf in land
             .faces
             .iter()
@@ -306,14 +389,29 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 face: rf.face.0,
                 source,
             })?;
-            let mut critical: Vec<f64> = push
+            let r_min = rf
+                .polygon
+                .iter()
+                .map(|p| p.coords.norm())
+                .fold(f64::INFINITY, f64::min);
+            // A breakpoint is the direction of a vertex about the projected centre of mass: the
+            // part tolerance moves the vertex, the centre of mass moves O.
+            let device_band = banded.jaw_accuracy + banded.friction_band();
+            let mut critical: Vec<(f64, f64)> = push
                 .breakpoints
                 .iter()
-                .map(|b| b.jaw_angle)
-                .chain(push.contested.iter().flat_map(|&(_, lo, hi)| [lo, hi]))
-                .map(wrap_tau)
+                .map(|b| {
+                    let r = rf.polygon[b.vertex].coords.norm();
+                    (wrap_tau(b.jaw_angle), device_band + delta / r)
+                })
+                .chain(
+                    push.contested
+                        .iter()
+                        .flat_map(|&(_, lo, hi)| [lo, hi])
+                        .map(|c| (wrap_tau(c), device_band + delta / r_min)),
+                )
                 .collect();
-            critical.sort_by(f64::total_cmp);
+            critical.sort_by(|a, b| a.0.total_cmp(&b.0));
             let slot = faces.len();
             slot_of[rf.face.0] = Some(slot);
             let flush = (0..rf.len())
@@ -324,6 +422,8 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                         jaw: push.flush_jaw_angle(k),
                         slot,
                     });
+                    // Each end of the edge may move by the part tolerance.
+                    jaw_uncertainty.push(edge_turn(rf, k, part.surface));
                     StateId((states.len() - 1) as u32)
                 })
                 .collect();
@@ -332,19 +432,31 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             let squeeze = squeeze_function(&rf.polygon, tol)
                 .ok()
                 .filter(|sq| sq.degenerate.is_empty());
-            let mut squeeze_critical: Vec<f64> = squeeze
+            // A maximum of the diameter function is the direction of a chord at least the
+            // smallest width long, turned by at most 2ε over its length.
+            let squeeze_turn = squeeze.as_ref().map_or(0.0, |sq| {
+                let w = sq
+                    .stable
+                    .iter()
+                    .map(|x| x.width)
+                    .fold(f64::INFINITY, f64::min);
+                2.0 * part.surface / w
+            });
+            let mut squeeze_critical: Vec<(f64, f64)> = squeeze
                 .iter()
                 .flat_map(|sq| sq.breakpoints.iter().flat_map(|&b| [b, b + PI]))
-                .map(wrap_tau)
+                .map(|c| (wrap_tau(c), banded.jaw_accuracy + squeeze_turn))
                 .collect();
-            squeeze_critical.sort_by(f64::total_cmp);
+            squeeze_critical.sort_by(|a, b| a.0.total_cmp(&b.0));
             faces.push(FaceModel {
                 face: rf.face,
                 push,
-                critical,
+                critical: critical.iter().map(|c| c.0).collect(),
+                critical_band: critical.iter().map(|c| c.1).collect(),
                 flush,
                 squeeze,
-                squeeze_critical,
+                squeeze_critical: squeeze_critical.iter().map(|c| c.0).collect(),
+                squeeze_band: squeeze_critical.iter().map(|c| c.1).collect(),
                 squeezed: Vec::new(),
             });
         }
@@ -354,6 +466,12 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         let n_flush = states.len();
         // The rolled states of each face slot, in creation order.
         let mut rolled = vec![Vec::new(); faces.len()];
+        let mut build = StateBuilder {
+            states: &mut states,
+            jaw_uncertainty: &mut jaw_uncertainty,
+            rolled: &mut rolled,
+            tol: tol.angle,
+        };
         for (slot, f) in faces.iter_mut().enumerate() {
             let Some(sq) = &f.squeeze else { continue };
             let mut squeezed = Vec::with_capacity(sq.stable.len());
@@ -363,60 +481,73 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                     let jaw = wrap_tau(st.angle + side as f64 * PI);
                     *id = match sq.edge_on_jaw(i, jaw, &f.push.normals) {
                         Some(k) => f.flush[k],
-                        None => rolled_state(
-                            &mut states,
-                            &mut rolled,
-                            slot,
-                            f.face,
-                            jaw - PI,
-                            tol.angle,
-                        ),
+                        None => build.rolled(slot, f.face, jaw - PI, 0.0),
                     };
                 }
                 squeezed.push(sides);
             }
             f.squeezed = squeezed;
         }
-        let mut tips = vec![None; n_flush];
-        for (s, tip) in tips.iter_mut().enumerate() {
-            let st = states[s];
-            let StateKind::Flush { edge } = st.kind else {
-                unreachable!("only flush states exist yet")
-            };
-            let te = tip_edge(land, st.face, edge);
-            let target = if te.reachable {
-                let d = &te.destination;
-                match (d.face.and_then(|f| slot_of[f.0]), d.edge, d.turn) {
-                    (Some(g), Some(e), _) => Some(faces[g].flush[e]),
-                    (Some(g), None, Some(turn)) => Some(rolled_state(
-                        &mut states,
-                        &mut rolled,
-                        g,
-                        faces[g].face,
-                        turn,
-                        tol.angle,
-                    )),
-                    _ => None,
+        let mut tilts = vec![None; n_flush];
+        for (s, table) in tilts.iter_mut().enumerate() {
+            let st = states_face_edge(build.states, s);
+            let (face, edge) = st;
+            let tf = tilt_function(land, face, edge, &device);
+            let rf = &land.faces[face.0];
+            let landing_state = |l: &Landing, build: &mut StateBuilder| -> Option<StateId> {
+                let g = slot_of[l.face?.0]?;
+                match l.edge {
+                    Some(e) => Some(faces[g].flush[e]),
+                    None => Some(build.rolled(g, faces[g].face, l.jaw? - PI, 0.0)),
                 }
-            } else {
-                None
             };
-            *tip = Some(Tip {
-                theta: te.theta,
-                reachable: te.reachable,
-                target,
+            let back = landing_state(
+                &fell_back(land, face, edge, device.jaw_after_tilt),
+                &mut build,
+            );
+            let targets = tf
+                .pieces
+                .iter()
+                .map(|p| match *p {
+                    TiltPiece::Stays => back,
+                    TiltPiece::Undecided => None,
+                    TiltPiece::Lands {
+                        face: g,
+                        jaw,
+                        spread,
+                        edge: e,
+                    } => {
+                        let g_slot = slot_of[g.0]?;
+                        match e {
+                            Some(e) => Some(faces[g_slot].flush[e]),
+                            None => Some(build.rolled(g_slot, g, jaw - PI, spread)),
+                        }
+                    }
+                })
+                .collect();
+            let bands = tf
+                .breakpoints
+                .iter()
+                .map(|b| banded.tilt_accuracy + break_turn(land, rf, edge, b.kind, &part))
+                .collect();
+            *table = Some(TiltTable {
+                breaks: tf.breakpoints.iter().map(|b| b.theta).collect(),
+                bands,
+                kinds: tf.breakpoints.iter().map(|b| b.kind).collect(),
+                targets,
             });
         }
-        tips.resize(states.len(), None);
+        tilts.resize(states.len(), None);
         let rep = (0..states.len() as u32).map(StateId).collect();
-        let push_cuts = RelativeCuts::new(&states, &faces, push_critical);
-        let squeeze_cuts = RelativeCuts::new(&states, &faces, squeeze_critical);
+        let push_cuts = RelativeCuts::new(&states, &faces, &jaw_uncertainty, push_critical);
+        let squeeze_cuts = RelativeCuts::new(&states, &faces, &jaw_uncertainty, squeeze_critical);
         let mut model = PlanModel {
             land,
             faces,
             slot_of,
             states,
-            tips,
+            jaw_uncertainty,
+            tilts,
             rep,
             rolled,
             push_cuts,
@@ -424,8 +555,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             push_table: PushTable::default(),
             actions: options.actions,
             costs: options.costs,
-            device: options.device,
-            max_tilt: options.max_tilt,
+            device,
             angle_tol: tol.angle,
             margin: Margins {
                 push: tol.angle,
@@ -439,6 +569,11 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             model.set_representatives(symmetry);
         }
         Ok(model)
+    }
+
+    /// The device the model was built for.
+    pub fn device(&self) -> &Device {
+        &self.device
     }
 
     /// The landscape the model was built from.
@@ -471,40 +606,68 @@ impl<'l, 'h> PlanModel<'l, 'h> {
     }
 
     /// The concrete effect of `action` on state `s` (no symmetry quotient); `None` when undecided
-    /// or not applicable (a tilt of a rolled state).
+    /// or not applicable (a tilt of a rolled state). An action whose parameter lies within the
+    /// band of one of the state's critical values (the device's accuracy, the jaw's friction, what
+    /// the part's tolerances and the state's own uncertainty may move) is undecided too: the
+    /// model only offers effects that any execution within the device's accuracy has.
     pub fn step(&self, action: &Action, s: StateId) -> Option<StateId> {
         let st = &self.states[s.0 as usize];
+        let extra = self.jaw_uncertainty[s.0 as usize];
         match *action {
             Action::Push { alpha, .. } => {
                 let f = &self.faces[st.slot];
-                f.push.outcome(st.jaw + alpha).edge().map(|e| f.flush[e])
+                let jaw = st.jaw + alpha;
+                if within_band(&f.critical, &f.critical_band, extra, jaw) {
+                    return None;
+                }
+                f.push.outcome(jaw).edge().map(|e| f.flush[e])
             }
             Action::Tilt { theta, .. } => {
-                let tip = self.tips[s.0 as usize]?;
-                // The decision of `tip::tilt`, on the precomputed tip data.
-                if !tip.reachable || theta < tip.theta - self.angle_tol {
-                    Some(s)
-                } else if theta <= tip.theta + self.angle_tol {
-                    None
-                } else {
-                    tip.target
-                }
+                let table = self.tilts[s.0 as usize].as_ref()?;
+                table.at(theta, self.angle_tol)
             }
             Action::Squeeze { alpha, .. } => {
                 let f = &self.faces[st.slot];
                 let sq = f.squeeze.as_ref()?;
-                let (i, jaw) = sq.settle(st.jaw + alpha)?;
+                let jaw = st.jaw + alpha;
+                if within_band(&f.squeeze_critical, &f.squeeze_band, extra, jaw) {
+                    return None;
+                }
+                let (i, jaw) = sq.settle(jaw)?;
                 let side = usize::from((jaw - sq.stable[i].angle).cos() < 0.0);
                 Some(f.squeezed[i][side])
             }
         }
     }
 
-    /// Transitional angle of a flush state's jaw edge, if tipping over it is possible.
+    /// The first tilt at which a flush state stops falling back, if below the device's largest
+    /// tilt.
     pub fn tip_angle(&self, s: StateId) -> Option<f64> {
-        self.tips[s.0 as usize]
-            .filter(|t| t.reachable)
-            .map(|t| t.theta)
+        self.tilts[s.0 as usize]
+            .as_ref()
+            .and_then(|t| t.breaks.first().copied())
+    }
+
+    /// The tilt breakpoints of a flush state with their bands and kinds (empty for a rolled
+    /// state), increasing.
+    pub fn tilt_breaks(&self, s: StateId) -> Vec<(f64, f64, BreakKind)> {
+        self.tilts[s.0 as usize]
+            .as_ref()
+            .map(|t| {
+                t.breaks
+                    .iter()
+                    .zip(&t.bands)
+                    .zip(&t.kinds)
+                    .map(|((&b, &w), &k)| (b, w, k))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    /// How uncertain state `s`'s jaw angle is beyond its face's bands, radians: a rolled state's
+    /// spread, or the turn the part tolerance may give a flush edge.
+    pub fn jaw_uncertainty(&self, s: StateId) -> f64 {
+        self.jaw_uncertainty[s.0 as usize]
     }
 
     /// The distinct rotations α for `belief`, given each state's critical jaw angles.
@@ -556,8 +719,8 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         margin: f64,
         out: &mut Vec<Choice<Action>>,
     ) {
-        let m = self.device.max_rotation;
-        if m >= PI && self.device.rotation_step.is_none() {
+        let m = self.device.limits.max_rotation;
+        if m >= PI && self.device.limits.rotation_step.is_none() {
             // Every rotation is commandable: the centre, as `parameter` takes it (the common
             // case, here without its generality: this runs for every interval of every belief).
             if hi - lo > 2.0 * margin {
@@ -582,7 +745,9 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         let best = pieces
             .into_iter()
             .flatten()
-            .filter_map(|(a, b)| self.parameter(a, b, self.device.rotation_step, m, true, margin))
+            .filter_map(|(a, b)| {
+                self.parameter(a, b, self.device.limits.rotation_step, m, true, margin)
+            })
             .max_by(|x, y| x.2.total_cmp(&y.2));
         if let Some((x, [a, b], width)) = best {
             let alpha = wrap_pi(x);
@@ -640,27 +805,32 @@ impl<'l, 'h> PlanModel<'l, 'h> {
     }
 
     fn tilt_choices(&self, belief: &[StateId], out: &mut Vec<Choice<Action>>) {
-        let mut cuts: Vec<f64> = Vec::with_capacity(belief.len() + 1);
+        let max_tilt = self.device.max_tilt;
+        let mut cuts: Vec<f64> = Vec::with_capacity(2 * belief.len() + 1);
         for &s in belief {
             // A rolled state has no edge along the jaw to tilt about.
-            let tip = match self.tips[s.0 as usize] {
-                Some(t) if self.states[s.0 as usize].edge().is_some() => t,
-                _ => return,
+            let Some(table) = self.tilts[s.0 as usize].as_ref() else {
+                return;
             };
-            if tip.reachable && tip.theta < self.max_tilt {
-                cuts.push(tip.theta);
+            for (&b, &w) in table.breaks.iter().zip(&table.bands) {
+                if w > 0.0 {
+                    cuts.extend([b - w, b + w]);
+                } else {
+                    cuts.push(b);
+                }
             }
         }
+        cuts.retain(|&c| c < max_tilt);
         cuts.sort_by(f64::total_cmp);
         cuts.dedup();
-        cuts.push(self.max_tilt);
-        // Below the smallest transitional angle every state stays: that interval is the identity.
+        cuts.push(max_tilt);
+        // Below the smallest breakpoint every state stays: that interval is the identity.
         for w in cuts.windows(2) {
             if let Some((theta, interval, width)) = self.parameter(
-                w[0],
+                w[0].max(0.0),
                 w[1],
-                self.device.tilt_step,
-                self.max_tilt,
+                self.device.limits.tilt_step,
+                max_tilt,
                 false,
                 self.margin.tilt,
             ) {
@@ -671,6 +841,117 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 });
             }
         }
+    }
+}
+
+/// Whether `x` lies within the band of one of `critical` (angles in [0, 2π), sorted; `band[i]`
+/// the half-width around `critical[i]`) widened by `extra`.
+fn within_band(critical: &[f64], band: &[f64], extra: f64, x: f64) -> bool {
+    if critical.is_empty() || (extra == 0.0 && band.iter().all(|&b| b == 0.0)) {
+        return false;
+    }
+    let widest = band.iter().copied().fold(0.0, f64::max) + extra;
+    let x = wrap_tau(x);
+    let k = critical.partition_point(|&c| c < x);
+    let n = critical.len();
+    // Outwards from x's position, while the values can still be within the widest band.
+    for dir in [1isize, -1] {
+        for step in 0..n {
+            let i = (k as isize + dir * step as isize - usize::from(dir < 0) as isize)
+                .rem_euclid(n as isize) as usize;
+            let d = wrap_pi(critical[i] - x).abs();
+            if d > widest {
+                break;
+            }
+            if d <= band[i] + extra {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// How far the part tolerance ε may turn edge k's normal: each end may move by ε.
+fn edge_turn(rf: &RestingFace, k: usize, eps: f64) -> f64 {
+    if eps == 0.0 {
+        return 0.0;
+    }
+    (2.0 * eps / rf.edge_length(k).max(f64::MIN_POSITIVE)).min(PI)
+}
+
+/// How far the part's tolerances may move a tilt breakpoint of `kind` about `edge` of `rf`
+/// (first order): the transitional angle atan(d / h) moves by at most δ(d + h)/(d² + h²) when d
+/// and h move by δ = ε + ρ; the limit (a dihedral angle) by the turn of the two faces' normals;
+/// a breakpoint beyond it, where the centre of mass passes over a support vertex at distance r,
+/// by √2·δ/r.
+fn break_turn(
+    land: &Landscape,
+    rf: &RestingFace,
+    edge: usize,
+    kind: BreakKind,
+    part: &crate::tolerance::PartTolerance,
+) -> f64 {
+    let delta = part.height();
+    if delta == 0.0 {
+        return 0.0;
+    }
+    match kind {
+        BreakKind::Transitional => {
+            let (d, h) = (rf.edge_distances[edge], rf.com_height);
+            delta * (d.abs() + h) / (d * d + h * h)
+        }
+        BreakKind::Limit => {
+            let g = land.hull.face(rf.neighbours[edge]);
+            let f = land.hull.face(rf.face);
+            2.0 * part.surface * (1.0 / f.area.sqrt() + 1.0 / g.area.sqrt())
+        }
+        BreakKind::Released { reach, .. } => std::f64::consts::SQRT_2 * delta / reach,
+    }
+}
+
+/// The (face, edge) of flush state `s`.
+fn states_face_edge(states: &[State], s: usize) -> (FaceId, usize) {
+    let st = states[s];
+    let StateKind::Flush { edge } = st.kind else {
+        unreachable!("only flush states have tilt functions")
+    };
+    (st.face, edge)
+}
+
+/// What building the model's states needs to make a rolled state.
+struct StateBuilder<'b> {
+    states: &'b mut Vec<State>,
+    jaw_uncertainty: &'b mut Vec<f64>,
+    rolled: &'b mut [Vec<StateId>],
+    tol: f64,
+}
+
+impl StateBuilder<'_> {
+    /// The rolled state on face slot `slot` with this turn and spread (the first made within the
+    /// angle tolerance of both), created and listed in `rolled[slot]` if there is none. Only that
+    /// slot's rolled states are looked at: a scan of every state made building the model
+    /// quadratic in its states.
+    fn rolled(&mut self, slot: usize, face: FaceId, turn: f64, spread: f64) -> StateId {
+        let (states, tol) = (&*self.states, self.tol);
+        let same = |s: &StateId| {
+            matches!(states[s.0 as usize].kind,
+                StateKind::Rolled { turn: t, spread: w }
+                    if wrap_pi(t - turn).abs() <= tol && (w - spread).abs() <= tol)
+        };
+        if let Some(&s) = self.rolled[slot].iter().find(|s| same(s)) {
+            return s;
+        }
+        let turn = wrap_tau(turn);
+        self.states.push(State {
+            face,
+            kind: StateKind::Rolled { turn, spread },
+            jaw: wrap_tau(turn + PI),
+            slot,
+        });
+        self.jaw_uncertainty.push(spread);
+        let id = StateId((self.states.len() - 1) as u32);
+        self.rolled[slot].push(id);
+        id
     }
 }
 
@@ -1049,7 +1330,10 @@ fn clear_interval(cuts: &[f64], at: usize, alpha: f64, clear: f64) -> Option<usi
 }
 
 /// Per state, the critical jaw angles of its face relative to its jaw angle, wrapped to
-/// (−π, π] and sorted, stored flat.
+/// (−π, π] and sorted, stored flat. A critical value with a band (the device's accuracy, the
+/// part's tolerances, the state's own uncertainty) is stored as the band's two ends: between them
+/// the state's outcome is undecided ([`PlanModel::step`]), so every interval between consecutive
+/// values has one outcome or none.
 #[derive(Debug, Clone)]
 struct RelativeCuts {
     values: Vec<f64>,
@@ -1058,17 +1342,27 @@ struct RelativeCuts {
 }
 
 impl RelativeCuts {
-    fn new(states: &[State], faces: &[FaceModel], critical: fn(&FaceModel) -> &[f64]) -> Self {
+    fn new(
+        states: &[State],
+        faces: &[FaceModel],
+        uncertainty: &[f64],
+        critical: fn(&FaceModel) -> (&[f64], &[f64]),
+    ) -> Self {
         let mut values = Vec::new();
         let mut at = Vec::with_capacity(states.len() + 1);
         at.push(0);
-        for st in states {
+        for (st, &extra) in states.iter().zip(uncertainty) {
             let first = values.len();
-            values.extend(
-                critical(&faces[st.slot])
-                    .iter()
-                    .map(|&c| wrap_pi(c - st.jaw)),
-            );
+            let (cuts, bands) = critical(&faces[st.slot]);
+            for (&c, &b) in cuts.iter().zip(bands) {
+                let x = c - st.jaw;
+                let w = b + extra;
+                if w > 0.0 {
+                    values.extend([wrap_pi(x - w), wrap_pi(x + w)]);
+                } else {
+                    values.push(wrap_pi(x));
+                }
+            }
             values[first..].sort_by(f64::total_cmp);
             at.push(values.len());
         }
@@ -1081,42 +1375,12 @@ impl RelativeCuts {
     }
 }
 
-fn push_critical(f: &FaceModel) -> &[f64] {
-    &f.critical
+fn push_critical(f: &FaceModel) -> (&[f64], &[f64]) {
+    (&f.critical, &f.critical_band)
 }
 
-fn squeeze_critical(f: &FaceModel) -> &[f64] {
-    &f.squeeze_critical
-}
-
-/// The rolled state on face slot `slot` with this turn (the first made within `tol` of it),
-/// created and listed in `rolled[slot]` if there is none. Only that slot's rolled states are
-/// looked at: a scan of every state made building the model quadratic in its states.
-fn rolled_state(
-    states: &mut Vec<State>,
-    rolled: &mut [Vec<StateId>],
-    slot: usize,
-    face: FaceId,
-    turn: f64,
-    tol: f64,
-) -> StateId {
-    let same = |s: &StateId| {
-        matches!(states[s.0 as usize].kind,
-            StateKind::Rolled { turn: t } if wrap_pi(t - turn).abs() <= tol)
-    };
-    if let Some(&s) = rolled[slot].iter().find(|s| same(s)) {
-        return s;
-    }
-    let turn = wrap_tau(turn);
-    states.push(State {
-        face,
-        kind: StateKind::Rolled { turn },
-        jaw: wrap_tau(turn + PI),
-        slot,
-    });
-    let id = StateId((states.len() - 1) as u32);
-    rolled[slot].push(id);
-    id
+fn squeeze_critical(f: &FaceModel) -> (&[f64], &[f64]) {
+    (&f.squeeze_critical, &f.squeeze_band)
 }
 
 impl PlanModel<'_, '_> {
@@ -1124,19 +1388,19 @@ impl PlanModel<'_, '_> {
     pub fn image(&self, group: &SymmetryGroup, g: usize, s: StateId) -> Option<StateId> {
         let st = &self.states[s.0 as usize];
         let el = &group.elements[g];
-        let slot = self.slot_of[el.face_map[st.face.0].0]?;
+        let slot = self.slot_of[el.face_map[st.face.0]?.0]?;
         match st.kind {
             StateKind::Flush { edge } => {
-                Some(self.faces[slot].flush[group.map_edge(el, &self.land.faces, st.face, edge)])
+                let e = group.map_edge(el, &self.land.faces, st.face, edge)?;
+                Some(self.faces[slot].flush[e])
             }
-            StateKind::Rolled { turn } => {
-                // The rotation between the two table frames turns edge 0 onto its image edge.
-                let e = group.map_edge(el, &self.land.faces, st.face, 0);
-                let delta = self.faces[slot].push.normals[e] - self.faces[st.slot].push.normals[0];
-                let t = turn + delta;
+            StateKind::Rolled { turn, spread } => {
+                let t = turn + group.yaw(el, &self.land.faces, st.face)?;
                 self.rolled[slot].iter().copied().find(|x| {
                     matches!(self.states[x.0 as usize].kind,
-                        StateKind::Rolled { turn: u } if wrap_pi(u - t).abs() <= self.angle_tol)
+                        StateKind::Rolled { turn: u, spread: w }
+                            if wrap_pi(u - t).abs() <= self.angle_tol.max(group.tolerance)
+                                && (w - spread).abs() <= self.angle_tol.max(group.tolerance))
                 })
             }
         }
@@ -1222,9 +1486,11 @@ impl PlanModel<'_, '_> {
                 let (qs, qt) = (self.squeeze_cuts.of(id(s)), self.squeeze_cuts.of(id(t)));
                 slack.squeeze = circular_hausdorff_above(qs, qt, slack.squeeze);
             }
-            if let (Some(a), Some(b)) = (self.tips[s], self.tips[t]) {
-                if a.reachable && b.reachable {
-                    slack.tilt = slack.tilt.max((a.theta - b.theta).abs());
+            if let (Some(a), Some(b)) = (&self.tilts[s], &self.tilts[t]) {
+                if a.breaks.len() == b.breaks.len() {
+                    for (x, y) in a.breaks.iter().zip(&b.breaks) {
+                        slack.tilt = slack.tilt.max((x - y).abs());
+                    }
                 }
             }
         }
@@ -1252,34 +1518,38 @@ impl PlanModel<'_, '_> {
             tilt: self.angle_tol + slack.tilt,
             squeeze: self.angle_tol + slack.squeeze,
         };
-        // A tip's landing is found by rolling, which can depend on mesh detail below the symmetry
-        // tolerance: where two symmetric states land on faces that are not symmetric, a tilt past
-        // their transitional angle is undecided (as a marginal landing is), never guessed.
-        let landing = |tip: Option<Tip>| -> Option<Option<StateId>> {
-            tip.map(|t| t.reachable.then_some(t.target).flatten())
-        };
+        // A tilt's landing is found by rolling, which can depend on mesh detail below the
+        // symmetry tolerance: where two symmetric states' tilt functions differ (other
+        // breakpoints, or landings on faces that are not symmetric), their tilts past the first
+        // breakpoint are undecided (as a marginal landing is), never guessed.
         let rep = |x: Option<StateId>| x.map(|x| self.rep[x.0 as usize]);
-        let reach = |x: usize| self.tips[x].is_some_and(|t| t.reachable);
+        let same = |a: &TiltTable, b: &TiltTable| {
+            a.breaks.len() == b.breaks.len()
+                && a.targets
+                    .iter()
+                    .zip(&b.targets)
+                    .all(|(&x, &y)| rep(x) == rep(y))
+        };
         let mut ambiguous = vec![false; self.states.len()];
         for (s, ts) in images.iter().enumerate() {
-            let Some(a) = landing(self.tips[s]) else {
+            let Some(a) = &self.tilts[s] else {
                 continue;
             };
             for t in ts.iter().map(|t| t.0 as usize) {
-                let Some(b) = landing(self.tips[t]) else {
-                    continue;
-                };
-                if rep(a) != rep(b) || reach(s) != reach(t) {
-                    ambiguous[s] = true;
-                    ambiguous[t] = true;
+                match &self.tilts[t] {
+                    Some(b) if same(a, b) => {}
+                    _ => {
+                        ambiguous[s] = true;
+                        ambiguous[t] = true;
+                    }
                 }
             }
         }
-        for (tip, &amb) in self.tips.iter_mut().zip(&ambiguous) {
-            if let (Some(t), true) = (tip.as_mut(), amb) {
-                // Reachable or not, past θ the symmetric states may differ: undecided there.
-                t.reachable = true;
-                t.target = None;
+        for (table, &amb) in self.tilts.iter_mut().zip(&ambiguous) {
+            if let (Some(t), true) = (table.as_mut(), amb) {
+                for target in t.targets.iter_mut().skip(1) {
+                    *target = None;
+                }
             }
         }
         self.ambiguous_tips = ambiguous.iter().filter(|&&a| a).count();
@@ -1400,7 +1670,9 @@ mod tests {
                 points.iter().map(|p| p.coords).sum::<Vector3<f64>>() / points.len() as f64,
             );
             let land = Landscape::new(&hull, com, &tol);
-            let group = symmetry_group(&hull, &com, &tol);
+            // Every vertex is within √3 × jitter of its exact place: a rotated copy within twice
+            // that of the hull, and the frames the candidates are built from turn a little more.
+            let group = symmetry_group(&hull, &com, 4.0 * 3f64.sqrt() * jitter);
             assert!(
                 group.order() > 2,
                 "prism {n}: group of order {}",
@@ -1429,10 +1701,13 @@ mod tests {
                             model.squeeze_cuts.of(t),
                         ));
                     }
-                    if let (Some(a), Some(b)) = (model.tips[s.0 as usize], model.tips[t.0 as usize])
+                    if let (Some(a), Some(b)) =
+                        (&model.tilts[s.0 as usize], &model.tilts[t.0 as usize])
                     {
-                        if a.reachable && b.reachable {
-                            want.tilt = want.tilt.max((a.theta - b.theta).abs());
+                        if a.breaks.len() == b.breaks.len() {
+                            for (x, y) in a.breaks.iter().zip(&b.breaks) {
+                                want.tilt = want.tilt.max((x - y).abs());
+                            }
                         }
                     }
                 }

@@ -1,4 +1,4 @@
-//! The rotational symmetry group of a part about its centre of mass.
+//! The rotational symmetry group of a part about its centre of mass, up to the part's tolerance.
 //!
 //! Pushing, squeezing and tipping see only the convex hull and the centre of mass c, so two
 //! poses related by a **proper rotation about c that maps the hull onto itself** cannot be told
@@ -6,39 +6,72 @@
 //! Such a part can be oriented only *up to symmetry* (Goldberg 1993 §5 for polygons; Berretty et
 //! al. 2002 for polyhedra), and the planner quotients its states by this group.
 //!
+//! # Up to the part's tolerance
+//! A real part is within its tolerance ε of the mesh ([`crate::tolerance`]), so a rotation is a
+//! symmetry when it maps the hull's **surface** onto itself within the tolerance, not vertex onto
+//! vertex: a 22-gon and a 24-gon approximation of one circle are one shape. The test is the
+//! Hausdorff distance between the hull and its rotated copy, at most τ = 2ε (two surfaces within ε
+//! of one symmetric surface are within 2ε of each other; τ is the numerical
+//! [`Tolerances::marginal`] × diagonal for the mesh as drawn). For convex bodies it is the largest
+//! distance of a vertex of either from the other, which is what is measured: a vertex that lands
+//! within τ of a hull vertex is within τ at once, one outside every face plane by more than τ is
+//! not, and the rest are measured exactly (to the polygons of the faces whose planes they are
+//! outside of: the nearest point of a convex body lies on one of them).
+//!
 //! # Algorithm
 //! A rotation mapping the hull onto itself maps faces to faces, so it is fixed by where it sends
-//! one reference face r and the first edge of r. We take as r a face whose signature
-//! (number of vertices, area, distance of its plane from c) matches the fewest other faces, and
-//! for every face f with r's signature and every edge j of f of the same length as r's edge 0 we
-//! build the rotation taking the frame (normal of r, direction of edge 0) to (normal of f,
-//! direction of edge j). The candidate is kept if it maps **every hull vertex onto a hull vertex
-//! within [`Tolerances::marginal`] × diagonal** (looked up in a hash grid); the identity (r onto
-//! itself, edge 0 onto edge 0) is kept without the check. Orientation is
-//! preserved by construction (both frames are right-handed), so mirror images are never
-//! admitted: they are not rigid motions.
+//! one reference face r and the direction of r's first edge. We take as r the largest face (a
+//! large face keeps its shape within a tolerance where small facets do not: an approximate
+//! circle's side facets differ, its caps match; among equally large faces, the one whose
+//! signature — area, perimeter, distance of its plane from c, each within the tolerance —
+//! matches the fewest others), and for every face f with r's signature and every edge j of f we
+//! build the
+//! rotation taking the frame (normal of r, direction of edge 0) to (normal of f, direction of
+//! edge j), and keep it if it passes the surface test. Orientation is preserved by construction
+//! (both frames are right-handed), so mirror images are never admitted: they are not rigid
+//! motions.
 //!
-//! Complexity: O(F log F) for the signatures plus O(k·m·V) for k candidate faces of m edges on a
-//! hull of V vertices; an asymmetric part typically has k = 1, takes the identity without a
-//! lookup, and rejects each wrong candidate at its first vertex.
+//! Accepted rotations need not be closed under composition when they are only approximate (an
+//! icosphere's 60 rotations, found at a tolerance that admits 48 of them, are no group). So the
+//! group is built from them: in order of increasing deviation (at a few probe vertices), a
+//! rotation joins when the closure of the group so far and it — every product of two elements,
+//! until no new one appears — has at most [`MAX_ORDER`] elements that all pass the surface test;
+//! otherwise it is left out. A rotation of no finite order up to [`MAX_ORDER`] is left out at
+//! once, and after [`MAX_REFUSED`] refusals in a row the group is complete. The
+//! result is closed (every product of two elements is an element within the tolerance, which the
+//! tests check), the largest group this greedy choice finds, and never a set that is not a group.
+//! A part symmetric about an axis at every angle within the tolerance (a cylinder) gets a finite
+//! cyclic or dihedral group of the rotations its faces suggest.
+//!
+//! Each element maps faces to faces (the face whose normal and plane match the rotated face's
+//! within the tolerance, none if no face does) and edges to edges ([`SymmetryGroup::map_edge`]).
+//!
+//! Complexity: O(F log F) for the signatures plus O(k·m) candidate tests for k candidate faces of
+//! m edges, each O(V) vertex look-ups in a hash grid (exact projections only for vertices that
+//! land away from every vertex), plus O(|G|³) products for the closure.
 
-use nalgebra::{Matrix3, Point3, Rotation3};
+use nalgebra::{Matrix3, Point3, Rotation3, Vector2, Vector3};
 use serde::Serialize;
 
 use crate::hull::{FaceId, Polyhedron};
 use crate::pose::RestingFace;
-use crate::tolerance::Tolerances;
+use crate::tolerance::{PartTolerance, Tolerances};
 use crate::FastMap;
 
-/// One proper rotation about the centre of mass mapping the hull onto itself.
+/// The largest group order the closure builds (the largest finite rotation groups other than
+/// cyclic and dihedral ones, of the icosahedron, have 60 elements).
+pub const MAX_ORDER: usize = 120;
+
+/// One proper rotation about the centre of mass mapping the hull onto itself within the
+/// group's tolerance.
 #[derive(Debug, Clone, Serialize)]
 pub struct Symmetry {
     /// The rotation (part frame, about the centre of mass).
     pub rotation: Rotation3<f64>,
-    /// `vertex_map[v]` is the hull vertex that vertex v is mapped onto.
-    pub vertex_map: Vec<usize>,
-    /// `face_map[f]` is the hull face that face f is mapped onto.
-    pub face_map: Vec<FaceId>,
+    /// `face_map[f]` is the hull face that face f is mapped onto, if one matches.
+    pub face_map: Vec<Option<FaceId>>,
+    /// The Hausdorff distance between the hull and its rotated copy (0 for the identity).
+    pub deviation: f64,
 }
 
 /// The rotational symmetry group of a hull about its centre of mass; identity first.
@@ -46,6 +79,8 @@ pub struct Symmetry {
 pub struct SymmetryGroup {
     /// The group's elements.
     pub elements: Vec<Symmetry>,
+    /// The Hausdorff distance τ within which a rotation maps the hull onto itself.
+    pub tolerance: f64,
 }
 
 impl SymmetryGroup {
@@ -54,50 +89,96 @@ impl SymmetryGroup {
         self.elements.len()
     }
 
+    /// The largest deviation of an element: how far from exact the part's symmetry is.
+    pub fn deviation(&self) -> f64 {
+        self.elements
+            .iter()
+            .map(|e| e.deviation)
+            .fold(0.0, f64::max)
+    }
+
+    /// The identity alone: no quotient.
+    pub fn identity(hull: &Polyhedron) -> Self {
+        SymmetryGroup {
+            elements: vec![identity(hull)],
+            tolerance: 0.0,
+        }
+    }
+
+    /// The turn about the vertical between the table frame of `face` carried by `g` and the
+    /// table frame of its image face: a table-frame direction of polar angle a on `face` is one
+    /// of polar angle a + yaw on the image. `faces` is indexed by face id. None when `face` has no
+    /// image.
+    pub fn yaw(&self, g: &Symmetry, faces: &[RestingFace], face: FaceId) -> Option<f64> {
+        let image = g.face_map[face.0]?;
+        let x = faces[face.0].rotation.inverse() * Vector3::x();
+        let t = faces[image.0].rotation * (g.rotation * x);
+        Some(t.y.atan2(t.x))
+    }
+
     /// The edge of face `g.face_map[face]` that edge `edge` of `face` is mapped onto, both in
-    /// their table-frame polygons ([`RestingFace`]); `faces` is indexed by face id.
+    /// their table-frame polygons ([`RestingFace`]); `faces` is indexed by face id. The image
+    /// edge is the one whose outward normal and distance from the projected centre of mass match
+    /// those of the rotated edge within the tolerance (the normal to within the angle the
+    /// tolerance turns an edge of this length by); None when no edge does, or the face has no
+    /// image.
     pub fn map_edge(
         &self,
         g: &Symmetry,
         faces: &[RestingFace],
         face: FaceId,
         edge: usize,
-    ) -> usize {
-        self.try_map_edge(g, faces, face, edge)
-            .expect("a verified symmetry maps a face's vertices onto its image face's vertices")
-    }
-
-    /// [`map_edge`](Self::map_edge) where `faces` need not be the faces the group was verified
-    /// on (a perturbed part's, whose polygons may have lost a vertex): `None` when the image face
-    /// has no vertex the edge's first vertex maps onto.
-    pub fn try_map_edge(
-        &self,
-        g: &Symmetry,
-        faces: &[RestingFace],
-        face: FaceId,
-        edge: usize,
     ) -> Option<usize> {
-        let v = g.vertex_map[faces[face.0].hull_vertices[edge]];
-        faces[g.face_map[face.0].0]
-            .hull_vertices
-            .iter()
-            .position(|&w| w == v)
+        let image = g.face_map[face.0]?;
+        let yaw = self.yaw(g, faces, face)?;
+        let (rf, rg) = (&faces[face.0], &faces[image.0]);
+        let nu = normal_angle(rf, edge) + yaw;
+        let len = rf.edge_length(edge);
+        let tol_len = self.tolerance.max(1e-12 * len.max(1.0));
+        let tol_angle = (2.0 * tol_len / len.max(f64::MIN_POSITIVE)).min(1.0).asin() + 1e-9;
+        (0..rg.len())
+            .filter(|&k| {
+                (rg.edge_distances[k] - rf.edge_distances[edge]).abs() <= 2.0 * tol_len
+                    && crate::planar::wrap_pi(normal_angle(rg, k) - nu).abs() <= tol_angle
+            })
+            .min_by(|&a, &b| {
+                let da = crate::planar::wrap_pi(normal_angle(rg, a) - nu).abs();
+                let db = crate::planar::wrap_pi(normal_angle(rg, b) - nu).abs();
+                da.total_cmp(&db)
+            })
     }
 }
 
-/// The identity rotation, every vertex and face onto itself.
+/// Polar angle of edge k's outward normal in its face's table frame.
+fn normal_angle(rf: &RestingFace, k: usize) -> f64 {
+    let e = rf.edge_direction(k);
+    let n = Vector2::new(e.y, -e.x);
+    n.y.atan2(n.x)
+}
+
+/// The identity rotation, every face onto itself.
 fn identity(hull: &Polyhedron) -> Symmetry {
     Symmetry {
         rotation: Rotation3::identity(),
-        vertex_map: (0..hull.vertices.len()).collect(),
-        face_map: (0..hull.faces.len()).map(FaceId).collect(),
+        face_map: (0..hull.faces.len()).map(|f| Some(FaceId(f))).collect(),
+        deviation: 0.0,
     }
 }
 
-/// Vertices tested before a candidate symmetry's full vertex map.
-const SPREAD_PROBES: usize = 8;
+/// The Hausdorff distance τ of the symmetry test for a part at tolerance `part` (module doc).
+pub fn symmetry_tolerance(hull: &Polyhedron, tol: &Tolerances, part: &PartTolerance) -> f64 {
+    (tol.marginal * hull.diagonal).max(2.0 * part.surface)
+}
 
-/// Computes the rotational symmetry group of `hull` about `com` (see the module doc).
+/// The symmetry group of the part in `land` at its tolerance ([`symmetry_tolerance`] of the
+/// landscape's physical tolerances).
+pub fn symmetry_of(land: &crate::pose::rolling::Landscape) -> SymmetryGroup {
+    let tau = symmetry_tolerance(land.hull, land.tolerances(), land.part_tolerance());
+    symmetry_group(land.hull, &land.com, tau)
+}
+
+/// Computes the rotational symmetry group of `hull` about `com` within the Hausdorff distance
+/// `tau` (see the module doc; [`symmetry_tolerance`] gives τ for a part).
 ///
 /// # Example
 /// ```
@@ -110,12 +191,65 @@ const SPREAD_PROBES: usize = 8;
 /// let tol = Tolerances::default();
 /// let hull = convex_hull(&p, &tol).unwrap();
 /// // A 1 × 2 × 3 box: the identity and the three half-turns about its axes.
-/// assert_eq!(symmetry_group(&hull, &Point3::new(0.5, 1.0, 1.5), &tol).order(), 4);
+/// assert_eq!(symmetry_group(&hull, &Point3::new(0.5, 1.0, 1.5), 1e-6).order(), 4);
 /// ```
-pub fn symmetry_group(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) -> SymmetryGroup {
-    let eps = tol.marginal * hull.diagonal;
+pub fn symmetry_group(hull: &Polyhedron, com: &Point3<f64>, tau: f64) -> SymmetryGroup {
+    let tester = SurfaceTest::new(hull, com, tau);
+    let candidates = candidates(hull, com, tau, &tester);
+    // Closed group from the accepted rotations, most exact first (module doc).
+    let mut group: Vec<Symmetry> = vec![identity(hull)];
+    let mut refused = 0;
+    for c in candidates {
+        if refused >= MAX_REFUSED {
+            break;
+        }
+        if find(&group, &c, &tester).is_some() {
+            continue;
+        }
+        // A rotation of no finite order up to MAX_ORDER generates no finite group.
+        if finite_order(&c.rotation, &tester).is_none() {
+            continue;
+        }
+        let Some(deviation) = tester.deviation(&c.rotation) else {
+            continue;
+        };
+        match closure(&group, Symmetry::bare(c.rotation, deviation), &tester) {
+            Some(closed) => {
+                group = closed;
+                refused = 0;
+            }
+            None => refused += 1,
+        }
+    }
+    let mut elements = group;
+    // Cells as wide as the largest angle a face map accepts for a face of median size.
+    let mut sizes: Vec<f64> = hull.faces.iter().map(|f| f.area.sqrt()).collect();
+    sizes.sort_by(f64::total_cmp);
+    let median = sizes.get(sizes.len() / 2).copied().unwrap_or(1.0);
+    let normals = NormalGrid::new(
+        hull,
+        2.0 * (4.0 * tau / median.max(f64::MIN_POSITIVE)).min(1.0).asin() + 1e-6,
+    );
+    for e in elements.iter_mut().skip(1) {
+        e.face_map = map_faces(hull, com, &e.rotation, tau, &normals);
+    }
+    SymmetryGroup {
+        elements,
+        tolerance: tau,
+    }
+}
+
+/// Every rotation taking the reference face's frame onto a matching face's frame that passes the
+/// surface test at the probe vertices, by increasing deviation there (the whole surface is tested
+/// by [`symmetry_group`] for the rotations it keeps).
+fn candidates(
+    hull: &Polyhedron,
+    com: &Point3<f64>,
+    tau: f64,
+    tester: &SurfaceTest,
+) -> Vec<Symmetry> {
     let nf = hull.faces.len();
-    let sig: Vec<(usize, f64, f64, f64)> = hull
+    let sig: Vec<(f64, f64, f64)> = hull
         .faces
         .iter()
         .map(|f| {
@@ -125,139 +259,336 @@ pub fn symmetry_group(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) ->
                     (hull.vertices[f.vertices[(k + 1) % m]] - hull.vertices[f.vertices[k]]).norm()
                 })
                 .sum();
-            (m, f.area, f.offset - f.normal.dot(&com.coords), perimeter)
+            (f.area, f.offset - f.normal.dot(&com.coords), perimeter)
         })
         .collect();
-    // Signature matches, found through the faces sorted by area.
     let mut by_area: Vec<usize> = (0..nf).collect();
-    by_area.sort_by(|&a, &b| sig[a].1.total_cmp(&sig[b].1));
+    by_area.sort_by(|&a, &b| sig[a].0.total_cmp(&sig[b].0));
     let matches = |f: usize| -> Vec<usize> {
-        let (m, area, h, perimeter) = sig[f];
-        // First-order change of the area when every vertex moves by eps.
-        let da = 4.0 * eps * perimeter;
-        let lo = by_area.partition_point(|&g| sig[g].1 < area - da);
+        let (area, h, perimeter) = sig[f];
+        // First-order changes of the area and perimeter when every vertex moves by τ.
+        let da = 2.0 * tau * perimeter + 1e-12 * area;
+        let lo = by_area.partition_point(|&g| sig[g].0 < area - da);
         by_area[lo..]
             .iter()
-            .take_while(|&&g| sig[g].1 <= area + da)
+            .take_while(|&&g| sig[g].0 <= area + da)
             .copied()
-            .filter(|&g| sig[g].0 == m && (sig[g].2 - h).abs() <= 4.0 * eps)
+            .filter(|&g| {
+                (sig[g].1 - h).abs() <= 2.0 * tau + 1e-12 * h.abs()
+                    && (sig[g].2 - perimeter).abs() <= 8.0 * tau + 1e-12 * perimeter
+            })
             .collect()
     };
-    let counts: Vec<usize> = (0..nf).map(|f| matches(f).len()).collect();
+    // The largest face: within a tolerance the big faces keep their shape when small ones do not
+    // (an approximate circle's facets differ, its caps match). Among equally large ones, the one
+    // with the fewest matches.
+    let largest = sig.iter().map(|s| s.0).fold(0.0, f64::max);
     let reference = (0..nf)
+        .filter(|&f| sig[f].0 >= largest - 2.0 * tau * sig[f].2 - 1e-12 * largest)
         .min_by(|&a, &b| {
-            counts[a]
-                .cmp(&counts[b])
-                .then(sig[b].1.total_cmp(&sig[a].1))
+            matches(a)
+                .len()
+                .cmp(&matches(b).len())
+                .then(sig[b].0.total_cmp(&sig[a].0))
                 .then(a.cmp(&b))
         })
         .expect("a hull has faces");
-    let grid = VertexGrid::new(&hull.vertices, eps);
-    let mut directed: FastMap<(usize, usize), usize> = FastMap::default();
-    for f in &hull.faces {
-        let m = f.vertices.len();
-        for k in 0..m {
-            directed.insert((f.vertices[k], f.vertices[(k + 1) % m]), f.id.0);
-        }
-    }
-    let frame = |f: usize, j: usize| -> (Matrix3<f64>, Point3<f64>, f64) {
+    let frame = |f: usize, j: usize| -> Matrix3<f64> {
         let face = &hull.faces[f];
         let m = face.vertices.len();
         let a = hull.vertices[face.vertices[j]];
         let b = hull.vertices[face.vertices[(j + 1) % m]];
         let n = face.normal;
         let e = b - a;
-        let len = e.norm();
         let e = (e - n * n.dot(&e)).normalize();
-        (Matrix3::from_columns(&[n, e, n.cross(&e)]), a, len)
+        Matrix3::from_columns(&[n, e, n.cross(&e)])
     };
-    let (fr, ra, rlen) = frame(reference, 0);
-    let mut elements: Vec<Symmetry> = Vec::new();
+    let fr = frame(reference, 0);
+    let mut out: Vec<Symmetry> = Vec::new();
     for f in matches(reference) {
         for j in 0..hull.faces[f].vertices.len() {
             if (f, j) == (reference, 0) {
-                // The identity needs no check: on an asymmetric part (the common case) checking
-                // it against every vertex was most of this function's work.
-                elements.push(identity(hull));
                 continue;
             }
-            let (ff, fa, flen) = frame(f, j);
-            if (flen - rlen).abs() > 2.0 * eps {
-                continue;
+            // Both frames are orthonormal, so their product is a rotation matrix already.
+            let rotation = Rotation3::from_matrix_unchecked(frame(f, j) * fr.transpose());
+            // The probes only: the whole surface is tested when the rotation is needed.
+            if let Some(deviation) = tester.probe(&rotation) {
+                if find(&out, &Symmetry::bare(rotation, deviation), tester).is_none() {
+                    out.push(Symmetry::bare(rotation, deviation));
+                }
             }
-            let m = ff * fr.transpose();
-            let map = |p: &Point3<f64>| com + m * (p - com);
-            if (map(&ra) - fa).norm() > eps {
-                continue;
-            }
-            // A wrong candidate still maps the reference face and its surroundings onto hull
-            // vertices; vertices spread over the index range reject it before the full map.
-            let nv = hull.vertices.len();
-            if (0..SPREAD_PROBES)
-                .map(|k| k * nv / SPREAD_PROBES)
-                .any(|i| grid.find(&map(&hull.vertices[i]), eps).is_none())
-            {
-                continue;
-            }
-            let Some(vertex_map) = hull
-                .vertices
-                .iter()
-                .map(|p| grid.find(&map(p), eps))
-                .collect::<Option<Vec<usize>>>()
-            else {
-                continue;
-            };
-            let Some(face_map) = map_faces(hull, &vertex_map, &directed) else {
-                continue;
-            };
-            elements.push(Symmetry {
-                // Both frames are orthonormal, so their product is a rotation matrix already.
-                rotation: Rotation3::from_matrix_unchecked(m),
-                vertex_map,
-                face_map,
-            });
         }
     }
-    elements.dedup_by(|a, b| a.vertex_map == b.vertex_map);
-    // Identity first (always there: the reference face onto itself, edge 0 onto edge 0).
-    let i = elements
-        .iter()
-        .position(|s| s.vertex_map.iter().enumerate().all(|(v, &w)| v == w))
-        .expect("the reference face is among its own matches");
-    elements.swap(0, i);
-    SymmetryGroup { elements }
+    out.sort_by(|a, b| a.deviation.total_cmp(&b.deviation));
+    out
 }
 
-/// The face permutation induced by a vertex permutation, if it is one (a proper rotation maps
-/// each directed boundary edge onto a directed boundary edge of the image face).
-fn map_faces(
-    hull: &Polyhedron,
-    vertex_map: &[usize],
-    directed: &FastMap<(usize, usize), usize>,
-) -> Option<Vec<FaceId>> {
-    let mut seen = vec![false; hull.faces.len()];
-    let mut out = Vec::with_capacity(hull.faces.len());
-    for f in &hull.faces {
-        let m = f.vertices.len();
-        let mut image = None;
-        for k in 0..m {
-            let e = (
-                vertex_map[f.vertices[k]],
-                vertex_map[f.vertices[(k + 1) % m]],
-            );
-            let g = *directed.get(&e)?;
-            if image.is_some_and(|i| i != g) {
+impl Symmetry {
+    fn bare(rotation: Rotation3<f64>, deviation: f64) -> Self {
+        Symmetry {
+            rotation,
+            face_map: Vec::new(),
+            deviation,
+        }
+    }
+}
+
+/// Rotations the closure may refuse in a row before the group is taken as complete: on a part
+/// symmetric about an axis at every angle within the tolerance (a fine gear, a cylinder) most
+/// candidates are rotations by angles that generate no group of at most [`MAX_ORDER`] elements
+/// with the ones found, and each refusal costs a closure.
+const MAX_REFUSED: usize = 8;
+
+/// The smallest k ≤ [`MAX_ORDER`] with rᵏ the identity (within the tolerance), if any.
+fn finite_order(r: &Rotation3<f64>, tester: &SurfaceTest) -> Option<usize> {
+    let id = [Symmetry::bare(Rotation3::identity(), 0.0)];
+    let mut p = *r;
+    for k in 1..=MAX_ORDER {
+        if find(&id, &Symmetry::bare(p, 0.0), tester).is_some() {
+            return Some(k);
+        }
+        p = Rotation3::from_matrix_unchecked(p.matrix() * r.matrix());
+    }
+    None
+}
+
+/// The element of `set` equal to `s` (moving every hull vertex by at most the tolerance), if any.
+fn find(set: &[Symmetry], s: &Symmetry, tester: &SurfaceTest) -> Option<usize> {
+    set.iter().position(|e| {
+        (e.rotation.matrix() - s.rotation.matrix()).norm() * tester.reach <= tester.tau.max(1e-12)
+    })
+}
+
+/// The closure of `group` and `new` under composition, when it stays within [`MAX_ORDER`]
+/// elements that all pass the surface test.
+fn closure(group: &[Symmetry], new: Symmetry, tester: &SurfaceTest) -> Option<Vec<Symmetry>> {
+    let mut all: Vec<Symmetry> = group.to_vec();
+    all.push(new);
+    let mut fresh = vec![all.len() - 1];
+    while let Some(i) = fresh.pop() {
+        let n = all.len();
+        for j in 0..n {
+            for (a, b) in [(i, j), (j, i)] {
+                // A product of rotation matrices is one up to rounding (`from_matrix`'s iteration
+                // from the identity mangles half-turns).
+                let r = Rotation3::from_matrix_unchecked(
+                    all[a].rotation.matrix() * all[b].rotation.matrix(),
+                );
+                let candidate = Symmetry::bare(r, 0.0);
+                if find(&all, &candidate, tester).is_some() {
+                    continue;
+                }
+                if all.len() >= MAX_ORDER {
+                    return None;
+                }
+                let deviation = tester.deviation(&r)?;
+                all.push(Symmetry::bare(r, deviation));
+                fresh.push(all.len() - 1);
+            }
+        }
+    }
+    Some(all)
+}
+
+/// The surface test of the module doc for one hull and centre of mass.
+struct SurfaceTest<'a> {
+    hull: &'a Polyhedron,
+    com: Point3<f64>,
+    tau: f64,
+    grid: VertexGrid<'a>,
+    /// The largest distance of a hull vertex from the centre of mass.
+    reach: f64,
+}
+
+/// Vertices tested first, spread over the index range: a wrong candidate fails one of them.
+const SPREAD_PROBES: usize = 8;
+
+impl<'a> SurfaceTest<'a> {
+    fn new(hull: &'a Polyhedron, com: &Point3<f64>, tau: f64) -> Self {
+        SurfaceTest {
+            hull,
+            com: *com,
+            tau,
+            grid: VertexGrid::new(&hull.vertices, tau),
+            reach: hull
+                .vertices
+                .iter()
+                .map(|v| (v - com).norm())
+                .fold(0.0, f64::max),
+        }
+    }
+
+    /// How far `p` lies from the hull, when at most τ.
+    ///
+    /// A point within τ of a hull vertex is at once; one more than τ outside some face plane is
+    /// not. Otherwise the nearest point of the hull lies on a face whose plane `p` is outside of,
+    /// so the distance is the least distance to those faces' polygons (exact).
+    fn distance(&self, p: &Point3<f64>) -> Option<f64> {
+        if let Some(v) = self.grid.find(p, self.tau) {
+            return Some((self.hull.vertices[v] - p).norm());
+        }
+        let mut outside: Vec<usize> = Vec::new();
+        for (i, f) in self.hull.faces.iter().enumerate() {
+            let v = f.normal.dot(&p.coords) - f.offset;
+            if v > self.tau {
                 return None;
             }
-            image = Some(g);
+            if v > 0.0 {
+                outside.push(i);
+            }
         }
-        let g = image?;
-        if std::mem::replace(&mut seen[g], true) || hull.faces[g].vertices.len() != m {
-            return None;
+        if outside.is_empty() {
+            return Some(0.0);
         }
-        out.push(FaceId(g));
+        let d = outside
+            .iter()
+            .map(|&i| self.to_face(i, p))
+            .fold(f64::INFINITY, f64::min);
+        (d <= self.tau).then_some(d)
     }
-    Some(out)
+
+    /// Distance from `p` to the polygon of face `i`.
+    fn to_face(&self, i: usize, p: &Point3<f64>) -> f64 {
+        let f = &self.hull.faces[i];
+        let h = f.normal.dot(&p.coords) - f.offset;
+        let q = p - f.normal * h;
+        let m = f.vertices.len();
+        let vert = |k: usize| self.hull.vertices[f.vertices[k % m]];
+        // Inside the (counter-clockwise seen from outside) polygon: left of every edge.
+        let inside = (0..m).all(|k| {
+            let (a, b) = (vert(k), vert(k + 1));
+            (b - a).cross(&(q - a)).dot(&f.normal) >= 0.0
+        });
+        if inside {
+            return h.abs();
+        }
+        (0..m)
+            .map(|k| {
+                let (a, b) = (vert(k), vert(k + 1));
+                let ab = b - a;
+                let t =
+                    ((p - a).dot(&ab) / ab.norm_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+                (a + ab * t - p).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The Hausdorff distance between the hull and its image under `r` about the centre of mass,
+    /// when at most τ.
+    fn deviation(&self, r: &Rotation3<f64>) -> Option<f64> {
+        self.probe(r)?;
+        self.over(r, 0..self.hull.vertices.len())
+    }
+
+    /// The largest distance of the probe vertices (spread over the index range: a wrong candidate
+    /// fails one of them) from the hull under `r` and its inverse, when at most τ.
+    fn probe(&self, r: &Rotation3<f64>) -> Option<f64> {
+        let nv = self.hull.vertices.len();
+        let n = SPREAD_PROBES.min(nv);
+        self.over(r, (0..n).map(|k| k * nv / n))
+    }
+
+    fn over(&self, r: &Rotation3<f64>, vertices: impl Iterator<Item = usize>) -> Option<f64> {
+        let map =
+            |rot: &Rotation3<f64>, i: usize| self.com + rot * (self.hull.vertices[i] - self.com);
+        let inverse = r.inverse();
+        let mut worst: f64 = 0.0;
+        for i in vertices {
+            worst = worst.max(self.distance(&map(r, i))?);
+            worst = worst.max(self.distance(&map(&inverse, i))?);
+        }
+        Some(worst)
+    }
+}
+
+/// The face map of rotation `r` (module doc): each face onto the face whose normal is nearest the
+/// rotated normal, when the normals agree within the angle the tolerance turns the face by and
+/// the planes' distances from the centre of mass within 2τ. Faces are looked up by normal in a
+/// grid on the unit sphere ([`NormalGrid`]).
+fn map_faces(
+    hull: &Polyhedron,
+    com: &Point3<f64>,
+    r: &Rotation3<f64>,
+    tau: f64,
+    grid: &NormalGrid,
+) -> Vec<Option<FaceId>> {
+    hull.faces
+        .iter()
+        .map(|f| {
+            let n = r * f.normal;
+            let h = f.offset - f.normal.dot(&com.coords);
+            let size = f.area.sqrt().max(f64::MIN_POSITIVE);
+            let angle = (4.0 * tau / size).min(1.0).asin() + 1e-9;
+            let cos_tol = angle.cos();
+            grid.near(&n, angle)
+                .map(|g| &hull.faces[g])
+                .filter(|g| {
+                    g.normal.dot(&n) >= cos_tol
+                        && ((g.offset - g.normal.dot(&com.coords)) - h).abs()
+                            <= 2.0 * tau + 1e-12 * h.abs()
+                })
+                .max_by(|a, b| {
+                    a.normal
+                        .dot(&n)
+                        .total_cmp(&b.normal.dot(&n))
+                        .then(b.id.cmp(&a.id))
+                })
+                .map(|g| g.id)
+        })
+        .collect()
+}
+
+/// Face normals in a grid of cubes on [−1, 1]³: the faces whose normals lie within an angle of a
+/// direction are in the cubes that a ball of that chord around it meets.
+struct NormalGrid {
+    cell: f64,
+    cells: FastMap<[i64; 3], Vec<usize>>,
+    /// Faces too many to bucket finely fall back to a scan of all (a coarse grid).
+    all: Vec<usize>,
+}
+
+impl NormalGrid {
+    fn new(hull: &Polyhedron, cell: f64) -> Self {
+        let cell = cell.clamp(1e-3, 2.0);
+        let mut cells: FastMap<[i64; 3], Vec<usize>> = FastMap::default();
+        for f in &hull.faces {
+            cells
+                .entry(Self::key(&f.normal, cell))
+                .or_default()
+                .push(f.id.0);
+        }
+        NormalGrid {
+            cell,
+            cells,
+            all: (0..hull.faces.len()).collect(),
+        }
+    }
+
+    fn key(n: &Vector3<f64>, cell: f64) -> [i64; 3] {
+        let k = |x: f64| (x / cell).floor() as i64;
+        [k(n.x), k(n.y), k(n.z)]
+    }
+
+    /// Faces whose normals may lie within `angle` of `n`.
+    fn near<'g>(&'g self, n: &Vector3<f64>, angle: f64) -> Box<dyn Iterator<Item = usize> + 'g> {
+        let chord = 2.0 * (0.5 * angle).sin();
+        let reach = (chord / self.cell).ceil() as i64;
+        if reach > 3 {
+            return Box::new(self.all.iter().copied());
+        }
+        let base = Self::key(n, self.cell);
+        let mut out = Vec::new();
+        for dx in -reach..=reach {
+            for dy in -reach..=reach {
+                for dz in -reach..=reach {
+                    let key = [base[0] + dx, base[1] + dy, base[2] + dz];
+                    out.extend(self.cells.get(&key).into_iter().flatten().copied());
+                }
+            }
+        }
+        Box::new(out.into_iter())
+    }
 }
 
 /// Hull vertices in a hash grid of cells 2·eps wide, so that every vertex within eps of a point
@@ -318,10 +649,33 @@ mod tests {
     use super::*;
     use crate::hull::convex_hull;
 
-    fn order_of(points: &[Point3<f64>], com: Point3<f64>) -> usize {
+    fn group_of(points: &[Point3<f64>], com: Point3<f64>, rel: f64) -> SymmetryGroup {
         let tol = Tolerances::default();
         let hull = convex_hull(points, &tol).unwrap();
-        symmetry_group(&hull, &com, &tol).order()
+        let tau = (tol.marginal * hull.diagonal).max(rel * hull.diagonal);
+        symmetry_group(&hull, &com, tau)
+    }
+
+    fn order_of(points: &[Point3<f64>], com: Point3<f64>) -> usize {
+        group_of(points, com, 0.0).order()
+    }
+
+    /// Every product of two elements is an element (moving no vertex by more than τ).
+    pub(crate) fn assert_closed(g: &SymmetryGroup, hull: &Polyhedron, com: &Point3<f64>) {
+        let reach = hull
+            .vertices
+            .iter()
+            .map(|v| (v - com).norm())
+            .fold(0.0, f64::max);
+        for a in &g.elements {
+            for b in &g.elements {
+                let p = a.rotation * b.rotation;
+                let found = g.elements.iter().any(|e| {
+                    (e.rotation.matrix() - p.matrix()).norm() * reach <= g.tolerance.max(1e-12)
+                });
+                assert!(found, "the product of two elements is not an element");
+            }
+        }
     }
 
     fn cuboid(a: f64, b: f64, c: f64) -> Vec<Point3<f64>> {
@@ -380,7 +734,7 @@ mod tests {
     #[test]
     fn prisms_and_the_tetrahedron() {
         // Regular n-prism (height ≠ side): the dihedral group D_n of order 2n.
-        for n in [3usize, 5, 6, 7] {
+        for n in [3usize, 5, 6, 7, 12] {
             assert_eq!(
                 order_of(&prism(n, 0.8), Point3::new(0.0, 0.0, 0.4)),
                 2 * n,
@@ -415,17 +769,63 @@ mod tests {
     }
 
     #[test]
-    fn every_element_maps_faces_to_congruent_faces() {
+    fn every_element_maps_faces_to_congruent_faces_and_the_group_is_closed() {
         let tol = Tolerances::default();
         let hull = convex_hull(&cuboid(1.0, 1.0, 2.0), &tol).unwrap();
         let com = Point3::new(0.5, 0.5, 1.0);
-        let g = symmetry_group(&hull, &com, &tol);
+        let g = symmetry_group(&hull, &com, 1e-6);
+        assert_closed(&g, &hull, &com);
         for s in &g.elements {
             for f in &hull.faces {
-                let img = hull.face(s.face_map[f.id.0]);
+                let img = hull.face(s.face_map[f.id.0].expect("a box face has an image"));
                 assert!((s.rotation * f.normal - img.normal).norm() < 1e-9);
                 assert!((f.area - img.area).abs() < 1e-9);
             }
         }
+    }
+
+    #[test]
+    fn a_jittered_box_keeps_its_group_at_the_part_tolerance() {
+        // One vertex of the 1 × 2 × 3 box moved by 1e-4 of the diagonal: vertex for vertex it is
+        // no longer symmetric, within 2 × 1e-3 of the diagonal it is.
+        let mut p = cuboid(1.0, 2.0, 3.0);
+        p[5] += Vector3::new(0.3, -0.5, 0.8).normalize() * 1e-4 * 14f64.sqrt();
+        let com = Point3::new(0.5, 1.0, 1.5);
+        assert_eq!(order_of(&p, com), 1);
+        // At the part tolerance the faces split by the moved vertex are one face again.
+        let tol = Tolerances::default();
+        let drawn = convex_hull(&p, &tol).unwrap();
+        let (hull, _) = crate::hull::mechanics_hull(&drawn, 1e-3 * drawn.diagonal).unwrap();
+        let g = symmetry_group(&hull, &com, 2e-3 * drawn.diagonal);
+        assert_eq!(g.order(), 4);
+        assert_closed(&g, &hull, &com);
+    }
+
+    #[test]
+    fn a_prism_with_a_22_gon_and_a_24_gon_cap_is_symmetric_about_its_axis() {
+        // The two caps approximate one circle: each cap's vertices lie within r(1 − cos(π/22))
+        // = 0.0102 of the other's polygon. At a tolerance above that, the rotations about the axis
+        // by 2π/22 map the hull onto itself; at the mesh's own tolerance only the half-turn about
+        // the axis does (both 22 and 24 are even).
+        let mut p = Vec::new();
+        for (n, z) in [(22usize, 0.0), (24, 1.0)] {
+            for k in 0..n {
+                let t = std::f64::consts::TAU * k as f64 / n as f64;
+                p.push(Point3::new(t.cos(), t.sin(), z));
+            }
+        }
+        let com = Point3::new(0.0, 0.0, 0.5);
+        let exact = group_of(&p, com, 0.0);
+        assert_eq!(exact.order(), 2);
+        let tol = Tolerances::default();
+        let hull = convex_hull(&p, &tol).unwrap();
+        let g = symmetry_group(&hull, &com, 0.012);
+        assert!(g.order() >= 22, "order {}", g.order());
+        assert_closed(&g, &hull, &com);
+        // Every element turns about the axis, or turns it over.
+        for e in &g.elements {
+            assert!((e.rotation * Vector3::z()).z.abs() > 1.0 - 1e-9);
+        }
+        assert!(g.deviation() > 0.0 && g.deviation() <= 0.012);
     }
 }

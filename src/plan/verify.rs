@@ -1,10 +1,10 @@
 //! Replaying a plan to check it, instead of trusting the search.
 //!
-//! The replay does not use the model's state table, its precomputed tip data or its symmetry
-//! quotient: it carries a concrete pose (face, jaw angle, edge along the jaw if any) and applies
-//! each step through the primitives — the face's push function ([`crate::planar`]) for a push,
-//! [`crate::tip::tilt`] (the paper's Eq. 2) for a tilt, and the face's squeeze function
-//! ([`crate::planar::SqueezeFunction::settle`]) for a squeeze. A plan is **verified** when
+//! The replay does not use the model's state table, its precomputed tilt functions or its
+//! symmetry quotient: it carries a concrete pose ([`crate::replay::Pose`]: face, jaw angle, edge
+//! along the jaw if any) and applies each step through the primitives ([`crate::replay`]) — the
+//! face's push function for a push, the tilt rule of [`crate::tip::tilt`] for a tilt, the face's
+//! squeeze function for a squeeze. A plan is **verified** when
 //! * from every state the initial push can leave (every stable face with every stable edge of its
 //!   push function flush), and
 //! * from dense continuous initial poses — `samples` evenly spaced jaw angles per stable face,
@@ -26,7 +26,7 @@ use serde::Serialize;
 use super::model::{Action, PlanModel};
 use super::symmetry::SymmetryGroup;
 use crate::hull::FaceId;
-use crate::tip::{tilt, TiltOutcome};
+use crate::replay::{Command, Pose, Replay};
 use crate::FastMap;
 
 /// What a verification found.
@@ -46,100 +46,6 @@ pub struct Verification {
     pub first_failure: Option<String>,
 }
 
-/// A concrete pose of the replay.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Pose {
-    face: FaceId,
-    jaw: f64,
-    edge: Option<usize>,
-}
-
-struct Replayer<'m, 'l, 'h> {
-    model: &'m PlanModel<'l, 'h>,
-    tilts: FastMap<(usize, usize, u64), TiltOutcome>,
-}
-
-impl Replayer<'_, '_, '_> {
-    fn step(&mut self, pose: Pose, action: &Action) -> Result<Pose, String> {
-        let slot = self.model.slot_of[pose.face.0]
-            .ok_or_else(|| format!("face {} is not a stable face", pose.face.0))?;
-        let push = &self.model.faces[slot].push;
-        match *action {
-            Action::Push { alpha, .. } => match push.outcome(pose.jaw + alpha).edge() {
-                Some(e) => Ok(Pose {
-                    face: pose.face,
-                    jaw: push.flush_jaw_angle(e),
-                    edge: Some(e),
-                }),
-                None => Err(format!(
-                    "push {alpha:.6} from face {} jaw {:.6} is a tie",
-                    pose.face.0, pose.jaw
-                )),
-            },
-            Action::Tilt { theta, .. } => {
-                let edge = pose.edge.ok_or_else(|| {
-                    format!("tilt on face {} with no edge along the jaw", pose.face.0)
-                })?;
-                let land = self.model.landscape();
-                let out = self
-                    .tilts
-                    .entry((pose.face.0, edge, theta.to_bits()))
-                    .or_insert_with(|| tilt(land, pose.face, edge, theta));
-                match out {
-                    TiltOutcome::Stays => Ok(pose),
-                    TiltOutcome::Tie => Err(format!(
-                        "tilt {theta:.6} about edge {edge} of face {} is a tie",
-                        pose.face.0
-                    )),
-                    TiltOutcome::Tips(landing) => {
-                        let (Some(face), Some(turn)) = (landing.face, landing.turn) else {
-                            return Err(format!(
-                                "tilt {theta:.6} about edge {edge} of face {} ends undecided",
-                                pose.face.0
-                            ));
-                        };
-                        // With an edge along the jaw the pose is that edge's flush pose.
-                        let jaw = match (landing.edge, self.model.slot_of[face.0]) {
-                            (Some(e), Some(s)) => self.model.faces[s].push.flush_jaw_angle(e),
-                            _ => turn + std::f64::consts::PI,
-                        };
-                        Ok(Pose {
-                            face,
-                            jaw,
-                            edge: landing.edge,
-                        })
-                    }
-                }
-            }
-            Action::Squeeze { alpha, .. } => {
-                let sq = self.model.faces[slot].squeeze.as_ref().ok_or_else(|| {
-                    format!("face {} has a degenerate squeeze function", pose.face.0)
-                })?;
-                let (i, jaw) = sq.settle(pose.jaw + alpha).ok_or_else(|| {
-                    format!(
-                        "squeeze {alpha:.6} from face {} jaw {:.6} is a tie",
-                        pose.face.0, pose.jaw
-                    )
-                })?;
-                let edge = sq.edge_on_jaw(i, jaw, &push.normals);
-                Ok(Pose {
-                    face: pose.face,
-                    jaw: edge.map_or(jaw, |e| push.flush_jaw_angle(e)),
-                    edge,
-                })
-            }
-        }
-    }
-
-    fn replay(&mut self, start: Pose, steps: &[Action], fraction: f64) -> Result<Pose, String> {
-        let mut pose = start;
-        for a in steps {
-            pose = self.step(pose, &a.at_fraction(fraction))?;
-        }
-        Ok(pose)
-    }
-}
-
 /// Replays `steps` (the plan after its initial push) as described in the module doc.
 ///
 /// Arguments: the model the plan was found in, the part's symmetry group, the steps, the final
@@ -154,19 +60,29 @@ pub fn verify_plan(
     goal: (FaceId, usize),
     samples: usize,
 ) -> Verification {
-    let mut r = Replayer {
-        model,
-        tilts: FastMap::default(),
-    };
     let land = model.landscape();
-    let matches_goal = |p: &Pose| {
-        p.edge.is_some_and(|e| {
-            group.elements.iter().any(|g| {
-                g.face_map[goal.0 .0] == p.face
-                    && group.map_edge(g, &land.faces, goal.0, goal.1) == e
-            })
+    let images: Vec<(FaceId, usize)> = group
+        .elements
+        .iter()
+        .filter_map(|g| {
+            Some((
+                g.face_map[goal.0 .0]?,
+                group.map_edge(g, &land.faces, goal.0, goal.1)?,
+            ))
         })
-    };
+        .collect();
+    let matches_goal = |p: &Pose| p.edge.is_some_and(|e| images.contains(&(p.face, e)));
+    verify_plan_to(model, steps, &matches_goal, samples)
+}
+
+/// [`verify_plan`] with the goal given as a predicate on the final pose.
+pub fn verify_plan_to(
+    model: &PlanModel,
+    steps: &[Action],
+    matches_goal: &dyn Fn(&Pose) -> bool,
+    samples: usize,
+) -> Verification {
+    let mut r = Replay::new(model.landscape(), model.device());
     let mut failures = 0;
     let mut first_failure = None;
     // The message is built only for the first failure: a wrong plan fails millions of samples.
@@ -179,7 +95,17 @@ pub fn verify_plan(
     // Memo: (face, edge after the first push) → whether its replays all reach the goal.
     let mut memo: FastMap<(usize, usize), bool> = FastMap::default();
     let mut discrete = 0;
-    let check = |r: &mut Replayer, face: FaceId, e: usize, first: &mut Option<String>| -> bool {
+    let commands = |fraction: f64| -> Vec<Command> {
+        steps
+            .iter()
+            .map(|a| Command::from(&a.at_fraction(fraction)))
+            .collect()
+    };
+    let runs: Vec<(f64, Vec<Command>)> = [0.5, 0.25, 0.75]
+        .into_iter()
+        .map(|f| (f, commands(f)))
+        .collect();
+    let check = |r: &mut Replay, face: FaceId, e: usize, first: &mut Option<String>| -> bool {
         let slot = model.slot_of[face.0].expect("a start is on a stable face");
         let start = Pose {
             face,
@@ -187,8 +113,8 @@ pub fn verify_plan(
             edge: Some(e),
         };
         let mut ok = true;
-        for fraction in [0.5, 0.25, 0.75] {
-            match r.replay(start, steps, fraction) {
+        for (fraction, run) in &runs {
+            match r.run(start, run) {
                 Ok(end) if matches_goal(&end) => {}
                 Ok(end) => {
                     ok = false;

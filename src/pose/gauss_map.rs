@@ -505,7 +505,11 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
         regions[v] = Some(region);
         done[v] = true;
     }
-    let p = PoseProbabilities::route(&rests, &arrivals, &stalled);
-    check_covered(&p, land.tolerances())?;
+    let mut p = PoseProbabilities::route(&rests, &arrivals, &stalled);
+    check_covered(
+        &mut p,
+        land.tolerances(),
+        land.part_tolerance().surface > 0.0,
+    )?;
     Ok(p)
 }

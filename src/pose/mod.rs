@@ -2,8 +2,29 @@
 //!
 //! A part at rest on a table rests on a face of its convex hull. Hull face F is a **stable resting
 //! face** iff the centre of mass projects strictly inside F (Goldberg et al. 1999, the paper's §I,
-//! ref. 13). Where the projection lies within [`Tolerances::marginal`] × diagonal of an edge the
-//! face is **marginal**: reported as such, never silently counted as stable or unstable.
+//! ref. 13). Where that is not decided the face is **marginal**: reported as such, never silently
+//! counted as stable or unstable. What "decided" means is a [`StabilityBand`]:
+//!
+//! * for the mesh as drawn ([`StabilityBand::numerical`]), the projection must lie farther than
+//!   [`Tolerances::marginal`] × diagonal from every edge (a floating-point tie);
+//! * for the real part ([`StabilityBand::physical`]), the decision must hold for every part
+//!   within its physical tolerances ([`crate::tolerance::PartTolerance`]): a surface within ε of
+//!   the mesh moves a face's edges by up to ε, and the centre of mass may lie anywhere within ρ of
+//!   the computed one, so a projection within ε + ρ of an edge is marginal. (Facets too small or
+//!   too thin to rest on are already one face with their neighbours there,
+//!   [`crate::hull::mechanics_hull`].)
+//!
+//! Every face also reports its **barrier**, how far the centre of mass must rise to tip the part
+//! over the nearest edge line: √(d² + h²) − h for edge distance d and centre-of-mass height h.
+//! A facet of the mesh whose barrier is at most the part tolerance ε can be replaced, within ε,
+//! by a surface curved more than the centre of mass's height (its sagitta over the distance d is
+//! d²/2h ≈ the barrier), on which the part rolls instead of resting: the tessellated side of a
+//! ball or a cylinder, a fillet's facets. Such a face is **shallow** ([`Stability::Shallow`]): not
+//! a pose of the real part. The part drains through the lowest pass out of it
+//! ([`RestingFace::drain`], the edge over which the centre of mass rises least, at most ε) into
+//! the deeper basin beyond — the shallow basin merges into the deeper one, as in a persistence
+//! simplification of the potential — and where no pass within ε leads to a deeper basin the face
+//! is marginal (a ball's lowest facet). Draining only downhill, every chain of drains ends.
 //!
 //! # The table frame of a face
 //! With the part resting on face F (outward normal n), the table frame has
@@ -24,7 +45,7 @@ use nalgebra::{Matrix3, Point2, Point3, Rotation3, Vector2, Vector3};
 use serde::Serialize;
 
 use crate::hull::{FaceId, Polyhedron};
-use crate::tolerance::Tolerances;
+use crate::tolerance::{PartTolerance, Tolerances};
 
 pub mod gauss_map;
 pub mod perturbed;
@@ -47,7 +68,16 @@ pub struct PoseProbabilities {
     pub undecided_faces: Vec<FaceId>,
     /// Where the undecided share balances, with its probability, in order of first appearance.
     pub undecided_outcomes: Vec<UndecidedShare>,
+    /// Part of `undecided` that the estimator's pieces did not cover (the Gauss-map regions of
+    /// faces merged at a part tolerance, [`MAX_UNCOVERED`]); 0 for the mesh as drawn.
+    pub uncovered: f64,
 }
+
+/// The largest share of the sphere an estimator may leave uncovered on a hull merged at a part
+/// tolerance before it is an error: its merged faces are planar only to the tolerance, and the
+/// Gauss region of a vertex around such a face can leave the hemisphere of the vertex, where the
+/// exact construction does not apply ([`gauss_map`]); that share is reported, never assigned.
+pub const MAX_UNCOVERED: f64 = 1e-2;
 
 /// One undecided outcome of quasi-static rolling and the probability that ends there.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -120,6 +150,7 @@ impl PoseProbabilities {
             undecided: 0.0,
             undecided_faces: Vec::new(),
             undecided_outcomes: Vec::new(),
+            uncovered: 0.0,
         };
         for (f, &share) in arrivals.iter().enumerate() {
             if share == 0.0 {
@@ -169,15 +200,25 @@ fn com_strictly_inside(land: &Landscape) -> Result<(), ProbabilityError> {
 }
 
 /// Fails when the shares do not add up to the whole sphere: a defect larger than
-/// [`Tolerances::coverage`] cannot be rounding, and is reported rather than normalised away.
-fn check_covered(p: &PoseProbabilities, tol: &Tolerances) -> Result<(), ProbabilityError> {
+/// [`Tolerances::coverage`] cannot be rounding, and is reported rather than normalised away. On a
+/// hull merged at a part tolerance (`merged`), a shortfall of at most [`MAX_UNCOVERED`] is added
+/// to the undecided share as `uncovered` instead.
+fn check_covered(
+    p: &mut PoseProbabilities,
+    tol: &Tolerances,
+    merged: bool,
+) -> Result<(), ProbabilityError> {
     let covered = p.total();
     if (covered - 1.0).abs() <= tol.coverage {
+        Ok(())
+    } else if merged && covered < 1.0 && 1.0 - covered <= MAX_UNCOVERED {
+        p.uncovered = 1.0 - covered;
+        p.undecided += p.uncovered;
         Ok(())
     } else {
         Err(ProbabilityError::Uncovered {
             covered,
-            allowed: tol.coverage,
+            allowed: if merged { MAX_UNCOVERED } else { tol.coverage },
         })
     }
 }
@@ -186,12 +227,52 @@ fn check_covered(p: &PoseProbabilities, tol: &Tolerances) -> Result<(), Probabil
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Stability {
-    /// Strictly inside, farther than the marginal band from every edge.
+    /// Strictly inside, clear of the [`StabilityBand`].
     Stable,
-    /// Within the marginal band of an edge: the decision is left to the user.
+    /// Within the band: the decision is left to the user.
     Marginal,
     /// Outside: the part rolls off this face.
     Unstable,
+    /// Inside, but the barrier is within the part tolerance: the part drains over
+    /// [`RestingFace::drain`] into a deeper basin (module doc).
+    Shallow,
+}
+
+/// What a resting face must clear to be stable (module doc), and the length below which a
+/// face polygon's vertex is not a corner. Absolute lengths, in the part's units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StabilityBand {
+    /// The projected centre of mass must lie farther than this from every edge line.
+    pub edge: f64,
+    /// A pose whose barrier (module doc) is at most this is shallow.
+    pub shallow: f64,
+    /// A face-polygon vertex within this of the chord of its neighbours is dropped (the contact
+    /// polygon at this accuracy).
+    pub simplify: f64,
+}
+
+impl StabilityBand {
+    /// The mesh as drawn: floating-point ties only ([`Tolerances::marginal`],
+    /// [`Tolerances::collinear_distance`]).
+    pub fn numerical(hull: &Polyhedron, tol: &Tolerances) -> Self {
+        StabilityBand {
+            edge: tol.marginal * hull.diagonal,
+            shallow: 0.0,
+            simplify: tol.collinear_distance * hull.diagonal,
+        }
+    }
+
+    /// The real part at its physical tolerances (module doc); never tighter than
+    /// [`StabilityBand::numerical`].
+    pub fn physical(hull: &Polyhedron, tol: &Tolerances, part: &PartTolerance) -> Self {
+        let n = StabilityBand::numerical(hull, tol);
+        let delta = part.height();
+        StabilityBand {
+            edge: n.edge.max(delta),
+            shallow: part.surface,
+            simplify: n.simplify.max(part.surface),
+        }
+    }
 }
 
 /// A hull face seen in its table frame (see the module doc).
@@ -214,8 +295,13 @@ pub struct RestingFace {
     pub neighbours: Vec<FaceId>,
     /// Signed distance from the projected centre of mass to each edge's line, positive inside.
     pub edge_distances: Vec<f64>,
-    /// Whether the centre of mass projects inside.
+    /// How far the centre of mass must rise to tip the part over the nearest edge line,
+    /// √(d² + h²) − h (negative when it projects outside).
+    pub barrier: f64,
+    /// Whether the centre of mass projects inside, clear of the band.
     pub stability: Stability,
+    /// For a shallow face, the edge the part drains over (module doc).
+    pub drain: Option<usize>,
 }
 
 impl RestingFace {
@@ -227,6 +313,17 @@ impl RestingFace {
     /// Always false: a face has at least three edges.
     pub fn is_empty(&self) -> bool {
         self.polygon.is_empty()
+    }
+
+    /// How far the centre of mass rises when the part tips over edge k: to its distance from the
+    /// edge segment (above its nearer end when its foot lies beyond the edge).
+    pub fn pass(&self, k: usize) -> f64 {
+        let a = self.polygon[k];
+        let b = self.polygon[(k + 1) % self.len()];
+        let ab = b - a;
+        let t = ((Point2::origin() - a).dot(&ab) / ab.norm_squared().max(f64::MIN_POSITIVE))
+            .clamp(0.0, 1.0);
+        (a + ab * t).coords.norm().hypot(self.com_height) - self.com_height
     }
 
     /// Stability margin: distance from the projected centre of mass to the nearest edge line
@@ -252,17 +349,24 @@ impl RestingFace {
     }
 
     /// The same face with its table-frame polygon replaced by `polygon` (same vertices, each
-    /// moved: a toleranced part), its edge distances and stability recomputed with the marginal
-    /// band `band` (absolute length). The face plane, rotation, centre-of-mass height and
-    /// neighbours are kept.
-    pub fn with_polygon(&self, polygon: Vec<Point2<f64>>, band: f64) -> RestingFace {
+    /// moved: a toleranced part), its edge distances and stability recomputed with `band`. The
+    /// face plane, rotation, centre-of-mass height and neighbours are kept.
+    pub fn with_polygon(&self, polygon: Vec<Point2<f64>>, band: &StabilityBand) -> RestingFace {
         let edge_distances = edge_distances(&polygon);
+        let (barrier, stability) = classify(&edge_distances, self.com_height, band);
         RestingFace {
-            stability: classify(&edge_distances, band),
+            stability,
+            barrier,
+            drain: None,
             polygon,
             edge_distances,
             ..self.clone()
         }
+    }
+
+    /// Length of edge k.
+    pub fn edge_length(&self, edge: usize) -> f64 {
+        (self.polygon[(edge + 1) % self.len()] - self.polygon[edge]).norm()
     }
 
     /// Unit direction of edge k in the table frame.
@@ -290,19 +394,19 @@ pub fn table_x_axis(n: &Vector3<f64>) -> Vector3<f64> {
     (e - up * e.dot(&up)).normalize()
 }
 
-/// Expresses hull face `face` in its table frame and classifies it.
+/// Expresses hull face `face` in its table frame and classifies it against `band`.
 pub fn resting_face(
     hull: &Polyhedron,
     com: &Point3<f64>,
     face: FaceId,
-    tol: &Tolerances,
+    band: &StabilityBand,
 ) -> RestingFace {
     resting_face_in(
         hull,
         com,
         face,
         table_rotation(&hull.face(face).normal),
-        tol,
+        band,
         &mut Vec::new(),
     )
 }
@@ -327,7 +431,7 @@ fn resting_face_in(
     com: &Point3<f64>,
     face: FaceId,
     rotation: Rotation3<f64>,
-    tol: &Tolerances,
+    band: &StabilityBand,
     pts: &mut Vec<(Point2<f64>, usize, FaceId)>,
 ) -> RestingFace {
     let f = hull.face(face);
@@ -343,12 +447,12 @@ fn resting_face_in(
         // Reversed edge k → k+1 in the table is face edge (k−1 → k) reversed.
         (Point2::new(q.x, q.y), v, f.neighbours[(k + m - 1) % m])
     }));
-    convexify(pts, tol.collinear_distance * hull.diagonal);
+    convexify(pts, band.simplify);
     let start = first_by_polar(pts.iter().map(|p| &p.0));
     pts.rotate_left(start);
     let polygon: Vec<Point2<f64>> = pts.iter().map(|p| p.0).collect();
     let edge_distances = edge_distances(&polygon);
-    let stability = classify(&edge_distances, tol.marginal * hull.diagonal);
+    let (barrier, stability) = classify(&edge_distances, com_height, band);
     RestingFace {
         face,
         normal: n,
@@ -358,7 +462,9 @@ fn resting_face_in(
         neighbours: pts.iter().map(|p| p.2).collect(),
         polygon,
         edge_distances,
+        barrier,
         stability,
+        drain: None,
     }
 }
 
@@ -368,31 +474,49 @@ fn resting_face_in(
 /// only up to the merging tolerances, so its projected boundary can have vertices a hair inside the
 /// line of their neighbours, or (where near-coplanar triangles were merged around a slightly lower
 /// one) a reflex corner; push functions and stability are defined on the strictly convex polygon.
-/// A vertex is dropped while it is reflex or within `limit` of the segment joining its neighbours;
-/// the merged edge keeps the neighbouring face of the longer of the two edges it replaces (the one
-/// the part tips over when it tips about that side).
+/// A reflex vertex is always dropped. A convex vertex is dropped when it, and every vertex dropped
+/// before between its two neighbours, lies within `limit` outside the segment joining them: the
+/// polygon then stays within `limit` of the contact points however many vertices go (a finely
+/// faceted curve is not flattened step by step). The merged edge keeps the neighbouring face of
+/// the longer of the two edges it replaces (the one the part tips over when it tips about that
+/// side).
 fn convexify(pts: &mut Vec<(Point2<f64>, usize, FaceId)>, limit: f64) {
+    // dropped[i]: the vertices dropped between pts[i] and pts[i + 1].
+    let mut dropped: Vec<Vec<Point2<f64>>> = vec![Vec::new(); pts.len()];
+    // Signed distance of q to the left of a→c: negative outside a counter-clockwise polygon.
+    let left = |a: Point2<f64>, c: Point2<f64>, q: Point2<f64>| {
+        let ac = c - a;
+        let len = ac.norm();
+        if len > 0.0 {
+            (ac.x * (q.y - a.y) - ac.y * (q.x - a.x)) / len
+        } else {
+            0.0
+        }
+    };
     let mut k = 0;
     let mut since_change = 0;
     while pts.len() > 3 && since_change < pts.len() {
         let m = pts.len();
-        let (a, b, c) = (pts[(k + m - 1) % m].0, pts[k % m].0, pts[(k + 1) % m].0);
-        let ac = c - a;
-        let len = ac.norm();
-        // Signed distance of b to the left of a→c: negative for a strictly convex corner.
-        let offset = if len > 0.0 {
-            (ac.x * (b.y - a.y) - ac.y * (b.x - a.x)) / len
-        } else {
-            0.0
-        };
-        if -offset <= limit {
-            let i = k % m;
-            let prev = (i + m - 1) % m;
+        let i = k % m;
+        let prev = (i + m - 1) % m;
+        let (a, b, c) = (pts[prev].0, pts[i].0, pts[(i + 1) % m].0);
+        let offset = left(a, c, b);
+        let drop = offset >= 0.0
+            || (-offset <= limit
+                && dropped[prev]
+                    .iter()
+                    .chain(&dropped[i])
+                    .all(|&q| -left(a, c, q) <= limit));
+        if drop {
             // Edge prev→i and edge i→i+1 become prev→i+1.
             if (b - a).norm() < (c - b).norm() {
                 pts[prev].2 = pts[i].2;
             }
+            let mut moved = std::mem::take(&mut dropped[i]);
+            dropped[prev].push(b);
+            dropped[prev].append(&mut moved);
             pts.remove(i);
+            dropped.remove(i);
             since_change = 0;
             k = if i == 0 { 0 } else { i - 1 };
         } else {
@@ -475,12 +599,16 @@ fn polar(p: &Point2<f64>) -> f64 {
     }
 }
 
-/// Every hull face in its table frame, indexed by face id.
-pub fn resting_faces(hull: &Polyhedron, com: &Point3<f64>, tol: &Tolerances) -> Vec<RestingFace> {
+/// Every hull face in its table frame, indexed by face id, classified against `band`.
+pub fn resting_faces(
+    hull: &Polyhedron,
+    com: &Point3<f64>,
+    band: &StabilityBand,
+) -> Vec<RestingFace> {
     let mut pts = Vec::new();
     hull.faces
         .iter()
-        .map(|f| resting_face_in(hull, com, f.id, table_rotation(&f.normal), tol, &mut pts))
+        .map(|f| resting_face_in(hull, com, f.id, table_rotation(&f.normal), band, &mut pts))
         .collect()
 }
 
@@ -491,12 +619,12 @@ pub(crate) fn resting_faces_like(
     hull: &Polyhedron,
     faces: &[RestingFace],
     com: &Point3<f64>,
-    tol: &Tolerances,
+    band: &StabilityBand,
 ) -> Vec<RestingFace> {
     let mut pts = Vec::new();
     faces
         .iter()
-        .map(|rf| resting_face_in(hull, com, rf.face, rf.rotation, tol, &mut pts))
+        .map(|rf| resting_face_in(hull, com, rf.face, rf.rotation, band, &mut pts))
         .collect()
 }
 
@@ -514,16 +642,20 @@ fn edge_distances(polygon: &[Point2<f64>]) -> Vec<f64> {
         .collect()
 }
 
-/// Stable when the centre of mass projects inside by more than `band`, marginal within it.
-fn classify(edge_distances: &[f64], band: f64) -> Stability {
+/// The barrier √(d² + h²) − h over the nearest edge line (negative outside), and the face's
+/// stability: stable when the projection lies inside by more than `band.edge`, unstable when it
+/// lies outside by more than that, marginal between.
+fn classify(edge_distances: &[f64], com_height: f64, band: &StabilityBand) -> (f64, Stability) {
     let min_d = edge_distances.iter().copied().fold(f64::INFINITY, f64::min);
-    if min_d > band {
+    let barrier = min_d.signum() * (min_d.hypot(com_height) - com_height);
+    let stability = if min_d > band.edge {
         Stability::Stable
-    } else if min_d >= -band {
+    } else if min_d >= -band.edge {
         Stability::Marginal
     } else {
         Stability::Unstable
-    }
+    };
+    (barrier, stability)
 }
 
 /// One of `special` (with probability 0.4) or a value uniform in [−1, 1): the coordinates of the
@@ -577,7 +709,11 @@ mod tests {
         let (a, b, c) = (1.0, 2.0, 3.0);
         let h = box_hull(a, b, c);
         let com = Point3::new(a / 2.0, b / 2.0, c / 2.0);
-        let faces = resting_faces(&h, &com, &Tolerances::default());
+        let faces = resting_faces(
+            &h,
+            &com,
+            &StabilityBand::numerical(&h, &Tolerances::default()),
+        );
         for rf in &faces {
             assert_eq!(rf.stability, Stability::Stable);
             // The face lies on z = 0 and the COM above it at the half-extent along the normal.
@@ -617,12 +753,12 @@ mod tests {
         let com = Point3::new(1.0, 0.5, 0.5);
         let bottom = h.faces.iter().find(|f| f.normal.z < -0.5).unwrap().id;
         assert_eq!(
-            resting_face(&h, &com, bottom, &tol).stability,
+            resting_face(&h, &com, bottom, &StabilityBand::numerical(&h, &tol)).stability,
             Stability::Marginal
         );
         let com = Point3::new(1.2, 0.5, 0.5);
         assert_eq!(
-            resting_face(&h, &com, bottom, &tol).stability,
+            resting_face(&h, &com, bottom, &StabilityBand::numerical(&h, &tol)).stability,
             Stability::Unstable
         );
     }

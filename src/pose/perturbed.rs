@@ -27,8 +27,6 @@ use super::gauss_map::gauss_map_probabilities;
 use super::rolling::Landscape;
 use super::solid_angle::solid_angle_probabilities;
 use super::{com_strictly_inside, PoseProbabilities, ProbabilityError};
-use crate::hull::Polyhedron;
-use crate::tolerance::Tolerances;
 
 /// Draws allowed per requested sample before giving up with
 /// [`ProbabilityError::PerturbationOutside`]: a budget, not a tolerance — at this rate σ is far too
@@ -75,7 +73,8 @@ pub struct PerturbedProbabilities {
 /// Averages `estimator` over `samples` centres of mass drawn from N(com, (σ·diagonal)² I).
 ///
 /// # Arguments
-/// * `hull`, `com`, `tol` — the part, its nominal centre of mass and the tolerances.
+/// * `land` — the part and its nominal centre of mass (each draw is `land.with_com`, so faces are
+///   classified against the same band).
 /// * `estimator` — which exact estimator to evaluate per draw.
 /// * `sigma` — standard deviation relative to `hull.diagonal` (0 evaluates the nominal COM).
 /// * `samples` — number of accepted draws, ≥ 1.
@@ -94,27 +93,28 @@ pub struct PerturbedProbabilities {
 /// use nalgebra::Point3;
 /// use sensorless::{hull::convex_hull, Tolerances};
 /// use sensorless::pose::perturbed::{perturbed, Estimator};
+/// use sensorless::pose::rolling::Landscape;
 /// let mut pts = Vec::new();
 /// for x in [0.0, 1.0] { for y in [0.0, 1.0] { for z in [0.0, 1.0] { pts.push(Point3::new(x, y, z)); } } }
 /// let tol = Tolerances::default();
 /// let cube = convex_hull(&pts, &tol).unwrap();
-/// let p = perturbed(&cube, Point3::new(0.5, 0.5, 0.5), &tol, Estimator::GaussMap, 0.01, 16, 7).unwrap();
+/// let land = Landscape::new(&cube, Point3::new(0.5, 0.5, 0.5), &tol);
+/// let p = perturbed(&land, Estimator::GaussMap, 0.01, 16, 7).unwrap();
 /// assert!((p.mean.total() - 1.0).abs() < 1e-9);
 /// assert_eq!((p.samples, p.seed), (16, 7));
 /// ```
 pub fn perturbed(
-    hull: &Polyhedron,
-    com: Point3<f64>,
-    tol: &Tolerances,
+    land: &Landscape,
     estimator: Estimator,
     sigma: f64,
     samples: usize,
     seed: u64,
 ) -> Result<PerturbedProbabilities, ProbabilityError> {
+    let (hull, com, tol) = (land.hull, land.com, land.tolerances());
     if !(sigma.is_finite() && sigma >= 0.0) || samples == 0 {
         return Err(ProbabilityError::InvalidPerturbation { sigma, samples });
     }
-    com_strictly_inside(&Landscape::new(hull, com, tol))?;
+    com_strictly_inside(land)?;
     let band = tol.marginal * hull.diagonal;
     let strictly_inside =
         |p: &Point3<f64>| hull.faces.iter().all(|f| hull.depth_below(f.id, p) > band);
@@ -138,7 +138,7 @@ pub fn perturbed(
     }
     let results: Vec<PoseProbabilities> = coms
         .par_iter()
-        .map(|&c| estimator.evaluate(&Landscape::new(hull, c, tol)))
+        .map(|&c| estimator.evaluate(&land.with_com(c)))
         .collect::<Result<_, _>>()?;
     let n = samples as f64;
     let mut mean = PoseProbabilities {
@@ -146,8 +146,10 @@ pub fn perturbed(
         undecided: 0.0,
         undecided_faces: Vec::new(),
         undecided_outcomes: Vec::new(),
+        uncovered: 0.0,
     };
     for r in &results {
+        mean.uncovered += r.uncovered / n;
         for (m, p) in mean.per_face.iter_mut().zip(&r.per_face) {
             *m += p / n;
         }

@@ -47,9 +47,11 @@ use std::sync::Arc;
 use nalgebra::{Point2, Point3, Vector3};
 use serde::Serialize;
 
-use super::{diamond_angle, resting_faces, resting_faces_like, RestingFace, Stability};
+use super::{
+    diamond_angle, resting_faces, resting_faces_like, RestingFace, Stability, StabilityBand,
+};
 use crate::hull::{FaceId, Polyhedron};
-use crate::tolerance::Tolerances;
+use crate::tolerance::{PartTolerance, Tolerances};
 
 /// Where a trace of quasi-static rolling stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -154,6 +156,8 @@ pub struct Landscape<'a> {
     /// Carlo draw) share them instead of rebuilding two vectors per vertex.
     adjacency: Arc<Adjacency>,
     tol: Tolerances,
+    part: PartTolerance,
+    band: StabilityBand,
 }
 
 /// The per-vertex data of a [`Landscape`] that depends on the hull alone.
@@ -196,27 +200,108 @@ impl Adjacency {
 }
 
 impl<'a> Landscape<'a> {
-    /// Prepares the tracer for `hull` with centre of mass `com`.
+    /// Prepares the tracer for `hull` as drawn with centre of mass `com`: faces are classified
+    /// at numerical tolerance ([`StabilityBand::numerical`]).
     pub fn new(hull: &'a Polyhedron, com: Point3<f64>, tol: &Tolerances) -> Self {
-        Landscape {
+        Landscape::at_tolerance(hull, com, tol, PartTolerance::exact())
+    }
+
+    /// Prepares the tracer for the part at its physical tolerances `part`: faces are classified
+    /// against [`StabilityBand::physical`] (what [`crate::part::Part::landscape`] does), and the
+    /// planner and margins read the tolerances from here.
+    pub fn at_tolerance(
+        hull: &'a Polyhedron,
+        com: Point3<f64>,
+        tol: &Tolerances,
+        part: PartTolerance,
+    ) -> Self {
+        let band = if part == PartTolerance::exact() {
+            StabilityBand::numerical(hull, tol)
+        } else {
+            StabilityBand::physical(hull, tol, &part)
+        };
+        let mut land = Landscape {
             hull,
             com,
-            faces: resting_faces(hull, &com, tol),
+            faces: resting_faces(hull, &com, &band),
             adjacency: Arc::new(Adjacency::new(hull, tol)),
             tol: *tol,
+            part,
+            band,
+        };
+        land.drain_shallow_faces();
+        land
+    }
+
+    /// Marks the stable faces whose barrier is within [`StabilityBand::shallow`] as shallow,
+    /// draining over their lowest pass into a deeper basin, or marginal where none is within it
+    /// ([`crate::pose`]). The basins are those of the faces as classified before: each stable
+    /// face's, and where every other face's descent ends.
+    fn drain_shallow_faces(&mut self) {
+        let limit = self.band.shallow;
+        if !self
+            .faces
+            .iter()
+            .any(|f| f.stability == Stability::Stable && f.barrier <= limit)
+        {
+            return;
+        }
+        let rests = self.face_rests();
+        let mut changes = Vec::new();
+        for rf in self
+            .faces
+            .iter()
+            .filter(|f| f.stability == Stability::Stable && f.barrier <= limit)
+        {
+            // The lowest pass within the limit into a deeper basin.
+            let drain = (0..rf.len())
+                .filter_map(|k| {
+                    let pass = rf.pass(k);
+                    let Rest::Face { face: basin } = rests[rf.neighbours[k].0] else {
+                        return None;
+                    };
+                    let deeper = basin != rf.face && self.faces[basin.0].com_height < rf.com_height;
+                    (deeper && pass <= limit).then_some((pass, k))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            changes.push((rf.face, drain.map(|d| d.1)));
+        }
+        for (face, drain) in changes {
+            let rf = &mut self.faces[face.0];
+            rf.drain = drain;
+            rf.stability = if drain.is_some() {
+                Stability::Shallow
+            } else {
+                Stability::Marginal
+            };
         }
     }
 
     /// The landscape of the same hull and tolerances with centre of mass `com`: equal to
-    /// `Landscape::new(self.hull, com, self.tolerances())`, sharing the per-vertex data.
+    /// `Landscape::at_tolerance(self.hull, com, self.tolerances(), *self.part_tolerance())`,
+    /// sharing the per-vertex data.
     pub fn with_com(&self, com: Point3<f64>) -> Self {
-        Landscape {
+        let mut land = Landscape {
             hull: self.hull,
             com,
-            faces: resting_faces_like(self.hull, &self.faces, &com, &self.tol),
+            faces: resting_faces_like(self.hull, &self.faces, &com, &self.band),
             adjacency: Arc::clone(&self.adjacency),
             tol: self.tol,
-        }
+            part: self.part,
+            band: self.band,
+        };
+        land.drain_shallow_faces();
+        land
+    }
+
+    /// The band faces are classified against.
+    pub fn band(&self) -> &StabilityBand {
+        &self.band
+    }
+
+    /// The physical tolerances the landscape was built at (zero for the mesh as drawn).
+    pub fn part_tolerance(&self) -> &PartTolerance {
+        &self.part
     }
 
     /// For hull vertex `v`: (other vertex w, face left of v→w, face right of v→w) per incident
@@ -384,6 +469,18 @@ impl<'a> Landscape<'a> {
                 return Next::Done(Rest::Marginal {
                     on: Balance::Face { face: f },
                 })
+            }
+            Stability::Shallow => {
+                // Over its lowest pass, into the deeper basin beyond (crate::pose).
+                let k = rf.drain.expect("a shallow face drains over an edge");
+                let to = rf.neighbours[k];
+                return Next::Move(
+                    State::Face(to),
+                    Some(Waypoint {
+                        down: self.hull.face(to).normal,
+                        face: Some(to),
+                    }),
+                );
             }
             Stability::Unstable => {}
         }

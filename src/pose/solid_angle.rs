@@ -111,8 +111,12 @@ pub fn solid_angle_probabilities(land: &Landscape) -> Result<PoseProbabilities, 
         .iter()
         .map(|f| face_solid_angle(land.hull, &land.com, f.id) / four_pi)
         .collect();
-    let p = PoseProbabilities::route(&land.face_rests(), &arrivals, &[]);
-    check_covered(&p, land.tolerances())?;
+    let mut p = PoseProbabilities::route(&land.face_rests(), &arrivals, &[]);
+    check_covered(
+        &mut p,
+        land.tolerances(),
+        land.part_tolerance().surface > 0.0,
+    )?;
     Ok(p)
 }
 

@@ -1,0 +1,310 @@
+//! A concrete pose of the part and one command of the device applied to it: the one replay of
+//! the mechanics, used by the planner's verification, the margins' Monte Carlo check and the
+//! paper's plan.
+//!
+//! A [`Pose`] is a stable face resting on the table, the direction the jaw pushes in (a polar
+//! angle in the face's table frame, the convention of [`crate::planar`]) and the edge flush with
+//! the jaw, if one is. A [`Command`] is what the device does: turn the jaw by α and push, turn the
+//! gripper by α and squeeze, or tilt by θ about the edge along the jaw. [`Replay::step`] applies a
+//! command through the primitives, never through a planner's tables:
+//!
+//! * **push** P(α): the part ends with edge `push(F).outcome(ψ + α)` flush ([`crate::planar`],
+//!   Mason's rule; the paper's f_r, Eq. 1);
+//! * **squeeze** S(α): the part turns to the nearest minimum of its diameter function
+//!   ([`crate::planar::SqueezeFunction::settle`]); a face whose diameter function is flat
+//!   somewhere has undecided squeezes;
+//! * **tilt** T(θ): the tilt rule of [`crate::tip::tilt`] for the device's tilt model and jaw
+//!   convention (needs an edge along the jaw).
+//!
+//! A tie anywhere (a push on a breakpoint, a tilt at a transitional angle, a rolling that ends
+//! marginal) is a [`StepFailure`], never guessed. The replay computes each face's push and
+//! squeeze function and each (face, edge, θ)'s tilt outcome once, when first met.
+
+use std::fmt;
+
+use crate::device::Device;
+use crate::hull::FaceId;
+use crate::planar::{push_function, squeeze_function, PushFunction, SqueezeFunction};
+use crate::pose::rolling::Landscape;
+use crate::pose::Stability;
+use crate::tip::{tilt, TiltOutcome};
+use crate::FastMap;
+
+/// A concrete pose of the part relative to the jaw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// The stable face resting on the table.
+    pub face: FaceId,
+    /// The jaw's push direction, polar angle in the face's table frame, radians.
+    pub jaw: f64,
+    /// The edge flush with the jaw, if one is.
+    pub edge: Option<usize>,
+}
+
+/// One command of the device (radians).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command {
+    /// Turn the jaw by α (counter-clockwise seen from above) and push.
+    Push(f64),
+    /// Tilt by θ about the edge along the jaw, lifting the resting face, and release.
+    Tilt(f64),
+    /// Turn the gripper's reference jaw by α and squeeze.
+    Squeeze(f64),
+}
+
+/// Why a command has no decided outcome from a pose.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepFailure {
+    /// The pose's face is not a stable face of this part (or its push function failed).
+    NotStable {
+        /// The face.
+        face: FaceId,
+    },
+    /// The push's jaw angle is on a breakpoint of the push function.
+    PushTie {
+        /// The face.
+        face: FaceId,
+        /// The jaw angle pushed at.
+        jaw: f64,
+    },
+    /// The squeeze is undecided (on a maximum of the diameter function, or a degenerate face).
+    SqueezeTie {
+        /// The face.
+        face: FaceId,
+        /// The reference jaw angle.
+        jaw: f64,
+    },
+    /// A tilt from a pose with no edge along the jaw.
+    NoJawEdge {
+        /// The face.
+        face: FaceId,
+    },
+    /// The tilt is at a transitional angle, or the rolling after it ends marginal.
+    TiltTie {
+        /// The face.
+        face: FaceId,
+        /// The edge along the jaw.
+        edge: usize,
+        /// The tilt.
+        theta: f64,
+    },
+}
+
+impl fmt::Display for StepFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StepFailure::NotStable { face } => write!(f, "face {} is not a stable face", face.0),
+            StepFailure::PushTie { face, jaw } => write!(
+                f,
+                "the push at jaw angle {:.4}° on face {} is a tie",
+                jaw.to_degrees(),
+                face.0
+            ),
+            StepFailure::SqueezeTie { face, jaw } => write!(
+                f,
+                "the squeeze at jaw angle {:.4}° on face {} is undecided",
+                jaw.to_degrees(),
+                face.0
+            ),
+            StepFailure::NoJawEdge { face } => {
+                write!(f, "a tilt on face {} with no edge along the jaw", face.0)
+            }
+            StepFailure::TiltTie { face, edge, theta } => write!(
+                f,
+                "the tilt by {:.4}° about edge {edge} of face {} is undecided",
+                theta.to_degrees(),
+                face.0
+            ),
+        }
+    }
+}
+
+/// The replay of commands on one part (module doc).
+pub struct Replay<'l, 'h> {
+    land: &'l Landscape<'h>,
+    device: Device,
+    push: Vec<Option<Option<PushFunction>>>,
+    squeeze: FastMap<usize, Option<SqueezeFunction>>,
+    tilts: FastMap<(usize, usize, u64), TiltOutcome>,
+}
+
+impl<'l, 'h> Replay<'l, 'h> {
+    /// A replay on the part of `land` with `device`'s tilt model and jaw convention.
+    pub fn new(land: &'l Landscape<'h>, device: &Device) -> Self {
+        Replay {
+            land,
+            device: *device,
+            push: vec![None; land.faces.len()],
+            squeeze: FastMap::default(),
+            tilts: FastMap::default(),
+        }
+    }
+
+    /// The landscape replayed on.
+    pub fn landscape(&self) -> &'l Landscape<'h> {
+        self.land
+    }
+
+    /// The push function of `face`, when it is a stable face whose push function exists.
+    pub fn push_function(&mut self, face: FaceId) -> Option<&PushFunction> {
+        let land = self.land;
+        self.push[face.0]
+            .get_or_insert_with(|| {
+                let rf = &land.faces[face.0];
+                (rf.stability == Stability::Stable)
+                    .then(|| push_function(&rf.polygon, land.tolerances()).ok())
+                    .flatten()
+            })
+            .as_ref()
+    }
+
+    /// Every pose the initial push can leave: each stable face with each stable edge of its push
+    /// function flush, in face order. None when some stable face's push function fails (the part
+    /// cannot be modelled).
+    pub fn initial_poses(&mut self) -> Option<Vec<Pose>> {
+        let stable: Vec<FaceId> = self
+            .land
+            .faces
+            .iter()
+            .filter(|f| f.stability == Stability::Stable)
+            .map(|f| f.face)
+            .collect();
+        let mut out = Vec::new();
+        for face in stable {
+            let pf = self.push_function(face)?;
+            out.extend(pf.stable_edges.iter().map(|&e| Pose {
+                face,
+                jaw: pf.flush_jaw_angle(e),
+                edge: Some(e),
+            }));
+        }
+        Some(out)
+    }
+
+    /// The pose after `command` from `pose` (module doc).
+    pub fn step(&mut self, pose: Pose, command: Command) -> Result<Pose, StepFailure> {
+        let face = pose.face;
+        match command {
+            Command::Push(alpha) => {
+                let pf = self
+                    .push_function(face)
+                    .ok_or(StepFailure::NotStable { face })?;
+                let jaw = pose.jaw + alpha;
+                let e = pf
+                    .outcome(jaw)
+                    .edge()
+                    .ok_or(StepFailure::PushTie { face, jaw })?;
+                Ok(Pose {
+                    face,
+                    jaw: pf.flush_jaw_angle(e),
+                    edge: Some(e),
+                })
+            }
+            Command::Squeeze(alpha) => {
+                let land = self.land;
+                let jaw = pose.jaw + alpha;
+                let normals = self
+                    .push_function(face)
+                    .ok_or(StepFailure::NotStable { face })?
+                    .normals
+                    .clone();
+                let sq = self
+                    .squeeze
+                    .entry(face.0)
+                    .or_insert_with(|| {
+                        squeeze_function(&land.faces[face.0].polygon, land.tolerances())
+                            .ok()
+                            .filter(|sq| sq.degenerate.is_empty())
+                    })
+                    .as_ref()
+                    .ok_or(StepFailure::SqueezeTie { face, jaw })?;
+                let (i, settled) = sq
+                    .settle(jaw)
+                    .ok_or(StepFailure::SqueezeTie { face, jaw })?;
+                let edge = sq.edge_on_jaw(i, settled, &normals);
+                let pf = self
+                    .push_function(face)
+                    .ok_or(StepFailure::NotStable { face })?;
+                Ok(Pose {
+                    face,
+                    jaw: edge.map_or(settled, |e| pf.flush_jaw_angle(e)),
+                    edge,
+                })
+            }
+            Command::Tilt(theta) => {
+                let edge = pose.edge.ok_or(StepFailure::NoJawEdge { face })?;
+                let (land, device) = (self.land, self.device);
+                let out = self
+                    .tilts
+                    .entry((face.0, edge, theta.to_bits()))
+                    .or_insert_with(|| tilt(land, face, edge, theta, &device))
+                    .clone();
+                let tie = StepFailure::TiltTie { face, edge, theta };
+                let landing = out.landing().ok_or(tie.clone())?;
+                let (Some(to), Some(jaw)) = (landing.face, landing.jaw) else {
+                    return Err(tie);
+                };
+                // A pose with an edge along the jaw has that edge's flush angle, as the initial
+                // and pushed poses do.
+                let jaw = match landing.edge {
+                    Some(e) => match self.push_function(to) {
+                        Some(pf) => pf.flush_jaw_angle(e),
+                        None => return Err(StepFailure::NotStable { face: to }),
+                    },
+                    None => jaw,
+                };
+                if self.push_function(to).is_none() {
+                    return Err(StepFailure::NotStable { face: to });
+                }
+                Ok(Pose {
+                    face: to,
+                    jaw,
+                    edge: landing.edge,
+                })
+            }
+        }
+    }
+
+    /// The pose after every command of `commands` in turn from `pose`.
+    pub fn run(&mut self, pose: Pose, commands: &[Command]) -> Result<Pose, StepFailure> {
+        commands.iter().try_fold(pose, |p, &c| self.step(p, c))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hull::box_hull;
+    use crate::Tolerances;
+    use nalgebra::Point3;
+
+    #[test]
+    fn a_box_is_pushed_flush_and_tilted_onto_its_neighbour_with_one_jaw() {
+        let h = box_hull(1.0, 2.0, 3.0);
+        let land = Landscape::new(&h, Point3::new(0.5, 1.0, 1.5), &Tolerances::default());
+        let device = Device::default();
+        let mut r = Replay::new(&land, &device);
+        let starts = r.initial_poses().unwrap();
+        assert_eq!(starts.len(), 24);
+        for p in starts {
+            // A push straight on keeps the flush edge.
+            let q = r.step(p, Command::Push(0.0)).unwrap();
+            assert_eq!(q, p);
+            // A tilt far below every transitional angle of a box (≥ 18.4°) falls back.
+            assert_eq!(r.step(p, Command::Tilt(0.1)).unwrap(), p);
+            // A tilt of 80° tips every pose of the 1 × 2 × 3 box (transitional angles ≤ 71.6°)
+            // onto the face across its jaw edge; the jaw keeps its direction, so the box's edge
+            // opposite the pivot is flush with it.
+            let t = r.step(p, Command::Tilt(80f64.to_radians())).unwrap();
+            let rf = &land.faces[p.face.0];
+            assert_eq!(t.face, rf.neighbours[p.edge.unwrap()]);
+            assert!(t.edge.is_some());
+        }
+        let p = r.initial_poses().unwrap()[0];
+        let rolled = Pose { edge: None, ..p };
+        assert_eq!(
+            r.step(rolled, Command::Tilt(0.5)),
+            Err(StepFailure::NoJawEdge { face: p.face })
+        );
+    }
+}
