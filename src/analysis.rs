@@ -14,10 +14,10 @@ use serde::Serialize;
 use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::device::Device;
 use crate::hull::FaceId;
-use crate::margin::{plan_margin_in, MarginError, MarginOptions};
+use crate::margin::{plan_margin_with, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
-use crate::plan::{shortest_plan_in, symmetry_of, PlanOptions, PlanResult, PlanStatus};
+use crate::plan::{shortest_plan_with, symmetry_of, PlanOptions, PlanResult, PlanStatus};
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
     SqueezeReport,
@@ -27,7 +27,7 @@ use crate::pose::perturbed::{perturbed, Estimator};
 use crate::pose::rolling::Landscape;
 use crate::pose::solid_angle::solid_angle_probabilities;
 use crate::pose::{PoseProbabilities, RestingFace, Stability};
-use crate::tip::{tilt_function, tip_edges, TiltFunction};
+use crate::tip::{tip_edges, TiltFunction, Tilts};
 use crate::tolerance::Tolerances;
 use crate::transfer::{theorem as transfer_theorem, FaceAfterStrategy, TheoremReport};
 
@@ -110,7 +110,8 @@ pub fn plan_document(
     theorem: Option<&TheoremReport>,
     units: &str,
 ) -> Result<PlanDocument, String> {
-    match plan_document_until(land, options, margin, theorem, units, &Deadline::none()) {
+    let tilts = Tilts::new(land, &options.device);
+    match plan_document_until(&tilts, options, margin, theorem, units, &Deadline::none()) {
         Ok(doc) => doc,
         Err(_) => unreachable!("no deadline, no interruption"),
     }
@@ -121,7 +122,7 @@ pub fn plan_document(
 /// such a shortened budget, or a margin stopped by the deadline, is an [`Interrupted`] (the
 /// outer error), never a `budget_exhausted` or pair-merging plan or a margin from fewer draws.
 fn plan_document_until(
-    land: &Landscape,
+    tilts: &Tilts,
     options: &PlanOptions,
     margin: Option<&MarginOptions>,
     theorem: Option<&TheoremReport>,
@@ -139,9 +140,10 @@ fn plan_document_until(
         budget_seconds: capped,
         ..*options
     };
-    // One symmetry group for the plan and its margin.
+    // One symmetry group and one set of tilt functions for the plan and its margin.
+    let land = tilts.landscape();
     let group = symmetry_of(land);
-    let mut result = match shortest_plan_in(land, &group, &searched) {
+    let mut result = match shortest_plan_with(tilts, &group, &searched) {
         Ok(r) => r,
         Err(e) => return Ok(Err(e.to_string())),
     };
@@ -168,7 +170,7 @@ fn plan_document_until(
             m.device = options.device;
             m.units = units.to_string();
             Some(
-                match plan_margin_in(land, &group, &result.steps, &m, deadline) {
+                match plan_margin_with(tilts, &group, &result.steps, &m, deadline) {
                     Ok(v) => serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
                     Err(MarginError::DeadlinePassed) => return Err(stop(Stage::MonteCarlo)),
                     Err(e) => serde_json::json!({ "status": "error", "reason": e.to_string() }),
@@ -447,6 +449,11 @@ impl Mechanics {
     /// The Theorem over the exact α_T sweep on these faces, with the paper's plan, for `device`
     /// (its tilt model, jaw convention and largest tilt).
     pub fn theorem(&self, land: &Landscape, device: &Device) -> TheoremReport {
+        self.theorem_with(land, &Tilts::new(land, device))
+    }
+
+    /// [`Mechanics::theorem`] with the tilt functions taken from `tilts`.
+    pub fn theorem_with(&self, land: &Landscape, tilts: &Tilts) -> TheoremReport {
         let (holds, reason) = self.lemma_holds();
         transfer_theorem(
             land,
@@ -454,7 +461,7 @@ impl Mechanics {
             holds,
             &reason,
             &self.lemma.strategy.pushes,
-            device,
+            tilts,
         )
     }
 
@@ -502,6 +509,7 @@ pub fn analyze_until(
     let at = |stage| deadline.check().map_err(|_| Interrupted { stage });
     at(Stage::Load)?;
     let land = part.landscape();
+    let tilts = Tilts::new(&land, &options.plan.device);
     let m = &part.mass;
     let mut warnings = part.mesh.warnings.clone();
     let tol = &part.tolerances;
@@ -596,7 +604,7 @@ pub fn analyze_until(
     let (lemma, theorem) = match Mechanics::new(&land) {
         Ok(m) => {
             at(Stage::Lemma)?;
-            let t = m.theorem(&land, &options.plan.device);
+            let t = m.theorem_with(&land, &tilts);
             at(Stage::Theorem)?;
             (Some(m.lemma), Some(t))
         }
@@ -608,7 +616,7 @@ pub fn analyze_until(
     let units = part.mesh.units.name();
     let plan_options = options.plan;
     let plan = match plan_document_until(
-        &land,
+        &tilts,
         &plan_options,
         options.margin.as_ref(),
         theorem.as_ref(),
@@ -640,7 +648,7 @@ pub fn analyze_until(
                         jaw: t.destination.jaw,
                         rolled_on: t.destination.rolled_on,
                     },
-                    tilt: tilt_function(&land, rf.face, t.edge, &options.plan.device),
+                    tilt: (*tilts.get(rf.face, t.edge)).clone(),
                 })
                 .collect(),
         })

@@ -46,6 +46,8 @@
 //! continuously with θ; a piece records the range it takes, [`TiltPiece::Lands`] `jaw` and
 //! `spread`.
 
+use std::sync::{Arc, Mutex};
+
 use nalgebra::{Matrix3, Rotation3, Unit, Vector2, Vector3};
 use serde::Serialize;
 
@@ -55,6 +57,7 @@ use crate::hull::FaceId;
 use crate::planar::wrap_pi;
 use crate::pose::rolling::{Landscape, Rest, Start, Waypoint};
 use crate::pose::RestingFace;
+use crate::FastMap;
 
 /// Tipping about one edge of a resting face.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -372,7 +375,8 @@ fn released(
     }
 }
 
-/// Sampling step of the tilt function beyond the limit, radians (0.5°).
+/// Sampling step of the tilt function beyond the limit, radians (1°: a piece narrower than a
+/// device of ±0.5° can use).
 pub const TILT_SAMPLE_STEP: f64 = 0.5 * std::f64::consts::PI / 180.0;
 /// Width to which a breakpoint beyond the limit is bisected, radians.
 pub const TILT_BISECTION_WIDTH: f64 = 1e-10;
@@ -463,6 +467,59 @@ impl TiltFunction {
     /// The first breakpoint, where the part stops falling back, if the device can tilt past it.
     pub fn first_break(&self) -> Option<&TiltBreak> {
         self.breakpoints.first().filter(|b| b.theta < self.max_tilt)
+    }
+}
+
+/// The tilt functions of one part and device, each computed once when first asked for: the
+/// transference graph, the planner's model, the margins and the tipping report all need them,
+/// and each is rolling traces. Shareable between threads.
+pub struct Tilts<'l, 'h> {
+    land: &'l Landscape<'h>,
+    device: Device,
+    functions: Mutex<FastMap<(FaceId, usize), Arc<TiltFunction>>>,
+}
+
+impl<'l, 'h> Tilts<'l, 'h> {
+    /// An empty cache for the part of `land` and `device`.
+    pub fn new(land: &'l Landscape<'h>, device: &Device) -> Self {
+        Tilts {
+            land,
+            device: *device,
+            functions: Mutex::new(FastMap::default()),
+        }
+    }
+
+    /// The landscape.
+    pub fn landscape(&self) -> &'l Landscape<'h> {
+        self.land
+    }
+
+    /// The device the functions are for.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// Whether the functions of this cache are those of `device` (its tilt model, jaw convention
+    /// and largest tilt; accuracy and friction do not enter a tilt function).
+    pub fn serves(&self, device: &Device) -> bool {
+        self.device.max_tilt == device.max_tilt
+            && self.device.tilt_model == device.tilt_model
+            && self.device.jaw_after_tilt == device.jaw_after_tilt
+    }
+
+    /// The tilt function about `edge` of `face` ([`tilt_function`]).
+    pub fn get(&self, face: FaceId, edge: usize) -> Arc<TiltFunction> {
+        if let Some(f) = self.lock().get(&(face, edge)) {
+            return Arc::clone(f);
+        }
+        // Computed outside the lock: another thread may compute it too, with the same result.
+        let f = Arc::new(tilt_function(self.land, face, edge, &self.device));
+        Arc::clone(self.lock().entry((face, edge)).or_insert(f))
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, FastMap<(FaceId, usize), Arc<TiltFunction>>> {
+        // A panic while holding the lock leaves complete entries only: keep using them.
+        self.functions.lock().unwrap_or_else(|e| e.into_inner())
     }
 }
 

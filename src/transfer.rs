@@ -50,7 +50,7 @@ use crate::hull::FaceId;
 use crate::planar::{relative_transfer, PushFunction, PushOutcome};
 use crate::pose::rolling::{Landscape, Rest};
 use crate::replay::{Command, Pose, Replay};
-use crate::tip::{tilt_function, transitional, TiltFunction, TiltPiece};
+use crate::tip::{transitional, TiltPiece, Tilts};
 
 /// One arc k → l of G_S.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -110,38 +110,15 @@ pub struct FaceAfterStrategy<'a> {
     pub fixed_edge: usize,
 }
 
-/// Builds G_S(α_T) for `device` (the interval is recorded as given).
+/// Builds G_S(α_T) for the device of `tilts` (the interval is recorded as given).
 pub fn transfer_graph(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
     alpha_t: f64,
     interval: [f64; 2],
-    device: &Device,
+    tilts: &Tilts,
 ) -> TransferGraph {
-    transfer_graph_cached(land, faces, alpha_t, interval, &mut Tips::new(device))
-}
-
-/// The tilt functions of (face, edge) pairs met, for one device: a sweep asks for the same pivots
-/// in many intervals, and each tilt function is rolling traces.
-struct Tips<'d> {
-    device: &'d Device,
-    functions: HashMap<(FaceId, usize), TiltFunction>,
-}
-
-impl<'d> Tips<'d> {
-    fn new(device: &'d Device) -> Self {
-        Tips {
-            device,
-            functions: HashMap::new(),
-        }
-    }
-
-    fn of(&mut self, land: &Landscape, face: FaceId, edge: usize) -> &TiltFunction {
-        let device = self.device;
-        self.functions
-            .entry((face, edge))
-            .or_insert_with(|| tilt_function(land, face, edge, device))
-    }
+    transfer_graph_cached(land, faces, alpha_t, interval, tilts)
 }
 
 /// What the push P(D(α_f), α_T) and the tip that follows do with one face.
@@ -159,12 +136,12 @@ enum FaceArc {
 /// past the first breakpoint of its tilt function (the transitional angle, for the pivot model)
 /// lands the part. A pivot with no breakpoint below the device's largest tilt is a self-loop no
 /// tilt leaves (`reachable: false`, θ its transitional angle).
-fn face_arc(land: &Landscape, f: &FaceAfterStrategy, alpha_t: f64, tips: &mut Tips) -> FaceArc {
+fn face_arc(land: &Landscape, f: &FaceAfterStrategy, alpha_t: f64, tips: &Tilts) -> FaceArc {
     let pivot = match relative_transfer(f.push, f.fixed_edge, alpha_t) {
         PushOutcome::Edge(e) => e,
         PushOutcome::Tie(c) => return FaceArc::Tie(c),
     };
-    let tf = tips.of(land, f.face, pivot);
+    let tf = tips.get(f.face, pivot);
     let (to, theta, reachable) = match (tf.first_break(), tf.pieces.get(1)) {
         (Some(b), Some(TiltPiece::Lands { face, .. })) => (*face, b.theta, true),
         (Some(_), _) => {
@@ -190,7 +167,7 @@ fn transfer_graph_cached(
     faces: &[FaceAfterStrategy],
     alpha_t: f64,
     interval: [f64; 2],
-    tips: &mut Tips,
+    tips: &Tilts,
 ) -> TransferGraph {
     let arcs: Vec<FaceArc> = faces
         .iter()
@@ -562,7 +539,7 @@ enum Verdict {
 fn sweep_incremental(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
-    tips: &mut Tips,
+    tips: &Tilts,
     mut visit: impl FnMut(&mut SweepState, f64, [f64; 2]),
 ) -> bool {
     let mut state = SweepState::new(faces);
@@ -625,14 +602,14 @@ fn sweep_incremental(
 /// Complexity: O(n · c) for n faces and c critical values (one graph of n arcs per interval),
 /// plus one tip trace per distinct (face, pivot edge). The arcs are updated incrementally from
 /// one interval to the next (see the module doc); only assembling each graph costs O(n).
-pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy], device: &Device) -> Vec<TransferGraph> {
+pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy], tilts: &Tilts) -> Vec<TransferGraph> {
     let mut graphs = Vec::new();
-    let mut tips = Tips::new(device);
-    let incremental = sweep_incremental(land, faces, &mut tips, |s, alpha_t, iv| {
+    let tips = tilts;
+    let incremental = sweep_incremental(land, faces, tips, |s, alpha_t, iv| {
         graphs.push(s.graph(alpha_t, iv));
     });
     if !incremental {
-        graphs = sweep_rebuilding(land, faces, &mut tips);
+        graphs = sweep_rebuilding(land, faces, tips);
     }
     graphs
 }
@@ -643,7 +620,7 @@ pub fn sweep(land: &Landscape, faces: &[FaceAfterStrategy], device: &Device) -> 
 fn sweep_rebuilding(
     land: &Landscape,
     faces: &[FaceAfterStrategy],
-    tips: &mut Tips,
+    tips: &Tilts,
 ) -> Vec<TransferGraph> {
     sweep_intervals(land, faces)
         .into_iter()
@@ -803,9 +780,10 @@ pub fn theorem(
     lemma_holds: bool,
     lemma_reason: &str,
     ofs_pushes: &[f64],
-    device: &Device,
+    tilts: &Tilts,
 ) -> TheoremReport {
     let tol = land.tolerances().angle;
+    let device = tilts.device();
     // Only the intervals that satisfy (ii) and (iii) are kept; the others are counted.
     let mut alpha_t_intervals: Vec<[f64; 2]> = Vec::new();
     let mut best: Option<(f64, [f64; 2])> = None;
@@ -834,20 +812,20 @@ pub fn theorem(
             Verdict::Undefined => {}
         }
     };
-    let mut tips = Tips::new(device);
-    let incremental = sweep_incremental(land, faces, &mut tips, |s, alpha_t, iv| {
+    let tips = tilts;
+    let incremental = sweep_incremental(land, faces, tips, |s, alpha_t, iv| {
         record(s.verdict(tol), alpha_t, iv);
     });
     if !incremental {
         for iv in sweep_intervals(land, faces) {
             let alpha_t = interval_centre(iv);
-            let g = transfer_graph_cached(land, faces, alpha_t, iv, &mut tips);
+            let g = transfer_graph_cached(land, faces, alpha_t, iv, tips);
             record(graph_verdict(&g, tol), alpha_t, iv);
         }
     }
     // The chosen interval's graph, built afresh (it equals the sweep's arcs there).
     let best = best.and_then(|(alpha_t, iv)| {
-        let g = transfer_graph_cached(land, faces, alpha_t, iv, &mut tips);
+        let g = transfer_graph_cached(land, faces, alpha_t, iv, tips);
         let outcome = loop_outcome(&g, tol);
         debug_assert!(outcome.is_ok(), "the sweep's verdict holds: {outcome:?}");
         outcome.ok().map(|(f, all, lp)| (g, f, all, lp))
@@ -1096,10 +1074,11 @@ mod tests {
         land: &Landscape,
         faces: &[FaceAfterStrategy],
         ofs_pushes: &[f64],
-        device: &Device,
+        tilts: &Tilts,
     ) -> TheoremReport {
         let tol = land.tolerances().angle;
-        let graphs = sweep_rebuilding(land, faces, &mut Tips::new(device));
+        let device = tilts.device();
+        let graphs = sweep_rebuilding(land, faces, tilts);
         let mut ok = Vec::new();
         let mut loop_counts = BTreeSet::new();
         let mut tied = 0usize;
@@ -1164,8 +1143,9 @@ mod tests {
         };
         let faces = mech.faces_after();
         let device = Device::default();
-        let fast = sweep(land, &faces, &device);
-        let slow = sweep_rebuilding(land, &faces, &mut Tips::new(&device));
+        let tilts = Tilts::new(land, &device);
+        let fast = sweep(land, &faces, &tilts);
+        let slow = sweep_rebuilding(land, &faces, &tilts);
         assert_eq!(fast.len(), slow.len(), "{name}");
         for (a, b) in fast.iter().zip(&slow) {
             assert_eq!(
@@ -1177,9 +1157,9 @@ mod tests {
             assert_eq!(edges(a), edges(b), "{name}, α_T {}", b.alpha_t);
         }
         let pushes = &mech.lemma.strategy.pushes;
-        let want = theorem_reference(land, &faces, pushes, &device);
+        let want = theorem_reference(land, &faces, pushes, &tilts);
         // The Lemma's verdict only decides the failure named and whether the plan is built.
-        let got = theorem(land, &faces, true, "", pushes, &device);
+        let got = theorem(land, &faces, true, "", pushes, &tilts);
         assert_eq!(
             serde_json::to_value(&got).unwrap(),
             serde_json::to_value(&want).unwrap(),

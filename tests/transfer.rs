@@ -10,6 +10,7 @@ use sensorless::hull::{convex_hull, Polyhedron};
 use sensorless::mass::mass_properties;
 use sensorless::planar::{lemma_with, paper_handedness, Handedness, DEFAULT_SAMPLES};
 use sensorless::pose::rolling::Landscape;
+use sensorless::tip::Tilts;
 use sensorless::transfer::{sweep, transfer_graph, FaceAfterStrategy, TheoremFailure};
 use sensorless::Tolerances;
 use std::f64::consts::TAU;
@@ -52,7 +53,13 @@ fn faces_after<'a>(s: &'a Setup) -> Vec<FaceAfterStrategy<'a>> {
 /// (from, to, θ) of TABLE IV as arcs between TABLE I surface names.
 fn arcs_at_zero(hull: &Polyhedron, s: &Setup) -> Vec<(&'static str, &'static str, f64)> {
     let faces = faces_after(s);
-    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0], &Device::exact());
+    let g = transfer_graph(
+        &s.land,
+        &faces,
+        0.0,
+        [0.0, 0.0],
+        &Tilts::new(&s.land, &Device::exact()),
+    );
     assert!(g.undefined.is_none(), "{:?}", g.undefined);
     let mut arcs: Vec<_> = g
         .arcs
@@ -91,7 +98,13 @@ fn hexahedron_reproduces_table_iv_loop_and_final_face_with_vertex_average_com() 
     // The six transference sequences end in the loop {S1, S2} = {S_b(3), S_b(4)}, and since
     // θ(S1→S2) < θ(S2→S1) the part ends on S2 = S_b(4).
     let faces = faces_after(&s);
-    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0], &Device::exact());
+    let g = transfer_graph(
+        &s.land,
+        &faces,
+        0.0,
+        [0.0, 0.0],
+        &Tilts::new(&s.land, &Device::exact()),
+    );
     assert_eq!(g.loops.len(), 1);
     let lp: Vec<&str> = g.loops[0].iter().map(|&f| label(&hull, f)).collect();
     let mut sorted = lp.clone();
@@ -138,7 +151,13 @@ fn hexahedron_with_uniform_density_centroid_ends_on_s1_at_alpha_t_zero() {
     }
     // One loop {S1, S2}, θ(S1→S2) > θ(S2→S1): the part stays on S1 = S_b(3).
     let faces = faces_after(&s);
-    let g = transfer_graph(&s.land, &faces, 0.0, [0.0, 0.0], &Device::exact());
+    let g = transfer_graph(
+        &s.land,
+        &faces,
+        0.0,
+        [0.0, 0.0],
+        &Tilts::new(&s.land, &Device::exact()),
+    );
     assert_eq!(g.loops.len(), 1);
     let top = g.loops[0]
         .iter()
@@ -216,7 +235,7 @@ proptest! {
         let (hull, com) = random_hull(&seed);
         let s = setup(&hull, com, false);
         let faces = faces_after(&s);
-        let graphs = sweep(&s.land, &faces, &Device::exact());
+        let graphs = sweep(&s.land, &faces, &Tilts::new(&s.land, &Device::exact()));
         let total: f64 = graphs.iter().map(|g| g.interval[1] - g.interval[0]).sum();
         prop_assert!((total - TAU).abs() < 1e-9, "widths add to {total}");
         for w in graphs.windows(2) {

@@ -7,6 +7,7 @@ use anyhow::{bail, Result};
 
 use sensorless::analysis::{ErrorDocument, Mechanics};
 use sensorless::part::Part;
+use sensorless::tip::Tilts;
 use sensorless::transfer::{sweep, TransferGraph};
 
 use super::args::GraphArgs;
@@ -36,11 +37,12 @@ pub fn run(g: &GraphArgs) -> Result<ExitCode> {
     };
     let faces = mech.faces_after();
     let device = g.device.device()?;
-    let graphs = sweep(&land, &faces, &device);
+    let tilts = Tilts::new(&land, &device);
+    let graphs = sweep(&land, &faces, &tilts);
     // α_T: as asked, else the Theorem's choice, else the interval containing 0.
     let wanted = match g.alpha_t {
         Some(a) => a.rem_euclid(std::f64::consts::TAU),
-        None => mech.theorem(&land, &device).alpha_t.unwrap_or(0.0),
+        None => mech.theorem_with(&land, &tilts).alpha_t.unwrap_or(0.0),
     };
     let tau = std::f64::consts::TAU;
     let Some(graph) = graphs.iter().find(|gr| {

@@ -317,7 +317,13 @@ mod tests {
                 })
                 .collect();
             let device = Device::default().tilt_model(TiltModel::Pivot);
-            let g = transfer_graph(&land, &faces, 0.3, [0.3, 0.3], &device);
+            let g = transfer_graph(
+                &land,
+                &faces,
+                0.3,
+                [0.3, 0.3],
+                &crate::tip::Tilts::new(&land, &device),
+            );
             let Some(tm) = theorem_margin(&land, &faces, &g, &device) else {
                 continue;
             };

@@ -87,7 +87,7 @@ use crate::plan::{
 use crate::planar::{wrap_period, wrap_pi, wrap_tau};
 use crate::pose::rolling::Landscape;
 use crate::pose::Stability;
-use crate::tip::{locate_break, tilt, transitional, BreakKind};
+use crate::tip::{locate_break, tilt, transitional, BreakKind, Tilts};
 
 /// Margin settings. Build with [`MarginOptions::default`] and the builder methods; checked once by
 /// [`MarginOptions::validate`] (called by [`plan_margin`]).
@@ -367,6 +367,16 @@ pub fn trace<'l, 'h>(
     steps: &[Step],
     device: &Device,
 ) -> Result<Trace<'l, 'h>, MarginError> {
+    trace_with(&Tilts::new(land, device), steps, device)
+}
+
+/// [`trace`] with the tilt functions taken from `tilts`.
+pub fn trace_with<'l, 'h>(
+    tilts: &Tilts<'l, 'h>,
+    steps: &[Step],
+    device: &Device,
+) -> Result<Trace<'l, 'h>, MarginError> {
+    let land = tilts.landscape();
     // The commands as given: a tilt beyond the device's range is replayed as commanded (the
     // range is a condition of its own, `conditions`).
     let widest = steps
@@ -375,8 +385,8 @@ pub fn trace<'l, 'h>(
         .map(|s| s.angle)
         .fold(device.max_tilt, f64::max)
         .min(PI);
-    let model = PlanModel::nominal(
-        land,
+    let model = PlanModel::nominal_with_tilts(
+        tilts,
         &identity_group(land.hull),
         &PlanOptions::default().device(device.max_tilt(widest)),
     )?;
@@ -1036,7 +1046,26 @@ pub fn plan_margin_in(
     options: &MarginOptions,
     deadline: &Deadline,
 ) -> Result<Margin, MarginError> {
-    let (mut m, tr, fixed_scale) = margins(land, steps, options)?;
+    plan_margin_with(
+        &Tilts::new(land, &options.device),
+        group,
+        steps,
+        options,
+        deadline,
+    )
+}
+
+/// [`plan_margin_in`] with the part's tilt functions taken from `tilts` (the nominal model's
+/// are the same functions as the planner's).
+pub fn plan_margin_with(
+    tilts: &Tilts,
+    group: &SymmetryGroup,
+    steps: &[Step],
+    options: &MarginOptions,
+    deadline: &Deadline,
+) -> Result<Margin, MarginError> {
+    let land = tilts.landscape();
+    let (mut m, tr, fixed_scale) = margins(tilts, steps, options)?;
     if m.reason.is_some() {
         return Ok(m);
     }
@@ -1088,21 +1117,22 @@ pub fn outcome_margin(
     steps: &[Step],
     options: &MarginOptions,
 ) -> Result<Margin, MarginError> {
-    margins(land, steps, options).map(|(m, _, _)| m)
+    margins(&Tilts::new(land, &options.device), steps, options).map(|(m, _, _)| m)
 }
 
 fn margins<'l, 'h>(
-    land: &'l Landscape<'h>,
+    tilts: &Tilts<'l, 'h>,
     steps: &[Step],
     options: &MarginOptions,
 ) -> Result<(Margin, Trace<'l, 'h>, Option<f64>), MarginError> {
+    let land = tilts.landscape();
     options.validate()?;
     if steps.first().is_none_or(|s| s.action != StepKind::Push) {
         return Err(MarginError::InvalidPlan {
             detail: "a plan opens with its initial push".into(),
         });
     }
-    let tr = trace(land, steps, &options.device)?;
+    let tr = trace_with(tilts, steps, &options.device)?;
     if let Some(why) = &tr.failure {
         return Ok((no_margin(&options.units, why.clone(), steps), tr, None));
     }

@@ -106,6 +106,7 @@ use crate::device::Device;
 pub use crate::device::DeviceLimits;
 use crate::hull::FaceId;
 use crate::pose::rolling::Landscape;
+use crate::tip::Tilts;
 
 /// Which actions a plan may use after its initial push.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -457,8 +458,17 @@ pub fn shortest_plan_in(
     group: &SymmetryGroup,
     options: &PlanOptions,
 ) -> Result<PlanResult, PlanError> {
+    shortest_plan_with(&Tilts::new(land, &options.device), group, options)
+}
+
+/// [`shortest_plan_in`] with the part's tilt functions taken from `tilts`.
+pub fn shortest_plan_with(
+    tilts: &Tilts,
+    group: &SymmetryGroup,
+    options: &PlanOptions,
+) -> Result<PlanResult, PlanError> {
     options.validate()?;
-    let model = PlanModel::new(land, group, options)?;
+    let model = PlanModel::with_tilts(tilts, group, options)?;
     Ok(plan_in(&model, group, options))
 }
 

@@ -90,7 +90,7 @@ use crate::planar::{
 };
 use crate::pose::rolling::Landscape;
 use crate::pose::{RestingFace, Stability};
-use crate::tip::{fell_back, tilt_function, BreakKind, Landing, TiltPiece};
+use crate::tip::{fell_back, BreakKind, Landing, TiltPiece, Tilts};
 
 /// Index of a state in [`PlanModel::states`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -331,8 +331,8 @@ impl<'l, 'h> PlanModel<'l, 'h> {
     /// Errors: [`PlanError::NoStableFace`], [`PlanError::Planar`] when a stable face's polygon is
     /// rejected by [`push_function`].
     ///
-    /// Complexity: one [`tilt_function`] per (stable face, edge), one squeeze function per stable
-    /// face, and O(|G| · states) for the quotient. Squeeze outcomes are always modelled (they
+    /// Complexity: one [`crate::tip::tilt_function`] per (stable face, edge), one squeeze function
+    /// per stable face, and O(|G| · states) for the quotient. Squeeze outcomes are always modelled (they
     /// cost O(n log n) per face), so [`Self::step`] replays a squeeze even when the search may not
     /// use it.
     pub fn new(
@@ -340,7 +340,21 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         symmetry: &SymmetryGroup,
         options: &PlanOptions,
     ) -> Result<Self, PlanError> {
-        PlanModel::build(land, symmetry, options, true)
+        PlanModel::build(&Tilts::new(land, &options.device), symmetry, options, true)
+    }
+
+    /// [`PlanModel::new`] with the tilt functions taken from `tilts` (which must serve the
+    /// options' device, [`Tilts::serves`]; otherwise they are computed afresh).
+    pub fn with_tilts(
+        tilts: &Tilts<'l, 'h>,
+        symmetry: &SymmetryGroup,
+        options: &PlanOptions,
+    ) -> Result<Self, PlanError> {
+        if tilts.serves(&options.device) {
+            PlanModel::build(tilts, symmetry, options, true)
+        } else {
+            PlanModel::new(tilts.landscape(), symmetry, options)
+        }
     }
 
     /// The model of [`PlanModel::new`] without bands: the nominal mechanics of the mesh and
@@ -351,15 +365,30 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         symmetry: &SymmetryGroup,
         options: &PlanOptions,
     ) -> Result<Self, PlanError> {
-        PlanModel::build(land, symmetry, options, false)
+        PlanModel::build(&Tilts::new(land, &options.device), symmetry, options, false)
+    }
+
+    /// [`PlanModel::nominal`] with the tilt functions taken from `tilts` (as
+    /// [`PlanModel::with_tilts`]).
+    pub fn nominal_with_tilts(
+        tilts: &Tilts<'l, 'h>,
+        symmetry: &SymmetryGroup,
+        options: &PlanOptions,
+    ) -> Result<Self, PlanError> {
+        if tilts.serves(&options.device) {
+            PlanModel::build(tilts, symmetry, options, false)
+        } else {
+            PlanModel::nominal(tilts.landscape(), symmetry, options)
+        }
     }
 
     fn build(
-        land: &'l Landscape<'h>,
+        tilts: &Tilts<'l, 'h>,
         symmetry: &SymmetryGroup,
         options: &PlanOptions,
         bands: bool,
     ) -> Result<Self, PlanError> {
+        let land = tilts.landscape();
         let tol = land.tolerances();
         let device = options.device;
         let (part, banded) = if bands {
@@ -488,11 +517,11 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             }
             f.squeezed = squeezed;
         }
-        let mut tilts = vec![None; n_flush];
-        for (s, table) in tilts.iter_mut().enumerate() {
+        let mut tables = vec![None; n_flush];
+        for (s, table) in tables.iter_mut().enumerate() {
             let st = states_face_edge(build.states, s);
             let (face, edge) = st;
-            let tf = tilt_function(land, face, edge, &device);
+            let tf = tilts.get(face, edge);
             let rf = &land.faces[face.0];
             let landing_state = |l: &Landing, build: &mut StateBuilder| -> Option<StateId> {
                 let g = slot_of[l.face?.0]?;
@@ -537,7 +566,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 targets,
             });
         }
-        tilts.resize(states.len(), None);
+        tables.resize(states.len(), None);
         let rep = (0..states.len() as u32).map(StateId).collect();
         let push_cuts = RelativeCuts::new(&states, &faces, &jaw_uncertainty, push_critical);
         let squeeze_cuts = RelativeCuts::new(&states, &faces, &jaw_uncertainty, squeeze_critical);
@@ -547,7 +576,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             slot_of,
             states,
             jaw_uncertainty,
-            tilts,
+            tilts: tables,
             rep,
             rolled,
             push_cuts,
