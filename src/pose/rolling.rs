@@ -246,7 +246,9 @@ impl<'a> Landscape<'a> {
         {
             return;
         }
-        let rests = self.face_rests();
+        // Only the neighbours behind a low enough pass are traced: a Monte Carlo draw rebuilds
+        // the landscape, and tracing every face's rest dominated it.
+        let mut rests = FaceRests::new(self.hull.faces.len());
         let mut changes = Vec::new();
         for rf in self
             .faces
@@ -257,7 +259,10 @@ impl<'a> Landscape<'a> {
             let drain = (0..rf.len())
                 .filter_map(|k| {
                     let pass = rf.pass(k);
-                    let Rest::Face { face: basin } = rests[rf.neighbours[k].0] else {
+                    if pass > limit {
+                        return None;
+                    }
+                    let Rest::Face { face: basin } = rests.rest(self, rf.neighbours[k]) else {
                         return None;
                     };
                     let deeper = basin != rf.face && self.faces[basin.0].com_height < rf.com_height;
@@ -396,35 +401,9 @@ impl<'a> Landscape<'a> {
     /// # Complexity
     /// O(F) first legs, instead of F whole traces.
     pub fn face_rests(&self) -> Vec<Rest> {
-        let n = self.hull.faces.len();
-        let mut rests: Vec<Option<Rest>> = vec![None; n];
-        let mut on_path = vec![false; n];
-        for f in 0..n {
-            let mut path = Vec::new();
-            let mut cur = f;
-            let rest = loop {
-                if let Some(r) = rests[cur] {
-                    break r;
-                }
-                if on_path[cur] {
-                    // The height drops along a trace, so only numerical trouble closes a loop.
-                    break Rest::Cycle;
-                }
-                on_path[cur] = true;
-                path.push(cur);
-                match self.first_arrival(Start::Face(FaceId(cur))) {
-                    Arrival::Stopped(r) => break r,
-                    Arrival::Face(g) => cur = g.0,
-                }
-            };
-            for g in path {
-                on_path[g] = false;
-                rests[g] = Some(rest);
-            }
-        }
-        rests
-            .into_iter()
-            .map(|r| r.unwrap_or(Rest::Cycle))
+        let mut memo = FaceRests::new(self.hull.faces.len());
+        (0..self.hull.faces.len())
+            .map(|f| memo.rest(self, FaceId(f)))
             .collect()
     }
 
@@ -715,6 +694,47 @@ fn exit_key((a, b): (f64, f64)) -> f64 {
         return f64::NAN;
     }
     diamond_angle(-b, a)
+}
+
+/// Where `descend(Start::Face(f))` rests, traced on demand: each face's first arrival is traced
+/// once and the chains of arrivals are shared between the faces asked for.
+struct FaceRests {
+    rests: Vec<Option<Rest>>,
+    on_path: Vec<bool>,
+}
+
+impl FaceRests {
+    fn new(faces: usize) -> Self {
+        FaceRests {
+            rests: vec![None; faces],
+            on_path: vec![false; faces],
+        }
+    }
+
+    fn rest(&mut self, land: &Landscape<'_>, face: FaceId) -> Rest {
+        let mut path = Vec::new();
+        let mut cur = face.0;
+        let rest = loop {
+            if let Some(r) = self.rests[cur] {
+                break r;
+            }
+            if self.on_path[cur] {
+                // The height drops along a trace, so only numerical trouble closes a loop.
+                break Rest::Cycle;
+            }
+            self.on_path[cur] = true;
+            path.push(cur);
+            match land.first_arrival(Start::Face(FaceId(cur))) {
+                Arrival::Stopped(r) => break r,
+                Arrival::Face(g) => cur = g.0,
+            }
+        };
+        for g in path {
+            self.on_path[g] = false;
+            self.rests[g] = Some(rest);
+        }
+        rest
+    }
 }
 
 #[cfg(test)]
