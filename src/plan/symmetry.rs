@@ -14,9 +14,10 @@
 //! of one symmetric surface are within 2ε of each other; τ is the numerical
 //! [`Tolerances::marginal`] × diagonal for the mesh as drawn). For convex bodies it is the largest
 //! distance of a vertex of either from the other, which is what is measured: a vertex that lands
-//! within τ of a hull vertex is within τ at once, one outside every face plane by more than τ is
-//! not, and the rest are measured exactly (to the polygons of the faces whose planes they are
-//! outside of: the nearest point of a convex body lies on one of them).
+//! within τ of a hull vertex is within τ at once, and the rest are measured exactly to the solid
+//! (the convex hull of the vertices, as triangles: the merged faces' planes are fits within the
+//! flatness tolerance, which would overstate the distance by up to that much), over the patch of
+//! triangles whose planes the point is outside of, found by a climb on the polar dual.
 //!
 //! # Algorithm
 //! A rotation mapping the hull onto itself maps faces to faces, so it is fixed by where it sends
@@ -47,8 +48,9 @@
 //! within the tolerance, none if no face does) and edges to edges ([`SymmetryGroup::map_edge`]).
 //!
 //! Complexity: O(F log F) for the signatures plus O(k·m) candidate tests for k candidate faces of
-//! m edges, each O(V) vertex look-ups in a hash grid (exact projections only for vertices that
-//! land away from every vertex), plus O(|G|³) products for the closure.
+//! m edges, each O(V) vertex look-ups in a hash grid (exact projections, over a patch of the
+//! solid's triangles, only for vertices that land away from every vertex), plus O(|G|³) products
+//! for the closure, whose rotations are tested only once they are known to close.
 
 use nalgebra::{Matrix3, Point3, Rotation3, Vector2, Vector3};
 use serde::Serialize;
@@ -362,6 +364,10 @@ fn find(set: &[Symmetry], s: &Symmetry, tester: &SurfaceTest) -> Option<usize> {
 
 /// The closure of `group` and `new` under composition, when it stays within [`MAX_ORDER`]
 /// elements that all pass the surface test.
+///
+/// The rotations are closed first and tested after: on a part nearly symmetric about an axis
+/// (a torus, a fine gear) most refused candidates generate more than [`MAX_ORDER`] rotations,
+/// each of which would pass the test, and that is known without testing any.
 fn closure(group: &[Symmetry], new: Symmetry, tester: &SurfaceTest) -> Option<Vec<Symmetry>> {
     let mut all: Vec<Symmetry> = group.to_vec();
     all.push(new);
@@ -382,11 +388,13 @@ fn closure(group: &[Symmetry], new: Symmetry, tester: &SurfaceTest) -> Option<Ve
                 if all.len() >= MAX_ORDER {
                     return None;
                 }
-                let deviation = tester.deviation(&r)?;
-                all.push(Symmetry::bare(r, deviation));
+                all.push(candidate);
                 fresh.push(all.len() - 1);
             }
         }
+    }
+    for s in all.iter_mut().skip(group.len() + 1) {
+        s.deviation = tester.deviation(&s.rotation)?;
     }
     Some(all)
 }
@@ -397,6 +405,7 @@ struct SurfaceTest<'a> {
     com: Point3<f64>,
     tau: f64,
     grid: VertexGrid<'a>,
+    solid: Solid,
     /// The largest distance of a hull vertex from the centre of mass.
     reach: f64,
 }
@@ -411,6 +420,7 @@ impl<'a> SurfaceTest<'a> {
             com: *com,
             tau,
             grid: VertexGrid::new(&hull.vertices, tau),
+            solid: Solid::new(hull, com),
             reach: hull
                 .vertices
                 .iter()
@@ -419,59 +429,13 @@ impl<'a> SurfaceTest<'a> {
         }
     }
 
-    /// How far `p` lies from the hull, when at most τ.
-    ///
-    /// A point within τ of a hull vertex is at once; one more than τ outside some face plane is
-    /// not. Otherwise the nearest point of the hull lies on a face whose plane `p` is outside of,
-    /// so the distance is the least distance to those faces' polygons (exact).
+    /// How far `p` lies from the hull, when at most τ: at once when `p` is within τ of a hull
+    /// vertex, else measured on the hull's solid ([`Solid::distance`]).
     fn distance(&self, p: &Point3<f64>) -> Option<f64> {
         if let Some(v) = self.grid.find(p, self.tau) {
             return Some((self.hull.vertices[v] - p).norm());
         }
-        let mut outside: Vec<usize> = Vec::new();
-        for (i, f) in self.hull.faces.iter().enumerate() {
-            let v = f.normal.dot(&p.coords) - f.offset;
-            if v > self.tau {
-                return None;
-            }
-            if v > 0.0 {
-                outside.push(i);
-            }
-        }
-        if outside.is_empty() {
-            return Some(0.0);
-        }
-        let d = outside
-            .iter()
-            .map(|&i| self.to_face(i, p))
-            .fold(f64::INFINITY, f64::min);
-        (d <= self.tau).then_some(d)
-    }
-
-    /// Distance from `p` to the polygon of face `i`.
-    fn to_face(&self, i: usize, p: &Point3<f64>) -> f64 {
-        let f = &self.hull.faces[i];
-        let h = f.normal.dot(&p.coords) - f.offset;
-        let q = p - f.normal * h;
-        let m = f.vertices.len();
-        let vert = |k: usize| self.hull.vertices[f.vertices[k % m]];
-        // Inside the (counter-clockwise seen from outside) polygon: left of every edge.
-        let inside = (0..m).all(|k| {
-            let (a, b) = (vert(k), vert(k + 1));
-            (b - a).cross(&(q - a)).dot(&f.normal) >= 0.0
-        });
-        if inside {
-            return h.abs();
-        }
-        (0..m)
-            .map(|k| {
-                let (a, b) = (vert(k), vert(k + 1));
-                let ab = b - a;
-                let t =
-                    ((p - a).dot(&ab) / ab.norm_squared().max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
-                (a + ab * t - p).norm()
-            })
-            .fold(f64::INFINITY, f64::min)
+        self.solid.distance(p, self.tau)
     }
 
     /// The Hausdorff distance between the hull and its image under `r` about the centre of mass,
@@ -588,6 +552,282 @@ impl NormalGrid {
             }
         }
         Box::new(out.into_iter())
+    }
+}
+
+/// The solid of a hull (the convex hull of its vertices) as triangles with their neighbours,
+/// for the exact distance of a point near its surface.
+///
+/// The triangles are parry's hull of the hull's vertices rather than the merged faces, whose
+/// planes are fits within the flatness tolerance: the distance is then to the solid itself. A
+/// point outside it sees a connected patch of triangles (those whose planes it is outside of),
+/// and its nearest point of the solid lies on one of them; so a search finds one such triangle
+/// and spreads over the patch. The search climbs `n·(p − c) / (offset − n·c)`, which over the
+/// triangles is a linear function on the vertices of the polar dual about the centre of mass c
+/// (a convex polytope whose edges join neighbouring triangles), so that every local maximum is
+/// the global one: when the climb ends below 1, `p` is inside. With c not strictly inside (no
+/// polar dual) every triangle is scanned instead.
+struct Solid {
+    tris: Vec<[Point3<f64>; 3]>,
+    normals: Vec<Vector3<f64>>,
+    offsets: Vec<f64>,
+    /// `neighbours[t][k]`: the triangle across edge k → k + 1 of triangle t.
+    neighbours: Vec<[usize; 3]>,
+    com: Point3<f64>,
+    /// Whether c lies strictly inside every triangle's plane (the climb is valid).
+    climb: bool,
+    /// The starting triangle per cell of a cube map of directions from c: the one whose normal
+    /// is nearest the cell's centre direction.
+    starts: Vec<usize>,
+}
+
+/// Cells per cube-map face side of [`Solid::starts`].
+const START_CELLS: usize = 4;
+
+impl Solid {
+    fn new(hull: &Polyhedron, com: &Point3<f64>) -> Self {
+        let tris = solid_triangles(hull);
+        let normals: Vec<Vector3<f64>> = tris
+            .iter()
+            .map(|t| (t[1] - t[0]).cross(&(t[2] - t[0])).normalize())
+            .collect();
+        let offsets: Vec<f64> = tris
+            .iter()
+            .zip(&normals)
+            .map(|(t, n)| n.dot(&t[0].coords))
+            .collect();
+        let mut edges: FastMap<([u64; 3], [u64; 3]), usize> = FastMap::default();
+        let key = |p: &Point3<f64>| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+        for (i, t) in tris.iter().enumerate() {
+            for k in 0..3 {
+                edges.insert((key(&t[k]), key(&t[(k + 1) % 3])), i);
+            }
+        }
+        let neighbours: Vec<[usize; 3]> = tris
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                std::array::from_fn(|k| {
+                    edges
+                        .get(&(key(&t[(k + 1) % 3]), key(&t[k])))
+                        .copied()
+                        .unwrap_or(i)
+                })
+            })
+            .collect();
+        let scale = hull.diagonal.max(f64::MIN_POSITIVE);
+        let closed = neighbours
+            .iter()
+            .enumerate()
+            .all(|(i, nb)| nb.iter().all(|&j| j != i));
+        let climb = closed
+            && normals
+                .iter()
+                .zip(&offsets)
+                .all(|(n, o)| o - n.dot(&com.coords) > 1e-9 * scale);
+        let mut solid = Solid {
+            tris,
+            normals,
+            offsets,
+            neighbours,
+            com: *com,
+            climb,
+            starts: Vec::new(),
+        };
+        solid.starts = (0..6 * START_CELLS * START_CELLS)
+            .map(|cell| {
+                let d = cube_cell_direction(cell);
+                (0..solid.tris.len())
+                    .max_by(|&a, &b| {
+                        solid.normals[a]
+                            .dot(&d)
+                            .total_cmp(&solid.normals[b].dot(&d))
+                    })
+                    .unwrap_or(0)
+            })
+            .collect();
+        solid
+    }
+
+    /// How far `p` lies outside triangle t's plane (negative inside).
+    fn height(&self, t: usize, p: &Point3<f64>) -> f64 {
+        self.normals[t].dot(&p.coords) - self.offsets[t]
+    }
+
+    /// The climbed function of the type doc; above 1 exactly when `p` is outside t's plane.
+    fn ratio(&self, t: usize, p: &Point3<f64>) -> f64 {
+        let n = &self.normals[t];
+        n.dot(&(p - self.com)) / (self.offsets[t] - n.dot(&self.com.coords))
+    }
+
+    /// A triangle whose plane `p` is outside of, if any.
+    fn outside_triangle(&self, p: &Point3<f64>) -> Option<usize> {
+        if !self.climb {
+            return (0..self.tris.len()).find(|&t| self.height(t, p) > 0.0);
+        }
+        let mut cur = self.starts[cube_cell(&(p - self.com))];
+        let mut value = self.ratio(cur, p);
+        let mut plateau: Vec<usize> = Vec::new();
+        let mut seen: FastMap<usize, ()> = FastMap::default();
+        loop {
+            if value > 1.0 {
+                return Some(cur);
+            }
+            let best = self.neighbours[cur]
+                .iter()
+                .map(|&t| (self.ratio(t, p), t))
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+                .expect("three neighbours");
+            if best.0 > value {
+                (value, cur) = best;
+                plateau.clear();
+                seen.clear();
+                continue;
+            }
+            // A local maximum up to rounding: coplanar triangles share one value, so look over
+            // the plateau for a way up before concluding that `p` is inside.
+            let flat = 1e-12 * value.abs().max(1.0);
+            seen.insert(cur, ());
+            for &t in &self.neighbours[cur] {
+                if self.ratio(t, p) >= value - flat && seen.insert(t, ()).is_none() {
+                    plateau.push(t);
+                }
+            }
+            match plateau.pop() {
+                Some(t) => {
+                    cur = t;
+                    value = value.max(self.ratio(t, p));
+                }
+                None => return None,
+            }
+        }
+    }
+
+    /// The distance from `p` to the solid when at most `tau`: 0 inside; else the least distance
+    /// to the triangles of the patch `p` is outside of, None when one of their planes is more
+    /// than `tau` away.
+    ///
+    /// The patch is searched nearest triangle first, and the search ends at a triangle that
+    /// contains the projection of `p` on its plane: the solid lies behind every plane, so no
+    /// point of it is nearer than that projection. On a flat face of many triangles this walks
+    /// towards the projection instead of over the face.
+    fn distance(&self, p: &Point3<f64>, tau: f64) -> Option<f64> {
+        let Some(seed) = self.outside_triangle(p) else {
+            return Some(0.0);
+        };
+        let mut queue = std::collections::BinaryHeap::new();
+        let mut seen: FastMap<usize, ()> = FastMap::default();
+        seen.insert(seed, ());
+        queue.push(Nearest(triangle_distance(&self.tris[seed], p), seed));
+        let mut nearest = f64::INFINITY;
+        while let Some(Nearest(d, t)) = queue.pop() {
+            let h = self.height(t, p);
+            if h > tau {
+                return None;
+            }
+            nearest = nearest.min(d);
+            if d <= h + 1e-12 * d {
+                break;
+            }
+            for &u in &self.neighbours[t] {
+                if self.height(u, p) > 0.0 && seen.insert(u, ()).is_none() {
+                    queue.push(Nearest(triangle_distance(&self.tris[u], p), u));
+                }
+            }
+        }
+        (nearest <= tau).then_some(nearest)
+    }
+}
+
+/// A triangle and its distance, ordered nearest first in a max-heap.
+#[derive(PartialEq)]
+struct Nearest(f64, usize);
+
+impl Eq for Nearest {}
+
+impl PartialOrd for Nearest {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Nearest {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other.0.total_cmp(&self.0).then(other.1.cmp(&self.1))
+    }
+}
+
+/// The triangles of the solid of `hull`: parry's convex hull of its vertices, or (should parry
+/// fail on points that already form a hull) the fans of its faces.
+fn solid_triangles(hull: &Polyhedron) -> Vec<[Point3<f64>; 3]> {
+    let input: Vec<parry3d_f64::math::Vector> = hull
+        .vertices
+        .iter()
+        .map(|p| parry3d_f64::math::Vector::new(p.x, p.y, p.z))
+        .collect();
+    let parry = std::panic::catch_unwind(|| parry3d_f64::transformation::try_convex_hull(&input));
+    if let Ok(Ok((v, t))) = parry {
+        let point = |i: u32| Point3::new(v[i as usize].x, v[i as usize].y, v[i as usize].z);
+        if t.len() >= 4 {
+            return t
+                .iter()
+                .map(|t| [point(t[0]), point(t[1]), point(t[2])])
+                .collect();
+        }
+    }
+    hull.faces
+        .iter()
+        .flat_map(|f| {
+            let a = hull.vertices[f.vertices[0]];
+            f.vertices
+                .windows(2)
+                .skip(1)
+                .map(move |w| [a, hull.vertices[w[0]], hull.vertices[w[1]]])
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// Distance from `p` to the triangle `t` (parry's exact projection).
+fn triangle_distance(t: &[Point3<f64>; 3], p: &Point3<f64>) -> f64 {
+    use parry3d_f64::query::PointQuery;
+    let v = |q: &Point3<f64>| parry3d_f64::math::Vector::new(q.x, q.y, q.z);
+    parry3d_f64::shape::Triangle::new(v(&t[0]), v(&t[1]), v(&t[2]))
+        .distance_to_local_point(v(p), true)
+}
+
+/// The cube-map cell of direction `d` ([`Solid::starts`]).
+fn cube_cell(d: &Vector3<f64>) -> usize {
+    let a = d.abs();
+    let (axis, u, v, m) = if a.x >= a.y && a.x >= a.z {
+        (if d.x > 0.0 { 0 } else { 1 }, d.y, d.z, a.x)
+    } else if a.y >= a.z {
+        (if d.y > 0.0 { 2 } else { 3 }, d.x, d.z, a.y)
+    } else {
+        (if d.z > 0.0 { 4 } else { 5 }, d.x, d.y, a.z)
+    };
+    if m <= 0.0 || !m.is_finite() {
+        return 0;
+    }
+    let n = START_CELLS as f64;
+    let idx = |x: f64| (((x / m + 1.0) * 0.5 * n).floor() as usize).min(START_CELLS - 1);
+    (axis * START_CELLS + idx(u)) * START_CELLS + idx(v)
+}
+
+/// The centre direction of cube-map cell `cell`.
+fn cube_cell_direction(cell: usize) -> Vector3<f64> {
+    let n = START_CELLS as f64;
+    let (axis, rest) = (
+        cell / (START_CELLS * START_CELLS),
+        cell % (START_CELLS * START_CELLS),
+    );
+    let u = ((rest / START_CELLS) as f64 + 0.5) / n * 2.0 - 1.0;
+    let v = ((rest % START_CELLS) as f64 + 0.5) / n * 2.0 - 1.0;
+    let sign = if axis % 2 == 0 { 1.0 } else { -1.0 };
+    match axis / 2 {
+        0 => Vector3::new(sign, u, v),
+        1 => Vector3::new(u, sign, v),
+        _ => Vector3::new(u, v, sign),
     }
 }
 
@@ -827,5 +1067,86 @@ mod tests {
             assert!((e.rotation * Vector3::z()).z.abs() > 1.0 - 1e-9);
         }
         assert!(g.deviation() > 0.0 && g.deviation() <= 0.012);
+    }
+
+    /// Brute force: 0 inside every triangle's plane, else the least distance to any triangle.
+    fn brute_distance(solid: &Solid, p: &Point3<f64>) -> f64 {
+        if (0..solid.tris.len()).all(|t| solid.height(t, p) <= 0.0) {
+            return 0.0;
+        }
+        solid
+            .tris
+            .iter()
+            .map(|t| triangle_distance(t, p))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn solid_distances_match_brute_force() {
+        use rand::{Rng, SeedableRng};
+        // A random round hull, and a box whose faces are fans of many coplanar triangles (the
+        // plateaus of the climb).
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let round: Vec<Point3<f64>> = (0..200)
+            .map(|_| {
+                let v = Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                Point3::from(v.normalize().component_mul(&Vector3::new(2.0, 1.0, 0.7)))
+            })
+            .collect();
+        let mut boxy = cuboid(2.0, 1.0, 3.0);
+        for i in 0..=8 {
+            for j in 0..=8 {
+                let (u, v) = (i as f64 / 8.0, j as f64 / 8.0);
+                boxy.push(Point3::new(2.0 * u, v, 0.0));
+                boxy.push(Point3::new(2.0 * u, v, 3.0));
+                boxy.push(Point3::new(0.0, v, 3.0 * u));
+                boxy.push(Point3::new(2.0 * u, 1.0, 3.0 * v));
+            }
+        }
+        let tol = Tolerances::default();
+        for (points, com) in [
+            (round, Point3::new(0.05, -0.02, 0.01)),
+            (boxy, Point3::new(1.0, 0.5, 1.5)),
+        ] {
+            let hull = convex_hull(&points, &tol).unwrap();
+            let solid = Solid::new(&hull, &com);
+            assert!(solid.climb);
+            let tau = 0.05;
+            let (mut inside, mut near, mut far) = (0, 0, 0);
+            for _ in 0..3000 {
+                // Points near the surface: a hull vertex moved by up to 2τ.
+                let v = hull.vertices[rng.random_range(0..hull.vertices.len())];
+                let d = Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                let p = v + d * 2.0 * tau;
+                let want = brute_distance(&solid, &p);
+                match solid.distance(&p, tau) {
+                    Some(got) => {
+                        assert!(want <= tau, "{p}: {got} but brute force {want}");
+                        assert!((got - want).abs() <= 1e-12, "{p}: {got} vs {want}");
+                        if want == 0.0 {
+                            inside += 1;
+                        } else {
+                            near += 1;
+                        }
+                    }
+                    None => {
+                        assert!(want > tau, "{p}: refused but brute force {want}");
+                        far += 1;
+                    }
+                }
+            }
+            assert!(
+                inside > 100 && near > 100 && far > 100,
+                "{inside} {near} {far}"
+            );
+        }
     }
 }
