@@ -1542,3 +1542,121 @@ mod tests {
         }
     }
 }
+
+/// A cube map of directions: each face of the cube [−1, 1]³ cut into [`cube_map::SIDE`]² cells,
+/// a direction in the cell its ray crosses. Walks over a convex polyhedron towards a direction
+/// (the support vertex here, the nearest triangle in the symmetry test) start from the best
+/// element for the cell's centre direction, a few steps from the answer.
+pub(crate) mod cube_map {
+    use nalgebra::Vector3;
+
+    /// Cells per side of each cube face.
+    pub const SIDE: usize = 4;
+    /// Cells in all.
+    pub const CELLS: usize = 6 * SIDE * SIDE;
+
+    /// The cell of direction `d` (cell 0 for a zero or non-finite one).
+    pub fn cell(d: &Vector3<f64>) -> usize {
+        let a = d.abs();
+        let (axis, u, v, m) = if a.x >= a.y && a.x >= a.z {
+            (if d.x > 0.0 { 0 } else { 1 }, d.y, d.z, a.x)
+        } else if a.y >= a.z {
+            (if d.y > 0.0 { 2 } else { 3 }, d.x, d.z, a.y)
+        } else {
+            (if d.z > 0.0 { 4 } else { 5 }, d.x, d.y, a.z)
+        };
+        if m <= 0.0 || !m.is_finite() {
+            return 0;
+        }
+        let n = SIDE as f64;
+        let idx = |x: f64| (((x / m + 1.0) * 0.5 * n).floor() as usize).min(SIDE - 1);
+        (axis * SIDE + idx(u)) * SIDE + idx(v)
+    }
+
+    /// The centre direction of `cell` (not unit).
+    pub fn direction(cell: usize) -> Vector3<f64> {
+        let n = SIDE as f64;
+        let (axis, rest) = (cell / (SIDE * SIDE), cell % (SIDE * SIDE));
+        let u = ((rest / SIDE) as f64 + 0.5) / n * 2.0 - 1.0;
+        let v = ((rest % SIDE) as f64 + 0.5) / n * 2.0 - 1.0;
+        let sign = if axis % 2 == 0 { 1.0 } else { -1.0 };
+        match axis / 2 {
+            0 => Vector3::new(sign, u, v),
+            1 => Vector3::new(u, sign, v),
+            _ => Vector3::new(u, v, sign),
+        }
+    }
+}
+
+/// The hull vertex of largest support in a direction, found by a climb from a [`cube_map`]
+/// start instead of a scan of every vertex: on a convex polyhedron the support function has no
+/// local maximum on the edge graph but the global one, and the releases of a tilt function, one
+/// per sampled tilt, each need one.
+#[derive(Debug, Clone)]
+pub struct SupportWalk {
+    /// The other vertices of the faces around each vertex.
+    neighbours: Vec<Vec<usize>>,
+    /// The support vertex of each cube-map cell's centre direction.
+    starts: Vec<usize>,
+}
+
+impl SupportWalk {
+    /// Prepares the walk over `hull`'s edges.
+    pub fn new(hull: &Polyhedron) -> Self {
+        // Every vertex of every face around it, not just the two along the edges: a face merged
+        // within the part tolerance is not planar, and its edges alone have local maxima of the
+        // support (a vertex inside the loop's span standing higher than both loop neighbours).
+        let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); hull.vertices.len()];
+        for f in &hull.faces {
+            for &v in &f.vertices {
+                neighbours[v].extend(f.vertices.iter().copied().filter(|&w| w != v));
+            }
+        }
+        for n in &mut neighbours {
+            n.sort_unstable();
+            n.dedup();
+        }
+        let starts = (0..cube_map::CELLS)
+            .map(|cell| scan_support(hull, &Point3::origin(), &cube_map::direction(cell)))
+            .collect();
+        SupportWalk { neighbours, starts }
+    }
+
+    /// The vertex of largest `(v − origin) · d`, the lowest index among exact ties of one
+    /// plateau (as [`scan_support`], which a degenerate hull with a tie across separate plateaus
+    /// would need instead).
+    pub fn vertex(&self, hull: &Polyhedron, origin: &Point3<f64>, d: &Vector3<f64>) -> usize {
+        let height = |i: usize| (hull.vertices[i] - origin).dot(d);
+        let mut cur = self.starts[cube_map::cell(d)];
+        let mut h = height(cur);
+        loop {
+            let mut moved = false;
+            for &w in &self.neighbours[cur] {
+                let hw = height(w);
+                // Each move raises (height, −index), so the climb ends.
+                if hw > h || (hw == h && w < cur) {
+                    cur = w;
+                    h = hw;
+                    moved = true;
+                }
+            }
+            if !moved {
+                return cur;
+            }
+        }
+    }
+}
+
+/// The vertex of largest `(v − origin) · d` by a scan of all, the lowest index among exact ties.
+pub fn scan_support(hull: &Polyhedron, origin: &Point3<f64>, d: &Vector3<f64>) -> usize {
+    let mut best = 0;
+    let mut best_h = f64::NEG_INFINITY;
+    for (i, v) in hull.vertices.iter().enumerate() {
+        let h = (v - origin).dot(d);
+        if h > best_h {
+            best_h = h;
+            best = i;
+        }
+    }
+    best
+}

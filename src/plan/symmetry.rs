@@ -55,7 +55,7 @@
 use nalgebra::{Matrix3, Point3, Rotation3, Vector2, Vector3};
 use serde::Serialize;
 
-use crate::hull::{FaceId, Polyhedron};
+use crate::hull::{cube_map, FaceId, Polyhedron};
 use crate::pose::RestingFace;
 use crate::tolerance::{PartTolerance, Tolerances};
 use crate::FastMap;
@@ -224,14 +224,7 @@ pub fn symmetry_group(hull: &Polyhedron, com: &Point3<f64>, tau: f64) -> Symmetr
         }
     }
     let mut elements = group;
-    // Cells as wide as the largest angle a face map accepts for a face of median size.
-    let mut sizes: Vec<f64> = hull.faces.iter().map(|f| f.area.sqrt()).collect();
-    sizes.sort_by(f64::total_cmp);
-    let median = sizes.get(sizes.len() / 2).copied().unwrap_or(1.0);
-    let normals = NormalGrid::new(
-        hull,
-        2.0 * (4.0 * tau / median.max(f64::MIN_POSITIVE)).min(1.0).asin() + 1e-6,
-    );
+    let normals = NormalTree::new(hull);
     for e in elements.iter_mut().skip(1) {
         e.face_map = map_faces(hull, com, &e.rotation, tau, &normals);
     }
@@ -468,14 +461,15 @@ impl<'a> SurfaceTest<'a> {
 
 /// The face map of rotation `r` (module doc): each face onto the face whose normal is nearest the
 /// rotated normal, when the normals agree within the angle the tolerance turns the face by and
-/// the planes' distances from the centre of mass within 2τ. Faces are looked up by normal in a
-/// grid on the unit sphere ([`NormalGrid`]).
+/// the planes' distances from the centre of mass within 2τ. Faces are visited nearest normal
+/// first ([`NormalTree`]), so the first that passes is the answer and the walk ends there or at
+/// the angle.
 fn map_faces(
     hull: &Polyhedron,
     com: &Point3<f64>,
     r: &Rotation3<f64>,
     tau: f64,
-    grid: &NormalGrid,
+    normals: &NormalTree,
 ) -> Vec<Option<FaceId>> {
     hull.faces
         .iter()
@@ -484,74 +478,41 @@ fn map_faces(
             let h = f.offset - f.normal.dot(&com.coords);
             let size = f.area.sqrt().max(f64::MIN_POSITIVE);
             let angle = (4.0 * tau / size).min(1.0).asin() + 1e-9;
-            let cos_tol = angle.cos();
-            grid.near(&n, angle)
-                .map(|g| &hull.faces[g])
-                .filter(|g| {
-                    g.normal.dot(&n) >= cos_tol
-                        && ((g.offset - g.normal.dot(&com.coords)) - h).abs()
-                            <= 2.0 * tau + 1e-12 * h.abs()
-                })
-                .max_by(|a, b| {
-                    a.normal
-                        .dot(&n)
-                        .total_cmp(&b.normal.dot(&n))
-                        .then(b.id.cmp(&a.id))
+            // The chord between unit normals `angle` apart, squared.
+            let chord2 = 2.0 - 2.0 * angle.cos();
+            normals
+                .tree
+                .nearest_neighbor_iter_with_distance_2([n.x, n.y, n.z])
+                .take_while(|(_, d2)| *d2 <= chord2)
+                .map(|(g, _)| &hull.faces[g.data])
+                .find(|g| {
+                    ((g.offset - g.normal.dot(&com.coords)) - h).abs()
+                        <= 2.0 * tau + 1e-12 * h.abs()
                 })
                 .map(|g| g.id)
         })
         .collect()
 }
 
-/// Face normals in a grid of cubes on [−1, 1]³: the faces whose normals lie within an angle of a
-/// direction are in the cubes that a ball of that chord around it meets.
-struct NormalGrid {
-    cell: f64,
-    cells: FastMap<[i64; 3], Vec<usize>>,
-    /// Faces too many to bucket finely fall back to a scan of all (a coarse grid).
-    all: Vec<usize>,
+/// The faces' unit normals in an R-tree, for nearest-first walks over the sphere of directions
+/// (a small face's normal may turn by up to 90° within the tolerance, so a fixed-radius grid
+/// would scan every face for it).
+struct NormalTree {
+    tree: rstar::RTree<rstar::primitives::GeomWithData<[f64; 3], usize>>,
 }
 
-impl NormalGrid {
-    fn new(hull: &Polyhedron, cell: f64) -> Self {
-        let cell = cell.clamp(1e-3, 2.0);
-        let mut cells: FastMap<[i64; 3], Vec<usize>> = FastMap::default();
-        for f in &hull.faces {
-            cells
-                .entry(Self::key(&f.normal, cell))
-                .or_default()
-                .push(f.id.0);
+impl NormalTree {
+    fn new(hull: &Polyhedron) -> Self {
+        let points = hull
+            .faces
+            .iter()
+            .map(|f| {
+                rstar::primitives::GeomWithData::new([f.normal.x, f.normal.y, f.normal.z], f.id.0)
+            })
+            .collect();
+        NormalTree {
+            tree: rstar::RTree::bulk_load(points),
         }
-        NormalGrid {
-            cell,
-            cells,
-            all: (0..hull.faces.len()).collect(),
-        }
-    }
-
-    fn key(n: &Vector3<f64>, cell: f64) -> [i64; 3] {
-        let k = |x: f64| (x / cell).floor() as i64;
-        [k(n.x), k(n.y), k(n.z)]
-    }
-
-    /// Faces whose normals may lie within `angle` of `n`.
-    fn near<'g>(&'g self, n: &Vector3<f64>, angle: f64) -> Box<dyn Iterator<Item = usize> + 'g> {
-        let chord = 2.0 * (0.5 * angle).sin();
-        let reach = (chord / self.cell).ceil() as i64;
-        if reach > 3 {
-            return Box::new(self.all.iter().copied());
-        }
-        let base = Self::key(n, self.cell);
-        let mut out = Vec::new();
-        for dx in -reach..=reach {
-            for dy in -reach..=reach {
-                for dz in -reach..=reach {
-                    let key = [base[0] + dx, base[1] + dy, base[2] + dz];
-                    out.extend(self.cells.get(&key).into_iter().flatten().copied());
-                }
-            }
-        }
-        Box::new(out.into_iter())
     }
 }
 
@@ -580,9 +541,6 @@ struct Solid {
     /// is nearest the cell's centre direction.
     starts: Vec<usize>,
 }
-
-/// Cells per cube-map face side of [`Solid::starts`].
-const START_CELLS: usize = 4;
 
 impl Solid {
     fn new(hull: &Polyhedron, com: &Point3<f64>) -> Self {
@@ -634,9 +592,9 @@ impl Solid {
             climb,
             starts: Vec::new(),
         };
-        solid.starts = (0..6 * START_CELLS * START_CELLS)
+        solid.starts = (0..cube_map::CELLS)
             .map(|cell| {
-                let d = cube_cell_direction(cell);
+                let d = cube_map::direction(cell);
                 (0..solid.tris.len())
                     .max_by(|&a, &b| {
                         solid.normals[a]
@@ -665,7 +623,7 @@ impl Solid {
         if !self.climb {
             return (0..self.tris.len()).find(|&t| self.height(t, p) > 0.0);
         }
-        let mut cur = self.starts[cube_cell(&(p - self.com))];
+        let mut cur = self.starts[cube_map::cell(&(p - self.com))];
         let mut value = self.ratio(cur, p);
         let mut plateau: Vec<usize> = Vec::new();
         let mut seen: FastMap<usize, ()> = FastMap::default();
@@ -794,41 +752,6 @@ fn triangle_distance(t: &[Point3<f64>; 3], p: &Point3<f64>) -> f64 {
     let v = |q: &Point3<f64>| parry3d_f64::math::Vector::new(q.x, q.y, q.z);
     parry3d_f64::shape::Triangle::new(v(&t[0]), v(&t[1]), v(&t[2]))
         .distance_to_local_point(v(p), true)
-}
-
-/// The cube-map cell of direction `d` ([`Solid::starts`]).
-fn cube_cell(d: &Vector3<f64>) -> usize {
-    let a = d.abs();
-    let (axis, u, v, m) = if a.x >= a.y && a.x >= a.z {
-        (if d.x > 0.0 { 0 } else { 1 }, d.y, d.z, a.x)
-    } else if a.y >= a.z {
-        (if d.y > 0.0 { 2 } else { 3 }, d.x, d.z, a.y)
-    } else {
-        (if d.z > 0.0 { 4 } else { 5 }, d.x, d.y, a.z)
-    };
-    if m <= 0.0 || !m.is_finite() {
-        return 0;
-    }
-    let n = START_CELLS as f64;
-    let idx = |x: f64| (((x / m + 1.0) * 0.5 * n).floor() as usize).min(START_CELLS - 1);
-    (axis * START_CELLS + idx(u)) * START_CELLS + idx(v)
-}
-
-/// The centre direction of cube-map cell `cell`.
-fn cube_cell_direction(cell: usize) -> Vector3<f64> {
-    let n = START_CELLS as f64;
-    let (axis, rest) = (
-        cell / (START_CELLS * START_CELLS),
-        cell % (START_CELLS * START_CELLS),
-    );
-    let u = ((rest / START_CELLS) as f64 + 0.5) / n * 2.0 - 1.0;
-    let v = ((rest % START_CELLS) as f64 + 0.5) / n * 2.0 - 1.0;
-    let sign = if axis % 2 == 0 { 1.0 } else { -1.0 };
-    match axis / 2 {
-        0 => Vector3::new(sign, u, v),
-        1 => Vector3::new(u, sign, v),
-        _ => Vector3::new(u, v, sign),
-    }
 }
 
 /// Hull vertices in a hash grid of cells 2·eps wide, so that every vertex within eps of a point

@@ -613,19 +613,70 @@ pub fn resting_faces(
 }
 
 /// [`resting_faces`] at centre of mass `com` of the hull whose faces at some centre of mass are
-/// `faces` (in face order): the table rotations, which do not depend on the centre of mass, are
-/// taken from them.
+/// `faces` (in face order). Moving the centre of mass translates each face's table-frame polygon
+/// (the table frame's origin is the projected centre of mass) and leaves its table rotation and
+/// its support polygon's vertices as they were (the reduction to a strictly convex polygon does
+/// not depend on where the origin is), so only those vertices are placed again; only the
+/// first vertex, the one of least polar angle about the new origin, is chosen again. A Monte
+/// Carlo draw of the centre of mass builds one such landscape, and reducing every polygon again
+/// dominated it.
 pub(crate) fn resting_faces_like(
     hull: &Polyhedron,
     faces: &[RestingFace],
     com: &Point3<f64>,
     band: &StabilityBand,
 ) -> Vec<RestingFace> {
-    let mut pts = Vec::new();
     faces
         .iter()
-        .map(|rf| resting_face_in(hull, com, rf.face, rf.rotation, band, &mut pts))
+        .map(|rf| resting_face_moved(hull, rf, com, band))
         .collect()
+}
+
+/// Face `rf` of the hull with the centre of mass moved to `com` ([`resting_faces_like`]).
+fn resting_face_moved(
+    hull: &Polyhedron,
+    rf: &RestingFace,
+    com: &Point3<f64>,
+    band: &StabilityBand,
+) -> RestingFace {
+    let f = hull.face(rf.face);
+    let com_height = f.offset - f.normal.dot(&com.coords);
+    // The support polygon's vertices in the frame whose origin is `com` projected, computed as
+    // `resting_face_in` computes them.
+    let moved: Vec<Point2<f64>> = rf
+        .hull_vertices
+        .iter()
+        .map(|&v| {
+            let q = rf.rotation * (hull.vertices[v] - com);
+            Point2::new(q.x, q.y)
+        })
+        .collect();
+    let start = first_by_polar(moved.iter());
+    let rotated = |v: &[Point2<f64>]| {
+        let mut v = v.to_vec();
+        v.rotate_left(start);
+        v
+    };
+    let polygon = rotated(&moved);
+    let mut hull_vertices = rf.hull_vertices.clone();
+    hull_vertices.rotate_left(start);
+    let mut neighbours = rf.neighbours.clone();
+    neighbours.rotate_left(start);
+    let edge_distances = edge_distances(&polygon);
+    let (barrier, stability) = classify(&edge_distances, com_height, band);
+    RestingFace {
+        face: rf.face,
+        normal: rf.normal,
+        rotation: rf.rotation,
+        com_height,
+        hull_vertices,
+        neighbours,
+        polygon,
+        edge_distances,
+        barrier,
+        stability,
+        drain: None,
+    }
 }
 
 /// Signed distance from the origin (the projected centre of mass) to each edge's line of a

@@ -42,7 +42,7 @@
 //! `Tolerances::coplanar_angle` takes the edge direction instead, since its end normals do not
 //! fix its direction. A leg that ends within an angle tie of a face normal arrives on that face.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use nalgebra::{Point2, Point3, Vector3};
 use serde::Serialize;
@@ -50,7 +50,7 @@ use serde::Serialize;
 use super::{
     diamond_angle, resting_faces, resting_faces_like, RestingFace, Stability, StabilityBand,
 };
-use crate::hull::{FaceId, Polyhedron};
+use crate::hull::{FaceId, Polyhedron, SupportWalk};
 use crate::tolerance::{PartTolerance, Tolerances};
 
 /// Where a trace of quasi-static rolling stopped.
@@ -158,6 +158,11 @@ pub struct Landscape<'a> {
     tol: Tolerances,
     part: PartTolerance,
     band: StabilityBand,
+    /// Each face's descent ([`Landscape::descend`] from [`Start::Face`]) with its step count,
+    /// traced on first use. A step depends on the current state alone, so every trace that
+    /// arrives at a face continues as that face's descent: a tilt function's releases, which
+    /// mostly arrive at a few faces, share the long part of their traces.
+    face_descents: Vec<OnceLock<(Descent, usize)>>,
 }
 
 /// The per-vertex data of a [`Landscape`] that depends on the hull alone.
@@ -169,6 +174,8 @@ struct Adjacency {
     /// along w − v: the one through the normals of its two faces, or the edge direction for an arc
     /// shorter than `Tolerances::coplanar_angle`. See "Merged faces" in the module doc.
     arcs: Vec<Vec<Vector3<f64>>>,
+    /// The support vertex of a direction, by a climb over the edges.
+    support: SupportWalk,
 }
 
 impl Adjacency {
@@ -195,7 +202,11 @@ impl Adjacency {
                 arcs[a].push(if arc.dot(&along) < 0.0 { -arc } else { arc });
             }
         }
-        Adjacency { vertex_edges, arcs }
+        Adjacency {
+            vertex_edges,
+            arcs,
+            support: SupportWalk::new(hull),
+        }
     }
 }
 
@@ -228,8 +239,10 @@ impl<'a> Landscape<'a> {
             tol: *tol,
             part,
             band,
+            face_descents: Vec::new(),
         };
         land.drain_shallow_faces();
+        land.face_descents = (0..hull.faces.len()).map(|_| OnceLock::new()).collect();
         land
     }
 
@@ -294,8 +307,12 @@ impl<'a> Landscape<'a> {
             tol: self.tol,
             part: self.part,
             band: self.band,
+            face_descents: Vec::new(),
         };
         land.drain_shallow_faces();
+        land.face_descents = (0..self.hull.faces.len())
+            .map(|_| OnceLock::new())
+            .collect();
         land
     }
 
@@ -327,12 +344,29 @@ impl<'a> Landscape<'a> {
 
     /// Traces quasi-static rolling from `start` until the part rests.
     pub fn descend(&self, start: Start) -> Descent {
+        if let Start::Face(f) = start {
+            return self.face_descent(f).0.clone();
+        }
         let mut waypoints = vec![self.start_waypoint(start)];
         let mut state = self.initial(start);
-        let limit = 4 * (self.hull.vertices.len() + self.hull.faces.len()) + 8;
-        for _ in 0..limit {
+        let limit = self.step_limit();
+        for steps in 1..=limit {
             match self.step(state) {
                 Next::Done(rest) => return Descent { rest, waypoints },
+                Next::Move(State::Face(g), waypoint) => {
+                    // The rest of the trace is g's descent, whose first waypoint is g's normal.
+                    if let Some(w) = waypoint {
+                        waypoints.push(w);
+                    }
+                    let (rest, more) = self.face_descent(g);
+                    waypoints.extend_from_slice(&rest.waypoints[1..]);
+                    let rest = if steps + more <= limit {
+                        rest.rest
+                    } else {
+                        Rest::Cycle
+                    };
+                    return Descent { rest, waypoints };
+                }
                 Next::Move(next, waypoint) => {
                     if let Some(w) = waypoint {
                         waypoints.push(w);
@@ -345,6 +379,35 @@ impl<'a> Landscape<'a> {
             rest: Rest::Cycle,
             waypoints,
         }
+    }
+
+    /// The most steps a trace takes before it is declared a cycle.
+    fn step_limit(&self) -> usize {
+        4 * (self.hull.vertices.len() + self.hull.faces.len()) + 8
+    }
+
+    /// Face `f`'s descent and its step count, traced once ([`Landscape::face_descents`]).
+    fn face_descent(&self, f: FaceId) -> &(Descent, usize) {
+        self.face_descents[f.0].get_or_init(|| {
+            let mut waypoints = vec![self.start_waypoint(Start::Face(f))];
+            let mut state = State::Face(f);
+            for steps in 0..self.step_limit() {
+                match self.step(state) {
+                    Next::Done(rest) => return (Descent { rest, waypoints }, steps + 1),
+                    Next::Move(next, waypoint) => {
+                        if let Some(w) = waypoint {
+                            waypoints.push(w);
+                        }
+                        state = next;
+                    }
+                }
+            }
+            let descent = Descent {
+                rest: Rest::Cycle,
+                waypoints,
+            };
+            (descent, usize::MAX / 2)
+        })
     }
 
     fn start_waypoint(&self, start: Start) -> Waypoint {
@@ -409,16 +472,7 @@ impl<'a> Landscape<'a> {
 
     /// Hull vertex of largest support in direction `d` (lowest index among exact ties).
     pub fn support_vertex(&self, d: &Vector3<f64>) -> usize {
-        let mut best = 0;
-        let mut best_h = f64::NEG_INFINITY;
-        for (i, v) in self.hull.vertices.iter().enumerate() {
-            let h = (v - self.com).dot(d);
-            if h > best_h {
-                best_h = h;
-                best = i;
-            }
-        }
-        best
+        self.adjacency.support.vertex(self.hull, &self.com, d)
     }
 
     fn length_tol(&self) -> f64 {
