@@ -13,11 +13,13 @@ use serde::Serialize;
 
 use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::device::Device;
-use crate::hull::FaceId;
+use crate::hull::{FaceId, MergedFace};
 use crate::margin::{plan_margin_with, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
-use crate::plan::{shortest_plan_with, symmetry_of, PlanOptions, PlanResult, PlanStatus};
+use crate::plan::{
+    shortest_plan_with, symmetry_of, symmetry_tolerance, PlanOptions, PlanResult, PlanStatus,
+};
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
     SqueezeReport,
@@ -26,13 +28,14 @@ use crate::pose::gauss_map::gauss_map_probabilities;
 use crate::pose::perturbed::{perturbed, Estimator};
 use crate::pose::rolling::Landscape;
 use crate::pose::solid_angle::solid_angle_probabilities;
-use crate::pose::{PoseProbabilities, RestingFace, Stability};
+use crate::pose::{PoseProbabilities, RestingFace, Stability, StabilityBand};
+use crate::stability::{verdict_stability, VerdictStability, DEFAULT_COPIES};
 use crate::tip::{tip_edges, TiltFunction, Tilts};
-use crate::tolerance::Tolerances;
+use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};
 use crate::transfer::{theorem as transfer_theorem, FaceAfterStrategy, TheoremReport};
 
 /// Version of the JSON schema of [`Analysis`] and [`ErrorDocument`].
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// What `analyze` computes beyond the fixed stages.
 #[derive(Debug, Clone)]
@@ -44,6 +47,8 @@ pub struct AnalyzeOptions {
     pub plan: PlanOptions,
     /// Robustness margins of the shortest plan; None skips them.
     pub margin: Option<MarginOptions>,
+    /// Perturbed copies the plan verdict is re-derived on ([`crate::stability`]); 0 skips it.
+    pub stability_copies: usize,
 }
 
 /// Monte Carlo draws per factor in `analyze` and `batch` (the `plan` command uses the margin
@@ -57,6 +62,7 @@ impl Default for AnalyzeOptions {
             perturb: None,
             plan: PlanOptions::default(),
             margin: Some(MarginOptions::default().draws(ANALYZE_MONTE_CARLO_DRAWS)),
+            stability_copies: DEFAULT_COPIES,
         }
     }
 }
@@ -68,6 +74,8 @@ pub struct Analysis {
     pub schema_version: u32,
     /// The input.
     pub part: PartInfo,
+    /// The tolerances every result below was computed at.
+    pub tolerances: ToleranceInfo,
     /// Mass properties.
     pub mass: MassInfo,
     /// The convex hull.
@@ -84,6 +92,9 @@ pub struct Analysis {
     pub theorem: Option<TheoremReport>,
     /// The shortest sensorless plan (null when the planner could not model the part; see warnings).
     pub plan: Option<PlanDocument>,
+    /// The plan verdict re-derived on perturbed copies within the physical tolerances (null
+    /// without a plan or when not asked for).
+    pub stability: Option<VerdictStability>,
     /// Non-fatal findings.
     pub warnings: Vec<String>,
 }
@@ -295,6 +306,29 @@ pub struct HullInfo {
     pub volume: f64,
     /// Diagonal of the part's bounding box, the length relative tolerances scale with.
     pub diagonal: f64,
+    /// Faces of the hull as drawn (coplanar triangles merged at numerical tolerance), before the
+    /// faces that are one face within the part tolerance were merged into the `n_faces`.
+    pub n_drawn_faces: usize,
+    /// The faces made of several drawn faces, with those faces and their flatness.
+    pub merged: Vec<MergedFace>,
+}
+
+/// The tolerances of a document: numerical ones decide floating-point ties, physical ones what
+/// a real part and device can tell apart ([`crate::tolerance`], [`crate::device`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct ToleranceInfo {
+    /// Numerical tolerances, relative to the diagonal (and radians).
+    pub numerical: Tolerances,
+    /// Physical tolerances of the part as given (relative to the diagonal or absolute).
+    pub physical: PhysicalTolerances,
+    /// The same in the part's units.
+    pub part: PartTolerance,
+    /// What a resting face must clear to be stable, in the part's units.
+    pub stability_band: StabilityBand,
+    /// The Hausdorff distance within which a rotation is a symmetry (part units).
+    pub symmetry: f64,
+    /// The device: tilt range and model, jaw convention, accuracies (radians), jaw friction.
+    pub device: Device,
 }
 
 /// One resting face.
@@ -629,6 +663,22 @@ pub fn analyze_until(
             None
         }
     };
+    let stability = match &plan {
+        Some(p) if options.stability_copies > 0 => Some(verdict_stability(
+            part,
+            &p.result,
+            &plan_options,
+            options.stability_copies,
+            deadline,
+        )?),
+        _ => None,
+    };
+    if let Some(s) = stability.as_ref().filter(|s| s.fragile) {
+        warnings.push(format!(
+            "the plan verdict is fragile: {} of {} copies within the part's tolerances agree with it",
+            s.agree, s.copies
+        ));
+    }
     let tipping = land
         .faces
         .iter()
@@ -663,6 +713,14 @@ pub fn analyze_until(
             n_triangles: part.mesh.triangles.len(),
             shells: part.mesh.shells,
         },
+        tolerances: ToleranceInfo {
+            numerical: part.tolerances,
+            physical: part.physical,
+            part: part.tolerance,
+            stability_band: *land.band(),
+            symmetry: symmetry_tolerance(&part.hull, &part.tolerances, &part.tolerance),
+            device: options.plan.device,
+        },
         mass: MassInfo {
             volume: m.volume,
             center_of_mass: m.center_of_mass.coords.into(),
@@ -681,6 +739,8 @@ pub fn analyze_until(
             n_triangles: part.hull.n_triangles,
             volume: part.hull.volume,
             diagonal: part.hull.diagonal,
+            n_drawn_faces: part.drawn.faces.len(),
+            merged: part.merged.clone(),
         },
         stable_poses,
         probabilities,
@@ -688,6 +748,7 @@ pub fn analyze_until(
         lemma,
         theorem,
         plan,
+        stability,
         warnings,
     })
 }

@@ -102,6 +102,8 @@ pub enum Stage {
     MonteCarlo,
     /// Tipping data of every stable face.
     Tipping,
+    /// The verdict re-derived on perturbed copies ([`crate::stability`]).
+    Stability,
 }
 
 impl Stage {
@@ -114,6 +116,7 @@ impl Stage {
             Stage::Lemma => "lemma",
             Stage::Theorem => "theorem",
             Stage::Plan => "plan",
+            Stage::Stability => "stability",
             Stage::Margin => "margin",
             Stage::MonteCarlo => "monte_carlo",
             Stage::Tipping => "tipping",

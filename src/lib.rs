@@ -6,12 +6,12 @@
 //! Data flows one way, and a lower module never imports a higher one:
 //!
 //! ```text
-//! mesh → mass, hull → pose → planar, tip → replay → transfer, plan → margin → batch, sweep → report
+//! mesh → mass, hull → pose → planar, tip → replay → transfer, plan → margin, stability → batch, sweep → report
 //! ```
 //!
 //! | module | concept |
 //! |---|---|
-//! | [`tolerance`] | the one struct of numerical tolerances |
+//! | [`tolerance`] | numerical tolerances (floating-point ties) and physical ones (part, centre of mass) |
 //! | [`deadline`] | cooperative deadlines for long computations, and the stages of an analysis |
 //! | [`device`] | the feeder device: tilt range and model, accuracy, jaw friction, command limits |
 //! | [`mesh`] | reading STL/OBJ/OFF/PLY, welding, validating closed solids |
@@ -26,7 +26,8 @@
 //! | [`part`] | one part taken from a file through the geometric stages |
 //! | [`plan`] | shortest sensorless plans: belief search, symmetry group, verification |
 //! | [`margin`] | robustness margins of plans and criteria: linearised conic programs (Clarabel), Monte Carlo check |
-//! | [`analysis`] | the `analyze` document (JSON schema v1) |
+//! | [`stability`] | verdict stability: the plan verdict re-derived on perturbed copies within the tolerances |
+//! | [`analysis`] | the `analyze` document (JSON schema v2) |
 //! | [`batch`] | batch classification of part libraries: parallel runs, JSONL/CSV rows, summary |
 //! | [`sweep`] | feeder-design sweeps: every candidate device on every part, per-design summary |
 //! | [`report`] | human-readable views of the documents |
@@ -49,6 +50,7 @@ pub mod pose;
 pub mod replay;
 pub mod report;
 pub mod shapes;
+pub mod stability;
 pub mod sweep;
 pub mod tip;
 pub mod tolerance;

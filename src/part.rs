@@ -137,27 +137,14 @@ impl Part {
                     source,
                 })?;
         }
-        let drawn =
-            convex_hull(&mesh.vertices, &options.tolerances).map_err(|source| PartError::Hull {
-                path: path.clone(),
-                source,
-            })?;
+        let hull_error = |source| PartError::Hull {
+            path: path.clone(),
+            source,
+        };
+        let drawn = convex_hull(&mesh.vertices, &options.tolerances).map_err(hull_error)?;
         let tolerance = options.physical.resolve(drawn.diagonal);
-        let (hull, merged) =
-            mechanics_hull(&drawn, tolerance.surface).map_err(|source| PartError::Hull {
-                path: path.clone(),
-                source,
-            })?;
-        let c = mass.center_of_mass;
-        // Strictly inside: a centre of mass on the hull surface has zero height on some face.
-        if !hull.contains(&c, -options.tolerances.marginal * hull.diagonal) {
-            return Err(PartError::ComOutsideHull {
-                path,
-                x: c.x,
-                y: c.y,
-                z: c.z,
-            });
-        }
+        let (hull, merged) = mechanics_hull(&drawn, tolerance.surface).map_err(hull_error)?;
+        check_com_inside(&hull, &mass.center_of_mass, &options.tolerances, &path)?;
         Ok(Part {
             mesh,
             mass,
@@ -185,4 +172,23 @@ impl Part {
             self.tolerance,
         )
     }
+}
+
+/// The error for a centre of mass `c` not strictly inside `hull`: a centre of mass on the hull
+/// surface has zero height on some face.
+pub(crate) fn check_com_inside(
+    hull: &Polyhedron,
+    c: &Point3<f64>,
+    tol: &Tolerances,
+    path: &Path,
+) -> Result<(), PartError> {
+    if hull.contains(c, -tol.marginal * hull.diagonal) {
+        return Ok(());
+    }
+    Err(PartError::ComOutsideHull {
+        path: path.to_path_buf(),
+        x: c.x,
+        y: c.y,
+        z: c.z,
+    })
 }

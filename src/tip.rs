@@ -164,15 +164,24 @@ fn flush_jaw(rf: &RestingFace, k: usize) -> f64 {
     polar(&-edge_outward_normal(rf, k))
 }
 
-/// The edge of `rf` whose outward normal points against push direction `jaw` (within the angle
-/// tolerance, or the merging angle for a merged face whose normal is a mean), if any.
+/// The edge of `rf` whose outward normal points against push direction `jaw`, if any: within the
+/// angle tolerance (or the merging angle, for a merged face whose normal is a mean), or within
+/// what the part tolerance may turn the edge ([`RestingFace::edge_turn`]): the part cannot tell
+/// apart jaw directions closer than that, so a landing that close to flush is flush.
 fn facing_edge(land: &Landscape, rf: &RestingFace, jaw: f64) -> Option<usize> {
+    facing_edge_within(land, rf, jaw, 0.0)
+}
+
+/// [`facing_edge`] for every jaw direction within `spread` of `jaw`.
+fn facing_edge_within(land: &Landscape, rf: &RestingFace, jaw: f64, spread: f64) -> Option<usize> {
     let tols = land.tolerances();
-    let tol = tols.angle.max(tols.coplanar_angle);
+    let numerical = tols.angle.max(tols.coplanar_angle);
+    let eps = land.part_tolerance().surface;
     let toward = -Vector2::new(jaw.cos(), jaw.sin());
     (0..rf.len()).find(|&k| {
         let nv = edge_outward_normal(rf, k);
-        (nv.x * toward.y - nv.y * toward.x).abs() <= tol.sin().max(tol) && nv.dot(&toward) > 0.0
+        let off = (nv.x * toward.y - nv.y * toward.x).abs().min(1.0).asin();
+        off + spread <= numerical.max(rf.edge_turn(k, eps)) && nv.dot(&toward) > 0.0
     })
 }
 
@@ -588,23 +597,38 @@ impl Building {
             Sample::Stays => TiltPiece::Stays,
             Sample::Undecided => TiltPiece::Undecided,
             Sample::Lands { face, .. } => {
-                let jaw = wrap_tau(0.5 * (self.jaw_lo + self.jaw_hi));
-                let mut spread = 0.5 * (self.jaw_hi - self.jaw_lo);
-                // A range within the tie tolerance is rounding: one jaw direction.
-                let edge = if spread <= land.tolerances().angle {
-                    spread = 0.0;
-                    facing_edge(land, &land.faces[face.0], jaw)
-                } else {
-                    None
-                };
-                TiltPiece::Lands {
-                    face,
-                    jaw,
-                    spread,
-                    edge,
-                }
+                let jaw = wrap_tau(0.5 * (self.jaw_hi + self.jaw_lo));
+                let spread = 0.5 * (self.jaw_hi - self.jaw_lo);
+                lands(land, face, jaw, spread)
             }
         }
+    }
+}
+
+/// A landing piece on `face` with jaw directions within `spread` of `jaw`: flush on an edge (one
+/// jaw direction, the edge's) when every direction of the range faces it ([`facing_edge`]), else
+/// the range itself (a spread within the tie tolerance is rounding: one direction).
+fn lands(land: &Landscape, face: FaceId, jaw: f64, spread: f64) -> TiltPiece {
+    let rf = &land.faces[face.0];
+    match facing_edge_within(land, rf, jaw, spread) {
+        Some(k) => TiltPiece::Lands {
+            face,
+            jaw: if spread > 0.0 { flush_jaw(rf, k) } else { jaw },
+            spread: 0.0,
+            edge: Some(k),
+        },
+        None if spread <= land.tolerances().angle => TiltPiece::Lands {
+            face,
+            jaw,
+            spread: 0.0,
+            edge: None,
+        },
+        None => TiltPiece::Lands {
+            face,
+            jaw,
+            spread,
+            edge: None,
+        },
     }
 }
 
@@ -677,7 +701,7 @@ pub fn tilt_function(land: &Landscape, face: FaceId, edge: usize, device: &Devic
     let close = |pieces: &mut Vec<TiltPiece>, current: &Building, continuing: bool| {
         let p = current.piece(land);
         match (continuing, pieces.last_mut()) {
-            (true, Some(last)) => *last = widen(last, &p, land.tolerances().angle),
+            (true, Some(last)) => *last = widen(land, last, &p, land.tolerances().angle),
             _ => pieces.push(p),
         }
     };
@@ -734,7 +758,7 @@ pub fn tilt_function(land: &Landscape, face: FaceId, edge: usize, device: &Devic
 
 /// The exact piece below the limit widened by the sampled piece that continues it (a jaw range
 /// within `tie` is rounding: the piece keeps its exact jaw and edge).
-fn widen(exact: &TiltPiece, sampled: &TiltPiece, tie: f64) -> TiltPiece {
+fn widen(land: &Landscape, exact: &TiltPiece, sampled: &TiltPiece, tie: f64) -> TiltPiece {
     match (exact, sampled) {
         (
             TiltPiece::Lands { face, jaw, .. },
@@ -750,11 +774,14 @@ fn widen(exact: &TiltPiece, sampled: &TiltPiece, tie: f64) -> TiltPiece {
             if spread <= tie {
                 return exact.clone();
             }
-            TiltPiece::Lands {
-                face: *face,
-                jaw: wrap_tau(jaw + 0.5 * (lo + hi)),
-                spread,
-                edge: None,
+            let widened = lands(land, *face, wrap_tau(jaw + 0.5 * (lo + hi)), spread);
+            // Still flush on the exact piece's edge: the exact piece, whose jaw is exact.
+            match (exact, &widened) {
+                (
+                    TiltPiece::Lands { edge: Some(e), .. },
+                    TiltPiece::Lands { edge: Some(w), .. },
+                ) if e == w => exact.clone(),
+                _ => widened,
             }
         }
         _ => exact.clone(),

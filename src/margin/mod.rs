@@ -330,20 +330,7 @@ pub fn identity_group(hull: &Polyhedron) -> SymmetryGroup {
 
 /// The planner's action for a step (its interval kept).
 pub fn step_action(step: &Step) -> Action {
-    match step.action {
-        StepKind::Push => Action::Push {
-            alpha: step.angle,
-            interval: step.interval,
-        },
-        StepKind::Tilt => Action::Tilt {
-            theta: step.angle,
-            interval: step.interval,
-        },
-        StepKind::Squeeze => Action::Squeeze {
-            alpha: step.angle,
-            interval: step.interval,
-        },
-    }
+    Action::from(step)
 }
 
 /// The concrete replay of a plan at the nominal part: every state each step sees, and the end.

@@ -106,6 +106,7 @@ use crate::device::Device;
 pub use crate::device::DeviceLimits;
 use crate::hull::FaceId;
 use crate::pose::rolling::Landscape;
+use crate::pose::Stability;
 use crate::tip::Tilts;
 
 /// Which actions a plan may use after its initial push.
@@ -311,6 +312,10 @@ pub enum PlanStatus {
     NotOrientable,
     /// The budget ran out first; nothing is known about existence.
     BudgetExhausted,
+    /// No resting face is stable at the part's tolerances (every one is marginal, or shallow
+    /// with no deeper pose to drain to): the part has no pose to be oriented into. `reason`
+    /// counts the faces of each kind.
+    NoStablePose,
 }
 
 /// What "one known pose" means for this part.
@@ -360,6 +365,26 @@ impl From<&Action> for Step {
     }
 }
 
+impl From<&Step> for Action {
+    /// The planner's action for a step, its interval kept.
+    fn from(step: &Step) -> Self {
+        match step.action {
+            StepKind::Push => Action::Push {
+                alpha: step.angle,
+                interval: step.interval,
+            },
+            StepKind::Tilt => Action::Tilt {
+                theta: step.angle,
+                interval: step.interval,
+            },
+            StepKind::Squeeze => Action::Squeeze {
+                alpha: step.angle,
+                interval: step.interval,
+            },
+        }
+    }
+}
+
 /// The pose a plan ends in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct FinalState {
@@ -378,6 +403,12 @@ pub struct PlanResult {
     pub goal: Goal,
     /// Order of the part's rotational symmetry group about its centre of mass.
     pub symmetry_order: usize,
+    /// The Hausdorff distance τ within which the group's rotations map the hull onto itself
+    /// (part units; [`symmetry_tolerance`]).
+    pub symmetry_tolerance: f64,
+    /// The largest Hausdorff distance of an element of the group (part units; 0 for an exact
+    /// symmetry): the size of the part's near-symmetry.
+    pub symmetry_deviation: f64,
     /// The plan, initial push first (empty unless found).
     pub steps: Vec<Step>,
     /// The pose the plan ends in (one representative when up to symmetry).
@@ -468,8 +499,64 @@ pub fn shortest_plan_with(
     options: &PlanOptions,
 ) -> Result<PlanResult, PlanError> {
     options.validate()?;
-    let model = PlanModel::with_tilts(tilts, group, options)?;
+    let model = match PlanModel::with_tilts(tilts, group, options) {
+        Err(PlanError::NoStableFace) => return Ok(no_stable_pose(tilts.landscape(), group)),
+        m => m?,
+    };
     Ok(plan_in(&model, group, options))
+}
+
+/// The outcome for a part none of whose resting faces is stable, with the reason.
+fn no_stable_pose(land: &Landscape, group: &SymmetryGroup) -> PlanResult {
+    let band = land.band();
+    let marginal: Vec<_> = land
+        .faces
+        .iter()
+        .filter(|f| f.stability == Stability::Marginal)
+        .collect();
+    // Faces that clear the edge band but rise too little over their lowest pass: shallow, and
+    // with no deeper pose to drain to they count as marginal.
+    let shallow = marginal
+        .iter()
+        .filter(|f| f.stability_margin() > band.edge && f.barrier <= band.shallow)
+        .count();
+    let reason = format!(
+        "no resting face is stable at the part's tolerances: {} faces are marginal, {} of them \
+         because the centre of mass projects within {:.3e} of an edge and {} because tipping \
+         off them raises the centre of mass by at most {:.3e} (below the part's height \
+         tolerance) with no deeper pose within reach",
+        marginal.len(),
+        marginal.len() - shallow,
+        band.edge,
+        shallow,
+        band.shallow
+    );
+    PlanResult {
+        status: PlanStatus::NoStablePose,
+        goal: if group.order() > 1 {
+            Goal::UniqueUpToSymmetry
+        } else {
+            Goal::Unique
+        },
+        symmetry_order: group.order(),
+        symmetry_tolerance: group.tolerance,
+        symmetry_deviation: group.deviation(),
+        steps: Vec::new(),
+        final_state: None,
+        length: None,
+        cost: None,
+        shortest: false,
+        cost_lower_bound: None,
+        verified: false,
+        paper_length: None,
+        reason: Some(reason),
+        beliefs_expanded: 0,
+        beliefs_reached: 0,
+        state_transitions: 0,
+        stable_faces: 0,
+        initial_states: 0,
+        verification: None,
+    }
 }
 
 /// [`shortest_plan`] on an already built model and symmetry group (the group must be the one
@@ -515,6 +602,8 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
         status: PlanStatus::BudgetExhausted,
         goal,
         symmetry_order: group.order(),
+        symmetry_tolerance: group.tolerance,
+        symmetry_deviation: group.deviation(),
         steps: Vec::new(),
         final_state: None,
         length: None,

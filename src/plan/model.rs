@@ -231,6 +231,64 @@ struct TiltTable {
 }
 
 impl TiltTable {
+    /// The table of the tilts that have one effect on every part whose table is in `tables`
+    /// (symmetric states, compared through `rep`): all their breakpoints (a breakpoint of several
+    /// at once, to 1e-12 rad, once with the widest band), and on each piece between two of them
+    /// the target they all land in, undecided where two of them differ or one is undecided.
+    fn consensus(tables: &[&TiltTable], rep: impl Fn(Option<StateId>) -> Option<StateId>) -> Self {
+        let mut all: Vec<(f64, f64, BreakKind)> = tables
+            .iter()
+            .flat_map(|t| {
+                t.breaks
+                    .iter()
+                    .zip(&t.bands)
+                    .zip(&t.kinds)
+                    .map(|((&b, &w), &k)| (b, w, k))
+            })
+            .collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut merged: Vec<(f64, f64, BreakKind)> = Vec::with_capacity(all.len());
+        for b in all {
+            match merged.last_mut() {
+                Some(last) if b.0 - last.0 <= 1e-12 => last.1 = last.1.max(b.1),
+                _ => merged.push(b),
+            }
+        }
+        let breaks: Vec<f64> = merged.iter().map(|b| b.0).collect();
+        let targets = (0..=breaks.len())
+            .map(|i| {
+                let lo = if i == 0 { 0.0 } else { breaks[i - 1] };
+                let hi = breaks.get(i).copied().unwrap_or(lo + 1.0);
+                let mid = 0.5 * (lo + hi);
+                let first = rep(tables[0].target_at(mid))?;
+                tables[1..]
+                    .iter()
+                    .all(|t| rep(t.target_at(mid)) == Some(first))
+                    .then_some(first)
+            })
+            .collect();
+        TiltTable {
+            breaks,
+            bands: merged.iter().map(|b| b.1).collect(),
+            kinds: merged.iter().map(|b| b.2).collect(),
+            targets,
+        }
+    }
+
+    /// Whether some piece of this table is undecided where `other` decides.
+    fn undecided_where_decided(&self, other: &TiltTable) -> bool {
+        (0..=self.breaks.len()).any(|i| {
+            let lo = if i == 0 { 0.0 } else { self.breaks[i - 1] };
+            let hi = self.breaks.get(i).copied().unwrap_or(lo + 1.0);
+            self.targets[i].is_none() && other.target_at(0.5 * (lo + hi)).is_some()
+        })
+    }
+
+    /// The target of the piece `theta` lies in (bands not considered).
+    fn target_at(&self, theta: f64) -> Option<StateId> {
+        self.targets[self.breaks.partition_point(|&b| b < theta)]
+    }
+
     /// The target at `theta`, or None within a band (plus the tie tolerance `tie`) of a
     /// breakpoint or where undecided.
     fn at(&self, theta: f64, tie: f64) -> Option<StateId> {
@@ -452,7 +510,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                         slot,
                     });
                     // Each end of the edge may move by the part tolerance.
-                    jaw_uncertainty.push(edge_turn(rf, k, part.surface));
+                    jaw_uncertainty.push(rf.edge_turn(k, part.surface));
                     StateId((states.len() - 1) as u32)
                 })
                 .collect();
@@ -898,14 +956,6 @@ fn within_band(critical: &[f64], band: &[f64], extra: f64, x: f64) -> bool {
         }
     }
     false
-}
-
-/// How far the part tolerance ε may turn edge k's normal: each end may move by ε.
-fn edge_turn(rf: &RestingFace, k: usize, eps: f64) -> f64 {
-    if eps == 0.0 {
-        return 0.0;
-    }
-    (2.0 * eps / rf.edge_length(k).max(f64::MIN_POSITIVE)).min(PI)
 }
 
 /// How far the part's tolerances may move a tilt breakpoint of `kind` about `edge` of `rf`
@@ -1515,14 +1565,9 @@ impl PlanModel<'_, '_> {
                 let (qs, qt) = (self.squeeze_cuts.of(id(s)), self.squeeze_cuts.of(id(t)));
                 slack.squeeze = circular_hausdorff_above(qs, qt, slack.squeeze);
             }
-            if let (Some(a), Some(b)) = (&self.tilts[s], &self.tilts[t]) {
-                if a.breaks.len() == b.breaks.len() {
-                    for (x, y) in a.breaks.iter().zip(&b.breaks) {
-                        slack.tilt = slack.tilt.max((x - y).abs());
-                    }
-                }
-            }
         }
+        // No tilt slack: every state's tilt table is the consensus of its orbit's, which holds
+        // every breakpoint of every one of them (`set_representatives`).
         slack
     }
 
@@ -1548,40 +1593,43 @@ impl PlanModel<'_, '_> {
             squeeze: self.angle_tol + slack.squeeze,
         };
         // A tilt's landing is found by rolling, which can depend on mesh detail below the
-        // symmetry tolerance: where two symmetric states' tilt functions differ (other
-        // breakpoints, or landings on faces that are not symmetric), their tilts past the first
-        // breakpoint are undecided (as a marginal landing is), never guessed.
-        let rep = |x: Option<StateId>| x.map(|x| self.rep[x.0 as usize]);
-        let same = |a: &TiltTable, b: &TiltTable| {
-            a.breaks.len() == b.breaks.len()
-                && a.targets
-                    .iter()
-                    .zip(&b.targets)
-                    .all(|(&x, &y)| rep(x) == rep(y))
-        };
-        let mut ambiguous = vec![false; self.states.len()];
-        for (s, ts) in images.iter().enumerate() {
-            let Some(a) = &self.tilts[s] else {
-                continue;
-            };
-            for t in ts.iter().map(|t| t.0 as usize) {
-                match &self.tilts[t] {
-                    Some(b) if same(a, b) => {}
-                    _ => {
-                        ambiguous[s] = true;
-                        ambiguous[t] = true;
+        // symmetry tolerance: every state gets the consensus of its orbit's tilt tables, whose
+        // breakpoints are all of theirs and whose pieces are undecided (as a marginal landing
+        // is, never guessed) wherever two of them land in different orbits. A state whose orbit
+        // lacks a table somewhere keeps only its fall-back piece.
+        let rep = self.rep.clone();
+        let mut ambiguous = 0;
+        let consensus: Vec<Option<TiltTable>> = images
+            .iter()
+            .enumerate()
+            .map(|(s, ts)| {
+                let own = self.tilts[s].as_ref()?;
+                if ts.is_empty() {
+                    return Some(own.clone());
+                }
+                let mut tables = vec![own];
+                for t in ts {
+                    match &self.tilts[t.0 as usize] {
+                        Some(b) => tables.push(b),
+                        None => {
+                            ambiguous += 1;
+                            let mut fall_back = own.clone();
+                            fall_back.targets.iter_mut().skip(1).for_each(|x| *x = None);
+                            return Some(fall_back);
+                        }
                     }
                 }
-            }
-        }
-        for (table, &amb) in self.tilts.iter_mut().zip(&ambiguous) {
-            if let (Some(t), true) = (table.as_mut(), amb) {
-                for target in t.targets.iter_mut().skip(1) {
-                    *target = None;
+                let merged = TiltTable::consensus(&tables, |x| x.map(|x| rep[x.0 as usize]));
+                // Counted where the orbit's disagreement leaves a state undecided somewhere its
+                // own table was not.
+                if merged.undecided_where_decided(own) {
+                    ambiguous += 1;
                 }
-            }
-        }
-        self.ambiguous_tips = ambiguous.iter().filter(|&&a| a).count();
+                Some(merged)
+            })
+            .collect();
+        self.tilts = consensus;
+        self.ambiguous_tips = ambiguous;
     }
 }
 
@@ -1730,15 +1778,6 @@ mod tests {
                             model.squeeze_cuts.of(t),
                         ));
                     }
-                    if let (Some(a), Some(b)) =
-                        (&model.tilts[s.0 as usize], &model.tilts[t.0 as usize])
-                    {
-                        if a.breaks.len() == b.breaks.len() {
-                            for (x, y) in a.breaks.iter().zip(&b.breaks) {
-                                want.tilt = want.tilt.max((x - y).abs());
-                            }
-                        }
-                    }
                 }
             }
             assert!(want.push > 0.0, "prism {n}: the jitter leaves a push slack");
@@ -1748,7 +1787,16 @@ mod tests {
                 model.angle_tol + want.squeeze,
                 "prism {n}"
             );
-            assert_eq!(model.margin.tilt, model.angle_tol + want.tilt, "prism {n}");
+            // Tilts need no slack: symmetric states share their orbit's consensus table.
+            assert_eq!(model.margin.tilt, model.angle_tol, "prism {n}");
+            for s in 0..model.states.len() {
+                for t in
+                    (1..group.order()).filter_map(|g| model.image(&group, g, StateId(s as u32)))
+                {
+                    let (a, b) = (&model.tilts[s], &model.tilts[t.0 as usize]);
+                    assert_eq!(a.as_ref().map(|a| &a.breaks), b.as_ref().map(|b| &b.breaks));
+                }
+            }
         }
     }
 

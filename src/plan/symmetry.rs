@@ -10,9 +10,11 @@
 //! A real part is within its tolerance ε of the mesh ([`crate::tolerance`]), so a rotation is a
 //! symmetry when it maps the hull's **surface** onto itself within the tolerance, not vertex onto
 //! vertex: a 22-gon and a 24-gon approximation of one circle are one shape. The test is the
-//! Hausdorff distance between the hull and its rotated copy, at most τ = 2ε (two surfaces within ε
-//! of one symmetric surface are within 2ε of each other; τ is the numerical
-//! [`Tolerances::marginal`] × diagonal for the mesh as drawn). For convex bodies it is the largest
+//! Hausdorff distance between the hull and its rotated copy, at most τ = 2(ε + ρ): the part is
+//! symmetric when some part within its tolerances is, a surface within ε of a symmetric one and a
+//! centre of mass within ρ of that one's centre. Two surfaces within ε of one symmetric surface
+//! are within 2ε of each other, and a rotation about a centre moved by ρ moves every point by at
+//! most 2ρ more. (τ is the numerical [`Tolerances::marginal`] × diagonal for the mesh as drawn.) For convex bodies it is the largest
 //! distance of a vertex of either from the other, which is what is measured: a vertex that lands
 //! within τ of a hull vertex is within τ at once, and the rest are measured exactly to the solid
 //! (the convex hull of the vertices, as triangles: the merged faces' planes are fits within the
@@ -167,9 +169,10 @@ fn identity(hull: &Polyhedron) -> Symmetry {
     }
 }
 
-/// The Hausdorff distance τ of the symmetry test for a part at tolerance `part` (module doc).
+/// The Hausdorff distance τ of the symmetry test for a part at tolerance `part` (module doc):
+/// 2(ε + ρ) for surface tolerance ε and centre-of-mass uncertainty ρ.
 pub fn symmetry_tolerance(hull: &Polyhedron, tol: &Tolerances, part: &PartTolerance) -> f64 {
-    (tol.marginal * hull.diagonal).max(2.0 * part.surface)
+    (tol.marginal * hull.diagonal).max(2.0 * part.height())
 }
 
 /// The symmetry group of the part in `land` at its tolerance ([`symmetry_tolerance`] of the

@@ -369,6 +369,15 @@ impl RestingFace {
         (self.polygon[(edge + 1) % self.len()] - self.polygon[edge]).norm()
     }
 
+    /// How far a part tolerance `eps` may turn edge k's normal, radians: each end of the edge
+    /// may move by `eps` (0 for the mesh as drawn).
+    pub fn edge_turn(&self, k: usize, eps: f64) -> f64 {
+        if eps == 0.0 {
+            return 0.0;
+        }
+        (2.0 * eps / self.edge_length(k).max(f64::MIN_POSITIVE)).min(std::f64::consts::PI)
+    }
+
     /// Unit direction of edge k in the table frame.
     pub fn edge_direction(&self, edge: usize) -> Vector2<f64> {
         let a = self.polygon[edge];

@@ -1,0 +1,349 @@
+//! Verdicts at the part's physical tolerance (issue "verdicts that hold for the physical part"):
+//! a box whose mesh is off by a little, or chamfered, gets the ideal box's verdict; symmetry
+//! groups of the classic solids at the default tolerance are their rotation groups and closed;
+//! a rolling tilt carries a chamfered box over its chamfer; every plan's replay uses one jaw for
+//! the whole belief; verdict stability on perturbed copies.
+
+use std::path::PathBuf;
+
+use nalgebra::{Point3, Vector3};
+use proptest::prelude::*;
+use sensorless::analysis::{analyze_with, AnalyzeOptions};
+use sensorless::device::{Device, JawAfterTilt};
+use sensorless::mesh::{mesh_from_triangles, Units};
+use sensorless::part::{Part, PartOptions};
+use sensorless::plan::{shortest_plan, symmetry_of, Goal, PlanOptions, PlanResult, PlanStatus};
+use sensorless::replay::{Command, Pose, Replay};
+use sensorless::tip::{tilt, TiltOutcome};
+use sensorless::Tolerances;
+
+/// A part made of the convex hull of `points`, at the default physical tolerances.
+fn convex_part(name: &str, points: &[Point3<f64>]) -> Part {
+    let input: Vec<parry3d_f64::math::Vector> = points
+        .iter()
+        .map(|p| parry3d_f64::math::Vector::new(p.x, p.y, p.z))
+        .collect();
+    let (v, t) = parry3d_f64::transformation::try_convex_hull(&input).expect("a hull");
+    let vertices = v.iter().map(|p| Point3::new(p.x, p.y, p.z)).collect();
+    let triangles = t.iter().map(|t| [t[0], t[1], t[2]]).collect();
+    let mesh = mesh_from_triangles(
+        PathBuf::from(name),
+        vertices,
+        triangles,
+        Units::AsInFile,
+        &Tolerances::default(),
+    )
+    .expect("a closed mesh");
+    Part::from_mesh(mesh, &PartOptions::default()).expect("a part")
+}
+
+fn box_points(a: f64, b: f64, c: f64) -> Vec<Point3<f64>> {
+    let mut p = Vec::new();
+    for x in [0.0, a] {
+        for y in [0.0, b] {
+            for z in [0.0, c] {
+                p.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    p
+}
+
+/// The box [0, a] × [0, b] × [0, c] with every edge chamfered by `k` (a 45° cut `k` wide on each
+/// face): 24 vertices, 26 faces.
+fn chamfered_box(a: f64, b: f64, c: f64, k: f64) -> Vec<Point3<f64>> {
+    let mut p = Vec::new();
+    for sx in [0.0, 1.0] {
+        for sy in [0.0, 1.0] {
+            for sz in [0.0, 1.0] {
+                // Each corner becomes three points, each on one of the corner's faces.
+                let inset = |s: f64, len: f64| if s == 0.0 { k } else { len - k };
+                let at = |s: f64, len: f64| s * len;
+                p.push(Point3::new(at(sx, a), inset(sy, b), inset(sz, c)));
+                p.push(Point3::new(inset(sx, a), at(sy, b), inset(sz, c)));
+                p.push(Point3::new(inset(sx, a), inset(sy, b), at(sz, c)));
+            }
+        }
+    }
+    p
+}
+
+fn verdict(part: &Part) -> (PlanStatus, Goal, usize) {
+    let land = part.landscape();
+    let r = shortest_plan(&land, &PlanOptions::default()).unwrap();
+    (r.status, r.goal, r.symmetry_order)
+}
+
+#[test]
+fn a_box_moved_by_a_little_or_chamfered_keeps_the_ideal_verdict() {
+    let (a, b, c) = (10.0, 20.0, 30.0);
+    let ideal = convex_part("box", &box_points(a, b, c));
+    let expected = verdict(&ideal);
+    assert_eq!(
+        expected.2, 4,
+        "the 1 × 2 × 3 box's rotation group has order 4"
+    );
+    assert_eq!(expected.1, Goal::UniqueUpToSymmetry);
+    assert_eq!(expected.0, PlanStatus::Found);
+    let diagonal = (a * a + b * b + c * c).sqrt();
+    for rel in [1e-6, 1e-4, 1e-3] {
+        let mut p = box_points(a, b, c);
+        // One corner moved along a direction that is none of the box's axes.
+        p[7] += Vector3::new(1.0, 2.0, 3.0).normalize() * rel * diagonal;
+        let moved = convex_part("moved box", &p);
+        assert_eq!(
+            verdict(&moved),
+            expected,
+            "one vertex moved by {rel} of the diagonal"
+        );
+    }
+    let chamfered = convex_part("chamfered box", &chamfered_box(a, b, c, 0.1));
+    // The chamfers (0.07 deep at the corners of each edge, above the part tolerance of 0.037)
+    // stay faces of the hull; the rolling tilt carries the part over them.
+    assert_eq!(chamfered.hull.faces.len(), 26);
+    assert_eq!(verdict(&chamfered), expected, "0.1 chamfers on every edge");
+}
+
+#[test]
+fn symmetry_orders_of_the_classic_solids_at_the_default_tolerance() {
+    let sh = sensorless::shapes::cube(10.0).unwrap();
+    let cube = convex_part("cube", &sh.vertices);
+    let tetra = convex_part(
+        "tetrahedron",
+        &sensorless::shapes::regular_tetrahedron(10.0)
+            .unwrap()
+            .vertices,
+    );
+    let order = |p: &Part| symmetry_of(&p.landscape()).order();
+    assert_eq!(order(&cube), 24);
+    assert_eq!(order(&tetra), 12);
+    for n in [3usize, 5, 6, 8] {
+        let prism = sensorless::shapes::prism(n, 10.0, 7.0).unwrap();
+        assert_eq!(
+            order(&convex_part("prism", &prism.vertices)),
+            2 * n,
+            "{n}-prism"
+        );
+    }
+    // The icosphere: the 12 vertices of an icosahedron, each face split in four and projected
+    // on the sphere (the faces are not all congruent, the group is still the icosahedron's).
+    let ico = icosphere(1);
+    assert_eq!(order(&convex_part("icosphere", &ico)), 60);
+}
+
+/// The vertices of an icosphere of `levels` subdivisions, radius 10.
+fn icosphere(levels: usize) -> Vec<Point3<f64>> {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut v: Vec<Vector3<f64>> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vector3::new(x, y, z).normalize())
+    .collect();
+    let edge = (v[0] - v[1]).norm();
+    for _ in 0..levels {
+        let n = v.len();
+        let mut mids = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                // Neighbours on the current sphere are the closest pairs.
+                if (v[i] - v[j]).norm() < edge * 1.01 {
+                    mids.push(((v[i] + v[j]) / 2.0).normalize());
+                }
+            }
+        }
+        v.extend(mids);
+    }
+    v.iter().map(|p| Point3::from(p * 10.0)).collect()
+}
+
+#[test]
+fn a_chamfered_box_tilted_by_80_degrees_lands_beyond_the_chamfer() {
+    // Chamfers wider than the part tolerance: each is a face of the hull across the jaw edge.
+    let part = convex_part("chamfered box", &chamfered_box(10.0, 20.0, 30.0, 1.0));
+    let land = part.landscape();
+    let rolling = Device::default();
+    // The largest face (20 × 30 less the chamfers) resting on the table.
+    let base = land
+        .faces
+        .iter()
+        .filter(|f| f.stability == sensorless::pose::Stability::Stable)
+        .max_by(|a, b| {
+            land.hull
+                .face(a.face)
+                .area
+                .total_cmp(&land.hull.face(b.face).area)
+        })
+        .unwrap();
+    let mut landed_beyond = 0;
+    for k in 0..base.len() {
+        let over = base.neighbours[k];
+        let (critical, limit, _) = sensorless::tip::transitional(&land, base.face, k);
+        if land.hull.face(over).area > 0.2 * land.hull.face(base.face).area {
+            continue; // no chamfer across this edge
+        }
+        assert!(
+            limit < 80f64.to_radians(),
+            "the chamfer meets the table first"
+        );
+        let angle = 80f64.to_radians();
+        let TiltOutcome::Tips(l) = tilt(&land, base.face, k, angle, &rolling) else {
+            if critical > angle {
+                continue; // not tipped by 80° about this edge
+            }
+            panic!("edge {k}: a tilt past the transitional angle tips");
+        };
+        let to = l.face.expect("a stable landing");
+        assert_ne!(to, over, "edge {k}: the part rolls over the chamfer");
+        assert!(
+            land.hull.face(to).area > 0.2 * land.hull.face(base.face).area,
+            "edge {k}: it lands on a side face, not a chamfer"
+        );
+        landed_beyond += 1;
+    }
+    assert!(landed_beyond > 0, "some edge tips over its chamfer by 80°");
+}
+
+#[test]
+fn verdict_stability_is_reported_and_holds_for_a_plain_box() {
+    let part = convex_part("box", &box_points(10.0, 20.0, 30.0));
+    let analysis = analyze_with(&part, &AnalyzeOptions::default());
+    let st = analysis.stability.expect("a verdict stability");
+    assert_eq!(st.copies, sensorless::stability::DEFAULT_COPIES);
+    assert!(!st.fragile, "{:?}", st.flips);
+    assert_eq!(st.agree, st.copies);
+    assert!(st.vertex_radius > 0.0 && st.com_radius > 0.0);
+    let t = &analysis.tolerances;
+    assert!(
+        t.part.surface > 0.0 && t.part.com > 0.0,
+        "the physical tolerances are reported"
+    );
+    assert!(t.device.jaw_accuracy > 0.0);
+}
+
+/// `x` wrapped into (−π, π].
+fn wrap_pi(x: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let r = x.rem_euclid(t);
+    if r > std::f64::consts::PI {
+        r - t
+    } else {
+        r
+    }
+}
+
+/// Every step of `plan` replayed from every initial state with the one replay: each state's jaw
+/// after a tilt is what the device did (the same world direction for every state), never turned
+/// by π on its own: the landing's jaw is the world push direction in the landing face's frame.
+fn replays_with_one_jaw(part: &Part, plan: &PlanResult, device: &Device) {
+    let land = part.landscape();
+    let mut replay = Replay::new(&land, device);
+    let starts = replay.initial_poses().expect("a modelled part");
+    let commands: Vec<Command> = plan
+        .steps
+        .iter()
+        .map(|s| Command::from(&sensorless::plan::Action::from(s).at_fraction(0.5)))
+        .collect();
+    let goal = plan.final_state.expect("a found plan ends somewhere");
+    for start in starts {
+        let mut pose: Pose = start;
+        for &c in &commands {
+            let next = replay.step(pose, c).expect("a verified plan replays");
+            if let Command::Tilt(theta) = c {
+                // The tilt rule gives each state's landing jaw; the replay must use it as is.
+                let out = tilt(&land, pose.face, pose.edge.unwrap(), theta, device);
+                let l = out.landing().expect("decided");
+                assert_eq!(l.face, Some(next.face));
+                if l.edge.is_none() {
+                    let d = wrap_pi(l.jaw.unwrap() - next.jaw);
+                    assert!(d.abs() < 1e-9, "the replay turned a state's jaw by {d}");
+                }
+            }
+            pose = next;
+        }
+        if plan.goal == Goal::Unique {
+            assert_eq!((pose.face, pose.edge), (goal.face, Some(goal.edge)));
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_plan_replays_with_one_jaw_for_the_whole_belief(
+        seed in any::<u64>(),
+        far_side in any::<bool>(),
+    ) {
+        let shape = sensorless::shapes::random_convex(seed, 12).unwrap();
+        let part = convex_part("random", &shape.vertices);
+        let device = Device {
+            jaw_after_tilt: if far_side { JawAfterTilt::FarSide } else { JawAfterTilt::Stays },
+            ..Device::default()
+        };
+        let land = part.landscape();
+        let plan = shortest_plan(&land, &PlanOptions::default().device(device)).unwrap();
+        if plan.status == PlanStatus::Found && plan.verified {
+            replays_with_one_jaw(&part, &plan, &device);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Every reported group is closed under composition: the product of any two elements is an
+    /// element within the group's tolerance (its rotations move no hull point by more than τ
+    /// apart), on prisms and boxes jittered within the part tolerance.
+    #[test]
+    fn every_reported_symmetry_group_is_closed(
+        seed in any::<u64>(),
+        n in 3usize..9,
+        jitter in 0.0f64..2e-3,
+        boxy in any::<bool>(),
+    ) {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut points = if boxy {
+            box_points(10.0, 20.0, 30.0)
+        } else {
+            sensorless::shapes::prism(n, 10.0, 7.0).unwrap().vertices
+        };
+        let scale = jitter * 30.0;
+        for p in &mut points {
+            *p += Vector3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ) * scale;
+        }
+        let part = convex_part("jittered", &points);
+        let group = symmetry_of(&part.landscape());
+        let rotations: Vec<_> = group.elements.iter().map(|e| e.rotation).collect();
+        let land = part.landscape();
+        let reach = land.hull.vertices.iter().map(|v| (v - land.com).norm()).fold(0.0, f64::max);
+        for a in &rotations {
+            for b in &rotations {
+                let ab = a * b;
+                let found = rotations
+                    .iter()
+                    .any(|c| (c.matrix() - ab.matrix()).norm() * reach <= group.tolerance);
+                prop_assert!(found, "order {}: a product of two elements is no element", group.order());
+            }
+        }
+        // A finite rotation group's order is a group order: 1, n, 2n, 12, 24 or 60.
+        let order = group.order();
+        prop_assert!(order <= 120);
+    }
+}
