@@ -33,6 +33,10 @@ pub mod fields {
     pub const PLAN_SHORTEST: &str = "/plan/shortest";
     /// The length of the paper's strategy.
     pub const PLAN_PAPER_LENGTH: &str = "/plan/paper_length";
+    /// Whether the plan's replay confirmed it.
+    pub const PLAN_VERIFIED: &str = "/plan/verified";
+    /// Whether some perturbed copy's verdict disagrees with the part's (verdict stability).
+    pub const STABILITY_FRAGILE: &str = "/stability/fragile";
     /// The plan's robustness margin in angle, degrees.
     pub const MARGIN_ANGLE_DEG: &str = "/plan/margin/angle_deg";
     /// The plan's robustness margin in centre-of-mass displacement.

@@ -55,14 +55,18 @@ pub struct Verdicts {
 /// module's `PlanStatus` and `Goal`); fractions of the `ok` parts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlanCounts {
-    /// Status `found` with goal `unique` (or no goal given): a plan brings every start to one
-    /// pose.
+    /// Status `found` with goal `unique` (or no goal given) and the plan verified by its replay
+    /// (`/plan/verified`): a plan brings every start to one pose.
     pub orientable: Count,
-    /// Status `found` with goal `unique_up_to_symmetry`: one pose only up to the part's
-    /// rotational symmetry.
+    /// Status `found` with goal `unique_up_to_symmetry`, verified: one pose only up to the
+    /// part's rotational symmetry.
     pub up_to_symmetry: Count,
+    /// Status `found` whose replay did not confirm the plan: counted as neither of the above.
+    pub unverified: Count,
     /// Status `not_orientable`: no plan exists in the model.
     pub not_orientable: Count,
+    /// Status `no_stable_pose`: the part has no stable face at its tolerance.
+    pub no_stable_pose: Count,
     /// Of the `found` plans (either goal), those proven shortest (`/plan/shortest`); the others
     /// merge pairs of states after the search ran out of budget.
     pub proven_shortest: Count,
@@ -72,6 +76,17 @@ pub struct PlanCounts {
     pub unknown: Count,
     /// Every status string seen, with its count (also any not named above).
     pub by_status: BTreeMap<String, usize>,
+}
+
+/// Verdict stability of analysed parts (`/stability/fragile`); fractions of the `ok` parts.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StabilityCounts {
+    /// Every perturbed copy agrees with the part's verdict.
+    pub stable: Count,
+    /// Some copy disagrees: the verdict flips inside the tolerances.
+    pub fragile: Count,
+    /// Not checked (no copies, or no plan verdict).
+    pub unchecked: Count,
 }
 
 /// Quantiles of a sample (linear interpolation between order statistics, "type 7").
@@ -156,6 +171,8 @@ pub struct BatchSummary {
     pub theorem: Verdicts,
     /// Plan outcomes.
     pub plan: PlanCounts,
+    /// Verdict stability.
+    pub stability: StabilityCounts,
     /// Plan length → parts (`/plan/length`).
     pub plan_length: BTreeMap<u64, usize>,
     /// Robustness margin in angle, degrees (`/plan/margin/angle_deg`).
@@ -216,6 +233,8 @@ pub(super) struct Accumulator {
     plan_status: BTreeMap<String, usize>,
     found_unique: usize,
     found_up_to_symmetry: usize,
+    found_unverified: usize,
+    stability: Tally,
     found_shortest: usize,
     plan_unknown: usize,
     plan_length: BTreeMap<u64, usize>,
@@ -252,7 +271,9 @@ impl Accumulator {
                 *self.plan_status.entry(status.to_string()).or_default() += 1;
                 if status == "found" {
                     let goal = row.field(fields::PLAN_GOAL).and_then(Value::as_str);
-                    if goal == Some("unique_up_to_symmetry") {
+                    if flag(fields::PLAN_VERIFIED) != Some(true) {
+                        self.found_unverified += 1;
+                    } else if goal == Some("unique_up_to_symmetry") {
                         self.found_up_to_symmetry += 1;
                     } else {
                         self.found_unique += 1;
@@ -264,6 +285,9 @@ impl Accumulator {
             }
             None => self.plan_unknown += 1,
         }
+        // Tally's `holds` counts the stable verdicts, `fails` the fragile ones.
+        self.stability
+            .add(flag(fields::STABILITY_FRAGILE).map(|fragile| !fragile));
         if let Some(n) = row.field(fields::PLAN_LENGTH).and_then(Value::as_u64) {
             *self.plan_length.entry(n).or_default() += 1;
         }
@@ -313,14 +337,21 @@ impl Accumulator {
             plan: PlanCounts {
                 orientable: Count::of(self.found_unique, ok),
                 up_to_symmetry: Count::of(self.found_up_to_symmetry, ok),
+                unverified: Count::of(self.found_unverified, ok),
                 not_orientable: plan("not_orientable"),
+                no_stable_pose: plan("no_stable_pose"),
                 proven_shortest: Count::of(
                     self.found_shortest,
-                    self.found_unique + self.found_up_to_symmetry,
+                    self.found_unique + self.found_up_to_symmetry + self.found_unverified,
                 ),
                 budget_exhausted: plan("budget_exhausted"),
                 unknown: Count::of(self.plan_unknown, ok),
                 by_status: self.plan_status.clone(),
+            },
+            stability: StabilityCounts {
+                stable: Count::of(self.stability.holds, ok),
+                fragile: Count::of(self.stability.fails, ok),
+                unchecked: Count::of(self.stability.unknown, ok),
             },
             plan_length: self.plan_length,
             margin_angle_deg: Quantiles::of(&self.margin_angle),
@@ -399,8 +430,20 @@ impl fmt::Display for BatchSummary {
         let p = &self.plan;
         writeln!(
             f,
-            "  orientable {}, only up to symmetry {}, not orientable {}, budget exhausted {}, no plan {}",
-            p.orientable, p.up_to_symmetry, p.not_orientable, p.budget_exhausted, p.unknown
+            "  orientable {}, only up to symmetry {}, found but not verified {}, not orientable {}, no stable pose {}, budget exhausted {}, no plan {}",
+            p.orientable,
+            p.up_to_symmetry,
+            p.unverified,
+            p.not_orientable,
+            p.no_stable_pose,
+            p.budget_exhausted,
+            p.unknown
+        )?;
+        let st = &self.stability;
+        writeln!(
+            f,
+            "  verdict on perturbed copies within the tolerances: stable {}, fragile {}, not checked {}",
+            st.stable, st.fragile, st.unchecked
         )?;
         writeln!(
             f,
@@ -468,8 +511,16 @@ mod tests {
                 json!({"stable_poses": [1], "lemma": {"condition_a": false, "condition_b": true},
                        "theorem": {"holds": false},
                        "plan": {"status": "found", "goal": "unique_up_to_symmetry", "length": 2,
-                                "margin": {"angle_deg": 4.0, "com": null}}}),
+                                "verified": true, "margin": {"angle_deg": 4.0, "com": null}},
+                       "stability": {"fragile": true}}),
                 3.0,
+            ),
+            // A found plan its replay did not confirm is not orientable.
+            ok(
+                "d",
+                json!({"plan": {"status": "found", "goal": "unique", "verified": false},
+                       "stability": {"fragile": false}}),
+                2.0,
             ),
             Row {
                 path: "c".to_string(),
@@ -480,22 +531,26 @@ mod tests {
             },
         ];
         let s = BatchSummary::of_rows(&rows);
-        assert_eq!(s.parts, 3);
-        assert_eq!(s.status.ok, Count::of(2, 3));
-        assert_eq!(s.rejected["truncated"], Count::of(1, 3));
+        assert_eq!(s.parts, 4);
+        assert_eq!(s.status.ok, Count::of(3, 4));
+        assert_eq!(s.rejected["truncated"], Count::of(1, 4));
         assert_eq!(s.lemma.holds.count, 1);
-        assert_eq!(s.lemma.unknown.count, 1);
+        assert_eq!(s.lemma.unknown.count, 2);
         assert_eq!(s.theorem.fails.count, 1);
-        assert_eq!(s.theorem.unknown.count, 1);
-        assert_eq!(s.plan.up_to_symmetry, Count::of(1, 2));
-        assert_eq!(s.plan.orientable, Count::of(0, 2));
-        assert_eq!(s.plan.by_status["found"], 1);
+        assert_eq!(s.theorem.unknown.count, 2);
+        assert_eq!(s.plan.up_to_symmetry, Count::of(1, 3));
+        assert_eq!(s.plan.orientable, Count::of(0, 3));
+        assert_eq!(s.plan.unverified, Count::of(1, 3));
+        assert_eq!(s.plan.by_status["found"], 2);
         assert_eq!(s.plan.unknown.count, 1);
+        assert_eq!(s.stability.fragile, Count::of(1, 3));
+        assert_eq!(s.stability.stable, Count::of(1, 3));
+        assert_eq!(s.stability.unchecked, Count::of(1, 3));
         assert_eq!(s.plan_length, BTreeMap::from([(2, 1)]));
         assert_eq!(s.margin_angle_deg.map(|q| q.n), Some(1));
         assert_eq!(s.margin_com, None);
         assert_eq!(s.stable_poses, BTreeMap::from([(1, 1), (3, 1)]));
-        assert_eq!(s.timing.total_seconds, 6.0);
+        assert_eq!(s.timing.total_seconds, 8.0);
         assert_eq!(s.timing.median_seconds, Some(2.0));
         assert_eq!(s.timing.parts_per_second, Some(0.5));
     }

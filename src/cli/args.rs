@@ -49,6 +49,10 @@ pub struct AnalyzeArgs {
     pub part: PartArgs,
     #[command(flatten)]
     pub device: DeviceArgs,
+    /// Perturbed copies on which the plan verdict is re-derived (verdict stability; 0: none)
+    /// [default: 2].
+    #[arg(long, value_name = "N")]
+    pub stability_copies: Option<usize>,
     /// Emit one JSON document (schema in docs/schema.md) instead of the summary.
     #[arg(long)]
     pub json: bool,
@@ -169,6 +173,10 @@ pub struct BatchArgs {
     /// 1 000 000).
     #[arg(long, value_name = "N")]
     pub plan_budget_work: Option<u64>,
+    /// Perturbed copies on which each part's plan verdict is re-derived (verdict stability; 0:
+    /// none) [default: 2].
+    #[arg(long, value_name = "N")]
+    pub stability_copies: Option<usize>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -275,6 +283,9 @@ impl BatchArgs {
         }
         if let Some(n) = self.plan_budget_work {
             analyze.plan.budget_work = Some(n);
+        }
+        if let Some(n) = self.stability_copies {
+            analyze.stability_copies = n;
         }
         if let Err(e) = analyze.plan.validate() {
             bail!("--plan-budget-seconds/--plan-budget-beliefs/--plan-budget-work: {e}");

@@ -45,6 +45,9 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             if let Some(m) = analyze.margin.as_mut() {
                 m.device = analyze.plan.device;
             }
+            if let Some(n) = a.stability_copies {
+                analyze.stability_copies = n;
+            }
             let out = std::io::stdout();
             let mut out = out.lock();
             match Part::load(&a.part.path, &options).map(|p| analyze_with(&p, &analyze)) {
