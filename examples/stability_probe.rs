@@ -36,7 +36,9 @@ fn main() {
         "nominal {:?} {:?} order {} stable faces {} length {:?} reason {:?}",
         r.status, r.goal, r.symmetry_order, r.stable_faces, r.length, r.reason
     );
-    let s = verdict_stability(&part, &r, &options, copies, &Deadline::none())
-        .expect("no deadline");
-    println!("{}", serde_json::to_string_pretty(&s).expect("serialisable"));
+    let s = verdict_stability(&part, &r, &options, copies, &Deadline::none()).expect("no deadline");
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&s).expect("serialisable")
+    );
 }
