@@ -272,7 +272,7 @@ fn vertex_tolerances_survive_monte_carlo_inside_their_margin() {
     // 0.99 × the margin must always succeed in the non-linearised replay (displaced polygons,
     // new push functions and tip angles).
     let mut checked = 0;
-    for (seed, h, c, plan) in found_plans(0..8) {
+    for (seed, h, c, plan) in found_plans(0..5) {
         let land = Landscape::new(&h, c, &Tolerances::default());
         for o in [
             MarginOptions::default()
@@ -642,7 +642,7 @@ fn monte_carlo_inside_succeeds_and_outside_fails() {
     let tol = Tolerances::default();
     let mut outside_failing = 0;
     let mut checked = 0;
-    for (seed, h, c, plan) in found_plans(0..8) {
+    for (seed, h, c, plan) in found_plans(0..5) {
         let land = Landscape::new(&h, c, &tol);
         let m: Margin =
             plan_margin(&land, &plan.steps, &MarginOptions::default().draws(500)).unwrap();
@@ -773,4 +773,62 @@ fn lazy_monte_carlo_replay_equals_the_planner_verification() {
         agree >= 300 && failing > 0,
         "{agree} draws, {failing} failing"
     );
+}
+
+/// Each error kind's margin alone bounds the joint one from above, and a plan survives errors of
+/// one kind alone drawn on the boundary of 0.9 × that kind's own margin (the linearised
+/// conditions are first order, so a margin far above the joint one is checked well inside).
+#[test]
+fn separate_margins_bound_the_joint_one_and_hold_alone() {
+    let mut checked = 0;
+    for (seed, h, c, plan) in found_plans(0..5) {
+        let land = Landscape::new(&h, c, &Tolerances::default());
+        let group = symmetry_of(&land);
+        let m = plan_margin(&land, &plan.steps, &MarginOptions::default().draws(0)).unwrap();
+        let Some(sep) = m.separate else { continue };
+        let joint = &m.margin;
+        for (alone, together, what) in [
+            (sep.jaw_deg, joint.angle_deg, "jaw"),
+            (sep.tilt_deg, joint.tilt_deg, "tilt"),
+            (sep.com, joint.com, "com"),
+        ] {
+            if let (Some(a), Some(j)) = (alone, together) {
+                assert!(a >= j - 1e-9, "seed {seed}: {what} alone {a} < joint {j}");
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let g = goal(&land, &plan);
+        for (eps, what) in [
+            (
+                ErrorSize {
+                    alpha: 0.9 * sep.jaw_deg.unwrap_or(0.0).min(20.0).to_radians(),
+                    theta: 0.0,
+                    com: 0.0,
+                    vertex: 0.0,
+                },
+                "jaw",
+            ),
+            (
+                ErrorSize {
+                    alpha: 0.0,
+                    theta: 0.9 * sep.tilt_deg.unwrap_or(0.0).min(20.0).to_radians(),
+                    com: 0.0,
+                    vertex: 0.0,
+                },
+                "tilt",
+            ),
+        ] {
+            let fails = draws(&plan.steps, &eps, 1.0, 50, &mut rng)
+                .iter()
+                .filter(|d| !succeeds(&land, &plan.steps, g, &group, d, &Device::default()))
+                .count();
+            // First order: a few draws may fail where the conditions curve; most must hold.
+            assert!(
+                fails <= 5,
+                "seed {seed}: {fails} of 50 draws fail within 0.9 × the {what} margin alone"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 2);
 }

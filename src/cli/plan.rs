@@ -167,9 +167,24 @@ fn human(doc: &PlanDocument, units: &str) -> String {
     }
     if let Some(m) = &doc.margin {
         let g = |k: &str| m.get(k).and_then(|v| v.as_f64());
+        let sep = |k: &str| {
+            m.pointer(&format!("/separate/{k}"))
+                .and_then(|v| v.as_f64())
+        };
+        let deg = |x: Option<f64>| x.map_or("not limited".into(), |x| format!("±{x:.3} °"));
         let _ = writeln!(
             s,
-            "margin: jaw angle ±{} °, tilt ±{} °, centre of mass {} {units} ({})",
+            "margin, each error alone: jaw turns {}, tilts {}, centre of mass {}",
+            deg(sep("jaw_deg")),
+            deg(sep("tilt_deg")),
+            sep("com").map_or("not limited".into(), |x| format!(
+                "{x:.4} {units} ({:.2e} of the diagonal)",
+                sep("com_rel").unwrap_or(0.0)
+            )),
+        );
+        let _ = writeln!(
+            s,
+            "margin, all errors at once: jaw turns ±{} °, tilts ±{} °, centre of mass {} {units} ({})",
             g("angle_deg")
                 .map(|x| format!("{x:.3}"))
                 .unwrap_or("-".into()),

@@ -303,12 +303,54 @@ pub struct Recentred {
     pub steps: Vec<f64>,
 }
 
+/// The margin of each error alone, the others zero, for the plan as given: the largest error of
+/// every jaw turn, of every tilt, and the largest displacement of the centre of mass under which
+/// every linearised condition still holds. Each is `min_j c_j / k_j` over the conditions that
+/// depend on it (with one error the conic program is that minimum); None when no condition
+/// depends on it (a plan without tilts has no tilt margin to speak of).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SeparateMargins {
+    /// Every jaw turn's error alone, degrees.
+    pub jaw_deg: Option<f64>,
+    /// Every tilt's error alone, degrees.
+    pub tilt_deg: Option<f64>,
+    /// The centre of mass's displacement alone, part units.
+    pub com: Option<f64>,
+    /// The same over the hull's diagonal.
+    pub com_rel: Option<f64>,
+}
+
+impl SeparateMargins {
+    /// The separate margins of `rows` (conditions at fixed angles).
+    fn of(rows: &[lp::RobustRow], diagonal: f64) -> Self {
+        // A condition violated at zero error leaves no margin to any error.
+        let violated = rows.iter().any(|r| r.constant < 0.0);
+        let alone = |coefficient: &dyn Fn(&lp::RobustRow) -> f64| -> Option<f64> {
+            rows.iter()
+                .filter_map(|r| {
+                    let k = coefficient(r);
+                    (k > 0.0).then(|| if violated { 0.0 } else { r.constant / k })
+                })
+                .reduce(f64::min)
+        };
+        let com = alone(&|r| r.com.norm());
+        SeparateMargins {
+            jaw_deg: alone(&|r| r.push_l1).map(f64::to_degrees),
+            tilt_deg: alone(&|r| r.tilt_l1).map(f64::to_degrees),
+            com,
+            com_rel: com.map(|c| c / diagonal),
+        }
+    }
+}
+
 /// Robustness margins of one plan (the `margin` object of `plan --json`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Margin {
-    /// The margin of the plan as given.
+    /// The joint margin of the plan as given: every error kind scaled together.
     #[serde(flatten)]
     pub margin: MarginValues,
+    /// Each error kind's margin alone (None without a margin).
+    pub separate: Option<SeparateMargins>,
     /// The re-centred plan.
     pub recentred: Recentred,
     /// The check against the non-linearised model (None when disabled or without margin).
@@ -953,6 +995,7 @@ fn no_margin(units: &str, reason: String, steps: &[Step]) -> Margin {
     };
     Margin {
         margin: v.clone(),
+        separate: None,
         recentred: Recentred {
             margin: v,
             steps: steps.iter().map(|s| s.angle).collect(),
@@ -1158,6 +1201,7 @@ fn margins<'l, 'h>(
         .collect();
     let m = Margin {
         margin: values(&fixed, &w, &options.units),
+        separate: Some(SeparateMargins::of(&rows, land.hull.diagonal)),
         recentred: Recentred {
             margin: values(&free, &w, &options.units),
             steps: recentred_steps,
