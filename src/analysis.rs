@@ -154,15 +154,15 @@ fn plan_document_until(
     // One symmetry group and one set of tilt functions for the plan and its margin.
     let land = tilts.landscape();
     let group = symmetry_of(land);
+    let search_started = std::time::Instant::now();
     let mut result = match shortest_plan_with(tilts, &group, &searched) {
         Ok(r) => r,
         Err(e) => return Ok(Err(e.to_string())),
     };
-    // What a budget cut short by the deadline decides depends on the machine's speed: a search
-    // stopped by it (with or without a pair-merging plan) is a timeout, not a result.
-    let stopped_by_budget = result.status == PlanStatus::BudgetExhausted
-        || (result.status == PlanStatus::Found && !result.shortest);
-    if shortened && stopped_by_budget {
+    // What a time budget cut short by the deadline decides depends on the machine's speed: a
+    // search the clock may have stopped (with or without a pair-merging plan) is a timeout, not
+    // a result. One stopped by its work or belief budget is a result like any other.
+    if shortened && crate::plan::clock_may_have_stopped(&result, capped, search_started.elapsed()) {
         return Err(stop(Stage::Plan));
     }
     let paper = theorem.and_then(|t| t.paper_plan.as_ref().map(|p| (t.holds, p)));

@@ -31,8 +31,8 @@ use crate::device::Device;
 use crate::hull::{convex_hull, mechanics_hull, FaceId};
 use crate::part::{check_com_inside, Part};
 use crate::plan::{
-    shortest_plan_with, symmetry_of, Action, Goal, PlanOptions, PlanResult, PlanStatus,
-    SymmetryGroup,
+    clock_may_have_stopped, shortest_plan_with, symmetry_of, Action, Goal, PlanOptions, PlanResult,
+    PlanStatus, SymmetryGroup,
 };
 use crate::pose::rolling::Landscape;
 use crate::replay::{Command, Replay};
@@ -262,15 +262,15 @@ fn copy_verdict(
         budget_seconds: capped,
         ..*options
     };
+    let started = std::time::Instant::now();
     let result = match shortest_plan_with(&Tilts::new(&land, &options.device), &group, &searched) {
         Ok(r) => r,
         Err(e) => return Ok(failed(e.to_string())),
     };
     // As for the part's own search: what a budget shortened by the deadline decides depends on
     // the machine's speed, so it is no verdict.
-    let stopped_by_budget = result.status == PlanStatus::BudgetExhausted
-        || (result.status == PlanStatus::Found && !result.shortest);
-    if capped < options.budget_seconds && stopped_by_budget {
+    if capped < options.budget_seconds && clock_may_have_stopped(&result, capped, started.elapsed())
+    {
         return Err(Interrupted {
             stage: Stage::Stability,
         });

@@ -310,9 +310,9 @@ impl DesignFile {
     }
 }
 
-/// How a sweep runs. Defaults: plan budget [`crate::batch::BATCH_PLAN_BUDGET_WORK`] state
-/// transitions and 20 000 beliefs per design and part (a library run, not a single-part study)
-/// with 30 s of wall time as a safety net only — the work and belief counts are what bind, so
+/// How a sweep runs. Defaults: the plan search's default budget ([`PlanOptions::default`]:
+/// [`crate::plan::DEFAULT_PLAN_BUDGET_WORK`] state transitions, 100 000 beliefs, a 60 s safety
+/// net) per design and part, as every command — the work and belief counts are what bind, so
 /// results do not depend on the machine's load or the thread count (beyond the budget a part gets
 /// the pair-merging plan, `shortest: false`); margins by the linearised programs only (no Monte
 /// Carlo); the batch defaults otherwise.
@@ -330,10 +330,7 @@ impl Default for SweepOptions {
     fn default() -> Self {
         SweepOptions {
             batch: BatchOptions::new(),
-            plan: PlanOptions::default()
-                .budget_beliefs(20_000)
-                .budget_seconds(30.0)
-                .budget_work(crate::batch::BATCH_PLAN_BUDGET_WORK),
+            plan: PlanOptions::default(),
             margin: Some(MarginOptions::default().draws(0)),
         }
     }

@@ -238,7 +238,13 @@ fn l_bracket_gets_a_verified_unique_plan() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/l_bracket.obj");
     let part = sensorless::part::Part::load(&path, &Default::default()).unwrap();
     let land = part.landscape();
-    let r = shortest_plan(&land, &PlanOptions::default().budget_seconds(60.0)).unwrap();
+    // Its proof needs more than the default work budget: the search here gets as much as 60 s
+    // allow.
+    let unlimited = PlanOptions {
+        budget_work: None,
+        ..PlanOptions::default()
+    };
+    let r = shortest_plan(&land, &unlimited).unwrap();
     assert_eq!(
         (r.status, r.goal, r.symmetry_order),
         (PlanStatus::Found, Goal::Unique, 1)
@@ -246,7 +252,14 @@ fn l_bracket_gets_a_verified_unique_plan() {
     assert!(r.verified, "{:?}", r.verification);
     assert!(r.shortest);
     // Fewer steps than the exact model needs cannot be: the robust device only removes actions.
-    let exact_r = shortest_plan(&land, &exact().budget_seconds(60.0)).unwrap();
+    let exact_r = shortest_plan(
+        &land,
+        &PlanOptions {
+            budget_work: None,
+            ..exact()
+        },
+    )
+    .unwrap();
     assert!(
         exact_r.length <= r.length,
         "{:?} vs {:?}",
@@ -796,4 +809,43 @@ fn not_orientable_never_contradicts_a_verified_paper_plan() {
         proofs >= 5 && theorems >= 5,
         "{proofs} proofs, {theorems} theorems"
     );
+}
+
+/// One answer per part and settings: `plan`, `analyze`, `batch` and `sweep` search with the same
+/// default budget (a work budget, the same on any machine), so the wedge, whose shortest plan is
+/// beyond it, gets the same pair-merging plan from each.
+#[test]
+fn every_command_searches_with_one_default_budget() {
+    use sensorless::analysis::{analyze_with, AnalyzeOptions};
+    let plan = PlanOptions::default();
+    assert_eq!(AnalyzeOptions::default().plan, plan);
+    assert_eq!(
+        sensorless::batch::BatchOptions::default().analyze.plan,
+        plan
+    );
+    let sweep = sensorless::sweep::SweepOptions::default().plan;
+    assert_eq!(
+        (
+            sweep.budget_beliefs,
+            sweep.budget_seconds,
+            sweep.budget_work
+        ),
+        (plan.budget_beliefs, plan.budget_seconds, plan.budget_work)
+    );
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/wedge.obj");
+    let part = sensorless::part::Part::load(&path, &Default::default()).unwrap();
+    let alone = shortest_plan(&part.landscape(), &plan).unwrap();
+    let analysis = analyze_with(&part, &AnalyzeOptions::default());
+    let inside = analysis.plan.expect("a plan document");
+    let doc = serde_json::to_value(&inside).unwrap();
+    assert_eq!(doc["length"].as_u64(), alone.length.map(|l| l as u64));
+    assert_eq!(doc["shortest"].as_bool(), Some(alone.shortest));
+    let steps: Vec<f64> = alone.steps.iter().map(|s| s.angle).collect();
+    let doc_steps: Vec<f64> = doc["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["angle"].as_f64().unwrap())
+        .collect();
+    assert_eq!(steps, doc_steps);
 }

@@ -53,9 +53,9 @@
 //!
 //! Every part is analysed with [`BatchOptions::analyze`], by default
 //! [`AnalyzeOptions::default`] — the options of `sensorless analyze`, so a row's `analysis` is the
-//! part's `analyze --json` document — except for one limit: the plan search may compute at most
-//! [`BATCH_PLAN_BUDGET_WORK`] state transitions (besides 100 000 beliefs and 10 s,
-//! [`crate::plan::PlanOptions`]); margins use [`crate::analysis::ANALYZE_MONTE_CARLO_DRAWS`]
+//! part's `analyze --json` document, with the plan search's default budget of
+//! [`crate::plan::DEFAULT_PLAN_BUDGET_WORK`] state transitions (besides 100 000 beliefs and a 60 s
+//! safety net, [`crate::plan::PlanOptions`]), the same as every command's; margins use [`crate::analysis::ANALYZE_MONTE_CARLO_DRAWS`]
 //! Monte Carlo draws. The exact search dominates a library run and its cost grows exponentially
 //! with the number of states; the work limit is reproducible on any machine and at any load (a
 //! wall-time limit is not), and a part whose shortest plan is beyond it still gets a verified
@@ -293,12 +293,6 @@ impl FromStr for Shard {
     }
 }
 
-/// The plan search's work budget of a library run (state transitions, see
-/// [`crate::plan::PlanOptions::budget_work`]): about 40 ms of search per part on this kind of
-/// machine, reproducible on any. A part whose shortest plan needs more gets the pair-merging plan,
-/// marked `shortest: false` with a lower bound on the shortest cost.
-pub const BATCH_PLAN_BUDGET_WORK: u64 = 1_000_000;
-
 /// How a batch runs. Built with [`BatchOptions::new`] and the setters; each default is stated
 /// beside its field.
 #[derive(Debug, Clone)]
@@ -313,8 +307,7 @@ pub struct BatchOptions {
     /// module doc.
     pub timeout_per_part: Option<Duration>,
     /// How every part is analysed (default: [`AnalyzeOptions::default`], as `sensorless
-    /// analyze`, with the plan search's work budget [`BATCH_PLAN_BUDGET_WORK`]; see the module
-    /// doc).
+    /// analyze`; see the module doc).
     pub analyze: AnalyzeOptions,
     /// Draw a progress bar on stderr (default `false`; the CLI turns it on when stderr is a
     /// terminal).
@@ -326,8 +319,7 @@ pub struct BatchOptions {
 
 impl Default for BatchOptions {
     fn default() -> Self {
-        let mut analyze = AnalyzeOptions::default();
-        analyze.plan.budget_work = Some(BATCH_PLAN_BUDGET_WORK);
+        let analyze = AnalyzeOptions::default();
         BatchOptions {
             part: PartOptions::default(),
             jobs: None,

@@ -99,11 +99,12 @@ pub struct PlanArgs {
     /// Budget: beliefs the search may expand.
     #[arg(long)]
     pub budget: Option<usize>,
-    /// Budget: wall time of the search, seconds.
+    /// Budget: wall time of the search, seconds (default 60, a safety net: the work budget
+    /// binds).
     #[arg(long)]
     pub budget_seconds: Option<f64>,
     /// Budget: state transitions the pair bounds and the search may compute (reproducible on
-    /// any machine; default: no limit).
+    /// any machine; default 1 000 000, as every command).
     #[arg(long, value_name = "N")]
     pub budget_work: Option<u64>,
     /// Return the re-centred plan (the angles with the best margin).
@@ -163,14 +164,14 @@ pub struct BatchArgs {
     /// `timeout` row naming the stage it was in.
     #[arg(long, value_name = "S")]
     pub timeout_per_part: Option<f64>,
-    /// Plan search budget per part, seconds (default 10, as `analyze`).
+    /// Plan search budget per part, seconds (default 60, a safety net: the work budget binds).
     #[arg(long, value_name = "S")]
     pub plan_budget_seconds: Option<f64>,
     /// Plan search budget per part, beliefs expanded (default 100 000, as `analyze`).
     #[arg(long, value_name = "N")]
     pub plan_budget_beliefs: Option<usize>,
     /// Plan search budget per part, state transitions (reproducible on any machine; default
-    /// 1 000 000).
+    /// 1 000 000, as every command).
     #[arg(long, value_name = "N")]
     pub plan_budget_work: Option<u64>,
     /// Perturbed copies on which each part's plan verdict is re-derived (verdict stability; 0:
@@ -225,13 +226,13 @@ pub struct SweepArgs {
     /// Wall-clock limit per part (all designs), seconds.
     #[arg(long, value_name = "S")]
     pub timeout_per_part: Option<f64>,
-    /// Beliefs each plan search may expand (default 20000).
+    /// Beliefs each plan search may expand (default 100 000, as every command).
     #[arg(long, value_name = "N")]
     pub budget: Option<usize>,
-    /// Wall time of each plan search, seconds (default 30, a safety net: the belief budget binds).
+    /// Wall time of each plan search, seconds (default 60, a safety net: the work budget binds).
     #[arg(long, value_name = "S")]
     pub budget_seconds: Option<f64>,
-    /// State transitions each plan search may compute.
+    /// State transitions each plan search may compute (default 1 000 000, as every command).
     #[arg(long, value_name = "N")]
     pub budget_work: Option<u64>,
     /// Skip the robustness margins.

@@ -166,8 +166,8 @@ impl Default for Costs {
 /// | `actions` | push and tilt | at least one kind; squeezes optional |
 /// | `costs` | 1 each | ≥ 1 |
 /// | `budget_beliefs` | 100 000 | ≥ 1 beliefs expanded |
-/// | `budget_seconds` | 10 | > 0 s of wall time for the pair bounds (at most half) and the search; the pair-merging fallback may take a tenth more |
-/// | `budget_work` | none | ≥ 1 state transitions for the pair bounds (at most half) and the search |
+/// | `budget_seconds` | 60 | > 0 s of wall time for the pair bounds (at most half) and the search; the pair-merging fallback may take a tenth more: a safety net, the work budget binds first |
+/// | `budget_work` | [`DEFAULT_PLAN_BUDGET_WORK`] | ≥ 1 state transitions for the pair bounds (at most half) and the search (None: no limit) |
 /// | `dense_samples` | 3600 | ≥ 1 continuous initial jaw angles per stable face in verification |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlanOptions {
@@ -190,6 +190,13 @@ pub struct PlanOptions {
     pub dense_samples: usize,
 }
 
+/// The plan search's default work budget (state transitions, [`PlanOptions::budget_work`]), the
+/// same for `plan`, `analyze`, `batch` and `sweep`, so that one part and one set of settings get
+/// one answer from every command, on any machine and at any load. A part whose shortest plan
+/// needs more gets the pair-merging plan, marked `shortest: false` with a lower bound on the
+/// shortest cost.
+pub const DEFAULT_PLAN_BUDGET_WORK: u64 = 1_000_000;
+
 impl Default for PlanOptions {
     fn default() -> Self {
         PlanOptions {
@@ -197,8 +204,8 @@ impl Default for PlanOptions {
             actions: ActionSet::default(),
             costs: Costs::default(),
             budget_beliefs: 100_000,
-            budget_seconds: 10.0,
-            budget_work: None,
+            budget_seconds: 60.0,
+            budget_work: Some(DEFAULT_PLAN_BUDGET_WORK),
             dense_samples: 3600,
         }
     }
@@ -363,6 +370,21 @@ impl From<&Action> for Step {
             interval: a.interval(),
         }
     }
+}
+
+/// Whether the wall-time budget `budget_seconds` may have stopped the search that gave `result`
+/// after `elapsed`: it ended on a budget (no decision, or a pair-merging plan) and ran at least a
+/// tenth of the time budget, the smallest slice any phase of the search gets (the pair-merging
+/// fallback's); a search stopped sooner was stopped by its work or belief budget, which do not
+/// depend on the machine.
+pub fn clock_may_have_stopped(
+    result: &PlanResult,
+    budget_seconds: f64,
+    elapsed: std::time::Duration,
+) -> bool {
+    let on_a_budget = result.status == PlanStatus::BudgetExhausted
+        || (result.status == PlanStatus::Found && !result.shortest);
+    on_a_budget && elapsed.as_secs_f64() >= budget_seconds / 10.0
 }
 
 impl From<&Step> for Action {
