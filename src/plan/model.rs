@@ -275,12 +275,18 @@ impl TiltTable {
         }
     }
 
-    /// Whether some piece of this table is undecided where `other` decides.
+    /// Whether some piece of this table is undecided where `other` decides, among the pieces a
+    /// device can command: one that the bands of its two breakpoints cover (a sliver between two
+    /// members' copies of one breakpoint) is unusable either way.
     fn undecided_where_decided(&self, other: &TiltTable) -> bool {
         (0..=self.breaks.len()).any(|i| {
             let lo = if i == 0 { 0.0 } else { self.breaks[i - 1] };
             let hi = self.breaks.get(i).copied().unwrap_or(lo + 1.0);
-            self.targets[i].is_none() && other.target_at(0.5 * (lo + hi)).is_some()
+            let band_lo = if i == 0 { 0.0 } else { self.bands[i - 1] };
+            let band_hi = self.bands.get(i).copied().unwrap_or(0.0);
+            hi - lo > band_lo + band_hi
+                && self.targets[i].is_none()
+                && other.target_at(0.5 * (lo + hi)).is_some()
         })
     }
 
