@@ -331,6 +331,20 @@ pub struct ToleranceInfo {
     pub device: Device,
 }
 
+impl ToleranceInfo {
+    /// The tolerances `part` is analysed at, with `device`.
+    pub fn of(part: &Part, device: &Device) -> Self {
+        ToleranceInfo {
+            numerical: part.tolerances,
+            physical: part.physical,
+            part: part.tolerance,
+            stability_band: part.stability_band(),
+            symmetry: symmetry_tolerance(&part.hull, &part.tolerances, &part.tolerance),
+            device: *device,
+        }
+    }
+}
+
 /// One resting face.
 #[derive(Debug, Clone, Serialize)]
 pub struct PoseInfo {
@@ -713,14 +727,7 @@ pub fn analyze_until(
             n_triangles: part.mesh.triangles.len(),
             shells: part.mesh.shells,
         },
-        tolerances: ToleranceInfo {
-            numerical: part.tolerances,
-            physical: part.physical,
-            part: part.tolerance,
-            stability_band: *land.band(),
-            symmetry: symmetry_tolerance(&part.hull, &part.tolerances, &part.tolerance),
-            device: options.plan.device,
-        },
+        tolerances: ToleranceInfo::of(part, &options.plan.device),
         mass: MassInfo {
             volume: m.volume,
             center_of_mass: m.center_of_mass.coords.into(),

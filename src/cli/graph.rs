@@ -5,12 +5,22 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 
-use sensorless::analysis::{ErrorDocument, Mechanics};
+use sensorless::analysis::{ErrorDocument, Mechanics, ToleranceInfo, SCHEMA_VERSION};
 use sensorless::part::Part;
 use sensorless::tip::Tilts;
 use sensorless::transfer::{sweep, TransferGraph};
 
 use super::args::GraphArgs;
+
+/// The `graph --json` document: the graph, with the schema version and the tolerances it was
+/// computed at.
+#[derive(serde::Serialize)]
+struct GraphOutput<'a, G: serde::Serialize> {
+    schema_version: u32,
+    #[serde(flatten)]
+    graph: &'a G,
+    tolerances: ToleranceInfo,
+}
 
 pub fn run(g: &GraphArgs) -> Result<ExitCode> {
     let options = g.part.options()?;
@@ -54,7 +64,12 @@ pub fn run(g: &GraphArgs) -> Result<ExitCode> {
         );
     };
     if g.json {
-        println!("{}", serde_json::to_string_pretty(graph)?);
+        let out = GraphOutput {
+            schema_version: SCHEMA_VERSION,
+            graph,
+            tolerances: ToleranceInfo::of(&part, &device),
+        };
+        println!("{}", serde_json::to_string_pretty(&out)?);
     } else if g.dot {
         print!("{}", dot(graph));
     } else {

@@ -6,7 +6,9 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 
-use sensorless::analysis::{plan_document, ErrorDocument, Mechanics, PlanDocument};
+use sensorless::analysis::{
+    plan_document, ErrorDocument, Mechanics, PlanDocument, ToleranceInfo, SCHEMA_VERSION,
+};
 use sensorless::margin::MarginOptions;
 use sensorless::part::Part;
 use sensorless::plan::{ActionSet, DeviceLimits, PlanOptions};
@@ -49,11 +51,26 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
     };
     let doc = if a.robust { recentre(doc) } else { doc };
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&doc)?);
+        let out = PlanOutput {
+            schema_version: SCHEMA_VERSION,
+            doc: &doc,
+            tolerances: ToleranceInfo::of(&part, &plan_options.device),
+        };
+        println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         print!("{}", human(&doc, units));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The `plan --json` document: the plan, with the schema version and the tolerances it was
+/// computed at.
+#[derive(serde::Serialize)]
+struct PlanOutput<'a> {
+    schema_version: u32,
+    #[serde(flatten)]
+    doc: &'a PlanDocument,
+    tolerances: ToleranceInfo,
 }
 
 /// The planner options of the command line, checked.
