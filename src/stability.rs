@@ -117,6 +117,8 @@ pub struct VerdictStability {
     pub copies: usize,
     /// Copies whose verdict agrees with the nominal one.
     pub agree: usize,
+    /// Copies whose verdict the part's own plan witnessed (no search; [`Derivation::Witness`]).
+    pub witnessed: usize,
     /// `agree / copies`.
     pub share: f64,
     /// Some copy disagrees (or could not be analysed): the verdict flips inside the tolerances.
@@ -148,6 +150,7 @@ pub fn verdict_stability(
     let com_radius = part.tolerance.com;
     let mut flips = Vec::new();
     let mut agree = 0;
+    let mut witnessed = 0;
     for seed in 1..=copies as u64 {
         deadline.check().map_err(|_| stop)?;
         let copy = copy_verdict(
@@ -159,6 +162,9 @@ pub fn verdict_stability(
             com_radius,
             deadline,
         )?;
+        if copy.derived == Derivation::Witness {
+            witnessed += 1;
+        }
         if copy.verdict.is_some_and(|v| v.agrees(&nominal)) {
             agree += 1;
         } else {
@@ -169,6 +175,7 @@ pub fn verdict_stability(
         nominal,
         copies,
         agree,
+        witnessed,
         share: if copies > 0 {
             agree as f64 / copies as f64
         } else {
