@@ -1588,7 +1588,7 @@ pub(crate) mod cube_map {
     }
 }
 
-/// The hull vertex of largest support in a direction, found by a climb from a [`cube_map`]
+/// The hull vertex of largest support in a direction, found by a climb from a cube-map
 /// start instead of a scan of every vertex: on a convex polyhedron the support function has no
 /// local maximum on the edge graph but the global one, and the releases of a tilt function, one
 /// per sampled tilt, each need one.

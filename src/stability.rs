@@ -100,7 +100,8 @@ pub struct CopyVerdict {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Derivation {
-    /// The part's own plan, replayed on the copy, orients it ([`witnessed`]): `found`.
+    /// The part's own plan, replayed on the copy at the centre and quarter points of its
+    /// intervals, orients it: `found`.
     Witness,
     /// The copy's own plan search.
     Search,

@@ -1067,7 +1067,7 @@ pub fn plan_margin_until(
 }
 
 /// [`plan_margin_until`] with the part's symmetry group already computed (it must be
-/// [`symmetry_group`] of the landscape's hull and centre of mass), for a caller that has it from
+/// [`crate::plan::symmetry_group`] of the landscape's hull and centre of mass), for a caller that has it from
 /// the plan ([`crate::plan::shortest_plan_in`]).
 pub fn plan_margin_in(
     land: &Landscape,

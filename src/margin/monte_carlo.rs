@@ -241,7 +241,7 @@ fn goal_images(
 }
 
 /// [`succeeds`] the direct way: the perturbed part's whole [`PlanModel`] and the planner's
-/// [`verify_plan`]. The reference the belief replay is tested against.
+/// [`crate::plan::verify_plan`]. The reference the belief replay is tested against.
 pub fn succeeds_by_verification(
     land: &Landscape,
     steps: &[Step],

@@ -11,8 +11,8 @@
 //!
 //! Every state stores its **jaw angle** ψ in F's table frame, in the convention of
 //! [`crate::planar`]: the direction the flat jaw moves when it pushes, ψ = ν_k + π for edge k
-//! flush (ν_k its outward normal), ψ = turn + π for a rolled state (`turn` is the polar angle of
-//! the jaw-side normal, [`crate::tip::Landing::turn`]).
+//! flush (ν_k its outward normal), ψ = jaw for a rolled state (the push direction carried into
+//! the landing face's frame, [`crate::tip::Landing::jaw`]).
 //!
 //! The state set is built once and closed under every action: all (stable face, edge) pairs, plus
 //! the rolled states that tips from them produce. Transitions:
@@ -50,7 +50,7 @@
 //! the outcomes of the states whose interval a rotation has left. Each gives exactly what
 //! [`PlanModel::step`] gives (tests/plan.rs checks both).
 //!
-//! A restricted device ([`DeviceLimits`]) only narrows the parameters: an interval is first cut to
+//! A restricted device ([`crate::device::DeviceLimits`]) only narrows the parameters: an interval is first cut to
 //! the rotations the device can make (|α| ≤ `max_rotation`), and with a step size the parameter is
 //! the commandable multiple nearest the centre of what is left, more than the angle tolerance from
 //! both ends; the robustness is then twice its distance to the nearer end. The reported interval

@@ -40,7 +40,7 @@
 //! rotation joins when the closure of the group so far and it — every product of two elements,
 //! until no new one appears — has at most [`MAX_ORDER`] elements that all pass the surface test;
 //! otherwise it is left out. A rotation of no finite order up to [`MAX_ORDER`] is left out at
-//! once, and after [`MAX_REFUSED`] refusals in a row the group is complete. The
+//! once, and after `MAX_REFUSED` (8) refusals in a row the group is complete. The
 //! result is closed (every product of two elements is an element within the tolerance, which the
 //! tests check), the largest group this greedy choice finds, and never a set that is not a group.
 //! A part symmetric about an axis at every angle within the tolerance (a cylinder) gets a finite
