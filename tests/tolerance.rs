@@ -347,3 +347,99 @@ proptest! {
         prop_assert!(order <= 120);
     }
 }
+
+/// 2,000 executions of `name`'s plan for the default device, every jaw turn's and tilt's error
+/// drawn uniformly within the device's accuracy (±0.5°) and, when `with_com`, the centre of mass
+/// uniformly in its uncertainty ball: how many do not end in the plan's final pose (up to
+/// symmetry). None when the part has no plan.
+fn failures_within_the_accuracy(name: &str, with_com: bool) -> Option<usize> {
+    use rand::{Rng, SeedableRng};
+    use sensorless::margin::monte_carlo::{succeeds, Draw};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled");
+    let device = Device::default();
+    let part = Part::load(&dir.join(format!("{name}.obj")), &PartOptions::default()).unwrap();
+    let land = part.landscape();
+    let group = symmetry_of(&land);
+    let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
+    if plan.status != PlanStatus::Found {
+        return None;
+    }
+    let f = plan.final_state.unwrap();
+    let goal = (f.face, land.faces[f.face.0].hull_vertices[f.edge]);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let (a_jaw, a_tilt) = (device.jaw_accuracy, device.tilt_accuracy);
+    let rho = if with_com { part.tolerance.com } else { 0.0 };
+    let mut failed = 0;
+    for _ in 0..2000 {
+        let n = plan.steps.len();
+        let mut jaw = vec![0.0; n];
+        let mut tilt = vec![0.0; n];
+        for (i, s) in plan.steps.iter().enumerate().skip(1) {
+            match s.action {
+                sensorless::plan::StepKind::Tilt => tilt[i] = rng.random_range(-a_tilt..=a_tilt),
+                _ => jaw[i] = rng.random_range(-a_jaw..=a_jaw),
+            }
+        }
+        // Uniform in the ball of radius ρ.
+        let com = loop {
+            let v = Vector3::new(
+                rng.random_range(-1.0..=1.0),
+                rng.random_range(-1.0..=1.0),
+                rng.random_range(-1.0..=1.0),
+            );
+            if v.norm() <= 1.0 {
+                break v * rho;
+            }
+        };
+        let draw = Draw {
+            jaw,
+            tilt,
+            com,
+            vertex_seed: None,
+            vertex: 0.0,
+        };
+        if !succeeds(&land, &plan.steps, goal, &group, &draw, &device) {
+            failed += 1;
+        }
+    }
+    Some(failed)
+}
+
+/// Every plan found for the default device works on it: 2,000 executions with every command's
+/// error drawn uniformly within ±0.5° all end in the final pose, on the bundled boxes, wedge,
+/// L-bracket, prism and ten random parts.
+#[test]
+fn plans_at_the_device_accuracy_survive_uniform_errors_within_it() {
+    let names = [
+        "box_1x1x2",
+        "box_1x2x3",
+        "cube",
+        "wedge",
+        "l_bracket",
+        "hexagonal_prism",
+    ]
+    .map(String::from)
+    .into_iter()
+    .chain((0..10).map(|i| format!("random_{i:03}")));
+    let mut checked = 0;
+    for name in names {
+        if let Some(failed) = failures_within_the_accuracy(&name, false) {
+            assert_eq!(
+                failed, 0,
+                "{name}: {failed} of 2000 executions within ±0.5° fail"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 10, "{checked} bundled parts checked");
+}
+
+/// The same with the centre of mass anywhere in its uncertainty ball as well. Known to fail
+/// (issue 16): a shift within ρ can make a face that is marginal or shallow at the nominal centre
+/// of mass stable, and a tilt that the model lands beyond that face then stops on it
+/// (random_000: 29 of 2,000; 11 of the bundled plans fail some draws). Run with `--ignored`.
+#[test]
+#[ignore = "known failure, issue 16: plans are not yet robust to the centre-of-mass uncertainty"]
+fn plans_survive_the_centre_of_mass_uncertainty_too() {
+    assert_eq!(failures_within_the_accuracy("random_000", true), Some(0));
+}
