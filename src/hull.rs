@@ -466,33 +466,7 @@ fn merge_faces(
                 detail: "face has no boundary".into(),
             });
         };
-        let mut loop_v = Vec::with_capacity(next.len());
-        let mut loop_r = Vec::with_capacity(next.len());
-        let mut cur = start;
-        loop {
-            let (b, other) = next[&cur];
-            loop_v.push(cur);
-            loop_r.push(other);
-            cur = b;
-            if cur == start {
-                break;
-            }
-            if loop_v.len() > next.len() {
-                return Err(HullError::BadMerge {
-                    vertex: cur,
-                    detail: "face boundary does not close".into(),
-                });
-            }
-        }
-        if loop_v.len() != next.len() {
-            return Err(HullError::BadMerge {
-                vertex: start,
-                detail: format!(
-                    "face boundary has {} edges in more than one loop",
-                    next.len()
-                ),
-            });
-        }
+        let (loop_v, loop_r) = boundary_loop(&next, start, "face")?;
         // The table is the hull's supporting plane in direction −normal: offset by the highest
         // vertex of the face, so that no hull vertex lies above any face plane.
         let support = members
@@ -938,29 +912,7 @@ fn build_merged(
                 detail: "merged face has no boundary".into(),
             });
         };
-        let (mut loop_v, mut loop_r) = (Vec::new(), Vec::new());
-        let mut cur = start;
-        loop {
-            let (b, other) = next[&cur];
-            loop_v.push(cur);
-            loop_r.push(other);
-            cur = b;
-            if cur == start {
-                break;
-            }
-            if loop_v.len() > next.len() {
-                return Err(HullError::BadMerge {
-                    vertex: cur,
-                    detail: "merged face boundary does not close".into(),
-                });
-            }
-        }
-        if loop_v.len() != next.len() {
-            return Err(HullError::BadMerge {
-                vertex: start,
-                detail: "merged face boundary is more than one loop".into(),
-            });
-        }
+        let (loop_v, loop_r) = boundary_loop(&next, start, "merged face")?;
         let mut all: Vec<usize> = members
             .iter()
             .flat_map(|&f| hull.faces[f].vertices.iter().copied())
@@ -1541,6 +1493,44 @@ mod tests {
             assert!((m as f64 - 1.0) * std::f64::consts::TAU / 256.0 <= widest + 1e-9);
         }
     }
+}
+
+/// The boundary loop of a face from its boundary edges `next` (vertex → (next vertex, what lies
+/// across the edge)), walked from `start`: the vertices and what lies across each edge, in
+/// order. An error names `what` the face is when the edges do not close into one loop.
+fn boundary_loop(
+    next: &FastMap<usize, (usize, usize)>,
+    start: usize,
+    what: &str,
+) -> Result<(Vec<usize>, Vec<usize>), HullError> {
+    let mut loop_v = Vec::with_capacity(next.len());
+    let mut loop_r = Vec::with_capacity(next.len());
+    let mut cur = start;
+    loop {
+        let (b, other) = next[&cur];
+        loop_v.push(cur);
+        loop_r.push(other);
+        cur = b;
+        if cur == start {
+            break;
+        }
+        if loop_v.len() > next.len() {
+            return Err(HullError::BadMerge {
+                vertex: cur,
+                detail: format!("{what} boundary does not close"),
+            });
+        }
+    }
+    if loop_v.len() != next.len() {
+        return Err(HullError::BadMerge {
+            vertex: start,
+            detail: format!(
+                "{what} boundary has {} edges in more than one loop",
+                next.len()
+            ),
+        });
+    }
+    Ok((loop_v, loop_r))
 }
 
 /// A cube map of directions: each face of the cube [−1, 1]³ cut into [`cube_map::SIDE`]² cells,

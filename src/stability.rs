@@ -32,7 +32,7 @@ use crate::hull::{convex_hull, mechanics_hull, FaceId};
 use crate::part::{check_com_inside, Part};
 use crate::plan::{
     clock_may_have_stopped, shortest_plan_with, symmetry_of, Action, Goal, PlanOptions, PlanResult,
-    PlanStatus, SymmetryGroup,
+    PlanStatus, SymmetryGroup, REPLAY_FRACTIONS,
 };
 use crate::pose::rolling::Landscape;
 use crate::replay::{Command, Replay};
@@ -309,7 +309,7 @@ fn witnessed(
     }
     let mut replay = Replay::new(land, device);
     let starts = replay.initial_poses()?;
-    let runs: Vec<Vec<Command>> = [0.5, 0.25, 0.75]
+    let runs: Vec<Vec<Command>> = REPLAY_FRACTIONS
         .into_iter()
         .map(|f| {
             nominal
@@ -327,32 +327,16 @@ fn witnessed(
             match &goal {
                 None => {
                     // The first end and its images: every other end must be one of them.
-                    let images = group
-                        .elements
-                        .iter()
-                        .filter_map(|g| {
-                            Some((
-                                g.face_map[end.face.0]?,
-                                group.map_edge(g, &land.faces, end.face, edge)?,
-                            ))
-                        })
-                        .chain([(end.face, edge)])
-                        .collect();
-                    goal = Some(images);
+                    goal = Some(group.pose_images(&land.faces, end.face, edge));
                 }
                 Some(images) if images.contains(&(end.face, edge)) => {}
                 Some(_) => return None,
             }
         }
     }
-    let order = group.order();
     Some(Verdict {
         status: PlanStatus::Found,
-        goal: if order > 1 {
-            Goal::UniqueUpToSymmetry
-        } else {
-            Goal::Unique
-        },
-        symmetry_order: order,
+        goal: Goal::of(group),
+        symmetry_order: group.order(),
     })
 }

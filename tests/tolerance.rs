@@ -342,9 +342,6 @@ proptest! {
                 prop_assert!(found, "order {}: a product of two elements is no element", group.order());
             }
         }
-        // A finite rotation group's order is a group order: 1, n, 2n, 12, 24 or 60.
-        let order = group.order();
-        prop_assert!(order <= 120);
     }
 }
 

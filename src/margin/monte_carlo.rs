@@ -227,13 +227,9 @@ fn goal_images(
         return Vec::new();
     };
     let mut out: Vec<(FaceId, usize)> = group
-        .elements
-        .iter()
-        .filter_map(|g| {
-            let face = g.face_map[goal.0 .0]?;
-            let e = group.map_edge(g, &land.faces, goal.0, edge)?;
-            Some((face, land.faces[face.0].hull_vertices[e]))
-        })
+        .pose_images(&land.faces, goal.0, edge)
+        .into_iter()
+        .map(|(face, e)| (face, land.faces[face.0].hull_vertices[e]))
         .collect();
     out.sort_unstable();
     out.dedup();

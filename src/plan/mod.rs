@@ -100,7 +100,7 @@ pub use search::{
     LazyMerge, MergePlan, PairBounds, SearchStatus,
 };
 pub use symmetry::{symmetry_group, symmetry_of, symmetry_tolerance, Symmetry, SymmetryGroup};
-pub use verify::{verify_plan, verify_plan_to, Verification};
+pub use verify::{verify_plan, verify_plan_to, Verification, REPLAY_FRACTIONS};
 
 use crate::device::Device;
 pub use crate::device::DeviceLimits;
@@ -335,6 +335,17 @@ pub enum Goal {
     UniqueUpToSymmetry,
 }
 
+impl Goal {
+    /// The goal a part with symmetry group `group` is oriented to.
+    pub fn of(group: &SymmetryGroup) -> Goal {
+        if group.order() > 1 {
+            Goal::UniqueUpToSymmetry
+        } else {
+            Goal::Unique
+        }
+    }
+}
+
 /// Kind of a plan step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -554,30 +565,37 @@ fn no_stable_pose(land: &Landscape, group: &SymmetryGroup) -> PlanResult {
         band.shallow
     );
     PlanResult {
-        status: PlanStatus::NoStablePose,
-        goal: if group.order() > 1 {
-            Goal::UniqueUpToSymmetry
-        } else {
-            Goal::Unique
-        },
-        symmetry_order: group.order(),
-        symmetry_tolerance: group.tolerance,
-        symmetry_deviation: group.deviation(),
-        steps: Vec::new(),
-        final_state: None,
-        length: None,
-        cost: None,
-        shortest: false,
-        cost_lower_bound: None,
-        verified: false,
-        paper_length: None,
         reason: Some(reason),
-        beliefs_expanded: 0,
-        beliefs_reached: 0,
-        state_transitions: 0,
-        stable_faces: 0,
-        initial_states: 0,
-        verification: None,
+        ..PlanResult::undecided(PlanStatus::NoStablePose, group)
+    }
+}
+
+impl PlanResult {
+    /// A result of `status` for a part with symmetry group `group` and no plan (yet): no steps,
+    /// nothing searched.
+    fn undecided(status: PlanStatus, group: &SymmetryGroup) -> Self {
+        PlanResult {
+            status,
+            goal: Goal::of(group),
+            symmetry_order: group.order(),
+            symmetry_tolerance: group.tolerance,
+            symmetry_deviation: group.deviation(),
+            steps: Vec::new(),
+            final_state: None,
+            length: None,
+            cost: None,
+            shortest: false,
+            cost_lower_bound: None,
+            verified: false,
+            paper_length: None,
+            reason: None,
+            beliefs_expanded: 0,
+            beliefs_reached: 0,
+            state_transitions: 0,
+            stable_faces: 0,
+            initial_states: 0,
+            verification: None,
+        }
     }
 }
 
@@ -615,32 +633,13 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
         Some(b) => shortest_guided(model, &initial, &budget, |belief| b.bound(belief)),
         None => shortest(model, &initial, &budget),
     };
-    let goal = if group.order() > 1 {
-        Goal::UniqueUpToSymmetry
-    } else {
-        Goal::Unique
-    };
     let mut result = PlanResult {
-        status: PlanStatus::BudgetExhausted,
-        goal,
-        symmetry_order: group.order(),
-        symmetry_tolerance: group.tolerance,
-        symmetry_deviation: group.deviation(),
-        steps: Vec::new(),
-        final_state: None,
-        length: None,
-        cost: None,
-        shortest: false,
-        cost_lower_bound: None,
-        verified: false,
-        paper_length: None,
-        reason: None,
         beliefs_expanded: out.expanded,
         beliefs_reached: out.reached,
         state_transitions: bounds_work + out.work,
         stable_faces: model.faces.len(),
         initial_states: initial.len(),
-        verification: None,
+        ..PlanResult::undecided(PlanStatus::BudgetExhausted, group)
     };
     match out.status {
         SearchStatus::Found => {

@@ -109,6 +109,24 @@ impl SymmetryGroup {
         }
     }
 
+    /// Every image of the pose (`face`, `edge` flush with the jaw) under the group's elements,
+    /// the pose itself included (the identity is an element), sorted, each once.
+    pub fn pose_images(
+        &self,
+        faces: &[RestingFace],
+        face: FaceId,
+        edge: usize,
+    ) -> Vec<(FaceId, usize)> {
+        let mut out: Vec<(FaceId, usize)> = self
+            .elements
+            .iter()
+            .filter_map(|g| Some((g.face_map[face.0]?, self.map_edge(g, faces, face, edge)?)))
+            .collect();
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
     /// The turn about the vertical between the table frame of `face` carried by `g` and the
     /// table frame of its image face: a table-frame direction of polar angle a on `face` is one
     /// of polar angle a + yaw on the image. `faces` is indexed by face id. None when `face` has no

@@ -61,19 +61,13 @@ pub fn verify_plan(
     samples: usize,
 ) -> Verification {
     let land = model.landscape();
-    let images: Vec<(FaceId, usize)> = group
-        .elements
-        .iter()
-        .filter_map(|g| {
-            Some((
-                g.face_map[goal.0 .0]?,
-                group.map_edge(g, &land.faces, goal.0, goal.1)?,
-            ))
-        })
-        .collect();
+    let images = group.pose_images(&land.faces, goal.0, goal.1);
     let matches_goal = |p: &Pose| p.edge.is_some_and(|e| images.contains(&(p.face, e)));
     verify_plan_to(model, steps, &matches_goal, samples)
 }
+
+/// Where in each step's interval a replay puts the command: its centre, then its quarter points.
+pub const REPLAY_FRACTIONS: [f64; 3] = [0.5, 0.25, 0.75];
 
 /// [`verify_plan`] with the goal given as a predicate on the final pose.
 pub fn verify_plan_to(
@@ -101,7 +95,7 @@ pub fn verify_plan_to(
             .map(|a| Command::from(&a.at_fraction(fraction)))
             .collect()
     };
-    let runs: Vec<(f64, Vec<Command>)> = [0.5, 0.25, 0.75]
+    let runs: Vec<(f64, Vec<Command>)> = REPLAY_FRACTIONS
         .into_iter()
         .map(|f| (f, commands(f)))
         .collect();

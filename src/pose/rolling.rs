@@ -347,38 +347,44 @@ impl<'a> Landscape<'a> {
         if let Start::Face(f) = start {
             return self.face_descent(f).0.clone();
         }
+        self.trace(start, true).0
+    }
+
+    /// The trace from `start` and its step count (past the limit: a cycle). With `share`, a
+    /// trace that arrives at a face continues as that face's descent ([`Landscape::face_descent`]).
+    fn trace(&self, start: Start, share: bool) -> (Descent, usize) {
         let mut waypoints = vec![self.start_waypoint(start)];
         let mut state = self.initial(start);
         let limit = self.step_limit();
         for steps in 1..=limit {
             match self.step(state) {
-                Next::Done(rest) => return Descent { rest, waypoints },
-                Next::Move(State::Face(g), waypoint) => {
-                    // The rest of the trace is g's descent, whose first waypoint is g's normal.
-                    if let Some(w) = waypoint {
-                        waypoints.push(w);
-                    }
-                    let (rest, more) = self.face_descent(g);
-                    waypoints.extend_from_slice(&rest.waypoints[1..]);
-                    let rest = if steps + more <= limit {
-                        rest.rest
-                    } else {
-                        Rest::Cycle
-                    };
-                    return Descent { rest, waypoints };
-                }
+                Next::Done(rest) => return (Descent { rest, waypoints }, steps),
                 Next::Move(next, waypoint) => {
                     if let Some(w) = waypoint {
                         waypoints.push(w);
+                    }
+                    if let (true, State::Face(g)) = (share, next) {
+                        // The rest of the trace is g's descent, whose first waypoint is g's
+                        // normal.
+                        let (rest, more) = self.face_descent(g);
+                        waypoints.extend_from_slice(&rest.waypoints[1..]);
+                        let total = steps.saturating_add(*more);
+                        let rest = if total <= limit {
+                            rest.rest
+                        } else {
+                            Rest::Cycle
+                        };
+                        return (Descent { rest, waypoints }, total);
                     }
                     state = next;
                 }
             }
         }
-        Descent {
+        let descent = Descent {
             rest: Rest::Cycle,
             waypoints,
-        }
+        };
+        (descent, usize::MAX / 2)
     }
 
     /// The most steps a trace takes before it is declared a cycle.
@@ -386,28 +392,10 @@ impl<'a> Landscape<'a> {
         4 * (self.hull.vertices.len() + self.hull.faces.len()) + 8
     }
 
-    /// Face `f`'s descent and its step count, traced once ([`Landscape::face_descents`]).
+    /// Face `f`'s descent and its step count, traced once ([`Landscape::face_descents`]); its own
+    /// trace does not share, so that no face's descent waits on itself.
     fn face_descent(&self, f: FaceId) -> &(Descent, usize) {
-        self.face_descents[f.0].get_or_init(|| {
-            let mut waypoints = vec![self.start_waypoint(Start::Face(f))];
-            let mut state = State::Face(f);
-            for steps in 0..self.step_limit() {
-                match self.step(state) {
-                    Next::Done(rest) => return (Descent { rest, waypoints }, steps + 1),
-                    Next::Move(next, waypoint) => {
-                        if let Some(w) = waypoint {
-                            waypoints.push(w);
-                        }
-                        state = next;
-                    }
-                }
-            }
-            let descent = Descent {
-                rest: Rest::Cycle,
-                waypoints,
-            };
-            (descent, usize::MAX / 2)
-        })
+        self.face_descents[f.0].get_or_init(|| self.trace(Start::Face(f), false))
     }
 
     fn start_waypoint(&self, start: Start) -> Waypoint {
@@ -447,7 +435,7 @@ impl<'a> Landscape<'a> {
     /// rest at the cost of its first leg.
     pub fn first_arrival(&self, start: Start) -> Arrival {
         let mut state = self.initial(start);
-        let limit = 4 * (self.hull.vertices.len() + self.hull.faces.len()) + 8;
+        let limit = self.step_limit();
         for _ in 0..limit {
             match self.step(state) {
                 Next::Done(rest) => return Arrival::Stopped(rest),
