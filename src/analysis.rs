@@ -18,7 +18,7 @@ use crate::margin::{plan_margin_with, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
 use crate::plan::{
-    shortest_plan_with, symmetry_of, symmetry_tolerance, PlanOptions, PlanResult, PlanStatus,
+    shortest_or_partial_plan, symmetry_of, symmetry_tolerance, PlanOptions, PlanResult, PlanStatus,
 };
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
@@ -122,7 +122,16 @@ pub fn plan_document(
     units: &str,
 ) -> Result<PlanDocument, String> {
     let tilts = Tilts::new(land, &options.device);
-    match plan_document_until(&tilts, options, margin, theorem, units, &Deadline::none()) {
+    let face_probability = || solid_angle_probabilities(land).ok().map(|p| p.per_face);
+    match plan_document_until(
+        &tilts,
+        options,
+        margin,
+        theorem,
+        units,
+        &face_probability,
+        &Deadline::none(),
+    ) {
         Ok(doc) => doc,
         Err(_) => unreachable!("no deadline, no interruption"),
     }
@@ -132,12 +141,14 @@ pub fn plan_document(
 /// `budget_seconds`, and the Monte Carlo check stops at the deadline. A search that ran out of
 /// such a shortened budget, or a margin stopped by the deadline, is an [`Interrupted`] (the
 /// outer error), never a `budget_exhausted` or pair-merging plan or a margin from fewer draws.
+/// `face_probability` gives the drop probability per hull face for a part without a plan.
 fn plan_document_until(
     tilts: &Tilts,
     options: &PlanOptions,
     margin: Option<&MarginOptions>,
     theorem: Option<&TheoremReport>,
     units: &str,
+    face_probability: &dyn Fn() -> Option<Vec<f64>>,
     deadline: &Deadline,
 ) -> Result<Result<PlanDocument, String>, Interrupted> {
     let stop = |stage| Interrupted { stage };
@@ -155,7 +166,7 @@ fn plan_document_until(
     let land = tilts.landscape();
     let group = symmetry_of(land);
     let search_started = std::time::Instant::now();
-    let mut result = match shortest_plan_with(tilts, &group, &searched) {
+    let mut result = match shortest_or_partial_plan(tilts, &group, &searched, face_probability) {
         Ok(r) => r,
         Err(e) => return Ok(Err(e.to_string())),
     };
@@ -669,6 +680,8 @@ pub fn analyze_until(
         options.margin.as_ref(),
         theorem.as_ref(),
         units,
+        // The drop probabilities weigh the final poses of a partial plan.
+        &|| solid.as_ref().ok().map(|p| p.per_face.clone()),
         deadline,
     )? {
         Ok(p) => Some(p),

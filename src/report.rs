@@ -5,6 +5,7 @@
 use std::fmt::Write;
 
 use crate::analysis::Analysis;
+use crate::plan::{FinalPose, PlanStatus, WithoutPlan};
 use crate::planar::render_tables;
 
 fn yes_no(b: bool) -> &'static str {
@@ -121,8 +122,117 @@ pub fn render_analysis(a: &Analysis) -> String {
             );
         }
     }
+    if let Some(p) = &a.plan {
+        let r = &p.result;
+        let _ = writeln!(
+            s,
+            "\nplan: {}",
+            match (r.status, r.length) {
+                (PlanStatus::Found, Some(l)) => format!(
+                    "found, {l} steps{}, verified: {}",
+                    if r.shortest { " (shortest)" } else { "" },
+                    if r.verified { "yes" } else { "no" }
+                ),
+                (PlanStatus::Found, None) => "found".into(),
+                (PlanStatus::NotOrientable, _) => "none exists in this model".into(),
+                (PlanStatus::BudgetExhausted, _) => "none found within the budget".into(),
+                (PlanStatus::NoStablePose, _) => "the part has no stable pose".into(),
+            }
+        );
+        if let Some(w) = &r.without_plan {
+            s.push_str(&render_without_plan(w));
+        }
+    }
     for w in &a.warnings {
         let _ = writeln!(s, "warning: {w}");
+    }
+    s
+}
+
+/// What the device can still do for a part without a plan ([`WithoutPlan`]): the partial plan's
+/// final poses, the most probable single pose and the closed classes.
+pub fn render_without_plan(w: &WithoutPlan) -> String {
+    let mut s = String::new();
+    let pose = |f: &FinalPose| {
+        let edge = f
+            .edge
+            .map_or("no edge along the jaw (rolled)".to_string(), |e| {
+                format!("edge {e} along the jaw")
+            });
+        let p = f
+            .probability
+            .map_or("probability unknown".to_string(), |p| {
+                format!("probability {p:.3}")
+            });
+        format!("face {} with {edge}, {p}", f.face.0)
+    };
+    if let Some(pp) = &w.partial {
+        let _ =
+            writeln!(
+            s,
+            "partial plan: {} steps bring every pose into {} final pose{} ({}; no plan ends in \
+             fewer than {}), replay {}",
+            pp.steps.len(),
+            pp.k,
+            if pp.k == 1 { "" } else { "s" },
+            if pp.fewest {
+                "the fewest"
+            } else {
+                "not proven the fewest"
+            },
+            pp.k_lower_bound,
+            if pp.verified { "confirms it" } else { "does NOT confirm it" }
+        );
+        for f in pp.finals.iter().take(10) {
+            let _ = writeln!(s, "  {}", pose(f));
+        }
+        if pp.finals.len() > 10 {
+            let _ = writeln!(s, "  … and {} more", pp.finals.len() - 10);
+        }
+        if let Some(u) = pp.undecided {
+            let _ = writeln!(
+                s,
+                "  drops resting on no stable face (marginal or shallow faces): probability {u:.3}"
+            );
+        }
+    }
+    if let Some(m) = &w.most_probable {
+        let _ = writeln!(
+            s,
+            "most probable single pose: {} after {} steps",
+            pose(&m.final_pose),
+            m.steps.len()
+        );
+    }
+    if !w.closed_classes.is_empty() {
+        let _ = writeln!(
+            s,
+            "closed classes (poses no action sequence leaves): {}",
+            w.closed_classes.len()
+        );
+        for c in w.closed_classes.iter().take(5) {
+            let faces: Vec<String> = c.faces.iter().map(|f| f.0.to_string()).collect();
+            let _ = writeln!(
+                s,
+                "  faces {{{}}}: {} states, {} of them initial, probability {}{}",
+                faces.join(", "),
+                c.states,
+                c.initial_states,
+                c.probability
+                    .map_or("unknown".into(), |p| format!("{p:.3}")),
+                if c.no_decided_action {
+                    "; no action of the device has a determinate effect on it"
+                } else {
+                    ""
+                }
+            );
+        }
+        if w.closed_classes.len() > 5 {
+            let _ = writeln!(s, "  … and {} more", w.closed_classes.len() - 5);
+        }
+    }
+    if let Some(n) = &w.note {
+        let _ = writeln!(s, "note: {n}");
     }
     s
 }

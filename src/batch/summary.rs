@@ -78,6 +78,18 @@ pub struct PlanCounts {
     pub by_status: BTreeMap<String, usize>,
 }
 
+/// Partial plans of the parts without a plan (`/plan/without_plan/partial`); fractions of the
+/// `ok` parts.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PartialCounts {
+    /// Parts with a partial plan that its replay confirmed.
+    pub verified: Count,
+    /// Of those, the ones whose k is the fewest any plan can reach (`fewest`).
+    pub fewest: Count,
+    /// k (final poses) → parts, over the verified partial plans.
+    pub k: BTreeMap<u64, usize>,
+}
+
 /// Verdict stability of analysed parts (`/stability/fragile`); fractions of the `ok` parts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StabilityCounts {
@@ -175,6 +187,8 @@ pub struct BatchSummary {
     pub stability: StabilityCounts,
     /// Plan length → parts (`/plan/length`).
     pub plan_length: BTreeMap<u64, usize>,
+    /// Partial plans of the parts without a plan.
+    pub partial: PartialCounts,
     /// Robustness margin in angle, degrees (`/plan/margin/angle_deg`).
     pub margin_angle_deg: Option<Quantiles>,
     /// Robustness margin in centre-of-mass displacement (`/plan/margin/com`).
@@ -238,6 +252,8 @@ pub(super) struct Accumulator {
     found_shortest: usize,
     plan_unknown: usize,
     plan_length: BTreeMap<u64, usize>,
+    partial_fewest: usize,
+    partial_k: BTreeMap<u64, usize>,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
     stable_poses: BTreeMap<usize, usize>,
@@ -290,6 +306,14 @@ impl Accumulator {
             .add(flag(fields::STABILITY_FRAGILE).map(|fragile| !fragile));
         if let Some(n) = row.field(fields::PLAN_LENGTH).and_then(Value::as_u64) {
             *self.plan_length.entry(n).or_default() += 1;
+        }
+        if flag(fields::PARTIAL_VERIFIED) == Some(true) {
+            if let Some(k) = row.field(fields::PARTIAL_K).and_then(Value::as_u64) {
+                *self.partial_k.entry(k).or_default() += 1;
+                if flag(fields::PARTIAL_FEWEST) == Some(true) {
+                    self.partial_fewest += 1;
+                }
+            }
         }
         if let Some(x) = row.field(fields::MARGIN_ANGLE_DEG).and_then(Value::as_f64) {
             self.margin_angle.push(x);
@@ -354,6 +378,11 @@ impl Accumulator {
                 unchecked: Count::of(self.stability.unknown, ok),
             },
             plan_length: self.plan_length,
+            partial: PartialCounts {
+                verified: Count::of(self.partial_k.values().sum(), ok),
+                fewest: Count::of(self.partial_fewest, self.partial_k.values().sum()),
+                k: self.partial_k,
+            },
             margin_angle_deg: Quantiles::of(&self.margin_angle),
             margin_com: Quantiles::of(&self.margin_com),
             stable_poses: self.stable_poses,
@@ -451,6 +480,13 @@ impl fmt::Display for BatchSummary {
             p.proven_shortest
         )?;
         writeln!(f, "plan length: {}", histogram(&self.plan_length))?;
+        writeln!(
+            f,
+            "partial plans of the parts without a plan: {} (the fewest final poses {}); final poses k: {}",
+            self.partial.verified,
+            self.partial.fewest,
+            histogram(&self.partial.k)
+        )?;
         writeln!(
             f,
             "angle margin (deg): {}",

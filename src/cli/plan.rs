@@ -182,6 +182,9 @@ fn human(doc: &PlanDocument, units: &str) -> String {
     if let Some(reason) = &r.reason {
         let _ = writeln!(s, "reason: {reason}");
     }
+    if let Some(w) = &r.without_plan {
+        s.push_str(&sensorless::report::render_without_plan(w));
+    }
     if let Some(m) = &doc.margin {
         let g = |k: &str| m.get(k).and_then(|v| v.as_f64());
         let sep = |k: &str| {

@@ -89,15 +89,17 @@ use serde::{Deserialize, Serialize};
 
 mod error;
 pub mod model;
+pub mod partial;
 pub mod search;
 pub mod symmetry;
 pub mod verify;
 
 pub use error::PlanError;
 pub use model::{Action, PlanModel, State, StateId, StateKind};
+pub use partial::{ClosedClass, FinalPose, MostProbablePlan, PartialPlan, WithoutPlan};
 pub use search::{
-    merge_lazily, merge_pairs, shortcut, shortest, shortest_guided, BeliefModel, Budget, Choice,
-    LazyMerge, MergePlan, PairBounds, SearchStatus,
+    merge_lazily, merge_pairs, merge_partially, shortcut, shortest, shortest_guided, BeliefModel,
+    Budget, Choice, LazyMerge, MergePlan, PairBounds, SearchStatus,
 };
 pub use symmetry::{symmetry_group, symmetry_of, symmetry_tolerance, Symmetry, SymmetryGroup};
 pub use verify::{verify_plan, verify_plan_to, Verification, REPLAY_FRACTIONS};
@@ -478,6 +480,10 @@ pub struct PlanResult {
     pub initial_states: usize,
     /// Details of the verification (None unless found).
     pub verification: Option<Verification>,
+    /// For a part without a plan (`not_orientable`, or `budget_exhausted` without one): the
+    /// partial plan, the most probable single pose and the closed classes ([`partial`]); None
+    /// otherwise, and from [`shortest_plan`], which does not look for them.
+    pub without_plan: Option<WithoutPlan>,
 }
 
 /// Finds a shortest sensorless plan for the part in `land`, and verifies it.
@@ -531,12 +537,37 @@ pub fn shortest_plan_with(
     group: &SymmetryGroup,
     options: &PlanOptions,
 ) -> Result<PlanResult, PlanError> {
+    plan_with(tilts, group, options, None)
+}
+
+/// [`shortest_plan_with`], and for a part without a plan the report of what the device can still
+/// do ([`plan_or_partial`]; `face_probability` gives the drop probability per hull face, None when
+/// it cannot be computed, and is called only for a part without a plan).
+pub fn shortest_or_partial_plan(
+    tilts: &Tilts,
+    group: &SymmetryGroup,
+    options: &PlanOptions,
+    face_probability: &dyn Fn() -> Option<Vec<f64>>,
+) -> Result<PlanResult, PlanError> {
+    plan_with(tilts, group, options, Some(face_probability))
+}
+
+/// The model, then the search; the report without a plan when `partial` is given.
+fn plan_with(
+    tilts: &Tilts,
+    group: &SymmetryGroup,
+    options: &PlanOptions,
+    partial: Option<&dyn Fn() -> Option<Vec<f64>>>,
+) -> Result<PlanResult, PlanError> {
     options.validate()?;
     let model = match PlanModel::with_tilts(tilts, group, options) {
         Err(PlanError::NoStableFace) => return Ok(no_stable_pose(tilts.landscape(), group)),
         m => m?,
     };
-    Ok(plan_in(&model, group, options))
+    Ok(match partial {
+        Some(p) => plan_or_partial(&model, group, options, p),
+        None => plan_in(&model, group, options),
+    })
 }
 
 /// The outcome for a part none of whose resting faces is stable, with the reason.
@@ -595,6 +626,7 @@ impl PlanResult {
             stable_faces: 0,
             initial_states: 0,
             verification: None,
+            without_plan: None,
         }
     }
 }
@@ -602,6 +634,42 @@ impl PlanResult {
 /// [`shortest_plan`] on an already built model and symmetry group (the group must be the one
 /// the model was built with).
 pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) -> PlanResult {
+    search_plan(model, group, options).0
+}
+
+/// [`plan_in`], and for a part without a plan the report of what the device can still do
+/// ([`PlanResult::without_plan`], [`partial::without_plan`]) with the drop probability of each
+/// hull face from `face_probability` (called only then; None when it cannot be computed: the
+/// report then has no probabilities).
+pub fn plan_or_partial(
+    model: &PlanModel,
+    group: &SymmetryGroup,
+    options: &PlanOptions,
+    face_probability: &dyn Fn() -> Option<Vec<f64>>,
+) -> PlanResult {
+    let (mut result, bounds) = search_plan(model, group, options);
+    if matches!(
+        result.status,
+        PlanStatus::NotOrientable | PlanStatus::BudgetExhausted
+    ) {
+        result.without_plan = Some(partial::without_plan(
+            model,
+            group,
+            bounds.as_ref(),
+            face_probability().as_deref(),
+            options,
+        ));
+    }
+    result
+}
+
+/// The search of [`plan_in`], with the pair bounds it computed (None when they were out of
+/// reach).
+fn search_plan(
+    model: &PlanModel,
+    group: &SymmetryGroup,
+    options: &PlanOptions,
+) -> (PlanResult, Option<PairBounds<StateId>>) {
     let initial = model.initial_belief();
     let work = options.budget_work.unwrap_or(u64::MAX);
     let budget = Budget {
@@ -711,7 +779,7 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
                         "every belief of at most two states reachable from this pair was \
                          explored, after the search's budget ran out",
                     ));
-                    return result;
+                    return (result, bounds);
                 }
             }
             if merged.is_none() {
@@ -736,9 +804,19 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
                         "every belief of at most two states reachable from this pair was \
                          explored, after the search's budget ran out",
                     ));
-                    return result;
+                    return (result, bounds);
                 }
                 merged = lazy.plan;
+            }
+            if merged.is_none() {
+                // The greedy of the partial plans tries the next pair where a pair cannot move
+                // (the pair merge gives up there): it may still merge everything.
+                if let Some(b) = &bounds {
+                    let (plan, partial_work) =
+                        merge_partially(model, &initial, b, MAX_MERGE_STEPS, out_of_time);
+                    result.state_transitions += partial_work;
+                    merged = model.is_goal(&plan.goal).then_some(plan);
+                }
             }
             match merged {
                 Some(merged) => {
@@ -789,7 +867,7 @@ pub fn plan_in(model: &PlanModel, group: &SymmetryGroup, options: &PlanOptions) 
             }
         }
     }
-    result
+    (result, bounds)
 }
 
 /// Longest plan the pair-merging fallback may build.
@@ -819,13 +897,7 @@ fn record_plan(
         options.dense_samples,
     );
     result.status = PlanStatus::Found;
-    result.steps = std::iter::once(Step {
-        action: StepKind::Push,
-        angle: 0.0,
-        interval: [-std::f64::consts::PI, std::f64::consts::PI],
-    })
-    .chain(actions.iter().map(Step::from))
-    .collect();
+    result.steps = steps_of(actions);
     result.final_state = Some(FinalState {
         face: last.face,
         edge,
@@ -834,6 +906,17 @@ fn record_plan(
     result.cost = Some(cost);
     result.verified = verification.ok;
     result.verification = Some(verification);
+}
+
+/// A plan's steps: the initial push (any angle), then `actions`.
+fn steps_of(actions: &[Action]) -> Vec<Step> {
+    std::iter::once(Step {
+        action: StepKind::Push,
+        angle: 0.0,
+        interval: [-std::f64::consts::PI, std::f64::consts::PI],
+    })
+    .chain(actions.iter().map(Step::from))
+    .collect()
 }
 
 /// Why the reachable belief space holds no goal: its size, a smallest reachable belief, and the

@@ -530,6 +530,88 @@ pub fn merge_pairs<M: BeliefModel>(
     (Some(walk.finish()), work)
 }
 
+/// A **partial** plan by the same greedy pair merging as [`merge_pairs`], for a belief that
+/// cannot be brought into one state: dead pairs are left alone instead of ending the walk, and
+/// every other pair is merged while an action of the whole belief takes it closer, so the walk
+/// ends in a belief of k states, every pair of which is dead or cannot be moved closer by any
+/// action applicable to the belief (or in a goal, when one is reachable this way).
+///
+/// Each pair chosen (smallest finite bound first) is followed until its two states coincide (or
+/// a lone non-goal state becomes a goal); a pair that stops half-way leaves the belief changed
+/// and the choice starts again. A belief met twice at a choice ends the walk (the greedy may
+/// otherwise cycle between two half-way pairs), as do `max_steps` and `out_of_time`.
+///
+/// Returns the plan to the final belief (its `goal` field holds the k states) and the state
+/// transitions computed. k is an upper bound on the fewest final states of any plan, not a
+/// proof of it: the caller compares it with a set of pairwise dead states.
+///
+/// Complexity: as [`merge_pairs`].
+pub fn merge_partially<M: BeliefModel>(
+    model: &M,
+    initial: &[M::State],
+    bounds: &PairBounds<M::State>,
+    max_steps: usize,
+    out_of_time: impl Fn() -> bool,
+) -> (MergePlan<M::State, M::Action>, u64) {
+    let mut walk = Walk::new(initial);
+    let mut work = 0u64;
+    let mut seen: FastSet<Vec<M::State>> = FastSet::default();
+    let mut choices = Vec::new();
+    let bound = |a: &M::State, b: &M::State| bounds.pair(a, b);
+    'choice: while !model.is_goal(&walk.belief) && seen.insert(walk.belief.clone()) {
+        let belief = &walk.belief;
+        let mut pairs: Vec<(u64, M::State, M::State)> = Vec::new();
+        if belief.len() == 1 {
+            pairs.extend(bound(&belief[0], &belief[0]).map(|d| (d, belief[0], belief[0])));
+        }
+        for (i, a) in belief.iter().enumerate() {
+            for b in &belief[i + 1..] {
+                pairs.extend(bound(a, b).map(|d| (d, *a, *b)));
+            }
+        }
+        pairs.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        for &(d, a, b) in &pairs {
+            let mut pair = (d, a, b);
+            let mut moved = false;
+            loop {
+                if walk.path.len() >= max_steps || out_of_time() {
+                    break 'choice;
+                }
+                choices.clear();
+                model.actions(&walk.belief, &mut choices);
+                let mut images: Vec<Option<Option<Vec<M::State>>>> = vec![None; choices.len()];
+                let Some(step) = step_toward(
+                    model,
+                    &walk.belief,
+                    &choices,
+                    &mut images,
+                    pair,
+                    bound,
+                    // Dead pairs of the image are expected: only its size matters.
+                    |_| Some(0),
+                    usize::MAX,
+                    &mut work,
+                ) else {
+                    break;
+                };
+                walk.take(&mut choices, &mut images, step.choice);
+                moved = true;
+                let (x, y) = step.pair;
+                let merged = x == y && (a != b || step.bound == 0);
+                if merged || model.is_goal(&walk.belief) {
+                    break;
+                }
+                pair = (step.bound, x, y);
+            }
+            if moved {
+                continue 'choice;
+            }
+        }
+        break;
+    }
+    (walk.finish(), work)
+}
+
 /// The belief a merge walks, with the actions taken so far and their cost.
 struct Walk<S, A> {
     belief: Vec<S>,

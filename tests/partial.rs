@@ -1,0 +1,208 @@
+//! What the device can still do for a part without a plan (issue "plans a real feeder can
+//! execute", item 4): the partial plan into the fewest final poses, checked against an exhaustive
+//! search for a belief of fewer states; its replay and its probabilities; the most probable single
+//! pose; the closed classes.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Point3;
+use sensorless::device::Device;
+use sensorless::mesh::{mesh_from_triangles, Units};
+use sensorless::part::{Part, PartOptions};
+use sensorless::plan::partial::initial_probabilities;
+use sensorless::plan::search::{shortest, Budget, Choice, SearchStatus};
+use sensorless::plan::{
+    plan_or_partial, symmetry_of, Action, BeliefModel, PlanModel, PlanOptions, PlanResult,
+    PlanStatus, StateId, WithoutPlan,
+};
+use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::Tolerances;
+
+/// A part made of the convex hull of `points`, at the default physical tolerances.
+fn convex_part(name: &str, points: &[Point3<f64>]) -> Part {
+    let input: Vec<parry3d_f64::math::Vector> = points
+        .iter()
+        .map(|p| parry3d_f64::math::Vector::new(p.x, p.y, p.z))
+        .collect();
+    let (v, t) = parry3d_f64::transformation::try_convex_hull(&input).expect("a hull");
+    let vertices = v.iter().map(|p| Point3::new(p.x, p.y, p.z)).collect();
+    let triangles = t.iter().map(|t| [t[0], t[1], t[2]]).collect();
+    let mesh = mesh_from_triangles(
+        PathBuf::from(name),
+        vertices,
+        triangles,
+        Units::AsInFile,
+        &Tolerances::default(),
+    )
+    .expect("a closed mesh");
+    Part::from_mesh(mesh, &PartOptions::default()).expect("a part")
+}
+
+/// An isosceles triangular prism: the triangle (0, −10), (−10, 10), (10, 10), 20 long.
+fn wedge_prism() -> Part {
+    let mut p = Vec::new();
+    for z in [0.0, 20.0] {
+        for (x, y) in [(0.0, -10.0), (-10.0, 10.0), (10.0, 10.0)] {
+            p.push(Point3::new(x, y, z));
+        }
+    }
+    convex_part("wedge_prism", &p)
+}
+
+fn bundled(name: &str) -> Part {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled");
+    Part::load(&dir.join(format!("{name}.obj")), &PartOptions::default()).unwrap()
+}
+
+/// The plan search with the report for a part without a plan, as `plan` and `analyze` run it.
+fn plan_with_report(part: &Part, options: &PlanOptions) -> PlanResult {
+    let land = part.landscape();
+    let group = symmetry_of(&land);
+    let model = PlanModel::new(&land, &group, options).unwrap();
+    plan_or_partial(&model, &group, options, &|| {
+        solid_angle_probabilities(&land).ok().map(|p| p.per_face)
+    })
+}
+
+/// The plan model with "at most k states" as its goal, written here again so that the check
+/// does not share the library's.
+struct AtMost<'a, 'l, 'h> {
+    model: &'a PlanModel<'l, 'h>,
+    k: usize,
+}
+
+impl BeliefModel for AtMost<'_, '_, '_> {
+    type State = StateId;
+    type Action = Action;
+    fn actions(&self, belief: &[StateId], out: &mut Vec<Choice<Action>>) {
+        self.model.actions(belief, out)
+    }
+    fn apply(&self, action: &Action, s: StateId) -> Option<StateId> {
+        self.model.apply(action, s)
+    }
+    fn is_goal(&self, belief: &[StateId]) -> bool {
+        belief.len() <= self.k
+    }
+}
+
+/// The invariants of every report: the partial plan's replay confirms it, its k lies between
+/// its lower bound and the initial states, at least one final pose per closed class holding an
+/// initial state, and the final poses' probabilities with the undecided share sum to 1.
+fn check_report(w: &WithoutPlan, initial_states: usize) {
+    let p = w.partial.as_ref().expect("a partial plan");
+    assert!(p.verified, "{:?}", p.first_failure);
+    assert!(p.k_lower_bound <= p.k && p.k <= initial_states, "{p:?}");
+    assert_eq!(p.fewest, p.k == p.k_lower_bound);
+    assert_eq!(p.finals.len(), p.k);
+    let classes = w
+        .closed_classes
+        .iter()
+        .filter(|c| c.initial_states > 0)
+        .count();
+    assert!(classes <= p.k_lower_bound, "{classes} classes, {p:?}");
+    let total: f64 = p.finals.iter().map(|f| f.probability.unwrap()).sum();
+    assert!(
+        (total + p.undecided.unwrap() - 1.0).abs() < 1e-9,
+        "{total} + {:?}",
+        p.undecided
+    );
+    assert_eq!(
+        p.finals.iter().map(|f| f.initial_states).sum::<usize>(),
+        initial_states
+    );
+    // Most probable first.
+    assert!(p
+        .finals
+        .windows(2)
+        .all(|w| w[0].probability >= w[1].probability));
+}
+
+#[test]
+fn a_prism_with_a_plan_only_at_a_fine_accuracy_gets_the_fewest_final_poses_and_a_reason() {
+    let part = wedge_prism();
+    // An exact enough device orients it (up to its half-turn symmetry).
+    let fine = PlanOptions::default().device(Device {
+        jaw_accuracy: 0.05f64.to_radians(),
+        tilt_accuracy: 0.05f64.to_radians(),
+        jaw_friction: 0.0,
+        ..Device::default()
+    });
+    let found = plan_with_report(&part, &fine);
+    assert_eq!(found.status, PlanStatus::Found);
+    assert!(found.verified);
+    assert!(found.without_plan.is_none());
+    // At the default 0.5° no plan exists: the reason, and the fewest final poses.
+    let options = PlanOptions::default();
+    let r = plan_with_report(&part, &options);
+    assert_eq!(r.status, PlanStatus::NotOrientable);
+    assert!(r.reason.as_deref().is_some_and(|s| !s.is_empty()));
+    let w = r.without_plan.as_ref().expect("the report");
+    check_report(w, r.initial_states);
+    let p = w.partial.as_ref().unwrap();
+    assert!(p.k >= 2, "{p:?}");
+    assert!(p.fewest, "{p:?}");
+    // The most probable single pose is at least as likely as the most probable initial state.
+    let m = w.most_probable.as_ref().expect("a most probable pose");
+    let land = part.landscape();
+    let group = symmetry_of(&land);
+    let model = PlanModel::new(&land, &group, &options).unwrap();
+    let faces = solid_angle_probabilities(&land).unwrap().per_face;
+    let best_start = initial_probabilities(&model, &faces)
+        .values()
+        .fold(0.0f64, |a, &b| a.max(b));
+    assert!(m.final_pose.probability.unwrap() >= best_start - 1e-12);
+}
+
+#[test]
+fn the_fewest_final_poses_are_confirmed_by_an_exhaustive_search() {
+    for (name, part) in [
+        ("wedge prism", wedge_prism()),
+        ("random_015", bundled("random_015")),
+    ] {
+        let options = PlanOptions::default();
+        let r = plan_with_report(&part, &options);
+        assert_eq!(r.status, PlanStatus::NotOrientable, "{name}");
+        let w = r.without_plan.as_ref().unwrap();
+        check_report(w, r.initial_states);
+        let p = w.partial.as_ref().unwrap();
+        assert!(p.fewest, "{name}: {p:?}");
+        // No reachable belief has fewer states than k.
+        let land = part.landscape();
+        let group = symmetry_of(&land);
+        let model = PlanModel::new(&land, &group, &options).unwrap();
+        let budget = Budget {
+            beliefs: 1_000_000,
+            time: std::time::Duration::from_secs(600),
+            work: u64::MAX,
+        };
+        let fewer = shortest(
+            &AtMost {
+                model: &model,
+                k: p.k - 1,
+            },
+            &model.initial_belief(),
+            &budget,
+        );
+        assert_eq!(fewer.status, SearchStatus::Exhausted, "{name}");
+        assert_eq!(fewer.smallest.len(), p.k, "{name}");
+    }
+}
+
+#[test]
+fn a_part_the_budget_left_undecided_gets_a_partial_plan_not_claimed_fewest() {
+    let part = bundled("random_019");
+    let r = plan_with_report(&part, &PlanOptions::default());
+    assert_eq!(r.status, PlanStatus::BudgetExhausted);
+    let w = r.without_plan.as_ref().unwrap();
+    check_report(w, r.initial_states);
+    let p = w.partial.as_ref().unwrap();
+    assert!(p.k >= 2 && !p.fewest, "{p:?}");
+}
+
+#[test]
+fn a_part_with_a_plan_gets_no_report() {
+    let part = bundled("box_1x2x3");
+    let r = plan_with_report(&part, &PlanOptions::default());
+    assert_eq!(r.status, PlanStatus::Found);
+    assert!(r.without_plan.is_none());
+}
