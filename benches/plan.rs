@@ -2,6 +2,8 @@
 //! behaviour: the cube (settled by its symmetry), the 1 × 2 × 3 box (4 steps), the L-bracket
 //! (8 steps) and two random polyhedra. The median over real parts is measured by the ignored
 //! test `real_parts_sample_plans_verify_and_are_timed` in `tests/plan.rs`.
+//! `pareto` is `plan --pareto` (six accuracies from 0.1 to 5°) on the 1 × 2 × 3 box and the
+//! paper's hexahedron (6 stable faces; the target is under 1 s for ≤ 8 stable faces).
 //!
 //! Run with `cargo bench --bench plan`.
 
@@ -10,7 +12,9 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use sensorless::part::Part;
-use sensorless::plan::{shortest_plan, PlanOptions};
+use sensorless::plan::pareto::{length_against_accuracy, ACCURACIES_DEG};
+use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions};
+use sensorless::pose::solid_angle::solid_angle_probabilities;
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("plan");
@@ -22,6 +26,22 @@ fn bench(c: &mut Criterion) {
         let options = PlanOptions::default();
         g.bench_with_input(BenchmarkId::new("shortest_plan", name), &land, |b, land| {
             b.iter(|| black_box(shortest_plan(land, &options).unwrap()))
+        });
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets");
+    for path in ["bundled/box_1x2x3.obj", "paper/hexahedron.obj"] {
+        let part = Part::load(&root.join(path), &Default::default()).unwrap();
+        let land = part.landscape();
+        let group = symmetry_of(&land);
+        let options = PlanOptions::default();
+        let probability = || solid_angle_probabilities(&land).ok().map(|p| p.per_face);
+        g.bench_with_input(BenchmarkId::new("pareto", path), &land, |b, land| {
+            b.iter(|| {
+                black_box(
+                    length_against_accuracy(land, &group, &options, &ACCURACIES_DEG, &probability)
+                        .unwrap(),
+                )
+            })
         });
     }
     g.finish();

@@ -117,6 +117,10 @@ pub struct PlanArgs {
     /// the part's diagonal (0: vertices exact).
     #[arg(long, value_name = "REL", default_value_t = 0.0)]
     pub vertex_weight: f64,
+    /// Also the shortest plan at each jaw and tilt accuracy of 0.1, 0.25, 0.5, 1, 2 and 5°
+    /// (length against accuracy; the other device settings as given).
+    #[arg(long)]
+    pub pareto: bool,
 }
 
 #[derive(Debug, Args)]

@@ -11,7 +11,9 @@ use sensorless::analysis::{
 };
 use sensorless::margin::MarginOptions;
 use sensorless::part::Part;
-use sensorless::plan::{ActionSet, DeviceLimits, PlanOptions};
+use sensorless::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
+use sensorless::plan::{symmetry_of, ActionSet, DeviceLimits, PlanOptions, PlanStatus};
+use sensorless::pose::solid_angle::solid_angle_probabilities;
 
 use super::args::PlanArgs;
 
@@ -50,15 +52,29 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
         Err(e) => bail!("{}: {e}", a.part.path.display()),
     };
     let doc = if a.robust { recentre(doc) } else { doc };
+    let pareto = if a.pareto {
+        let group = symmetry_of(&land);
+        let probability = || solid_angle_probabilities(&land).ok().map(|p| p.per_face);
+        match length_against_accuracy(&land, &group, &plan_options, &ACCURACIES_DEG, &probability) {
+            Ok(p) => Some(p),
+            Err(e) => bail!("{}: --pareto: {e}", a.part.path.display()),
+        }
+    } else {
+        None
+    };
     if a.json {
         let out = PlanOutput {
             schema_version: SCHEMA_VERSION,
             doc: &doc,
+            pareto: pareto.as_deref(),
             tolerances: ToleranceInfo::of(&part, &plan_options.device),
         };
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         print!("{}", human(&doc, units));
+        if let Some(p) = &pareto {
+            print!("{}", human_pareto(p, plan_options.device.jaw_friction));
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -70,7 +86,45 @@ struct PlanOutput<'a> {
     schema_version: u32,
     #[serde(flatten)]
     doc: &'a PlanDocument,
+    /// `--pareto`: the shortest plan at each accuracy (absent without the flag).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pareto: Option<&'a [AccuracyPoint]>,
     tolerances: ToleranceInfo,
+}
+
+/// The length-against-accuracy table of `--pareto`.
+fn human_pareto(points: &[AccuracyPoint], jaw_friction: f64) -> String {
+    let mut s = format!(
+        "\nlength against accuracy (jaw turns and tilts both within ±accuracy; other settings as \
+         given, so pushes also keep the jaw friction's ±{:.2}° from every breakpoint):\n",
+        jaw_friction.atan().to_degrees()
+    );
+    for p in points {
+        let what = match p.status {
+            PlanStatus::Found => format!(
+                "{} steps{}{}",
+                p.length.unwrap_or(0),
+                if p.shortest {
+                    " (shortest)"
+                } else {
+                    " (not proven shortest)"
+                },
+                if p.verified { "" } else { ", NOT verified" }
+            ),
+            PlanStatus::NotOrientable => "no plan exists".into(),
+            PlanStatus::BudgetExhausted => "none found within the budget".into(),
+            PlanStatus::NoStablePose => "no stable pose".into(),
+        };
+        let partial = match (p.partial_k, p.partial_fewest) {
+            (Some(k), Some(fewest)) => format!(
+                "; a partial plan ends in {k} poses{}",
+                if fewest { " (the fewest)" } else { "" }
+            ),
+            _ => String::new(),
+        };
+        let _ = writeln!(s, "  ±{:<5}°  {what}{partial}", p.accuracy_deg);
+    }
+    s
 }
 
 /// The planner options of the command line, checked.

@@ -89,6 +89,7 @@ use serde::{Deserialize, Serialize};
 
 mod error;
 pub mod model;
+pub mod pareto;
 pub mod partial;
 pub mod search;
 pub mod symmetry;
