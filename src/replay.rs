@@ -145,13 +145,16 @@ impl<'l, 'h> Replay<'l, 'h> {
         self.land
     }
 
-    /// The push function of `face`, when it is a stable face whose push function exists.
+    /// The push function of `face`, when it is a stable face (or may be one,
+    /// [`Landscape::may_be_stable`]) whose push function exists.
     pub fn push_function(&mut self, face: FaceId) -> Option<&PushFunction> {
         let land = self.land;
         self.push[face.0]
             .get_or_insert_with(|| {
                 let rf = &land.faces[face.0];
-                (rf.stability == Stability::Stable)
+                // A face a real part may rest on within its centre-of-mass uncertainty is one the
+                // plan model has states on, too.
+                (rf.stability == Stability::Stable || land.may_be_stable(face))
                     .then(|| push_function(&rf.polygon, land.tolerances()).ok())
                     .flatten()
             })

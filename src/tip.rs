@@ -55,7 +55,7 @@ use crate::device::Device;
 pub use crate::device::{JawAfterTilt, TiltModel};
 use crate::hull::FaceId;
 use crate::planar::wrap_pi;
-use crate::pose::rolling::{Landscape, Rest, Start, Waypoint};
+use crate::pose::rolling::{Balance, Landscape, Rest, Start, Waypoint};
 use crate::pose::RestingFace;
 use crate::FastMap;
 
@@ -243,6 +243,20 @@ fn carry(
             rolled_on,
         };
     };
+    // A landing that a centre of mass elsewhere within its uncertainty would not share is
+    // undecided (the landscape's "Hysteresis"): the faces after the one the part started on.
+    let rest_checked = (rest_face != face).then_some(rest_face);
+    if !land.decided_within_com(&waypoints[1..], rest_checked) {
+        return Landing {
+            rest: Rest::Marginal {
+                on: Balance::Face { face: rest_face },
+            },
+            face: None,
+            edge: None,
+            jaw: None,
+            rolled_on,
+        };
+    }
     // World = the table frame of `face`; the jaw pushes against the edge's outward normal.
     let nu = edge_outward_normal(rf, edge);
     let push = Vector3::new(-nu.x, -nu.y, 0.0);

@@ -431,12 +431,37 @@ fn plans_at_the_device_accuracy_survive_uniform_errors_within_it() {
     assert!(checked >= 10, "{checked} bundled parts checked");
 }
 
-/// The same with the centre of mass anywhere in its uncertainty ball as well. Known to fail
-/// (issue 16): a shift within ρ can make a face that is marginal or shallow at the nominal centre
-/// of mass stable, and a tilt that the model lands beyond that face then stops on it
-/// (random_000: 29 of 2,000; 11 of the bundled plans fail some draws). Run with `--ignored`.
+/// The same with the centre of mass anywhere in its uncertainty ball as well, on parts whose
+/// plans used to fail so (a shift within ρ made a marginal or shallow face stable, or an unstable
+/// face marginal, and a tilt stopped there or a drop rested there): the landscape's hysteresis
+/// leaves such landings undecided and makes such faces starts of the plan.
 #[test]
-#[ignore = "known failure, issue 16: plans are not yet robust to the centre-of-mass uncertainty"]
 fn plans_survive_the_centre_of_mass_uncertainty_too() {
-    assert_eq!(failures_within_the_accuracy("random_000", true), Some(0));
+    let mut checked = 0;
+    for name in [
+        "random_000",
+        "random_010",
+        "random_031",
+        "random_045",
+        "box_1x2x3",
+        "wedge",
+    ] {
+        if let Some(failed) = failures_within_the_accuracy(name, true) {
+            assert_eq!(
+                failed, 0,
+                "{name}: {failed} of 2000 executions with the centre of mass within ρ fail"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 5, "{checked} bundled parts checked");
+}
+
+/// A known failure (issue 16): on random_022 a centre of mass within ρ changes the *route* of a
+/// rolling tilt (which edge or vertex the part rolls about on an unstable face) without changing
+/// any face's class, and the tilt ends undecided (43 of 2,000). Run with `--ignored`.
+#[test]
+#[ignore = "known failure, issue 16: rolling routes are not yet checked against the centre-of-mass uncertainty"]
+fn plans_survive_route_changes_within_the_centre_of_mass_uncertainty() {
+    assert_eq!(failures_within_the_accuracy("random_022", true), Some(0));
 }

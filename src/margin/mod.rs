@@ -526,7 +526,7 @@ fn rolled_jaw(
     let hv = land.faces[face.0].hull_vertices[edge];
     let h = fd_step * land.hull.diagonal;
     let jaw_at = |dc: Vector3<f64>, theta: f64| -> Option<f64> {
-        let l = land.with_com(land.com + dc);
+        let l = land.with_com(land.com + dc).as_executed();
         let k = vertex_index(&l.faces[face.0], hv)?;
         tilt(&l, face, k, theta, device).landing()?.jaw
     };
@@ -592,7 +592,7 @@ fn break_linear(
                 locate_break(l, face, k, device, theta - window, theta + window)
             };
             let at = |dc: Vector3<f64>| -> Option<f64> {
-                let l = land.with_com(land.com + dc);
+                let l = land.with_com(land.com + dc).as_executed();
                 let k = vertex_index(&l.faces[face.0], hv)?;
                 near(&l, k)
             };

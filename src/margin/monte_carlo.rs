@@ -181,7 +181,7 @@ pub fn succeeds(
     draw: &Draw,
     device: &Device,
 ) -> bool {
-    let perturbed = displaced(land, land.with_com(land.com + draw.com), draw);
+    let perturbed = displaced(land, land.with_com(land.com + draw.com).as_executed(), draw);
     let mut replay = Replay::new(&perturbed, device);
     let Some(mut belief) = replay.initial_poses() else {
         return false;
@@ -246,7 +246,7 @@ pub fn succeeds_by_verification(
     draw: &Draw,
     device: &Device,
 ) -> bool {
-    let perturbed = displaced(land, land.with_com(land.com + draw.com), draw);
+    let perturbed = displaced(land, land.with_com(land.com + draw.com).as_executed(), draw);
     let Ok(model) = PlanModel::nominal(
         &perturbed,
         &SymmetryGroup::identity(land.hull),

@@ -477,6 +477,10 @@ pub struct PlanResult {
     pub state_transitions: u64,
     /// Number of stable faces.
     pub stable_faces: usize,
+    /// Faces not stable at the nominal centre of mass on which a real part may still rest within
+    /// its uncertainty ([`crate::pose::rolling::Landscape::may_be_stable`]): the plan starts from
+    /// them too, and never ends on one.
+    pub tentative_faces: usize,
     /// States in the belief after the initial push (orbit representatives).
     pub initial_states: usize,
     /// Details of the verification (None unless found).
@@ -625,6 +629,7 @@ impl PlanResult {
             beliefs_reached: 0,
             state_transitions: 0,
             stable_faces: 0,
+            tentative_faces: 0,
             initial_states: 0,
             verification: None,
             without_plan: None,
@@ -706,7 +711,8 @@ fn search_plan(
         beliefs_expanded: out.expanded,
         beliefs_reached: out.reached,
         state_transitions: bounds_work + out.work,
-        stable_faces: model.faces.len(),
+        stable_faces: model.faces.iter().filter(|f| !f.tentative).count(),
+        tentative_faces: model.faces.iter().filter(|f| f.tentative).count(),
         initial_states: initial.len(),
         ..PlanResult::undecided(PlanStatus::BudgetExhausted, group)
     };

@@ -335,6 +335,9 @@ pub struct FaceModel {
     /// `squeezed[i][side]`: the state a squeeze into stable orientation i leaves, with the
     /// reference jaw at θ*ᵢ (side 0) or θ*ᵢ + π (side 1).
     pub squeezed: Vec<[StateId; 2]>,
+    /// Not stable at the nominal centre of mass but within its uncertainty
+    /// ([`Landscape::may_be_stable`]): a start, never a goal (the part may drain away from it).
+    pub tentative: bool,
 }
 
 /// The part model: stable faces, states, transitions, and the symmetry quotient.
@@ -473,10 +476,12 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         let mut slot_of = vec![None; land.faces.len()];
         let mut states = Vec::new();
         let mut jaw_uncertainty = Vec::new();
+        // Faces a real part may rest on within its centre-of-mass uncertainty are states too
+        // (tentative: never a goal), so that a plan brings the part from there as well.
         for rf in land
             .faces
             .iter()
-            .filter(|f| f.stability == Stability::Stable)
+            .filter(|f| f.stability == Stability::Stable || land.may_be_stable(f.face))
         {
             let push = push_function(&rf.polygon, tol).map_err(|source| PlanError::Planar {
                 face: rf.face.0,
@@ -551,9 +556,10 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 squeeze_critical: squeeze_critical.iter().map(|c| c.0).collect(),
                 squeeze_band: squeeze_critical.iter().map(|c| c.1).collect(),
                 squeezed: Vec::new(),
+                tentative: rf.stability != Stability::Stable,
             });
         }
-        if faces.is_empty() {
+        if faces.iter().all(|f| f.tentative) {
             return Err(PlanError::NoStableFace);
         }
         let n_flush = states.len();
@@ -1091,7 +1097,10 @@ impl BeliefModel for PlanModel<'_, '_> {
     }
 
     fn is_goal(&self, belief: &[StateId]) -> bool {
-        belief.len() == 1 && self.states[belief[0].0 as usize].edge().is_some()
+        belief.len() == 1 && {
+            let st = &self.states[belief[0].0 as usize];
+            st.edge().is_some() && !self.faces[st.slot].tentative
+        }
     }
 
     /// The images of pushes by a sweep (module doc: `PushSweep`); other actions one by one.

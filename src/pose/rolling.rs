@@ -41,6 +41,19 @@
 //! rim vertex to rim vertex, then left a region unseen.) An arc shorter than
 //! `Tolerances::coplanar_angle` takes the edge direction instead, since its end normals do not
 //! fix its direction. A leg that ends within an angle tie of a face normal arrives on that face.
+//!
+//! # Hysteresis at the centre-of-mass uncertainty
+//! A landscape at a part tolerance classifies faces at the nominal centre of mass, but the real
+//! part's may lie anywhere within ρ (`PartTolerance::com`) of it, and a face whose class flips
+//! inside that ball (a stable face within ρ of the edge band or near the shallow limit, a shallow
+//! face near its limit, an unstable face within ρ of the band) stops or passes a rolling part
+//! depending on where the centre of mass really is. [`Landscape::decided_within_com`] tells
+//! whether a trace's faces all keep their class for every centre of mass within ρ; the tilt rule
+//! ([`crate::tip`]) leaves a landing that fails it undecided, so that the planner only offers tilts
+//! whose landing every such part shares. A moved centre of mass changes each edge distance by at
+//! most ρ, and a pass height √(d² + h²) − h by at most 2ρ·sin(φ/2) for the tip angle φ = atan(d/h)
+//! (its gradient in (d, h) has that norm). The landscape of one executed part (a Monte Carlo
+//! draw: [`Landscape::as_executed`]) has no such slack: its centre of mass is known.
 
 use std::sync::{Arc, OnceLock};
 
@@ -163,6 +176,9 @@ pub struct Landscape<'a> {
     /// arrives at a face continues as that face's descent: a tilt function's releases, which
     /// mostly arrive at a few faces, share the long part of their traces.
     face_descents: Vec<OnceLock<(Descent, usize)>>,
+    /// The centre-of-mass uncertainty a trace's classes must hold over (module doc, "Hysteresis");
+    /// 0 for the mesh as drawn and for an executed part.
+    com_slack: f64,
 }
 
 /// The per-vertex data of a [`Landscape`] that depends on the hull alone.
@@ -240,6 +256,7 @@ impl<'a> Landscape<'a> {
             part,
             band,
             face_descents: Vec::new(),
+            com_slack: part.com,
         };
         land.drain_shallow_faces();
         land.face_descents = (0..hull.faces.len()).map(|_| OnceLock::new()).collect();
@@ -308,12 +325,77 @@ impl<'a> Landscape<'a> {
             part: self.part,
             band: self.band,
             face_descents: Vec::new(),
+            com_slack: self.com_slack,
         };
         land.drain_shallow_faces();
         land.face_descents = (0..self.hull.faces.len())
             .map(|_| OnceLock::new())
             .collect();
         land
+    }
+
+    /// The same landscape for one executed part, whose centre of mass is the landscape's: no
+    /// slack for its uncertainty (module doc, "Hysteresis"). What a Monte Carlo draw replays.
+    pub fn as_executed(mut self) -> Self {
+        self.com_slack = 0.0;
+        self
+    }
+
+    /// Whether every face of a trace keeps its class for every centre of mass within the
+    /// part's uncertainty (module doc, "Hysteresis"): the faces it `passed` (waypoints after the
+    /// first: unstable faces rolled over, shallow ones drained) and the stable face it rests on
+    /// (None: the face it started on, whose class is the state's own). Always true without slack.
+    pub fn decided_within_com(&self, passed: &[Waypoint], rest: Option<FaceId>) -> bool {
+        let rho = self.com_slack;
+        if rho <= 0.0 {
+            return true;
+        }
+        let band = &self.band;
+        let pass_slack = |rf: &RestingFace| self.pass_slack(rf);
+        let keeps = |f: FaceId| {
+            let rf = &self.faces[f.0];
+            let m = rf.stability_margin();
+            match rf.stability {
+                Stability::Stable => {
+                    m > band.edge + rho && rf.barrier > band.shallow + pass_slack(rf)
+                }
+                Stability::Shallow => {
+                    m > band.edge + rho && rf.barrier < band.shallow - pass_slack(rf)
+                }
+                Stability::Unstable => m < -(band.edge + rho),
+                // A trace stops on a marginal face: undecided already.
+                Stability::Marginal => false,
+            }
+        };
+        rest.is_none_or(keeps)
+            && passed
+                .iter()
+                .filter_map(|w| w.face)
+                // A stable face on the way is the rest (checked above) or the start.
+                .filter(|&f| self.faces[f.0].stability != Stability::Stable)
+                .all(keeps)
+    }
+
+    /// How far a centre of mass moved within the uncertainty can move face `rf`'s lowest pass
+    /// (module doc, "Hysteresis").
+    fn pass_slack(&self, rf: &RestingFace) -> f64 {
+        let rho = self.com_slack;
+        let d = rf.stability_margin().abs() + rho;
+        let h = (rf.com_height - rho).max(f64::MIN_POSITIVE);
+        2.0 * rho * ((d / h).atan() / 2.0).sin()
+    }
+
+    /// Whether face `f`, not stable at the nominal centre of mass (marginal or shallow), is stable
+    /// for some centre of mass within the uncertainty: a real part may then come to rest on it,
+    /// and a plan must bring it from there too (module doc, "Hysteresis"). Always false without
+    /// slack.
+    pub fn may_be_stable(&self, f: FaceId) -> bool {
+        let rho = self.com_slack;
+        let rf = &self.faces[f.0];
+        rho > 0.0
+            && matches!(rf.stability, Stability::Marginal | Stability::Shallow)
+            && rf.stability_margin() + rho > self.band.edge
+            && rf.barrier + self.pass_slack(rf) > self.band.shallow
     }
 
     /// The band faces are classified against.
