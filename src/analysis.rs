@@ -17,6 +17,7 @@ use crate::hull::{FaceId, MergedFace};
 use crate::margin::{plan_margin_with, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
+use crate::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 use crate::plan::{
     shortest_or_partial_plan, symmetry_of, symmetry_tolerance, PlanOptions, PlanResult, PlanStatus,
 };
@@ -49,6 +50,9 @@ pub struct AnalyzeOptions {
     pub margin: Option<MarginOptions>,
     /// Perturbed copies the plan verdict is re-derived on ([`crate::stability`]); 0 skips it.
     pub stability_copies: usize,
+    /// Also the shortest plan at each accuracy of [`ACCURACIES_DEG`] (length against accuracy,
+    /// [`crate::plan::pareto`]).
+    pub pareto: bool,
 }
 
 /// Monte Carlo draws per factor in `analyze` and `batch` (the `plan` command uses the margin
@@ -63,6 +67,7 @@ impl Default for AnalyzeOptions {
             plan: PlanOptions::default(),
             margin: Some(MarginOptions::default().draws(ANALYZE_MONTE_CARLO_DRAWS)),
             stability_copies: DEFAULT_COPIES,
+            pareto: false,
         }
     }
 }
@@ -95,6 +100,10 @@ pub struct Analysis {
     /// The plan verdict re-derived on perturbed copies within the physical tolerances (null
     /// without a plan or when not asked for).
     pub stability: Option<VerdictStability>,
+    /// The shortest plan at each accuracy of [`ACCURACIES_DEG`] (only when asked for: absent
+    /// otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pareto: Option<Vec<AccuracyPoint>>,
     /// Non-fatal findings.
     pub warnings: Vec<String>,
 }
@@ -700,6 +709,31 @@ pub fn analyze_until(
         )?),
         _ => None,
     };
+    let pareto = if options.pareto {
+        deadline
+            .check()
+            .map_err(|_| Interrupted { stage: Stage::Plan })?;
+        let capped = PlanOptions {
+            budget_seconds: deadline.cap_seconds(plan_options.budget_seconds),
+            ..plan_options
+        };
+        let probability = || solid.as_ref().ok().map(|p| p.per_face.clone());
+        let group = symmetry_of(&land);
+        let points = length_against_accuracy(&land, &group, &capped, &ACCURACIES_DEG, &probability);
+        // A search the deadline cut short is a timeout, not an answer.
+        deadline
+            .check()
+            .map_err(|_| Interrupted { stage: Stage::Plan })?;
+        match points {
+            Ok(p) => Some(p),
+            Err(e) => {
+                warnings.push(format!("length against accuracy not computed: {e}"));
+                None
+            }
+        }
+    } else {
+        None
+    };
     if let Some(s) = stability.as_ref().filter(|s| s.fragile) {
         warnings.push(format!(
             "the plan verdict is fragile: {} of {} copies within the part's tolerances agree with it",
@@ -769,6 +803,7 @@ pub fn analyze_until(
         theorem,
         plan,
         stability,
+        pareto,
         warnings,
     })
 }

@@ -47,6 +47,8 @@ pub mod fields {
     pub const PARTIAL_FEWEST: &str = "/plan/without_plan/partial/fewest";
     /// Whether its replay confirmed it.
     pub const PARTIAL_VERIFIED: &str = "/plan/without_plan/partial/verified";
+    /// The shortest plan at each accuracy (`--pareto`).
+    pub const PARETO: &str = "/pareto";
 }
 
 /// What happened to a part.

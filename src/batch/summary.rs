@@ -189,6 +189,9 @@ pub struct BatchSummary {
     pub plan_length: BTreeMap<u64, usize>,
     /// Partial plans of the parts without a plan.
     pub partial: PartialCounts,
+    /// With `--pareto`: per accuracy (degrees, as text), the parts with a verified plan there
+    /// (either goal; `/pareto`); empty without.
+    pub plan_at_accuracy: BTreeMap<String, Count>,
     /// Robustness margin in angle, degrees (`/plan/margin/angle_deg`).
     pub margin_angle_deg: Option<Quantiles>,
     /// Robustness margin in centre-of-mass displacement (`/plan/margin/com`).
@@ -254,6 +257,8 @@ pub(super) struct Accumulator {
     plan_length: BTreeMap<u64, usize>,
     partial_fewest: usize,
     partial_k: BTreeMap<u64, usize>,
+    /// Accuracy (degrees, ordered by value through its bits) → parts with a verified plan there.
+    plan_at_accuracy: BTreeMap<u64, (f64, usize)>,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
     stable_poses: BTreeMap<usize, usize>,
@@ -314,6 +319,20 @@ impl Accumulator {
                     self.partial_fewest += 1;
                 }
             }
+        }
+        for point in row
+            .field(fields::PARETO)
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
+            let Some(a) = point.get("accuracy_deg").and_then(Value::as_f64) else {
+                continue;
+            };
+            let found = point.get("status").and_then(Value::as_str) == Some("found")
+                && point.get("verified").and_then(Value::as_bool) == Some(true);
+            let entry = self.plan_at_accuracy.entry(a.to_bits()).or_insert((a, 0));
+            entry.1 += usize::from(found);
         }
         if let Some(x) = row.field(fields::MARGIN_ANGLE_DEG).and_then(Value::as_f64) {
             self.margin_angle.push(x);
@@ -383,6 +402,11 @@ impl Accumulator {
                 fewest: Count::of(self.partial_fewest, self.partial_k.values().sum()),
                 k: self.partial_k,
             },
+            plan_at_accuracy: self
+                .plan_at_accuracy
+                .values()
+                .map(|&(a, n)| (format!("{a}"), Count::of(n, ok)))
+                .collect(),
             margin_angle_deg: Quantiles::of(&self.margin_angle),
             margin_com: Quantiles::of(&self.margin_com),
             stable_poses: self.stable_poses,
@@ -480,6 +504,20 @@ impl fmt::Display for BatchSummary {
             p.proven_shortest
         )?;
         writeln!(f, "plan length: {}", histogram(&self.plan_length))?;
+        if !self.plan_at_accuracy.is_empty() {
+            let mut at: Vec<(f64, &Count)> = self
+                .plan_at_accuracy
+                .iter()
+                .map(|(a, c)| (a.parse().unwrap_or(f64::NAN), c))
+                .collect();
+            at.sort_by(|x, y| x.0.total_cmp(&y.0));
+            let at: Vec<String> = at.iter().map(|(a, c)| format!("±{a}°: {c}")).collect();
+            writeln!(
+                f,
+                "parts with a verified plan at each accuracy (either goal): {}",
+                at.join(", ")
+            )?;
+        }
         writeln!(
             f,
             "partial plans of the parts without a plan: {} (the fewest final poses {}); final poses k: {}",
@@ -536,6 +574,47 @@ mod tests {
         assert!((q.p10 - 1.4).abs() < 1e-12);
         assert!((q.p90 - 4.6).abs() < 1e-12);
         assert_eq!(Quantiles::of(&[f64::NAN]), None);
+    }
+
+    #[test]
+    fn partial_plans_and_plans_at_each_accuracy_are_counted() {
+        let rows = [
+            ok(
+                "a",
+                json!({"plan": {"status": "not_orientable", "without_plan": {"partial":
+                        {"k": 2, "fewest": true, "verified": true}}},
+                       "pareto": [{"accuracy_deg": 0.1, "status": "found", "verified": true},
+                                  {"accuracy_deg": 1.0, "status": "not_orientable", "verified": false}]}),
+                1.0,
+            ),
+            ok(
+                "b",
+                json!({"plan": {"status": "budget_exhausted", "without_plan": {"partial":
+                        {"k": 7, "fewest": false, "verified": true}}},
+                       "pareto": [{"accuracy_deg": 0.1, "status": "found", "verified": false},
+                                  {"accuracy_deg": 1.0, "status": "found", "verified": true}]}),
+                1.0,
+            ),
+            // An unverified partial plan is not counted.
+            ok(
+                "c",
+                json!({"plan": {"status": "not_orientable", "without_plan": {"partial":
+                        {"k": 3, "fewest": true, "verified": false}}}}),
+                1.0,
+            ),
+        ];
+        let s = BatchSummary::of_rows(&rows);
+        assert_eq!(s.partial.verified, Count::of(2, 3));
+        assert_eq!(s.partial.fewest, Count::of(1, 2));
+        assert_eq!(s.partial.k, BTreeMap::from([(2, 1), (7, 1)]));
+        assert_eq!(s.plan_at_accuracy["0.1"], Count::of(1, 3));
+        assert_eq!(s.plan_at_accuracy["1"], Count::of(1, 3));
+        assert_eq!(s.plan_at_accuracy.len(), 2);
+        let text = s.to_string();
+        assert!(
+            text.contains("±0.1°: 1 (33.3 %), ±1°: 1 (33.3 %)"),
+            "{text}"
+        );
     }
 
     #[test]

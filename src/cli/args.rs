@@ -53,6 +53,9 @@ pub struct AnalyzeArgs {
     /// [default: 2].
     #[arg(long, value_name = "N")]
     pub stability_copies: Option<usize>,
+    /// Also the shortest plan at each jaw and tilt accuracy of 0.1, 0.25, 0.5, 1, 2 and 5°.
+    #[arg(long)]
+    pub pareto: bool,
     /// Emit one JSON document (schema in docs/schema.md) instead of the summary.
     #[arg(long)]
     pub json: bool,
@@ -182,6 +185,10 @@ pub struct BatchArgs {
     /// none) [default: 2].
     #[arg(long, value_name = "N")]
     pub stability_copies: Option<usize>,
+    /// Also each part's shortest plan at each jaw and tilt accuracy of 0.1, 0.25, 0.5, 1, 2 and
+    /// 5° (`pareto` in every row; the summary counts the parts with a plan at each).
+    #[arg(long)]
+    pub pareto: bool,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -292,6 +299,7 @@ impl BatchArgs {
         if let Some(n) = self.stability_copies {
             analyze.stability_copies = n;
         }
+        analyze.pareto = self.pareto;
         if let Err(e) = analyze.plan.validate() {
             bail!("--plan-budget-seconds/--plan-budget-beliefs/--plan-budget-work: {e}");
         }

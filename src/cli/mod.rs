@@ -48,6 +48,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             if let Some(n) = a.stability_copies {
                 analyze.stability_copies = n;
             }
+            analyze.pareto = a.pareto;
             let out = std::io::stdout();
             let mut out = out.lock();
             match Part::load(&a.part.path, &options).map(|p| analyze_with(&p, &analyze)) {
