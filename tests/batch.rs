@@ -588,3 +588,125 @@ fn a_part_stops_at_its_deadline_and_its_row_names_the_stage() {
     // A stage is named only when the part stopped by itself: the watchdog's rows have none.
     assert!(row.seconds >= 1.0 && row.seconds < 30.0, "{}", row.seconds);
 }
+
+/// Runs the binary and returns its output whether or not it succeeded.
+fn run_any(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().unwrap()
+}
+
+#[test]
+fn a_second_writer_of_one_output_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("rows.jsonl");
+    let (first, _) = JsonlWriter::open(&out, OpenMode::New).unwrap();
+    // In this process and in another: both are refused while the first writer lives.
+    let second = JsonlWriter::open(&out, OpenMode::Resume);
+    assert!(
+        matches!(second, Err(BatchError::OutputLocked { .. })),
+        "{second:?}"
+    );
+    let lib = library(tmp.path());
+    let other = run_any(&["batch", s(&lib), "-o", s(&out), "--overwrite"]);
+    assert!(!other.status.success());
+    let stderr = String::from_utf8_lossy(&other.stderr);
+    assert!(
+        stderr.contains("being written by another batch"),
+        "{stderr}"
+    );
+    drop(first);
+    run(&["batch", s(&lib), "-o", s(&out), "--overwrite"]);
+    assert_eq!(rows(&out).len(), 7);
+}
+
+#[test]
+fn resume_matches_parts_by_canonical_path_content_and_options() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library(tmp.path());
+    let out = tmp.path().join("rows.jsonl");
+    run(&["batch", s(&lib), "-o", s(&out)]);
+    let before = without_timing(&out);
+    assert!(rows(&out)
+        .iter()
+        .all(|r| r.content.is_some() && r.options.is_some()));
+
+    // The same library by another path string: nothing is analysed again.
+    let relative = pathdiff(&lib);
+    let again = run(&["batch", &relative, "-o", s(&out), "--resume", "--json"]);
+    let summary: Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(
+        (summary["ran"].clone(), summary["skipped"].clone()),
+        (0.into(), 7.into())
+    );
+    assert_eq!(without_timing(&out), before);
+
+    // A duplicated row and a row of a part not in the input are dropped from the file.
+    let text = fs::read_to_string(&out).unwrap();
+    let first = text.lines().next().unwrap().to_string();
+    let mut stranger: Value = serde_json::from_str(&first).unwrap();
+    stranger["path"] = Value::from(s(&lib.join("gone.obj")));
+    let stranger = stranger.to_string();
+    fs::write(&out, format!("{text}{first}\n{stranger}\n")).unwrap();
+    let again = run(&["batch", s(&lib), "-o", s(&out), "--resume", "--json"]);
+    let summary: Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(summary["resume"]["duplicates"], 1);
+    assert_eq!(summary["resume"]["not_in_input"], 1);
+    assert_eq!(summary["parts"], 7);
+    assert_eq!(without_timing(&out), before);
+
+    // A part whose file changed is analysed again.
+    write_box(&lib.join("slab.obj"), 10.0, 10.0, 2.0);
+    let again = run(&["batch", s(&lib), "-o", s(&out), "--resume", "--json"]);
+    let summary: Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(
+        (summary["ran"].clone(), summary["resume"]["changed"].clone()),
+        (1.into(), 1.into())
+    );
+    assert_eq!(rows(&out).len(), 7);
+
+    // Other options: refused, or analysed again with --recompute.
+    let refused = run_any(&[
+        "batch",
+        s(&lib),
+        "-o",
+        s(&out),
+        "--resume",
+        "--max-tilt",
+        "60",
+    ]);
+    assert!(!refused.status.success());
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(stderr.contains("other options"), "{stderr}");
+    assert_eq!(rows(&out).len(), 7, "a refused resume changes nothing");
+    let again = run(&[
+        "batch",
+        s(&lib),
+        "-o",
+        s(&out),
+        "--resume",
+        "--max-tilt",
+        "60",
+        "--recompute",
+        "--json",
+    ]);
+    let summary: Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(
+        (
+            summary["ran"].clone(),
+            summary["resume"]["recomputed"].clone()
+        ),
+        (7.into(), 7.into())
+    );
+    let rows = rows(&out);
+    assert_eq!(rows.len(), 7);
+    let options: std::collections::HashSet<_> = rows.iter().map(|r| r.options.clone()).collect();
+    assert_eq!(options.len(), 1, "one set of options in the file");
+}
+
+/// `path` relative to the current directory, through `..` as needed.
+fn pathdiff(path: &Path) -> String {
+    let cwd = std::env::current_dir().unwrap();
+    let up = cwd.components().count() - 1;
+    let mut s = "../".repeat(up);
+    s.push_str(path.strip_prefix("/").unwrap().to_str().unwrap());
+    s
+}

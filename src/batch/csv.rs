@@ -130,6 +130,8 @@ mod tests {
             analysis: Some(json!({"stable_poses": [{}, {}], "plan": {"status": "found",
                 "goal": {"face": 3}, "length": 4}})),
             error: None,
+            content: None,
+            options: None,
         };
         let cells = csv_cells(&row);
         let by_name = |name: &str| {

@@ -110,9 +110,15 @@ pub(crate) use csv::quote as csv_quote;
 pub use csv::{CsvWriter, CSV_COLUMNS};
 pub use discover::{discover, is_mesh_path, MESH_EXTENSIONS};
 pub use merge::MergedRows;
-pub use row::{fields, read_rows, JsonlWriter, OpenMode, Row, RowError, RowSink, RowsRead, Status};
+pub use row::{
+    content_hash, fields, read_rows, JsonlWriter, OpenMode, Row, RowError, RowSink, RowsRead,
+    Status,
+};
 pub use runner::DEADLINE_GRACE;
-pub use summary::{BatchSummary, Count, PlanCounts, Quantiles, StatusCounts, Timing, Verdicts};
+pub use summary::{
+    BatchSummary, Count, PartialCounts, PlanCounts, Quantiles, ResumeCounts, StatusCounts, Timing,
+    Verdicts,
+};
 
 /// A function that analyses one part into its JSON document within a deadline. An analyzer that
 /// stops at the deadline returns a [`RowError`] of kind `timeout` (with its `stage`), which
@@ -179,6 +185,22 @@ pub enum BatchError {
     OutputExists {
         /// The output file.
         path: PathBuf,
+    },
+    /// Another batch is writing this output (it holds `<output>.lock`). Fix: wait for it, or
+    /// write elsewhere.
+    #[error("{path} is being written by another batch (it holds {path}.lock); wait for it to finish or write to another file")]
+    OutputLocked {
+        /// The output file.
+        path: PathBuf,
+    },
+    /// Resuming with other options (or another version) than the rows were computed with.
+    /// Fix: resume with the same options, or pass `--recompute` to analyse those parts again.
+    #[error("{rows} rows of the output were computed with other options or another version (e.g. {example}); resume with the same options, or pass --recompute to analyse those parts again")]
+    OptionsChanged {
+        /// How many rows.
+        rows: usize,
+        /// One of their parts.
+        example: String,
     },
     /// An output file cannot be created, opened or truncated.
     #[error("cannot open output {path}: {cause}")]
@@ -313,8 +335,13 @@ pub struct BatchOptions {
     /// terminal).
     pub progress: bool,
     /// Rows already in the output (from [`JsonlWriter::open`] with [`OpenMode::Resume`]): their
-    /// parts are skipped and the rows count in the summary (default: none).
+    /// parts are skipped and the rows count in the summary (default: none). They are matched to
+    /// the input by canonical path and kept only when their part's file is unchanged (content
+    /// hash) and their options fingerprint is this run's ([`BatchOptions::fingerprint`]).
     pub already_done: Vec<Row>,
+    /// Analyse again the parts whose earlier rows were computed with other options, instead of
+    /// refusing to resume ([`BatchError::OptionsChanged`]) (default `false`).
+    pub recompute: bool,
 }
 
 impl Default for BatchOptions {
@@ -328,6 +355,7 @@ impl Default for BatchOptions {
             analyze,
             progress: false,
             already_done: Vec::new(),
+            recompute: false,
         }
     }
 }
@@ -371,6 +399,30 @@ impl BatchOptions {
     pub fn already_done(mut self, rows: Vec<Row>) -> Self {
         self.already_done = rows;
         self
+    }
+    /// Analyse again, instead of refusing, the parts whose rows have other options.
+    pub fn recompute(mut self, on: bool) -> Self {
+        self.recompute = on;
+        self
+    }
+
+    /// The fingerprint of everything that decides a row's content: the tool version, the
+    /// analysis and part options and the time limit (not the threads, shard or progress bar).
+    /// SHA-256 of their debug form, 16 hex digits.
+    pub fn fingerprint(&self) -> String {
+        use sha2::{Digest, Sha256};
+        let text = format!(
+            "{} {:?} {:?} {:?}",
+            env!("CARGO_PKG_VERSION"),
+            self.analyze,
+            self.part,
+            self.timeout_per_part
+        );
+        Sha256::digest(text.as_bytes())
+            .iter()
+            .take(8)
+            .map(|b| format!("{b:02x}"))
+            .collect()
     }
 
     /// Checks the options once, before any part runs.
@@ -451,21 +503,21 @@ pub fn run_batch_with(
     if let Some(shard) = options.shard {
         parts = shard.select(parts);
     }
-    let done: std::collections::HashSet<&str> = options
-        .already_done
-        .iter()
-        .map(|r| r.path.as_str())
-        .collect();
+    let fingerprint = options.fingerprint();
+    let (kept, resume) = resumable(&parts, options, &fingerprint)?;
+    sink.keep(&kept)?;
+    let done: std::collections::HashSet<String> =
+        kept.iter().map(|r| row::canonical_key(&r.path)).collect();
     let todo: Vec<PathBuf> = parts
         .into_iter()
-        .filter(|p| !done.contains(row::path_key(p).as_str()))
+        .filter(|p| !done.contains(&row::canonical_key(&row::path_key(p))))
         .collect();
 
     let mut summary = summary::Accumulator::default();
-    for r in &options.already_done {
+    for r in &kept {
         summary.add(r);
     }
-    let skipped = options.already_done.len();
+    let skipped = kept.len();
 
     let bar = progress_bar(options.progress, todo.len());
     let jobs = options.effective_jobs();
@@ -475,7 +527,9 @@ pub fn run_batch_with(
         &analyzer,
         jobs,
         options.timeout_per_part,
-        |row| {
+        |mut row| {
+            row.content = row::content_hash(Path::new(&row.path));
+            row.options = Some(fingerprint.clone());
             sink.write_row(&row)?;
             summary.add(&row);
             bar.inc(1);
@@ -483,7 +537,62 @@ pub fn run_batch_with(
         },
     )?;
     bar.finish_and_clear();
-    Ok(summary.finish(skipped, Some((todo.len(), started.elapsed().as_secs_f64()))))
+    let mut summary = summary.finish(skipped, Some((todo.len(), started.elapsed().as_secs_f64())));
+    summary.resume = resume;
+    Ok(summary)
+}
+
+/// The rows of an earlier run this run keeps, in their order, and what was dropped: rows of
+/// parts not in this run's input, second rows of one part, rows whose part file changed (their
+/// parts are analysed again) and rows computed with other options (an error unless
+/// `options.recompute`, then analysed again). None when there were no earlier rows.
+fn resumable(
+    parts: &[PathBuf],
+    options: &BatchOptions,
+    fingerprint: &str,
+) -> Result<(Vec<Row>, Option<ResumeCounts>), BatchError> {
+    if options.already_done.is_empty() {
+        return Ok((Vec::new(), None));
+    }
+    let inputs: std::collections::HashMap<String, &PathBuf> = parts
+        .iter()
+        .map(|p| (row::canonical_key(&row::path_key(p)), p))
+        .collect();
+    let mut seen = std::collections::HashSet::new();
+    let mut counts = ResumeCounts::default();
+    let mut other_options: Vec<&str> = Vec::new();
+    let mut kept = Vec::new();
+    for r in &options.already_done {
+        let key = row::canonical_key(&r.path);
+        let Some(part) = inputs.get(&key) else {
+            counts.not_in_input += 1;
+            continue;
+        };
+        if !seen.insert(key) {
+            counts.duplicates += 1;
+            continue;
+        }
+        if r.options.as_deref() != Some(fingerprint) {
+            other_options.push(&r.path);
+            continue;
+        }
+        if r.content.is_none() || r.content != row::content_hash(part) {
+            counts.changed += 1;
+            continue;
+        }
+        kept.push(r.clone());
+    }
+    if let Some(example) = other_options.first() {
+        if !options.recompute {
+            return Err(BatchError::OptionsChanged {
+                rows: other_options.len(),
+                example: example.to_string(),
+            });
+        }
+    }
+    counts.recomputed = other_options.len();
+    counts.kept = kept.len();
+    Ok((kept, Some(counts)))
 }
 
 fn progress_bar(on: bool, len: usize) -> ProgressBar {

@@ -117,6 +117,32 @@ pub struct Row {
     /// The failure, otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<RowError>,
+    /// SHA-256 of the part file's bytes when it was analysed (hex; absent in rows of earlier
+    /// versions): a resumed run analyses a part again whose file changed since.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub content: Option<String>,
+    /// Fingerprint of the tool version and every option the row was computed with
+    /// ([`super::BatchOptions::fingerprint`]): a run with other options does not resume on it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub options: Option<String>,
+}
+
+/// SHA-256 of the file at `path`, hex; None when it cannot be read.
+pub fn content_hash(path: &Path) -> Option<String> {
+    use sha2::{Digest, Sha256};
+    let bytes = std::fs::read(path).ok()?;
+    Some(
+        Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect(),
+    )
+}
+
+/// The key a part is matched by on resume: its canonical path when it exists (so `in/a.obj`
+/// and `/abs/in/a.obj` are one part), else the path as written.
+pub(crate) fn canonical_key(path: &str) -> String {
+    std::fs::canonicalize(path).map_or_else(|_| path.to_string(), |p| p.display().to_string())
 }
 
 impl Row {
@@ -155,6 +181,12 @@ pub(crate) fn path_key(path: &Path) -> String {
 pub trait RowSink {
     /// Takes the next row. An error stops the run.
     fn write_row(&mut self, row: &Row) -> Result<(), BatchError>;
+
+    /// Before the run's first row: the rows of an earlier run that are kept (resume), in
+    /// their order; the sink holds exactly these before the new rows. The default writes them.
+    fn keep(&mut self, rows: &[Row]) -> Result<(), BatchError> {
+        rows.iter().try_for_each(|r| self.write_row(r))
+    }
 }
 
 impl RowSink for Vec<Row> {
@@ -170,6 +202,10 @@ impl<A: RowSink, B: RowSink> RowSink for (A, B) {
         self.0.write_row(row)?;
         self.1.write_row(row)
     }
+    fn keep(&mut self, rows: &[Row]) -> Result<(), BatchError> {
+        self.0.keep(rows)?;
+        self.1.keep(rows)
+    }
 }
 
 /// Writes when present.
@@ -180,11 +216,20 @@ impl<S: RowSink> RowSink for Option<S> {
             None => Ok(()),
         }
     }
+    fn keep(&mut self, rows: &[Row]) -> Result<(), BatchError> {
+        match self {
+            Some(s) => s.keep(rows),
+            None => Ok(()),
+        }
+    }
 }
 
 impl<S: RowSink + ?Sized> RowSink for &mut S {
     fn write_row(&mut self, row: &Row) -> Result<(), BatchError> {
         (**self).write_row(row)
+    }
+    fn keep(&mut self, rows: &[Row]) -> Result<(), BatchError> {
+        (**self).keep(rows)
     }
 }
 
@@ -243,10 +288,50 @@ pub fn read_rows(path: &Path) -> Result<RowsRead, BatchError> {
 
 /// The JSONL results file. Each row is written as one line and flushed, so the file always ends
 /// with a complete row except while a write is in progress.
+///
+/// One writer at a time: opening takes an exclusive lock on `<file>.lock` (an OS advisory lock,
+/// released when the writer is dropped or the process dies, so a stale lock file is harmless)
+/// and a second writer is refused ([`BatchError::OutputLocked`]). The lock is on a file of its
+/// own so that the results file can be replaced atomically while it is held ([`RowSink::keep`]).
 #[derive(Debug)]
 pub struct JsonlWriter {
     path: PathBuf,
     out: BufWriter<File>,
+    /// Rows the file held when opened (resume): `keep` rewrites it only if it keeps fewer.
+    held: usize,
+    _lock: File,
+}
+
+/// The lock file of results file `path`.
+fn lock_path(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".lock");
+    PathBuf::from(name)
+}
+
+/// Takes the exclusive lock of results file `path`.
+fn lock(path: &Path) -> Result<File, BatchError> {
+    let lock_file = lock_path(path);
+    let file = OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&lock_file)
+        .map_err(|cause| BatchError::Output {
+            path: lock_file.clone(),
+            cause,
+        })?;
+    // fs4 rather than std's `File::try_lock`, which is newer than the crate's MSRV.
+    match fs4::fs_std::FileExt::try_lock_exclusive(&file) {
+        Ok(true) => Ok(file),
+        Ok(false) => Err(BatchError::OutputLocked {
+            path: path.to_path_buf(),
+        }),
+        Err(cause) => Err(BatchError::Output {
+            path: lock_file,
+            cause,
+        }),
+    }
 }
 
 impl JsonlWriter {
@@ -260,6 +345,7 @@ impl JsonlWriter {
             path: path.to_path_buf(),
             cause,
         };
+        let lock = lock(path)?;
         let mut previous = RowsRead::default();
         let file = match mode {
             OpenMode::New => {
@@ -290,6 +376,8 @@ impl JsonlWriter {
             JsonlWriter {
                 path: path.to_path_buf(),
                 out: BufWriter::new(file),
+                held: previous.rows.len(),
+                _lock: lock,
             },
             previous,
         ))
@@ -310,5 +398,37 @@ impl RowSink for JsonlWriter {
                 path: self.path.clone(),
                 cause,
             })
+    }
+
+    /// The file already holds the rows it was opened with; when some are not kept, it is
+    /// replaced by the kept ones: written beside it, synced, renamed over it (atomic), so that a
+    /// crash leaves the old file or the new one, never a mix.
+    fn keep(&mut self, rows: &[Row]) -> Result<(), BatchError> {
+        if rows.len() == self.held {
+            return Ok(());
+        }
+        let write_err = |cause| BatchError::Write {
+            path: self.path.clone(),
+            cause,
+        };
+        let mut tmp_name = self.path.as_os_str().to_owned();
+        tmp_name.push(".rewrite");
+        let tmp = PathBuf::from(tmp_name);
+        {
+            let mut out = BufWriter::new(File::create(&tmp).map_err(write_err)?);
+            for r in rows {
+                out.write_all(&r.to_line()).map_err(write_err)?;
+            }
+            let file = out.into_inner().map_err(|e| write_err(e.into_error()))?;
+            file.sync_all().map_err(write_err)?;
+        }
+        std::fs::rename(&tmp, &self.path).map_err(write_err)?;
+        let file = OpenOptions::new()
+            .append(true)
+            .open(&self.path)
+            .map_err(write_err)?;
+        self.out = BufWriter::new(file);
+        self.held = rows.len();
+        Ok(())
     }
 }

@@ -136,6 +136,9 @@ pub(super) fn run_part(
         seconds,
         analysis,
         error,
+        // Filled in by the batch when it writes the row.
+        content: None,
+        options: None,
     }
 }
 

@@ -78,6 +78,21 @@ pub struct PlanCounts {
     pub by_status: BTreeMap<String, usize>,
 }
 
+/// What a resumed batch kept of the output's earlier rows, and why it dropped the others.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct ResumeCounts {
+    /// Rows kept (their parts were not analysed again).
+    pub kept: usize,
+    /// Rows of parts not in this run's input (dropped from the output).
+    pub not_in_input: usize,
+    /// Second rows of one part (dropped).
+    pub duplicates: usize,
+    /// Rows whose part file changed since (or that carry no content hash): analysed again.
+    pub changed: usize,
+    /// Rows computed with other options or another version, analysed again (`--recompute`).
+    pub recomputed: usize,
+}
+
 /// Partial plans of the parts without a plan (`/plan/without_plan/partial`); fractions of the
 /// `ok` parts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -189,6 +204,9 @@ pub struct BatchSummary {
     pub plan_length: BTreeMap<u64, usize>,
     /// Partial plans of the parts without a plan.
     pub partial: PartialCounts,
+    /// What a resumed run kept of the earlier rows and what it dropped (None when it did not
+    /// resume, and for a merge).
+    pub resume: Option<ResumeCounts>,
     /// With `--pareto`: per accuracy (degrees, as text), the parts with a verified plan there
     /// (either goal; `/pareto`); empty without.
     pub plan_at_accuracy: BTreeMap<String, Count>,
@@ -402,6 +420,7 @@ impl Accumulator {
                 fewest: Count::of(self.partial_fewest, self.partial_k.values().sum()),
                 k: self.partial_k,
             },
+            resume: None,
             plan_at_accuracy: self
                 .plan_at_accuracy
                 .values()
@@ -503,6 +522,13 @@ impl fmt::Display for BatchSummary {
             "  of the found plans, proven shortest {} (the others merge pairs of states)",
             p.proven_shortest
         )?;
+        if let Some(r) = &self.resume {
+            writeln!(
+                f,
+                "resumed: kept {} rows; dropped {} of parts not in the input and {} duplicates; analysed again {} whose file changed and {} computed with other options",
+                r.kept, r.not_in_input, r.duplicates, r.changed, r.recomputed
+            )?;
+        }
         writeln!(f, "plan length: {}", histogram(&self.plan_length))?;
         if !self.plan_at_accuracy.is_empty() {
             let mut at: Vec<(f64, &Count)> = self
@@ -560,6 +586,8 @@ mod tests {
             seconds,
             analysis: Some(analysis),
             error: None,
+            content: None,
+            options: None,
         }
     }
 
@@ -643,6 +671,8 @@ mod tests {
                 seconds: 2.0,
                 analysis: None,
                 error: Some(RowError::new("truncated", "c: truncated")),
+                content: None,
+                options: None,
             },
         ];
         let s = BatchSummary::of_rows(&rows);

@@ -189,6 +189,10 @@ pub struct BatchArgs {
     /// 5° (`pareto` in every row; the summary counts the parts with a plan at each).
     #[arg(long)]
     pub pareto: bool,
+    /// With --resume: analyse again the parts whose earlier rows were computed with other
+    /// options or another version, instead of refusing to resume.
+    #[arg(long, requires = "resume")]
+    pub recompute: bool,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,

@@ -107,14 +107,13 @@ fn batch(b: &BatchArgs) -> Result<ExitCode> {
             previous.partial_bytes
         );
     }
-    // The CSV is rewritten whole: the rows kept from the earlier run first, as in the JSONL.
-    let mut csv = b.csv.as_deref().map(CsvWriter::create).transpose()?;
-    for row in &previous.rows {
-        sensorless::batch::RowSink::write_row(&mut csv, row)?;
-    }
+    // The CSV is rewritten whole: the rows kept from the earlier run first (the batch hands them
+    // to every sink before the new ones), as in the JSONL.
+    let csv = b.csv.as_deref().map(CsvWriter::create).transpose()?;
     let options = options
         .progress(std::io::stderr().is_terminal())
-        .already_done(previous.rows);
+        .already_done(previous.rows)
+        .recompute(b.recompute);
     let summary = run_batch(&b.dirs, &options, &mut (jsonl, csv))?;
     print_summary(&summary, b.json)?;
     Ok(ExitCode::SUCCESS)
