@@ -69,6 +69,19 @@ pub enum PartError {
         /// z
         z: f64,
     },
+    /// The mesh encloses more volume than its convex hull: its shells overlap (two copies of
+    /// a body, a body and an insert both closed) or it intersects itself, so the uniform-density
+    /// mass properties count some material twice. Fix: union the shells (or remove the copy)
+    /// before analysis, or give the centre of mass with `--com` if it is known.
+    #[error("{path}: the mesh encloses volume {volume:.6e}, more than its convex hull's {hull_volume:.6e}: its shells overlap or it intersects itself, so its mass properties would count material twice")]
+    OverlappingShells {
+        /// The file.
+        path: PathBuf,
+        /// The volume the mesh's triangles enclose (sum over shells).
+        volume: f64,
+        /// The volume of its convex hull.
+        hull_volume: f64,
+    },
     /// Invalid tolerances.
     #[error("invalid tolerances: {0}")]
     Tolerances(String),
@@ -82,6 +95,7 @@ impl PartError {
             PartError::Mass { .. } => "mass",
             PartError::Hull { source, .. } => source.kind(),
             PartError::ComOutsideHull { .. } => "com_outside_hull",
+            PartError::OverlappingShells { .. } => "overlapping_shells",
             PartError::Tolerances(_) => "tolerances",
         }
     }
@@ -142,6 +156,16 @@ impl Part {
             source,
         };
         let drawn = convex_hull(&mesh.vertices, &options.tolerances).map_err(hull_error)?;
+        // A solid is inside its convex hull, so it cannot enclose more: beyond rounding (the
+        // hull's faces are merged at a numerical tolerance) the shells overlap.
+        let slack = 1e-6 * drawn.volume + f64::EPSILON * drawn.diagonal.powi(3);
+        if mass.volume > drawn.volume + slack {
+            return Err(PartError::OverlappingShells {
+                path,
+                volume: mass.volume,
+                hull_volume: drawn.volume,
+            });
+        }
         let tolerance = options.physical.resolve(drawn.diagonal);
         let (hull, merged) = mechanics_hull(&drawn, tolerance.surface).map_err(hull_error)?;
         check_com_inside(&hull, &mass.center_of_mass, &options.tolerances, &path)?;

@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Point3;
 use sensorless::mesh::{
-    read_mesh, read_mesh_with, write_obj, write_off, write_ply, write_stl_ascii, write_stl_binary,
-    Mesh, MeshError, PlyEncoding, ReadOptions, Units, UnitsChoice,
+    mesh_from_triangles, read_mesh, read_mesh_with, write_obj, write_off, write_ply,
+    write_stl_ascii, write_stl_binary, Mesh, MeshError, PlyEncoding, ReadOptions, Units,
+    UnitsChoice,
 };
 use sensorless::Tolerances;
 
@@ -432,4 +433,74 @@ fn every_real_mesh_reads_with_manifest_volume() {
         failures.len(),
         failures.join("\n")
     );
+}
+
+/// Two overlapping closed copies of a 20-unit cube (the second moved by 0.1 along every axis)
+/// enclose 16 000 against a hull of about 8 120: rejected as overlapping shells, by name; one
+/// copy alone is a part.
+#[test]
+fn overlapping_shells_are_rejected_by_name() {
+    use sensorless::part::{Part, PartError, PartOptions};
+    let cube = |o: f64| -> Vec<Point3<f64>> {
+        let mut p = Vec::new();
+        for x in [0.0, 20.0] {
+            for y in [0.0, 20.0] {
+                for z in [0.0, 20.0] {
+                    p.push(Point3::new(x + o, y + o, z + o));
+                }
+            }
+        }
+        p
+    };
+    // Outward triangles of the cube with vertex index x·4 + y·2 + z.
+    let faces: [[u32; 3]; 12] = [
+        [0, 1, 3],
+        [0, 3, 2],
+        [4, 6, 7],
+        [4, 7, 5],
+        [0, 4, 5],
+        [0, 5, 1],
+        [2, 3, 7],
+        [2, 7, 6],
+        [0, 2, 6],
+        [0, 6, 4],
+        [1, 5, 7],
+        [1, 7, 3],
+    ];
+    let one = |shells: usize| {
+        let mut vertices = Vec::new();
+        let mut triangles = Vec::new();
+        for k in 0..shells {
+            let base = vertices.len() as u32;
+            vertices.extend(cube(0.1 * k as f64));
+            triangles.extend(
+                faces
+                    .iter()
+                    .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
+            );
+        }
+        let mesh = mesh_from_triangles(
+            PathBuf::from("cubes.obj"),
+            vertices,
+            triangles,
+            Units::AsInFile,
+            &Tolerances::default(),
+        )
+        .expect("closed shells");
+        Part::from_mesh(mesh, &PartOptions::default())
+    };
+    assert!(one(1).is_ok());
+    let err = one(2).unwrap_err();
+    assert!(matches!(err, PartError::OverlappingShells { .. }), "{err}");
+    assert_eq!(err.kind(), "overlapping_shells");
+    let PartError::OverlappingShells {
+        volume,
+        hull_volume,
+        ..
+    } = err
+    else {
+        unreachable!()
+    };
+    assert!((volume - 16_000.0).abs() < 1e-6, "{volume}");
+    assert!((hull_volume - 8_120.0).abs() < 1.0, "{hull_volume}");
 }
