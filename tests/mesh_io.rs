@@ -96,7 +96,8 @@ fn nan_coordinate_names_the_vertex() {
 
 #[test]
 fn empty_file() {
-    assert_eq!(fails("empty.obj", "empty"), "empty mesh: no triangles");
+    // Every format gives one answer for a file of 0 bytes.
+    assert_eq!(fails("empty.obj", "empty"), "empty file (0 bytes)");
 }
 
 #[test]
@@ -193,12 +194,14 @@ fn triangle_limit_is_checked_before_reading() {
             .ends_with("mesh too large: 12 triangles exceeds the limit 11"),
         "{e}"
     );
-    // The truncated file's header count is refused before its size is even compared.
+    // A header count beyond the file's size is a truncation (the bytes are already read, so the
+    // size is the fact), reported before anything is allocated for the count.
     let opts = ReadOptions::default().max_triangles(1000);
     let e = read_mesh_with(&data("truncated.stl"), &opts, &tol).unwrap_err();
+    assert_eq!(e.kind(), "truncated", "{e}");
     assert!(
         e.to_string()
-            .ends_with("mesh too large: 1200 triangles exceeds the limit 1000"),
+            .ends_with("header says 1200 triangles (60084 bytes), file has 4000 bytes"),
         "{e}"
     );
 }
@@ -503,4 +506,32 @@ fn overlapping_shells_are_rejected_by_name() {
     };
     assert!((volume - 16_000.0).abs() < 1e-6, "{volume}");
     assert!((hull_volume - 8_120.0).abs() < 1.0, "{hull_volume}");
+}
+
+/// Coordinates scaled by 1e300 (the diagonal overflows) or 1e-300 (the tolerances underflow)
+/// are out of range, by name, not "coplanar" or "empty".
+#[test]
+fn coordinates_out_of_range_are_named() {
+    let tet = |s: f64| {
+        let v = vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(s, 0.0, 0.0),
+            Point3::new(0.0, s, 0.0),
+            Point3::new(0.0, 0.0, s),
+        ];
+        let t = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+        mesh_from_triangles(
+            PathBuf::from("tet.obj"),
+            v,
+            t,
+            Units::AsInFile,
+            &Tolerances::default(),
+        )
+    };
+    assert!(tet(10.0).is_ok());
+    for s in [1e300, 1e-300] {
+        let e = tet(s).unwrap_err();
+        assert_eq!(e.kind(), "out_of_range", "{s}: {e}");
+        assert!(e.to_string().contains("rescale the mesh"), "{e}");
+    }
 }

@@ -54,6 +54,11 @@ impl fmt::Display for Position {
     }
 }
 
+/// The largest bounding-box diagonal a mesh may have: squared lengths and volumes stay finite.
+pub const MAX_DIAGONAL: f64 = 1e100;
+/// The smallest: relative tolerances (1e-12 of the diagonal and below) stay normal numbers.
+pub const MIN_DIAGONAL: f64 = 1e-100;
+
 /// Why a mesh could not be read or is not a valid closed solid.
 #[derive(Debug, Error)]
 pub enum MeshError {
@@ -145,6 +150,24 @@ pub enum MeshError {
         path: PathBuf,
         /// Triangles dropped as degenerate.
         degenerate: usize,
+    },
+
+    /// The file has no bytes at all (any format).
+    #[error("{}: empty file (0 bytes)", .path.display())]
+    EmptyFile {
+        /// The file.
+        path: PathBuf,
+    },
+
+    /// The coordinates span a range this tool cannot compute in: the bounding-box diagonal is
+    /// above [`MAX_DIAGONAL`] (its squares overflow) or below [`MIN_DIAGONAL`] (its tolerances
+    /// underflow). Fix: rescale the mesh (e.g. export it in other units).
+    #[error("{}: coordinates out of range: the bounding-box diagonal is {diagonal:e}, outside [{:e}, {:e}]; rescale the mesh", .path.display(), MIN_DIAGONAL, MAX_DIAGONAL)]
+    OutOfRange {
+        /// The file.
+        path: PathBuf,
+        /// The bounding-box diagonal of the referenced vertices (may be infinite).
+        diagonal: f64,
     },
 
     /// Fewer than 4 distinct vertices after welding: no solid possible.
@@ -249,7 +272,8 @@ impl MeshError {
             MeshError::Truncated { .. } => "truncated",
             MeshError::NonFinite { .. } => "non_finite",
             MeshError::TooLarge { .. } => "too_large",
-            MeshError::Empty { .. } => "empty",
+            MeshError::Empty { .. } | MeshError::EmptyFile { .. } => "empty",
+            MeshError::OutOfRange { .. } => "out_of_range",
             MeshError::TooFewPoints { .. } => "too_few_points",
             MeshError::Coplanar { .. } => "coplanar",
             MeshError::OpenMesh { .. } => "open_mesh",
@@ -270,6 +294,8 @@ impl MeshError {
             | MeshError::NonFinite { path, .. }
             | MeshError::TooLarge { path, .. }
             | MeshError::Empty { path, .. }
+            | MeshError::EmptyFile { path }
+            | MeshError::OutOfRange { path, .. }
             | MeshError::TooFewPoints { path, .. }
             | MeshError::Coplanar { path, .. }
             | MeshError::OpenMesh { path, .. }

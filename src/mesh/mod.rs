@@ -237,6 +237,12 @@ pub fn read_mesh_with(
         path: path.to_path_buf(),
         source,
     })?;
+    // One answer for an empty file whatever its extension (each reader would say it its way).
+    if data.is_empty() {
+        return Err(MeshError::EmptyFile {
+            path: path.to_path_buf(),
+        });
+    }
     let ctx = Ctx {
         path,
         max_triangles: opts.max_triangles,

@@ -41,6 +41,14 @@ pub(crate) fn read(ctx: &Ctx, data: &[u8]) -> Result<Raw, MeshError> {
     read_binary(ctx, data)
 }
 
+/// Whether the first kilobyte is printable ASCII text (binary STL headers are often text too,
+/// but then their triangle records are not).
+fn looks_like_text(data: &[u8]) -> bool {
+    data.iter()
+        .take(1024)
+        .all(|&b| b.is_ascii_graphic() || b.is_ascii_whitespace())
+}
+
 fn binary_size_matches(data: &[u8]) -> bool {
     data.len() >= HEADER
         && HEADER as u64 + RECORD as u64 * u64::from(count(data)) == data.len() as u64
@@ -61,8 +69,18 @@ fn read_binary(ctx: &Ctx, data: &[u8]) -> Result<Raw, MeshError> {
         ));
     }
     let n = count(data);
-    ctx.check_size(u64::from(n))?;
     let expected = HEADER as u64 + RECORD as u64 * u64::from(n);
+    // Text that is not an ASCII STL read as binary gives a nonsense count: say what it is.
+    if (data.len() as u64) != expected && looks_like_text(data) {
+        return Err(ctx.parse(
+            Location::Byte(0),
+            "this is text but not an ASCII STL (which starts with `solid`), and its size does not \
+             fit a binary STL: is it another format (OBJ, OFF, PLY) named .stl?",
+        ));
+    }
+    if (data.len() as u64) >= expected {
+        ctx.check_size(u64::from(n))?;
+    }
     if (data.len() as u64) < expected {
         return Err(ctx.truncated(
             "binary STL",
@@ -233,8 +251,19 @@ mod tests {
             e.to_string(),
             "t.stl: truncated binary STL: header says 3 triangles (234 bytes), file has 134 bytes"
         );
+        // A corrupt count beyond the file's size is a truncation, found before any allocation.
         let e = read(&ctx(), &binary(b"x", &t, 4_000_000)).unwrap_err();
+        assert_eq!(e.kind(), "truncated");
+        // More triangles than the limit, all there: too large.
+        let many = vec![t[0]; 1001];
+        let e = read(&ctx(), &binary(b"x", &many, 1001)).unwrap_err();
         assert_eq!(e.kind(), "too_large");
+        // Another format's text named .stl.
+        let obj = b"# an OBJ file named .stl, longer than the 84 bytes of a binary STL header\n\
+            v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n";
+        let e = read(&ctx(), obj).unwrap_err();
+        assert_eq!(e.kind(), "parse");
+        assert!(e.to_string().contains("another format"), "{e}");
         assert_eq!(read(&ctx(), b"abc").unwrap_err().kind(), "truncated");
     }
 }

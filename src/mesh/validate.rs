@@ -93,6 +93,9 @@ pub(crate) fn build(
             .filter(|(_, &u)| u)
             .map(|(p, _)| p),
     );
+    if !(super::error::MIN_DIAGONAL..=super::error::MAX_DIAGONAL).contains(&diagonal) {
+        return Err(MeshError::OutOfRange { path, diagonal });
+    }
     let welded = weld(&vertices, &used, tol.weld * diagonal);
     let n_used = used.iter().filter(|&&u| u).count();
     if n_used < n {
