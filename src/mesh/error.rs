@@ -160,8 +160,9 @@ pub enum MeshError {
     },
 
     /// The coordinates span a range this tool cannot compute in: the bounding-box diagonal is
-    /// above [`MAX_DIAGONAL`] (its squares overflow) or below [`MIN_DIAGONAL`] (its tolerances
-    /// underflow). Fix: rescale the mesh (e.g. export it in other units).
+    /// above [`MAX_DIAGONAL`](crate::mesh::MAX_DIAGONAL) (its squares overflow) or below
+    /// [`MIN_DIAGONAL`](crate::mesh::MIN_DIAGONAL) (its tolerances underflow). Fix: rescale the
+    /// mesh (e.g. export it in other units).
     #[error("{}: coordinates out of range: the bounding-box diagonal is {diagonal:e}, outside [{:e}, {:e}]; rescale the mesh", .path.display(), MIN_DIAGONAL, MAX_DIAGONAL)]
     OutOfRange {
         /// The file.

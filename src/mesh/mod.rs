@@ -51,7 +51,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
-pub use error::{Location, MeshError, Position};
+pub use error::{Location, MeshError, Position, MAX_DIAGONAL, MIN_DIAGONAL};
 pub use weld::CELL_FACTOR;
 pub use write::{write_obj, write_off, write_ply, write_stl_ascii, write_stl_binary, PlyEncoding};
 
