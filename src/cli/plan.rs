@@ -192,11 +192,40 @@ fn recentre(mut doc: PlanDocument) -> PlanDocument {
 fn human(doc: &PlanDocument, units: &str) -> String {
     let r = &doc.result;
     let mut s = String::new();
+    let status = match r.status {
+        PlanStatus::Found => "found",
+        PlanStatus::NotOrientable => "none exists in this model",
+        PlanStatus::BudgetExhausted => "none found within the search budget",
+        PlanStatus::NoStablePose => "the part has no stable pose at its tolerances",
+    };
+    let goal = match r.goal {
+        sensorless::plan::Goal::Unique => "one pose".to_string(),
+        sensorless::plan::Goal::UniqueUpToSymmetry => format!(
+            "one pose up to the part's symmetry (a rotation group of order {})",
+            r.symmetry_order
+        ),
+    };
     let _ = writeln!(
         s,
-        "status {:?}, goal {:?}, symmetry order {}, {} stable faces",
-        r.status, r.goal, r.symmetry_order, r.stable_faces
+        "plan: {status}; goal: {goal}; {} stable faces{}",
+        r.stable_faces,
+        if r.tentative_faces > 0 {
+            format!(
+                " and {} on which the part may rest within its centre-of-mass uncertainty",
+                r.tentative_faces
+            )
+        } else {
+            String::new()
+        }
     );
+    if !r.steps.is_empty() {
+        let _ = writeln!(
+            s,
+            "steps, in degrees: a push turns the jaw from its current direction (counter-clockwise \
+             seen from above) and pushes; a tilt turns the part about the ground edge along the \
+             jaw, lifting the face it rests on"
+        );
+    }
     for (i, st) in r.steps.iter().enumerate() {
         let _ = writeln!(
             s,
@@ -218,7 +247,7 @@ fn human(doc: &PlanDocument, units: &str) -> String {
     if let Some(l) = r.length {
         let _ = writeln!(
             s,
-            "length {l} ({}), verified {}; the paper's plan: {}",
+            "length {l} ({}), replay confirms it: {}; the paper's plan: {}",
             match (r.shortest, r.cost_lower_bound) {
                 (true, _) => "shortest".to_string(),
                 (false, Some(lb)) => format!(
@@ -227,7 +256,7 @@ fn human(doc: &PlanDocument, units: &str) -> String {
                 ),
                 (false, None) => "not proven shortest".to_string(),
             },
-            r.verified,
+            if r.verified { "yes" } else { "NO" },
             r.paper_length
                 .map(|p| format!("{p} steps"))
                 .unwrap_or_else(|| "not applicable (its conditions fail)".into())
