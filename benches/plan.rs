@@ -15,6 +15,7 @@ use sensorless::part::Part;
 use sensorless::plan::pareto::{length_against_accuracy, ACCURACIES_DEG};
 use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions};
 use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::tip::Tilts;
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("plan");
@@ -38,8 +39,14 @@ fn bench(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("pareto", path), &land, |b, land| {
             b.iter(|| {
                 black_box(
-                    length_against_accuracy(land, &group, &options, &ACCURACIES_DEG, &probability)
-                        .unwrap(),
+                    length_against_accuracy(
+                        &Tilts::new(land, &options.device),
+                        &group,
+                        &options,
+                        &ACCURACIES_DEG,
+                        &probability,
+                    )
+                    .unwrap(),
                 )
             })
         });

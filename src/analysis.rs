@@ -20,6 +20,7 @@ use crate::part::{Part, PartError, PartOptions};
 use crate::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 use crate::plan::{
     shortest_or_partial_plan, symmetry_of, symmetry_tolerance, PlanOptions, PlanResult, PlanStatus,
+    SymmetryGroup,
 };
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
@@ -122,18 +123,22 @@ pub struct PlanDocument {
     pub margin: Option<serde_json::Value>,
 }
 
-/// Shortest plan of a part plus margins, with the paper's plan length for comparison.
+/// Shortest plan of a part plus margins, with the paper's plan length for comparison: for the
+/// part of `tilts` (its tilt functions for `options.device`) with symmetry group `group`
+/// ([`symmetry_of`] of the landscape), which the caller may reuse (`plan --pareto` does).
 pub fn plan_document(
-    land: &Landscape,
+    tilts: &Tilts,
+    group: &SymmetryGroup,
     options: &PlanOptions,
     margin: Option<&MarginOptions>,
     theorem: Option<&TheoremReport>,
     units: &str,
 ) -> Result<PlanDocument, String> {
-    let tilts = Tilts::new(land, &options.device);
+    let land = tilts.landscape();
     let face_probability = || solid_angle_probabilities(land).ok().map(|p| p.per_face);
     match plan_document_until(
-        &tilts,
+        tilts,
+        group,
         options,
         margin,
         theorem,
@@ -151,8 +156,10 @@ pub fn plan_document(
 /// such a shortened budget, or a margin stopped by the deadline, is an [`Interrupted`] (the
 /// outer error), never a `budget_exhausted` or pair-merging plan or a margin from fewer draws.
 /// `face_probability` gives the drop probability per hull face for a part without a plan.
+#[allow(clippy::too_many_arguments)] // one phase's inputs, each passed through once
 fn plan_document_until(
     tilts: &Tilts,
+    group: &SymmetryGroup,
     options: &PlanOptions,
     margin: Option<&MarginOptions>,
     theorem: Option<&TheoremReport>,
@@ -172,10 +179,8 @@ fn plan_document_until(
         ..*options
     };
     // One symmetry group and one set of tilt functions for the plan and its margin.
-    let land = tilts.landscape();
-    let group = symmetry_of(land);
     let search_started = std::time::Instant::now();
-    let mut result = match shortest_or_partial_plan(tilts, &group, &searched, face_probability) {
+    let mut result = match shortest_or_partial_plan(tilts, group, &searched, face_probability) {
         Ok(r) => r,
         Err(e) => return Ok(Err(e.to_string())),
     };
@@ -201,7 +206,7 @@ fn plan_document_until(
             m.device = options.device;
             m.units = units.to_string();
             Some(
-                match plan_margin_with(tilts, &group, &result.steps, &m, deadline) {
+                match plan_margin_with(tilts, group, &result.steps, &m, deadline) {
                     Ok(v) => serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
                     Err(MarginError::DeadlinePassed) => return Err(stop(Stage::MonteCarlo)),
                     Err(e) => serde_json::json!({ "status": "error", "reason": e.to_string() }),
@@ -683,8 +688,11 @@ pub fn analyze_until(
     };
     let units = part.mesh.units.name();
     let plan_options = options.plan;
+    // One symmetry group for the plan, its margin and the plans at other accuracies.
+    let group = symmetry_of(&land);
     let plan = match plan_document_until(
         &tilts,
+        &group,
         &plan_options,
         options.margin.as_ref(),
         theorem.as_ref(),
@@ -718,8 +726,8 @@ pub fn analyze_until(
             ..plan_options
         };
         let probability = || solid.as_ref().ok().map(|p| p.per_face.clone());
-        let group = symmetry_of(&land);
-        let points = length_against_accuracy(&land, &group, &capped, &ACCURACIES_DEG, &probability);
+        let points =
+            length_against_accuracy(&tilts, &group, &capped, &ACCURACIES_DEG, &probability);
         // A search the deadline cut short is a timeout, not an answer.
         deadline
             .check()

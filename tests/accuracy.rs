@@ -11,6 +11,7 @@ use sensorless::part::{Part, PartOptions};
 use sensorless::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 use sensorless::plan::{symmetry_of, PlanOptions, PlanStatus, StepKind};
 use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::tip::Tilts;
 
 fn load(path: &str) -> Part {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets");
@@ -21,10 +22,11 @@ fn front(part: &Part) -> Vec<AccuracyPoint> {
     let land = part.landscape();
     let group = symmetry_of(&land);
     let probability = || solid_angle_probabilities(&land).ok().map(|p| p.per_face);
+    let options = PlanOptions::default();
     length_against_accuracy(
-        &land,
+        &Tilts::new(&land, &options.device),
         &group,
-        &PlanOptions::default(),
+        &options,
         &ACCURACIES_DEG,
         &probability,
     )

@@ -14,6 +14,7 @@ use sensorless::part::Part;
 use sensorless::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 use sensorless::plan::{symmetry_of, ActionSet, DeviceLimits, PlanOptions, PlanStatus};
 use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::tip::Tilts;
 
 use super::args::PlanArgs;
 
@@ -41,8 +42,12 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
     let margin = MarginOptions::default()
         .vertex_weight(a.vertex_weight)
         .device(plan_options.device);
+    // One symmetry group and one set of tilt functions for the plan and the other accuracies.
+    let group = symmetry_of(&land);
+    let tilts = Tilts::new(&land, &plan_options.device);
     let doc = match plan_document(
-        &land,
+        &tilts,
+        &group,
         &plan_options,
         (!a.no_margin).then_some(&margin),
         theorem_report.as_ref(),
@@ -53,9 +58,9 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
     };
     let doc = if a.robust { recentre(doc) } else { doc };
     let pareto = if a.pareto {
-        let group = symmetry_of(&land);
         let probability = || solid_angle_probabilities(&land).ok().map(|p| p.per_face);
-        match length_against_accuracy(&land, &group, &plan_options, &ACCURACIES_DEG, &probability) {
+        match length_against_accuracy(&tilts, &group, &plan_options, &ACCURACIES_DEG, &probability)
+        {
             Ok(p) => Some(p),
             Err(e) => bail!("{}: --pareto: {e}", a.part.path.display()),
         }

@@ -16,7 +16,6 @@ use super::{
     shortest_or_partial_plan, FinalState, PlanError, PlanOptions, PlanResult, PlanStatus, Step,
     SymmetryGroup,
 };
-use crate::pose::rolling::Landscape;
 use crate::tip::Tilts;
 
 /// The accuracies of `plan --pareto`, degrees.
@@ -66,16 +65,22 @@ impl AccuracyPoint {
     }
 }
 
-/// The shortest plan of the part in `land` at each of `accuracies_deg` (degrees, each within the
+/// The shortest plan of the part of `tilts` at each of `accuracies_deg` (degrees, each within the
 /// device's accepted range), with `options` otherwise; `group` is the part's symmetry group and
-/// `face_probability` the drop probability per hull face (for the partial plans).
+/// `face_probability` the drop probability per hull face (for the partial plans). The tilt
+/// functions must be those of `options.device` ([`Tilts::serves`]); accuracy does not enter
+/// them, so every accuracy shares them.
 pub fn length_against_accuracy(
-    land: &Landscape,
+    tilts: &Tilts,
     group: &SymmetryGroup,
     options: &PlanOptions,
     accuracies_deg: &[f64],
     face_probability: &dyn Fn() -> Option<Vec<f64>>,
 ) -> Result<Vec<AccuracyPoint>, PlanError> {
+    debug_assert!(
+        tilts.serves(&options.device),
+        "tilt functions of another device"
+    );
     // The probabilities do not depend on the device: computed once, when first needed.
     let once = std::cell::OnceCell::new();
     let probability = || once.get_or_init(face_probability).clone();
@@ -85,8 +90,7 @@ pub fn length_against_accuracy(
             let mut o = *options;
             o.device.jaw_accuracy = a.to_radians();
             o.device.tilt_accuracy = a.to_radians();
-            let tilts = Tilts::new(land, &o.device);
-            shortest_or_partial_plan(&tilts, group, &o, &probability)
+            shortest_or_partial_plan(tilts, group, &o, &probability)
                 .map(|r| AccuracyPoint::of(a, r))
         })
         .collect()
