@@ -5,12 +5,12 @@
 //!
 //! `cargo run --release --example com_monte_carlo -- N PART...`, e.g. with
 //! `$(ls ../shared/datasets/real/*/*.{obj,stl,ply,off})`.
-use nalgebra::Vector3;
-use rand::{Rng, SeedableRng};
+
+use rand::SeedableRng;
 use sensorless::device::Device;
-use sensorless::margin::monte_carlo::{succeeds, Draw};
+use sensorless::margin::monte_carlo::{succeeds, uniform_draw};
 use sensorless::part::{Part, PartOptions};
-use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions, PlanStatus, StepKind};
+use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions, PlanStatus};
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let draws: usize = args[0].parse().unwrap();
@@ -36,31 +36,7 @@ fn main() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let mut failed = 0;
         for _ in 0..draws {
-            let n = plan.steps.len();
-            let (mut jaw, mut tilt) = (vec![0.0; n], vec![0.0; n]);
-            for (i, s) in plan.steps.iter().enumerate().skip(1) {
-                match s.action {
-                    StepKind::Tilt => tilt[i] = rng.random_range(-at..=at),
-                    _ => jaw[i] = rng.random_range(-aj..=aj),
-                }
-            }
-            let com = loop {
-                let v = Vector3::new(
-                    rng.random_range(-1.0..=1.0),
-                    rng.random_range(-1.0..=1.0),
-                    rng.random_range(-1.0..=1.0),
-                );
-                if v.norm() <= 1.0 {
-                    break v * rho;
-                }
-            };
-            let draw = Draw {
-                jaw,
-                tilt,
-                com,
-                vertex_seed: None,
-                vertex: 0.0,
-            };
+            let draw = uniform_draw(&plan.steps, aj, at, rho, &mut rng);
             if !succeeds(&land, &plan.steps, goal, &group, &draw, &device) {
                 failed += 1;
             }

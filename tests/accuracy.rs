@@ -5,11 +5,11 @@
 
 use std::path::Path;
 
-use rand::{Rng, SeedableRng};
-use sensorless::margin::monte_carlo::{succeeds, Draw};
+use rand::SeedableRng;
+use sensorless::margin::monte_carlo::{succeeds, uniform_draw};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
-use sensorless::plan::{symmetry_of, PlanOptions, PlanStatus, StepKind};
+use sensorless::plan::{symmetry_of, PlanOptions, PlanStatus};
 use sensorless::pose::solid_angle::solid_angle_probabilities;
 use sensorless::tip::Tilts;
 
@@ -51,21 +51,7 @@ fn failures_within(part: &Part, p: &AccuracyPoint) -> usize {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     (0..2000)
         .filter(|_| {
-            let n = p.steps.len();
-            let (mut jaw, mut tilt) = (vec![0.0; n], vec![0.0; n]);
-            for (i, s) in p.steps.iter().enumerate().skip(1) {
-                match s.action {
-                    StepKind::Tilt => tilt[i] = rng.random_range(-a..=a),
-                    _ => jaw[i] = rng.random_range(-a..=a),
-                }
-            }
-            let draw = Draw {
-                jaw,
-                tilt,
-                com: nalgebra::Vector3::zeros(),
-                vertex_seed: None,
-                vertex: 0.0,
-            };
+            let draw = uniform_draw(&p.steps, a, a, 0.0, &mut rng);
             !succeeds(&land, &p.steps, goal, &group, &draw, &device)
         })
         .count()

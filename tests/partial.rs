@@ -3,11 +3,10 @@
 //! search for a belief of fewer states; its replay and its probabilities; the most probable single
 //! pose; the closed classes.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::Point3;
 use sensorless::device::Device;
-use sensorless::mesh::{mesh_from_triangles, Units};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::partial::initial_probabilities;
 use sensorless::plan::search::{shortest, Budget, Choice, SearchStatus};
@@ -16,27 +15,9 @@ use sensorless::plan::{
     PlanStatus, StateId, WithoutPlan,
 };
 use sensorless::pose::solid_angle::solid_angle_probabilities;
-use sensorless::Tolerances;
 
-/// A part made of the convex hull of `points`, at the default physical tolerances.
-fn convex_part(name: &str, points: &[Point3<f64>]) -> Part {
-    let input: Vec<parry3d_f64::math::Vector> = points
-        .iter()
-        .map(|p| parry3d_f64::math::Vector::new(p.x, p.y, p.z))
-        .collect();
-    let (v, t) = parry3d_f64::transformation::try_convex_hull(&input).expect("a hull");
-    let vertices = v.iter().map(|p| Point3::new(p.x, p.y, p.z)).collect();
-    let triangles = t.iter().map(|t| [t[0], t[1], t[2]]).collect();
-    let mesh = mesh_from_triangles(
-        PathBuf::from(name),
-        vertices,
-        triangles,
-        Units::AsInFile,
-        &Tolerances::default(),
-    )
-    .expect("a closed mesh");
-    Part::from_mesh(mesh, &PartOptions::default()).expect("a part")
-}
+mod common;
+use common::convex_part;
 
 /// An isosceles triangular prism: the triangle (0, −10), (−10, 10), (10, 10), 20 long.
 fn wedge_prism() -> Part {

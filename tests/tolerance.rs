@@ -4,38 +4,17 @@
 //! a rolling tilt carries a chamfered box over its chamfer; every plan's replay uses one jaw for
 //! the whole belief; verdict stability on perturbed copies.
 
-use std::path::PathBuf;
-
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 use sensorless::analysis::{analyze_with, AnalyzeOptions};
 use sensorless::device::{Device, JawAfterTilt};
-use sensorless::mesh::{mesh_from_triangles, Units};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::{shortest_plan, symmetry_of, Goal, PlanOptions, PlanResult, PlanStatus};
 use sensorless::replay::{Command, Pose, Replay};
 use sensorless::tip::{tilt, TiltOutcome};
-use sensorless::Tolerances;
 
-/// A part made of the convex hull of `points`, at the default physical tolerances.
-fn convex_part(name: &str, points: &[Point3<f64>]) -> Part {
-    let input: Vec<parry3d_f64::math::Vector> = points
-        .iter()
-        .map(|p| parry3d_f64::math::Vector::new(p.x, p.y, p.z))
-        .collect();
-    let (v, t) = parry3d_f64::transformation::try_convex_hull(&input).expect("a hull");
-    let vertices = v.iter().map(|p| Point3::new(p.x, p.y, p.z)).collect();
-    let triangles = t.iter().map(|t| [t[0], t[1], t[2]]).collect();
-    let mesh = mesh_from_triangles(
-        PathBuf::from(name),
-        vertices,
-        triangles,
-        Units::AsInFile,
-        &Tolerances::default(),
-    )
-    .expect("a closed mesh");
-    Part::from_mesh(mesh, &PartOptions::default()).expect("a part")
-}
+mod common;
+use common::convex_part;
 
 fn box_points(a: f64, b: f64, c: f64) -> Vec<Point3<f64>> {
     let mut p = Vec::new();
@@ -350,8 +329,8 @@ proptest! {
 /// uniformly in its uncertainty ball: how many do not end in the plan's final pose (up to
 /// symmetry). None when the part has no plan.
 fn failures_within_the_accuracy(name: &str, with_com: bool) -> Option<usize> {
-    use rand::{Rng, SeedableRng};
-    use sensorless::margin::monte_carlo::{succeeds, Draw};
+    use rand::SeedableRng;
+    use sensorless::margin::monte_carlo::{succeeds, uniform_draw};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled");
     let device = Device::default();
     let part = Part::load(&dir.join(format!("{name}.obj")), &PartOptions::default()).unwrap();
@@ -368,33 +347,7 @@ fn failures_within_the_accuracy(name: &str, with_com: bool) -> Option<usize> {
     let rho = if with_com { part.tolerance.com } else { 0.0 };
     let mut failed = 0;
     for _ in 0..2000 {
-        let n = plan.steps.len();
-        let mut jaw = vec![0.0; n];
-        let mut tilt = vec![0.0; n];
-        for (i, s) in plan.steps.iter().enumerate().skip(1) {
-            match s.action {
-                sensorless::plan::StepKind::Tilt => tilt[i] = rng.random_range(-a_tilt..=a_tilt),
-                _ => jaw[i] = rng.random_range(-a_jaw..=a_jaw),
-            }
-        }
-        // Uniform in the ball of radius ρ.
-        let com = loop {
-            let v = Vector3::new(
-                rng.random_range(-1.0..=1.0),
-                rng.random_range(-1.0..=1.0),
-                rng.random_range(-1.0..=1.0),
-            );
-            if v.norm() <= 1.0 {
-                break v * rho;
-            }
-        };
-        let draw = Draw {
-            jaw,
-            tilt,
-            com,
-            vertex_seed: None,
-            vertex: 0.0,
-        };
+        let draw = uniform_draw(&plan.steps, a_jaw, a_tilt, rho, &mut rng);
         if !succeeds(&land, &plan.steps, goal, &group, &draw, &device) {
             failed += 1;
         }

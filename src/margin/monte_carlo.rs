@@ -81,6 +81,36 @@ pub struct Draw {
     pub vertex: f64,
 }
 
+/// One draw of an execution by a device of accuracy `jaw` and `tilt` (radians) on a part whose
+/// centre of mass is known to within `com` (part units): every jaw turn's and tilt's error
+/// uniform within ±its accuracy, the centre of mass uniform in the ball of radius `com`, vertices
+/// exact. What "a plan at accuracy a survives every execution" draws from (unlike [`draws`],
+/// which draws on the boundary of an error set).
+pub fn uniform_draw(steps: &[Step], jaw: f64, tilt: f64, com: f64, rng: &mut impl Rng) -> Draw {
+    let n = steps.len();
+    let (mut jaw_errors, mut tilt_errors) = (vec![0.0; n], vec![0.0; n]);
+    for (i, s) in steps.iter().enumerate().skip(1) {
+        match s.action {
+            StepKind::Tilt => tilt_errors[i] = rng.random_range(-tilt..=tilt),
+            StepKind::Push | StepKind::Squeeze => jaw_errors[i] = rng.random_range(-jaw..=jaw),
+        }
+    }
+    // Uniform in the unit ball by rejection from its cube.
+    let unit = loop {
+        let v = Vector3::from_fn(|_, _| rng.random_range(-1.0..=1.0));
+        if v.norm() <= 1.0 {
+            break v;
+        }
+    };
+    Draw {
+        jaw: jaw_errors,
+        tilt: tilt_errors,
+        com: unit * com,
+        vertex_seed: None,
+        vertex: 0.0,
+    }
+}
+
 /// `n` boundary draws of the error set `factor × eps` (see the module doc).
 pub fn draws(
     steps: &[Step],

@@ -1,12 +1,37 @@
 //! Fixtures shared by the integration tests: the paper's hexahedron
 //! (`datasets/paper/hexahedron.obj`, a byte copy of `../shared/reference/hexahedron.obj`; see
-//! `../shared/reference/hexahedron.md`).
+//! `../shared/reference/hexahedron.md`), and parts made of the convex hull of given points.
 //!
 //! Each test binary compiles this module on its own and uses part of it.
 #![allow(dead_code)]
 
+use std::path::PathBuf;
+
 use nalgebra::{Point3, Vector3};
 use sensorless::hull::{FaceId, Polyhedron};
+use sensorless::mesh::{mesh_from_triangles, Units};
+use sensorless::part::{Part, PartOptions};
+use sensorless::Tolerances;
+
+/// A part made of the convex hull of `points` (parry's), at the default physical tolerances.
+pub fn convex_part(name: &str, points: &[Point3<f64>]) -> Part {
+    let input: Vec<parry3d_f64::math::Vector> = points
+        .iter()
+        .map(|p| parry3d_f64::math::Vector::new(p.x, p.y, p.z))
+        .collect();
+    let (v, t) = parry3d_f64::transformation::try_convex_hull(&input).expect("a hull");
+    let vertices = v.iter().map(|p| Point3::new(p.x, p.y, p.z)).collect();
+    let triangles = t.iter().map(|t| [t[0], t[1], t[2]]).collect();
+    let mesh = mesh_from_triangles(
+        PathBuf::from(name),
+        vertices,
+        triangles,
+        Units::AsInFile,
+        &Tolerances::default(),
+    )
+    .expect("a closed mesh");
+    Part::from_mesh(mesh, &PartOptions::default()).expect("a part")
+}
 
 /// The paper's "centre of gravity": the vertex average (hexahedron.md).
 pub const VERTEX_AVERAGE: [f64; 3] = [5.395418, 2.286480, 2.004902];
