@@ -629,13 +629,18 @@ fn resume_matches_parts_by_canonical_path_content_and_options() {
         .iter()
         .all(|r| r.content.is_some() && r.options.is_some()));
 
+    // `batch INPUT -o out --resume --json EXTRA…`: its summary.
+    let resume = |input: &str, extra: &[&str]| -> Value {
+        let mut args = vec!["batch", input, "-o", s(&out), "--resume", "--json"];
+        args.extend_from_slice(extra);
+        serde_json::from_slice(&run(&args).stdout).unwrap()
+    };
+
     // The same library by another path string: nothing is analysed again.
-    let relative = pathdiff(&lib);
-    let again = run(&["batch", &relative, "-o", s(&out), "--resume", "--json"]);
-    let summary: Value = serde_json::from_slice(&again.stdout).unwrap();
+    let summary = resume(&pathdiff(&lib), &[]);
     assert_eq!(
-        (summary["ran"].clone(), summary["skipped"].clone()),
-        (0.into(), 7.into())
+        (&summary["ran"], &summary["skipped"]),
+        (&0.into(), &7.into())
     );
     assert_eq!(without_timing(&out), before);
 
@@ -646,8 +651,7 @@ fn resume_matches_parts_by_canonical_path_content_and_options() {
     stranger["path"] = Value::from(s(&lib.join("gone.obj")));
     let stranger = stranger.to_string();
     fs::write(&out, format!("{text}{first}\n{stranger}\n")).unwrap();
-    let again = run(&["batch", s(&lib), "-o", s(&out), "--resume", "--json"]);
-    let summary: Value = serde_json::from_slice(&again.stdout).unwrap();
+    let summary = resume(s(&lib), &[]);
     assert_eq!(summary["resume"]["duplicates"], 1);
     assert_eq!(summary["resume"]["not_in_input"], 1);
     assert_eq!(summary["parts"], 7);
@@ -655,11 +659,10 @@ fn resume_matches_parts_by_canonical_path_content_and_options() {
 
     // A part whose file changed is analysed again.
     write_box(&lib.join("slab.obj"), 10.0, 10.0, 2.0);
-    let again = run(&["batch", s(&lib), "-o", s(&out), "--resume", "--json"]);
-    let summary: Value = serde_json::from_slice(&again.stdout).unwrap();
+    let summary = resume(s(&lib), &[]);
     assert_eq!(
-        (summary["ran"].clone(), summary["resume"]["changed"].clone()),
-        (1.into(), 1.into())
+        (&summary["ran"], &summary["resume"]["changed"]),
+        (&1.into(), &1.into())
     );
     assert_eq!(rows(&out).len(), 7);
 
@@ -677,24 +680,10 @@ fn resume_matches_parts_by_canonical_path_content_and_options() {
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert!(stderr.contains("other options"), "{stderr}");
     assert_eq!(rows(&out).len(), 7, "a refused resume changes nothing");
-    let again = run(&[
-        "batch",
-        s(&lib),
-        "-o",
-        s(&out),
-        "--resume",
-        "--max-tilt",
-        "60",
-        "--recompute",
-        "--json",
-    ]);
-    let summary: Value = serde_json::from_slice(&again.stdout).unwrap();
+    let summary = resume(s(&lib), &["--max-tilt", "60", "--recompute"]);
     assert_eq!(
-        (
-            summary["ran"].clone(),
-            summary["resume"]["recomputed"].clone()
-        ),
-        (7.into(), 7.into())
+        (&summary["ran"], &summary["resume"]["recomputed"]),
+        (&7.into(), &7.into())
     );
     let rows = rows(&out);
     assert_eq!(rows.len(), 7);

@@ -505,7 +505,9 @@ fn overlapping_shells_are_rejected_by_name() {
         unreachable!()
     };
     assert!((volume - 16_000.0).abs() < 1e-6, "{volume}");
-    assert!((hull_volume - 8_120.0).abs() < 1.0, "{hull_volume}");
+    // The hull is the cube swept along d = (0.1, 0.1, 0.1): 8 000 plus |d| times the area of
+    // the cube's shadow across d, 400·√3 (three faces at cos 1/√3 each): 8 000 + 0.1·√3·400·√3.
+    assert!((hull_volume - 8_120.0).abs() < 1e-6, "{hull_volume}");
 }
 
 /// Coordinates scaled by 1e300 (the diagonal overflows) or 1e-300 (the tolerances underflow)

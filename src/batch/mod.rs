@@ -93,6 +93,7 @@ mod row;
 mod runner;
 mod summary;
 
+use std::collections::{HashMap, HashSet};
 use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -116,8 +117,8 @@ pub use row::{
 };
 pub use runner::DEADLINE_GRACE;
 pub use summary::{
-    BatchSummary, Count, PartialCounts, PlanCounts, Quantiles, ResumeCounts, StatusCounts, Timing,
-    Verdicts,
+    AccuracyCount, BatchSummary, Count, PartialCounts, PlanCounts, Quantiles, ResumeCounts,
+    StatusCounts, Timing, Verdicts,
 };
 
 /// A function that analyses one part into its JSON document within a deadline. An analyzer that
@@ -504,13 +505,18 @@ pub fn run_batch_with(
         parts = shard.select(parts);
     }
     let fingerprint = options.fingerprint();
-    let (kept, resume) = resumable(&parts, options, &fingerprint)?;
+    // Each part's resume key, once.
+    let keys: Vec<String> = parts
+        .iter()
+        .map(|p| row::canonical_key(&row::path_key(p)))
+        .collect();
+    let (kept, done, resume) = resumable(&parts, &keys, options, &fingerprint)?;
     sink.keep(&kept)?;
-    let done: std::collections::HashSet<String> =
-        kept.iter().map(|r| row::canonical_key(&r.path)).collect();
     let todo: Vec<PathBuf> = parts
         .into_iter()
-        .filter(|p| !done.contains(&row::canonical_key(&row::path_key(p))))
+        .zip(&keys)
+        .filter(|(_, k)| !done.contains(*k))
+        .map(|(p, _)| p)
         .collect();
 
     let mut summary = summary::Accumulator::default();
@@ -542,33 +548,36 @@ pub fn run_batch_with(
     Ok(summary)
 }
 
-/// The rows of an earlier run this run keeps, in their order, and what was dropped: rows of
-/// parts not in this run's input, second rows of one part, rows whose part file changed (their
-/// parts are analysed again) and rows computed with other options (an error unless
-/// `options.recompute`, then analysed again). None when there were no earlier rows.
+/// What [`resumable`] returns: the kept rows, their parts' keys, the counts.
+type Resumed = (Vec<Row>, HashSet<String>, Option<ResumeCounts>);
+
+/// The rows of an earlier run this run keeps, in their order, the keys of their parts, and what
+/// was dropped: rows of parts not in this run's input, second rows of one part, rows whose part
+/// file changed (their parts are analysed again) and rows computed with other options (an error
+/// unless `options.recompute`, then analysed again). `keys[i]` is `parts[i]`'s resume key. No
+/// counts when there were no earlier rows.
 fn resumable(
     parts: &[PathBuf],
+    keys: &[String],
     options: &BatchOptions,
     fingerprint: &str,
-) -> Result<(Vec<Row>, Option<ResumeCounts>), BatchError> {
+) -> Result<Resumed, BatchError> {
     if options.already_done.is_empty() {
-        return Ok((Vec::new(), None));
+        return Ok((Vec::new(), HashSet::new(), None));
     }
-    let inputs: std::collections::HashMap<String, &PathBuf> = parts
-        .iter()
-        .map(|p| (row::canonical_key(&row::path_key(p)), p))
-        .collect();
-    let mut seen = std::collections::HashSet::new();
+    let inputs: HashMap<&str, &PathBuf> = keys.iter().map(String::as_str).zip(parts).collect();
+    let mut seen = HashSet::new();
+    let mut done = HashSet::new();
     let mut counts = ResumeCounts::default();
     let mut other_options: Vec<&str> = Vec::new();
     let mut kept = Vec::new();
     for r in &options.already_done {
         let key = row::canonical_key(&r.path);
-        let Some(part) = inputs.get(&key) else {
+        let Some(part) = inputs.get(key.as_str()) else {
             counts.not_in_input += 1;
             continue;
         };
-        if !seen.insert(key) {
+        if !seen.insert(key.clone()) {
             counts.duplicates += 1;
             continue;
         }
@@ -581,6 +590,7 @@ fn resumable(
             continue;
         }
         kept.push(r.clone());
+        done.insert(key);
     }
     if let Some(example) = other_options.first() {
         if !options.recompute {
@@ -592,7 +602,7 @@ fn resumable(
     }
     counts.recomputed = other_options.len();
     counts.kept = kept.len();
-    Ok((kept, Some(counts)))
+    Ok((kept, done, Some(counts)))
 }
 
 fn progress_bar(on: bool, len: usize) -> ProgressBar {

@@ -78,6 +78,15 @@ pub struct PlanCounts {
     pub by_status: BTreeMap<String, usize>,
 }
 
+/// Parts with a verified plan at one accuracy (`batch --pareto`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AccuracyCount {
+    /// Jaw and tilt accuracy, degrees.
+    pub accuracy_deg: f64,
+    /// Parts with a verified plan at it (either goal); a fraction of the `ok` parts.
+    pub parts: Count,
+}
+
 /// What a resumed batch kept of the output's earlier rows, and why it dropped the others.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
 pub struct ResumeCounts {
@@ -207,9 +216,9 @@ pub struct BatchSummary {
     /// What a resumed run kept of the earlier rows and what it dropped (None when it did not
     /// resume, and for a merge).
     pub resume: Option<ResumeCounts>,
-    /// With `--pareto`: per accuracy (degrees, as text), the parts with a verified plan there
-    /// (either goal; `/pareto`); empty without.
-    pub plan_at_accuracy: BTreeMap<String, Count>,
+    /// With `--pareto`: per accuracy, increasing, the parts with a verified plan there (either
+    /// goal; `/pareto`); empty without.
+    pub plan_at_accuracy: Vec<AccuracyCount>,
     /// Robustness margin in angle, degrees (`/plan/margin/angle_deg`).
     pub margin_angle_deg: Option<Quantiles>,
     /// Robustness margin in centre-of-mass displacement (`/plan/margin/com`).
@@ -275,8 +284,8 @@ pub(super) struct Accumulator {
     plan_length: BTreeMap<u64, usize>,
     partial_fewest: usize,
     partial_k: BTreeMap<u64, usize>,
-    /// Accuracy (degrees, ordered by value through its bits) → parts with a verified plan there.
-    plan_at_accuracy: BTreeMap<u64, (f64, usize)>,
+    /// (accuracy in degrees, parts with a verified plan there), in order of first appearance.
+    plan_at_accuracy: Vec<(f64, usize)>,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
     stable_poses: BTreeMap<usize, usize>,
@@ -349,8 +358,14 @@ impl Accumulator {
             };
             let found = point.get("status").and_then(Value::as_str) == Some("found")
                 && point.get("verified").and_then(Value::as_bool) == Some(true);
-            let entry = self.plan_at_accuracy.entry(a.to_bits()).or_insert((a, 0));
-            entry.1 += usize::from(found);
+            let k = match self.plan_at_accuracy.iter().position(|e| e.0 == a) {
+                Some(k) => k,
+                None => {
+                    self.plan_at_accuracy.push((a, 0));
+                    self.plan_at_accuracy.len() - 1
+                }
+            };
+            self.plan_at_accuracy[k].1 += usize::from(found);
         }
         if let Some(x) = row.field(fields::MARGIN_ANGLE_DEG).and_then(Value::as_f64) {
             self.margin_angle.push(x);
@@ -421,11 +436,18 @@ impl Accumulator {
                 k: self.partial_k,
             },
             resume: None,
-            plan_at_accuracy: self
-                .plan_at_accuracy
-                .values()
-                .map(|&(a, n)| (format!("{a}"), Count::of(n, ok)))
-                .collect(),
+            plan_at_accuracy: {
+                let mut at: Vec<AccuracyCount> = self
+                    .plan_at_accuracy
+                    .iter()
+                    .map(|&(accuracy_deg, n)| AccuracyCount {
+                        accuracy_deg,
+                        parts: Count::of(n, ok),
+                    })
+                    .collect();
+                at.sort_by(|x, y| x.accuracy_deg.total_cmp(&y.accuracy_deg));
+                at
+            },
             margin_angle_deg: Quantiles::of(&self.margin_angle),
             margin_com: Quantiles::of(&self.margin_com),
             stable_poses: self.stable_poses,
@@ -531,13 +553,11 @@ impl fmt::Display for BatchSummary {
         }
         writeln!(f, "plan length: {}", histogram(&self.plan_length))?;
         if !self.plan_at_accuracy.is_empty() {
-            let mut at: Vec<(f64, &Count)> = self
+            let at: Vec<String> = self
                 .plan_at_accuracy
                 .iter()
-                .map(|(a, c)| (a.parse().unwrap_or(f64::NAN), c))
+                .map(|a| format!("±{}°: {}", a.accuracy_deg, a.parts))
                 .collect();
-            at.sort_by(|x, y| x.0.total_cmp(&y.0));
-            let at: Vec<String> = at.iter().map(|(a, c)| format!("±{a}°: {c}")).collect();
             writeln!(
                 f,
                 "parts with a verified plan at each accuracy (either goal): {}",
@@ -635,9 +655,12 @@ mod tests {
         assert_eq!(s.partial.verified, Count::of(2, 3));
         assert_eq!(s.partial.fewest, Count::of(1, 2));
         assert_eq!(s.partial.k, BTreeMap::from([(2, 1), (7, 1)]));
-        assert_eq!(s.plan_at_accuracy["0.1"], Count::of(1, 3));
-        assert_eq!(s.plan_at_accuracy["1"], Count::of(1, 3));
-        assert_eq!(s.plan_at_accuracy.len(), 2);
+        let at: Vec<(f64, Count)> = s
+            .plan_at_accuracy
+            .iter()
+            .map(|a| (a.accuracy_deg, a.parts))
+            .collect();
+        assert_eq!(at, [(0.1, Count::of(1, 3)), (1.0, Count::of(1, 3))]);
         let text = s.to_string();
         assert!(
             text.contains("±0.1°: 1 (33.3 %), ±1°: 1 (33.3 %)"),
