@@ -31,6 +31,8 @@ use crate::pose::perturbed::{perturbed, Estimator};
 use crate::pose::rolling::Landscape;
 use crate::pose::solid_angle::solid_angle_probabilities;
 use crate::pose::{PoseProbabilities, RestingFace, Stability, StabilityBand};
+use crate::simulation::drop::{drop_distribution, DropDistribution, DropSettings};
+use crate::simulation::{PhysicsSettings, SimPart};
 use crate::stability::{verdict_stability, VerdictStability, DEFAULT_COPIES};
 use crate::tip::{tip_edges, TiltFunction, Tilts};
 use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};
@@ -54,6 +56,9 @@ pub struct AnalyzeOptions {
     /// Also the shortest plan at each accuracy of [`ACCURACIES_DEG`] (length against accuracy,
     /// [`crate::plan::pareto`]).
     pub pareto: bool,
+    /// Also the dynamic resting-pose distribution from simulated drops
+    /// ([`crate::simulation::drop`]).
+    pub drops: Option<(PhysicsSettings, DropSettings)>,
 }
 
 /// Monte Carlo draws per factor in `analyze` and `batch` (the `plan` command uses the margin
@@ -69,6 +74,7 @@ impl Default for AnalyzeOptions {
             margin: Some(MarginOptions::default().draws(ANALYZE_MONTE_CARLO_DRAWS)),
             stability_copies: DEFAULT_COPIES,
             pareto: false,
+            drops: None,
         }
     }
 }
@@ -234,6 +240,9 @@ pub struct ProbabilitySummary {
     pub undecided_faces: Vec<FaceId>,
     /// Perturbed-COM averages, when asked for.
     pub perturbed: Option<serde_json::Value>,
+    /// The dynamic distribution from simulated drops (`analyze --drops N`; absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dynamic: Option<DropDistribution>,
 }
 
 /// Per-face probabilities.
@@ -243,6 +252,9 @@ pub struct FaceProbability {
     pub solid_angle: Option<f64>,
     /// Gauss-map quasi-static estimator (Baktash et al. 2025).
     pub gauss_map: Option<f64>,
+    /// Share of simulated drops at rest on the face (`analyze --drops N`; absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dynamic: Option<f64>,
 }
 
 /// Tipping about each edge of one stable face.
@@ -594,6 +606,28 @@ pub fn analyze_until(
         }
     }
     at(Stage::Poses)?;
+    let dynamic = options.drops.and_then(|(physics, drop)| {
+        let run = SimPart::new(part, part.mass.center_of_mass).and_then(|sim| {
+            drop_distribution(
+                &sim,
+                &land,
+                solid.as_ref().ok(),
+                gauss.as_ref().ok(),
+                &physics,
+                &drop,
+            )
+        });
+        run.map_err(|e| warnings.push(format!("simulated drops not run: {e}")))
+            .ok()
+    });
+    let dynamic_share = |f: FaceId| {
+        dynamic.as_ref().map(|d| {
+            d.faces
+                .iter()
+                .find(|x| x.face == f)
+                .map_or(0.0, |x| x.dynamic.share)
+        })
+    };
     let prob =
         |r: &Result<PoseProbabilities, _>, f: FaceId| r.as_ref().ok().map(|p| p.per_face[f.0]);
     let mut stable_poses: Vec<PoseInfo> = land
@@ -625,6 +659,7 @@ pub fn analyze_until(
                 probability: FaceProbability {
                     solid_angle: prob(&solid, rf.face),
                     gauss_map: prob(&gauss, rf.face),
+                    dynamic: dynamic_share(rf.face),
                 },
                 com_height: rf.com_height,
                 stability_margin: rf.stability_margin(),
@@ -673,6 +708,7 @@ pub fn analyze_until(
         gauss_map_undecided: gauss.as_ref().ok().map(|p| p.undecided),
         undecided_faces,
         perturbed,
+        dynamic,
     };
     let (lemma, theorem) = match Mechanics::new(&land) {
         Ok(m) => {

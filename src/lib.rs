@@ -6,7 +6,7 @@
 //! Data flows one way, and a lower module never imports a higher one:
 //!
 //! ```text
-//! mesh → mass, hull → pose → planar, tip → replay → transfer, plan → margin, stability → batch, sweep → report
+//! mesh → mass, hull → pose → planar, tip → replay → transfer, plan → margin, stability, simulation → batch, sweep → report
 //! ```
 //!
 //! | module | concept |
@@ -27,6 +27,7 @@
 //! | [`plan`] | shortest sensorless plans: belief search, symmetry group, verification |
 //! | [`margin`] | robustness margins of plans and criteria: linearised conic programs (Clarabel), Monte Carlo check |
 //! | [`stability`] | verdict stability: the plan verdict re-derived on perturbed copies within the tolerances |
+//! | [`simulation`] | the rigid-body simulator (rapier3d, f64): parts dropped, the dynamic resting-pose distribution |
 //! | [`analysis`] | the `analyze` document (JSON schema v2) |
 //! | [`batch`] | batch classification of part libraries: parallel runs, JSONL/CSV rows, summary |
 //! | [`sweep`] | feeder-design sweeps: every candidate device on every part, per-design summary |
@@ -50,6 +51,7 @@ pub mod pose;
 pub mod replay;
 pub mod report;
 pub mod shapes;
+pub mod simulation;
 pub mod stability;
 pub mod sweep;
 pub mod tip;

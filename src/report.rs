@@ -7,6 +7,7 @@ use std::fmt::Write;
 use crate::analysis::Analysis;
 use crate::plan::{FinalPose, PlanStatus, WithoutPlan};
 use crate::planar::render_tables;
+use crate::simulation::drop::DropDistribution;
 
 fn yes_no(b: bool) -> &'static str {
     if b {
@@ -44,27 +45,43 @@ pub fn render_analysis(a: &Analysis) -> String {
         a.hull.n_vertices, a.hull.n_faces, a.hull.n_triangles
     );
     let _ = writeln!(s, "\nstable poses: {}", a.stable_poses.len());
+    let dynamic = a.probabilities.dynamic.as_ref();
     let _ = writeln!(
         s,
-        "{:>5}  {:>26}  {:>10}  {:>10}  {:>10}  {:>8}  {:>5}  note",
-        "face", "normal", "P(solid)", "P(gauss)", "COM h", "margin", "tip°"
+        "{:>5}  {:>26}  {:>10}  {:>10}{}  {:>10}  {:>8}  {:>5}  note",
+        "face",
+        "normal",
+        "P(solid)",
+        "P(gauss)",
+        if dynamic.is_some() { "  P(drops)" } else { "" },
+        "COM h",
+        "margin",
+        "tip°"
     );
     for p in &a.stable_poses {
         let prob = |x: Option<f64>| x.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into());
         let _ = writeln!(
             s,
-            "{:>5}  ({:>7.4}, {:>7.4}, {:>7.4})  {:>10}  {:>10}  {:>10.4}  {:>8.4}  {:>5.1}  {}",
+            "{:>5}  ({:>7.4}, {:>7.4}, {:>7.4})  {:>10}  {:>10}{}  {:>10.4}  {:>8.4}  {:>5.1}  {}",
             p.face.0,
             p.normal[0],
             p.normal[1],
             p.normal[2],
             prob(p.probability.solid_angle),
             prob(p.probability.gauss_map),
+            match p.probability.dynamic {
+                Some(x) => format!("  {x:>8.4}"),
+                None => String::new(),
+            },
             p.com_height,
             p.stability_margin,
             p.min_tip_angle.to_degrees(),
             if p.marginal { "MARGINAL" } else { "" }
         );
+    }
+    if let Some(d) = dynamic {
+        s.push('\n');
+        s.push_str(&render_drop(&a.part.path, d));
     }
     if let Some(l) = &a.lemma {
         let _ = writeln!(
@@ -234,5 +251,68 @@ pub fn render_without_plan(w: &WithoutPlan) -> String {
     if let Some(n) = &w.note {
         let _ = writeln!(s, "note: {n}");
     }
+    s
+}
+
+/// The human view of a drop run ([`crate::simulation::drop`]) of the part at `path`.
+pub fn render_drop(path: &str, d: &DropDistribution) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{path}: {} simulated drops", d.trials);
+    let _ = writeln!(
+        s,
+        "  physics: table friction {}, restitution {}, time step {:.5} s, at most {} s per trial \
+         (the part scaled to a diagonal of 1 m; released {} diagonals above the table)",
+        d.physics.table_friction,
+        d.physics.restitution,
+        d.physics.time_step,
+        d.physics.max_time,
+        d.drop.height
+    );
+    let _ = writeln!(
+        s,
+        "  came to rest: {} of {}; never at rest: {}{}",
+        d.at_rest,
+        d.trials,
+        d.never_at_rest.count,
+        d.median_rest_time
+            .map(|t| format!("; median time to rest {t:.2} s"))
+            .unwrap_or_default()
+    );
+    let _ = writeln!(
+        s,
+        "  face   dynamic (95% interval)       solid angle  Gauss map  model"
+    );
+    let pct = |p: Option<f64>| p.map_or("      -".to_string(), |p| format!("{:6.1}%", 100.0 * p));
+    for f in &d.faces {
+        let _ = writeln!(
+            s,
+            "  {:>4}   {:6.1}% ({:5.1}% – {:5.1}%)   {}      {}    {}",
+            f.face.0,
+            100.0 * f.dynamic.share,
+            100.0 * f.dynamic.low,
+            100.0 * f.dynamic.high,
+            pct(f.solid_angle),
+            pct(f.gauss_map),
+            if f.stable { "stable" } else { "not stable" }
+        );
+    }
+    if d.off_model.count > 0 {
+        let _ = writeln!(
+            s,
+            "  {} rests ({:.1}%) on faces the quasi-static model does not call stable",
+            d.off_model.count,
+            100.0 * d.off_model.share
+        );
+    }
+    let tv = &d.total_variation;
+    let num = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.3}"));
+    let _ = writeln!(
+        s,
+        "  total variation to the solid-angle estimator {}, to the Gauss-map estimator {} \
+         (sampling noise alone: about {:.3})",
+        num(tv.solid_angle),
+        num(tv.gauss_map),
+        tv.noise_floor
+    );
     s
 }

@@ -41,6 +41,71 @@ pub enum Command {
     Merge(MergeArgs),
     /// Compare feeder designs (jaw, fence limits, tilt limits) over part libraries: a table and a CSV.
     Sweep(SweepArgs),
+    /// Drop the part onto the table in random orientations in a rigid-body simulator (rapier):
+    /// the dynamic resting-pose distribution against the quasi-static estimators.
+    Drop(DropArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct DropArgs {
+    #[command(flatten)]
+    pub part: PartArgs,
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
+    /// Drops.
+    #[arg(long, value_name = "N", default_value_t = sensorless::simulation::drop::DEFAULT_TRIALS)]
+    pub trials: usize,
+    /// Seed of the random orientations (the same seed gives the same result at any thread count).
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// Height of the part's lowest point above the table at release, in part diagonals.
+    #[arg(long, value_name = "DIAGONALS", default_value_t = 0.5)]
+    pub height: f64,
+    /// Initial downward speed, part diagonals per second.
+    #[arg(long, value_name = "DIAGONALS_PER_S", default_value_t = 0.0)]
+    pub speed: f64,
+    /// Initial angular speed about a random axis, rad/s.
+    #[arg(long, value_name = "RAD_PER_S", default_value_t = 0.0)]
+    pub spin: f64,
+    /// Worker threads (default: all cores); the result does not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Emit one JSON document (schema in docs/schema.md) instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The simulated world's contact and integration settings (`drop`, `analyze --drops`). The part
+/// is simulated scaled to a diagonal of 1 m: rigid-body motion under gravity is scale-invariant.
+#[derive(Debug, Args)]
+pub struct PhysicsArgs {
+    /// Coulomb friction between part and table.
+    #[arg(long, value_name = "MU", default_value_t = 0.4)]
+    pub table_friction: f64,
+    /// Coefficient of restitution of the part's contacts.
+    #[arg(long, value_name = "E", default_value_t = 0.3)]
+    pub restitution: f64,
+    /// Integration time step, seconds of the scaled world.
+    #[arg(long, value_name = "S", default_value_t = 1.0 / 240.0)]
+    pub time_step: f64,
+    /// A trial still moving after this many simulated seconds is reported as never at rest.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub max_time: f64,
+}
+
+impl PhysicsArgs {
+    /// Validated physics settings.
+    pub fn settings(&self) -> Result<sensorless::simulation::PhysicsSettings> {
+        let s = sensorless::simulation::PhysicsSettings {
+            table_friction: self.table_friction,
+            restitution: self.restitution,
+            time_step: self.time_step,
+            max_time: self.max_time,
+            ..Default::default()
+        };
+        s.validate()?;
+        Ok(s)
+    }
 }
 
 #[derive(Debug, Args)]
@@ -56,6 +121,12 @@ pub struct AnalyzeArgs {
     /// Also the shortest plan at each jaw and tilt accuracy of 0.1, 0.25, 0.5, 1, 2 and 5°.
     #[arg(long)]
     pub pareto: bool,
+    /// Also the dynamic resting-pose distribution from N simulated drops (as `drop` with its
+    /// defaults and seed 1; physics from the flags below).
+    #[arg(long, value_name = "N")]
+    pub drops: Option<usize>,
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
     /// Emit one JSON document (schema in docs/schema.md) instead of the summary.
     #[arg(long)]
     pub json: bool,

@@ -17,6 +17,7 @@ use sensorless::batch::{run_batch, BatchSummary, CsvWriter, JsonlWriter, MergedR
 use sensorless::part::Part;
 
 mod args;
+mod drop;
 mod graph;
 mod plan;
 mod plan2d;
@@ -49,6 +50,14 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 analyze.stability_copies = n;
             }
             analyze.pareto = a.pareto;
+            if let Some(trials) = a.drops {
+                let drop = sensorless::simulation::drop::DropSettings {
+                    trials,
+                    ..Default::default()
+                };
+                drop.validate()?;
+                analyze.drops = Some((a.physics.settings()?, drop));
+            }
             let out = std::io::stdout();
             let mut out = out.lock();
             match Part::load(&a.part.path, &options).map(|p| analyze_with(&p, &analyze)) {
@@ -87,6 +96,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Batch(b) => batch(&b),
         Command::Merge(m) => merge(&m),
         Command::Sweep(s) => sweep::run(&s, std::io::stderr().is_terminal()),
+        Command::Drop(d) => drop::run(&d),
     }
 }
 

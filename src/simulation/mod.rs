@@ -1,0 +1,499 @@
+//! The rigid-body simulator: a part, a table and (for plans) a flat jaw in rapier3d's f64 build,
+//! to check the quasi-static models of [`crate::pose`], [`crate::planar`] and [`crate::tip`]
+//! against dynamics (issue "physics in the loop").
+//!
+//! Every quasi-static answer rests on three idealisations: a dropped part comes to rest by
+//! steepest descent of its centre of mass, a push turns it by Mason's rule, a tilt releases it at
+//! rest. A real part bounces, slides and rocks. The simulator drops and handles the part as a
+//! rigid body with Coulomb friction and restitution (rapier, on the same parry the hull uses) and
+//! reports where it came to rest, so the tool's predictions can be compared with an independent
+//! model of the mechanics rather than with themselves.
+//!
+//! **The part.** Its collider is the convex hull **as drawn** ([`Part::drawn`]: the real
+//! geometry, not the hull merged at the part tolerance), with the tool's own mass properties
+//! (centre of mass, inertia of uniform density, or the `--com` the user gave). Resting faces are
+//! read off the hull at the part tolerance ([`Part::hull`]), the faces every other answer of the
+//! tool names.
+//!
+//! **Scale.** Rigid-body dynamics with Coulomb friction and Newton restitution under gravity is
+//! invariant under a change of length scale when heights and speeds scale with it (times scale
+//! as √(L/g)), so the simulation is run on the part scaled to a diagonal of 1 m and every length
+//! setting is relative to the part's diagonal. This also keeps rapier's length-dependent
+//! tolerances (contact prediction, allowed penetration) at the size they are tuned for, whatever
+//! the units of the file.
+//!
+//! **Rest is detected, never assumed.** A trial ends when the part's speed and spin have stayed
+//! below [`RestCriterion`] for its dwell time while it lies flat on a hull face; a trial that has
+//! not come to rest within the time limit is reported as such, never assigned a face.
+//!
+//! **Determinism.** Each trial builds its own world and draws from its own random stream (seed and
+//! trial index), so the same seed gives the same results at any thread count.
+
+pub mod drop;
+
+use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
+use rapier3d_f64::math::{Matrix, Pose, Rotation, Vector};
+use rapier3d_f64::prelude::{
+    ActiveHooks, ColliderBuilder, ContactModificationContext, MassProperties, PhysicsHooks,
+    PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, SharedShape,
+};
+use serde::Serialize;
+use thiserror::Error;
+
+use crate::hull::FaceId;
+use crate::part::Part;
+
+/// Gravity in the simulation's scaled frame (the part's diagonal is 1 m).
+pub const GRAVITY: f64 = 9.81;
+
+/// Contact and integration settings of the simulated world. Lengths are relative to the part's
+/// diagonal (the module doc says why); times in seconds of the scaled world.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PhysicsSettings {
+    /// Coulomb friction coefficient between the part and the table.
+    pub table_friction: f64,
+    /// Coefficient of restitution of the part's contacts (0: no bounce).
+    pub restitution: f64,
+    /// Integration time step, seconds.
+    pub time_step: f64,
+    /// Impacts slower than this (diagonals per second, normal to the contact) do not bounce.
+    /// Real materials lose their restitution at low impact speeds; rapier bounces every new
+    /// contact point, which keeps a part rocking on a many-sided face indefinitely as its contact
+    /// points move from vertex to vertex.
+    pub bounce_speed: f64,
+    /// Longest simulated time of one trial before it is reported as never at rest, seconds.
+    pub max_time: f64,
+    /// When the part counts as at rest.
+    pub rest: RestCriterion,
+}
+
+impl Default for PhysicsSettings {
+    fn default() -> Self {
+        PhysicsSettings {
+            table_friction: 0.4,
+            restitution: 0.3,
+            bounce_speed: 0.1,
+            time_step: 1.0 / 240.0,
+            max_time: 10.0,
+            rest: RestCriterion::default(),
+        }
+    }
+}
+
+impl PhysicsSettings {
+    /// Rejects settings no world can run with.
+    pub fn validate(&self) -> Result<(), SimulationError> {
+        let bad =
+            |what: &str, v: f64| SimulationError::Settings(format!("{what} {v} out of range"));
+        if !(self.table_friction.is_finite() && self.table_friction >= 0.0) {
+            return Err(bad("table friction", self.table_friction));
+        }
+        if !(0.0..=1.0).contains(&self.restitution) {
+            return Err(bad("restitution", self.restitution));
+        }
+        if !(self.bounce_speed.is_finite() && self.bounce_speed >= 0.0) {
+            return Err(bad("bounce speed", self.bounce_speed));
+        }
+        if !(self.time_step > 0.0 && self.time_step <= 0.05) {
+            return Err(bad("time step (s, at most 0.05)", self.time_step));
+        }
+        if !(self.max_time.is_finite() && self.max_time >= self.time_step) {
+            return Err(bad("time limit (s)", self.max_time));
+        }
+        let r = &self.rest;
+        for (what, v) in [
+            ("rest speed", r.speed),
+            ("rest spin", r.spin),
+            ("rest dwell", r.dwell),
+            ("rest tilt", r.tilt),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(what, v));
+            }
+        }
+        Ok(())
+    }
+
+    fn steps(&self, seconds: f64) -> usize {
+        (seconds / self.time_step).ceil() as usize
+    }
+}
+
+/// When a simulated part counts as at rest: its speed and spin below these for `dwell` seconds,
+/// lying on a hull face (the face's normal within `tilt` of straight down).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RestCriterion {
+    /// Largest speed of the centre of mass, diagonals per second.
+    pub speed: f64,
+    /// Largest angular speed, rad/s.
+    pub spin: f64,
+    /// How long both must hold, seconds.
+    pub dwell: f64,
+    /// Largest angle between the resting face's normal and straight down, radians: a part at
+    /// rest on a face lies flat on it up to the contact's allowed penetration.
+    pub tilt: f64,
+}
+
+impl Default for RestCriterion {
+    fn default() -> Self {
+        RestCriterion {
+            speed: 5e-3,
+            spin: 2e-2,
+            dwell: 0.25,
+            tilt: 2f64.to_radians(),
+        }
+    }
+}
+
+/// Why a simulation could not be set up.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum SimulationError {
+    /// A setting is out of its range.
+    #[error("simulation settings: {0}")]
+    Settings(String),
+    /// rapier could not build a collider from the hull's points.
+    #[error(
+        "the simulator could not build a convex collider from the part's {points} hull points"
+    )]
+    Collider {
+        /// Hull points given.
+        points: usize,
+    },
+}
+
+impl SimulationError {
+    /// Stable snake_case name of the error.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            SimulationError::Settings(_) => "settings",
+            SimulationError::Collider { .. } => "collider",
+        }
+    }
+}
+
+/// The part prepared for the simulator: its drawn hull as a shared collider shape in the scaled
+/// frame (centre of mass at the origin), its mass properties, and the normals of the faces that
+/// resting poses are named by.
+#[derive(Clone)]
+pub struct SimPart {
+    shape: SharedShape,
+    /// Hull points, scaled, relative to the centre of mass.
+    points: Vec<Vector3<f64>>,
+    mass: MassProperties,
+    /// Outward normals of the drawn hull's faces, each with the face of the hull at tolerance it
+    /// belongs to.
+    normals: Vec<(Vector3<f64>, FaceId)>,
+    /// Per face: the height of the centre of mass resting on it and its barrier (how far the
+    /// centre of mass must rise to tip off it; not positive for a face it cannot rest on), scaled.
+    basins: Vec<(f64, f64)>,
+    /// The inertia tensor per unit mass about the centre of mass, scaled, part frame.
+    inertia: Matrix3<f64>,
+    /// The length one scaled unit stands for, in part units (the diagonal).
+    scale: f64,
+}
+
+impl std::fmt::Debug for SimPart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimPart")
+            .field("points", &self.points.len())
+            .field("faces", &self.normals.len())
+            .field("scale", &self.scale)
+            .finish()
+    }
+}
+
+impl SimPart {
+    /// Prepares `part` for simulation, with its centre of mass at `com` (part frame).
+    pub fn new(part: &Part, com: Point3<f64>) -> Result<SimPart, SimulationError> {
+        let scale = part.hull.diagonal;
+        let land = part.landscape().with_com(com);
+        let basins = land
+            .faces
+            .iter()
+            .map(|f| (f.com_height / scale, f.barrier / scale))
+            .collect();
+        let points: Vec<Vector3<f64>> = part
+            .drawn
+            .vertices
+            .iter()
+            .map(|p| (p - com) / scale)
+            .collect();
+        let glam: Vec<Vector> = points.iter().map(|p| Vector::new(p.x, p.y, p.z)).collect();
+        let shape = SharedShape::convex_hull(&glam)
+            .ok_or(SimulationError::Collider { points: glam.len() })?;
+        // Unit mass: mass cancels out of rigid-body motion under gravity and contact. The inertia
+        // per unit mass scales with the square of the length; it is taken about `com` (parallel
+        // axis theorem from the tool's tensor about its own centre of mass).
+        let m = &part.mass;
+        let d = m.center_of_mass - com;
+        let parallel = Matrix3::identity() * d.norm_squared() - d * d.transpose();
+        let inertia = (m.inertia / m.volume + parallel) / (scale * scale);
+        let mass = MassProperties::with_inertia_matrix(
+            Vector::ZERO,
+            1.0,
+            Matrix::from_cols_array(&[
+                inertia[(0, 0)],
+                inertia[(1, 0)],
+                inertia[(2, 0)],
+                inertia[(0, 1)],
+                inertia[(1, 1)],
+                inertia[(2, 1)],
+                inertia[(0, 2)],
+                inertia[(1, 2)],
+                inertia[(2, 2)],
+            ]),
+        );
+        Ok(SimPart {
+            shape,
+            points,
+            mass,
+            normals: drawn_faces(part),
+            basins,
+            inertia,
+            scale,
+        })
+    }
+
+    /// The lowest point of the part turned by `rotation`, in the scaled frame.
+    fn lowest(&self, rotation: &UnitQuaternion<f64>) -> f64 {
+        self.points
+            .iter()
+            .map(|p| (rotation * p).z)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The face a part turned by `rotation` lies on: the drawn hull face whose outward normal is
+    /// closest to straight down, named by the face of the hull at tolerance it belongs to, and
+    /// the angle between that drawn face's normal and straight down. (A part at rest on a small
+    /// facet merged into a larger face at the part tolerance lies flat on the facet, not on the
+    /// merged face's mean plane.)
+    pub fn face_down(&self, rotation: &UnitQuaternion<f64>) -> (FaceId, f64) {
+        let down = rotation.inverse() * -Vector3::z();
+        let (face, cos) = self.normals.iter().map(|(n, f)| (*f, n.dot(&down))).fold(
+            (FaceId(0), f64::NEG_INFINITY),
+            |best, x| {
+                if x.1 > best.1 {
+                    x
+                } else {
+                    best
+                }
+            },
+        );
+        (face, cos.clamp(-1.0, 1.0).acos())
+    }
+}
+
+/// Every face of the part's hull as drawn, with the face of the hull at tolerance it belongs to:
+/// the merged face that lists it, else the face of the hull at tolerance with its normal (faces
+/// not merged are kept as they are).
+fn drawn_faces(part: &Part) -> Vec<(Vector3<f64>, FaceId)> {
+    let mut owner = vec![None; part.drawn.faces.len()];
+    for m in &part.merged {
+        for d in &m.hull_faces {
+            owner[d.0] = Some(m.face);
+        }
+    }
+    part.drawn
+        .faces
+        .iter()
+        .zip(owner)
+        .map(|(d, owner)| {
+            let face = owner.unwrap_or_else(|| {
+                part.hull
+                    .faces
+                    .iter()
+                    .max_by(|a, b| a.normal.dot(&d.normal).total_cmp(&b.normal.dot(&d.normal)))
+                    .map_or(FaceId(0), |f| f.id)
+            });
+            (d.normal, face)
+        })
+        .collect()
+}
+
+/// A world with a table (the plane z = 0) and the part, dropped so that its lowest point is
+/// `height` (diagonals) above the table.
+pub(crate) struct World {
+    world: PhysicsWorld,
+    body: RigidBodyHandle,
+    hooks: SlowImpacts,
+}
+
+/// The contact hook that takes the bounce out of slow impacts ([`PhysicsSettings::bounce_speed`]).
+struct SlowImpacts {
+    bounce_speed: f64,
+}
+
+impl PhysicsHooks for SlowImpacts {
+    fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
+        let body = [context.rigid_body1, context.rigid_body2]
+            .into_iter()
+            .flatten()
+            .map(|h| &context.bodies[h])
+            .find(|b| b.is_dynamic());
+        let Some(body) = body else { return };
+        let (v, w, c) = (body.linvel(), body.angvel(), body.translation());
+        let Some(m) = context.rigid_mut() else { return };
+        let n = *m.normal;
+        let fastest = m
+            .solver_contacts
+            .iter()
+            .map(|k| (v + w.cross(k.anchor1 - c)).dot(n).abs())
+            .fold(0.0, f64::max);
+        if fastest < self.bounce_speed {
+            *m.restitution = 0.0;
+        }
+    }
+}
+
+impl World {
+    pub(crate) fn new(
+        part: &SimPart,
+        settings: &PhysicsSettings,
+        rotation: UnitQuaternion<f64>,
+        height: f64,
+    ) -> World {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -GRAVITY);
+        world.integration_parameters.dt = settings.time_step;
+        let table = world.insert_body(RigidBodyBuilder::fixed());
+        // The table is a thick box, not a half-space: parry's half-space contact with a convex
+        // polyhedron keeps one contact point, so a prism set flat on its hexagonal cap rolled off
+        // it (seen with rapier3d-f64 0.36); the box–polyhedron manifold holds the whole face.
+        // Friction and restitution combine by the average: the same value on both colliders
+        // gives the contact exactly that value.
+        world.insert_collider(
+            ColliderBuilder::cuboid(50.0, 50.0, 0.5)
+                .translation(Vector::new(0.0, 0.0, -0.5))
+                .friction(settings.table_friction)
+                .restitution(settings.restitution),
+            Some(table),
+        );
+        let z = height - part.lowest(&rotation);
+        let q = rotation.quaternion();
+        let pose = Pose::from_parts(
+            Vector::new(0.0, 0.0, z),
+            Rotation::from_xyzw(q.i, q.j, q.k, q.w),
+        );
+        let body = world.insert_body(RigidBodyBuilder::dynamic().pose(pose).can_sleep(false));
+        world.insert_collider(
+            ColliderBuilder::new(part.shape.clone())
+                .mass_properties(part.mass)
+                .friction(settings.table_friction)
+                .restitution(settings.restitution)
+                .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
+            Some(body),
+        );
+        World {
+            world,
+            body,
+            hooks: SlowImpacts {
+                bounce_speed: settings.bounce_speed,
+            },
+        }
+    }
+
+    pub(crate) fn set_velocity(&mut self, linear: Vector3<f64>, angular: Vector3<f64>) {
+        let b = &mut self.world.bodies[self.body];
+        b.set_linvel(Vector::new(linear.x, linear.y, linear.z), true);
+        b.set_angvel(Vector::new(angular.x, angular.y, angular.z), true);
+    }
+
+    pub(crate) fn rotation(&self) -> UnitQuaternion<f64> {
+        let q = self.world.bodies[self.body].rotation();
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z))
+    }
+
+    fn speeds(&self) -> (f64, f64) {
+        let b = &self.world.bodies[self.body];
+        (b.linvel().length(), b.angvel().length())
+    }
+
+    /// Steps the world until the part rests on a face or the time limit passes.
+    ///
+    /// Two criteria detect rest, each held for the dwell time: the part is **calm** (speed and
+    /// spin below [`RestCriterion`]) while flat on a face, or it is **trapped** on a face: it was
+    /// flat on it and its mechanical energy (kinetic, and potential above its rest on the face)
+    /// stays below half the face's barrier, so it cannot tip off the face and, as it loses
+    /// energy, comes to rest there. The second ends trials whose part keeps rocking within a
+    /// face's basin: rapier's soft contacts dissipate little energy in the edge-to-edge impacts
+    /// of a rocking block, and its contact points moving between the vertices of a many-sided
+    /// face keep a small rocking alive long after a real part would be still.
+    pub(crate) fn settle(&mut self, part: &SimPart, settings: &PhysicsSettings) -> Settled {
+        let dwell = settings.steps(settings.rest.dwell).max(1);
+        let limit = settings.steps(settings.max_time);
+        let mut calm = 0;
+        let mut trapped: Option<(FaceId, usize)> = None;
+        for step in 1..=limit {
+            self.world.step_with_events(&self.hooks, &());
+            let rotation = self.rotation();
+            let (face, tilt) = part.face_down(&rotation);
+            let flat = tilt <= settings.rest.tilt;
+            let (v, w) = self.speeds();
+            calm = if flat && v < settings.rest.speed && w < settings.rest.spin {
+                calm + 1
+            } else {
+                0
+            };
+            // Once trapped, the part stays in the face's basin whichever face is nearest while
+            // it rocks, as long as its energy stays below the bound.
+            trapped = match trapped {
+                Some((f, n)) if self.trapped(part, f, &rotation) => Some((f, n + 1)),
+                _ if flat && self.trapped(part, face, &rotation) => Some((face, 1)),
+                _ => None,
+            };
+            if calm >= dwell {
+                return Settled::AtRest {
+                    face,
+                    time: step as f64 * settings.time_step,
+                };
+            }
+            if let Some((face, _)) = trapped.filter(|&(_, n)| n >= dwell) {
+                return Settled::AtRest {
+                    face,
+                    time: step as f64 * settings.time_step,
+                };
+            }
+        }
+        let (face, tilt) = part.face_down(&self.rotation());
+        Settled::NeverAtRest {
+            nearest_face: face,
+            tilt,
+        }
+    }
+
+    /// Whether the part's mechanical energy keeps it on `face` (per unit mass, scaled).
+    fn trapped(&self, part: &SimPart, face: FaceId, rotation: &UnitQuaternion<f64>) -> bool {
+        let (rest_height, barrier) = part.basins[face.0];
+        if barrier <= 0.0 {
+            return false;
+        }
+        let b = &self.world.bodies[self.body];
+        let v = b.linvel();
+        let w = b.angvel();
+        // ω in the part frame, where the inertia tensor is known.
+        let w = rotation.inverse() * Vector3::new(w.x, w.y, w.z);
+        let kinetic = 0.5 * v.length_squared() + 0.5 * w.dot(&(part.inertia * w));
+        let potential = GRAVITY * (b.translation().z - rest_height);
+        kinetic + potential < 0.5 * GRAVITY * barrier
+    }
+}
+
+/// How one simulated trial ended.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Settled {
+    /// At rest on a hull face (at the part tolerance).
+    AtRest {
+        /// The face.
+        face: FaceId,
+        /// Simulated seconds it took.
+        time: f64,
+    },
+    /// Still moving (or not flat on a face) at the time limit.
+    NeverAtRest {
+        /// The face closest to lying flat at the time limit.
+        nearest_face: FaceId,
+        /// Its angle from lying flat, radians.
+        tilt: f64,
+    },
+}

@@ -1,0 +1,144 @@
+//! The rigid-body simulator against facts that do not come from the quasi-static model: the
+//! symmetry of the cube and the regular tetrahedron (every face equally likely), the known
+//! dynamic bias of a 1×2×3 box towards its largest faces, and determinism across thread counts.
+
+use std::path::Path;
+
+use sensorless::part::{Part, PartOptions};
+use sensorless::pose::gauss_map::gauss_map_probabilities;
+use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::simulation::drop::{drop_distribution, drop_trials, DropSettings};
+use sensorless::simulation::{PhysicsSettings, Settled, SimPart};
+
+fn bundled(name: &str) -> Part {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("datasets/bundled")
+        .join(name);
+    Part::load(&path, &PartOptions::default()).expect("bundled part loads")
+}
+
+fn drops(trials: usize) -> DropSettings {
+    DropSettings {
+        trials,
+        ..Default::default()
+    }
+}
+
+/// Pearson's χ² statistic of `counts` against equal shares.
+fn chi_square_uniform(counts: &[usize]) -> f64 {
+    let n: usize = counts.iter().sum();
+    let expected = n as f64 / counts.len() as f64;
+    counts
+        .iter()
+        .map(|&c| (c as f64 - expected).powi(2) / expected)
+        .sum()
+}
+
+fn counts(part: &Part, trials: usize) -> (Vec<usize>, usize) {
+    let sim = SimPart::new(part, part.mass.center_of_mass).unwrap();
+    let settled = drop_trials(&sim, &PhysicsSettings::default(), &drops(trials));
+    let mut counts = vec![0; part.hull.faces.len()];
+    let mut never = 0;
+    for s in settled {
+        match s {
+            Settled::AtRest { face, .. } => counts[face.0] += 1,
+            Settled::NeverAtRest { .. } => never += 1,
+        }
+    }
+    (counts, never)
+}
+
+#[test]
+fn a_cube_and_a_regular_tetrahedron_land_on_every_face_alike() {
+    // χ² critical values at p = 0.001: 20.52 for 5 degrees of freedom, 16.27 for 3. The seed is
+    // fixed, so the test is deterministic; the bound says the counts are what uniform shares give.
+    for (name, faces, critical) in [
+        ("cube.obj", 6, 20.52),
+        ("regular_tetrahedron.obj", 4, 16.27),
+    ] {
+        let part = bundled(name);
+        assert_eq!(part.hull.faces.len(), faces);
+        let (counts, never) = counts(&part, 600);
+        assert_eq!(never, 0, "{name}: every drop comes to rest");
+        let chi2 = chi_square_uniform(&counts);
+        assert!(chi2 < critical, "{name}: counts {counts:?}, χ² {chi2:.2}");
+    }
+}
+
+#[test]
+fn a_1x2x3_box_lands_on_its_largest_faces_more_often_than_their_solid_angle() {
+    let part = bundled("box_1x2x3.obj");
+    let land = part.landscape();
+    let solid = solid_angle_probabilities(&land).unwrap();
+    let gauss = gauss_map_probabilities(&land).unwrap();
+    let sim = SimPart::new(&part, part.mass.center_of_mass).unwrap();
+    let d = drop_distribution(
+        &sim,
+        &land,
+        Some(&solid),
+        Some(&gauss),
+        &PhysicsSettings::default(),
+        &drops(1000),
+    )
+    .unwrap();
+    assert_eq!(d.at_rest, 1000);
+    assert_eq!(d.off_model.count, 0, "every rest is on a stable face");
+    // The three face pairs by area: 2×3, 1×3, 1×2 (faces of equal area have equal normals' axis).
+    let area = |f: usize| part.hull.faces[f].area;
+    let mut pairs: Vec<(f64, usize, f64)> = Vec::new();
+    for f in &d.faces {
+        let a = area(f.face.0);
+        match pairs.iter_mut().find(|p| (p.0 - a).abs() < 1e-9 * a) {
+            Some(p) => {
+                p.1 += f.dynamic.count;
+                p.2 += f.solid_angle.unwrap();
+            }
+            None => pairs.push((a, f.dynamic.count, f.solid_angle.unwrap())),
+        }
+    }
+    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    assert_eq!(pairs.len(), 3);
+    assert!(
+        pairs[0].1 > pairs[1].1 && pairs[1].1 > pairs[2].1,
+        "dynamic order follows area: {pairs:?}"
+    );
+    let (low, _) = sensorless::simulation::drop::wilson(pairs[0].1, d.at_rest);
+    assert!(
+        low > pairs[0].2,
+        "the largest pair's share ({} of {}) is above its solid-angle share {:.3}",
+        pairs[0].1,
+        d.at_rest,
+        pairs[0].2
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_drops_on_one_and_two_threads() {
+    let part = bundled("l_bracket.obj");
+    let sim = SimPart::new(&part, part.mass.center_of_mass).unwrap();
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| drop_trials(&sim, &PhysicsSettings::default(), &drops(64)))
+    };
+    assert_eq!(run(1), run(2));
+}
+
+#[test]
+fn a_drop_that_has_not_come_to_rest_is_reported_never_assigned() {
+    let part = bundled("box_1x2x3.obj");
+    let land = part.landscape();
+    let sim = SimPart::new(&part, part.mass.center_of_mass).unwrap();
+    // A quarter of a second: the box released half a diagonal up is still falling or bouncing.
+    let physics = PhysicsSettings {
+        max_time: 0.25,
+        ..Default::default()
+    };
+    let d = drop_distribution(&sim, &land, None, None, &physics, &drops(20)).unwrap();
+    assert_eq!(d.at_rest, 0);
+    assert_eq!(d.never_at_rest.count, 20);
+    assert!(d.faces.iter().all(|f| f.dynamic.count == 0));
+    assert_eq!(d.total_variation.solid_angle, None);
+}
