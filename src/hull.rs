@@ -34,14 +34,14 @@
 //! zero-volume hull.
 
 use nalgebra::{Point3, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::tolerance::Tolerances;
 use crate::{FastMap, FastSet};
 
 /// Index of a face of a [`Polyhedron`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct FaceId(pub usize);
 

@@ -142,3 +142,124 @@ fn a_drop_that_has_not_come_to_rest_is_reported_never_assigned() {
     assert!(d.faces.iter().all(|f| f.dynamic.count == 0));
     assert_eq!(d.total_variation.solid_angle, None);
 }
+
+mod plans {
+    use super::*;
+    use sensorless::device::Device;
+    use sensorless::hull::FaceId;
+    use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions, StepKind};
+    use sensorless::replay::Command;
+    use sensorless::simulation::execute::{
+        simulate_plan, ExecuteSettings, JawSettings, PlanSimulation,
+    };
+
+    fn settings(trials: usize, noise_angle: f64) -> ExecuteSettings {
+        ExecuteSettings {
+            trials,
+            seed: 7,
+            noise_angle,
+            noise_com: 0.0,
+            jaw: JawSettings::for_device(&Device::default()),
+            drop: DropSettings::default(),
+        }
+    }
+
+    fn run(part: &Part, commands: &[Command], s: &ExecuteSettings) -> PlanSimulation {
+        let land = part.landscape();
+        let anything = |_: FaceId, _: usize| true;
+        simulate_plan(
+            part,
+            &land,
+            &Device::default(),
+            commands,
+            &anything,
+            &PhysicsSettings::default(),
+            s,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_push_on_a_box_aligns_the_edge_mason_s_rule_predicts() {
+        // Drops in random orientations meet the jaw at every angle; only those within a few
+        // degrees of a breakpoint of the push function (a box's diagonals) may end on the other
+        // edge, so nearly every push agrees with the quasi-static prediction.
+        let part = bundled("box_1x2x3.obj");
+        let sim = run(&part, &[Command::Push(0.0)], &settings(40, 0.0));
+        assert_eq!(sim.failures, vec![], "every trial ends with an edge along the jaw");
+        assert!(
+            sim.diverged_at_step[0] <= 4,
+            "{} of 40 pushes end on another edge than Mason's rule says",
+            sim.diverged_at_step[0]
+        );
+    }
+
+    #[test]
+    fn a_cube_falls_back_below_its_transitional_angle_and_tips_above_it() {
+        // Every transitional angle of a cube is 45°.
+        let part = bundled("cube.obj");
+        for theta in [40f64, 50.0] {
+            let commands = [Command::Push(0.0), Command::Tilt(theta.to_radians())];
+            let sim = run(&part, &commands, &settings(24, 0.0));
+            assert_eq!(
+                sim.diverged_at_step[1], 0,
+                "tilt {theta}°: the simulated landing is the predicted one"
+            );
+        }
+    }
+
+    #[test]
+    fn the_1x2x3_box_plan_succeeds_in_every_trial_with_errors_inside_the_accuracy() {
+        let part = bundled("box_1x2x3.obj");
+        let land = part.landscape();
+        let device = Device::default();
+        let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
+        assert!(plan.verified);
+        let commands: Vec<Command> = plan
+            .steps
+            .iter()
+            .map(|s| match s.action {
+                StepKind::Push => Command::Push(s.angle),
+                StepKind::Tilt => Command::Tilt(s.angle),
+                StepKind::Squeeze => Command::Squeeze(s.angle),
+            })
+            .collect();
+        let f = plan.final_state.unwrap();
+        let group = symmetry_of(&land);
+        let claimed = group.pose_images(&land.faces, f.face, f.edge);
+        let goal = |face: FaceId, e: usize| claimed.contains(&(face, e));
+        // The plan keeps every command at least the device's accuracy from every critical value.
+        let s = settings(60, device.jaw_accuracy.min(device.tilt_accuracy));
+        let sim = simulate_plan(
+            &part,
+            &land,
+            &device,
+            &commands,
+            &goal,
+            &PhysicsSettings::default(),
+            &s,
+        )
+        .unwrap();
+        assert_eq!(sim.success.count, 60, "failures: {:?}", sim.failed_trials);
+        let again = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    simulate_plan(
+                        &part,
+                        &land,
+                        &device,
+                        &commands,
+                        &goal,
+                        &PhysicsSettings::default(),
+                        &settings(8, 0.01),
+                    )
+                    .unwrap()
+                    .failed_trials
+                })
+        };
+        assert_eq!(again(1), again(2), "the same seed, 1 and 2 threads");
+    }
+}

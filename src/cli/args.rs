@@ -44,6 +44,50 @@ pub enum Command {
     /// Drop the part onto the table in random orientations in a rigid-body simulator (rapier):
     /// the dynamic resting-pose distribution against the quasi-static estimators.
     Drop(DropArgs),
+    /// Run a plan (the shortest by default) in the rigid-body simulator from random drops, with
+    /// actuator and centre-of-mass errors: success rate, failure modes, where it left the model.
+    Simulate(SimulateArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub part: PartArgs,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
+    /// A plan to run instead of the shortest: a `plan --json` document (its `steps`, `final` and
+    /// `goal` are read).
+    #[arg(long, value_name = "FILE")]
+    pub plan: Option<PathBuf>,
+    /// Trials.
+    #[arg(long, value_name = "N", default_value_t = 100)]
+    pub trials: usize,
+    /// Seed (the same seed gives the same result at any thread count).
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// Every commanded angle is off by an error uniform within ±DEG.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0)]
+    pub noise_angle: f64,
+    /// The centre of mass is off by an offset uniform in a ball of radius REL × the diagonal.
+    #[arg(long, value_name = "REL", default_value_t = 0.0)]
+    pub noise_com: f64,
+    /// Height of the jaw's face above the table, in part diagonals.
+    #[arg(long, value_name = "DIAGONALS", default_value_t = 0.02)]
+    pub jaw_height: f64,
+    /// Width of the jaw's face, in part diagonals.
+    #[arg(long, value_name = "DIAGONALS", default_value_t = 4.0)]
+    pub jaw_width: f64,
+    /// Speed the jaw is driven at, part diagonals per second.
+    #[arg(long, value_name = "DIAGONALS_PER_S", default_value_t = 0.25)]
+    pub jaw_speed: f64,
+    /// Worker threads (default: all cores); the result does not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Emit one JSON document (schema in docs/schema.md) instead of the summary.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

@@ -21,6 +21,7 @@ mod drop;
 mod graph;
 mod plan;
 mod plan2d;
+mod simulate;
 mod sweep;
 
 use args::{BatchArgs, Cli, Command, MergeArgs};
@@ -97,6 +98,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Merge(m) => merge(&m),
         Command::Sweep(s) => sweep::run(&s, std::io::stderr().is_terminal()),
         Command::Drop(d) => drop::run(&d),
+        Command::Simulate(s) => simulate::run(&s),
     }
 }
 

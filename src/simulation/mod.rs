@@ -30,11 +30,13 @@
 //! trial index), so the same seed gives the same results at any thread count.
 
 pub mod drop;
+pub mod execute;
 
 use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Matrix, Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
-    ActiveHooks, ColliderBuilder, ContactModificationContext, MassProperties, PhysicsHooks,
+    ActiveHooks, ColliderBuilder, ContactModificationContext, FrictionModel, MassProperties,
+    PhysicsHooks,
     PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, SharedShape,
 };
 use serde::Serialize;
@@ -179,6 +181,9 @@ pub struct SimPart {
     shape: SharedShape,
     /// Hull points, scaled, relative to the centre of mass.
     points: Vec<Vector3<f64>>,
+    /// The vertices of the hull at tolerance, scaled, relative to the centre of mass (the pivot
+    /// edges of tilts are named by them).
+    hull_vertices: Vec<Vector3<f64>>,
     mass: MassProperties,
     /// Outward normals of the drawn hull's faces, each with the face of the hull at tolerance it
     /// belongs to.
@@ -246,6 +251,12 @@ impl SimPart {
         Ok(SimPart {
             shape,
             points,
+            hull_vertices: part
+                .hull
+                .vertices
+                .iter()
+                .map(|p| (p - com) / scale)
+                .collect(),
             mass,
             normals: drawn_faces(part),
             basins,
@@ -355,6 +366,10 @@ impl World {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -GRAVITY);
         world.integration_parameters.dt = settings.time_step;
+        // One Coulomb friction constraint per contact point. rapier's default "simplified" model
+        // adds a twist constraint that stops rotation in the contact plane, so a part pushed at a
+        // vertex slid along with the jaw without turning, against Mason's rule.
+        world.integration_parameters.friction_model = FrictionModel::Coulomb;
         let table = world.insert_body(RigidBodyBuilder::fixed());
         // The table is a thick box, not a half-space: parry's half-space contact with a convex
         // polyhedron keeps one contact point, so a prism set flat on its hexagonal cap rolled off

@@ -1,0 +1,579 @@
+//! A plan executed in the simulator: the part dropped in a random orientation, then every step of
+//! the plan done by a flat jaw and a tilt (issue "physics in the loop", item 3).
+//!
+//! **The device.** The jaw is a kinematic box whose face is a vertical plane of
+//! [`JawSettings::height`] above the table: it starts clear of the part, is driven slowly along
+//! its push direction until the part has stopped turning against it (or a largest travel is
+//! reached), slows to a stop, backs off and is removed, and the part settles. A push command
+//! P(α) turns the jaw by α counter-clockwise seen from above before it drives; the first jaw
+//! direction is along the world's x axis (the drop's orientation is uniformly random, so no
+//! direction is special). A tilt T(θ) turns the part by θ about the horizontal axis through the
+//! edge flush with the jaw, lifting its resting face, keeping its lowest point on the table (the
+//! rolling tilt of [`crate::tip`]: the device turns the part, whatever facet meets the table on
+//! the way), and releases it at rest; after it, the jaw keeps its direction or turns by π, as the
+//! device's convention says ([`crate::device::JawAfterTilt`]). Squeezes are not simulated.
+//!
+//! **Errors.** Each commanded angle is perturbed by an error drawn uniformly within ±
+//! [`ExecuteSettings::noise_angle`], and the part's centre of mass by one drawn uniformly in a
+//! ball of radius [`ExecuteSettings::noise_com`] (relative to the diagonal) for the whole trial.
+//!
+//! **Success and failure.** A trial succeeds when the part ends on the plan's final face with
+//! the plan's edge flush with the jaw (or on an image of them under the part's symmetry group
+//! when the goal is up to symmetry). After every step the simulated pose is compared with what
+//! the quasi-static replay ([`crate::replay`]) predicts for that step from the simulated pose
+//! before it, so a failed trial names the step where it left the predicted state and how.
+
+use nalgebra::{Rotation3, Unit, UnitQuaternion, Vector3};
+use rand::Rng;
+use rapier3d_f64::math::{Pose as RapierPose, Rotation, Vector};
+use rapier3d_f64::prelude::{
+    CoefficientCombineRule, ColliderBuilder, RigidBodyBuilder, RigidBodyHandle,
+};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::drop::{trial_rng, uniform_rotation, DropSettings, Share};
+use super::{PhysicsSettings, Settled, SimPart, SimulationError, World};
+use crate::device::{Device, JawAfterTilt};
+use crate::hull::FaceId;
+use crate::part::Part;
+use crate::pose::rolling::Landscape;
+use crate::replay::{Command, Pose, Replay};
+
+/// The simulated jaw. Lengths in part diagonals, speeds in diagonals per second.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct JawSettings {
+    /// Height of the jaw's face above the table: it touches the part's points below it.
+    pub height: f64,
+    /// Width of the jaw's face.
+    pub width: f64,
+    /// Coulomb friction between jaw and part (the device's jaw friction by default).
+    pub friction: f64,
+    /// Speed the jaw is driven at.
+    pub speed: f64,
+    /// Largest travel of the jaw after it first reaches the part.
+    pub travel: f64,
+}
+
+impl JawSettings {
+    /// The default jaw for `device`: a low fence (a fiftieth of the diagonal, so it touches the
+    /// part next to its resting face as the quasi-static push model assumes), four diagonals
+    /// wide, driven at a quarter diagonal per second for at most two diagonals.
+    pub fn for_device(device: &Device) -> Self {
+        JawSettings {
+            height: 0.02,
+            width: 4.0,
+            friction: device.jaw_friction,
+            speed: 0.25,
+            travel: 2.0,
+        }
+    }
+}
+
+/// How a plan is executed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ExecuteSettings {
+    /// Trials.
+    pub trials: usize,
+    /// Seed: trial i draws its drop and errors from stream i.
+    pub seed: u64,
+    /// Each commanded angle is off by an error uniform within ± this, radians.
+    pub noise_angle: f64,
+    /// The centre of mass is off by an offset uniform in a ball of this radius, relative to the
+    /// diagonal.
+    pub noise_com: f64,
+    /// The jaw.
+    pub jaw: JawSettings,
+    /// How the part is dropped before the plan starts (its `trials` and `seed` are not used).
+    pub drop: DropSettings,
+}
+
+/// Why a simulated trial failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureKind {
+    /// The part ended on another face than the plan's.
+    WrongFace,
+    /// On the plan's face, with another edge (or none) flush with the jaw.
+    WrongEdge,
+    /// A push turned the part onto another face.
+    ToppledDuringPush,
+    /// The part left the jaw's face sideways during a push.
+    SlidOffJaw,
+    /// The part was not at rest within the time limit (after the drop or a step).
+    NeverAtRest,
+    /// The plan has a step the simulator does not execute (a squeeze).
+    Unsupported,
+}
+
+/// How the simulated pose after a step differs from the quasi-static prediction.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Divergence {
+    /// Step index (0: the initial push).
+    pub step: usize,
+    /// The predicted face and edge (null: the model has no decided outcome from the simulated
+    /// pose before the step, a tie or a face it does not call stable).
+    pub predicted: Option<(FaceId, Option<usize>)>,
+    /// The simulated face and flush edge.
+    pub simulated: (FaceId, Option<usize>),
+}
+
+/// One simulated execution of the plan.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialOutcome {
+    /// Trial index.
+    pub trial: usize,
+    /// Whether it ended in the plan's final pose.
+    pub success: bool,
+    /// Why not.
+    pub failure: Option<FailureKind>,
+    /// The step at which a push toppled the part, it slid off or was never at rest.
+    pub failed_step: Option<usize>,
+    /// The first step whose simulated outcome differs from the quasi-static prediction.
+    pub diverged: Option<Divergence>,
+    /// The face and flush edge it ended on (null when it was never at rest).
+    pub ended: Option<(FaceId, Option<usize>)>,
+}
+
+/// The simulated plan: success rate, failure modes, where the model and the dynamics part.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanSimulation {
+    /// The physics.
+    pub physics: PhysicsSettings,
+    /// The execution settings.
+    pub settings: ExecuteSettings,
+    /// Trials run.
+    pub trials: usize,
+    /// Trials ending in the plan's final pose, with the 95 % Wilson interval.
+    pub success: Share,
+    /// Failed trials by cause, most frequent first.
+    pub failures: Vec<(FailureKind, usize)>,
+    /// Per step: the trials whose first divergence from the quasi-static prediction is there.
+    pub diverged_at_step: Vec<usize>,
+    /// Every failed trial (and its first divergence).
+    pub failed_trials: Vec<TrialOutcome>,
+}
+
+/// Executes `commands` (the plan, initial push first) `settings.trials` times; `goal` says
+/// whether a final face and flush edge are the plan's claim.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_plan(
+    part: &Part,
+    land: &Landscape,
+    device: &Device,
+    commands: &[Command],
+    goal: &(dyn Fn(FaceId, usize) -> bool + Sync),
+    physics: &PhysicsSettings,
+    settings: &ExecuteSettings,
+) -> Result<PlanSimulation, SimulationError> {
+    physics.validate()?;
+    settings.drop.validate()?;
+    if settings.trials == 0 {
+        return Err(SimulationError::Settings("at least one trial".into()));
+    }
+    for (what, v) in [
+        ("angle noise", settings.noise_angle),
+        ("centre-of-mass noise", settings.noise_com),
+        ("jaw friction", settings.jaw.friction),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(SimulationError::Settings(format!("{what} {v} out of range")));
+        }
+    }
+    for (what, v) in [
+        ("jaw height", settings.jaw.height),
+        ("jaw width", settings.jaw.width),
+        ("jaw speed", settings.jaw.speed),
+        ("jaw travel", settings.jaw.travel),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(SimulationError::Settings(format!("{what} {v} out of range")));
+        }
+    }
+    let nominal = SimPart::new(part, part.mass.center_of_mass)?;
+    let outcomes: Vec<Result<TrialOutcome, SimulationError>> = (0..settings.trials)
+        .into_par_iter()
+        .map(|t| {
+            let mut rng = trial_rng(settings.seed, t);
+            let rotation = uniform_rotation(&mut rng);
+            let sim = if settings.noise_com > 0.0 {
+                let offset = ball(&mut rng) * settings.noise_com * part.hull.diagonal;
+                SimPart::new(part, part.mass.center_of_mass + offset)?
+            } else {
+                nominal.clone()
+            };
+            let errors: Vec<f64> = commands
+                .iter()
+                .map(|_| rng.random_range(-1.0..=1.0) * settings.noise_angle)
+                .collect();
+            Ok(trial(
+                &sim, land, device, commands, &errors, goal, physics, settings, rotation, t,
+            ))
+        })
+        .collect();
+    let outcomes: Vec<TrialOutcome> = outcomes.into_iter().collect::<Result<_, _>>()?;
+    let successes = outcomes.iter().filter(|o| o.success).count();
+    let mut failures: Vec<(FailureKind, usize)> = Vec::new();
+    for kind in outcomes.iter().filter_map(|o| o.failure) {
+        match failures.iter_mut().find(|(k, _)| *k == kind) {
+            Some((_, n)) => *n += 1,
+            None => failures.push((kind, 1)),
+        }
+    }
+    failures.sort_by(|a, b| b.1.cmp(&a.1));
+    let mut diverged_at_step = vec![0; commands.len()];
+    for d in outcomes.iter().filter_map(|o| o.diverged) {
+        diverged_at_step[d.step] += 1;
+    }
+    Ok(PlanSimulation {
+        physics: *physics,
+        settings: *settings,
+        trials: outcomes.len(),
+        success: Share::new(successes, outcomes.len()),
+        failures,
+        diverged_at_step,
+        failed_trials: outcomes.into_iter().filter(|o| !o.success).collect(),
+    })
+}
+
+/// A point uniform in the unit ball.
+fn ball(rng: &mut impl Rng) -> Vector3<f64> {
+    loop {
+        let v = Vector3::from_fn(|_, _| rng.random_range(-1.0..=1.0));
+        if v.norm_squared() <= 1.0 {
+            return v;
+        }
+    }
+}
+
+/// Largest angle between an edge's outward normal and the direction towards the jaw for the
+/// edge to count as the one along the jaw, radians. A part that tips lands with the edge next to
+/// its pivot parallel to the jaw only up to the yaw its landing gives it (a few degrees), which
+/// the next push takes out; a push ends with the edge flush to well within this.
+pub const FLUSH_TOLERANCE: f64 = 10.0 * std::f64::consts::PI / 180.0;
+
+/// The edge of `pose`'s face whose flush jaw angle is nearest to its jaw.
+fn nearest_edge(replay: &mut Replay, pose: Pose) -> usize {
+    let Some(pf) = replay.push_function(pose.face) else {
+        return 0;
+    };
+    let off = |e: usize| {
+        let d = (pose.jaw - pf.flush_jaw_angle(e) + std::f64::consts::PI)
+            .rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        d.abs()
+    };
+    (0..pf.normals.len())
+        .min_by(|&a, &b| off(a).total_cmp(&off(b)))
+        .unwrap_or(0)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn trial(
+    sim: &SimPart,
+    land: &Landscape,
+    device: &Device,
+    commands: &[Command],
+    errors: &[f64],
+    goal: &(dyn Fn(FaceId, usize) -> bool + Sync),
+    physics: &PhysicsSettings,
+    settings: &ExecuteSettings,
+    rotation: UnitQuaternion<f64>,
+    t: usize,
+) -> TrialOutcome {
+    let mut outcome = TrialOutcome {
+        trial: t,
+        success: false,
+        failure: None,
+        failed_step: None,
+        diverged: None,
+        ended: None,
+    };
+    let mut world = World::new(sim, physics, rotation, settings.drop.height);
+    if let Settled::NeverAtRest { .. } = world.settle(sim, physics) {
+        outcome.failure = Some(FailureKind::NeverAtRest);
+        return outcome;
+    }
+    let mut replay = Replay::new(land, device);
+    let mut jaw = 0.0_f64;
+    for (i, (&command, &error)) in commands.iter().zip(errors).enumerate() {
+        let before = world.pose_against(sim, land, &mut replay, jaw);
+        let executed = match command {
+            Command::Push(a) => Command::Push(a + error),
+            Command::Tilt(th) => Command::Tilt(th + error),
+            Command::Squeeze(_) => {
+                outcome.failure = Some(FailureKind::Unsupported);
+                outcome.failed_step = Some(i);
+                return outcome;
+            }
+        };
+        let predicted = replay
+            .step(before, executed)
+            .ok()
+            .map(|p| (p.face, p.edge));
+        let step = match executed {
+            Command::Push(a) => {
+                jaw += a;
+                world.push(sim, physics, &settings.jaw, jaw)
+            }
+            Command::Tilt(th) => {
+                // The model tilts only about an edge along the jaw; without one flush the device
+                // still turns the part about the edge nearest to flush (and the step diverges).
+                let edge = before.edge.unwrap_or_else(|| nearest_edge(&mut replay, before));
+                let r = world.tilt(sim, land, physics, before, edge, th);
+                if device.jaw_after_tilt == JawAfterTilt::FarSide {
+                    jaw += std::f64::consts::PI;
+                }
+                r
+            }
+            Command::Squeeze(_) => unreachable!("rejected above"),
+        };
+        if let Err(kind) = step {
+            outcome.failure = Some(kind);
+            outcome.failed_step = Some(i);
+            return outcome;
+        }
+        let after = world.pose_against(sim, land, &mut replay, jaw);
+        let simulated = (after.face, after.edge);
+        if outcome.diverged.is_none() && predicted != Some(simulated) {
+            outcome.diverged = Some(Divergence {
+                step: i,
+                predicted,
+                simulated,
+            });
+        }
+        if matches!(executed, Command::Push(_)) && after.face != before.face {
+            outcome.failure = Some(FailureKind::ToppledDuringPush);
+            outcome.failed_step = Some(i);
+            outcome.ended = Some(simulated);
+            return outcome;
+        }
+    }
+    let end = world.pose_against(sim, land, &mut replay, jaw);
+    outcome.ended = Some((end.face, end.edge));
+    outcome.success = end.edge.is_some_and(|e| goal(end.face, e));
+    if !outcome.success {
+        let face_reached = land.faces[end.face.0]
+            .polygon
+            .iter()
+            .enumerate()
+            .any(|(e, _)| goal(end.face, e));
+        outcome.failure = Some(if face_reached {
+            FailureKind::WrongEdge
+        } else {
+            FailureKind::WrongFace
+        });
+    }
+    outcome
+}
+
+impl World {
+    fn part_body(&self) -> &rapier3d_f64::prelude::RigidBody {
+        &self.world.bodies[self.body]
+    }
+
+    /// The part's world position of a point given in the scaled frame about its centre of mass.
+    fn to_world(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        let t = self.part_body().translation();
+        self.rotation() * p + Vector3::new(t.x, t.y, t.z)
+    }
+
+    /// The simulated pose in the model's terms: the face down, the jaw's push direction `jaw`
+    /// (world polar angle) in that face's table frame, and the edge flush with the jaw.
+    fn pose_against(
+        &self,
+        sim: &SimPart,
+        land: &Landscape,
+        replay: &mut Replay,
+        jaw: f64,
+    ) -> Pose {
+        let rotation = self.rotation();
+        let (face, _) = sim.face_down(&rotation);
+        let rf = &land.faces[face.0];
+        // The table frame's x axis in the world gives the yaw between the two frames.
+        let x = rotation * (rf.rotation.inverse() * Vector3::x());
+        let yaw = x.y.atan2(x.x);
+        let table_jaw = (jaw - yaw).rem_euclid(std::f64::consts::TAU);
+        let edge = replay.push_function(face).and_then(|pf| {
+            let tol = FLUSH_TOLERANCE;
+            (0..pf.normals.len()).find(|&e| {
+                let d = (table_jaw - pf.flush_jaw_angle(e) + std::f64::consts::PI)
+                    .rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
+                d.abs() <= tol
+            })
+        });
+        Pose {
+            face,
+            jaw: table_jaw,
+            edge,
+        }
+    }
+
+    /// Drives a jaw along world direction `jaw` against the part, then removes it and lets the
+    /// part settle.
+    fn push(
+        &mut self,
+        sim: &SimPart,
+        physics: &PhysicsSettings,
+        settings: &JawSettings,
+        jaw: f64,
+    ) -> Result<(), FailureKind> {
+        let u = Vector3::new(jaw.cos(), jaw.sin(), 0.0);
+        let side = Vector3::new(-u.y, u.x, 0.0);
+        let reach = sim
+            .points
+            .iter()
+            .map(|p| self.to_world(p).dot(&u))
+            .fold(f64::INFINITY, f64::min);
+        let com = self.part_body().translation();
+        let com = Vector3::new(com.x, com.y, com.z);
+        let lateral = com.dot(&side);
+        const THICKNESS: f64 = 0.1;
+        const GAP: f64 = 0.02;
+        let centre = |front: f64| {
+            u * (front - THICKNESS / 2.0) + side * lateral + Vector3::z() * (settings.height / 2.0)
+        };
+        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), jaw);
+        let rot = Rotation::from_xyzw(q.i, q.j, q.k, q.w);
+        let at = |c: Vector3<f64>| RapierPose::from_parts(Vector::new(c.x, c.y, c.z), rot);
+        let mut front = reach - GAP;
+        let body = self
+            .world
+            .insert_body(RigidBodyBuilder::kinematic_position_based().pose(at(centre(front))));
+        self.world.insert_collider(
+            ColliderBuilder::cuboid(THICKNESS / 2.0, settings.width / 2.0, settings.height / 2.0)
+                .friction(settings.friction)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .restitution(0.0)
+                .restitution_combine_rule(CoefficientCombineRule::Min),
+            Some(body),
+        );
+        let dt = physics.time_step;
+        let dwell = physics.steps(physics.rest.dwell).max(1);
+        let mut still = 0;
+        let limit = physics.steps((GAP + settings.travel) / settings.speed);
+        let mut result = Ok(());
+        // Drive until the part has stopped turning with an edge flush against the jaw for the
+        // dwell time (a part stopped on a vertex, at a breakpoint, is pushed on), or to the
+        // largest travel.
+        for _ in 0..limit {
+            front += settings.speed * dt;
+            self.move_kinematic(body, at(centre(front)));
+            self.world.step_with_events(&self.hooks, &());
+            let b = self.part_body();
+            let t = b.translation();
+            if (Vector3::new(t.x, t.y, t.z).dot(&side) - lateral).abs() > settings.width / 2.0 {
+                result = Err(FailureKind::SlidOffJaw);
+                break;
+            }
+            let pushed = front > reach + 0.01;
+            let moving_with = (b.linvel().dot(Vector::new(u.x, u.y, 0.0)) - settings.speed).abs()
+                < 0.2 * settings.speed;
+            still = if pushed
+                && moving_with
+                && b.angvel().z.abs() < physics.rest.spin
+                && self.flush_against(sim, &u, &side)
+            {
+                still + 1
+            } else {
+                0
+            };
+            if still >= dwell {
+                break;
+            }
+        }
+        // Slow to a stop over the dwell time, so the part is not thrown forward, then back off.
+        for k in 0..dwell {
+            let v = settings.speed * (1.0 - (k + 1) as f64 / dwell as f64);
+            front += v * dt;
+            self.move_kinematic(body, at(centre(front)));
+            self.world.step_with_events(&self.hooks, &());
+        }
+        for _ in 0..dwell {
+            front -= settings.speed * dt;
+            self.move_kinematic(body, at(centre(front)));
+            self.world.step_with_events(&self.hooks, &());
+        }
+        self.world.remove_body(body);
+        result?;
+        match self.settle(sim, physics) {
+            Settled::AtRest { .. } => Ok(()),
+            Settled::NeverAtRest { .. } => Err(FailureKind::NeverAtRest),
+        }
+    }
+
+    /// Whether the part touches a plane facing direction `u` along a segment rather than at a
+    /// point: hull points within a thousandth of the diagonal of its nearest point along `u`
+    /// spread at least a fiftieth of the diagonal sideways (an edge flush with the jaw; a vertex,
+    /// or a vertical edge, spreads nothing).
+    fn flush_against(&self, sim: &SimPart, u: &Vector3<f64>, side: &Vector3<f64>) -> bool {
+        let world: Vec<Vector3<f64>> = sim.points.iter().map(|p| self.to_world(p)).collect();
+        let near = world
+            .iter()
+            .map(|p| p.dot(u))
+            .fold(f64::INFINITY, f64::min);
+        let (lo, hi) = world
+            .iter()
+            .filter(|p| p.dot(u) < near + 1e-3)
+            .map(|p| p.dot(side))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            });
+        hi - lo > 0.02
+    }
+
+    fn move_kinematic(&mut self, body: RigidBodyHandle, pose: RapierPose) {
+        self.world.bodies[body].set_next_kinematic_position(pose);
+    }
+
+    /// Turns the part by `theta` about `edge` of the face of `pose` (the edge along the jaw),
+    /// lifting its resting face, with its lowest point kept on the table, and releases it at rest
+    /// to settle.
+    fn tilt(
+        &mut self,
+        sim: &SimPart,
+        land: &Landscape,
+        physics: &PhysicsSettings,
+        pose: Pose,
+        edge: usize,
+        theta: f64,
+    ) -> Result<(), FailureKind> {
+        let rf = &land.faces[pose.face.0];
+        let m = rf.polygon.len();
+        let (a, b) = (rf.hull_vertices[edge], rf.hull_vertices[(edge + 1) % m]);
+        let pa = self.to_world(&sim.hull_vertices[a]);
+        let pb = self.to_world(&sim.hull_vertices[b]);
+        let t = self.part_body().translation();
+        let com = Vector3::new(t.x, t.y, t.z);
+        let mut axis = (pb - pa).normalize();
+        axis.z = 0.0;
+        let mut axis = axis.normalize();
+        // Lifting the face raises the centre of mass at first.
+        if axis.cross(&(com - pa)).z < 0.0 {
+            axis = -axis;
+        }
+        let turn = Rotation3::from_axis_angle(&Unit::new_normalize(axis), theta);
+        let turn = UnitQuaternion::from_rotation_matrix(&turn);
+        let rotation = turn * self.rotation();
+        let com = pa + turn * (com - pa);
+        let lowest = sim
+            .points
+            .iter()
+            .map(|p| (rotation * p).z + com.z)
+            .fold(f64::INFINITY, f64::min);
+        let q = rotation.quaternion();
+        let pose = RapierPose::from_parts(
+            Vector::new(com.x, com.y, com.z - lowest),
+            Rotation::from_xyzw(q.i, q.j, q.k, q.w),
+        );
+        let b = &mut self.world.bodies[self.body];
+        b.set_position(pose, true);
+        b.set_linvel(Vector::ZERO, true);
+        b.set_angvel(Vector::ZERO, true);
+        match self.settle(sim, physics) {
+            Settled::AtRest { .. } => Ok(()),
+            Settled::NeverAtRest { .. } => Err(FailureKind::NeverAtRest),
+        }
+    }
+}
