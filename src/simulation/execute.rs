@@ -116,6 +116,9 @@ pub struct Divergence {
     pub predicted: Option<(FaceId, Option<usize>)>,
     /// The simulated face and flush edge.
     pub simulated: (FaceId, Option<usize>),
+    /// The simulated pose before the step: its face, and the jaw's push direction as the step
+    /// commanded it (after a push's turn, error included), polar angle in that face's table frame.
+    pub before: (FaceId, f64),
 }
 
 /// One simulated execution of the plan.
@@ -336,10 +339,18 @@ fn trial(
         let after = world.pose_against(sim, land, &mut replay, jaw);
         let simulated = (after.face, after.edge);
         if outcome.diverged.is_none() && predicted != Some(simulated) {
+            let commanded = match executed {
+                Command::Push(a) => before.jaw + a,
+                _ => before.jaw,
+            };
             outcome.diverged = Some(Divergence {
                 step: i,
                 predicted,
                 simulated,
+                before: (
+                    before.face,
+                    commanded.rem_euclid(std::f64::consts::TAU),
+                ),
             });
         }
         if matches!(executed, Command::Push(_)) && after.face != before.face {
