@@ -12,7 +12,7 @@ use sensorless::device::Device;
 use sensorless::hull::FaceId;
 use sensorless::mesh::write_obj;
 use sensorless::part::{Part, PartOptions};
-use sensorless::plan::{shortest_plan, PlanOptions, StepKind};
+use sensorless::plan::{shortest_plan, PlanOptions, Step};
 use sensorless::replay::Command;
 use sensorless::simulation::drop::{drop_trials, DropSettings};
 use sensorless::simulation::execute::{simulate_plan, ExecuteSettings, JawSettings};
@@ -72,15 +72,7 @@ fn bench_drops(c: &mut Criterion) {
     let part = Part::load(&wedge, &PartOptions::default()).unwrap();
     let land = part.landscape();
     let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
-    let commands: Vec<Command> = plan
-        .steps
-        .iter()
-        .map(|s| match s.action {
-            StepKind::Push => Command::Push(s.angle),
-            StepKind::Tilt => Command::Tilt(s.angle),
-            StepKind::Squeeze => Command::Squeeze(s.angle),
-        })
-        .collect();
+    let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
     assert_eq!(commands.len(), 10);
     let device = Device::default();
     let execute = ExecuteSettings {

@@ -19,8 +19,8 @@ use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
 use crate::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 use crate::plan::{
-    shortest_or_partial_plan, symmetry_of, symmetry_tolerance, PlanOptions, PlanResult, PlanStatus,
-    SymmetryGroup,
+    shortest_or_partial_plan, symmetry_of, symmetry_tolerance, Goal, PlanOptions, PlanResult,
+    PlanStatus, Step, SymmetryGroup,
 };
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
@@ -31,8 +31,10 @@ use crate::pose::perturbed::{perturbed, Estimator};
 use crate::pose::rolling::Landscape;
 use crate::pose::solid_angle::solid_angle_probabilities;
 use crate::pose::{PoseProbabilities, RestingFace, Stability, StabilityBand};
+use crate::replay::Command;
 use crate::simulation::drop::{drop_distribution, DropDistribution, DropSettings};
-use crate::simulation::{PhysicsSettings, SimPart};
+use crate::simulation::execute::{simulate_plan, ExecuteSettings, PlanSimulation};
+use crate::simulation::{PhysicsSettings, SimPart, SimulationError};
 use crate::stability::{verdict_stability, VerdictStability, DEFAULT_COPIES};
 use crate::tip::{tip_edges, TiltFunction, Tilts};
 use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};
@@ -59,6 +61,9 @@ pub struct AnalyzeOptions {
     /// Also the dynamic resting-pose distribution from simulated drops
     /// ([`crate::simulation::drop`]).
     pub drops: Option<(PhysicsSettings, DropSettings)>,
+    /// Also the shortest plan executed in the simulator ([`crate::simulation::execute`]), when
+    /// one is found and verified.
+    pub simulate: Option<(PhysicsSettings, ExecuteSettings)>,
 }
 
 /// Monte Carlo draws per factor in `analyze` and `batch` (the `plan` command uses the margin
@@ -75,6 +80,7 @@ impl Default for AnalyzeOptions {
             stability_copies: DEFAULT_COPIES,
             pareto: false,
             drops: None,
+            simulate: None,
         }
     }
 }
@@ -111,6 +117,9 @@ pub struct Analysis {
     /// otherwise).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pareto: Option<Vec<AccuracyPoint>>,
+    /// The plan executed in the simulator (only when asked for and a verified plan exists).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simulation: Option<PlanSimulation>,
     /// Non-fatal findings.
     pub warnings: Vec<String>,
 }
@@ -227,6 +236,29 @@ fn plan_document_until(
         beyond_the_paper,
         margin,
     }))
+}
+
+/// `result` executed in the simulator when it is a found, verified plan (None otherwise): success
+/// is ending in its final pose, or an image of it under `group` when its goal is up to symmetry.
+fn simulate_found_plan(
+    part: &Part,
+    land: &Landscape,
+    group: &SymmetryGroup,
+    result: &PlanResult,
+    device: &Device,
+    physics: &PhysicsSettings,
+    settings: &ExecuteSettings,
+) -> Result<Option<PlanSimulation>, SimulationError> {
+    let Some(f) = result.final_state.filter(|_| result.verified) else {
+        return Ok(None);
+    };
+    let claimed = match result.goal {
+        Goal::Unique => vec![(f.face, f.edge)],
+        Goal::UniqueUpToSymmetry => group.pose_images(&land.faces, f.face, f.edge),
+    };
+    let goal = |face: FaceId, e: usize| claimed.contains(&(face, e));
+    let commands: Vec<Command> = result.steps.iter().map(Step::command).collect();
+    simulate_plan(part, land, device, &commands, &goal, physics, settings).map(Some)
 }
 
 /// Probability mass not given to any face, per estimator.
@@ -753,6 +785,24 @@ pub fn analyze_until(
         )?),
         _ => None,
     };
+    let simulation = match (&options.simulate, &plan) {
+        (Some((physics, settings)), Some(p)) => {
+            at(Stage::Plan)?;
+            simulate_found_plan(
+                part,
+                &land,
+                &group,
+                &p.result,
+                &plan_options.device,
+                physics,
+                settings,
+            )
+            .map_err(|e| warnings.push(format!("plan not simulated: {e}")))
+            .ok()
+            .flatten()
+        }
+        _ => None,
+    };
     let pareto = if options.pareto {
         deadline
             .check()
@@ -848,6 +898,7 @@ pub fn analyze_until(
         plan,
         stability,
         pareto,
+        simulation,
         warnings,
     })
 }

@@ -699,3 +699,48 @@ fn pathdiff(path: &Path) -> String {
     s.push_str(path.strip_prefix("/").unwrap().to_str().unwrap());
     s
 }
+
+/// `batch --simulate N` runs every part's verified plan in the simulator: each row carries its
+/// success rate and the summary counts them (a 1×2×3 box's plan, whose pushes keep far from every
+/// breakpoint, succeeds in every trial; `tests/simulation.rs` checks the simulator itself).
+#[test]
+fn batch_simulate_adds_a_success_rate_to_every_row_and_the_summary() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = tmp.path().join("lib");
+    fs::create_dir(&lib).unwrap();
+    write_box(&lib.join("box.obj"), 1.0, 2.0, 3.0);
+    write_box(&lib.join("slab.obj"), 10.0, 10.0, 1.0);
+    let out = tmp.path().join("out.jsonl");
+    let summary = run(&["batch", s(&lib), "-o", s(&out), "--simulate", "8", "--json"]);
+    let summary: Value = serde_json::from_slice(&summary.stdout).unwrap();
+    let mut shares = Vec::new();
+    for line in fs::read_to_string(&out).unwrap().lines() {
+        let row: Value = serde_json::from_str(line).unwrap();
+        let sim = &row["analysis"]["simulation"];
+        assert_eq!(sim["settings"]["trials"], 8, "{}", row["path"]);
+        assert_eq!(sim["trials"], 8);
+        assert_eq!(
+            sim["success"]["count"],
+            8 - sim["failed_trials"].as_array().unwrap().len()
+        );
+        let share = sim["success"]["share"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&share));
+        if row["path"].as_str().unwrap().ends_with("box.obj") {
+            assert_eq!(share, 1.0);
+        }
+        shares.push(share);
+    }
+    assert_eq!(shares.len(), 2);
+    let sim = &summary["simulation"];
+    assert_eq!(sim["parts"], 2);
+    let at_99 = shares.iter().filter(|&&x| x >= 0.99).count();
+    assert_eq!(sim["at_least_99_percent"]["count"], at_99);
+    // Without the flag neither rows nor summary mention the simulator.
+    let plain = tmp.path().join("plain.jsonl");
+    let summary = run(&["batch", s(&lib), "-o", s(&plain), "--json"]);
+    let summary: Value = serde_json::from_slice(&summary.stdout).unwrap();
+    assert!(summary.get("simulation").is_none());
+    assert!(!fs::read_to_string(&plain)
+        .unwrap()
+        .contains("\"simulation\""));
+}

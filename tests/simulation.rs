@@ -147,7 +147,7 @@ mod plans {
     use super::*;
     use sensorless::device::Device;
     use sensorless::hull::FaceId;
-    use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions, StepKind};
+    use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions, Step};
     use sensorless::replay::Command;
     use sensorless::simulation::execute::{
         simulate_plan, ExecuteSettings, JawSettings, PlanSimulation,
@@ -186,7 +186,11 @@ mod plans {
         // edge, so nearly every push agrees with the quasi-static prediction.
         let part = bundled("box_1x2x3.obj");
         let sim = run(&part, &[Command::Push(0.0)], &settings(40, 0.0));
-        assert_eq!(sim.failures, vec![], "every trial ends with an edge along the jaw");
+        assert_eq!(
+            sim.failures,
+            vec![],
+            "every trial ends with an edge along the jaw"
+        );
         assert!(
             sim.diverged_at_step[0] <= 4,
             "{} of 40 pushes end on another edge than Mason's rule says",
@@ -215,15 +219,7 @@ mod plans {
         let device = Device::default();
         let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
         assert!(plan.verified);
-        let commands: Vec<Command> = plan
-            .steps
-            .iter()
-            .map(|s| match s.action {
-                StepKind::Push => Command::Push(s.angle),
-                StepKind::Tilt => Command::Tilt(s.angle),
-                StepKind::Squeeze => Command::Squeeze(s.angle),
-            })
-            .collect();
+        let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
         let f = plan.final_state.unwrap();
         let group = symmetry_of(&land);
         let claimed = group.pose_images(&land.faces, f.face, f.edge);

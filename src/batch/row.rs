@@ -49,6 +49,8 @@ pub mod fields {
     pub const PARTIAL_VERIFIED: &str = "/plan/without_plan/partial/verified";
     /// The shortest plan at each accuracy (`--pareto`).
     pub const PARETO: &str = "/pareto";
+    /// The simulated success rate of the plan (`--simulate N`).
+    pub const SIMULATED_SUCCESS: &str = "/simulation/success/share";
 }
 
 /// What happened to a part.

@@ -187,6 +187,17 @@ pub struct Timing {
     pub parts_per_second: Option<f64>,
 }
 
+/// The plans of a batch run in the simulator (`batch --simulate N`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimulationCounts {
+    /// Parts whose plan was simulated.
+    pub parts: usize,
+    /// Quantiles of their success rates.
+    pub success: Option<Quantiles>,
+    /// Parts whose plan succeeded in at least 99 % of its trials, of those simulated.
+    pub at_least_99_percent: Count,
+}
+
 /// The summary of a batch: every row of the output, also those kept from an earlier run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BatchSummary {
@@ -219,6 +230,10 @@ pub struct BatchSummary {
     /// With `--pareto`: per accuracy, increasing, the parts with a verified plan there (either
     /// goal; `/pareto`); empty without.
     pub plan_at_accuracy: Vec<AccuracyCount>,
+    /// With `--simulate N`: the simulated success rates of the parts' plans
+    /// (`/simulation/success/share`); absent without.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simulation: Option<SimulationCounts>,
     /// Robustness margin in angle, degrees (`/plan/margin/angle_deg`).
     pub margin_angle_deg: Option<Quantiles>,
     /// Robustness margin in centre-of-mass displacement (`/plan/margin/com`).
@@ -286,6 +301,7 @@ pub(super) struct Accumulator {
     partial_k: BTreeMap<u64, usize>,
     /// (accuracy in degrees, parts with a verified plan there), in order of first appearance.
     plan_at_accuracy: Vec<(f64, usize)>,
+    simulated: Vec<f64>,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
     stable_poses: BTreeMap<usize, usize>,
@@ -366,6 +382,9 @@ impl Accumulator {
                 }
             };
             self.plan_at_accuracy[k].1 += usize::from(found);
+        }
+        if let Some(x) = row.field(fields::SIMULATED_SUCCESS).and_then(Value::as_f64) {
+            self.simulated.push(x);
         }
         if let Some(x) = row.field(fields::MARGIN_ANGLE_DEG).and_then(Value::as_f64) {
             self.margin_angle.push(x);
@@ -448,6 +467,14 @@ impl Accumulator {
                 at.sort_by(|x, y| x.accuracy_deg.total_cmp(&y.accuracy_deg));
                 at
             },
+            simulation: (!self.simulated.is_empty()).then(|| SimulationCounts {
+                parts: self.simulated.len(),
+                success: Quantiles::of(&self.simulated),
+                at_least_99_percent: Count::of(
+                    self.simulated.iter().filter(|&&x| x >= 0.99).count(),
+                    self.simulated.len(),
+                ),
+            }),
             margin_angle_deg: Quantiles::of(&self.margin_angle),
             margin_com: Quantiles::of(&self.margin_com),
             stable_poses: self.stable_poses,
@@ -562,6 +589,17 @@ impl fmt::Display for BatchSummary {
                 f,
                 "parts with a verified plan at each accuracy (either goal): {}",
                 at.join(", ")
+            )?;
+        }
+        if let Some(sim) = &self.simulation {
+            writeln!(
+                f,
+                "plans simulated: {} parts; success in at least 99 % of trials: {}; median success {}",
+                sim.parts,
+                sim.at_least_99_percent,
+                sim.success
+                    .as_ref()
+                    .map_or("-".to_string(), |q| format!("{:.1} %", 100.0 * q.median))
             )?;
         }
         writeln!(

@@ -169,6 +169,10 @@ pub struct AnalyzeArgs {
     /// defaults and seed 1; physics from the flags below).
     #[arg(long, value_name = "N")]
     pub drops: Option<usize>,
+    /// Also run the verified plan N times in the simulator from random drops, with angle errors
+    /// uniform within the device's accuracy (`simulation`; `simulate` has every setting).
+    #[arg(long, value_name = "N")]
+    pub simulate: Option<usize>,
     #[command(flatten)]
     pub physics: PhysicsArgs,
     /// Emit one JSON document (schema in docs/schema.md) instead of the summary.
@@ -304,6 +308,11 @@ pub struct BatchArgs {
     /// 5° (`pareto` in every row; the summary counts the parts with a plan at each).
     #[arg(long)]
     pub pareto: bool,
+    /// Also run each part's verified plan N times in the rigid-body simulator from random drops,
+    /// with angle errors uniform within the device's accuracy (`simulation` in every row; the
+    /// summary counts the plans succeeding in at least 99 % of their trials).
+    #[arg(long, value_name = "N")]
+    pub simulate: Option<usize>,
     /// With --resume: analyse again the parts whose earlier rows were computed with other
     /// options or another version, instead of refusing to resume.
     #[arg(long, requires = "resume")]
@@ -419,11 +428,37 @@ impl BatchArgs {
             analyze.stability_copies = n;
         }
         analyze.pareto = self.pareto;
+        if let Some(trials) = self.simulate {
+            analyze.simulate = Some(simulate_settings(trials, &analyze.plan.device)?);
+        }
         if let Err(e) = analyze.plan.validate() {
             bail!("--plan-budget-seconds/--plan-budget-beliefs/--plan-budget-work: {e}");
         }
         Ok(options.analyze(analyze))
     }
+}
+
+/// The simulator settings of `--simulate N` (`analyze`, `batch`): the default physics and jaw,
+/// angle errors uniform within the device's accuracy (the smaller of jaw and tilt), seed 1.
+pub fn simulate_settings(
+    trials: usize,
+    device: &Device,
+) -> Result<(
+    sensorless::simulation::PhysicsSettings,
+    sensorless::simulation::execute::ExecuteSettings,
+)> {
+    if trials == 0 {
+        bail!("--simulate needs at least one trial");
+    }
+    let settings = sensorless::simulation::execute::ExecuteSettings {
+        trials,
+        seed: 1,
+        noise_angle: device.jaw_accuracy.min(device.tilt_accuracy),
+        noise_com: 0.0,
+        jaw: sensorless::simulation::execute::JawSettings::for_device(device),
+        drop: sensorless::simulation::drop::DropSettings::default(),
+    };
+    Ok((sensorless::simulation::PhysicsSettings::default(), settings))
 }
 
 /// `--jobs N`, checked (at least 1).

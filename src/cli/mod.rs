@@ -59,6 +59,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 drop.validate()?;
                 analyze.drops = Some((a.physics.settings()?, drop));
             }
+            if let Some(trials) = a.simulate {
+                let (_, settings) = args::simulate_settings(trials, &analyze.plan.device)?;
+                analyze.simulate = Some((a.physics.settings()?, settings));
+            }
             let out = std::io::stdout();
             let mut out = out.lock();
             match Part::load(&a.part.path, &options).map(|p| analyze_with(&p, &analyze)) {

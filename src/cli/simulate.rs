@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use sensorless::analysis::{ErrorDocument, ToleranceInfo, SCHEMA_VERSION};
 use sensorless::hull::FaceId;
 use sensorless::part::Part;
-use sensorless::plan::{shortest_plan_with, symmetry_of, Goal, PlanOptions, StepKind};
+use sensorless::plan::{shortest_plan_with, symmetry_of, Goal, PlanOptions, Step, StepKind};
 use sensorless::replay::Command;
 use sensorless::simulation::drop::DropSettings;
 use sensorless::simulation::execute::{
@@ -23,16 +23,10 @@ use super::args::SimulateArgs;
 /// The plan as run: its steps (radians), and the pose it claims.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct PlanToRun {
-    steps: Vec<PlanStep>,
+    steps: Vec<Step>,
     #[serde(rename = "final")]
     final_state: FinalClaim,
     goal: Goal,
-}
-
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-struct PlanStep {
-    action: StepKind,
-    angle: f64,
 }
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -91,14 +85,7 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode> {
                 );
             };
             let plan = PlanToRun {
-                steps: r
-                    .steps
-                    .iter()
-                    .map(|s| PlanStep {
-                        action: s.action,
-                        angle: s.angle,
-                    })
-                    .collect(),
+                steps: r.steps.clone(),
                 final_state: FinalClaim {
                     face: f.face,
                     edge: f.edge,
@@ -118,15 +105,7 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode> {
             plan.final_state.edge
         );
     }
-    let commands: Vec<Command> = plan
-        .steps
-        .iter()
-        .map(|s| match s.action {
-            StepKind::Push => Command::Push(s.angle),
-            StepKind::Tilt => Command::Tilt(s.angle),
-            StepKind::Squeeze => Command::Squeeze(s.angle),
-        })
-        .collect();
+    let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
     let claimed: Vec<(FaceId, usize)> = match plan.goal {
         Goal::Unique => vec![(plan.final_state.face, plan.final_state.edge)],
         Goal::UniqueUpToSymmetry => {
@@ -150,11 +129,8 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode> {
         .num_threads(a.threads.unwrap_or(0))
         .build()
         .context("starting the worker threads")?;
-    let simulation = pool.install(|| {
-        simulate_plan(
-            &part, &land, &device, &commands, &goal, &physics, &settings,
-        )
-    })?;
+    let simulation = pool
+        .install(|| simulate_plan(&part, &land, &device, &commands, &goal, &physics, &settings))?;
     let doc = SimulateDocument {
         schema_version: SCHEMA_VERSION,
         path: a.part.path.display().to_string(),
@@ -179,8 +155,8 @@ fn read_plan(file: &Path) -> Result<PlanToRun> {
         std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
     serde_json::from_str(&text).with_context(|| {
         format!(
-            "{}: not a plan document (needs `steps` [{{action, angle}}], `final` {{face, edge}} \
-             and `goal`, as `plan --json` writes)",
+            "{}: not a plan document (needs `steps` [{{action, angle, interval}}], `final` \
+             {{face, edge}} and `goal`, as `plan --json` writes)",
             file.display()
         )
     })

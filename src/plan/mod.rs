@@ -110,6 +110,7 @@ pub use crate::device::DeviceLimits;
 use crate::hull::FaceId;
 use crate::pose::rolling::Landscape;
 use crate::pose::Stability;
+use crate::replay::Command;
 use crate::tip::Tilts;
 
 /// Which actions a plan may use after its initial push.
@@ -370,6 +371,17 @@ pub struct Step {
     pub angle: f64,
     /// Interval [lo, hi] of parameters with the same effect.
     pub interval: [f64; 2],
+}
+
+impl Step {
+    /// The device command of this step, at its printed angle.
+    pub fn command(&self) -> Command {
+        match self.action {
+            StepKind::Push => Command::Push(self.angle),
+            StepKind::Tilt => Command::Tilt(self.angle),
+            StepKind::Squeeze => Command::Squeeze(self.angle),
+        }
+    }
 }
 
 impl From<&Action> for Step {

@@ -180,7 +180,9 @@ pub fn simulate_plan(
         ("jaw friction", settings.jaw.friction),
     ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(SimulationError::Settings(format!("{what} {v} out of range")));
+            return Err(SimulationError::Settings(format!(
+                "{what} {v} out of range"
+            )));
         }
     }
     for (what, v) in [
@@ -190,7 +192,9 @@ pub fn simulate_plan(
         ("jaw travel", settings.jaw.travel),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(SimulationError::Settings(format!("{what} {v} out of range")));
+            return Err(SimulationError::Settings(format!(
+                "{what} {v} out of range"
+            )));
         }
     }
     let nominal = SimPart::new(part, part.mass.center_of_mass)?;
@@ -310,10 +314,7 @@ fn trial(
                 return outcome;
             }
         };
-        let predicted = replay
-            .step(before, executed)
-            .ok()
-            .map(|p| (p.face, p.edge));
+        let predicted = replay.step(before, executed).ok().map(|p| (p.face, p.edge));
         let step = match executed {
             Command::Push(a) => {
                 jaw += a;
@@ -322,7 +323,9 @@ fn trial(
             Command::Tilt(th) => {
                 // The model tilts only about an edge along the jaw; without one flush the device
                 // still turns the part about the edge nearest to flush (and the step diverges).
-                let edge = before.edge.unwrap_or_else(|| nearest_edge(&mut replay, before));
+                let edge = before
+                    .edge
+                    .unwrap_or_else(|| nearest_edge(&mut replay, before));
                 let r = world.tilt(sim, land, physics, before, edge, th);
                 if device.jaw_after_tilt == JawAfterTilt::FarSide {
                     jaw += std::f64::consts::PI;
@@ -347,10 +350,7 @@ fn trial(
                 step: i,
                 predicted,
                 simulated,
-                before: (
-                    before.face,
-                    commanded.rem_euclid(std::f64::consts::TAU),
-                ),
+                before: (before.face, commanded.rem_euclid(std::f64::consts::TAU)),
             });
         }
         if matches!(executed, Command::Push(_)) && after.face != before.face {
@@ -391,13 +391,7 @@ impl World {
 
     /// The simulated pose in the model's terms: the face down, the jaw's push direction `jaw`
     /// (world polar angle) in that face's table frame, and the edge flush with the jaw.
-    fn pose_against(
-        &self,
-        sim: &SimPart,
-        land: &Landscape,
-        replay: &mut Replay,
-        jaw: f64,
-    ) -> Pose {
+    fn pose_against(&self, sim: &SimPart, land: &Landscape, replay: &mut Replay, jaw: f64) -> Pose {
         let rotation = self.rotation();
         let (face, _) = sim.face_down(&rotation);
         let rf = &land.faces[face.0];
@@ -520,10 +514,7 @@ impl World {
     /// or a vertical edge, spreads nothing).
     fn flush_against(&self, sim: &SimPart, u: &Vector3<f64>, side: &Vector3<f64>) -> bool {
         let world: Vec<Vector3<f64>> = sim.points.iter().map(|p| self.to_world(p)).collect();
-        let near = world
-            .iter()
-            .map(|p| p.dot(u))
-            .fold(f64::INFINITY, f64::min);
+        let near = world.iter().map(|p| p.dot(u)).fold(f64::INFINITY, f64::min);
         let (lo, hi) = world
             .iter()
             .filter(|p| p.dot(u) < near + 1e-3)

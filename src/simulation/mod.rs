@@ -36,8 +36,7 @@ use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Matrix, Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
     ActiveHooks, ColliderBuilder, ContactModificationContext, FrictionModel, MassProperties,
-    PhysicsHooks,
-    PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, SharedShape,
+    PhysicsHooks, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, SharedShape,
 };
 use serde::Serialize;
 use thiserror::Error;
