@@ -227,7 +227,7 @@ pub fn simulate_plan(
             None => failures.push((kind, 1)),
         }
     }
-    failures.sort_by(|a, b| b.1.cmp(&a.1));
+    failures.sort_by_key(|f| std::cmp::Reverse(f.1));
     let mut diverged_at_step = vec![0; commands.len()];
     for d in outcomes.iter().filter_map(|o| o.diverged) {
         diverged_at_step[d.step] += 1;
