@@ -66,7 +66,7 @@ fn bench_drops(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulation");
     group.sample_size(10);
     group.bench_function("drops_1000_of_100_faces", |b| {
-        b.iter(|| black_box(drop_trials(&sim, &PhysicsSettings::default(), &settings)))
+        b.iter(|| black_box(drop_trials(&sim, &PhysicsSettings::for_drops(), &settings)))
     });
     let wedge = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/wedge.obj");
     let part = Part::load(&wedge, &PartOptions::default()).unwrap();

@@ -36,7 +36,7 @@ fn chi_square_uniform(counts: &[usize]) -> f64 {
 
 fn counts(part: &Part, trials: usize) -> (Vec<usize>, usize) {
     let sim = SimPart::new(part, part.mass.center_of_mass).unwrap();
-    let settled = drop_trials(&sim, &PhysicsSettings::default(), &drops(trials));
+    let settled = drop_trials(&sim, &PhysicsSettings::for_drops(), &drops(trials));
     let mut counts = vec![0; part.hull.faces.len()];
     let mut never = 0;
     for s in settled {
@@ -77,7 +77,7 @@ fn a_1x2x3_box_lands_on_its_largest_faces_more_often_than_their_solid_angle() {
         &land,
         Some(&solid),
         Some(&gauss),
-        &PhysicsSettings::default(),
+        &PhysicsSettings::for_drops(),
         &drops(1000),
     )
     .unwrap();
@@ -121,7 +121,7 @@ fn the_same_seed_gives_the_same_drops_on_one_and_two_threads() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| drop_trials(&sim, &PhysicsSettings::default(), &drops(64)))
+            .install(|| drop_trials(&sim, &PhysicsSettings::for_drops(), &drops(64)))
     };
     assert_eq!(run(1), run(2));
 }

@@ -129,23 +129,36 @@ pub struct PhysicsArgs {
     /// Coefficient of restitution of the part's contacts.
     #[arg(long, value_name = "E", default_value_t = 0.3)]
     pub restitution: f64,
-    /// Integration time step, seconds of the scaled world.
-    #[arg(long, value_name = "S", default_value_t = 1.0 / 240.0)]
-    pub time_step: f64,
+    /// Integration time step, seconds of the scaled world [default: 1/120 for drops, 1/240 for
+    /// plans, whose pushes need the finer step].
+    #[arg(long, value_name = "S")]
+    pub time_step: Option<f64>,
     /// A trial still moving after this many simulated seconds is reported as never at rest.
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     pub max_time: f64,
 }
 
 impl PhysicsArgs {
-    /// Validated physics settings.
+    /// Validated physics settings for running plans (`simulate`, `--simulate`).
     pub fn settings(&self) -> Result<sensorless::simulation::PhysicsSettings> {
+        self.over(sensorless::simulation::PhysicsSettings::default())
+    }
+
+    /// Validated physics settings for drop studies (`drop`, `--drops`).
+    pub fn drop_settings(&self) -> Result<sensorless::simulation::PhysicsSettings> {
+        self.over(sensorless::simulation::PhysicsSettings::for_drops())
+    }
+
+    fn over(
+        &self,
+        base: sensorless::simulation::PhysicsSettings,
+    ) -> Result<sensorless::simulation::PhysicsSettings> {
         let s = sensorless::simulation::PhysicsSettings {
             table_friction: self.table_friction,
             restitution: self.restitution,
-            time_step: self.time_step,
+            time_step: self.time_step.unwrap_or(base.time_step),
             max_time: self.max_time,
-            ..Default::default()
+            ..base
         };
         s.validate()?;
         Ok(s)

@@ -57,7 +57,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     ..Default::default()
                 };
                 drop.validate()?;
-                analyze.drops = Some((a.physics.settings()?, drop));
+                analyze.drops = Some((a.physics.drop_settings()?, drop));
             }
             if let Some(trials) = a.simulate {
                 let (_, settings) = args::simulate_settings(trials, &analyze.plan.device)?;

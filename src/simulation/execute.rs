@@ -495,8 +495,12 @@ impl World {
             self.move_kinematic(body, at(centre(front)));
             self.world.step_with_events(&self.hooks, &());
         }
-        for _ in 0..dwell {
-            front -= settings.speed * dt;
+        // The part is at rest against the jaw: backing off faster than it pushed cannot drag it,
+        // and a quarter of the steps clears the same distance.
+        let back = dwell.div_ceil(4);
+        let back_speed = settings.speed * dwell as f64 / back as f64;
+        for _ in 0..back {
+            front -= back_speed * dt;
             self.move_kinematic(body, at(centre(front)));
             self.world.step_with_events(&self.hooks, &());
         }

@@ -81,7 +81,23 @@ impl Default for PhysicsSettings {
     }
 }
 
+/// The time step of drop studies (`drop`, `analyze --drops`), seconds: twice the default's. A
+/// free fall and tumble onto the table resolve as well at this step: on the bundled parts the
+/// drop distributions at 1/120 s and 1/240 s lie within a third of their sampling noise of each
+/// other (total variation against the bootstrap noise floor). Plans keep the finer default step,
+/// because a jaw pushing a part needs it (a hexagonal prism's plan lost 5 of 100 trials to a
+/// wrong edge at 1/120 s).
+pub const DROP_TIME_STEP: f64 = 1.0 / 120.0;
+
 impl PhysicsSettings {
+    /// The default settings with the drop studies' time step ([`DROP_TIME_STEP`]).
+    pub fn for_drops() -> Self {
+        PhysicsSettings {
+            time_step: DROP_TIME_STEP,
+            ..PhysicsSettings::default()
+        }
+    }
+
     /// Rejects settings no world can run with.
     pub fn validate(&self) -> Result<(), SimulationError> {
         let bad =
