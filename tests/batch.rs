@@ -714,6 +714,7 @@ fn batch_simulate_adds_a_success_rate_to_every_row_and_the_summary() {
     let summary = run(&["batch", s(&lib), "-o", s(&out), "--simulate", "8", "--json"]);
     let summary: Value = serde_json::from_slice(&summary.stdout).unwrap();
     let mut shares = Vec::new();
+    let (mut failed_trials, mut diverged) = (Vec::new(), Vec::new());
     for line in fs::read_to_string(&out).unwrap().lines() {
         let row: Value = serde_json::from_str(line).unwrap();
         let sim = &row["analysis"]["simulation"];
@@ -729,12 +730,35 @@ fn batch_simulate_adds_a_success_rate_to_every_row_and_the_summary() {
             assert_eq!(share, 1.0);
         }
         shares.push(share);
+        failed_trials.push(sim["failed_trials"].as_array().unwrap().len() as u64);
+        diverged.extend(
+            sim["diverged_at_step"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|n| n.as_u64().unwrap()),
+        );
     }
     assert_eq!(shares.len(), 2);
     let sim = &summary["simulation"];
     assert_eq!(sim["parts"], 2);
     let at_99 = shares.iter().filter(|&&x| x >= 0.99).count();
     assert_eq!(sim["at_least_99_percent"]["count"], at_99);
+    assert_eq!(sim["trials"], 16);
+    // Every failed trial has one cause, and every trial that left the prediction one first step.
+    let total = |v: &Value| -> u64 {
+        v.as_object()
+            .unwrap()
+            .values()
+            .map(|n| n.as_u64().unwrap())
+            .sum()
+    };
+    let failed: u64 = failed_trials.iter().sum();
+    assert_eq!(total(&sim["failures"]), failed);
+    assert_eq!(
+        total(&sim["first_divergence"]),
+        diverged.iter().sum::<u64>()
+    );
     // Without the flag neither rows nor summary mention the simulator.
     let plain = tmp.path().join("plain.jsonl");
     let summary = run(&["batch", s(&lib), "-o", s(&plain), "--json"]);

@@ -35,6 +35,8 @@ pub mod fields {
     pub const PLAN_PAPER_LENGTH: &str = "/plan/paper_length";
     /// Whether the plan's replay confirmed it.
     pub const PLAN_VERIFIED: &str = "/plan/verified";
+    /// The plan's steps, [{action, angle, interval}].
+    pub const PLAN_STEPS: &str = "/plan/steps";
     /// Whether some perturbed copy's verdict disagrees with the part's (verdict stability).
     pub const STABILITY_FRAGILE: &str = "/stability/fragile";
     /// The plan's robustness margin in angle, degrees.
@@ -51,6 +53,12 @@ pub mod fields {
     pub const PARETO: &str = "/pareto";
     /// The simulated success rate of the plan (`--simulate N`).
     pub const SIMULATED_SUCCESS: &str = "/simulation/success/share";
+    /// Trials of the simulated plan.
+    pub const SIMULATED_TRIALS: &str = "/simulation/trials";
+    /// Its failed trials by cause, [[kind, count]].
+    pub const SIMULATED_FAILURES: &str = "/simulation/failures";
+    /// Per step, the trials that first left the quasi-static prediction there.
+    pub const SIMULATED_DIVERGED: &str = "/simulation/diverged_at_step";
 }
 
 /// What happened to a part.

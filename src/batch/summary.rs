@@ -196,6 +196,14 @@ pub struct SimulationCounts {
     pub success: Option<Quantiles>,
     /// Parts whose plan succeeded in at least 99 % of its trials, of those simulated.
     pub at_least_99_percent: Count,
+    /// Trials run over all those parts.
+    pub trials: usize,
+    /// Failed trials by cause (`wrong_face`, `toppled_during_push`, …), over all parts.
+    pub failures: BTreeMap<String, usize>,
+    /// Trials by the kind of step where the simulation first left the quasi-static prediction
+    /// (`initial_push`, `push`, `tilt`), over all parts: which of the model's rules the dynamics
+    /// disagree with most.
+    pub first_divergence: BTreeMap<String, usize>,
 }
 
 /// The summary of a batch: every row of the output, also those kept from an earlier run.
@@ -302,6 +310,9 @@ pub(super) struct Accumulator {
     /// (accuracy in degrees, parts with a verified plan there), in order of first appearance.
     plan_at_accuracy: Vec<(f64, usize)>,
     simulated: Vec<f64>,
+    simulated_trials: usize,
+    simulated_failures: BTreeMap<String, usize>,
+    first_divergence: BTreeMap<String, usize>,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
     stable_poses: BTreeMap<usize, usize>,
@@ -309,6 +320,39 @@ pub(super) struct Accumulator {
 }
 
 impl Accumulator {
+    /// The trials, failure causes and first divergences of a row's simulated plan.
+    fn add_simulation(&mut self, row: &Row) {
+        let count = |v: &Value| v.as_u64().map_or(0, |n| n as usize);
+        self.simulated_trials += row.field(fields::SIMULATED_TRIALS).map_or(0, count);
+        for pair in row
+            .field(fields::SIMULATED_FAILURES)
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
+            if let (Some(kind), Some(n)) = (pair[0].as_str(), pair[1].as_u64()) {
+                *self.simulated_failures.entry(kind.to_string()).or_default() += n as usize;
+            }
+        }
+        let steps = row.field(fields::PLAN_STEPS).and_then(Value::as_array);
+        for (i, n) in row
+            .field(fields::SIMULATED_DIVERGED)
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+            .map(count)
+            .enumerate()
+            .filter(|&(_, n)| n > 0)
+        {
+            let action = steps
+                .and_then(|s| s.get(i))
+                .and_then(|s| s["action"].as_str())
+                .unwrap_or("unknown");
+            let kind = if i == 0 { "initial_push" } else { action };
+            *self.first_divergence.entry(kind.to_string()).or_default() += n;
+        }
+    }
+
     pub(super) fn add(&mut self, row: &Row) {
         self.parts += 1;
         *self.by_status.entry(row.status).or_default() += 1;
@@ -385,6 +429,7 @@ impl Accumulator {
         }
         if let Some(x) = row.field(fields::SIMULATED_SUCCESS).and_then(Value::as_f64) {
             self.simulated.push(x);
+            self.add_simulation(row);
         }
         if let Some(x) = row.field(fields::MARGIN_ANGLE_DEG).and_then(Value::as_f64) {
             self.margin_angle.push(x);
@@ -474,6 +519,9 @@ impl Accumulator {
                     self.simulated.iter().filter(|&&x| x >= 0.99).count(),
                     self.simulated.len(),
                 ),
+                trials: self.simulated_trials,
+                failures: self.simulated_failures,
+                first_divergence: self.first_divergence,
             }),
             margin_angle_deg: Quantiles::of(&self.margin_angle),
             margin_com: Quantiles::of(&self.margin_com),
@@ -600,6 +648,26 @@ impl fmt::Display for BatchSummary {
                 sim.success
                     .as_ref()
                     .map_or("-".to_string(), |q| format!("{:.1} %", 100.0 * q.median))
+            )?;
+            let listed = |m: &BTreeMap<String, usize>| {
+                let mut v: Vec<_> = m.iter().collect();
+                v.sort_by_key(|&(k, n)| (std::cmp::Reverse(*n), k.clone()));
+                let v: Vec<String> = v
+                    .iter()
+                    .map(|(k, n)| format!("{} {n}", k.replace('_', " ")))
+                    .collect();
+                if v.is_empty() {
+                    "none".to_string()
+                } else {
+                    v.join(", ")
+                }
+            };
+            writeln!(
+                f,
+                "  of {} simulated trials: failed by {}; first left the quasi-static prediction at {}",
+                sim.trials,
+                listed(&sim.failures),
+                listed(&sim.first_divergence)
             )?;
         }
         writeln!(
