@@ -82,9 +82,10 @@ impl Default for PhysicsSettings {
 }
 
 /// The time step of drop studies (`drop`, `analyze --drops`), seconds: twice the default's. A
-/// free fall and tumble onto the table resolve as well at this step: on the bundled parts the
-/// drop distributions at 1/120 s and 1/240 s lie within a third of their sampling noise of each
-/// other (total variation against the bootstrap noise floor). Plans keep the finer default step,
+/// free fall and tumble onto the table resolve as well at this step: on eight bundled parts and
+/// the paper's hexahedron, 1,000 drops each, the distributions at 1/120 s and 1/240 s are
+/// 0.003–0.010 apart in total variation, well inside the sampling noise (bootstrap noise floor
+/// 0.021–0.031). Plans keep the finer default step,
 /// because a jaw pushing a part needs it (a hexagonal prism's plan lost 5 of 100 trials to a
 /// wrong edge at 1/120 s).
 pub const DROP_TIME_STEP: f64 = 1.0 / 120.0;
