@@ -8,6 +8,7 @@ use crate::analysis::Analysis;
 use crate::plan::{FinalPose, PlanStatus, WithoutPlan};
 use crate::planar::render_tables;
 use crate::simulation::drop::DropDistribution;
+use crate::simulation::execute::PlanSimulation;
 
 fn yes_no(b: bool) -> &'static str {
     if b {
@@ -159,6 +160,10 @@ pub fn render_analysis(a: &Analysis) -> String {
         if let Some(w) = &r.without_plan {
             s.push_str(&render_without_plan(w));
         }
+    }
+    if let Some(sim) = &a.simulation {
+        let _ = writeln!(s, "\nthe plan in the rigid-body simulator:");
+        s.push_str(&render_simulation(sim));
     }
     for w in &a.warnings {
         let _ = writeln!(s, "warning: {w}");
@@ -314,5 +319,58 @@ pub fn render_drop(path: &str, d: &DropDistribution) -> String {
         num(tv.gauss_map),
         tv.noise_floor
     );
+    s
+}
+
+/// A plan executed in the simulator ([`PlanSimulation`]): settings, success with its 95 % Wilson
+/// interval, failures by cause, and the steps (counted from 1, the initial push first) where trials
+/// first left the quasi-static prediction. Indented, for use under a heading.
+pub fn render_simulation(s_: &PlanSimulation) -> String {
+    let mut s = String::new();
+    let set = &s_.settings;
+    let _ = writeln!(
+        s,
+        "  {} trials from random drops; errors: angles within ±{:.2}°, centre of mass within {} \
+         diagonals; jaw {} diagonals high, friction {}, driven at {} diagonals/s; table \
+         friction {}, restitution {}",
+        s_.trials,
+        set.noise_angle.to_degrees(),
+        set.noise_com,
+        set.jaw.height,
+        set.jaw.friction,
+        set.jaw.speed,
+        s_.physics.table_friction,
+        s_.physics.restitution
+    );
+    let _ = writeln!(
+        s,
+        "  success: {} of {} ({:.1}%, 95% interval {:.1}% – {:.1}%)",
+        s_.success.count,
+        s_.trials,
+        100.0 * s_.success.share,
+        100.0 * s_.success.low,
+        100.0 * s_.success.high
+    );
+    for (kind, n) in &s_.failures {
+        let what = serde_json::to_value(kind)
+            .ok()
+            .and_then(|v| v.as_str().map(|x| x.replace('_', " ")))
+            .unwrap_or_default();
+        let _ = writeln!(s, "  failed: {n} × {what}");
+    }
+    let diverged: Vec<String> = s_
+        .diverged_at_step
+        .iter()
+        .enumerate()
+        .filter(|(_, &n)| n > 0)
+        .map(|(i, n)| format!("step {} ({n})", i + 1))
+        .collect();
+    if !diverged.is_empty() {
+        let _ = writeln!(
+            s,
+            "  first step whose simulated outcome differs from the quasi-static prediction: {}",
+            diverged.join(", ")
+        );
+    }
     s
 }

@@ -759,6 +759,14 @@ fn batch_simulate_adds_a_success_rate_to_every_row_and_the_summary() {
         total(&sim["first_divergence"]),
         diverged.iter().sum::<u64>()
     );
+    // `analyze --simulate N` shows the same run in its plain-language view.
+    let human = run(&["analyze", s(&lib.join("box.obj")), "--simulate", "4"]);
+    let human = String::from_utf8(human.stdout).unwrap();
+    assert!(
+        human.contains("the plan in the rigid-body simulator:")
+            && human.contains("success: 4 of 4 (100.0%"),
+        "{human}"
+    );
     // Without the flag neither rows nor summary mention the simulator.
     let plain = tmp.path().join("plain.jsonl");
     let summary = run(&["batch", s(&lib), "-o", s(&plain), "--json"]);

@@ -12,6 +12,7 @@ use sensorless::hull::FaceId;
 use sensorless::part::Part;
 use sensorless::plan::{shortest_plan_with, symmetry_of, Goal, PlanOptions, Step, StepKind};
 use sensorless::replay::Command;
+use sensorless::report::render_simulation;
 use sensorless::simulation::drop::DropSettings;
 use sensorless::simulation::execute::{
     simulate_plan, ExecuteSettings, JawSettings, PlanSimulation,
@@ -198,50 +199,6 @@ fn human(doc: &SimulateDocument) -> String {
             ""
         }
     );
-    let set = &s_.settings;
-    let _ = writeln!(
-        s,
-        "  {} trials from random drops; errors: angles within ±{:.2}°, centre of mass within {} \
-         diagonals; jaw {} diagonals high, friction {}, driven at {} diagonals/s; table \
-         friction {}, restitution {}",
-        s_.trials,
-        set.noise_angle.to_degrees(),
-        set.noise_com,
-        set.jaw.height,
-        set.jaw.friction,
-        set.jaw.speed,
-        s_.physics.table_friction,
-        s_.physics.restitution
-    );
-    let _ = writeln!(
-        s,
-        "  success: {} of {} ({:.1}%, 95% interval {:.1}% – {:.1}%)",
-        s_.success.count,
-        s_.trials,
-        100.0 * s_.success.share,
-        100.0 * s_.success.low,
-        100.0 * s_.success.high
-    );
-    for (kind, n) in &s_.failures {
-        let what = serde_json::to_value(kind)
-            .ok()
-            .and_then(|v| v.as_str().map(|x| x.replace('_', " ")))
-            .unwrap_or_default();
-        let _ = writeln!(s, "  failed: {n} × {what}");
-    }
-    let diverged: Vec<String> = s_
-        .diverged_at_step
-        .iter()
-        .enumerate()
-        .filter(|(_, &n)| n > 0)
-        .map(|(i, n)| format!("step {} ({n})", i + 1))
-        .collect();
-    if !diverged.is_empty() {
-        let _ = writeln!(
-            s,
-            "  first step whose simulated outcome differs from the quasi-static prediction: {}",
-            diverged.join(", ")
-        );
-    }
+    s.push_str(&render_simulation(s_));
     s
 }
