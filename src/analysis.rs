@@ -14,6 +14,7 @@ use serde::Serialize;
 use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::device::Device;
 use crate::hull::{FaceId, MergedFace};
+use crate::lift::{lift_friction, plan_lift, PlanLift};
 use crate::margin::{plan_margin_with, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
@@ -31,7 +32,7 @@ use crate::pose::perturbed::{perturbed, Estimator};
 use crate::pose::rolling::Landscape;
 use crate::pose::solid_angle::solid_angle_probabilities;
 use crate::pose::{PoseProbabilities, RestingFace, Stability, StabilityBand};
-use crate::replay::Command;
+use crate::replay::{Command, Replay};
 use crate::simulation::drop::{drop_distribution, DropDistribution, DropSettings};
 use crate::simulation::execute::{simulate_plan, ExecuteSettings, PlanSimulation};
 use crate::simulation::{PhysicsSettings, SimPart, SimulationError};
@@ -136,6 +137,10 @@ pub struct PlanDocument {
     pub beyond_the_paper: bool,
     /// Robustness margins of the plan (null when not computed).
     pub margin: Option<serde_json::Value>,
+    /// For a found plan: its push with the smallest lift friction over every state (null when no
+    /// push of the plan can lift the part; [`crate::lift`]). On a table with more friction than
+    /// this, that push lifts the part over its far edge instead of sliding it.
+    pub lift: Option<PlanLift>,
 }
 
 /// Shortest plan of a part plus margins, with the paper's plan length for comparison: for the
@@ -230,11 +235,19 @@ fn plan_document_until(
         }
         _ => None,
     };
+    let lift = if found {
+        let commands: Vec<Command> = result.steps.iter().map(Step::command).collect();
+        let land = tilts.landscape();
+        plan_lift(land, &mut Replay::new(land, &options.device), &commands)
+    } else {
+        None
+    };
     Ok(Ok(PlanDocument {
         result,
         ratio_to_paper,
         beyond_the_paper,
         margin,
+        lift,
     }))
 }
 
@@ -444,6 +457,9 @@ pub struct PoseInfo {
     pub push: Option<PushReport>,
     /// Parallel-jaw squeeze function.
     pub squeeze: Option<SqueezeReport>,
+    /// Per polygon edge: the table friction above which a push with that edge flush lifts the
+    /// part over its far edge instead of sliding it (null: never; [`crate::lift`]).
+    pub lift_friction: Vec<Option<f64>>,
 }
 
 /// The document written instead of an [`Analysis`] when a part is rejected.
@@ -702,6 +718,9 @@ pub fn analyze_until(
                 polygon: rf.polygon.iter().map(|p| [p.x, p.y]).collect(),
                 push,
                 squeeze,
+                lift_friction: (0..rf.len())
+                    .map(|e| lift_friction(&land, rf.face, e))
+                    .collect(),
             }
         })
         .collect();

@@ -6,7 +6,7 @@
 //! Data flows one way, and a lower module never imports a higher one:
 //!
 //! ```text
-//! mesh → mass, hull → pose → planar, tip → replay → transfer, plan → margin, stability, simulation → batch, sweep → report
+//! mesh → mass, hull → pose → planar, tip → replay → lift, transfer, plan → margin, stability, simulation → batch, sweep → report
 //! ```
 //!
 //! | module | concept |
@@ -22,6 +22,7 @@
 //! | [`planar`] | push and squeeze functions of a resting face, the paper's φ angles and Lemma |
 //! | [`tip`] | transitional angles, the tilt rule (rolling or the paper's pivot, Eq. 2), tilt functions |
 //! | [`replay`] | a concrete pose and one command of the device applied to it: the one replay of the mechanics |
+//! | [`lift`] | when a push slides the part and when the jaw lifts it over its far edge: the lift friction of a pushed edge and of a plan |
 //! | [`transfer`] | the transference graph G_S(α_T), the Theorem, the paper's strategy |
 //! | [`part`] | one part taken from a file through the geometric stages |
 //! | [`plan`] | shortest sensorless plans: belief search, symmetry group, verification |
@@ -41,6 +42,7 @@ pub mod batch;
 pub mod deadline;
 pub mod device;
 pub mod hull;
+pub mod lift;
 pub mod margin;
 pub mod mass;
 pub mod mesh;

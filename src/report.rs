@@ -5,6 +5,7 @@
 use std::fmt::Write;
 
 use crate::analysis::Analysis;
+use crate::lift::PlanLift;
 use crate::plan::{FinalPose, PlanStatus, WithoutPlan};
 use crate::planar::render_tables;
 use crate::simulation::drop::DropDistribution;
@@ -159,6 +160,9 @@ pub fn render_analysis(a: &Analysis) -> String {
         );
         if let Some(w) = &r.without_plan {
             s.push_str(&render_without_plan(w));
+        }
+        if r.status == PlanStatus::Found {
+            s.push_str(&render_lift(p.lift.as_ref()));
         }
     }
     if let Some(sim) = &a.simulation {
@@ -373,4 +377,22 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
         );
     }
     s
+}
+
+/// Whether the plan's pushes slide the part (the model's assumption) or may lift it
+/// ([`crate::lift`]): one line.
+pub fn render_lift(lift: Option<&PlanLift>) -> String {
+    match lift {
+        None => "pushes: the jaw meets no face leaning out over it; every push slides the part\n"
+            .to_string(),
+        Some(l) => format!(
+            "pushes slide the part only on a table with friction below {:.3}: above it the jaw \
+             lifts the part over its far edge at step {} (face {}, edge {} against the jaw, whose \
+             neighbouring face leans out over the jaw)\n",
+            l.friction,
+            l.step + 1,
+            l.face.0,
+            l.edge
+        ),
+    }
 }

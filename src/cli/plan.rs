@@ -273,6 +273,9 @@ fn human(doc: &PlanDocument, units: &str) -> String {
     if let Some(w) = &r.without_plan {
         s.push_str(&sensorless::report::render_without_plan(w));
     }
+    if r.status == sensorless::plan::PlanStatus::Found {
+        s.push_str(&sensorless::report::render_lift(doc.lift.as_ref()));
+    }
     if let Some(m) = &doc.margin {
         let g = |k: &str| m.get(k).and_then(|v| v.as_f64());
         let sep = |k: &str| {
