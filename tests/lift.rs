@@ -8,7 +8,7 @@ use std::path::Path;
 
 use nalgebra::Point3;
 
-use sensorless::analysis::analyze;
+use sensorless::analysis::{analyze, Analysis};
 use sensorless::lift::lift_friction;
 use sensorless::part::{Part, PartOptions};
 
@@ -49,14 +49,15 @@ fn a_side_leaning_out_over_the_jaw_lifts_the_part_above_the_hand_derived_frictio
     assert!((0..top.len()).all(|e| lift_friction(&land, top.face, e).is_none()));
 }
 
+/// The analysis of a bundled part.
+fn bundled(name: &str) -> Analysis {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("datasets/bundled/{name}.obj"));
+    analyze(&Part::load(&path, &PartOptions::default()).unwrap())
+}
+
 #[test]
 fn a_box_never_lifts_and_its_plan_reports_no_lift() {
-    let part = Part::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/box_1x2x3.obj"),
-        &PartOptions::default(),
-    )
-    .unwrap();
-    let a = analyze(&part);
+    let a = bundled("box_1x2x3");
     assert!(a
         .stable_poses
         .iter()
@@ -71,12 +72,7 @@ fn a_box_never_lifts_and_its_plan_reports_no_lift() {
 fn a_plan_s_lift_is_the_lift_friction_of_the_pose_it_names() {
     // random_046: a random convex polytope whose faces have neighbours a few degrees above the
     // table (its simulated plan topples in most trials).
-    let part = Part::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_046.obj"),
-        &PartOptions::default(),
-    )
-    .unwrap();
-    let a = analyze(&part);
+    let a = bundled("random_046");
     let lift = a
         .plan
         .as_ref()
