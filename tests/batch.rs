@@ -700,15 +700,21 @@ fn pathdiff(path: &Path) -> String {
     s
 }
 
+/// A folder `lib` in `dir` holding a 1×2×3 box, `box.obj`.
+fn library_with_a_box(dir: &Path) -> PathBuf {
+    let lib = dir.join("lib");
+    fs::create_dir(&lib).unwrap();
+    write_box(&lib.join("box.obj"), 1.0, 2.0, 3.0);
+    lib
+}
+
 /// `batch --simulate N` runs every part's verified plan in the simulator: each row carries its
 /// success rate and the summary counts them (a 1×2×3 box's plan, whose pushes keep far from every
 /// breakpoint, succeeds in every trial; `tests/simulation.rs` checks the simulator itself).
 #[test]
 fn batch_simulate_adds_a_success_rate_to_every_row_and_the_summary() {
     let tmp = tempfile::tempdir().unwrap();
-    let lib = tmp.path().join("lib");
-    fs::create_dir(&lib).unwrap();
-    write_box(&lib.join("box.obj"), 1.0, 2.0, 3.0);
+    let lib = library_with_a_box(tmp.path());
     write_box(&lib.join("slab.obj"), 10.0, 10.0, 1.0);
     let out = tmp.path().join("out.jsonl");
     let summary = run(&["batch", s(&lib), "-o", s(&out), "--simulate", "8", "--json"]);
@@ -775,4 +781,37 @@ fn batch_simulate_adds_a_success_rate_to_every_row_and_the_summary() {
     assert!(!fs::read_to_string(&plain)
         .unwrap()
         .contains("\"simulation\""));
+}
+
+/// The summary counts the found plans whose pushes never lift the part (a box) and gives the
+/// lift friction of the others from their rows (`random_046`, whose plan pushes faces with
+/// neighbours a few degrees above the table).
+#[test]
+fn the_summary_counts_plans_by_their_lift_friction() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library_with_a_box(tmp.path());
+    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_046.obj");
+    fs::copy(bundled, lib.join("random_046.obj")).unwrap();
+    let out = tmp.path().join("out.jsonl");
+    let summary = run(&["batch", s(&lib), "-o", s(&out), "--json"]);
+    let summary: Value = serde_json::from_slice(&summary.stdout).unwrap();
+    let mut lifts = Vec::new();
+    for line in fs::read_to_string(&out).unwrap().lines() {
+        let row: Value = serde_json::from_str(line).unwrap();
+        assert_eq!(
+            row["analysis"]["plan"]["status"], "found",
+            "{}",
+            row["path"]
+        );
+        lifts.push(row["analysis"]["plan"]["lift"]["friction"].as_f64());
+    }
+    lifts.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    assert_eq!(lifts[0], None, "the box never lifts");
+    let friction = lifts[1].expect("random_046 lifts");
+    assert_eq!(summary["lift"]["never_lifts"]["count"], 1);
+    assert_eq!(summary["lift"]["friction"]["n"], 1);
+    assert_eq!(
+        summary["lift"]["friction"]["median"].as_f64(),
+        Some(friction)
+    );
 }

@@ -35,6 +35,8 @@ pub mod fields {
     pub const PLAN_PAPER_LENGTH: &str = "/plan/paper_length";
     /// Whether the plan's replay confirmed it.
     pub const PLAN_VERIFIED: &str = "/plan/verified";
+    /// The push of the plan with the smallest lift friction (null: none lifts).
+    pub const PLAN_LIFT: &str = "/plan/lift";
     /// The plan's steps, [{action, angle, interval}].
     pub const PLAN_STEPS: &str = "/plan/steps";
     /// Whether some perturbed copy's verdict disagrees with the part's (verdict stability).
@@ -163,6 +165,12 @@ impl Row {
             .as_ref()?
             .pointer(pointer)
             .filter(|v| !v.is_null())
+    }
+
+    /// The analysis field at a JSON `pointer`, `null` included (a field that says "none");
+    /// `None` when there is no analysis or no such field (a row written before it existed).
+    pub fn field_or_null(&self, pointer: &str) -> Option<&Value> {
+        self.analysis.as_ref()?.pointer(pointer)
     }
 
     /// The row as one JSON line, with its newline.

@@ -206,6 +206,17 @@ pub struct SimulationCounts {
     pub first_divergence: BTreeMap<String, usize>,
 }
 
+/// The found plans by their lift friction ([`crate::lift`]; `/plan/lift`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LiftCounts {
+    /// Found plans none of whose pushes meets a face leaning out over the jaw (they slide the
+    /// part on any table), of the found plans that report it.
+    pub never_lifts: Count,
+    /// Quantiles of the lift friction of the others: on a table with more friction some push of
+    /// the plan lifts the part instead of sliding it.
+    pub friction: Option<Quantiles>,
+}
+
 /// The summary of a batch: every row of the output, also those kept from an earlier run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BatchSummary {
@@ -242,6 +253,8 @@ pub struct BatchSummary {
     /// (`/simulation/success/share`); absent without.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub simulation: Option<SimulationCounts>,
+    /// The found plans by their lift friction (`/plan/lift`).
+    pub lift: LiftCounts,
     /// Robustness margin in angle, degrees (`/plan/margin/angle_deg`).
     pub margin_angle_deg: Option<Quantiles>,
     /// Robustness margin in centre-of-mass displacement (`/plan/margin/com`).
@@ -313,6 +326,8 @@ pub(super) struct Accumulator {
     simulated_trials: usize,
     simulated_failures: BTreeMap<String, usize>,
     first_divergence: BTreeMap<String, usize>,
+    lift_friction: Vec<f64>,
+    never_lifts: usize,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
     stable_poses: BTreeMap<usize, usize>,
@@ -388,6 +403,12 @@ impl Accumulator {
                     }
                     if flag(fields::PLAN_SHORTEST) == Some(true) {
                         self.found_shortest += 1;
+                    }
+                    // Rows written before the lift friction existed say nothing either way.
+                    match row.field_or_null(fields::PLAN_LIFT) {
+                        Some(Value::Null) => self.never_lifts += 1,
+                        Some(lift) => self.lift_friction.extend(lift["friction"].as_f64()),
+                        None => {}
                     }
                 }
             }
@@ -523,6 +544,13 @@ impl Accumulator {
                 failures: self.simulated_failures,
                 first_divergence: self.first_divergence,
             }),
+            lift: LiftCounts {
+                never_lifts: Count::of(
+                    self.never_lifts,
+                    self.never_lifts + self.lift_friction.len(),
+                ),
+                friction: Quantiles::of(&self.lift_friction),
+            },
             margin_angle_deg: Quantiles::of(&self.margin_angle),
             margin_com: Quantiles::of(&self.margin_com),
             stable_poses: self.stable_poses,
@@ -676,6 +704,13 @@ impl fmt::Display for BatchSummary {
             self.partial.verified,
             self.partial.fewest,
             histogram(&self.partial.k)
+        )?;
+        writeln!(
+            f,
+            "found plans whose pushes slide the part on any table: {}; lift friction of the others \
+             (above it a push lifts the part): {}",
+            self.lift.never_lifts,
+            quantiles(&self.lift.friction)
         )?;
         writeln!(
             f,
