@@ -20,8 +20,8 @@ use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
 use crate::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 use crate::plan::{
-    shortest_or_partial_plan, symmetry_of, symmetry_tolerance, Goal, PlanOptions, PlanResult,
-    PlanStatus, Step, SymmetryGroup,
+    shortest_or_partial_plan, symmetry_of, symmetry_tolerance, PlanOptions, PlanResult, PlanStatus,
+    Step, SymmetryGroup,
 };
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
@@ -265,10 +265,7 @@ fn simulate_found_plan(
     let Some(f) = result.final_state.filter(|_| result.verified) else {
         return Ok(None);
     };
-    let claimed = match result.goal {
-        Goal::Unique => vec![(f.face, f.edge)],
-        Goal::UniqueUpToSymmetry => group.pose_images(&land.faces, f.face, f.edge),
-    };
+    let claimed = group.claimed_poses(&land.faces, result.goal, f.face, f.edge);
     let goal = |face: FaceId, e: usize| claimed.contains(&(face, e));
     let commands: Vec<Command> = result.steps.iter().map(Step::command).collect();
     simulate_plan(part, land, device, &commands, &goal, physics, settings).map(Some)

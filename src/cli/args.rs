@@ -442,7 +442,10 @@ impl BatchArgs {
         }
         analyze.pareto = self.pareto;
         if let Some(trials) = self.simulate {
-            analyze.simulate = Some(simulate_settings(trials, &analyze.plan.device)?);
+            analyze.simulate = Some((
+                sensorless::simulation::PhysicsSettings::default(),
+                simulate_settings(trials, &analyze.plan.device)?,
+            ));
         }
         if let Err(e) = analyze.plan.validate() {
             bail!("--plan-budget-seconds/--plan-budget-beliefs/--plan-budget-work: {e}");
@@ -451,15 +454,12 @@ impl BatchArgs {
     }
 }
 
-/// The simulator settings of `--simulate N` (`analyze`, `batch`): the default physics and jaw,
-/// angle errors uniform within the device's accuracy (the smaller of jaw and tilt), seed 1.
+/// The execution settings of `--simulate N` (`analyze`, `batch`): the default jaw, angle errors
+/// uniform within the device's accuracy (the smaller of jaw and tilt), seed 1.
 pub fn simulate_settings(
     trials: usize,
     device: &Device,
-) -> Result<(
-    sensorless::simulation::PhysicsSettings,
-    sensorless::simulation::execute::ExecuteSettings,
-)> {
+) -> Result<sensorless::simulation::execute::ExecuteSettings> {
     if trials == 0 {
         bail!("--simulate needs at least one trial");
     }
@@ -471,7 +471,7 @@ pub fn simulate_settings(
         jaw: sensorless::simulation::execute::JawSettings::for_device(device),
         drop: sensorless::simulation::drop::DropSettings::default(),
     };
-    Ok((sensorless::simulation::PhysicsSettings::default(), settings))
+    Ok(settings)
 }
 
 /// `--jobs N`, checked (at least 1).

@@ -60,7 +60,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 analyze.drops = Some((a.physics.drop_settings()?, drop));
             }
             if let Some(trials) = a.simulate {
-                let (_, settings) = args::simulate_settings(trials, &analyze.plan.device)?;
+                let settings = args::simulate_settings(trials, &analyze.plan.device)?;
                 analyze.simulate = Some((a.physics.settings()?, settings));
             }
             let out = std::io::stdout();

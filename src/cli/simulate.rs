@@ -107,12 +107,12 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode> {
         );
     }
     let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
-    let claimed: Vec<(FaceId, usize)> = match plan.goal {
-        Goal::Unique => vec![(plan.final_state.face, plan.final_state.edge)],
-        Goal::UniqueUpToSymmetry => {
-            group.pose_images(&land.faces, plan.final_state.face, plan.final_state.edge)
-        }
-    };
+    let claimed = group.claimed_poses(
+        &land.faces,
+        plan.goal,
+        plan.final_state.face,
+        plan.final_state.edge,
+    );
     let goal = |f: FaceId, e: usize| claimed.contains(&(f, e));
     let mut jaw = JawSettings::for_device(&device);
     jaw.height = a.jaw_height;

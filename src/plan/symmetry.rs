@@ -57,6 +57,7 @@
 use nalgebra::{Matrix3, Point3, Rotation3, Vector2, Vector3};
 use serde::Serialize;
 
+use super::Goal;
 use crate::hull::{cube_map, FaceId, Polyhedron};
 use crate::pose::RestingFace;
 use crate::tolerance::{PartTolerance, Tolerances};
@@ -125,6 +126,21 @@ impl SymmetryGroup {
         out.sort_unstable();
         out.dedup();
         out
+    }
+
+    /// The poses a plan whose goal is `goal` claims when it ends on `face` with `edge` flush:
+    /// that pose alone for a unique goal, every image of it under the group otherwise.
+    pub fn claimed_poses(
+        &self,
+        faces: &[RestingFace],
+        goal: Goal,
+        face: FaceId,
+        edge: usize,
+    ) -> Vec<(FaceId, usize)> {
+        match goal {
+            Goal::Unique => vec![(face, edge)],
+            Goal::UniqueUpToSymmetry => self.pose_images(faces, face, edge),
+        }
     }
 
     /// The turn about the vertical between the table frame of `face` carried by `g` and the
