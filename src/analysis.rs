@@ -14,7 +14,7 @@ use serde::Serialize;
 use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::device::Device;
 use crate::hull::{FaceId, MergedFace};
-use crate::lift::{lift_friction, plan_lift, PlanLift};
+use crate::lift::{lift_frictions, plan_lift, PlanLift};
 use crate::margin::{plan_margin_with, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
@@ -455,7 +455,9 @@ pub struct PoseInfo {
     /// Parallel-jaw squeeze function.
     pub squeeze: Option<SqueezeReport>,
     /// Per polygon edge: the table friction above which a push with that edge flush lifts the
-    /// part over its far edge instead of sliding it (null: never; [`crate::lift`]).
+    /// part over its far edge instead of sliding it, for the device's jaw height (null: never;
+    /// [`crate::lift`]). Pushes ending on an edge whose lift friction is at most the device's
+    /// table friction have no outcome: plans do not use them.
     pub lift_friction: Vec<Option<f64>>,
 }
 
@@ -715,9 +717,12 @@ pub fn analyze_until(
                 polygon: rf.polygon.iter().map(|p| [p.x, p.y]).collect(),
                 push,
                 squeeze,
-                lift_friction: (0..rf.len())
-                    .map(|e| lift_friction(&land, rf.face, e))
-                    .collect(),
+                lift_friction: lift_frictions(
+                    &land,
+                    rf.face,
+                    options.plan.device.jaw_height_for(land.hull.diagonal),
+                    0.0,
+                ),
             }
         })
         .collect();

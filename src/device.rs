@@ -19,6 +19,12 @@
 //!   atan(μ_j) of a breakpoint the push's outcome is taken as undetermined (Mason 1986,
 //!   *Mechanics and planning of manipulator pushing operations*; Peshkin and Sanderson 1988,
 //!   *The motion of a pushed, sliding workpiece*) and excluded like the device's own error;
+//! * **jaw height and table friction** ([`Device::jaw_height`], [`Device::table_friction`]): a
+//!   jaw of height H touches the hull up to H above the table, and where it meets a face leaning
+//!   out over it, or pushes high on a ridge, the push lifts the part over its far edge instead of
+//!   sliding it once the table's friction μ_t exceeds the edge's lift friction ([`crate::lift`]).
+//!   Such a push has no quasi-static outcome: the planner never uses it and a replay rejects it.
+//!   H = 0 is the paper's jaw, which touches only the resting face;
 //! * **tilt model** ([`TiltModel`]) — how a tilt moves the part ([`crate::tip`]): the *rolling*
 //!   tilt turns it by the commanded angle about the jaw-aligned axis, rolling over whatever
 //!   touches the table on the way (the default), the *pivot* tilt is the paper's Eq. 2, a rotation
@@ -28,7 +34,9 @@
 //!
 //! All angles are radians. The defaults describe a good industrial fence and tilting device:
 //! ±0.5° on turns and tilts, a dry steel fence on a plastic or steel part (μ_j = 0.03, a band of
-//! ±1.7° around each push breakpoint), tilts up to 90°.
+//! ±1.7° around each push breakpoint), tilts up to 90°, a low fence (a fiftieth of the part's
+//! diagonal high) on a table of friction 0.4 (dry steel or plastic on steel, the friction of the
+//! simulator's table, [`crate::simulation`]).
 
 use std::f64::consts::PI;
 
@@ -131,6 +139,8 @@ impl Default for DeviceLimits {
 /// | `jaw_accuracy` | 0.5° | [0, 10°]: every jaw turn within ± this of its command |
 /// | `tilt_accuracy` | 0.5° | [0, 10°]: every tilt within ± this of its command |
 /// | `jaw_friction` | 0.03 | [0, 1]: μ_j between jaw and part; atan(μ_j) around every push breakpoint is excluded |
+/// | `jaw_height` | 0.02 | [0, 1]: the jaw's height above the table, relative to the part's diagonal; 0 is the paper's jaw |
+/// | `table_friction` | 0.4 | [0, 2]: μ_t between part and table; a push whose lift friction is at most μ_t lifts the part |
 /// | `limits` | any rotation, continuous tilts | [`DeviceLimits`] |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Device {
@@ -146,8 +156,23 @@ pub struct Device {
     pub tilt_accuracy: f64,
     /// Coefficient of friction between the jaw and the part.
     pub jaw_friction: f64,
+    /// Height of the jaw's face above the table, relative to the part's diagonal
+    /// ([`Device::jaw_height_for`] in part units).
+    #[serde(default = "default_jaw_height")]
+    pub jaw_height: f64,
+    /// Coefficient of friction between the part and the table.
+    #[serde(default = "default_table_friction")]
+    pub table_friction: f64,
     /// What the device can command.
     pub limits: DeviceLimits,
+}
+
+fn default_jaw_height() -> f64 {
+    Device::default().jaw_height
+}
+
+fn default_table_friction() -> f64 {
+    Device::default().table_friction
 }
 
 /// The largest accuracy a device may declare (a coarser device is better described by its steps).
@@ -162,19 +187,23 @@ impl Default for Device {
             jaw_accuracy: 0.5f64.to_radians(),
             tilt_accuracy: 0.5f64.to_radians(),
             jaw_friction: 0.03,
+            jaw_height: 0.02,
+            table_friction: 0.4,
             limits: DeviceLimits::default(),
         }
     }
 }
 
 impl Device {
-    /// The paper's idealised device: exact commands, no jaw friction, the pivot tilt up to 90°.
+    /// The paper's idealised device: exact commands, no jaw friction, a jaw of zero height (it
+    /// never lifts the part), the pivot tilt up to 90°.
     pub fn exact() -> Self {
         Device {
             tilt_model: TiltModel::Pivot,
             jaw_accuracy: 0.0,
             tilt_accuracy: 0.0,
             jaw_friction: 0.0,
+            jaw_height: 0.0,
             ..Device::default()
         }
     }
@@ -202,6 +231,23 @@ impl Device {
     pub fn jaw_friction(mut self, mu: f64) -> Self {
         self.jaw_friction = mu;
         self
+    }
+
+    /// Sets the jaw's height, relative to the part's diagonal (0: the paper's jaw).
+    pub fn jaw_height(mut self, relative: f64) -> Self {
+        self.jaw_height = relative;
+        self
+    }
+
+    /// Sets the table's friction coefficient.
+    pub fn table_friction(mut self, mu: f64) -> Self {
+        self.table_friction = mu;
+        self
+    }
+
+    /// The jaw's height in the units of a part of diagonal `diagonal`.
+    pub fn jaw_height_for(&self, diagonal: f64) -> f64 {
+        self.jaw_height * diagonal
     }
 
     /// Sets the command limits.
@@ -240,6 +286,18 @@ impl Device {
             return Err((
                 "jaw_friction",
                 format!("{} is not in [0, 1]", self.jaw_friction),
+            ));
+        }
+        if !(self.jaw_height >= 0.0 && self.jaw_height <= 1.0) {
+            return Err((
+                "jaw_height",
+                format!("{} is not in [0, 1] (diagonals)", self.jaw_height),
+            ));
+        }
+        if !(self.table_friction >= 0.0 && self.table_friction <= 2.0) {
+            return Err((
+                "table_friction",
+                format!("{} is not in [0, 2]", self.table_friction),
             ));
         }
         let d = &self.limits;
@@ -284,6 +342,10 @@ mod tests {
         assert_eq!(bad.validate().unwrap_err().0, "jaw_accuracy");
         let bad = Device::default().jaw_friction(f64::NAN);
         assert_eq!(bad.validate().unwrap_err().0, "jaw_friction");
+        let bad = Device::default().jaw_height(-0.1);
+        assert_eq!(bad.validate().unwrap_err().0, "jaw_height");
+        let bad = Device::default().table_friction(f64::INFINITY);
+        assert_eq!(bad.validate().unwrap_err().0, "table_friction");
         assert!((Device::default().friction_band().to_degrees() - 1.718).abs() < 1e-3);
     }
 }

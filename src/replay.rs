@@ -9,7 +9,8 @@
 //! command through the primitives, never through a planner's tables:
 //!
 //! * **push** P(α): the part ends with edge `push(F).outcome(ψ + α)` flush ([`crate::planar`],
-//!   Mason's rule; the paper's f_r, Eq. 1);
+//!   Mason's rule; the paper's f_r, Eq. 1), unless the jaw lifts the part over its far edge on the
+//!   device's table ([`crate::lift`]), which has no quasi-static outcome;
 //! * **squeeze** S(α): the part turns to the nearest minimum of its diameter function
 //!   ([`crate::planar::SqueezeFunction::settle`]); a face whose diameter function is flat
 //!   somewhere has undecided squeezes;
@@ -24,6 +25,7 @@ use std::fmt;
 
 use crate::device::Device;
 use crate::hull::FaceId;
+use crate::lift::{lift_frictions, lifts};
 use crate::planar::{push_function, squeeze_function, PushFunction, SqueezeFunction};
 use crate::pose::rolling::Landscape;
 use crate::pose::Stability;
@@ -60,6 +62,16 @@ pub enum StepFailure {
         /// The face.
         face: FaceId,
     },
+    /// The push leaves an edge flush against which the jaw lifts the part on the device's table
+    /// (its lift friction is at most the table's, [`crate::lift`]).
+    PushLifts {
+        /// The face.
+        face: FaceId,
+        /// The edge flush with the jaw.
+        edge: usize,
+        /// The edge's lift friction.
+        friction: f64,
+    },
     /// The push's jaw angle is on a breakpoint of the push function.
     PushTie {
         /// The face.
@@ -94,6 +106,15 @@ impl fmt::Display for StepFailure {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             StepFailure::NotStable { face } => write!(f, "face {} is not a stable face", face.0),
+            StepFailure::PushLifts {
+                face,
+                edge,
+                friction,
+            } => write!(
+                f,
+                "the push with edge {edge} of face {} flush lifts the part (lift friction {friction:.3})",
+                face.0
+            ),
             StepFailure::PushTie { face, jaw } => write!(
                 f,
                 "the push at jaw angle {:.4}° on face {} is a tie",
@@ -124,6 +145,7 @@ pub struct Replay<'l, 'h> {
     land: &'l Landscape<'h>,
     device: Device,
     push: Vec<Option<Option<PushFunction>>>,
+    lift: Vec<Option<Vec<Option<f64>>>>,
     squeeze: FastMap<usize, Option<SqueezeFunction>>,
     tilts: FastMap<(usize, usize, u64), TiltOutcome>,
 }
@@ -135,6 +157,7 @@ impl<'l, 'h> Replay<'l, 'h> {
             land,
             device: *device,
             push: vec![None; land.faces.len()],
+            lift: vec![None; land.faces.len()],
             squeeze: FastMap::default(),
             tilts: FastMap::default(),
         }
@@ -161,10 +184,35 @@ impl<'l, 'h> Replay<'l, 'h> {
             .as_ref()
     }
 
+    /// The lift friction of each edge of `face` for the device's jaw height ([`crate::lift`]).
+    pub fn lift_frictions(&mut self, face: FaceId) -> &[Option<f64>] {
+        let (land, height) = (
+            self.land,
+            self.device.jaw_height_for(self.land.hull.diagonal),
+        );
+        self.lift[face.0].get_or_insert_with(|| lift_frictions(land, face, height, 0.0))
+    }
+
+    /// Whether a push that left `edge` of `face` flush slid the part there: an error when the jaw
+    /// lifts it instead on the device's table ([`crate::lift::lifts`]).
+    pub fn push_slides(&mut self, face: FaceId, edge: usize) -> Result<(), StepFailure> {
+        let device = self.device;
+        let friction = self.lift_frictions(face)[edge];
+        match friction {
+            Some(friction) if lifts(Some(friction), &device) => Err(StepFailure::PushLifts {
+                face,
+                edge,
+                friction,
+            }),
+            _ => Ok(()),
+        }
+    }
+
     /// Every pose the initial push can leave: each stable face with each stable edge of its push
-    /// function flush, in face order. None when some stable face's push function fails (the part
-    /// cannot be modelled).
-    pub fn initial_poses(&mut self) -> Option<Vec<Pose>> {
+    /// function flush, in face order. An error when some stable face's push function fails (the
+    /// part cannot be modelled: [`StepFailure::NotStable`]) or when the initial push lifts the part
+    /// from one of them ([`StepFailure::PushLifts`]).
+    pub fn initial_poses(&mut self) -> Result<Vec<Pose>, StepFailure> {
         let stable: Vec<FaceId> = self
             .land
             .faces
@@ -174,14 +222,24 @@ impl<'l, 'h> Replay<'l, 'h> {
             .collect();
         let mut out = Vec::new();
         for face in stable {
-            let pf = self.push_function(face)?;
-            out.extend(pf.stable_edges.iter().map(|&e| Pose {
-                face,
-                jaw: pf.flush_jaw_angle(e),
-                edge: Some(e),
-            }));
+            let pf = self
+                .push_function(face)
+                .ok_or(StepFailure::NotStable { face })?;
+            let poses: Vec<Pose> = pf
+                .stable_edges
+                .iter()
+                .map(|&e| Pose {
+                    face,
+                    jaw: pf.flush_jaw_angle(e),
+                    edge: Some(e),
+                })
+                .collect();
+            for p in &poses {
+                self.push_slides(face, p.edge.expect("a flush pose"))?;
+            }
+            out.extend(poses);
         }
-        Some(out)
+        Ok(out)
     }
 
     /// The pose after `command` from `pose` (module doc).
@@ -197,9 +255,11 @@ impl<'l, 'h> Replay<'l, 'h> {
                     .outcome(jaw)
                     .edge()
                     .ok_or(StepFailure::PushTie { face, jaw })?;
+                let jaw = pf.flush_jaw_angle(e);
+                self.push_slides(face, e)?;
                 Ok(Pose {
                     face,
-                    jaw: pf.flush_jaw_angle(e),
+                    jaw,
                     edge: Some(e),
                 })
             }

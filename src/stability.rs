@@ -308,7 +308,7 @@ fn witnessed(
         return None;
     }
     let mut replay = Replay::new(land, device);
-    let starts = replay.initial_poses()?;
+    let starts = replay.initial_poses().ok()?;
     let runs: Vec<Vec<Command>> = REPLAY_FRACTIONS
         .into_iter()
         .map(|f| {

@@ -170,6 +170,13 @@ impl Design {
         } else {
             s.push_str(" no tilt");
         }
+        let base = Device::default();
+        if self.device.jaw_height != base.jaw_height {
+            s.push_str(&format!(" jaw {}d high", self.device.jaw_height));
+        }
+        if self.device.table_friction != base.table_friction {
+            s.push_str(&format!(" table μ {}", self.device.table_friction));
+        }
         s
     }
 
@@ -231,6 +238,13 @@ pub struct DesignSpec {
     /// Friction coefficient between jaw and part (default 0.03).
     #[serde(default)]
     pub jaw_friction: Option<f64>,
+    /// Height of the jaw above the table, relative to the part's diagonal (default 0.02; 0 is the
+    /// paper's jaw).
+    #[serde(default)]
+    pub jaw_height: Option<f64>,
+    /// Friction coefficient between part and table (default 0.4).
+    #[serde(default)]
+    pub table_friction: Option<f64>,
 }
 
 fn default_jaw() -> Jaw {
@@ -265,6 +279,8 @@ impl DesignSpec {
                     .tilt_accuracy_deg
                     .map_or(base.tilt_accuracy, f64::to_radians),
                 jaw_friction: self.jaw_friction.unwrap_or(base.jaw_friction),
+                jaw_height: self.jaw_height.unwrap_or(base.jaw_height),
+                table_friction: self.table_friction.unwrap_or(base.table_friction),
                 limits: DeviceLimits {
                     max_rotation: self.max_rotation_deg.to_radians(),
                     rotation_step: self.rotation_step_deg.map(f64::to_radians),
@@ -787,11 +803,18 @@ mod tests {
             rotation_step_deg: Some(15.0),
             tilt_step_deg: Some(5.0),
             max_tilt_deg: 60.0,
+            jaw_height: Some(0.05),
+            table_friction: Some(0.2),
             ..serde_json::from_str("{}").unwrap()
         }
         .design()
         .unwrap();
-        assert_eq!(d.name, "gripper ±45° /15° tilt≤60° /5°");
+        assert_eq!(
+            d.name,
+            "gripper ±45° /15° tilt≤60° /5° jaw 0.05d high table μ 0.2"
+        );
+        assert_eq!(d.device.jaw_height, 0.05);
+        assert_eq!(d.device.table_friction, 0.2);
         assert!(d.actions().squeeze && d.actions().push && d.actions().tilt);
     }
 }

@@ -785,7 +785,8 @@ fn batch_simulate_adds_a_success_rate_to_every_row_and_the_summary() {
 
 /// The summary counts the found plans whose pushes never lift the part (a box) and gives the
 /// lift friction of the others from their rows (`random_046`, whose plan pushes faces with
-/// neighbours a few degrees above the table).
+/// neighbours a few degrees above the table, on a table without friction); on the default table
+/// (friction 0.4) the initial push lifts `random_046`, which the summary counts apart.
 #[test]
 fn the_summary_counts_plans_by_their_lift_friction() {
     let tmp = tempfile::tempdir().unwrap();
@@ -793,11 +794,25 @@ fn the_summary_counts_plans_by_their_lift_friction() {
     let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_046.obj");
     fs::copy(bundled, lib.join("random_046.obj")).unwrap();
     let out = tmp.path().join("out.jsonl");
-    let summary = run(&["batch", s(&lib), "-o", s(&out), "--json"]);
+    let rows = |out: &Path| -> Vec<Value> {
+        fs::read_to_string(out)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect()
+    };
+    let summary = run(&[
+        "batch",
+        s(&lib),
+        "-o",
+        s(&out),
+        "--json",
+        "--table-friction",
+        "0",
+    ]);
     let summary: Value = serde_json::from_slice(&summary.stdout).unwrap();
     let mut lifts = Vec::new();
-    for line in fs::read_to_string(&out).unwrap().lines() {
-        let row: Value = serde_json::from_str(line).unwrap();
+    for row in rows(&out) {
         assert_eq!(
             row["analysis"]["plan"]["status"], "found",
             "{}",
@@ -814,4 +829,21 @@ fn the_summary_counts_plans_by_their_lift_friction() {
         summary["lift"]["friction"]["median"].as_f64(),
         Some(friction)
     );
+    assert_eq!(summary["lift"]["initial_push_lifts"]["count"], 0);
+
+    let out = tmp.path().join("default.jsonl");
+    let summary = run(&["batch", s(&lib), "-o", s(&out), "--json"]);
+    let summary: Value = serde_json::from_slice(&summary.stdout).unwrap();
+    let lifted: Vec<f64> = rows(&out)
+        .iter()
+        .filter_map(|r| r["analysis"]["plan"]["initial_lift"]["friction"].as_f64())
+        .collect();
+    assert_eq!(lifted.len(), 1, "random_046's initial push lifts it");
+    assert!(lifted[0] <= 0.4 && lifted[0] <= friction);
+    assert_eq!(summary["lift"]["initial_push_lifts"]["count"], 1);
+    assert_eq!(
+        summary["lift"]["initial_friction"]["median"].as_f64(),
+        Some(lifted[0])
+    );
+    assert_eq!(summary["plan"]["not_orientable"]["count"], 1);
 }

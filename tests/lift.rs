@@ -8,9 +8,12 @@ use std::path::Path;
 
 use nalgebra::Point3;
 
-use sensorless::analysis::{analyze, Analysis};
-use sensorless::lift::lift_friction;
+use sensorless::analysis::{analyze, analyze_with, Analysis, AnalyzeOptions};
+use sensorless::device::Device;
+use sensorless::lift::lift_frictions;
 use sensorless::part::{Part, PartOptions};
+use sensorless::plan::PlanStatus;
+use sensorless::replay::{Command, Replay, StepFailure};
 
 /// A prism of depth 3 (along y) over the trapezoid (0,0), (4,0), (4,1), (−1,1) in (x, z): its
 /// side through x = 0 leans out by 45° over a jaw pushing along +x.
@@ -31,25 +34,107 @@ fn a_side_leaning_out_over_the_jaw_lifts_the_part_above_the_hand_derived_frictio
         .iter()
         .find(|rf| (rf.normal - nalgebra::Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-9)
         .expect("the bottom is a resting face");
-    let lifts: Vec<(usize, f64)> = (0..bottom.len())
-        .filter_map(|e| lift_friction(&land, bottom.face, e).map(|m| (e, m)))
-        .collect();
+    let lifting = |height: f64| -> Vec<(usize, f64)> {
+        lift_frictions(&land, bottom.face, height, 0.0)
+            .into_iter()
+            .enumerate()
+            .filter_map(|(e, m)| m.map(|m| (e, m)))
+            .collect()
+    };
+    // The paper's jaw, of zero height, touches the bottom face alone: it never lifts the part.
+    assert!(lifting(0.0).is_empty());
     // The centroid of the trapezoid lies at x = 47/27 (a 4 × 1 rectangle at x = 2 and a
-    // triangle of area ½ at x = −1/3): d = 47/27 from the pushed edge, F = 4 − d = 61/27 to the
-    // far side, β = 45°, so μ* = (F / d) tan β = 61/47. The far side is vertical and the two
-    // ends are vertical: the jaw never lifts the part there.
-    assert_eq!(lifts.len(), 1, "{lifts:?}");
-    assert!((lifts[0].1 - 61.0 / 47.0).abs() < 1e-9, "{lifts:?}");
-    // Resting on the top, the same side leans inwards (β = 135°): no lift.
+    // triangle of area ½ at x = −1/3). A jaw of height H meets the leaning side at x = −H, so
+    // s = 47/27 + H from the centre of mass, X = 4 − 47/27 = 61/27 to the far side, β = 45°:
+    // μ* = X sin β / (s cos β + H sin β) = 61 / (47 + 54 H). The far side and the two ends are
+    // vertical: a jaw there carries the part from the table and never lifts it.
+    for h in [1e-4, 0.1, 0.5] {
+        let l = lifting(h);
+        assert_eq!(l.len(), 1, "H = {h}: {l:?}");
+        let expected = 61.0 / (47.0 + 54.0 * h);
+        assert!(
+            (l[0].1 - expected).abs() < 1e-9,
+            "H = {h}: {l:?} against {expected}"
+        );
+    }
+    // With the centre of mass and the hull uncertain by σ, the least lift friction has X − σ
+    // and s + σ: (61/27 − σ) / (47/27 + σ + 2H).
+    let uncertain: Vec<f64> = lift_frictions(&land, bottom.face, 0.1, 0.05)
+        .into_iter()
+        .flatten()
+        .collect();
+    let expected = (61.0 / 27.0 - 0.05) / (47.0 / 27.0 + 0.05 + 0.2);
+    assert_eq!(uncertain.len(), 1);
+    assert!((uncertain[0] - expected).abs() < 1e-9, "{uncertain:?}");
+    // A jaw above the part's top (height 1) meets its widest line, the top edge of the leaning
+    // side at x = −1, with its face: a horizontal push at height 1, μ* = X / 1 = 61/27.
+    let l = lifting(2.0);
+    assert_eq!(l.len(), 1, "{l:?}");
+    assert!((l[0].1 - 61.0 / 27.0).abs() < 1e-9, "{l:?}");
+    // Resting on the top, the same side leans inwards (β = 135°): the jaw meets the top's edge on
+    // the table, at any height.
     let top = land
         .faces
         .iter()
         .find(|rf| (rf.normal - nalgebra::Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-9)
         .expect("the top is a resting face");
-    assert!((0..top.len()).all(|e| lift_friction(&land, top.face, e).is_none()));
+    for h in [0.1, 2.0] {
+        assert!(lift_frictions(&land, top.face, h, 0.0)
+            .iter()
+            .all(Option::is_none));
+    }
 }
 
-/// The analysis of a bundled part.
+#[test]
+fn a_table_with_more_friction_than_the_initial_push_allows_leaves_no_plan_and_says_why() {
+    let part = common::convex_part("overhanging_prism", &overhanging_prism());
+    let diagonal = part.landscape().hull.diagonal;
+    let analyse = |table_friction: f64| {
+        let mut options = AnalyzeOptions::default();
+        options.plan.device = Device::default()
+            .jaw_height(0.1 / diagonal)
+            .table_friction(table_friction);
+        options.margin = None;
+        options.stability_copies = 0;
+        analyze_with(&part, &options)
+            .plan
+            .expect("a plan document")
+            .result
+    };
+    // The bottom's lift friction under a jaw 0.1 high is 61 / 52.4 ≈ 1.164 (above); the model
+    // takes the least over the centre of mass's uncertainty and the surface tolerance (each
+    // 1e-3 of the diagonal by default): σ = 2e-3 · √35.
+    let sigma = 2e-3 * 35f64.sqrt();
+    let banded = (61.0 / 27.0 - sigma) / (47.0 / 27.0 + sigma + 0.2);
+    let slides = analyse(1.1);
+    assert!(
+        !slides.reason.as_deref().unwrap_or("").contains("lifts"),
+        "{:?}",
+        slides.reason
+    );
+    let lifts = analyse(1.2);
+    assert_eq!(lifts.status, PlanStatus::NotOrientable);
+    let reason = lifts.reason.expect("a reason");
+    assert!(
+        reason.starts_with("the initial push lifts the part")
+            && reason.contains(&format!("lift friction is {banded:.3}")),
+        "{reason}"
+    );
+    let note = lifts.without_plan.and_then(|w| w.note).expect("a note");
+    assert!(note.contains("initial push lifts"), "{note}");
+}
+
+/// The analysis of a bundled part on the default device, with the table's friction given.
+fn bundled_on(name: &str, table_friction: f64) -> Analysis {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("datasets/bundled/{name}.obj"));
+    let part = Part::load(&path, &PartOptions::default()).unwrap();
+    let mut options = AnalyzeOptions::default();
+    options.plan.device = Device::default().table_friction(table_friction);
+    options.stability_copies = 0;
+    analyze_with(&part, &options)
+}
+
+/// The analysis of a bundled part at the defaults.
 fn bundled(name: &str) -> Analysis {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("datasets/bundled/{name}.obj"));
     analyze(&Part::load(&path, &PartOptions::default()).unwrap())
@@ -69,15 +154,12 @@ fn a_box_never_lifts_and_its_plan_reports_no_lift() {
 }
 
 #[test]
-fn a_plan_s_lift_is_the_lift_friction_of_the_pose_it_names() {
+fn a_plan_s_lift_is_the_lift_friction_of_the_pose_it_names_and_the_table_it_tolerates() {
     // random_046: a random convex polytope whose faces have neighbours a few degrees above the
-    // table (its simulated plan topples in most trials).
-    let a = bundled("random_046");
-    let lift = a
-        .plan
-        .as_ref()
-        .and_then(|p| p.lift)
-        .expect("a lifting push");
+    // table. On a table without friction nothing lifts and it has a plan.
+    let a = bundled_on("random_046", 0.0);
+    let plan = a.plan.as_ref().expect("a plan document");
+    let lift = plan.lift.expect("a lifting push");
     let pose = a
         .stable_poses
         .iter()
@@ -96,6 +178,45 @@ fn a_plan_s_lift_is_the_lift_friction_of_the_pose_it_names() {
                     p.face.0
                 );
             }
+        }
+    }
+    // The replay of the plan on a table just below that friction runs; just above, it is
+    // rejected by the named push (the initial push, when it is step 0).
+    let part = Part::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_046.obj"),
+        &PartOptions::default(),
+    )
+    .unwrap();
+    let land = part.landscape();
+    let commands: Vec<Command> = plan.result.steps.iter().map(|s| s.command()).collect();
+    let replay_on = |mu: f64| -> Result<(), StepFailure> {
+        let device = Device::default().table_friction(mu);
+        let mut replay = Replay::new(&land, &device);
+        for start in replay.initial_poses()? {
+            replay.run(start, &commands[1..])?;
+        }
+        Ok(())
+    };
+    assert_eq!(replay_on(lift.friction * 0.99), Ok(()));
+    match replay_on(lift.friction * 1.01) {
+        Err(StepFailure::PushLifts { friction, .. }) => {
+            assert!((friction - lift.friction).abs() < 1e-12)
+        }
+        other => panic!("{other:?}"),
+    }
+    // On the default table (friction 0.4) its initial push lifts the part.
+    let at_default = bundled("random_046").plan.expect("a plan document").result;
+    assert_eq!(at_default.status, PlanStatus::NotOrientable);
+}
+
+#[test]
+fn plans_on_the_default_table_never_lift_the_part() {
+    for name in ["hexagonal_prism", "l_bracket", "wedge", "random_001"] {
+        let a = bundled(name);
+        let plan = a.plan.expect("a plan document");
+        assert_eq!(plan.result.status, PlanStatus::Found, "{name}");
+        if let Some(lift) = plan.lift {
+            assert!(lift.friction > 0.4, "{name}: {lift:?}");
         }
     }
 }

@@ -23,6 +23,21 @@ use sensorless::pose::rolling::Landscape;
 use sensorless::shapes::random_convex;
 use sensorless::Tolerances;
 
+/// The device of these tests: the default on a table without friction, where no push lifts the
+/// part ([`sensorless::lift`]): the margins are about the commanded angles and the centre of
+/// mass, and the random parts' pushes would lift them on the default table.
+fn device() -> Device {
+    Device::default().table_friction(0.0)
+}
+
+fn margin_options() -> MarginOptions {
+    MarginOptions::default().device(device())
+}
+
+fn plan_options() -> PlanOptions {
+    PlanOptions::default().device(device())
+}
+
 fn cuboid(a: f64, b: f64, c: f64) -> (Polyhedron, Point3<f64>) {
     let mut p = Vec::new();
     for x in [0.0, a] {
@@ -95,12 +110,7 @@ fn box_push_margin_follows_from_its_half_angles() {
     let land = Landscape::new(&h, c, &Tolerances::default());
     let alpha = 5f64.to_radians();
     let steps = [initial(), step(StepKind::Push, alpha)];
-    let m = outcome_margin(
-        &land,
-        &steps,
-        &MarginOptions::default().weights(1.0, 0.0, 0.0),
-    )
-    .unwrap();
+    let m = outcome_margin(&land, &steps, &margin_options().weights(1.0, 0.0, 0.0)).unwrap();
     let half = face_shapes()
         .iter()
         .map(|&(l, w)| (l / w).atan())
@@ -134,12 +144,7 @@ fn box_push_margin_follows_from_its_half_angles() {
         .map(|&(l, w)| (l.min(w) / 2.0).min((l / w).atan() * (l * l + w * w).sqrt() / 2.0))
         .fold(f64::INFINITY, f64::min);
     let expected = face_shapes().into_iter().map(rho).fold(structure, f64::min);
-    let m = outcome_margin(
-        &land,
-        &steps,
-        &MarginOptions::default().weights(0.0, 0.0, 0.01),
-    )
-    .unwrap();
+    let m = outcome_margin(&land, &steps, &margin_options().weights(0.0, 0.0, 0.01)).unwrap();
     close(m.margin.com.unwrap(), expected, 1e-6, "ρ");
     close(
         expected,
@@ -161,12 +166,7 @@ fn box_squeeze_margin_follows_from_its_diagonals() {
     let land = Landscape::new(&h, c, &Tolerances::default());
     let alpha = 5f64.to_radians();
     let steps = [initial(), step(StepKind::Squeeze, alpha)];
-    let m = outcome_margin(
-        &land,
-        &steps,
-        &MarginOptions::default().weights(1.0, 0.0, 0.0),
-    )
-    .unwrap();
+    let m = outcome_margin(&land, &steps, &margin_options().weights(1.0, 0.0, 0.0)).unwrap();
     assert_eq!(m.margin.status, MarginStatus::Solved);
     close(
         m.margin.angle_deg.unwrap(),
@@ -179,15 +179,11 @@ fn box_squeeze_margin_follows_from_its_diagonals() {
         .map(|&(l, w)| (l.min(w) / 2.0).min((l / w).atan() * (l * l + w * w).sqrt() / 2.0))
         .fold(f64::INFINITY, f64::min);
     let com = |steps: &[Step]| {
-        outcome_margin(
-            &land,
-            steps,
-            &MarginOptions::default().weights(0.0, 0.0, 0.01),
-        )
-        .unwrap()
-        .margin
-        .com
-        .unwrap()
+        outcome_margin(&land, steps, &margin_options().weights(0.0, 0.0, 0.01))
+            .unwrap()
+            .margin
+            .com
+            .unwrap()
     };
     close(com(&steps), structure, 1e-6, "ρ of the squeeze");
     assert!(com(&[initial(), step(StepKind::Push, alpha)]) < structure - 1e-3);
@@ -202,7 +198,7 @@ fn squeeze_plans_survive_monte_carlo_inside_their_margin() {
     for seed in 0..24 {
         let (h, c) = random_part(seed);
         let land = Landscape::new(&h, c, &tol);
-        let options = PlanOptions::default().squeeze(true).budget_beliefs(5_000);
+        let options = plan_options().squeeze(true).budget_beliefs(5_000);
         let Ok(plan) = shortest_plan(&land, &options) else {
             continue;
         };
@@ -212,7 +208,7 @@ fn squeeze_plans_survive_monte_carlo_inside_their_margin() {
             continue;
         }
         assert!(plan.verified, "seed {seed}: {:?}", plan.verification);
-        let m = plan_margin(&land, &plan.steps, &MarginOptions::default().draws(300)).unwrap();
+        let m = plan_margin(&land, &plan.steps, &margin_options().draws(300)).unwrap();
         let Some(mc) = m.monte_carlo else { continue };
         assert_eq!(mc.inside_success_rate, 1.0, "seed {seed}: {mc:?}");
         checked += 1;
@@ -239,9 +235,7 @@ fn box_vertex_tolerance_follows_from_its_corners() {
     let m = outcome_margin(
         &land,
         &steps,
-        &MarginOptions::default()
-            .weights(0.0, 0.0, 0.0)
-            .vertex_weight(0.01),
+        &margin_options().weights(0.0, 0.0, 0.0).vertex_weight(0.01),
     )
     .unwrap();
     let push = face_shapes()
@@ -262,7 +256,7 @@ fn box_vertex_tolerance_follows_from_its_corners() {
     assert_eq!(m.margin.status, MarginStatus::Solved);
     close(m.margin.vertex.unwrap(), expected, 1e-6, "δ");
     // Without the toleranced model the field is absent.
-    let plain = outcome_margin(&land, &steps, &MarginOptions::default()).unwrap();
+    let plain = outcome_margin(&land, &steps, &margin_options()).unwrap();
     assert_eq!(plain.margin.vertex, None);
 }
 
@@ -275,10 +269,8 @@ fn vertex_tolerances_survive_monte_carlo_inside_their_margin() {
     for (seed, h, c, plan) in found_plans(0..5) {
         let land = Landscape::new(&h, c, &Tolerances::default());
         for o in [
-            MarginOptions::default()
-                .weights(0.0, 0.0, 0.0)
-                .vertex_weight(0.01),
-            MarginOptions::default().vertex_weight(0.01),
+            margin_options().weights(0.0, 0.0, 0.0).vertex_weight(0.01),
+            margin_options().vertex_weight(0.01),
         ] {
             let m = plan_margin(&land, &plan.steps, &o.draws(200)).unwrap();
             let Some(mc) = m.monte_carlo else { continue };
@@ -303,12 +295,7 @@ fn box_tilt_margin_follows_from_its_transitional_angles() {
     let land = Landscape::new(&h, c, &Tolerances::default());
     let tilt = 10f64.to_radians();
     let steps = [initial(), step(StepKind::Tilt, tilt)];
-    let m = outcome_margin(
-        &land,
-        &steps,
-        &MarginOptions::default().weights(0.0, 1.0, 0.0),
-    )
-    .unwrap();
+    let m = outcome_margin(&land, &steps, &margin_options().weights(0.0, 1.0, 0.0)).unwrap();
     close(
         m.margin.tilt_deg.unwrap(),
         ((1.0f64 / 3.0).atan() - tilt).to_degrees(),
@@ -335,12 +322,7 @@ fn box_tilt_margin_follows_from_its_transitional_angles() {
             .min(l.min(w) / 2.0)
             .min((l / w).atan() * (l * l + w * w).sqrt() / 2.0);
     }
-    let m = outcome_margin(
-        &land,
-        &steps,
-        &MarginOptions::default().weights(0.0, 0.0, 0.01),
-    )
-    .unwrap();
+    let m = outcome_margin(&land, &steps, &margin_options().weights(0.0, 0.0, 0.01)).unwrap();
     close(m.margin.com.unwrap(), expected, 1e-6, "ρ");
 }
 
@@ -354,7 +336,7 @@ fn cube_initial_push_has_half_a_side_and_monte_carlo_agrees() {
     let m = plan_margin(
         &land,
         &[initial()],
-        &MarginOptions::default().weights(0.0, 0.0, 1.0).draws(500),
+        &margin_options().weights(0.0, 0.0, 1.0).draws(500),
     )
     .unwrap();
     assert!(m.orients);
@@ -377,9 +359,7 @@ fn infeasible_plans_have_no_margin() {
     let steps = [initial(), step(StepKind::Tilt, 80f64.to_radians())];
     let dir = std::env::temp_dir().join(format!("sensorless-margin-it-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let o = MarginOptions::default()
-        .max_tilt(60f64.to_radians())
-        .dump_dir(&dir);
+    let o = margin_options().max_tilt(60f64.to_radians()).dump_dir(&dir);
     let m = outcome_margin(&land, &steps, &o).unwrap();
     assert_eq!(m.margin.status, MarginStatus::NoMargin);
     assert_eq!(m.recentred.margin.status, MarginStatus::NoMargin);
@@ -391,7 +371,7 @@ fn infeasible_plans_have_no_margin() {
     let m = plan_margin(
         &land,
         &[initial(), step(StepKind::Push, 0.1)],
-        &MarginOptions::default(),
+        &margin_options(),
     )
     .unwrap();
     assert!(!m.orients);
@@ -407,7 +387,7 @@ fn found_plans(seeds: std::ops::Range<u64>) -> Vec<(u64, Polyhedron, Point3<f64>
         .filter_map(|seed| {
             let (h, c) = random_part(seed);
             let land = Landscape::new(&h, c, &tol);
-            let plan = shortest_plan(&land, &PlanOptions::default()).ok()?;
+            let plan = shortest_plan(&land, &plan_options()).ok()?;
             (plan.status == PlanStatus::Found && plan.steps.len() > 1).then_some((
                 seed,
                 h.clone(),
@@ -422,7 +402,7 @@ fn found_plans(seeds: std::ops::Range<u64>) -> Vec<(u64, Polyhedron, Point3<f64>
 fn cone_and_linear_ball_forms_agree() {
     for (seed, h, c, plan) in found_plans(0..6) {
         let land = Landscape::new(&h, c, &Tolerances::default());
-        let o = MarginOptions::default().draws(0);
+        let o = margin_options().draws(0);
         let a = plan_margin(&land, &plan.steps, &o).unwrap();
         let b = plan_margin(&land, &plan.steps, &o.clone().ball(BallForm::Linear)).unwrap();
         for (x, y) in [
@@ -493,7 +473,7 @@ fn lp_matches_brute_force_on_random_polyhedra() {
         let m = plan_margin(
             &land,
             steps,
-            &MarginOptions::default().weights(1.0, 1.0, 0.0).draws(0),
+            &margin_options().weights(1.0, 1.0, 0.0).draws(0),
         )
         .unwrap();
         let Some(t) = m
@@ -553,7 +533,7 @@ fn lp_matches_brute_force_on_random_polyhedra() {
                             d.tilt[i] = signs[b] * r;
                         }
                     }
-                    succeeds(&land, steps, g, &group, &d, &Device::default())
+                    succeeds(&land, steps, g, &group, &d, &device())
                 };
                 worst = worst.min(failure_radius(ok, 2.0 * t));
             }
@@ -577,7 +557,7 @@ fn lp_matches_brute_force_on_random_polyhedra() {
         let m = plan_margin(
             &land,
             steps,
-            &MarginOptions::default().weights(0.0, 0.0, 0.01).draws(0),
+            &margin_options().weights(0.0, 0.0, 0.01).draws(0),
         )
         .unwrap();
         let Some(rho) = m
@@ -606,7 +586,7 @@ fn lp_matches_brute_force_on_random_polyhedra() {
                     vertex_seed: None,
                     vertex: 0.0,
                 };
-                succeeds(&land, steps, g, &group, &d, &Device::default())
+                succeeds(&land, steps, g, &group, &d, &device())
             };
             brute = brute.min(failure_radius(ok, 3.0 * rho.max(1e-3 * h.diagonal)));
         }
@@ -644,8 +624,7 @@ fn monte_carlo_inside_succeeds_and_outside_fails() {
     let mut checked = 0;
     for (seed, h, c, plan) in found_plans(0..5) {
         let land = Landscape::new(&h, c, &tol);
-        let m: Margin =
-            plan_margin(&land, &plan.steps, &MarginOptions::default().draws(500)).unwrap();
+        let m: Margin = plan_margin(&land, &plan.steps, &margin_options().draws(500)).unwrap();
         let Some(mc) = m.monte_carlo.clone() else {
             continue;
         };
@@ -669,7 +648,7 @@ fn monte_carlo_inside_succeeds_and_outside_fails() {
             outside_failing += 1;
         }
         // Deterministic: the same seed gives the same rates.
-        let again = plan_margin(&land, &plan.steps, &MarginOptions::default().draws(500)).unwrap();
+        let again = plan_margin(&land, &plan.steps, &margin_options().draws(500)).unwrap();
         assert_eq!(again.monte_carlo, m.monte_carlo);
     }
     assert!(checked >= 3, "only {checked} plans checked");
@@ -683,12 +662,7 @@ fn monte_carlo_inside_succeeds_and_outside_fails() {
 fn serialised_margin_has_the_documented_fields() {
     let (h, c) = cuboid(1.0, 1.0, 1.0);
     let land = Landscape::new(&h, c, &Tolerances::default());
-    let m = plan_margin(
-        &land,
-        &[initial()],
-        &MarginOptions::default().units("mm").draws(10),
-    )
-    .unwrap();
+    let m = plan_margin(&land, &[initial()], &margin_options().units("mm").draws(10)).unwrap();
     let v = serde_json::to_value(&m).unwrap();
     for k in [
         "angle_deg",
@@ -718,7 +692,7 @@ fn full_monte_carlo_on_one_plan() {
     let (seed, h, c, plan) = found_plans(7..8).pop().expect("seed 7 has a plan");
     let land = Landscape::new(&h, c, &Tolerances::default());
     let start = std::time::Instant::now();
-    let m = plan_margin(&land, &plan.steps, &MarginOptions::default()).unwrap();
+    let m = plan_margin(&land, &plan.steps, &margin_options()).unwrap();
     let mc = m.monte_carlo.expect("checked");
     println!(
         "seed {seed}: 2 × {} draws in {:?}: {mc:?}",
@@ -741,7 +715,7 @@ fn lazy_monte_carlo_replay_equals_the_planner_verification() {
     let squeeze_plans = (0..12u64).filter_map(|seed| {
         let (h, c) = random_part(seed);
         let land = Landscape::new(&h, c, &tol);
-        let o = PlanOptions::default().squeeze(true).budget_beliefs(5_000);
+        let o = plan_options().squeeze(true).budget_beliefs(5_000);
         let plan = shortest_plan(&land, &o).ok()?;
         (plan.status == PlanStatus::Found
             && plan.steps.iter().any(|s| s.action == StepKind::Squeeze))
@@ -760,9 +734,8 @@ fn lazy_monte_carlo_replay_equals_the_planner_verification() {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         for factor in [0.25, 1.0, 4.0] {
             for d in draws(&plan.steps, &eps, factor, 40, &mut rng) {
-                let lazy = succeeds(&land, &plan.steps, g, &group, &d, &Device::default());
-                let full =
-                    succeeds_by_verification(&land, &plan.steps, g, &group, &d, &Device::default());
+                let lazy = succeeds(&land, &plan.steps, g, &group, &d, &device());
+                let full = succeeds_by_verification(&land, &plan.steps, g, &group, &d, &device());
                 assert_eq!(lazy, full, "seed {seed} factor {factor}: {d:?}");
                 agree += 1;
                 failing += usize::from(!full);
@@ -784,7 +757,7 @@ fn separate_margins_bound_the_joint_one_and_hold_alone() {
     for (seed, h, c, plan) in found_plans(0..5) {
         let land = Landscape::new(&h, c, &Tolerances::default());
         let group = symmetry_of(&land);
-        let m = plan_margin(&land, &plan.steps, &MarginOptions::default().draws(0)).unwrap();
+        let m = plan_margin(&land, &plan.steps, &margin_options().draws(0)).unwrap();
         let Some(sep) = m.separate else { continue };
         let joint = &m.margin;
         for (alone, together, what) in [
@@ -820,7 +793,7 @@ fn separate_margins_bound_the_joint_one_and_hold_alone() {
         ] {
             let fails = draws(&plan.steps, &eps, 1.0, 50, &mut rng)
                 .iter()
-                .filter(|d| !succeeds(&land, &plan.steps, g, &group, d, &Device::default()))
+                .filter(|d| !succeeds(&land, &plan.steps, g, &group, d, &device()))
                 .count();
             // First order: a few draws may fail where the conditions curve; most must hold.
             assert!(

@@ -36,6 +36,13 @@ fn bundled(name: &str) -> Part {
 }
 
 /// The plan search with the report for a part without a plan, as `plan` and `analyze` run it.
+/// The default options on a table without friction, where no push lifts the part
+/// ([`sensorless::lift`]): on the default table the initial push lifts the random parts, which
+/// leaves no partial plan to check.
+fn frictionless_table() -> PlanOptions {
+    PlanOptions::default().device(Device::default().table_friction(0.0))
+}
+
 fn plan_with_report(part: &Part, options: &PlanOptions) -> PlanResult {
     let land = part.landscape();
     let group = symmetry_of(&land);
@@ -140,7 +147,7 @@ fn the_fewest_final_poses_are_confirmed_by_an_exhaustive_search() {
         ("wedge prism", wedge_prism()),
         ("random_015", bundled("random_015")),
     ] {
-        let options = PlanOptions::default();
+        let options = frictionless_table();
         let r = plan_with_report(&part, &options);
         assert_eq!(r.status, PlanStatus::NotOrientable, "{name}");
         let w = r.without_plan.as_ref().unwrap();
@@ -172,7 +179,7 @@ fn the_fewest_final_poses_are_confirmed_by_an_exhaustive_search() {
 #[test]
 fn a_part_the_budget_left_undecided_gets_a_partial_plan_not_claimed_fewest() {
     let part = bundled("random_019");
-    let r = plan_with_report(&part, &PlanOptions::default());
+    let r = plan_with_report(&part, &frictionless_table());
     assert_eq!(r.status, PlanStatus::BudgetExhausted);
     let w = r.without_plan.as_ref().unwrap();
     check_report(w, r.initial_states);

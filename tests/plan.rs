@@ -437,6 +437,13 @@ proptest! {
         // replay verifies, no cheaper than the shortest; a dead pair only where no plan exists.
         let group = symmetry_of(&land);
         let model = PlanModel::new(&land, &group, &PlanOptions::default()).unwrap();
+        if model.initial_lift().is_some() {
+            // The initial push lifts the part: no plan exists, and the merges, which start after
+            // the initial push, have nothing to merge.
+            prop_assert_eq!(r.status, PlanStatus::NotOrientable);
+            prop_assert!(r.initial_lift.is_some());
+            return Ok(());
+        }
         let lazy = merge_lazily(
             &model,
             &model.initial_belief(),

@@ -324,19 +324,18 @@ proptest! {
     }
 }
 
-/// 2,000 executions of `name`'s plan for the default device, every jaw turn's and tilt's error
-/// drawn uniformly within the device's accuracy (±0.5°) and, when `with_com`, the centre of mass
+/// 2,000 executions of `name`'s plan for `device`, every jaw turn's and tilt's error drawn
+/// uniformly within the device's accuracy (±0.5°) and, when `with_com`, the centre of mass
 /// uniformly in its uncertainty ball: how many do not end in the plan's final pose (up to
 /// symmetry). None when the part has no plan.
-fn failures_within_the_accuracy(name: &str, with_com: bool) -> Option<usize> {
+fn failures_within_the_accuracy(name: &str, with_com: bool, device: Device) -> Option<usize> {
     use rand::SeedableRng;
     use sensorless::margin::monte_carlo::{succeeds, uniform_draw};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled");
-    let device = Device::default();
     let part = Part::load(&dir.join(format!("{name}.obj")), &PartOptions::default()).unwrap();
     let land = part.landscape();
     let group = symmetry_of(&land);
-    let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
+    let plan = shortest_plan(&land, &PlanOptions::default().device(device)).unwrap();
     if plan.status != PlanStatus::Found {
         return None;
     }
@@ -357,7 +356,8 @@ fn failures_within_the_accuracy(name: &str, with_com: bool) -> Option<usize> {
 
 /// Every plan found for the default device works on it: 2,000 executions with every command's
 /// error drawn uniformly within ±0.5° all end in the final pose, on the bundled boxes, wedge,
-/// L-bracket, prism and ten random parts.
+/// L-bracket, prism and the random parts among the first ten with a plan; and on a table without
+/// friction (where no push lifts the part), on all ten random parts.
 #[test]
 fn plans_at_the_device_accuracy_survive_uniform_errors_within_it() {
     let names = [
@@ -371,25 +371,31 @@ fn plans_at_the_device_accuracy_survive_uniform_errors_within_it() {
     .map(String::from)
     .into_iter()
     .chain((0..10).map(|i| format!("random_{i:03}")));
-    let mut checked = 0;
+    let frictionless = Device::default().table_friction(0.0);
+    let mut checked = [0, 0];
     for name in names {
-        if let Some(failed) = failures_within_the_accuracy(&name, false) {
-            assert_eq!(
-                failed, 0,
-                "{name}: {failed} of 2000 executions within ±0.5° fail"
-            );
-            checked += 1;
+        for (i, device) in [Device::default(), frictionless].into_iter().enumerate() {
+            if let Some(failed) = failures_within_the_accuracy(&name, false, device) {
+                assert_eq!(
+                    failed, 0,
+                    "{name}: {failed} of 2000 executions within ±0.5° fail ({device:?})"
+                );
+                checked[i] += 1;
+            }
         }
     }
-    assert!(checked >= 10, "{checked} bundled parts checked");
+    assert!(checked[0] >= 8, "{checked:?} bundled parts checked");
+    assert!(checked[1] >= 10, "{checked:?} bundled parts checked");
 }
 
 /// The same with the centre of mass anywhere in its uncertainty ball as well, on parts whose
 /// plans used to fail so (a shift within ρ made a marginal or shallow face stable, or an unstable
 /// face marginal, and a tilt stopped there or a drop rested there): the landscape's hysteresis
-/// leaves such landings undecided and makes such faces starts of the plan.
+/// leaves such landings undecided and makes such faces starts of the plan. On a table without
+/// friction: on the default table the initial push lifts most of these parts.
 #[test]
 fn plans_survive_the_centre_of_mass_uncertainty_too() {
+    let frictionless = Device::default().table_friction(0.0);
     let mut checked = 0;
     for name in [
         "random_000",
@@ -399,7 +405,7 @@ fn plans_survive_the_centre_of_mass_uncertainty_too() {
         "box_1x2x3",
         "wedge",
     ] {
-        if let Some(failed) = failures_within_the_accuracy(name, true) {
+        if let Some(failed) = failures_within_the_accuracy(name, true, frictionless) {
             assert_eq!(
                 failed, 0,
                 "{name}: {failed} of 2000 executions with the centre of mass within ρ fail"
@@ -416,5 +422,8 @@ fn plans_survive_the_centre_of_mass_uncertainty_too() {
 #[test]
 #[ignore = "known failure, issue 16: rolling routes are not yet checked against the centre-of-mass uncertainty"]
 fn plans_survive_route_changes_within_the_centre_of_mass_uncertainty() {
-    assert_eq!(failures_within_the_accuracy("random_022", true), Some(0));
+    assert_eq!(
+        failures_within_the_accuracy("random_022", true, Device::default().table_friction(0.0)),
+        Some(0)
+    );
 }

@@ -37,6 +37,8 @@ pub mod fields {
     pub const PLAN_VERIFIED: &str = "/plan/verified";
     /// The push of the plan with the smallest lift friction (null: none lifts).
     pub const PLAN_LIFT: &str = "/plan/lift";
+    /// The initial state whose initial push lifts the part (null or missing: none does).
+    pub const PLAN_INITIAL_LIFT: &str = "/plan/initial_lift";
     /// The plan's steps, [{action, angle, interval}].
     pub const PLAN_STEPS: &str = "/plan/steps";
     /// Whether some perturbed copy's verdict disagrees with the part's (verdict stability).

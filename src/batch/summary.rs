@@ -215,6 +215,12 @@ pub struct LiftCounts {
     /// Quantiles of the lift friction of the others: on a table with more friction some push of
     /// the plan lifts the part instead of sliding it.
     pub friction: Option<Quantiles>,
+    /// Parts without a plan because the initial push lifts them on the device's table
+    /// (`/plan/initial_lift`), of the analysed parts.
+    pub initial_push_lifts: Count,
+    /// Quantiles of the lift friction of those initial pushes: on a table with less friction the
+    /// initial push slides the part.
+    pub initial_friction: Option<Quantiles>,
 }
 
 /// The summary of a batch: every row of the output, also those kept from an earlier run.
@@ -328,6 +334,7 @@ pub(super) struct Accumulator {
     first_divergence: BTreeMap<String, usize>,
     lift_friction: Vec<f64>,
     never_lifts: usize,
+    initial_lift_friction: Vec<f64>,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
     stable_poses: BTreeMap<usize, usize>,
@@ -392,6 +399,9 @@ impl Accumulator {
         match row.field(fields::PLAN_STATUS).and_then(Value::as_str) {
             Some(status) => {
                 *self.plan_status.entry(status.to_string()).or_default() += 1;
+                if let Some(lift) = row.field(fields::PLAN_INITIAL_LIFT) {
+                    self.initial_lift_friction.extend(lift["friction"].as_f64());
+                }
                 if status == "found" {
                     let goal = row.field(fields::PLAN_GOAL).and_then(Value::as_str);
                     if flag(fields::PLAN_VERIFIED) != Some(true) {
@@ -550,6 +560,8 @@ impl Accumulator {
                     self.never_lifts + self.lift_friction.len(),
                 ),
                 friction: Quantiles::of(&self.lift_friction),
+                initial_push_lifts: Count::of(self.initial_lift_friction.len(), ok),
+                initial_friction: Quantiles::of(&self.initial_lift_friction),
             },
             margin_angle_deg: Quantiles::of(&self.margin_angle),
             margin_com: Quantiles::of(&self.margin_com),
@@ -711,6 +723,13 @@ impl fmt::Display for BatchSummary {
              (above it a push lifts the part): {}",
             self.lift.never_lifts,
             quantiles(&self.lift.friction)
+        )?;
+        writeln!(
+            f,
+            "parts whose initial push lifts them on the device's table (so no plan): {}; their \
+             lift friction (below it the initial push slides them): {}",
+            self.lift.initial_push_lifts,
+            quantiles(&self.lift.initial_friction)
         )?;
         writeln!(
             f,

@@ -73,9 +73,6 @@ pub struct SimulateArgs {
     /// The centre of mass is off by an offset uniform in a ball of radius REL × the diagonal.
     #[arg(long, value_name = "REL", default_value_t = 0.0)]
     pub noise_com: f64,
-    /// Height of the jaw's face above the table, in part diagonals.
-    #[arg(long, value_name = "DIAGONALS", default_value_t = 0.02)]
-    pub jaw_height: f64,
     /// Width of the jaw's face, in part diagonals.
     #[arg(long, value_name = "DIAGONALS", default_value_t = 4.0)]
     pub jaw_width: f64,
@@ -96,6 +93,9 @@ pub struct DropArgs {
     pub part: PartArgs,
     #[command(flatten)]
     pub physics: PhysicsArgs,
+    /// Coulomb friction between part and table.
+    #[arg(long, value_name = "MU", default_value_t = 0.4)]
+    pub table_friction: f64,
     /// Drops.
     #[arg(long, value_name = "N", default_value_t = sensorless::simulation::drop::DEFAULT_TRIALS)]
     pub trials: usize,
@@ -119,13 +119,11 @@ pub struct DropArgs {
     pub json: bool,
 }
 
-/// The simulated world's contact and integration settings (`drop`, `analyze --drops`). The part
-/// is simulated scaled to a diagonal of 1 m: rigid-body motion under gravity is scale-invariant.
+/// The simulated world's contact and integration settings (`drop`, `simulate`, `analyze
+/// --drops`). The part is simulated scaled to a diagonal of 1 m: rigid-body motion under gravity
+/// is scale-invariant. The table's friction is the device's (`--table-friction`).
 #[derive(Debug, Args)]
 pub struct PhysicsArgs {
-    /// Coulomb friction between part and table.
-    #[arg(long, value_name = "MU", default_value_t = 0.4)]
-    pub table_friction: f64,
     /// Coefficient of restitution of the part's contacts.
     #[arg(long, value_name = "E", default_value_t = 0.3)]
     pub restitution: f64,
@@ -139,22 +137,33 @@ pub struct PhysicsArgs {
 }
 
 impl PhysicsArgs {
-    /// Validated physics settings for running plans (`simulate`, `--simulate`).
-    pub fn settings(&self) -> Result<sensorless::simulation::PhysicsSettings> {
-        self.over(sensorless::simulation::PhysicsSettings::default())
+    /// Validated physics settings for running plans (`simulate`, `--simulate`) on a table of
+    /// friction `table_friction`.
+    pub fn settings(&self, table_friction: f64) -> Result<sensorless::simulation::PhysicsSettings> {
+        self.over(
+            sensorless::simulation::PhysicsSettings::default(),
+            table_friction,
+        )
     }
 
     /// Validated physics settings for drop studies (`drop`, `--drops`).
-    pub fn drop_settings(&self) -> Result<sensorless::simulation::PhysicsSettings> {
-        self.over(sensorless::simulation::PhysicsSettings::for_drops())
+    pub fn drop_settings(
+        &self,
+        table_friction: f64,
+    ) -> Result<sensorless::simulation::PhysicsSettings> {
+        self.over(
+            sensorless::simulation::PhysicsSettings::for_drops(),
+            table_friction,
+        )
     }
 
     fn over(
         &self,
         base: sensorless::simulation::PhysicsSettings,
+        table_friction: f64,
     ) -> Result<sensorless::simulation::PhysicsSettings> {
         let s = sensorless::simulation::PhysicsSettings {
-            table_friction: self.table_friction,
+            table_friction,
             restitution: self.restitution,
             time_step: self.time_step.unwrap_or(base.time_step),
             max_time: self.max_time,
@@ -443,7 +452,10 @@ impl BatchArgs {
         analyze.pareto = self.pareto;
         if let Some(trials) = self.simulate {
             analyze.simulate = Some((
-                sensorless::simulation::PhysicsSettings::default(),
+                sensorless::simulation::PhysicsSettings {
+                    table_friction: analyze.plan.device.table_friction,
+                    ..sensorless::simulation::PhysicsSettings::default()
+                },
                 simulate_settings(trials, &analyze.plan.device)?,
             ));
         }
@@ -544,6 +556,24 @@ pub struct DeviceArgs {
         allow_hyphen_values = true
     )]
     pub jaw_friction: f64,
+    /// Height of the jaw's face above the table, relative to the part's diagonal, in [0, 1]: the
+    /// jaw touches the part up to this height (0: the paper's jaw, on the resting face only).
+    #[arg(
+        long,
+        value_name = "DIAGONALS",
+        default_value_t = 0.02,
+        allow_hyphen_values = true
+    )]
+    pub jaw_height: f64,
+    /// Friction coefficient between part and table, in [0, 2]: a push whose lift friction is at
+    /// most MU lifts the part over its far edge, and plans do not use it.
+    #[arg(
+        long,
+        value_name = "MU",
+        default_value_t = 0.4,
+        allow_hyphen_values = true
+    )]
+    pub table_friction: f64,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -578,6 +608,8 @@ impl DeviceArgs {
             jaw_accuracy: jaw.to_radians(),
             tilt_accuracy: tilt.to_radians(),
             jaw_friction: self.jaw_friction,
+            jaw_height: self.jaw_height,
+            table_friction: self.table_friction,
             ..Device::default()
         };
         if let Err((field, detail)) = d.validate() {
@@ -586,6 +618,8 @@ impl DeviceArgs {
                 "jaw_accuracy" => "--jaw-accuracy (or --accuracy)",
                 "tilt_accuracy" => "--tilt-accuracy (or --accuracy)",
                 "jaw_friction" => "--jaw-friction",
+                "jaw_height" => "--jaw-height",
+                "table_friction" => "--table-friction",
                 other => other,
             };
             bail!("{flag}: {detail}");

@@ -41,7 +41,7 @@ struct DropTolerances {
 
 pub fn run(d: &DropArgs) -> Result<ExitCode> {
     let options = d.part.options()?;
-    let physics = d.physics.drop_settings()?;
+    let physics = d.physics.drop_settings(d.table_friction)?;
     let settings = DropSettings {
         trials: d.trials,
         seed: d.seed,

@@ -57,11 +57,18 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                     ..Default::default()
                 };
                 drop.validate()?;
-                analyze.drops = Some((a.physics.drop_settings()?, drop));
+                analyze.drops = Some((
+                    a.physics
+                        .drop_settings(analyze.plan.device.table_friction)?,
+                    drop,
+                ));
             }
             if let Some(trials) = a.simulate {
                 let settings = args::simulate_settings(trials, &analyze.plan.device)?;
-                analyze.simulate = Some((a.physics.settings()?, settings));
+                analyze.simulate = Some((
+                    a.physics.settings(analyze.plan.device.table_friction)?,
+                    settings,
+                ));
             }
             let out = std::io::stdout();
             let mut out = out.lock();

@@ -52,7 +52,7 @@ struct SimulateDocument {
 pub fn run(a: &SimulateArgs) -> Result<ExitCode> {
     let options = a.part.options()?;
     let device = a.device.device()?;
-    let physics = a.physics.settings()?;
+    let physics = a.physics.settings(device.table_friction)?;
     let part = match Part::load(&a.part.path, &options) {
         Ok(p) => p,
         Err(e) => {
@@ -115,7 +115,6 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode> {
     );
     let goal = |f: FaceId, e: usize| claimed.contains(&(f, e));
     let mut jaw = JawSettings::for_device(&device);
-    jaw.height = a.jaw_height;
     jaw.width = a.jaw_width;
     jaw.speed = a.jaw_speed;
     let settings = ExecuteSettings {

@@ -127,6 +127,8 @@ fn designs_from_flags(a: &SweepArgs) -> Result<Vec<Design>> {
                             jaw_accuracy_deg: None,
                             tilt_accuracy_deg: None,
                             jaw_friction: None,
+                            jaw_height: None,
+                            table_friction: None,
                         };
                         designs.push(spec.design()?);
                     }

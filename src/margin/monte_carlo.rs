@@ -213,7 +213,7 @@ pub fn succeeds(
 ) -> bool {
     let perturbed = displaced(land, land.with_com(land.com + draw.com).as_executed(), draw);
     let mut replay = Replay::new(&perturbed, device);
-    let Some(mut belief) = replay.initial_poses() else {
+    let Ok(mut belief) = replay.initial_poses() else {
         return false;
     };
     if belief.is_empty() {

@@ -108,6 +108,7 @@ pub use verify::{verify_plan, verify_plan_to, Verification, REPLAY_FRACTIONS};
 use crate::device::Device;
 pub use crate::device::DeviceLimits;
 use crate::hull::FaceId;
+use crate::lift::PlanLift;
 use crate::pose::rolling::Landscape;
 use crate::pose::Stability;
 use crate::replay::Command;
@@ -480,6 +481,10 @@ pub struct PlanResult {
     /// Why no plan exists (for `not_orientable`) or what the budget stopped (for
     /// `budget_exhausted`).
     pub reason: Option<String>,
+    /// When the initial push lifts the part on the device's table, so that no plan exists: the
+    /// initial state with the least lift friction ([`crate::lift`]; its `step` is 0). On a table
+    /// with less friction than that the initial push slides the part from every initial state.
+    pub initial_lift: Option<PlanLift>,
     /// Beliefs expanded by the search.
     pub beliefs_expanded: usize,
     /// Distinct beliefs reached by the search.
@@ -637,6 +642,7 @@ impl PlanResult {
             verified: false,
             paper_length: None,
             reason: None,
+            initial_lift: None,
             beliefs_expanded: 0,
             beliefs_reached: 0,
             state_transitions: 0,
@@ -666,7 +672,19 @@ pub fn plan_or_partial(
     face_probability: &dyn Fn() -> Option<Vec<f64>>,
 ) -> PlanResult {
     let (mut result, bounds) = search_plan(model, group, options);
-    if matches!(
+    if let Some(lift) = model.initial_lift() {
+        // Every plan starts with the initial push: none, not even a partial one, runs.
+        result.without_plan = Some(partial::WithoutPlan {
+            partial: None,
+            most_probable: None,
+            closed_classes: Vec::new(),
+            transient: None,
+            note: Some(format!(
+                "no partial plan either: the initial push lifts the part from face {} with edge                  {} flush",
+                lift.face.0, lift.edge
+            )),
+        });
+    } else if matches!(
         result.status,
         PlanStatus::NotOrientable | PlanStatus::BudgetExhausted
     ) {
@@ -689,6 +707,20 @@ fn search_plan(
     options: &PlanOptions,
 ) -> (PlanResult, Option<PairBounds<StateId>>) {
     let initial = model.initial_belief();
+    let counts = PlanResult {
+        stable_faces: model.faces.iter().filter(|f| !f.tentative).count(),
+        tentative_faces: model.faces.iter().filter(|f| f.tentative).count(),
+        initial_states: initial.len(),
+        ..PlanResult::undecided(PlanStatus::NotOrientable, group)
+    };
+    if let Some(lift) = model.initial_lift() {
+        let result = PlanResult {
+            reason: Some(initial_lift_reason(model, &lift)),
+            initial_lift: Some(lift),
+            ..counts
+        };
+        return (result, None);
+    }
     let work = options.budget_work.unwrap_or(u64::MAX);
     let budget = Budget {
         beliefs: options.budget_beliefs,
@@ -720,13 +752,11 @@ fn search_plan(
         None => shortest(model, &initial, &budget),
     };
     let mut result = PlanResult {
+        status: PlanStatus::BudgetExhausted,
         beliefs_expanded: out.expanded,
         beliefs_reached: out.reached,
         state_transitions: bounds_work + out.work,
-        stable_faces: model.faces.iter().filter(|f| !f.tentative).count(),
-        tentative_faces: model.faces.iter().filter(|f| f.tentative).count(),
-        initial_states: initial.len(),
-        ..PlanResult::undecided(PlanStatus::BudgetExhausted, group)
+        ..counts
     };
     match out.status {
         SearchStatus::Found => {
@@ -985,6 +1015,33 @@ fn not_orientable_reason(
     }
     why.push_str(&ambiguous_tips_caveat(model));
     why
+}
+
+/// Why the initial push, and so every plan, fails on this device: it lifts the part from the
+/// initial state `lift` names (the one with the least lift friction, [`PlanModel::initial_lift`]).
+fn initial_lift_reason(model: &PlanModel, lift: &PlanLift) -> String {
+    let PlanLift {
+        friction,
+        face,
+        edge,
+        ..
+    } = *lift;
+    let device = model.device();
+    let lifting = model
+        .faces
+        .iter()
+        .map(|f| f.push.stable_edges.iter().filter(|&&e| f.lifts[e]).count())
+        .sum::<usize>();
+    format!(
+        "the initial push lifts the part over its far edge instead of sliding it: with edge {edge} \
+         of face {} flush against a jaw {:.4} diagonals high, the lift friction is {friction:.3}, at \
+         most the table's friction {} ({lifting} of {} initial states lift); on a table with \
+         friction below {friction:.3}, or under a lower jaw, that push slides the part",
+        face.0,
+        device.jaw_height,
+        device.table_friction,
+        model.initial_states().count()
+    )
 }
 
 /// Why the initial states `a` and `b` prove that no plan exists; `explored` says how that was

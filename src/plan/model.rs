@@ -85,6 +85,7 @@ use super::symmetry::SymmetryGroup;
 use super::{ActionSet, Costs, PlanOptions};
 use crate::device::Device;
 use crate::hull::FaceId;
+use crate::lift::{lift_frictions, PlanLift};
 use crate::planar::{
     push_function, squeeze_function, wrap_pi, wrap_tau, PushFunction, SqueezeFunction,
 };
@@ -338,6 +339,13 @@ pub struct FaceModel {
     /// Not stable at the nominal centre of mass but within its uncertainty
     /// ([`Landscape::may_be_stable`]): a start, never a goal (the part may drain away from it).
     pub tentative: bool,
+    /// `lift[k]`: the lift friction of a push that leaves edge k flush, for the device's jaw
+    /// height, the least over the part's centre-of-mass and surface tolerances ([`crate::lift`];
+    /// None: it never lifts the part).
+    pub lift: Vec<Option<f64>>,
+    /// `lifts[k]`: a push that leaves edge k flush lifts the part on the device's table
+    /// ([`crate::lift::lifts`]), so it has no outcome.
+    pub lifts: Vec<bool>,
 }
 
 /// The part model: stable faces, states, transitions, and the symmetry quotient.
@@ -546,6 +554,18 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 .map(|c| (wrap_tau(c), banded.jaw_accuracy + squeeze_turn))
                 .collect();
             squeeze_critical.sort_by(|a, b| a.0.total_cmp(&b.0));
+            // Lifting is decided over the centre of mass's uncertainty and the part's surface
+            // tolerance, as every other outcome of the banded model is.
+            let lift = lift_frictions(
+                land,
+                rf.face,
+                device.jaw_height_for(land.hull.diagonal),
+                part.com + part.surface,
+            );
+            let lifts = lift
+                .iter()
+                .map(|&m| crate::lift::lifts(m, &device))
+                .collect();
             faces.push(FaceModel {
                 face: rf.face,
                 push,
@@ -557,6 +577,8 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 squeeze_band: squeeze_critical.iter().map(|c| c.1).collect(),
                 squeezed: Vec::new(),
                 tentative: rf.stability != Stability::Stable,
+                lift,
+                lifts,
             });
         }
         if faces.iter().all(|f| f.tentative) {
@@ -699,6 +721,29 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             .flat_map(|f| f.push.stable_edges.iter().map(|&e| f.flush[e]))
     }
 
+    /// The initial state whose push lifts the part most easily (the least lift friction), if the
+    /// initial push lifts it from any (its `step` is 0). The initial push then has
+    /// no decided outcome and no plan exists on this device.
+    pub fn initial_lift(&self) -> Option<PlanLift> {
+        self.faces
+            .iter()
+            .flat_map(|f| {
+                f.push
+                    .stable_edges
+                    .iter()
+                    .filter(|&&e| f.lifts[e])
+                    .filter_map(move |&e| {
+                        f.lift[e].map(|friction| PlanLift {
+                            friction,
+                            step: 0,
+                            face: f.face,
+                            edge: e,
+                        })
+                    })
+            })
+            .min_by(|a, b| a.friction.total_cmp(&b.friction))
+    }
+
     /// The state with id `s`.
     pub fn state(&self, s: StateId) -> &State {
         &self.states[s.0 as usize]
@@ -719,7 +764,11 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 if within_band(&f.critical, &f.critical_band, extra, jaw) {
                     return None;
                 }
-                f.push.outcome(jaw).edge().map(|e| f.flush[e])
+                f.push
+                    .outcome(jaw)
+                    .edge()
+                    .filter(|&e| !f.lifts[e])
+                    .map(|e| f.flush[e])
             }
             Action::Tilt { theta, .. } => {
                 let table = self.tilts[s.0 as usize].as_ref()?;

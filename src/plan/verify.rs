@@ -106,6 +106,11 @@ pub fn verify_plan_to(
             jaw: model.faces[slot].push.flush_jaw_angle(e),
             edge: Some(e),
         };
+        // The initial push that left this edge flush must have slid the part there.
+        if let Err(why) = r.push_slides(face, e) {
+            first.get_or_insert(format!("from face {} edge {e}: {why}", face.0));
+            return false;
+        }
         let mut ok = true;
         for (fraction, run) in &runs {
             match r.run(start, run) {

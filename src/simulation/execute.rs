@@ -56,12 +56,12 @@ pub struct JawSettings {
 }
 
 impl JawSettings {
-    /// The default jaw for `device`: a low fence (a fiftieth of the diagonal, so it touches the
-    /// part next to its resting face as the quasi-static push model assumes), four diagonals
+    /// The jaw of `device`: its height and friction (a jaw of zero height, the paper's, is
+    /// simulated [`LOWEST_JAW`] high: a simulated jaw needs a face to push with), four diagonals
     /// wide, driven at a quarter diagonal per second for at most two diagonals.
     pub fn for_device(device: &Device) -> Self {
         JawSettings {
-            height: 0.02,
+            height: device.jaw_height.max(LOWEST_JAW),
             width: 4.0,
             friction: device.jaw_friction,
             speed: 0.25,
@@ -69,6 +69,11 @@ impl JawSettings {
         }
     }
 }
+
+/// The height of the simulated jaw of a device whose jaw has zero height, in diagonals: a face
+/// not well above rapier's contact tolerances (about a millimetre at the simulated scale of a 1 m
+/// diagonal) would not hold the part.
+pub const LOWEST_JAW: f64 = 0.005;
 
 /// How a plan is executed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
