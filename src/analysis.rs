@@ -251,6 +251,98 @@ fn plan_document_until(
     }))
 }
 
+/// The `plan --json` document: the plan of [`plan_document`] with the schema version, the
+/// tolerances it was computed at and, when asked, the shortest plan at each accuracy.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanReport {
+    /// [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// The plan, its margins and the paper's plan beside it.
+    #[serde(flatten)]
+    pub doc: PlanDocument,
+    /// The shortest plan at each accuracy of [`ACCURACIES_DEG`] (absent unless asked for).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pareto: Option<Vec<AccuracyPoint>>,
+    /// The tolerances and the device.
+    pub tolerances: ToleranceInfo,
+}
+
+/// What [`plan_report`] computes besides the plan.
+#[derive(Debug, Clone, Default)]
+pub struct PlanReportOptions {
+    /// The margins of the plan (None: none).
+    pub margin: Option<MarginOptions>,
+    /// Also the shortest plan at each accuracy of [`ACCURACIES_DEG`].
+    pub pareto: bool,
+    /// Print each step at the centre of the re-centred margin's interval (`plan --robust`).
+    pub recentre: bool,
+}
+
+/// The `plan` command's document for `part` (the CLI and the Python package share it): one
+/// symmetry group and one set of tilt functions for the plan and the other accuracies.
+///
+/// Errors: the planner's, as text.
+pub fn plan_report(
+    part: &Part,
+    options: &PlanOptions,
+    report: &PlanReportOptions,
+) -> Result<PlanReport, String> {
+    let land = part.landscape();
+    let theorem = Mechanics::new(&land)
+        .ok()
+        .map(|m| m.theorem(&land, &options.device));
+    let units = part.mesh.units.name();
+    let group = symmetry_of(&land);
+    let tilts = Tilts::new(&land, &options.device);
+    let margin = report.margin.clone().map(|m| m.device(options.device));
+    let mut doc = plan_document(
+        &tilts,
+        &group,
+        options,
+        margin.as_ref(),
+        theorem.as_ref(),
+        units,
+    )
+    .map_err(|e| e.to_string())?;
+    if report.recentre {
+        doc.recentre();
+    }
+    let pareto = if report.pareto {
+        let probability = || solid_angle_probabilities(&land).ok().map(|p| p.per_face);
+        Some(
+            length_against_accuracy(&tilts, &group, options, &ACCURACIES_DEG, &probability)
+                .map_err(|e| format!("--pareto: {e}"))?,
+        )
+    } else {
+        None
+    };
+    Ok(PlanReport {
+        schema_version: SCHEMA_VERSION,
+        doc,
+        pareto,
+        tolerances: ToleranceInfo::of(part, &options.device),
+    })
+}
+
+impl PlanDocument {
+    /// Puts each step at the centre of its interval in the re-centred margin (`plan --robust`),
+    /// when the margin has one for every step.
+    pub fn recentre(&mut self) {
+        let angles: Option<Vec<f64>> = self
+            .margin
+            .as_ref()
+            .and_then(|m| m.pointer("/recentred/steps"))
+            .and_then(|s| serde_json::from_value(s.clone()).ok());
+        if let Some(angles) = angles {
+            if angles.len() == self.result.steps.len() {
+                for (s, a) in self.result.steps.iter_mut().zip(angles) {
+                    s.angle = a;
+                }
+            }
+        }
+    }
+}
+
 /// `result` executed in the simulator when it is a found, verified plan (None otherwise): success
 /// is ending in its final pose, or an image of it under `group` when its goal is up to symmetry.
 fn simulate_found_plan(

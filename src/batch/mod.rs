@@ -500,24 +500,9 @@ pub fn run_batch_with(
 ) -> Result<BatchSummary, BatchError> {
     options.validate()?;
     let started = Instant::now();
-    let mut parts = discover(inputs)?;
-    if let Some(shard) = options.shard {
-        parts = shard.select(parts);
-    }
     let fingerprint = options.fingerprint();
-    // Each part's resume key, once.
-    let keys: Vec<String> = parts
-        .iter()
-        .map(|p| row::canonical_key(&row::path_key(p)))
-        .collect();
-    let (kept, done, resume) = resumable(&parts, &keys, options, &fingerprint)?;
+    let Pending { kept, todo, resume } = pending(inputs, options)?;
     sink.keep(&kept)?;
-    let todo: Vec<PathBuf> = parts
-        .into_iter()
-        .zip(&keys)
-        .filter(|(_, k)| !done.contains(*k))
-        .map(|(p, _)| p)
-        .collect();
 
     let mut summary = summary::Accumulator::default();
     for r in &kept {
@@ -546,6 +531,46 @@ pub fn run_batch_with(
     let mut summary = summary.finish(skipped, Some((todo.len(), started.elapsed().as_secs_f64())));
     summary.resume = resume;
     Ok(summary)
+}
+
+/// The work of a batch before any part is analysed ([`pending`]).
+#[derive(Debug, Clone)]
+pub struct Pending {
+    /// The rows of an earlier run (`options.already_done`) that are kept, in their order.
+    pub kept: Vec<Row>,
+    /// The parts still to analyse, in row order (their `path` fields are these paths as given).
+    pub todo: Vec<PathBuf>,
+    /// What the resume dropped (None without earlier rows).
+    pub resume: Option<ResumeCounts>,
+}
+
+/// The parts under `inputs` (after the shard) that a batch with `options` analyses, and the
+/// earlier rows it keeps, by [`run_batch`]'s resume rule (the canonical path, the file's content
+/// hash and the options' fingerprint). For drivers that schedule the parts elsewhere (the Python
+/// package's Ray batch) and write the rows themselves: a row is [`run_batch`]'s on the part's path
+/// alone.
+///
+/// Errors: as [`run_batch`] before its first part (an input that does not exist, rows computed
+/// with other options without `recompute`).
+pub fn pending(inputs: &[PathBuf], options: &BatchOptions) -> Result<Pending, BatchError> {
+    let mut parts = discover(inputs)?;
+    if let Some(shard) = options.shard {
+        parts = shard.select(parts);
+    }
+    let fingerprint = options.fingerprint();
+    // Each part's resume key, once.
+    let keys: Vec<String> = parts
+        .iter()
+        .map(|p| row::canonical_key(&row::path_key(p)))
+        .collect();
+    let (kept, done, resume) = resumable(&parts, &keys, options, &fingerprint)?;
+    let todo = parts
+        .into_iter()
+        .zip(&keys)
+        .filter(|(_, k)| !done.contains(*k))
+        .map(|(p, _)| p)
+        .collect();
+    Ok(Pending { kept, todo, resume })
 }
 
 /// What [`resumable`] returns: the kept rows, their parts' keys, the counts.

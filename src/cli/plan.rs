@@ -6,15 +6,11 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 
-use sensorless::analysis::{
-    plan_document, ErrorDocument, Mechanics, PlanDocument, ToleranceInfo, SCHEMA_VERSION,
-};
+use sensorless::analysis::{plan_report, ErrorDocument, PlanDocument, PlanReportOptions};
 use sensorless::margin::MarginOptions;
 use sensorless::part::Part;
-use sensorless::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
-use sensorless::plan::{symmetry_of, ActionSet, DeviceLimits, PlanOptions, PlanStatus};
-use sensorless::pose::solid_angle::solid_angle_probabilities;
-use sensorless::tip::Tilts;
+use sensorless::plan::pareto::AccuracyPoint;
+use sensorless::plan::{ActionSet, DeviceLimits, PlanOptions, PlanStatus};
 
 use super::args::PlanArgs;
 
@@ -34,67 +30,25 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
         }
     };
     let plan_options = plan_options(a)?;
-    let land = part.landscape();
-    let theorem_report = Mechanics::new(&land)
-        .ok()
-        .map(|m| m.theorem(&land, &plan_options.device));
     let units = part.mesh.units.name();
-    let margin = MarginOptions::default()
-        .vertex_weight(a.vertex_weight)
-        .device(plan_options.device);
-    // One symmetry group and one set of tilt functions for the plan and the other accuracies.
-    let group = symmetry_of(&land);
-    let tilts = Tilts::new(&land, &plan_options.device);
-    let doc = match plan_document(
-        &tilts,
-        &group,
-        &plan_options,
-        (!a.no_margin).then_some(&margin),
-        theorem_report.as_ref(),
-        units,
-    ) {
-        Ok(d) => d,
+    let report = PlanReportOptions {
+        margin: (!a.no_margin).then(|| MarginOptions::default().vertex_weight(a.vertex_weight)),
+        pareto: a.pareto,
+        recentre: a.robust,
+    };
+    let out = match plan_report(&part, &plan_options, &report) {
+        Ok(r) => r,
         Err(e) => bail!("{}: {e}", a.part.path.display()),
     };
-    let doc = if a.robust { recentre(doc) } else { doc };
-    let pareto = if a.pareto {
-        let probability = || solid_angle_probabilities(&land).ok().map(|p| p.per_face);
-        match length_against_accuracy(&tilts, &group, &plan_options, &ACCURACIES_DEG, &probability)
-        {
-            Ok(p) => Some(p),
-            Err(e) => bail!("{}: --pareto: {e}", a.part.path.display()),
-        }
-    } else {
-        None
-    };
     if a.json {
-        let out = PlanOutput {
-            schema_version: SCHEMA_VERSION,
-            doc: &doc,
-            pareto: pareto.as_deref(),
-            tolerances: ToleranceInfo::of(&part, &plan_options.device),
-        };
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        print!("{}", human(&doc, units));
-        if let Some(p) = &pareto {
+        print!("{}", human(&out.doc, units));
+        if let Some(p) = &out.pareto {
             print!("{}", human_pareto(p, plan_options.device.jaw_friction));
         }
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// The `plan --json` document: the plan, with the schema version and the tolerances it was
-/// computed at.
-#[derive(serde::Serialize)]
-struct PlanOutput<'a> {
-    schema_version: u32,
-    #[serde(flatten)]
-    doc: &'a PlanDocument,
-    /// `--pareto`: the shortest plan at each accuracy (absent without the flag).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pareto: Option<&'a [AccuracyPoint]>,
-    tolerances: ToleranceInfo,
 }
 
 /// The length-against-accuracy table of `--pareto`.
@@ -178,22 +132,6 @@ pub fn parse_actions(list: &str) -> Result<ActionSet> {
 }
 
 /// `--robust`: the plan with the re-centred angles of the margin LP (b), when it has them.
-fn recentre(mut doc: PlanDocument) -> PlanDocument {
-    let angles: Option<Vec<f64>> = doc
-        .margin
-        .as_ref()
-        .and_then(|m| m.pointer("/recentred/steps"))
-        .and_then(|s| serde_json::from_value(s.clone()).ok());
-    if let Some(angles) = angles {
-        if angles.len() == doc.result.steps.len() {
-            for (s, a) in doc.result.steps.iter_mut().zip(angles) {
-                s.angle = a;
-            }
-        }
-    }
-    doc
-}
-
 fn human(doc: &PlanDocument, units: &str) -> String {
     let r = &doc.result;
     let mut s = String::new();
