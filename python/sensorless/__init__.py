@@ -1,0 +1,196 @@
+"""sensorless: can a part be put into one known pose without sensors, and how?
+
+The Python face of the `sensorless` Rust library: the same analyses as the command-line tool,
+returning its JSON documents (schema in the repository's ``docs/schema.md``) as dicts, with numpy
+arrays where a user expects them (stable poses' ``normal`` and ``polygon``). The work runs in Rust with the GIL released, so threads analyse in parallel.
+
+A part is a path to a mesh file (STL, OBJ, OFF, PLY), a ``(vertices, faces)`` pair of arrays
+(n x 3 floats, m x 3 vertex indices of closed, outward-facing triangles) or any object with
+``.vertices`` and ``.faces`` (a ``trimesh.Trimesh``).
+
+Keyword options are the CLI's flags with underscores, angles in degrees as the flags take them:
+
+* part: ``units`` ("m", "mm", "in", "auto"), ``com`` (x, y, z), ``part_tolerance``,
+  ``com_uncertainty`` (relative to the diagonal), ``coplanar_distance``, ``coplanar_angle``,
+  ``marginal``;
+* device: ``max_tilt``, ``tilt_model`` ("rolling", "pivot"), ``jaw_after_tilt`` ("stays",
+  "far_side"), ``jaw_accuracy``, ``tilt_accuracy``, ``accuracy`` (degrees), ``jaw_friction``,
+  ``jaw_height`` (relative to the diagonal), ``table_friction``;
+* ``analyze``: ``stability_copies``, ``pareto``, ``drops`` (simulated drops), ``simulate``
+  (simulated executions of the plan);
+* ``plan``: ``margin`` (default True), ``pareto``, ``robust``;
+* ``batch``: the analysis options and ``jobs``, ``timeout_per_part`` (seconds), ``recompute``.
+
+Errors raise :class:`SensorlessError`, whose ``kind`` is the error kind of the CLI's error
+documents (``open_mesh``, ``truncated``, ``flat_hull``, …), ``options`` for a bad option.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+
+__all__ = [
+    "SensorlessError",
+    "analyze",
+    "plan",
+    "batch",
+    "__version__",
+]
+
+__version__ = _native.version()
+
+
+class SensorlessError(Exception):
+    """An error of the sensorless library: ``kind`` (a stable snake_case name) and ``message``."""
+
+    def __init__(self, kind: str, message: str):
+        super().__init__(f"{kind}: {message}")
+        self.kind = kind
+        self.message = message
+
+    def __reduce__(self):
+        # Pickled (by Ray, multiprocessing) as its two fields, not as the formatted text.
+        return (SensorlessError, (self.kind, self.message))
+
+
+_PART = {
+    "units",
+    "com",
+    "part_tolerance",
+    "com_uncertainty",
+    "coplanar_distance",
+    "coplanar_angle",
+    "marginal",
+}
+_DEVICE = {
+    "max_tilt",
+    "tilt_model",
+    "jaw_after_tilt",
+    "jaw_accuracy",
+    "tilt_accuracy",
+    "accuracy",
+    "jaw_friction",
+    "jaw_height",
+    "table_friction",
+}
+_ANALYZE = _PART | _DEVICE | {"stability_copies", "pareto", "drops", "simulate"}
+_PLAN = _PART | _DEVICE | {"margin", "pareto", "robust"}
+_BATCH = _ANALYZE | {"jobs", "timeout_per_part", "recompute"}
+
+
+def _options(options: Dict[str, Any], allowed: set, command: str) -> str:
+    unknown = sorted(set(options) - allowed)
+    if unknown:
+        raise SensorlessError(
+            "options",
+            f"{command}() got unknown option(s) {', '.join(unknown)}; it takes {', '.join(sorted(allowed))}",
+        )
+    clean = {}
+    for k, v in options.items():
+        if v is None:
+            continue
+        if k == "com":
+            v = [float(x) for x in np.asarray(v, dtype=float).reshape(3)]
+        elif isinstance(v, np.generic):
+            v = v.item()
+        clean[k] = v
+    return json.dumps(clean)
+
+
+def _source(part: Any, name: Optional[str]):
+    """The native form of a part: a path, or (vertex bytes, face bytes, name)."""
+    if isinstance(part, (str, os.PathLike)):
+        return os.fspath(part)
+    if hasattr(part, "vertices") and hasattr(part, "faces"):
+        vertices, faces = part.vertices, part.faces
+    elif isinstance(part, (tuple, list)) and len(part) == 2:
+        vertices, faces = part
+    else:
+        raise SensorlessError(
+            "options",
+            "a part is a path, a (vertices, faces) pair of arrays, or an object with .vertices and .faces",
+        )
+    v = np.ascontiguousarray(vertices, dtype="<f8")
+    f = np.asarray(faces)
+    if v.ndim != 2 or v.shape[1] != 3:
+        raise SensorlessError("options", f"vertices must be n x 3, got shape {v.shape}")
+    if f.ndim != 2 or f.shape[1] != 3:
+        raise SensorlessError("options", f"faces must be m x 3 triangles, got shape {f.shape}")
+    if f.size and (not np.issubdtype(f.dtype, np.integer) or f.min() < 0 or f.max() >= len(v)):
+        raise SensorlessError(
+            "options", f"faces must be integer indices into the {len(v)} vertices"
+        )
+    f = np.ascontiguousarray(f, dtype="<u4")
+    return (v.tobytes(), f.tobytes(), name or "<array>")
+
+
+def _call(fn, *args):
+    try:
+        return fn(*args)
+    except _native.NativeError as e:
+        kind, message = e.args[0] if len(e.args) == 1 else e.args
+        raise SensorlessError(kind, message) from None
+
+
+def _arrays(doc: Dict[str, Any]) -> Dict[str, Any]:
+    """Stable poses' normals and polygons as numpy arrays."""
+    for pose in doc.get("stable_poses", []) or []:
+        if "normal" in pose:
+            pose["normal"] = np.asarray(pose["normal"], dtype=float)
+        if "polygon" in pose:
+            pose["polygon"] = np.asarray(pose["polygon"], dtype=float).reshape(-1, 2)
+    return doc
+
+
+def analyze(part: Any, *, name: Optional[str] = None, **options: Any) -> Dict[str, Any]:
+    """The ``sensorless analyze --json`` document of ``part`` (a dict; module doc for options).
+
+    ``name`` labels an in-memory mesh in the document and in messages (default ``<array>``).
+    """
+    doc = _call(_native.analyze, _source(part, name), _options(options, _ANALYZE, "analyze"))
+    return _arrays(json.loads(doc))
+
+
+def plan(part: Any, *, name: Optional[str] = None, **options: Any) -> Dict[str, Any]:
+    """The ``sensorless plan --json`` document of ``part``: the shortest plan, its margins, the
+    paper's plan beside it, the tolerances (module doc for options)."""
+    doc = _call(_native.plan, _source(part, name), _options(options, _PLAN, "plan"))
+    return json.loads(doc)
+
+
+def batch(
+    inputs: Union[str, os.PathLike, Sequence[Union[str, os.PathLike]]],
+    output: Union[str, os.PathLike] = "results.jsonl",
+    *,
+    resume: bool = False,
+    overwrite: bool = False,
+    **options: Any,
+) -> Dict[str, Any]:
+    """The CLI's ``batch``: every part under ``inputs`` (folders searched recursively, files taken
+    as given) analysed into ``output`` (one JSON row per part, as the CLI writes them), returning
+    the summary document. ``resume`` keeps the rows of an earlier run with the same options and
+    file contents; ``overwrite`` replaces ``output``; otherwise an existing ``output`` is an error.
+    """
+    if resume and overwrite:
+        raise SensorlessError("options", "resume and overwrite exclude each other")
+    mode = "resume" if resume else "overwrite" if overwrite else "new"
+    summary = _call(
+        _native.batch,
+        _paths(inputs),
+        os.fspath(output),
+        mode,
+        _options(options, _BATCH, "batch"),
+    )
+    return json.loads(summary)
+
+
+def _paths(inputs) -> List[str]:
+    if isinstance(inputs, (str, os.PathLike)):
+        return [os.fspath(inputs)]
+    return [os.fspath(p) for p in inputs]

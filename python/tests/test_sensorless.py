@@ -1,0 +1,260 @@
+"""The Python package against the CLI, trimesh and itself (issue 19's acceptance).
+
+The CLI binary is taken from $SENSORLESS_BIN, else the repository's target/debug (built by
+`cargo test`), else target/release.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+import sensorless
+
+ROOT = Path(__file__).resolve().parents[2]
+DATASETS = ROOT / "datasets"
+PARTS = sorted((DATASETS / "bundled").glob("*.obj")) + sorted((DATASETS / "paper").glob("*.obj"))
+
+
+def cli() -> str:
+    explicit = os.environ.get("SENSORLESS_BIN")
+    if explicit:
+        return explicit
+    for profile in ["debug", "release"]:
+        exe = ROOT / "target" / profile / "sensorless"
+        if exe.exists():
+            return str(exe)
+    pytest.skip("no sensorless binary: run `cargo test` or `cargo build --release` first")
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([cli(), *args], cwd=ROOT, capture_output=True, text=True, check=False)
+
+
+def plain(doc):
+    """The document with numpy arrays as lists, as JSON has them."""
+    return json.loads(json.dumps(doc, default=lambda a: a.tolist()))
+
+
+def rel(p: Path) -> str:
+    return str(p.relative_to(ROOT))
+
+
+@pytest.fixture(autouse=True)
+def at_root(monkeypatch):
+    monkeypatch.chdir(ROOT)
+
+
+@pytest.mark.parametrize("part", PARTS, ids=lambda p: p.stem)
+def test_analyze_equals_the_cli_document(part):
+    out = run_cli("analyze", rel(part), "--json")
+    assert out.returncode == 0, out.stderr
+    assert plain(sensorless.analyze(rel(part))) == json.loads(out.stdout)
+
+
+def test_plan_equals_the_cli_document_with_options():
+    part = rel(DATASETS / "bundled" / "l_bracket.obj")
+    out = run_cli("plan", part, "--json", "--accuracy", "0.25", "--table-friction", "0.2")
+    assert out.returncode == 0, out.stderr
+    doc = sensorless.plan(part, accuracy=0.25, table_friction=0.2)
+    assert doc == json.loads(out.stdout)
+    assert doc["tolerances"]["device"]["table_friction"] == 0.2
+
+
+def test_a_trimesh_mesh_and_its_file_give_the_same_answer():
+    for name in ["box_1x2x3", "l_bracket", "hexagonal_prism", "random_001"]:
+        path = DATASETS / "bundled" / f"{name}.obj"
+        from_file = sensorless.analyze(rel(path))
+        mesh = trimesh.load(path, force="mesh", process=False)
+        from_mesh = sensorless.analyze(mesh, name=name)
+        assert from_mesh["part"]["path"] == name
+        for key in ["status", "goal", "length", "symmetry_order"]:
+            assert from_mesh["plan"][key] == from_file["plan"][key], (name, key)
+        probs = lambda d: sorted(p["probability"]["solid_angle"] for p in d["stable_poses"])
+        np.testing.assert_allclose(probs(from_mesh), probs(from_file), rtol=0, atol=1e-12)
+        # The same part as a (vertices, faces) pair.
+        pair = sensorless.analyze((np.asarray(mesh.vertices), np.asarray(mesh.faces)))
+        assert pair["plan"]["status"] == from_file["plan"]["status"]
+
+
+@pytest.mark.parametrize("name", ["box_1x1x2", "box_1x2x3", "cube", "regular_tetrahedron"])
+def test_stable_poses_agree_with_trimesh(name):
+    path = DATASETS / "bundled" / f"{name}.obj"
+    mesh = trimesh.load(path, force="mesh")
+    transforms, probabilities = mesh.compute_stable_poses()
+    doc = sensorless.analyze(rel(path))
+    poses = doc["stable_poses"]
+    assert len(poses) == len(probabilities)
+    for transform, probability in zip(transforms, probabilities):
+        # The face trimesh puts on the table: its outward normal, in the part's frame, points down.
+        down = transform[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+        match = [p for p in poses if np.linalg.norm(p["normal"] - down) < 1e-6]
+        assert len(match) == 1, (name, down)
+        assert abs(match[0]["probability"]["solid_angle"] - probability) < 1e-6
+
+
+def test_a_bad_mesh_raises_an_exception_naming_the_defect(tmp_path):
+    open_box = tmp_path / "open.obj"
+    # A cube without its top: two of its triangles missing.
+    v = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]
+    f = [(1, 3, 2), (1, 4, 3), (1, 2, 6), (1, 6, 5), (2, 3, 7), (2, 7, 6), (3, 4, 8), (3, 8, 7),
+         (4, 1, 5), (4, 5, 8)]
+    open_box.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in v)
+                        + "".join(f"f {a} {b} {c}\n" for a, b, c in f))
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.analyze(str(open_box))
+    assert e.value.kind == "open_mesh"
+    cli_error = json.loads(run_cli("analyze", str(open_box), "--json").stdout)["error"]
+    assert cli_error["kind"] == e.value.kind and cli_error["message"] == e.value.message
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.analyze((np.zeros((3, 3)), np.array([[0, 1, 5]])))
+    assert e.value.kind == "options" and "indices" in e.value.message
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.plan(rel(PARTS[0]), jaw_hieght=0.1)
+    assert e.value.kind == "options" and "jaw_hieght" in e.value.message
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.plan(rel(PARTS[0]), table_friction=-1)
+    assert e.value.kind == "options" and "table_friction" in e.value.message
+
+
+def test_two_threads_analyse_at_once_and_the_gil_is_released():
+    part = rel(DATASETS / "paper" / "hexahedron.obj")
+    alone = plain(sensorless.analyze(part))
+    results = {}
+    ticks = [0]
+    during = {}
+
+    def work(key):
+        before = ticks[0]
+        results[key] = plain(sensorless.analyze(part))
+        during[key] = ticks[0] - before
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in "ab"]
+    for t in threads:
+        t.start()
+    # This thread runs Python while both analyse: it could not if they held the GIL.
+    while any(t.is_alive() for t in threads):
+        ticks[0] += 1
+    for t in threads:
+        t.join()
+    assert results["a"] == alone and results["b"] == alone
+    assert during["a"] > 0 and during["b"] > 0
+
+
+def rows(path: Path):
+    """Rows keyed by path, timing aside."""
+    out = {}
+    for line in path.read_text().splitlines():
+        row = json.loads(line)
+        row.pop("seconds")
+        out[row["path"]] = row
+    return out
+
+
+@pytest.fixture(scope="module")
+def cli_rows(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cli") / "cli.jsonl"
+    done = subprocess.run([cli(), "batch", "datasets/", "-o", str(out)], cwd=ROOT,
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    return rows(out)
+
+
+def test_batch_equals_the_cli_rows(cli_rows, tmp_path):
+    out = tmp_path / "py.jsonl"
+    summary = sensorless.batch("datasets/", out)
+    assert summary["parts"] == len(cli_rows)
+    assert rows(out) == cli_rows
+    # Resumed with the same options: nothing analysed again, nothing lost.
+    again = sensorless.batch("datasets/", out, resume=True)
+    assert again["ran"] == 0 and again["skipped"] == len(cli_rows)
+    assert rows(out) == cli_rows
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield ray
+    ray.shutdown()
+
+
+def test_ray_batch_equals_the_cli_rows_and_resumes(local_ray, cli_rows, tmp_path):
+    import sensorless.ray
+
+    out = tmp_path / "ray.jsonl"
+    summary = sensorless.ray.batch("datasets/", out, chunk=8)
+    assert summary["parts"] == len(cli_rows)
+    assert rows(out) == cli_rows
+    # A second run finds every row done and schedules nothing.
+    summary = sensorless.ray.batch("datasets/", out)
+    assert rows(out) == cli_rows
+
+
+def worker_pids():
+    """Processes running a Ray task of the batch (Ray names them after the task)."""
+    pids = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            cmdline = (proc / "cmdline").read_bytes().decode(errors="replace")
+        except OSError:
+            continue
+        if "_analyse_chunk" in cmdline:
+            pids.append(int(proc.name))
+    return pids
+
+
+def test_ray_batch_completes_when_a_worker_is_killed(local_ray, cli_rows, tmp_path):
+    import sensorless.ray
+
+    out = tmp_path / "killed.jsonl"
+    outcome = {}
+    runner = threading.Thread(
+        target=lambda: outcome.setdefault("summary", sensorless.ray.batch("datasets/", out, chunk=1))
+    )
+    runner.start()
+    killed = None
+    while runner.is_alive() and killed is None:
+        # Kill a worker once rows are arriving, while others are still to come.
+        pids = worker_pids()
+        if pids and out.exists() and len(out.read_text().splitlines()) >= 2:
+            killed = pids[0]
+            os.kill(killed, signal.SIGKILL)
+        time.sleep(0.01)
+    runner.join()
+    assert killed is not None, "the batch finished before a worker could be killed"
+    assert outcome["summary"]["parts"] == len(cli_rows)
+    assert rows(out) == cli_rows
+
+
+def test_the_job_array_script_and_merge_give_the_cli_rows(cli_rows, tmp_path):
+    env = dict(os.environ, PATH=f"{Path(cli()).parent}{os.pathsep}{os.environ['PATH']}")
+    for k in range(3):
+        env.update(SLURM_ARRAY_TASK_ID=str(k), SLURM_ARRAY_TASK_COUNT="3")
+        done = subprocess.run(["bash", "examples/slurm_batch.sh", "datasets/", str(tmp_path)],
+                              cwd=ROOT, env=env, capture_output=True, text=True, check=False)
+        assert done.returncode == 0, done.stderr
+    merged = tmp_path / "library.jsonl"
+    shards = sorted(str(p) for p in tmp_path.glob("shard-*.jsonl"))
+    done = run_cli("merge", str(merged), *shards)
+    assert done.returncode == 0, done.stderr
+    assert rows(merged) == cli_rows
+
+
+def test_the_quick_start_example_runs(tmp_path):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "poses.png"
+    done = subprocess.run([sys.executable, "examples/python_quickstart.py", "-o", str(out)],
+                          cwd=ROOT, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert "plan found" in done.stdout and out.stat().st_size > 0
