@@ -39,7 +39,9 @@ use crate::simulation::{PhysicsSettings, SimPart, SimulationError};
 use crate::stability::{verdict_stability, VerdictStability, DEFAULT_COPIES};
 use crate::tip::{tip_edges, TiltFunction, Tilts};
 use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};
-use crate::transfer::{theorem as transfer_theorem, FaceAfterStrategy, TheoremReport};
+use crate::transfer::{
+    sweep, theorem as transfer_theorem, FaceAfterStrategy, TheoremReport, TransferGraph,
+};
 
 /// Version of the JSON schema of [`Analysis`] and [`ErrorDocument`].
 pub const SCHEMA_VERSION: u32 = 2;
@@ -341,6 +343,59 @@ impl PlanDocument {
             }
         }
     }
+}
+
+/// The `graph --json` document: G_S(α_T) for one α_T, with the schema version and the tolerances
+/// it was computed at.
+#[derive(Debug, Clone, Serialize)]
+pub struct GraphReport {
+    /// [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// The graph.
+    #[serde(flatten)]
+    pub graph: TransferGraph,
+    /// The tolerances and the device.
+    pub tolerances: ToleranceInfo,
+}
+
+/// The `graph` command's document for `part` on `device` (the CLI and the Python package share
+/// it): G_S(α_T) at `alpha_t` (radians, any turn), else at the α_T the Theorem chooses, else in
+/// the interval holding 0.
+///
+/// Errors, as text: the part's push functions cannot be computed, or `alpha_t` lies on a
+/// critical value of the sweep (the graph is not defined there).
+pub fn graph_report(
+    part: &Part,
+    device: &Device,
+    alpha_t: Option<f64>,
+) -> Result<GraphReport, String> {
+    let land = part.landscape();
+    let mech = Mechanics::new(&land).map_err(|e| format!("push functions not available: {e}"))?;
+    let faces = mech.faces_after();
+    let tilts = Tilts::new(&land, device);
+    let graphs = sweep(&land, &faces, &tilts);
+    let tau = std::f64::consts::TAU;
+    let wanted = match alpha_t {
+        Some(a) => a.rem_euclid(tau),
+        None => mech.theorem_with(&land, &tilts).alpha_t.unwrap_or(0.0),
+    };
+    let graph = graphs
+        .into_iter()
+        .find(|gr| {
+            let [lo, hi] = gr.interval;
+            (lo..hi).contains(&wanted) || (lo..hi).contains(&(wanted + tau))
+        })
+        .ok_or_else(|| {
+            format!(
+                "α_T = {wanted} lies on a critical value of the sweep: the graph is not defined \
+                 there"
+            )
+        })?;
+    Ok(GraphReport {
+        schema_version: SCHEMA_VERSION,
+        graph,
+        tolerances: ToleranceInfo::of(part, device),
+    })
 }
 
 /// `result` executed in the simulator when it is a found, verified plan (None otherwise): success

@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use crate::analysis::Analysis;
+use crate::analysis::{Analysis, ToleranceInfo};
 use crate::lift::PlanLift;
 use crate::plan::{FinalPose, PlanStatus, WithoutPlan};
 use crate::planar::render_tables;
@@ -46,6 +46,7 @@ pub fn render_analysis(a: &Analysis) -> String {
         "hull      {} vertices, {} faces (from {} triangles)",
         a.hull.n_vertices, a.hull.n_faces, a.hull.n_triangles
     );
+    s.push_str(&render_tolerances(&a.tolerances, units));
     let _ = writeln!(s, "\nstable poses: {}", a.stable_poses.len());
     let dynamic = a.probabilities.dynamic.as_ref();
     let _ = writeln!(
@@ -383,16 +384,39 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
 /// ([`crate::lift`]): one line.
 pub fn render_lift(lift: Option<&PlanLift>) -> String {
     match lift {
-        None => "pushes: the jaw meets no face leaning out over it; every push slides the part\n"
-            .to_string(),
+        None => {
+            "pushes: the jaw meets the part on the table in every push, which slides it on any \
+                 table\n"
+                .to_string()
+        }
         Some(l) => format!(
             "pushes slide the part only on a table with friction below {:.3}: above it the jaw \
-             lifts the part over its far edge at step {} (face {}, edge {} against the jaw, whose \
-             neighbouring face leans out over the jaw)\n",
+             lifts the part over its far edge at step {} (face {}, edge {} against the jaw, where \
+             the jaw meets the part above the table)\n",
             l.friction,
             l.step + 1,
             l.face.0,
             l.edge
         ),
     }
+}
+
+/// The physical tolerances and the device an output was computed at, in two lines (`analyze`,
+/// `plan`): what a reviewer needs to know the verdict holds for.
+pub fn render_tolerances(t: &ToleranceInfo, units: &str) -> String {
+    let d = &t.device;
+    format!(
+        "tolerances part surface ±{:.4e}, centre of mass within {:.4e} ({units})\n\
+         device    jaw turns ±{:.3}°, tilts ±{:.3}° up to {:.1}° ({} tilt), jaw friction {}, jaw \
+         {} diagonals high, table friction {}\n",
+        t.part.surface,
+        t.part.com,
+        d.jaw_accuracy.to_degrees(),
+        d.tilt_accuracy.to_degrees(),
+        d.max_tilt.to_degrees(),
+        d.tilt_model.name(),
+        d.jaw_friction,
+        d.jaw_height,
+        d.table_friction,
+    )
 }

@@ -19,6 +19,7 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
 * ``analyze``: ``stability_copies``, ``pareto``, ``drops`` (simulated drops), ``simulate``
   (simulated executions of the plan);
 * ``plan``: ``margin`` (default True), ``pareto``, ``robust``;
+* ``graph``: ``alpha_t`` (radians, as the CLI's ``--alpha-t``);
 * ``batch``: the analysis options and ``jobs``, ``timeout_per_part`` (seconds), ``recompute``.
 
 Errors raise :class:`SensorlessError`, whose ``kind`` is the error kind of the CLI's error
@@ -39,6 +40,7 @@ __all__ = [
     "SensorlessError",
     "analyze",
     "plan",
+    "graph",
     "batch",
     "__version__",
 ]
@@ -81,6 +83,7 @@ _DEVICE = {
 }
 _ANALYZE = _PART | _DEVICE | {"stability_copies", "pareto", "drops", "simulate"}
 _PLAN = _PART | _DEVICE | {"margin", "pareto", "robust"}
+_GRAPH = _PART | _DEVICE | {"alpha_t"}
 _BATCH = _ANALYZE | {"jobs", "timeout_per_part", "recompute"}
 
 
@@ -161,6 +164,13 @@ def plan(part: Any, *, name: Optional[str] = None, **options: Any) -> Dict[str, 
     """The ``sensorless plan --json`` document of ``part``: the shortest plan, its margins, the
     paper's plan beside it, the tolerances (module doc for options)."""
     doc = _call(_native.plan, _source(part, name), _options(options, _PLAN, "plan"))
+    return json.loads(doc)
+
+
+def graph(part: Any, *, name: Optional[str] = None, **options: Any) -> Dict[str, Any]:
+    """The ``sensorless graph --json`` document of ``part``: the stable-state transference graph
+    G_S(alpha_T) at ``alpha_t`` (radians), else at the alpha_T the paper's Theorem chooses."""
+    doc = _call(_native.graph, _source(part, name), _options(options, _GRAPH, "graph"))
     return json.loads(doc)
 
 

@@ -19,7 +19,9 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use serde::Deserialize;
 
-use sensorless::analysis::{analyze_with, plan_report, AnalyzeOptions, PlanReportOptions};
+use sensorless::analysis::{
+    analyze_with, graph_report, plan_report, AnalyzeOptions, PlanReportOptions,
+};
 use sensorless::batch::{pending, run_batch, BatchOptions, BatchSummary, JsonlWriter, OpenMode};
 use sensorless::device::{Device, JawAfterTilt, TiltModel};
 use sensorless::margin::MarginOptions;
@@ -74,6 +76,8 @@ struct Options {
     simulate: Option<usize>,
     margin: Option<bool>,
     robust: Option<bool>,
+    /// `graph`: α_T in radians, as the CLI's `--alpha-t`.
+    alpha_t: Option<f64>,
     // The batch.
     jobs: Option<usize>,
     timeout_per_part: Option<f64>,
@@ -295,6 +299,19 @@ fn plan(py: Python<'_>, source: Source, options: &str) -> PyResult<String> {
     })
 }
 
+/// The `graph --json` document of a part: G_S(α_T).
+#[pyfunction]
+fn graph(py: Python<'_>, source: Source, options: &str) -> PyResult<String> {
+    let options = Options::parse(options)?;
+    let part_options = options.part()?;
+    let device = options.device()?;
+    py.detach(|| {
+        let part = load(&source, &part_options)?;
+        let doc = graph_report(&part, &device, options.alpha_t).map_err(|e| error("graph", e))?;
+        to_json(&doc)
+    })
+}
+
 fn batch_options(options: &Options) -> PyResult<BatchOptions> {
     let mut batch = BatchOptions::new().part(options.part()?);
     if let Some(n) = options.jobs {
@@ -420,6 +437,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NativeError", m.py().get_type::<NativeError>())?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(graph, m)?)?;
     m.add_function(wrap_pyfunction!(batch, m)?)?;
     m.add_function(wrap_pyfunction!(batch_pending, m)?)?;
     m.add_function(wrap_pyfunction!(batch_rows, m)?)?;

@@ -69,6 +69,15 @@ def test_plan_equals_the_cli_document_with_options():
     assert doc["tolerances"]["device"]["table_friction"] == 0.2
 
 
+@pytest.mark.parametrize("flags,options", [((), {}), (("--alpha-t", "0.5"), {"alpha_t": 0.5}),
+                                           (("--tilt-model", "pivot"), {"tilt_model": "pivot"})])
+def test_graph_equals_the_cli_document(flags, options):
+    part = rel(DATASETS / "paper" / "hexahedron.obj")
+    out = run_cli("graph", part, "--json", *flags)
+    assert out.returncode == 0, out.stderr
+    assert sensorless.graph(part, **options) == json.loads(out.stdout)
+
+
 def test_a_trimesh_mesh_and_its_file_give_the_same_answer():
     for name in ["box_1x2x3", "l_bracket", "hexagonal_prism", "random_001"]:
         path = DATASETS / "bundled" / f"{name}.obj"

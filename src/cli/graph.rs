@@ -5,22 +5,11 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 
-use sensorless::analysis::{ErrorDocument, Mechanics, ToleranceInfo, SCHEMA_VERSION};
+use sensorless::analysis::{graph_report, ErrorDocument};
 use sensorless::part::Part;
-use sensorless::tip::Tilts;
-use sensorless::transfer::{sweep, TransferGraph};
+use sensorless::transfer::TransferGraph;
 
 use super::args::GraphArgs;
-
-/// The `graph --json` document: the graph, with the schema version and the tolerances it was
-/// computed at.
-#[derive(serde::Serialize)]
-struct GraphOutput<'a, G: serde::Serialize> {
-    schema_version: u32,
-    #[serde(flatten)]
-    graph: &'a G,
-    tolerances: ToleranceInfo,
-}
 
 pub fn run(g: &GraphArgs) -> Result<ExitCode> {
     let options = g.part.options()?;
@@ -37,43 +26,17 @@ pub fn run(g: &GraphArgs) -> Result<ExitCode> {
             return Ok(ExitCode::from(1));
         }
     };
-    let land = part.landscape();
-    let mech = match Mechanics::new(&land) {
-        Ok(m) => m,
-        Err(e) => bail!(
-            "{}: push functions not available: {e}",
-            g.part.path.display()
-        ),
-    };
-    let faces = mech.faces_after();
     let device = g.device.device()?;
-    let tilts = Tilts::new(&land, &device);
-    let graphs = sweep(&land, &faces, &tilts);
-    // α_T: as asked, else the Theorem's choice, else the interval containing 0.
-    let wanted = match g.alpha_t {
-        Some(a) => a.rem_euclid(std::f64::consts::TAU),
-        None => mech.theorem_with(&land, &tilts).alpha_t.unwrap_or(0.0),
-    };
-    let tau = std::f64::consts::TAU;
-    let Some(graph) = graphs.iter().find(|gr| {
-        let [lo, hi] = gr.interval;
-        (lo..hi).contains(&wanted) || (lo..hi).contains(&(wanted + tau))
-    }) else {
-        bail!(
-            "α_T = {wanted} lies on a critical value of the sweep: the graph is not defined there"
-        );
+    let report = match graph_report(&part, &device, g.alpha_t) {
+        Ok(r) => r,
+        Err(e) => bail!("{}: {e}", g.part.path.display()),
     };
     if g.json {
-        let out = GraphOutput {
-            schema_version: SCHEMA_VERSION,
-            graph,
-            tolerances: ToleranceInfo::of(&part, &device),
-        };
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        println!("{}", serde_json::to_string_pretty(&report)?);
     } else if g.dot {
-        print!("{}", dot(graph));
+        print!("{}", dot(&report.graph));
     } else {
-        print!("{}", text(graph));
+        print!("{}", text(&report.graph));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -43,7 +43,11 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        print!("{}", human(&out.doc, units));
+        print!(
+            "{}{}",
+            sensorless::report::render_tolerances(&out.tolerances, units),
+            human(&out.doc, units)
+        );
         if let Some(p) = &out.pareto {
             print!("{}", human_pareto(p, plan_options.device.jaw_friction));
         }

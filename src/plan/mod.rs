@@ -680,7 +680,7 @@ pub fn plan_or_partial(
             closed_classes: Vec::new(),
             transient: None,
             note: Some(format!(
-                "no partial plan either: the initial push lifts the part from face {} with edge                  {} flush",
+                "no partial plan either: the initial push lifts the part from face {} with edge {} flush",
                 lift.face.0, lift.edge
             )),
         });
@@ -1036,7 +1036,8 @@ fn initial_lift_reason(model: &PlanModel, lift: &PlanLift) -> String {
         "the initial push lifts the part over its far edge instead of sliding it: with edge {edge} \
          of face {} flush against a jaw {:.4} diagonals high, the lift friction is {friction:.3}, at \
          most the table's friction {} ({lifting} of {} initial states lift); on a table with \
-         friction below {friction:.3}, or under a lower jaw, that push slides the part",
+         friction below {friction:.3} that push slides the part (another jaw height changes where \
+         the jaw meets the part, and so its lift friction: `--jaw-height`)",
         face.0,
         device.jaw_height,
         device.table_friction,
