@@ -6,7 +6,8 @@ options (the CLI's resume key: canonical path, SHA-256 of the file, options fing
 analyses the rest as Ray tasks of ``chunk`` parts each. Rows are appended to ``output`` as tasks
 finish (one JSON line per part, the CLI's rows), so a run that is stopped loses only the parts in
 flight and ``batch`` again resumes it. When every part has a row the file is rewritten in the
-CLI's order (by path), so that it equals ``sensorless batch``'s output but for timing. Ray
+CLI's order (by path), so that it equals ``sensorless batch``'s output but for timing. It holds
+the CLI's lock on ``output`` meanwhile: a second writer, Ray batch or CLI, is refused. Ray
 retries a task whose worker dies (``max_retries``); with ``parquet=`` the rows are also written as
 a Parquet table (needs pyarrow).
 
@@ -70,6 +71,16 @@ def batch(
     options["jobs"] = 1
     native_options = _options(options, _BATCH, "batch")
     output = os.fspath(output)
+    # The CLI's lock on the output: one writer at a time, whichever tool it is.
+    lock = _call(_native.lock_output, output)
+    try:
+        return _run(ray, inputs, output, native_options, chunk, max_retries, progress, parquet)
+    finally:
+        lock.release()
+
+
+def _run(ray, inputs, output, native_options, chunk, max_retries, progress, parquet):
+    """The batch of :func:`batch` once its output is locked."""
     todo, kept = _call(_native.batch_pending, _paths(inputs), output, native_options)
     # The kept rows first, as the CLI's resume writes them; the new rows are appended as they come.
     tmp = output + ".partial"

@@ -420,6 +420,28 @@ fn batch_summary(py: Python<'_>, output: PathBuf) -> PyResult<String> {
     })
 }
 
+/// The CLI's exclusive lock on a results file, held by a Python writer (the Ray batch) while it
+/// writes: a CLI batch on the same file is refused meanwhile, and the other way round.
+#[pyclass]
+struct OutputLock {
+    held: Option<sensorless::batch::OutputLock>,
+}
+
+#[pymethods]
+impl OutputLock {
+    /// Releases the lock (also when the object is dropped or the process dies).
+    fn release(&mut self) {
+        self.held = None;
+    }
+}
+
+/// Takes the lock of results file `output`; `NativeError("batch", …)` while another writer has it.
+#[pyfunction]
+fn lock_output(output: PathBuf) -> PyResult<OutputLock> {
+    let held = sensorless::batch::OutputLock::take(&output).map_err(|e| error("batch", e))?;
+    Ok(OutputLock { held: Some(held) })
+}
+
 /// The library's version.
 #[pyfunction]
 fn version() -> &'static str {
@@ -442,6 +464,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch_pending, m)?)?;
     m.add_function(wrap_pyfunction!(batch_rows, m)?)?;
     m.add_function(wrap_pyfunction!(batch_summary, m)?)?;
+    m.add_function(wrap_pyfunction!(lock_output, m)?)?;
+    m.add_class::<OutputLock>()?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(is_part_path, m)?)?;
     Ok(())

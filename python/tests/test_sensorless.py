@@ -208,6 +208,21 @@ def test_ray_batch_equals_the_cli_rows_and_resumes(local_ray, cli_rows, tmp_path
     assert rows(out) == cli_rows
 
 
+def test_ray_batch_and_the_cli_refuse_an_output_the_other_writes(local_ray, tmp_path):
+    import sensorless.ray
+
+    out = tmp_path / "locked.jsonl"
+    held = sensorless._native.lock_output(str(out))
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.ray.batch("datasets/bundled/cube.obj", out)
+    assert e.value.kind == "batch" and "another batch" in e.value.message
+    done = run_cli("batch", "datasets/bundled/cube.obj", "-o", str(out))
+    assert done.returncode != 0 and "another batch" in done.stderr
+    held.release()
+    summary = sensorless.ray.batch("datasets/bundled/cube.obj", out)
+    assert summary["parts"] == 1
+
+
 def worker_pids():
     """Processes running a Ray task of the batch (Ray names them after the task)."""
     pids = []

@@ -112,8 +112,8 @@ pub use csv::{CsvWriter, CSV_COLUMNS};
 pub use discover::{discover, is_mesh_path, MESH_EXTENSIONS};
 pub use merge::MergedRows;
 pub use row::{
-    content_hash, fields, read_rows, JsonlWriter, OpenMode, Row, RowError, RowSink, RowsRead,
-    Status,
+    content_hash, fields, read_rows, JsonlWriter, OpenMode, OutputLock, Row, RowError, RowSink,
+    RowsRead, Status,
 };
 pub use runner::DEADLINE_GRACE;
 pub use summary::{

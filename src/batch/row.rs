@@ -329,6 +329,22 @@ fn lock_path(path: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
+/// The exclusive lock of a results file, held while a writer that is not a [`JsonlWriter`] (the
+/// Python package's Ray batch) writes it: the same lock, so that it and the CLI exclude each
+/// other. Released when dropped or when the process dies.
+#[derive(Debug)]
+pub struct OutputLock {
+    _file: File,
+}
+
+impl OutputLock {
+    /// Takes the lock of results file `path`; [`BatchError::OutputLocked`] while another writer
+    /// holds it.
+    pub fn take(path: &Path) -> Result<OutputLock, BatchError> {
+        lock(path).map(|file| OutputLock { _file: file })
+    }
+}
+
 /// Takes the exclusive lock of results file `path`.
 fn lock(path: &Path) -> Result<File, BatchError> {
     let lock_file = lock_path(path);
