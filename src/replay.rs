@@ -197,8 +197,7 @@ impl<'l, 'h> Replay<'l, 'h> {
     /// lifts it instead on the device's table ([`crate::lift::lifts`]).
     pub fn push_slides(&mut self, face: FaceId, edge: usize) -> Result<(), StepFailure> {
         let device = self.device;
-        let friction = self.lift_frictions(face)[edge];
-        match friction {
+        match self.lift_frictions(face)[edge] {
             Some(friction) if lifts(Some(friction), &device) => Err(StepFailure::PushLifts {
                 face,
                 edge,

@@ -11,7 +11,7 @@
 //! (`open_mesh`, `truncated`, …) for a rejected part, `options` for bad options, `batch` for a
 //! batch that cannot run.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use nalgebra::Point3;
 use pyo3::create_exception;
@@ -189,17 +189,9 @@ impl Options {
             if trials == 0 {
                 return Err(error("options", "simulate needs at least one trial"));
             }
-            let device = &base.plan.device;
             base.simulate = Some((
                 physics,
-                execute::ExecuteSettings {
-                    trials,
-                    seed: 1,
-                    noise_angle: device.jaw_accuracy.min(device.tilt_accuracy),
-                    noise_com: 0.0,
-                    jaw: execute::JawSettings::for_device(device),
-                    drop: DropSettings::default(),
-                },
+                execute::ExecuteSettings::for_device(trials, &base.plan.device),
             ));
         }
         base.plan.validate().map_err(|e| error("options", e))?;
@@ -448,12 +440,6 @@ fn version() -> &'static str {
     env!("CARGO_PKG_VERSION")
 }
 
-/// Whether `path` names a file the batch would take as a part inside a folder.
-#[pyfunction]
-fn is_part_path(path: PathBuf) -> bool {
-    sensorless::batch::is_mesh_path(Path::new(&path))
-}
-
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NativeError", m.py().get_type::<NativeError>())?;
@@ -467,6 +453,5 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lock_output, m)?)?;
     m.add_class::<OutputLock>()?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
-    m.add_function(wrap_pyfunction!(is_part_path, m)?)?;
     Ok(())
 }

@@ -475,15 +475,7 @@ pub fn simulate_settings(
     if trials == 0 {
         bail!("--simulate needs at least one trial");
     }
-    let settings = sensorless::simulation::execute::ExecuteSettings {
-        trials,
-        seed: 1,
-        noise_angle: device.jaw_accuracy.min(device.tilt_accuracy),
-        noise_com: 0.0,
-        jaw: sensorless::simulation::execute::JawSettings::for_device(device),
-        drop: sensorless::simulation::drop::DropSettings::default(),
-    };
-    Ok(settings)
+    Ok(sensorless::simulation::execute::ExecuteSettings::for_device(trials, device))
 }
 
 /// `--jobs N`, checked (at least 1).

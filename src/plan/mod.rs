@@ -672,7 +672,7 @@ pub fn plan_or_partial(
     face_probability: &dyn Fn() -> Option<Vec<f64>>,
 ) -> PlanResult {
     let (mut result, bounds) = search_plan(model, group, options);
-    if let Some(lift) = model.initial_lift() {
+    if let Some(lift) = result.initial_lift {
         // Every plan starts with the initial push: none, not even a partial one, runs.
         result.without_plan = Some(partial::WithoutPlan {
             partial: None,

@@ -93,6 +93,23 @@ pub struct ExecuteSettings {
     pub drop: DropSettings,
 }
 
+impl ExecuteSettings {
+    /// The executions of `analyze --simulate N` and `batch --simulate N` (and the Python
+    /// package's `simulate=N`): `trials` trials from seed 1, every commanded angle off by an error
+    /// uniform within the device's accuracy (the smaller of jaw and tilt), the device's jaw, the
+    /// default drops.
+    pub fn for_device(trials: usize, device: &Device) -> Self {
+        ExecuteSettings {
+            trials,
+            seed: 1,
+            noise_angle: device.jaw_accuracy.min(device.tilt_accuracy),
+            noise_com: 0.0,
+            jaw: JawSettings::for_device(device),
+            drop: DropSettings::default(),
+        }
+    }
+}
+
 /// Why a simulated trial failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
