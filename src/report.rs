@@ -4,9 +4,10 @@
 
 use std::fmt::Write;
 
-use crate::analysis::{Analysis, ToleranceInfo};
+use crate::analysis::{Analysis, PlanMargin, ToleranceInfo};
 use crate::lift::PlanLift;
-use crate::plan::{FinalPose, PlanStatus, WithoutPlan};
+use crate::margin::Margin;
+use crate::plan::{FinalPose, PlanStatus, Step, StepKind, WithoutPlan};
 use crate::planar::render_tables;
 use crate::simulation::drop::DropDistribution;
 use crate::simulation::execute::PlanSimulation;
@@ -375,6 +376,65 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
             s,
             "  first step whose simulated outcome differs from the quasi-static prediction: {}",
             diverged.join(", ")
+        );
+    }
+    s
+}
+
+/// A plan's steps on one line: `N steps: push 12.00°, tilt 40.00°, …` (angles in degrees).
+pub fn render_steps(steps: &[Step]) -> String {
+    let listed: Vec<String> = steps
+        .iter()
+        .map(|p| {
+            let kind = match p.action {
+                StepKind::Push => "push",
+                StepKind::Tilt => "tilt",
+                StepKind::Squeeze => "squeeze",
+            };
+            format!("{kind} {:.2}°", p.angle.to_degrees())
+        })
+        .collect();
+    format!("{} steps: {}", steps.len(), listed.join(", "))
+}
+
+/// The margins of a plan: each error kind alone, then all at once (degrees; lengths in `units`).
+pub fn render_margin(margin: &PlanMargin, units: &str) -> String {
+    match margin {
+        PlanMargin::Computed(m) => render_margins(m, units),
+        PlanMargin::Failed { reason, .. } => format!("margin: not computed ({reason})\n"),
+    }
+}
+
+/// The margins of [`render_margin`] when they were computed.
+pub fn render_margins(m: &Margin, units: &str) -> String {
+    let mut s = String::new();
+    let deg = |x: Option<f64>| x.map_or("not limited".into(), |x| format!("±{x:.3} °"));
+    let sep = m.separate.as_ref();
+    let _ = writeln!(
+        s,
+        "margin, each error alone: jaw turns {}, tilts {}, centre of mass {}",
+        deg(sep.and_then(|p| p.jaw_deg)),
+        deg(sep.and_then(|p| p.tilt_deg)),
+        sep.and_then(|p| p.com)
+            .map_or("not limited".into(), |x| format!(
+                "{x:.4} {units} ({:.2e} of the diagonal)",
+                sep.and_then(|p| p.com_rel).unwrap_or(0.0)
+            )),
+    );
+    let v = &m.margin;
+    let fixed = |x: Option<f64>, digits: usize| x.map_or("-".into(), |x| format!("{x:.digits$}"));
+    let _ = writeln!(
+        s,
+        "margin, all errors at once: jaw turns ±{} °, tilts ±{} °, centre of mass {} {units} ({})",
+        fixed(v.angle_deg, 3),
+        fixed(v.tilt_deg, 3),
+        fixed(v.com, 4),
+        v.status.as_str()
+    );
+    if let Some(d) = v.vertex {
+        let _ = writeln!(
+            s,
+            "        every resting-polygon vertex may move {d:.4} {units} in its face plane"
         );
     }
     s

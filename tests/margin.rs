@@ -805,3 +805,49 @@ fn separate_margins_bound_the_joint_one_and_hold_alone() {
     }
     assert!(checked >= 2);
 }
+
+/// `margin` (the document of `sensorless margin` and of the Python `margin`) gives the margins
+/// `plan` gives for the same plan, whether it plans itself or is handed the plan's steps, and a
+/// plan that does not orient the part has no margin and says why.
+#[test]
+fn the_margin_document_equals_the_plans_margin() {
+    use sensorless::analysis::{margin_report, plan_report, PlanMargin, PlanReportOptions};
+    use sensorless::part::{Part, PartOptions};
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/box_1x2x3.obj");
+    let part = Part::load(&path, &PartOptions::default()).expect("bundled part");
+    let options = PlanOptions::default();
+    let report = PlanReportOptions {
+        margin: Some(MarginOptions::default()),
+        ..Default::default()
+    };
+    let planned = plan_report(&part, &options, &report).expect("plan");
+    let Some(PlanMargin::Computed(want)) = &planned.doc.margin else {
+        panic!("the box's plan has margins")
+    };
+    let shortest = margin_report(&part, &options, None, &MarginOptions::default()).expect("margin");
+    assert_eq!(shortest.plan_source, "shortest");
+    assert_eq!(shortest.steps, planned.doc.result.steps);
+    assert_eq!(&shortest.margin, want.as_ref());
+    let steps = planned.doc.result.steps.clone();
+    let given = margin_report(
+        &part,
+        &options,
+        Some((steps.clone(), "mine".into())),
+        &MarginOptions::default(),
+    )
+    .expect("margin");
+    assert_eq!(given.plan_source, "mine");
+    assert_eq!(&given.margin, want.as_ref());
+    // The initial push alone leaves the box on any of its faces: no margin, and the reason.
+    let alone = margin_report(
+        &part,
+        &options,
+        Some((steps[..1].to_vec(), "push".into())),
+        &MarginOptions::default(),
+    )
+    .expect("margin");
+    assert!(!alone.margin.orients);
+    assert!(alone.margin.reason.is_some());
+    assert_eq!(alone.margin.margin.angle_deg, None);
+}

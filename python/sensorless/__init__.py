@@ -20,6 +20,12 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
   (simulated executions of the plan);
 * ``plan``: ``margin`` (default True), ``pareto``, ``robust``;
 * ``graph``: ``alpha_t`` (radians, as the CLI's ``--alpha-t``);
+* ``margin``: ``vertex_weight`` (relative to the diagonal);
+* the simulator (``drop``, ``simulate``): ``trials``, ``seed``, ``restitution``, ``time_step``,
+  ``max_time`` (seconds); ``drop`` also ``table_friction``, ``height`` (diagonals), ``speed``
+  (diagonals per second), ``spin`` (rad/s); ``simulate`` the device's options and
+  ``noise_angle`` (degrees), ``noise_com`` (relative to the diagonal), ``jaw_width``
+  (diagonals), ``jaw_speed`` (diagonals per second);
 * ``batch``: the analysis options and ``jobs``, ``timeout_per_part`` (seconds), ``recompute``.
 
 Errors raise :class:`SensorlessError`, whose ``kind`` is the error kind of the CLI's error
@@ -41,6 +47,9 @@ __all__ = [
     "analyze",
     "plan",
     "graph",
+    "margin",
+    "drop",
+    "simulate",
     "batch",
     "__version__",
 ]
@@ -85,6 +94,10 @@ _ANALYZE = _PART | _DEVICE | {"stability_copies", "pareto", "drops", "simulate"}
 _PLAN = _PART | _DEVICE | {"margin", "pareto", "robust"}
 _GRAPH = _PART | _DEVICE | {"alpha_t"}
 _BATCH = _ANALYZE | {"jobs", "timeout_per_part", "recompute"}
+_MARGIN = _PART | _DEVICE | {"vertex_weight"}
+_PHYSICS = {"trials", "seed", "restitution", "time_step", "max_time"}
+_DROP = _PART | _PHYSICS | {"table_friction", "height", "speed", "spin"}
+_SIMULATE = _PART | _DEVICE | _PHYSICS | {"noise_angle", "noise_com", "jaw_width", "jaw_speed"}
 
 
 def _options(options: Dict[str, Any], allowed: set, command: str) -> str:
@@ -171,6 +184,71 @@ def graph(part: Any, *, name: Optional[str] = None, **options: Any) -> Dict[str,
     """The ``sensorless graph --json`` document of ``part``: the stable-state transference graph
     G_S(alpha_T) at ``alpha_t`` (radians), else at the alpha_T the paper's Theorem chooses."""
     doc = _call(_native.graph, _source(part, name), _options(options, _GRAPH, "graph"))
+    return json.loads(doc)
+
+
+def _plan(plan: Any):
+    """The native form of a plan: None, or (JSON text, name) from a plan document (a dict as
+    :func:`plan` returns it, or any mapping with ``steps``, ``final`` and ``goal``) or a path to
+    a ``plan --json`` file."""
+    if plan is None:
+        return None
+    if isinstance(plan, (str, os.PathLike)):
+        path = os.fspath(plan)
+        try:
+            with open(path, encoding="utf-8") as f:
+                return (f.read(), path)
+        except OSError as e:
+            raise SensorlessError("options", f"plan: cannot read {path}: {e}") from None
+    if isinstance(plan, dict):
+        return (json.dumps(plan, default=_plain), "given")
+    raise SensorlessError(
+        "options", "a plan is a plan document (a dict, as plan() returns) or a path to one"
+    )
+
+
+def _plain(value: Any):
+    """numpy values in a document given back as JSON."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def margin(
+    part: Any, plan: Any = None, *, name: Optional[str] = None, **options: Any
+) -> Dict[str, Any]:
+    """The ``sensorless margin --json`` document: the robustness margins of ``plan`` (a plan
+    document or a path to one; the shortest plan when None) on ``part``: each error kind alone
+    and jointly, the re-centred plan and the Monte Carlo check."""
+    doc = _call(
+        _native.margin, _source(part, name), _plan(plan), _options(options, _MARGIN, "margin")
+    )
+    return json.loads(doc)
+
+
+def drop(part: Any, *, name: Optional[str] = None, **options: Any) -> Dict[str, Any]:
+    """The ``sensorless drop --json`` document: ``trials`` simulated drops of ``part`` in random
+    orientations, the dynamic resting-pose distribution with Wilson intervals and its total
+    variation to the quasi-static estimators."""
+    doc = _call(_native.drop, _source(part, name), _options(options, _DROP, "drop"))
+    return json.loads(doc)
+
+
+def simulate(
+    part: Any, plan: Any = None, *, name: Optional[str] = None, **options: Any
+) -> Dict[str, Any]:
+    """The ``sensorless simulate --json`` document: ``plan`` (a plan document or a path to one;
+    the shortest verified plan when None) executed ``trials`` times in the rigid-body simulator
+    from random drops, with errors uniform within ``noise_angle`` and ``noise_com``: the success
+    rate with its Wilson interval and the failure modes."""
+    doc = _call(
+        _native.simulate,
+        _source(part, name),
+        _plan(plan),
+        _options(options, _SIMULATE, "simulate"),
+    )
     return json.loads(doc)
 
 

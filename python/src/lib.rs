@@ -20,7 +20,8 @@ use pyo3::prelude::*;
 use serde::Deserialize;
 
 use sensorless::analysis::{
-    analyze_with, graph_report, plan_report, AnalyzeOptions, PlanReportOptions,
+    analyze_with, drop_report, graph_report, margin_report, plan_report, simulation_report,
+    AnalyzeOptions, PlanReportOptions, PlanToRun,
 };
 use sensorless::batch::{pending, run_batch, BatchOptions, BatchSummary, JsonlWriter, OpenMode};
 use sensorless::device::{Device, JawAfterTilt, TiltModel};
@@ -78,6 +79,21 @@ struct Options {
     robust: Option<bool>,
     /// `graph`: α_T in radians, as the CLI's `--alpha-t`.
     alpha_t: Option<f64>,
+    /// `margin`: the weight of vertex displacements, relative to the diagonal.
+    vertex_weight: Option<f64>,
+    // The simulator (`drop`, `simulate`), as the CLI's flags of those commands.
+    trials: Option<usize>,
+    seed: Option<u64>,
+    restitution: Option<f64>,
+    time_step: Option<f64>,
+    max_time: Option<f64>,
+    height: Option<f64>,
+    speed: Option<f64>,
+    spin: Option<f64>,
+    noise_angle: Option<f64>,
+    noise_com: Option<f64>,
+    jaw_width: Option<f64>,
+    jaw_speed: Option<f64>,
     // The batch.
     jobs: Option<usize>,
     timeout_per_part: Option<f64>,
@@ -154,6 +170,20 @@ impl Options {
             .validate()
             .map_err(|(field, detail)| error("options", format!("{field}: {detail}")))?;
         Ok(device)
+    }
+
+    /// The physics over `base` (plans' or drops' defaults) on a table of friction
+    /// `table_friction`, as the CLI's physics flags.
+    fn physics(&self, base: PhysicsSettings, table_friction: f64) -> PyResult<PhysicsSettings> {
+        let s = PhysicsSettings {
+            table_friction,
+            restitution: self.restitution.unwrap_or(base.restitution),
+            time_step: self.time_step.unwrap_or(base.time_step),
+            max_time: self.max_time.unwrap_or(base.max_time),
+            ..base
+        };
+        s.validate().map_err(|e| error("options", e))?;
+        Ok(s)
     }
 
     /// The analysis options over `base` (the CLI's `analyze` starts from the library default,
@@ -304,6 +334,101 @@ fn graph(py: Python<'_>, source: Source, options: &str) -> PyResult<String> {
     })
 }
 
+/// The `drop --json` document of a part: the dynamic resting-pose distribution.
+#[pyfunction]
+#[pyo3(name = "drop")]
+fn drops(py: Python<'_>, source: Source, options: &str) -> PyResult<String> {
+    let options = Options::parse(options)?;
+    let part_options = options.part()?;
+    let physics = options.physics(
+        PhysicsSettings::for_drops(),
+        options.table_friction.unwrap_or(0.4),
+    )?;
+    let base = DropSettings::default();
+    let settings = DropSettings {
+        trials: options.trials.unwrap_or(base.trials),
+        seed: options.seed.unwrap_or(base.seed),
+        height: options.height.unwrap_or(base.height),
+        speed: options.speed.unwrap_or(base.speed),
+        spin: options.spin.unwrap_or(base.spin),
+    };
+    settings.validate().map_err(|e| error("options", e))?;
+    py.detach(|| {
+        let part = load(&source, &part_options)?;
+        let doc = drop_report(&part, &physics, &settings).map_err(|e| error("simulation", e))?;
+        to_json(&doc)
+    })
+}
+
+/// A plan given from Python: the JSON text of a `plan` document and what to call it in
+/// documents (its file, or `given`).
+fn given_plan(plan: Option<(String, String)>) -> PyResult<Option<(PlanToRun, String)>> {
+    plan.map(|(text, name)| {
+        PlanToRun::from_json(&text)
+            .map(|p| (p, name))
+            .map_err(|e| error("options", format!("plan: {e}")))
+    })
+    .transpose()
+}
+
+/// The `simulate --json` document of a part: `plan` ([`given_plan`]; the shortest when None)
+/// run in the simulator.
+#[pyfunction]
+#[pyo3(signature = (source, plan, options))]
+fn simulate(
+    py: Python<'_>,
+    source: Source,
+    plan: Option<(String, String)>,
+    options: &str,
+) -> PyResult<String> {
+    let options = Options::parse(options)?;
+    let part_options = options.part()?;
+    let device = options.device()?;
+    let physics = options.physics(PhysicsSettings::default(), device.table_friction)?;
+    let plan = given_plan(plan)?;
+    let mut jaw = execute::JawSettings::for_device(&device);
+    jaw.width = options.jaw_width.unwrap_or(jaw.width);
+    jaw.speed = options.jaw_speed.unwrap_or(jaw.speed);
+    let settings = execute::ExecuteSettings {
+        trials: options.trials.unwrap_or(100),
+        seed: options.seed.unwrap_or(1),
+        noise_angle: options.noise_angle.unwrap_or(0.0).to_radians(),
+        noise_com: options.noise_com.unwrap_or(0.0),
+        jaw,
+        drop: DropSettings::default(),
+    };
+    py.detach(|| {
+        let part = load(&source, &part_options)?;
+        let doc = simulation_report(&part, &device, plan, &physics, &settings)
+            .map_err(|e| error("simulation", e))?;
+        to_json(&doc)
+    })
+}
+
+/// The `margin --json` document of a part: the margins of `plan` ([`given_plan`]; the shortest
+/// when None).
+#[pyfunction]
+#[pyo3(signature = (source, plan, options))]
+fn margin(
+    py: Python<'_>,
+    source: Source,
+    plan: Option<(String, String)>,
+    options: &str,
+) -> PyResult<String> {
+    let options = Options::parse(options)?;
+    let part_options = options.part()?;
+    let plan_options = PlanOptions::default().device(options.device()?);
+    plan_options.validate().map_err(|e| error("options", e))?;
+    let steps = given_plan(plan)?.map(|(p, name)| (p.steps, name));
+    let weights = MarginOptions::default().vertex_weight(options.vertex_weight.unwrap_or(0.0));
+    py.detach(|| {
+        let part = load(&source, &part_options)?;
+        let doc =
+            margin_report(&part, &plan_options, steps, &weights).map_err(|e| error("margin", e))?;
+        to_json(&doc)
+    })
+}
+
 fn batch_options(options: &Options) -> PyResult<BatchOptions> {
     let mut batch = BatchOptions::new().part(options.part()?);
     if let Some(n) = options.jobs {
@@ -446,6 +571,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(graph, m)?)?;
+    m.add_function(wrap_pyfunction!(drops, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(margin, m)?)?;
     m.add_function(wrap_pyfunction!(batch, m)?)?;
     m.add_function(wrap_pyfunction!(batch_pending, m)?)?;
     m.add_function(wrap_pyfunction!(batch_rows, m)?)?;

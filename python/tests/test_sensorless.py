@@ -78,6 +78,61 @@ def test_graph_equals_the_cli_document(flags, options):
     assert sensorless.graph(part, **options) == json.loads(out.stdout)
 
 
+def test_margin_equals_the_cli_document_and_the_plans_margin(tmp_path):
+    part = rel(DATASETS / "bundled" / "box_1x2x3.obj")
+    out = run_cli("margin", part, "--json", "--accuracy", "1")
+    assert out.returncode == 0, out.stderr
+    doc = sensorless.margin(part, accuracy=1)
+    assert doc == json.loads(out.stdout)
+    plan = sensorless.plan(part, accuracy=1)
+    assert doc["margin"] == plan["margin"]
+    assert doc["steps"] == plan["steps"]
+    # A given plan (a document, or its file) gets the same margins, named by where it came from.
+    given = sensorless.margin(part, plan, accuracy=1)
+    assert given["plan_source"] == "given" and given["margin"] == doc["margin"]
+    file = tmp_path / "plan.json"
+    file.write_text(json.dumps(plan))
+    from_file = sensorless.margin(part, file, accuracy=1)
+    assert from_file["plan_source"] == str(file) and from_file["margin"] == doc["margin"]
+
+
+def test_drop_equals_the_cli_document():
+    part = rel(DATASETS / "bundled" / "cube.obj")
+    out = run_cli("drop", part, "--json", "--trials", "40", "--seed", "3", "--table-friction", "0.5")
+    assert out.returncode == 0, out.stderr
+    doc = sensorless.drop(part, trials=40, seed=3, table_friction=0.5)
+    assert doc == json.loads(out.stdout)
+    assert doc["at_rest"] + doc["never_at_rest"]["count"] == 40
+
+
+def test_simulate_equals_the_cli_document_for_the_shortest_and_a_given_plan(tmp_path):
+    part = rel(DATASETS / "bundled" / "box_1x2x3.obj")
+    flags = ("--trials", "3", "--seed", "2", "--noise-angle", "0.5")
+    out = run_cli("simulate", part, "--json", *flags)
+    assert out.returncode == 0, out.stderr
+    doc = sensorless.simulate(part, trials=3, seed=2, noise_angle=0.5)
+    assert doc == json.loads(out.stdout)
+    assert doc["plan_source"] == "shortest"
+    file = tmp_path / "plan.json"
+    file.write_text(json.dumps(sensorless.plan(part)))
+    out = run_cli("simulate", part, "--json", "--plan", str(file), *flags)
+    assert out.returncode == 0, out.stderr
+    assert sensorless.simulate(part, file, trials=3, seed=2, noise_angle=0.5) == json.loads(out.stdout)
+
+
+def test_a_bad_plan_or_simulator_option_raises_an_options_error():
+    part = rel(DATASETS / "bundled" / "cube.obj")
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.simulate(part, {"steps": []})
+    assert e.value.kind == "options" and "not a plan document" in e.value.message
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.drop(part, trials=0)
+    assert e.value.kind == "options"
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.drop(part, noise_angle=1.0)
+    assert e.value.kind == "options" and "noise_angle" in e.value.message
+
+
 def test_a_trimesh_mesh_and_its_file_give_the_same_answer():
     for name in ["box_1x2x3", "l_bracket", "hexagonal_prism", "random_001"]:
         path = DATASETS / "bundled" / f"{name}.obj"

@@ -47,6 +47,28 @@ pub enum Command {
     /// Run a plan (the shortest by default) in the rigid-body simulator from random drops, with
     /// actuator and centre-of-mass errors: success rate, failure modes, where it left the model.
     Simulate(SimulateArgs),
+    /// The robustness margins of a plan (the shortest by default, or one from a file): each error
+    /// kind alone and jointly, the re-centred plan, and the Monte Carlo check.
+    Margin(MarginArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct MarginArgs {
+    #[command(flatten)]
+    pub part: PartArgs,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// The plan whose margins to compute instead of the shortest: a `plan --json` document (its
+    /// `steps` are read).
+    #[arg(long, value_name = "FILE")]
+    pub plan: Option<PathBuf>,
+    /// Toleranced part: unit weight of in-plane vertex displacements in the margin, relative to
+    /// the part's diagonal (0: vertices exact).
+    #[arg(long, value_name = "REL", default_value_t = 0.0)]
+    pub vertex_weight: f64,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

@@ -3,41 +3,13 @@
 use std::io::Write;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
-use serde::Serialize;
+use anyhow::{anyhow, Context, Result};
 
-use sensorless::analysis::{ErrorDocument, SCHEMA_VERSION};
-use sensorless::mesh::Units;
+use sensorless::analysis::{drop_report, ErrorDocument};
 use sensorless::part::Part;
-use sensorless::pose::gauss_map::gauss_map_probabilities;
-use sensorless::pose::solid_angle::solid_angle_probabilities;
-use sensorless::pose::StabilityBand;
-use sensorless::simulation::drop::{drop_distribution, DropDistribution, DropSettings};
-use sensorless::simulation::SimPart;
-use sensorless::tolerance::{PartTolerance, PhysicalTolerances};
-use sensorless::Tolerances;
+use sensorless::simulation::drop::DropSettings;
 
 use super::args::DropArgs;
-
-/// The `drop --json` document.
-#[derive(Serialize)]
-struct DropDocument {
-    schema_version: u32,
-    path: String,
-    units: Units,
-    /// The tolerances the faces were named at (the simulator itself uses the drawn hull).
-    tolerances: DropTolerances,
-    #[serde(flatten)]
-    distribution: DropDistribution,
-}
-
-#[derive(Serialize)]
-struct DropTolerances {
-    numerical: Tolerances,
-    physical: PhysicalTolerances,
-    part: PartTolerance,
-    stability_band: StabilityBand,
-}
 
 pub fn run(d: &DropArgs) -> Result<ExitCode> {
     let options = d.part.options()?;
@@ -63,36 +35,13 @@ pub fn run(d: &DropArgs) -> Result<ExitCode> {
             return Ok(ExitCode::from(1));
         }
     };
-    let land = part.landscape();
-    let solid = solid_angle_probabilities(&land).ok();
-    let gauss = gauss_map_probabilities(&land).ok();
-    let sim = SimPart::new(&part, part.mass.center_of_mass)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(d.threads.unwrap_or(0))
         .build()
         .context("starting the worker threads")?;
-    let distribution = pool.install(|| {
-        drop_distribution(
-            &sim,
-            &land,
-            solid.as_ref(),
-            gauss.as_ref(),
-            &physics,
-            &settings,
-        )
-    })?;
-    let doc = DropDocument {
-        schema_version: SCHEMA_VERSION,
-        path: d.part.path.display().to_string(),
-        units: part.mesh.units,
-        tolerances: DropTolerances {
-            numerical: part.tolerances,
-            physical: part.physical,
-            part: part.tolerance,
-            stability_band: part.stability_band(),
-        },
-        distribution,
-    };
+    let doc = pool
+        .install(|| drop_report(&part, &physics, &settings))
+        .map_err(|e| anyhow!("{}: {e}", d.part.path.display()))?;
     let out = std::io::stdout();
     let mut out = out.lock();
     if d.json {

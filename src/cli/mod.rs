@@ -19,6 +19,7 @@ use sensorless::part::Part;
 mod args;
 mod drop;
 mod graph;
+mod margin;
 mod plan;
 mod plan2d;
 mod simulate;
@@ -110,6 +111,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Sweep(s) => sweep::run(&s, std::io::stderr().is_terminal()),
         Command::Drop(d) => drop::run(&d),
         Command::Simulate(s) => simulate::run(&s),
+        Command::Margin(m) => margin::run(&m),
     }
 }
 

@@ -219,40 +219,7 @@ fn human(doc: &PlanDocument, units: &str) -> String {
         s.push_str(&sensorless::report::render_lift(doc.lift.as_ref()));
     }
     if let Some(m) = &doc.margin {
-        let g = |k: &str| m.get(k).and_then(|v| v.as_f64());
-        let sep = |k: &str| {
-            m.pointer(&format!("/separate/{k}"))
-                .and_then(|v| v.as_f64())
-        };
-        let deg = |x: Option<f64>| x.map_or("not limited".into(), |x| format!("±{x:.3} °"));
-        let _ = writeln!(
-            s,
-            "margin, each error alone: jaw turns {}, tilts {}, centre of mass {}",
-            deg(sep("jaw_deg")),
-            deg(sep("tilt_deg")),
-            sep("com").map_or("not limited".into(), |x| format!(
-                "{x:.4} {units} ({:.2e} of the diagonal)",
-                sep("com_rel").unwrap_or(0.0)
-            )),
-        );
-        let _ = writeln!(
-            s,
-            "margin, all errors at once: jaw turns ±{} °, tilts ±{} °, centre of mass {} {units} ({})",
-            g("angle_deg")
-                .map(|x| format!("{x:.3}"))
-                .unwrap_or("-".into()),
-            g("tilt_deg")
-                .map(|x| format!("{x:.3}"))
-                .unwrap_or("-".into()),
-            g("com").map(|x| format!("{x:.4}")).unwrap_or("-".into()),
-            m.get("status").and_then(|v| v.as_str()).unwrap_or("?")
-        );
-        if let Some(v) = g("vertex") {
-            let _ = writeln!(
-                s,
-                "        every resting-polygon vertex may move {v:.4} {units} in its face plane"
-            );
-        }
+        s.push_str(&sensorless::report::render_margin(m, units));
     }
     s
 }

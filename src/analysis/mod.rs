@@ -7,6 +7,13 @@
 //! Conventions: angles in radians, lengths in the part's units, part-frame coordinates unless a field
 //! says "table frame" (see [`crate::pose`] for how a face's table frame is fixed).
 
+mod dynamics;
+
+pub use dynamics::{
+    drop_report, simulation_report, DropReport, DropTolerances, FinalClaim, PlanToRun,
+    SimulationReport,
+};
+
 use std::path::Path;
 
 use serde::Serialize;
@@ -15,13 +22,13 @@ use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::device::Device;
 use crate::hull::{FaceId, MergedFace};
 use crate::lift::{lift_frictions, plan_lift, PlanLift};
-use crate::margin::{plan_margin_with, MarginError, MarginOptions};
+use crate::margin::{plan_margin_with, Margin, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
 use crate::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 use crate::plan::{
-    shortest_or_partial_plan, symmetry_of, symmetry_tolerance, PlanOptions, PlanResult, PlanStatus,
-    Step, SymmetryGroup,
+    shortest_or_partial_plan, shortest_plan_with, symmetry_of, symmetry_tolerance, PlanOptions,
+    PlanResult, PlanStatus, Step, SymmetryGroup,
 };
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
@@ -138,11 +145,44 @@ pub struct PlanDocument {
     /// The paper's conditions fail but a plan exists.
     pub beyond_the_paper: bool,
     /// Robustness margins of the plan (null when not computed).
-    pub margin: Option<serde_json::Value>,
+    pub margin: Option<PlanMargin>,
     /// For a found plan: its push with the smallest lift friction over every state (null when no
     /// push of the plan can lift the part; [`crate::lift`]). On a table with more friction than
     /// this, that push lifts the part over its far edge instead of sliding it.
     pub lift: Option<PlanLift>,
+}
+
+/// The margins of a found plan, or why they could not be computed.
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum PlanMargin {
+    /// The margins.
+    Computed(Box<Margin>),
+    /// The margin programs failed: `status` is always `error`.
+    Failed {
+        /// [`MarginFailure::Error`].
+        status: MarginFailure,
+        /// What failed.
+        reason: String,
+    },
+}
+
+/// The `status` of a [`PlanMargin::Failed`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MarginFailure {
+    /// The margin could not be computed.
+    Error,
+}
+
+impl PlanMargin {
+    /// The margins, when they were computed.
+    pub fn computed(&self) -> Option<&Margin> {
+        match self {
+            PlanMargin::Computed(m) => Some(m),
+            PlanMargin::Failed { .. } => None,
+        }
+    }
 }
 
 /// Shortest plan of a part plus margins, with the paper's plan length for comparison: for the
@@ -229,9 +269,12 @@ fn plan_document_until(
             m.units = units.to_string();
             Some(
                 match plan_margin_with(tilts, group, &result.steps, &m, deadline) {
-                    Ok(v) => serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
+                    Ok(v) => PlanMargin::Computed(Box::new(v)),
                     Err(MarginError::DeadlinePassed) => return Err(stop(Stage::MonteCarlo)),
-                    Err(e) => serde_json::json!({ "status": "error", "reason": e.to_string() }),
+                    Err(e) => PlanMargin::Failed {
+                        status: MarginFailure::Error,
+                        reason: e.to_string(),
+                    },
                 },
             )
         }
@@ -326,19 +369,80 @@ pub fn plan_report(
     })
 }
 
+/// The `margin --json` document: the robustness margins of one plan.
+#[derive(Debug, Clone, Serialize)]
+pub struct MarginReport {
+    /// [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// The part's file (or the name of an in-memory mesh).
+    pub path: String,
+    /// Where the plan came from: `shortest`, or what the caller names (the CLI: the plan file).
+    pub plan_source: String,
+    /// The plan's steps, as given (radians).
+    pub steps: Vec<Step>,
+    /// Its margins: each error kind alone, jointly, re-centred, and the Monte Carlo check.
+    pub margin: Margin,
+    /// The tolerances and the device.
+    pub tolerances: ToleranceInfo,
+}
+
+/// The `margin` command's document for `part`: the margins of `steps` (with `source` naming
+/// them), or of the shortest plan for `options` when None, on the device of `options`.
+///
+/// Errors, as text: no plan found, or the margin programs failed.
+pub fn margin_report(
+    part: &Part,
+    options: &PlanOptions,
+    steps: Option<(Vec<Step>, String)>,
+    margin: &MarginOptions,
+) -> Result<MarginReport, String> {
+    let land = part.landscape();
+    let group = symmetry_of(&land);
+    let tilts = Tilts::new(&land, &options.device);
+    let (steps, source) = match steps {
+        Some(given) => given,
+        None => {
+            let r = shortest_plan_with(&tilts, &group, options)
+                .map_err(|e| format!("planning: {e}"))?;
+            if r.status != PlanStatus::Found {
+                return Err(format!(
+                    "no plan found ({}); give one",
+                    r.reason.as_deref().unwrap_or("none")
+                ));
+            }
+            (r.steps, "shortest".to_string())
+        }
+    };
+    let m = MarginOptions {
+        device: options.device,
+        units: part.mesh.units.name().to_string(),
+        ..margin.clone()
+    };
+    let margin = plan_margin_with(&tilts, &group, &steps, &m, &Deadline::none())
+        .map_err(|e| format!("margin: {e}"))?;
+    Ok(MarginReport {
+        schema_version: SCHEMA_VERSION,
+        path: part.mesh.path.display().to_string(),
+        plan_source: source,
+        steps,
+        margin,
+        tolerances: ToleranceInfo::of(part, &options.device),
+    })
+}
+
 impl PlanDocument {
     /// Puts each step at the centre of its interval in the re-centred margin (`plan --robust`),
     /// when the margin has one for every step.
     pub fn recentre(&mut self) {
-        let angles: Option<Vec<f64>> = self
+        let angles = self
             .margin
             .as_ref()
-            .and_then(|m| m.pointer("/recentred/steps"))
-            .and_then(|s| serde_json::from_value(s.clone()).ok());
+            .and_then(PlanMargin::computed)
+            .map(|m| &m.recentred.steps);
         if let Some(angles) = angles {
             if angles.len() == self.result.steps.len() {
                 for (s, a) in self.result.steps.iter_mut().zip(angles) {
-                    s.angle = a;
+                    s.angle = *a;
                 }
             }
         }
