@@ -2,7 +2,9 @@
 
 The Python face of the `sensorless` Rust library: the same analyses as the command-line tool,
 returning its JSON documents (schema in the repository's ``docs/schema.md``) as dicts, with numpy
-arrays where a user expects them (stable poses' ``normal`` and ``polygon``). The work runs in Rust with the GIL released, so threads analyse in parallel.
+arrays where a user expects them (stable poses' ``normal``, ``polygon`` and ``transform``, the
+4 x 4 rigid transform from the part frame to the pose's table frame, and the plan's final
+``transform`` into its jaw frame). The work runs in Rust with the GIL released, so threads analyse in parallel.
 
 A part is a path to a mesh file (STL, OBJ, OFF, PLY), a ``(vertices, faces)`` pair of arrays
 (n x 3 floats, m x 3 vertex indices of closed, outward-facing triangles) or any object with
@@ -50,6 +52,7 @@ __all__ = [
     "margin",
     "drop",
     "simulate",
+    "export",
     "batch",
     "__version__",
 ]
@@ -95,6 +98,7 @@ _PLAN = _PART | _DEVICE | {"margin", "pareto", "robust"}
 _GRAPH = _PART | _DEVICE | {"alpha_t"}
 _BATCH = _ANALYZE | {"jobs", "timeout_per_part", "recompute"}
 _MARGIN = _PART | _DEVICE | {"vertex_weight"}
+_PLAN_DEVICE = _PART | _DEVICE
 _PHYSICS = {"trials", "seed", "restitution", "time_step", "max_time"}
 _DROP = _PART | _PHYSICS | {"table_friction", "height", "speed", "spin"}
 _SIMULATE = _PART | _DEVICE | _PHYSICS | {"noise_angle", "noise_com", "jaw_width", "jaw_speed"}
@@ -155,12 +159,24 @@ def _call(fn, *args):
 
 
 def _arrays(doc: Dict[str, Any]) -> Dict[str, Any]:
-    """Stable poses' normals and polygons as numpy arrays."""
+    """Stable poses' normals, polygons and transforms, and the plan's final and partial
+    transforms, as numpy arrays."""
     for pose in doc.get("stable_poses", []) or []:
         if "normal" in pose:
             pose["normal"] = np.asarray(pose["normal"], dtype=float)
         if "polygon" in pose:
             pose["polygon"] = np.asarray(pose["polygon"], dtype=float).reshape(-1, 2)
+        if "transform" in pose:
+            pose["transform"] = np.asarray(pose["transform"], dtype=float)
+    plan = doc.get("plan") if "stable_poses" in doc else doc
+    if isinstance(plan, dict):
+        final = plan.get("final")
+        if isinstance(final, dict) and final.get("transform") is not None:
+            final["transform"] = np.asarray(final["transform"], dtype=float)
+        partial = (plan.get("without_plan") or {}).get("partial") or {}
+        for f in partial.get("finals", []) or []:
+            if f.get("transform") is not None:
+                f["transform"] = np.asarray(f["transform"], dtype=float)
     return doc
 
 
@@ -177,7 +193,7 @@ def plan(part: Any, *, name: Optional[str] = None, **options: Any) -> Dict[str, 
     """The ``sensorless plan --json`` document of ``part``: the shortest plan, its margins, the
     paper's plan beside it, the tolerances (module doc for options)."""
     doc = _call(_native.plan, _source(part, name), _options(options, _PLAN, "plan"))
-    return json.loads(doc)
+    return _arrays(json.loads(doc))
 
 
 def graph(part: Any, *, name: Optional[str] = None, **options: Any) -> Dict[str, Any]:
@@ -250,6 +266,30 @@ def simulate(
         _options(options, _SIMULATE, "simulate"),
     )
     return json.loads(doc)
+
+
+def export(
+    part: Any,
+    output: Union[str, os.PathLike],
+    pose: Optional[int] = None,
+    *,
+    name: Optional[str] = None,
+    **options: Any,
+) -> Dict[str, Any]:
+    """The ``sensorless export --json`` document: writes ``part`` to ``output`` (.stl, .obj,
+    .off or .ply) as it rests on hull face ``pose`` (one of ``analyze``'s ``stable_poses``), in
+    that face's table frame, or, when ``pose`` is None, in the final pose of the shortest plan
+    for the device options, in its jaw frame (the jaw's face the plane y = 0)."""
+    doc = _call(
+        _native.export,
+        _source(part, name),
+        os.fspath(output),
+        pose,
+        _options(options, _PLAN_DEVICE, "export"),
+    )
+    out = json.loads(doc)
+    out["transform"] = np.asarray(out["transform"], dtype=float)
+    return out
 
 
 def batch(

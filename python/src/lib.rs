@@ -20,11 +20,12 @@ use pyo3::prelude::*;
 use serde::Deserialize;
 
 use sensorless::analysis::{
-    analyze_with, drop_report, graph_report, margin_report, plan_report, simulation_report,
-    AnalyzeOptions, PlanReportOptions, PlanToRun,
+    analyze_with, drop_report, export_pose, graph_report, margin_report, plan_report,
+    simulation_report, AnalyzeOptions, PlanReportOptions, PlanToRun, PoseChoice,
 };
 use sensorless::batch::{pending, run_batch, BatchOptions, BatchSummary, JsonlWriter, OpenMode};
 use sensorless::device::{Device, JawAfterTilt, TiltModel};
+use sensorless::hull::FaceId;
 use sensorless::margin::MarginOptions;
 use sensorless::mesh::{guess_units, mesh_from_triangles, Units, UnitsChoice};
 use sensorless::part::{Part, PartOptions};
@@ -429,6 +430,30 @@ fn margin(
     })
 }
 
+/// The `export --json` document: the part written to `output` as it rests on face `pose` (its
+/// table frame), or in the final pose of the shortest plan (its jaw frame) when None.
+#[pyfunction]
+#[pyo3(signature = (source, output, pose, options))]
+fn export(
+    py: Python<'_>,
+    source: Source,
+    output: PathBuf,
+    pose: Option<usize>,
+    options: &str,
+) -> PyResult<String> {
+    let options = Options::parse(options)?;
+    let part_options = options.part()?;
+    let plan_options = PlanOptions::default().device(options.device()?);
+    plan_options.validate().map_err(|e| error("options", e))?;
+    let choice = pose.map_or(PoseChoice::PlanFinal, |f| PoseChoice::Face(FaceId(f)));
+    py.detach(|| {
+        let part = load(&source, &part_options)?;
+        let doc =
+            export_pose(&part, choice, &plan_options, &output).map_err(|e| error("export", e))?;
+        to_json(&doc)
+    })
+}
+
 fn batch_options(options: &Options) -> PyResult<BatchOptions> {
     let mut batch = BatchOptions::new().part(options.part()?);
     if let Some(n) = options.jobs {
@@ -574,6 +599,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(drops, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(margin, m)?)?;
+    m.add_function(wrap_pyfunction!(export, m)?)?;
     m.add_function(wrap_pyfunction!(batch, m)?)?;
     m.add_function(wrap_pyfunction!(batch_pending, m)?)?;
     m.add_function(wrap_pyfunction!(batch_rows, m)?)?;

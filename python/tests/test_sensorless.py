@@ -65,7 +65,8 @@ def test_plan_equals_the_cli_document_with_options():
     out = run_cli("plan", part, "--json", "--accuracy", "0.25", "--table-friction", "0.2")
     assert out.returncode == 0, out.stderr
     doc = sensorless.plan(part, accuracy=0.25, table_friction=0.2)
-    assert doc == json.loads(out.stdout)
+    assert plain(doc) == json.loads(out.stdout)
+    assert doc["final"]["transform"].shape == (4, 4)
     assert doc["tolerances"]["device"]["table_friction"] == 0.2
 
 
@@ -91,7 +92,7 @@ def test_margin_equals_the_cli_document_and_the_plans_margin(tmp_path):
     given = sensorless.margin(part, plan, accuracy=1)
     assert given["plan_source"] == "given" and given["margin"] == doc["margin"]
     file = tmp_path / "plan.json"
-    file.write_text(json.dumps(plan))
+    file.write_text(json.dumps(plain(plan)))
     from_file = sensorless.margin(part, file, accuracy=1)
     assert from_file["plan_source"] == str(file) and from_file["margin"] == doc["margin"]
 
@@ -114,10 +115,36 @@ def test_simulate_equals_the_cli_document_for_the_shortest_and_a_given_plan(tmp_
     assert doc == json.loads(out.stdout)
     assert doc["plan_source"] == "shortest"
     file = tmp_path / "plan.json"
-    file.write_text(json.dumps(sensorless.plan(part)))
+    file.write_text(json.dumps(plain(sensorless.plan(part))))
     out = run_cli("simulate", part, "--json", "--plan", str(file), *flags)
     assert out.returncode == 0, out.stderr
     assert sensorless.simulate(part, file, trials=3, seed=2, noise_angle=0.5) == json.loads(out.stdout)
+
+
+def test_export_writes_the_pose_the_analysis_gives(tmp_path):
+    part = rel(DATASETS / "bundled" / "l_bracket.obj")
+    doc = sensorless.analyze(part)
+    pose = doc["stable_poses"][0]
+    assert pose["transform"].shape == (4, 4)
+    out = tmp_path / "resting.obj"
+    cli_out = tmp_path / "resting_cli.obj"
+    written = sensorless.export(part, out, pose["face"])
+    ran = run_cli("export", part, "--pose", str(pose["face"]), "-o", str(cli_out), "--json")
+    assert ran.returncode == 0, ran.stderr
+    cli_doc = json.loads(ran.stdout)
+    assert plain(written) == {**cli_doc, "output": str(out)}
+    np.testing.assert_array_equal(written["transform"], pose["transform"])
+    assert out.read_bytes() == cli_out.read_bytes()
+    # The written mesh is the part moved by the transform: its lowest points on the table.
+    mesh = trimesh.load(out, force="mesh", process=False)
+    original = trimesh.load(part, force="mesh", process=False)
+    moved = trimesh.transform_points(original.vertices, pose["transform"])
+    np.testing.assert_allclose(np.sort(mesh.vertices, axis=0), np.sort(moved, axis=0), atol=1e-9)
+    assert abs(mesh.vertices[:, 2].min()) < 1e-9
+    # By default, the plan's final pose in its jaw frame.
+    final = sensorless.export(part, tmp_path / "final.stl")
+    assert final["frame"] == "jaw" and final["face"] == doc["plan"]["final"]["face"]
+    np.testing.assert_array_equal(final["transform"], doc["plan"]["final"]["transform"])
 
 
 def test_a_bad_plan_or_simulator_option_raises_an_options_error():

@@ -8,11 +8,13 @@
 //! says "table frame" (see [`crate::pose`] for how a face's table frame is fixed).
 
 mod dynamics;
+mod export;
 
 pub use dynamics::{
     drop_report, simulation_report, DropReport, DropTolerances, FinalClaim, PlanToRun,
     SimulationReport,
 };
+pub use export::{export_pose, ExportReport, Frame, PoseChoice};
 
 use std::path::Path;
 
@@ -38,7 +40,7 @@ use crate::pose::gauss_map::gauss_map_probabilities;
 use crate::pose::perturbed::{perturbed, Estimator};
 use crate::pose::rolling::Landscape;
 use crate::pose::solid_angle::solid_angle_probabilities;
-use crate::pose::{PoseProbabilities, RestingFace, Stability, StabilityBand};
+use crate::pose::{PoseProbabilities, RestingFace, Stability, StabilityBand, Transform};
 use crate::replay::{Command, Replay};
 use crate::simulation::drop::{drop_distribution, DropDistribution, DropSettings};
 use crate::simulation::execute::{simulate_plan, ExecuteSettings, PlanSimulation};
@@ -701,6 +703,8 @@ pub struct PoseInfo {
     /// Face polygon in its table frame, counter-clockwise seen from above, origin at the projected
     /// centre of mass.
     pub polygon: Vec<[f64; 2]>,
+    /// The pose: the transform from the part frame to the face's table frame ([`crate::pose`]).
+    pub transform: Transform,
     /// Flat-jaw push function and the paper's φ angles (null for a marginal face or on failure).
     pub push: Option<PushReport>,
     /// Parallel-jaw squeeze function.
@@ -966,6 +970,7 @@ pub fn analyze_until(
                 min_tip_angle: rf.min_tip_angle(),
                 marginal: rf.stability == Stability::Marginal,
                 polygon: rf.polygon.iter().map(|p| [p.x, p.y]).collect(),
+                transform: rf.table_transform(&land.com),
                 push,
                 squeeze,
                 lift_friction: lift_frictions(

@@ -50,6 +50,27 @@ pub enum Command {
     /// The robustness margins of a plan (the shortest by default, or one from a file): each error
     /// kind alone and jointly, the re-centred plan, and the Monte Carlo check.
     Margin(MarginArgs),
+    /// Write the part as it rests (a stable face's table frame, or the plan's final pose in its
+    /// jaw frame) as a mesh file for a viewer or a simulator.
+    Export(ExportArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    #[command(flatten)]
+    pub part: PartArgs,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// The face to rest on (a hull face id among `analyze`'s `stable_poses`), in its table frame
+    /// [default: the final pose of the shortest plan, in its jaw frame].
+    #[arg(long, value_name = "FACE")]
+    pub pose: Option<usize>,
+    /// The mesh to write: .stl (binary), .obj, .off or .ply (binary).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// JSON output.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

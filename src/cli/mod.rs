@@ -18,6 +18,7 @@ use sensorless::part::Part;
 
 mod args;
 mod drop;
+mod export;
 mod graph;
 mod margin;
 mod plan;
@@ -112,6 +113,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
         Command::Drop(d) => drop::run(&d),
         Command::Simulate(s) => simulate::run(&s),
         Command::Margin(m) => margin::run(&m),
+        Command::Export(e) => export::run(&e),
     }
 }
 

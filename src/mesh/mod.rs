@@ -53,7 +53,10 @@ use serde::{Deserialize, Serialize};
 
 pub use error::{Location, MeshError, Position, MAX_DIAGONAL, MIN_DIAGONAL};
 pub use weld::CELL_FACTOR;
-pub use write::{write_obj, write_off, write_ply, write_stl_ascii, write_stl_binary, PlyEncoding};
+pub use write::{
+    write_mesh_file, write_obj, write_off, write_ply, write_stl_ascii, write_stl_binary,
+    PlyEncoding,
+};
 
 use crate::tolerance::Tolerances;
 

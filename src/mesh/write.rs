@@ -199,3 +199,56 @@ pub fn write_ply(
     }
     Ok(())
 }
+
+/// Writes a mesh to `path` in the format its extension names (`.obj`, `.stl` binary, `.off`,
+/// `.ply` binary little-endian), with `header` as its comment or STL header. The file is written
+/// beside its destination and renamed into place, so a reader never sees half a mesh and a
+/// failed write leaves no file behind.
+pub fn write_mesh_file(
+    path: &std::path::Path,
+    mesh_vertices: &[Point3<f64>],
+    triangles: &[[u32; 3]],
+    header: &str,
+) -> io::Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    if !matches!(ext.as_str(), "obj" | "stl" | "off" | "ply") {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!(
+                "{}: unknown mesh format {ext:?} (use .stl, .obj, .off or .ply)",
+                path.display()
+            ),
+        ));
+    }
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(
+        ".{}.tmp-{}",
+        name.unwrap_or_default(),
+        std::process::id()
+    ));
+    let written = (|| {
+        let mut w = io::BufWriter::new(std::fs::File::create(&tmp)?);
+        match ext.as_str() {
+            "obj" => write_obj(mesh_vertices, triangles, header, &mut w)?,
+            "stl" => write_stl_binary(mesh_vertices, triangles, header, &mut w)?,
+            "off" => write_off(mesh_vertices, triangles, header, &mut w)?,
+            _ => write_ply(
+                mesh_vertices,
+                triangles,
+                header,
+                PlyEncoding::BinaryLittleEndian,
+                &mut w,
+            )?,
+        }
+        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
+}

@@ -110,7 +110,7 @@ pub use crate::device::DeviceLimits;
 use crate::hull::FaceId;
 use crate::lift::PlanLift;
 use crate::pose::rolling::Landscape;
-use crate::pose::Stability;
+use crate::pose::{Stability, Transform};
 use crate::replay::Command;
 use crate::tip::Tilts;
 
@@ -435,12 +435,15 @@ impl From<&Step> for Action {
 }
 
 /// The pose a plan ends in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FinalState {
     /// Hull face resting on the table.
     pub face: FaceId,
     /// Edge of its table-frame polygon flush with the jaw.
     pub edge: usize,
+    /// The part's pose: the transform from the part frame to the jaw frame of `edge`
+    /// ([`crate::pose`]: the table z = 0, the jaw's face y = 0).
+    pub transform: Transform,
 }
 
 /// The answer of [`shortest_plan`], serialisable as the JSON of the issue.
@@ -947,9 +950,11 @@ fn record_plan(
     );
     result.status = PlanStatus::Found;
     result.steps = steps_of(actions);
+    let land = model.landscape();
     result.final_state = Some(FinalState {
         face: last.face,
         edge,
+        transform: land.faces[last.face.0].jaw_transform(&land.com, edge),
     });
     result.length = Some(result.steps.len());
     result.cost = Some(cost);

@@ -41,6 +41,7 @@ use super::symmetry::SymmetryGroup;
 use super::verify::{verify_plan_to, Verification};
 use super::{steps_of, PlanOptions, Step, MAX_MERGE_STEPS};
 use crate::hull::FaceId;
+use crate::pose::Transform;
 use crate::replay::Pose;
 use crate::FastMap;
 
@@ -57,6 +58,9 @@ pub struct FinalPose {
     pub probability: Option<f64>,
     /// Initial states (orbit representatives) that end here.
     pub initial_states: usize,
+    /// The part's pose: the transform from the part frame to the jaw frame of `edge`
+    /// ([`crate::pose`]); null with `edge`.
+    pub transform: Option<Transform>,
 }
 
 /// A plan into the fewest final poses the greedy finds (module doc).
@@ -289,9 +293,13 @@ fn final_pose(
         .map(|(s, _)| *s)
         .collect();
     let st = model.state(state);
+    let land = model.landscape();
     FinalPose {
         face: st.face,
         edge: st.edge(),
+        transform: st
+            .edge()
+            .map(|e| land.faces[st.face.0].jaw_transform(&land.com, e)),
         probability: probs.map(|p| {
             arriving
                 .iter()

@@ -37,6 +37,16 @@
 //! Seen from above the face polygon is listed counter-clockwise, starting at the vertex of smallest
 //! polar angle about O in [0, 2π). Edge k joins polygon vertices k and k + 1.
 //!
+//! # The jaw frame of an edge
+//! With edge k of the resting polygon flush against the jaw (a plan's final pose), the jaw frame
+//! has z up as the table frame, x along edge k (from polygon vertex k to k + 1), y = z × x into
+//! the part (the direction the jaw pushes), and its origin at polygon vertex k: the table is
+//! z = 0 and the jaw's face the plane y = 0, the resting face in y ≥ 0 (a part that overhangs
+//! its resting face may reach across y = 0 above the table).
+//!
+//! Both frames are given as a [`Transform`] from the part frame ([`RestingFace::table_transform`],
+//! [`RestingFace::jaw_transform`]), so a simulator or a viewer can place the part as it rests.
+//!
 //! Submodules: [`rolling`] (quasi-static rolling, the steepest descent of the centre of mass used by
 //! both estimators and by tipping), [`solid_angle`] and [`gauss_map`] (pose probabilities), and
 //! [`perturbed`] (their averages over an uncertain centre of mass).
@@ -389,6 +399,51 @@ impl RestingFace {
     pub fn to_table(&self, com: &Point3<f64>, p: &Point3<f64>) -> Point3<f64> {
         let q = self.rotation * (p - com);
         Point3::new(q.x, q.y, q.z + self.com_height)
+    }
+}
+
+/// A rigid transform as a 4×4 matrix, row-major (`m[row][column]`), acting on column vectors
+/// `[x, y, z, 1]`: `p' = R p + t` with R in the top-left 3×3 block and t in the last column.
+pub type Transform = [[f64; 4]; 4];
+
+/// `m` applied to point `p`.
+pub fn transform_point(m: &Transform, p: &Point3<f64>) -> Point3<f64> {
+    let row = |r: usize| m[r][0] * p.x + m[r][1] * p.y + m[r][2] * p.z + m[r][3];
+    Point3::new(row(0), row(1), row(2))
+}
+
+/// The [`Transform`] of `p ↦ rotation · p + translation`.
+fn transform(rotation: &Matrix3<f64>, translation: &Vector3<f64>) -> Transform {
+    let mut m = [[0.0; 4]; 4];
+    for (r, row) in m.iter_mut().take(3).enumerate() {
+        for (c, x) in row.iter_mut().take(3).enumerate() {
+            *x = rotation[(r, c)];
+        }
+        row[3] = translation[r];
+    }
+    m[3][3] = 1.0;
+    m
+}
+
+impl RestingFace {
+    /// The rigid transform from the part frame to this face's table frame (module doc), for
+    /// centre of mass `com`: `p ↦ R (p − com) + h e_z`, as [`RestingFace::to_table`] maps points.
+    pub fn table_transform(&self, com: &Point3<f64>) -> Transform {
+        let r = self.rotation.matrix();
+        let t = Vector3::new(0.0, 0.0, self.com_height) - r * com.coords;
+        transform(r, &t)
+    }
+
+    /// The rigid transform from the part frame to the jaw frame of edge `edge` (module doc): the
+    /// table frame turned about z so that the edge runs along +x, shifted to the edge's first
+    /// vertex.
+    pub fn jaw_transform(&self, com: &Point3<f64>, edge: usize) -> Transform {
+        let d = self.edge_direction(edge);
+        let turn = Matrix3::new(d.x, d.y, 0.0, -d.y, d.x, 0.0, 0.0, 0.0, 1.0);
+        let a = self.polygon[edge];
+        let r = turn * self.rotation.matrix();
+        let t = turn * (Vector3::new(-a.x, -a.y, self.com_height) - self.rotation * com.coords);
+        transform(&r, &t)
     }
 }
 
