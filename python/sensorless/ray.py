@@ -129,23 +129,26 @@ def _sort_rows(output: str) -> None:
 
 
 def _write_parquet(output: str, path: str) -> None:
-    """The rows as a Parquet table: ``path``, ``status``, ``seconds``, ``content``, ``options``
-    and the row's ``analysis`` and ``error`` as JSON text (their shapes vary by part)."""
+    """The rows as a Parquet table, one column per top-level field of a row (``path``,
+    ``status``, ``seconds``, ``content``, ``options``, ``analysis``, ``error``, …): scalars as
+    they are, objects (``analysis``, ``error``, whose shapes vary by part) as their JSON text;
+    null where a row has no such field. Written beside ``path`` and renamed into place."""
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise SensorlessError("options", "parquet= needs pyarrow (pip install pyarrow)") from e
-    columns: Dict[str, list] = {
-        k: [] for k in ["path", "status", "seconds", "content", "options", "analysis", "error"]
-    }
+    rows = []
     with open(output, encoding="utf-8") as f:
         for line in f:
-            if not line.strip():
-                continue
-            row = json.loads(line)
-            for k in ["path", "status", "seconds", "content", "options"]:
-                columns[k].append(row.get(k))
-            for k in ["analysis", "error"]:
-                columns[k].append(json.dumps(row[k]) if row.get(k) is not None else None)
-    pq.write_table(pa.table(columns), path)
+            if line.strip():
+                rows.append(json.loads(line))
+    names: List[str] = []
+    for row in rows:
+        names.extend(k for k in row if k not in names)
+    def cell(v):
+        return json.dumps(v) if isinstance(v, (dict, list)) else v
+    columns = {k: [cell(r.get(k)) for r in rows] for k in names}
+    tmp = path + ".partial"
+    pq.write_table(pa.table(columns), tmp)
+    os.replace(tmp, path)

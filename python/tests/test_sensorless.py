@@ -282,9 +282,19 @@ def test_ray_batch_equals_the_cli_rows_and_resumes(local_ray, cli_rows, tmp_path
     import sensorless.ray
 
     out = tmp_path / "ray.jsonl"
-    summary = sensorless.ray.batch("datasets/", out, chunk=8)
+    table = tmp_path / "ray.parquet"
+    summary = sensorless.ray.batch("datasets/", out, chunk=8, parquet=table)
     assert summary["parts"] == len(cli_rows)
     assert rows(out) == cli_rows
+    # The Parquet table holds the same rows: scalars as columns, objects as their JSON text.
+    pq = pytest.importorskip("pyarrow.parquet")
+    got = pq.read_table(table).to_pylist()
+    jsonl = [json.loads(l) for l in out.read_text().splitlines()]
+    assert len(got) == len(jsonl)
+    for g, want in zip(got, jsonl):
+        back = {k: (json.loads(v) if k in ("analysis", "error") and v is not None else v)
+                for k, v in g.items() if v is not None}
+        assert back == want
     # A second run finds every row done and schedules nothing.
     summary = sensorless.ray.batch("datasets/", out)
     assert rows(out) == cli_rows
