@@ -847,3 +847,70 @@ fn the_summary_counts_plans_by_their_lift_friction() {
     );
     assert_eq!(summary["plan"]["not_orientable"]["count"], 1);
 }
+
+/// Issue 20: a kill throws away no finished work. The first part in input order (`0_waits.obj`)
+/// does not finish until every other part's row is on disk: with rows held back for input order
+/// it would wait forever (here: until its 60 s patience runs out, and the test fails). A kill at
+/// that moment would keep every finished row. At the end the rows, CSV included, are in input
+/// order, equal to a one-thread run's.
+#[test]
+fn rows_are_written_as_their_parts_finish_and_left_in_input_order() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library(tmp.path());
+    write_box(&lib.join("0_waits.obj"), 3.0, 4.0, 5.0);
+    let out = tmp.path().join("rows.jsonl");
+    let csv = tmp.path().join("rows.csv");
+    let inner = default_analyzer();
+    let watched = out.clone();
+    let saw_the_others = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let saw = saw_the_others.clone();
+    let analyzer: Analyzer = Arc::new(move |path, options, deadline| {
+        if path.file_name().is_some_and(|n| n == "0_waits.obj") {
+            let started = std::time::Instant::now();
+            while started.elapsed() < Duration::from_secs(60) {
+                let lines = fs::read_to_string(&watched).map_or(0, |t| t.lines().count());
+                if lines == 7 {
+                    saw.store(true, std::sync::atomic::Ordering::SeqCst);
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            }
+        }
+        inner(path, options, deadline)
+    });
+    let options = BatchOptions::new().jobs(NonZeroUsize::new(2).unwrap());
+    {
+        let (writer, _) = JsonlWriter::open(&out, OpenMode::New).unwrap();
+        let mut sink = (
+            writer,
+            Some(sensorless::batch::CsvWriter::create(&csv).unwrap()),
+        );
+        run_batch_with(std::slice::from_ref(&lib), &options, &mut sink, analyzer).unwrap();
+    }
+    assert!(
+        saw_the_others.load(std::sync::atomic::Ordering::SeqCst),
+        "the other parts' rows were not on disk while the first part ran"
+    );
+    let one = tmp.path().join("one.jsonl");
+    let one_csv = tmp.path().join("one.csv");
+    run(&[
+        "batch",
+        s(&lib),
+        "-o",
+        s(&one),
+        "--csv",
+        s(&one_csv),
+        "-j",
+        "1",
+    ]);
+    assert_eq!(without_timing(&out), without_timing(&one));
+    let paths = |p: &Path| -> Vec<String> {
+        fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .map(|l| l.split(',').next().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(paths(&csv), paths(&one_csv));
+    assert!(paths(&csv)[1].ends_with("0_waits.obj"));
+}

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use super::row::{fields, Row, RowSink};
+use super::row::{fields, in_place, reorder_lines, Row, RowSink};
 use super::BatchError;
 
 /// The CSV header, and for each column the JSON pointer into the analysis it is read from (`None`
@@ -72,6 +72,8 @@ pub(super) fn csv_cells(row: &Row) -> Vec<String> {
 pub struct CsvWriter {
     path: PathBuf,
     out: BufWriter<File>,
+    /// A written line holds a line break inside a quoted cell.
+    multiline: bool,
 }
 
 impl CsvWriter {
@@ -84,6 +86,7 @@ impl CsvWriter {
         let mut w = CsvWriter {
             path: path.to_path_buf(),
             out: BufWriter::new(file),
+            multiline: false,
         };
         let header: Vec<&str> = CSV_COLUMNS.iter().map(|c| c.0).collect();
         w.line(&header.join(","))?;
@@ -103,7 +106,26 @@ impl CsvWriter {
 impl RowSink for CsvWriter {
     fn write_row(&mut self, row: &Row) -> Result<(), BatchError> {
         let cells: Vec<String> = csv_cells(row).iter().map(|c| quote(c)).collect();
-        self.line(&cells.join(","))
+        let line = cells.join(",");
+        self.multiline |= line.contains('\n');
+        self.line(&line)
+    }
+
+    /// Puts the rows (after the header) in `order`, as the JSONL writer does. A quoted cell may
+    /// hold a line break (a path with one is the only cell that could), and then the file's lines
+    /// are not its rows: such a file is left in the order the rows finished.
+    fn finish(&mut self, order: &[usize]) -> Result<(), BatchError> {
+        if in_place(order) || self.multiline {
+            return Ok(());
+        }
+        let write_err = |cause| BatchError::Write {
+            path: self.path.clone(),
+            cause,
+        };
+        self.out.flush().map_err(write_err)?;
+        let file = reorder_lines(&self.path, 1, order).map_err(write_err)?;
+        self.out = BufWriter::new(file);
+        Ok(())
     }
 }
 

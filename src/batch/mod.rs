@@ -15,17 +15,20 @@
 //! part that exceeds
 //! [`BatchOptions::timeout_per_part`] becomes a `timeout` row. Only run-level failures (an
 //! unreadable input folder, an unwritable output, a bad shard specification) are a
-//! [`BatchError`]. Rows are flushed as soon as they are in order, so a killed run keeps every part
-//! finished before the kill, and [`JsonlWriter::open`] with [`OpenMode::Resume`] continues it.
+//! [`BatchError`]. Each row is written and flushed as soon as its part finishes, so a killed run
+//! keeps every part finished before the kill (all but the rows being written at that moment), and
+//! [`JsonlWriter::open`] with [`OpenMode::Resume`] continues it.
 //! What cannot be turned into a row is a failure that kills the process itself — a stack overflow
 //! (parts run with a 64 MiB stack to make it unlikely) or running out of memory; the rows before it
 //! are kept, and a resumed run will meet the same part again.
 //!
 //! # Determinism
 //!
-//! Discovery sorts the parts by their path string, shards are taken from that sorted list, and rows
-//! are handed to the sink **in input order** whatever the number of threads: workers claim parts in
-//! order and a reorder buffer releases a row once every earlier row is out. Each part is analysed
+//! Discovery sorts the parts by their path string, and shards are taken from that sorted list.
+//! Workers claim parts in that order and hand each row to the sink as it finishes; when the last
+//! one is in, the sink puts every row, the kept ones included, **in input order**
+//! ([`RowSink::finish`]: the JSONL and CSV files are rewritten beside themselves and renamed into
+//! place, which needs only the lines' offsets in memory). Each part is analysed
 //! by one thread with no shared state, so the rows of a run with `--jobs 1` and with `--jobs 8` are
 //! identical except for the `seconds` timing field. A run resumed after an interruption, and the
 //! [merge](MergedRows) of all shards of a run, both equal the uninterrupted unsharded run (again
@@ -66,8 +69,9 @@
 //!
 //! # File formats
 //!
-//! **JSONL results** (`-o results.jsonl`): one JSON object per line, in input order, each line
-//! written whole and flushed:
+//! **JSONL results** (`-o results.jsonl`): one JSON object per line, in input order once the run
+//! has ended (while it runs, and after a kill, in the order the parts finished), each line written
+//! whole and flushed:
 //!
 //! ```text
 //! {"path":"parts/a.stl","status":"ok","seconds":0.012,"analysis":{…the analyze document…}}
@@ -449,15 +453,16 @@ impl BatchOptions {
 }
 
 /// Runs a batch with [`analyzer`] of [`BatchOptions::analyze`]: discovers the parts under
-/// `inputs`, analyses those not already done and writes their rows to `sink` in input order.
+/// `inputs`, analyses those not already done, writes each row to `sink` as it finishes and at
+/// the end has the sink put them all in input order ([`RowSink::finish`]).
 ///
 /// Arguments: folders (searched recursively) or files (taken as given); options; the sink.
 /// Returns the summary of every row (already done and new), or the first run-level failure —
 /// rows written before it stay in the sink.
 ///
-/// Complexity: one analysis per part, `jobs` at a time; memory holds the rows waiting in the
-/// reorder buffer (at most 256 per worker: a worker does not run ahead further) and the summary's
-/// numbers, not the analyses.
+/// Complexity: one analysis per part, `jobs` at a time; memory holds the rows in flight (one per
+/// worker), each row's input position and the summary's numbers, not the analyses; the final
+/// reordering copies the output file once.
 ///
 /// # Example
 ///
@@ -501,7 +506,12 @@ pub fn run_batch_with(
     options.validate()?;
     let started = Instant::now();
     let fingerprint = options.fingerprint();
-    let Pending { kept, todo, resume } = pending(inputs, options)?;
+    let Pending {
+        kept,
+        todo,
+        resume,
+        positions,
+    } = pending(inputs, options)?;
     sink.keep(&kept)?;
 
     let mut summary = summary::Accumulator::default();
@@ -512,22 +522,30 @@ pub fn run_batch_with(
 
     let bar = progress_bar(options.progress, todo.len());
     let jobs = options.effective_jobs();
-    runner::run_in_order(
+    // The input position of each row in the sink, in the order they were written: the kept
+    // rows, then the new ones as they finish.
+    let mut written: Vec<usize> = positions[..kept.len()].to_vec();
+    runner::run_as_finished(
         &todo,
         &options.part,
         &analyzer,
         jobs,
         options.timeout_per_part,
-        |mut row| {
+        |i, mut row| {
             row.content = row::content_hash(Path::new(&row.path));
             row.options = Some(fingerprint.clone());
             sink.write_row(&row)?;
+            written.push(positions[kept.len() + i]);
             summary.add(&row);
             bar.inc(1);
             Ok(())
         },
     )?;
     bar.finish_and_clear();
+    // Every row in input order, as if the parts had finished in turn.
+    let mut order: Vec<usize> = (0..written.len()).collect();
+    order.sort_by_key(|&w| written[w]);
+    sink.finish(&order)?;
     let mut summary = summary.finish(skipped, Some((todo.len(), started.elapsed().as_secs_f64())));
     summary.resume = resume;
     Ok(summary)
@@ -542,6 +560,9 @@ pub struct Pending {
     pub todo: Vec<PathBuf>,
     /// What the resume dropped (None without earlier rows).
     pub resume: Option<ResumeCounts>,
+    /// The position in the input (after the shard) of each part of `kept`, then of `todo`:
+    /// the order [`run_batch`] leaves the rows in.
+    pub positions: Vec<usize>,
 }
 
 /// The parts under `inputs` (after the shard) that a batch with `options` analyses, and the
@@ -564,13 +585,28 @@ pub fn pending(inputs: &[PathBuf], options: &BatchOptions) -> Result<Pending, Ba
         .map(|p| row::canonical_key(&row::path_key(p)))
         .collect();
     let (kept, done, resume) = resumable(&parts, &keys, options, &fingerprint)?;
-    let todo = parts
-        .into_iter()
-        .zip(&keys)
-        .filter(|(_, k)| !done.contains(*k))
-        .map(|(p, _)| p)
+    let position: HashMap<&str, usize> = keys
+        .iter()
+        .enumerate()
+        .map(|(i, k)| (k.as_str(), i))
         .collect();
-    Ok(Pending { kept, todo, resume })
+    let mut positions: Vec<usize> = kept
+        .iter()
+        .map(|r| position[row::canonical_key(&r.path).as_str()])
+        .collect();
+    let mut todo = Vec::new();
+    for (i, (p, k)) in parts.into_iter().zip(&keys).enumerate() {
+        if !done.contains(k) {
+            todo.push(p);
+            positions.push(i);
+        }
+    }
+    Ok(Pending {
+        kept,
+        todo,
+        resume,
+        positions,
+    })
 }
 
 /// What [`resumable`] returns: the kept rows, their parts' keys, the counts.

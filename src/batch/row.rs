@@ -1,7 +1,7 @@
 //! One result row per part, the JSONL results file, and the sinks rows are written to.
 
 use std::fs::{File, OpenOptions};
-use std::io::{BufWriter, Read, Write};
+use std::io::{self, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -207,6 +207,14 @@ pub trait RowSink {
     fn keep(&mut self, rows: &[Row]) -> Result<(), BatchError> {
         rows.iter().try_for_each(|r| self.write_row(r))
     }
+
+    /// After the run's last row: rows arrive as they finish, and the run ends by putting them in
+    /// order. `order[k]` is the position, among every row the sink holds (the kept ones first),
+    /// of the row that belongs k-th. The default leaves the rows as they arrived.
+    fn finish(&mut self, order: &[usize]) -> Result<(), BatchError> {
+        let _ = order;
+        Ok(())
+    }
 }
 
 impl RowSink for Vec<Row> {
@@ -214,6 +222,73 @@ impl RowSink for Vec<Row> {
         self.push(row.clone());
         Ok(())
     }
+
+    fn finish(&mut self, order: &[usize]) -> Result<(), BatchError> {
+        let mut rows: Vec<Option<Row>> = std::mem::take(self).into_iter().map(Some).collect();
+        *self = order
+            .iter()
+            .filter_map(|&w| rows.get_mut(w)?.take())
+            .collect();
+        Ok(())
+    }
+}
+
+/// Rewrites the lines of `path` after its first `header` lines in `order` (`order[k]`: the
+/// index of the line that belongs k-th): written beside it, synced and renamed over it, so that
+/// a crash leaves the old file or the new one. Only line offsets are held in memory; each line
+/// is copied from the old file. Returns the new file, opened for appending.
+pub(super) fn reorder_lines(path: &Path, header: usize, order: &[usize]) -> io::Result<File> {
+    use std::io::{BufRead, Seek, SeekFrom};
+    let mut spans = Vec::with_capacity(order.len() + header);
+    let mut offset = 0u64;
+    let mut reader = BufReader::new(File::open(path)?);
+    let mut line = Vec::new();
+    loop {
+        line.clear();
+        let n = reader.read_until(b'\n', &mut line)? as u64;
+        if n == 0 {
+            break;
+        }
+        spans.push((offset, n));
+        offset += n;
+    }
+    if spans.len() != header + order.len() || order.iter().any(|&w| w >= order.len()) {
+        return Err(io::Error::other(format!(
+            "{}: {} lines where the run wrote {}",
+            path.display(),
+            spans.len(),
+            header + order.len()
+        )));
+    }
+    let mut tmp_name = path.as_os_str().to_owned();
+    tmp_name.push(".reorder");
+    let tmp = PathBuf::from(tmp_name);
+    let written = (|| {
+        let mut src = File::open(path)?;
+        let mut out = BufWriter::new(File::create(&tmp)?);
+        let mut buf = Vec::new();
+        for &(start, len) in spans[..header]
+            .iter()
+            .chain(order.iter().map(|&w| &spans[header + w]))
+        {
+            buf.resize(len as usize, 0);
+            src.seek(SeekFrom::Start(start))?;
+            src.read_exact(&mut buf)?;
+            out.write_all(&buf)?;
+        }
+        out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written?;
+    OpenOptions::new().append(true).open(path)
+}
+
+/// Whether `order` leaves every row where it is.
+pub(super) fn in_place(order: &[usize]) -> bool {
+    order.iter().enumerate().all(|(k, &w)| k == w)
 }
 
 /// Writes to both.
@@ -225,6 +300,10 @@ impl<A: RowSink, B: RowSink> RowSink for (A, B) {
     fn keep(&mut self, rows: &[Row]) -> Result<(), BatchError> {
         self.0.keep(rows)?;
         self.1.keep(rows)
+    }
+    fn finish(&mut self, order: &[usize]) -> Result<(), BatchError> {
+        self.0.finish(order)?;
+        self.1.finish(order)
     }
 }
 
@@ -239,6 +318,12 @@ impl<S: RowSink> RowSink for Option<S> {
     fn keep(&mut self, rows: &[Row]) -> Result<(), BatchError> {
         match self {
             Some(s) => s.keep(rows),
+            None => Ok(()),
+        }
+    }
+    fn finish(&mut self, order: &[usize]) -> Result<(), BatchError> {
+        match self {
+            Some(s) => s.finish(order),
             None => Ok(()),
         }
     }
@@ -465,6 +550,22 @@ impl RowSink for JsonlWriter {
             .map_err(write_err)?;
         self.out = BufWriter::new(file);
         self.held = rows.len();
+        Ok(())
+    }
+
+    /// Puts the file's rows in `order`: rewritten beside it, synced and renamed over it (only the
+    /// lines' offsets are held in memory; nothing is rewritten when they are already in order).
+    fn finish(&mut self, order: &[usize]) -> Result<(), BatchError> {
+        if in_place(order) {
+            return Ok(());
+        }
+        let write_err = |cause| BatchError::Write {
+            path: self.path.clone(),
+            cause,
+        };
+        self.out.flush().map_err(write_err)?;
+        let file = reorder_lines(&self.path, 0, order).map_err(write_err)?;
+        self.out = BufWriter::new(file);
         Ok(())
     }
 }

@@ -1,11 +1,11 @@
 //! Running parts: one part guarded against panics and overruns, and many on a pool with their rows
-//! released in input order.
+//! released as they finish (the sink puts them in input order at the end, [`super::RowSink::finish`]),
+//! so that a killed run leaves every finished row behind but those being written.
 
-use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{mpsc, Condvar, Mutex, PoisonError};
+use std::sync::mpsc;
 use std::thread;
 use std::time::{Duration, Instant};
 
@@ -20,14 +20,6 @@ use crate::part::PartOptions;
 /// be caught like a panic), so parts get far more than the 2 MiB default; the memory is only
 /// reserved, not used, until a deep recursion needs it.
 const PART_STACK_BYTES: usize = 64 << 20;
-
-/// Rows per worker that may wait in the reorder buffer. A worker does not start part `i` until row
-/// `i − window` is out, so one slow part holds back at most `window` finished rows in memory
-/// instead of the whole rest of the library. It is wide enough that the other workers go on
-/// through a slow part (a 2 s part against parts of 15 ms on average on the real meshes: with 32
-/// per worker they stood idle behind it, and the real set took 0.5–0.8 s longer at 2 threads);
-/// rows average 0.1 MB there.
-const REORDER_WINDOW_PER_WORKER: usize = 256;
 
 /// How long past its limit the watchdog waits for a part to stop at a checkpoint before it
 /// abandons the part's thread (see the module doc of [`crate::batch`]). The longest stretches
@@ -182,20 +174,18 @@ fn with_time_limit(
     }
 }
 
-/// Analyses `parts` on a pool of `jobs` threads and calls `emit` with their rows **in input
-/// order**, each as soon as it and every earlier row are done.
+/// Analyses `parts` on a pool of `jobs` threads and calls `emit` with each row **as it
+/// finishes**, with its index in `parts`.
 ///
-/// Workers claim parts in input order from a shared counter, so rows finish roughly in order, and
-/// a worker waits before starting a part more than a window ahead of the last row released, so
-/// the reorder buffer stays bounded. If `emit` fails, workers stop claiming parts, the rows in
-/// flight are discarded, and the error is returned.
-pub(super) fn run_in_order(
+/// Workers claim parts in input order from a shared counter. If `emit` fails, workers stop
+/// claiming parts, the rows in flight are discarded, and the error is returned.
+pub(super) fn run_as_finished(
     parts: &[PathBuf],
     options: &PartOptions,
     analyzer: &Analyzer,
     jobs: usize,
     timeout: Option<Duration>,
-    mut emit: impl FnMut(Row) -> Result<(), BatchError>,
+    mut emit: impl FnMut(usize, Row) -> Result<(), BatchError>,
 ) -> Result<(), BatchError> {
     if parts.is_empty() {
         return Ok(());
@@ -209,38 +199,18 @@ pub(super) fn run_in_order(
         .map_err(BatchError::ThreadPool)?;
     let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
-    let window = REORDER_WINDOW_PER_WORKER * workers;
-    // Rows released so far, and the signal that it grew (or that the run stops).
-    let released = (Mutex::new(0usize), Condvar::new());
-    let wake_all = || {
-        let (count, cv) = &released;
-        // Taking the lock orders this wake-up after any worker's check of the condition.
-        drop(count.lock().unwrap_or_else(PoisonError::into_inner));
-        cv.notify_all();
-    };
     let (tx, rx) = mpsc::channel::<(usize, Row)>();
     let mut result = Ok(());
-    // `in_place_scope` runs this closure on the calling thread, which becomes the reorder buffer
-    // and writer, while the spawned workers run on the pool.
+    // `in_place_scope` runs this closure on the calling thread, which becomes the writer, while
+    // the spawned workers run on the pool.
     pool.in_place_scope(|scope| {
         for _ in 0..workers {
             let tx = tx.clone();
-            let (next, stop, released) = (&next, &stop, &released);
+            let (next, stop) = (&next, &stop);
             scope.spawn(move |_| {
                 while !stop.load(Ordering::Relaxed) {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(path) = parts.get(i) else { break };
-                    // No deadlock: the part of the next row to release has a smaller index than
-                    // every waiting worker's and is never itself made to wait.
-                    let (count, cv) = released;
-                    let mut out = count.lock().unwrap_or_else(PoisonError::into_inner);
-                    while i >= *out + window && !stop.load(Ordering::Relaxed) {
-                        out = cv.wait(out).unwrap_or_else(PoisonError::into_inner);
-                    }
-                    drop(out);
-                    if stop.load(Ordering::Relaxed) {
-                        break;
-                    }
                     let row = run_part(path, options, analyzer, timeout);
                     if tx.send((i, row)).is_err() {
                         break;
@@ -249,29 +219,14 @@ pub(super) fn run_in_order(
             });
         }
         drop(tx);
-        let mut pending = BTreeMap::new();
-        let mut wanted = 0;
         // Ends when every worker has dropped its sender.
         for (i, row) in rx {
             if result.is_err() {
                 continue;
             }
-            pending.insert(i, row);
-            let before = wanted;
-            while let Some(row) = pending.remove(&wanted) {
-                wanted += 1;
-                if let Err(e) = emit(row) {
-                    stop.store(true, Ordering::Relaxed);
-                    result = Err(e);
-                    break;
-                }
-            }
-            if wanted > before {
-                *released.0.lock().unwrap_or_else(PoisonError::into_inner) = wanted;
-                released.1.notify_all();
-            }
-            if result.is_err() {
-                wake_all();
+            if let Err(e) = emit(i, row) {
+                stop.store(true, Ordering::Relaxed);
+                result = Err(e);
             }
         }
     });
@@ -295,32 +250,41 @@ mod tests {
     }
 
     #[test]
-    fn a_slow_first_part_holds_back_at_most_a_window_of_rows() {
-        let first_done = Arc::new(AtomicBool::new(false));
-        let furthest_started = Arc::new(AtomicUsize::new(0));
-        let (done, furthest) = (first_done.clone(), furthest_started.clone());
+    fn a_slow_first_part_holds_back_no_finished_row() {
+        // Part 0 finishes only after every other part's row is out: a slow part keeps no
+        // finished row waiting in memory, where a kill would lose it.
+        let others_out = Arc::new(AtomicUsize::new(0));
+        let out = others_out.clone();
         let analyzer: Analyzer = Arc::new(move |path, _, _| {
             let i = index(path);
             if i == 0 {
-                std::thread::sleep(Duration::from_millis(300));
-                done.store(true, Ordering::SeqCst);
-            } else if !done.load(Ordering::SeqCst) {
-                furthest.fetch_max(i, Ordering::SeqCst);
+                while out.load(Ordering::SeqCst) < 499 {
+                    std::thread::sleep(Duration::from_millis(1));
+                }
             }
             Ok(Value::from(i))
         });
         let parts = parts(500);
         let mut seen = Vec::new();
-        run_in_order(&parts, &PartOptions::default(), &analyzer, 2, None, |row| {
-            seen.push(row.analysis.and_then(|v| v.as_u64()).unwrap() as usize);
-            Ok(())
-        })
+        run_as_finished(
+            &parts,
+            &PartOptions::default(),
+            &analyzer,
+            2,
+            None,
+            |i, row| {
+                assert_eq!(row.analysis.and_then(|v| v.as_u64()), Some(i as u64));
+                if i != 0 {
+                    others_out.fetch_add(1, Ordering::SeqCst);
+                }
+                seen.push(i);
+                Ok(())
+            },
+        )
         .unwrap();
+        assert_eq!(seen.last(), Some(&0));
+        seen.sort_unstable();
         assert_eq!(seen, (0..500).collect::<Vec<_>>());
-        let window = REORDER_WINDOW_PER_WORKER * 2;
-        let furthest = furthest_started.load(Ordering::SeqCst);
-        // The other worker ran ahead, but not past the window.
-        assert!(furthest > 0 && furthest < window, "{furthest}");
     }
 
     #[test]
@@ -328,14 +292,21 @@ mod tests {
         let analyzer: Analyzer = Arc::new(|path, _, _| Ok(Value::from(index(path))));
         let parts = parts(1000);
         let mut emitted = 0;
-        let e = run_in_order(&parts, &PartOptions::default(), &analyzer, 2, None, |_| {
-            emitted += 1;
-            if emitted == 10 {
-                Err(BatchError::Options("sink full".to_string()))
-            } else {
-                Ok(())
-            }
-        })
+        let e = run_as_finished(
+            &parts,
+            &PartOptions::default(),
+            &analyzer,
+            2,
+            None,
+            |_, _| {
+                emitted += 1;
+                if emitted == 10 {
+                    Err(BatchError::Options("sink full".to_string()))
+                } else {
+                    Ok(())
+                }
+            },
+        )
         .unwrap_err();
         assert!(matches!(e, BatchError::Options(_)));
         assert_eq!(emitted, 10);
