@@ -746,14 +746,20 @@ pub struct ErrorInfo {
 impl ErrorDocument {
     /// The document for `error` on `path`.
     pub fn new(path: &Path, error: &PartError) -> Self {
+        ErrorDocument::of_kind(path, error.kind(), error)
+    }
+
+    /// The document for an input rejected with error kind `kind` (an input that is not a part,
+    /// such as `plan2d`'s polygon file).
+    pub fn of_kind(path: &Path, kind: &str, message: impl std::fmt::Display) -> Self {
         ErrorDocument {
             schema_version: SCHEMA_VERSION,
             part: ErrorPart {
                 path: path.display().to_string(),
             },
             error: ErrorInfo {
-                kind: error.kind().to_string(),
-                message: error.to_string(),
+                kind: kind.to_string(),
+                message: message.to_string(),
             },
         }
     }

@@ -226,6 +226,8 @@ pub struct LiftCounts {
 /// The summary of a batch: every row of the output, also those kept from an earlier run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BatchSummary {
+    /// [`crate::analysis::SCHEMA_VERSION`].
+    pub schema_version: u32,
     /// Rows.
     pub parts: usize,
     /// Parts analysed by this run.
@@ -489,6 +491,7 @@ impl Accumulator {
             ),
         };
         BatchSummary {
+            schema_version: crate::analysis::SCHEMA_VERSION,
             parts: n,
             ran,
             skipped: if run.is_some() { skipped } else { 0 },

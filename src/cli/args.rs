@@ -326,6 +326,9 @@ pub struct Plan2dArgs {
 pub struct GenerateArgs {
     /// Target folder; the shapes go into DIR/bundled.
     pub dir: PathBuf,
+    /// JSON output: the files written.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Debug, Args)]

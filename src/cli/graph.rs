@@ -36,17 +36,34 @@ pub fn run(g: &GraphArgs) -> Result<ExitCode> {
     } else if g.dot {
         print!("{}", dot(&report.graph));
     } else {
-        print!("{}", text(&report.graph));
+        print!("{}", text(&report.graph, g.alpha_t));
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn text(g: &TransferGraph) -> String {
+/// The graph in words; `asked` is the α_T given with `--alpha-t` (radians), printed as given:
+/// the graph's own `alpha_t` is the centre of the interval it holds on.
+fn text(g: &TransferGraph, asked: Option<f64>) -> String {
     let mut s = String::new();
+    let [lo, hi] = g.interval;
+    let deg = |a: f64| format!("{:.3}° ({a:.6} rad)", a.to_degrees());
     let _ = writeln!(
         s,
-        "G_S(α_T = {:.6}), valid for α_T in [{:.6}, {:.6}]",
-        g.alpha_t, g.interval[0], g.interval[1]
+        "G_S(α_T) at α_T = {}{}; the same graph holds for every α_T in [{}, {}]",
+        deg(asked.unwrap_or(g.alpha_t)),
+        if asked.is_some() {
+            ", as asked"
+        } else {
+            ", the centre of the interval the paper's Theorem chooses (or the one holding 0)"
+        },
+        deg(lo),
+        deg(hi)
+    );
+    let _ = writeln!(
+        s,
+        "(α_T: the turn of the jaw, counter-clockwise seen from above from its direction after the \
+         Orientation-fixed Strategy, of the push that sets the edge each face tips over; θ: the \
+         tilt that moves the part from a face to the next)"
     );
     if let Some(u) = &g.undefined {
         let _ = writeln!(s, "undefined: {u}");

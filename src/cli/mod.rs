@@ -101,7 +101,23 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
             let dir = g.dir.join("bundled");
             let written = sensorless::shapes::write_bundle(&dir)
                 .with_context(|| format!("writing the bundled shapes into {}", dir.display()))?;
-            println!("wrote {} files into {}", written.len(), dir.display());
+            if g.json {
+                /// The `generate --json` document.
+                #[derive(serde::Serialize)]
+                struct Generated<'a> {
+                    schema_version: u32,
+                    dir: &'a std::path::Path,
+                    files: &'a [std::path::PathBuf],
+                }
+                let doc = Generated {
+                    schema_version: sensorless::analysis::SCHEMA_VERSION,
+                    dir: &dir,
+                    files: &written,
+                };
+                println!("{}", serde_json::to_string_pretty(&doc)?);
+            } else {
+                println!("wrote {} files into {}", written.len(), dir.display());
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Graph(g) => graph::run(&g),

@@ -6,6 +6,7 @@ use anyhow::{bail, Context, Result};
 use nalgebra::Point2;
 use serde::Serialize;
 
+use sensorless::analysis::ErrorDocument;
 use sensorless::planar::{plan_push_2d, plan_squeeze_2d, Plan};
 use sensorless::Tolerances;
 
@@ -20,7 +21,51 @@ struct Plan2dDocument {
     squeeze: Plan,
 }
 
+/// Exit 1 with an error document (kind `polygon`) for a polygon file that cannot be read or
+/// planned, as the part commands do for a rejected part.
 pub fn run(a: &Plan2dArgs) -> Result<ExitCode> {
+    let doc = match document(a) {
+        Ok(doc) => doc,
+        Err(e) => {
+            let message = format!("{e:#}");
+            if a.json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&ErrorDocument::of_kind(
+                        &a.polygon, "polygon", &message
+                    ))?
+                );
+            }
+            eprintln!("rejected: {message}");
+            return Ok(ExitCode::from(1));
+        }
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else {
+        for (name, p) in [("push", &doc.push), ("squeeze", &doc.squeeze)] {
+            let steps: Vec<String> = p
+                .alphas
+                .iter()
+                .map(|x| format!("{:.2}°", x.to_degrees()))
+                .collect();
+            // The status as JSON names it (`found`, …), not as Rust does.
+            let status = serde_json::to_value(p.status)?;
+            println!(
+                "{name:<8} {}: {} actions, symmetry {}, relative jaw rotations [{}] (degrees, \
+                 counter-clockwise seen from above)",
+                status.as_str().unwrap_or("?"),
+                p.alphas.len(),
+                p.symmetry,
+                steps.join(", ")
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The polygon file read and planned.
+fn document(a: &Plan2dArgs) -> Result<Plan2dDocument> {
     let text = std::fs::read_to_string(&a.polygon)
         .with_context(|| format!("reading {}", a.polygon.display()))?;
     let mut pts = Vec::new();
@@ -56,38 +101,20 @@ pub fn run(a: &Plan2dArgs) -> Result<ExitCode> {
             }
             Point2::new(v[0], v[1])
         }
-        None => area_centroid(&pts).context("the polygon has no area")?,
+        None => area_centroid(&pts)
+            .with_context(|| format!("{}: the polygon has no area", a.polygon.display()))?,
     };
     let local: Vec<Point2<f64>> = pts.iter().map(|p| Point2::from(p - center)).collect();
     let tol = Tolerances::default();
     let push = plan_push_2d(&local, &tol).with_context(|| a.polygon.display().to_string())?;
     let squeeze = plan_squeeze_2d(&local, &tol).with_context(|| a.polygon.display().to_string())?;
-    let doc = Plan2dDocument {
+    Ok(Plan2dDocument {
         schema_version: sensorless::analysis::SCHEMA_VERSION,
         polygon: pts.iter().map(|p| [p.x, p.y]).collect(),
         center: [center.x, center.y],
         push,
         squeeze,
-    };
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&doc)?);
-    } else {
-        for (name, p) in [("push", &doc.push), ("squeeze", &doc.squeeze)] {
-            let steps: Vec<String> = p
-                .alphas
-                .iter()
-                .map(|x| format!("{:.2}°", x.to_degrees()))
-                .collect();
-            println!(
-                "{name:<8} {:?}: {} actions, symmetry {}, relative jaw rotations [{}]",
-                p.status,
-                p.alphas.len(),
-                p.symmetry,
-                steps.join(", ")
-            );
-        }
-    }
-    Ok(ExitCode::SUCCESS)
+    })
 }
 
 /// Area centroid of a simple polygon given counter-clockwise or clockwise.

@@ -72,6 +72,16 @@ pub enum MeshError {
         source: std::io::Error,
     },
 
+    /// The path is a directory. Fix: give a mesh file, or analyse the folder with `batch`.
+    #[error(
+        "{}: is a directory, not a mesh file (`sensorless batch` analyses every part in a folder)",
+        .path.display()
+    )]
+    NotAFile {
+        /// The directory.
+        path: PathBuf,
+    },
+
     /// The extension is not one of `.stl`, `.obj`, `.off`, `.ply` (any case).
     /// Fix: convert the mesh, or rename it if the extension is wrong.
     #[error("{}: unknown mesh format {extension:?}: expected .stl, .obj, .off or .ply", .path.display())]
@@ -268,6 +278,7 @@ impl MeshError {
         match self {
             MeshError::Io { .. } => "io",
             MeshError::UnknownFormat { .. } => "unknown_format",
+            MeshError::NotAFile { .. } => "not_a_file",
             MeshError::Parse { .. } => "parse",
             MeshError::IndexOutOfRange { .. } => "index_out_of_range",
             MeshError::Truncated { .. } => "truncated",
@@ -289,6 +300,7 @@ impl MeshError {
         match self {
             MeshError::Io { path, .. }
             | MeshError::UnknownFormat { path, .. }
+            | MeshError::NotAFile { path }
             | MeshError::Parse { path, .. }
             | MeshError::IndexOutOfRange { path, .. }
             | MeshError::Truncated { path, .. }

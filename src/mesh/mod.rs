@@ -229,6 +229,11 @@ pub fn read_mesh_with(
     opts: &ReadOptions,
     tol: &Tolerances,
 ) -> Result<Mesh, MeshError> {
+    if path.is_dir() {
+        return Err(MeshError::NotAFile {
+            path: path.to_path_buf(),
+        });
+    }
     let format = Format::from_path(path).ok_or_else(|| MeshError::UnknownFormat {
         path: path.to_path_buf(),
         extension: path

@@ -1,0 +1,108 @@
+//! The command line's edges (issue 18, item 3): every command's `--json` carries
+//! `schema_version`, rejected inputs exit 1 with an error document, and human output states the
+//! values the user gave, in degrees.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+const BIN: &str = env!("CARGO_BIN_EXE_sensorless");
+
+fn sensorless(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+fn json(out: &Output) -> Value {
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "not JSON ({e}): {}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        )
+    })
+}
+
+#[test]
+fn a_directory_given_as_a_part_is_named_as_such() {
+    let out = sensorless(&["analyze", "datasets/bundled", "--json"]);
+    assert_eq!(out.status.code(), Some(1));
+    let doc = json(&out);
+    assert_eq!(doc["error"]["kind"], "not_a_file");
+    assert!(doc["error"]["message"]
+        .as_str()
+        .unwrap()
+        .contains("is a directory"));
+}
+
+#[test]
+fn a_rejected_polygon_exits_1_with_an_error_document() {
+    let tmp = tempfile::tempdir().unwrap();
+    let flat = tmp.path().join("flat.txt");
+    std::fs::write(&flat, "0 0\n1 1\n").unwrap();
+    let out = sensorless(&["plan2d", flat.to_str().unwrap(), "--json"]);
+    assert_eq!(out.status.code(), Some(1));
+    let doc = json(&out);
+    assert_eq!(doc["schema_version"], 2);
+    assert_eq!(doc["error"]["kind"], "polygon");
+    let square = tmp.path().join("square.txt");
+    std::fs::write(&square, "0 0\n2 0\n2 1\n0 1\n").unwrap();
+    let out = sensorless(&["plan2d", square.to_str().unwrap()]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.starts_with("push     found:"), "{text}");
+}
+
+#[test]
+fn every_document_carries_its_schema_version() {
+    let tmp = tempfile::tempdir().unwrap();
+    let part = "datasets/bundled/box_1x2x3.obj";
+    let rows = tmp.path().join("rows.jsonl");
+    let export = tmp.path().join("box.obj");
+    let runs: Vec<Vec<&str>> = vec![
+        vec!["generate", tmp.path().to_str().unwrap(), "--json"],
+        vec![
+            "batch",
+            "datasets/paper",
+            "-o",
+            rows.to_str().unwrap(),
+            "--json",
+        ],
+        vec!["plan", part, "--json", "--no-margin"],
+        vec!["graph", part, "--json"],
+        vec!["margin", part, "--json"],
+        vec!["export", part, "-o", export.to_str().unwrap(), "--json"],
+    ];
+    for args in runs {
+        let out = sensorless(&args);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(json(&out)["schema_version"], 2, "{args:?}");
+    }
+    let generated = json(&sensorless(&[
+        "generate",
+        tmp.path().to_str().unwrap(),
+        "--json",
+    ]));
+    for f in generated["files"].as_array().unwrap() {
+        assert!(Path::new(f.as_str().unwrap()).exists());
+    }
+}
+
+#[test]
+fn graph_prints_the_alpha_t_it_was_given_in_degrees() {
+    let out = sensorless(&["graph", "datasets/paper/hexahedron.obj", "--alpha-t", "0.5"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.starts_with("G_S(α_T) at α_T = 28.648° (0.500000 rad), as asked"),
+        "{text}"
+    );
+}
