@@ -47,6 +47,8 @@ pub mod fields {
     pub const MARGIN_ANGLE_DEG: &str = "/plan/margin/angle_deg";
     /// The plan's robustness margin in centre-of-mass displacement.
     pub const MARGIN_COM: &str = "/plan/margin/com";
+    /// The hull's bounding-box diagonal.
+    pub const HULL_DIAGONAL: &str = "/hull/diagonal";
     /// The number of final poses of the partial plan of a part without a plan.
     pub const PARTIAL_K: &str = "/plan/without_plan/partial/k";
     /// Whether that partial plan ends in the fewest poses any plan can.

@@ -267,6 +267,9 @@ pub struct BatchSummary {
     pub margin_angle_deg: Option<Quantiles>,
     /// Robustness margin in centre-of-mass displacement (`/plan/margin/com`).
     pub margin_com: Option<Quantiles>,
+    /// The same over each part's hull diagonal (`/plan/margin/com` / `/hull/diagonal`): one
+    /// scale for parts drawn in different units.
+    pub margin_com_rel: Option<Quantiles>,
     /// Number of stable poses → parts (`/stable_poses`).
     pub stable_poses: BTreeMap<usize, usize>,
     /// Time.
@@ -339,6 +342,7 @@ pub(super) struct Accumulator {
     initial_lift_friction: Vec<f64>,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
+    margin_com_rel: Vec<f64>,
     stable_poses: BTreeMap<usize, usize>,
     seconds: Vec<f64>,
 }
@@ -469,6 +473,10 @@ impl Accumulator {
         }
         if let Some(x) = row.field(fields::MARGIN_COM).and_then(Value::as_f64) {
             self.margin_com.push(x);
+            let diagonal = row.field(fields::HULL_DIAGONAL).and_then(Value::as_f64);
+            if let Some(d) = diagonal.filter(|d| *d > 0.0) {
+                self.margin_com_rel.push(x / d);
+            }
         }
         if let Some(poses) = row.field(fields::STABLE_POSES).and_then(Value::as_array) {
             *self.stable_poses.entry(poses.len()).or_default() += 1;
@@ -568,6 +576,7 @@ impl Accumulator {
             },
             margin_angle_deg: Quantiles::of(&self.margin_angle),
             margin_com: Quantiles::of(&self.margin_com),
+            margin_com_rel: Quantiles::of(&self.margin_com_rel),
             stable_poses: self.stable_poses,
             timing: Timing {
                 total_seconds,
@@ -739,7 +748,11 @@ impl fmt::Display for BatchSummary {
             "angle margin (deg): {}",
             quantiles(&self.margin_angle_deg)
         )?;
-        writeln!(f, "COM margin: {}", quantiles(&self.margin_com))?;
+        writeln!(
+            f,
+            "centre-of-mass margin, over each part's diagonal: {}",
+            quantiles(&self.margin_com_rel)
+        )?;
         writeln!(f, "stable poses: {}", histogram(&self.stable_poses))?;
         let t = &self.timing;
         write!(f, "time: {:.3} s in parts", t.total_seconds)?;
@@ -880,9 +893,29 @@ mod tests {
         assert_eq!(s.plan_length, BTreeMap::from([(2, 1)]));
         assert_eq!(s.margin_angle_deg.map(|q| q.n), Some(1));
         assert_eq!(s.margin_com, None);
+        assert_eq!(s.margin_com_rel, None);
         assert_eq!(s.stable_poses, BTreeMap::from([(1, 1), (3, 1)]));
         assert_eq!(s.timing.total_seconds, 8.0);
         assert_eq!(s.timing.median_seconds, Some(2.0));
         assert_eq!(s.timing.parts_per_second, Some(0.5));
+    }
+
+    #[test]
+    fn centre_of_mass_margins_are_also_taken_over_each_parts_diagonal() {
+        // A part in millimetres and one in metres: one scale only over their diagonals.
+        let part = |com: f64, diagonal: f64| {
+            json!({"hull": {"diagonal": diagonal},
+                   "plan": {"status": "found", "goal": "unique", "verified": true,
+                            "margin": {"angle_deg": 1.0, "com": com}}})
+        };
+        let rows = [
+            ok("mm", part(5.0, 100.0), 1.0),
+            ok("m", part(0.005, 0.1), 1.0),
+        ];
+        let s = BatchSummary::of_rows(&rows);
+        let rel = s.margin_com_rel.expect("two relative margins");
+        assert_eq!(rel.n, 2);
+        assert!((rel.min - 0.05).abs() < 1e-12 && (rel.max - 0.05).abs() < 1e-12);
+        assert_eq!(s.margin_com.map(|q| (q.min, q.max)), Some((0.005, 5.0)));
     }
 }
