@@ -374,10 +374,11 @@ fn bad_parts_become_rows_and_the_rest_succeed() {
     let rows = rows(&out_path);
     assert_eq!(rows.len(), 8 + 4);
     let row = |suffix: &str| rows.iter().find(|r| r.path.ends_with(suffix)).unwrap();
-    for bad in ["x.stl", "gone.obj"] {
+    // A folder named like a mesh is named as a folder; a dangling link cannot be read.
+    for (bad, kind) in [("x.stl", "not_a_file"), ("gone.obj", "io")] {
         let r = row(bad);
         assert_eq!(r.status, Status::Error);
-        assert_eq!(r.error.as_ref().unwrap().kind, "io", "{bad}: {:?}", r.error);
+        assert_eq!(r.error.as_ref().unwrap().kind, kind, "{bad}: {:?}", r.error);
     }
     assert_eq!(row("cut.stl").error.as_ref().unwrap().kind, "truncated");
     assert_eq!(row("flat.off").status, Status::Error);
@@ -387,7 +388,8 @@ fn bad_parts_become_rows_and_the_rest_succeed() {
     let summary: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["status"]["ok"]["count"], 8);
     assert_eq!(summary["status"]["error"]["count"], 4);
-    assert_eq!(summary["rejected"]["io"]["count"], 2);
+    assert_eq!(summary["rejected"]["io"]["count"], 1);
+    assert_eq!(summary["rejected"]["not_a_file"]["count"], 1);
     assert_eq!(summary["rejected"]["truncated"]["count"], 1);
     let fraction = summary["status"]["error"]["fraction"].as_f64().unwrap();
     assert!((fraction - 4.0 / 12.0).abs() < 1e-12);
