@@ -29,7 +29,7 @@
 //! | [`margin`] | robustness margins of plans and criteria: linearised conic programs (Clarabel), Monte Carlo check |
 //! | [`stability`] | verdict stability: the plan verdict re-derived on perturbed copies within the tolerances |
 //! | [`simulation`] | the rigid-body simulator (rapier3d, f64): parts dropped, the dynamic resting-pose distribution |
-//! | [`analysis`] | the `analyze` document (JSON schema v2) |
+//! | [`analysis`] | the commands' documents (JSON schema v2): `analyze`, `plan`, `graph`, `margin`, `drop`, `simulate`, `export` |
 //! | [`batch`] | batch classification of part libraries: parallel runs, JSONL/CSV rows, summary |
 //! | [`sweep`] | feeder-design sweeps: every candidate device on every part, per-design summary |
 //! | [`report`] | human-readable views of the documents |
