@@ -173,6 +173,13 @@ impl Options {
         Ok(device)
     }
 
+    /// The plan search's options: the default budget, on the device.
+    fn plan(&self) -> PyResult<PlanOptions> {
+        let plan = PlanOptions::default().device(self.device()?);
+        plan.validate().map_err(|e| error("options", e))?;
+        Ok(plan)
+    }
+
     /// The physics over `base` (plans' or drops' defaults) on a table of friction
     /// `table_friction`, as the CLI's physics flags.
     fn physics(&self, base: PhysicsSettings, table_friction: f64) -> PyResult<PhysicsSettings> {
@@ -308,8 +315,7 @@ fn analyze(py: Python<'_>, source: Source, options: &str) -> PyResult<String> {
 fn plan(py: Python<'_>, source: Source, options: &str) -> PyResult<String> {
     let options = Options::parse(options)?;
     let part_options = options.part()?;
-    let plan_options = PlanOptions::default().device(options.device()?);
-    plan_options.validate().map_err(|e| error("options", e))?;
+    let plan_options = options.plan()?;
     let report = PlanReportOptions {
         margin: options.margin.unwrap_or(true).then(MarginOptions::default),
         pareto: options.pareto.unwrap_or(false),
@@ -418,8 +424,7 @@ fn margin(
 ) -> PyResult<String> {
     let options = Options::parse(options)?;
     let part_options = options.part()?;
-    let plan_options = PlanOptions::default().device(options.device()?);
-    plan_options.validate().map_err(|e| error("options", e))?;
+    let plan_options = options.plan()?;
     let steps = given_plan(plan)?.map(|(p, name)| (p.steps, name));
     let weights = MarginOptions::default().vertex_weight(options.vertex_weight.unwrap_or(0.0));
     py.detach(|| {
@@ -443,8 +448,7 @@ fn export(
 ) -> PyResult<String> {
     let options = Options::parse(options)?;
     let part_options = options.part()?;
-    let plan_options = PlanOptions::default().device(options.device()?);
-    plan_options.validate().map_err(|e| error("options", e))?;
+    let plan_options = options.plan()?;
     let choice = pose.map_or(PoseChoice::PlanFinal, |f| PoseChoice::Face(FaceId(f)));
     py.detach(|| {
         let part = load(&source, &part_options)?;

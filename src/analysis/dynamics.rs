@@ -8,7 +8,7 @@ use crate::device::Device;
 use crate::hull::FaceId;
 use crate::mesh::Units;
 use crate::part::Part;
-use crate::plan::{shortest_plan_with, symmetry_of, Goal, PlanOptions, Step};
+use crate::plan::{symmetry_of, Goal, PlanOptions, Step};
 use crate::pose::gauss_map::gauss_map_probabilities;
 use crate::pose::solid_angle::solid_angle_probabilities;
 use crate::pose::StabilityBand;
@@ -19,7 +19,7 @@ use crate::simulation::{PhysicsSettings, SimPart};
 use crate::tip::Tilts;
 use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};
 
-use super::{ToleranceInfo, SCHEMA_VERSION};
+use super::{verified_shortest, ToleranceInfo, SCHEMA_VERSION};
 
 /// The `drop --json` document.
 #[derive(Debug, Clone, Serialize)]
@@ -165,14 +165,8 @@ pub fn simulation_report(
                 ..Default::default()
             };
             let tilts = Tilts::new(&land, device);
-            let r = shortest_plan_with(&tilts, &group, &options)
-                .map_err(|e| format!("planning: {e}"))?;
-            let Some(f) = r.final_state.filter(|_| r.verified) else {
-                return Err(format!(
-                    "no verified plan to simulate ({}); give a plan document to run",
-                    r.reason.as_deref().unwrap_or("none found")
-                ));
-            };
+            let (r, f) = verified_shortest(&tilts, &group, &options)
+                .map_err(|e| format!("{e} to simulate; give a plan document to run"))?;
             let plan = PlanToRun {
                 steps: r.steps,
                 final_state: FinalClaim {

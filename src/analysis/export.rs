@@ -10,11 +10,11 @@ use serde::Serialize;
 use crate::hull::FaceId;
 use crate::mesh::{write_mesh_file, Units};
 use crate::part::Part;
-use crate::plan::{shortest_plan_with, symmetry_of, PlanOptions, PlanStatus};
+use crate::plan::{symmetry_of, PlanOptions};
 use crate::pose::{transform_point, Stability, Transform};
 use crate::tip::Tilts;
 
-use super::{ToleranceInfo, SCHEMA_VERSION};
+use super::{verified_shortest, ToleranceInfo, SCHEMA_VERSION};
 
 /// Which pose to export.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -98,17 +98,8 @@ pub fn export_pose(
         PoseChoice::PlanFinal => {
             let group = symmetry_of(&land);
             let tilts = Tilts::new(&land, &options.device);
-            let r = shortest_plan_with(&tilts, &group, options)
-                .map_err(|e| format!("planning: {e}"))?;
-            let f = r
-                .final_state
-                .filter(|_| r.status == PlanStatus::Found && r.verified)
-                .ok_or_else(|| {
-                    format!(
-                        "no verified plan, so no final pose ({}); export a stable face instead",
-                        r.reason.as_deref().unwrap_or("none found")
-                    )
-                })?;
+            let (_, f) = verified_shortest(&tilts, &group, options)
+                .map_err(|e| format!("{e}, so no final pose; export a stable face instead"))?;
             (f.face, Some(f.edge), Frame::Jaw, f.transform)
         }
     };

@@ -29,8 +29,8 @@ use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
 use crate::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 use crate::plan::{
-    shortest_or_partial_plan, shortest_plan_with, symmetry_of, symmetry_tolerance, PlanOptions,
-    PlanResult, PlanStatus, Step, SymmetryGroup,
+    shortest_or_partial_plan, shortest_plan_with, symmetry_of, symmetry_tolerance, FinalState,
+    PlanOptions, PlanResult, PlanStatus, Step, SymmetryGroup,
 };
 use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
@@ -371,6 +371,24 @@ pub fn plan_report(
     })
 }
 
+/// The shortest plan for `options` when it is found and its replay confirms it, with its final
+/// pose: the plan `margin`, `simulate` and `export` take when given none. Otherwise why not, as
+/// text.
+fn verified_shortest(
+    tilts: &Tilts,
+    group: &SymmetryGroup,
+    options: &PlanOptions,
+) -> Result<(PlanResult, FinalState), String> {
+    let r = shortest_plan_with(tilts, group, options).map_err(|e| format!("planning: {e}"))?;
+    match r.final_state {
+        Some(f) if r.status == PlanStatus::Found && r.verified => Ok((r, f)),
+        _ => Err(format!(
+            "no verified plan ({})",
+            r.reason.as_deref().unwrap_or("none found")
+        )),
+    }
+}
+
 /// The `margin --json` document: the robustness margins of one plan.
 #[derive(Debug, Clone, Serialize)]
 pub struct MarginReport {
@@ -404,14 +422,8 @@ pub fn margin_report(
     let (steps, source) = match steps {
         Some(given) => given,
         None => {
-            let r = shortest_plan_with(&tilts, &group, options)
-                .map_err(|e| format!("planning: {e}"))?;
-            if r.status != PlanStatus::Found {
-                return Err(format!(
-                    "no plan found ({}); give one",
-                    r.reason.as_deref().unwrap_or("none")
-                ));
-            }
+            let (r, _) = verified_shortest(&tilts, &group, options)
+                .map_err(|e| format!("{e}; give a plan"))?;
             (r.steps, "shortest".to_string())
         }
     };

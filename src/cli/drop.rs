@@ -5,8 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::{anyhow, Context, Result};
 
-use sensorless::analysis::{drop_report, ErrorDocument};
-use sensorless::part::Part;
+use sensorless::analysis::drop_report;
 use sensorless::simulation::drop::DropSettings;
 
 use super::args::DropArgs;
@@ -22,18 +21,8 @@ pub fn run(d: &DropArgs) -> Result<ExitCode> {
         spin: d.spin,
     };
     settings.validate()?;
-    let part = match Part::load(&d.part.path, &options) {
-        Ok(p) => p,
-        Err(e) => {
-            if d.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&ErrorDocument::new(&d.part.path, &e))?
-                );
-            }
-            eprintln!("rejected: {e}");
-            return Ok(ExitCode::from(1));
-        }
+    let Some(part) = super::load_part(&d.part.path, &options, d.json)? else {
+        return Ok(ExitCode::from(1));
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(d.threads.unwrap_or(0))

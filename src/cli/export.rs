@@ -4,9 +4,8 @@ use std::process::ExitCode;
 
 use anyhow::{anyhow, Result};
 
-use sensorless::analysis::{export_pose, ErrorDocument, ExportReport, Frame, PoseChoice};
+use sensorless::analysis::{export_pose, ExportReport, Frame, PoseChoice};
 use sensorless::hull::FaceId;
-use sensorless::part::Part;
 use sensorless::plan::PlanOptions;
 
 use super::args::ExportArgs;
@@ -15,18 +14,8 @@ pub fn run(a: &ExportArgs) -> Result<ExitCode> {
     let options = a.part.options()?;
     let plan_options = PlanOptions::default().device(a.device.device()?);
     plan_options.validate().map_err(|e| anyhow!("{e}"))?;
-    let part = match Part::load(&a.part.path, &options) {
-        Ok(p) => p,
-        Err(e) => {
-            if a.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&ErrorDocument::new(&a.part.path, &e))?
-                );
-            }
-            eprintln!("rejected: {e}");
-            return Ok(ExitCode::from(1));
-        }
+    let Some(part) = super::load_part(&a.part.path, &options, a.json)? else {
+        return Ok(ExitCode::from(1));
     };
     let choice = a
         .pose

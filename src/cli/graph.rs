@@ -5,26 +5,15 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 
-use sensorless::analysis::{graph_report, ErrorDocument};
-use sensorless::part::Part;
+use sensorless::analysis::graph_report;
 use sensorless::transfer::TransferGraph;
 
 use super::args::GraphArgs;
 
 pub fn run(g: &GraphArgs) -> Result<ExitCode> {
     let options = g.part.options()?;
-    let part = match Part::load(&g.part.path, &options) {
-        Ok(p) => p,
-        Err(e) => {
-            if g.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&ErrorDocument::new(&g.part.path, &e))?
-                );
-            }
-            eprintln!("rejected: {e}");
-            return Ok(ExitCode::from(1));
-        }
+    let Some(part) = super::load_part(&g.part.path, &options, g.json)? else {
+        return Ok(ExitCode::from(1));
     };
     let device = g.device.device()?;
     let report = match graph_report(&part, &device, g.alpha_t) {

@@ -3,11 +3,10 @@
 use std::fmt::Write as _;
 use std::process::ExitCode;
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, Result};
 
-use sensorless::analysis::{margin_report, ErrorDocument, MarginReport, PlanToRun};
+use sensorless::analysis::{margin_report, MarginReport};
 use sensorless::margin::MarginOptions;
-use sensorless::part::Part;
 use sensorless::plan::PlanOptions;
 use sensorless::report::{render_margins, render_steps, render_tolerances};
 
@@ -17,27 +16,11 @@ pub fn run(a: &MarginArgs) -> Result<ExitCode> {
     let options = a.part.options()?;
     let plan_options = PlanOptions::default().device(a.device.device()?);
     plan_options.validate().map_err(|e| anyhow!("{e}"))?;
-    let part = match Part::load(&a.part.path, &options) {
-        Ok(p) => p,
-        Err(e) => {
-            if a.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&ErrorDocument::new(&a.part.path, &e))?
-                );
-            }
-            eprintln!("rejected: {e}");
-            return Ok(ExitCode::from(1));
-        }
+    let Some(part) = super::load_part(&a.part.path, &options, a.json)? else {
+        return Ok(ExitCode::from(1));
     };
     let steps = match &a.plan {
-        Some(file) => {
-            let text = std::fs::read_to_string(file)
-                .with_context(|| format!("reading {}", file.display()))?;
-            let plan =
-                PlanToRun::from_json(&text).map_err(|e| anyhow!("{}: {e}", file.display()))?;
-            Some((plan.steps, file.display().to_string()))
-        }
+        Some(file) => Some((super::read_plan(file)?.steps, file.display().to_string())),
         None => None,
     };
     let margin = MarginOptions::default().vertex_weight(a.vertex_weight);

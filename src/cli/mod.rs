@@ -191,3 +191,34 @@ fn print_summary(summary: &BatchSummary, json: bool) -> Result<()> {
     }
     Ok(())
 }
+
+/// The part of a one-part command, or None when it is rejected: then the rejection is reported
+/// as every command reports it (with `--json` an error document on stdout; the message on
+/// stderr), and the command exits 1.
+fn load_part(
+    path: &std::path::Path,
+    options: &sensorless::part::PartOptions,
+    json: bool,
+) -> Result<Option<Part>> {
+    match Part::load(path, options) {
+        Ok(p) => Ok(Some(p)),
+        Err(e) => {
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&ErrorDocument::new(path, &e))?
+                );
+            }
+            eprintln!("rejected: {e}");
+            Ok(None)
+        }
+    }
+}
+
+/// A plan file for `simulate --plan` and `margin --plan`: a `plan --json` document.
+fn read_plan(file: &std::path::Path) -> Result<sensorless::analysis::PlanToRun> {
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    sensorless::analysis::PlanToRun::from_json(&text)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))
+}

@@ -6,9 +6,8 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Result};
 
-use sensorless::analysis::{plan_report, ErrorDocument, PlanDocument, PlanReportOptions};
+use sensorless::analysis::{plan_report, PlanDocument, PlanReportOptions};
 use sensorless::margin::MarginOptions;
-use sensorless::part::Part;
 use sensorless::plan::pareto::AccuracyPoint;
 use sensorless::plan::{ActionSet, DeviceLimits, PlanOptions, PlanStatus};
 
@@ -16,18 +15,8 @@ use super::args::PlanArgs;
 
 pub fn run(a: &PlanArgs) -> Result<ExitCode> {
     let options = a.part.options()?;
-    let part = match Part::load(&a.part.path, &options) {
-        Ok(p) => p,
-        Err(e) => {
-            if a.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&ErrorDocument::new(&a.part.path, &e))?
-                );
-            }
-            eprintln!("rejected: {e}");
-            return Ok(ExitCode::from(1));
-        }
+    let Some(part) = super::load_part(&a.part.path, &options, a.json)? else {
+        return Ok(ExitCode::from(1));
     };
     let plan_options = plan_options(a)?;
     let units = part.mesh.units.name();

@@ -1,13 +1,11 @@
 //! `sensorless simulate`: a plan executed in the rigid-body simulator from random drops.
 
 use std::io::Write;
-use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::{anyhow, Context, Result};
 
-use sensorless::analysis::{simulation_report, ErrorDocument, PlanToRun, SimulationReport};
-use sensorless::part::Part;
+use sensorless::analysis::{simulation_report, SimulationReport};
 use sensorless::plan::Goal;
 use sensorless::report::{render_simulation, render_steps};
 use sensorless::simulation::drop::DropSettings;
@@ -19,21 +17,11 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode> {
     let options = a.part.options()?;
     let device = a.device.device()?;
     let physics = a.physics.settings(device.table_friction)?;
-    let part = match Part::load(&a.part.path, &options) {
-        Ok(p) => p,
-        Err(e) => {
-            if a.json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&ErrorDocument::new(&a.part.path, &e))?
-                );
-            }
-            eprintln!("rejected: {e}");
-            return Ok(ExitCode::from(1));
-        }
+    let Some(part) = super::load_part(&a.part.path, &options, a.json)? else {
+        return Ok(ExitCode::from(1));
     };
     let plan = match &a.plan {
-        Some(file) => Some((read_plan(file)?, file.display().to_string())),
+        Some(file) => Some((super::read_plan(file)?, file.display().to_string())),
         None => None,
     };
     let mut jaw = JawSettings::for_device(&device);
@@ -63,12 +51,6 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode> {
         write!(out, "{}", human(&doc))?;
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn read_plan(file: &Path) -> Result<PlanToRun> {
-    let text =
-        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
-    PlanToRun::from_json(&text).map_err(|e| anyhow!("{}: {e}", file.display()))
 }
 
 fn human(doc: &SimulationReport) -> String {
