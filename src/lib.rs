@@ -6,7 +6,7 @@
 //! Data flows one way, and a lower module never imports a higher one:
 //!
 //! ```text
-//! mesh → mass, hull → pose → planar, tip → replay → lift, transfer, plan → margin, stability, simulation → batch, sweep → report
+//! output → mesh → mass, hull → pose → planar, tip → replay → lift, transfer, plan → margin, stability, simulation → batch, sweep → report
 //! ```
 //!
 //! | module | concept |
@@ -14,6 +14,7 @@
 //! | [`tolerance`] | numerical tolerances (floating-point ties) and physical ones (part, centre of mass) |
 //! | [`deadline`] | cooperative deadlines for long computations, and the stages of an analysis |
 //! | [`device`] | the feeder device: tilt range and model, accuracy, jaw friction, command limits |
+//! | [`output`] | files written whole: beside the destination, then renamed over it |
 //! | [`mesh`] | reading STL/OBJ/OFF/PLY, welding, validating closed solids |
 //! | [`shapes`] | the bundled parts with known answers, and their generator |
 //! | [`mass`] | volume, centre of mass, inertia |
@@ -46,6 +47,7 @@ pub mod lift;
 pub mod margin;
 pub mod mass;
 pub mod mesh;
+pub mod output;
 pub mod part;
 pub mod plan;
 pub mod planar;

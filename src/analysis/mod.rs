@@ -9,12 +9,17 @@
 
 mod dynamics;
 mod export;
+mod review;
 
 pub use dynamics::{
     drop_report, simulation_report, DropReport, DropTolerances, FinalClaim, PlanToRun,
     SimulationReport,
 };
 pub use export::{export_pose, ExportReport, Frame, PoseChoice};
+pub use review::{
+    review_document, ReviewDocument, ReviewOptions, SourceInfo, StoryKind, StoryPose, StoryStep,
+    Storyboard, SweepInterval, ToolInfo,
+};
 
 use std::path::Path;
 

@@ -143,15 +143,8 @@ pub fn analyzer(options: AnalyzeOptions) -> Analyzer {
     Arc::new(move |path, part_options, deadline| {
         let part =
             Part::load(path, part_options).map_err(|e| RowError::new(e.kind(), e.to_string()))?;
-        let analysis = analyze_until(&part, &options, deadline).map_err(|i| RowError {
-            kind: "timeout".to_string(),
-            stage: Some(i.stage),
-            message: format!(
-                "{}: analysis stopped at its time limit during stage {}",
-                path.display(),
-                i.stage
-            ),
-        })?;
+        let analysis = analyze_until(&part, &options, deadline)
+            .map_err(|i| RowError::timeout(path, i.stage))?;
         serde_json::to_value(&analysis).map_err(|e| {
             RowError::new(
                 "serialize",

@@ -108,6 +108,18 @@ pub struct RowError {
 }
 
 impl RowError {
+    /// The `timeout` of the part at `path`, stopped at a checkpoint during `stage`.
+    pub fn timeout(path: &Path, stage: Stage) -> Self {
+        RowError {
+            kind: "timeout".to_string(),
+            stage: Some(stage),
+            message: format!(
+                "{}: analysis stopped at its time limit during stage {stage}",
+                path.display()
+            ),
+        }
+    }
+
     /// An error of `kind` with `message`, no stage.
     pub fn new(kind: impl Into<String>, message: impl Into<String>) -> Self {
         RowError {

@@ -50,6 +50,9 @@ pub enum Command {
     /// The robustness margins of a plan (the shortest by default, or one from a file): each error
     /// kind alone and jointly, the re-centred plan, and the Monte Carlo check.
     Margin(MarginArgs),
+    /// A self-contained HTML review report of one part: the analysis with pictures of the poses,
+    /// push and squeeze functions, the transference graph, the plan as a storyboard and margins.
+    Report(ReportArgs),
     /// Write the part as it rests (a stable face's table frame, or the plan's final pose in its
     /// jaw frame) as a mesh file for a viewer or a simulator.
     Export(ExportArgs),
@@ -215,6 +218,18 @@ impl PhysicsArgs {
         s.validate()?;
         Ok(s)
     }
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    #[command(flatten)]
+    pub analyze: AnalyzeArgs,
+    /// The HTML file to write (self-contained: inline CSS and SVG).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// α_T of the transference graph drawn, in degrees (default: the Theorem's choice, else 0).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub alpha_t: Option<f64>,
 }
 
 #[derive(Debug, Args)]
@@ -385,6 +400,10 @@ pub struct BatchArgs {
     /// options or another version, instead of refusing to resume.
     #[arg(long, requires = "resume")]
     pub recompute: bool,
+    /// Also write a self-contained HTML library report to FILE (counts, histograms, a sortable
+    /// table of the parts) and each analysed part's report into FILE's folder `<stem>_parts/`.
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -509,6 +528,42 @@ impl BatchArgs {
             bail!("--plan-budget-seconds/--plan-budget-beliefs/--plan-budget-work: {e}");
         }
         Ok(options.analyze(analyze))
+    }
+}
+
+impl AnalyzeArgs {
+    /// The part options and the analysis options these arguments ask for.
+    pub fn options(&self) -> Result<(PartOptions, sensorless::analysis::AnalyzeOptions)> {
+        let options = self.part.options()?;
+        let mut analyze = sensorless::analysis::AnalyzeOptions::default();
+        analyze.plan.device = self.device.device()?;
+        if let Some(m) = analyze.margin.as_mut() {
+            m.device = analyze.plan.device;
+        }
+        if let Some(n) = self.stability_copies {
+            analyze.stability_copies = n;
+        }
+        analyze.pareto = self.pareto;
+        if let Some(trials) = self.drops {
+            let drop = sensorless::simulation::drop::DropSettings {
+                trials,
+                ..Default::default()
+            };
+            drop.validate()?;
+            analyze.drops = Some((
+                self.physics
+                    .drop_settings(analyze.plan.device.table_friction)?,
+                drop,
+            ));
+        }
+        if let Some(trials) = self.simulate {
+            let settings = simulate_settings(trials, &analyze.plan.device)?;
+            analyze.simulate = Some((
+                self.physics.settings(analyze.plan.device.table_friction)?,
+                settings,
+            ));
+        }
+        Ok((options, analyze))
     }
 }
 

@@ -12,9 +12,13 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::Parser;
 
-use sensorless::analysis::{analyze_with, AnalyzeOptions, ErrorDocument};
-use sensorless::batch::{run_batch, BatchSummary, CsvWriter, JsonlWriter, MergedRows, OpenMode};
+use sensorless::analysis::{analyze_with, ErrorDocument};
+use sensorless::batch::{
+    read_rows, run_batch, run_batch_with, BatchSummary, CsvWriter, JsonlWriter, MergedRows,
+    OpenMode,
+};
 use sensorless::part::Part;
+use sensorless::report::html;
 
 mod args;
 mod drop;
@@ -23,6 +27,7 @@ mod graph;
 mod margin;
 mod plan;
 mod plan2d;
+mod report;
 mod simulate;
 mod sweep;
 
@@ -43,35 +48,7 @@ pub fn run() -> ExitCode {
 fn dispatch(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Analyze(a) => {
-            let options = a.part.options()?;
-            let mut analyze = AnalyzeOptions::default();
-            analyze.plan.device = a.device.device()?;
-            if let Some(m) = analyze.margin.as_mut() {
-                m.device = analyze.plan.device;
-            }
-            if let Some(n) = a.stability_copies {
-                analyze.stability_copies = n;
-            }
-            analyze.pareto = a.pareto;
-            if let Some(trials) = a.drops {
-                let drop = sensorless::simulation::drop::DropSettings {
-                    trials,
-                    ..Default::default()
-                };
-                drop.validate()?;
-                analyze.drops = Some((
-                    a.physics
-                        .drop_settings(analyze.plan.device.table_friction)?,
-                    drop,
-                ));
-            }
-            if let Some(trials) = a.simulate {
-                let settings = args::simulate_settings(trials, &analyze.plan.device)?;
-                analyze.simulate = Some((
-                    a.physics.settings(analyze.plan.device.table_friction)?,
-                    settings,
-                ));
-            }
+            let (options, analyze) = a.options()?;
             let out = std::io::stdout();
             let mut out = out.lock();
             match Part::load(&a.part.path, &options).map(|p| analyze_with(&p, &analyze)) {
@@ -97,6 +74,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode> {
                 }
             }
         }
+        Command::Report(r) => report::run(&r),
         Command::Generate(g) => {
             let dir = g.dir.join("bundled");
             let written = sensorless::shapes::write_bundle(&dir)
@@ -157,7 +135,24 @@ fn batch(b: &BatchArgs) -> Result<ExitCode> {
         .progress(std::io::stderr().is_terminal())
         .already_done(previous.rows)
         .recompute(b.recompute);
-    let summary = run_batch(&b.dirs, &options, &mut (jsonl, csv))?;
+    let mut sinks = (jsonl, csv);
+    let summary = match &b.report {
+        Some(report) => {
+            let dir = html::parts_dir(report);
+            std::fs::create_dir_all(&dir)
+                .with_context(|| format!("creating the part reports' folder {}", dir.display()))?;
+            let analyzer = html::part_report_analyzer(options.analyze.clone(), dir);
+            run_batch_with(&b.dirs, &options, &mut sinks, analyzer)?
+        }
+        None => run_batch(&b.dirs, &options, &mut sinks)?,
+    };
+    drop(sinks);
+    if let Some(report) = &b.report {
+        let rows = read_rows(&b.output)?.rows;
+        let title: Vec<String> = b.dirs.iter().map(|d| d.display().to_string()).collect();
+        html::write_library_report(report, &title.join(", "), &rows, &summary)
+            .with_context(|| format!("writing the library report {}", report.display()))?;
+    }
     print_summary(&summary, b.json)?;
     Ok(ExitCode::SUCCESS)
 }

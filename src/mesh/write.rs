@@ -224,31 +224,16 @@ pub fn write_mesh_file(
             ),
         ));
     }
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp-{}",
-        name.unwrap_or_default(),
-        std::process::id()
-    ));
-    let written = (|| {
-        let mut w = io::BufWriter::new(std::fs::File::create(&tmp)?);
-        match ext.as_str() {
-            "obj" => write_obj(mesh_vertices, triangles, header, &mut w)?,
-            "stl" => write_stl_binary(mesh_vertices, triangles, header, &mut w)?,
-            "off" => write_off(mesh_vertices, triangles, header, &mut w)?,
-            _ => write_ply(
-                mesh_vertices,
-                triangles,
-                header,
-                PlyEncoding::BinaryLittleEndian,
-                &mut w,
-            )?,
-        }
-        w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if written.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    written
+    crate::output::write_atomically(path, |w| match ext.as_str() {
+        "obj" => write_obj(mesh_vertices, triangles, header, w),
+        "stl" => write_stl_binary(mesh_vertices, triangles, header, w),
+        "off" => write_off(mesh_vertices, triangles, header, w),
+        _ => write_ply(
+            mesh_vertices,
+            triangles,
+            header,
+            PlyEncoding::BinaryLittleEndian,
+            w,
+        ),
+    })
 }

@@ -1,6 +1,10 @@
-//! Human-readable views of the analysis documents. Every number shown here is a field of the
-//! JSON document ([`crate::analysis::Analysis`]); nothing is computed for display only except unit
-//! conversions (radians → degrees).
+//! Human-readable views of the analysis documents: plain text for the terminal (this module) and
+//! the self-contained HTML review reports ([`html`], pictures from [`figure`]). Every number shown
+//! is a field of the JSON document ([`crate::analysis::Analysis`]); nothing is computed for display
+//! only except unit conversions (radians → degrees).
+
+pub mod figure;
+pub mod html;
 
 use std::fmt::Write;
 

@@ -1,0 +1,1523 @@
+//! The HTML review reports: one self-contained file per part ([`part_report`]) and per library
+//! ([`library_report`]), with inline CSS and SVG (nothing is fetched when the page is viewed) and
+//! a print layout for a signed review document.
+//!
+//! Every number shown that comes from a document is written as
+//! `<data value="…" data-path="/json/pointer">shown</data>`: `value` is the field's exact value,
+//! `data-path` its JSON pointer in the document the report is a view of (the
+//! [`ReviewDocument`] of `report --json` for a part, a row file's row for a library), and
+//! `data-unit="deg"` marks a radian field shown in degrees. A test reads them back. The page is
+//! also well-formed XML (XHTML syntax), so every embedded SVG is well-formed XML.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+use serde::Serialize;
+use serde_json::Value;
+
+use crate::analysis::{
+    analyze_until, review_document, Analysis, AnalyzeOptions, PlanMargin, PoseInfo, ReviewDocument,
+    StoryKind, Storyboard,
+};
+use crate::batch::{Analyzer, BatchSummary, Row, RowError, Status};
+use crate::hull::{FaceId, Polyhedron};
+use crate::part::Part;
+use crate::plan::{PlanStatus, StepKind};
+use crate::transfer::TheoremFailure;
+
+use super::figure::{self, FigureError};
+
+/// The stylesheet: readable on screen, one column and no page breaks inside a figure in print.
+const STYLE: &str = "
+body { font-family: system-ui, -apple-system, 'Segoe UI', sans-serif; margin: 1.5em auto;
+  max-width: 1100px; color: #1b1b1b; line-height: 1.4; padding: 0 1em; }
+h1 { font-size: 1.5em; margin-bottom: 0.2em; } h2 { font-size: 1.2em; margin-top: 1.6em;
+  border-bottom: 1px solid #ccc; } h3 { font-size: 1.0em; }
+table { border-collapse: collapse; margin: 0.5em 0; font-size: 0.9em; }
+th, td { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
+th { background: #f0f0f0; } td.l, th.l { text-align: left; }
+.figs { display: flex; flex-wrap: wrap; gap: 8px; }
+figure { margin: 0; border: 1px solid #ddd; padding: 4px; break-inside: avoid; width: min-content; }
+figcaption { font-size: 0.8em; color: #444; min-width: 160px; }
+.note { color: #444; font-size: 0.9em; } .bad { color: #a11; } .good { color: #16612a; }
+.verdict { font-size: 1.1em; padding: 0.5em; border: 2px solid #888; display: inline-block; }
+.swatch { display: inline-block; width: 1em; height: 1em; border: 1px solid #888;
+  vertical-align: middle; }
+th.sort { cursor: pointer; }
+table.parts td.l:first-child { word-break: break-all; }
+@media print { body { max-width: none; } .figs { display: block; } figure { display: inline-block; }
+  th.sort { cursor: auto; } }
+";
+
+/// Sorts a table by the clicked column (numbers by `data-v`, else text). Wrapped in CDATA so
+/// that the page stays well-formed XML.
+const SORT_SCRIPT: &str = "//<![CDATA[
+document.querySelectorAll('th.sort').forEach(function (th) {
+  th.addEventListener('click', function () {
+    var table = th.closest('table'), body = table.tBodies[0];
+    var i = Array.prototype.indexOf.call(th.parentNode.children, th);
+    var up = th.getAttribute('data-up') !== '1';
+    th.setAttribute('data-up', up ? '1' : '0');
+    var rows = Array.prototype.slice.call(body.rows);
+    var key = function (r) {
+      var c = r.cells[i], v = c.getAttribute('data-v');
+      return v !== null && v !== '' ? parseFloat(v) : c.textContent;
+    };
+    rows.sort(function (a, b) {
+      var x = key(a), y = key(b);
+      var o = (typeof x === 'number' && typeof y === 'number') ? x - y : String(x).localeCompare(String(y));
+      return up ? o : -o;
+    });
+    rows.forEach(function (r) { body.appendChild(r); });
+  });
+});
+//]]>";
+
+/// Text for HTML (and XML): `&`, `<`, `>` and quotes escaped.
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A number shown with `digits` decimals, tagged with its field.
+fn num(path: &str, v: f64, digits: usize) -> String {
+    format!(
+        "<data value=\"{v:?}\" data-path=\"{}\">{v:.digits$}</data>",
+        escape(path)
+    )
+}
+
+/// A quantity that may be tiny (a margin, a tolerance): `digits` decimals, or scientific below
+/// 10^-digits, tagged with its field.
+fn small(path: &str, v: f64, digits: usize) -> String {
+    format!(
+        "<data value=\"{v:?}\" data-path=\"{}\">{}</data>",
+        escape(path),
+        shown(v, digits)
+    )
+}
+
+/// `v` with `digits` decimals, or in scientific notation when that would show it as zero.
+fn shown(v: f64, digits: usize) -> String {
+    if v != 0.0 && v.abs() < 10f64.powi(-(digits as i32)) {
+        format!("{v:.2e}")
+    } else {
+        format!("{v:.digits$}")
+    }
+}
+
+/// A radian field shown in degrees.
+fn deg(path: &str, v: f64, digits: usize) -> String {
+    format!(
+        "<data value=\"{v:?}\" data-path=\"{}\" data-unit=\"deg\">{}</data>",
+        escape(path),
+        shown(v.to_degrees(), digits)
+    )
+}
+
+/// An integer field.
+fn int(path: &str, v: usize) -> String {
+    format!(
+        "<data value=\"{v}\" data-path=\"{}\">{v}</data>",
+        escape(path)
+    )
+}
+
+/// An optional field (— when null).
+fn opt(path: &str, v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "—".to_string(), |v| num(path, v, digits))
+}
+
+/// An optional quantity that may be tiny ([`small`]; — when null).
+fn opt_small(path: &str, v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "—".to_string(), |v| small(path, v, digits))
+}
+
+/// A face id shown as `F<id>`.
+fn face(path: &str, f: FaceId) -> String {
+    format!(
+        "F<data value=\"{}\" data-path=\"{}\">{}</data>",
+        f.0,
+        escape(path),
+        f.0
+    )
+}
+
+/// The JSON name of a serialisable enum value (its snake_case form).
+fn name<T: Serialize>(t: &T) -> String {
+    match serde_json::to_value(t) {
+        Ok(Value::String(s)) => s,
+        Ok(v) => v.to_string(),
+        Err(_) => String::new(),
+    }
+}
+
+/// A figure wrapped with its caption, or the reason it could not be drawn.
+fn fig(svg: Result<String, FigureError>, caption: &str) -> String {
+    match svg {
+        Ok(svg) => format!(
+            "<figure>{}<figcaption>{caption}</figcaption></figure>",
+            strip_declaration(&svg)
+        ),
+        Err(e) => format!(
+            "<figure><p class=\"bad\">{}</p><figcaption>{caption}</figcaption></figure>",
+            escape(&e.to_string())
+        ),
+    }
+}
+
+/// The SVG element alone (an XML declaration is not allowed inside a document).
+fn strip_declaration(svg: &str) -> &str {
+    match svg.find("<svg") {
+        Some(i) => &svg[i..],
+        None => svg,
+    }
+}
+
+fn page(title: &str, body: &str, script: bool) -> String {
+    let mut s = String::with_capacity(body.len() + 4096);
+    s.push_str(
+        "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n",
+    );
+    s.push_str(
+        "<meta charset=\"utf-8\" />\n<meta name=\"viewport\" content=\"width=device-width\" />\n",
+    );
+    let _ = writeln!(s, "<title>{}</title>", escape(title));
+    let _ = writeln!(s, "<style>{STYLE}</style>\n</head>\n<body>");
+    s.push_str(body);
+    if script {
+        let _ = writeln!(s, "<script>{SORT_SCRIPT}</script>");
+    }
+    s.push_str("</body>\n</html>\n");
+    s
+}
+
+/// The part report of `doc`, with `hull` the part's hull at its tolerance (the faces the
+/// analysis numbers).
+pub fn part_report(doc: &ReviewDocument, hull: &Polyhedron) -> String {
+    let a = &doc.analysis;
+    let mut b = String::new();
+    let _ = writeln!(
+        b,
+        "<h1>Sensorless orienting review: {}</h1>",
+        escape(&a.part.path)
+    );
+    b.push_str(&verdict(a));
+    b.push_str(&provenance(doc));
+    b.push_str(&poses(a, hull));
+    b.push_str(&mechanics(a));
+    b.push_str(&paper(doc));
+    b.push_str(&plan(doc));
+    b.push_str(&robustness(a));
+    if !a.warnings.is_empty() {
+        b.push_str("<h2>Warnings</h2><ul>");
+        for w in &a.warnings {
+            let _ = write!(b, "<li>{}</li>", escape(w));
+        }
+        b.push_str("</ul>");
+    }
+    page(&format!("sensorless: {}", a.part.path), &b, false)
+}
+
+fn verdict(a: &Analysis) -> String {
+    let mut s = String::from("<p class=\"verdict\">");
+    match &a.plan {
+        Some(p) => {
+            let r = &p.result;
+            match (r.status, r.length) {
+                (PlanStatus::Found, Some(l)) => {
+                    let _ = write!(
+                        s,
+                        "<span class=\"good\">Orientable</span>: a plan of {} steps{} puts the part \
+                         into one pose{} (status <code>{}</code>, goal <code>{}</code>, replay \
+                         verified: {}).",
+                        int("/analysis/plan/length", l),
+                        if r.shortest { ", the shortest," } else { " (not proven shortest)" },
+                        if name(&r.goal) == "unique" { "" } else { " up to the part's symmetry" },
+                        name(&r.status),
+                        name(&r.goal),
+                        if r.verified { "yes" } else { "<span class=\"bad\">no</span>" }
+                    );
+                }
+                _ => {
+                    let _ = write!(
+                        s,
+                        "<span class=\"bad\">No plan</span> (status <code>{}</code>): {}",
+                        name(&r.status),
+                        escape(r.reason.as_deref().unwrap_or("no reason given"))
+                    );
+                }
+            }
+        }
+        None => s.push_str(
+            "<span class=\"bad\">The planner could not model this part</span> (see the warnings).",
+        ),
+    }
+    if let Some(st) = &a.stability {
+        let _ = write!(
+            s,
+            " Verdict stability: {} of {} perturbed copies agree{}.",
+            int("/analysis/stability/agree", st.agree),
+            int("/analysis/stability/copies", st.copies),
+            if st.fragile {
+                " — <span class=\"bad\">fragile</span>: the verdict flips within the tolerances"
+            } else {
+                ""
+            }
+        );
+    }
+    s.push_str("</p>\n");
+    s
+}
+
+fn provenance(doc: &ReviewDocument) -> String {
+    let a = &doc.analysis;
+    let t = &a.tolerances;
+    let d = &t.device;
+    let units = a.part.units.name();
+    let mut s = String::from("<h2>What was analysed</h2>\n<table>\n");
+    let row = |s: &mut String, k: &str, v: String| {
+        let _ = writeln!(
+            s,
+            "<tr><th class=\"l\">{k}</th><td class=\"l\">{v}</td></tr>"
+        );
+    };
+    row(&mut s, "file", escape(&doc.source.path));
+    row(
+        &mut s,
+        "SHA-256",
+        doc.source
+            .sha256
+            .as_deref()
+            .map_or("not readable".into(), |h| format!("<code>{h}</code>")),
+    );
+    row(
+        &mut s,
+        "size",
+        doc.source.bytes.map_or("—".into(), |n| {
+            format!("{} bytes", int("/source/bytes", n as usize))
+        }),
+    );
+    row(
+        &mut s,
+        "mesh",
+        format!(
+            "{} vertices, {} triangles, {} shell(s); units: {}",
+            int("/analysis/part/n_vertices", a.part.n_vertices),
+            int("/analysis/part/n_triangles", a.part.n_triangles),
+            int("/analysis/part/shells", a.part.shells),
+            escape(units)
+        ),
+    );
+    let c = a.mass.center_of_mass;
+    row(
+        &mut s,
+        "mass",
+        format!(
+            "volume {}, centre of mass ({}, {}, {}) [{}]",
+            num("/analysis/mass/volume", a.mass.volume, 4),
+            num("/analysis/mass/center_of_mass/0", c[0], 4),
+            num("/analysis/mass/center_of_mass/1", c[1], 4),
+            num("/analysis/mass/center_of_mass/2", c[2], 4),
+            a.mass.com_source
+        ),
+    );
+    row(
+        &mut s,
+        "hull",
+        format!(
+            "{} vertices, {} faces at the part tolerance ({} as drawn; {} merged); diagonal {}",
+            int("/analysis/hull/n_vertices", a.hull.n_vertices),
+            int("/analysis/hull/n_faces", a.hull.n_faces),
+            int("/analysis/hull/n_drawn_faces", a.hull.n_drawn_faces),
+            a.hull.merged.len(),
+            num("/analysis/hull/diagonal", a.hull.diagonal, 4)
+        ),
+    );
+    row(
+        &mut s,
+        "part tolerance",
+        format!(
+            "surface ±{} {units}, centre of mass within {} {units} (physical: what a real part may differ by)",
+            small("/analysis/tolerances/part/surface", t.part.surface, 4),
+            small("/analysis/tolerances/part/com", t.part.com, 4),
+        ),
+    );
+    row(
+        &mut s,
+        "device",
+        format!(
+            "jaw turns ±{}°, tilts ±{}° up to {}° ({} tilt), jaw friction {}, table friction {}",
+            deg(
+                "/analysis/tolerances/device/jaw_accuracy",
+                d.jaw_accuracy,
+                3
+            ),
+            deg(
+                "/analysis/tolerances/device/tilt_accuracy",
+                d.tilt_accuracy,
+                3
+            ),
+            deg("/analysis/tolerances/device/max_tilt", d.max_tilt, 1),
+            name(&d.tilt_model),
+            num(
+                "/analysis/tolerances/device/jaw_friction",
+                d.jaw_friction,
+                3
+            ),
+            num(
+                "/analysis/tolerances/device/table_friction",
+                d.table_friction,
+                3
+            ),
+        ),
+    );
+    row(
+        &mut s,
+        "numerical tolerances",
+        format!(
+            "coplanar distance {} of the diagonal, angles {} rad (these only break floating-point ties)",
+            small("/analysis/tolerances/numerical/coplanar_distance", t.numerical.coplanar_distance, 8),
+            small("/analysis/tolerances/numerical/angle", t.numerical.angle, 8),
+        ),
+    );
+    let o = &doc.options;
+    row(
+        &mut s,
+        "options",
+        format!(
+            "plan budget {} beliefs, {} state transitions, {} s; margin Monte Carlo {} draws; \
+             {} perturbed copies for the verdict stability{}{}",
+            int("/options/plan/budget_beliefs", o.plan.budget_beliefs),
+            o.plan.budget_work.map_or("unlimited".into(), |w| int(
+                "/options/plan/budget_work",
+                w as usize
+            )),
+            num("/options/plan/budget_seconds", o.plan.budget_seconds, 0),
+            o.margin
+                .as_ref()
+                .map_or("no".into(), |m| int("/options/margin/draws", m.draws)),
+            int("/options/stability_copies", o.stability_copies),
+            o.drops.map_or(String::new(), |n| format!(
+                "; {} simulated drops",
+                int("/options/drops", n)
+            )),
+            o.simulate.map_or(String::new(), |n| format!(
+                "; {} simulated plan runs",
+                int("/options/simulate", n)
+            )),
+        ),
+    );
+    row(
+        &mut s,
+        "tool",
+        format!("{} {}", doc.tool.name, escape(doc.tool.version)),
+    );
+    s.push_str("</table>\n");
+    s
+}
+
+/// The probability colour scale.
+fn legend() -> String {
+    let mut s = String::from("<p class=\"note\">Probability: ");
+    for p in [0.0, 0.05, 0.1, 0.25, 0.5, 1.0] {
+        let _ = write!(
+            s,
+            "<span class=\"swatch\" style=\"background: {}\"></span> {p} ",
+            figure::css_colour(figure::probability_colour(p))
+        );
+    }
+    s.push_str("</p>");
+    s
+}
+
+/// The estimators whose per-face probabilities exist, with their name and field.
+fn estimators(a: &Analysis) -> Vec<(&'static str, &'static str)> {
+    let mut out = Vec::new();
+    let any = |f: &dyn Fn(&PoseInfo) -> Option<f64>| a.stable_poses.iter().any(|p| f(p).is_some());
+    if any(&|p| p.probability.solid_angle) {
+        out.push(("solid angle", "solid_angle"));
+    }
+    if any(&|p| p.probability.gauss_map) {
+        out.push(("Gauss map", "gauss_map"));
+    }
+    if any(&|p| p.probability.dynamic) {
+        out.push(("simulated drops", "dynamic"));
+    }
+    out
+}
+
+fn probability(p: &PoseInfo, field: &str) -> Option<f64> {
+    match field {
+        "solid_angle" => p.probability.solid_angle,
+        "gauss_map" => p.probability.gauss_map,
+        _ => p.probability.dynamic,
+    }
+}
+
+fn poses(a: &Analysis, hull: &Polyhedron) -> String {
+    let units = a.part.units.name();
+    let mut s = String::from("<h2>Stable poses</h2>\n");
+    let _ = writeln!(
+        s,
+        "<p class=\"note\">The convex hull (the part as the table and the jaw feel it) seen from \
+         two sides; each stable resting face coloured by its probability of being the face the \
+         part comes to rest on when dropped (white 0, deep blue 1), other faces grey.</p>"
+    );
+    s.push_str(&legend());
+    s.push_str("<div class=\"figs\">");
+    for (label, field) in estimators(a) {
+        let share = |f: FaceId| {
+            a.stable_poses
+                .iter()
+                .find(|p| p.face == f)
+                .and_then(|p| probability(p, field))
+        };
+        s.push_str(&fig(
+            figure::hull_views(hull, &share),
+            &format!("probability: {label} estimator"),
+        ));
+    }
+    s.push_str("</div>\n");
+    let est = estimators(a);
+    s.push_str("<table>\n<thead><tr><th>face</th><th>outward normal (part frame)</th>");
+    for (label, _) in &est {
+        let _ = write!(s, "<th>P ({label})</th>");
+    }
+    let _ = writeln!(
+        s,
+        "<th>COM height ({units})</th><th>COM to nearest edge ({units})</th>\
+         <th>smallest tip angle (°)</th><th class=\"l\">note</th></tr></thead><tbody>"
+    );
+    for (i, p) in a.stable_poses.iter().enumerate() {
+        let at = |f: &str| format!("/analysis/stable_poses/{i}/{f}");
+        let _ = write!(
+            s,
+            "<tr><td>{}</td><td>({}, {}, {})</td>",
+            face(&at("face"), p.face),
+            num(&at("normal/0"), p.normal[0], 4),
+            num(&at("normal/1"), p.normal[1], 4),
+            num(&at("normal/2"), p.normal[2], 4),
+        );
+        for (_, field) in &est {
+            let _ = write!(
+                s,
+                "<td>{}</td>",
+                opt(
+                    &at(&format!("probability/{field}")),
+                    probability(p, field),
+                    4
+                )
+            );
+        }
+        let _ = writeln!(
+            s,
+            "<td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            num(&at("com_height"), p.com_height, 4),
+            num(&at("stability_margin"), p.stability_margin, 4),
+            deg(&at("min_tip_angle"), p.min_tip_angle, 2),
+            match (p.marginal, p.shallow) {
+                (true, _) => "marginal: the centre of mass projects within tolerance of an edge",
+                (false, true) => "shallow: a part within its tolerances may not rest here",
+                _ => "",
+            }
+        );
+    }
+    s.push_str("</tbody></table>\n");
+    let pr = &a.probabilities;
+    let _ = writeln!(
+        s,
+        "<p class=\"note\">Probability no face receives (the rolling ends marginal or cycles): \
+         solid angle {}, Gauss map {}.</p>",
+        opt(
+            "/analysis/probabilities/solid_angle_undecided",
+            pr.solid_angle_undecided,
+            4
+        ),
+        opt(
+            "/analysis/probabilities/gauss_map_undecided",
+            pr.gauss_map_undecided,
+            4
+        ),
+    );
+    if let Some(d) = &pr.dynamic {
+        let _ = writeln!(
+            s,
+            "<p>Simulated drops: {} trials, {} at rest; total variation to the solid-angle \
+             estimator {}, to the Gauss-map estimator {} (sampling noise floor {}).</p>",
+            int("/analysis/probabilities/dynamic/trials", d.trials),
+            int("/analysis/probabilities/dynamic/at_rest", d.at_rest),
+            opt(
+                "/analysis/probabilities/dynamic/total_variation/solid_angle",
+                d.total_variation.solid_angle,
+                3
+            ),
+            opt(
+                "/analysis/probabilities/dynamic/total_variation/gauss_map",
+                d.total_variation.gauss_map,
+                3
+            ),
+            num(
+                "/analysis/probabilities/dynamic/total_variation/noise_floor",
+                d.total_variation.noise_floor,
+                3
+            ),
+        );
+    }
+    s
+}
+
+fn mechanics(a: &Analysis) -> String {
+    let mut s = String::from("<h2>Push and squeeze functions</h2>\n");
+    let _ = writeln!(
+        s,
+        "<p class=\"note\">Per stable face, seen from above with the centre of mass projected at \
+         the origin. <b>Push</b>: the radius function (distance from the centre of mass to the \
+         jaw line) against the jaw's push direction ψ, counter-clockwise from the face's table \
+         frame x axis; a push turns the part downhill to a minimum, so every ψ in a shaded basin \
+         ends with the same edge flush (red dots: the stable edges). <b>Squeeze</b>: the diameter \
+         function of two parallel jaws against their orientation θ; a squeeze ends at a \
+         minimum.</p>"
+    );
+    s.push_str("<div class=\"figs\">");
+    for (i, p) in a.stable_poses.iter().enumerate() {
+        if let Some(push) = &p.push {
+            let flush: Vec<f64> = push
+                .stable_edges
+                .iter()
+                .filter_map(|&e| flush_angle(&p.polygon, e))
+                .collect();
+            let caption = format!(
+                "F{} push: {} stable edges, basins {}",
+                p.face.0,
+                push.stable_edges.len(),
+                basins(
+                    &format!("/analysis/stable_poses/{i}/push/basins"),
+                    &push.basins
+                )
+            );
+            s.push_str(&fig(
+                figure::push_plot(p.face, &p.polygon, push, &flush),
+                &caption,
+            ));
+        }
+        if let Some(sq) = &p.squeeze {
+            let caption = format!(
+                "F{} squeeze: {} stable orientations, basins {}",
+                p.face.0,
+                sq.stable_orientations.len(),
+                basins(
+                    &format!("/analysis/stable_poses/{i}/squeeze/basins"),
+                    &sq.basins
+                )
+            );
+            s.push_str(&fig(figure::squeeze_plot(p.face, &p.polygon, sq), &caption));
+        }
+    }
+    s.push_str("</div>\n");
+    s
+}
+
+/// The jaw angle at which edge `e` of `polygon` is flush: its outward normal plus π (the push
+/// direction is the edge's inward normal).
+fn flush_angle(polygon: &[[f64; 2]], e: usize) -> Option<f64> {
+    let a = polygon.get(e)?;
+    let b = polygon.get((e + 1) % polygon.len())?;
+    // Counter-clockwise polygon: the outward normal of a→b is the edge turned clockwise,
+    // (dy, −dx); the jaw pushes against it, along (−dy, dx).
+    Some((b[0] - a[0]).atan2(-(b[1] - a[1])))
+}
+
+fn basins(path: &str, b: &[[f64; 2]]) -> String {
+    b.iter()
+        .enumerate()
+        .map(|(k, [lo, hi])| {
+            format!(
+                "[{}°, {}°]",
+                deg(&format!("{path}/{k}/0"), *lo, 1),
+                deg(&format!("{path}/{k}/1"), *hi, 1)
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The paper's Lemma (TABLES II and III) and Theorem (the α_T sweep, TABLE IV, G_S(α_T)).
+fn paper(doc: &ReviewDocument) -> String {
+    let a = &doc.analysis;
+    let mut s = String::from("<h2>The paper's strategy</h2>\n");
+    let _ = writeln!(
+        s,
+        "<p class=\"note\">The paper (<i>A New Practical Strategy to Localize a 3D Object \
+         without Sensors</i>) pushes until every resting face has a known edge against the jaw \
+         (its Lemma), then tilts about that edge, walking the part through the stable-state \
+         transference graph G_S(α_T) into one loop and one face (its Theorem). α_T is the jaw's \
+         turn before each tilt, relative to the direction the Lemma's pushes leave it in.</p>"
+    );
+    match &a.lemma {
+        Some(l) => {
+            let _ = writeln!(
+                s,
+                "<h3>Lemma</h3><p>Condition (a) {}, condition (b) {}; the Orientation-fixed \
+                 Strategy has {} pushes and is {}.</p>",
+                holds(l.condition_a),
+                holds(l.condition_b),
+                l.strategy.pushes.len(),
+                if l.strategy.verified {
+                    "verified by simulation"
+                } else {
+                    "<span class=\"bad\">not verified by simulation</span>"
+                }
+            );
+            for f in &l.failed {
+                let _ = writeln!(
+                    s,
+                    "<p class=\"note\">Condition ({}) fails on F{}{}: {} ({} against {}).</p>",
+                    f.condition,
+                    f.face,
+                    f.vertex
+                        .map_or(String::new(), |v| format!(" at vertex {v}")),
+                    match f.kind {
+                        "min_not_unique" => "the smallest φ is not unique",
+                        _ => "a vertex cannot be skipped",
+                    },
+                    shown(f.lhs, 4),
+                    shown(f.rhs, 4)
+                );
+            }
+            s.push_str(
+                "<h3>TABLE II: φ_c per vertex (radians; the smallest marked *)</h3>\n\
+                 <p class=\"note\">φ_c and φ_a are the angles at a vertex between the ray from \
+                 it to the projected centre of mass and the next and the previous edge, in the \
+                 table's sense (counter-clockwise seen from above). The paper reads every face \
+                 but S1 in the mirrored sense, so its TABLE II values of those faces are the φ_a \
+                 column here (hexahedron.md, the quirks of the tables).</p>\n\
+                 <table><thead><tr><th class=\"l\">surface</th><th class=\"l\">vertex</th>\
+                 <th>φ_c</th><th>φ_a</th></tr></thead><tbody>\n",
+            );
+            for (fi, f) in l.faces.iter().enumerate() {
+                for (j, v) in f.phi_c.iter().enumerate() {
+                    let _ = writeln!(
+                        s,
+                        "<tr><td class=\"l\">{}</td><td class=\"l\">v{}</td><td>{}{}</td>\
+                         <td>{}</td></tr>",
+                        if j == 0 {
+                            format!("F{}", f.face)
+                        } else {
+                            String::new()
+                        },
+                        f.vertices[j],
+                        num(&format!("/analysis/lemma/faces/{fi}/phi_c/{j}"), *v, 4),
+                        if f.min_phi_c.ties.contains(&j) {
+                            "*"
+                        } else {
+                            ""
+                        },
+                        f.phi_a.get(j).map_or("—".into(), |a| num(
+                            &format!("/analysis/lemma/faces/{fi}/phi_a/{j}"),
+                            *a,
+                            4
+                        )),
+                    );
+                }
+            }
+            s.push_str("</tbody></table>\n");
+            let _ = writeln!(
+                s,
+                "<h3>TABLE III: sorted surfaces (condition {}), ϕ_i = π/2 − min φ, m_i, \
+                 Orientation-fixed Edge</h3>\n<table><thead><tr><th class=\"l\">S_b(i)</th>\
+                 <th class=\"l\">surface</th><th>ϕ_i (rad)</th><th>m_i</th><th class=\"l\">edge</th>\
+                 </tr></thead><tbody>",
+                l.strategy.built_from
+            );
+            for (g, fe) in l.orientation_fixed_edges.iter().enumerate() {
+                let _ = writeln!(
+                    s,
+                    "<tr><td class=\"l\">S_b({})</td><td class=\"l\">F{}</td><td>{}</td><td>{}</td>\
+                     <td class=\"l\">v{}v{}</td></tr>",
+                    g + 1,
+                    fe.face,
+                    num(&format!("/analysis/lemma/phi/{g}"), l.phi[g], 4),
+                    int(&format!("/analysis/lemma/m/{g}"), l.m[g]),
+                    fe.vertices[0],
+                    fe.vertices[1]
+                );
+            }
+            s.push_str("</tbody></table>\n");
+        }
+        None => s.push_str("<p>The Lemma was not checked: a face's push function failed.</p>"),
+    }
+    if let Some(t) = &a.theorem {
+        let _ = writeln!(
+            s,
+            "<h3>Theorem</h3><p>{}: {} of {} α_T intervals give a graph with one loop whose \
+             largest transitional angle is unique.{}</p>",
+            if t.holds { "Holds" } else { "Does not hold" },
+            t.alpha_t_intervals.len(),
+            int("/analysis/theorem/sweep_intervals", t.sweep_intervals),
+            t.alpha_t.map_or(String::new(), |at| format!(
+                " Chosen α_T = {}° (the centre of the widest such interval); the part ends on {}.",
+                deg("/analysis/theorem/alpha_t", at, 2),
+                t.final_face
+                    .map_or("—".into(), |f| face("/analysis/theorem/final_face", f))
+            ))
+        );
+        if let Some(f) = &t.failed_condition {
+            let (condition, reason) = match f {
+                TheoremFailure::Lemma { reason } => ("the Lemma", reason),
+                TheoremFailure::OneLoop { reason } => ("one loop", reason),
+                TheoremFailure::UniqueMaximum { reason } => {
+                    ("a unique largest θ on the loop", reason)
+                }
+            };
+            let _ = writeln!(
+                s,
+                "<p class=\"note\">The first condition that fails: {condition} ({}).</p>",
+                escape(reason)
+            );
+        }
+        if let Some(p) = &t.paper_plan {
+            let _ = writeln!(
+                s,
+                "<p>The paper's plan: {} tilts and {} pushes, {}.</p>",
+                int("/analysis/theorem/paper_plan/tilts", p.tilts),
+                int("/analysis/theorem/paper_plan/pushes", p.pushes),
+                if p.verified {
+                    "verified by simulation"
+                } else {
+                    "<span class=\"bad\">not verified</span>"
+                }
+            );
+        }
+    }
+    if !a.tipping.is_empty() {
+        s.push_str(
+            "<h3>TABLE IV: transitional angles θ = atan(d/h) of every edge of every stable face</h3>\n\
+             <p class=\"note\">Tilting about an edge past θ (d the distance from the projected \
+             centre of mass to the edge, h its height) tips the part over it; the limit is the \
+             largest tilt the geometry allows. <i>Lands on</i>: where the part comes to rest (the \
+             device's tilt model).</p>\n<table><thead><tr><th>face</th><th>edge</th>\
+             <th>θ (rad)</th><th>θ (°)</th><th>limit (°)</th><th class=\"l\">reachable</th>\
+             <th>lands on</th></tr></thead><tbody>\n",
+        );
+        for (i, t) in a.tipping.iter().enumerate() {
+            for (k, e) in t.edges.iter().enumerate() {
+                let at = |x: &str| format!("/analysis/tipping/{i}/edges/{k}/{x}");
+                let _ = writeln!(
+                    s,
+                    "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
+                     <td class=\"l\">{}</td><td>{}{}</td></tr>",
+                    if k == 0 {
+                        face(&format!("/analysis/tipping/{i}/face"), t.face)
+                    } else {
+                        String::new()
+                    },
+                    int(&at("edge"), e.edge),
+                    num(&at("theta"), e.theta, 4),
+                    deg(&at("theta"), e.theta, 2),
+                    deg(&at("limit"), e.limit, 2),
+                    if e.reachable { "yes" } else { "no" },
+                    e.destination
+                        .face
+                        .map_or("undecided".into(), |f| face(&at("destination/face"), f)),
+                    if e.destination.rolled_on {
+                        " (rolled on)"
+                    } else {
+                        ""
+                    },
+                );
+            }
+        }
+        s.push_str("</tbody></table>\n");
+    }
+    if !doc.alpha_t_sweep.is_empty() {
+        let chosen = doc.graph.as_ref().map(|g| g.alpha_t);
+        s.push_str(&fig(
+            figure::alpha_t_strip(&doc.alpha_t_sweep, chosen),
+            "The α_T sweep: green, the Theorem holds; amber, one loop without a unique largest \
+             θ; grey, several or no loops; dark, the graph is undefined (a push tie or a marginal \
+             landing). The black line is the α_T drawn below.",
+        ));
+    }
+    if let Some(g) = &doc.graph {
+        let _ = writeln!(
+            s,
+            "<h3>The arcs of G_S(α_T) at α_T = {}° (interval [{}°, {}°))</h3>\
+             \n<table><thead><tr><th>from</th><th>to</th><th>pivot edge</th><th>θ (rad)</th>\
+             <th>θ (°)</th><th class=\"l\">reachable</th></tr></thead><tbody>",
+            deg("/graph/alpha_t", g.alpha_t, 2),
+            deg("/graph/interval/0", g.interval[0], 2),
+            deg("/graph/interval/1", g.interval[1], 2),
+        );
+        for (k, arc) in g.arcs.iter().enumerate() {
+            let at = |f: &str| format!("/graph/arcs/{k}/{f}");
+            let _ = writeln!(
+                s,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+                face(&at("from"), arc.from),
+                face(&at("to"), arc.to),
+                int(&at("pivot_edge"), arc.pivot_edge),
+                num(&at("theta"), arc.theta, 4),
+                deg(&at("theta"), arc.theta, 2),
+                if arc.reachable { "yes" } else { "no: beyond the tilt limit" }
+            );
+        }
+        s.push_str("</tbody></table>\n");
+        let share = |f: FaceId| {
+            a.stable_poses
+                .iter()
+                .find(|p| p.face == f)
+                .and_then(|p| p.probability.solid_angle)
+        };
+        let loops: Vec<String> = g
+            .loops
+            .iter()
+            .map(|l| {
+                let f: Vec<String> = l.iter().map(|x| format!("F{}", x.0)).collect();
+                format!("{{{}}}", f.join(", "))
+            })
+            .collect();
+        s.push_str(&fig(
+            figure::graph_drawing(g, &share),
+            &format!(
+                "G_S(α_T): an arrow per stable face to the face a tilt past its transitional \
+                 angle lands on, labelled with that angle; loops (red): {}{}",
+                if loops.is_empty() {
+                    "none".into()
+                } else {
+                    loops.join(" ")
+                },
+                g.undefined
+                    .as_deref()
+                    .map_or(String::new(), |u| format!("; undefined: {}", escape(u)))
+            ),
+        ));
+    }
+    s
+}
+
+fn holds(b: bool) -> &'static str {
+    if b {
+        "<span class=\"good\">holds</span>"
+    } else {
+        "<span class=\"bad\">fails</span>"
+    }
+}
+
+fn plan(doc: &ReviewDocument) -> String {
+    let a = &doc.analysis;
+    let Some(p) = &a.plan else {
+        return String::new();
+    };
+    let r = &p.result;
+    let mut s = String::from("<h2>The plan</h2>\n");
+    let _ = writeln!(
+        s,
+        "<p class=\"note\">Conventions: a push turns the jaw by α relative to its current \
+         direction, counter-clockwise seen from above, then pushes; a tilt turns the part by θ \
+         about the edge along the jaw, lifting the resting face, and releases it. Step 0 is the \
+         initial push, which leaves every face with a stable edge flush. Every angle in the \
+         interval has the same effect on every state the part may be in.</p>"
+    );
+    let steps = if r.final_state.is_some() {
+        Some(("/analysis/plan/steps", &r.steps))
+    } else {
+        r.without_plan
+            .as_ref()
+            .and_then(|w| w.partial.as_ref())
+            .map(|pp| ("/analysis/plan/without_plan/partial/steps", &pp.steps))
+    };
+    if let Some(f) = &r.final_state {
+        let _ = writeln!(
+            s,
+            "<p>Final pose: {} on the table with its edge {} against the jaw{}. Symmetry group \
+             order {}.</p>",
+            face("/analysis/plan/final/face", f.face),
+            int("/analysis/plan/final/edge", f.edge),
+            if name(&r.goal) == "unique" {
+                ""
+            } else {
+                " (or an image of it under the part's symmetry)"
+            },
+            int("/analysis/plan/symmetry_order", r.symmetry_order),
+        );
+    }
+    if let Some(w) = &r.without_plan {
+        s.push_str("<h3>What the device can still do</h3>");
+        if let Some(reason) = &r.reason {
+            let _ = writeln!(s, "<p>Why no plan exists: {}</p>", escape(reason));
+        }
+        if let Some(pp) = &w.partial {
+            let _ = writeln!(
+                s,
+                "<p>The partial plan below ({} steps) leaves the part in one of {} poses{} \
+                 (lower bound {}):</p><table><thead><tr><th>face</th><th>edge</th>\
+                 <th>probability</th><th>initial states</th></tr></thead><tbody>",
+                pp.steps.len(),
+                int("/analysis/plan/without_plan/partial/k", pp.k),
+                if pp.fewest {
+                    ", the fewest possible"
+                } else {
+                    ""
+                },
+                int(
+                    "/analysis/plan/without_plan/partial/k_lower_bound",
+                    pp.k_lower_bound
+                ),
+            );
+            for (i, f) in pp.finals.iter().enumerate() {
+                let at = |x: &str| format!("/analysis/plan/without_plan/partial/finals/{i}/{x}");
+                let _ = writeln!(
+                    s,
+                    "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                    face(&at("face"), f.face),
+                    f.edge.map_or("rolled".into(), |e| int(&at("edge"), e)),
+                    opt(&at("probability"), f.probability, 4),
+                    int(&at("initial_states"), f.initial_states)
+                );
+            }
+            s.push_str("</tbody></table>");
+        }
+        if !w.closed_classes.is_empty() {
+            s.push_str(
+                "<p>Closed classes (sets of states no command leaves; a plan ends with at least \
+                 one pose per class holding an initial state):</p><table><thead><tr>\
+                 <th class=\"l\">faces</th><th>states</th><th>initial states</th>\
+                 <th>probability</th></tr></thead><tbody>",
+            );
+            for (i, c) in w.closed_classes.iter().enumerate() {
+                let at = |x: &str| format!("/analysis/plan/without_plan/closed_classes/{i}/{x}");
+                let faces: Vec<String> = c.faces.iter().map(|f| format!("F{}", f.0)).collect();
+                let _ = writeln!(
+                    s,
+                    "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                    faces.join(", "),
+                    int(&at("states"), c.states),
+                    int(&at("initial_states"), c.initial_states),
+                    opt(&at("probability"), c.probability, 4)
+                );
+            }
+            s.push_str("</tbody></table>");
+        }
+    }
+    if let Some((path, steps)) = steps {
+        s.push_str(
+            "<table><thead><tr><th>step</th><th class=\"l\">action</th><th>angle (°)</th>\
+             <th>interval (°)</th><th>width (°)</th></tr></thead><tbody>\n",
+        );
+        for (k, st) in steps.iter().enumerate() {
+            let at = |x: &str| format!("{path}/{k}/{x}");
+            let _ = writeln!(
+                s,
+                "<tr><td>{k}</td><td class=\"l\">{}</td><td>{}</td><td>[{}, {}]</td><td>{}</td></tr>",
+                name(&st.action),
+                deg(&at("angle"), st.angle, 3),
+                deg(&at("interval/0"), st.interval[0], 3),
+                deg(&at("interval/1"), st.interval[1], 3),
+                shown((st.interval[1] - st.interval[0]).to_degrees(), 3),
+            );
+        }
+        s.push_str("</tbody></table>\n");
+    }
+    if let Some(sb) = &doc.storyboard {
+        s.push_str(&storyboard(a, sb));
+    }
+    if let Some(l) = &p.lift {
+        let _ = writeln!(
+            s,
+            "<p class=\"note\">Pushes slide the part only on a table with friction below {}: \
+             above it the jaw lifts the part over its far edge at step {} (F{} with edge {} \
+             against the jaw).</p>",
+            num("/analysis/plan/lift/friction", l.friction, 3),
+            int("/analysis/plan/lift/step", l.step),
+            l.face.0,
+            l.edge
+        );
+    }
+    s
+}
+
+fn storyboard(a: &Analysis, sb: &Storyboard) -> String {
+    let mut s = String::new();
+    let polygon = |f: FaceId| {
+        a.stable_poses
+            .iter()
+            .find(|p| p.face == f)
+            .map(|p| p.polygon.as_slice())
+    };
+    let _ = writeln!(
+        s,
+        "<h3>Storyboard{}</h3><p class=\"note\">One start followed (the most probable face, \
+         {} with edge {} against the jaw after the initial push; {} states in all). Each \
+         picture: the resting face from above, the jaw below it pushing up, the edge against \
+         the jaw red, the centre of mass a cross; dashed, the face before the step turned with \
+         the jaw. Under each: the belief, the number of states the part may be in after the \
+         step.</p><div class=\"figs\">",
+        if sb.kind == StoryKind::Partial {
+            " of the partial plan"
+        } else {
+            ""
+        },
+        face("/storyboard/start/face", sb.start.face),
+        sb.start
+            .edge
+            .map_or("none".into(), |e| int("/storyboard/start/edge", e)),
+        int("/storyboard/initial_states", sb.initial_states),
+    );
+    let mut before = sb.start;
+    if let Some(poly) = polygon(sb.start.face) {
+        s.push_str(&fig(
+            figure::step_picture(poly, &sb.start, None, "after the initial push"),
+            "step 0: push",
+        ));
+    }
+    for (k, st) in sb.steps.iter().enumerate() {
+        let at = |x: &str| format!("/storyboard/steps/{k}/{x}");
+        let Some(poly) = polygon(st.pose.face) else {
+            continue;
+        };
+        let old = match st.action {
+            StepKind::Tilt => None,
+            _ => polygon(before.face).map(|p| (p, before.jaw + st.angle)),
+        };
+        let caption = format!(
+            "{} {} {:.1}°",
+            st.index,
+            name(&st.action),
+            st.angle.to_degrees()
+        );
+        let text = format!(
+            "step {}: {} {}° in [{}°, {}°]; now F{} edge {}; belief {} states",
+            int(&at("index"), st.index),
+            name(&st.action),
+            deg(&at("angle"), st.angle, 2),
+            deg(&at("interval/0"), st.interval[0], 2),
+            deg(&at("interval/1"), st.interval[1], 2),
+            st.pose.face.0,
+            st.pose.edge.map_or("none".into(), |e| e.to_string()),
+            int(&at("states_after"), st.states_after)
+        );
+        s.push_str(&fig(
+            figure::step_picture(poly, &st.pose, old, &caption),
+            &text,
+        ));
+        before = st.pose;
+    }
+    s.push_str("</div>\n");
+    s
+}
+
+fn robustness(a: &Analysis) -> String {
+    let mut s = String::new();
+    let Some(p) = &a.plan else {
+        return s;
+    };
+    let units = a.part.units.name();
+    s.push_str("<h2>Robustness</h2>\n");
+    match &p.margin {
+        Some(PlanMargin::Computed(m)) => {
+            let mp = "/analysis/plan/margin";
+            let _ = writeln!(
+                s,
+                "<p>Margins: the largest errors under which every state still ends in the \
+                 claimed pose (linearised conic program, Clarabel; status <code>{}</code>).</p>\
+                 <table><thead><tr><th class=\"l\">error</th><th>alone</th><th>jointly</th></tr>\
+                 </thead><tbody>",
+                name(&m.margin.status)
+            );
+            let sep = m.separate.as_ref();
+            let _ = writeln!(
+                s,
+                "<tr><td class=\"l\">every jaw turn (°)</td><td>{}</td><td>{}</td></tr>\
+                 <tr><td class=\"l\">every tilt (°)</td><td>{}</td><td>{}</td></tr>\
+                 <tr><td class=\"l\">centre of mass ({units})</td><td>{}</td><td>{}</td></tr>\
+                 <tr><td class=\"l\">centre of mass (of the diagonal)</td><td>{}</td><td>—</td></tr>",
+                opt_small(&format!("{mp}/separate/jaw_deg"), sep.and_then(|x| x.jaw_deg), 4),
+                opt_small(&format!("{mp}/angle_deg"), m.margin.angle_deg, 4),
+                opt_small(&format!("{mp}/separate/tilt_deg"), sep.and_then(|x| x.tilt_deg), 4),
+                opt_small(&format!("{mp}/tilt_deg"), m.margin.tilt_deg, 4),
+                opt_small(&format!("{mp}/separate/com"), sep.and_then(|x| x.com), 4),
+                opt_small(&format!("{mp}/com"), m.margin.com, 4),
+                opt_small(&format!("{mp}/separate/com_rel"), sep.and_then(|x| x.com_rel), 6),
+            );
+            s.push_str("</tbody></table>\n");
+            if let Some(b) = &m.margin.binding {
+                let _ = writeln!(s, "<p class=\"note\">Binding condition: {}.</p>", escape(b));
+            }
+            let _ =
+                writeln!(
+                s,
+                "<p>Re-centred plan (the angles that maximise the joint margin): jaw ±{}°, tilt \
+                 ±{}°.</p>",
+                opt_small(&format!("{mp}/recentred/angle_deg"), m.recentred.margin.angle_deg, 4),
+                opt_small(&format!("{mp}/recentred/tilt_deg"), m.recentred.margin.tilt_deg, 4),
+            );
+            if let Some(mc) = &m.monte_carlo {
+                let _ =
+                    writeln!(
+                    s,
+                    "<p>Monte Carlo check of the linearisation, {} draws per factor: at {} × the \
+                     margin {} of the draws succeed; at {} × the margin {} fail.</p>",
+                    int(&format!("{mp}/monte_carlo/draws"), mc.draws),
+                    num(&format!("{mp}/monte_carlo/inside_factor"), mc.inside_factor, 2),
+                    num(
+                        &format!("{mp}/monte_carlo/inside_success_rate"),
+                        mc.inside_success_rate,
+                        3
+                    ),
+                    num(&format!("{mp}/monte_carlo/outside_factor"), mc.outside_factor, 2),
+                    num(
+                        &format!("{mp}/monte_carlo/outside_failure_rate"),
+                        mc.outside_failure_rate,
+                        3
+                    ),
+                );
+            }
+        }
+        Some(PlanMargin::Failed { reason, .. }) => {
+            let _ = writeln!(
+                s,
+                "<p class=\"bad\">Margins not computed: {}</p>",
+                escape(reason)
+            );
+        }
+        None => s.push_str("<p>Margins not computed (no found plan).</p>\n"),
+    }
+    if let Some(st) = &a.stability {
+        let _ = writeln!(
+            s,
+            "<p>Verdict stability: the verdict (status <code>{}</code>, goal <code>{}</code>) re-derived on {} copies with \
+             vertices moved within {} {units} and the centre of mass within {} {units}: {} agree \
+             (share {}){}.</p>",
+            name(&st.nominal.status),
+            name(&st.nominal.goal),
+            int("/analysis/stability/copies", st.copies),
+            small("/analysis/stability/vertex_radius", st.vertex_radius, 4),
+            small("/analysis/stability/com_radius", st.com_radius, 4),
+            int("/analysis/stability/agree", st.agree),
+            num("/analysis/stability/share", st.share, 3),
+            if st.fragile {
+                ": <span class=\"bad\">fragile</span>"
+            } else {
+                ""
+            }
+        );
+    }
+    if let Some(sim) = &a.simulation {
+        let _ = writeln!(
+            s,
+            "<p>In the rigid-body simulator: {} trials, success {} (95 % interval {} to {}).</p>",
+            int("/analysis/simulation/trials", sim.trials),
+            num("/analysis/simulation/success/share", sim.success.share, 3),
+            num("/analysis/simulation/success/low", sim.success.low, 3),
+            num("/analysis/simulation/success/high", sim.success.high, 3),
+        );
+        if !sim.failures.is_empty() {
+            s.push_str("<ul>");
+            for (i, (kind, n)) in sim.failures.iter().enumerate() {
+                let _ = write!(
+                    s,
+                    "<li>{}: {}</li>",
+                    name(kind),
+                    int(&format!("/analysis/simulation/failures/{i}/1"), *n)
+                );
+            }
+            s.push_str("</ul>");
+        }
+    }
+    s
+}
+
+/// One part of a library report: its row, its index in the row file and the relative link to
+/// its part report (None when none was written).
+pub struct LibraryPart<'a> {
+    /// The row.
+    pub row: &'a Row,
+    /// The part report, relative to the library report.
+    pub link: Option<String>,
+}
+
+/// The library report of a batch: counts per verdict, histograms of plan length and margins, the
+/// verdict stability, and a sortable table of the parts linking to their part reports. Numbers
+/// point into `summary` (`/summary/…`) or into the parts' rows (`/rows/<i>/…`, `i` the row's
+/// position in `parts`).
+pub fn library_report(title: &str, summary: &BatchSummary, parts: &[LibraryPart]) -> String {
+    let mut b = String::new();
+    let _ = writeln!(b, "<h1>Sensorless orienting review: {}</h1>", escape(title));
+    let summary_value = serde_json::to_value(summary).unwrap_or(Value::Null);
+    b.push_str("<h2>Verdicts</h2>\n<table>");
+    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+    for p in parts {
+        *counts.entry(verdict_of(p.row)).or_default() += 1;
+    }
+    let _ = writeln!(
+        b,
+        "<thead><tr><th class=\"l\">verdict</th><th>parts</th><th>share</th></tr></thead><tbody>"
+    );
+    for (v, n) in &counts {
+        let _ = writeln!(
+            b,
+            "<tr><td class=\"l\">{}</td><td>{n}</td><td>{:.1} %</td></tr>",
+            escape(v),
+            100.0 * *n as f64 / parts.len().max(1) as f64
+        );
+    }
+    let _ = writeln!(
+        b,
+        "</tbody></table><p class=\"note\">Parts: {} (status ok {}, error {}, timeout {}, panic \
+         {}). <i>found</i> is a verified plan into one pose, or one up to the part's symmetry \
+         (<i>found, up to symmetry</i>).</p>",
+        summary_num(&summary_value, "/parts"),
+        summary_num(&summary_value, "/status/ok/count"),
+        summary_num(&summary_value, "/status/error/count"),
+        summary_num(&summary_value, "/status/timeout/count"),
+        summary_num(&summary_value, "/status/panic/count"),
+    );
+    let lengths: Vec<f64> = parts
+        .iter()
+        .filter_map(|p| p.row.field("/plan/length")?.as_f64())
+        .collect();
+    let margins: Vec<f64> = parts
+        .iter()
+        .filter_map(|p| p.row.field("/plan/margin/angle_deg")?.as_f64())
+        .collect();
+    b.push_str("<h2>Plans</h2><div class=\"figs\">");
+    b.push_str(&fig(
+        figure::histogram(&lengths, 12, "plan length (steps)"),
+        &format!("Plan length over the {} parts with a plan.", lengths.len()),
+    ));
+    b.push_str(&fig(
+        figure::histogram(
+            &margins
+                .iter()
+                .map(|m| m.max(1e-6).log10())
+                .collect::<Vec<_>>(),
+            12,
+            "log10 joint jaw margin (°)",
+        ),
+        &format!(
+            "Joint margin of the jaw angle (degrees, log scale) over the {} plans with one.",
+            margins.len()
+        ),
+    ));
+    b.push_str("</div>\n");
+    let fragile = parts
+        .iter()
+        .filter(|p| p.row.field("/stability/fragile").and_then(Value::as_bool) == Some(true))
+        .count();
+    let with_stability = parts
+        .iter()
+        .filter(|p| p.row.field("/stability/copies").is_some())
+        .count();
+    let _ = writeln!(
+        b,
+        "<h2>Verdict stability</h2><p>{fragile} of the {with_stability} parts with a verdict \
+         stability check are fragile: their verdict flips within the part's tolerances.</p>"
+    );
+    let prefix = common_folder(parts.iter().map(|p| p.row.path.as_str()));
+    let _ = writeln!(
+        b,
+        "<h2>Parts</h2><p class=\"note\">Paths below {}. Click a column heading to sort.</p>",
+        if prefix.is_empty() {
+            "as given".to_string()
+        } else {
+            format!("relative to <code>{}</code>", escape(&prefix))
+        }
+    );
+    b.push_str(
+        "<table class=\"parts\">\
+         <thead><tr><th class=\"l sort\">part</th><th class=\"l sort\">status</th>\
+         <th class=\"l sort\">verdict</th><th class=\"sort\">stable faces</th>\
+         <th class=\"sort\">plan length</th><th class=\"sort\">jaw margin (°)</th>\
+         <th class=\"l sort\">fragile</th><th class=\"sort\">seconds</th></tr></thead><tbody>\n",
+    );
+    for (i, p) in parts.iter().enumerate() {
+        let r = p.row;
+        let at = |x: &str| format!("/rows/{i}/analysis{x}");
+        let cell_int = |x: &str| match r.field(x).and_then(Value::as_u64) {
+            Some(v) => format!("<td data-v=\"{v}\">{}</td>", int(&at(x), v as usize)),
+            None => "<td data-v=\"\">—</td>".to_string(),
+        };
+        let margin = match r.field("/plan/margin/angle_deg").and_then(Value::as_f64) {
+            Some(v) => format!(
+                "<td data-v=\"{v:?}\">{}</td>",
+                small(&at("/plan/margin/angle_deg"), v, 4)
+            ),
+            None => "<td data-v=\"\">—</td>".to_string(),
+        };
+        let shown_path = r.path.get(prefix.len()..).unwrap_or(&r.path);
+        let name_cell = match &p.link {
+            Some(l) => format!("<a href=\"{}\">{}</a>", escape(l), escape(shown_path)),
+            None => escape(shown_path),
+        };
+        let _ = writeln!(
+            b,
+            "<tr><td class=\"l\">{name_cell}</td><td class=\"l\">{}</td><td class=\"l\">{}</td>{}{}{}\
+             <td class=\"l\">{}</td><td data-v=\"{:?}\">{}</td></tr>",
+            r.status.as_str(),
+            escape(&verdict_of(r)),
+            cell_int("/plan/stable_faces"),
+            cell_int("/plan/length"),
+            margin,
+            match r.field("/stability/fragile").and_then(Value::as_bool) {
+                Some(true) => "fragile",
+                Some(false) => "no",
+                None => "—",
+            },
+            r.seconds,
+            num(&format!("/rows/{i}/seconds"), r.seconds, 2),
+        );
+    }
+    b.push_str("</tbody></table>\n");
+    page(&format!("sensorless: {title}"), &b, true)
+}
+
+/// The longest folder prefix (ending in `/`) shared by every path.
+fn common_folder<'a>(paths: impl Iterator<Item = &'a str>) -> String {
+    let mut prefix: Option<&str> = None;
+    for p in paths {
+        prefix = Some(match prefix {
+            None => p.rfind('/').map_or("", |i| &p[..=i]),
+            Some(q) => {
+                let n = q
+                    .char_indices()
+                    .zip(p.chars())
+                    .take_while(|((_, a), b)| a == b)
+                    .last()
+                    .map_or(0, |((i, c), _)| i + c.len_utf8());
+                q[..n].rfind('/').map_or("", |i| &q[..=i])
+            }
+        });
+    }
+    prefix.unwrap_or("").to_string()
+}
+
+/// A number of the summary document, tagged with its pointer under `/summary`.
+fn summary_num(summary: &Value, pointer: &str) -> String {
+    match summary.pointer(pointer).and_then(Value::as_u64) {
+        Some(v) => int(&format!("/summary{pointer}"), v as usize),
+        None => "—".into(),
+    }
+}
+
+/// The row's verdict in words: the plan status (with the goal for a found plan), or the row's
+/// failure kind.
+pub fn verdict_of(row: &Row) -> String {
+    if row.status != Status::Ok {
+        let kind = row.error.as_ref().map_or("", |e| e.kind.as_str());
+        return format!("{} ({kind})", row.status.as_str());
+    }
+    match row.field("/plan/status").and_then(Value::as_str) {
+        Some("found") => match row.field("/plan/goal").and_then(Value::as_str) {
+            Some("unique") => "found".into(),
+            _ => "found, up to symmetry".into(),
+        },
+        Some(s) => s.to_string(),
+        None => "no plan model".into(),
+    }
+}
+
+/// The file name of the part report of the part at `path` in a library's report folder: the
+/// file's name and 8 hex digits of the SHA-256 of the whole path (two parts of one name in
+/// different folders get different reports), `.html`.
+pub fn part_report_name(path: &str) -> String {
+    use sha2::{Digest, Sha256};
+    let base = std::path::Path::new(path)
+        .file_name()
+        .map_or_else(|| "part".to_string(), |n| n.to_string_lossy().into_owned());
+    let base: String = base
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let hash: String = Sha256::digest(path.as_bytes())
+        .iter()
+        .take(4)
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    format!("{base}-{hash}.html")
+}
+
+/// The batch analyzer of `sensorless batch --report`: [`crate::batch::analyzer`]'s analysis,
+/// and the part's report written into `dir` ([`part_report_name`]) as a side product. A report
+/// that cannot be written is a warning of the row's analysis, never a lost row.
+pub fn part_report_analyzer(options: AnalyzeOptions, dir: std::path::PathBuf) -> Analyzer {
+    std::sync::Arc::new(move |path, part_options, deadline| {
+        let part =
+            Part::load(path, part_options).map_err(|e| RowError::new(e.kind(), e.to_string()))?;
+        let analysis = analyze_until(&part, &options, deadline)
+            .map_err(|i| RowError::timeout(path, i.stage))?;
+        let mut doc = review_document(&part, path, &options, analysis, None);
+        let html = part_report(&doc, &part.hull);
+        let file = dir.join(part_report_name(&path.display().to_string()));
+        if let Err(e) = crate::output::write_atomically(&file, |w| {
+            std::io::Write::write_all(w, html.as_bytes())
+        }) {
+            doc.analysis.warnings.push(format!(
+                "the part report {} could not be written: {e}",
+                file.display()
+            ));
+        }
+        serde_json::to_value(&doc.analysis).map_err(|e| {
+            RowError::new(
+                "serialize",
+                format!("{}: analysis could not be serialised: {e}", path.display()),
+            )
+        })
+    })
+}
+
+/// The folder of the part reports beside the library report `report`: `library.html` →
+/// `library_parts`.
+pub fn parts_dir(report: &std::path::Path) -> std::path::PathBuf {
+    let stem = report.file_stem().map_or_else(
+        || "library".to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    report.with_file_name(format!("{stem}_parts"))
+}
+
+/// Writes the library report `report` of `rows` (a row file's rows, in its order) and `summary`,
+/// linking every part whose report is in [`parts_dir`]`(report)`.
+pub fn write_library_report(
+    report: &std::path::Path,
+    title: &str,
+    rows: &[Row],
+    summary: &BatchSummary,
+) -> std::io::Result<()> {
+    let dir = parts_dir(report);
+    let dir_name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let parts: Vec<LibraryPart> = rows
+        .iter()
+        .map(|row| {
+            let name = part_report_name(&row.path);
+            LibraryPart {
+                row,
+                link: dir
+                    .join(&name)
+                    .is_file()
+                    .then(|| format!("{dir_name}/{name}")),
+            }
+        })
+        .collect();
+    let html = library_report(title, summary, &parts);
+    crate::output::write_atomically(report, |w| std::io::Write::write_all(w, html.as_bytes()))
+}
