@@ -47,7 +47,7 @@ fn bench_library(c: &mut Criterion) {
     let (mut sink, _) = JsonlWriter::open(&out, OpenMode::Overwrite).unwrap();
     run_batch(&[root], &BatchOptions::new(), &mut sink).unwrap();
     drop(sink);
-    let rows = MergedRows::read(&[out.clone()]).unwrap();
+    let rows = MergedRows::read(std::slice::from_ref(&out)).unwrap();
     let base: Vec<Row> = rows.rows.clone();
     let many: Vec<Row> = (0..400)
         .map(|i| {

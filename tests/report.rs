@@ -520,3 +520,35 @@ fn chromium_renders_the_part_and_library_reports_without_console_errors() {
         );
     }
 }
+
+#[test]
+fn a_sweep_report_tags_the_sweep_documents_fields() {
+    let tmp = tempfile::tempdir().unwrap();
+    let parts = tmp.path().join("parts");
+    library(&parts);
+    let report = tmp.path().join("sweep.html");
+    let run = Command::new(BIN)
+        .arg("sweep")
+        .arg(&parts)
+        .args(["--jaw", "pusher,gripper", "--csv"])
+        .arg(tmp.path().join("sweep.csv"))
+        .arg("--report")
+        .arg(&report)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let json: Value = serde_json::from_slice(&run.stdout).unwrap();
+    let html = std::fs::read_to_string(&report).unwrap();
+    let n = check_against(&json, &html);
+    assert!(n >= 2 * 8, "only {n} numbers tagged");
+    for d in json["designs"].as_array().unwrap() {
+        let name = d["design"]["name"].as_str().unwrap();
+        assert!(html.contains(name), "design {name} not shown");
+    }
+    assert!(html.contains("broken.stl"), "the rejected part is listed");
+}

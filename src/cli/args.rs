@@ -441,6 +441,10 @@ pub struct SweepArgs {
     #[arg(long, value_name = "LIST", default_value = "on")]
     pub tilt: String,
     /// One CSV line per part and design.
+    /// Also write a self-contained HTML report of the sweep to FILE (the design table, a chart
+    /// of the share each design orients, a sortable table of every part under every design).
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
     #[arg(long, value_name = "FILE", default_value = "sweep.csv")]
     pub csv: PathBuf,
     /// Print the whole report as JSON instead of the table.

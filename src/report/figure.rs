@@ -576,3 +576,48 @@ pub fn histogram(values: &[f64], bins: usize, x_desc: &str) -> Result<String, Fi
         Ok(())
     })
 }
+
+/// Stacked horizontal bars, one per design: the unique share dark, the up-to-symmetry share light
+/// after it, on a 0–100 % axis.
+pub fn design_bars(bars: &[(String, f64, f64)]) -> Result<String, FigureError> {
+    let n = bars.len().max(1);
+    let h = 40 + 26 * n as u32;
+    svg(560, h, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .margin(8)
+            .x_label_area_size(28)
+            .y_label_area_size(4)
+            .build_cartesian_2d(0f64..100f64, 0f64..n as f64)
+            .map_err(err)?;
+        // The design names are written beside their bars, so the y axis has no labels.
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .disable_y_axis()
+            .x_desc("parts oriented (%)")
+            .label_style(("sans-serif", 10))
+            .draw()
+            .map_err(err)?;
+        for (i, (_, unique, sym)) in bars.iter().enumerate() {
+            let y0 = n as f64 - i as f64 - 0.85;
+            let y1 = n as f64 - i as f64 - 0.15;
+            let u = 100.0 * unique;
+            let s = 100.0 * sym;
+            chart
+                .draw_series([
+                    Rectangle::new([(0.0, y0), (u, y1)], RGBColor(40, 80, 150).filled()),
+                    Rectangle::new([(u, y0), (u + s, y1)], RGBColor(150, 180, 225).filled()),
+                ])
+                .map_err(err)?;
+            let name = &bars[i].0;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{name}: {:.0} %", u + s),
+                    ((u + s + 1.0).min(80.0), (y0 + y1) / 2.0 + 0.15),
+                    ("sans-serif", 10).into_font(),
+                )))
+                .map_err(err)?;
+        }
+        Ok(())
+    })
+}
