@@ -98,11 +98,67 @@ fn every_document_carries_its_schema_version() {
 
 #[test]
 fn graph_prints_the_alpha_t_it_was_given_in_degrees() {
-    let out = sensorless(&["graph", "datasets/paper/hexahedron.obj", "--alpha-t", "0.5"]);
+    let out = sensorless(&[
+        "graph",
+        "datasets/paper/hexahedron.obj",
+        "--alpha-t",
+        "28.5",
+    ]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
-        text.starts_with("G_S(α_T) at α_T = 28.648° (0.500000 rad), as asked"),
+        text.starts_with("G_S(α_T) at α_T = 28.500° (0.497419 rad), as asked"),
         "{text}"
     );
+}
+
+#[test]
+fn every_one_part_command_says_the_mesh_warnings_on_stderr() {
+    let tmp = tempfile::tempdir().unwrap();
+    let stl = tmp.path().join("cube.stl");
+    let stl = stl.to_str().unwrap();
+    let html = tmp.path().join("cube.html");
+    let html = html.to_str().unwrap();
+    let part = "tests/data/inverted.off";
+    for args in [
+        vec!["plan", part, "--json"],
+        vec!["graph", part, "--json"],
+        vec!["margin", part, "--json"],
+        vec!["export", part, "-o", stl, "--json"],
+        vec!["drop", part, "--trials", "2", "--json"],
+        vec!["report", part, "-o", html, "--json"],
+    ] {
+        let out = sensorless(&args);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        json(&out);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("warning: tests/data/inverted.off: mesh was inside out"),
+            "{args:?}: {err}"
+        );
+    }
+    // `analyze` keeps them in its document.
+    let out = sensorless(&["analyze", part, "--json"]);
+    let doc = json(&out);
+    assert!(doc["warnings"][0].as_str().unwrap().contains("inside out"));
+}
+
+#[test]
+fn angle_flags_are_degrees() {
+    // --coplanar-angle is read in degrees and reported in radians, like every angle in JSON.
+    let doc = json(&sensorless(&[
+        "analyze",
+        "datasets/bundled/wedge.obj",
+        "--coplanar-angle",
+        "0.5",
+        "--json",
+    ]));
+    let angle = doc["tolerances"]["numerical"]["coplanar_angle"]
+        .as_f64()
+        .unwrap();
+    assert!((angle - 0.5f64.to_radians()).abs() < 1e-15, "{angle}");
 }

@@ -21,11 +21,11 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
 * ``analyze``: ``stability_copies``, ``pareto``, ``drops`` (simulated drops), ``simulate``
   (simulated executions of the plan);
 * ``plan``: ``margin`` (default True), ``pareto``, ``robust``;
-* ``graph``: ``alpha_t`` (radians, as the CLI's ``--alpha-t``);
+* ``graph``: ``alpha_t`` (degrees, as the CLI's ``--alpha-t``);
 * ``margin``: ``vertex_weight`` (relative to the diagonal);
 * the simulator (``drop``, ``simulate``): ``trials``, ``seed``, ``restitution``, ``time_step``,
   ``max_time`` (seconds); ``drop`` also ``table_friction``, ``height`` (diagonals), ``speed``
-  (diagonals per second), ``spin`` (rad/s); ``simulate`` the device's options and
+  (diagonals per second), ``spin`` (degrees per second); ``simulate`` the device's options and
   ``noise_angle`` (degrees), ``noise_com`` (relative to the diagonal), ``jaw_width``
   (diagonals), ``jaw_speed`` (diagonals per second);
 * ``batch``: the analysis options and ``jobs``, ``timeout_per_part`` (seconds), ``recompute``.
@@ -198,7 +198,7 @@ def plan(part: Any, *, name: Optional[str] = None, **options: Any) -> Dict[str, 
 
 def graph(part: Any, *, name: Optional[str] = None, **options: Any) -> Dict[str, Any]:
     """The ``sensorless graph --json`` document of ``part``: the stable-state transference graph
-    G_S(alpha_T) at ``alpha_t`` (radians), else at the alpha_T the paper's Theorem chooses."""
+    G_S(alpha_T) at ``alpha_t`` (degrees), else at the alpha_T the paper's Theorem chooses."""
     doc = _call(_native.graph, _source(part, name), _options(options, _GRAPH, "graph"))
     return json.loads(doc)
 

@@ -78,7 +78,7 @@ struct Options {
     simulate: Option<usize>,
     margin: Option<bool>,
     robust: Option<bool>,
-    /// `graph`: α_T in radians, as the CLI's `--alpha-t`.
+    /// `graph`: α_T in degrees, as the CLI's `--alpha-t`.
     alpha_t: Option<f64>,
     /// `margin`: the weight of vertex displacements, relative to the diagonal.
     vertex_weight: Option<f64>,
@@ -125,7 +125,7 @@ impl Options {
             tolerances.coplanar_distance = v;
         }
         if let Some(v) = self.coplanar_angle {
-            tolerances.coplanar_angle = v;
+            tolerances.coplanar_angle = v.to_radians();
         }
         if let Some(v) = self.marginal {
             tolerances.marginal = v;
@@ -336,7 +336,8 @@ fn graph(py: Python<'_>, source: Source, options: &str) -> PyResult<String> {
     let device = options.device()?;
     py.detach(|| {
         let part = load(&source, &part_options)?;
-        let doc = graph_report(&part, &device, options.alpha_t).map_err(|e| error("graph", e))?;
+        let alpha_t = options.alpha_t.map(f64::to_radians);
+        let doc = graph_report(&part, &device, alpha_t).map_err(|e| error("graph", e))?;
         to_json(&doc)
     })
 }
@@ -357,7 +358,7 @@ fn drops(py: Python<'_>, source: Source, options: &str) -> PyResult<String> {
         seed: options.seed.unwrap_or(base.seed),
         height: options.height.unwrap_or(base.height),
         speed: options.speed.unwrap_or(base.speed),
-        spin: options.spin.unwrap_or(base.spin),
+        spin: options.spin.map_or(base.spin, f64::to_radians),
     };
     settings.validate().map_err(|e| error("options", e))?;
     py.detach(|| {

@@ -70,7 +70,7 @@ def test_plan_equals_the_cli_document_with_options():
     assert doc["tolerances"]["device"]["table_friction"] == 0.2
 
 
-@pytest.mark.parametrize("flags,options", [((), {}), (("--alpha-t", "0.5"), {"alpha_t": 0.5}),
+@pytest.mark.parametrize("flags,options", [((), {}), (("--alpha-t", "28.5"), {"alpha_t": 28.5}),
                                            (("--tilt-model", "pivot"), {"tilt_model": "pivot"})])
 def test_graph_equals_the_cli_document(flags, options):
     part = rel(DATASETS / "paper" / "hexahedron.obj")

@@ -154,8 +154,8 @@ pub struct DropArgs {
     /// Initial downward speed, part diagonals per second.
     #[arg(long, value_name = "DIAGONALS_PER_S", default_value_t = 0.0)]
     pub speed: f64,
-    /// Initial angular speed about a random axis, rad/s.
-    #[arg(long, value_name = "RAD_PER_S", default_value_t = 0.0)]
+    /// Initial angular speed about a random axis, degrees per second.
+    #[arg(long, value_name = "DEG_PER_S", default_value_t = 0.0)]
     pub spin: f64,
     /// Worker threads (default: all cores); the result does not depend on it.
     #[arg(long, value_name = "N")]
@@ -266,8 +266,8 @@ pub struct GraphArgs {
     pub part: PartArgs,
     #[command(flatten)]
     pub device: DeviceArgs,
-    /// α_T in radians (default: the Theorem's choice, else 0).
-    #[arg(long, allow_hyphen_values = true)]
+    /// α_T in degrees (default: the Theorem's choice, else 0).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub alpha_t: Option<f64>,
     /// Graphviz DOT output.
     #[arg(long)]
@@ -761,8 +761,8 @@ pub struct PartOptionArgs {
     /// Coplanarity distance for merging hull triangles, relative to the part's diagonal.
     #[arg(long, value_name = "REL")]
     pub coplanar_distance: Option<f64>,
-    /// Coplanarity angle for merging hull triangles, radians.
-    #[arg(long, value_name = "RAD")]
+    /// Coplanarity angle for merging hull triangles, degrees (numerical; default 1e-4 rad).
+    #[arg(long, value_name = "DEG")]
     pub coplanar_angle: Option<f64>,
     /// Band around an edge in which the projected centre of mass is a floating-point tie,
     /// relative to the diagonal (numerical; the physical band comes from --part-tolerance).
@@ -800,7 +800,7 @@ impl PartOptionArgs {
             tolerances.coplanar_distance = v;
         }
         if let Some(v) = self.coplanar_angle {
-            tolerances.coplanar_angle = v;
+            tolerances.coplanar_angle = v.to_radians();
         }
         if let Some(v) = self.marginal {
             tolerances.marginal = v;

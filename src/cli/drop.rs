@@ -18,7 +18,7 @@ pub fn run(d: &DropArgs) -> Result<ExitCode> {
         seed: d.seed,
         height: d.height,
         speed: d.speed,
-        spin: d.spin,
+        spin: d.spin.to_radians(),
     };
     settings.validate()?;
     let Some(part) = super::load_part(&d.part.path, &options, d.json)? else {

@@ -16,7 +16,8 @@ pub fn run(g: &GraphArgs) -> Result<ExitCode> {
         return Ok(ExitCode::from(1));
     };
     let device = g.device.device()?;
-    let report = match graph_report(&part, &device, g.alpha_t) {
+    let asked = g.alpha_t.map(f64::to_radians);
+    let report = match graph_report(&part, &device, asked) {
         Ok(r) => r,
         Err(e) => bail!("{}: {e}", g.part.path.display()),
     };
@@ -25,12 +26,12 @@ pub fn run(g: &GraphArgs) -> Result<ExitCode> {
     } else if g.dot {
         print!("{}", dot(&report.graph));
     } else {
-        print!("{}", text(&report.graph, g.alpha_t));
+        print!("{}", text(&report.graph, asked));
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// The graph in words; `asked` is the α_T given with `--alpha-t` (radians), printed as given:
+/// The graph in words; `asked` is the α_T given with `--alpha-t` (in radians here), printed as given:
 /// the graph's own `alpha_t` is the centre of the interval it holds on.
 fn text(g: &TransferGraph, asked: Option<f64>) -> String {
     let mut s = String::new();

@@ -189,14 +189,22 @@ fn print_summary(summary: &BatchSummary, json: bool) -> Result<()> {
 
 /// The part of a one-part command, or None when it is rejected: then the rejection is reported
 /// as every command reports it (with `--json` an error document on stdout; the message on
-/// stderr), and the command exits 1.
+/// stderr), and the command exits 1. The mesh's warnings (an inside-out mesh, unreferenced
+/// vertices) go to stderr.
 fn load_part(
     path: &std::path::Path,
     options: &sensorless::part::PartOptions,
     json: bool,
 ) -> Result<Option<Part>> {
     match Part::load(path, options) {
-        Ok(p) => Ok(Some(p)),
+        Ok(p) => {
+            // `analyze` carries these in its document; every other one-part command says them
+            // here, on stderr, so that a JSON document on stdout stays one document.
+            for w in &p.mesh.warnings {
+                eprintln!("warning: {}: {w}", path.display());
+            }
+            Ok(Some(p))
+        }
         Err(e) => {
             if json {
                 println!(
