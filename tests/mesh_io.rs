@@ -51,10 +51,11 @@ fn volume(vertices: &[Point3<f64>], triangles: &[[u32; 3]]) -> f64 {
 fn open_mesh_names_count_and_first_edge() {
     // The cube lacks triangle (3, 7, 5): its edges 5-7, 3-7, 3-5 are each left with one triangle.
     // The earliest triangle on one of them is triangle 3 = (5, 7, 6), traversing 5 → 7, whose
-    // midpoint is ((1,0,1) + (1,1,1)) / 2.
+    // midpoint is ((1,0,1) + (1,1,1)) / 2. Counted from 0 here; the OBJ file counts from 1, as
+    // the message does: vertices 6 and 8.
     assert_eq!(
         fails("open_mesh.obj", "open_mesh"),
-        "open mesh: 3 boundary edges, first between vertices 5 and 7 at (1.00, 0.50, 1.00)"
+        "open mesh: 3 boundary edges, first between vertices 6 and 8 at (1.00, 0.50, 1.00) (counted from 1, as in the file)"
     );
 }
 
@@ -63,7 +64,9 @@ fn non_manifold_names_the_edge_and_its_triangles() {
     // Two tetrahedra share the edge (0,0,0)-(1,0,0): 2 + 2 triangles on it.
     let msg = fails("non_manifold.obj", "non_manifold");
     assert!(
-        msg.contains("at (0.50, 0.00, 0.00): shared by 4 triangles (1 such edges)"),
+        msg.contains(
+            "at (0.50, 0.00, 0.00): shared by 4 triangles (1 such edges; vertices counted from 1"
+        ),
         "{msg}"
     );
 }
@@ -71,10 +74,14 @@ fn non_manifold_names_the_edge_and_its_triangles() {
 #[test]
 fn flipped_face_is_inconsistent_orientation() {
     // Triangle 3 flipped to (5, 6, 7): each of its 3 edges is now traversed in the same direction
-    // by its neighbour; the earliest neighbour is triangle 2 = (4, 5, 6) on edge 5 → 6.
+    // by its neighbour; the earliest neighbour is triangle 2 = (4, 5, 6) on edge 5 → 6 (from 0;
+    // the OBJ file and the message count from 1).
     let msg = fails("flipped_face.obj", "inconsistent_orientation");
-    assert!(msg.contains("edge between vertices 5 and 6"), "{msg}");
-    assert!(msg.contains("triangles 2 and 3 (3 such edges)"), "{msg}");
+    assert!(msg.contains("edge between vertices 6 and 7"), "{msg}");
+    assert!(
+        msg.contains("triangles 3 and 4 (3 such edges; vertices and triangles counted from 1"),
+        "{msg}"
+    );
 }
 
 #[test]

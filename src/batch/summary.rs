@@ -55,6 +55,9 @@ pub struct Verdicts {
 /// module's `PlanStatus` and `Goal`); fractions of the `ok` parts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlanCounts {
+    /// Verified plans of either goal (`orientable` + `up_to_symmetry`): the parts the device
+    /// orients, in the sense of the sweep's `fraction_orientable`.
+    pub oriented: Count,
     /// Status `found` with goal `unique` (or no goal given) and the plan verified by its replay
     /// (`/plan/verified`): a plan brings every start to one pose.
     pub orientable: Count,
@@ -517,6 +520,7 @@ impl Accumulator {
             lemma: self.lemma.verdicts(ok),
             theorem: self.theorem.verdicts(ok),
             plan: PlanCounts {
+                oriented: Count::of(self.found_unique + self.found_up_to_symmetry, ok),
                 orientable: Count::of(self.found_unique, ok),
                 up_to_symmetry: Count::of(self.found_up_to_symmetry, ok),
                 unverified: Count::of(self.found_unverified, ok),
@@ -651,7 +655,8 @@ impl fmt::Display for BatchSummary {
         let p = &self.plan;
         writeln!(
             f,
-            "  orientable {}, only up to symmetry {}, found but not verified {}, not orientable {}, no stable pose {}, budget exhausted {}, no plan {}",
+            "  oriented by a verified plan {}: into one pose {}, only up to symmetry {}; found but not verified {}, not orientable {}, no stable pose {}, budget exhausted {}, no plan {}",
+            p.oriented,
             p.orientable,
             p.up_to_symmetry,
             p.unverified,

@@ -204,7 +204,7 @@ pub enum MeshError {
 
     /// Some edges belong to only one triangle: the surface has holes.
     /// Fix: close the holes (e.g. "make manifold"/"fill holes" in a mesh editor).
-    #[error("{}: open mesh: {count} boundary edges, first between vertices {a} and {b} at ({at})", .path.display())]
+    #[error("{}: open mesh: {count} boundary edges, first between vertices {a} and {b} at ({at}) (counted from {counted_from}, as in the file)", .path.display())]
     OpenMesh {
         /// The file.
         path: PathBuf,
@@ -216,11 +216,15 @@ pub enum MeshError {
         b: usize,
         /// Midpoint of that edge.
         at: Position,
+        /// Where the file's numbering starts: 1 for OBJ (whose face lines count vertices from
+        /// 1), 0 for the others (PLY and OFF index from 0; STL's vertices are 3 per facet in
+        /// file order).
+        counted_from: usize,
     },
 
     /// An edge is shared by more than two triangles (solids touching along an edge, internal faces,
     /// duplicated triangles). Fix: separate or union the solids.
-    #[error("{}: non-manifold edge between vertices {a} and {b} at ({at}): shared by {triangles} triangles ({count} such edges)", .path.display())]
+    #[error("{}: non-manifold edge between vertices {a} and {b} at ({at}): shared by {triangles} triangles ({count} such edges; vertices counted from {counted_from}, as in the file)", .path.display())]
     NonManifold {
         /// The file.
         path: PathBuf,
@@ -234,11 +238,13 @@ pub enum MeshError {
         at: Position,
         /// Triangles on that edge.
         triangles: usize,
+        /// Where the file's numbering starts (see [`MeshError::OpenMesh`]).
+        counted_from: usize,
     },
 
     /// Two triangles traverse their common edge in the same direction: one of them is flipped.
     /// Fix: "unify normals"/"recalculate normals" in a mesh editor.
-    #[error("{}: inconsistent orientation: edge between vertices {a} and {b} at ({at}) is used in the same direction by triangles {t1} and {t2} ({count} such edges)", .path.display())]
+    #[error("{}: inconsistent orientation: edge between vertices {a} and {b} at ({at}) is used in the same direction by triangles {t1} and {t2} ({count} such edges; vertices and triangles counted from {counted_from}, as in the file)", .path.display())]
     InconsistentOrientation {
         /// The file.
         path: PathBuf,
@@ -254,6 +260,8 @@ pub enum MeshError {
         t1: usize,
         /// The other.
         t2: usize,
+        /// Where the file's numbering starts (see [`MeshError::OpenMesh`]).
+        counted_from: usize,
     },
 
     /// A closed shell encloses (almost) no volume: a flat double-sided sheet.
@@ -340,10 +348,11 @@ mod tests {
             a: 17,
             b: 18,
             at: Position([0.1, 0.0, 0.25]),
+            counted_from: 0,
         };
         assert_eq!(
             e.to_string(),
-            "a/b.stl: open mesh: 12 boundary edges, first between vertices 17 and 18 at (0.10, 0.00, 0.25)"
+            "a/b.stl: open mesh: 12 boundary edges, first between vertices 17 and 18 at (0.10, 0.00, 0.25) (counted from 0, as in the file)"
         );
         assert_eq!(e.kind(), "open_mesh");
     }

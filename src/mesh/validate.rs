@@ -276,8 +276,14 @@ impl Defect {
     ) -> MeshError {
         let mid = nalgebra::center(&verts[self.a as usize], &verts[self.b as usize]);
         let at = Position([mid.x, mid.y, mid.z]);
-        let a = origin[self.a as usize] as usize;
-        let b = origin[self.b as usize] as usize;
+        // OBJ face lines count vertices from 1, and OBJ users count faces so too; PLY and OFF
+        // index from 0.
+        let counted_from = usize::from(
+            path.extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("obj")),
+        );
+        let a = origin[self.a as usize] as usize + counted_from;
+        let b = origin[self.b as usize] as usize + counted_from;
         match self.kind {
             DefectKind::NonManifold => MeshError::NonManifold {
                 path,
@@ -286,6 +292,7 @@ impl Defect {
                 b,
                 at,
                 triangles: self.uses,
+                counted_from,
             },
             DefectKind::Open => MeshError::OpenMesh {
                 path,
@@ -293,6 +300,7 @@ impl Defect {
                 a,
                 b,
                 at,
+                counted_from,
             },
             DefectKind::Orientation => MeshError::InconsistentOrientation {
                 path,
@@ -300,8 +308,9 @@ impl Defect {
                 a,
                 b,
                 at,
-                t1: source[self.tri as usize] as usize,
-                t2: source[self.other as usize] as usize,
+                t1: source[self.tri as usize] as usize + counted_from,
+                t2: source[self.other as usize] as usize + counted_from,
+                counted_from,
             },
         }
     }
