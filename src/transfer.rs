@@ -696,6 +696,23 @@ pub struct TheoremReport {
     pub sweep_intervals: usize,
 }
 
+/// Why no interval of α_T gives one loop, in words: `intervals` intervals swept, `loop_counts`
+/// the loop counts of those on which G_S(α_T) is defined.
+fn one_loop_failure(intervals: usize, loop_counts: &BTreeSet<usize>) -> String {
+    if loop_counts.is_empty() {
+        return format!(
+            "G_S(α_T) is undefined on all {intervals} intervals of α_T (a push tie or a marginal \
+             landing on each)"
+        );
+    }
+    let counts: Vec<String> = loop_counts.iter().map(usize::to_string).collect();
+    format!(
+        "no interval of α_T gives one loop: over the {intervals} intervals G_S(α_T) has {} loops \
+         where it is defined",
+        counts.join(" or ")
+    )
+}
+
 /// Largest value, and whether it is unique within `tol`.
 fn unique_max(values: &[f64], tol: f64) -> Option<(f64, bool, Option<f64>)> {
     let mut v = values.to_vec();
@@ -843,10 +860,7 @@ pub fn theorem(
             })
         } else {
             Some(TheoremFailure::OneLoop {
-                reason: format!(
-                    "loop counts over the {} α_T intervals: {:?}",
-                    n_graphs, loop_counts
-                ),
+                reason: one_loop_failure(n_graphs, &loop_counts),
             })
         }
     } else {
@@ -1105,11 +1119,7 @@ mod tests {
                 ),
             }),
             None => Some(TheoremFailure::OneLoop {
-                reason: format!(
-                    "loop counts over the {} α_T intervals: {:?}",
-                    graphs.len(),
-                    loop_counts
-                ),
+                reason: one_loop_failure(graphs.len(), &loop_counts),
             }),
         };
         TheoremReport {

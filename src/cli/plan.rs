@@ -7,7 +7,9 @@ use std::process::ExitCode;
 use anyhow::{bail, Result};
 
 use sensorless::analysis::{plan_report, PlanDocument, PlanReportOptions};
+use sensorless::hull::FaceId;
 use sensorless::margin::MarginOptions;
+use sensorless::part::Part;
 use sensorless::plan::pareto::AccuracyPoint;
 use sensorless::plan::{ActionSet, DeviceLimits, PlanOptions, PlanStatus};
 
@@ -35,7 +37,7 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
         print!(
             "{}{}",
             sensorless::report::render_tolerances(&out.tolerances, units),
-            human(&out.doc, units)
+            human(&out.doc, units, &part)
         );
         if let Some(p) = &out.pareto {
             print!("{}", human_pareto(p, plan_options.device.jaw_friction));
@@ -125,7 +127,42 @@ pub fn parse_actions(list: &str) -> Result<ActionSet> {
 }
 
 /// `--robust`: the plan with the re-centred angles of the margin LP (b), when it has them.
-fn human(doc: &PlanDocument, units: &str) -> String {
+/// Face `face` of `part` with edge `edge` of its table-frame polygon, described on the part: the
+/// face's outward normal and area, the edge's end points (part frame) and length.
+fn describe_pose(part: &Part, face: FaceId, edge: usize, units: &str) -> String {
+    let f = part.hull.face(face);
+    let n = f.normal;
+    let mut s = format!(
+        "face {} (outward normal ({:.3}, {:.3}, {:.3}) in the part frame, area {:.4} {units}²) on \
+         the table",
+        face.0, n.x, n.y, n.z, f.area
+    );
+    let land = part.landscape();
+    if let Some(rf) = land.faces.iter().find(|r| r.face == face) {
+        let m = rf.hull_vertices.len();
+        if edge < m {
+            let a = part.hull.vertices[rf.hull_vertices[edge]];
+            let b = part.hull.vertices[rf.hull_vertices[(edge + 1) % m]];
+            let _ = write!(
+                s,
+                ", its edge {edge} from ({:.4}, {:.4}, {:.4}) to ({:.4}, {:.4}, {:.4}) (part \
+                 frame, length {:.4} {units}) along the jaw",
+                a.x,
+                a.y,
+                a.z,
+                b.x,
+                b.y,
+                b.z,
+                (b - a).norm()
+            );
+            return s;
+        }
+    }
+    let _ = write!(s, ", its edge {edge} along the jaw");
+    s
+}
+
+fn human(doc: &PlanDocument, units: &str, part: &Part) -> String {
     let r = &doc.result;
     let mut s = String::new();
     let status = match r.status {
@@ -176,8 +213,8 @@ fn human(doc: &PlanDocument, units: &str) -> String {
     if let Some(f) = &r.final_state {
         let _ = writeln!(
             s,
-            "final pose: face {} with edge {} along the jaw",
-            f.face.0, f.edge
+            "final pose: {}",
+            describe_pose(part, f.face, f.edge, units)
         );
     }
     if let Some(l) = r.length {

@@ -15,6 +15,7 @@ use crate::plan::{FinalPose, PlanStatus, Step, StepKind, WithoutPlan};
 use crate::planar::render_tables;
 use crate::simulation::drop::DropDistribution;
 use crate::simulation::execute::PlanSimulation;
+use crate::transfer::TheoremFailure;
 
 fn yes_no(b: bool) -> &'static str {
     if b {
@@ -110,16 +111,24 @@ pub fn render_analysis(a: &Analysis) -> String {
     if let Some(t) = &a.theorem {
         let _ = writeln!(
             s,
-            "\nTheorem: {} ({} α_T intervals swept, {} satisfy it)",
+            "\nTheorem: {} ({} of the {} intervals of α_T give G_S(α_T) one loop with a unique \
+             largest transitional angle; α_T is the jaw's turn before each tilt, relative to the \
+             direction the Lemma's pushes leave it in)",
             if t.holds { "holds" } else { "does not hold" },
+            t.alpha_t_intervals.len(),
             t.sweep_intervals,
-            t.alpha_t_intervals.len()
         );
         if let Some(f) = &t.failed_condition {
+            let (condition, reason) = match f {
+                TheoremFailure::Lemma { reason } => ("the Lemma", reason),
+                TheoremFailure::OneLoop { reason } => ("one loop", reason),
+                TheoremFailure::UniqueMaximum { reason } => {
+                    ("a unique largest θ on the loop", reason)
+                }
+            };
             let _ = writeln!(
                 s,
-                "  failed: {}",
-                serde_json::to_string(f).unwrap_or_default()
+                "  the first condition that fails: {condition} ({reason})"
             );
         }
         if let (Some(at), Some(lp), Some(ff)) = (t.alpha_t, &t.r#loop, t.final_face) {
@@ -164,6 +173,17 @@ pub fn render_analysis(a: &Analysis) -> String {
                 (PlanStatus::NoStablePose, _) => "the part has no stable pose".into(),
             }
         );
+        if r.status == PlanStatus::Found {
+            let _ = writeln!(
+                s,
+                "  {} (a push turns the jaw from its current direction, counter-clockwise seen \
+                 from above; a tilt turns the part about the edge along the jaw); final pose: \
+                 face {} with edge {} against the jaw",
+                render_steps(&r.steps),
+                r.final_state.map_or(0, |f| f.face.0),
+                r.final_state.map_or(0, |f| f.edge),
+            );
+        }
         if let Some(w) = &r.without_plan {
             s.push_str(&render_without_plan(w));
         }
