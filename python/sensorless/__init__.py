@@ -53,6 +53,7 @@ __all__ = [
     "drop",
     "simulate",
     "export",
+    "report",
     "batch",
     "__version__",
 ]
@@ -290,6 +291,30 @@ def export(
     out = json.loads(doc)
     out["transform"] = np.asarray(out["transform"], dtype=float)
     return out
+
+
+def report(
+    part: Any,
+    output: Union[str, os.PathLike],
+    *,
+    alpha_t: Optional[float] = None,
+    name: Optional[str] = None,
+    **options: Any,
+) -> Dict[str, Any]:
+    """The ``sensorless report --json`` document (the review document): writes the part's
+    self-contained HTML review report to ``output``; ``alpha_t`` (degrees) chooses the
+    transference graph drawn; the options are ``analyze``'s."""
+    doc = json.loads(
+        _call(
+            _native.report,
+            _source(part, name),
+            os.fspath(output),
+            alpha_t,
+            _options(options, _ANALYZE, "report"),
+        )
+    )
+    _arrays(doc["analysis"])
+    return doc
 
 
 def batch(

@@ -21,7 +21,7 @@ use serde::Deserialize;
 
 use sensorless::analysis::{
     analyze_with, drop_report, export_pose, graph_report, margin_report, plan_report,
-    simulation_report, AnalyzeOptions, PlanReportOptions, PlanToRun, PoseChoice,
+    review_document, simulation_report, AnalyzeOptions, PlanReportOptions, PlanToRun, PoseChoice,
 };
 use sensorless::batch::{pending, run_batch, BatchOptions, BatchSummary, JsonlWriter, OpenMode};
 use sensorless::device::{Device, JawAfterTilt, TiltModel};
@@ -30,6 +30,7 @@ use sensorless::margin::MarginOptions;
 use sensorless::mesh::{guess_units, mesh_from_triangles, Units, UnitsChoice};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::PlanOptions;
+use sensorless::report::html::part_report;
 use sensorless::simulation::{drop::DropSettings, execute, PhysicsSettings};
 use sensorless::tolerance::{Length, Tolerances};
 
@@ -459,6 +460,44 @@ fn export(
     })
 }
 
+/// The `report --json` document of a part (the review document), with its HTML report written
+/// to `output`; `alpha_t` (degrees) chooses the transference graph drawn.
+#[pyfunction]
+#[pyo3(signature = (source, output, alpha_t, options))]
+fn report(
+    py: Python<'_>,
+    source: Source,
+    output: PathBuf,
+    alpha_t: Option<f64>,
+    options: &str,
+) -> PyResult<String> {
+    let options = Options::parse(options)?;
+    let part_options = options.part()?;
+    let analyze = options.analyze(AnalyzeOptions::default())?;
+    py.detach(|| {
+        let part = load(&source, &part_options)?;
+        let analysis = analyze_with(&part, &analyze);
+        let doc = review_document(
+            &part,
+            &part.mesh.path,
+            &analyze,
+            analysis,
+            alpha_t.map(f64::to_radians),
+        );
+        let html = part_report(&doc, &part.hull);
+        sensorless::output::write_atomically(&output, |w| {
+            std::io::Write::write_all(w, html.as_bytes())
+        })
+        .map_err(|e| {
+            error(
+                "io",
+                format!("writing the report {}: {e}", output.display()),
+            )
+        })?;
+        to_json(&doc)
+    })
+}
+
 fn batch_options(options: &Options) -> PyResult<BatchOptions> {
     let mut batch = BatchOptions::new().part(options.part()?);
     if let Some(n) = options.jobs {
@@ -605,6 +644,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(margin, m)?)?;
     m.add_function(wrap_pyfunction!(export, m)?)?;
+    m.add_function(wrap_pyfunction!(report, m)?)?;
     m.add_function(wrap_pyfunction!(batch, m)?)?;
     m.add_function(wrap_pyfunction!(batch_pending, m)?)?;
     m.add_function(wrap_pyfunction!(batch_rows, m)?)?;

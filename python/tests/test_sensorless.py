@@ -147,6 +147,21 @@ def test_export_writes_the_pose_the_analysis_gives(tmp_path):
     np.testing.assert_array_equal(final["transform"], doc["plan"]["final"]["transform"])
 
 
+def test_report_equals_the_cli_report(tmp_path):
+    part = rel(DATASETS / "bundled" / "wedge.obj")
+    out = tmp_path / "wedge.html"
+    cli_out = tmp_path / "wedge_cli.html"
+    doc = sensorless.report(part, out, alpha_t=10.0, stability_copies=1)
+    ran = run_cli("report", part, "-o", str(cli_out), "--alpha-t", "10", "--stability-copies", "1", "--json")
+    assert ran.returncode == 0, ran.stderr
+    assert plain(doc) == json.loads(ran.stdout)
+    assert out.read_bytes() == cli_out.read_bytes()
+    assert doc["analysis"]["stable_poses"][0]["transform"].shape == (4, 4)
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.report(part, out, trials=3)
+    assert e.value.kind == "options"
+
+
 def test_a_bad_plan_or_simulator_option_raises_an_options_error():
     part = rel(DATASETS / "bundled" / "cube.obj")
     with pytest.raises(sensorless.SensorlessError) as e:
