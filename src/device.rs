@@ -267,7 +267,7 @@ impl Device {
         if !(self.max_tilt > 0.0 && self.max_tilt <= PI) {
             return Err((
                 "max_tilt",
-                format!("{}° is not in (0°, 180°]", self.max_tilt.to_degrees()),
+                format!("{}° is not in (0°, 180°]", degrees(self.max_tilt)),
             ));
         }
         let max_acc = MAX_ACCURACY_DEG.to_radians();
@@ -278,7 +278,7 @@ impl Device {
             if !(v >= 0.0 && v <= max_acc) {
                 return Err((
                     name,
-                    format!("{}° is not in [0°, {MAX_ACCURACY_DEG}°]", v.to_degrees()),
+                    format!("{}° is not in [0°, {MAX_ACCURACY_DEG}°]", degrees(v)),
                 ));
             }
         }
@@ -304,7 +304,7 @@ impl Device {
         if !(d.max_rotation > 0.0 && d.max_rotation <= PI) {
             return Err((
                 "max_rotation",
-                format!("{}° is not in (0°, 180°]", d.max_rotation.to_degrees()),
+                format!("{}° is not in (0°, 180°]", degrees(d.max_rotation)),
             ));
         }
         for (name, step, range) in [
@@ -315,17 +315,19 @@ impl Device {
                 if !(st > 0.0 && st <= range) {
                     return Err((
                         name,
-                        format!(
-                            "{}° is not in (0°, {}°]",
-                            st.to_degrees(),
-                            range.to_degrees()
-                        ),
+                        format!("{}° is not in (0°, {}°]", degrees(st), degrees(range)),
                     ));
                 }
             }
         }
         Ok(())
     }
+}
+
+/// `radians` in degrees for a message, rounded to 1e-9° so that a value given in degrees reads
+/// back as given (500°, not 500.00000000000006°).
+fn degrees(radians: f64) -> f64 {
+    (radians.to_degrees() * 1e9).round() / 1e9
 }
 
 #[cfg(test)]

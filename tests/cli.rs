@@ -162,3 +162,16 @@ fn angle_flags_are_degrees() {
         .unwrap();
     assert!((angle - 0.5f64.to_radians()).abs() < 1e-15, "{angle}");
 }
+
+#[test]
+fn an_out_of_range_angle_is_named_in_the_degrees_it_was_given() {
+    for (value, shown) in [("500", "500°"), ("-5", "-5°")] {
+        let out = sensorless(&["plan", "datasets/bundled/wedge.obj", "--max-tilt", value]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("--max-tilt: {shown} is not in (0°, 180°]")),
+            "{value}: {err}"
+        );
+    }
+}
