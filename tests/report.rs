@@ -160,6 +160,38 @@ fn every_number_of_a_part_report_is_its_review_document_field() {
 }
 
 #[test]
+fn the_pareto_table_and_the_dynamic_distribution_are_tagged_when_asked_for() {
+    let mut options = AnalyzeOptions {
+        pareto: true,
+        ..AnalyzeOptions::default()
+    };
+    options.drops = Some((
+        sensorless::simulation::PhysicsSettings::default(),
+        sensorless::simulation::drop::DropSettings {
+            trials: 20,
+            ..Default::default()
+        },
+    ));
+    let (part, doc) = review(
+        &data("bundled/wedge.obj"),
+        &PartOptions::default(),
+        &options,
+        None,
+    );
+    let html = part_report(&doc, &part.hull);
+    let json = serde_json::to_value(&doc).unwrap();
+    check_against(&json, &html);
+    let tagged = tagged_numbers(&html);
+    assert!(tagged
+        .iter()
+        .any(|t| t.path.starts_with("/analysis/pareto/")));
+    assert!(tagged
+        .iter()
+        .any(|t| t.path.ends_with("/probability/dynamic")));
+    assert!(html.contains("probability: simulated drops estimator"));
+}
+
+#[test]
 fn a_found_plan_has_a_storyboard_that_ends_in_one_state_and_the_claimed_pose() {
     let (_, doc) = review(
         &data("bundled/l_bracket.obj"),

@@ -1194,6 +1194,30 @@ fn robustness(a: &Analysis) -> String {
         }
         None => s.push_str("<p>Margins not computed (no found plan).</p>\n"),
     }
+    if let Some(points) = &a.pareto {
+        s.push_str(
+            "<h3>Plan length against the device's accuracy</h3><p class=\"note\">The shortest \
+             plan when jaw turns and tilts are both within ±accuracy (other settings as \
+             analysed).</p><table><thead><tr><th>accuracy (°)</th><th class=\"l\">status</th>\
+             <th>length</th><th class=\"l\">shortest</th><th class=\"l\">verified</th>\
+             <th>partial plan's final poses</th></tr></thead><tbody>\n",
+        );
+        for (i, p) in points.iter().enumerate() {
+            let at = |x: &str| format!("/analysis/pareto/{i}/{x}");
+            let _ = writeln!(
+                s,
+                "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td>\
+                 <td class=\"l\">{}</td><td>{}</td></tr>",
+                num(&at("accuracy_deg"), p.accuracy_deg, 2),
+                name(&p.status),
+                p.length.map_or("—".into(), |l| int(&at("length"), l)),
+                if p.shortest { "yes" } else { "no" },
+                if p.verified { "yes" } else { "no" },
+                p.partial_k.map_or("—".into(), |k| int(&at("partial_k"), k)),
+            );
+        }
+        s.push_str("</tbody></table>\n");
+    }
     if let Some(st) = &a.stability {
         let _ = writeln!(
             s,
