@@ -91,6 +91,9 @@ pub fn hull_views(
     })
 }
 
+/// Hull faces beyond which only the stable faces are outlined.
+const DENSE_HULL_FACES: usize = 300;
+
 /// One orthographic view of a convex hull from direction `eye` (toward the viewer): the faces
 /// facing the viewer, which for a convex solid never overlap, so no depth sort is needed.
 fn draw_hull(
@@ -119,6 +122,7 @@ fn draw_hull(
             (h as f64 / 2.0 + 8.0 - (y - cy) * scale).round() as i32,
         )
     };
+    let dense_faces = (hull.faces.len() > DENSE_HULL_FACES).then_some(hull.faces.len());
     for face in &hull.faces {
         if face.normal.dot(eye) <= 1e-9 {
             continue;
@@ -127,10 +131,14 @@ fn draw_hull(
         let fill = share(face.id).map_or(FACE_GREY, probability_colour);
         area.draw(&Polygon::new(poly.clone(), fill.filled()))
             .map_err(err)?;
-        let mut outline = poly.clone();
-        outline.push(poly[0]);
-        area.draw(&PathElement::new(outline, EDGE.stroke_width(1)))
-            .map_err(err)?;
+        // A dense hull (a scan, a fine tessellation) is drawn without the outlines of its other
+        // faces: at this size they would be a grey smear, and each is an SVG element.
+        if dense_faces.is_none() || share(face.id).is_some() {
+            let mut outline = poly.clone();
+            outline.push(poly[0]);
+            area.draw(&PathElement::new(outline, EDGE.stroke_width(1)))
+                .map_err(err)?;
+        }
         if share(face.id).is_some() {
             let n = poly.len() as f64;
             let cx = poly.iter().map(|p| p.0 as f64).sum::<f64>() / n;
@@ -193,7 +201,9 @@ fn angle_plot(
     basins: &[[f64; 2]],
     stable: &[f64],
 ) -> Result<String, FigureError> {
-    let n = 720;
+    // 360 samples: one per degree of a push's period, two per degree of a squeeze's, finer than
+    // the figure's pixels, so the kinks at edge normals stay visible.
+    let n = 360;
     let series: Vec<(f64, f64)> = (0..=n)
         .map(|i| {
             let t = period * i as f64 / n as f64;
