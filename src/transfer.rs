@@ -699,16 +699,17 @@ pub struct TheoremReport {
 /// Why no interval of α_T gives one loop, in words: `intervals` intervals swept, `loop_counts`
 /// the loop counts of those on which G_S(α_T) is defined.
 fn one_loop_failure(intervals: usize, loop_counts: &BTreeSet<usize>) -> String {
+    let over = if intervals == 1 {
+        "on the one interval of α_T".to_string()
+    } else {
+        format!("on all {intervals} intervals of α_T")
+    };
     if loop_counts.is_empty() {
-        return format!(
-            "G_S(α_T) is undefined on all {intervals} intervals of α_T (a push tie or a marginal \
-             landing on each)"
-        );
+        return format!("G_S(α_T) is undefined {over} (a push tie or a marginal landing)");
     }
     let counts: Vec<String> = loop_counts.iter().map(usize::to_string).collect();
     format!(
-        "no interval of α_T gives one loop: over the {intervals} intervals G_S(α_T) has {} loops \
-         where it is defined",
+        "no interval of α_T gives one loop: {over} G_S(α_T) has {} loops where it is defined",
         counts.join(" or ")
     )
 }
