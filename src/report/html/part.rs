@@ -1,207 +1,19 @@
-//! The HTML review reports: one self-contained file per part ([`part_report`]) and per library
-//! ([`library_report`]), with inline CSS and SVG (nothing is fetched when the page is viewed) and
-//! a print layout for a signed review document.
-//!
-//! Every number shown that comes from a document is written as
-//! `<data value="…" data-path="/json/pointer">shown</data>`: `value` is the field's exact value,
-//! `data-path` its JSON pointer in the document the report is a view of (the
-//! [`ReviewDocument`] of `report --json` for a part, a row file's row for a library), and
-//! `data-unit="deg"` marks a radian field shown in degrees. A test reads them back. The page is
-//! also well-formed XML (XHTML syntax), so every embedded SVG is well-formed XML.
+//! The part report: one part's review, section by section, from its [`ReviewDocument`].
 
-use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use serde::Serialize;
-use serde_json::Value;
-
 use crate::analysis::{
-    analyze_until, review_document, Analysis, AnalyzeOptions, PlanMargin, PoseInfo, ReviewDocument,
-    StoryKind, Storyboard,
+    analyze_until, review_document, Analysis, AnalyzeOptions, PlanDocument, PlanMargin, PoseInfo,
+    ReviewDocument, StoryKind, Storyboard,
 };
-use crate::batch::{Analyzer, BatchSummary, Row, RowError, Status};
+use crate::batch::{Analyzer, RowError};
 use crate::hull::{FaceId, Polyhedron};
 use crate::part::Part;
 use crate::plan::{PlanStatus, StepKind};
-use crate::sweep::SweepReport;
+use crate::report::figure;
 use crate::transfer::TheoremFailure;
 
-use super::figure::{self, FigureError};
-
-/// The stylesheet: readable on screen, one column and no page breaks inside a figure in print.
-const STYLE: &str = "
-body { font-family: system-ui, -apple-system, 'Segoe UI', sans-serif; margin: 1.5em auto;
-  max-width: 1100px; color: #1b1b1b; line-height: 1.4; padding: 0 1em; }
-h1 { font-size: 1.5em; margin-bottom: 0.2em; } h2 { font-size: 1.2em; margin-top: 1.6em;
-  border-bottom: 1px solid #ccc; } h3 { font-size: 1.0em; }
-table { border-collapse: collapse; margin: 0.5em 0; font-size: 0.9em; }
-th, td { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
-th { background: #f0f0f0; } td.l, th.l { text-align: left; }
-.figs { display: flex; flex-wrap: wrap; gap: 8px; }
-figure { margin: 0; border: 1px solid #ddd; padding: 4px; break-inside: avoid; width: min-content; }
-figcaption { font-size: 0.8em; color: #444; min-width: 160px; }
-.note { color: #444; font-size: 0.9em; } .bad { color: #a11; } .good { color: #16612a; }
-.verdict { font-size: 1.1em; padding: 0.5em; border: 2px solid #888; display: inline-block; }
-.swatch { display: inline-block; width: 1em; height: 1em; border: 1px solid #888;
-  vertical-align: middle; }
-th.sort { cursor: pointer; }
-table.parts td.l:first-child { word-break: break-all; min-width: 14em; }
-@media print { body { max-width: none; } .figs { display: block; } figure { display: inline-block; }
-  th.sort { cursor: auto; } }
-";
-
-/// Sorts a table by the clicked column (numbers by `data-v`, else text). Wrapped in CDATA so
-/// that the page stays well-formed XML.
-const SORT_SCRIPT: &str = "//<![CDATA[
-document.querySelectorAll('th.sort').forEach(function (th) {
-  th.addEventListener('click', function () {
-    var table = th.closest('table'), body = table.tBodies[0];
-    var i = Array.prototype.indexOf.call(th.parentNode.children, th);
-    var up = th.getAttribute('data-up') !== '1';
-    th.setAttribute('data-up', up ? '1' : '0');
-    var rows = Array.prototype.slice.call(body.rows);
-    var key = function (r) {
-      var c = r.cells[i], v = c.getAttribute('data-v');
-      return v !== null && v !== '' ? parseFloat(v) : c.textContent;
-    };
-    rows.sort(function (a, b) {
-      var x = key(a), y = key(b);
-      var o = (typeof x === 'number' && typeof y === 'number') ? x - y : String(x).localeCompare(String(y));
-      return up ? o : -o;
-    });
-    rows.forEach(function (r) { body.appendChild(r); });
-  });
-});
-//]]>";
-
-/// Text for HTML (and XML): `&`, `<`, `>` and quotes escaped.
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
-
-/// A number shown with `digits` decimals, tagged with its field.
-fn num(path: &str, v: f64, digits: usize) -> String {
-    format!(
-        "<data value=\"{v:?}\" data-path=\"{}\">{v:.digits$}</data>",
-        escape(path)
-    )
-}
-
-/// A quantity that may be tiny (a margin, a tolerance): `digits` decimals, or scientific below
-/// 10^-digits, tagged with its field.
-fn small(path: &str, v: f64, digits: usize) -> String {
-    format!(
-        "<data value=\"{v:?}\" data-path=\"{}\">{}</data>",
-        escape(path),
-        shown(v, digits)
-    )
-}
-
-/// `v` with `digits` decimals, or in scientific notation when that would show it as zero.
-fn shown(v: f64, digits: usize) -> String {
-    if v != 0.0 && v.abs() < 10f64.powi(-(digits as i32)) {
-        format!("{v:.2e}")
-    } else {
-        format!("{v:.digits$}")
-    }
-}
-
-/// A radian field shown in degrees.
-fn deg(path: &str, v: f64, digits: usize) -> String {
-    format!(
-        "<data value=\"{v:?}\" data-path=\"{}\" data-unit=\"deg\">{}</data>",
-        escape(path),
-        shown(v.to_degrees(), digits)
-    )
-}
-
-/// An integer field.
-fn int(path: &str, v: usize) -> String {
-    format!(
-        "<data value=\"{v}\" data-path=\"{}\">{v}</data>",
-        escape(path)
-    )
-}
-
-/// An optional field (— when null).
-fn opt(path: &str, v: Option<f64>, digits: usize) -> String {
-    v.map_or_else(|| "—".to_string(), |v| num(path, v, digits))
-}
-
-/// An optional quantity that may be tiny ([`small`]; — when null).
-fn opt_small(path: &str, v: Option<f64>, digits: usize) -> String {
-    v.map_or_else(|| "—".to_string(), |v| small(path, v, digits))
-}
-
-/// A face id shown as `F<id>`.
-fn face(path: &str, f: FaceId) -> String {
-    format!(
-        "F<data value=\"{}\" data-path=\"{}\">{}</data>",
-        f.0,
-        escape(path),
-        f.0
-    )
-}
-
-/// The JSON name of a serialisable enum value (its snake_case form).
-fn name<T: Serialize>(t: &T) -> String {
-    match serde_json::to_value(t) {
-        Ok(Value::String(s)) => s,
-        Ok(v) => v.to_string(),
-        Err(_) => String::new(),
-    }
-}
-
-/// A figure wrapped with its caption, or the reason it could not be drawn.
-fn fig(svg: Result<String, FigureError>, caption: &str) -> String {
-    match svg {
-        Ok(svg) => format!(
-            "<figure>{}<figcaption>{caption}</figcaption></figure>",
-            strip_declaration(&svg)
-        ),
-        Err(e) => format!(
-            "<figure><p class=\"bad\">{}</p><figcaption>{caption}</figcaption></figure>",
-            escape(&e.to_string())
-        ),
-    }
-}
-
-/// The SVG element alone (an XML declaration is not allowed inside a document).
-fn strip_declaration(svg: &str) -> &str {
-    match svg.find("<svg") {
-        Some(i) => &svg[i..],
-        None => svg,
-    }
-}
-
-fn page(title: &str, body: &str, script: bool) -> String {
-    let mut s = String::with_capacity(body.len() + 4096);
-    s.push_str(
-        "<!DOCTYPE html>\n<html xmlns=\"http://www.w3.org/1999/xhtml\" lang=\"en\">\n<head>\n",
-    );
-    s.push_str(
-        "<meta charset=\"utf-8\" />\n<meta name=\"viewport\" content=\"width=device-width\" />\n",
-    );
-    let _ = writeln!(s, "<title>{}</title>", escape(title));
-    let _ = writeln!(s, "<style>{STYLE}</style>\n</head>\n<body>");
-    s.push_str(body);
-    if script {
-        let _ = writeln!(s, "<script>{SORT_SCRIPT}</script>");
-    }
-    s.push_str("</body>\n</html>\n");
-    s
-}
+use super::{deg, escape, face, fig, holds, int, name, num, opt, opt_small, page, shown, small};
 
 /// The part report of `doc`, with `hull` the part's hull at its tolerance (the faces the
 /// analysis numbers).
@@ -665,6 +477,16 @@ fn paper(doc: &ReviewDocument) -> String {
          transference graph G_S(α_T) into one loop and one face (its Theorem). α_T is the jaw's \
          turn before each tilt, relative to the direction the Lemma's pushes leave it in.</p>"
     );
+    s.push_str(&lemma_section(a));
+    s.push_str(&theorem_section(a));
+    s.push_str(&tipping_section(a));
+    s.push_str(&graph_section(doc));
+    s
+}
+
+/// The Lemma: its conditions, TABLE II (φ per vertex) and TABLE III (the sorted surfaces).
+fn lemma_section(a: &Analysis) -> String {
+    let mut s = String::new();
     match &a.lemma {
         Some(l) => {
             let _ = writeln!(
@@ -758,6 +580,12 @@ fn paper(doc: &ReviewDocument) -> String {
         }
         None => s.push_str("<p>The Lemma was not checked: a face's push function failed.</p>"),
     }
+    s
+}
+
+/// The Theorem: whether it holds, at which α_T, why not, and the paper's plan.
+fn theorem_section(a: &Analysis) -> String {
+    let mut s = String::new();
     if let Some(t) = &a.theorem {
         let _ = writeln!(
             s,
@@ -801,6 +629,13 @@ fn paper(doc: &ReviewDocument) -> String {
             );
         }
     }
+    s
+}
+
+/// TABLE IV: the transitional angle of every edge of every stable face, and where a tilt past it
+/// lands.
+fn tipping_section(a: &Analysis) -> String {
+    let mut s = String::new();
     if !a.tipping.is_empty() {
         s.push_str(
             "<h3>TABLE IV: transitional angles θ = atan(d/h) of every edge of every stable face</h3>\n\
@@ -841,6 +676,13 @@ fn paper(doc: &ReviewDocument) -> String {
         }
         s.push_str("</tbody></table>\n");
     }
+    s
+}
+
+/// The α_T sweep as a strip, and G_S(α_T) as a table of arcs and a drawing.
+fn graph_section(doc: &ReviewDocument) -> String {
+    let a = &doc.analysis;
+    let mut s = String::new();
     if !doc.alpha_t_sweep.is_empty() {
         let chosen = doc.graph.as_ref().map(|g| g.alpha_t);
         s.push_str(&fig(
@@ -905,14 +747,6 @@ fn paper(doc: &ReviewDocument) -> String {
         ));
     }
     s
-}
-
-fn holds(b: bool) -> &'static str {
-    if b {
-        "<span class=\"good\">holds</span>"
-    } else {
-        "<span class=\"bad\">fails</span>"
-    }
 }
 
 fn plan(doc: &ReviewDocument) -> String {
@@ -1125,75 +959,7 @@ fn robustness(a: &Analysis) -> String {
     };
     let units = a.part.units.name();
     s.push_str("<h2>Robustness</h2>\n");
-    match &p.margin {
-        Some(PlanMargin::Computed(m)) => {
-            let mp = "/analysis/plan/margin";
-            let _ = writeln!(
-                s,
-                "<p>Margins: the largest errors under which every state still ends in the \
-                 claimed pose (linearised conic program, Clarabel; status <code>{}</code>).</p>\
-                 <table><thead><tr><th class=\"l\">error</th><th>alone</th><th>jointly</th></tr>\
-                 </thead><tbody>",
-                name(&m.margin.status)
-            );
-            let sep = m.separate.as_ref();
-            let _ = writeln!(
-                s,
-                "<tr><td class=\"l\">every jaw turn (°)</td><td>{}</td><td>{}</td></tr>\
-                 <tr><td class=\"l\">every tilt (°)</td><td>{}</td><td>{}</td></tr>\
-                 <tr><td class=\"l\">centre of mass ({units})</td><td>{}</td><td>{}</td></tr>\
-                 <tr><td class=\"l\">centre of mass (of the diagonal)</td><td>{}</td><td>—</td></tr>",
-                opt_small(&format!("{mp}/separate/jaw_deg"), sep.and_then(|x| x.jaw_deg), 4),
-                opt_small(&format!("{mp}/angle_deg"), m.margin.angle_deg, 4),
-                opt_small(&format!("{mp}/separate/tilt_deg"), sep.and_then(|x| x.tilt_deg), 4),
-                opt_small(&format!("{mp}/tilt_deg"), m.margin.tilt_deg, 4),
-                opt_small(&format!("{mp}/separate/com"), sep.and_then(|x| x.com), 4),
-                opt_small(&format!("{mp}/com"), m.margin.com, 4),
-                opt_small(&format!("{mp}/separate/com_rel"), sep.and_then(|x| x.com_rel), 6),
-            );
-            s.push_str("</tbody></table>\n");
-            if let Some(b) = &m.margin.binding {
-                let _ = writeln!(s, "<p class=\"note\">Binding condition: {}.</p>", escape(b));
-            }
-            let _ =
-                writeln!(
-                s,
-                "<p>Re-centred plan (the angles that maximise the joint margin): jaw ±{}°, tilt \
-                 ±{}°.</p>",
-                opt_small(&format!("{mp}/recentred/angle_deg"), m.recentred.margin.angle_deg, 4),
-                opt_small(&format!("{mp}/recentred/tilt_deg"), m.recentred.margin.tilt_deg, 4),
-            );
-            if let Some(mc) = &m.monte_carlo {
-                let _ =
-                    writeln!(
-                    s,
-                    "<p>Monte Carlo check of the linearisation, {} draws per factor: at {} × the \
-                     margin {} of the draws succeed; at {} × the margin {} fail.</p>",
-                    int(&format!("{mp}/monte_carlo/draws"), mc.draws),
-                    num(&format!("{mp}/monte_carlo/inside_factor"), mc.inside_factor, 2),
-                    num(
-                        &format!("{mp}/monte_carlo/inside_success_rate"),
-                        mc.inside_success_rate,
-                        3
-                    ),
-                    num(&format!("{mp}/monte_carlo/outside_factor"), mc.outside_factor, 2),
-                    num(
-                        &format!("{mp}/monte_carlo/outside_failure_rate"),
-                        mc.outside_failure_rate,
-                        3
-                    ),
-                );
-            }
-        }
-        Some(PlanMargin::Failed { reason, .. }) => {
-            let _ = writeln!(
-                s,
-                "<p class=\"bad\">Margins not computed: {}</p>",
-                escape(reason)
-            );
-        }
-        None => s.push_str("<p>Margins not computed (no found plan).</p>\n"),
-    }
+    s.push_str(&margins(p, units));
     if let Some(points) = &a.pareto {
         s.push_str(
             "<h3>Plan length against the device's accuracy</h3><p class=\"note\">The shortest \
@@ -1263,193 +1029,80 @@ fn robustness(a: &Analysis) -> String {
     s
 }
 
-/// One part of a library report: its row, its index in the row file and the relative link to
-/// its part report (None when none was written).
-pub struct LibraryPart<'a> {
-    /// The row.
-    pub row: &'a Row,
-    /// The part report, relative to the library report.
-    pub link: Option<String>,
-}
-
-/// The library report of a batch: counts per verdict, histograms of plan length and margins, the
-/// verdict stability, and a sortable table of the parts linking to their part reports. Numbers
-/// point into `summary` (`/summary/…`) or into the parts' rows (`/rows/<i>/…`, `i` the row's
-/// position in `parts`).
-pub fn library_report(title: &str, summary: &BatchSummary, parts: &[LibraryPart]) -> String {
-    let mut b = String::new();
-    let _ = writeln!(b, "<h1>Sensorless orienting review: {}</h1>", escape(title));
-    let summary_value = serde_json::to_value(summary).unwrap_or(Value::Null);
-    b.push_str("<h2>Verdicts</h2>\n<table>");
-    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
-    for p in parts {
-        *counts.entry(verdict_of(p.row)).or_default() += 1;
-    }
-    let _ = writeln!(
-        b,
-        "<thead><tr><th class=\"l\">verdict</th><th>parts</th><th>share</th></tr></thead><tbody>"
-    );
-    for (v, n) in &counts {
-        let _ = writeln!(
-            b,
-            "<tr><td class=\"l\">{}</td><td>{n}</td><td>{:.1} %</td></tr>",
-            escape(v),
-            100.0 * *n as f64 / parts.len().max(1) as f64
-        );
-    }
-    let _ = writeln!(
-        b,
-        "</tbody></table><p class=\"note\">Parts: {} (status ok {}, error {}, timeout {}, panic \
-         {}). <i>found</i> is a verified plan into one pose, or one up to the part's symmetry \
-         (<i>found, up to symmetry</i>).</p>",
-        summary_num(&summary_value, "/parts"),
-        summary_num(&summary_value, "/status/ok/count"),
-        summary_num(&summary_value, "/status/error/count"),
-        summary_num(&summary_value, "/status/timeout/count"),
-        summary_num(&summary_value, "/status/panic/count"),
-    );
-    let lengths: Vec<f64> = parts
-        .iter()
-        .filter_map(|p| p.row.field("/plan/length")?.as_f64())
-        .collect();
-    let margins: Vec<f64> = parts
-        .iter()
-        .filter_map(|p| p.row.field("/plan/margin/angle_deg")?.as_f64())
-        .collect();
-    b.push_str("<h2>Plans</h2><div class=\"figs\">");
-    b.push_str(&fig(
-        figure::histogram(&lengths, 12, "plan length (steps)"),
-        &format!("Plan length over the {} parts with a plan.", lengths.len()),
-    ));
-    b.push_str(&fig(
-        figure::histogram(
-            &margins
-                .iter()
-                .map(|m| m.max(1e-6).log10())
-                .collect::<Vec<_>>(),
-            12,
-            "log10 joint jaw margin (°)",
-        ),
-        &format!(
-            "Joint margin of the jaw angle (degrees, log scale) over the {} plans with one.",
-            margins.len()
-        ),
-    ));
-    b.push_str("</div>\n");
-    let fragile = parts
-        .iter()
-        .filter(|p| p.row.field("/stability/fragile").and_then(Value::as_bool) == Some(true))
-        .count();
-    let with_stability = parts
-        .iter()
-        .filter(|p| p.row.field("/stability/copies").is_some())
-        .count();
-    let _ = writeln!(
-        b,
-        "<h2>Verdict stability</h2><p>{fragile} of the {with_stability} parts with a verdict \
-         stability check are fragile: their verdict flips within the part's tolerances.</p>"
-    );
-    let prefix = common_folder(parts.iter().map(|p| p.row.path.as_str()));
-    let _ = writeln!(
-        b,
-        "<h2>Parts</h2><p class=\"note\">Paths below {}. Click a column heading to sort.</p>",
-        if prefix.is_empty() {
-            "as given".to_string()
-        } else {
-            format!("relative to <code>{}</code>", escape(&prefix))
-        }
-    );
-    b.push_str(
-        "<table class=\"parts\">\
-         <thead><tr><th class=\"l sort\">part</th><th class=\"l sort\">status</th>\
-         <th class=\"l sort\">verdict</th><th class=\"sort\">stable faces</th>\
-         <th class=\"sort\">plan length</th><th class=\"sort\">jaw margin (°)</th>\
-         <th class=\"l sort\">fragile</th><th class=\"sort\">seconds</th></tr></thead><tbody>\n",
-    );
-    for (i, p) in parts.iter().enumerate() {
-        let r = p.row;
-        let at = |x: &str| format!("/rows/{i}/analysis{x}");
-        let cell_int = |x: &str| match r.field(x).and_then(Value::as_u64) {
-            Some(v) => format!("<td data-v=\"{v}\">{}</td>", int(&at(x), v as usize)),
-            None => "<td data-v=\"\">—</td>".to_string(),
-        };
-        let margin = match r.field("/plan/margin/angle_deg").and_then(Value::as_f64) {
-            Some(v) => format!(
-                "<td data-v=\"{v:?}\">{}</td>",
-                small(&at("/plan/margin/angle_deg"), v, 4)
-            ),
-            None => "<td data-v=\"\">—</td>".to_string(),
-        };
-        let shown_path = r.path.get(prefix.len()..).unwrap_or(&r.path);
-        let name_cell = match &p.link {
-            Some(l) => format!("<a href=\"{}\">{}</a>", escape(l), escape(shown_path)),
-            None => escape(shown_path),
-        };
-        let _ = writeln!(
-            b,
-            "<tr><td class=\"l\">{name_cell}</td><td class=\"l\">{}</td><td class=\"l\">{}</td>{}{}{}\
-             <td class=\"l\">{}</td><td data-v=\"{:?}\">{}</td></tr>",
-            r.status.as_str(),
-            escape(&verdict_of(r)),
-            cell_int("/plan/stable_faces"),
-            cell_int("/plan/length"),
-            margin,
-            match r.field("/stability/fragile").and_then(Value::as_bool) {
-                Some(true) => "fragile",
-                Some(false) => "no",
-                None => "—",
-            },
-            r.seconds,
-            num(&format!("/rows/{i}/seconds"), r.seconds, 2),
-        );
-    }
-    b.push_str("</tbody></table>\n");
-    page(&format!("sensorless: {title}"), &b, true)
-}
-
-/// The longest folder prefix (ending in `/`) shared by every path.
-fn common_folder<'a>(paths: impl Iterator<Item = &'a str>) -> String {
-    let mut prefix: Option<&str> = None;
-    for p in paths {
-        prefix = Some(match prefix {
-            None => p.rfind('/').map_or("", |i| &p[..=i]),
-            Some(q) => {
-                let n = q
-                    .char_indices()
-                    .zip(p.chars())
-                    .take_while(|((_, a), b)| a == b)
-                    .last()
-                    .map_or(0, |((i, c), _)| i + c.len_utf8());
-                q[..n].rfind('/').map_or("", |i| &q[..=i])
+/// The plan's margins: each error kind alone and jointly, the re-centred plan, the Monte Carlo
+/// check.
+fn margins(p: &PlanDocument, units: &str) -> String {
+    let mut s = String::new();
+    match &p.margin {
+        Some(PlanMargin::Computed(m)) => {
+            let mp = "/analysis/plan/margin";
+            let _ = writeln!(
+                s,
+                "<p>Margins: the largest errors under which every state still ends in the \
+                 claimed pose (linearised conic program, Clarabel; status <code>{}</code>).</p>\
+                 <table><thead><tr><th class=\"l\">error</th><th>alone</th><th>jointly</th></tr>\
+                 </thead><tbody>",
+                name(&m.margin.status)
+            );
+            let sep = m.separate.as_ref();
+            let _ = writeln!(
+                s,
+                "<tr><td class=\"l\">every jaw turn (°)</td><td>{}</td><td>{}</td></tr>\
+                 <tr><td class=\"l\">every tilt (°)</td><td>{}</td><td>{}</td></tr>\
+                 <tr><td class=\"l\">centre of mass ({units})</td><td>{}</td><td>{}</td></tr>\
+                 <tr><td class=\"l\">centre of mass (of the diagonal)</td><td>{}</td><td>—</td></tr>",
+                opt_small(&format!("{mp}/separate/jaw_deg"), sep.and_then(|x| x.jaw_deg), 4),
+                opt_small(&format!("{mp}/angle_deg"), m.margin.angle_deg, 4),
+                opt_small(&format!("{mp}/separate/tilt_deg"), sep.and_then(|x| x.tilt_deg), 4),
+                opt_small(&format!("{mp}/tilt_deg"), m.margin.tilt_deg, 4),
+                opt_small(&format!("{mp}/separate/com"), sep.and_then(|x| x.com), 4),
+                opt_small(&format!("{mp}/com"), m.margin.com, 4),
+                opt_small(&format!("{mp}/separate/com_rel"), sep.and_then(|x| x.com_rel), 6),
+            );
+            s.push_str("</tbody></table>\n");
+            if let Some(b) = &m.margin.binding {
+                let _ = writeln!(s, "<p class=\"note\">Binding condition: {}.</p>", escape(b));
             }
-        });
+            let _ =
+                writeln!(
+                s,
+                "<p>Re-centred plan (the angles that maximise the joint margin): jaw ±{}°, tilt \
+                 ±{}°.</p>",
+                opt_small(&format!("{mp}/recentred/angle_deg"), m.recentred.margin.angle_deg, 4),
+                opt_small(&format!("{mp}/recentred/tilt_deg"), m.recentred.margin.tilt_deg, 4),
+            );
+            if let Some(mc) = &m.monte_carlo {
+                let _ =
+                    writeln!(
+                    s,
+                    "<p>Monte Carlo check of the linearisation, {} draws per factor: at {} × the \
+                     margin {} of the draws succeed; at {} × the margin {} fail.</p>",
+                    int(&format!("{mp}/monte_carlo/draws"), mc.draws),
+                    num(&format!("{mp}/monte_carlo/inside_factor"), mc.inside_factor, 2),
+                    num(
+                        &format!("{mp}/monte_carlo/inside_success_rate"),
+                        mc.inside_success_rate,
+                        3
+                    ),
+                    num(&format!("{mp}/monte_carlo/outside_factor"), mc.outside_factor, 2),
+                    num(
+                        &format!("{mp}/monte_carlo/outside_failure_rate"),
+                        mc.outside_failure_rate,
+                        3
+                    ),
+                );
+            }
+        }
+        Some(PlanMargin::Failed { reason, .. }) => {
+            let _ = writeln!(
+                s,
+                "<p class=\"bad\">Margins not computed: {}</p>",
+                escape(reason)
+            );
+        }
+        None => s.push_str("<p>Margins not computed (no found plan).</p>\n"),
     }
-    prefix.unwrap_or("").to_string()
-}
-
-/// A number of the summary document, tagged with its pointer under `/summary`.
-fn summary_num(summary: &Value, pointer: &str) -> String {
-    match summary.pointer(pointer).and_then(Value::as_u64) {
-        Some(v) => int(&format!("/summary{pointer}"), v as usize),
-        None => "—".into(),
-    }
-}
-
-/// The row's verdict in words: the plan status (with the goal for a found plan), or the row's
-/// failure kind.
-pub fn verdict_of(row: &Row) -> String {
-    if row.status != Status::Ok {
-        let kind = row.error.as_ref().map_or("", |e| e.kind.as_str());
-        return format!("{} ({kind})", row.status.as_str());
-    }
-    match row.field("/plan/status").and_then(Value::as_str) {
-        Some("found") => match row.field("/plan/goal").and_then(Value::as_str) {
-            Some("unique") => "found".into(),
-            _ => "found, up to symmetry".into(),
-        },
-        Some(s) => s.to_string(),
-        None => "no plan model".into(),
-    }
+    s
 }
 
 /// The file name of the part report of the part at `path` in a library's report folder: the
@@ -1505,154 +1158,4 @@ pub fn part_report_analyzer(options: AnalyzeOptions, dir: std::path::PathBuf) ->
             )
         })
     })
-}
-
-/// The folder of the part reports beside the library report `report`: `library.html` →
-/// `library_parts`.
-pub fn parts_dir(report: &std::path::Path) -> std::path::PathBuf {
-    let stem = report.file_stem().map_or_else(
-        || "library".to_string(),
-        |s| s.to_string_lossy().into_owned(),
-    );
-    report.with_file_name(format!("{stem}_parts"))
-}
-
-/// Writes the library report `report` of `rows` (a row file's rows, in its order) and `summary`,
-/// linking every part whose report is in [`parts_dir`]`(report)`.
-pub fn write_library_report(
-    report: &std::path::Path,
-    title: &str,
-    rows: &[Row],
-    summary: &BatchSummary,
-) -> std::io::Result<()> {
-    let dir = parts_dir(report);
-    let dir_name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let parts: Vec<LibraryPart> = rows
-        .iter()
-        .map(|row| {
-            let name = part_report_name(&row.path);
-            LibraryPart {
-                row,
-                link: dir
-                    .join(&name)
-                    .is_file()
-                    .then(|| format!("{dir_name}/{name}")),
-            }
-        })
-        .collect();
-    let html = library_report(title, summary, &parts);
-    crate::output::write_atomically(report, |w| std::io::Write::write_all(w, html.as_bytes()))
-}
-
-/// The sweep report: the design table (every design's counts, orientable fractions, plan length
-/// and margin quantiles and the paper's Theorem), a chart of the orientable fraction per design,
-/// and a sortable table of every part under every design. Numbers point into the `sweep --json`
-/// document.
-pub fn sweep_report(title: &str, sweep: &SweepReport) -> String {
-    let mut b = String::new();
-    let _ = writeln!(b, "<h1>Feeder-design sweep: {}</h1>", escape(title));
-    let _ = writeln!(
-        b,
-        "<p class=\"note\">Every design was run on every part: {} designs, {} parts. \
-         <i>Orientable</i> counts verified plans into one pose (<i>unique</i>) and into one pose up \
-         to the part's symmetry, over the parts analysed (not rejected). Margins are the joint jaw \
-         margin (degrees) and the centre-of-mass margin over the part's diagonal of the found \
-         plans; the Theorem column is the mean fraction of α_T at which the paper's Theorem holds \
-         at the design's tilt limit.</p>",
-        sweep.designs.len(),
-        sweep.parts.len()
-    );
-    b.push_str(
-        "<table><thead><tr><th class=\"l\">design</th><th>parts</th><th>rejected</th>\
-         <th>unique</th><th>up to symmetry</th><th>not orientable</th><th>budget exhausted</th>\
-         <th>orientable</th><th>median length</th><th>p90 length</th><th>median jaw margin (°)</th>\
-         <th>median COM margin</th><th>Theorem (α_T share)</th></tr></thead><tbody>\n",
-    );
-    for (i, d) in sweep.designs.iter().enumerate() {
-        let at = |x: &str| format!("/designs/{i}/{x}");
-        let q = |x: &str,
-                 v: &Option<crate::batch::Quantiles>,
-                 f: fn(&crate::batch::Quantiles) -> f64,
-                 digits| {
-            v.as_ref()
-                .map_or("—".into(), |v| small(&at(x), f(v), digits))
-        };
-        let _ =
-            writeln!(
-            b,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>\
-             <td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            escape(&d.design.name),
-            int(&at("parts"), d.parts),
-            int(&at("rejected"), d.rejected),
-            int(&at("unique"), d.unique),
-            int(&at("up_to_symmetry"), d.up_to_symmetry),
-            int(&at("not_orientable"), d.not_orientable),
-            int(&at("budget_exhausted"), d.budget_exhausted),
-            opt(&at("fraction_orientable"), d.fraction_orientable, 3),
-            q("length/median", &d.length, |q| q.median, 1),
-            q("length/p90", &d.length, |q| q.p90, 1),
-            q("angle_margin_deg/median", &d.angle_margin_deg, |q| q.median, 3),
-            q("com_margin_rel/median", &d.com_margin_rel, |q| q.median, 4),
-            opt(&at("mean_alpha_t_fraction"), d.mean_alpha_t_fraction, 3),
-        );
-    }
-    b.push_str("</tbody></table>\n<div class=\"figs\">");
-    let bars: Vec<(String, f64, f64)> = sweep
-        .designs
-        .iter()
-        .map(|d| {
-            let analysed = (d.parts - d.rejected).max(1) as f64;
-            (
-                d.design.name.clone(),
-                d.unique as f64 / analysed,
-                d.up_to_symmetry as f64 / analysed,
-            )
-        })
-        .collect();
-    b.push_str(&fig(
-        figure::design_bars(&bars),
-        "Share of the analysed parts each design orients: into one pose (dark) and up to the \
-         part's symmetry (light).",
-    ));
-    b.push_str("</div>\n<h2>Parts</h2><p class=\"note\">Per part and design: the plan status and \
-        length (— without a plan). Click a column heading to sort.</p>\n<table class=\"parts\"><thead><tr>\
-        <th class=\"l sort\">part</th>");
-    for d in &sweep.designs {
-        let _ = write!(b, "<th class=\"sort\">{}</th>", escape(&d.design.name));
-    }
-    b.push_str("</tr></thead><tbody>\n");
-    let prefix = common_folder(sweep.parts.iter().map(|p| p.path.as_str()));
-    for (pi, p) in sweep.parts.iter().enumerate() {
-        let _ = write!(
-            b,
-            "<tr><td class=\"l\">{}</td>",
-            escape(p.path.get(prefix.len()..).unwrap_or(&p.path))
-        );
-        for (di, _) in sweep.designs.iter().enumerate() {
-            let cell = p.cells.get(di);
-            let status = match (cell.and_then(|c| c.status), &p.error) {
-                (Some(s), _) => name(&s),
-                (None, Some(e)) => e.kind.clone(),
-                (None, None) => "planner_error".into(),
-            };
-            let length = cell.and_then(|c| c.length);
-            let _ = write!(
-                b,
-                "<td data-v=\"{}\">{}{}</td>",
-                length.map_or(String::new(), |l| l.to_string()),
-                escape(&status),
-                length.map_or(String::new(), |l| format!(
-                    ", {}",
-                    int(&format!("/parts/{pi}/cells/{di}/length"), l)
-                ))
-            );
-        }
-        b.push_str("</tr>\n");
-    }
-    b.push_str("</tbody></table>\n");
-    page(&format!("sensorless sweep: {title}"), &b, true)
 }
