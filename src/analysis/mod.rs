@@ -701,6 +701,8 @@ pub struct PoseInfo {
     pub face: FaceId,
     /// Outward normal, part frame.
     pub normal: [f64; 3],
+    /// Area of the hull face (part units squared): with the normal, what the face is on the part.
+    pub area: f64,
     /// Probabilities of coming to rest on this face.
     pub probability: FaceProbability,
     /// Height of the centre of mass.
@@ -981,6 +983,7 @@ pub fn analyze_until(
             PoseInfo {
                 face: rf.face,
                 normal: rf.normal.into(),
+                area: part.hull.face(rf.face).area,
                 probability: FaceProbability {
                     solid_angle: prob(&solid, rf.face),
                     gauss_map: prob(&gauss, rf.face),

@@ -57,9 +57,10 @@ pub fn render_analysis(a: &Analysis) -> String {
     let dynamic = a.probabilities.dynamic.as_ref();
     let _ = writeln!(
         s,
-        "{:>5}  {:>26}  {:>10}  {:>10}{}  {:>10}  {:>8}  {:>5}  note",
+        "{:>5}  {:>26}  {:>10}  {:>10}  {:>10}{}  {:>10}  {:>8}  {:>5}  note",
         "face",
         "normal",
+        "area",
         "P(solid)",
         "P(gauss)",
         if dynamic.is_some() { "  P(drops)" } else { "" },
@@ -71,11 +72,12 @@ pub fn render_analysis(a: &Analysis) -> String {
         let prob = |x: Option<f64>| x.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into());
         let _ = writeln!(
             s,
-            "{:>5}  ({:>7.4}, {:>7.4}, {:>7.4})  {:>10}  {:>10}{}  {:>10.4}  {:>8.4}  {:>5.1}  {}",
+            "{:>5}  ({:>7.4}, {:>7.4}, {:>7.4})  {:>10.4}  {:>10}  {:>10}{}  {:>10.4}  {:>8.4}  {:>5.1}  {}",
             p.face.0,
             p.normal[0],
             p.normal[1],
             p.normal[2],
+            p.area,
             prob(p.probability.solid_angle),
             prob(p.probability.gauss_map),
             match p.probability.dynamic {

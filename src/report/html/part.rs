@@ -303,7 +303,9 @@ fn poses(a: &Analysis, hull: &Polyhedron) -> String {
     }
     s.push_str("</div>\n");
     let est = estimators(a);
-    s.push_str("<table>\n<thead><tr><th>face</th><th>outward normal (part frame)</th>");
+    s.push_str(
+        "<table>\n<thead><tr><th>face</th><th>outward normal (part frame)</th><th>area</th>",
+    );
     for (label, _) in &est {
         let _ = write!(s, "<th>P ({label})</th>");
     }
@@ -316,11 +318,12 @@ fn poses(a: &Analysis, hull: &Polyhedron) -> String {
         let at = |f: &str| format!("/analysis/stable_poses/{i}/{f}");
         let _ = write!(
             s,
-            "<tr><td>{}</td><td>({}, {}, {})</td>",
+            "<tr><td>{}</td><td>({}, {}, {})</td><td>{}</td>",
             face(&at("face"), p.face),
             num(&at("normal/0"), p.normal[0], 4),
             num(&at("normal/1"), p.normal[1], 4),
             num(&at("normal/2"), p.normal[2], 4),
+            small(&at("area"), p.area, 4),
         );
         for (_, field) in &est {
             let _ = write!(
