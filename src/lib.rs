@@ -33,7 +33,7 @@
 //! | [`analysis`] | the commands' documents (JSON schema v2): `analyze`, `plan`, `graph`, `margin`, `drop`, `simulate`, `export` |
 //! | [`batch`] | batch classification of part libraries: parallel runs, JSONL/CSV rows, summary |
 //! | [`sweep`] | feeder-design sweeps: every candidate device on every part, per-design summary |
-//! | [`report`] | human-readable views of the documents |
+//! | [`report`] | human-readable views of the documents: plain text, and the HTML review reports of a part, a library and a sweep |
 //!
 //! Reference: *A New Practical Strategy to Localize a 3D Object without Sensors* (the "paper"; a copy
 //! lives in `../shared/reference/`).
