@@ -899,8 +899,9 @@ fn storyboard(a: &Analysis, sb: &Storyboard) -> String {
          {} with edge {} against the jaw after the initial push; {} states in all). Each \
          picture: the resting face from above, the jaw below it pushing up, the edge against \
          the jaw red, the centre of mass a cross; dashed, the face before the step turned with \
-         the jaw. Under each: the belief, the number of states the part may be in after the \
-         step.</p><div class=\"figs\">",
+         the jaw. A tilt turns the part about the tilt axis, the red edge of the picture before \
+         it, lifting the resting face by the tilt angle. Under each: the belief, the number of \
+         states the part may be in after the step.</p><div class=\"figs\">",
         if sb.kind == StoryKind::Partial {
             " of the partial plan"
         } else {
