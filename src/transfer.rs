@@ -649,6 +649,17 @@ pub enum TheoremFailure {
     },
 }
 
+impl TheoremFailure {
+    /// The failed condition in words, and the reason.
+    pub fn describe(&self) -> (&'static str, &str) {
+        match self {
+            TheoremFailure::Lemma { reason } => ("the Lemma", reason),
+            TheoremFailure::OneLoop { reason } => ("one loop", reason),
+            TheoremFailure::UniqueMaximum { reason } => ("a unique largest θ on the loop", reason),
+        }
+    }
+}
+
 /// The paper's localization strategy as a concrete plan.
 #[derive(Debug, Clone, Serialize)]
 pub struct PaperPlan {

@@ -497,27 +497,29 @@ pub fn graph_report(
     let faces = mech.faces_after();
     let tilts = Tilts::new(&land, device);
     let graphs = sweep(&land, &faces, &tilts);
-    let tau = std::f64::consts::TAU;
-    let wanted = match alpha_t {
-        Some(a) => a.rem_euclid(tau),
-        None => mech.theorem_with(&land, &tilts).alpha_t.unwrap_or(0.0),
-    };
-    let graph = graphs
-        .into_iter()
-        .find(|gr| {
-            let [lo, hi] = gr.interval;
-            (lo..hi).contains(&wanted) || (lo..hi).contains(&(wanted + tau))
-        })
-        .ok_or_else(|| {
-            format!(
-                "α_T = {wanted} lies on a critical value of the sweep: the graph is not defined \
+    let wanted = alpha_t.unwrap_or_else(|| mech.theorem_with(&land, &tilts).alpha_t.unwrap_or(0.0));
+    let wanted = wanted.rem_euclid(std::f64::consts::TAU);
+    let graph = graph_holding(graphs, wanted).ok_or_else(|| {
+        format!(
+            "α_T = {wanted} lies on a critical value of the sweep: the graph is not defined \
                  there"
-            )
-        })?;
+        )
+    })?;
     Ok(GraphReport {
         schema_version: SCHEMA_VERSION,
         graph,
         tolerances: ToleranceInfo::of(part, device),
+    })
+}
+
+/// The graph of the sweep `graphs` whose interval holds `alpha_t` (any turn), if one does (none
+/// when it lies on a critical value).
+fn graph_holding(graphs: Vec<TransferGraph>, alpha_t: f64) -> Option<TransferGraph> {
+    let tau = std::f64::consts::TAU;
+    let a = alpha_t.rem_euclid(tau);
+    graphs.into_iter().find(|g| {
+        let [lo, hi] = g.interval;
+        (lo..hi).contains(&a) || (lo..hi).contains(&(a + tau))
     })
 }
 

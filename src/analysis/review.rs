@@ -19,7 +19,7 @@ use crate::replay::{Pose, Replay};
 use crate::tip::Tilts;
 use crate::transfer::{sweep, TransferGraph};
 
-use super::{Analysis, AnalyzeOptions, Mechanics, SCHEMA_VERSION};
+use super::{graph_holding, Analysis, AnalyzeOptions, Mechanics, SCHEMA_VERSION};
 
 /// The `report --json` document.
 #[derive(Debug, Clone, Serialize)]
@@ -232,15 +232,10 @@ fn alpha_t_sweep(
             satisfies: satisfying.contains(&g.interval),
         })
         .collect();
-    let tau = std::f64::consts::TAU;
     let wanted = alpha_t
         .or_else(|| analysis.theorem.as_ref().and_then(|t| t.alpha_t))
-        .unwrap_or(0.0)
-        .rem_euclid(tau);
-    let graph = graphs.into_iter().find(|g| {
-        let [lo, hi] = g.interval;
-        (lo..hi).contains(&wanted) || (lo..hi).contains(&(wanted + tau))
-    });
+        .unwrap_or(0.0);
+    let graph = graph_holding(graphs, wanted);
     (intervals, graph)
 }
 

@@ -54,7 +54,9 @@ pub use lemma::{
     LemmaReport, PoseMechanics, PushReport, SqueezeReport, StrategyReport, DEFAULT_SAMPLES,
 };
 pub use phi::{phi_angles, FaceView, Handedness, MinPhi, PhiAngles};
-pub use push::{push_function, relative_transfer, Breakpoint, EdgeKind, PushFunction, PushOutcome};
+pub use push::{
+    edge_normal, push_function, relative_transfer, Breakpoint, EdgeKind, PushFunction, PushOutcome,
+};
 pub use squeeze::{squeeze_function, SqueezeFunction, SqueezeOutcome, SqueezeStable};
 
 use std::f64::consts::{PI, TAU};

@@ -85,6 +85,13 @@ pub struct Breakpoint {
     pub after: usize,
 }
 
+/// ν: the polar angle in [0, 2π) of the outward normal of edge a → b of a counter-clockwise
+/// polygon (the edge turned right). The jaw is flush with the edge at ν + π.
+pub fn edge_normal(a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+    let e = b - a;
+    wrap_tau((-e.x).atan2(e.y))
+}
+
 /// The push function of a convex polygon about the origin. Build with [`push_function`].
 #[derive(Debug, Clone, Serialize)]
 pub struct PushFunction {
@@ -182,11 +189,7 @@ pub fn push_function(
     let tie = tol.angle;
     let beta: Vec<f64> = polygon.iter().map(polar).collect();
     let normals: Vec<f64> = (0..n)
-        .map(|k| {
-            let e = polygon[(k + 1) % n] - polygon[k];
-            // Outward normal of a counter-clockwise polygon: the edge turned right.
-            wrap_tau((-e.x).atan2(e.y))
-        })
+        .map(|k| edge_normal(&polygon[k], &polygon[(k + 1) % n]))
         .collect();
     let lead: Vec<f64> = (0..n).map(|k| wrap_pi(normals[k] - beta[k])).collect();
     let trail: Vec<f64> = (0..n)

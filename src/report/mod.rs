@@ -15,7 +15,6 @@ use crate::plan::{FinalPose, PlanStatus, Step, StepKind, WithoutPlan};
 use crate::planar::render_tables;
 use crate::simulation::drop::DropDistribution;
 use crate::simulation::execute::PlanSimulation;
-use crate::transfer::TheoremFailure;
 
 fn yes_no(b: bool) -> &'static str {
     if b {
@@ -121,13 +120,7 @@ pub fn render_analysis(a: &Analysis) -> String {
             t.sweep_intervals,
         );
         if let Some(f) = &t.failed_condition {
-            let (condition, reason) = match f {
-                TheoremFailure::Lemma { reason } => ("the Lemma", reason),
-                TheoremFailure::OneLoop { reason } => ("one loop", reason),
-                TheoremFailure::UniqueMaximum { reason } => {
-                    ("a unique largest θ on the loop", reason)
-                }
-            };
+            let (condition, reason) = f.describe();
             let _ = writeln!(
                 s,
                 "  the first condition that fails: {condition} ({reason})"

@@ -171,6 +171,10 @@ pub fn verdict_of(row: &Row) -> String {
         return format!("{} ({kind})", row.status.as_str());
     }
     match row.field("/plan/status").and_then(Value::as_str) {
+        // As the summary counts them: a found plan its replay did not confirm orients nothing.
+        Some("found") if row.field("/plan/verified").and_then(Value::as_bool) != Some(true) => {
+            "found, not verified".into()
+        }
         Some("found") => match row.field("/plan/goal").and_then(Value::as_str) {
             Some("unique") => "found".into(),
             _ => "found, up to symmetry".into(),
@@ -218,4 +222,36 @@ pub fn write_library_report(
         .collect();
     let html = library_report(title, summary, &parts);
     crate::output::write_atomically(report, |w| std::io::Write::write_all(w, html.as_bytes()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn row(plan: Value) -> Row {
+        Row {
+            path: "p.obj".into(),
+            status: Status::Ok,
+            seconds: 0.0,
+            analysis: Some(json!({ "plan": plan })),
+            error: None,
+            content: None,
+            options: None,
+        }
+    }
+
+    #[test]
+    fn a_found_plan_its_replay_did_not_confirm_is_not_called_found() {
+        let found = |verified: bool, goal: &str| {
+            verdict_of(&row(json!({"status": "found", "goal": goal, "verified": verified})))
+        };
+        assert_eq!(found(true, "unique"), "found");
+        assert_eq!(found(true, "unique_up_to_symmetry"), "found, up to symmetry");
+        assert_eq!(found(false, "unique"), "found, not verified");
+        assert_eq!(
+            verdict_of(&row(json!({"status": "not_orientable"}))),
+            "not_orientable"
+        );
+    }
 }

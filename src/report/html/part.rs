@@ -10,8 +10,9 @@ use crate::batch::{Analyzer, RowError};
 use crate::hull::{FaceId, Polyhedron};
 use crate::part::Part;
 use crate::plan::{PlanStatus, StepKind};
+use crate::planar::edge_normal;
 use crate::report::figure;
-use crate::transfer::TheoremFailure;
+use nalgebra::Point2;
 
 use super::{deg, escape, face, fig, holds, int, name, num, opt, opt_small, page, shown, small};
 
@@ -449,9 +450,8 @@ fn mechanics(a: &Analysis) -> String {
 fn flush_angle(polygon: &[[f64; 2]], e: usize) -> Option<f64> {
     let a = polygon.get(e)?;
     let b = polygon.get((e + 1) % polygon.len())?;
-    // Counter-clockwise polygon: the outward normal of a→b is the edge turned clockwise,
-    // (dy, −dx); the jaw pushes against it, along (−dy, dx).
-    Some((b[0] - a[0]).atan2(-(b[1] - a[1])))
+    let normal = edge_normal(&Point2::from(*a), &Point2::from(*b));
+    Some(normal + std::f64::consts::PI)
 }
 
 fn basins(path: &str, b: &[[f64; 2]]) -> String {
@@ -605,13 +605,7 @@ fn theorem_section(a: &Analysis) -> String {
             ))
         );
         if let Some(f) = &t.failed_condition {
-            let (condition, reason) = match f {
-                TheoremFailure::Lemma { reason } => ("the Lemma", reason),
-                TheoremFailure::OneLoop { reason } => ("one loop", reason),
-                TheoremFailure::UniqueMaximum { reason } => {
-                    ("a unique largest θ on the loop", reason)
-                }
-            };
+            let (condition, reason) = f.describe();
             let _ = writeln!(
                 s,
                 "<p class=\"note\">The first condition that fails: {condition} ({}).</p>",
