@@ -231,7 +231,7 @@ proptest! {
 // ---------------------------------------------------------------- the paper's hexahedron
 
 mod common;
-use common::{hexahedron_points, FACES, VERTEX_LABELS as LABELS};
+use common::{hexahedron_points, FACES, TABLE_II, VERTEX_LABELS as LABELS};
 
 struct Hexa {
     faces: Vec<RestingFace>,
@@ -310,16 +310,6 @@ fn edge_label(h: &Hexa, fe: &FixedEdge) -> String {
 fn tables(h: &Hexa, r: &LemmaReport) -> String {
     render_tables(r, &|f| h.flabel[f].clone(), &|v| h.vlabel[v].clone())
 }
-
-/// TABLE II, listed per face in TABLE I vertex order.
-const TABLE_II: [(&str, [&str; 4], [f64; 4]); 6] = [
-    ("S1", ["v1", "v2", "v3", "v4"], [0.40, 0.86, 0.59, 1.29]),
-    ("S2", ["v1", "v2", "v6", "v5"], [0.43, 0.62, 0.57, 1.61]),
-    ("S3", ["v2", "v3", "v7", "v6"], [0.79, 0.21, 0.96, 1.41]),
-    ("S4", ["v3", "v4", "v8", "v7"], [0.63, 0.50, 0.84, 1.16]),
-    ("S5", ["v4", "v1", "v5", "v8"], [1.26, 0.41, 0.36, 0.95]),
-    ("S6", ["v5", "v6", "v7", "v8"], [0.49, 0.86, 0.68, 1.06]),
-];
 
 #[test]
 fn hexahedron_reproduces_table_ii_and_iii_with_vertex_average_com() {

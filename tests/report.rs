@@ -18,7 +18,7 @@ use sensorless::device::TiltModel;
 use sensorless::part::{Part, PartOptions};
 use sensorless::report::html::{part_report, part_report_name};
 
-use common::{face_label, VERTEX_AVERAGE};
+use common::{face_label, TABLE_II, TABLE_IV, VERTEX_AVERAGE};
 
 const BIN: &str = env!("CARGO_BIN_EXE_sensorless");
 
@@ -249,14 +249,6 @@ fn the_hexahedron_report_shows_tables_ii_to_iv_with_the_papers_values() {
             .parse()
             .unwrap()
     };
-    let table_ii = [
-        ("S1", [0.40, 0.86, 0.59, 1.29]),
-        ("S2", [0.43, 0.62, 0.57, 1.61]),
-        ("S3", [0.79, 0.21, 0.96, 1.41]),
-        ("S4", [0.63, 0.50, 0.84, 1.16]),
-        ("S5", [1.26, 0.41, 0.36, 0.95]),
-        ("S6", [0.49, 0.86, 0.68, 1.06]),
-    ];
     let lemma = doc.analysis.lemma.as_ref().unwrap();
     for (fi, f) in lemma.faces.iter().enumerate() {
         let label = face_label(&part.hull, sensorless::hull::FaceId(f.face));
@@ -264,7 +256,7 @@ fn the_hexahedron_report_shows_tables_ii_to_iv_with_the_papers_values() {
         let mut got: Vec<f64> = (0..4)
             .map(|j| shown(&format!("/analysis/lemma/faces/{fi}/{column}/{j}")))
             .collect();
-        let mut want = table_ii.iter().find(|x| x.0 == label).unwrap().1;
+        let mut want = TABLE_II.iter().find(|x| x.0 == label).unwrap().2;
         got.sort_by(f64::total_cmp);
         want.sort_by(f64::total_cmp);
         for (g, w) in got.iter().zip(want) {
@@ -298,15 +290,7 @@ fn the_hexahedron_report_shows_tables_ii_to_iv_with_the_papers_values() {
     }
     // TABLE IV: the paper's arcs S_k → S_l at α_T = 0 pivot about an edge of S_k that the tool's
     // table shows landing on S_l, with θ within 0.0165 rad of the paper's (tests/transfer.rs).
-    let table_iv = [
-        ("S1", "S2", 0.86),
-        ("S2", "S1", 0.96),
-        ("S3", "S4", 0.25),
-        ("S4", "S5", 0.88),
-        ("S5", "S6", 0.30),
-        ("S6", "S2", 0.58),
-    ];
-    for (from, to, want) in table_iv {
+    for (from, to, want) in TABLE_IV {
         let (i, t) = doc
             .analysis
             .tipping

@@ -16,7 +16,7 @@ use sensorless::Tolerances;
 use std::f64::consts::TAU;
 
 mod common;
-use common::{face_label as label, hexahedron_points};
+use common::{face_label as label, hexahedron_points, TABLE_IV};
 
 fn hexahedron_hull() -> Polyhedron {
     convex_hull(&hexahedron_points(), &Tolerances::default()).unwrap()
@@ -79,15 +79,7 @@ fn hexahedron_reproduces_table_iv_loop_and_final_face_with_vertex_average_com() 
     // S5→S6, 0.3164 in hexahedron.json, is 0.0164 from the table's 0.30), and the reconstruction's
     // values (hexahedron.json, reconstruction.vertex_average.tip, 4 decimals) to 1e-3.
     let reconstruction = [0.8509, 0.9567, 0.2461, 0.8864, 0.3164, 0.5818];
-    let table_iv = [
-        ("S1", "S2", 0.86),
-        ("S2", "S1", 0.96),
-        ("S3", "S4", 0.25),
-        ("S4", "S5", 0.88),
-        ("S5", "S6", 0.30),
-        ("S6", "S2", 0.58),
-    ];
-    for ((got, want), rec) in arcs.iter().zip(table_iv).zip(reconstruction) {
+    for ((got, want), rec) in arcs.iter().zip(TABLE_IV).zip(reconstruction) {
         assert_eq!((got.0, got.1), (want.0, want.1));
         assert!((got.2 - want.2).abs() <= 0.0165, "{got:?} vs {want:?}");
         assert!(

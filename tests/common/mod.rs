@@ -52,6 +52,26 @@ pub const FACES: [(&str, [f64; 3]); 6] = [
     ("S6", [0.020658, 0.001435, 0.999786]),
 ];
 
+/// The paper's TABLE II (φ_c), listed per face in TABLE I vertex order.
+pub const TABLE_II: [(&str, [&str; 4], [f64; 4]); 6] = [
+    ("S1", ["v1", "v2", "v3", "v4"], [0.40, 0.86, 0.59, 1.29]),
+    ("S2", ["v1", "v2", "v6", "v5"], [0.43, 0.62, 0.57, 1.61]),
+    ("S3", ["v2", "v3", "v7", "v6"], [0.79, 0.21, 0.96, 1.41]),
+    ("S4", ["v3", "v4", "v8", "v7"], [0.63, 0.50, 0.84, 1.16]),
+    ("S5", ["v4", "v1", "v5", "v8"], [1.26, 0.41, 0.36, 0.95]),
+    ("S6", ["v5", "v6", "v7", "v8"], [0.49, 0.86, 0.68, 1.06]),
+];
+
+/// The paper's TABLE IV at α_T = 0: arcs S_k → S_l with their transitional angle θ (rad).
+pub const TABLE_IV: [(&str, &str, f64); 6] = [
+    ("S1", "S2", 0.86),
+    ("S2", "S1", 0.96),
+    ("S3", "S4", 0.25),
+    ("S4", "S5", 0.88),
+    ("S5", "S6", 0.30),
+    ("S6", "S2", 0.58),
+];
+
 /// The eight vertices, v1…v8.
 pub fn hexahedron_points() -> Vec<Point3<f64>> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/datasets/paper/hexahedron.obj");

@@ -244,10 +244,15 @@ mod tests {
     #[test]
     fn a_found_plan_its_replay_did_not_confirm_is_not_called_found() {
         let found = |verified: bool, goal: &str| {
-            verdict_of(&row(json!({"status": "found", "goal": goal, "verified": verified})))
+            verdict_of(&row(
+                json!({"status": "found", "goal": goal, "verified": verified}),
+            ))
         };
         assert_eq!(found(true, "unique"), "found");
-        assert_eq!(found(true, "unique_up_to_symmetry"), "found, up to symmetry");
+        assert_eq!(
+            found(true, "unique_up_to_symmetry"),
+            "found, up to symmetry"
+        );
         assert_eq!(found(false, "unique"), "found, not verified");
         assert_eq!(
             verdict_of(&row(json!({"status": "not_orientable"}))),
