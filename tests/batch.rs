@@ -850,6 +850,45 @@ fn the_summary_counts_plans_by_their_lift_friction() {
     assert_eq!(summary["plan"]["not_orientable"]["count"], 1);
 }
 
+/// `batch --nearby`: the row of a part without a plan lists the nearby devices, the row of a part
+/// with one an empty list, and the summary counts the parts a change orients, per setting
+/// (`random_046` on a smoother table; `tests/nearby.rs` checks the devices themselves).
+#[test]
+fn batch_nearby_counts_the_parts_a_device_one_setting_away_orients() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lib = library_with_a_box(tmp.path());
+    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_046.obj");
+    fs::copy(bundled, lib.join("random_046.obj")).unwrap();
+    let out = tmp.path().join("out.jsonl");
+    let summary = run(&["batch", s(&lib), "-o", s(&out), "--json", "--nearby"]);
+    let summary: Value = serde_json::from_slice(&summary.stdout).unwrap();
+    let rows: Vec<Value> = fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let nearby = |name: &str| -> Vec<Value> {
+        let row = rows
+            .iter()
+            .find(|r| r["path"].as_str().unwrap().ends_with(name))
+            .unwrap();
+        row["analysis"]["nearby"].as_array().unwrap().clone()
+    };
+    assert!(nearby("box.obj").is_empty());
+    let devices = nearby("random_046.obj");
+    let table = devices
+        .iter()
+        .find(|d| d["change"]["setting"] == "table_friction")
+        .expect("a smoother table");
+    assert_eq!(table["status"], "found");
+    let n = &summary["nearby"];
+    assert_eq!(n["tried"], 1);
+    assert_eq!(n["oriented"]["count"], 1);
+    assert_eq!(n["by_setting"]["table_friction"]["count"], 1);
+    assert_eq!(n["by_setting"]["max_tilt"]["count"], 0);
+    assert_eq!(n["by_setting"]["max_tilt"]["fraction"], 0.0);
+}
+
 /// Issue 20: a kill throws away no finished work. The first part in input order (`0_waits.obj`)
 /// does not finish until every other part's row is on disk: with rows held back for input order
 /// it would wait forever (here: until its 60 s patience runs out, and the test fails). A kill at

@@ -18,9 +18,10 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
 * device: ``max_tilt``, ``tilt_model`` ("rolling", "pivot"), ``jaw_after_tilt`` ("stays",
   "far_side"), ``jaw_accuracy``, ``tilt_accuracy``, ``accuracy`` (degrees), ``jaw_friction``,
   ``jaw_height`` (relative to the diagonal), ``table_friction``;
-* ``analyze``: ``stability_copies``, ``pareto``, ``drops`` (simulated drops), ``simulate``
-  (simulated executions of the plan);
-* ``plan``: ``margin`` (default True), ``pareto``, ``robust``;
+* ``analyze``: ``stability_copies``, ``pareto``, ``nearby`` (for a part without a plan, the
+  plan on each device one setting away), ``drops`` (simulated drops), ``simulate`` (simulated
+  executions of the plan);
+* ``plan``: ``margin`` (default True), ``pareto``, ``nearby``, ``robust``;
 * ``graph``: ``alpha_t`` (degrees, as the CLI's ``--alpha-t``);
 * ``margin``: ``vertex_weight`` (relative to the diagonal);
 * the simulator (``drop``, ``simulate``): ``trials``, ``seed``, ``restitution``, ``time_step``,
@@ -94,8 +95,8 @@ _DEVICE = {
     "jaw_height",
     "table_friction",
 }
-_ANALYZE = _PART | _DEVICE | {"stability_copies", "pareto", "drops", "simulate"}
-_PLAN = _PART | _DEVICE | {"margin", "pareto", "robust"}
+_ANALYZE = _PART | _DEVICE | {"stability_copies", "pareto", "nearby", "drops", "simulate"}
+_PLAN = _PART | _DEVICE | {"margin", "pareto", "nearby", "robust"}
 _GRAPH = _PART | _DEVICE | {"alpha_t"}
 _BATCH = _ANALYZE | {"jobs", "timeout_per_part", "recompute"}
 _MARGIN = _PART | _DEVICE | {"vertex_weight"}

@@ -75,6 +75,7 @@ struct Options {
     // The analysis.
     stability_copies: Option<usize>,
     pareto: Option<bool>,
+    nearby: Option<bool>,
     drops: Option<usize>,
     simulate: Option<usize>,
     margin: Option<bool>,
@@ -206,6 +207,7 @@ impl Options {
             base.stability_copies = n;
         }
         base.pareto = self.pareto.unwrap_or(false);
+        base.nearby = self.nearby.unwrap_or(false);
         let physics = PhysicsSettings {
             table_friction: base.plan.device.table_friction,
             ..PhysicsSettings::default()
@@ -320,6 +322,7 @@ fn plan(py: Python<'_>, source: Source, options: &str) -> PyResult<String> {
     let report = PlanReportOptions {
         margin: options.margin.unwrap_or(true).then(MarginOptions::default),
         pareto: options.pareto.unwrap_or(false),
+        nearby: options.nearby.unwrap_or(false),
         recentre: options.robust.unwrap_or(false),
     };
     py.detach(|| {

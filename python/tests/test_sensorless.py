@@ -70,6 +70,18 @@ def test_plan_equals_the_cli_document_with_options():
     assert doc["tolerances"]["device"]["table_friction"] == 0.2
 
 
+def test_nearby_devices_equal_the_cli_document():
+    part = rel(DATASETS / "bundled" / "random_046.obj")
+    out = run_cli("plan", part, "--json", "--nearby")
+    assert out.returncode == 0, out.stderr
+    doc = sensorless.plan(part, nearby=True)
+    assert plain(doc) == json.loads(out.stdout)
+    assert any(d["change"]["setting"] == "table_friction" and d["status"] == "found"
+               for d in doc["nearby"])
+    analysis = sensorless.analyze(part, nearby=True, stability_copies=0)
+    assert [d["change"] for d in analysis["nearby"]] == [d["change"] for d in doc["nearby"]]
+
+
 @pytest.mark.parametrize("flags,options", [((), {}), (("--alpha-t", "28.5"), {"alpha_t": 28.5}),
                                            (("--tilt-model", "pivot"), {"tilt_model": "pivot"})])
 def test_graph_equals_the_cli_document(flags, options):

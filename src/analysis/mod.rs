@@ -32,6 +32,7 @@ use crate::lift::{lift_frictions, plan_lift, PlanLift};
 use crate::margin::{plan_margin_with, Margin, MarginError, MarginOptions};
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
+use crate::plan::nearby::{nearby_devices, NearbyDevice};
 use crate::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 use crate::plan::{
     shortest_or_partial_plan, shortest_plan_with, symmetry_of, symmetry_tolerance, FinalState,
@@ -75,6 +76,9 @@ pub struct AnalyzeOptions {
     /// Also the shortest plan at each accuracy of [`ACCURACIES_DEG`] (length against accuracy,
     /// [`crate::plan::pareto`]).
     pub pareto: bool,
+    /// Also, for a part without a verified plan, the plan search on each nearby device
+    /// ([`crate::plan::nearby`]).
+    pub nearby: bool,
     /// Also the dynamic resting-pose distribution from simulated drops
     /// ([`crate::simulation::drop`]).
     pub drops: Option<(PhysicsSettings, DropSettings)>,
@@ -96,6 +100,7 @@ impl Default for AnalyzeOptions {
             margin: Some(MarginOptions::default().draws(ANALYZE_MONTE_CARLO_DRAWS)),
             stability_copies: DEFAULT_COPIES,
             pareto: false,
+            nearby: false,
             drops: None,
             simulate: None,
         }
@@ -134,6 +139,10 @@ pub struct Analysis {
     /// otherwise).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pareto: Option<Vec<AccuracyPoint>>,
+    /// For a part without a verified plan, what each nearby device does (only when asked for:
+    /// absent otherwise; empty for a part with a plan).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nearby: Option<Vec<NearbyDevice>>,
     /// The plan executed in the simulator (only when asked for and a verified plan exists).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub simulation: Option<PlanSimulation>,
@@ -315,6 +324,10 @@ pub struct PlanReport {
     /// The shortest plan at each accuracy of [`ACCURACIES_DEG`] (absent unless asked for).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pareto: Option<Vec<AccuracyPoint>>,
+    /// For a part without a verified plan, what each nearby device does (absent unless asked
+    /// for; empty for a part with a plan).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nearby: Option<Vec<NearbyDevice>>,
     /// The tolerances and the device.
     pub tolerances: ToleranceInfo,
 }
@@ -326,6 +339,8 @@ pub struct PlanReportOptions {
     pub margin: Option<MarginOptions>,
     /// Also the shortest plan at each accuracy of [`ACCURACIES_DEG`].
     pub pareto: bool,
+    /// Also, for a part without a verified plan, the plan on each nearby device.
+    pub nearby: bool,
     /// Print each step at the centre of the re-centred margin's interval (`plan --robust`).
     pub recentre: bool,
 }
@@ -368,10 +383,20 @@ pub fn plan_report(
     } else {
         None
     };
+    let nearby = if report.nearby {
+        let probability = || solid_angle_probabilities(&land).ok().map(|p| p.per_face);
+        Some(
+            nearby_devices(&tilts, &group, options, &doc.result, &probability)
+                .map_err(|e| format!("--nearby: {e}"))?,
+        )
+    } else {
+        None
+    };
     Ok(PlanReport {
         schema_version: SCHEMA_VERSION,
         doc,
         pareto,
+        nearby,
         tolerances: ToleranceInfo::of(part, &options.device),
     })
 }
@@ -1133,6 +1158,31 @@ pub fn analyze_until(
     } else {
         None
     };
+    let nearby = match &plan {
+        Some(p) if options.nearby => {
+            deadline
+                .check()
+                .map_err(|_| Interrupted { stage: Stage::Plan })?;
+            let capped = PlanOptions {
+                budget_seconds: deadline.cap_seconds(plan_options.budget_seconds),
+                ..plan_options
+            };
+            let probability = || solid.as_ref().ok().map(|p| p.per_face.clone());
+            let devices = nearby_devices(&tilts, &group, &capped, &p.result, &probability);
+            // A search the deadline cut short is a timeout, not an answer.
+            deadline
+                .check()
+                .map_err(|_| Interrupted { stage: Stage::Plan })?;
+            match devices {
+                Ok(d) => Some(d),
+                Err(e) => {
+                    warnings.push(format!("nearby devices not tried: {e}"));
+                    None
+                }
+            }
+        }
+        _ => None,
+    };
     if let Some(s) = stability.as_ref().filter(|s| s.fragile) {
         warnings.push(format!(
             "the plan verdict is fragile: {} of {} copies within the part's tolerances agree with it",
@@ -1203,6 +1253,7 @@ pub fn analyze_until(
         plan,
         stability,
         pareto,
+        nearby,
         simulation,
         warnings,
     })

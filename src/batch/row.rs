@@ -57,6 +57,8 @@ pub mod fields {
     pub const PARTIAL_VERIFIED: &str = "/plan/without_plan/partial/verified";
     /// The shortest plan at each accuracy (`--pareto`).
     pub const PARETO: &str = "/pareto";
+    /// What each nearby device does for a part without a plan (`--nearby`).
+    pub const NEARBY: &str = "/nearby";
     /// The simulated success rate of the plan (`--simulate N`).
     pub const SIMULATED_SUCCESS: &str = "/simulation/success/share";
     /// Trials of the simulated plan.

@@ -90,6 +90,19 @@ pub struct AccuracyCount {
     pub parts: Count,
 }
 
+/// With `batch --nearby`: the parts without a plan that nearby devices orient (`/nearby`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NearbyCounts {
+    /// Parts without a verified plan on which nearby devices were tried (rows with a non-empty
+    /// `nearby`).
+    pub tried: usize,
+    /// Of those, the parts some one change orients (a verified plan).
+    pub oriented: Count,
+    /// Per setting changed (`accuracy`, `max_tilt`, `squeezes`, `table_friction`, `jaw_height`),
+    /// the parts a change of it orients, of those on which it was tried.
+    pub by_setting: BTreeMap<String, Count>,
+}
+
 /// What a resumed batch kept of the output's earlier rows, and why it dropped the others.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
 pub struct ResumeCounts {
@@ -260,6 +273,9 @@ pub struct BatchSummary {
     /// With `--pareto`: per accuracy, increasing, the parts with a verified plan there (either
     /// goal; `/pareto`); empty without.
     pub plan_at_accuracy: Vec<AccuracyCount>,
+    /// With `--nearby`: what nearby devices do for the parts without a plan; absent without.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nearby: Option<NearbyCounts>,
     /// With `--simulate N`: the simulated success rates of the parts' plans
     /// (`/simulation/success/share`); absent without.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -336,6 +352,12 @@ pub(super) struct Accumulator {
     partial_k: BTreeMap<u64, usize>,
     /// (accuracy in degrees, parts with a verified plan there), in order of first appearance.
     plan_at_accuracy: Vec<(f64, usize)>,
+    /// Rows with a `nearby` list (even empty), those with a non-empty one, those some change
+    /// orients, and per setting (tried, orienting).
+    nearby_rows: usize,
+    nearby_tried: usize,
+    nearby_oriented: usize,
+    nearby_by_setting: BTreeMap<String, (usize, usize)>,
     simulated: Vec<f64>,
     simulated_trials: usize,
     simulated_failures: BTreeMap<String, usize>,
@@ -352,6 +374,34 @@ pub(super) struct Accumulator {
 
 impl Accumulator {
     /// The trials, failure causes and first divergences of a row's simulated plan.
+    /// Counts one row's `nearby` list ([`NearbyCounts`]).
+    fn add_nearby(&mut self, devices: &[Value]) {
+        self.nearby_rows += 1;
+        if devices.is_empty() {
+            return;
+        }
+        self.nearby_tried += 1;
+        let orients = |d: &Value| {
+            d.get("status").and_then(Value::as_str) == Some("found")
+                && d.get("verified").and_then(Value::as_bool) == Some(true)
+        };
+        let mut seen: BTreeMap<String, bool> = BTreeMap::new();
+        for d in devices {
+            let Some(setting) = d.pointer("/change/setting").and_then(Value::as_str) else {
+                continue;
+            };
+            *seen.entry(setting.to_string()).or_default() |= orients(d);
+        }
+        if seen.values().any(|&o| o) {
+            self.nearby_oriented += 1;
+        }
+        for (setting, oriented) in seen {
+            let e = self.nearby_by_setting.entry(setting).or_default();
+            e.0 += 1;
+            e.1 += usize::from(oriented);
+        }
+    }
+
     fn add_simulation(&mut self, row: &Row) {
         let count = |v: &Value| v.as_u64().map_or(0, |n| n as usize);
         self.simulated_trials += row.field(fields::SIMULATED_TRIALS).map_or(0, count);
@@ -467,6 +517,9 @@ impl Accumulator {
             };
             self.plan_at_accuracy[k].1 += usize::from(found);
         }
+        if let Some(devices) = row.field(fields::NEARBY).and_then(Value::as_array) {
+            self.add_nearby(devices);
+        }
         if let Some(x) = row.field(fields::SIMULATED_SUCCESS).and_then(Value::as_f64) {
             self.simulated.push(x);
             self.add_simulation(row);
@@ -558,6 +611,15 @@ impl Accumulator {
                 at.sort_by(|x, y| x.accuracy_deg.total_cmp(&y.accuracy_deg));
                 at
             },
+            nearby: (self.nearby_rows > 0).then(|| NearbyCounts {
+                tried: self.nearby_tried,
+                oriented: Count::of(self.nearby_oriented, self.nearby_tried),
+                by_setting: self
+                    .nearby_by_setting
+                    .iter()
+                    .map(|(k, &(tried, oriented))| (k.clone(), Count::of(oriented, tried)))
+                    .collect(),
+            }),
             simulation: (!self.simulated.is_empty()).then(|| SimulationCounts {
                 parts: self.simulated.len(),
                 success: Quantiles::of(&self.simulated),
@@ -694,6 +756,25 @@ impl fmt::Display for BatchSummary {
                 f,
                 "parts with a verified plan at each accuracy (either goal): {}",
                 at.join(", ")
+            )?;
+        }
+        if let Some(n) = &self.nearby {
+            let by: Vec<String> = n
+                .by_setting
+                .iter()
+                .map(|(k, c)| format!("{}: {c}", k.replace('_', " ")))
+                .collect();
+            writeln!(
+                f,
+                "parts without a plan that a device one setting away orients: {} of the {} tried; \
+                 by the setting changed: {}",
+                n.oriented.count,
+                n.tried,
+                if by.is_empty() {
+                    "none".to_string()
+                } else {
+                    by.join(", ")
+                }
             )?;
         }
         if let Some(sim) = &self.simulation {

@@ -245,6 +245,10 @@ pub struct AnalyzeArgs {
     /// Also the shortest plan at each jaw and tilt accuracy of 0.1, 0.25, 0.5, 1, 2 and 5°.
     #[arg(long)]
     pub pareto: bool,
+    /// For a part without a plan, also the plan search on each nearby device: one setting
+    /// changed (finer accuracy, tilts up to 180°, squeezes, a smoother table, a taller jaw).
+    #[arg(long)]
+    pub nearby: bool,
     /// Also the dynamic resting-pose distribution from N simulated drops (as `drop` with its
     /// defaults and seed 1; physics from the flags below).
     #[arg(long, value_name = "N")]
@@ -323,6 +327,10 @@ pub struct PlanArgs {
     /// (length against accuracy; the other device settings as given).
     #[arg(long)]
     pub pareto: bool,
+    /// For a part without a plan, also the plan search on each nearby device: one setting
+    /// changed (finer accuracy, tilts up to 180°, squeezes, a smoother table, a taller jaw).
+    #[arg(long)]
+    pub nearby: bool,
 }
 
 #[derive(Debug, Args)]
@@ -391,6 +399,10 @@ pub struct BatchArgs {
     /// 5° (`pareto` in every row; the summary counts the parts with a plan at each).
     #[arg(long)]
     pub pareto: bool,
+    /// For each part without a plan, also the plan search on each nearby device (`nearby` in
+    /// every row; the summary counts the parts each change orients).
+    #[arg(long)]
+    pub nearby: bool,
     /// Also run each part's verified plan N times in the rigid-body simulator from random drops,
     /// with angle errors uniform within the device's accuracy (`simulation` in every row; the
     /// summary counts the plans succeeding in at least 99 % of their trials).
@@ -519,6 +531,7 @@ impl BatchArgs {
             analyze.stability_copies = n;
         }
         analyze.pareto = self.pareto;
+        analyze.nearby = self.nearby;
         if let Some(trials) = self.simulate {
             analyze.simulate = Some((
                 sensorless::simulation::PhysicsSettings {
@@ -548,6 +561,7 @@ impl AnalyzeArgs {
             analyze.stability_copies = n;
         }
         analyze.pareto = self.pareto;
+        analyze.nearby = self.nearby;
         if let Some(trials) = self.drops {
             let drop = sensorless::simulation::drop::DropSettings {
                 trials,

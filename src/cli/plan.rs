@@ -25,6 +25,7 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
     let report = PlanReportOptions {
         margin: (!a.no_margin).then(|| MarginOptions::default().vertex_weight(a.vertex_weight)),
         pareto: a.pareto,
+        nearby: a.nearby,
         recentre: a.robust,
     };
     let out = match plan_report(&part, &plan_options, &report) {
@@ -41,6 +42,9 @@ pub fn run(a: &PlanArgs) -> Result<ExitCode> {
         );
         if let Some(p) = &out.pareto {
             print!("{}", human_pareto(p, plan_options.device.jaw_friction));
+        }
+        if let Some(n) = &out.nearby {
+            print!("{}", sensorless::report::render_nearby(n));
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -81,7 +81,9 @@
 //! directly; [`PlanResult::verified`] is that result.
 //!
 //! Files: `model.rs` (states and actions), `search.rs` (generic search), `symmetry.rs`
-//! (rotation group), `verify.rs` (replay), `error.rs`.
+//! (rotation group), `verify.rs` (replay), `partial.rs` (what a device without a plan can still
+//! do), `pareto.rs` (length against accuracy), `nearby.rs` (what one changed setting buys),
+//! `error.rs`.
 
 use std::time::Duration;
 
@@ -89,6 +91,7 @@ use serde::{Deserialize, Serialize};
 
 mod error;
 pub mod model;
+pub mod nearby;
 pub mod pareto;
 pub mod partial;
 pub mod search;

@@ -11,6 +11,7 @@ use std::fmt::Write;
 use crate::analysis::{Analysis, PlanMargin, ToleranceInfo};
 use crate::lift::PlanLift;
 use crate::margin::Margin;
+use crate::plan::nearby::NearbyDevice;
 use crate::plan::{FinalPose, PlanStatus, Step, StepKind, WithoutPlan};
 use crate::planar::render_tables;
 use crate::simulation::drop::DropDistribution;
@@ -185,6 +186,9 @@ pub fn render_analysis(a: &Analysis) -> String {
         if r.status == PlanStatus::Found {
             s.push_str(&render_lift(p.lift.as_ref()));
         }
+    }
+    if let Some(n) = &a.nearby {
+        s.push_str(&render_nearby(n));
     }
     if let Some(sim) = &a.simulation {
         let _ = writeln!(s, "\nthe plan in the rigid-body simulator:");
@@ -455,6 +459,38 @@ pub fn render_margins(m: &Margin, units: &str) -> String {
             s,
             "        every resting-polygon vertex may move {d:.4} {units} in its face plane"
         );
+    }
+    s
+}
+
+/// What each nearby device does for a part without a plan ([`NearbyDevice`]): a heading and one
+/// line per change; nothing for an empty list.
+pub fn render_nearby(devices: &[NearbyDevice]) -> String {
+    if devices.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from("\nnearby devices (one setting changed, every other as given):\n");
+    for d in devices {
+        let what = match (d.status, d.length) {
+            (PlanStatus::Found, Some(l)) if d.verified => format!(
+                "orients it: {l} steps{}{}",
+                if d.shortest { " (shortest)" } else { "" },
+                if d.goal == crate::plan::Goal::UniqueUpToSymmetry {
+                    ", up to symmetry"
+                } else {
+                    ""
+                }
+            ),
+            (PlanStatus::Found, _) => "a plan its replay does not confirm".to_string(),
+            (PlanStatus::NotOrientable, _) => match d.partial_k {
+                Some(k) => format!("no plan; a partial plan into {k} final poses"),
+                None if d.initial_lift => "no plan: the initial push still lifts the part".into(),
+                None => "no plan".to_string(),
+            },
+            (PlanStatus::BudgetExhausted, _) => "none found within the budget".to_string(),
+            (PlanStatus::NoStablePose, _) => "no stable pose".to_string(),
+        };
+        let _ = writeln!(s, "  {}: {what}", d.change.describe());
     }
     s
 }

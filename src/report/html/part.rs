@@ -9,6 +9,7 @@ use crate::analysis::{
 use crate::batch::{Analyzer, RowError};
 use crate::hull::{FaceId, Polyhedron};
 use crate::part::Part;
+use crate::plan::nearby::{Change, NearbyDevice};
 use crate::plan::{PlanStatus, StepKind};
 use crate::planar::edge_normal;
 use crate::report::figure;
@@ -879,6 +880,57 @@ fn plan(doc: &ReviewDocument) -> String {
     s
 }
 
+/// The nearby devices of a part without a plan: one row per setting changed.
+fn nearby(devices: &[NearbyDevice]) -> String {
+    let mut s = String::from(
+        "<h3>Nearby devices</h3><p class=\"note\">The plan search with one setting of the device \
+         changed and every other as analysed.</p><table><thead><tr><th class=\"l\">setting</th>\
+         <th>analysed</th><th>tried</th><th class=\"l\">status</th><th>length</th>\
+         <th class=\"l\">verified</th><th>partial plan's final poses</th></tr></thead><tbody>\n",
+    );
+    for (i, d) in devices.iter().enumerate() {
+        let at = |x: &str| format!("/analysis/nearby/{i}/{x}");
+        let (setting, from, to) = match d.change {
+            Change::Accuracy { from_deg, to_deg } => (
+                "jaw and tilt accuracy (± °)",
+                num(&at("change/from_deg"), from_deg, 2),
+                num(&at("change/to_deg"), to_deg, 2),
+            ),
+            Change::MaxTilt { from_deg, to_deg } => (
+                "largest tilt (°)",
+                num(&at("change/from_deg"), from_deg, 1),
+                num(&at("change/to_deg"), to_deg, 1),
+            ),
+            Change::Squeezes => ("squeezes", "no".to_string(), "yes".to_string()),
+            Change::TableFriction { from, to } => (
+                "table friction",
+                num(&at("change/from"), from, 3),
+                num(&at("change/to"), to, 3),
+            ),
+            Change::JawHeight { from, to } => (
+                "jaw height (diagonals)",
+                num(&at("change/from"), from, 3),
+                num(&at("change/to"), to, 3),
+            ),
+        };
+        let _ = writeln!(
+            s,
+            "<tr><td class=\"l\">{setting}</td><td>{from}</td><td>{to}</td><td class=\"l\">{}</td>\
+             <td>{}</td><td class=\"l\">{}</td><td>{}</td></tr>",
+            if d.orients() {
+                format!("<span class=\"good\">{}</span>", name(&d.status))
+            } else {
+                name(&d.status)
+            },
+            d.length.map_or("—".into(), |l| int(&at("length"), l)),
+            if d.verified { "yes" } else { "no" },
+            d.partial_k.map_or("—".into(), |k| int(&at("partial_k"), k)),
+        );
+    }
+    s.push_str("</tbody></table>\n");
+    s
+}
+
 fn storyboard(a: &Analysis, sb: &Storyboard) -> String {
     let mut s = String::new();
     let polygon = |f: FaceId| {
@@ -981,6 +1033,9 @@ fn robustness(a: &Analysis) -> String {
             );
         }
         s.push_str("</tbody></table>\n");
+    }
+    if let Some(devices) = a.nearby.as_ref().filter(|d| !d.is_empty()) {
+        s.push_str(&nearby(devices));
     }
     if let Some(st) = &a.stability {
         let _ = writeln!(
