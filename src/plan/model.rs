@@ -610,7 +610,18 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             f.squeezed = squeezed;
         }
         let mut tables = vec![None; n_flush];
-        for (s, table) in tables.iter_mut().enumerate() {
+        // When the initial push lifts the part from some pose, no plan exists and the search
+        // stops before any action (`search_plan`, [`PlanModel::initial_lift`]): the tilt tables,
+        // most of the model's cost, are left unbuilt. A tilt of such a model is undecided, never
+        // wrong.
+        let initial_lifts = faces
+            .iter()
+            .any(|f| f.push.stable_edges.iter().any(|&e| f.lifts[e]));
+        for (s, table) in tables
+            .iter_mut()
+            .enumerate()
+            .take(if initial_lifts { 0 } else { n_flush })
+        {
             let st = states_face_edge(build.states, s);
             let (face, edge) = st;
             let tf = tilts.get(face, edge);
