@@ -30,6 +30,7 @@ use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::device::Device;
 use crate::hull::{convex_hull, mechanics_hull, FaceId};
 use crate::part::{check_com_inside, Part};
+use crate::plan::model::PlanModel;
 use crate::plan::{
     clock_may_have_stopped, shortest_plan_with, symmetry_of, Action, Goal, PlanOptions, PlanResult,
     PlanStatus, SymmetryGroup, REPLAY_FRACTIONS,
@@ -120,6 +121,10 @@ pub struct VerdictStability {
     pub agree: usize,
     /// Copies whose verdict the part's own plan witnessed (no search; [`Derivation::Witness`]).
     pub witnessed: usize,
+    /// Copies of a part whose initial push lifts it on the device's table whose initial push
+    /// lifts them too: not orientable, as the part, without a symmetry group or a search (they
+    /// agree, and are counted in `agree`).
+    pub lifted: usize,
     /// `agree / copies`.
     pub share: f64,
     /// Some copy disagrees (or could not be analysed): the verdict flips inside the tolerances.
@@ -152,9 +157,10 @@ pub fn verdict_stability(
     let mut flips = Vec::new();
     let mut agree = 0;
     let mut witnessed = 0;
+    let mut lifted = 0;
     for seed in 1..=copies as u64 {
         deadline.check().map_err(|_| stop)?;
-        let copy = copy_verdict(
+        let Some(copy) = copy_verdict(
             part,
             plan,
             options,
@@ -162,7 +168,12 @@ pub fn verdict_stability(
             vertex_radius,
             com_radius,
             deadline,
-        )?;
+        )?
+        else {
+            lifted += 1;
+            agree += 1;
+            continue;
+        };
         if copy.derived == Derivation::Witness {
             witnessed += 1;
         }
@@ -177,6 +188,7 @@ pub fn verdict_stability(
         copies,
         agree,
         witnessed,
+        lifted,
         share: if copies > 0 {
             agree as f64 / copies as f64
         } else {
@@ -203,7 +215,9 @@ fn in_ball(rng: &mut ChaCha8Rng, r: f64) -> Vector3<f64> {
     d * (r * rng.random::<f64>().cbrt() / n)
 }
 
-/// The copy of seed `seed` and its verdict.
+/// The copy of seed `seed` and its verdict; None when the part's initial push lifts it (its
+/// verdict `not_orientable`, [`PlanResult::initial_lift`]) and the copy's lifts it too, so that
+/// the copy agrees whatever its symmetry group (which is then not worked out).
 fn copy_verdict(
     part: &Part,
     nominal: &PlanResult,
@@ -212,7 +226,7 @@ fn copy_verdict(
     vertex_radius: f64,
     com_radius: f64,
     deadline: &Deadline,
-) -> Result<CopyVerdict, Interrupted> {
+) -> Result<Option<CopyVerdict>, Interrupted> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut largest: f64 = 0.0;
     let points: Vec<Point3<f64>> = part
@@ -244,21 +258,34 @@ fn copy_verdict(
         .and_then(|drawn| mechanics_hull(&drawn, part.tolerance.surface));
     let hull = match hull {
         Ok((hull, _)) => hull,
-        Err(e) => return Ok(failed(e.to_string())),
+        Err(e) => return Ok(Some(failed(e.to_string()))),
     };
     if let Err(e) = check_com_inside(&hull, &com, &part.tolerances, &part.mesh.path) {
-        return Ok(failed(e.to_string()));
+        return Ok(Some(failed(e.to_string())));
     }
     let land = Landscape::at_tolerance(&hull, com, &part.tolerances, part.tolerance);
+    // One set of tilt functions for the copy's lift check and its search.
+    let tilts = Tilts::new(&land, &options.device);
+    if nominal.initial_lift.is_some() {
+        // Whether the initial push lifts the part does not depend on the symmetry group (which
+        // only picks the states' representatives); with it lifting, the model leaves its tilt
+        // tables unbuilt, so this costs the push functions and lift frictions alone.
+        let identity = SymmetryGroup::identity(land.hull);
+        if PlanModel::with_tilts(&tilts, &identity, options)
+            .is_ok_and(|m| m.initial_lift().is_some())
+        {
+            return Ok(None);
+        }
+    }
     let group = symmetry_of(&land);
     if let Some(verdict) = witnessed(&land, &group, nominal, &options.device) {
-        return Ok(CopyVerdict {
+        return Ok(Some(CopyVerdict {
             perturbation,
             verdict: Some(verdict),
             derived: Derivation::Witness,
             reason: None,
             error: None,
-        });
+        }));
     }
     let capped = deadline.cap_seconds(options.budget_seconds);
     if capped <= 0.0 {
@@ -271,9 +298,9 @@ fn copy_verdict(
         ..*options
     };
     let started = std::time::Instant::now();
-    let result = match shortest_plan_with(&Tilts::new(&land, &options.device), &group, &searched) {
+    let result = match shortest_plan_with(&tilts, &group, &searched) {
         Ok(r) => r,
-        Err(e) => return Ok(failed(e.to_string())),
+        Err(e) => return Ok(Some(failed(e.to_string()))),
     };
     // As for the part's own search: what a budget shortened by the deadline decides depends on
     // the machine's speed, so it is no verdict.
@@ -283,13 +310,13 @@ fn copy_verdict(
             stage: Stage::Stability,
         });
     }
-    Ok(CopyVerdict {
+    Ok(Some(CopyVerdict {
         perturbation,
         verdict: Some(Verdict::of(&result)),
         derived: Derivation::Search,
         reason: result.reason,
         error: None,
-    })
+    }))
 }
 
 /// The copy's verdict when the part's own plan is a witness on it: replayed on the copy with
