@@ -16,6 +16,7 @@ use sensorless::plan::{
     DeviceLimits, Goal, PlanModel, PlanOptions, PlanResult, PlanStatus, StateId, StepKind,
 };
 use sensorless::pose::rolling::Landscape;
+use sensorless::replay::{Command, Replay};
 use sensorless::Tolerances;
 
 fn hull(points: &[Point3<f64>]) -> Polyhedron {
@@ -855,4 +856,60 @@ fn every_command_searches_with_one_default_budget() {
         .map(|s| s["angle"].as_f64().unwrap())
         .collect();
     assert_eq!(steps, doc_steps);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Issue 16, item 6 (the tie of a Voron z-chain bracket's plan, every replay a tie at one
+    /// push): no push of a found plan is commanded on a critical value. Replayed state by state
+    /// through the push functions (not the model), every jaw angle a push commands keeps at least
+    /// the device's jaw accuracy plus its friction band from every breakpoint of the face the
+    /// state rests on: on the exact device (nothing but the tie tolerance), and on the default
+    /// one. Boxes and prisms have many equal critical angles, where ties hide.
+    #[test]
+    fn no_push_of_a_plan_is_commanded_on_a_critical_value(
+        seed in any::<u64>(),
+        n in 5usize..12,
+        shape in 0usize..3,
+        exact in any::<bool>(),
+    ) {
+        let Some((p, c)) = varied_part(seed, n, shape) else { return Ok(()) };
+        let h = hull(&p);
+        let land = Landscape::new(&h, c, &Tolerances::default());
+        let device = if exact { Device::exact() } else { Device::default() };
+        let options = PlanOptions::default().device(device).budget_beliefs(5_000);
+        let r = shortest_plan(&land, &options).unwrap();
+        if r.status != PlanStatus::Found {
+            return Ok(());
+        }
+        prop_assert!(r.verified, "{:?}", r.verification);
+        let keep = device.jaw_accuracy + device.jaw_friction.atan();
+        let tie = Tolerances::default().angle;
+        let mut replay = Replay::new(&land, &device);
+        let mut belief = replay.initial_poses().unwrap();
+        for (i, step) in r.steps.iter().enumerate().skip(1) {
+            let command = step.command();
+            if let Command::Push(alpha) = command {
+                for pose in &belief {
+                    let pf = replay.push_function(pose.face).expect("a stable face");
+                    let jaw = (pose.jaw + alpha).rem_euclid(TAU);
+                    for b in &pf.breakpoints {
+                        let d = (jaw - b.jaw_angle + PI).rem_euclid(TAU) - PI;
+                        prop_assert!(
+                            d.abs() > tie && d.abs() >= keep * (1.0 - 1e-9),
+                            "step {i} on face {}: jaw {jaw} is {} from the breakpoint at {} \
+                             (must keep {keep})",
+                            pose.face.0, d.abs(), b.jaw_angle
+                        );
+                    }
+                }
+            }
+            belief = belief
+                .iter()
+                .map(|&p| replay.step(p, command))
+                .collect::<Result<_, _>>()
+                .map_err(|e| TestCaseError::fail(format!("step {i}: {e}")))?;
+        }
+    }
 }

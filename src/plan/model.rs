@@ -617,10 +617,11 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         let initial_lifts = faces
             .iter()
             .any(|f| f.push.stable_edges.iter().any(|&e| f.lifts[e]));
-        for (s, table) in tables
-            .iter_mut()
-            .enumerate()
-            .take(if initial_lifts { 0 } else { n_flush })
+        for (s, table) in
+            tables
+                .iter_mut()
+                .enumerate()
+                .take(if initial_lifts { 0 } else { n_flush })
         {
             let st = states_face_edge(build.states, s);
             let (face, edge) = st;
