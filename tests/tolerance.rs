@@ -211,6 +211,31 @@ fn verdict_stability_is_reported_and_holds_for_a_plain_box() {
     assert!(t.device.jaw_accuracy > 0.0);
 }
 
+/// A part whose initial push lifts it on the default table (`random_046`, lift friction about
+/// 0.07 against the table's 0.4) is not orientable, and so are its copies, whose initial push
+/// lifts them too: they agree without a search (`lifted`). A box's copies never lift.
+#[test]
+fn copies_of_a_part_the_initial_push_lifts_agree_without_a_search() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_046.obj");
+    let part = Part::load(&path, &PartOptions::default()).unwrap();
+    let analysis = analyze_with(&part, &AnalyzeOptions::default());
+    let plan = analysis.plan.expect("a plan document").result;
+    assert_eq!(plan.status, PlanStatus::NotOrientable);
+    let lift = plan.initial_lift.expect("the initial push lifts the part");
+    assert!(lift.friction < 0.2, "{lift:?}");
+    let st = analysis.stability.expect("a verdict stability");
+    assert_eq!(
+        (st.lifted, st.agree, st.fragile),
+        (st.copies, st.copies, false)
+    );
+    let boxed = analyze_with(
+        &convex_part("box", &box_points(10.0, 20.0, 30.0)),
+        &AnalyzeOptions::default(),
+    );
+    assert_eq!(boxed.stability.expect("a verdict stability").lifted, 0);
+}
+
 /// `x` wrapped into (−π, π].
 fn wrap_pi(x: f64) -> f64 {
     let t = std::f64::consts::TAU;
