@@ -12,7 +12,7 @@ use sensorless::plan::partial::initial_probabilities;
 use sensorless::plan::search::{shortest, Budget, Choice, SearchStatus};
 use sensorless::plan::{
     plan_or_partial, symmetry_of, Action, BeliefModel, PlanModel, PlanOptions, PlanResult,
-    PlanStatus, StateId, WithoutPlan,
+    PlanStatus, StateId, StepKind, WithoutPlan,
 };
 use sensorless::pose::solid_angle::solid_angle_probabilities;
 
@@ -193,4 +193,38 @@ fn a_part_with_a_plan_gets_no_report() {
     let r = plan_with_report(&part, &PlanOptions::default());
     assert_eq!(r.status, PlanStatus::Found);
     assert!(r.without_plan.is_none());
+}
+
+/// The pair that proves a part not orientable comes with what each kind of action does to it:
+/// intervals decided on both, each keeping them apart or leaving one state that is no goal (never
+/// a goal: the pair is dead), within the parameter's range; the pair is the one the reason names.
+#[test]
+fn a_dead_pair_says_what_each_kind_of_action_does_to_it() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/real");
+    for name in [
+        "pybullet_data/toys__shape_sorter.obj",
+        "trimesh_models/large_block_obb.stl",
+        "ravens/kitting__14.obj",
+    ] {
+        let part = Part::load(&root.join(name), &PartOptions::default()).unwrap();
+        let r = plan_with_report(&part, &PlanOptions::default());
+        assert_eq!(r.status, PlanStatus::NotOrientable, "{name}");
+        let d = r.dead_pair.as_ref().expect("a dead pair");
+        let reason = r.reason.as_deref().unwrap();
+        for s in &d.states {
+            let named = format!("face {} edge {}", s.face.0, s.edge.unwrap());
+            assert!(reason.contains(&named), "{name}: {named} not in {reason}");
+        }
+        let kinds: Vec<StepKind> = d.actions.iter().map(|a| a.kind).collect();
+        assert_eq!(kinds, [StepKind::Push, StepKind::Tilt], "{name}");
+        for a in &d.actions {
+            assert_eq!(a.apart + a.no_goal, a.intervals, "{name}: {a:?}");
+            assert!(
+                a.decided >= 0.0 && a.decided <= a.range + 1e-9,
+                "{name}: {a:?}"
+            );
+        }
+        assert_eq!(d.actions[0].range, std::f64::consts::TAU);
+        assert_eq!(d.actions[1].range, Device::default().max_tilt);
+    }
 }

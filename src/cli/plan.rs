@@ -242,6 +242,9 @@ fn human(doc: &PlanDocument, units: &str, part: &Part) -> String {
     if let Some(reason) = &r.reason {
         let _ = writeln!(s, "reason: {reason}");
     }
+    if let Some(d) = &r.dead_pair {
+        s.push_str(&sensorless::report::render_dead_pair(d));
+    }
     if let Some(w) = &r.without_plan {
         s.push_str(&sensorless::report::render_without_plan(w));
     }

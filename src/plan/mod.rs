@@ -366,6 +366,17 @@ pub enum StepKind {
     Squeeze,
 }
 
+impl StepKind {
+    /// The kind of `action`.
+    pub fn of(action: &Action) -> StepKind {
+        match action {
+            Action::Push { .. } => StepKind::Push,
+            Action::Tilt { .. } => StepKind::Tilt,
+            Action::Squeeze { .. } => StepKind::Squeeze,
+        }
+    }
+}
+
 /// One step of a plan (angles in radians, see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Step {
@@ -391,11 +402,7 @@ impl Step {
 impl From<&Action> for Step {
     fn from(a: &Action) -> Self {
         Step {
-            action: match a {
-                Action::Push { .. } => StepKind::Push,
-                Action::Tilt { .. } => StepKind::Tilt,
-                Action::Squeeze { .. } => StepKind::Squeeze,
-            },
+            action: StepKind::of(a),
             angle: a.angle(),
             interval: a.interval(),
         }
@@ -508,6 +515,9 @@ pub struct PlanResult {
     pub initial_states: usize,
     /// Details of the verification (None unless found).
     pub verification: Option<Verification>,
+    /// When a pair of initial states proves that no plan exists: the pair, and what each kind
+    /// of action does to it ([`partial::DeadPair`]); None otherwise.
+    pub dead_pair: Option<partial::DeadPair>,
     /// For a part without a plan (`not_orientable`, or `budget_exhausted` without one): the
     /// partial plan, the most probable single pose and the closed classes ([`partial`]); None
     /// otherwise, and from [`shortest_plan`], which does not look for them.
@@ -656,6 +666,7 @@ impl PlanResult {
             tentative_faces: 0,
             initial_states: 0,
             verification: None,
+            dead_pair: None,
             without_plan: None,
         }
     }
@@ -781,6 +792,10 @@ fn search_plan(
         }
         SearchStatus::Exhausted => {
             result.status = PlanStatus::NotOrientable;
+            result.dead_pair = bounds
+                .as_ref()
+                .and_then(|b| b.dead_pair(&initial))
+                .map(|pair| partial::dead_pair(model, pair));
             result.reason = Some(not_orientable_reason(
                 model,
                 group,
@@ -827,6 +842,7 @@ fn search_plan(
                 if let Some(pair) = hunt.0 {
                     result.status = PlanStatus::NotOrientable;
                     result.cost_lower_bound = None;
+                    result.dead_pair = Some(partial::dead_pair(model, pair));
                     result.reason = Some(dead_pair_reason(
                         model,
                         group,
@@ -852,6 +868,7 @@ fn search_plan(
                 if let Some((a, b)) = lazy.dead_pair {
                     result.status = PlanStatus::NotOrientable;
                     result.cost_lower_bound = None;
+                    result.dead_pair = Some(partial::dead_pair(model, (a, b)));
                     result.reason = Some(dead_pair_reason(
                         model,
                         group,

@@ -709,6 +709,11 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         &self.device
     }
 
+    /// The actions a plan may use after its initial push.
+    pub fn allowed(&self) -> ActionSet {
+        self.actions
+    }
+
     /// The landscape the model was built from.
     pub fn landscape(&self) -> &'l Landscape<'h> {
         self.land

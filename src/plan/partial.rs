@@ -39,7 +39,7 @@ use super::search::{
 };
 use super::symmetry::SymmetryGroup;
 use super::verify::{verify_plan_to, Verification};
-use super::{steps_of, PlanOptions, Step, MAX_MERGE_STEPS};
+use super::{steps_of, PlanOptions, Step, StepKind, MAX_MERGE_STEPS};
 use crate::hull::FaceId;
 use crate::pose::Transform;
 use crate::replay::Pose;
@@ -156,6 +156,106 @@ pub struct ClosedClass {
     pub no_decided_action: bool,
     /// Drop probability of the initial states in it (null without pose probabilities).
     pub probability: Option<f64>,
+}
+
+/// One state of a [`DeadPair`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PairState {
+    /// The hull face it rests on.
+    pub face: FaceId,
+    /// The edge flush with the jaw (null: rolled, a known turn but no edge along the jaw).
+    pub edge: Option<usize>,
+}
+
+/// What the device's actions of one kind do to a [`DeadPair`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PairActions {
+    /// The kind of action.
+    pub kind: StepKind,
+    /// Intervals of its parameter with one decided effect on both states.
+    pub intervals: usize,
+    /// Their total width, radians.
+    pub decided: f64,
+    /// The range of the parameter, radians: 2π for a push or a squeeze (the jaw's turn), the
+    /// device's largest tilt for a tilt. The rest of it is undecided on one of the two states
+    /// (within the device's accuracy, the jaw friction's band or the tolerances of one of its
+    /// critical values, or a push that lifts the part).
+    pub range: f64,
+    /// Intervals that leave two states: the pair kept apart.
+    pub apart: usize,
+    /// Intervals that leave one state which is no goal (rolled, with no edge along the jaw, or
+    /// on a face the part only may rest on).
+    pub no_goal: usize,
+}
+
+/// Two initial states no action sequence brings into one (the proof that no plan exists), and
+/// what each kind of action does to them: the actions that fail to separate them (module doc).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DeadPair {
+    /// The two states (orbit representatives).
+    pub states: [PairState; 2],
+    /// Per kind of action the device has, from the pair itself.
+    pub actions: Vec<PairActions>,
+}
+
+/// The [`DeadPair`] of initial states `a` and `b` of `model`.
+pub fn dead_pair(model: &PlanModel, (a, b): (StateId, StateId)) -> DeadPair {
+    let state = |s: StateId| {
+        let st = model.state(s);
+        PairState {
+            face: st.face,
+            edge: st.edge(),
+        }
+    };
+    let mut pair = vec![a, b];
+    pair.sort_unstable();
+    let mut choices = Vec::new();
+    model.actions(&pair, &mut choices);
+    let mut images = Vec::new();
+    model.images(&pair, &choices, &mut images);
+    let device = model.device();
+    let kinds = [
+        (StepKind::Push, model.allowed().push, std::f64::consts::TAU),
+        (StepKind::Tilt, model.allowed().tilt, device.max_tilt),
+        (
+            StepKind::Squeeze,
+            model.allowed().squeeze,
+            std::f64::consts::TAU,
+        ),
+    ];
+    let actions = kinds
+        .into_iter()
+        .filter(|&(_, allowed, _)| allowed)
+        .map(|(kind, _, range)| {
+            let mut out = PairActions {
+                kind,
+                intervals: 0,
+                decided: 0.0,
+                range,
+                apart: 0,
+                no_goal: 0,
+            };
+            for (c, image) in choices.iter().zip(&images) {
+                if StepKind::of(&c.action) != kind {
+                    continue;
+                }
+                // A candidate whose outcome on one of the two is undecided has no image.
+                let Some(image) = image else { continue };
+                let [lo, hi] = c.action.interval();
+                out.intervals += 1;
+                out.decided += hi - lo;
+                match image.len() {
+                    1 => out.no_goal += 1,
+                    _ => out.apart += 1,
+                }
+            }
+            out
+        })
+        .collect();
+    DeadPair {
+        states: [state(a), state(b)],
+        actions,
+    }
 }
 
 /// Everything [`without_plan`] works out.

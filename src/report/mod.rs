@@ -12,6 +12,7 @@ use crate::analysis::{Analysis, PlanMargin, ToleranceInfo};
 use crate::lift::PlanLift;
 use crate::margin::Margin;
 use crate::plan::nearby::NearbyDevice;
+use crate::plan::partial::DeadPair;
 use crate::plan::{FinalPose, PlanStatus, Step, StepKind, WithoutPlan};
 use crate::planar::render_tables;
 use crate::simulation::drop::DropDistribution;
@@ -179,6 +180,9 @@ pub fn render_analysis(a: &Analysis) -> String {
                 r.final_state.map_or(0, |f| f.face.0),
                 r.final_state.map_or(0, |f| f.edge),
             );
+        }
+        if let Some(d) = &r.dead_pair {
+            s.push_str(&render_dead_pair(d));
         }
         if let Some(w) = &r.without_plan {
             s.push_str(&render_without_plan(w));
@@ -458,6 +462,46 @@ pub fn render_margins(m: &Margin, units: &str) -> String {
         let _ = writeln!(
             s,
             "        every resting-polygon vertex may move {d:.4} {units} in its face plane"
+        );
+    }
+    s
+}
+
+/// The pair of initial states that proves no plan exists, and what each kind of action does to
+/// it ([`DeadPair`]): one line per kind.
+pub fn render_dead_pair(d: &DeadPair) -> String {
+    let state = |p: &crate::plan::partial::PairState| match p.edge {
+        Some(e) => format!("face {} with edge {e} along the jaw", p.face.0),
+        None => format!("face {} rolled (no edge along the jaw)", p.face.0),
+    };
+    let mut s = format!(
+        "why no action sequence brings {} and {} together, from the pair itself:\n",
+        state(&d.states[0]),
+        state(&d.states[1])
+    );
+    for a in &d.actions {
+        let kind = match a.kind {
+            StepKind::Push => "pushes",
+            StepKind::Tilt => "tilts",
+            StepKind::Squeeze => "squeezes",
+        };
+        let range = a.range.to_degrees();
+        let decided = a.decided.to_degrees().min(range);
+        let _ = writeln!(
+            s,
+            "  {kind}: {} intervals over {decided:.1}° of the {range:.1}° the device can command \
+             have one effect on both: {} keep them apart{}; the other {:.1}° are undecided on one \
+             of them or both (within the device's accuracy, the jaw friction's band or the \
+             tolerances of a critical value, a landing the tolerances may change, or a push that \
+             lifts the part)",
+            a.intervals,
+            a.apart,
+            if a.no_goal > 0 {
+                format!(", {} bring them into one state that is no goal", a.no_goal)
+            } else {
+                String::new()
+            },
+            range - decided
         );
     }
     s

@@ -10,6 +10,7 @@ use crate::batch::{Analyzer, RowError};
 use crate::hull::{FaceId, Polyhedron};
 use crate::part::Part;
 use crate::plan::nearby::{Change, NearbyDevice};
+use crate::plan::partial::{DeadPair, PairState};
 use crate::plan::{PlanStatus, StepKind};
 use crate::planar::edge_normal;
 use crate::report::figure;
@@ -790,6 +791,9 @@ fn plan(doc: &ReviewDocument) -> String {
         if let Some(reason) = &r.reason {
             let _ = writeln!(s, "<p>Why no plan exists: {}</p>", escape(reason));
         }
+        if let Some(d) = &r.dead_pair {
+            s.push_str(&dead_pair(d));
+        }
         if let Some(pp) = &w.partial {
             let _ = writeln!(
                 s,
@@ -877,6 +881,39 @@ fn plan(doc: &ReviewDocument) -> String {
             l.edge
         );
     }
+    s
+}
+
+/// What each kind of action does to the dead pair: one row per kind.
+fn dead_pair(d: &DeadPair) -> String {
+    let state = |p: &PairState| match p.edge {
+        Some(e) => format!("F{} with edge {e} along the jaw", p.face.0),
+        None => format!("F{} rolled", p.face.0),
+    };
+    let mut s = format!(
+        "<p>The pair {} and {} from itself: what each kind of action does to both (the rest of \
+         a parameter's range is undecided on one of them or both: within the device's accuracy, \
+         the jaw friction's band or the tolerances of a critical value, a landing the tolerances \
+         may change, or a push that lifts the part).</p><table><thead><tr><th class=\"l\">action\
+         </th><th>intervals decided on both</th><th>their width (°)</th><th>of (°)</th>\
+         <th>keep them apart</th><th>one state, no goal</th></tr></thead><tbody>\n",
+        state(&d.states[0]),
+        state(&d.states[1])
+    );
+    for (i, a) in d.actions.iter().enumerate() {
+        let at = |x: &str| format!("/analysis/plan/dead_pair/actions/{i}/{x}");
+        let _ = writeln!(
+            s,
+            "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            name(&a.kind),
+            int(&at("intervals"), a.intervals),
+            deg(&at("decided"), a.decided, 1),
+            deg(&at("range"), a.range, 1),
+            int(&at("apart"), a.apart),
+            int(&at("no_goal"), a.no_goal),
+        );
+    }
+    s.push_str("</tbody></table>\n");
     s
 }
 
