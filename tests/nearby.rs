@@ -122,14 +122,15 @@ fn a_part_with_a_plan_or_a_device_already_there_gets_no_such_change() {
     let r = report(&part, &PlanOptions::default(), true);
     assert_eq!(r.doc.result.status, PlanStatus::Found);
     assert_eq!(r.nearby, Some(Vec::new()));
-    // On a device that already tilts to 180° with squeezes, neither is tried again.
-    let part = load("real/ravens/kitting__02.obj");
+    // On a device that already tilts to 180° with squeezes, neither is tried again (random_046
+    // has no plan there either: its initial push still lifts it).
+    let part = load("bundled/random_046.obj");
     let options = PlanOptions::default().max_tilt(PI).squeeze(true);
     let r = report(&part, &options, true);
-    if r.doc.result.status != PlanStatus::Found {
-        let devices = r.nearby.expect("asked for");
-        assert!(devices
-            .iter()
-            .all(|d| !matches!(d.change, Change::MaxTilt { .. } | Change::Squeezes)));
-    }
+    assert_eq!(r.doc.result.status, PlanStatus::NotOrientable);
+    let devices = r.nearby.expect("asked for");
+    assert!(!devices.is_empty());
+    assert!(devices
+        .iter()
+        .all(|d| !matches!(d.change, Change::MaxTilt { .. } | Change::Squeezes)));
 }

@@ -928,6 +928,25 @@ impl Mechanics {
     }
 }
 
+/// A plan search beside the part's own (`--pareto`, `--nearby`) within `deadline`: `search` gets
+/// `options` with the time left as its budget, and a search the deadline cut short is a timeout
+/// ([`Interrupted`]), not an answer.
+fn beside_the_plan<T>(
+    deadline: &Deadline,
+    options: &PlanOptions,
+    search: impl FnOnce(&PlanOptions) -> T,
+) -> Result<T, Interrupted> {
+    let stop = || Interrupted { stage: Stage::Plan };
+    deadline.check().map_err(|_| stop())?;
+    let capped = PlanOptions {
+        budget_seconds: deadline.cap_seconds(options.budget_seconds),
+        ..*options
+    };
+    let out = search(&capped);
+    deadline.check().map_err(|_| stop())?;
+    Ok(out)
+}
+
 /// Analyses a loaded part.
 pub fn analyze_with(part: &Part, options: &AnalyzeOptions) -> Analysis {
     match analyze_until(part, options, &Deadline::none()) {
@@ -1133,21 +1152,11 @@ pub fn analyze_until(
         }
         _ => None,
     };
+    let probability = || solid.as_ref().ok().map(|p| p.per_face.clone());
     let pareto = if options.pareto {
-        deadline
-            .check()
-            .map_err(|_| Interrupted { stage: Stage::Plan })?;
-        let capped = PlanOptions {
-            budget_seconds: deadline.cap_seconds(plan_options.budget_seconds),
-            ..plan_options
-        };
-        let probability = || solid.as_ref().ok().map(|p| p.per_face.clone());
-        let points =
-            length_against_accuracy(&tilts, &group, &capped, &ACCURACIES_DEG, &probability);
-        // A search the deadline cut short is a timeout, not an answer.
-        deadline
-            .check()
-            .map_err(|_| Interrupted { stage: Stage::Plan })?;
+        let points = beside_the_plan(deadline, &plan_options, |capped| {
+            length_against_accuracy(&tilts, &group, capped, &ACCURACIES_DEG, &probability)
+        })?;
         match points {
             Ok(p) => Some(p),
             Err(e) => {
@@ -1160,19 +1169,9 @@ pub fn analyze_until(
     };
     let nearby = match &plan {
         Some(p) if options.nearby => {
-            deadline
-                .check()
-                .map_err(|_| Interrupted { stage: Stage::Plan })?;
-            let capped = PlanOptions {
-                budget_seconds: deadline.cap_seconds(plan_options.budget_seconds),
-                ..plan_options
-            };
-            let probability = || solid.as_ref().ok().map(|p| p.per_face.clone());
-            let devices = nearby_devices(&tilts, &group, &capped, &p.result, &probability);
-            // A search the deadline cut short is a timeout, not an answer.
-            deadline
-                .check()
-                .map_err(|_| Interrupted { stage: Stage::Plan })?;
+            let devices = beside_the_plan(deadline, &plan_options, |capped| {
+                nearby_devices(&tilts, &group, capped, &p.result, &probability)
+            })?;
             match devices {
                 Ok(d) => Some(d),
                 Err(e) => {

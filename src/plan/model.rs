@@ -348,6 +348,18 @@ pub struct FaceModel {
     pub lifts: Vec<bool>,
 }
 
+impl FaceModel {
+    /// The stable edges of the push function whose push lifts the part (`lifts`): the poses the
+    /// initial push lifts it from, so that no plan can start ([`PlanModel::initial_lift`]).
+    fn lifting_starts(&self) -> impl Iterator<Item = usize> + '_ {
+        self.push
+            .stable_edges
+            .iter()
+            .copied()
+            .filter(|&e| self.lifts[e])
+    }
+}
+
 /// The part model: stable faces, states, transitions, and the symmetry quotient.
 #[derive(Debug, Clone)]
 pub struct PlanModel<'l, 'h> {
@@ -614,15 +626,9 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         // stops before any action (`search_plan`, [`PlanModel::initial_lift`]): the tilt tables,
         // most of the model's cost, are left unbuilt. A tilt of such a model is undecided, never
         // wrong.
-        let initial_lifts = faces
-            .iter()
-            .any(|f| f.push.stable_edges.iter().any(|&e| f.lifts[e]));
-        for (s, table) in
-            tables
-                .iter_mut()
-                .enumerate()
-                .take(if initial_lifts { 0 } else { n_flush })
-        {
+        let initial_lifts = faces.iter().any(|f| f.lifting_starts().next().is_some());
+        let built = if initial_lifts { 0 } else { n_flush };
+        for (s, table) in tables.iter_mut().enumerate().take(built) {
             let st = states_face_edge(build.states, s);
             let (face, edge) = st;
             let tf = tilts.get(face, edge);
@@ -745,18 +751,14 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         self.faces
             .iter()
             .flat_map(|f| {
-                f.push
-                    .stable_edges
-                    .iter()
-                    .filter(|&&e| f.lifts[e])
-                    .filter_map(move |&e| {
-                        f.lift[e].map(|friction| PlanLift {
-                            friction,
-                            step: 0,
-                            face: f.face,
-                            edge: e,
-                        })
+                f.lifting_starts().filter_map(move |e| {
+                    f.lift[e].map(|friction| PlanLift {
+                        friction,
+                        step: 0,
+                        face: f.face,
+                        edge: e,
                     })
+                })
             })
             .min_by(|a, b| a.friction.total_cmp(&b.friction))
     }

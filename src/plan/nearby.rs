@@ -156,20 +156,20 @@ pub fn changes(tilts: &Tilts, options: &PlanOptions, result: &PlanResult) -> Vec
     if !options.actions.squeeze {
         out.push(Change::Squeezes);
     }
-    if let Some(lift) = &result.initial_lift {
-        if lift.friction > 0.0 {
-            out.push(Change::TableFriction {
-                from: device.table_friction,
-                to: SMOOTHER * lift.friction,
-            });
-        }
-    } else if some_push_lifts(tilts, device) {
-        out.push(Change::TableFriction {
+    let lifting = result.initial_lift.is_some() || some_push_lifts(tilts, device);
+    match &result.initial_lift {
+        Some(lift) if lift.friction > 0.0 => out.push(Change::TableFriction {
+            from: device.table_friction,
+            to: SMOOTHER * lift.friction,
+        }),
+        Some(_) => {}
+        None if lifting => out.push(Change::TableFriction {
             from: device.table_friction,
             to: device.table_friction / 2.0,
-        });
+        }),
+        None => {}
     }
-    if result.initial_lift.is_some() || some_push_lifts(tilts, device) {
+    if lifting {
         out.extend(
             JAW_HEIGHTS
                 .into_iter()
