@@ -4,9 +4,11 @@
 //! A [`Deadline`] is passed by reference into the stages that can take long ([`crate::analysis`]
 //! checks it between stages, gives the plan search at most the time that is left, and the Monte
 //! Carlo check of [`crate::margin`] looks at it before every draw). A stage that finds it passed
-//! returns [`Expired`], and the analysis reports the [`Stage`] it was in. Nothing is checked
-//! inside a stage that has no checkpoint (reading and hulling a mesh, the stable poses), so a
-//! computation may overrun its deadline by the length of one such step.
+//! returns [`Expired`], and the analysis reports the [`Stage`] it was in. Loading a part
+//! ([`crate::part::Part::load_until`]) checks it after reading the mesh, after the mass
+//! properties, between the rounds of a dense mesh's thinning and after each hull. Nothing is
+//! checked inside a step that has no checkpoint (parsing one file, one hull, the stable poses), so
+//! a computation may overrun its deadline by the length of one such step.
 //!
 //! [`Deadline::none`] never passes and costs one branch per check: the ordinary entry points use
 //! it, so their results are those of an unbounded run.

@@ -276,7 +276,12 @@ pub fn convex_hull(points: &[Point3<f64>], tol: &Tolerances) -> Result<Polyhedro
     merge_faces(&verts, &tris, diagonal, volume, tol)
 }
 
-fn bounding_diagonal(points: &[Point3<f64>]) -> f64 {
+/// The diagonal of the bounding box of `points` (0 for none): the length relative tolerances
+/// scale with.
+pub fn bounding_diagonal(points: &[Point3<f64>]) -> f64 {
+    if points.is_empty() {
+        return 0.0;
+    }
     let mut lo = points[0].coords;
     let mut hi = points[0].coords;
     for p in points {

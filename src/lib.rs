@@ -6,7 +6,7 @@
 //! Data flows one way, and a lower module never imports a higher one:
 //!
 //! ```text
-//! output → mesh → mass, hull → pose → planar, tip → replay → lift, transfer, plan → margin, stability, simulation → batch, sweep → report
+//! output → mesh → mass, hull → thinning → pose → planar, tip → replay → lift, transfer, plan → margin, stability, simulation → batch, sweep → report
 //! ```
 //!
 //! | module | concept |
@@ -19,6 +19,7 @@
 //! | [`shapes`] | the bundled parts with known answers, and their generator |
 //! | [`mass`] | volume, centre of mass, inertia |
 //! | [`hull`] | the convex hull as a polyhedron of merged planar faces |
+//! | [`thinning`] | the points of a dense mesh that carry its hull to within a distance |
 //! | [`pose`] | stable resting faces, table frames, quasi-static rolling, pose probabilities |
 //! | [`planar`] | push and squeeze functions of a resting face, the paper's φ angles and Lemma |
 //! | [`tip`] | transitional angles, the tilt rule (rolling or the paper's pivot, Eq. 2), tilt functions |
@@ -58,10 +59,12 @@ pub mod shapes;
 pub mod simulation;
 pub mod stability;
 pub mod sweep;
+pub mod thinning;
 pub mod tip;
 pub mod tolerance;
 pub mod transfer;
 
+pub use deadline::Deadline;
 pub use tolerance::Tolerances;
 
 /// The hash maps of the hot loops (beliefs and pair closures of the plan search, the symmetry

@@ -15,11 +15,15 @@ use std::path::{Path, PathBuf};
 use nalgebra::Point3;
 use thiserror::Error;
 
-use crate::hull::{convex_hull, mechanics_hull, HullError, MergedFace, Polyhedron};
+use crate::deadline::Deadline;
+use crate::hull::{
+    bounding_diagonal, convex_hull, mechanics_hull, HullError, MergedFace, Polyhedron,
+};
 use crate::mass::{mass_properties, MassError, MassProperties};
 use crate::mesh::{read_mesh, Mesh, MeshError, UnitsChoice};
 use crate::pose::rolling::Landscape;
 use crate::pose::StabilityBand;
+use crate::thinning::{thin, ThinError, Thinning, DENSE_POINTS};
 use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};
 
 /// What a user can choose about a part.
@@ -85,6 +89,13 @@ pub enum PartError {
     /// Invalid tolerances.
     #[error("invalid tolerances: {0}")]
     Tolerances(String),
+    /// The deadline of [`Part::load_until`] passed at one of its checkpoints (between reading,
+    /// mass properties, the rounds of a dense mesh's thinning, the hull and the merged hull).
+    #[error("{path}: stopped at its time limit while loading the part")]
+    Expired {
+        /// The file.
+        path: PathBuf,
+    },
 }
 
 impl PartError {
@@ -97,6 +108,7 @@ impl PartError {
             PartError::ComOutsideHull { .. } => "com_outside_hull",
             PartError::OverlappingShells { .. } => "overlapping_shells",
             PartError::Tolerances(_) => "tolerances",
+            PartError::Expired { .. } => "timeout",
         }
     }
 }
@@ -111,8 +123,12 @@ pub struct Part {
     /// The convex hull at the part's tolerance: the hull as drawn with the faces that are one face
     /// within the part tolerance merged. Every mechanical question is asked of it.
     pub hull: Polyhedron,
-    /// The convex hull as drawn (coplanar triangles merged at numerical tolerance).
+    /// The convex hull as drawn (coplanar triangles merged at numerical tolerance); of a dense
+    /// mesh, the hull of its thinned points ([`Part::thinning`]).
     pub drawn: Polyhedron,
+    /// How the points were thinned before the hull was taken, for a dense mesh
+    /// ([`crate::thinning`]; a quarter of the part tolerance).
+    pub thinning: Option<Thinning>,
     /// The faces of `hull` made of several faces of `drawn`.
     pub merged: Vec<MergedFace>,
     /// The numerical tolerances everything was computed with.
@@ -126,18 +142,40 @@ pub struct Part {
 impl Part {
     /// Reads `path` and runs mass properties and the hull.
     pub fn load(path: &Path, options: &PartOptions) -> Result<Part, PartError> {
+        Part::load_until(path, options, &Deadline::none())
+    }
+
+    /// [`Part::load`] that stops with [`PartError::Expired`] at the first checkpoint after
+    /// `deadline`: after reading the mesh, after its mass properties, between the rounds of a
+    /// dense mesh's thinning, and after each hull.
+    pub fn load_until(
+        path: &Path,
+        options: &PartOptions,
+        deadline: &Deadline,
+    ) -> Result<Part, PartError> {
         options
             .tolerances
             .validate()
             .map_err(PartError::Tolerances)?;
         options.physical.validate().map_err(PartError::Tolerances)?;
         let mesh = read_mesh(path, options.units, &options.tolerances)?;
-        Part::from_mesh(mesh, options)
+        Part::from_mesh_until(mesh, options, deadline)
     }
 
     /// Runs mass properties and the hull on an already validated mesh.
     pub fn from_mesh(mesh: Mesh, options: &PartOptions) -> Result<Part, PartError> {
+        Part::from_mesh_until(mesh, options, &Deadline::none())
+    }
+
+    /// [`Part::from_mesh`] with the checkpoints of [`Part::load_until`].
+    pub fn from_mesh_until(
+        mesh: Mesh,
+        options: &PartOptions,
+        deadline: &Deadline,
+    ) -> Result<Part, PartError> {
         let path = mesh.path.clone();
+        let expired = |path: &PathBuf| PartError::Expired { path: path.clone() };
+        deadline.check().map_err(|_| expired(&path))?;
         let mut mass =
             mass_properties(&mesh.vertices, &mesh.triangles).map_err(|source| PartError::Mass {
                 path: path.clone(),
@@ -155,10 +193,24 @@ impl Part {
             path: path.clone(),
             source,
         };
-        let drawn = convex_hull(&mesh.vertices, &options.tolerances).map_err(hull_error)?;
+        deadline.check().map_err(|_| expired(&path))?;
+        let tolerance = options.physical.resolve(bounding_diagonal(&mesh.vertices));
+        let (drawn, thinning) = if mesh.vertices.len() > DENSE_POINTS && tolerance.surface > 0.0 {
+            let limit = THINNING_SHARE * tolerance.surface;
+            match thin(&mesh.vertices, limit, &options.tolerances, deadline) {
+                Ok((drawn, how)) => (drawn, Some(how)),
+                Err(ThinError::Hull(e)) => return Err(hull_error(e)),
+                Err(ThinError::Expired) => return Err(expired(&path)),
+            }
+        } else {
+            let drawn = convex_hull(&mesh.vertices, &options.tolerances).map_err(hull_error)?;
+            (drawn, None)
+        };
         // A solid is inside its convex hull, so it cannot enclose more: beyond rounding (the
-        // hull's faces are merged at a numerical tolerance) the shells overlap.
-        let slack = 1e-6 * drawn.volume + f64::EPSILON * drawn.diagonal.powi(3);
+        // hull's faces are merged at a numerical tolerance) the shells overlap. A thinned hull
+        // lies inside the full one by at most its measured distance over its area.
+        let thinned = thinning.map_or(0.0, |t| t.distance * drawn_area(&drawn));
+        let slack = 1e-6 * drawn.volume + f64::EPSILON * drawn.diagonal.powi(3) + thinned;
         if mass.volume > drawn.volume + slack {
             return Err(PartError::OverlappingShells {
                 path,
@@ -166,14 +218,16 @@ impl Part {
                 hull_volume: drawn.volume,
             });
         }
-        let tolerance = options.physical.resolve(drawn.diagonal);
+        deadline.check().map_err(|_| expired(&path))?;
         let (hull, merged) = mechanics_hull(&drawn, tolerance.surface).map_err(hull_error)?;
+        deadline.check().map_err(|_| expired(&path))?;
         check_com_inside(&hull, &mass.center_of_mass, &options.tolerances, &path)?;
         Ok(Part {
             mesh,
             mass,
             hull,
             drawn,
+            thinning,
             merged,
             tolerances: options.tolerances,
             physical: options.physical,
@@ -196,6 +250,15 @@ impl Part {
             self.tolerance,
         )
     }
+}
+
+/// The share of the part's surface tolerance a dense mesh's points are thinned to
+/// ([`crate::thinning`]): the rest is left for merging faces at the tolerance, so the faces of
+/// the mechanics hull lie within 1.25 tolerances of the hull of all points.
+pub const THINNING_SHARE: f64 = 0.25;
+
+fn drawn_area(hull: &Polyhedron) -> f64 {
+    hull.faces.iter().map(|f| f.area).sum()
 }
 
 /// The error for a centre of mass `c` not strictly inside `hull`: a centre of mass on the hull

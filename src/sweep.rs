@@ -383,7 +383,7 @@ pub struct Cell {
 fn sweep_analyzer(designs: Arc<Vec<Design>>, options: SweepOptions) -> Analyzer {
     Arc::new(move |path, part_options, deadline| {
         let part =
-            Part::load(path, part_options).map_err(|e| RowError::new(e.kind(), e.to_string()))?;
+            Part::load_until(path, part_options, deadline).map_err(|e| RowError::part(path, e))?;
         let cells = evaluate_until(&part, &designs, &options, deadline).map_err(|Expired| {
             RowError::new(
                 "timeout",

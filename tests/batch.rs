@@ -424,7 +424,16 @@ fn a_part_over_its_time_limit_is_a_timeout_row() {
     let rows = rows(&out_path);
     assert_eq!(rows.len(), 1);
     assert_eq!(rows[0].status, Status::Timeout);
-    assert_eq!(rows[0].error.as_ref().unwrap().kind, "timeout");
+    let e = rows[0].error.as_ref().unwrap();
+    assert_eq!(e.kind, "timeout");
+    // It stopped by itself at the first checkpoint of loading (after reading the mesh), not
+    // abandoned by the watchdog, whose rows name no stage.
+    assert_eq!(
+        e.stage,
+        Some(sensorless::deadline::Stage::Load),
+        "{}",
+        e.message
+    );
     assert!(rows[0].analysis.is_none());
 }
 

@@ -52,6 +52,7 @@ use crate::simulation::drop::{drop_distribution, DropDistribution, DropSettings}
 use crate::simulation::execute::{simulate_plan, ExecuteSettings, PlanSimulation};
 use crate::simulation::{PhysicsSettings, SimPart, SimulationError};
 use crate::stability::{verdict_stability, VerdictStability, DEFAULT_COPIES};
+use crate::thinning::Thinning;
 use crate::tip::{tip_edges, TiltFunction, Tilts};
 use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};
 use crate::transfer::{
@@ -687,6 +688,9 @@ pub struct HullInfo {
     pub n_drawn_faces: usize,
     /// The faces made of several drawn faces, with those faces and their flatness.
     pub merged: Vec<MergedFace>,
+    /// For a dense mesh, how its points were thinned before the hull was taken
+    /// ([`crate::thinning`]); null when the hull is that of all points.
+    pub thinned: Option<Thinning>,
 }
 
 /// The tolerances of a document: numerical ones decide floating-point ties, physical ones what
@@ -970,6 +974,12 @@ pub fn analyze_until(
     let tilts = Tilts::new(&land, &options.plan.device);
     let m = &part.mass;
     let mut warnings = part.mesh.warnings.clone();
+    if let Some(t) = &part.thinning {
+        warnings.push(format!(
+            "dense mesh: the hull is that of {} of its {} vertices, within {:.3e} of the hull of all of them (limit {:.3e}, a quarter of the part tolerance)",
+            t.kept, t.points, t.distance, t.limit
+        ));
+    }
     let tol = &part.tolerances;
     let solid = solid_angle_probabilities(&land);
     let gauss = gauss_map_probabilities(&land);
@@ -1243,6 +1253,7 @@ pub fn analyze_until(
             diagonal: part.hull.diagonal,
             n_drawn_faces: part.drawn.faces.len(),
             merged: part.merged.clone(),
+            thinned: part.thinning,
         },
         stable_poses,
         probabilities,

@@ -138,11 +138,12 @@ pub fn default_analyzer() -> Analyzer {
     analyzer(AnalyzeOptions::default())
 }
 
-/// [`Part::load`] and [`analyze_until`] with `options`, serialised to JSON.
+/// [`Part::load_until`] and [`analyze_until`] with `options` and the row's deadline, serialised
+/// to JSON.
 pub fn analyzer(options: AnalyzeOptions) -> Analyzer {
     Arc::new(move |path, part_options, deadline| {
         let part =
-            Part::load(path, part_options).map_err(|e| RowError::new(e.kind(), e.to_string()))?;
+            Part::load_until(path, part_options, deadline).map_err(|e| RowError::part(path, e))?;
         let analysis = analyze_until(&part, &options, deadline)
             .map_err(|i| RowError::timeout(path, i.stage))?;
         serde_json::to_value(&analysis).map_err(|e| {

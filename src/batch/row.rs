@@ -9,6 +9,7 @@ use serde_json::Value;
 
 use super::BatchError;
 use crate::deadline::Stage;
+use crate::part::PartError;
 
 /// JSON pointers into the analysis document of the fields a batch reports. A field missing from a
 /// row's analysis (or `null`) is absent, so the batch keeps working as the document grows.
@@ -110,6 +111,15 @@ pub struct RowError {
 }
 
 impl RowError {
+    /// The row of a part that could not be loaded: its error's kind and message, or a `timeout`
+    /// in stage `load` when it stopped at a loading checkpoint.
+    pub fn part(path: &Path, error: PartError) -> Self {
+        match error {
+            PartError::Expired { .. } => RowError::timeout(path, Stage::Load),
+            e => RowError::new(e.kind(), e.to_string()),
+        }
+    }
+
     /// The `timeout` of the part at `path`, stopped at a checkpoint during `stage`.
     pub fn timeout(path: &Path, stage: Stage) -> Self {
         RowError {

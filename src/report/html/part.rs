@@ -160,6 +160,19 @@ fn provenance(doc: &ReviewDocument) -> String {
             num("/analysis/hull/diagonal", a.hull.diagonal, 4)
         ),
     );
+    if let Some(t) = &a.hull.thinned {
+        row(
+            &mut s,
+            "dense mesh",
+            format!(
+                "the hull is that of {} of its {} vertices, every vertex within {} {units} of it (limit {} {units}, a quarter of the part tolerance)",
+                int("/analysis/hull/thinned/kept", t.kept),
+                int("/analysis/hull/thinned/points", t.points),
+                small("/analysis/hull/thinned/distance", t.distance, 4),
+                small("/analysis/hull/thinned/limit", t.limit, 4),
+            ),
+        );
+    }
     row(
         &mut s,
         "part tolerance",
@@ -1227,7 +1240,7 @@ pub fn part_report_name(path: &str) -> String {
 pub fn part_report_analyzer(options: AnalyzeOptions, dir: std::path::PathBuf) -> Analyzer {
     std::sync::Arc::new(move |path, part_options, deadline| {
         let part =
-            Part::load(path, part_options).map_err(|e| RowError::new(e.kind(), e.to_string()))?;
+            Part::load_until(path, part_options, deadline).map_err(|e| RowError::part(path, e))?;
         let analysis = analyze_until(&part, &options, deadline)
             .map_err(|i| RowError::timeout(path, i.stage))?;
         let mut doc = review_document(&part, path, &options, analysis, None);
