@@ -20,14 +20,14 @@ use crate::hull::{
     bounding_diagonal, convex_hull, mechanics_hull, HullError, MergedFace, Polyhedron,
 };
 use crate::mass::{mass_properties, MassError, MassProperties};
-use crate::mesh::{read_mesh, Mesh, MeshError, UnitsChoice};
+use crate::mesh::{read_mesh_with, Mesh, MeshError, ReadOptions, UnitsChoice};
 use crate::pose::rolling::Landscape;
 use crate::pose::StabilityBand;
 use crate::thinning::{thin, ThinError, Thinning, DENSE_POINTS};
 use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};
 
 /// What a user can choose about a part.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct PartOptions {
     /// How units are chosen (`--units`).
     pub units: UnitsChoice,
@@ -37,6 +37,37 @@ pub struct PartOptions {
     pub tolerances: Tolerances,
     /// Physical tolerances (default: 1e-3 of the diagonal each).
     pub physical: PhysicalTolerances,
+    /// The memory one part may use, in MiB (`--memory-budget`, default
+    /// [`DEFAULT_MEMORY_BUDGET_MIB`]): a mesh of more triangles than it holds at
+    /// [`BYTES_PER_TRIANGLE`] is refused as `too_large` before its triangles are allocated.
+    pub memory_budget_mib: u64,
+}
+
+impl Default for PartOptions {
+    fn default() -> Self {
+        PartOptions {
+            units: UnitsChoice::default(),
+            com: None,
+            tolerances: Tolerances::default(),
+            physical: PhysicalTolerances::default(),
+            memory_budget_mib: DEFAULT_MEMORY_BUDGET_MIB,
+        }
+    }
+}
+
+/// The default memory budget of one part, MiB.
+pub const DEFAULT_MEMORY_BUDGET_MIB: u64 = 4096;
+
+/// The peak memory of an analysis per mesh triangle, rounded up from `benches/dense.sh` (a dense
+/// mesh is thinned, so the mesh itself and its welding dominate and the peak grows linearly with
+/// the triangles; the process's fixed size is small beside it).
+pub const BYTES_PER_TRIANGLE: u64 = 300;
+
+impl PartOptions {
+    /// The most triangles a mesh may have within the memory budget.
+    pub fn max_triangles(&self) -> u64 {
+        self.memory_budget_mib.saturating_mul(1 << 20) / BYTES_PER_TRIANGLE
+    }
 }
 
 /// Why a part could not be analysed. Every variant names the file.
@@ -89,6 +120,23 @@ pub enum PartError {
     /// Invalid tolerances.
     #[error("invalid tolerances: {0}")]
     Tolerances(String),
+    /// Invalid part options other than tolerances.
+    #[error("invalid part options: {0}")]
+    Options(String),
+    /// The mesh has more triangles than the part's memory budget holds
+    /// ([`PartOptions::memory_budget_mib`]); found before its triangles are allocated. Fix: raise
+    /// the budget (`--memory-budget`) or decimate the mesh.
+    #[error("{path}: mesh too large for the memory budget: {triangles} triangles (announced or read so far) are more than the {limit} that {budget_mib} MiB per part holds at about {per} bytes per triangle; raise it with --memory-budget or decimate the mesh", per = BYTES_PER_TRIANGLE)]
+    OverBudget {
+        /// The file.
+        path: PathBuf,
+        /// Triangles announced in its header, or read when the limit was passed.
+        triangles: u64,
+        /// The most triangles the budget holds.
+        limit: u64,
+        /// The budget, MiB.
+        budget_mib: u64,
+    },
     /// The deadline of [`Part::load_until`] passed at one of its checkpoints (between reading,
     /// mass properties, the rounds of a dense mesh's thinning, the hull and the merged hull).
     #[error("{path}: stopped at its time limit while loading the part")]
@@ -108,6 +156,8 @@ impl PartError {
             PartError::ComOutsideHull { .. } => "com_outside_hull",
             PartError::OverlappingShells { .. } => "overlapping_shells",
             PartError::Tolerances(_) => "tolerances",
+            PartError::Options(_) => "options",
+            PartError::OverBudget { .. } => "too_large",
             PartError::Expired { .. } => "timeout",
         }
     }
@@ -158,7 +208,25 @@ impl Part {
             .validate()
             .map_err(PartError::Tolerances)?;
         options.physical.validate().map_err(PartError::Tolerances)?;
-        let mesh = read_mesh(path, options.units, &options.tolerances)?;
+        if options.memory_budget_mib == 0 {
+            return Err(PartError::Options(
+                "the memory budget must be at least 1 MiB".to_string(),
+            ));
+        }
+        let read = ReadOptions::default()
+            .units(options.units)
+            .max_triangles(options.max_triangles());
+        let mesh = read_mesh_with(path, &read, &options.tolerances).map_err(|e| match e {
+            MeshError::TooLarge {
+                path, triangles, ..
+            } => PartError::OverBudget {
+                path,
+                triangles,
+                limit: options.max_triangles(),
+                budget_mib: options.memory_budget_mib,
+            },
+            e => PartError::Mesh(e),
+        })?;
         Part::from_mesh_until(mesh, options, deadline)
     }
 
@@ -174,6 +242,16 @@ impl Part {
         deadline: &Deadline,
     ) -> Result<Part, PartError> {
         let path = mesh.path.clone();
+        // A mesh built in memory (the Python package's arrays) was not counted by a reader.
+        let triangles = mesh.triangles.len() as u64;
+        if triangles > options.max_triangles() {
+            return Err(PartError::OverBudget {
+                path,
+                triangles,
+                limit: options.max_triangles(),
+                budget_mib: options.memory_budget_mib,
+            });
+        }
         let expired = |path: &PathBuf| PartError::Expired { path: path.clone() };
         deadline.check().map_err(|_| expired(&path))?;
         let mut mass =

@@ -133,3 +133,36 @@ fn a_coarse_mesh_is_not_thinned_and_no_part_tolerance_means_no_thinning() {
     assert!(exact.thinning.is_none());
     assert_eq!(exact.hull.faces.len(), 6);
 }
+
+#[test]
+fn a_mesh_over_the_memory_budget_is_refused_as_too_large_before_it_is_read() {
+    let dense = gridded_box(10.0, 20.0, 30.0, 0.3);
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("grid.stl");
+    sensorless::mesh::write_mesh_file(&file, &dense.mesh.vertices, &dense.mesh.triangles, "grid")
+        .unwrap();
+    let options = PartOptions {
+        memory_budget_mib: 1,
+        ..PartOptions::default()
+    };
+    // 1 MiB holds 3,495 triangles at 300 bytes each; the grid has far more.
+    assert_eq!(options.max_triangles(), (1 << 20) / 300);
+    assert!(dense.mesh.triangles.len() as u64 > options.max_triangles());
+    let e = Part::load(&file, &options).unwrap_err();
+    assert_eq!(e.kind(), "too_large");
+    let message = e.to_string();
+    assert!(
+        message.contains("grid.stl") && message.contains("--memory-budget"),
+        "{message}"
+    );
+    // The binary STL's header announces the count, so it is refused with the exact number.
+    assert!(
+        message.contains(&format!("{} triangles", dense.mesh.triangles.len())),
+        "{message}"
+    );
+    // A mesh built in memory is held to the same budget.
+    let e = Part::from_mesh(dense.mesh.clone(), &options).unwrap_err();
+    assert_eq!(e.kind(), "too_large");
+    // Within the default budget the file loads.
+    assert!(Part::load(&file, &PartOptions::default()).is_ok());
+}

@@ -14,7 +14,7 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
 
 * part: ``units`` ("m", "mm", "in", "auto"), ``com`` (x, y, z), ``part_tolerance``,
   ``com_uncertainty`` (relative to the diagonal), ``coplanar_distance``, ``coplanar_angle``,
-  ``marginal``;
+  ``marginal``, ``memory_budget`` (MiB);
 * device: ``max_tilt``, ``tilt_model`` ("rolling", "pivot"), ``jaw_after_tilt`` ("stays",
   "far_side"), ``jaw_accuracy``, ``tilt_accuracy``, ``accuracy`` (degrees), ``jaw_friction``,
   ``jaw_height`` (relative to the diagonal), ``table_friction``;
@@ -83,6 +83,7 @@ _PART = {
     "coplanar_distance",
     "coplanar_angle",
     "marginal",
+    "memory_budget",
 }
 _DEVICE = {
     "max_tilt",

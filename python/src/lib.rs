@@ -62,6 +62,7 @@ struct Options {
     coplanar_distance: Option<f64>,
     coplanar_angle: Option<f64>,
     marginal: Option<f64>,
+    memory_budget: Option<u64>,
     // The device.
     max_tilt: Option<f64>,
     tilt_model: Option<TiltModel>,
@@ -144,6 +145,11 @@ impl Options {
         }
         if let Some(v) = self.com_uncertainty {
             options.physical.com = Length::Relative(v);
+        }
+        match self.memory_budget {
+            Some(0) => return Err(error("options", "memory_budget must be at least 1 MiB")),
+            Some(v) => options.memory_budget_mib = v,
+            None => {}
         }
         options
             .physical

@@ -243,6 +243,28 @@ def test_a_bad_mesh_raises_an_exception_naming_the_defect(tmp_path):
     assert e.value.kind == "options" and "table_friction" in e.value.message
 
 
+def test_a_mesh_over_the_memory_budget_is_too_large_from_a_file_and_from_arrays(tmp_path):
+    # An icosphere of 5,120 triangles; a budget of 1 MiB holds 3,495 at 300 bytes each.
+    sphere = trimesh.creation.icosphere(subdivisions=4)
+    path = tmp_path / "ball.stl"
+    sphere.export(path)
+    for part in (str(path), sphere):
+        with pytest.raises(sensorless.SensorlessError) as e:
+            sensorless.analyze(part, memory_budget=1)
+        assert e.value.kind == "too_large" and "memory budget" in e.value.message
+    cli_error = json.loads(run_cli("analyze", str(path), "--memory-budget", "1", "--json").stdout)
+    assert cli_error["error"]["message"] == sensorless_error(str(path)).message
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.analyze(str(path), memory_budget=0)
+    assert e.value.kind == "options"
+
+
+def sensorless_error(part):
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.analyze(part, memory_budget=1)
+    return e.value
+
+
 def test_two_threads_analyse_at_once_and_the_gil_is_released():
     part = rel(DATASETS / "paper" / "hexahedron.obj")
     alone = plain(sensorless.analyze(part))

@@ -796,6 +796,10 @@ pub struct PartOptionArgs {
     /// The centre-of-mass uncertainty as a length in the part's units (needs --units).
     #[arg(long, value_name = "L")]
     pub com_uncertainty_length: Option<f64>,
+    /// Memory one part may use, MiB (default 4096): a mesh of more triangles than that holds
+    /// (about 300 bytes each) is refused as too_large before it is read into memory.
+    #[arg(long, value_name = "MIB")]
+    pub memory_budget: Option<u64>,
 }
 
 impl PartOptionArgs {
@@ -823,11 +827,17 @@ impl PartOptionArgs {
             bail!(e);
         }
         let physical = self.physical(units)?;
+        if self.memory_budget == Some(0) {
+            bail!("--memory-budget must be at least 1 MiB");
+        }
         Ok(PartOptions {
             units,
             com,
             tolerances,
             physical,
+            memory_budget_mib: self
+                .memory_budget
+                .unwrap_or(sensorless::part::DEFAULT_MEMORY_BUDGET_MIB),
         })
     }
 }
