@@ -271,7 +271,10 @@ fn the_hexahedron_report_shows_tables_ii_to_iv_with_the_papers_values() {
     // mirrored reading, which tests/planar.rs reproduces): each row's ϕ_i is π/2 minus the
     // smallest φ_c TABLE II shows for its face, rows in decreasing ϕ_i, and m_i = 4 (four-sided
     // faces).
-    assert_eq!(lemma.strategy.built_from, "a");
+    assert_eq!(
+        lemma.strategy.built_from,
+        sensorless::planar::lemma::Condition::A
+    );
     let mut last = f64::INFINITY;
     for (g, fe) in lemma.orientation_fixed_edges.iter().enumerate() {
         let fi = lemma.faces.iter().position(|f| f.face == fe.face).unwrap();

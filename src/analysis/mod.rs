@@ -653,6 +653,25 @@ pub struct PartInfo {
     pub shells: usize,
 }
 
+/// Where the centre of mass of a document comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ComSource {
+    /// The solid's centroid at uniform density.
+    UniformDensity,
+    /// Given by the user (`--com`).
+    Given,
+}
+
+impl std::fmt::Display for ComSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ComSource::UniformDensity => "uniform_density",
+            ComSource::Given => "given",
+        })
+    }
+}
+
 /// Mass properties (uniform density unless `com_source` is `given`).
 #[derive(Debug, Clone, Serialize)]
 pub struct MassInfo {
@@ -661,7 +680,7 @@ pub struct MassInfo {
     /// Centre of mass.
     pub center_of_mass: [f64; 3],
     /// `uniform_density` or `given` (`--com`).
-    pub com_source: &'static str,
+    pub com_source: ComSource,
     /// Inertia tensor about the centre of mass, unit density, row-major.
     pub inertia: [[f64; 3]; 3],
     /// Principal moments, ascending.
@@ -917,7 +936,7 @@ impl Mechanics {
                 "condition ({}) fails on face {}: {} ({:.6} vs {:.6}){}",
                 f.condition,
                 f.face,
-                f.kind,
+                f.kind.name(),
                 f.lhs,
                 f.rhs,
                 if l.failed.len() > 1 {
@@ -1237,9 +1256,9 @@ pub fn analyze_until(
             volume: m.volume,
             center_of_mass: m.center_of_mass.coords.into(),
             com_source: if m.com_overridden {
-                "given"
+                ComSource::Given
             } else {
-                "uniform_density"
+                ComSource::UniformDensity
             },
             inertia: m.inertia.transpose().into(),
             principal_moments: m.principal_moments.into(),

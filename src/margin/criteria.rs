@@ -27,13 +27,24 @@ use crate::pose::Stability;
 use crate::tip::transitional;
 use crate::transfer::{FaceAfterStrategy, TransferGraph};
 
+/// The angle of a Lemma condition: φ_c for (a), φ_a for (b).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum LemmaAngle {
+    /// φ_c, condition (a).
+    #[serde(rename = "phi_c")]
+    PhiC,
+    /// φ_a, condition (b).
+    #[serde(rename = "phi_a")]
+    PhiA,
+}
+
 /// Margin of one face's unique minimum of φ_c (or φ_a).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FaceLemmaMargin {
     /// The face.
     pub face: FaceId,
-    /// `"phi_c"` (condition (a)) or `"phi_a"` (condition (b)).
-    pub angle: &'static str,
+    /// φ_c (condition (a)) or φ_a (condition (b)).
+    pub angle: LemmaAngle,
     /// Hull vertex of the minimum.
     pub minimum_vertex: usize,
     /// Runner-up value minus the minimum (radians).
@@ -82,13 +93,13 @@ pub fn lemma_margins(land: &Landscape) -> Result<Vec<FaceLemmaMargin>, MarginErr
         })?;
         for (angle, values) in [
             (
-                "phi_c",
+                LemmaAngle::PhiC,
                 (0..rf.len())
                     .map(|j| linearise::phi_c(rf, &pf, j))
                     .collect::<Vec<_>>(),
             ),
             (
-                "phi_a",
+                LemmaAngle::PhiA,
                 (0..rf.len())
                     .map(|j| linearise::phi_a(rf, &pf, j))
                     .collect(),
@@ -262,7 +273,7 @@ mod tests {
         let m = lemma_margins(&land).unwrap();
         let f = m
             .iter()
-            .find(|f| f.face == bottom && f.angle == "phi_c")
+            .find(|f| f.face == bottom && f.angle == LemmaAngle::PhiC)
             .unwrap();
         let rival = f.first_rival.unwrap();
         let phi = |c: Point3<f64>, hv: usize| {

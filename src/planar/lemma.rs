@@ -152,17 +152,72 @@ impl PoseMechanics {
     }
 }
 
+/// One of the Lemma's two conditions: (a) on φ_c, (b) on φ_a.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Condition {
+    /// Condition (a).
+    #[serde(rename = "a")]
+    A,
+    /// Condition (b).
+    #[serde(rename = "b")]
+    B,
+}
+
+impl Condition {
+    /// The paper's letter.
+    pub fn letter(&self) -> &'static str {
+        match self {
+            Condition::A => "a",
+            Condition::B => "b",
+        }
+    }
+}
+
+impl std::fmt::Display for Condition {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.letter())
+    }
+}
+
+/// How a Lemma condition fails at a face.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureKind {
+    /// The smallest φ is not unique.
+    MinNotUnique,
+    /// A vertex cannot be skipped (φ_c + φ_a + φ_c(j−1) − π reaches the minimum).
+    NoSkip,
+}
+
+impl FailureKind {
+    /// The snake_case name (as in JSON).
+    pub fn name(&self) -> &'static str {
+        match self {
+            FailureKind::MinNotUnique => "min_not_unique",
+            FailureKind::NoSkip => "no_skip",
+        }
+    }
+
+    /// In words.
+    pub fn describe(&self) -> &'static str {
+        match self {
+            FailureKind::MinNotUnique => "the smallest φ is not unique",
+            FailureKind::NoSkip => "a vertex cannot be skipped",
+        }
+    }
+}
+
 /// One failed Lemma condition, with the numbers.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FailedCondition {
-    /// "a" or "b".
-    pub condition: &'static str,
+    /// The condition.
+    pub condition: Condition,
     /// Hull face id.
     pub face: usize,
     /// Table-frame vertex index (None for a face-level failure).
     pub vertex: Option<usize>,
-    /// "min_not_unique" or "no_skip".
-    pub kind: &'static str,
+    /// How it fails.
+    pub kind: FailureKind,
     /// Left-hand side (the minimum).
     pub lhs: f64,
     /// Right-hand side (the tied value, or φ_c + φ_a + φ_c(j−1) − π).
@@ -185,8 +240,8 @@ pub struct FixedEdge {
 /// The Orientation-fixed Strategy and its verification.
 #[derive(Debug, Clone, Serialize)]
 pub struct StrategyReport {
-    /// Condition the strategy was built from ("a", or "b" when only (b) holds).
-    pub built_from: &'static str,
+    /// Condition the strategy was built from ((a), or (b) when only (b) holds).
+    pub built_from: Condition,
     /// Relative jaw rotations α in the table sense (counter-clockwise positive seen from above),
     /// one per push; `pushes[0] = 0` is the initial push P(D(α₀), 0).
     pub pushes: Vec<f64>,
@@ -302,7 +357,7 @@ struct Built {
 }
 
 fn check_condition(
-    name: &'static str,
+    name: Condition,
     faces: &[Face<'_>],
     tol: &Tolerances,
     failed: &mut Vec<FailedCondition>,
@@ -318,7 +373,7 @@ fn check_condition(
                     condition: name,
                     face: f.rf.face.0,
                     vertex: Some(f.view.table_vertex(t)),
-                    kind: "min_not_unique",
+                    kind: FailureKind::MinNotUnique,
                     lhs: min.value,
                     rhs: phi.phi_c[t],
                 });
@@ -332,7 +387,7 @@ fn check_condition(
                     condition: name,
                     face: f.rf.face.0,
                     vertex: Some(f.view.table_vertex(j)),
-                    kind: "no_skip",
+                    kind: FailureKind::NoSkip,
                     lhs: min.value,
                     rhs,
                 });
@@ -860,12 +915,12 @@ pub fn lemma_with(
         });
     }
     let mut failed = Vec::new();
-    let condition_a = check_condition("a", &va, tol, &mut failed);
-    let condition_b = check_condition("b", &vb, tol, &mut failed);
+    let condition_a = check_condition(Condition::A, &va, tol, &mut failed);
+    let condition_b = check_condition(Condition::B, &vb, tol, &mut failed);
     let (built_from, used) = if !condition_a && condition_b {
-        ("b", &vb)
+        (Condition::B, &vb)
     } else {
-        ("a", &va)
+        (Condition::A, &va)
     };
     let b = build(used, tol);
     let samples = samples.max(1);
@@ -943,7 +998,7 @@ pub fn lemma_with(
         matches = false;
         notes.push("no ε: no face has two distinct smallest φ_c".to_string());
     }
-    let conditions = if built_from == "a" {
+    let conditions = if built_from == Condition::A {
         condition_a
     } else {
         condition_b

@@ -528,10 +528,7 @@ fn lemma_section(a: &Analysis) -> String {
                     f.face,
                     f.vertex
                         .map_or(String::new(), |v| format!(" at vertex {v}")),
-                    match f.kind {
-                        "min_not_unique" => "the smallest φ is not unique",
-                        _ => "a vertex cannot be skipped",
-                    },
+                    f.kind.describe(),
                     shown(f.lhs, 4),
                     shown(f.rhs, 4)
                 );
