@@ -964,3 +964,44 @@ fn rows_are_written_as_their_parts_finish_and_left_in_input_order() {
     assert_eq!(paths(&csv), paths(&one_csv));
     assert!(paths(&csv)[1].ends_with("0_waits.obj"));
 }
+
+/// Every JSON pointer the batch reads rows by (`batch::fields`) resolves in the analysis
+/// documents the batch writes: a renamed or misspelt field fails here instead of being read as
+/// absent. A pointer passes when it resolves (to a value or a null) in one of two documents that
+/// between them fill in every optional object.
+#[test]
+fn every_field_the_batch_reads_is_in_the_analysis_document() {
+    use sensorless::analysis::{analyze_with, AnalyzeOptions};
+    use sensorless::batch::fields;
+    use sensorless::part::{Part, PartOptions};
+    use sensorless::simulation::execute::ExecuteSettings;
+    use sensorless::simulation::PhysicsSettings;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets");
+    let mut options = AnalyzeOptions {
+        pareto: true,
+        nearby: true,
+        ..AnalyzeOptions::default()
+    };
+    options.simulate = Some((
+        PhysicsSettings::default(),
+        ExecuteSettings::for_device(2, &options.plan.device),
+    ));
+    // A found plan with a margin and a lifting push; a part without a plan, with a partial one.
+    let docs: Vec<serde_json::Value> =
+        ["bundled/hexagonal_prism.obj", "real/ravens/kitting__02.obj"]
+            .iter()
+            .map(|p| {
+                let part = Part::load(&root.join(p), &PartOptions::default()).unwrap();
+                serde_json::to_value(analyze_with(&part, &options)).unwrap()
+            })
+            .collect();
+    for pointer in fields::ALL {
+        assert!(
+            docs.iter().any(|d| d.pointer(pointer).is_some()),
+            "{pointer} is in no analysis document"
+        );
+    }
+    // The two documents between them have every optional object filled in.
+    assert!(docs[0].pointer(fields::MARGIN_ANGLE_DEG).is_some());
+    assert!(docs[1].pointer(fields::PARTIAL_K).is_some());
+}

@@ -16,8 +16,6 @@ use crate::part::PartError;
 pub mod fields {
     /// The stable resting faces (an array).
     pub const STABLE_POSES: &str = "/stable_poses";
-    /// Whether the whole Lemma holds (if the document says so directly).
-    pub const LEMMA_HOLDS: &str = "/lemma/holds";
     /// The Lemma's condition a) (unique minimum φ_c on every face).
     pub const LEMMA_A: &str = "/lemma/condition_a";
     /// The Lemma's condition b) (unique minimum φ_a on every face).
@@ -68,6 +66,36 @@ pub mod fields {
     pub const SIMULATED_FAILURES: &str = "/simulation/failures";
     /// Per step, the trials that first left the quasi-static prediction there.
     pub const SIMULATED_DIVERGED: &str = "/simulation/diverged_at_step";
+
+    /// Every pointer above, for the test that each resolves in the analysis document.
+    pub const ALL: &[&str] = &[
+        STABLE_POSES,
+        LEMMA_A,
+        LEMMA_B,
+        THEOREM_HOLDS,
+        PLAN_STATUS,
+        PLAN_GOAL,
+        PLAN_LENGTH,
+        PLAN_SHORTEST,
+        PLAN_PAPER_LENGTH,
+        PLAN_VERIFIED,
+        PLAN_LIFT,
+        PLAN_INITIAL_LIFT,
+        PLAN_STEPS,
+        STABILITY_FRAGILE,
+        MARGIN_ANGLE_DEG,
+        MARGIN_COM,
+        HULL_DIAGONAL,
+        PARTIAL_K,
+        PARTIAL_FEWEST,
+        PARTIAL_VERIFIED,
+        PARETO,
+        NEARBY,
+        SIMULATED_SUCCESS,
+        SIMULATED_TRIALS,
+        SIMULATED_FAILURES,
+        SIMULATED_DIVERGED,
+    ];
 }
 
 /// What happened to a part.

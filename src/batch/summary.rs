@@ -254,8 +254,7 @@ pub struct BatchSummary {
     pub status: StatusCounts,
     /// Rejected parts by error kind; fractions of all parts.
     pub rejected: BTreeMap<String, Count>,
-    /// The paper's Lemma: `/lemma/holds`, or else condition a) or b)
-    /// (`/lemma/condition_a`, `/lemma/condition_b`).
+    /// The paper's Lemma: condition a) or b) (`/lemma/condition_a`, `/lemma/condition_b`).
     pub lemma: Verdicts,
     /// The paper's Theorem (`/theorem/holds`).
     pub theorem: Verdicts,
@@ -446,13 +445,12 @@ impl Accumulator {
             return;
         }
         let flag = |p| row.field(p).and_then(Value::as_bool);
-        let lemma = flag(fields::LEMMA_HOLDS).or_else(|| {
-            match (flag(fields::LEMMA_A), flag(fields::LEMMA_B)) {
-                (Some(true), _) | (_, Some(true)) => Some(true),
-                (Some(false), Some(false)) => Some(false),
-                _ => None,
-            }
-        });
+        // The Lemma holds when either condition does.
+        let lemma = match (flag(fields::LEMMA_A), flag(fields::LEMMA_B)) {
+            (Some(true), _) | (_, Some(true)) => Some(true),
+            (Some(false), Some(false)) => Some(false),
+            _ => None,
+        };
         self.lemma.add(lemma);
         self.theorem.add(flag(fields::THEOREM_HOLDS));
         match row.field(fields::PLAN_STATUS).and_then(Value::as_str) {
