@@ -10,7 +10,5 @@ if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
 fi
 "$venv/bin/pip" install -q --disable-pip-version-check -r python/requirements-test.txt
-# Built with the test profile (the wheel's own is `python`, pyproject.toml) so that the dependency
-# tree `cargo test` has just compiled is reused instead of compiled again.
-MATURIN_PEP517_ARGS="--profile test" "$venv/bin/pip" install -q --disable-pip-version-check ./python
+"$venv/bin/pip" install -q --disable-pip-version-check ./python
 "$venv/bin/python" -m pytest -q python/tests
