@@ -1,9 +1,9 @@
 //! One part taken from a mesh file through the geometric stages every analysis needs:
-//! mesh → mass properties → convex hull as drawn → hull at the part's tolerance → rolling
-//! landscape.
+//! mesh → mass properties → convex hull as drawn (of a dense mesh's thinned points,
+//! [`crate::thinning`]) → hull at the part's tolerance → rolling landscape.
 //!
 //! [`PartOptions`] gathers what a user can choose about a part (units, an overriding centre of mass,
-//! numerical and physical tolerances); [`Part::load`] runs the stages and reports the first failure
+//! numerical and physical tolerances, a memory budget); [`Part::load`] runs the stages and reports the first failure
 //! as a [`PartError`] that names the file. Everything downstream (stable poses, push functions,
 //! plans) is computed from a [`Part`] and never reads the file again, and from the part **at its
 //! physical tolerances**: [`Part::hull`] has the faces that are one face within the part tolerance
