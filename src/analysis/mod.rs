@@ -30,6 +30,7 @@ use crate::device::Device;
 use crate::hull::{FaceId, MergedFace};
 use crate::lift::{lift_frictions, plan_lift, PlanLift};
 use crate::margin::{plan_margin_with, Margin, MarginError, MarginOptions};
+use crate::mass::MassProperties;
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
 use crate::plan::nearby::{nearby_devices, NearbyDevice};
@@ -991,7 +992,6 @@ pub fn analyze_until(
     at(Stage::Load)?;
     let land = part.landscape();
     let tilts = Tilts::new(&land, &options.plan.device);
-    let m = &part.mass;
     let mut warnings = part.mesh.warnings.clone();
     if let Some(t) = &part.thinning {
         warnings.push(format!(
@@ -999,7 +999,6 @@ pub fn analyze_until(
             t.kept, t.points, t.distance, t.limit
         ));
     }
-    let tol = &part.tolerances;
     let solid = solid_angle_probabilities(&land);
     let gauss = gauss_map_probabilities(&land);
     for (name, r) in [("solid-angle", &solid), ("Gauss-map", &gauss)] {
@@ -1030,71 +1029,14 @@ pub fn analyze_until(
                 .map_or(0.0, |x| x.dynamic.share)
         })
     };
-    let prob =
-        |r: &Result<PoseProbabilities, _>, f: FaceId| r.as_ref().ok().map(|p| p.per_face[f.0]);
-    let mut stable_poses: Vec<PoseInfo> = land
-        .faces
-        .iter()
-        .filter(|rf| rf.stability != Stability::Unstable)
-        .map(|rf| {
-            let mech = if rf.stability == Stability::Stable {
-                match PoseMechanics::new(rf, tol) {
-                    Ok(m) => Some(m),
-                    Err(e) => {
-                        warnings.push(format!(
-                            "face {}: push/squeeze functions not computed: {e}",
-                            rf.face.0
-                        ));
-                        None
-                    }
-                }
-            } else {
-                None
-            };
-            let (push, squeeze) = match mech {
-                Some(m) => (Some(m.push), Some(m.squeeze)),
-                None => (None, None),
-            };
-            PoseInfo {
-                face: rf.face,
-                normal: rf.normal.into(),
-                area: part.hull.face(rf.face).area,
-                probability: FaceProbability {
-                    solid_angle: prob(&solid, rf.face),
-                    gauss_map: prob(&gauss, rf.face),
-                    dynamic: dynamic_share(rf.face),
-                },
-                com_height: rf.com_height,
-                stability_margin: rf.stability_margin(),
-                barrier: rf.barrier,
-                shallow: rf.barrier <= land.band().shallow,
-                min_tip_angle: rf.min_tip_angle(),
-                marginal: rf.stability == Stability::Marginal,
-                polygon: rf.polygon.iter().map(|p| [p.x, p.y]).collect(),
-                transform: rf.table_transform(&land.com),
-                push,
-                squeeze,
-                lift_friction: lift_frictions(
-                    &land,
-                    rf.face,
-                    options.plan.device.jaw_height_for(land.hull.diagonal),
-                    0.0,
-                ),
-            }
-        })
-        .collect();
-    for p in stable_poses.iter().filter(|p| p.marginal) {
-        warnings.push(format!(
-            "face {} is marginal: the centre of mass projects {:.3e} from its nearest edge",
-            p.face.0, p.stability_margin
-        ));
-    }
-    // By decreasing solid-angle probability; face id breaks exact ties so the order is stable.
-    stable_poses.sort_by(|a, b| {
-        let pa = a.probability.solid_angle.unwrap_or(-1.0);
-        let pb = b.probability.solid_angle.unwrap_or(-1.0);
-        pb.total_cmp(&pa).then(a.face.cmp(&b.face))
-    });
+    let stable_poses = pose_infos(
+        part,
+        &land,
+        [solid.as_ref().ok(), gauss.as_ref().ok()],
+        &dynamic_share,
+        &options.plan.device,
+        &mut warnings,
+    );
     let mut undecided_faces: Vec<FaceId> = [&solid, &gauss]
         .iter()
         .filter_map(|r| r.as_ref().ok())
@@ -1217,13 +1159,162 @@ pub fn analyze_until(
             s.agree, s.copies
         ));
     }
-    let tipping = land
+    let tipping = tipping_infos(&land, &tilts, &options.plan.device);
+    at(Stage::Tipping)?;
+    Ok(Analysis {
+        schema_version: SCHEMA_VERSION,
+        part: PartInfo::of(part),
+        tolerances: ToleranceInfo::of(part, &options.plan.device),
+        mass: MassInfo::of(&part.mass),
+        hull: HullInfo::of(part),
+        stable_poses,
+        probabilities,
+        tipping,
+        lemma,
+        theorem,
+        plan,
+        stability,
+        pareto,
+        nearby,
+        simulation,
+        warnings,
+    })
+}
+
+impl PartInfo {
+    /// The mesh of `part`, as the document describes it.
+    fn of(part: &Part) -> Self {
+        PartInfo {
+            path: part.mesh.path.display().to_string(),
+            units: part.mesh.units,
+            n_vertices: part.mesh.vertices.len(),
+            n_triangles: part.mesh.triangles.len(),
+            shells: part.mesh.shells,
+        }
+    }
+}
+
+impl MassInfo {
+    /// `m` as the document lists it (tensors row-major).
+    fn of(m: &MassProperties) -> Self {
+        MassInfo {
+            volume: m.volume,
+            center_of_mass: m.center_of_mass.coords.into(),
+            com_source: if m.com_overridden {
+                ComSource::Given
+            } else {
+                ComSource::UniformDensity
+            },
+            inertia: m.inertia.transpose().into(),
+            principal_moments: m.principal_moments.into(),
+            principal_axes: m.principal_axes.transpose().into(),
+        }
+    }
+}
+
+impl HullInfo {
+    /// The hull of `part` at its tolerance, as the document summarises it.
+    fn of(part: &Part) -> Self {
+        HullInfo {
+            n_vertices: part.hull.vertices.len(),
+            n_faces: part.hull.faces.len(),
+            n_triangles: part.hull.n_triangles,
+            volume: part.hull.volume,
+            diagonal: part.hull.diagonal,
+            n_drawn_faces: part.drawn.faces.len(),
+            merged: part.merged.clone(),
+            thinned: part.thinning,
+        }
+    }
+}
+
+/// The resting faces that are not unstable, as the document lists them (by decreasing solid-angle
+/// probability), with the warnings their push functions and marginal classes give.
+fn pose_infos(
+    part: &Part,
+    land: &Landscape<'_>,
+    estimates: [Option<&PoseProbabilities>; 2],
+    dynamic_share: &dyn Fn(FaceId) -> Option<f64>,
+    device: &Device,
+    warnings: &mut Vec<String>,
+) -> Vec<PoseInfo> {
+    let [solid, gauss] = estimates;
+    let prob = |r: Option<&PoseProbabilities>, f: FaceId| r.map(|p| p.per_face[f.0]);
+    let mut poses: Vec<PoseInfo> = land
         .faces
+        .iter()
+        .filter(|rf| rf.stability != Stability::Unstable)
+        .map(|rf| {
+            let mech = if rf.stability == Stability::Stable {
+                match PoseMechanics::new(rf, &part.tolerances) {
+                    Ok(m) => Some(m),
+                    Err(e) => {
+                        warnings.push(format!(
+                            "face {}: push/squeeze functions not computed: {e}",
+                            rf.face.0
+                        ));
+                        None
+                    }
+                }
+            } else {
+                None
+            };
+            let (push, squeeze) = match mech {
+                Some(m) => (Some(m.push), Some(m.squeeze)),
+                None => (None, None),
+            };
+            PoseInfo {
+                face: rf.face,
+                normal: rf.normal.into(),
+                area: part.hull.face(rf.face).area,
+                probability: FaceProbability {
+                    solid_angle: prob(solid, rf.face),
+                    gauss_map: prob(gauss, rf.face),
+                    dynamic: dynamic_share(rf.face),
+                },
+                com_height: rf.com_height,
+                stability_margin: rf.stability_margin(),
+                barrier: rf.barrier,
+                shallow: rf.barrier <= land.band().shallow,
+                min_tip_angle: rf.min_tip_angle(),
+                marginal: rf.stability == Stability::Marginal,
+                polygon: rf.polygon.iter().map(|p| [p.x, p.y]).collect(),
+                transform: rf.table_transform(&land.com),
+                push,
+                squeeze,
+                lift_friction: lift_frictions(
+                    land,
+                    rf.face,
+                    device.jaw_height_for(land.hull.diagonal),
+                    0.0,
+                ),
+            }
+        })
+        .collect();
+    for p in poses.iter().filter(|p| p.marginal) {
+        warnings.push(format!(
+            "face {} is marginal: the centre of mass projects {:.3e} from its nearest edge",
+            p.face.0, p.stability_margin
+        ));
+    }
+    // By decreasing solid-angle probability; face id breaks exact ties so the order is stable.
+    poses.sort_by(|a, b| {
+        let pa = a.probability.solid_angle.unwrap_or(-1.0);
+        let pb = b.probability.solid_angle.unwrap_or(-1.0);
+        pb.total_cmp(&pa).then(a.face.cmp(&b.face))
+    });
+    poses
+}
+
+/// The tipping data of every stable face: each edge's transitional angle, where a tilt over it
+/// lands, and its tilt function.
+fn tipping_infos(land: &Landscape<'_>, tilts: &Tilts, device: &Device) -> Vec<TippingInfo> {
+    land.faces
         .iter()
         .filter(|rf| rf.stability == Stability::Stable)
         .map(|rf| TippingInfo {
             face: rf.face,
-            edges: tip_edges(&land, rf.face, &options.plan.device)
+            edges: tip_edges(land, rf.face, device)
                 .into_iter()
                 .map(|t| TipEdgeInfo {
                     edge: t.edge,
@@ -1240,50 +1331,5 @@ pub fn analyze_until(
                 })
                 .collect(),
         })
-        .collect();
-    at(Stage::Tipping)?;
-    Ok(Analysis {
-        schema_version: SCHEMA_VERSION,
-        part: PartInfo {
-            path: part.mesh.path.display().to_string(),
-            units: part.mesh.units,
-            n_vertices: part.mesh.vertices.len(),
-            n_triangles: part.mesh.triangles.len(),
-            shells: part.mesh.shells,
-        },
-        tolerances: ToleranceInfo::of(part, &options.plan.device),
-        mass: MassInfo {
-            volume: m.volume,
-            center_of_mass: m.center_of_mass.coords.into(),
-            com_source: if m.com_overridden {
-                ComSource::Given
-            } else {
-                ComSource::UniformDensity
-            },
-            inertia: m.inertia.transpose().into(),
-            principal_moments: m.principal_moments.into(),
-            principal_axes: m.principal_axes.transpose().into(),
-        },
-        hull: HullInfo {
-            n_vertices: part.hull.vertices.len(),
-            n_faces: part.hull.faces.len(),
-            n_triangles: part.hull.n_triangles,
-            volume: part.hull.volume,
-            diagonal: part.hull.diagonal,
-            n_drawn_faces: part.drawn.faces.len(),
-            merged: part.merged.clone(),
-            thinned: part.thinning,
-        },
-        stable_poses,
-        probabilities,
-        tipping,
-        lemma,
-        theorem,
-        plan,
-        stability,
-        pareto,
-        nearby,
-        simulation,
-        warnings,
-    })
+        .collect()
 }
