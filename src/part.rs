@@ -217,9 +217,13 @@ impl Part {
             .units(options.units)
             .max_triangles(options.max_triangles());
         let mesh = read_mesh_with(path, &read, &options.tolerances).map_err(|e| match e {
+            // The budget's limit, not the reader's own (2³¹ triangles, beyond any budget below
+            // 600 GiB), which keeps its message.
             MeshError::TooLarge {
-                path, triangles, ..
-            } => PartError::OverBudget {
+                path,
+                triangles,
+                limit,
+            } if limit == options.max_triangles() => PartError::OverBudget {
                 path,
                 triangles,
                 limit: options.max_triangles(),

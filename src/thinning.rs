@@ -109,10 +109,8 @@ pub fn thin(
     tol: &Tolerances,
     deadline: &Deadline,
 ) -> Result<(Polyhedron, Thinning), ThinError> {
-    let (lo, hi) = bounds(points);
-    let side = sample_side(limit, (hi - lo).norm());
-    let cells = Cells::new(points, side);
-    let mut kept = sample(points, &cells, side);
+    let cells = Cells::new(points, limit);
+    let mut kept = sample(points, &cells);
     let mut rounds = 0;
     loop {
         deadline.check()?;
@@ -135,18 +133,14 @@ pub fn thin(
         if rounds <= FARTHEST_ROUNDS {
             // The farthest far point of each face (quickhull's choice), so that one bulge adds one
             // point per round rather than all of its points.
-            let mut farthest: FastMap<usize, (f64, usize)> = FastMap::default();
-            for (i, d) in far.iter().enumerate() {
-                if d.distance > limit {
-                    let e = farthest.entry(d.face).or_insert((d.distance, i));
-                    if d.distance > e.0 {
-                        *e = (d.distance, i);
-                    }
+            let mut farthest: Vec<Option<(f64, usize)>> = vec![None; hull.faces.len()];
+            for (i, d) in far.iter().enumerate().filter(|(_, d)| d.distance > limit) {
+                let f = &mut farthest[d.face];
+                if f.is_none_or(|(e, _)| d.distance > e) {
+                    *f = Some((d.distance, i));
                 }
             }
-            let mut add: Vec<usize> = farthest.values().map(|&(_, i)| i).collect();
-            add.sort_unstable();
-            kept.extend(add);
+            kept.extend(farthest.iter().flatten().map(|&(_, i)| i));
         } else {
             kept.extend((0..points.len()).filter(|&i| far[i].distance > limit));
         }
@@ -170,6 +164,8 @@ struct Cells {
     cells: Vec<(Box3, std::ops::Range<usize>)>,
     /// Per occupied block of cells: the bounding box of its cells, and its cells.
     blocks: Vec<(Box3, Vec<usize>)>,
+    /// The side of the first sample's grid (module doc, step 1).
+    sample_side: f64,
     /// A bound on every point's distance from the hull of any superset of the sample: each point
     /// shares a sample cell with a sampled point, so it is at most that cell's diagonal from the
     /// hull, and the nearest point of the hull lies on a face within this distance of it.
@@ -211,8 +207,9 @@ const TEST_CELLS: f64 = 96.0;
 const BLOCK_CELLS: i64 = 8;
 
 impl Cells {
-    fn new(points: &[Point3<f64>], sample_side: f64) -> Self {
+    fn new(points: &[Point3<f64>], limit: f64) -> Self {
         let (lo, hi) = bounds(points);
+        let sample_side = sample_side(limit, (hi - lo).norm());
         let side = (hi - lo).max().max(f64::MIN_POSITIVE) / TEST_CELLS;
         let mut order: Vec<usize> = (0..points.len()).collect();
         let keys: Vec<[i64; 3]> = points.iter().map(|p| key(&p.coords, &lo, side)).collect();
@@ -257,6 +254,7 @@ impl Cells {
             coords,
             cells,
             blocks,
+            sample_side,
             reach: sample_side * 3f64.sqrt() * (1.0 + 1e-9),
             lo,
             hi,
@@ -284,8 +282,9 @@ fn sample_side(limit: f64, diagonal: f64) -> f64 {
     (limit * diagonal).sqrt().max(f64::MIN_POSITIVE)
 }
 
-/// The first sample (module doc, step 1) on a grid of `side`, as sorted point indices.
-fn sample(points: &[Point3<f64>], cells: &Cells, side: f64) -> Vec<usize> {
+/// The first sample (module doc, step 1), as sorted point indices.
+fn sample(points: &[Point3<f64>], cells: &Cells) -> Vec<usize> {
+    let side = cells.sample_side;
     let centre = (cells.lo + cells.hi) / 2.0;
     let mut best: FastMap<[i64; 3], (f64, usize)> = FastMap::default();
     for (i, p) in points.iter().enumerate() {
@@ -356,10 +355,16 @@ fn distances(points: &[Point3<f64>], cells: &Cells, hull: &Polyhedron) -> Vec<Fa
         for (_, range) in reached {
             for j in range.clone() {
                 let p = &cells.coords[j];
-                if n.dot(&p.coords) <= face.offset {
+                let height = n.dot(&p.coords) - face.offset;
+                if height <= 0.0 {
                     continue;
                 }
                 above[j] = true;
+                // The distance to a face is at least the height above its plane: a face that
+                // high cannot be nearer than one already measured.
+                if height >= far[j].distance {
+                    continue;
+                }
                 let d = polygon_distance(hull, fi, p);
                 if d < far[j].distance {
                     far[j] = Far {
@@ -386,7 +391,9 @@ fn distances(points: &[Point3<f64>], cells: &Cells, hull: &Polyhedron) -> Vec<Fa
 }
 
 /// Distance from `p` to the polygon of face `fi` (convex, its loop counter-clockwise seen from
-/// outside): to the plane when `p` projects inside the loop, else to the nearest edge.
+/// outside): to the plane when `p` projects inside the loop, else to the nearest edge. Written out
+/// rather than as parry's triangle projection over the face's fan, which made the 1M-triangle
+/// sphere's analysis about 12 % slower.
 fn polygon_distance(hull: &Polyhedron, fi: usize, p: &Point3<f64>) -> f64 {
     let face = &hull.faces[fi];
     let n = face.normal;

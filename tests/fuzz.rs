@@ -195,18 +195,16 @@ fn mutated_meshes_of_every_format_are_read_or_refused_cleanly() {
                 let r = std::panic::catch_unwind(|| load(&p));
                 let _ = tx.send(r);
             });
+            // A failing mutant is kept outside the temporary directory for a rerun.
+            let keep = |what: &str| -> ! {
+                let kept = std::env::temp_dir().join(format!("sensorless-fuzz-m{m}_{name}"));
+                std::fs::copy(&path, &kept).unwrap();
+                panic!("reading a mutant {what}; kept as {}", kept.display());
+            };
             let outcome = match rx.recv_timeout(HANG) {
                 Ok(Ok(outcome)) => outcome,
-                Ok(Err(_)) => {
-                    let kept = std::env::temp_dir().join(format!("sensorless-fuzz-m{m}_{name}"));
-                    std::fs::copy(&path, &kept).unwrap();
-                    panic!("reading a mutant panicked; kept as {}", kept.display());
-                }
-                Err(_) => {
-                    let kept = std::env::temp_dir().join(format!("sensorless-fuzz-m{m}_{name}"));
-                    std::fs::copy(&path, &kept).unwrap();
-                    panic!("reading a mutant hung; kept as {}", kept.display());
-                }
+                Ok(Err(_)) => keep("panicked"),
+                Err(_) => keep("hung"),
             };
             cases += 1;
             match outcome {
