@@ -311,10 +311,62 @@ fn merge_faces(
     volume: f64,
     tol: &Tolerances,
 ) -> Result<Polyhedron, HullError> {
-    let n = tris.len();
+    let adjacent = adjacency(tris)?;
+    let cross: Vec<Vector3<f64>> = tris
+        .iter()
+        .map(|t| (verts[t[1]] - verts[t[0]]).cross(&(verts[t[2]] - verts[t[0]])))
+        .collect();
+    let tri = Triangles {
+        verts,
+        tris,
+        cross: &cross,
+        adjacent: &adjacent,
+    };
+    let dist_tol = tol.coplanar_distance * diagonal;
+    let (mut region, mut regions) = grow_regions(&tri, diagonal, dist_tol, tol.coplanar_angle);
+    // Pass 3: neighbouring faces that the tolerances call one plane become one face. Passes 1–2
+    // leave such pairs where growth from a seed stopped: at a sliver that cuts a face's fan in
+    // two, at a sliver that fits no face across its longest edge (and stays a face of its own),
+    // or at a triangle a little beyond `coplanar_angle` of the seed whose face's mean normal is
+    // within it of the seed's face.
+    merge_coplanar_regions(
+        &mut region,
+        &mut regions,
+        &tri,
+        dist_tol,
+        tol.coplanar_angle,
+    );
+
+    let mut faces = regions
+        .iter()
+        .enumerate()
+        .map(|(r, members)| region_face(&tri, &region, r, members))
+        .collect::<Result<Vec<_>, _>>()?;
+    {
+        let mut loops: Vec<(&mut Vec<usize>, &mut Vec<usize>)> = faces
+            .iter_mut()
+            .map(|f| (&mut f.vertices, &mut f.neighbours))
+            .collect();
+        drop_collinear(&mut loops, verts, tol.collinear_distance * diagonal);
+    }
+    let (kept, faces) = renumber(verts, faces);
+    check_locally_convex(&kept, &faces, dist_tol)?;
+    Ok(Polyhedron {
+        vertices: kept,
+        faces,
+        diagonal,
+        n_triangles: tris.len(),
+        volume,
+    })
+}
+
+/// `adjacent[t][k]`: the triangle across edge k → k + 1 of triangle t; an error when the
+/// triangles are not a closed manifold (an edge used twice in one direction, or never in the
+/// other).
+fn adjacency(tris: &[[usize; 3]]) -> Result<Vec<[usize; 3]>, HullError> {
     // Directed edge → triangle that owns it.
     let mut owner: FastMap<(usize, usize), usize> =
-        FastMap::with_capacity_and_hasher(3 * n, Default::default());
+        FastMap::with_capacity_and_hasher(3 * tris.len(), Default::default());
     for (i, t) in tris.iter().enumerate() {
         for k in 0..3 {
             if owner.insert((t[k], t[(k + 1) % 3]), i).is_some() {
@@ -332,20 +384,25 @@ fn merge_faces(
             .copied()
             .ok_or_else(|| HullError::Parry(format!("hull is not closed at edge ({a}, {b})")))
     };
-    // `adjacent[t][k]`: the triangle across edge k → k + 1 of triangle t.
-    let mut adjacent = Vec::with_capacity(n);
-    for t in tris {
-        adjacent.push([twin(t[0], t[1])?, twin(t[1], t[2])?, twin(t[2], t[0])?]);
-    }
-    let cross: Vec<Vector3<f64>> = tris
-        .iter()
-        .map(|t| (verts[t[1]] - verts[t[0]]).cross(&(verts[t[2]] - verts[t[0]])))
-        .collect();
+    tris.iter()
+        .map(|t| Ok([twin(t[0], t[1])?, twin(t[1], t[2])?, twin(t[2], t[0])?]))
+        .collect()
+}
+
+/// Passes 1–2 of the face merge: `region[t]` is triangle t's region and `regions[r]` the
+/// members of region r, in the order the regions were seeded (largest seed triangle first).
+fn grow_regions(
+    tri: &Triangles,
+    diagonal: f64,
+    dist_tol: f64,
+    angle_tol: f64,
+) -> (Vec<usize>, Vec<Vec<usize>>) {
+    let (verts, tris, cross, adjacent) = (tri.verts, tri.tris, tri.cross, tri.adjacent);
+    let n = tris.len();
     let areas: Vec<f64> = cross.iter().map(|c| c.norm() / 2.0).collect();
-    let dist_tol = tol.coplanar_distance * diagonal;
     // A sliver's normal is noise; it joins a face on the distance test alone.
     let sliver = |i: usize| areas[i] <= (dist_tol * diagonal).max(f64::MIN_POSITIVE);
-    let cos_tol = tol.coplanar_angle.cos();
+    let cos_tol = angle_tol.cos();
 
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| areas[b].total_cmp(&areas[a]).then(a.cmp(&b)));
@@ -417,107 +474,104 @@ fn merge_faces(
             regions.push(vec![t]);
         }
     }
-    // Pass 3: neighbouring faces that the tolerances call one plane become one face. Passes 1–2
-    // leave such pairs where growth from a seed stopped: at a sliver that cuts a face's fan in
-    // two, at a sliver that fits no face across its longest edge (and stays a face of its own),
-    // or at a triangle a little beyond `coplanar_angle` of the seed whose face's mean normal is
-    // within it of the seed's face.
-    merge_coplanar_regions(
-        &mut region,
-        &mut regions,
-        &Triangles {
-            verts,
-            tris,
-            cross: &cross,
-            adjacent: &adjacent,
-        },
-        dist_tol,
-        tol.coplanar_angle,
-    );
+    (region, regions)
+}
 
-    // Face planes and boundary loops.
-    let mut faces = Vec::with_capacity(regions.len());
-    for (r, members) in regions.iter().enumerate() {
-        let mut nsum = Vector3::zeros();
-        let mut csum = Vector3::zeros();
-        let mut asum = 0.0;
-        for &t in members {
-            nsum += cross[t];
-            let c =
-                (verts[tris[t][0]].coords + verts[tris[t][1]].coords + verts[tris[t][2]].coords)
-                    / 3.0;
-            csum += c * areas[t];
-            asum += areas[t];
-        }
-        let normal = nsum.normalize();
-        let centroid = csum / asum.max(f64::MIN_POSITIVE);
-        // Boundary: directed edges whose twin lies in another region.
-        let mut next: FastMap<usize, (usize, usize)> = FastMap::default();
-        for &t in members {
-            for k in 0..3 {
-                let (a, b) = (tris[t][k], tris[t][(k + 1) % 3]);
-                let u = adjacent[t][k];
-                if region[u] != r && next.insert(a, (b, region[u])).is_some() {
-                    return Err(HullError::BadMerge {
-                        vertex: a,
-                        detail: "face boundary passes twice through this vertex".into(),
-                    });
-                }
+/// A merged face before its vertices are renumbered: indices into the hull's triangle vertices.
+struct RegionFace {
+    normal: Vector3<f64>,
+    offset: f64,
+    /// Boundary loop, counter-clockwise seen from outside.
+    vertices: Vec<usize>,
+    /// `neighbours[k]`: the region across boundary edge k → k + 1.
+    neighbours: Vec<usize>,
+    area: f64,
+}
+
+/// Region `r`'s plane and boundary loop.
+fn region_face(
+    tri: &Triangles,
+    region: &[usize],
+    r: usize,
+    members: &[usize],
+) -> Result<RegionFace, HullError> {
+    let (verts, tris) = (tri.verts, tri.tris);
+    let mut nsum = Vector3::zeros();
+    let mut csum = Vector3::zeros();
+    let mut asum = 0.0;
+    for &t in members {
+        let area = tri.cross[t].norm() / 2.0;
+        nsum += tri.cross[t];
+        let c =
+            (verts[tris[t][0]].coords + verts[tris[t][1]].coords + verts[tris[t][2]].coords) / 3.0;
+        csum += c * area;
+        asum += area;
+    }
+    let normal = nsum.normalize();
+    let centroid = csum / asum.max(f64::MIN_POSITIVE);
+    // Boundary: directed edges whose twin lies in another region.
+    let mut next: FastMap<usize, (usize, usize)> = FastMap::default();
+    for &t in members {
+        for k in 0..3 {
+            let (a, b) = (tris[t][k], tris[t][(k + 1) % 3]);
+            let u = tri.adjacent[t][k];
+            if region[u] != r && next.insert(a, (b, region[u])).is_some() {
+                return Err(HullError::BadMerge {
+                    vertex: a,
+                    detail: "face boundary passes twice through this vertex".into(),
+                });
             }
         }
-        let Some(&start) = next.keys().min() else {
-            return Err(HullError::BadMerge {
-                vertex: tris[members[0]][0],
-                detail: "face has no boundary".into(),
-            });
-        };
-        let (loop_v, loop_r) = boundary_loop(&next, start, "face")?;
-        // The table is the hull's supporting plane in direction −normal: offset by the highest
-        // vertex of the face, so that no hull vertex lies above any face plane.
-        let support = members
-            .iter()
-            .flat_map(|&t| tris[t])
-            .map(|v| normal.dot(&verts[v].coords))
-            .fold(normal.dot(&centroid), f64::max);
-        faces.push((normal, support, loop_v, loop_r, asum));
     }
-    {
-        let mut loops: Vec<(&mut Vec<usize>, &mut Vec<usize>)> =
-            faces.iter_mut().map(|f| (&mut f.2, &mut f.3)).collect();
-        drop_collinear(&mut loops, verts, tol.collinear_distance * diagonal);
-    }
+    let Some(&start) = next.keys().min() else {
+        return Err(HullError::BadMerge {
+            vertex: tris[members[0]][0],
+            detail: "face has no boundary".into(),
+        });
+    };
+    let (vertices, neighbours) = boundary_loop(&next, start, "face")?;
+    // The table is the hull's supporting plane in direction −normal: offset by the highest
+    // vertex of the face, so that no hull vertex lies above any face plane.
+    let offset = members
+        .iter()
+        .flat_map(|&t| tris[t])
+        .map(|v| normal.dot(&verts[v].coords))
+        .fold(normal.dot(&centroid), f64::max);
+    Ok(RegionFace {
+        normal,
+        offset,
+        vertices,
+        neighbours,
+        area: asum,
+    })
+}
 
-    // Keep only vertices that some face uses; renumber them in first-use order.
+/// Keeps only vertices that some face uses, renumbered in first-use order, and gives the faces
+/// their ids.
+fn renumber(verts: &[Point3<f64>], faces: Vec<RegionFace>) -> (Vec<Point3<f64>>, Vec<Face>) {
     let mut remap = vec![usize::MAX; verts.len()];
     let mut kept = Vec::new();
     for f in &faces {
-        for &v in &f.2 {
+        for &v in &f.vertices {
             if remap[v] == usize::MAX {
                 remap[v] = kept.len();
                 kept.push(verts[v]);
             }
         }
     }
-    let faces: Vec<Face> = faces
+    let faces = faces
         .into_iter()
         .enumerate()
-        .map(|(i, (normal, offset, lv, lr, area))| Face {
+        .map(|(i, f)| Face {
             id: FaceId(i),
-            normal,
-            offset,
-            vertices: lv.iter().map(|&v| remap[v]).collect(),
-            neighbours: lr.into_iter().map(FaceId).collect(),
-            area,
+            normal: f.normal,
+            offset: f.offset,
+            vertices: f.vertices.iter().map(|&v| remap[v]).collect(),
+            neighbours: f.neighbours.into_iter().map(FaceId).collect(),
+            area: f.area,
         })
         .collect();
-    check_locally_convex(&kept, &faces, dist_tol)?;
-    Ok(Polyhedron {
-        vertices: kept,
-        faces,
-        diagonal,
-        n_triangles: n,
-        volume,
-    })
+    (kept, faces)
 }
 
 /// The hull's triangles with what [`merge_coplanar_regions`] needs of them.

@@ -651,218 +651,31 @@ pub fn conditions(
     steps: &[Step],
     options: &MarginOptions,
 ) -> Vec<RobustRow> {
-    let mut rows = Vec::new();
-    let mut cache = HashMap::new();
-    let fd_step = options.finite_difference_step;
-    // Faces whose stability, and edges whose push-stability, some transition relies on.
-    let mut must_stay_stable: BTreeSet<FaceId> = BTreeSet::new();
-    let mut break_cache: HashMap<(FaceId, usize, u64), Linear> = HashMap::new();
-    let mut push_stable: BTreeSet<(FaceId, usize)> = BTreeSet::new();
+    let mut c = ConditionRows {
+        land,
+        t,
+        fd_step: options.finite_difference_step,
+        rows: Vec::new(),
+        jaw_cache: HashMap::new(),
+        break_cache: HashMap::new(),
+        must_stay_stable: BTreeSet::new(),
+        push_stable: BTreeSet::new(),
+    };
     for &(i, s) in &t.visits {
         let step = &steps[i];
-        let st = t.model.state(s);
-        let rf = &land.faces[st.face.0];
-        let var = i - 1;
         match step.action {
-            StepKind::Push => {
-                let slot = t.model.slot_of[st.face.0].expect("states rest on stable faces");
-                let pf = &t.model.faces[slot].push;
-                let Some(next) = t.model.step(&step_action(step), s) else {
-                    continue;
-                };
-                let Some(e) = t.model.state(next).edge() else {
-                    continue;
-                };
-                let Some(idx) = pf.stable_edges.iter().position(|&x| x == e) else {
-                    continue;
-                };
-                push_stable.insert((st.face, e));
-                let m = pf.stable_edges.len();
-                let lo_v = pf.breakpoints[(idx + m - 1) % m].vertex;
-                let hi_v = pf.breakpoints[idx].vertex;
-                let basin = pf.basins[idx];
-                let width = basin[1] - basin[0];
-                let (jaw, dtheta) = jaw_linear(land, t, s, fd_step, &mut cache);
-                let s_lo = wrap_tau(jaw.value + step.angle - basin[0]);
-                let b_lo = linearise::vertex_angle(rf, lo_v);
-                let b_hi = linearise::vertex_angle(rf, hi_v);
-                // α_i + e_i: each turn is executed within its own error ([`crate::device`]); the
-                // part aligned with the jaw as it really was, so an earlier error does not add.
-                let coupling = 1.0;
-                let what = |side: &str, v: usize| {
-                    format!(
-                        "step {i} (push): face {} to edge {e}, {side} breakpoint at hull vertex {}",
-                        st.face.0, rf.hull_vertices[v]
-                    )
-                };
-                // The tilt that produced a landing turned by its error turns the jaw it left.
-                rows.push(RobustRow {
-                    angle: Some((var, 1.0)),
-                    constant: s_lo,
-                    push_l1: coupling,
-                    tilt_l1: dtheta,
-                    com: jaw.grad - b_lo.grad,
-                    vertex: jaw.vertex + b_lo.vertex,
-                    label: what("lower", lo_v),
-                });
-                rows.push(RobustRow {
-                    angle: Some((var, -1.0)),
-                    constant: width - s_lo,
-                    push_l1: coupling,
-                    tilt_l1: dtheta,
-                    com: b_hi.grad - jaw.grad,
-                    vertex: jaw.vertex + b_hi.vertex,
-                    label: what("upper", hi_v),
-                });
-            }
-            StepKind::Squeeze => {
-                let slot = t.model.slot_of[st.face.0].expect("states rest on stable faces");
-                let Some(sq) = &t.model.faces[slot].squeeze else {
-                    continue;
-                };
-                let Some((idx, _)) = sq.settle(st.jaw + step.angle) else {
-                    continue;
-                };
-                // The diameter function's maxima are chord directions of the polygon: they do
-                // not move with the centre of mass, only the incoming jaw angle may.
-                let basin = sq.basins[idx];
-                let width = basin[1] - basin[0];
-                // A maximum is the direction of a chord v − w, turned by at most 2/|v − w| per
-                // unit of displacement; a chord at a maximum is at least the smallest width long.
-                let min_width = sq
-                    .stable
-                    .iter()
-                    .map(|x| x.width)
-                    .fold(f64::INFINITY, f64::min);
-                let chord = 2.0 / min_width;
-                let (jaw, dtheta) = jaw_linear(land, t, s, fd_step, &mut cache);
-                let s_lo = wrap_period(jaw.value + step.angle - basin[0], PI);
-                let what = |side: &str| {
-                    format!(
-                        "step {i} (squeeze): face {} into orientation {idx}, {side} maximum of the diameter function",
-                        st.face.0
-                    )
-                };
-                rows.push(RobustRow {
-                    angle: Some((var, 1.0)),
-                    constant: s_lo,
-                    push_l1: 1.0,
-                    tilt_l1: dtheta,
-                    com: jaw.grad,
-                    vertex: jaw.vertex + chord,
-                    label: what("lower"),
-                });
-                rows.push(RobustRow {
-                    angle: Some((var, -1.0)),
-                    constant: width - s_lo,
-                    push_l1: 1.0,
-                    tilt_l1: dtheta,
-                    com: -jaw.grad,
-                    vertex: jaw.vertex + chord,
-                    label: what("upper"),
-                });
-            }
-            StepKind::Tilt => {
-                let Some(edge) = st.edge() else { continue };
-                let breaks = t.model.tilt_breaks(s);
-                let piece = breaks.partition_point(|b| b.0 < step.angle);
-                let what = |s: &str| format!("step {i} (tilt): face {} edge {edge} {s}", st.face.0);
-                let linear = |b: &(f64, f64, BreakKind), cache: &mut HashMap<_, Linear>| {
-                    *cache
-                        .entry((st.face, edge, b.0.to_bits()))
-                        .or_insert_with(|| {
-                            break_linear(land, st.face, edge, (b.0, b.2), t.model.device(), fd_step)
-                        })
-                };
-                if piece > 0 {
-                    let b = linear(&breaks[piece - 1], &mut break_cache);
-                    rows.push(RobustRow {
-                        angle: Some((var, 1.0)),
-                        constant: step.angle - b.value,
-                        push_l1: 0.0,
-                        tilt_l1: 1.0,
-                        com: -b.grad,
-                        vertex: b.vertex,
-                        label: what(&format!(
-                            "stays past its breakpoint at {:.3}°",
-                            b.value.to_degrees()
-                        )),
-                    });
-                }
-                if let Some(up) = breaks.get(piece) {
-                    let b = linear(up, &mut break_cache);
-                    rows.push(RobustRow {
-                        angle: Some((var, -1.0)),
-                        constant: b.value - step.angle,
-                        push_l1: 0.0,
-                        tilt_l1: 1.0,
-                        com: b.grad,
-                        vertex: b.vertex,
-                        label: what(&format!(
-                            "stays below its breakpoint at {:.3}°",
-                            b.value.to_degrees()
-                        )),
-                    });
-                }
-                let (theta_k, limit, reachable) = transitional(land, st.face, edge);
-                let th = linearise::tip_angle(rf, edge);
-                if reachable && step.angle > theta_k {
-                    // Tipped past the transitional angle within the limit: that stays so.
-                    rows.push(RobustRow {
-                        angle: None,
-                        constant: limit - th.value,
-                        push_l1: 0.0,
-                        tilt_l1: 0.0,
-                        com: -th.grad,
-                        vertex: th.vertex,
-                        label: what("stays reachable (θ below the tilt limit)"),
-                    });
-                } else if !reachable && step.angle < limit {
-                    // Below the limit, with the transitional angle beyond it: it must not come
-                    // down to the tilt.
-                    rows.push(RobustRow {
-                        angle: Some((var, -1.0)),
-                        constant: th.value - step.angle,
-                        push_l1: 0.0,
-                        tilt_l1: 1.0,
-                        com: th.grad,
-                        vertex: th.vertex,
-                        label: what("stays below its transitional angle"),
-                    });
-                }
-                if let Some(next) = t.model.step(&step_action(step), s) {
-                    let g = t.model.state(next).face;
-                    if g != st.face {
-                        must_stay_stable.insert(g);
-                    }
-                }
-            }
+            StepKind::Push => c.push(i, step, s),
+            StepKind::Squeeze => c.squeeze(i, step, s),
+            StepKind::Tilt => c.tilt(i, step, s),
         }
     }
-    // The device's range: the command within max_tilt (the device refuses larger commands).
-    for (i, step) in steps.iter().enumerate().skip(1) {
-        if step.action == StepKind::Tilt {
-            rows.push(RobustRow {
-                angle: Some((i - 1, -1.0)),
-                constant: options.device.max_tilt - step.angle,
-                push_l1: 0.0,
-                tilt_l1: 0.0,
-                com: Vector3::zeros(),
-                vertex: 0.0,
-                label: format!("step {i} (tilt): within the device's max_tilt"),
-            });
-            // A tilt lifts the face: the executed tilt θ + η must stay positive.
-            rows.push(RobustRow {
-                angle: Some((i - 1, 1.0)),
-                constant: step.angle,
-                push_l1: 0.0,
-                tilt_l1: 1.0,
-                com: Vector3::zeros(),
-                vertex: 0.0,
-                label: format!("step {i} (tilt): positive"),
-            });
-        }
-    }
+    c.device_range(steps, &options.device);
+    let ConditionRows {
+        mut rows,
+        mut must_stay_stable,
+        mut push_stable,
+        ..
+    } = c;
     for &e in &t.ends {
         let st = t.model.state(e);
         must_stay_stable.insert(st.face);
@@ -872,6 +685,247 @@ pub fn conditions(
     }
     structural_rows(land, t, &must_stay_stable, &push_stable, &mut rows);
     rows
+}
+
+/// The rows of [`conditions`] as the trace's visits add them, with the linearisations they share.
+struct ConditionRows<'a, 'l, 'h> {
+    land: &'a Landscape<'h>,
+    t: &'a Trace<'l, 'h>,
+    fd_step: f64,
+    rows: Vec<RobustRow>,
+    jaw_cache: HashMap<StateId, (Linear, f64)>,
+    break_cache: HashMap<(FaceId, usize, u64), Linear>,
+    /// Faces whose stability some transition relies on.
+    must_stay_stable: BTreeSet<FaceId>,
+    /// Edges whose push-stability some transition relies on.
+    push_stable: BTreeSet<(FaceId, usize)>,
+}
+
+impl ConditionRows<'_, '_, '_> {
+    /// A push of step `i` on state `s` stays in the basin of the edge it aligns.
+    fn push(&mut self, i: usize, step: &Step, s: StateId) {
+        let (land, t) = (self.land, self.t);
+        let st = t.model.state(s);
+        let rf = &land.faces[st.face.0];
+        let var = i - 1;
+        let slot = t.model.slot_of[st.face.0].expect("states rest on stable faces");
+        let pf = &t.model.faces[slot].push;
+        let Some(next) = t.model.step(&step_action(step), s) else {
+            return;
+        };
+        let Some(e) = t.model.state(next).edge() else {
+            return;
+        };
+        let Some(idx) = pf.stable_edges.iter().position(|&x| x == e) else {
+            return;
+        };
+        self.push_stable.insert((st.face, e));
+        let m = pf.stable_edges.len();
+        let lo_v = pf.breakpoints[(idx + m - 1) % m].vertex;
+        let hi_v = pf.breakpoints[idx].vertex;
+        let basin = pf.basins[idx];
+        let width = basin[1] - basin[0];
+        let (jaw, dtheta) = jaw_linear(land, t, s, self.fd_step, &mut self.jaw_cache);
+        let s_lo = wrap_tau(jaw.value + step.angle - basin[0]);
+        let b_lo = linearise::vertex_angle(rf, lo_v);
+        let b_hi = linearise::vertex_angle(rf, hi_v);
+        // α_i + e_i: each turn is executed within its own error ([`crate::device`]); the
+        // part aligned with the jaw as it really was, so an earlier error does not add.
+        let coupling = 1.0;
+        let what = |side: &str, v: usize| {
+            format!(
+                "step {i} (push): face {} to edge {e}, {side} breakpoint at hull vertex {}",
+                st.face.0, rf.hull_vertices[v]
+            )
+        };
+        // The tilt that produced a landing turned by its error turns the jaw it left.
+        self.rows.push(RobustRow {
+            angle: Some((var, 1.0)),
+            constant: s_lo,
+            push_l1: coupling,
+            tilt_l1: dtheta,
+            com: jaw.grad - b_lo.grad,
+            vertex: jaw.vertex + b_lo.vertex,
+            label: what("lower", lo_v),
+        });
+        self.rows.push(RobustRow {
+            angle: Some((var, -1.0)),
+            constant: width - s_lo,
+            push_l1: coupling,
+            tilt_l1: dtheta,
+            com: b_hi.grad - jaw.grad,
+            vertex: jaw.vertex + b_hi.vertex,
+            label: what("upper", hi_v),
+        });
+    }
+
+    /// A squeeze of step `i` on state `s` stays in the basin of the orientation it settles in.
+    fn squeeze(&mut self, i: usize, step: &Step, s: StateId) {
+        let (land, t) = (self.land, self.t);
+        let st = t.model.state(s);
+        let var = i - 1;
+        let slot = t.model.slot_of[st.face.0].expect("states rest on stable faces");
+        let Some(sq) = &t.model.faces[slot].squeeze else {
+            return;
+        };
+        let Some((idx, _)) = sq.settle(st.jaw + step.angle) else {
+            return;
+        };
+        // The diameter function's maxima are chord directions of the polygon: they do
+        // not move with the centre of mass, only the incoming jaw angle may.
+        let basin = sq.basins[idx];
+        let width = basin[1] - basin[0];
+        // A maximum is the direction of a chord v − w, turned by at most 2/|v − w| per
+        // unit of displacement; a chord at a maximum is at least the smallest width long.
+        let min_width = sq
+            .stable
+            .iter()
+            .map(|x| x.width)
+            .fold(f64::INFINITY, f64::min);
+        let chord = 2.0 / min_width;
+        let (jaw, dtheta) = jaw_linear(land, t, s, self.fd_step, &mut self.jaw_cache);
+        let s_lo = wrap_period(jaw.value + step.angle - basin[0], PI);
+        let what = |side: &str| {
+            format!(
+                "step {i} (squeeze): face {} into orientation {idx}, {side} maximum of the diameter function",
+                st.face.0
+            )
+        };
+        self.rows.push(RobustRow {
+            angle: Some((var, 1.0)),
+            constant: s_lo,
+            push_l1: 1.0,
+            tilt_l1: dtheta,
+            com: jaw.grad,
+            vertex: jaw.vertex + chord,
+            label: what("lower"),
+        });
+        self.rows.push(RobustRow {
+            angle: Some((var, -1.0)),
+            constant: width - s_lo,
+            push_l1: 1.0,
+            tilt_l1: dtheta,
+            com: -jaw.grad,
+            vertex: jaw.vertex + chord,
+            label: what("upper"),
+        });
+    }
+
+    /// A tilt of step `i` on state `s` stays within the piece of its tilt function it is on, on
+    /// the same side of the transitional angle, and its landing face stays stable.
+    fn tilt(&mut self, i: usize, step: &Step, s: StateId) {
+        let (land, t) = (self.land, self.t);
+        let st = t.model.state(s);
+        let rf = &land.faces[st.face.0];
+        let var = i - 1;
+        let Some(edge) = st.edge() else { return };
+        let breaks = t.model.tilt_breaks(s);
+        let piece = breaks.partition_point(|b| b.0 < step.angle);
+        let what = |s: &str| format!("step {i} (tilt): face {} edge {edge} {s}", st.face.0);
+        let linear = |b: &(f64, f64, BreakKind), cache: &mut HashMap<_, Linear>| {
+            *cache
+                .entry((st.face, edge, b.0.to_bits()))
+                .or_insert_with(|| {
+                    break_linear(
+                        land,
+                        st.face,
+                        edge,
+                        (b.0, b.2),
+                        t.model.device(),
+                        self.fd_step,
+                    )
+                })
+        };
+        if piece > 0 {
+            let b = linear(&breaks[piece - 1], &mut self.break_cache);
+            self.rows.push(RobustRow {
+                angle: Some((var, 1.0)),
+                constant: step.angle - b.value,
+                push_l1: 0.0,
+                tilt_l1: 1.0,
+                com: -b.grad,
+                vertex: b.vertex,
+                label: what(&format!(
+                    "stays past its breakpoint at {:.3}°",
+                    b.value.to_degrees()
+                )),
+            });
+        }
+        if let Some(up) = breaks.get(piece) {
+            let b = linear(up, &mut self.break_cache);
+            self.rows.push(RobustRow {
+                angle: Some((var, -1.0)),
+                constant: b.value - step.angle,
+                push_l1: 0.0,
+                tilt_l1: 1.0,
+                com: b.grad,
+                vertex: b.vertex,
+                label: what(&format!(
+                    "stays below its breakpoint at {:.3}°",
+                    b.value.to_degrees()
+                )),
+            });
+        }
+        let (theta_k, limit, reachable) = transitional(land, st.face, edge);
+        let th = linearise::tip_angle(rf, edge);
+        if reachable && step.angle > theta_k {
+            // Tipped past the transitional angle within the limit: that stays so.
+            self.rows.push(RobustRow {
+                angle: None,
+                constant: limit - th.value,
+                push_l1: 0.0,
+                tilt_l1: 0.0,
+                com: -th.grad,
+                vertex: th.vertex,
+                label: what("stays reachable (θ below the tilt limit)"),
+            });
+        } else if !reachable && step.angle < limit {
+            // Below the limit, with the transitional angle beyond it: it must not come
+            // down to the tilt.
+            self.rows.push(RobustRow {
+                angle: Some((var, -1.0)),
+                constant: th.value - step.angle,
+                push_l1: 0.0,
+                tilt_l1: 1.0,
+                com: th.grad,
+                vertex: th.vertex,
+                label: what("stays below its transitional angle"),
+            });
+        }
+        if let Some(next) = t.model.step(&step_action(step), s) {
+            let g = t.model.state(next).face;
+            if g != st.face {
+                self.must_stay_stable.insert(g);
+            }
+        }
+    }
+
+    /// The device's range: the command within max_tilt (the device refuses larger commands).
+    fn device_range(&mut self, steps: &[Step], device: &Device) {
+        for (i, step) in steps.iter().enumerate().skip(1) {
+            if step.action == StepKind::Tilt {
+                self.rows.push(RobustRow {
+                    angle: Some((i - 1, -1.0)),
+                    constant: device.max_tilt - step.angle,
+                    push_l1: 0.0,
+                    tilt_l1: 0.0,
+                    com: Vector3::zeros(),
+                    vertex: 0.0,
+                    label: format!("step {i} (tilt): within the device's max_tilt"),
+                });
+                // A tilt lifts the face: the executed tilt θ + η must stay positive.
+                self.rows.push(RobustRow {
+                    angle: Some((i - 1, 1.0)),
+                    constant: step.angle,
+                    push_l1: 0.0,
+                    tilt_l1: 1.0,
+                    com: Vector3::zeros(),
+                    vertex: 0.0,
+                    label: format!("step {i} (tilt): positive"),
+                });
+            }
+        }
+    }
 }
 
 /// The structure the transitions rely on (module doc): faces in `must_stay_stable` stay stable

@@ -103,7 +103,7 @@ pub use model::{Action, PlanModel, State, StateId, StateKind};
 pub use partial::{ClosedClass, FinalPose, MostProbablePlan, PartialPlan, WithoutPlan};
 pub use search::{
     merge_lazily, merge_pairs, merge_partially, shortcut, shortest, shortest_guided, BeliefModel,
-    Budget, Choice, LazyMerge, MergePlan, PairBounds, SearchStatus,
+    Budget, Choice, LazyMerge, MergePlan, PairBounds, SearchOutcome, SearchStatus,
 };
 pub use symmetry::{symmetry_group, symmetry_of, symmetry_tolerance, Symmetry, SymmetryGroup};
 pub use verify::{verify_plan, verify_plan_to, Verification, REPLAY_FRACTIONS};
@@ -806,140 +806,186 @@ fn search_plan(
             ));
         }
         SearchStatus::BudgetExhausted => {
-            let lower = out
-                .lower_bound
-                .max(bounds.as_ref().and_then(|b| b.bound(&initial)).unwrap_or(0));
-            result.cost_lower_bound = Some(lower);
-            let work_limit = options
-                .budget_work
-                .map_or(String::new(), |w| format!(", {w} state transitions"));
-            let stopped = format!(
-                "budget exhausted after expanding {} beliefs ({} reached; limits {} beliefs, {} s{})",
-                out.expanded,
-                out.reached,
-                options.budget_beliefs,
-                options.budget_seconds,
-                work_limit,
+            result = beyond_budget(
+                model,
+                group,
+                options,
+                &initial,
+                bounds.as_ref(),
+                &out,
+                result,
             );
-            // Polynomial, unlike the search: a plan (and so a proof of orientability) for parts
-            // whose shortest plan is out of the budget's reach.
-            // It may take a tenth of the time budget beyond it (milliseconds in practice).
-            let left = Duration::from_secs_f64(options.budget_seconds / 10.0);
-            let merge_start = std::time::Instant::now();
-            let out_of_time = || merge_start.elapsed() > left;
-            let mut merged = None;
-            if let Some(b) = &bounds {
-                let (plan, merge_work) =
-                    merge_pairs(model, &initial, b, MAX_MERGE_STEPS, out_of_time);
-                result.state_transitions += merge_work;
-                merged = plan;
-            }
-            if bounds.is_none() {
-                // Too many states for every pair's bound: the pairs most likely dead, those on
-                // congruent faces, one at a time.
-                let hunt = hunt_dead_pair(model, &initial, work / 2, left);
-                result.state_transitions += hunt.1;
-                if let Some(pair) = hunt.0 {
-                    result.status = PlanStatus::NotOrientable;
-                    result.cost_lower_bound = None;
-                    result.dead_pair = Some(partial::dead_pair(model, pair));
-                    result.reason = Some(dead_pair_reason(
-                        model,
-                        group,
-                        pair,
-                        "every belief of at most two states reachable from this pair was \
-                         explored, after the search's budget ran out",
-                    ));
-                    return (result, bounds);
-                }
-            }
-            if merged.is_none() {
-                // Without every pair's bound (too many states, or the global merge stalled), one
-                // pair at a time; it may also find a pair that proves no plan exists.
-                let lazy = merge_lazily(
-                    model,
-                    &initial,
-                    MAX_LAZY_PAIR_STATES,
-                    MAX_MERGE_STEPS,
-                    work,
-                    left.saturating_sub(merge_start.elapsed()),
-                );
-                result.state_transitions += lazy.work;
-                if let Some((a, b)) = lazy.dead_pair {
-                    result.status = PlanStatus::NotOrientable;
-                    result.cost_lower_bound = None;
-                    result.dead_pair = Some(partial::dead_pair(model, (a, b)));
-                    result.reason = Some(dead_pair_reason(
-                        model,
-                        group,
-                        (a, b),
-                        "every belief of at most two states reachable from this pair was \
-                         explored, after the search's budget ran out",
-                    ));
-                    return (result, bounds);
-                }
-                merged = lazy.plan;
-            }
-            if merged.is_none() {
-                // The greedy of the partial plans tries the next pair where a pair cannot move
-                // (the pair merge gives up there): it may still merge everything.
-                if let Some(b) = &bounds {
-                    let (plan, partial_work) =
-                        merge_partially(model, &initial, b, MAX_MERGE_STEPS, out_of_time);
-                    result.state_transitions += partial_work;
-                    merged = model.is_goal(&plan.goal).then_some(plan);
-                }
-            }
-            match merged {
-                Some(merged) => {
-                    // Shortcuts first; the plan as merged stays the fallback should the shorter
-                    // one fail its replay (it cannot in the model, but the replay is the judge).
-                    let (short, shortcut_work) = shortcut(model, &initial, merged.clone(), work);
-                    result.state_transitions += shortcut_work;
-                    let record = |m: &MergePlan<StateId, Action>| {
-                        let actions: Vec<Action> = m.path.iter().map(|c| c.action).collect();
-                        let mut r = result.clone();
-                        record_plan(&mut r, model, group, &actions, m.goal[0], m.cost, options);
-                        (r, actions)
-                    };
-                    let (mut merged_result, mut actions) = record(&short);
-                    let mut m = short;
-                    if !merged_result.verified && m.path.len() < merged.path.len() {
-                        (merged_result, actions) = record(&merged);
-                        m = merged;
-                    }
-                    if merged_result.verified {
-                        result = merged_result;
-                        result.shortest = m.cost <= lower;
-                        result.reason = Some(format!(
-                            "{stopped} before a shortest plan was proven; this plan merges the \
-                             states pair by pair and costs {}, a shortest plan costs at least {lower}",
-                            m.cost
-                        ));
-                    } else {
-                        // Not a plan the replay confirms: reported, never offered as one.
-                        let why = merged_result
-                            .verification
-                            .and_then(|v| v.first_failure)
-                            .unwrap_or_default();
-                        result.reason = Some(format!(
-                            "{stopped}; a shortest plan costs at least {lower}; a plan merging the \
-                             states pair by pair ({} steps) failed its replay: {why}",
-                            actions.len() + 1
-                        ));
-                    }
-                }
-                None => {
-                    result.reason = Some(format!(
-                        "{stopped}; smallest belief reached has {} states; a shortest plan costs \
-                         at least {lower}",
-                        out.smallest.len()
-                    ));
-                }
-            }
         }
     }
     (result, bounds)
+}
+
+/// A search that ran out of budget: a lower bound on the shortest plan's cost, and a plan (not
+/// proven shortest) or a dead pair from the polynomial fallbacks, which need no search.
+fn beyond_budget(
+    model: &PlanModel,
+    group: &SymmetryGroup,
+    options: &PlanOptions,
+    initial: &[StateId],
+    bounds: Option<&PairBounds<StateId>>,
+    out: &SearchOutcome<StateId, Action>,
+    mut result: PlanResult,
+) -> PlanResult {
+    let work = options.budget_work.unwrap_or(u64::MAX);
+    let lower = out
+        .lower_bound
+        .max(bounds.and_then(|b| b.bound(initial)).unwrap_or(0));
+    result.cost_lower_bound = Some(lower);
+    let work_limit = options
+        .budget_work
+        .map_or(String::new(), |w| format!(", {w} state transitions"));
+    let stopped = format!(
+        "budget exhausted after expanding {} beliefs ({} reached; limits {} beliefs, {} s{})",
+        out.expanded, out.reached, options.budget_beliefs, options.budget_seconds, work_limit,
+    );
+    // Polynomial, unlike the search: a plan (and so a proof of orientability) for parts
+    // whose shortest plan is out of the budget's reach.
+    // It may take a tenth of the time budget beyond it (milliseconds in practice).
+    let left = Duration::from_secs_f64(options.budget_seconds / 10.0);
+    let Fallback::Merged(merged) =
+        fallback_merge(model, group, initial, bounds, work, left, &mut result)
+    else {
+        return result;
+    };
+    match merged {
+        Some(merged) => {
+            // Shortcuts first; the plan as merged stays the fallback should the shorter
+            // one fail its replay (it cannot in the model, but the replay is the judge).
+            let (short, shortcut_work) = shortcut(model, initial, merged.clone(), work);
+            result.state_transitions += shortcut_work;
+            let record = |m: &MergePlan<StateId, Action>| {
+                let actions: Vec<Action> = m.path.iter().map(|c| c.action).collect();
+                let mut r = result.clone();
+                record_plan(&mut r, model, group, &actions, m.goal[0], m.cost, options);
+                (r, actions)
+            };
+            let (mut merged_result, mut actions) = record(&short);
+            let mut m = short;
+            if !merged_result.verified && m.path.len() < merged.path.len() {
+                (merged_result, actions) = record(&merged);
+                m = merged;
+            }
+            if merged_result.verified {
+                result = merged_result;
+                result.shortest = m.cost <= lower;
+                result.reason = Some(format!(
+                    "{stopped} before a shortest plan was proven; this plan merges the \
+                     states pair by pair and costs {}, a shortest plan costs at least {lower}",
+                    m.cost
+                ));
+            } else {
+                // Not a plan the replay confirms: reported, never offered as one.
+                let why = merged_result
+                    .verification
+                    .and_then(|v| v.first_failure)
+                    .unwrap_or_default();
+                result.reason = Some(format!(
+                    "{stopped}; a shortest plan costs at least {lower}; a plan merging the \
+                     states pair by pair ({} steps) failed its replay: {why}",
+                    actions.len() + 1
+                ));
+            }
+        }
+        None => {
+            result.reason = Some(format!(
+                "{stopped}; smallest belief reached has {} states; a shortest plan costs \
+                 at least {lower}",
+                out.smallest.len()
+            ));
+        }
+    }
+    result
+}
+
+/// What the fallbacks of [`beyond_budget`] found.
+enum Fallback {
+    /// A dead pair proves that no plan exists (the result says so).
+    DeadPair,
+    /// The plan, if one merged every state.
+    Merged(Option<MergePlan<StateId, Action>>),
+}
+
+/// The fallbacks of [`beyond_budget`], in order: the merge of pairs by their bounds, the hunt for a
+/// dead pair (without bounds), the lazy pair merge and the greedy partial merge.
+fn fallback_merge(
+    model: &PlanModel,
+    group: &SymmetryGroup,
+    initial: &[StateId],
+    bounds: Option<&PairBounds<StateId>>,
+    work: u64,
+    left: Duration,
+    result: &mut PlanResult,
+) -> Fallback {
+    let merge_start = std::time::Instant::now();
+    let out_of_time = || merge_start.elapsed() > left;
+    let mut merged = None;
+    if let Some(b) = bounds {
+        let (plan, merge_work) = merge_pairs(model, initial, b, MAX_MERGE_STEPS, out_of_time);
+        result.state_transitions += merge_work;
+        merged = plan;
+    }
+    if bounds.is_none() {
+        // Too many states for every pair's bound: the pairs most likely dead, those on
+        // congruent faces, one at a time.
+        let hunt = hunt_dead_pair(model, initial, work / 2, left);
+        result.state_transitions += hunt.1;
+        if let Some(pair) = hunt.0 {
+            result.status = PlanStatus::NotOrientable;
+            result.cost_lower_bound = None;
+            result.dead_pair = Some(partial::dead_pair(model, pair));
+            result.reason = Some(dead_pair_reason(
+                model,
+                group,
+                pair,
+                "every belief of at most two states reachable from this pair was \
+                 explored, after the search's budget ran out",
+            ));
+            return Fallback::DeadPair;
+        }
+    }
+    if merged.is_none() {
+        // Without every pair's bound (too many states, or the global merge stalled), one
+        // pair at a time; it may also find a pair that proves no plan exists.
+        let lazy = merge_lazily(
+            model,
+            initial,
+            MAX_LAZY_PAIR_STATES,
+            MAX_MERGE_STEPS,
+            work,
+            left.saturating_sub(merge_start.elapsed()),
+        );
+        result.state_transitions += lazy.work;
+        if let Some((a, b)) = lazy.dead_pair {
+            result.status = PlanStatus::NotOrientable;
+            result.cost_lower_bound = None;
+            result.dead_pair = Some(partial::dead_pair(model, (a, b)));
+            result.reason = Some(dead_pair_reason(
+                model,
+                group,
+                (a, b),
+                "every belief of at most two states reachable from this pair was \
+                 explored, after the search's budget ran out",
+            ));
+            return Fallback::DeadPair;
+        }
+        merged = lazy.plan;
+    }
+    if merged.is_none() {
+        // The greedy of the partial plans tries the next pair where a pair cannot move
+        // (the pair merge gives up there): it may still merge everything.
+        if let Some(b) = bounds {
+            let (plan, partial_work) =
+                merge_partially(model, initial, b, MAX_MERGE_STEPS, out_of_time);
+            result.state_transitions += partial_work;
+            merged = model.is_goal(&plan.goal).then_some(plan);
+        }
+    }
+    Fallback::Merged(merged)
 }
 
 /// Longest plan the pair-merging fallback may build.

@@ -92,6 +92,7 @@ use crate::planar::{
 use crate::pose::rolling::Landscape;
 use crate::pose::{RestingFace, Stability};
 use crate::tip::{fell_back, BreakKind, Landing, TiltPiece, Tilts};
+use crate::tolerance::PartTolerance;
 
 /// Index of a state in [`PlanModel::states`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -482,7 +483,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             (*land.part_tolerance(), device)
         } else {
             (
-                crate::tolerance::PartTolerance::exact(),
+                PartTolerance::exact(),
                 Device {
                     jaw_accuracy: 0.0,
                     tilt_accuracy: 0.0,
@@ -491,7 +492,6 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 },
             )
         };
-        let delta = part.height();
         let mut faces = Vec::new();
         let mut slot_of = vec![None; land.faces.len()];
         let mut states = Vec::new();
@@ -503,95 +503,17 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             .iter()
             .filter(|f| f.stability == Stability::Stable || land.may_be_stable(f.face))
         {
-            let push = push_function(&rf.polygon, tol).map_err(|source| PlanError::Planar {
-                face: rf.face.0,
-                source,
-            })?;
-            let r_min = rf
-                .polygon
-                .iter()
-                .map(|p| p.coords.norm())
-                .fold(f64::INFINITY, f64::min);
-            // A breakpoint is the direction of a vertex about the projected centre of mass: the
-            // part tolerance moves the vertex, the centre of mass moves O.
-            let device_band = banded.jaw_accuracy + banded.friction_band();
-            let mut critical: Vec<(f64, f64)> = push
-                .breakpoints
-                .iter()
-                .map(|b| {
-                    let r = rf.polygon[b.vertex].coords.norm();
-                    (wrap_tau(b.jaw_angle), device_band + delta / r)
-                })
-                .chain(
-                    push.contested
-                        .iter()
-                        .flat_map(|&(_, lo, hi)| [lo, hi])
-                        .map(|c| (wrap_tau(c), device_band + delta / r_min)),
-                )
-                .collect();
-            critical.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let slot = faces.len();
-            slot_of[rf.face.0] = Some(slot);
-            let flush = (0..rf.len())
-                .map(|k| {
-                    states.push(State {
-                        face: rf.face,
-                        kind: StateKind::Flush { edge: k },
-                        jaw: push.flush_jaw_angle(k),
-                        slot,
-                    });
-                    // Each end of the edge may move by the part tolerance.
-                    jaw_uncertainty.push(rf.edge_turn(k, part.surface));
-                    StateId((states.len() - 1) as u32)
-                })
-                .collect();
-            // A flat stretch of the diameter function makes the squeeze outcome depend on
-            // friction and noise: such a face's squeezes are undecided rather than guessed.
-            let squeeze = squeeze_function(&rf.polygon, tol)
-                .ok()
-                .filter(|sq| sq.degenerate.is_empty());
-            // A maximum of the diameter function is the direction of a chord at least the
-            // smallest width long, turned by at most 2ε over its length.
-            let squeeze_turn = squeeze.as_ref().map_or(0.0, |sq| {
-                let w = sq
-                    .stable
-                    .iter()
-                    .map(|x| x.width)
-                    .fold(f64::INFINITY, f64::min);
-                2.0 * part.surface / w
-            });
-            let mut squeeze_critical: Vec<(f64, f64)> = squeeze
-                .iter()
-                .flat_map(|sq| sq.breakpoints.iter().flat_map(|&b| [b, b + PI]))
-                .map(|c| (wrap_tau(c), banded.jaw_accuracy + squeeze_turn))
-                .collect();
-            squeeze_critical.sort_by(|a, b| a.0.total_cmp(&b.0));
-            // Lifting is decided over the centre of mass's uncertainty and the part's surface
-            // tolerance, as every other outcome of the banded model is.
-            let lift = lift_frictions(
+            slot_of[rf.face.0] = Some(faces.len());
+            let f = face_model(
                 land,
-                rf.face,
-                device.jaw_height_for(land.hull.diagonal),
-                part.com + part.surface,
-            );
-            let lifts = lift
-                .iter()
-                .map(|&m| crate::lift::lifts(m, &device))
-                .collect();
-            faces.push(FaceModel {
-                face: rf.face,
-                push,
-                critical: critical.iter().map(|c| c.0).collect(),
-                critical_band: critical.iter().map(|c| c.1).collect(),
-                flush,
-                squeeze,
-                squeeze_critical: squeeze_critical.iter().map(|c| c.0).collect(),
-                squeeze_band: squeeze_critical.iter().map(|c| c.1).collect(),
-                squeezed: Vec::new(),
-                tentative: rf.stability != Stability::Stable,
-                lift,
-                lifts,
-            });
+                rf,
+                &device,
+                (&part, &banded),
+                faces.len(),
+                &mut states,
+                &mut jaw_uncertainty,
+            )?;
+            faces.push(f);
         }
         if faces.iter().all(|f| f.tentative) {
             return Err(PlanError::NoStableFace);
@@ -605,22 +527,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             rolled: &mut rolled,
             tol: tol.angle,
         };
-        for (slot, f) in faces.iter_mut().enumerate() {
-            let Some(sq) = &f.squeeze else { continue };
-            let mut squeezed = Vec::with_capacity(sq.stable.len());
-            for (i, st) in sq.stable.iter().enumerate() {
-                let mut sides = [StateId(0); 2];
-                for (side, id) in sides.iter_mut().enumerate() {
-                    let jaw = wrap_tau(st.angle + side as f64 * PI);
-                    *id = match sq.edge_on_jaw(i, jaw, &f.push.normals) {
-                        Some(k) => f.flush[k],
-                        None => build.rolled(slot, f.face, jaw - PI, 0.0),
-                    };
-                }
-                squeezed.push(sides);
-            }
-            f.squeezed = squeezed;
-        }
+        squeezed_states(&mut faces, &mut build);
         let mut tables = vec![None; n_flush];
         // When the initial push lifts the part from some pose, no plan exists and the search
         // stops before any action (`search_plan`, [`PlanModel::initial_lift`]): the tilt tables,
@@ -629,52 +536,14 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         let initial_lifts = faces.iter().any(|f| f.lifting_starts().next().is_some());
         let built = if initial_lifts { 0 } else { n_flush };
         for (s, table) in tables.iter_mut().enumerate().take(built) {
-            let st = states_face_edge(build.states, s);
-            let (face, edge) = st;
-            let tf = tilts.get(face, edge);
-            let rf = &land.faces[face.0];
-            let landing_state = |l: &Landing, build: &mut StateBuilder| -> Option<StateId> {
-                let g = slot_of[l.face?.0]?;
-                match l.edge {
-                    Some(e) => Some(faces[g].flush[e]),
-                    None => Some(build.rolled(g, faces[g].face, l.jaw? - PI, 0.0)),
-                }
-            };
-            let back = landing_state(
-                &fell_back(land, face, edge, device.jaw_after_tilt),
+            *table = Some(tilt_table(
+                tilts,
+                &faces,
+                &slot_of,
+                (&part, &banded),
                 &mut build,
-            );
-            let targets = tf
-                .pieces
-                .iter()
-                .map(|p| match *p {
-                    TiltPiece::Stays => back,
-                    TiltPiece::Undecided => None,
-                    TiltPiece::Lands {
-                        face: g,
-                        jaw,
-                        spread,
-                        edge: e,
-                    } => {
-                        let g_slot = slot_of[g.0]?;
-                        match e {
-                            Some(e) => Some(faces[g_slot].flush[e]),
-                            None => Some(build.rolled(g_slot, g, jaw - PI, spread)),
-                        }
-                    }
-                })
-                .collect();
-            let bands = tf
-                .breakpoints
-                .iter()
-                .map(|b| banded.tilt_accuracy + break_turn(land, rf, edge, b.kind, &part))
-                .collect();
-            *table = Some(TiltTable {
-                breaks: tf.breakpoints.iter().map(|b| b.theta).collect(),
-                bands,
-                kinds: tf.breakpoints.iter().map(|b| b.kind).collect(),
-                targets,
-            });
+                s,
+            ));
         }
         tables.resize(states.len(), None);
         let rep = (0..states.len() as u32).map(StateId).collect();
@@ -1036,6 +905,186 @@ fn within_band(critical: &[f64], band: &[f64], extra: f64, x: f64) -> bool {
         }
     }
     false
+}
+
+/// One resting face's model for [`PlanModel::build`], its flush states added to `states` (with
+/// their jaw uncertainties): the push function and its critical angles widened by the bands, the
+/// squeeze function, and the lift frictions of every push. `banded` is `device` with the
+/// accuracies the bands use (zero for the nominal model); lifting is the real device's.
+fn face_model(
+    land: &Landscape,
+    rf: &RestingFace,
+    device: &Device,
+    (part, banded): (&PartTolerance, &Device),
+    slot: usize,
+    states: &mut Vec<State>,
+    jaw_uncertainty: &mut Vec<f64>,
+) -> Result<FaceModel, PlanError> {
+    let tol = land.tolerances();
+    let delta = part.height();
+    let push = push_function(&rf.polygon, tol).map_err(|source| PlanError::Planar {
+        face: rf.face.0,
+        source,
+    })?;
+    let r_min = rf
+        .polygon
+        .iter()
+        .map(|p| p.coords.norm())
+        .fold(f64::INFINITY, f64::min);
+    // A breakpoint is the direction of a vertex about the projected centre of mass: the
+    // part tolerance moves the vertex, the centre of mass moves O.
+    let device_band = banded.jaw_accuracy + banded.friction_band();
+    let mut critical: Vec<(f64, f64)> = push
+        .breakpoints
+        .iter()
+        .map(|b| {
+            let r = rf.polygon[b.vertex].coords.norm();
+            (wrap_tau(b.jaw_angle), device_band + delta / r)
+        })
+        .chain(
+            push.contested
+                .iter()
+                .flat_map(|&(_, lo, hi)| [lo, hi])
+                .map(|c| (wrap_tau(c), device_band + delta / r_min)),
+        )
+        .collect();
+    critical.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let flush = (0..rf.len())
+        .map(|k| {
+            states.push(State {
+                face: rf.face,
+                kind: StateKind::Flush { edge: k },
+                jaw: push.flush_jaw_angle(k),
+                slot,
+            });
+            // Each end of the edge may move by the part tolerance.
+            jaw_uncertainty.push(rf.edge_turn(k, part.surface));
+            StateId((states.len() - 1) as u32)
+        })
+        .collect();
+    // A flat stretch of the diameter function makes the squeeze outcome depend on
+    // friction and noise: such a face's squeezes are undecided rather than guessed.
+    let squeeze = squeeze_function(&rf.polygon, tol)
+        .ok()
+        .filter(|sq| sq.degenerate.is_empty());
+    // A maximum of the diameter function is the direction of a chord at least the
+    // smallest width long, turned by at most 2ε over its length.
+    let squeeze_turn = squeeze.as_ref().map_or(0.0, |sq| {
+        let w = sq
+            .stable
+            .iter()
+            .map(|x| x.width)
+            .fold(f64::INFINITY, f64::min);
+        2.0 * part.surface / w
+    });
+    let mut squeeze_critical: Vec<(f64, f64)> = squeeze
+        .iter()
+        .flat_map(|sq| sq.breakpoints.iter().flat_map(|&b| [b, b + PI]))
+        .map(|c| (wrap_tau(c), banded.jaw_accuracy + squeeze_turn))
+        .collect();
+    squeeze_critical.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Lifting is decided over the centre of mass's uncertainty and the part's surface
+    // tolerance, as every other outcome of the banded model is.
+    let lift = lift_frictions(
+        land,
+        rf.face,
+        device.jaw_height_for(land.hull.diagonal),
+        part.com + part.surface,
+    );
+    let lifts = lift
+        .iter()
+        .map(|&m| crate::lift::lifts(m, device))
+        .collect();
+    Ok(FaceModel {
+        face: rf.face,
+        push,
+        critical: critical.iter().map(|c| c.0).collect(),
+        critical_band: critical.iter().map(|c| c.1).collect(),
+        flush,
+        squeeze,
+        squeeze_critical: squeeze_critical.iter().map(|c| c.0).collect(),
+        squeeze_band: squeeze_critical.iter().map(|c| c.1).collect(),
+        squeezed: Vec::new(),
+        tentative: rf.stability != Stability::Stable,
+        lift,
+        lifts,
+    })
+}
+
+/// The states each squeeze of each face's stable orientations ends in, on either side of the
+/// jaws: flush when an edge lies on the jaw, rolled otherwise.
+fn squeezed_states(faces: &mut [FaceModel], build: &mut StateBuilder) {
+    for (slot, f) in faces.iter_mut().enumerate() {
+        let Some(sq) = &f.squeeze else { continue };
+        let mut squeezed = Vec::with_capacity(sq.stable.len());
+        for (i, st) in sq.stable.iter().enumerate() {
+            let mut sides = [StateId(0); 2];
+            for (side, id) in sides.iter_mut().enumerate() {
+                let jaw = wrap_tau(st.angle + side as f64 * PI);
+                *id = match sq.edge_on_jaw(i, jaw, &f.push.normals) {
+                    Some(k) => f.flush[k],
+                    None => build.rolled(slot, f.face, jaw - PI, 0.0),
+                };
+            }
+            squeezed.push(sides);
+        }
+        f.squeezed = squeezed;
+    }
+}
+
+/// The tilt table of flush state `s`: the tilt function's breakpoints with their bands and the
+/// state each piece leads to.
+fn tilt_table(
+    tilts: &Tilts,
+    faces: &[FaceModel],
+    slot_of: &[Option<usize>],
+    (part, banded): (&PartTolerance, &Device),
+    build: &mut StateBuilder,
+    s: usize,
+) -> TiltTable {
+    let land = tilts.landscape();
+    let (face, edge) = states_face_edge(build.states, s);
+    let tf = tilts.get(face, edge);
+    let rf = &land.faces[face.0];
+    let landing_state = |l: &Landing, build: &mut StateBuilder| -> Option<StateId> {
+        let g = slot_of[l.face?.0]?;
+        match l.edge {
+            Some(e) => Some(faces[g].flush[e]),
+            None => Some(build.rolled(g, faces[g].face, l.jaw? - PI, 0.0)),
+        }
+    };
+    let back = landing_state(&fell_back(land, face, edge, banded.jaw_after_tilt), build);
+    let targets = tf
+        .pieces
+        .iter()
+        .map(|p| match *p {
+            TiltPiece::Stays => back,
+            TiltPiece::Undecided => None,
+            TiltPiece::Lands {
+                face: g,
+                jaw,
+                spread,
+                edge: e,
+            } => {
+                let g_slot = slot_of[g.0]?;
+                match e {
+                    Some(e) => Some(faces[g_slot].flush[e]),
+                    None => Some(build.rolled(g_slot, g, jaw - PI, spread)),
+                }
+            }
+        })
+        .collect();
+    let bands = tf
+        .breakpoints
+        .iter()
+        .map(|b| banded.tilt_accuracy + break_turn(land, rf, edge, b.kind, part))
+        .collect();
+    TiltTable {
+        breaks: tf.breakpoints.iter().map(|b| b.theta).collect(),
+        bands,
+        kinds: tf.breakpoints.iter().map(|b| b.kind).collect(),
+        targets,
+    }
 }
 
 /// How far the part's tolerances may move a tilt breakpoint of `kind` about `edge` of `rf`

@@ -887,6 +887,103 @@ pub fn lemma_with(
     samples: usize,
     tol: &Tolerances,
 ) -> Result<LemmaReport, PlanarError> {
+    let Views { va, vb, skipped } = views(faces, handedness, tol)?;
+    let mut failed = Vec::new();
+    let condition_a = check_condition(Condition::A, &va, tol, &mut failed);
+    let condition_b = check_condition(Condition::B, &vb, tol, &mut failed);
+    let (built_from, used) = if !condition_a && condition_b {
+        (Condition::B, &vb)
+    } else {
+        (Condition::A, &va)
+    };
+    let b = build(used, tol);
+    let samples = samples.max(1);
+    let Verification {
+        mut verified,
+        mut matches,
+        mut notes,
+        fixed,
+    } = verify(used, &b, samples, tol);
+    if b.epsilon.is_none() {
+        verified = false;
+        matches = false;
+        notes.push("no ε: no face has two distinct smallest φ_c".to_string());
+    }
+    let conditions = if built_from == Condition::A {
+        condition_a
+    } else {
+        condition_b
+    };
+    if b.epsilon.is_some() && b.interval[1] - b.interval[0] <= 2.0 * tol.angle {
+        notes.insert(
+            0,
+            format!(
+                "the proof's ε interval [{:.4}, {:.4}] is empty; ε = {:.4} (half the smallest φ_c gap)",
+                b.interval[0],
+                b.interval[1],
+                b.epsilon.unwrap_or(f64::NAN)
+            ),
+        );
+    }
+    if !conditions && verified {
+        notes.insert(
+            0,
+            format!(
+                "condition ({built_from}) fails but the simulation orients every face{}",
+                if matches {
+                    " onto the predicted edges"
+                } else {
+                    ""
+                }
+            ),
+        );
+    }
+    if conditions && !verified {
+        notes.insert(
+            0,
+            format!("condition ({built_from}) holds but the simulation does not orient every face"),
+        );
+    }
+    let disagreement = (!notes.is_empty()).then(|| notes.join("; "));
+    let order_ties = b
+        .order
+        .windows(2)
+        .filter(|w| (b.mins[w[1]].value - b.mins[w[0]].value) <= tol.angle)
+        .map(|w| [used[w[0]].rf.face.0, used[w[1]].rf.face.0])
+        .collect();
+    let final_jaw_direction = wrap_tau(b.pushes.iter().sum());
+    Ok(LemmaReport {
+        condition_a,
+        condition_b,
+        failed,
+        order: b.order.iter().map(|&i| used[i].rf.face.0).collect(),
+        phi: b.phi.clone(),
+        m: b.order.iter().map(|&i| used[i].rf.len()).collect(),
+        order_ties,
+        orientation_fixed_edges: fixed,
+        strategy: StrategyReport {
+            built_from,
+            pushes: b.pushes.clone(),
+            epsilon_interval: b.interval,
+            epsilon: b.epsilon,
+            final_jaw_direction,
+            verified,
+            matches_prediction: matches,
+            disagreement,
+            samples,
+        },
+        skipped,
+        faces: face_analyses(&va, &b, tol),
+    })
+}
+
+/// The stable faces seen with the given handedness (condition A) and with the opposite one
+/// (condition B), and the faces skipped as not stable.
+fn views<'a>(
+    faces: &[&'a RestingFace],
+    handedness: &[Handedness],
+    tol: &Tolerances,
+) -> Result<Views<'a>, PlanarError> {
     if handedness.len() != faces.len() {
         return Err(PlanarError::LengthMismatch {
             what: "handedness",
@@ -914,18 +1011,33 @@ pub fn lemma_with(
             view: FaceView::new(&rf.polygon, h.flipped(), tol)?,
         });
     }
-    let mut failed = Vec::new();
-    let condition_a = check_condition(Condition::A, &va, tol, &mut failed);
-    let condition_b = check_condition(Condition::B, &vb, tol, &mut failed);
-    let (built_from, used) = if !condition_a && condition_b {
-        (Condition::B, &vb)
-    } else {
-        (Condition::A, &va)
-    };
-    let b = build(used, tol);
-    let samples = samples.max(1);
+    Ok(Views { va, vb, skipped })
+}
+
+/// The faces as [`views`] sees them.
+struct Views<'a> {
+    /// With the given handedness (condition A).
+    va: Vec<Face<'a>>,
+    /// With the opposite handedness (condition B).
+    vb: Vec<Face<'a>>,
+    /// Faces skipped as not stable.
+    skipped: Vec<usize>,
+}
+
+/// What simulating the built strategy on every face found.
+struct Verification {
+    /// Every face ends on one edge.
+    verified: bool,
+    /// … and that edge is the predicted Orientation-fixed Edge.
+    matches: bool,
+    /// Where a face leaves the proof's mechanism.
+    notes: Vec<String>,
+    fixed: Vec<FixedEdge>,
+}
+
+/// Simulates the strategy's pushes on every face, in the order of the construction.
+fn verify(used: &[Face<'_>], b: &Built, samples: usize, tol: &Tolerances) -> Verification {
     let tree = PushTree::new(&b.pushes);
-    // Verification, face by face.
     let mut verified = true;
     let mut matches = true;
     let mut notes: Vec<String> = Vec::new();
@@ -993,56 +1105,18 @@ pub fn lemma_with(
             simulated: last.into_iter().collect(),
         });
     }
-    if b.epsilon.is_none() {
-        verified = false;
-        matches = false;
-        notes.push("no ε: no face has two distinct smallest φ_c".to_string());
+    Verification {
+        verified,
+        matches,
+        notes,
+        fixed,
     }
-    let conditions = if built_from == Condition::A {
-        condition_a
-    } else {
-        condition_b
-    };
-    if b.epsilon.is_some() && b.interval[1] - b.interval[0] <= 2.0 * tol.angle {
-        notes.insert(
-            0,
-            format!(
-                "the proof's ε interval [{:.4}, {:.4}] is empty; ε = {:.4} (half the smallest φ_c gap)",
-                b.interval[0],
-                b.interval[1],
-                b.epsilon.unwrap_or(f64::NAN)
-            ),
-        );
-    }
-    if !conditions && verified {
-        notes.insert(
-            0,
-            format!(
-                "condition ({built_from}) fails but the simulation orients every face{}",
-                if matches {
-                    " onto the predicted edges"
-                } else {
-                    ""
-                }
-            ),
-        );
-    }
-    if conditions && !verified {
-        notes.insert(
-            0,
-            format!("condition ({built_from}) holds but the simulation does not orient every face"),
-        );
-    }
-    let disagreement = (!notes.is_empty()).then(|| notes.join("; "));
-    let order_ties = b
-        .order
-        .windows(2)
-        .filter(|w| (b.mins[w[1]].value - b.mins[w[0]].value) <= tol.angle)
-        .map(|w| [used[w[0]].rf.face.0, used[w[1]].rf.face.0])
-        .collect();
-    let final_jaw_direction = wrap_tau(b.pushes.iter().sum());
-    let faces_out = b
-        .order
+}
+
+/// The per-face table of the construction (φ_c, φ_a and the vertices in table order), in the
+/// order of the construction, seen as condition A sees the faces.
+fn face_analyses(va: &[Face<'_>], b: &Built, tol: &Tolerances) -> Vec<FaceAnalysis> {
+    b.order
         .iter()
         .map(|&i| {
             let f = &va[i];
@@ -1058,30 +1132,7 @@ pub fn lemma_with(
                 min_phi_a: f.view.phi.min_phi_a(tol),
             }
         })
-        .collect();
-    Ok(LemmaReport {
-        condition_a,
-        condition_b,
-        failed,
-        order: b.order.iter().map(|&i| used[i].rf.face.0).collect(),
-        phi: b.phi.clone(),
-        m: b.order.iter().map(|&i| used[i].rf.len()).collect(),
-        order_ties,
-        orientation_fixed_edges: fixed,
-        strategy: StrategyReport {
-            built_from,
-            pushes: b.pushes.clone(),
-            epsilon_interval: b.interval,
-            epsilon: b.epsilon,
-            final_jaw_direction,
-            verified,
-            matches_prediction: matches,
-            disagreement,
-            samples,
-        },
-        skipped,
-        faces: faces_out,
-    })
+        .collect()
 }
 
 fn last_of(s: &BTreeSet<usize>) -> Vec<usize> {
