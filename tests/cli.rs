@@ -175,3 +175,60 @@ fn an_out_of_range_angle_is_named_in_the_degrees_it_was_given() {
         );
     }
 }
+
+#[test]
+fn perturb_com_adds_both_estimators_averaged_or_says_why_not() {
+    let out = sensorless(&[
+        "analyze",
+        "datasets/bundled/box_1x2x3.obj",
+        "--perturb-com",
+        "0.01",
+        "--perturb-samples",
+        "8",
+        "--stability-copies",
+        "0",
+        "--json",
+    ]);
+    assert!(out.status.success());
+    let doc = json(&out);
+    for est in ["solid_angle", "gauss_map"] {
+        let p = &doc["probabilities"]["perturbed"][est];
+        assert_eq!(p["estimator"], est);
+        assert_eq!(
+            (p["samples"].as_u64(), p["seed"].as_u64()),
+            (Some(8), Some(1))
+        );
+        let mean = &p["mean"];
+        let total: f64 = mean["per_face"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .sum::<f64>()
+            + mean["undecided"].as_f64().unwrap();
+        assert!((total - 1.0).abs() < 1e-9, "{est}: {total}");
+    }
+    // Without the flag the field is null; a σ that puts every draw outside the hull is an error
+    // in the document, not a failed command.
+    let plain = json(&sensorless(&[
+        "analyze",
+        "datasets/bundled/box_1x2x3.obj",
+        "--stability-copies",
+        "0",
+        "--json",
+    ]));
+    assert!(plain["probabilities"]["perturbed"].is_null());
+    let wide = json(&sensorless(&[
+        "analyze",
+        "datasets/bundled/box_1x2x3.obj",
+        "--perturb-com",
+        "10",
+        "--stability-copies",
+        "0",
+        "--json",
+    ]));
+    let why = wide["probabilities"]["perturbed"]["gauss_map"]["error"]
+        .as_str()
+        .unwrap();
+    assert!(why.contains("fell inside the hull"), "{why}");
+}

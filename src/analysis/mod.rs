@@ -44,7 +44,7 @@ use crate::planar::{
     SqueezeReport,
 };
 use crate::pose::gauss_map::gauss_map_probabilities;
-use crate::pose::perturbed::{perturbed, Estimator};
+use crate::pose::perturbed::{perturbed, Estimator, PerturbedProbabilities};
 use crate::pose::rolling::Landscape;
 use crate::pose::solid_angle::solid_angle_probabilities;
 use crate::pose::{PoseProbabilities, RestingFace, Stability, StabilityBand, Transform};
@@ -580,10 +580,60 @@ pub struct ProbabilitySummary {
     /// Faces whose share went undecided (either estimator).
     pub undecided_faces: Vec<FaceId>,
     /// Perturbed-COM averages, when asked for.
-    pub perturbed: Option<serde_json::Value>,
+    pub perturbed: Option<PerturbedSummary>,
     /// The dynamic distribution from simulated drops (`analyze --drops N`; absent otherwise).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub dynamic: Option<DropDistribution>,
+}
+
+impl ProbabilitySummary {
+    /// The summary of the two quasi-static estimates (either absent when it failed), with the
+    /// perturbed averages and the dynamic distribution when they were asked for.
+    fn of(
+        estimates: [Option<&PoseProbabilities>; 2],
+        perturbed: Option<PerturbedSummary>,
+        dynamic: Option<DropDistribution>,
+    ) -> Self {
+        let [solid, gauss] = estimates;
+        let mut undecided_faces: Vec<FaceId> = estimates
+            .iter()
+            .flatten()
+            .flat_map(|p| p.undecided_faces.iter().copied())
+            .collect();
+        undecided_faces.sort();
+        undecided_faces.dedup();
+        ProbabilitySummary {
+            solid_angle_undecided: solid.map(|p| p.undecided),
+            gauss_map_undecided: gauss.map(|p| p.undecided),
+            undecided_faces,
+            perturbed,
+            dynamic,
+        }
+    }
+}
+
+/// The perturbed-centre-of-mass averages of `analyze --perturb`, one per estimator.
+#[derive(Debug, Clone, Serialize)]
+pub struct PerturbedSummary {
+    pub solid_angle: PerturbedOutcome,
+    pub gauss_map: PerturbedOutcome,
+}
+
+/// One estimator's perturbed average, or why it was not computed (`{"error": …}`).
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum PerturbedOutcome {
+    Computed(Box<PerturbedProbabilities>),
+    Failed { error: String },
+}
+
+impl From<Result<PerturbedProbabilities, String>> for PerturbedOutcome {
+    fn from(r: Result<PerturbedProbabilities, String>) -> Self {
+        match r {
+            Ok(p) => PerturbedOutcome::Computed(Box::new(p)),
+            Err(error) => PerturbedOutcome::Failed { error },
+        }
+    }
 }
 
 /// Per-face probabilities.
@@ -1006,20 +1056,10 @@ pub fn analyze_until(
             warnings.push(format!("{name} probabilities not computed: {e}"));
         }
     }
+    let estimates = [solid.as_ref().ok(), gauss.as_ref().ok()];
     at(Stage::Poses)?;
     let dynamic = options.drops.and_then(|(physics, drop)| {
-        let run = SimPart::new(part, part.mass.center_of_mass).and_then(|sim| {
-            drop_distribution(
-                &sim,
-                &land,
-                solid.as_ref().ok(),
-                gauss.as_ref().ok(),
-                &physics,
-                &drop,
-            )
-        });
-        run.map_err(|e| warnings.push(format!("simulated drops not run: {e}")))
-            .ok()
+        dropped(part, &land, estimates, &physics, &drop, &mut warnings)
     });
     let dynamic_share = |f: FaceId| {
         dynamic.as_ref().map(|d| {
@@ -1032,48 +1072,21 @@ pub fn analyze_until(
     let stable_poses = pose_infos(
         part,
         &land,
-        [solid.as_ref().ok(), gauss.as_ref().ok()],
+        estimates,
         &dynamic_share,
         &options.plan.device,
         &mut warnings,
     );
-    let mut undecided_faces: Vec<FaceId> = [&solid, &gauss]
-        .iter()
-        .filter_map(|r| r.as_ref().ok())
-        .flat_map(|p| p.undecided_faces.iter().copied())
-        .collect();
-    undecided_faces.sort();
-    undecided_faces.dedup();
     let perturbed = options.perturb.map(|(sigma, samples, seed)| {
-        let one = |est| match perturbed(&land, est, sigma, samples, seed) {
-            Ok(p) => serde_json::to_value(p).unwrap_or(serde_json::Value::Null),
-            Err(e) => serde_json::json!({ "error": e.to_string() }),
-        };
-        serde_json::json!({
-            "solid_angle": one(Estimator::SolidAngle),
-            "gauss_map": one(Estimator::GaussMap),
-        })
+        let one = |est| perturbed(&land, est, sigma, samples, seed).map_err(|e| e.to_string());
+        PerturbedSummary {
+            solid_angle: one(Estimator::SolidAngle).into(),
+            gauss_map: one(Estimator::GaussMap).into(),
+        }
     });
     at(Stage::Mechanics)?;
-    let probabilities = ProbabilitySummary {
-        solid_angle_undecided: solid.as_ref().ok().map(|p| p.undecided),
-        gauss_map_undecided: gauss.as_ref().ok().map(|p| p.undecided),
-        undecided_faces,
-        perturbed,
-        dynamic,
-    };
-    let (lemma, theorem) = match Mechanics::new(&land) {
-        Ok(m) => {
-            at(Stage::Lemma)?;
-            let t = m.theorem_with(&land, &tilts);
-            at(Stage::Theorem)?;
-            (Some(m.lemma), Some(t))
-        }
-        Err(e) => {
-            warnings.push(format!("Lemma and Theorem not evaluated: {e}"));
-            (None, None)
-        }
-    };
+    let probabilities = ProbabilitySummary::of(estimates, perturbed, dynamic);
+    let (lemma, theorem) = lemma_and_theorem(&land, &tilts, &mut warnings, deadline)?;
     let units = part.mesh.units.name();
     let plan_options = options.plan;
     // One symmetry group for the plan, its margin and the plans at other accuracies.
@@ -1095,70 +1108,16 @@ pub fn analyze_until(
             None
         }
     };
-    let stability = match &plan {
-        Some(p) if options.stability_copies > 0 => Some(verdict_stability(
-            part,
-            &p.result,
-            &plan_options,
-            options.stability_copies,
-            deadline,
-        )?),
-        _ => None,
-    };
-    let simulation = match (&options.simulate, &plan) {
-        (Some((physics, settings)), Some(p)) => {
-            at(Stage::Plan)?;
-            simulate_found_plan(
-                part,
-                &land,
-                &group,
-                &p.result,
-                &plan_options.device,
-                physics,
-                settings,
-            )
-            .map_err(|e| warnings.push(format!("plan not simulated: {e}")))
-            .ok()
-            .flatten()
-        }
-        _ => None,
-    };
-    let probability = || solid.as_ref().ok().map(|p| p.per_face.clone());
-    let pareto = if options.pareto {
-        let points = beside_the_plan(deadline, &plan_options, |capped| {
-            length_against_accuracy(&tilts, &group, capped, &ACCURACIES_DEG, &probability)
-        })?;
-        match points {
-            Ok(p) => Some(p),
-            Err(e) => {
-                warnings.push(format!("length against accuracy not computed: {e}"));
-                None
-            }
-        }
-    } else {
-        None
-    };
-    let nearby = match &plan {
-        Some(p) if options.nearby => {
-            let devices = beside_the_plan(deadline, &plan_options, |capped| {
-                nearby_devices(&tilts, &group, capped, &p.result, &probability)
-            })?;
-            match devices {
-                Ok(d) => Some(d),
-                Err(e) => {
-                    warnings.push(format!("nearby devices not tried: {e}"));
-                    None
-                }
-            }
-        }
-        _ => None,
-    };
-    if let Some(s) = stability.as_ref().filter(|s| s.fragile) {
-        warnings.push(format!(
-            "the plan verdict is fragile: {} of {} copies within the part's tolerances agree with it",
-            s.agree, s.copies
-        ));
-    }
+    let beside = Beside::of(
+        part,
+        &tilts,
+        &group,
+        plan.as_ref(),
+        options,
+        estimates[0],
+        &mut warnings,
+        deadline,
+    )?;
     let tipping = tipping_infos(&land, &tilts, &options.plan.device);
     at(Stage::Tipping)?;
     Ok(Analysis {
@@ -1173,12 +1132,141 @@ pub fn analyze_until(
         lemma,
         theorem,
         plan,
-        stability,
-        pareto,
-        nearby,
-        simulation,
+        stability: beside.stability,
+        pareto: beside.pareto,
+        nearby: beside.nearby,
+        simulation: beside.simulation,
         warnings,
     })
+}
+
+/// The dynamic pose distribution of `analyze --drops N`, or `None` with a warning when the
+/// simulation cannot run.
+fn dropped(
+    part: &Part,
+    land: &Landscape,
+    [solid, gauss]: [Option<&PoseProbabilities>; 2],
+    physics: &PhysicsSettings,
+    drop: &DropSettings,
+    warnings: &mut Vec<String>,
+) -> Option<DropDistribution> {
+    SimPart::new(part, part.mass.center_of_mass)
+        .and_then(|sim| drop_distribution(&sim, land, solid, gauss, physics, drop))
+        .map_err(|e| warnings.push(format!("simulated drops not run: {e}")))
+        .ok()
+}
+
+/// The paper's Lemma and Theorem, or neither with a warning when the part's mechanics cannot be
+/// built.
+fn lemma_and_theorem(
+    land: &Landscape,
+    tilts: &Tilts,
+    warnings: &mut Vec<String>,
+    deadline: &Deadline,
+) -> Result<(Option<LemmaReport>, Option<TheoremReport>), Interrupted> {
+    let at = |stage| deadline.check().map_err(|_| Interrupted { stage });
+    match Mechanics::new(land) {
+        Ok(m) => {
+            at(Stage::Lemma)?;
+            let t = m.theorem_with(land, tilts);
+            at(Stage::Theorem)?;
+            Ok((Some(m.lemma), Some(t)))
+        }
+        Err(e) => {
+            warnings.push(format!("Lemma and Theorem not evaluated: {e}"));
+            Ok((None, None))
+        }
+    }
+}
+
+/// What the analysis computes beside the shortest plan, each when asked for: the verdict's
+/// stability, the simulated plan, the length against accuracy and the nearby devices.
+struct Beside {
+    stability: Option<VerdictStability>,
+    simulation: Option<PlanSimulation>,
+    pareto: Option<Vec<AccuracyPoint>>,
+    nearby: Option<Vec<NearbyDevice>>,
+}
+
+impl Beside {
+    #[allow(clippy::too_many_arguments)]
+    fn of(
+        part: &Part,
+        tilts: &Tilts,
+        group: &SymmetryGroup,
+        plan: Option<&PlanDocument>,
+        options: &AnalyzeOptions,
+        solid: Option<&PoseProbabilities>,
+        warnings: &mut Vec<String>,
+        deadline: &Deadline,
+    ) -> Result<Beside, Interrupted> {
+        let land = tilts.landscape();
+        let plan_options = options.plan;
+        let stability = match plan {
+            Some(p) if options.stability_copies > 0 => Some(verdict_stability(
+                part,
+                &p.result,
+                &plan_options,
+                options.stability_copies,
+                deadline,
+            )?),
+            _ => None,
+        };
+        let simulation = match (&options.simulate, plan) {
+            (Some((physics, settings)), Some(p)) => {
+                deadline
+                    .check()
+                    .map_err(|_| Interrupted { stage: Stage::Plan })?;
+                simulate_found_plan(
+                    part,
+                    land,
+                    group,
+                    &p.result,
+                    &plan_options.device,
+                    physics,
+                    settings,
+                )
+                .map_err(|e| warnings.push(format!("plan not simulated: {e}")))
+                .ok()
+                .flatten()
+            }
+            _ => None,
+        };
+        let probability = || solid.map(|p| p.per_face.clone());
+        let pareto = if options.pareto {
+            let points = beside_the_plan(deadline, &plan_options, |capped| {
+                length_against_accuracy(tilts, group, capped, &ACCURACIES_DEG, &probability)
+            })?;
+            points
+                .map_err(|e| warnings.push(format!("length against accuracy not computed: {e}")))
+                .ok()
+        } else {
+            None
+        };
+        let nearby = match plan {
+            Some(p) if options.nearby => {
+                let devices = beside_the_plan(deadline, &plan_options, |capped| {
+                    nearby_devices(tilts, group, capped, &p.result, &probability)
+                })?;
+                devices
+                    .map_err(|e| warnings.push(format!("nearby devices not tried: {e}")))
+                    .ok()
+            }
+            _ => None,
+        };
+        if let Some(s) = stability.as_ref().filter(|s| s.fragile) {
+            warnings.push(format!(
+                "the plan verdict is fragile: {} of {} copies within the part's tolerances agree with it",
+                s.agree, s.copies
+            ));
+        }
+        Ok(Beside {
+            stability,
+            simulation,
+            pareto,
+            nearby,
+        })
+    }
 }
 
 impl PartInfo {

@@ -257,6 +257,14 @@ pub struct AnalyzeArgs {
     /// uniform within the device's accuracy (`simulation`; `simulate` has every setting).
     #[arg(long, value_name = "N")]
     pub simulate: Option<usize>,
+    /// Also both quasi-static estimators averaged over centres of mass drawn from a Gaussian of
+    /// standard deviation SIGMA × the hull diagonal per coordinate (`probabilities.perturbed`;
+    /// Goldberg et al. 1999), seed 1.
+    #[arg(long, value_name = "SIGMA")]
+    pub perturb_com: Option<f64>,
+    /// Centres of mass drawn for `--perturb-com`.
+    #[arg(long, value_name = "N", default_value_t = 64, requires = "perturb_com")]
+    pub perturb_samples: usize,
     #[command(flatten)]
     pub physics: PhysicsArgs,
     /// Emit one JSON document (schema in docs/schema.md) instead of the summary.
@@ -562,6 +570,15 @@ impl AnalyzeArgs {
         }
         analyze.pareto = self.pareto;
         analyze.nearby = self.nearby;
+        if let Some(sigma) = self.perturb_com {
+            if !(sigma.is_finite() && sigma >= 0.0) || self.perturb_samples == 0 {
+                bail!(
+                    "--perturb-com takes a finite SIGMA >= 0 and --perturb-samples at least 1, got {sigma} and {}",
+                    self.perturb_samples
+                );
+            }
+            analyze.perturb = Some((sigma, self.perturb_samples, 1));
+        }
         if let Some(trials) = self.drops {
             let drop = sensorless::simulation::drop::DropSettings {
                 trials,

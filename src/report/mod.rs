@@ -8,15 +8,19 @@ pub mod html;
 
 use std::fmt::Write;
 
-use crate::analysis::{Analysis, PlanMargin, ToleranceInfo};
+use crate::analysis::{
+    Analysis, PerturbedOutcome, PerturbedSummary, PlanDocument, PlanMargin, ToleranceInfo,
+};
 use crate::lift::PlanLift;
 use crate::margin::Margin;
 use crate::plan::nearby::NearbyDevice;
 use crate::plan::partial::DeadPair;
 use crate::plan::{FinalPose, PlanStatus, Step, StepKind, WithoutPlan};
+use crate::planar::lemma::LemmaReport;
 use crate::planar::render_tables;
 use crate::simulation::drop::DropDistribution;
 use crate::simulation::execute::PlanSimulation;
+use crate::transfer::TheoremReport;
 
 fn yes_no(b: bool) -> &'static str {
     if b {
@@ -26,8 +30,35 @@ fn yes_no(b: bool) -> &'static str {
     }
 }
 
-/// The `analyze` summary: part, mass, hull and the stable-pose table.
+/// The `analyze` summary: part, mass, hull and the stable-pose table, then the Lemma, the
+/// Theorem, the plan and what was asked for beside it.
 pub fn render_analysis(a: &Analysis) -> String {
+    let mut s = render_part(a);
+    s.push_str(&render_poses(a));
+    if let Some(l) = &a.lemma {
+        s.push_str(&render_lemma(l));
+    }
+    if let Some(t) = &a.theorem {
+        s.push_str(&render_theorem(t));
+    }
+    if let Some(p) = &a.plan {
+        s.push_str(&render_plan_summary(p));
+    }
+    if let Some(n) = &a.nearby {
+        s.push_str(&render_nearby(n));
+    }
+    if let Some(sim) = &a.simulation {
+        let _ = writeln!(s, "\nthe plan in the rigid-body simulator:");
+        s.push_str(&render_simulation(sim));
+    }
+    for w in &a.warnings {
+        let _ = writeln!(s, "warning: {w}");
+    }
+    s
+}
+
+/// The part, mass, hull and tolerance lines of the `analyze` summary.
+fn render_part(a: &Analysis) -> String {
     let mut s = String::new();
     let units = a.part.units.name();
     let _ = writeln!(s, "part      {}", a.part.path);
@@ -54,6 +85,13 @@ pub fn render_analysis(a: &Analysis) -> String {
         a.hull.n_vertices, a.hull.n_faces, a.hull.n_triangles
     );
     s.push_str(&render_tolerances(&a.tolerances, units));
+    s
+}
+
+/// The stable-pose table of the `analyze` summary, with the drop distribution and the perturbed
+/// averages when they were asked for.
+fn render_poses(a: &Analysis) -> String {
+    let mut s = String::new();
     let _ = writeln!(s, "\nstable poses: {}", a.stable_poses.len());
     let dynamic = a.probabilities.dynamic.as_ref();
     let _ = writeln!(
@@ -95,111 +133,153 @@ pub fn render_analysis(a: &Analysis) -> String {
         s.push('\n');
         s.push_str(&render_drop(&a.part.path, d));
     }
-    if let Some(l) = &a.lemma {
-        let _ = writeln!(
-            s,
-            "\nLemma: condition (a) {}, condition (b) {}; Orientation-fixed Strategy: {} pushes, {}",
-            yes_no(l.condition_a),
-            yes_no(l.condition_b),
-            l.strategy.pushes.len(),
-            if l.strategy.verified { "verified by simulation" } else { "NOT verified by simulation" }
-        );
-        if let Some(d) = &l.strategy.disagreement {
-            let _ = writeln!(s, "  Lemma and simulation disagree: {d}");
-        }
-        s.push_str(&render_tables(l, &|f| format!("F{f}"), &|v| {
-            format!("v{v}")
-        }));
+    if let Some(p) = &a.probabilities.perturbed {
+        s.push_str(&render_perturbed(p));
     }
-    if let Some(t) = &a.theorem {
-        let _ = writeln!(
-            s,
-            "\nTheorem: {} ({} of the {} intervals of α_T give G_S(α_T) one loop with a unique \
-             largest transitional angle; α_T is the jaw's turn before each tilt, relative to the \
-             direction the Lemma's pushes leave it in)",
-            if t.holds { "holds" } else { "does not hold" },
-            t.alpha_t_intervals.len(),
-            t.sweep_intervals,
-        );
-        if let Some(f) = &t.failed_condition {
-            let (condition, reason) = f.describe();
-            let _ = writeln!(
-                s,
-                "  the first condition that fails: {condition} ({reason})"
-            );
-        }
-        if let (Some(at), Some(lp), Some(ff)) = (t.alpha_t, &t.r#loop, t.final_face) {
-            let faces: Vec<String> = lp.iter().map(|f| f.0.to_string()).collect();
-            let _ = writeln!(
-                s,
-                "  α_T = {:.4} rad ({:.2}°), loop {{{}}}, final face {}",
-                at,
-                at.to_degrees(),
-                faces.join(", "),
-                ff.0
-            );
-        }
-        if let Some(p) = &t.paper_plan {
-            let _ = writeln!(
-                s,
-                "  paper plan: {} tilts, {} pushes, {}",
-                p.tilts,
-                p.pushes,
-                if p.verified {
-                    "verified by simulation"
-                } else {
-                    "NOT verified"
-                }
-            );
+    s
+}
+
+/// The averages of `analyze --perturb-com`, per stable face.
+fn render_perturbed(p: &PerturbedSummary) -> String {
+    let mut s = String::new();
+    for (name, outcome) in [("solid-angle", &p.solid_angle), ("Gauss-map", &p.gauss_map)] {
+        match outcome {
+            PerturbedOutcome::Computed(q) => {
+                let shares: Vec<String> = q
+                    .mean
+                    .per_face
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &x)| x > 0.0)
+                    .map(|(f, x)| format!("face {f} {x:.4}"))
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "\n{name} probabilities over {} centres of mass drawn with σ = {} × the diagonal (seed {}, {} redrawn): {}; undecided {:.4}",
+                    q.samples,
+                    q.sigma,
+                    q.seed,
+                    q.rejected,
+                    shares.join(", "),
+                    q.mean.undecided
+                );
+            }
+            PerturbedOutcome::Failed { error } => {
+                let _ = writeln!(
+                    s,
+                    "\n{name} probabilities over perturbed centres of mass not computed: {error}"
+                );
+            }
         }
     }
-    if let Some(p) = &a.plan {
-        let r = &p.result;
+    s
+}
+
+/// The Lemma's conditions and tables.
+fn render_lemma(l: &LemmaReport) -> String {
+    let mut s = String::new();
+    let _ =
+        writeln!(
+        s,
+        "\nLemma: condition (a) {}, condition (b) {}; Orientation-fixed Strategy: {} pushes, {}",
+        yes_no(l.condition_a),
+        yes_no(l.condition_b),
+        l.strategy.pushes.len(),
+        if l.strategy.verified { "verified by simulation" } else { "NOT verified by simulation" }
+    );
+    if let Some(d) = &l.strategy.disagreement {
+        let _ = writeln!(s, "  Lemma and simulation disagree: {d}");
+    }
+    s.push_str(&render_tables(l, &|f| format!("F{f}"), &|v| {
+        format!("v{v}")
+    }));
+    s
+}
+
+/// The Theorem's verdict, loop and paper plan.
+fn render_theorem(t: &TheoremReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\nTheorem: {} ({} of the {} intervals of α_T give G_S(α_T) one loop with a unique \
+         largest transitional angle; α_T is the jaw's turn before each tilt, relative to the \
+         direction the Lemma's pushes leave it in)",
+        if t.holds { "holds" } else { "does not hold" },
+        t.alpha_t_intervals.len(),
+        t.sweep_intervals,
+    );
+    if let Some(f) = &t.failed_condition {
+        let (condition, reason) = f.describe();
         let _ = writeln!(
             s,
-            "\nplan: {}",
-            match (r.status, r.length) {
-                (PlanStatus::Found, Some(l)) => format!(
-                    "found, {l} steps{}, verified: {}",
-                    if r.shortest { " (shortest)" } else { "" },
-                    if r.verified { "yes" } else { "no" }
-                ),
-                (PlanStatus::Found, None) => "found".into(),
-                (PlanStatus::NotOrientable, _) => "none exists in this model".into(),
-                (PlanStatus::BudgetExhausted, _) => "none found within the budget".into(),
-                (PlanStatus::NoStablePose, _) => "the part has no stable pose".into(),
+            "  the first condition that fails: {condition} ({reason})"
+        );
+    }
+    if let (Some(at), Some(lp), Some(ff)) = (t.alpha_t, &t.r#loop, t.final_face) {
+        let faces: Vec<String> = lp.iter().map(|f| f.0.to_string()).collect();
+        let _ = writeln!(
+            s,
+            "  α_T = {:.4} rad ({:.2}°), loop {{{}}}, final face {}",
+            at,
+            at.to_degrees(),
+            faces.join(", "),
+            ff.0
+        );
+    }
+    if let Some(p) = &t.paper_plan {
+        let _ = writeln!(
+            s,
+            "  paper plan: {} tilts, {} pushes, {}",
+            p.tilts,
+            p.pushes,
+            if p.verified {
+                "verified by simulation"
+            } else {
+                "NOT verified"
             }
         );
-        if r.status == PlanStatus::Found {
-            let _ = writeln!(
-                s,
-                "  {} (a push turns the jaw from its current direction, counter-clockwise seen \
-                 from above; a tilt turns the part about the edge along the jaw); final pose: \
-                 face {} with edge {} against the jaw",
-                render_steps(&r.steps),
-                r.final_state.map_or(0, |f| f.face.0),
-                r.final_state.map_or(0, |f| f.edge),
-            );
-        }
-        if let Some(d) = &r.dead_pair {
-            s.push_str(&render_dead_pair(d));
-        }
-        if let Some(w) = &r.without_plan {
-            s.push_str(&render_without_plan(w));
-        }
-        if r.status == PlanStatus::Found {
-            s.push_str(&render_lift(p.lift.as_ref()));
-        }
     }
-    if let Some(n) = &a.nearby {
-        s.push_str(&render_nearby(n));
+    s
+}
+
+/// The shortest plan's verdict and steps, or what the device can do without one.
+fn render_plan_summary(p: &PlanDocument) -> String {
+    let mut s = String::new();
+    let r = &p.result;
+    let _ = writeln!(
+        s,
+        "\nplan: {}",
+        match (r.status, r.length) {
+            (PlanStatus::Found, Some(l)) => format!(
+                "found, {l} steps{}, verified: {}",
+                if r.shortest { " (shortest)" } else { "" },
+                if r.verified { "yes" } else { "no" }
+            ),
+            (PlanStatus::Found, None) => "found".into(),
+            (PlanStatus::NotOrientable, _) => "none exists in this model".into(),
+            (PlanStatus::BudgetExhausted, _) => "none found within the budget".into(),
+            (PlanStatus::NoStablePose, _) => "the part has no stable pose".into(),
+        }
+    );
+    if r.status == PlanStatus::Found {
+        let _ = writeln!(
+            s,
+            "  {} (a push turns the jaw from its current direction, counter-clockwise seen \
+             from above; a tilt turns the part about the edge along the jaw); final pose: \
+             face {} with edge {} against the jaw",
+            render_steps(&r.steps),
+            r.final_state.map_or(0, |f| f.face.0),
+            r.final_state.map_or(0, |f| f.edge),
+        );
     }
-    if let Some(sim) = &a.simulation {
-        let _ = writeln!(s, "\nthe plan in the rigid-body simulator:");
-        s.push_str(&render_simulation(sim));
+    if let Some(d) = &r.dead_pair {
+        s.push_str(&render_dead_pair(d));
     }
-    for w in &a.warnings {
-        let _ = writeln!(s, "warning: {w}");
+    if let Some(w) = &r.without_plan {
+        s.push_str(&render_without_plan(w));
+    }
+    if r.status == PlanStatus::Found {
+        s.push_str(&render_lift(p.lift.as_ref()));
     }
     s
 }
