@@ -9,9 +9,11 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::Point3;
 use sensorless::hull::{convex_hull, Polyhedron};
-use sensorless::margin::{conditions, lp, plan_margin, trace, MarginOptions, Weights};
+use sensorless::margin::{
+    conditions, plan_margin, solve, trace, AngleMode, BallForm, MarginOptions, Weights,
+};
 use sensorless::plan::{shortest_plan, PlanOptions, PlanStatus, Step};
-use sensorless::pose::rolling::Landscape;
+use sensorless::pose::Landscape;
 use sensorless::shapes::random_convex;
 use sensorless::Tolerances;
 
@@ -71,9 +73,9 @@ fn bench(c: &mut Criterion) {
             |b, steps| {
                 b.iter(|| {
                     let rows = conditions(&land, &tr, steps, &options);
-                    for mode in [lp::AngleMode::Fixed, lp::AngleMode::Free] {
+                    for mode in [AngleMode::Fixed, AngleMode::Free] {
                         black_box(
-                            lp::solve(
+                            solve(
                                 steps.len() - 1,
                                 &rows,
                                 &w,
@@ -96,14 +98,14 @@ fn bench(c: &mut Criterion) {
         // The ball as one second-order cone per row (the cross-check form), and as its linear
         // bound (the default: a pure LP, the same answer).
         for (label, form) in [
-            ("solve_both_cone_ball", lp::BallForm::SecondOrderCone),
-            ("solve_both_linear_ball", lp::BallForm::Linear),
+            ("solve_both_cone_ball", BallForm::SecondOrderCone),
+            ("solve_both_linear_ball", BallForm::Linear),
         ] {
             g.bench_with_input(BenchmarkId::new(label, &name), &rows, |b, rows| {
                 b.iter(|| {
-                    for mode in [lp::AngleMode::Fixed, lp::AngleMode::Free] {
+                    for mode in [AngleMode::Fixed, AngleMode::Free] {
                         let n = steps.len() - 1;
-                        let s = lp::solve(n, rows, &w, mode, form, &options.solver, None);
+                        let s = solve(n, rows, &w, mode, form, &options.solver, None);
                         black_box(s.unwrap());
                     }
                 })

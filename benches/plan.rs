@@ -12,9 +12,9 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use sensorless::part::Part;
-use sensorless::plan::pareto::{length_against_accuracy, ACCURACIES_DEG};
+use sensorless::plan::{length_against_accuracy, ACCURACIES_DEG};
 use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions};
-use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::pose::solid_angle_probabilities;
 use sensorless::tip::Tilts;
 
 fn bench(c: &mut Criterion) {

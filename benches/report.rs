@@ -11,7 +11,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use sensorless::analysis::{analyze_with, review_document, AnalyzeOptions};
 use sensorless::batch::{run_batch, BatchOptions, JsonlWriter, MergedRows, OpenMode, Row};
 use sensorless::part::{Part, PartOptions};
-use sensorless::report::html::{library_report, part_report, LibraryPart};
+use sensorless::report::{library_report, part_report, LibraryPart};
 
 fn bench_part(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets");

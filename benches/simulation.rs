@@ -14,8 +14,8 @@ use sensorless::mesh::write_obj;
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::{shortest_plan, PlanOptions, Step};
 use sensorless::replay::Command;
-use sensorless::simulation::drop::{drop_trials, DropSettings};
-use sensorless::simulation::execute::{simulate_plan, ExecuteSettings, JawSettings};
+use sensorless::simulation::{drop_trials, DropSettings};
+use sensorless::simulation::{simulate_plan, ExecuteSettings, JawSettings};
 use sensorless::simulation::{PhysicsSettings, SimPart};
 
 /// A closed UV ellipsoid with `rings` × `segments` quads plus two caps.

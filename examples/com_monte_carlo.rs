@@ -8,7 +8,7 @@
 
 use rand::SeedableRng;
 use sensorless::device::Device;
-use sensorless::margin::monte_carlo::{succeeds, uniform_draw};
+use sensorless::margin::{succeeds, uniform_draw};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions, PlanStatus};
 fn main() {

@@ -18,8 +18,8 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use sensorless::part::{Part, PartOptions};
-use sensorless::pose::gauss_map::gauss_map_probabilities;
-use sensorless::pose::rolling::{Landscape, Rest, Start};
+use sensorless::pose::gauss_map_probabilities;
+use sensorless::pose::{Landscape, Rest, Start};
 
 fn main() {
     let mut args = std::env::args().skip(1);

@@ -17,8 +17,8 @@ use std::time::Instant;
 
 use sensorless::mesh::read_mesh;
 use sensorless::part::{Part, PartOptions};
-use sensorless::pose::gauss_map::gauss_map_probabilities;
-use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::pose::gauss_map_probabilities;
+use sensorless::pose::solid_angle_probabilities;
 
 const STAGES: [&str; 5] = ["read", "mass+hull", "poses", "solid angle", "Gauss map"];
 

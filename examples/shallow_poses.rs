@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use sensorless::batch::discover;
 use sensorless::part::{Part, PartOptions};
-use sensorless::pose::gauss_map::gauss_map_probabilities;
+use sensorless::pose::gauss_map_probabilities;
 use sensorless::pose::Stability;
 
 fn main() {

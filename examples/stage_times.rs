@@ -24,8 +24,8 @@ use sensorless::margin::{plan_margin, MarginOptions};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::{shortest_plan, PlanOptions, PlanStatus};
 use sensorless::planar::PoseMechanics;
-use sensorless::pose::gauss_map::gauss_map_probabilities;
-use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::pose::gauss_map_probabilities;
+use sensorless::pose::solid_angle_probabilities;
 use sensorless::pose::Stability;
 use sensorless::tip::tip_edges;
 

@@ -46,7 +46,7 @@ use serde::Serialize;
 
 use crate::device::Device;
 use crate::hull::FaceId;
-use crate::pose::rolling::Landscape;
+use crate::pose::Landscape;
 use crate::replay::{Command, Pose, Replay};
 use crate::tip::edge_outward_normal;
 

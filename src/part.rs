@@ -21,7 +21,7 @@ use crate::hull::{
 };
 use crate::mass::{mass_properties, MassError, MassProperties};
 use crate::mesh::{read_mesh_with, Mesh, MeshError, ReadOptions, UnitsChoice};
-use crate::pose::rolling::Landscape;
+use crate::pose::Landscape;
 use crate::pose::StabilityBand;
 use crate::thinning::{thin, ThinError, Thinning, DENSE_POINTS};
 use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};

@@ -27,7 +27,7 @@ use crate::device::Device;
 use crate::hull::FaceId;
 use crate::lift::{lift_frictions, lifts};
 use crate::planar::{push_function, squeeze_function, PushFunction, SqueezeFunction};
-use crate::pose::rolling::Landscape;
+use crate::pose::Landscape;
 use crate::pose::Stability;
 use crate::tip::{tilt, TiltOutcome};
 use crate::FastMap;

@@ -30,12 +30,12 @@ use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::device::Device;
 use crate::hull::{convex_hull, mechanics_hull, FaceId};
 use crate::part::{check_com_inside, Part};
-use crate::plan::model::PlanModel;
+use crate::plan::PlanModel;
 use crate::plan::{
     clock_may_have_stopped, shortest_plan_with, symmetry_of, Action, Goal, PlanOptions, PlanResult,
     PlanStatus, SymmetryGroup, REPLAY_FRACTIONS,
 };
-use crate::pose::rolling::Landscape;
+use crate::pose::Landscape;
 use crate::replay::{Command, Replay};
 use crate::tip::Tilts;
 

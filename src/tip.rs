@@ -12,7 +12,7 @@
 //! releases it:
 //! * below θ and below the limit, the part falls back onto F;
 //! * past θ and up to the limit (possible only when θ < limit), it lands on G and, if G is not a
-//!   stable face, keeps rolling quasi-statically ([`crate::pose::rolling`], the implementation the
+//!   stable face, keeps rolling quasi-statically ([`crate::pose::Landscape`], the implementation the
 //!   pose estimators use) to a stable face (Eq. 2);
 //! * past the limit: with the **pivot** model nothing more happens (the paper's device pivots on
 //!   e only, and a tilt cannot go beyond the face that meets the table, so it is as a tilt to the
@@ -55,8 +55,8 @@ use crate::device::Device;
 pub use crate::device::{JawAfterTilt, TiltModel};
 use crate::hull::FaceId;
 use crate::planar::wrap_pi;
-use crate::pose::rolling::{Balance, Landscape, Rest, Start, Waypoint};
 use crate::pose::RestingFace;
+use crate::pose::{Balance, Landscape, Rest, Start, Waypoint};
 use crate::FastMap;
 
 /// Tipping about one edge of a resting face.

@@ -48,7 +48,7 @@ use serde::Serialize;
 use crate::device::Device;
 use crate::hull::FaceId;
 use crate::planar::{relative_transfer, PushFunction, PushOutcome};
-use crate::pose::rolling::{Landscape, Rest};
+use crate::pose::{Landscape, Rest};
 use crate::replay::{Command, Pose, Replay};
 use crate::tip::{transitional, TiltPiece, Tilts};
 

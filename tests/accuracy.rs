@@ -6,11 +6,11 @@
 use std::path::Path;
 
 use rand::SeedableRng;
-use sensorless::margin::monte_carlo::{succeeds, uniform_draw};
+use sensorless::margin::{succeeds, uniform_draw};
 use sensorless::part::{Part, PartOptions};
-use sensorless::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
+use sensorless::plan::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 use sensorless::plan::{symmetry_of, PlanOptions, PlanStatus};
-use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::pose::solid_angle_probabilities;
 use sensorless::tip::Tilts;
 
 fn load(path: &str) -> Part {

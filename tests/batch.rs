@@ -974,7 +974,7 @@ fn every_field_the_batch_reads_is_in_the_analysis_document() {
     use sensorless::analysis::{analyze_with, AnalyzeOptions};
     use sensorless::batch::fields;
     use sensorless::part::{Part, PartOptions};
-    use sensorless::simulation::execute::ExecuteSettings;
+    use sensorless::simulation::ExecuteSettings;
     use sensorless::simulation::PhysicsSettings;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets");
     let mut options = AnalyzeOptions {

@@ -12,14 +12,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sensorless::device::Device;
 use sensorless::hull::{convex_hull, Polyhedron};
-use sensorless::margin::monte_carlo::{draws, succeeds, succeeds_by_verification, Draw, ErrorSize};
+use sensorless::margin::{draws, succeeds, succeeds_by_verification, Draw, ErrorSize};
 use sensorless::margin::{
     outcome_margin, plan_margin, BallForm, Margin, MarginOptions, MarginStatus,
 };
 use sensorless::plan::{
     shortest_plan, symmetry_of, PlanOptions, PlanResult, PlanStatus, Step, StepKind,
 };
-use sensorless::pose::rolling::Landscape;
+use sensorless::pose::Landscape;
 use sensorless::shapes::random_convex;
 use sensorless::Tolerances;
 

@@ -9,7 +9,7 @@ use std::path::Path;
 use sensorless::analysis::{plan_report, PlanReportOptions};
 use sensorless::device::Device;
 use sensorless::part::{Part, PartOptions};
-use sensorless::plan::nearby::{Change, NearbyDevice};
+use sensorless::plan::{Change, NearbyDevice};
 use sensorless::plan::{PlanOptions, PlanStatus};
 
 fn load(path: &str) -> Part {

@@ -8,13 +8,13 @@ use std::path::Path;
 use nalgebra::Point3;
 use sensorless::device::Device;
 use sensorless::part::{Part, PartOptions};
-use sensorless::plan::partial::initial_probabilities;
-use sensorless::plan::search::{shortest, Budget, Choice, SearchStatus};
+use sensorless::plan::initial_probabilities;
 use sensorless::plan::{
     plan_or_partial, symmetry_of, Action, BeliefModel, PlanModel, PlanOptions, PlanResult,
     PlanStatus, StateId, StepKind, WithoutPlan,
 };
-use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::plan::{shortest, Budget, Choice, SearchStatus};
+use sensorless::pose::solid_angle_probabilities;
 
 mod common;
 use common::convex_part;

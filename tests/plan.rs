@@ -10,12 +10,12 @@ use proptest::prelude::*;
 use sensorless::device::Device;
 use sensorless::hull::{convex_hull, Polyhedron};
 use sensorless::margin::identity_group;
-use sensorless::plan::search::image;
+use sensorless::plan::image;
 use sensorless::plan::{
     merge_lazily, plan_in, shortest_plan, symmetry_of, verify_plan, Action, BeliefModel,
     DeviceLimits, Goal, PlanModel, PlanOptions, PlanResult, PlanStatus, StateId, StepKind,
 };
-use sensorless::pose::rolling::Landscape;
+use sensorless::pose::Landscape;
 use sensorless::replay::{Command, Replay};
 use sensorless::Tolerances;
 

@@ -10,10 +10,10 @@ use rand_chacha::ChaCha8Rng;
 
 use sensorless::hull::{convex_hull, FaceId, Polyhedron};
 use sensorless::mass::mass_properties;
-use sensorless::pose::gauss_map::gauss_map_probabilities;
-use sensorless::pose::perturbed::{perturbed, Estimator};
-use sensorless::pose::rolling::{Landscape, Rest, Start};
-use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::pose::gauss_map_probabilities;
+use sensorless::pose::solid_angle_probabilities;
+use sensorless::pose::{perturbed, Estimator};
+use sensorless::pose::{Landscape, Rest, Start};
 use sensorless::pose::{PoseProbabilities, Stability};
 use sensorless::Tolerances;
 
@@ -577,7 +577,7 @@ fn a_marginal_face_goes_to_undecided_with_its_name() {
     let short = face_with_normal(&h, Vector3::new(1.0, 0.0, -1.0));
     assert_eq!(land.faces[short.0].stability, Stability::Marginal);
     let p = solid_angle_probabilities(&land).unwrap();
-    let share = sensorless::pose::solid_angle::face_solid_angle(&h, &com, short) / (4.0 * PI);
+    let share = sensorless::pose::face_solid_angle(&h, &com, short) / (4.0 * PI);
     assert!(share > 0.01);
     assert!((p.undecided - share).abs() < 1e-15);
     assert_eq!(p.undecided_faces, vec![short]);

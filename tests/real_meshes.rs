@@ -14,9 +14,9 @@ use std::path::{Path, PathBuf};
 
 use sensorless::part::{Part, PartOptions};
 use sensorless::planar::PoseMechanics;
-use sensorless::pose::gauss_map::gauss_map_probabilities;
-use sensorless::pose::rolling::Landscape;
-use sensorless::pose::solid_angle::solid_angle_probabilities;
+use sensorless::pose::gauss_map_probabilities;
+use sensorless::pose::solid_angle_probabilities;
+use sensorless::pose::Landscape;
 use sensorless::pose::Stability;
 
 mod common;
@@ -198,7 +198,7 @@ fn no_two_neighbouring_hull_faces_are_coplanar() {
 #[test]
 fn gauss_map_matches_a_quadrature_of_the_tracer_where_regions_degenerate() {
     use nalgebra::Vector3;
-    use sensorless::pose::rolling::{Landscape, Rest, Start};
+    use sensorless::pose::{Landscape, Rest, Start};
     let Some(dir) = real_dir() else {
         eprintln!("skipped: ../shared/datasets/real not found");
         return;

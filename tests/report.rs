@@ -16,7 +16,7 @@ use sensorless::analysis::{analyze_with, review_document, AnalyzeOptions, Review
 use sensorless::batch::read_rows;
 use sensorless::device::TiltModel;
 use sensorless::part::{Part, PartOptions};
-use sensorless::report::html::{part_report, part_report_name};
+use sensorless::report::{part_report, part_report_name};
 
 use common::{face_label, TABLE_II, TABLE_IV, VERTEX_AVERAGE};
 
@@ -167,7 +167,7 @@ fn the_pareto_table_and_the_dynamic_distribution_are_tagged_when_asked_for() {
     };
     options.drops = Some((
         sensorless::simulation::PhysicsSettings::default(),
-        sensorless::simulation::drop::DropSettings {
+        sensorless::simulation::DropSettings {
             trials: 20,
             ..Default::default()
         },
@@ -271,10 +271,7 @@ fn the_hexahedron_report_shows_tables_ii_to_iv_with_the_papers_values() {
     // mirrored reading, which tests/planar.rs reproduces): each row's ϕ_i is π/2 minus the
     // smallest φ_c TABLE II shows for its face, rows in decreasing ϕ_i, and m_i = 4 (four-sided
     // faces).
-    assert_eq!(
-        lemma.strategy.built_from,
-        sensorless::planar::lemma::Condition::A
-    );
+    assert_eq!(lemma.strategy.built_from, sensorless::planar::Condition::A);
     let mut last = f64::INFINITY;
     for (g, fe) in lemma.orientation_fixed_edges.iter().enumerate() {
         let fi = lemma.faces.iter().position(|f| f.face == fe.face).unwrap();

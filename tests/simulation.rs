@@ -5,9 +5,9 @@
 use std::path::Path;
 
 use sensorless::part::{Part, PartOptions};
-use sensorless::pose::gauss_map::gauss_map_probabilities;
-use sensorless::pose::solid_angle::solid_angle_probabilities;
-use sensorless::simulation::drop::{drop_distribution, drop_trials, DropSettings};
+use sensorless::pose::gauss_map_probabilities;
+use sensorless::pose::solid_angle_probabilities;
+use sensorless::simulation::{drop_distribution, drop_trials, DropSettings};
 use sensorless::simulation::{PhysicsSettings, Settled, SimPart};
 
 fn bundled(name: &str) -> Part {
@@ -102,7 +102,7 @@ fn a_1x2x3_box_lands_on_its_largest_faces_more_often_than_their_solid_angle() {
         pairs[0].1 > pairs[1].1 && pairs[1].1 > pairs[2].1,
         "dynamic order follows area: {pairs:?}"
     );
-    let (low, _) = sensorless::simulation::drop::wilson(pairs[0].1, d.at_rest);
+    let (low, _) = sensorless::simulation::wilson(pairs[0].1, d.at_rest);
     assert!(
         low > pairs[0].2,
         "the largest pair's share ({} of {}) is above its solid-angle share {:.3}",
@@ -149,9 +149,7 @@ mod plans {
     use sensorless::hull::FaceId;
     use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions, Step};
     use sensorless::replay::Command;
-    use sensorless::simulation::execute::{
-        simulate_plan, ExecuteSettings, JawSettings, PlanSimulation,
-    };
+    use sensorless::simulation::{simulate_plan, ExecuteSettings, JawSettings, PlanSimulation};
 
     fn settings(trials: usize, noise_angle: f64) -> ExecuteSettings {
         ExecuteSettings {

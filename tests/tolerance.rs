@@ -355,7 +355,7 @@ proptest! {
 /// symmetry). None when the part has no plan.
 fn failures_within_the_accuracy(name: &str, with_com: bool, device: Device) -> Option<usize> {
     use rand::SeedableRng;
-    use sensorless::margin::monte_carlo::{succeeds, uniform_draw};
+    use sensorless::margin::{succeeds, uniform_draw};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled");
     let part = Part::load(&dir.join(format!("{name}.obj")), &PartOptions::default()).unwrap();
     let land = part.landscape();

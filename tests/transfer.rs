@@ -9,7 +9,7 @@ use sensorless::device::Device;
 use sensorless::hull::{convex_hull, Polyhedron};
 use sensorless::mass::mass_properties;
 use sensorless::planar::{lemma_with, paper_handedness, Handedness, DEFAULT_SAMPLES};
-use sensorless::pose::rolling::Landscape;
+use sensorless::pose::Landscape;
 use sensorless::tip::Tilts;
 use sensorless::transfer::{sweep, transfer_graph, FaceAfterStrategy, TheoremFailure};
 use sensorless::Tolerances;

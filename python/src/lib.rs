@@ -30,8 +30,8 @@ use sensorless::margin::MarginOptions;
 use sensorless::mesh::{guess_units, mesh_from_triangles, Units, UnitsChoice};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::PlanOptions;
-use sensorless::report::html::part_report;
-use sensorless::simulation::{drop::DropSettings, execute, PhysicsSettings};
+use sensorless::report::part_report;
+use sensorless::simulation::{DropSettings, ExecuteSettings, JawSettings, PhysicsSettings};
 use sensorless::tolerance::{Length, Tolerances};
 
 /// The allocator the CLI uses (its doc says why); the extension is a program using the library.
@@ -238,7 +238,7 @@ impl Options {
             }
             base.simulate = Some((
                 physics,
-                execute::ExecuteSettings::for_device(trials, &base.plan.device),
+                ExecuteSettings::for_device(trials, &base.plan.device),
             ));
         }
         base.plan.validate().map_err(|e| error("options", e))?;
@@ -404,10 +404,10 @@ fn simulate(
     let device = options.device()?;
     let physics = options.physics(PhysicsSettings::default(), device.table_friction)?;
     let plan = given_plan(plan)?;
-    let mut jaw = execute::JawSettings::for_device(&device);
+    let mut jaw = JawSettings::for_device(&device);
     jaw.width = options.jaw_width.unwrap_or(jaw.width);
     jaw.speed = options.jaw_speed.unwrap_or(jaw.speed);
-    let settings = execute::ExecuteSettings {
+    let settings = ExecuteSettings {
         trials: options.trials.unwrap_or(100),
         seed: options.seed.unwrap_or(1),
         noise_angle: options.noise_angle.unwrap_or(0.0).to_radians(),

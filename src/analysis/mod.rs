@@ -33,8 +33,8 @@ use crate::margin::{plan_margin_with, Margin, MarginError, MarginOptions};
 use crate::mass::MassProperties;
 use crate::mesh::Units;
 use crate::part::{Part, PartError, PartOptions};
-use crate::plan::nearby::{nearby_devices, NearbyDevice};
-use crate::plan::pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
+use crate::plan::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
+use crate::plan::{nearby_devices, NearbyDevice};
 use crate::plan::{
     shortest_or_partial_plan, shortest_plan_with, symmetry_of, symmetry_tolerance, FinalState,
     PlanOptions, PlanResult, PlanStatus, Step, SymmetryGroup,
@@ -43,14 +43,14 @@ use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
     SqueezeReport,
 };
-use crate::pose::gauss_map::gauss_map_probabilities;
-use crate::pose::perturbed::{perturbed, Estimator, PerturbedProbabilities};
-use crate::pose::rolling::Landscape;
-use crate::pose::solid_angle::solid_angle_probabilities;
+use crate::pose::gauss_map_probabilities;
+use crate::pose::solid_angle_probabilities;
+use crate::pose::Landscape;
+use crate::pose::{perturbed, Estimator, PerturbedProbabilities};
 use crate::pose::{PoseProbabilities, RestingFace, Stability, StabilityBand, Transform};
 use crate::replay::{Command, Replay};
-use crate::simulation::drop::{drop_distribution, DropDistribution, DropSettings};
-use crate::simulation::execute::{simulate_plan, ExecuteSettings, PlanSimulation};
+use crate::simulation::{drop_distribution, DropDistribution, DropSettings};
+use crate::simulation::{simulate_plan, ExecuteSettings, PlanSimulation};
 use crate::simulation::{PhysicsSettings, SimPart, SimulationError};
 use crate::stability::{verdict_stability, VerdictStability, DEFAULT_COPIES};
 use crate::thinning::Thinning;
@@ -76,15 +76,15 @@ pub struct AnalyzeOptions {
     /// Perturbed copies the plan verdict is re-derived on ([`crate::stability`]); 0 skips it.
     pub stability_copies: usize,
     /// Also the shortest plan at each accuracy of [`ACCURACIES_DEG`] (length against accuracy,
-    /// [`crate::plan::pareto`]).
+    /// [`crate::plan::length_against_accuracy`]).
     pub pareto: bool,
     /// Also, for a part without a verified plan, the plan search on each nearby device
-    /// ([`crate::plan::nearby`]).
+    /// ([`crate::plan::nearby_devices`]).
     pub nearby: bool,
     /// Also the dynamic resting-pose distribution from simulated drops
-    /// ([`crate::simulation::drop`]).
+    /// ([`crate::simulation::drop_distribution`]).
     pub drops: Option<(PhysicsSettings, DropSettings)>,
-    /// Also the shortest plan executed in the simulator ([`crate::simulation::execute`]), when
+    /// Also the shortest plan executed in the simulator ([`crate::simulation::simulate_plan`]), when
     /// one is found and verified.
     pub simulate: Option<(PhysicsSettings, ExecuteSettings)>,
 }

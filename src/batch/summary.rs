@@ -683,6 +683,20 @@ fn quantiles(q: &Option<Quantiles>) -> String {
 
 impl fmt::Display for BatchSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.fmt_counts(f)?;
+        self.fmt_verdicts(f)?;
+        self.fmt_plans(f)?;
+        self.fmt_simulation(f)?;
+        self.fmt_partials_lifts_margins(f)?;
+        self.fmt_poses_and_time(f)?;
+        Ok(())
+    }
+}
+
+/// The sections of the summary's text, in order.
+impl BatchSummary {
+    /// The parts, their row statuses and the kinds of rejection.
+    fn fmt_counts(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "parts: {}", self.parts)?;
         if self.timing.wall_seconds.is_some() {
             write!(
@@ -704,6 +718,11 @@ impl fmt::Display for BatchSummary {
                 writeln!(f, "  {kind}: {c}")?;
             }
         }
+        Ok(())
+    }
+
+    /// The Lemma, Theorem, plan and verdict-stability counts.
+    fn fmt_verdicts(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "of the analysed parts:")?;
         for (name, v) in [("Lemma", &self.lemma), ("Theorem", &self.theorem)] {
             writeln!(
@@ -736,6 +755,11 @@ impl fmt::Display for BatchSummary {
             "  of the found plans, proven shortest {} (the others merge pairs of states)",
             p.proven_shortest
         )?;
+        Ok(())
+    }
+
+    /// The resume, the plan lengths and the plans beside the shortest (other accuracies, nearby devices).
+    fn fmt_plans(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if let Some(r) = &self.resume {
             writeln!(
                 f,
@@ -775,6 +799,11 @@ impl fmt::Display for BatchSummary {
                 }
             )?;
         }
+        Ok(())
+    }
+
+    /// The simulated plans, when the batch ran them.
+    fn fmt_simulation(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if let Some(sim) = &self.simulation {
             writeln!(
                 f,
@@ -806,6 +835,11 @@ impl fmt::Display for BatchSummary {
                 listed(&sim.first_divergence)
             )?;
         }
+        Ok(())
+    }
+
+    /// The partial plans, the lift frictions and the margins.
+    fn fmt_partials_lifts_margins(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
             "partial plans of the parts without a plan: {} (the fewest final poses {}); final poses k: {}",
@@ -837,6 +871,11 @@ impl fmt::Display for BatchSummary {
             "centre-of-mass margin, over each part's diagonal: {}",
             quantiles(&self.margin_com_rel)
         )?;
+        Ok(())
+    }
+
+    /// The stable-pose counts and the timing.
+    fn fmt_poses_and_time(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "stable poses: {}", histogram(&self.stable_poses))?;
         let t = &self.timing;
         write!(f, "time: {:.3} s in parts", t.total_seconds)?;

@@ -143,7 +143,7 @@ pub struct DropArgs {
     #[arg(long, value_name = "MU", default_value_t = 0.4)]
     pub table_friction: f64,
     /// Drops.
-    #[arg(long, value_name = "N", default_value_t = sensorless::simulation::drop::DEFAULT_TRIALS)]
+    #[arg(long, value_name = "N", default_value_t = sensorless::simulation::DEFAULT_TRIALS)]
     pub trials: usize,
     /// Seed of the random orientations (the same seed gives the same result at any thread count).
     #[arg(long, value_name = "S", default_value_t = 1)]
@@ -580,7 +580,7 @@ impl AnalyzeArgs {
             analyze.perturb = Some((sigma, self.perturb_samples, 1));
         }
         if let Some(trials) = self.drops {
-            let drop = sensorless::simulation::drop::DropSettings {
+            let drop = sensorless::simulation::DropSettings {
                 trials,
                 ..Default::default()
             };
@@ -607,11 +607,13 @@ impl AnalyzeArgs {
 pub fn simulate_settings(
     trials: usize,
     device: &Device,
-) -> Result<sensorless::simulation::execute::ExecuteSettings> {
+) -> Result<sensorless::simulation::ExecuteSettings> {
     if trials == 0 {
         bail!("--simulate needs at least one trial");
     }
-    Ok(sensorless::simulation::execute::ExecuteSettings::for_device(trials, device))
+    Ok(sensorless::simulation::ExecuteSettings::for_device(
+        trials, device,
+    ))
 }
 
 /// `--jobs N`, checked (at least 1).

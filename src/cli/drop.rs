@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::{anyhow, Context, Result};
 
 use sensorless::analysis::drop_report;
-use sensorless::simulation::drop::DropSettings;
+use sensorless::simulation::DropSettings;
 
 use super::args::DropArgs;
 

@@ -18,7 +18,6 @@ use sensorless::batch::{
     OpenMode,
 };
 use sensorless::part::Part;
-use sensorless::report::html;
 
 mod args;
 mod drop;
@@ -138,10 +137,10 @@ fn batch(b: &BatchArgs) -> Result<ExitCode> {
     let mut sinks = (jsonl, csv);
     let summary = match &b.report {
         Some(report) => {
-            let dir = html::parts_dir(report);
+            let dir = sensorless::report::parts_dir(report);
             std::fs::create_dir_all(&dir)
                 .with_context(|| format!("creating the part reports' folder {}", dir.display()))?;
-            let analyzer = html::part_report_analyzer(options.analyze.clone(), dir);
+            let analyzer = sensorless::report::part_report_analyzer(options.analyze.clone(), dir);
             run_batch_with(&b.dirs, &options, &mut sinks, analyzer)?
         }
         None => run_batch(&b.dirs, &options, &mut sinks)?,
@@ -150,7 +149,7 @@ fn batch(b: &BatchArgs) -> Result<ExitCode> {
     if let Some(report) = &b.report {
         let rows = read_rows(&b.output)?.rows;
         let title: Vec<String> = b.dirs.iter().map(|d| d.display().to_string()).collect();
-        html::write_library_report(report, &title.join(", "), &rows, &summary)
+        sensorless::report::write_library_report(report, &title.join(", "), &rows, &summary)
             .with_context(|| format!("writing the library report {}", report.display()))?;
     }
     print_summary(&summary, b.json)?;

@@ -10,7 +10,7 @@ use sensorless::analysis::{plan_report, PlanDocument, PlanReportOptions};
 use sensorless::hull::FaceId;
 use sensorless::margin::MarginOptions;
 use sensorless::part::Part;
-use sensorless::plan::pareto::AccuracyPoint;
+use sensorless::plan::AccuracyPoint;
 use sensorless::plan::{ActionSet, DeviceLimits, PlanOptions, PlanStatus};
 
 use super::args::PlanArgs;

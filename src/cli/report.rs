@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 
 use sensorless::analysis::{analyze_with, review_document};
-use sensorless::report::html::part_report;
+use sensorless::report::part_report;
 
 use super::args::ReportArgs;
 

@@ -8,8 +8,8 @@ use anyhow::{anyhow, Context, Result};
 use sensorless::analysis::{simulation_report, SimulationReport};
 use sensorless::plan::Goal;
 use sensorless::report::{render_simulation, render_steps};
-use sensorless::simulation::drop::DropSettings;
-use sensorless::simulation::execute::{ExecuteSettings, JawSettings};
+use sensorless::simulation::DropSettings;
+use sensorless::simulation::{ExecuteSettings, JawSettings};
 
 use super::args::SimulateArgs;
 

@@ -26,7 +26,7 @@ pub fn run(a: &SweepArgs, progress: bool) -> Result<ExitCode> {
         .with_context(|| format!("writing {}", a.csv.display()))?;
     if let Some(path) = &a.report {
         let title: Vec<String> = a.dirs.iter().map(|d| d.display().to_string()).collect();
-        let html = sensorless::report::html::sweep_report(&title.join(", "), &report);
+        let html = sensorless::report::sweep_report(&title.join(", "), &report);
         sensorless::output::write_atomically(path, |w| w.write_all(html.as_bytes()))
             .with_context(|| format!("writing the sweep report {}", path.display()))?;
     }

@@ -22,7 +22,7 @@ use crate::device::{Device, TiltModel};
 use crate::hull::FaceId;
 use crate::plan::PlanError;
 use crate::planar::{push_function, wrap_tau};
-use crate::pose::rolling::Landscape;
+use crate::pose::Landscape;
 use crate::pose::Stability;
 use crate::tip::transitional;
 use crate::transfer::{FaceAfterStrategy, TransferGraph};

@@ -19,7 +19,7 @@
 //! gradient; `tests` check every gradient against central finite differences of the real
 //! functions (rebuilding the resting face with a moved centre of mass).
 
-use nalgebra::{Point2, Point3, Vector2, Vector3};
+use nalgebra::{Point2, Vector2, Vector3};
 
 use crate::planar::{wrap_pi, wrap_tau, PushFunction};
 use crate::pose::RestingFace;
@@ -182,11 +182,6 @@ pub fn phi_a(rf: &RestingFace, pf: &PushFunction, vertex: usize) -> Linear {
     }
 }
 
-/// The centre of mass after a shift, as a point.
-pub fn shifted(com: &Point3<f64>, dc: &Vector3<f64>) -> Point3<f64> {
-    com + dc
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -195,6 +190,7 @@ mod tests {
     use crate::pose::{resting_face, Stability, StabilityBand};
     use crate::shapes::random_convex;
     use crate::Tolerances;
+    use nalgebra::Point3;
 
     fn hull_of(seed: u64) -> (Polyhedron, Point3<f64>) {
         let s = random_convex(seed, 14).unwrap();

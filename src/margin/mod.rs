@@ -24,7 +24,7 @@
 //! states, no symmetry quotient, from every stable edge of every stable face after the initial
 //! push):
 //! * at a push, the relative jaw angle stays strictly inside the basin it is in — between the two
-//!   breakpoints β_v + π that bound it ([`crate::planar::push`]); a breakpoint moves with the
+//!   breakpoints β_v + π that bound it ([`crate::planar::push_function`]); a breakpoint moves with the
 //!   centre of mass (the polar angle of a vertex about O), a flush jaw angle does not;
 //! * at a tilt, the tilt stays on the same side of the state's transitional angle
 //!   θ = atan(d/h) ([`crate::tip`]), a reachable tip stays below its limit, and the commanded tilt
@@ -39,15 +39,15 @@
 //! These conditions are sufficient, not necessary: for a goal up to symmetry (a cube) the plan
 //! may survive larger errors than the margin (`tests/margin.rs` shows one).
 //!
-//! Each condition is linearised in the errors ([`linearise`]: analytic gradients in Δc) and
-//! written as a robust linear/second-order-cone constraint ([`lp`]). We solve, with Clarabel:
+//! Each condition is linearised in the errors ([`Linear`]: analytic gradients in Δc) and
+//! written as a robust linear/second-order-cone constraint ([`solve`]). We solve, with Clarabel:
 //! (a) the largest uniform scale t such that all errors within t·(w_α, w_θ, w_ρ) keep the plan
 //! valid, angles fixed; (b) the same with the nominal angles free — the **re-centred** plan.
 //! The criteria of the paper's Lemma and Theorem get their centre-of-mass margins from the same
-//! gradients ([`criteria`]).
+//! gradients ([`lemma_margins`]).
 //!
 //! # Checking the linearisation
-//! [`monte_carlo`] replays the plan through the real push and tip functions (a new
+//! [`succeeds`] replays the plan through the real push and tip functions (a new
 //! [`Landscape`] and [`PlanModel`] per draw, and the planner's [`crate::plan::verify_plan`]) with errors drawn
 //! on the boundary of 0.99 × and 1.2 × the margin.
 //!
@@ -66,17 +66,21 @@ use std::path::PathBuf;
 use nalgebra::Vector3;
 use serde::Serialize;
 
-pub mod criteria;
+mod criteria;
 mod error;
-pub mod linearise;
-pub mod lp;
-pub mod monte_carlo;
+mod linearise;
+mod lp;
+mod monte_carlo;
 
-pub use criteria::{lemma_margins, theorem_margin, FaceLemmaMargin, TheoremMargin};
+pub use criteria::{lemma_margins, theorem_margin, FaceLemmaMargin, LemmaAngle, TheoremMargin};
 pub use error::MarginError;
 pub use linearise::Linear;
-pub use lp::{BallForm, MarginStatus, RobustRow, SolverOptions, Weights};
-pub use monte_carlo::MonteCarlo;
+pub use lp::{
+    solve, AngleMode, BallForm, LpSolution, MarginStatus, RobustRow, SolverOptions, Weights,
+};
+pub use monte_carlo::{
+    draws, succeeds, succeeds_by_verification, uniform_draw, Draw, ErrorSize, MonteCarlo,
+};
 
 use crate::deadline::Deadline;
 use crate::device::Device;
@@ -85,7 +89,7 @@ use crate::plan::{
     symmetry_of, Action, PlanModel, PlanOptions, StateId, StateKind, Step, StepKind, SymmetryGroup,
 };
 use crate::planar::{wrap_period, wrap_pi, wrap_tau};
-use crate::pose::rolling::Landscape;
+use crate::pose::Landscape;
 use crate::pose::Stability;
 use crate::tip::{locate_break, tilt, transitional, BreakKind, Tilts};
 
@@ -1085,7 +1089,7 @@ fn no_margin(units: &str, reason: String, steps: &[Step]) -> Margin {
 /// use sensorless::hull::convex_hull;
 /// use sensorless::margin::{plan_margin, MarginOptions, MarginStatus};
 /// use sensorless::plan::{Step, StepKind};
-/// use sensorless::pose::rolling::Landscape;
+/// use sensorless::pose::Landscape;
 /// use sensorless::Tolerances;
 /// let mut p = Vec::new();
 /// for x in [0.0, 1.0] { for y in [0.0, 1.0] { for z in [0.0, 1.0] { p.push(Point3::new(x, y, z)); } } }

@@ -2,7 +2,7 @@
 //!
 //! Each draw perturbs every jaw rotation by e_k, every tilt by η_k, the centre of mass by Δc and,
 //! when modelled, every resting-polygon vertex by an in-plane displacement of length f·δ
-//! ([`displaced`]), then replays the plan as the planner's own verification
+//! (`displaced`), then replays the plan as the planner's own verification
 //! ([`crate::plan::verify_plan`]) would, through the one replay of the mechanics
 //! ([`crate::replay`]): a new [`Landscape`] at the perturbed centre of mass (so new table frames,
 //! push functions, transitional angles and tilt outcomes), and every step with its perturbed
@@ -34,7 +34,7 @@ use crate::deadline::{Deadline, Expired};
 use crate::device::Device;
 use crate::hull::FaceId;
 use crate::plan::{verify_plan_to, Action, PlanModel, PlanOptions, Step, StepKind, SymmetryGroup};
-use crate::pose::rolling::Landscape;
+use crate::pose::Landscape;
 use crate::replay::{Command, Pose, Replay};
 
 /// The margin being checked, per error kind (radians, radians, part units).
@@ -75,7 +75,7 @@ pub struct Draw {
     /// Δc, part frame.
     pub com: Vector3<f64>,
     /// Seed of this draw's vertex displacements (None when vertices are exact): each vertex of
-    /// each resting polygon moves by f·δ in a uniform in-plane direction ([`displaced`]).
+    /// each resting polygon moves by f·δ in a uniform in-plane direction (`displaced`).
     pub vertex_seed: Option<u64>,
     /// f·δ.
     pub vertex: f64,

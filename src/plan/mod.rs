@@ -13,7 +13,7 @@
 //!
 //! # Model and conventions
 //! * A **state** is a stable face resting on the table with one of its edges flush with the jaw
-//!   ([`model`]); after a tip that rolls on, a stable face with a known continuous turn. The
+//!   ([`PlanModel`]); after a tip that rolls on, a stable face with a known continuous turn. The
 //!   part's initial pose is unknown (face and turn), so the plan opens with a push from any jaw
 //!   angle, after which the **belief** is every (stable face, stable edge of its push function).
 //! * **Push P(α)**: the jaw turns by α about the vertical, **relative to its current normal,
@@ -24,7 +24,7 @@
 //! * **Squeeze S(α)** (optional, [`ActionSet::squeeze`]): a parallel-jaw gripper whose
 //!   **reference jaw** is turned by α like the flat jaw, then closes (Goldberg 1993 §3). The part
 //!   turns to a minimum of its diameter function; afterwards the reference jaw is the current jaw
-//!   ([`model`] says why this keeps every state of a belief in one frame). Radians.
+//!   ([`PlanModel`] says why this keeps every state of a belief in one frame). Radians.
 //! * A restricted device ([`DeviceLimits`]: fences within ±`max_rotation`, indexed rotations,
 //!   tilt resolution) only removes parameters; the search is otherwise the same.
 //! * Each reported step carries the open **interval** of parameters with the same effect on every
@@ -34,7 +34,7 @@
 //!
 //! # Search
 //! [`search::shortest`] (uniform-cost; breadth-first with unit costs) over canonical beliefs,
-//! with the part's rotational symmetry group ([`symmetry`]) quotiented out: for a symmetric part
+//! with the part's rotational symmetry group ([`symmetry_group`]) quotiented out: for a symmetric part
 //! the goal is a single state **up to symmetry** ([`Goal::UniqueUpToSymmetry`]), since poses
 //! related by a symmetry can never be told apart. Among plans of least cost the one whose
 //! narrowest interval is widest is returned. An exhausted reachable belief space is a proof, in
@@ -76,7 +76,7 @@
 //! budget.
 //!
 //! # Verification
-//! Every found plan is replayed ([`verify`]) from every initial state and from 3600 continuous
+//! Every found plan is replayed ([`verify_plan`]) from every initial state and from 3600 continuous
 //! initial jaw angles per stable face, through the push functions and [`crate::tip::tilt`]
 //! directly; [`PlanResult::verified`] is that result.
 //!
@@ -90,29 +90,38 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 
 mod error;
-pub mod model;
-pub mod nearby;
-pub mod pareto;
-pub mod partial;
-pub mod search;
-pub mod symmetry;
-pub mod verify;
+mod model;
+mod nearby;
+mod pareto;
+mod partial;
+mod search;
+mod symmetry;
+mod verify;
 
 pub use error::PlanError;
-pub use model::{Action, PlanModel, State, StateId, StateKind};
-pub use partial::{ClosedClass, FinalPose, MostProbablePlan, PartialPlan, WithoutPlan};
-pub use search::{
-    merge_lazily, merge_pairs, merge_partially, shortcut, shortest, shortest_guided, BeliefModel,
-    Budget, Choice, LazyMerge, MergePlan, PairBounds, SearchOutcome, SearchStatus,
+pub use model::{Action, FaceModel, Margins, PlanModel, State, StateId, StateKind};
+pub use nearby::{changes, nearby_devices, Change, NearbyDevice, JAW_HEIGHTS};
+pub use pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
+pub use partial::{
+    dead_pair, initial_probabilities, without_plan, ClosedClass, DeadPair, FinalPose,
+    MostProbablePlan, PairActions, PairState, PartialMethod, PartialPlan, WithoutPlan,
+    MAX_GRAPH_STATES,
 };
-pub use symmetry::{symmetry_group, symmetry_of, symmetry_tolerance, Symmetry, SymmetryGroup};
+pub use search::{
+    canonical, image, merge_lazily, merge_pairs, merge_partially, shortcut, shortest,
+    shortest_guided, BeliefModel, Budget, Choice, LazyMerge, MergeOutcome, MergePlan, PairBounds,
+    SearchOutcome, SearchStatus,
+};
+pub use symmetry::{
+    symmetry_group, symmetry_of, symmetry_tolerance, Symmetry, SymmetryGroup, MAX_ORDER,
+};
 pub use verify::{verify_plan, verify_plan_to, Verification, REPLAY_FRACTIONS};
 
 use crate::device::Device;
 pub use crate::device::DeviceLimits;
 use crate::hull::FaceId;
 use crate::lift::PlanLift;
-use crate::pose::rolling::Landscape;
+use crate::pose::Landscape;
 use crate::pose::{Stability, Transform};
 use crate::replay::Command;
 use crate::tip::Tilts;
@@ -508,7 +517,7 @@ pub struct PlanResult {
     /// Number of stable faces.
     pub stable_faces: usize,
     /// Faces not stable at the nominal centre of mass on which a real part may still rest within
-    /// its uncertainty ([`crate::pose::rolling::Landscape::may_be_stable`]): the plan starts from
+    /// its uncertainty ([`crate::pose::Landscape::may_be_stable`]): the plan starts from
     /// them too, and never ends on one.
     pub tentative_faces: usize,
     /// States in the belief after the initial push (orbit representatives).
@@ -519,7 +528,7 @@ pub struct PlanResult {
     /// of action does to it ([`partial::DeadPair`]); None otherwise.
     pub dead_pair: Option<partial::DeadPair>,
     /// For a part without a plan (`not_orientable`, or `budget_exhausted` without one): the
-    /// partial plan, the most probable single pose and the closed classes ([`partial`]); None
+    /// partial plan, the most probable single pose and the closed classes ([`without_plan`]); None
     /// otherwise, and from [`shortest_plan`], which does not look for them.
     pub without_plan: Option<WithoutPlan>,
 }
@@ -539,7 +548,7 @@ pub struct PlanResult {
 /// use nalgebra::Point3;
 /// use sensorless::hull::convex_hull;
 /// use sensorless::plan::{shortest_plan, Goal, PlanOptions, PlanStatus};
-/// use sensorless::pose::rolling::Landscape;
+/// use sensorless::pose::Landscape;
 /// use sensorless::Tolerances;
 /// let mut p = Vec::new();
 /// for x in [0.0, 1.0] { for y in [0.0, 1.0] { for z in [0.0, 1.0] { p.push(Point3::new(x, y, z)); } } }

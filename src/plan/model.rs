@@ -89,7 +89,7 @@ use crate::lift::{lift_frictions, PlanLift};
 use crate::planar::{
     push_function, squeeze_function, wrap_pi, wrap_tau, PushFunction, SqueezeFunction,
 };
-use crate::pose::rolling::Landscape;
+use crate::pose::Landscape;
 use crate::pose::{RestingFace, Stability};
 use crate::tip::{fell_back, BreakKind, Landing, TiltPiece, Tilts};
 use crate::tolerance::PartTolerance;

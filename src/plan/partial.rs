@@ -12,7 +12,7 @@
 //!   the fewest; `k_lower_bound` is the size of a set of initial states no two of which any
 //!   action sequence brings into one pose (found greedily among the dead pairs of the pair
 //!   bounds), so `fewest` is true when the two meet. The plan is replayed like a found plan
-//!   ([`super::verify`]): every start must end in one of the k poses (up to symmetry).
+//!   ([`super::verify_plan`]): every start must end in one of the k poses (up to symmetry).
 //! * **The most probable single pose** ([`MostProbablePlan`]): a plan that ends as many initial
 //!   states, by probability, in one pose — grown greedily from the most probable initial state,
 //!   adding a state whenever [`super::search::merge_pairs`] can still merge the set; its
@@ -83,7 +83,7 @@ pub struct PartialPlan {
     /// Drop probability that comes to rest on no stable face (marginal or shallow faces, cycles):
     /// not carried by any final pose.
     pub undecided: Option<f64>,
-    /// Whether the replay of every start ([`super::verify`]) ends in one of the final poses.
+    /// Whether the replay of every start ([`super::verify_plan`]) ends in one of the final poses.
     pub verified: bool,
     /// The first replay that did not, described.
     pub first_failure: Option<String>,

@@ -211,7 +211,7 @@ pub fn symmetry_tolerance(hull: &Polyhedron, tol: &Tolerances, part: &PartTolera
 
 /// The symmetry group of the part in `land` at its tolerance ([`symmetry_tolerance`] of the
 /// landscape's physical tolerances).
-pub fn symmetry_of(land: &crate::pose::rolling::Landscape) -> SymmetryGroup {
+pub fn symmetry_of(land: &crate::pose::Landscape) -> SymmetryGroup {
     let tau = symmetry_tolerance(land.hull, land.tolerances(), land.part_tolerance());
     symmetry_group(land.hull, &land.com, tau)
 }

@@ -8,7 +8,7 @@
 //! (b) the same with φ_a: min_j φ_aij unique and min_j φ_aij > φ_aij + φ_cij + φ_ai(j+1) − π.
 //! Both are evaluated with `Tolerances::angle`: a minimum within it of another, or an inequality
 //! holding by less than it, fails (ties are data, never decided by rounding). Condition (b) is
-//! condition (a) read in the mirrored view ([`super::phi`]).
+//! condition (a) read in the mirrored view ([`super::phi_angles`]).
 //!
 //! # The Orientation-fixed Strategy (the Lemma's proof)
 //! Faces sorted by min_j φ_cij ascending give S_b(1..n); ϕ_i = π/2 − min_j φ_cij; m_i the vertex
@@ -30,7 +30,7 @@
 //! "ε"), reported with the interval.
 //!
 //! **Physical sense.** Each group's push is turned in the sense of the view of its own face
-//! (α_table = sign(view) · α_view). For a consistent handedness (the physical [`lemma`]) that is one
+//! (α_table = sign(view) · α_view). For a consistent handedness (the physical [`LemmaReport`]) that is one
 //! sense for all; for the paper's per-face listing ([`paper_handedness`]) it is the most charitable
 //! reading of the paper, which does not say.
 //!
@@ -307,7 +307,7 @@ pub struct LemmaReport {
     pub faces: Vec<FaceAnalysis>,
 }
 
-/// The paper's per-face sense (see [`super::phi`]): `Table` for a face whose outward normal
+/// The paper's per-face sense (see [`super::phi_angles`]): `Table` for a face whose outward normal
 /// points against `up` (S1 of the hexahedron with up = +z), `Mirrored` for one pointing along
 /// it; `None` when the normal is within `Tolerances::angle` of horizontal (undecided).
 pub fn paper_handedness(

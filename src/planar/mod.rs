@@ -18,7 +18,7 @@
 //! * A **relative rotation** α (the paper's P(D(α₀), α)) turns the jaw by α counter-clockwise
 //!   about the vertical, relative to its current normal, before the next push. With edge j flush,
 //!   the next push happens at jaw angle ψ_j + α: this is f_r (Eq. 1), [`relative_transfer`].
-//! * Squeezes are described by the jaw normal θ modulo π ([`squeeze`]).
+//! * Squeezes are described by the jaw normal θ modulo π ([`squeeze_function`]).
 //!
 //! # Model assumptions
 //! * Quasi-static: inertia is negligible; the part moves only while the jaw pushes it.
@@ -34,24 +34,26 @@
 //! basin, the basin boundary on the edge normal), two φ minima within it of each other — are all
 //! reported as ties or in `degenerate`, never decided by rounding.
 //!
-//! Files: [`push`] (radius function, push function, f_r), [`squeeze`] (diameter function,
-//! squeeze function), [`phi`] (φ_cij, φ_aij, face views), [`lemma`](mod@lemma) (Lemma, Orientation-fixed
-//! Strategy, simulation, tables), [`goldberg`] (step functions, symmetry, shortest plans).
+//! Entry points, one private submodule each: [`push_function`] (radius function, push function,
+//! f_r), [`squeeze_function`] (diameter function, squeeze function), [`phi_angles`] (φ_cij, φ_aij,
+//! face views), [`lemma_with`] (Lemma, Orientation-fixed Strategy, simulation, tables),
+//! [`plan_push_2d`] (step functions, symmetry, shortest plans).
 
 mod error;
-pub mod goldberg;
-pub mod lemma;
-pub mod phi;
-pub mod push;
-pub mod squeeze;
+mod goldberg;
+mod lemma;
+mod phi;
+mod push;
+mod squeeze;
 
 pub use error::PlanarError;
 pub use goldberg::{
     plan, plan_push_2d, plan_squeeze_2d, simulate_plan, Plan, PlanStatus, StepFunction,
 };
 pub use lemma::{
-    lemma, lemma_with, paper_handedness, render_tables, FaceAnalysis, FailedCondition, FixedEdge,
-    LemmaReport, PoseMechanics, PushReport, SqueezeReport, StrategyReport, DEFAULT_SAMPLES,
+    lemma, lemma_with, paper_handedness, render_tables, Condition, FaceAnalysis, FailedCondition,
+    FailureKind, FixedEdge, LemmaReport, PoseMechanics, PushReport, SqueezeReport, StrategyReport,
+    DEFAULT_SAMPLES,
 };
 pub use phi::{phi_angles, FaceView, Handedness, MinPhi, PhiAngles};
 pub use push::{

@@ -2,7 +2,7 @@
 //!
 //! Two parallel jaws with normal direction θ (table frame, defined modulo π) close on the part.
 //! Quasi-statically the part rotates so that the **diameter function** d(θ) = h(θ) + h(θ + π)
-//! (the width between the jaws; h the radius function of [`super::push`]) decreases, and stops at
+//! (the width between the jaws; h the radius function of [`super::push_function`]) decreases, and stops at
 //! a local minimum of d: the squeeze function maps θ to that minimum. d has period π and does not
 //! depend on O.
 //!
@@ -268,7 +268,7 @@ impl SqueezeFunction {
 
 impl SqueezeFunction {
     /// Where a squeeze leaves the part, on the full circle: with the reference jaw ("jaw A", the
-    /// one that moves along `jaw`, a table-frame direction as in [`super::push`]) closing along
+    /// one that moves along `jaw`, a table-frame direction as in [`super::push_function`]) closing along
     /// jaw angle ψ, the part turns inside its basin until the diameter function is minimal, so
     /// jaw A ends at ψ' = ψ + δ in the part's frame, δ the signed turn from ψ (mod π) to the
     /// basin's stable orientation (|δ| < π). Returns (index into [`Self::stable`], ψ' in

@@ -383,8 +383,8 @@ fn bisect_changes(a: f64, b: f64, label: &impl Fn(f64) -> Rest, out: &mut Vec<f6
 /// # Example
 /// ```
 /// use nalgebra::Point3;
-/// use sensorless::{hull::convex_hull, pose::rolling::Landscape, Tolerances};
-/// use sensorless::pose::gauss_map::gauss_map_probabilities;
+/// use sensorless::{hull::convex_hull, pose::Landscape, Tolerances};
+/// use sensorless::pose::gauss_map_probabilities;
 /// let mut pts = Vec::new();
 /// for x in [0.0, 1.0] { for y in [0.0, 1.0] { for z in [0.0, 1.0] { pts.push(Point3::new(x, y, z)); } } }
 /// let tol = Tolerances::default();

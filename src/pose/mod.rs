@@ -47,8 +47,8 @@
 //! Both frames are given as a [`Transform`] from the part frame ([`RestingFace::table_transform`],
 //! [`RestingFace::jaw_transform`]), so a simulator or a viewer can place the part as it rests.
 //!
-//! Submodules: [`rolling`] (quasi-static rolling, the steepest descent of the centre of mass used by
-//! both estimators and by tipping), [`solid_angle`] and [`gauss_map`] (pose probabilities), and
+//! Submodules: [`Landscape`] (quasi-static rolling, the steepest descent of the centre of mass used by
+//! both estimators and by tipping), [`solid_angle_probabilities`] and [`gauss_map_probabilities`] (pose probabilities), and
 //! [`perturbed`] (their averages over an uncertain centre of mass).
 
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, Vector2, Vector3};
@@ -57,15 +57,18 @@ use serde::Serialize;
 use crate::hull::{FaceId, Polyhedron};
 use crate::tolerance::{PartTolerance, Tolerances};
 
-pub mod gauss_map;
-pub mod perturbed;
-pub mod rolling;
-pub mod solid_angle;
+mod gauss_map;
+mod perturbed;
+mod rolling;
+mod solid_angle;
 
-use rolling::{Landscape, Rest};
+pub use gauss_map::gauss_map_probabilities;
+pub use perturbed::{perturbed, Estimator, PerturbedProbabilities, MAX_DRAWS_PER_SAMPLE};
+pub use rolling::{Arrival, Balance, Descent, Landscape, Rest, Start, Waypoint};
+pub use solid_angle::{face_solid_angle, solid_angle_probabilities, triangle_solid_angle};
 
-/// Probability of coming to rest on each hull face, from one estimator ([`solid_angle`],
-/// [`gauss_map`], or their [`perturbed`] averages).
+/// Probability of coming to rest on each hull face, from one estimator ([`solid_angle_probabilities`],
+/// [`gauss_map_probabilities`], or their [`perturbed`] averages).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PoseProbabilities {
     /// Indexed by face id; zero for every face that is not stable.
@@ -86,7 +89,7 @@ pub struct PoseProbabilities {
 /// The largest share of the sphere an estimator may leave uncovered on a hull merged at a part
 /// tolerance before it is an error: its merged faces are planar only to the tolerance, and the
 /// Gauss region of a vertex around such a face can leave the hemisphere of the vertex, where the
-/// exact construction does not apply ([`gauss_map`]); that share is reported, never assigned.
+/// exact construction does not apply ([`gauss_map_probabilities`]); that share is reported, never assigned.
 pub const MAX_UNCOVERED: f64 = 1e-2;
 
 /// One undecided outcome of quasi-static rolling and the probability that ends there.

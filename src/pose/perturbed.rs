@@ -92,8 +92,8 @@ pub struct PerturbedProbabilities {
 /// ```
 /// use nalgebra::Point3;
 /// use sensorless::{hull::convex_hull, Tolerances};
-/// use sensorless::pose::perturbed::{perturbed, Estimator};
-/// use sensorless::pose::rolling::Landscape;
+/// use sensorless::pose::{perturbed, Estimator};
+/// use sensorless::pose::Landscape;
 /// let mut pts = Vec::new();
 /// for x in [0.0, 1.0] { for y in [0.0, 1.0] { for z in [0.0, 1.0] { pts.push(Point3::new(x, y, z)); } } }
 /// let tol = Tolerances::default();

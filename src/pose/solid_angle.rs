@@ -48,7 +48,7 @@ use crate::tolerance::Tolerances;
 /// # Example
 /// ```
 /// use nalgebra::Vector3;
-/// use sensorless::pose::solid_angle::triangle_solid_angle;
+/// use sensorless::pose::triangle_solid_angle;
 /// // One octant of the sphere: 4π / 8.
 /// let o = triangle_solid_angle(&Vector3::x(), &Vector3::y(), &Vector3::z());
 /// assert!((o - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
@@ -92,8 +92,8 @@ pub fn face_solid_angle(hull: &Polyhedron, point: &Point3<f64>, face: FaceId) ->
 /// # Example
 /// ```
 /// use nalgebra::Point3;
-/// use sensorless::{hull::convex_hull, pose::rolling::Landscape, Tolerances};
-/// use sensorless::pose::solid_angle::solid_angle_probabilities;
+/// use sensorless::{hull::convex_hull, pose::Landscape, Tolerances};
+/// use sensorless::pose::solid_angle_probabilities;
 /// let mut pts = Vec::new();
 /// for x in [0.0, 1.0] { for y in [0.0, 1.0] { for z in [0.0, 1.0] { pts.push(Point3::new(x, y, z)); } } }
 /// let tol = Tolerances::default();

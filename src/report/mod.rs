@@ -1,10 +1,19 @@
 //! Human-readable views of the analysis documents: plain text for the terminal (this module) and
-//! the self-contained HTML review reports ([`html`], pictures from [`figure`]). Every number shown
+//! the self-contained HTML review reports ([`part_report`], pictures from [`hull_views`]). Every number shown
 //! is a field of the JSON document ([`crate::analysis::Analysis`]); nothing is computed for display
 //! only except unit conversions (radians → degrees).
 
-pub mod figure;
-pub mod html;
+mod figure;
+mod html;
+
+pub use figure::{
+    alpha_t_strip, css_colour, design_bars, graph_drawing, histogram, hull_views,
+    probability_colour, push_plot, squeeze_plot, step_picture, FigureError,
+};
+pub use html::{
+    escape, library_report, part_report, part_report_analyzer, part_report_name, parts_dir,
+    sweep_report, verdict_of, write_library_report, LibraryPart,
+};
 
 use std::fmt::Write;
 
@@ -13,13 +22,13 @@ use crate::analysis::{
 };
 use crate::lift::PlanLift;
 use crate::margin::Margin;
-use crate::plan::nearby::NearbyDevice;
-use crate::plan::partial::DeadPair;
+use crate::plan::DeadPair;
+use crate::plan::NearbyDevice;
 use crate::plan::{FinalPose, PlanStatus, Step, StepKind, WithoutPlan};
-use crate::planar::lemma::LemmaReport;
 use crate::planar::render_tables;
-use crate::simulation::drop::DropDistribution;
-use crate::simulation::execute::PlanSimulation;
+use crate::planar::LemmaReport;
+use crate::simulation::DropDistribution;
+use crate::simulation::PlanSimulation;
 use crate::transfer::TheoremReport;
 
 fn yes_no(b: bool) -> &'static str {
@@ -372,7 +381,7 @@ pub fn render_without_plan(w: &WithoutPlan) -> String {
     s
 }
 
-/// The human view of a drop run ([`crate::simulation::drop`]) of the part at `path`.
+/// The human view of a drop run ([`crate::simulation::drop_distribution`]) of the part at `path`.
 pub fn render_drop(path: &str, d: &DropDistribution) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{path}: {} simulated drops", d.trials);
@@ -550,7 +559,7 @@ pub fn render_margins(m: &Margin, units: &str) -> String {
 /// The pair of initial states that proves no plan exists, and what each kind of action does to
 /// it ([`DeadPair`]): one line per kind.
 pub fn render_dead_pair(d: &DeadPair) -> String {
-    let state = |p: &crate::plan::partial::PairState| match p.edge {
+    let state = |p: &crate::plan::PairState| match p.edge {
         Some(e) => format!("face {} with edge {e} along the jaw", p.face.0),
         None => format!("face {} rolled (no edge along the jaw)", p.face.0),
     };

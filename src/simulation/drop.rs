@@ -20,8 +20,8 @@ use serde::Serialize;
 
 use super::{PhysicsSettings, Settled, SimPart, SimulationError, World};
 use crate::hull::FaceId;
-use crate::pose::rolling::{Landscape, Rest};
 use crate::pose::PoseProbabilities;
+use crate::pose::{Landscape, Rest};
 
 /// How parts are dropped. Lengths relative to the part's diagonal, speeds in diagonals per second.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

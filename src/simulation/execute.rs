@@ -37,7 +37,7 @@ use super::{PhysicsSettings, Settled, SimPart, SimulationError, World};
 use crate::device::{Device, JawAfterTilt};
 use crate::hull::FaceId;
 use crate::part::Part;
-use crate::pose::rolling::Landscape;
+use crate::pose::Landscape;
 use crate::replay::{Command, Pose, Replay};
 
 /// The simulated jaw. Lengths in part diagonals, speeds in diagonals per second.

@@ -29,8 +29,17 @@
 //! **Determinism.** Each trial builds its own world and draws from its own random stream (seed and
 //! trial index), so the same seed gives the same results at any thread count.
 
-pub mod drop;
-pub mod execute;
+mod drop;
+mod execute;
+
+pub use drop::{
+    drop_distribution, drop_once, drop_trials, total_variation, uniform_rotation, wilson,
+    DropDistribution, DropSettings, DynamicFace, Share, TotalVariation, DEFAULT_TRIALS,
+};
+pub use execute::{
+    simulate_plan, Divergence, ExecuteSettings, FailureKind, JawSettings, PlanSimulation,
+    TrialOutcome, FLUSH_TOLERANCE, LOWEST_JAW,
+};
 
 use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Matrix, Pose, Rotation, Vector};

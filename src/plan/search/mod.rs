@@ -197,7 +197,7 @@ pub fn image<M: BeliefModel>(
 ///
 /// # Example
 /// ```
-/// use sensorless::plan::search::{shortest, BeliefModel, Budget, Choice, SearchStatus};
+/// use sensorless::plan::{shortest, BeliefModel, Budget, Choice, SearchStatus};
 /// // States 0..8 on a line; action "left" moves every state one step towards 0 (0 stays).
 /// struct Line;
 /// impl BeliefModel for Line {

@@ -9,8 +9,8 @@ use crate::analysis::{
 use crate::batch::{Analyzer, RowError};
 use crate::hull::{FaceId, Polyhedron};
 use crate::part::Part;
-use crate::plan::nearby::{Change, NearbyDevice};
-use crate::plan::partial::{DeadPair, PairState};
+use crate::plan::{Change, NearbyDevice};
+use crate::plan::{DeadPair, PairState};
 use crate::plan::{PlanStatus, StepKind};
 use crate::planar::edge_normal;
 use crate::report::figure;
