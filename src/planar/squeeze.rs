@@ -93,15 +93,34 @@ pub fn squeeze_function(
             wrap_tau((-e.x).atan2(e.y))
         })
         .collect();
-    // Support vertex in direction θ: vertex k has cone [ν_{k−1}, ν_k]. Unwrap normals from ν_0.
-    let base = normals[0];
-    let unwrapped: Vec<f64> = normals.iter().map(|&a| base + wrap_tau(a - base)).collect();
-    let support = |theta: f64| -> usize {
-        let x = base + wrap_tau(theta - base);
-        // First k with ν_k ≥ x: vertex k's cone ends at ν_k.
-        let k = unwrapped.partition_point(|&a| a < x);
-        k % n
-    };
+    let merged = events(&normals, tie);
+    let chords = piece_chords(polygon, &normals, &merged);
+    let Extrema {
+        minima,
+        mut maxima,
+        mut degenerate,
+    } = extrema(&merged, &chords, tie);
+    if minima.is_empty() {
+        return Err(PlanarError::NoStableEdge);
+    }
+    maxima.sort_by(f64::total_cmp);
+    let breakpoints = first_maxima_after(&minima, &maxima, &mut degenerate);
+    let basins = basins(&breakpoints);
+    let cuts = cuts(&breakpoints);
+    Ok(SqueezeFunction {
+        stable: minima,
+        breakpoints,
+        basins,
+        degenerate,
+        cuts,
+        tie,
+    })
+}
+
+/// The edge normals' directions modulo π, sorted and merged within the tie tolerance (the first
+/// and last merged across π): where the pair of supporting vertices changes, with the edges
+/// whose normals fall there.
+fn events(normals: &[f64], tie: f64) -> Vec<(f64, Vec<usize>)> {
     // Events modulo π, merged within the tolerance.
     let mut events: Vec<(f64, usize)> = normals
         .iter()
@@ -120,6 +139,25 @@ pub fn squeeze_function(
         let last = merged.pop().unwrap_or_default();
         merged[0].1.extend(last.1);
     }
+    merged
+}
+
+/// The chord between the two supporting vertices of the piece after each event.
+fn piece_chords(
+    polygon: &[Point2<f64>],
+    normals: &[f64],
+    merged: &[(f64, Vec<usize>)],
+) -> Vec<Vector2<f64>> {
+    let n = polygon.len();
+    // Support vertex in direction θ: vertex k has cone [ν_{k−1}, ν_k]. Unwrap normals from ν_0.
+    let base = normals[0];
+    let unwrapped: Vec<f64> = normals.iter().map(|&a| base + wrap_tau(a - base)).collect();
+    let support = |theta: f64| -> usize {
+        let x = base + wrap_tau(theta - base);
+        // First k with ν_k ≥ x: vertex k's cone ends at ν_k.
+        let k = unwrapped.partition_point(|&a| a < x);
+        k % n
+    };
     let q = merged.len();
     // Chord of the piece after event i.
     let chord = |i: usize| -> Vector2<f64> {
@@ -132,7 +170,19 @@ pub fn squeeze_function(
         let mid = 0.5 * (a + b);
         polygon[support(mid)] - polygon[support(mid + PI)]
     };
-    let chords: Vec<Vector2<f64>> = (0..q).map(chord).collect();
+    (0..q).map(chord).collect()
+}
+
+/// The diameter function's minima (stable squeeze orientations) and maxima, and where it is flat
+/// to first order within the tolerance.
+struct Extrema {
+    minima: Vec<SqueezeStable>,
+    maxima: Vec<f64>,
+    degenerate: Vec<String>,
+}
+
+fn extrema(merged: &[(f64, Vec<usize>)], chords: &[Vector2<f64>], tie: f64) -> Extrema {
+    let q = merged.len();
     let mut degenerate = Vec::new();
     let mut minima: Vec<SqueezeStable> = Vec::new();
     let mut maxima: Vec<f64> = Vec::new();
@@ -179,14 +229,23 @@ pub fn squeeze_function(
             maxima.push(wrap_period(beta, PI));
         }
     }
-    if minima.is_empty() {
-        return Err(PlanarError::NoStableEdge);
+    Extrema {
+        minima,
+        maxima,
+        degenerate,
     }
-    maxima.sort_by(f64::total_cmp);
+}
+
+/// Breakpoint i: the first maximum (sorted) after stable orientation i, cyclically.
+fn first_maxima_after(
+    minima: &[SqueezeStable],
+    maxima: &[f64],
+    degenerate: &mut Vec<String>,
+) -> Vec<f64> {
     // Breakpoint i is the first maximum after stable i.
     let m = minima.len();
     let mut breakpoints = Vec::with_capacity(m);
-    for min in &minima {
+    for min in minima {
         // First maximum strictly after the minimum, cyclically (maxima are sorted): O(log n).
         let a = min.angle;
         let k = maxima.partition_point(|&x| x <= a);
@@ -204,7 +263,13 @@ pub fn squeeze_function(
             maxima.len()
         ));
     }
-    let basins: Vec<[f64; 2]> = (0..m)
+    breakpoints
+}
+
+/// Basin i: from the breakpoint before stable orientation i to its own, modulo π.
+fn basins(breakpoints: &[f64]) -> Vec<[f64; 2]> {
+    let m = breakpoints.len();
+    (0..m)
         .map(|i| {
             let lo = breakpoints[(i + m - 1) % m];
             let w = if m == 1 {
@@ -214,10 +279,14 @@ pub fn squeeze_function(
             };
             [lo, lo + w]
         })
-        .collect();
-    let mut cuts = Vec::with_capacity(m);
+        .collect()
+}
+
+/// The breakpoints unwrapped into increasing angles from the first.
+fn cuts(breakpoints: &[f64]) -> Vec<f64> {
+    let mut cuts = Vec::with_capacity(breakpoints.len());
     let b0 = breakpoints[0];
-    for &b in &breakpoints {
+    for &b in breakpoints {
         let mut c = b0 + wrap_period(b - b0, PI);
         if let Some(&last) = cuts.last() {
             if c <= last {
@@ -226,14 +295,7 @@ pub fn squeeze_function(
         }
         cuts.push(c);
     }
-    Ok(SqueezeFunction {
-        stable: minima,
-        breakpoints,
-        basins,
-        degenerate,
-        cuts,
-        tie,
-    })
+    cuts
 }
 
 impl SqueezeFunction {

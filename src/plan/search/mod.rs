@@ -234,27 +234,7 @@ pub fn shortest_guided<M: BeliefModel>(
 ) -> SearchOutcome<M::State, M::Action> {
     let start = Instant::now();
     let initial = canonical(initial.to_vec());
-    let mut index: FastMap<Vec<M::State>, usize> = FastMap::default();
-    let mut nodes: Vec<Node<M::State, M::Action>> = Vec::new();
-    let mut heap = BinaryHeap::new();
-    index.insert(initial.clone(), 0);
-    let mut smallest = initial.clone();
-    let h0 = bound(&initial);
-    nodes.push(Node {
-        belief: initial,
-        cost: 0,
-        bound: h0.unwrap_or(0),
-        bottleneck: f64::INFINITY,
-        parent: None,
-        closed: false,
-    });
-    if h0.is_some() {
-        heap.push(Entry_ {
-            key: h0.unwrap_or(0),
-            bottleneck: f64::INFINITY,
-            node: 0,
-        });
-    }
+    let mut frontier = Frontier::new(initial, &bound);
     let mut expanded = 0usize;
     let mut work = 0u64;
     let mut choices = Vec::new();
@@ -265,19 +245,19 @@ pub fn shortest_guided<M: BeliefModel>(
         key,
         bottleneck,
         node,
-    }) = heap.pop()
+    }) = frontier.heap.pop()
     {
-        let cost = nodes[node].cost;
+        let cost = frontier.nodes[node].cost;
         // Stale entry: a better label was pushed later, or the node is done.
-        if nodes[node].closed
-            || cost + nodes[node].bound != key
-            || nodes[node].bottleneck != bottleneck
+        if frontier.nodes[node].closed
+            || cost + frontier.nodes[node].bound != key
+            || frontier.nodes[node].bottleneck != bottleneck
         {
             continue;
         }
-        nodes[node].closed = true;
+        frontier.nodes[node].closed = true;
         lower_bound = key;
-        if model.is_goal(&nodes[node].belief) {
+        if model.is_goal(&frontier.nodes[node].belief) {
             status = SearchStatus::Found;
             goal_node = Some(node);
             break;
@@ -287,9 +267,9 @@ pub fn shortest_guided<M: BeliefModel>(
             break;
         }
         choices.clear();
-        model.actions(&nodes[node].belief, &mut choices);
+        model.actions(&frontier.nodes[node].belief, &mut choices);
         // An expansion is started only if its whole work fits, so the work limit is exact.
-        let cost_of_expansion = (choices.len() * nodes[node].belief.len()) as u64;
+        let cost_of_expansion = (choices.len() * frontier.nodes[node].belief.len()) as u64;
         if work.saturating_add(cost_of_expansion) > budget.work {
             status = SearchStatus::BudgetExhausted;
             break;
@@ -299,8 +279,12 @@ pub fn shortest_guided<M: BeliefModel>(
         // One expansion of a large belief can outlast the whole budget: the clock is also looked
         // at while its images are computed.
         let out_of_time = || start.elapsed() > budget.time;
-        let Some(images) = undominated(model, &nodes[node].belief, &mut choices, out_of_time)
-        else {
+        let Some(images) = undominated(
+            model,
+            &frontier.nodes[node].belief,
+            &mut choices,
+            out_of_time,
+        ) else {
             status = SearchStatus::BudgetExhausted;
             break;
         };
@@ -308,63 +292,21 @@ pub fn shortest_guided<M: BeliefModel>(
             let Some(next) = next else {
                 continue;
             };
-            let c = cost + u64::from(choice.cost);
-            let w = bottleneck.min(choice.width);
-            let better = |n: &Node<M::State, M::Action>| {
-                !n.closed && (c < n.cost || (c == n.cost && w > n.bottleneck))
-            };
-            let id = match index.entry(next) {
-                Entry::Occupied(e) => {
-                    let id = *e.get();
-                    if !better(&nodes[id]) {
-                        continue;
-                    }
-                    id
-                }
-                Entry::Vacant(e) => {
-                    let id = nodes.len();
-                    if e.key().len() < smallest.len() {
-                        smallest = e.key().clone();
-                    }
-                    let h = bound(e.key());
-                    nodes.push(Node {
-                        belief: e.key().clone(),
-                        cost: u64::MAX,
-                        bound: h.unwrap_or(0),
-                        bottleneck: f64::NEG_INFINITY,
-                        parent: None,
-                        // A dead end is reached but never expanded.
-                        closed: h.is_none(),
-                    });
-                    e.insert(id);
-                    if h.is_none() {
-                        continue;
-                    }
-                    id
-                }
-            };
-            nodes[id].cost = c;
-            nodes[id].bottleneck = w;
-            nodes[id].parent = Some((node, choice));
-            heap.push(Entry_ {
-                key: c + nodes[id].bound,
-                bottleneck: w,
-                node: id,
-            });
+            frontier.relax(
+                node,
+                cost + u64::from(choice.cost),
+                bottleneck.min(choice.width),
+                choice,
+                next,
+                &bound,
+            );
         }
     }
-    let mut path = Vec::new();
-    let (mut goal, mut total) = (Vec::new(), 0);
-    if let Some(g) = goal_node {
-        goal = nodes[g].belief.clone();
-        total = nodes[g].cost;
-        let mut at = g;
-        while let Some((p, choice)) = nodes[at].parent.take() {
-            path.push(choice);
-            at = p;
-        }
-        path.reverse();
-    }
+    let Frontier {
+        nodes, smallest, ..
+    } = frontier;
+    let reached = nodes.len();
+    let (path, goal, total) = path_to(nodes, goal_node);
     SearchOutcome {
         status,
         path,
@@ -372,10 +314,122 @@ pub fn shortest_guided<M: BeliefModel>(
         goal,
         expanded,
         work,
-        reached: nodes.len(),
+        reached,
         smallest,
         lower_bound,
     }
+}
+
+/// The search graph of [`shortest_guided`]: every belief reached, its best label, and the queue.
+struct Frontier<S, A> {
+    index: FastMap<Vec<S>, usize>,
+    nodes: Vec<Node<S, A>>,
+    heap: BinaryHeap<Entry_>,
+    /// The smallest belief reached.
+    smallest: Vec<S>,
+}
+
+impl<S: Clone + Eq + std::hash::Hash, A> Frontier<S, A> {
+    /// The graph of the initial belief alone (queued unless the bound calls it a dead end).
+    fn new(initial: Vec<S>, bound: &impl Fn(&[S]) -> Option<u64>) -> Self {
+        let mut index = FastMap::default();
+        index.insert(initial.clone(), 0);
+        let h0 = bound(&initial);
+        let mut heap = BinaryHeap::new();
+        if h0.is_some() {
+            heap.push(Entry_ {
+                key: h0.unwrap_or(0),
+                bottleneck: f64::INFINITY,
+                node: 0,
+            });
+        }
+        Frontier {
+            index,
+            smallest: initial.clone(),
+            nodes: vec![Node {
+                belief: initial,
+                cost: 0,
+                bound: h0.unwrap_or(0),
+                bottleneck: f64::INFINITY,
+                parent: None,
+                closed: false,
+            }],
+            heap,
+        }
+    }
+
+    /// Belief `next`, reached from node `from` by `choice` at cost `c` through an interval of
+    /// width `w` at its narrowest: a new node, or a better label for an open one, is queued.
+    fn relax(
+        &mut self,
+        from: usize,
+        c: u64,
+        w: f64,
+        choice: Choice<A>,
+        next: Vec<S>,
+        bound: &impl Fn(&[S]) -> Option<u64>,
+    ) {
+        let better =
+            |n: &Node<S, A>| !n.closed && (c < n.cost || (c == n.cost && w > n.bottleneck));
+        let id = match self.index.entry(next) {
+            Entry::Occupied(e) => {
+                let id = *e.get();
+                if !better(&self.nodes[id]) {
+                    return;
+                }
+                id
+            }
+            Entry::Vacant(e) => {
+                let id = self.nodes.len();
+                if e.key().len() < self.smallest.len() {
+                    self.smallest = e.key().clone();
+                }
+                let h = bound(e.key());
+                self.nodes.push(Node {
+                    belief: e.key().clone(),
+                    cost: u64::MAX,
+                    bound: h.unwrap_or(0),
+                    bottleneck: f64::NEG_INFINITY,
+                    parent: None,
+                    // A dead end is reached but never expanded.
+                    closed: h.is_none(),
+                });
+                e.insert(id);
+                if h.is_none() {
+                    return;
+                }
+                id
+            }
+        };
+        let n = &mut self.nodes[id];
+        n.cost = c;
+        n.bottleneck = w;
+        n.parent = Some((from, choice));
+        self.heap.push(Entry_ {
+            key: c + n.bound,
+            bottleneck: w,
+            node: id,
+        });
+    }
+}
+
+/// The choices from the initial belief to `goal` (none without a goal), the goal belief and its
+/// cost.
+fn path_to<S: Clone, A>(
+    mut nodes: Vec<Node<S, A>>,
+    goal: Option<usize>,
+) -> (Vec<Choice<A>>, Vec<S>, u64) {
+    let Some(g) = goal else {
+        return (Vec::new(), Vec::new(), 0);
+    };
+    let mut path = Vec::new();
+    let mut at = g;
+    while let Some((p, choice)) = nodes[at].parent.take() {
+        path.push(choice);
+        at = p;
+    }
+    path.reverse();
+    (path, nodes[g].belief.clone(), nodes[g].cost)
 }
 
 /// The images of `belief` under `choices` (`None` overall once `out_of_time` says so), with

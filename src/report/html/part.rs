@@ -97,35 +97,38 @@ fn verdict(a: &Analysis) -> String {
 }
 
 fn provenance(doc: &ReviewDocument) -> String {
-    let a = &doc.analysis;
-    let t = &a.tolerances;
-    let d = &t.device;
-    let units = a.part.units.name();
     let mut s = String::from("<h2>What was analysed</h2>\n<table>\n");
-    let row = |s: &mut String, k: &str, v: String| {
+    let rows = [source_rows(doc), tolerance_rows(doc), option_rows(doc)];
+    for (k, v) in rows.iter().flatten() {
         let _ = writeln!(
             s,
             "<tr><th class=\"l\">{k}</th><td class=\"l\">{v}</td></tr>"
         );
-    };
-    row(&mut s, "file", escape(&doc.source.path));
-    row(
-        &mut s,
+    }
+    s.push_str("</table>\n");
+    s
+}
+
+/// The provenance rows of the file, mesh, mass and hull.
+fn source_rows(doc: &ReviewDocument) -> Vec<(&'static str, String)> {
+    let a = &doc.analysis;
+    let units = a.part.units.name();
+    let mut rows = Vec::new();
+    rows.push(("file", escape(&doc.source.path)));
+    rows.push((
         "SHA-256",
         doc.source
             .sha256
             .as_deref()
             .map_or("not readable".into(), |h| format!("<code>{h}</code>")),
-    );
-    row(
-        &mut s,
+    ));
+    rows.push((
         "size",
         doc.source.bytes.map_or("—".into(), |n| {
             format!("{} bytes", int("/source/bytes", n as usize))
         }),
-    );
-    row(
-        &mut s,
+    ));
+    rows.push((
         "mesh",
         format!(
             "{} vertices, {} triangles, {} shell(s); units: {}",
@@ -134,10 +137,9 @@ fn provenance(doc: &ReviewDocument) -> String {
             int("/analysis/part/shells", a.part.shells),
             escape(units)
         ),
-    );
+    ));
     let c = a.mass.center_of_mass;
-    row(
-        &mut s,
+    rows.push((
         "mass",
         format!(
             "volume {}, centre of mass ({}, {}, {}) [{}]",
@@ -147,9 +149,8 @@ fn provenance(doc: &ReviewDocument) -> String {
             num("/analysis/mass/center_of_mass/2", c[2], 4),
             a.mass.com_source
         ),
-    );
-    row(
-        &mut s,
+    ));
+    rows.push((
         "hull",
         format!(
             "{} vertices, {} faces at the part tolerance ({} as drawn; {} merged); diagonal {}",
@@ -159,10 +160,9 @@ fn provenance(doc: &ReviewDocument) -> String {
             a.hull.merged.len(),
             num("/analysis/hull/diagonal", a.hull.diagonal, 4)
         ),
-    );
+    ));
     if let Some(t) = &a.hull.thinned {
-        row(
-            &mut s,
+        rows.push((
             "dense mesh",
             format!(
                 "the hull is that of {} of its {} vertices, every vertex within {} {units} of it (limit {} {units}, a quarter of the part tolerance)",
@@ -171,19 +171,26 @@ fn provenance(doc: &ReviewDocument) -> String {
                 small("/analysis/hull/thinned/distance", t.distance, 4),
                 small("/analysis/hull/thinned/limit", t.limit, 4),
             ),
-        );
+        ));
     }
-    row(
-        &mut s,
+    rows
+}
+
+/// The provenance rows of the physical and numerical tolerances and the device.
+fn tolerance_rows(doc: &ReviewDocument) -> Vec<(&'static str, String)> {
+    let t = &doc.analysis.tolerances;
+    let d = &t.device;
+    let units = doc.analysis.part.units.name();
+    let mut rows = Vec::new();
+    rows.push((
         "part tolerance",
         format!(
             "surface ±{} {units}, centre of mass within {} {units} (physical: what a real part may differ by)",
             small("/analysis/tolerances/part/surface", t.part.surface, 4),
             small("/analysis/tolerances/part/com", t.part.com, 4),
         ),
-    );
-    row(
-        &mut s,
+    ));
+    rows.push((
         "device",
         format!(
             "jaw turns ±{}°, tilts ±{}° up to {}° ({} tilt), jaw friction {}, table friction {}",
@@ -210,19 +217,23 @@ fn provenance(doc: &ReviewDocument) -> String {
                 3
             ),
         ),
-    );
-    row(
-        &mut s,
+    ));
+    rows.push((
         "numerical tolerances",
         format!(
             "coplanar distance {} of the diagonal, angles {} rad (these only break floating-point ties)",
             small("/analysis/tolerances/numerical/coplanar_distance", t.numerical.coplanar_distance, 8),
             small("/analysis/tolerances/numerical/angle", t.numerical.angle, 8),
         ),
-    );
+    ));
+    rows
+}
+
+/// The provenance rows of the options and the tool.
+fn option_rows(doc: &ReviewDocument) -> Vec<(&'static str, String)> {
+    let mut rows = Vec::new();
     let o = &doc.options;
-    row(
-        &mut s,
+    rows.push((
         "options",
         format!(
             "plan budget {} beliefs, {} state transitions, {} s; margin Monte Carlo {} draws; \
@@ -246,14 +257,12 @@ fn provenance(doc: &ReviewDocument) -> String {
                 int("/options/simulate", n)
             )),
         ),
-    );
-    row(
-        &mut s,
+    ));
+    rows.push((
         "tool",
         format!("{} {}", doc.tool.name, escape(doc.tool.version)),
-    );
-    s.push_str("</table>\n");
-    s
+    ));
+    rows
 }
 
 /// The probability colour scale.
