@@ -45,6 +45,34 @@ use crate::{FastMap, FastSet};
 #[serde(transparent)]
 pub struct FaceId(pub usize);
 
+/// Index of a vertex of a [`Polyhedron`] (into [`Polyhedron::vertices`]); the JSON documents
+/// write it as the bare number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct VertexId(pub usize);
+
+/// The hull's points indexed by vertex id.
+impl std::ops::Index<VertexId> for [Point3<f64>] {
+    type Output = Point3<f64>;
+    fn index(&self, v: VertexId) -> &Point3<f64> {
+        &self[v.0]
+    }
+}
+
+/// [`Polyhedron::vertices`] indexed by vertex id.
+impl std::ops::Index<VertexId> for Vec<Point3<f64>> {
+    type Output = Point3<f64>;
+    fn index(&self, v: VertexId) -> &Point3<f64> {
+        &self[v.0]
+    }
+}
+
+impl std::fmt::Display for VertexId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
 /// One planar face of the hull.
 #[derive(Debug, Clone)]
 pub struct Face {
@@ -54,8 +82,8 @@ pub struct Face {
     pub normal: Vector3<f64>,
     /// Plane offset: the face lies in `normal · p = offset`.
     pub offset: f64,
-    /// Vertex loop (indices into [`Polyhedron::vertices`]), counter-clockwise seen from outside.
-    pub vertices: Vec<usize>,
+    /// Vertex loop, counter-clockwise seen from outside.
+    pub vertices: Vec<VertexId>,
     /// `neighbours[k]` is the face across the edge `vertices[k] → vertices[k + 1]`.
     pub neighbours: Vec<FaceId>,
     /// Area of the face polygon.
@@ -175,13 +203,13 @@ impl Polyhedron {
         for f in &self.faces {
             let m = f.vertices.len();
             for k in 0..m {
-                incoming.insert((f.vertices[k], f.id.0), f.neighbours[(k + m - 1) % m]);
+                incoming.insert((f.vertices[k].0, f.id.0), f.neighbours[(k + m - 1) % m]);
             }
         }
         let mut first: Vec<Option<FaceId>> = vec![None; self.vertices.len()];
         for f in &self.faces {
             for &v in &f.vertices {
-                first[v].get_or_insert(f.id);
+                first[v.0].get_or_insert(f.id);
             }
         }
         first
@@ -566,7 +594,7 @@ fn renumber(verts: &[Point3<f64>], faces: Vec<RegionFace>) -> (Vec<Point3<f64>>,
             id: FaceId(i),
             normal: f.normal,
             offset: f.offset,
-            vertices: f.vertices.iter().map(|&v| remap[v]).collect(),
+            vertices: f.vertices.iter().map(|&v| VertexId(remap[v])).collect(),
             neighbours: f.neighbours.into_iter().map(FaceId).collect(),
             area: f.area,
         })
@@ -737,7 +765,7 @@ fn check_locally_convex(
                 if above > dist_tol {
                     return Err(HullError::NotConvex {
                         face: f.id.0,
-                        vertex: v,
+                        vertex: v.0,
                         above,
                     });
                 }
@@ -873,7 +901,7 @@ pub fn mechanics_hull(
         };
         region[seed] = r;
         let mut members = vec![seed];
-        let mut in_region: FastSet<usize> = sf.vertices.iter().copied().collect();
+        let mut in_region: FastSet<VertexId> = sf.vertices.iter().copied().collect();
         // Grow until no neighbour can join: a neighbour refused because it would pinch the
         // region may fit once the faces around it have joined.
         loop {
@@ -917,7 +945,7 @@ pub fn mechanics_hull(
 /// Whether face `g`, added to a region (`inside` tells its faces, `vertices` holds its vertices),
 /// keeps it a disc: the edges of `g` bordering the region form one run, and no other vertex of `g`
 /// is a vertex of the region.
-fn joins_as_disc(g: &Face, inside: impl Fn(FaceId) -> bool, vertices: &FastSet<usize>) -> bool {
+fn joins_as_disc(g: &Face, inside: impl Fn(FaceId) -> bool, vertices: &FastSet<VertexId>) -> bool {
     let m = g.vertices.len();
     let borders: Vec<bool> = g.neighbours.iter().map(|&f| inside(f)).collect();
     let runs = (0..m)
@@ -956,7 +984,7 @@ fn build_merged(
                 if other == r {
                     continue;
                 }
-                let (a, b) = (face.vertices[k], face.vertices[(k + 1) % m]);
+                let (a, b) = (face.vertices[k].0, face.vertices[(k + 1) % m].0);
                 if next.insert(a, (b, other)).is_some() {
                     return Err(HullError::BadMerge {
                         vertex: a,
@@ -967,12 +995,12 @@ fn build_merged(
         }
         let Some(&start) = next.keys().min() else {
             return Err(HullError::BadMerge {
-                vertex: hull.faces[members[0]].vertices[0],
+                vertex: hull.faces[members[0]].vertices[0].0,
                 detail: "merged face has no boundary".into(),
             });
         };
         let (loop_v, loop_r) = boundary_loop(&next, start, "merged face")?;
-        let mut all: Vec<usize> = members
+        let mut all: Vec<VertexId> = members
             .iter()
             .flat_map(|&f| hull.faces[f].vertices.iter().copied())
             .collect();
@@ -1018,7 +1046,7 @@ fn build_merged(
             id: FaceId(i),
             normal,
             offset,
-            vertices: lv.iter().map(|&v| remap[v]).collect(),
+            vertices: lv.iter().map(|&v| VertexId(remap[v])).collect(),
             neighbours: lr.into_iter().map(FaceId).collect(),
             area,
         })
@@ -1658,7 +1686,7 @@ impl SupportWalk {
         let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); hull.vertices.len()];
         for f in &hull.faces {
             for &v in &f.vertices {
-                neighbours[v].extend(f.vertices.iter().copied().filter(|&w| w != v));
+                neighbours[v.0].extend(f.vertices.iter().copied().filter(|&w| w != v).map(|w| w.0));
             }
         }
         for n in &mut neighbours {
@@ -1666,7 +1694,7 @@ impl SupportWalk {
             n.dedup();
         }
         let starts = (0..cube_map::CELLS)
-            .map(|cell| scan_support(hull, &Point3::origin(), &cube_map::direction(cell)))
+            .map(|cell| scan_support(hull, &Point3::origin(), &cube_map::direction(cell)).0)
             .collect();
         SupportWalk { neighbours, starts }
     }
@@ -1674,7 +1702,7 @@ impl SupportWalk {
     /// The vertex of largest `(v − origin) · d`, the lowest index among exact ties of one
     /// plateau (as [`scan_support`], which a degenerate hull with a tie across separate plateaus
     /// would need instead).
-    pub fn vertex(&self, hull: &Polyhedron, origin: &Point3<f64>, d: &Vector3<f64>) -> usize {
+    pub fn vertex(&self, hull: &Polyhedron, origin: &Point3<f64>, d: &Vector3<f64>) -> VertexId {
         let height = |i: usize| (hull.vertices[i] - origin).dot(d);
         let mut cur = self.starts[cube_map::cell(d)];
         let mut h = height(cur);
@@ -1690,14 +1718,14 @@ impl SupportWalk {
                 }
             }
             if !moved {
-                return cur;
+                return VertexId(cur);
             }
         }
     }
 }
 
 /// The vertex of largest `(v − origin) · d` by a scan of all, the lowest index among exact ties.
-pub fn scan_support(hull: &Polyhedron, origin: &Point3<f64>, d: &Vector3<f64>) -> usize {
+pub fn scan_support(hull: &Polyhedron, origin: &Point3<f64>, d: &Vector3<f64>) -> VertexId {
     let mut best = 0;
     let mut best_h = f64::NEG_INFINITY;
     for (i, v) in hull.vertices.iter().enumerate() {
@@ -1707,5 +1735,5 @@ pub fn scan_support(hull: &Polyhedron, origin: &Point3<f64>, d: &Vector3<f64>) -
             best = i;
         }
     }
-    best
+    VertexId(best)
 }

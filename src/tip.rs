@@ -53,7 +53,7 @@ use serde::Serialize;
 
 use crate::device::Device;
 pub use crate::device::{JawAfterTilt, TiltModel};
-use crate::hull::FaceId;
+use crate::hull::{FaceId, VertexId};
 use crate::planar::wrap_pi;
 use crate::pose::RestingFace;
 use crate::pose::{Balance, Landscape, Rest, Start, Waypoint};
@@ -419,7 +419,7 @@ pub enum BreakKind {
     /// in the release direction there, `reach` its distance from the centre of mass.
     Released {
         /// The lowest hull vertex at the breakpoint.
-        support: usize,
+        support: VertexId,
         /// Its distance from the centre of mass.
         reach: f64,
     },

@@ -444,7 +444,10 @@ fn failure_radius(ok: impl Fn(f64) -> bool, hi: f64) -> f64 {
     hi
 }
 
-fn goal(land: &Landscape, plan: &PlanResult) -> (sensorless::hull::FaceId, usize) {
+fn goal(
+    land: &Landscape,
+    plan: &PlanResult,
+) -> (sensorless::hull::FaceId, sensorless::hull::VertexId) {
     let f = plan.final_state.unwrap();
     (f.face, land.faces[f.face.0].hull_vertices[f.edge])
 }

@@ -300,15 +300,15 @@ fn paper_report(h: &Hexa) -> LemmaReport {
 
 fn edge_label(h: &Hexa, fe: &FixedEdge) -> String {
     let mut v = [
-        h.vlabel[fe.vertices[0]].clone(),
-        h.vlabel[fe.vertices[1]].clone(),
+        h.vlabel[fe.vertices[0].0].clone(),
+        h.vlabel[fe.vertices[1].0].clone(),
     ];
     v.sort();
     v.concat()
 }
 
 fn tables(h: &Hexa, r: &LemmaReport) -> String {
-    render_tables(r, &|f| h.flabel[f].clone(), &|v| h.vlabel[v].clone())
+    render_tables(r, &|f| h.flabel[f].clone(), &|v| h.vlabel[v.0].clone())
 }
 
 #[test]
@@ -321,11 +321,15 @@ fn hexahedron_reproduces_table_ii_and_iii_with_vertex_average_com() {
     for (s, order, vals) in TABLE_II {
         let f = r.faces.iter().find(|f| h.flabel[f.face] == s).unwrap();
         for (j, want) in order.iter().zip(vals) {
-            let k = f.vertices.iter().position(|&v| h.vlabel[v] == *j).unwrap();
+            let k = f
+                .vertices
+                .iter()
+                .position(|&v| h.vlabel[v.0] == *j)
+                .unwrap();
             // The view lists the vertices in TABLE I order (up to rotation).
             let next = f.vertices[(k + 1) % 4];
             let jn = order.iter().position(|x| x == j).unwrap();
-            assert_eq!(h.vlabel[next], order[(jn + 1) % 4], "{s}: view order");
+            assert_eq!(h.vlabel[next.0], order[(jn + 1) % 4], "{s}: view order");
             assert!(
                 close(f.phi_c[k], want, 0.035),
                 "{s} {j}: {} vs {want}",
@@ -428,8 +432,8 @@ fn hexahedron_physical_lemma_uses_one_sense_for_every_face() {
     let f2 = h.faces.iter().find(|f| f.face.0 == s2.face).unwrap();
     let e = s2.simulated[0];
     let mut got = [
-        h.vlabel[f2.hull_vertices[e]].clone(),
-        h.vlabel[f2.hull_vertices[(e + 1) % 4]].clone(),
+        h.vlabel[f2.hull_vertices[e].0].clone(),
+        h.vlabel[f2.hull_vertices[(e + 1) % 4].0].clone(),
     ];
     got.sort();
     assert_eq!(got.concat(), "v5v6");

@@ -8,7 +8,7 @@ use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use sensorless::hull::{convex_hull, FaceId, Polyhedron};
+use sensorless::hull::{convex_hull, FaceId, Polyhedron, VertexId};
 use sensorless::mass::mass_properties;
 use sensorless::pose::gauss_map_probabilities;
 use sensorless::pose::solid_angle_probabilities;
@@ -50,9 +50,9 @@ fn solid_centroid(h: &Polyhedron) -> Point3<f64> {
     for f in &h.faces {
         for k in 1..f.vertices.len() - 1 {
             tris.push([
-                f.vertices[0] as u32,
-                f.vertices[k] as u32,
-                f.vertices[k + 1] as u32,
+                f.vertices[0].0 as u32,
+                f.vertices[k].0 as u32,
+                f.vertices[k + 1].0 as u32,
             ]);
         }
     }
@@ -239,7 +239,7 @@ fn polyhedron(vertices: &[(f64, f64, f64)], loops: &[&[usize]]) -> Polyhedron {
                 neighbours: (0..m)
                     .map(|k| FaceId(owner[&(l[(k + 1) % m], l[k])]))
                     .collect(),
-                vertices: l.to_vec(),
+                vertices: l.iter().copied().map(VertexId).collect(),
                 area: newell.norm() / 2.0,
             }
         })

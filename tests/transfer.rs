@@ -201,9 +201,9 @@ fn random_hull(seed: &[f64]) -> (Polyhedron, Point3<f64>) {
             (1..f.vertices.len() - 1)
                 .map(|k| {
                     [
-                        f.vertices[0] as u32,
-                        f.vertices[k] as u32,
-                        f.vertices[k + 1] as u32,
+                        f.vertices[0].0 as u32,
+                        f.vertices[k].0 as u32,
+                        f.vertices[k + 1].0 as u32,
                     ]
                 })
                 .collect::<Vec<_>>()

@@ -19,7 +19,7 @@ use serde::Serialize;
 use super::linearise::{self, Linear};
 use super::MarginError;
 use crate::device::{Device, TiltModel};
-use crate::hull::FaceId;
+use crate::hull::{FaceId, VertexId};
 use crate::plan::PlanError;
 use crate::planar::{push_function, wrap_tau};
 use crate::pose::Landscape;
@@ -46,13 +46,13 @@ pub struct FaceLemmaMargin {
     /// φ_c (condition (a)) or φ_a (condition (b)).
     pub angle: LemmaAngle,
     /// Hull vertex of the minimum.
-    pub minimum_vertex: usize,
+    pub minimum_vertex: VertexId,
     /// Runner-up value minus the minimum (radians).
     pub gap: f64,
     /// Smallest centre-of-mass shift that makes another vertex's angle equal the minimum.
     pub com: f64,
     /// Hull vertex that catches up first.
-    pub first_rival: Option<usize>,
+    pub first_rival: Option<VertexId>,
 }
 
 /// Smallest shift closing `gap_j = values[j] − values[min]` over j ≠ min.
@@ -276,7 +276,7 @@ mod tests {
             .find(|f| f.face == bottom && f.angle == LemmaAngle::PhiC)
             .unwrap();
         let rival = f.first_rival.unwrap();
-        let phi = |c: Point3<f64>, hv: usize| {
+        let phi = |c: Point3<f64>, hv: VertexId| {
             let rf = crate::pose::resting_face(&h, &c, bottom, land.band());
             let j = rf.hull_vertices.iter().position(|&v| v == hv).unwrap();
             crate::planar::phi_angles(&rf.polygon).phi_c[j]

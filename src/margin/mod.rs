@@ -84,7 +84,7 @@ pub use monte_carlo::{
 
 use crate::deadline::Deadline;
 use crate::device::Device;
-use crate::hull::{FaceId, Polyhedron};
+use crate::hull::{FaceId, Polyhedron, VertexId};
 use crate::plan::{
     symmetry_of, Action, PlanModel, PlanOptions, StateId, StateKind, Step, StepKind, SymmetryGroup,
 };
@@ -467,7 +467,7 @@ pub fn trace_with<'l, 'h>(
 }
 
 /// Index of the polygon vertex of `rf` that is hull vertex `hv`.
-fn vertex_index(rf: &crate::pose::RestingFace, hv: usize) -> Option<usize> {
+fn vertex_index(rf: &crate::pose::RestingFace, hv: VertexId) -> Option<usize> {
     rf.hull_vertices.iter().position(|&v| v == hv)
 }
 

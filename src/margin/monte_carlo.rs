@@ -32,7 +32,7 @@ use serde::Serialize;
 use super::MarginOptions;
 use crate::deadline::{Deadline, Expired};
 use crate::device::Device;
-use crate::hull::FaceId;
+use crate::hull::{FaceId, VertexId};
 use crate::plan::{verify_plan_to, Action, PlanModel, PlanOptions, Step, StepKind, SymmetryGroup};
 use crate::pose::Landscape;
 use crate::replay::{Command, Pose, Replay};
@@ -206,7 +206,7 @@ pub fn perturbed_actions(steps: &[Step], draw: &Draw, max_tilt: f64) -> Vec<Acti
 pub fn succeeds(
     land: &Landscape,
     steps: &[Step],
-    goal: (FaceId, usize),
+    goal: (FaceId, VertexId),
     group: &SymmetryGroup,
     draw: &Draw,
     device: &Device,
@@ -246,9 +246,9 @@ pub fn succeeds(
 /// nominal part's `group`, sorted.
 fn goal_images(
     land: &Landscape,
-    goal: (FaceId, usize),
+    goal: (FaceId, VertexId),
     group: &SymmetryGroup,
-) -> Vec<(FaceId, usize)> {
+) -> Vec<(FaceId, VertexId)> {
     let Some(edge) = land.faces[goal.0 .0]
         .hull_vertices
         .iter()
@@ -256,7 +256,7 @@ fn goal_images(
     else {
         return Vec::new();
     };
-    let mut out: Vec<(FaceId, usize)> = group
+    let mut out: Vec<(FaceId, VertexId)> = group
         .pose_images(&land.faces, goal.0, edge)
         .into_iter()
         .map(|(face, e)| (face, land.faces[face.0].hull_vertices[e]))
@@ -271,7 +271,7 @@ fn goal_images(
 pub fn succeeds_by_verification(
     land: &Landscape,
     steps: &[Step],
-    goal: (FaceId, usize),
+    goal: (FaceId, VertexId),
     group: &SymmetryGroup,
     draw: &Draw,
     device: &Device,
@@ -352,7 +352,7 @@ pub fn displaced<'h>(
 pub fn check(
     land: &Landscape,
     steps: &[Step],
-    goal: (FaceId, usize),
+    goal: (FaceId, VertexId),
     group: &SymmetryGroup,
     eps: &ErrorSize,
     options: &MarginOptions,

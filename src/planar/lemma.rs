@@ -59,6 +59,7 @@ use super::phi::{no_skip_rhs, FaceView, Handedness, MinPhi, PhiAngles};
 use super::push::{push_function, relative_transfer, Breakpoint, PushFunction};
 use super::squeeze::{squeeze_function, SqueezeFunction};
 use super::wrap_tau;
+use crate::hull::VertexId;
 use crate::pose::{RestingFace, Stability};
 use crate::tolerance::Tolerances;
 
@@ -232,7 +233,7 @@ pub struct FixedEdge {
     /// Table-frame edge index (`polygon[edge]` → `polygon[edge + 1]`).
     pub edge: usize,
     /// Hull vertex ids of the edge's end points.
-    pub vertices: [usize; 2],
+    pub vertices: [VertexId; 2],
     /// Edges the simulation ended on (one element when verified).
     pub simulated: Vec<usize>,
 }
@@ -269,7 +270,7 @@ pub struct FaceAnalysis {
     /// The sense in which the face was read.
     pub handedness: Handedness,
     /// Hull vertex ids in view order (V_i1, V_i2, …).
-    pub vertices: Vec<usize>,
+    pub vertices: Vec<VertexId>,
     /// φ_c in view order.
     pub phi_c: Vec<f64>,
     /// φ_a in view order.
@@ -1145,7 +1146,7 @@ fn last_of(s: &BTreeSet<usize>) -> Vec<usize> {
 pub fn render_tables(
     report: &LemmaReport,
     face_label: &dyn Fn(usize) -> String,
-    vertex_label: &dyn Fn(usize) -> String,
+    vertex_label: &dyn Fn(VertexId) -> String,
 ) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "TABLE II  phi_c per vertex (* = min; radians)");

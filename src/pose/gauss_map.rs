@@ -82,7 +82,7 @@ use nalgebra::Vector3;
 use super::rolling::{Arrival, Landscape, Rest, Start};
 use super::solid_angle::triangle_solid_angle;
 use super::{check_covered, com_strictly_inside, PoseProbabilities, ProbabilityError};
-use crate::hull::FaceId;
+use crate::hull::{FaceId, VertexId};
 #[cfg(doc)]
 use crate::tolerance::Tolerances;
 
@@ -200,10 +200,10 @@ impl Region {
         let mut across: Vec<Option<usize>> = (0..m)
             .map(|k| {
                 let (f, g) = (ring[k], ring[(k + 1) % m]);
-                land.vertex_edges(v)
+                land.vertex_edges(VertexId(v))
                     .iter()
                     .find(|&&(_, l, r)| l == g && r == f)
-                    .map(|&(w, _, _)| w)
+                    .map(|&(w, _, _)| w.0)
             })
             .collect();
         let signed: f64 = (0..m)
@@ -465,7 +465,15 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
             {
                 let label = |t: f64| {
                     let q = region.interior_point(k, t);
-                    Label::of(land, Start::Vertex { vertex: v, down: q }, &rests).rest
+                    Label::of(
+                        land,
+                        Start::Vertex {
+                            vertex: VertexId(v),
+                            down: q,
+                        },
+                        &rests,
+                    )
+                    .rest
                 };
                 let mut found = Vec::new();
                 for pair in cuts.windows(2) {
@@ -478,7 +486,14 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
             for pair in cuts.windows(2) {
                 let (a, b) = (pair[0], pair[1]);
                 let q = region.interior_point(k, 0.5 * (a + b));
-                let label = Label::of(land, Start::Vertex { vertex: v, down: q }, &rests);
+                let label = Label::of(
+                    land,
+                    Start::Vertex {
+                        vertex: VertexId(v),
+                        down: q,
+                    },
+                    &rests,
+                );
                 let area = region.sign * region.sector_area(k, a, b) / four_pi;
                 match label.arrival {
                     Some(f) => arrivals[f.0] += area,

@@ -54,7 +54,7 @@
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, Vector2, Vector3};
 use serde::Serialize;
 
-use crate::hull::{FaceId, Polyhedron};
+use crate::hull::{FaceId, Polyhedron, VertexId};
 use crate::tolerance::{PartTolerance, Tolerances};
 
 mod gauss_map;
@@ -303,7 +303,7 @@ pub struct RestingFace {
     /// the projected centre of mass.
     pub polygon: Vec<Point2<f64>>,
     /// `hull_vertices[k]` is the hull vertex at `polygon[k]`.
-    pub hull_vertices: Vec<usize>,
+    pub hull_vertices: Vec<VertexId>,
     /// `neighbours[k]` is the hull face across edge k (`polygon[k] → polygon[k + 1]`).
     pub neighbours: Vec<FaceId>,
     /// Signed distance from the projected centre of mass to each edge's line, positive inside.
@@ -499,7 +499,7 @@ fn resting_face_in(
     face: FaceId,
     rotation: Rotation3<f64>,
     band: &StabilityBand,
-    pts: &mut Vec<(Point2<f64>, usize, FaceId)>,
+    pts: &mut Vec<(Point2<f64>, VertexId, FaceId)>,
 ) -> RestingFace {
     let f = hull.face(face);
     let n = f.normal;
@@ -547,7 +547,7 @@ fn resting_face_in(
 /// faceted curve is not flattened step by step). The merged edge keeps the neighbouring face of
 /// the longer of the two edges it replaces (the one the part tips over when it tips about that
 /// side).
-fn convexify(pts: &mut Vec<(Point2<f64>, usize, FaceId)>, limit: f64) {
+fn convexify(pts: &mut Vec<(Point2<f64>, VertexId, FaceId)>, limit: f64) {
     // dropped[i]: the vertices dropped between pts[i] and pts[i + 1].
     let mut dropped: Vec<Vec<Point2<f64>>> = vec![Vec::new(); pts.len()];
     // Signed distance of q to the left of a→c: negative outside a counter-clockwise polygon.

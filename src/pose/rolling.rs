@@ -63,7 +63,7 @@ use serde::Serialize;
 use super::{
     diamond_angle, resting_faces, resting_faces_like, RestingFace, Stability, StabilityBand,
 };
-use crate::hull::{FaceId, Polyhedron, SupportWalk};
+use crate::hull::{FaceId, Polyhedron, SupportWalk, VertexId};
 use crate::tolerance::{PartTolerance, Tolerances};
 
 /// Where a trace of quasi-static rolling stopped.
@@ -95,15 +95,15 @@ pub enum Balance {
     },
     /// An edge with the centre of mass vertically above it.
     Edge {
-        /// One end (hull vertex index).
-        a: usize,
+        /// One end.
+        a: VertexId,
         /// The other end.
-        b: usize,
+        b: VertexId,
     },
     /// A vertex with the centre of mass vertically above it.
     Vertex {
-        /// Hull vertex index.
-        vertex: usize,
+        /// The hull vertex.
+        vertex: VertexId,
     },
 }
 
@@ -149,7 +149,7 @@ pub enum Start {
     /// direction it traces), which saves [`Start::Direction`]'s O(V) search for the lowest vertex.
     Vertex {
         /// The hull vertex touching the table.
-        vertex: usize,
+        vertex: VertexId,
         /// The down direction.
         down: Vector3<f64>,
     },
@@ -185,7 +185,7 @@ pub struct Landscape<'a> {
 #[derive(Debug)]
 struct Adjacency {
     /// For each hull vertex: (other vertex, face left of v→w, face right of v→w) per incident edge.
-    vertex_edges: Vec<Vec<(usize, FaceId, FaceId)>>,
+    vertex_edges: Vec<Vec<(VertexId, FaceId, FaceId)>>,
     /// Parallel to `vertex_edges`: the unit normal of the great circle of the edge's arc, pointing
     /// along w − v: the one through the normals of its two faces, or the edge direction for an arc
     /// shorter than `Tolerances::coplanar_angle`. See "Merged faces" in the module doc.
@@ -205,7 +205,7 @@ impl Adjacency {
                 let (a, b) = (f.vertices[k], f.vertices[(k + 1) % m]);
                 // Face f is left of a→b seen from outside; the neighbour is right of it.
                 let g = f.neighbours[k];
-                vertex_edges[a].push((b, f.id, g));
+                vertex_edges[a.0].push((b, f.id, g));
                 let normal = f.normal.cross(&hull.face(g).normal);
                 let along = hull.vertices[b] - hull.vertices[a];
                 // An arc shorter than the merging angle has no direction its end normals can be
@@ -215,7 +215,7 @@ impl Adjacency {
                 } else {
                     along.normalize()
                 };
-                arcs[a].push(if arc.dot(&along) < 0.0 { -arc } else { arc });
+                arcs[a.0].push(if arc.dot(&along) < 0.0 { -arc } else { arc });
             }
         }
         Adjacency {
@@ -410,8 +410,8 @@ impl<'a> Landscape<'a> {
 
     /// For hull vertex `v`: (other vertex w, face left of v→w, face right of v→w) per incident
     /// edge.
-    pub fn vertex_edges(&self, v: usize) -> &[(usize, FaceId, FaceId)] {
-        &self.adjacency.vertex_edges[v]
+    pub fn vertex_edges(&self, v: VertexId) -> &[(VertexId, FaceId, FaceId)] {
+        &self.adjacency.vertex_edges[v.0]
     }
 
     /// The tolerances the landscape was built with.
@@ -541,7 +541,7 @@ impl<'a> Landscape<'a> {
     }
 
     /// Hull vertex of largest support in direction `d` (lowest index among exact ties).
-    pub fn support_vertex(&self, d: &Vector3<f64>) -> usize {
+    pub fn support_vertex(&self, d: &Vector3<f64>) -> VertexId {
         self.adjacency.support.vertex(self.hull, &self.com, d)
     }
 
@@ -624,7 +624,7 @@ impl<'a> Landscape<'a> {
         }
     }
 
-    fn leave_vertex(&self, v: usize, d: Vector3<f64>) -> Next {
+    fn leave_vertex(&self, v: VertexId, d: Vector3<f64>) -> Next {
         let u = self.hull.vertices[v] - self.com;
         let tangent = -(u - d * u.dot(&d));
         if tangent.norm() <= self.length_tol() {
@@ -635,13 +635,13 @@ impl<'a> Landscape<'a> {
         let delta = tangent.normalize();
         // Exit through the first arc crossed while decreasing: the great circle g·d(t) = 0 of an
         // incident edge, g pointing into v's region (g ∝ v − w for planar faces).
-        let arcs = &self.adjacency.arcs[v];
+        let arcs = &self.adjacency.arcs[v.0];
         let legs = arcs.iter().map(|arc| {
             let g = -arc;
             (g.dot(&d), g.dot(&delta))
         });
         let exit = first_exit(legs).map(|(i, t)| {
-            let (w, left, right) = self.adjacency.vertex_edges[v][i];
+            let (w, left, right) = self.adjacency.vertex_edges[v.0][i];
             (t, w, left, right, arcs[i])
         });
         let Some((t, w, left, right, arc)) = exit else {
@@ -690,8 +690,8 @@ impl<'a> Landscape<'a> {
     /// Rolling about edge (v, w): `d` on its arc, the great circle with unit normal `arc`.
     fn along_arc(
         &self,
-        v: usize,
-        w: usize,
+        v: VertexId,
+        w: VertexId,
         left: FaceId,
         right: FaceId,
         d: Vector3<f64>,
@@ -731,12 +731,12 @@ impl<'a> Landscape<'a> {
 enum State {
     Face(FaceId),
     Vertex {
-        v: usize,
+        v: VertexId,
         d: Vector3<f64>,
     },
     Arc {
-        v: usize,
-        w: usize,
+        v: VertexId,
+        w: VertexId,
         left: FaceId,
         right: FaceId,
         d: Vector3<f64>,
@@ -1025,7 +1025,7 @@ mod tests {
         assert!(heights_drop, "the centre of mass never rises along a trace");
     }
 
-    fn box_and_corner() -> (Polyhedron, usize) {
+    fn box_and_corner() -> (Polyhedron, VertexId) {
         let h = hull_of(&[
             (-1.0, -0.5, -0.25),
             (1.0, -0.5, -0.25),
@@ -1040,6 +1040,7 @@ mod tests {
             .vertices
             .iter()
             .position(|p| (p - Point3::new(-1.0, -0.5, -0.25)).norm() == 0.0)
+            .map(VertexId)
             .unwrap();
         (h, v)
     }
@@ -1073,6 +1074,7 @@ mod tests {
                 b: h.vertices
                     .iter()
                     .position(|p| (p - Point3::new(1.0, -0.5, -0.25)).norm() == 0.0)
+                    .map(VertexId)
                     .unwrap(),
             },
         };

@@ -127,7 +127,7 @@ fn draw_hull(
         if face.normal.dot(eye) <= 1e-9 {
             continue;
         }
-        let poly: Vec<(i32, i32)> = face.vertices.iter().map(|&v| to_px(pts[v])).collect();
+        let poly: Vec<(i32, i32)> = face.vertices.iter().map(|&v| to_px(pts[v.0])).collect();
         let fill = share(face.id).map_or(FACE_GREY, probability_colour);
         area.draw(&Polygon::new(poly.clone(), fill.filled()))
             .map_err(err)?;

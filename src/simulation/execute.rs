@@ -570,8 +570,8 @@ impl World {
         let rf = &land.faces[pose.face.0];
         let m = rf.polygon.len();
         let (a, b) = (rf.hull_vertices[edge], rf.hull_vertices[(edge + 1) % m]);
-        let pa = self.to_world(&sim.hull_vertices[a]);
-        let pb = self.to_world(&sim.hull_vertices[b]);
+        let pa = self.to_world(&sim.hull_vertices[a.0]);
+        let pb = self.to_world(&sim.hull_vertices[b.0]);
         let t = self.part_body().translation();
         let com = Vector3::new(t.x, t.y, t.z);
         let mut axis = (pb - pa).normalize();
