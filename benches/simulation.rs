@@ -83,7 +83,7 @@ fn bench_drops(c: &mut Criterion) {
         jaw: JawSettings::for_device(&device),
         drop: DropSettings::default(),
     };
-    let any = |_: FaceId, _: usize| true;
+    let any = |_: FaceId, _: sensorless::pose::EdgeId| true;
     group.bench_function("plan_10_steps_100_trials", |b| {
         b.iter(|| {
             black_box(

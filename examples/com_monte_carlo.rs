@@ -29,7 +29,7 @@ fn main() {
         }
         parts += 1;
         let f = plan.final_state.unwrap();
-        let goal = (f.face, land.faces[f.face.0].hull_vertices[f.edge]);
+        let goal = (f.face, land.faces[f.face.0].edge_vertices(f.edge)[0]);
         let device = Device::default();
         let rho = part.tolerance.com;
         let (aj, at) = (device.jaw_accuracy, device.tilt_accuracy);

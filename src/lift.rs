@@ -46,6 +46,7 @@ use serde::Serialize;
 
 use crate::device::Device;
 use crate::hull::FaceId;
+use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::replay::{Command, Pose, Replay};
 use crate::tip::edge_outward_normal;
@@ -89,9 +90,9 @@ pub fn lift_frictions(
             }
         }
     }
-    (0..rf.len())
+    rf.edges()
         .map(|edge| {
-            if rf.edge_distances[edge] <= 0.0 {
+            if rf.edge_distances[edge.0] <= 0.0 {
                 return None;
             }
             let nu = edge_outward_normal(rf, edge);
@@ -166,7 +167,7 @@ pub struct PlanLift {
     /// The face the part rests on during that push.
     pub face: FaceId,
     /// The edge flush against the jaw.
-    pub edge: usize,
+    pub edge: EdgeId,
 }
 
 /// The smallest lift friction over the pushes of `commands` (the initial push first) from every
@@ -181,14 +182,14 @@ pub fn plan_lift(land: &Landscape, replay: &mut Replay, commands: &[Command]) ->
             starts.extend(pf.stable_edges.iter().map(|&e| Pose {
                 face,
                 jaw: pf.flush_jaw_angle(e),
-                edge: Some(e),
+                edge: Some(EdgeId(e)),
             }));
         }
     }
     let mut least: Option<PlanLift> = None;
     let mut consider = |replay: &mut Replay, step: usize, pose: &Pose| {
         let Some(edge) = pose.edge else { return };
-        if let Some(friction) = replay.lift_frictions(pose.face)[edge] {
+        if let Some(friction) = replay.lift_frictions(pose.face)[edge.0] {
             if least.is_none_or(|l| friction < l.friction) {
                 least = Some(PlanLift {
                     friction,

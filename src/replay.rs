@@ -27,6 +27,7 @@ use crate::device::Device;
 use crate::hull::FaceId;
 use crate::lift::{lift_frictions, lifts};
 use crate::planar::{push_function, squeeze_function, PushFunction, SqueezeFunction};
+use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::pose::Stability;
 use crate::tip::{tilt, TiltOutcome};
@@ -40,7 +41,7 @@ pub struct Pose {
     /// The jaw's push direction, polar angle in the face's table frame, radians.
     pub jaw: f64,
     /// The edge flush with the jaw, if one is.
-    pub edge: Option<usize>,
+    pub edge: Option<EdgeId>,
 }
 
 /// One command of the device (radians).
@@ -68,7 +69,7 @@ pub enum StepFailure {
         /// The face.
         face: FaceId,
         /// The edge flush with the jaw.
-        edge: usize,
+        edge: EdgeId,
         /// The edge's lift friction.
         friction: f64,
     },
@@ -96,7 +97,7 @@ pub enum StepFailure {
         /// The face.
         face: FaceId,
         /// The edge along the jaw.
-        edge: usize,
+        edge: EdgeId,
         /// The tilt.
         theta: f64,
     },
@@ -195,9 +196,9 @@ impl<'l, 'h> Replay<'l, 'h> {
 
     /// Whether a push that left `edge` of `face` flush slid the part there: an error when the jaw
     /// lifts it instead on the device's table ([`crate::lift::lifts`]).
-    pub fn push_slides(&mut self, face: FaceId, edge: usize) -> Result<(), StepFailure> {
+    pub fn push_slides(&mut self, face: FaceId, edge: EdgeId) -> Result<(), StepFailure> {
         let device = self.device;
-        match self.lift_frictions(face)[edge] {
+        match self.lift_frictions(face)[edge.0] {
             Some(friction) if lifts(Some(friction), &device) => Err(StepFailure::PushLifts {
                 face,
                 edge,
@@ -230,7 +231,7 @@ impl<'l, 'h> Replay<'l, 'h> {
                 .map(|&e| Pose {
                     face,
                     jaw: pf.flush_jaw_angle(e),
-                    edge: Some(e),
+                    edge: Some(EdgeId(e)),
                 })
                 .collect();
             for p in &poses {
@@ -255,11 +256,11 @@ impl<'l, 'h> Replay<'l, 'h> {
                     .edge()
                     .ok_or(StepFailure::PushTie { face, jaw })?;
                 let jaw = pf.flush_jaw_angle(e);
-                self.push_slides(face, e)?;
+                self.push_slides(face, EdgeId(e))?;
                 Ok(Pose {
                     face,
                     jaw,
-                    edge: Some(e),
+                    edge: Some(EdgeId(e)),
                 })
             }
             Command::Squeeze(alpha) => {
@@ -290,7 +291,7 @@ impl<'l, 'h> Replay<'l, 'h> {
                 Ok(Pose {
                     face,
                     jaw: edge.map_or(settled, |e| pf.flush_jaw_angle(e)),
-                    edge,
+                    edge: edge.map(EdgeId),
                 })
             }
             Command::Tilt(theta) => {
@@ -298,7 +299,7 @@ impl<'l, 'h> Replay<'l, 'h> {
                 let (land, device) = (self.land, self.device);
                 let out = self
                     .tilts
-                    .entry((face.0, edge, theta.to_bits()))
+                    .entry((face.0, edge.0, theta.to_bits()))
                     .or_insert_with(|| tilt(land, face, edge, theta, &device))
                     .clone();
                 let tie = StepFailure::TiltTie { face, edge, theta };
@@ -310,7 +311,7 @@ impl<'l, 'h> Replay<'l, 'h> {
                 // and pushed poses do.
                 let jaw = match landing.edge {
                     Some(e) => match self.push_function(to) {
-                        Some(pf) => pf.flush_jaw_angle(e),
+                        Some(pf) => pf.flush_jaw_angle(e.0),
                         None => return Err(StepFailure::NotStable { face: to }),
                     },
                     None => jaw,
@@ -359,7 +360,7 @@ mod tests {
             // opposite the pivot is flush with it.
             let t = r.step(p, Command::Tilt(80f64.to_radians())).unwrap();
             let rf = &land.faces[p.face.0];
-            assert_eq!(t.face, rf.neighbours[p.edge.unwrap()]);
+            assert_eq!(t.face, rf.across(p.edge.unwrap()));
             assert!(t.edge.is_some());
         }
         let p = r.initial_poses().unwrap()[0];

@@ -35,6 +35,7 @@ use crate::plan::{
     clock_may_have_stopped, shortest_plan_with, symmetry_of, Action, Goal, PlanOptions, PlanResult,
     PlanStatus, SymmetryGroup, REPLAY_FRACTIONS,
 };
+use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::replay::{Command, Replay};
 use crate::tip::Tilts;
@@ -346,7 +347,7 @@ fn witnessed(
                 .collect()
         })
         .collect();
-    let mut goal: Option<Vec<(FaceId, usize)>> = None;
+    let mut goal: Option<Vec<(FaceId, EdgeId)>> = None;
     for start in starts {
         for run in &runs {
             let end = replay.run(start, run).ok()?;

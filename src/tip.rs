@@ -55,6 +55,7 @@ use crate::device::Device;
 pub use crate::device::{JawAfterTilt, TiltModel};
 use crate::hull::{FaceId, VertexId};
 use crate::planar::wrap_pi;
+use crate::pose::EdgeId;
 use crate::pose::RestingFace;
 use crate::pose::{Balance, Landscape, Rest, Start, Waypoint};
 use crate::FastMap;
@@ -63,7 +64,7 @@ use crate::FastMap;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TipEdge {
     /// Edge index in the resting face's table-frame polygon.
-    pub edge: usize,
+    pub edge: EdgeId,
     /// Transitional angle atan(d / h), radians.
     pub theta: f64,
     /// Tilt at which the face across the edge reaches the table.
@@ -85,7 +86,7 @@ pub struct Landing {
     pub face: Option<FaceId>,
     /// Edge of `face` flush with the jaw when it next approaches, when one edge's outward normal
     /// points against the jaw's push direction.
-    pub edge: Option<usize>,
+    pub edge: Option<EdgeId>,
     /// The jaw's push direction after the tilt, as a polar angle in `face`'s table frame (the
     /// convention of [`crate::planar`]: the direction the jaw moves when it pushes).
     pub jaw: Option<f64>,
@@ -94,34 +95,35 @@ pub struct Landing {
 }
 
 /// Outward unit normal of edge k of a counter-clockwise polygon.
-pub fn edge_outward_normal(rf: &RestingFace, k: usize) -> Vector2<f64> {
+pub fn edge_outward_normal(rf: &RestingFace, k: EdgeId) -> Vector2<f64> {
     let e = rf.edge_direction(k);
     Vector2::new(e.y, -e.x)
 }
 
 /// Transitional angle θ, tilt limit and whether tipping within the limit is possible about `edge`
 /// of `face` (cheap).
-pub fn transitional(land: &Landscape, face: FaceId, edge: usize) -> (f64, f64, bool) {
+pub fn transitional(land: &Landscape, face: FaceId, edge: EdgeId) -> (f64, f64, bool) {
     let rf = &land.faces[face.0];
     let theta = rf.tip_angle(edge);
     let nf = land.hull.face(face).normal;
-    let ng = land.hull.face(rf.neighbours[edge]).normal;
+    let ng = land.hull.face(rf.across(edge)).normal;
     let limit = nf.dot(&ng).clamp(-1.0, 1.0).acos();
     (theta, limit, theta < limit - land.tolerances().angle)
 }
 
 /// Tipping data for every edge of resting face `face` (the jaw convention of `device`).
 pub fn tip_edges(land: &Landscape, face: FaceId, device: &Device) -> Vec<TipEdge> {
-    (0..land.faces[face.0].len())
+    land.faces[face.0]
+        .edges()
         .map(|k| tip_edge(land, face, k, device))
         .collect()
 }
 
 /// Tipping data for edge `edge` of resting face `face`: what a tilt just past θ, within the limit,
 /// does (the landing of Eq. 2).
-pub fn tip_edge(land: &Landscape, face: FaceId, edge: usize, device: &Device) -> TipEdge {
+pub fn tip_edge(land: &Landscape, face: FaceId, edge: EdgeId, device: &Device) -> TipEdge {
     let rf = &land.faces[face.0];
-    let over = rf.neighbours[edge];
+    let over = rf.across(edge);
     let (theta, limit, reachable) = transitional(land, face, edge);
     let destination = if reachable {
         land_after_tip(land, face, edge, device.jaw_after_tilt)
@@ -140,7 +142,7 @@ pub fn tip_edge(land: &Landscape, face: FaceId, edge: usize, device: &Device) ->
 
 /// The landing of a part that fell back onto `face`, with `edge` along the jaw line (the jaw where
 /// `after` says).
-pub fn fell_back(land: &Landscape, face: FaceId, edge: usize, after: JawAfterTilt) -> Landing {
+pub fn fell_back(land: &Landscape, face: FaceId, edge: EdgeId, after: JawAfterTilt) -> Landing {
     let rf = &land.faces[face.0];
     let jaw = flush_jaw(rf, edge);
     let (jaw, edge) = match after {
@@ -160,7 +162,7 @@ pub fn fell_back(land: &Landscape, face: FaceId, edge: usize, after: JawAfterTil
 }
 
 /// The jaw (push) direction with edge k flush: its outward normal turned by π.
-fn flush_jaw(rf: &RestingFace, k: usize) -> f64 {
+fn flush_jaw(rf: &RestingFace, k: EdgeId) -> f64 {
     polar(&-edge_outward_normal(rf, k))
 }
 
@@ -168,17 +170,17 @@ fn flush_jaw(rf: &RestingFace, k: usize) -> f64 {
 /// angle tolerance (or the merging angle, for a merged face whose normal is a mean), or within
 /// what the part tolerance may turn the edge ([`RestingFace::edge_turn`]): the part cannot tell
 /// apart jaw directions closer than that, so a landing that close to flush is flush.
-fn facing_edge(land: &Landscape, rf: &RestingFace, jaw: f64) -> Option<usize> {
+fn facing_edge(land: &Landscape, rf: &RestingFace, jaw: f64) -> Option<EdgeId> {
     facing_edge_within(land, rf, jaw, 0.0)
 }
 
 /// [`facing_edge`] for every jaw direction within `spread` of `jaw`.
-fn facing_edge_within(land: &Landscape, rf: &RestingFace, jaw: f64, spread: f64) -> Option<usize> {
+fn facing_edge_within(land: &Landscape, rf: &RestingFace, jaw: f64, spread: f64) -> Option<EdgeId> {
     let tols = land.tolerances();
     let numerical = tols.angle.max(tols.coplanar_angle);
     let eps = land.part_tolerance().surface;
     let toward = -Vector2::new(jaw.cos(), jaw.sin());
-    (0..rf.len()).find(|&k| {
+    rf.edges().find(|&k| {
         let nv = edge_outward_normal(rf, k);
         let off = (nv.x * toward.y - nv.y * toward.x).abs().min(1.0).asin();
         off + spread <= numerical.max(rf.edge_turn(k, eps)) && nv.dot(&toward) > 0.0
@@ -187,9 +189,14 @@ fn facing_edge_within(land: &Landscape, rf: &RestingFace, jaw: f64, spread: f64)
 
 /// Follows the part from tipping over `edge` of `face` onto the face across it, to rest,
 /// carrying the jaw along.
-pub fn land_after_tip(land: &Landscape, face: FaceId, edge: usize, after: JawAfterTilt) -> Landing {
+pub fn land_after_tip(
+    land: &Landscape,
+    face: FaceId,
+    edge: EdgeId,
+    after: JawAfterTilt,
+) -> Landing {
     let rf = &land.faces[face.0];
-    let over = rf.neighbours[edge];
+    let over = rf.across(edge);
     let trace = land.descend(Start::Face(over));
     let rolled_on = trace.waypoints.len() > 1;
     let mut waypoints = Vec::with_capacity(trace.waypoints.len() + 1);
@@ -205,11 +212,9 @@ pub fn land_after_tip(land: &Landscape, face: FaceId, edge: usize, after: JawAft
     if let (false, Some(g), JawAfterTilt::FarSide) = (rolled_on, landing.face, after) {
         if g == over {
             let target = &land.faces[g.0];
-            let m = rf.len();
-            let pivot = [rf.hull_vertices[edge], rf.hull_vertices[(edge + 1) % m]];
-            let n = target.len();
-            let by_identity = (0..n).find(|&k| {
-                let e = [target.hull_vertices[k], target.hull_vertices[(k + 1) % n]];
+            let pivot = rf.edge_vertices(edge);
+            let by_identity = target.edges().find(|&k| {
+                let e = target.edge_vertices(k);
                 e == [pivot[1], pivot[0]] || e == pivot
             });
             if let Some(k) = by_identity {
@@ -227,7 +232,7 @@ pub fn land_after_tip(land: &Landscape, face: FaceId, edge: usize, after: JawAft
 fn carry(
     land: &Landscape,
     face: FaceId,
-    edge: usize,
+    edge: EdgeId,
     waypoints: &[Waypoint],
     rest: Rest,
     rolled_on: bool,
@@ -331,7 +336,7 @@ impl TiltOutcome {
 pub fn tilt(
     land: &Landscape,
     face: FaceId,
-    edge: usize,
+    edge: EdgeId,
     theta: f64,
     device: &Device,
 ) -> TiltOutcome {
@@ -363,7 +368,7 @@ fn tipped(l: Landing) -> TiltOutcome {
 fn released(
     land: &Landscape,
     face: FaceId,
-    edge: usize,
+    edge: EdgeId,
     theta: f64,
     after: JawAfterTilt,
 ) -> TiltOutcome {
@@ -450,7 +455,7 @@ pub enum TiltPiece {
         /// Half-width of their range.
         spread: f64,
         /// The edge flush with the jaw, when the jaw direction is fixed and one edge faces it.
-        edge: Option<usize>,
+        edge: Option<EdgeId>,
     },
     /// Undecided: rolling ends marginal.
     Undecided,
@@ -499,7 +504,7 @@ impl TiltFunction {
 pub struct Tilts<'l, 'h> {
     land: &'l Landscape<'h>,
     device: Device,
-    functions: Mutex<FastMap<(FaceId, usize), Arc<TiltFunction>>>,
+    functions: Mutex<FastMap<(FaceId, EdgeId), Arc<TiltFunction>>>,
 }
 
 impl<'l, 'h> Tilts<'l, 'h> {
@@ -531,7 +536,7 @@ impl<'l, 'h> Tilts<'l, 'h> {
     }
 
     /// The tilt function about `edge` of `face` ([`tilt_function`]).
-    pub fn get(&self, face: FaceId, edge: usize) -> Arc<TiltFunction> {
+    pub fn get(&self, face: FaceId, edge: EdgeId) -> Arc<TiltFunction> {
         if let Some(f) = self.lock().get(&(face, edge)) {
             return Arc::clone(f);
         }
@@ -540,7 +545,7 @@ impl<'l, 'h> Tilts<'l, 'h> {
         Arc::clone(self.lock().entry((face, edge)).or_insert(f))
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, FastMap<(FaceId, usize), Arc<TiltFunction>>> {
+    fn lock(&self) -> std::sync::MutexGuard<'_, FastMap<(FaceId, EdgeId), Arc<TiltFunction>>> {
         // A panic while holding the lock leaves complete entries only: keep using them.
         self.functions.lock().unwrap_or_else(|e| e.into_inner())
     }
@@ -650,7 +655,12 @@ fn lands(land: &Landscape, face: FaceId, jaw: f64, spread: f64) -> TiltPiece {
 ///
 /// Complexity: O(1) up to the limit; beyond it (rolling model) one rolling trace per
 /// [`TILT_SAMPLE_STEP`] of the range and about 30 per breakpoint.
-pub fn tilt_function(land: &Landscape, face: FaceId, edge: usize, device: &Device) -> TiltFunction {
+pub fn tilt_function(
+    land: &Landscape,
+    face: FaceId,
+    edge: EdgeId,
+    device: &Device,
+) -> TiltFunction {
     let (critical, limit, reachable) = transitional(land, face, edge);
     let max_tilt = (device.max_tilt + TILT_BEYOND).min(std::f64::consts::PI);
     let after = device.jaw_after_tilt;
@@ -809,7 +819,7 @@ fn widen(land: &Landscape, exact: &TiltPiece, sampled: &TiltPiece, tie: f64) -> 
 pub fn locate_break(
     land: &Landscape,
     face: FaceId,
-    edge: usize,
+    edge: EdgeId,
     device: &Device,
     lo: f64,
     hi: f64,
@@ -832,7 +842,7 @@ pub fn locate_break(
 }
 
 /// The part-frame down direction of the rolling tilt's release at `theta`.
-fn released_down(land: &Landscape, face: FaceId, edge: usize, theta: f64) -> Vector3<f64> {
+fn released_down(land: &Landscape, face: FaceId, edge: EdgeId, theta: f64) -> Vector3<f64> {
     let rf = &land.faces[face.0];
     let nu = edge_outward_normal(rf, edge);
     let (s, c) = theta.sin_cos();
@@ -867,7 +877,7 @@ mod tests {
             };
             for t in tip_edges(&land, bottom, &device) {
                 let rf = &land.faces[bottom.0];
-                let len = (rf.polygon[(t.edge + 1) % 4] - rf.polygon[t.edge]).norm();
+                let len = rf.edge_length(t.edge);
                 // An edge of length b lies at distance a/2 from the centre, and vice versa.
                 let d = if (len - b).abs() < 1e-9 {
                     a / 2.0
@@ -882,10 +892,12 @@ mod tests {
                 assert!(!landing.rolled_on);
                 let g = &land.faces[t.over.0];
                 let k = landing.edge.expect("an edge of the box faces the jaw");
-                let glen = (g.polygon[(k + 1) % 4] - g.polygon[k]).norm();
+                let glen = g.edge_length(k);
                 assert!((glen - len).abs() < 1e-12);
-                let pivot = (rf.hull_vertices[t.edge], rf.hull_vertices[(t.edge + 1) % 4]);
-                let gk = (g.hull_vertices[k], g.hull_vertices[(k + 1) % 4]);
+                let [p0, p1] = rf.edge_vertices(t.edge);
+                let pivot = (p0, p1);
+                let [g0, g1] = g.edge_vertices(k);
+                let gk = (g0, g1);
                 match after {
                     // The jaw moved to the side the part tipped from: the pivot edge is flush.
                     JawAfterTilt::FarSide => assert_eq!(gk, (pivot.1, pivot.0)),
@@ -899,11 +911,9 @@ mod tests {
                 // The jaw's push direction is the same world direction: in G's frame the pivot
                 // edge's outward normal points along it (Stays) or against it (FarSide).
                 let jaw = landing.jaw.unwrap();
-                let kp = (0..4)
-                    .find(|&j| {
-                        let e = (g.hull_vertices[j], g.hull_vertices[(j + 1) % 4]);
-                        e == (pivot.1, pivot.0)
-                    })
+                let kp = g
+                    .edges()
+                    .find(|&j| g.edge_vertices(j) == [pivot.1, pivot.0])
                     .unwrap();
                 let nu = edge_outward_normal(g, kp);
                 let along = nu.dot(&Vector2::new(jaw.cos(), jaw.sin()));
@@ -925,12 +935,15 @@ mod tests {
         let quarter = std::f64::consts::FRAC_PI_4;
         for device in [pivot(), Device::default()] {
             assert!(matches!(
-                tilt(&land, f, 0, quarter - 0.01, &device),
+                tilt(&land, f, EdgeId(0), quarter - 0.01, &device),
                 TiltOutcome::Stays(_)
             ));
-            assert_eq!(tilt(&land, f, 0, quarter, &device), TiltOutcome::Tie);
+            assert_eq!(
+                tilt(&land, f, EdgeId(0), quarter, &device),
+                TiltOutcome::Tie
+            );
             assert!(matches!(
-                tilt(&land, f, 0, quarter + 0.01, &device),
+                tilt(&land, f, EdgeId(0), quarter + 0.01, &device),
                 TiltOutcome::Tips(_)
             ));
         }
@@ -1008,7 +1021,8 @@ mod tests {
         let rest = face_with(-Vector3::x());
         let beyond = face_with(-Vector3::y());
         let rf = &land.faces[rest.0];
-        let edge = (0..rf.len())
+        let edge = rf
+            .edges()
             .find(|&k| {
                 let n = rf.rotation.inverse()
                     * Vector3::new(

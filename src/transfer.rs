@@ -48,6 +48,7 @@ use serde::Serialize;
 use crate::device::Device;
 use crate::hull::FaceId;
 use crate::planar::{relative_transfer, PushFunction, PushOutcome};
+use crate::pose::EdgeId;
 use crate::pose::{Landscape, Rest};
 use crate::replay::{Command, Pose, Replay};
 use crate::tip::{transitional, TiltPiece, Tilts};
@@ -60,7 +61,7 @@ pub struct TransferArc {
     /// Destination stable face l.
     pub to: FaceId,
     /// Edge j_Tk of face k flush with the jaw when tipping (the pivot).
-    pub pivot_edge: usize,
+    pub pivot_edge: EdgeId,
     /// Transitional angle θ_kl.
     pub theta: f64,
     /// Whether the tip is physically possible (θ below the tilt limit).
@@ -129,7 +130,7 @@ enum FaceArc {
     /// The push is a tie between these edges.
     Tie(Vec<usize>),
     /// Tipping over `pivot` does not end at rest on a face.
-    Undecided { pivot: usize, rest: Rest },
+    Undecided { pivot: EdgeId, rest: Rest },
 }
 
 /// The [`FaceArc`] of `f` at `alpha_t`: the push turns the pivot edge to the jaw, and the tilt just
@@ -138,7 +139,7 @@ enum FaceArc {
 /// tilt leaves (`reachable: false`, θ its transitional angle).
 fn face_arc(land: &Landscape, f: &FaceAfterStrategy, alpha_t: f64, tips: &Tilts) -> FaceArc {
     let pivot = match relative_transfer(f.push, f.fixed_edge, alpha_t) {
-        PushOutcome::Edge(e) => e,
+        PushOutcome::Edge(e) => EdgeId(e),
         PushOutcome::Tie(c) => return FaceArc::Tie(c),
     };
     let tf = tips.get(f.face, pivot);
@@ -986,7 +987,7 @@ pub fn verify_paper_plan(
     const TURNS: usize = 3600;
     let mut replay = Replay::new(land, device);
     // Per (face, edge flush) and tilt index: the pose after the tilt's preamble and the tilt.
-    let mut memo: HashMap<(FaceId, usize, usize), Result<Pose, String>> = HashMap::new();
+    let mut memo: HashMap<(FaceId, EdgeId, usize), Result<Pose, String>> = HashMap::new();
     for start in faces {
         let mut first_edges = BTreeSet::new();
         for s in 0..TURNS {
@@ -1000,7 +1001,7 @@ pub fn verify_paper_plan(
             let pose = Pose {
                 face: start.face,
                 jaw: start.push.flush_jaw_angle(e),
-                edge: Some(e),
+                edge: Some(EdgeId(e)),
             };
             match paper_replay(&mut replay, &mut memo, ofs_pushes, alpha_t, tilts, pose) {
                 Ok((end, _)) if end.face == final_face => {}
@@ -1026,7 +1027,7 @@ pub fn verify_paper_plan(
 /// the path taken.
 fn paper_replay(
     replay: &mut Replay,
-    memo: &mut HashMap<(FaceId, usize, usize), Result<Pose, String>>,
+    memo: &mut HashMap<(FaceId, EdgeId, usize), Result<Pose, String>>,
     ofs_pushes: &[f64],
     alpha_t: f64,
     tilts: &[f64],

@@ -47,7 +47,7 @@ fn failures_within(part: &Part, p: &AccuracyPoint) -> usize {
     device.jaw_accuracy = a;
     device.tilt_accuracy = a;
     let f = p.final_state.unwrap();
-    let goal = (f.face, land.faces[f.face.0].hull_vertices[f.edge]);
+    let goal = (f.face, land.faces[f.face.0].edge_vertices(f.edge)[0]);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     (0..2000)
         .filter(|_| {

@@ -68,14 +68,12 @@ fn a_stable_poses_transform_puts_its_face_on_the_table_below_the_centre_of_mass(
             }
             // The jaw frame of each edge: the edge on y = 0 from the origin along +x, the resting
             // face in y ≥ 0 (a part overhanging its face reaches across y = 0 above the table).
-            for e in 0..rf.len() {
+            for e in rf.edges() {
                 let j = rf.jaw_transform(&land.com, e);
                 is_rigid(&j);
-                let a = transform_point(&j, &part.hull.vertices[rf.hull_vertices[e]]);
-                let b = transform_point(
-                    &j,
-                    &part.hull.vertices[rf.hull_vertices[(e + 1) % rf.len()]],
-                );
+                let [va, vb] = rf.edge_vertices(e);
+                let a = transform_point(&j, &part.hull.vertices[va]);
+                let b = transform_point(&j, &part.hull.vertices[vb]);
                 assert!(
                     a.coords.norm() < 1e-6 * part.hull.diagonal,
                     "{name}: origin at vertex k"

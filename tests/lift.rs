@@ -165,7 +165,7 @@ fn a_plan_s_lift_is_the_lift_friction_of_the_pose_it_names_and_the_table_it_tole
         .iter()
         .find(|p| p.face == lift.face)
         .expect("the face is a stable pose");
-    assert_eq!(pose.lift_friction[lift.edge], Some(lift.friction));
+    assert_eq!(pose.lift_friction[lift.edge.0], Some(lift.friction));
     assert!(lift.friction > 0.0 && lift.friction < 0.4, "{lift:?}");
     // The initial push leaves every stable face with every stable edge flush: the plan's figure
     // is at most the lift friction of each of those poses.

@@ -449,7 +449,7 @@ fn goal(
     plan: &PlanResult,
 ) -> (sensorless::hull::FaceId, sensorless::hull::VertexId) {
     let f = plan.final_state.unwrap();
-    (f.face, land.faces[f.face.0].hull_vertices[f.edge])
+    (f.face, land.faces[f.face.0].edge_vertices(f.edge)[0])
 }
 
 #[test]

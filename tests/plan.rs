@@ -768,7 +768,7 @@ proptest! {
                     let u = nalgebra::Vector2::new(ns.jaw.cos(), ns.jaw.sin());
                     let min = poly.iter().map(|v| v.coords.dot(&u)).fold(f64::MAX, f64::min);
                     let m = poly.len();
-                    for v in [poly[e], poly[(e + 1) % m]] {
+                    for v in [poly[e.0], poly[(e.0 + 1) % m]] {
                         prop_assert!((v.coords.dot(&u) - min).abs() < 1e-9 * h.diagonal.max(1.0), "edge {e} not on the reference jaw");
                     }
                 }

@@ -164,7 +164,7 @@ mod plans {
 
     fn run(part: &Part, commands: &[Command], s: &ExecuteSettings) -> PlanSimulation {
         let land = part.landscape();
-        let anything = |_: FaceId, _: usize| true;
+        let anything = |_: FaceId, _: sensorless::pose::EdgeId| true;
         simulate_plan(
             part,
             &land,
@@ -221,7 +221,7 @@ mod plans {
         let f = plan.final_state.unwrap();
         let group = symmetry_of(&land);
         let claimed = group.pose_images(&land.faces, f.face, f.edge);
-        let goal = |face: FaceId, e: usize| claimed.contains(&(face, e));
+        let goal = |face: FaceId, e: sensorless::pose::EdgeId| claimed.contains(&(face, e));
         // The plan keeps every command at least the device's accuracy from every critical value.
         let s = settings(60, device.jaw_accuracy.min(device.tilt_accuracy));
         let sim = simulate_plan(

@@ -166,8 +166,8 @@ fn a_chamfered_box_tilted_by_80_degrees_lands_beyond_the_chamfer() {
         })
         .unwrap();
     let mut landed_beyond = 0;
-    for k in 0..base.len() {
-        let over = base.neighbours[k];
+    for k in base.edges() {
+        let over = base.across(k);
         let (critical, limit, _) = sensorless::tip::transitional(&land, base.face, k);
         if land.hull.face(over).area > 0.2 * land.hull.face(base.face).area {
             continue; // no chamfer across this edge
@@ -365,7 +365,7 @@ fn failures_within_the_accuracy(name: &str, with_com: bool, device: Device) -> O
         return None;
     }
     let f = plan.final_state.unwrap();
-    let goal = (f.face, land.faces[f.face.0].hull_vertices[f.edge]);
+    let goal = (f.face, land.faces[f.face.0].edge_vertices(f.edge)[0]);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let (a_jaw, a_tilt) = (device.jaw_accuracy, device.tilt_accuracy);
     let rho = if with_com { part.tolerance.com } else { 0.0 };

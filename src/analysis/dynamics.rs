@@ -11,6 +11,7 @@ use crate::part::Part;
 use crate::plan::{symmetry_of, Goal, PlanOptions, Step};
 use crate::pose::gauss_map_probabilities;
 use crate::pose::solid_angle_probabilities;
+use crate::pose::EdgeId;
 use crate::pose::StabilityBand;
 use crate::replay::Command;
 use crate::simulation::{drop_distribution, DropDistribution, DropSettings};
@@ -108,7 +109,7 @@ pub struct FinalClaim {
     /// The resting face.
     pub face: FaceId,
     /// The edge of its table-frame polygon along the jaw.
-    pub edge: usize,
+    pub edge: EdgeId,
 }
 
 impl PlanToRun {
@@ -179,7 +180,7 @@ pub fn simulation_report(
         }
     };
     let claim = plan.final_state;
-    if claim.face.0 >= land.faces.len() || claim.edge >= land.faces[claim.face.0].polygon.len() {
+    if claim.face.0 >= land.faces.len() || claim.edge.0 >= land.faces[claim.face.0].polygon.len() {
         return Err(format!(
             "the plan's final pose (face {}, edge {}) is not a pose of this part",
             claim.face.0, claim.edge
@@ -187,7 +188,7 @@ pub fn simulation_report(
     }
     let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
     let claimed = group.claimed_poses(&land.faces, plan.goal, claim.face, claim.edge);
-    let goal = |f: FaceId, e: usize| claimed.contains(&(f, e));
+    let goal = |f: FaceId, e: EdgeId| claimed.contains(&(f, e));
     let simulation = simulate_plan(part, &land, device, &commands, &goal, physics, settings)
         .map_err(|e| e.to_string())?;
     Ok(SimulationReport {

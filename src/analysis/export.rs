@@ -11,6 +11,7 @@ use crate::hull::FaceId;
 use crate::mesh::{write_mesh_file, Units};
 use crate::part::Part;
 use crate::plan::{symmetry_of, PlanOptions};
+use crate::pose::EdgeId;
 use crate::pose::{transform_point, Stability, Transform};
 use crate::tip::Tilts;
 
@@ -47,7 +48,7 @@ pub struct ExportReport {
     /// The resting face.
     pub face: FaceId,
     /// The edge along the jaw (jaw frame only).
-    pub edge: Option<usize>,
+    pub edge: Option<EdgeId>,
     /// The frame of the written coordinates.
     pub frame: Frame,
     /// The transform from the part frame applied to every vertex.

@@ -45,6 +45,7 @@ use crate::planar::{
 };
 use crate::pose::gauss_map_probabilities;
 use crate::pose::solid_angle_probabilities;
+use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::pose::{perturbed, Estimator, PerturbedProbabilities};
 use crate::pose::{PoseProbabilities, RestingFace, Stability, StabilityBand, Transform};
@@ -565,7 +566,7 @@ fn simulate_found_plan(
         return Ok(None);
     };
     let claimed = group.claimed_poses(&land.faces, result.goal, f.face, f.edge);
-    let goal = |face: FaceId, e: usize| claimed.contains(&(face, e));
+    let goal = |face: FaceId, e: EdgeId| claimed.contains(&(face, e));
     let commands: Vec<Command> = result.steps.iter().map(Step::command).collect();
     simulate_plan(part, land, device, &commands, &goal, physics, settings).map(Some)
 }
@@ -661,7 +662,7 @@ pub struct TippingInfo {
 #[derive(Debug, Clone, Serialize)]
 pub struct TipEdgeInfo {
     /// Edge index in the face's table-frame polygon.
-    pub edge: usize,
+    pub edge: EdgeId,
     /// Transitional angle atan(d/h).
     pub theta: f64,
     /// Largest physically possible tilt about the edge.
@@ -681,7 +682,7 @@ pub struct Destination {
     /// Stable face (null when the landing is undecided).
     pub face: Option<FaceId>,
     /// Edge of that face flush with the jaw when it next approaches (null if none is).
-    pub edge: Option<usize>,
+    pub edge: Option<EdgeId>,
     /// The jaw's push direction afterwards, polar angle in the face's table frame (one jaw for
     /// every state: the device's convention, [`crate::device::JawAfterTilt`]).
     pub jaw: Option<f64>,

@@ -15,6 +15,7 @@ use crate::hull::FaceId;
 use crate::margin::MarginOptions;
 use crate::part::Part;
 use crate::plan::{PlanOptions, Step, StepKind};
+use crate::pose::EdgeId;
 use crate::replay::{Pose, Replay};
 use crate::tip::Tilts;
 use crate::transfer::{sweep, TransferGraph};
@@ -124,7 +125,7 @@ pub struct StoryPose {
     /// The resting face.
     pub face: FaceId,
     /// The edge flush with the jaw (null: none).
-    pub edge: Option<usize>,
+    pub edge: Option<EdgeId>,
     /// The jaw's push direction, polar angle in the face's table frame, radians.
     pub jaw: f64,
 }
@@ -288,7 +289,7 @@ fn storyboard(part: &Part, options: &AnalyzeOptions, analysis: &Analysis) -> Opt
 
 /// Distinct (face, edge) states among `poses`.
 fn distinct(poses: &[Pose]) -> usize {
-    let mut keys: Vec<(usize, Option<usize>)> = poses.iter().map(|p| (p.face.0, p.edge)).collect();
+    let mut keys: Vec<(usize, Option<EdgeId>)> = poses.iter().map(|p| (p.face.0, p.edge)).collect();
     keys.sort_unstable();
     keys.dedup();
     keys.len()

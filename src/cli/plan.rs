@@ -12,6 +12,7 @@ use sensorless::margin::MarginOptions;
 use sensorless::part::Part;
 use sensorless::plan::AccuracyPoint;
 use sensorless::plan::{ActionSet, DeviceLimits, PlanOptions, PlanStatus};
+use sensorless::pose::EdgeId;
 
 use super::args::PlanArgs;
 
@@ -133,7 +134,7 @@ pub fn parse_actions(list: &str) -> Result<ActionSet> {
 /// `--robust`: the plan with the re-centred angles of the margin LP (b), when it has them.
 /// Face `face` of `part` with edge `edge` of its table-frame polygon, described on the part: the
 /// face's outward normal and area, the edge's end points (part frame) and length.
-fn describe_pose(part: &Part, face: FaceId, edge: usize, units: &str) -> String {
+fn describe_pose(part: &Part, face: FaceId, edge: EdgeId, units: &str) -> String {
     let f = part.hull.face(face);
     let n = f.normal;
     let mut s = format!(
@@ -143,10 +144,9 @@ fn describe_pose(part: &Part, face: FaceId, edge: usize, units: &str) -> String 
     );
     let land = part.landscape();
     if let Some(rf) = land.faces.iter().find(|r| r.face == face) {
-        let m = rf.hull_vertices.len();
-        if edge < m {
-            let a = part.hull.vertices[rf.hull_vertices[edge]];
-            let b = part.hull.vertices[rf.hull_vertices[(edge + 1) % m]];
+        if edge.0 < rf.len() {
+            let [a, b] = rf.edge_vertices(edge);
+            let (a, b) = (part.hull.vertices[a], part.hull.vertices[b]);
             let _ = write!(
                 s,
                 ", its edge {edge} from ({:.4}, {:.4}, {:.4}) to ({:.4}, {:.4}, {:.4}) (part \

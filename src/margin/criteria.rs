@@ -158,7 +158,7 @@ pub fn theorem_margin(
         .iter()
         .filter_map(|f| graph.arc_from(*f))
         .filter(|a| a.reachable)
-        .map(|a| linearise::tip_angle(&land.faces[a.from.0], a.pivot_edge))
+        .map(|a| linearise::tip_angle(&land.faces[a.from.0], a.pivot_edge.0))
         .collect();
     let (unique_max_gap, unique_max_com) = if loop_thetas.len() < 2 {
         (f64::INFINITY, f64::INFINITY)
@@ -175,7 +175,7 @@ pub fn theorem_margin(
         };
         let pf = f.push;
         let rf = &land.faces[f.face.0];
-        let Some(idx) = pf.stable_edges.iter().position(|&e| e == arc.pivot_edge) else {
+        let Some(idx) = pf.stable_edges.iter().position(|&e| e == arc.pivot_edge.0) else {
             continue;
         };
         let m = pf.stable_edges.len();
@@ -205,7 +205,7 @@ pub fn theorem_margin(
         if device.tilt_model == TiltModel::Rolling && !(a.reachable && reachable) {
             continue;
         }
-        let th = linearise::tip_angle(&land.faces[a.from.0], a.pivot_edge);
+        let th = linearise::tip_angle(&land.faces[a.from.0], a.pivot_edge.0);
         let lim = Linear::constant(limit);
         let gap = if a.reachable {
             lim.minus(&th)
@@ -227,6 +227,7 @@ pub fn theorem_margin(
 mod tests {
     use super::*;
     use crate::hull::convex_hull;
+    use crate::pose::EdgeId;
     use crate::Tolerances;
     use nalgebra::Point3;
 
@@ -348,9 +349,9 @@ mod tests {
             }
             let theta = |c: Point3<f64>, a: &crate::transfer::TransferArc| {
                 let rf = crate::pose::resting_face(&h, &c, a.from, land.band());
-                let hv = land.faces[a.from.0].hull_vertices[a.pivot_edge];
+                let hv = land.faces[a.from.0].edge_vertices(a.pivot_edge)[0];
                 let k = rf.hull_vertices.iter().position(|&v| v == hv).unwrap();
-                rf.tip_angle(k)
+                rf.tip_angle(EdgeId(k))
             };
             let top = arcs
                 .iter()

@@ -22,7 +22,7 @@
 use nalgebra::{Point2, Vector2, Vector3};
 
 use crate::planar::{wrap_pi, wrap_tau, PushFunction};
-use crate::pose::RestingFace;
+use crate::pose::{EdgeId, RestingFace};
 
 /// A quantity with its gradient with respect to the centre of mass (part frame), and its
 /// worst-case sensitivity to displacing the face-polygon vertices.
@@ -92,7 +92,7 @@ pub fn vertex_angle(rf: &RestingFace, vertex: usize) -> Linear {
 
 /// Signed distance from O to edge `edge`'s line (positive inside), with its gradient.
 pub fn edge_distance(rf: &RestingFace, edge: usize) -> Linear {
-    let e = rf.edge_direction(edge);
+    let e = rf.edge_direction(EdgeId(edge));
     let inward = Vector2::new(-e.y, e.x);
     let (a, b) = (rf.polygon[edge], rf.polygon[(edge + 1) % rf.len()]);
     // With O's foot at a + s(b − a), moving a (b) across the line moves the line there by 1 − s
@@ -250,7 +250,7 @@ mod tests {
                         (com_height(&rf), fd(&h, &com, f.id, |r| r.com_height), "h"),
                         (
                             tip_angle(&rf, k),
-                            fd(&h, &com, f.id, |r| r.tip_angle(idx(r))),
+                            fd(&h, &com, f.id, |r| r.tip_angle(EdgeId(idx(r)))),
                             "θ",
                         ),
                         (

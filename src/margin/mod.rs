@@ -89,6 +89,7 @@ use crate::plan::{
     symmetry_of, Action, PlanModel, PlanOptions, StateId, StateKind, Step, StepKind, SymmetryGroup,
 };
 use crate::planar::{wrap_period, wrap_pi, wrap_tau};
+use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::pose::Stability;
 use crate::tip::{locate_break, tilt, transitional, BreakKind, Tilts};
@@ -388,7 +389,7 @@ pub struct Trace<'l, 'h> {
     /// States the plan ends in.
     pub ends: BTreeSet<StateId>,
     /// Rolled states, with the tilt (face, edge, θ) that produced them.
-    pub rolled_from: HashMap<StateId, (FaceId, usize, f64)>,
+    pub rolled_from: HashMap<StateId, (FaceId, EdgeId, f64)>,
     /// A nominal failure (a tie), if any.
     pub failure: Option<String>,
 }
@@ -467,8 +468,8 @@ pub fn trace_with<'l, 'h>(
 }
 
 /// Index of the polygon vertex of `rf` that is hull vertex `hv`.
-fn vertex_index(rf: &crate::pose::RestingFace, hv: VertexId) -> Option<usize> {
-    rf.hull_vertices.iter().position(|&v| v == hv)
+fn vertex_index(rf: &crate::pose::RestingFace, hv: VertexId) -> Option<EdgeId> {
+    rf.hull_vertices.iter().position(|&v| v == hv).map(EdgeId)
 }
 
 /// The jaw angle of a state as a linear function of the centre of mass, and how fast it turns
@@ -486,7 +487,7 @@ fn jaw_linear(
         // by displacements of the edge's ends.
         let edge = st.edge().expect("a state that is not rolled is flush");
         return (
-            linearise::edge_normal(&land.faces[st.face.0], st.jaw, edge),
+            linearise::edge_normal(&land.faces[st.face.0], st.jaw, edge.0),
             0.0,
         );
     };
@@ -523,11 +524,11 @@ fn jaw_linear(
 /// not depend on the centre of mass or the tilt; one that pivots on a vertex does).
 fn rolled_jaw(
     land: &Landscape,
-    (face, edge, theta): (FaceId, usize, f64),
+    (face, edge, theta): (FaceId, EdgeId, f64),
     device: &Device,
     fd_step: f64,
 ) -> Option<(Linear, f64)> {
-    let hv = land.faces[face.0].hull_vertices[edge];
+    let hv = land.faces[face.0].edge_vertices(edge)[0];
     let h = fd_step * land.hull.diagonal;
     let jaw_at = |dc: Vector3<f64>, theta: f64| -> Option<f64> {
         let l = land.with_com(land.com + dc).as_executed();
@@ -571,13 +572,13 @@ fn rolled_jaw(
 fn break_linear(
     land: &Landscape,
     face: FaceId,
-    edge: usize,
+    edge: EdgeId,
     (theta, kind): (f64, BreakKind),
     device: &Device,
     fd_step: f64,
 ) -> Linear {
     match kind {
-        BreakKind::Transitional => linearise::tip_angle(&land.faces[face.0], edge),
+        BreakKind::Transitional => linearise::tip_angle(&land.faces[face.0], edge.0),
         BreakKind::Limit => Linear {
             value: theta,
             grad: Vector3::zeros(),
@@ -587,12 +588,12 @@ fn break_linear(
             // Followed by bisection near where it is, at the centre of mass moved along each
             // axis and with the jaw edge turned (in-plane vertex displacements turn it by up to
             // 2/L per unit, and the tilt's axis with it).
-            let hv = land.faces[face.0].hull_vertices[edge];
+            let hv = land.faces[face.0].edge_vertices(edge)[0];
             let h = fd_step * land.hull.diagonal;
             // The finite differences move it by far less than this, and no other breakpoint of
             // the function lies as near.
             let window = 1e-4;
-            let near = |l: &Landscape, k: usize| {
+            let near = |l: &Landscape, k: EdgeId| {
                 locate_break(l, face, k, device, theta - window, theta + window)
             };
             let at = |dc: Vector3<f64>| -> Option<f64> {
@@ -632,19 +633,19 @@ fn break_linear(
 /// apart along the edge's normal), the rest of the polygon as it is.
 fn turn_edge(
     rf: &crate::pose::RestingFace,
-    edge: usize,
+    edge: EdgeId,
     phi: f64,
     band: &crate::pose::StabilityBand,
 ) -> crate::pose::RestingFace {
-    let m = rf.len();
-    let (a, b) = (rf.polygon[edge], rf.polygon[(edge + 1) % m]);
+    let (ia, ib) = rf.ends(edge);
+    let (a, b) = (rf.polygon[ia], rf.polygon[ib]);
     let mid = nalgebra::center(&a, &b);
     let half = (b - a) / 2.0;
     let (s, c) = phi.sin_cos();
     let turned = nalgebra::Vector2::new(c * half.x - s * half.y, s * half.x + c * half.y);
     let mut polygon = rf.polygon.clone();
-    polygon[edge] = mid - turned;
-    polygon[(edge + 1) % m] = mid + turned;
+    polygon[ia] = mid - turned;
+    polygon[ib] = mid + turned;
     rf.with_polygon(polygon, band)
 }
 
@@ -698,11 +699,11 @@ struct ConditionRows<'a, 'l, 'h> {
     fd_step: f64,
     rows: Vec<RobustRow>,
     jaw_cache: HashMap<StateId, (Linear, f64)>,
-    break_cache: HashMap<(FaceId, usize, u64), Linear>,
+    break_cache: HashMap<(FaceId, EdgeId, u64), Linear>,
     /// Faces whose stability some transition relies on.
     must_stay_stable: BTreeSet<FaceId>,
     /// Edges whose push-stability some transition relies on.
-    push_stable: BTreeSet<(FaceId, usize)>,
+    push_stable: BTreeSet<(FaceId, EdgeId)>,
 }
 
 impl ConditionRows<'_, '_, '_> {
@@ -720,7 +721,7 @@ impl ConditionRows<'_, '_, '_> {
         let Some(e) = t.model.state(next).edge() else {
             return;
         };
-        let Some(idx) = pf.stable_edges.iter().position(|&x| x == e) else {
+        let Some(idx) = pf.stable_edges.iter().position(|&x| x == e.0) else {
             return;
         };
         self.push_stable.insert((st.face, e));
@@ -871,7 +872,7 @@ impl ConditionRows<'_, '_, '_> {
             });
         }
         let (theta_k, limit, reachable) = transitional(land, st.face, edge);
-        let th = linearise::tip_angle(rf, edge);
+        let th = linearise::tip_angle(rf, edge.0);
         if reachable && step.angle > theta_k {
             // Tipped past the transitional angle within the limit: that stays so.
             self.rows.push(RobustRow {
@@ -942,7 +943,7 @@ fn structural_rows(
     land: &Landscape,
     t: &Trace,
     must_stay_stable: &BTreeSet<FaceId>,
-    push_stable: &BTreeSet<(FaceId, usize)>,
+    push_stable: &BTreeSet<(FaceId, EdgeId)>,
     rows: &mut Vec<RobustRow>,
 ) {
     let plain = |l: &Linear, label: String| RobustRow {
@@ -996,7 +997,7 @@ fn structural_rows(
             let trail = linearise::trail(rf, pf, k);
             let label = |s: &str| format!("face {f} edge {k}: {s}");
             if lead.value > 0.0 && trail.value > 0.0 {
-                if !push_stable.contains(&(rf.face, k)) {
+                if !push_stable.contains(&(rf.face, EdgeId(k))) {
                     continue;
                 }
                 rows.push(plain(&lead, label("stays push-stable (δ⁻)")));
@@ -1180,7 +1181,7 @@ pub fn plan_margin_with(
             let w = weights(land, options);
             let st = tr.model.state(first);
             let edge = st.edge().expect("orients: the end has an edge flush");
-            let goal = (st.face, land.faces[st.face.0].hull_vertices[edge]);
+            let goal = (st.face, land.faces[st.face.0].edge_vertices(edge)[0]);
             let eps = monte_carlo::ErrorSize {
                 alpha: t * w.alpha,
                 theta: t * w.theta,

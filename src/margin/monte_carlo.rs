@@ -34,6 +34,7 @@ use crate::deadline::{Deadline, Expired};
 use crate::device::Device;
 use crate::hull::{FaceId, VertexId};
 use crate::plan::{verify_plan_to, Action, PlanModel, PlanOptions, Step, StepKind, SymmetryGroup};
+use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::replay::{Command, Pose, Replay};
 
@@ -222,7 +223,7 @@ pub fn succeeds(
     let goals = goal_images(land, goal, group);
     let matches_goal = |p: &Pose| {
         p.edge.is_some_and(|e| {
-            let v = perturbed.faces[p.face.0].hull_vertices[e];
+            let v = perturbed.faces[p.face.0].edge_vertices(e)[0];
             goals.binary_search(&(p.face, v)).is_ok()
         })
     };
@@ -253,13 +254,14 @@ fn goal_images(
         .hull_vertices
         .iter()
         .position(|&v| v == goal.1)
+        .map(EdgeId)
     else {
         return Vec::new();
     };
     let mut out: Vec<(FaceId, VertexId)> = group
         .pose_images(&land.faces, goal.0, edge)
         .into_iter()
-        .map(|(face, e)| (face, land.faces[face.0].hull_vertices[e]))
+        .map(|(face, e)| (face, land.faces[face.0].edge_vertices(e)[0]))
         .collect();
     out.sort_unstable();
     out.dedup();
@@ -296,7 +298,7 @@ pub fn succeeds_by_verification(
     let goals = goal_images(land, goal, group);
     let matches_goal = |p: &Pose| {
         p.edge.is_some_and(|e| {
-            let v = perturbed.faces[p.face.0].hull_vertices[e];
+            let v = perturbed.faces[p.face.0].edge_vertices(e)[0];
             goals.binary_search(&(p.face, v)).is_ok()
         })
     };

@@ -121,6 +121,7 @@ use crate::device::Device;
 pub use crate::device::DeviceLimits;
 use crate::hull::FaceId;
 use crate::lift::PlanLift;
+use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::pose::{Stability, Transform};
 use crate::replay::Command;
@@ -459,7 +460,7 @@ pub struct FinalState {
     /// Hull face resting on the table.
     pub face: FaceId,
     /// Edge of its table-frame polygon flush with the jaw.
-    pub edge: usize,
+    pub edge: EdgeId,
     /// The part's pose: the transform from the part frame to the jaw frame of `edge`
     /// ([`crate::pose`]: the table z = 0, the jaw's face y = 0).
     pub transform: Transform,

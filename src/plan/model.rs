@@ -89,6 +89,7 @@ use crate::lift::{lift_frictions, PlanLift};
 use crate::planar::{
     push_function, squeeze_function, wrap_pi, wrap_tau, PushFunction, SqueezeFunction,
 };
+use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::pose::{RestingFace, Stability};
 use crate::tip::{fell_back, BreakKind, Landing, TiltPiece, Tilts};
@@ -106,7 +107,7 @@ pub enum StateKind {
     /// Edge `edge` of the face's table-frame polygon is flush with the jaw.
     Flush {
         /// Edge index in the face's table-frame polygon.
-        edge: usize,
+        edge: EdgeId,
     },
     /// The jaw-side direction has polar angle `turn` in the face's table frame, no edge along it;
     /// where a tilt's landing depends on the tilt continuously, the jaw direction is only known
@@ -134,7 +135,7 @@ pub struct State {
 
 impl State {
     /// The flush edge, if any.
-    pub fn edge(&self) -> Option<usize> {
+    pub fn edge(&self) -> Option<EdgeId> {
         match self.kind {
             StateKind::Flush { edge } => Some(edge),
             StateKind::Rolled { .. } => None,
@@ -625,7 +626,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                         friction,
                         step: 0,
                         face: f.face,
-                        edge: e,
+                        edge: EdgeId(e),
                     })
                 })
             })
@@ -953,12 +954,12 @@ fn face_model(
         .map(|k| {
             states.push(State {
                 face: rf.face,
-                kind: StateKind::Flush { edge: k },
+                kind: StateKind::Flush { edge: EdgeId(k) },
                 jaw: push.flush_jaw_angle(k),
                 slot,
             });
             // Each end of the edge may move by the part tolerance.
-            jaw_uncertainty.push(rf.edge_turn(k, part.surface));
+            jaw_uncertainty.push(rf.edge_turn(EdgeId(k), part.surface));
             StateId((states.len() - 1) as u32)
         })
         .collect();
@@ -1049,7 +1050,7 @@ fn tilt_table(
     let landing_state = |l: &Landing, build: &mut StateBuilder| -> Option<StateId> {
         let g = slot_of[l.face?.0]?;
         match l.edge {
-            Some(e) => Some(faces[g].flush[e]),
+            Some(e) => Some(faces[g].flush[e.0]),
             None => Some(build.rolled(g, faces[g].face, l.jaw? - PI, 0.0)),
         }
     };
@@ -1068,7 +1069,7 @@ fn tilt_table(
             } => {
                 let g_slot = slot_of[g.0]?;
                 match e {
-                    Some(e) => Some(faces[g_slot].flush[e]),
+                    Some(e) => Some(faces[g_slot].flush[e.0]),
                     None => Some(build.rolled(g_slot, g, jaw - PI, spread)),
                 }
             }
@@ -1095,7 +1096,7 @@ fn tilt_table(
 fn break_turn(
     land: &Landscape,
     rf: &RestingFace,
-    edge: usize,
+    edge: EdgeId,
     kind: BreakKind,
     part: &crate::tolerance::PartTolerance,
 ) -> f64 {
@@ -1105,11 +1106,11 @@ fn break_turn(
     }
     match kind {
         BreakKind::Transitional => {
-            let (d, h) = (rf.edge_distances[edge], rf.com_height);
+            let (d, h) = (rf.edge_distances[edge.0], rf.com_height);
             delta * (d.abs() + h) / (d * d + h * h)
         }
         BreakKind::Limit => {
-            let g = land.hull.face(rf.neighbours[edge]);
+            let g = land.hull.face(rf.across(edge));
             let f = land.hull.face(rf.face);
             2.0 * part.surface * (1.0 / f.area.sqrt() + 1.0 / g.area.sqrt())
         }
@@ -1118,7 +1119,7 @@ fn break_turn(
 }
 
 /// The (face, edge) of flush state `s`.
-fn states_face_edge(states: &[State], s: usize) -> (FaceId, usize) {
+fn states_face_edge(states: &[State], s: usize) -> (FaceId, EdgeId) {
     let st = states[s];
     let StateKind::Flush { edge } = st.kind else {
         unreachable!("only flush states have tilt functions")
@@ -1603,7 +1604,7 @@ impl PlanModel<'_, '_> {
         match st.kind {
             StateKind::Flush { edge } => {
                 let e = group.map_edge(el, &self.land.faces, st.face, edge)?;
-                Some(self.faces[slot].flush[e])
+                Some(self.faces[slot].flush[e.0])
             }
             StateKind::Rolled { turn, spread } => {
                 let t = turn + group.yaw(el, &self.land.faces, st.face)?;

@@ -41,6 +41,7 @@ use super::symmetry::SymmetryGroup;
 use super::verify::{verify_plan_to, Verification};
 use super::{steps_of, PlanOptions, Step, StepKind, MAX_MERGE_STEPS};
 use crate::hull::FaceId;
+use crate::pose::EdgeId;
 use crate::pose::Transform;
 use crate::replay::Pose;
 use crate::FastMap;
@@ -52,7 +53,7 @@ pub struct FinalPose {
     pub face: FaceId,
     /// Edge of its table-frame polygon flush with the jaw (null when the part ends rolled, with
     /// a known turn but no edge along the jaw).
-    pub edge: Option<usize>,
+    pub edge: Option<EdgeId>,
     /// Probability of ending here: the drop probability of the initial states that end here
     /// (null when the pose probabilities could not be computed).
     pub probability: Option<f64>,
@@ -164,7 +165,7 @@ pub struct PairState {
     /// The hull face it rests on.
     pub face: FaceId,
     /// The edge flush with the jaw (null: rolled, a known turn but no edge along the jaw).
-    pub edge: Option<usize>,
+    pub edge: Option<EdgeId>,
 }
 
 /// What the device's actions of one kind do to a [`DeadPair`].
@@ -529,7 +530,7 @@ fn finals_of(
             .then(a.edge.cmp(&b.edge))
     });
     let land = model.landscape();
-    let mut accepted: Vec<(FaceId, Option<usize>)> = Vec::new();
+    let mut accepted: Vec<(FaceId, Option<EdgeId>)> = Vec::new();
     for &s in last {
         let st = model.state(s);
         match st.kind {
@@ -542,7 +543,7 @@ fn finals_of(
             // A rolled pose is matched by its face: the replay's jaw turn is continuous.
             StateKind::Rolled { .. } => accepted.extend(
                 group
-                    .pose_images(&land.faces, st.face, 0)
+                    .pose_images(&land.faces, st.face, EdgeId(0))
                     .into_iter()
                     .map(|(f, _)| (f, None)),
             ),

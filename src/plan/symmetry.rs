@@ -59,6 +59,7 @@ use serde::Serialize;
 
 use super::Goal;
 use crate::hull::{cube_map, FaceId, Polyhedron};
+use crate::pose::EdgeId;
 use crate::pose::RestingFace;
 use crate::tolerance::{PartTolerance, Tolerances};
 use crate::FastMap;
@@ -116,9 +117,9 @@ impl SymmetryGroup {
         &self,
         faces: &[RestingFace],
         face: FaceId,
-        edge: usize,
-    ) -> Vec<(FaceId, usize)> {
-        let mut out: Vec<(FaceId, usize)> = self
+        edge: EdgeId,
+    ) -> Vec<(FaceId, EdgeId)> {
+        let mut out: Vec<(FaceId, EdgeId)> = self
             .elements
             .iter()
             .filter_map(|g| Some((g.face_map[face.0]?, self.map_edge(g, faces, face, edge)?)))
@@ -135,8 +136,8 @@ impl SymmetryGroup {
         faces: &[RestingFace],
         goal: Goal,
         face: FaceId,
-        edge: usize,
-    ) -> Vec<(FaceId, usize)> {
+        edge: EdgeId,
+    ) -> Vec<(FaceId, EdgeId)> {
         match goal {
             Goal::Unique => vec![(face, edge)],
             Goal::UniqueUpToSymmetry => self.pose_images(faces, face, edge),
@@ -165,8 +166,8 @@ impl SymmetryGroup {
         g: &Symmetry,
         faces: &[RestingFace],
         face: FaceId,
-        edge: usize,
-    ) -> Option<usize> {
+        edge: EdgeId,
+    ) -> Option<EdgeId> {
         let image = g.face_map[face.0]?;
         let yaw = self.yaw(g, faces, face)?;
         let (rf, rg) = (&faces[face.0], &faces[image.0]);
@@ -174,9 +175,9 @@ impl SymmetryGroup {
         let len = rf.edge_length(edge);
         let tol_len = self.tolerance.max(1e-12 * len.max(1.0));
         let tol_angle = (2.0 * tol_len / len.max(f64::MIN_POSITIVE)).min(1.0).asin() + 1e-9;
-        (0..rg.len())
+        rg.edges()
             .filter(|&k| {
-                (rg.edge_distances[k] - rf.edge_distances[edge]).abs() <= 2.0 * tol_len
+                (rg.edge_distances[k.0] - rf.edge_distances[edge.0]).abs() <= 2.0 * tol_len
                     && crate::planar::wrap_pi(normal_angle(rg, k) - nu).abs() <= tol_angle
             })
             .min_by(|&a, &b| {
@@ -188,7 +189,7 @@ impl SymmetryGroup {
 }
 
 /// Polar angle of edge k's outward normal in its face's table frame.
-fn normal_angle(rf: &RestingFace, k: usize) -> f64 {
+fn normal_angle(rf: &RestingFace, k: EdgeId) -> f64 {
     let e = rf.edge_direction(k);
     let n = Vector2::new(e.y, -e.x);
     n.y.atan2(n.x)

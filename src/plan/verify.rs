@@ -26,6 +26,7 @@ use serde::Serialize;
 use super::model::{Action, PlanModel};
 use super::symmetry::SymmetryGroup;
 use crate::hull::FaceId;
+use crate::pose::EdgeId;
 use crate::replay::{Command, Pose, Replay};
 use crate::FastMap;
 
@@ -57,7 +58,7 @@ pub fn verify_plan(
     model: &PlanModel,
     group: &SymmetryGroup,
     steps: &[Action],
-    goal: (FaceId, usize),
+    goal: (FaceId, EdgeId),
     samples: usize,
 ) -> Verification {
     let land = model.landscape();
@@ -104,10 +105,10 @@ pub fn verify_plan_to(
         let start = Pose {
             face,
             jaw: model.faces[slot].push.flush_jaw_angle(e),
-            edge: Some(e),
+            edge: Some(EdgeId(e)),
         };
         // The initial push that left this edge flush must have slid the part there.
-        if let Err(why) = r.push_slides(face, e) {
+        if let Err(why) = r.push_slides(face, EdgeId(e)) {
             first.get_or_insert(format!("from face {} edge {e}: {why}", face.0));
             return false;
         }
@@ -118,8 +119,10 @@ pub fn verify_plan_to(
                 Ok(end) => {
                     ok = false;
                     first.get_or_insert(format!(
-                        "from face {} edge {e} (steps at {fraction} of their intervals): ends on face {} edge {:?}, not the final state",
-                        face.0, end.face.0, end.edge
+                        "from face {} edge {e} (steps at {fraction} of their intervals): ends on face {} {}, not the final state",
+                        face.0,
+                        end.face.0,
+                        end.edge.map_or("with no edge along the jaw".to_string(), |k| format!("edge {k}"))
                     ));
                 }
                 Err(why) => {

@@ -52,7 +52,7 @@
 //! [`perturbed`] (their averages over an uncertain centre of mass).
 
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, Vector2, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::hull::{FaceId, Polyhedron, VertexId};
 use crate::tolerance::{PartTolerance, Tolerances};
@@ -314,10 +314,44 @@ pub struct RestingFace {
     /// Whether the centre of mass projects inside, clear of the band.
     pub stability: Stability,
     /// For a shallow face, the edge the part drains over (module doc).
-    pub drain: Option<usize>,
+    pub drain: Option<EdgeId>,
+}
+
+/// An edge of a [`RestingFace`]: edge k runs from `polygon[k]` to `polygon[k + 1]`
+/// (counter-clockwise seen from above the table). Its ids are local to the face; the JSON
+/// documents write it as the bare number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct EdgeId(pub usize);
+
+impl std::fmt::Display for EdgeId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
 }
 
 impl RestingFace {
+    /// The face's edges, in polygon order.
+    pub fn edges(&self) -> impl Iterator<Item = EdgeId> {
+        (0..self.polygon.len()).map(EdgeId)
+    }
+
+    /// The polygon indices of edge `e`'s two ends, in order.
+    pub fn ends(&self, e: EdgeId) -> (usize, usize) {
+        (e.0, (e.0 + 1) % self.polygon.len())
+    }
+
+    /// The hull face across edge `e`.
+    pub fn across(&self, e: EdgeId) -> FaceId {
+        self.neighbours[e.0]
+    }
+
+    /// The hull vertices of edge `e`'s two ends, in order.
+    pub fn edge_vertices(&self, e: EdgeId) -> [VertexId; 2] {
+        let (a, b) = self.ends(e);
+        [self.hull_vertices[a], self.hull_vertices[b]]
+    }
+
     /// Number of edges (= vertices) of the polygon.
     pub fn len(&self) -> usize {
         self.polygon.len()
@@ -350,13 +384,13 @@ impl RestingFace {
 
     /// Transitional (tipping) angle about edge k: atan(d/h), the tilt at which the centre of mass
     /// passes over the edge (the paper's §II.B).
-    pub fn tip_angle(&self, edge: usize) -> f64 {
-        self.edge_distances[edge].atan2(self.com_height)
+    pub fn tip_angle(&self, edge: EdgeId) -> f64 {
+        self.edge_distances[edge.0].atan2(self.com_height)
     }
 
     /// Smallest tipping angle over the edges.
     pub fn min_tip_angle(&self) -> f64 {
-        (0..self.len())
+        self.edges()
             .map(|k| self.tip_angle(k))
             .fold(f64::INFINITY, f64::min)
     }
@@ -378,13 +412,14 @@ impl RestingFace {
     }
 
     /// Length of edge k.
-    pub fn edge_length(&self, edge: usize) -> f64 {
-        (self.polygon[(edge + 1) % self.len()] - self.polygon[edge]).norm()
+    pub fn edge_length(&self, edge: EdgeId) -> f64 {
+        let (a, b) = self.ends(edge);
+        (self.polygon[b] - self.polygon[a]).norm()
     }
 
     /// How far a part tolerance `eps` may turn edge k's normal, radians: each end of the edge
     /// may move by `eps` (0 for the mesh as drawn).
-    pub fn edge_turn(&self, k: usize, eps: f64) -> f64 {
+    pub fn edge_turn(&self, k: EdgeId, eps: f64) -> f64 {
         if eps == 0.0 {
             return 0.0;
         }
@@ -392,9 +427,9 @@ impl RestingFace {
     }
 
     /// Unit direction of edge k in the table frame.
-    pub fn edge_direction(&self, edge: usize) -> Vector2<f64> {
-        let a = self.polygon[edge];
-        let b = self.polygon[(edge + 1) % self.len()];
+    pub fn edge_direction(&self, edge: EdgeId) -> Vector2<f64> {
+        let (a, b) = self.ends(edge);
+        let (a, b) = (self.polygon[a], self.polygon[b]);
         (b - a).normalize()
     }
 
@@ -440,10 +475,10 @@ impl RestingFace {
     /// The rigid transform from the part frame to the jaw frame of edge `edge` (module doc): the
     /// table frame turned about z so that the edge runs along +x, shifted to the edge's first
     /// vertex.
-    pub fn jaw_transform(&self, com: &Point3<f64>, edge: usize) -> Transform {
+    pub fn jaw_transform(&self, com: &Point3<f64>, edge: EdgeId) -> Transform {
         let d = self.edge_direction(edge);
         let turn = Matrix3::new(d.x, d.y, 0.0, -d.y, d.x, 0.0, 0.0, 0.0, 1.0);
-        let a = self.polygon[edge];
+        let a = self.polygon[edge.0];
         let r = turn * self.rotation.matrix();
         let t = turn * (Vector3::new(-a.x, -a.y, self.com_height) - self.rotation * com.coords);
         transform(&r, &t)

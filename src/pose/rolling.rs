@@ -64,6 +64,7 @@ use super::{
     diamond_angle, resting_faces, resting_faces_like, RestingFace, Stability, StabilityBand,
 };
 use crate::hull::{FaceId, Polyhedron, SupportWalk, VertexId};
+use crate::pose::EdgeId;
 use crate::tolerance::{PartTolerance, Tolerances};
 
 /// Where a trace of quasi-static rolling stopped.
@@ -299,7 +300,7 @@ impl<'a> Landscape<'a> {
                     (deeper && pass <= limit).then_some((pass, k))
                 })
                 .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            changes.push((rf.face, drain.map(|d| d.1)));
+            changes.push((rf.face, drain.map(|d| EdgeId(d.1))));
         }
         for (face, drain) in changes {
             let rf = &mut self.faces[face.0];
@@ -576,7 +577,7 @@ impl<'a> Landscape<'a> {
             Stability::Shallow => {
                 // Over its lowest pass, into the deeper basin beyond (crate::pose).
                 let k = rf.drain.expect("a shallow face drains over an edge");
-                let to = rf.neighbours[k];
+                let to = rf.across(k);
                 return Next::Move(
                     State::Face(to),
                     Some(Waypoint {

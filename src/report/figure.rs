@@ -497,7 +497,7 @@ pub fn step_picture(
         outline.push(poly[0]);
         root.draw(&PathElement::new(outline, EDGE.stroke_width(1)))
             .map_err(err)?;
-        if let Some(e) = pose.edge.filter(|&e| e < poly.len()) {
+        if let Some(e) = pose.edge.map(|e| e.0).filter(|&e| e < poly.len()) {
             root.draw(&PathElement::new(
                 vec![poly[e], poly[(e + 1) % poly.len()]],
                 ACCENT.stroke_width(3),

@@ -278,7 +278,7 @@ fn render_plan_summary(p: &PlanDocument) -> String {
              face {} with edge {} against the jaw",
             render_steps(&r.steps),
             r.final_state.map_or(0, |f| f.face.0),
-            r.final_state.map_or(0, |f| f.edge),
+            r.final_state.map_or(0, |f| f.edge.0),
         );
     }
     if let Some(d) = &r.dead_pair {

@@ -37,6 +37,7 @@ use super::{PhysicsSettings, Settled, SimPart, SimulationError, World};
 use crate::device::{Device, JawAfterTilt};
 use crate::hull::FaceId;
 use crate::part::Part;
+use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::replay::{Command, Pose, Replay};
 
@@ -135,9 +136,9 @@ pub struct Divergence {
     pub step: usize,
     /// The predicted face and edge (null: the model has no decided outcome from the simulated
     /// pose before the step, a tie or a face it does not call stable).
-    pub predicted: Option<(FaceId, Option<usize>)>,
+    pub predicted: Option<(FaceId, Option<EdgeId>)>,
     /// The simulated face and flush edge.
-    pub simulated: (FaceId, Option<usize>),
+    pub simulated: (FaceId, Option<EdgeId>),
     /// The simulated pose before the step: its face, and the jaw's push direction as the step
     /// commanded it (after a push's turn, error included), polar angle in that face's table frame.
     pub before: (FaceId, f64),
@@ -157,7 +158,7 @@ pub struct TrialOutcome {
     /// The first step whose simulated outcome differs from the quasi-static prediction.
     pub diverged: Option<Divergence>,
     /// The face and flush edge it ended on (null when it was never at rest).
-    pub ended: Option<(FaceId, Option<usize>)>,
+    pub ended: Option<(FaceId, Option<EdgeId>)>,
 }
 
 /// The simulated plan: success rate, failure modes, where the model and the dynamics part.
@@ -187,7 +188,7 @@ pub fn simulate_plan(
     land: &Landscape,
     device: &Device,
     commands: &[Command],
-    goal: &(dyn Fn(FaceId, usize) -> bool + Sync),
+    goal: &(dyn Fn(FaceId, EdgeId) -> bool + Sync),
     physics: &PhysicsSettings,
     settings: &ExecuteSettings,
 ) -> Result<PlanSimulation, SimulationError> {
@@ -282,9 +283,9 @@ fn ball(rng: &mut impl Rng) -> Vector3<f64> {
 pub const FLUSH_TOLERANCE: f64 = 10.0 * std::f64::consts::PI / 180.0;
 
 /// The edge of `pose`'s face whose flush jaw angle is nearest to its jaw.
-fn nearest_edge(replay: &mut Replay, pose: Pose) -> usize {
+fn nearest_edge(replay: &mut Replay, pose: Pose) -> EdgeId {
     let Some(pf) = replay.push_function(pose.face) else {
-        return 0;
+        return EdgeId(0);
     };
     let off = |e: usize| {
         let d = (pose.jaw - pf.flush_jaw_angle(e) + std::f64::consts::PI)
@@ -292,9 +293,11 @@ fn nearest_edge(replay: &mut Replay, pose: Pose) -> usize {
             - std::f64::consts::PI;
         d.abs()
     };
-    (0..pf.normals.len())
-        .min_by(|&a, &b| off(a).total_cmp(&off(b)))
-        .unwrap_or(0)
+    EdgeId(
+        (0..pf.normals.len())
+            .min_by(|&a, &b| off(a).total_cmp(&off(b)))
+            .unwrap_or(0),
+    )
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -304,7 +307,7 @@ fn trial(
     device: &Device,
     commands: &[Command],
     errors: &[f64],
-    goal: &(dyn Fn(FaceId, usize) -> bool + Sync),
+    goal: &(dyn Fn(FaceId, EdgeId) -> bool + Sync),
     physics: &PhysicsSettings,
     settings: &ExecuteSettings,
     rotation: UnitQuaternion<f64>,
@@ -386,11 +389,7 @@ fn trial(
     outcome.ended = Some((end.face, end.edge));
     outcome.success = end.edge.is_some_and(|e| goal(end.face, e));
     if !outcome.success {
-        let face_reached = land.faces[end.face.0]
-            .polygon
-            .iter()
-            .enumerate()
-            .any(|(e, _)| goal(end.face, e));
+        let face_reached = land.faces[end.face.0].edges().any(|e| goal(end.face, e));
         outcome.failure = Some(if face_reached {
             FailureKind::WrongEdge
         } else {
@@ -433,7 +432,7 @@ impl World {
         Pose {
             face,
             jaw: table_jaw,
-            edge,
+            edge: edge.map(EdgeId),
         }
     }
 
@@ -564,12 +563,11 @@ impl World {
         land: &Landscape,
         physics: &PhysicsSettings,
         pose: Pose,
-        edge: usize,
+        edge: EdgeId,
         theta: f64,
     ) -> Result<(), FailureKind> {
         let rf = &land.faces[pose.face.0];
-        let m = rf.polygon.len();
-        let (a, b) = (rf.hull_vertices[edge], rf.hull_vertices[(edge + 1) % m]);
+        let [a, b] = rf.edge_vertices(edge);
         let pa = self.to_world(&sim.hull_vertices[a.0]);
         let pb = self.to_world(&sim.hull_vertices[b.0]);
         let t = self.part_body().translation();

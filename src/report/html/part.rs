@@ -676,7 +676,7 @@ fn tipping_section(a: &Analysis) -> String {
                     } else {
                         String::new()
                     },
-                    int(&at("edge"), e.edge),
+                    int(&at("edge"), e.edge.0),
                     num(&at("theta"), e.theta, 4),
                     deg(&at("theta"), e.theta, 2),
                     deg(&at("limit"), e.limit, 2),
@@ -727,7 +727,7 @@ fn graph_section(doc: &ReviewDocument) -> String {
                 "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
                 face(&at("from"), arc.from),
                 face(&at("to"), arc.to),
-                int(&at("pivot_edge"), arc.pivot_edge),
+                int(&at("pivot_edge"), arc.pivot_edge.0),
                 num(&at("theta"), arc.theta, 4),
                 deg(&at("theta"), arc.theta, 2),
                 if arc.reachable { "yes" } else { "no: beyond the tilt limit" }
@@ -796,7 +796,7 @@ fn plan(doc: &ReviewDocument) -> String {
             "<p>Final pose: {} on the table with its edge {} against the jaw{}. Symmetry group \
              order {}.</p>",
             face("/analysis/plan/final/face", f.face),
-            int("/analysis/plan/final/edge", f.edge),
+            int("/analysis/plan/final/edge", f.edge.0),
             if name(&r.goal) == "unique" {
                 ""
             } else {
@@ -837,7 +837,7 @@ fn plan(doc: &ReviewDocument) -> String {
                     s,
                     "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                     face(&at("face"), f.face),
-                    f.edge.map_or("rolled".into(), |e| int(&at("edge"), e)),
+                    f.edge.map_or("rolled".into(), |e| int(&at("edge"), e.0)),
                     opt(&at("probability"), f.probability, 4),
                     int(&at("initial_states"), f.initial_states)
                 );
@@ -1012,7 +1012,7 @@ fn storyboard(a: &Analysis, sb: &Storyboard) -> String {
         face("/storyboard/start/face", sb.start.face),
         sb.start
             .edge
-            .map_or("none".into(), |e| int("/storyboard/start/edge", e)),
+            .map_or("none".into(), |e| int("/storyboard/start/edge", e.0)),
         int("/storyboard/initial_states", sb.initial_states),
     );
     let mut before = sb.start;
