@@ -24,7 +24,7 @@ use crate::mesh::{read_mesh_with, Mesh, MeshError, ReadOptions, UnitsChoice};
 use crate::pose::Landscape;
 use crate::pose::StabilityBand;
 use crate::thinning::{thin, ThinError, Thinning, DENSE_POINTS};
-use crate::tolerance::{PartTolerance, PhysicalTolerances, Tolerances};
+use crate::tolerance::{Length, PartTolerance, PhysicalTolerances, Tolerances};
 
 /// What a user can choose about a part.
 #[derive(Debug, Clone)]
@@ -52,6 +52,109 @@ impl Default for PartOptions {
             physical: PhysicalTolerances::default(),
             memory_budget_mib: DEFAULT_MEMORY_BUDGET_MIB,
         }
+    }
+}
+
+/// A user's choices about a part, each `None` for its default: what the command line's flags and
+/// the Python package's keywords both say. [`PartChoices::options`] is the one rule that turns
+/// them into [`PartOptions`], so the two front ends cannot disagree on a default or a check.
+#[derive(Debug, Clone, Default)]
+pub struct PartChoices {
+    /// How units are chosen.
+    pub units: UnitsChoice,
+    /// Centre of mass in the file's coordinates.
+    pub com: Option<Point3<f64>>,
+    /// [`Tolerances::coplanar_distance`], relative to the diagonal.
+    pub coplanar_distance: Option<f64>,
+    /// [`Tolerances::coplanar_angle`], in degrees.
+    pub coplanar_angle_deg: Option<f64>,
+    /// [`Tolerances::marginal`], relative to the diagonal.
+    pub marginal: Option<f64>,
+    /// The part's geometric tolerance.
+    pub part_tolerance: Option<Length>,
+    /// The centre-of-mass uncertainty.
+    pub com_uncertainty: Option<Length>,
+    /// The memory budget, MiB.
+    pub memory_budget_mib: Option<u64>,
+}
+
+/// A physical length among the [`PartChoices`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LengthChoice {
+    /// [`PartChoices::part_tolerance`].
+    PartTolerance,
+    /// [`PartChoices::com_uncertainty`].
+    ComUncertainty,
+}
+
+/// Why [`PartChoices::options`] refused the choices.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ChoiceError {
+    /// A numerical or physical tolerance out of its range.
+    #[error("{0}")]
+    Tolerance(String),
+    /// An absolute length given for a part whose units are not declared: it would be in unknown
+    /// units.
+    #[error("an absolute length needs declared units (m, mm, in or auto)")]
+    LengthWithoutUnits(LengthChoice),
+    /// A memory budget of 0.
+    #[error("the memory budget must be at least 1 MiB")]
+    NoMemory,
+}
+
+impl PartChoices {
+    /// The part options these choices ask for, every unset one at its default, validated.
+    pub fn options(&self) -> Result<PartOptions, ChoiceError> {
+        let mut tolerances = Tolerances::default();
+        if let Some(v) = self.coplanar_distance {
+            tolerances.coplanar_distance = v;
+        }
+        if let Some(v) = self.coplanar_angle_deg {
+            tolerances.coplanar_angle = v.to_radians();
+        }
+        if let Some(v) = self.marginal {
+            tolerances.marginal = v;
+        }
+        let mut physical = PhysicalTolerances::default();
+        if let Some(l) = self.part_tolerance {
+            physical.part = l;
+        }
+        if let Some(l) = self.com_uncertainty {
+            physical.com = l;
+        }
+        let options = PartOptions {
+            units: self.units,
+            com: self.com,
+            tolerances,
+            physical,
+            memory_budget_mib: self.memory_budget_mib.unwrap_or(DEFAULT_MEMORY_BUDGET_MIB),
+        };
+        options.validate()?;
+        Ok(options)
+    }
+}
+
+impl PartOptions {
+    /// Checks the options: the tolerances within their ranges, an absolute length only with
+    /// declared units, a memory budget of at least 1 MiB. [`Part::load`] checks them too, so
+    /// options built by hand are held to the same rule as [`PartChoices::options`]'s.
+    pub fn validate(&self) -> Result<(), ChoiceError> {
+        self.tolerances.validate().map_err(ChoiceError::Tolerance)?;
+        if matches!(self.units, UnitsChoice::AsInFile) {
+            for (choice, l) in [
+                (LengthChoice::PartTolerance, self.physical.part),
+                (LengthChoice::ComUncertainty, self.physical.com),
+            ] {
+                if matches!(l, Length::Absolute(_)) {
+                    return Err(ChoiceError::LengthWithoutUnits(choice));
+                }
+            }
+        }
+        self.physical.validate().map_err(ChoiceError::Tolerance)?;
+        if self.memory_budget_mib == 0 {
+            return Err(ChoiceError::NoMemory);
+        }
+        Ok(())
     }
 }
 
@@ -203,16 +306,10 @@ impl Part {
         options: &PartOptions,
         deadline: &Deadline,
     ) -> Result<Part, PartError> {
-        options
-            .tolerances
-            .validate()
-            .map_err(PartError::Tolerances)?;
-        options.physical.validate().map_err(PartError::Tolerances)?;
-        if options.memory_budget_mib == 0 {
-            return Err(PartError::Options(
-                "the memory budget must be at least 1 MiB".to_string(),
-            ));
-        }
+        options.validate().map_err(|e| match e {
+            ChoiceError::Tolerance(why) => PartError::Tolerances(why),
+            e => PartError::Options(e.to_string()),
+        })?;
         let read = ReadOptions::default()
             .units(options.units)
             .max_triangles(options.max_triangles());
@@ -360,4 +457,76 @@ pub(crate) fn check_com_inside(
         y: c.y,
         z: c.z,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Units;
+
+    #[test]
+    fn no_choices_are_the_default_options() {
+        let o = PartChoices::default().options().unwrap();
+        let d = PartOptions::default();
+        assert_eq!(o.tolerances, d.tolerances);
+        assert_eq!(o.physical, d.physical);
+        assert_eq!(o.memory_budget_mib, d.memory_budget_mib);
+        assert!(matches!(o.units, UnitsChoice::AsInFile) && o.com.is_none());
+    }
+
+    #[test]
+    fn choices_are_validated_by_one_rule() {
+        let angle = PartChoices {
+            coplanar_angle_deg: Some(0.5),
+            ..Default::default()
+        };
+        let o = angle.options().unwrap();
+        assert!((o.tolerances.coplanar_angle - 0.5f64.to_radians()).abs() < 1e-15);
+        // An absolute length needs declared units, whichever length it is.
+        for (choices, which) in [
+            (
+                PartChoices {
+                    part_tolerance: Some(Length::Absolute(0.1)),
+                    ..Default::default()
+                },
+                LengthChoice::PartTolerance,
+            ),
+            (
+                PartChoices {
+                    com_uncertainty: Some(Length::Absolute(0.1)),
+                    ..Default::default()
+                },
+                LengthChoice::ComUncertainty,
+            ),
+        ] {
+            assert_eq!(
+                choices.options().unwrap_err(),
+                ChoiceError::LengthWithoutUnits(which)
+            );
+            let declared = PartChoices {
+                units: UnitsChoice::Declared(Units::Mm),
+                ..choices
+            };
+            assert!(declared.options().is_ok());
+        }
+        let none = PartChoices {
+            memory_budget_mib: Some(0),
+            ..Default::default()
+        };
+        assert_eq!(none.options().unwrap_err(), ChoiceError::NoMemory);
+        let negative = PartChoices {
+            part_tolerance: Some(Length::Relative(-1.0)),
+            ..Default::default()
+        };
+        assert!(matches!(
+            negative.options().unwrap_err(),
+            ChoiceError::Tolerance(_)
+        ));
+        // Options built by hand meet the same rule when a part is loaded.
+        let by_hand = PartOptions {
+            memory_budget_mib: 0,
+            ..PartOptions::default()
+        };
+        assert_eq!(by_hand.validate().unwrap_err(), ChoiceError::NoMemory);
+    }
 }

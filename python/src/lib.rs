@@ -28,11 +28,11 @@ use sensorless::device::{Device, JawAfterTilt, TiltModel};
 use sensorless::hull::FaceId;
 use sensorless::margin::MarginOptions;
 use sensorless::mesh::{guess_units, mesh_from_triangles, Units, UnitsChoice};
-use sensorless::part::{Part, PartOptions};
+use sensorless::part::{ChoiceError, Part, PartChoices, PartOptions};
 use sensorless::plan::PlanOptions;
 use sensorless::report::part_report;
 use sensorless::simulation::{DropSettings, ExecuteSettings, JawSettings, PhysicsSettings};
-use sensorless::tolerance::{Length, Tolerances};
+use sensorless::tolerance::Length;
 
 /// The allocator the CLI uses (its doc says why); the extension is a program using the library.
 #[global_allocator]
@@ -123,39 +123,21 @@ impl Options {
                 ))
             }
         };
-        let mut tolerances = Tolerances::default();
-        if let Some(v) = self.coplanar_distance {
-            tolerances.coplanar_distance = v;
-        }
-        if let Some(v) = self.coplanar_angle {
-            tolerances.coplanar_angle = v.to_radians();
-        }
-        if let Some(v) = self.marginal {
-            tolerances.marginal = v;
-        }
-        tolerances.validate().map_err(|e| error("options", e))?;
-        let mut options = PartOptions {
+        // The command line's rule (PartChoices::options); the keywords name the relative forms.
+        let choices = PartChoices {
             units,
             com: self.com.map(|[x, y, z]| Point3::new(x, y, z)),
-            tolerances,
-            ..PartOptions::default()
+            coplanar_distance: self.coplanar_distance,
+            coplanar_angle_deg: self.coplanar_angle,
+            marginal: self.marginal,
+            part_tolerance: self.part_tolerance.map(Length::Relative),
+            com_uncertainty: self.com_uncertainty.map(Length::Relative),
+            memory_budget_mib: self.memory_budget,
         };
-        if let Some(v) = self.part_tolerance {
-            options.physical.part = Length::Relative(v);
-        }
-        if let Some(v) = self.com_uncertainty {
-            options.physical.com = Length::Relative(v);
-        }
-        match self.memory_budget {
-            Some(0) => return Err(error("options", "memory_budget must be at least 1 MiB")),
-            Some(v) => options.memory_budget_mib = v,
-            None => {}
-        }
-        options
-            .physical
-            .validate()
-            .map_err(|e| error("options", e))?;
-        Ok(options)
+        choices.options().map_err(|e| match e {
+            ChoiceError::NoMemory => error("options", "memory_budget must be at least 1 MiB"),
+            e => error("options", e),
+        })
     }
 
     fn device(&self) -> PyResult<Device> {

@@ -11,9 +11,8 @@ use nalgebra::Point3;
 use sensorless::batch::{BatchOptions, Shard};
 use sensorless::device::{Device, JawAfterTilt, TiltModel};
 use sensorless::mesh::{Units, UnitsChoice};
-use sensorless::part::PartOptions;
-use sensorless::tolerance::{Length, PhysicalTolerances};
-use sensorless::Tolerances;
+use sensorless::part::{ChoiceError, LengthChoice, PartChoices, PartOptions};
+use sensorless::tolerance::Length;
 
 /// Sensorless orienting of parts: stable poses, push and squeeze functions, tipping, plans.
 #[derive(Debug, Parser)]
@@ -822,7 +821,8 @@ pub struct PartOptionArgs {
 }
 
 impl PartOptionArgs {
-    /// Validates the raw arguments into library options.
+    /// Validates the raw arguments into library options ([`PartChoices::options`], the rule the
+    /// Python package applies too), naming the flag a refusal is about.
     pub fn options(&self) -> Result<PartOptions> {
         let units = match self.units {
             None => UnitsChoice::AsInFile,
@@ -831,62 +831,34 @@ impl PartOptionArgs {
             Some(UnitsArg::In) => UnitsChoice::Declared(Units::In),
             Some(UnitsArg::Auto) => UnitsChoice::Auto,
         };
-        let com = self.com.as_deref().map(parse_point).transpose()?;
-        let mut tolerances = Tolerances::default();
-        if let Some(v) = self.coplanar_distance {
-            tolerances.coplanar_distance = v;
-        }
-        if let Some(v) = self.coplanar_angle {
-            tolerances.coplanar_angle = v.to_radians();
-        }
-        if let Some(v) = self.marginal {
-            tolerances.marginal = v;
-        }
-        if let Err(e) = tolerances.validate() {
-            bail!(e);
-        }
-        let physical = self.physical(units)?;
-        if self.memory_budget == Some(0) {
-            bail!("--memory-budget must be at least 1 MiB");
-        }
-        Ok(PartOptions {
-            units,
-            com,
-            tolerances,
-            physical,
-            memory_budget_mib: self
-                .memory_budget
-                .unwrap_or(sensorless::part::DEFAULT_MEMORY_BUDGET_MIB),
-        })
-    }
-}
-
-impl PartOptionArgs {
-    /// The physical tolerances: relative by default, absolute lengths only with declared units.
-    fn physical(&self, units: UnitsChoice) -> Result<PhysicalTolerances> {
-        let mut p = PhysicalTolerances::default();
-        let absolute = |flag: &str, v: f64| -> Result<Length> {
-            if matches!(units, UnitsChoice::AsInFile) {
-                bail!("{flag} is a length in the part's units: give --units m|mm|in|auto too");
-            }
-            Ok(Length::Absolute(v))
+        let length = |rel: Option<f64>, abs: Option<f64>| match (rel, abs) {
+            (_, Some(a)) => Some(Length::Absolute(a)),
+            (Some(r), None) => Some(Length::Relative(r)),
+            (None, None) => None,
         };
-        if let Some(v) = self.part_tolerance {
-            p.part = Length::Relative(v);
-        }
-        if let Some(v) = self.part_tolerance_length {
-            p.part = absolute("--part-tolerance-length", v)?;
-        }
-        if let Some(v) = self.com_uncertainty {
-            p.com = Length::Relative(v);
-        }
-        if let Some(v) = self.com_uncertainty_length {
-            p.com = absolute("--com-uncertainty-length", v)?;
-        }
-        if let Err(e) = p.validate() {
-            bail!(e);
-        }
-        Ok(p)
+        let choices = PartChoices {
+            units,
+            com: self.com.as_deref().map(parse_point).transpose()?,
+            coplanar_distance: self.coplanar_distance,
+            coplanar_angle_deg: self.coplanar_angle,
+            marginal: self.marginal,
+            part_tolerance: length(self.part_tolerance, self.part_tolerance_length),
+            com_uncertainty: length(self.com_uncertainty, self.com_uncertainty_length),
+            memory_budget_mib: self.memory_budget,
+        };
+        choices.options().map_err(|e| match e {
+            ChoiceError::LengthWithoutUnits(which) => {
+                let flag = match which {
+                    LengthChoice::PartTolerance => "--part-tolerance-length",
+                    LengthChoice::ComUncertainty => "--com-uncertainty-length",
+                };
+                anyhow::anyhow!(
+                    "{flag} is a length in the part's units: give --units m|mm|in|auto too"
+                )
+            }
+            ChoiceError::NoMemory => anyhow::anyhow!("--memory-budget must be at least 1 MiB"),
+            ChoiceError::Tolerance(why) => anyhow::anyhow!(why),
+        })
     }
 }
 
