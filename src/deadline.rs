@@ -6,9 +6,11 @@
 //! Carlo check of [`crate::margin`] looks at it before every draw). A stage that finds it passed
 //! returns [`Expired`], and the analysis reports the [`Stage`] it was in. Loading a part
 //! ([`crate::part::Part::load_until`]) checks it after reading the mesh, after the mass
-//! properties, between the rounds of a dense mesh's thinning and after each hull. Nothing is
-//! checked inside a step that has no checkpoint (parsing one file, one hull, the stable poses), so
-//! a computation may overrun its deadline by the length of one such step.
+//! properties, between the rounds of a dense mesh's thinning and after each hull; the Gauss-map
+//! probabilities ([`crate::pose::gauss_map_probabilities_until`]) check it before each vertex's
+//! region. Nothing is checked inside a step that has no checkpoint (parsing one file, one hull,
+//! the solid-angle probabilities, one vertex region), so a computation may overrun its deadline by
+//! the length of one such step.
 //!
 //! [`Deadline::none`] never passes and costs one branch per check: the ordinary entry points use
 //! it, so their results are those of an unbounded run.

@@ -734,3 +734,22 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_gauss_map_stops_at_a_passed_deadline_and_is_unchanged_without_one() {
+    use sensorless::deadline::{Deadline, Expired};
+    use sensorless::pose::gauss_map_probabilities_until;
+    let h = hull_of(&box_points(1.0, 2.0, 3.0));
+    let tol = Tolerances::default();
+    let land = Landscape::new(&h, solid_centroid(&h), &tol);
+    let passed = Deadline::at(std::time::Instant::now());
+    std::thread::sleep(std::time::Duration::from_millis(2));
+    assert_eq!(
+        gauss_map_probabilities_until(&land, &passed).map(|_| ()),
+        Err(Expired)
+    );
+    let unbounded = gauss_map_probabilities_until(&land, &Deadline::none())
+        .expect("no deadline")
+        .unwrap();
+    assert_eq!(unbounded, gauss_map_probabilities(&land).unwrap());
+}

@@ -43,7 +43,7 @@ use crate::planar::{
     lemma, push_function, LemmaReport, PlanarError, PoseMechanics, PushFunction, PushReport,
     SqueezeReport,
 };
-use crate::pose::gauss_map_probabilities;
+use crate::pose::gauss_map_probabilities_until;
 use crate::pose::solid_angle_probabilities;
 use crate::pose::EdgeId;
 use crate::pose::Landscape;
@@ -1051,7 +1051,9 @@ pub fn analyze_until(
         ));
     }
     let solid = solid_angle_probabilities(&land);
-    let gauss = gauss_map_probabilities(&land);
+    let gauss = gauss_map_probabilities_until(&land, deadline).map_err(|_| Interrupted {
+        stage: Stage::Poses,
+    })?;
     for (name, r) in [("solid-angle", &solid), ("Gauss-map", &gauss)] {
         if let Err(e) = r {
             warnings.push(format!("{name} probabilities not computed: {e}"));

@@ -82,6 +82,7 @@ use nalgebra::Vector3;
 use super::rolling::{Arrival, Landscape, Rest, Start};
 use super::solid_angle::triangle_solid_angle;
 use super::{check_covered, com_strictly_inside, PoseProbabilities, ProbabilityError};
+use crate::deadline::{Deadline, Expired};
 use crate::hull::{FaceId, VertexId};
 #[cfg(doc)]
 use crate::tolerance::Tolerances;
@@ -394,7 +395,22 @@ fn bisect_changes(a: f64, b: f64, label: &impl Fn(f64) -> Rest, out: &mut Vec<f6
 /// assert!(p.per_face.iter().all(|&q| (q - 1.0 / 6.0).abs() < 1e-12));
 /// ```
 pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, ProbabilityError> {
-    com_strictly_inside(land)?;
+    match gauss_map_probabilities_until(land, &Deadline::none()) {
+        Ok(p) => p,
+        Err(Expired) => unreachable!("Deadline::none never passes"),
+    }
+}
+
+/// [`gauss_map_probabilities`] that stops with [`Expired`] at the first vertex region it reaches
+/// after `deadline` (one region is microseconds to milliseconds of work), so that an analysis's
+/// time limit holds inside this stage too.
+pub fn gauss_map_probabilities_until(
+    land: &Landscape,
+    deadline: &Deadline,
+) -> Result<Result<PoseProbabilities, ProbabilityError>, Expired> {
+    if let Err(e) = com_strictly_inside(land) {
+        return Ok(Err(e));
+    }
     let hull = land.hull;
     let rings = hull.vertex_faces();
     let offsets: Vec<Vector3<f64>> = hull.vertices.iter().map(|v| v - land.com).collect();
@@ -418,6 +434,7 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
     let mut stalled: Vec<(Rest, f64)> = Vec::new();
     let four_pi = 4.0 * std::f64::consts::PI;
     for &v in &order {
+        deadline.check()?;
         let Some(region) = regions[v].take() else {
             done[v] = true;
             continue;
@@ -521,10 +538,12 @@ pub fn gauss_map_probabilities(land: &Landscape) -> Result<PoseProbabilities, Pr
         done[v] = true;
     }
     let mut p = PoseProbabilities::route(&rests, &arrivals, &stalled);
-    check_covered(
+    if let Err(e) = check_covered(
         &mut p,
         land.tolerances(),
         land.part_tolerance().surface > 0.0,
-    )?;
-    Ok(p)
+    ) {
+        return Ok(Err(e));
+    }
+    Ok(Ok(p))
 }

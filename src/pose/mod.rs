@@ -62,7 +62,7 @@ mod perturbed;
 mod rolling;
 mod solid_angle;
 
-pub use gauss_map::gauss_map_probabilities;
+pub use gauss_map::{gauss_map_probabilities, gauss_map_probabilities_until};
 pub use perturbed::{perturbed, Estimator, PerturbedProbabilities, MAX_DRAWS_PER_SAMPLE};
 pub use rolling::{Arrival, Balance, Descent, Landscape, Rest, Start, Waypoint};
 pub use solid_angle::{face_solid_angle, solid_angle_probabilities, triangle_solid_angle};
