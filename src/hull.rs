@@ -59,7 +59,8 @@ impl std::ops::Index<VertexId> for [Point3<f64>] {
     }
 }
 
-/// [`Polyhedron::vertices`] indexed by vertex id.
+/// [`Polyhedron::vertices`] indexed by vertex id. Needed beside the slice's: indexing a `Vec`
+/// picks `Vec`'s own generic `Index` and does not fall back to the slice.
 impl std::ops::Index<VertexId> for Vec<Point3<f64>> {
     type Output = Point3<f64>;
     fn index(&self, v: VertexId) -> &Point3<f64> {
@@ -344,10 +345,12 @@ fn merge_faces(
         .iter()
         .map(|t| (verts[t[1]] - verts[t[0]]).cross(&(verts[t[2]] - verts[t[0]])))
         .collect();
+    let areas: Vec<f64> = cross.iter().map(|c| c.norm() / 2.0).collect();
     let tri = Triangles {
         verts,
         tris,
         cross: &cross,
+        areas: &areas,
         adjacent: &adjacent,
     };
     let dist_tol = tol.coplanar_distance * diagonal;
@@ -425,9 +428,9 @@ fn grow_regions(
     dist_tol: f64,
     angle_tol: f64,
 ) -> (Vec<usize>, Vec<Vec<usize>>) {
-    let (verts, tris, cross, adjacent) = (tri.verts, tri.tris, tri.cross, tri.adjacent);
+    let (verts, tris, cross, areas, adjacent) =
+        (tri.verts, tri.tris, tri.cross, tri.areas, tri.adjacent);
     let n = tris.len();
-    let areas: Vec<f64> = cross.iter().map(|c| c.norm() / 2.0).collect();
     // A sliver's normal is noise; it joins a face on the distance test alone.
     let sliver = |i: usize| areas[i] <= (dist_tol * diagonal).max(f64::MIN_POSITIVE);
     let cos_tol = angle_tol.cos();
@@ -528,7 +531,7 @@ fn region_face(
     let mut csum = Vector3::zeros();
     let mut asum = 0.0;
     for &t in members {
-        let area = tri.cross[t].norm() / 2.0;
+        let area = tri.areas[t];
         nsum += tri.cross[t];
         let c =
             (verts[tris[t][0]].coords + verts[tris[t][1]].coords + verts[tris[t][2]].coords) / 3.0;
@@ -608,6 +611,8 @@ struct Triangles<'a> {
     tris: &'a [[usize; 3]],
     /// Cross product of each triangle's edges: twice its area along its outward normal.
     cross: &'a [Vector3<f64>],
+    /// Each triangle's area.
+    areas: &'a [f64],
     /// `adjacent[t][k]` is the triangle across edge k → k + 1 of triangle t.
     adjacent: &'a [[usize; 3]],
 }

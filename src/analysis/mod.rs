@@ -613,10 +613,12 @@ impl ProbabilitySummary {
     }
 }
 
-/// The perturbed-centre-of-mass averages of `analyze --perturb`, one per estimator.
+/// The perturbed-centre-of-mass averages of `analyze --perturb-com`, one per estimator.
 #[derive(Debug, Clone, Serialize)]
 pub struct PerturbedSummary {
+    /// The solid-angle estimator's average.
     pub solid_angle: PerturbedOutcome,
+    /// The Gauss-map estimator's average.
     pub gauss_map: PerturbedOutcome,
 }
 
@@ -624,8 +626,13 @@ pub struct PerturbedSummary {
 #[derive(Debug, Clone, Serialize)]
 #[serde(untagged)]
 pub enum PerturbedOutcome {
+    /// The average and the settings that produced it.
     Computed(Box<PerturbedProbabilities>),
-    Failed { error: String },
+    /// Why the average was not computed.
+    Failed {
+        /// The estimator's error.
+        error: String,
+    },
 }
 
 impl From<Result<PerturbedProbabilities, String>> for PerturbedOutcome {

@@ -570,11 +570,8 @@ impl AnalyzeArgs {
         analyze.pareto = self.pareto;
         analyze.nearby = self.nearby;
         if let Some(sigma) = self.perturb_com {
-            if !(sigma.is_finite() && sigma >= 0.0) || self.perturb_samples == 0 {
-                bail!(
-                    "--perturb-com takes a finite SIGMA >= 0 and --perturb-samples at least 1, got {sigma} and {}",
-                    self.perturb_samples
-                );
+            if let Err(e) = sensorless::pose::check_perturbation(sigma, self.perturb_samples) {
+                bail!("--perturb-com/--perturb-samples: {e}");
             }
             analyze.perturb = Some((sigma, self.perturb_samples, 1));
         }

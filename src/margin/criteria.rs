@@ -227,7 +227,6 @@ pub fn theorem_margin(
 mod tests {
     use super::*;
     use crate::hull::convex_hull;
-    use crate::pose::EdgeId;
     use crate::Tolerances;
     use nalgebra::Point3;
 
@@ -279,8 +278,8 @@ mod tests {
         let rival = f.first_rival.unwrap();
         let phi = |c: Point3<f64>, hv: VertexId| {
             let rf = crate::pose::resting_face(&h, &c, bottom, land.band());
-            let j = rf.hull_vertices.iter().position(|&v| v == hv).unwrap();
-            crate::planar::phi_angles(&rf.polygon).phi_c[j]
+            let j = rf.edge_from(hv).unwrap();
+            crate::planar::phi_angles(&rf.polygon).phi_c[j.0]
         };
         let step = 1e-6;
         let g = nalgebra::Vector3::from_fn(|k, _| {
@@ -350,8 +349,7 @@ mod tests {
             let theta = |c: Point3<f64>, a: &crate::transfer::TransferArc| {
                 let rf = crate::pose::resting_face(&h, &c, a.from, land.band());
                 let hv = land.faces[a.from.0].edge_vertices(a.pivot_edge)[0];
-                let k = rf.hull_vertices.iter().position(|&v| v == hv).unwrap();
-                rf.tip_angle(EdgeId(k))
+                rf.tip_angle(rf.edge_from(hv).unwrap())
             };
             let top = arcs
                 .iter()

@@ -234,8 +234,7 @@ mod tests {
                 for k in 0..rf.len() {
                     // The polygon's start vertex may change with the COM: address by hull vertex.
                     let hv = rf.hull_vertices[k];
-                    let idx =
-                        |r: &RestingFace| r.hull_vertices.iter().position(|&v| v == hv).unwrap();
+                    let idx = |r: &RestingFace| r.edge_from(hv).unwrap().0;
                     let pairs: [(Linear, Vector3<f64>, &str); 6] = [
                         (
                             vertex_angle(&rf, k),

@@ -84,7 +84,7 @@ pub use monte_carlo::{
 
 use crate::deadline::Deadline;
 use crate::device::Device;
-use crate::hull::{FaceId, Polyhedron, VertexId};
+use crate::hull::{FaceId, Polyhedron};
 use crate::plan::{
     symmetry_of, Action, PlanModel, PlanOptions, StateId, StateKind, Step, StepKind, SymmetryGroup,
 };
@@ -467,11 +467,6 @@ pub fn trace_with<'l, 'h>(
     })
 }
 
-/// Index of the polygon vertex of `rf` that is hull vertex `hv`.
-fn vertex_index(rf: &crate::pose::RestingFace, hv: VertexId) -> Option<EdgeId> {
-    rf.hull_vertices.iter().position(|&v| v == hv).map(EdgeId)
-}
-
 /// The jaw angle of a state as a linear function of the centre of mass, and how fast it turns
 /// with the tilt that produced it (radians per radian; 0 but for a landing released on a vertex).
 fn jaw_linear(
@@ -532,7 +527,7 @@ fn rolled_jaw(
     let h = fd_step * land.hull.diagonal;
     let jaw_at = |dc: Vector3<f64>, theta: f64| -> Option<f64> {
         let l = land.with_com(land.com + dc).as_executed();
-        let k = vertex_index(&l.faces[face.0], hv)?;
+        let k = l.faces[face.0].edge_from(hv)?;
         tilt(&l, face, k, theta, device).landing()?.jaw
     };
     let value = tilt(land, face, edge, theta, device).landing()?.jaw?;
@@ -598,7 +593,7 @@ fn break_linear(
             };
             let at = |dc: Vector3<f64>| -> Option<f64> {
                 let l = land.with_com(land.com + dc).as_executed();
-                let k = vertex_index(&l.faces[face.0], hv)?;
+                let k = l.faces[face.0].edge_from(hv)?;
                 near(&l, k)
             };
             let grad = Vector3::from_fn(|k, _| {

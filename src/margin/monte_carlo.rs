@@ -34,7 +34,6 @@ use crate::deadline::{Deadline, Expired};
 use crate::device::Device;
 use crate::hull::{FaceId, VertexId};
 use crate::plan::{verify_plan_to, Action, PlanModel, PlanOptions, Step, StepKind, SymmetryGroup};
-use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::replay::{Command, Pose, Replay};
 
@@ -250,12 +249,7 @@ fn goal_images(
     goal: (FaceId, VertexId),
     group: &SymmetryGroup,
 ) -> Vec<(FaceId, VertexId)> {
-    let Some(edge) = land.faces[goal.0 .0]
-        .hull_vertices
-        .iter()
-        .position(|&v| v == goal.1)
-        .map(EdgeId)
-    else {
+    let Some(edge) = land.faces[goal.0 .0].edge_from(goal.1) else {
         return Vec::new();
     };
     let mut out: Vec<(FaceId, VertexId)> = group
@@ -286,14 +280,9 @@ pub fn succeeds_by_verification(
     ) else {
         return false;
     };
-    let Some(edge) = perturbed.faces[goal.0 .0]
-        .hull_vertices
-        .iter()
-        .position(|&v| v == goal.1)
-    else {
+    if perturbed.faces[goal.0 .0].edge_from(goal.1).is_none() {
         return false;
-    };
-    let _ = edge;
+    }
     // The goal as the nominal group sees it, in the perturbed part's faces.
     let goals = goal_images(land, goal, group);
     let matches_goal = |p: &Pose| {

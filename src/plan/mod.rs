@@ -945,17 +945,7 @@ fn fallback_merge(
         let hunt = hunt_dead_pair(model, initial, work / 2, left);
         result.state_transitions += hunt.1;
         if let Some(pair) = hunt.0 {
-            result.status = PlanStatus::NotOrientable;
-            result.cost_lower_bound = None;
-            result.dead_pair = Some(partial::dead_pair(model, pair));
-            result.reason = Some(dead_pair_reason(
-                model,
-                group,
-                pair,
-                "every belief of at most two states reachable from this pair was \
-                 explored, after the search's budget ran out",
-            ));
-            return Fallback::DeadPair;
+            return dead_after_budget(model, group, pair, result);
         }
     }
     if merged.is_none() {
@@ -970,18 +960,8 @@ fn fallback_merge(
             left.saturating_sub(merge_start.elapsed()),
         );
         result.state_transitions += lazy.work;
-        if let Some((a, b)) = lazy.dead_pair {
-            result.status = PlanStatus::NotOrientable;
-            result.cost_lower_bound = None;
-            result.dead_pair = Some(partial::dead_pair(model, (a, b)));
-            result.reason = Some(dead_pair_reason(
-                model,
-                group,
-                (a, b),
-                "every belief of at most two states reachable from this pair was \
-                 explored, after the search's budget ran out",
-            ));
-            return Fallback::DeadPair;
+        if let Some(pair) = lazy.dead_pair {
+            return dead_after_budget(model, group, pair, result);
         }
         merged = lazy.plan;
     }
@@ -996,6 +976,27 @@ fn fallback_merge(
         }
     }
     Fallback::Merged(merged)
+}
+
+/// A dead pair found by a fallback of [`beyond_budget`]: no plan exists, whatever the search had
+/// not reached.
+fn dead_after_budget(
+    model: &PlanModel,
+    group: &SymmetryGroup,
+    pair: (StateId, StateId),
+    result: &mut PlanResult,
+) -> Fallback {
+    result.status = PlanStatus::NotOrientable;
+    result.cost_lower_bound = None;
+    result.dead_pair = Some(partial::dead_pair(model, pair));
+    result.reason = Some(dead_pair_reason(
+        model,
+        group,
+        pair,
+        "every belief of at most two states reachable from this pair was explored, after the \
+         search's budget ran out",
+    ));
+    Fallback::DeadPair
 }
 
 /// Longest plan the pair-merging fallback may build.

@@ -63,7 +63,9 @@ mod rolling;
 mod solid_angle;
 
 pub use gauss_map::{gauss_map_probabilities, gauss_map_probabilities_until};
-pub use perturbed::{perturbed, Estimator, PerturbedProbabilities, MAX_DRAWS_PER_SAMPLE};
+pub use perturbed::{
+    check_perturbation, perturbed, Estimator, PerturbedProbabilities, MAX_DRAWS_PER_SAMPLE,
+};
 pub use rolling::{Arrival, Balance, Descent, Landscape, Rest, Start, Waypoint};
 pub use solid_angle::{face_solid_angle, solid_angle_probabilities, triangle_solid_angle};
 
@@ -339,6 +341,13 @@ impl RestingFace {
     /// The polygon indices of edge `e`'s two ends, in order.
     pub fn ends(&self, e: EdgeId) -> (usize, usize) {
         (e.0, (e.0 + 1) % self.polygon.len())
+    }
+
+    /// The edge that starts at hull vertex `v` (its polygon index is `v`'s), if `v` is on the
+    /// face. A resting face's polygon may start at another vertex when the centre of mass moves,
+    /// so edges are carried between landscapes by their first hull vertex.
+    pub fn edge_from(&self, v: VertexId) -> Option<EdgeId> {
+        self.hull_vertices.iter().position(|&w| w == v).map(EdgeId)
     }
 
     /// The hull face across edge `e`.

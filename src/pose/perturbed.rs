@@ -70,6 +70,15 @@ pub struct PerturbedProbabilities {
     pub rejected: usize,
 }
 
+/// Checks the settings of [`perturbed`]: σ finite and ≥ 0, at least one sample. Front ends call it
+/// to refuse bad settings before any part is read.
+pub fn check_perturbation(sigma: f64, samples: usize) -> Result<(), ProbabilityError> {
+    if !(sigma.is_finite() && sigma >= 0.0) || samples == 0 {
+        return Err(ProbabilityError::InvalidPerturbation { sigma, samples });
+    }
+    Ok(())
+}
+
 /// Averages `estimator` over `samples` centres of mass drawn from N(com, (σ·diagonal)² I).
 ///
 /// # Arguments
@@ -111,9 +120,7 @@ pub fn perturbed(
     seed: u64,
 ) -> Result<PerturbedProbabilities, ProbabilityError> {
     let (hull, com, tol) = (land.hull, land.com, land.tolerances());
-    if !(sigma.is_finite() && sigma >= 0.0) || samples == 0 {
-        return Err(ProbabilityError::InvalidPerturbation { sigma, samples });
-    }
+    check_perturbation(sigma, samples)?;
     com_strictly_inside(land)?;
     let band = tol.marginal * hull.diagonal;
     let strictly_inside =
