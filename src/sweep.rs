@@ -42,12 +42,14 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
+
+use crate::output::json_name;
 use thiserror::Error;
 
 use crate::analysis::Mechanics;
 use crate::batch::{
-    csv_quote, run_batch_with, Analyzer, BatchError, BatchOptions, Quantiles, Row, RowError,
+    csv_quote, run_batch_with, Analyzed, Analyzer, BatchError, BatchOptions, Quantiles, Row,
+    RowError,
 };
 use crate::deadline::{Deadline, Expired};
 use crate::device::{Device, DeviceLimits, JawAfterTilt, TiltModel};
@@ -393,15 +395,17 @@ fn sweep_analyzer(designs: Arc<Vec<Design>>, options: SweepOptions) -> Analyzer 
                 ),
             )
         })?;
-        serde_json::to_value(&cells).map_err(|e| {
-            RowError::new(
-                "serialize",
-                format!(
-                    "{}: sweep cells could not be serialised: {e}",
-                    path.display()
-                ),
-            )
-        })
+        serde_json::to_value(&cells)
+            .map(Analyzed::document)
+            .map_err(|e| {
+                RowError::new(
+                    "serialize",
+                    format!(
+                        "{}: sweep cells could not be serialised: {e}",
+                        path.display()
+                    ),
+                )
+            })
     })
 }
 
@@ -700,14 +704,6 @@ impl SweepReport {
             }
         }
         Ok(())
-    }
-}
-
-/// The snake_case JSON name of a unit enum value.
-fn json_name<T: Serialize>(v: &T) -> String {
-    match serde_json::to_value(v) {
-        Ok(Value::String(s)) => s,
-        _ => String::new(),
     }
 }
 

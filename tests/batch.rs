@@ -219,14 +219,7 @@ fn one_and_two_threads_give_identical_rows() {
     }
     // A box rests stably on all six faces.
     let cube = rows.iter().find(|r| r.path.ends_with("cube.obj")).unwrap();
-    assert_eq!(
-        cube.field("/stable_poses")
-            .unwrap()
-            .as_array()
-            .unwrap()
-            .len(),
-        6
-    );
+    assert_eq!(cube.findings.as_ref().unwrap().stable_poses, 6);
 }
 
 #[test]
@@ -965,14 +958,14 @@ fn rows_are_written_as_their_parts_finish_and_left_in_input_order() {
     assert!(paths(&csv)[1].ends_with("0_waits.obj"));
 }
 
-/// Every JSON pointer the batch reads rows by (`batch::fields`) resolves in the analysis
-/// documents the batch writes: a renamed or misspelt field fails here instead of being read as
-/// absent. A pointer passes when it resolves (to a value or a null) in one of two documents that
-/// between them fill in every optional object.
+/// A row's findings are the analysis document's own values — read here by name, the one place
+/// that reads the document so, against the findings taken from the typed analysis — and come
+/// back unchanged from the row file. Two documents between them fill in every optional part.
 #[test]
-fn every_field_the_batch_reads_is_in_the_analysis_document() {
+fn findings_are_the_analysis_documents_values_and_survive_the_row_file() {
     use sensorless::analysis::{analyze_with, AnalyzeOptions};
-    use sensorless::batch::fields;
+    use sensorless::batch::{Analyzed, Findings};
+    use sensorless::output::json_name as name;
     use sensorless::part::{Part, PartOptions};
     use sensorless::simulation::ExecuteSettings;
     use sensorless::simulation::PhysicsSettings;
@@ -987,21 +980,138 @@ fn every_field_the_batch_reads_is_in_the_analysis_document() {
         ExecuteSettings::for_device(2, &options.plan.device),
     ));
     // A found plan with a margin and a lifting push; a part without a plan, with a partial one.
-    let docs: Vec<serde_json::Value> =
-        ["bundled/hexagonal_prism.obj", "real/ravens/kitting__02.obj"]
-            .iter()
-            .map(|p| {
-                let part = Part::load(&root.join(p), &PartOptions::default()).unwrap();
-                serde_json::to_value(analyze_with(&part, &options)).unwrap()
-            })
-            .collect();
-    for pointer in fields::ALL {
-        assert!(
-            docs.iter().any(|d| d.pointer(pointer).is_some()),
-            "{pointer} is in no analysis document"
+    let mut filled = [false; 4];
+    for p in ["bundled/hexagonal_prism.obj", "real/ravens/kitting__02.obj"] {
+        let path = root.join(p);
+        let part = Part::load(&path, &PartOptions::default()).unwrap();
+        let analysis = analyze_with(&part, &options);
+        let Analyzed {
+            document: d,
+            findings,
+        } = Analyzed::analysis(&path, &analysis).unwrap();
+        let f = findings.unwrap();
+        assert_eq!(f, Findings::of(&analysis));
+        let at = |pointer: &str| {
+            d.pointer(pointer)
+                .unwrap_or_else(|| panic!("{p}: {pointer}"))
+        };
+        assert_eq!(
+            f.stable_poses,
+            at("/stable_poses").as_array().unwrap().len()
         );
+        assert_eq!(Some(f.diagonal), at("/hull/diagonal").as_f64());
+        let lemma = f.lemma.unwrap();
+        assert_eq!(Some(lemma.condition_a), at("/lemma/condition_a").as_bool());
+        assert_eq!(Some(lemma.condition_b), at("/lemma/condition_b").as_bool());
+        assert_eq!(f.theorem, at("/theorem/holds").as_bool());
+        let plan = f.plan.as_ref().unwrap();
+        assert_eq!(name(&plan.status), at("/plan/status").as_str().unwrap());
+        assert_eq!(name(&plan.goal), at("/plan/goal").as_str().unwrap());
+        assert_eq!(Some(plan.verified), at("/plan/verified").as_bool());
+        assert_eq!(Some(plan.shortest), at("/plan/shortest").as_bool());
+        assert_eq!(plan.length.map(|n| n as u64), at("/plan/length").as_u64());
+        assert_eq!(
+            plan.paper_length.map(|n| n as u64),
+            at("/plan/paper_length").as_u64()
+        );
+        assert_eq!(
+            Some(plan.stable_faces as u64),
+            at("/plan/stable_faces").as_u64()
+        );
+        let steps: Vec<String> = plan.steps.iter().map(name).collect();
+        let doc_steps: Vec<&str> = at("/plan/steps")
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["action"].as_str().unwrap())
+            .collect();
+        assert_eq!(steps, doc_steps);
+        assert_eq!(plan.lift_friction, at("/plan/lift")["friction"].as_f64());
+        assert_eq!(
+            plan.initial_lift_friction,
+            at("/plan/initial_lift")["friction"].as_f64()
+        );
+        let margin = |key: &str| {
+            d.pointer(&format!("/plan/margin/{key}"))
+                .and_then(|v| v.as_f64())
+        };
+        assert_eq!(plan.margin_angle_deg, margin("angle_deg"));
+        assert_eq!(plan.margin_com, margin("com"));
+        filled[0] |= plan.margin_angle_deg.is_some() && plan.lift_friction.is_some();
+        let partial = d
+            .pointer("/plan/without_plan/partial")
+            .filter(|v| !v.is_null());
+        assert_eq!(plan.partial.is_some(), partial.is_some());
+        if let (Some(pf), Some(pd)) = (plan.partial, partial) {
+            assert_eq!(Some(pf.k as u64), pd["k"].as_u64());
+            assert_eq!(Some(pf.fewest), pd["fewest"].as_bool());
+            assert_eq!(Some(pf.verified), pd["verified"].as_bool());
+            filled[1] = true;
+        }
+        let stability = f.stability.unwrap();
+        assert_eq!(Some(stability.fragile), at("/stability/fragile").as_bool());
+        assert_eq!(
+            Some(stability.copies as u64),
+            at("/stability/copies").as_u64()
+        );
+        let pareto = f.pareto.as_ref().unwrap();
+        let doc_pareto = at("/pareto").as_array().unwrap();
+        assert_eq!(pareto.len(), doc_pareto.len());
+        for (a, b) in pareto.iter().zip(doc_pareto) {
+            assert_eq!(Some(a.accuracy_deg), b["accuracy_deg"].as_f64());
+            assert_eq!(name(&a.status), b["status"].as_str().unwrap());
+            assert_eq!(Some(a.verified), b["verified"].as_bool());
+        }
+        let nearby = f.nearby.as_ref().unwrap();
+        let doc_nearby = at("/nearby").as_array().unwrap();
+        assert_eq!(nearby.len(), doc_nearby.len());
+        for (a, b) in nearby.iter().zip(doc_nearby) {
+            assert_eq!(name(&a.setting), b["change"]["setting"].as_str().unwrap());
+            let orients = b["status"] == "found" && b["verified"] == true;
+            assert_eq!(a.orients, orients);
+        }
+        filled[2] |= !nearby.is_empty();
+        if let Some(sim) = &f.simulation {
+            assert_eq!(Some(sim.trials as u64), at("/simulation/trials").as_u64());
+            assert_eq!(Some(sim.success), at("/simulation/success/share").as_f64());
+            let failures: Vec<(String, u64)> = sim
+                .failures
+                .iter()
+                .map(|(k, n)| (name(k), *n as u64))
+                .collect();
+            let doc_failures: Vec<(String, u64)> = at("/simulation/failures")
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| (p[0].as_str().unwrap().to_string(), p[1].as_u64().unwrap()))
+                .collect();
+            assert_eq!(failures, doc_failures);
+            let diverged: Vec<u64> = sim.diverged_at_step.iter().map(|&n| n as u64).collect();
+            let doc_diverged: Vec<u64> = at("/simulation/diverged_at_step")
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|n| n.as_u64().unwrap())
+                .collect();
+            assert_eq!(diverged, doc_diverged);
+            filled[3] = true;
+        }
+        // Through a row file and back.
+        let row = Row {
+            path: p.to_string(),
+            status: Status::Ok,
+            seconds: 0.0,
+            analysis: Some(d.clone()),
+            findings: Some(f.clone()),
+            error: None,
+            content: None,
+            options: None,
+        };
+        let back: Row = serde_json::from_slice(&row.to_line()).unwrap();
+        assert_eq!(back.findings, Some(f));
     }
-    // The two documents between them have every optional object filled in.
-    assert!(docs[0].pointer(fields::MARGIN_ANGLE_DEG).is_some());
-    assert!(docs[1].pointer(fields::PARTIAL_K).is_some());
+    assert_eq!(
+        filled, [true; 4],
+        "margin and lift, partial plan, nearby, simulation"
+    );
 }

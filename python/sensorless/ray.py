@@ -130,9 +130,10 @@ def _sort_rows(output: str) -> None:
 
 def _write_parquet(output: str, path: str) -> None:
     """The rows as a Parquet table, one column per top-level field of a row (``path``,
-    ``status``, ``seconds``, ``content``, ``options``, ``analysis``, ``error``, …): scalars as
-    they are, objects (``analysis``, ``error``, whose shapes vary by part) as their JSON text;
-    null where a row has no such field. Written beside ``path`` and renamed into place."""
+    ``status``, ``seconds``, ``content``, ``options``, ``analysis``, ``findings``, ``error``, …):
+    scalars as they are, objects (``analysis``, ``findings``, ``error``, whose shapes vary by part)
+    as their JSON text; null where a row has no such field. Written beside ``path`` and renamed
+    into place."""
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq

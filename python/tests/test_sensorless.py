@@ -341,7 +341,7 @@ def test_ray_batch_equals_the_cli_rows_and_resumes(local_ray, cli_rows, tmp_path
     jsonl = [json.loads(l) for l in out.read_text().splitlines()]
     assert len(got) == len(jsonl)
     for g, want in zip(got, jsonl):
-        back = {k: (json.loads(v) if k in ("analysis", "error") and v is not None else v)
+        back = {k: (json.loads(v) if k in ("analysis", "findings", "error") and v is not None else v)
                 for k, v in g.items() if v is not None}
         assert back == want
     # A second run finds every row done and schedules nothing.

@@ -4,29 +4,33 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use serde_json::Value;
+use serde::Serialize;
 
-use super::row::{fields, in_place, reorder_lines, Row, RowSink};
+use super::findings::Findings;
+use super::row::{in_place, reorder_lines, Row, RowSink};
 use super::BatchError;
+use crate::output::json_name;
 
-/// The CSV header, and for each column the JSON pointer into the analysis it is read from (`None`
-/// for the columns of the row itself).
-pub const CSV_COLUMNS: [(&str, Option<&str>); 15] = [
-    ("path", None),
-    ("status", None),
-    ("error_kind", None),
-    ("stable_poses", Some(fields::STABLE_POSES)),
-    ("lemma_a", Some(fields::LEMMA_A)),
-    ("lemma_b", Some(fields::LEMMA_B)),
-    ("theorem", Some(fields::THEOREM_HOLDS)),
-    ("plan_status", Some(fields::PLAN_STATUS)),
-    ("goal", Some(fields::PLAN_GOAL)),
-    ("plan_length", Some(fields::PLAN_LENGTH)),
-    ("plan_shortest", Some(fields::PLAN_SHORTEST)),
-    ("paper_plan_length", Some(fields::PLAN_PAPER_LENGTH)),
-    ("angle_margin_deg", Some(fields::MARGIN_ANGLE_DEG)),
-    ("com_margin", Some(fields::MARGIN_COM)),
-    ("seconds", None),
+/// The CSV header: the row's `path`, `status`, `error_kind` and `seconds`, and between them the
+/// findings (`stable_poses` is their count; `lemma_a`/`lemma_b` the Lemma's conditions;
+/// `theorem` whether the Theorem holds; `plan_*`, `goal`, `paper_plan_length` and the two
+/// margins the plan's, in degrees and part units).
+pub const CSV_COLUMNS: [&str; 15] = [
+    "path",
+    "status",
+    "error_kind",
+    "stable_poses",
+    "lemma_a",
+    "lemma_b",
+    "theorem",
+    "plan_status",
+    "goal",
+    "plan_length",
+    "plan_shortest",
+    "paper_plan_length",
+    "angle_margin_deg",
+    "com_margin",
+    "seconds",
 ];
 
 /// Quotes a field as RFC 4180 requires: when it holds a comma, a quote or a line break.
@@ -38,33 +42,43 @@ pub(crate) fn quote(field: &str) -> String {
     }
 }
 
-/// A cell from a JSON value: strings bare, numbers and booleans as JSON writes them, arrays by
-/// their length for `stable_poses`, anything else as compact JSON.
-fn cell(column: &str, v: &Value) -> String {
-    match v {
-        Value::String(s) => s.clone(),
-        Value::Array(a) if column == "stable_poses" => a.len().to_string(),
-        other => other.to_string(),
-    }
+/// A cell: an enum by its JSON name, a number or boolean as JSON writes it, nothing for `None`.
+fn cell<T: Serialize>(value: Option<T>) -> String {
+    value.map(|v| json_name(&v)).unwrap_or_default()
+}
+
+/// The cells of the findings' columns, `stable_poses` to `com_margin` (empty without findings).
+fn finding_cells(f: Option<&Findings>) -> [String; 11] {
+    let lemma = f.and_then(|f| f.lemma);
+    let plan = f.and_then(|f| f.plan.as_ref());
+    [
+        cell(f.map(|f| f.stable_poses)),
+        cell(lemma.map(|l| l.condition_a)),
+        cell(lemma.map(|l| l.condition_b)),
+        cell(f.and_then(|f| f.theorem)),
+        cell(plan.map(|p| p.status)),
+        cell(plan.map(|p| p.goal)),
+        cell(plan.and_then(|p| p.length)),
+        cell(plan.map(|p| p.shortest)),
+        cell(plan.and_then(|p| p.paper_length)),
+        cell(plan.and_then(|p| p.margin_angle_deg)),
+        cell(plan.and_then(|p| p.margin_com)),
+    ]
 }
 
 /// The cells of one row, in [`CSV_COLUMNS`] order.
 pub(super) fn csv_cells(row: &Row) -> Vec<String> {
-    CSV_COLUMNS
-        .iter()
-        .map(|&(column, pointer)| match (column, pointer) {
-            ("path", _) => row.path.clone(),
-            ("status", _) => row.status.as_str().to_string(),
-            ("error_kind", _) => row
-                .error
-                .as_ref()
-                .map(|e| e.kind.clone())
-                .unwrap_or_default(),
-            ("seconds", _) => row.seconds.to_string(),
-            (_, Some(p)) => row.field(p).map(|v| cell(column, v)).unwrap_or_default(),
-            (_, None) => String::new(),
-        })
-        .collect()
+    let mut cells = vec![
+        row.path.clone(),
+        row.status.as_str().to_string(),
+        row.error
+            .as_ref()
+            .map(|e| e.kind.clone())
+            .unwrap_or_default(),
+    ];
+    cells.extend(finding_cells(row.findings.as_ref()));
+    cells.push(row.seconds.to_string());
+    cells
 }
 
 /// Writes rows as CSV, flushing each line.
@@ -88,8 +102,7 @@ impl CsvWriter {
             out: BufWriter::new(file),
             multiline: false,
         };
-        let header: Vec<&str> = CSV_COLUMNS.iter().map(|c| c.0).collect();
-        w.line(&header.join(","))?;
+        w.line(&CSV_COLUMNS.join(","))?;
         Ok(w)
     }
 
@@ -145,27 +158,37 @@ mod tests {
 
     #[test]
     fn absent_fields_are_empty_cells() {
+        let findings = serde_json::from_value(json!({
+            "stable_poses": 2, "diagonal": 1.0,
+            "plan": {"status": "found", "goal": "unique_up_to_symmetry", "verified": true,
+                     "shortest": true, "length": 4, "stable_faces": 2, "steps": [],
+                     "margin_angle_deg": 1e-5}}))
+        .unwrap();
         let row = Row {
             path: "p.stl".to_string(),
             status: Status::Ok,
             seconds: 0.5,
-            analysis: Some(json!({"stable_poses": [{}, {}], "plan": {"status": "found",
-                "goal": {"face": 3}, "length": 4}})),
+            analysis: Some(json!({})),
+            findings: Some(findings),
             error: None,
             content: None,
             options: None,
         };
         let cells = csv_cells(&row);
+        assert_eq!(cells.len(), CSV_COLUMNS.len());
         let by_name = |name: &str| {
-            let i = CSV_COLUMNS.iter().position(|c| c.0 == name).unwrap();
+            let i = CSV_COLUMNS.iter().position(|&c| c == name).unwrap();
             cells[i].clone()
         };
         assert_eq!(by_name("path"), "p.stl");
         assert_eq!(by_name("stable_poses"), "2");
         assert_eq!(by_name("lemma_a"), "");
         assert_eq!(by_name("plan_status"), "found");
-        assert_eq!(by_name("goal"), "{\"face\":3}");
+        assert_eq!(by_name("goal"), "unique_up_to_symmetry");
         assert_eq!(by_name("plan_length"), "4");
+        assert_eq!(by_name("plan_shortest"), "true");
+        // Numbers as JSON writes them.
+        assert_eq!(by_name("angle_margin_deg"), json!(1e-5).to_string());
         assert_eq!(by_name("com_margin"), "");
         assert_eq!(by_name("seconds"), "0.5");
     }

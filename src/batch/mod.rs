@@ -74,24 +74,29 @@
 //! whole and flushed:
 //!
 //! ```text
-//! {"path":"parts/a.stl","status":"ok","seconds":0.012,"analysis":{…the analyze document…}}
+//! {"path":"parts/a.stl","status":"ok","seconds":0.012,"analysis":{…the analyze document…},"findings":{…}}
 //! {"path":"parts/b.stl","status":"error","seconds":0.001,"error":{"kind":"truncated","message":"…"}}
 //! {"path":"parts/c.stl","status":"timeout","seconds":5.0,"error":{"kind":"timeout","message":"…"}}
 //! {"path":"parts/d.stl","status":"panic","seconds":0.003,"error":{"kind":"panic","message":"…"}}
 //! ```
 //!
 //! `analysis` is the `analyze --json` document (schema in `docs/schema.md`; object keys sorted);
-//! `error.kind` is [`crate::part::PartError::kind`] for rejected parts. A last line without its
-//! newline is the trace of a killed run: readers drop it (and resume truncates it away).
+//! `findings` are the verdicts and numbers of it that the batch counts ([`Findings`], taken from
+//! the typed analysis; the summary, the CSV and the library report read only them, never the
+//! document); `error.kind` is [`crate::part::PartError::kind`] for rejected parts. A last line
+//! without its newline is the trace of a killed run: readers drop it (and resume truncates it
+//! away).
 //!
 //! **CSV** (`--csv parts.csv`): a header and one line per part, in the same order, with the columns
-//! of [`CSV_COLUMNS`]. Values absent from a row's analysis are empty cells; fields are quoted as
+//! of [`CSV_COLUMNS`]. Values a row's findings do not have are empty cells; fields are quoted as
 //! RFC 4180 says when they contain a comma, quote or line break.
 //!
-//! **Summary**: [`BatchSummary`], printed by its `Display` or serialised as JSON.
+//! **Summary**: [`BatchSummary`] of the rows' findings, printed by its `Display` or serialised as
+//! JSON.
 
 mod csv;
 mod discover;
+mod findings;
 mod merge;
 mod row;
 mod runner;
@@ -114,9 +119,13 @@ use crate::part::{Part, PartOptions};
 pub(crate) use csv::quote as csv_quote;
 pub use csv::{CsvWriter, CSV_COLUMNS};
 pub use discover::{discover, is_mesh_path, MESH_EXTENSIONS};
+pub use findings::{
+    AccuracyFindings, Findings, LemmaFindings, NearbyFindings, PartialFindings, PlanFindings,
+    SimulationFindings, StabilityFindings,
+};
 pub use merge::MergedRows;
 pub use row::{
-    content_hash, fields, read_rows, JsonlWriter, OpenMode, OutputLock, Row, RowError, RowSink,
+    content_hash, read_rows, Analyzed, JsonlWriter, OpenMode, OutputLock, Row, RowError, RowSink,
     RowsRead, Status,
 };
 pub use runner::DEADLINE_GRACE;
@@ -125,33 +134,32 @@ pub use summary::{
     StatusCounts, Timing, Verdicts,
 };
 
+/// The layout of a row, part of every row's options fingerprint: a resumed run does not keep rows
+/// of another layout (they are refused, or analysed again with `--recompute`). 2: rows carry
+/// their [`Findings`].
+pub const ROW_LAYOUT: u32 = 2;
+
 /// A function that analyses one part into its JSON document within a deadline. An analyzer that
 /// stops at the deadline returns a [`RowError`] of kind `timeout` (with its `stage`), which
 /// becomes a `timeout` row. [`default_analyzer`] is `sensorless analyze`; tests and other tools
 /// pass their own (e.g. to inject a panic).
-pub type Analyzer = Arc<
-    dyn Fn(&Path, &PartOptions, &Deadline) -> Result<serde_json::Value, RowError> + Send + Sync,
->;
+pub type Analyzer =
+    Arc<dyn Fn(&Path, &PartOptions, &Deadline) -> Result<Analyzed, RowError> + Send + Sync>;
 
 /// The analyzer of `sensorless analyze`: [`analyzer`] with [`AnalyzeOptions::default`].
 pub fn default_analyzer() -> Analyzer {
     analyzer(AnalyzeOptions::default())
 }
 
-/// [`Part::load_until`] and [`analyze_until`] with `options` and the row's deadline, serialised
-/// to JSON.
+/// [`Part::load_until`] and [`analyze_until`] with `options` and the row's deadline: the
+/// analysis serialised, with its findings.
 pub fn analyzer(options: AnalyzeOptions) -> Analyzer {
     Arc::new(move |path, part_options, deadline| {
         let part =
             Part::load_until(path, part_options, deadline).map_err(|e| RowError::part(path, e))?;
         let analysis = analyze_until(&part, &options, deadline)
             .map_err(|i| RowError::timeout(path, i.stage))?;
-        serde_json::to_value(&analysis).map_err(|e| {
-            RowError::new(
-                "serialize",
-                format!("{}: analysis could not be serialised: {e}", path.display()),
-            )
-        })
+        Analyzed::analysis(path, &analysis)
     })
 }
 
@@ -405,14 +413,15 @@ impl BatchOptions {
         self
     }
 
-    /// The fingerprint of everything that decides a row's content: the tool version, the
-    /// analysis and part options and the time limit (not the threads, shard or progress bar).
-    /// SHA-256 of their debug form, 16 hex digits.
+    /// The fingerprint of everything that decides a row's content: the tool version, the rows'
+    /// layout ([`ROW_LAYOUT`]), the analysis and part options and the time limit (not the
+    /// threads, shard or progress bar). SHA-256 of their debug form, 16 hex digits.
     pub fn fingerprint(&self) -> String {
         use sha2::{Digest, Sha256};
         let text = format!(
-            "{} {:?} {:?} {:?}",
+            "{} rows {} {:?} {:?} {:?}",
             env!("CARGO_PKG_VERSION"),
+            ROW_LAYOUT,
             self.analyze,
             self.part,
             self.timeout_per_part

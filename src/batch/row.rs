@@ -7,96 +7,11 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use super::findings::Findings;
 use super::BatchError;
+use crate::analysis::Analysis;
 use crate::deadline::Stage;
 use crate::part::PartError;
-
-/// JSON pointers into the analysis document of the fields a batch reports. A field missing from a
-/// row's analysis (or `null`) is absent, so the batch keeps working as the document grows.
-pub mod fields {
-    /// The stable resting faces (an array).
-    pub const STABLE_POSES: &str = "/stable_poses";
-    /// The Lemma's condition a) (unique minimum φ_c on every face).
-    pub const LEMMA_A: &str = "/lemma/condition_a";
-    /// The Lemma's condition b) (unique minimum φ_a on every face).
-    pub const LEMMA_B: &str = "/lemma/condition_b";
-    /// Whether the Theorem holds.
-    pub const THEOREM_HOLDS: &str = "/theorem/holds";
-    /// The plan's status.
-    pub const PLAN_STATUS: &str = "/plan/status";
-    /// The plan's goal pose.
-    pub const PLAN_GOAL: &str = "/plan/goal";
-    /// The plan's length.
-    pub const PLAN_LENGTH: &str = "/plan/length";
-    /// Whether the plan is proven shortest.
-    pub const PLAN_SHORTEST: &str = "/plan/shortest";
-    /// The length of the paper's strategy.
-    pub const PLAN_PAPER_LENGTH: &str = "/plan/paper_length";
-    /// Whether the plan's replay confirmed it.
-    pub const PLAN_VERIFIED: &str = "/plan/verified";
-    /// The push of the plan with the smallest lift friction (null: none lifts).
-    pub const PLAN_LIFT: &str = "/plan/lift";
-    /// The initial state whose initial push lifts the part (null or missing: none does).
-    pub const PLAN_INITIAL_LIFT: &str = "/plan/initial_lift";
-    /// The plan's steps, [{action, angle, interval}].
-    pub const PLAN_STEPS: &str = "/plan/steps";
-    /// Whether some perturbed copy's verdict disagrees with the part's (verdict stability).
-    pub const STABILITY_FRAGILE: &str = "/stability/fragile";
-    /// The plan's robustness margin in angle, degrees.
-    pub const MARGIN_ANGLE_DEG: &str = "/plan/margin/angle_deg";
-    /// The plan's robustness margin in centre-of-mass displacement.
-    pub const MARGIN_COM: &str = "/plan/margin/com";
-    /// The hull's bounding-box diagonal.
-    pub const HULL_DIAGONAL: &str = "/hull/diagonal";
-    /// The number of final poses of the partial plan of a part without a plan.
-    pub const PARTIAL_K: &str = "/plan/without_plan/partial/k";
-    /// Whether that partial plan ends in the fewest poses any plan can.
-    pub const PARTIAL_FEWEST: &str = "/plan/without_plan/partial/fewest";
-    /// Whether its replay confirmed it.
-    pub const PARTIAL_VERIFIED: &str = "/plan/without_plan/partial/verified";
-    /// The shortest plan at each accuracy (`--pareto`).
-    pub const PARETO: &str = "/pareto";
-    /// What each nearby device does for a part without a plan (`--nearby`).
-    pub const NEARBY: &str = "/nearby";
-    /// The simulated success rate of the plan (`--simulate N`).
-    pub const SIMULATED_SUCCESS: &str = "/simulation/success/share";
-    /// Trials of the simulated plan.
-    pub const SIMULATED_TRIALS: &str = "/simulation/trials";
-    /// Its failed trials by cause, [[kind, count]].
-    pub const SIMULATED_FAILURES: &str = "/simulation/failures";
-    /// Per step, the trials that first left the quasi-static prediction there.
-    pub const SIMULATED_DIVERGED: &str = "/simulation/diverged_at_step";
-
-    /// Every pointer above, for the test that each resolves in the analysis document.
-    pub const ALL: &[&str] = &[
-        STABLE_POSES,
-        LEMMA_A,
-        LEMMA_B,
-        THEOREM_HOLDS,
-        PLAN_STATUS,
-        PLAN_GOAL,
-        PLAN_LENGTH,
-        PLAN_SHORTEST,
-        PLAN_PAPER_LENGTH,
-        PLAN_VERIFIED,
-        PLAN_LIFT,
-        PLAN_INITIAL_LIFT,
-        PLAN_STEPS,
-        STABILITY_FRAGILE,
-        MARGIN_ANGLE_DEG,
-        MARGIN_COM,
-        HULL_DIAGONAL,
-        PARTIAL_K,
-        PARTIAL_FEWEST,
-        PARTIAL_VERIFIED,
-        PARETO,
-        NEARBY,
-        SIMULATED_SUCCESS,
-        SIMULATED_TRIALS,
-        SIMULATED_FAILURES,
-        SIMULATED_DIVERGED,
-    ];
-}
 
 /// What happened to a part.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -182,6 +97,10 @@ pub struct Row {
     /// The analysis document, when `status` is `ok`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub analysis: Option<Value>,
+    /// What the batch counts of that analysis, typed ([`Findings`]); absent from rows whose
+    /// document is not an analysis (a sweep's) and from rows of earlier versions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub findings: Option<Findings>,
     /// The failure, otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<RowError>,
@@ -193,6 +112,42 @@ pub struct Row {
     /// ([`super::BatchOptions::fingerprint`]): a run with other options does not resume on it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub options: Option<String>,
+}
+
+/// What an analyzer made of a part: the document its row carries and, when that document is a
+/// part's analysis, its findings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Analyzed {
+    /// The row's `analysis`.
+    pub document: Value,
+    /// The row's `findings`.
+    pub findings: Option<Findings>,
+}
+
+impl Analyzed {
+    /// The row content of the analysis of the part at `path`: the document serialised, and its
+    /// findings.
+    pub fn analysis(path: &Path, analysis: &Analysis) -> Result<Analyzed, RowError> {
+        let document = serde_json::to_value(analysis).map_err(|e| {
+            RowError::new(
+                "serialize",
+                format!("{}: analysis could not be serialised: {e}", path.display()),
+            )
+        })?;
+        Ok(Analyzed {
+            document,
+            findings: Some(Findings::of(analysis)),
+        })
+    }
+
+    /// A document that is not a part's analysis (a sweep's cells, a test's stand-in): no
+    /// findings.
+    pub fn document(document: Value) -> Analyzed {
+        Analyzed {
+            document,
+            findings: None,
+        }
+    }
 }
 
 /// SHA-256 of the file at `path`, hex; None when it cannot be read.
@@ -214,21 +169,6 @@ pub(crate) fn canonical_key(path: &str) -> String {
 }
 
 impl Row {
-    /// The analysis field at a JSON `pointer` (see [`fields`]); `None` when there is no analysis,
-    /// no such field, or it is `null`.
-    pub fn field(&self, pointer: &str) -> Option<&Value> {
-        self.analysis
-            .as_ref()?
-            .pointer(pointer)
-            .filter(|v| !v.is_null())
-    }
-
-    /// The analysis field at a JSON `pointer`, `null` included (a field that says "none");
-    /// `None` when there is no analysis or no such field (a row written before it existed).
-    pub fn field_or_null(&self, pointer: &str) -> Option<&Value> {
-        self.analysis.as_ref()?.pointer(pointer)
-    }
-
     /// The row as one JSON line, with its newline.
     pub fn to_line(&self) -> Vec<u8> {
         // A row holds only strings, numbers and JSON values, so serialisation cannot fail; the

@@ -9,9 +9,7 @@ use std::sync::mpsc;
 use std::thread;
 use std::time::{Duration, Instant};
 
-use serde_json::Value;
-
-use super::row::{path_key, Row, RowError, Status};
+use super::row::{path_key, Analyzed, Row, RowError, Status};
 use super::{Analyzer, BatchError};
 use crate::deadline::Deadline;
 use crate::part::PartOptions;
@@ -29,7 +27,7 @@ pub const DEADLINE_GRACE: Duration = Duration::from_secs(1);
 
 /// What one part's analysis came to, before timing is attached.
 enum Outcome {
-    Ok(Value),
+    Ok(Box<Analyzed>),
     Error(RowError),
     /// Stopped at a checkpoint: the analyzer's `timeout` error, with its stage.
     Stopped(RowError),
@@ -48,7 +46,7 @@ fn guarded(
     // The analyzer holds no state across calls that a panic could leave half-updated, so
     // asserting unwind safety is sound.
     match catch_unwind(AssertUnwindSafe(|| analyzer(path, options, deadline))) {
-        Ok(Ok(v)) => Outcome::Ok(v),
+        Ok(Ok(v)) => Outcome::Ok(Box::new(v)),
         Ok(Err(e)) if e.kind == "timeout" => Outcome::Stopped(e),
         Ok(Err(e)) => Outcome::Error(e),
         Err(payload) => Outcome::Panic(panic_message(payload.as_ref())),
@@ -96,8 +94,8 @@ pub(super) fn run_part(
     };
     let seconds = start.elapsed().as_secs_f64();
     let path = path_key(path);
-    let (status, analysis, error) = match outcome {
-        Outcome::Ok(v) => (Status::Ok, Some(v), None),
+    let (status, analyzed, error) = match outcome {
+        Outcome::Ok(a) => (Status::Ok, Some(a), None),
         Outcome::Error(e) => (Status::Error, None, Some(e)),
         Outcome::Stopped(e) => (Status::Timeout, None, Some(e)),
         Outcome::Abandoned(limit) => (
@@ -122,11 +120,13 @@ pub(super) fn run_part(
             )),
         ),
     };
+    let (analysis, findings) = analyzed.map_or((None, None), |a| (Some(a.document), a.findings));
     Row {
         path,
         status,
         seconds,
         analysis,
+        findings,
         error,
         // Filled in by the batch when it writes the row.
         content: None,
@@ -236,6 +236,7 @@ pub(super) fn run_as_finished(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::Value;
     use std::sync::Arc;
 
     /// Parts named by their index; the analyzer never reads them.
@@ -262,7 +263,7 @@ mod tests {
                     std::thread::sleep(Duration::from_millis(1));
                 }
             }
-            Ok(Value::from(i))
+            Ok(Analyzed::document(Value::from(i)))
         });
         let parts = parts(500);
         let mut seen = Vec::new();
@@ -289,7 +290,8 @@ mod tests {
 
     #[test]
     fn a_failing_sink_stops_the_run() {
-        let analyzer: Analyzer = Arc::new(|path, _, _| Ok(Value::from(index(path))));
+        let analyzer: Analyzer =
+            Arc::new(|path, _, _| Ok(Analyzed::document(Value::from(index(path)))));
         let parts = parts(1000);
         let mut emitted = 0;
         let e = run_as_finished(

@@ -4,9 +4,11 @@ use std::collections::BTreeMap;
 use std::fmt;
 
 use serde::Serialize;
-use serde_json::Value;
 
-use super::row::{fields, Row, Status};
+use super::findings::{AccuracyFindings, NearbyFindings, PlanFindings, SimulationFindings};
+use super::row::{Row, Status};
+use crate::output::json_name;
+use crate::plan::{Goal, PlanStatus, StepKind};
 
 /// A count and its fraction of a stated denominator (`None` when the denominator is 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -250,6 +252,9 @@ pub struct BatchSummary {
     pub ran: usize,
     /// Rows kept from an earlier run (resume).
     pub skipped: usize,
+    /// Analysed rows without findings (written by a version before rows carried them): their
+    /// verdicts count as unknown.
+    pub without_findings: usize,
     /// Rows by status.
     pub status: StatusCounts,
     /// Rejected parts by error kind; fractions of all parts.
@@ -369,27 +374,20 @@ pub(super) struct Accumulator {
     margin_com_rel: Vec<f64>,
     stable_poses: BTreeMap<usize, usize>,
     seconds: Vec<f64>,
+    without_findings: usize,
 }
 
 impl Accumulator {
-    /// The trials, failure causes and first divergences of a row's simulated plan.
     /// Counts one row's `nearby` list ([`NearbyCounts`]).
-    fn add_nearby(&mut self, devices: &[Value]) {
+    fn add_nearby(&mut self, devices: &[NearbyFindings]) {
         self.nearby_rows += 1;
         if devices.is_empty() {
             return;
         }
         self.nearby_tried += 1;
-        let orients = |d: &Value| {
-            d.get("status").and_then(Value::as_str) == Some("found")
-                && d.get("verified").and_then(Value::as_bool) == Some(true)
-        };
         let mut seen: BTreeMap<String, bool> = BTreeMap::new();
         for d in devices {
-            let Some(setting) = d.pointer("/change/setting").and_then(Value::as_str) else {
-                continue;
-            };
-            *seen.entry(setting.to_string()).or_default() |= orients(d);
+            *seen.entry(json_name(&d.setting)).or_default() |= d.orients;
         }
         if seen.values().any(|&o| o) {
             self.nearby_oriented += 1;
@@ -401,35 +399,71 @@ impl Accumulator {
         }
     }
 
-    fn add_simulation(&mut self, row: &Row) {
-        let count = |v: &Value| v.as_u64().map_or(0, |n| n as usize);
-        self.simulated_trials += row.field(fields::SIMULATED_TRIALS).map_or(0, count);
-        for pair in row
-            .field(fields::SIMULATED_FAILURES)
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-        {
-            if let (Some(kind), Some(n)) = (pair[0].as_str(), pair[1].as_u64()) {
-                *self.simulated_failures.entry(kind.to_string()).or_default() += n as usize;
+    /// The trials, failure causes and first divergences of a row's simulated plan; `steps` are
+    /// the plan's step kinds.
+    fn add_simulation(&mut self, sim: &SimulationFindings, steps: &[StepKind]) {
+        self.simulated.push(sim.success);
+        self.simulated_trials += sim.trials;
+        for &(kind, n) in &sim.failures {
+            *self.simulated_failures.entry(json_name(&kind)).or_default() += n;
+        }
+        for (i, &n) in sim.diverged_at_step.iter().enumerate() {
+            if n == 0 {
+                continue;
+            }
+            let kind = match (i, steps.get(i)) {
+                (0, _) => "initial_push".to_string(),
+                (_, Some(step)) => json_name(step),
+                (_, None) => "unknown".to_string(),
+            };
+            *self.first_divergence.entry(kind).or_default() += n;
+        }
+    }
+
+    /// Counts a row's plan ([`PlanCounts`], the lift, the lengths and the partial plans).
+    fn add_plan(&mut self, plan: &PlanFindings) {
+        *self.plan_status.entry(json_name(&plan.status)).or_default() += 1;
+        self.initial_lift_friction
+            .extend(plan.initial_lift_friction);
+        if plan.status == PlanStatus::Found {
+            if !plan.verified {
+                self.found_unverified += 1;
+            } else if plan.goal == Goal::UniqueUpToSymmetry {
+                self.found_up_to_symmetry += 1;
+            } else {
+                self.found_unique += 1;
+            }
+            if plan.shortest {
+                self.found_shortest += 1;
+            }
+            match plan.lift_friction {
+                None => self.never_lifts += 1,
+                Some(mu) => self.lift_friction.push(mu),
             }
         }
-        let steps = row.field(fields::PLAN_STEPS).and_then(Value::as_array);
-        for (i, n) in row
-            .field(fields::SIMULATED_DIVERGED)
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-            .map(count)
-            .enumerate()
-            .filter(|&(_, n)| n > 0)
-        {
-            let action = steps
-                .and_then(|s| s.get(i))
-                .and_then(|s| s["action"].as_str())
-                .unwrap_or("unknown");
-            let kind = if i == 0 { "initial_push" } else { action };
-            *self.first_divergence.entry(kind.to_string()).or_default() += n;
+        if let Some(n) = plan.length {
+            *self.plan_length.entry(n as u64).or_default() += 1;
+        }
+        if let Some(p) = plan.partial.filter(|p| p.verified) {
+            *self.partial_k.entry(p.k as u64).or_default() += 1;
+            if p.fewest {
+                self.partial_fewest += 1;
+            }
+        }
+    }
+
+    /// Counts the shortest plan at each accuracy of a row's `pareto`.
+    fn add_pareto(&mut self, points: &[AccuracyFindings]) {
+        for point in points {
+            let a = point.accuracy_deg;
+            let k = match self.plan_at_accuracy.iter().position(|e| e.0 == a) {
+                Some(k) => k,
+                None => {
+                    self.plan_at_accuracy.push((a, 0));
+                    self.plan_at_accuracy.len() - 1
+                }
+            };
+            self.plan_at_accuracy[k].1 += usize::from(point.oriented());
         }
     }
 
@@ -444,97 +478,42 @@ impl Accumulator {
         if row.status != Status::Ok {
             return;
         }
-        let flag = |p| row.field(p).and_then(Value::as_bool);
-        // The Lemma holds when either condition does.
-        let lemma = match (flag(fields::LEMMA_A), flag(fields::LEMMA_B)) {
-            (Some(true), _) | (_, Some(true)) => Some(true),
-            (Some(false), Some(false)) => Some(false),
-            _ => None,
+        let Some(f) = &row.findings else {
+            // A row of an earlier version: every verdict unknown.
+            self.without_findings += 1;
+            self.lemma.add(None);
+            self.theorem.add(None);
+            self.plan_unknown += 1;
+            self.stability.add(None);
+            return;
         };
-        self.lemma.add(lemma);
-        self.theorem.add(flag(fields::THEOREM_HOLDS));
-        match row.field(fields::PLAN_STATUS).and_then(Value::as_str) {
-            Some(status) => {
-                *self.plan_status.entry(status.to_string()).or_default() += 1;
-                if let Some(lift) = row.field(fields::PLAN_INITIAL_LIFT) {
-                    self.initial_lift_friction.extend(lift["friction"].as_f64());
-                }
-                if status == "found" {
-                    let goal = row.field(fields::PLAN_GOAL).and_then(Value::as_str);
-                    if flag(fields::PLAN_VERIFIED) != Some(true) {
-                        self.found_unverified += 1;
-                    } else if goal == Some("unique_up_to_symmetry") {
-                        self.found_up_to_symmetry += 1;
-                    } else {
-                        self.found_unique += 1;
-                    }
-                    if flag(fields::PLAN_SHORTEST) == Some(true) {
-                        self.found_shortest += 1;
-                    }
-                    // Rows written before the lift friction existed say nothing either way.
-                    match row.field_or_null(fields::PLAN_LIFT) {
-                        Some(Value::Null) => self.never_lifts += 1,
-                        Some(lift) => self.lift_friction.extend(lift["friction"].as_f64()),
-                        None => {}
-                    }
-                }
-            }
+        self.lemma.add(f.lemma.map(|l| l.holds()));
+        self.theorem.add(f.theorem);
+        match &f.plan {
+            Some(plan) => self.add_plan(plan),
             None => self.plan_unknown += 1,
         }
         // Tally's `holds` counts the stable verdicts, `fails` the fragile ones.
-        self.stability
-            .add(flag(fields::STABILITY_FRAGILE).map(|fragile| !fragile));
-        if let Some(n) = row.field(fields::PLAN_LENGTH).and_then(Value::as_u64) {
-            *self.plan_length.entry(n).or_default() += 1;
-        }
-        if flag(fields::PARTIAL_VERIFIED) == Some(true) {
-            if let Some(k) = row.field(fields::PARTIAL_K).and_then(Value::as_u64) {
-                *self.partial_k.entry(k).or_default() += 1;
-                if flag(fields::PARTIAL_FEWEST) == Some(true) {
-                    self.partial_fewest += 1;
-                }
-            }
-        }
-        for point in row
-            .field(fields::PARETO)
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-        {
-            let Some(a) = point.get("accuracy_deg").and_then(Value::as_f64) else {
-                continue;
-            };
-            let found = point.get("status").and_then(Value::as_str) == Some("found")
-                && point.get("verified").and_then(Value::as_bool) == Some(true);
-            let k = match self.plan_at_accuracy.iter().position(|e| e.0 == a) {
-                Some(k) => k,
-                None => {
-                    self.plan_at_accuracy.push((a, 0));
-                    self.plan_at_accuracy.len() - 1
-                }
-            };
-            self.plan_at_accuracy[k].1 += usize::from(found);
-        }
-        if let Some(devices) = row.field(fields::NEARBY).and_then(Value::as_array) {
+        self.stability.add(f.stability.map(|s| !s.fragile));
+        self.add_pareto(f.pareto.as_deref().unwrap_or_default());
+        if let Some(devices) = &f.nearby {
             self.add_nearby(devices);
         }
-        if let Some(x) = row.field(fields::SIMULATED_SUCCESS).and_then(Value::as_f64) {
-            self.simulated.push(x);
-            self.add_simulation(row);
+        if let Some(sim) = &f.simulation {
+            let steps = f.plan.as_ref().map_or(&[][..], |p| &p.steps[..]);
+            self.add_simulation(sim, steps);
         }
-        if let Some(x) = row.field(fields::MARGIN_ANGLE_DEG).and_then(Value::as_f64) {
+        let plan = f.plan.as_ref();
+        if let Some(x) = plan.and_then(|p| p.margin_angle_deg) {
             self.margin_angle.push(x);
         }
-        if let Some(x) = row.field(fields::MARGIN_COM).and_then(Value::as_f64) {
+        if let Some(x) = plan.and_then(|p| p.margin_com) {
             self.margin_com.push(x);
-            let diagonal = row.field(fields::HULL_DIAGONAL).and_then(Value::as_f64);
-            if let Some(d) = diagonal.filter(|d| *d > 0.0) {
-                self.margin_com_rel.push(x / d);
+            if f.diagonal > 0.0 {
+                self.margin_com_rel.push(x / f.diagonal);
             }
         }
-        if let Some(poses) = row.field(fields::STABLE_POSES).and_then(Value::as_array) {
-            *self.stable_poses.entry(poses.len()).or_default() += 1;
-        }
+        *self.stable_poses.entry(f.stable_poses).or_default() += 1;
     }
 
     /// The summary; `run` is (parts analysed, wall seconds) for a run, `None` for a merge.
@@ -557,6 +536,7 @@ impl Accumulator {
             parts: n,
             ran,
             skipped: if run.is_some() { skipped } else { 0 },
+            without_findings: self.without_findings,
             status: StatusCounts {
                 ok: Count::of(ok, n),
                 error: Count::of(status(Status::Error), n),
@@ -717,6 +697,14 @@ impl BatchSummary {
             for (kind, c) in &self.rejected {
                 writeln!(f, "  {kind}: {c}")?;
             }
+        }
+        if self.without_findings > 0 {
+            writeln!(
+                f,
+                "{} analysed rows carry no findings (written by an earlier version): their \
+                 verdicts count as unknown; analyse them again (batch --resume --recompute)",
+                self.without_findings
+            )?;
         }
         Ok(())
     }
@@ -896,14 +884,31 @@ impl BatchSummary {
 mod tests {
     use super::*;
     use crate::batch::RowError;
-    use serde_json::json;
+    use serde_json::{json, Value};
 
-    fn ok(path: &str, analysis: Value, seconds: f64) -> Row {
+    /// Merges the fields of `over` into `base`.
+    fn merged(mut base: Value, over: Value) -> Value {
+        if let (Some(b), Value::Object(o)) = (base.as_object_mut(), over) {
+            b.extend(o);
+        }
+        base
+    }
+
+    /// An analysed row with `findings` (in their JSON form); the required fields a test leaves
+    /// out take neutral values.
+    fn ok(path: &str, findings: Value, seconds: f64) -> Row {
+        let mut f = merged(json!({"stable_poses": 1, "diagonal": 1.0}), findings);
+        if let Some(plan) = f.get_mut("plan") {
+            let neutral = json!({"goal": "unique", "verified": false, "shortest": false,
+                                 "stable_faces": 1, "steps": []});
+            *plan = merged(neutral, plan.take());
+        }
         Row {
             path: path.to_string(),
             status: Status::Ok,
             seconds,
-            analysis: Some(analysis),
+            analysis: Some(json!({})),
+            findings: Some(serde_json::from_value(f).expect("findings")),
             error: None,
             content: None,
             options: None,
@@ -928,16 +933,16 @@ mod tests {
         let rows = [
             ok(
                 "a",
-                json!({"plan": {"status": "not_orientable", "without_plan": {"partial":
-                        {"k": 2, "fewest": true, "verified": true}}},
+                json!({"plan": {"status": "not_orientable", "partial":
+                        {"k": 2, "fewest": true, "verified": true}},
                        "pareto": [{"accuracy_deg": 0.1, "status": "found", "verified": true},
                                   {"accuracy_deg": 1.0, "status": "not_orientable", "verified": false}]}),
                 1.0,
             ),
             ok(
                 "b",
-                json!({"plan": {"status": "budget_exhausted", "without_plan": {"partial":
-                        {"k": 7, "fewest": false, "verified": true}}},
+                json!({"plan": {"status": "budget_exhausted", "partial":
+                        {"k": 7, "fewest": false, "verified": true}},
                        "pareto": [{"accuracy_deg": 0.1, "status": "found", "verified": false},
                                   {"accuracy_deg": 1.0, "status": "found", "verified": true}]}),
                 1.0,
@@ -945,8 +950,8 @@ mod tests {
             // An unverified partial plan is not counted.
             ok(
                 "c",
-                json!({"plan": {"status": "not_orientable", "without_plan": {"partial":
-                        {"k": 3, "fewest": true, "verified": false}}}}),
+                json!({"plan": {"status": "not_orientable", "partial":
+                        {"k": 3, "fewest": true, "verified": false}}}),
                 1.0,
             ),
         ];
@@ -970,21 +975,22 @@ mod tests {
     #[test]
     fn missing_fields_count_as_unknown_not_false() {
         let rows = [
-            ok("a", json!({"stable_poses": [1, 2, 3]}), 1.0),
+            ok("a", json!({"stable_poses": 3}), 1.0),
             ok(
                 "b",
-                json!({"stable_poses": [1], "lemma": {"condition_a": false, "condition_b": true},
-                       "theorem": {"holds": false},
+                json!({"stable_poses": 1, "lemma": {"condition_a": false, "condition_b": true},
+                       "theorem": false,
                        "plan": {"status": "found", "goal": "unique_up_to_symmetry", "length": 2,
-                                "verified": true, "margin": {"angle_deg": 4.0, "com": null}},
-                       "stability": {"fragile": true}}),
+                                "verified": true, "margin_angle_deg": 4.0, "margin_com": null},
+                       "stability": {"fragile": true, "copies": 8}}),
                 3.0,
             ),
             // A found plan its replay did not confirm is not orientable.
             ok(
                 "d",
-                json!({"plan": {"status": "found", "goal": "unique", "verified": false},
-                       "stability": {"fragile": false}}),
+                json!({"stable_poses": 3,
+                       "plan": {"status": "found", "goal": "unique", "verified": false},
+                       "stability": {"fragile": false, "copies": 8}}),
                 2.0,
             ),
             Row {
@@ -992,6 +998,7 @@ mod tests {
                 status: Status::Error,
                 seconds: 2.0,
                 analysis: None,
+                findings: None,
                 error: Some(RowError::new("truncated", "c: truncated")),
                 content: None,
                 options: None,
@@ -1017,19 +1024,32 @@ mod tests {
         assert_eq!(s.margin_angle_deg.map(|q| q.n), Some(1));
         assert_eq!(s.margin_com, None);
         assert_eq!(s.margin_com_rel, None);
-        assert_eq!(s.stable_poses, BTreeMap::from([(1, 1), (3, 1)]));
+        assert_eq!(s.stable_poses, BTreeMap::from([(1, 1), (3, 2)]));
         assert_eq!(s.timing.total_seconds, 8.0);
         assert_eq!(s.timing.median_seconds, Some(2.0));
         assert_eq!(s.timing.parts_per_second, Some(0.5));
     }
 
     #[test]
+    fn analysed_rows_without_findings_count_as_unknown_and_are_named() {
+        let mut legacy = ok("old", json!({}), 1.0);
+        legacy.findings = None;
+        let rows = [legacy, ok("new", json!({"theorem": true}), 1.0)];
+        let s = BatchSummary::of_rows(&rows);
+        assert_eq!(s.without_findings, 1);
+        assert_eq!(s.theorem.holds.count, 1);
+        assert_eq!(s.theorem.unknown.count, 1);
+        assert_eq!(s.plan.unknown.count, 2);
+        assert!(s.to_string().contains("1 analysed rows carry no findings"));
+    }
+
+    #[test]
     fn centre_of_mass_margins_are_also_taken_over_each_parts_diagonal() {
         // A part in millimetres and one in metres: one scale only over their diagonals.
         let part = |com: f64, diagonal: f64| {
-            json!({"hull": {"diagonal": diagonal},
+            json!({"diagonal": diagonal,
                    "plan": {"status": "found", "goal": "unique", "verified": true,
-                            "margin": {"angle_deg": 1.0, "com": com}}})
+                            "margin_angle_deg": 1.0, "margin_com": com}})
         };
         let rows = [
             ok("mm", part(5.0, 100.0), 1.0),

@@ -100,7 +100,7 @@ mod verify;
 
 pub use error::PlanError;
 pub use model::{Action, FaceModel, Margins, PlanModel, State, StateId, StateKind};
-pub use nearby::{changes, nearby_devices, Change, NearbyDevice, JAW_HEIGHTS};
+pub use nearby::{changes, nearby_devices, Change, NearbyDevice, Setting, JAW_HEIGHTS};
 pub use pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 pub use partial::{
     dead_pair, initial_probabilities, without_plan, ClosedClass, DeadPair, FinalPose,

@@ -11,7 +11,7 @@
 //! says what each change alone buys. The list is fixed and short: a search per change, each
 //! within the plan search's own budget.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::pareto::ACCURACIES_DEG;
 use super::{shortest_or_partial_plan, Goal, PlanError, PlanOptions, PlanResult, PlanStatus};
@@ -65,7 +65,34 @@ pub enum Change {
     },
 }
 
+/// The setting a [`Change`] changes (its `setting` tag).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Setting {
+    /// [`Change::Accuracy`].
+    Accuracy,
+    /// [`Change::MaxTilt`].
+    MaxTilt,
+    /// [`Change::Squeezes`].
+    Squeezes,
+    /// [`Change::TableFriction`].
+    TableFriction,
+    /// [`Change::JawHeight`].
+    JawHeight,
+}
+
 impl Change {
+    /// The setting this change changes.
+    pub fn setting(&self) -> Setting {
+        match self {
+            Change::Accuracy { .. } => Setting::Accuracy,
+            Change::MaxTilt { .. } => Setting::MaxTilt,
+            Change::Squeezes => Setting::Squeezes,
+            Change::TableFriction { .. } => Setting::TableFriction,
+            Change::JawHeight { .. } => Setting::JawHeight,
+        }
+    }
+
     /// The plan options with this change applied to `options`.
     fn apply(self, options: &PlanOptions) -> PlanOptions {
         let mut o = *options;

@@ -474,10 +474,7 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
         100.0 * s_.success.high
     );
     for (kind, n) in &s_.failures {
-        let what = serde_json::to_value(kind)
-            .ok()
-            .and_then(|v| v.as_str().map(|x| x.replace('_', " ")))
-            .unwrap_or_default();
+        let what = crate::output::json_name(kind).replace('_', " ");
         let _ = writeln!(s, "  failed: {n} × {what}");
     }
     let diverged: Vec<String> = s_

@@ -30,7 +30,7 @@ use rapier3d_f64::prelude::{
     CoefficientCombineRule, ColliderBuilder, RigidBodyBuilder, RigidBodyHandle,
 };
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::drop::{trial_rng, uniform_rotation, DropSettings, Share};
 use super::{PhysicsSettings, Settled, SimPart, SimulationError, World};
@@ -112,7 +112,7 @@ impl ExecuteSettings {
 }
 
 /// Why a simulated trial failed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureKind {
     /// The part ended on another face than the plan's.

@@ -4,9 +4,8 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use serde_json::Value;
-
-use crate::batch::{BatchSummary, Row, Status};
+use crate::batch::{BatchSummary, Findings, PlanFindings, Row, Status};
+use crate::plan::{Goal, PlanStatus};
 use crate::report::figure;
 
 use super::{common_folder, escape, fig, int, num, page, part_report_name, small};
@@ -27,7 +26,6 @@ pub struct LibraryPart<'a> {
 pub fn library_report(title: &str, summary: &BatchSummary, parts: &[LibraryPart]) -> String {
     let mut b = String::new();
     let _ = writeln!(b, "<h1>Sensorless orienting review: {}</h1>", escape(title));
-    let summary_value = serde_json::to_value(summary).unwrap_or(Value::Null);
     b.push_str("<h2>Verdicts</h2>\n<table>");
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     for p in parts {
@@ -45,25 +43,21 @@ pub fn library_report(title: &str, summary: &BatchSummary, parts: &[LibraryPart]
             100.0 * *n as f64 / parts.len().max(1) as f64
         );
     }
+    let s = &summary.status;
     let _ = writeln!(
         b,
         "</tbody></table><p class=\"note\">Parts: {} (status ok {}, error {}, timeout {}, panic \
          {}). <i>found</i> is a verified plan into one pose, or one up to the part's symmetry \
          (<i>found, up to symmetry</i>).</p>",
-        summary_num(&summary_value, "/parts"),
-        summary_num(&summary_value, "/status/ok/count"),
-        summary_num(&summary_value, "/status/error/count"),
-        summary_num(&summary_value, "/status/timeout/count"),
-        summary_num(&summary_value, "/status/panic/count"),
+        int("/summary/parts", summary.parts),
+        int("/summary/status/ok/count", s.ok.count),
+        int("/summary/status/error/count", s.error.count),
+        int("/summary/status/timeout/count", s.timeout.count),
+        int("/summary/status/panic/count", s.panic.count),
     );
-    let lengths: Vec<f64> = parts
-        .iter()
-        .filter_map(|p| p.row.field("/plan/length")?.as_f64())
-        .collect();
-    let margins: Vec<f64> = parts
-        .iter()
-        .filter_map(|p| p.row.field("/plan/margin/angle_deg")?.as_f64())
-        .collect();
+    let plans = || parts.iter().filter_map(|p| plan_of(p.row));
+    let lengths: Vec<f64> = plans().filter_map(|p| Some(p.length? as f64)).collect();
+    let margins: Vec<f64> = plans().filter_map(|p| p.margin_angle_deg).collect();
     b.push_str("<h2>Plans</h2><div class=\"figs\">");
     b.push_str(&fig(
         figure::histogram(&lengths, 12, "plan length (steps)"),
@@ -84,18 +78,16 @@ pub fn library_report(title: &str, summary: &BatchSummary, parts: &[LibraryPart]
         ),
     ));
     b.push_str("</div>\n");
-    let fragile = parts
+    let checked: Vec<bool> = parts
         .iter()
-        .filter(|p| p.row.field("/stability/fragile").and_then(Value::as_bool) == Some(true))
-        .count();
-    let with_stability = parts
-        .iter()
-        .filter(|p| p.row.field("/stability/copies").is_some())
-        .count();
+        .filter_map(|p| Some(findings_of(p.row)?.stability?.fragile))
+        .collect();
+    let fragile = checked.iter().filter(|&&f| f).count();
     let _ = writeln!(
         b,
-        "<h2>Verdict stability</h2><p>{fragile} of the {with_stability} parts with a verdict \
-         stability check are fragile: their verdict flips within the part's tolerances.</p>"
+        "<h2>Verdict stability</h2><p>{fragile} of the {} parts with a verdict stability check \
+         are fragile: their verdict flips within the part's tolerances.</p>",
+        checked.len()
     );
     let prefix = common_folder(parts.iter().map(|p| p.row.path.as_str()));
     let _ = writeln!(
@@ -116,15 +108,16 @@ pub fn library_report(title: &str, summary: &BatchSummary, parts: &[LibraryPart]
     );
     for (i, p) in parts.iter().enumerate() {
         let r = p.row;
-        let at = |x: &str| format!("/rows/{i}/analysis{x}");
-        let cell_int = |x: &str| match r.field(x).and_then(Value::as_u64) {
-            Some(v) => format!("<td data-v=\"{v}\">{}</td>", int(&at(x), v as usize)),
+        let plan = plan_of(r);
+        let at = |x: &str| format!("/rows/{i}/findings{x}");
+        let cell_int = |x: &str, v: Option<usize>| match v {
+            Some(v) => format!("<td data-v=\"{v}\">{}</td>", int(&at(x), v)),
             None => "<td data-v=\"\">—</td>".to_string(),
         };
-        let margin = match r.field("/plan/margin/angle_deg").and_then(Value::as_f64) {
+        let margin = match plan.and_then(|p| p.margin_angle_deg) {
             Some(v) => format!(
                 "<td data-v=\"{v:?}\">{}</td>",
-                small(&at("/plan/margin/angle_deg"), v, 4)
+                small(&at("/plan/margin_angle_deg"), v, 4)
             ),
             None => "<td data-v=\"\">—</td>".to_string(),
         };
@@ -139,12 +132,12 @@ pub fn library_report(title: &str, summary: &BatchSummary, parts: &[LibraryPart]
              <td class=\"l\">{}</td><td data-v=\"{:?}\">{}</td></tr>",
             r.status.as_str(),
             escape(&verdict_of(r)),
-            cell_int("/plan/stable_faces"),
-            cell_int("/plan/length"),
+            cell_int("/plan/stable_faces", plan.map(|p| p.stable_faces)),
+            cell_int("/plan/length", plan.and_then(|p| p.length)),
             margin,
-            match r.field("/stability/fragile").and_then(Value::as_bool) {
-                Some(true) => "fragile",
-                Some(false) => "no",
+            match findings_of(r).and_then(|f| f.stability) {
+                Some(s) if s.fragile => "fragile",
+                Some(_) => "no",
                 None => "—",
             },
             r.seconds,
@@ -155,12 +148,14 @@ pub fn library_report(title: &str, summary: &BatchSummary, parts: &[LibraryPart]
     page(&format!("sensorless: {title}"), &b, true)
 }
 
-/// A number of the summary document, tagged with its pointer under `/summary`.
-fn summary_num(summary: &Value, pointer: &str) -> String {
-    match summary.pointer(pointer).and_then(Value::as_u64) {
-        Some(v) => int(&format!("/summary{pointer}"), v as usize),
-        None => "—".into(),
-    }
+/// The findings of an analysed row.
+fn findings_of(row: &Row) -> Option<&Findings> {
+    (row.status == Status::Ok).then_some(row.findings.as_ref())?
+}
+
+/// The plan of an analysed row.
+fn plan_of(row: &Row) -> Option<&PlanFindings> {
+    findings_of(row)?.plan.as_ref()
 }
 
 /// The row's verdict in words: the plan status (with the goal for a found plan), or the row's
@@ -170,16 +165,17 @@ pub fn verdict_of(row: &Row) -> String {
         let kind = row.error.as_ref().map_or("", |e| e.kind.as_str());
         return format!("{} ({kind})", row.status.as_str());
     }
-    match row.field("/plan/status").and_then(Value::as_str) {
+    let Some(findings) = &row.findings else {
+        return "no findings (a row of an earlier version)".into();
+    };
+    match &findings.plan {
         // As the summary counts them: a found plan its replay did not confirm orients nothing.
-        Some("found") if row.field("/plan/verified").and_then(Value::as_bool) != Some(true) => {
-            "found, not verified".into()
-        }
-        Some("found") => match row.field("/plan/goal").and_then(Value::as_str) {
-            Some("unique") => "found".into(),
-            _ => "found, up to symmetry".into(),
+        Some(p) if p.status == PlanStatus::Found && !p.verified => "found, not verified".into(),
+        Some(p) if p.status == PlanStatus::Found => match p.goal {
+            Goal::Unique => "found".into(),
+            Goal::UniqueUpToSymmetry => "found, up to symmetry".into(),
         },
-        Some(s) => s.to_string(),
+        Some(p) => super::name(&p.status),
         None => "no plan model".into(),
     }
 }
@@ -229,12 +225,24 @@ mod tests {
     use super::*;
     use serde_json::json;
 
-    fn row(plan: Value) -> Row {
+    fn row(plan: serde_json::Value) -> Row {
+        let mut plan = plan;
+        for (k, v) in [
+            ("goal", json!("unique")),
+            ("verified", json!(false)),
+            ("shortest", json!(false)),
+            ("stable_faces", json!(1)),
+            ("steps", json!([])),
+        ] {
+            plan.as_object_mut().unwrap().entry(k).or_insert(v);
+        }
+        let findings = json!({"stable_poses": 1, "diagonal": 1.0, "plan": plan});
         Row {
             path: "p.obj".into(),
             status: Status::Ok,
             seconds: 0.0,
-            analysis: Some(json!({ "plan": plan })),
+            analysis: Some(json!({})),
+            findings: Some(serde_json::from_value(findings).unwrap()),
             error: None,
             content: None,
             options: None,

@@ -20,9 +20,6 @@ pub use sweep::sweep_report;
 
 use std::fmt::Write;
 
-use serde::Serialize;
-use serde_json::Value;
-
 use crate::hull::FaceId;
 
 use super::figure::FigureError;
@@ -154,13 +151,7 @@ fn face(path: &str, f: FaceId) -> String {
 }
 
 /// The JSON name of a serialisable enum value (its snake_case form).
-fn name<T: Serialize>(t: &T) -> String {
-    match serde_json::to_value(t) {
-        Ok(Value::String(s)) => s,
-        Ok(v) => v.to_string(),
-        Err(_) => String::new(),
-    }
-}
+use crate::output::json_name as name;
 
 /// A figure wrapped with its caption, or the reason it could not be drawn.
 fn fig(svg: Result<String, FigureError>, caption: &str) -> String {

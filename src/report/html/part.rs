@@ -6,7 +6,7 @@ use crate::analysis::{
     analyze_until, review_document, Analysis, AnalyzeOptions, PlanDocument, PlanMargin, PoseInfo,
     ReviewDocument, StoryKind, Storyboard,
 };
-use crate::batch::{Analyzer, RowError};
+use crate::batch::{Analyzed, Analyzer, RowError};
 use crate::hull::{FaceId, Polyhedron};
 use crate::part::Part;
 use crate::plan::{Change, NearbyDevice};
@@ -1260,11 +1260,6 @@ pub fn part_report_analyzer(options: AnalyzeOptions, dir: std::path::PathBuf) ->
                 file.display()
             ));
         }
-        serde_json::to_value(&doc.analysis).map_err(|e| {
-            RowError::new(
-                "serialize",
-                format!("{}: analysis could not be serialised: {e}", path.display()),
-            )
-        })
+        Analyzed::analysis(path, &doc.analysis)
     })
 }
