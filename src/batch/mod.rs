@@ -41,8 +41,9 @@
 //! after every stage, gives the plan search at most the time left as its budget and looks at it
 //! before every Monte Carlo draw. A part that reaches it stops computing and becomes a `timeout`
 //! row whose `error.stage` names the stage that was running (`"stage": "plan"`, …), so a timed-out
-//! part frees its core at once. A part that does not stop by itself — a stage without checkpoints
-//! (reading, hulling, stable poses) on a huge mesh, or an analyzer that ignores the deadline — is
+//! part frees its core at once. A part that does not stop by itself — a step without checkpoints
+//! (parsing one huge file, one hull: [`crate::deadline`] lists the checkpoints), or an analyzer
+//! that ignores the deadline — is
 //! caught by a watchdog: the part runs on its own thread, the pool worker waits for it until the
 //! limit plus [`DEADLINE_GRACE`], then writes a `timeout` row without a stage and **abandons** the
 //! thread, which keeps running detached until its analysis ends (its result is then dropped), so
