@@ -1,6 +1,8 @@
 //! Lifting under the jaw ([`sensorless::lift`]): the lift friction derived by hand on a prism
 //! whose side leans out over the jaw, none on a box, and the plan's figure consistent with the
-//! per-edge ones it reports.
+//! per-edge ones it reports; the jaw's overhang derived by hand on the same prism and on a
+//! prism with a facet rising slowly from the table, and the plans that push such an edge
+//! flagged.
 
 mod common;
 
@@ -10,7 +12,7 @@ use nalgebra::Point3;
 
 use sensorless::analysis::{analyze, analyze_with, Analysis, AnalyzeOptions};
 use sensorless::device::Device;
-use sensorless::lift::lift_frictions;
+use sensorless::lift::{jaw_overhangs, lift_frictions};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::PlanStatus;
 use sensorless::replay::{Command, Replay, StepFailure};
@@ -83,6 +85,86 @@ fn a_side_leaning_out_over_the_jaw_lifts_the_part_above_the_hand_derived_frictio
             .iter()
             .all(Option::is_none));
     }
+}
+
+/// The resting face of `land` whose outward normal is `n`.
+fn face_with_normal(land: &sensorless::pose::Landscape, n: [f64; 3]) -> sensorless::hull::FaceId {
+    land.faces
+        .iter()
+        .find(|rf| (rf.normal - nalgebra::Vector3::from(n)).norm() < 1e-9)
+        .expect("a resting face with that normal")
+        .face
+}
+
+#[test]
+fn the_jaw_overhangs_an_edge_by_where_it_first_meets_the_part() {
+    // The leaning side of the prism: a jaw of height H < 1 meets it H beyond the bottom's edge
+    // at x = 0; above the top (H = 2) it meets the top edge, 1 beyond. The other three sides are
+    // vertical: the jaw meets the edge itself. On the top face every side leans inwards.
+    let part = common::convex_part("overhanging_prism", &overhanging_prism());
+    let land = part.landscape();
+    let bottom = face_with_normal(&land, [0.0, 0.0, -1.0]);
+    for (h, reach) in [(0.0, 0.0), (0.1, 0.1), (0.5, 0.5), (2.0, 1.0)] {
+        let mut o = jaw_overhangs(&land, bottom, h);
+        o.sort_by(f64::total_cmp);
+        assert_eq!(o.len(), 4);
+        assert_eq!(&o[..3], &[0.0; 3], "H = {h}: {o:?}");
+        assert!((o[3] - reach).abs() < 1e-9, "H = {h}: {o:?}");
+    }
+    let top = face_with_normal(&land, [0.0, 0.0, 1.0]);
+    assert!(jaw_overhangs(&land, top, 2.0).iter().all(|&o| o == 0.0));
+    // A facet rising from the bottom's edge at x = 10 by 0.698 over 20 (2°): a jaw of height
+    // H meets it H · 20 / 0.698 beyond that edge (the prism is 10 deep along y).
+    let section = [(0.0, 0.0), (10.0, 0.0), (30.0, 0.698), (0.0, 5.0)];
+    let points: Vec<Point3<f64>> = section
+        .iter()
+        .flat_map(|&(x, z)| [Point3::new(x, 0.0, z), Point3::new(x, 10.0, z)])
+        .collect();
+    let part = common::convex_part("shallow_facet", &points);
+    let land = part.landscape();
+    let bottom = face_with_normal(&land, [0.0, 0.0, -1.0]);
+    for h in [0.1, 0.3, 0.6] {
+        let o = jaw_overhangs(&land, bottom, h);
+        let most = o.iter().copied().fold(0.0, f64::max);
+        let expected = h * 20.0 / 0.698;
+        assert!((most - expected).abs() < 1e-9, "H = {h}: {o:?}, {expected}");
+        assert_eq!(o.iter().filter(|&&x| x > 0.0).count(), 1, "{o:?}");
+    }
+}
+
+#[test]
+fn a_plan_whose_pushes_end_otherwise_for_the_jaw_is_flagged_and_a_box_s_is_not() {
+    let a = bundled("box_1x2x3");
+    assert!(a.stable_poses.iter().all(
+        |p| p.jaw_overhang.len() == p.polygon.len() && p.jaw_overhang.iter().all(|&o| o == 0.0)
+    ));
+    let c = a.plan.unwrap().jaw_contact.expect("a found plan");
+    assert!(!c.beyond_tolerance && c.overhang == 0.0, "{c:?}");
+    assert!(c.pushes > 0 && c.disagree == 0, "{c:?}");
+    assert!(!a.warnings.iter().any(|w| w.contains("jaw_contact")));
+    // The hexagonal prism's slanted sides reach out beyond its resting faces under a jaw of
+    // height H, by H / tan 60°, but evenly: the footprint is a wider rectangle, whose pushes end
+    // with the jaw where the face's do.
+    let a = bundled("hexagonal_prism");
+    let c = a.plan.unwrap().jaw_contact.expect("a found plan");
+    let h = Device::default().jaw_height_for(a.hull.diagonal);
+    assert!(c.beyond_tolerance, "{c:?}");
+    assert!(
+        (c.overhang - h / 3f64.sqrt()).abs() < 1e-9 * a.hull.diagonal,
+        "{c:?}"
+    );
+    assert_eq!(c.disagree, 0, "{c:?}");
+    // random_003's plan pushes face 1 with edge 2 flush, where a facet rising a few degrees from
+    // the table reaches the jaw's top a fifth of the diagonal beyond the edge: the footprint's
+    // push function ends such pushes elsewhere.
+    let a = bundled("random_003");
+    let c = a.plan.as_ref().unwrap().jaw_contact.expect("a found plan");
+    assert!(c.beyond_tolerance, "{c:?}");
+    let pose = a.stable_poses.iter().find(|p| p.face == c.face).unwrap();
+    assert_eq!(pose.jaw_overhang[c.edge.0], c.overhang);
+    assert!(c.overhang > 0.1 * a.hull.diagonal, "{c:?}");
+    assert!(c.disagree > 0 && c.first_disagreement.is_some(), "{c:?}");
+    assert!(a.warnings.iter().any(|w| w.contains("plan.jaw_contact")));
 }
 
 #[test]

@@ -28,7 +28,9 @@ use serde::Serialize;
 use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::device::Device;
 use crate::hull::{FaceId, MergedFace};
-use crate::lift::{lift_frictions, plan_lift, PlanLift};
+use crate::lift::{
+    jaw_overhangs, lift_frictions, plan_jaw_contact, plan_lift, JawContact, PlanLift,
+};
 use crate::margin::{plan_margin_with, Margin, MarginError, MarginOptions};
 use crate::mass::MassProperties;
 use crate::mesh::Units;
@@ -169,6 +171,11 @@ pub struct PlanDocument {
     /// push of the plan can lift the part; [`crate::lift`]). On a table with more friction than
     /// this, that push lifts the part over its far edge instead of sliding it.
     pub lift: Option<PlanLift>,
+    /// For a found plan: where the device's jaw meets the part in its pushes over every state
+    /// ([`crate::lift::plan_jaw_contact`]): the largest overhang of a flush edge, and the pushes
+    /// whose outcome the jaw's footprint gives otherwise than the model, which ignores the part
+    /// outside the resting face (null without a found plan).
+    pub jaw_contact: Option<JawContact>,
 }
 
 /// The margins of a found plan, or why they could not be computed.
@@ -299,12 +306,23 @@ fn plan_document_until(
         }
         _ => None,
     };
-    let lift = if found {
+    let (lift, jaw_contact) = if found {
         let commands: Vec<Command> = result.steps.iter().map(Step::command).collect();
         let land = tilts.landscape();
-        plan_lift(land, &mut Replay::new(land, &options.device), &commands)
+        let mut replay = Replay::new(land, &options.device);
+        (
+            plan_lift(land, &mut replay, &commands),
+            plan_jaw_contact(
+                land,
+                &mut replay,
+                &commands,
+                options.device.jaw_height_for(land.hull.diagonal),
+                land.part_tolerance().surface,
+                options.device.jaw_accuracy,
+            ),
+        )
     } else {
-        None
+        (None, None)
     };
     Ok(Ok(PlanDocument {
         result,
@@ -312,6 +330,7 @@ fn plan_document_until(
         beyond_the_paper,
         margin,
         lift,
+        jaw_contact,
     }))
 }
 
@@ -842,6 +861,9 @@ pub struct PoseInfo {
     /// [`crate::lift`]). Pushes ending on an edge whose lift friction is at most the device's
     /// table friction have no outcome: plans do not use them.
     pub lift_friction: Vec<Option<f64>>,
+    /// Per edge of `polygon`: how far beyond the edge the device's jaw first meets the part when
+    /// the edge is flush (part units; 0 where it meets the edge itself; [`crate::lift`]).
+    pub jaw_overhang: Vec<f64>,
 }
 
 /// The document written instead of an [`Analysis`] when a part is rejected.
@@ -1118,6 +1140,21 @@ pub fn analyze_until(
             None
         }
     };
+    if let Some((c, d)) = plan
+        .as_ref()
+        .and_then(|p| p.jaw_contact)
+        .and_then(|c| Some((c, c.first_disagreement?)))
+    {
+        warnings.push(format!(
+            "{} of the plan's {} pushes (over every start) end otherwise for the device's jaw, \
+             which also touches the part outside the resting face, than for the model, which \
+             does not; the first at step {} (counted from 1) on face {} (plan.jaw_contact)",
+            c.disagree,
+            c.pushes,
+            d.step + 1,
+            d.face.0
+        ));
+    }
     let beside = Beside::of(
         part,
         &tilts,
@@ -1385,6 +1422,11 @@ fn pose_infos(
                     rf.face,
                     device.jaw_height_for(land.hull.diagonal),
                     0.0,
+                ),
+                jaw_overhang: jaw_overhangs(
+                    land,
+                    rf.face,
+                    device.jaw_height_for(land.hull.diagonal),
                 ),
             }
         })

@@ -86,6 +86,11 @@ pub struct PlanFindings {
     pub margin_com: Option<f64>,
     /// For a part without a plan: its partial plan (`plan.without_plan.partial`).
     pub partial: Option<PartialFindings>,
+    /// For a found plan: how many of its pushes (over every start) end otherwise for the
+    /// device's jaw than for the model (`plan.jaw_contact.disagree`; null without a found plan,
+    /// and in rows written before it existed).
+    #[serde(default)]
+    pub jaw_contact_disagree: Option<usize>,
 }
 
 impl PlanFindings {
@@ -188,6 +193,7 @@ impl Findings {
                         fewest: p.fewest,
                         verified: p.verified,
                     }),
+                    jaw_contact_disagree: p.jaw_contact.map(|c| c.disagree),
                 }
             }),
             stability: analysis.stability.as_ref().map(|s| StabilityFindings {

@@ -79,6 +79,10 @@ pub struct PlanCounts {
     pub budget_exhausted: Count,
     /// No plan in the analysis.
     pub unknown: Count,
+    /// Of the `oriented` parts, those with a push that ends otherwise for the device's jaw,
+    /// which also touches the part outside the resting face, than for the model
+    /// (`/plan/jaw_contact/disagree` > 0).
+    pub jaw_contact: Count,
     /// Every status string seen, with its count (also any not named above).
     pub by_status: BTreeMap<String, usize>,
 }
@@ -375,6 +379,7 @@ pub(super) struct Accumulator {
     stable_poses: BTreeMap<usize, usize>,
     seconds: Vec<f64>,
     without_findings: usize,
+    jaw_contact: usize,
 }
 
 impl Accumulator {
@@ -435,6 +440,9 @@ impl Accumulator {
             }
             if plan.shortest {
                 self.found_shortest += 1;
+            }
+            if plan.verified && plan.jaw_contact_disagree.is_some_and(|n| n > 0) {
+                self.jaw_contact += 1;
             }
             match plan.lift_friction {
                 None => self.never_lifts += 1,
@@ -563,6 +571,10 @@ impl Accumulator {
                 ),
                 budget_exhausted: plan("budget_exhausted"),
                 unknown: Count::of(self.plan_unknown, ok),
+                jaw_contact: Count::of(
+                    self.jaw_contact,
+                    self.found_unique + self.found_up_to_symmetry,
+                ),
                 by_status: self.plan_status.clone(),
             },
             stability: StabilityCounts {
@@ -756,6 +768,12 @@ impl BatchSummary {
             )?;
         }
         writeln!(f, "plan length: {}", histogram(&self.plan_length))?;
+        writeln!(
+            f,
+            "verified plans with a push that ends otherwise for the device's jaw (which also \
+             touches the part outside its resting face) than in the model: {}",
+            self.plan.jaw_contact
+        )?;
         if !self.plan_at_accuracy.is_empty() {
             let at: Vec<String> = self
                 .plan_at_accuracy

@@ -20,7 +20,7 @@ use std::fmt::Write;
 use crate::analysis::{
     Analysis, PerturbedOutcome, PerturbedSummary, PlanDocument, PlanMargin, ToleranceInfo,
 };
-use crate::lift::PlanLift;
+use crate::lift::{JawContact, PlanLift};
 use crate::margin::Margin;
 use crate::plan::DeadPair;
 use crate::plan::NearbyDevice;
@@ -289,6 +289,7 @@ fn render_plan_summary(p: &PlanDocument) -> String {
     }
     if r.status == PlanStatus::Found {
         s.push_str(&render_lift(p.lift.as_ref()));
+        s.push_str(&render_jaw_contact(p.jaw_contact.as_ref()));
     }
     s
 }
@@ -642,6 +643,41 @@ pub fn render_lift(lift: Option<&PlanLift>) -> String {
             l.step + 1,
             l.face.0,
             l.edge
+        ),
+    }
+}
+
+/// Whether the jaw meets the part only at the pushed edges (the model's assumption) and whether
+/// its pushes end as the model says ([`crate::lift::plan_jaw_contact`]): one line, lengths in part
+/// units.
+pub fn render_jaw_contact(contact: Option<&JawContact>) -> String {
+    let Some(c) = contact else {
+        return String::new();
+    };
+    let reach = if c.beyond_tolerance {
+        format!(
+            "the jaw meets the part up to {:.4} beyond a flush edge (step {}, face {}, edge {}), \
+             outside the resting face",
+            c.overhang,
+            c.step + 1,
+            c.face.0,
+            c.edge
+        )
+    } else {
+        "the jaw meets the part at the flush edge in every push".to_string()
+    };
+    match c.first_disagreement {
+        Some(d) => format!(
+            "jaw contact: {reach}; {} of {} pushes end otherwise for the jaw than in the model, \
+             the first at step {} on face {} (the simulator is the check)\n",
+            c.disagree,
+            c.pushes,
+            d.step + 1,
+            d.face.0
+        ),
+        None => format!(
+            "jaw contact: {reach}; every push ends as in the model ({} checked)\n",
+            c.pushes
         ),
     }
 }

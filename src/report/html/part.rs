@@ -772,6 +772,7 @@ fn plan(doc: &ReviewDocument) -> String {
     let Some(p) = &a.plan else {
         return String::new();
     };
+    let units = a.part.units.name();
     let r = &p.result;
     let mut s = String::from("<h2>The plan</h2>\n");
     let _ = writeln!(
@@ -899,6 +900,43 @@ fn plan(doc: &ReviewDocument) -> String {
             l.face.0,
             l.edge
         );
+    }
+    if let Some(c) = &p.jaw_contact {
+        let _ = write!(
+            s,
+            "<p class=\"note\">Jaw contact: the jaw meets the part up to {} {units} beyond a \
+             flush edge (step {}, F{} with edge {} against the jaw{}). ",
+            num("/analysis/plan/jaw_contact/overhang", c.overhang, 4),
+            int("/analysis/plan/jaw_contact/step", c.step),
+            c.face.0,
+            c.edge,
+            if c.beyond_tolerance {
+                ", outside the resting face"
+            } else {
+                ", within the part's tolerance"
+            }
+        );
+        match c.first_disagreement {
+            Some(d) => {
+                let _ = writeln!(
+                    s,
+                    "<span class=\"bad\">{} of {} pushes end otherwise for the jaw's footprint \
+                     than in the model</span>, the first at step {} on F{}: the model ignores the \
+                     part outside the resting face there; the simulator is the check.</p>",
+                    int("/analysis/plan/jaw_contact/disagree", c.disagree),
+                    int("/analysis/plan/jaw_contact/pushes", c.pushes),
+                    d.step,
+                    d.face.0
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "Every one of its {} pushes ends for the jaw's footprint as in the model.</p>",
+                    int("/analysis/plan/jaw_contact/pushes", c.pushes)
+                );
+            }
+        }
     }
     s
 }
