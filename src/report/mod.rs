@@ -20,6 +20,7 @@ use std::fmt::Write;
 use crate::analysis::{
     Analysis, PerturbedOutcome, PerturbedSummary, PlanDocument, PlanMargin, ToleranceInfo,
 };
+use crate::hull::FaceId;
 use crate::lift::{JawContact, PlanLift};
 use crate::margin::Margin;
 use crate::plan::DeadPair;
@@ -27,6 +28,7 @@ use crate::plan::NearbyDevice;
 use crate::plan::{FinalPose, PlanStatus, Step, StepKind, WithoutPlan};
 use crate::planar::render_tables;
 use crate::planar::LemmaReport;
+use crate::pose::EdgeId;
 use crate::simulation::DropDistribution;
 use crate::simulation::PlanSimulation;
 use crate::transfer::TheoremReport;
@@ -492,6 +494,57 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
             diverged.join(", ")
         );
     }
+    s.push_str(&render_divergences(s_));
+    s
+}
+
+/// Most divergence kinds listed by [`render_divergences`].
+const DIVERGENCES_LISTED: usize = 5;
+
+/// The quasi-static prediction next to the simulated outcome where failed trials first left the
+/// model, grouped by step, face before it, prediction and outcome, most frequent first, with the
+/// range of the jaw's direction the step commanded (degrees, in that face's table frame: after a
+/// push's turn, its error included).
+fn render_divergences(s_: &PlanSimulation) -> String {
+    type Outcome = (FaceId, Option<EdgeId>);
+    type Key = (usize, FaceId, Option<Outcome>, Outcome);
+    let mut kinds: Vec<(Key, usize, f64, f64)> = Vec::new();
+    for d in s_.failed_trials.iter().filter_map(|t| t.diverged) {
+        let key = (d.step, d.before.0, d.predicted, d.simulated);
+        let jaw = d.before.1.to_degrees();
+        match kinds.iter_mut().find(|k| k.0 == key) {
+            Some(k) => {
+                k.1 += 1;
+                k.2 = k.2.min(jaw);
+                k.3 = k.3.max(jaw);
+            }
+            None => kinds.push((key, 1, jaw, jaw)),
+        }
+    }
+    kinds.sort_by_key(|k| (std::cmp::Reverse(k.1), k.0 .0));
+    let pose = |(f, e): Outcome| match e {
+        Some(e) => format!("face {} edge {e}", f.0),
+        None => format!("face {} with no edge along the jaw", f.0),
+    };
+    let mut s = String::new();
+    for ((step, from, predicted, simulated), n, lo, hi) in kinds.iter().take(DIVERGENCES_LISTED) {
+        let _ = writeln!(
+            s,
+            "    step {} from face {} with the jaw at {lo:.2}°–{hi:.2}°: predicted {}, simulated {} \
+             ({n} trials)",
+            step + 1,
+            from.0,
+            predicted.map_or_else(|| "no decided outcome".to_string(), pose),
+            pose(*simulated)
+        );
+    }
+    if kinds.len() > DIVERGENCES_LISTED {
+        let _ = writeln!(
+            s,
+            "    … and {} other kinds (the JSON lists every failed trial)",
+            kinds.len() - DIVERGENCES_LISTED
+        );
+    }
     s
 }
 
@@ -700,4 +753,58 @@ pub fn render_tolerances(t: &ToleranceInfo, units: &str) -> String {
         d.jaw_height,
         d.table_friction,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::device::Device;
+    use crate::simulation::{
+        Divergence, ExecuteSettings, FailureKind, PhysicsSettings, Share, TrialOutcome,
+    };
+
+    fn failed(trial: usize, step: usize, jaw: f64, simulated: Option<usize>) -> TrialOutcome {
+        TrialOutcome {
+            trial,
+            success: false,
+            failure: Some(FailureKind::WrongFace),
+            failed_step: None,
+            diverged: Some(Divergence {
+                step,
+                predicted: Some((FaceId(3), Some(EdgeId(2)))),
+                simulated: (FaceId(3), simulated.map(EdgeId)),
+                before: (FaceId(3), jaw),
+            }),
+            ended: Some((FaceId(4), Some(EdgeId(3)))),
+        }
+    }
+
+    #[test]
+    fn divergences_are_listed_by_kind_most_frequent_first_with_the_jaw_s_range() {
+        let sim = PlanSimulation {
+            physics: PhysicsSettings::default(),
+            settings: ExecuteSettings::for_device(4, &Device::default()),
+            trials: 4,
+            success: Share::new(1, 4),
+            failures: vec![(FailureKind::WrongFace, 3)],
+            diverged_at_step: vec![0, 0, 3],
+            failed_trials: vec![
+                failed(0, 2, 0.93, Some(1)),
+                failed(1, 2, 0.94, None),
+                failed(2, 2, 0.95, Some(1)),
+            ],
+        };
+        let text = render_simulation(&sim);
+        let lines: Vec<&str> = text.lines().filter(|l| l.contains("predicted")).collect();
+        assert_eq!(lines.len(), 2, "{text}");
+        assert!(
+            lines[0].contains("step 3 from face 3 with the jaw at 53.29°–54.43°")
+                && lines[0].contains("predicted face 3 edge 2, simulated face 3 edge 1 (2 trials)"),
+            "{text}"
+        );
+        assert!(
+            lines[1].contains("simulated face 3 with no edge along the jaw (1 trials)"),
+            "{text}"
+        );
+    }
 }
