@@ -62,7 +62,7 @@ use serde::Serialize;
 
 use crate::device::Device;
 use crate::hull::FaceId;
-use crate::planar::{push_function, PushFunction};
+use crate::planar::{push_function, wrap_pi, PushFunction};
 use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::replay::{Command, Pose, Replay};
@@ -418,7 +418,14 @@ pub fn plan_jaw_contact(
     let mut initial_checked = vec![false; land.faces.len()];
     let mut contact: Option<JawContact> = None;
     let mut pushes = 0;
-    let mut disagreements: Vec<FootprintDisagreement> = Vec::new();
+    let mut disagree = 0;
+    let mut first: Option<FootprintDisagreement> = None;
+    let mut record = |d: FootprintDisagreement| {
+        disagree += 1;
+        if first.is_none_or(|f| d.step < f.step) {
+            first = Some(d);
+        }
+    };
     each_push(land, replay, commands, |replay, step, before, pose| {
         let Some(edge) = pose.edge else { return };
         let face = pose.face;
@@ -439,18 +446,19 @@ pub fn plan_jaw_contact(
         pushes += 1;
         let footprint = footprints[face.0]
             .get_or_insert_with(|| push_function(&jaw_footprint(land, face, jaw_height), tol).ok());
-        let disagree = |model_jaw: Option<f64>, footprint_jaw: Option<f64>| FootprintDisagreement {
-            step,
-            face,
-            model_jaw,
-            footprint_jaw,
-        };
+        let disagreement =
+            |model_jaw: Option<f64>, footprint_jaw: Option<f64>| FootprintDisagreement {
+                step,
+                face,
+                model_jaw,
+                footprint_jaw,
+            };
         let Some(fp) = footprint else {
-            disagreements.push(disagree(Some(pose.jaw), None));
+            record(disagreement(Some(pose.jaw), None));
             return;
         };
-        let same = |a: f64, b: f64| angle_between(a, b) <= accuracy + tol.angle;
-        let found = match before {
+        let same = |a: f64, b: f64| wrap_pi(a - b).abs() <= accuracy + tol.angle;
+        let footprint_jaw = match before {
             // A push from a known pose: where the footprint's push function takes the jaw.
             Some((from, alpha)) => fp
                 .outcome(from.jaw + alpha)
@@ -461,13 +469,10 @@ pub fn plan_jaw_contact(
                 .stable_edges
                 .iter()
                 .map(|&k| fp.flush_jaw_angle(k))
-                .find(|&a| same(a, pose.jaw))
-                .or(Some(f64::NAN)),
+                .find(|&a| same(a, pose.jaw)),
         };
-        match found {
-            Some(a) if same(a, pose.jaw) => {}
-            Some(a) => disagreements.push(disagree(Some(pose.jaw), a.is_finite().then_some(a))),
-            None => disagreements.push(disagree(Some(pose.jaw), None)),
+        if !footprint_jaw.is_some_and(|a| same(a, pose.jaw)) {
+            record(disagreement(Some(pose.jaw), footprint_jaw));
         }
         // The initial push may also end on a footprint edge the resting face has no stable
         // counterpart of: a state the model does not know.
@@ -485,21 +490,15 @@ pub fn plan_jaw_contact(
                     .find(|&a| !model.iter().any(|&m| same(a, m)))
                 {
                     pushes += 1;
-                    disagreements.push(disagree(None, Some(a)));
+                    record(disagreement(None, Some(a)));
                 }
             }
         }
     });
     contact.map(|c| JawContact {
         pushes,
-        disagree: disagreements.len(),
-        first_disagreement: disagreements.iter().min_by_key(|d| d.step).copied(),
+        disagree,
+        first_disagreement: first,
         ..c
     })
-}
-
-/// The angle between two directions, in [0, π].
-fn angle_between(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(std::f64::consts::TAU);
-    d.min(std::f64::consts::TAU - d)
 }

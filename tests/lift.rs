@@ -156,13 +156,19 @@ fn a_plan_whose_pushes_end_otherwise_for_the_jaw_is_flagged_and_a_box_s_is_not()
     assert_eq!(c.disagree, 0, "{c:?}");
     // random_003's plan pushes face 1 with edge 2 flush, where a facet rising a few degrees from
     // the table reaches the jaw's top a fifth of the diagonal beyond the edge: the footprint's
-    // push function ends such pushes elsewhere.
+    // push function ends such pushes elsewhere. 0.20285 of the diagonal is what trimesh's hull of
+    // the mesh gives, its vertices below H = 0.02 diagonals taken into the face's table frame and
+    // measured along the edge's outward normal (a computation outside this crate's slab).
     let a = bundled("random_003");
     let c = a.plan.as_ref().unwrap().jaw_contact.expect("a found plan");
     assert!(c.beyond_tolerance, "{c:?}");
     let pose = a.stable_poses.iter().find(|p| p.face == c.face).unwrap();
     assert_eq!(pose.jaw_overhang[c.edge.0], c.overhang);
-    assert!(c.overhang > 0.1 * a.hull.diagonal, "{c:?}");
+    assert_eq!((c.face.0, c.edge.0), (1, 2), "{c:?}");
+    assert!(
+        (c.overhang / a.hull.diagonal - 0.20285).abs() < 1e-5,
+        "{c:?}"
+    );
     assert!(c.disagree > 0 && c.first_disagreement.is_some(), "{c:?}");
     assert!(a.warnings.iter().any(|w| w.contains("plan.jaw_contact")));
 }

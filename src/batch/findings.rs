@@ -93,13 +93,6 @@ pub struct PlanFindings {
     pub jaw_contact_disagree: Option<usize>,
 }
 
-impl PlanFindings {
-    /// A found plan its replay confirmed: the part is oriented (either goal).
-    pub fn oriented(&self) -> bool {
-        self.status == PlanStatus::Found && self.verified
-    }
-}
-
 /// The partial plan of a part without a plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PartialFindings {
@@ -226,10 +219,5 @@ impl Findings {
                 diverged_at_step: s.diverged_at_step.clone(),
             }),
         }
-    }
-
-    /// The found plan its replay confirmed, when there is one.
-    pub fn oriented_plan(&self) -> Option<&PlanFindings> {
-        self.plan.as_ref().filter(|p| p.oriented())
     }
 }

@@ -150,7 +150,7 @@ fn face(path: &str, f: FaceId) -> String {
     )
 }
 
-/// The JSON name of a serialisable enum value (its snake_case form).
+// The JSON name of a serialisable enum value (its snake_case form), for the submodules.
 use crate::output::json_name as name;
 
 /// A figure wrapped with its caption, or the reason it could not be drawn.
