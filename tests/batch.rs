@@ -981,7 +981,7 @@ fn findings_are_the_analysis_documents_values_and_survive_the_row_file() {
     ));
     // A found plan with a margin and a lifting push; a part without a plan, with a partial one.
     let mut filled = [false; 4];
-    for p in ["bundled/hexagonal_prism.obj", "real/ravens/kitting__02.obj"] {
+    for p in ["bundled/hexagonal_prism.obj", "real/ravens/kitting__14.obj"] {
         let path = root.join(p);
         let part = Part::load(&path, &PartOptions::default()).unwrap();
         let analysis = analyze_with(&part, &options);

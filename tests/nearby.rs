@@ -108,12 +108,14 @@ fn a_part_whose_initial_push_lifts_it_is_oriented_on_a_smoother_table() {
 fn a_finer_accuracy_a_larger_tilt_and_squeezes_orient_parts_the_device_cannot() {
     let finer = checked("real/pybullet_data/toys__shape_sorter.obj");
     assert!(orients(&finer, |c| matches!(c, Change::Accuracy { .. })));
-    let kitting = checked("real/ravens/kitting__02.obj");
-    assert!(orients(&kitting, |c| matches!(
+    let tray = checked("real/pybullet_data/tray__tray_textured4.obj");
+    assert!(orients(&tray, |c| matches!(
         c,
         Change::MaxTilt { to_deg, .. } if *to_deg == 180.0
     )));
-    assert!(orients(&kitting, |c| matches!(c, Change::Squeezes)));
+    let pedestal =
+        checked("real/robosuite/bases__meshes__rethink_minimal_mount__pedestal_collision.obj");
+    assert!(orients(&pedestal, |c| matches!(c, Change::Squeezes)));
 }
 
 #[test]

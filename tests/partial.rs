@@ -5,7 +5,6 @@
 
 use std::path::Path;
 
-use nalgebra::Point3;
 use sensorless::device::Device;
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::initial_probabilities;
@@ -17,17 +16,12 @@ use sensorless::plan::{shortest, Budget, Choice, SearchStatus};
 use sensorless::pose::solid_angle_probabilities;
 
 mod common;
-use common::convex_part;
 
-/// An isosceles triangular prism: the triangle (0, −10), (−10, 10), (10, 10), 20 long.
-fn wedge_prism() -> Part {
-    let mut p = Vec::new();
-    for z in [0.0, 20.0] {
-        for (x, y) in [(0.0, -10.0), (-10.0, 10.0), (10.0, 10.0)] {
-            p.push(Point3::new(x, y, z));
-        }
-    }
-    convex_part("wedge_prism", &p)
+/// A shape sorter toy (`datasets/real/pybullet_data`): a plan at a jaw and tilt accuracy of
+/// 0.1°, none at the default 0.5°.
+fn shape_sorter() -> Part {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/real/pybullet_data");
+    Part::load(&dir.join("toys__shape_sorter.obj"), &PartOptions::default()).unwrap()
 }
 
 fn bundled(name: &str) -> Part {
@@ -106,12 +100,12 @@ fn check_report(w: &WithoutPlan, initial_states: usize) {
 }
 
 #[test]
-fn a_prism_with_a_plan_only_at_a_fine_accuracy_gets_the_fewest_final_poses_and_a_reason() {
-    let part = wedge_prism();
-    // An exact enough device orients it (up to its half-turn symmetry).
+fn a_part_with_a_plan_only_at_a_fine_accuracy_gets_the_fewest_final_poses_and_a_reason() {
+    let part = shape_sorter();
+    // An exact enough device orients it.
     let fine = PlanOptions::default().device(Device {
-        jaw_accuracy: 0.05f64.to_radians(),
-        tilt_accuracy: 0.05f64.to_radians(),
+        jaw_accuracy: 0.1f64.to_radians(),
+        tilt_accuracy: 0.1f64.to_radians(),
         jaw_friction: 0.0,
         ..Device::default()
     });
@@ -144,7 +138,7 @@ fn a_prism_with_a_plan_only_at_a_fine_accuracy_gets_the_fewest_final_poses_and_a
 #[test]
 fn the_fewest_final_poses_are_confirmed_by_an_exhaustive_search() {
     for (name, part) in [
-        ("wedge prism", wedge_prism()),
+        ("shape sorter", shape_sorter()),
         ("random_015", bundled("random_015")),
     ] {
         let options = frictionless_table();

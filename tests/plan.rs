@@ -913,3 +913,82 @@ proptest! {
         }
     }
 }
+
+/// The 7/8 cube (a 40-cube without one octant, centred on the origin as trimesh's
+/// `7_8ths_cube.stl`), its hull's vertices rounded through float32 rotated coordinates as a
+/// float32 file rounds them, and its centre of mass the solid's: symmetric under the three
+/// turns about its diagonal. Tilts off the triangular cut face land on a square face with no
+/// edge along the jaw, and the three symmetric landings, a few 1e-7 rad apart, are one pose of
+/// the real part: they must not leave the quotient's tilts undecided ("ambiguous tips"), and
+/// the part has a plan up to symmetry.
+#[test]
+fn near_duplicate_landings_of_symmetric_tilts_are_one_state() {
+    // A rotation that makes the float32 rounding differ between symmetric vertices.
+    let turn = nalgebra::Rotation3::from_euler_angles(0.3, -0.2, 0.1);
+    let round = |p: Point3<f64>| {
+        let q = turn * p;
+        Point3::new(q.x as f32 as f64, q.y as f32 as f64, q.z as f32 as f64)
+    };
+    let points: Vec<Point3<f64>> = [
+        (-20.0, -20.0, -20.0),
+        (20.0, -20.0, -20.0),
+        (-20.0, 20.0, -20.0),
+        (-20.0, -20.0, 20.0),
+        (20.0, 20.0, -20.0),
+        (20.0, -20.0, 20.0),
+        (-20.0, 20.0, 20.0),
+        (20.0, 20.0, 0.0),
+        (20.0, 0.0, 20.0),
+        (0.0, 20.0, 20.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| round(Point3::new(x, y, z)))
+    .collect();
+    // The solid's centroid: the cube's (0) less the octant's (10, 10, 10) at 1/8 of the volume.
+    let c = -10.0 / 7.0;
+    let hull = common::convex_part("seven_eighths_cube", &points);
+    let part = sensorless::part::Part::from_mesh(
+        hull.mesh.clone(),
+        &sensorless::part::PartOptions {
+            com: Some(turn * Point3::new(c, c, c)),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let land = part.landscape();
+    let group = symmetry_of(&land);
+    assert_eq!(group.order(), 3);
+    let model = PlanModel::new(&land, &group, &PlanOptions::default()).unwrap();
+    assert_eq!(model.ambiguous_tips, 0);
+    let r = shortest_plan(&land, &PlanOptions::default()).unwrap();
+    assert_eq!(r.status, PlanStatus::Found, "{:?}", r.reason);
+    assert_eq!(r.goal, Goal::UniqueUpToSymmetry);
+    assert!(r.verified, "{:?}", r.verification);
+}
+
+/// An isosceles triangular prism (the triangle (0, −10), (−10, 10), (10, 10), 20 long), exact and
+/// symmetric under the half-turn about its axis of symmetry: its symmetric states' tilts land
+/// symmetrically, so the quotient leaves none undecided, and it has a plan up to symmetry at the
+/// default device. (Symmetry images of rolled states were once matched within the group's
+/// tolerance, a length, read as an angle: this part then had "ambiguous tips" and no plan. The
+/// rigid-body simulator runs the plan in 100 of 100 trials with ±0.5° errors.)
+#[test]
+fn an_exact_symmetric_prism_has_symmetric_tilts_and_a_plan_up_to_symmetry() {
+    let mut p = Vec::new();
+    for z in [0.0, 20.0] {
+        for (x, y) in [(0.0, -10.0), (-10.0, 10.0), (10.0, 10.0)] {
+            p.push(Point3::new(x, y, z));
+        }
+    }
+    let part = common::convex_part("wedge_prism", &p);
+    let land = part.landscape();
+    let group = symmetry_of(&land);
+    assert_eq!(group.order(), 2);
+    let model = PlanModel::new(&land, &group, &PlanOptions::default()).unwrap();
+    assert_eq!(model.ambiguous_tips, 0);
+    assert_eq!(model.tilt_disagreement, None);
+    let r = shortest_plan(&land, &PlanOptions::default()).unwrap();
+    assert_eq!(r.status, PlanStatus::Found, "{:?}", r.reason);
+    assert_eq!(r.goal, Goal::UniqueUpToSymmetry);
+    assert!(r.verified, "{:?}", r.verification);
+}

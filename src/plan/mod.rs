@@ -1154,16 +1154,31 @@ fn dead_pair_reason(
     why
 }
 
-/// The caveat of a `not_orientable` verdict on a model with ambiguous tip landings (empty
-/// without).
+/// The caveat of a `not_orientable` verdict on a model whose symmetric states' tilts disagree
+/// (empty without): how many, and the first, whose tilts the quotient left undecided.
 fn ambiguous_tips_caveat(model: &PlanModel) -> String {
     if model.ambiguous_tips == 0 {
         return String::new();
     }
+    let first = model.tilt_disagreement.map_or(String::new(), |d| {
+        let outcome = |i: usize| match d.landings[i] {
+            l if l == d.states[i] => "stays".to_string(),
+            l => format!("lands on {}", describe_state(model, l)),
+        };
+        format!(
+            " (the first: tilted by {:.2}°–{:.2}°, {} {}, {}, symmetric to it, {})",
+            d.range[0].to_degrees(),
+            d.range[1].to_degrees(),
+            describe_state(model, d.states[0]),
+            outcome(0),
+            describe_state(model, d.states[1]),
+            outcome(1),
+        )
+    });
     format!(
-        "; {} states' tips land on faces not symmetric to their symmetric states' landings \
-         (rolling depends on mesh detail below the symmetry tolerance), so their tilts past the \
-         transitional angle were left undecided",
+        "; {} states' tilts land otherwise than those of the states symmetric to them{first}: \
+         the part is symmetric within its tolerance, but where its tilts land there depends on \
+         detail below it, so those tilts were left undecided",
         model.ambiguous_tips
     )
 }

@@ -71,9 +71,22 @@
 //! angle) and those of its images — and keeps every parameter more than angle tolerance + slack
 //! from the critical values (intervals narrower than twice that are dropped), which makes the
 //! quotient exact for every action it offers. A tip's landing is found by rolling over the hull,
-//! which can depend on detail below the symmetry tolerance (a finely faceted sphere): where two
-//! symmetric states' tips land on faces that are not symmetric, their tilts past the transitional
-//! angle are undecided ([`PlanModel::ambiguous_tips`] counts them), as a marginal landing is.
+//! which can depend on detail below the symmetry tolerance (a finely faceted sphere, facets
+//! across symmetric edges at different angles): every state's tilts take the consensus of its
+//! orbit's, undecided (as a marginal landing is) wherever two of them land in different orbits.
+//! [`PlanModel::ambiguous_tips`] counts the states for which that happens on tilts a device can
+//! command with both landings decided, and [`PlanModel::tilt_disagreement`] keeps the first; a
+//! breakpoint that only one of them has within its band is no such disagreement.
+//!
+//! # Rolled states
+//! A tilt or squeeze that leaves no edge along the jaw ends in a rolled state: the face and the
+//! jaw's turn in its table frame, with the spread of turns the piece's tilts give. Two of them on
+//! one face closer than the turn the part tolerance gives the face's outline
+//! ([`crate::pose::RestingFace::frame_turn`]; the numerical angle tolerance in the nominal model)
+//! are one pose of the real part, one state whose spread covers both: otherwise the rounding of a
+//! float32 file makes symmetric landings distinct states that a plan must tell apart. The
+//! symmetry image of a rolled state is the nearest rolled state within the turn the group's
+//! tolerance (a length) gives the image face's outline.
 
 use std::f64::consts::{PI, TAU};
 
@@ -233,12 +246,32 @@ struct TiltTable {
     targets: Vec<Option<StateId>>,
 }
 
+/// Where two of the tables [`TiltTable::consensus`] joins land in different orbits.
+struct PieceDisagreement {
+    /// The two tables, as indices into the joined ones.
+    members: [usize; 2],
+    /// The tilts of the piece clear of its bands, radians.
+    range: [f64; 2],
+    /// Where each of the two lands there.
+    landings: [Option<StateId>; 2],
+}
+
 impl TiltTable {
     /// The table of the tilts that have one effect on every part whose table is in `tables`
     /// (symmetric states, compared through `rep`): all their breakpoints (a breakpoint of several
     /// at once, to 1e-12 rad, once with the widest band), and on each piece between two of them
     /// the target they all land in, undecided where two of them differ or one is undecided.
-    fn consensus(tables: &[&TiltTable], rep: impl Fn(Option<StateId>) -> Option<StateId>) -> Self {
+    ///
+    /// Also the first piece a device can command (wider than the bands of its two breakpoints,
+    /// starting clear of its band below `max_tilt`) on which two of them land in different
+    /// orbits, both decided: their landings are not symmetric.
+    /// A piece that one of them leaves undecided (its own breakpoint's band, a marginal landing)
+    /// is no such disagreement: the real part may be either, and the consensus says so.
+    fn consensus(
+        tables: &[&TiltTable],
+        rep: impl Fn(Option<StateId>) -> Option<StateId>,
+        max_tilt: f64,
+    ) -> (Self, Option<PieceDisagreement>) {
         let mut all: Vec<(f64, f64, BreakKind)> = tables
             .iter()
             .flat_map(|t| {
@@ -258,39 +291,38 @@ impl TiltTable {
             }
         }
         let breaks: Vec<f64> = merged.iter().map(|b| b.0).collect();
+        let mut disagree = None;
         let targets = (0..=breaks.len())
             .map(|i| {
                 let lo = if i == 0 { 0.0 } else { breaks[i - 1] };
                 let hi = breaks.get(i).copied().unwrap_or(lo + 1.0);
                 let mid = 0.5 * (lo + hi);
-                let first = rep(tables[0].target_at(mid))?;
-                tables[1..]
-                    .iter()
-                    .all(|t| rep(t.target_at(mid)) == Some(first))
-                    .then_some(first)
+                let landings: Vec<Option<StateId>> =
+                    tables.iter().map(|t| rep(t.target_at(mid))).collect();
+                let band_lo = if i == 0 { 0.0 } else { merged[i - 1].1 };
+                let band_hi = merged.get(i).map_or(0.0, |b| b.1);
+                let commandable = hi - lo > band_lo + band_hi && lo + band_lo < max_tilt;
+                let decided = || landings.iter().enumerate().filter(|x| x.1.is_some());
+                if let (true, None, Some((a, &ra))) = (commandable, &disagree, decided().next()) {
+                    if let Some((b, _)) = decided().find(|x| *x.1 != ra) {
+                        disagree = Some(PieceDisagreement {
+                            members: [a, b],
+                            range: [lo + band_lo, (hi - band_hi).min(max_tilt)],
+                            landings: [tables[a].target_at(mid), tables[b].target_at(mid)],
+                        });
+                    }
+                }
+                let first = landings[0]?;
+                landings.iter().all(|&x| x == Some(first)).then_some(first)
             })
             .collect();
-        TiltTable {
+        let table = TiltTable {
             breaks,
             bands: merged.iter().map(|b| b.1).collect(),
             kinds: merged.iter().map(|b| b.2).collect(),
             targets,
-        }
-    }
-
-    /// Whether some piece of this table is undecided where `other` decides, among the pieces a
-    /// device can command: one that the bands of its two breakpoints cover (a sliver between two
-    /// members' copies of one breakpoint) is unusable either way.
-    fn undecided_where_decided(&self, other: &TiltTable) -> bool {
-        (0..=self.breaks.len()).any(|i| {
-            let lo = if i == 0 { 0.0 } else { self.breaks[i - 1] };
-            let hi = self.breaks.get(i).copied().unwrap_or(lo + 1.0);
-            let band_lo = if i == 0 { 0.0 } else { self.bands[i - 1] };
-            let band_hi = self.bands.get(i).copied().unwrap_or(0.0);
-            hi - lo > band_lo + band_hi
-                && self.targets[i].is_none()
-                && other.target_at(0.5 * (lo + hi)).is_some()
-        })
+        };
+        (table, disagree)
     }
 
     /// The target of the piece `theta` lies in (bands not considered).
@@ -393,9 +425,23 @@ pub struct PlanModel<'l, 'h> {
     /// How far a parameter stays from every critical value, per action kind: the angle tolerance
     /// plus the symmetry slack (module doc).
     margin: Margins,
-    /// States whose tip lands on a face not symmetric to where a symmetric state's tip lands; their
-    /// tilts past the transitional angle are undecided (module doc).
+    /// States whose tilts land, on some tilts a device can command, in another orbit than a
+    /// symmetric state's; those tilts are undecided (module doc, "Symmetry").
     pub ambiguous_tips: usize,
+    /// The first of those disagreements, for the reasons to name.
+    pub tilt_disagreement: Option<TiltDisagreement>,
+}
+
+/// Two symmetric states whose tilts land in different orbits (module doc, "Symmetry"), on the
+/// first such range of tilts a device can command.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TiltDisagreement {
+    /// The two states, images of each other under the symmetry group.
+    pub states: [StateId; 2],
+    /// The tilts, radians, on which they disagree.
+    pub range: [f64; 2],
+    /// Where each of them lands there.
+    pub landings: [StateId; 2],
 }
 
 /// A distance in radians per action kind.
@@ -522,11 +568,17 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         let n_flush = states.len();
         // The rolled states of each face slot, in creation order.
         let mut rolled = vec![Vec::new(); faces.len()];
+        // Two landings on one face whose turns differ by less than the part tolerance turns the
+        // face's outline are one pose of the real part (module doc, "Rolled states").
+        let resolution: Vec<f64> = faces
+            .iter()
+            .map(|f| tol.angle.max(land.faces[f.face.0].frame_turn(part.surface)))
+            .collect();
         let mut build = StateBuilder {
             states: &mut states,
             jaw_uncertainty: &mut jaw_uncertainty,
             rolled: &mut rolled,
-            tol: tol.angle,
+            resolution: &resolution,
         };
         squeezed_states(&mut faces, &mut build);
         let mut tables = vec![None; n_flush];
@@ -572,6 +624,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 squeeze: tol.angle,
             },
             ambiguous_tips: 0,
+            tilt_disagreement: None,
         };
         model.push_table = PushTable::new(&model);
         if symmetry.order() > 1 {
@@ -1132,22 +1185,40 @@ struct StateBuilder<'b> {
     states: &'b mut Vec<State>,
     jaw_uncertainty: &'b mut Vec<f64>,
     rolled: &'b mut [Vec<StateId>],
-    tol: f64,
+    /// Per face slot, how close two rolled states' turns and spreads are for them to be one
+    /// state: the numerical angle tolerance, or the turn the part tolerance gives the face's
+    /// outline where the model is banded.
+    resolution: &'b [f64],
 }
 
 impl StateBuilder<'_> {
-    /// The rolled state on face slot `slot` with this turn and spread (the first made within the
-    /// angle tolerance of both), created and listed in `rolled[slot]` if there is none. Only that
-    /// slot's rolled states are looked at: a scan of every state made building the model
-    /// quadratic in its states.
+    /// The rolled state on face slot `slot` with this turn and spread: the nearest made within
+    /// the slot's resolution of both, its spread widened to cover this one, or else a new state
+    /// listed in `rolled[slot]`. Only that slot's rolled states are looked at: a scan of every
+    /// state made building the model quadratic in its states.
     fn rolled(&mut self, slot: usize, face: FaceId, turn: f64, spread: f64) -> StateId {
-        let (states, tol) = (&*self.states, self.tol);
-        let same = |s: &StateId| {
-            matches!(states[s.0 as usize].kind,
-                StateKind::Rolled { turn: t, spread: w }
-                    if wrap_pi(t - turn).abs() <= tol && (w - spread).abs() <= tol)
-        };
-        if let Some(&s) = self.rolled[slot].iter().find(|s| same(s)) {
+        let (states, m) = (&*self.states, self.resolution[slot]);
+        let near = self.rolled[slot]
+            .iter()
+            .filter_map(|&s| match states[s.0 as usize].kind {
+                StateKind::Rolled { turn: t, spread: w } => {
+                    let d = wrap_pi(t - turn).abs();
+                    (d <= m && (w - spread).abs() <= m).then_some((d, s, w))
+                }
+                StateKind::Flush { .. } => None,
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((d, s, w)) = near {
+            // The kept state stands for both: its jaw lies within its spread of its turn, and so
+            // must this one's.
+            let widened = w.max(spread + d);
+            if widened > w {
+                let st = &mut self.states[s.0 as usize];
+                if let StateKind::Rolled { spread, .. } = &mut st.kind {
+                    *spread = widened;
+                }
+                self.jaw_uncertainty[s.0 as usize] = widened;
+            }
             return s;
         }
         let turn = wrap_tau(turn);
@@ -1608,12 +1679,21 @@ impl PlanModel<'_, '_> {
             }
             StateKind::Rolled { turn, spread } => {
                 let t = turn + group.yaw(el, &self.land.faces, st.face)?;
-                self.rolled[slot].iter().copied().find(|x| {
-                    matches!(self.states[x.0 as usize].kind,
-                        StateKind::Rolled { turn: u, spread: w }
-                            if wrap_pi(u - t).abs() <= self.angle_tol.max(group.tolerance)
-                                && (w - spread).abs() <= self.angle_tol.max(group.tolerance))
-                })
+                // The group's tolerance is a length: it turns the image face's outline by at
+                // most this angle (as `SymmetryGroup::map_edge` takes it for an edge).
+                let image = &self.land.faces[self.faces[slot].face.0];
+                let tol = self.angle_tol.max(image.frame_turn(group.tolerance));
+                self.rolled[slot]
+                    .iter()
+                    .filter_map(|&x| match self.states[x.0 as usize].kind {
+                        StateKind::Rolled { turn: u, spread: w } => {
+                            let d = wrap_pi(u - t).abs();
+                            (d <= tol && (w - spread).abs() <= tol).then_some((d, x))
+                        }
+                        StateKind::Flush { .. } => None,
+                    })
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                    .map(|(_, x)| x)
             }
         }
     }
@@ -1731,7 +1811,9 @@ impl PlanModel<'_, '_> {
         // is, never guessed) wherever two of them land in different orbits. A state whose orbit
         // lacks a table somewhere keeps only its fall-back piece.
         let rep = self.rep.clone();
+        let max_tilt = self.device.max_tilt;
         let mut ambiguous = 0;
+        let mut first = None;
         let consensus: Vec<Option<TiltTable>> = images
             .iter()
             .enumerate()
@@ -1752,17 +1834,25 @@ impl PlanModel<'_, '_> {
                         }
                     }
                 }
-                let merged = TiltTable::consensus(&tables, |x| x.map(|x| rep[x.0 as usize]));
-                // Counted where the orbit's disagreement leaves a state undecided somewhere its
-                // own table was not.
-                if merged.undecided_where_decided(own) {
+                let (merged, disagree) =
+                    TiltTable::consensus(&tables, |x| x.map(|x| rep[x.0 as usize]), max_tilt);
+                if let Some(d) = disagree {
                     ambiguous += 1;
+                    let id = |i: usize| if i == 0 { StateId(s as u32) } else { ts[i - 1] };
+                    if let ([Some(la), Some(lb)], None) = (d.landings, &first) {
+                        first = Some(TiltDisagreement {
+                            states: [id(d.members[0]), id(d.members[1])],
+                            range: d.range,
+                            landings: [la, lb],
+                        });
+                    }
                 }
                 Some(merged)
             })
             .collect();
         self.tilts = consensus;
         self.ambiguous_tips = ambiguous;
+        self.tilt_disagreement = first;
     }
 }
 
@@ -1965,5 +2055,95 @@ mod tests {
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&v), bits(&want), "case {case}");
         }
+    }
+
+    /// A tilt table from (breakpoint, band) pairs in degrees and the targets between them.
+    fn table(breaks: &[(f64, f64)], targets: &[Option<u32>]) -> TiltTable {
+        TiltTable {
+            breaks: breaks.iter().map(|b| b.0.to_radians()).collect(),
+            bands: breaks.iter().map(|b| b.1.to_radians()).collect(),
+            kinds: vec![BreakKind::Transitional; breaks.len()],
+            targets: targets.iter().map(|t| t.map(StateId)).collect(),
+        }
+    }
+
+    #[test]
+    fn the_consensus_of_symmetric_tilts_is_undecided_where_they_differ_and_names_the_first() {
+        let same = |x: Option<StateId>| x;
+        // A breakpoint one table has and the other has 0.5° away, within their bands: the
+        // consensus is undecided between them, and that is no disagreement.
+        let a = table(&[(30.0, 1.0)], &[Some(0), Some(5)]);
+        let b = table(&[(30.5, 1.0)], &[Some(0), Some(5)]);
+        let (c, d) = TiltTable::consensus(&[&a, &b], same, FRAC_PI_2_DEG.to_radians());
+        assert!(d.is_none());
+        assert_eq!(c.target_at(30.25f64.to_radians()), None);
+        assert_eq!(c.target_at(60f64.to_radians()), Some(StateId(5)));
+        // Beyond 40° one lands on 5 and the other on 6, both decided: a disagreement on the tilts
+        // clear of the bands, 41°–49°, and undecided there.
+        let a = table(&[(30.0, 1.0), (50.0, 1.0)], &[Some(0), Some(5), Some(7)]);
+        let b = table(
+            &[(30.0, 1.0), (40.0, 1.0), (50.0, 1.0)],
+            &[Some(0), Some(5), Some(6), Some(7)],
+        );
+        let (c, d) = TiltTable::consensus(&[&a, &b], same, FRAC_PI_2_DEG.to_radians());
+        let d = d.expect("a disagreement");
+        assert_eq!(d.members, [0, 1]);
+        assert_eq!(d.landings, [Some(StateId(5)), Some(StateId(6))]);
+        assert!(
+            (d.range[0].to_degrees() - 41.0).abs() < 1e-9,
+            "{:?}",
+            d.range
+        );
+        assert!(
+            (d.range[1].to_degrees() - 49.0).abs() < 1e-9,
+            "{:?}",
+            d.range
+        );
+        assert_eq!(c.target_at(45f64.to_radians()), None);
+        assert_eq!(c.target_at(35f64.to_radians()), Some(StateId(5)));
+        // The same tables on a device that tilts at most 40°: nothing it can command disagrees.
+        let (_, d) = TiltTable::consensus(&[&a, &b], same, 40f64.to_radians());
+        assert!(d.is_none());
+        // Symmetric images compared through their orbit: 6 stands for 5.
+        let rep = |x: Option<StateId>| x.map(|s| if s == StateId(6) { StateId(5) } else { s });
+        let (c, d) = TiltTable::consensus(&[&a, &b], rep, FRAC_PI_2_DEG.to_radians());
+        assert!(d.is_none());
+        assert_eq!(c.target_at(45f64.to_radians()), Some(StateId(5)));
+    }
+
+    const FRAC_PI_2_DEG: f64 = 90.0;
+
+    #[test]
+    fn rolled_landings_within_the_resolution_are_one_state_that_covers_them() {
+        let (mut states, mut unc) = (Vec::new(), Vec::new());
+        let mut rolled = vec![Vec::new(); 2];
+        let resolution = [1e-3, 1e-7];
+        let mut build = StateBuilder {
+            states: &mut states,
+            jaw_uncertainty: &mut unc,
+            rolled: &mut rolled,
+            resolution: &resolution,
+        };
+        let a = build.rolled(0, FaceId(3), 1.0, 0.0);
+        let b = build.rolled(0, FaceId(3), 1.5, 0.0);
+        // 4e-4 from a, 0.5 from b: a, widened to cover it.
+        assert_eq!(build.rolled(0, FaceId(3), 1.0004, 1e-4), a);
+        // Across the turn's wrap, and the nearest of two within the resolution.
+        let c = build.rolled(0, FaceId(3), TAU - 2e-4, 0.0);
+        assert_ne!(c, a);
+        assert_eq!(build.rolled(0, FaceId(3), 1.5 + 9e-4, 0.0), b);
+        assert_eq!(build.rolled(0, FaceId(3), -1e-4, 0.0), c);
+        // Another face slot, at the numerical resolution: 1e-6 apart is another state.
+        let d = build.rolled(1, FaceId(4), 1.0, 0.0);
+        assert_ne!(build.rolled(1, FaceId(4), 1.0 + 1e-6, 0.0), d);
+        let spread = |s: StateId| match states[s.0 as usize].kind {
+            StateKind::Rolled { spread, .. } => spread,
+            StateKind::Flush { .. } => unreachable!(),
+        };
+        assert!((spread(a) - 5e-4).abs() < 1e-12, "{}", spread(a));
+        assert!((unc[a.0 as usize] - 5e-4).abs() < 1e-12);
+        assert!((spread(b) - 9e-4).abs() < 1e-12);
+        assert!((spread(c) - 1e-4).abs() < 1e-12, "{}", spread(c));
+        assert_eq!(spread(d), 0.0);
     }
 }

@@ -435,6 +435,14 @@ impl RestingFace {
         (2.0 * eps / self.edge_length(k).max(f64::MIN_POSITIVE)).min(std::f64::consts::PI)
     }
 
+    /// How far a part tolerance `eps` may turn the face's table frame, radians: the turn of its
+    /// longest edge, the one a real part's outline fixes best (0 for the mesh as drawn).
+    pub fn frame_turn(&self, eps: f64) -> f64 {
+        self.edges()
+            .map(|k| self.edge_turn(k, eps))
+            .fold(std::f64::consts::PI, f64::min)
+    }
+
     /// Unit direction of edge k in the table frame.
     pub fn edge_direction(&self, edge: EdgeId) -> Vector2<f64> {
         let (a, b) = self.ends(edge);
