@@ -37,6 +37,7 @@ use super::{PhysicsSettings, Settled, SimPart, SimulationError, World};
 use crate::device::{Device, JawAfterTilt};
 use crate::hull::FaceId;
 use crate::part::Part;
+use crate::planar::{wrap_pi, wrap_tau};
 use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::replay::{Command, Pose, Replay};
@@ -287,12 +288,7 @@ fn nearest_edge(replay: &mut Replay, pose: Pose) -> EdgeId {
     let Some(pf) = replay.push_function(pose.face) else {
         return EdgeId(0);
     };
-    let off = |e: usize| {
-        let d = (pose.jaw - pf.flush_jaw_angle(e) + std::f64::consts::PI)
-            .rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
-        d.abs()
-    };
+    let off = |e: usize| wrap_pi(pose.jaw - pf.flush_jaw_angle(e)).abs();
     EdgeId(
         (0..pf.normals.len())
             .min_by(|&a, &b| off(a).total_cmp(&off(b)))
@@ -375,7 +371,7 @@ fn trial(
                 step: i,
                 predicted,
                 simulated,
-                before: (before.face, commanded.rem_euclid(std::f64::consts::TAU)),
+                before: (before.face, wrap_tau(commanded)),
             });
         }
         if matches!(executed, Command::Push(_)) && after.face != before.face {
@@ -419,15 +415,10 @@ impl World {
         // The table frame's x axis in the world gives the yaw between the two frames.
         let x = rotation * (rf.rotation.inverse() * Vector3::x());
         let yaw = x.y.atan2(x.x);
-        let table_jaw = (jaw - yaw).rem_euclid(std::f64::consts::TAU);
+        let table_jaw = wrap_tau(jaw - yaw);
         let edge = replay.push_function(face).and_then(|pf| {
             let tol = FLUSH_TOLERANCE;
-            (0..pf.normals.len()).find(|&e| {
-                let d = (table_jaw - pf.flush_jaw_angle(e) + std::f64::consts::PI)
-                    .rem_euclid(std::f64::consts::TAU)
-                    - std::f64::consts::PI;
-                d.abs() <= tol
-            })
+            (0..pf.normals.len()).find(|&e| wrap_pi(table_jaw - pf.flush_jaw_angle(e)).abs() <= tol)
         });
         Pose {
             face,
