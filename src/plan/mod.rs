@@ -1166,7 +1166,7 @@ fn ambiguous_tips_caveat(model: &PlanModel) -> String {
             l => format!("lands on {}", describe_state(model, l)),
         };
         format!(
-            " (the first: tilted by {:.2}°–{:.2}°, {} {}, {}, symmetric to it, {})",
+            " (the first: tilted by {:.2}°–{:.2}°, {} {}, while its symmetric state {} {})",
             d.range[0].to_degrees(),
             d.range[1].to_degrees(),
             describe_state(model, d.states[0]),
@@ -1177,8 +1177,8 @@ fn ambiguous_tips_caveat(model: &PlanModel) -> String {
     });
     format!(
         "; {} states' tilts land otherwise than those of the states symmetric to them{first}: \
-         the part is symmetric within its tolerance, but where its tilts land there depends on \
-         detail below it, so those tilts were left undecided",
+         the part is symmetric within its tolerance, but these landings depend on its detail \
+         below that tolerance, so those tilts were left undecided",
         model.ambiguous_tips
     )
 }

@@ -81,12 +81,13 @@
 //! # Rolled states
 //! A tilt or squeeze that leaves no edge along the jaw ends in a rolled state: the face and the
 //! jaw's turn in its table frame, with the spread of turns the piece's tilts give. Two of them on
-//! one face closer than the turn the part tolerance gives the face's outline
-//! ([`crate::pose::RestingFace::frame_turn`]; the numerical angle tolerance in the nominal model)
-//! are one pose of the real part, one state whose spread covers both: otherwise the rounding of a
-//! float32 file makes symmetric landings distinct states that a plan must tell apart. The
-//! symmetry image of a rolled state is the nearest rolled state within the turn the group's
-//! tolerance (a length) gives the image face's outline.
+//! one face whose turns and spreads both differ by less than the turn the part tolerance gives
+//! the face's outline ([`crate::pose::RestingFace::frame_turn`]; the numerical angle tolerance
+//! in the nominal model) are one pose of the real part, one state whose spread covers both:
+//! otherwise the rounding of a float32 file makes symmetric landings distinct states that a plan
+//! must tell apart. The symmetry image of a rolled state is the nearest rolled state within the
+//! turn the group's tolerance (a length) gives the image face's outline; that is wider than the
+//! merging resolution, and the symmetry slack measures what the difference costs.
 
 use std::f64::consts::{PI, TAU};
 
@@ -307,7 +308,15 @@ impl TiltTable {
                     if let Some((b, _)) = decided().find(|x| *x.1 != ra) {
                         disagree = Some(PieceDisagreement {
                             members: [a, b],
-                            range: [lo + band_lo, (hi - band_hi).min(max_tilt)],
+                            // The last piece runs to the device's largest tilt.
+                            range: [
+                                lo + band_lo,
+                                if i == breaks.len() {
+                                    max_tilt
+                                } else {
+                                    (hi - band_hi).min(max_tilt)
+                                },
+                            ],
                             landings: [tables[a].target_at(mid), tables[b].target_at(mid)],
                         });
                     }
@@ -1680,7 +1689,7 @@ impl PlanModel<'_, '_> {
             StateKind::Rolled { turn, spread } => {
                 let t = turn + group.yaw(el, &self.land.faces, st.face)?;
                 // The group's tolerance is a length: it turns the image face's outline by at
-                // most this angle (as `SymmetryGroup::map_edge` takes it for an edge).
+                // most this angle (as `SymmetryGroup::map_edge` bounds an edge's turn).
                 let image = &self.land.faces[self.faces[slot].face.0];
                 let tol = self.angle_tol.max(image.frame_turn(group.tolerance));
                 self.rolled[slot]
@@ -1826,8 +1835,9 @@ impl PlanModel<'_, '_> {
                 for t in ts {
                     match &self.tilts[t.0 as usize] {
                         Some(b) => tables.push(b),
+                        // Not met (every flush state has a table unless the initial push
+                        // lifts the part, and then none has): undecided, not a disagreement.
                         None => {
-                            ambiguous += 1;
                             let mut fall_back = own.clone();
                             fall_back.targets.iter_mut().skip(1).for_each(|x| *x = None);
                             return Some(fall_back);
@@ -2074,7 +2084,7 @@ mod tests {
         // consensus is undecided between them, and that is no disagreement.
         let a = table(&[(30.0, 1.0)], &[Some(0), Some(5)]);
         let b = table(&[(30.5, 1.0)], &[Some(0), Some(5)]);
-        let (c, d) = TiltTable::consensus(&[&a, &b], same, FRAC_PI_2_DEG.to_radians());
+        let (c, d) = TiltTable::consensus(&[&a, &b], same, MAX_TILT_DEG.to_radians());
         assert!(d.is_none());
         assert_eq!(c.target_at(30.25f64.to_radians()), None);
         assert_eq!(c.target_at(60f64.to_radians()), Some(StateId(5)));
@@ -2085,7 +2095,7 @@ mod tests {
             &[(30.0, 1.0), (40.0, 1.0), (50.0, 1.0)],
             &[Some(0), Some(5), Some(6), Some(7)],
         );
-        let (c, d) = TiltTable::consensus(&[&a, &b], same, FRAC_PI_2_DEG.to_radians());
+        let (c, d) = TiltTable::consensus(&[&a, &b], same, MAX_TILT_DEG.to_radians());
         let d = d.expect("a disagreement");
         assert_eq!(d.members, [0, 1]);
         assert_eq!(d.landings, [Some(StateId(5)), Some(StateId(6))]);
@@ -2106,12 +2116,12 @@ mod tests {
         assert!(d.is_none());
         // Symmetric images compared through their orbit: 6 stands for 5.
         let rep = |x: Option<StateId>| x.map(|s| if s == StateId(6) { StateId(5) } else { s });
-        let (c, d) = TiltTable::consensus(&[&a, &b], rep, FRAC_PI_2_DEG.to_radians());
+        let (c, d) = TiltTable::consensus(&[&a, &b], rep, MAX_TILT_DEG.to_radians());
         assert!(d.is_none());
         assert_eq!(c.target_at(45f64.to_radians()), Some(StateId(5)));
     }
 
-    const FRAC_PI_2_DEG: f64 = 90.0;
+    const MAX_TILT_DEG: f64 = 90.0;
 
     #[test]
     fn rolled_landings_within_the_resolution_are_one_state_that_covers_them() {
@@ -2132,6 +2142,10 @@ mod tests {
         let c = build.rolled(0, FaceId(3), TAU - 2e-4, 0.0);
         assert_ne!(c, a);
         assert_eq!(build.rolled(0, FaceId(3), 1.5 + 9e-4, 0.0), b);
+        // Two within the resolution (1.0 and 1.0015 are not one state): the nearer.
+        let e = build.rolled(0, FaceId(3), 1.0015, 0.0);
+        assert_ne!(e, a);
+        assert_eq!(build.rolled(0, FaceId(3), 1.0009, 0.0), e);
         assert_eq!(build.rolled(0, FaceId(3), -1e-4, 0.0), c);
         // Another face slot, at the numerical resolution: 1e-6 apart is another state.
         let d = build.rolled(1, FaceId(4), 1.0, 0.0);
