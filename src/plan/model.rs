@@ -1189,6 +1189,37 @@ fn states_face_edge(states: &[State], s: usize) -> (FaceId, EdgeId) {
     (st.face, edge)
 }
 
+/// A rolled state near a turn and spread ([`nearest_rolled`]).
+struct Near {
+    s: StateId,
+    /// Its distance in turn.
+    d: f64,
+    /// Its spread.
+    spread: f64,
+}
+
+/// The rolled state among `candidates` nearest in turn to `turn` whose turn and spread both lie
+/// within `tol` of `turn` and `spread`: the one rule by which building the model merges landings
+/// and the symmetry finds a rolled state's image.
+fn nearest_rolled(
+    states: &[State],
+    candidates: &[StateId],
+    turn: f64,
+    spread: f64,
+    tol: f64,
+) -> Option<Near> {
+    candidates
+        .iter()
+        .filter_map(|&s| match states[s.0 as usize].kind {
+            StateKind::Rolled { turn: t, spread: w } => {
+                let d = wrap_pi(t - turn).abs();
+                (d <= tol && (w - spread).abs() <= tol).then_some(Near { s, d, spread: w })
+            }
+            StateKind::Flush { .. } => None,
+        })
+        .min_by(|a, b| a.d.total_cmp(&b.d))
+}
+
 /// What building the model's states needs to make a rolled state.
 struct StateBuilder<'b> {
     states: &'b mut Vec<State>,
@@ -1207,17 +1238,9 @@ impl StateBuilder<'_> {
     /// state made building the model quadratic in its states.
     fn rolled(&mut self, slot: usize, face: FaceId, turn: f64, spread: f64) -> StateId {
         let (states, m) = (&*self.states, self.resolution[slot]);
-        let near = self.rolled[slot]
-            .iter()
-            .filter_map(|&s| match states[s.0 as usize].kind {
-                StateKind::Rolled { turn: t, spread: w } => {
-                    let d = wrap_pi(t - turn).abs();
-                    (d <= m && (w - spread).abs() <= m).then_some((d, s, w))
-                }
-                StateKind::Flush { .. } => None,
-            })
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-        if let Some((d, s, w)) = near {
+        if let Some(Near { s, d, spread: w }) =
+            nearest_rolled(states, &self.rolled[slot], turn, spread, m)
+        {
             // The kept state stands for both: its jaw lies within its spread of its turn, and so
             // must this one's.
             let widened = w.max(spread + d);
@@ -1692,17 +1715,7 @@ impl PlanModel<'_, '_> {
                 // most this angle (as `SymmetryGroup::map_edge` bounds an edge's turn).
                 let image = &self.land.faces[self.faces[slot].face.0];
                 let tol = self.angle_tol.max(image.frame_turn(group.tolerance));
-                self.rolled[slot]
-                    .iter()
-                    .filter_map(|&x| match self.states[x.0 as usize].kind {
-                        StateKind::Rolled { turn: u, spread: w } => {
-                            let d = wrap_pi(u - t).abs();
-                            (d <= tol && (w - spread).abs() <= tol).then_some((d, x))
-                        }
-                        StateKind::Flush { .. } => None,
-                    })
-                    .min_by(|a, b| a.0.total_cmp(&b.0))
-                    .map(|(_, x)| x)
+                nearest_rolled(&self.states, &self.rolled[slot], t, spread, tol).map(|n| n.s)
             }
         }
     }
