@@ -416,9 +416,13 @@ impl World {
         let x = rotation * (rf.rotation.inverse() * Vector3::x());
         let yaw = x.y.atan2(x.x);
         let table_jaw = wrap_tau(jaw - yaw);
+        // The nearest edge within the tolerance: on a face with neighbouring edges a few
+        // degrees apart, the first within it may not be the one along the jaw.
         let edge = replay.push_function(face).and_then(|pf| {
-            let tol = FLUSH_TOLERANCE;
-            (0..pf.normals.len()).find(|&e| wrap_pi(table_jaw - pf.flush_jaw_angle(e)).abs() <= tol)
+            let off = |e: usize| wrap_pi(table_jaw - pf.flush_jaw_angle(e)).abs();
+            (0..pf.normals.len())
+                .filter(|&e| off(e) <= FLUSH_TOLERANCE)
+                .min_by(|&a, &b| off(a).total_cmp(&off(b)))
         });
         Pose {
             face,
