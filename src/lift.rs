@@ -22,21 +22,36 @@
 //! several edges meet the jaw, the least favourable is taken.
 //!
 //! # The overhang
-//! The push function of the model is that of the resting face's polygon (the paper's jaw of zero
-//! height): when it leaves edge e flush, the jaw is on e. A jaw of height H is stopped by the
+//! The paper's push function is that of the resting face's polygon (a jaw of zero height): when
+//! it leaves edge e flush, the jaw is on e. A jaw of height H is stopped by the
 //! slab's extreme along e's outward normal ν instead, which lies beyond e where a neighbouring
 //! facet rises slowly from the table (the slab's points below H reach out past e) or the part
 //! widens above its resting face. The **overhang** of e is how far beyond e, along ν, that
 //! extreme is ([`jaw_overhangs`]); where it exceeds the part's tolerance the jaw touches the part
-//! where the model does not, so the push's outcome (which edge ends flush, and whether one does)
-//! is the model's only as far as that contact leaves it. An even overhang (the slanted sides of a
+//! outside the face, so the push's outcome (which edge ends flush, and whether one does) is the
+//! face's only as far as that contact leaves it. An even overhang (the slanted sides of a
 //! prism) widens the polygon the jaw pushes without changing where its pushes end; a facet rising
-//! slowly on one side does change it. So the pushes of a plan are also replayed on the jaw's
-//! **footprint** ([`jaw_footprint`], the slab projected onto the table): a push whose footprint
-//! ends with the jaw in another direction against the part than the model's, by more than the
-//! jaw's accuracy, disagrees. Plans are not changed by it: the analysis reports and warns
-//! ([`JawContact`]), and the simulator is the check.
+//! slowly on one side does change it.
 //!
+//! # The footprint in the model
+//! A jaw of height H pushes the part's **footprint** ([`jaw_footprint`]): the slab below H
+//! projected onto the table. Where it reaches beyond the resting face by more than the part's
+//! surface tolerance ([`Footprint::of`]; never for the paper's jaw of zero height), the plan model
+//! ([`crate::plan`]) and the replay ([`crate::replay`]) push the footprint (reduced at that
+//! tolerance) instead of the face: a push ends at a stable edge of the footprint's push function,
+//! and so does the initial push. The pose it leaves ([`Footprint::start_at`]) has the face's edge
+//! along the jaw where one lies within the device's jaw accuracy of that footprint edge's
+//! direction (the tilt then pivots on it, as before), and no edge along the jaw otherwise (a state
+//! a push or squeeze may follow, not a tilt). Only the initial push may end so: a later push that
+//! would stop the jaw against a footprint edge no edge of the face lies along is undecided. In
+//! the rigid-body simulator such pushes, against points above the table only, rock or topple the
+//! part, or end with a face edge flush after all. An initial push that stops there lifts the
+//! part by the rule below, with that edge's direction for ν.
+//!
+//! [`plan_jaw_contact`] replays the pushes of a plan on the footprint at the numerical tolerance,
+//! unreduced, as an audit of that reduction: a push whose unreduced footprint ends with the jaw
+//! in another direction than the model's, by more than the jaw's accuracy, disagrees.
+
 //! # The condition (quasi-static, in the vertical plane of the push)
 //! Measure along ν from the projected centre of mass: the contact is at s, height h, and the far
 //! side of the resting face (the edge the part would lift over) at distance X behind the centre of
@@ -57,14 +72,14 @@
 //! neglected (the device's μ_j is small against the part's weight); the push while the part
 //! still turns towards e, and a narrower jaw, are not covered.
 
-use nalgebra::{Point2, Point3, Vector3};
+use nalgebra::{Point2, Point3, Vector2, Vector3};
 use serde::Serialize;
 
 use crate::device::Device;
 use crate::hull::FaceId;
 use crate::planar::{push_function, wrap_pi, PushFunction};
 use crate::pose::EdgeId;
-use crate::pose::Landscape;
+use crate::pose::{Landscape, RestingFace};
 use crate::replay::{Command, Pose, Replay};
 use crate::tip::edge_outward_normal;
 
@@ -86,51 +101,58 @@ pub fn lift_frictions(
         return vec![None; rf.len()];
     }
     let slab = Slab::new(land, face, jaw_height);
-    let eps = slab.eps;
     rf.edges()
         .map(|edge| {
             if rf.edge_distances[edge.0] <= 0.0 {
                 return None;
             }
-            let nu = edge_outward_normal(rf, edge);
-            let nu3 = Vector3::new(nu.x, nu.y, 0.0);
-            let far = rf
-                .polygon
-                .iter()
-                .map(|p| -(p.coords.dot(&nu)))
-                .fold(f64::NEG_INFINITY, f64::max)
-                - slack;
-            if far <= 0.0 {
-                // The centre of mass may be over the far edge: any push may lift the part.
-                return Some(0.0);
-            }
-            let Extreme { below, top } = slab.extreme(&nu3);
-            if below.0 > top - eps {
-                // The jaw's face on the part: a horizontal push at the lowest contact.
-                let (s, h) = below;
-                return (h > eps && s + slack > 0.0).then(|| far / h);
-            }
-            // The jaw's top edge, along t, on the hull edges crossing H at the extreme: the
-            // contact normal of two edges is their cross product, which lies in the vertical
-            // plane of the push (for the whole of a face G through the jaw's edge, G's normal).
-            let t = Vector3::new(-nu.y, nu.x, 0.0);
-            slab.cut
-                .iter()
-                .filter(|(p, _)| p.coords.dot(&nu3) > top - eps)
-                .filter_map(|(_, d)| {
-                    let n = t.cross(d).try_normalize(0.0)?;
-                    let n = if n.dot(&nu3) < 0.0 { -n } else { n };
-                    let (sin_b, cos_b) = (n.dot(&nu3), -n.z);
-                    if cos_b <= 0.0 {
-                        // Pushed downwards or horizontally: no lift from this contact.
-                        return None;
-                    }
-                    let denominator = (top + slack) * cos_b + jaw_height * sin_b;
-                    (denominator > 0.0).then(|| far * sin_b / denominator)
-                })
-                .min_by(f64::total_cmp)
+            lift_friction_along(&slab, rf, edge_outward_normal(rf, edge), slack)
         })
         .collect()
+}
+
+/// The lift friction μ* of a push that stops with the jaw across outward direction `nu` (a unit
+/// vector in the table frame of resting face `rf`) against the slab (module doc, "The
+/// condition"): None when the jaw never lifts the part in that direction.
+fn lift_friction_along(slab: &Slab, rf: &RestingFace, nu: Vector2<f64>, slack: f64) -> Option<f64> {
+    let eps = slab.eps;
+    let jaw_height = slab.height;
+    let nu3 = Vector3::new(nu.x, nu.y, 0.0);
+    let far = rf
+        .polygon
+        .iter()
+        .map(|p| -(p.coords.dot(&nu)))
+        .fold(f64::NEG_INFINITY, f64::max)
+        - slack;
+    if far <= 0.0 {
+        // The centre of mass may be over the far edge: any push may lift the part.
+        return Some(0.0);
+    }
+    let Extreme { below, top } = slab.extreme(&nu3);
+    if below.0 > top - eps {
+        // The jaw's face on the part: a horizontal push at the lowest contact.
+        let (s, h) = below;
+        return (h > eps && s + slack > 0.0).then(|| far / h);
+    }
+    // The jaw's top edge, along t, on the hull edges crossing H at the extreme: the contact
+    // normal of two edges is their cross product, which lies in the vertical plane of the push
+    // (for the whole of a face G through the jaw's edge, G's normal).
+    let t = Vector3::new(-nu.y, nu.x, 0.0);
+    slab.cut
+        .iter()
+        .filter(|(p, _)| p.coords.dot(&nu3) > top - eps)
+        .filter_map(|(_, d)| {
+            let n = t.cross(d).try_normalize(0.0)?;
+            let n = if n.dot(&nu3) < 0.0 { -n } else { n };
+            let (sin_b, cos_b) = (n.dot(&nu3), -n.z);
+            if cos_b <= 0.0 {
+                // Pushed downwards or horizontally: no lift from this contact.
+                return None;
+            }
+            let denominator = (top + slack) * cos_b + jaw_height * sin_b;
+            (denominator > 0.0).then(|| far * sin_b / denominator)
+        })
+        .min_by(f64::total_cmp)
 }
 
 /// The jaw's overhang on each edge of resting face `face` (part units; module doc, "The
@@ -161,6 +183,7 @@ pub fn jaw_overhangs(land: &Landscape, face: FaceId, jaw_height: f64) -> Vec<f64
 /// The part between the table and the jaw's top, in the table frame of a resting face: the
 /// hull's vertices (those below the top are the slab's) and the points where hull edges cross
 /// the top (with the edge's direction; each edge is met twice, once from each of its faces).
+#[derive(Debug, Clone)]
 struct Slab {
     table: Vec<Point3<f64>>,
     cut: Vec<(Point3<f64>, Vector3<f64>)>,
@@ -208,6 +231,17 @@ impl Slab {
         }
     }
 
+    /// The slab's points projected onto the table: the hull vertices below the top and the
+    /// points where hull edges cross it.
+    fn footprint_points(&self) -> Vec<Point2<f64>> {
+        self.table
+            .iter()
+            .filter(|p| p.z <= self.height)
+            .chain(self.cut.iter().map(|(p, _)| p))
+            .map(|p| Point2::new(p.x, p.y))
+            .collect()
+    }
+
     fn extreme(&self, nu3: &Vector3<f64>) -> Extreme {
         let eps = self.eps;
         let along = |p: &Point3<f64>| p.coords.dot(nu3);
@@ -248,8 +282,18 @@ pub struct PlanLift {
     pub step: usize,
     /// The face the part rests on during that push.
     pub face: FaceId,
-    /// The edge flush against the jaw.
-    pub edge: EdgeId,
+    /// The edge flush against the jaw (null: a footprint edge of the initial push that no edge of
+    /// the face lies along, [`Footprint::starts`]).
+    pub edge: Option<EdgeId>,
+}
+
+impl PlanLift {
+    /// What the jaw stops against, in words: "edge k", or "a footprint edge" for a start of the
+    /// jaw's footprint that no edge of the face lies along.
+    pub fn contact(&self) -> String {
+        self.edge
+            .map_or("a footprint edge".to_string(), |e| format!("edge {e}"))
+    }
 }
 
 /// Visits every push of `commands` (the initial push first) from every state the initial push
@@ -263,17 +307,10 @@ fn each_push(
     commands: &[Command],
     mut visit: impl FnMut(&mut Replay, usize, Option<(&Pose, f64)>, &Pose),
 ) {
-    let mut starts = Vec::new();
-    for f in 0..land.faces.len() {
-        let face = FaceId(f);
-        if let Some(pf) = replay.push_function(face) {
-            starts.extend(pf.stable_edges.iter().map(|&e| Pose {
-                face,
-                jaw: pf.flush_jaw_angle(e),
-                edge: Some(EdgeId(e)),
-            }));
-        }
-    }
+    let starts: Vec<Pose> = (0..land.faces.len())
+        .filter_map(|f| replay.starts_on(FaceId(f)))
+        .flatten()
+        .collect();
     for start in starts {
         visit(replay, 0, None, &start);
         let mut pose = start;
@@ -302,7 +339,7 @@ pub fn plan_lift(land: &Landscape, replay: &mut Replay, commands: &[Command]) ->
                     friction,
                     step,
                     face: pose.face,
-                    edge,
+                    edge: Some(edge),
                 });
             }
         }
@@ -330,8 +367,8 @@ pub struct JawContact {
     pub pushes: usize,
     /// Of those, the pushes the footprint's push function ends with another direction of the
     /// jaw against the part than the model's (by more than the device's jaw accuracy), or
-    /// leaves undecided; for the initial push, a face whose footprint has a stable edge the
-    /// resting face lacks counts once.
+    /// leaves undecided: the footprint at the numerical tolerance, where the model pushes it
+    /// reduced at the part's surface tolerance (module doc, "The footprint in the model").
     pub disagree: usize,
     /// The first push that disagrees.
     pub first_disagreement: Option<FootprintDisagreement>,
@@ -361,14 +398,115 @@ pub fn jaw_footprint(land: &Landscape, face: FaceId, jaw_height: f64) -> Vec<Poi
         return rf.polygon.clone();
     }
     let slab = Slab::new(land, face, jaw_height);
-    let points: Vec<Point2<f64>> = slab
-        .table
-        .iter()
-        .filter(|p| p.z <= jaw_height)
-        .chain(slab.cut.iter().map(|(p, _)| p))
-        .map(|p| Point2::new(p.x, p.y))
-        .collect();
-    convex_polygon(points, slab.eps)
+    convex_polygon(slab.footprint_points(), slab.eps)
+}
+
+/// The jaw's footprint on one resting face as the plan model and the replay use it (module
+/// doc, "The footprint in the model"): where it reaches beyond the face, its push function says
+/// where pushes end.
+#[derive(Debug, Clone)]
+pub struct Footprint {
+    /// The footprint (table frame of the face, counter-clockwise), reduced at the part's surface
+    /// tolerance.
+    pub polygon: Vec<Point2<f64>>,
+    /// Its push function; None when it has none (every push on the face is then undecided).
+    pub push: Option<PushFunction>,
+    /// Two directions of the jaw closer than this are one (radians): the device's jaw accuracy
+    /// and the numerical angle tolerance.
+    pub agree: f64,
+    slab: Slab,
+}
+
+impl Footprint {
+    /// The footprint of resting face `face` under `device`'s jaw; None when nothing of the part
+    /// below the jaw's top lies beyond the resting face by more than the part's surface tolerance
+    /// (a jaw of zero height, the paper's, always): the face's own push function then says all.
+    pub fn of(land: &Landscape, face: FaceId, device: &Device) -> Option<Footprint> {
+        let height = device.jaw_height_for(land.hull.diagonal);
+        if height.is_nan() || height <= 0.0 {
+            return None;
+        }
+        let rf = &land.faces[face.0];
+        let slab = Slab::new(land, face, height);
+        let points = slab.footprint_points();
+        let reach = land.part_tolerance().surface.max(slab.eps);
+        if points.iter().all(|p| outside(&rf.polygon, p) <= reach) {
+            return None;
+        }
+        let polygon = convex_polygon(points, reach);
+        let push = push_function(&polygon, land.tolerances()).ok();
+        Some(Footprint {
+            polygon,
+            push,
+            agree: device.jaw_accuracy + land.tolerances().angle,
+            slab,
+        })
+    }
+
+    /// Where the model has the part after a push that the footprint ends with the jaw along `jaw`,
+    /// for the resting face's push function `face`: the jaw and edge of the face's
+    /// stable edge within [`agree`](Self::agree) of it, else of any edge of the face within it,
+    /// else `jaw` with no edge along the jaw.
+    pub fn start_at(&self, face: &PushFunction, jaw: f64) -> (f64, Option<EdgeId>) {
+        let d = |e: usize| wrap_pi(face.flush_jaw_angle(e) - jaw).abs();
+        let nearest = |edges: &mut dyn Iterator<Item = usize>| {
+            edges
+                .filter(|&e| d(e) <= self.agree)
+                .min_by(|&x, &y| d(x).total_cmp(&d(y)))
+        };
+        nearest(&mut face.stable_edges.iter().copied())
+            .or_else(|| nearest(&mut (0..face.normals.len())))
+            .map_or((jaw, None), |e| (face.flush_jaw_angle(e), Some(EdgeId(e))))
+    }
+
+    /// Where the initial push may leave the part: the starts ([`start_at`](Self::start_at)) of
+    /// the footprint's stable edges, each once. None when the footprint has no push function.
+    pub fn starts(&self, face: &PushFunction) -> Option<Vec<(f64, Option<EdgeId>)>> {
+        let fp = self.push.as_ref()?;
+        let mut out: Vec<(f64, Option<EdgeId>)> = Vec::new();
+        for &k in &fp.stable_edges {
+            let start = self.start_at(face, fp.flush_jaw_angle(k));
+            if !out.iter().any(|s| s.1.is_some() && s.1 == start.1) {
+                out.push(start);
+            }
+        }
+        Some(out)
+    }
+
+    /// Where a push with the jaw moving along `jaw` leaves the part
+    /// ([`start_at`](Self::start_at) of the footprint's outcome); None when the footprint leaves
+    /// it undecided.
+    pub fn push_ends(&self, face: &PushFunction, jaw: f64) -> Option<(f64, Option<EdgeId>)> {
+        let fp = self.push.as_ref()?;
+        let k = fp.outcome(jaw).edge()?;
+        Some(self.start_at(face, fp.flush_jaw_angle(k)))
+    }
+
+    /// The lift friction of a push that stops with the jaw moving along `jaw` against a
+    /// footprint edge no edge of resting face `rf` lies along, with the centre of mass and hull
+    /// `slack` from where they are (as [`lift_frictions`]).
+    pub fn lift_at(&self, rf: &RestingFace, jaw: f64, slack: f64) -> Option<f64> {
+        let nu = -Vector2::new(jaw.cos(), jaw.sin());
+        lift_friction_along(&self.slab, rf, nu, slack)
+    }
+}
+
+/// How far `p` lies outside the convex counter-clockwise polygon `polygon` (negative inside):
+/// the largest signed distance beyond one of its edges' lines.
+fn outside(polygon: &[Point2<f64>], p: &Point2<f64>) -> f64 {
+    let n = polygon.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (polygon[i], polygon[(i + 1) % n]);
+            let d = b - a;
+            let len = d.norm();
+            if len == 0.0 {
+                return f64::NEG_INFINITY;
+            }
+            // Outward normal of a counter-clockwise edge: the direction turned clockwise.
+            (p - a).dot(&Vector2::new(d.y, -d.x)) / len
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// The convex hull of `points`, counter-clockwise, without points within `eps` of the line of
@@ -415,7 +553,6 @@ pub fn plan_jaw_contact(
     let tol = land.tolerances();
     let mut overhangs: Vec<Option<Vec<f64>>> = vec![None; land.faces.len()];
     let mut footprints: Vec<Option<Option<PushFunction>>> = vec![None; land.faces.len()];
-    let mut initial_checked = vec![false; land.faces.len()];
     let mut contact: Option<JawContact> = None;
     let mut pushes = 0;
     let mut disagree = 0;
@@ -426,7 +563,7 @@ pub fn plan_jaw_contact(
             first = Some(d);
         }
     };
-    each_push(land, replay, commands, |replay, step, before, pose| {
+    each_push(land, replay, commands, |_, step, before, pose| {
         let Some(edge) = pose.edge else { return };
         let face = pose.face;
         let overhang =
@@ -473,26 +610,6 @@ pub fn plan_jaw_contact(
         };
         if !footprint_jaw.is_some_and(|a| same(a, pose.jaw)) {
             record(disagreement(Some(pose.jaw), footprint_jaw));
-        }
-        // The initial push may also end on a footprint edge the resting face has no stable
-        // counterpart of: a state the model does not know.
-        if before.is_none() && !std::mem::replace(&mut initial_checked[face.0], true) {
-            if let Some(pf) = replay.push_function(face) {
-                let model: Vec<f64> = pf
-                    .stable_edges
-                    .iter()
-                    .map(|&k| pf.flush_jaw_angle(k))
-                    .collect();
-                if let Some(a) = fp
-                    .stable_edges
-                    .iter()
-                    .map(|&k| fp.flush_jaw_angle(k))
-                    .find(|&a| !model.iter().any(|&m| same(a, m)))
-                {
-                    pushes += 1;
-                    record(disagreement(None, Some(a)));
-                }
-            }
         }
     });
     contact.map(|c| JawContact {

@@ -25,7 +25,7 @@ use std::fmt;
 
 use crate::device::Device;
 use crate::hull::FaceId;
-use crate::lift::{lift_frictions, lifts};
+use crate::lift::{lift_frictions, lifts, Footprint};
 use crate::planar::{push_function, squeeze_function, PushFunction, SqueezeFunction};
 use crate::pose::EdgeId;
 use crate::pose::Landscape;
@@ -71,6 +71,25 @@ pub enum StepFailure {
         /// The edge flush with the jaw.
         edge: EdgeId,
         /// The edge's lift friction.
+        friction: f64,
+    },
+    /// A push after the initial one stops against an edge of the jaw's footprint that no edge of
+    /// the resting face lies along: undecided, as the rigid-body simulator finds such pushes
+    /// rock or topple the part (`src/lift.rs`, "The footprint in the model").
+    PushRolled {
+        /// The face.
+        face: FaceId,
+        /// The jaw's direction at that footprint edge.
+        jaw: f64,
+    },
+    /// The initial push stops against an edge of the jaw's footprint that no edge of the resting
+    /// face lies along, and lifts the part there on the device's table.
+    FootprintLifts {
+        /// The face.
+        face: FaceId,
+        /// The jaw's direction at that footprint edge.
+        jaw: f64,
+        /// The lift friction there.
         friction: f64,
     },
     /// The push's jaw angle is on a breakpoint of the push function.
@@ -122,6 +141,22 @@ impl fmt::Display for StepFailure {
                 jaw.to_degrees(),
                 face.0
             ),
+            StepFailure::PushRolled { face, jaw } => write!(
+                f,
+                "the push stops the jaw at {:.4}° against the footprint on face {}, where no edge of the face lies along it",
+                jaw.to_degrees(),
+                face.0
+            ),
+            StepFailure::FootprintLifts {
+                face,
+                jaw,
+                friction,
+            } => write!(
+                f,
+                "the initial push that stops the jaw at {:.4}° against the footprint on face {} lifts the part (lift friction {friction:.3})",
+                jaw.to_degrees(),
+                face.0
+            ),
             StepFailure::SqueezeTie { face, jaw } => write!(
                 f,
                 "the squeeze at jaw angle {:.4}° on face {} is undecided",
@@ -146,6 +181,7 @@ pub struct Replay<'l, 'h> {
     land: &'l Landscape<'h>,
     device: Device,
     push: Vec<Option<Option<PushFunction>>>,
+    footprint: Vec<Option<Option<Footprint>>>,
     lift: Vec<Option<Vec<Option<f64>>>>,
     squeeze: FastMap<usize, Option<SqueezeFunction>>,
     tilts: FastMap<(usize, usize, u64), TiltOutcome>,
@@ -158,6 +194,7 @@ impl<'l, 'h> Replay<'l, 'h> {
             land,
             device: *device,
             push: vec![None; land.faces.len()],
+            footprint: vec![None; land.faces.len()],
             lift: vec![None; land.faces.len()],
             squeeze: FastMap::default(),
             tilts: FastMap::default(),
@@ -185,6 +222,15 @@ impl<'l, 'h> Replay<'l, 'h> {
             .as_ref()
     }
 
+    /// The jaw's footprint on `face` where it reaches beyond the resting face
+    /// ([`Footprint::of`]).
+    pub fn footprint(&mut self, face: FaceId) -> Option<&Footprint> {
+        let (land, device) = (self.land, self.device);
+        self.footprint[face.0]
+            .get_or_insert_with(|| Footprint::of(land, face, &device))
+            .as_ref()
+    }
+
     /// The lift friction of each edge of `face` for the device's jaw height ([`crate::lift`]).
     pub fn lift_frictions(&mut self, face: FaceId) -> &[Option<f64>] {
         let (land, height) = (
@@ -208,11 +254,31 @@ impl<'l, 'h> Replay<'l, 'h> {
         }
     }
 
-    /// Every pose the initial push can leave: each stable face with each stable edge of its push
-    /// function flush, in face order. An error when some stable face's push function fails (the
-    /// part cannot be modelled: [`StepFailure::NotStable`]) or when the initial push lifts the part
-    /// from one of them ([`StepFailure::PushLifts`]).
-    pub fn initial_poses(&mut self) -> Result<Vec<Pose>, StepFailure> {
+    /// Every pose the initial push can leave on `face`: the starts of its footprint's stable edges
+    /// where the jaw's footprint reaches beyond the face ([`Footprint::starts`]), each stable
+    /// edge of its push function flush otherwise. None when the face (or its footprint) has no
+    /// push function.
+    pub fn starts_on(&mut self, face: FaceId) -> Option<Vec<Pose>> {
+        let pf = self.push_function(face)?.clone();
+        let starts = match self.footprint(face) {
+            Some(fp) => fp.starts(&pf)?,
+            None => pf
+                .stable_edges
+                .iter()
+                .map(|&e| (pf.flush_jaw_angle(e), Some(EdgeId(e))))
+                .collect(),
+        };
+        Some(
+            starts
+                .into_iter()
+                .map(|(jaw, edge)| Pose { face, jaw, edge })
+                .collect(),
+        )
+    }
+
+    /// Every pose the initial push can leave ([`starts_on`](Self::starts_on) each stable face,
+    /// in face order); None when some stable face has no push function.
+    pub fn starts(&mut self) -> Option<Vec<Pose>> {
         let stable: Vec<FaceId> = self
             .land
             .faces
@@ -222,24 +288,72 @@ impl<'l, 'h> Replay<'l, 'h> {
             .collect();
         let mut out = Vec::new();
         for face in stable {
-            let pf = self
-                .push_function(face)
-                .ok_or(StepFailure::NotStable { face })?;
-            let poses: Vec<Pose> = pf
-                .stable_edges
-                .iter()
-                .map(|&e| Pose {
-                    face,
-                    jaw: pf.flush_jaw_angle(e),
-                    edge: Some(EdgeId(e)),
-                })
-                .collect();
-            for p in &poses {
-                self.push_slides(face, p.edge.expect("a flush pose"))?;
-            }
-            out.extend(poses);
+            out.extend(self.starts_on(face)?);
         }
-        Ok(out)
+        Some(out)
+    }
+
+    /// The pose the initial push leaves on `face` when the jaw moves along `jaw` (the face's
+    /// table frame): by the footprint's push function where the footprint reaches beyond the
+    /// face ([`Footprint::push_ends`]), by the face's otherwise; None when undecided.
+    pub fn initial_push(&mut self, face: FaceId, jaw: f64) -> Option<Pose> {
+        let pf = self.push_function(face)?.clone();
+        let (jaw, edge) = match self.footprint(face) {
+            Some(fp) => fp.push_ends(&pf, jaw)?,
+            None => {
+                let e = pf.outcome(jaw).edge()?;
+                (pf.flush_jaw_angle(e), Some(EdgeId(e)))
+            }
+        };
+        Some(Pose { face, jaw, edge })
+    }
+
+    /// Every pose the initial push can leave ([`starts`](Self::starts)). An error when some
+    /// stable face's push function, or its footprint's, fails (the part cannot be modelled:
+    /// [`StepFailure::NotStable`], naming the first such face) or when the initial push lifts the
+    /// part into one of them ([`StepFailure::PushLifts`]).
+    pub fn initial_poses(&mut self) -> Result<Vec<Pose>, StepFailure> {
+        let Some(poses) = self.starts() else {
+            let land = self.land;
+            let face = land
+                .faces
+                .iter()
+                .filter(|f| f.stability == Stability::Stable)
+                .map(|f| f.face)
+                .find(|&f| self.starts_on(f).is_none())
+                .expect("a stable face without starts");
+            return Err(StepFailure::NotStable { face });
+        };
+        for p in &poses {
+            self.slid_to(p)?;
+        }
+        Ok(poses)
+    }
+
+    /// Whether the push that left `pose` slid the part there: [`push_slides`](Self::push_slides)
+    /// for a pose with an edge flush, the footprint's lift for one without (a start of the
+    /// initial push).
+    pub fn slid_to(&mut self, start: &Pose) -> Result<(), StepFailure> {
+        let face = start.face;
+        match start.edge {
+            Some(edge) => self.push_slides(face, edge),
+            None => {
+                let (land, device) = (self.land, self.device);
+                let friction = self
+                    .footprint(face)
+                    .and_then(|fp| fp.lift_at(&land.faces[face.0], start.jaw, 0.0));
+                match friction {
+                    Some(friction) if lifts(Some(friction), &device) => {
+                        Err(StepFailure::FootprintLifts {
+                            face,
+                            jaw: start.jaw,
+                            friction,
+                        })
+                    }
+                    _ => Ok(()),
+                }
+            }
+        }
     }
 
     /// The pose after `command` from `pose` (module doc).
@@ -247,21 +361,28 @@ impl<'l, 'h> Replay<'l, 'h> {
         let face = pose.face;
         match command {
             Command::Push(alpha) => {
-                let pf = self
-                    .push_function(face)
-                    .ok_or(StepFailure::NotStable { face })?;
+                if self.push_function(face).is_none() {
+                    return Err(StepFailure::NotStable { face });
+                }
+                self.footprint(face);
+                let pf = self.push[face.0].as_ref().and_then(Option::as_ref);
+                let pf = pf.expect("computed above");
                 let jaw = pose.jaw + alpha;
-                let e = pf
-                    .outcome(jaw)
-                    .edge()
-                    .ok_or(StepFailure::PushTie { face, jaw })?;
-                let jaw = pf.flush_jaw_angle(e);
-                self.push_slides(face, EdgeId(e))?;
-                Ok(Pose {
-                    face,
-                    jaw,
-                    edge: Some(EdgeId(e)),
-                })
+                let tie = StepFailure::PushTie { face, jaw };
+                // Where the jaw's footprint reaches beyond the face, its push function decides.
+                let (jaw, edge) = match self.footprint[face.0].as_ref().and_then(Option::as_ref) {
+                    Some(fp) => fp.push_ends(pf, jaw).ok_or(tie)?,
+                    None => {
+                        let e = pf.outcome(jaw).edge().ok_or(tie)?;
+                        (pf.flush_jaw_angle(e), Some(EdgeId(e)))
+                    }
+                };
+                if edge.is_none() {
+                    return Err(StepFailure::PushRolled { face, jaw });
+                }
+                let pose = Pose { face, jaw, edge };
+                self.slid_to(&pose)?;
+                Ok(pose)
             }
             Command::Squeeze(alpha) => {
                 let land = self.land;

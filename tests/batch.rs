@@ -788,15 +788,15 @@ fn batch_simulate_adds_a_success_rate_to_every_row_and_the_summary() {
 }
 
 /// The summary counts the found plans whose pushes never lift the part (a box) and gives the
-/// lift friction of the others from their rows (`random_046`, whose plan pushes faces with
+/// lift friction of the others from their rows (`random_007`, whose plan pushes faces with
 /// neighbours a few degrees above the table, on a table without friction); on the default table
-/// (friction 0.4) the initial push lifts `random_046`, which the summary counts apart.
+/// (friction 0.4) the initial push lifts `random_007`, which the summary counts apart.
 #[test]
 fn the_summary_counts_plans_by_their_lift_friction() {
     let tmp = tempfile::tempdir().unwrap();
     let lib = library_with_a_box(tmp.path());
-    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_046.obj");
-    fs::copy(bundled, lib.join("random_046.obj")).unwrap();
+    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_007.obj");
+    fs::copy(bundled, lib.join("random_007.obj")).unwrap();
     let out = tmp.path().join("out.jsonl");
     let rows = |out: &Path| -> Vec<Value> {
         fs::read_to_string(out)
@@ -826,7 +826,7 @@ fn the_summary_counts_plans_by_their_lift_friction() {
     }
     lifts.sort_by(|a, b| a.partial_cmp(b).unwrap());
     assert_eq!(lifts[0], None, "the box never lifts");
-    let friction = lifts[1].expect("random_046 lifts");
+    let friction = lifts[1].expect("random_007 lifts");
     assert_eq!(summary["lift"]["never_lifts"]["count"], 1);
     assert_eq!(summary["lift"]["friction"]["n"], 1);
     assert_eq!(
@@ -842,7 +842,7 @@ fn the_summary_counts_plans_by_their_lift_friction() {
         .iter()
         .filter_map(|r| r["analysis"]["plan"]["initial_lift"]["friction"].as_f64())
         .collect();
-    assert_eq!(lifted.len(), 1, "random_046's initial push lifts it");
+    assert_eq!(lifted.len(), 1, "random_007's initial push lifts it");
     assert!(lifted[0] <= 0.4 && lifted[0] <= friction);
     assert_eq!(summary["lift"]["initial_push_lifts"]["count"], 1);
     assert_eq!(
@@ -854,13 +854,13 @@ fn the_summary_counts_plans_by_their_lift_friction() {
 
 /// `batch --nearby`: the row of a part without a plan lists the nearby devices, the row of a part
 /// with one an empty list, and the summary counts the parts a change orients, per setting
-/// (`random_046` on a smoother table; `tests/nearby.rs` checks the devices themselves).
+/// (`random_007` on a smoother table; `tests/nearby.rs` checks the devices themselves).
 #[test]
 fn batch_nearby_counts_the_parts_a_device_one_setting_away_orients() {
     let tmp = tempfile::tempdir().unwrap();
     let lib = library_with_a_box(tmp.path());
-    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_046.obj");
-    fs::copy(bundled, lib.join("random_046.obj")).unwrap();
+    let bundled = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_007.obj");
+    fs::copy(bundled, lib.join("random_007.obj")).unwrap();
     let out = tmp.path().join("out.jsonl");
     let summary = run(&["batch", s(&lib), "-o", s(&out), "--json", "--nearby"]);
     let summary: Value = serde_json::from_slice(&summary.stdout).unwrap();
@@ -877,7 +877,7 @@ fn batch_nearby_counts_the_parts_a_device_one_setting_away_orients() {
         row["analysis"]["nearby"].as_array().unwrap().clone()
     };
     assert!(nearby("box.obj").is_empty());
-    let devices = nearby("random_046.obj");
+    let devices = nearby("random_007.obj");
     let table = devices
         .iter()
         .find(|d| d["change"]["setting"] == "table_friction")

@@ -8,22 +8,28 @@ mod common;
 
 use std::path::Path;
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector2};
 
 use sensorless::analysis::{analyze, analyze_with, Analysis, AnalyzeOptions};
 use sensorless::device::Device;
-use sensorless::lift::{jaw_overhangs, lift_frictions};
+use sensorless::lift::{jaw_overhangs, lift_frictions, Footprint};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::PlanStatus;
-use sensorless::replay::{Command, Replay, StepFailure};
+use sensorless::planar::push_function;
+use sensorless::pose::EdgeId;
+use sensorless::replay::{Command, Pose, Replay, StepFailure};
 
 /// A prism of depth 3 (along y) over the trapezoid (0,0), (4,0), (4,1), (−1,1) in (x, z): its
 /// side through x = 0 leans out by 45° over a jaw pushing along +x.
 fn overhanging_prism() -> Vec<Point3<f64>> {
-    let section = [(0.0, 0.0), (4.0, 0.0), (4.0, 1.0), (-1.0, 1.0)];
+    prism(&[(0.0, 0.0), (4.0, 0.0), (4.0, 1.0), (-1.0, 1.0)], 3.0)
+}
+
+/// The prism over the polygon `section` in (x, z), `depth` deep along y.
+fn prism(section: &[(f64, f64)], depth: f64) -> Vec<Point3<f64>> {
     section
         .iter()
-        .flat_map(|&(x, z)| [Point3::new(x, 0.0, z), Point3::new(x, 3.0, z)])
+        .flat_map(|&(x, z)| [Point3::new(x, 0.0, z), Point3::new(x, depth, z)])
         .collect()
 }
 
@@ -115,12 +121,10 @@ fn the_jaw_overhangs_an_edge_by_where_it_first_meets_the_part() {
     assert!(jaw_overhangs(&land, top, 2.0).iter().all(|&o| o == 0.0));
     // A facet rising from the bottom's edge at x = 10 by 0.698 over 20 (2°): a jaw of height
     // H meets it H · 20 / 0.698 beyond that edge (the prism is 10 deep along y).
-    let section = [(0.0, 0.0), (10.0, 0.0), (30.0, 0.698), (0.0, 5.0)];
-    let points: Vec<Point3<f64>> = section
-        .iter()
-        .flat_map(|&(x, z)| [Point3::new(x, 0.0, z), Point3::new(x, 10.0, z)])
-        .collect();
-    let part = common::convex_part("shallow_facet", &points);
+    let part = common::convex_part(
+        "shallow_facet",
+        &prism(&[(0.0, 0.0), (10.0, 0.0), (30.0, 0.698), (0.0, 5.0)], 10.0),
+    );
     let land = part.landscape();
     let bottom = face_with_normal(&land, [0.0, 0.0, -1.0]);
     for h in [0.1, 0.3, 0.6] {
@@ -154,23 +158,114 @@ fn a_plan_whose_pushes_end_otherwise_for_the_jaw_is_flagged_and_a_box_s_is_not()
         "{c:?}"
     );
     assert_eq!(c.disagree, 0, "{c:?}");
-    // random_003's plan pushes face 1 with edge 2 flush, where a facet rising a few degrees from
-    // the table reaches the jaw's top a fifth of the diagonal beyond the edge: the footprint's
-    // push function ends such pushes elsewhere. 0.20285 of the diagonal is what trimesh's hull of
-    // the mesh gives, its vertices below H = 0.02 diagonals taken into the face's table frame and
-    // measured along the edge's outward normal (a computation outside this crate's slab).
+    assert!(!a.warnings.iter().any(|w| w.contains("plan.jaw_contact")));
+}
+
+/// random_003: on face 1 a facet rising a few degrees from the table reaches the jaw's top a fifth
+/// of the diagonal beyond edge 2 (0.20285 of the diagonal is what trimesh's hull of the mesh
+/// gives, its vertices below H = 0.02 diagonals taken into the face's table frame and measured
+/// along the edge's outward normal: a computation outside this crate's slab). Under the paper's
+/// jaw (height 0) the part has a plan; the device's jaw pushes its footprint instead, and there
+/// that plan fails. Both tables are without friction, so that no push lifts the part: only where
+/// the jaw meets it differs.
+#[test]
+fn a_plan_for_the_paper_s_jaw_fails_where_the_device_s_jaw_meets_the_part_beyond_its_face() {
     let a = bundled("random_003");
-    let c = a.plan.as_ref().unwrap().jaw_contact.expect("a found plan");
-    assert!(c.beyond_tolerance, "{c:?}");
-    let pose = a.stable_poses.iter().find(|p| p.face == c.face).unwrap();
-    assert_eq!(pose.jaw_overhang[c.edge.0], c.overhang);
-    assert_eq!((c.face.0, c.edge.0), (1, 2), "{c:?}");
+    let pose = a.stable_poses.iter().find(|p| p.face.0 == 1).unwrap();
     assert!(
-        (c.overhang / a.hull.diagonal - 0.20285).abs() < 1e-5,
-        "{c:?}"
+        (pose.jaw_overhang[2] / a.hull.diagonal - 0.20285).abs() < 1e-5,
+        "{:?}",
+        pose.jaw_overhang
     );
-    assert!(c.disagree > 0 && c.first_disagreement.is_some(), "{c:?}");
-    assert!(a.warnings.iter().any(|w| w.contains("plan.jaw_contact")));
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_003.obj");
+    let part = Part::load(&path, &PartOptions::default()).unwrap();
+    let flat_jaw = Device::default().jaw_height(0.0).table_friction(0.0);
+    let mut options = AnalyzeOptions::default();
+    options.plan.device = flat_jaw;
+    options.stability_copies = 0;
+    let flat = analyze_with(&part, &options);
+    let plan = flat.plan.expect("a plan document").result;
+    assert_eq!(plan.status, PlanStatus::Found);
+    assert_eq!(plan.symmetry_order, 1);
+    let land = part.landscape();
+    let commands: Vec<Command> = plan.steps.iter().map(|s| s.command()).collect();
+    let ends = |device: &Device| -> Vec<Result<Pose, StepFailure>> {
+        let mut replay = Replay::new(&land, device);
+        let starts = replay.initial_poses().expect("no push lifts the part");
+        starts
+            .into_iter()
+            .map(|p| replay.run(p, &commands[1..]))
+            .collect()
+    };
+    let one_pose = |ends: &[Result<Pose, StepFailure>]| {
+        ends.iter().all(|e| match (e, &ends[0]) {
+            (Ok(p), Ok(q)) => p.face == q.face && p.edge == q.edge,
+            _ => false,
+        })
+    };
+    assert!(one_pose(&ends(&flat_jaw)));
+    let device = Device::default().table_friction(0.0);
+    assert!(!one_pose(&ends(&device)));
+}
+
+/// A prism lying on its bottom, 20 × 10, with a facet rising from the bottom's edge at x = 20 by
+/// 0.349 over 10 (2°): a jaw of height H meets it r = H · 10 / 0.349 beyond that edge, so it
+/// pushes the bottom widened by r across that edge, a polygon built here by hand. The replay's
+/// pushes end as that polygon's push function says, where the bottom's own says otherwise.
+#[test]
+fn a_push_ends_as_the_jaw_s_footprint_says_where_the_jaw_meets_the_part_beyond_its_face() {
+    let part = common::convex_part(
+        "shallow_facet",
+        &prism(&[(0.0, 0.0), (20.0, 0.0), (30.0, 0.349), (0.0, 5.0)], 10.0),
+    );
+    let land = part.landscape();
+    let bottom = face_with_normal(&land, [0.0, 0.0, -1.0]);
+    let rf = &land.faces[bottom.0];
+    let device = Device::default().jaw_height(0.01).table_friction(0.0);
+    let h = device.jaw_height_for(land.hull.diagonal);
+    let r = h * 10.0 / 0.349;
+    assert!(r > 1.0, "{r}");
+    // The bottom's edge along x = 20, the one the facet rises from, is the one the jaw overhangs.
+    let tol = land.tolerances();
+    let face = push_function(&rf.polygon, tol).unwrap();
+    let overhang = jaw_overhangs(&land, bottom, h);
+    let k = (0..rf.len())
+        .max_by(|&a, &b| overhang[a].total_cmp(&overhang[b]))
+        .unwrap();
+    assert!((overhang[k] - r).abs() < 1e-9, "{overhang:?} {r}");
+    assert_eq!(overhang.iter().filter(|&&o| o > 0.0).count(), 1);
+    let nu = Vector2::new(face.normals[k].cos(), face.normals[k].sin());
+    let mut widened = rf.polygon.clone();
+    for i in [k, (k + 1) % rf.len()] {
+        widened[i] += nu * r;
+    }
+    let by_hand = push_function(&widened, tol).unwrap();
+    let footprint = Footprint::of(&land, bottom, &device).expect("the footprint reaches beyond");
+    assert_eq!(footprint.polygon.len(), 4);
+    // Every push from the pose with edge k flush: the replay ends where the widened polygon's
+    // push function takes the jaw, and some end where the bottom's would not.
+    let mut replay = Replay::new(&land, &device);
+    let start = Pose {
+        face: bottom,
+        jaw: face.flush_jaw_angle(k),
+        edge: Some(EdgeId(k)),
+    };
+    let mut otherwise = 0;
+    for i in 0..360 {
+        let alpha = (i as f64 + 0.5).to_radians() - std::f64::consts::PI;
+        let jaw = start.jaw + alpha;
+        let Some(e) = by_hand.outcome(jaw).edge() else {
+            continue;
+        };
+        let end = replay
+            .step(start, Command::Push(alpha))
+            .expect("a decided push");
+        assert_eq!(end.edge, Some(EdgeId(e)), "α = {alpha}");
+        if face.outcome(jaw).edge() != Some(e) {
+            otherwise += 1;
+        }
+    }
+    assert!(otherwise > 0);
 }
 
 #[test]
@@ -243,9 +338,9 @@ fn a_box_never_lifts_and_its_plan_reports_no_lift() {
 
 #[test]
 fn a_plan_s_lift_is_the_lift_friction_of_the_pose_it_names_and_the_table_it_tolerates() {
-    // random_046: a random convex polytope whose faces have neighbours a few degrees above the
+    // random_007: a random convex polytope whose faces have neighbours a few degrees above the
     // table. On a table without friction nothing lifts and it has a plan.
-    let a = bundled_on("random_046", 0.0);
+    let a = bundled_on("random_007", 0.0);
     let plan = a.plan.as_ref().expect("a plan document");
     let lift = plan.lift.expect("a lifting push");
     let pose = a
@@ -253,7 +348,10 @@ fn a_plan_s_lift_is_the_lift_friction_of_the_pose_it_names_and_the_table_it_tole
         .iter()
         .find(|p| p.face == lift.face)
         .expect("the face is a stable pose");
-    assert_eq!(pose.lift_friction[lift.edge.0], Some(lift.friction));
+    let edge = lift
+        .edge
+        .expect("a plan's push leaves an edge of the face flush");
+    assert_eq!(pose.lift_friction[edge.0], Some(lift.friction));
     assert!(lift.friction > 0.0 && lift.friction < 0.4, "{lift:?}");
     // The initial push leaves every stable face with every stable edge flush: the plan's figure
     // is at most the lift friction of each of those poses.
@@ -271,7 +369,7 @@ fn a_plan_s_lift_is_the_lift_friction_of_the_pose_it_names_and_the_table_it_tole
     // The replay of the plan on a table just below that friction runs; just above, it is
     // rejected by the named push (the initial push, when it is step 0).
     let part = Part::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_046.obj"),
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/random_007.obj"),
         &PartOptions::default(),
     )
     .unwrap();
@@ -293,13 +391,13 @@ fn a_plan_s_lift_is_the_lift_friction_of_the_pose_it_names_and_the_table_it_tole
         other => panic!("{other:?}"),
     }
     // On the default table (friction 0.4) its initial push lifts the part.
-    let at_default = bundled("random_046").plan.expect("a plan document").result;
+    let at_default = bundled("random_007").plan.expect("a plan document").result;
     assert_eq!(at_default.status, PlanStatus::NotOrientable);
 }
 
 #[test]
 fn plans_on_the_default_table_never_lift_the_part() {
-    for name in ["hexagonal_prism", "l_bracket", "wedge", "random_001"] {
+    for name in ["hexagonal_prism", "l_bracket", "wedge", "stepped_block"] {
         let a = bundled(name);
         let plan = a.plan.expect("a plan document");
         assert_eq!(plan.result.status, PlanStatus::Found, "{name}");

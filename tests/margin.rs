@@ -12,22 +12,27 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sensorless::device::Device;
 use sensorless::hull::{convex_hull, Polyhedron};
+use sensorless::lift::Footprint;
 use sensorless::margin::{draws, succeeds, succeeds_by_verification, Draw, ErrorSize};
 use sensorless::margin::{
     outcome_margin, plan_margin, BallForm, Margin, MarginOptions, MarginStatus,
 };
+use sensorless::part::{Part, PartOptions};
 use sensorless::plan::{
     shortest_plan, symmetry_of, PlanOptions, PlanResult, PlanStatus, Step, StepKind,
 };
 use sensorless::pose::Landscape;
+use sensorless::replay::{Command, Replay};
 use sensorless::shapes::random_convex;
 use sensorless::Tolerances;
 
 /// The device of these tests: the default on a table without friction, where no push lifts the
-/// part ([`sensorless::lift`]): the margins are about the commanded angles and the centre of
-/// mass, and the random parts' pushes would lift them on the default table.
+/// part ([`sensorless::lift`]), with the paper's jaw of zero height, which pushes the resting
+/// face alone: the margins are about the commanded angles and the centre of mass, the random
+/// parts' pushes would lift them on the default table, and on most of them the default jaw's
+/// footprint leaves no plan. `footprint_margins_hold_under_monte_carlo` checks that jaw's.
 fn device() -> Device {
-    Device::default().table_friction(0.0)
+    Device::default().table_friction(0.0).jaw_height(0.0)
 }
 
 fn margin_options() -> MarginOptions {
@@ -687,6 +692,86 @@ fn serialised_margin_has_the_documented_fields() {
         assert!(v["monte_carlo"].get(k).is_some(), "monte_carlo misses {k}");
     }
     let _ = TAU;
+}
+
+/// Under the default jaw (0.02 diagonals high), where its footprint reaches beyond a face the
+/// footprint's breakpoints bound the pushes: the margin's push conditions are theirs, so every
+/// push of an execution inside the margin ends as the nominal one does. random_007 and random_002
+/// have plans there on a table without friction, with pushes on faces whose footprint reaches
+/// beyond them. (Tilts are not asserted here: on random_007 a centre of mass within the margin
+/// changes a rolling tilt's route, which the linearisation does not see: the module's stated
+/// limitation, which the Monte Carlo rate reports.)
+#[test]
+fn footprint_margins_hold_for_every_push_inside_them() {
+    let device = Device::default().table_friction(0.0);
+    let mut pushes = 0;
+    for name in ["random_007", "random_002"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("datasets/bundled/{name}.obj"));
+        let part = Part::load(&path, &PartOptions::default()).unwrap();
+        let land = part.landscape();
+        let footprints = land
+            .faces
+            .iter()
+            .filter(|f| Footprint::of(&land, f.face, &device).is_some())
+            .count();
+        assert!(footprints > 0, "{name}");
+        let plan = shortest_plan(&land, &PlanOptions::default().device(device)).unwrap();
+        assert_eq!(plan.status, PlanStatus::Found, "{name}");
+        let m: Margin =
+            plan_margin(&land, &plan.steps, &MarginOptions::default().device(device)).unwrap();
+        let eps = ErrorSize {
+            alpha: m.margin.angle_deg.unwrap().to_radians(),
+            theta: m.margin.tilt_deg.unwrap().to_radians(),
+            com: m.margin.com.unwrap(),
+            vertex: 0.0,
+        };
+        let command = |i: usize, error: f64| {
+            let s = &plan.steps[i];
+            match s.action {
+                StepKind::Push => Command::Push(s.angle + error),
+                StepKind::Tilt => Command::Tilt(s.angle + error),
+                StepKind::Squeeze => Command::Squeeze(s.angle + error),
+            }
+        };
+        let mut nominal = Replay::new(&land, &device);
+        let starts = nominal.initial_poses().unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for d in draws(&plan.steps, &eps, 0.99, 200, &mut rng) {
+            let executed = land.with_com(land.com + d.com).as_executed();
+            let mut replay = Replay::new(&executed, &device);
+            for &start in &starts {
+                let (mut p, mut q) = (start, start);
+                for i in 1..plan.steps.len() {
+                    let error = d.jaw[i] + d.tilt[i];
+                    let (ra, rb) = (
+                        nominal.step(p, command(i, 0.0)),
+                        replay.step(q, command(i, error)),
+                    );
+                    let (Ok(a), Ok(b)) = (&ra, &rb) else {
+                        assert!(
+                            plan.steps[i].action != StepKind::Push,
+                            "{name}: step {i} from {q:?}: {ra:?} {rb:?}"
+                        );
+                        break;
+                    };
+                    let (a, b) = (*a, *b);
+                    if plan.steps[i].action == StepKind::Push {
+                        assert_eq!(
+                            (a.face, a.edge),
+                            (b.face, b.edge),
+                            "{name}: step {i} of {d:?}"
+                        );
+                        pushes += 1;
+                    } else if (a.face, a.edge) != (b.face, b.edge) {
+                        break;
+                    }
+                    (p, q) = (a, b);
+                }
+            }
+        }
+    }
+    assert!(pushes > 1000, "{pushes}");
 }
 
 #[test]

@@ -72,12 +72,12 @@ fn orients(devices: &[NearbyDevice], setting: fn(&Change) -> bool) -> bool {
 
 #[test]
 fn a_part_whose_initial_push_lifts_it_is_oriented_on_a_smoother_table() {
-    let part = load("bundled/random_046.obj");
+    let part = load("bundled/random_007.obj");
     let nominal = report(&part, &PlanOptions::default(), false).doc.result;
     let lift = nominal
         .initial_lift
         .expect("the initial push lifts the part");
-    let devices = checked("bundled/random_046.obj");
+    let devices = checked("bundled/random_007.obj");
     let table = devices
         .iter()
         .find(|d| matches!(d.change, Change::TableFriction { .. }))
@@ -113,9 +113,8 @@ fn a_finer_accuracy_a_larger_tilt_and_squeezes_orient_parts_the_device_cannot() 
         c,
         Change::MaxTilt { to_deg, .. } if *to_deg == 180.0
     )));
-    let pedestal =
-        checked("real/robosuite/bases__meshes__rethink_minimal_mount__pedestal_collision.obj");
-    assert!(orients(&pedestal, |c| matches!(c, Change::Squeezes)));
+    let squeezed = checked("bundled/random_000.obj");
+    assert!(orients(&squeezed, |c| matches!(c, Change::Squeezes)));
 }
 
 #[test]
@@ -124,9 +123,9 @@ fn a_part_with_a_plan_or_a_device_already_there_gets_no_such_change() {
     let r = report(&part, &PlanOptions::default(), true);
     assert_eq!(r.doc.result.status, PlanStatus::Found);
     assert_eq!(r.nearby, Some(Vec::new()));
-    // On a device that already tilts to 180° with squeezes, neither is tried again (random_046
+    // On a device that already tilts to 180° with squeezes, neither is tried again (random_007
     // has no plan there either: its initial push still lifts it).
-    let part = load("bundled/random_046.obj");
+    let part = load("bundled/random_007.obj");
     let options = PlanOptions::default().max_tilt(PI).squeeze(true);
     let r = report(&part, &options, true);
     assert_eq!(r.doc.result.status, PlanStatus::NotOrientable);

@@ -172,8 +172,11 @@ fn the_fewest_final_poses_are_confirmed_by_an_exhaustive_search() {
 
 #[test]
 fn a_part_the_budget_left_undecided_gets_a_partial_plan_not_claimed_fewest() {
+    // On the paper's jaw (zero height): the default jaw's footprint leaves random_019 a dead pair.
     let part = bundled("random_019");
-    let r = plan_with_report(&part, &frictionless_table());
+    let flat_jaw =
+        PlanOptions::default().device(Device::default().table_friction(0.0).jaw_height(0.0));
+    let r = plan_with_report(&part, &flat_jaw);
     assert_eq!(r.status, PlanStatus::BudgetExhausted);
     let w = r.without_plan.as_ref().unwrap();
     check_report(w, r.initial_states);

@@ -254,9 +254,12 @@ fn replays_with_one_jaw(part: &Part, plan: &PlanResult, device: &Device) {
     let land = part.landscape();
     let mut replay = Replay::new(&land, device);
     let starts = replay.initial_poses().expect("a modelled part");
+    // The steps after the initial push, which left the starts (a start against the jaw's
+    // footprint with no edge of the face along it is left by no later push).
     let commands: Vec<Command> = plan
         .steps
         .iter()
+        .skip(1)
         .map(|s| Command::from(&sensorless::plan::Action::from(s).at_fraction(0.5)))
         .collect();
     let goal = plan.final_state.expect("a found plan ends somewhere");
@@ -381,8 +384,9 @@ fn failures_within_the_accuracy(name: &str, with_com: bool, device: Device) -> O
 
 /// Every plan found for the default device works on it: 2,000 executions with every command's
 /// error drawn uniformly within ±0.5° all end in the final pose, on the bundled boxes, wedge,
-/// L-bracket, prism and the random parts among the first ten with a plan; and on a table without
-/// friction (where no push lifts the part), on all ten random parts.
+/// L-bracket, prism and the random parts among the first ten with a plan; on a table without
+/// friction (where no push lifts the part) too, and there with the paper's jaw as well (zero
+/// height), on all ten random parts.
 #[test]
 fn plans_at_the_device_accuracy_survive_uniform_errors_within_it() {
     let names = [
@@ -397,9 +401,15 @@ fn plans_at_the_device_accuracy_survive_uniform_errors_within_it() {
     .into_iter()
     .chain((0..10).map(|i| format!("random_{i:03}")));
     let frictionless = Device::default().table_friction(0.0);
-    let mut checked = [0, 0];
+    // The paper's jaw (zero height) as well: the default jaw's footprint leaves most random parts
+    // without a plan.
+    let flat_jaw = frictionless.jaw_height(0.0);
+    let mut checked = [0, 0, 0];
     for name in names {
-        for (i, device) in [Device::default(), frictionless].into_iter().enumerate() {
+        for (i, device) in [Device::default(), frictionless, flat_jaw]
+            .into_iter()
+            .enumerate()
+        {
             if let Some(failed) = failures_within_the_accuracy(&name, false, device) {
                 assert_eq!(
                     failed, 0,
@@ -409,18 +419,20 @@ fn plans_at_the_device_accuracy_survive_uniform_errors_within_it() {
             }
         }
     }
-    assert!(checked[0] >= 8, "{checked:?} bundled parts checked");
-    assert!(checked[1] >= 10, "{checked:?} bundled parts checked");
+    assert!(checked[0] >= 5, "{checked:?} bundled parts checked");
+    assert!(checked[1] >= 6, "{checked:?} bundled parts checked");
+    assert!(checked[2] >= 10, "{checked:?} bundled parts checked");
 }
 
 /// The same with the centre of mass anywhere in its uncertainty ball as well, on parts whose
 /// plans used to fail so (a shift within ρ made a marginal or shallow face stable, or an unstable
 /// face marginal, and a tilt stopped there or a drop rested there): the landscape's hysteresis
 /// leaves such landings undecided and makes such faces starts of the plan. On a table without
-/// friction: on the default table the initial push lifts most of these parts.
+/// friction, with the paper's jaw: on the default table the initial push lifts most of these
+/// parts, and the default jaw's footprint leaves most of them without a plan.
 #[test]
 fn plans_survive_the_centre_of_mass_uncertainty_too() {
-    let frictionless = Device::default().table_friction(0.0);
+    let frictionless = Device::default().table_friction(0.0).jaw_height(0.0);
     let mut checked = 0;
     for name in [
         "random_000",

@@ -71,7 +71,7 @@ def test_plan_equals_the_cli_document_with_options():
 
 
 def test_nearby_devices_equal_the_cli_document():
-    part = rel(DATASETS / "bundled" / "random_046.obj")
+    part = rel(DATASETS / "bundled" / "random_007.obj")
     out = run_cli("plan", part, "--json", "--nearby")
     assert out.returncode == 0, out.stderr
     doc = sensorless.plan(part, nearby=True)

@@ -1146,9 +1146,9 @@ pub fn analyze_until(
         .and_then(|c| Some((c, c.first_disagreement?)))
     {
         warnings.push(format!(
-            "{} of the plan's {} pushes (over every start) end otherwise for the device's jaw, \
-             which also touches the part outside the resting face, than for the model, which \
-             does not; the first at step {} (counted from 1) on face {} (plan.jaw_contact)",
+            "{} of the plan's {} pushes (over every start) end otherwise for the jaw's footprint \
+             at the numerical tolerance than for the model, which pushes it reduced at the part \
+             tolerance; the first at step {} (counted from 1) on face {} (plan.jaw_contact)",
             c.disagree,
             c.pushes,
             d.step + 1,

@@ -79,8 +79,8 @@ pub struct PlanCounts {
     pub budget_exhausted: Count,
     /// No plan in the analysis.
     pub unknown: Count,
-    /// Of the `oriented` parts, those with a push that ends otherwise for the device's jaw,
-    /// which also touches the part outside the resting face, than for the model
+    /// Of the `oriented` parts, those with a push that the jaw's footprint at the numerical
+    /// tolerance ends otherwise than the model, which pushes it reduced at the part tolerance
     /// (`/plan/jaw_contact/disagree` > 0).
     pub jaw_contact: Count,
     /// Every status string seen, with its count (also any not named above).
@@ -770,8 +770,8 @@ impl BatchSummary {
         writeln!(f, "plan length: {}", histogram(&self.plan_length))?;
         writeln!(
             f,
-            "verified plans with a push that ends otherwise for the device's jaw (which also \
-             touches the part outside its resting face) than in the model: {}",
+            "verified plans with a push that the jaw's footprint at the numerical tolerance ends \
+             otherwise than the model, which pushes it reduced at the part tolerance: {}",
             self.plan.jaw_contact
         )?;
         if !self.plan_at_accuracy.is_empty() {

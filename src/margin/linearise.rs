@@ -80,7 +80,12 @@ fn to_part(rf: &RestingFace, g_table: Vector3<f64>) -> Vector3<f64> {
 
 /// Polar angle β ∈ [0, 2π) of polygon vertex `vertex` about O, with its gradient.
 pub fn vertex_angle(rf: &RestingFace, vertex: usize) -> Linear {
-    let p = rf.polygon[vertex];
+    point_angle(rf, rf.polygon[vertex])
+}
+
+/// Polar angle β ∈ [0, 2π) about O of a point `p` of the part in the table frame of `rf` (a
+/// vertex of its polygon, or of the jaw's footprint on it), with its gradient.
+pub fn point_angle(rf: &RestingFace, p: Point2<f64>) -> Linear {
     let r2 = p.coords.norm_squared();
     Linear {
         value: wrap_tau(p.y.atan2(p.x)),
@@ -139,10 +144,23 @@ pub fn tip_angle(rf: &RestingFace, edge: usize) -> Linear {
     }
 }
 
-/// δ⁻_k = ν_k − β_k (`PushFunction::lead`, = π/2 − φ_c(k)), with its gradient.
+/// Outward normal angle of edge k of `pf`'s polygon (in the table frame of `rf`): 2/L per unit
+/// of vertex displacement, as [`edge_normal`].
+fn push_normal(pf: &PushFunction, edge: usize) -> Linear {
+    let n = pf.polygon.len();
+    let length = (pf.polygon[(edge + 1) % n] - pf.polygon[edge]).norm();
+    Linear {
+        value: pf.normals[edge],
+        grad: Vector3::zeros(),
+        vertex: 2.0 / length,
+    }
+}
+
+/// δ⁻_k = ν_k − β_k (`PushFunction::lead`, = π/2 − φ_c(k)), with its gradient. `pf` is the push
+/// function of a polygon in the table frame of `rf`: its own, or the jaw's footprint on it.
 pub fn lead(rf: &RestingFace, pf: &PushFunction, edge: usize) -> Linear {
-    let b = vertex_angle(rf, edge);
-    let nu = edge_normal(rf, pf.normals[edge], edge);
+    let b = point_angle(rf, pf.polygon[edge]);
+    let nu = push_normal(pf, edge);
     Linear {
         value: wrap_pi(pf.normals[edge] - b.value),
         grad: -b.grad,
@@ -150,10 +168,11 @@ pub fn lead(rf: &RestingFace, pf: &PushFunction, edge: usize) -> Linear {
     }
 }
 
-/// δ⁺_k = β_{k+1} − ν_k (`PushFunction::trail`, = π/2 − φ_a(k+1)), with its gradient.
+/// δ⁺_k = β_{k+1} − ν_k (`PushFunction::trail`, = π/2 − φ_a(k+1)), with its gradient (`pf` as
+/// in [`lead`]).
 pub fn trail(rf: &RestingFace, pf: &PushFunction, edge: usize) -> Linear {
-    let b = vertex_angle(rf, (edge + 1) % rf.len());
-    let nu = edge_normal(rf, pf.normals[edge], edge);
+    let b = point_angle(rf, pf.polygon[(edge + 1) % pf.polygon.len()]);
+    let nu = push_normal(pf, edge);
     Linear {
         value: wrap_pi(b.value - pf.normals[edge]),
         grad: b.grad,

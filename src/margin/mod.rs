@@ -24,7 +24,8 @@
 //! states, no symmetry quotient, from every stable edge of every stable face after the initial
 //! push):
 //! * at a push, the relative jaw angle stays strictly inside the basin it is in — between the two
-//!   breakpoints β_v + π that bound it ([`crate::planar::push_function`]); a breakpoint moves with the
+//!   breakpoints β_v + π that bound it ([`crate::planar::push_function`]; of the jaw's footprint
+//!   where the device's jaw reaches beyond the face, [`crate::lift`]); a breakpoint moves with the
 //!   centre of mass (the polar angle of a vertex about O), a flush jaw angle does not;
 //! * at a tilt, the tilt stays on the same side of the state's transitional angle
 //!   θ = atan(d/h) ([`crate::tip`]), a reachable tip stays below its limit, and the commanded tilt
@@ -50,6 +51,10 @@
 //! [`succeeds`] replays the plan through the real push and tip functions (a new
 //! [`Landscape`] and [`PlanModel`] per draw, and the planner's [`crate::plan::verify_plan`]) with errors drawn
 //! on the boundary of 0.99 × and 1.2 × the margin.
+//!
+//! On a face whose jaw's footprint decides the pushes, the push conditions and the push-stability
+//! of edges are the footprint polygon's: its vertices are points of the part, whose polar angles
+//! about O move with the centre of mass as the face's vertices do.
 //!
 //! Limitations: a tip that rolls on after landing is checked for its final face's stability and
 //! its turn's dependence on the centre of mass (exact zero when the rolling only passes through
@@ -679,8 +684,18 @@ pub fn conditions(
     for &e in &t.ends {
         let st = t.model.state(e);
         must_stay_stable.insert(st.face);
-        if let Some(k) = st.edge() {
-            push_stable.insert((st.face, k));
+        // The final edge, as an edge of the push function that decides the face's pushes (the
+        // footprint's stops that leave it, where the footprint decides).
+        let slot = t.model.slot_of[st.face.0].expect("states rest on stable faces");
+        let f = &t.model.faces[slot];
+        match &f.footprint {
+            None => push_stable.extend(st.edge().map(|k| (st.face, k))),
+            Some(_) => push_stable.extend(
+                f.footprint_stops
+                    .iter()
+                    .filter(|x| x.state == e)
+                    .map(|x| (st.face, EdgeId(x.edge))),
+            ),
         }
     }
     structural_rows(land, t, &must_stay_stable, &push_stable, &mut rows);
@@ -709,17 +724,36 @@ impl ConditionRows<'_, '_, '_> {
         let rf = &land.faces[st.face.0];
         let var = i - 1;
         let slot = t.model.slot_of[st.face.0].expect("states rest on stable faces");
-        let pf = &t.model.faces[slot].push;
         let Some(next) = t.model.step(&step_action(step), s) else {
             return;
         };
         let Some(e) = t.model.state(next).edge() else {
             return;
         };
-        let Some(idx) = pf.stable_edges.iter().position(|&x| x == e.0) else {
+        // The push function that decides the push: the jaw's footprint's where it reaches beyond
+        // the face (`crate::lift`, "The footprint in the model"), the face's otherwise. The
+        // footprint's vertices are points of the part as the face's are.
+        let f = &t.model.faces[slot];
+        let Some(pf) = f.deciding_push() else {
             return;
         };
-        self.push_stable.insert((st.face, e));
+        let (polygon, footprint) = match &f.footprint {
+            Some(fp) => (&fp.polygon, true),
+            None => (&rf.polygon, false),
+        };
+        let k = if footprint {
+            match pf.outcome(st.jaw + step.angle).edge() {
+                Some(k) => k,
+                None => return,
+            }
+        } else {
+            e.0
+        };
+        let Some(idx) = pf.stable_edges.iter().position(|&x| x == k) else {
+            return;
+        };
+        // Keyed by the deciding push function's edge (the footprint's, where it decides).
+        self.push_stable.insert((st.face, EdgeId(k)));
         let m = pf.stable_edges.len();
         let lo_v = pf.breakpoints[(idx + m - 1) % m].vertex;
         let hi_v = pf.breakpoints[idx].vertex;
@@ -727,15 +761,21 @@ impl ConditionRows<'_, '_, '_> {
         let width = basin[1] - basin[0];
         let (jaw, dtheta) = jaw_linear(land, t, s, self.fd_step, &mut self.jaw_cache);
         let s_lo = wrap_tau(jaw.value + step.angle - basin[0]);
-        let b_lo = linearise::vertex_angle(rf, lo_v);
-        let b_hi = linearise::vertex_angle(rf, hi_v);
+        let b_lo = linearise::point_angle(rf, polygon[lo_v]);
+        let b_hi = linearise::point_angle(rf, polygon[hi_v]);
         // α_i + e_i: each turn is executed within its own error ([`crate::device`]); the
         // part aligned with the jaw as it really was, so an earlier error does not add.
         let coupling = 1.0;
         let what = |side: &str, v: usize| {
+            let at = if footprint {
+                let p = polygon[v];
+                format!("the jaw's footprint's vertex ({:.4}, {:.4})", p.x, p.y)
+            } else {
+                format!("hull vertex {}", rf.hull_vertices[v])
+            };
             format!(
-                "step {i} (push): face {} to edge {e}, {side} breakpoint at hull vertex {}",
-                st.face.0, rf.hull_vertices[v]
+                "step {i} (push): face {} to edge {e}, {side} breakpoint at {at}",
+                st.face.0
             )
         };
         // The tilt that produced a landing turned by its error turns the jaw it left.
@@ -986,11 +1026,20 @@ fn structural_rows(
         let Some(slot) = t.model.slot_of[f] else {
             continue;
         };
-        let pf = &t.model.faces[slot].push;
+        // The push function that decides the face's pushes: a new stable edge of the jaw's
+        // footprint splits a basin as one of the face's would.
+        let Some(pf) = t.model.faces[slot].deciding_push() else {
+            continue;
+        };
+        let on = if t.model.faces[slot].footprint.is_some() {
+            "footprint "
+        } else {
+            ""
+        };
         for k in 0..pf.len() {
             let lead = linearise::lead(rf, pf, k);
             let trail = linearise::trail(rf, pf, k);
-            let label = |s: &str| format!("face {f} edge {k}: {s}");
+            let label = |s: &str| format!("face {f} {on}edge {k}: {s}");
             if lead.value > 0.0 && trail.value > 0.0 {
                 if !push_stable.contains(&(rf.face, EdgeId(k))) {
                     continue;

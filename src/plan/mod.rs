@@ -707,8 +707,9 @@ pub fn plan_or_partial(
             closed_classes: Vec::new(),
             transient: None,
             note: Some(format!(
-                "no partial plan either: the initial push lifts the part from face {} with edge {} flush",
-                lift.face.0, lift.edge
+                "no partial plan either: the initial push lifts the part from face {} with {} flush",
+                lift.face.0,
+                lift.contact()
             )),
         });
     } else if matches!(
@@ -1102,20 +1103,16 @@ fn not_orientable_reason(
 /// Why the initial push, and so every plan, fails on this device: it lifts the part from the
 /// initial state `lift` names (the one with the least lift friction, [`PlanModel::initial_lift`]).
 fn initial_lift_reason(model: &PlanModel, lift: &PlanLift) -> String {
-    let PlanLift {
-        friction,
-        face,
-        edge,
-        ..
-    } = *lift;
+    let PlanLift { friction, face, .. } = *lift;
+    let edge = lift.contact();
     let device = model.device();
     let lifting = model
         .faces
         .iter()
-        .map(|f| f.push.stable_edges.iter().filter(|&&e| f.lifts[e]).count())
+        .map(|f| f.starts().iter().filter(|x| x.lifts).count())
         .sum::<usize>();
     format!(
-        "the initial push lifts the part over its far edge instead of sliding it: with edge {edge} \
+        "the initial push lifts the part over its far edge instead of sliding it: with {edge} \
          of face {} flush against a jaw {:.4} diagonals high, the lift friction is {friction:.3}, at \
          most the table's friction {} ({lifting} of {} initial states lift); on a table with \
          friction below {friction:.3} that push slides the part (another jaw height changes where \

@@ -19,7 +19,12 @@
 //! * **push P(α)**: the jaw turns by α (counter-clockwise seen from above, relative to its current
 //!   normal) and pushes: the part ends with edge `push(F).outcome(ψ + α)` flush (Goldberg 1993;
 //!   the paper's f_r, Eq. 1). It changes only where ψ + α crosses a breakpoint of F's push
-//!   function (or the end of a marginal edge's contested interval);
+//!   function (or the end of a marginal edge's contested interval). Where the device's jaw reaches
+//!   beyond F ([`crate::lift`], "The footprint in the model") the jaw's footprint takes F's place:
+//!   its push function's breakpoints bound the pushes, and a push ends in the state of the
+//!   footprint's stable edge ([`JawStop`]): F's edge along it flush. Where no edge of F lies
+//!   along it the initial push leaves a rolled state at its direction, and a later push is
+//!   undecided, as it is where symmetric faces' footprints stop the jaw differently;
 //! * **tilt T(θ)**: the part is tilted by θ about the jaw-aligned ground edge k, lifting F, and
 //!   released: below k's transitional angle it falls back (same state), above it tips and lands
 //!   where [`crate::tip::tip_edge`] says (the paper's f, Eq. 2). It changes only at the θ of the
@@ -99,7 +104,7 @@ use super::symmetry::SymmetryGroup;
 use super::{ActionSet, Costs, PlanOptions};
 use crate::device::Device;
 use crate::hull::FaceId;
-use crate::lift::{lift_frictions, PlanLift};
+use crate::lift::{lift_frictions, Footprint, PlanLift};
 use crate::planar::{
     push_function, squeeze_function, wrap_pi, wrap_tau, PushFunction, SqueezeFunction,
 };
@@ -389,17 +394,86 @@ pub struct FaceModel {
     /// `lifts[k]`: a push that leaves edge k flush lifts the part on the device's table
     /// ([`crate::lift::lifts`]), so it has no outcome.
     pub lifts: Vec<bool>,
+    /// The jaw's footprint where it reaches beyond the face ([`Footprint::of`]): its push
+    /// function, not the face's, then decides where a push ends.
+    pub footprint: Option<Footprint>,
+    /// Where pushes stop against each stable edge of the footprint's push function.
+    pub footprint_stops: Vec<JawStop>,
+}
+
+/// A state the initial push may leave ([`FaceModel::starts`]): a stable edge of the face's
+/// footprint as the model has it ([`Footprint::start_at`]), or of the face's push function.
+#[derive(Debug, Clone, Copy)]
+pub struct JawStop {
+    /// The stable edge of the footprint's push function (of the face's, without a footprint).
+    pub edge: usize,
+    /// The state it leaves: the flush state of the face's edge along it, or a rolled state at
+    /// its direction.
+    pub state: StateId,
+    /// The lift friction of a push that stops there (None: it never lifts the part).
+    pub lift: Option<f64>,
+    /// Whether that push lifts the part on the device's table.
+    pub lifts: bool,
+    /// Whether an edge of the face lies along it (the state is flush, not rolled).
+    pub flush: bool,
+    /// Whether the state's image under a symmetry of the part is no such stop of the image face
+    /// (the footprints of symmetric faces differ below the symmetry's tolerance): pushes that
+    /// stop here are undecided then, as tilts landing in different orbits are.
+    pub ambiguous: bool,
 }
 
 impl FaceModel {
-    /// The stable edges of the push function whose push lifts the part (`lifts`): the poses the
-    /// initial push lifts it from, so that no plan can start ([`PlanModel::initial_lift`]).
-    fn lifting_starts(&self) -> impl Iterator<Item = usize> + '_ {
-        self.push
-            .stable_edges
-            .iter()
-            .copied()
-            .filter(|&e| self.lifts[e])
+    /// The states the initial push may leave on this face, each with the lift friction of that
+    /// push and whether it lifts the part: where the footprint stops the jaw
+    /// ([`footprint_stops`](Self::footprint_stops)) when the jaw's footprint reaches beyond the
+    /// face, its stable edges flush otherwise (as
+    /// [`Replay::starts_on`](crate::replay::Replay::starts_on)).
+    pub fn starts(&self) -> Vec<JawStop> {
+        match &self.footprint {
+            Some(_) => self.footprint_stops.clone(),
+            None => self
+                .push
+                .stable_edges
+                .iter()
+                .map(|&e| JawStop {
+                    edge: e,
+                    state: self.flush[e],
+                    lift: self.lift[e],
+                    lifts: self.lifts[e],
+                    flush: true,
+                    ambiguous: false,
+                })
+                .collect(),
+        }
+    }
+
+    /// The push function that decides where pushes on this face end: the footprint's where the
+    /// jaw's footprint reaches beyond the face, the face's otherwise (None: the footprint has
+    /// none, and pushes there are undecided). The stops' `edge`s are its stable edges.
+    pub fn deciding_push(&self) -> Option<&PushFunction> {
+        match &self.footprint {
+            Some(fp) => fp.push.as_ref(),
+            None => Some(&self.push),
+        }
+    }
+
+    /// Where a push with the jaw moving along `jaw` ends, by the footprint's push function where
+    /// the jaw's footprint reaches beyond the face and by the face's otherwise: None when it is
+    /// undecided or lifts the part. (Bands are the caller's.)
+    fn push_outcome(&self, jaw: f64) -> Option<StateId> {
+        match &self.footprint {
+            None => {
+                let e = self.push.outcome(jaw).edge().filter(|&e| !self.lifts[e])?;
+                Some(self.flush[e])
+            }
+            Some(fp) => {
+                let k = fp.push.as_ref()?.outcome(jaw).edge()?;
+                let stop = self.footprint_stops.iter().find(|x| x.edge == k)?;
+                // Only the initial push may stop against a footprint edge no edge of the face lies
+                // along (`crate::lift`, "The footprint in the model").
+                (!stop.lifts && stop.flush && !stop.ambiguous).then_some(stop.state)
+            }
+        }
     }
 }
 
@@ -590,12 +664,19 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             resolution: &resolution,
         };
         squeezed_states(&mut faces, &mut build);
+        footprint_stops(
+            land,
+            &mut faces,
+            part.com + part.surface,
+            &device,
+            &mut build,
+        );
         let mut tables = vec![None; n_flush];
         // When the initial push lifts the part from some pose, no plan exists and the search
         // stops before any action (`search_plan`, [`PlanModel::initial_lift`]): the tilt tables,
         // most of the model's cost, are left unbuilt. A tilt of such a model is undecided, never
         // wrong.
-        let initial_lifts = faces.iter().any(|f| f.lifting_starts().next().is_some());
+        let initial_lifts = faces.iter().any(|f| f.starts().iter().any(|x| x.lifts));
         let built = if initial_lifts { 0 } else { n_flush };
         for (s, table) in tables.iter_mut().enumerate().take(built) {
             *table = Some(tilt_table(
@@ -635,10 +716,11 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             ambiguous_tips: 0,
             tilt_disagreement: None,
         };
-        model.push_table = PushTable::new(&model);
         if symmetry.order() > 1 {
             model.set_representatives(symmetry);
         }
+        // After the representatives: they mark the footprint stops symmetry leaves ambiguous.
+        model.push_table = PushTable::new(&model);
         Ok(model)
     }
 
@@ -669,11 +751,12 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         b
     }
 
-    /// Every concrete state the initial push can leave (no symmetry quotient).
+    /// Every concrete state the initial push can leave (no symmetry quotient), face by face
+    /// ([`FaceModel::starts`]).
     pub fn initial_states(&self) -> impl Iterator<Item = StateId> + '_ {
         self.faces
             .iter()
-            .flat_map(|f| f.push.stable_edges.iter().map(|&e| f.flush[e]))
+            .flat_map(|f| f.starts().into_iter().map(|x| x.state))
     }
 
     /// The initial state whose push lifts the part most easily (the least lift friction), if the
@@ -683,12 +766,12 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         self.faces
             .iter()
             .flat_map(|f| {
-                f.lifting_starts().filter_map(move |e| {
-                    f.lift[e].map(|friction| PlanLift {
+                f.starts().into_iter().filter(|x| x.lifts).filter_map(|x| {
+                    x.lift.map(|friction| PlanLift {
                         friction,
                         step: 0,
                         face: f.face,
-                        edge: EdgeId(e),
+                        edge: self.states[x.state.0 as usize].edge(),
                     })
                 })
             })
@@ -715,11 +798,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 if within_band(&f.critical, &f.critical_band, extra, jaw) {
                     return None;
                 }
-                f.push
-                    .outcome(jaw)
-                    .edge()
-                    .filter(|&e| !f.lifts[e])
-                    .map(|e| f.flush[e])
+                f.push_outcome(jaw)
             }
             Action::Tilt { theta, .. } => {
                 let table = self.tilts[s.0 as usize].as_ref()?;
@@ -989,28 +1068,15 @@ fn face_model(
         face: rf.face.0,
         source,
     })?;
-    let r_min = rf
-        .polygon
-        .iter()
-        .map(|p| p.coords.norm())
-        .fold(f64::INFINITY, f64::min);
-    // A breakpoint is the direction of a vertex about the projected centre of mass: the
-    // part tolerance moves the vertex, the centre of mass moves O.
     let device_band = banded.jaw_accuracy + banded.friction_band();
-    let mut critical: Vec<(f64, f64)> = push
-        .breakpoints
-        .iter()
-        .map(|b| {
-            let r = rf.polygon[b.vertex].coords.norm();
-            (wrap_tau(b.jaw_angle), device_band + delta / r)
-        })
-        .chain(
-            push.contested
-                .iter()
-                .flat_map(|&(_, lo, hi)| [lo, hi])
-                .map(|c| (wrap_tau(c), device_band + delta / r_min)),
-        )
-        .collect();
+    // Where the jaw's footprint reaches beyond the face, its push function's breakpoints bound
+    // the pushes instead of the face's.
+    let footprint = Footprint::of(land, rf.face, device);
+    let deciding = footprint
+        .as_ref()
+        .and_then(|f| f.push.as_ref())
+        .unwrap_or(&push);
+    let mut critical = banded_breakpoints(deciding, device_band, delta);
     critical.sort_by(|a, b| a.0.total_cmp(&b.0));
     let flush = (0..rf.len())
         .map(|k| {
@@ -1020,8 +1086,12 @@ fn face_model(
                 jaw: push.flush_jaw_angle(k),
                 slot,
             });
-            // Each end of the edge may move by the part tolerance.
-            jaw_uncertainty.push(rf.edge_turn(EdgeId(k), part.surface));
+            // Each end of the edge may move by the part tolerance; where the footprint stops the
+            // jaw instead, it is as far off as the footprint's nearest edge.
+            let off = footprint
+                .as_ref()
+                .map_or(0.0, |fp| footprint_offset(fp, push.flush_jaw_angle(k)));
+            jaw_uncertainty.push(rf.edge_turn(EdgeId(k), part.surface) + off);
             StateId((states.len() - 1) as u32)
         })
         .collect();
@@ -1071,7 +1141,87 @@ fn face_model(
         tentative: rf.stability != Stability::Stable,
         lift,
         lifts,
+        footprint,
+        footprint_stops: Vec::new(),
     })
+}
+
+/// The jaw angles at which the outcome of `push` changes, each with the half-width of its band:
+/// `device_band` (the device's accuracy and friction band) and how far the part's tolerance
+/// `delta` may move it. A breakpoint is the direction of a vertex about the projected centre of
+/// mass: the part tolerance moves the vertex, the centre of mass moves O.
+fn banded_breakpoints(push: &PushFunction, device_band: f64, delta: f64) -> Vec<(f64, f64)> {
+    let r_min = push
+        .polygon
+        .iter()
+        .map(|p| p.coords.norm())
+        .fold(f64::INFINITY, f64::min);
+    push.breakpoints
+        .iter()
+        .map(|b| {
+            let r = push.polygon[b.vertex].coords.norm();
+            (wrap_tau(b.jaw_angle), device_band + delta / r)
+        })
+        .chain(
+            push.contested
+                .iter()
+                .flat_map(|&(_, lo, hi)| [lo, hi])
+                .map(|c| (wrap_tau(c), device_band + delta / r_min)),
+        )
+        .collect()
+}
+
+/// How far the jaw at `jaw` is from the footprint's nearest flush direction, when that is
+/// within the footprint's agreement (0 otherwise: no push ends there then).
+fn footprint_offset(fp: &Footprint, jaw: f64) -> f64 {
+    let Some(pf) = &fp.push else { return 0.0 };
+    let nearest = (0..pf.normals.len())
+        .map(|k| wrap_pi(pf.flush_jaw_angle(k) - jaw).abs())
+        .fold(f64::INFINITY, f64::min);
+    if nearest <= fp.agree {
+        nearest
+    } else {
+        0.0
+    }
+}
+
+/// Where pushes stop against each face's footprint ([`JawStop`], [`Footprint::start_at`]):
+/// the flush state of the face's edge along a stable footprint edge, or a rolled state at its
+/// direction; with the lift friction of that push (over `slack`, as the faces' own) on `device`.
+fn footprint_stops(
+    land: &Landscape,
+    faces: &mut [FaceModel],
+    slack: f64,
+    device: &Device,
+    build: &mut StateBuilder,
+) {
+    for (slot, f) in faces.iter_mut().enumerate() {
+        let Some(fp) = &f.footprint else { continue };
+        let Some(pf) = &fp.push else { continue };
+        let rf = &land.faces[f.face.0];
+        f.footprint_stops = pf
+            .stable_edges
+            .iter()
+            .map(|&k| {
+                let (jaw, edge) = fp.start_at(&f.push, pf.flush_jaw_angle(k));
+                let (state, lift) = match edge {
+                    Some(e) => (f.flush[e.0], f.lift[e.0]),
+                    None => (
+                        build.rolled(slot, f.face, jaw - PI, 0.0),
+                        fp.lift_at(rf, jaw, slack),
+                    ),
+                };
+                JawStop {
+                    edge: k,
+                    state,
+                    lift,
+                    lifts: crate::lift::lifts(lift, device),
+                    flush: edge.is_some(),
+                    ambiguous: false,
+                }
+            })
+            .collect();
+    }
 }
 
 /// The states each squeeze of each face's stable orientations ends in, on either side of the
@@ -1806,6 +1956,34 @@ impl PlanModel<'_, '_> {
         slack
     }
 
+    /// Marks the footprint stops ([`JawStop::ambiguous`]) whose flush state has an image (in
+    /// `images`, per state) that is no flush stop of the image's face: where the footprints of
+    /// symmetric faces end pushes differently, the quotient would carry one face's outcome to the
+    /// other.
+    fn mark_ambiguous_stops(&mut self, images: &[Vec<StateId>]) {
+        let flush_stops: Vec<Vec<StateId>> = self
+            .faces
+            .iter()
+            .map(|f| {
+                let starts = f.starts();
+                starts.iter().filter(|x| x.flush).map(|x| x.state).collect()
+            })
+            .collect();
+        for slot in 0..self.faces.len() {
+            for i in 0..self.faces[slot].footprint_stops.len() {
+                let stop = self.faces[slot].footprint_stops[i];
+                if !stop.flush {
+                    continue;
+                }
+                let consistent = images[stop.state.0 as usize].iter().all(|t| {
+                    let face = self.states[t.0 as usize].slot;
+                    flush_stops[face].contains(t)
+                });
+                self.faces[slot].footprint_stops[i].ambiguous = !consistent;
+            }
+        }
+    }
+
     fn set_representatives(&mut self, group: &SymmetryGroup) {
         // Every state's images under the non-identity elements, computed once for the slack, the
         // representatives and the tip check.
@@ -1822,6 +2000,7 @@ impl PlanModel<'_, '_> {
             .map(|(s, ts)| ts.iter().copied().fold(StateId(s as u32), StateId::min))
             .collect();
         let slack = self.symmetry_slack(&images, &self.rep);
+        self.mark_ambiguous_stops(&images);
         self.margin = Margins {
             push: self.angle_tol + slack.push,
             tilt: self.angle_tol + slack.tilt,

@@ -283,17 +283,24 @@ pub const MAX_GRAPH_STATES: usize = 20_000;
 const MAX_TRIES: usize = 64;
 
 /// Drop probability of each initial state of `model` (orbit representatives): its face's share
-/// `face_probability[face]` (indexed by hull face) split over the stable edges of its push
-/// function by the widths of their basins of jaw angles.
+/// `face_probability[face]` (indexed by hull face) split over the stable edges of the push
+/// function that decides its pushes ([`FaceModel::deciding_push`](super::model::FaceModel::deciding_push))
+/// by the widths of their basins of jaw angles.
 pub fn initial_probabilities(model: &PlanModel, face_probability: &[f64]) -> FastMap<StateId, f64> {
     let mut out: FastMap<StateId, f64> = FastMap::default();
     for f in &model.faces {
-        let widths: Vec<f64> = f.push.basins.iter().map(|b| b[1] - b[0]).collect();
+        let Some(pf) = f.deciding_push() else {
+            continue;
+        };
+        let widths: Vec<f64> = pf.basins.iter().map(|b| b[1] - b[0]).collect();
         let total: f64 = widths.iter().sum();
         let p = face_probability.get(f.face.0).copied().unwrap_or(0.0);
-        for (k, &e) in f.push.stable_edges.iter().enumerate() {
+        for stop in f.starts() {
+            let Some(k) = pf.stable_edges.iter().position(|&e| e == stop.edge) else {
+                continue;
+            };
             let share = if total > 0.0 { widths[k] / total } else { 0.0 };
-            let rep = model.rep[f.flush[e].0 as usize];
+            let rep = model.rep[stop.state.0 as usize];
             *out.entry(rep).or_default() += p * share;
         }
     }
@@ -315,7 +322,13 @@ pub fn without_plan(
     let initial = model.initial_belief();
     let probs = face_probability.map(|p| initial_probabilities(model, p));
     let undecided = face_probability.map(|p| {
-        let on_model: f64 = model.faces.iter().map(|f| p[f.face.0]).sum();
+        // A face whose footprint has no push function has no initial state: undecided too.
+        let on_model: f64 = model
+            .faces
+            .iter()
+            .filter(|f| f.deciding_push().is_some())
+            .map(|f| p[f.face.0])
+            .sum();
         (1.0 - on_model).max(0.0)
     });
     let time = Duration::from_secs_f64(options.budget_seconds / 10.0);

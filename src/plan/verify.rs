@@ -6,7 +6,8 @@
 //! face's push function for a push, the tilt rule of [`crate::tip::tilt`] for a tilt, the face's
 //! squeeze function for a squeeze. A plan is **verified** when
 //! * from every state the initial push can leave (every stable face with every stable edge of its
-//!   push function flush), and
+//!   push function flush, and the starts of the jaw's footprint the face lacks,
+//!   [`crate::replay::Replay::starts_on`]), and
 //! * from dense continuous initial poses — `samples` evenly spaced jaw angles per stable face,
 //!   offset by half a spacing, taken *before* the first push,
 //!
@@ -16,7 +17,7 @@
 //! intervals are checked too. A replay that meets an undecided outcome (a tie) fails.
 //!
 //! After the first push a dense pose *is* one of the discrete states (the push leaves a stable
-//! edge flush, nothing else is remembered), so the replay from it is memoised by that state:
+//! edge, or a footprint's, flush, nothing else is remembered), so the replay from it is memoised by that state:
 //! the result is exactly that of replaying every sample in full.
 
 use std::f64::consts::TAU;
@@ -67,6 +68,20 @@ pub fn verify_plan(
     verify_plan_to(model, steps, &matches_goal, samples)
 }
 
+/// A pose after the initial push, as a key: its face, and its edge along the jaw or (a footprint
+/// edge no edge of the face lies along) its jaw angle's bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct StartKey(usize, Option<usize>, u64);
+
+impl StartKey {
+    fn of(p: &Pose) -> Self {
+        match p.edge {
+            Some(e) => StartKey(p.face.0, Some(e.0), 0),
+            None => StartKey(p.face.0, None, p.jaw.to_bits()),
+        }
+    }
+}
+
 /// Where in each step's interval a replay puts the command: its centre, then its quarter points.
 pub const REPLAY_FRACTIONS: [f64; 3] = [0.5, 0.25, 0.75];
 
@@ -87,8 +102,8 @@ pub fn verify_plan_to(
             *first = Some(why());
         }
     };
-    // Memo: (face, edge after the first push) → whether its replays all reach the goal.
-    let mut memo: FastMap<(usize, usize), bool> = FastMap::default();
+    // Memo: the pose after the first push → whether its replays all reach the goal.
+    let mut memo: FastMap<StartKey, bool> = FastMap::default();
     let mut discrete = 0;
     let commands = |fraction: f64| -> Vec<Command> {
         steps
@@ -100,16 +115,18 @@ pub fn verify_plan_to(
         .into_iter()
         .map(|f| (f, commands(f)))
         .collect();
-    let check = |r: &mut Replay, face: FaceId, e: usize, first: &mut Option<String>| -> bool {
-        let slot = model.slot_of[face.0].expect("a start is on a stable face");
-        let start = Pose {
-            face,
-            jaw: model.faces[slot].push.flush_jaw_angle(e),
-            edge: Some(EdgeId(e)),
+    let check = |r: &mut Replay, start: Pose, first: &mut Option<String>| -> bool {
+        let from = match start.edge {
+            Some(e) => format!("from face {} edge {e}", start.face.0),
+            None => format!(
+                "from face {} with the jaw at {:.4}° (a footprint edge)",
+                start.face.0,
+                start.jaw.to_degrees()
+            ),
         };
-        // The initial push that left this edge flush must have slid the part there.
-        if let Err(why) = r.push_slides(face, EdgeId(e)) {
-            first.get_or_insert(format!("from face {} edge {e}: {why}", face.0));
+        // The initial push that left this pose must have slid the part there.
+        if let Err(why) = r.slid_to(&start) {
+            first.get_or_insert(format!("{from}: {why}"));
             return false;
         }
         let mut ok = true;
@@ -119,25 +136,31 @@ pub fn verify_plan_to(
                 Ok(end) => {
                     ok = false;
                     first.get_or_insert(format!(
-                        "from face {} edge {e} (steps at {fraction} of their intervals): ends on face {} {}, not the final state",
-                        face.0,
+                        "{from} (steps at {fraction} of their intervals): ends on face {} {}, not the final state",
                         end.face.0,
                         end.edge.map_or("with no edge along the jaw".to_string(), |k| format!("edge {k}"))
                     ));
                 }
                 Err(why) => {
                     ok = false;
-                    first.get_or_insert(format!("from face {} edge {e}: {why}", face.0));
+                    first.get_or_insert(format!("{from}: {why}"));
                 }
             }
         }
         ok
     };
     for f in &model.faces {
-        for &e in &f.push.stable_edges {
+        let Some(starts) = r.starts_on(f.face) else {
+            fail(
+                &|| format!("face {} has no push function", f.face.0),
+                &mut first_failure,
+            );
+            continue;
+        };
+        for start in starts {
             discrete += 1;
-            let ok = check(&mut r, f.face, e, &mut first_failure);
-            memo.insert((f.face.0, e), ok);
+            let ok = check(&mut r, start, &mut first_failure);
+            memo.insert(StartKey::of(&start), ok);
             if !ok {
                 fail(&String::new, &mut first_failure);
             }
@@ -148,15 +171,15 @@ pub fn verify_plan_to(
         for i in 0..samples {
             let psi = TAU * (i as f64 + 0.5) / samples as f64;
             dense += 1;
-            let Some(e) = f.push.outcome(psi).edge() else {
+            let Some(start) = r.initial_push(f.face, psi) else {
                 ties += 1;
                 continue;
             };
-            let ok = match memo.get(&(f.face.0, e)) {
+            let ok = match memo.get(&StartKey::of(&start)) {
                 Some(&ok) => ok,
                 None => {
-                    let ok = check(&mut r, f.face, e, &mut first_failure);
-                    memo.insert((f.face.0, e), ok);
+                    let ok = check(&mut r, start, &mut first_failure);
+                    memo.insert(StartKey::of(&start), ok);
                     ok
                 }
             };

@@ -690,12 +690,12 @@ pub fn render_lift(lift: Option<&PlanLift>) -> String {
         }
         Some(l) => format!(
             "pushes slide the part only on a table with friction below {:.3}: above it the jaw \
-             lifts the part over its far edge at step {} (face {}, edge {} against the jaw, where \
+             lifts the part over its far edge at step {} (face {}, {} against the jaw, where \
              the jaw meets the part above the table)\n",
             l.friction,
             l.step + 1,
             l.face.0,
-            l.edge
+            l.contact()
         ),
     }
 }
@@ -721,15 +721,17 @@ pub fn render_jaw_contact(contact: Option<&JawContact>) -> String {
     };
     match c.first_disagreement {
         Some(d) => format!(
-            "jaw contact: {reach}; {} of {} pushes end otherwise for the jaw than in the model, \
-             the first at step {} on face {} (the simulator is the check)\n",
+            "jaw contact: {reach}; {} of {} pushes end otherwise for the jaw's footprint at the \
+             numerical tolerance than for the model, which pushes it reduced at the part \
+             tolerance, the first at step {} on face {} (the simulator is the check)\n",
             c.disagree,
             c.pushes,
             d.step + 1,
             d.face.0
         ),
         None => format!(
-            "jaw contact: {reach}; every push ends as in the model ({} checked)\n",
+            "jaw contact: {reach}; every push ends for the jaw's footprint as in the model ({} \
+             checked)\n",
             c.pushes
         ),
     }

@@ -893,12 +893,12 @@ fn plan(doc: &ReviewDocument) -> String {
         let _ = writeln!(
             s,
             "<p class=\"note\">Pushes slide the part only on a table with friction below {}: \
-             above it the jaw lifts the part over its far edge at step {} (F{} with edge {} \
+             above it the jaw lifts the part over its far edge at step {} (F{} with {} \
              against the jaw).</p>",
             num("/analysis/plan/lift/friction", l.friction, 3),
             int("/analysis/plan/lift/step", l.step),
             l.face.0,
-            l.edge
+            l.contact()
         );
     }
     if let Some(c) = &p.jaw_contact {
@@ -921,8 +921,9 @@ fn plan(doc: &ReviewDocument) -> String {
                 let _ = writeln!(
                     s,
                     "<span class=\"bad\">{} of {} pushes end otherwise for the jaw's footprint \
-                     than in the model</span>, the first at step {} on F{}: the model ignores the \
-                     part outside the resting face there; the simulator is the check.</p>",
+                     at the numerical tolerance than in the model</span>, the first at step {} on \
+                     F{}: the model pushes the footprint reduced at the part's tolerance, and the \
+                     detail below it decides there; the simulator is the check.</p>",
                     int("/analysis/plan/jaw_contact/disagree", c.disagree),
                     int("/analysis/plan/jaw_contact/pushes", c.pushes),
                     d.step,
