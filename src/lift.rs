@@ -430,7 +430,14 @@ impl Footprint {
         let slab = Slab::new(land, face, height);
         let points = slab.footprint_points();
         let reach = land.part_tolerance().surface.max(slab.eps);
-        if points.iter().all(|p| outside(&rf.polygon, p) <= reach) {
+        // How far a point lies beyond the face's edge lines: p · ν_k − d_k, the face's own edge
+        // distances d_k from the projected centre of mass.
+        let beyond = |p: &Point2<f64>| {
+            rf.edges()
+                .map(|e| p.coords.dot(&edge_outward_normal(rf, e)) - rf.edge_distances[e.0])
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        if points.iter().all(|p| beyond(p) <= reach) {
             return None;
         }
         let polygon = convex_polygon(points, reach);
@@ -489,24 +496,6 @@ impl Footprint {
         let nu = -Vector2::new(jaw.cos(), jaw.sin());
         lift_friction_along(&self.slab, rf, nu, slack)
     }
-}
-
-/// How far `p` lies outside the convex counter-clockwise polygon `polygon` (negative inside):
-/// the largest signed distance beyond one of its edges' lines.
-fn outside(polygon: &[Point2<f64>], p: &Point2<f64>) -> f64 {
-    let n = polygon.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (polygon[i], polygon[(i + 1) % n]);
-            let d = b - a;
-            let len = d.norm();
-            if len == 0.0 {
-                return f64::NEG_INFINITY;
-            }
-            // Outward normal of a counter-clockwise edge: the direction turned clockwise.
-            (p - a).dot(&Vector2::new(d.y, -d.x)) / len
-        })
-        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// The convex hull of `points`, counter-clockwise, without points within `eps` of the line of

@@ -294,18 +294,32 @@ impl<'l, 'h> Replay<'l, 'h> {
     }
 
     /// The pose the initial push leaves on `face` when the jaw moves along `jaw` (the face's
-    /// table frame): by the footprint's push function where the footprint reaches beyond the
-    /// face ([`Footprint::push_ends`]), by the face's otherwise; None when undecided.
+    /// table frame), as [`step`](Self::step) ends a push but without its checks; None when
+    /// undecided or the face has no push function.
     pub fn initial_push(&mut self, face: FaceId, jaw: f64) -> Option<Pose> {
-        let pf = self.push_function(face)?.clone();
-        let (jaw, edge) = match self.footprint(face) {
-            Some(fp) => fp.push_ends(&pf, jaw)?,
-            None => {
-                let e = pf.outcome(jaw).edge()?;
-                (pf.flush_jaw_angle(e), Some(EdgeId(e)))
-            }
+        self.push_end(face, jaw).ok().flatten()
+    }
+
+    /// Where a push with the jaw moving along `jaw` (the face's table frame) leaves the part on
+    /// `face`: by the footprint's push function where the footprint reaches beyond the face
+    /// ([`Footprint::push_ends`]), by the face's otherwise; None when undecided, an error when the
+    /// face has no push function. Borrows the cached functions rather than cloning them: every
+    /// replayed push comes here.
+    fn push_end(&mut self, face: FaceId, jaw: f64) -> Result<Option<Pose>, StepFailure> {
+        if self.push_function(face).is_none() {
+            return Err(StepFailure::NotStable { face });
+        }
+        self.footprint(face);
+        let pf = self.push[face.0].as_ref().and_then(Option::as_ref);
+        let pf = pf.expect("computed above");
+        let end = match self.footprint[face.0].as_ref().and_then(Option::as_ref) {
+            Some(fp) => fp.push_ends(pf, jaw),
+            None => pf
+                .outcome(jaw)
+                .edge()
+                .map(|e| (pf.flush_jaw_angle(e), Some(EdgeId(e)))),
         };
-        Some(Pose { face, jaw, edge })
+        Ok(end.map(|(jaw, edge)| Pose { face, jaw, edge }))
     }
 
     /// Every pose the initial push can leave ([`starts`](Self::starts)). An error when some
@@ -361,28 +375,15 @@ impl<'l, 'h> Replay<'l, 'h> {
         let face = pose.face;
         match command {
             Command::Push(alpha) => {
-                if self.push_function(face).is_none() {
-                    return Err(StepFailure::NotStable { face });
-                }
-                self.footprint(face);
-                let pf = self.push[face.0].as_ref().and_then(Option::as_ref);
-                let pf = pf.expect("computed above");
                 let jaw = pose.jaw + alpha;
-                let tie = StepFailure::PushTie { face, jaw };
-                // Where the jaw's footprint reaches beyond the face, its push function decides.
-                let (jaw, edge) = match self.footprint[face.0].as_ref().and_then(Option::as_ref) {
-                    Some(fp) => fp.push_ends(pf, jaw).ok_or(tie)?,
-                    None => {
-                        let e = pf.outcome(jaw).edge().ok_or(tie)?;
-                        (pf.flush_jaw_angle(e), Some(EdgeId(e)))
-                    }
-                };
-                if edge.is_none() {
-                    return Err(StepFailure::PushRolled { face, jaw });
+                let end = self
+                    .push_end(face, jaw)?
+                    .ok_or(StepFailure::PushTie { face, jaw })?;
+                if end.edge.is_none() {
+                    return Err(StepFailure::PushRolled { face, jaw: end.jaw });
                 }
-                let pose = Pose { face, jaw, edge };
-                self.slid_to(&pose)?;
-                Ok(pose)
+                self.slid_to(&end)?;
+                Ok(end)
             }
             Command::Squeeze(alpha) => {
                 let land = self.land;
