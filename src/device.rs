@@ -10,7 +10,7 @@
 //! * **accuracy** — every commanded jaw turn is executed within ±[`Device::jaw_accuracy`] of the
 //!   command and every tilt within ±[`Device::tilt_accuracy`] (errors of one command, not
 //!   accumulated: the part aligns with the jaw as it really is, so only the turn since the last
-//!   alignment matters). A plan found for the device keeps every command at least that far from
+//!   alignment matters; the landings after tilts, below, are what a push aligns again). A plan found for the device keeps every command at least that far from
 //!   every critical value of every state it may meet ([`crate::plan`]), so any execution within
 //!   the accuracy has the effect printed;
 //! * **jaw friction** μ_j ([`Device::jaw_friction`]): near a push breakpoint (the jaw on a vertex
@@ -30,13 +30,23 @@
 //!   touches the table on the way (the default), the *pivot* tilt is the paper's Eq. 2, a rotation
 //!   about the jaw edge that stops where the face across it meets the table;
 //! * **jaw after a tilt** ([`JawAfterTilt`]) — where the one jaw is after a tilt, the same for
-//!   every state of a belief.
+//!   every state of a belief;
+//! * **release yaw** ([`Device::release_yaw`]) — a part released from a tilt lands, whether it
+//!   tipped or fell back, turned about the vertical by up to this against the quasi-static
+//!   landing (it slides and bounces as it lands; issue "physics in the loop" measured it in the
+//!   simulator, [`crate::simulation`]). Nothing squares the part again until the next push or
+//!   squeeze, so the turns of consecutive tilts add up: after n tilts since the last push or
+//!   squeeze, the jaw's angle in the face's frame is uncertain by n times this, and the planner
+//!   keeps the next push or squeeze that much further from every critical value
+//!   ([`crate::plan`]). The tilt itself turns the part about its own edge along the jaw, so its
+//!   outcome does not depend on the yaw, as long as that edge stays the one nearest to the jaw.
 //!
 //! All angles are radians. The defaults describe a good industrial fence and tilting device:
 //! ±0.5° on turns and tilts, a dry steel fence on a plastic or steel part (μ_j = 0.03, a band of
 //! ±1.7° around each push breakpoint), tilts up to 90°, a low fence (a fiftieth of the part's
 //! diagonal high) on a table of friction 0.4 (dry steel or plastic on steel, the friction of the
-//! simulator's table, [`crate::simulation`]).
+//! simulator's table, [`crate::simulation`]), and a release yaw of 3.5° (the 95th percentile
+//! of the turns of simulated landings after tilts, over the bundled and real parts' plans).
 
 use std::f64::consts::PI;
 
@@ -141,6 +151,7 @@ impl Default for DeviceLimits {
 /// | `jaw_friction` | 0.03 | [0, 1]: μ_j between jaw and part; atan(μ_j) around every push breakpoint is excluded |
 /// | `jaw_height` | 0.02 | [0, 1]: the jaw's height above the table, relative to the part's diagonal; 0 is the paper's jaw |
 /// | `table_friction` | 0.4 | [0, 2]: μ_t between part and table; a push whose lift friction is at most μ_t lifts the part |
+/// | `release_yaw` | 3.5° | [0, 10°]: how far a part released from a tilt may land turned about the vertical |
 /// | `limits` | any rotation, continuous tilts | [`DeviceLimits`] |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Device {
@@ -163,6 +174,10 @@ pub struct Device {
     /// Coefficient of friction between the part and the table.
     #[serde(default = "default_table_friction")]
     pub table_friction: f64,
+    /// How far a part released from a tilt may land turned about the vertical, radians (module
+    /// doc); 0 is the quasi-static landing.
+    #[serde(default = "default_release_yaw")]
+    pub release_yaw: f64,
     /// What the device can command.
     pub limits: DeviceLimits,
 }
@@ -173,6 +188,10 @@ fn default_jaw_height() -> f64 {
 
 fn default_table_friction() -> f64 {
     Device::default().table_friction
+}
+
+fn default_release_yaw() -> f64 {
+    Device::default().release_yaw
 }
 
 /// The largest accuracy a device may declare (a coarser device is better described by its steps).
@@ -189,6 +208,7 @@ impl Default for Device {
             jaw_friction: 0.03,
             jaw_height: 0.02,
             table_friction: 0.4,
+            release_yaw: 3.5f64.to_radians(),
             limits: DeviceLimits::default(),
         }
     }
@@ -196,7 +216,8 @@ impl Default for Device {
 
 impl Device {
     /// The paper's idealised device: exact commands, no jaw friction, a jaw of zero height (it
-    /// never lifts the part), the pivot tilt up to 90°.
+    /// never lifts the part), landings as the quasi-static model puts them, the pivot tilt up to
+    /// 90°.
     pub fn exact() -> Self {
         Device {
             tilt_model: TiltModel::Pivot,
@@ -204,6 +225,7 @@ impl Device {
             tilt_accuracy: 0.0,
             jaw_friction: 0.0,
             jaw_height: 0.0,
+            release_yaw: 0.0,
             ..Device::default()
         }
     }
@@ -245,6 +267,12 @@ impl Device {
         self
     }
 
+    /// Sets how far a part released from a tilt may land turned about the vertical (radians).
+    pub fn release_yaw(mut self, radians: f64) -> Self {
+        self.release_yaw = radians;
+        self
+    }
+
     /// The jaw's height in the units of a part of diagonal `diagonal`.
     pub fn jaw_height_for(&self, diagonal: f64) -> f64 {
         self.jaw_height * diagonal
@@ -274,6 +302,7 @@ impl Device {
         for (name, v) in [
             ("jaw_accuracy", self.jaw_accuracy),
             ("tilt_accuracy", self.tilt_accuracy),
+            ("release_yaw", self.release_yaw),
         ] {
             if !(v >= 0.0 && v <= max_acc) {
                 return Err((

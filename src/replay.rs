@@ -454,6 +454,67 @@ impl<'l, 'h> Replay<'l, 'h> {
     pub fn run(&mut self, pose: Pose, commands: &[Command]) -> Result<Pose, StepFailure> {
         commands.iter().try_fold(pose, |p, &c| self.step(p, c))
     }
+
+    /// [`step`](Self::step) with the landings of `turn` turned: after a tilt the jaw's angle in
+    /// the landing face's frame is off by the turns of every tilt since the last push or squeeze
+    /// ([`LandingTurn`]). The edge along the jaw stays the landing's: a tilt turns the part about
+    /// it. `turn` must have seen the commands before this one, as every pose it is used for has.
+    pub fn step_turned(
+        &mut self,
+        pose: Pose,
+        command: Command,
+        turn: LandingTurn,
+    ) -> Result<Pose, StepFailure> {
+        let mut next = self.step(pose, command)?;
+        next.jaw = crate::planar::wrap_tau(next.jaw + turn.after(command).so_far);
+        Ok(next)
+    }
+
+    /// [`run`](Self::run) with every landing after a tilt turned by `per_landing` about the
+    /// vertical ([`LandingTurn`]).
+    pub fn run_released(
+        &mut self,
+        pose: Pose,
+        commands: &[Command],
+        per_landing: f64,
+    ) -> Result<Pose, StepFailure> {
+        let mut turn = LandingTurn::new(per_landing);
+        commands.iter().try_fold(pose, |p, &c| {
+            let next = self.step_turned(p, c, turn)?;
+            turn = turn.after(c);
+            Ok(next)
+        })
+    }
+}
+
+/// How far the landings after tilts have turned the part about the vertical since the last push
+/// or squeeze, which square it again ([`crate::device::Device::release_yaw`]): each landing by
+/// `per_landing` (counter-clockwise seen from above, radians), the turns of tilts in a row adding
+/// up. Every pose of a belief has seen the same commands, so one turn serves them all.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LandingTurn {
+    per_landing: f64,
+    /// The turn so far, radians.
+    pub so_far: f64,
+}
+
+impl LandingTurn {
+    /// No landing yet, each to come turned by `per_landing`.
+    pub fn new(per_landing: f64) -> Self {
+        LandingTurn {
+            per_landing,
+            so_far: 0.0,
+        }
+    }
+
+    /// The turn after `command`: one landing more after a tilt, none after a push or squeeze.
+    pub fn after(self, command: Command) -> Self {
+        let so_far = match command {
+            Command::Tilt(_) => self.so_far + self.per_landing,
+            Command::Push(_) | Command::Squeeze(_) => 0.0,
+        };
+        LandingTurn { so_far, ..self }
+    }
 }
 
 #[cfg(test)]

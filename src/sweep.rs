@@ -179,6 +179,9 @@ impl Design {
         if self.device.table_friction != base.table_friction {
             s.push_str(&format!(" table μ {}", self.device.table_friction));
         }
+        if self.device.release_yaw != base.release_yaw {
+            s.push_str(&format!(" release yaw {}°", deg(self.device.release_yaw)));
+        }
         s
     }
 
@@ -247,6 +250,10 @@ pub struct DesignSpec {
     /// Friction coefficient between part and table (default 0.4).
     #[serde(default)]
     pub table_friction: Option<f64>,
+    /// How far a part released from a tilt may land turned about the vertical, degrees (default
+    /// 3.5).
+    #[serde(default)]
+    pub release_yaw_deg: Option<f64>,
 }
 
 fn default_jaw() -> Jaw {
@@ -283,6 +290,9 @@ impl DesignSpec {
                 jaw_friction: self.jaw_friction.unwrap_or(base.jaw_friction),
                 jaw_height: self.jaw_height.unwrap_or(base.jaw_height),
                 table_friction: self.table_friction.unwrap_or(base.table_friction),
+                release_yaw: self
+                    .release_yaw_deg
+                    .map_or(base.release_yaw, f64::to_radians),
                 limits: DeviceLimits {
                     max_rotation: self.max_rotation_deg.to_radians(),
                     rotation_step: self.rotation_step_deg.map(f64::to_radians),

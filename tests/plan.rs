@@ -657,7 +657,17 @@ proptest! {
             let theta = o.device.max_tilt * (i as f64 + 0.37) / 720.0;
             let a = Action::Tilt { theta, interval: [theta, theta] };
             if let Some(img) = image(&model, &a, &belief) {
-                prop_assert!(img == belief || images.contains(&img), "tilt {theta}");
+                // Below every breakpoint the belief falls back, each state one release further
+                // (only its release yaw widens), which the model does not offer.
+                let poses = |b: &[StateId]| {
+                    let mut v: Vec<_> =
+                        b.iter().map(|&s| (model.state(s).face, model.state(s).edge())).collect();
+                    v.sort();
+                    v
+                };
+                let fell_back = poses(&img) == poses(&belief)
+                    && img.iter().all(|&s| model.state(s).releases == 1);
+                prop_assert!(fell_back || images.contains(&img), "tilt {theta}");
             }
         }
     }

@@ -256,4 +256,46 @@ mod plans {
         };
         assert_eq!(again(1), again(2), "the same seed, 1 and 2 threads");
     }
+
+    #[test]
+    fn the_wedge_plan_holds_where_landings_after_tilts_turn() {
+        // The simulated wedge lands turned by 2.0°–2.6° after its tilts. Its plan for exact
+        // landings (release yaw 0) pushes 2.6° from a breakpoint after a tilt, and trials leave
+        // the model there; the plan for the device's release yaw keeps every push after a tilt
+        // 3.5° further from its breakpoints, and no trial leaves the model at such a push.
+        let part = bundled("wedge.obj");
+        let land = part.landscape();
+        let device = Device::default();
+        let after_tilts = |yaw: f64| {
+            let options = PlanOptions::default().device(device.release_yaw(yaw));
+            let plan = shortest_plan(&land, &options).unwrap();
+            assert!(plan.verified);
+            let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
+            let f = plan.final_state.unwrap();
+            let goal = |face: FaceId, e: sensorless::pose::EdgeId| (face, e) == (f.face, f.edge);
+            let sim = simulate_plan(
+                &part,
+                &land,
+                &device,
+                &commands,
+                &goal,
+                &PhysicsSettings::default(),
+                &settings(20, device.jaw_accuracy),
+            )
+            .unwrap();
+            (1..commands.len())
+                .filter(|&i| {
+                    matches!(commands[i], Command::Push(_))
+                        && matches!(commands[i - 1], Command::Tilt(_))
+                })
+                .map(|i| sim.diverged_at_step[i])
+                .sum::<usize>()
+        };
+        let exact = after_tilts(0.0);
+        assert!(
+            exact >= 5,
+            "{exact} of 20 trials left the model after a tilt"
+        );
+        assert_eq!(after_tilts(device.release_yaw), 0);
+    }
 }

@@ -700,6 +700,16 @@ pub struct DeviceArgs {
         allow_hyphen_values = true
     )]
     pub table_friction: f64,
+    /// How far a part released from a tilt may land turned about the vertical, degrees, in
+    /// [0, 10]: after n tilts since the last push, plans keep the next push n times this further
+    /// from every push breakpoint (0: landings as the quasi-static model puts them).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 3.5,
+        allow_hyphen_values = true
+    )]
+    pub release_yaw: f64,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -736,6 +746,7 @@ impl DeviceArgs {
             jaw_friction: self.jaw_friction,
             jaw_height: self.jaw_height,
             table_friction: self.table_friction,
+            release_yaw: self.release_yaw.to_radians(),
             ..Device::default()
         };
         if let Err((field, detail)) = d.validate() {
@@ -746,6 +757,7 @@ impl DeviceArgs {
                 "jaw_friction" => "--jaw-friction",
                 "jaw_height" => "--jaw-height",
                 "table_friction" => "--table-friction",
+                "release_yaw" => "--release-yaw",
                 other => other,
             };
             bail!("{flag}: {detail}");

@@ -135,6 +135,7 @@ fn designs_from_flags(a: &SweepArgs) -> Result<Vec<Design>> {
                             jaw_friction: None,
                             jaw_height: None,
                             table_friction: None,
+                            release_yaw_deg: None,
                         };
                         designs.push(spec.design()?);
                     }

@@ -7,6 +7,11 @@
 //!   The part aligned with the jaw as it really was, so the relative rotation the part sees at push
 //!   i is α_i + e_i: each push condition carries ‖b‖₁ = 1.
 //! * **Tilts.** Every tilt is off by η_k, |η_k| ≤ ε_θ. A tilt does not move the jaw.
+//! * **Landings.** A part released from a tilt lands turned by up to the device's release yaw δ
+//!   ([`crate::device::Device::release_yaw`]), and the turns add up until a push or squeeze
+//!   squares it: a push or squeeze after n tilts sees its relative jaw angle off by up to n·δ.
+//!   That is a physical tolerance of the device, not an error the margin scales: each such
+//!   condition loses n·δ of its slack, and the margin is what the other errors may add on top.
 //! * **Centre of mass.** The centre of mass is anywhere in a ball of radius ρ about its nominal
 //!   position (density variation, manufacturing tolerance): one shift Δc for the whole plan.
 //! * **Vertex displacements** (toleranced parts; Akella & Mason, *Orienting toleranced polygonal
@@ -656,9 +661,24 @@ pub fn conditions(
     steps: &[Step],
     options: &MarginOptions,
 ) -> Vec<RobustRow> {
+    // The landings since the last push or squeeze turned the part by up to the device's
+    // release yaw each ([`crate::device`]), a physical tolerance taken at its bound.
+    let mut released = 0.0;
+    let landed: Vec<f64> = steps
+        .iter()
+        .map(|s| {
+            let before = released;
+            released = match s.action {
+                StepKind::Tilt => released + options.device.release_yaw,
+                StepKind::Push | StepKind::Squeeze => 0.0,
+            };
+            before
+        })
+        .collect();
     let mut c = ConditionRows {
         land,
         t,
+        landed,
         fd_step: options.finite_difference_step,
         rows: Vec::new(),
         jaw_cache: HashMap::new(),
@@ -706,6 +726,8 @@ pub fn conditions(
 struct ConditionRows<'a, 'l, 'h> {
     land: &'a Landscape<'h>,
     t: &'a Trace<'l, 'h>,
+    /// Per step, how far the landings since the last push or squeeze may have turned the part.
+    landed: Vec<f64>,
     fd_step: f64,
     rows: Vec<RobustRow>,
     jaw_cache: HashMap<StateId, (Linear, f64)>,
@@ -761,6 +783,7 @@ impl ConditionRows<'_, '_, '_> {
         let width = basin[1] - basin[0];
         let (jaw, dtheta) = jaw_linear(land, t, s, self.fd_step, &mut self.jaw_cache);
         let s_lo = wrap_tau(jaw.value + step.angle - basin[0]);
+        let yaw = self.landed[i];
         let b_lo = linearise::point_angle(rf, polygon[lo_v]);
         let b_hi = linearise::point_angle(rf, polygon[hi_v]);
         // α_i + e_i: each turn is executed within its own error ([`crate::device`]); the
@@ -781,7 +804,7 @@ impl ConditionRows<'_, '_, '_> {
         // The tilt that produced a landing turned by its error turns the jaw it left.
         self.rows.push(RobustRow {
             angle: Some((var, 1.0)),
-            constant: s_lo,
+            constant: s_lo - yaw,
             push_l1: coupling,
             tilt_l1: dtheta,
             com: jaw.grad - b_lo.grad,
@@ -790,7 +813,7 @@ impl ConditionRows<'_, '_, '_> {
         });
         self.rows.push(RobustRow {
             angle: Some((var, -1.0)),
-            constant: width - s_lo,
+            constant: width - s_lo - yaw,
             push_l1: coupling,
             tilt_l1: dtheta,
             com: b_hi.grad - jaw.grad,
@@ -825,6 +848,7 @@ impl ConditionRows<'_, '_, '_> {
         let chord = 2.0 / min_width;
         let (jaw, dtheta) = jaw_linear(land, t, s, self.fd_step, &mut self.jaw_cache);
         let s_lo = wrap_period(jaw.value + step.angle - basin[0], PI);
+        let yaw = self.landed[i];
         let what = |side: &str| {
             format!(
                 "step {i} (squeeze): face {} into orientation {idx}, {side} maximum of the diameter function",
@@ -833,7 +857,7 @@ impl ConditionRows<'_, '_, '_> {
         };
         self.rows.push(RobustRow {
             angle: Some((var, 1.0)),
-            constant: s_lo,
+            constant: s_lo - yaw,
             push_l1: 1.0,
             tilt_l1: dtheta,
             com: jaw.grad,
@@ -842,7 +866,7 @@ impl ConditionRows<'_, '_, '_> {
         });
         self.rows.push(RobustRow {
             angle: Some((var, -1.0)),
-            constant: width - s_lo,
+            constant: width - s_lo - yaw,
             push_l1: 1.0,
             tilt_l1: dtheta,
             com: -jaw.grad,

@@ -35,7 +35,7 @@ use crate::device::Device;
 use crate::hull::{FaceId, VertexId};
 use crate::plan::{verify_plan_to, Action, PlanModel, PlanOptions, Step, StepKind, SymmetryGroup};
 use crate::pose::Landscape;
-use crate::replay::{Command, Pose, Replay};
+use crate::replay::{Command, LandingTurn, Pose, Replay};
 
 /// The margin being checked, per error kind (radians, radians, part units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -197,7 +197,9 @@ pub fn perturbed_actions(steps: &[Step], draw: &Draw, max_tilt: f64) -> Vec<Acti
 ///   is stable: then the draw fails;
 /// * the verification replays every (stable face, stable edge) start at three points of every
 ///   step's interval, but the perturbed steps have degenerate intervals, so the three replays are
-///   one; its one dense sample per face lands on a stable edge, a start already replayed;
+///   one; its one dense sample per face lands on a stable edge, a start already replayed; with
+///   a release yaw it replays them again with every landing turned by it one way and the other,
+///   and so does this;
 /// * starts that reach the same pose share the rest of their replay (the belief is replayed, not
 ///   each start), and the first failing pose decides the draw.
 ///
@@ -226,20 +228,31 @@ pub fn succeeds(
             goals.binary_search(&(p.face, v)).is_ok()
         })
     };
-    for c in perturbed_commands(steps, draw, device.max_tilt) {
-        let mut next = Vec::with_capacity(belief.len());
-        for &p in &belief {
-            match replay.step(p, c) {
-                Ok(q) => next.push(q),
-                Err(_) => return false,
+    let commands = perturbed_commands(steps, draw, device.max_tilt);
+    // The landings after tilts as the model puts them, then turned by the whole release yaw one
+    // way and the other, as the verification replays them.
+    let yaw = device.release_yaw;
+    let turns: &[f64] = if yaw > 0.0 { &[0.0, yaw, -yaw] } else { &[0.0] };
+    let starts = std::mem::take(&mut belief);
+    turns.iter().all(|&per_landing| {
+        let mut belief = starts.clone();
+        let mut turn = LandingTurn::new(per_landing);
+        for &c in &commands {
+            let mut next = Vec::with_capacity(belief.len());
+            for &p in &belief {
+                match replay.step_turned(p, c, turn) {
+                    Ok(q) => next.push(q),
+                    Err(_) => return false,
+                }
             }
+            turn = turn.after(c);
+            // Equal poses have equal futures: replay each once.
+            next.sort_unstable_by_key(|p| (p.face.0, p.edge, p.jaw.to_bits()));
+            next.dedup_by_key(|p| (p.face.0, p.edge, p.jaw.to_bits()));
+            belief = next;
         }
-        // Equal poses have equal futures: replay each once.
-        next.sort_unstable_by_key(|p| (p.face.0, p.edge, p.jaw.to_bits()));
-        next.dedup_by_key(|p| (p.face.0, p.edge, p.jaw.to_bits()));
-        belief = next;
-    }
-    belief.iter().all(matches_goal)
+        belief.iter().all(matches_goal)
+    })
 }
 
 /// (face, hull vertex starting the edge) of every image of `goal` (face, hull vertex) under the

@@ -99,7 +99,7 @@ mod symmetry;
 mod verify;
 
 pub use error::PlanError;
-pub use model::{Action, FaceModel, Margins, PlanModel, State, StateId, StateKind};
+pub use model::{Action, FaceModel, Margins, PlanModel, State, StateId, StateKind, MAX_RELEASES};
 pub use nearby::{changes, nearby_devices, Change, NearbyDevice, Setting, JAW_HEIGHTS};
 pub use pareto::{length_against_accuracy, AccuracyPoint, ACCURACIES_DEG};
 pub use partial::{
@@ -1184,6 +1184,10 @@ fn ambiguous_tips_caveat(model: &PlanModel) -> String {
 fn describe_state(model: &PlanModel, s: StateId) -> String {
     let st = model.state(s);
     match st.kind {
+        StateKind::Flush { edge } if st.releases > 0 => format!(
+            "face {} edge {edge} ({} tilts since a push)",
+            st.face.0, st.releases
+        ),
         StateKind::Flush { edge } => format!("face {} edge {edge}", st.face.0),
         StateKind::Rolled { turn, spread } if spread > 0.0 => format!(
             "face {} turn {:.3}° ± {:.3}°",

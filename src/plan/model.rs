@@ -93,6 +93,20 @@
 //! must tell apart. The symmetry image of a rolled state is the nearest rolled state within the
 //! turn the group's tolerance (a length) gives the image face's outline; that is wider than the
 //! merging resolution, and the symmetry slack measures what the difference costs.
+//!
+//! # Release yaw
+//! A part released from a tilt lands turned about the vertical by up to the device's release
+//! yaw δ ([`crate::device::Device::release_yaw`]), whether it tipped or fell back, and nothing
+//! squares it until the next push or squeeze. So a flush state also counts the tilts since then
+//! ([`State::releases`], n): its jaw angle is uncertain by n·δ more, which widens the bands the
+//! next push or squeeze keeps clear of, and a tilt from it leads to states of n + 1 (a tilt
+//! below every breakpoint is no longer the identity). Every state of a belief has seen the same
+//! commands, so they share n. The tilt turns the part about its own edge along the jaw, so its
+//! breakpoints do not move; it is undecided where n·δ reaches half the angle between that edge
+//! and the face's next (the device may then tilt about that one) and after
+//! [`MAX_RELEASES`] tilts in a row. A rolled landing's spread takes the (n + 1)·δ instead. With
+//! δ = 0 (the paper's device, and the nominal model the margins linearise, which take the yaw
+//! as a condition of their own) no state counts releases.
 
 use std::f64::consts::{PI, TAU};
 
@@ -113,6 +127,7 @@ use crate::pose::Landscape;
 use crate::pose::{RestingFace, Stability};
 use crate::tip::{fell_back, BreakKind, Landing, TiltPiece, Tilts};
 use crate::tolerance::PartTolerance;
+use crate::FastMap;
 
 /// Index of a state in [`PlanModel::states`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -148,6 +163,10 @@ pub struct State {
     pub kind: StateKind,
     /// Jaw angle ψ (push direction) in the face's table frame, in [0, 2π).
     pub jaw: f64,
+    /// Tilts since the last push or squeeze, for a flush state (module doc, "Release yaw"): the
+    /// part may have landed turned by up to this many times the device's release yaw. Always 0
+    /// for a rolled state, whose spread covers it.
+    pub releases: u8,
     #[serde(skip)]
     slot: usize,
 }
@@ -487,6 +506,9 @@ pub struct PlanModel<'l, 'h> {
     pub slot_of: Vec<Option<usize>>,
     /// All states.
     pub states: Vec<State>,
+    /// The flush state of each (flush state after no tilt, tilts since), where a tilt made it
+    /// (module doc, "Release yaw").
+    released: FastMap<(StateId, u8), StateId>,
     /// Per state, how uncertain its jaw angle is beyond the face's critical bands (the spread of
     /// a rolled state, the turn the part tolerance may give a flush edge), radians.
     jaw_uncertainty: Vec<f64>,
@@ -618,6 +640,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                     jaw_accuracy: 0.0,
                     tilt_accuracy: 0.0,
                     jaw_friction: 0.0,
+                    release_yaw: 0.0,
                     ..device
                 },
             )
@@ -657,11 +680,14 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             .iter()
             .map(|f| tol.angle.max(land.faces[f.face.0].frame_turn(part.surface)))
             .collect();
+        let mut released = FastMap::default();
         let mut build = StateBuilder {
             states: &mut states,
             jaw_uncertainty: &mut jaw_uncertainty,
             rolled: &mut rolled,
             resolution: &resolution,
+            released: &mut released,
+            release_yaw: banded.release_yaw,
         };
         squeezed_states(&mut faces, &mut build);
         footprint_stops(
@@ -671,24 +697,23 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             &device,
             &mut build,
         );
-        let mut tables = vec![None; n_flush];
         // When the initial push lifts the part from some pose, no plan exists and the search
         // stops before any action (`search_plan`, [`PlanModel::initial_lift`]): the tilt tables,
         // most of the model's cost, are left unbuilt. A tilt of such a model is undecided, never
         // wrong.
         let initial_lifts = faces.iter().any(|f| f.starts().iter().any(|x| x.lifts));
-        let built = if initial_lifts { 0 } else { n_flush };
-        for (s, table) in tables.iter_mut().enumerate().take(built) {
-            *table = Some(tilt_table(
-                tilts,
-                &faces,
-                &slot_of,
-                (&part, &banded),
-                &mut build,
-                s,
-            ));
+        // Every flush state gets its table, the released ones the tables make too (module doc,
+        // "Release yaw"): they are appended while the tables are built.
+        let mut tables = Vec::with_capacity(build.states.len());
+        let mut s = 0;
+        while s < build.states.len() {
+            let flush = s < n_flush || build.states[s].releases > 0;
+            tables.push(
+                (flush && !initial_lifts)
+                    .then(|| tilt_table(tilts, &faces, &slot_of, (&part, &banded), &mut build, s)),
+            );
+            s += 1;
         }
-        tables.resize(states.len(), None);
         let rep = (0..states.len() as u32).map(StateId).collect();
         let push_cuts = RelativeCuts::new(&states, &faces, &jaw_uncertainty, push_critical);
         let squeeze_cuts = RelativeCuts::new(&states, &faces, &jaw_uncertainty, squeeze_critical);
@@ -697,6 +722,7 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             faces,
             slot_of,
             states,
+            released,
             jaw_uncertainty,
             tilts: tables,
             rep,
@@ -1002,7 +1028,9 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         cuts.sort_by(f64::total_cmp);
         cuts.dedup();
         cuts.push(max_tilt);
-        // Below the smallest breakpoint every state stays: that interval is the identity.
+        // Below the smallest breakpoint every state falls back: the identity but for the
+        // release yaw (module doc, "Release yaw"), which only widens the bands of the same
+        // states: no plan wants it, and the interval is not offered.
         for w in cuts.windows(2) {
             if let Some((theta, interval, width)) = self.parameter(
                 w[0].max(0.0),
@@ -1084,6 +1112,7 @@ fn face_model(
                 face: rf.face,
                 kind: StateKind::Flush { edge: EdgeId(k) },
                 jaw: push.flush_jaw_angle(k),
+                releases: 0,
                 slot,
             });
             // Each end of the edge may move by the part tolerance; where the footprint stops the
@@ -1245,6 +1274,11 @@ fn squeezed_states(faces: &mut [FaceModel], build: &mut StateBuilder) {
     }
 }
 
+/// The most tilts the model follows without a push or squeeze in between (module doc, "Release
+/// yaw"): a tilt after as many is undecided. It bounds the number of states, at most this many
+/// copies of each flush state; found plans have had no more than four tilts in a row.
+pub const MAX_RELEASES: u8 = 4;
+
 /// The tilt table of flush state `s`: the tilt function's breakpoints with their bands and the
 /// state each piece leads to.
 fn tilt_table(
@@ -1259,18 +1293,33 @@ fn tilt_table(
     let (face, edge) = states_face_edge(build.states, s);
     let tf = tilts.get(face, edge);
     let rf = &land.faces[face.0];
+    // Every release, tipped or fallen back, may turn the part by the release yaw; the turns add
+    // up until a push or squeeze squares it again. The device tilts about the edge nearest to
+    // the jaw: while the turn so far stays below half the angle to the face's next edge, that is
+    // this state's edge.
+    let yaw = build.release_yaw;
+    let before = build.states[s].releases;
+    let after = if yaw > 0.0 { before + 1 } else { 0 };
+    let slot = slot_of[face.0].expect("states rest on stable faces");
+    let pivots = f64::from(before) * yaw < 0.5 * edge_gap(&faces[slot].push, edge);
+    let decided = after <= MAX_RELEASES && pivots;
     let landing_state = |l: &Landing, build: &mut StateBuilder| -> Option<StateId> {
         let g = slot_of[l.face?.0]?;
         match l.edge {
-            Some(e) => Some(faces[g].flush[e.0]),
-            None => Some(build.rolled(g, faces[g].face, l.jaw? - PI, 0.0)),
+            Some(e) => Some(build.released(faces[g].flush[e.0], after)),
+            None => Some(build.rolled(g, faces[g].face, l.jaw? - PI, f64::from(after) * yaw)),
         }
     };
-    let back = landing_state(&fell_back(land, face, edge, banded.jaw_after_tilt), build);
+    let back = if decided {
+        landing_state(&fell_back(land, face, edge, banded.jaw_after_tilt), build)
+    } else {
+        None
+    };
     let targets = tf
         .pieces
         .iter()
         .map(|p| match *p {
+            _ if !decided => None,
             TiltPiece::Stays => back,
             TiltPiece::Undecided => None,
             TiltPiece::Lands {
@@ -1281,8 +1330,10 @@ fn tilt_table(
             } => {
                 let g_slot = slot_of[g.0]?;
                 match e {
-                    Some(e) => Some(faces[g_slot].flush[e.0]),
-                    None => Some(build.rolled(g_slot, g, jaw - PI, spread)),
+                    Some(e) => Some(build.released(faces[g_slot].flush[e.0], after)),
+                    None => {
+                        Some(build.rolled(g_slot, g, jaw - PI, spread + f64::from(after) * yaw))
+                    }
                 }
             }
         })
@@ -1298,6 +1349,18 @@ fn tilt_table(
         kinds: tf.breakpoints.iter().map(|b| b.kind).collect(),
         targets,
     }
+}
+
+/// The smallest angle between edge `edge`'s outward normal and another edge's of the face
+/// whose push function is `push`, radians (π for a face of one edge, never met).
+fn edge_gap(push: &PushFunction, edge: EdgeId) -> f64 {
+    let nu = push.normals[edge.0];
+    push.normals
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| j != edge.0)
+        .map(|(_, &n)| wrap_pi(n - nu).abs())
+        .fold(PI, f64::min)
 }
 
 /// How far the part's tolerances may move a tilt breakpoint of `kind` about `edge` of `rf`
@@ -1379,9 +1442,36 @@ struct StateBuilder<'b> {
     /// state: the numerical angle tolerance, or the turn the part tolerance gives the face's
     /// outline where the model is banded.
     resolution: &'b [f64],
+    /// The flush state of each (flush state after no tilt, releases) made so far.
+    released: &'b mut FastMap<(StateId, u8), StateId>,
+    /// The device's release yaw, radians (0 in the nominal model: no released states).
+    release_yaw: f64,
 }
 
 impl StateBuilder<'_> {
+    /// The flush state `base` (after no tilt) after `releases` tilts: `base` itself for none, else
+    /// a state of the same face and edge whose jaw is uncertain by `releases` times the release
+    /// yaw more, made when first asked for.
+    fn released(&mut self, base: StateId, releases: u8) -> StateId {
+        if releases == 0 {
+            return base;
+        }
+        if let Some(&s) = self.released.get(&(base, releases)) {
+            return s;
+        }
+        let st = State {
+            releases,
+            ..self.states[base.0 as usize]
+        };
+        let extra = f64::from(releases) * self.release_yaw;
+        let unc = self.jaw_uncertainty[base.0 as usize] + extra;
+        self.states.push(st);
+        self.jaw_uncertainty.push(unc);
+        let id = StateId((self.states.len() - 1) as u32);
+        self.released.insert((base, releases), id);
+        id
+    }
+
     /// The rolled state on face slot `slot` with this turn and spread: the nearest made within
     /// the slot's resolution of both, its spread widened to cover this one, or else a new state
     /// listed in `rolled[slot]`. Only that slot's rolled states are looked at: a scan of every
@@ -1408,6 +1498,7 @@ impl StateBuilder<'_> {
             face,
             kind: StateKind::Rolled { turn, spread },
             jaw: wrap_tau(turn + PI),
+            releases: 0,
             slot,
         });
         self.jaw_uncertainty.push(spread);
@@ -1857,7 +1948,11 @@ impl PlanModel<'_, '_> {
         match st.kind {
             StateKind::Flush { edge } => {
                 let e = group.map_edge(el, &self.land.faces, st.face, edge)?;
-                Some(self.faces[slot].flush[e.0])
+                let base = self.faces[slot].flush[e.0];
+                match st.releases {
+                    0 => Some(base),
+                    n => self.released.get(&(base, n)).copied(),
+                }
             }
             StateKind::Rolled { turn, spread } => {
                 let t = turn + group.yaw(el, &self.land.faces, st.face)?;
@@ -2320,11 +2415,14 @@ mod tests {
         let (mut states, mut unc) = (Vec::new(), Vec::new());
         let mut rolled = vec![Vec::new(); 2];
         let resolution = [1e-3, 1e-7];
+        let mut released = FastMap::default();
         let mut build = StateBuilder {
             states: &mut states,
             jaw_uncertainty: &mut unc,
             rolled: &mut rolled,
             resolution: &resolution,
+            released: &mut released,
+            release_yaw: 0.0,
         };
         let a = build.rolled(0, FaceId(3), 1.0, 0.0);
         let b = build.rolled(0, FaceId(3), 1.5, 0.0);

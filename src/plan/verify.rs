@@ -14,7 +14,11 @@
 //! every replay ends with an edge flush on a pose equal to the reported final state, or mapped
 //! onto it by a symmetry of the part. Each replay is run with every step's parameter at the
 //! centre of its interval and again at its quarter and three-quarter points, so the reported
-//! intervals are checked too. A replay that meets an undecided outcome (a tie) fails.
+//! intervals are checked too; on a device whose landings after a tilt may turn
+//! ([`crate::device::Device::release_yaw`]), twice more at the centres, with every landing
+//! turned by the whole release yaw one way and then the other
+//! ([`crate::replay::Replay::run_released`]: the turns of tilts in a row add up, so these are the
+//! extremes). A replay that meets an undecided outcome (a tie) fails.
 //!
 //! After the first push a dense pose *is* one of the discrete states (the push leaves a stable
 //! edge, or a footprint's, flush, nothing else is remembered), so the replay from it is memoised by that state:
@@ -115,6 +119,9 @@ pub fn verify_plan_to(
         .into_iter()
         .map(|f| (f, commands(f)))
         .collect();
+    let yaw = model.device().release_yaw;
+    let turns: Vec<f64> = if yaw > 0.0 { vec![yaw, -yaw] } else { vec![] };
+    let centre = commands(0.5);
     let check = |r: &mut Replay, start: Pose, first: &mut Option<String>| -> bool {
         let from = match start.edge {
             Some(e) => format!("from face {} edge {e}", start.face.0),
@@ -146,6 +153,25 @@ pub fn verify_plan_to(
                     first.get_or_insert(format!("{from}: {why}"));
                 }
             }
+        }
+        for &turn in &turns {
+            let why = match r.run_released(start, &centre, turn) {
+                Ok(end) if matches_goal(&end) => continue,
+                Ok(end) => format!(
+                    "ends on face {} {}, not the final state",
+                    end.face.0,
+                    end.edge
+                        .map_or("with no edge along the jaw".to_string(), |k| format!(
+                            "edge {k}"
+                        ))
+                ),
+                Err(why) => why.to_string(),
+            };
+            ok = false;
+            first.get_or_insert(format!(
+                "{from} (every landing after a tilt turned by {:.3}°): {why}",
+                turn.to_degrees()
+            ));
         }
         ok
     };

@@ -193,7 +193,7 @@ fn tolerance_rows(doc: &ReviewDocument) -> Vec<(&'static str, String)> {
     rows.push((
         "device",
         format!(
-            "jaw turns ±{}°, tilts ±{}° up to {}° ({} tilt), jaw friction {}, table friction {}",
+            "jaw turns ±{}°, tilts ±{}° up to {}° ({} tilt), jaw friction {}, table friction {}, landings after a tilt turned by up to {}°",
             deg(
                 "/analysis/tolerances/device/jaw_accuracy",
                 d.jaw_accuracy,
@@ -214,6 +214,11 @@ fn tolerance_rows(doc: &ReviewDocument) -> Vec<(&'static str, String)> {
             num(
                 "/analysis/tolerances/device/table_friction",
                 d.table_friction,
+                3
+            ),
+            deg(
+                "/analysis/tolerances/device/release_yaw",
+                d.release_yaw,
                 3
             ),
         ),
