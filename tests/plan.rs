@@ -874,8 +874,9 @@ proptest! {
     /// Issue 16, item 6 (the tie of a Voron z-chain bracket's plan, every replay a tie at one
     /// push): no push of a found plan is commanded on a critical value. Replayed state by state
     /// through the push functions (not the model), every jaw angle a push commands keeps at least
-    /// the device's jaw accuracy plus its friction band from every breakpoint of the face the
-    /// state rests on: on the exact device (nothing but the tie tolerance), and on the default
+    /// the device's jaw accuracy plus its friction band from every breakpoint of the push function
+    /// that decides it (the jaw's footprint's where it reaches beyond the face the state rests
+    /// on, the face's otherwise): on the exact device (nothing but the tie tolerance), and on the default
     /// one. Boxes and prisms have many equal critical angles, where ties hide.
     #[test]
     fn no_push_of_a_plan_is_commanded_on_a_critical_value(
@@ -902,7 +903,13 @@ proptest! {
             let command = step.command();
             if let Command::Push(alpha) = command {
                 for pose in &belief {
-                    let pf = replay.push_function(pose.face).expect("a stable face");
+                    // The push function that decides the push: the jaw's footprint's where it
+                    // reaches beyond the face (`sensorless::lift`), the face's otherwise.
+                    let footprint = replay.footprint(pose.face).and_then(|f| f.push.clone());
+                    let pf = match footprint {
+                        Some(pf) => pf,
+                        None => replay.push_function(pose.face).expect("a stable face").clone(),
+                    };
                     let jaw = (pose.jaw + alpha).rem_euclid(TAU);
                     for b in &pf.breakpoints {
                         let d = (jaw - b.jaw_angle + PI).rem_euclid(TAU) - PI;
