@@ -321,7 +321,8 @@ fn copy_verdict(
 }
 
 /// The copy's verdict when the part's own plan is a witness on it: replayed on the copy with
-/// every command at the centre and at the quarter points of its interval (as
+/// every command at the centre and at the quarter points of its interval, and at the centres
+/// with every landing after a tilt turned by the device's release yaw either way (as
 /// [`crate::plan::verify_plan`] replays a plan), it drives every initial pose of the copy to one
 /// pose up to the copy's symmetry group. The copy then has a plan, so its verdict is `found`,
 /// with the goal its own group gives, whatever a search would find shortest. None when the part
@@ -347,10 +348,15 @@ fn witnessed(
                 .collect()
         })
         .collect();
+    let yaw = device.release_yaw;
+    let turns: &[f64] = if yaw > 0.0 { &[yaw, -yaw] } else { &[] };
+    let centre = &runs[0];
     let mut goal: Option<Vec<(FaceId, EdgeId)>> = None;
     for start in starts {
-        for run in &runs {
-            let end = replay.run(start, run).ok()?;
+        let mut ends: Vec<_> = runs.iter().map(|run| replay.run(start, run)).collect();
+        ends.extend(turns.iter().map(|&t| replay.run_released(start, centre, t)));
+        for end in ends {
+            let end = end.ok()?;
             let edge = end.edge?;
             match &goal {
                 None => {
