@@ -206,16 +206,15 @@ impl<'l, 'h> Replay<'l, 'h> {
         self.land
     }
 
-    /// The push function of `face`, when it is a stable face (or may be one,
-    /// [`Landscape::may_be_stable`]) whose push function exists.
+    /// The push function of `face`, when it is a face a real part may rest on
+    /// ([`Landscape::may_rest_on`], the faces the plan model has states on) whose push function
+    /// exists.
     pub fn push_function(&mut self, face: FaceId) -> Option<&PushFunction> {
         let land = self.land;
         self.push[face.0]
             .get_or_insert_with(|| {
                 let rf = &land.faces[face.0];
-                // A face a real part may rest on within its centre-of-mass uncertainty is one the
-                // plan model has states on, too.
-                (rf.stability == Stability::Stable || land.may_be_stable(face))
+                land.may_rest_on(face)
                     .then(|| push_function(&rf.polygon, land.tolerances()).ok())
                     .flatten()
             })
@@ -277,10 +276,13 @@ impl<'l, 'h> Replay<'l, 'h> {
     }
 
     /// Every pose the initial push can leave ([`starts_on`](Self::starts_on) each stable face,
-    /// in face order); None when some stable face has no push function.
+    /// in face order); None when some stable face has no push function. These are the starts of
+    /// one executed part; a plan also starts from the faces a real part may rest on but for its
+    /// nominal centre of mass and surface ([`Landscape::may_rest_on`]), which its verification
+    /// takes from the plan model.
     pub fn starts(&mut self) -> Option<Vec<Pose>> {
-        let stable: Vec<FaceId> = self
-            .land
+        let land = self.land;
+        let stable: Vec<FaceId> = land
             .faces
             .iter()
             .filter(|f| f.stability == Stability::Stable)

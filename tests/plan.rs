@@ -791,7 +791,9 @@ proptest! {
 
 /// An independent check of `not_orientable`: wherever the paper's Theorem holds and its plan (a
 /// sequence of pushes and tilts of this very model) replays to one pose, a plan exists, so the
-/// planner must never claim a proof of impossibility there. Over every bundled part.
+/// planner must never claim a proof of impossibility there. Over every bundled part whose plans
+/// start where the paper's does: from the stable faces only (a planner's tentative face, one a
+/// real part may rest on without being stable, is no start of the paper's plan).
 #[test]
 fn not_orientable_never_contradicts_a_verified_paper_plan() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled");
@@ -813,7 +815,7 @@ fn not_orientable_never_contradicts_a_verified_paper_plan() {
         let paper_works = t.holds && t.paper_plan.as_ref().is_some_and(|p| p.verified);
         theorems += usize::from(paper_works);
         let r = shortest_plan(&land, &exact().budget_beliefs(2_000)).unwrap();
-        if r.status == PlanStatus::NotOrientable {
+        if r.status == PlanStatus::NotOrientable && r.tentative_faces == 0 {
             proofs += 1;
             assert!(
                 !paper_works,

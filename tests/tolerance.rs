@@ -464,3 +464,47 @@ fn plans_survive_route_changes_within_the_centre_of_mass_uncertainty() {
         Some(0)
     );
 }
+
+/// A regular `n`-gon prism of circumradius `r` and length `len` along z: a tessellated cylinder.
+fn cylinder_points(n: usize, r: f64, len: f64) -> Vec<Point3<f64>> {
+    (0..n)
+        .flat_map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / n as f64;
+            [0.0, len].map(|z| Point3::new(r * a.cos(), r * a.sin(), z))
+        })
+        .collect()
+}
+
+#[test]
+fn a_cylinder_on_its_side_is_a_start_of_every_plan() {
+    // A 64-gon prism of radius 1 and length 8: each side facet rises R(1 − cos(π/64)) ≈ 1.2e-3
+    // to its neighbours, below the part tolerance (1e-3 of the 8.2 diagonal): the real part is
+    // round there, and rests on its side anywhere. The drops that land on the side are left
+    // undecided by the probabilities, and a plan must start from there too; a push on the side
+    // rolls the part (it lifts over its far edge), so no plan exists.
+    let part = convex_part("cylinder", &cylinder_points(64, 1.0, 8.0));
+    let land = part.landscape();
+    let probabilities = sensorless::pose::solid_angle_probabilities(&land).unwrap();
+    assert!(
+        probabilities.undecided > 0.5,
+        "the side takes most drops: {}",
+        probabilities.undecided
+    );
+    let side = probabilities.undecided_faces.clone();
+    assert!(side.iter().any(|&f| land.may_rest_on(f)));
+    let r = shortest_plan(&land, &PlanOptions::default()).unwrap();
+    assert!(r.tentative_faces >= 1, "{r:?}");
+    assert_eq!(r.status, PlanStatus::NotOrientable);
+    let lift = r
+        .initial_lift
+        .expect("the initial push rolls it from its side");
+    assert!(side.contains(&lift.face), "lifted on face {}", lift.face.0);
+    // Its ends alone would be oriented by the initial push (up to the prism's symmetry): the
+    // plan the model found before it started from the side.
+    let ends = land
+        .faces
+        .iter()
+        .filter(|f| f.stability == sensorless::pose::Stability::Stable)
+        .count();
+    assert_eq!(ends, 2);
+}

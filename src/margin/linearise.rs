@@ -110,6 +110,32 @@ pub fn edge_distance(rf: &RestingFace, edge: usize) -> Linear {
     }
 }
 
+/// How far the centre of mass rises when the part tips over edge `edge`
+/// ([`RestingFace::pass`]: √(r² + h²) − h for O's distance r to the edge segment), with its
+/// gradient.
+pub fn pass(rf: &RestingFace, edge: usize) -> Linear {
+    let (a, b) = (rf.polygon[edge], rf.polygon[(edge + 1) % rf.len()]);
+    let ab = b - a;
+    let t = ((Point2::origin() - a).dot(&ab) / ab.norm_squared().max(f64::MIN_POSITIVE))
+        .clamp(0.0, 1.0);
+    let p = a + ab * t;
+    let (r, h) = (p.coords.norm(), rf.com_height);
+    let hyp = r.hypot(h);
+    // Moving O by δ changes r by −(p − O)/r · δ; the segment's points move by at most a
+    // vertex's displacement.
+    let dr = if r > 0.0 {
+        to_part(rf, Vector3::new(-p.x / r, -p.y / r, 0.0))
+    } else {
+        Vector3::zeros()
+    };
+    let h_lin = com_height(rf);
+    Linear {
+        value: rf.pass(edge),
+        grad: dr * (r / hyp) + h_lin.grad * (h / hyp - 1.0),
+        vertex: r / hyp,
+    }
+}
+
 /// Outward normal angle ν_k of edge k, as a function of its vertices: 2/L per unit of vertex
 /// displacement (each end moving across the edge turns it by 1/L). Independent of the centre of
 /// mass.

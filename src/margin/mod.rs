@@ -38,7 +38,9 @@
 //! * the structure the transitions rely on stays: faces a tip lands on and the final face stay
 //!   stable (d_k > 0), every unstable face stays unstable, every push-unstable edge of a stable
 //!   face stays push-unstable (the signs of δ⁻_k, δ⁺_k), and the edges pushes end on stay
-//!   push-stable — so the initial belief gains no state, and the breakpoint vertices and tip
+//!   push-stable, and every shallow face stays shallow (its pass within the part tolerance, the
+//!   basin it drains into deeper: otherwise it may become a face the part rests on, a start) —
+//!   so the initial belief gains no state, and the breakpoint vertices and tip
 //!   landings are those of the nominal part. (A stable face or edge nothing relies on may
 //!   vanish: that only removes initial states.) The executed tilt stays positive.
 //!
@@ -1014,6 +1016,8 @@ fn structural_rows(
         vertex: l.vertex,
         label,
     };
+    // Where each shallow face drains to ([`crate::pose`]).
+    let rests = land.face_rests();
     for rf in &land.faces {
         let f = rf.face.0;
         let dist: Vec<Linear> = (0..rf.len())
@@ -1042,10 +1046,27 @@ fn structural_rows(
                 let d = if d.value >= 0.0 { *d } else { d.neg() };
                 rows.push(plain(&d, format!("face {f} is marginal (edge {nearest})")));
             }
-            // Shallow within the part tolerance: no centre-of-mass shift below the tolerance
-            // makes it a pose of the real part, and the drain's basin is the one the tolerance
-            // already merges it into.
-            Stability::Shallow => {}
+            // A shallow face keeps draining: its pass stays within the shallow limit and the
+            // basin it drains into stays deeper. Otherwise it would be a marginal face, one a
+            // real part may rest on and so a start of every plan (`Landscape::may_rest_on`).
+            Stability::Shallow => {
+                if let Some(k) = rf.drain {
+                    let pass = linearise::pass(rf, k.0);
+                    let limit = Linear::constant(land.band().shallow);
+                    rows.push(plain(
+                        &limit.minus(&pass),
+                        format!("face {f} stays shallow (pass over edge {k})"),
+                    ));
+                }
+                if let crate::pose::Rest::Face { face: g } = rests[f] {
+                    let below =
+                        linearise::com_height(rf).minus(&linearise::com_height(&land.faces[g.0]));
+                    rows.push(plain(
+                        &below,
+                        format!("face {f} stays shallow (face {} below it)", g.0),
+                    ));
+                }
+            }
         }
         let Some(slot) = t.model.slot_of[f] else {
             continue;

@@ -517,9 +517,9 @@ pub struct PlanResult {
     pub state_transitions: u64,
     /// Number of stable faces.
     pub stable_faces: usize,
-    /// Faces not stable at the nominal centre of mass on which a real part may still rest within
-    /// its uncertainty ([`crate::pose::Landscape::may_be_stable`]): the plan starts from
-    /// them too, and never ends on one.
+    /// Faces not stable at the nominal centre of mass on which a real part may still rest
+    /// ([`crate::pose::Landscape::may_rest_on`]: within the centre of mass's uncertainty, or
+    /// marginal): the plan starts from them too, and never ends on one.
     pub tentative_faces: usize,
     /// States in the belief after the initial push (orbit representatives).
     pub initial_states: usize,

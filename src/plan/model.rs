@@ -403,8 +403,9 @@ pub struct FaceModel {
     /// `squeezed[i][side]`: the state a squeeze into stable orientation i leaves, with the
     /// reference jaw at θ*ᵢ (side 0) or θ*ᵢ + π (side 1).
     pub squeezed: Vec<[StateId; 2]>,
-    /// Not stable at the nominal centre of mass but within its uncertainty
-    /// ([`Landscape::may_be_stable`]): a start, never a goal (the part may drain away from it).
+    /// Not stable at the nominal centre of mass, but a face a real part may rest on
+    /// ([`Landscape::may_rest_on`]: within the centre of mass's uncertainty, or marginal): a
+    /// start, never a goal (the part may drain away from it).
     pub tentative: bool,
     /// `lift[k]`: the lift friction of a push that leaves edge k flush, for the device's jaw
     /// height, the least over the part's centre-of-mass and surface tolerances ([`crate::lift`];
@@ -649,13 +650,10 @@ impl<'l, 'h> PlanModel<'l, 'h> {
         let mut slot_of = vec![None; land.faces.len()];
         let mut states = Vec::new();
         let mut jaw_uncertainty = Vec::new();
-        // Faces a real part may rest on within its centre-of-mass uncertainty are states too
-        // (tentative: never a goal), so that a plan brings the part from there as well.
-        for rf in land
-            .faces
-            .iter()
-            .filter(|f| f.stability == Stability::Stable || land.may_be_stable(f.face))
-        {
+        // Faces a real part may rest on but for its nominal centre of mass and surface (within
+        // their uncertainty, or marginal: `Landscape::may_rest_on`) are states too (tentative:
+        // never a goal), so that a plan brings the part from there as well.
+        for rf in land.faces.iter().filter(|f| land.may_rest_on(f.face)) {
             slot_of[rf.face.0] = Some(faces.len());
             let f = face_model(
                 land,

@@ -399,6 +399,22 @@ impl<'a> Landscape<'a> {
             && rf.barrier + self.pass_slack(rf) > self.band.shallow
     }
 
+    /// Whether a real part may come to rest on face `f`: it is stable, or stable for some centre
+    /// of mass within its uncertainty ([`Landscape::may_be_stable`]), or it is where a chain of
+    /// shallow faces ends with no deeper basin beyond (marginal, shallow itself, the centre of
+    /// mass projecting inside it beyond the numerical band: the tessellated side of a cylinder,
+    /// the bottom of a ball). The real part rests in that region in an orientation the drop
+    /// probabilities leave undecided ([`crate::pose`]), so a plan must start from there too.
+    pub fn may_rest_on(&self, f: FaceId) -> bool {
+        let rf = &self.faces[f.0];
+        let inside = self.tol.marginal * self.hull.diagonal;
+        rf.stability == Stability::Stable
+            || self.may_be_stable(f)
+            || (rf.stability == Stability::Marginal
+                && rf.stability_margin() > inside
+                && rf.barrier <= self.band.shallow)
+    }
+
     /// The band faces are classified against.
     pub fn band(&self) -> &StabilityBand {
         &self.band
