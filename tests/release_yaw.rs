@@ -12,10 +12,13 @@ use sensorless::hull::FaceId;
 use sensorless::margin::{identity_group, step_action};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::{
-    shortest_plan, symmetry_of, verify_plan, Action, PlanModel, PlanOptions, Step, StepKind,
-    MAX_RELEASES,
+    shortest_plan, symmetry_of, verify_plan, Action, BeliefModel, PlanModel, PlanOptions, Step,
+    StepKind, MAX_RELEASES,
 };
 use sensorless::replay::Replay;
+
+mod common;
+use common::convex_part;
 
 /// The angle between two directions, in [0, π].
 fn circular_distance(a: f64, b: f64) -> f64 {
@@ -179,4 +182,58 @@ fn a_plan_for_exact_landings_fails_the_verification_with_the_release_yaw() {
     let exact = PlanOptions::default().device(Device::default().release_yaw(0.0));
     let model = PlanModel::new(&land, &group, &exact).unwrap();
     assert!(verify_plan(&model, &group, &actions, goal, 64).ok);
+}
+
+#[test]
+fn a_landing_that_may_have_turned_past_half_the_angle_to_the_next_edge_is_no_goal() {
+    // A regular 24-gon prism standing on an end: its edges' normals are 15° apart, so after n
+    // landings turned by up to 3.5° each the edge along the jaw is known while 3.5° · n < 7.5°:
+    // after two tilts, not after three (nor can the device tilt about it then).
+    let points: Vec<nalgebra::Point3<f64>> = (0..24)
+        .flat_map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / 24.0;
+            [0.0, 0.5].map(|z| nalgebra::Point3::new(a.cos(), a.sin(), z))
+        })
+        .collect();
+    let part = convex_part("prism", &points);
+    let land = part.landscape();
+    // A table without friction: no push lifts the prism, so the model has its tilts.
+    let device = Device::default().table_friction(0.0);
+    let model = PlanModel::new(
+        &land,
+        &identity_group(land.hull),
+        &PlanOptions::default().device(device),
+    )
+    .unwrap();
+    let tilt = Action::Tilt {
+        theta: 0.05,
+        interval: [0.04, 0.06],
+    };
+    // An end face: the centre of mass lowest above it.
+    let end = model
+        .initial_states()
+        .min_by(|&a, &b| {
+            let h = |s| land.faces[model.state(s).face.0].com_height;
+            h(a).total_cmp(&h(b))
+        })
+        .expect("a start");
+    let mut s = end;
+    let mut goals = vec![model.is_goal(&[s])];
+    for _ in 0..3 {
+        s = match model.step(&tilt, s) {
+            Some(t) => t,
+            None => break,
+        };
+        goals.push(model.is_goal(&[s]));
+    }
+    assert_eq!(
+        goals,
+        vec![true, true, true, false],
+        "goal after 0, 1, 2, 3 tilts"
+    );
+    assert_eq!(
+        model.step(&tilt, s),
+        None,
+        "no tilt about an edge no longer known"
+    );
 }

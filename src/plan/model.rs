@@ -104,7 +104,8 @@
 //! commands, so they share n. The tilt turns the part about its own edge along the jaw, so its
 //! breakpoints do not move; it is undecided where n·δ reaches half the angle between that edge
 //! and the face's next (the device may then tilt about that one) and after
-//! [`MAX_RELEASES`] tilts in a row. A rolled landing's spread takes the (n + 1)·δ instead. With
+//! [`MAX_RELEASES`] tilts in a row. For the same reason such a state is no goal: the plan
+//! could not say which edge ends along the jaw. A rolled landing's spread takes the (n + 1)·δ instead. With
 //! δ = 0 (the paper's device, and the nominal model the margins linearise, which take the yaw
 //! as a condition of their own) no state counts releases.
 
@@ -1299,8 +1300,7 @@ fn tilt_table(
     let before = build.states[s].releases;
     let after = if yaw > 0.0 { before + 1 } else { 0 };
     let slot = slot_of[face.0].expect("states rest on stable faces");
-    let pivots = f64::from(before) * yaw < 0.5 * edge_gap(&faces[slot].push, edge);
-    let decided = after <= MAX_RELEASES && pivots;
+    let decided = after <= MAX_RELEASES && along_jaw(&faces[slot].push, edge, before, yaw);
     let landing_state = |l: &Landing, build: &mut StateBuilder| -> Option<StateId> {
         let g = slot_of[l.face?.0]?;
         match l.edge {
@@ -1349,16 +1349,20 @@ fn tilt_table(
     }
 }
 
-/// The smallest angle between edge `edge`'s outward normal and another edge's of the face
-/// whose push function is `push`, radians (π for a face of one edge, never met).
-fn edge_gap(push: &PushFunction, edge: EdgeId) -> f64 {
+/// Whether edge `edge` of the face whose push function is `push` is still the edge nearest to
+/// the jaw after `releases` landings turned by up to `yaw` each (module doc, "Release yaw"):
+/// the turn stays below half the smallest angle between its outward normal and another edge's.
+/// What a tilt pivots on, and what a plan may claim is along the jaw at its end.
+fn along_jaw(push: &PushFunction, edge: EdgeId, releases: u8, yaw: f64) -> bool {
     let nu = push.normals[edge.0];
-    push.normals
+    let gap = push
+        .normals
         .iter()
         .enumerate()
         .filter(|&(j, _)| j != edge.0)
         .map(|(_, &n)| wrap_pi(n - nu).abs())
-        .fold(PI, f64::min)
+        .fold(PI, f64::min);
+    f64::from(releases) * yaw < 0.5 * gap
 }
 
 /// How far the part's tolerances may move a tilt breakpoint of `kind` about `edge` of `rf`
@@ -1559,7 +1563,12 @@ impl BeliefModel for PlanModel<'_, '_> {
     fn is_goal(&self, belief: &[StateId]) -> bool {
         belief.len() == 1 && {
             let st = &self.states[belief[0].0 as usize];
-            st.edge().is_some() && !self.faces[st.slot].tentative
+            let f = &self.faces[st.slot];
+            // After tilts, only an edge that stays the one nearest to the jaw for every landing
+            // turn is what the plan may claim.
+            st.edge()
+                .is_some_and(|k| along_jaw(&f.push, k, st.releases, self.device.release_yaw))
+                && !f.tentative
         }
     }
 
