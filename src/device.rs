@@ -10,9 +10,10 @@
 //! * **accuracy** — every commanded jaw turn is executed within ±[`Device::jaw_accuracy`] of the
 //!   command and every tilt within ±[`Device::tilt_accuracy`] (errors of one command, not
 //!   accumulated: the part aligns with the jaw as it really is, so only the turn since the last
-//!   alignment matters; the landings after tilts, below, are what a push aligns again). A plan found for the device keeps every command at least that far from
-//!   every critical value of every state it may meet ([`crate::plan`]), so any execution within
-//!   the accuracy has the effect printed;
+//!   alignment matters; the landings after tilts, below, are what a push aligns again). A plan
+//!   found for the device keeps every command at least that far from every critical value of
+//!   every state it may meet ([`crate::plan`]), so any execution within the accuracy has the
+//!   effect printed;
 //! * **jaw friction** μ_j ([`Device::jaw_friction`]): near a push breakpoint (the jaw on a vertex
 //!   with the centre of mass almost on the push line) the part turns slowly, and with contact
 //!   friction the line of the contact force may lie anywhere in the friction cone, so within

@@ -878,8 +878,8 @@ proptest! {
     /// through the push functions (not the model), every jaw angle a push commands keeps at least
     /// the device's jaw accuracy plus its friction band from every breakpoint of the push function
     /// that decides it (the jaw's footprint's where it reaches beyond the face the state rests
-    /// on, the face's otherwise): on the exact device (nothing but the tie tolerance), and on the default
-    /// one. Boxes and prisms have many equal critical angles, where ties hide.
+    /// on, the face's otherwise): on the exact device (nothing but the tie tolerance), and on the
+    /// default one. Boxes and prisms have many equal critical angles, where ties hide.
     #[test]
     fn no_push_of_a_plan_is_commanded_on_a_critical_value(
         seed in any::<u64>(),

@@ -105,9 +105,9 @@
 //! breakpoints do not move; it is undecided where n·δ reaches half the angle between that edge
 //! and the face's next (the device may then tilt about that one) and after
 //! [`MAX_RELEASES`] tilts in a row. For the same reason such a state is no goal: the plan
-//! could not say which edge ends along the jaw. A rolled landing's spread takes the (n + 1)·δ instead. With
-//! δ = 0 (the paper's device, and the nominal model the margins linearise, which take the yaw
-//! as a condition of their own) no state counts releases.
+//! could not say which edge ends along the jaw. A rolled landing's spread takes the (n + 1)·δ
+//! instead. With δ = 0 (the paper's device, and the nominal model the margins linearise, which
+//! take the yaw as a condition of their own) no state counts releases.
 
 use std::f64::consts::{PI, TAU};
 
