@@ -17,7 +17,7 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
   ``marginal``, ``memory_budget`` (MiB);
 * device: ``max_tilt``, ``tilt_model`` ("rolling", "pivot"), ``jaw_after_tilt`` ("stays",
   "far_side"), ``jaw_accuracy``, ``tilt_accuracy``, ``accuracy`` (degrees), ``jaw_friction``,
-  ``jaw_height`` (relative to the diagonal), ``table_friction``;
+  ``jaw_height`` (relative to the diagonal), ``table_friction``, ``release_yaw`` (degrees);
 * ``analyze``: ``stability_copies``, ``pareto``, ``nearby`` (for a part without a plan, the
   plan on each device one setting away), ``drops`` (simulated drops), ``simulate`` (simulated
   executions of the plan);
@@ -95,6 +95,7 @@ _DEVICE = {
     "jaw_friction",
     "jaw_height",
     "table_friction",
+    "release_yaw",
 }
 _ANALYZE = _PART | _DEVICE | {"stability_copies", "pareto", "nearby", "drops", "simulate"}
 _PLAN = _PART | _DEVICE | {"margin", "pareto", "nearby", "robust"}

@@ -73,6 +73,7 @@ struct Options {
     jaw_friction: Option<f64>,
     jaw_height: Option<f64>,
     table_friction: Option<f64>,
+    release_yaw: Option<f64>,
     // The analysis.
     stability_copies: Option<usize>,
     pareto: Option<bool>,
@@ -155,6 +156,7 @@ impl Options {
             jaw_friction: self.jaw_friction.unwrap_or(base.jaw_friction),
             jaw_height: self.jaw_height.unwrap_or(base.jaw_height),
             table_friction: self.table_friction.unwrap_or(base.table_friction),
+            release_yaw: self.release_yaw.map_or(base.release_yaw, f64::to_radians),
             ..base
         };
         device

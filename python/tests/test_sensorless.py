@@ -5,6 +5,7 @@ The CLI binary is taken from $SENSORLESS_BIN, else the repository's target/debug
 """
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -68,6 +69,19 @@ def test_plan_equals_the_cli_document_with_options():
     assert plain(doc) == json.loads(out.stdout)
     assert doc["final"]["transform"].shape == (4, 4)
     assert doc["tolerances"]["device"]["table_friction"] == 0.2
+
+
+def test_release_yaw_equals_the_cli_document():
+    part = rel(DATASETS / "bundled" / "wedge.obj")
+    out = run_cli("plan", part, "--json", "--release-yaw", "0")
+    assert out.returncode == 0, out.stderr
+    doc = sensorless.plan(part, release_yaw=0)
+    assert plain(doc) == json.loads(out.stdout)
+    assert doc["tolerances"]["device"]["release_yaw"] == 0.0
+    # The default device's landings turn by 3.5°, and the wedge's plan changes with them.
+    default = sensorless.plan(part)
+    assert default["tolerances"]["device"]["release_yaw"] == pytest.approx(math.radians(3.5))
+    assert default["steps"] != doc["steps"]
 
 
 def test_nearby_devices_equal_the_cli_document():
