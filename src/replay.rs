@@ -509,6 +509,17 @@ impl LandingTurn {
         }
     }
 
+    /// The turns per landing a check replays besides the model's own landings: the whole
+    /// `release_yaw` one way and the other (the turns of tilts in a row add up, so these are the
+    /// extremes); none without a release yaw.
+    pub fn extremes(release_yaw: f64) -> Vec<f64> {
+        if release_yaw > 0.0 {
+            vec![release_yaw, -release_yaw]
+        } else {
+            Vec::new()
+        }
+    }
+
     /// The turn after `command`: one landing more after a tilt, none after a push or squeeze.
     pub fn after(self, command: Command) -> Self {
         let so_far = match command {

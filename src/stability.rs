@@ -37,7 +37,7 @@ use crate::plan::{
 };
 use crate::pose::EdgeId;
 use crate::pose::Landscape;
-use crate::replay::{Command, Replay};
+use crate::replay::{Command, LandingTurn, Replay};
 use crate::tip::Tilts;
 
 /// Perturbed copies per part by default. Each costs about one more hull, landscape, symmetry
@@ -348,8 +348,7 @@ fn witnessed(
                 .collect()
         })
         .collect();
-    let yaw = device.release_yaw;
-    let turns: &[f64] = if yaw > 0.0 { &[yaw, -yaw] } else { &[] };
+    let turns = LandingTurn::extremes(device.release_yaw);
     let centre = &runs[0];
     let mut goal: Option<Vec<(FaceId, EdgeId)>> = None;
     for start in starts {

@@ -163,14 +163,25 @@ mod plans {
     }
 
     fn run(part: &Part, commands: &[Command], s: &ExecuteSettings) -> PlanSimulation {
-        let land = part.landscape();
         let anything = |_: FaceId, _: sensorless::pose::EdgeId| true;
+        run_to(part, &part.landscape(), commands, &anything, s)
+    }
+
+    /// `commands` simulated on the default device, a trial succeeding where it ends in `goal`.
+    fn run_to(
+        part: &Part,
+        land: &sensorless::pose::Landscape,
+        commands: &[Command],
+        goal: &(dyn Fn(FaceId, sensorless::pose::EdgeId) -> bool + Sync),
+        s: &ExecuteSettings,
+    ) -> PlanSimulation {
+        let device = Device::default();
         simulate_plan(
             part,
-            &land,
-            &Device::default(),
+            land,
+            &device,
             commands,
-            &anything,
+            goal,
             &PhysicsSettings::default(),
             s,
         )
@@ -224,16 +235,7 @@ mod plans {
         let goal = |face: FaceId, e: sensorless::pose::EdgeId| claimed.contains(&(face, e));
         // The plan keeps every command at least the device's accuracy from every critical value.
         let s = settings(60, device.jaw_accuracy.min(device.tilt_accuracy));
-        let sim = simulate_plan(
-            &part,
-            &land,
-            &device,
-            &commands,
-            &goal,
-            &PhysicsSettings::default(),
-            &s,
-        )
-        .unwrap();
+        let sim = run_to(&part, &land, &commands, &goal, &s);
         assert_eq!(sim.success.count, 60, "failures: {:?}", sim.failed_trials);
         let again = |threads| {
             rayon::ThreadPoolBuilder::new()
@@ -241,17 +243,7 @@ mod plans {
                 .build()
                 .unwrap()
                 .install(|| {
-                    simulate_plan(
-                        &part,
-                        &land,
-                        &device,
-                        &commands,
-                        &goal,
-                        &PhysicsSettings::default(),
-                        &settings(8, 0.01),
-                    )
-                    .unwrap()
-                    .failed_trials
+                    run_to(&part, &land, &commands, &goal, &settings(8, 0.01)).failed_trials
                 })
         };
         assert_eq!(again(1), again(2), "the same seed, 1 and 2 threads");
@@ -273,16 +265,13 @@ mod plans {
             let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
             let f = plan.final_state.unwrap();
             let goal = |face: FaceId, e: sensorless::pose::EdgeId| (face, e) == (f.face, f.edge);
-            let sim = simulate_plan(
+            let sim = run_to(
                 &part,
                 &land,
-                &device,
                 &commands,
                 &goal,
-                &PhysicsSettings::default(),
                 &settings(20, device.jaw_accuracy),
-            )
-            .unwrap();
+            );
             (1..commands.len())
                 .filter(|&i| {
                     matches!(commands[i], Command::Push(_))

@@ -114,11 +114,7 @@ pub fn edge_distance(rf: &RestingFace, edge: usize) -> Linear {
 /// ([`RestingFace::pass`]: √(r² + h²) − h for O's distance r to the edge segment), with its
 /// gradient.
 pub fn pass(rf: &RestingFace, edge: usize) -> Linear {
-    let (a, b) = (rf.polygon[edge], rf.polygon[(edge + 1) % rf.len()]);
-    let ab = b - a;
-    let t = ((Point2::origin() - a).dot(&ab) / ab.norm_squared().max(f64::MIN_POSITIVE))
-        .clamp(0.0, 1.0);
-    let p = a + ab * t;
+    let p = rf.pass_foot(edge);
     let (r, h) = (p.coords.norm(), rf.com_height);
     let hyp = r.hypot(h);
     // Moving O by δ changes r by −(p − O)/r · δ; the segment's points move by at most a

@@ -104,6 +104,7 @@ use crate::planar::{wrap_period, wrap_pi, wrap_tau};
 use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::pose::Stability;
+use crate::replay::LandingTurn;
 use crate::tip::{locate_break, tilt, transitional, BreakKind, Tilts};
 
 /// Margin settings. Build with [`MarginOptions::default`] and the builder methods; checked once by
@@ -665,15 +666,12 @@ pub fn conditions(
 ) -> Vec<RobustRow> {
     // The landings since the last push or squeeze turned the part by up to the device's
     // release yaw each ([`crate::device`]), a physical tolerance taken at its bound.
-    let mut released = 0.0;
+    let mut turn = LandingTurn::new(options.device.release_yaw);
     let landed: Vec<f64> = steps
         .iter()
         .map(|s| {
-            let before = released;
-            released = match s.action {
-                StepKind::Tilt => released + options.device.release_yaw,
-                StepKind::Push | StepKind::Squeeze => 0.0,
-            };
+            let before = turn.so_far;
+            turn = turn.after(s.command());
             before
         })
         .collect();
@@ -1016,8 +1014,12 @@ fn structural_rows(
         vertex: l.vertex,
         label,
     };
-    // Where each shallow face drains to ([`crate::pose`]).
-    let rests = land.face_rests();
+    // Where each shallow face drains to ([`crate::pose`]), traced only for a part that has one.
+    let rests = land
+        .faces
+        .iter()
+        .any(|f| f.stability == Stability::Shallow)
+        .then(|| land.face_rests());
     for rf in &land.faces {
         let f = rf.face.0;
         let dist: Vec<Linear> = (0..rf.len())
@@ -1058,7 +1060,7 @@ fn structural_rows(
                         format!("face {f} stays shallow (pass over edge {k})"),
                     ));
                 }
-                if let crate::pose::Rest::Face { face: g } = rests[f] {
+                if let Some(crate::pose::Rest::Face { face: g }) = rests.as_ref().map(|r| r[f]) {
                     let below =
                         linearise::com_height(rf).minus(&linearise::com_height(&land.faces[g.0]));
                     rows.push(plain(

@@ -215,10 +215,10 @@ pub fn succeeds(
 ) -> bool {
     let perturbed = displaced(land, land.with_com(land.com + draw.com).as_executed(), draw);
     let mut replay = Replay::new(&perturbed, device);
-    let Ok(mut belief) = replay.initial_poses() else {
+    let Ok(starts) = replay.initial_poses() else {
         return false;
     };
-    if belief.is_empty() {
+    if starts.is_empty() {
         return false;
     }
     let goals = goal_images(land, goal, group);
@@ -231,10 +231,8 @@ pub fn succeeds(
     let commands = perturbed_commands(steps, draw, device.max_tilt);
     // The landings after tilts as the model puts them, then turned by the whole release yaw one
     // way and the other, as the verification replays them.
-    let yaw = device.release_yaw;
-    let turns: &[f64] = if yaw > 0.0 { &[0.0, yaw, -yaw] } else { &[0.0] };
-    let starts = std::mem::take(&mut belief);
-    turns.iter().all(|&per_landing| {
+    let turns = std::iter::once(0.0).chain(LandingTurn::extremes(device.release_yaw));
+    turns.into_iter().all(|per_landing| {
         let mut belief = starts.clone();
         let mut turn = LandingTurn::new(per_landing);
         for &c in &commands {

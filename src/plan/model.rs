@@ -1354,6 +1354,10 @@ fn tilt_table(
 /// the turn stays below half the smallest angle between its outward normal and another edge's.
 /// What a tilt pivots on, and what a plan may claim is along the jaw at its end.
 fn along_jaw(push: &PushFunction, edge: EdgeId, releases: u8, yaw: f64) -> bool {
+    // Without a landing since the last push: the flush edge itself, on the goal test's hot path.
+    if releases == 0 || yaw == 0.0 {
+        return true;
+    }
     let nu = push.normals[edge.0];
     let gap = push
         .normals

@@ -32,7 +32,7 @@ use super::model::{Action, PlanModel};
 use super::symmetry::SymmetryGroup;
 use crate::hull::FaceId;
 use crate::pose::EdgeId;
-use crate::replay::{Command, Pose, Replay};
+use crate::replay::{Command, LandingTurn, Pose, Replay};
 use crate::FastMap;
 
 /// What a verification found.
@@ -119,8 +119,7 @@ pub fn verify_plan_to(
         .into_iter()
         .map(|f| (f, commands(f)))
         .collect();
-    let yaw = model.device().release_yaw;
-    let turns: Vec<f64> = if yaw > 0.0 { vec![yaw, -yaw] } else { vec![] };
+    let turns = LandingTurn::extremes(model.device().release_yaw);
     let centre = commands(0.5);
     let check = |r: &mut Replay, start: Pose, first: &mut Option<String>| -> bool {
         let from = match start.edge {

@@ -374,12 +374,18 @@ impl RestingFace {
     /// How far the centre of mass rises when the part tips over edge k: to its distance from the
     /// edge segment (above its nearer end when its foot lies beyond the edge).
     pub fn pass(&self, k: usize) -> f64 {
+        self.pass_foot(k).coords.norm().hypot(self.com_height) - self.com_height
+    }
+
+    /// The point of edge k's segment nearest to O, the projected centre of mass, where the part
+    /// tipping over edge k passes ([`RestingFace::pass`]).
+    pub fn pass_foot(&self, k: usize) -> Point2<f64> {
         let a = self.polygon[k];
         let b = self.polygon[(k + 1) % self.len()];
         let ab = b - a;
         let t = ((Point2::origin() - a).dot(&ab) / ab.norm_squared().max(f64::MIN_POSITIVE))
             .clamp(0.0, 1.0);
-        (a + ab * t).coords.norm().hypot(self.com_height) - self.com_height
+        a + ab * t
     }
 
     /// Stability margin: distance from the projected centre of mass to the nearest edge line
