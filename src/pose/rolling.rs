@@ -38,9 +38,15 @@
 //! between the normals of its two faces, whose circle has normal n_left × n_right (∝ w − v when
 //! the faces are planar), and all the arcs of a face's edges meet at its normal. (Planes ⊥ (v − w)
 //! miss a warped face's normal by the warp, and descents converging on that normal, pivoting from
-//! rim vertex to rim vertex, then left a region unseen.) An arc shorter than
+//! rim vertex to rim vertex, then left a region unseen.) The circle's orientation comes from the
+//! faces' order around the edge, never from the edge's direction: the rim two merged faces share
+//! zigzags across their crease, and an edge of it may point against it. An arc shorter than
 //! `Tolerances::coplanar_angle` takes the edge direction instead, since its end normals do not
 //! fix its direction. A leg that ends within an angle tie of a face normal arrives on that face.
+//! A trace from a direction starts in the region of the merged map that holds it, which on warped
+//! faces need not be the support vertex's ([`Landscape::region_of`]). Where the map and the
+//! supports disagree by more than a face's warp, a leg can still climb: a vertex leg may leave
+//! through an arc's circle beyond the arc's end (issue 17's notes list the meshes).
 //!
 //! # Hysteresis at the centre-of-mass uncertainty
 //! A landscape at a part tolerance classifies faces at the nominal centre of mass, but the real
@@ -182,6 +188,10 @@ pub struct Landscape<'a> {
     com_slack: f64,
 }
 
+/// Most regions [`Landscape::region_of`] crosses from the support vertex: the merged map misses
+/// the support regions by the faces' warp, a few regions in the meshes seen.
+const REGION_WALK_LIMIT: usize = 64;
+
 /// The per-vertex data of a [`Landscape`] that depends on the hull alone.
 #[derive(Debug)]
 struct Adjacency {
@@ -208,16 +218,25 @@ impl Adjacency {
                 let g = f.neighbours[k];
                 vertex_edges[a.0].push((b, f.id, g));
                 let normal = f.normal.cross(&hull.face(g).normal);
-                let along = hull.vertices[b] - hull.vertices[a];
-                // An arc shorter than the merging angle has no direction its end normals can be
-                // trusted for (they are each good to about that angle): the edge gives it.
+                // With f left of a→b, n_f × n_g points along b − a for planar faces, and it keeps
+                // that orientation for merged ones, whose shared rim may zigzag across the crease
+                // (an edge of it may even point against the crease: the orientation is the
+                // faces' order, not the edge's direction). An arc shorter than the merging angle
+                // has no direction its end normals can be trusted for (they are each good to
+                // about that angle): the edge gives it.
                 let arc = if normal.norm() > short_arc {
                     normal.normalize()
                 } else {
-                    along.normalize()
+                    (hull.vertices[b] - hull.vertices[a]).normalize()
                 };
-                arcs[a.0].push(if arc.dot(&along) < 0.0 { -arc } else { arc });
+                arcs[a.0].push(arc);
             }
+        }
+        // A vertex on two faces only (a rim vertex of merged faces) has a region of no width: its
+        // two arcs lie on one circle, facing each other. The faces' order gives that for creases;
+        // two edge directions (short arcs) of a bent rim would open a lune between them.
+        for arcs in arcs.iter_mut().filter(|a| a.len() == 2) {
+            arcs[1] = -arcs[0];
         }
         Adjacency {
             vertex_edges,
@@ -516,7 +535,7 @@ impl<'a> Landscape<'a> {
             Start::Direction(d) => {
                 let d = d.normalize();
                 State::Vertex {
-                    v: self.support_vertex(&d),
+                    v: self.region_of(&d),
                     d,
                 }
             }
@@ -560,6 +579,32 @@ impl<'a> Landscape<'a> {
     /// Hull vertex of largest support in direction `d` (lowest index among exact ties).
     pub fn support_vertex(&self, d: &Vector3<f64>) -> VertexId {
         self.adjacency.support.vertex(self.hull, &self.com, d)
+    }
+
+    /// The vertex whose region of the merged faces' Gauss map holds `d` (module doc, "Merged
+    /// faces"). It is the support vertex of `d` for planar faces; on a warped pair of faces the
+    /// support vertex's region can miss `d` (a rim vertex of two faces has a region of no width
+    /// there, yet is lowest over a band of directions), and a trace started there would leave it
+    /// at once for a face normal far from `d`. So the search starts at the support vertex and
+    /// crosses the arc `d` lies most beyond until `d` lies beyond none, which on a sphere cut
+    /// into convex regions ends within one step per region crossed. A walk that does not end
+    /// within [`REGION_WALK_LIMIT`] steps (faces warped past convexity) keeps the support vertex.
+    fn region_of(&self, d: &Vector3<f64>) -> VertexId {
+        let start = self.support_vertex(d);
+        let mut v = start;
+        for _ in 0..REGION_WALK_LIMIT {
+            let beyond = self.adjacency.arcs[v.0]
+                .iter()
+                .zip(&self.adjacency.vertex_edges[v.0])
+                .map(|(arc, &(w, _, _))| (arc.dot(d), w))
+                .filter(|&(out, _)| out > 0.0)
+                .max_by(|a, b| a.0.total_cmp(&b.0));
+            match beyond {
+                Some((_, w)) => v = w,
+                None => return v,
+            }
+        }
+        start
     }
 
     fn length_tol(&self) -> f64 {
