@@ -250,6 +250,69 @@ mod plans {
     }
 
     #[test]
+    fn a_failed_trial_lists_every_step_with_its_first_disagreement_as_its_divergence() {
+        // No pose is the goal, so every trial fails and is listed.
+        let part = bundled("cube.obj");
+        let land = part.landscape();
+        let commands = [
+            Command::Push(0.0),
+            Command::Tilt(50f64.to_radians()),
+            Command::Push(0.3),
+        ];
+        let nowhere = |_: FaceId, _: sensorless::pose::EdgeId| false;
+        let sim = run_to(&part, &land, &commands, &nowhere, &settings(6, 0.01));
+        assert_eq!(sim.failed_trials.len(), 6);
+        for t in &sim.failed_trials {
+            // A step that ended without a pose (off the jaw, never at rest) is not listed.
+            match t.failed_step {
+                None => assert_eq!(t.steps.len(), commands.len(), "trial {}", t.trial),
+                Some(i) => assert!(t.steps.len() <= i + 1, "trial {}", t.trial),
+            }
+            let first = t.steps.iter().position(|s| !s.agrees);
+            assert_eq!(first, t.diverged.map(|d| d.step), "trial {}", t.trial);
+            for s in t.steps.iter().filter(|s| s.agrees) {
+                assert_eq!(s.predicted.map(|p| p.face), Some(s.simulated.face));
+            }
+        }
+    }
+
+    #[test]
+    fn a_rolled_landing_agrees_within_the_release_yaw_and_the_jaw_s_accuracy() {
+        use sensorless::pose::EdgeId;
+        use sensorless::replay::Pose;
+        use sensorless::simulation::agrees;
+        let device = Device::default();
+        let bound = device.release_yaw + device.jaw_accuracy;
+        let rolled = Pose {
+            face: FaceId(2),
+            jaw: 1.0,
+            edge: None,
+        };
+        let at = |jaw: f64, edge: Option<usize>| Pose {
+            face: FaceId(2),
+            jaw,
+            edge: edge.map(EdgeId),
+        };
+        // The simulator may call an edge flush within its 10° tolerance: the jaw decides.
+        assert!(agrees(&rolled, &at(1.0 + 0.9 * bound, Some(3)), &device));
+        assert!(agrees(&rolled, &at(1.0 - 0.9 * bound, None), &device));
+        assert!(!agrees(&rolled, &at(1.0 + 1.1 * bound, None), &device));
+        assert!(!agrees(
+            &rolled,
+            &Pose {
+                face: FaceId(1),
+                ..rolled
+            },
+            &device
+        ));
+        // A flush prediction is told by its edge.
+        let flush = at(1.0, Some(3));
+        assert!(agrees(&flush, &at(1.05, Some(3)), &device));
+        assert!(!agrees(&flush, &at(1.0, Some(4)), &device));
+        assert!(!agrees(&flush, &at(1.0, None), &device));
+    }
+
+    #[test]
     fn the_wedge_plan_holds_where_landings_after_tilts_turn() {
         // The simulated wedge lands turned by 2.0°–2.6° after its tilts. Its plan for exact
         // landings (release yaw 0) pushes 2.6° from a breakpoint after a tilt, and trials leave

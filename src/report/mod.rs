@@ -779,6 +779,7 @@ mod tests {
                 before: (FaceId(3), jaw),
             }),
             ended: Some((FaceId(4), Some(EdgeId(3)))),
+            steps: Vec::new(),
         }
     }
 

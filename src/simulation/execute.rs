@@ -145,6 +145,56 @@ pub struct Divergence {
     pub before: (FaceId, f64),
 }
 
+/// A pose as the comparison of a step reports it: the face down, the edge flush with the jaw (if
+/// one is) and the jaw's push direction, polar angle in the face's table frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StepPose {
+    /// The face on the table.
+    pub face: FaceId,
+    /// The edge flush with the jaw.
+    pub edge: Option<EdgeId>,
+    /// The jaw's push direction in the face's table frame, radians.
+    pub jaw: f64,
+}
+
+impl From<Pose> for StepPose {
+    fn from(p: Pose) -> Self {
+        StepPose {
+            face: p.face,
+            edge: p.edge,
+            jaw: p.jaw,
+        }
+    }
+}
+
+/// One step of a trial: the quasi-static prediction from the simulated pose before it, next to
+/// the simulated outcome (issue 17's "compare and learn").
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StepComparison {
+    /// The prediction (null: the model has no decided outcome from that pose).
+    pub predicted: Option<StepPose>,
+    /// The simulated pose after the step.
+    pub simulated: StepPose,
+    /// Whether they agree ([`agrees`]).
+    pub agrees: bool,
+}
+
+/// Whether a simulated pose is the predicted one: the same face, and the same flush edge where the
+/// prediction has one. A landing the model predicts with no edge flush (a tilt that rolled the
+/// part) is told by the jaw's direction, which the part may turn by the device's release yaw and
+/// the jaw's accuracy; the simulator may find an edge within its flush tolerance there.
+pub fn agrees(predicted: &Pose, simulated: &Pose, device: &Device) -> bool {
+    if predicted.face != simulated.face {
+        return false;
+    }
+    match predicted.edge {
+        Some(e) => simulated.edge == Some(e),
+        None => {
+            wrap_pi(simulated.jaw - predicted.jaw).abs() <= device.release_yaw + device.jaw_accuracy
+        }
+    }
+}
+
 /// One simulated execution of the plan.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrialOutcome {
@@ -160,6 +210,8 @@ pub struct TrialOutcome {
     pub diverged: Option<Divergence>,
     /// The face and flush edge it ended on (null when it was never at rest).
     pub ended: Option<(FaceId, Option<EdgeId>)>,
+    /// Every step run, prediction next to outcome.
+    pub steps: Vec<StepComparison>,
 }
 
 /// The simulated plan: success rate, failure modes, where the model and the dynamics part.
@@ -316,6 +368,7 @@ fn trial(
         failed_step: None,
         diverged: None,
         ended: None,
+        steps: Vec::with_capacity(commands.len()),
     };
     let mut world = World::new(sim, physics, rotation, settings.drop.height);
     if let Settled::NeverAtRest { .. } = world.settle(sim, physics) {
@@ -335,7 +388,7 @@ fn trial(
                 return outcome;
             }
         };
-        let predicted = replay.step(before, executed).ok().map(|p| (p.face, p.edge));
+        let predicted = replay.step(before, executed).ok();
         let step = match executed {
             Command::Push(a) => {
                 jaw += a;
@@ -362,7 +415,14 @@ fn trial(
         }
         let after = world.pose_against(sim, land, &mut replay, jaw);
         let simulated = (after.face, after.edge);
-        if outcome.diverged.is_none() && predicted != Some(simulated) {
+        let agree = predicted.is_some_and(|p| agrees(&p, &after, device));
+        outcome.steps.push(StepComparison {
+            predicted: predicted.map(StepPose::from),
+            simulated: after.into(),
+            agrees: agree,
+        });
+        if outcome.diverged.is_none() && !agree {
+            let predicted = predicted.map(|p| (p.face, p.edge));
             let commanded = match executed {
                 Command::Push(a) => before.jaw + a,
                 _ => before.jaw,

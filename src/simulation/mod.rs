@@ -37,8 +37,8 @@ pub use drop::{
     DropDistribution, DropSettings, DynamicFace, Share, TotalVariation, DEFAULT_TRIALS,
 };
 pub use execute::{
-    simulate_plan, Divergence, ExecuteSettings, FailureKind, JawSettings, PlanSimulation,
-    TrialOutcome, FLUSH_TOLERANCE, LOWEST_JAW,
+    agrees, simulate_plan, Divergence, ExecuteSettings, FailureKind, JawSettings, PlanSimulation,
+    StepComparison, StepPose, TrialOutcome, FLUSH_TOLERANCE, LOWEST_JAW,
 };
 
 use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
