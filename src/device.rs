@@ -19,7 +19,11 @@
 //!   friction the line of the contact force may lie anywhere in the friction cone, so within
 //!   atan(μ_j) of a breakpoint the push's outcome is taken as undetermined (Mason 1986,
 //!   *Mechanics and planning of manipulator pushing operations*; Peshkin and Sanderson 1988,
-//!   *The motion of a pushed, sliding workpiece*) and excluded like the device's own error;
+//!   *The motion of a pushed, sliding workpiece*) and excluded like the device's own error. For the
+//!   same reason an edge whose perpendicular from the centre of mass misses it by less than
+//!   atan(μ_j) holds the part once it comes flush, so a push that turns the part over it may stop
+//!   there: the push function leaves those pushes undecided
+//!   ([`crate::planar::PushFunction::with_jaw_friction`]);
 //! * **jaw height and table friction** ([`Device::jaw_height`], [`Device::table_friction`]): a
 //!   jaw of height H touches the hull up to H above the table, and where it meets a face leaning
 //!   out over it, or pushes high on a ridge, the push lifts the part over its far edge instead of

@@ -441,7 +441,9 @@ impl Footprint {
             return None;
         }
         let polygon = convex_polygon(points, reach);
-        let push = push_function(&polygon, land.tolerances()).ok();
+        let push = push_function(&polygon, land.tolerances())
+            .ok()
+            .map(|pf| pf.with_jaw_friction(device.friction_band()));
         Some(Footprint {
             polygon,
             push,

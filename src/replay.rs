@@ -211,12 +211,14 @@ impl<'l, 'h> Replay<'l, 'h> {
     /// exists.
     pub fn push_function(&mut self, face: FaceId) -> Option<&PushFunction> {
         let land = self.land;
+        let friction = self.device.friction_band();
         self.push[face.0]
             .get_or_insert_with(|| {
                 let rf = &land.faces[face.0];
                 land.may_rest_on(face)
                     .then(|| push_function(&rf.polygon, land.tolerances()).ok())
                     .flatten()
+                    .map(|pf| pf.with_jaw_friction(friction))
             })
             .as_ref()
     }

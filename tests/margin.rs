@@ -696,16 +696,17 @@ fn serialised_margin_has_the_documented_fields() {
 
 /// Under the default jaw (0.02 diagonals high), where its footprint reaches beyond a face the
 /// footprint's breakpoints bound the pushes: the margin's push conditions are theirs, so every
-/// push of an execution inside the margin ends as the nominal one does. random_007 and random_002
-/// have plans there on a table without friction, with pushes on faces whose footprint reaches
-/// beyond them. (Tilts are not asserted here: on random_007 a centre of mass within the margin
+/// push of an execution inside the margin ends as the nominal one does. random_007 has a plan
+/// there on a table without friction, with pushes on faces whose footprint reaches beyond them
+/// (random_002 had one too until the jaw's friction held some of its facets, stop 35: within the
+/// search budget it has none now). (Tilts are not asserted here: on random_007 a centre of mass within the margin
 /// changes a rolling tilt's route, which the linearisation does not see: the module's stated
 /// limitation, which the Monte Carlo rate reports.)
 #[test]
 fn footprint_margins_hold_for_every_push_inside_them() {
     let device = Device::default().table_friction(0.0);
     let mut pushes = 0;
-    for name in ["random_007", "random_002"] {
+    for name in ["random_007"] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join(format!("datasets/bundled/{name}.obj"));
         let part = Part::load(&path, &PartOptions::default()).unwrap();

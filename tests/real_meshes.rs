@@ -232,3 +232,56 @@ fn gauss_map_matches_a_quadrature_of_the_tracer_where_regions_degenerate() {
         }
     }
 }
+
+/// The octagonal pocket's rounded corner is a run of 10° facets about its centre of mass on
+/// face 1; the perpendicular from the centre of mass misses facet 7 by 1.3°, inside the friction
+/// cone of the default jaw (μ_j = 0.03, 1.7°). Stop 34's plan pushed at 195.0° there, expecting
+/// the frictionless turn of 75° to edge 18; in rapier 8 of 20 trials stopped with facet 7 flush.
+/// The push is a tie now, and so is every push up to the end of that basin.
+#[test]
+fn a_push_the_jaw_s_friction_may_stop_on_a_facet_is_undecided() {
+    use sensorless::device::Device;
+    use sensorless::hull::FaceId;
+    use sensorless::pose::EdgeId;
+    use sensorless::replay::{Command, Pose, Replay, StepFailure};
+    let Some(dir) = real_dir() else {
+        eprintln!("skipped: ../shared/datasets/real is absent");
+        return;
+    };
+    let part = Part::load(
+        &dir.join("trimesh_models/octagonal_pocket.stl"),
+        &PartOptions::default(),
+    )
+    .unwrap();
+    let land = part.landscape();
+    let device = Device::default();
+    let mut replay = Replay::new(&land, &device);
+    let face = FaceId(1);
+    let pf = replay.push_function(face).unwrap().clone();
+    assert!(
+        pf.contested.iter().any(|&(k, _, _)| k == 7),
+        "{:?}",
+        pf.contested
+    );
+    let from = Pose {
+        face,
+        jaw: pf.flush_jaw_angle(15),
+        edge: Some(EdgeId(15)),
+    };
+    let push = Command::Push((-75.011_f64).to_radians());
+    assert!(
+        matches!(replay.step(from, push), Err(StepFailure::PushTie { .. })),
+        "{:?}",
+        replay.step(from, push)
+    );
+    // Without the jaw's friction the push turns the part to edge 18, as the stop-34 model said.
+    let exact = Device {
+        jaw_friction: 0.0,
+        ..device
+    };
+    let mut frictionless = Replay::new(&land, &exact);
+    assert_eq!(
+        frictionless.step(from, push).unwrap().edge,
+        Some(EdgeId(18))
+    );
+}

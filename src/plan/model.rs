@@ -1091,10 +1091,12 @@ fn face_model(
 ) -> Result<FaceModel, PlanError> {
     let tol = land.tolerances();
     let delta = part.height();
-    let push = push_function(&rf.polygon, tol).map_err(|source| PlanError::Planar {
-        face: rf.face.0,
-        source,
-    })?;
+    let push = push_function(&rf.polygon, tol)
+        .map_err(|source| PlanError::Planar {
+            face: rf.face.0,
+            source,
+        })?
+        .with_jaw_friction(device.friction_band());
     let device_band = banded.jaw_accuracy + banded.friction_band();
     // Where the jaw's footprint reaches beyond the face, its push function's breakpoints bound
     // the pushes instead of the face's.

@@ -306,6 +306,44 @@ pub fn push_function(
 }
 
 impl PushFunction {
+    /// The push function under a jaw with friction angle `friction` (atan μ_j, radians): an
+    /// unstable edge whose perpendicular from O misses it by less than that angle (seen from O,
+    /// its `lead` or `trail` above −`friction`) holds the part once it comes flush, since the
+    /// contact force may then lean within the friction cone through O (Mason 1986; Peshkin and
+    /// Sanderson 1988). A push that turns the part over that edge on the way to its stable edge may
+    /// stop there, and so may one that starts within `friction` of the edge's flush angle (the
+    /// jaw on its vertex, the centre of mass within the cone). Those jaw angles, from `friction`
+    /// short of the edge's flush angle to the end of its basin on the far side, are contested by
+    /// the edge, as a marginal edge contests its cone: a push there is a tie of the two edges.
+    ///
+    /// In the rigid-body simulator an octagonal pocket's rounded corner, 10° facets about the
+    /// centre of mass, stops a push on the facet whose perpendicular misses it by 1.3° (μ_j = 0.03,
+    /// 1.7°) where the frictionless function turns the part by 75° (issue 17's notes).
+    pub fn with_jaw_friction(mut self, friction: f64) -> Self {
+        // A friction angle within the tie tolerance (or NaN) holds nothing the tie does not.
+        if friction.is_nan() || friction <= self.tie {
+            return self;
+        }
+        for k in 0..self.len() {
+            if self.kinds[k] != EdgeKind::Unstable || self.lead[k].min(self.trail[k]) <= -friction {
+                continue;
+            }
+            let flush = self.flush_jaw_angle(k);
+            let (idx, _) = self.locate(flush);
+            let [lo_b, hi_b] = self.basins[idx];
+            // The part turns away from the end of the edge the perpendicular misses: towards the
+            // edges before k when it misses the start (lead < 0), after k otherwise.
+            let (lo, hi) = if self.lead[k] < self.trail[k] {
+                (flush - friction, flush + wrap_tau(hi_b - flush))
+            } else {
+                (flush - wrap_tau(flush - lo_b), flush + friction)
+            };
+            self.contested
+                .push((k, wrap_tau(lo), wrap_tau(lo) + (hi - lo)));
+        }
+        self
+    }
+
     /// Number of polygon edges.
     pub fn len(&self) -> usize {
         self.polygon.len()
@@ -490,6 +528,57 @@ pub fn relative_transfer(pf: &PushFunction, edge: usize, alpha: f64) -> PushOutc
 mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
+
+    /// A square with one corner cut: the cut (edge 2) ends 1.34° short of the perpendicular from
+    /// O, by hand from its ends (1, 0.9) and (0.14, 1); the part turns off it towards the top
+    /// edge 3.
+    fn cut_square() -> PushFunction {
+        let p = [
+            (-1.0, -1.0),
+            (1.0, -1.0),
+            (1.0, 0.9),
+            (0.14, 1.0),
+            (-1.0, 1.0),
+        ]
+        .map(|(x, y)| Point2::new(x, y));
+        push_function(&p, &Tolerances::default()).unwrap()
+    }
+
+    #[test]
+    fn a_jaw_with_friction_may_stop_on_an_edge_the_perpendicular_just_misses() {
+        let plain = cut_square();
+        assert_eq!(plain.kinds[2], EdgeKind::Unstable);
+        assert!((plain.trail[2].to_degrees() + 1.337).abs() < 1e-3);
+        let flush = plain.flush_jaw_angle(2);
+        let basin = plain.basin_of(3).unwrap();
+        // Without friction a push flush with the cut turns the part to the top edge.
+        assert_eq!(plain.outcome(flush), PushOutcome::Edge(3));
+        // μ_j = 0.03 (1.72°): from the basin's start up to 1.72° past the cut's flush angle the
+        // push may stop on the cut; beyond it, and in the other basins, nothing changes.
+        let phi = 0.03_f64.atan();
+        let held = plain.clone().with_jaw_friction(phi);
+        assert_eq!(held.contested.len(), 1);
+        let (k, lo, hi) = held.contested[0];
+        assert_eq!(k, 2);
+        assert!((lo - basin[0]).abs() < 1e-12);
+        assert!((hi - (flush + phi)).abs() < 1e-12);
+        for x in [basin[0] + 1e-3, flush, flush + 0.9 * phi] {
+            assert_eq!(held.outcome(x), PushOutcome::Tie(vec![2, 3]), "{x}");
+        }
+        for x in [flush + 1.1 * phi, basin[1] - 1e-3] {
+            assert_eq!(held.outcome(x), PushOutcome::Edge(3), "{x}");
+        }
+        let elsewhere = plain.flush_jaw_angle(0);
+        assert_eq!(held.outcome(elsewhere), plain.outcome(elsewhere));
+        // The contest's ends are critical values of every relative push.
+        let alphas = held.critical_alphas(3);
+        assert!(alphas
+            .iter()
+            .any(|&a| (a - wrap_pi(hi - plain.flush_jaw_angle(3))).abs() < 1e-12));
+        // A friction angle short of the miss (μ_j = 0.02, 1.15°) holds nothing.
+        let slight = plain.with_jaw_friction(0.02_f64.atan());
+        assert!(slight.contested.is_empty());
+    }
 
     fn pts(v: &[(f64, f64)]) -> Vec<Point2<f64>> {
         v.iter().map(|&(x, y)| Point2::new(x, y)).collect()
