@@ -673,8 +673,9 @@ pub struct DeviceArgs {
     /// Sets both accuracies, degrees (overrides --jaw-accuracy and --tilt-accuracy).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub accuracy: Option<f64>,
-    /// Friction coefficient between jaw and part: pushes within atan(MU) of a breakpoint are
-    /// taken as undetermined.
+    /// Friction coefficient between jaw and part: pushes within atan(MU) of a breakpoint, and
+    /// pushes that turn the part over an edge whose perpendicular from the centre of mass misses
+    /// it by less than atan(MU) (the jaw may stop there), are taken as undetermined.
     #[arg(
         long,
         value_name = "MU",
