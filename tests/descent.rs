@@ -44,7 +44,8 @@ fn bundled_meshes() -> Vec<PathBuf> {
 
 /// Meshes whose traces still climb: a vertex leg leaves its region through an arc's circle
 /// beyond the arc's end, where the merged map and the supports disagree by more than a face's
-/// warp (issue 17's notes). Listed so that any other mesh that climbs fails the test.
+/// warp (the module doc of `sensorless::pose`'s rolling trace, "Merged faces"). Listed so that any
+/// other mesh that climbs fails the test.
 const STILL_CLIMBING: [&str; 2] = ["087__087.obj", "090__090.obj"];
 
 #[test]

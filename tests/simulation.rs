@@ -277,12 +277,12 @@ mod plans {
     }
 
     #[test]
-    fn a_rolled_landing_agrees_within_the_release_yaw_and_the_jaw_s_accuracy() {
+    fn a_rolled_landing_agrees_within_the_release_yaw() {
         use sensorless::pose::EdgeId;
         use sensorless::replay::Pose;
         use sensorless::simulation::agrees;
         let device = Device::default();
-        let bound = device.release_yaw + device.jaw_accuracy;
+        let bound = device.release_yaw;
         let rolled = Pose {
             face: FaceId(2),
             jaw: 1.0,

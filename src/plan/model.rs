@@ -19,7 +19,8 @@
 //! * **push P(α)**: the jaw turns by α (counter-clockwise seen from above, relative to its current
 //!   normal) and pushes: the part ends with edge `push(F).outcome(ψ + α)` flush (Goldberg 1993;
 //!   the paper's f_r, Eq. 1). It changes only where ψ + α crosses a breakpoint of F's push
-//!   function (or the end of a marginal edge's contested interval). Where the device's jaw reaches
+//!   function (or the end of an interval a marginal edge, or an edge the jaw's friction may hold,
+//!   contests: [`crate::planar::PushFunction::with_jaw_friction`]). Where the device's jaw reaches
 //!   beyond F ([`crate::lift`], "The footprint in the model") the jaw's footprint takes F's place:
 //!   its push function's breakpoints bound the pushes, and a push ends in the state of the
 //!   footprint's stable edge ([`JawStop`]): F's edge along it flush. Where no edge of F lies
@@ -1079,7 +1080,9 @@ fn within_band(critical: &[f64], band: &[f64], extra: f64, x: f64) -> bool {
 /// One resting face's model for [`PlanModel::build`], its flush states added to `states` (with
 /// their jaw uncertainties): the push function and its critical angles widened by the bands, the
 /// squeeze function, and the lift frictions of every push. `banded` is `device` with the
-/// accuracies the bands use (zero for the nominal model); lifting is the real device's.
+/// accuracies the bands use (zero for the nominal model); lifting, and the edges the jaw's
+/// friction may hold, are the real device's in both (the replay the margins' Monte Carlo check
+/// runs has them too).
 fn face_model(
     land: &Landscape,
     rf: &RestingFace,

@@ -49,8 +49,9 @@ pub enum EdgeKind {
 pub enum PushOutcome {
     /// This edge ends flush with the jaw.
     Edge(usize),
-    /// The jaw angle is within the tolerance of a breakpoint or of a marginal edge's basin: any
-    /// of these edges may end flush.
+    /// The jaw angle is within the tolerance of a breakpoint, or in an interval a marginal edge or
+    /// an edge the jaw's friction may hold contests (`PushFunction::contested`): any of these
+    /// edges may end flush.
     Tie(Vec<usize>),
 }
 
@@ -111,7 +112,8 @@ pub struct PushFunction {
     pub breakpoints: Vec<Breakpoint>,
     /// Per stable edge (same order), its basin [lo, hi] of jaw angles, lo in [0, 2π), hi > lo.
     pub basins: Vec<[f64; 2]>,
-    /// Jaw-angle intervals [lo, hi] contested by a marginal edge: (edge, lo, hi).
+    /// Jaw-angle intervals [lo, hi] contested by a marginal edge, or by an edge the jaw's friction
+    /// may hold ([`PushFunction::with_jaw_friction`]): (edge, lo, hi).
     pub contested: Vec<(usize, f64, f64)>,
     /// Human-readable list of degenerate cases found.
     pub degenerate: Vec<String>,
@@ -311,14 +313,17 @@ impl PushFunction {
     /// its `lead` or `trail` above −`friction`) holds the part once it comes flush, since the
     /// contact force may then lean within the friction cone through O (Mason 1986; Peshkin and
     /// Sanderson 1988). A push that turns the part over that edge on the way to its stable edge may
-    /// stop there, and so may one that starts within `friction` of the edge's flush angle (the
-    /// jaw on its vertex, the centre of mass within the cone). Those jaw angles, from `friction`
-    /// short of the edge's flush angle to the end of its basin on the far side, are contested by
-    /// the edge, as a marginal edge contests its cone: a push there is a tie of the two edges.
+    /// stop there: every push from the edge's flush angle to the end of its basin on the far side.
+    /// So may a push with the jaw on the edge's missed end vertex while the line from that vertex
+    /// to O lies within the friction cone: the jaw angles the remaining friction, `friction` less
+    /// the miss, reaches short of the flush angle, within that vertex's cone. Those jaw angles are
+    /// contested by the edge, as a marginal edge contests its cone: a push there is a tie of the
+    /// two edges.
     ///
     /// In the rigid-body simulator an octagonal pocket's rounded corner, 10° facets about the
     /// centre of mass, stops a push on the facet whose perpendicular misses it by 1.3° (μ_j = 0.03,
-    /// 1.7°) where the frictionless function turns the part by 75° (issue 17's notes).
+    /// 1.7°) where the frictionless function turns the part by 75°
+    /// (`tests/real_meshes.rs`, `a_push_the_jaw_s_friction_may_stop_on_a_facet_is_undecided`).
     pub fn with_jaw_friction(mut self, friction: f64) -> Self {
         // A friction angle within the tie tolerance (or NaN) holds nothing the tie does not.
         if friction.is_nan() || friction <= self.tie {
@@ -328,15 +333,21 @@ impl PushFunction {
             if self.kinds[k] != EdgeKind::Unstable || self.lead[k].min(self.trail[k]) <= -friction {
                 continue;
             }
+            let n = self.len();
             let flush = self.flush_jaw_angle(k);
             let (idx, _) = self.locate(flush);
             let [lo_b, hi_b] = self.basins[idx];
             // The part turns away from the end of the edge the perpendicular misses: towards the
-            // edges before k when it misses the start (lead < 0), after k otherwise.
+            // edges before k when it misses the start (lead < 0), after k otherwise. The jaw is on
+            // that end vertex from the neighbouring edge's flush angle to k's.
             let (lo, hi) = if self.lead[k] < self.trail[k] {
-                (flush - friction, flush + wrap_tau(hi_b - flush))
+                let cone = wrap_tau(flush - self.flush_jaw_angle((k + n - 1) % n));
+                let sticks = (friction + self.lead[k]).min(cone);
+                (flush - sticks, flush + wrap_tau(hi_b - flush))
             } else {
-                (flush - wrap_tau(flush - lo_b), flush + friction)
+                let cone = wrap_tau(self.flush_jaw_angle((k + 1) % n) - flush);
+                let sticks = (friction + self.trail[k]).min(cone);
+                (flush - wrap_tau(flush - lo_b), flush + sticks)
             };
             self.contested
                 .push((k, wrap_tau(lo), wrap_tau(lo) + (hi - lo)));
@@ -386,7 +397,7 @@ impl PushFunction {
 
     /// Distances (below, above) from jaw angle ψ within which [`PushFunction::outcome`] certainly
     /// keeps its value: to the nearer breakpoints less the tie tolerance and `margin`, and to the
-    /// nearest end of an interval contested by a marginal edge less `margin` (which must cover
+    /// nearest end of a contested interval (`contested`) less `margin` (which must cover
     /// the rounding of the angles compared). None when ψ is within that distance of one.
     pub(crate) fn steady_span(&self, jaw_angle: f64, margin: f64) -> Option<(f64, f64)> {
         let (mut below, mut above) = if self.stable_edges.len() == 1 {
@@ -416,10 +427,10 @@ impl PushFunction {
     }
 
     /// The edge that ends flush after a push at jaw angle ψ (table frame, any real value).
-    /// Within `Tolerances::angle` of a breakpoint, or inside the basin of a marginal edge, the
+    /// Within `Tolerances::angle` of a breakpoint, or inside a contested interval, the
     /// outcome is a [`PushOutcome::Tie`].
     ///
-    /// Complexity: O(log n) (+ O(number of marginal edges)).
+    /// Complexity: O(log n) (+ O(number of contested intervals)).
     // Inlined: callers ask for millions of outcomes, and the common case is a few comparisons.
     #[inline]
     pub fn outcome(&self, jaw_angle: f64) -> PushOutcome {
@@ -433,7 +444,7 @@ impl PushFunction {
         self.outcome_near(jaw_angle, idx, near)
     }
 
-    /// [`outcome`](Self::outcome) where ψ is near a breakpoint or a marginal edge contests some
+    /// [`outcome`](Self::outcome) where ψ is near a breakpoint or an edge contests some
     /// jaw angles: basin `idx` and whether ψ is within the tie tolerance of one of its ends.
     #[inline(never)]
     fn outcome_near(&self, jaw_angle: f64, idx: usize, near: bool) -> PushOutcome {
@@ -553,21 +564,26 @@ mod tests {
         let basin = plain.basin_of(3).unwrap();
         // Without friction a push flush with the cut turns the part to the top edge.
         assert_eq!(plain.outcome(flush), PushOutcome::Edge(3));
-        // μ_j = 0.03 (1.72°): from the basin's start up to 1.72° past the cut's flush angle the
-        // push may stop on the cut; beyond it, and in the other basins, nothing changes.
+        // μ_j = 0.03 (1.72°): from the basin's start the push may stop on the cut, and so may one
+        // up to 1.72° − 1.34° past the cut's flush angle (the jaw on the cut's end vertex, the
+        // centre of mass within the friction cone); beyond, and in the other basins, nothing
+        // changes.
         let phi = 0.03_f64.atan();
+        let sticks = phi + plain.trail[2];
         let held = plain.clone().with_jaw_friction(phi);
         assert_eq!(held.contested.len(), 1);
         let (k, lo, hi) = held.contested[0];
         assert_eq!(k, 2);
         assert!((lo - basin[0]).abs() < 1e-12);
-        assert!((hi - (flush + phi)).abs() < 1e-12);
-        for x in [basin[0] + 1e-3, flush, flush + 0.9 * phi] {
+        assert!((hi - (flush + sticks)).abs() < 1e-12);
+        for x in [basin[0] + 1e-3, flush, flush + 0.9 * sticks] {
             assert_eq!(held.outcome(x), PushOutcome::Tie(vec![2, 3]), "{x}");
         }
-        for x in [flush + 1.1 * phi, basin[1] - 1e-3] {
+        for x in [flush + 1.1 * sticks, basin[1] - 1e-3] {
             assert_eq!(held.outcome(x), PushOutcome::Edge(3), "{x}");
         }
+        // The top edge's own flush push still squares the part on it.
+        assert_eq!(held.outcome(plain.flush_jaw_angle(3)), PushOutcome::Edge(3));
         let elsewhere = plain.flush_jaw_angle(0);
         assert_eq!(held.outcome(elsewhere), plain.outcome(elsewhere));
         // The contest's ends are critical values of every relative push.

@@ -46,7 +46,7 @@
 //! A trace from a direction starts in the region of the merged map that holds it, which on warped
 //! faces need not be the support vertex's ([`Landscape::region_of`]). Where the map and the
 //! supports disagree by more than a face's warp, a leg can still climb: a vertex leg may leave
-//! through an arc's circle beyond the arc's end (issue 17's notes list the meshes).
+//! through an arc's circle beyond the arc's end (`tests/descent.rs` names the bundled meshes).
 //!
 //! # Hysteresis at the centre-of-mass uncertainty
 //! A landscape at a part tolerance classifies faces at the nominal centre of mass, but the real
@@ -188,18 +188,15 @@ pub struct Landscape<'a> {
     com_slack: f64,
 }
 
-/// Most regions [`Landscape::region_of`] crosses from the support vertex: the merged map misses
-/// the support regions by the faces' warp, a few regions in the meshes seen.
-const REGION_WALK_LIMIT: usize = 64;
-
 /// The per-vertex data of a [`Landscape`] that depends on the hull alone.
 #[derive(Debug)]
 struct Adjacency {
     /// For each hull vertex: (other vertex, face left of v→w, face right of v→w) per incident edge.
     vertex_edges: Vec<Vec<(VertexId, FaceId, FaceId)>>,
-    /// Parallel to `vertex_edges`: the unit normal of the great circle of the edge's arc, pointing
-    /// along w − v: the one through the normals of its two faces, or the edge direction for an arc
-    /// shorter than `Tolerances::coplanar_angle`. See "Merged faces" in the module doc.
+    /// Parallel to `vertex_edges`: the unit normal of the great circle of the edge's arc,
+    /// n_left × n_right (along w − v for planar faces): the circle through the normals of its two
+    /// faces, or the edge direction for an arc shorter than `Tolerances::coplanar_angle`. See
+    /// "Merged faces" in the module doc.
     arcs: Vec<Vec<Vector3<f64>>>,
     /// The support vertex of a direction, by a climb over the edges.
     support: SupportWalk,
@@ -586,13 +583,14 @@ impl<'a> Landscape<'a> {
     /// support vertex's region can miss `d` (a rim vertex of two faces has a region of no width
     /// there, yet is lowest over a band of directions), and a trace started there would leave it
     /// at once for a face normal far from `d`. So the search starts at the support vertex and
-    /// crosses the arc `d` lies most beyond until `d` lies beyond none, which on a sphere cut
-    /// into convex regions ends within one step per region crossed. A walk that does not end
-    /// within [`REGION_WALK_LIMIT`] steps (faces warped past convexity) keeps the support vertex.
+    /// crosses the arc `d` lies most beyond until `d` lies beyond none. Such a walk need not end on
+    /// a map that is not the exact Gauss map of a convex polyhedron, so it stops after visiting
+    /// every vertex once at most; and a vertex it ends on must lie within the faces' warp of the
+    /// lowest point, else the support vertex is kept (a trace from it is no worse than before).
     fn region_of(&self, d: &Vector3<f64>) -> VertexId {
         let start = self.support_vertex(d);
         let mut v = start;
-        for _ in 0..REGION_WALK_LIMIT {
+        for _ in 0..self.hull.vertices.len() {
             let beyond = self.adjacency.arcs[v.0]
                 .iter()
                 .zip(&self.adjacency.vertex_edges[v.0])
@@ -601,10 +599,26 @@ impl<'a> Landscape<'a> {
                 .max_by(|a, b| a.0.total_cmp(&b.0));
             match beyond {
                 Some((_, w)) => v = w,
-                None => return v,
+                None => {
+                    let low = |x: VertexId| (self.hull.vertices[x] - self.com).dot(d);
+                    return if low(start) - low(v) <= self.warp() {
+                        v
+                    } else {
+                        start
+                    };
+                }
             }
         }
         start
+    }
+
+    /// How far a merged face's vertices may lie off its plane: its region of the Gauss map and the
+    /// supports disagree by about this much in height.
+    fn warp(&self) -> f64 {
+        2.0 * self
+            .part
+            .surface
+            .max(self.tol.coplanar_distance * self.hull.diagonal)
     }
 
     fn length_tol(&self) -> f64 {

@@ -168,7 +168,7 @@ impl From<Pose> for StepPose {
 }
 
 /// One step of a trial: the quasi-static prediction from the simulated pose before it, next to
-/// the simulated outcome (issue 17's "compare and learn").
+/// the simulated outcome (issue "physics in the loop", "compare and learn").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StepComparison {
     /// The prediction (null: the model has no decided outcome from that pose).
@@ -181,17 +181,16 @@ pub struct StepComparison {
 
 /// Whether a simulated pose is the predicted one: the same face, and the same flush edge where the
 /// prediction has one. A landing the model predicts with no edge flush (a tilt that rolled the
-/// part) is told by the jaw's direction, which the part may turn by the device's release yaw and
-/// the jaw's accuracy; the simulator may find an edge within its flush tolerance there.
+/// part) is told by the jaw's direction: the replay predicts it for the tilt as executed, and the
+/// part may land turned from it by the device's release yaw. The simulator may find an edge
+/// within its flush tolerance there, or none where the jaw has turned further.
 pub fn agrees(predicted: &Pose, simulated: &Pose, device: &Device) -> bool {
     if predicted.face != simulated.face {
         return false;
     }
     match predicted.edge {
         Some(e) => simulated.edge == Some(e),
-        None => {
-            wrap_pi(simulated.jaw - predicted.jaw).abs() <= device.release_yaw + device.jaw_accuracy
-        }
+        None => wrap_pi(simulated.jaw - predicted.jaw).abs() <= device.release_yaw,
     }
 }
 
@@ -210,7 +209,8 @@ pub struct TrialOutcome {
     pub diverged: Option<Divergence>,
     /// The face and flush edge it ended on (null when it was never at rest).
     pub ended: Option<(FaceId, Option<EdgeId>)>,
-    /// Every step run, prediction next to outcome.
+    /// Every step that ended in a pose, prediction next to outcome (a step that slid the part off
+    /// the jaw or never came to rest has none).
     pub steps: Vec<StepComparison>,
 }
 
