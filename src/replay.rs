@@ -23,6 +23,8 @@
 
 use std::fmt;
 
+use serde::Serialize;
+
 use crate::device::Device;
 use crate::hull::FaceId;
 use crate::lift::{lift_frictions, lifts, Footprint};
@@ -34,14 +36,14 @@ use crate::tip::{tilt, TiltOutcome};
 use crate::FastMap;
 
 /// A concrete pose of the part relative to the jaw.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Pose {
     /// The stable face resting on the table.
     pub face: FaceId,
+    /// The edge flush with the jaw, if one is (null: none).
+    pub edge: Option<EdgeId>,
     /// The jaw's push direction, polar angle in the face's table frame, radians.
     pub jaw: f64,
-    /// The edge flush with the jaw, if one is.
-    pub edge: Option<EdgeId>,
 }
 
 /// One command of the device (radians).

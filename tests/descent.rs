@@ -18,28 +18,16 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use sensorless::batch::discover;
 use sensorless::device::Device;
 use sensorless::hull::FaceId;
 use sensorless::part::{Part, PartOptions};
 use sensorless::pose::{EdgeId, Start};
 use sensorless::tip::{fell_back, tilt};
 
+/// Every mesh under `datasets/`, as the batch finds them.
 fn bundled_meshes() -> Vec<PathBuf> {
-    let mut found = Vec::new();
-    let mut dirs = vec![Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets")];
-    while let Some(dir) = dirs.pop() {
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-            if path.is_dir() {
-                dirs.push(path);
-            } else if ["obj", "stl", "off", "ply"].contains(&ext.to_ascii_lowercase().as_str()) {
-                found.push(path);
-            }
-        }
-    }
-    found.sort();
-    found
+    discover(&[Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets")]).unwrap()
 }
 
 /// Meshes whose traces still climb: a vertex leg leaves its region through an arc's circle

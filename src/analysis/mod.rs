@@ -17,8 +17,8 @@ pub use dynamics::{
 };
 pub use export::{export_pose, ExportReport, Frame, PoseChoice};
 pub use review::{
-    review_document, ReviewDocument, ReviewOptions, SourceInfo, StoryKind, StoryPose, StoryStep,
-    Storyboard, SweepInterval, ToolInfo,
+    review_document, ReviewDocument, ReviewOptions, SourceInfo, StoryKind, StoryStep, Storyboard,
+    SweepInterval, ToolInfo,
 };
 
 use std::path::Path;

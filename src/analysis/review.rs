@@ -11,7 +11,6 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::hull::FaceId;
 use crate::margin::MarginOptions;
 use crate::part::Part;
 use crate::plan::{PlanOptions, Step, StepKind};
@@ -102,7 +101,7 @@ pub struct Storyboard {
     pub kind: StoryKind,
     /// The start followed in the pictures: the first stable edge of the most probable face, as
     /// the initial push leaves it.
-    pub start: StoryPose,
+    pub start: Pose,
     /// Distinct (face, edge) states the initial push leaves.
     pub initial_states: usize,
     /// The steps after the initial push.
@@ -119,27 +118,6 @@ pub enum StoryKind {
     Partial,
 }
 
-/// One pose of the followed start.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct StoryPose {
-    /// The resting face.
-    pub face: FaceId,
-    /// The edge flush with the jaw (null: none).
-    pub edge: Option<EdgeId>,
-    /// The jaw's push direction, polar angle in the face's table frame, radians.
-    pub jaw: f64,
-}
-
-impl From<Pose> for StoryPose {
-    fn from(p: Pose) -> Self {
-        StoryPose {
-            face: p.face,
-            edge: p.edge,
-            jaw: p.jaw,
-        }
-    }
-}
-
 /// One step of a storyboard.
 #[derive(Debug, Clone, Serialize)]
 pub struct StoryStep {
@@ -154,7 +132,7 @@ pub struct StoryStep {
     /// Distinct (face, edge) states of the belief after the step.
     pub states_after: usize,
     /// The followed start's pose after the step.
-    pub pose: StoryPose,
+    pub pose: Pose,
 }
 
 /// The review document of `part`, analysed as `analysis` with `options`, read from `path`; the
@@ -258,7 +236,7 @@ fn storyboard(part: &Part, options: &AnalyzeOptions, analysis: &Analysis) -> Opt
         p(a).total_cmp(&p(b))
     })?;
     let mut followed = *belief.iter().find(|p| p.face == most_probable.face)?;
-    let start = StoryPose::from(followed);
+    let start = followed;
     let initial_states = distinct(&belief);
     let mut story = Vec::new();
     // The initial push is the first step: the replay's initial poses are its outcome.
@@ -276,7 +254,7 @@ fn storyboard(part: &Part, options: &AnalyzeOptions, analysis: &Analysis) -> Opt
             angle: step.angle,
             interval: step.interval,
             states_after: distinct(&belief),
-            pose: followed.into(),
+            pose: followed,
         });
     }
     Some(Storyboard {

@@ -12,9 +12,10 @@ use nalgebra::{Point3, Vector3};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::analysis::{StoryPose, SweepInterval};
+use crate::analysis::SweepInterval;
 use crate::hull::{FaceId, Polyhedron};
 use crate::planar::{PushReport, SqueezeReport};
+use crate::replay::Pose;
 use crate::transfer::TransferGraph;
 
 /// A figure that could not be drawn, with plotters' reason.
@@ -441,7 +442,7 @@ pub fn graph_drawing(
 /// face before the step, turned with the jaw, dashed.
 pub fn step_picture(
     polygon: &[[f64; 2]],
-    pose: &StoryPose,
+    pose: &Pose,
     before: Option<(&[[f64; 2]], f64)>,
     caption: &str,
 ) -> Result<String, FigureError> {

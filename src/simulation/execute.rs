@@ -145,36 +145,14 @@ pub struct Divergence {
     pub before: (FaceId, f64),
 }
 
-/// A pose as the comparison of a step reports it: the face down, the edge flush with the jaw (if
-/// one is) and the jaw's push direction, polar angle in the face's table frame.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct StepPose {
-    /// The face on the table.
-    pub face: FaceId,
-    /// The edge flush with the jaw.
-    pub edge: Option<EdgeId>,
-    /// The jaw's push direction in the face's table frame, radians.
-    pub jaw: f64,
-}
-
-impl From<Pose> for StepPose {
-    fn from(p: Pose) -> Self {
-        StepPose {
-            face: p.face,
-            edge: p.edge,
-            jaw: p.jaw,
-        }
-    }
-}
-
 /// One step of a trial: the quasi-static prediction from the simulated pose before it, next to
 /// the simulated outcome (issue "physics in the loop", "compare and learn").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StepComparison {
     /// The prediction (null: the model has no decided outcome from that pose).
-    pub predicted: Option<StepPose>,
+    pub predicted: Option<Pose>,
     /// The simulated pose after the step.
-    pub simulated: StepPose,
+    pub simulated: Pose,
     /// Whether they agree ([`agrees`]).
     pub agrees: bool,
 }
@@ -417,8 +395,8 @@ fn trial(
         let simulated = (after.face, after.edge);
         let agree = predicted.is_some_and(|p| agrees(&p, &after, device));
         outcome.steps.push(StepComparison {
-            predicted: predicted.map(StepPose::from),
-            simulated: after.into(),
+            predicted,
+            simulated: after,
             agrees: agree,
         });
         if outcome.diverged.is_none() && !agree {

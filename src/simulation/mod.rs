@@ -38,7 +38,7 @@ pub use drop::{
 };
 pub use execute::{
     agrees, simulate_plan, Divergence, ExecuteSettings, FailureKind, JawSettings, PlanSimulation,
-    StepComparison, StepPose, TrialOutcome, FLUSH_TOLERANCE, LOWEST_JAW,
+    StepComparison, TrialOutcome, FLUSH_TOLERANCE, LOWEST_JAW,
 };
 
 use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
