@@ -57,7 +57,8 @@ pub use lemma::{
 };
 pub use phi::{phi_angles, FaceView, Handedness, MinPhi, PhiAngles};
 pub use push::{
-    edge_normal, push_function, relative_transfer, Breakpoint, EdgeKind, PushFunction, PushOutcome,
+    edge_normal, push_function, relative_transfer, Breakpoint, EdgeKind, Hold, PushFunction,
+    PushOutcome,
 };
 pub use squeeze::{squeeze_function, SqueezeFunction, SqueezeOutcome, SqueezeStable};
 

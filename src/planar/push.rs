@@ -86,6 +86,38 @@ pub struct Breakpoint {
     pub after: usize,
 }
 
+/// How the jaw's friction could hold one unstable edge ([`PushFunction::holds`]): the
+/// perpendicular from O to the edge's line misses the edge by `miss` beyond its end `vertex`, and
+/// a jaw of friction angle φ > `miss` holds the part once the edge is flush.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hold {
+    /// The edge.
+    pub edge: usize,
+    /// Its flush jaw angle, in [0, 2π).
+    pub flush: f64,
+    /// Whether the perpendicular misses the edge's start (lead < 0): the part turns off the edge
+    /// towards the edges before it, and a held edge contests the jaw angles above its flush angle
+    /// to its basin's end. Otherwise it misses the end (trail < 0) and contests those below.
+    pub toward_start: bool,
+    /// The missed end vertex (polygon index).
+    pub vertex: usize,
+    /// The other edge at that vertex, whose flush angle bounds the vertex's cone.
+    pub neighbour: usize,
+    /// How far the perpendicular misses, seen from O (−lead or −trail), radians, > 0.
+    pub miss: f64,
+    /// The width of the missed vertex's cone of jaw angles, radians.
+    pub cone: f64,
+}
+
+impl Hold {
+    /// How far short of the flush angle a jaw of friction angle `friction` may stick on the
+    /// missed vertex: the friction less the miss, within the vertex's cone (negative when the
+    /// edge is not held).
+    pub fn sticks(&self, friction: f64) -> f64 {
+        (friction - self.miss).min(self.cone)
+    }
+}
+
 /// ν: the polar angle in [0, 2π) of the outward normal of edge a → b of a counter-clockwise
 /// polygon (the edge turned right). The jaw is flush with the edge at ν + π.
 pub fn edge_normal(a: &Point2<f64>, b: &Point2<f64>) -> f64 {
@@ -329,30 +361,59 @@ impl PushFunction {
         if friction.is_nan() || friction <= self.tie {
             return self;
         }
-        for k in 0..self.len() {
-            if self.kinds[k] != EdgeKind::Unstable || self.lead[k].min(self.trail[k]) <= -friction {
-                continue;
-            }
-            let n = self.len();
-            let flush = self.flush_jaw_angle(k);
-            let (idx, _) = self.locate(flush);
-            let [lo_b, hi_b] = self.basins[idx];
-            // The part turns away from the end of the edge the perpendicular misses: towards the
-            // edges before k when it misses the start (lead < 0), after k otherwise. The jaw is on
-            // that end vertex from the neighbouring edge's flush angle to k's.
-            let (lo, hi) = if self.lead[k] < self.trail[k] {
-                let cone = wrap_tau(flush - self.flush_jaw_angle((k + n - 1) % n));
-                let sticks = (friction + self.lead[k]).min(cone);
-                (flush - sticks, flush + wrap_tau(hi_b - flush))
-            } else {
-                let cone = wrap_tau(self.flush_jaw_angle((k + 1) % n) - flush);
-                let sticks = (friction + self.trail[k]).min(cone);
-                (flush - wrap_tau(flush - lo_b), flush + sticks)
-            };
-            self.contested
-                .push((k, wrap_tau(lo), wrap_tau(lo) + (hi - lo)));
-        }
+        let held: Vec<(usize, f64, f64)> = self
+            .holds()
+            .filter(|h| h.miss < friction)
+            .map(|h| {
+                let [lo_b, hi_b] = self.basins[self.locate(h.flush).0];
+                let sticks = h.sticks(friction);
+                let (lo, hi) = if h.toward_start {
+                    (h.flush - sticks, h.flush + wrap_tau(hi_b - h.flush))
+                } else {
+                    (h.flush - wrap_tau(h.flush - lo_b), h.flush + sticks)
+                };
+                (h.edge, wrap_tau(lo), wrap_tau(lo) + (hi - lo))
+            })
+            .collect();
+        self.contested.extend(held);
         self
+    }
+
+    /// How the jaw's friction could hold each unstable edge ([`with_jaw_friction`](Self::with_jaw_friction)):
+    /// which end vertex the perpendicular from O misses, by how much, and that vertex's cone. The
+    /// one description of the hold, shared by the push function and the robustness margins
+    /// (which keep an unheld edge unheld and a push short of a held one).
+    pub fn holds(&self) -> impl Iterator<Item = Hold> + '_ {
+        let n = self.len();
+        (0..n)
+            .filter(|&k| self.kinds[k] == EdgeKind::Unstable)
+            .map(move |k| {
+                let flush = self.flush_jaw_angle(k);
+                // The part turns away from the end of the edge the perpendicular misses: towards
+                // the edges before k when it misses the start (lead < 0), after k otherwise. The
+                // jaw is on that end vertex from the neighbouring edge's flush angle to k's.
+                if self.lead[k] < self.trail[k] {
+                    Hold {
+                        edge: k,
+                        flush,
+                        toward_start: true,
+                        vertex: k,
+                        neighbour: (k + n - 1) % n,
+                        miss: -self.lead[k],
+                        cone: wrap_tau(flush - self.flush_jaw_angle((k + n - 1) % n)),
+                    }
+                } else {
+                    Hold {
+                        edge: k,
+                        flush,
+                        toward_start: false,
+                        vertex: (k + 1) % n,
+                        neighbour: (k + 1) % n,
+                        miss: -self.trail[k],
+                        cone: wrap_tau(self.flush_jaw_angle((k + 1) % n) - flush),
+                    }
+                }
+            })
     }
 
     /// Number of polygon edges.
