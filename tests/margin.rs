@@ -940,3 +940,43 @@ fn the_margin_document_equals_the_plans_margin() {
     assert!(alone.margin.reason.is_some());
     assert_eq!(alone.margin.margin.angle_deg, None);
 }
+
+/// Every margin the analysis reports for a part of the bundled library (`datasets/`) holds under
+/// its own Monte Carlo check: every draw of errors at 0.99 × the margin, on its boundary, ends in
+/// the plan's pose. (The linearisation is first order; where it left a condition out, as a stable
+/// landing face turning shallow or the pass's tangent understating a shallow face's, this
+/// fails: it did for `stone`, 95.5 % of its draws, before its shallow face's pass was bounded.)
+#[test]
+fn every_bundled_margin_holds_under_its_monte_carlo_check() {
+    use sensorless::analysis::{analyze_with, AnalyzeOptions, PlanMargin};
+    use sensorless::batch::discover;
+    use sensorless::part::{Part, PartOptions};
+    let parts =
+        discover(&[std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets")]).unwrap();
+    let options = AnalyzeOptions {
+        stability_copies: 0,
+        ..AnalyzeOptions::default()
+    };
+    let (mut checked, mut failed) = (0, Vec::new());
+    for path in &parts {
+        let Ok(part) = Part::load(path, &PartOptions::default()) else {
+            continue;
+        };
+        let analysis = analyze_with(&part, &options);
+        let Some(PlanMargin::Computed(m)) = analysis.plan.and_then(|p| p.margin) else {
+            continue;
+        };
+        let Some(mc) = &m.monte_carlo else { continue };
+        checked += 1;
+        if mc.inside_success_rate < 1.0 {
+            failed.push(format!(
+                "{}: {:.3} bound by {:?}",
+                path.display(),
+                mc.inside_success_rate,
+                m.margin.binding
+            ));
+        }
+    }
+    assert!(checked >= 20, "only {checked} margins checked");
+    assert!(failed.is_empty(), "{failed:#?}");
+}

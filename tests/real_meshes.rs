@@ -285,3 +285,51 @@ fn a_push_the_jaw_s_friction_may_stop_on_a_facet_is_undecided() {
         Some(EdgeId(18))
     );
 }
+
+/// Four plans whose margins the Monte Carlo check refuted: at 0.99 × the margin only 54 % (the
+/// robotiq 85 adapter plate), 95 % (`1002_tray_bottom`), 95.5 % (`stone`) and 98 %
+/// (`octagonal_pocket`) of 200 draws succeeded. Each had a condition the linearisation left out
+/// or understated:
+/// * the plate's tilt stands it on its narrow end, a stable face whose barrier a centre of mass
+///   moved towards one side brings down to the part tolerance: then it is shallow and the plate
+///   falls back (the face must stay deeper than shallow, not only stable);
+/// * the tray's push turns it over an unstable edge whose perpendicular misses it by 3.6°, twice
+///   the jaw's friction angle: a centre of mass moved makes the jaw's friction hold it;
+/// * the stone's and the pocket's shallow faces stay shallow only while their pass stays within
+///   the tolerance, and the pass is convex in the centre of mass: its tangent promised more.
+///
+/// Every draw inside the margin now succeeds, and each margin is bound by its condition.
+#[test]
+fn margins_hold_where_the_monte_carlo_check_refuted_them() {
+    use sensorless::margin::{plan_margin, MarginOptions};
+    use sensorless::plan::{shortest_plan, PlanOptions, PlanStatus};
+    let Some(dir) = real_dir() else {
+        eprintln!("skipped: ../shared/datasets/real is absent");
+        return;
+    };
+    for (file, binding) in [
+        (
+            "robosuite/grippers__meshes__robotiq_85_gripper__robotiq_85_gripper_adapter_plate.obj",
+            "stays deeper than shallow",
+        ),
+        (
+            "trimesh_models/1002_tray_bottom.stl",
+            "the jaw's friction holds no edge 4",
+        ),
+        ("pybullet_data/stone.obj", "stays shallow (pass over"),
+        (
+            "trimesh_models/octagonal_pocket.stl",
+            "stays shallow (pass over",
+        ),
+    ] {
+        let part = Part::load(&dir.join(file), &PartOptions::default()).unwrap();
+        let land = part.landscape();
+        let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
+        assert_eq!(plan.status, PlanStatus::Found, "{file}");
+        let m = plan_margin(&land, &plan.steps, &MarginOptions::default().draws(200)).unwrap();
+        let mc = m.monte_carlo.clone().expect("a solved margin is checked");
+        assert_eq!(mc.inside_success_rate, 1.0, "{file}: {mc:?}, {m:?}");
+        let bound = m.margin.binding.clone().unwrap_or_default();
+        assert!(bound.contains(binding), "{file}: bound by {bound}");
+    }
+}

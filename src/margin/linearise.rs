@@ -132,6 +132,119 @@ pub fn pass(rf: &RestingFace, edge: usize) -> Linear {
     }
 }
 
+/// Which side of a limit a condition keeps the pass on ([`pass_bounded`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// pass ≤ limit: a shallow face stays shallow.
+    AtMost,
+    /// pass ≥ limit: a stable face stays deeper than shallow.
+    AtLeast,
+}
+
+/// [`pass`] for a condition that keeps it on `side` of `limit`: the same value, its gradient's
+/// length set so that the linear condition reaches its bound at the centre-of-mass shift ρ*
+/// where the real pass first can, not where its tangent does. None when the pass is not on
+/// `side` of the limit already.
+///
+/// The pass f(r, h) = √(r² + h²) − h rises with O's distance r to the edge segment and falls with
+/// the centre of mass's height h. A shift of length ρ moves r by at most its in-plane part and h by
+/// its vertical part, so on the ball of radius ρ the pass lies between
+/// min over φ of f(max(r − ρ cos φ, 0), h + ρ sin φ) and max over φ of f(r + ρ cos φ, h − ρ sin φ);
+/// ρ* is bisected on the bound that faces the limit. The tangent alone would be wrong one way and
+/// needlessly strict the other: the pass is convex in the centre of mass (r is a distance to a
+/// convex set, inside a norm that grows with it), so the tangent underestimates it: on a shallow
+/// face, whose pass is about r²/2h, the tangent's root lies beyond ρ*; on a cube it lies at half
+/// of ρ*. For `AtLeast` the larger of the tangent's root and the bound's is kept (both are
+/// sufficient).
+pub fn pass_bounded(rf: &RestingFace, edge: usize, limit: f64, side: Side) -> Option<Linear> {
+    let lin = pass(rf, edge);
+    let slack = match side {
+        Side::AtMost => limit - lin.value,
+        Side::AtLeast => lin.value - limit,
+    };
+    let (r, h) = (rf.pass_foot(edge).coords.norm(), rf.com_height);
+    if slack <= 0.0 || h <= 0.0 {
+        return None;
+    }
+    let f = |r: f64, h: f64| r.hypot(h) - h;
+    // The bound on the sphere of radius ρ, as a function of the split φ of the shift between
+    // in-plane and vertical: the shift moves O away from the edge (towards it) and the centre
+    // of mass down (up) for the largest (smallest) pass. Smooth along the quarter circle: a
+    // grid, then a ternary search in the best cell.
+    let worst = |rho: f64| -> f64 {
+        let at = |phi: f64| {
+            let (s, c) = f64::sin_cos(phi);
+            match side {
+                Side::AtMost if h - rho * s <= 0.0 => f64::INFINITY,
+                Side::AtMost => f(r + rho * c, h - rho * s),
+                Side::AtLeast => -f((r - rho * c).max(0.0), h + rho * s),
+            }
+        };
+        const CELLS: usize = 32;
+        let step = std::f64::consts::FRAC_PI_2 / CELLS as f64;
+        let best = (0..=CELLS)
+            .max_by(|&a, &b| at(a as f64 * step).total_cmp(&at(b as f64 * step)))
+            .expect("the grid has points");
+        let (mut lo, mut hi) = (
+            (best as f64 - 1.0).max(0.0) * step,
+            (best as f64 + 1.0).min(CELLS as f64) * step,
+        );
+        for _ in 0..60 {
+            let (a, b) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+            if at(a) < at(b) {
+                lo = a;
+            } else {
+                hi = b;
+            }
+        }
+        let w = at(best as f64 * step).max(at(0.5 * (lo + hi)));
+        match side {
+            Side::AtMost => w,
+            Side::AtLeast => -w,
+        }
+    };
+    let holds = |rho: f64| match side {
+        Side::AtMost => worst(rho) <= limit,
+        Side::AtLeast => worst(rho) >= limit,
+    };
+    let g = lin.grad.norm();
+    let tangent_root = if g > 0.0 { slack / g } else { f64::INFINITY };
+    // An upper end of the bisection: the tangent's root for `AtMost` (the bound rises at least
+    // as fast as the tangent); r, where the bound reaches 0, for `AtLeast`.
+    let mut hi = match side {
+        Side::AtMost => tangent_root.min(h),
+        Side::AtLeast => r,
+    };
+    let mut lo = 0.0;
+    if holds(hi) {
+        lo = hi;
+    } else {
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if holds(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            if hi - lo <= 1e-12 * hi {
+                break;
+            }
+        }
+    }
+    let rho = match side {
+        Side::AtMost => lo,
+        Side::AtLeast => lo.max(tangent_root),
+    };
+    if rho.is_nan() || rho <= 0.0 {
+        return None;
+    }
+    let dir = if g > 0.0 { lin.grad / g } else { -rf.normal };
+    Some(Linear {
+        grad: dir * (slack / rho),
+        ..lin
+    })
+}
+
 /// Outward normal angle ν_k of edge k, as a function of its vertices: 2/L per unit of vertex
 /// displacement (each end moving across the edge turns it by 1/L). Independent of the centre of
 /// mass.
@@ -175,6 +288,15 @@ fn push_normal(pf: &PushFunction, edge: usize) -> Linear {
         value: pf.normals[edge],
         grad: Vector3::zeros(),
         vertex: 2.0 / length,
+    }
+}
+
+/// The flush jaw angle ν_k + π of edge k of `pf`'s polygon ([`push_normal`] turned by π).
+pub fn push_flush(pf: &PushFunction, edge: usize) -> Linear {
+    let nu = push_normal(pf, edge);
+    Linear {
+        value: pf.flush_jaw_angle(edge),
+        ..nu
     }
 }
 
@@ -226,7 +348,7 @@ pub fn phi_a(rf: &RestingFace, pf: &PushFunction, vertex: usize) -> Linear {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::hull::{convex_hull, FaceId, Polyhedron};
+    use crate::hull::{convex_hull, FaceId, Polyhedron, VertexId};
     use crate::planar::push_function;
     use crate::pose::{resting_face, Stability, StabilityBand};
     use crate::shapes::random_convex;
@@ -355,5 +477,93 @@ mod tests {
             // θ about any edge: d = h = ½, so |∇θ| = 1/√(d² + h²) = √2.
             assert!((tip_angle(&rf, k).grad.norm() - 2f64.sqrt()).abs() < 1e-12);
         }
+    }
+
+    /// The pass over every edge of the box `[0,1]³` resting on its bottom with its centre of mass at
+    /// `com + u`, for shifts u on the sphere of radius `rho` (a Fibonacci lattice), addressed by the
+    /// edge's first hull vertex.
+    fn passes_on_sphere(com: Point3<f64>, rho: f64, edge_start: VertexId) -> Vec<f64> {
+        let (h, bottom) = unit_box();
+        let band = StabilityBand::numerical(&h, &Tolerances::default());
+        let n = 4000;
+        (0..n)
+            .map(|i| {
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+                let a = i as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+                let s = (1.0 - z * z).sqrt();
+                let u = Vector3::new(s * a.cos(), s * a.sin(), z) * rho;
+                let rf = resting_face(&h, &(com + u), bottom, &band);
+                rf.pass(rf.edge_from(edge_start).unwrap().0)
+            })
+            .collect()
+    }
+
+    fn unit_box() -> (Polyhedron, FaceId) {
+        let mut p = Vec::new();
+        for x in [0.0, 1.0] {
+            for y in [0.0, 1.0] {
+                for z in [0.0, 1.0] {
+                    p.push(Point3::new(x, y, z));
+                }
+            }
+        }
+        let h = convex_hull(&p, &Tolerances::default()).unwrap();
+        let bottom = h.faces.iter().find(|f| f.normal.z < -0.5).unwrap().id;
+        (h, bottom)
+    }
+
+    #[test]
+    fn bounded_pass_holds_on_the_ball_its_root_claims_and_no_further() {
+        let (h, bottom) = unit_box();
+        let band = StabilityBand::numerical(&h, &Tolerances::default());
+        let limit = 1e-3;
+        // A shallow pass: O 0.02 from the edge x = 0, the centre of mass ½ high (pass ≈ r²/2h
+        // = 4e-4); the condition keeps it at most the limit.
+        let com = Point3::new(0.02, 0.5, 0.5);
+        let rf = resting_face(&h, &com, bottom, &band);
+        let k = (0..rf.len())
+            .min_by(|&a, &b| rf.pass(a).total_cmp(&rf.pass(b)))
+            .unwrap();
+        let start = rf.hull_vertices[k];
+        let bounded = pass_bounded(&rf, k, limit, Side::AtMost).unwrap();
+        let rho = (limit - bounded.value) / bounded.grad.norm();
+        let tangent = pass(&rf, k);
+        let tangent_rho = (limit - tangent.value) / tangent.grad.norm();
+        let inside = passes_on_sphere(com, rho * (1.0 - 1e-9), start);
+        let beyond = passes_on_sphere(com, rho * 1.02, start);
+        let max = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max);
+        assert!(max(&inside) <= limit + 1e-12, "{} > {limit}", max(&inside));
+        assert!(
+            max(&beyond) > limit,
+            "not tight: {} at 1.02 ρ*",
+            max(&beyond)
+        );
+        // The tangent promised more than the pass allows (the case the bound is for).
+        assert!(
+            tangent_rho > 1.05 * rho,
+            "tangent {tangent_rho}, bound {rho}"
+        );
+        assert!(max(&passes_on_sphere(com, tangent_rho, start)) > limit);
+
+        // A deep pass (the cube's centre): the condition keeps it at least the limit, and the
+        // bound allows about twice the tangent's shift.
+        let com = Point3::new(0.5, 0.5, 0.5);
+        let rf = resting_face(&h, &com, bottom, &band);
+        let start = rf.hull_vertices[0];
+        let bounded = pass_bounded(&rf, 0, limit, Side::AtLeast).unwrap();
+        let rho = (bounded.value - limit) / bounded.grad.norm();
+        let tangent = pass(&rf, 0);
+        let tangent_rho = (tangent.value - limit) / tangent.grad.norm();
+        let min = |v: &[f64]| v.iter().cloned().fold(f64::MAX, f64::min);
+        assert!(min(&passes_on_sphere(com, rho * (1.0 - 1e-9), start)) >= limit);
+        assert!(min(&passes_on_sphere(com, rho * 1.02, start)) < limit);
+        assert!(
+            rho > 1.5 * tangent_rho,
+            "bound {rho}, tangent {tangent_rho}"
+        );
+
+        // Already past the limit: no bound.
+        assert!(pass_bounded(&rf, 0, 1.0, Side::AtLeast).is_none());
+        assert!(pass_bounded(&rf, 0, 1e-6, Side::AtMost).is_none());
     }
 }

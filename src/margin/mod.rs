@@ -32,11 +32,18 @@
 //!   breakpoints β_v + π that bound it ([`crate::planar::push_function`]; of the jaw's footprint
 //!   where the device's jaw reaches beyond the face, [`crate::lift`]); a breakpoint moves with the
 //!   centre of mass (the polar angle of a vertex about O), a flush jaw angle does not;
+//! * and clear of the edges the jaw's friction may hold
+//!   ([`crate::planar::PushFunction::with_jaw_friction`], [`crate::planar::Hold`]): an unstable
+//!   edge of the basin the push turns the part over stays unheld (its miss above the friction
+//!   angle); before one it does not reach, the push stays short of where a hold would begin (the
+//!   missed vertex's direction + π ∓ the friction angle), or, where that allows larger errors,
+//!   the edge stays unheld;
 //! * at a tilt, the tilt stays on the same side of the state's transitional angle
 //!   θ = atan(d/h) ([`crate::tip`]), a reachable tip stays below its limit, and the commanded tilt
 //!   within the device's `max_tilt`;
 //! * the structure the transitions rely on stays: faces a tip lands on and the final face stay
-//!   stable (d_k > 0), every unstable face stays unstable, every push-unstable edge of a stable
+//!   stable (d_k > 0) and deeper than shallow (every pass above the part tolerance, else the
+//!   part drains off it), every unstable face stays unstable, every push-unstable edge of a stable
 //!   face stays push-unstable (the signs of δ⁻_k, δ⁺_k), and the edges pushes end on stay
 //!   push-stable, and every shallow face stays shallow (its pass within the part tolerance, the
 //!   basin it drains into deeper: otherwise it may become a face the part rests on, a start) —
@@ -48,7 +55,10 @@
 //! may survive larger errors than the margin (`tests/margin.rs` shows one).
 //!
 //! Each condition is linearised in the errors ([`Linear`]: analytic gradients in Δc) and
-//! written as a robust linear/second-order-cone constraint ([`solve`]). We solve, with Clarabel:
+//! written as a robust linear/second-order-cone constraint ([`solve`]). A pass (the rise over an
+//! edge, which decides shallow faces) is convex in Δc, so its tangent would overstate how far a
+//! shallow face may move: its conditions take the pass's worst case on the ball instead
+//! (`linearise::pass_bounded`). We solve, with Clarabel:
 //! (a) the largest uniform scale t such that all errors within t·(w_α, w_θ, w_ρ) keep the plan
 //! valid, angles fixed; (b) the same with the nominal angles free — the **re-centred** plan.
 //! The criteria of the paper's Lemma and Theorem get their centre-of-mass margins from the same
@@ -87,6 +97,7 @@ mod monte_carlo;
 pub use criteria::{lemma_margins, theorem_margin, FaceLemmaMargin, LemmaAngle, TheoremMargin};
 pub use error::MarginError;
 pub use linearise::Linear;
+use linearise::Side;
 pub use lp::{
     solve, AngleMode, BallForm, LpSolution, MarginStatus, RobustRow, SolverOptions, Weights,
 };
@@ -100,10 +111,10 @@ use crate::hull::{FaceId, Polyhedron};
 use crate::plan::{
     symmetry_of, Action, PlanModel, PlanOptions, StateId, StateKind, Step, StepKind, SymmetryGroup,
 };
-use crate::planar::{wrap_period, wrap_pi, wrap_tau};
-use crate::pose::EdgeId;
+use crate::planar::{wrap_period, wrap_pi, wrap_tau, PushFunction};
 use crate::pose::Landscape;
 use crate::pose::Stability;
+use crate::pose::{EdgeId, RestingFace};
 use crate::replay::LandingTurn;
 use crate::tip::{locate_break, tilt, transitional, BreakKind, Tilts};
 
@@ -681,6 +692,7 @@ pub fn conditions(
         landed,
         fd_step: options.finite_difference_step,
         rows: Vec::new(),
+        weights: weights(land, options),
         jaw_cache: HashMap::new(),
         break_cache: HashMap::new(),
         must_stay_stable: BTreeSet::new(),
@@ -730,6 +742,8 @@ struct ConditionRows<'a, 'l, 'h> {
     landed: Vec<f64>,
     fd_step: f64,
     rows: Vec<RobustRow>,
+    /// The error set's unit weights, to choose between sufficient conditions.
+    weights: lp::Weights,
     jaw_cache: HashMap<StateId, (Linear, f64)>,
     break_cache: HashMap<(FaceId, EdgeId, u64), Linear>,
     /// Faces whose stability some transition relies on.
@@ -820,6 +834,116 @@ impl ConditionRows<'_, '_, '_> {
             vertex: jaw.vertex + b_hi.vertex,
             label: what("upper", hi_v),
         });
+        let on = if footprint {
+            " of the jaw's footprint"
+        } else {
+            ""
+        };
+        let prefix = format!("step {i} (push): face {} to edge {e},", st.face.0);
+        let psi = jaw.value + step.angle;
+        self.holds(
+            i,
+            psi,
+            (rf, pf, &prefix, on),
+            [basin[0], width],
+            (jaw, dtheta),
+        );
+    }
+
+    /// The rows that keep a push of step `i` at relative jaw angle `psi` clear of the edges the jaw's friction
+    /// may hold ([`crate::planar::PushFunction::with_jaw_friction`]) in its basin (`basin`: start
+    /// and width): an unstable edge the part turns over on its way stays unheld, its miss above
+    /// the friction angle; the push stays short of the jaw angles a held edge beyond it contests,
+    /// which end where the jaw may stick on the missed vertex (its polar angle + π less the
+    /// friction angle, or the vertex's cone). Without these a centre of mass that makes an edge
+    /// hold leaves the push a tie the margin did not see.
+    fn holds(
+        &mut self,
+        i: usize,
+        psi: f64,
+        (rf, pf, prefix, on): (&RestingFace, &PushFunction, &str, &str),
+        [lo_b, width]: [f64; 2],
+        (jaw, dtheta): (Linear, f64),
+    ) {
+        let friction = self.t.model.device().friction_band();
+        if friction.is_nan() || friction <= pf.tie_tolerance() {
+            return;
+        }
+        let s_psi = wrap_tau(psi - lo_b);
+        let yaw = self.landed[i];
+        let var = i - 1;
+        for h in pf.holds() {
+            let f_rel = wrap_tau(h.flush - lo_b);
+            if f_rel >= width {
+                continue;
+            }
+            let k = h.edge;
+            let label = |what: &str| format!("{prefix} {what} edge {k}{on}");
+            // The push turns the part over edge k when ψ lies beyond it from the stable edge,
+            // on the side its contest would cover.
+            let beyond = if h.toward_start {
+                s_psi > f_rel
+            } else {
+                s_psi < f_rel
+            };
+            let miss = if h.toward_start {
+                linearise::lead(rf, pf, k).neg()
+            } else {
+                linearise::trail(rf, pf, k).neg()
+            };
+            let unheld = RobustRow {
+                angle: None,
+                constant: miss.value - friction,
+                push_l1: 0.0,
+                tilt_l1: 0.0,
+                com: miss.grad,
+                vertex: miss.vertex,
+                label: label("the jaw's friction holds no"),
+            };
+            if beyond {
+                self.rows.push(unheld);
+                continue;
+            }
+            // Where the contest would begin: the neighbour's flush angle when the friction
+            // reaches across the whole cone, else the missed vertex's direction + π ∓ friction.
+            let inner = if h.sticks(friction) >= h.cone {
+                linearise::push_flush(pf, h.neighbour)
+            } else {
+                let b = linearise::point_angle(rf, pf.polygon[h.vertex]);
+                let shift = if h.toward_start {
+                    PI - friction
+                } else {
+                    PI + friction
+                };
+                Linear {
+                    value: b.value + shift,
+                    ..b
+                }
+            };
+            // ψ stays below the contest's start (above its end for a contest below ψ), in the
+            // basin's unwrapped angles (a basin may be wider than π).
+            let sign = if h.toward_start { -1.0 } else { 1.0 };
+            let inner_rel = f_rel + wrap_pi(inner.value - h.flush);
+            let short = RobustRow {
+                angle: Some((var, sign)),
+                constant: sign * (s_psi - inner_rel) - yaw,
+                push_l1: 1.0,
+                tilt_l1: dtheta,
+                com: (jaw.grad - inner.grad) * sign,
+                vertex: jaw.vertex + inner.vertex,
+                label: label("short of the jaw angles the jaw's friction holds"),
+            };
+            // Short of an edge that does not hold, either keeps the push decided: it stays
+            // unheld, or the push stays short of where a hold would begin. The one that allows
+            // the larger errors alone is kept (each is sufficient).
+            let scale = |r: &RobustRow| r.constant / r.worst_case(&self.weights);
+            let keep = if h.miss >= friction && scale(&unheld) > scale(&short) {
+                unheld
+            } else {
+                short
+            };
+            self.rows.push(keep);
+        }
     }
 
     /// A squeeze of step `i` on state `s` stays in the basin of the orientation it settles in.
@@ -1034,6 +1158,20 @@ fn structural_rows(
                 for (k, d) in dist.iter().enumerate() {
                     rows.push(plain(d, format!("face {f} stays stable (edge {k})")));
                 }
+                // A stable face whose barrier sinks to the shallow limit is shallow, one the part
+                // drains off (`Landscape` module doc): a plate standing on its narrow end, its
+                // centre of mass moved towards one side, falls back off that end.
+                let limit = Linear::constant(land.band().shallow);
+                if limit.value > 0.0 {
+                    for k in 0..rf.len() {
+                        let pass = linearise::pass_bounded(rf, k, limit.value, Side::AtLeast)
+                            .unwrap_or_else(|| linearise::pass(rf, k));
+                        rows.push(plain(
+                            &pass.minus(&limit),
+                            format!("face {f} stays deeper than shallow (pass over edge {k})"),
+                        ));
+                    }
+                }
             }
             Stability::Unstable => {
                 let d = dist[nearest].neg();
@@ -1053,8 +1191,11 @@ fn structural_rows(
             // real part may rest on and so a start of every plan (`Landscape::may_rest_on`).
             Stability::Shallow => {
                 if let Some(k) = rf.drain {
-                    let pass = linearise::pass(rf, k.0);
+                    // Bounded by the pass's worst case, not its tangent, which the pass's
+                    // curvature overtakes on so shallow a face.
                     let limit = Linear::constant(land.band().shallow);
+                    let pass = linearise::pass_bounded(rf, k.0, limit.value, Side::AtMost)
+                        .unwrap_or_else(|| linearise::pass(rf, k.0));
                     rows.push(plain(
                         &limit.minus(&pass),
                         format!("face {f} stays shallow (pass over edge {k})"),
