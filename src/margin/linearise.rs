@@ -141,30 +141,55 @@ pub enum Side {
     AtLeast,
 }
 
+/// Cells of the grid over the split of a shift between in-plane and vertical in
+/// [`pass_bounded`], before a ternary search refines the best one.
+const PASS_BOUND_CELLS: usize = 32;
+/// Ternary-search steps in the best cell: (2/3)^60 of a cell, below rounding.
+const PASS_BOUND_REFINE: usize = 60;
+/// Relative width to which [`pass_bounded`] bisects its radius (rounding, not a tolerance).
+const PASS_BOUND_BISECTION: f64 = 1e-12;
+
 /// [`pass`] for a condition that keeps it on `side` of `limit`: the same value, its gradient's
 /// length set so that the linear condition reaches its bound at the centre-of-mass shift ρ*
-/// where the real pass first can, not where its tangent does. None when the pass is not on
-/// `side` of the limit already.
+/// where the real pass first can, not where its tangent does.
 ///
 /// The pass f(r, h) = √(r² + h²) − h rises with O's distance r to the edge segment and falls with
 /// the centre of mass's height h. A shift of length ρ moves r by at most its in-plane part and h by
 /// its vertical part, so on the ball of radius ρ the pass lies between
 /// min over φ of f(max(r − ρ cos φ, 0), h + ρ sin φ) and max over φ of f(r + ρ cos φ, h − ρ sin φ);
-/// ρ* is bisected on the bound that faces the limit. The tangent alone would be wrong one way and
-/// needlessly strict the other: the pass is convex in the centre of mass (r is a distance to a
-/// convex set, inside a norm that grows with it), so the tangent underestimates it: on a shallow
-/// face, whose pass is about r²/2h, the tangent's root lies beyond ρ*; on a cube it lies at half
-/// of ρ*. For `AtLeast` the larger of the tangent's root and the bound's is kept (both are
-/// sufficient).
-pub fn pass_bounded(rf: &RestingFace, edge: usize, limit: f64, side: Side) -> Option<Linear> {
+/// ρ* is bisected on the bound that faces the limit. The pass is convex in the centre of mass (r
+/// is a distance to a convex set, inside a norm that grows with it), so its tangent
+/// underestimates it:
+/// * `AtMost` (a shallow face stays shallow, pass about r²/2h): the tangent's root lies beyond ρ*,
+///   so a bound on the tangent overstates the margin. The worst case is convex in ρ, so the chord
+///   to ρ* bounds it at every radius up to ρ*: the row holds wherever the margin puts the
+///   centre of mass, whatever other errors share it. A bound that cannot be found (the shift
+///   would reach the table) leaves no margin: the value returned sits on the limit.
+/// * `AtLeast` (a stable face stays deeper than shallow): the tangent bounds the pass from below
+///   everywhere but needlessly (on a cube its root is about 0.6 ρ*). The chord to ρ* is exact at
+///   its root only (the worst case is concave below it), so it is the right row only where the
+///   centre of mass is the row's only error; the larger of the tangent's root and ρ* is kept.
+///
+/// A condition that fails at zero error keeps the tangent (its row is violated either way).
+pub fn pass_bounded(rf: &RestingFace, edge: usize, limit: f64, side: Side) -> Linear {
     let lin = pass(rf, edge);
     let slack = match side {
         Side::AtMost => limit - lin.value,
         Side::AtLeast => lin.value - limit,
     };
     let (r, h) = (rf.pass_foot(edge).coords.norm(), rf.com_height);
-    if slack <= 0.0 || h <= 0.0 {
-        return None;
+    if slack <= 0.0 {
+        return lin;
+    }
+    let no_margin = Linear {
+        value: limit,
+        ..lin
+    };
+    if h <= 0.0 {
+        return match side {
+            Side::AtMost => no_margin,
+            Side::AtLeast => lin,
+        };
     }
     let f = |r: f64, h: f64| r.hypot(h) - h;
     // The bound on the sphere of radius ρ, as a function of the split φ of the shift between
@@ -180,16 +205,15 @@ pub fn pass_bounded(rf: &RestingFace, edge: usize, limit: f64, side: Side) -> Op
                 Side::AtLeast => -f((r - rho * c).max(0.0), h + rho * s),
             }
         };
-        const CELLS: usize = 32;
-        let step = std::f64::consts::FRAC_PI_2 / CELLS as f64;
-        let best = (0..=CELLS)
+        let step = std::f64::consts::FRAC_PI_2 / PASS_BOUND_CELLS as f64;
+        let best = (0..=PASS_BOUND_CELLS)
             .max_by(|&a, &b| at(a as f64 * step).total_cmp(&at(b as f64 * step)))
             .expect("the grid has points");
         let (mut lo, mut hi) = (
             (best as f64 - 1.0).max(0.0) * step,
-            (best as f64 + 1.0).min(CELLS as f64) * step,
+            (best as f64 + 1.0).min(PASS_BOUND_CELLS as f64) * step,
         );
-        for _ in 0..60 {
+        for _ in 0..PASS_BOUND_REFINE {
             let (a, b) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
             if at(a) < at(b) {
                 lo = a;
@@ -203,7 +227,7 @@ pub fn pass_bounded(rf: &RestingFace, edge: usize, limit: f64, side: Side) -> Op
             Side::AtLeast => -w,
         }
     };
-    let holds = |rho: f64| match side {
+    let within = |rho: f64| match side {
         Side::AtMost => worst(rho) <= limit,
         Side::AtLeast => worst(rho) >= limit,
     };
@@ -216,18 +240,15 @@ pub fn pass_bounded(rf: &RestingFace, edge: usize, limit: f64, side: Side) -> Op
         Side::AtLeast => r,
     };
     let mut lo = 0.0;
-    if holds(hi) {
+    if within(hi) {
         lo = hi;
     } else {
-        for _ in 0..200 {
+        while hi - lo > PASS_BOUND_BISECTION * hi {
             let mid = 0.5 * (lo + hi);
-            if holds(mid) {
+            if within(mid) {
                 lo = mid;
             } else {
                 hi = mid;
-            }
-            if hi - lo <= 1e-12 * hi {
-                break;
             }
         }
     }
@@ -235,14 +256,19 @@ pub fn pass_bounded(rf: &RestingFace, edge: usize, limit: f64, side: Side) -> Op
         Side::AtMost => lo,
         Side::AtLeast => lo.max(tangent_root),
     };
-    if rho.is_nan() || rho <= 0.0 {
-        return None;
+    if rho.is_nan() || rho <= 0.0 || rho.is_infinite() {
+        return match side {
+            Side::AtMost => no_margin,
+            Side::AtLeast => lin,
+        };
     }
-    let dir = if g > 0.0 { lin.grad / g } else { -rf.normal };
-    Some(Linear {
+    // Only the gradient's length enters the margin; where the pass is flat its direction is
+    // the one the pass rises in (the centre of mass lowered, n).
+    let dir = if g > 0.0 { lin.grad / g } else { rf.normal };
+    Linear {
         grad: dir * (slack / rho),
         ..lin
-    })
+    }
 }
 
 /// Outward normal angle ν_k of edge k, as a function of its vertices: 2/L per unit of vertex
@@ -382,68 +408,84 @@ mod tests {
         })
     }
 
-    #[test]
-    fn gradients_match_finite_differences_on_random_polyhedra() {
+    /// Calls `each` with every stable face of the random polyhedra of `seeds` (hull, centre of
+    /// mass, the resting face and its push function).
+    fn stable_faces(
+        seeds: std::ops::Range<u64>,
+        mut each: impl FnMut(u64, &Polyhedron, &Point3<f64>, &RestingFace, &PushFunction),
+    ) {
         let tol = Tolerances::default();
-        let mut checked = 0;
-        for seed in 0..6 {
+        for seed in seeds {
             let (h, com) = hull_of(seed);
             for f in &h.faces {
                 let rf = resting_face(&h, &com, f.id, &StabilityBand::numerical(&h, &tol));
-                if rf.stability != Stability::Stable {
-                    continue;
-                }
-                let pf = push_function(&rf.polygon, &tol).unwrap();
-                for k in 0..rf.len() {
-                    // The polygon's start vertex may change with the COM: address by hull vertex.
-                    let hv = rf.hull_vertices[k];
-                    let idx = |r: &RestingFace| r.edge_from(hv).unwrap().0;
-                    let pairs: [(Linear, Vector3<f64>, &str); 6] = [
-                        (
-                            vertex_angle(&rf, k),
-                            fd(&h, &com, f.id, |r| vertex_angle(r, idx(r)).value),
-                            "β",
-                        ),
-                        (
-                            edge_distance(&rf, k),
-                            fd(&h, &com, f.id, |r| r.edge_distances[idx(r)]),
-                            "d",
-                        ),
-                        (com_height(&rf), fd(&h, &com, f.id, |r| r.com_height), "h"),
-                        (
-                            tip_angle(&rf, k),
-                            fd(&h, &com, f.id, |r| r.tip_angle(EdgeId(idx(r)))),
-                            "θ",
-                        ),
-                        (
-                            phi_c(&rf, &pf, k),
-                            fd(&h, &com, f.id, |r| {
-                                crate::planar::phi_angles(&r.polygon).phi_c[idx(r)]
-                            }),
-                            "φ_c",
-                        ),
-                        (
-                            phi_a(&rf, &pf, k),
-                            fd(&h, &com, f.id, |r| {
-                                crate::planar::phi_angles(&r.polygon).phi_a[idx(r)]
-                            }),
-                            "φ_a",
-                        ),
-                    ];
-                    for (lin, num, what) in pairs {
-                        let scale = lin.grad.norm().max(1.0 / h.diagonal);
-                        assert!(
-                            (lin.grad - num).norm() <= 1e-5 * scale,
-                            "seed {seed} face {} vertex {k} {what}: analytic {:?} vs numeric {:?}",
-                            f.id.0,
-                            lin.grad,
-                            num
-                        );
-                        checked += 1;
-                    }
+                if rf.stability == Stability::Stable {
+                    each(
+                        seed,
+                        &h,
+                        &com,
+                        &rf,
+                        &push_function(&rf.polygon, &tol).unwrap(),
+                    );
                 }
             }
         }
+    }
+
+    #[test]
+    fn gradients_match_finite_differences_on_random_polyhedra() {
+        let mut checked = 0;
+        stable_faces(0..6, |seed, h, com, rf, pf| {
+            let face = rf.face;
+            for k in 0..rf.len() {
+                // The polygon's start vertex may change with the COM: address by hull vertex.
+                let hv = rf.hull_vertices[k];
+                let idx = |r: &RestingFace| r.edge_from(hv).unwrap().0;
+                let pairs: [(Linear, Vector3<f64>, &str); 6] = [
+                    (
+                        vertex_angle(rf, k),
+                        fd(h, com, face, |r| vertex_angle(r, idx(r)).value),
+                        "β",
+                    ),
+                    (
+                        edge_distance(rf, k),
+                        fd(h, com, face, |r| r.edge_distances[idx(r)]),
+                        "d",
+                    ),
+                    (com_height(rf), fd(h, com, face, |r| r.com_height), "h"),
+                    (
+                        tip_angle(rf, k),
+                        fd(h, com, face, |r| r.tip_angle(EdgeId(idx(r)))),
+                        "θ",
+                    ),
+                    (
+                        phi_c(rf, pf, k),
+                        fd(h, com, face, |r| {
+                            crate::planar::phi_angles(&r.polygon).phi_c[idx(r)]
+                        }),
+                        "φ_c",
+                    ),
+                    (
+                        phi_a(rf, pf, k),
+                        fd(h, com, face, |r| {
+                            crate::planar::phi_angles(&r.polygon).phi_a[idx(r)]
+                        }),
+                        "φ_a",
+                    ),
+                ];
+                for (lin, num, what) in pairs {
+                    let scale = lin.grad.norm().max(1.0 / h.diagonal);
+                    assert!(
+                        (lin.grad - num).norm() <= 1e-5 * scale,
+                        "seed {seed} face {} vertex {k} {what}: analytic {:?} vs numeric {:?}",
+                        face.0,
+                        lin.grad,
+                        num
+                    );
+                    checked += 1;
+                }
+            }
+        });
         assert!(checked > 100, "only {checked} gradients checked");
     }
 
@@ -451,22 +493,12 @@ mod tests {
     fn square_corner_angle_gradient_is_hand_derived() {
         // Unit cube resting on its bottom face: a corner at (½, ½) relative to O has β = π/4 and
         // moving O by (1, 0) turns it by −y/r² … i.e. ∂β/∂u_x = y/r² = 1 (r² = ½).
-        let mut p = Vec::new();
-        for x in [0.0, 1.0] {
-            for y in [0.0, 1.0] {
-                for z in [0.0, 1.0] {
-                    p.push(Point3::new(x, y, z));
-                }
-            }
-        }
-        let tol = Tolerances::default();
-        let h = convex_hull(&p, &tol).unwrap();
-        let bottom = h.faces.iter().find(|f| f.normal.z < -0.5).unwrap().id;
+        let (h, bottom) = unit_box();
         let rf = resting_face(
             &h,
             &Point3::new(0.5, 0.5, 0.5),
             bottom,
-            &StabilityBand::numerical(&h, &tol),
+            &StabilityBand::numerical(&h, &Tolerances::default()),
         );
         for k in 0..4 {
             let b = vertex_angle(&rf, k);
@@ -477,6 +509,43 @@ mod tests {
             // θ about any edge: d = h = ½, so |∇θ| = 1/√(d² + h²) = √2.
             assert!((tip_angle(&rf, k).grad.norm() - 2f64.sqrt()).abs() < 1e-12);
         }
+    }
+
+    /// The near end of a friction hold's contest (`Hold::contest_start`, the margins' push rows)
+    /// moves with the centre of mass as the missed vertex's polar angle does, and not where the
+    /// friction spans the vertex's cone: central differences of the push function rebuilt on the
+    /// moved resting face.
+    #[test]
+    fn a_hold_s_contest_start_moves_as_its_linearisation_says() {
+        let tol = Tolerances::default();
+        let friction = 0.03_f64.atan();
+        let mut checked = 0;
+        stable_faces(0..40, |seed, h, com, rf, pf| {
+            for hold in pf.holds() {
+                let hv = rf.hull_vertices[hold.edge];
+                let start = |r: &RestingFace| {
+                    let q = push_function(&r.polygon, &tol).unwrap();
+                    let k = r.edge_from(hv).unwrap().0;
+                    let hold = q.holds().find(|x| x.edge == k).unwrap();
+                    hold.contest_start(friction)
+                };
+                let expected = if hold.spans_cone(friction) {
+                    push_flush(pf, hold.neighbour)
+                } else {
+                    point_angle(rf, pf.polygon[hold.vertex])
+                };
+                let got = fd(h, com, rf.face, start);
+                assert!(
+                    (got - expected.grad).norm() <= 1e-4 * (1.0 + got.norm()),
+                    "seed {seed} face {:?} edge {}: fd {got:?}, linear {:?}",
+                    rf.face,
+                    hold.edge,
+                    expected.grad
+                );
+                checked += 1;
+            }
+        });
+        assert!(checked > 20, "only {checked} holds");
     }
 
     /// The pass over every edge of the box `[0,1]³` resting on its bottom with its centre of mass at
@@ -525,7 +594,7 @@ mod tests {
             .min_by(|&a, &b| rf.pass(a).total_cmp(&rf.pass(b)))
             .unwrap();
         let start = rf.hull_vertices[k];
-        let bounded = pass_bounded(&rf, k, limit, Side::AtMost).unwrap();
+        let bounded = pass_bounded(&rf, k, limit, Side::AtMost);
         let rho = (limit - bounded.value) / bounded.grad.norm();
         let tangent = pass(&rf, k);
         let tangent_rho = (limit - tangent.value) / tangent.grad.norm();
@@ -550,7 +619,7 @@ mod tests {
         let com = Point3::new(0.5, 0.5, 0.5);
         let rf = resting_face(&h, &com, bottom, &band);
         let start = rf.hull_vertices[0];
-        let bounded = pass_bounded(&rf, 0, limit, Side::AtLeast).unwrap();
+        let bounded = pass_bounded(&rf, 0, limit, Side::AtLeast);
         let rho = (bounded.value - limit) / bounded.grad.norm();
         let tangent = pass(&rf, 0);
         let tangent_rho = (tangent.value - limit) / tangent.grad.norm();
@@ -562,8 +631,8 @@ mod tests {
             "bound {rho}, tangent {tangent_rho}"
         );
 
-        // Already past the limit: no bound.
-        assert!(pass_bounded(&rf, 0, 1.0, Side::AtLeast).is_none());
-        assert!(pass_bounded(&rf, 0, 1e-6, Side::AtMost).is_none());
+        // Already past the limit: the tangent, whose condition fails at zero error.
+        assert_eq!(pass_bounded(&rf, 0, 1.0, Side::AtLeast), pass(&rf, 0));
+        assert_eq!(pass_bounded(&rf, 0, 1e-6, Side::AtMost), pass(&rf, 0));
     }
 }

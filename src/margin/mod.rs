@@ -36,8 +36,9 @@
 //!   ([`crate::planar::PushFunction::with_jaw_friction`], [`crate::planar::Hold`]): an unstable
 //!   edge of the basin the push turns the part over stays unheld (its miss above the friction
 //!   angle); before one it does not reach, the push stays short of where a hold would begin (the
-//!   missed vertex's direction + π ∓ the friction angle), or, where that allows larger errors,
-//!   the edge stays unheld;
+//!   missed vertex's direction + π ∓ the friction angle, or the neighbouring edge's flush angle
+//!   where the friction spans the vertex's cone), or, where that allows larger errors, the edge
+//!   stays unheld;
 //! * at a tilt, the tilt stays on the same side of the state's transitional angle
 //!   θ = atan(d/h) ([`crate::tip`]), a reachable tip stays below its limit, and the commanded tilt
 //!   within the device's `max_tilt`;
@@ -730,7 +731,13 @@ pub fn conditions(
             ),
         }
     }
-    structural_rows(land, t, &must_stay_stable, &push_stable, &mut rows);
+    structural_rows(
+        land,
+        t,
+        (&must_stay_stable, &push_stable),
+        options.weight_vertex == 0.0,
+        &mut rows,
+    );
     rows
 }
 
@@ -841,7 +848,7 @@ impl ConditionRows<'_, '_, '_> {
         };
         let prefix = format!("step {i} (push): face {} to edge {e},", st.face.0);
         let psi = jaw.value + step.angle;
-        self.holds(
+        self.friction_holds(
             i,
             psi,
             (rf, pf, &prefix, on),
@@ -850,14 +857,14 @@ impl ConditionRows<'_, '_, '_> {
         );
     }
 
-    /// The rows that keep a push of step `i` at relative jaw angle `psi` clear of the edges the jaw's friction
-    /// may hold ([`crate::planar::PushFunction::with_jaw_friction`]) in its basin (`basin`: start
-    /// and width): an unstable edge the part turns over on its way stays unheld, its miss above
-    /// the friction angle; the push stays short of the jaw angles a held edge beyond it contests,
-    /// which end where the jaw may stick on the missed vertex (its polar angle + π less the
-    /// friction angle, or the vertex's cone). Without these a centre of mass that makes an edge
-    /// hold leaves the push a tie the margin did not see.
-    fn holds(
+    /// The rows that keep the push of step `i` at jaw angle `psi` (in the face's table frame)
+    /// clear of the edges the jaw's friction may hold
+    /// ([`crate::planar::PushFunction::with_jaw_friction`]) in its basin (start and width): an
+    /// unstable edge the part turns over on its way stays unheld, its miss above the friction
+    /// angle; before an edge it does not reach, the push stays short of where that edge's contest
+    /// begins or would begin ([`crate::planar::Hold::contest_start`]). Without these a centre of
+    /// mass that makes an edge hold leaves the push a tie the margin did not see.
+    fn friction_holds(
         &mut self,
         i: usize,
         psi: f64,
@@ -904,20 +911,16 @@ impl ConditionRows<'_, '_, '_> {
                 self.rows.push(unheld);
                 continue;
             }
-            // Where the contest would begin: the neighbour's flush angle when the friction
-            // reaches across the whole cone, else the missed vertex's direction + π ∓ friction.
-            let inner = if h.sticks(friction) >= h.cone {
-                linearise::push_flush(pf, h.neighbour)
-            } else {
-                let b = linearise::point_angle(rf, pf.polygon[h.vertex]);
-                let shift = if h.toward_start {
-                    PI - friction
+            // Where the contest would begin (`Hold::contest_start`): the neighbour's flush angle
+            // when the friction reaches across the whole cone, which the centre of mass does not
+            // move; else the missed vertex's direction + π ∓ friction, which it turns as it turns
+            // that vertex's polar angle.
+            let inner = Linear {
+                value: h.contest_start(friction),
+                ..if h.spans_cone(friction) {
+                    linearise::push_flush(pf, h.neighbour)
                 } else {
-                    PI + friction
-                };
-                Linear {
-                    value: b.value + shift,
-                    ..b
+                    linearise::point_angle(rf, pf.polygon[h.vertex])
                 }
             };
             // ψ stays below the contest's start (above its end for a contest below ψ), in the
@@ -935,7 +938,9 @@ impl ConditionRows<'_, '_, '_> {
             };
             // Short of an edge that does not hold, either keeps the push decided: it stays
             // unheld, or the push stays short of where a hold would begin. The one that allows
-            // the larger errors alone is kept (each is sufficient).
+            // the larger errors at the error set's unit weights is kept (each is sufficient; the
+            // margins of one error alone and the re-centred plan's inherit the choice, so they
+            // may be smaller than the other row would allow).
             let scale = |r: &RobustRow| r.constant / r.worst_case(&self.weights);
             let keep = if h.miss >= friction && scale(&unheld) > scale(&short) {
                 unheld
@@ -1117,16 +1122,19 @@ impl ConditionRows<'_, '_, '_> {
 }
 
 /// The structure the transitions rely on (module doc): faces in `must_stay_stable` stay stable
-/// (a landing face that became unstable would roll on; the final face must exist); every
+/// and deeper than shallow (a landing face that became unstable or shallow would roll or drain
+/// on; the final face must exist); every
 /// unstable face stays unstable and every push-unstable edge of a stable face stays unstable (a
 /// new stable face or edge adds initial states the plan was not made for, or splits a basin);
 /// the edges in `push_stable` (push outcomes, the final edge) stay push-stable. A stable face or
-/// edge no transition relies on may disappear: it only removes initial states.
+/// edge no transition relies on may disappear: it only removes initial states. `com_alone`:
+/// the centre of mass is the only error the margin scales in these rows (no vertex
+/// displacements), which a pass's bound on the ball may use ([`linearise::pass_bounded`]).
 fn structural_rows(
     land: &Landscape,
     t: &Trace,
-    must_stay_stable: &BTreeSet<FaceId>,
-    push_stable: &BTreeSet<(FaceId, EdgeId)>,
+    (must_stay_stable, push_stable): (&BTreeSet<FaceId>, &BTreeSet<(FaceId, EdgeId)>),
+    com_alone: bool,
     rows: &mut Vec<RobustRow>,
 ) {
     let plain = |l: &Linear, label: String| RobustRow {
@@ -1159,13 +1167,18 @@ fn structural_rows(
                     rows.push(plain(d, format!("face {f} stays stable (edge {k})")));
                 }
                 // A stable face whose barrier sinks to the shallow limit is shallow, one the part
-                // drains off (`Landscape` module doc): a plate standing on its narrow end, its
-                // centre of mass moved towards one side, falls back off that end.
+                // drains off (`crate::pose` module doc): a plate standing on its narrow end, its
+                // centre of mass moved towards one side, falls back off that end. The pass's
+                // tangent bounds it from below everywhere; its bound on the ball is exact at its
+                // root only, so it serves where the centre of mass is the row's only error.
                 let limit = Linear::constant(land.band().shallow);
                 if limit.value > 0.0 {
                     for k in 0..rf.len() {
-                        let pass = linearise::pass_bounded(rf, k, limit.value, Side::AtLeast)
-                            .unwrap_or_else(|| linearise::pass(rf, k));
+                        let pass = if com_alone {
+                            linearise::pass_bounded(rf, k, limit.value, Side::AtLeast)
+                        } else {
+                            linearise::pass(rf, k)
+                        };
                         rows.push(plain(
                             &pass.minus(&limit),
                             format!("face {f} stays deeper than shallow (pass over edge {k})"),
@@ -1194,8 +1207,7 @@ fn structural_rows(
                     // Bounded by the pass's worst case, not its tangent, which the pass's
                     // curvature overtakes on so shallow a face.
                     let limit = Linear::constant(land.band().shallow);
-                    let pass = linearise::pass_bounded(rf, k.0, limit.value, Side::AtMost)
-                        .unwrap_or_else(|| linearise::pass(rf, k.0));
+                    let pass = linearise::pass_bounded(rf, k.0, limit.value, Side::AtMost);
                     rows.push(plain(
                         &limit.minus(&pass),
                         format!("face {f} stays shallow (pass over edge {k})"),

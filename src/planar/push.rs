@@ -96,8 +96,9 @@ pub struct Hold {
     /// Its flush jaw angle, in [0, 2π).
     pub flush: f64,
     /// Whether the perpendicular misses the edge's start (lead < 0): the part turns off the edge
-    /// towards the edges before it, and a held edge contests the jaw angles above its flush angle
-    /// to its basin's end. Otherwise it misses the end (trail < 0) and contests those below.
+    /// towards the edges before it, and a held edge contests the jaw angles from its
+    /// [`contest_start`](Hold::contest_start), just below its flush angle, up to its basin's end.
+    /// Otherwise it misses the end (trail < 0) and contests those below, mirrored.
     pub toward_start: bool,
     /// The missed end vertex (polygon index).
     pub vertex: usize,
@@ -115,6 +116,24 @@ impl Hold {
     /// edge is not held).
     pub fn sticks(&self, friction: f64) -> f64 {
         (friction - self.miss).min(self.cone)
+    }
+
+    /// Whether a jaw of friction angle `friction` may stick anywhere on the missed vertex's cone:
+    /// then the contest reaches the neighbouring edge's flush angle.
+    pub fn spans_cone(&self, friction: f64) -> bool {
+        self.sticks(friction) >= self.cone
+    }
+
+    /// The near end of the jaw angles the edge contests under a jaw of friction angle `friction`,
+    /// not wrapped: its flush angle less [`sticks`](Hold::sticks) (plus, when it misses its end).
+    /// Below the cone's limit it is the missed vertex's polar angle + π ∓ `friction`. For an edge
+    /// the friction does not hold, where a hold would begin.
+    pub fn contest_start(&self, friction: f64) -> f64 {
+        if self.toward_start {
+            self.flush - self.sticks(friction)
+        } else {
+            self.flush + self.sticks(friction)
+        }
     }
 }
 
@@ -366,11 +385,11 @@ impl PushFunction {
             .filter(|h| h.miss < friction)
             .map(|h| {
                 let [lo_b, hi_b] = self.basins[self.locate(h.flush).0];
-                let sticks = h.sticks(friction);
+                let start = h.contest_start(friction);
                 let (lo, hi) = if h.toward_start {
-                    (h.flush - sticks, h.flush + wrap_tau(hi_b - h.flush))
+                    (start, h.flush + wrap_tau(hi_b - h.flush))
                 } else {
-                    (h.flush - wrap_tau(h.flush - lo_b), h.flush + sticks)
+                    (h.flush - wrap_tau(h.flush - lo_b), start)
                 };
                 (h.edge, wrap_tau(lo), wrap_tau(lo) + (hi - lo))
             })
@@ -653,8 +672,24 @@ mod tests {
             .iter()
             .any(|&a| (a - wrap_pi(hi - plain.flush_jaw_angle(3))).abs() < 1e-12));
         // A friction angle short of the miss (μ_j = 0.02, 1.15°) holds nothing.
-        let slight = plain.with_jaw_friction(0.02_f64.atan());
+        let slight = plain.clone().with_jaw_friction(0.02_f64.atan());
         assert!(slight.contested.is_empty());
+        // The hold as the margins read it: the cut misses its end vertex 3 by 1.34°, whose cone
+        // runs to the top edge's flush angle; the contest's near end is the vertex's direction
+        // + π + the friction angle, where a hold at 0.02 would begin too.
+        let hold = plain.holds().find(|h| h.edge == 2).unwrap();
+        assert!(!hold.toward_start);
+        assert_eq!((hold.vertex, hold.neighbour), (3, 3));
+        assert!((hold.miss - 1.337_f64.to_radians()).abs() < 1e-5);
+        assert!((hold.cone - wrap_tau(plain.flush_jaw_angle(3) - flush)).abs() < 1e-12);
+        assert!((hold.contest_start(phi) - hi).abs() < 1e-12);
+        let beta = polar(&plain.polygon[3]);
+        assert!((wrap_pi(hold.contest_start(phi) - (beta + PI + phi))).abs() < 1e-12);
+        assert!(hold.contest_start(0.02_f64.atan()) < flush);
+        assert!(!hold.spans_cone(phi) && hold.spans_cone(PI / 2.0));
+        // Every unstable edge has its hold, and only those.
+        let unstable = (0..plain.len()).filter(|&k| plain.kinds[k] == EdgeKind::Unstable);
+        assert!(plain.holds().map(|h| h.edge).eq(unstable));
     }
 
     fn pts(v: &[(f64, f64)]) -> Vec<Point2<f64>> {
