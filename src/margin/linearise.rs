@@ -181,15 +181,17 @@ pub fn pass_bounded(rf: &RestingFace, edge: usize, limit: f64, side: Side) -> Li
     if slack <= 0.0 {
         return lin;
     }
-    let no_margin = Linear {
-        value: limit,
-        ..lin
+    // Where no bound is found: no margin for `AtMost` (the value sits on the limit), the
+    // tangent, valid everywhere, for `AtLeast`.
+    let unbounded = match side {
+        Side::AtMost => Linear {
+            value: limit,
+            ..lin
+        },
+        Side::AtLeast => lin,
     };
     if h <= 0.0 {
-        return match side {
-            Side::AtMost => no_margin,
-            Side::AtLeast => lin,
-        };
+        return unbounded;
     }
     let f = |r: f64, h: f64| r.hypot(h) - h;
     // The bound on the sphere of radius ρ, as a function of the split φ of the shift between
@@ -257,10 +259,7 @@ pub fn pass_bounded(rf: &RestingFace, edge: usize, limit: f64, side: Side) -> Li
         Side::AtLeast => lo.max(tangent_root),
     };
     if rho.is_nan() || rho <= 0.0 || rho.is_infinite() {
-        return match side {
-            Side::AtMost => no_margin,
-            Side::AtLeast => lin,
-        };
+        return unbounded;
     }
     // Only the gradient's length enters the margin; where the pass is flat its direction is
     // the one the pass rises in (the centre of mass lowered, n).
@@ -567,16 +566,10 @@ mod tests {
             .collect()
     }
 
+    /// The unit cube `[0,1]³` and its bottom face.
     fn unit_box() -> (Polyhedron, FaceId) {
-        let mut p = Vec::new();
-        for x in [0.0, 1.0] {
-            for y in [0.0, 1.0] {
-                for z in [0.0, 1.0] {
-                    p.push(Point3::new(x, y, z));
-                }
-            }
-        }
-        let h = convex_hull(&p, &Tolerances::default()).unwrap();
+        let cube = crate::shapes::cube(1.0).unwrap();
+        let h = convex_hull(&cube.vertices, &Tolerances::default()).unwrap();
         let bottom = h.faces.iter().find(|f| f.normal.z < -0.5).unwrap().id;
         (h, bottom)
     }
@@ -615,7 +608,7 @@ mod tests {
         assert!(max(&passes_on_sphere(com, tangent_rho, start)) > limit);
 
         // A deep pass (the cube's centre): the condition keeps it at least the limit, and the
-        // bound allows about twice the tangent's shift.
+        // bound allows more than the tangent (its root is about 0.6 of the bound's).
         let com = Point3::new(0.5, 0.5, 0.5);
         let rf = resting_face(&h, &com, bottom, &band);
         let start = rf.hull_vertices[0];

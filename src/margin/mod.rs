@@ -810,6 +810,7 @@ impl ConditionRows<'_, '_, '_> {
         // α_i + e_i: each turn is executed within its own error ([`crate::device`]); the
         // part aligned with the jaw as it really was, so an earlier error does not add.
         let coupling = 1.0;
+        let prefix = format!("step {i} (push): face {} to edge {e},", st.face.0);
         let what = |side: &str, v: usize| {
             let at = if footprint {
                 let p = polygon[v];
@@ -817,10 +818,7 @@ impl ConditionRows<'_, '_, '_> {
             } else {
                 format!("hull vertex {}", rf.hull_vertices[v])
             };
-            format!(
-                "step {i} (push): face {} to edge {e}, {side} breakpoint at {at}",
-                st.face.0
-            )
+            format!("{prefix} {side} breakpoint at {at}")
         };
         // The tilt that produced a landing turned by its error turns the jaw it left.
         self.rows.push(RobustRow {
@@ -846,28 +844,25 @@ impl ConditionRows<'_, '_, '_> {
         } else {
             ""
         };
-        let prefix = format!("step {i} (push): face {} to edge {e},", st.face.0);
-        let psi = jaw.value + step.angle;
         self.friction_holds(
-            i,
-            psi,
+            (var, s_lo, yaw),
             (rf, pf, &prefix, on),
             [basin[0], width],
             (jaw, dtheta),
         );
     }
 
-    /// The rows that keep the push of step `i` at jaw angle `psi` (in the face's table frame)
-    /// clear of the edges the jaw's friction may hold
-    /// ([`crate::planar::PushFunction::with_jaw_friction`]) in its basin (start and width): an
+    /// The rows that keep a push clear of the edges the jaw's friction may hold
+    /// ([`crate::planar::PushFunction::with_jaw_friction`]) in its basin (start and width): the
+    /// push's deviation variable `var`, its jaw angle `s_psi` past the basin's start and the turn
+    /// `yaw` the landings before it may add, as the basin rows have them. An
     /// unstable edge the part turns over on its way stays unheld, its miss above the friction
     /// angle; before an edge it does not reach, the push stays short of where that edge's contest
     /// begins or would begin ([`crate::planar::Hold::contest_start`]). Without these a centre of
     /// mass that makes an edge hold leaves the push a tie the margin did not see.
     fn friction_holds(
         &mut self,
-        i: usize,
-        psi: f64,
+        (var, s_psi, yaw): (usize, f64, f64),
         (rf, pf, prefix, on): (&RestingFace, &PushFunction, &str, &str),
         [lo_b, width]: [f64; 2],
         (jaw, dtheta): (Linear, f64),
@@ -876,9 +871,6 @@ impl ConditionRows<'_, '_, '_> {
         if friction.is_nan() || friction <= pf.tie_tolerance() {
             return;
         }
-        let s_psi = wrap_tau(psi - lo_b);
-        let yaw = self.landed[i];
-        let var = i - 1;
         for h in pf.holds() {
             let f_rel = wrap_tau(h.flush - lo_b);
             if f_rel >= width {
@@ -898,15 +890,10 @@ impl ConditionRows<'_, '_, '_> {
             } else {
                 linearise::trail(rf, pf, k).neg()
             };
-            let unheld = RobustRow {
-                angle: None,
-                constant: miss.value - friction,
-                push_l1: 0.0,
-                tilt_l1: 0.0,
-                com: miss.grad,
-                vertex: miss.vertex,
-                label: label("the jaw's friction holds no"),
-            };
+            let unheld = plain_row(
+                &miss.minus(&Linear::constant(friction)),
+                label("the jaw's friction holds no"),
+            );
             if beyond {
                 self.rows.push(unheld);
                 continue;
@@ -1121,6 +1108,19 @@ impl ConditionRows<'_, '_, '_> {
     }
 }
 
+/// The row keeping `l` positive, a condition on the centre of mass (and vertices) alone.
+fn plain_row(l: &Linear, label: String) -> RobustRow {
+    RobustRow {
+        angle: None,
+        constant: l.value,
+        push_l1: 0.0,
+        tilt_l1: 0.0,
+        com: l.grad,
+        vertex: l.vertex,
+        label,
+    }
+}
+
 /// The structure the transitions rely on (module doc): faces in `must_stay_stable` stay stable
 /// and deeper than shallow (a landing face that became unstable or shallow would roll or drain
 /// on; the final face must exist); every
@@ -1137,15 +1137,6 @@ fn structural_rows(
     com_alone: bool,
     rows: &mut Vec<RobustRow>,
 ) {
-    let plain = |l: &Linear, label: String| RobustRow {
-        angle: None,
-        constant: l.value,
-        push_l1: 0.0,
-        tilt_l1: 0.0,
-        com: l.grad,
-        vertex: l.vertex,
-        label,
-    };
     // Where each shallow face drains to ([`crate::pose`]), traced only for a part that has one.
     let rests = land
         .faces
@@ -1164,7 +1155,7 @@ fn structural_rows(
             Stability::Stable if !must_stay_stable.contains(&rf.face) => {}
             Stability::Stable => {
                 for (k, d) in dist.iter().enumerate() {
-                    rows.push(plain(d, format!("face {f} stays stable (edge {k})")));
+                    rows.push(plain_row(d, format!("face {f} stays stable (edge {k})")));
                 }
                 // A stable face whose barrier sinks to the shallow limit is shallow, one the part
                 // drains off (`crate::pose` module doc): a plate standing on its narrow end, its
@@ -1179,7 +1170,7 @@ fn structural_rows(
                         } else {
                             linearise::pass(rf, k)
                         };
-                        rows.push(plain(
+                        rows.push(plain_row(
                             &pass.minus(&limit),
                             format!("face {f} stays deeper than shallow (pass over edge {k})"),
                         ));
@@ -1188,7 +1179,7 @@ fn structural_rows(
             }
             Stability::Unstable => {
                 let d = dist[nearest].neg();
-                rows.push(plain(
+                rows.push(plain_row(
                     &d,
                     format!("face {f} stays unstable (edge {nearest})"),
                 ));
@@ -1197,7 +1188,10 @@ fn structural_rows(
                 // A tie is data: the margin is the distance to deciding it either way.
                 let d = &dist[nearest];
                 let d = if d.value >= 0.0 { *d } else { d.neg() };
-                rows.push(plain(&d, format!("face {f} is marginal (edge {nearest})")));
+                rows.push(plain_row(
+                    &d,
+                    format!("face {f} is marginal (edge {nearest})"),
+                ));
             }
             // A shallow face keeps draining: its pass stays within the shallow limit and the
             // basin it drains into stays deeper. Otherwise it would be a marginal face, one a
@@ -1208,7 +1202,7 @@ fn structural_rows(
                     // curvature overtakes on so shallow a face.
                     let limit = Linear::constant(land.band().shallow);
                     let pass = linearise::pass_bounded(rf, k.0, limit.value, Side::AtMost);
-                    rows.push(plain(
+                    rows.push(plain_row(
                         &limit.minus(&pass),
                         format!("face {f} stays shallow (pass over edge {k})"),
                     ));
@@ -1216,7 +1210,7 @@ fn structural_rows(
                 if let Some(crate::pose::Rest::Face { face: g }) = rests.as_ref().map(|r| r[f]) {
                     let below =
                         linearise::com_height(rf).minus(&linearise::com_height(&land.faces[g.0]));
-                    rows.push(plain(
+                    rows.push(plain_row(
                         &below,
                         format!("face {f} stays shallow (face {} below it)", g.0),
                     ));
@@ -1244,15 +1238,15 @@ fn structural_rows(
                 if !push_stable.contains(&(rf.face, EdgeId(k))) {
                     continue;
                 }
-                rows.push(plain(&lead, label("stays push-stable (δ⁻)")));
-                rows.push(plain(&trail, label("stays push-stable (δ⁺)")));
+                rows.push(plain_row(&lead, label("stays push-stable (δ⁻)")));
+                rows.push(plain_row(&trail, label("stays push-stable (δ⁺)")));
             } else {
                 let neg = if lead.value <= trail.value {
                     lead
                 } else {
                     trail
                 };
-                rows.push(plain(&neg.neg(), label("stays push-unstable")));
+                rows.push(plain_row(&neg.neg(), label("stays push-unstable")));
             }
         }
     }
