@@ -1,5 +1,6 @@
 //! The rigid-body simulator: 1,000 drops of a part of 100 hull faces (a UV ellipsoid whose every
-//! triangle is a hull face), and the bundled wedge's 10-step shortest plan executed 100 times.
+//! triangle is a hull face), and the bundled stone's 10-step shortest plan executed 100 times
+//! (`datasets/real/pybullet_data/stone.obj`).
 //!
 //! Run with `cargo bench --bench simulation`; criterion prints the median of each.
 
@@ -68,8 +69,8 @@ fn bench_drops(c: &mut Criterion) {
     group.bench_function("drops_1000_of_100_faces", |b| {
         b.iter(|| black_box(drop_trials(&sim, &PhysicsSettings::for_drops(), &settings)))
     });
-    let wedge = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/wedge.obj");
-    let part = Part::load(&wedge, &PartOptions::default()).unwrap();
+    let stone = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/real/pybullet_data/stone.obj");
+    let part = Part::load(&stone, &PartOptions::default()).unwrap();
     let land = part.landscape();
     let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
     let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
