@@ -333,3 +333,43 @@ fn margins_hold_where_the_monte_carlo_check_refuted_them() {
         assert!(bound.contains(binding), "{file}: bound by {bound}");
     }
 }
+
+/// The tray bottom's plan (two pushes) failed 5 of 20 simulated trials, its second push ending
+/// with the plate not turned at all: parry made the plate's contact with the table from four
+/// neighbouring vertices of its 50-vertex face, so it rested on one filleted corner and one deep
+/// point, sunk into the table. With the face's corners given to the table (the simulator's face
+/// pads) every trial succeeds with errors inside the device's accuracy.
+#[test]
+fn the_tray_bottom_s_plan_succeeds_in_the_simulator_on_its_whole_face() {
+    use sensorless::device::Device;
+    use sensorless::hull::FaceId;
+    use sensorless::plan::{shortest_plan, symmetry_of, PlanOptions, PlanStatus, Step};
+    use sensorless::pose::EdgeId;
+    use sensorless::replay::Command;
+    use sensorless::simulation::{simulate_plan, ExecuteSettings, PhysicsSettings};
+    let Some(dir) = real_dir() else {
+        eprintln!("skipped: ../shared/datasets/real is absent");
+        return;
+    };
+    let path = dir.join("trimesh_models/1002_tray_bottom.stl");
+    let part = Part::load(&path, &PartOptions::default()).unwrap();
+    let land = part.landscape();
+    let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
+    assert_eq!(plan.status, PlanStatus::Found);
+    let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
+    let f = plan.final_state.unwrap();
+    let claimed = symmetry_of(&land).pose_images(&land.faces, f.face, f.edge);
+    let goal = |face: FaceId, e: EdgeId| claimed.contains(&(face, e));
+    let device = Device::default();
+    let sim = simulate_plan(
+        &part,
+        &land,
+        &device,
+        &commands,
+        &goal,
+        &PhysicsSettings::default(),
+        &ExecuteSettings::for_device(20, &device),
+    )
+    .unwrap();
+    assert_eq!(sim.success.count, 20, "failures: {:?}", sim.failed_trials);
+}

@@ -2,6 +2,8 @@
 //! symmetry of the cube and the regular tetrahedron (every face equally likely), the known
 //! dynamic bias of a 1×2×3 box towards its largest faces, and determinism across thread counts.
 
+mod common;
+
 use std::path::Path;
 
 use sensorless::part::{Part, PartOptions};
@@ -204,6 +206,41 @@ mod plans {
             sim.diverged_at_step[0] <= 4,
             "{} of 40 pushes end on another edge than Mason's rule says",
             sim.diverged_at_step[0]
+        );
+    }
+
+    #[test]
+    fn a_thin_plate_with_filleted_corners_turns_as_mason_s_rule_predicts() {
+        // A 2 × 2 plate 0.015 thick whose corners are quarter circles of radius 0.05 in four
+        // segments: each face of it has 20 vertices. parry makes a polyhedron's contact from at
+        // most four vertices of a face, so without the simulator's face pads the plate rests on
+        // one corner and the deepest point, and 16 of these 40 pushes ended elsewhere than Mason's
+        // rule says. A push 20° off an edge is 25° from the breakpoint at the corner.
+        let mut points = Vec::new();
+        for (c, (sx, sy)) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
+            .into_iter()
+            .enumerate()
+        {
+            for i in 0..=4 {
+                let a = std::f64::consts::FRAC_PI_2 * (c as f64 + i as f64 / 4.0);
+                let (x, y) = (sx * 0.95 + 0.05 * a.cos(), sy * 0.95 + 0.05 * a.sin());
+                points.push(nalgebra::Point3::new(x, y, 0.0));
+                points.push(nalgebra::Point3::new(x, y, 0.015));
+            }
+        }
+        let part = common::convex_part("filleted_plate", &points);
+        let commands = [Command::Push(0.0), Command::Push(20f64.to_radians())];
+        let sim = run(&part, &commands, &settings(20, 0.0));
+        let off: usize = sim.diverged_at_step.iter().sum();
+        assert!(
+            off <= 2,
+            "{off} of 40 pushes end on another edge than Mason's rule says ({:?})",
+            sim.failures
+        );
+        assert_eq!(
+            sim.failures,
+            vec![],
+            "every trial ends with an edge along the jaw"
         );
     }
 

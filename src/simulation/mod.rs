@@ -11,7 +11,9 @@
 //!
 //! **The part.** Its collider is the convex hull **as drawn** ([`Part::drawn`]: the real
 //! geometry, not the hull merged at the part tolerance), with the tool's own mass properties
-//! (centre of mass, inertia of uniform density, or the `--com` the user gave). Resting faces are
+//! (centre of mass, inertia of uniform density, or the `--com` the user gave). A face of the
+//! collider with more than four vertices also carries triangles on its corners, because parry
+//! gives a polyhedron's contact at most four vertices of a face (`face_pads`). Resting faces are
 //! read off the hull at the part tolerance ([`Part::hull`]), the faces every other answer of the
 //! tool names.
 //!
@@ -204,6 +206,8 @@ impl SimulationError {
 #[derive(Clone)]
 pub struct SimPart {
     shape: SharedShape,
+    /// The faces of `shape` with more than four vertices, as triangles on them ([`face_pads`]).
+    pads: Option<SharedShape>,
     /// Hull points, scaled, relative to the centre of mass.
     points: Vec<Vector3<f64>>,
     /// The vertices of the hull at tolerance, scaled, relative to the centre of mass (the pivot
@@ -251,6 +255,7 @@ impl SimPart {
         let glam: Vec<Vector> = points.iter().map(|p| Vector::new(p.x, p.y, p.z)).collect();
         let shape = SharedShape::convex_hull(&glam)
             .ok_or(SimulationError::Collider { points: glam.len() })?;
+        let pads = face_pads(&shape, part.tolerance.surface / scale);
         // Unit mass: mass cancels out of rigid-body motion under gravity and contact. The inertia
         // per unit mass scales with the square of the length; it is taken about `com` (parallel
         // axis theorem from the tool's tensor about its own centre of mass).
@@ -275,6 +280,7 @@ impl SimPart {
         );
         Ok(SimPart {
             shape,
+            pads,
             points,
             hull_vertices: part
                 .hull
@@ -317,6 +323,87 @@ impl SimPart {
         );
         (face, cos.clamp(-1.0, 1.0).acos())
     }
+}
+
+/// The faces of the collider with more than four vertices, each as triangles that lie on it and
+/// together have every corner of it that matters at the part tolerance (`tolerance`, scaled), as
+/// one compound shape (none when every face has at most four vertices).
+///
+/// parry (0.31) builds the contact of two polyhedra from the face of each that faces the other,
+/// but keeps at most four of that face's vertices: the first four in its order
+/// (`ConvexPolyhedron::local_support_feature`, whose comment says that choosing them is left to
+/// do). A part resting on a face of more vertices is then held up by four neighbouring corners
+/// and the deepest point of the face, not by the face. The tray bottom of the real set (a plate
+/// whose 50-vertex faces have filleted corners) rested on three points within 3 mm of each other
+/// at one corner and one on the far side, sank into the table by most of its thickness, and was
+/// pushed across the table without turning. A triangle's face has three vertices, so triangles
+/// laid on such a face give the table (and the jaw) its corners. They change no geometry: they lie
+/// on the hull's surface.
+///
+/// Each face is first reduced to the corners it keeps within the part tolerance ([`corners`]):
+/// the contacts of every triangle are solved every step, and a fillet's or a rounded rim's many
+/// vertices cost time without moving the support polygon by more than the tolerance.
+fn face_pads(shape: &SharedShape, tolerance: f64) -> Option<SharedShape> {
+    let hull = shape.as_convex_polyhedron()?;
+    let ring = hull.vertices_adj_to_face();
+    let mut triangles: Vec<[u32; 3]> = Vec::new();
+    for f in hull.faces().iter().filter(|f| f.num_vertices_or_edges > 4) {
+        let first = f.first_vertex_or_edge as usize;
+        let face = &ring[first..first + f.num_vertices_or_edges as usize];
+        let points: Vec<Vector> = face.iter().map(|&v| hull.points()[v as usize]).collect();
+        // Every corner once: the triangles need only lie on the face (it is convex), and each
+        // contact point they add is one more the solver solves for.
+        let kept = corners(&points, tolerance);
+        let at = |j: usize| face[kept[j % kept.len()]];
+        triangles.extend(
+            (0..kept.len())
+                .step_by(3)
+                .map(|j| [at(j), at(j + 1), at(j + 2)]),
+        );
+    }
+    // A triangle mesh, not a compound of triangles: rapier sweeps a body for continuous collision
+    // detection whenever it may move by half its thinnest collider in a step, and a triangle is
+    // infinitely thin; a mesh is left out of that test (rapier 0.36, `shape_never_ccd_swept`).
+    if triangles.is_empty() {
+        return None;
+    }
+    SharedShape::trimesh(hull.points().to_vec(), triangles).ok()
+}
+
+/// The corners of a convex polygon `ring` (in order) that keep it within `tolerance`: vertices are
+/// dropped one at a time, always the one whose dropping moves the polygon least, while every
+/// dropped vertex stays within `tolerance` of the chord that replaces it. The polygon kept lies
+/// inside the face (it is convex) and within `tolerance` of its boundary. Indices into `ring`, in
+/// order; at least three.
+fn corners(ring: &[Vector], tolerance: f64) -> Vec<usize> {
+    let n = ring.len();
+    let mut kept: Vec<usize> = (0..n).collect();
+    // How far the vertices strictly between kept[i - 1] and kept[i + 1] lie from their chord.
+    let gap = |kept: &[usize], i: usize| {
+        let m = kept.len();
+        let (a, b) = (kept[(i + m - 1) % m], kept[(i + 1) % m]);
+        let (pa, pb) = (ring[a], ring[b]);
+        let along = pb - pa;
+        let len2 = along.length_squared();
+        (1..(b + n - a) % n)
+            .map(|k| {
+                let d = ring[(a + k) % n] - pa;
+                let t = (d.dot(along) / len2).clamp(0.0, 1.0);
+                (d - along * t).length()
+            })
+            .fold(0.0, f64::max)
+    };
+    while kept.len() > 3 {
+        let (best, moved) = (0..kept.len())
+            .map(|i| (i, gap(&kept, i)))
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .expect("more than three kept");
+        if moved > tolerance {
+            break;
+        }
+        kept.remove(best);
+    }
+    kept
 }
 
 /// Every face of the part's hull as drawn, with the face of the hull at tolerance it belongs to:
@@ -423,6 +510,17 @@ impl World {
                 .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
             Some(body),
         );
+        if let Some(pads) = &part.pads {
+            // Massless: the part's mass properties are the hull collider's.
+            world.insert_collider(
+                ColliderBuilder::new(pads.clone())
+                    .density(0.0)
+                    .friction(settings.table_friction)
+                    .restitution(settings.restitution)
+                    .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
+                Some(body),
+            );
+        }
         World {
             world,
             body,
@@ -536,4 +634,85 @@ pub enum Settled {
         /// Its angle from lying flat, radians.
         tilt: f64,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn polygon(n: usize) -> Vec<Vector> {
+        (0..n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                Vector::new(a.cos(), a.sin(), 0.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn corners_drop_vertices_on_a_side_and_keep_the_corners() {
+        // A unit square with a vertex halfway along every side.
+        let ring: Vec<Vector> = [
+            (0., 0.),
+            (0.5, 0.),
+            (1., 0.),
+            (1., 0.5),
+            (1., 1.),
+            (0.5, 1.),
+        ]
+        .into_iter()
+        .chain([(0., 1.), (0., 0.5)])
+        .map(|(x, y)| Vector::new(x, y, 0.0))
+        .collect();
+        assert_eq!(corners(&ring, 0.0), vec![0, 2, 4, 6]);
+    }
+
+    #[test]
+    fn corners_keep_a_circle_within_the_tolerance() {
+        // A regular 64-gon of radius 1. A chord over two sides passes 1 − cos(π/32) = 0.0048
+        // from the vertex it drops; one over three sides passes cos(π/64) − cos(3π/64) = 0.0096
+        // from the two it drops. So at 0.005 no kept side spans more than two sides: at least 32
+        // vertices are kept. Where no kept vertex can be dropped, two neighbouring kept sides span
+        // at least three sides: at most 64 / 1.5 are kept.
+        let ring = polygon(64);
+        assert_eq!(corners(&ring, 0.0).len(), 64);
+        let kept = corners(&ring, 0.005);
+        assert!((32..=42).contains(&kept.len()), "{} kept", kept.len());
+        // Every vertex lies within the tolerance of the kept polygon's boundary.
+        for (k, p) in ring.iter().enumerate() {
+            let near = (0..kept.len())
+                .map(|i| {
+                    let (a, b) = (ring[kept[i]], ring[kept[(i + 1) % kept.len()]]);
+                    let t = ((*p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                    (*p - a - (b - a) * t).length()
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(near <= 0.005, "vertex {k} is {near} from the kept polygon");
+        }
+        // However large the tolerance, a triangle is left.
+        assert_eq!(corners(&ring, 10.0).len(), 3);
+    }
+
+    #[test]
+    fn a_face_of_more_than_four_vertices_gets_pads_on_every_kept_corner() {
+        // A hexagonal prism: its two caps have six vertices, its sides four.
+        let points: Vec<Vector> = polygon(6)
+            .into_iter()
+            .flat_map(|p| [p, p + Vector::new(0.0, 0.0, 0.5)])
+            .collect();
+        let shape = SharedShape::convex_hull(&points).unwrap();
+        let pads = face_pads(&shape, 0.0).expect("the caps get pads");
+        let mesh = pads.as_trimesh().unwrap();
+        // Six corners a cap, every corner once: two triangles a cap.
+        assert_eq!(mesh.indices().len(), 4);
+        let mut used: Vec<u32> = mesh.indices().iter().flatten().copied().collect();
+        used.sort_unstable();
+        used.dedup();
+        assert_eq!(used.len(), 12, "every vertex of both caps");
+        // A cube's faces have four vertices: parry's own contact has them all.
+        let cube: Vec<Vector> = (0..8)
+            .map(|k| Vector::new((k & 1) as f64, (k >> 1 & 1) as f64, (k >> 2) as f64))
+            .collect();
+        assert!(face_pads(&SharedShape::convex_hull(&cube).unwrap(), 0.0).is_none());
+    }
 }
