@@ -1,6 +1,6 @@
 //! The rigid-body simulator: 1,000 drops of a part of 100 hull faces (a UV ellipsoid whose every
-//! triangle is a hull face), and the bundled stone's 10-step shortest plan executed 100 times
-//! (`datasets/real/pybullet_data/stone.obj`).
+//! triangle is a hull face), and the 10-step shortest plan of the stone in `datasets/real`
+//! (`pybullet_data/stone.obj`) executed 100 times.
 //!
 //! Run with `cargo bench --bench simulation`; criterion prints the median of each.
 

@@ -356,9 +356,10 @@ fn the_tray_bottom_s_plan_succeeds_in_the_simulator_on_its_whole_face() {
     let land = part.landscape();
     let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
     assert_eq!(plan.status, PlanStatus::Found);
+    assert!(plan.verified);
     let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
     let f = plan.final_state.unwrap();
-    let claimed = symmetry_of(&land).pose_images(&land.faces, f.face, f.edge);
+    let claimed = symmetry_of(&land).claimed_poses(&land.faces, plan.goal, f.face, f.edge);
     let goal = |face: FaceId, e: EdgeId| claimed.contains(&(face, e));
     let device = Device::default();
     let sim = simulate_plan(

@@ -212,10 +212,10 @@ mod plans {
     #[test]
     fn a_thin_plate_with_filleted_corners_turns_as_mason_s_rule_predicts() {
         // A 2 × 2 plate 0.015 thick whose corners are quarter circles of radius 0.05 in four
-        // segments: each face of it has 20 vertices. parry makes a polyhedron's contact from at
-        // most four vertices of a face, so without the simulator's face pads the plate rests on
-        // one corner and the deepest point, and 16 of these 40 pushes ended elsewhere than Mason's
-        // rule says. A push 20° off an edge is 25° from the breakpoint at the corner.
+        // segments: its two large faces have 20 vertices. parry makes a polyhedron's contact from
+        // the first four vertices of a face, so without the simulator's face pads the plate rests
+        // on one corner and the deepest point, and 16 of these 20 trials left Mason's rule at one
+        // of their two pushes. A push 20° off an edge is 25° from the breakpoint at the corner.
         let mut points = Vec::new();
         for (c, (sx, sy)) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
             .into_iter()
@@ -234,7 +234,7 @@ mod plans {
         let off: usize = sim.diverged_at_step.iter().sum();
         assert!(
             off <= 2,
-            "{off} of 40 pushes end on another edge than Mason's rule says ({:?})",
+            "{off} of 20 trials end a push on another edge than Mason's rule says ({:?})",
             sim.failures
         );
         assert_eq!(

@@ -651,6 +651,19 @@ fn convexify(pts: &mut Vec<(Point2<f64>, VertexId, FaceId)>, limit: f64) {
     }
 }
 
+/// The corners of a convex polygon `ring` (counter-clockwise) that its contact polygon keeps at
+/// accuracy `limit`, by [`convexify`]'s rule: indices into `ring`, in order. The simulator lays its
+/// face pads on them (`simulation::face_pads`).
+pub(crate) fn contact_corners(ring: &[Point2<f64>], limit: f64) -> Vec<usize> {
+    let mut pts: Vec<(Point2<f64>, VertexId, FaceId)> = ring
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (*p, VertexId(i), FaceId(0)))
+        .collect();
+    convexify(&mut pts, limit);
+    pts.iter().map(|p| p.1 .0).collect()
+}
+
 /// Index of the point with the smallest [`polar`] angle (the first of equal ones; 0 for none).
 ///
 /// The same as taking the minimum of every point's angle, with fewer `atan2`s (a third of the time

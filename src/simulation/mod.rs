@@ -13,7 +13,7 @@
 //! geometry, not the hull merged at the part tolerance), with the tool's own mass properties
 //! (centre of mass, inertia of uniform density, or the `--com` the user gave). A face of the
 //! collider with more than four vertices also carries triangles on its corners, because parry
-//! gives a polyhedron's contact at most four vertices of a face (`face_pads`). Resting faces are
+//! builds a polyhedron's contact from the first four vertices of a face (`face_pads`). Resting faces are
 //! read off the hull at the part tolerance ([`Part::hull`]), the faces every other answer of the
 //! tool names.
 //!
@@ -43,7 +43,7 @@ pub use execute::{
     StepComparison, TrialOutcome, FLUSH_TOLERANCE, LOWEST_JAW,
 };
 
-use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Point2, Point3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Matrix, Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
     ActiveHooks, ColliderBuilder, ContactModificationContext, FrictionModel, MassProperties,
@@ -54,6 +54,7 @@ use thiserror::Error;
 
 use crate::hull::FaceId;
 use crate::part::Part;
+use crate::pose::{contact_corners, StabilityBand};
 
 /// Gravity in the simulation's scaled frame (the part's diagonal is 1 m).
 pub const GRAVITY: f64 = 9.81;
@@ -255,7 +256,8 @@ impl SimPart {
         let glam: Vec<Vector> = points.iter().map(|p| Vector::new(p.x, p.y, p.z)).collect();
         let shape = SharedShape::convex_hull(&glam)
             .ok_or(SimulationError::Collider { points: glam.len() })?;
-        let pads = face_pads(&shape, part.tolerance.surface / scale);
+        let band = StabilityBand::physical(&part.hull, &part.tolerances, &part.tolerance);
+        let pads = face_pads(&shape, band.simplify / scale);
         // Unit mass: mass cancels out of rigid-body motion under gravity and contact. The inertia
         // per unit mass scales with the square of the length; it is taken about `com` (parallel
         // axis theorem from the tool's tensor about its own centre of mass).
@@ -326,34 +328,34 @@ impl SimPart {
 }
 
 /// The faces of the collider with more than four vertices, each as triangles that lie on it and
-/// together have every corner of it that matters at the part tolerance (`tolerance`, scaled), as
-/// one compound shape (none when every face has at most four vertices).
+/// together have every corner of its contact polygon at accuracy `simplify` (scaled; the part
+/// tolerance, [`crate::pose::StabilityBand::simplify`]), as one triangle mesh (none when every
+/// face has at most four vertices).
 ///
 /// parry (0.31) builds the contact of two polyhedra from the face of each that faces the other,
-/// but keeps at most four of that face's vertices: the first four in its order
+/// but keeps the first four vertices of that face in its order
 /// (`ConvexPolyhedron::local_support_feature`, whose comment says that choosing them is left to
-/// do). A part resting on a face of more vertices is then held up by four neighbouring corners
-/// and the deepest point of the face, not by the face. The tray bottom of the real set (a plate
-/// whose 50-vertex faces have filleted corners) rested on three points within 3 mm of each other
-/// at one corner and one on the far side, sank into the table by most of its thickness, and was
-/// pushed across the table without turning. A triangle's face has three vertices, so triangles
-/// laid on such a face give the table (and the jaw) its corners. They change no geometry: they lie
-/// on the hull's surface.
+/// do): on a face of more vertices, four neighbouring corners. A part resting on such a face is
+/// then held up by those corners and the deepest point of the face, not by the face. The tray
+/// bottom of the real set (a plate whose faces have filleted corners) rested on three points
+/// within 3 mm of each other at one corner and one on the far side, sank into the table by most
+/// of its thickness, and was pushed across the table without turning. A triangle's face has three
+/// vertices, so triangles laid on such a face give the table (and the jaw) its corners, from which
+/// rapier picks the four it solves for on each plane. They change no geometry: they lie on the
+/// hull's surface.
 ///
-/// Each face is first reduced to the corners it keeps within the part tolerance ([`corners`]):
-/// the contacts of every triangle are solved every step, and a fillet's or a rounded rim's many
-/// vertices cost time without moving the support polygon by more than the tolerance.
-fn face_pads(shape: &SharedShape, tolerance: f64) -> Option<SharedShape> {
+/// Each face is reduced to its contact polygon first: a fillet's or a rounded rim's many vertices
+/// cost contact computations every step without moving the polygon by more than the tolerance.
+fn face_pads(shape: &SharedShape, simplify: f64) -> Option<SharedShape> {
     let hull = shape.as_convex_polyhedron()?;
     let ring = hull.vertices_adj_to_face();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     for f in hull.faces().iter().filter(|f| f.num_vertices_or_edges > 4) {
         let first = f.first_vertex_or_edge as usize;
         let face = &ring[first..first + f.num_vertices_or_edges as usize];
-        let points: Vec<Vector> = face.iter().map(|&v| hull.points()[v as usize]).collect();
-        // Every corner once: the triangles need only lie on the face (it is convex), and each
-        // contact point they add is one more the solver solves for.
-        let kept = corners(&points, tolerance);
+        let kept = contact_corners(&in_plane(hull.points(), face, f.normal), simplify);
+        // The triangles need only lie on the face (it is convex), so each takes three corners
+        // (the last may reuse the first two): fewer triangles, fewer contacts to compute.
         let at = |j: usize| face[kept[j % kept.len()]];
         triangles.extend(
             (0..kept.len())
@@ -361,49 +363,31 @@ fn face_pads(shape: &SharedShape, tolerance: f64) -> Option<SharedShape> {
                 .map(|j| [at(j), at(j + 1), at(j + 2)]),
         );
     }
-    // A triangle mesh, not a compound of triangles: rapier sweeps a body for continuous collision
-    // detection whenever it may move by half its thinnest collider in a step, and a triangle is
-    // infinitely thin; a mesh is left out of that test (rapier 0.36, `shape_never_ccd_swept`).
     if triangles.is_empty() {
         return None;
     }
+    // A triangle mesh, not a compound of triangles: rapier sweeps a body for continuous collision
+    // detection whenever it may move by half its thinnest collider in a step, and a triangle is
+    // infinitely thin; a mesh is left out of that test (rapier 0.36, `shape_never_ccd_swept`).
     SharedShape::trimesh(hull.points().to_vec(), triangles).ok()
 }
 
-/// The corners of a convex polygon `ring` (in order) that keep it within `tolerance`: vertices are
-/// dropped one at a time, always the one whose dropping moves the polygon least, while every
-/// dropped vertex stays within `tolerance` of the chord that replaces it. The polygon kept lies
-/// inside the face (it is convex) and within `tolerance` of its boundary. Indices into `ring`, in
-/// order; at least three.
-fn corners(ring: &[Vector], tolerance: f64) -> Vec<usize> {
-    let n = ring.len();
-    let mut kept: Vec<usize> = (0..n).collect();
-    // How far the vertices strictly between kept[i - 1] and kept[i + 1] lie from their chord.
-    let gap = |kept: &[usize], i: usize| {
-        let m = kept.len();
-        let (a, b) = (kept[(i + m - 1) % m], kept[(i + 1) % m]);
-        let (pa, pb) = (ring[a], ring[b]);
-        let along = pb - pa;
-        let len2 = along.length_squared();
-        (1..(b + n - a) % n)
-            .map(|k| {
-                let d = ring[(a + k) % n] - pa;
-                let t = (d.dot(along) / len2).clamp(0.0, 1.0);
-                (d - along * t).length()
-            })
-            .fold(0.0, f64::max)
-    };
-    while kept.len() > 3 {
-        let (best, moved) = (0..kept.len())
-            .map(|i| (i, gap(&kept, i)))
-            .min_by(|x, y| x.1.total_cmp(&y.1))
-            .expect("more than three kept");
-        if moved > tolerance {
-            break;
-        }
-        kept.remove(best);
-    }
-    kept
+/// The vertices `face` of `points` in the plane of a face with outward normal `normal`, in a
+/// frame in which they run counter-clockwise (as the ring of a face does about its normal).
+fn in_plane(points: &[Vector], face: &[u32], normal: Vector) -> Vec<Point2<f64>> {
+    let n = Vector3::new(normal.x, normal.y, normal.z);
+    let u = n
+        .cross(&Vector3::x())
+        .try_normalize(1e-6)
+        .unwrap_or_else(|| n.cross(&Vector3::y()).normalize());
+    let v = n.cross(&u);
+    face.iter()
+        .map(|&i| {
+            let p = points[i as usize];
+            let p = Vector3::new(p.x, p.y, p.z);
+            Point2::new(p.dot(&u), p.dot(&v))
+        })
+        .collect()
 }
 
 /// Every face of the part's hull as drawn, with the face of the hull at tolerance it belongs to:
@@ -441,22 +425,40 @@ pub(crate) struct World {
     hooks: SlowImpacts,
 }
 
-/// The contact hook that takes the bounce out of slow impacts ([`PhysicsSettings::bounce_speed`]).
+/// Contacts with the jaw below this height (diagonals) are with its underside: half the lowest
+/// jaw's height ([`LOWEST_JAW`]), so a contact with the top edge of any jaw is above it.
+const UNDERSIDE: f64 = LOWEST_JAW / 2.0;
+
+/// The contact hook of the part's colliders: it takes the bounce out of slow impacts
+/// ([`PhysicsSettings::bounce_speed`]) and drops contacts with the jaw's underside.
 struct SlowImpacts {
     bounce_speed: f64,
 }
 
 impl PhysicsHooks for SlowImpacts {
     fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
-        let body = [context.rigid_body1, context.rigid_body2]
-            .into_iter()
-            .flatten()
-            .map(|h| &context.bodies[h])
-            .find(|b| b.is_dynamic());
-        let Some(body) = body else { return };
-        let (v, w, c) = (body.linvel(), body.angvel(), body.translation());
+        let body = |h: Option<RigidBodyHandle>| h.map(|h| &context.bodies[h]);
+        let (b1, b2) = (body(context.rigid_body1), body(context.rigid_body2));
+        let Some(part) = [b1, b2].into_iter().flatten().find(|b| b.is_dynamic()) else {
+            return;
+        };
+        let (v, w, c) = (part.linvel(), part.angvel(), part.translation());
+        let jaw_first = b1.is_some_and(|b| b.is_kinematic());
+        let jaw = jaw_first || b2.is_some_and(|b| b.is_kinematic());
         let Some(m) = context.rigid_mut() else { return };
         let n = *m.normal;
+        // The jaw stands on the table, so nothing of the part lies under it. But the pads on the
+        // part's resting face (`face_pads`) lie at the table's level, and where the jaw presses
+        // into the part by its contact tolerance, parry gives the pad under the jaw's edge a
+        // contact with the jaw's underside, which would hold the part's near edge down and keep a
+        // pushed part from tipping. Such a contact is at the table's level and its normal points
+        // down from the jaw (the manifold's normal points from the first collider to the
+        // second); a contact with the jaw's top edge is at the jaw's height.
+        let towards_part = if jaw_first { n } else { -n };
+        if jaw && towards_part.z < -0.5 {
+            m.solver_contacts
+                .retain(|k| k.anchor1.z.max(k.anchor2.z) > UNDERSIDE);
+        }
         let fastest = m
             .solver_contacts
             .iter()
@@ -514,7 +516,7 @@ impl World {
             // Massless: the part's mass properties are the hull collider's.
             world.insert_collider(
                 ColliderBuilder::new(pads.clone())
-                    .density(0.0)
+                    .mass_properties(MassProperties::default())
                     .friction(settings.table_friction)
                     .restitution(settings.restitution)
                     .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
@@ -640,79 +642,103 @@ pub enum Settled {
 mod tests {
     use super::*;
 
-    fn polygon(n: usize) -> Vec<Vector> {
+    fn polygon(n: usize) -> Vec<Point2<f64>> {
         (0..n)
             .map(|k| {
                 let a = std::f64::consts::TAU * k as f64 / n as f64;
-                Vector::new(a.cos(), a.sin(), 0.0)
+                Point2::new(a.cos(), a.sin())
             })
             .collect()
     }
 
     #[test]
-    fn corners_drop_vertices_on_a_side_and_keep_the_corners() {
+    fn contact_corners_drop_vertices_on_a_side_and_keep_the_corners() {
         // A unit square with a vertex halfway along every side.
-        let ring: Vec<Vector> = [
-            (0., 0.),
-            (0.5, 0.),
-            (1., 0.),
-            (1., 0.5),
-            (1., 1.),
-            (0.5, 1.),
-        ]
-        .into_iter()
-        .chain([(0., 1.), (0., 0.5)])
-        .map(|(x, y)| Vector::new(x, y, 0.0))
-        .collect();
-        assert_eq!(corners(&ring, 0.0), vec![0, 2, 4, 6]);
+        let ring: Vec<Point2<f64>> = [(0., 0.), (0.5, 0.), (1., 0.), (1., 0.5), (1., 1.)]
+            .into_iter()
+            .chain([(0.5, 1.), (0., 1.), (0., 0.5)])
+            .map(|(x, y)| Point2::new(x, y))
+            .collect();
+        let mut kept = contact_corners(&ring, 0.0);
+        kept.sort_unstable();
+        assert_eq!(kept, vec![0, 2, 4, 6]);
     }
 
     #[test]
-    fn corners_keep_a_circle_within_the_tolerance() {
+    fn contact_corners_keep_a_circle_within_the_accuracy() {
         // A regular 64-gon of radius 1. A chord over two sides passes 1 − cos(π/32) = 0.0048
         // from the vertex it drops; one over three sides passes cos(π/64) − cos(3π/64) = 0.0096
         // from the two it drops. So at 0.005 no kept side spans more than two sides: at least 32
         // vertices are kept. Where no kept vertex can be dropped, two neighbouring kept sides span
         // at least three sides: at most 64 / 1.5 are kept.
         let ring = polygon(64);
-        assert_eq!(corners(&ring, 0.0).len(), 64);
-        let kept = corners(&ring, 0.005);
+        assert_eq!(contact_corners(&ring, 0.0).len(), 64);
+        let kept = contact_corners(&ring, 0.005);
         assert!((32..=42).contains(&kept.len()), "{} kept", kept.len());
-        // Every vertex lies within the tolerance of the kept polygon's boundary.
+        // Every vertex lies within the accuracy of the kept polygon's boundary.
         for (k, p) in ring.iter().enumerate() {
             let near = (0..kept.len())
                 .map(|i| {
                     let (a, b) = (ring[kept[i]], ring[kept[(i + 1) % kept.len()]]);
-                    let t = ((*p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
-                    (*p - a - (b - a) * t).length()
+                    let t = ((p - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
+                    (p - a - (b - a) * t).norm()
                 })
                 .fold(f64::INFINITY, f64::min);
             assert!(near <= 0.005, "vertex {k} is {near} from the kept polygon");
         }
-        // However large the tolerance, a triangle is left.
-        assert_eq!(corners(&ring, 10.0).len(), 3);
+    }
+
+    /// A prism over `base` (counter-clockwise, in the plane z = 0), 0.5 high.
+    fn prism(base: &[Point2<f64>]) -> SharedShape {
+        let points: Vec<Vector> = base
+            .iter()
+            .flat_map(|p| [Vector::new(p.x, p.y, 0.0), Vector::new(p.x, p.y, 0.5)])
+            .collect();
+        SharedShape::convex_hull(&points).unwrap()
     }
 
     #[test]
-    fn a_face_of_more_than_four_vertices_gets_pads_on_every_kept_corner() {
-        // A hexagonal prism: its two caps have six vertices, its sides four.
-        let points: Vec<Vector> = polygon(6)
-            .into_iter()
-            .flat_map(|p| [p, p + Vector::new(0.0, 0.0, 0.5)])
-            .collect();
-        let shape = SharedShape::convex_hull(&points).unwrap();
-        let pads = face_pads(&shape, 0.0).expect("the caps get pads");
+    fn a_face_of_more_than_four_vertices_gets_pads_on_its_contact_corners() {
+        // A hexagonal prism: its two caps have six vertices, its sides four. Every corner once:
+        // two triangles a cap, on all 12 cap vertices.
+        let hexagon = polygon(6);
+        let pads = face_pads(&prism(&hexagon), 0.0).expect("the caps get pads");
         let mesh = pads.as_trimesh().unwrap();
-        // Six corners a cap, every corner once: two triangles a cap.
         assert_eq!(mesh.indices().len(), 4);
         let mut used: Vec<u32> = mesh.indices().iter().flatten().copied().collect();
         used.sort_unstable();
         used.dedup();
         assert_eq!(used.len(), 12, "every vertex of both caps");
-        // A cube's faces have four vertices: parry's own contact has them all.
-        let cube: Vec<Vector> = (0..8)
-            .map(|k| Vector::new((k & 1) as f64, (k >> 1 & 1) as f64, (k >> 2) as f64))
+        // With a point 0.001 outside the middle of every side, each cap has 12 vertices; at an
+        // accuracy of 0.01 the pads take the hexagon's six corners alone, and lie on the caps.
+        let bumped: Vec<Point2<f64>> = (0..6)
+            .flat_map(|k| {
+                let (a, b) = (hexagon[k], hexagon[(k + 1) % 6]);
+                let mid = nalgebra::center(&a, &b);
+                [a, mid + mid.coords.normalize() * 0.001]
+            })
             .collect();
-        assert!(face_pads(&SharedShape::convex_hull(&cube).unwrap(), 0.0).is_none());
+        let shape = prism(&bumped);
+        let mesh = face_pads(&shape, 0.01).unwrap();
+        let mesh = mesh.as_trimesh().unwrap();
+        assert_eq!(mesh.indices().len(), 4);
+        for t in mesh.indices() {
+            let z: Vec<f64> = t.iter().map(|&i| mesh.vertices()[i as usize].z).collect();
+            assert!(
+                z.iter().all(|&h| h == z[0]) && (z[0] == 0.0 || z[0] == 0.5),
+                "on a cap"
+            );
+            for &i in t {
+                let p = mesh.vertices()[i as usize];
+                let r = (p.x * p.x + p.y * p.y).sqrt();
+                assert!(
+                    (r - 1.0).abs() < 1e-12,
+                    "a hexagon corner, not a bump: {p:?}"
+                );
+            }
+        }
+        // A cube's faces have four vertices: parry's own contact has them all.
+        let square = [(0., 0.), (1., 0.), (1., 1.), (0., 1.)].map(|(x, y)| Point2::new(x, y));
+        assert!(face_pads(&prism(&square), 0.0).is_none());
     }
 }
