@@ -13,9 +13,9 @@
 //! geometry, not the hull merged at the part tolerance), with the tool's own mass properties
 //! (centre of mass, inertia of uniform density, or the `--com` the user gave). A face of the
 //! collider with more than four vertices also carries triangles on its corners, because parry
-//! builds a polyhedron's contact from the first four vertices of a face (`face_pads`). Resting faces are
-//! read off the hull at the part tolerance ([`Part::hull`]), the faces every other answer of the
-//! tool names.
+//! builds a polyhedron's contact from the first four vertices of a face (`face_pads`). Resting
+//! faces are read off the hull at the part tolerance ([`Part::hull`]), the faces every other
+//! answer of the tool names.
 //!
 //! **Scale.** Rigid-body dynamics with Coulomb friction and Newton restitution under gravity is
 //! invariant under a change of length scale when heights and speeds scale with it (times scale
