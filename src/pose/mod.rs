@@ -651,14 +651,25 @@ fn convexify(pts: &mut Vec<(Point2<f64>, VertexId, FaceId)>, limit: f64) {
     }
 }
 
-/// The corners of a convex polygon `ring` (counter-clockwise) that its contact polygon keeps at
-/// accuracy `limit`, by [`convexify`]'s rule: indices into `ring`, in order. The simulator lays its
-/// face pads on them (`simulation::face_pads`).
-pub(crate) fn contact_corners(ring: &[Point2<f64>], limit: f64) -> Vec<usize> {
+/// The corners of a convex face that its contact polygon keeps at accuracy `limit`, by
+/// [`convexify`]'s rule: `ring` is the face's boundary, counter-clockwise about its outward normal
+/// `normal`. Indices into `ring`, in its order. The simulator lays its face pads on them
+/// (`simulation::face_pads`).
+pub(crate) fn contact_corners(
+    ring: &[Vector3<f64>],
+    normal: &Vector3<f64>,
+    limit: f64,
+) -> Vec<usize> {
+    // The face seen from outside (the table frame of the opposite face), where the ring runs
+    // counter-clockwise as it is.
+    let rotation = table_rotation(&-normal);
     let mut pts: Vec<(Point2<f64>, VertexId, FaceId)> = ring
         .iter()
         .enumerate()
-        .map(|(i, p)| (*p, VertexId(i), FaceId(0)))
+        .map(|(k, p)| {
+            let q = rotation * p;
+            (Point2::new(q.x, q.y), VertexId(k), FaceId(0))
+        })
         .collect();
     convexify(&mut pts, limit);
     pts.iter().map(|p| p.1 .0).collect()

@@ -43,7 +43,7 @@ pub use execute::{
     StepComparison, TrialOutcome, FLUSH_TOLERANCE, LOWEST_JAW,
 };
 
-use nalgebra::{Matrix3, Point2, Point3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Matrix, Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
     ActiveHooks, ColliderBuilder, ContactModificationContext, FrictionModel, MassProperties,
@@ -54,7 +54,7 @@ use thiserror::Error;
 
 use crate::hull::FaceId;
 use crate::part::Part;
-use crate::pose::{contact_corners, StabilityBand};
+use crate::pose::contact_corners;
 
 /// Gravity in the simulation's scaled frame (the part's diagonal is 1 m).
 pub const GRAVITY: f64 = 9.81;
@@ -256,8 +256,7 @@ impl SimPart {
         let glam: Vec<Vector> = points.iter().map(|p| Vector::new(p.x, p.y, p.z)).collect();
         let shape = SharedShape::convex_hull(&glam)
             .ok_or(SimulationError::Collider { points: glam.len() })?;
-        let band = StabilityBand::physical(&part.hull, &part.tolerances, &part.tolerance);
-        let pads = face_pads(&shape, band.simplify / scale);
+        let pads = face_pads(&shape, land.band().simplify / scale);
         // Unit mass: mass cancels out of rigid-body motion under gravity and contact. The inertia
         // per unit mass scales with the square of the length; it is taken about `com` (parallel
         // axis theorem from the tool's tensor about its own centre of mass).
@@ -328,8 +327,8 @@ impl SimPart {
 }
 
 /// The faces of the collider with more than four vertices, each as triangles that lie on it and
-/// together have every corner of its contact polygon at accuracy `simplify` (scaled; the part
-/// tolerance, [`crate::pose::StabilityBand::simplify`]), as one triangle mesh (none when every
+/// together have every corner of its contact polygon at accuracy `simplify` (scaled; the
+/// landscape's [`crate::pose::StabilityBand::simplify`]), as one triangle mesh (none when every
 /// face has at most four vertices).
 ///
 /// parry (0.31) builds the contact of two polyhedra from the face of each that faces the other,
@@ -353,7 +352,15 @@ fn face_pads(shape: &SharedShape, simplify: f64) -> Option<SharedShape> {
     for f in hull.faces().iter().filter(|f| f.num_vertices_or_edges > 4) {
         let first = f.first_vertex_or_edge as usize;
         let face = &ring[first..first + f.num_vertices_or_edges as usize];
-        let kept = contact_corners(&in_plane(hull.points(), face, f.normal), simplify);
+        let ring: Vec<Vector3<f64>> = face
+            .iter()
+            .map(|&v| {
+                let p = hull.points()[v as usize];
+                Vector3::new(p.x, p.y, p.z)
+            })
+            .collect();
+        let n = Vector3::new(f.normal.x, f.normal.y, f.normal.z);
+        let kept = contact_corners(&ring, &n, simplify);
         // The triangles need only lie on the face (it is convex), so each takes three corners
         // (the last may reuse the first two): fewer triangles, fewer contacts to compute.
         let at = |j: usize| face[kept[j % kept.len()]];
@@ -370,24 +377,6 @@ fn face_pads(shape: &SharedShape, simplify: f64) -> Option<SharedShape> {
     // detection whenever it may move by half its thinnest collider in a step, and a triangle is
     // infinitely thin; a mesh is left out of that test (rapier 0.36, `shape_never_ccd_swept`).
     SharedShape::trimesh(hull.points().to_vec(), triangles).ok()
-}
-
-/// The vertices `face` of `points` in the plane of a face with outward normal `normal`, in a
-/// frame in which they run counter-clockwise (as the ring of a face does about its normal).
-fn in_plane(points: &[Vector], face: &[u32], normal: Vector) -> Vec<Point2<f64>> {
-    let n = Vector3::new(normal.x, normal.y, normal.z);
-    let u = n
-        .cross(&Vector3::x())
-        .try_normalize(1e-6)
-        .unwrap_or_else(|| n.cross(&Vector3::y()).normalize());
-    let v = n.cross(&u);
-    face.iter()
-        .map(|&i| {
-            let p = points[i as usize];
-            let p = Vector3::new(p.x, p.y, p.z);
-            Point2::new(p.dot(&u), p.dot(&v))
-        })
-        .collect()
 }
 
 /// Every face of the part's hull as drawn, with the face of the hull at tolerance it belongs to:
@@ -641,6 +630,12 @@ pub enum Settled {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Point2;
+
+    /// `ring` in the plane z = 0, counter-clockwise about the normal +z.
+    fn flat(ring: &[Point2<f64>]) -> Vec<Vector3<f64>> {
+        ring.iter().map(|p| Vector3::new(p.x, p.y, 0.0)).collect()
+    }
 
     fn polygon(n: usize) -> Vec<Point2<f64>> {
         (0..n)
@@ -659,9 +654,10 @@ mod tests {
             .chain([(0.5, 1.), (0., 1.), (0., 0.5)])
             .map(|(x, y)| Point2::new(x, y))
             .collect();
-        let mut kept = contact_corners(&ring, 0.0);
-        kept.sort_unstable();
-        assert_eq!(kept, vec![0, 2, 4, 6]);
+        assert_eq!(
+            contact_corners(&flat(&ring), &Vector3::z(), 0.0),
+            vec![0, 2, 4, 6]
+        );
     }
 
     #[test]
@@ -672,8 +668,8 @@ mod tests {
         // vertices are kept. Where no kept vertex can be dropped, two neighbouring kept sides span
         // at least three sides: at most 64 / 1.5 are kept.
         let ring = polygon(64);
-        assert_eq!(contact_corners(&ring, 0.0).len(), 64);
-        let kept = contact_corners(&ring, 0.005);
+        assert_eq!(contact_corners(&flat(&ring), &Vector3::z(), 0.0).len(), 64);
+        let kept = contact_corners(&flat(&ring), &Vector3::z(), 0.005);
         assert!((32..=42).contains(&kept.len()), "{} kept", kept.len());
         // Every vertex lies within the accuracy of the kept polygon's boundary.
         for (k, p) in ring.iter().enumerate() {
