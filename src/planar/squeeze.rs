@@ -61,6 +61,10 @@ pub struct SqueezeFunction {
     cuts: Vec<f64>,
     #[serde(skip)]
     tie: f64,
+    /// Half-width of the jaw friction's hold about each breakpoint
+    /// ([`SqueezeFunction::with_jaw_friction`]; 0 for frictionless jaws).
+    #[serde(skip)]
+    hold: f64,
 }
 
 fn dir(a: f64) -> Vector2<f64> {
@@ -114,6 +118,7 @@ pub fn squeeze_function(
         degenerate,
         cuts,
         tie,
+        hold: 0.0,
     })
 }
 
@@ -313,7 +318,7 @@ impl SqueezeFunction {
         let above = self.cuts[idx] - x;
         // Basin i lies between cuts[i−1] and cuts[i]; stable i+1 follows breakpoint i.
         let stable = idx;
-        if m > 1 && below.min(above) <= self.tie {
+        if m > 1 && below.min(above) <= self.tie.max(self.hold) {
             let other = if below <= above {
                 (stable + m - 1) % m
             } else {
@@ -329,12 +334,27 @@ impl SqueezeFunction {
 }
 
 impl SqueezeFunction {
+    /// The squeeze function for jaws of friction angle `friction` (atan μ_j, radians): a squeeze
+    /// within `friction` of a breakpoint is a tie. Near a maximum of the diameter function the
+    /// jaws touch the part at the two ends of a chord turned from their normal by the angle to
+    /// that maximum; while it is within both contacts' friction cones, two forces along the chord
+    /// hold the part, and the gripper closes on it without turning it (a friction grasp). In the
+    /// rigid-body simulator a 28 × 29 face squeezed 1° from its diagonal (μ_j = 0.03, 1.7°) stays
+    /// where the jaws met it, where the frictionless function turns it by 45°.
+    pub fn with_jaw_friction(mut self, friction: f64) -> Self {
+        if friction.is_finite() && friction > 0.0 {
+            self.hold = friction;
+        }
+        self
+    }
+
     /// Where a squeeze leaves the part, on the full circle: with the reference jaw ("jaw A", the
     /// one that moves along `jaw`, a table-frame direction as in [`super::push_function`]) closing along
     /// jaw angle ψ, the part turns inside its basin until the diameter function is minimal, so
     /// jaw A ends at ψ' = ψ + δ in the part's frame, δ the signed turn from ψ (mod π) to the
     /// basin's stable orientation (|δ| < π). Returns (index into [`Self::stable`], ψ' in
-    /// [0, 2π)), or `None` within the tie tolerance of a breakpoint.
+    /// [0, 2π)), or `None` within the tie tolerance (or the jaws' friction,
+    /// [`Self::with_jaw_friction`]) of a breakpoint.
     ///
     /// ψ' ≡ θ* (mod π) for the stable orientation θ*; whether jaw A or the opposite jaw carries
     /// the flush edge depends on which of θ*, θ* + π it is ([`Self::edge_on_jaw`]).
@@ -393,6 +413,37 @@ mod tests {
         assert_eq!(sq.outcome(d - 1e-3), SqueezeOutcome::Stable(0));
         assert_eq!(sq.outcome(d + 1e-3), SqueezeOutcome::Stable(1));
         assert_eq!(sq.outcome(PI + 0.01), SqueezeOutcome::Stable(0));
+    }
+
+    #[test]
+    fn the_jaws_friction_holds_a_squeeze_within_its_angle_of_a_diagonal() {
+        // A 4 × 2 rectangle's maxima are its diagonals, atan(1/2) from an edge normal. With jaws
+        // of friction angle 0.05 rad the chord between the two corners the jaws touch lies in
+        // both friction cones up to 0.05 rad from the diagonal: a tie there, decided beyond.
+        let r: Vec<Point2<f64>> = [(-2.0, -1.0), (2.0, -1.0), (2.0, 1.0), (-2.0, 1.0)]
+            .iter()
+            .map(|&(x, y)| Point2::new(x, y))
+            .collect();
+        let sq = squeeze_function(&r, &Tolerances::default())
+            .unwrap()
+            .with_jaw_friction(0.05);
+        let d = 0.5f64.atan();
+        for off in [-0.049, -0.01, 0.01, 0.049] {
+            assert!(
+                matches!(sq.outcome(d + off), SqueezeOutcome::Tie(_)),
+                "{off}"
+            );
+            assert_eq!(sq.settle(d + off), None);
+        }
+        assert_eq!(sq.outcome(d - 0.051), SqueezeOutcome::Stable(0));
+        assert_eq!(sq.outcome(d + 0.051), SqueezeOutcome::Stable(1));
+        // Frictionless jaws (and a friction angle that is no number) hold nothing.
+        let free = squeeze_function(&r, &Tolerances::default()).unwrap();
+        assert_eq!(free.outcome(d + 0.01), SqueezeOutcome::Stable(1));
+        assert_eq!(
+            free.with_jaw_friction(f64::NAN).outcome(d + 0.01),
+            SqueezeOutcome::Stable(1)
+        );
     }
 
     #[test]
