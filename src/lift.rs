@@ -48,6 +48,25 @@
 //! part, or end with a face edge flush after all. An initial push that stops there lifts the
 //! part by the rule below, with that edge's direction for ν.
 //!
+//! # Squeezes
+//! A parallel-jaw gripper's jaws are as high as the flat jaw, so they too touch the footprint:
+//! where it reaches beyond the face, a squeeze turns the part by the footprint's diameter
+//! function (Goldberg 1993 §3) instead of the face's, and leaves the face's edge along the
+//! reference jaw where one lies within the jaw's accuracy of it ([`Footprint::start_at`]), no
+//! edge along it otherwise (a rolled state). The squeeze's force is not bounded by the table's
+//! friction, as a push's is: the gripper closes until it holds the part, far harder than the
+//! part weighs. So a jaw whose top edge presses on a face leaning out over it (β < 90°) pushes
+//! the part upwards with a share of that force, and the gripper lifts the part off the table
+//! unless the jaws' friction holds it down: each jaw's force may lean down from its contact
+//! normal by atan(μ_j), so the squeeze lifts the part when the two forces' angles above the
+//! horizontal (90° − β, 0 for a jaw's face on the part) add up to more than 2 atan(μ_j)
+//! ([`FaceSqueeze`]; the part's weight is neglected against the grip). It is decided where the
+//! squeeze ends, with the aligned edge on a jaw; the contacts while the part still turns are not
+//! checked. Where the footprint reaches no further than the part's surface tolerance beyond the
+//! face, the jaws touch the face itself, as for pushes, and the squeeze never lifts the part. In
+//! the rigid-body simulator a hexagonal prism squeezed on a side, its neighbouring faces leaning
+//! out at 60°, rises between the jaws and falls back turned.
+//!
 //! [`plan_jaw_contact`] replays the pushes of a plan on the footprint at the numerical tolerance,
 //! unreduced, as an audit of that reduction: a push whose unreduced footprint ends with the jaw
 //! in another direction than the model's, by more than the jaw's accuracy, disagrees.
@@ -72,12 +91,16 @@
 //! neglected (the device's μ_j is small against the part's weight); the push while the part
 //! still turns towards e, and a narrower jaw, are not covered.
 
+use std::f64::consts::PI;
+
 use nalgebra::{Point2, Point3, Vector2, Vector3};
 use serde::Serialize;
 
 use crate::device::Device;
 use crate::hull::FaceId;
-use crate::planar::{push_function, wrap_pi, PushFunction};
+use crate::planar::{
+    push_function, squeeze_function, wrap_pi, wrap_tau, PushFunction, SqueezeFunction,
+};
 use crate::pose::EdgeId;
 use crate::pose::{Landscape, RestingFace};
 use crate::replay::{Command, Pose, Replay};
@@ -134,25 +157,44 @@ fn lift_friction_along(slab: &Slab, rf: &RestingFace, nu: Vector2<f64>, slack: f
         let (s, h) = below;
         return (h > eps && s + slack > 0.0).then(|| far / h);
     }
-    // The jaw's top edge, along t, on the hull edges crossing H at the extreme: the contact
-    // normal of two edges is their cross product, which lies in the vertical plane of the push
-    // (for the whole of a face G through the jaw's edge, G's normal).
-    let t = Vector3::new(-nu.y, nu.x, 0.0);
-    slab.cut
-        .iter()
-        .filter(|(p, _)| p.coords.dot(&nu3) > top - eps)
-        .filter_map(|(_, d)| {
-            let n = t.cross(d).try_normalize(0.0)?;
-            let n = if n.dot(&nu3) < 0.0 { -n } else { n };
-            let (sin_b, cos_b) = (n.dot(&nu3), -n.z);
-            if cos_b <= 0.0 {
-                // Pushed downwards or horizontally: no lift from this contact.
-                return None;
-            }
+    top_contacts(slab, nu, top)
+        .filter_map(|(sin_b, cos_b)| {
             let denominator = (top + slack) * cos_b + jaw_height * sin_b;
             (denominator > 0.0).then(|| far * sin_b / denominator)
         })
         .min_by(f64::total_cmp)
+}
+
+/// The jaw's top edge, along t, on the hull edges crossing H at the slab's extreme `top` along
+/// `nu`: each contact that pushes the part upwards, as (sin β, cos β) of its force (module doc,
+/// "The condition"). The contact normal of two edges is their cross product, which lies in the
+/// vertical plane of the push (for the whole of a face G through the jaw's edge, G's normal).
+fn top_contacts(slab: &Slab, nu: Vector2<f64>, top: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
+    let nu3 = Vector3::new(nu.x, nu.y, 0.0);
+    let t = Vector3::new(-nu.y, nu.x, 0.0);
+    slab.cut
+        .iter()
+        .filter(move |(p, _)| p.coords.dot(&nu3) > top - slab.eps)
+        .filter_map(move |(_, d)| {
+            let n = t.cross(d).try_normalize(0.0)?;
+            let n = if n.dot(&nu3) < 0.0 { -n } else { n };
+            let (sin_b, cos_b) = (n.dot(&nu3), -n.z);
+            // Pushed downwards or horizontally: no lift from this contact.
+            (cos_b > 0.0).then_some((sin_b, cos_b))
+        })
+}
+
+/// How steeply a jaw meeting the slab's extreme along `nu` pushes the part upwards: the angle
+/// of its force above the horizontal, 90° − β, radians (module doc, "Squeezes"). 0 for the jaw's
+/// face on the part, the least favourable of its top-edge contacts otherwise.
+fn inclination(slab: &Slab, nu: Vector2<f64>) -> f64 {
+    let Extreme { below, top } = slab.extreme(&Vector3::new(nu.x, nu.y, 0.0));
+    if below.0 > top - slab.eps {
+        return 0.0;
+    }
+    top_contacts(slab, nu, top)
+        .map(|(sin_b, cos_b)| cos_b.atan2(sin_b))
+        .fold(0.0, f64::max)
 }
 
 /// The jaw's overhang on each edge of resting face `face` (part units; module doc, "The
@@ -497,6 +539,89 @@ impl Footprint {
     pub fn lift_at(&self, rf: &RestingFace, jaw: f64, slack: f64) -> Option<f64> {
         let nu = -Vector2::new(jaw.cos(), jaw.sin());
         lift_friction_along(&self.slab, rf, nu, slack)
+    }
+}
+
+/// Where a squeeze leaves the part on its face: the reference jaw's angle in the face's table
+/// frame and the face's edge along it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SqueezeEnd {
+    /// The reference jaw's push direction, radians.
+    pub jaw: f64,
+    /// The face's edge along it; None when the edge the squeeze aligns lies on the other jaw, or
+    /// is a footprint edge no edge of the face lies along (a rolled state).
+    pub edge: Option<EdgeId>,
+}
+
+/// The squeezes of one resting face as the plan model and the replay use them (module doc,
+/// "Squeezes"): the diameter function of what the gripper's jaws touch, and where each of its
+/// stable orientations leaves the part.
+#[derive(Debug, Clone)]
+pub struct FaceSqueeze {
+    /// The squeeze function of the jaw's footprint where it reaches beyond the face
+    /// ([`Footprint::of`]), of the face's polygon otherwise.
+    pub function: SqueezeFunction,
+    /// `ends[i][side]`: where a squeeze into stable orientation i leaves the part when the
+    /// reference jaw ends along `function.stable[i].angle + side · π`; None when the gripper
+    /// lifts the part there (only where the footprint reaches beyond the face).
+    pub ends: Vec<[Option<SqueezeEnd>; 2]>,
+}
+
+impl FaceSqueeze {
+    /// The squeezes of resting face `face` (push function `push`, the jaw's footprint
+    /// `footprint`) with `device`'s gripper; None when its squeeze function is degenerate (flat to
+    /// first order somewhere, so the outcome depends on friction and noise) or there is none.
+    pub fn of(
+        land: &Landscape,
+        face: FaceId,
+        device: &Device,
+        push: &PushFunction,
+        footprint: Option<&Footprint>,
+    ) -> Option<FaceSqueeze> {
+        let rf = &land.faces[face.0];
+        let polygon = footprint.map_or(&rf.polygon, |f| &f.polygon);
+        let function = squeeze_function(polygon, land.tolerances())
+            .ok()
+            .filter(|sq| sq.degenerate.is_empty())?
+            .with_jaw_friction(device.friction_band());
+        // Both jaws press far harder than the part weighs; their frictions can hold it down by
+        // atan(μ_j) each.
+        let hold = 2.0 * device.jaw_friction.atan();
+        let ends = function
+            .stable
+            .iter()
+            .enumerate()
+            .map(|(i, st)| {
+                [0.0, PI].map(|turn| {
+                    let jaw = wrap_tau(st.angle + turn);
+                    let u = Vector2::new(jaw.cos(), jaw.sin());
+                    let (jaw, edge) = match footprint {
+                        Some(fp) if inclination(&fp.slab, -u) + inclination(&fp.slab, u) > hold => {
+                            return None
+                        }
+                        Some(fp) => fp.start_at(push, jaw),
+                        None => function
+                            .edge_on_jaw(i, jaw, &push.normals)
+                            .map_or((jaw, None), |e| (push.flush_jaw_angle(e), Some(EdgeId(e)))),
+                    };
+                    Some(SqueezeEnd { jaw, edge })
+                })
+            })
+            .collect();
+        Some(FaceSqueeze { function, ends })
+    }
+
+    /// Where a squeeze with the reference jaw closing along `jaw` leaves the part: the stable
+    /// orientation it settles in, and its [`ends`](Self::ends) entry. None within the tie
+    /// tolerance of a breakpoint.
+    pub fn end(&self, jaw: f64) -> Option<(usize, Option<SqueezeEnd>)> {
+        let (i, settled) = self.function.settle(jaw)?;
+        Some((i, self.ends[i][self.side(i, settled)]))
+    }
+
+    /// Which of `ends[i]` the reference jaw at `jaw` (from [`SqueezeFunction::settle`]) is.
+    pub fn side(&self, i: usize, jaw: f64) -> usize {
+        usize::from((jaw - self.function.stable[i].angle).cos() < 0.0)
     }
 }
 

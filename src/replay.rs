@@ -11,9 +11,10 @@
 //! * **push** P(α): the part ends with edge `push(F).outcome(ψ + α)` flush ([`crate::planar`],
 //!   Mason's rule; the paper's f_r, Eq. 1), unless the jaw lifts the part over its far edge on the
 //!   device's table ([`crate::lift`]), which has no quasi-static outcome;
-//! * **squeeze** S(α): the part turns to the nearest minimum of its diameter function
-//!   ([`crate::planar::SqueezeFunction::settle`]); a face whose diameter function is flat
-//!   somewhere has undecided squeezes;
+//! * **squeeze** S(α): the part turns to the nearest minimum of its diameter function, the jaw's
+//!   footprint's where it reaches beyond the face ([`crate::lift::FaceSqueeze`]); a face whose
+//!   diameter function is flat somewhere has undecided squeezes, and a squeeze whose jaws lift
+//!   the part has no quasi-static outcome;
 //! * **tilt** T(θ): the tilt rule of [`crate::tip::tilt`] for the device's tilt model and jaw
 //!   convention (needs an edge along the jaw).
 //!
@@ -27,8 +28,8 @@ use serde::Serialize;
 
 use crate::device::Device;
 use crate::hull::FaceId;
-use crate::lift::{lift_frictions, lifts, Footprint};
-use crate::planar::{push_function, squeeze_function, PushFunction, SqueezeFunction};
+use crate::lift::{lift_frictions, lifts, FaceSqueeze, Footprint};
+use crate::planar::{push_function, PushFunction};
 use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::pose::Stability;
@@ -108,6 +109,13 @@ pub enum StepFailure {
         /// The reference jaw angle.
         jaw: f64,
     },
+    /// The squeeze ends with the gripper lifting the part (`crate::lift`, "Squeezes").
+    SqueezeLifts {
+        /// The face.
+        face: FaceId,
+        /// The reference jaw angle.
+        jaw: f64,
+    },
     /// A tilt from a pose with no edge along the jaw.
     NoJawEdge {
         /// The face.
@@ -165,6 +173,12 @@ impl fmt::Display for StepFailure {
                 jaw.to_degrees(),
                 face.0
             ),
+            StepFailure::SqueezeLifts { face, jaw } => write!(
+                f,
+                "the squeeze at jaw angle {:.4}° on face {} lifts the part between the jaws",
+                jaw.to_degrees(),
+                face.0
+            ),
             StepFailure::NoJawEdge { face } => {
                 write!(f, "a tilt on face {} with no edge along the jaw", face.0)
             }
@@ -185,7 +199,7 @@ pub struct Replay<'l, 'h> {
     push: Vec<Option<Option<PushFunction>>>,
     footprint: Vec<Option<Option<Footprint>>>,
     lift: Vec<Option<Vec<Option<f64>>>>,
-    squeeze: FastMap<usize, Option<SqueezeFunction>>,
+    squeeze: FastMap<usize, Option<FaceSqueeze>>,
     tilts: FastMap<(usize, usize, u64), TiltOutcome>,
 }
 
@@ -223,6 +237,23 @@ impl<'l, 'h> Replay<'l, 'h> {
                     .map(|pf| pf.with_jaw_friction(friction))
             })
             .as_ref()
+    }
+
+    /// The squeezes of stable face `face` ([`FaceSqueeze::of`]; None when they are undecided),
+    /// an error when it is not stable.
+    pub fn squeeze(&mut self, face: FaceId) -> Result<Option<&FaceSqueeze>, StepFailure> {
+        if !self.squeeze.contains_key(&face.0) {
+            let push = self
+                .push_function(face)
+                .ok_or(StepFailure::NotStable { face })?
+                .clone();
+            self.footprint(face);
+            let (land, device) = (self.land, self.device);
+            let footprint = self.footprint[face.0].as_ref().and_then(Option::as_ref);
+            let sq = FaceSqueeze::of(land, face, &device, &push, footprint);
+            self.squeeze.insert(face.0, sq);
+        }
+        Ok(self.squeeze[&face.0].as_ref())
     }
 
     /// The jaw's footprint on `face` where it reaches beyond the resting face
@@ -392,34 +423,17 @@ impl<'l, 'h> Replay<'l, 'h> {
                 Ok(end)
             }
             Command::Squeeze(alpha) => {
-                let land = self.land;
                 let jaw = pose.jaw + alpha;
-                let normals = self
-                    .push_function(face)
-                    .ok_or(StepFailure::NotStable { face })?
-                    .normals
-                    .clone();
-                let sq = self
-                    .squeeze
-                    .entry(face.0)
-                    .or_insert_with(|| {
-                        squeeze_function(&land.faces[face.0].polygon, land.tolerances())
-                            .ok()
-                            .filter(|sq| sq.degenerate.is_empty())
-                    })
-                    .as_ref()
+                let (_, end) = self
+                    .squeeze(face)?
+                    .ok_or(StepFailure::SqueezeTie { face, jaw })?
+                    .end(jaw)
                     .ok_or(StepFailure::SqueezeTie { face, jaw })?;
-                let (i, settled) = sq
-                    .settle(jaw)
-                    .ok_or(StepFailure::SqueezeTie { face, jaw })?;
-                let edge = sq.edge_on_jaw(i, settled, &normals);
-                let pf = self
-                    .push_function(face)
-                    .ok_or(StepFailure::NotStable { face })?;
+                let end = end.ok_or(StepFailure::SqueezeLifts { face, jaw })?;
                 Ok(Pose {
                     face,
-                    jaw: edge.map_or(settled, |e| pf.flush_jaw_angle(e)),
-                    edge: edge.map(EdgeId),
+                    jaw: end.jaw,
+                    edge: end.edge,
                 })
             }
             Command::Tilt(theta) => {

@@ -2,7 +2,7 @@
 //! whose side leans out over the jaw, none on a box, and the plan's figure consistent with the
 //! per-edge ones it reports; the jaw's overhang derived by hand on the same prism and on a
 //! prism with a facet rising slowly from the table, and the plans that push such an edge
-//! flagged.
+//! flagged; the gripper's lift on the same prism, by hand.
 
 mod common;
 
@@ -12,7 +12,7 @@ use nalgebra::{Point3, Vector2};
 
 use sensorless::analysis::{analyze, analyze_with, Analysis, AnalyzeOptions};
 use sensorless::device::Device;
-use sensorless::lift::{jaw_overhangs, lift_frictions, Footprint};
+use sensorless::lift::{jaw_overhangs, lift_frictions, FaceSqueeze, Footprint};
 use sensorless::part::{Part, PartOptions};
 use sensorless::plan::PlanStatus;
 use sensorless::planar::push_function;
@@ -405,4 +405,80 @@ fn plans_on_the_default_table_never_lift_the_part() {
             assert!(lift.friction > 0.4, "{name}: {lift:?}");
         }
     }
+}
+
+#[test]
+fn a_gripper_lifts_the_part_where_a_jaw_presses_a_side_leaning_out_unless_its_friction_holds_it() {
+    // The prism's bottom is 4 × 3. A gripper 0.05 diagonals high (H part units) touches its
+    // footprint, the bottom widened to x = −H under the side leaning out by 45°: a (4 + H) × 3
+    // rectangle, whose squeezes end with its sides along x or y on the jaws. Jaws closing along
+    // x press the leaning side with their top edge, at 45° above the horizontal, and the far side
+    // with their face (0°): the grip lifts the part unless 2 atan(μ_j) ≥ 45°, μ_j ≥ tan 22.5°.
+    // Jaws closing along y press the two vertical ends: never.
+    let part = common::convex_part("overhanging_prism", &overhanging_prism());
+    let land = part.landscape();
+    let bottom = face_with_normal(&land, [0.0, 0.0, -1.0]);
+    let rf = &land.faces[bottom.0];
+    let push = push_function(&rf.polygon, land.tolerances()).unwrap();
+    let squeezes = |device: &Device| {
+        let footprint = Footprint::of(&land, bottom, device);
+        FaceSqueeze::of(&land, bottom, device, &push, footprint.as_ref()).expect("decided")
+    };
+    let along_x = |sq: &FaceSqueeze| -> Vec<usize> {
+        (0..sq.function.stable.len())
+            .filter(|&i| sq.function.stable[i].angle.sin().abs() < 1e-9)
+            .collect()
+    };
+    let device = Device::default().jaw_height(0.05);
+    let h = device.jaw_height_for(land.hull.diagonal);
+    let sq = squeezes(&device);
+    assert_eq!(sq.function.stable.len(), 2, "{:?}", sq.function.stable);
+    let x = along_x(&sq);
+    assert_eq!(x.len(), 1);
+    assert!((sq.function.stable[x[0]].width - (4.0 + h)).abs() < 1e-9);
+    for (i, ends) in sq.ends.iter().enumerate() {
+        if i == x[0] {
+            assert_eq!(ends, &[None, None]);
+        } else {
+            // Each side ends with the face's end edge on the reference jaw.
+            for (side, end) in ends.iter().enumerate() {
+                let end = end.expect("the vertical ends never lift the part");
+                let (jaw, e) = (
+                    end.jaw,
+                    end.edge.expect("an edge of the face along the jaw"),
+                );
+                assert!((push.flush_jaw_angle(e.0) - jaw).abs() < 1e-9);
+                let expected = sq.function.stable[i].angle + side as f64 * std::f64::consts::PI;
+                assert!((jaw - expected).sin().abs() < 1e-9 && (jaw - expected).cos() > 0.0);
+            }
+        }
+    }
+    let holding = |mu: f64| {
+        let sq = squeezes(&device.jaw_friction(mu));
+        sq.ends[along_x(&sq)[0]].iter().all(Option::is_some)
+    };
+    let bound = (std::f64::consts::PI / 8.0).tan();
+    assert!(!holding(bound - 0.01));
+    assert!(holding(bound + 0.01));
+    // The paper's jaw touches the bottom alone: its squeezes never lift the part.
+    let sq = squeezes(&Device::default().jaw_height(0.0));
+    assert!(sq.ends.iter().flatten().all(Option::is_some));
+    // The replay says so too: from the pose with an end edge flush, a squeeze that closes the
+    // jaws along x lifts the part, one along y leaves an end edge on the reference jaw.
+    let mut replay = Replay::new(&land, &device);
+    let k = (0..rf.len())
+        .find(|&k| push.flush_jaw_angle(k).sin() > 0.99)
+        .expect("the end at y = 0");
+    let start = Pose {
+        face: bottom,
+        jaw: push.flush_jaw_angle(k),
+        edge: Some(EdgeId(k)),
+    };
+    let turn = -std::f64::consts::FRAC_PI_2 + 0.1;
+    assert!(matches!(
+        replay.step(start, Command::Squeeze(turn)),
+        Err(StepFailure::SqueezeLifts { .. })
+    ));
+    let end = replay.step(start, Command::Squeeze(0.1)).expect("decided");
+    assert_eq!(end.edge, Some(EdgeId(k)));
 }

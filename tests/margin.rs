@@ -163,8 +163,10 @@ fn box_push_margin_follows_from_its_half_angles() {
 fn box_squeeze_margin_follows_from_its_diagonals() {
     // A rectangle L × W squeezed with the jaws turned by α from edge L flush: the diameter
     // function's maxima are the diagonal directions, at ±atan(L/W) from the jaw normal, so the
-    // squeeze ends in the same orientation while |α + e| < atan(L/W): the same closed form as the
-    // push, ε = atan(1/3) − α. The maxima are chord directions, independent of the
+    // squeeze ends in the same orientation while |α + e| < atan(L/W), less the jaws' friction
+    // angle, within which a chord near a diagonal holds the part
+    // (`SqueezeFunction::with_jaw_friction`): ε = atan(1/3) − α − atan(μ_j). The maxima are chord
+    // directions, independent of the
     // centre of mass, so the centre-of-mass margin is the structure's alone (faces stay stable,
     // the end edges push-stable), larger than the push plan's.
     let (h, c) = cuboid(DIMS[0], DIMS[1], DIMS[2]);
@@ -173,9 +175,10 @@ fn box_squeeze_margin_follows_from_its_diagonals() {
     let steps = [initial(), step(StepKind::Squeeze, alpha)];
     let m = outcome_margin(&land, &steps, &margin_options().weights(1.0, 0.0, 0.0)).unwrap();
     assert_eq!(m.margin.status, MarginStatus::Solved);
+    let held = margin_options().device.jaw_friction.atan();
     close(
         m.margin.angle_deg.unwrap(),
-        ((1.0f64 / 3.0).atan() - alpha).to_degrees(),
+        ((1.0f64 / 3.0).atan() - alpha - held).to_degrees(),
         1e-6,
         "ε_α",
     );

@@ -105,7 +105,7 @@ fn a_part_whose_initial_push_lifts_it_is_oriented_on_a_smoother_table() {
 }
 
 #[test]
-fn a_finer_accuracy_a_larger_tilt_and_squeezes_orient_parts_the_device_cannot() {
+fn a_finer_accuracy_and_a_larger_tilt_orient_parts_the_device_cannot_and_squeezes_are_tried() {
     let finer = checked("real/pybullet_data/toys__shape_sorter.obj");
     assert!(orients(&finer, |c| matches!(c, Change::Accuracy { .. })));
     let tray = checked("real/pybullet_data/tray__tray_textured4.obj");
@@ -113,8 +113,14 @@ fn a_finer_accuracy_a_larger_tilt_and_squeezes_orient_parts_the_device_cannot() 
         c,
         Change::MaxTilt { to_deg, .. } if *to_deg == 180.0
     )));
+    // Squeezes are tried on a part without a plan. Since the gripper's jaws lift a part whose
+    // sides lean out over them (`sensorless::lift`, "Squeezes"), they orient no part of
+    // datasets/ or of the real set that the device cannot (random_000 was one before, and its
+    // squeeze plan succeeded in none of 20 simulated trials).
     let squeezed = checked("bundled/random_000.obj");
-    assert!(orients(&squeezed, |c| matches!(c, Change::Squeezes)));
+    assert!(squeezed
+        .iter()
+        .any(|d| matches!(d.change, Change::Squeezes)));
 }
 
 #[test]

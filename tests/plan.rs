@@ -745,7 +745,12 @@ proptest! {
         let tol = Tolerances::default();
         let land = Landscape::new(&h, c, &tol);
         let concrete = sensorless::margin::identity_group(&h);
-        let model = PlanModel::new(&land, &concrete, &PlanOptions::default()).unwrap();
+        // The paper's jaw, which touches the resting face alone: the squeeze function is the
+        // face's (the jaw's footprint and the gripper's lift are tested in tests/lift.rs).
+        let options = PlanOptions::default()
+            .squeeze(true)
+            .device(Device::default().jaw_height(0.0));
+        let model = PlanModel::new(&land, &concrete, &options).unwrap();
         let mut checked = 0;
         for s in model.initial_states() {
             let st = *model.state(s);

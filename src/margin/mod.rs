@@ -419,6 +419,12 @@ pub struct Trace<'l, 'h> {
     pub failure: Option<String>,
 }
 
+/// Whether a plan squeezes: its models must then build the states squeezes end in
+/// ([`PlanModel::new`]).
+pub(crate) fn squeezes(steps: &[Step]) -> bool {
+    steps.iter().any(|s| s.action == StepKind::Squeeze)
+}
+
 /// Replays `steps` from every initial state of `land` through the planner's nominal model
 /// ([`PlanModel::nominal`]) for `device`.
 pub fn trace<'l, 'h>(
@@ -447,7 +453,9 @@ pub fn trace_with<'l, 'h>(
     let model = PlanModel::nominal_with_tilts(
         tilts,
         &identity_group(land.hull),
-        &PlanOptions::default().device(device.max_tilt(widest)),
+        &PlanOptions::default()
+            .device(device.max_tilt(widest))
+            .squeeze(squeezes(steps)),
     )?;
     let actions: Vec<Action> = steps.iter().map(step_action).collect();
     let mut visits = BTreeSet::new();
@@ -944,7 +952,7 @@ impl ConditionRows<'_, '_, '_> {
         let st = t.model.state(s);
         let var = i - 1;
         let slot = t.model.slot_of[st.face.0].expect("states rest on stable faces");
-        let Some(sq) = &t.model.faces[slot].squeeze else {
+        let Some(sq) = t.model.faces[slot].squeeze.as_ref().map(|q| &q.function) else {
             return;
         };
         let Some((idx, _)) = sq.settle(st.jaw + step.angle) else {
@@ -964,7 +972,9 @@ impl ConditionRows<'_, '_, '_> {
         let chord = 2.0 / min_width;
         let (jaw, dtheta) = jaw_linear(land, t, s, self.fd_step, &mut self.jaw_cache);
         let s_lo = wrap_period(jaw.value + step.angle - basin[0], PI);
-        let yaw = self.landed[i];
+        // The jaws' friction holds the part within its angle of either maximum
+        // ([`crate::planar::SqueezeFunction::with_jaw_friction`]).
+        let off = self.landed[i] + t.model.device().friction_band();
         let what = |side: &str| {
             format!(
                 "step {i} (squeeze): face {} into orientation {idx}, {side} maximum of the diameter function",
@@ -973,7 +983,7 @@ impl ConditionRows<'_, '_, '_> {
         };
         self.rows.push(RobustRow {
             angle: Some((var, 1.0)),
-            constant: s_lo - yaw,
+            constant: s_lo - off,
             push_l1: 1.0,
             tilt_l1: dtheta,
             com: jaw.grad,
@@ -982,7 +992,7 @@ impl ConditionRows<'_, '_, '_> {
         });
         self.rows.push(RobustRow {
             angle: Some((var, -1.0)),
-            constant: width - s_lo - yaw,
+            constant: width - s_lo - off,
             push_l1: 1.0,
             tilt_l1: dtheta,
             com: -jaw.grad,

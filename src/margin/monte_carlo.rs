@@ -287,7 +287,9 @@ pub fn succeeds_by_verification(
     let Ok(model) = PlanModel::nominal(
         &perturbed,
         &SymmetryGroup::identity(land.hull),
-        &PlanOptions::default().device(*device),
+        &PlanOptions::default()
+            .device(*device)
+            .squeeze(super::squeezes(steps)),
     ) else {
         return false;
     };

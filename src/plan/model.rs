@@ -39,7 +39,11 @@
 //!   reference jaw and the next rotation α stays well defined. The outcome changes only where
 //!   ψ + α crosses a maximum of the diameter function (period π), and it does not depend on the
 //!   centre of mass. A face whose diameter function is flat to first order somewhere
-//!   ([`crate::planar::SqueezeFunction::degenerate`]) has undecided squeezes.
+//!   ([`crate::planar::SqueezeFunction::degenerate`]) has undecided squeezes. Where the jaw's
+//!   footprint reaches beyond F, the gripper's jaws touch it instead ([`crate::lift`],
+//!   "Squeezes"): its diameter function decides, a squeeze that aligns a footprint edge no edge of
+//!   F lies along leaves a rolled state, and one whose jaws lift the part is undecided
+//!   ([`FaceSqueeze`]).
 //!
 //! # Actions of a belief
 //! The critical parameters of a belief are the union of its states' critical values; between two
@@ -120,10 +124,8 @@ use super::symmetry::SymmetryGroup;
 use super::{ActionSet, Costs, PlanOptions};
 use crate::device::Device;
 use crate::hull::FaceId;
-use crate::lift::{lift_frictions, Footprint, PlanLift};
-use crate::planar::{
-    push_function, squeeze_function, wrap_pi, wrap_tau, PushFunction, SqueezeFunction,
-};
+use crate::lift::{lift_frictions, FaceSqueeze, Footprint, PlanLift};
+use crate::planar::{push_function, wrap_pi, wrap_tau, PushFunction};
 use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::pose::{RestingFace, Stability};
@@ -395,16 +397,19 @@ pub struct FaceModel {
     pub critical_band: Vec<f64>,
     /// `flush[k]` is the state with edge k flush.
     pub flush: Vec<StateId>,
-    /// Its squeeze function; `None` when it is degenerate (squeezes on this face are undecided).
-    pub squeeze: Option<SqueezeFunction>,
+    /// Its squeezes, on the jaw's footprint where it reaches beyond the face
+    /// ([`FaceSqueeze::of`]); `None` when the squeeze function is degenerate (squeezes on this
+    /// face are undecided).
+    pub squeeze: Option<FaceSqueeze>,
     /// Jaw angles in [0, 2π) at which the squeeze outcome changes (each maximum of the diameter
     /// function and its antipode), sorted.
     pub squeeze_critical: Vec<f64>,
     /// Half-width of the band around each of `squeeze_critical` (as `critical_band`).
     pub squeeze_band: Vec<f64>,
     /// `squeezed[i][side]`: the state a squeeze into stable orientation i leaves, with the
-    /// reference jaw at θ*ᵢ (side 0) or θ*ᵢ + π (side 1).
-    pub squeezed: Vec<[StateId; 2]>,
+    /// reference jaw at θ*ᵢ (side 0) or θ*ᵢ + π (side 1); None where the gripper lifts the part
+    /// (`crate::lift`, "Squeezes").
+    pub squeezed: Vec<[Option<StateId>; 2]>,
     /// Not stable at the nominal centre of mass, but a face a real part may rest on
     /// ([`Landscape::may_rest_on`]: within the centre of mass's uncertainty, or marginal): a
     /// start, never a goal (the part may drain away from it).
@@ -575,9 +580,9 @@ impl<'l, 'h> PlanModel<'l, 'h> {
     /// rejected by [`push_function`].
     ///
     /// Complexity: one [`crate::tip::tilt_function`] per (stable face, edge), one squeeze function
-    /// per stable face, and O(|G| · states) for the quotient. Squeeze outcomes are always modelled (they
-    /// cost O(n log n) per face), so [`Self::step`] replays a squeeze even when the search may not
-    /// use it.
+    /// per stable face, and O(|G| · states) for the quotient. Squeeze functions are always built
+    /// (they cost O(n log n) per face), but the states squeezes end in only when the options allow
+    /// squeezes: without them [`Self::step`] leaves a squeeze undecided.
     pub fn new(
         land: &'l Landscape<'h>,
         symmetry: &SymmetryGroup,
@@ -689,7 +694,6 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             released: &mut released,
             release_yaw: banded.release_yaw,
         };
-        squeezed_states(&mut faces, &mut build);
         footprint_stops(
             land,
             &mut faces,
@@ -697,6 +701,12 @@ impl<'l, 'h> PlanModel<'l, 'h> {
             &device,
             &mut build,
         );
+        // Only for a device that squeezes: a squeeze's rolled state within the resolution of
+        // another (a start, a landing) merges with it and widens its spread, so the states of a
+        // device without a gripper must not depend on where squeezes would end.
+        if options.actions.squeeze {
+            squeezed_states(&mut faces, &mut build);
+        }
         // When the initial push lifts the part from some pose, no plan exists and the search
         // stops before any action (`search_plan`, [`PlanModel::initial_lift`]): the tilt tables,
         // most of the model's cost, are left unbuilt. A tilt of such a model is undecided, never
@@ -837,9 +847,9 @@ impl<'l, 'h> PlanModel<'l, 'h> {
                 if within_band(&f.squeeze_critical, &f.squeeze_band, extra, jaw) {
                     return None;
                 }
-                let (i, jaw) = sq.settle(jaw)?;
-                let side = usize::from((jaw - sq.stable[i].angle).cos() < 0.0);
-                Some(f.squeezed[i][side])
+                let (i, jaw) = sq.function.settle(jaw)?;
+                // No squeezed states without squeezes in the action set: undecided.
+                f.squeezed.get(i)?[sq.side(i, jaw)]
             }
         }
     }
@@ -1128,15 +1138,12 @@ fn face_model(
             StateId((states.len() - 1) as u32)
         })
         .collect();
-    // A flat stretch of the diameter function makes the squeeze outcome depend on
-    // friction and noise: such a face's squeezes are undecided rather than guessed.
-    let squeeze = squeeze_function(&rf.polygon, tol)
-        .ok()
-        .filter(|sq| sq.degenerate.is_empty());
+    let squeeze = FaceSqueeze::of(land, rf.face, device, &push, footprint.as_ref());
     // A maximum of the diameter function is the direction of a chord at least the
     // smallest width long, turned by at most 2ε over its length.
     let squeeze_turn = squeeze.as_ref().map_or(0.0, |sq| {
         let w = sq
+            .function
             .stable
             .iter()
             .map(|x| x.width)
@@ -1145,8 +1152,13 @@ fn face_model(
     });
     let mut squeeze_critical: Vec<(f64, f64)> = squeeze
         .iter()
-        .flat_map(|sq| sq.breakpoints.iter().flat_map(|&b| [b, b + PI]))
-        .map(|c| (wrap_tau(c), banded.jaw_accuracy + squeeze_turn))
+        .flat_map(|sq| sq.function.breakpoints.iter().flat_map(|&b| [b, b + PI]))
+        .map(|c| {
+            (
+                wrap_tau(c),
+                banded.jaw_accuracy + banded.friction_band() + squeeze_turn,
+            )
+        })
         .collect();
     squeeze_critical.sort_by(|a, b| a.0.total_cmp(&b.0));
     // Lifting is decided over the centre of mass's uncertainty and the part's surface
@@ -1262,19 +1274,18 @@ fn footprint_stops(
 fn squeezed_states(faces: &mut [FaceModel], build: &mut StateBuilder) {
     for (slot, f) in faces.iter_mut().enumerate() {
         let Some(sq) = &f.squeeze else { continue };
-        let mut squeezed = Vec::with_capacity(sq.stable.len());
-        for (i, st) in sq.stable.iter().enumerate() {
-            let mut sides = [StateId(0); 2];
-            for (side, id) in sides.iter_mut().enumerate() {
-                let jaw = wrap_tau(st.angle + side as f64 * PI);
-                *id = match sq.edge_on_jaw(i, jaw, &f.push.normals) {
-                    Some(k) => f.flush[k],
-                    None => build.rolled(slot, f.face, jaw - PI, 0.0),
-                };
-            }
-            squeezed.push(sides);
-        }
-        f.squeezed = squeezed;
+        f.squeezed = sq
+            .ends
+            .iter()
+            .map(|sides| {
+                sides.map(|end| {
+                    end.map(|end| match end.edge {
+                        Some(k) => f.flush[k.0],
+                        None => build.rolled(slot, f.face, end.jaw - PI, 0.0),
+                    })
+                })
+            })
+            .collect();
     }
 }
 
