@@ -287,6 +287,44 @@ mod plans {
     }
 
     #[test]
+    fn a_squeeze_on_a_box_turns_it_to_the_orientation_the_diameter_function_predicts() {
+        // The squeeze function's breakpoints of the box's faces (1 × 2, 1 × 3, 2 × 3) are their
+        // diagonals, 18.4°–33.7° from an edge's normal: a squeeze 45° and −135° from the edge
+        // the push left flush is at least 11° from every one of them.
+        let part = bundled("box_1x2x3.obj");
+        for alpha in [45f64, -135.0] {
+            let commands = [Command::Push(0.0), Command::Squeeze(alpha.to_radians())];
+            let sim = run(&part, &commands, &settings(20, 0.0));
+            assert_eq!(sim.failures, vec![], "squeeze {alpha}°");
+            assert_eq!(
+                sim.diverged_at_step[1], 0,
+                "squeeze {alpha}°: the simulated orientation is the predicted one"
+            );
+        }
+    }
+
+    #[test]
+    fn the_1x2x3_box_plan_with_squeezes_succeeds_in_every_trial_with_errors_inside_the_accuracy() {
+        let part = bundled("box_1x2x3.obj");
+        let land = part.landscape();
+        let device = Device::default();
+        let plan = shortest_plan(&land, &PlanOptions::default().squeeze(true)).unwrap();
+        assert!(plan.verified);
+        let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
+        assert!(
+            commands.iter().any(|c| matches!(c, Command::Squeeze(_))),
+            "the shortest plan squeezes: {commands:?}"
+        );
+        let f = plan.final_state.unwrap();
+        let group = symmetry_of(&land);
+        let claimed = group.pose_images(&land.faces, f.face, f.edge);
+        let goal = |face: FaceId, e: sensorless::pose::EdgeId| claimed.contains(&(face, e));
+        let s = settings(20, device.jaw_accuracy.min(device.tilt_accuracy));
+        let sim = run_to(&part, &land, &commands, &goal, &s);
+        assert_eq!(sim.success.count, 20, "failures: {:?}", sim.failed_trials);
+    }
+
+    #[test]
     fn a_failed_trial_lists_every_step_with_its_first_disagreement_as_its_divergence() {
         // No pose is the goal, so every trial fails and is listed.
         let part = bundled("cube.obj");

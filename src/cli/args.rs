@@ -124,6 +124,9 @@ pub struct SimulateArgs {
     /// Speed the jaw is driven at, part diagonals per second.
     #[arg(long, value_name = "DIAGONALS_PER_S", default_value_t = 0.25)]
     pub jaw_speed: f64,
+    /// Force a squeezing gripper's jaws press with, in the part's weights.
+    #[arg(long, value_name = "WEIGHTS", default_value_t = sensorless::simulation::DEFAULT_GRIP)]
+    pub grip_force: f64,
     /// Worker threads (default: all cores); the result does not depend on it.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,

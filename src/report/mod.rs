@@ -456,14 +456,15 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
     let _ = writeln!(
         s,
         "  {} trials from random drops; errors: angles within ±{:.2}°, centre of mass within {} \
-         diagonals; jaw {} diagonals high, friction {}, driven at {} diagonals/s; table \
-         friction {}, restitution {}",
+         diagonals; jaw {} diagonals high, friction {}, driven at {} diagonals/s (a gripper's \
+         jaws press with {} part weights); table friction {}, restitution {}",
         s_.trials,
         set.noise_angle.to_degrees(),
         set.noise_com,
         set.jaw.height,
         set.jaw.friction,
         set.jaw.speed,
+        set.jaw.grip,
         s_.physics.table_friction,
         s_.physics.restitution
     );

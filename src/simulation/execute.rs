@@ -11,7 +11,10 @@
 //! edge flush with the jaw, lifting its resting face, keeping its lowest point on the table (the
 //! rolling tilt of [`crate::tip`]: the device turns the part, whatever facet meets the table on
 //! the way), and releases it at rest; after it, the jaw keeps its direction or turns by π, as the
-//! device's convention says ([`crate::device::JawAfterTilt`]). Squeezes are not simulated.
+//! device's convention says ([`crate::device::JawAfterTilt`]). A squeeze S(α) turns a
+//! parallel-jaw gripper by α as a push turns the jaw, with its reference jaw where the jaw was,
+//! and closes both jaws on the part until it is held (`World::squeeze`); the part settles after
+//! the gripper opens.
 //!
 //! **Errors.** Each commanded angle is perturbed by an error drawn uniformly within ±
 //! [`ExecuteSettings::noise_angle`], and the part's centre of mass by one drawn uniformly in a
@@ -27,13 +30,14 @@ use nalgebra::{Rotation3, Unit, UnitQuaternion, Vector3};
 use rand::Rng;
 use rapier3d_f64::math::{Pose as RapierPose, Rotation, Vector};
 use rapier3d_f64::prelude::{
-    CoefficientCombineRule, ColliderBuilder, RigidBodyBuilder, RigidBodyHandle,
+    CoefficientCombineRule, ColliderBuilder, InteractionGroups, InteractionTestMode, LockedAxes,
+    RigidBodyBuilder, RigidBodyHandle,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::drop::{trial_rng, uniform_rotation, DropSettings, Share};
-use super::{PhysicsSettings, Settled, SimPart, SimulationError, World};
+use super::{PhysicsSettings, Settled, SimPart, SimulationError, World, GRAVITY, GRIPPER, PART};
 use crate::device::{Device, JawAfterTilt};
 use crate::hull::FaceId;
 use crate::part::Part;
@@ -55,12 +59,15 @@ pub struct JawSettings {
     pub speed: f64,
     /// Largest travel of the jaw after it first reaches the part.
     pub travel: f64,
+    /// The force a squeezing gripper's jaws press with, in the part's weights.
+    pub grip: f64,
 }
 
 impl JawSettings {
     /// The jaw of `device`: its height and friction (a jaw of zero height, the paper's, is
     /// simulated [`LOWEST_JAW`] high: a simulated jaw needs a face to push with), four diagonals
-    /// wide, driven at a quarter diagonal per second for at most two diagonals.
+    /// wide, driven at a quarter diagonal per second for at most two diagonals; a gripper presses
+    /// with [`DEFAULT_GRIP`].
     pub fn for_device(device: &Device) -> Self {
         JawSettings {
             height: device.jaw_height.max(LOWEST_JAW),
@@ -68,9 +75,17 @@ impl JawSettings {
             friction: device.jaw_friction,
             speed: 0.25,
             travel: 2.0,
+            grip: DEFAULT_GRIP,
         }
     }
 }
+
+/// The default grip force of a squeezing gripper, in the part's weights: a small parallel
+/// gripper presses with tens to hundreds of newtons on parts of tenths of a kilogram to a few
+/// kilograms. The squeeze function assumes a grip strong enough to turn the part against the
+/// table's friction; near a maximum of the diameter function the turning moment is small, so a
+/// weaker grip stalls there.
+pub const DEFAULT_GRIP: f64 = 20.0;
 
 /// The height of the simulated jaw of a device whose jaw has zero height, in diagonals: a face
 /// not well above rapier's contact tolerances (about a millimetre at the simulated scale of a 1 m
@@ -126,8 +141,8 @@ pub enum FailureKind {
     SlidOffJaw,
     /// The part was not at rest within the time limit (after the drop or a step).
     NeverAtRest,
-    /// The plan has a step the simulator does not execute (a squeeze).
-    Unsupported,
+    /// A squeeze turned the part onto another face (the gripper lifted or tipped it).
+    ToppledDuringSqueeze,
 }
 
 /// How the simulated pose after a step differs from the quasi-static prediction.
@@ -181,7 +196,7 @@ pub struct TrialOutcome {
     pub success: bool,
     /// Why not.
     pub failure: Option<FailureKind>,
-    /// The step at which a push toppled the part, it slid off or was never at rest.
+    /// The step at which a push or squeeze toppled the part, it slid off or was never at rest.
     pub failed_step: Option<usize>,
     /// The first step whose simulated outcome differs from the quasi-static prediction.
     pub diverged: Option<Divergence>,
@@ -244,6 +259,7 @@ pub fn simulate_plan(
         ("jaw width", settings.jaw.width),
         ("jaw speed", settings.jaw.speed),
         ("jaw travel", settings.jaw.travel),
+        ("grip force", settings.jaw.grip),
     ] {
         if !(v.is_finite() && v > 0.0) {
             return Err(SimulationError::Settings(format!(
@@ -307,6 +323,29 @@ fn ball(rng: &mut impl Rng) -> Vector3<f64> {
     }
 }
 
+/// Depth of a simulated jaw's box behind its face, diagonals.
+const THICKNESS: f64 = 0.1;
+
+/// How far from the part a simulated jaw starts, diagonals.
+const GAP: f64 = 0.02;
+
+/// A jaw's collider: a box [`THICKNESS`] deep behind its face, of the jaw's friction, without
+/// bounce.
+fn jaw_collider(settings: &JawSettings) -> ColliderBuilder {
+    ColliderBuilder::cuboid(THICKNESS / 2.0, settings.width / 2.0, settings.height / 2.0)
+        .friction(settings.friction)
+        .friction_combine_rule(CoefficientCombineRule::Min)
+        .restitution(0.0)
+        .restitution_combine_rule(CoefficientCombineRule::Min)
+}
+
+/// The pose of a jaw whose push direction is world polar angle `jaw`, at a centre.
+fn jaw_pose(jaw: f64) -> impl Fn(Vector3<f64>) -> RapierPose {
+    let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), jaw);
+    let rot = Rotation::from_xyzw(q.i, q.j, q.k, q.w);
+    move |c: Vector3<f64>| RapierPose::from_parts(Vector::new(c.x, c.y, c.z), rot)
+}
+
 /// Largest angle between an edge's outward normal and the direction towards the jaw for the
 /// edge to count as the one along the jaw, radians. A part that tips lands with the edge next to
 /// its pivot parallel to the jaw only up to the yaw its landing gives it (a few degrees), which
@@ -360,11 +399,7 @@ fn trial(
         let executed = match command {
             Command::Push(a) => Command::Push(a + error),
             Command::Tilt(th) => Command::Tilt(th + error),
-            Command::Squeeze(_) => {
-                outcome.failure = Some(FailureKind::Unsupported);
-                outcome.failed_step = Some(i);
-                return outcome;
-            }
+            Command::Squeeze(a) => Command::Squeeze(a + error),
         };
         let predicted = replay.step(before, executed).ok();
         let step = match executed {
@@ -384,7 +419,10 @@ fn trial(
                 }
                 r
             }
-            Command::Squeeze(_) => unreachable!("rejected above"),
+            Command::Squeeze(a) => {
+                jaw += a;
+                world.squeeze(sim, physics, &settings.jaw, jaw)
+            }
         };
         if let Err(kind) = step {
             outcome.failure = Some(kind);
@@ -402,8 +440,8 @@ fn trial(
         if outcome.diverged.is_none() && !agree {
             let predicted = predicted.map(|p| (p.face, p.edge));
             let commanded = match executed {
-                Command::Push(a) => before.jaw + a,
-                _ => before.jaw,
+                Command::Push(a) | Command::Squeeze(a) => before.jaw + a,
+                Command::Tilt(_) => before.jaw,
             };
             outcome.diverged = Some(Divergence {
                 step: i,
@@ -412,8 +450,13 @@ fn trial(
                 before: (before.face, wrap_tau(commanded)),
             });
         }
-        if matches!(executed, Command::Push(_)) && after.face != before.face {
-            outcome.failure = Some(FailureKind::ToppledDuringPush);
+        let toppled = match executed {
+            Command::Push(_) => Some(FailureKind::ToppledDuringPush),
+            Command::Squeeze(_) => Some(FailureKind::ToppledDuringSqueeze),
+            Command::Tilt(_) => None,
+        };
+        if let Some(kind) = toppled.filter(|_| after.face != before.face) {
+            outcome.failure = Some(kind);
             outcome.failed_step = Some(i);
             outcome.ended = Some(simulated);
             return outcome;
@@ -488,26 +531,12 @@ impl World {
         let com = self.part_body().translation();
         let com = Vector3::new(com.x, com.y, com.z);
         let lateral = com.dot(&side);
-        const THICKNESS: f64 = 0.1;
-        const GAP: f64 = 0.02;
         let centre = |front: f64| {
             u * (front - THICKNESS / 2.0) + side * lateral + Vector3::z() * (settings.height / 2.0)
         };
-        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), jaw);
-        let rot = Rotation::from_xyzw(q.i, q.j, q.k, q.w);
-        let at = |c: Vector3<f64>| RapierPose::from_parts(Vector::new(c.x, c.y, c.z), rot);
+        let at = jaw_pose(jaw);
         let mut front = reach - GAP;
-        let body = self
-            .world
-            .insert_body(RigidBodyBuilder::kinematic_position_based().pose(at(centre(front))));
-        self.world.insert_collider(
-            ColliderBuilder::cuboid(THICKNESS / 2.0, settings.width / 2.0, settings.height / 2.0)
-                .friction(settings.friction)
-                .friction_combine_rule(CoefficientCombineRule::Min)
-                .restitution(0.0)
-                .restitution_combine_rule(CoefficientCombineRule::Min),
-            Some(body),
-        );
+        let body = self.insert_jaw(settings, at(centre(front)));
         let dt = physics.time_step;
         let dwell = physics.steps(physics.rest.dwell).max(1);
         let mut still = 0;
@@ -560,10 +589,156 @@ impl World {
         }
         self.world.remove_body(body);
         result?;
+        self.settled(sim, physics)
+    }
+
+    /// Lets the part settle after a step: an error when it does not come to rest.
+    fn settled(&mut self, sim: &SimPart, physics: &PhysicsSettings) -> Result<(), FailureKind> {
         match self.settle(sim, physics) {
             Settled::AtRest { .. } => Ok(()),
             Settled::NeverAtRest { .. } => Err(FailureKind::NeverAtRest),
         }
+    }
+
+    /// A kinematic jaw of `settings` at `pose` ([`jaw_collider`]).
+    fn insert_jaw(&mut self, settings: &JawSettings, pose: RapierPose) -> RigidBodyHandle {
+        let body = self
+            .world
+            .insert_body(RigidBodyBuilder::kinematic_position_based().pose(pose));
+        self.world
+            .insert_collider(jaw_collider(settings), Some(body));
+        body
+    }
+
+    /// The extent along world direction `u` of the part's points below `height` (the slab a jaw
+    /// of that height touches): the least and greatest; None when nothing of the part is that
+    /// low.
+    ///
+    /// The slab is the hull cut by a horizontal plane, so its extremes are hull points below the
+    /// plane or points where the plane crosses a hull edge. Every segment between a point below
+    /// and one above lies in the hull, and the hull's own edges are among them, so the extremes
+    /// over all such crossings are the slab's.
+    fn slab_extent(&self, sim: &SimPart, u: &Vector3<f64>, height: f64) -> Option<(f64, f64)> {
+        let world: Vec<Vector3<f64>> = sim.points.iter().map(|p| self.to_world(p)).collect();
+        let (below, above): (Vec<&Vector3<f64>>, Vec<&Vector3<f64>>) =
+            world.iter().partition(|p| p.z <= height);
+        let crossings = below.iter().flat_map(|b| {
+            above.iter().map(move |a| {
+                let t = (height - b.z) / (a.z - b.z);
+                *b + (*a - *b) * t
+            })
+        });
+        below
+            .iter()
+            .map(|p| **p)
+            .chain(crossings)
+            .map(|p| p.dot(u))
+            .fold(None, |acc: Option<(f64, f64)>, x| match acc {
+                None => Some((x, x)),
+                Some((lo, hi)) => Some((lo.min(x), hi.max(x))),
+            })
+    }
+
+    /// Closes a parallel-jaw gripper on the part, its reference jaw moving along world direction
+    /// `jaw` and the other jaw against it, then opens it, removes it and lets the part settle.
+    ///
+    /// The gripper is centred on the part's extent along `jaw` below the jaws' top, so both jaws
+    /// meet the part at once, as the squeeze function assumes (Goldberg 1993 §3: a push before
+    /// the second jaw arrives would turn the part by the push function instead). Each jaw is a
+    /// body of the part's mass that only slides along `jaw` (its turns and height locked), driven
+    /// by the grip force ([`JawSettings::grip`]) and damped so that it closes at the jaw's speed
+    /// while free: on the part it presses with the whole force, as a force-limited gripper does.
+    /// The jaws touch the part alone, not the table or each other. The squeeze ends when both
+    /// jaws have stopped and the part has stopped turning for the dwell time, or at the largest
+    /// travel.
+    fn squeeze(
+        &mut self,
+        sim: &SimPart,
+        physics: &PhysicsSettings,
+        settings: &JawSettings,
+        jaw: f64,
+    ) -> Result<(), FailureKind> {
+        let u = Vector3::new(jaw.cos(), jaw.sin(), 0.0);
+        let side = Vector3::new(-u.y, u.x, 0.0);
+        let Some((lo, hi)) = self.slab_extent(sim, &u, settings.height) else {
+            return Err(FailureKind::NeverAtRest);
+        };
+        let com = self.part_body().translation();
+        let lateral = Vector3::new(com.x, com.y, com.z).dot(&side);
+        // Jaw A's box lies behind its face (towards −u), jaw B's beyond it.
+        let centre = |front: f64, sign: f64| {
+            u * (front - sign * THICKNESS / 2.0)
+                + side * lateral
+                + Vector3::z() * (settings.height / 2.0)
+        };
+        let mass = sim.mass.mass();
+        let force = settings.grip * mass * GRAVITY;
+        let at = jaw_pose(jaw);
+        let jaws = [(lo - GAP, 1.0), (hi + GAP, -1.0)].map(|(front, sign)| {
+            let body = self.world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(at(centre(front, sign)))
+                    .locked_axes(LockedAxes::ROTATION_LOCKED | LockedAxes::TRANSLATION_LOCKED_Z)
+                    .gravity_scale(0.0)
+                    .linear_damping(force / (mass * settings.speed))
+                    .can_sleep(false),
+            );
+            self.world.insert_collider(
+                jaw_collider(settings)
+                    .mass(mass)
+                    .collision_groups(InteractionGroups::new(
+                        GRIPPER,
+                        PART,
+                        InteractionTestMode::And,
+                    )),
+                Some(body),
+            );
+            (body, u * sign)
+        });
+        let dwell = physics.steps(physics.rest.dwell).max(1);
+        let limit = physics.steps((GAP + settings.travel) / settings.speed);
+        let mut still = 0;
+        let mut result = Ok(());
+        for _ in 0..limit {
+            for &(body, towards) in &jaws {
+                let b = &mut self.world.bodies[body];
+                b.reset_forces(true);
+                b.add_force(Vector::new(towards.x, towards.y, 0.0) * force, true);
+            }
+            self.world.step_with_events(&self.hooks, &());
+            let part = self.part_body();
+            let t = part.translation();
+            if (Vector3::new(t.x, t.y, t.z).dot(&side) - lateral).abs() > settings.width / 2.0 {
+                result = Err(FailureKind::SlidOffJaw);
+                break;
+            }
+            let stopped = jaws
+                .iter()
+                .all(|&(body, _)| self.world.bodies[body].linvel().length() < 0.1 * settings.speed);
+            still = if stopped && part.angvel().length() < physics.rest.spin {
+                still + 1
+            } else {
+                0
+            };
+            if still >= dwell {
+                break;
+            }
+        }
+        // Open at the jaw's speed until both jaws are clear of the part's contact distance.
+        for _ in 0..physics.steps(GAP / settings.speed) {
+            for &(body, towards) in &jaws {
+                let b = &mut self.world.bodies[body];
+                b.reset_forces(true);
+                let v = -towards * settings.speed;
+                b.set_linvel(Vector::new(v.x, v.y, 0.0), true);
+            }
+            self.world.step_with_events(&self.hooks, &());
+        }
+        for (body, _) in jaws {
+            self.world.remove_body(body);
+        }
+        result?;
+        self.settled(sim, physics)
     }
 
     /// Whether the part touches a plane facing direction `u` along a segment rather than at a
@@ -630,9 +805,6 @@ impl World {
         b.set_position(pose, true);
         b.set_linvel(Vector::ZERO, true);
         b.set_angvel(Vector::ZERO, true);
-        match self.settle(sim, physics) {
-            Settled::AtRest { .. } => Ok(()),
-            Settled::NeverAtRest { .. } => Err(FailureKind::NeverAtRest),
-        }
+        self.settled(sim, physics)
     }
 }

@@ -40,14 +40,15 @@ pub use drop::{
 };
 pub use execute::{
     agrees, simulate_plan, Divergence, ExecuteSettings, FailureKind, JawSettings, PlanSimulation,
-    StepComparison, TrialOutcome, FLUSH_TOLERANCE, LOWEST_JAW,
+    StepComparison, TrialOutcome, DEFAULT_GRIP, FLUSH_TOLERANCE, LOWEST_JAW,
 };
 
 use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Matrix, Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
-    ActiveHooks, ColliderBuilder, ContactModificationContext, FrictionModel, MassProperties,
-    PhysicsHooks, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, SharedShape,
+    ActiveHooks, ColliderBuilder, ContactModificationContext, FrictionModel, Group,
+    InteractionGroups, InteractionTestMode, MassProperties, PhysicsHooks, PhysicsWorld,
+    RigidBodyBuilder, RigidBodyHandle, SharedShape,
 };
 use serde::Serialize;
 use thiserror::Error;
@@ -418,22 +419,34 @@ pub(crate) struct World {
 /// jaw's height ([`LOWEST_JAW`]), so a contact with the top edge of any jaw is above it.
 const UNDERSIDE: f64 = LOWEST_JAW / 2.0;
 
+/// The collision group of the table.
+pub(crate) const TABLE: Group = Group::GROUP_1;
+/// The collision group of the part's colliders.
+pub(crate) const PART: Group = Group::GROUP_2;
+/// The collision group of a gripper's jaws: they touch the part alone, so that they slide over
+/// the table and past each other freely.
+pub(crate) const GRIPPER: Group = Group::GROUP_3;
+
 /// The contact hook of the part's colliders: it takes the bounce out of slow impacts
 /// ([`PhysicsSettings::bounce_speed`]) and drops contacts with the jaw's underside.
 struct SlowImpacts {
     bounce_speed: f64,
+    /// The part's body; every other body that is not the table is a jaw.
+    part: RigidBodyHandle,
 }
 
 impl PhysicsHooks for SlowImpacts {
     fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
-        let body = |h: Option<RigidBodyHandle>| h.map(|h| &context.bodies[h]);
-        let (b1, b2) = (body(context.rigid_body1), body(context.rigid_body2));
-        let Some(part) = [b1, b2].into_iter().flatten().find(|b| b.is_dynamic()) else {
+        let (h1, h2) = (context.rigid_body1, context.rigid_body2);
+        let part_first = h1 == Some(self.part);
+        if !part_first && h2 != Some(self.part) {
             return;
-        };
+        }
+        let part = &context.bodies[self.part];
         let (v, w, c) = (part.linvel(), part.angvel(), part.translation());
-        let jaw_first = b1.is_some_and(|b| b.is_kinematic());
-        let jaw = jaw_first || b2.is_some_and(|b| b.is_kinematic());
+        let other = if part_first { h2 } else { h1 };
+        let jaw = other.is_some_and(|h| !context.bodies[h].is_fixed());
+        let jaw_first = jaw && !part_first;
         let Some(m) = context.rigid_mut() else { return };
         let n = *m.normal;
         // The jaw stands on the table, so nothing of the part lies under it. But the pads on the
@@ -483,7 +496,12 @@ impl World {
             ColliderBuilder::cuboid(50.0, 50.0, 0.5)
                 .translation(Vector::new(0.0, 0.0, -0.5))
                 .friction(settings.table_friction)
-                .restitution(settings.restitution),
+                .restitution(settings.restitution)
+                .collision_groups(InteractionGroups::new(
+                    TABLE,
+                    Group::ALL,
+                    InteractionTestMode::And,
+                )),
             Some(table),
         );
         let z = height - part.lowest(&rotation);
@@ -493,11 +511,13 @@ impl World {
             Rotation::from_xyzw(q.i, q.j, q.k, q.w),
         );
         let body = world.insert_body(RigidBodyBuilder::dynamic().pose(pose).can_sleep(false));
+        let part_groups = InteractionGroups::new(PART, Group::ALL, InteractionTestMode::And);
         world.insert_collider(
             ColliderBuilder::new(part.shape.clone())
                 .mass_properties(part.mass)
                 .friction(settings.table_friction)
                 .restitution(settings.restitution)
+                .collision_groups(part_groups)
                 .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
             Some(body),
         );
@@ -508,6 +528,7 @@ impl World {
                     .mass_properties(MassProperties::default())
                     .friction(settings.table_friction)
                     .restitution(settings.restitution)
+                    .collision_groups(part_groups)
                     .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
                 Some(body),
             );
@@ -517,6 +538,7 @@ impl World {
             body,
             hooks: SlowImpacts {
                 bounce_speed: settings.bounce_speed,
+                part: body,
             },
         }
     }
