@@ -304,6 +304,46 @@ mod plans {
     }
 
     #[test]
+    fn a_squeeze_turns_the_wedge_pressed_on_its_thin_edges_at_any_grip_force() {
+        // On its sloped face (36.1 × 25) the wedge meets the table with edges of 33.7° and
+        // 56.3°; a squeeze 45° from the edge the push left flush is 10.3° past a diagonal there
+        // (5.2° and 6.3° on its other rectangular faces, beyond the jaws' friction and the
+        // accuracy), so it turns the part to the nearer minimum of the diameter function. Where
+        // the jaws pressed the thin edges, contacts with normals pointing down into the part held
+        // it on the table (it turned 2° of 45°), the more often the harder the grip.
+        let part = bundled("wedge.obj");
+        let land = part.landscape();
+        let commands = [Command::Push(0.0), Command::Squeeze(45f64.to_radians())];
+        // No pose is the goal, so every trial is listed with its steps.
+        let nowhere = |_: FaceId, _: sensorless::pose::EdgeId| false;
+        for grip in [20.0, 100.0] {
+            let mut s = settings(20, 0.0);
+            s.jaw.grip = grip;
+            let sim = run_to(&part, &land, &commands, &nowhere, &s);
+            let mut on_sloped_face = 0;
+            for t in &sim.failed_trials {
+                assert_eq!(t.failed_step, None, "grip {grip}, trial {}: {t:?}", t.trial);
+                let squeeze = &t.steps[1];
+                // Where the model decides the squeeze (not within a band of a breakpoint), the
+                // simulated part ends as it predicts.
+                if let Some(p) = squeeze.predicted {
+                    assert!(
+                        squeeze.agrees,
+                        "grip {grip}, trial {}: {squeeze:?}",
+                        t.trial
+                    );
+                    on_sloped_face += usize::from(p.face == FaceId(0));
+                }
+            }
+            assert_eq!(sim.failed_trials.len(), 20);
+            assert!(
+                on_sloped_face >= 3,
+                "grip {grip}: {on_sloped_face} squeezes on face 0"
+            );
+        }
+    }
+
+    #[test]
     fn the_1x2x3_box_plan_with_squeezes_succeeds_in_every_trial_with_errors_inside_the_accuracy() {
         let part = bundled("box_1x2x3.obj");
         let land = part.landscape();

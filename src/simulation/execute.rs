@@ -645,12 +645,23 @@ impl World {
     /// The gripper is centred on the part's extent along `jaw` below the jaws' top, so both jaws
     /// meet the part at once, as the squeeze function assumes (Goldberg 1993 §3: a push before
     /// the second jaw arrives would turn the part by the push function instead). Each jaw is a
-    /// body of the part's mass that only slides along `jaw` (its turns and height locked), driven
-    /// by the grip force ([`JawSettings::grip`]) and damped so that it closes at the jaw's speed
-    /// while free: on the part it presses with the whole force, as a force-limited gripper does.
-    /// The jaws touch the part alone, not the table or each other. The squeeze ends when both
+    /// body that only slides along `jaw` (its turns and height locked), driven by the grip force
+    /// ([`JawSettings::grip`]) and damped so that it closes at the jaw's speed while free: on the
+    /// part it presses with the whole force, as a force-limited gripper does. Its mass is the
+    /// grip force over g, so the drive accelerates it by g at any grip: a jaw of the part's mass
+    /// gained grip × g × Δt (4 diagonals/s at 100 part weights) in each step before its damping
+    /// took the speed back, so the solver met a jaw striking the part at every step, and a
+    /// stronger grip toppled more parts (the bundled wedge's squeeze plan succeeded in 20, 16 and
+    /// 1 of 20 trials at 20, 50 and 100 part weights; in 20 of 20 at each with this mass). The
+    /// jaws touch the part alone, not the table or each other. The squeeze ends when both
     /// jaws have stopped and the part has stopped turning for the dwell time, or at the largest
     /// travel.
+    ///
+    /// The squeeze function is quasi-static; the jaws' impact is not. Within several degrees of
+    /// a maximum of the diameter function, jaws closing at the default speed turn a triangular
+    /// face past it into the neighbouring basin (the real-set `tet.ply`: 3 of 40 trials of its
+    /// squeeze plan end with the wrong edge at a quarter diagonal per second, none at a tenth),
+    /// so `--jaw-speed` is a device parameter worth sweeping.
     fn squeeze(
         &mut self,
         sim: &SimPart,
@@ -673,6 +684,8 @@ impl World {
         };
         let mass = sim.mass.mass();
         let force = settings.grip * mass * GRAVITY;
+        // The drive accelerates the jaw by g (see above).
+        let jaw_mass = force / GRAVITY;
         let at = jaw_pose(jaw);
         let jaws = [(lo - GAP, 1.0), (hi + GAP, -1.0)].map(|(front, sign)| {
             let body = self.world.insert_body(
@@ -680,12 +693,12 @@ impl World {
                     .pose(at(centre(front, sign)))
                     .locked_axes(LockedAxes::ROTATION_LOCKED | LockedAxes::TRANSLATION_LOCKED_Z)
                     .gravity_scale(0.0)
-                    .linear_damping(force / (mass * settings.speed))
+                    .linear_damping(force / (jaw_mass * settings.speed))
                     .can_sleep(false),
             );
             self.world.insert_collider(
                 jaw_collider(settings)
-                    .mass(mass)
+                    .mass(jaw_mass)
                     .collision_groups(InteractionGroups::new(
                         GRIPPER,
                         PART,

@@ -447,8 +447,12 @@ impl PhysicsHooks for SlowImpacts {
         let other = if part_first { h2 } else { h1 };
         let jaw = other.is_some_and(|h| !context.bodies[h].is_fixed());
         let jaw_first = jaw && !part_first;
+        // A jaw's box faces its push direction along its own x axis (`jaw_pose`).
+        let jaw_axis = other
+            .filter(|_| jaw)
+            .map(|h| context.bodies[h].rotation() * Vector::X);
         let Some(m) = context.rigid_mut() else { return };
-        let n = *m.normal;
+        let mut n = *m.normal;
         // The jaw stands on the table, so nothing of the part lies under it. But the pads on the
         // part's resting face (`face_pads`) lie at the table's level, and where the jaw presses
         // into the part by its contact tolerance, parry gives the pad under the jaw's edge a
@@ -460,6 +464,22 @@ impl PhysicsHooks for SlowImpacts {
         if jaw && towards_part.z < -0.5 {
             m.solver_contacts
                 .retain(|k| k.anchor1.z.max(k.anchor2.z) > UNDERSIDE);
+        }
+        // Nor does a rigid jaw press the part down anywhere else: its top edge meets only faces
+        // leaning out over it, which it pushes upwards (`crate::lift`), and its face pushes
+        // horizontally. A contact normal pointing down into the part is an artefact of the
+        // contact's penetration where the jaw's face meets a sharp edge (the thin 33.7° edge of
+        // the bundled wedge, squeezed with 20 part weights, got normals 25–46° below the
+        // horizontal, whose downward share held the part on the table by friction so that it
+        // did not turn): such a contact is the jaw's face's, its normal the face's.
+        if let Some(axis) = jaw_axis.filter(|_| towards_part.z < 0.0) {
+            let face = if axis.dot(towards_part) >= 0.0 {
+                axis
+            } else {
+                -axis
+            };
+            n = if jaw_first { face } else { -face };
+            *m.normal = n;
         }
         let fastest = m
             .solver_contacts
