@@ -28,7 +28,8 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
   ``max_time`` (seconds); ``drop`` also ``table_friction``, ``height`` (diagonals), ``speed``
   (diagonals per second), ``spin`` (degrees per second); ``simulate`` the device's options and
   ``noise_angle`` (degrees), ``noise_com`` (relative to the diagonal), ``jaw_width``
-  (diagonals), ``jaw_speed`` (diagonals per second);
+  (diagonals), ``jaw_speed`` (diagonals per second), ``grip_force`` (part weights, as the CLI's
+  ``--grip-force``);
 * ``batch``: the analysis options and ``jobs``, ``timeout_per_part`` (seconds), ``recompute``.
 
 Errors raise :class:`SensorlessError`, whose ``kind`` is the error kind of the CLI's error
@@ -105,7 +106,7 @@ _MARGIN = _PART | _DEVICE | {"vertex_weight"}
 _PLAN_DEVICE = _PART | _DEVICE
 _PHYSICS = {"trials", "seed", "restitution", "time_step", "max_time"}
 _DROP = _PART | _PHYSICS | {"table_friction", "height", "speed", "spin"}
-_SIMULATE = _PART | _DEVICE | _PHYSICS | {"noise_angle", "noise_com", "jaw_width", "jaw_speed"}
+_SIMULATE = _PART | _DEVICE | _PHYSICS | {"noise_angle", "noise_com", "jaw_width", "jaw_speed", "grip_force"}
 
 
 def _options(options: Dict[str, Any], allowed: set, command: str) -> str:

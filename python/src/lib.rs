@@ -99,6 +99,7 @@ struct Options {
     noise_com: Option<f64>,
     jaw_width: Option<f64>,
     jaw_speed: Option<f64>,
+    grip_force: Option<f64>,
     // The batch.
     jobs: Option<usize>,
     timeout_per_part: Option<f64>,
@@ -391,6 +392,7 @@ fn simulate(
     let mut jaw = JawSettings::for_device(&device);
     jaw.width = options.jaw_width.unwrap_or(jaw.width);
     jaw.speed = options.jaw_speed.unwrap_or(jaw.speed);
+    jaw.grip = options.grip_force.unwrap_or(jaw.grip);
     let settings = ExecuteSettings {
         trials: options.trials.unwrap_or(100),
         seed: options.seed.unwrap_or(1),

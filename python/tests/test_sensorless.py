@@ -145,6 +145,11 @@ def test_simulate_equals_the_cli_document_for_the_shortest_and_a_given_plan(tmp_
     out = run_cli("simulate", part, "--json", "--plan", str(file), *flags)
     assert out.returncode == 0, out.stderr
     assert sensorless.simulate(part, file, trials=3, seed=2, noise_angle=0.5) == json.loads(out.stdout)
+    out = run_cli("simulate", part, "--json", "--grip-force", "50", *flags)
+    assert out.returncode == 0, out.stderr
+    doc = sensorless.simulate(part, trials=3, seed=2, noise_angle=0.5, grip_force=50)
+    assert doc == json.loads(out.stdout)
+    assert doc["settings"]["jaw"]["grip"] == 50
 
 
 def test_export_writes_the_pose_the_analysis_gives(tmp_path):
