@@ -983,3 +983,34 @@ fn every_bundled_margin_holds_under_its_monte_carlo_check() {
     assert!(checked >= 20, "only {checked} margins checked");
     assert!(failed.is_empty(), "{failed:#?}");
 }
+
+#[test]
+fn the_binding_constraint_names_its_step_as_the_plan_lists_it_from_1() {
+    // The human plan numbers its steps from 1 (the initial push is step 1): the label of the
+    // binding row names a step of the kind it says, in that numbering.
+    for name in ["box_1x2x3", "triangular_prism", "l_bracket"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("datasets/bundled/{name}.obj"));
+        let part = Part::load(&path, &PartOptions::default()).unwrap();
+        let land = part.landscape();
+        let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
+        assert_eq!(plan.status, PlanStatus::Found, "{name}");
+        let m = plan_margin(&land, &plan.steps, &MarginOptions::default().draws(100)).unwrap();
+        let binding = m
+            .margin
+            .binding
+            .clone()
+            .expect("a solved margin names its binding row");
+        let rest = binding.strip_prefix("step ").expect(&binding);
+        let (n, rest) = rest.split_once(' ').unwrap();
+        let n: usize = n.parse().unwrap();
+        let kind = match rest.split(')').next().unwrap() {
+            "(push" => StepKind::Push,
+            "(tilt" => StepKind::Tilt,
+            "(squeeze" => StepKind::Squeeze,
+            other => panic!("{name}: {other}"),
+        };
+        assert!(n >= 1, "{name}: {binding}");
+        assert_eq!(plan.steps[n - 1].action, kind, "{name}: {binding}");
+    }
+}

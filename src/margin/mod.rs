@@ -481,7 +481,8 @@ pub fn trace_with<'l, 'h>(
                 }
                 None => {
                     failure.get_or_insert(format!(
-                        "step {i} is undecided (a tie) from face {} ({:?})",
+                        "step {} is undecided (a tie) from face {} ({:?})",
+                        i + 1,
                         model.state(s).face.0,
                         model.state(s).kind
                     ));
@@ -818,7 +819,7 @@ impl ConditionRows<'_, '_, '_> {
         // α_i + e_i: each turn is executed within its own error ([`crate::device`]); the
         // part aligned with the jaw as it really was, so an earlier error does not add.
         let coupling = 1.0;
-        let prefix = format!("step {i} (push): face {} to edge {e},", st.face.0);
+        let prefix = format!("step {} (push): face {} to edge {e},", i + 1, st.face.0);
         let what = |side: &str, v: usize| {
             let at = if footprint {
                 let p = polygon[v];
@@ -977,7 +978,8 @@ impl ConditionRows<'_, '_, '_> {
         let off = self.landed[i] + t.model.device().friction_band();
         let what = |side: &str| {
             format!(
-                "step {i} (squeeze): face {} into orientation {idx}, {side} maximum of the diameter function",
+                "step {} (squeeze): face {} into orientation {idx}, {side} maximum of the diameter function",
+                i + 1,
                 st.face.0
             )
         };
@@ -1011,7 +1013,7 @@ impl ConditionRows<'_, '_, '_> {
         let Some(edge) = st.edge() else { return };
         let breaks = t.model.tilt_breaks(s);
         let piece = breaks.partition_point(|b| b.0 < step.angle);
-        let what = |s: &str| format!("step {i} (tilt): face {} edge {edge} {s}", st.face.0);
+        let what = |s: &str| format!("step {} (tilt): face {} edge {edge} {s}", i + 1, st.face.0);
         let linear = |b: &(f64, f64, BreakKind), cache: &mut HashMap<_, Linear>| {
             *cache
                 .entry((st.face, edge, b.0.to_bits()))
@@ -1101,7 +1103,7 @@ impl ConditionRows<'_, '_, '_> {
                     tilt_l1: 0.0,
                     com: Vector3::zeros(),
                     vertex: 0.0,
-                    label: format!("step {i} (tilt): within the device's max_tilt"),
+                    label: format!("step {} (tilt): within the device's max_tilt", i + 1),
                 });
                 // A tilt lifts the face: the executed tilt θ + η must stay positive.
                 self.rows.push(RobustRow {
@@ -1111,7 +1113,7 @@ impl ConditionRows<'_, '_, '_> {
                     tilt_l1: 1.0,
                     com: Vector3::zeros(),
                     vertex: 0.0,
-                    label: format!("step {i} (tilt): positive"),
+                    label: format!("step {} (tilt): positive", i + 1),
                 });
             }
         }
