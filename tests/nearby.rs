@@ -121,6 +121,7 @@ fn a_finer_accuracy_and_a_larger_tilt_orient_parts_the_device_cannot_and_squeeze
     assert!(squeezed
         .iter()
         .any(|d| matches!(d.change, Change::Squeezes)));
+    assert!(!orients(&squeezed, |c| matches!(c, Change::Squeezes)));
 }
 
 #[test]

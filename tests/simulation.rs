@@ -169,6 +169,19 @@ mod plans {
         run_to(part, &part.landscape(), commands, &anything, s)
     }
 
+    /// The shortest plan under `options`, asserted verified: its commands and the poses its final
+    /// pose stands for (its images under the part's symmetry).
+    fn verified_plan(
+        land: &sensorless::pose::Landscape,
+        options: &PlanOptions,
+    ) -> (Vec<Command>, Vec<(FaceId, sensorless::pose::EdgeId)>) {
+        let plan = shortest_plan(land, options).unwrap();
+        assert!(plan.verified);
+        let f = plan.final_state.unwrap();
+        let claimed = symmetry_of(land).pose_images(&land.faces, f.face, f.edge);
+        (plan.steps.iter().map(Step::command).collect(), claimed)
+    }
+
     /// `commands` simulated on the default device, a trial succeeding where it ends in `goal`.
     fn run_to(
         part: &Part,
@@ -263,12 +276,7 @@ mod plans {
         let part = bundled("box_1x2x3.obj");
         let land = part.landscape();
         let device = Device::default();
-        let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
-        assert!(plan.verified);
-        let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
-        let f = plan.final_state.unwrap();
-        let group = symmetry_of(&land);
-        let claimed = group.pose_images(&land.faces, f.face, f.edge);
+        let (commands, claimed) = verified_plan(&land, &PlanOptions::default());
         let goal = |face: FaceId, e: sensorless::pose::EdgeId| claimed.contains(&(face, e));
         // The plan keeps every command at least the device's accuracy from every critical value.
         let s = settings(60, device.jaw_accuracy.min(device.tilt_accuracy));
@@ -348,16 +356,11 @@ mod plans {
         let part = bundled("box_1x2x3.obj");
         let land = part.landscape();
         let device = Device::default();
-        let plan = shortest_plan(&land, &PlanOptions::default().squeeze(true)).unwrap();
-        assert!(plan.verified);
-        let commands: Vec<Command> = plan.steps.iter().map(Step::command).collect();
+        let (commands, claimed) = verified_plan(&land, &PlanOptions::default().squeeze(true));
         assert!(
             commands.iter().any(|c| matches!(c, Command::Squeeze(_))),
             "the shortest plan squeezes: {commands:?}"
         );
-        let f = plan.final_state.unwrap();
-        let group = symmetry_of(&land);
-        let claimed = group.pose_images(&land.faces, f.face, f.edge);
         let goal = |face: FaceId, e: sensorless::pose::EdgeId| claimed.contains(&(face, e));
         let s = settings(20, device.jaw_accuracy.min(device.tilt_accuracy));
         let sim = run_to(&part, &land, &commands, &goal, &s);

@@ -390,15 +390,21 @@ mod tests {
     use super::*;
     use std::f64::consts::TAU;
 
+    /// The 2a × 2b rectangle about the origin, counter-clockwise from (−a, −b): edges 0 bottom,
+    /// 1 right, 2 top, 3 left.
+    fn rectangle(a: f64, b: f64) -> Vec<Point2<f64>> {
+        [(-a, -b), (a, -b), (a, b), (-a, b)]
+            .iter()
+            .map(|&(x, y)| Point2::new(x, y))
+            .collect()
+    }
+
     #[test]
     fn rectangle_squeeze_by_hand() {
         // 2a × 2b, a > b: widths 2a at θ = 0 and 2b at θ = π/2; maxima at the diagonals
         // θ = atan(b/a) and π − atan(b/a) (the diagonal chord).
         let (a, b) = (2.0, 1.0);
-        let r: Vec<Point2<f64>> = [(-a, -b), (a, -b), (a, b), (-a, b)]
-            .iter()
-            .map(|&(x, y)| Point2::new(x, y))
-            .collect();
+        let r = rectangle(a, b);
         let sq = squeeze_function(&r, &Tolerances::default()).unwrap();
         assert_eq!(sq.stable.len(), 2);
         assert!(sq.stable[0].angle.abs() < 1e-12);
@@ -420,10 +426,7 @@ mod tests {
         // A 4 × 2 rectangle's maxima are its diagonals, atan(1/2) from an edge normal. With jaws
         // of friction angle 0.05 rad the chord between the two corners the jaws touch lies in
         // both friction cones up to 0.05 rad from the diagonal: a tie there, decided beyond.
-        let r: Vec<Point2<f64>> = [(-2.0, -1.0), (2.0, -1.0), (2.0, 1.0), (-2.0, 1.0)]
-            .iter()
-            .map(|&(x, y)| Point2::new(x, y))
-            .collect();
+        let r = rectangle(2.0, 1.0);
         let sq = squeeze_function(&r, &Tolerances::default())
             .unwrap()
             .with_jaw_friction(0.05);
@@ -451,10 +454,7 @@ mod tests {
         // A 4 × 2 rectangle: its parallel edges end flush on both jaws. Squeezing at ψ = 0.3 (basin of θ* = 0) turns jaw A back
         // to 0; at ψ = π + 0.3 it turns to π. Edges: 0 bottom (ν = 3π/2), 1 right (ν = 0),
         // 2 top (ν = π/2), 3 left (ν = π).
-        let r: Vec<Point2<f64>> = [(-2.0, -1.0), (2.0, -1.0), (2.0, 1.0), (-2.0, 1.0)]
-            .iter()
-            .map(|&(x, y)| Point2::new(x, y))
-            .collect();
+        let r = rectangle(2.0, 1.0);
         let sq = squeeze_function(&r, &Tolerances::default()).unwrap();
         let normals = [1.5 * PI, 0.0, FRAC_PI_2, PI];
         let (i, psi) = sq.settle(0.3).unwrap();

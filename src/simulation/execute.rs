@@ -346,6 +346,28 @@ fn jaw_pose(jaw: f64) -> impl Fn(Vector3<f64>) -> RapierPose {
     move |c: Vector3<f64>| RapierPose::from_parts(Vector::new(c.x, c.y, c.z), rot)
 }
 
+/// Where a jaw moves: along `u` (horizontal), centred across it on the part's centre of mass.
+struct JawLine {
+    /// The push direction.
+    u: Vector3<f64>,
+    /// Along the jaw's face, horizontal.
+    side: Vector3<f64>,
+    /// The centre of mass along `side`.
+    lateral: f64,
+    /// The jaw's height.
+    height: f64,
+}
+
+impl JawLine {
+    /// The centre of a jaw's box whose face is at `front` along `u`, facing `u` (`facing` 1) or
+    /// −u (−1): the box lies [`THICKNESS`] behind its face.
+    fn centre(&self, front: f64, facing: f64) -> Vector3<f64> {
+        self.u * (front - facing * THICKNESS / 2.0)
+            + self.side * self.lateral
+            + Vector3::z() * (self.height / 2.0)
+    }
+}
+
 /// Largest angle between an edge's outward normal and the direction towards the jaw for the
 /// edge to count as the one along the jaw, radians. A part that tips lands with the edge next to
 /// its pivot parallel to the jaw only up to the yaw its landing gives it (a few degrees), which
@@ -521,19 +543,14 @@ impl World {
         settings: &JawSettings,
         jaw: f64,
     ) -> Result<(), FailureKind> {
-        let u = Vector3::new(jaw.cos(), jaw.sin(), 0.0);
-        let side = Vector3::new(-u.y, u.x, 0.0);
+        let line = self.jaw_line(jaw, settings.height);
+        let (u, side, lateral) = (line.u, line.side, line.lateral);
         let reach = sim
             .points
             .iter()
             .map(|p| self.to_world(p).dot(&u))
             .fold(f64::INFINITY, f64::min);
-        let com = self.part_body().translation();
-        let com = Vector3::new(com.x, com.y, com.z);
-        let lateral = com.dot(&side);
-        let centre = |front: f64| {
-            u * (front - THICKNESS / 2.0) + side * lateral + Vector3::z() * (settings.height / 2.0)
-        };
+        let centre = |front: f64| line.centre(front, 1.0);
         let at = jaw_pose(jaw);
         let mut front = reach - GAP;
         let body = self.insert_jaw(settings, at(centre(front)));
@@ -611,15 +628,17 @@ impl World {
     }
 
     /// The extent along world direction `u` of the part's points below `height` (the slab a jaw
-    /// of that height touches): the least and greatest; None when nothing of the part is that
-    /// low.
+    /// of that height touches): the least and greatest. A part resting on the table has points
+    /// at its level; should none lie below `height`, the slab is that of the lowest point.
     ///
     /// The slab is the hull cut by a horizontal plane, so its extremes are hull points below the
     /// plane or points where the plane crosses a hull edge. Every segment between a point below
     /// and one above lies in the hull, and the hull's own edges are among them, so the extremes
     /// over all such crossings are the slab's.
-    fn slab_extent(&self, sim: &SimPart, u: &Vector3<f64>, height: f64) -> Option<(f64, f64)> {
+    fn slab_extent(&self, sim: &SimPart, u: &Vector3<f64>, height: f64) -> (f64, f64) {
         let world: Vec<Vector3<f64>> = sim.points.iter().map(|p| self.to_world(p)).collect();
+        let lowest = world.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+        let height = height.max(lowest);
         let (below, above): (Vec<&Vector3<f64>>, Vec<&Vector3<f64>>) =
             world.iter().partition(|p| p.z <= height);
         let crossings = below.iter().flat_map(|b| {
@@ -633,10 +652,24 @@ impl World {
             .map(|p| **p)
             .chain(crossings)
             .map(|p| p.dot(u))
-            .fold(None, |acc: Option<(f64, f64)>, x| match acc {
-                None => Some((x, x)),
-                Some((lo, hi)) => Some((lo.min(x), hi.max(x))),
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
             })
+    }
+
+    /// The horizontal line a jaw pushing along world polar angle `jaw` moves on, through the
+    /// part's centre of mass, for a jaw `height` high.
+    fn jaw_line(&self, jaw: f64, height: f64) -> JawLine {
+        let u = Vector3::new(jaw.cos(), jaw.sin(), 0.0);
+        let side = Vector3::new(-u.y, u.x, 0.0);
+        let com = self.part_body().translation();
+        let lateral = Vector3::new(com.x, com.y, com.z).dot(&side);
+        JawLine {
+            u,
+            side,
+            lateral,
+            height,
+        }
     }
 
     /// Closes a parallel-jaw gripper on the part, its reference jaw moving along world direction
@@ -669,19 +702,9 @@ impl World {
         settings: &JawSettings,
         jaw: f64,
     ) -> Result<(), FailureKind> {
-        let u = Vector3::new(jaw.cos(), jaw.sin(), 0.0);
-        let side = Vector3::new(-u.y, u.x, 0.0);
-        let Some((lo, hi)) = self.slab_extent(sim, &u, settings.height) else {
-            return Err(FailureKind::NeverAtRest);
-        };
-        let com = self.part_body().translation();
-        let lateral = Vector3::new(com.x, com.y, com.z).dot(&side);
-        // Jaw A's box lies behind its face (towards −u), jaw B's beyond it.
-        let centre = |front: f64, sign: f64| {
-            u * (front - sign * THICKNESS / 2.0)
-                + side * lateral
-                + Vector3::z() * (settings.height / 2.0)
-        };
+        let line = self.jaw_line(jaw, settings.height);
+        let (u, side, lateral) = (line.u, line.side, line.lateral);
+        let (lo, hi) = self.slab_extent(sim, &u, settings.height);
         let mass = sim.mass.mass();
         let force = settings.grip * mass * GRAVITY;
         // The drive accelerates the jaw by g (see above).
@@ -690,7 +713,8 @@ impl World {
         let jaws = [(lo - GAP, 1.0), (hi + GAP, -1.0)].map(|(front, sign)| {
             let body = self.world.insert_body(
                 RigidBodyBuilder::dynamic()
-                    .pose(at(centre(front, sign)))
+                    // Jaw A's box lies behind its face (towards −u), jaw B's beyond it.
+                    .pose(at(line.centre(front, sign)))
                     .locked_axes(LockedAxes::ROTATION_LOCKED | LockedAxes::TRANSLATION_LOCKED_Z)
                     .gravity_scale(0.0)
                     .linear_damping(force / (jaw_mass * settings.speed))
