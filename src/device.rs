@@ -46,6 +46,12 @@
 //!   ([`crate::plan`]). The tilt itself turns the part about its own edge along the jaw, so its
 //!   outcome does not depend on the yaw, as long as that edge stays the one nearest to the jaw.
 //!
+//! * **jaw speed** ([`Device::jaw_speed`]) — how fast the jaw is driven, in diagonals per second
+//!   of the part scaled to a 1 m diagonal ([`SPEED_SCALE`]). The quasi-static model has no speed;
+//!   the jaw's impact on a part at rest may tip it over when the jaw is faster than the kick
+//!   speed of the face it rests on ([`crate::impact`]), which plans report. The simulator drives
+//!   its jaw at this speed.
+//!
 //! All angles are radians. The defaults describe a good industrial fence and tilting device:
 //! ±0.5° on turns and tilts, a dry steel fence on a plastic or steel part (μ_j = 0.03, a band of
 //! ±1.7° around each push breakpoint), tilts up to 90°, a low fence (a fiftieth of the part's
@@ -157,6 +163,7 @@ impl Default for DeviceLimits {
 /// | `jaw_height` | 0.02 | [0, 1]: the jaw's height above the table, relative to the part's diagonal; 0 is the paper's jaw |
 /// | `table_friction` | 0.4 | [0, 2]: μ_t between part and table; a push whose lift friction is at most μ_t lifts the part |
 /// | `release_yaw` | 3.5° | [0, 10°]: how far a part released from a tilt may land turned about the vertical |
+/// | `jaw_speed` | 0.25 | (0, 10]: the jaw's speed, in diagonals per second of the part scaled to a 1 m diagonal ([`SPEED_SCALE`]); a push whose kick speed ([`crate::impact`]) is below it may tip the part |
 /// | `limits` | any rotation, continuous tilts | [`DeviceLimits`] |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Device {
@@ -183,6 +190,11 @@ pub struct Device {
     /// doc); 0 is the quasi-static landing.
     #[serde(default = "default_release_yaw")]
     pub release_yaw: f64,
+    /// The speed the jaw is driven at, in diagonals per second of the part scaled to a diagonal
+    /// of 1 m ([`SPEED_SCALE`]): the simulator's jaw speed, and the speed the pushes' kick speeds
+    /// ([`crate::impact`]) are compared with.
+    #[serde(default = "default_jaw_speed")]
+    pub jaw_speed: f64,
     /// What the device can command.
     pub limits: DeviceLimits,
 }
@@ -199,6 +211,24 @@ fn default_release_yaw() -> f64 {
     Device::default().release_yaw
 }
 
+fn default_jaw_speed() -> f64 {
+    Device::default().jaw_speed
+}
+
+/// Gravity, m/s², in the scaled frame speeds are given in ([`SPEED_SCALE`]).
+pub const GRAVITY: f64 = 9.81;
+
+/// The length, metres, a part's diagonal is scaled to for its speeds: the device's jaw speed,
+/// the pushes' kick speeds and the simulator's speeds are in diagonals per second of the part
+/// at this size. Rigid-body motion under gravity is the same at every size when speeds scale
+/// with the square root of the length (times too), so a part of diagonal D metres driven at V
+/// m/s moves as the scaled part driven at V / √(D / `SPEED_SCALE`) diagonals per second: a
+/// 100 mm part pushed at 25 mm/s is the scaled part at 0.079 diagonals per second.
+pub const SPEED_SCALE: f64 = 1.0;
+
+/// The largest jaw speed a device may declare, scaled diagonals per second.
+pub const MAX_JAW_SPEED: f64 = 10.0;
+
 /// The largest accuracy a device may declare (a coarser device is better described by its steps).
 pub const MAX_ACCURACY_DEG: f64 = 10.0;
 
@@ -214,6 +244,7 @@ impl Default for Device {
             jaw_height: 0.02,
             table_friction: 0.4,
             release_yaw: 3.5f64.to_radians(),
+            jaw_speed: 0.25,
             limits: DeviceLimits::default(),
         }
     }
@@ -278,6 +309,12 @@ impl Device {
         self
     }
 
+    /// Sets the jaw's speed, scaled diagonals per second ([`SPEED_SCALE`]).
+    pub fn jaw_speed(mut self, speed: f64) -> Self {
+        self.jaw_speed = speed;
+        self
+    }
+
     /// The jaw's height in the units of a part of diagonal `diagonal`.
     pub fn jaw_height_for(&self, diagonal: f64) -> f64 {
         self.jaw_height * diagonal
@@ -332,6 +369,15 @@ impl Device {
             return Err((
                 "table_friction",
                 format!("{} is not in [0, 2]", self.table_friction),
+            ));
+        }
+        if !(self.jaw_speed > 0.0 && self.jaw_speed <= MAX_JAW_SPEED) {
+            return Err((
+                "jaw_speed",
+                format!(
+                    "{} is not in (0, {MAX_JAW_SPEED}] (scaled diagonals per second)",
+                    self.jaw_speed
+                ),
             ));
         }
         let d = &self.limits;

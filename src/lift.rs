@@ -343,7 +343,7 @@ impl PlanLift {
 /// verification starts. `visit` gets the step, the pose before the push with the push's turn
 /// (None for the initial push, whose starts are the poses it leaves) and the pose the push
 /// leaves. A replay that meets an undecided step stops there (such a plan is not verified).
-fn each_push(
+pub(crate) fn each_push(
     land: &Landscape,
     replay: &mut Replay,
     commands: &[Command],

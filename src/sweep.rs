@@ -182,6 +182,9 @@ impl Design {
         if self.device.release_yaw != base.release_yaw {
             s.push_str(&format!(" release yaw {}°", deg(self.device.release_yaw)));
         }
+        if self.device.jaw_speed != base.jaw_speed {
+            s.push_str(&format!(" jaw {} d/s", self.device.jaw_speed));
+        }
         s
     }
 
@@ -254,6 +257,10 @@ pub struct DesignSpec {
     /// 3.5).
     #[serde(default)]
     pub release_yaw_deg: Option<f64>,
+    /// Speed the jaw is driven at, diagonals per second of the part scaled to a 1 m diagonal
+    /// (default 0.25; [`crate::device::SPEED_SCALE`]).
+    #[serde(default)]
+    pub jaw_speed: Option<f64>,
 }
 
 fn default_jaw() -> Jaw {
@@ -293,6 +300,7 @@ impl DesignSpec {
                 release_yaw: self
                     .release_yaw_deg
                     .map_or(base.release_yaw, f64::to_radians),
+                jaw_speed: self.jaw_speed.unwrap_or(base.jaw_speed),
                 limits: DeviceLimits {
                     max_rotation: self.max_rotation_deg.to_radians(),
                     rotation_step: self.rotation_step_deg.map(f64::to_radians),

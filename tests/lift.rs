@@ -2,7 +2,8 @@
 //! whose side leans out over the jaw, none on a box, and the plan's figure consistent with the
 //! per-edge ones it reports; the jaw's overhang derived by hand on the same prism and on a
 //! prism with a facet rising slowly from the table, and the plans that push such an edge
-//! flagged; the gripper's lift on the same prism, by hand.
+//! flagged; the gripper's lift on the same prism, by hand; the kick speeds of the jaw's impact
+//! on a box, by hand.
 
 mod common;
 
@@ -481,4 +482,48 @@ fn a_gripper_lifts_the_part_where_a_jaw_presses_a_side_leaning_out_unless_its_fr
     ));
     let end = replay.step(start, Command::Squeeze(0.1)).expect("decided");
     assert_eq!(end.edge, Some(EdgeId(k)));
+}
+
+/// The 1 × 2 × 3 box's kick speeds by hand ([`sensorless::impact`]; the bundled box is 10 × 20 ×
+/// 30): on its 10 × 20 face the centre of mass is 15 high and 5 from the nearest edge, so the
+/// barrier is √(5² + 15²) − 15 and the kick speed √(2 g Δh / D), D = 10 √14; its plan's least
+/// kick is that face's, pushed by the initial push, and exceeded exactly by a faster jaw.
+#[test]
+fn the_kick_speed_of_a_box_is_that_of_its_least_stable_face_and_its_plan_names_it() {
+    use sensorless::device::GRAVITY;
+    use sensorless::impact::kick_speed;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/box_1x2x3.obj");
+    let part = Part::load(&path, &PartOptions::default()).unwrap();
+    let land = part.landscape();
+    let diagonal = 10.0 * 14f64.sqrt();
+    assert!((land.hull.diagonal - diagonal).abs() < 1e-9);
+    let by_hand = |d: f64, h: f64| (2.0 * GRAVITY * (d.hypot(h) - h) / diagonal).sqrt();
+    let mut speeds: Vec<f64> = land
+        .faces
+        .iter()
+        .map(|rf| kick_speed(rf, land.hull.diagonal))
+        .collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    // The three face pairs: on the 10 × 20 face (h 15, d 5), the 10 × 30 (h 10, d 5), the
+    // 20 × 30 (h 5, d 10).
+    let expected = [by_hand(5.0, 15.0), by_hand(5.0, 10.0), by_hand(10.0, 5.0)];
+    assert_eq!(speeds.len(), 3, "{speeds:?}");
+    for (got, want) in speeds.iter().zip(expected) {
+        assert!(
+            (got - want).abs() < 1e-12,
+            "{speeds:?} against {expected:?}"
+        );
+    }
+    for (jaw_speed, exceeded) in [(expected[0] * 0.99, false), (expected[0] * 1.01, true)] {
+        let mut options = AnalyzeOptions::default();
+        options.plan.device = Device::default().jaw_speed(jaw_speed);
+        options.stability_copies = 0;
+        let plan = analyze_with(&part, &options).plan.expect("a plan document");
+        let kick = plan.kick.expect("a found plan has a kick");
+        assert!((kick.speed - expected[0]).abs() < 1e-12, "{kick:?}");
+        assert_eq!(kick.step, 0, "the initial push meets every stable face");
+        assert_eq!(kick.jaw_speed, jaw_speed);
+        assert_eq!(kick.exceeded, exceeded);
+    }
 }

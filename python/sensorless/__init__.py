@@ -17,7 +17,9 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
   ``marginal``, ``memory_budget`` (MiB);
 * device: ``max_tilt``, ``tilt_model`` ("rolling", "pivot"), ``jaw_after_tilt`` ("stays",
   "far_side"), ``jaw_accuracy``, ``tilt_accuracy``, ``accuracy`` (degrees), ``jaw_friction``,
-  ``jaw_height`` (relative to the diagonal), ``table_friction``, ``release_yaw`` (degrees);
+  ``jaw_height`` (relative to the diagonal), ``table_friction``, ``release_yaw`` (degrees),
+  ``jaw_speed`` (diagonals per second of the part scaled to a 1 m diagonal, as the CLI's
+  ``--jaw-speed``);
 * ``analyze``: ``stability_copies``, ``pareto``, ``nearby`` (for a part without a plan, the
   plan on each device one setting away), ``drops`` (simulated drops), ``simulate`` (simulated
   executions of the plan);
@@ -28,8 +30,7 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
   ``max_time`` (seconds); ``drop`` also ``table_friction``, ``height`` (diagonals), ``speed``
   (diagonals per second), ``spin`` (degrees per second); ``simulate`` the device's options and
   ``noise_angle`` (degrees), ``noise_com`` (relative to the diagonal), ``jaw_width``
-  (diagonals), ``jaw_speed`` (diagonals per second), ``grip_force`` (part weights, as the CLI's
-  ``--grip-force``);
+  (diagonals), ``grip_force`` (part weights, as the CLI's ``--grip-force``);
 * ``batch``: the analysis options and ``jobs``, ``timeout_per_part`` (seconds), ``recompute``.
 
 Errors raise :class:`SensorlessError`, whose ``kind`` is the error kind of the CLI's error
@@ -97,6 +98,7 @@ _DEVICE = {
     "jaw_height",
     "table_friction",
     "release_yaw",
+    "jaw_speed",
 }
 _ANALYZE = _PART | _DEVICE | {"stability_copies", "pareto", "nearby", "drops", "simulate"}
 _PLAN = _PART | _DEVICE | {"margin", "pareto", "nearby", "robust"}
@@ -106,7 +108,7 @@ _MARGIN = _PART | _DEVICE | {"vertex_weight"}
 _PLAN_DEVICE = _PART | _DEVICE
 _PHYSICS = {"trials", "seed", "restitution", "time_step", "max_time"}
 _DROP = _PART | _PHYSICS | {"table_friction", "height", "speed", "spin"}
-_SIMULATE = _PART | _DEVICE | _PHYSICS | {"noise_angle", "noise_com", "jaw_width", "jaw_speed", "grip_force"}
+_SIMULATE = _PART | _DEVICE | _PHYSICS | {"noise_angle", "noise_com", "jaw_width", "grip_force"}
 
 
 def _options(options: Dict[str, Any], allowed: set, command: str) -> str:

@@ -74,6 +74,7 @@ struct Options {
     jaw_height: Option<f64>,
     table_friction: Option<f64>,
     release_yaw: Option<f64>,
+    jaw_speed: Option<f64>,
     // The analysis.
     stability_copies: Option<usize>,
     pareto: Option<bool>,
@@ -98,7 +99,6 @@ struct Options {
     noise_angle: Option<f64>,
     noise_com: Option<f64>,
     jaw_width: Option<f64>,
-    jaw_speed: Option<f64>,
     grip_force: Option<f64>,
     // The batch.
     jobs: Option<usize>,
@@ -158,6 +158,7 @@ impl Options {
             jaw_height: self.jaw_height.unwrap_or(base.jaw_height),
             table_friction: self.table_friction.unwrap_or(base.table_friction),
             release_yaw: self.release_yaw.map_or(base.release_yaw, f64::to_radians),
+            jaw_speed: self.jaw_speed.unwrap_or(base.jaw_speed),
             ..base
         };
         device
@@ -391,7 +392,6 @@ fn simulate(
     let plan = given_plan(plan)?;
     let mut jaw = JawSettings::for_device(&device);
     jaw.width = options.jaw_width.unwrap_or(jaw.width);
-    jaw.speed = options.jaw_speed.unwrap_or(jaw.speed);
     jaw.grip = options.grip_force.unwrap_or(jaw.grip);
     let settings = ExecuteSettings {
         trials: options.trials.unwrap_or(100),

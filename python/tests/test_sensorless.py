@@ -150,6 +150,24 @@ def test_simulate_equals_the_cli_document_for_the_shortest_and_a_given_plan(tmp_
     doc = sensorless.simulate(part, trials=3, seed=2, noise_angle=0.5, grip_force=50)
     assert doc == json.loads(out.stdout)
     assert doc["settings"]["jaw"]["grip"] == 50
+    out = run_cli("simulate", part, "--json", "--jaw-speed", "0.1", *flags)
+    assert out.returncode == 0, out.stderr
+    doc = sensorless.simulate(part, trials=3, seed=2, noise_angle=0.5, jaw_speed=0.1)
+    assert doc == json.loads(out.stdout)
+    assert doc["settings"]["jaw"]["speed"] == 0.1
+    assert doc["tolerances"]["device"]["jaw_speed"] == 0.1
+
+
+def test_the_plan_s_kick_is_compared_with_the_device_s_jaw_speed():
+    part = rel(DATASETS / "bundled" / "box_1x2x3.obj")
+    slow, fast = (sensorless.plan(part, jaw_speed=v, margin=False) for v in (0.1, 1.0))
+    for doc, v in ((slow, 0.1), (fast, 1.0)):
+        out = run_cli("plan", part, "--json", "--jaw-speed", str(v), "--no-margin")
+        assert out.returncode == 0, out.stderr
+        assert plain(doc) == json.loads(out.stdout)
+    assert slow["kick"]["speed"] == fast["kick"]["speed"]
+    assert 0.1 < slow["kick"]["speed"] < 1.0
+    assert not slow["kick"]["exceeded"] and fast["kick"]["exceeded"]
 
 
 def test_export_writes_the_pose_the_analysis_gives(tmp_path):

@@ -28,6 +28,7 @@ use serde::Serialize;
 use crate::deadline::{Deadline, Interrupted, Stage};
 use crate::device::Device;
 use crate::hull::{FaceId, MergedFace};
+use crate::impact::{plan_kick, PlanKick};
 use crate::lift::{
     jaw_overhangs, lift_frictions, plan_jaw_contact, plan_lift, JawContact, PlanLift,
 };
@@ -176,6 +177,10 @@ pub struct PlanDocument {
     /// whose outcome the jaw's footprint gives otherwise than the model, which ignores the part
     /// outside the resting face (null without a found plan).
     pub jaw_contact: Option<JawContact>,
+    /// For a found plan: its push with the smallest kick speed over every state
+    /// ([`crate::impact`]): a jaw driven faster may tip the part over in that push (null without a
+    /// found plan).
+    pub kick: Option<PlanKick>,
 }
 
 /// The margins of a found plan, or why they could not be computed.
@@ -306,7 +311,7 @@ fn plan_document_until(
         }
         _ => None,
     };
-    let (lift, jaw_contact) = if found {
+    let (lift, jaw_contact, kick) = if found {
         let commands: Vec<Command> = result.steps.iter().map(Step::command).collect();
         let land = tilts.landscape();
         let mut replay = Replay::new(land, &options.device);
@@ -320,9 +325,10 @@ fn plan_document_until(
                 land.part_tolerance().surface,
                 options.device.jaw_accuracy,
             ),
+            plan_kick(land, &mut replay, &commands, &options.device),
         )
     } else {
-        (None, None)
+        (None, None, None)
     };
     Ok(Ok(PlanDocument {
         result,
@@ -331,6 +337,7 @@ fn plan_document_until(
         margin,
         lift,
         jaw_contact,
+        kick,
     }))
 }
 
@@ -1153,6 +1160,17 @@ pub fn analyze_until(
             c.pushes,
             d.step + 1,
             d.face.0
+        ));
+    }
+    if let Some(k) = plan.as_ref().and_then(|p| p.kick).filter(|k| k.exceeded) {
+        warnings.push(format!(
+            "the jaw's impact may tip the part over in the push at step {} (counted from 1) on \
+             face {}: the face's kick speed, {:.3} diagonals/s, is below the device's jaw speed, \
+             {:.3} (speeds of the part scaled to a 1 m diagonal; plan.kick)",
+            k.step + 1,
+            k.face.0,
+            k.speed,
+            k.jaw_speed
         ));
     }
     let beside = Beside::of(

@@ -121,9 +121,6 @@ pub struct SimulateArgs {
     /// Width of the jaw's face, in part diagonals.
     #[arg(long, value_name = "DIAGONALS", default_value_t = 4.0)]
     pub jaw_width: f64,
-    /// Speed the jaw is driven at, part diagonals per second.
-    #[arg(long, value_name = "DIAGONALS_PER_S", default_value_t = 0.25)]
-    pub jaw_speed: f64,
     /// Force a squeezing gripper's jaws press with, in the part's weights.
     #[arg(long, value_name = "WEIGHTS", default_value_t = sensorless::simulation::DEFAULT_GRIP)]
     pub grip_force: f64,
@@ -714,6 +711,17 @@ pub struct DeviceArgs {
         allow_hyphen_values = true
     )]
     pub release_yaw: f64,
+    /// Speed the jaw is driven at, in diagonals per second of the part scaled to a diagonal of
+    /// 1 m, in (0, 10]: a part of diagonal D metres pushed at V m/s is the scaled part at
+    /// V / √(D / 1 m) (a 100 mm part at 25 mm/s: 0.079). The simulator drives its jaw at this
+    /// speed, and plans report the pushes whose impact may tip the part at it.
+    #[arg(
+        long,
+        value_name = "DIAGONALS_PER_S",
+        default_value_t = 0.25,
+        allow_hyphen_values = true
+    )]
+    pub jaw_speed: f64,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -751,6 +759,7 @@ impl DeviceArgs {
             jaw_height: self.jaw_height,
             table_friction: self.table_friction,
             release_yaw: self.release_yaw.to_radians(),
+            jaw_speed: self.jaw_speed,
             ..Device::default()
         };
         if let Err((field, detail)) = d.validate() {
@@ -762,6 +771,7 @@ impl DeviceArgs {
                 "jaw_height" => "--jaw-height",
                 "table_friction" => "--table-friction",
                 "release_yaw" => "--release-yaw",
+                "jaw_speed" => "--jaw-speed",
                 other => other,
             };
             bail!("{flag}: {detail}");

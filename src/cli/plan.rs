@@ -250,6 +250,7 @@ fn human(doc: &PlanDocument, units: &str, part: &Part) -> String {
     }
     if r.status == sensorless::plan::PlanStatus::Found {
         s.push_str(&sensorless::report::render_lift(doc.lift.as_ref()));
+        s.push_str(&sensorless::report::render_kick(doc.kick.as_ref()));
     }
     if let Some(m) = &doc.margin {
         s.push_str(&sensorless::report::render_margin(m, units));

@@ -26,7 +26,6 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode> {
     };
     let mut jaw = JawSettings::for_device(&device);
     jaw.width = a.jaw_width;
-    jaw.speed = a.jaw_speed;
     jaw.grip = a.grip_force;
     let settings = ExecuteSettings {
         trials: a.trials,

@@ -136,6 +136,7 @@ fn designs_from_flags(a: &SweepArgs) -> Result<Vec<Design>> {
                             jaw_height: None,
                             table_friction: None,
                             release_yaw_deg: None,
+                            jaw_speed: None,
                         };
                         designs.push(spec.design()?);
                     }

@@ -21,6 +21,7 @@ use crate::analysis::{
     Analysis, PerturbedOutcome, PerturbedSummary, PlanDocument, PlanMargin, ToleranceInfo,
 };
 use crate::hull::FaceId;
+use crate::impact::PlanKick;
 use crate::lift::{JawContact, PlanLift};
 use crate::margin::Margin;
 use crate::plan::DeadPair;
@@ -291,6 +292,7 @@ fn render_plan_summary(p: &PlanDocument) -> String {
     }
     if r.status == PlanStatus::Found {
         s.push_str(&render_lift(p.lift.as_ref()));
+        s.push_str(&render_kick(p.kick.as_ref()));
         s.push_str(&render_jaw_contact(p.jaw_contact.as_ref()));
     }
     s
@@ -699,6 +701,29 @@ pub fn render_lift(lift: Option<&PlanLift>) -> String {
             l.contact()
         ),
     }
+}
+
+/// The plan's push most easily tipped by the jaw's impact ([`crate::impact`]): one line, speeds
+/// in diagonals per second of the part scaled to a 1 m diagonal.
+pub fn render_kick(kick: Option<&PlanKick>) -> String {
+    let Some(k) = kick else {
+        return String::new();
+    };
+    let verdict = if k.exceeded {
+        "the device's jaw is faster, so that push may tip the part over (a slower jaw, or the \
+         simulator, tells)"
+    } else {
+        "the device's jaw is slower, so the pushes' impacts are clear of tipping the part"
+    };
+    format!(
+        "jaw impact: pushes are clear of their impact below a jaw speed of {:.3} diagonals/s \
+         (step {}, face {}; the device's jaw: {:.3}; speeds of the part scaled to a 1 m \
+         diagonal): {verdict}\n",
+        k.speed,
+        k.step + 1,
+        k.face.0,
+        k.jaw_speed
+    )
 }
 
 /// Whether the jaw meets the part only at the pushed edges (the model's assumption) and whether

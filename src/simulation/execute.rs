@@ -64,16 +64,15 @@ pub struct JawSettings {
 }
 
 impl JawSettings {
-    /// The jaw of `device`: its height and friction (a jaw of zero height, the paper's, is
+    /// The jaw of `device`: its height, friction and speed (a jaw of zero height, the paper's, is
     /// simulated [`LOWEST_JAW`] high: a simulated jaw needs a face to push with), four diagonals
-    /// wide, driven at a quarter diagonal per second for at most two diagonals; a gripper presses
-    /// with [`DEFAULT_GRIP`].
+    /// wide, driven for at most two diagonals; a gripper presses with [`DEFAULT_GRIP`].
     pub fn for_device(device: &Device) -> Self {
         JawSettings {
             height: device.jaw_height.max(LOWEST_JAW),
             width: 4.0,
             friction: device.jaw_friction,
-            speed: 0.25,
+            speed: device.jaw_speed,
             travel: 2.0,
             grip: DEFAULT_GRIP,
         }

@@ -57,8 +57,8 @@ use crate::hull::FaceId;
 use crate::part::Part;
 use crate::pose::contact_corners;
 
-/// Gravity in the simulation's scaled frame (the part's diagonal is 1 m).
-pub const GRAVITY: f64 = 9.81;
+/// Gravity in the simulation's scaled frame (the part's diagonal is 1 m, [`crate::device::SPEED_SCALE`]).
+pub use crate::device::GRAVITY;
 
 /// Contact and integration settings of the simulated world. Lengths are relative to the part's
 /// diagonal (the module doc says why); times in seconds of the scaled world.

@@ -1,0 +1,93 @@
+//! The jaw's impact: the jaw speed above which a push may tip the part over.
+//!
+//! [`crate::lift`] decides whether a push slides the part or lifts it over its far side for a jaw
+//! moving infinitely slowly. A real jaw is driven at a speed v and meets a part at rest: its first
+//! contact is an impact that brings the part up to the jaw's speed almost at once, with a kinetic
+//! energy of about ½ m v², and the jaw meets it at an angle, so the kick has a share across the
+//! push too. A part tips over only if its centre of mass rises over an edge of its resting face,
+//! by at least the face's **barrier** Δh = √(d² + h²) − h (d the nearest edge's distance from the
+//! projected centre of mass, h the centre of mass's height; [`crate::pose::RestingFace`]). The
+//! kick cannot raise the centre of mass by more than v² / 2g, so every push on the face is clear
+//! of its impact while the jaw is slower than the face's **kick speed**
+//!
+//! ```text
+//! v* = √(2 g Δh)
+//! ```
+//!
+//! and above it a push may tip the part. This is an energy estimate, not a bound: the jaw keeps
+//! doing work while it pushes, and part of the kick goes into sliding and spin rather than into
+//! the rise. It is checked against the rigid-body simulator ([`crate::simulation`]): over the
+//! default plans of the bundled and real parts, every push the simulator tipped but one rested on
+//! a face whose kick speed was below the jaw's speed, that one 8 % above it; many pushes on such
+//! faces slide as the model says (issue 17, the note of stop 39). It is the least over the
+//! face's edges, not the one ahead of the push: a slender stance pushed along its length tips
+//! sideways (the jaw meets it at an angle before it turns flush, and the part turns under it).
+//!
+//! **Scale.** v* grows with the square root of the part's size, as every speed of rigid-body
+//! motion under gravity does. Speeds here, like the device's jaw speed
+//! ([`crate::device::Device::jaw_speed`]) and the simulator's, are in part diagonals per second
+//! of the part scaled to a diagonal of 1 m ([`crate::device::SPEED_SCALE`]): a part of diagonal
+//! D metres pushed at V m/s has the scaled speed V / √(D / 1 m).
+//!
+//! Not covered: a squeeze's jaws closing on the part (they hold it between them), and the jaw's
+//! impact on a part still rocking from its last landing (the simulator waits until it is still,
+//! as a device must: a slender stance rocks for a long time).
+
+use serde::Serialize;
+
+use crate::device::{Device, GRAVITY};
+use crate::hull::FaceId;
+use crate::lift::each_push;
+use crate::pose::{Landscape, RestingFace};
+use crate::replay::{Command, Replay};
+
+/// The kick speed of resting face `rf` of a part of diagonal `diagonal`, in scaled diagonals
+/// per second (module doc): 0 where the centre of mass does not project inside the face.
+pub fn kick_speed(rf: &RestingFace, diagonal: f64) -> f64 {
+    (2.0 * GRAVITY * rf.barrier.max(0.0) / diagonal).sqrt()
+}
+
+/// The push of a plan with the smallest kick speed over every state it pushes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PlanKick {
+    /// The smallest kick speed, scaled diagonals per second (module doc): a jaw driven faster may
+    /// tip the part over in this push.
+    pub speed: f64,
+    /// The step (0: the initial push).
+    pub step: usize,
+    /// The face the part rests on when the jaw meets it.
+    pub face: FaceId,
+    /// The device's jaw speed it is compared with ([`Device::jaw_speed`]), scaled diagonals per
+    /// second.
+    pub jaw_speed: f64,
+    /// Whether the device's jaw is faster: this push may tip the part.
+    pub exceeded: bool,
+}
+
+/// The smallest kick speed over the pushes of `commands` (the initial push first) from every
+/// state the initial push can leave, as the plan's verification starts. None for a plan without
+/// a push that meets a part (a plan that cannot start).
+pub fn plan_kick(
+    land: &Landscape,
+    replay: &mut Replay,
+    commands: &[Command],
+    device: &Device,
+) -> Option<PlanKick> {
+    let mut least: Option<PlanKick> = None;
+    each_push(land, replay, commands, |_, step, before, after| {
+        // The face the jaw meets: the initial push's starts are the poses it leaves, on the
+        // faces it pushed.
+        let face = before.map_or(after.face, |(pose, _)| pose.face);
+        let speed = kick_speed(&land.faces[face.0], land.hull.diagonal);
+        if least.is_none_or(|k| speed < k.speed) {
+            least = Some(PlanKick {
+                speed,
+                step,
+                face,
+                jaw_speed: device.jaw_speed,
+                exceeded: device.jaw_speed > speed,
+            });
+        }
+    });
+    least
+}
