@@ -294,6 +294,43 @@ mod plans {
         assert_eq!(again(1), again(2), "the same seed, 1 and 2 threads");
     }
 
+    /// A part is still before each step, as a device waits for it. The robotiq 85 adapter plate's
+    /// plan stands it on a narrow side, its centre of mass 12 times higher than the side's
+    /// half-width, where it rocks for seconds after it lands; a push meeting it mid-rock tipped it
+    /// over in 11 of 20 trials at 60 % of the side's kick speed. Once still, no push below the
+    /// kick speed tips it. The device's default jaw is faster, and the plan says so.
+    #[test]
+    fn a_slender_stance_pushed_below_its_kick_speed_does_not_tip_once_the_part_is_still() {
+        use sensorless::impact::plan_kick;
+        use sensorless::replay::Replay;
+        use sensorless::simulation::FailureKind;
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(
+            "../shared/datasets/real/robosuite/\
+             grippers__meshes__robotiq_85_gripper__robotiq_85_gripper_adapter_plate.obj",
+        );
+        if !path.exists() {
+            eprintln!("skipped: ../shared/datasets/real not found");
+            return;
+        }
+        let part = Part::load(&path, &PartOptions::default()).unwrap();
+        let land = part.landscape();
+        let device = Device::default();
+        let (commands, claimed) = verified_plan(&land, &PlanOptions::default());
+        let kick = plan_kick(&land, &mut Replay::new(&land, &device), &commands, &device)
+            .expect("a plan with pushes");
+        assert!(kick.exceeded, "{kick:?}");
+        let goal = |face: FaceId, e: sensorless::pose::EdgeId| claimed.contains(&(face, e));
+        let mut s = settings(20, device.jaw_accuracy);
+        s.jaw.speed = 0.6 * kick.speed;
+        let sim = run_to(&part, &land, &commands, &goal, &s);
+        let toppled: Vec<_> = sim
+            .failed_trials
+            .iter()
+            .filter(|t| t.failure == Some(FailureKind::ToppledDuringPush))
+            .collect();
+        assert!(toppled.is_empty(), "{toppled:?}");
+    }
+
     #[test]
     fn a_squeeze_on_a_box_turns_it_to_the_orientation_the_diameter_function_predicts() {
         // The squeeze function's breakpoints of the box's faces (1 × 2, 1 × 3, 2 × 3) are their

@@ -413,6 +413,7 @@ fn trial(
         outcome.failure = Some(FailureKind::NeverAtRest);
         return outcome;
     }
+    world.wait_still(physics);
     let mut replay = Replay::new(land, device);
     let mut jaw = 0.0_f64;
     for (i, (&command, &error)) in commands.iter().zip(errors).enumerate() {
@@ -611,7 +612,10 @@ impl World {
     /// Lets the part settle after a step: an error when it does not come to rest.
     fn settled(&mut self, sim: &SimPart, physics: &PhysicsSettings) -> Result<(), FailureKind> {
         match self.settle(sim, physics) {
-            Settled::AtRest { .. } => Ok(()),
+            Settled::AtRest { .. } => {
+                self.wait_still(physics);
+                Ok(())
+            }
             Settled::NeverAtRest { .. } => Err(FailureKind::NeverAtRest),
         }
     }

@@ -415,6 +415,10 @@ pub(crate) struct World {
     hooks: SlowImpacts,
 }
 
+/// The damping, per second, of the part's motion while a device waits for it to be still
+/// ([`World::wait_still`]): a rocking amplitude falls by e in a tenth of a second.
+const STILL_DAMPING: f64 = 10.0;
+
 /// Contacts with the jaw below this height (diagonals) are with its underside: half the lowest
 /// jaw's height ([`LOWEST_JAW`]), so a contact with the top edge of any jaw is above it.
 const UNDERSIDE: f64 = LOWEST_JAW / 2.0;
@@ -630,6 +634,39 @@ impl World {
             nearest_face: face,
             tilt,
         }
+    }
+
+    /// Waits, after [`World::settle`] found the part at rest on a face, until it is still: calm
+    /// ([`RestCriterion`]'s speed and spin) for the dwell time, as a device waits before its next
+    /// action. A part found *trapped* on its face may still rock with up to half the face's
+    /// barrier; a slender stance rocks a long time (a rocking block loses little energy in
+    /// each edge impact, and rapier's soft contacts lose less), and a jaw meeting it mid-rock
+    /// tips it over. While the device waits, the part's motion is damped ([`STILL_DAMPING`]) in
+    /// place of the material damping rapier lacks; its face cannot change, since its energy is
+    /// below the barrier and damping only removes energy. Returns the seconds waited.
+    pub(crate) fn wait_still(&mut self, settings: &PhysicsSettings) -> f64 {
+        let dwell = settings.steps(settings.rest.dwell).max(1);
+        let limit = settings.steps(settings.max_time);
+        let set_damping = |world: &mut PhysicsWorld, body: RigidBodyHandle, d: f64| {
+            let b = &mut world.bodies[body];
+            b.set_linear_damping(d);
+            b.set_angular_damping(d);
+        };
+        set_damping(&mut self.world, self.body, STILL_DAMPING);
+        let mut calm = 0;
+        let mut waited = 0;
+        while calm < dwell && waited < limit {
+            self.world.step_with_events(&self.hooks, &());
+            waited += 1;
+            let (v, w) = self.speeds();
+            calm = if v < settings.rest.speed && w < settings.rest.spin {
+                calm + 1
+            } else {
+                0
+            };
+        }
+        set_damping(&mut self.world, self.body, 0.0);
+        waited as f64 * settings.time_step
     }
 
     /// Whether the part's mechanical energy keeps it on `face` (per unit mass, scaled).
