@@ -53,9 +53,11 @@ use crate::batch::{
 };
 use crate::deadline::{Deadline, Expired};
 use crate::device::{Device, DeviceLimits, JawAfterTilt, TiltModel};
+use crate::impact::plan_kick;
 use crate::margin::{plan_margin_until, MarginOptions};
 use crate::part::Part;
-use crate::plan::{shortest_plan, ActionSet, Goal, PlanOptions, PlanStatus};
+use crate::plan::{shortest_plan, ActionSet, Goal, PlanOptions, PlanStatus, Step};
+use crate::replay::{Command, Replay};
 
 /// Version of the JSON of [`SweepReport`].
 pub const SWEEP_SCHEMA_VERSION: u32 = 1;
@@ -395,6 +397,11 @@ pub struct Cell {
     /// Fraction of α_T ∈ [0, 2π) for which the paper's Theorem holds at this design's tilt limit
     /// (`None` when the paper's mechanics could not be evaluated).
     pub alpha_t_fraction: Option<f64>,
+    /// For a found plan: whether the device's jaw is faster than the least kick speed of the
+    /// faces its pushes meet, so that the jaw's impact may tip the part over
+    /// ([`crate::impact`]; null without a found plan).
+    #[serde(default)]
+    pub kick_exceeded: Option<bool>,
     /// Why the planner or the paper's mechanics failed on this part.
     pub error: Option<String>,
 }
@@ -479,6 +486,7 @@ pub fn evaluate_until(
                 angle_margin_deg: None,
                 com_margin_rel: None,
                 alpha_t_fraction: fraction.as_ref().ok().copied(),
+                kick_exceeded: None,
                 error: fraction.err(),
             };
             let mut plan_options = d.plan_options(&options.plan);
@@ -493,6 +501,12 @@ pub fn evaluate_until(
                     cell.length = r.length;
                     cell.verified = r.verified;
                     cell.shortest = r.shortest;
+                    if r.status == PlanStatus::Found {
+                        let commands: Vec<Command> = r.steps.iter().map(Step::command).collect();
+                        let mut replay = Replay::new(&land, &d.device);
+                        cell.kick_exceeded =
+                            plan_kick(&land, &mut replay, &commands, &d.device).map(|k| k.exceeded);
+                    }
                     if let (PlanStatus::Found, Some(m)) = (r.status, &options.margin) {
                         let m = m.clone().device(d.device);
                         if let Ok(margin) = plan_margin_until(&land, &r.steps, &m, deadline) {
@@ -556,6 +570,9 @@ pub struct DesignSummary {
     pub mean_alpha_t_fraction: Option<f64>,
     /// Analysed parts for which the Theorem holds for some α_T.
     pub theorem_parts: usize,
+    /// Found plans in which the jaw's impact may tip the part over at the design's jaw speed
+    /// ([`Cell::kick_exceeded`]).
+    pub kick_exceeded: usize,
 }
 
 /// The whole sweep: per-design summaries (the table) and per-part rows (the CSV).
@@ -659,6 +676,7 @@ fn summarise(design: &Design, i: usize, parts: &[PartRow]) -> DesignSummary {
         mean_alpha_t_fraction: (!fractions.is_empty())
             .then(|| fractions.iter().sum::<f64>() / fractions.len() as f64),
         theorem_parts: fractions.iter().filter(|&&f| f > 0.0).count(),
+        kick_exceeded: count(&|c| c.kick_exceeded == Some(true)),
     }
 }
 

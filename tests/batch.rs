@@ -1115,3 +1115,26 @@ fn findings_are_the_analysis_documents_values_and_survive_the_row_file() {
         "margin and lift, partial plan, nearby, simulation"
     );
 }
+
+/// The summary counts the verified plans whose pushes the jaw's impact may tip over at the
+/// device's jaw speed: at 1 scaled diagonal per second, the 1 × 2 × 3 box's (least kick speed
+/// 0.652, on its 10 × 20 face) and not the cube's (1.532).
+#[test]
+fn the_summary_counts_the_plans_whose_jaw_impact_may_tip_the_part() {
+    let tmp = tempfile::tempdir().unwrap();
+    for name in ["cube.obj", "box_1x2x3.obj"] {
+        let from = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("datasets/bundled")
+            .join(name);
+        fs::copy(from, tmp.path().join(name)).unwrap();
+    }
+    let mut options = BatchOptions::new().jobs(NonZeroUsize::new(1).unwrap());
+    options.analyze.plan.device = sensorless::device::Device::default().jaw_speed(1.0);
+    options.analyze.stability_copies = 0;
+    let mut rows: Vec<Row> = Vec::new();
+    let summary = run_batch(&[tmp.path().to_path_buf()], &options, &mut rows).unwrap();
+    assert_eq!(summary.kick.exceeded.count, 1);
+    assert_eq!(summary.kick.exceeded.fraction, Some(0.5));
+    let speed = summary.kick.speed.expect("two verified plans");
+    assert!((speed.min - 0.652).abs() < 1e-3 && (speed.max - 1.532).abs() < 1e-3);
+}

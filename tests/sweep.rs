@@ -151,3 +151,27 @@ fn output_is_the_same_for_one_and_two_threads() {
         .starts_with("path,design,status"));
     assert!(text.lines().nth(1).unwrap().contains(",truncated,"));
 }
+
+/// The jaw's speed is a design dimension: the 1 × 2 × 3 box's plan meets its 10 × 20 face, whose
+/// kick speed is 0.652 scaled diagonals per second, so a design driving its jaw slower is clear
+/// of the jaw's impact and one driving it faster is not; the plans themselves are the same.
+#[test]
+fn a_design_s_jaw_speed_decides_whether_its_pushes_may_tip_the_part() {
+    let text =
+        r#"{"designs": [{"name": "slow", "jaw_speed": 0.5}, {"name": "fast", "jaw_speed": 0.8}]}"#;
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("designs.json");
+    std::fs::write(&file, text).unwrap();
+    let ds = DesignFile::read(&file).unwrap();
+    assert_eq!(ds[0].device.jaw_speed, 0.5);
+    let part = Part::load(&bundled("box_1x2x3.obj"), &Default::default()).unwrap();
+    let cells = sensorless::sweep::evaluate(&part, &ds, &options());
+    assert_eq!(cells[0].status, Some(PlanStatus::Found));
+    assert_eq!(cells[0].length, cells[1].length);
+    assert_eq!(cells[0].kick_exceeded, Some(false));
+    assert_eq!(cells[1].kick_exceeded, Some(true));
+    // A design file rejects a jaw speed out of range.
+    std::fs::write(&file, r#"{"designs": [{"jaw_speed": 0}]}"#).unwrap();
+    let e = DesignFile::read(&file).unwrap_err().to_string();
+    assert!(e.contains("jaw_speed"), "{e}");
+}

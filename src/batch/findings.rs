@@ -91,6 +91,13 @@ pub struct PlanFindings {
     /// and in rows written before it existed).
     #[serde(default)]
     pub jaw_contact_disagree: Option<usize>,
+    /// For a found plan: the least kick speed of the faces its pushes meet (`plan.kick.speed`;
+    /// null without a found plan, and in rows written before it existed).
+    #[serde(default)]
+    pub kick_speed: Option<f64>,
+    /// For a found plan: whether the device's jaw is faster than that (`plan.kick.exceeded`).
+    #[serde(default)]
+    pub kick_exceeded: Option<bool>,
 }
 
 /// The partial plan of a part without a plan.
@@ -187,6 +194,8 @@ impl Findings {
                         verified: p.verified,
                     }),
                     jaw_contact_disagree: p.jaw_contact.map(|c| c.disagree),
+                    kick_speed: p.kick.map(|k| k.speed),
+                    kick_exceeded: p.kick.map(|k| k.exceeded),
                 }
             }),
             stability: analysis.stability.as_ref().map(|s| StabilityFindings {

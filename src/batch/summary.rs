@@ -245,6 +245,17 @@ pub struct LiftCounts {
     pub initial_friction: Option<Quantiles>,
 }
 
+/// The verified plans by the jaw's impact ([`crate::impact`]; `/plan/kick`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct KickCounts {
+    /// Verified plans (either goal) whose least kick speed is below the device's jaw speed, so
+    /// that the jaw's impact may tip the part over in a push, of the verified plans that report
+    /// it.
+    pub exceeded: Count,
+    /// Quantiles of their least kick speeds, scaled diagonals per second.
+    pub speed: Option<Quantiles>,
+}
+
 /// The summary of a batch: every row of the output, also those kept from an earlier run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BatchSummary {
@@ -290,6 +301,8 @@ pub struct BatchSummary {
     pub simulation: Option<SimulationCounts>,
     /// The found plans by their lift friction (`/plan/lift`).
     pub lift: LiftCounts,
+    /// The verified plans by the jaw's impact (`/plan/kick`).
+    pub kick: KickCounts,
     /// Robustness margin in angle, degrees (`/plan/margin/angle_deg`).
     pub margin_angle_deg: Option<Quantiles>,
     /// Robustness margin in centre-of-mass displacement (`/plan/margin/com`).
@@ -373,6 +386,8 @@ pub(super) struct Accumulator {
     lift_friction: Vec<f64>,
     never_lifts: usize,
     initial_lift_friction: Vec<f64>,
+    kick_speed: Vec<f64>,
+    kick_exceeded: usize,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
     margin_com_rel: Vec<f64>,
@@ -443,6 +458,10 @@ impl Accumulator {
             }
             if plan.verified && plan.jaw_contact_disagree.is_some_and(|n| n > 0) {
                 self.jaw_contact += 1;
+            }
+            if let Some(speed) = plan.kick_speed.filter(|_| plan.verified) {
+                self.kick_speed.push(speed);
+                self.kick_exceeded += usize::from(plan.kick_exceeded == Some(true));
             }
             match plan.lift_friction {
                 None => self.never_lifts += 1,
@@ -629,6 +648,10 @@ impl Accumulator {
                 friction: Quantiles::of(&self.lift_friction),
                 initial_push_lifts: Count::of(self.initial_lift_friction.len(), ok),
                 initial_friction: Quantiles::of(&self.initial_lift_friction),
+            },
+            kick: KickCounts {
+                exceeded: Count::of(self.kick_exceeded, self.kick_speed.len()),
+                speed: Quantiles::of(&self.kick_speed),
             },
             margin_angle_deg: Quantiles::of(&self.margin_angle),
             margin_com: Quantiles::of(&self.margin_com),
@@ -866,6 +889,14 @@ impl BatchSummary {
              lift friction (below it the initial push slides them): {}",
             self.lift.initial_push_lifts,
             quantiles(&self.lift.initial_friction)
+        )?;
+        writeln!(
+            f,
+            "verified plans with a push the jaw's impact may tip over at the device's jaw speed: \
+             {}; the least kick speeds of the verified plans (diagonals/s of the part scaled to a 1 m diagonal; a \
+             slower jaw is clear of it): {}",
+            self.kick.exceeded,
+            quantiles(&self.kick.speed)
         )?;
         writeln!(
             f,

@@ -906,6 +906,24 @@ fn plan(doc: &ReviewDocument) -> String {
             l.contact()
         );
     }
+    if let Some(k) = &p.kick {
+        let verdict = if k.exceeded {
+            "<span class=\"bad\">the device's jaw is faster: that push may tip the part over</span> \
+             (a slower jaw, or the simulator, tells)"
+        } else {
+            "the device's jaw is slower, so the pushes' impacts are clear of tipping the part"
+        };
+        let _ = writeln!(
+            s,
+            "<p class=\"note\">Jaw impact: pushes are clear of their impact below a jaw speed of \
+             {} diagonals/s (step {}, on F{}; the device's jaw: {}; speeds of the part scaled to a \
+             1 m diagonal): {verdict}.</p>",
+            num("/analysis/plan/kick/speed", k.speed, 3),
+            int("/analysis/plan/kick/step", k.step),
+            k.face.0,
+            num("/analysis/plan/kick/jaw_speed", k.jaw_speed, 3),
+        );
+    }
     if let Some(c) = &p.jaw_contact {
         let _ = write!(
             s,
