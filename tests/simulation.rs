@@ -367,8 +367,26 @@ mod plans {
             let sim = run_to(&part, &land, &commands, &nowhere, &s);
             let mut on_sloped_face = 0;
             for t in &sim.failed_trials {
-                assert_eq!(t.failed_step, None, "grip {grip}, trial {}: {t:?}", t.trial);
-                let squeeze = &t.steps[1];
+                // The initial push never tips the wedge. A squeeze the model leaves undecided
+                // (within a band of a breakpoint) may end anywhere, tipped over too: a hard grip
+                // on the wedge standing on a triangle, its centre of mass 12.5 high, once did. A
+                // decided squeeze that tipped it would disagree below.
+                assert_ne!(
+                    t.failed_step,
+                    Some(0),
+                    "grip {grip}, trial {}: {t:?}",
+                    t.trial
+                );
+                // A squeeze that ended in no pose (slid off, never at rest) was undecided too.
+                let Some(squeeze) = t.steps.get(1) else {
+                    let mut replay = sensorless::replay::Replay::new(&land, &Device::default());
+                    assert!(
+                        replay.step(t.steps[0].simulated, commands[1]).is_err(),
+                        "grip {grip}, trial {}: {t:?}",
+                        t.trial
+                    );
+                    continue;
+                };
                 // Where the model decides the squeeze (not within a band of a breakpoint), the
                 // simulated part ends as it predicts.
                 if let Some(p) = squeeze.predicted {

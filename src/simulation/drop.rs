@@ -18,7 +18,7 @@ use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{PhysicsSettings, Settled, SimPart, SimulationError, World};
+use super::{PhysicsSettings, Settled, SimPart, SimulationError, Until, World};
 use crate::hull::FaceId;
 use crate::pose::PoseProbabilities;
 use crate::pose::{Landscape, Rest};
@@ -108,7 +108,7 @@ pub fn drop_once(
     let axis = uniform_rotation(&mut rng) * Vector3::z();
     let mut world = World::new(part, physics, rotation, drop.height);
     world.set_velocity(-Vector3::z() * drop.speed, axis * drop.spin);
-    world.settle(part, physics)
+    world.settle(part, physics, Until::Face)
 }
 
 /// Every trial of a drop run, in trial order (in parallel; the order and results do not depend on

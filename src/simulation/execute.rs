@@ -37,7 +37,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::drop::{trial_rng, uniform_rotation, DropSettings, Share};
-use super::{PhysicsSettings, Settled, SimPart, SimulationError, World, GRAVITY, GRIPPER, PART};
+use super::{
+    PhysicsSettings, Settled, SimPart, SimulationError, Until, World, GRAVITY, GRIPPER, PART,
+};
 use crate::device::{Device, JawAfterTilt};
 use crate::hull::FaceId;
 use crate::part::Part;
@@ -409,11 +411,10 @@ fn trial(
         steps: Vec::with_capacity(commands.len()),
     };
     let mut world = World::new(sim, physics, rotation, settings.drop.height);
-    if let Settled::NeverAtRest { .. } = world.settle(sim, physics) {
+    if let Settled::NeverAtRest { .. } = world.settle(sim, physics, Until::Still) {
         outcome.failure = Some(FailureKind::NeverAtRest);
         return outcome;
     }
-    world.wait_still(physics);
     let mut replay = Replay::new(land, device);
     let mut jaw = 0.0_f64;
     for (i, (&command, &error)) in commands.iter().zip(errors).enumerate() {
@@ -611,11 +612,8 @@ impl World {
 
     /// Lets the part settle after a step: an error when it does not come to rest.
     fn settled(&mut self, sim: &SimPart, physics: &PhysicsSettings) -> Result<(), FailureKind> {
-        match self.settle(sim, physics) {
-            Settled::AtRest { .. } => {
-                self.wait_still(physics);
-                Ok(())
-            }
+        match self.settle(sim, physics, Until::Still) {
+            Settled::AtRest { .. } => Ok(()),
             Settled::NeverAtRest { .. } => Err(FailureKind::NeverAtRest),
         }
     }

@@ -419,6 +419,17 @@ pub(crate) struct World {
 /// ([`World::wait_still`]): a rocking amplitude falls by e in a tenth of a second.
 const STILL_DAMPING: f64 = 10.0;
 
+/// What [`World::settle`] waits for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Until {
+    /// The face the part comes to rest on is decided: it is calm, or trapped in the face's
+    /// basin (a drop).
+    Face,
+    /// The part is still, as a device waits before its next action (a plan's steps): calm, or
+    /// trapped and then waited for ([`World::wait_still`]).
+    Still,
+}
+
 /// Contacts with the jaw below this height (diagonals) are with its underside: half the lowest
 /// jaw's height ([`LOWEST_JAW`]), so a contact with the top edge of any jaw is above it.
 const UNDERSIDE: f64 = LOWEST_JAW / 2.0;
@@ -593,7 +604,15 @@ impl World {
     /// face's basin: rapier's soft contacts dissipate little energy in the edge-to-edge impacts
     /// of a rocking block, and its contact points moving between the vertices of a many-sided
     /// face keep a small rocking alive long after a real part would be still.
-    pub(crate) fn settle(&mut self, part: &SimPart, settings: &PhysicsSettings) -> Settled {
+    ///
+    /// Before a plan's next step the part must be still, not only on its face ([`Until::Still`]):
+    /// a trapped part then gets [`World::wait_still`] before this returns.
+    pub(crate) fn settle(
+        &mut self,
+        part: &SimPart,
+        settings: &PhysicsSettings,
+        until: Until,
+    ) -> Settled {
         let dwell = settings.steps(settings.rest.dwell).max(1);
         let limit = settings.steps(settings.max_time);
         let mut calm = 0;
@@ -623,9 +642,13 @@ impl World {
                 };
             }
             if let Some((face, _)) = trapped.filter(|&(_, n)| n >= dwell) {
+                let waited = match until {
+                    Until::Face => 0.0,
+                    Until::Still => self.wait_still(settings),
+                };
                 return Settled::AtRest {
                     face,
-                    time: step as f64 * settings.time_step,
+                    time: step as f64 * settings.time_step + waited,
                 };
             }
         }
@@ -636,15 +659,17 @@ impl World {
         }
     }
 
-    /// Waits, after [`World::settle`] found the part at rest on a face, until it is still: calm
+    /// Waits, after [`World::settle`] found the part trapped on a face, until it is still: calm
     /// ([`RestCriterion`]'s speed and spin) for the dwell time, as a device waits before its next
-    /// action. A part found *trapped* on its face may still rock with up to half the face's
-    /// barrier; a slender stance rocks a long time (a rocking block loses little energy in
-    /// each edge impact, and rapier's soft contacts lose less), and a jaw meeting it mid-rock
-    /// tips it over. While the device waits, the part's motion is damped ([`STILL_DAMPING`]) in
-    /// place of the material damping rapier lacks; its face cannot change, since its energy is
-    /// below the barrier and damping only removes energy. Returns the seconds waited.
-    pub(crate) fn wait_still(&mut self, settings: &PhysicsSettings) -> f64 {
+    /// action. A trapped part may still rock with up to half the face's barrier; a slender
+    /// stance rocks a long time (a rocking block loses little energy in each edge impact, and
+    /// rapier's soft contacts lose less), and a jaw meeting it mid-rock tips it over. While the
+    /// device waits, the part's motion is damped ([`STILL_DAMPING`]) in place of the material
+    /// damping rapier lacks; its face cannot change, since its energy is below the barrier and
+    /// damping only removes energy. A part whose contact points keep jittering between the
+    /// vertices of a many-sided face may never stay calm for the whole dwell: after the time
+    /// limit the wait ends anyway, the face being decided. Returns the seconds waited.
+    fn wait_still(&mut self, settings: &PhysicsSettings) -> f64 {
         let dwell = settings.steps(settings.rest.dwell).max(1);
         let limit = settings.steps(settings.max_time);
         let set_damping = |world: &mut PhysicsWorld, body: RigidBodyHandle, d: f64| {
