@@ -16,10 +16,11 @@
 //!
 //! and above it a push may tip the part. This is an energy estimate, not a bound: the jaw keeps
 //! doing work while it pushes, and part of the kick goes into sliding and spin rather than into
-//! the rise. It is checked against the rigid-body simulator ([`crate::simulation`]): over the
-//! default plans of the bundled and real parts, every push the simulator tipped but one rested on
-//! a face whose kick speed was below the jaw's speed, that one 8 % above it; many pushes on such
-//! faces slide as the model says (issue 17, the note of stop 39). It is the least over the
+//! the rise. It is checked against the rigid-body simulator ([`crate::simulation`]) over the
+//! default plans of the bundled and real parts at several jaw speeds (issue 17, the note of stop
+//! 39): the pushes it tips rest on faces whose kick speed is below the jaw's speed, with rare
+//! exceptions just above it, and many pushes on such faces slide as the model says. It is the
+//! least over the
 //! face's edges, not the one ahead of the push: a slender stance pushed along its length tips
 //! sideways (the jaw meets it at an angle before it turns flush, and the part turns under it).
 //!
@@ -35,7 +36,7 @@
 
 use serde::Serialize;
 
-use crate::device::{Device, GRAVITY};
+use crate::device::{Device, GRAVITY, SPEED_SCALE};
 use crate::hull::FaceId;
 use crate::lift::each_push;
 use crate::pose::{Landscape, RestingFace};
@@ -44,7 +45,10 @@ use crate::replay::{Command, Replay};
 /// The kick speed of resting face `rf` of a part of diagonal `diagonal`, in scaled diagonals
 /// per second (module doc): 0 where the centre of mass does not project inside the face.
 pub fn kick_speed(rf: &RestingFace, diagonal: f64) -> f64 {
-    (2.0 * GRAVITY * rf.barrier.max(0.0) / diagonal).sqrt()
+    // The barrier of the part scaled to a diagonal of SPEED_SCALE metres, then that speed in
+    // diagonals per second.
+    let barrier = rf.barrier.max(0.0) / diagonal * SPEED_SCALE;
+    (2.0 * GRAVITY * barrier).sqrt() / SPEED_SCALE
 }
 
 /// The push of a plan with the smallest kick speed over every state it pushes.

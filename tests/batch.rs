@@ -1117,8 +1117,9 @@ fn findings_are_the_analysis_documents_values_and_survive_the_row_file() {
 }
 
 /// The summary counts the verified plans whose pushes the jaw's impact may tip over at the
-/// device's jaw speed: at 1 scaled diagonal per second, the 1 × 2 × 3 box's (least kick speed
-/// 0.652, on its 10 × 20 face) and not the cube's (1.532).
+/// device's jaw speed: at 1 scaled diagonal per second, the 1 × 2 × 3 box's (its least kick speed
+/// on its 10 × 20 face, the centre of mass 15 high and 5 from the nearest edge, of a diagonal
+/// 10 √14: 0.65) and not the cube's (side s: s/2 high and from every edge, diagonal s √3: 1.53).
 #[test]
 fn the_summary_counts_the_plans_whose_jaw_impact_may_tip_the_part() {
     let tmp = tempfile::tempdir().unwrap();
@@ -1135,6 +1136,18 @@ fn the_summary_counts_the_plans_whose_jaw_impact_may_tip_the_part() {
     let summary = run_batch(&[tmp.path().to_path_buf()], &options, &mut rows).unwrap();
     assert_eq!(summary.kick.exceeded.count, 1);
     assert_eq!(summary.kick.exceeded.fraction, Some(0.5));
+    let g = sensorless::device::GRAVITY;
+    let by_hand = |d: f64, h: f64, diagonal: f64| (2.0 * g * (d.hypot(h) - h) / diagonal).sqrt();
+    let box_kick = by_hand(5.0, 15.0, 10.0 * 14f64.sqrt());
+    let cube_kick = by_hand(0.5, 0.5, 3f64.sqrt());
+    assert!(box_kick < 1.0 && cube_kick > 1.0);
     let speed = summary.kick.speed.expect("two verified plans");
-    assert!((speed.min - 0.652).abs() < 1e-3 && (speed.max - 1.532).abs() < 1e-3);
+    assert!(
+        (speed.min - box_kick).abs() < 1e-9,
+        "{speed:?} against {box_kick}"
+    );
+    assert!(
+        (speed.max - cube_kick).abs() < 1e-9,
+        "{speed:?} against {cube_kick}"
+    );
 }

@@ -153,17 +153,23 @@ fn output_is_the_same_for_one_and_two_threads() {
 }
 
 /// The jaw's speed is a design dimension: the 1 × 2 × 3 box's plan meets its 10 × 20 face, whose
-/// kick speed is 0.652 scaled diagonals per second, so a design driving its jaw slower is clear
-/// of the jaw's impact and one driving it faster is not; the plans themselves are the same.
+/// kick speed is √(2 g Δh / D) with Δh = √(5² + 15²) − 15 and D = 10 √14, so a design driving its
+/// jaw 10 % slower is clear of the jaw's impact and one driving it 10 % faster is not; the plans
+/// themselves are the same.
 #[test]
 fn a_design_s_jaw_speed_decides_whether_its_pushes_may_tip_the_part() {
-    let text =
-        r#"{"designs": [{"name": "slow", "jaw_speed": 0.5}, {"name": "fast", "jaw_speed": 0.8}]}"#;
+    let kick = (2.0 * sensorless::device::GRAVITY * (5f64.hypot(15.0) - 15.0)
+        / (10.0 * 14f64.sqrt()))
+    .sqrt();
+    let (slow, fast) = (0.9 * kick, 1.1 * kick);
+    let text = format!(
+        r#"{{"designs": [{{"name": "slow", "jaw_speed": {slow}}}, {{"name": "fast", "jaw_speed": {fast}}}]}}"#
+    );
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("designs.json");
     std::fs::write(&file, text).unwrap();
     let ds = DesignFile::read(&file).unwrap();
-    assert_eq!(ds[0].device.jaw_speed, 0.5);
+    assert_eq!(ds[0].device.jaw_speed, slow);
     let part = Part::load(&bundled("box_1x2x3.obj"), &Default::default()).unwrap();
     let cells = sensorless::sweep::evaluate(&part, &ds, &options());
     assert_eq!(cells[0].status, Some(PlanStatus::Found));
