@@ -165,6 +165,16 @@ pub struct RestCriterion {
     pub tilt: f64,
 }
 
+impl RestCriterion {
+    /// Whether a part moving at `speed` (diagonals per second) and spinning at `spin` (rad/s) is
+    /// calm: both below the criterion's. The one test of calm, for settling on a face
+    /// ([`World::settle`], which adds lying flat) and for waiting until the part is still
+    /// ([`World::wait_still`]).
+    pub fn calm(&self, speed: f64, spin: f64) -> bool {
+        speed < self.speed && spin < self.spin
+    }
+}
+
 impl Default for RestCriterion {
     fn default() -> Self {
         RestCriterion {
@@ -623,7 +633,7 @@ impl World {
             let (face, tilt) = part.face_down(&rotation);
             let flat = tilt <= settings.rest.tilt;
             let (v, w) = self.speeds();
-            calm = if flat && v < settings.rest.speed && w < settings.rest.spin {
+            calm = if flat && settings.rest.calm(v, w) {
                 calm + 1
             } else {
                 0
@@ -684,7 +694,7 @@ impl World {
             self.world.step_with_events(&self.hooks, &());
             waited += 1;
             let (v, w) = self.speeds();
-            calm = if v < settings.rest.speed && w < settings.rest.spin {
+            calm = if settings.rest.calm(v, w) {
                 calm + 1
             } else {
                 0
