@@ -30,6 +30,22 @@
 //! of the part scaled to a diagonal of 1 m ([`crate::device::SPEED_SCALE`]): a part of diagonal
 //! D metres pushed at V m/s has the scaled speed V / √(D / 1 m).
 //!
+//! **Tolerances.** The barrier is the part's as drawn. A part within its physical tolerances
+//! ([`crate::tolerance::PartTolerance`]: a surface within ε of the mesh, a centre of mass within
+//! ρ of the computed one) has its centre of mass within s = ε + ρ of where the mesh has it
+//! relative to each edge, as the stability band and the lift rule take them. The barrier over an
+//! edge at distance d, f = √(d² + h²) − h, is a convex function of the centre of mass's position
+//! (a distance to the edge's line less its height), with gradient (d / r, h / r − 1), r = √(d² +
+//! h²), so over that ball it is at least
+//!
+//! ```text
+//! f − s √(2 − 2h / r)
+//! ```
+//!
+//! (a convex function lies above its tangent plane). The least of these over the face's edges
+//! gives the face's kick speed at the tolerances ([`kick_speed_within`]); a plan whose verdict
+//! (the jaw faster than the least kick speed, or not) differs between the two is **fragile**.
+//!
 //! Not covered: a squeeze's jaws closing on the part (they hold it between them), and the jaw's
 //! impact on a part still rocking from its last landing (the simulator waits until it is still,
 //! as a device must: a slender stance rocks for a long time).
@@ -45,9 +61,36 @@ use crate::replay::{Command, Replay};
 /// The kick speed of resting face `rf` of a part of diagonal `diagonal`, in scaled diagonals
 /// per second (module doc): 0 where the centre of mass does not project inside the face.
 pub fn kick_speed(rf: &RestingFace, diagonal: f64) -> f64 {
+    speed_over(rf.barrier, diagonal)
+}
+
+/// The least kick speed of resting face `rf` of a part of diagonal `diagonal` over every centre
+/// of mass within `slack` (part units) of where `rf` has it relative to each edge (module doc,
+/// "Tolerances"), in scaled diagonals per second: at most [`kick_speed`], equal to it at a slack
+/// of 0.
+pub fn kick_speed_within(rf: &RestingFace, diagonal: f64, slack: f64) -> f64 {
+    let h = rf.com_height;
+    let barrier = rf
+        .edge_distances
+        .iter()
+        .map(|&d| {
+            if d <= 0.0 {
+                return 0.0;
+            }
+            let r = d.hypot(h);
+            // The barrier's gradient with respect to the centre of mass (module doc).
+            let gradient = (2.0 - 2.0 * h / r).max(0.0).sqrt();
+            r - h - slack * gradient
+        })
+        .fold(f64::INFINITY, f64::min);
+    speed_over(barrier.min(rf.barrier), diagonal)
+}
+
+/// The kick speed over a barrier of `barrier` (part units) of a part of diagonal `diagonal`.
+fn speed_over(barrier: f64, diagonal: f64) -> f64 {
     // The barrier of the part scaled to a diagonal of SPEED_SCALE metres, then that speed in
     // diagonals per second.
-    let barrier = rf.barrier.max(0.0) / diagonal * SPEED_SCALE;
+    let barrier = barrier.max(0.0) / diagonal * SPEED_SCALE;
     (2.0 * GRAVITY * barrier).sqrt() / SPEED_SCALE
 }
 
@@ -66,6 +109,15 @@ pub struct PlanKick {
     pub jaw_speed: f64,
     /// Whether the device's jaw is faster: this push may tip the part.
     pub exceeded: bool,
+    /// The least kick speed of the plan's pushes over every part within the physical tolerances
+    /// (module doc, "Tolerances": the centre of mass anywhere within the part's surface tolerance
+    /// plus its centre-of-mass uncertainty of where the mesh has it), scaled diagonals per
+    /// second; at most `speed`, and possibly another push's.
+    pub speed_at_tolerance: f64,
+    /// Whether `exceeded` flips inside the tolerances: the jaw is slower than `speed` but faster
+    /// than `speed_at_tolerance`, so the pushes are clear of their impact on the part as drawn
+    /// and not on every part within its tolerances.
+    pub fragile: bool,
 }
 
 /// The smallest kick speed over the pushes of `commands` (the initial push first) from every
@@ -77,12 +129,16 @@ pub fn plan_kick(
     commands: &[Command],
     device: &Device,
 ) -> Option<PlanKick> {
+    let slack = land.part_tolerance().height();
     let mut least: Option<PlanKick> = None;
+    let mut at_tolerance = f64::INFINITY;
     each_push(land, replay, commands, |_, step, before, after| {
         // The face the jaw meets: the initial push's starts are the poses it leaves, on the
         // faces it pushed.
         let face = before.map_or(after.face, |(pose, _)| pose.face);
-        let speed = kick_speed(&land.faces[face.0], land.hull.diagonal);
+        let rf = &land.faces[face.0];
+        let speed = kick_speed(rf, land.hull.diagonal);
+        at_tolerance = at_tolerance.min(kick_speed_within(rf, land.hull.diagonal, slack));
         if least.is_none_or(|k| speed < k.speed) {
             least = Some(PlanKick {
                 speed,
@@ -90,8 +146,14 @@ pub fn plan_kick(
                 face,
                 jaw_speed: device.jaw_speed,
                 exceeded: device.jaw_speed > speed,
+                speed_at_tolerance: speed,
+                fragile: false,
             });
         }
     });
-    least
+    least.map(|k| PlanKick {
+        speed_at_tolerance: at_tolerance,
+        fragile: !k.exceeded && device.jaw_speed > at_tolerance,
+        ..k
+    })
 }

@@ -402,6 +402,10 @@ pub struct Cell {
     /// ([`crate::impact`]; null without a found plan).
     #[serde(default)]
     pub kick_exceeded: Option<bool>,
+    /// For a found plan: whether that verdict flips inside the part's physical tolerances
+    /// ([`crate::impact::PlanKick::fragile`]; null without a found plan).
+    #[serde(default)]
+    pub kick_fragile: Option<bool>,
     /// Why the planner or the paper's mechanics failed on this part.
     pub error: Option<String>,
 }
@@ -487,6 +491,7 @@ pub fn evaluate_until(
                 com_margin_rel: None,
                 alpha_t_fraction: fraction.as_ref().ok().copied(),
                 kick_exceeded: None,
+                kick_fragile: None,
                 error: fraction.err(),
             };
             let mut plan_options = d.plan_options(&options.plan);
@@ -504,8 +509,9 @@ pub fn evaluate_until(
                     if r.status == PlanStatus::Found {
                         let commands: Vec<Command> = r.steps.iter().map(Step::command).collect();
                         let mut replay = Replay::new(&land, &d.device);
-                        cell.kick_exceeded =
-                            plan_kick(&land, &mut replay, &commands, &d.device).map(|k| k.exceeded);
+                        let kick = plan_kick(&land, &mut replay, &commands, &d.device);
+                        cell.kick_exceeded = kick.map(|k| k.exceeded);
+                        cell.kick_fragile = kick.map(|k| k.fragile);
                     }
                     if let (PlanStatus::Found, Some(m)) = (r.status, &options.margin) {
                         let m = m.clone().device(d.device);
@@ -573,6 +579,9 @@ pub struct DesignSummary {
     /// Found plans in which the jaw's impact may tip the part over at the design's jaw speed
     /// ([`Cell::kick_exceeded`]).
     pub kick_exceeded: usize,
+    /// Found plans whose jaw is clear of the impact on the part as drawn but not on every part
+    /// within its tolerances ([`Cell::kick_fragile`]).
+    pub kick_fragile: usize,
 }
 
 /// The whole sweep: per-design summaries (the table) and per-part rows (the CSV).
@@ -677,6 +686,7 @@ fn summarise(design: &Design, i: usize, parts: &[PartRow]) -> DesignSummary {
             .then(|| fractions.iter().sum::<f64>() / fractions.len() as f64),
         theorem_parts: fractions.iter().filter(|&&f| f > 0.0).count(),
         kick_exceeded: count(&|c| c.kick_exceeded == Some(true)),
+        kick_fragile: count(&|c| c.kick_fragile == Some(true)),
     }
 }
 

@@ -3,7 +3,7 @@
 //! per-edge ones it reports; the jaw's overhang derived by hand on the same prism and on a
 //! prism with a facet rising slowly from the table, and the plans that push such an edge
 //! flagged; the gripper's lift on the same prism, by hand; the kick speeds of the jaw's impact
-//! on a box, by hand.
+//! on a box, by hand, and over the part's tolerances against shifted centres of mass.
 
 mod common;
 
@@ -525,5 +525,106 @@ fn the_kick_speed_of_a_box_is_that_of_its_least_stable_face_and_its_plan_names_i
         assert_eq!(kick.step, 0, "the initial push meets every stable face");
         assert_eq!(kick.jaw_speed, jaw_speed);
         assert_eq!(kick.exceeded, exceeded);
+    }
+}
+
+/// The box's kick speed over shifted centres of mass ([`sensorless::impact::kick_speed_within`]):
+/// on its 10 × 20 face (centre of mass 15 high, edges 5 and 10 from it), every centre of mass
+/// within s of the computed one, sampled over the sphere of radius s where the least lies (the
+/// barrier is convex and its gradient does not vanish), has a barrier worked out by hand at least
+/// the bound's, and the least sampled is the bound to second order in s. At s = 0 it is the kick
+/// speed of every face.
+#[test]
+fn the_kick_speed_within_a_slack_is_the_least_over_centres_of_mass_shifted_by_it() {
+    use sensorless::device::GRAVITY;
+    use sensorless::impact::{kick_speed, kick_speed_within};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/box_1x2x3.obj");
+    let part = Part::load(&path, &PartOptions::default()).unwrap();
+    let land = part.landscape();
+    let diagonal = land.hull.diagonal;
+    for rf in &land.faces {
+        let (nominal, within) = (
+            kick_speed(rf, diagonal),
+            kick_speed_within(rf, diagonal, 0.0),
+        );
+        assert!((nominal - within).abs() < 1e-12, "{nominal} {within}");
+    }
+    let rf = land
+        .faces
+        .iter()
+        .find(|rf| (rf.com_height - 15.0).abs() < 1e-9)
+        .expect("the box stands on its 10 × 20 face");
+    let slack = 0.1;
+    let barrier = |dx: f64, dy: f64, dz: f64| {
+        let h = 15.0 + dz;
+        [5.0 - dx, 5.0 + dx, 10.0 - dy, 10.0 + dy]
+            .into_iter()
+            .map(|d: f64| d.hypot(h) - h)
+            .fold(f64::INFINITY, f64::min)
+    };
+    // A Fibonacci lattice on the sphere of radius `slack`.
+    let n = 20_000;
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let least = (0..n)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let (r, t) = ((1.0 - z * z).sqrt(), golden * i as f64);
+            barrier(slack * r * t.cos(), slack * r * t.sin(), slack * z)
+        })
+        .fold(f64::INFINITY, f64::min);
+    let speed = |b: f64| (2.0 * GRAVITY * b / diagonal).sqrt();
+    let bound = kick_speed_within(rf, diagonal, slack);
+    assert!(speed(least) >= bound - 1e-12, "{} < {bound}", speed(least));
+    assert!(
+        speed(least) - bound < 1e-3 * bound,
+        "{} is not the bound {bound} to second order",
+        speed(least)
+    );
+    assert!(bound < kick_speed(rf, diagonal));
+}
+
+/// The box's plan against a jaw just slower than its least kick speed: at the default
+/// tolerances (a surface tolerance and a centre-of-mass uncertainty of a thousandth of the
+/// diagonal each) the 10 × 20 face's barrier is lower by s √(2 − 2h / r), s their sum, h 15 and
+/// r = √(5² + 15²), so a jaw at 99 % of the nominal kick speed is clear of the impact on the box
+/// as drawn and not on every box within its tolerances (fragile, with a warning), one at 97 % is
+/// clear on both, and one faster than the nominal kick speed exceeds it.
+#[test]
+fn a_jaw_between_the_kick_speeds_of_the_part_as_drawn_and_within_its_tolerances_is_fragile() {
+    use sensorless::device::GRAVITY;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled/box_1x2x3.obj");
+    let part = Part::load(&path, &PartOptions::default()).unwrap();
+    let diagonal = 10.0 * 14f64.sqrt();
+    let slack = 2e-3 * diagonal;
+    let r = 250f64.sqrt();
+    let nominal = (2.0 * GRAVITY * (r - 15.0) / diagonal).sqrt();
+    let barrier = r - 15.0 - slack * (2.0 - 2.0 * 15.0 / r).sqrt();
+    let at_tolerance = (2.0 * GRAVITY * barrier / diagonal).sqrt();
+    assert!(at_tolerance < 0.99 * nominal && at_tolerance > 0.97 * nominal);
+    for (share, exceeded, fragile) in [
+        (0.97, false, false),
+        (0.99, false, true),
+        (1.01, true, false),
+    ] {
+        let mut options = AnalyzeOptions::default();
+        options.plan.device = Device::default().jaw_speed(share * nominal);
+        options.stability_copies = 0;
+        let analysis = analyze_with(&part, &options);
+        let kick = analysis.plan.as_ref().and_then(|p| p.kick).expect("a kick");
+        assert!((kick.speed - nominal).abs() < 1e-12, "{kick:?}");
+        assert!(
+            (kick.speed_at_tolerance - at_tolerance).abs() < 1e-12,
+            "{kick:?} against {at_tolerance}"
+        );
+        assert_eq!(
+            (kick.exceeded, kick.fragile),
+            (exceeded, fragile),
+            "{kick:?}"
+        );
+        let warned = analysis
+            .warnings
+            .iter()
+            .any(|w| w.contains("plan.kick.fragile"));
+        assert_eq!(warned, fragile, "{:?}", analysis.warnings);
     }
 }

@@ -1173,6 +1173,15 @@ pub fn analyze_until(
             k.jaw_speed
         ));
     }
+    if let Some(k) = plan.as_ref().and_then(|p| p.kick).filter(|k| k.fragile) {
+        warnings.push(format!(
+            "the jaw's impact may tip a part within the physical tolerances over: the device's \
+             jaw speed, {:.3} diagonals/s, is below the plan's least kick speed, {:.3}, but above \
+             its least kick speed over the tolerances, {:.3} (speeds of the part scaled to a 1 m \
+             diagonal; plan.kick.fragile)",
+            k.jaw_speed, k.speed, k.speed_at_tolerance
+        ));
+    }
     let beside = Beside::of(
         part,
         &tilts,

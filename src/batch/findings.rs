@@ -98,6 +98,10 @@ pub struct PlanFindings {
     /// For a found plan: whether the device's jaw is faster than that (`plan.kick.exceeded`).
     #[serde(default)]
     pub kick_exceeded: Option<bool>,
+    /// For a found plan: whether that verdict flips inside the part's physical tolerances
+    /// (`plan.kick.fragile`; null in rows written before it existed).
+    #[serde(default)]
+    pub kick_fragile: Option<bool>,
 }
 
 /// The partial plan of a part without a plan.
@@ -196,6 +200,7 @@ impl Findings {
                     jaw_contact_disagree: p.jaw_contact.map(|c| c.disagree),
                     kick_speed: p.kick.map(|k| k.speed),
                     kick_exceeded: p.kick.map(|k| k.exceeded),
+                    kick_fragile: p.kick.map(|k| k.fragile),
                 }
             }),
             stability: analysis.stability.as_ref().map(|s| StabilityFindings {

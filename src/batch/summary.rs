@@ -252,6 +252,10 @@ pub struct KickCounts {
     /// that the jaw's impact may tip the part over in a push, of the verified plans that report
     /// it.
     pub exceeded: Count,
+    /// Verified plans whose verdict flips inside the part's physical tolerances: the jaw is
+    /// slower than the least kick speed of the part as drawn, not of every part within them
+    /// (`/plan/kick/fragile`), of the same plans.
+    pub fragile: Count,
     /// Quantiles of their least kick speeds, scaled diagonals per second.
     pub speed: Option<Quantiles>,
 }
@@ -388,6 +392,7 @@ pub(super) struct Accumulator {
     initial_lift_friction: Vec<f64>,
     kick_speed: Vec<f64>,
     kick_exceeded: usize,
+    kick_fragile: usize,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
     margin_com_rel: Vec<f64>,
@@ -462,6 +467,7 @@ impl Accumulator {
             if let Some(speed) = plan.kick_speed.filter(|_| plan.verified) {
                 self.kick_speed.push(speed);
                 self.kick_exceeded += usize::from(plan.kick_exceeded == Some(true));
+                self.kick_fragile += usize::from(plan.kick_fragile == Some(true));
             }
             match plan.lift_friction {
                 None => self.never_lifts += 1,
@@ -651,6 +657,7 @@ impl Accumulator {
             },
             kick: KickCounts {
                 exceeded: Count::of(self.kick_exceeded, self.kick_speed.len()),
+                fragile: Count::of(self.kick_fragile, self.kick_speed.len()),
                 speed: Quantiles::of(&self.kick_speed),
             },
             margin_angle_deg: Quantiles::of(&self.margin_angle),
@@ -893,9 +900,11 @@ impl BatchSummary {
         writeln!(
             f,
             "verified plans with a push the jaw's impact may tip over at the device's jaw speed: \
-             {}; the least kick speeds of the verified plans (diagonals/s of the part scaled to a 1 m diagonal; a \
-             slower jaw is clear of it): {}",
+             {}; more whose jaw is clear of the impact on the part as drawn but not on every part \
+             within its tolerances (fragile): {}; the least kick speeds of the verified plans \
+             (diagonals/s of the part scaled to a 1 m diagonal; a slower jaw is clear of it): {}",
             self.kick.exceeded,
+            self.kick.fragile,
             quantiles(&self.kick.speed)
         )?;
         writeln!(

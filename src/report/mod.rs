@@ -712,8 +712,17 @@ pub fn render_kick(kick: Option<&PlanKick>) -> String {
     let verdict = if k.exceeded {
         "the device's jaw is faster, so that push may tip the part over (a slower jaw, or the \
          simulator, tells)"
+            .to_string()
+    } else if k.fragile {
+        format!(
+            "the device's jaw is slower, but a part within its tolerances may have a push clear \
+             of its impact only below {:.3}, so the verdict is fragile: that push may tip it over",
+            k.speed_at_tolerance
+        )
     } else {
-        "the device's jaw is slower, so the pushes' impacts are clear of tipping the part"
+        "the device's jaw is slower, so the pushes' impacts are clear of tipping the part, also \
+         within the part's tolerances"
+            .to_string()
     };
     format!(
         "jaw impact: pushes are clear of their impact below a jaw speed of {:.3} diagonals/s \

@@ -910,8 +910,18 @@ fn plan(doc: &ReviewDocument) -> String {
         let verdict = if k.exceeded {
             "<span class=\"bad\">the device's jaw is faster: that push may tip the part over</span> \
              (a slower jaw, or the simulator, tells)"
+                .to_string()
+        } else if k.fragile {
+            format!(
+                "<span class=\"bad\">fragile</span>: the device's jaw is slower, but a part within \
+                 its tolerances may have a push clear of its impact only below {} diagonals/s, so \
+                 that push may tip it over",
+                num("/analysis/plan/kick/speed_at_tolerance", k.speed_at_tolerance, 3)
+            )
         } else {
-            "the device's jaw is slower, so the pushes' impacts are clear of tipping the part"
+            "the device's jaw is slower, so the pushes' impacts are clear of tipping the part, \
+             also within the part's tolerances"
+                .to_string()
         };
         let _ = writeln!(
             s,
