@@ -1,7 +1,8 @@
 //! Load + hull + stable poses at a few mesh sizes (10² … 10⁵ triangles), on UV spheres squashed into
 //! ellipsoids (every hull triangle is a face, the worst case for face merging and rolling).
 //!
-//! Run with `cargo bench --bench analyze`; criterion prints the median of each size.
+//! Run with `cargo bench -p sensorless-benches --bench analyze`; criterion prints the median of
+//! each size.
 
 use std::hint::black_box;
 

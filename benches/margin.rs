@@ -2,7 +2,8 @@
 //! re-centred angles), on a box and seeded random convex polyhedra with their shortest plans.
 //! The Monte Carlo check is timed separately (100 draws per factor; the CLI default is 10 000).
 //!
-//! Run with `cargo bench --bench margin`; criterion prints the median of each part.
+//! Run with `cargo bench -p sensorless-benches --bench margin`; criterion prints the median of
+//! each part.
 
 use std::hint::black_box;
 

@@ -5,7 +5,7 @@
 //! `pareto` is `plan --pareto` (six accuracies from 0.1 to 5°) on the 1 × 2 × 3 box and the
 //! paper's hexahedron (6 stable faces; the target is under 1 s for ≤ 8 stable faces).
 //!
-//! Run with `cargo bench --bench plan`.
+//! Run with `cargo bench -p sensorless-benches --bench plan`.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -20,7 +20,7 @@ use sensorless::tip::Tilts;
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("plan");
     g.sample_size(10);
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/bundled");
     for name in ["cube", "box_1x2x3", "l_bracket", "random_001", "random_007"] {
         let part = Part::load(&dir.join(format!("{name}.obj")), &Default::default()).unwrap();
         let land = part.landscape();
@@ -29,7 +29,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| black_box(shortest_plan(land, &options).unwrap()))
         });
     }
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets");
     for path in ["bundled/box_1x2x3.obj", "paper/hexahedron.obj"] {
         let part = Part::load(&root.join(path), &Default::default()).unwrap();
         let land = part.landscape();

@@ -2,7 +2,8 @@
 //! sweep and storyboard, and the page) for a small and a large part, and a library report of 400
 //! rows (the bundled parts' rows repeated under distinct paths).
 //!
-//! Run with `cargo bench --bench report`; criterion prints the median of each.
+//! Run with `cargo bench -p sensorless-benches --bench report`; criterion prints the median of
+//! each.
 
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
@@ -14,7 +15,7 @@ use sensorless::part::{Part, PartOptions};
 use sensorless::report::{library_report, part_report, LibraryPart};
 
 fn bench_part(c: &mut Criterion) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets");
     let mut group = c.benchmark_group("part_report");
     group.sample_size(20);
     for name in [
@@ -40,7 +41,7 @@ fn bench_part(c: &mut Criterion) {
 }
 
 fn bench_library(c: &mut Criterion) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/bundled");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/bundled");
     let dir = std::env::temp_dir().join(format!("sensorless-bench-report-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("rows.jsonl");

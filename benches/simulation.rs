@@ -2,7 +2,8 @@
 //! triangle is a hull face), and the 10-step shortest plan of the stone in `datasets/real`
 //! (`pybullet_data/stone.obj`) executed 100 times.
 //!
-//! Run with `cargo bench --bench simulation`; criterion prints the median of each.
+//! Run with `cargo bench -p sensorless-benches --bench simulation`; criterion prints the median
+//! of each.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -69,7 +70,8 @@ fn bench_drops(c: &mut Criterion) {
     group.bench_function("drops_1000_of_100_faces", |b| {
         b.iter(|| black_box(drop_trials(&sim, &PhysicsSettings::for_drops(), &settings)))
     });
-    let stone = Path::new(env!("CARGO_MANIFEST_DIR")).join("datasets/real/pybullet_data/stone.obj");
+    let stone =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../datasets/real/pybullet_data/stone.obj");
     let part = Part::load(&stone, &PartOptions::default()).unwrap();
     let land = part.landscape();
     let plan = shortest_plan(&land, &PlanOptions::default()).unwrap();
