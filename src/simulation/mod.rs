@@ -167,9 +167,8 @@ pub struct RestCriterion {
 
 impl RestCriterion {
     /// Whether a part moving at `speed` (diagonals per second) and spinning at `spin` (rad/s) is
-    /// calm: both below the criterion's. The one test of calm, for settling on a face
-    /// ([`World::settle`], which adds lying flat) and for waiting until the part is still
-    /// ([`World::wait_still`]).
+    /// calm: both below the criterion's. The one test of calm, for settling on a face (which
+    /// adds lying flat) and for waiting until the part is still before a plan's next step.
     pub fn calm(&self, speed: f64, spin: f64) -> bool {
         speed < self.speed && spin < self.spin
     }
