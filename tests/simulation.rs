@@ -298,7 +298,9 @@ mod plans {
     /// plan stands it on a narrow side, its centre of mass 12 times higher than the side's
     /// half-width, where it rocks for seconds after it lands; a push meeting it mid-rock tipped it
     /// over in 11 of 20 trials at 60 % of the side's kick speed. Once still, no push below the
-    /// kick speed tips it. The device's default jaw is faster, and the plan says so.
+    /// kick speed tips it. The device's default jaw is faster, and the plan says so; a jaw at
+    /// 150 % of the kick speed tips it, and the simulation counts those topples against the face
+    /// the impact rule flags.
     #[test]
     fn a_slender_stance_pushed_below_its_kick_speed_does_not_tip_once_the_part_is_still() {
         use sensorless::impact::plan_kick;
@@ -329,6 +331,27 @@ mod plans {
             .filter(|t| t.failure == Some(FailureKind::ToppledDuringPush))
             .collect();
         assert!(toppled.is_empty(), "{toppled:?}");
+        assert_eq!(sim.push_topples.trials, 0);
+        // Half as fast again as the kick speed, pushes tip the still plate over from the face
+        // the impact rule flags, and from no face it calls clear.
+        let mut s = settings(10, device.jaw_accuracy);
+        s.jaw.speed = 1.5 * kick.speed;
+        let sim = run_to(&part, &land, &commands, &goal, &s);
+        let toppled: Vec<_> = sim
+            .failed_trials
+            .iter()
+            .filter(|t| t.failure == Some(FailureKind::ToppledDuringPush))
+            .collect();
+        assert!(toppled.len() >= 5, "{:?}", sim.failures);
+        assert!(toppled.iter().all(|t| t.toppled_from.is_some()));
+        assert_eq!(sim.push_topples.trials, toppled.len());
+        assert_eq!(
+            sim.push_topples.kick_exceeded,
+            toppled.len(),
+            "{:?}",
+            sim.push_topples
+        );
+        assert!(sim.push_topples.clear.is_empty());
     }
 
     #[test]

@@ -162,6 +162,14 @@ pub struct SimulationFindings {
     pub failures: Vec<(FailureKind, usize)>,
     /// Per step: the trials whose first divergence from the quasi-static prediction is there.
     pub diverged_at_step: Vec<usize>,
+    /// Trials a push toppled (`simulation.push_topples.trials`; 0 in rows written before it
+    /// existed).
+    #[serde(default)]
+    pub push_topples: usize,
+    /// Of those, the trials whose push began on a face with a kick speed below the jaw's
+    /// (`simulation.push_topples.kick_exceeded`).
+    #[serde(default)]
+    pub push_topples_kick_exceeded: usize,
 }
 
 impl Findings {
@@ -231,6 +239,8 @@ impl Findings {
                 success: s.success.share,
                 failures: s.failures.clone(),
                 diverged_at_step: s.diverged_at_step.clone(),
+                push_topples: s.push_topples.trials,
+                push_topples_kick_exceeded: s.push_topples.kick_exceeded,
             }),
         }
     }

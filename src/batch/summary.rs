@@ -226,6 +226,18 @@ pub struct SimulationCounts {
     /// (`initial_push`, `push`, `tilt`), over all parts: which of the model's rules the dynamics
     /// disagree with most.
     pub first_divergence: BTreeMap<String, usize>,
+    /// Trials a push toppled, over all parts, and of those the trials whose push began on a face
+    /// with a kick speed below the jaw's (the impact the plans' kick warns of).
+    pub push_topples: PushToppleCounts,
+}
+
+/// Trials a push toppled in a batch's simulations, against the impact rule ([`crate::impact`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PushToppleCounts {
+    /// Trials a push toppled.
+    pub trials: usize,
+    /// Of those, pushes on faces whose kick speed is below the jaw's speed.
+    pub kick_exceeded: usize,
 }
 
 /// The found plans by their lift friction ([`crate::lift`]; `/plan/lift`).
@@ -387,6 +399,7 @@ pub(super) struct Accumulator {
     simulated_trials: usize,
     simulated_failures: BTreeMap<String, usize>,
     first_divergence: BTreeMap<String, usize>,
+    push_topples: PushToppleCounts,
     lift_friction: Vec<f64>,
     never_lifts: usize,
     initial_lift_friction: Vec<f64>,
@@ -432,6 +445,8 @@ impl Accumulator {
         for &(kind, n) in &sim.failures {
             *self.simulated_failures.entry(json_name(&kind)).or_default() += n;
         }
+        self.push_topples.trials += sim.push_topples;
+        self.push_topples.kick_exceeded += sim.push_topples_kick_exceeded;
         for (i, &n) in sim.diverged_at_step.iter().enumerate() {
             if n == 0 {
                 continue;
@@ -645,6 +660,7 @@ impl Accumulator {
                 trials: self.simulated_trials,
                 failures: self.simulated_failures,
                 first_divergence: self.first_divergence,
+                push_topples: self.push_topples,
             }),
             lift: LiftCounts {
                 never_lifts: Count::of(
@@ -869,6 +885,12 @@ impl BatchSummary {
                 sim.trials,
                 listed(&sim.failures),
                 listed(&sim.first_divergence)
+            )?;
+            writeln!(
+                f,
+                "  toppled during a push: {} trials, {} of them from faces whose kick speed is below \
+                 the jaw's",
+                sim.push_topples.trials, sim.push_topples.kick_exceeded
             )?;
         }
         Ok(())

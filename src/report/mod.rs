@@ -32,6 +32,7 @@ use crate::planar::LemmaReport;
 use crate::pose::EdgeId;
 use crate::simulation::DropDistribution;
 use crate::simulation::PlanSimulation;
+use crate::simulation::PushTopples;
 use crate::transfer::TheoremReport;
 
 fn yes_no(b: bool) -> &'static str {
@@ -483,6 +484,7 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
         let what = crate::output::json_name(kind).replace('_', " ");
         let _ = writeln!(s, "  failed: {n} × {what}");
     }
+    s.push_str(&render_push_topples(&s_.push_topples));
     let diverged: Vec<String> = s_
         .diverged_at_step
         .iter()
@@ -499,6 +501,34 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
     }
     s.push_str(&render_divergences(s_));
     s
+}
+
+/// The trials a push toppled against the impact rule ([`PushTopples`]): one line, empty when no
+/// push toppled the part.
+fn render_push_topples(t: &PushTopples) -> String {
+    if t.trials == 0 {
+        return String::new();
+    }
+    let clear: Vec<String> = t
+        .clear
+        .iter()
+        .map(|c| {
+            format!(
+                "{} from face {} (kick speed {:.3})",
+                c.trials, c.face.0, c.kick_speed
+            )
+        })
+        .collect();
+    let clear = if clear.is_empty() {
+        "none".to_string()
+    } else {
+        clear.join(", ")
+    };
+    format!(
+        "  toppled during a push: {} trials, {} from faces whose kick speed is below the jaw's \
+         (the impact the plan's kick warns of); from faces the impact rule calls clear: {clear}\n",
+        t.trials, t.kick_exceeded
+    )
 }
 
 /// Most divergence kinds listed by [`render_divergences`].
@@ -807,6 +837,7 @@ mod tests {
             success: false,
             failure: Some(FailureKind::WrongFace),
             failed_step: None,
+            toppled_from: None,
             diverged: Some(Divergence {
                 step,
                 predicted: Some((FaceId(3), Some(EdgeId(2)))),
@@ -827,6 +858,11 @@ mod tests {
             success: Share::new(1, 4),
             failures: vec![(FailureKind::WrongFace, 3)],
             diverged_at_step: vec![0, 0, 3],
+            push_topples: PushTopples {
+                trials: 0,
+                kick_exceeded: 0,
+                clear: Vec::new(),
+            },
             failed_trials: vec![
                 failed(0, 2, 0.93, Some(1)),
                 failed(1, 2, 0.94, None),

@@ -25,6 +25,12 @@
 //! when the goal is up to symmetry). After every step the simulated pose is compared with what
 //! the quasi-static replay ([`crate::replay`]) predicts for that step from the simulated pose
 //! before it, so a failed trial names the step where it left the predicted state and how.
+//!
+//! **Topples against the impact rule.** A push the quasi-static model says slides the part may
+//! tip it over all the same when the jaw meets it faster than the kick speed of the face it
+//! rests on ([`crate::impact`]); the plan's `kick` warns of that. [`PushTopples`] sorts the
+//! trials a push toppled by that rule, so that a topple on a face the rule calls clear (a miss
+//! of the rule, or another cause) is told apart from the impact the model warns of.
 
 use nalgebra::{Rotation3, Unit, UnitQuaternion, Vector3};
 use rand::Rng;
@@ -42,6 +48,7 @@ use super::{
 };
 use crate::device::{Device, JawAfterTilt};
 use crate::hull::FaceId;
+use crate::impact::kick_speed;
 use crate::part::Part;
 use crate::planar::{wrap_pi, wrap_tau};
 use crate::pose::EdgeId;
@@ -199,6 +206,8 @@ pub struct TrialOutcome {
     pub failure: Option<FailureKind>,
     /// The step at which a push or squeeze toppled the part, it slid off or was never at rest.
     pub failed_step: Option<usize>,
+    /// For a trial a push or squeeze toppled: the face the part rested on when that step began.
+    pub toppled_from: Option<FaceId>,
     /// The first step whose simulated outcome differs from the quasi-static prediction.
     pub diverged: Option<Divergence>,
     /// The face and flush edge it ended on (null when it was never at rest).
@@ -223,8 +232,72 @@ pub struct PlanSimulation {
     pub failures: Vec<(FailureKind, usize)>,
     /// Per step: the trials whose first divergence from the quasi-static prediction is there.
     pub diverged_at_step: Vec<usize>,
+    /// The trials a push toppled, by the impact rule (module doc).
+    pub push_topples: PushTopples,
     /// Every failed trial (and its first divergence).
     pub failed_trials: Vec<TrialOutcome>,
+}
+
+/// The trials a push toppled, against the model's impact rule ([`crate::impact`]): whether the
+/// face the part rested on when the push began has a kick speed (of the part as the model has
+/// it) below the speed the simulated jaw was driven at.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PushTopples {
+    /// Trials a push toppled ([`FailureKind::ToppledDuringPush`]).
+    pub trials: usize,
+    /// Of those, the trials whose push began on a face whose kick speed is below the jaw's
+    /// speed: the impact the model warns of (`plan.kick`).
+    pub kick_exceeded: usize,
+    /// The others by face, most trials first: pushes on faces the rule calls clear of their
+    /// impact that tipped the part all the same (a miss of the rule, or another cause).
+    pub clear: Vec<ClearTopple>,
+}
+
+/// Trials a push toppled from one face whose kick speed is above the jaw's speed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ClearTopple {
+    /// The face the part rested on when the push began.
+    pub face: FaceId,
+    /// Its kick speed, scaled diagonals per second ([`crate::impact::kick_speed`]).
+    pub kick_speed: f64,
+    /// Trials.
+    pub trials: usize,
+}
+
+impl PushTopples {
+    /// Sorts the push topples of `outcomes` by the kick speeds of `land`'s faces against a jaw
+    /// driven at `jaw_speed` (scaled diagonals per second).
+    fn of(outcomes: &[TrialOutcome], land: &Landscape, jaw_speed: f64) -> PushTopples {
+        let mut topples = PushTopples {
+            trials: 0,
+            kick_exceeded: 0,
+            clear: Vec::new(),
+        };
+        let faces = outcomes
+            .iter()
+            .filter(|o| o.failure == Some(FailureKind::ToppledDuringPush))
+            .filter_map(|o| o.toppled_from);
+        for face in faces {
+            topples.trials += 1;
+            let speed = kick_speed(&land.faces[face.0], land.hull.diagonal);
+            if jaw_speed > speed {
+                topples.kick_exceeded += 1;
+            } else {
+                match topples.clear.iter_mut().find(|c| c.face == face) {
+                    Some(c) => c.trials += 1,
+                    None => topples.clear.push(ClearTopple {
+                        face,
+                        kick_speed: speed,
+                        trials: 1,
+                    }),
+                }
+            }
+        }
+        topples
+            .clear
+            .sort_by_key(|c| (std::cmp::Reverse(c.trials), c.face));
+        topples
+    }
 }
 
 /// Executes `commands` (the plan, initial push first) `settings.trials` times; `goal` says
@@ -310,6 +383,7 @@ pub fn simulate_plan(
         success: Share::new(successes, outcomes.len()),
         failures,
         diverged_at_step,
+        push_topples: PushTopples::of(&outcomes, land, settings.jaw.speed),
         failed_trials: outcomes.into_iter().filter(|o| !o.success).collect(),
     })
 }
@@ -406,6 +480,7 @@ fn trial(
         success: false,
         failure: None,
         failed_step: None,
+        toppled_from: None,
         diverged: None,
         ended: None,
         steps: Vec::with_capacity(commands.len()),
@@ -481,6 +556,7 @@ fn trial(
         if let Some(kind) = toppled.filter(|_| after.face != before.face) {
             outcome.failure = Some(kind);
             outcome.failed_step = Some(i);
+            outcome.toppled_from = Some(before.face);
             outcome.ended = Some(simulated);
             return outcome;
         }

@@ -1206,6 +1206,21 @@ fn robustness(a: &Analysis) -> String {
             }
             s.push_str("</ul>");
         }
+        let topples = &sim.push_topples;
+        if topples.trials > 0 {
+            let trials = int("/analysis/simulation/push_topples/trials", topples.trials);
+            let flagged = int(
+                "/analysis/simulation/push_topples/kick_exceeded",
+                topples.kick_exceeded,
+            );
+            let _ = writeln!(
+                s,
+                "<p class=\"note\">Toppled during a push: {trials} trials, {flagged} of them from \
+                 faces whose kick speed is below the jaw's speed (the impact the plan's jaw \
+                 impact line warns of); the others rested on faces the impact rule calls \
+                 clear.</p>"
+            );
+        }
     }
     s
 }
