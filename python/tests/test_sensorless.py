@@ -168,6 +168,13 @@ def test_the_plan_s_kick_is_compared_with_the_device_s_jaw_speed():
     assert slow["kick"]["speed"] == fast["kick"]["speed"]
     assert 0.1 < slow["kick"]["speed"] < 1.0
     assert not slow["kick"]["exceeded"] and fast["kick"]["exceeded"]
+    # Within the part's tolerances the least kick speed is lower: a jaw just below the nominal
+    # one is clear of the impact on the box as drawn, not on every box within them.
+    speed, low = slow["kick"]["speed"], slow["kick"]["speed_at_tolerance"]
+    assert 0.97 * speed < low < 0.99 * speed
+    assert not slow["kick"]["fragile"] and not fast["kick"]["fragile"]
+    between = sensorless.plan(part, jaw_speed=(speed + low) / 2, margin=False)["kick"]
+    assert between["fragile"] and not between["exceeded"]
 
 
 def test_export_writes_the_pose_the_analysis_gives(tmp_path):
