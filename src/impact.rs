@@ -86,6 +86,13 @@ pub fn kick_speed_within(rf: &RestingFace, diagonal: f64, slack: f64) -> f64 {
     speed_over(barrier.min(rf.barrier), diagonal)
 }
 
+/// Whether a jaw driven at `jaw_speed` may tip over a part whose face has kick speed `kick`
+/// (both in scaled diagonals per second): the one rule the plan's kick, its fragility and the
+/// simulator's count of push topples share.
+pub fn exceeds(jaw_speed: f64, kick: f64) -> bool {
+    jaw_speed > kick
+}
+
 /// The kick speed over a barrier of `barrier` (part units) of a part of diagonal `diagonal`.
 fn speed_over(barrier: f64, diagonal: f64) -> f64 {
     // The barrier of the part scaled to a diagonal of SPEED_SCALE metres, then that speed in
@@ -145,7 +152,7 @@ pub fn plan_kick(
                 step,
                 face,
                 jaw_speed: device.jaw_speed,
-                exceeded: device.jaw_speed > speed,
+                exceeded: exceeds(device.jaw_speed, speed),
                 speed_at_tolerance: speed,
                 fragile: false,
             });
@@ -153,7 +160,7 @@ pub fn plan_kick(
     });
     least.map(|k| PlanKick {
         speed_at_tolerance: at_tolerance,
-        fragile: !k.exceeded && device.jaw_speed > at_tolerance,
+        fragile: !k.exceeded && exceeds(device.jaw_speed, at_tolerance),
         ..k
     })
 }

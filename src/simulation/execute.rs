@@ -48,7 +48,7 @@ use super::{
 };
 use crate::device::{Device, JawAfterTilt};
 use crate::hull::FaceId;
-use crate::impact::kick_speed;
+use crate::impact::{exceeds, kick_speed};
 use crate::part::Part;
 use crate::planar::{wrap_pi, wrap_tau};
 use crate::pose::EdgeId;
@@ -280,7 +280,7 @@ impl PushTopples {
         for face in faces {
             topples.trials += 1;
             let speed = kick_speed(&land.faces[face.0], land.hull.diagonal);
-            if jaw_speed > speed {
+            if exceeds(jaw_speed, speed) {
                 topples.kick_exceeded += 1;
             } else {
                 match topples.clear.iter_mut().find(|c| c.face == face) {
