@@ -322,14 +322,17 @@ mod plans {
             .expect("a plan with pushes");
         assert!(kick.exceeded, "{kick:?}");
         let goal = |face: FaceId, e: sensorless::pose::EdgeId| claimed.contains(&(face, e));
+        let pushed_over = |sim: &sensorless::simulation::PlanSimulation| -> Vec<_> {
+            sim.failed_trials
+                .iter()
+                .filter(|t| t.failure == Some(FailureKind::ToppledDuringPush))
+                .cloned()
+                .collect()
+        };
         let mut s = settings(20, device.jaw_accuracy);
         s.jaw.speed = 0.6 * kick.speed;
         let sim = run_to(&part, &land, &commands, &goal, &s);
-        let toppled: Vec<_> = sim
-            .failed_trials
-            .iter()
-            .filter(|t| t.failure == Some(FailureKind::ToppledDuringPush))
-            .collect();
+        let toppled = pushed_over(&sim);
         assert!(toppled.is_empty(), "{toppled:?}");
         assert_eq!(sim.push_topples.trials, 0);
         // Half as fast again as the kick speed, pushes tip the still plate over from the face
@@ -337,11 +340,7 @@ mod plans {
         let mut s = settings(10, device.jaw_accuracy);
         s.jaw.speed = 1.5 * kick.speed;
         let sim = run_to(&part, &land, &commands, &goal, &s);
-        let toppled: Vec<_> = sim
-            .failed_trials
-            .iter()
-            .filter(|t| t.failure == Some(FailureKind::ToppledDuringPush))
-            .collect();
+        let toppled = pushed_over(&sim);
         assert!(toppled.len() >= 5, "{:?}", sim.failures);
         assert!(toppled.iter().all(|t| t.toppled_from.is_some()));
         assert_eq!(sim.push_topples.trials, toppled.len());

@@ -155,15 +155,21 @@ fn output_is_the_same_for_one_and_two_threads() {
 /// The jaw's speed is a design dimension: the 1 × 2 × 3 box's plan meets its 10 × 20 face, whose
 /// kick speed is √(2 g Δh / D) with Δh = √(5² + 15²) − 15 and D = 10 √14, so a design driving its
 /// jaw 10 % slower is clear of the jaw's impact and one driving it 10 % faster is not; the plans
-/// themselves are the same.
+/// themselves are the same. Within the default tolerances (a thousandth of the diagonal each for
+/// the surface and the centre of mass, s their sum) Δh is lower by s √(2 − 2h / r), h = 15 and
+/// r = √(5² + 15²): a design between the two kick speeds is fragile.
 #[test]
 fn a_design_s_jaw_speed_decides_whether_its_pushes_may_tip_the_part() {
     let kick = (2.0 * sensorless::device::GRAVITY * (5f64.hypot(15.0) - 15.0)
         / (10.0 * 14f64.sqrt()))
     .sqrt();
-    let (slow, fast) = (0.9 * kick, 1.1 * kick);
+    let diagonal = 10.0 * 14f64.sqrt();
+    let r = 5f64.hypot(15.0);
+    let barrier = r - 15.0 - 2e-3 * diagonal * (2.0 - 2.0 * 15.0 / r).sqrt();
+    let at_tolerance = (2.0 * sensorless::device::GRAVITY * barrier / diagonal).sqrt();
+    let (slow, fast, between) = (0.9 * kick, 1.1 * kick, (kick + at_tolerance) / 2.0);
     let text = format!(
-        r#"{{"designs": [{{"name": "slow", "jaw_speed": {slow}}}, {{"name": "fast", "jaw_speed": {fast}}}]}}"#
+        r#"{{"designs": [{{"name": "slow", "jaw_speed": {slow}}}, {{"name": "fast", "jaw_speed": {fast}}}, {{"name": "between", "jaw_speed": {between}}}]}}"#
     );
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("designs.json");
@@ -176,6 +182,9 @@ fn a_design_s_jaw_speed_decides_whether_its_pushes_may_tip_the_part() {
     assert_eq!(cells[0].length, cells[1].length);
     assert_eq!(cells[0].kick_exceeded, Some(false));
     assert_eq!(cells[1].kick_exceeded, Some(true));
+    assert_eq!(cells[2].kick_exceeded, Some(false));
+    let fragile: Vec<_> = cells.iter().map(|c| c.kick_fragile).collect();
+    assert_eq!(fragile, [Some(false), Some(false), Some(true)]);
     // A design file rejects a jaw speed out of range.
     std::fs::write(&file, r#"{"designs": [{"jaw_speed": 0}]}"#).unwrap();
     let e = DesignFile::read(&file).unwrap_err().to_string();

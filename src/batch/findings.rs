@@ -162,14 +162,29 @@ pub struct SimulationFindings {
     pub failures: Vec<(FailureKind, usize)>,
     /// Per step: the trials whose first divergence from the quasi-static prediction is there.
     pub diverged_at_step: Vec<usize>,
-    /// Trials a push toppled (`simulation.push_topples.trials`; 0 in rows written before it
-    /// existed).
+    /// The trials a push toppled, against the impact rule (`simulation.push_topples`; none in
+    /// rows written before it existed).
     #[serde(default)]
-    pub push_topples: usize,
-    /// Of those, the trials whose push began on a face with a kick speed below the jaw's
-    /// (`simulation.push_topples.kick_exceeded`).
-    #[serde(default)]
-    pub push_topples_kick_exceeded: usize,
+    pub push_topples: PushToppleCounts,
+}
+
+/// Trials a push toppled in the simulator, against the impact rule ([`crate::impact`]): a row's
+/// (`simulation.push_topples` without its faces) and, summed, a batch's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct PushToppleCounts {
+    /// Trials a push toppled.
+    pub trials: usize,
+    /// Of those, the trials whose push began on a face whose kick speed is below the jaw's
+    /// speed.
+    pub kick_exceeded: usize,
+}
+
+impl PushToppleCounts {
+    /// Adds `other`'s trials to these.
+    pub fn add(&mut self, other: &PushToppleCounts) {
+        self.trials += other.trials;
+        self.kick_exceeded += other.kick_exceeded;
+    }
 }
 
 impl Findings {
@@ -239,8 +254,10 @@ impl Findings {
                 success: s.success.share,
                 failures: s.failures.clone(),
                 diverged_at_step: s.diverged_at_step.clone(),
-                push_topples: s.push_topples.trials,
-                push_topples_kick_exceeded: s.push_topples.kick_exceeded,
+                push_topples: PushToppleCounts {
+                    trials: s.push_topples.trials,
+                    kick_exceeded: s.push_topples.kick_exceeded,
+                },
             }),
         }
     }

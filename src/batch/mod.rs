@@ -122,7 +122,7 @@ pub use csv::{CsvWriter, CSV_COLUMNS};
 pub use discover::{discover, is_mesh_path, MESH_EXTENSIONS};
 pub use findings::{
     AccuracyFindings, Findings, LemmaFindings, NearbyFindings, PartialFindings, PlanFindings,
-    SimulationFindings, StabilityFindings,
+    PushToppleCounts, SimulationFindings, StabilityFindings,
 };
 pub use merge::MergedRows;
 pub use row::{

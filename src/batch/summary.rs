@@ -5,7 +5,9 @@ use std::fmt;
 
 use serde::Serialize;
 
-use super::findings::{AccuracyFindings, NearbyFindings, PlanFindings, SimulationFindings};
+use super::findings::{
+    AccuracyFindings, NearbyFindings, PlanFindings, PushToppleCounts, SimulationFindings,
+};
 use super::row::{Row, Status};
 use crate::output::json_name;
 use crate::plan::{Goal, PlanStatus, StepKind};
@@ -231,15 +233,6 @@ pub struct SimulationCounts {
     pub push_topples: PushToppleCounts,
 }
 
-/// Trials a push toppled in a batch's simulations, against the impact rule ([`crate::impact`]).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct PushToppleCounts {
-    /// Trials a push toppled.
-    pub trials: usize,
-    /// Of those, pushes on faces whose kick speed is below the jaw's speed.
-    pub kick_exceeded: usize,
-}
-
 /// The found plans by their lift friction ([`crate::lift`]; `/plan/lift`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LiftCounts {
@@ -445,8 +438,7 @@ impl Accumulator {
         for &(kind, n) in &sim.failures {
             *self.simulated_failures.entry(json_name(&kind)).or_default() += n;
         }
-        self.push_topples.trials += sim.push_topples;
-        self.push_topples.kick_exceeded += sim.push_topples_kick_exceeded;
+        self.push_topples.add(&sim.push_topples);
         for (i, &n) in sim.diverged_at_step.iter().enumerate() {
             if n == 0 {
                 continue;
