@@ -232,3 +232,27 @@ fn perturb_com_adds_both_estimators_averaged_or_says_why_not() {
         .unwrap();
     assert!(why.contains("fell inside the hull"), "{why}");
 }
+
+#[test]
+fn the_solver_iterations_are_reported_with_the_physics_and_refused_out_of_range() {
+    let part = "datasets/bundled/cube.obj";
+    let doc = json(&sensorless(&[
+        "drop",
+        part,
+        "--trials",
+        "2",
+        "--solver-iterations",
+        "3",
+        "--json",
+    ]));
+    assert_eq!(doc["physics"]["solver_iterations"], 3);
+    let doc = json(&sensorless(&["drop", part, "--trials", "2", "--json"]));
+    assert_eq!(
+        doc["physics"]["solver_iterations"],
+        sensorless::simulation::SOLVER_ITERATIONS
+    );
+    let out = sensorless(&["drop", part, "--solver-iterations", "0"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("solver iterations 0 out of range"), "{err}");
+}

@@ -27,7 +27,8 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
 * ``graph``: ``alpha_t`` (degrees, as the CLI's ``--alpha-t``);
 * ``margin``: ``vertex_weight`` (relative to the diagonal);
 * the simulator (``drop``, ``simulate``): ``trials``, ``seed``, ``restitution``, ``time_step``,
-  ``max_time`` (seconds); ``drop`` also ``table_friction``, ``height`` (diagonals), ``speed``
+  ``max_time`` (seconds), ``solver_iterations`` (the constraint solver's substeps per time step,
+  as the CLI's ``--solver-iterations``); ``drop`` also ``table_friction``, ``height`` (diagonals), ``speed``
   (diagonals per second), ``spin`` (degrees per second); ``simulate`` the device's options and
   ``noise_angle`` (degrees), ``noise_com`` (relative to the diagonal), ``jaw_width``
   (diagonals), ``grip_force`` (part weights, as the CLI's ``--grip-force``);
@@ -106,7 +107,7 @@ _GRAPH = _PART | _DEVICE | {"alpha_t"}
 _BATCH = _ANALYZE | {"jobs", "timeout_per_part", "recompute"}
 _MARGIN = _PART | _DEVICE | {"vertex_weight"}
 _PLAN_DEVICE = _PART | _DEVICE
-_PHYSICS = {"trials", "seed", "restitution", "time_step", "max_time"}
+_PHYSICS = {"trials", "seed", "restitution", "time_step", "solver_iterations", "max_time"}
 _DROP = _PART | _PHYSICS | {"table_friction", "height", "speed", "spin"}
 _SIMULATE = _PART | _DEVICE | _PHYSICS | {"noise_angle", "noise_com", "jaw_width", "grip_force"}
 

@@ -92,6 +92,7 @@ struct Options {
     seed: Option<u64>,
     restitution: Option<f64>,
     time_step: Option<f64>,
+    solver_iterations: Option<usize>,
     max_time: Option<f64>,
     height: Option<f64>,
     speed: Option<f64>,
@@ -181,6 +182,7 @@ impl Options {
             table_friction,
             restitution: self.restitution.unwrap_or(base.restitution),
             time_step: self.time_step.unwrap_or(base.time_step),
+            solver_iterations: self.solver_iterations.unwrap_or(base.solver_iterations),
             max_time: self.max_time.unwrap_or(base.max_time),
             ..base
         };

@@ -229,6 +229,11 @@ def test_a_bad_plan_or_simulator_option_raises_an_options_error():
     with pytest.raises(sensorless.SensorlessError) as e:
         sensorless.drop(part, noise_angle=1.0)
     assert e.value.kind == "options" and "noise_angle" in e.value.message
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.drop(part, trials=2, solver_iterations=0)
+    assert e.value.kind == "options" and "solver iterations" in e.value.message
+    doc = sensorless.drop(part, trials=2, solver_iterations=3)
+    assert doc["physics"]["solver_iterations"] == 3
 
 
 def test_a_trimesh_mesh_and_its_file_give_the_same_answer():

@@ -176,6 +176,10 @@ pub struct PhysicsArgs {
     /// plans, whose pushes need the finer step].
     #[arg(long, value_name = "S")]
     pub time_step: Option<f64>,
+    /// Substeps of the constraint solver in each time step (rapier's solver iterations; its own
+    /// default is 4).
+    #[arg(long, value_name = "N", default_value_t = sensorless::simulation::SOLVER_ITERATIONS)]
+    pub solver_iterations: usize,
     /// A trial still moving after this many simulated seconds is reported as never at rest.
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     pub max_time: f64,
@@ -211,6 +215,7 @@ impl PhysicsArgs {
             table_friction,
             restitution: self.restitution,
             time_step: self.time_step.unwrap_or(base.time_step),
+            solver_iterations: self.solver_iterations,
             max_time: self.max_time,
             ..base
         };

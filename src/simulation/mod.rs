@@ -71,6 +71,10 @@ pub struct PhysicsSettings {
     pub restitution: f64,
     /// Integration time step, seconds.
     pub time_step: f64,
+    /// Substeps of rapier's constraint solver in each time step (its `num_solver_iterations`:
+    /// the soft-constraint solver integrates each step in this many substeps). [`SOLVER_ITERATIONS`]
+    /// by default; rapier's own default is 4.
+    pub solver_iterations: usize,
     /// Impacts slower than this (diagonals per second, normal to the contact) do not bounce.
     /// Real materials lose their restitution at low impact speeds; rapier bounces every new
     /// contact point, which keeps a part rocking on a many-sided face indefinitely as its contact
@@ -89,11 +93,30 @@ impl Default for PhysicsSettings {
             restitution: 0.3,
             bounce_speed: 0.1,
             time_step: 1.0 / 240.0,
+            solver_iterations: SOLVER_ITERATIONS,
             max_time: 10.0,
             rest: RestCriterion::default(),
         }
     }
 }
+
+/// The default substeps of the constraint solver in each time step ([`PhysicsSettings`]): two,
+/// against rapier's default of four. A part alone on a table, pushed by one jaw, is a small
+/// system of contacts: with the time step of plans (1/240 s) two substeps resolve it as four do,
+/// and the solver is most of the simulator's time. Measured with both (issue 17's note of stop
+/// 41):
+///
+/// * 2,000 drops each of four bundled parts, the paper's hexahedron and the stone: the
+///   distributions at two and at four are 0.002–0.025 apart in total variation, two seeds at four
+///   0.004–0.037;
+/// * `batch --simulate 20` on `datasets/` and the real set (1,260 trials of 63 plans): 1,178
+///   successes at two, 1,174 at four. The rows that differ are the plans whose pushes exceed
+///   their kick speed (large_block, octagonal_pocket, which topple by chance) and one trial each
+///   of the cube and kitting 01;
+/// * 400 trials each of the plans of the cube, the hexagonal prism and the hexahedron, errors
+///   within the accuracy: 1,199 successes at two, 1,198 at four (the cube failed once at each,
+///   both times from a start on the push breakpoint 45° from its edges).
+pub const SOLVER_ITERATIONS: usize = 2;
 
 /// The time step of drop studies (`drop`, `analyze --drops`), seconds: twice the default's. A
 /// free fall and tumble onto the table resolve as well at this step: on eight bundled parts and
@@ -128,6 +151,12 @@ impl PhysicsSettings {
         }
         if !(self.time_step > 0.0 && self.time_step <= 0.05) {
             return Err(bad("time step (s, at most 0.05)", self.time_step));
+        }
+        if !(1..=64).contains(&self.solver_iterations) {
+            return Err(SimulationError::Settings(format!(
+                "solver iterations {} out of range (1 to 64)",
+                self.solver_iterations
+            )));
         }
         if !(self.max_time.is_finite() && self.max_time >= self.time_step) {
             return Err(bad("time limit (s)", self.max_time));
@@ -527,6 +556,7 @@ impl World {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -GRAVITY);
         world.integration_parameters.dt = settings.time_step;
+        world.integration_parameters.num_solver_iterations = settings.solver_iterations;
         // One Coulomb friction constraint per contact point. rapier's default "simplified" model
         // adds a twist constraint that stops rotation in the contact plane, so a part pushed at a
         // vertex slid along with the jaw without turning, against Mason's rule.
@@ -758,6 +788,29 @@ mod tests {
                 Point2::new(a.cos(), a.sin())
             })
             .collect()
+    }
+
+    #[test]
+    fn settings_out_of_range_are_rejected_and_the_defaults_pass() {
+        assert_eq!(PhysicsSettings::default().validate(), Ok(()));
+        assert_eq!(PhysicsSettings::for_drops().validate(), Ok(()));
+        let with = |f: fn(&mut PhysicsSettings)| {
+            let mut s = PhysicsSettings::default();
+            f(&mut s);
+            s.validate()
+        };
+        for bad in [
+            with(|s| s.solver_iterations = 0),
+            with(|s| s.solver_iterations = 65),
+            with(|s| s.time_step = 0.0),
+            with(|s| s.restitution = 1.5),
+            with(|s| s.max_time = f64::NAN),
+            with(|s| s.rest.dwell = 0.0),
+        ] {
+            assert!(matches!(bad, Err(SimulationError::Settings(_))), "{bad:?}");
+        }
+        assert_eq!(with(|s| s.solver_iterations = 1), Ok(()));
+        assert_eq!(with(|s| s.solver_iterations = 64), Ok(()));
     }
 
     #[test]
