@@ -612,7 +612,9 @@ impl World {
     }
 
     /// Drives a jaw along world direction `jaw` against the part, then removes it and lets the
-    /// part settle.
+    /// part settle. The jaw starts [`GAP`] short of the part's slab below its top
+    /// ([`World::slab_extent`]), the points it can touch, as a squeeze's jaws do: a part wider
+    /// above the jaw than below it overhangs the jaw's top.
     fn push(
         &mut self,
         sim: &SimPart,
@@ -622,11 +624,7 @@ impl World {
     ) -> Result<(), FailureKind> {
         let line = self.jaw_line(jaw, settings.height);
         let (u, side, lateral) = (line.u, line.side, line.lateral);
-        let reach = sim
-            .points
-            .iter()
-            .map(|p| self.to_world(p).dot(&u))
-            .fold(f64::INFINITY, f64::min);
+        let (reach, _) = self.slab_extent(sim, &u, settings.height);
         let centre = |front: f64| line.centre(front, 1.0);
         let at = jaw_pose(jaw);
         let mut front = reach - GAP;
