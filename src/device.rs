@@ -30,6 +30,12 @@
 //!   sliding it once the table's friction μ_t exceeds the edge's lift friction ([`crate::lift`]).
 //!   Such a push has no quasi-static outcome: the planner never uses it and a replay rejects it.
 //!   H = 0 is the paper's jaw, which touches only the resting face;
+//! * **jaw width** ([`Device::jaw_width`]): the push and squeeze functions are those of a jaw
+//!   that reaches every point of the part it can touch, as the paper's jaw does. A jaw met centred
+//!   on the part's centre of mass does so while it is wider than the part's footprint is across
+//!   about that centre; a narrower jaw may push a vertex off its end or let the part slide off it,
+//!   which the quasi-static model does not describe, so plans report where the device's jaw is
+//!   that narrow ([`crate::reach::JawReach`]) and the simulator uses the jaw's width;
 //! * **tilt model** ([`TiltModel`]) — how a tilt moves the part ([`crate::tip`]): the *rolling*
 //!   tilt turns it by the commanded angle about the jaw-aligned axis, rolling over whatever
 //!   touches the table on the way (the default), the *pivot* tilt is the paper's Eq. 2, a rotation
@@ -161,6 +167,7 @@ impl Default for DeviceLimits {
 /// | `tilt_accuracy` | 0.5° | [0, 10°]: every tilt within ± this of its command |
 /// | `jaw_friction` | 0.03 | [0, 1]: μ_j between jaw and part; atan(μ_j) around every push breakpoint is excluded |
 /// | `jaw_height` | 0.02 | [0, 1]: the jaw's height above the table, relative to the part's diagonal; 0 is the paper's jaw |
+/// | `jaw_width` | 4 | (0, 100]: the width of the jaw's face, relative to the part's diagonal; the default is wider than any part with room to spare |
 /// | `table_friction` | 0.4 | [0, 2]: μ_t between part and table; a push whose lift friction is at most μ_t lifts the part |
 /// | `release_yaw` | 3.5° | [0, 10°]: how far a part released from a tilt may land turned about the vertical |
 /// | `jaw_speed` | 0.25 | (0, 10]: the jaw's speed, in diagonals per second of the part scaled to a 1 m diagonal ([`SPEED_SCALE`]); a push whose kick speed ([`crate::impact`]) is below it may tip the part |
@@ -183,6 +190,10 @@ pub struct Device {
     /// ([`Device::jaw_height_for`] in part units).
     #[serde(default = "default_jaw_height")]
     pub jaw_height: f64,
+    /// Width of the jaw's face, relative to the part's diagonal ([`Device::jaw_width_for`] in
+    /// part units).
+    #[serde(default = "default_jaw_width")]
+    pub jaw_width: f64,
     /// Coefficient of friction between the part and the table.
     #[serde(default = "default_table_friction")]
     pub table_friction: f64,
@@ -201,6 +212,10 @@ pub struct Device {
 
 fn default_jaw_height() -> f64 {
     Device::default().jaw_height
+}
+
+fn default_jaw_width() -> f64 {
+    Device::default().jaw_width
 }
 
 fn default_table_friction() -> f64 {
@@ -229,6 +244,9 @@ pub const SPEED_SCALE: f64 = 1.0;
 /// The largest jaw speed a device may declare, scaled diagonals per second.
 pub const MAX_JAW_SPEED: f64 = 10.0;
 
+/// The widest jaw a device may declare, part diagonals.
+pub const MAX_JAW_WIDTH: f64 = 100.0;
+
 /// The largest accuracy a device may declare (a coarser device is better described by its steps).
 pub const MAX_ACCURACY_DEG: f64 = 10.0;
 
@@ -242,6 +260,7 @@ impl Default for Device {
             tilt_accuracy: 0.5f64.to_radians(),
             jaw_friction: 0.03,
             jaw_height: 0.02,
+            jaw_width: 4.0,
             table_friction: 0.4,
             release_yaw: 3.5f64.to_radians(),
             jaw_speed: 0.25,
@@ -297,6 +316,12 @@ impl Device {
         self
     }
 
+    /// Sets the jaw's width, relative to the part's diagonal.
+    pub fn jaw_width(mut self, relative: f64) -> Self {
+        self.jaw_width = relative;
+        self
+    }
+
     /// Sets the table's friction coefficient.
     pub fn table_friction(mut self, mu: f64) -> Self {
         self.table_friction = mu;
@@ -318,6 +343,11 @@ impl Device {
     /// The jaw's height in the units of a part of diagonal `diagonal`.
     pub fn jaw_height_for(&self, diagonal: f64) -> f64 {
         self.jaw_height * diagonal
+    }
+
+    /// The jaw's width in the units of a part of diagonal `diagonal`.
+    pub fn jaw_width_for(&self, diagonal: f64) -> f64 {
+        self.jaw_width * diagonal
     }
 
     /// Sets the command limits.
@@ -363,6 +393,15 @@ impl Device {
             return Err((
                 "jaw_height",
                 format!("{} is not in [0, 1] (diagonals)", self.jaw_height),
+            ));
+        }
+        if !(self.jaw_width > 0.0 && self.jaw_width <= MAX_JAW_WIDTH) {
+            return Err((
+                "jaw_width",
+                format!(
+                    "{} is not in (0, {MAX_JAW_WIDTH}] (diagonals)",
+                    self.jaw_width
+                ),
             ));
         }
         if !(self.table_friction >= 0.0 && self.table_friction <= 2.0) {
@@ -426,6 +465,8 @@ mod tests {
         assert_eq!(bad.validate().unwrap_err().0, "jaw_friction");
         let bad = Device::default().jaw_height(-0.1);
         assert_eq!(bad.validate().unwrap_err().0, "jaw_height");
+        let bad = Device::default().jaw_width(0.0);
+        assert_eq!(bad.validate().unwrap_err().0, "jaw_width");
         let bad = Device::default().table_friction(f64::INFINITY);
         assert_eq!(bad.validate().unwrap_err().0, "table_friction");
         assert!((Device::default().friction_band().to_degrees() - 1.718).abs() < 1e-3);

@@ -6,14 +6,14 @@
 //! Data flows one way, and a lower module never imports a higher one:
 //!
 //! ```text
-//! output → mesh → mass, hull → thinning → pose → planar, tip → replay → lift, impact, transfer, plan → margin, stability, simulation → batch, sweep → report
+//! output → mesh → mass, hull → thinning → pose → planar, tip → replay → lift → reach, impact, transfer, plan → margin, stability, simulation → batch, sweep → report
 //! ```
 //!
 //! | module | concept |
 //! |---|---|
 //! | [`tolerance`] | numerical tolerances (floating-point ties) and physical ones (part, centre of mass) |
 //! | [`deadline`] | cooperative deadlines for long computations, and the stages of an analysis |
-//! | [`device`] | the feeder device: tilt range and model, accuracy, jaw friction, height and speed, command limits |
+//! | [`device`] | the feeder device: tilt range and model, accuracy, jaw friction, height, width and speed, command limits |
 //! | [`output`] | files written whole: beside the destination, then renamed over it |
 //! | [`mesh`] | reading STL/OBJ/OFF/PLY, welding, validating closed solids |
 //! | [`shapes`] | the bundled parts with known answers, and their generator |
@@ -25,6 +25,7 @@
 //! | [`tip`] | transitional angles, the tilt rule (rolling or the paper's pivot, Eq. 2), tilt functions |
 //! | [`replay`] | a concrete pose and one command of the device applied to it: the one replay of the mechanics |
 //! | [`lift`] | when a push slides the part and when the jaw lifts it over its far edge: the lift friction of a pushed edge and of a plan |
+//! | [`reach`] | the jaw's reach: whether the device's jaw is wide enough for the model's pushes and squeezes of a plan |
 //! | [`impact`] | the jaw's impact: the kick speed above which a push may tip the part over, of a face and of a plan |
 //! | [`transfer`] | the transference graph G_S(α_T), the Theorem, the paper's strategy |
 //! | [`part`] | one part taken from a file through the geometric stages |
@@ -55,6 +56,7 @@ pub mod part;
 pub mod plan;
 pub mod planar;
 pub mod pose;
+pub mod reach;
 pub mod replay;
 pub mod report;
 pub mod shapes;

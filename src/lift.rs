@@ -349,6 +349,26 @@ pub(crate) fn each_push(
     commands: &[Command],
     mut visit: impl FnMut(&mut Replay, usize, Option<(&Pose, f64)>, &Pose),
 ) {
+    each_step(
+        land,
+        replay,
+        commands,
+        |replay, step, before, after| match before {
+            None => visit(replay, step, None, after),
+            Some((pose, Command::Push(alpha))) => visit(replay, step, Some((pose, alpha)), after),
+            Some(_) => {}
+        },
+    );
+}
+
+/// Visits every step of `commands` as [`each_push`] visits the pushes: `visit` gets the step,
+/// the pose before it with its command (None for the initial push) and the pose it leaves.
+pub(crate) fn each_step(
+    land: &Landscape,
+    replay: &mut Replay,
+    commands: &[Command],
+    mut visit: impl FnMut(&mut Replay, usize, Option<(&Pose, Command)>, &Pose),
+) {
     let starts: Vec<Pose> = (0..land.faces.len())
         .filter_map(|f| replay.starts_on(FaceId(f)))
         .flatten()
@@ -360,9 +380,7 @@ pub(crate) fn each_push(
             let Ok(next) = replay.step(pose, command) else {
                 break;
             };
-            if let Command::Push(alpha) = command {
-                visit(replay, i, Some((&pose, alpha)), &next);
-            }
+            visit(replay, i, Some((&pose, command)), &next);
             pose = next;
         }
     }

@@ -57,6 +57,7 @@ use crate::impact::plan_kick;
 use crate::margin::{plan_margin_until, MarginOptions};
 use crate::part::Part;
 use crate::plan::{shortest_plan, ActionSet, Goal, PlanOptions, PlanStatus, Step};
+use crate::reach::plan_jaw_reach;
 use crate::replay::{Command, Replay};
 
 /// Version of the JSON of [`SweepReport`].
@@ -178,6 +179,9 @@ impl Design {
         if self.device.jaw_height != base.jaw_height {
             s.push_str(&format!(" jaw {}d high", self.device.jaw_height));
         }
+        if self.device.jaw_width != base.jaw_width {
+            s.push_str(&format!(" jaw {}d wide", self.device.jaw_width));
+        }
         if self.device.table_friction != base.table_friction {
             s.push_str(&format!(" table μ {}", self.device.table_friction));
         }
@@ -252,6 +256,9 @@ pub struct DesignSpec {
     /// paper's jaw).
     #[serde(default)]
     pub jaw_height: Option<f64>,
+    /// Width of the jaw's face, relative to the part's diagonal (default 4: wider than any part).
+    #[serde(default)]
+    pub jaw_width: Option<f64>,
     /// Friction coefficient between part and table (default 0.4).
     #[serde(default)]
     pub table_friction: Option<f64>,
@@ -298,6 +305,7 @@ impl DesignSpec {
                     .map_or(base.tilt_accuracy, f64::to_radians),
                 jaw_friction: self.jaw_friction.unwrap_or(base.jaw_friction),
                 jaw_height: self.jaw_height.unwrap_or(base.jaw_height),
+                jaw_width: self.jaw_width.unwrap_or(base.jaw_width),
                 table_friction: self.table_friction.unwrap_or(base.table_friction),
                 release_yaw: self
                     .release_yaw_deg
@@ -406,6 +414,14 @@ pub struct Cell {
     /// ([`crate::impact::PlanKick::fragile`]; null without a found plan).
     #[serde(default)]
     pub kick_fragile: Option<bool>,
+    /// For a found plan: whether the design's jaw is narrower than its pushes and squeezes need
+    /// to reach every point the model touches ([`crate::reach`]; null without a found plan).
+    #[serde(default)]
+    pub jaw_narrow: Option<bool>,
+    /// For a found plan: whether that verdict flips inside the part's physical tolerances
+    /// ([`crate::reach::JawReach::fragile`]; null without a found plan).
+    #[serde(default)]
+    pub jaw_reach_fragile: Option<bool>,
     /// Why the planner or the paper's mechanics failed on this part.
     pub error: Option<String>,
 }
@@ -492,6 +508,8 @@ pub fn evaluate_until(
                 alpha_t_fraction: fraction.as_ref().ok().copied(),
                 kick_exceeded: None,
                 kick_fragile: None,
+                jaw_narrow: None,
+                jaw_reach_fragile: None,
                 error: fraction.err(),
             };
             let mut plan_options = d.plan_options(&options.plan);
@@ -512,6 +530,9 @@ pub fn evaluate_until(
                         let kick = plan_kick(&land, &mut replay, &commands, &d.device);
                         cell.kick_exceeded = kick.map(|k| k.exceeded);
                         cell.kick_fragile = kick.map(|k| k.fragile);
+                        let reach = plan_jaw_reach(&land, &mut replay, &commands, &d.device);
+                        cell.jaw_narrow = reach.map(|r| r.narrow);
+                        cell.jaw_reach_fragile = reach.map(|r| r.fragile);
                     }
                     if let (PlanStatus::Found, Some(m)) = (r.status, &options.margin) {
                         let m = m.clone().device(d.device);
@@ -582,6 +603,12 @@ pub struct DesignSummary {
     /// Found plans whose jaw is clear of the impact on the part as drawn but not on every part
     /// within its tolerances ([`Cell::kick_fragile`]).
     pub kick_fragile: usize,
+    /// Found plans whose pushes or squeezes need a wider jaw than the design's
+    /// ([`Cell::jaw_narrow`]).
+    pub jaw_narrow: usize,
+    /// Found plans whose jaw reaches across the part as drawn but not across every part within
+    /// its tolerances ([`Cell::jaw_reach_fragile`]).
+    pub jaw_reach_fragile: usize,
 }
 
 /// The whole sweep: per-design summaries (the table) and per-part rows (the CSV).
@@ -687,6 +714,8 @@ fn summarise(design: &Design, i: usize, parts: &[PartRow]) -> DesignSummary {
         theorem_parts: fractions.iter().filter(|&&f| f > 0.0).count(),
         kick_exceeded: count(&|c| c.kick_exceeded == Some(true)),
         kick_fragile: count(&|c| c.kick_fragile == Some(true)),
+        jaw_narrow: count(&|c| c.jaw_narrow == Some(true)),
+        jaw_reach_fragile: count(&|c| c.jaw_reach_fragile == Some(true)),
     }
 }
 
@@ -770,7 +799,7 @@ impl std::fmt::Display for SweepReport {
             .max(6);
         writeln!(
             f,
-            "{:<width$}  {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>8} {:>8} {:>7}",
+            "{:<width$}  {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>8} {:>8} {:>7} {:>6}",
             "design",
             "parts",
             "orient",
@@ -781,12 +810,13 @@ impl std::fmt::Display for SweepReport {
             "len50",
             "len90",
             "ε_α°50",
-            "α_T"
+            "α_T",
+            "narrow"
         )?;
         for d in &self.designs {
             writeln!(
                 f,
-                "{:<width$}  {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>8} {:>8} {:>7}",
+                "{:<width$}  {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} {:>8} {:>8} {:>7} {:>6}",
                 d.design.name,
                 d.parts - d.rejected,
                 pct(d.fraction_orientable),
@@ -798,12 +828,13 @@ impl std::fmt::Display for SweepReport {
                 q(&d.length, |q| q.p90, 1),
                 q(&d.angle_margin_deg, |q| q.median, 3),
                 pct(d.mean_alpha_t_fraction),
+                d.jaw_narrow,
             )?;
         }
         let rejected = self.designs.first().map_or(0, |d| d.rejected);
         writeln!(
             f,
-            "{} parts ({rejected} rejected), {} designs, {:.1} s. orient = found plans (unique + up to symmetry) per analysed part; no = not orientable; budget = search budget exhausted; len = plan length median/p90; ε_α°50 = median jaw-angle margin; α_T = mean fraction of α_T where the paper's Theorem holds.",
+            "{} parts ({rejected} rejected), {} designs, {:.1} s. orient = found plans (unique + up to symmetry) per analysed part; no = not orientable; budget = search budget exhausted; len = plan length median/p90; ε_α°50 = median jaw-angle margin; α_T = mean fraction of α_T where the paper's Theorem holds; narrow = found plans whose pushes or squeezes need a wider jaw than the design's (the model does not describe them).",
             self.parts.len(),
             self.designs.len(),
             self.seconds
@@ -846,6 +877,7 @@ mod tests {
             tilt_step_deg: Some(5.0),
             max_tilt_deg: 60.0,
             jaw_height: Some(0.05),
+            jaw_width: Some(0.5),
             table_friction: Some(0.2),
             ..serde_json::from_str("{}").unwrap()
         }
@@ -853,9 +885,10 @@ mod tests {
         .unwrap();
         assert_eq!(
             d.name,
-            "gripper ±45° /15° tilt≤60° /5° jaw 0.05d high table μ 0.2"
+            "gripper ±45° /15° tilt≤60° /5° jaw 0.05d high jaw 0.5d wide table μ 0.2"
         );
         assert_eq!(d.device.jaw_height, 0.05);
+        assert_eq!(d.device.jaw_width, 0.5);
         assert_eq!(d.device.table_friction, 0.2);
         assert!(d.actions().squeeze && d.actions().push && d.actions().tilt);
     }

@@ -256,3 +256,24 @@ fn the_solver_iterations_are_reported_with_the_physics_and_refused_out_of_range(
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("solver iterations 0 out of range"), "{err}");
 }
+
+/// The jaw's width is a device flag: plans report the width they need against it
+/// (`plan.jaw_reach`), and a width out of range is refused with the flag named.
+#[test]
+fn the_jaw_width_is_a_device_flag_that_plans_report_against() {
+    let part = "datasets/bundled/cube.obj";
+    let doc = json(&sensorless(&["plan", part, "--jaw-width", "0.5", "--json"]));
+    assert_eq!(doc["tolerances"]["device"]["jaw_width"], 0.5);
+    // The cube's faces are squares of half-diagonal 1/√2 of the edge, its diagonal √3 edges.
+    let needed = 2f64.sqrt() / 3f64.sqrt();
+    let reach = &doc["jaw_reach"];
+    assert!(
+        (reach["needed"].as_f64().unwrap() - needed).abs() < 1e-9,
+        "{reach}"
+    );
+    assert_eq!(reach["narrow"], true);
+    let out = sensorless(&["plan", part, "--jaw-width", "0"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--jaw-width"), "{err}");
+}

@@ -294,6 +294,33 @@ mod plans {
         assert_eq!(again(1), again(2), "the same seed, 1 and 2 threads");
     }
 
+    /// A jaw far narrower than the box's plan needs ([`sensorless::reach`]: 0.964 diagonals,
+    /// across its 20 × 30 face) is reported narrow, and in the simulator the box slides off it.
+    #[test]
+    fn a_jaw_the_reach_rule_calls_narrow_lets_the_box_slide_off() {
+        use sensorless::reach::plan_jaw_reach;
+        use sensorless::replay::Replay;
+        use sensorless::simulation::FailureKind;
+        let part = bundled("box_1x2x3.obj");
+        let land = part.landscape();
+        let device = Device::default().jaw_width(0.15);
+        let (commands, claimed) = verified_plan(&land, &PlanOptions::default());
+        let reach = plan_jaw_reach(&land, &mut Replay::new(&land, &device), &commands, &device)
+            .expect("a plan with pushes");
+        assert!(reach.narrow, "{reach:?}");
+        let goal = |face: FaceId, e: sensorless::pose::EdgeId| claimed.contains(&(face, e));
+        let mut s = settings(8, device.jaw_accuracy);
+        s.jaw = JawSettings::for_device(&device);
+        assert_eq!(s.jaw.width, 0.15);
+        let sim = run_to(&part, &land, &commands, &goal, &s);
+        let slid = sim
+            .failed_trials
+            .iter()
+            .filter(|t| t.failure == Some(FailureKind::SlidOffJaw))
+            .count();
+        assert!(slid >= 1, "{:?}", sim.failures);
+    }
+
     /// A part is still before each step, as a device waits for it. The robotiq 85 adapter plate's
     /// plan stands it on a narrow side, its centre of mass 12 times higher than the side's
     /// half-width, where it rocks for seconds after it lands; a push meeting it mid-rock tipped it

@@ -190,3 +190,35 @@ fn a_design_s_jaw_speed_decides_whether_its_pushes_may_tip_the_part() {
     let e = DesignFile::read(&file).unwrap_err().to_string();
     assert!(e.contains("jaw_speed"), "{e}");
 }
+
+/// Two designs that differ only in the jaw's width, either side of the width the 1 × 2 × 3 box's
+/// plan needs (2 √(10² + 15²) / (10 √14) diagonals, across its 20 × 30 face; the bundled box is
+/// 10 × 20 × 30): the same plan, reported narrow on the narrower jaw only.
+#[test]
+fn a_design_s_jaw_width_decides_whether_its_plan_is_reported_narrow() {
+    let needed = 2.0 * 10f64.hypot(15.0) / (10.0 * 14f64.sqrt());
+    let (narrow, wide) = (0.9 * needed, 1.1 * needed);
+    let text = format!(
+        r#"{{"designs": [{{"name": "narrow", "jaw_width": {narrow}}}, {{"name": "wide", "jaw_width": {wide}}}]}}"#
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("designs.json");
+    std::fs::write(&file, text).unwrap();
+    let ds = DesignFile::read(&file).unwrap();
+    assert_eq!(ds[0].device.jaw_width, narrow);
+    let part = Part::load(&bundled("box_1x2x3.obj"), &Default::default()).unwrap();
+    let cells = sensorless::sweep::evaluate(&part, &ds, &options());
+    assert_eq!(cells[0].status, Some(PlanStatus::Found));
+    assert_eq!(cells[0].length, cells[1].length);
+    let verdicts: Vec<_> = cells
+        .iter()
+        .map(|c| (c.jaw_narrow, c.jaw_reach_fragile))
+        .collect();
+    assert_eq!(
+        verdicts,
+        [(Some(true), Some(false)), (Some(false), Some(false))]
+    );
+    std::fs::write(&file, r#"{"designs": [{"jaw_width": -1}]}"#).unwrap();
+    let e = DesignFile::read(&file).unwrap_err().to_string();
+    assert!(e.contains("jaw_width"), "{e}");
+}

@@ -17,9 +17,9 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
   ``marginal``, ``memory_budget`` (MiB);
 * device: ``max_tilt``, ``tilt_model`` ("rolling", "pivot"), ``jaw_after_tilt`` ("stays",
   "far_side"), ``jaw_accuracy``, ``tilt_accuracy``, ``accuracy`` (degrees), ``jaw_friction``,
-  ``jaw_height`` (relative to the diagonal), ``table_friction``, ``release_yaw`` (degrees),
-  ``jaw_speed`` (diagonals per second of the part scaled to a 1 m diagonal, as the CLI's
-  ``--jaw-speed``);
+  ``jaw_height`` and ``jaw_width`` (relative to the diagonal), ``table_friction``,
+  ``release_yaw`` (degrees), ``jaw_speed`` (diagonals per second of the part scaled to a 1 m
+  diagonal, as the CLI's ``--jaw-speed``);
 * ``analyze``: ``stability_copies``, ``pareto``, ``nearby`` (for a part without a plan, the
   plan on each device one setting away), ``drops`` (simulated drops), ``simulate`` (simulated
   executions of the plan);
@@ -30,8 +30,8 @@ Keyword options are the CLI's flags with underscores, angles in degrees as the f
   ``max_time`` (seconds), ``solver_iterations`` (the constraint solver's substeps per time step,
   as the CLI's ``--solver-iterations``); ``drop`` also ``table_friction``, ``height`` (diagonals), ``speed``
   (diagonals per second), ``spin`` (degrees per second); ``simulate`` the device's options and
-  ``noise_angle`` (degrees), ``noise_com`` (relative to the diagonal), ``jaw_width``
-  (diagonals), ``grip_force`` (part weights, as the CLI's ``--grip-force``);
+  ``noise_angle`` (degrees), ``noise_com`` (relative to the diagonal), ``grip_force`` (part
+  weights, as the CLI's ``--grip-force``);
 * ``batch``: the analysis options and ``jobs``, ``timeout_per_part`` (seconds), ``recompute``.
 
 Errors raise :class:`SensorlessError`, whose ``kind`` is the error kind of the CLI's error
@@ -97,6 +97,7 @@ _DEVICE = {
     "accuracy",
     "jaw_friction",
     "jaw_height",
+    "jaw_width",
     "table_friction",
     "release_yaw",
     "jaw_speed",
@@ -109,7 +110,7 @@ _MARGIN = _PART | _DEVICE | {"vertex_weight"}
 _PLAN_DEVICE = _PART | _DEVICE
 _PHYSICS = {"trials", "seed", "restitution", "time_step", "solver_iterations", "max_time"}
 _DROP = _PART | _PHYSICS | {"table_friction", "height", "speed", "spin"}
-_SIMULATE = _PART | _DEVICE | _PHYSICS | {"noise_angle", "noise_com", "jaw_width", "grip_force"}
+_SIMULATE = _PART | _DEVICE | _PHYSICS | {"noise_angle", "noise_com", "grip_force"}
 
 
 def _options(options: Dict[str, Any], allowed: set, command: str) -> str:

@@ -72,6 +72,7 @@ struct Options {
     accuracy: Option<f64>,
     jaw_friction: Option<f64>,
     jaw_height: Option<f64>,
+    jaw_width: Option<f64>,
     table_friction: Option<f64>,
     release_yaw: Option<f64>,
     jaw_speed: Option<f64>,
@@ -99,7 +100,6 @@ struct Options {
     spin: Option<f64>,
     noise_angle: Option<f64>,
     noise_com: Option<f64>,
-    jaw_width: Option<f64>,
     grip_force: Option<f64>,
     // The batch.
     jobs: Option<usize>,
@@ -157,6 +157,7 @@ impl Options {
             tilt_accuracy: tilt.map_or(base.tilt_accuracy, f64::to_radians),
             jaw_friction: self.jaw_friction.unwrap_or(base.jaw_friction),
             jaw_height: self.jaw_height.unwrap_or(base.jaw_height),
+            jaw_width: self.jaw_width.unwrap_or(base.jaw_width),
             table_friction: self.table_friction.unwrap_or(base.table_friction),
             release_yaw: self.release_yaw.map_or(base.release_yaw, f64::to_radians),
             jaw_speed: self.jaw_speed.unwrap_or(base.jaw_speed),
@@ -393,7 +394,6 @@ fn simulate(
     let physics = options.physics(PhysicsSettings::default(), device.table_friction)?;
     let plan = given_plan(plan)?;
     let mut jaw = JawSettings::for_device(&device);
-    jaw.width = options.jaw_width.unwrap_or(jaw.width);
     jaw.grip = options.grip_force.unwrap_or(jaw.grip);
     let settings = ExecuteSettings {
         trials: options.trials.unwrap_or(100),

@@ -177,6 +177,24 @@ def test_the_plan_s_kick_is_compared_with_the_device_s_jaw_speed():
     assert between["fragile"] and not between["exceeded"]
 
 
+def test_the_plan_s_jaw_reach_is_compared_with_the_device_s_jaw_width():
+    part = rel(DATASETS / "bundled" / "box_1x2x3.obj")
+    narrow, wide = (sensorless.plan(part, jaw_width=w, margin=False) for w in (0.5, 4.0))
+    for doc, w in ((narrow, 0.5), (wide, 4.0)):
+        out = run_cli("plan", part, "--json", "--jaw-width", str(w), "--no-margin")
+        assert out.returncode == 0, out.stderr
+        assert plain(doc) == json.loads(out.stdout)
+        assert doc["tolerances"]["device"]["jaw_width"] == w
+    # The box is 10 x 20 x 30: its 20 x 30 face's corners are hypot(10, 15) from the centre.
+    needed = 2 * math.hypot(10, 15) / (10 * math.sqrt(14))
+    assert abs(narrow["jaw_reach"]["needed"] - needed) < 1e-12
+    assert narrow["jaw_reach"]["narrow"] and not wide["jaw_reach"]["narrow"]
+    assert narrow["steps"] == wide["steps"]
+    with pytest.raises(sensorless.SensorlessError) as e:
+        sensorless.plan(part, jaw_width=0)
+    assert e.value.kind == "options" and "jaw_width" in e.value.message
+
+
 def test_export_writes_the_pose_the_analysis_gives(tmp_path):
     part = rel(DATASETS / "bundled" / "l_bracket.obj")
     doc = sensorless.analyze(part)

@@ -52,6 +52,7 @@ use crate::pose::EdgeId;
 use crate::pose::Landscape;
 use crate::pose::{perturbed, Estimator, PerturbedProbabilities};
 use crate::pose::{PoseProbabilities, RestingFace, Stability, StabilityBand, Transform};
+use crate::reach::{plan_jaw_reach, JawReach};
 use crate::replay::{Command, Replay};
 use crate::simulation::{drop_distribution, DropDistribution, DropSettings};
 use crate::simulation::{simulate_plan, ExecuteSettings, PlanSimulation};
@@ -181,6 +182,10 @@ pub struct PlanDocument {
     /// ([`crate::impact`]): a jaw driven faster may tip the part over in that push (null without a
     /// found plan).
     pub kick: Option<PlanKick>,
+    /// For a found plan: whether the device's jaw is wide enough to reach every point of the
+    /// part its pushes and squeezes touch in the model ([`crate::reach`]; null without a found
+    /// plan).
+    pub jaw_reach: Option<JawReach>,
 }
 
 /// The margins of a found plan, or why they could not be computed.
@@ -311,7 +316,7 @@ fn plan_document_until(
         }
         _ => None,
     };
-    let (lift, jaw_contact, kick) = if found {
+    let (lift, jaw_contact, kick, jaw_reach) = if found {
         let commands: Vec<Command> = result.steps.iter().map(Step::command).collect();
         let land = tilts.landscape();
         let mut replay = Replay::new(land, &options.device);
@@ -326,9 +331,10 @@ fn plan_document_until(
                 options.device.jaw_accuracy,
             ),
             plan_kick(land, &mut replay, &commands, &options.device),
+            plan_jaw_reach(land, &mut replay, &commands, &options.device),
         )
     } else {
-        (None, None, None)
+        (None, None, None, None)
     };
     Ok(Ok(PlanDocument {
         result,
@@ -338,6 +344,7 @@ fn plan_document_until(
         lift,
         jaw_contact,
         kick,
+        jaw_reach,
     }))
 }
 
@@ -1180,6 +1187,30 @@ pub fn analyze_until(
              its least kick speed over the tolerances, {:.3} (speeds of the part scaled to a 1 m \
              diagonal; plan.kick.fragile)",
             k.jaw_speed, k.speed, k.speed_at_tolerance
+        ));
+    }
+    if let Some(r) = plan.as_ref().and_then(|p| p.jaw_reach).filter(|r| r.narrow) {
+        warnings.push(format!(
+            "the jaw, {:.3} diagonals wide, is narrower than the part's footprint is across on face \
+             {} at step {} (counted from 1), {:.3} diagonals: met centred on the centre of mass it \
+             may miss points the model's push or squeeze touches, and the model does not describe \
+             that push (plan.jaw_reach)",
+            r.width,
+            r.face.0,
+            r.step + 1,
+            r.needed
+        ));
+    }
+    if let Some(r) = plan
+        .as_ref()
+        .and_then(|p| p.jaw_reach)
+        .filter(|r| r.fragile)
+    {
+        warnings.push(format!(
+            "the jaw, {:.3} diagonals wide, reaches across the part's footprint as drawn, {:.3} \
+             diagonals, but not across every part within the physical tolerances, {:.3} \
+             (plan.jaw_reach.fragile)",
+            r.width, r.needed, r.needed_at_tolerance
         ));
     }
     let beside = Beside::of(

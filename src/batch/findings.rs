@@ -102,6 +102,18 @@ pub struct PlanFindings {
     /// (`plan.kick.fragile`; null in rows written before it existed).
     #[serde(default)]
     pub kick_fragile: Option<bool>,
+    /// For a found plan: the jaw width, in part diagonals, its pushes and squeezes need to reach
+    /// every point the model touches (`plan.jaw_reach.needed`; null without a found plan, and in
+    /// rows written before it existed).
+    #[serde(default)]
+    pub jaw_reach_needed: Option<f64>,
+    /// For a found plan: whether the device's jaw is narrower than that (`plan.jaw_reach.narrow`).
+    #[serde(default)]
+    pub jaw_narrow: Option<bool>,
+    /// For a found plan: whether that verdict flips inside the part's physical tolerances
+    /// (`plan.jaw_reach.fragile`).
+    #[serde(default)]
+    pub jaw_reach_fragile: Option<bool>,
 }
 
 /// The partial plan of a part without a plan.
@@ -224,6 +236,9 @@ impl Findings {
                     kick_speed: p.kick.map(|k| k.speed),
                     kick_exceeded: p.kick.map(|k| k.exceeded),
                     kick_fragile: p.kick.map(|k| k.fragile),
+                    jaw_reach_needed: p.jaw_reach.map(|r| r.needed),
+                    jaw_narrow: p.jaw_reach.map(|r| r.narrow),
+                    jaw_reach_fragile: p.jaw_reach.map(|r| r.fragile),
                 }
             }),
             stability: analysis.stability.as_ref().map(|s| StabilityFindings {

@@ -265,6 +265,19 @@ pub struct KickCounts {
     pub speed: Option<Quantiles>,
 }
 
+/// The verified plans by the jaw's reach ([`crate::reach`]; `/plan/jaw_reach`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct JawReachCounts {
+    /// Verified plans (either goal) whose pushes or squeezes need a wider jaw than the device's
+    /// to reach every point the model touches, of the verified plans that report it.
+    pub narrow: Count,
+    /// Verified plans whose jaw reaches across the part as drawn but not across every part
+    /// within its physical tolerances (`/plan/jaw_reach/fragile`), of the same plans.
+    pub fragile: Count,
+    /// Quantiles of the widths their jaws need, part diagonals.
+    pub needed: Option<Quantiles>,
+}
+
 /// The summary of a batch: every row of the output, also those kept from an earlier run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BatchSummary {
@@ -312,6 +325,8 @@ pub struct BatchSummary {
     pub lift: LiftCounts,
     /// The verified plans by the jaw's impact (`/plan/kick`).
     pub kick: KickCounts,
+    /// The verified plans by the jaw's reach (`/plan/jaw_reach`).
+    pub jaw_reach: JawReachCounts,
     /// Robustness margin in angle, degrees (`/plan/margin/angle_deg`).
     pub margin_angle_deg: Option<Quantiles>,
     /// Robustness margin in centre-of-mass displacement (`/plan/margin/com`).
@@ -399,6 +414,9 @@ pub(super) struct Accumulator {
     kick_speed: Vec<f64>,
     kick_exceeded: usize,
     kick_fragile: usize,
+    jaw_reach_needed: Vec<f64>,
+    jaw_narrow: usize,
+    jaw_reach_fragile: usize,
     margin_angle: Vec<f64>,
     margin_com: Vec<f64>,
     margin_com_rel: Vec<f64>,
@@ -475,6 +493,11 @@ impl Accumulator {
                 self.kick_speed.push(speed);
                 self.kick_exceeded += usize::from(plan.kick_exceeded == Some(true));
                 self.kick_fragile += usize::from(plan.kick_fragile == Some(true));
+            }
+            if let Some(needed) = plan.jaw_reach_needed.filter(|_| plan.verified) {
+                self.jaw_reach_needed.push(needed);
+                self.jaw_narrow += usize::from(plan.jaw_narrow == Some(true));
+                self.jaw_reach_fragile += usize::from(plan.jaw_reach_fragile == Some(true));
             }
             match plan.lift_friction {
                 None => self.never_lifts += 1,
@@ -667,6 +690,11 @@ impl Accumulator {
                 exceeded: Count::of(self.kick_exceeded, self.kick_speed.len()),
                 fragile: Count::of(self.kick_fragile, self.kick_speed.len()),
                 speed: Quantiles::of(&self.kick_speed),
+            },
+            jaw_reach: JawReachCounts {
+                narrow: Count::of(self.jaw_narrow, self.jaw_reach_needed.len()),
+                fragile: Count::of(self.jaw_reach_fragile, self.jaw_reach_needed.len()),
+                needed: Quantiles::of(&self.jaw_reach_needed),
             },
             margin_angle_deg: Quantiles::of(&self.margin_angle),
             margin_com: Quantiles::of(&self.margin_com),
@@ -920,6 +948,16 @@ impl BatchSummary {
             self.kick.exceeded,
             self.kick.fragile,
             quantiles(&self.kick.speed)
+        )?;
+        writeln!(
+            f,
+            "verified plans whose pushes or squeezes need a wider jaw than the device's to reach \
+             every point the model touches (the model does not describe them): {}; more whose jaw \
+             reaches across the part as drawn but not across every part within its tolerances \
+             (fragile): {}; the widths their jaws need (part diagonals): {}",
+            self.jaw_reach.narrow,
+            self.jaw_reach.fragile,
+            quantiles(&self.jaw_reach.needed)
         )?;
         writeln!(
             f,

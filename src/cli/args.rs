@@ -118,9 +118,6 @@ pub struct SimulateArgs {
     /// The centre of mass is off by an offset uniform in a ball of radius REL × the diagonal.
     #[arg(long, value_name = "REL", default_value_t = 0.0)]
     pub noise_com: f64,
-    /// Width of the jaw's face, in part diagonals.
-    #[arg(long, value_name = "DIAGONALS", default_value_t = 4.0)]
-    pub jaw_width: f64,
     /// Force a squeezing gripper's jaws press with, in the part's weights.
     #[arg(long, value_name = "WEIGHTS", default_value_t = sensorless::simulation::DEFAULT_GRIP)]
     pub grip_force: f64,
@@ -697,6 +694,17 @@ pub struct DeviceArgs {
         allow_hyphen_values = true
     )]
     pub jaw_height: f64,
+    /// Width of the jaw's face, relative to the part's diagonal, in (0, 100]: plans report where a
+    /// jaw met centred on the part's centre of mass is narrower than the part's footprint is
+    /// across (the model assumes it reaches every point it can touch), and the simulator's jaw is
+    /// this wide.
+    #[arg(
+        long,
+        value_name = "DIAGONALS",
+        default_value_t = 4.0,
+        allow_hyphen_values = true
+    )]
+    pub jaw_width: f64,
     /// Friction coefficient between part and table, in [0, 2]: a push whose lift friction is at
     /// most MU lifts the part over its far edge, and plans do not use it.
     #[arg(
@@ -762,6 +770,7 @@ impl DeviceArgs {
             tilt_accuracy: tilt.to_radians(),
             jaw_friction: self.jaw_friction,
             jaw_height: self.jaw_height,
+            jaw_width: self.jaw_width,
             table_friction: self.table_friction,
             release_yaw: self.release_yaw.to_radians(),
             jaw_speed: self.jaw_speed,
@@ -774,6 +783,7 @@ impl DeviceArgs {
                 "tilt_accuracy" => "--tilt-accuracy (or --accuracy)",
                 "jaw_friction" => "--jaw-friction",
                 "jaw_height" => "--jaw-height",
+                "jaw_width" => "--jaw-width",
                 "table_friction" => "--table-friction",
                 "release_yaw" => "--release-yaw",
                 "jaw_speed" => "--jaw-speed",

@@ -251,6 +251,9 @@ fn human(doc: &PlanDocument, units: &str, part: &Part) -> String {
     if r.status == sensorless::plan::PlanStatus::Found {
         s.push_str(&sensorless::report::render_lift(doc.lift.as_ref()));
         s.push_str(&sensorless::report::render_kick(doc.kick.as_ref()));
+        s.push_str(&sensorless::report::render_jaw_reach(
+            doc.jaw_reach.as_ref(),
+        ));
     }
     if let Some(m) = &doc.margin {
         s.push_str(&sensorless::report::render_margin(m, units));

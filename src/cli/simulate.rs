@@ -25,7 +25,6 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode> {
         None => None,
     };
     let mut jaw = JawSettings::for_device(&device);
-    jaw.width = a.jaw_width;
     jaw.grip = a.grip_force;
     let settings = ExecuteSettings {
         trials: a.trials,

@@ -134,6 +134,7 @@ fn designs_from_flags(a: &SweepArgs) -> Result<Vec<Design>> {
                             tilt_accuracy_deg: None,
                             jaw_friction: None,
                             jaw_height: None,
+                            jaw_width: None,
                             table_friction: None,
                             release_yaw_deg: None,
                             jaw_speed: None,

@@ -30,6 +30,7 @@ use crate::plan::{FinalPose, PlanStatus, Step, StepKind, WithoutPlan};
 use crate::planar::render_tables;
 use crate::planar::LemmaReport;
 use crate::pose::EdgeId;
+use crate::reach::JawReach;
 use crate::simulation::DropDistribution;
 use crate::simulation::PlanSimulation;
 use crate::simulation::PushTopples;
@@ -294,6 +295,7 @@ fn render_plan_summary(p: &PlanDocument) -> String {
     if r.status == PlanStatus::Found {
         s.push_str(&render_lift(p.lift.as_ref()));
         s.push_str(&render_kick(p.kick.as_ref()));
+        s.push_str(&render_jaw_reach(p.jaw_reach.as_ref()));
         s.push_str(&render_jaw_contact(p.jaw_contact.as_ref()));
     }
     s
@@ -762,6 +764,39 @@ pub fn render_kick(kick: Option<&PlanKick>) -> String {
         k.step + 1,
         k.face.0,
         k.jaw_speed
+    )
+}
+
+/// Whether the device's jaw is wide enough for the model's pushes and squeezes of the plan
+/// ([`crate::reach`]): one line, widths in part diagonals.
+pub fn render_jaw_reach(reach: Option<&JawReach>) -> String {
+    let Some(r) = reach else {
+        return String::new();
+    };
+    let verdict = if r.narrow {
+        "the device's jaw is narrower, so met centred on the centre of mass it may miss points \
+         the model touches and push a corner instead, which the model does not describe (the \
+         simulator tells)"
+            .to_string()
+    } else if r.fragile {
+        format!(
+            "the device's jaw is wide enough for the part as drawn, but a part within its \
+             tolerances needs {:.3}, so the verdict is fragile",
+            r.needed_at_tolerance
+        )
+    } else {
+        "the device's jaw is wider, also for every part within its tolerances (the model does not \
+         bound the part's drift along the jaw while it turns)"
+            .to_string()
+    };
+    format!(
+        "jaw reach: the pushes and squeezes reach every point the model touches with a jaw at \
+         least {:.3} diagonals wide, met centred on the centre of mass (step {}, face {}; the \
+         device's jaw: {:.3}): {verdict}\n",
+        r.needed,
+        r.step + 1,
+        r.face.0,
+        r.width
     )
 }
 

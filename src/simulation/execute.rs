@@ -73,13 +73,13 @@ pub struct JawSettings {
 }
 
 impl JawSettings {
-    /// The jaw of `device`: its height, friction and speed (a jaw of zero height, the paper's, is
-    /// simulated [`LOWEST_JAW`] high: a simulated jaw needs a face to push with), four diagonals
-    /// wide, driven for at most two diagonals; a gripper presses with [`DEFAULT_GRIP`].
+    /// The jaw of `device`: its height, width, friction and speed (a jaw of zero height, the
+    /// paper's, is simulated [`LOWEST_JAW`] high: a simulated jaw needs a face to push with),
+    /// driven for at most two diagonals; a gripper presses with [`DEFAULT_GRIP`].
     pub fn for_device(device: &Device) -> Self {
         JawSettings {
             height: device.jaw_height.max(LOWEST_JAW),
-            width: 4.0,
+            width: device.jaw_width,
             friction: device.jaw_friction,
             speed: device.jaw_speed,
             travel: 2.0,

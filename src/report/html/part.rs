@@ -934,6 +934,38 @@ fn plan(doc: &ReviewDocument) -> String {
             num("/analysis/plan/kick/jaw_speed", k.jaw_speed, 3),
         );
     }
+    if let Some(r) = &p.jaw_reach {
+        let verdict = if r.narrow {
+            "<span class=\"bad\">the device's jaw is narrower</span>: met centred on the centre of \
+             mass it may miss points the model touches and push a corner instead, which the model \
+             does not describe (the simulator tells)"
+                .to_string()
+        } else if r.fragile {
+            format!(
+                "<span class=\"bad\">fragile</span>: the device's jaw is wide enough for the part \
+                 as drawn, but a part within its tolerances needs {} diagonals",
+                num(
+                    "/analysis/plan/jaw_reach/needed_at_tolerance",
+                    r.needed_at_tolerance,
+                    3
+                )
+            )
+        } else {
+            "the device's jaw is wider, also for every part within its tolerances (the model does \
+             not bound the part's drift along the jaw while it turns)"
+                .to_string()
+        };
+        let _ = writeln!(
+            s,
+            "<p class=\"note\">Jaw reach: the pushes and squeezes reach every point the model \
+             touches with a jaw at least {} diagonals wide, met centred on the centre of mass \
+             (step {}, on F{}; the device's jaw: {}): {verdict}.</p>",
+            num("/analysis/plan/jaw_reach/needed", r.needed, 3),
+            int("/analysis/plan/jaw_reach/step", r.step),
+            r.face.0,
+            num("/analysis/plan/jaw_reach/width", r.width, 3),
+        );
+    }
     if let Some(c) = &p.jaw_contact {
         let _ = write!(
             s,
