@@ -295,7 +295,8 @@ mod plans {
     }
 
     /// A jaw far narrower than the box's plan needs ([`sensorless::reach`]: 0.964 diagonals,
-    /// across its 20 × 30 face) is reported narrow, and in the simulator the box slides off it.
+    /// across its 20 × 30 face) is reported narrow, and in the simulator the box slides off it,
+    /// in the trials whose drift along the jaw passes its end.
     #[test]
     fn a_jaw_the_reach_rule_calls_narrow_lets_the_box_slide_off() {
         use sensorless::reach::plan_jaw_reach;
@@ -319,6 +320,13 @@ mod plans {
             .filter(|t| t.failure == Some(FailureKind::SlidOffJaw))
             .count();
         assert!(slid >= 1, "{:?}", sim.failures);
+        // A trial slides off when its centre of mass drifts past the jaw's end: the reported
+        // drift is past half the width exactly in those trials.
+        for t in &sim.failed_trials {
+            let off = t.failure == Some(FailureKind::SlidOffJaw);
+            assert_eq!(t.drift > 0.075, off, "{t:?}");
+        }
+        assert!(sim.drift.max > 0.075 && sim.drift.median <= sim.drift.max);
     }
 
     /// A part is still before each step, as a device waits for it. The robotiq 85 adapter plate's

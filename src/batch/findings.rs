@@ -178,6 +178,10 @@ pub struct SimulationFindings {
     /// rows written before it existed).
     #[serde(default)]
     pub push_topples: PushToppleCounts,
+    /// The largest drift of the part along the jaw over the trials, diagonals
+    /// (`simulation.drift.max`; null in rows written before it existed).
+    #[serde(default)]
+    pub drift_max: Option<f64>,
 }
 
 /// Trials a push toppled in the simulator, against the impact rule ([`crate::impact`]): a row's
@@ -273,6 +277,7 @@ impl Findings {
                     trials: s.push_topples.trials,
                     kick_exceeded: s.push_topples.kick_exceeded,
                 },
+                drift_max: Some(s.drift.max),
             }),
         }
     }

@@ -231,6 +231,9 @@ pub struct SimulationCounts {
     /// Trials a push toppled, over all parts, and of those the trials whose push began on a face
     /// with a kick speed below the jaw's (the impact the plans' kick warns of).
     pub push_topples: PushToppleCounts,
+    /// Quantiles of the parts' largest drift along the jaw (`/simulation/drift/max`), diagonals:
+    /// a jaw narrower than twice a part's lets it slide off.
+    pub drift: Option<Quantiles>,
 }
 
 /// The found plans by their lift friction ([`crate::lift`]; `/plan/lift`).
@@ -405,6 +408,7 @@ pub(super) struct Accumulator {
     nearby_by_setting: BTreeMap<String, (usize, usize)>,
     simulated: Vec<f64>,
     simulated_trials: usize,
+    simulated_drift: Vec<f64>,
     simulated_failures: BTreeMap<String, usize>,
     first_divergence: BTreeMap<String, usize>,
     push_topples: PushToppleCounts,
@@ -457,6 +461,7 @@ impl Accumulator {
             *self.simulated_failures.entry(json_name(&kind)).or_default() += n;
         }
         self.push_topples.add(&sim.push_topples);
+        self.simulated_drift.extend(sim.drift_max);
         for (i, &n) in sim.diverged_at_step.iter().enumerate() {
             if n == 0 {
                 continue;
@@ -676,6 +681,7 @@ impl Accumulator {
                 failures: self.simulated_failures,
                 first_divergence: self.first_divergence,
                 push_topples: self.push_topples,
+                drift: Quantiles::of(&self.simulated_drift),
             }),
             lift: LiftCounts {
                 never_lifts: Count::of(
@@ -911,6 +917,17 @@ impl BatchSummary {
                 "  toppled during a push: {} trials, {} of them from faces whose kick speed is below \
                  the jaw's",
                 sim.push_topples.trials, sim.push_topples.kick_exceeded
+            )?;
+            writeln!(
+                f,
+                "  largest drift of each part along the jaw (diagonals; a jaw narrower than twice a \
+                 part's lets it slide off): {}",
+                sim.drift
+                    .as_ref()
+                    .map_or("-".to_string(), |q| format!(
+                        "median {:.3}, max {:.3}",
+                        q.median, q.max
+                    ))
             )?;
         }
         Ok(())

@@ -487,6 +487,14 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
         let _ = writeln!(s, "  failed: {n} × {what}");
     }
     s.push_str(&render_push_topples(&s_.push_topples));
+    let _ = writeln!(
+        s,
+        "  drift along the jaw (the centre of mass from the jaw's centre line, largest per trial \
+         over its pushes and squeezes): median {:.3}, largest {:.3} diagonals (trial {}); a jaw \
+         narrower than twice this lets the part slide off, and one at least the plan's jaw reach \
+         plus twice this wide reaches every point the model touches throughout",
+        s_.drift.median, s_.drift.max, s_.drift.trial
+    );
     let diverged: Vec<String> = s_
         .diverged_at_step
         .iter()
@@ -863,7 +871,7 @@ mod tests {
     use super::*;
     use crate::device::Device;
     use crate::simulation::{
-        Divergence, ExecuteSettings, FailureKind, PhysicsSettings, Share, TrialOutcome,
+        Divergence, Drift, ExecuteSettings, FailureKind, PhysicsSettings, Share, TrialOutcome,
     };
 
     fn failed(trial: usize, step: usize, jaw: f64, simulated: Option<usize>) -> TrialOutcome {
@@ -880,6 +888,7 @@ mod tests {
                 before: (FaceId(3), jaw),
             }),
             ended: Some((FaceId(4), Some(EdgeId(3)))),
+            drift: 0.0,
             steps: Vec::new(),
         }
     }
@@ -897,6 +906,11 @@ mod tests {
                 trials: 0,
                 kick_exceeded: 0,
                 clear: Vec::new(),
+            },
+            drift: Drift {
+                median: 0.0,
+                max: 0.0,
+                trial: 0,
             },
             failed_trials: vec![
                 failed(0, 2, 0.93, Some(1)),

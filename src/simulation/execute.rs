@@ -212,6 +212,10 @@ pub struct TrialOutcome {
     pub diverged: Option<Divergence>,
     /// The face and flush edge it ended on (null when it was never at rest).
     pub ended: Option<(FaceId, Option<EdgeId>)>,
+    /// The largest sideways offset of the centre of mass from the jaw's centre line in its
+    /// pushes and squeezes, diagonals: each jaw meets the part centred on it, so this is how far
+    /// the part drifted along the jaw ([`crate::reach`] does not bound it).
+    pub drift: f64,
     /// Every step that ended in a pose, prediction next to outcome (a step that slid the part off
     /// the jaw or never came to rest has none).
     pub steps: Vec<StepComparison>,
@@ -234,8 +238,42 @@ pub struct PlanSimulation {
     pub diverged_at_step: Vec<usize>,
     /// The trials a push toppled, by the impact rule (module doc).
     pub push_topples: PushTopples,
+    /// How far the part drifted along the jaw in the trials' pushes and squeezes.
+    pub drift: Drift,
     /// Every failed trial (and its first divergence).
     pub failed_trials: Vec<TrialOutcome>,
+}
+
+/// How far the part drifted along the jaw: each trial's largest sideways offset of the centre of
+/// mass from the jaw's centre line in its pushes and squeezes ([`TrialOutcome::drift`]), over the
+/// trials, diagonals. The model's reach ([`crate::reach`]) holds throughout the pushes for a jaw at
+/// least `plan.jaw_reach.needed` plus twice this wide.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Drift {
+    /// The median over the trials.
+    pub median: f64,
+    /// The largest.
+    pub max: f64,
+    /// The trial with the largest.
+    pub trial: usize,
+}
+
+impl Drift {
+    /// The drift of `outcomes` (zeros for none).
+    fn of(outcomes: &[TrialOutcome]) -> Self {
+        let mut d: Vec<f64> = outcomes.iter().map(|o| o.drift).collect();
+        d.sort_by(f64::total_cmp);
+        let median = match d.len() {
+            0 => 0.0,
+            n if n % 2 == 1 => d[n / 2],
+            n => (d[n / 2 - 1] + d[n / 2]) / 2.0,
+        };
+        let (trial, max) = outcomes
+            .iter()
+            .map(|o| (o.trial, o.drift))
+            .fold((0, 0.0), |best, x| if x.1 > best.1 { x } else { best });
+        Drift { median, max, trial }
+    }
 }
 
 /// The trials a push toppled, against the model's impact rule ([`crate::impact`]): whether the
@@ -384,6 +422,7 @@ pub fn simulate_plan(
         failures,
         diverged_at_step,
         push_topples: PushTopples::of(&outcomes, land, settings.jaw.speed),
+        drift: Drift::of(&outcomes),
         failed_trials: outcomes.into_iter().filter(|o| !o.success).collect(),
     })
 }
@@ -483,6 +522,7 @@ fn trial(
         toppled_from: None,
         diverged: None,
         ended: None,
+        drift: 0.0,
         steps: Vec::with_capacity(commands.len()),
     };
     let mut world = World::new(sim, physics, rotation, settings.drop.height);
@@ -503,7 +543,7 @@ fn trial(
         let step = match executed {
             Command::Push(a) => {
                 jaw += a;
-                world.push(sim, physics, &settings.jaw, jaw)
+                world.push(sim, physics, &settings.jaw, jaw, &mut outcome.drift)
             }
             Command::Tilt(th) => {
                 // The model tilts only about an edge along the jaw; without one flush the device
@@ -519,7 +559,7 @@ fn trial(
             }
             Command::Squeeze(a) => {
                 jaw += a;
-                world.squeeze(sim, physics, &settings.jaw, jaw)
+                world.squeeze(sim, physics, &settings.jaw, jaw, &mut outcome.drift)
             }
         };
         if let Err(kind) = step {
@@ -621,6 +661,7 @@ impl World {
         physics: &PhysicsSettings,
         settings: &JawSettings,
         jaw: f64,
+        drift: &mut f64,
     ) -> Result<(), FailureKind> {
         let line = self.jaw_line(jaw, settings.height);
         let (u, side, lateral) = (line.u, line.side, line.lateral);
@@ -643,7 +684,9 @@ impl World {
             self.world.step_with_events(&self.hooks, &());
             let b = self.part_body();
             let t = b.translation();
-            if (Vector3::new(t.x, t.y, t.z).dot(&side) - lateral).abs() > settings.width / 2.0 {
+            let offset = (Vector3::new(t.x, t.y, t.z).dot(&side) - lateral).abs();
+            *drift = drift.max(offset);
+            if offset > settings.width / 2.0 {
                 result = Err(FailureKind::SlidOffJaw);
                 break;
             }
@@ -776,6 +819,7 @@ impl World {
         physics: &PhysicsSettings,
         settings: &JawSettings,
         jaw: f64,
+        drift: &mut f64,
     ) -> Result<(), FailureKind> {
         let line = self.jaw_line(jaw, settings.height);
         let (u, side, lateral) = (line.u, line.side, line.lateral);
@@ -820,7 +864,9 @@ impl World {
             self.world.step_with_events(&self.hooks, &());
             let part = self.part_body();
             let t = part.translation();
-            if (Vector3::new(t.x, t.y, t.z).dot(&side) - lateral).abs() > settings.width / 2.0 {
+            let offset = (Vector3::new(t.x, t.y, t.z).dot(&side) - lateral).abs();
+            *drift = drift.max(offset);
+            if offset > settings.width / 2.0 {
                 result = Err(FailureKind::SlidOffJaw);
                 break;
             }

@@ -39,9 +39,9 @@ pub use drop::{
     DropDistribution, DropSettings, DynamicFace, Share, TotalVariation, DEFAULT_TRIALS,
 };
 pub use execute::{
-    agrees, simulate_plan, ClearTopple, Divergence, ExecuteSettings, FailureKind, JawSettings,
-    PlanSimulation, PushTopples, StepComparison, TrialOutcome, DEFAULT_GRIP, FLUSH_TOLERANCE,
-    LOWEST_JAW,
+    agrees, simulate_plan, ClearTopple, Divergence, Drift, ExecuteSettings, FailureKind,
+    JawSettings, PlanSimulation, PushTopples, StepComparison, TrialOutcome, DEFAULT_GRIP,
+    FLUSH_TOLERANCE, LOWEST_JAW,
 };
 
 use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};

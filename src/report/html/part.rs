@@ -1253,6 +1253,14 @@ fn robustness(a: &Analysis) -> String {
                  clear.</p>"
             );
         }
+        let _ = writeln!(
+            s,
+            "<p class=\"note\">Drift along the jaw (the centre of mass from the jaw's centre line, \
+             largest per trial over its pushes and squeezes): median {}, largest {} diagonals. A \
+             jaw narrower than twice this lets the part slide off.</p>",
+            num("/analysis/simulation/drift/median", sim.drift.median, 3),
+            num("/analysis/simulation/drift/max", sim.drift.max, 3),
+        );
     }
     s
 }
