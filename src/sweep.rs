@@ -30,11 +30,14 @@
 //!   {"name": "free pusher", "jaw": "pusher"},
 //!   {"name": "fence ±45°, 15° steps", "jaw": "pusher", "max_rotation_deg": 45, "rotation_step_deg": 15},
 //!   {"name": "gripper, 60° tilt", "jaw": "gripper", "max_tilt_deg": 60, "tilt_step_deg": 5},
-//!   {"name": "pusher without tilt", "jaw": "pusher", "tilt": false}
+//!   {"name": "pusher without tilt", "jaw": "pusher", "tilt": false},
+//!   {"name": "narrow fence, half a diagonal wide", "jaw": "pusher", "jaw_width": 0.5}
 //! ]}
 //! ```
 //!
-//! Omitted fields take the paper's device: any rotation, tilting up to 90°, continuous.
+//! Omitted fields take the paper's device: any rotation, tilting up to 90°, continuous. The jaw's
+//! width does not change the plans (the model's pushes are those of a jaw that reaches the whole
+//! footprint); each design counts the plans whose pushes need a wider jaw ([`crate::reach`]).
 
 use std::collections::BTreeMap;
 use std::f64::consts::{PI, TAU};
