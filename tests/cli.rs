@@ -272,6 +272,18 @@ fn the_jaw_width_is_a_device_flag_that_plans_report_against() {
         "{reach}"
     );
     assert_eq!(reach["narrow"], true);
+    let sim = json(&sensorless(&[
+        "simulate",
+        part,
+        "--trials",
+        "2",
+        "--jaw-width",
+        "0.5",
+        "--json",
+    ]));
+    assert_eq!(sim["settings"]["jaw"]["width"], 0.5);
+    assert_eq!(sim["jaw_reach"], doc["jaw_reach"]);
+    assert!(sim["drift"]["max"].as_f64().is_some_and(|d| d >= 0.0));
     let out = sensorless(&["plan", part, "--jaw-width", "0"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");

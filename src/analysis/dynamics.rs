@@ -13,7 +13,8 @@ use crate::pose::gauss_map_probabilities;
 use crate::pose::solid_angle_probabilities;
 use crate::pose::EdgeId;
 use crate::pose::StabilityBand;
-use crate::replay::Command;
+use crate::reach::{plan_jaw_reach, JawReach};
+use crate::replay::{Command, Replay};
 use crate::simulation::{drop_distribution, DropDistribution, DropSettings};
 use crate::simulation::{simulate_plan, ExecuteSettings, PlanSimulation};
 use crate::simulation::{PhysicsSettings, SimPart};
@@ -138,6 +139,9 @@ pub struct SimulationReport {
     pub plan: PlanToRun,
     /// The tolerances and the device.
     pub tolerances: ToleranceInfo,
+    /// Whether the device's jaw reaches every point of the part the plan's pushes and squeezes
+    /// touch in the model ([`crate::reach`]; null for a plan that cannot start).
+    pub jaw_reach: Option<JawReach>,
     /// The trials' outcome.
     #[serde(flatten)]
     pub simulation: PlanSimulation,
@@ -191,12 +195,14 @@ pub fn simulation_report(
     let goal = |f: FaceId, e: EdgeId| claimed.contains(&(f, e));
     let simulation = simulate_plan(part, &land, device, &commands, &goal, physics, settings)
         .map_err(|e| e.to_string())?;
+    let jaw_reach = plan_jaw_reach(&land, &mut Replay::new(&land, device), &commands, device);
     Ok(SimulationReport {
         schema_version: SCHEMA_VERSION,
         path: part.mesh.path.display().to_string(),
         plan_source: source,
         plan,
         tolerances: ToleranceInfo::of(part, device),
+        jaw_reach,
         simulation,
     })
 }

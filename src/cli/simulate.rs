@@ -7,7 +7,7 @@ use anyhow::{anyhow, Context, Result};
 
 use sensorless::analysis::{simulation_report, SimulationReport};
 use sensorless::plan::Goal;
-use sensorless::report::{render_simulation, render_steps};
+use sensorless::report::{render_jaw_sizing, render_simulation, render_steps};
 use sensorless::simulation::DropSettings;
 use sensorless::simulation::{ExecuteSettings, JawSettings};
 
@@ -75,5 +75,6 @@ fn human(doc: &SimulationReport) -> String {
         }
     );
     s.push_str(&render_simulation(s_));
+    s.push_str(&render_jaw_sizing(doc.jaw_reach.as_ref(), &s_.drift));
     s
 }

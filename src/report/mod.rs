@@ -31,6 +31,7 @@ use crate::planar::render_tables;
 use crate::planar::LemmaReport;
 use crate::pose::EdgeId;
 use crate::reach::JawReach;
+use crate::simulation::Drift;
 use crate::simulation::DropDistribution;
 use crate::simulation::PlanSimulation;
 use crate::simulation::PushTopples;
@@ -64,6 +65,10 @@ pub fn render_analysis(a: &Analysis) -> String {
     if let Some(sim) = &a.simulation {
         let _ = writeln!(s, "\nthe plan in the rigid-body simulator:");
         s.push_str(&render_simulation(sim));
+        s.push_str(&render_jaw_sizing(
+            a.plan.as_ref().and_then(|p| p.jaw_reach.as_ref()),
+            &sim.drift,
+        ));
     }
     for w in &a.warnings {
         let _ = writeln!(s, "warning: {w}");
@@ -511,6 +516,32 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
     }
     s.push_str(&render_divergences(s_));
     s
+}
+
+/// The jaw's width against the plan's reach and the simulated drift: one line, widths in part
+/// diagonals, empty without a reach.
+pub fn render_jaw_sizing(reach: Option<&JawReach>, drift: &Drift) -> String {
+    let Some(r) = reach else {
+        return String::new();
+    };
+    let throughout = r.needed + 2.0 * drift.max;
+    let verdict = if r.width < 2.0 * drift.max {
+        "narrower than twice the largest drift: the part slid off it or may"
+    } else if r.width < throughout {
+        "wide enough to keep the centre of mass on it, not to reach every point throughout"
+    } else {
+        "wide enough for both"
+    };
+    format!(
+        "  jaw width: the device's {:.3} diagonals; the pushes reach every point the model \
+         touches where they start at {:.3} and, with the largest drift simulated here, throughout \
+         at {:.3}; the centre of mass stayed within the middle {:.3} of the jaw: the device's jaw is \
+         {verdict}\n",
+        r.width,
+        r.needed,
+        throughout,
+        2.0 * drift.max
+    )
 }
 
 /// The trials a push toppled against the impact rule ([`PushTopples`]): one line, empty when no
