@@ -883,7 +883,8 @@ pub fn render_tolerances(t: &ToleranceInfo, units: &str) -> String {
     format!(
         "tolerances part surface ±{:.4e}, centre of mass within {:.4e} ({units})\n\
          device    jaw turns ±{:.3}°, tilts ±{:.3}° up to {:.1}° ({} tilt), jaw friction {}, jaw \
-         {} diagonals high, table friction {}, landings after a tilt turned by up to {:.3}°\n",
+         {} diagonals high and {} wide, driven at {} diagonals/s, table friction {}, landings \
+         after a tilt turned by up to {:.3}°\n",
         t.part.surface,
         t.part.com,
         d.jaw_accuracy.to_degrees(),
@@ -892,6 +893,8 @@ pub fn render_tolerances(t: &ToleranceInfo, units: &str) -> String {
         d.tilt_model.name(),
         d.jaw_friction,
         d.jaw_height,
+        d.jaw_width,
+        d.jaw_speed,
         d.table_friction,
         d.release_yaw.to_degrees(),
     )
