@@ -190,8 +190,7 @@ pub struct Device {
     /// ([`Device::jaw_height_for`] in part units).
     #[serde(default = "default_jaw_height")]
     pub jaw_height: f64,
-    /// Width of the jaw's face, relative to the part's diagonal ([`Device::jaw_width_for`] in
-    /// part units).
+    /// Width of the jaw's face, relative to the part's diagonal.
     #[serde(default = "default_jaw_width")]
     pub jaw_width: f64,
     /// Coefficient of friction between the part and the table.
@@ -343,11 +342,6 @@ impl Device {
     /// The jaw's height in the units of a part of diagonal `diagonal`.
     pub fn jaw_height_for(&self, diagonal: f64) -> f64 {
         self.jaw_height * diagonal
-    }
-
-    /// The jaw's width in the units of a part of diagonal `diagonal`.
-    pub fn jaw_width_for(&self, diagonal: f64) -> f64 {
-        self.jaw_width * diagonal
     }
 
     /// Sets the command limits.

@@ -326,7 +326,7 @@ mod plans {
             let off = t.failure == Some(FailureKind::SlidOffJaw);
             assert_eq!(t.drift > 0.075, off, "{t:?}");
         }
-        assert!(sim.drift.max > 0.075 && sim.drift.median <= sim.drift.max);
+        assert!(sim.drift.max > 0.075, "{:?}", sim.drift);
     }
 
     /// A part is still before each step, as a device waits for it. The robotiq 85 adapter plate's

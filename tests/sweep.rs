@@ -41,6 +41,14 @@ fn options() -> SweepOptions {
     o
 }
 
+/// A design file holding `text`, in a folder kept while the returned guard lives.
+fn design_file(text: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("designs.json");
+    std::fs::write(&file, text).unwrap();
+    (dir, file)
+}
+
 fn sweep(dir: &Path, jobs: usize) -> SweepReport {
     let mut o = options();
     o.batch = BatchOptions::new().jobs(NonZeroUsize::new(jobs).unwrap());
@@ -171,9 +179,7 @@ fn a_design_s_jaw_speed_decides_whether_its_pushes_may_tip_the_part() {
     let text = format!(
         r#"{{"designs": [{{"name": "slow", "jaw_speed": {slow}}}, {{"name": "fast", "jaw_speed": {fast}}}, {{"name": "between", "jaw_speed": {between}}}]}}"#
     );
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("designs.json");
-    std::fs::write(&file, text).unwrap();
+    let (_dir, file) = design_file(&text);
     let ds = DesignFile::read(&file).unwrap();
     assert_eq!(ds[0].device.jaw_speed, slow);
     let part = Part::load(&bundled("box_1x2x3.obj"), &Default::default()).unwrap();
@@ -201,9 +207,7 @@ fn a_design_s_jaw_width_decides_whether_its_plan_is_reported_narrow() {
     let text = format!(
         r#"{{"designs": [{{"name": "narrow", "jaw_width": {narrow}}}, {{"name": "wide", "jaw_width": {wide}}}]}}"#
     );
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("designs.json");
-    std::fs::write(&file, text).unwrap();
+    let (_dir, file) = design_file(&text);
     let ds = DesignFile::read(&file).unwrap();
     assert_eq!(ds[0].device.jaw_width, narrow);
     let part = Part::load(&bundled("box_1x2x3.obj"), &Default::default()).unwrap();

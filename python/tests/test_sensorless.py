@@ -158,13 +158,24 @@ def test_simulate_equals_the_cli_document_for_the_shortest_and_a_given_plan(tmp_
     assert doc["tolerances"]["device"]["jaw_speed"] == 0.1
 
 
-def test_the_plan_s_kick_is_compared_with_the_device_s_jaw_speed():
-    part = rel(DATASETS / "bundled" / "box_1x2x3.obj")
-    slow, fast = (sensorless.plan(part, jaw_speed=v, margin=False) for v in (0.1, 1.0))
-    for doc, v in ((slow, 0.1), (fast, 1.0)):
-        out = run_cli("plan", part, "--json", "--jaw-speed", str(v), "--no-margin")
+def plans_at(part, option, values):
+    """The plan documents (no margins) at each of a device option's values, each asserted equal
+    to the CLI's with the matching flag and reporting the value under the device."""
+    docs = []
+    for v in values:
+        doc = sensorless.plan(part, margin=False, **{option: v})
+        flag = "--" + option.replace("_", "-")
+        out = run_cli("plan", part, "--json", flag, str(v), "--no-margin")
         assert out.returncode == 0, out.stderr
         assert plain(doc) == json.loads(out.stdout)
+        assert doc["tolerances"]["device"][option] == v
+        docs.append(doc)
+    return docs
+
+
+def test_the_plan_s_kick_is_compared_with_the_device_s_jaw_speed():
+    part = rel(DATASETS / "bundled" / "box_1x2x3.obj")
+    slow, fast = plans_at(part, "jaw_speed", (0.1, 1.0))
     assert slow["kick"]["speed"] == fast["kick"]["speed"]
     assert 0.1 < slow["kick"]["speed"] < 1.0
     assert not slow["kick"]["exceeded"] and fast["kick"]["exceeded"]
@@ -179,12 +190,7 @@ def test_the_plan_s_kick_is_compared_with_the_device_s_jaw_speed():
 
 def test_the_plan_s_jaw_reach_is_compared_with_the_device_s_jaw_width():
     part = rel(DATASETS / "bundled" / "box_1x2x3.obj")
-    narrow, wide = (sensorless.plan(part, jaw_width=w, margin=False) for w in (0.5, 4.0))
-    for doc, w in ((narrow, 0.5), (wide, 4.0)):
-        out = run_cli("plan", part, "--json", "--jaw-width", str(w), "--no-margin")
-        assert out.returncode == 0, out.stderr
-        assert plain(doc) == json.loads(out.stdout)
-        assert doc["tolerances"]["device"]["jaw_width"] == w
+    narrow, wide = plans_at(part, "jaw_width", (0.5, 4.0))
     # The box is 10 x 20 x 30: its 20 x 30 face's corners are hypot(10, 15) from the centre.
     needed = 2 * math.hypot(10, 15) / (10 * math.sqrt(14))
     assert abs(narrow["jaw_reach"]["needed"] - needed) < 1e-12

@@ -496,8 +496,7 @@ pub fn render_simulation(s_: &PlanSimulation) -> String {
         s,
         "  drift along the jaw (the centre of mass from the jaw's centre line, largest per trial \
          over its pushes and squeezes): median {:.3}, largest {:.3} diagonals (trial {}); a jaw \
-         narrower than twice this lets the part slide off, and one at least the plan's jaw reach \
-         plus twice this wide reaches every point the model touches throughout",
+         narrower than twice this lets the part slide off",
         s_.drift.median, s_.drift.max, s_.drift.trial
     );
     let diverged: Vec<String> = s_

@@ -664,7 +664,7 @@ impl World {
         drift: &mut f64,
     ) -> Result<(), FailureKind> {
         let line = self.jaw_line(jaw, settings.height);
-        let (u, side, lateral) = (line.u, line.side, line.lateral);
+        let (u, side) = (line.u, line.side);
         let (reach, _) = self.slab_extent(sim, &u, settings.height);
         let centre = |front: f64| line.centre(front, 1.0);
         let at = jaw_pose(jaw);
@@ -682,14 +682,11 @@ impl World {
             front += settings.speed * dt;
             self.move_kinematic(body, at(centre(front)));
             self.world.step_with_events(&self.hooks, &());
-            let b = self.part_body();
-            let t = b.translation();
-            let offset = (Vector3::new(t.x, t.y, t.z).dot(&side) - lateral).abs();
-            *drift = drift.max(offset);
-            if offset > settings.width / 2.0 {
+            if self.slid_off(&line, settings.width, drift) {
                 result = Err(FailureKind::SlidOffJaw);
                 break;
             }
+            let b = self.part_body();
             let pushed = front > reach + 0.01;
             let moving_with = (b.linvel().dot(Vector::new(u.x, u.y, 0.0)) - settings.speed).abs()
                 < 0.2 * settings.speed;
@@ -775,6 +772,15 @@ impl World {
             })
     }
 
+    /// Whether the part's centre of mass has passed the end of a jaw `width` wide on `line`,
+    /// centred where it met the part; `drift` keeps the largest sideways offset so far.
+    fn slid_off(&self, line: &JawLine, width: f64, drift: &mut f64) -> bool {
+        let t = self.part_body().translation();
+        let offset = (Vector3::new(t.x, t.y, t.z).dot(&line.side) - line.lateral).abs();
+        *drift = drift.max(offset);
+        offset > width / 2.0
+    }
+
     /// The horizontal line a jaw pushing along world polar angle `jaw` moves on, through the
     /// part's centre of mass, for a jaw `height` high.
     fn jaw_line(&self, jaw: f64, height: f64) -> JawLine {
@@ -822,7 +828,7 @@ impl World {
         drift: &mut f64,
     ) -> Result<(), FailureKind> {
         let line = self.jaw_line(jaw, settings.height);
-        let (u, side, lateral) = (line.u, line.side, line.lateral);
+        let u = line.u;
         let (lo, hi) = self.slab_extent(sim, &u, settings.height);
         let mass = sim.mass.mass();
         let force = settings.grip * mass * GRAVITY;
@@ -862,14 +868,11 @@ impl World {
                 b.add_force(Vector::new(towards.x, towards.y, 0.0) * force, true);
             }
             self.world.step_with_events(&self.hooks, &());
-            let part = self.part_body();
-            let t = part.translation();
-            let offset = (Vector3::new(t.x, t.y, t.z).dot(&side) - lateral).abs();
-            *drift = drift.max(offset);
-            if offset > settings.width / 2.0 {
+            if self.slid_off(&line, settings.width, drift) {
                 result = Err(FailureKind::SlidOffJaw);
                 break;
             }
+            let part = self.part_body();
             let stopped = jaws
                 .iter()
                 .all(|&(body, _)| self.world.bodies[body].linvel().length() < 0.1 * settings.speed);
